@@ -1,0 +1,10 @@
+"""Registry of the subcommands and demo outputs that live outside cli.py."""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Callable
+from pathlib import Path
+
+SUBCOMMANDS: list[Callable[[argparse._SubParsersAction[argparse.ArgumentParser]], None]] = []
+DEMO_EXTRAS: list[Callable[[Path], list[Path]]] = []

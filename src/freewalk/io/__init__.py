@@ -1,0 +1,1 @@
+"""Readers and writers: atomic output files, motion exports (BVH, glTF, CSV, NPZ)."""

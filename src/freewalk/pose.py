@@ -1,0 +1,78 @@
+"""From trajectories to joint rotations: the model's angles placed on the standard skeleton.
+
+Mapping (docs/conventions.md gives the same in a table). Joint frames: x forward, y left,
+z up at rest; angles in degrees in the paper's signs.
+
+* Root ``Hips`` (the pelvis, Oc): Rz(torsion) Rx(-list) Ry(-tilt) in the body frame. The
+  paper's negative torsion brings the left hip forward, its negative list raises the left side
+  (the pelvis falls on the swinging side), its negative tilt is a forward tilt.
+* ``Spine`` undoes the pelvis rotation so the trunk stays upright; ``Chest`` turns by the
+  thorax torsion (in opposition to the pelvis); ``Neck`` turns back so the head faces the
+  walking direction.
+* Arms: shoulder flexion Ry(-a) at ``*Arm``, elbow flexion Ry(-a) at ``*ForeArm``.
+* Legs: at ``*UpLeg`` Rx(-/+ adduction) Ry(-hip flexion) Rz(+/- Op), where the adduction
+  brings the feet to the step width lcR Tj and Op (3.2) opens the feet outward; knee flexion
+  Ry(+a) at ``*Leg``; ankle flexion Ry(-a) at ``*Foot`` (dorsiflexion lifts the toes); toe
+  flexion Ry(-a) at ``*ToeBase``.
+* Translations (Appendix A) move Oc in the body frame: forward along x, lateral along y,
+  vertical along z, each times Tj; Oc rests at Tc above the virtual floor.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .checks import FloatArray
+from .rotations import rot_x, rot_y, rot_z
+from .skeleton import JOINT_INDEX, Skeleton
+from .trajectories import Trajectories
+
+
+def hip_adduction(skeleton: Skeleton, lcr_width: FloatArray) -> FloatArray:
+    """Adduction (degrees, >= 0 brings the foot toward the midline) that puts the feet at the
+    step width lcR Tj given the hip joint spacing."""
+    half_gap = skeleton.hip_half_width - 0.5 * lcr_width * skeleton.leg_length
+    return np.degrees(np.arcsin(np.clip(half_gap / skeleton.leg_length, -1.0, 1.0)))
+
+
+def local_rotations(
+    skeleton: Skeleton, traj: Trajectories, lcr_width: FloatArray, foot_angle: FloatArray
+) -> FloatArray:
+    """Joint rotations (..., 21, 3, 3); entry 0 is the pelvis in the body frame."""
+    shape = np.shape(traj["pelvis_torsion"])
+    rot = np.broadcast_to(np.eye(3), (*shape, len(skeleton.joints), 3, 3)).copy()
+    pelvis = (
+        rot_z(traj["pelvis_torsion"]) @ rot_x(-traj["pelvis_list"]) @ rot_y(-traj["pelvis_tilt"])
+    )
+    j = JOINT_INDEX
+    rot[..., j["Hips"], :, :] = pelvis
+    rot[..., j["Spine"], :, :] = np.swapaxes(pelvis, -1, -2)
+    rot[..., j["Chest"], :, :] = rot_z(traj["thorax_torsion"])
+    rot[..., j["Neck"], :, :] = rot_z(-traj["thorax_torsion"])
+    add = np.broadcast_to(hip_adduction(skeleton, lcr_width), shape)
+    op = np.broadcast_to(foot_angle, shape)
+    for k, side in enumerate(("Left", "Right")):
+        sign = 1.0 if side == "Left" else -1.0
+        rot[..., j[side + "Arm"], :, :] = rot_y(-traj["shoulder_flexion"][..., k])
+        rot[..., j[side + "ForeArm"], :, :] = rot_y(-traj["elbow_flexion"][..., k])
+        rot[..., j[side + "UpLeg"], :, :] = (
+            rot_x(-sign * add) @ rot_y(-traj["hip_flexion"][..., k]) @ rot_z(sign * op)
+        )
+        rot[..., j[side + "Leg"], :, :] = rot_y(traj["knee_flexion"][..., k])
+        rot[..., j[side + "Foot"], :, :] = rot_y(-traj["ankle_flexion"][..., k])
+        rot[..., j[side + "ToeBase"], :, :] = rot_y(-traj["toe_flexion"][..., k])
+    return rot
+
+
+def root_offset(skeleton: Skeleton, traj: Trajectories) -> FloatArray:
+    """Position of Oc in the body frame relative to the average position on the virtual
+    floor (..., 3), metres: Tj (forward, lateral, vertical) + (0, 0, Tc)."""
+    tj = skeleton.leg_length
+    return np.stack(
+        [
+            tj * traj["forward"],
+            tj * traj["lateral"],
+            skeleton.spine_height + tj * traj["vertical"],
+        ],
+        axis=-1,
+    )

@@ -1,0 +1,50 @@
+"""Rotation matrices from angles, batched over any leading axes.
+
+Conventions: right-handed frames, angles in degrees at the interfaces, matrices act on column
+vectors (``v_world = R @ v_local``)."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from .checks import FloatArray
+
+
+def _axis_rotation(angle_deg: ArrayLike, axis: int) -> FloatArray:
+    a = np.radians(np.asarray(angle_deg, dtype=np.float64))
+    c, s = np.cos(a), np.sin(a)
+    out = np.zeros((*a.shape, 3, 3))
+    i, j = [(1, 2), (2, 0), (0, 1)][axis]
+    out[..., axis, axis] = 1.0
+    out[..., i, i] = c
+    out[..., j, j] = c
+    out[..., i, j] = -s
+    out[..., j, i] = s
+    return out
+
+
+def rot_x(angle_deg: ArrayLike) -> FloatArray:
+    """Rotation about x by ``angle_deg``: (..., 3, 3)."""
+    return _axis_rotation(angle_deg, 0)
+
+
+def rot_y(angle_deg: ArrayLike) -> FloatArray:
+    """Rotation about y by ``angle_deg``: (..., 3, 3)."""
+    return _axis_rotation(angle_deg, 1)
+
+
+def rot_z(angle_deg: ArrayLike) -> FloatArray:
+    """Rotation about z by ``angle_deg``: (..., 3, 3)."""
+    return _axis_rotation(angle_deg, 2)
+
+
+def heading_rotation(forward: FloatArray, up: FloatArray | None = None) -> FloatArray:
+    """Frame whose columns are (forward, left, up) from a forward direction (..., 3): the
+    body coordinate system's orientation on a path (5.1 D). ``up`` defaults to +z."""
+    f = np.asarray(forward, dtype=np.float64)
+    u = np.broadcast_to(np.array([0.0, 0.0, 1.0]) if up is None else up, f.shape)
+    f = f - np.sum(f * u, axis=-1, keepdims=True) * u
+    f = f / np.linalg.norm(f, axis=-1, keepdims=True)
+    left = np.cross(u, f)
+    return np.stack([f, left, u], axis=-1)
