@@ -199,4 +199,5 @@ def site_positions(skeleton: Skeleton, positions: FloatArray, rotations: FloatAr
     """World positions (..., 8, 3) of the support sites :data:`SITE_NAMES`."""
     idx, offs = skeleton.site_offsets()
     ix = np.asarray(idx)
-    return np.asarray(positions[..., ix, :] + np.einsum("...sij,sj->...si", rotations[..., ix, :, :], offs))
+    turned = np.einsum("...sij,sj->...si", rotations[..., ix, :, :], offs)
+    return np.asarray(positions[..., ix, :] + turned)

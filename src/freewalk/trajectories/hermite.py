@@ -48,8 +48,12 @@ def periodic_hermite(t: FloatArray, knots_t: FloatArray, knots_y: FloatArray) ->
     n = knots_t.shape[0]
     shape = np.broadcast_shapes(np.shape(t), knots_t.shape[1:], knots_y.shape[1:])
     size = int(np.prod(shape))
-    kt = np.broadcast_to(knots_t, (n, *shape)).reshape(n, size)
-    ky = np.broadcast_to(knots_y, (n, *shape)).reshape(n, size)
+
+    def spread(k: FloatArray) -> FloatArray:
+        k = k.reshape(k.shape + (1,) * (len(shape) - (k.ndim - 1)))  # points axis stays first
+        return np.broadcast_to(k, (n, *shape)).reshape(n, size)
+
+    kt, ky = spread(knots_t), spread(knots_y)
     t0 = kt[0]
     tt = t0 + np.mod(np.broadcast_to(t, shape).reshape(size) - t0, 1.0)  # [t0, t0 + 1)
     idx = np.zeros(size, dtype=np.intp)

@@ -1,0 +1,96 @@
+"""The command line: contracts of shared/DESIGN.md and one-line typed errors."""
+
+import csv
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from freewalk.cli import main
+
+GAIT_KEYS = {"vr", "lcr", "lcr_width", "foot_angle_deg", "dc_s", "ds_s", "db_s", "dds_s",
+             "fc_hz", "stance_fraction", "speed_m_s", "stride_m", "cadence_steps_min",
+             "leg_length_m"}
+CYCLE_COLUMNS = ["cycle", "pelvis_tilt", "pelvis_obliquity", "pelvis_rotation", "hip_flexion",
+                 "knee_flexion", "ankle_dorsiflexion", "foot_progression", "thorax_rotation",
+                 "shoulder_flexion", "elbow_flexion"]
+
+
+def run(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, "-m", "freewalk", *args], capture_output=True,
+                          text=True, check=False)
+
+
+def test_gait_json_contract() -> None:
+    r = run("gait", "--vr", "1.2", "--height", "1.6", "--json")
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert set(d) == GAIT_KEYS
+    assert d["lcr"] == pytest.approx(1.346 * np.sqrt(1.2))
+    assert d["speed_m_s"] == pytest.approx(1.2 * 0.53 * 1.6)
+    assert d["dc_s"] == pytest.approx(d["lcr"] / 1.2)
+
+
+def test_gait_entry_points(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["gait", "--vr", "1.0", "--lcr", "1.8", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["lcr"] == pytest.approx(1.8)
+    assert d["dc_s"] == pytest.approx(1.346)  # Dc of the free gait at VR 1 held
+    assert main(["gait", "--vr", "1.0", "--fc", "0", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["vr"] == 0 and d["dc_s"] is None and d["lcr"] == pytest.approx(1.346)
+
+
+@pytest.mark.parametrize("model", ["calibrated", "boulic1990"])
+def test_cycle_csv_contract(tmp_path: Path, model: str) -> None:
+    out = tmp_path / "c.csv"
+    assert main(["cycle", "--vr", "1.4", "--model", model, "--points", "51", "-o", str(out)]) == 0
+    rows = list(csv.reader(out.open()))
+    assert rows[0] == CYCLE_COLUMNS
+    assert len(rows) == 52
+    data = np.array(rows[1:], dtype=float)
+    np.testing.assert_allclose(data[:, 0], np.linspace(0, 1, 51))
+    assert 40 < data[:, 5].max() < 80  # knee flexes in swing
+
+
+def test_report_png(tmp_path: Path) -> None:
+    out = tmp_path / "r.png"
+    assert main(["report", "--vr", "1.0", "-o", str(out)]) == 0
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["gait", "--vr", "nan", "--json"], "VR=nan"),
+        (["gait", "--vr", "-1", "--json"], "VR=-1"),
+        (["gait", "--vr", "3.2", "--json"], "[0, 3]"),
+        (["gait", "--vr", "1", "--height", "3", "--json"], "height=3"),
+        (["gait", "--vr", "1", "--lcr", "inf", "--json"], "LcR=inf"),
+        (["gait", "--vr", "1", "--dc", "-2", "--json"], "Dc=-2"),
+        (["gait", "--vr", "1", "--model", "nosuch", "--json"], "model="),
+        (["cycle", "--vr", "5", "-o", "OUT"], "VR=5"),
+        (["cycle", "--vr", "1", "-o", "OUT.txt"], "extension"),
+    ],
+)
+def test_bad_input_one_line_nonzero_no_file(tmp_path: Path, args: list[str], needle: str) -> None:
+    args = [a.replace("OUT", str(tmp_path / "out")) for a in args]
+    r = run(*args)
+    assert r.returncode != 0
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and needle in lines[0], r.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_malformed_table_file(tmp_path: Path) -> None:
+    bad = tmp_path / "t.json"
+    bad.write_text('{"vr_knots": [0, 1], "curves": {}}')
+    r = run("gait", "--vr", "1", "--model", str(bad), "--json")
+    assert r.returncode == 2 and "vr_knots" in r.stderr
+    bad.write_text("{not json")
+    r = run("cycle", "--vr", "1", "--model", str(bad), "-o", str(tmp_path / "x.csv"))
+    assert r.returncode == 2 and "JSON" in r.stderr
+    assert not (tmp_path / "x.csv").exists()

@@ -1,0 +1,95 @@
+"""The standard skeleton against the reference body proportions, and batched FK against a
+second, loop-based implementation of the chain rule."""
+
+import numpy as np
+import pytest
+
+from freewalk.errors import ParameterError
+from freewalk.motor import free_gait
+from freewalk.pose import local_rotations, root_offset
+from freewalk.rotations import rot_x, rot_y, rot_z
+from freewalk.skeleton import JOINT_INDEX, JOINTS, PARENTS, forward_kinematics, make_skeleton
+from freewalk.trajectories import evaluate, load_table
+
+H = 1.8
+
+
+def rest_positions(height: float) -> np.ndarray:
+    skel = make_skeleton(height)
+    rot = np.broadcast_to(np.eye(3), (21, 3, 3))
+    pos, _ = forward_kinematics(skel, rot, np.array([0, 0, skel.spine_height]))
+    return pos
+
+
+def test_joint_names_and_parents() -> None:
+    assert len(JOINTS) == 21 and JOINTS[0] == "Hips"
+    assert all(p < i for i, p in enumerate(PARENTS) if i)
+
+
+@pytest.mark.parametrize(
+    ("joint", "fraction"),
+    [("LeftUpLeg", 0.530), ("LeftLeg", 0.285), ("LeftFoot", 0.039), ("RightFoot", 0.039),
+     ("LeftArm", 0.818), ("Head", 0.870), ("Hips", 0.58)],
+)
+def test_rest_heights_follow_reference_proportions(joint: str, fraction: float) -> None:
+    assert rest_positions(H)[JOINT_INDEX[joint], 2] == pytest.approx(fraction * H)
+
+
+def test_segment_lengths_and_widths() -> None:
+    p = rest_positions(H)
+    j = JOINT_INDEX
+    d = lambda a, b: np.linalg.norm(p[j[a]] - p[j[b]])  # noqa: E731
+    assert d("LeftUpLeg", "LeftLeg") == pytest.approx(0.245 * H)
+    assert d("LeftLeg", "LeftFoot") == pytest.approx(0.246 * H)
+    assert d("LeftArm", "LeftForeArm") == pytest.approx(0.186 * H)
+    assert d("LeftForeArm", "LeftHand") == pytest.approx(0.146 * H)
+    assert d("LeftArm", "RightArm") == pytest.approx(0.259 * H)
+    assert p[j["LeftUpLeg"], 1] > 0 > p[j["RightUpLeg"], 1]  # y is to the left
+    assert make_skeleton(H).leg_length == pytest.approx(0.53 * H)
+
+
+def test_fk_matches_loop_implementation() -> None:
+    rng = np.random.default_rng(3)
+    skel = make_skeleton(H)
+    ang = rng.normal(0, 40, (2, 3, 21, 3))
+    rot = rot_z(ang[..., 0]) @ rot_x(ang[..., 1]) @ rot_y(ang[..., 2])
+    root = rng.normal(0, 1, (2, 3, 3))
+    pos, world = forward_kinematics(skel, rot, root)
+    for a in range(2):
+        for b in range(3):
+            # 4x4 homogeneous transforms, multiplied along each chain from the root
+            for j in range(21):
+                chain = []
+                k = j
+                while k >= 0:
+                    chain.append(k)
+                    k = PARENTS[k]
+                m = np.eye(4)
+                for k in reversed(chain):
+                    t = np.eye(4)
+                    t[:3, :3] = rot[a, b, k]
+                    t[:3, 3] = root[a, b] if k == 0 else skel.offsets[k]
+                    m = m @ t
+                np.testing.assert_allclose(pos[a, b, j], m[:3, 3], atol=1e-12)
+                np.testing.assert_allclose(world[a, b, j], m[:3, :3], atol=1e-12)
+
+
+def test_hip_flexion_moves_the_knee_forward() -> None:
+    skel = make_skeleton(H)
+    table = load_table("boulic1990")
+    g = free_gait(1.2)
+    tr = evaluate(table, np.array([0.9]), g.vr_shape)  # left hip flexed ~25 deg
+    rot = local_rotations(skel, tr, g.lcr_width, g.foot_angle)
+    pos, _ = forward_kinematics(skel, rot, root_offset(skel, tr))
+    j = JOINT_INDEX
+    thigh = pos[0, j["LeftLeg"]] - pos[0, j["LeftUpLeg"]]
+    assert thigh[0] > 0  # knee ahead of the hip
+    angle = np.degrees(np.arctan2(thigh[0], -thigh[2]))
+    # the thigh against the vertical: hip flexion less the anterior tilt (= -paper tilt)
+    assert angle == pytest.approx(tr["hip_flexion"][0, 0] + tr["pelvis_tilt"][0], abs=1.5)
+
+
+def test_bad_height() -> None:
+    for bad in (0.4, 2.6, np.nan):
+        with pytest.raises(ParameterError, match=r"height=.*\[0.5, 2.5\]"):
+            make_skeleton(bad)
