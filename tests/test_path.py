@@ -9,9 +9,11 @@ from __future__ import annotations
 import json
 import math
 import pathlib
+from typing import Any
 
 import numpy as np
 import pytest
+from numpy.typing import ArrayLike
 
 from freewalk.errors import FreewalkError, PathError
 from freewalk.path import DEFAULT_TOLERANCE, Path, PathCursor, SplinePath, parse_path
@@ -32,7 +34,9 @@ def cardinal_matrix(tension: float) -> np.ndarray:
     )
 
 
-def reference_curve(points, tension=0.0, closed=False, per_piece=400):
+def reference_curve(
+    points: ArrayLike, tension: float = 0.0, closed: bool = False, per_piece: int = 400
+) -> np.ndarray:
     """Dense samples of the uniform cardinal spline, (pieces * per_piece + 1, 3)."""
     p = np.asarray(points, dtype=float)
     if p.shape[1] == 2:
@@ -58,7 +62,7 @@ def distance_to_polyline(q: np.ndarray, poly: np.ndarray) -> np.ndarray:
     t = np.einsum("kmj,mj->km", q[:, None, :] - a[None], ab) / np.sum(ab * ab, axis=1)
     t = np.clip(t, 0.0, 1.0)
     nearest = a[None] + t[..., None] * ab[None]
-    return np.min(np.linalg.norm(q[:, None, :] - nearest, axis=2), axis=1)
+    return np.asarray(np.min(np.linalg.norm(q[:, None, :] - nearest, axis=2), axis=1))
 
 
 WIGGLY = np.array([[0.0, 0.0], [2.0, 0.0], [3.0, 1.0], [3.0, 3.0], [1.0, 3.5], [0.5, 2.0]])
@@ -140,9 +144,10 @@ def test_tension_changes_the_curve() -> None:
         np.testing.assert_allclose(path.evaluate(1.5)[0], expected, atol=1e-12)
     # a tighter spline stays closer to its control polygon, and is shorter
     poly = np.c_[pts, np.zeros(4)]
-    assert distance_to_polyline(tight.vertices, poly).max() < distance_to_polyline(
-        loose.vertices, poly
-    ).max()
+    assert (
+        distance_to_polyline(tight.vertices, poly).max()
+        < distance_to_polyline(loose.vertices, poly).max()
+    )
     assert tight.length < loose.length
 
 
@@ -218,7 +223,10 @@ def test_closed_spline_wraps() -> None:
         b = path.frame(s + shift)
         np.testing.assert_allclose(b.position, a.position, atol=1e-9)
         np.testing.assert_allclose(b.forward, a.forward, atol=1e-9)
-    np.testing.assert_allclose(path.wrap(s + 3 * path.length), s, atol=1e-9)
+    wrapped = path.wrap(s + 3 * path.length)
+    assert np.all((wrapped >= 0) & (wrapped < path.length))
+    gap = np.abs(wrapped - s)
+    np.testing.assert_allclose(np.minimum(gap, path.length - gap), 0.0, atol=1e-9)
     # the tangent is continuous across the seam
     np.testing.assert_allclose(path.frame(-1e-9).forward, path.frame(1e-9).forward, atol=1e-6)
     # a repeated closing point is dropped
@@ -234,7 +242,8 @@ def test_frame_is_orthonormal_right_handed_and_follows_the_tangent_in_3d() -> No
     f = path.frame(s)
     basis = np.stack([f.forward, f.left, f.up], axis=-1)  # columns
     np.testing.assert_allclose(
-        np.einsum("nji,njk->nik", basis, basis), np.broadcast_to(np.eye(3), (200, 3, 3)),
+        np.einsum("nji,njk->nik", basis, basis),
+        np.broadcast_to(np.eye(3), (200, 3, 3)),
         atol=1e-12,
     )
     np.testing.assert_allclose(np.linalg.det(basis), 1.0, atol=1e-12)
@@ -242,9 +251,8 @@ def test_frame_is_orthonormal_right_handed_and_follows_the_tangent_in_3d() -> No
     # forward is the direction of motion: finite differences of the position
     ds = 1e-6
     fd = (path.position(s[1:-1] + ds) - path.position(s[1:-1] - ds)) / (2 * ds)
-    np.testing.assert_allclose(fd / np.linalg.norm(fd, axis=1)[:, None], f.forward[1:-1],
-                               atol=1e-4)
-    np.testing.assert_allclose(np.linalg.norm(fd, axis=1), 1.0, atol=5e-3)  # unit speed in s
+    np.testing.assert_allclose(fd / np.linalg.norm(fd, axis=1)[:, None], f.forward[1:-1], atol=1e-4)
+    np.testing.assert_allclose(np.linalg.norm(fd, axis=1), 1.0, atol=1e-4)  # unit speed in s
     # the heading uses the horizontal component of the tangent
     np.testing.assert_allclose(f.heading, np.arctan2(f.forward[:, 1], f.forward[:, 0]))
     # on the rising helix, up is +z tilted back so as to be normal to the tangent
@@ -311,8 +319,12 @@ def test_cursor_gives_the_same_result_as_the_direct_lookup(closed: bool) -> None
             np.testing.assert_array_equal(g, w)
     assert cursor.segments is not None and cursor.segments.shape == (n,)
     # the stored segments are those of the last lookup
-    k = np.searchsorted(path.arc, path.wrap(s) if closed else np.clip(s, 0, path.length),
-                        side="right") - 1
+    k = (
+        np.searchsorted(
+            path.arc, path.wrap(s) if closed else np.clip(s, 0, path.length), side="right"
+        )
+        - 1
+    )
     np.testing.assert_array_equal(cursor.segments, np.clip(k, 0, len(path.arc) - 2))
     # a new shape restarts from a direct lookup
     np.testing.assert_array_equal(cursor.frame(s[:7]).position, path.frame(s[:7]).position)
@@ -370,8 +382,9 @@ def test_sampled_circle_agrees_with_the_exact_circle() -> None:
     spline = Path.from_points(pts, closed=True)
     exact = Path.circle(radius)
     s = np.linspace(0.0, spline.length, 97)
-    np.testing.assert_allclose(spline.position(s), exact.position(s * exact.length
-                                                                 / spline.length), atol=2e-3)
+    np.testing.assert_allclose(
+        spline.position(s), exact.position(s * exact.length / spline.length), atol=2e-3
+    )
     turn = spline.heading(s) - exact.heading(s * exact.length / spline.length)
     np.testing.assert_allclose(np.angle(np.exp(1j * turn)), 0.0, atol=2e-3)
 
@@ -385,6 +398,12 @@ def test_parse_path_builtins() -> None:
     assert circle.closed and circle.length == pytest.approx(5 * math.pi)
 
 
+def parse_spline(spec: str) -> SplinePath:
+    path = parse_path(spec)
+    assert isinstance(path, SplinePath)
+    return path
+
+
 def test_parse_path_files(tmp_path: pathlib.Path) -> None:
     csv2 = tmp_path / "p.csv"
     csv2.write_text("x,y\n0,0\n2,0\n\n# a comment\n3,1\n")
@@ -393,13 +412,21 @@ def test_parse_path_files(tmp_path: pathlib.Path) -> None:
     np.testing.assert_array_equal(path.points, [[0, 0, 0], [2, 0, 0], [3, 1, 0]])
     csv3 = tmp_path / "p3.CSV"
     csv3.write_text("0, 0, 0\n1, 0, 0.5\n2, 1, 1\n")
-    np.testing.assert_array_equal(parse_path(str(csv3)).points[:, 2], [0, 0.5, 1])
+    np.testing.assert_array_equal(parse_spline(str(csv3)).points[:, 2], [0, 0.5, 1])
     js = tmp_path / "p.json"
     js.write_text(json.dumps([[0, 0], [1, 0], [1, 1]]))
-    np.testing.assert_array_equal(parse_path(str(js)).points[-1], [1, 1, 0])
+    np.testing.assert_array_equal(parse_spline(str(js)).points[-1], [1, 1, 0])
     obj = tmp_path / "o.json"
-    obj.write_text(json.dumps({"points": WIGGLY.tolist(), "tension": 0.25, "closed": True,
-                               "up": [[0, 0, 1]] * len(WIGGLY)}))
+    obj.write_text(
+        json.dumps(
+            {
+                "points": WIGGLY.tolist(),
+                "tension": 0.25,
+                "closed": True,
+                "up": [[0, 0, 1]] * len(WIGGLY),
+            }
+        )
+    )
     p = parse_path(str(obj))
     assert isinstance(p, SplinePath) and p.closed and p.tension == 0.25
     assert p.length == pytest.approx(Path.from_points(WIGGLY, 0.25, closed=True).length)
@@ -429,8 +456,9 @@ def test_parse_path_files(tmp_path: pathlib.Path) -> None:
         ("bad.json", '"line"', "expected a list of points"),
     ],
 )
-def test_parse_path_errors(tmp_path: pathlib.Path, spec: str, content: str | None,
-                           match: str) -> None:
+def test_parse_path_errors(
+    tmp_path: pathlib.Path, spec: str, content: str | None, match: str
+) -> None:
     if content is not None:
         (tmp_path / spec).write_text(content)
         spec = str(tmp_path / spec)
@@ -469,27 +497,33 @@ SQUARE = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]
         ({"points": SQUARE, "tolerance": 1e-14}, r"tolerance=1e-14 is too small"),
         ({"points": SQUARE, "alpha": 2.0}, r"alpha=2 is not allowed"),
         ({"points": SQUARE, "up": [0.0, 0.0, 0.0]}, "up vector 0 is zero"),
-        ({"points": SQUARE, "up": [[0, 0, 1], [0, 0, 1], [0, 0, 0], [0, 0, 1]]},
-         "up vector 2 is zero"),
-        ({"points": SQUARE, "up": [[0, 0, 1], [0, 0, 1], [0, 0, 1], [0, np.nan, 1]]},
-         "up vector 3 has a non-finite"),
+        (
+            {"points": SQUARE, "up": [[0, 0, 1], [0, 0, 1], [0, 0, 0], [0, 0, 1]]},
+            "up vector 2 is zero",
+        ),
+        (
+            {"points": SQUARE, "up": [[0, 0, 1], [0, 0, 1], [0, 0, 1], [0, np.nan, 1]]},
+            "up vector 3 has a non-finite",
+        ),
         ({"points": SQUARE, "up": [[0, 0, 1]] * 3}, r"shape \(4, 3\), one per control point"),
-        ({"points": SQUARE, "up": [[0, 0, 1], [0, 0, -1], [0, 0, 1], [0, 0, 1]]},
-         "up vectors 0 and 1 are opposite"),
+        (
+            {"points": SQUARE, "up": [[0, 0, 1], [0, 0, -1], [0, 0, 1], [0, 0, 1]]},
+            "up vectors 0 and 1 are opposite",
+        ),
         ({"points": [[0, 0, 0], [0, 0, 3]]}, r"parallel to the path's tangent.*points 0 and 1"),
         ({"points": SQUARE, "up": [1.0, 0.0, 0.0]}, r"parallel.*between control points 0 and 1"),
     ],
 )
-def test_bad_input_raises_path_error(kwargs: dict[str, object], match: str) -> None:
+def test_bad_input_raises_path_error(kwargs: dict[str, Any], match: str) -> None:
     with pytest.raises(PathError, match=match) as info:
-        Path.from_points(**kwargs)  # type: ignore[arg-type]
+        Path.from_points(**kwargs)
     assert isinstance(info.value, FreewalkError) and isinstance(info.value, ValueError)
 
 
 @pytest.mark.parametrize("radius", [0.0, -2.0, math.inf, math.nan, "big"])
-def test_bad_circle_radius(radius: object) -> None:
+def test_bad_circle_radius(radius: Any) -> None:
     with pytest.raises(PathError, match="radius"):
-        Path.circle(radius)  # type: ignore[arg-type]
+        Path.circle(radius)
 
 
 @pytest.mark.parametrize("path", [Path.line(), Path.circle(1.0), Path.from_points(SQUARE)])

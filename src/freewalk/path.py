@@ -68,7 +68,7 @@ overshoots the control points and makes loops and cusps likely, so both are refu
 _MAX_DEPTH = 30
 """Deepest subdivision of one spline piece (a sub-interval of 2**-30 of the piece)."""
 
-_MAX_VERTICES = 2_000_000
+_MAX_VERTICES = 1_000_000
 """Largest polyline the sampler builds before refusing the tolerance as too small."""
 
 _PARALLEL_SIN = 1e-2
@@ -164,7 +164,7 @@ class Path(ABC):
         """Arc lengths ``s`` reduced to ``[0, length)`` on a closed path, unchanged otherwise."""
         arr = _check_s(s)
         if self.closed:
-            return np.asarray(np.mod(arr, self.length))
+            return _wrapped(np.mod(arr, self.length), self.length)
         return arr
 
     def cursor(self) -> PathCursor:
@@ -225,8 +225,9 @@ class LinePath(Path):
         arr = _check_s(s)
         pos = np.zeros((*arr.shape, 3))
         pos[..., 0] = arr
-        return PathFrame(pos, _const(arr.shape, 1, 0, 0), _const(arr.shape, 0, 1, 0),
-                         _const(arr.shape, 0, 0, 1))
+        return PathFrame(
+            pos, _const(arr.shape, 1, 0, 0), _const(arr.shape, 0, 1, 0), _const(arr.shape, 0, 0, 1)
+        )
 
     def __repr__(self) -> str:
         return "Path.line()"
@@ -244,11 +245,11 @@ class CirclePath(Path):
         try:
             r = float(radius)
         except (TypeError, ValueError) as exc:
-            raise PathError(f"radius={radius!r} is not a number: expected a finite "
-                            "number > 0 (metres)") from exc
+            raise PathError(
+                f"radius={radius!r} is not a number: expected a finite number > 0 (metres)"
+            ) from exc
         if not (math.isfinite(r) and r > 0.0):
-            raise PathError(f"radius={r:g} is not allowed: expected a finite number > 0 "
-                            "(metres)")
+            raise PathError(f"radius={r:g} is not allowed: expected a finite number > 0 (metres)")
         self.radius = r
 
     @property
@@ -296,13 +297,14 @@ class SplinePath(Path):
     segment) and its spline parameter (:attr:`params`).
 
     :meth:`frame` finds the segment holding ``s`` (binary search, or the incremental
-    :class:`PathCursor`), interpolates the spline parameter linearly in arc length and
-    evaluates the spline there: the position is the spline point (within ``tolerance`` of the
-    polyline point at that arc length) and ``forward`` is the exact unit tangent, so the
-    heading turns smoothly instead of in steps at the vertices. The up vectors given at the
-    control points are interpolated linearly in ``u``, then re-orthogonalised against the
-    tangent (Gram-Schmidt): ``up`` is the unit component of the interpolated vector normal to
-    ``forward``, and ``left = up x forward``.
+    :class:`PathCursor`), interpolates the spline parameter in arc length (a cubic Hermite
+    with the exact slopes ``du/ds = 1 / |C'(u)|`` at the vertices, so the parametrisation is
+    C1 and of unit speed at every vertex) and evaluates the spline there: the position is the
+    spline point (within ``tolerance`` of the polyline) and ``forward`` is the exact unit
+    tangent, so the heading turns smoothly instead of in steps at the vertices. The up vectors
+    given at the control points are interpolated linearly in ``u``, then re-orthogonalised
+    against the tangent (Gram-Schmidt): ``up`` is the unit component of the interpolated
+    vector normal to ``forward``, and ``left = up x forward``.
 
     Parameters
     ----------
@@ -336,6 +338,8 @@ class SplinePath(Path):
     ----------
     points : ndarray, shape (N, 3)
         The control points (read-only).
+    ups : ndarray, shape (N, 3)
+        The unit up vectors given at the control points (before re-orthogonalisation).
     vertices : ndarray, shape (M, 3)
         The sampled polyline; for a closed path the last vertex repeats the first.
     arc : ndarray, shape (M,)
@@ -356,12 +360,21 @@ class SplinePath(Path):
         alpha: float = 0.0,
     ) -> None:
         self._closed = bool(closed)
-        self.tension = _check_scalar("tension", tension, "a finite number in [0, 1) "
-                                     "(0 = Catmull-Rom)", lambda v: 0.0 <= v < 1.0)
-        self.tolerance = _check_scalar("tolerance", tolerance, "a finite number > 0 (metres)",
-                                       lambda v: v > 0.0)
-        self.alpha = _check_scalar("alpha", alpha, "a finite number in [0, 1] (0 uniform, "
-                                   "0.5 centripetal, 1 chordal)", lambda v: 0.0 <= v <= 1.0)
+        self.tension = _check_scalar(
+            "tension",
+            tension,
+            "a finite number in [0, 1) (0 = Catmull-Rom)",
+            lambda v: 0.0 <= v < 1.0,
+        )
+        self.tolerance = _check_scalar(
+            "tolerance", tolerance, "a finite number > 0 (metres)", lambda v: v > 0.0
+        )
+        self.alpha = _check_scalar(
+            "alpha",
+            alpha,
+            "a finite number in [0, 1] (0 uniform, 0.5 centripetal, 1 chordal)",
+            lambda v: 0.0 <= v <= 1.0,
+        )
         pts, drop_last = _check_points(points, self._closed)
         ups = _check_up(up, len(pts) + int(drop_last))
         if drop_last:
@@ -392,6 +405,16 @@ class SplinePath(Path):
         arc = np.concatenate([[0.0], np.cumsum(seg_len)])
         if not np.all(np.diff(arc) > 0.0):  # pragma: no cover - excluded by the sampler
             raise PathError("the sampled path has a segment of zero length")
+        # Slopes of the inverse map t(s) at the vertices, dt/ds = 1 / |C'(t)|, normalised by the
+        # segment's dt/ds: within a segment t is a cubic Hermite function of s (a C1 arc-length
+        # parametrisation, unit speed at every vertex), or linear where that cubic might not be
+        # monotone (Fritsch and Carlson's condition a^2 + b^2 <= 9).
+        secant = (t1 - t0) / seg_len
+        slope0 = 1.0 / (np.linalg.norm(_deriv(self._coef, piece, t0), axis=1) * secant)
+        slope1 = 1.0 / (np.linalg.norm(_deriv(self._coef, piece, t1), axis=1) * secant)
+        linear = slope0**2 + slope1**2 > 9.0
+        self._slope0 = np.where(linear, 1.0, slope0)
+        self._slope1 = np.where(linear, 1.0, slope1)
         self.vertices = _frozen(vert)
         self.arc = _frozen(arc)
         self.params = _frozen(np.concatenate([piece + t0, [float(n_pieces)]]))
@@ -401,10 +424,13 @@ class SplinePath(Path):
         # the quadrature nodes of every segment.
         check_piece = np.concatenate([piece, [n_pieces - 1], piece.repeat(nodes.shape[1])])
         check_t = np.concatenate([t0, [1.0], nodes.ravel()])
-        check_der = np.concatenate([_deriv(self._coef, piece, t0),
-                                    _deriv(self._coef, np.array([n_pieces - 1]),
-                                           np.array([1.0])),
-                                    speed_der.reshape(-1, 3)])
+        check_der = np.concatenate(
+            [
+                _deriv(self._coef, piece, t0),
+                _deriv(self._coef, np.array([n_pieces - 1]), np.array([1.0])),
+                speed_der.reshape(-1, 3),
+            ]
+        )
         self._check_up_tangent(check_piece, check_t, check_der)
 
     # -- Path interface ----------------------------------------------------------------------
@@ -442,16 +468,20 @@ class SplinePath(Path):
         arr = np.asarray(u, dtype=np.float64)
         bad = ~np.isfinite(arr) | (arr < 0.0) | (arr > self.n_pieces)
         if bad.any():
-            raise PathError(f"spline parameter u={float(arr[bad].ravel()[0]):g} is not "
-                            f"allowed: expected a number in [0, {self.n_pieces}]")
+            raise PathError(
+                f"spline parameter u={float(arr[bad].ravel()[0]):g} is not "
+                f"allowed: expected a number in [0, {self.n_pieces}]"
+            )
         piece = np.minimum(np.floor(arr).astype(np.intp), self.n_pieces - 1)
         t = arr - piece
         return _eval(self._coef, piece, t), _deriv(self._coef, piece, t)
 
     def __repr__(self) -> str:
-        return (f"SplinePath({len(self.points)} points, tension={self.tension:g}, "
-                f"closed={self._closed}, length={self._length:.6g} m, "
-                f"{len(self.vertices)} vertices)")
+        return (
+            f"SplinePath({len(self.points)} points, tension={self.tension:g}, "
+            f"closed={self._closed}, length={self._length:.6g} m, "
+            f"{len(self.vertices)} vertices)"
+        )
 
     # -- internals shared with PathCursor ----------------------------------------------------
 
@@ -459,8 +489,7 @@ class SplinePath(Path):
         """Arc length inside [0, length] and the excess beyond the ends (0 when closed)."""
         if self._closed:
             sc = np.mod(s, self._length)
-            sc = np.where(sc >= self._length, 0.0, sc)  # np.mod(-tiny, L) can round to L
-            return sc, np.zeros_like(sc)
+            return _wrapped(sc, self._length), np.zeros_like(sc)
         sc = np.clip(s, 0.0, self._length)
         return sc, s - sc
 
@@ -490,7 +519,16 @@ class SplinePath(Path):
         frac = (sc - arc[k]) / (arc[k + 1] - arc[k])
         piece = self._seg_piece[k]
         t0 = self._seg_t0[k]
-        t = t0 + frac * (self._seg_t1[k] - t0)
+        # Cubic Hermite t(s): h01(f) + a h10(f) + b h11(f), with f the fraction of the segment.
+        f2 = frac * frac
+        f3 = f2 * frac
+        shape = (
+            -2.0 * f3
+            + 3.0 * f2
+            + self._slope0[k] * (f3 - 2.0 * f2 + frac)
+            + self._slope1[k] * (f3 - f2)
+        )
+        t = t0 + shape * (self._seg_t1[k] - t0)
         pos = _eval(self._coef, piece, t)
         der = _deriv(self._coef, piece, t)
         fwd = der / np.linalg.norm(der, axis=-1, keepdims=True)
@@ -515,7 +553,7 @@ class SplinePath(Path):
         if bad.any():
             j = int(np.argmax(bad))
             i = int(piece[j])
-            where = _fmt(_eval(self._coef, piece[j:j + 1], t[j:j + 1])[0])
+            where = _fmt(_eval(self._coef, piece[j : j + 1], t[j : j + 1])[0])
             n = len(self.points)
             raise PathError(
                 f"the up vector is parallel to the path's tangent (angle "
@@ -523,7 +561,8 @@ class SplinePath(Path):
                 f"parameter u={i + float(t[j]):.6g}, between control points {i} and "
                 f"{(i + 1) % n}, at {where}: the frame's left axis is undefined there; give "
                 "up vectors that are not along the path (the default up is +z, so a 3D path "
-                "must not run vertically)")
+                "must not run vertically)"
+            )
 
 
 class PathCursor:
@@ -610,13 +649,15 @@ def parse_path(spec: str) -> Path:
     if low == "circle" or low.startswith("circle:"):
         radius = text.partition(":")[2].strip()
         if not radius:
-            raise PathError(f"path spec {spec!r} has no radius: expected circle:RADIUS "
-                            "(metres, > 0)")
+            raise PathError(
+                f"path spec {spec!r} has no radius: expected circle:RADIUS (metres, > 0)"
+            )
         try:
             value = float(radius)
         except ValueError as exc:
-            raise PathError(f"circle radius {radius!r} is not a number: expected "
-                            "circle:RADIUS (metres, > 0)") from exc
+            raise PathError(
+                f"circle radius {radius!r} is not a number: expected circle:RADIUS (metres, > 0)"
+            ) from exc
         return Path.circle(value)
     if low.endswith((".csv", ".json")):
         file = pathlib.Path(text)
@@ -632,8 +673,10 @@ def parse_path(spec: str) -> Path:
             return _json_path(content)
         except PathError as exc:
             raise PathError(f"path file {text!r}: {exc}") from exc
-    raise PathError(f"unknown path spec {spec!r}: expected 'line', 'circle:RADIUS', or a "
-                    ".csv or .json file of control points")
+    raise PathError(
+        f"unknown path spec {spec!r}: expected 'line', 'circle:RADIUS', or a "
+        ".csv or .json file of control points"
+    )
 
 
 def _csv_points(content: str) -> list[list[float]]:
@@ -655,8 +698,9 @@ def _csv_points(content: str) -> list[list[float]]:
         if len(values) not in (2, 3):
             raise PathError(f"line {lineno} has {len(values)} values: expected x,y or x,y,z")
         if rows and len(values) != len(rows[0]):
-            raise PathError(f"line {lineno} has {len(values)} values but the rows before it "
-                            f"have {len(rows[0])}")
+            raise PathError(
+                f"line {lineno} has {len(values)} values but the rows before it have {len(rows[0])}"
+            )
         rows.append(values)
     if not rows:
         raise PathError("no control points (expected rows x,y or x,y,z)")
@@ -674,8 +718,10 @@ def _json_path(content: str) -> SplinePath:
         raise PathError("expected a list of points or an object with a 'points' key")
     unknown = sorted(set(data) - set(_JSON_KEYS))
     if unknown:
-        raise PathError(f"unknown key(s) {', '.join(map(repr, unknown))}: expected "
-                        f"{', '.join(map(repr, _JSON_KEYS))}")
+        raise PathError(
+            f"unknown key(s) {', '.join(map(repr, unknown))}: expected "
+            f"{', '.join(map(repr, _JSON_KEYS))}"
+        )
     if "points" not in data:
         raise PathError("the object has no 'points' key")
     closed = data.get("closed", False)
@@ -718,8 +764,9 @@ def _json_array(value: Any, name: str) -> FloatArray:
 # -- spline machinery --------------------------------------------------------------------------
 
 
-def _cardinal_coefficients(pts: FloatArray, tension: float, alpha: float,
-                           closed: bool) -> FloatArray:
+def _cardinal_coefficients(
+    pts: FloatArray, tension: float, alpha: float, closed: bool
+) -> FloatArray:
     """Polynomial coefficients ``(pieces, 4, 3)`` with ``C_i(t) = sum_j coef[i, j] t**j``."""
     if closed:
         prev = np.roll(pts, 1, axis=0)
@@ -732,8 +779,7 @@ def _cardinal_coefficients(pts: FloatArray, tension: float, alpha: float,
     # non-uniform Catmull-Rom; (next - prev) / 2 when uniform), scaled by 1 - tension.
     dp = np.linalg.norm(pts - prev, axis=1) ** alpha
     dn = np.linalg.norm(nxt - pts, axis=1) ** alpha
-    v = ((pts - prev) / dp[:, None] - (nxt - prev) / (dp + dn)[:, None]
-         + (nxt - pts) / dn[:, None])
+    v = (pts - prev) / dp[:, None] - (nxt - prev) / (dp + dn)[:, None] + (nxt - pts) / dn[:, None]
     v *= 1.0 - tension
     n_pieces = len(pts) if closed else len(pts) - 1
     i0 = np.arange(n_pieces)
@@ -753,8 +799,7 @@ def _eval(coef: FloatArray, piece: IntArray, t: FloatArray) -> FloatArray:
     """``C(t)`` on the given pieces; ``piece`` and ``t`` of shape (...), result (..., 3)."""
     c = coef[piece]
     tt = t[..., None]
-    return np.asarray(c[..., 0, :] + tt * (c[..., 1, :] + tt * (c[..., 2, :]
-                                                                + tt * c[..., 3, :])))
+    return np.asarray(c[..., 0, :] + tt * (c[..., 1, :] + tt * (c[..., 2, :] + tt * c[..., 3, :])))
 
 
 def _deriv(coef: FloatArray, piece: IntArray, t: FloatArray) -> FloatArray:
@@ -782,6 +827,19 @@ def _adaptive_sample(
     Returns the accepted intervals sorted along the path: piece index, ta, tb.
     """
     n_pieces = coef.shape[0]
+    # Estimate first: on a small interval of width w the tested deviation is about
+    # w^2 |C''| / 6, and |C''| (linear in t) is largest at an end of the piece.
+    curv = np.maximum(
+        np.linalg.norm(2.0 * coef[:, 2], axis=1),
+        np.linalg.norm(2.0 * coef[:, 2] + 6.0 * coef[:, 3], axis=1),
+    )
+    estimate = float(np.sum(np.ceil(np.sqrt(curv / (6.0 * tol)))))
+    if estimate > _MAX_VERTICES:
+        raise PathError(
+            f"tolerance={tol:g} is too small for this path: sampling would need "
+            f"about {estimate:.3g} segments (at most {_MAX_VERTICES:g}); use a "
+            "larger tolerance"
+        )
     piece = np.arange(n_pieces, dtype=np.intp)
     ta = np.zeros(n_pieces)
     tb = np.ones(n_pieces)
@@ -794,11 +852,14 @@ def _adaptive_sample(
         da, db = _deriv(coef, piece, ta), _deriv(coef, piece, tb)
         w = (tb - ta)[:, None]
         d = b - a
-        dev = np.maximum(np.linalg.norm(w * da - d, axis=1),
-                         np.linalg.norm(w * db - d, axis=1)) / 3.0
-        mono = ((np.sum(da * d, axis=1) > 0.0)
-                & (np.sum((d - w * (da + db) / 3.0) * d, axis=1) > 0.0)
-                & (np.sum(db * d, axis=1) > 0.0))
+        dev = (
+            np.maximum(np.linalg.norm(w * da - d, axis=1), np.linalg.norm(w * db - d, axis=1)) / 3.0
+        )
+        mono = (
+            (np.sum(da * d, axis=1) > 0.0)
+            & (np.sum((d - w * (da + db) / 3.0) * d, axis=1) > 0.0)
+            & (np.sum(db * d, axis=1) > 0.0)
+        )
         ok = (dev <= tol) & mono
         done_piece.append(piece[ok])
         done_ta.append(ta[ok])
@@ -816,12 +877,14 @@ def _adaptive_sample(
                     f"the spline stops and turns back (a cusp: its tangent vanishes) in piece "
                     f"{i}, between control points {i} and {(i + 1) % n_points}, near {where}; "
                     "space the control points more evenly, raise the tension, or use "
-                    "alpha=0.5 (centripetal)")
+                    "alpha=0.5 (centripetal)"
+                )
             raise PathError(
                 f"tolerance={tol:g} is too small for this path (near {where}, piece {i}): "
                 "sampling would need more than "
-                f"{_MAX_VERTICES if depth < _MAX_DEPTH else 2 ** _MAX_DEPTH} segments; "
-                "use a larger tolerance")
+                f"{_MAX_VERTICES if depth < _MAX_DEPTH else 2**_MAX_DEPTH} segments; "
+                "use a larger tolerance"
+            )
         mid = 0.5 * (ta[bad] + tb[bad])
         piece = np.concatenate([piece[bad], piece[bad]])
         ta, tb = np.concatenate([ta[bad], mid]), np.concatenate([mid, tb[bad]])
@@ -844,8 +907,10 @@ def _check_s(s: ArrayLike) -> FloatArray:
     if not finite.all():
         where = np.argwhere(~finite)[0]
         at = f" at index {tuple(int(i) for i in where)}" if arr.ndim else ""
-        raise PathError(f"arc length s={float(arr[~finite].ravel()[0]):g}{at} is not allowed: "
-                        "expected finite numbers (metres)")
+        raise PathError(
+            f"arc length s={float(arr[~finite].ravel()[0]):g}{at} is not allowed: "
+            "expected finite numbers (metres)"
+        )
     return arr
 
 
@@ -878,16 +943,20 @@ def _check_points(points: ArrayLike, closed: bool) -> tuple[FloatArray, bool]:
     if len(pts) < 2:
         raise PathError(f"{kind} path needs at least {need} distinct points; got {len(pts)}")
     if np.all(pts == pts[0]):
-        raise PathError(f"{kind} path needs at least {need} distinct points; all {len(pts)} "
-                        f"points are {_fmt(pts[0])}")
+        raise PathError(
+            f"{kind} path needs at least {need} distinct points; all {len(pts)} "
+            f"points are {_fmt(pts[0])}"
+        )
     drop_last = closed and bool(np.all(pts[-1] == pts[0]))
     if drop_last:
         pts = pts[:-1]
     same = np.all(pts[1:] == pts[:-1], axis=1)
     if same.any():
         i = int(np.argmax(same))
-        raise PathError(f"points {i} and {i + 1} are equal ({_fmt(pts[i])}): consecutive "
-                        "control points must be distinct")
+        raise PathError(
+            f"points {i} and {i + 1} are equal ({_fmt(pts[i])}): consecutive "
+            "control points must be distinct"
+        )
     if closed and len(pts) < 3:
         raise PathError(f"a closed path needs at least 3 distinct points; got {len(pts)}")
     return pts, drop_last
@@ -904,8 +973,10 @@ def _check_up(up: ArrayLike | None, n: int) -> FloatArray:
     if arr.shape == (3,):
         arr = np.tile(arr, (n, 1))
     elif arr.shape != (n, 3):
-        raise PathError(f"up must be a 3-vector or an array of shape ({n}, 3), one per control "
-                        f"point; got shape {arr.shape}")
+        raise PathError(
+            f"up must be a 3-vector or an array of shape ({n}, 3), one per control "
+            f"point; got shape {arr.shape}"
+        )
     finite = np.isfinite(arr).all(axis=1)
     if not finite.all():
         i = int(np.argmin(finite))
@@ -923,8 +994,15 @@ def _check_up_continuity(up_ends: FloatArray, closed: bool) -> None:
     bad = mid < 1e-9
     if bad.any():
         i = int(np.argmax(bad))
-        raise PathError(f"up vectors {i} and {(i + 1) % n} are opposite: their interpolation "
-                        "passes through zero")
+        raise PathError(
+            f"up vectors {i} and {(i + 1) % n} are opposite: their interpolation "
+            "passes through zero"
+        )
+
+
+def _wrapped(sc: FloatArray, length: float) -> FloatArray:
+    """``np.mod(s, L)`` can round up to ``L`` itself; bring that back to 0."""
+    return np.asarray(np.where(sc >= length, 0.0, sc))
 
 
 def _const(shape: tuple[int, ...], x: float, y: float, z: float) -> FloatArray:
