@@ -28,7 +28,7 @@ $(NODE_STAMP): package.json
 run: $(STAMP) $(NODE_STAMP)
 	$(VENV)/bin/freewalk demo -o out
 
-lint: $(STAMP)
+lint: $(TEST_STAMP)
 	$(VENV)/bin/ruff check src tests bench scripts
 	$(VENV)/bin/mypy src
 

@@ -8,6 +8,8 @@ from numpy.typing import ArrayLike, NDArray
 from .errors import ParameterError
 
 FloatArray = NDArray[np.float64]
+BoolArray = NDArray[np.bool_]
+IntArray = NDArray[np.intp]
 
 HEIGHT_RANGE = (0.5, 2.5)
 """Allowed body heights H, metres."""

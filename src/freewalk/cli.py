@@ -159,6 +159,88 @@ _DEMO_EXTRAS: list[Callable[[Path], list[Path]]] = []
 """Further demo outputs registered by later modules (the walk exports)."""
 
 
+WALK_EXTENSIONS = (".bvh", ".glb", ".csv", ".npz")
+
+
+def cmd_walk(args: argparse.Namespace) -> int:
+    """Walk along a path under a VR or speed schedule and export the clip (5.1 A-D)."""
+    from .motion import walk_clip
+    from .path import parse_path
+    from .schedule import parse_schedule
+
+    out = check_output(args.output, WALK_EXTENSIONS)
+    height = float(check_height(args.height))
+    if args.vr is not None and args.speed is not None:
+        raise ParameterError("vr/speed", None, "either --vr or --speed, not both")
+    vr = parse_schedule(args.vr, "--vr") if args.vr is not None else None
+    speed = parse_schedule(args.speed, "--speed") if args.speed is not None else None
+    if vr is None and speed is None:
+        vr = parse_schedule(1.4, "--vr")
+    check_range("duration", args.duration, 0.0, 24 * 3600.0, low_open=True, unit="s")
+    check_range("fps", args.fps, 1.0, 1000.0, unit="Hz")
+    path = parse_path(args.path)
+    table = load_table(args.model)
+    frames = int(round(args.duration * args.fps))
+    with ProgressBar(frames, "walking") as tick:
+        motion = walk_clip(args.duration, args.fps, vr=vr, speed=speed, height=height,
+                           model=table, path=path, public_path=not args.private_path,
+                           progress=tick)
+    with ProgressBar(frames, f"writing {out.name}") as tick:
+        export_motion(motion, out, tick)
+    print(out)
+    return 0
+
+
+def export_motion(motion: object, out: Path, progress: Callable[[int, int], None] | None) -> Path:
+    """Write a clip in the format its extension names (.bvh, .glb, .csv, .npz)."""
+    from .motion import Motion
+
+    assert isinstance(motion, Motion)
+    ext = out.suffix.lower()
+    if ext == ".bvh":
+        from .io.bvh import write_bvh
+
+        write_bvh(motion, out, progress=progress)
+        return out
+    if ext == ".glb":
+        from .io.gltf import write_glb
+
+        write_glb(motion, out, progress=progress)
+        return out
+    from .io.tables import write_csv, write_npz
+
+    if ext == ".csv":
+        return write_csv(motion, out, progress=progress)
+    write_npz(motion, out)
+    if progress is not None:
+        progress(motion.frames, motion.frames)
+    return out
+
+
+class ProgressBar:
+    """A rich progress bar on stderr for long jobs (silent below a few seconds of clip)."""
+
+    def __init__(self, total: int, label: str) -> None:
+        self.total, self.label = total, label
+        self.bar: object | None = None
+
+    def __enter__(self) -> Callable[[int, int], None]:
+        if self.total < 1200:
+            return lambda done, total: None
+        from rich.console import Console
+        from rich.progress import Progress
+
+        bar = Progress(transient=False, console=Console(stderr=True))
+        bar.start()
+        task = bar.add_task(self.label, total=self.total)
+        self.bar = bar
+        return lambda done, total: bar.update(task, completed=done)
+
+    def __exit__(self, *exc: object) -> None:
+        if self.bar is not None:
+            self.bar.stop()  # type: ignore[attr-defined]
+
+
 def _add_motor_args(p: argparse.ArgumentParser, vr_required: bool = False) -> None:
     p.add_argument("--vr", type=float, required=vr_required, help="relative velocity VR, Tj/s")
     p.add_argument("--height", type=float, default=1.75, help="body height H, m (0.5..2.5)")
@@ -193,6 +275,21 @@ def build_parser() -> argparse.ArgumentParser:
                    help="table(s) to draw (repeatable); default: calibrated and boulic1990")
     p.add_argument("-o", "--output", required=True, help="FILE.png")
     p.set_defaults(func=cmd_report)
+
+    p = sub.add_parser("walk", help="walk a path and export BVH, glTF (.glb), CSV or NPZ")
+    p.add_argument("--vr", help="VR schedule: a number or t0:v0,t1:v1,... (seconds:Tj/s)")
+    p.add_argument("--speed", help="speed schedule in m/s, same form as --vr")
+    p.add_argument("--height", type=float, default=1.75, help="body height H, m (0.5..2.5)")
+    p.add_argument("--model", default="calibrated",
+                   help="control-point table: calibrated, boulic1990, or a JSON file")
+    p.add_argument("--duration", type=float, default=10.0, help="seconds (default 10)")
+    p.add_argument("--fps", type=float, default=60.0, help="frames per second (default 60)")
+    p.add_argument("--path", default="line",
+                   help="line, circle:RADIUS, or a CSV/JSON file of x,y control points")
+    p.add_argument("--private-path", action="store_true",
+                   help="the path carries the body's average position, not the floor (4.3)")
+    p.add_argument("-o", "--output", required=True, help="OUT.bvh, .glb, .csv or .npz")
+    p.set_defaults(func=cmd_walk)
 
     p = sub.add_parser("demo", help="the main job on defaults: walk and report into a folder")
     p.add_argument("-o", "--output", default="out", help="folder (default ./out)")

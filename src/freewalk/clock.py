@@ -14,7 +14,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .checks import FloatArray
+from .checks import BoolArray, FloatArray
 
 
 def trapezoid_step(value: ArrayLike, rate_before: ArrayLike, rate_after: ArrayLike,
@@ -41,11 +41,11 @@ class CycleState(NamedTuple):
 
     phase: FloatArray
     """t%l, t%r in [0, 1)."""
-    support: np.ndarray
+    support: BoolArray
     """True while the leg is in its support state (t%leg < Ds%), False in balance."""
-    double_support: np.ndarray
+    double_support: BoolArray
     """(...) True while both legs support."""
-    single_support: np.ndarray
+    single_support: BoolArray
     """(...) True while exactly one leg supports."""
 
 

@@ -74,7 +74,7 @@ _MAX_VERTICES = 1_000_000
 _PARALLEL_SIN = 1e-2
 """Smallest sine of the angle between the up vector and the tangent (about 0.57 degrees)."""
 
-_GAUSS_X, _GAUSS_W = np.polynomial.legendre.leggauss(5)
+_GAUSS_X, _GAUSS_W = np.polynomial.legendre.leggauss(5)  # type: ignore[no-untyped-call,unused-ignore]
 """Five-point Gauss-Legendre rule on [-1, 1], for the arc length of each polyline segment."""
 
 
@@ -542,7 +542,7 @@ class SplinePath(Path):
     def _up_raw(self, piece: IntArray, t: FloatArray) -> FloatArray:
         """Up vectors interpolated linearly in the parameter (not yet orthogonalised)."""
         tt = t[..., None]
-        return (1.0 - tt) * self._up_ends[piece] + tt * self._up_ends[piece + 1]
+        return np.asarray((1.0 - tt) * self._up_ends[piece] + tt * self._up_ends[piece + 1])
 
     def _check_up_tangent(self, piece: IntArray, t: FloatArray, der: FloatArray) -> None:
         up = self._up_raw(piece, t)

@@ -32,7 +32,7 @@ def hip_adduction(skeleton: Skeleton, lcr_width: FloatArray) -> FloatArray:
     """Adduction (degrees, >= 0 brings the foot toward the midline) that puts the feet at the
     step width lcR Tj given the hip joint spacing."""
     half_gap = skeleton.hip_half_width - 0.5 * lcr_width * skeleton.leg_length
-    return np.degrees(np.arcsin(np.clip(half_gap / skeleton.leg_length, -1.0, 1.0)))
+    return np.asarray(np.degrees(np.arcsin(np.clip(half_gap / skeleton.leg_length, -1.0, 1.0))))
 
 
 def local_rotations(

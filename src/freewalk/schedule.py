@@ -20,7 +20,7 @@ class Schedule:
     values: FloatArray
 
     def __call__(self, t: ArrayLike) -> FloatArray:
-        return np.asarray(np.interp(t, self.times, self.values))
+        return np.asarray(np.interp(np.asarray(t, dtype=np.float64), self.times, self.values))
 
     @staticmethod
     def constant(value: float) -> Schedule:
@@ -46,7 +46,8 @@ def parse_schedule(text: str | float, name: str = "schedule") -> Schedule:
         if not np.isfinite(value):
             raise ScheduleError(f"{name}={s!r}: expected a finite number")
         return Schedule.constant(value)
-    times, values = [], []
+    times: list[float] = []
+    values: list[float] = []
     for item in s.split(","):
         parts = item.split(":")
         try:

@@ -23,7 +23,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .checks import FloatArray, check_height, check_range
+from .checks import BoolArray, FloatArray, check_height, check_range
 from .clock import cycle_state, trapezoid_step
 from .motor import (
     LEG_FRACTION,
@@ -81,6 +81,8 @@ class WalkerState:
     """Covered relative distance dR, leg lengths (integral of VR)."""
     gait: Gait
     """The walk motor's output at ``time``."""
+    target: Gait
+    """The gait the animator's last settings ask for; ``gait`` follows it (see Crowd)."""
     driven: str = "vr"
     """The last entry point the animator drove: vr, lcr, fc or lcr+fc (4.1)."""
 
@@ -101,9 +103,9 @@ class Pose:
     """(..., 8, 3) world positions of the support sites (skeleton.SITE_NAMES)."""
     phase: FloatArray
     """(..., 2) t%l and t%r in [0, 1)."""
-    support: np.ndarray
+    support: BoolArray
     """(..., 2) True while the leg is in its support state."""
-    double_support: np.ndarray
+    double_support: BoolArray
     """(...) True in double support."""
     gait: Gait
 
@@ -180,6 +182,10 @@ class Crowd:
     public_path : the virtual floor follows the path (True, default) or the average body
         coordinate system does (False), 4.3.
     start, lane : per-walker start arc length and sideways offset, metres.
+    response : time constant, seconds, with which the gait follows a changed setting (the
+        setters set a target; each step moves the motor's entry values towards it by the
+        factor 1 - exp(-dt / response)). A slider dragged by an animator then never makes the
+        pose jump; 0 applies a setting at once (the gait then changes between two steps).
     """
 
     def __init__(
@@ -192,8 +198,10 @@ class Crowd:
         public_path: bool = True,
         start: ArrayLike = 0.0,
         lane: ArrayLike = 0.0,
+        response: float = 0.3,
     ) -> None:
         count = int(check_range("n", n, 1, 10_000_000))
+        self.response = float(check_range("response", response, 0.0, 60.0, unit="s"))
         shape = (count,)
         table = model if isinstance(model, ControlTable) else load_table(model)
         heights = np.broadcast_to(check_height(height), shape).copy()
@@ -208,7 +216,7 @@ class Crowd:
         gait = free_gait(np.broadcast_to(np.asarray(vr, dtype=np.float64), shape).copy(),
                          table.temporal)
         self.state = WalkerState(
-            time=0.0, t_pct=np.zeros(shape), d_rel=np.zeros(shape), gait=gait
+            time=0.0, t_pct=np.zeros(shape), d_rel=np.zeros(shape), gait=gait, target=gait
         )
 
     @property
@@ -219,7 +227,7 @@ class Crowd:
     def set_vr(self, vr: ArrayLike) -> None:
         """VR drives: LcR and Dc follow (free walking)."""
         v = np.broadcast_to(np.asarray(vr, dtype=np.float64), (self.n,))
-        self.state.gait = free_gait(v, self.model.table.temporal)
+        self.state.target = free_gait(v, self.model.table.temporal)
         self.state.driven = "vr"
 
     def set_speed(self, speed_m_s: ArrayLike) -> None:
@@ -229,15 +237,15 @@ class Crowd:
 
     def set_lcr(self, lcr: ArrayLike) -> None:
         """LcR alone: Dc is held, VR adjusted."""
-        self.state.gait = gait_from_lcr(
-            check_lcr(lcr), self.state.gait.fc, self.model.table.temporal
+        self.state.target = gait_from_lcr(
+            check_lcr(lcr), self.state.target.fc, self.model.table.temporal
         )
         self.state.driven = "lcr"
 
     def set_fc(self, fc: ArrayLike) -> None:
         """fc alone (0 freezes): LcR is held, VR adjusted."""
-        self.state.gait = gait_from_fc(check_fc(fc), self.state.gait.lcr,
-                                       self.model.table.temporal)
+        self.state.target = gait_from_fc(check_fc(fc), self.state.target.lcr,
+                                         self.model.table.temporal)
         self.state.driven = "fc"
 
     def set_dc(self, dc: ArrayLike) -> None:
@@ -246,25 +254,38 @@ class Crowd:
 
     def set_lcr_fc(self, lcr: ArrayLike, fc: ArrayLike) -> None:
         """LcR and fc together: VR adjusted."""
-        self.state.gait = gait_from_lcr_fc(check_lcr(lcr), check_fc(fc),
-                                           self.model.table.temporal)
+        self.state.target = gait_from_lcr_fc(check_lcr(lcr), check_fc(fc),
+                                             self.model.table.temporal)
         self.state.driven = "lcr+fc"
 
     # -- time --------------------------------------------------------------------------------
     def step(self, dt: float, gait: Gait | None = None) -> Pose:
         """Advance every walker by ``dt`` seconds and return their poses (5.1 A-D).
 
-        ``gait`` (optional) is the gait at the end of the step; by default the one the
-        setters left. The rates are averaged over the step (trapezoid rule)."""
+        ``gait`` (optional) is the gait at the end of the step, taken as is; by default the
+        gait moves towards the setters' target (see ``response``). The rates are averaged
+        over the step (trapezoid rule)."""
         check_range("dt", dt, 0.0, 10.0, unit="s")
         st = self.state
         before = st.gait
-        after = gait if gait is not None else before
+        after = gait if gait is not None else self._follow(before, st.target, dt)
         st.t_pct = trapezoid_step(st.t_pct, before.fc, after.fc, dt)
         st.d_rel = trapezoid_step(st.d_rel, before.vr, after.vr, dt)
         st.time += float(dt)
         st.gait = after
         return self._batch_pose()
+
+    def _follow(self, gait: Gait, target: Gait, dt: float) -> Gait:
+        """Move the motor's entry values a step towards the target (first-order response):
+        VR itself when the animator drives VR (the gait stays free), else LcR and fc."""
+        if self.response == 0.0 or dt == 0.0:
+            return target if dt > 0.0 or self.response == 0.0 else gait
+        a = 1.0 - np.exp(-dt / self.response)
+        temporal = self.model.table.temporal
+        if self.state.driven == "vr":
+            return free_gait(gait.vr + a * (target.vr - gait.vr), temporal)
+        return gait_from_lcr_fc(gait.lcr + a * (target.lcr - gait.lcr),
+                                gait.fc + a * (target.fc - gait.fc), temporal)
 
     def pose(self) -> Pose:
         """The poses at the current state, without advancing."""
@@ -293,9 +314,10 @@ class Walker(Crowd):
         model: str | ControlTable = "calibrated",
         path: Path | None = None,
         public_path: bool = True,
+        response: float = 0.3,
     ) -> None:
         super().__init__(1, height=height, vr=vr, model=model, path=path,
-                         public_path=public_path)
+                         public_path=public_path, response=response)
 
     def step(self, dt: float, gait: Gait | None = None) -> Pose:
         return super().step(dt, gait).take(0)

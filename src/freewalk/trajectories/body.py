@@ -27,20 +27,20 @@ TAU = 2.0 * np.pi
 
 def _below_half(vr: FloatArray, above: float, quad: float) -> FloatArray:
     """Amplitude that is ``above`` for VR >= 0.5 and ``quad (VR - VR^2)`` below."""
-    return np.where(vr >= 0.5, above, quad * (vr - vr * vr))
+    return np.asarray(np.where(vr >= 0.5, above, quad * (vr - vr * vr)))
 
 
 def vertical(t: FloatArray, vr: FloatArray) -> FloatArray:
     """Vertical offset of Oc: -Av + Av sin(2 pi (2 t% - 0.35)), Av = 0.015 VR."""
     av = 0.015 * vr
-    return -av + av * np.sin(TAU * (2.0 * t - 0.35))
+    return np.asarray(-av + av * np.sin(TAU * (2.0 * t - 0.35)))
 
 
 def lateral(t: FloatArray, vr: FloatArray) -> FloatArray:
     """Lateral offset of Oc, positive to the left: -Al sin(2 pi (t% - 0.1)),
     Al = -0.032 (VR >= 0.5), -0.128 (VR - VR^2) below (sign repaired, see module doc)."""
     al = _below_half(vr, -0.032, -0.128)
-    return -al * np.sin(TAU * (t - 0.1))
+    return np.asarray(-al * np.sin(TAU * (t - 0.1)))
 
 
 def forward(t: FloatArray, vr: FloatArray, stance: FloatArray) -> FloatArray:
@@ -48,14 +48,14 @@ def forward(t: FloatArray, vr: FloatArray, stance: FloatArray) -> FloatArray:
     Aa sin(2 pi (2 t% + 2 a)), a = 0.625 - Ds%, Aa = -0.021 (VR >= 0.5), -0.084 (VR - VR^2)."""
     aa = _below_half(vr, -0.021, -0.084)
     a = 0.625 - stance
-    return aa * np.sin(TAU * (2.0 * t + 2.0 * a))
+    return np.asarray(aa * np.sin(TAU * (2.0 * t + 2.0 * a)))
 
 
 def pelvis_tilt(t: FloatArray, vr: FloatArray) -> FloatArray:
     """Rotation forward/backward: -A1 + A1 sin(2 pi (2 t% - 0.1)), A1 = 2 (VR >= 0.5),
     8 (VR - VR^2) below. Negative is a forward (anterior) tilt."""
     a1 = _below_half(vr, 2.0, 8.0)
-    return -a1 + a1 * np.sin(TAU * (2.0 * t - 0.1))
+    return np.asarray(-a1 + a1 * np.sin(TAU * (2.0 * t - 0.1)))
 
 
 def pelvis_list(t: FloatArray, vr: FloatArray) -> FloatArray:
@@ -75,7 +75,7 @@ def pelvis_list(t: FloatArray, vr: FloatArray) -> FloatArray:
 def pelvis_torsion(t: FloatArray, vr: FloatArray) -> FloatArray:
     """Torsion: -A3 cos(2 pi t%), A3 = 4 VR. Negative turns the pelvis towards the left leg
     (the left hip ahead, as at left heel strike)."""
-    return -4.0 * vr * np.cos(TAU * t)
+    return np.asarray(-4.0 * vr * np.cos(TAU * t))
 
 
 def shoulder_flexion(
@@ -84,4 +84,4 @@ def shoulder_flexion(
     """Shoulder flexion of the arm on the side whose leg has relative time ``t``:
     3 - as/2 - as cos(2 pi t%), as = 9.88 VR (the arm swings with the opposite leg)."""
     a = per_vr * vr
-    return offset - 0.5 * a - a * np.cos(TAU * t)
+    return np.asarray(offset - 0.5 * a - a * np.cos(TAU * t))

@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from ..checks import FloatArray
+from ..checks import FloatArray, IntArray
 from ..errors import TableError
 from ..motor import VR_MAX, Temporal
 
@@ -81,14 +81,14 @@ class ControlTable:
     body_scale: dict[str, FloatArray] = field(default_factory=dict)
     description: str = ""
 
-    def knot_weights(self, vr: FloatArray) -> tuple[np.ndarray, FloatArray]:
+    def knot_weights(self, vr: FloatArray) -> tuple[IntArray, FloatArray]:
         """Index i of the knot interval holding each VR and the weight w of knot i+1."""
         k = self.vr_knots
-        i = np.clip(np.searchsorted(k, vr, side="right") - 1, 0, len(k) - 2)
+        i = np.clip(np.searchsorted(k, vr, side="right") - 1, 0, len(k) - 2).astype(np.intp)
         w = np.clip((vr - k[i]) / (k[i + 1] - k[i]), 0.0, 1.0)
         return i, w
 
-    def at_knots(self, values: FloatArray, i: np.ndarray, w: FloatArray) -> FloatArray:
+    def at_knots(self, values: FloatArray, i: IntArray, w: FloatArray) -> FloatArray:
         """Interpolate per-knot ``values`` (knots,) or (points, knots) to the batch:
         result (batch...) or (points, batch...)."""
         a = np.take(values, i, axis=-1)  # np.take is several times faster than fancy indexing
@@ -96,7 +96,7 @@ class ControlTable:
         return np.asarray(a + (b - a) * w)
 
     def points(
-        self, name: str, i: np.ndarray, w: FloatArray, stance: FloatArray
+        self, name: str, i: IntArray, w: FloatArray, stance: FloatArray
     ) -> tuple[FloatArray, FloatArray]:
         """Control points of curve ``name`` for a batch: times and values (points, batch...)."""
         c = self.curves[name]
@@ -106,7 +106,7 @@ class ControlTable:
             t[j] = stance + c.stance[j]
         return t, self.at_knots(c.y, i, w)
 
-    def scale(self, name: str, i: np.ndarray, w: FloatArray) -> FloatArray | float:
+    def scale(self, name: str, i: IntArray, w: FloatArray) -> FloatArray | float:
         """Amplitude scale of an Appendix A trajectory (1 where the table sets none)."""
         s = self.body_scale.get(name)
         return 1.0 if s is None else self.at_knots(s, i, w)
