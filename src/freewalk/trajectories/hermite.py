@@ -66,6 +66,7 @@ def periodic_hermite(t: FloatArray, knots_t: FloatArray, knots_y: FloatArray) ->
     flat += np.where(last, -(n - 1) * size, size)
     width = np.take(kt, flat) + last - ta
     yb = np.take(ky, flat)
-    wide = width > 1e-12
-    s = np.where(wide, np.clip((tt - ta) / np.where(wide, width, 1.0), 0.0, 1.0), 1.0)
+    # Segments of zero width are never selected (a point equal in time to the next one is
+    # counted past); the floor only guards the division.
+    s = (tt - ta) / np.maximum(width, 1e-12)
     return np.asarray(ya + (yb - ya) * h2(s)).reshape(shape)

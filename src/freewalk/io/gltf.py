@@ -1,0 +1,517 @@
+"""Binary glTF 2.0 (.glb) export of a clip: a skinned skeleton, its animation and a body mesh.
+
+Structure of the file (one scene, two root nodes):
+
+- ``Hips`` ... ``RightToeBase``: 21 joint nodes named as :data:`~freewalk.skeleton.JOINTS`,
+  nested as :data:`~freewalk.skeleton.PARENTS`. Each node's translation is the joint's rest
+  offset from its parent (``Hips``: the standing rest position above the origin), its rotation
+  the identity (at rest every joint frame is aligned with the world).
+- ``Body``: a root node with the body mesh and the skin (no transform of its own, as glTF
+  requires of skinned mesh nodes). The skin lists the 21 joints, ``Hips`` as skeleton root,
+  with inverse bind matrices of the rest pose.
+- The body mesh: one tapered, rounded prism per bone (pelvis, abdomen, thorax, neck, head,
+  clavicles, arms, forearms, hands, thighs, shanks, feet, toes), each vertex rigidly weighted
+  to its bone (JOINTS_0 unsigned byte, WEIGHTS_0 = (1, 0, 0, 0)), with vertex normals.
+- Animation ``walk``: one LINEAR sampler input (the frame times, seconds) shared by 22
+  channels: the ``Hips`` translation and every joint's rotation (unit quaternions x, y, z, w,
+  sign-continuous from frame to frame).
+
+Axes: glTF is y-up, freewalk z-up. Coordinates are converted, not wrapped in an extra node:
+a freewalk vector (x, y, z) is written as (x, z, -y) (a rotation of -90 degrees about x), and
+a rotation R as C R C^T, i.e. a quaternion's vector part is converted like a vector. In glTF
+the figure stands along +y and walks along +x (the walking direction, freewalk's +x, is kept
+rather than turned to glTF's +z "front", so that an importer converting y-up back to z-up,
+such as Blender's, (x, y, z) -> (x, -z, y), lands exactly on freewalk's world).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pygltflib as gl
+from numpy.typing import NDArray
+
+from .. import __version__
+from ..errors import OutputError
+from ..motion import Motion, Progress
+from ..skeleton import JOINT_INDEX, JOINTS, Skeleton
+from .atomic import atomic_output, check_output
+
+F64 = NDArray[np.float64]
+F32 = NDArray[np.float32]
+
+TO_GLTF: F64 = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
+"""freewalk (z-up) to glTF (y-up) coordinates: (x, y, z) -> (x, z, -y)."""
+
+CHUNK_FRAMES = 8192
+"""Frames converted to quaternions per slice (bounded memory, progress reporting)."""
+
+_SIDES = 12
+"""Vertices around each body segment."""
+
+_MAX_GLB_BYTES = 2**32 - 1024
+"""A GLB's length field is 32 bits."""
+
+_FLOAT = gl.FLOAT
+_UBYTE = gl.UNSIGNED_BYTE
+_USHORT = gl.UNSIGNED_SHORT
+
+
+@dataclass(frozen=True)
+class _Segment:
+    """A body part: a rounded prism rigidly attached to ``joint``.
+
+    ``start``/``end`` are (joint name, offset): that joint's rest position plus an offset in
+    fractions of the height H (at rest every joint frame is aligned with the world, freewalk
+    axes). ``rings`` are (fraction of the way from start to end, radius along ``u``, radius
+    along ``v``), radii in fractions of H; ``u`` is the world axis ``ref`` made perpendicular
+    to the segment, ``v = axis x u``."""
+
+    joint: str
+    start: tuple[str, tuple[float, float, float]]
+    end: tuple[str, tuple[float, float, float]]
+    rings: tuple[tuple[float, float, float], ...]
+    ref: tuple[float, float, float] = (0.0, 1.0, 0.0)
+
+
+def _limb(r0: float, r1: float) -> tuple[tuple[float, float, float], ...]:
+    """A round limb tapering from ``r0`` to ``r1`` with rounded ends."""
+    return (
+        (-0.04, 0.55 * r0, 0.55 * r0),
+        (0.06, r0, r0),
+        (0.5, 0.5 * (r0 + r1) * 1.04, 0.5 * (r0 + r1) * 1.04),
+        (0.94, r1, r1),
+        (1.04, 0.55 * r1, 0.55 * r1),
+    )
+
+
+_X = (1.0, 0.0, 0.0)
+_O = (0.0, 0.0, 0.0)
+
+_LEFT_SEGMENTS: tuple[_Segment, ...] = (
+    _Segment("LeftShoulder", ("LeftShoulder", _O), ("LeftArm", _O), _limb(0.030, 0.034), _X),
+    _Segment("LeftArm", ("LeftArm", _O), ("LeftForeArm", _O), _limb(0.034, 0.027)),
+    _Segment("LeftForeArm", ("LeftForeArm", _O), ("LeftHand", _O), _limb(0.026, 0.019)),
+    _Segment(
+        "LeftHand",
+        ("LeftHand", (0.0, 0.0, 0.005)),
+        ("LeftHand", (0.0, 0.0, -0.100)),
+        ((0.0, 0.010, 0.020), (0.3, 0.013, 0.030), (0.8, 0.011, 0.026), (1.0, 0.006, 0.014)),
+    ),
+    _Segment("LeftUpLeg", ("LeftUpLeg", _O), ("LeftLeg", _O), _limb(0.050, 0.034)),
+    _Segment("LeftLeg", ("LeftLeg", _O), ("LeftFoot", _O), _limb(0.034, 0.022)),
+    _Segment(
+        "LeftFoot",
+        ("LeftFoot", (-0.045, 0.0, -0.019)),
+        ("LeftToeBase", (0.0, 0.0, 0.012)),
+        ((0.0, 0.018, 0.012), (0.12, 0.024, 0.019), (0.6, 0.030, 0.015), (1.0, 0.030, 0.012)),
+    ),
+    _Segment(
+        "LeftToeBase",
+        ("LeftToeBase", (0.0, 0.0, 0.011)),
+        ("LeftToeBase", (0.036, 0.0, 0.007)),
+        ((0.0, 0.029, 0.011), (0.7, 0.025, 0.008), (1.0, 0.016, 0.004)),
+    ),
+)
+
+
+def _mirrored(seg: _Segment) -> _Segment:
+    def side(point: tuple[str, tuple[float, float, float]]) -> tuple[
+        str, tuple[float, float, float]
+    ]:
+        name, (x, y, z) = point
+        return name.replace("Left", "Right"), (x, -y, z)
+
+    return _Segment(seg.joint.replace("Left", "Right"), side(seg.start), side(seg.end),
+                    seg.rings, seg.ref)
+
+
+_SEGMENTS: tuple[_Segment, ...] = (
+    _Segment(
+        "Hips",
+        ("Hips", (0.0, 0.0, -0.080)),
+        ("Spine", _O),
+        ((0.0, 0.060, 0.045), (0.12, 0.085, 0.058), (0.6, 0.088, 0.060), (1.0, 0.080, 0.056)),
+    ),
+    _Segment("Spine", ("Spine", _O), ("Chest", _O),
+             ((0.0, 0.080, 0.056), (1.0, 0.085, 0.058))),
+    _Segment(
+        "Chest",
+        ("Chest", _O),
+        ("Neck", (0.0, 0.0, 0.012)),
+        ((0.0, 0.085, 0.058), (0.5, 0.095, 0.064), (0.85, 0.102, 0.060), (1.0, 0.060, 0.040)),
+    ),
+    _Segment("Neck", ("Neck", _O), ("Head", (0.0, 0.0, 0.01)), _limb(0.024, 0.022)),
+    _Segment(
+        "Head",
+        ("Head", (0.012, 0.0, -0.015)),
+        ("Head", (0.012, 0.0, 0.130)),
+        (
+            (0.0, 0.020, 0.024),
+            (0.12, 0.042, 0.052),
+            (0.4, 0.052, 0.062),
+            (0.75, 0.054, 0.064),
+            (0.93, 0.040, 0.048),
+            (1.0, 0.020, 0.024),
+        ),
+    ),
+    *_LEFT_SEGMENTS,
+    *(_mirrored(s) for s in _LEFT_SEGMENTS),
+)
+
+
+def write_glb(motion: Motion, path: str | Path, progress: Progress | None = None) -> Path:
+    """Write ``motion`` to ``path`` (.glb): skinned skeleton, body mesh, animation ``walk``.
+
+    The output is checked before any work (:class:`~freewalk.errors.OutputError` on an unknown
+    extension or an unwritable folder) and written atomically (no partial file on failure).
+    ``progress(done_frames, total_frames)`` is called as the frames are converted. Returns the
+    path written."""
+    target = check_output(path, (".glb",))
+    frames = motion.frames
+    times = np.asarray(motion.times, dtype=np.float32).reshape(-1)
+    if times.shape[0] != frames or frames < 1:
+        raise OutputError(f"output={str(path)!r}: the clip has no frames to write")
+    if frames > 1 and not bool(np.all(np.diff(times) > 0)):
+        raise OutputError(
+            f"output={str(path)!r}: the frame times are not strictly increasing in single "
+            f"precision (glTF stores float32 seconds); clip too long for fps={motion.fps:g}"
+        )
+    estimate = frames * (4 + 12 + 16 * len(JOINTS))
+    if estimate > _MAX_GLB_BYTES - (1 << 20):
+        raise OutputError(
+            f"output={str(path)!r}: {frames} frames need about {estimate / 2**30:.1f} GiB; "
+            f"a .glb holds at most 4 GiB"
+        )
+
+    builder = _Builder()
+    rest = _rest_world(motion.skeleton)
+    nodes = _joint_nodes(motion.skeleton)
+
+    # Skin: inverse bind matrices of the rest pose (joint frames aligned with the world).
+    ibm = np.tile(np.eye(4, dtype=np.float32), (len(JOINTS), 1, 1))
+    ibm[:, :3, 3] = -_gltf_vec(rest).astype(np.float32)
+    # glTF matrices are column-major: write each matrix transposed in row-major order.
+    ibm_acc = builder.accessor(np.ascontiguousarray(ibm.transpose(0, 2, 1)), gl.MAT4)
+
+    # Mesh.
+    mesh = _body_mesh(motion.skeleton, rest)
+    pos_acc = builder.accessor(mesh.positions, gl.VEC3, target=gl.ARRAY_BUFFER, bounds=True)
+    nrm_acc = builder.accessor(mesh.normals, gl.VEC3, target=gl.ARRAY_BUFFER)
+    jnt_acc = builder.accessor(mesh.joints, gl.VEC4, target=gl.ARRAY_BUFFER)
+    wgt_acc = builder.accessor(mesh.weights, gl.VEC4, target=gl.ARRAY_BUFFER)
+    idx_acc = builder.accessor(mesh.indices, gl.SCALAR, target=gl.ELEMENT_ARRAY_BUFFER)
+
+    # Animation.
+    t_acc = builder.accessor(times, gl.SCALAR, bounds=True)
+    root = _gltf_vec(np.asarray(motion.root, dtype=np.float64)).astype(np.float32)
+    root_acc = builder.accessor(root, gl.VEC3)
+    quats = _animation_quaternions(motion, progress)
+    rot_accs = [builder.accessor(np.ascontiguousarray(quats[:, j]), gl.VEC4)
+                for j in range(len(JOINTS))]
+
+    body_index = len(nodes)
+    nodes.append(gl.Node(name="Body", mesh=0, skin=0))
+    samplers = [gl.AnimationSampler(input=t_acc, output=root_acc, interpolation=gl.ANIM_LINEAR)]
+    channels = [gl.AnimationChannel(sampler=0, target=gl.AnimationChannelTarget(
+        node=0, path="translation"))]
+    for j, acc in enumerate(rot_accs):
+        samplers.append(gl.AnimationSampler(input=t_acc, output=acc, interpolation=gl.ANIM_LINEAR))
+        channels.append(gl.AnimationChannel(sampler=len(samplers) - 1,
+                                            target=gl.AnimationChannelTarget(
+                                                node=j, path="rotation")))
+
+    doc = gl.GLTF2(
+        asset=gl.Asset(version="2.0", generator=f"freewalk {__version__}"),
+        scene=0,
+        scenes=[gl.Scene(name="freewalk", nodes=[0, body_index])],
+        nodes=nodes,
+        meshes=[gl.Mesh(name="Body", primitives=[gl.Primitive(
+            attributes=gl.Attributes(POSITION=pos_acc, NORMAL=nrm_acc, JOINTS_0=jnt_acc,
+                                     WEIGHTS_0=wgt_acc),
+            indices=idx_acc, material=0, mode=gl.TRIANGLES)])],
+        materials=[gl.Material(
+            name="Skin",
+            pbrMetallicRoughness=gl.PbrMetallicRoughness(
+                baseColorFactor=[0.72, 0.66, 0.60, 1.0], metallicFactor=0.0,
+                roughnessFactor=0.8),
+        )],
+        skins=[gl.Skin(name="Skeleton", joints=list(range(len(JOINTS))), skeleton=0,
+                       inverseBindMatrices=ibm_acc)],
+        animations=[gl.Animation(name="walk", channels=channels, samplers=samplers)],
+        accessors=builder.accessors,
+        bufferViews=builder.views,
+        buffers=[gl.Buffer(byteLength=builder.length)],
+    )
+    doc.set_binary_blob(builder.blob())
+    with atomic_output(target) as tmp:
+        _save(doc, tmp)
+    return target
+
+
+def _save(doc: gl.GLTF2, tmp: Path) -> None:
+    """Write the GLB container (pygltflib pads the JSON chunk with spaces and every
+    bufferView to 4 bytes; the views are already aligned, so the layout is kept)."""
+    doc.save_binary(str(tmp))
+
+
+class _Builder:
+    """Collects bufferViews and accessors over one binary buffer (4-byte aligned views)."""
+
+    def __init__(self) -> None:
+        self.views: list[gl.BufferView] = []
+        self.accessors: list[gl.Accessor] = []
+        self._chunks: list[bytes] = []
+        self.length = 0
+
+    def accessor(
+        self,
+        data: NDArray[np.generic],
+        kind: str,
+        target: int | None = None,
+        bounds: bool = False,
+    ) -> int:
+        arr = np.ascontiguousarray(data)
+        ctype = {np.dtype(np.float32): _FLOAT, np.dtype(np.uint8): _UBYTE,
+                 np.dtype(np.uint16): _USHORT}[arr.dtype]
+        raw = arr.astype(arr.dtype.newbyteorder("<"), copy=False).tobytes()
+        pad = -self.length % 4
+        if pad:
+            self._chunks.append(b"\x00" * pad)
+            self.length += pad
+        self.views.append(gl.BufferView(buffer=0, byteOffset=self.length,
+                                        byteLength=len(raw), target=target))
+        self._chunks.append(raw)
+        self.length += len(raw)
+        count = int(arr.shape[0])
+        acc = gl.Accessor(bufferView=len(self.views) - 1, byteOffset=0, componentType=ctype,
+                          count=count, type=kind)
+        if bounds:
+            flat = arr.reshape(count, -1)
+            acc.min = [_json_number(v) for v in flat.min(axis=0)]
+            acc.max = [_json_number(v) for v in flat.max(axis=0)]
+        self.accessors.append(acc)
+        return len(self.accessors) - 1
+
+    def blob(self) -> bytes:
+        pad = -self.length % 4
+        return b"".join(self._chunks) + b"\x00" * pad
+
+
+def _json_number(v: np.generic) -> float | int:
+    """A JSON number equal to ``v`` once read back at its own precision."""
+    if isinstance(v, np.floating):
+        return float(v)
+    return int(v.item())
+
+
+def _gltf_vec(v: F64) -> F64:
+    """freewalk (x, y, z) -> glTF (x, z, -y), over any leading axes."""
+    return np.asarray(v @ TO_GLTF.T, dtype=np.float64)
+
+
+def _rest_world(skeleton: Skeleton) -> F64:
+    """(21, 3) rest positions in freewalk's frame: Hips at the spine height above the origin,
+    every joint frame aligned with the world."""
+    out = np.zeros((len(skeleton.parents), 3))
+    out[0] = (0.0, 0.0, skeleton.spine_height)
+    for j in range(1, len(skeleton.parents)):
+        out[j] = out[skeleton.parents[j]] + skeleton.offsets[j]
+    return out
+
+
+def _joint_nodes(skeleton: Skeleton) -> list[gl.Node]:
+    rest = _rest_world(skeleton)
+    offsets = np.array(skeleton.offsets, dtype=np.float64)
+    offsets[0] = rest[0]
+    trans = _gltf_vec(offsets)
+    nodes = []
+    for j, name in enumerate(skeleton.joints):
+        children = [k for k, p in enumerate(skeleton.parents) if p == j]
+        t = [float(np.float32(c)) for c in trans[j]]
+        nodes.append(gl.Node(name=name, translation=t if any(t) else None,
+                             children=children or []))
+    return nodes
+
+
+def quaternions_xyzw(m: F64) -> F64:
+    """Unit quaternions (x, y, z, w) of rotation matrices (..., 3, 3), w >= 0 (Shepperd's
+    method: the largest of the four squared components picks the branch)."""
+    r = np.asarray(m, dtype=np.float64)
+    m00, m11, m22 = r[..., 0, 0], r[..., 1, 1], r[..., 2, 2]
+    tr = m00 + m11 + m22
+    diag = np.stack([tr, m00, m11, m22], axis=-1)
+    k = np.argmax(diag, axis=-1)
+    q = np.empty((*r.shape[:-2], 4))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        # branch w
+        s = np.sqrt(np.maximum(1.0 + tr, 1e-300)) * 2.0
+        qw = np.stack([(r[..., 2, 1] - r[..., 1, 2]) / s, (r[..., 0, 2] - r[..., 2, 0]) / s,
+                       (r[..., 1, 0] - r[..., 0, 1]) / s, 0.25 * s], axis=-1)
+        s = np.sqrt(np.maximum(1.0 + m00 - m11 - m22, 1e-300)) * 2.0
+        qx = np.stack([0.25 * s, (r[..., 0, 1] + r[..., 1, 0]) / s,
+                       (r[..., 0, 2] + r[..., 2, 0]) / s, (r[..., 2, 1] - r[..., 1, 2]) / s],
+                      axis=-1)
+        s = np.sqrt(np.maximum(1.0 + m11 - m00 - m22, 1e-300)) * 2.0
+        qy = np.stack([(r[..., 0, 1] + r[..., 1, 0]) / s, 0.25 * s,
+                       (r[..., 1, 2] + r[..., 2, 1]) / s, (r[..., 0, 2] - r[..., 2, 0]) / s],
+                      axis=-1)
+        s = np.sqrt(np.maximum(1.0 + m22 - m00 - m11, 1e-300)) * 2.0
+        qz = np.stack([(r[..., 0, 2] + r[..., 2, 0]) / s, (r[..., 1, 2] + r[..., 2, 1]) / s,
+                       0.25 * s, (r[..., 1, 0] - r[..., 0, 1]) / s], axis=-1)
+    for branch, cand in enumerate((qw, qx, qy, qz)):
+        sel = k == branch
+        q[sel] = cand[sel]
+    q *= np.where(q[..., 3:4] < 0.0, -1.0, 1.0)
+    q /= np.linalg.norm(q, axis=-1, keepdims=True)
+    return q
+
+
+def _animation_quaternions(motion: Motion, progress: Progress | None) -> F32:
+    """(F, 21, 4) float32 local rotations in glTF axes, unit length, and sign-continuous along
+    the frames (q and -q are the same rotation; a flip would make a LINEAR sampler spin)."""
+    local = motion.pose.local
+    frames = motion.frames
+    out = np.empty((frames, local.shape[1], 4), dtype=np.float32)
+    prev: F64 | None = None
+    for k in range(0, frames, CHUNK_FRAMES):
+        sl = slice(k, min(frames, k + CHUNK_FRAMES))
+        q = quaternions_xyzw(np.asarray(local[sl], dtype=np.float64))
+        # Rotation C R C^T: the vector part turns like a vector, w is unchanged.
+        q = np.concatenate([_gltf_vec(q[..., :3]), q[..., 3:]], axis=-1)
+        q = _continuous(q, prev)
+        prev = q[-1]
+        q32 = q.astype(np.float32)
+        q32 /= np.linalg.norm(q32, axis=-1, keepdims=True).astype(np.float32)
+        out[sl] = q32
+        if progress is not None:
+            progress(sl.stop, frames)
+    return out
+
+
+def _continuous(q: F64, prev: F64 | None) -> F64:
+    """Flip signs so that consecutive quaternions (axis 0) have a non-negative dot product."""
+    dots = np.sum(q[1:] * q[:-1], axis=-1)
+    flips = np.concatenate([np.zeros((1, *q.shape[1:-1]), dtype=bool), dots < 0.0], axis=0)
+    if prev is not None:
+        flips[0] = np.sum(q[0] * prev, axis=-1) < 0.0
+    sign = np.where(np.cumsum(flips, axis=0) % 2 == 1, -1.0, 1.0)
+    return np.asarray(q * sign[..., None])
+
+
+@dataclass(frozen=True)
+class _Mesh:
+    positions: F32
+    normals: F32
+    joints: NDArray[np.uint8]
+    weights: F32
+    indices: NDArray[np.uint16]
+
+
+def _point(rest: F64, h: float, spec: tuple[str, tuple[float, float, float]]) -> F64:
+    name, off = spec
+    return np.asarray(rest[JOINT_INDEX[name]] + np.asarray(off) * h, dtype=np.float64)
+
+
+def _body_mesh(skeleton: Skeleton, rest: F64, segments: Sequence[_Segment] = _SEGMENTS) -> _Mesh:
+    """Rounded prisms in the rest pose (glTF axes), one per segment, rigidly skinned."""
+    h = skeleton.height
+    pos: list[F64] = []
+    nrm: list[F64] = []
+    jnt: list[int] = []
+    tri: list[NDArray[np.int64]] = []
+    base = 0
+    ang = 2.0 * np.pi * np.arange(_SIDES) / _SIDES
+    cos, sin = np.cos(ang), np.sin(ang)
+    for seg in segments:
+        a = _point(rest, h, seg.start)
+        b = _point(rest, h, seg.end)
+        axis = b - a
+        length = float(np.linalg.norm(axis))
+        d = axis / length
+        ref = np.asarray(seg.ref)
+        if abs(float(d @ ref)) > 0.9:
+            ref = np.array([1.0, 0.0, 0.0]) if abs(d[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+        u = ref - (ref @ d) * d
+        u /= np.linalg.norm(u)
+        v = np.cross(d, u)
+        rings = np.asarray(seg.rings)
+        n_r = rings.shape[0]
+        centres = a + rings[:, :1] * axis  # (R, 3)
+        ring_pts = (centres[:, None, :]
+                    + rings[:, 1, None, None] * h * cos[None, :, None] * u
+                    + rings[:, 2, None, None] * h * sin[None, :, None] * v)  # (R, S, 3)
+        side = ring_pts.reshape(-1, 3)
+        # Side quads between consecutive rings, split in two triangles.
+        idx = np.arange(n_r * _SIDES).reshape(n_r, _SIDES)
+        i0 = idx[:-1]
+        i1 = np.roll(idx[:-1], -1, axis=1)
+        i2 = idx[1:]
+        i3 = np.roll(idx[1:], -1, axis=1)
+        faces = np.concatenate([np.stack([i0, i1, i3], -1).reshape(-1, 3),
+                                np.stack([i0, i3, i2], -1).reshape(-1, 3)])
+        normals = _vertex_normals(side, faces)
+        # Caps: a centre vertex and a copy of the end ring, flat normals along the axis.
+        caps_pos = []
+        caps_nrm = []
+        cap_faces = []
+        offset = side.shape[0]
+        for ring, c, nvec in ((0, centres[0], -d), (n_r - 1, centres[-1], d)):
+            pts = np.vstack([c, ring_pts[ring]])
+            caps_pos.append(pts)
+            caps_nrm.append(np.tile(nvec, (pts.shape[0], 1)))
+            ids = offset + np.arange(_SIDES)
+            cap_faces.append(np.stack([np.full(_SIDES, offset), ids + 1, np.roll(ids, -1) + 1], -1))
+            offset += pts.shape[0]
+        verts = np.vstack([side, *caps_pos])
+        vnorm = np.vstack([normals, *caps_nrm])
+        all_faces = np.vstack([faces, *cap_faces])
+        all_faces = _outward(verts, all_faces, vnorm)
+        pos.append(verts)
+        nrm.append(vnorm)
+        jnt.extend([JOINT_INDEX[seg.joint]] * verts.shape[0])
+        tri.append(all_faces + base)
+        base += verts.shape[0]
+    positions = _gltf_vec(np.vstack(pos)).astype(np.float32)
+    normals = _gltf_vec(np.vstack(nrm))
+    normals /= np.linalg.norm(normals, axis=-1, keepdims=True)
+    n_vert = positions.shape[0]
+    if n_vert > 65535:
+        raise AssertionError("body mesh too large for 16-bit indices")
+    joints = np.zeros((n_vert, 4), dtype=np.uint8)
+    joints[:, 0] = jnt
+    weights = np.zeros((n_vert, 4), dtype=np.float32)
+    weights[:, 0] = 1.0
+    return _Mesh(positions=positions, normals=normals.astype(np.float32), joints=joints,
+                 weights=weights, indices=np.vstack(tri).reshape(-1).astype(np.uint16))
+
+
+def _vertex_normals(verts: F64, faces: NDArray[np.int64]) -> F64:
+    """Area-weighted vertex normals of a segment's side surface, turned outwards (the
+    segments are convex, so outwards is away from their centroid)."""
+    p0, p1, p2 = verts[faces[:, 0]], verts[faces[:, 1]], verts[faces[:, 2]]
+    fn = np.cross(p1 - p0, p2 - p0)
+    out = np.zeros_like(verts)
+    for c in range(3):
+        np.add.at(out, faces[:, c], fn)
+    out /= np.linalg.norm(out, axis=-1, keepdims=True)
+    centre = verts.mean(axis=0)
+    flip = np.sum(out * (verts - centre), axis=-1) < 0.0
+    if np.count_nonzero(flip) > verts.shape[0] // 2:
+        out = -out
+    return out
+
+
+def _outward(verts: F64, faces: NDArray[np.int64], normals: F64) -> NDArray[np.int64]:
+    """Reorder each triangle counter-clockwise seen from outside (its geometric normal along
+    its vertices' normals), as glTF front faces are."""
+    p0, p1, p2 = verts[faces[:, 0]], verts[faces[:, 1]], verts[faces[:, 2]]
+    fn = np.cross(p1 - p0, p2 - p0)
+    want = normals[faces].sum(axis=1)
+    bad = np.sum(fn * want, axis=-1) < 0.0
+    out = faces.copy()
+    out[bad] = out[bad][:, [0, 2, 1]]
+    return out
