@@ -8,3 +8,12 @@ from pathlib import Path
 
 SUBCOMMANDS: list[Callable[[argparse._SubParsersAction[argparse.ArgumentParser]], None]] = []
 DEMO_EXTRAS: list[Callable[[Path], list[Path]]] = []
+
+
+def _register() -> None:
+    from .fit import add_fit_command
+
+    SUBCOMMANDS.append(add_fit_command)
+
+
+_register()
