@@ -107,8 +107,10 @@ def test_freeze_holds_the_pose_and_resume_continues() -> None:
 def test_public_and_private_paths() -> None:
     pub = Walker(path=Path.line(), public_path=True).pose()
     priv = Walker(path=Path.line(), public_path=False).pose()
-    # public: the virtual floor is on the path (z = 0), so Oc is about Tc above it
-    assert pub.positions[0, 2] == pytest.approx(0.58 * 1.75, abs=0.03)
+    # public: the virtual floor is on the path (z = 0): at t% = 0 the left heel, the support
+    # that starts, touches it (TcP, 4.3), and Oc is about Tc above it
+    assert pub.sites[0, 2] == pytest.approx(0.0, abs=1e-9)
+    assert pub.positions[0, 2] == pytest.approx(0.58 * 1.75, abs=0.05)
     # private: the path carries the average body position
     assert priv.positions[0, 2] == pytest.approx(0.0, abs=0.03)
 

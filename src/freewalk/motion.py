@@ -18,10 +18,19 @@ from .clock import cumulative
 from .errors import ParameterError
 from .motor import LEG_FRACTION, Gait, free_gait
 from .path import Path
+from .personify import Style
 from .schedule import Schedule
 from .skeleton import JOINTS, Skeleton, make_skeleton
 from .trajectories import ControlTable, load_table
-from .walker import Pose, WalkerModel, pose_at
+from .walker import (
+    Personification,
+    Pose,
+    WalkerModel,
+    _as_style,
+    noise_rates,
+    personified_velocity,
+    pose_at,
+)
 
 CHUNK_FRAMES = 4096
 """Frames computed per slice (cache blocking and progress reporting)."""
@@ -67,12 +76,15 @@ def walk_clip(
     model: str | ControlTable = "calibrated",
     path: Path | None = None,
     public_path: bool = True,
+    style: Style | str | None = None,
+    seed: int = 0,
     progress: Progress | None = None,
 ) -> Motion:
     """Walk for ``duration`` seconds at ``fps``, VR (or speed in m/s) following a schedule.
 
     Frames are at t = k / fps, k = 0 .. round(duration fps) - 1, the clip starting at left heel
-    strike (t% = 0) at the start of the path."""
+    strike (t% = 0) at the start of the path. ``style`` personifies the gait (4.2); its motor
+    settings, if any, are ignored here: the schedule drives."""
     check_range("duration", duration, 0.0, 24 * 3600.0, low_open=True, unit="s")
     check_range("fps", fps, 1.0, 1000.0, unit="Hz")
     h = float(check_height(height))
@@ -85,16 +97,19 @@ def walk_clip(
     values = vr(times) if vr is not None else speed(times) / tj  # type: ignore[misc]
     name = "VR" if vr is not None else "VR (speed / Tj)"
     gait = free_gait(check_range(name, values, 0.0, 3.0, unit="Tj/s"), table.temporal)
-    t_pct = cumulative(gait.fc, 1.0 / fps)
-    d_rel = cumulative(gait.vr, 1.0 / fps)
+    sty = _as_style(style)
     wm = WalkerModel(table=table, heights=np.array([h]), path=path or Path.line(),
-                     public_path=public_path)
+                     public_path=public_path, seeds=np.array([sty.seed + int(seed)]))
+    person = Personification.from_style(sty)
+    t_pct = cumulative(gait.fc, 1.0 / fps)
+    d_pers = cumulative(personified_velocity(wm, gait, person), 1.0 / fps)
+    clock = {k: times[:, None] * r for k, r in noise_rates(person).items()}
     parts: list[Pose] = []
     for k in range(0, frames, CHUNK_FRAMES):
         sl = slice(k, min(frames, k + CHUNK_FRAMES))
         g = Gait(*(np.asarray(getattr(gait, f))[sl] for f in _GAIT_FIELDS))
-        parts.append(pose_at(wm, times[sl], t_pct[sl], d_rel[sl], g, wm.heights,
-                             wm.start, wm.lane))
+        parts.append(pose_at(wm, times[sl], t_pct[sl], d_pers[sl], g, person,
+                             {n: c[sl] for n, c in clock.items()}, walkers=0))
         if progress is not None:
             progress(sl.stop, frames)
     return Motion(skeleton=make_skeleton(h), fps=float(fps), pose=_concat(parts, gait))

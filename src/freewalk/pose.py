@@ -6,7 +6,8 @@ z up at rest; angles in degrees in the paper's signs.
 * Root ``Hips`` (the pelvis, Oc): Rz(torsion) Rx(-list) Ry(-tilt) in the body frame. The
   paper's negative torsion brings the left hip forward, its negative list raises the left side
   (the pelvis falls on the swinging side), its negative tilt is a forward tilt.
-* ``Spine`` undoes the pelvis rotation so the trunk stays upright; ``Chest`` turns by the
+* ``Spine`` undoes the reference pelvis rotation so the trunk stays upright (what a style
+  adds to the pelvis rotations carries the trunk); ``Chest`` turns by the
   thorax torsion (in opposition to the pelvis); ``Neck`` turns back so the head faces the
   walking direction.
 * Arms: shoulder flexion Ry(-a) at ``*Arm``, elbow flexion Ry(-a) at ``*ForeArm``.
@@ -35,18 +36,33 @@ def hip_adduction(skeleton: Skeleton, lcr_width: FloatArray) -> FloatArray:
     return np.asarray(np.degrees(np.arcsin(np.clip(half_gap / skeleton.leg_length, -1.0, 1.0))))
 
 
-def local_rotations(
-    skeleton: Skeleton, traj: Trajectories, lcr_width: FloatArray, foot_angle: FloatArray
-) -> FloatArray:
-    """Joint rotations (..., 21, 3, 3); entry 0 is the pelvis in the body frame."""
-    shape = np.shape(traj["pelvis_torsion"])
-    rot = np.broadcast_to(np.eye(3), (*shape, len(skeleton.joints), 3, 3)).copy()
-    pelvis = (
+def pelvis_rotation(traj: Trajectories) -> FloatArray:
+    """The pelvis in the body frame: Rz(torsion) Rx(-list) Ry(-tilt), (..., 3, 3)."""
+    return np.asarray(
         rot_z(traj["pelvis_torsion"]) @ rot_x(-traj["pelvis_list"]) @ rot_y(-traj["pelvis_tilt"])
     )
+
+
+def local_rotations(
+    skeleton: Skeleton,
+    traj: Trajectories,
+    lcr_width: FloatArray,
+    foot_angle: FloatArray,
+    trunk_reference: Trajectories | None = None,
+) -> FloatArray:
+    """Joint rotations (..., 21, 3, 3); entry 0 is the pelvis in the body frame.
+
+    The ``Spine`` undoes the pelvis rotation of ``trunk_reference`` (default: of ``traj``):
+    given the reference (unpersonified) trajectories, the trunk stays upright through the
+    reference pelvis motion and follows what a style adds to it (a forward lean, a limp's
+    list)."""
+    shape = np.shape(traj["pelvis_torsion"])
+    rot = np.broadcast_to(np.eye(3), (*shape, len(skeleton.joints), 3, 3)).copy()
+    pelvis = pelvis_rotation(traj)
+    ref = pelvis if trunk_reference is None else pelvis_rotation(trunk_reference)
     j = JOINT_INDEX
     rot[..., j["Hips"], :, :] = pelvis
-    rot[..., j["Spine"], :, :] = np.swapaxes(pelvis, -1, -2)
+    rot[..., j["Spine"], :, :] = np.swapaxes(ref, -1, -2)
     rot[..., j["Chest"], :, :] = rot_z(traj["thorax_torsion"])
     rot[..., j["Neck"], :, :] = rot_z(-traj["thorax_torsion"])
     add = np.broadcast_to(hip_adduction(skeleton, lcr_width), shape)

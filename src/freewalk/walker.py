@@ -23,11 +23,11 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .checks import BoolArray, FloatArray, check_height, check_range
+from .adapt import primary_adaptation
+from .checks import BoolArray, FloatArray, IntArray, check_height, check_range
 from .clock import cycle_state, trapezoid_step
 from .motor import (
     LEG_FRACTION,
-    SPINE_FRACTION,
     Gait,
     check_fc,
     check_lcr,
@@ -38,9 +38,10 @@ from .motor import (
     gait_from_lcr_fc,
 )
 from .path import Path
-from .pose import local_rotations, root_offset
+from .personify import Style, personify, style_arrays
+from .pose import local_rotations
 from .skeleton import Skeleton, forward_kinematics, make_skeleton, site_positions
-from .trajectories import ControlTable, evaluate, load_table
+from .trajectories import ALL_TRAJECTORIES, SIDED_TRAJECTORIES, ControlTable, evaluate, load_table
 
 UNIT_SKELETON = make_skeleton(1.0)
 """The standard skeleton for H = 1 m: every length scales with the height."""
@@ -59,6 +60,8 @@ class WalkerModel:
     """(n,) arc length, metres, at which each walker starts on the path."""
     lane: FloatArray = field(default_factory=lambda: np.zeros(1))
     """(n,) sideways offset from the path, metres, positive to the left."""
+    seeds: IntArray = field(default_factory=lambda: np.zeros(1, dtype=np.intp))
+    """(n,) noise seed of each walker (the style's seed plus the walker's index)."""
 
     @property
     def leg_lengths(self) -> FloatArray:
@@ -70,6 +73,43 @@ class WalkerModel:
         return make_skeleton(float(self.heights[index]))
 
 
+KINDS = ("alpha", "beta", "noise_amplitude", "noise_smoothing")
+
+
+@dataclass(frozen=True)
+class Personification:
+    """Personification values of a batch (4.2): ``values[kind][trajectory]`` is (...) for the
+    scalar trajectories and (..., 2) for the sided ones; kinds are alpha, beta,
+    noise_amplitude and noise_smoothing (seconds)."""
+
+    values: dict[str, dict[str, FloatArray]]
+
+    @staticmethod
+    def from_style(style: Style, n: int | None = None) -> Personification:
+        arrays = style_arrays(style)
+        if n is not None:
+            arrays = {k: {t: np.broadcast_to(v, (n, *v.shape)).copy() for t, v in d.items()}
+                      for k, d in arrays.items()}
+        return Personification(arrays)
+
+    def toward(self, target: Personification, a: float) -> Personification:
+        """A step of the first-order response towards ``target``."""
+        return Personification({k: {t: v + a * (target.values[k][t] - v)
+                                    for t, v in d.items()} for k, d in self.values.items()})
+
+    def changed(self, kind: str, name: str, value: ArrayLike, index: ArrayLike | None = None
+                ) -> Personification:
+        """A copy with ``values[kind][name]`` set (for walkers ``index``, default all)."""
+        new = {k: dict(d) for k, d in self.values.items()}
+        arr = new[kind][name].copy()
+        if index is None:
+            arr[...] = value
+        else:
+            arr[np.asarray(index)] = value
+        new[kind][name] = arr
+        return Personification(new)
+
+
 @dataclass
 class WalkerState:
     """What evolves while walking (one entry per walker)."""
@@ -79,6 +119,14 @@ class WalkerState:
     """Unwrapped relative time t% of the left leg, cycles (integral of fc)."""
     d_rel: FloatArray
     """Covered relative distance dR, leg lengths (integral of VR)."""
+    d_pers: FloatArray
+    """Covered personified distance dP, leg lengths (integral of VP, 4.3)."""
+    vp: FloatArray
+    """VP, the personified velocity at ``time``, Tj/s."""
+    person: Personification
+    person_target: Personification
+    noise_clock: dict[str, FloatArray]
+    """Noise clock of each trajectory (..., sides): integral of dt / smoothing."""
     gait: Gait
     """The walk motor's output at ``time``."""
     target: Gait
@@ -132,22 +180,31 @@ def pose_at(
     model: WalkerModel,
     time: ArrayLike,
     t_pct: FloatArray,
-    d_rel: FloatArray,
+    d_pers: FloatArray,
     gait: Gait,
-    heights: FloatArray,
-    start: FloatArray,
-    lane: FloatArray,
+    person: Personification,
+    noise_clock: dict[str, FloatArray],
+    walkers: int | slice | IntArray | None = None,
 ) -> Pose:
-    """The pose at relative time ``t_pct`` and covered distance ``d_rel`` (5.1 C, D) for a
-    batch of any shape; ``heights``, ``start`` and ``lane`` broadcast against it."""
-    traj = evaluate(model.table, t_pct, gait.vr_shape, gait.stance_fraction)
-    local = local_rotations(UNIT_SKELETON, traj, gait.lcr_width, gait.foot_angle)
-    h = np.asarray(heights, dtype=np.float64)
-    offset = h[..., None] * root_offset(UNIT_SKELETON, traj)
+    """The predicted pose (5.1 C, D) at relative time ``t_pct`` and personified distance
+    ``d_pers`` for a batch of any shape (walkers, or frames of one walker when ``walkers``
+    selects a single one). The model's per-walker arrays are taken at ``walkers``."""
+    sel = slice(None) if walkers is None else walkers
+    h = model.heights[sel]
+    reference = evaluate(model.table, t_pct, gait.vr_shape, gait.stance_fraction)
+    v = person.values
+    traj = personify(reference, v["alpha"], v["beta"], v["noise_amplitude"], noise_clock,
+                     model.seeds[sel])
+    adapt = primary_adaptation(UNIT_SKELETON, model.table, gait, v["alpha"], v["beta"])
+    local = local_rotations(UNIT_SKELETON, traj, gait.lcr_width, gait.foot_angle, reference)
+    tj = UNIT_SKELETON.leg_length
+    offset = h[..., None] * np.stack(
+        [tj * traj["forward"], tj * traj["lateral"], adapt.tcp + tj * traj["vertical"]], axis=-1
+    )
     if not model.public_path:
-        offset[..., 2] -= SPINE_FRACTION * h
-    offset[..., 1] += lane
-    frame = model.path.frame(start + d_rel * LEG_FRACTION * h)
+        offset[..., 2] -= adapt.tcp * h
+    offset[..., 1] += model.lane[sel]
+    frame = model.path.frame(model.start[sel] + d_pers * LEG_FRACTION * h)
     heading = np.stack([frame.forward, frame.left, frame.up], axis=-1)  # (..., 3, 3)
     root = frame.position + np.einsum("...ij,...j->...i", heading, offset)
     local[..., 0, :, :] = heading @ local[..., 0, :, :]
@@ -168,6 +225,22 @@ def pose_at(
     )
 
 
+def personified_velocity(model: WalkerModel, gait: Gait, person: Personification) -> FloatArray:
+    """VP = VR * LcP / LcP_ref (primary adaptation, 4.3)."""
+    v = person.values
+    adapt = primary_adaptation(UNIT_SKELETON, model.table, gait, v["alpha"], v["beta"])
+    return np.asarray(gait.vr * adapt.lcp_ratio)
+
+
+def noise_rates(person: Personification) -> dict[str, FloatArray]:
+    """d tau / dt = 1 / smoothing of every trajectory's noise clock, (..., sides)."""
+    out = {}
+    for name in ALL_TRAJECTORIES:
+        sm = person.values["noise_smoothing"][name]
+        out[name] = 1.0 / (sm if name in SIDED_TRAJECTORIES else np.asarray(sm)[..., None])
+    return out
+
+
 class Crowd:
     """``n`` walkers stepped together by one vectorized computation.
 
@@ -182,6 +255,9 @@ class Crowd:
     public_path : the virtual floor follows the path (True, default) or the average body
         coordinate system does (False), 4.3.
     start, lane : per-walker start arc length and sideways offset, metres.
+    style : a :class:`~freewalk.personify.Style`, a shipped style's name or a JSON file
+        (4.2); its walk-motor settings, if any, replace ``vr``.
+    seed : added to the style's seed for the noise (walker i uses seed + i).
     response : time constant, seconds, with which the gait follows a changed setting (the
         setters set a target; each step moves the motor's entry values towards it by the
         factor 1 - exp(-dt / response)). A slider dragged by an animator then never makes the
@@ -198,6 +274,8 @@ class Crowd:
         public_path: bool = True,
         start: ArrayLike = 0.0,
         lane: ArrayLike = 0.0,
+        style: Style | str | None = None,
+        seed: int = 0,
         response: float = 0.3,
     ) -> None:
         count = int(check_range("n", n, 1, 10_000_000))
@@ -205,6 +283,8 @@ class Crowd:
         shape = (count,)
         table = model if isinstance(model, ControlTable) else load_table(model)
         heights = np.broadcast_to(check_height(height), shape).copy()
+        sty = _as_style(style)
+        self.style = sty
         self.model = WalkerModel(
             table=table,
             heights=heights,
@@ -212,11 +292,17 @@ class Crowd:
             public_path=public_path,
             start=np.broadcast_to(check_range("start", start, -1e9, 1e9), shape).copy(),
             lane=np.broadcast_to(check_range("lane", lane, -1e6, 1e6), shape).copy(),
+            seeds=sty.seed + int(check_range("seed", seed, 0, 2**31)) + np.arange(count),
         )
-        gait = free_gait(np.broadcast_to(np.asarray(vr, dtype=np.float64), shape).copy(),
-                         table.temporal)
+        gait = _style_gait(sty, np.broadcast_to(np.asarray(vr, dtype=np.float64), shape),
+                           table)
+        person = Personification.from_style(sty, count)
         self.state = WalkerState(
-            time=0.0, t_pct=np.zeros(shape), d_rel=np.zeros(shape), gait=gait, target=gait
+            time=0.0, t_pct=np.zeros(shape), d_rel=np.zeros(shape), d_pers=np.zeros(shape),
+            vp=personified_velocity(self.model, gait, person), person=person,
+            person_target=person,
+            noise_clock={k: np.zeros_like(v) for k, v in noise_rates(person).items()},
+            gait=gait, target=gait,
         )
 
     @property
@@ -258,6 +344,46 @@ class Crowd:
                                              self.model.table.temporal)
         self.state.driven = "lcr+fc"
 
+    # -- personification (4.2), continuously modifiable -------------------------------------
+    def set_style(self, style: Style | str) -> None:
+        """Move every personification value (and the style's motor settings) to a style."""
+        sty = _as_style(style)
+        self.style = sty
+        self.state.person_target = Personification.from_style(sty, self.n)
+        if sty.motor:
+            self.state.target = _style_gait(sty, self.state.target.vr, self.model.table)
+            self.state.driven = "vr" if "vr" in sty.motor else "lcr+fc"
+
+    def set_personification(self, name: str, *, alpha: ArrayLike | None = None,
+                            beta: ArrayLike | None = None,
+                            noise_amplitude: ArrayLike | None = None,
+                            noise_smoothing: ArrayLike | None = None) -> None:
+        """Change one trajectory's alpha, beta or noise (for sided trajectories a value or
+        [left, right]); checked against the style bounds."""
+        from .personify import style_from_dict
+
+        entry: dict[str, object] = {}
+        current = self.state.person_target.values
+        if alpha is not None:
+            entry["alpha"] = _plain(alpha)
+        if beta is not None:
+            entry["beta"] = _plain(beta)
+        if noise_amplitude is not None or noise_smoothing is not None:
+            amp = noise_amplitude if noise_amplitude is not None else current[
+                "noise_amplitude"][name][0]
+            sm = noise_smoothing if noise_smoothing is not None else current[
+                "noise_smoothing"][name][0]
+            entry["noise"] = {"amplitude": _plain(amp), "smoothing": _plain(sm)}
+        checked = style_from_dict({"trajectories": {name: entry}}, "personification")
+        target = self.state.person_target
+        for kind, store in (("alpha", checked.alpha), ("beta", checked.beta),
+                            ("noise_amplitude", checked.noise_amplitude),
+                            ("noise_smoothing", checked.noise_smoothing)):
+            if name in store:
+                val = store[name] if name in SIDED_TRAJECTORIES else store[name][0]
+                target = target.changed(kind, name, val)
+        self.state.person_target = target
+
     # -- time --------------------------------------------------------------------------------
     def step(self, dt: float, gait: Gait | None = None) -> Pose:
         """Advance every walker by ``dt`` seconds and return their poses (5.1 A-D).
@@ -269,8 +395,17 @@ class Crowd:
         st = self.state
         before = st.gait
         after = gait if gait is not None else self._follow(before, st.target, dt)
+        rates_before = noise_rates(st.person)
+        a = 1.0 if self.response == 0.0 else 1.0 - float(np.exp(-dt / self.response))
+        st.person = st.person.toward(st.person_target, a) if dt > 0 else st.person
+        rates_after = noise_rates(st.person)
+        vp_after = personified_velocity(self.model, after, st.person)
         st.t_pct = trapezoid_step(st.t_pct, before.fc, after.fc, dt)
         st.d_rel = trapezoid_step(st.d_rel, before.vr, after.vr, dt)
+        st.d_pers = trapezoid_step(st.d_pers, st.vp, vp_after, dt)
+        st.noise_clock = {k: trapezoid_step(v, rates_before[k], rates_after[k], dt)
+                          for k, v in st.noise_clock.items()}
+        st.vp = vp_after
         st.time += float(dt)
         st.gait = after
         return self._batch_pose()
@@ -292,8 +427,9 @@ class Crowd:
         return self._batch_pose()
 
     def _batch_pose(self) -> Pose:
-        st, m = self.state, self.model
-        return pose_at(m, st.time, st.t_pct, st.d_rel, st.gait, m.heights, m.start, m.lane)
+        st = self.state
+        return pose_at(self.model, st.time, st.t_pct, st.d_pers, st.gait, st.person,
+                       st.noise_clock)
 
     def with_path(self, path: Path, public: bool | None = None) -> None:
         """Follow another path from now on (the distance covered is kept)."""
@@ -301,6 +437,35 @@ class Crowd:
             self.model, path=path,
             public_path=self.model.public_path if public is None else public,
         )
+
+
+def _as_style(style: Style | str | None) -> Style:
+    if style is None:
+        return Style()
+    if isinstance(style, Style):
+        return style
+    from .personify import load_style
+
+    return load_style(style)
+
+
+def _style_gait(style: Style, vr: ArrayLike, table: ControlTable) -> Gait:
+    """The gait a style asks for (its motor settings), else the free gait at ``vr``."""
+    m = style.motor
+    v = np.asarray(vr, dtype=np.float64)
+    if "vr" in m:
+        return free_gait(np.full(v.shape, m["vr"]), table.temporal)
+    if "lcr" in m or "fc" in m:
+        base = free_gait(v, table.temporal)
+        lcr = np.full(v.shape, m["lcr"]) if "lcr" in m else base.lcr
+        fc = np.full(v.shape, m["fc"]) if "fc" in m else base.fc
+        return gait_from_lcr_fc(lcr, fc, table.temporal)
+    return free_gait(v.copy(), table.temporal)
+
+
+def _plain(value: ArrayLike) -> float | list[float]:
+    arr = np.asarray(value, dtype=np.float64)
+    return float(arr) if arr.ndim == 0 else [float(x) for x in arr.ravel()]
 
 
 class Walker(Crowd):
@@ -314,10 +479,12 @@ class Walker(Crowd):
         model: str | ControlTable = "calibrated",
         path: Path | None = None,
         public_path: bool = True,
+        style: Style | str | None = None,
+        seed: int = 0,
         response: float = 0.3,
     ) -> None:
         super().__init__(1, height=height, vr=vr, model=model, path=path,
-                         public_path=public_path, response=response)
+                         public_path=public_path, style=style, seed=seed, response=response)
 
     def step(self, dt: float, gait: Gait | None = None) -> Pose:
         return super().step(dt, gait).take(0)

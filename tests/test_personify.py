@@ -1,0 +1,145 @@
+"""Personification (4.2): alpha * reference + beta, smooth noise, styles, and the coherence
+of time (t%, VR) that personification must never change."""
+
+import json
+from pathlib import Path as FsPath
+
+import numpy as np
+import pytest
+
+from freewalk.errors import StyleError
+from freewalk.motion import walk_clip
+from freewalk.personify import (
+    BUILTIN_STYLES,
+    load_style,
+    personify,
+    smooth_noise,
+    style_arrays,
+    style_from_dict,
+)
+from freewalk.schedule import parse_schedule
+from freewalk.trajectories import evaluate, load_table
+from freewalk.walker import Walker
+
+
+def test_alpha_beta_per_trajectory_and_side() -> None:
+    table = load_table("calibrated")
+    t = np.linspace(0, 1, 40)
+    ref = evaluate(table, t, 1.3)
+    style = style_from_dict({"trajectories": {
+        "knee_flexion": {"alpha": [0.5, 1.0], "beta": [10.0, 0.0]},
+        "pelvis_list": {"alpha": 2.0, "beta": -1.0},
+        "vertical": {"beta": 0.02}}})
+    arr = style_arrays(style)
+    out = personify(ref, arr["alpha"], arr["beta"])
+    np.testing.assert_allclose(out["knee_flexion"][:, 0], 0.5 * ref["knee_flexion"][:, 0] + 10)
+    np.testing.assert_allclose(out["knee_flexion"][:, 1], ref["knee_flexion"][:, 1])
+    np.testing.assert_allclose(out["pelvis_list"], 2 * ref["pelvis_list"] - 1)
+    np.testing.assert_allclose(out["vertical"], ref["vertical"] + 0.02)
+    np.testing.assert_allclose(out["hip_flexion"], ref["hip_flexion"])  # absent: neutral
+
+
+def test_noise_is_bounded_smooth_and_seeded() -> None:
+    tau = np.linspace(0, 200, 20001)[:, None] * np.ones(2)
+    a = smooth_noise(tau, 3.0, 7, "hip_flexion", 2)
+    b = smooth_noise(tau, 3.0, 7, "hip_flexion", 2)
+    c = smooth_noise(tau, 3.0, 8, "hip_flexion", 2)
+    assert np.abs(a).max() <= 3.0 + 1e-12
+    assert np.abs(a).max() > 1.5  # it does use its amplitude
+    np.testing.assert_array_equal(a, b)
+    assert not np.allclose(a, c)
+    assert not np.allclose(a[:, 0], a[:, 1])  # each side its own noise
+    # band-limited: no term faster than one cycle per unit of tau, so |dn/dtau| <= 2 pi A
+    slope = np.abs(np.diff(a, axis=0)) / np.diff(tau, axis=0)
+    assert slope.max() <= 2 * np.pi * 3.0
+    assert abs(a.mean()) < 0.5
+
+
+def test_personification_keeps_timing() -> None:
+    plain = walk_clip(4.0, 60, vr=parse_schedule(1.2))
+    styled = walk_clip(4.0, 60, vr=parse_schedule(1.2), style="limp_left")
+    np.testing.assert_array_equal(plain.pose.phase, styled.pose.phase)
+    np.testing.assert_array_equal(plain.pose.support, styled.pose.support)
+    np.testing.assert_array_equal(plain.pose.gait.vr, styled.pose.gait.vr)
+    assert not np.allclose(plain.positions, styled.positions)
+
+
+def test_neutral_style_walks_at_vr_and_stride_scales_speed() -> None:
+    tj = 0.53 * 1.75
+    plain = walk_clip(10.0, 60, vr=parse_schedule(1.2))
+    speed = (plain.root[-1, 0] - plain.root[0, 0]) / plain.times[-1]
+    assert speed == pytest.approx(1.2 * tj, rel=0.01)
+    longer = style_from_dict({"trajectories": {"hip_flexion": {"alpha": 1.3}}})
+    fast = walk_clip(10.0, 60, vr=parse_schedule(1.2), style=longer)
+    assert (fast.root[-1, 0] - fast.root[0, 0]) / fast.times[-1] > 1.1 * speed
+
+
+def test_changes_while_walking_do_not_jump() -> None:
+    w = Walker(vr=1.2)
+    prev = w.step(1 / 60)
+    steps = []
+    for k in range(90):
+        if k == 30:
+            w.set_personification("knee_flexion", beta=30.0)
+            w.set_style("sneaking")
+        p = w.step(1 / 60)
+        steps.append(np.abs(p.positions - prev.positions).max())
+        prev = p
+    assert max(steps[30:]) < 1.6 * max(steps[:30])
+
+
+def test_stepping_with_style_equals_clip() -> None:
+    data = load_style("tired").to_dict()  # it has noise
+    data["motor"] = {}  # the clip's schedule drives; a walker would take the style's VR
+    style = style_from_dict(data)
+    clip = walk_clip(1.5, 60, vr=parse_schedule(0.9), style=style)
+    w = Walker(vr=0.9, style=style, response=0.0)
+    for k in range(1, clip.frames):
+        p = w.step(1 / 60)
+        np.testing.assert_allclose(p.positions, clip.positions[k], atol=1e-9)
+
+
+@pytest.mark.parametrize("name", BUILTIN_STYLES)
+def test_shipped_styles_load_and_round_trip(name: str, tmp_path: FsPath) -> None:
+    style = load_style(name)
+    f = tmp_path / "s.json"
+    f.write_text(json.dumps(style.to_dict()))
+    again = load_style(str(f))
+    for kind in ("alpha", "beta", "noise_amplitude"):
+        for k, v in getattr(style, kind).items():
+            np.testing.assert_allclose(getattr(again, kind)[k], v)
+    assert again.motor == style.motor
+
+
+def test_shipped_styles_differ_clearly() -> None:
+    poses = {}
+    for name in BUILTIN_STYLES:
+        clip = walk_clip(2.0, 30, vr=parse_schedule(1.0), style=name)
+        rel = clip.positions - clip.positions[:, :1]
+        poses[name] = rel
+    names = list(poses)
+    for i, a in enumerate(names):
+        for b in names[i + 1:]:
+            assert np.abs(poses[a] - poses[b]).max() > 0.05, (a, b)
+
+
+@pytest.mark.parametrize(
+    ("data", "needle"),
+    [
+        ({"trajectories": {"kneee_flexion": {"alpha": 1}}}, "unknown trajectory"),
+        ({"trajectories": {"knee_flexion": {"alpha": float("nan")}}}, "alpha"),
+        ({"trajectories": {"knee_flexion": {"alpha": 7}}}, "[-3, 3]"),
+        ({"trajectories": {"hip_flexion": {"beta": [1, 2, 3]}}}, "[left, right]"),
+        ({"trajectories": {"vertical": {"beta": 2.0}}}, "vertical.beta"),
+        ({"trajectories": {"pelvis_list": {"noise": {"amplitude": -1}}}}, "amplitude"),
+        ({"trajectories": {"pelvis_list": {"noise": {"smoothing": 0}}}}, "smoothing"),
+        ({"motor": {"vr": 5}}, "motor.vr"),
+        ({"motor": {"vr": 1, "lcr": 1}}, "not both"),
+        ({"colour": "red"}, "unknown key"),
+        ([], "JSON object"),
+    ],
+)
+def test_bad_styles(data: object, needle: str) -> None:
+    with pytest.raises(StyleError, match=None) as err:
+        style_from_dict(data)
+    assert needle in str(err.value)
