@@ -75,7 +75,7 @@ def test_neutral_style_walks_at_vr_and_stride_scales_speed() -> None:
 
 
 def test_changes_while_walking_do_not_jump() -> None:
-    w = Walker(vr=1.2)
+    w = Walker(vr=1.2, constraint=0)
     prev = w.step(1 / 60)
     steps = []
     for k in range(90):
@@ -92,8 +92,8 @@ def test_stepping_with_style_equals_clip() -> None:
     data = load_style("tired").to_dict()  # it has noise
     data["motor"] = {}  # the clip's schedule drives; a walker would take the style's VR
     style = style_from_dict(data)
-    clip = walk_clip(1.5, 60, vr=parse_schedule(0.9), style=style)
-    w = Walker(vr=0.9, style=style, response=0.0)
+    clip = walk_clip(1.5, 60, vr=parse_schedule(0.9), style=style, constraint=0)
+    w = Walker(vr=0.9, style=style, response=0.0, constraint=0)
     for k in range(1, clip.frames):
         p = w.step(1 / 60)
         np.testing.assert_allclose(p.positions, clip.positions[k], atol=1e-9)

@@ -33,8 +33,8 @@ def test_cycle_state_from_phase_and_stance() -> None:
 def test_stepping_equals_clip_over_frames() -> None:
     sched = parse_schedule("0:0.4,2:2.2,3:1.0")
     fps = 60.0
-    clip = walk_clip(3.0, fps, vr=sched, path=Path.circle(4.0))
-    w = Walker(vr=float(sched(0.0)), path=Path.circle(4.0), response=0.0)
+    clip = walk_clip(3.0, fps, vr=sched, path=Path.circle(4.0), constraint=0)
+    w = Walker(vr=float(sched(0.0)), path=Path.circle(4.0), response=0.0, constraint=0)
     first = w.pose()
     np.testing.assert_allclose(first.positions, clip.positions[0], atol=1e-9)
     for k in range(1, clip.frames):
@@ -46,9 +46,9 @@ def test_stepping_equals_clip_over_frames() -> None:
 
 def test_crowd_is_the_same_code_as_walkers() -> None:
     vr = np.array([0.3, 1.0, 2.4])
-    crowd = Crowd(3, height=[1.5, 1.75, 1.9], vr=vr, response=0.0)
-    solo = [Walker(height=h, vr=v, response=0.0) for h, v in zip([1.5, 1.75, 1.9], vr,
-                                                                   strict=True)]
+    crowd = Crowd(3, height=[1.5, 1.75, 1.9], vr=vr, response=0.0, constraint=0)
+    solo = [Walker(height=h, vr=v, response=0.0, constraint=0)
+            for h, v in zip([1.5, 1.75, 1.9], vr, strict=True)]
     for _ in range(20):
         pc = crowd.step(0.02)
         for i, w in enumerate(solo):
@@ -91,7 +91,7 @@ def test_changing_vr_mid_stride_makes_no_jump() -> None:
 
 
 def test_freeze_holds_the_pose_and_resume_continues() -> None:
-    w = Walker(vr=1.2, response=0.0)
+    w = Walker(vr=1.2, response=0.0, constraint=0)
     for _ in range(10):
         w.step(1 / 60)
     w.set_fc(0.0)
@@ -109,7 +109,7 @@ def test_public_and_private_paths() -> None:
     priv = Walker(path=Path.line(), public_path=False).pose()
     # public: the virtual floor is on the path (z = 0): at t% = 0 the left heel, the support
     # that starts, touches it (TcP, 4.3), and Oc is about Tc above it
-    assert pub.sites[0, 2] == pytest.approx(0.0, abs=1e-9)
+    assert pub.sites[0, 2] == pytest.approx(0.0, abs=1e-4)
     assert pub.positions[0, 2] == pytest.approx(0.58 * 1.75, abs=0.05)
     # private: the path carries the average body position
     assert priv.positions[0, 2] == pytest.approx(0.0, abs=0.03)

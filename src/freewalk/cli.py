@@ -180,11 +180,27 @@ def cmd_walk(args: argparse.Namespace) -> int:
     check_range("fps", args.fps, 1.0, 1000.0, unit="Hz")
     path = parse_path(args.path)
     table = load_table(args.model)
+    style = None
+    if args.style is not None:
+        from .personify import load_style
+
+        style = load_style(args.style)
+    floor = None
+    if args.floor is not None:
+        from .floor import load_floor
+
+        floor = load_floor(args.floor)
+    if args.constraint not in range(6):
+        raise ParameterError("--constraint", args.constraint, "an integer from 0 (none) to 5")
+    if floor is not None and args.constraint != 5:
+        raise ParameterError("--floor", args.floor, "a height field goes with --constraint 5")
+    check_range("--seed", args.seed, 0, 2**31)
     frames = int(round(args.duration * args.fps))
     with ProgressBar(frames, "walking") as tick:
         motion = walk_clip(args.duration, args.fps, vr=vr, speed=speed, height=height,
                            model=table, path=path, public_path=not args.private_path,
-                           progress=tick)
+                           style=style, seed=args.seed, constraint=args.constraint,
+                           floor=floor, progress=tick)
     with ProgressBar(frames, f"writing {out.name}") as tick:
         export_motion(motion, out, tick)
     print(out)
@@ -288,6 +304,12 @@ def build_parser() -> argparse.ArgumentParser:
                    help="line, circle:RADIUS, or a CSV/JSON file of x,y control points")
     p.add_argument("--private-path", action="store_true",
                    help="the path carries the body's average position, not the floor (4.3)")
+    p.add_argument("--style", help="personification: a style JSON file or a shipped style "
+                   "(neutral, tired, proud, brisk, limp_left, sneaking)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the style's noise")
+    p.add_argument("--constraint", type=int, default=3,
+                   help="support constraint 0 (none) to 5 (4.3); default 3: planted feet")
+    p.add_argument("--floor", help="height field (.npz x, y, z or .json) for --constraint 5")
     p.add_argument("-o", "--output", required=True, help="OUT.bvh, .glb, .csv or .npz")
     p.set_defaults(func=cmd_walk)
 

@@ -16,6 +16,7 @@ import numpy as np
 from .checks import FloatArray, check_height, check_range
 from .clock import cumulative
 from .errors import ParameterError
+from .floor import Floor
 from .motor import LEG_FRACTION, Gait, free_gait
 from .path import Path
 from .personify import Style
@@ -27,6 +28,7 @@ from .walker import (
     Pose,
     WalkerModel,
     _as_style,
+    check_constraint,
     noise_rates,
     personified_velocity,
     pose_at,
@@ -78,6 +80,9 @@ def walk_clip(
     public_path: bool = True,
     style: Style | str | None = None,
     seed: int = 0,
+    constraint: int = 3,
+    floor: Floor | None = None,
+    phases: bool = False,
     progress: Progress | None = None,
 ) -> Motion:
     """Walk for ``duration`` seconds at ``fps``, VR (or speed in m/s) following a schedule.
@@ -98,18 +103,23 @@ def walk_clip(
     name = "VR" if vr is not None else "VR (speed / Tj)"
     gait = free_gait(check_range(name, values, 0.0, 3.0, unit="Tj/s"), table.temporal)
     sty = _as_style(style)
+    check_constraint(constraint)
     wm = WalkerModel(table=table, heights=np.array([h]), path=path or Path.line(),
-                     public_path=public_path, seeds=np.array([sty.seed + int(seed)]))
+                     public_path=public_path, seeds=np.array([sty.seed + int(seed)]),
+                     constraint=int(constraint), floor=floor, phases=phases)
     person = Personification.from_style(sty)
     t_pct = cumulative(gait.fc, 1.0 / fps)
     d_pers = cumulative(personified_velocity(wm, gait, person), 1.0 / fps)
     clock = {k: times[:, None] * r for k, r in noise_rates(person).items()}
     parts: list[Pose] = []
+    support = None
     for k in range(0, frames, CHUNK_FRAMES):
         sl = slice(k, min(frames, k + CHUNK_FRAMES))
         g = Gait(*(np.asarray(getattr(gait, f))[sl] for f in _GAIT_FIELDS))
-        parts.append(pose_at(wm, times[sl], t_pct[sl], d_pers[sl], g, person,
-                             {n: c[sl] for n, c in clock.items()}, walkers=0))
+        pose, support = pose_at(wm, times[sl], t_pct[sl], d_pers[sl], g, person,
+                                {n: c[sl] for n, c in clock.items()}, support, walkers=0,
+                                frames=True)
+        parts.append(pose)
         if progress is not None:
             progress(sl.stop, frames)
     return Motion(skeleton=make_skeleton(h), fps=float(fps), pose=_concat(parts, gait))
@@ -123,5 +133,5 @@ def _concat(parts: list[Pose], gait: Gait) -> Pose:
         return parts[0]
     cat = {f: np.concatenate([getattr(p, f) for p in parts])
            for f in ("time", "positions", "rotations", "local", "sites", "phase", "support",
-                     "double_support")}
+                     "double_support", "contact", "active_support", "residual", "coach")}
     return Pose(gait=gait, **cat)

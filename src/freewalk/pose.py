@@ -11,7 +11,8 @@ z up at rest; angles in degrees in the paper's signs.
   thorax torsion (in opposition to the pelvis); ``Neck`` turns back so the head faces the
   walking direction.
 * Arms: shoulder flexion Ry(-a) at ``*Arm``, elbow flexion Ry(-a) at ``*ForeArm``.
-* Legs: at ``*UpLeg`` Rx(-/+ adduction) Ry(-hip flexion) Rz(+/- Op), where the adduction
+* Legs (:func:`coach_legs`, :func:`freewalk.ik.leg_rotations`): at ``*UpLeg``
+  Rx(-/+ adduction) Ry(-hip flexion) Rz(+/- Op), where the adduction
   brings the feet to the step width lcR Tj and Op (3.2) opens the feet outward; knee flexion
   Ry(+a) at ``*Leg``; ankle flexion Ry(-a) at ``*Foot`` (dorsiflexion lifts the toes); toe
   flexion Ry(-a) at ``*ToeBase``.
@@ -24,6 +25,7 @@ from __future__ import annotations
 import numpy as np
 
 from .checks import FloatArray
+from .ik import leg_rotations
 from .rotations import rot_x, rot_y, rot_z
 from .skeleton import JOINT_INDEX, Skeleton
 from .trajectories import Trajectories
@@ -65,19 +67,36 @@ def local_rotations(
     rot[..., j["Spine"], :, :] = np.swapaxes(ref, -1, -2)
     rot[..., j["Chest"], :, :] = rot_z(traj["thorax_torsion"])
     rot[..., j["Neck"], :, :] = rot_z(-traj["thorax_torsion"])
-    add = np.broadcast_to(hip_adduction(skeleton, lcr_width), shape)
-    op = np.broadcast_to(foot_angle, shape)
     for k, side in enumerate(("Left", "Right")):
-        sign = 1.0 if side == "Left" else -1.0
         rot[..., j[side + "Arm"], :, :] = rot_y(-traj["shoulder_flexion"][..., k])
         rot[..., j[side + "ForeArm"], :, :] = rot_y(-traj["elbow_flexion"][..., k])
-        rot[..., j[side + "UpLeg"], :, :] = (
-            rot_x(-sign * add) @ rot_y(-traj["hip_flexion"][..., k]) @ rot_z(sign * op)
-        )
-        rot[..., j[side + "Leg"], :, :] = rot_y(traj["knee_flexion"][..., k])
-        rot[..., j[side + "Foot"], :, :] = rot_y(-traj["ankle_flexion"][..., k])
-        rot[..., j[side + "ToeBase"], :, :] = rot_y(-traj["toe_flexion"][..., k])
+    set_legs(rot, coach_legs(skeleton, traj, lcr_width, foot_angle))
     return rot
+
+
+LEG_JOINTS = ("UpLeg", "Leg", "Foot", "ToeBase")
+
+
+def coach_legs(
+    skeleton: Skeleton, traj: Trajectories, lcr_width: FloatArray, foot_angle: FloatArray
+) -> FloatArray:
+    """The coach legs (5.1 C) as joint angles q (..., 2, 6), radians, in the order of
+    :data:`freewalk.ik.DOFS`: hip adduction (to the step width), hip flexion, hip rotation
+    (the foot opening Op), knee, ankle and toe flexion."""
+    shape = np.shape(traj["hip_flexion"])
+    add = np.broadcast_to(np.asarray(hip_adduction(skeleton, lcr_width))[..., None], shape)
+    op = np.broadcast_to(np.asarray(foot_angle, dtype=np.float64)[..., None], shape)
+    q = np.stack([add, traj["hip_flexion"], op, traj["knee_flexion"], traj["ankle_flexion"],
+                  traj["toe_flexion"]], axis=-1)
+    return np.asarray(np.radians(q))
+
+
+def set_legs(rot: FloatArray, q: FloatArray) -> None:
+    """Write the leg joints' local rotations (in place) from angles q (..., 2, 6), radians."""
+    parts = leg_rotations(q)  # each (..., 2, 3, 3)
+    for k, side in enumerate(("Left", "Right")):
+        for name, r in zip(LEG_JOINTS, parts, strict=True):
+            rot[..., JOINT_INDEX[side + name], :, :] = r[..., k, :, :]
 
 
 def root_offset(skeleton: Skeleton, traj: Trajectories) -> FloatArray:

@@ -26,6 +26,9 @@ from numpy.typing import ArrayLike
 from .adapt import primary_adaptation
 from .checks import BoolArray, FloatArray, IntArray, check_height, check_range
 from .clock import cycle_state, trapezoid_step
+from .correct import SupportState, correct
+from .floor import Floor, LevelFloor
+from .ik import LegGeometry
 from .motor import (
     LEG_FRACTION,
     Gait,
@@ -39,12 +42,13 @@ from .motor import (
 )
 from .path import Path
 from .personify import Style, personify, style_arrays
-from .pose import local_rotations
-from .skeleton import Skeleton, forward_kinematics, make_skeleton, site_positions
+from .pose import coach_legs, local_rotations, set_legs
+from .skeleton import JOINT_INDEX, Skeleton, forward_kinematics, make_skeleton, site_positions
 from .trajectories import ALL_TRAJECTORIES, SIDED_TRAJECTORIES, ControlTable, evaluate, load_table
 
 UNIT_SKELETON = make_skeleton(1.0)
 """The standard skeleton for H = 1 m: every length scales with the height."""
+LEG_GEOMETRY = LegGeometry.of(UNIT_SKELETON)
 
 
 @dataclass(frozen=True)
@@ -62,6 +66,12 @@ class WalkerModel:
     """(n,) sideways offset from the path, metres, positive to the left."""
     seeds: IntArray = field(default_factory=lambda: np.zeros(1, dtype=np.intp))
     """(n,) noise seed of each walker (the style's seed plus the walker's index)."""
+    constraint: int = 3
+    """Support constraint of 4.3: 0 none, 1-5 (see freewalk.correct); 3 plants the feet."""
+    floor: Floor | None = None
+    """World floor (a height field) for constraint 5; None is the plane of the path."""
+    phases: bool = False
+    """Supports from the walk motor's support states instead of the support requests."""
 
     @property
     def leg_lengths(self) -> FloatArray:
@@ -127,6 +137,8 @@ class WalkerState:
     person_target: Personification
     noise_clock: dict[str, FloatArray]
     """Noise clock of each trajectory (..., sides): integral of dt / smoothing."""
+    support: SupportState
+    """The support analysis and correction carried from step to step (5.1 E, 5.2)."""
     gait: Gait
     """The walk motor's output at ``time``."""
     target: Gait
@@ -156,6 +168,14 @@ class Pose:
     double_support: BoolArray
     """(...) True in double support."""
     gait: Gait
+    contact: BoolArray = field(default_factory=lambda: np.zeros(2, dtype=bool))
+    """(..., 2) the foot is in contact (a support request holds it, 5.1 E)."""
+    active_support: IntArray = field(default_factory=lambda: np.zeros(2, dtype=np.intp))
+    """(..., 2) the active support: 0 none, 1 heel, 2 base, 3 toe, 4 extremity."""
+    residual: FloatArray = field(default_factory=lambda: np.zeros(()))
+    """(...) largest constraint error the correction could not remove, metres."""
+    coach: FloatArray = field(default_factory=lambda: np.zeros((2, 6)))
+    """(..., 2, 6) the coach legs (5.1 C), radians, before the correction."""
 
     def take(self, index: int) -> Pose:
         """The pose of one walker of the batch."""
@@ -170,6 +190,10 @@ class Pose:
             support=self.support[index],
             double_support=self.double_support[index],
             gait=Gait(*(np.asarray(getattr(g, f))[index] for f in _GAIT_FIELDS)),
+            contact=self.contact[index],
+            active_support=self.active_support[index],
+            residual=np.asarray(self.residual)[index],
+            coach=self.coach[index],
         )
 
 
@@ -184,11 +208,17 @@ def pose_at(
     gait: Gait,
     person: Personification,
     noise_clock: dict[str, FloatArray],
+    support: SupportState | None = None,
     walkers: int | slice | IntArray | None = None,
-) -> Pose:
-    """The predicted pose (5.1 C, D) at relative time ``t_pct`` and personified distance
-    ``d_pers`` for a batch of any shape (walkers, or frames of one walker when ``walkers``
-    selects a single one). The model's per-walker arrays are taken at ``walkers``."""
+    frames: bool = False,
+    iterations: int = 12,
+) -> tuple[Pose, SupportState]:
+    """Prediction then correction (5.1, 5.2) at relative time ``t_pct`` and personified
+    distance ``d_pers``.
+
+    The batch is either walkers (one frame: ``frames=False``) or the frames of one walker
+    (``frames=True``, chronological, ``walkers`` selecting it). ``support`` carries the support
+    analysis between calls; the new one is returned with the pose."""
     sel = slice(None) if walkers is None else walkers
     h = model.heights[sel]
     reference = evaluate(model.table, t_pct, gait.vr_shape, gait.stance_fraction)
@@ -207,12 +237,51 @@ def pose_at(
     frame = model.path.frame(model.start[sel] + d_pers * LEG_FRACTION * h)
     heading = np.stack([frame.forward, frame.left, frame.up], axis=-1)  # (..., 3, 3)
     root = frame.position + np.einsum("...ij,...j->...i", heading, offset)
+    if model.floor is not None and model.public_path:
+        # constraint 5: the body rides over the world floor, its height averaged over a
+        # stride around the path point so that bumps move the feet, not the whole body
+        around = frame.position[..., None, :] + np.linspace(-0.4, 0.4, 5)[:, None] * (
+            frame.forward[..., None, :])
+        root = root + np.mean(model.floor.height(around), axis=-1)[..., None] * frame.up
     local[..., 0, :, :] = heading @ local[..., 0, :, :]
     rel, world = forward_kinematics(UNIT_SKELETON, local, np.zeros(3))
-    positions = root[..., None, :] + h[..., None, None] * rel
     sites = root[..., None, :] + h[..., None, None] * site_positions(UNIT_SKELETON, rel, world)
     state = cycle_state(t_pct, gait.stance_fraction)
-    return Pose(
+    # Correction (5.2) on a chunk of frames: frames first, then the walkers.
+    q_coach = coach_legs(UNIT_SKELETON, traj, gait.lcr_width, gait.foot_angle)
+
+    def lift(a: ArrayLike) -> FloatArray:
+        return np.asarray(a) if frames else np.asarray(a)[None]
+
+    feet = [JOINT_INDEX["LeftFoot"], JOINT_INDEX["RightFoot"]]
+    floor = model.floor
+    if floor is None:
+        # the virtual floor (3.6, 4.3): under the path (public) or TcP below it (private)
+        level = frame.position[..., 2] - (0.0 if model.public_path else adapt.tcp * h)
+        floor = LevelFloor(lift(level))
+    prev = support if support is not None else SupportState.empty(np.shape(h) if not frames
+                                                                   else ())
+    corr = correct(
+        LEG_GEOMETRY, lift(np.broadcast_to(np.asarray(time, dtype=np.float64), np.shape(root)[:-1])
+                           if frames else np.full(1, float(np.asarray(time)))),
+        lift(root), lift(local[..., 0, :, :]), h, lift(q_coach),
+        lift(sites.reshape(*sites.shape[:-2], 2, 4, 3)), lift(world[..., feet, :, :][..., 0]),
+        lift(state.support).astype(bool), prev, model.constraint, floor, model.phases,
+        iterations=iterations, phase=lift(state.phase),
+        stance=lift(np.broadcast_to(gait.stance_fraction, np.shape(root)[:-1])),
+    )
+
+    def unlift(a: ArrayLike) -> FloatArray:
+        return np.asarray(a) if frames else np.asarray(a)[0]
+
+    if model.constraint != 0:
+        set_legs(local, unlift(corr.q))
+        root = root + unlift(corr.dz)[..., None] * frame.up
+        rel, world = forward_kinematics(UNIT_SKELETON, local, np.zeros(3))
+        sites = root[..., None, :] + h[..., None, None] * site_positions(UNIT_SKELETON, rel,
+                                                                            world)
+    positions = root[..., None, :] + h[..., None, None] * rel
+    pose = Pose(
         time=np.asarray(time, dtype=np.float64),
         positions=positions,
         rotations=world,
@@ -222,7 +291,12 @@ def pose_at(
         support=state.support,
         double_support=state.double_support,
         gait=gait,
+        contact=unlift(corr.contact).astype(bool),
+        active_support=unlift(corr.support).astype(np.intp),
+        residual=unlift(corr.residual),
+        coach=q_coach,
     )
+    return pose, corr.state
 
 
 def personified_velocity(model: WalkerModel, gait: Gait, person: Personification) -> FloatArray:
@@ -257,6 +331,9 @@ class Crowd:
     start, lane : per-walker start arc length and sideways offset, metres.
     style : a :class:`~freewalk.personify.Style`, a shipped style's name or a JSON file
         (4.2); its walk-motor settings, if any, replace ``vr``.
+    constraint : the support constraint of 4.3, 0 (none) to 5; 3 (default) plants the feet.
+    floor : a :class:`~freewalk.floor.Floor` height field for constraint 5.
+    phases : supports from the walk motor's support states rather than support requests.
     seed : added to the style's seed for the noise (walker i uses seed + i).
     response : time constant, seconds, with which the gait follows a changed setting (the
         setters set a target; each step moves the motor's entry values towards it by the
@@ -276,9 +353,13 @@ class Crowd:
         lane: ArrayLike = 0.0,
         style: Style | str | None = None,
         seed: int = 0,
+        constraint: int = 3,
+        floor: Floor | None = None,
+        phases: bool = False,
         response: float = 0.3,
     ) -> None:
         count = int(check_range("n", n, 1, 10_000_000))
+        check_constraint(constraint)
         self.response = float(check_range("response", response, 0.0, 60.0, unit="s"))
         shape = (count,)
         table = model if isinstance(model, ControlTable) else load_table(model)
@@ -293,6 +374,9 @@ class Crowd:
             start=np.broadcast_to(check_range("start", start, -1e9, 1e9), shape).copy(),
             lane=np.broadcast_to(check_range("lane", lane, -1e6, 1e6), shape).copy(),
             seeds=sty.seed + int(check_range("seed", seed, 0, 2**31)) + np.arange(count),
+            constraint=int(constraint),
+            floor=floor,
+            phases=phases,
         )
         gait = _style_gait(sty, np.broadcast_to(np.asarray(vr, dtype=np.float64), shape),
                            table)
@@ -302,8 +386,10 @@ class Crowd:
             vp=personified_velocity(self.model, gait, person), person=person,
             person_target=person,
             noise_clock={k: np.zeros_like(v) for k, v in noise_rates(person).items()},
-            gait=gait, target=gait,
+            support=SupportState.empty(shape), gait=gait, target=gait,
         )
+        # Initial correction (5.2): bring the start state onto the constraints.
+        self._last = self._batch_pose(iterations=40)
 
     @property
     def n(self) -> int:
@@ -384,6 +470,11 @@ class Crowd:
                 target = target.changed(kind, name, val)
         self.state.person_target = target
 
+    def set_constraint(self, constraint: int) -> None:
+        """Switch the support constraint (0-5) from the next step on."""
+        check_constraint(constraint)
+        self.model = replace(self.model, constraint=int(constraint))
+
     # -- time --------------------------------------------------------------------------------
     def step(self, dt: float, gait: Gait | None = None) -> Pose:
         """Advance every walker by ``dt`` seconds and return their poses (5.1 A-D).
@@ -392,6 +483,16 @@ class Crowd:
         gait moves towards the setters' target (see ``response``). The rates are averaged
         over the step (trapezoid rule)."""
         check_range("dt", dt, 0.0, 10.0, unit="s")
+        saved = replace(self.state)
+        pose = self._advance(dt, gait)
+        if dt > MIN_SUBSTEP and float(np.max(pose.residual)) > SUBSTEP_RESIDUAL:
+            # 5.2: an adaptive time increment resolves corrections too large for one step
+            self.state = saved
+            self._advance(0.5 * dt, gait)
+            pose = self._advance(0.5 * dt, gait)
+        return pose
+
+    def _advance(self, dt: float, gait: Gait | None) -> Pose:
         st = self.state
         before = st.gait
         after = gait if gait is not None else self._follow(before, st.target, dt)
@@ -426,10 +527,12 @@ class Crowd:
         """The poses at the current state, without advancing."""
         return self._batch_pose()
 
-    def _batch_pose(self) -> Pose:
+    def _batch_pose(self, iterations: int = 12) -> Pose:
         st = self.state
-        return pose_at(self.model, st.time, st.t_pct, st.d_pers, st.gait, st.person,
-                       st.noise_clock)
+        pose, st.support = pose_at(self.model, st.time, st.t_pct, st.d_pers, st.gait,
+                                   st.person, st.noise_clock, st.support,
+                                   iterations=iterations)
+        return pose
 
     def with_path(self, path: Path, public: bool | None = None) -> None:
         """Follow another path from now on (the distance covered is kept)."""
@@ -437,6 +540,21 @@ class Crowd:
             self.model, path=path,
             public_path=self.model.public_path if public is None else public,
         )
+
+
+MIN_SUBSTEP = 1.0 / 480.0
+SUBSTEP_RESIDUAL = 0.005
+"""A step whose correction leaves more than this error (metres) is taken in two halves."""
+
+
+def check_constraint(constraint: int) -> None:
+    """The support constraints are 0 (none) to 5 (4.3)."""
+    if isinstance(constraint, bool) or not isinstance(constraint, int | np.integer) or not (
+        0 <= int(constraint) <= 5
+    ):
+        from .errors import ParameterError
+
+        raise ParameterError("constraint", constraint, "an integer from 0 (none) to 5")
 
 
 def _as_style(style: Style | str | None) -> Style:
@@ -481,13 +599,17 @@ class Walker(Crowd):
         public_path: bool = True,
         style: Style | str | None = None,
         seed: int = 0,
+        constraint: int = 3,
+        floor: Floor | None = None,
+        phases: bool = False,
         response: float = 0.3,
     ) -> None:
         super().__init__(1, height=height, vr=vr, model=model, path=path,
-                         public_path=public_path, style=style, seed=seed, response=response)
+                         public_path=public_path, style=style, seed=seed,
+                         constraint=constraint, floor=floor, phases=phases, response=response)
 
     def step(self, dt: float, gait: Gait | None = None) -> Pose:
         return super().step(dt, gait).take(0)
 
     def pose(self) -> Pose:
-        return self._batch_pose().take(0)
+        return self._last.take(0)

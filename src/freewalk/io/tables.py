@@ -7,30 +7,21 @@ positions in metres (shared/DESIGN.md contract), then the support state of each 
 NPZ arrays: ``positions`` (frames, joints, 3), ``joints``, ``fps``, ``times``, ``phase``
 (frames, 2: t%l, t%r), ``in_support`` (frames, 2, bool), ``sites`` (frames, 8, 3) with
 ``site_names``, and ``support`` (frames, 2, int8) with ``support_names``: the active support
-of each foot, 0 none (balance), 1 heel, 2 base, 3 toe, 4 extremity.
+of each foot (5.1 E), 0 none, 1 heel, 2 base, 3 toe, 4 extremity; ``contact`` (frames, 2,
+bool): the foot is held by a support request; ``residual`` (frames,): what the correction
+could not satisfy, metres.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
-from ..checks import BoolArray, FloatArray
+from ..correct import SUPPORT_NAMES
 from ..motion import Motion, Progress
 from ..skeleton import SITE_NAMES
 from .atomic import atomic_output
-
-SUPPORT_NAMES = ("none", "heel", "base", "toe", "extremity")
-
-
-def active_support(sites: FloatArray, in_support: BoolArray) -> np.ndarray[Any, np.dtype[np.int8]]:
-    """Active support of each foot (frames, 2) as an index into :data:`SUPPORT_NAMES`: for a
-    foot in its support state, the lowest of its four support points (5.1 E); 0 otherwise."""
-    z = sites[..., 2].reshape(*sites.shape[:-2], 2, 4)
-    code = 1 + np.argmin(z, axis=-1)
-    return np.where(in_support, code, 0).astype(np.int8)
 
 
 def write_npz(motion: Motion, path: str | Path) -> Path:
@@ -48,7 +39,9 @@ def write_npz(motion: Motion, path: str | Path) -> Path:
             in_support=pose.support,
             sites=pose.sites.astype(np.float32),
             site_names=np.array(SITE_NAMES),
-            support=active_support(pose.sites, pose.support),
+            support=np.asarray(pose.active_support, dtype=np.int8),
+            contact=pose.contact,
+            residual=np.asarray(pose.residual, dtype=np.float32),
             support_names=np.array(SUPPORT_NAMES),
         )
     return p

@@ -1,0 +1,309 @@
+"""Prediction's supports and the correction (4.3, 5.1 E, 5.2): feet that stay planted.
+
+Support requests (5.1 E). A support point of a foot (heel, base, toe, extremity) raises a
+request when the coach puts it under the floor; its priority is the depth (the divergence).
+A foot is *in contact* from its first request until all its points are back above the floor
+(by a small hysteresis). When a contact starts, the foot is *anchored*: the four points of a
+flat foot are laid on the floor, turned to the foot's heading, through the point that touched
+first. While the contact lasts, every requested point is held at its anchor, so the foot rolls
+heel - base - toe - extremity over fixed points and never slides. Optionally (``phases``) the
+contact follows the walk motor's support state instead (the paper's "mandatory cycle range").
+
+Constraints (4.3), selectable 0-5:
+
+0. none: the coach legs are the legs;
+1. the requested points stay at the floor's height;
+2. as 1, and the support base (a foot flat on the floor) lies flat on it;
+3. the requested points stay fixed in the world (no sliding): the default;
+4. as 3, and the foot's orientation is fixed too (heading always, flat when on its base);
+5. as 3 on a world floor given as a height field, the base conforming to its slope.
+
+The correction (:mod:`freewalk.ik`) moves the legs of the feet in contact; after a contact
+ends the leg eases back to its coach over ``RELEASE_TIME`` seconds. Everything is vectorized:
+a chunk of frames of one walker (a clip) or one frame of many walkers (a crowd step) runs the
+same code, with the state carried between chunks in :class:`SupportState`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from .checks import BoolArray, FloatArray, IntArray
+from .floor import FlatFloor, Floor
+from .ik import LegGeometry, Tasks, solve
+from .skeleton import FOOT_LENGTH
+
+LIFT = 0.006
+"""A point within this height of the floor is held horizontally (it lands and lifts off
+vertically), metres."""
+EARLY_CONTACT = 0.0
+RELEASE_MARGIN = 0.0
+"""A contact ends at the latest this fraction of a cycle after the support state."""
+"""A contact may start this fraction of a cycle before the leg's support state begins."""
+RELEASE_TIME = 0.15
+"""Seconds over which a leg that leaves the floor eases back to its coach."""
+HYSTERESIS = 0.002
+"""A contact ends when every point of the foot is this far above the floor, metres."""
+LAYOUT = np.array([-FOOT_LENGTH / 4.0, 0.0, FOOT_LENGTH / 2.0, 3.0 * FOOT_LENGTH / 4.0])
+"""x of heel, base, toe and extremity along a flat foot (fractions of H; y = 0)."""
+SUPPORT_NAMES = ("none", "heel", "base", "toe", "extremity")
+
+
+@dataclass(frozen=True)
+class SupportState:
+    """What the support analysis carries from one chunk of frames to the next, (..., 2)."""
+
+    contact: BoolArray
+    anchors: FloatArray
+    """(..., 2, 4, 3) anchor points of each foot's four support points."""
+    heading: FloatArray
+    """(..., 2) anchored heading (yaw) of each foot, radians."""
+    release_q: FloatArray
+    """(..., 2, 6) correction (q - q_coach) when the last contact ended, radians."""
+    release_time: FloatArray
+    """(..., 2) time when the last contact ended, seconds."""
+    last_q: FloatArray
+    """(..., 2, 6) the corrected legs of the last frame (for the high-divergence mode)."""
+    last_dz: FloatArray
+    """(...) the pelvis offset of the last frame."""
+
+    @staticmethod
+    def empty(batch: tuple[int, ...]) -> SupportState:
+        return SupportState(
+            contact=np.zeros((*batch, 2), dtype=bool),
+            anchors=np.zeros((*batch, 2, 4, 3)),
+            heading=np.zeros((*batch, 2)),
+            release_q=np.zeros((*batch, 2, 6)),
+            release_time=np.full((*batch, 2), -np.inf),
+            last_q=np.full((*batch, 2, 6), np.nan),
+            last_dz=np.zeros(batch),
+        )
+
+
+@dataclass(frozen=True)
+class Correction:
+    """The correction of a chunk (frames first): corrected legs and what the supports did."""
+
+    q: FloatArray
+    """(F, ..., 2, 6) leg angles, radians."""
+    dz: FloatArray
+    """(F, ...) pelvis vertical offset, metres."""
+    contact: BoolArray
+    """(F, ..., 2) foot in contact."""
+    support: IntArray
+    """(F, ..., 2) active support: 0 none, 1 heel, 2 base, 3 toe, 4 extremity."""
+    residual: FloatArray
+    """(F, ...) largest remaining constraint error, metres."""
+    state: SupportState
+
+
+def _heading(foot_x: FloatArray) -> FloatArray:
+    return np.asarray(np.arctan2(foot_x[..., 1], foot_x[..., 0]))
+
+
+def _anchor_layout(first: IntArray, point: FloatArray, heading: FloatArray, height: FloatArray,
+                   floor: Floor) -> FloatArray:
+    """The four anchor points (..., 4, 3) of a flat foot through ``point`` (..., 3), where
+    ``first`` (...) is the support point that touched first."""
+    lay = LAYOUT * np.asarray(height)[..., None]  # (..., 4)
+    rel = lay - np.take_along_axis(lay, first[..., None], axis=-1)  # (..., 4)
+    c, s = np.cos(heading)[..., None], np.sin(heading)[..., None]
+    xy = point[..., None, :2] + np.stack([c * rel, s * rel], axis=-1)
+    z = floor.height(xy)
+    return np.concatenate([xy, z[..., None]], axis=-1)
+
+
+def _last_index(flags: BoolArray, initial: int) -> IntArray:
+    """Running index of the last frame (axis 0) where ``flags`` held; ``initial`` before."""
+    idx = np.arange(flags.shape[0]).reshape((-1,) + (1,) * (flags.ndim - 1))
+    marks = np.where(flags, idx, initial)
+    return np.asarray(np.maximum.accumulate(marks, axis=0))
+
+
+def correct(
+    geo: LegGeometry,
+    times: FloatArray,
+    root: FloatArray,
+    root_rot: FloatArray,
+    height: FloatArray,
+    q_coach: FloatArray,
+    sites: FloatArray,
+    foot_x: FloatArray,
+    in_support: BoolArray,
+    state: SupportState,
+    constraint: int,
+    floor: Floor | None = None,
+    phases: bool = False,
+    iterations: int = 12,
+    phase: FloatArray | None = None,
+    stance: FloatArray | None = None,
+) -> Correction:
+    """Supports and correction for a chunk of frames (axis 0) of a batch (axes 1..).
+
+    ``root``/``root_rot`` are the predicted pelvis, ``q_coach`` (F, ..., 2, 6) the coach legs
+    (radians), ``sites`` (F, ..., 2, 4, 3) and ``foot_x`` (F, ..., 2, 3) their support points
+    and foot axes, ``in_support`` (F, ..., 2) the walk motor's support states."""
+    fl = floor if floor is not None else FlatFloor()
+    if phase is None:
+        phase = np.where(in_support, 0.0, 0.5)
+    if stance is None:
+        stance = np.full(in_support.shape[:-1], 0.6)
+    h = np.broadcast_to(np.asarray(height, dtype=np.float64), root.shape[:-1])
+    ground = fl.height(sites)  # (F, ..., 2, 4)
+    depth = ground - sites[..., 2]
+    if phases:
+        on = in_support
+        off = ~in_support
+    else:
+        # A contact may begin while the leg is in its support state, or just before it (an
+        # early heel strike); in mid-swing a point under the floor only gets lifted (below).
+        near = depth > -LIFT
+        early = phase > 1.0 - EARLY_CONTACT  # only the heel or the base may land early
+        on = ((near & in_support[..., None]).any(axis=-1)
+              | ((near[..., :2]).any(axis=-1) & early))
+        # ... and a contact ends when the foot lifts off, or at the latest a little after the
+        # leg's support state is over (so a coach that drags its toe still swings)
+        late = ~in_support & (phase - stance[..., None] > RELEASE_MARGIN) & ~early
+        off = (depth < -(LIFT + HYSTERESIS)).all(axis=-1) | late
+    carried = state.contact[None]
+    last_on = _last_index(on, -1)
+    last_off = _last_index(off, -1)
+    last_on = np.where((last_on < 0) & carried, -1, np.where(last_on < 0, -3, last_on))
+    last_off = np.where((last_off < 0) & ~carried, -2, np.where(last_off < 0, -4, last_off))
+    contact = last_on > last_off
+    before = np.concatenate([carried, contact[:-1]], axis=0)
+    start = contact & ~before
+
+    # Anchors: laid when a contact starts, carried while it lasts.
+    first = np.argmax(depth, axis=-1)  # the deepest point touched first
+    point = np.take_along_axis(sites, first[..., None, None], axis=-2)[..., 0, :]
+    heading = _heading(foot_x)
+    hh = h[..., None]
+    new_anchor = _anchor_layout(first, point, heading, hh, fl)
+    k_start = _last_index(start, -1)
+    use_new = k_start >= 0
+    pick = np.maximum(k_start, 0)
+    anchors = np.where(use_new[..., None, None],
+                       np.take_along_axis(new_anchor, pick[..., None, None], axis=0),
+                       state.anchors[None])
+    headings = np.where(use_new, np.take_along_axis(heading, pick, axis=0), state.heading[None])
+
+    # Which points are requested now (their priority: the depth). A requested point above
+    # the floor is held at its anchor horizontally and follows its coach down or up.
+    requested = (depth > -LIFT) & contact[..., None]
+    hover = np.maximum(-depth, 0.0)
+    flat = requested[..., 1] | (requested[..., 0] & requested[..., 2:].any(axis=-1))
+    deepest = 1 + np.argmax(np.where(requested, depth, -np.inf), axis=-1)
+    support = np.where(contact, np.where(flat, 2, deepest), 0)  # a flat foot is on its base
+
+    laid = anchors  # the anchors on the floor, carried to the next chunk
+    anchors = anchors.copy()
+    anchors[..., 2] += hover
+    tasks = _tasks(constraint, anchors, headings, requested, flat, sites, fl, hover)
+    if constraint == 0:
+        q = q_coach.copy()
+        dz = np.zeros(root.shape[:-1])
+        residual = np.zeros(root.shape[:-1])
+    else:
+        q_start = None
+        if np.isfinite(state.last_q).all() and q_coach.shape[0] == 1:
+            # 5.2: a large divergence between the current legs and the coach starts from the
+            # current legs (with the attraction towards the coach); a small one from the coach.
+            diverged = np.abs(state.last_q - q_coach[0]).max(axis=(-1, -2)) > np.radians(10.0)
+            q_start = np.where(diverged[..., None, None], state.last_q, q_coach[0])[None]
+        active = contact.astype(np.float64)
+        sol = solve(geo, root, root_rot, h, q_coach, tasks, active, q_start,
+                    iterations=iterations)
+        q, dz, residual = sol.q, sol.dz, sol.residual
+    out = _finish(geo, times, root, root_rot, h, q_coach, q, dz, residual, contact, support,
+                  anchors, headings, requested, flat, sites, fl, state, constraint, hover)
+    return replace(out, state=replace(out.state, anchors=laid[-1]))
+
+
+def _finish(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: FloatArray,
+            h: FloatArray, q_coach: FloatArray, q: FloatArray, dz: FloatArray,
+            residual: FloatArray, contact: BoolArray, support: IntArray, anchors: FloatArray,
+            headings: FloatArray, requested: BoolArray, flat: BoolArray, sites: FloatArray,
+            fl: Floor, state: SupportState, constraint: int, hover: FloatArray) -> Correction:
+    """Blend the released legs back to their coach, then lift any point still under the
+    floor (a second, warm-started correction: no penetration in contact or in swing)."""
+    # A leg that left the floor eases back to its coach: the correction of its last contact
+    # frame fades out with a smoothstep over RELEASE_TIME.
+    tb = np.broadcast_to(times.reshape((-1,) + (1,) * (contact.ndim - 1)), contact.shape)
+    dq = np.where(contact[..., None], q - q_coach, 0.0)
+    k_last = _last_index(contact, -1)
+    seen = k_last >= 0
+    pick = np.maximum(k_last, 0)
+    rel_q = np.where(seen[..., None], np.take_along_axis(dq, pick[..., None], axis=0),
+                     state.release_q[None])
+    rel_t = np.where(seen, np.take_along_axis(tb, pick, axis=0), state.release_time[None])
+    u = np.clip((tb - rel_t) / RELEASE_TIME, 0.0, 1.0)
+    w = 1.0 - u * u * (3.0 - 2.0 * u)
+    q = np.where(contact[..., None], q, q_coach + w[..., None] * rel_q)
+    if constraint != 0:
+        after = _sites_after(geo, root, root_rot, h, q, dz)
+        gap = after[..., 2] - fl.height(after)
+        # a foot in contact: no point under the floor; a swinging foot: clear it by LIFT
+        under = np.where(contact[..., None], gap < -0.0003, gap < LIFT - 0.0003)
+        if under.any():
+            lifted = _tasks(constraint, anchors, headings, requested | (under & contact[
+                ..., None]), flat, sites, fl, hover)
+            swing_under = under & ~contact[..., None]
+            lifted = replace(lifted,
+                             height=np.where(swing_under, fl.height(after) + LIFT, lifted.height),
+                             height_w=np.maximum(lifted.height_w, swing_under.astype(float)))
+            active = (contact | under.any(axis=-1)).astype(np.float64)
+            sol = solve(geo, root, root_rot, h, q, lifted, active, q, iterations=6)
+            q, dz = sol.q, sol.dz
+            residual = np.maximum(residual, sol.residual)
+            rel_q = np.where(contact[..., None], q - q_coach, rel_q)
+    new_state = SupportState(
+        contact=contact[-1],
+        anchors=anchors[-1],
+        heading=headings[-1],
+        release_q=rel_q[-1],
+        release_time=rel_t[-1],
+        last_q=q[-1],
+        last_dz=dz[-1],
+    )
+    return Correction(q=q, dz=dz, contact=contact, support=support.astype(np.intp),
+                      residual=residual, state=new_state)
+
+
+def _sites_after(geo: LegGeometry, root: FloatArray, root_rot: FloatArray, h: FloatArray,
+                 q: FloatArray, dz: FloatArray) -> FloatArray:
+    from .ik import leg_fk
+
+    st = leg_fk(geo, root + dz[..., None] * np.array([0.0, 0.0, 1.0]), root_rot, q, h)
+    return st.sites
+
+
+def _tasks(constraint: int, anchors: FloatArray, headings: FloatArray, requested: BoolArray,
+           flat: BoolArray, sites: FloatArray, fl: Floor, hover: FloatArray) -> Tasks:
+    """The main task of each constraint (see the module docstring). A point's weight fades
+    in and out over the LIFT band above the floor, so points join and leave the task
+    without a jump."""
+    fade = np.clip(1.0 - hover / LIFT, 0.0, 1.0)
+    req = requested * (0.05 + 0.95 * fade * fade * (3.0 - 2.0 * fade))
+    zero2 = np.zeros(requested.shape[:-1])
+    point_w = req if constraint >= 3 else np.zeros_like(req)
+    height_w = req if constraint in (1, 2) else np.zeros_like(req)
+    heights = fl.height(sites) + hover
+    # foot pitch: along the anchored heading, the floor's slope
+    c, s = np.cos(headings), np.sin(headings)
+    normal = fl.normal(anchors[..., 1, :])  # (..., 2, 3) at the base anchor
+    fx = np.stack([c, s, np.zeros_like(c)], axis=-1)
+    slope = -np.sum(normal * fx, axis=-1) / np.maximum(normal[..., 2], 1e-6)
+    pitch = slope / np.sqrt(1.0 + slope * slope)
+    pitch_w = flat.astype(np.float64) if constraint in (2, 4, 5) else zero2
+    lateral = np.stack([-s, c, np.zeros_like(c)], axis=-1)
+    yaw_w = requested.any(axis=-1).astype(np.float64) if constraint == 4 else zero2
+    return Tasks(point=anchors, point_w=point_w, height=heights, height_w=height_w,
+                 pitch=pitch, pitch_w=pitch_w, lateral=lateral, yaw_w=yaw_w)
+
+
+def with_contact(state: SupportState, contact: BoolArray) -> SupportState:
+    """A copy of ``state`` with another contact flag (for tests and the initial correction)."""
+    return replace(state, contact=contact)

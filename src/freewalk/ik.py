@@ -1,0 +1,283 @@
+"""Correction by inverse kinematics (5.2), batched over any leading axes.
+
+The unknowns are the two legs' joint angles q = (hip adduction, hip flexion, hip rotation,
+knee flexion, ankle flexion, toe flexion) for the left and right leg, and, "where allowed", a
+vertical offset dz of the pelvis (the paper keeps the pelvis out of the correction; freewalk
+lets it drop a little when a leg cannot reach, with a strong damping so the legs do the work).
+
+Each iteration applies
+
+    delta_q = J+ delta_x + (I - J+ J) z,
+
+the pseudo-inverse solution of the main task (the support constraints) plus a secondary task z
+projected on the main task's null space. J+ is the damped pseudo-inverse
+(J^T W J + lambda^2 I)^-1 J^T W, stable near singularities (a straight knee); z is proportional
+to the divergence from the coach legs (q_coach - q), so whatever the constraints leave free
+keeps the personification. Joint limits are enforced after every iteration, and each step is
+bounded (a trust region), so the knee never snaps through full extension.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .checks import FloatArray
+from .skeleton import JOINT_INDEX, Skeleton
+
+DOFS = ("hip_adduction", "hip_flexion", "hip_rotation", "knee_flexion", "ankle_flexion",
+        "toe_flexion")
+N_DOF = len(DOFS)
+LIMITS_DEG = np.array([(-25.0, 25.0), (-35.0, 120.0), (-40.0, 40.0), (0.5, 140.0),
+                       (-50.0, 40.0), (-15.0, 70.0)])
+"""Joint limits, degrees, in the order of :data:`DOFS`."""
+SIDES = np.array([1.0, -1.0])
+"""+1 left, -1 right."""
+DOF_STIFFNESS = np.array([2.0, 1.0, 10.0, 1.0, 1.0, 10.0])
+"""Relative damping of each DOF in the damped pseudo-inverse."""
+DZ_LIMIT = 0.08
+"""Largest pelvis drop or rise the correction may use, in leg lengths."""
+
+
+@dataclass(frozen=True)
+class LegGeometry:
+    """Rest offsets of the leg chain for a unit-height body, (2 sides, 3) each."""
+
+    hip: FloatArray
+    knee: FloatArray
+    ankle: FloatArray
+    toe: FloatArray
+    heel_site: FloatArray
+    base_site: FloatArray
+    extremity_site: FloatArray
+
+    @staticmethod
+    def of(unit: Skeleton) -> LegGeometry:
+        j = JOINT_INDEX
+        idx, offs = unit.site_offsets()
+        off = unit.offsets
+
+        def both(name: str) -> FloatArray:
+            return np.stack([off[j["Left" + name]], off[j["Right" + name]]])
+
+        return LegGeometry(
+            hip=both("UpLeg"), knee=both("Leg"), ankle=both("Foot"), toe=both("ToeBase"),
+            heel_site=np.stack([offs[0], offs[4]]), base_site=np.stack([offs[1], offs[5]]),
+            extremity_site=np.stack([offs[3], offs[7]]),
+        )
+
+
+def _rx(a: FloatArray) -> FloatArray:
+    c, s = np.cos(a), np.sin(a)
+    o, z = np.ones_like(a), np.zeros_like(a)
+    return np.stack([np.stack([o, z, z], -1), np.stack([z, c, -s], -1),
+                     np.stack([z, s, c], -1)], -2)
+
+
+def _ry(a: FloatArray) -> FloatArray:
+    c, s = np.cos(a), np.sin(a)
+    o, z = np.ones_like(a), np.zeros_like(a)
+    return np.stack([np.stack([c, z, s], -1), np.stack([z, o, z], -1),
+                     np.stack([-s, z, c], -1)], -2)
+
+
+def _rz(a: FloatArray) -> FloatArray:
+    c, s = np.cos(a), np.sin(a)
+    o, z = np.ones_like(a), np.zeros_like(a)
+    return np.stack([np.stack([c, -s, z], -1), np.stack([s, c, z], -1),
+                     np.stack([z, z, o], -1)], -2)
+
+
+def _mv(m: FloatArray, v: FloatArray) -> FloatArray:
+    return np.asarray(np.einsum("...ij,...j->...i", m, v))
+
+
+def leg_rotations(q: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Local rotations of UpLeg, Leg, Foot and ToeBase from q (..., 2, 6) in radians:
+    Rx(-s add) Ry(-flex) Rz(s rot), Ry(knee), Ry(-ankle), Ry(-toe)."""
+    s = SIDES
+    up = _rx(-s * q[..., 0]) @ _ry(-q[..., 1]) @ _rz(s * q[..., 2])
+    return up, _ry(q[..., 3]), _ry(-q[..., 4]), _ry(-q[..., 5])
+
+
+@dataclass(frozen=True)
+class LegState:
+    """Forward kinematics of both legs: world positions (..., 2, 3) and frames."""
+
+    sites: FloatArray
+    """(..., 2, 4, 3): heel, base, toe, extremity of each foot."""
+    foot_x: FloatArray
+    """(..., 2, 3): the foot's long axis (parallel to the sole)."""
+    axes: FloatArray
+    """(..., 2, 6, 3): world rotation axis of each DOF (signed)."""
+    pivots: FloatArray
+    """(..., 2, 6, 3): world position of each DOF's joint."""
+
+
+def leg_fk(geo: LegGeometry, root: FloatArray, root_rot: FloatArray, q: FloatArray,
+           height: FloatArray) -> LegState:
+    """Both legs from the pelvis (root position (..., 3), orientation (..., 3, 3)), joint
+    angles q (..., 2, 6) radians and body height (...) metres."""
+    h = np.asarray(height, dtype=np.float64)[..., None, None]
+    s = SIDES[:, None]
+    rr = root_rot[..., None, :, :]  # (..., 1, 3, 3)
+    up, knee_r, foot_r, toe_r = leg_rotations(q)
+    r_up = rr @ up
+    r_knee = r_up @ knee_r
+    r_foot = r_knee @ foot_r
+    r_toe = r_foot @ toe_r
+    hip = root[..., None, :] + _mv(rr, h * geo.hip)
+    knee = hip + _mv(r_up, h * geo.knee)
+    ankle = knee + _mv(r_knee, h * geo.ankle)
+    toe = ankle + _mv(r_foot, h * geo.toe)
+    sites = np.stack([ankle + _mv(r_foot, h * geo.heel_site),
+                      ankle + _mv(r_foot, h * geo.base_site),
+                      toe,
+                      toe + _mv(r_toe, h * geo.extremity_site)], axis=-2)
+    ex, ey, ez = np.eye(3)
+    r_add = rr @ _rx(-SIDES * q[..., 0])
+    axes = np.stack([
+        -s * _mv(rr, np.broadcast_to(ex, hip.shape)),
+        -_mv(r_add, np.broadcast_to(ey, hip.shape)),
+        s * _mv(r_up, np.broadcast_to(ez, hip.shape)),
+        _mv(r_up, np.broadcast_to(ey, hip.shape)),
+        -_mv(r_knee, np.broadcast_to(ey, hip.shape)),
+        -_mv(r_foot, np.broadcast_to(ey, hip.shape)),
+    ], axis=-2)
+    pivots = np.stack([hip, hip, hip, knee, ankle, toe], axis=-2)
+    foot_x = _mv(r_foot, np.broadcast_to(ex, hip.shape))
+    return LegState(sites=sites, foot_x=foot_x, axes=axes, pivots=pivots)
+
+
+@dataclass(frozen=True)
+class Tasks:
+    """The main task (support constraints, 4.3) for a batch; weights 0 switch a row off.
+
+    * ``point``: (..., 2, 4, 3) world targets of the support sites, ``point_w`` (..., 2, 4):
+      the site is held at the target (constraints 3, 4, 5).
+    * ``height``: (..., 2, 4) floor heights, ``height_w``: only the site's height is held
+      (constraints 1, 2).
+    * ``pitch``: (..., 2) target vertical component of the foot's long axis (0 = flat on a
+      horizontal floor), ``pitch_w``.
+    * ``lateral``: (..., 2, 3) a horizontal vector the foot's long axis must stay
+      perpendicular to (fixed yaw, constraint 4), ``yaw_w``.
+    """
+
+    point: FloatArray
+    point_w: FloatArray
+    height: FloatArray
+    height_w: FloatArray
+    pitch: FloatArray
+    pitch_w: FloatArray
+    lateral: FloatArray
+    yaw_w: FloatArray
+
+
+@dataclass(frozen=True)
+class Solution:
+    q: FloatArray
+    """(..., 2, 6) corrected joint angles, radians."""
+    dz: FloatArray
+    """(...) pelvis vertical offset, metres."""
+    residual: FloatArray
+    """(...) largest remaining error of the main task, metres (or radians for orientation)."""
+
+
+def _residuals(state: LegState, tasks: Tasks) -> tuple[FloatArray, FloatArray]:
+    """Errors (..., 2, 18) and weights (..., 2, 18): 4 sites x 3, 4 heights, pitch, yaw."""
+    e_point = (tasks.point - state.sites)  # (..., 2, 4, 3)
+    e_height = tasks.height - state.sites[..., 2]
+    e_pitch = tasks.pitch - state.foot_x[..., 2]
+    e_yaw = -np.sum(state.foot_x * tasks.lateral, axis=-1)
+    err = np.concatenate([e_point.reshape(*e_point.shape[:-2], 12), e_height,
+                          e_pitch[..., None], e_yaw[..., None]], axis=-1)
+    w = np.concatenate([np.repeat(tasks.point_w, 3, axis=-1), tasks.height_w,
+                        tasks.pitch_w[..., None], tasks.yaw_w[..., None]], axis=-1)
+    return err, w
+
+
+def _jacobian(state: LegState, tasks: Tasks) -> FloatArray:
+    """(..., 2, 18, 7): rows as in :func:`_residuals`, columns the leg's 6 DOFs and dz."""
+    arm = state.sites[..., None, :, :] - state.pivots[..., :, None, :]  # (..., 2, 6, 4, 3)
+    d_site = np.cross(state.axes[..., :, None, :], arm)  # (..., 2, 6, 4, 3)
+    d_site[..., 5, :3, :] = 0.0  # the toe joint moves only the extremity
+    d_foot = np.cross(state.axes, state.foot_x[..., None, :])  # (..., 2, 6, 3)
+    d_foot[..., 5, :] = 0.0
+    shape = state.sites.shape[:-2]
+    jac = np.zeros((*shape, 18, 7))
+    jac[..., :12, :6] = np.moveaxis(d_site.reshape(*shape, 6, 12), -2, -1)
+    jac[..., 12:16, :6] = np.moveaxis(d_site[..., 2], -2, -1)
+    jac[..., 16, :6] = d_foot[..., 2]
+    jac[..., 17, :6] = -np.sum(d_foot * tasks.lateral[..., None, :], axis=-1)
+    jac[..., 2:12:3, 6] = 1.0  # dz moves every site straight up
+    jac[..., 12:16, 6] = 1.0
+    return jac
+
+
+def solve(
+    geo: LegGeometry,
+    root: FloatArray,
+    root_rot: FloatArray,
+    height: FloatArray,
+    q_coach: FloatArray,
+    tasks: Tasks,
+    active: FloatArray,
+    q_start: FloatArray | None = None,
+    iterations: int = 12,
+    damping: float = 0.02,
+    attraction: float = 0.3,
+    allow_pelvis: bool = True,
+) -> Solution:
+    """Correct the legs of a batch towards the tasks (5.2).
+
+    ``q_coach`` (..., 2, 6) radians are the coach legs; ``active`` (..., 2) is 1 for a leg
+    under correction and 0 for a leg left to the coach. ``q_start`` is the first guess: the
+    coach (the paper's low-divergence mode, the default) or the current legs (the
+    high-divergence mode, with the same attraction towards the coach). Returns the corrected
+    angles, the pelvis offset and the residual.
+    """
+    limits = np.radians(LIMITS_DEG)
+    q = np.array(q_coach if q_start is None else q_start, dtype=np.float64)
+    q = np.clip(q, limits[:, 0], limits[:, 1])
+    batch = q.shape[:-2]
+    dz = np.zeros(batch)
+    h = np.asarray(height, dtype=np.float64)
+    up = np.array([0.0, 0.0, 1.0])
+    on = np.asarray(active, dtype=np.float64)
+    lam2 = damping**2
+    lam2_dz = 25.0 * lam2 if allow_pelvis else 1e12
+    # hip rotation and the toe are stiffer: the legs reach with hip, knee and ankle flexion
+    per_dof = np.tile(DOF_STIFFNESS, 2) * lam2
+    reg = np.diag(np.concatenate([per_dof, [lam2_dz]]))
+    for _ in range(iterations):
+        st = leg_fk(geo, root + dz[..., None] * up, root_rot, q, h)
+        err, w = _residuals(st, tasks)
+        w = w * on[..., None]
+        jl = _jacobian(st, tasks)  # (..., 2, 18, 7)
+        # Assemble the 13 unknowns: left DOFs, right DOFs, dz.
+        jac = np.zeros((*batch, 36, 13))
+        jac[..., :18, :6] = jl[..., 0, :, :6]
+        jac[..., 18:, 6:12] = jl[..., 1, :, :6]
+        jac[..., :18, 12] = jl[..., 0, :, 6]
+        jac[..., 18:, 12] = jl[..., 1, :, 6]
+        e = err.reshape(*batch, 36)
+        wt = w.reshape(*batch, 36)
+        jtw = np.swapaxes(jac, -1, -2) * wt[..., None, :]
+        a = jtw @ jac + reg
+        a_inv_jtw = np.linalg.solve(a, jtw)  # J+ (damped), (..., 13, 36)
+        dq_main = np.einsum("...ij,...j->...i", a_inv_jtw, e)
+        proj = np.eye(13) - a_inv_jtw @ jac  # (I - J+ J)
+        z = np.concatenate([(q_coach - q).reshape(*batch, 12), -dz[..., None] / h[..., None]],
+                           axis=-1) * attraction
+        dq = dq_main + np.einsum("...ij,...j->...i", proj, z)
+        step = np.clip(dq[..., :12], -0.15, 0.15).reshape(*batch, 2, 6)
+        q = np.clip(q + step * on[..., None], limits[:, 0], limits[:, 1])
+        if allow_pelvis:
+            dz = np.clip(dz + np.clip(dq[..., 12], -0.02, 0.02), -DZ_LIMIT * 0.53 * h,
+                         DZ_LIMIT * 0.53 * h)
+    st = leg_fk(geo, root + dz[..., None] * up, root_rot, q, h)
+    err, w = _residuals(st, tasks)
+    w = w * on[..., None]
+    residual = np.max(np.abs(err) * (w > 0), axis=(-1, -2)) if err.size else np.zeros(batch)
+    return Solution(q=q, dz=dz, residual=np.asarray(residual))

@@ -1,0 +1,80 @@
+"""Measures of a clip's contact with the floor (issue 4's definitions), shared by the bench
+and the tests.
+
+* Foot sliding: for each foot and each frame where the foot's lowest support point is within
+  5 mm of the floor in that frame and in the next, the horizontal displacement of that point
+  between the two frames (mm).
+* Penetration: the depth of any support point below the floor (mm).
+* Coach RMSE: the corrected leg joint angles against the coach legs (degrees).
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from .checks import FloatArray
+from .floor import FlatFloor, Floor
+from .motion import Motion
+
+CONTACT_BAND = 0.005
+
+
+class ContactMeasures(NamedTuple):
+    sliding_mean_mm: float
+    sliding_max_mm: float
+    penetration_mm: float
+    coach_rmse_deg: float
+    contact_frames: int
+
+
+def contact_measures(motion: Motion, floor: Floor | None = None) -> ContactMeasures:
+    fl = floor if floor is not None else FlatFloor()
+    sites = motion.pose.sites.reshape(motion.frames, 2, 4, 3)
+    height = sites[..., 2] - fl.height(sites)  # (F, 2, 4)
+    low = np.argmin(height, axis=-1)  # (F, 2)
+    low_h = np.take_along_axis(height, low[..., None], axis=-1)[..., 0]
+    near = (low_h[:-1] <= CONTACT_BAND) & np.take_along_axis(
+        height[1:], low[:-1, :, None], axis=-1)[..., 0].__le__(CONTACT_BAND)
+    a = np.take_along_axis(sites[:-1], low[:-1, :, None, None], axis=-2)[..., 0, :2]
+    b = np.take_along_axis(sites[1:], low[:-1, :, None, None], axis=-2)[..., 0, :2]
+    slide = np.linalg.norm(b - a, axis=-1)[near] * 1000.0
+    pen = float(max(0.0, -height.min()) * 1000.0)
+    q = _leg_angles(motion)
+    rmse = float(np.degrees(np.sqrt(np.mean((q - motion.pose.coach) ** 2))))
+    return ContactMeasures(
+        sliding_mean_mm=float(slide.mean()) if slide.size else 0.0,
+        sliding_max_mm=float(slide.max()) if slide.size else 0.0,
+        penetration_mm=pen,
+        coach_rmse_deg=rmse,
+        contact_frames=int(near.sum()),
+    )
+
+
+def _leg_angles(motion: Motion) -> FloatArray:
+    """The legs' joint angles (F, 2, 6) radians recovered from the local rotations."""
+    from .ik import SIDES
+    from .skeleton import JOINT_INDEX
+
+    loc = motion.pose.local
+    out = np.zeros((motion.frames, 2, 6))
+    for k, side in enumerate(("Left", "Right")):
+        s = SIDES[k]
+        up = loc[:, JOINT_INDEX[side + "UpLeg"]]
+        # up = Rx(-s a) Ry(-f) Rz(s r): solve the XYZ-type decomposition
+        f = np.arcsin(np.clip(up[:, 0, 2], -1, 1))  # up[0,2] = sin(f)... see below
+        # Rx(a')Ry(b)Rz(c): m02 = sin b; m12 = -sin a' cos b; m22 = cos a' cos b;
+        # m01 = -cos b sin c; m00 = cos b cos c
+        b = np.arcsin(np.clip(up[:, 0, 2], -1, 1))
+        a_ = np.arctan2(-up[:, 1, 2], up[:, 2, 2])
+        c = np.arctan2(-up[:, 0, 1], up[:, 0, 0])
+        del f
+        out[:, k, 0] = -s * a_
+        out[:, k, 1] = -b
+        out[:, k, 2] = s * c
+        for j, name in ((3, "Leg"), (4, "Foot"), (5, "ToeBase")):
+            m = loc[:, JOINT_INDEX[side + name]]
+            ang = np.arctan2(m[:, 0, 2], m[:, 0, 0])  # Ry(t): m02 = sin t, m00 = cos t
+            out[:, k, j] = ang if j == 3 else -ang
+    return out

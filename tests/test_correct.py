@@ -1,0 +1,117 @@
+"""Support requests and the correction (4.3, 5.1 E, 5.2): planted feet, no penetration, the
+personality kept, typed errors for bad floors, and the exports' support fields."""
+
+import json
+from pathlib import Path as FsPath
+
+import numpy as np
+import pytest
+
+from freewalk.cli import main
+from freewalk.errors import FreewalkError
+from freewalk.floor import FloorError, GridFloor, load_floor
+from freewalk.ik import LIMITS_DEG
+from freewalk.metrics import _leg_angles, contact_measures
+from freewalk.motion import walk_clip
+from freewalk.schedule import parse_schedule
+from freewalk.walker import Walker
+
+
+@pytest.fixture(scope="module")
+def free_walk():  # type: ignore[no-untyped-def]
+    return (walk_clip(6.0, 60, vr=parse_schedule(1.0), constraint=0),
+            walk_clip(6.0, 60, vr=parse_schedule(1.0), constraint=3))
+
+
+def test_correction_plants_the_feet(free_walk) -> None:  # type: ignore[no-untyped-def]
+    raw, fixed = free_walk
+    before, after = contact_measures(raw), contact_measures(fixed)
+    # the uncorrected model slides and sinks; the corrected one meets the issue's targets
+    assert before.sliding_mean_mm > 5 and before.penetration_mm > 5
+    assert after.sliding_mean_mm <= 0.5
+    assert after.sliding_max_mm <= 2.0
+    assert after.penetration_mm <= 1.0
+    assert after.coach_rmse_deg <= 5.0
+
+
+def test_supports_roll_from_heel_to_toe(free_walk) -> None:  # type: ignore[no-untyped-def]
+    _, fixed = free_walk
+    left = fixed.pose.active_support[:, 0]
+    seq = [int(c) for k, c in enumerate(left) if k == 0 or c != left[k - 1]]
+    # a stance starts on the heel, goes flat (base), ends on the toe or its tip
+    text = "".join(map(str, seq))
+    assert "12" in text and ("23" in text or "24" in text)
+    assert fixed.pose.contact.any(axis=1).all()  # walking: always a foot on the floor
+
+
+def test_joint_limits_and_no_knee_popping(free_walk) -> None:  # type: ignore[no-untyped-def]
+    _, fixed = free_walk
+    q = np.degrees(_leg_angles(fixed))
+    lo, hi = LIMITS_DEG[:, 0], LIMITS_DEG[:, 1]
+    assert (q >= lo - 1e-6).all() and (q <= hi + 1e-6).all()
+    knee = q[..., 3]
+    assert knee.min() > 0.0  # never through full extension
+    assert np.abs(np.diff(knee, axis=0)).max() < 25.0  # no snap
+
+
+def test_unreachable_target_stays_finite_and_reports_residual() -> None:
+    # a very long personified stride cannot be held: the correction does its best
+    from freewalk.personify import style_from_dict
+
+    style = style_from_dict({"trajectories": {"hip_flexion": {"alpha": 2.5}}})
+    m = walk_clip(3.0, 60, vr=parse_schedule(2.5), style=style)
+    assert np.isfinite(m.positions).all()
+    assert m.pose.residual.max() > 0.005  # reported on the pose
+
+
+def test_constraints_are_selectable() -> None:
+    for c in range(6):
+        w = Walker(vr=1.2, constraint=c)
+        p = w.step(1 / 60)
+        assert np.isfinite(p.positions).all()
+    with pytest.raises(FreewalkError, match="constraint"):
+        Walker(constraint=6)
+
+
+def test_walker_steps_keep_feet_planted() -> None:
+    w = Walker(vr=1.2)
+    sites = []
+    for _ in range(240):
+        sites.append(w.step(1 / 60).sites)
+    s = np.array(sites).reshape(-1, 2, 4, 3)
+    low = s[..., 2].min(axis=-1)
+    held = (low[:-1] < 0.001) & (low[1:] < 0.001)
+    disp = np.linalg.norm(np.diff(s[..., :2], axis=0), axis=-1).min(axis=-1)
+    assert disp[held].mean() < 0.5e-3
+    assert s[..., 2].min() > -0.002
+
+
+def test_bad_floors(tmp_path: FsPath) -> None:
+    with pytest.raises(FloorError, match="hole"):
+        GridFloor(0.0, 0.0, 0.5, np.array([[0.0, np.nan], [0.0, 0.0]]))
+    f = tmp_path / "f.json"
+    f.write_text(json.dumps({"x0": 0, "y0": 0, "spacing": 0.5, "z": [[0, 0], [0, None]]}))
+    with pytest.raises(FloorError):
+        load_floor(f)
+    g = tmp_path / "g.npz"
+    np.savez(g, x=np.arange(3.0), y=np.arange(2.0), z=np.zeros((2, 3)))
+    floor = load_floor(g)
+    assert floor.height(np.array([1.5, 0.5])) == pytest.approx(0.0)
+    # the CLI: one line, non-zero, no file
+    out = tmp_path / "w.npz"
+    assert main(["walk", "--constraint", "5", "--floor", str(f), "-o", str(out)]) == 2
+    assert main(["walk", "--constraint", "3", "--floor", str(g), "-o", str(out)]) == 2
+    assert not out.exists()
+
+
+def test_npz_has_sites_and_support(tmp_path: FsPath) -> None:
+    out = tmp_path / "w.npz"
+    assert main(["walk", "--vr", "1.2", "--duration", "2", "--style", "proud",
+                 "-o", str(out)]) == 0
+    d = np.load(out)
+    assert d["sites"].shape == (120, 8, 3)
+    assert list(d["site_names"]) == ["LeftHeel", "LeftBase", "LeftToe", "LeftExtremity",
+                                     "RightHeel", "RightBase", "RightToe", "RightExtremity"]
+    assert d["support"].shape == (120, 2)
+    assert set(np.unique(d["support"])) <= {0, 1, 2, 3, 4}
+    assert list(d["support_names"]) == ["none", "heel", "base", "toe", "extremity"]
