@@ -209,7 +209,7 @@ def _jacobian(state: LegState, tasks: Tasks) -> FloatArray:
     jac[..., :12, :6] = np.moveaxis(d_site.reshape(*shape, 6, 12), -2, -1)
     jac[..., 12:16, :6] = np.moveaxis(d_site[..., 2], -2, -1)
     jac[..., 16, :6] = d_foot[..., 2]
-    jac[..., 17, :6] = -np.sum(d_foot * tasks.lateral[..., None, :], axis=-1)
+    jac[..., 17, :6] = np.sum(d_foot * tasks.lateral[..., None, :], axis=-1)
     jac[..., 2:12:3, 6] = 1.0  # dz moves every site straight up
     jac[..., 12:16, 6] = 1.0
     return jac
