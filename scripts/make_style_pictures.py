@@ -27,7 +27,7 @@ def main() -> None:
             w.step(1 / 60)
         dc = float(w.state.gait.dc[0])
         poses = []
-        for k in range(4):
+        for _quarter in range(4):
             for _ in range(max(1, int(round(dc / 4 * 60)))):
                 p = w.step(1 / 60)
             poses.append(p.positions)

@@ -38,6 +38,8 @@ from .skeleton import FOOT_LENGTH
 LIFT = 0.006
 """A point within this height of the floor is held horizontally (it lands and lifts off
 vertically), metres."""
+SWING_CLEARANCE = 0.009
+"""A swinging foot dipping under LIFT is raised to this height above the floor, metres."""
 EARLY_CONTACT = 0.0
 RELEASE_MARGIN = 0.0
 """A contact ends at the latest this fraction of a cycle after the support state."""
@@ -252,7 +254,8 @@ def _finish(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Flo
                 ..., None]), flat, sites, fl, hover)
             swing_under = under & ~contact[..., None]
             lifted = replace(lifted,
-                             height=np.where(swing_under, fl.height(after) + LIFT, lifted.height),
+                             height=np.where(swing_under, fl.height(after) + SWING_CLEARANCE,
+                                             lifted.height),
                              height_w=np.maximum(lifted.height_w, swing_under.astype(float)))
             active = (contact | under.any(axis=-1)).astype(np.float64)
             sol = solve(geo, root, root_rot, h, q, lifted, active, q, iterations=6)
