@@ -140,6 +140,12 @@ def cmd_demo(args: argparse.Namespace) -> int:
     )
     cmd_cycle_quiet(cycle_args)
     written.append(folder / "cycle.csv")
+    from .motion import walk_clip
+    from .schedule import parse_schedule
+
+    walk = walk_clip(10.0, 60.0, vr=parse_schedule("0:0.6,4:1.4"), model=table)
+    for name in ("walk.bvh", "walk.glb"):
+        written.append(export_motion(walk, folder / name, None))
     for extra in _DEMO_EXTRAS:
         written.extend(extra(folder))
     for p in written:
