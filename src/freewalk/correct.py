@@ -38,6 +38,8 @@ from .skeleton import FOOT_LENGTH
 LIFT = 0.006
 """A point within this height of the floor is held horizontally (it lands and lifts off
 vertically), metres."""
+GUARD_PASSES = 2
+"""Passes of the no-penetration guard after the main correction."""
 SWING_CLEARANCE = 0.009
 """A swinging foot dipping under LIFT is raised to this height above the floor, metres."""
 EARLY_CONTACT = 0.0
@@ -138,7 +140,7 @@ def correct(
     constraint: int,
     floor: Floor | None = None,
     phases: bool = False,
-    iterations: int = 12,
+    iterations: int = 8,
     phase: FloatArray | None = None,
     stance: FloatArray | None = None,
 ) -> Correction:
@@ -220,7 +222,7 @@ def correct(
                     iterations=iterations)
         q, dz, residual = sol.q, sol.dz, sol.residual
     out = _finish(geo, times, root, root_rot, h, q_coach, q, dz, residual, contact, support,
-                  anchors, headings, requested, flat, sites, fl, state, constraint, hover)
+                  laid, headings, requested, flat, sites, fl, state, constraint, hover)
     return replace(out, state=replace(out.state, anchors=laid[-1]))
 
 
@@ -245,20 +247,30 @@ def _finish(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Flo
     w = 1.0 - u * u * (3.0 - 2.0 * u)
     q = np.where(contact[..., None], q, q_coach + w[..., None] * rel_q)
     if constraint != 0:
-        after = _sites_after(geo, root, root_rot, h, q, dz)
-        gap = after[..., 2] - fl.height(after)
-        # a foot in contact: no point under the floor; a swinging foot: clear it by LIFT
-        under = np.where(contact[..., None], gap < -0.0003, gap < LIFT - 0.0003)
-        if under.any():
-            lifted = _tasks(constraint, anchors, headings, requested | (under & contact[
-                ..., None]), flat, sites, fl, hover)
-            swing_under = under & ~contact[..., None]
+        pushed = np.zeros_like(requested)
+        swing_under = np.zeros_like(requested)
+        for _ in range(GUARD_PASSES):
+            after = _sites_after(geo, root, root_rot, h, q, dz)
+            gap = after[..., 2] - fl.height(after)
+            # a foot in contact: no point under the floor; a swinging foot: clear it by LIFT
+            under = np.where(contact[..., None], gap < -0.0003, gap < LIFT - 0.0003)
+            if not under.any():
+                break
+            # a point of a foot in contact pushed under the floor is held on it at full
+            # weight; a point of a swinging foot is lifted clear, wherever it is
+            pushed |= under & contact[..., None]
+            swing_under |= under & ~contact[..., None]
+            hov = np.where(pushed, 0.0, hover)
+            held = anchors.copy()
+            held[..., 2] += hov
+            lifted = _tasks(constraint, held, headings, requested | pushed, flat, sites, fl,
+                            hov)
             lifted = replace(lifted,
                              height=np.where(swing_under, fl.height(after) + SWING_CLEARANCE,
                                              lifted.height),
                              height_w=np.maximum(lifted.height_w, swing_under.astype(float)))
-            active = (contact | under.any(axis=-1)).astype(np.float64)
-            sol = solve(geo, root, root_rot, h, q, lifted, active, q, iterations=6)
+            active = (contact | (pushed | swing_under).any(axis=-1)).astype(np.float64)
+            sol = solve(geo, root, root_rot, h, q, lifted, active, q, iterations=4)
             q, dz = sol.q, sol.dz
             residual = np.maximum(residual, sol.residual)
             rel_q = np.where(contact[..., None], q - q_coach, rel_q)

@@ -215,6 +215,21 @@ def _jacobian(state: LegState, tasks: Tasks) -> FloatArray:
     return jac
 
 
+def spd_solve(a: FloatArray, b: FloatArray) -> FloatArray:
+    """Solve a @ x = b for a batch of small symmetric positive definite matrices a (..., n, n)
+    by Gaussian elimination without pivoting, vectorized over the batch.
+
+    Written out because LAPACK's per-matrix calls, behind a multi-threaded BLAS, cost
+    milliseconds each for 13 x 13 systems on a loaded machine; this costs n vector steps."""
+    n = a.shape[-1]
+    m = np.concatenate([a, b], axis=-1)
+    for k in range(n):
+        pivot = m[..., k, :] / m[..., k, k : k + 1]  # (..., n + r)
+        m -= m[..., :, k : k + 1] * pivot[..., None, :]
+        m[..., k, :] = pivot
+    return np.asarray(m[..., n:])
+
+
 def solve(
     geo: LegGeometry,
     root: FloatArray,
@@ -224,7 +239,7 @@ def solve(
     tasks: Tasks,
     active: FloatArray,
     q_start: FloatArray | None = None,
-    iterations: int = 12,
+    iterations: int = 8,
     damping: float = 0.02,
     attraction: float = 0.3,
     allow_pelvis: bool = True,
@@ -249,7 +264,8 @@ def solve(
     lam2_dz = 25.0 * lam2 if allow_pelvis else 1e12
     # hip rotation and the toe are stiffer: the legs reach with hip, knee and ankle flexion
     per_dof = np.tile(DOF_STIFFNESS, 2) * lam2
-    reg = np.diag(np.concatenate([per_dof, [lam2_dz]]))
+    reg_diag = np.concatenate([per_dof, [lam2_dz]])
+    reg = np.diag(reg_diag)
     for _ in range(iterations):
         st = leg_fk(geo, root + dz[..., None] * up, root_rot, q, h)
         err, w = _residuals(st, tasks)
@@ -264,13 +280,13 @@ def solve(
         e = err.reshape(*batch, 36)
         wt = w.reshape(*batch, 36)
         jtw = np.swapaxes(jac, -1, -2) * wt[..., None, :]
-        a = jtw @ jac + reg
-        a_inv_jtw = np.linalg.solve(a, jtw)  # J+ (damped), (..., 13, 36)
-        dq_main = np.einsum("...ij,...j->...i", a_inv_jtw, e)
-        proj = np.eye(13) - a_inv_jtw @ jac  # (I - J+ J)
         z = np.concatenate([(q_coach - q).reshape(*batch, 12), -dz[..., None] / h[..., None]],
                            axis=-1) * attraction
-        dq = dq_main + np.einsum("...ij,...j->...i", proj, z)
+        # With the damped pseudo-inverse J+ = A^-1 J^T W, A = J^T W J + L (L the damping),
+        #   J+ e + (I - J+ J) z = A^-1 (J^T W e + L z):
+        # the paper's solution in one solve with a single right-hand side.
+        rhs = np.einsum("...ij,...j->...i", jtw, e) + reg_diag * z
+        dq = spd_solve(jtw @ jac + reg, rhs[..., None])[..., 0]
         step = np.clip(dq[..., :12], -0.15, 0.15).reshape(*batch, 2, 6)
         q = np.clip(q + step * on[..., None], limits[:, 0], limits[:, 1])
         if allow_pelvis:
