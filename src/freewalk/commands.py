@@ -15,5 +15,9 @@ def _register() -> None:
 
     SUBCOMMANDS.append(add_fit_command)
 
+    from .designer.cli import add_design_command
+
+    SUBCOMMANDS.append(add_design_command)
+
 
 _register()

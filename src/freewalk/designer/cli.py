@@ -1,0 +1,49 @@
+"""``freewalk design``: the real-time gait designer in the browser.
+
+Importing this module needs nothing beyond the standard library; the server's dependencies
+(the ``designer`` extra: FastAPI, uvicorn, websockets) load when the command runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+
+def add_design_command(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """Register ``freewalk design`` on an argparse subparsers object (handler in ``func``)."""
+    p = subparsers.add_parser(
+        "design", help="the real-time gait designer: a web page to shape the walk live"
+    )
+    p.add_argument("--host", default="127.0.0.1", help="address to listen on (default loopback)")
+    p.add_argument("--port", type=int, default=8000, help="TCP port (default 8000; 0 = any)")
+    p.add_argument("--no-browser", action="store_true", help="do not open a browser")
+    p.add_argument("--vr", type=float, default=1.0, help="initial relative velocity VR, Tj/s")
+    p.add_argument("--height", type=float, default=1.75, help="body height H, m (0.5..2.5)")
+    p.add_argument("--model", default="calibrated", help="calibrated or boulic1990")
+    p.add_argument("--style", help="initial style: a shipped name or a JSON file")
+    p.add_argument("--constraint", type=int, default=0,
+                   help="initial support constraint 0-5, when the walker has them (default 0 = "
+                   "none, which keeps the display rate; 3 plants the feet)")
+    p.set_defaults(func=cmd_design)
+
+
+def cmd_design(args: argparse.Namespace) -> int:
+    try:
+        from .server import serve
+        from .session import Session
+    except ImportError as exc:
+        print(f"freewalk design: error: {exc.name or exc} is missing; install the designer "
+              "extra: pip install 'freewalk[designer]'", file=sys.stderr)
+        return 2
+    if not 0 <= args.port <= 65535:
+        print(f"freewalk design: error: --port={args.port} is not a TCP port", file=sys.stderr)
+        return 2
+    session = Session(height=args.height, vr=args.vr, model=args.model, style=args.style,
+                      constraint=args.constraint)
+    try:
+        return serve(args.host, args.port, open_browser=not args.no_browser, session=session)
+    except OSError as exc:
+        print(f"freewalk design: error: cannot listen on {args.host}:{args.port}: {exc}",
+              file=sys.stderr)
+        return 2

@@ -1,0 +1,278 @@
+"""The designer's WebSocket protocol (``/ws``): JSON text messages, one object each.
+
+Client to server (every message may carry an ``"id"``, echoed in the reply or error):
+
+* ``{"type": "set", "params": {...}}`` -- change any live setting (:data:`NUMBER_PARAMS`,
+  ``model``, ``constraint``, ``loop``, ``public_path`` and ``trajectories``, the
+  personification in the format of a style file). A message is applied entirely or not at all.
+* ``{"type": "path", "points": [[x, y], ...], "tension": c, "closed": b}`` -- a cardinal
+  spline through the points, or ``{"type": "path", "preset": "line" | "circle:R"}``.
+* ``{"type": "style", "style": {...}}`` (a style object, as in ``--style`` files) or
+  ``{"type": "style", "name": "tired"}`` (a shipped style).
+* ``{"type": "pause"}``, ``{"type": "resume"}``, ``{"type": "restart"}`` (back to the start of
+  the path), ``{"type": "state"}`` (ask for the state), ``{"type": "ping"}``,
+  ``{"type": "export", "format": "bvh" | "glb" | "csv", "seconds": S}`` (answered with the
+  URL of the file).
+
+Server to client: ``hello`` (on connecting, with the state), ``frame`` (at the display rate),
+``state`` (after every accepted change, to every client), ``pong``, ``export`` and ``error``.
+A malformed, unknown or oversized message (more than :data:`MAX_MESSAGE_BYTES`) is answered by
+an ``error``; the connection and the walker keep running. See docs/designer.md.
+
+This module only parses and checks the messages' form (types, names, finite numbers in range);
+:mod:`freewalk.designer.session` applies them, where the model's own checks apply too.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+from ..errors import FreewalkError
+from ..motor import FC_MAX, LCR_MAX, VR_MAX
+from ..trajectories import ALL_TRAJECTORIES, BUILTIN_TABLES
+
+PROTOCOL_VERSION = 1
+MAX_MESSAGE_BYTES = 64 * 1024
+"""Largest accepted client message (UTF-8 bytes); larger ones are answered by an error."""
+
+MAX_PATH_POINTS = 256
+EXPORT_FORMATS = ("bvh", "glb", "csv")
+EXPORT_SECONDS = (0.1, 120.0)
+CONSTRAINTS = (0, 5)
+
+NUMBER_PARAMS: dict[str, tuple[float, float, str]] = {
+    "vr": (0.0, VR_MAX, "Tj/s"),
+    "speed": (0.0, 15.0, "m/s"),
+    "lcr": (0.0, LCR_MAX, "Tj"),
+    "fc": (0.0, FC_MAX, "Hz"),
+    "dc": (1.0 / FC_MAX, 1.0e6, "s"),
+    "height": (0.5, 2.5, "m"),
+    "time_scale": (0.0, 4.0, ""),
+    "response": (0.0, 5.0, "s"),
+}
+"""Numeric ``set`` parameters and their ranges (ends included)."""
+
+OTHER_PARAMS = ("model", "constraint", "loop", "public_path", "trajectories")
+MOTOR_PARAMS = ("vr", "speed", "lcr", "fc", "dc")
+
+MESSAGE_TYPES = ("set", "path", "style", "pause", "resume", "restart", "state", "ping",
+                 "export")
+
+
+class ProtocolError(FreewalkError):
+    """A client message that cannot be accepted; the text goes back in an ``error``."""
+
+
+@dataclass(frozen=True)
+class Message:
+    """A parsed client message: its type, its fields (without ``type``/``id``) and id."""
+
+    type: str
+    fields: dict[str, Any]
+    id: Any = None
+
+
+@dataclass(frozen=True)
+class SetRequest:
+    """The checked parameters of a ``set`` message (None: not given)."""
+
+    numbers: dict[str, float] = field(default_factory=dict)
+    model: str | None = None
+    constraint: int | None = None
+    loop: bool | None = None
+    public_path: bool | None = None
+    trajectories: dict[str, dict[str, Any]] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class PathRequest:
+    """A checked ``path`` message: a preset or spline control points."""
+
+    kind: str
+    """``line``, ``circle`` or ``spline``."""
+    radius: float = 0.0
+    points: tuple[tuple[float, float], ...] = ()
+    tension: float = 0.0
+    closed: bool = False
+
+
+def _reject_constant(token: str) -> float:
+    raise ProtocolError(f"{token} is not a JSON number (only finite numbers are accepted)")
+
+
+def decode_json(text: str) -> Any:
+    """JSON without NaN or infinity; raises :class:`ProtocolError`."""
+    try:
+        return json.loads(text, parse_constant=_reject_constant)
+    except json.JSONDecodeError as exc:
+        raise ProtocolError(f"not valid JSON: {exc}") from exc
+
+
+def parse_message(text: str | bytes | None) -> Message:
+    """Decode one client message; raises :class:`ProtocolError` on anything malformed."""
+    if text is None:
+        raise ProtocolError("empty message")
+    if isinstance(text, bytes):
+        raise ProtocolError("binary messages are not accepted: send JSON text")
+    size = len(text.encode("utf-8", errors="replace"))
+    if size > MAX_MESSAGE_BYTES:
+        raise ProtocolError(
+            f"message of {size} bytes is too large (at most {MAX_MESSAGE_BYTES} bytes)"
+        )
+    data = decode_json(text)
+    if not isinstance(data, dict):
+        raise ProtocolError("a message is a JSON object with a \"type\"")
+    kind = data.get("type")
+    if not isinstance(kind, str):
+        raise ProtocolError("a message needs a string \"type\"; "
+                            f"known types: {', '.join(MESSAGE_TYPES)}")
+    if kind not in MESSAGE_TYPES:
+        raise ProtocolError(f"unknown message type {kind!r}; known types: "
+                            f"{', '.join(MESSAGE_TYPES)}")
+    fields = {k: v for k, v in data.items() if k not in ("type", "id")}
+    return Message(type=kind, fields=fields, id=data.get("id"))
+
+
+def number(name: str, value: Any, low: float, high: float, unit: str = "") -> float:
+    """``value`` as a float after checking it is a finite JSON number in [low, high]."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ProtocolError(f"{name}={value!r} is not allowed: expected a number")
+    x = float(value)
+    if not math.isfinite(x) or not low <= x <= high:
+        u = f" {unit}" if unit else ""
+        raise ProtocolError(
+            f"{name}={x:g} is not allowed: expected a finite number in [{low:g}, {high:g}]{u}"
+        )
+    return x
+
+
+def _flag(name: str, value: Any) -> bool:
+    if not isinstance(value, bool):
+        raise ProtocolError(f"{name}={value!r} is not allowed: expected true or false")
+    return value
+
+
+def _only(where: str, fields: dict[str, Any], allowed: tuple[str, ...]) -> None:
+    extra = sorted(set(fields) - set(allowed))
+    if extra:
+        raise ProtocolError(f"{where}: unknown field(s) {extra}; allowed: {list(allowed)}")
+
+
+def parse_set(fields: dict[str, Any]) -> SetRequest:
+    """Check a ``set`` message's ``params``."""
+    _only("set", fields, ("params",))
+    params = fields.get("params")
+    if not isinstance(params, dict) or not params:
+        raise ProtocolError("set: \"params\" must be a non-empty object")
+    unknown = sorted(set(params) - set(NUMBER_PARAMS) - set(OTHER_PARAMS))
+    if unknown:
+        raise ProtocolError(f"set: unknown parameter(s) {unknown}; known: "
+                            f"{sorted([*NUMBER_PARAMS, *OTHER_PARAMS])}")
+    numbers = {k: number(k, params[k], *NUMBER_PARAMS[k]) for k in NUMBER_PARAMS if k in params}
+    motor = {k for k in MOTOR_PARAMS if k in numbers}
+    if len(motor & {"vr", "speed"}) == 2:
+        raise ProtocolError("set: give vr or speed, not both")
+    if motor & {"vr", "speed"} and motor & {"lcr", "fc", "dc"}:
+        raise ProtocolError("set: give vr (or speed), or lcr and/or fc (or dc), not both (4.1)")
+    if {"fc", "dc"} <= motor:
+        raise ProtocolError("set: give fc or dc, not both")
+    model = params.get("model")
+    if model is not None and model not in BUILTIN_TABLES:
+        raise ProtocolError(f"model={model!r} is not allowed: expected one of "
+                            f"{list(BUILTIN_TABLES)}")
+    constraint = None
+    if "constraint" in params:
+        c = params["constraint"]
+        if isinstance(c, bool) or not isinstance(c, int) or not (
+            CONSTRAINTS[0] <= c <= CONSTRAINTS[1]
+        ):
+            raise ProtocolError(f"constraint={c!r} is not allowed: expected an integer in "
+                                f"[{CONSTRAINTS[0]}, {CONSTRAINTS[1]}] (0 = none)")
+        constraint = c
+    trajectories = params.get("trajectories", {})
+    if not isinstance(trajectories, dict):
+        raise ProtocolError("set: trajectories must be an object {name: {alpha, beta, noise}}")
+    bad = sorted(set(trajectories) - set(ALL_TRAJECTORIES))
+    if bad:
+        raise ProtocolError(f"set: unknown trajectory name(s) {bad}; known: "
+                            f"{list(ALL_TRAJECTORIES)}")
+    for name, entry in trajectories.items():
+        if not isinstance(entry, dict) or not entry:
+            raise ProtocolError(f"set: trajectories.{name} must be a non-empty object with "
+                                "alpha, beta and/or noise")
+        _only(f"set: trajectories.{name}", entry, ("alpha", "beta", "noise"))
+        noise = entry.get("noise")
+        if noise is not None:
+            if not isinstance(noise, dict):
+                raise ProtocolError(f"set: trajectories.{name}.noise must be an object "
+                                    "{amplitude, smoothing}")
+            _only(f"set: trajectories.{name}.noise", noise, ("amplitude", "smoothing"))
+    return SetRequest(
+        numbers=numbers,
+        model=model,
+        constraint=constraint,
+        loop=_flag("loop", params["loop"]) if "loop" in params else None,
+        public_path=_flag("public_path", params["public_path"])
+        if "public_path" in params else None,
+        trajectories=trajectories,
+    )
+
+
+def parse_path(fields: dict[str, Any]) -> PathRequest:
+    """Check a ``path`` message."""
+    _only("path", fields, ("points", "preset", "tension", "closed"))
+    if ("points" in fields) == ("preset" in fields):
+        raise ProtocolError("path: give either \"points\" [[x, y], ...] or \"preset\" "
+                            "(\"line\" or \"circle:R\")")
+    if "preset" in fields:
+        preset = fields["preset"]
+        if preset == "line":
+            return PathRequest(kind="line")
+        if isinstance(preset, str) and preset.startswith("circle:"):
+            try:
+                radius = float(preset.split(":", 1)[1])
+            except ValueError:
+                radius = math.nan
+            return PathRequest(kind="circle",
+                               radius=number("circle radius", radius, 0.5, 1000.0, "m"))
+        raise ProtocolError(f"path: preset={preset!r} is not allowed: expected \"line\" or "
+                            "\"circle:R\" (R in metres)")
+    pts = fields["points"]
+    if not isinstance(pts, list) or not 2 <= len(pts) <= MAX_PATH_POINTS:
+        raise ProtocolError(f"path: points must be a list of 2 to {MAX_PATH_POINTS} [x, y] pairs")
+    out: list[tuple[float, float]] = []
+    for i, p in enumerate(pts):
+        if not isinstance(p, list) or len(p) != 2:
+            raise ProtocolError(f"path: point {i} must be [x, y], got {p!r}")
+        out.append((number(f"point {i} x", p[0], -1e4, 1e4, "m"),
+                    number(f"point {i} y", p[1], -1e4, 1e4, "m")))
+    tension = number("tension", fields.get("tension", 0.0), 0.0, 0.95)
+    closed = _flag("closed", fields.get("closed", False))
+    return PathRequest(kind="spline", points=tuple(out), tension=tension, closed=closed)
+
+
+def parse_export(fields: dict[str, Any]) -> tuple[str, float]:
+    """Check an export request (WebSocket message or query): (format, seconds)."""
+    _only("export", fields, ("format", "seconds"))
+    fmt = fields.get("format", "bvh")
+    if fmt not in EXPORT_FORMATS:
+        raise ProtocolError(f"export: format={fmt!r} is not allowed: expected one of "
+                            f"{list(EXPORT_FORMATS)}")
+    seconds = number("seconds", fields.get("seconds", 10.0), *EXPORT_SECONDS, "s")
+    return str(fmt), seconds
+
+
+def error(message: str, id: Any = None) -> dict[str, Any]:
+    """An ``error`` message for the client."""
+    out: dict[str, Any] = {"type": "error", "message": message}
+    if id is not None:
+        out["id"] = id
+    return out
+
+
+def dumps(obj: Any) -> str:
+    """Compact JSON; NaN and infinity are never sent (they are not JSON)."""
+    return json.dumps(obj, separators=(",", ":"), allow_nan=False)

@@ -1,0 +1,557 @@
+"""The designer's live walker: one :class:`~freewalk.walker.Walker` and the settings around it.
+
+A :class:`Session` owns the walker that every browser tab sees. :meth:`Session.tick` advances
+it on the model's clock (wall time times the *time speed*, nothing while paused);
+:meth:`Session.apply` takes a parsed client message and changes the walker through its own
+setters (walk-motor entry points with their priorities, 4.1; personification, 4.2; the path,
+4.3), entirely or not at all: on any error the previous walker state is restored.
+
+Height and control-table changes rebuild the walker, keeping t%, the covered distance, the
+personification and the place on the path. A support constraint (4.3, 5.2) is passed on to
+the walker when it offers ``set_constraint``; otherwise the setting is refused.
+"""
+
+from __future__ import annotations
+
+import copy
+import inspect
+import math
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from ..clinical import clinical_cycle
+from ..errors import FreewalkError
+from ..measured import nearest_group, schwartz_curves
+from ..motor import LEG_FRACTION, Gait, free_gait, gait_from_lcr_fc
+from ..path import Path, SplinePath
+from ..personify import (
+    ALPHA_RANGE,
+    BETA_RANGE_DEG,
+    BETA_RANGE_TJ,
+    BUILTIN_STYLES,
+    NOISE_RANGE_DEG,
+    NOISE_RANGE_TJ,
+    SMOOTHING_RANGE,
+    TRANSLATIONS,
+    Style,
+    load_style,
+    style_from_dict,
+)
+from ..schedule import Schedule
+from ..skeleton import JOINTS, PARENTS, SITE_NAMES
+from ..trajectories import ALL_TRAJECTORIES, BUILTIN_TABLES, SIDED_TRAJECTORIES
+from ..walker import Pose, Walker, personified_velocity
+from .protocol import (
+    CONSTRAINTS,
+    NUMBER_PARAMS,
+    PROTOCOL_VERSION,
+    Message,
+    PathRequest,
+    ProtocolError,
+    SetRequest,
+    parse_export,
+    parse_path,
+    parse_set,
+)
+
+DEFAULT_CONSTRAINT = 0
+"""The designer starts without support correction: it keeps the 60 Hz display rate (the
+correction of constraints 1-5 costs much more per step; choose one in the page)."""
+LINE_EXTENT = (-20.0, 5000.0)
+"""Where the drawn polyline of the straight path starts and ends (metres along x)."""
+
+PLOT_ANGLES = ("pelvis_tilt", "hip_flexion", "knee_flexion", "ankle_dorsiflexion")
+"""The clinical curves the page plots (names of :func:`freewalk.clinical.clinical_cycle`)."""
+
+_DRIVE_ROLES = {
+    "vr": ({"vr"}, set()),
+    "lcr": ({"lcr"}, {"fc"}),
+    "fc": ({"fc"}, {"lcr"}),
+    "lcr+fc": ({"lcr", "fc"}, set()),
+}
+"""Driven entry point -> (driven quantities, held quantities); the rest is adjusted (4.1)."""
+
+
+def _f(x: Any, digits: int = 6) -> float | None:
+    v = float(x)
+    return round(v, digits) if math.isfinite(v) else None
+
+
+def motor_roles(driven: str) -> dict[str, str]:
+    """For each of vr, lcr, fc: ``driven``, ``held`` or ``adjusted`` (walk motor, 4.1)."""
+    drv, held = _DRIVE_ROLES.get(driven, ({"vr"}, set()))
+    return {q: "driven" if q in drv else "held" if q in held else "adjusted"
+            for q in ("vr", "lcr", "fc")}
+
+
+@dataclass
+class _Snapshot:
+    walker: Walker
+    state: Any
+    model: Any
+    style: Style
+    response: float
+    settings: dict[str, Any]
+
+
+class Session:
+    """The designer's one walker and its live settings (shared by every client)."""
+
+    def __init__(
+        self,
+        height: float = 1.75,
+        vr: float = 1.0,
+        model: str = "calibrated",
+        style: Style | str | None = None,
+        seed: int = 0,
+        constraint: int = DEFAULT_CONSTRAINT,
+        response: float = 0.3,
+    ) -> None:
+        self.seed = seed
+        self.model_name = model
+        self.walker = self._new_walker(height, vr, model, Path.line(), True, style, response,
+                                       constraint)
+        self.time_scale = 1.0
+        self.paused = False
+        self.loop = True
+        self.rev = 0
+        """Revision of the settings: +1 at every accepted change."""
+        self.seq = 0
+        """Number of the last frame computed."""
+        self.path_rev = 0
+        self.lap = 0
+        self.path_request = PathRequest(kind="line")
+        self.constraint: int | None = constraint if self.constraint_supported else None
+        self.last = self.walker.pose()
+
+    # -- the walker ------------------------------------------------------------------------
+    @property
+    def constraint_supported(self) -> bool:
+        """Whether the walker offers support constraints (``set_constraint``)."""
+        return hasattr(self.walker, "set_constraint")
+
+    @property
+    def height(self) -> float:
+        return float(self.walker.model.heights[0])
+
+    def _new_walker(self, height: float, vr: float, model: str, path: Path, public: bool,
+                    style: Style | str | None, response: float, constraint: int | None
+                    ) -> Walker:
+        kwargs: dict[str, Any] = {}
+        accepts = "constraint" in inspect.signature(Walker).parameters
+        if accepts and constraint is not None:
+            kwargs["constraint"] = constraint
+        w = Walker(height=height, vr=vr, model=model, path=path, public_path=public,
+                   style=style, seed=self.seed, response=response, **kwargs)
+        if not accepts and constraint is not None and hasattr(w, "set_constraint"):
+            w.set_constraint(constraint)
+        return w
+
+    def _arc_length(self) -> float:
+        """Where the walker is on its path, metres of arc length."""
+        m, st = self.walker.model, self.walker.state
+        return float(m.start[0] + st.d_pers[0] * LEG_FRACTION * m.heights[0])
+
+    def _place(self, s: float) -> None:
+        """Put the walker at arc length ``s`` of its path (keeping the distance counters)."""
+        m, st = self.walker.model, self.walker.state
+        start = s - st.d_pers * LEG_FRACTION * m.heights
+        self.walker.model = replace(m, start=np.asarray(start, dtype=np.float64))
+
+    def tick(self, wall_dt: float) -> Pose:
+        """Advance the walker by ``wall_dt`` seconds of wall time times the time speed (at
+        most 0.1 s of wall time: a stalled server does not jump)."""
+        dt = 0.0 if self.paused else min(max(wall_dt, 0.0), 0.1) * self.time_scale
+        self.seq += 1
+        if dt > 0.0:
+            self.last = self.walker.step(dt)
+            path = self.walker.model.path
+            if self.loop and not path.closed and math.isfinite(path.length) \
+                    and self._arc_length() > path.length:
+                self._place(0.0)
+                self.lap += 1
+                self.last = self.walker.pose()
+        return self.last
+
+    # -- messages --------------------------------------------------------------------------
+    def apply(self, msg: Message) -> dict[str, Any] | None:
+        """Apply a client message. Returns a reply for the sender alone (or None); a change
+        of the settings increments :attr:`rev` (the server then broadcasts the state).
+        Raises :class:`ProtocolError` or another :class:`FreewalkError` on bad input, with
+        the walker as it was."""
+        t = msg.type
+        if t == "ping":
+            return {"type": "pong", "t": self.walker.state.time, "seq": self.seq}
+        if t == "state":
+            return self.state_message()
+        if t == "export":
+            fmt, seconds = parse_export(msg.fields)
+            return {"type": "export", "format": fmt, "seconds": seconds,
+                    "url": f"/api/export?format={fmt}&seconds={seconds:g}"}
+        if t in ("pause", "resume", "restart") and msg.fields:
+            raise ProtocolError(f"{t}: takes no fields, got {sorted(msg.fields)}")
+        snap = self._snapshot()
+        try:
+            if t == "set":
+                self.apply_set(parse_set(msg.fields))
+            elif t == "path":
+                self.apply_path(parse_path(msg.fields))
+            elif t == "style":
+                self.apply_style(msg.fields)
+            elif t == "pause":
+                self.paused = True
+            elif t == "resume":
+                self.paused = False
+            elif t == "restart":
+                self._place(0.0)
+                self.path_rev += 1
+        except FreewalkError:
+            self._restore(snap)
+            raise
+        except (ValueError, TypeError) as exc:
+            self._restore(snap)
+            raise ProtocolError(f"{t}: {exc}") from exc
+        self.last = self.walker.pose()
+        self.rev += 1
+        return None
+
+    def _snapshot(self) -> _Snapshot:
+        w = self.walker
+        return _Snapshot(walker=w, state=copy.deepcopy(w.state), model=w.model, style=w.style,
+                         response=w.response,
+                         settings={k: getattr(self, k) for k in (
+                             "time_scale", "paused", "loop", "path_request", "constraint",
+                             "model_name", "path_rev")})
+
+    def _restore(self, snap: _Snapshot) -> None:
+        self.walker = snap.walker
+        w = self.walker
+        w.state, w.model, w.style, w.response = snap.state, snap.model, snap.style, snap.response
+        for k, v in snap.settings.items():
+            setattr(self, k, v)
+        if self.constraint is not None and hasattr(w, "set_constraint"):
+            w.set_constraint(self.constraint)
+
+    def apply_set(self, req: SetRequest) -> None:
+        """Apply checked ``set`` parameters: body and table, motor, personification, rest."""
+        n = req.numbers
+        if "height" in n or req.model is not None:
+            self._rebuild(n.get("height", self.height), req.model or self.model_name)
+        w = self.walker
+        if "vr" in n:
+            w.set_vr(n["vr"])
+        elif "speed" in n:
+            w.set_speed(n["speed"])
+        else:
+            fc = n.get("fc", 1.0 / n["dc"] if "dc" in n else None)
+            if "lcr" in n and fc is not None:
+                w.set_lcr_fc(n["lcr"], fc)
+            elif "lcr" in n:
+                w.set_lcr(n["lcr"])
+            elif fc is not None:
+                w.set_fc(fc)
+        for name, entry in req.trajectories.items():
+            noise = entry.get("noise", {})
+            w.set_personification(name, alpha=entry.get("alpha"), beta=entry.get("beta"),
+                                  noise_amplitude=noise.get("amplitude"),
+                                  noise_smoothing=noise.get("smoothing"))
+        if "time_scale" in n:
+            self.time_scale = n["time_scale"]
+        if "response" in n:
+            w.response = n["response"]
+        if req.loop is not None:
+            self.loop = req.loop
+        if req.public_path is not None:
+            s = self._arc_length()
+            w.with_path(w.model.path, public=req.public_path)
+            self._place(s)
+        if req.constraint is not None:
+            if not hasattr(w, "set_constraint"):
+                raise ProtocolError("constraint: support constraints are not available in "
+                                    "this version of the walker")
+            w.set_constraint(req.constraint)
+            self.constraint = req.constraint
+
+    def _rebuild(self, height: float, model: str) -> None:
+        """A walker of another height or table that goes on where this one is: same t%,
+        distance, personification, motor settings and place on the path."""
+        old = self.walker
+        st = old.state
+        s = self._arc_length()
+        new = self._new_walker(height, float(st.target.vr[0]), model, old.model.path,
+                               old.model.public_path, old.style, old.response, self.constraint)
+        temporal = new.model.table.temporal
+
+        def same(g: Gait) -> Gait:
+            if st.driven == "vr":
+                return free_gait(g.vr, temporal)
+            return gait_from_lcr_fc(g.lcr, g.fc, temporal)
+
+        gait, target = same(st.gait), same(st.target)
+        new.state = replace(copy.deepcopy(st), gait=gait, target=target,
+                            vp=personified_velocity(new.model, gait, st.person))
+        self.walker = new
+        self.model_name = model
+        self._place(s)
+
+    def apply_path(self, req: PathRequest) -> None:
+        """Follow a new path from its start."""
+        if req.kind == "line":
+            path: Path = Path.line()
+        elif req.kind == "circle":
+            path = Path.circle(req.radius)
+        else:
+            path = Path.from_points(np.asarray(req.points), tension=req.tension,
+                                    closed=req.closed, alpha=0.5)
+        self.walker.with_path(path)
+        self._place(0.0)
+        self.path_request = req
+        self.path_rev += 1
+
+    def apply_style(self, fields: dict[str, Any]) -> None:
+        """A shipped style by ``name``, or a ``style`` object (the ``--style`` format)."""
+        if ("name" in fields) == ("style" in fields) or set(fields) - {"name", "style"}:
+            raise ProtocolError("style: give either \"name\" (one of "
+                                f"{list(BUILTIN_STYLES)}) or \"style\" (a style object)")
+        if "name" in fields:
+            name = fields["name"]
+            if name not in BUILTIN_STYLES:
+                raise ProtocolError(f"style: name={name!r} is not a shipped style; known: "
+                                    f"{list(BUILTIN_STYLES)}")
+            style = load_style(str(name))
+        else:
+            style = style_from_dict(fields["style"], "style")
+        self.set_style(style)
+
+    def set_style(self, style: Style) -> None:
+        self.walker.set_style(style)
+
+    # -- what the clients see --------------------------------------------------------------
+    def current_style(self) -> Style:
+        """The personification the walker is heading to, and its motor drive, as a style
+        (the format of ``--style`` files; what "save style" downloads)."""
+        w = self.walker
+        values = w.state.person_target.values
+        traj: dict[str, dict[str, Any]] = {}
+        for name in ALL_TRAJECTORIES:
+            def plain(kind: str, name: str = name) -> float | list[float]:
+                a = np.asarray(values[kind][name], dtype=np.float64).reshape(-1)
+                if name in SIDED_TRAJECTORIES:
+                    return [float(x) for x in a[:2]]
+                return float(a[0])
+
+            entry: dict[str, Any] = {}
+            alpha, beta = plain("alpha"), plain("beta")
+            if np.any(np.asarray(alpha) != 1.0):
+                entry["alpha"] = alpha
+            if np.any(np.asarray(beta) != 0.0):
+                entry["beta"] = beta
+            amp = plain("noise_amplitude")
+            if np.any(np.asarray(amp) > 0.0):
+                entry["noise"] = {"amplitude": amp, "smoothing": plain("noise_smoothing")}
+            if entry:
+                traj[name] = entry
+        target = w.state.target
+        if w.state.driven == "vr":
+            motor = {"vr": float(target.vr[0])}
+        else:
+            motor = {"lcr": float(target.lcr[0]), "fc": float(target.fc[0])}
+        base = w.style
+        return style_from_dict({
+            "name": base.name if base.name else "designed",
+            "description": base.description,
+            "seed": base.seed,
+            "motor": {k: round(v, 6) for k, v in motor.items()},
+            "trajectories": traj,
+        }, "designer")
+
+    def path_info(self, polyline: bool = True) -> dict[str, Any]:
+        """The path: its kind, control points and (for drawing) the sampled polyline, metres."""
+        path = self.walker.model.path
+        req = self.path_request
+        out: dict[str, Any] = {"kind": req.kind, "closed": bool(path.closed),
+                               "length": _f(path.length), "rev": self.path_rev,
+                               "points": [list(p) for p in req.points],
+                               "public": bool(self.walker.model.public_path)}
+        if req.kind == "circle":
+            out["radius"] = req.radius
+        if not polyline:
+            return out
+        if req.kind == "line":
+            poly = np.array([[LINE_EXTENT[0], 0.0, 0.0], [LINE_EXTENT[1], 0.0, 0.0]])
+        elif isinstance(path, SplinePath):
+            poly = np.asarray(path.vertices)
+            if len(poly) > 2000:
+                poly = poly[np.linspace(0, len(poly) - 1, 2000).round().astype(int)]
+        else:
+            s = np.linspace(0.0, path.length, 181)
+            poly = path.position(s)
+        out["polyline"] = np.round(poly, 4).tolist()
+        return out
+
+    def gait_info(self, pose: Pose | None = None) -> dict[str, Any]:
+        """The walk motor's current output (and the target it is heading to)."""
+        st = self.walker.state
+        g = (pose or self.last).gait
+        phys = g.physical(self.height)
+        tgt = st.target
+        return {
+            "vr": _f(g.vr), "vr_shape": _f(g.vr_shape), "lcr": _f(g.lcr), "fc": _f(g.fc),
+            "dc": _f(g.dc), "ds": _f(g.ds), "db": _f(g.db), "dds": _f(g.dds),
+            "stance_fraction": _f(g.stance_fraction), "lcr_width": _f(g.lcr_width),
+            "foot_angle_deg": _f(g.foot_angle),
+            "speed_m_s": _f(phys["speed_m_s"]), "stride_m": _f(phys["stride_m"]),
+            "cadence_steps_min": _f(phys["cadence_steps_min"]),
+            "step_width_m": _f(phys["step_width_m"]), "leg_length_m": _f(phys["leg_length_m"]),
+            "driven": st.driven, "roles": motor_roles(st.driven),
+            "target": {"vr": _f(tgt.vr[0]), "lcr": _f(tgt.lcr[0]), "fc": _f(tgt.fc[0])},
+        }
+
+    def frame(self) -> dict[str, Any]:
+        """The ``frame`` message of the last computed pose."""
+        p = self.last
+        pos = np.round(p.positions, 4).tolist()
+        sites = np.round(p.sites, 4).tolist()
+        return {
+            "type": "frame",
+            "seq": self.seq,
+            "rev": self.rev,
+            "t": round(float(p.time), 5),
+            "paused": self.paused,
+            "phase": {"left": _f(p.phase[0]), "right": _f(p.phase[1])},
+            "support": {"left": bool(p.support[0]), "right": bool(p.support[1])},
+            "double_support": bool(p.double_support),
+            "joints": dict(zip(JOINTS, pos, strict=True)),
+            "sites": dict(zip(SITE_NAMES, sites, strict=True)),
+            "s": _f(self._arc_length(), 4),
+            "lap": self.lap,
+            "path_rev": self.path_rev,
+            "gait": self.gait_info(p),
+        }
+
+    def personification(self) -> dict[str, dict[str, Any]]:
+        """The personification targets: ``{trajectory: {alpha, beta, noise_amplitude,
+        noise_smoothing}}``, [left, right] for sided trajectories."""
+        v = self.walker.state.person_target.values
+        out: dict[str, dict[str, Any]] = {}
+        for name in ALL_TRAJECTORIES:
+            entry = {}
+            for kind in ("alpha", "beta", "noise_amplitude", "noise_smoothing"):
+                a = np.asarray(v[kind][name], dtype=np.float64).reshape(-1)
+                entry[kind] = [float(x) for x in a[:2]] if name in SIDED_TRAJECTORIES \
+                    else float(a[0])
+            out[name] = entry
+        return out
+
+    def state(self, full: bool = True) -> dict[str, Any]:
+        """Every live setting and the path; ``full`` adds the path's polyline and the metadata
+        the page builds its controls from (``hello``, ``/api/state``), which ``state`` messages
+        leave out (a changed path comes in a ``path`` message)."""
+        out = {
+            "version": PROTOCOL_VERSION,
+            "rev": self.rev,
+            "paused": self.paused,
+            "time_scale": self.time_scale,
+            "response": self.walker.response,
+            "loop": self.loop,
+            "height": self.height,
+            "model": self.model_name,
+            "constraint": self.constraint,
+            "constraint_supported": self.constraint_supported,
+            "style": {"name": self.walker.style.name,
+                      "description": self.walker.style.description},
+            "gait": self.gait_info(),
+            "personification": self.personification(),
+            "path": self.path_info(polyline=full),
+        }
+        if full:
+            out["meta"] = {
+                "joints": list(JOINTS), "parents": list(PARENTS), "sites": list(SITE_NAMES),
+                "styles": list(BUILTIN_STYLES), "models": list(BUILTIN_TABLES),
+                "trajectories": list(ALL_TRAJECTORIES), "sided": list(SIDED_TRAJECTORIES),
+                "translations": list(TRANSLATIONS),
+                "ranges": {
+                    **{k: [lo, hi] for k, (lo, hi, _) in NUMBER_PARAMS.items()},
+                    "alpha": list(ALPHA_RANGE), "beta_deg": list(BETA_RANGE_DEG),
+                    "beta_tj": list(BETA_RANGE_TJ), "noise_deg": list(NOISE_RANGE_DEG),
+                    "noise_tj": list(NOISE_RANGE_TJ), "smoothing": list(SMOOTHING_RANGE),
+                    "constraint": list(CONSTRAINTS),
+                },
+            }
+        return out
+
+    def state_message(self) -> dict[str, Any]:
+        return {"type": "state", **self.state(full=False)}
+
+    def path_message(self) -> dict[str, Any]:
+        return {"type": "path", **self.path_info()}
+
+    def cycle(self, points: int = 101) -> dict[str, Any]:
+        """One cycle of the clinical curves for the current gait (the free gait of the same
+        cycle length, whose trajectories are played), the same with the personification's
+        alpha and beta applied (left side, noise left out), and the measured normal band of
+        the nearest speed group (Schwartz et al. 2008)."""
+        w = self.walker
+        vr = float(w.state.gait.vr_shape[0])
+        table = w.model.table
+        ref = clinical_cycle(table, vr, self.height, points)
+        v = w.state.person_target.values
+        p = table.pelvis_tilt_offset
+
+        def ab(name: str) -> tuple[float, float]:
+            a = np.asarray(v["alpha"][name]).reshape(-1)
+            b = np.asarray(v["beta"][name]).reshape(-1)
+            return float(a[0]), float(b[0])
+
+        # The clinical mappings of freewalk.clinical, with personified = alpha * model + beta:
+        # pelvis_tilt = P - tilt, hip = hip + P, knee and ankle unchanged (left leg).
+        a, b = ab("pelvis_tilt")
+        tilt = p - (a * (p - ref["pelvis_tilt"]) + b)
+        a, b = ab("hip_flexion")
+        hip = a * (ref["hip_flexion"] - p) + b + p
+        a, b = ab("knee_flexion")
+        knee = a * ref["knee_flexion"] + b
+        a, b = ab("ankle_flexion")
+        ankle = a * ref["ankle_dorsiflexion"] + b
+        personified = {"pelvis_tilt": tilt, "hip_flexion": hip, "knee_flexion": knee,
+                       "ankle_dorsiflexion": ankle}
+        group = nearest_group(vr, self.height)
+        measured = schwartz_curves()[group]
+        band = {name: {"mean": np.round(measured.angles[name][0], 3).tolist(),
+                       "sd": np.round(measured.angles[name][1], 3).tolist()}
+                for name in PLOT_ANGLES if name in measured.angles}
+        return {
+            "vr": vr, "height": self.height, "model": self.model_name, "rev": self.rev,
+            "angles": list(PLOT_ANGLES),
+            "cycle": np.round(ref["cycle"], 4).tolist(),
+            "model_curves": {k: np.round(ref[k], 3).tolist() for k in PLOT_ANGLES},
+            "personified": {k: np.round(personified[k], 3).tolist() for k in PLOT_ANGLES},
+            "measured": {"group": group, "cycle": np.round(measured.cycle, 4).tolist(),
+                         "angles": band},
+        }
+
+    def export_settings(self) -> dict[str, Any]:
+        """What an export needs, captured now (the clip is computed elsewhere)."""
+        w = self.walker
+        return {"vr": float(w.state.target.vr[0]), "height": self.height,
+                "model": w.model.table, "path": w.model.path,
+                "public_path": bool(w.model.public_path), "style": self.current_style(),
+                "seed": self.seed, "name": w.style.name or "designed",
+                "constraint": self.constraint}
+
+
+def export_clip(settings: dict[str, Any], seconds: float, fps: float = 60.0) -> Any:
+    """The current motion as a clip (:func:`freewalk.motion.walk_clip`) at the current VR,
+    height, table, path, personification and support constraint."""
+    from ..motion import walk_clip
+
+    extra: dict[str, Any] = {}
+    if settings["constraint"] is not None and \
+            "constraint" in inspect.signature(walk_clip).parameters:
+        extra["constraint"] = settings["constraint"]
+    return walk_clip(seconds, fps=fps, vr=Schedule.constant(settings["vr"]),
+                     height=settings["height"], model=settings["model"], path=settings["path"],
+                     public_path=settings["public_path"], style=settings["style"],
+                     seed=settings["seed"], **extra)

@@ -1,0 +1,239 @@
+"""The designer page in a real browser (headless Debian chromium through Playwright).
+
+The page must draw the walker with WebGL, follow the VR slider (stride, cadence and the
+streamed motion change), edit the path by clicks on the floor, save and reload a style, export
+files, and hold a sensible frame rate without a GPU. Chromium missing is a failure: install
+it with ``apt-get install chromium`` (``.ci/run`` does)."""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+import struct
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+pytest.importorskip("fastapi", reason="the designer extra is not installed")
+
+from freewalk.designer.server import ThreadedServer  # noqa: E402
+from freewalk.personify import style_from_dict  # noqa: E402
+
+CHROMIUM = os.environ.get("FREEWALK_CHROMIUM", "/usr/bin/chromium")
+ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking",
+        "--disable-component-update", "--disable-sync", "--no-first-run",
+        "--use-angle=swiftshader", "--enable-unsafe-swiftshader"]
+MIN_FPS = 30.0
+
+
+@pytest.fixture(scope="module")
+def server() -> Iterator[ThreadedServer]:
+    with ThreadedServer() as srv:
+        yield srv
+
+
+@pytest.fixture(scope="module")
+def page(server: ThreadedServer) -> Iterator[Any]:
+    if not Path(CHROMIUM).is_file():
+        pytest.fail(f"chromium is missing at {CHROMIUM}: install it (apt-get install -y "
+                    "chromium) to run the designer's browser test", pytrace=False)
+    try:
+        from playwright.sync_api import sync_playwright
+    except ImportError:
+        pytest.fail("the Python package playwright is missing (pip install -e '.[dev]')",
+                    pytrace=False)
+    with sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=CHROMIUM, headless=True, args=ARGS)
+        context = browser.new_context(viewport={"width": 1280, "height": 800},
+                                      accept_downloads=True)
+        pg = context.new_page()
+        errors: list[str] = []
+        pg.on("pageerror", lambda exc: errors.append(str(exc)))
+        pg.goto(server.url)
+        pg.wait_for_function("window.freewalk && window.freewalk.ready && "
+                             "window.freewalk.frame && window.freewalk.plots.data",
+                             timeout=20_000)
+        yield pg
+        browser.close()
+    assert not errors, f"errors in the page: {errors}"
+
+
+def text(page: Any, selector: str) -> float:
+    return float(page.inner_text(selector))
+
+
+def root_motion(page: Any, seconds: float = 1.0) -> dict[str, float]:
+    """Speed of the hips and the fore-aft range of the left ankle about them, from the frames
+    the page receives during ``seconds``."""
+    out: dict[str, float] = page.evaluate(
+        """(ms) => new Promise((done) => {
+          const f = window.freewalk; const xs = []; const ts = []; const rel = [];
+          let last = -1; const t0 = performance.now();
+          function tick() {
+            const fr = f.frame;
+            if (fr && fr.seq !== last) {
+              last = fr.seq; xs.push(fr.joints.Hips[0]); ts.push(fr.t);
+              rel.push(fr.joints.LeftFoot[0] - fr.joints.Hips[0]);
+            }
+            if (performance.now() - t0 < ms) requestAnimationFrame(tick);
+            else done({speed: (xs[xs.length - 1] - xs[0]) / (ts[ts.length - 1] - ts[0]),
+                       excursion: Math.max(...rel) - Math.min(...rel), n: xs.length});
+          }
+          tick();
+        })""", seconds * 1000)
+    return out
+
+
+def test_webgl_view_renders_the_walker(page: Any) -> None:
+    from PIL import Image
+
+    renderer = page.evaluate("""() => { const gl = window.freewalk.view.renderer.getContext();
+      const e = gl.getExtension('WEBGL_debug_renderer_info');
+      return e ? gl.getParameter(e.UNMASKED_RENDERER_WEBGL) : 'unknown'; }""")
+    print(f"\nWebGL renderer: {renderer}")
+    img = Image.open(io.BytesIO(page.locator("#scene").screenshot())).convert("RGB")
+    small = img.resize((160, 100))
+    colours = len(set(small.tobytes()[i:i + 3] for i in range(0, 160 * 100 * 3, 3)))
+    assert colours > 40, f"the 3D view looks empty ({colours} colours)"
+    # The figure is drawn where the walker is: its hips project inside the view.
+    hips = page.evaluate("""() => { const h = window.freewalk.frame.joints.Hips;
+      return window.freewalk.view.screenOf(h[0], h[1], h[2]); }""")
+    box = page.locator("#scene").bounding_box()
+    assert box["x"] < hips["x"] < box["x"] + box["width"]
+    assert box["y"] < hips["y"] < box["y"] + box["height"]
+    assert page.evaluate("window.freewalk.view.renderer.info.render.calls") > 20
+
+
+def test_vr_slider_changes_stride_cadence_and_motion(page: Any, server: ThreadedServer
+                                                     ) -> None:
+    page.evaluate("window.freewalk.send({type: 'set', params: {response: 0.1}})")
+    slider = page.locator("#vr")
+    box = slider.bounding_box()
+    page.mouse.click(box["x"] + 0.2 * box["width"], box["y"] + box["height"] / 2)
+    page.wait_for_function("Math.abs(window.freewalk.frame.gait.vr - "
+                           "parseFloat(document.getElementById('vr').value)) < 0.01")
+    stride0, cadence0 = text(page, "#stride"), text(page, "#cadence")
+    slow = root_motion(page)
+    vr0 = float(slider.input_value())
+    page.mouse.click(box["x"] + 0.8 * box["width"], box["y"] + box["height"] / 2)
+    vr1 = float(slider.input_value())
+    assert vr1 > vr0 + 1.0
+    page.wait_for_function(f"Math.abs(window.freewalk.frame.gait.vr - {vr1}) < 0.01")
+    time.sleep(0.3)
+    stride1, cadence1 = text(page, "#stride"), text(page, "#cadence")
+    fast = root_motion(page)
+    print(f"\nVR {vr0:.2f} -> {vr1:.2f}: stride {stride0} -> {stride1} m, cadence "
+          f"{cadence0} -> {cadence1} steps/min, hips {slow['speed']:.2f} -> "
+          f"{fast['speed']:.2f} m/s")
+    assert stride1 > 1.3 * stride0 and cadence1 > 1.3 * cadence0
+    assert fast["speed"] > 1.8 * slow["speed"]
+    assert fast["excursion"] > 1.2 * slow["excursion"]
+    assert page.text_content("#role-vr") == "driven"
+    assert page.text_content("#role-lcr") == "adjusted"
+    # The server agrees with what the page shows.
+    gait = server.hub.session.gait_info()
+    assert gait["target"]["vr"] == pytest.approx(vr1, abs=0.011)
+
+
+def test_path_editing_by_clicks_on_the_floor(page: Any, server: ThreadedServer) -> None:
+    page.locator("#follow").uncheck()
+    page.click("#path-edit")
+    # Three pixels of the view, below the horizon: where they hit the floor (z = 0) is what
+    # the page must send.
+    box = page.locator("#scene").bounding_box()
+    pixels = [(box["x"] + fx * box["width"], box["y"] + fy * box["height"])
+              for fx, fy in ((0.25, 0.62), (0.5, 0.55), (0.75, 0.68))]
+    targets = []
+    for x, y in pixels:
+        hit = page.evaluate(f"(() => {{ const p = window.freewalk.view.floorPoint({x}, {y});"
+                            " return [p.x, p.y, p.z]; })()")
+        assert abs(hit[2]) < 1e-9
+        targets.append((hit[0], hit[1]))
+        page.mouse.click(x, y)
+    where = pixels
+    try:
+        page.wait_for_function("window.freewalk.state.path.kind === 'spline' && "
+                               "window.freewalk.state.path.points.length === 3", timeout=5000)
+    except Exception as exc:
+        raise AssertionError(f"path not set; page points: "
+                             f"{page.evaluate('window.freewalk.editPoints')}; clicks at {where}"
+                             ) from exc
+    got = page.evaluate("window.freewalk.state.path.points")
+    for (x, y), (gx, gy) in zip(targets, got, strict=True):
+        assert gx == pytest.approx(x, abs=0.05) and gy == pytest.approx(y, abs=0.05)
+    session = server.hub.session
+    assert session.path_request.kind == "spline" and len(session.path_request.points) == 3
+    assert page.inner_text("#path-points") == "3"
+    assert page.evaluate("window.freewalk.path.polyline.length") > 10  # drawn from the spline
+    page.click("#path-edit")
+    page.click("#path-line")
+    page.wait_for_function("window.freewalk.state.path.kind === 'line'")
+    page.locator("#follow").check()
+
+
+def test_save_and_reload_a_style(page: Any, tmp_path: Path) -> None:
+    page.evaluate("""window.freewalk.send({type: 'set', params: {trajectories: {
+        knee_flexion: {alpha: [1.3, 1.3]}, thorax_torsion: {beta: 4}}}})""")
+    page.wait_for_function("window.freewalk.state.personification.thorax_torsion.beta === 4")
+    with page.expect_download() as dl:
+        page.click("#style-save")
+    saved = json.loads(Path(dl.value.path()).read_text())
+    style_from_dict(saved)  # a valid --style file
+    assert saved["trajectories"]["knee_flexion"]["alpha"] == [1.3, 1.3]
+    assert saved["trajectories"]["thorax_torsion"]["beta"] == 4.0
+    # Back to neutral, then load the saved file (changed a little) through the file input.
+    page.evaluate("window.freewalk.send({type: 'style', name: 'neutral'})")
+    page.wait_for_function("window.freewalk.state.personification.thorax_torsion.beta === 0")
+    saved["name"] = "reloaded"
+    saved["trajectories"]["elbow_flexion"] = {"alpha": [0.5, 0.6]}
+    f = tmp_path / "reloaded.json"
+    f.write_text(json.dumps(saved))
+    page.set_input_files("#style-file", str(f))
+    page.wait_for_function("window.freewalk.state.style.name === 'reloaded'")
+    person = page.evaluate("window.freewalk.state.personification")
+    assert person["knee_flexion"]["alpha"] == [1.3, 1.3]
+    assert person["thorax_torsion"]["beta"] == 4.0
+    assert person["elbow_flexion"]["alpha"] == [0.5, 0.6]
+    # The sliders show it.
+    assert float(page.input_value("#p-elbow_flexion-alpha-1")) == pytest.approx(0.6)
+
+
+def test_export_downloads(page: Any) -> None:
+    page.fill("#export-seconds", "2")
+    page.dispatch_event("#export-seconds", "input")
+    with page.expect_download() as dl:
+        page.click("#export-bvh")
+    bvh = Path(dl.value.path()).read_text()
+    assert dl.value.suggested_filename.endswith(".bvh")
+    assert bvh.startswith("HIERARCHY\nROOT Hips") and "\nFrames: 120\n" in bvh
+    with page.expect_download() as dl:
+        page.click("#export-glb")
+    glb = Path(dl.value.path()).read_bytes()
+    assert glb[:4] == b"glTF" and struct.unpack("<I", glb[4:8])[0] == 2
+    n, kind = struct.unpack("<II", glb[12:20])
+    assert kind == 0x4E4F534A
+    doc = json.loads(glb[20:20 + n])
+    assert doc["asset"]["version"] == "2.0" and doc["animations"]
+
+
+def test_frame_rate(page: Any) -> None:
+    page.wait_for_timeout(1500)  # let the render scale settle
+    measured = page.evaluate("""() => new Promise((done) => {
+      let n = 0; const t0 = performance.now();
+      function f() { n++; const dt = performance.now() - t0;
+        if (dt < 2000) requestAnimationFrame(f); else done({fps: (n - 1) * 1000 / dt,
+          frames: window.freewalk.frameRate, scale: window.freewalk.view.scale}); }
+      requestAnimationFrame(f); })""")
+    print(f"\npage frame rate: {measured['fps']:.1f} fps over 2 s (render scale "
+          f"{measured['scale']:.2f}, {measured['frames']} streamed frames/s; headless "
+          "chromium, software WebGL)")
+    lat = page.evaluate("window.freewalk.latencies")
+    if lat:
+        lat = sorted(lat)
+        print(f"page: change -> streamed frame {lat[len(lat) // 2]:.1f} ms median over "
+              f"{len(lat)} changes (sent by the page, measured when the frame arrives)")
+    assert measured["fps"] >= MIN_FPS
