@@ -68,25 +68,28 @@ class LegGeometry:
         )
 
 
-def _rx(a: FloatArray) -> FloatArray:
+def _axis_rot(a: FloatArray, i: int, j: int, k: int) -> FloatArray:
+    """Rotation by ``a`` (radians) about axis k, with (i, j) the plane it turns."""
     c, s = np.cos(a), np.sin(a)
-    o, z = np.ones_like(a), np.zeros_like(a)
-    return np.stack([np.stack([o, z, z], -1), np.stack([z, c, -s], -1),
-                     np.stack([z, s, c], -1)], -2)
+    out = np.zeros((*np.shape(a), 3, 3))
+    out[..., k, k] = 1.0
+    out[..., i, i] = c
+    out[..., j, j] = c
+    out[..., i, j] = -s
+    out[..., j, i] = s
+    return out
+
+
+def _rx(a: FloatArray) -> FloatArray:
+    return _axis_rot(a, 1, 2, 0)
 
 
 def _ry(a: FloatArray) -> FloatArray:
-    c, s = np.cos(a), np.sin(a)
-    o, z = np.ones_like(a), np.zeros_like(a)
-    return np.stack([np.stack([c, z, s], -1), np.stack([z, o, z], -1),
-                     np.stack([-s, z, c], -1)], -2)
+    return _axis_rot(a, 2, 0, 1)
 
 
 def _rz(a: FloatArray) -> FloatArray:
-    c, s = np.cos(a), np.sin(a)
-    o, z = np.ones_like(a), np.zeros_like(a)
-    return np.stack([np.stack([c, -s, z], -1), np.stack([s, c, z], -1),
-                     np.stack([z, z, o], -1)], -2)
+    return _axis_rot(a, 0, 1, 2)
 
 
 def _mv(m: FloatArray, v: FloatArray) -> FloatArray:
@@ -135,18 +138,18 @@ def leg_fk(geo: LegGeometry, root: FloatArray, root_rot: FloatArray, q: FloatArr
                       ankle + _mv(r_foot, h * geo.base_site),
                       toe,
                       toe + _mv(r_toe, h * geo.extremity_site)], axis=-2)
-    ex, ey, ez = np.eye(3)
     r_add = rr @ _rx(-SIDES * q[..., 0])
+    # a rotation's columns are its frame's axes: R @ e_k = R[..., :, k]
     axes = np.stack([
-        -s * _mv(rr, np.broadcast_to(ex, hip.shape)),
-        -_mv(r_add, np.broadcast_to(ey, hip.shape)),
-        s * _mv(r_up, np.broadcast_to(ez, hip.shape)),
-        _mv(r_up, np.broadcast_to(ey, hip.shape)),
-        -_mv(r_knee, np.broadcast_to(ey, hip.shape)),
-        -_mv(r_foot, np.broadcast_to(ey, hip.shape)),
+        -s * np.broadcast_to(rr[..., :, 0], hip.shape),
+        -r_add[..., :, 1],
+        s * r_up[..., :, 2],
+        r_up[..., :, 1],
+        -r_knee[..., :, 1],
+        -r_foot[..., :, 1],
     ], axis=-2)
     pivots = np.stack([hip, hip, hip, knee, ankle, toe], axis=-2)
-    foot_x = _mv(r_foot, np.broadcast_to(ex, hip.shape))
+    foot_x = r_foot[..., :, 0]
     return LegState(sites=sites, foot_x=foot_x, axes=axes, pivots=pivots)
 
 

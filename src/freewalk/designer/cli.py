@@ -22,9 +22,8 @@ def add_design_command(subparsers: argparse._SubParsersAction[argparse.ArgumentP
     p.add_argument("--height", type=float, default=1.75, help="body height H, m (0.5..2.5)")
     p.add_argument("--model", default="calibrated", help="calibrated or boulic1990")
     p.add_argument("--style", help="initial style: a shipped name or a JSON file")
-    p.add_argument("--constraint", type=int, default=0,
-                   help="initial support constraint 0-5, when the walker has them (default 0 = "
-                   "none, which keeps the display rate; 3 plants the feet)")
+    p.add_argument("--constraint", type=int, default=3,
+                   help="initial support constraint 0-5 (default 3: planted feet; 0 = none)")
     p.set_defaults(func=cmd_design)
 
 

@@ -56,9 +56,9 @@ from .protocol import (
     parse_set,
 )
 
-DEFAULT_CONSTRAINT = 0
-"""The designer starts without support correction: it keeps the 60 Hz display rate (the
-correction of constraints 1-5 costs much more per step; choose one in the page)."""
+DEFAULT_CONSTRAINT = 3
+"""The designer starts with planted feet (constraint 3, as the command line): a corrected
+step costs about 9 ms, inside the 60 Hz display budget."""
 LINE_EXTENT = (-20.0, 5000.0)
 """Where the drawn polyline of the straight path starts and ends (metres along x)."""
 
