@@ -40,8 +40,10 @@ LIFT = 0.006
 vertically), metres."""
 GUARD_PASSES = 2
 """Passes of the no-penetration guard after the main correction."""
-SWING_CLEARANCE = 0.009
-"""A swinging foot dipping under LIFT is raised to this height above the floor, metres."""
+SWING_TRIGGER = 0.008
+SWING_CLEARANCE = 0.012
+"""A point of a swinging foot lower than SWING_TRIGGER above the floor is raised to
+SWING_CLEARANCE (metres): the foot clears the ground, bumps included."""
 EARLY_CONTACT = 0.0
 RELEASE_MARGIN = 0.0
 """A contact ends at the latest this fraction of a cycle after the support state."""
@@ -253,7 +255,7 @@ def _finish(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Flo
             after = _sites_after(geo, root, root_rot, h, q, dz)
             gap = after[..., 2] - fl.height(after)
             # a foot in contact: no point under the floor; a swinging foot: clear it by LIFT
-            under = np.where(contact[..., None], gap < -0.0003, gap < LIFT - 0.0003)
+            under = np.where(contact[..., None], gap < -0.0003, gap < SWING_TRIGGER)
             if not under.any():
                 break
             # a point of a foot in contact pushed under the floor is held on it at full
