@@ -39,8 +39,10 @@ BLENDER_FRAMES = (0, 17, 60, 150)  # and the last one
 
 @pytest.fixture(scope="module")
 def clip() -> Motion:
-    # A circle of radius 1 m: the heading passes 180 degrees after about 2.4 s.
-    return walk_clip(3.0, 60, vr=Schedule.constant(1.4), path=Path.circle(1.0))
+    # A circle of radius 1 m: the heading passes 180 degrees after about 2.4 s. The writer is
+    # under test, so the legs are the coach's (constraint 0): on so tight a circle the support
+    # correction twists the stance hip fast at push-off (docs/correction.md).
+    return walk_clip(3.0, 60, vr=Schedule.constant(1.4), path=Path.circle(1.0), constraint=0)
 
 
 @pytest.fixture(scope="module")

@@ -115,3 +115,13 @@ def test_npz_has_sites_and_support(tmp_path: FsPath) -> None:
     assert d["support"].shape == (120, 2)
     assert set(np.unique(d["support"])) <= {0, 1, 2, 3, 4}
     assert list(d["support_names"]) == ["none", "heel", "base", "toe", "extremity"]
+
+
+def test_corrected_legs_move_smoothly_on_ordinary_paths() -> None:
+    from freewalk.path import Path
+
+    for path in (Path.line(), Path.circle(3.0)):
+        m = walk_clip(4.0, 60, vr=parse_schedule(1.2), path=path)
+        q = np.degrees(_leg_angles(m))
+        # the largest change of a corrected leg angle between two frames at 60 fps
+        assert np.abs(np.diff(q, axis=0)).max() < 25.0

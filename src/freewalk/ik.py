@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .checks import FloatArray
+from .rotations import axis_rotation
 from .skeleton import JOINT_INDEX, Skeleton
 
 DOFS = ("hip_adduction", "hip_flexion", "hip_rotation", "knee_flexion", "ankle_flexion",
@@ -68,28 +69,16 @@ class LegGeometry:
         )
 
 
-def _axis_rot(a: FloatArray, i: int, j: int, k: int) -> FloatArray:
-    """Rotation by ``a`` (radians) about axis k, with (i, j) the plane it turns."""
-    c, s = np.cos(a), np.sin(a)
-    out = np.zeros((*np.shape(a), 3, 3))
-    out[..., k, k] = 1.0
-    out[..., i, i] = c
-    out[..., j, j] = c
-    out[..., i, j] = -s
-    out[..., j, i] = s
-    return out
-
-
 def _rx(a: FloatArray) -> FloatArray:
-    return _axis_rot(a, 1, 2, 0)
+    return axis_rotation(0, a)
 
 
 def _ry(a: FloatArray) -> FloatArray:
-    return _axis_rot(a, 2, 0, 1)
+    return axis_rotation(1, a)
 
 
 def _rz(a: FloatArray) -> FloatArray:
-    return _axis_rot(a, 0, 1, 2)
+    return axis_rotation(2, a)
 
 
 def _mv(m: FloatArray, v: FloatArray) -> FloatArray:

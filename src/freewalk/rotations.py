@@ -11,17 +11,23 @@ from numpy.typing import ArrayLike
 from .checks import FloatArray
 
 
-def _axis_rotation(angle_deg: ArrayLike, axis: int) -> FloatArray:
-    a = np.radians(np.asarray(angle_deg, dtype=np.float64))
+def axis_rotation(axis: int, angle_rad: ArrayLike) -> FloatArray:
+    """Rotation matrices (..., 3, 3) about coordinate ``axis`` (0 x, 1 y, 2 z) by
+    ``angle_rad`` radians: the one builder the package uses."""
+    a = np.asarray(angle_rad, dtype=np.float64)
     c, s = np.cos(a), np.sin(a)
     out = np.zeros((*a.shape, 3, 3))
-    i, j = [(1, 2), (2, 0), (0, 1)][axis]
+    u, v = (axis + 1) % 3, (axis + 2) % 3
     out[..., axis, axis] = 1.0
-    out[..., i, i] = c
-    out[..., j, j] = c
-    out[..., i, j] = -s
-    out[..., j, i] = s
+    out[..., u, u] = c
+    out[..., v, v] = c
+    out[..., u, v] = -s
+    out[..., v, u] = s
     return out
+
+
+def _axis_rotation(angle_deg: ArrayLike, axis: int) -> FloatArray:
+    return axis_rotation(axis, np.radians(np.asarray(angle_deg, dtype=np.float64)))
 
 
 def rot_x(angle_deg: ArrayLike) -> FloatArray:

@@ -55,6 +55,7 @@ import numpy as np
 
 from ..checks import BoolArray, FloatArray
 from ..errors import ParameterError
+from ..rotations import axis_rotation
 from .atomic import atomic_output, check_output
 
 if TYPE_CHECKING:
@@ -92,15 +93,7 @@ def _order_axes(order: str) -> tuple[int, int, int, float]:
 
 def _axis_rotation(axis: int, angle: FloatArray) -> FloatArray:
     """Rotation matrices (..., 3, 3) about coordinate ``axis`` by ``angle`` radians."""
-    c, s = np.cos(angle), np.sin(angle)
-    out = np.zeros((*angle.shape, 3, 3))
-    u, v = (axis + 1) % 3, (axis + 2) % 3
-    out[..., axis, axis] = 1.0
-    out[..., u, u] = c
-    out[..., v, v] = c
-    out[..., u, v] = -s
-    out[..., v, u] = s
-    return out
+    return axis_rotation(axis, angle)
 
 
 def euler_angles(

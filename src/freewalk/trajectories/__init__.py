@@ -17,19 +17,11 @@ from numpy.typing import ArrayLike
 from ..checks import FloatArray
 from . import body
 from .hermite import periodic_hermite
-from .table import BUILTIN_TABLES, CURVES, ControlTable, load_table
+from .table import BODY_TRAJECTORIES, BUILTIN_TABLES, CURVES, ControlTable, load_table
 
 Trajectories = dict[str, FloatArray]
 
-SCALAR_TRAJECTORIES = (
-    "vertical",
-    "lateral",
-    "forward",
-    "pelvis_tilt",
-    "pelvis_list",
-    "pelvis_torsion",
-    "thorax_torsion",
-)
+SCALAR_TRAJECTORIES = (*BODY_TRAJECTORIES, "thorax_torsion")
 SIDED_TRAJECTORIES = (
     "hip_flexion",
     "knee_flexion",
