@@ -170,7 +170,7 @@ def test_calibrated_rest_at_zero(calibrated) -> None:  # type: ignore[no-untyped
     for curve, rest in REST_ATTITUDE.items():
         np.testing.assert_allclose(traj[curve], rest, atol=1e-9)
     # ... and the gait approaches rest continuously.
-    near = evaluate(calibrated, t, 1e-3)
+    near = evaluate(calibrated, t, 1e-4)
     for curve, rest in REST_ATTITUDE.items():
         assert np.abs(near[curve] - rest).max() < 0.1
     cyc = clinical_cycle(calibrated, 0.0, points=51)

@@ -561,7 +561,10 @@ def fit_table(
     # Knots: 0, the groups, the top; plus the base's knots (for the curves carried over).
     top = max(VR_MAX, float(base.vr_knots[-1]))
     fit_knots = np.concatenate([[0.0], vrs, [top]])
-    knots = np.unique(np.concatenate([fit_knots, base.vr_knots]))
+    # Below the slowest group the angles go to rest like the stride does, as sqrt(VR)
+    # (LcR = 1.346 sqrt(VR)), not linearly: knots in between carry that law.
+    low = float(vrs[0]) * LOW_FRACTIONS
+    knots = np.unique(np.concatenate([fit_knots, base.vr_knots, low]))
     knots = knots[np.concatenate([[True], np.diff(knots) > 1e-6])]
     stance_top = float(temporal.stance_fraction(fc_of(np.array(top))))
     stance_zero = float(temporal.stance_fraction(fc_of(np.array(0.0))))
@@ -610,8 +613,15 @@ def fit_table(
         fixed = np.array([r.stance for r in roles])
         t_rows[:, 0] = _project_order(t_rows[:, 0], fixed, MIN_GAP)
         t_rows[:, -1] = _project_order(t_rows[:, -1], fixed, MIN_GAP)
-        t_all = _interp_rows(fit_knots, t_rows, knots)
-        y_all = _interp_rows(fit_knots, y_rows, knots)
+        rest = np.full(len(roles), REST_ATTITUDE[curve])
+        grow = np.sqrt(LOW_FRACTIONS)
+        curve_knots = np.concatenate([[0.0], low, fit_knots[1:]])
+        t_rows = np.column_stack([t_rows[:, :1], np.repeat(t_rows[:, 1:2], low.size, axis=1),
+                                  t_rows[:, 1:]])
+        y_low = rest[:, None] + (y_rows[:, 1:2] - rest[:, None]) * grow[None, :]
+        y_rows = np.column_stack([y_rows[:, :1], y_low, y_rows[:, 1:]])
+        t_all = _interp_rows(curve_knots, t_rows, knots)
+        y_all = _interp_rows(curve_knots, y_rows, knots)
         pts: list[dict[str, Any]] = []
         for j, r in enumerate(roles):
             t_spec: Any = (
@@ -733,6 +743,10 @@ def _fit_groups(
             tied = {j: float(stances[k]) + off for j, off in tied_offsets.items()}
         fits.append(fit_curve(c.cycle, targets[k], roles, starts, tied))
     return fits
+
+
+LOW_FRACTIONS = np.array([0.1, 0.25, 0.45, 0.7])
+"""Knots below the slowest measured group, as fractions of its VR."""
 
 
 def _resample_curve(base: ControlTable, curve: str, knots: FloatArray) -> list[dict[str, Any]]:
