@@ -38,7 +38,7 @@ from .skeleton import FOOT_LENGTH
 LIFT = 0.006
 """A point within this height of the floor is held horizontally (it lands and lifts off
 vertically), metres."""
-GUARD_PASSES = 2
+GUARD_PASSES = 3
 """Passes of the no-penetration guard after the main correction."""
 SWING_TRIGGER = 0.008
 SWING_CLEARANCE = 0.012
@@ -117,8 +117,26 @@ def _anchor_layout(first: IntArray, point: FloatArray, heading: FloatArray, heig
     rel = lay - np.take_along_axis(lay, first[..., None], axis=-1)  # (..., 4)
     c, s = np.cos(heading)[..., None], np.sin(heading)[..., None]
     xy = point[..., None, :2] + np.stack([c * rel, s * rel], axis=-1)
-    z = floor.height(xy)
+    z = _rest_on(rel, floor.height(xy))
     return np.concatenate([xy, z[..., None]], axis=-1)
+
+
+def _rest_on(x: FloatArray, ground: FloatArray) -> FloatArray:
+    """Heights (..., 4) of a rigid foot's points (along-foot positions ``x``) resting on
+    uneven ground: the lowest straight line that no ground point rises above (the foot rocks
+    onto the two points that carry it). On flat ground this is the ground itself."""
+    best = np.full(ground.shape, np.inf)
+    best_sum = np.full(ground.shape[:-1], np.inf)
+    for i in range(4):
+        for j in range(i + 1, 4):
+            xi, xj = x[..., i : i + 1], x[..., j : j + 1]
+            zi, zj = ground[..., i : i + 1], ground[..., j : j + 1]
+            slope = (zj - zi) / np.where(np.abs(xj - xi) > 1e-9, xj - xi, 1.0)
+            line = zi + slope * (x - xi)
+            ok = (line >= ground - 1e-9).all(axis=-1) & (line.sum(axis=-1) < best_sum)
+            best = np.where(ok[..., None], line, best)
+            best_sum = np.where(ok, line.sum(axis=-1), best_sum)
+    return np.asarray(np.where(np.isfinite(best), best, ground))
 
 
 def _last_index(flags: BoolArray, initial: int) -> IntArray:
@@ -261,7 +279,12 @@ def _finish(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Flo
             # a point of a foot in contact pushed under the floor is held on it at full
             # weight; a point of a swinging foot is lifted clear, wherever it is
             pushed |= under & contact[..., None]
-            swing_under |= under & ~contact[..., None]
+            # a swinging foot is lifted by its lowest point only (lifting all its points
+            # would flatten the foot by swinging the knee)
+            lowest = np.argmin(gap, axis=-1)
+            only = np.zeros_like(under)
+            np.put_along_axis(only, lowest[..., None], True, axis=-1)
+            swing_under |= under & only & ~contact[..., None]
             hov = np.where(pushed, 0.0, hover)
             held = anchors.copy()
             held[..., 2] += hov

@@ -126,13 +126,13 @@ class GridFloor(Floor):
 
 def ramp_and_bumps(slope: float = 0.10, bump: float = 0.03, start: float = 2.0,
                    wavelength: float = 0.9) -> FunctionFloor:
-    """A test floor: flat, then a ramp of ``slope`` from x = start, with bumps of height
-    ``bump`` (smooth bumps, crests ``bump`` above the ramp) every ``wavelength`` metres."""
+    """A test floor: flat, then from x = start a ramp of ``slope`` with smooth bumps whose
+    crests stand ``bump`` above it every ``wavelength`` metres (continuous everywhere)."""
 
     def h(x: FloatArray, y: FloatArray) -> FloatArray:
-        ramp = slope * np.maximum(x - start, 0.0)
-        bumps = bump * 0.5 * (1 - np.cos(2 * np.pi * x / wavelength)) * (x > start)
-        return np.asarray(ramp + bumps + 0.0 * y)
+        u = np.maximum(x - start, 0.0)
+        bumps = bump * 0.5 * (1 - np.cos(2 * np.pi * u / wavelength))
+        return np.asarray(slope * u + bumps + 0.0 * y)
 
     return FunctionFloor(h)
 
