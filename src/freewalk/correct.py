@@ -26,7 +26,7 @@ same code, with the state carried between chunks in :class:`SupportState`.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -46,6 +46,8 @@ SWING_CLEARANCE = 0.012
 SWING_CLEARANCE (metres): the foot clears the ground, bumps included."""
 EARLY_CONTACT = 0.0
 RELEASE_MARGIN = 0.0
+REACH_MARGIN = 0.94
+"""A point further from the hip than this fraction of the leg's full reach is out of reach."""
 """A contact ends at the latest this fraction of a cycle after the support state."""
 """A contact may start this fraction of a cycle before the leg's support state begins."""
 RELEASE_TIME = 0.15
@@ -74,6 +76,10 @@ class SupportState:
     """(..., 2, 6) the corrected legs of the last frame (for the high-divergence mode)."""
     last_dz: FloatArray
     """(...) the pelvis offset of the last frame."""
+    blocked: BoolArray = field(default_factory=lambda: np.zeros(2, dtype=bool))
+    """(..., 2) a foot that took off out of reach waits for its next support state."""
+    in_support: BoolArray = field(default_factory=lambda: np.zeros(2, dtype=bool))
+    """(..., 2) the walk motor's support state of the last frame."""
 
     @staticmethod
     def empty(batch: tuple[int, ...]) -> SupportState:
@@ -85,6 +91,8 @@ class SupportState:
             release_time=np.full((*batch, 2), -np.inf),
             last_q=np.full((*batch, 2, 6), np.nan),
             last_dz=np.zeros(batch),
+            blocked=np.zeros((*batch, 2), dtype=bool),
+            in_support=np.ones((*batch, 2), dtype=bool),
         )
 
 
@@ -191,32 +199,32 @@ def correct(
         # leg's support state is over (so a coach that drags its toe still swings)
         late = ~in_support & (phase - stance[..., None] > RELEASE_MARGIN) & ~early
         off = (depth < -(LIFT + HYSTERESIS)).all(axis=-1) | late
-    carried = state.contact[None]
-    last_on = _last_index(on, -1)
-    last_off = _last_index(off, -1)
-    last_on = np.where((last_on < 0) & carried, -1, np.where(last_on < 0, -3, last_on))
-    last_off = np.where((last_off < 0) & ~carried, -2, np.where(last_off < 0, -4, last_off))
-    contact = last_on > last_off
-    before = np.concatenate([carried, contact[:-1]], axis=0)
-    start = contact & ~before
-
-    # Anchors: laid when a contact starts, carried while it lasts.
-    first = np.argmax(depth, axis=-1)  # the deepest point touched first
-    point = np.take_along_axis(sites, first[..., None, None], axis=-2)[..., 0, :]
-    heading = _heading(foot_x)
-    hh = h[..., None]
-    new_anchor = _anchor_layout(first, point, heading, hh, fl)
-    k_start = _last_index(start, -1)
-    use_new = k_start >= 0
-    pick = np.maximum(k_start, 0)
-    anchors = np.where(use_new[..., None, None],
-                       np.take_along_axis(new_anchor, pick[..., None, None], axis=0),
-                       state.anchors[None])
-    headings = np.where(use_new, np.take_along_axis(heading, pick, axis=0), state.heading[None])
+    contact, start, anchors, headings = _contacts(on, off, state, depth, sites, foot_x, h, fl)
+    if not phases and constraint != 0:
+        # A foot its leg can no longer reach late in the support (a stride longer than the
+        # legs) takes off there, and no new contact starts before its next support state.
+        lost = late_unreachable(geo, root, root_rot, h, anchors, depth, contact, phase)
+        held = depth > -LIFT
+        cut = (held & ~lost).sum(axis=-1) == 0
+        cut &= (held & lost).any(axis=-1)
+        if cut.any() or state.blocked.any():
+            begins = in_support & ~np.concatenate([state.in_support[None], in_support[:-1]])
+            last_cut = _last_index(cut, np.where(state.blocked, -1, -3)[None].astype(int)[0])
+            last_begin = _last_index(begins, -2)
+            blocked = last_cut > last_begin
+            contact, start, anchors, headings = _contacts(
+                on & ~blocked, off | cut, state, depth, sites, foot_x, h, fl)
+        else:
+            blocked = np.zeros_like(contact)
+    else:
+        blocked = np.zeros_like(contact)
 
     # Which points are requested now (their priority: the depth). A requested point above
     # the floor is held at its anchor horizontally and follows its coach down or up.
     requested = (depth > -LIFT) & contact[..., None]
+    if not phases and constraint != 0:
+        # points out of reach late in the support let go (the foot rolls onto the others)
+        requested &= ~late_unreachable(geo, root, root_rot, h, anchors, depth, contact, phase)
     hover = np.maximum(-depth, 0.0)
     flat = requested[..., 1] | (requested[..., 0] & requested[..., 2:].any(axis=-1))
     deepest = 1 + np.argmax(np.where(requested, depth, -np.inf), axis=-1)
@@ -243,7 +251,8 @@ def correct(
         q, dz, residual = sol.q, sol.dz, sol.residual
     out = _finish(geo, times, root, root_rot, h, q_coach, q, dz, residual, contact, support,
                   laid, headings, requested, flat, sites, fl, state, constraint, hover)
-    return replace(out, state=replace(out.state, anchors=laid[-1]))
+    return replace(out, state=replace(out.state, anchors=laid[-1], blocked=blocked[-1],
+                                      in_support=in_support[-1]))
 
 
 def _finish(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: FloatArray,
@@ -310,6 +319,49 @@ def _finish(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Flo
     )
     return Correction(q=q, dz=dz, contact=contact, support=support.astype(np.intp),
                       residual=residual, state=new_state)
+
+
+def _contacts(on: BoolArray, off: BoolArray, state: SupportState, depth: FloatArray,
+              sites: FloatArray, foot_x: FloatArray, h: FloatArray, fl: Floor
+              ) -> tuple[BoolArray, BoolArray, FloatArray, FloatArray]:
+    """Contacts from the requests (a Schmitt trigger over the frames, carried between
+    chunks) and the anchors laid when each begins."""
+    carried = state.contact[None]
+    last_on = _last_index(on, -1)
+    last_off = _last_index(off, -1)
+    last_on = np.where((last_on < 0) & carried, -1, np.where(last_on < 0, -3, last_on))
+    last_off = np.where((last_off < 0) & ~carried, -2, np.where(last_off < 0, -4, last_off))
+    contact = last_on > last_off
+    before = np.concatenate([carried, contact[:-1]], axis=0)
+    start = contact & ~before
+    # Anchors: laid when a contact starts, carried while it lasts.
+    first = np.argmax(depth, axis=-1)  # the deepest point touched first
+    point = np.take_along_axis(sites, first[..., None, None], axis=-2)[..., 0, :]
+    heading = _heading(foot_x)
+    new_anchor = _anchor_layout(first, point, heading, h[..., None], fl)
+    k_start = _last_index(start, -1)
+    use_new = k_start >= 0
+    pick = np.maximum(k_start, 0)
+    anchors = np.where(use_new[..., None, None],
+                       np.take_along_axis(new_anchor, pick[..., None, None], axis=0),
+                       state.anchors[None])
+    headings = np.where(use_new, np.take_along_axis(heading, pick, axis=0), state.heading[None])
+    return contact, start, anchors, headings
+
+
+def late_unreachable(geo: LegGeometry, root: FloatArray, root_rot: FloatArray, h: FloatArray,
+                     anchors: FloatArray, depth: FloatArray, contact: BoolArray,
+                     phase: FloatArray) -> BoolArray:
+    """Points (..., 2, 4) of feet past mid-support that their leg can no longer reach."""
+    hip = root[..., None, :] + np.einsum("...ij,sj->...si", root_rot, geo.hip) * h[
+        ..., None, None]
+    reach = (np.linalg.norm(geo.knee, axis=-1) + np.linalg.norm(geo.ankle, axis=-1))[:, None]
+    to_site = np.stack([geo.heel_site, geo.base_site, geo.toe,
+                        geo.toe + geo.extremity_site], axis=-2)  # (2, 4, 3) from the ankle
+    reach = (reach + np.linalg.norm(to_site, axis=-1)) * h[..., None, None]  # (..., 2, 4)
+    dist = np.linalg.norm(anchors - hip[..., None, :], axis=-1)
+    late = contact & (phase > 0.3) & (phase < 0.9)
+    return np.asarray((dist > REACH_MARGIN * reach) & late[..., None])
 
 
 def _sites_after(geo: LegGeometry, root: FloatArray, root_rot: FloatArray, h: FloatArray,

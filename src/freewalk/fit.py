@@ -604,6 +604,12 @@ def fit_table(
             max_abs[g][angle] = f.max_abs
         tied_idx = sorted(tied)
         t_top, y_top = _extrapolate(fits, roles, base, curve, float(vrs[-1]), top)
+        if curve == "hip_flexion":
+            # Beyond the data the hip's range grows like the stride, as sqrt(VR) (it does so
+            # across the measured groups), so that the legs keep up with LcR.
+            y_last = fits[-1].y
+            mid = 0.5 * (y_last.max() + y_last.min())
+            y_top = mid + (y_last - mid) * np.sqrt(top / float(vrs[-1]))
         t_rows = np.column_stack([fits[0].t, *[f.t for f in fits], t_top])
         y_rows = np.column_stack(
             [np.full(len(roles), REST_ATTITUDE[curve]), *[f.y for f in fits], y_top])
