@@ -485,7 +485,7 @@ class Crowd:
         check_range("dt", dt, 0.0, 10.0, unit="s")
         saved = replace(self.state)
         pose = self._advance(dt, gait)
-        if dt > MIN_SUBSTEP and float(np.max(pose.residual)) > SUBSTEP_RESIDUAL:
+        if dt > MIN_SUBSTEP and np.mean(pose.residual > SUBSTEP_RESIDUAL) > SUBSTEP_SHARE:
             # 5.2: an adaptive time increment resolves corrections too large for one step
             self.state = saved
             self._advance(0.5 * dt, gait)
@@ -544,7 +544,9 @@ class Crowd:
 
 MIN_SUBSTEP = 1.0 / 480.0
 SUBSTEP_RESIDUAL = 0.005
-"""A step whose correction leaves more than this error (metres) is taken in two halves."""
+SUBSTEP_SHARE = 0.1
+"""A step after which more than SUBSTEP_SHARE of the walkers keep a correction error above
+SUBSTEP_RESIDUAL (metres) is taken again in two halves (for one walker: whenever it does)."""
 
 
 def check_constraint(constraint: int) -> None:
