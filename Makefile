@@ -26,7 +26,7 @@ $(NODE_STAMP): package.json
 	touch $(NODE_STAMP)
 
 run: $(STAMP) $(NODE_STAMP)
-	$(VENV)/bin/freewalk demo -o out
+	$(VENV)/bin/freewalk design
 
 lint: $(TEST_STAMP)
 	$(VENV)/bin/ruff check src tests bench scripts

@@ -27,11 +27,14 @@ def main() -> None:
                     help="where to write (default: a temporary folder, removed afterwards)")
     args = ap.parse_args()
 
-    start = time.perf_counter()
-    motion = walk_clip(60.0 * args.minutes, args.fps, vr=Schedule.constant(1.4))
-    clip_s = time.perf_counter() - start
-    print(f"clip: {motion.frames} frames ({args.minutes:g} min at {args.fps:g} fps) "
-          f"generated in {clip_s:.3f} s")
+    for constraint in (0, 3):
+        start = time.perf_counter()
+        motion = walk_clip(60.0 * args.minutes, args.fps, vr=Schedule.constant(1.4),
+                           constraint=constraint)
+        clip_s = time.perf_counter() - start
+        print(f"clip: {motion.frames} frames ({args.minutes:g} min at {args.fps:g} fps) "
+              f"generated in {clip_s:.3f} s with constraint {constraint}"
+              + (" (no correction)" if constraint == 0 else " (planted feet, the default)"))
 
     with tempfile.TemporaryDirectory() as tmp:
         out = args.output if args.output is not None else Path(tmp) / "bench.bvh"
