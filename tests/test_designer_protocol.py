@@ -143,11 +143,13 @@ def test_frames_carry_the_documented_fields(ws: ClientConnection) -> None:
 
 def test_set_vr_changes_gait_and_motion_within_50_ms(ws: ClientConnection) -> None:
     def motion(frames: list[Msg]) -> tuple[float, float]:
-        """Root speed (m/s) and the fore-aft range of the left ankle about the hips (m)."""
+        """Root speed (m/s) and the left ankle's peak forward speed in swing (m/s)."""
         x = [f["joints"]["Hips"][0] for f in frames]
         t = [f["t"] for f in frames]
-        rel = [f["joints"]["LeftFoot"][0] - f["joints"]["Hips"][0] for f in frames]
-        return (x[-1] - x[0]) / (t[-1] - t[0]), max(rel) - min(rel)
+        ankle = [f["joints"]["LeftFoot"][0] for f in frames]
+        swing = max((ankle[k + 1] - ankle[k]) / (t[k + 1] - t[k])
+                    for k in range(len(t) - 1) if t[k + 1] > t[k])
+        return (x[-1] - x[0]) / (t[-1] - t[0]), swing
 
     ws.send(json.dumps({"type": "set", "params": {"vr": 0.6, "response": 0.0}}))
     time.sleep(0.3)
@@ -181,7 +183,7 @@ def test_set_vr_changes_gait_and_motion_within_50_ms(ws: ClientConnection) -> No
     (v0, r0), (v1, r1) = motion(slow), motion(fast)
     assert v0 == pytest.approx(g0["speed_m_s"], rel=0.2)
     assert v1 == pytest.approx(g1["speed_m_s"], rel=0.2)
-    assert r1 > 1.3 * r0, "the ankle's excursion should grow with the stride"
+    assert r1 > 1.5 * r0, "the swinging foot should move faster in a faster gait"
 
 
 def test_motor_priorities_are_streamed(ws: ClientConnection) -> None:
