@@ -19,7 +19,8 @@ Constraints (4.3), selectable 0-5:
 5. as 3 on a world floor given as a height field, the base conforming to its slope.
 
 The correction (:mod:`freewalk.ik`) moves the legs of the feet in contact; after a contact
-ends the leg eases back to its coach over ``RELEASE_TIME`` seconds. Everything is vectorized:
+ends the leg eases back to its coach over a part (``RELEASE_FRACTION``) of the swing.
+Everything is vectorized:
 a chunk of frames of one walker (a clip) or one frame of many walkers (a crowd step) runs the
 same code, with the state carried between chunks in :class:`SupportState`.
 """
@@ -32,7 +33,7 @@ import numpy as np
 
 from .checks import BoolArray, FloatArray, IntArray
 from .floor import FlatFloor, Floor
-from .ik import LegGeometry, Tasks, solve
+from .ik import LIMITS_DEG, LegGeometry, Tasks, solve
 from .skeleton import FOOT_LENGTH
 
 LIFT = 0.006
@@ -50,8 +51,10 @@ REACH_MARGIN = 0.94
 """A point further from the hip than this fraction of the leg's full reach is out of reach."""
 """A contact ends at the latest this fraction of a cycle after the support state."""
 """A contact may start this fraction of a cycle before the leg's support state begins."""
-RELEASE_TIME = 0.15
-"""Seconds over which a leg that leaves the floor eases back to its coach."""
+RELEASE_FRACTION = 0.6
+"""Part of the swing (balance) duration over which a leg that leaves the floor eases back to
+its coach: long enough not to whip the foot forward, short enough to land where the coach
+lands."""
 HYSTERESIS = 0.002
 """A contact ends when every point of the foot is this far above the floor, metres."""
 LAYOUT = np.array([-FOOT_LENGTH / 4.0, 0.0, FOOT_LENGTH / 2.0, 3.0 * FOOT_LENGTH / 4.0])
@@ -171,6 +174,7 @@ def correct(
     iterations: int = 8,
     phase: FloatArray | None = None,
     stance: FloatArray | None = None,
+    swing_time: FloatArray | None = None,
 ) -> Correction:
     """Supports and correction for a chunk of frames (axis 0) of a batch (axes 1..).
 
@@ -249,8 +253,11 @@ def correct(
         sol = solve(geo, root, root_rot, h, q_coach, tasks, active, q_start,
                     iterations=iterations)
         q, dz, residual = sol.q, sol.dz, sol.residual
+    if swing_time is None:
+        swing_time = np.full(root.shape[:-1], 0.4)
     out = _finish(geo, times, root, root_rot, h, q_coach, q, dz, residual, contact, support,
-                  laid, headings, requested, flat, sites, fl, state, constraint, hover)
+                  laid, headings, requested, flat, sites, fl, state, constraint, hover,
+                  np.broadcast_to(swing_time, root.shape[:-1]))
     return replace(out, state=replace(out.state, anchors=laid[-1], blocked=blocked[-1],
                                       in_support=in_support[-1]))
 
@@ -259,11 +266,12 @@ def _finish(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Flo
             h: FloatArray, q_coach: FloatArray, q: FloatArray, dz: FloatArray,
             residual: FloatArray, contact: BoolArray, support: IntArray, anchors: FloatArray,
             headings: FloatArray, requested: BoolArray, flat: BoolArray, sites: FloatArray,
-            fl: Floor, state: SupportState, constraint: int, hover: FloatArray) -> Correction:
+            fl: Floor, state: SupportState, constraint: int, hover: FloatArray,
+            swing_time: FloatArray) -> Correction:
     """Blend the released legs back to their coach, then lift any point still under the
     floor (a second, warm-started correction: no penetration in contact or in swing)."""
     # A leg that left the floor eases back to its coach: the correction of its last contact
-    # frame fades out with a smoothstep over RELEASE_TIME.
+    # frame fades out with a smoothstep over RELEASE_FRACTION of the swing.
     tb = np.broadcast_to(times.reshape((-1,) + (1,) * (contact.ndim - 1)), contact.shape)
     dq = np.where(contact[..., None], q - q_coach, 0.0)
     k_last = _last_index(contact, -1)
@@ -272,10 +280,12 @@ def _finish(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Flo
     rel_q = np.where(seen[..., None], np.take_along_axis(dq, pick[..., None], axis=0),
                      state.release_q[None])
     rel_t = np.where(seen, np.take_along_axis(tb, pick, axis=0), state.release_time[None])
-    u = np.clip((tb - rel_t) / RELEASE_TIME, 0.0, 1.0)
+    ease = np.clip(RELEASE_FRACTION * swing_time, 0.1, 0.6)[..., None]
+    u = np.clip((tb - rel_t) / ease, 0.0, 1.0)
     w = 1.0 - u * u * (3.0 - 2.0 * u)
     q = np.where(contact[..., None], q, q_coach + w[..., None] * rel_q)
     if constraint != 0:
+        q = _clear_swing(geo, root, root_rot, h, q, dz, contact, fl)
         pushed = np.zeros_like(requested)
         swing_under = np.zeros_like(requested)
         for _ in range(GUARD_PASSES):
@@ -319,6 +329,31 @@ def _finish(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Flo
     )
     return Correction(q=q, dz=dz, contact=contact, support=support.astype(np.intp),
                       residual=residual, state=new_state)
+
+
+def _clear_swing(geo: LegGeometry, root: FloatArray, root_rot: FloatArray, h: FloatArray,
+                 q: FloatArray, dz: FloatArray, contact: BoolArray, fl: Floor) -> FloatArray:
+    """Toe clearance of a swinging foot, smoothly: its toes are raised by dorsiflexing the
+    ankle so that the lowest of toe and extremity stands at least f(z) above the ground,
+    f(z) = z + (C - z)^2 / (2 C) below C = 2 SWING_CLEARANCE (never less than C / 2): a
+    smooth function of the coach's height, so the correction never jerks."""
+    after = _sites_after(geo, root, root_rot, h, q, dz)
+    gap = after[..., 2] - fl.height(after)  # (..., 2, 4)
+    c = 2.0 * SWING_CLEARANCE
+    k = 2 + np.argmin(gap[..., 2:], axis=-1)  # toe or extremity
+    z = np.take_along_axis(gap, k[..., None], axis=-1)[..., 0]
+    lift = np.where(z < c, (c - z) ** 2 / (2.0 * c), 0.0) * ~contact
+    lever = np.where(k == 2, np.linalg.norm(geo.toe, axis=-1),
+                     np.linalg.norm(geo.toe + geo.extremity_site, axis=-1)) * h[..., None]
+    turn = np.arcsin(np.clip(lift / lever, 0.0, 0.9))
+    # dorsiflexion lowers the heel: keep it clear too (uneven ground ahead)
+    heel_lever = np.linalg.norm(geo.heel_site, axis=-1) * h[..., None]
+    room = np.maximum(gap[..., 0] - c, 0.0)
+    turn = np.minimum(turn, np.arcsin(np.clip(room / heel_lever, 0.0, 0.9)))
+    q = q.copy()
+    limit = np.radians(LIMITS_DEG[4, 1])
+    q[..., 4] = np.minimum(q[..., 4] + turn, limit)
+    return q
 
 
 def _contacts(on: BoolArray, off: BoolArray, state: SupportState, depth: FloatArray,
