@@ -74,24 +74,42 @@ def ramp() -> None:
 def clip_time() -> None:
     start = time.perf_counter()
     m = walk_clip(600.0, 60, vr=parse_schedule(1.4))
-    print(f"clip: 10 min at 60 fps ({m.frames} frames) computed in "
+    print(f"clip: 10 min at 60 fps ({m.frames} frames, planted feet) computed in "
           f"{time.perf_counter() - start:.2f} s")
 
 
 def crowd() -> None:
-    for n in (1_000, 10_000):
-        c = Crowd(n, vr=np.linspace(0.3, 2.5, n), lane=np.arange(n) * 0.8)
-        c.step(1 / 60)
-        start = time.perf_counter()
-        for _ in range(5):
+    for constraint in (0, 3):
+        for n in (1_000, 10_000):
+            c = Crowd(n, vr=np.linspace(0.3, 2.5, n), lane=np.arange(n) * 0.8,
+                      constraint=constraint)
             c.step(1 / 60)
-        dt = (time.perf_counter() - start) / 5
-        print(f"crowd: {n} walkers, one step {1000 * dt:.1f} ms "
-              f"({1e6 * dt / n:.2f} us per walker)")
+            start = time.perf_counter()
+            for _ in range(3):
+                c.step(1 / 60)
+            dt = (time.perf_counter() - start) / 3
+            print(f"crowd: {n} walkers, constraint {constraint}, one step {1000 * dt:.1f} ms "
+                  f"({1e6 * dt / n:.2f} us per walker)")
+
+
+def single() -> None:
+    from freewalk.walker import Walker
+
+    for constraint in (0, 3):
+        w = Walker(vr=1.4, constraint=constraint)
+        for _ in range(10):
+            w.step(1 / 60)
+        start = time.perf_counter()
+        for _ in range(120):
+            w.step(1 / 60)
+        dt = (time.perf_counter() - start) / 120
+        print(f"walker: one step {1000 * dt:.2f} ms with constraint {constraint} "
+              f"(the designer's budget at 60 Hz: 16.7 ms)")
 
 
 if __name__ == "__main__":
     mean_speed()
     ramp()
     clip_time()
+    single()
     crowd()
