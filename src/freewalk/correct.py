@@ -51,7 +51,7 @@ REACH_MARGIN = 0.94
 """A point further from the hip than this fraction of the leg's full reach is out of reach."""
 """A contact ends at the latest this fraction of a cycle after the support state."""
 """A contact may start this fraction of a cycle before the leg's support state begins."""
-RELEASE_FRACTION = 0.6
+RELEASE_FRACTION = 0.35
 """Part of the swing (balance) duration over which a leg that leaves the floor eases back to
 its coach: long enough not to whip the foot forward, short enough to land where the coach
 lands."""
