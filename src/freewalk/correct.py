@@ -171,7 +171,7 @@ def correct(
     constraint: int,
     floor: Floor | None = None,
     phases: bool = False,
-    iterations: int = 8,
+    iterations: int = 10,
     phase: FloatArray | None = None,
     stance: FloatArray | None = None,
     swing_time: FloatArray | None = None,
@@ -314,9 +314,17 @@ def _finish(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Flo
                                              lifted.height),
                              height_w=np.maximum(lifted.height_w, swing_under.astype(float)))
             active = (contact | (pushed | swing_under).any(axis=-1)).astype(np.float64)
-            sol = solve(geo, root, root_rot, h, q, lifted, active, q, iterations=4)
-            q, dz = sol.q, sol.dz
-            residual = np.maximum(residual, sol.residual)
+            # only the frames (or walkers) with a point to lift are solved again
+            rows = np.flatnonzero(under.any(axis=(-1, -2)).ravel())
+            sol = solve(geo, _rows(root, rows, 1), _rows(root_rot, rows, 2), _rows(h, rows, 0),
+                        _rows(q, rows, 2), Tasks(*(_rows(np.asarray(getattr(lifted, f)), rows,
+                                                         TASK_TRAILING[f])
+                                                   for f in TASK_FIELDS)),
+                        _rows(active, rows, 1), _rows(q, rows, 2), iterations=4)
+            q, dz, residual = q.copy(), dz.copy(), residual.copy()
+            _put(q, rows, sol.q, 2)
+            _put(dz, rows, sol.dz, 0)
+            _put(residual, rows, np.maximum(_rows(residual, rows, 0), sol.residual), 0)
             rel_q = np.where(contact[..., None], q - q_coach, rel_q)
     new_state = SupportState(
         contact=contact[-1],
@@ -329,6 +337,24 @@ def _finish(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Flo
     )
     return Correction(q=q, dz=dz, contact=contact, support=support.astype(np.intp),
                       residual=residual, state=new_state)
+
+
+TASK_FIELDS = ("point", "point_w", "height", "height_w", "pitch", "pitch_w", "lateral", "yaw_w")
+TASK_TRAILING = {"point": 3, "point_w": 2, "height": 2, "height_w": 2, "pitch": 1,
+                 "pitch_w": 1, "lateral": 2, "yaw_w": 1}
+"""Trailing (non-batch) axes of each field of :class:`~freewalk.ik.Tasks`."""
+
+
+def _rows(a: FloatArray, rows: IntArray, trailing: int) -> FloatArray:
+    """The batch entries ``rows`` (of the flattened leading axes) of ``a``."""
+    lead = a.shape[: a.ndim - trailing]
+    return np.asarray(a.reshape(int(np.prod(lead)), *a.shape[a.ndim - trailing:])[rows])
+
+
+def _put(a: FloatArray, rows: IntArray, values: FloatArray, trailing: int) -> None:
+    """Write ``values`` into the batch entries ``rows`` of ``a`` (in place)."""
+    lead = a.shape[: a.ndim - trailing]
+    a.reshape(int(np.prod(lead)), *a.shape[a.ndim - trailing:])[rows] = values
 
 
 def _clear_swing(geo: LegGeometry, root: FloatArray, root_rot: FloatArray, h: FloatArray,

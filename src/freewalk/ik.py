@@ -233,7 +233,7 @@ def solve(
     q_start: FloatArray | None = None,
     iterations: int = 8,
     damping: float = 0.02,
-    attraction: float = 0.3,
+    attraction: float = 0.05,
     allow_pelvis: bool = True,
 ) -> Solution:
     """Correct the legs of a batch towards the tasks (5.2).

@@ -211,7 +211,7 @@ def pose_at(
     support: SupportState | None = None,
     walkers: int | slice | IntArray | None = None,
     frames: bool = False,
-    iterations: int = 8,
+    iterations: int = 10,
 ) -> tuple[Pose, SupportState]:
     """Prediction then correction (5.1, 5.2) at relative time ``t_pct`` and personified
     distance ``d_pers``.
@@ -529,7 +529,7 @@ class Crowd:
         """The poses at the current state, without advancing."""
         return self._batch_pose()
 
-    def _batch_pose(self, iterations: int = 8) -> Pose:
+    def _batch_pose(self, iterations: int = 10) -> Pose:
         st = self.state
         pose, st.support = pose_at(self.model, st.time, st.t_pct, st.d_pers, st.gait,
                                    st.person, st.noise_clock, st.support,
