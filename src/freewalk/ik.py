@@ -255,30 +255,31 @@ def solve(
     lam2 = damping**2
     lam2_dz = 25.0 * lam2 if allow_pelvis else 1e12
     # hip rotation and the toe are stiffer: the legs reach with hip, knee and ankle flexion
-    per_dof = np.tile(DOF_STIFFNESS, 2) * lam2
-    reg_diag = np.concatenate([per_dof, [lam2_dz]])
-    reg = np.diag(reg_diag)
+    reg_q = DOF_STIFFNESS * lam2
     for _ in range(iterations):
         st = leg_fk(geo, root + dz[..., None] * up, root_rot, q, h)
         err, w = _residuals(st, tasks)
         w = w * on[..., None]
-        jl = _jacobian(st, tasks)  # (..., 2, 18, 7)
-        # Assemble the 13 unknowns: left DOFs, right DOFs, dz.
-        jac = np.zeros((*batch, 36, 13))
-        jac[..., :18, :6] = jl[..., 0, :, :6]
-        jac[..., 18:, 6:12] = jl[..., 1, :, :6]
-        jac[..., :18, 12] = jl[..., 0, :, 6]
-        jac[..., 18:, 12] = jl[..., 1, :, 6]
-        e = err.reshape(*batch, 36)
-        wt = w.reshape(*batch, 36)
-        jtw = np.swapaxes(jac, -1, -2) * wt[..., None, :]
-        z = np.concatenate([(q_coach - q).reshape(*batch, 12), -dz[..., None] / h[..., None]],
-                           axis=-1) * attraction
+        jl = _jacobian(st, tasks)  # (..., 2, 18, 7): per leg, its 6 DOFs and dz
         # With the damped pseudo-inverse J+ = A^-1 J^T W, A = J^T W J + L (L the damping),
         #   J+ e + (I - J+ J) z = A^-1 (J^T W e + L z):
-        # the paper's solution in one solve with a single right-hand side.
-        rhs = np.einsum("...ij,...j->...i", jtw, e) + reg_diag * z
-        dq = spd_solve(jtw @ jac + reg, rhs[..., None])[..., 0]
+        # the paper's solution as one damped solve with a single right-hand side. A has the
+        # legs' 6 x 6 blocks on its diagonal, coupled only through dz: solved by the Schur
+        # complement of dz.
+        jq, jz = jl[..., :6], jl[..., 6]
+        jqt_w = np.swapaxes(jq, -1, -2) * w[..., None, :]  # (..., 2, 6, 18)
+        a_q = jqt_w @ jq + np.diag(reg_q)  # (..., 2, 6, 6)
+        c = np.einsum("...ij,...j->...i", jqt_w, jz)  # (..., 2, 6)
+        z_q = (q_coach - q) * attraction
+        z_z = -dz / h * attraction
+        b_q = np.einsum("...ij,...j->...i", jqt_w, err) + reg_q * z_q
+        b_z = np.sum(jz * w * err, axis=(-1, -2)) + lam2_dz * z_z
+        d = np.sum(jz * w * jz, axis=(-1, -2)) + lam2_dz
+        sol = spd_solve(a_q, np.stack([b_q, c], axis=-1))  # A_q^-1 [b_q, c]
+        x_z = (b_z - np.sum(c * sol[..., 0], axis=(-1, -2))) / (
+            d - np.sum(c * sol[..., 1], axis=(-1, -2)))
+        dq_legs = sol[..., 0] - sol[..., 1] * x_z[..., None, None]
+        dq = np.concatenate([dq_legs.reshape(*batch, 12), x_z[..., None]], axis=-1)
         step = np.clip(dq[..., :12], -0.15, 0.15).reshape(*batch, 2, 6)
         q = np.clip(q + step * on[..., None], limits[:, 0], limits[:, 1])
         if allow_pelvis:

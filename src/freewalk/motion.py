@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .adapt import Adaptation
 from .checks import FloatArray, check_height, check_range
 from .clock import cumulative
 from .errors import ParameterError
@@ -28,9 +29,9 @@ from .walker import (
     Pose,
     WalkerModel,
     _as_style,
+    adaptation,
     check_constraint,
     noise_rates,
-    personified_velocity,
     pose_at,
 )
 
@@ -109,7 +110,8 @@ def walk_clip(
                      constraint=int(constraint), floor=floor, phases=phases)
     person = Personification.from_style(sty)
     t_pct = cumulative(gait.fc, 1.0 / fps)
-    d_pers = cumulative(personified_velocity(wm, gait, person), 1.0 / fps)
+    adapt = adaptation(wm, gait, person)
+    d_pers = cumulative(gait.vr * adapt.lcp_ratio, 1.0 / fps)
     clock = {k: times[:, None] * r for k, r in noise_rates(person).items()}
     parts: list[Pose] = []
     support = None
@@ -118,7 +120,8 @@ def walk_clip(
         g = Gait(*(np.asarray(getattr(gait, f))[sl] for f in _GAIT_FIELDS))
         pose, support = pose_at(wm, times[sl], t_pct[sl], d_pers[sl], g, person,
                                 {n: c[sl] for n, c in clock.items()}, support, walkers=0,
-                                frames=True)
+                                frames=True,
+                                adapt=Adaptation(adapt.lcp_ratio[sl], adapt.tcp[sl]))
         parts.append(pose)
         if progress is not None:
             progress(sl.stop, frames)

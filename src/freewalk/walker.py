@@ -23,7 +23,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .adapt import primary_adaptation
+from .adapt import Adaptation, primary_adaptation
 from .checks import BoolArray, FloatArray, IntArray, check_height, check_range
 from .clock import cycle_state, trapezoid_step
 from .correct import SupportState, correct
@@ -133,6 +133,8 @@ class WalkerState:
     """Covered personified distance dP, leg lengths (integral of VP, 4.3)."""
     vp: FloatArray
     """VP, the personified velocity at ``time``, Tj/s."""
+    adapt: Adaptation
+    """The primary adaptation at ``time`` (LcP ratio, TcP)."""
     person: Personification
     person_target: Personification
     noise_clock: dict[str, FloatArray]
@@ -212,6 +214,7 @@ def pose_at(
     walkers: int | slice | IntArray | None = None,
     frames: bool = False,
     iterations: int = 10,
+    adapt: Adaptation | None = None,
 ) -> tuple[Pose, SupportState]:
     """Prediction then correction (5.1, 5.2) at relative time ``t_pct`` and personified
     distance ``d_pers``.
@@ -225,7 +228,8 @@ def pose_at(
     v = person.values
     traj = personify(reference, v["alpha"], v["beta"], v["noise_amplitude"], noise_clock,
                      model.seeds[sel])
-    adapt = primary_adaptation(UNIT_SKELETON, model.table, gait, v["alpha"], v["beta"])
+    if adapt is None:
+        adapt = primary_adaptation(UNIT_SKELETON, model.table, gait, v["alpha"], v["beta"])
     local = local_rotations(UNIT_SKELETON, traj, gait.lcr_width, gait.foot_angle, reference)
     tj = UNIT_SKELETON.leg_length
     offset = h[..., None] * np.stack(
@@ -301,11 +305,10 @@ def pose_at(
     return pose, corr.state
 
 
-def personified_velocity(model: WalkerModel, gait: Gait, person: Personification) -> FloatArray:
-    """VP = VR * LcP / LcP_ref (primary adaptation, 4.3)."""
+def adaptation(model: WalkerModel, gait: Gait, person: Personification) -> Adaptation:
+    """The primary adaptation (4.3) of a batch; VP = VR * adaptation.lcp_ratio."""
     v = person.values
-    adapt = primary_adaptation(UNIT_SKELETON, model.table, gait, v["alpha"], v["beta"])
-    return np.asarray(gait.vr * adapt.lcp_ratio)
+    return primary_adaptation(UNIT_SKELETON, model.table, gait, v["alpha"], v["beta"])
 
 
 def noise_rates(person: Personification) -> dict[str, FloatArray]:
@@ -383,9 +386,10 @@ class Crowd:
         gait = _style_gait(sty, np.broadcast_to(np.asarray(vr, dtype=np.float64), shape),
                            table)
         person = Personification.from_style(sty, count)
+        start_adapt = adaptation(self.model, gait, person)
         self.state = WalkerState(
             time=0.0, t_pct=np.zeros(shape), d_rel=np.zeros(shape), d_pers=np.zeros(shape),
-            vp=personified_velocity(self.model, gait, person), person=person,
+            vp=gait.vr * start_adapt.lcp_ratio, adapt=start_adapt, person=person,
             person_target=person,
             noise_clock={k: np.zeros_like(v) for k, v in noise_rates(person).items()},
             support=SupportState.empty(shape), gait=gait, target=gait,
@@ -502,7 +506,8 @@ class Crowd:
         a = 1.0 if self.response == 0.0 else 1.0 - float(np.exp(-dt / self.response))
         st.person = st.person.toward(st.person_target, a) if dt > 0 else st.person
         rates_after = noise_rates(st.person)
-        vp_after = personified_velocity(self.model, after, st.person)
+        st.adapt = adaptation(self.model, after, st.person)
+        vp_after = np.asarray(after.vr * st.adapt.lcp_ratio)
         st.t_pct = trapezoid_step(st.t_pct, before.fc, after.fc, dt)
         st.d_rel = trapezoid_step(st.d_rel, before.vr, after.vr, dt)
         st.d_pers = trapezoid_step(st.d_pers, st.vp, vp_after, dt)
@@ -533,7 +538,7 @@ class Crowd:
         st = self.state
         pose, st.support = pose_at(self.model, st.time, st.t_pct, st.d_pers, st.gait,
                                    st.person, st.noise_clock, st.support,
-                                   iterations=iterations)
+                                   iterations=iterations, adapt=st.adapt)
         return pose
 
     def with_path(self, path: Path, public: bool | None = None) -> None:

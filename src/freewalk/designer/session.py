@@ -42,7 +42,7 @@ from ..personify import (
 from ..schedule import Schedule
 from ..skeleton import JOINTS, PARENTS, SITE_NAMES
 from ..trajectories import ALL_TRAJECTORIES, BUILTIN_TABLES, SIDED_TRAJECTORIES
-from ..walker import Pose, Walker, personified_velocity
+from ..walker import Pose, Walker, adaptation
 from .protocol import (
     CONSTRAINTS,
     NUMBER_PARAMS,
@@ -290,8 +290,9 @@ class Session:
             return gait_from_lcr_fc(g.lcr, g.fc, temporal)
 
         gait, target = same(st.gait), same(st.target)
-        new.state = replace(copy.deepcopy(st), gait=gait, target=target,
-                            vp=personified_velocity(new.model, gait, st.person))
+        adapt = adaptation(new.model, gait, st.person)
+        new.state = replace(copy.deepcopy(st), gait=gait, target=target, adapt=adapt,
+                            vp=gait.vr * adapt.lcp_ratio)
         self.walker = new
         self.model_name = model
         self._place(s)
