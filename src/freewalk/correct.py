@@ -171,7 +171,7 @@ def correct(
     constraint: int,
     floor: Floor | None = None,
     phases: bool = False,
-    iterations: int = 10,
+    iterations: int = 6,
     phase: FloatArray | None = None,
     stance: FloatArray | None = None,
     swing_time: FloatArray | None = None,

@@ -81,6 +81,13 @@ def _rz(a: FloatArray) -> FloatArray:
     return axis_rotation(2, a)
 
 
+def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
+    """a x b over the last axis (np.cross is several times slower on small trailing axes)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
 def _mv(m: FloatArray, v: FloatArray) -> FloatArray:
     return np.asarray(np.einsum("...ij,...j->...i", m, v))
 
@@ -192,9 +199,9 @@ def _residuals(state: LegState, tasks: Tasks) -> tuple[FloatArray, FloatArray]:
 def _jacobian(state: LegState, tasks: Tasks) -> FloatArray:
     """(..., 2, 18, 7): rows as in :func:`_residuals`, columns the leg's 6 DOFs and dz."""
     arm = state.sites[..., None, :, :] - state.pivots[..., :, None, :]  # (..., 2, 6, 4, 3)
-    d_site = np.cross(state.axes[..., :, None, :], arm)  # (..., 2, 6, 4, 3)
+    d_site = _cross(np.broadcast_to(state.axes[..., :, None, :], arm.shape), arm)
     d_site[..., 5, :3, :] = 0.0  # the toe joint moves only the extremity
-    d_foot = np.cross(state.axes, state.foot_x[..., None, :])  # (..., 2, 6, 3)
+    d_foot = _cross(state.axes, np.broadcast_to(state.foot_x[..., None, :], state.axes.shape))
     d_foot[..., 5, :] = 0.0
     shape = state.sites.shape[:-2]
     jac = np.zeros((*shape, 18, 7))

@@ -164,7 +164,10 @@ def make_skeleton(height: ArrayLike = 1.75) -> Skeleton:
 
 
 def forward_kinematics(
-    skeleton: Skeleton, local_rotations: FloatArray, root_position: FloatArray
+    skeleton: Skeleton,
+    local_rotations: FloatArray,
+    root_position: FloatArray,
+    update: tuple[FloatArray, FloatArray, tuple[int, ...]] | None = None,
 ) -> tuple[FloatArray, FloatArray]:
     """World joint positions and orientations, batched over any leading axes.
 
@@ -180,15 +183,23 @@ def forward_kinematics(
     positions : (..., J, 3) world joint positions, metres.
     rotations : (..., J, 3, 3) world joint orientations.
 
+    ``update`` = (positions, rotations, joints) recomputes only ``joints`` (parents first,
+    the root excluded) of an earlier result whose other joints are unchanged (a corrected
+    leg), in place.
+
     The loop runs over the 21 joints (parents first), never over frames or walkers.
     """
     batch = local_rotations.shape[:-3]
     n = len(skeleton.parents)
-    rot = np.empty((*batch, n, 3, 3))
-    pos = np.empty((*batch, n, 3))
-    rot[..., 0, :, :] = local_rotations[..., 0, :, :]
-    pos[..., 0, :] = root_position
-    for j in range(1, n):
+    if update is not None:
+        pos, rot, joints = update
+    else:
+        rot = np.empty((*batch, n, 3, 3))
+        pos = np.empty((*batch, n, 3))
+        rot[..., 0, :, :] = local_rotations[..., 0, :, :]
+        pos[..., 0, :] = root_position
+        joints = tuple(range(1, n))
+    for j in joints:
         p = skeleton.parents[j]
         rot[..., j, :, :] = rot[..., p, :, :] @ local_rotations[..., j, :, :]
         pos[..., j, :] = pos[..., p, :] + rot[..., p, :, :] @ skeleton.offsets[j]

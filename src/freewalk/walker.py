@@ -49,6 +49,8 @@ from .trajectories import ALL_TRAJECTORIES, SIDED_TRAJECTORIES, ControlTable, ev
 UNIT_SKELETON = make_skeleton(1.0)
 """The standard skeleton for H = 1 m: every length scales with the height."""
 LEG_GEOMETRY = LegGeometry.of(UNIT_SKELETON)
+LEG_CHAIN = tuple(JOINT_INDEX[side + name] for side in ("Left", "Right")
+                  for name in ("UpLeg", "Leg", "Foot", "ToeBase"))
 
 
 @dataclass(frozen=True)
@@ -213,7 +215,7 @@ def pose_at(
     support: SupportState | None = None,
     walkers: int | slice | IntArray | None = None,
     frames: bool = False,
-    iterations: int = 10,
+    iterations: int = 6,
     adapt: Adaptation | None = None,
 ) -> tuple[Pose, SupportState]:
     """Prediction then correction (5.1, 5.2) at relative time ``t_pct`` and personified
@@ -283,7 +285,8 @@ def pose_at(
     if model.constraint != 0:
         set_legs(local, unlift(corr.q))
         root = root + unlift(corr.dz)[..., None] * frame.up
-        rel, world = forward_kinematics(UNIT_SKELETON, local, np.zeros(3))
+        # only the legs changed: recompute their joints
+        forward_kinematics(UNIT_SKELETON, local, np.zeros(3), (rel, world, LEG_CHAIN))
         sites = root[..., None, :] + h[..., None, None] * site_positions(UNIT_SKELETON, rel,
                                                                             world)
     positions = root[..., None, :] + h[..., None, None] * rel
