@@ -11,6 +11,7 @@ research"; this is freewalk's answer).
 from __future__ import annotations
 
 import json
+from abc import ABC, abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,12 +27,12 @@ class FloorError(FreewalkError):
     """A height field is malformed (NaN, holes, a grid that is not regular)."""
 
 
-class Floor:
+class Floor(ABC):
     """A floor: height z = h(x, y) and its upward normal."""
 
+    @abstractmethod
     def height(self, xy: ArrayLike) -> FloatArray:
         """Height of the floor below points (..., 2 or 3), shape (...)."""
-        raise NotImplementedError
 
     def normal(self, xy: ArrayLike, eps: float = 0.02) -> FloatArray:
         """Unit upward normal (..., 3) from central differences of the height."""
