@@ -15,6 +15,7 @@ import urllib.request
 from collections.abc import Callable, Iterator
 from typing import Any
 
+import numpy as np
 import pytest
 
 pytest.importorskip("fastapi", reason="the designer extra is not installed")
@@ -143,13 +144,14 @@ def test_frames_carry_the_documented_fields(ws: ClientConnection) -> None:
 
 def test_set_vr_changes_gait_and_motion_within_50_ms(ws: ClientConnection) -> None:
     def motion(frames: list[Msg]) -> tuple[float, float]:
-        """Root speed (m/s) and the left ankle's peak forward speed in swing (m/s)."""
+        """Root speed (m/s) and the left ankle's forward speed in swing (m/s): the 90th
+        percentile over the frames, robust to a late or repeated frame on a loaded machine."""
         x = [f["joints"]["Hips"][0] for f in frames]
         t = [f["t"] for f in frames]
         ankle = [f["joints"]["LeftFoot"][0] for f in frames]
-        swing = max((ankle[k + 1] - ankle[k]) / (t[k + 1] - t[k])
-                    for k in range(len(t) - 1) if t[k + 1] > t[k])
-        return (x[-1] - x[0]) / (t[-1] - t[0]), swing
+        speeds = [(ankle[k + 1] - ankle[k]) / (t[k + 1] - t[k])
+                  for k in range(len(t) - 1) if t[k + 1] - t[k] > 1e-3]
+        return (x[-1] - x[0]) / (t[-1] - t[0]), float(np.percentile(speeds, 90))
 
     ws.send(json.dumps({"type": "set", "params": {"vr": 0.6, "response": 0.0}}))
     time.sleep(0.3)
