@@ -129,6 +129,13 @@ def _anchor_layout(first: IntArray, point: FloatArray, heading: FloatArray, heig
     c, s = np.cos(heading)[..., None], np.sin(heading)[..., None]
     xy = point[..., None, :2] + np.stack([c * rel, s * rel], axis=-1)
     z = _rest_on(rel, floor.height(xy))
+    # On a slope the rigid sole keeps its length: its points come closer horizontally by the
+    # cosine of the sole's pitch. One refinement lays them again at those distances.
+    span = rel[..., -1] - rel[..., 0]
+    slope = (z[..., -1] - z[..., 0]) / np.where(np.abs(span) > 1e-9, span, 1.0)
+    rel = rel / np.sqrt(1.0 + slope * slope)[..., None]
+    xy = point[..., None, :2] + np.stack([c * rel, s * rel], axis=-1)
+    z = _rest_on(rel, floor.height(xy))
     return np.concatenate([xy, z[..., None]], axis=-1)
 
 
