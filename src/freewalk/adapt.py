@@ -37,6 +37,10 @@ class Adaptation(NamedTuple):
     tcp: FloatArray
     """TcP for a unit-height body (multiply by H), the height of Oc's average position above
     the virtual floor."""
+    sway: FloatArray
+    """Lateral correction of the feet's landing (Tj) for the hip adduction
+    (:func:`freewalk.pose.hip_adduction`): what the body's sway, the pelvis rotations and the
+    personification do to where a foot strikes, so that the feet land lcR Tj apart."""
 
 
 def primary_adaptation(
@@ -63,4 +67,8 @@ def primary_adaptation(
     # Oc at the origin; Oc itself sits at its vertical offset from the average position.
     vertical_now = pers["vertical"] * unit.leg_length
     tcp = -sites[1, ..., HEEL_LEFT, 2] - vertical_now
-    return Adaptation(lcp_ratio=np.asarray(ratio), tcp=np.asarray(tcp))
+    # Step width: where the striking (left) heel lands from Oc's average position, against
+    # half the relative cycle width lcR (3.2).
+    land = sites[1, ..., HEEL_LEFT, 1] + pers["lateral"] * unit.leg_length
+    sway = (land - 0.5 * gait.lcr_width * unit.leg_length) / unit.leg_length
+    return Adaptation(lcp_ratio=np.asarray(ratio), tcp=np.asarray(tcp), sway=np.asarray(sway))

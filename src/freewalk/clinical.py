@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .adapt import primary_adaptation
 from .checks import FloatArray
 from .motor import free_gait
 from .pose import local_rotations, root_offset
@@ -52,7 +53,8 @@ def clinical_cycle(
     traj = evaluate(table, t, gait.vr_shape, gait.stance_fraction)
     p = table.pelvis_tilt_offset
     skel = make_skeleton(height)
-    rot = local_rotations(skel, traj, gait.lcr_width, gait.foot_angle)
+    adapt = primary_adaptation(make_skeleton(1.0), table, gait, {}, {})
+    rot = local_rotations(skel, traj, gait.lcr_width, gait.foot_angle, sway=adapt.sway)
     _, world = forward_kinematics(skel, rot, root_offset(skel, traj))
     # Foot long axis: the foot frame's x axis, parallel to the sole (heel to toe tip).
     axis = world[:, JOINT_INDEX["LeftFoot"], :, 0]

@@ -428,7 +428,7 @@ def late_unreachable(geo: LegGeometry, root: FloatArray, root_rot: FloatArray, h
                         geo.toe + geo.extremity_site], axis=-2)  # (2, 4, 3) from the ankle
     reach = (reach + np.linalg.norm(to_site, axis=-1)) * h[..., None, None]  # (..., 2, 4)
     dist = np.linalg.norm(anchors - hip[..., None, :], axis=-1)
-    late = contact & (phase > 0.3) & (phase < 0.9)
+    late = contact & (phase > 0.4) & (phase < 0.9)
     return np.asarray((dist > REACH_MARGIN * reach) & late[..., None])
 
 

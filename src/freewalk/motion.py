@@ -121,7 +121,8 @@ def walk_clip(
         pose, support = pose_at(wm, times[sl], t_pct[sl], d_pers[sl], g, person,
                                 {n: c[sl] for n, c in clock.items()}, support, walkers=0,
                                 frames=True,
-                                adapt=Adaptation(adapt.lcp_ratio[sl], adapt.tcp[sl]))
+                                adapt=Adaptation(adapt.lcp_ratio[sl], adapt.tcp[sl],
+                                                 adapt.sway[sl]))
         parts.append(pose)
         if progress is not None:
             progress(sl.stop, frames)

@@ -23,6 +23,7 @@ z up at rest; angles in degrees in the paper's signs.
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .checks import FloatArray
 from .ik import leg_rotations
@@ -31,10 +32,15 @@ from .skeleton import JOINT_INDEX, Skeleton
 from .trajectories import Trajectories
 
 
-def hip_adduction(skeleton: Skeleton, lcr_width: FloatArray) -> FloatArray:
+def hip_adduction(skeleton: Skeleton, lcr_width: FloatArray, sway: ArrayLike = 0.0
+                  ) -> FloatArray:
     """Adduction (degrees, >= 0 brings the foot toward the midline) that puts the feet at the
-    step width lcR Tj given the hip joint spacing."""
-    half_gap = skeleton.hip_half_width - 0.5 * lcr_width * skeleton.leg_length
+    step width lcR Tj given the hip joint spacing. ``sway`` (Tj, from the primary adaptation)
+    is how far outside its half-width a foot would strike with the plain adduction (negative:
+    inside, as the body's sway and the pelvis torsion make it): the leg is adducted by as much
+    more, or less, so the feet land lcR Tj apart."""
+    half_gap = skeleton.hip_half_width - 0.5 * lcr_width * skeleton.leg_length + np.asarray(
+        sway) * skeleton.leg_length
     return np.asarray(np.degrees(np.arcsin(np.clip(half_gap / skeleton.leg_length, -1.0, 1.0))))
 
 
@@ -51,6 +57,7 @@ def local_rotations(
     lcr_width: FloatArray,
     foot_angle: FloatArray,
     trunk_reference: Trajectories | None = None,
+    sway: ArrayLike = 0.0,
 ) -> FloatArray:
     """Joint rotations (..., 21, 3, 3); entry 0 is the pelvis in the body frame.
 
@@ -70,7 +77,7 @@ def local_rotations(
     for k, side in enumerate(("Left", "Right")):
         rot[..., j[side + "Arm"], :, :] = rot_y(-traj["shoulder_flexion"][..., k])
         rot[..., j[side + "ForeArm"], :, :] = rot_y(-traj["elbow_flexion"][..., k])
-    set_legs(rot, coach_legs(skeleton, traj, lcr_width, foot_angle))
+    set_legs(rot, coach_legs(skeleton, traj, lcr_width, foot_angle, sway))
     return rot
 
 
@@ -78,13 +85,15 @@ LEG_JOINTS = ("UpLeg", "Leg", "Foot", "ToeBase")
 
 
 def coach_legs(
-    skeleton: Skeleton, traj: Trajectories, lcr_width: FloatArray, foot_angle: FloatArray
+    skeleton: Skeleton, traj: Trajectories, lcr_width: FloatArray, foot_angle: FloatArray,
+    sway: ArrayLike = 0.0,
 ) -> FloatArray:
     """The coach legs (5.1 C) as joint angles q (..., 2, 6), radians, in the order of
     :data:`freewalk.ik.DOFS`: hip adduction (to the step width), hip flexion, hip rotation
     (the foot opening Op), knee, ankle and toe flexion."""
     shape = np.shape(traj["hip_flexion"])
-    add = np.broadcast_to(np.asarray(hip_adduction(skeleton, lcr_width))[..., None], shape)
+    add = np.broadcast_to(np.asarray(hip_adduction(skeleton, lcr_width, sway))[..., None],
+                          shape)
     op = np.broadcast_to(np.asarray(foot_angle, dtype=np.float64)[..., None], shape)
     q = np.stack([add, traj["hip_flexion"], op, traj["knee_flexion"], traj["ankle_flexion"],
                   traj["toe_flexion"]], axis=-1)

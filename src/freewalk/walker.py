@@ -232,7 +232,9 @@ def pose_at(
                      model.seeds[sel])
     if adapt is None:
         adapt = primary_adaptation(UNIT_SKELETON, model.table, gait, v["alpha"], v["beta"])
-    local = local_rotations(UNIT_SKELETON, traj, gait.lcr_width, gait.foot_angle, reference)
+    sway = adapt.sway
+    local = local_rotations(UNIT_SKELETON, traj, gait.lcr_width, gait.foot_angle, reference,
+                            sway)
     tj = UNIT_SKELETON.leg_length
     offset = h[..., None] * np.stack(
         [tj * traj["forward"], tj * traj["lateral"], adapt.tcp + tj * traj["vertical"]], axis=-1
@@ -254,7 +256,7 @@ def pose_at(
     sites = root[..., None, :] + h[..., None, None] * site_positions(UNIT_SKELETON, rel, world)
     state = cycle_state(t_pct, gait.stance_fraction)
     # Correction (5.2) on a chunk of frames: frames first, then the walkers.
-    q_coach = coach_legs(UNIT_SKELETON, traj, gait.lcr_width, gait.foot_angle)
+    q_coach = coach_legs(UNIT_SKELETON, traj, gait.lcr_width, gait.foot_angle, sway)
 
     def lift(a: ArrayLike) -> FloatArray:
         return np.asarray(a) if frames else np.asarray(a)[None]
