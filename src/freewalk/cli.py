@@ -28,7 +28,7 @@ from .motor import (
     gait_from_lcr,
     gait_from_lcr_fc,
 )
-from .trajectories import load_table
+from .trajectories import ControlTable, load_table
 
 Handler = Callable[[argparse.Namespace], int]
 
@@ -97,20 +97,25 @@ def cmd_gait(args: argparse.Namespace) -> int:
 
 
 def cmd_cycle(args: argparse.Namespace) -> int:
-    from .clinical import CYCLE_COLUMNS, clinical_cycle
-
     check_range("VR", args.vr, 0.0, 3.0, unit="Tj/s")
     height = float(check_height(args.height))
     check_range("points", args.points, 2, 100000)
     out = check_output(args.output, (".csv",))
-    cyc = clinical_cycle(load_table(args.model), args.vr, height, int(args.points))
+    print(write_cycle(load_table(args.model), args.vr, height, int(args.points), out))
+    return 0
+
+
+def write_cycle(table: ControlTable, vr: float, height: float, points: int, out: Path) -> Path:
+    """One left-leg cycle in clinical conventions as CSV (``freewalk cycle``), atomically."""
+    from .clinical import CYCLE_COLUMNS, clinical_cycle
+
+    cyc = clinical_cycle(table, vr, height, points)
     with atomic_output(out) as tmp, tmp.open("w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(CYCLE_COLUMNS)
         for row in np.column_stack([cyc[c] for c in CYCLE_COLUMNS]):
             w.writerow([f"{x:.6g}" for x in row])
-    print(out)
-    return 0
+    return out
 
 
 def cmd_report(args: argparse.Namespace) -> int:
@@ -135,11 +140,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     written.append(
         gait_report([table, load_table("boulic1990")], 1.4, folder / "gait_report.png")
     )
-    cycle_args = argparse.Namespace(
-        vr=1.4, height=1.75, model="calibrated", points=101, output=folder / "cycle.csv"
-    )
-    cmd_cycle_quiet(cycle_args)
-    written.append(folder / "cycle.csv")
+    written.append(write_cycle(table, 1.4, 1.75, 101, folder / "cycle.csv"))
     from .motion import walk_clip
     from .schedule import parse_schedule
 
@@ -151,14 +152,6 @@ def cmd_demo(args: argparse.Namespace) -> int:
     for p in written:
         print(p)
     return 0
-
-
-def cmd_cycle_quiet(args: argparse.Namespace) -> None:
-    import contextlib
-    import io
-
-    with contextlib.redirect_stdout(io.StringIO()):
-        cmd_cycle(args)
 
 
 _DEMO_EXTRAS: list[Callable[[Path], list[Path]]] = []

@@ -77,8 +77,6 @@ class SupportState:
     """(..., 2) time when the last contact ended, seconds."""
     last_q: FloatArray
     """(..., 2, 6) the corrected legs of the last frame (for the high-divergence mode)."""
-    last_dz: FloatArray
-    """(...) the pelvis offset of the last frame."""
     blocked: BoolArray = field(default_factory=lambda: np.zeros(2, dtype=bool))
     """(..., 2) a foot that took off out of reach waits for its next support state."""
     in_support: BoolArray = field(default_factory=lambda: np.zeros(2, dtype=bool))
@@ -93,7 +91,6 @@ class SupportState:
             release_q=np.zeros((*batch, 2, 6)),
             release_time=np.full((*batch, 2), -np.inf),
             last_q=np.full((*batch, 2, 6), np.nan),
-            last_dz=np.zeros(batch),
             blocked=np.zeros((*batch, 2), dtype=bool),
             in_support=np.ones((*batch, 2), dtype=bool),
         )
@@ -340,7 +337,6 @@ def _finish(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Flo
         release_q=rel_q[-1],
         release_time=rel_t[-1],
         last_q=q[-1],
-        last_dz=dz[-1],
     )
     return Correction(q=q, dz=dz, contact=contact, support=support.astype(np.intp),
                       residual=residual, state=new_state)
@@ -462,8 +458,3 @@ def _tasks(constraint: int, anchors: FloatArray, headings: FloatArray, requested
     yaw_w = requested.any(axis=-1).astype(np.float64) if constraint == 4 else zero2
     return Tasks(point=anchors, point_w=point_w, height=heights, height_w=height_w,
                  pitch=pitch, pitch_w=pitch_w, lateral=lateral, yaw_w=yaw_w)
-
-
-def with_contact(state: SupportState, contact: BoolArray) -> SupportState:
-    """A copy of ``state`` with another contact flag (for tests and the initial correction)."""
-    return replace(state, contact=contact)

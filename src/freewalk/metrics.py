@@ -62,14 +62,12 @@ def _leg_angles(motion: Motion) -> FloatArray:
     for k, side in enumerate(("Left", "Right")):
         s = SIDES[k]
         up = loc[:, JOINT_INDEX[side + "UpLeg"]]
-        # up = Rx(-s a) Ry(-f) Rz(s r): solve the XYZ-type decomposition
-        f = np.arcsin(np.clip(up[:, 0, 2], -1, 1))  # up[0,2] = sin(f)... see below
-        # Rx(a')Ry(b)Rz(c): m02 = sin b; m12 = -sin a' cos b; m22 = cos a' cos b;
-        # m01 = -cos b sin c; m00 = cos b cos c
+        # up = Rx(a') Ry(b) Rz(c) with a' = -s add, b = -flex, c = s rot:
+        # m02 = sin b; m12 = -sin a' cos b; m22 = cos a' cos b; m01 = -cos b sin c;
+        # m00 = cos b cos c
         b = np.arcsin(np.clip(up[:, 0, 2], -1, 1))
         a_ = np.arctan2(-up[:, 1, 2], up[:, 2, 2])
         c = np.arctan2(-up[:, 0, 1], up[:, 0, 0])
-        del f
         out[:, k, 0] = -s * a_
         out[:, k, 1] = -b
         out[:, k, 2] = s * c

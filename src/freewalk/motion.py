@@ -117,8 +117,7 @@ def walk_clip(
     support = None
     for k in range(0, frames, CHUNK_FRAMES):
         sl = slice(k, min(frames, k + CHUNK_FRAMES))
-        g = Gait(*(np.asarray(getattr(gait, f))[sl] for f in _GAIT_FIELDS))
-        pose, support = pose_at(wm, times[sl], t_pct[sl], d_pers[sl], g, person,
+        pose, support = pose_at(wm, times[sl], t_pct[sl], d_pers[sl], gait.take(sl), person,
                                 {n: c[sl] for n, c in clock.items()}, support, walkers=0,
                                 frames=True,
                                 adapt=Adaptation(adapt.lcp_ratio[sl], adapt.tcp[sl],
@@ -127,9 +126,6 @@ def walk_clip(
         if progress is not None:
             progress(sl.stop, frames)
     return Motion(skeleton=make_skeleton(h), fps=float(fps), pose=_concat(parts, gait))
-
-
-_GAIT_FIELDS = ("vr", "vr_shape", "lcr", "fc", "stance_fraction", "lcr_width", "foot_angle")
 
 
 def _concat(parts: list[Pose], gait: Gait) -> Pose:

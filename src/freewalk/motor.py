@@ -25,7 +25,7 @@ division by zero anywhere. Every function accepts arrays with any leading batch 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -90,6 +90,10 @@ class Gait:
     """lcR = 0.02 VR + 0.05, relative cycle width (step width / Tj)."""
     foot_angle: FloatArray
     """Op = -1.4 VR + 8.5, foot opening angle, degrees (toe-out)."""
+
+    def take(self, index: int | slice) -> Gait:
+        """The gait of a part of the batch (an index or a slice of the leading axis)."""
+        return Gait(*(np.asarray(getattr(self, f.name))[index] for f in fields(self)))
 
     @property
     def dc(self) -> FloatArray:

@@ -183,7 +183,6 @@ class Pose:
 
     def take(self, index: int) -> Pose:
         """The pose of one walker of the batch."""
-        g = self.gait
         return Pose(
             time=self.time,
             positions=self.positions[index],
@@ -193,7 +192,7 @@ class Pose:
             phase=self.phase[index],
             support=self.support[index],
             double_support=self.double_support[index],
-            gait=Gait(*(np.asarray(getattr(g, f))[index] for f in _GAIT_FIELDS)),
+            gait=self.gait.take(index),
             contact=self.contact[index],
             active_support=self.active_support[index],
             residual=np.asarray(self.residual)[index],
@@ -201,7 +200,6 @@ class Pose:
         )
 
 
-_GAIT_FIELDS = ("vr", "vr_shape", "lcr", "fc", "stance_fraction", "lcr_width", "foot_angle")
 
 
 def pose_at(
