@@ -53,6 +53,22 @@ def test_calibrated_meets_stance_target(calibrated_results) -> None:  # type: ig
     assert check_targets(curves, stance).all_met
 
 
+def test_hips_carry_the_thighs_through_the_pelvis_like_the_measured_hips(
+        calibrated_results) -> None:  # type: ignore[no-untyped-def]
+    """The coach's hip adduction follows the measured one (which mirrors the pelvic
+    obliquity) over the cycle, and the foot's heading in stance stays as steady as the
+    measured foot progression while the pelvis turns by several degrees."""
+    curves, _ = calibrated_results
+    for g in SPEED_GROUPS:
+        add = curves[g]["hip_adduction"]
+        assert add.r > 0.85 and add.rmse < 3.0, (g, add)
+        assert curves[g]["foot_progression"].rmse < 5.0, (g, curves[g]["foot_progression"])
+    cyc = clinical_cycle(load_table("calibrated"), 2.26, points=51)
+    stance = cyc["cycle"] <= 0.55
+    assert np.ptp(cyc["pelvis_rotation"][stance]) > 12.0
+    assert np.ptp(cyc["foot_progression"][stance]) < 3.0
+
+
 def test_paper_table_is_measured_by_the_same_yardstick() -> None:
     paper = load_table("boulic1990")
     check = check_targets(compare_curves(paper, columns=TARGET_ANGLES), compare_stance(paper))

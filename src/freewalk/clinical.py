@@ -13,6 +13,10 @@ Mapping, left leg, from left heel strike (docs/conventions.md):
 * foot_progression: the foot's long axis (parallel to the sole) against the walking direction
   from forward kinematics, internal positive (toe-out negative).
 * thorax_rotation = -thorax torsion (paper), the measured side forward positive.
+* hip_adduction, hip_rotation (not in the CSV: for the validation page): the coach legs' hip
+  adduction (positive toward the midline) and rotation (internal positive, the opening Op
+  negated), which carry the thigh through the pelvis list and torsion
+  (:func:`freewalk.pose.coach_legs`).
 """
 
 from __future__ import annotations
@@ -22,7 +26,7 @@ import numpy as np
 from .adapt import primary_adaptation
 from .checks import FloatArray
 from .motor import free_gait
-from .pose import local_rotations, root_offset
+from .pose import coach_legs, local_rotations, root_offset
 from .skeleton import JOINT_INDEX, forward_kinematics, make_skeleton
 from .trajectories import ControlTable, evaluate
 
@@ -59,6 +63,7 @@ def clinical_cycle(
     # Foot long axis: the foot frame's x axis, parallel to the sole (heel to toe tip).
     axis = world[:, JOINT_INDEX["LeftFoot"], :, 0]
     progression = -np.degrees(np.arctan2(axis[:, 1], axis[:, 0]))
+    hip = np.degrees(coach_legs(skel, traj, gait.lcr_width, gait.foot_angle, adapt.sway))
     return {
         "cycle": t,
         "pelvis_tilt": p - traj["pelvis_tilt"],
@@ -71,4 +76,6 @@ def clinical_cycle(
         "thorax_rotation": -traj["thorax_torsion"],
         "shoulder_flexion": traj["shoulder_flexion"][:, 0],
         "elbow_flexion": traj["elbow_flexion"][:, 0],
+        "hip_adduction": hip[:, 0, 0],
+        "hip_rotation": -hip[:, 0, 2],
     }

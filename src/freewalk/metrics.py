@@ -17,6 +17,7 @@ import numpy as np
 from .checks import FloatArray
 from .floor import FlatFloor, Floor
 from .motion import Motion
+from .rotations import xyz_angles
 
 CONTACT_BAND = 0.005
 
@@ -61,13 +62,8 @@ def _leg_angles(motion: Motion) -> FloatArray:
     out = np.zeros((motion.frames, 2, 6))
     for k, side in enumerate(("Left", "Right")):
         s = SIDES[k]
-        up = loc[:, JOINT_INDEX[side + "UpLeg"]]
-        # up = Rx(a') Ry(b) Rz(c) with a' = -s add, b = -flex, c = s rot:
-        # m02 = sin b; m12 = -sin a' cos b; m22 = cos a' cos b; m01 = -cos b sin c;
-        # m00 = cos b cos c
-        b = np.arcsin(np.clip(up[:, 0, 2], -1, 1))
-        a_ = np.arctan2(-up[:, 1, 2], up[:, 2, 2])
-        c = np.arctan2(-up[:, 0, 1], up[:, 0, 0])
+        # UpLeg = Rx(-s add) Ry(-flex) Rz(s rot)
+        a_, b, c = np.moveaxis(xyz_angles(loc[:, JOINT_INDEX[side + "UpLeg"]]), -1, 0)
         out[:, k, 0] = -s * a_
         out[:, k, 1] = -b
         out[:, k, 2] = s * c

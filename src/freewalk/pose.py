@@ -26,8 +26,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .checks import FloatArray
-from .ik import leg_rotations
-from .rotations import rot_x, rot_y, rot_z
+from .ik import SIDES, leg_rotations
+from .rotations import rot_x, rot_y, rot_z, xyz_angles
 from .skeleton import JOINT_INDEX, Skeleton
 from .trajectories import Trajectories
 
@@ -90,12 +90,26 @@ def coach_legs(
 ) -> FloatArray:
     """The coach legs (5.1 C) as joint angles q (..., 2, 6), radians, in the order of
     :data:`freewalk.ik.DOFS`: hip adduction (to the step width), hip flexion, hip rotation
-    (the foot opening Op), knee, ankle and toe flexion."""
+    (the foot opening Op), knee, ankle and toe flexion.
+
+    The hips carry the thighs through the pelvis list and torsion (freewalk's extension: the
+    paper gives no hip adduction or rotation curve): the thigh keeps its frontal and
+    transverse orientation in the body frame while the pelvis rocks and turns above it, and
+    only its flexion is taken relative to the pelvis (as the clinical hip flexion is). So a
+    supporting foot keeps its heading and stays flat instead of turning with the pelvis, and
+    the hip adduction follows the pelvic obliquity as the measured one does (Schwartz 2008:
+    stance hip adduction rises with the pelvis on the supporting side)."""
     shape = np.shape(traj["hip_flexion"])
+    s = SIDES
     add = np.broadcast_to(np.asarray(hip_adduction(skeleton, lcr_width, sway))[..., None],
                           shape)
     op = np.broadcast_to(np.asarray(foot_angle, dtype=np.float64)[..., None], shape)
-    q = np.stack([add, traj["hip_flexion"], op, traj["knee_flexion"], traj["ankle_flexion"],
+    tilt = rot_y(-np.asarray(traj["pelvis_tilt"]))[..., None, :, :]
+    # thigh in the body frame: the tilted pelvis, then adduction, flexion and opening
+    thigh = tilt @ rot_x(-s * add) @ rot_y(-traj["hip_flexion"]) @ rot_z(s * op)
+    local = np.swapaxes(pelvis_rotation(traj), -1, -2)[..., None, :, :] @ thigh
+    a, b, c = np.moveaxis(np.degrees(xyz_angles(local)), -1, 0)
+    q = np.stack([-s * a, -b, s * c, traj["knee_flexion"], traj["ankle_flexion"],
                   traj["toe_flexion"]], axis=-1)
     return np.asarray(np.radians(q))
 

@@ -26,6 +26,18 @@ def axis_rotation(axis: int, angle_rad: ArrayLike) -> FloatArray:
     return out
 
 
+def xyz_angles(m: FloatArray) -> FloatArray:
+    """Angles (..., 3) radians (a, b, c) with ``m = Rx(a) Ry(b) Rz(c)`` for rotations
+    (..., 3, 3), b in [-90, 90] deg: the inverse of the legs' hip rotation order.
+
+    m02 = sin b, m12 = -sin a cos b, m22 = cos a cos b, m01 = -cos b sin c, m00 = cos b cos c.
+    """
+    b = np.arcsin(np.clip(m[..., 0, 2], -1.0, 1.0))
+    a = np.arctan2(-m[..., 1, 2], m[..., 2, 2])
+    c = np.arctan2(-m[..., 0, 1], m[..., 0, 0])
+    return np.stack([a, b, c], axis=-1)
+
+
 def _axis_rotation(angle_deg: ArrayLike, axis: int) -> FloatArray:
     return axis_rotation(axis, np.radians(np.asarray(angle_deg, dtype=np.float64)))
 

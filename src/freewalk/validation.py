@@ -36,6 +36,8 @@ INFO_ANGLES = (
     "pelvis_tilt",
     "pelvis_obliquity",
     "pelvis_rotation",
+    "hip_adduction",
+    "hip_rotation",
     "foot_progression",
     "thorax_rotation",
 )
