@@ -260,7 +260,7 @@ def solve(
     up = np.array([0.0, 0.0, 1.0])
     on = np.asarray(active, dtype=np.float64)
     lam2 = damping**2
-    lam2_dz = 25.0 * lam2 if allow_pelvis else 1e12
+    lam2_dz = 4.0 * lam2 if allow_pelvis else 1e12
     # hip rotation and the toe are stiffer: the legs reach with hip, knee and ankle flexion
     reg_q = DOF_STIFFNESS * lam2
     for _ in range(iterations):

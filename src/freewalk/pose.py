@@ -58,6 +58,7 @@ def local_rotations(
     foot_angle: FloatArray,
     trunk_reference: Trajectories | None = None,
     sway: ArrayLike = 0.0,
+    turn: ArrayLike = 0.0,
 ) -> FloatArray:
     """Joint rotations (..., 21, 3, 3); entry 0 is the pelvis in the body frame.
 
@@ -77,7 +78,7 @@ def local_rotations(
     for k, side in enumerate(("Left", "Right")):
         rot[..., j[side + "Arm"], :, :] = rot_y(-traj["shoulder_flexion"][..., k])
         rot[..., j[side + "ForeArm"], :, :] = rot_y(-traj["elbow_flexion"][..., k])
-    set_legs(rot, coach_legs(skeleton, traj, lcr_width, foot_angle, sway))
+    set_legs(rot, coach_legs(skeleton, traj, lcr_width, foot_angle, sway, turn))
     return rot
 
 
@@ -86,7 +87,7 @@ LEG_JOINTS = ("UpLeg", "Leg", "Foot", "ToeBase")
 
 def coach_legs(
     skeleton: Skeleton, traj: Trajectories, lcr_width: FloatArray, foot_angle: FloatArray,
-    sway: ArrayLike = 0.0,
+    sway: ArrayLike = 0.0, turn: ArrayLike = 0.0,
 ) -> FloatArray:
     """The coach legs (5.1 C) as joint angles q (..., 2, 6), radians, in the order of
     :data:`freewalk.ik.DOFS`: hip adduction (to the step width), hip flexion, hip rotation
@@ -98,7 +99,10 @@ def coach_legs(
     only its flexion is taken relative to the pelvis (as the clinical hip flexion is). So a
     supporting foot keeps its heading and stays flat instead of turning with the pelvis, and
     the hip adduction follows the pelvic obliquity as the measured one does (Schwartz 2008:
-    stance hip adduction rises with the pelvis on the supporting side)."""
+    stance hip adduction rises with the pelvis on the supporting side).
+
+    ``turn`` (..., 2) radians is an extra yaw of each foot by its hip rotation, positive to
+    the left: the anticipation of a turn (:mod:`freewalk.turning`)."""
     shape = np.shape(traj["hip_flexion"])
     s = SIDES
     add = np.broadcast_to(np.asarray(hip_adduction(skeleton, lcr_width, sway))[..., None],
@@ -106,7 +110,8 @@ def coach_legs(
     op = np.broadcast_to(np.asarray(foot_angle, dtype=np.float64)[..., None], shape)
     tilt = rot_y(-np.asarray(traj["pelvis_tilt"]))[..., None, :, :]
     # thigh in the body frame: the tilted pelvis, then adduction, flexion and opening
-    thigh = tilt @ rot_x(-s * add) @ rot_y(-traj["hip_flexion"]) @ rot_z(s * op)
+    yaw = s * op + np.degrees(np.asarray(turn, dtype=np.float64))
+    thigh = tilt @ rot_x(-s * add) @ rot_y(-traj["hip_flexion"]) @ rot_z(yaw)
     local = np.swapaxes(pelvis_rotation(traj), -1, -2)[..., None, :, :] @ thigh
     a, b, c = np.moveaxis(np.degrees(xyz_angles(local)), -1, 0)
     q = np.stack([-s * a, -b, s * c, traj["knee_flexion"], traj["ankle_flexion"],

@@ -40,11 +40,12 @@ from .motor import (
     gait_from_lcr,
     gait_from_lcr_fc,
 )
-from .path import Path
+from .path import LinePath, Path
 from .personify import Style, personify, style_arrays
 from .pose import coach_legs, local_rotations, set_legs
 from .skeleton import JOINT_INDEX, Skeleton, forward_kinematics, make_skeleton, site_positions
 from .trajectories import ALL_TRAJECTORIES, SIDED_TRAJECTORIES, ControlTable, evaluate, load_table
+from .turning import support_lead, turn_ahead
 
 UNIT_SKELETON = make_skeleton(1.0)
 """The standard skeleton for H = 1 m: every length scales with the height."""
@@ -231,8 +232,17 @@ def pose_at(
     if adapt is None:
         adapt = primary_adaptation(UNIT_SKELETON, model.table, gait, v["alpha"], v["beta"])
     sway = adapt.sway
+    state = cycle_state(t_pct, gait.stance_fraction)
+    arc = model.start[sel] + d_pers * LEG_FRACTION * h
+    if isinstance(model.path, LinePath):
+        turn: FloatArray = np.zeros(state.phase.shape)
+    else:
+        # the feet anticipate the turn: each lands facing the heading of its mid-support
+        stride = (gait.lcr * adapt.lcp_ratio * LEG_FRACTION * h)[..., None]
+        turn = turn_ahead(model.path, arc,
+                          support_lead(state.phase, gait.stance_fraction) * stride)
     local = local_rotations(UNIT_SKELETON, traj, gait.lcr_width, gait.foot_angle, reference,
-                            sway)
+                            sway, turn)
     tj = UNIT_SKELETON.leg_length
     offset = h[..., None] * np.stack(
         [tj * traj["forward"], tj * traj["lateral"], adapt.tcp + tj * traj["vertical"]], axis=-1
@@ -240,7 +250,7 @@ def pose_at(
     if not model.public_path:
         offset[..., 2] -= adapt.tcp * h
     offset[..., 1] += model.lane[sel]
-    frame = model.path.frame(model.start[sel] + d_pers * LEG_FRACTION * h)
+    frame = model.path.frame(arc)
     heading = np.stack([frame.forward, frame.left, frame.up], axis=-1)  # (..., 3, 3)
     root = frame.position + np.einsum("...ij,...j->...i", heading, offset)
     if model.floor is not None and model.public_path:
@@ -252,9 +262,8 @@ def pose_at(
     local[..., 0, :, :] = heading @ local[..., 0, :, :]
     rel, world = forward_kinematics(UNIT_SKELETON, local, np.zeros(3))
     sites = root[..., None, :] + h[..., None, None] * site_positions(UNIT_SKELETON, rel, world)
-    state = cycle_state(t_pct, gait.stance_fraction)
     # Correction (5.2) on a chunk of frames: frames first, then the walkers.
-    q_coach = coach_legs(UNIT_SKELETON, traj, gait.lcr_width, gait.foot_angle, sway)
+    q_coach = coach_legs(UNIT_SKELETON, traj, gait.lcr_width, gait.foot_angle, sway, turn)
 
     def lift(a: ArrayLike) -> FloatArray:
         return np.asarray(a) if frames else np.asarray(a)[None]
