@@ -230,6 +230,10 @@ def correct(
     # Which points are requested now (their priority: the depth). A requested point above
     # the floor is held at its anchor horizontally and follows its coach down or up.
     requested = (depth > -LIFT) & contact[..., None]
+    # ... and only the points the coach's own foot puts lowest: a point the coach lifts by
+    # more than LIFT above its foot's deepest point (a heel rising, toes raised by the toe
+    # joint) is not pulled down, however deep the whole coach foot sinks
+    requested &= depth > depth.max(axis=-1, keepdims=True) - LIFT
     if not phases and constraint != 0:
         # points out of reach late in the support let go (the foot rolls onto the others)
         requested &= ~late_unreachable(geo, root, root_rot, h, anchors, depth, contact, phase)
