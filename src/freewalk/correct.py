@@ -2,8 +2,10 @@
 
 Support requests (5.1 E). A support point of a foot (heel, base, toe, extremity) raises a
 request when the coach puts it under the floor; its priority is the depth (the divergence).
-A foot is *in contact* from its first request until all its points are back above the floor
-(by a small hysteresis). When a contact starts, the foot is *anchored*: the four points of a
+Only the points the coach's own foot puts lowest request (those within ``LIFT`` of its deepest
+point): a heel the coach raises, or toes its toe joint lifts, are not pulled back down when the
+whole coach foot sinks. A foot is *in contact* from its first request until all its points are
+back above the floor (by a small hysteresis). When a contact starts, the foot is *anchored*: the four points of a
 flat foot are laid on the floor, turned to the foot's heading, through the point that touched
 first. While the contact lasts, every requested point is held at its anchor, so the foot rolls
 heel - base - toe - extremity over fixed points and never slides. Optionally (``phases``) the
@@ -14,9 +16,12 @@ Constraints (4.3), selectable 0-5:
 0. none: the coach legs are the legs;
 1. the requested points stay at the floor's height;
 2. as 1, and the support base (a foot flat on the floor) lies flat on it;
-3. the requested points stay fixed in the world (no sliding): the default;
-4. as 3, and the foot's orientation is fixed too (heading always, flat when on its base);
-5. as 3 on a world floor given as a height field, the base conforming to its slope.
+3. the requested points stay fixed in the world (no sliding), and the foot does not spin
+   about them (its heading is held while it bears weight, also on a single point): the
+   default;
+4. as 3, and the foot's whole orientation is fixed (flat when on its base);
+5. as 3 on a world floor given as a height field, the base conforming to it (its pitch is
+   that of the line the rigid sole rests on).
 
 The correction (:mod:`freewalk.ik`) moves the legs of the feet in contact; after a contact
 ends the leg eases back to its coach over a part (``RELEASE_FRACTION``) of the swing.
@@ -451,14 +456,14 @@ def _tasks(constraint: int, anchors: FloatArray, headings: FloatArray, requested
     point_w = req if constraint >= 3 else np.zeros_like(req)
     height_w = req if constraint in (1, 2) else np.zeros_like(req)
     heights = fl.height(sites) + hover
-    # foot pitch: along the anchored heading, the floor's slope
+    # foot pitch: the sole as the anchors lay it (the floor's slope along the anchored
+    # heading; on uneven ground the line the rigid sole rests on)
     c, s = np.cos(headings), np.sin(headings)
-    normal = fl.normal(anchors[..., 1, :])  # (..., 2, 3) at the base anchor
-    fx = np.stack([c, s, np.zeros_like(c)], axis=-1)
-    slope = -np.sum(normal * fx, axis=-1) / np.maximum(normal[..., 2], 1e-6)
-    pitch = slope / np.sqrt(1.0 + slope * slope)
+    sole = anchors[..., 3, :] - anchors[..., 0, :]
+    sole[..., 2] -= hover[..., 3] - hover[..., 0]
+    pitch = sole[..., 2] / np.maximum(np.linalg.norm(sole, axis=-1), 1e-9)
     pitch_w = flat.astype(np.float64) if constraint in (2, 4, 5) else zero2
     lateral = np.stack([-s, c, np.zeros_like(c)], axis=-1)
-    yaw_w = requested.any(axis=-1).astype(np.float64) if constraint == 4 else zero2
+    yaw_w = requested.any(axis=-1).astype(np.float64) if constraint >= 3 else zero2
     return Tasks(point=anchors, point_w=point_w, height=heights, height_w=height_w,
                  pitch=pitch, pitch_w=pitch_w, lateral=lateral, yaw_w=yaw_w)
