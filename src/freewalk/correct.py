@@ -5,11 +5,12 @@ request when the coach puts it under the floor; its priority is the depth (the d
 Only the points the coach's own foot puts lowest request (those within ``LIFT`` of its deepest
 point): a heel the coach raises, or toes its toe joint lifts, are not pulled back down when the
 whole coach foot sinks. A foot is *in contact* from its first request until all its points are
-back above the floor (by a small hysteresis). When a contact starts, the foot is *anchored*: the four points of a
-flat foot are laid on the floor, turned to the foot's heading, through the point that touched
-first. While the contact lasts, every requested point is held at its anchor, so the foot rolls
-heel - base - toe - extremity over fixed points and never slides. Optionally (``phases``) the
-contact follows the walk motor's support state instead (the paper's "mandatory cycle range").
+back above the floor (by a small hysteresis). When a contact starts, the foot is
+*anchored*: the four points of a flat foot are laid on the floor, turned to the foot's
+heading, through the point that touched first. While the contact lasts, every requested
+point is held at its anchor, so the foot rolls heel - base - toe - extremity over fixed
+points and never slides. Optionally (``phases``) the contact follows the walk motor's support
+state instead (the paper's "mandatory cycle range").
 
 Constraints (4.3), selectable 0-5:
 

@@ -59,8 +59,10 @@ def local_rotations(
     trunk_reference: Trajectories | None = None,
     sway: ArrayLike = 0.0,
     turn: ArrayLike = 0.0,
+    legs: FloatArray | None = None,
 ) -> FloatArray:
-    """Joint rotations (..., 21, 3, 3); entry 0 is the pelvis in the body frame.
+    """Joint rotations (..., 21, 3, 3); entry 0 is the pelvis in the body frame. The legs are
+    the coach legs (:func:`coach_legs` of ``sway`` and ``turn``), or ``legs`` when given.
 
     The ``Spine`` undoes the pelvis rotation of ``trunk_reference`` (default: of ``traj``):
     given the reference (unpersonified) trajectories, the trunk stays upright through the
@@ -78,7 +80,8 @@ def local_rotations(
     for k, side in enumerate(("Left", "Right")):
         rot[..., j[side + "Arm"], :, :] = rot_y(-traj["shoulder_flexion"][..., k])
         rot[..., j[side + "ForeArm"], :, :] = rot_y(-traj["elbow_flexion"][..., k])
-    set_legs(rot, coach_legs(skeleton, traj, lcr_width, foot_angle, sway, turn))
+    set_legs(rot, coach_legs(skeleton, traj, lcr_width, foot_angle, sway, turn)
+             if legs is None else legs)
     return rot
 
 

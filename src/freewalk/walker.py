@@ -241,8 +241,9 @@ def pose_at(
         stride = (gait.lcr * adapt.lcp_ratio * LEG_FRACTION * h)[..., None]
         turn = turn_ahead(model.path, arc,
                           support_lead(state.phase, gait.stance_fraction) * stride)
+    q_coach = coach_legs(UNIT_SKELETON, traj, gait.lcr_width, gait.foot_angle, sway, turn)
     local = local_rotations(UNIT_SKELETON, traj, gait.lcr_width, gait.foot_angle, reference,
-                            sway, turn)
+                            legs=q_coach)
     tj = UNIT_SKELETON.leg_length
     offset = h[..., None] * np.stack(
         [tj * traj["forward"], tj * traj["lateral"], adapt.tcp + tj * traj["vertical"]], axis=-1
@@ -263,7 +264,6 @@ def pose_at(
     rel, world = forward_kinematics(UNIT_SKELETON, local, np.zeros(3))
     sites = root[..., None, :] + h[..., None, None] * site_positions(UNIT_SKELETON, rel, world)
     # Correction (5.2) on a chunk of frames: frames first, then the walkers.
-    q_coach = coach_legs(UNIT_SKELETON, traj, gait.lcr_width, gait.foot_angle, sway, turn)
 
     def lift(a: ArrayLike) -> FloatArray:
         return np.asarray(a) if frames else np.asarray(a)[None]
@@ -315,6 +315,17 @@ def pose_at(
         coach=q_coach,
     )
     return pose, corr.state
+
+
+def _same_shape_and_style(g0: Gait, g1: Gait, p0: Personification, p1: Personification
+                          ) -> bool:
+    """Whether the primary adaptation of (g1, p1) is that of (g0, p0): it depends on the gait
+    only through the free gait of its cycle length (VR shape) and on the style's alpha and
+    beta."""
+    if not np.array_equal(g0.vr_shape, g1.vr_shape):
+        return False
+    return all(np.array_equal(p0.values[k][t], p1.values[k][t])
+               for k in ("alpha", "beta") for t in p1.values[k])
 
 
 def adaptation(model: WalkerModel, gait: Gait, person: Personification) -> Adaptation:
@@ -515,10 +526,12 @@ class Crowd:
         before = st.gait
         after = gait if gait is not None else self._follow(before, st.target, dt)
         rates_before = noise_rates(st.person)
+        person_before = st.person
         a = 1.0 if self.response == 0.0 else 1.0 - float(np.exp(-dt / self.response))
         st.person = st.person.toward(st.person_target, a) if dt > 0 else st.person
         rates_after = noise_rates(st.person)
-        st.adapt = adaptation(self.model, after, st.person)
+        if not _same_shape_and_style(before, after, person_before, st.person):
+            st.adapt = adaptation(self.model, after, st.person)
         vp_after = np.asarray(after.vr * st.adapt.lcp_ratio)
         st.t_pct = trapezoid_step(st.t_pct, before.fc, after.fc, dt)
         st.d_rel = trapezoid_step(st.d_rel, before.vr, after.vr, dt)
