@@ -330,15 +330,9 @@ def _finish(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Flo
             active = (contact | (pushed | swing_under).any(axis=-1)).astype(np.float64)
             # only the frames (or walkers) with a point to lift are solved again
             rows = np.flatnonzero(under.any(axis=(-1, -2)).ravel())
-            sol = solve(geo, _rows(root, rows, 1), _rows(root_rot, rows, 2), _rows(h, rows, 0),
-                        _rows(q, rows, 2), Tasks(*(_rows(np.asarray(getattr(lifted, f)), rows,
-                                                         TASK_TRAILING[f])
-                                                   for f in TASK_FIELDS)),
-                        _rows(active, rows, 1), _rows(q, rows, 2), iterations=4)
-            q, dz, residual = q.copy(), dz.copy(), residual.copy()
-            _put(q, rows, sol.q, 2)
-            _put(dz, rows, sol.dz, 0)
-            _put(residual, rows, np.maximum(_rows(residual, rows, 0), sol.residual), 0)
+            q, dz, new_residual = _solve_rows(geo, root, root_rot, h, q, q, dz, residual,
+                                              lifted, active, rows, 4)
+            residual = np.maximum(residual, new_residual)
             rel_q = np.where(contact[..., None], q - q_coach, rel_q)
     new_state = SupportState(
         contact=contact[-1],
@@ -356,6 +350,24 @@ TASK_FIELDS = ("point", "point_w", "height", "height_w", "pitch", "pitch_w", "la
 TASK_TRAILING = {"point": 3, "point_w": 2, "height": 2, "height_w": 2, "pitch": 1,
                  "pitch_w": 1, "lateral": 2, "yaw_w": 1}
 """Trailing (non-batch) axes of each field of :class:`~freewalk.ik.Tasks`."""
+
+
+def _solve_rows(geo: LegGeometry, root: FloatArray, root_rot: FloatArray, h: FloatArray,
+                q_coach: FloatArray, q: FloatArray, dz: FloatArray, residual: FloatArray,
+                tasks: Tasks, active: FloatArray, rows: IntArray, iterations: int
+                ) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Solve ``tasks`` again, warm-started from ``q``, for the batch entries ``rows`` only;
+    returns copies of q, dz and the residual with those entries replaced."""
+    sol = solve(geo, _rows(root, rows, 1), _rows(root_rot, rows, 2), _rows(h, rows, 0),
+                _rows(q_coach, rows, 2),
+                Tasks(*(_rows(np.asarray(getattr(tasks, f)), rows, TASK_TRAILING[f])
+                        for f in TASK_FIELDS)),
+                _rows(active, rows, 1), _rows(q, rows, 2), iterations=iterations)
+    q, dz, residual = q.copy(), dz.copy(), residual.copy()
+    _put(q, rows, sol.q, 2)
+    _put(dz, rows, sol.dz, 0)
+    _put(residual, rows, sol.residual, 0)
+    return q, dz, residual
 
 
 def _rows(a: FloatArray, rows: IntArray, trailing: int) -> FloatArray:
@@ -423,6 +435,11 @@ def _contacts(on: BoolArray, off: BoolArray, state: SupportState, depth: FloatAr
     return contact, start, anchors, headings
 
 
+def _late(contact: BoolArray, phase: FloatArray) -> BoolArray:
+    """Feet (..., 2) in contact past mid-support, where points may go out of reach."""
+    return np.asarray(contact & (phase > 0.4) & (phase < 0.9))
+
+
 def late_unreachable(geo: LegGeometry, root: FloatArray, root_rot: FloatArray, h: FloatArray,
                      anchors: FloatArray, depth: FloatArray, contact: BoolArray,
                      phase: FloatArray) -> BoolArray:
@@ -434,8 +451,7 @@ def late_unreachable(geo: LegGeometry, root: FloatArray, root_rot: FloatArray, h
                         geo.toe + geo.extremity_site], axis=-2)  # (2, 4, 3) from the ankle
     reach = (reach + np.linalg.norm(to_site, axis=-1)) * h[..., None, None]  # (..., 2, 4)
     dist = np.linalg.norm(anchors - hip[..., None, :], axis=-1)
-    late = contact & (phase > 0.4) & (phase < 0.9)
-    return np.asarray((dist > REACH_MARGIN * reach) & late[..., None])
+    return np.asarray((dist > REACH_MARGIN * reach) & _late(contact, phase)[..., None])
 
 
 def _sites_after(geo: LegGeometry, root: FloatArray, root_rot: FloatArray, h: FloatArray,
