@@ -37,6 +37,10 @@ SIDES = np.array([1.0, -1.0])
 """+1 left, -1 right."""
 DOF_STIFFNESS = np.array([2.0, 1.0, 10.0, 1.0, 1.0, 10.0])
 """Relative damping of each DOF in the damped pseudo-inverse."""
+POLISH = 2
+"""Last iterations of a solve that refine the main task only (see :func:`solve`)."""
+POLISH_DAMPING = 0.1
+"""Damping of those iterations, relative to the others."""
 DZ_LIMIT = 0.08
 """Largest pelvis drop or rise the correction may use, in leg lengths."""
 
@@ -263,7 +267,11 @@ def solve(
     lam2_dz = 4.0 * lam2 if allow_pelvis else 1e12
     # hip rotation and the toe are stiffer: the legs reach with hip, knee and ankle flexion
     reg_q = DOF_STIFFNESS * lam2
-    for _ in range(iterations):
+    for it in range(iterations):
+        if it == iterations - POLISH:
+            # the last iterations polish the main task: no pull towards the coach (which
+            # would leave a residual proportional to it) and a lighter damping
+            attraction, reg_q, lam2_dz = 0.0, reg_q * POLISH_DAMPING, lam2_dz * POLISH_DAMPING
         st = leg_fk(geo, root + dz[..., None] * up, root_rot, q, h)
         err, w = _residuals(st, tasks)
         w = w * on[..., None]
