@@ -125,3 +125,18 @@ def test_corrected_legs_move_smoothly_on_ordinary_paths() -> None:
         q = np.degrees(_leg_angles(m))
         # the largest change of a corrected leg angle between two frames at 60 fps
         assert np.abs(np.diff(q, axis=0)).max() < 25.0
+
+
+@pytest.mark.parametrize("style", ["tired", "proud", "brisk", "limp_left", "sneaking"])
+def test_every_style_keeps_its_feet_and_its_personality(style: str) -> None:
+    # issue 4's targets with constraint 3 for each shipped style, on the tight circle at a
+    # moderate speed and on the line at a fast one (bench/bench_contact.py runs them all)
+    from freewalk.path import Path
+
+    for path, vr in ((Path.circle(2.0), 1.0), (Path.line(), 1.8)):
+        m = walk_clip(6.0, 60, vr=parse_schedule(vr), path=path, style=style, constraint=3)
+        r = contact_measures(m)
+        assert r.sliding_mean_mm <= 0.5, (style, path, r)
+        assert r.sliding_max_mm <= 2.0, (style, path, r)
+        assert r.penetration_mm <= 1.0, (style, path, r)
+        assert r.coach_rmse_deg <= 5.0, (style, path, r)
