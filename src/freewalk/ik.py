@@ -30,9 +30,11 @@ from .skeleton import JOINT_INDEX, Skeleton
 DOFS = ("hip_adduction", "hip_flexion", "hip_rotation", "knee_flexion", "ankle_flexion",
         "toe_flexion")
 N_DOF = len(DOFS)
-LIMITS_DEG = np.array([(-25.0, 25.0), (-35.0, 120.0), (-40.0, 40.0), (0.5, 140.0),
+LIMITS_DEG = np.array([(-25.0, 25.0), (-42.0, 120.0), (-40.0, 40.0), (0.5, 140.0),
                        (-50.0, 40.0), (-15.0, 70.0)])
-"""Joint limits, degrees, in the order of :data:`DOFS`."""
+"""Joint limits, degrees, in the order of :data:`DOFS`. Hip flexion is in the model's
+convention (the clinical angle minus the pelvis tilt offset P, about 12 deg): its -42 deg is
+about 30 deg of clinical hip extension, the normal passive range."""
 SIDES = np.array([1.0, -1.0])
 """+1 left, -1 right."""
 DOF_STIFFNESS = np.array([2.0, 1.0, 10.0, 1.0, 1.0, 10.0])
