@@ -261,7 +261,7 @@ def correct(
         if np.isfinite(state.last_q).all() and q_coach.shape[0] == 1:
             # 5.2: a large divergence between the current legs and the coach starts from the
             # current legs (with the attraction towards the coach); a small one from the coach.
-            diverged = np.abs(state.last_q - q_coach[0]).max(axis=(-1, -2)) > np.radians(10.0)
+            diverged = np.abs(state.last_q - q_coach[0]).max(axis=(-1, -2)) > np.radians(20.0)
             q_start = np.where(diverged[..., None, None], state.last_q, q_coach[0])[None]
         active = contact.astype(np.float64)
         sol = solve(geo, root, root_rot, h, q_coach, tasks, active, q_start,
