@@ -86,6 +86,17 @@ def test_walker_steps_keep_feet_planted() -> None:
     assert s[..., 2].min() > -0.002
 
 
+def test_a_stepped_walker_meets_the_contact_targets_on_a_curve() -> None:
+    # the designer's and crowds' code path: frame by frame, the high/low-divergence modes
+    from freewalk.motion import record
+    from freewalk.path import Path
+
+    r = contact_measures(record(Walker(vr=1.8, path=Path.circle(2.0)), 5.0))
+    assert r.contact_frames > 200
+    assert r.sliding_mean_mm <= 0.5 and r.sliding_max_mm <= 2.0
+    assert r.penetration_mm <= 1.0 and r.coach_rmse_deg <= 5.0
+
+
 def test_bad_floors(tmp_path: FsPath) -> None:
     with pytest.raises(FloorError, match="hole"):
         GridFloor(0.0, 0.0, 0.5, np.array([[0.0, np.nan], [0.0, 0.0]]))

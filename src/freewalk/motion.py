@@ -9,7 +9,7 @@ trapezoid rule becomes a running sum over the frames, so a clip equals stepping 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -27,6 +27,7 @@ from .trajectories import ControlTable, load_table
 from .walker import (
     Personification,
     Pose,
+    Walker,
     WalkerModel,
     _as_style,
     adaptation,
@@ -128,10 +129,27 @@ def walk_clip(
     return Motion(skeleton=make_skeleton(h), fps=float(fps), pose=_concat(parts, gait))
 
 
+POSE_ARRAYS = ("time", "positions", "rotations", "local", "sites", "phase", "support",
+               "double_support", "contact", "active_support", "residual", "coach")
+"""The fields of a :class:`~freewalk.walker.Pose` that carry the frame axis in a clip."""
+
+
 def _concat(parts: list[Pose], gait: Gait) -> Pose:
     if len(parts) == 1:
         return parts[0]
-    cat = {f: np.concatenate([getattr(p, f) for p in parts])
-           for f in ("time", "positions", "rotations", "local", "sites", "phase", "support",
-                     "double_support", "contact", "active_support", "residual", "coach")}
+    cat = {f: np.concatenate([getattr(p, f) for p in parts]) for f in POSE_ARRAYS}
     return Pose(gait=gait, **cat)
+
+
+def record(walker: Walker, duration: float, fps: float = 60.0) -> Motion:
+    """Step ``walker`` for ``duration`` seconds at ``fps`` and keep its poses as a clip: what
+    the designer and crowds compute (frame by frame, with their settings' responses and the
+    stepped correction), measured like a clip."""
+    check_range("duration", duration, 0.0, 24 * 3600.0, low_open=True, unit="s")
+    check_range("fps", fps, 1.0, 1000.0, unit="Hz")
+    poses = [walker.step(1.0 / fps) for _ in range(max(1, int(round(duration * fps))))]
+    stacked = {f: np.stack([np.asarray(getattr(p, f)) for p in poses]) for f in POSE_ARRAYS}
+    gait = Gait(**{f.name: np.stack([np.asarray(getattr(p.gait, f.name)) for p in poses])
+                   for f in fields(Gait)})
+    height = float(walker.model.heights[0])
+    return Motion(skeleton=make_skeleton(height), fps=float(fps), pose=Pose(gait=gait, **stacked))
