@@ -559,7 +559,7 @@ class Crowd:
         """The poses at the current state, without advancing."""
         return self._batch_pose()
 
-    def _batch_pose(self, iterations: int = 10) -> Pose:
+    def _batch_pose(self, iterations: int = 6) -> Pose:
         st = self.state
         pose, st.support = pose_at(self.model, st.time, st.t_pct, st.d_pers, st.gait,
                                    st.person, st.noise_clock, st.support,
