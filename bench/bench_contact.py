@@ -31,13 +31,14 @@ def row(label: str, m: object, floor: object = None) -> tuple[bool, str]:
     ok = (r.sliding_mean_mm <= 0.5 and r.sliding_max_mm <= 2.0 and r.penetration_mm <= 1.0
           and r.coach_rmse_deg <= 5.0)
     return ok, (f"{label:44s} {r.sliding_mean_mm:7.3f} {r.sliding_max_mm:8.2f} "
-                f"{r.penetration_mm:8.2f} {r.coach_rmse_deg:7.2f}")
+                f"{r.penetration_mm:8.2f} {r.coach_rmse_deg:7.2f} {r.correction_jump_deg:6.1f}")
 
 
 def main() -> None:
     styles = ("default", *[s for s in BUILTIN_STYLES if s != "neutral"])
-    print(f"{'case':44s} {'slide':>7s} {'max':>8s} {'pen':>8s} {'rmse':>7s}   "
-          "(mm/frame, mm, mm, deg)")
+    print(f"{'case':44s} {'slide':>7s} {'max':>8s} {'pen':>8s} {'rmse':>7s} {'jump':>6s}   "
+          "(mm/frame, mm, mm, deg, deg/frame; jump: the correction's largest change between "
+          "frames after the first 0.5 s, no target)")
     met = total = 0
     start = time.perf_counter()
     for style in styles:

@@ -6,6 +6,9 @@ and the tests.
   between the two frames (mm).
 * Penetration: the depth of any support point below the floor (mm).
 * Coach RMSE: the corrected leg joint angles against the coach legs (degrees).
+* Correction jump (not a target of the issue, reported to show the correction's smoothness):
+  the largest change between two frames of a leg angle's correction (corrected - coach),
+  degrees, after the first half second (the start-up, where the first contacts are laid).
 """
 
 from __future__ import annotations
@@ -28,6 +31,7 @@ class ContactMeasures(NamedTuple):
     penetration_mm: float
     coach_rmse_deg: float
     contact_frames: int
+    correction_jump_deg: float
 
 
 def contact_measures(motion: Motion, floor: Floor | None = None) -> ContactMeasures:
@@ -43,13 +47,17 @@ def contact_measures(motion: Motion, floor: Floor | None = None) -> ContactMeasu
     slide = np.linalg.norm(b - a, axis=-1)[near] * 1000.0
     pen = float(max(0.0, -height.min()) * 1000.0)
     q = _leg_angles(motion)
-    rmse = float(np.degrees(np.sqrt(np.mean((q - motion.pose.coach) ** 2))))
+    dq = q - motion.pose.coach
+    rmse = float(np.degrees(np.sqrt(np.mean(dq ** 2))))
+    steady = dq[int(round(0.5 * motion.fps)):]
+    jump = float(np.degrees(np.abs(np.diff(steady, axis=0)).max())) if len(steady) > 1 else 0.0
     return ContactMeasures(
         sliding_mean_mm=float(slide.mean()) if slide.size else 0.0,
         sliding_max_mm=float(slide.max()) if slide.size else 0.0,
         penetration_mm=pen,
         coach_rmse_deg=rmse,
         contact_frames=int(near.sum()),
+        correction_jump_deg=jump,
     )
 
 
