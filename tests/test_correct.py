@@ -38,7 +38,7 @@ def test_the_correction_changes_smoothly(free_walk) -> None:  # type: ignore[no-
     raw, fixed = free_walk
     # no correction: the legs are the coach; with it, the correction of a leg angle changes
     # by a few degrees per frame at most once walking (5.8 deg measured at VR 1.0)
-    assert contact_measures(raw).correction_jump_deg == 0.0
+    assert contact_measures(raw).correction_jump_deg < 1e-9
     assert 0.0 < contact_measures(fixed).correction_jump_deg < 8.0
 
 
