@@ -217,7 +217,7 @@ def correct(
     if not phases and constraint != 0:
         # A foot its leg can no longer reach late in the support (a stride longer than the
         # legs) takes off there, and no new contact starts before its next support state.
-        lost = late_unreachable(geo, root, root_rot, h, anchors, depth, contact, phase)
+        lost = late_unreachable(geo, root, root_rot, h, anchors, contact, phase)
         held = depth > -LIFT
         cut = (held & ~lost).sum(axis=-1) == 0
         cut &= (held & lost).any(axis=-1)
@@ -242,7 +242,7 @@ def correct(
     requested &= depth > depth.max(axis=-1, keepdims=True) - LIFT
     if not phases and constraint != 0:
         # points out of reach late in the support let go (the foot rolls onto the others)
-        requested &= ~late_unreachable(geo, root, root_rot, h, anchors, depth, contact, phase)
+        requested &= ~late_unreachable(geo, root, root_rot, h, anchors, contact, phase)
     hover = np.maximum(-depth, 0.0)
     flat = requested[..., 1] | (requested[..., 0] & requested[..., 2:].any(axis=-1))
     deepest = 1 + np.argmax(np.where(requested, depth, -np.inf), axis=-1)
@@ -441,8 +441,7 @@ def _late(contact: BoolArray, phase: FloatArray) -> BoolArray:
 
 
 def late_unreachable(geo: LegGeometry, root: FloatArray, root_rot: FloatArray, h: FloatArray,
-                     anchors: FloatArray, depth: FloatArray, contact: BoolArray,
-                     phase: FloatArray) -> BoolArray:
+                     anchors: FloatArray, contact: BoolArray, phase: FloatArray) -> BoolArray:
     """Points (..., 2, 4) of feet past mid-support that their leg can no longer reach."""
     hip = root[..., None, :] + np.einsum("...ij,sj->...si", root_rot, geo.hip) * h[
         ..., None, None]
