@@ -39,7 +39,7 @@ import numpy as np
 
 from .checks import BoolArray, FloatArray, IntArray
 from .floor import FlatFloor, Floor
-from .ik import LIMITS_DEG, LegGeometry, Tasks, solve
+from .ik import LegGeometry, Tasks, solve
 from .skeleton import FOOT_LENGTH
 
 LIFT = 0.006
@@ -299,7 +299,6 @@ def _finish(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Flo
     w = 1.0 - u * u * (3.0 - 2.0 * u)
     q = np.where(contact[..., None], q, q_coach + w[..., None] * rel_q)
     if constraint != 0:
-        q = _clear_swing(geo, root, root_rot, h, q, dz, contact, fl)
         pushed = np.zeros_like(requested)
         swing_under = np.zeros_like(requested)
         for _ in range(GUARD_PASSES):
@@ -380,31 +379,6 @@ def _put(a: FloatArray, rows: IntArray, values: FloatArray, trailing: int) -> No
     """Write ``values`` into the batch entries ``rows`` of ``a`` (in place)."""
     lead = a.shape[: a.ndim - trailing]
     a.reshape(int(np.prod(lead)), *a.shape[a.ndim - trailing:])[rows] = values
-
-
-def _clear_swing(geo: LegGeometry, root: FloatArray, root_rot: FloatArray, h: FloatArray,
-                 q: FloatArray, dz: FloatArray, contact: BoolArray, fl: Floor) -> FloatArray:
-    """Toe clearance of a swinging foot, smoothly: its toes are raised by dorsiflexing the
-    ankle so that the lowest of toe and extremity stands at least f(z) above the ground,
-    f(z) = z + (C - z)^2 / (2 C) below C = 2 SWING_CLEARANCE (never less than C / 2): a
-    smooth function of the coach's height, so the correction never jerks."""
-    after = _sites_after(geo, root, root_rot, h, q, dz)
-    gap = after[..., 2] - fl.height(after)  # (..., 2, 4)
-    c = 2.0 * SWING_CLEARANCE
-    k = 2 + np.argmin(gap[..., 2:], axis=-1)  # toe or extremity
-    z = np.take_along_axis(gap, k[..., None], axis=-1)[..., 0]
-    lift = np.where(z < c, (c - z) ** 2 / (2.0 * c), 0.0) * ~contact
-    lever = np.where(k == 2, np.linalg.norm(geo.toe, axis=-1),
-                     np.linalg.norm(geo.toe + geo.extremity_site, axis=-1)) * h[..., None]
-    turn = np.arcsin(np.clip(lift / lever, 0.0, 0.9))
-    # dorsiflexion lowers the heel: keep it clear too (uneven ground ahead)
-    heel_lever = np.linalg.norm(geo.heel_site, axis=-1) * h[..., None]
-    room = np.maximum(gap[..., 0] - c, 0.0)
-    turn = np.minimum(turn, np.arcsin(np.clip(room / heel_lever, 0.0, 0.9)))
-    q = q.copy()
-    limit = np.radians(LIMITS_DEG[4, 1])
-    q[..., 4] = np.minimum(q[..., 4] + turn, limit)
-    return q
 
 
 def _contacts(on: BoolArray, off: BoolArray, state: SupportState, depth: FloatArray,
