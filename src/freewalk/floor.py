@@ -28,21 +28,11 @@ class FloorError(FreewalkError):
 
 
 class Floor(ABC):
-    """A floor: height z = h(x, y) and its upward normal."""
+    """A floor: height z = h(x, y)."""
 
     @abstractmethod
     def height(self, xy: ArrayLike) -> FloatArray:
         """Height of the floor below points (..., 2 or 3), shape (...)."""
-
-    def normal(self, xy: ArrayLike, eps: float = 0.02) -> FloatArray:
-        """Unit upward normal (..., 3) from central differences of the height."""
-        p = np.asarray(xy, dtype=np.float64)[..., :2]
-        dx = np.array([eps, 0.0])
-        dy = np.array([0.0, eps])
-        gx = (self.height(p + dx) - self.height(p - dx)) / (2 * eps)
-        gy = (self.height(p + dy) - self.height(p - dy)) / (2 * eps)
-        n = np.stack([-gx, -gy, np.ones_like(gx)], axis=-1)
-        return np.asarray(n / np.linalg.norm(n, axis=-1, keepdims=True))
 
 
 @dataclass(frozen=True)
@@ -54,10 +44,6 @@ class FlatFloor(Floor):
     def height(self, xy: ArrayLike) -> FloatArray:
         p = np.asarray(xy, dtype=np.float64)
         return np.full(p.shape[:-1], self.z)
-
-    def normal(self, xy: ArrayLike, eps: float = 0.02) -> FloatArray:
-        p = np.asarray(xy, dtype=np.float64)
-        return np.broadcast_to(np.array([0.0, 0.0, 1.0]), (*p.shape[:-1], 3)).copy()
 
 
 @dataclass(frozen=True)
@@ -71,10 +57,6 @@ class LevelFloor(Floor):
         p = np.asarray(xy, dtype=np.float64)
         extra = p.ndim - 1 - self.z.ndim
         return np.broadcast_to(self.z.reshape(self.z.shape + (1,) * extra), p.shape[:-1]).copy()
-
-    def normal(self, xy: ArrayLike, eps: float = 0.02) -> FloatArray:
-        p = np.asarray(xy, dtype=np.float64)
-        return np.broadcast_to(np.array([0.0, 0.0, 1.0]), (*p.shape[:-1], 3)).copy()
 
 
 @dataclass(frozen=True)
