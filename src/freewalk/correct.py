@@ -228,6 +228,7 @@ def correct(
             blocked = last_cut > last_begin
             contact, start, anchors, headings = _contacts(
                 on & ~blocked, off | cut, state, depth, sites, foot_x, h, fl)
+            lost = late_unreachable(geo, root, root_rot, h, anchors, contact, phase)
         else:
             blocked = np.zeros_like(contact)
     else:
@@ -242,7 +243,7 @@ def correct(
     requested &= depth > depth.max(axis=-1, keepdims=True) - LIFT
     if not phases and constraint != 0:
         # points out of reach late in the support let go (the foot rolls onto the others)
-        requested &= ~late_unreachable(geo, root, root_rot, h, anchors, contact, phase)
+        requested &= ~lost
     hover = np.maximum(-depth, 0.0)
     flat = requested[..., 1] | (requested[..., 0] & requested[..., 2:].any(axis=-1))
     deepest = 1 + np.argmax(np.where(requested, depth, -np.inf), axis=-1)
