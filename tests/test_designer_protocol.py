@@ -292,8 +292,11 @@ def test_pause_and_resume(ws: ClientConnection) -> None:
     assert len({json.dumps(f["joints"]) for f in held}) == 1
     ws.send(json.dumps({"type": "resume"}))
     wait_for(ws, lambda m: m["type"] == "frame" and not m["paused"])
-    moving = frames_for(ws, 0.3)
-    assert moving[-1]["t"] > moving[0]["t"] + 0.2
+    moving = frames_for(ws, 0.5)
+    ts = [f["t"] for f in moving]
+    # The clock runs again (its rate is test_time_speed_scales_the_model_clock's business: a
+    # loaded CI machine once gave only 0.18 s of model time in 0.3 s of wall time here).
+    assert all(b > a for a, b in zip(ts, ts[1:], strict=False)) and ts[-1] > ts[0] + 0.1
 
 
 def test_time_speed_scales_the_model_clock(ws: ClientConnection) -> None:
