@@ -303,7 +303,7 @@ def test_time_speed_scales_the_model_clock(ws: ClientConnection) -> None:
     ws.send(json.dumps({"type": "set", "params": {"time_scale": 0.5}}))
     wait_for(ws, lambda m: m["type"] == "state" and m["time_scale"] == 0.5)
     t0, w0 = model_time(ws), time.monotonic()
-    time.sleep(0.6)
+    time.sleep(1.0)  # long enough that one stalled tick (capped at 0.1 s) stays in tolerance
     t1, w1 = model_time(ws), time.monotonic()
     assert (t1 - t0) / (w1 - w0) == pytest.approx(0.5, abs=0.15)
 
