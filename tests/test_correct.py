@@ -159,3 +159,16 @@ def test_every_style_keeps_its_feet_and_its_personality(style: str) -> None:
         assert r.sliding_max_mm <= 2.0, (style, path, r)
         assert r.penetration_mm <= 1.0, (style, path, r)
         assert r.coach_rmse_deg <= 5.0, (style, path, r)
+
+
+def test_a_crouched_fast_turn_keeps_the_toes_planted() -> None:
+    # sneaking (a crouch) at VR 2.5 on the tight circle: the foot pitches and rolls onto its
+    # toes, and its toe segment turns away from the foot's long axis (the leg has no subtalar
+    # joint). Its extremity must still come down where it was laid, not slip the toe.
+    from freewalk.path import Path
+
+    m = walk_clip(6.0, 60, vr=parse_schedule(2.5), path=Path.circle(2.0), style="sneaking",
+                  constraint=3)
+    r = contact_measures(m)
+    assert r.sliding_mean_mm <= 0.5 and r.sliding_max_mm <= 2.0, r
+    assert r.penetration_mm <= 1.0 and r.coach_rmse_deg <= 5.0, r

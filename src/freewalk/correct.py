@@ -346,9 +346,10 @@ def _finish(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Flo
                       residual=residual, state=new_state)
 
 
-TASK_FIELDS = ("point", "point_w", "height", "height_w", "pitch", "pitch_w", "lateral", "yaw_w")
+TASK_FIELDS = ("point", "point_w", "height", "height_w", "pitch", "pitch_w", "lateral", "yaw_w",
+               "toe_yaw")
 TASK_TRAILING = {"point": 3, "point_w": 2, "height": 2, "height_w": 2, "pitch": 1,
-                 "pitch_w": 1, "lateral": 2, "yaw_w": 1}
+                 "pitch_w": 1, "lateral": 2, "yaw_w": 1, "toe_yaw": 1}
 """Trailing (non-batch) axes of each field of :class:`~freewalk.ik.Tasks`."""
 
 
@@ -456,5 +457,9 @@ def _tasks(constraint: int, anchors: FloatArray, headings: FloatArray, requested
     pitch_w = flat.astype(np.float64) if constraint in (2, 4, 5) else zero2
     lateral = np.stack([-s, c, np.zeros_like(c)], axis=-1)
     yaw_w = requested.any(axis=-1).astype(np.float64) if constraint >= 3 else zero2
+    # a foot rolled onto its toes holds the heading of its toe segment, so that the
+    # extremity comes down on its anchor, not beside it (the leg has no subtalar joint: a
+    # pitched foot rolls, and its toe segment turns away from the foot's long axis)
+    toe_yaw = np.where(requested[..., 2:].any(axis=-1), 1.0 - req[..., :2].max(axis=-1), 0.0)
     return Tasks(point=anchors, point_w=point_w, height=heights, height_w=height_w,
-                 pitch=pitch, pitch_w=pitch_w, lateral=lateral, yaw_w=yaw_w)
+                 pitch=pitch, pitch_w=pitch_w, lateral=lateral, yaw_w=yaw_w, toe_yaw=toe_yaw)

@@ -114,6 +114,8 @@ class LegState:
     """(..., 2, 4, 3): heel, base, toe, extremity of each foot."""
     foot_x: FloatArray
     """(..., 2, 3): the foot's long axis (parallel to the sole)."""
+    toe_x: FloatArray
+    """(..., 2, 3): the toe segment's long axis (toe to extremity)."""
     axes: FloatArray
     """(..., 2, 6, 3): world rotation axis of each DOF (signed)."""
     pivots: FloatArray
@@ -151,8 +153,8 @@ def leg_fk(geo: LegGeometry, root: FloatArray, root_rot: FloatArray, q: FloatArr
         -r_foot[..., :, 1],
     ], axis=-2)
     pivots = np.stack([hip, hip, hip, knee, ankle, toe], axis=-2)
-    foot_x = r_foot[..., :, 0]
-    return LegState(sites=sites, foot_x=foot_x, axes=axes, pivots=pivots)
+    return LegState(sites=sites, foot_x=r_foot[..., :, 0], toe_x=r_toe[..., :, 0],
+                    axes=axes, pivots=pivots)
 
 
 @dataclass(frozen=True)
@@ -166,7 +168,9 @@ class Tasks:
     * ``pitch``: (..., 2) target vertical component of the foot's long axis (0 = flat on a
       horizontal floor), ``pitch_w``.
     * ``lateral``: (..., 2, 3) a horizontal vector the foot's long axis must stay
-      perpendicular to (fixed yaw, constraint 4), ``yaw_w``.
+      perpendicular to (fixed yaw, constraints 3, 4, 5), ``yaw_w``; ``toe_yaw`` (..., 2) in
+      [0, 1] moves that axis from the foot's (0) to the toe segment's (1): a foot rolled onto
+      its toes holds the heading of the part that is on the floor.
     """
 
     point: FloatArray
@@ -177,6 +181,7 @@ class Tasks:
     pitch_w: FloatArray
     lateral: FloatArray
     yaw_w: FloatArray
+    toe_yaw: FloatArray
 
 
 @dataclass(frozen=True)
@@ -194,12 +199,20 @@ def _residuals(state: LegState, tasks: Tasks) -> tuple[FloatArray, FloatArray]:
     e_point = (tasks.point - state.sites)  # (..., 2, 4, 3)
     e_height = tasks.height - state.sites[..., 2]
     e_pitch = tasks.pitch - state.foot_x[..., 2]
-    e_yaw = -np.sum(state.foot_x * tasks.lateral, axis=-1)
+    e_yaw = -np.sum(_yaw_axis(state.foot_x, state.toe_x, tasks) * tasks.lateral, axis=-1)
     err = np.concatenate([e_point.reshape(*e_point.shape[:-2], 12), e_height,
                           e_pitch[..., None], e_yaw[..., None]], axis=-1)
     w = np.concatenate([np.repeat(tasks.point_w, 3, axis=-1), tasks.height_w,
                         tasks.pitch_w[..., None], tasks.yaw_w[..., None]], axis=-1)
     return err, w
+
+
+def _yaw_axis(foot: FloatArray, toe: FloatArray, tasks: Tasks, trailing: int = 1
+              ) -> FloatArray:
+    """The axis whose heading the yaw task holds (or its derivatives): the foot's long axis
+    blended towards the toe segment's by ``tasks.toe_yaw``."""
+    a = np.asarray(tasks.toe_yaw).reshape(np.shape(tasks.toe_yaw) + (1,) * trailing)
+    return np.asarray(foot + a * (toe - foot))
 
 
 def _jacobian(state: LegState, tasks: Tasks) -> FloatArray:
@@ -209,12 +222,14 @@ def _jacobian(state: LegState, tasks: Tasks) -> FloatArray:
     d_site[..., 5, :3, :] = 0.0  # the toe joint moves only the extremity
     d_foot = _cross(state.axes, np.broadcast_to(state.foot_x[..., None, :], state.axes.shape))
     d_foot[..., 5, :] = 0.0
+    d_toe = _cross(state.axes, np.broadcast_to(state.toe_x[..., None, :], state.axes.shape))
     shape = state.sites.shape[:-2]
     jac = np.zeros((*shape, 18, 7))
     jac[..., :12, :6] = np.moveaxis(d_site.reshape(*shape, 6, 12), -2, -1)
     jac[..., 12:16, :6] = np.moveaxis(d_site[..., 2], -2, -1)
     jac[..., 16, :6] = d_foot[..., 2]
-    jac[..., 17, :6] = np.sum(d_foot * tasks.lateral[..., None, :], axis=-1)
+    jac[..., 17, :6] = np.sum(_yaw_axis(d_foot, d_toe, tasks, 2) * tasks.lateral[..., None, :],
+                              axis=-1)
     jac[..., 2:12:3, 6] = 1.0  # dz moves every site straight up
     jac[..., 12:16, 6] = 1.0
     return jac
