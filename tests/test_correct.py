@@ -172,3 +172,29 @@ def test_a_crouched_fast_turn_keeps_the_toes_planted() -> None:
     r = contact_measures(m)
     assert r.sliding_mean_mm <= 0.5 and r.sliding_max_mm <= 2.0, r
     assert r.penetration_mm <= 1.0 and r.coach_rmse_deg <= 5.0, r
+
+
+def test_mandatory_support_ranges_put_the_feet_on_the_floor(tmp_path: FsPath) -> None:
+    # 5.1 E's option: a mandatory cycle range to support or balance. limp_left's coach lands
+    # its feet late (above the floor for much of the walk motor's support state); with
+    # --supports phases every frame of a support state has the foot on the floor, and no
+    # frame of a balance state has it in contact.
+    def lowest(m):  # type: ignore[no-untyped-def]
+        return m.pose.sites.reshape(m.frames, 2, 4, 3)[..., 2].min(axis=-1)
+
+    free = walk_clip(6.0, 60, vr=parse_schedule(1.0), style="limp_left", constraint=3)
+    assert (lowest(free)[free.pose.support] > 0.01).sum() > 100  # requests: off the floor
+    m = walk_clip(6.0, 60, vr=parse_schedule(1.0), style="limp_left", constraint=3,
+                  phases=True)
+    assert np.array_equal(m.pose.contact, m.pose.support)
+    assert lowest(m)[m.pose.support].max() < 0.001
+    r = contact_measures(m)
+    assert r.sliding_mean_mm <= 0.5 and r.sliding_max_mm <= 2.0 and r.penetration_mm <= 1.0
+    out = tmp_path / "w.npz"
+    assert main(["walk", "--vr", "1.0", "--duration", "2", "--style", "limp_left",
+                 "--supports", "phases", "-o", str(out)]) == 0
+    d = np.load(out)
+    assert np.array_equal(d["contact"], d["in_support"])
+    with pytest.raises(SystemExit) as exc:
+        main(["walk", "--supports", "always", "-o", str(tmp_path / "x.npz")])
+    assert exc.value.code == 2 and not (tmp_path / "x.npz").exists()

@@ -236,7 +236,10 @@ def correct(
 
     # Which points are requested now (their priority: the depth). A requested point above
     # the floor is held at its anchor horizontally and follows its coach down or up.
-    requested = (depth > -LIFT) & contact[..., None]
+    # With ``phases`` (a mandatory support range), a foot in its support state is on the
+    # floor however high its coach holds it: the coach foot is lowered onto the floor.
+    lowered = np.maximum(-depth.max(axis=-1, keepdims=True), 0.0) if phases else 0.0
+    requested = (depth + lowered > -LIFT) & contact[..., None]
     # ... and only the points the coach's own foot puts lowest: a point the coach lifts by
     # more than LIFT above its foot's deepest point (a heel rising, toes raised by the toe
     # joint) is not pulled down, however deep the whole coach foot sinks
@@ -244,7 +247,7 @@ def correct(
     if not phases and constraint != 0:
         # points out of reach late in the support let go (the foot rolls onto the others)
         requested &= ~lost
-    hover = np.maximum(-depth, 0.0)
+    hover = np.maximum(-depth - lowered, 0.0)
     flat = requested[..., 1] | (requested[..., 0] & requested[..., 2:].any(axis=-1))
     deepest = 1 + np.argmax(np.where(requested, depth, -np.inf), axis=-1)
     support = np.where(contact, np.where(flat, 2, deepest), 0)  # a flat foot is on its base
