@@ -37,9 +37,10 @@ def test_correction_plants_the_feet(free_walk) -> None:  # type: ignore[no-untyp
 def test_the_correction_changes_smoothly(free_walk) -> None:  # type: ignore[no-untyped-def]
     raw, fixed = free_walk
     # no correction: the legs are the coach; with it, the correction of a leg angle changes
-    # by a few degrees per frame at most once walking (5.8 deg measured at VR 1.0)
+    # by a few degrees per frame at most once walking (5.0 deg measured at VR 1.0; 5.8
+    # before a clip's correction was smoothed over its frames)
     assert contact_measures(raw).correction_jump_deg < 1e-9
-    assert 0.0 < contact_measures(fixed).correction_jump_deg < 8.0
+    assert 0.0 < contact_measures(fixed).correction_jump_deg < 5.5
 
 
 def test_supports_roll_from_heel_to_toe(free_walk) -> None:  # type: ignore[no-untyped-def]

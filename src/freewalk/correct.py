@@ -53,6 +53,14 @@ SWING_CLEARANCE = 0.012
 SWING_CLEARANCE (metres): the foot clears the ground, bumps included."""
 EARLY_CONTACT = 0.0
 RELEASE_MARGIN = 0.0
+TOE_YAW_RISE = 0.05
+"""Height of the coach's heel above its toe (metres) at which a foot on its toes holds the
+heading of its toe segment (see :func:`_tasks`)."""
+SMOOTHING = 0.025
+"""Standard deviation (seconds) of the Gaussian that smooths a clip's correction over time."""
+SMOOTHING_ITERATIONS = 2
+SMOOTHING_TOLERANCE = 0.0005
+"""A smoothed frame whose constraint error grows by more than this (metres) is not kept."""
 REACH_MARGIN = 0.94
 """A point further from the hip than this fraction of the leg's full reach is out of reach."""
 """A contact ends at the latest this fraction of a cycle after the support state."""
@@ -271,6 +279,9 @@ def correct(
         sol = solve(geo, root, root_rot, h, q_coach, tasks, active, q_start,
                     iterations=iterations)
         q, dz, residual = sol.q, sol.dz, sol.residual
+        if q.shape[0] > 2 and times.shape[0] == q.shape[0]:
+            q, dz, residual = _smooth(geo, times, root, root_rot, h, q_coach, q, dz,
+                                      residual, tasks, active)
     if swing_time is None:
         swing_time = np.full(root.shape[:-1], 0.4)
     out = _finish(geo, times, root, root_rot, h, q_coach, q, dz, residual, contact, support,
@@ -354,6 +365,32 @@ TASK_FIELDS = ("point", "point_w", "height", "height_w", "pitch", "pitch_w", "la
 TASK_TRAILING = {"point": 3, "point_w": 2, "height": 2, "height_w": 2, "pitch": 1,
                  "pitch_w": 1, "lateral": 2, "yaw_w": 1, "toe_yaw": 1}
 """Trailing (non-batch) axes of each field of :class:`~freewalk.ik.Tasks`."""
+
+
+def _smooth(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: FloatArray,
+            h: FloatArray, q_coach: FloatArray, q: FloatArray, dz: FloatArray,
+            residual: FloatArray, tasks: Tasks, active: FloatArray
+            ) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """A clip's correction (q - q_coach and the pelvis offset) low-pass filtered over its
+    frames, then put back on the constraints by a short solve from there (the polish: the
+    smallest change that meets the main task). Points joining or leaving the task change
+    the solution within a frame; spreading that change over the neighbouring free frames
+    halves most jumps between frames. A frame the smoothed start makes worse (constraint
+    error up by more than SMOOTHING_TOLERANCE) keeps its own solution. Frame by frame
+    stepping (the designer, crowds) has no next frames and is not smoothed."""
+    from scipy.ndimage import gaussian_filter1d
+
+    dt = float(np.median(np.diff(times)))
+    if not dt > 0.0:
+        return q, dz, residual
+    sigma = SMOOTHING / dt
+    dq = gaussian_filter1d(q - q_coach, sigma, axis=0, mode="nearest")
+    dz_s = gaussian_filter1d(dz, sigma, axis=0, mode="nearest")
+    sol = solve(geo, root, root_rot, h, q_coach, tasks, active, q_coach + dq,
+                iterations=SMOOTHING_ITERATIONS, dz_start=dz_s)
+    keep = sol.residual <= residual + SMOOTHING_TOLERANCE
+    return (np.where(keep[..., None, None], sol.q, q), np.where(keep, sol.dz, dz),
+            np.where(keep, sol.residual, residual))
 
 
 def _solve_rows(geo: LegGeometry, root: FloatArray, root_rot: FloatArray, h: FloatArray,
@@ -462,7 +499,10 @@ def _tasks(constraint: int, anchors: FloatArray, headings: FloatArray, requested
     yaw_w = requested.any(axis=-1).astype(np.float64) if constraint >= 3 else zero2
     # a foot rolled onto its toes holds the heading of its toe segment, so that the
     # extremity comes down on its anchor, not beside it (the leg has no subtalar joint: a
-    # pitched foot rolls, and its toe segment turns away from the foot's long axis)
-    toe_yaw = np.where(requested[..., 2:].any(axis=-1), 1.0 - req[..., :2].max(axis=-1), 0.0)
+    # pitched foot rolls, and its toe segment turns away from the foot's long axis); the
+    # held axis turns from the foot's to the toe segment's as the coach's heel rises above
+    # its toe, so the foot does not twist when its heel leaves the floor
+    rise = np.clip((sites[..., 0, 2] - sites[..., 2, 2]) / TOE_YAW_RISE, 0.0, 1.0)
+    toe_yaw = np.where(requested[..., 2:].any(axis=-1), rise * rise * (3.0 - 2.0 * rise), 0.0)
     return Tasks(point=anchors, point_w=point_w, height=heights, height_w=height_w,
                  pitch=pitch, pitch_w=pitch_w, lateral=lateral, yaw_w=yaw_w, toe_yaw=toe_yaw)

@@ -263,6 +263,7 @@ def solve(
     damping: float = 0.02,
     attraction: float = 0.05,
     allow_pelvis: bool = True,
+    dz_start: FloatArray | None = None,
 ) -> Solution:
     """Correct the legs of a batch towards the tasks (5.2).
 
@@ -276,7 +277,7 @@ def solve(
     q = np.array(q_coach if q_start is None else q_start, dtype=np.float64)
     q = np.clip(q, limits[:, 0], limits[:, 1])
     batch = q.shape[:-2]
-    dz = np.zeros(batch)
+    dz = np.zeros(batch) if dz_start is None else np.array(dz_start, dtype=np.float64)
     h = np.asarray(height, dtype=np.float64)
     up = np.array([0.0, 0.0, 1.0])
     on = np.asarray(active, dtype=np.float64)
