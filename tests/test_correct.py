@@ -199,3 +199,24 @@ def test_mandatory_support_ranges_put_the_feet_on_the_floor(tmp_path: FsPath) ->
     with pytest.raises(SystemExit) as exc:
         main(["walk", "--supports", "always", "-o", str(tmp_path / "x.npz")])
     assert exc.value.code == 2 and not (tmp_path / "x.npz").exists()
+
+
+@pytest.mark.parametrize("style", [None, "tired"])
+def test_a_landing_foot_comes_down_where_its_coach_does(style: str | None) -> None:
+    # At heel strike the corrected foot moves no further than the coach's own foot does in
+    # that frame: a foot held clear of the floor at the end of the swing is lifted straight
+    # up, not carried forward and then pulled back onto its anchor (that snapped the default
+    # gait's foot back by 39-43 mm at every landing at VR 1.0, tired's by 97-101 mm).
+    kw = {"vr": parse_schedule(1.0), "style": style}
+    m = walk_clip(6.0, 60, constraint=3, **kw)  # type: ignore[arg-type]
+    coach = walk_clip(6.0, 60, constraint=0, **kw)  # type: ignore[arg-type]
+
+    def step(clip):  # type: ignore[no-untyped-def]
+        s = clip.pose.sites.reshape(clip.frames, 2, 4, 3)[..., :2]
+        return np.linalg.norm(np.diff(s, axis=0), axis=-1).max(axis=-1)  # (F - 1, 2)
+
+    lands = m.pose.contact[1:] & ~m.pose.contact[:-1]
+    lands[:30] = False  # after the start-up
+    assert lands.sum() >= 8
+    excess = (step(m) - step(coach))[lands]
+    assert excess.max() < 0.01, excess

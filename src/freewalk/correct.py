@@ -51,6 +51,12 @@ SWING_TRIGGER = 0.008
 SWING_CLEARANCE = 0.012
 """A point of a swinging foot lower than SWING_TRIGGER above the floor is raised to
 SWING_CLEARANCE (metres): the foot clears the ground, bumps included."""
+LANDING_PHASE = 0.1
+"""The last part of the cycle before a foot lands, where a foot held clear of the floor is
+lifted straight up (see :func:`_finish`)."""
+LANDING_DEPTH = 0.005
+"""... unless its coach is this far under the floor or more (metres): a foot coming down on a
+bump is lifted over it as before."""
 EARLY_CONTACT = 0.0
 RELEASE_MARGIN = 0.0
 TOE_YAW_RISE = 0.05
@@ -286,7 +292,7 @@ def correct(
         swing_time = np.full(root.shape[:-1], 0.4)
     out = _finish(geo, times, root, root_rot, h, q_coach, q, dz, residual, contact, support,
                   laid, headings, requested, flat, sites, fl, state, constraint, hover,
-                  np.broadcast_to(swing_time, root.shape[:-1]))
+                  np.broadcast_to(swing_time, root.shape[:-1]), phase)
     return replace(out, state=replace(out.state, anchors=laid[-1], blocked=blocked[-1],
                                       in_support=in_support[-1]))
 
@@ -296,7 +302,7 @@ def _finish(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Flo
             residual: FloatArray, contact: BoolArray, support: IntArray, anchors: FloatArray,
             headings: FloatArray, requested: BoolArray, flat: BoolArray, sites: FloatArray,
             fl: Floor, state: SupportState, constraint: int, hover: FloatArray,
-            swing_time: FloatArray) -> Correction:
+            swing_time: FloatArray, phase: FloatArray) -> Correction:
     """Blend the released legs back to their coach, then lift any point still under the
     floor (a second, warm-started correction: no penetration in contact or in swing)."""
     # A leg that left the floor eases back to its coach: the correction of its last contact
@@ -313,9 +319,19 @@ def _finish(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Flo
     u = np.clip((tb - rel_t) / ease, 0.0, 1.0)
     w = 1.0 - u * u * (3.0 - 2.0 * u)
     q = np.where(contact[..., None], q, q_coach + w[..., None] * rel_q)
+    # A foot coming in to land (t% -> 1) that is held clear of the floor is lifted straight
+    # up: a height task alone lets a nearly straight leg carry the foot forward as it lifts
+    # it (by 4-10 cm when the pelvis is lowered for the other leg), and the landing then
+    # pulled it back onto its anchor in one frame. The horizontal hold fades in over the
+    # last LANDING_PHASE of the cycle, and out where the coach's foot is under the floor.
+    u_land = np.clip((phase - 1.0 + LANDING_PHASE) / LANDING_PHASE, 0.0, 1.0)
+    coach_gap = sites[..., 2] - fl.height(sites)
+    landing_w = ((u_land * u_land * (3.0 - 2.0 * u_land))[..., None]
+                 * np.clip(1.0 + coach_gap / LANDING_DEPTH, 0.0, 1.0))
     if constraint != 0:
         pushed = np.zeros_like(requested)
         swing_under = np.zeros_like(requested)
+        swing_xy = np.full((*requested.shape, 2), np.nan)
         for _ in range(GUARD_PASSES):
             after = _sites_after(geo, root, root_rot, h, q, dz)
             gap = after[..., 2] - fl.height(after)
@@ -337,9 +353,15 @@ def _finish(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Flo
             held[..., 2] += hov
             lifted = _tasks(constraint, held, headings, requested | pushed, flat, sites, fl,
                             hov)
+            # (coming in to land: straight up, from where the first pass found it)
+            new = swing_under & np.isnan(swing_xy[..., 0])
+            swing_xy[new] = after[..., :2][new]
+            lift_to = fl.height(after) + SWING_CLEARANCE
+            clear = np.concatenate([swing_xy, lift_to[..., None]], axis=-1)
             lifted = replace(lifted,
-                             height=np.where(swing_under, fl.height(after) + SWING_CLEARANCE,
-                                             lifted.height),
+                             point=np.where(swing_under[..., None], clear, lifted.point),
+                             point_w=np.where(swing_under, landing_w, lifted.point_w),
+                             height=np.where(swing_under, lift_to, lifted.height),
                              height_w=np.maximum(lifted.height_w, swing_under.astype(float)))
             active = (contact | (pushed | swing_under).any(axis=-1)).astype(np.float64)
             # only the frames (or walkers) with a point to lift are solved again
