@@ -220,3 +220,33 @@ def test_a_landing_foot_comes_down_where_its_coach_does(style: str | None) -> No
     assert lands.sum() >= 8
     excess = (step(m) - step(coach))[lands]
     assert excess.max() < 0.01, excess
+
+
+def test_a_foot_on_the_floor_rests_on_its_sole() -> None:
+    # sneaking on the tight circle: the crouched knee's axis is tilted, and the coach's foot
+    # lands rolled by about 12 deg. Held where it landed, it stood on its edge by 10-12 deg
+    # through the support; now, once a landed foot has been rolled level (ROLL_EASE), it lies
+    # level across on the floor (the subtalar joint, foot inversion, does it).
+    from freewalk.correct import ROLL_EASE
+    from freewalk.path import Path
+    from freewalk.skeleton import JOINT_INDEX
+
+    kw = {"vr": parse_schedule(2.5), "path": Path.circle(2.0), "style": "sneaking"}
+    m = walk_clip(6.0, 60, constraint=3, **kw)  # type: ignore[arg-type]
+    coach = walk_clip(6.0, 60, constraint=0, **kw)  # type: ignore[arg-type]
+    feet = [JOINT_INDEX["LeftFoot"], JOINT_INDEX["RightFoot"]]
+
+    def roll(clip):  # type: ignore[no-untyped-def]
+        return np.degrees(np.arcsin(clip.pose.rotations[:, feet, 2, 1]))  # (F, 2)
+
+    c = m.pose.contact
+    settled = np.zeros_like(c)
+    run = np.zeros(2)
+    for f in range(m.frames):  # frames of contact since its start
+        run = np.where(c[f], run + 1, 0)
+        settled[f] = run > ROLL_EASE * 60 + 1
+    settled[:30] = False
+    assert settled.sum() > 200
+    landed = c[1:] & ~c[:-1]
+    assert np.abs(roll(coach)[1:][landed]).min() > 7.0  # the coach lands rolled (7.6-12)
+    assert np.abs(roll(m)[settled]).max() < 3.0

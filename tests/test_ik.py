@@ -15,7 +15,7 @@ def _tasks(toe_yaw: float, rng: np.random.Generator) -> Tasks:
     return Tasks(point=rng.normal(size=(2, 4, 3)), point_w=np.ones((2, 4)),
                  height=rng.normal(size=(2, 4)), height_w=np.ones((2, 4)),
                  pitch=np.zeros(2), pitch_w=np.ones(2), lateral=lateral, yaw_w=np.ones(2),
-                 toe_yaw=np.full(2, toe_yaw))
+                 toe_yaw=np.full(2, toe_yaw), roll=np.zeros(2), roll_w=np.ones(2))
 
 
 @pytest.mark.parametrize("toe_yaw", [0.0, 0.4, 1.0])
@@ -23,7 +23,7 @@ def test_jacobian_matches_finite_differences(toe_yaw: float) -> None:
     rng = np.random.default_rng(7)
     root = np.array([0.1, -0.2, 0.9])
     root_rot = axis_rotation(2, np.array(0.3)) @ axis_rotation(0, np.array(0.05))
-    q = np.radians(rng.uniform(-25.0, 25.0, (2, 6)))
+    q = np.radians(rng.uniform(-25.0, 25.0, (2, 7)))
     q[:, 3] = np.radians(40.0)  # a bent knee, away from the straight-leg singularity
     tasks = _tasks(toe_yaw, rng)
     h = np.array(1.75)
@@ -35,20 +35,20 @@ def test_jacobian_matches_finite_differences(toe_yaw: float) -> None:
 
     jac = _jacobian(leg_fk(LEG_GEOMETRY, root, root_rot, q, h), tasks)
     eps = 1e-6
-    for k in range(6):
-        step = np.zeros((2, 6))
+    for k in range(7):
+        step = np.zeros((2, 7))
         step[:, k] = eps
         numeric = (value(q + step, 0.0) - value(q - step, 0.0)) / (2 * eps)
         np.testing.assert_allclose(jac[..., k], numeric, atol=1e-6)
     numeric_dz = (value(q, eps) - value(q, -eps)) / (2 * eps)
-    np.testing.assert_allclose(jac[..., 6], numeric_dz, atol=1e-6)
+    np.testing.assert_allclose(jac[..., 7], numeric_dz, atol=1e-6)
 
 
 def test_toe_yaw_holds_the_toe_segment_heading() -> None:
     # a pitched, rolled foot with its toes bent: the foot's long axis and the toe segment's
     # point different ways, and toe_yaw = 1 measures the heading of the toe segment
     rng = np.random.default_rng(3)
-    q = np.radians(np.array([[8.0, 20.0, 15.0, 50.0, -25.0, 30.0]] * 2))
+    q = np.radians(np.array([[8.0, 20.0, 15.0, 50.0, -25.0, 30.0, 5.0]] * 2))
     st = leg_fk(LEG_GEOMETRY, np.array([0.0, 0.0, 0.9]), np.eye(3), q, np.array(1.75))
     toe_dir = st.sites[..., 3, :] - st.sites[..., 2, :]
     lateral = np.stack([-toe_dir[:, 1], toe_dir[:, 0], np.zeros(2)], axis=-1)

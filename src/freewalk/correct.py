@@ -39,7 +39,7 @@ import numpy as np
 
 from .checks import BoolArray, FloatArray, IntArray
 from .floor import FlatFloor, Floor
-from .ik import LegGeometry, Tasks, solve
+from .ik import N_DOF, LegGeometry, Tasks, solve
 from .skeleton import FOOT_LENGTH
 
 LIFT = 0.006
@@ -59,6 +59,10 @@ LANDING_DEPTH = 0.005
 bump is lifted over it as before."""
 EARLY_CONTACT = 0.0
 RELEASE_MARGIN = 0.0
+ROLL_SPAN = 0.04
+"""Half the width over which a flat foot's roll follows the floor, metres."""
+ROLL_EASE = 0.15
+"""Seconds over which a landed foot is rolled level on the floor (see :func:`correct`)."""
 TOE_YAW_RISE = 0.05
 """Height of the coach's heel above its toe (metres) at which a foot on its toes holds the
 heading of its toe segment (see :func:`_tasks`)."""
@@ -92,15 +96,17 @@ class SupportState:
     heading: FloatArray
     """(..., 2) anchored heading (yaw) of each foot, radians."""
     release_q: FloatArray
-    """(..., 2, 6) correction (q - q_coach) when the last contact ended, radians."""
+    """(..., 2, 7) correction (q - q_coach) when the last contact ended, radians."""
     release_time: FloatArray
     """(..., 2) time when the last contact ended, seconds."""
     last_q: FloatArray
-    """(..., 2, 6) the corrected legs of the last frame (for the high-divergence mode)."""
+    """(..., 2, 7) the corrected legs of the last frame (for the high-divergence mode)."""
     blocked: BoolArray = field(default_factory=lambda: np.zeros(2, dtype=bool))
     """(..., 2) a foot that took off out of reach waits for its next support state."""
     in_support: BoolArray = field(default_factory=lambda: np.zeros(2, dtype=bool))
     """(..., 2) the walk motor's support state of the last frame."""
+    start_time: FloatArray = field(default_factory=lambda: np.full(2, -np.inf))
+    """(..., 2) time when the current (or last) contact began, seconds."""
 
     @staticmethod
     def empty(batch: tuple[int, ...]) -> SupportState:
@@ -108,11 +114,12 @@ class SupportState:
             contact=np.zeros((*batch, 2), dtype=bool),
             anchors=np.zeros((*batch, 2, 4, 3)),
             heading=np.zeros((*batch, 2)),
-            release_q=np.zeros((*batch, 2, 6)),
+            release_q=np.zeros((*batch, 2, N_DOF)),
             release_time=np.full((*batch, 2), -np.inf),
-            last_q=np.full((*batch, 2, 6), np.nan),
+            last_q=np.full((*batch, 2, N_DOF), np.nan),
             blocked=np.zeros((*batch, 2), dtype=bool),
             in_support=np.ones((*batch, 2), dtype=bool),
+            start_time=np.full((*batch, 2), -np.inf),
         )
 
 
@@ -121,7 +128,7 @@ class Correction:
     """The correction of a chunk (frames first): corrected legs and what the supports did."""
 
     q: FloatArray
-    """(F, ..., 2, 6) leg angles, radians."""
+    """(F, ..., 2, 7) leg angles, radians."""
     dz: FloatArray
     """(F, ...) pelvis vertical offset, metres."""
     contact: BoolArray
@@ -199,12 +206,14 @@ def correct(
     phase: FloatArray | None = None,
     stance: FloatArray | None = None,
     swing_time: FloatArray | None = None,
+    foot_y: FloatArray | None = None,
 ) -> Correction:
     """Supports and correction for a chunk of frames (axis 0) of a batch (axes 1..).
 
-    ``root``/``root_rot`` are the predicted pelvis, ``q_coach`` (F, ..., 2, 6) the coach legs
+    ``root``/``root_rot`` are the predicted pelvis, ``q_coach`` (F, ..., 2, 7) the coach legs
     (radians), ``sites`` (F, ..., 2, 4, 3) and ``foot_x`` (F, ..., 2, 3) their support points
-    and foot axes, ``in_support`` (F, ..., 2) the walk motor's support states."""
+    and foot axes, ``in_support`` (F, ..., 2) the walk motor's support states, ``foot_y``
+    (F, ..., 2, 3) the coach feet's transverse axes (their roll; level if not given)."""
     fl = floor if floor is not None else FlatFloor()
     if phase is None:
         phase = np.where(in_support, 0.0, 0.5)
@@ -269,7 +278,16 @@ def correct(
     laid = anchors  # the anchors on the floor, carried to the next chunk
     anchors = anchors.copy()
     anchors[..., 2] += hover
-    tasks = _tasks(constraint, anchors, headings, requested, flat, sites, fl, hover)
+    # A foot lands with its coach's roll and is rolled level on the floor over ROLL_EASE
+    # seconds of contact (at once it would snap the ankle by up to 13 deg).
+    tb = np.broadcast_to(times.reshape((-1,) + (1,) * (contact.ndim - 1)), contact.shape)
+    k_start = _last_index(start, -1)
+    t_start = np.where(k_start >= 0, np.take_along_axis(tb, np.maximum(k_start, 0), axis=0),
+                       state.start_time[None])
+    u_roll = np.clip((tb - t_start) / ROLL_EASE, 0.0, 1.0)
+    coach_roll = foot_y[..., 2] if foot_y is not None else np.zeros(contact.shape)
+    roll_from = (1.0 - u_roll * u_roll * (3.0 - 2.0 * u_roll)) * coach_roll
+    tasks = _tasks(constraint, anchors, headings, requested, flat, sites, fl, hover, roll_from)
     if constraint == 0:
         q = q_coach.copy()
         dz = np.zeros(root.shape[:-1])
@@ -292,9 +310,9 @@ def correct(
         swing_time = np.full(root.shape[:-1], 0.4)
     out = _finish(geo, times, root, root_rot, h, q_coach, q, dz, residual, contact, support,
                   laid, headings, requested, flat, sites, fl, state, constraint, hover,
-                  np.broadcast_to(swing_time, root.shape[:-1]), phase)
+                  np.broadcast_to(swing_time, root.shape[:-1]), phase, roll_from)
     return replace(out, state=replace(out.state, anchors=laid[-1], blocked=blocked[-1],
-                                      in_support=in_support[-1]))
+                                      in_support=in_support[-1], start_time=t_start[-1]))
 
 
 def _finish(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: FloatArray,
@@ -302,7 +320,7 @@ def _finish(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Flo
             residual: FloatArray, contact: BoolArray, support: IntArray, anchors: FloatArray,
             headings: FloatArray, requested: BoolArray, flat: BoolArray, sites: FloatArray,
             fl: Floor, state: SupportState, constraint: int, hover: FloatArray,
-            swing_time: FloatArray, phase: FloatArray) -> Correction:
+            swing_time: FloatArray, phase: FloatArray, roll_from: FloatArray) -> Correction:
     """Blend the released legs back to their coach, then lift any point still under the
     floor (a second, warm-started correction: no penetration in contact or in swing)."""
     # A leg that left the floor eases back to its coach: the correction of its last contact
@@ -352,7 +370,7 @@ def _finish(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Flo
             held = anchors.copy()
             held[..., 2] += hov
             lifted = _tasks(constraint, held, headings, requested | pushed, flat, sites, fl,
-                            hov)
+                            hov, roll_from)
             # (coming in to land: straight up, from where the first pass found it)
             new = swing_under & np.isnan(swing_xy[..., 0])
             swing_xy[new] = after[..., :2][new]
@@ -383,9 +401,10 @@ def _finish(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Flo
 
 
 TASK_FIELDS = ("point", "point_w", "height", "height_w", "pitch", "pitch_w", "lateral", "yaw_w",
-               "toe_yaw")
+               "toe_yaw", "roll", "roll_w")
 TASK_TRAILING = {"point": 3, "point_w": 2, "height": 2, "height_w": 2, "pitch": 1,
-                 "pitch_w": 1, "lateral": 2, "yaw_w": 1, "toe_yaw": 1}
+                 "pitch_w": 1, "lateral": 2, "yaw_w": 1, "toe_yaw": 1,
+                 "roll": 1, "roll_w": 1}
 """Trailing (non-batch) axes of each field of :class:`~freewalk.ik.Tasks`."""
 
 
@@ -500,7 +519,8 @@ def _sites_after(geo: LegGeometry, root: FloatArray, root_rot: FloatArray, h: Fl
 
 
 def _tasks(constraint: int, anchors: FloatArray, headings: FloatArray, requested: BoolArray,
-           flat: BoolArray, sites: FloatArray, fl: Floor, hover: FloatArray) -> Tasks:
+           flat: BoolArray, sites: FloatArray, fl: Floor, hover: FloatArray,
+           roll_from: FloatArray) -> Tasks:
     """The main task of each constraint (see the module docstring). A point's weight fades
     in and out over the LIFT band above the floor, so points join and leave the task
     without a jump."""
@@ -526,5 +546,14 @@ def _tasks(constraint: int, anchors: FloatArray, headings: FloatArray, requested
     # its toe, so the foot does not twist when its heel leaves the floor
     rise = np.clip((sites[..., 0, 2] - sites[..., 2, 2]) / TOE_YAW_RISE, 0.0, 1.0)
     toe_yaw = np.where(requested[..., 2:].any(axis=-1), rise * rise * (3.0 - 2.0 * rise), 0.0)
+    # a foot on the floor rests on its sole: level across, or across the floor's slope
+    # under it (the foot inversion, the subtalar joint, rolls it without moving its
+    # points); on its heel or its toes too (a heel is round, the ball of the foot wide)
+    centre = 0.5 * (anchors[..., 0, :2] + anchors[..., 3, :2])
+    across = 0.5 * (fl.height(centre + ROLL_SPAN * lateral[..., :2])
+                    - fl.height(centre - ROLL_SPAN * lateral[..., :2])) / ROLL_SPAN
+    roll = across / np.sqrt(1.0 + across * across) + roll_from
+    roll_w = requested.any(axis=-1).astype(np.float64) if constraint >= 2 else zero2
     return Tasks(point=anchors, point_w=point_w, height=heights, height_w=height_w,
-                 pitch=pitch, pitch_w=pitch_w, lateral=lateral, yaw_w=yaw_w, toe_yaw=toe_yaw)
+                 pitch=pitch, pitch_w=pitch_w, lateral=lateral, yaw_w=yaw_w, toe_yaw=toe_yaw,
+                 roll=roll, roll_w=roll_w)

@@ -1,9 +1,11 @@
 """Correction by inverse kinematics (5.2), batched over any leading axes.
 
 The unknowns are the two legs' joint angles q = (hip adduction, hip flexion, hip rotation,
-knee flexion, ankle flexion, toe flexion) for the left and right leg, and, "where allowed", a
-vertical offset dz of the pelvis (the paper keeps the pelvis out of the correction; freewalk
-lets it drop a little when a leg cannot reach, with a strong damping so the legs do the work).
+knee flexion, ankle flexion, toe flexion, foot inversion) for the left and right leg, and,
+"where allowed", a vertical offset dz of the pelvis (the paper keeps the pelvis out of the
+correction; freewalk lets it drop a little when a leg cannot reach, with a strong damping so
+the legs do the work). Foot inversion is freewalk's: without it the leg cannot rest a foot
+flat on its sole when the knee's axis is tilted (a crouch on a tight turn).
 
 Each iteration applies
 
@@ -28,16 +30,18 @@ from .rotations import axis_rotation
 from .skeleton import JOINT_INDEX, Skeleton
 
 DOFS = ("hip_adduction", "hip_flexion", "hip_rotation", "knee_flexion", "ankle_flexion",
-        "toe_flexion")
+        "toe_flexion", "foot_inversion")
 N_DOF = len(DOFS)
 LIMITS_DEG = np.array([(-25.0, 25.0), (-42.0, 120.0), (-40.0, 40.0), (0.5, 140.0),
-                       (-50.0, 40.0), (-15.0, 70.0)])
+                       (-50.0, 40.0), (-15.0, 70.0), (-10.0, 20.0)])
 """Joint limits, degrees, in the order of :data:`DOFS`. Hip flexion is in the model's
 convention (the clinical angle minus the pelvis tilt offset P, about 12 deg): its -42 deg is
-about 30 deg of clinical hip extension, the normal passive range."""
+about 30 deg of clinical hip extension, the normal passive range. Foot inversion (the
+subtalar joint, a roll about the foot's long axis; negative: eversion) has the paper no
+curve: the coach keeps it at 0 and the correction uses it to rest a foot flat on its sole."""
 SIDES = np.array([1.0, -1.0])
 """+1 left, -1 right."""
-DOF_STIFFNESS = np.array([2.0, 1.0, 10.0, 1.0, 1.0, 10.0])
+DOF_STIFFNESS = np.array([2.0, 1.0, 10.0, 1.0, 1.0, 10.0, 4.0])
 """Relative damping of each DOF in the damped pseudo-inverse."""
 POLISH = 2
 """Last iterations of a solve that refine the main task only (see :func:`solve`)."""
@@ -99,11 +103,11 @@ def _mv(m: FloatArray, v: FloatArray) -> FloatArray:
 
 
 def leg_rotations(q: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-    """Local rotations of UpLeg, Leg, Foot and ToeBase from q (..., 2, 6) in radians:
-    Rx(-s add) Ry(-flex) Rz(s rot), Ry(knee), Ry(-ankle), Ry(-toe)."""
+    """Local rotations of UpLeg, Leg, Foot and ToeBase from q (..., 2, 7) in radians:
+    Rx(-s add) Ry(-flex) Rz(s rot), Ry(knee), Ry(-ankle) Rx(-s inversion), Ry(-toe)."""
     s = SIDES
     up = _rx(-s * q[..., 0]) @ _ry(-q[..., 1]) @ _rz(s * q[..., 2])
-    return up, _ry(q[..., 3]), _ry(-q[..., 4]), _ry(-q[..., 5])
+    return up, _ry(q[..., 3]), _ry(-q[..., 4]) @ _rx(-s * q[..., 6]), _ry(-q[..., 5])
 
 
 @dataclass(frozen=True)
@@ -116,16 +120,18 @@ class LegState:
     """(..., 2, 3): the foot's long axis (parallel to the sole)."""
     toe_x: FloatArray
     """(..., 2, 3): the toe segment's long axis (toe to extremity)."""
+    foot_y: FloatArray
+    """(..., 2, 3): the foot's transverse axis (its vertical component: the foot's roll)."""
     axes: FloatArray
-    """(..., 2, 6, 3): world rotation axis of each DOF (signed)."""
+    """(..., 2, 7, 3): world rotation axis of each DOF (signed)."""
     pivots: FloatArray
-    """(..., 2, 6, 3): world position of each DOF's joint."""
+    """(..., 2, 7, 3): world position of each DOF's joint."""
 
 
 def leg_fk(geo: LegGeometry, root: FloatArray, root_rot: FloatArray, q: FloatArray,
            height: FloatArray) -> LegState:
     """Both legs from the pelvis (root position (..., 3), orientation (..., 3, 3)), joint
-    angles q (..., 2, 6) radians and body height (...) metres."""
+    angles q (..., 2, 7) radians and body height (...) metres."""
     h = np.asarray(height, dtype=np.float64)[..., None, None]
     s = SIDES[:, None]
     rr = root_rot[..., None, :, :]  # (..., 1, 3, 3)
@@ -151,10 +157,11 @@ def leg_fk(geo: LegGeometry, root: FloatArray, root_rot: FloatArray, q: FloatArr
         r_up[..., :, 1],
         -r_knee[..., :, 1],
         -r_foot[..., :, 1],
+        -s * r_foot[..., :, 0],
     ], axis=-2)
-    pivots = np.stack([hip, hip, hip, knee, ankle, toe], axis=-2)
+    pivots = np.stack([hip, hip, hip, knee, ankle, toe, ankle], axis=-2)
     return LegState(sites=sites, foot_x=r_foot[..., :, 0], toe_x=r_toe[..., :, 0],
-                    axes=axes, pivots=pivots)
+                    foot_y=r_foot[..., :, 1], axes=axes, pivots=pivots)
 
 
 @dataclass(frozen=True)
@@ -171,6 +178,9 @@ class Tasks:
       perpendicular to (fixed yaw, constraints 3, 4, 5), ``yaw_w``; ``toe_yaw`` (..., 2) in
       [0, 1] moves that axis from the foot's (0) to the toe segment's (1): a foot rolled onto
       its toes holds the heading of the part that is on the floor.
+    * ``roll``: (..., 2) target vertical component of the foot's transverse axis (0: level
+      across), ``roll_w``: a foot flat on the floor rests on its sole, not on its edge (its
+      four support points lie on one line, so they leave the roll free).
     """
 
     point: FloatArray
@@ -182,12 +192,14 @@ class Tasks:
     lateral: FloatArray
     yaw_w: FloatArray
     toe_yaw: FloatArray
+    roll: FloatArray
+    roll_w: FloatArray
 
 
 @dataclass(frozen=True)
 class Solution:
     q: FloatArray
-    """(..., 2, 6) corrected joint angles, radians."""
+    """(..., 2, 7) corrected joint angles, radians."""
     dz: FloatArray
     """(...) pelvis vertical offset, metres."""
     residual: FloatArray
@@ -195,15 +207,18 @@ class Solution:
 
 
 def _residuals(state: LegState, tasks: Tasks) -> tuple[FloatArray, FloatArray]:
-    """Errors (..., 2, 18) and weights (..., 2, 18): 4 sites x 3, 4 heights, pitch, yaw."""
+    """Errors (..., 2, 19) and weights (..., 2, 19): 4 sites x 3, 4 heights, pitch, yaw,
+    roll."""
     e_point = (tasks.point - state.sites)  # (..., 2, 4, 3)
     e_height = tasks.height - state.sites[..., 2]
     e_pitch = tasks.pitch - state.foot_x[..., 2]
     e_yaw = -np.sum(_yaw_axis(state.foot_x, state.toe_x, tasks) * tasks.lateral, axis=-1)
+    e_roll = tasks.roll - state.foot_y[..., 2]
     err = np.concatenate([e_point.reshape(*e_point.shape[:-2], 12), e_height,
-                          e_pitch[..., None], e_yaw[..., None]], axis=-1)
+                          e_pitch[..., None], e_yaw[..., None], e_roll[..., None]], axis=-1)
     w = np.concatenate([np.repeat(tasks.point_w, 3, axis=-1), tasks.height_w,
-                        tasks.pitch_w[..., None], tasks.yaw_w[..., None]], axis=-1)
+                        tasks.pitch_w[..., None], tasks.yaw_w[..., None],
+                        tasks.roll_w[..., None]], axis=-1)
     return err, w
 
 
@@ -216,22 +231,26 @@ def _yaw_axis(foot: FloatArray, toe: FloatArray, tasks: Tasks, trailing: int = 1
 
 
 def _jacobian(state: LegState, tasks: Tasks) -> FloatArray:
-    """(..., 2, 18, 7): rows as in :func:`_residuals`, columns the leg's 6 DOFs and dz."""
-    arm = state.sites[..., None, :, :] - state.pivots[..., :, None, :]  # (..., 2, 6, 4, 3)
+    """(..., 2, 19, 8): rows as in :func:`_residuals`, columns the leg's 7 DOFs and dz."""
+    arm = state.sites[..., None, :, :] - state.pivots[..., :, None, :]  # (..., 2, 7, 4, 3)
     d_site = _cross(np.broadcast_to(state.axes[..., :, None, :], arm.shape), arm)
     d_site[..., 5, :3, :] = 0.0  # the toe joint moves only the extremity
     d_foot = _cross(state.axes, np.broadcast_to(state.foot_x[..., None, :], state.axes.shape))
     d_foot[..., 5, :] = 0.0
     d_toe = _cross(state.axes, np.broadcast_to(state.toe_x[..., None, :], state.axes.shape))
+    d_side = _cross(state.axes, np.broadcast_to(state.foot_y[..., None, :], state.axes.shape))
+    d_side[..., 5, :] = 0.0
     shape = state.sites.shape[:-2]
-    jac = np.zeros((*shape, 18, 7))
-    jac[..., :12, :6] = np.moveaxis(d_site.reshape(*shape, 6, 12), -2, -1)
-    jac[..., 12:16, :6] = np.moveaxis(d_site[..., 2], -2, -1)
-    jac[..., 16, :6] = d_foot[..., 2]
-    jac[..., 17, :6] = np.sum(_yaw_axis(d_foot, d_toe, tasks, 2) * tasks.lateral[..., None, :],
+    n = N_DOF
+    jac = np.zeros((*shape, 19, n + 1))
+    jac[..., :12, :n] = np.moveaxis(d_site.reshape(*shape, n, 12), -2, -1)
+    jac[..., 12:16, :n] = np.moveaxis(d_site[..., 2], -2, -1)
+    jac[..., 16, :n] = d_foot[..., 2]
+    jac[..., 17, :n] = np.sum(_yaw_axis(d_foot, d_toe, tasks, 2) * tasks.lateral[..., None, :],
                               axis=-1)
-    jac[..., 2:12:3, 6] = 1.0  # dz moves every site straight up
-    jac[..., 12:16, 6] = 1.0
+    jac[..., 18, :n] = d_side[..., 2]
+    jac[..., 2:12:3, n] = 1.0  # dz moves every site straight up
+    jac[..., 12:16, n] = 1.0
     return jac
 
 
@@ -267,7 +286,7 @@ def solve(
 ) -> Solution:
     """Correct the legs of a batch towards the tasks (5.2).
 
-    ``q_coach`` (..., 2, 6) radians are the coach legs; ``active`` (..., 2) is 1 for a leg
+    ``q_coach`` (..., 2, 7) radians are the coach legs; ``active`` (..., 2) is 1 for a leg
     under correction and 0 for a leg left to the coach. ``q_start`` is the first guess: the
     coach (the paper's low-divergence mode, the default) or the current legs (the
     high-divergence mode, with the same attraction towards the coach). Returns the corrected
@@ -293,16 +312,16 @@ def solve(
         st = leg_fk(geo, root + dz[..., None] * up, root_rot, q, h)
         err, w = _residuals(st, tasks)
         w = w * on[..., None]
-        jl = _jacobian(st, tasks)  # (..., 2, 18, 7): per leg, its 6 DOFs and dz
+        jl = _jacobian(st, tasks)  # (..., 2, 19, 8): per leg, its 7 DOFs and dz
         # With the damped pseudo-inverse J+ = A^-1 J^T W, A = J^T W J + L (L the damping),
         #   J+ e + (I - J+ J) z = A^-1 (J^T W e + L z):
         # the paper's solution as one damped solve with a single right-hand side. A has the
-        # legs' 6 x 6 blocks on its diagonal, coupled only through dz: solved by the Schur
+        # legs' 7 x 7 blocks on its diagonal, coupled only through dz: solved by the Schur
         # complement of dz.
-        jq, jz = jl[..., :6], jl[..., 6]
-        jqt_w = np.swapaxes(jq, -1, -2) * w[..., None, :]  # (..., 2, 6, 18)
-        a_q = jqt_w @ jq + np.diag(reg_q)  # (..., 2, 6, 6)
-        c = np.einsum("...ij,...j->...i", jqt_w, jz)  # (..., 2, 6)
+        jq, jz = jl[..., :N_DOF], jl[..., N_DOF]
+        jqt_w = np.swapaxes(jq, -1, -2) * w[..., None, :]  # (..., 2, 7, 19)
+        a_q = jqt_w @ jq + np.diag(reg_q)  # (..., 2, 7, 7)
+        c = np.einsum("...ij,...j->...i", jqt_w, jz)  # (..., 2, 7)
         z_q = (q_coach - q) * attraction
         z_z = -dz / h * attraction
         b_q = np.einsum("...ij,...j->...i", jqt_w, err) + reg_q * z_q
@@ -312,11 +331,11 @@ def solve(
         x_z = (b_z - np.sum(c * sol[..., 0], axis=(-1, -2))) / (
             d - np.sum(c * sol[..., 1], axis=(-1, -2)))
         dq_legs = sol[..., 0] - sol[..., 1] * x_z[..., None, None]
-        dq = np.concatenate([dq_legs.reshape(*batch, 12), x_z[..., None]], axis=-1)
-        step = np.clip(dq[..., :12], -0.15, 0.15).reshape(*batch, 2, 6)
+        dq = np.concatenate([dq_legs.reshape(*batch, 2 * N_DOF), x_z[..., None]], axis=-1)
+        step = np.clip(dq[..., :2 * N_DOF], -0.15, 0.15).reshape(*batch, 2, N_DOF)
         q = np.clip(q + step * on[..., None], limits[:, 0], limits[:, 1])
         if allow_pelvis:
-            dz = np.clip(dz + np.clip(dq[..., 12], -0.02, 0.02), -DZ_LIMIT * 0.53 * h,
+            dz = np.clip(dz + np.clip(dq[..., 2 * N_DOF], -0.02, 0.02), -DZ_LIMIT * 0.53 * h,
                          DZ_LIMIT * 0.53 * h)
     st = leg_fk(geo, root + dz[..., None] * up, root_rot, q, h)
     err, w = _residuals(st, tasks)

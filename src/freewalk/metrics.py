@@ -62,12 +62,12 @@ def contact_measures(motion: Motion, floor: Floor | None = None) -> ContactMeasu
 
 
 def _leg_angles(motion: Motion) -> FloatArray:
-    """The legs' joint angles (F, 2, 6) radians recovered from the local rotations."""
-    from .ik import SIDES
+    """The legs' joint angles (F, 2, 7) radians recovered from the local rotations."""
+    from .ik import N_DOF, SIDES
     from .skeleton import JOINT_INDEX
 
     loc = motion.pose.local
-    out = np.zeros((motion.frames, 2, 6))
+    out = np.zeros((motion.frames, 2, N_DOF))
     for k, side in enumerate(("Left", "Right")):
         s = SIDES[k]
         # UpLeg = Rx(-s add) Ry(-flex) Rz(s rot)
@@ -77,6 +77,9 @@ def _leg_angles(motion: Motion) -> FloatArray:
         out[:, k, 2] = s * c
         for j, name in ((3, "Leg"), (4, "Foot"), (5, "ToeBase")):
             m = loc[:, JOINT_INDEX[side + name]]
-            ang = np.arctan2(m[:, 0, 2], m[:, 0, 0])  # Ry(t): m02 = sin t, m00 = cos t
+            # Ry(t) Rx(u): m00 = cos t, m20 = -sin t, m11 = cos u, m12 = -sin u
+            ang = np.arctan2(-m[:, 2, 0], m[:, 0, 0])
             out[:, k, j] = ang if j == 3 else -ang
+            if name == "Foot":  # Foot = Ry(-ankle) Rx(-s inversion)
+                out[:, k, 6] = s * np.arctan2(m[:, 1, 2], m[:, 1, 1])
     return out

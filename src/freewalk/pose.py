@@ -92,9 +92,10 @@ def coach_legs(
     skeleton: Skeleton, traj: Trajectories, lcr_width: FloatArray, foot_angle: FloatArray,
     sway: ArrayLike = 0.0, turn: ArrayLike = 0.0,
 ) -> FloatArray:
-    """The coach legs (5.1 C) as joint angles q (..., 2, 6), radians, in the order of
+    """The coach legs (5.1 C) as joint angles q (..., 2, 7), radians, in the order of
     :data:`freewalk.ik.DOFS`: hip adduction (to the step width), hip flexion, hip rotation
-    (the foot opening Op), knee, ankle and toe flexion.
+    (the foot opening Op), knee, ankle and toe flexion, and foot inversion (0: the paper has
+    no curve for it; the correction uses it).
 
     The hips carry the thighs through the pelvis list and torsion (freewalk's extension: the
     paper gives no hip adduction or rotation curve): the thigh keeps its frontal and
@@ -118,12 +119,12 @@ def coach_legs(
     local = np.swapaxes(pelvis_rotation(traj), -1, -2)[..., None, :, :] @ thigh
     a, b, c = np.moveaxis(np.degrees(xyz_angles(local)), -1, 0)
     q = np.stack([-s * a, -b, s * c, traj["knee_flexion"], traj["ankle_flexion"],
-                  traj["toe_flexion"]], axis=-1)
+                  traj["toe_flexion"], np.zeros(shape)], axis=-1)
     return np.asarray(np.radians(q))
 
 
 def set_legs(rot: FloatArray, q: FloatArray) -> None:
-    """Write the leg joints' local rotations (in place) from angles q (..., 2, 6), radians."""
+    """Write the leg joints' local rotations (in place) from angles q (..., 2, 7), radians."""
     parts = leg_rotations(q)  # each (..., 2, 3, 3)
     for k, side in enumerate(("Left", "Right")):
         for name, r in zip(LEG_JOINTS, parts, strict=True):

@@ -179,8 +179,8 @@ class Pose:
     """(..., 2) the active support: 0 none, 1 heel, 2 base, 3 toe, 4 extremity."""
     residual: FloatArray = field(default_factory=lambda: np.zeros(()))
     """(...) largest constraint error the correction could not remove, metres."""
-    coach: FloatArray = field(default_factory=lambda: np.zeros((2, 6)))
-    """(..., 2, 6) the coach legs (5.1 C), radians, before the correction."""
+    coach: FloatArray = field(default_factory=lambda: np.zeros((2, 7)))
+    """(..., 2, 7) the coach legs (5.1 C), radians, before the correction."""
 
     def take(self, index: int) -> Pose:
         """The pose of one walker of the batch."""
@@ -286,6 +286,7 @@ def pose_at(
         stance=lift(np.broadcast_to(gait.stance_fraction, np.shape(root)[:-1])),
         swing_time=lift(np.broadcast_to(
             (1.0 - gait.stance_fraction) / np.maximum(gait.fc, 1e-3), np.shape(root)[:-1])),
+        foot_y=lift(world[..., feet, :, :][..., 1]),
     )
 
     def unlift(a: ArrayLike) -> FloatArray:
