@@ -142,6 +142,17 @@ def test_vr_slider_changes_stride_cadence_and_motion(page: Any, server: Threaded
     assert gait["target"]["vr"] == pytest.approx(vr1, abs=0.011)
 
 
+def test_supports_control(page: Any, server: ThreadedServer) -> None:
+    # the page's "supports" select switches the walker to the mandatory support ranges
+    # (5.1 E) and back; the server's walker follows
+    page.select_option("#supports", "phases")
+    page.wait_for_function("window.freewalk.state.supports === 'phases'")
+    assert server.hub.session.walker.model.phases
+    page.select_option("#supports", "requests")
+    page.wait_for_function("window.freewalk.state.supports === 'requests'")
+    assert not server.hub.session.walker.model.phases
+
+
 def test_path_editing_by_clicks_on_the_floor(page: Any, server: ThreadedServer) -> None:
     page.locator("#follow").uncheck()
     page.click("#path-edit")

@@ -48,7 +48,8 @@ def reset(server: ThreadedServer) -> None:
         for m in ({"type": "resume"}, {"type": "path", "preset": "line"},
                   {"type": "style", "name": "neutral"},
                   {"type": "set", "params": {"vr": 1.0, "time_scale": 1.0, "response": 0.3,
-                                             "height": 1.75, "model": "calibrated"}}):
+                                             "height": 1.75, "model": "calibrated",
+                                             "supports": "requests"}}):
             c.send(json.dumps(m))
         c.send(json.dumps({"type": "ping", "id": "reset"}))
         wait_for(c, lambda m: m["type"] == "pong")
@@ -221,6 +222,7 @@ BAD_MESSAGES: list[tuple[str | bytes, str]] = [
     (json.dumps({"type": "set", "params": {"trajectories": {"knee_flexion": {"alpha": 9}}}}),
      "knee_flexion.alpha"),
     (json.dumps({"type": "set", "params": {"constraint": 9}}), "constraint"),
+    (json.dumps({"type": "set", "params": {"supports": "always"}}), "supports"),
     (json.dumps({"type": "path", "points": [[0, 0]]}), "points"),
     (json.dumps({"type": "path", "preset": "spiral"}), "preset"),
     (json.dumps({"type": "style", "name": "/etc/hosts"}), "not a shipped style"),
@@ -263,6 +265,31 @@ def test_constraint_control(ws: ClientConnection, server: ThreadedServer) -> Non
         assert wait_for(ws, lambda m: m["type"] == "state")["constraint"] == 0
     else:
         assert m["type"] == "error" and "not available" in m["message"]
+
+
+def test_mandatory_support_ranges(ws: ClientConnection) -> None:
+    # limp_left's coach lands its feet late: with support requests a foot in the walk
+    # motor's support state may still be in the air; with the mandatory ranges (5.1 E) it
+    # is on the floor (the line's floor is z = 0) whenever its support state says so.
+    def highest_support_foot(frames: list[Msg]) -> float:
+        worst = 0.0
+        for f in frames:
+            for side, prefix in (("left", "Left"), ("right", "Right")):
+                if f["support"][side]:
+                    low = min(p[2] for n, p in f["sites"].items() if n.startswith(prefix))
+                    worst = max(worst, low)
+        return worst
+
+    ws.send(json.dumps({"type": "set", "params": {"constraint": 3}}))
+    ws.send(json.dumps({"type": "style", "name": "limp_left"}))
+    wait_for(ws, lambda m: m["type"] == "state" and m["style"]["name"] == "limp_left")
+    frames_for(ws, 0.3)
+    assert highest_support_foot(frames_for(ws, 1.5)) > 0.01
+    ws.send(json.dumps({"type": "set", "params": {"supports": "phases"}}))
+    st = wait_for(ws, lambda m: m["type"] == "state" and m["supports"] == "phases")
+    assert st["constraint"] == 3
+    frames_for(ws, 0.3)  # the feet come down
+    assert highest_support_foot(frames_for(ws, 1.5)) < 0.002
 
 
 # -- several clients, pause, paths, styles, body --------------------------------------------------

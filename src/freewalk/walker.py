@@ -505,6 +505,11 @@ class Crowd:
         check_constraint(constraint)
         self.model = replace(self.model, constraint=int(constraint))
 
+    def set_phases(self, phases: bool) -> None:
+        """Supports from the walk motor's mandatory support and balance ranges (True) or
+        from support requests (False, the default), from the next step on (5.1 E)."""
+        self.model = replace(self.model, phases=bool(phases))
+
     # -- time --------------------------------------------------------------------------------
     def step(self, dt: float, gait: Gait | None = None) -> Pose:
         """Advance every walker by ``dt`` seconds and return their poses (5.1 A-D).

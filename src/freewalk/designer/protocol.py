@@ -3,7 +3,7 @@
 Client to server (every message may carry an ``"id"``, echoed in the reply or error):
 
 * ``{"type": "set", "params": {...}}`` -- change any live setting (:data:`NUMBER_PARAMS`,
-  ``model``, ``constraint``, ``loop``, ``public_path`` and ``trajectories``, the
+  ``model``, ``constraint``, ``supports``, ``loop``, ``public_path`` and ``trajectories``, the
   personification in the format of a style file). A message is applied entirely or not at all.
 * ``{"type": "path", "points": [[x, y], ...], "tension": c, "closed": b}`` -- a cardinal
   spline through the points, or ``{"type": "path", "preset": "line" | "circle:R"}``.
@@ -42,6 +42,9 @@ MAX_PATH_POINTS = 256
 EXPORT_FORMATS = ("bvh", "glb", "csv")
 EXPORT_SECONDS = (0.1, 120.0)
 CONSTRAINTS = (0, 5)
+SUPPORTS = ("requests", "phases")
+"""What puts a foot on the floor (5.1 E): support requests, or the walk motor's mandatory
+support and balance ranges."""
 
 NUMBER_PARAMS: dict[str, tuple[float, float, str]] = {
     "vr": (0.0, VR_MAX, "Tj/s"),
@@ -55,7 +58,7 @@ NUMBER_PARAMS: dict[str, tuple[float, float, str]] = {
 }
 """Numeric ``set`` parameters and their ranges (ends included)."""
 
-OTHER_PARAMS = ("model", "constraint", "loop", "public_path", "trajectories")
+OTHER_PARAMS = ("model", "constraint", "supports", "loop", "public_path", "trajectories")
 MOTOR_PARAMS = ("vr", "speed", "lcr", "fc", "dc")
 
 MESSAGE_TYPES = ("set", "path", "style", "pause", "resume", "restart", "state", "ping",
@@ -82,6 +85,7 @@ class SetRequest:
     numbers: dict[str, float] = field(default_factory=dict)
     model: str | None = None
     constraint: int | None = None
+    supports: str | None = None
     loop: bool | None = None
     public_path: bool | None = None
     trajectories: dict[str, dict[str, Any]] = field(default_factory=dict)
@@ -192,6 +196,10 @@ def parse_set(fields: dict[str, Any]) -> SetRequest:
             raise ProtocolError(f"constraint={c!r} is not allowed: expected an integer in "
                                 f"[{CONSTRAINTS[0]}, {CONSTRAINTS[1]}] (0 = none)")
         constraint = c
+    supports = params.get("supports")
+    if supports is not None and supports not in SUPPORTS:
+        raise ProtocolError(f"supports={supports!r} is not allowed: expected one of "
+                            f"{list(SUPPORTS)}")
     trajectories = params.get("trajectories", {})
     if not isinstance(trajectories, dict):
         raise ProtocolError("set: trajectories must be an object {name: {alpha, beta, noise}}")
@@ -214,6 +222,7 @@ def parse_set(fields: dict[str, Any]) -> SetRequest:
         numbers=numbers,
         model=model,
         constraint=constraint,
+        supports=supports,
         loop=_flag("loop", params["loop"]) if "loop" in params else None,
         public_path=_flag("public_path", params["public_path"])
         if "public_path" in params else None,

@@ -47,6 +47,7 @@ from .protocol import (
     CONSTRAINTS,
     NUMBER_PARAMS,
     PROTOCOL_VERSION,
+    SUPPORTS,
     Message,
     PathRequest,
     ProtocolError,
@@ -124,6 +125,8 @@ class Session:
         self.lap = 0
         self.path_request = PathRequest(kind="line")
         self.constraint: int | None = constraint if self.constraint_supported else None
+        self.supports = SUPPORTS[0]
+        """Support requests, or the walk motor's mandatory ranges ("phases")."""
         self.last = self.walker.pose()
 
     # -- the walker ------------------------------------------------------------------------
@@ -223,7 +226,7 @@ class Session:
                          response=w.response,
                          settings={k: getattr(self, k) for k in (
                              "time_scale", "paused", "loop", "path_request", "constraint",
-                             "model_name", "path_rev")})
+                             "supports", "model_name", "path_rev")})
 
     def _restore(self, snap: _Snapshot) -> None:
         self.walker = snap.walker
@@ -233,6 +236,7 @@ class Session:
             setattr(self, k, v)
         if self.constraint is not None and hasattr(w, "set_constraint"):
             w.set_constraint(self.constraint)
+        w.set_phases(self.supports == "phases")
 
     def apply_set(self, req: SetRequest) -> None:
         """Apply checked ``set`` parameters: body and table, motor, personification, rest."""
@@ -273,6 +277,9 @@ class Session:
                                     "this version of the walker")
             w.set_constraint(req.constraint)
             self.constraint = req.constraint
+        if req.supports is not None:
+            w.set_phases(req.supports == "phases")
+            self.supports = req.supports
 
     def _rebuild(self, height: float, model: str) -> None:
         """A walker of another height or table that goes on where this one is: same t%,
@@ -282,6 +289,7 @@ class Session:
         s = self._arc_length()
         new = self._new_walker(height, float(st.target.vr[0]), model, old.model.path,
                                old.model.public_path, old.style, old.response, self.constraint)
+        new.set_phases(old.model.phases)
         temporal = new.model.table.temporal
 
         def same(g: Gait) -> Gait:
@@ -461,6 +469,7 @@ class Session:
             "model": self.model_name,
             "constraint": self.constraint,
             "constraint_supported": self.constraint_supported,
+            "supports": self.supports,
             "style": {"name": self.walker.style.name,
                       "description": self.walker.style.description},
             "gait": self.gait_info(),
@@ -480,6 +489,7 @@ class Session:
                     "noise_tj": list(NOISE_RANGE_TJ), "smoothing": list(SMOOTHING_RANGE),
                     "constraint": list(CONSTRAINTS),
                 },
+                "supports": list(SUPPORTS),
             }
         return out
 
@@ -540,7 +550,7 @@ class Session:
                 "model": w.model.table, "path": w.model.path,
                 "public_path": bool(w.model.public_path), "style": self.current_style(),
                 "seed": self.seed, "name": w.style.name or "designed",
-                "constraint": self.constraint}
+                "constraint": self.constraint, "phases": self.supports == "phases"}
 
 
 def export_clip(settings: dict[str, Any], seconds: float, fps: float = 60.0) -> Any:
@@ -555,4 +565,4 @@ def export_clip(settings: dict[str, Any], seconds: float, fps: float = 60.0) -> 
     return walk_clip(seconds, fps=fps, vr=Schedule.constant(settings["vr"]),
                      height=settings["height"], model=settings["model"], path=settings["path"],
                      public_path=settings["public_path"], style=settings["style"],
-                     seed=settings["seed"], **extra)
+                     seed=settings["seed"], phases=settings.get("phases", False), **extra)

@@ -174,6 +174,7 @@ function bindControls() {
   $("model").addEventListener("change", () => queueSet({ model: $("model").value }));
   $("constraint").addEventListener("change",
     () => queueSet({ constraint: parseInt($("constraint").value, 10) }));
+  $("supports").addEventListener("change", () => queueSet({ supports: $("supports").value }));
   $("loop").addEventListener("change", () => queueSet({ loop: $("loop").checked }));
   $("public").addEventListener("change", () => queueSet({ public_path: $("public").checked }));
   $("follow").addEventListener("change", () => {
@@ -398,6 +399,7 @@ function applyState(st) {
     ? "support constraint (4.3, 5.2): 0 none ... 5"
     : "Support constraints (paper 4.3, 5.2) are not available in this version of the walker";
   if (st.constraint_supported && st.constraint !== null) cons.value = String(st.constraint);
+  if (st.supports && !recentlyTouched("supports")) $("supports").value = st.supports;
   if (app.meta && app.meta.styles.includes(st.style.name) && !recentlyTouched("style-select")) {
     $("style-select").value = st.style.name;
   }
