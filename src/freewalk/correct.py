@@ -51,7 +51,7 @@ SWING_TRIGGER = 0.008
 SWING_CLEARANCE = 0.012
 """A point of a swinging foot lower than SWING_TRIGGER above the floor is raised to
 SWING_CLEARANCE (metres): the foot clears the ground, bumps included."""
-LANDING_PHASE = 0.1
+LANDING_PHASE = 0.05
 """The last part of the cycle before a foot lands, where a foot held clear of the floor is
 lifted straight up (see :func:`_finish`)."""
 LANDING_DEPTH = 0.005
