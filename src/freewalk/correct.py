@@ -60,7 +60,7 @@ bump is lifted over it as before."""
 EARLY_CONTACT = 0.0
 RELEASE_MARGIN = 0.0
 ROLL_SPAN = 0.04
-"""Half the width over which a flat foot's roll follows the floor, metres."""
+"""Half the width over which the roll of a foot on the floor follows its slope, metres."""
 ROLL_EASE = 0.15
 """Seconds over which a landed foot is rolled level on the floor (see :func:`correct`)."""
 TOE_YAW_RISE = 0.05
@@ -540,10 +540,10 @@ def _tasks(constraint: int, anchors: FloatArray, headings: FloatArray, requested
     lateral = np.stack([-s, c, np.zeros_like(c)], axis=-1)
     yaw_w = requested.any(axis=-1).astype(np.float64) if constraint >= 3 else zero2
     # a foot rolled onto its toes holds the heading of its toe segment, so that the
-    # extremity comes down on its anchor, not beside it (the leg has no subtalar joint: a
-    # pitched foot rolls, and its toe segment turns away from the foot's long axis); the
-    # held axis turns from the foot's to the toe segment's as the coach's heel rises above
-    # its toe, so the foot does not twist when its heel leaves the floor
+    # extremity comes down on its anchor, not beside it (the toe segment of a pitched foot
+    # with any roll turns away from the foot's long axis); the held axis turns from the
+    # foot's to the toe segment's as the coach's heel rises above its toe, so the foot does
+    # not twist when its heel leaves the floor
     rise = np.clip((sites[..., 0, 2] - sites[..., 2, 2]) / TOE_YAW_RISE, 0.0, 1.0)
     toe_yaw = np.where(requested[..., 2:].any(axis=-1), rise * rise * (3.0 - 2.0 * rise), 0.0)
     # a foot on the floor rests on its sole: level across, or across the floor's slope
