@@ -37,8 +37,8 @@ LIMITS_DEG = np.array([(-25.0, 25.0), (-42.0, 120.0), (-40.0, 40.0), (0.5, 140.0
 """Joint limits, degrees, in the order of :data:`DOFS`. Hip flexion is in the model's
 convention (the clinical angle minus the pelvis tilt offset P, about 12 deg): its -42 deg is
 about 30 deg of clinical hip extension, the normal passive range. Foot inversion (the
-subtalar joint, a roll about the foot's long axis; negative: eversion) has the paper no
-curve: the coach keeps it at 0 and the correction uses it to rest a foot flat on its sole."""
+subtalar joint, a roll about the foot's long axis; negative: eversion) has no curve in the
+paper: the coach keeps it at 0 and the correction uses it to rest a foot flat on its sole."""
 SIDES = np.array([1.0, -1.0])
 """+1 left, -1 right."""
 DOF_STIFFNESS = np.array([2.0, 1.0, 10.0, 1.0, 1.0, 10.0, 4.0])
