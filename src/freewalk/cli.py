@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from .checks import check_height, check_range
+from .correct import SUPPORT_MODES
 from .errors import FreewalkError, ParameterError
 from .io.atomic import atomic_output, check_output
 from .motor import (
@@ -199,7 +200,7 @@ def cmd_walk(args: argparse.Namespace) -> int:
         motion = walk_clip(args.duration, args.fps, vr=vr, speed=speed, height=height,
                            model=table, path=path, public_path=not args.private_path,
                            style=style, seed=args.seed, constraint=args.constraint,
-                           floor=floor, phases=args.supports == "phases", progress=tick)
+                           floor=floor, phases=args.supports == SUPPORT_MODES[1], progress=tick)
     with ProgressBar(frames, f"writing {out.name}") as tick:
         export_motion(motion, out, tick)
     print(out)
@@ -309,7 +310,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--constraint", type=int, default=3,
                    help="support constraint 0 (none) to 5 (4.3); default 3: planted feet")
     p.add_argument("--floor", help="height field (.npz x, y, z or .json) for --constraint 5")
-    p.add_argument("--supports", choices=("requests", "phases"), default="requests",
+    p.add_argument("--supports", choices=SUPPORT_MODES, default=SUPPORT_MODES[0],
                    help="what puts a foot on the floor: support requests (5.1 E, default) or "
                    "the walk motor's fixed support and balance ranges of the cycle")
     p.add_argument("-o", "--output", required=True, help="OUT.bvh, .glb, .csv or .npz")

@@ -84,6 +84,9 @@ HYSTERESIS = 0.002
 LAYOUT = np.array([-FOOT_LENGTH / 4.0, 0.0, FOOT_LENGTH / 2.0, 3.0 * FOOT_LENGTH / 4.0])
 """x of heel, base, toe and extremity along a flat foot (fractions of H; y = 0)."""
 SUPPORT_NAMES = ("none", "heel", "base", "toe", "extremity")
+SUPPORT_MODES = ("requests", "phases")
+"""What puts a foot on the floor (5.1 E): support requests, or the walk motor's mandatory
+support and balance ranges (``phases``)."""
 
 
 @dataclass(frozen=True)
@@ -310,7 +313,7 @@ def correct(
         swing_time = np.full(root.shape[:-1], 0.4)
     out = _finish(geo, times, root, root_rot, h, q_coach, q, dz, residual, contact, support,
                   laid, headings, requested, flat, sites, fl, state, constraint, hover,
-                  np.broadcast_to(swing_time, root.shape[:-1]), phase, roll_from)
+                  np.broadcast_to(swing_time, root.shape[:-1]), phase, roll_from, tb)
     return replace(out, state=replace(out.state, anchors=laid[-1], blocked=blocked[-1],
                                       in_support=in_support[-1], start_time=t_start[-1]))
 
@@ -320,12 +323,12 @@ def _finish(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Flo
             residual: FloatArray, contact: BoolArray, support: IntArray, anchors: FloatArray,
             headings: FloatArray, requested: BoolArray, flat: BoolArray, sites: FloatArray,
             fl: Floor, state: SupportState, constraint: int, hover: FloatArray,
-            swing_time: FloatArray, phase: FloatArray, roll_from: FloatArray) -> Correction:
+            swing_time: FloatArray, phase: FloatArray, roll_from: FloatArray,
+            tb: FloatArray) -> Correction:
     """Blend the released legs back to their coach, then lift any point still under the
     floor (a second, warm-started correction: no penetration in contact or in swing)."""
     # A leg that left the floor eases back to its coach: the correction of its last contact
     # frame fades out with a smoothstep over RELEASE_FRACTION of the swing.
-    tb = np.broadcast_to(times.reshape((-1,) + (1,) * (contact.ndim - 1)), contact.shape)
     dq = np.where(contact[..., None], q - q_coach, 0.0)
     k_last = _last_index(contact, -1)
     seen = k_last >= 0

@@ -30,6 +30,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
+from ..correct import SUPPORT_MODES
 from ..errors import FreewalkError
 from ..motor import FC_MAX, LCR_MAX, VR_MAX
 from ..trajectories import ALL_TRAJECTORIES, BUILTIN_TABLES
@@ -42,9 +43,7 @@ MAX_PATH_POINTS = 256
 EXPORT_FORMATS = ("bvh", "glb", "csv")
 EXPORT_SECONDS = (0.1, 120.0)
 CONSTRAINTS = (0, 5)
-SUPPORTS = ("requests", "phases")
-"""What puts a foot on the floor (5.1 E): support requests, or the walk motor's mandatory
-support and balance ranges."""
+SUPPORTS = SUPPORT_MODES
 
 NUMBER_PARAMS: dict[str, tuple[float, float, str]] = {
     "vr": (0.0, VR_MAX, "Tj/s"),

@@ -125,8 +125,6 @@ class Session:
         self.lap = 0
         self.path_request = PathRequest(kind="line")
         self.constraint: int | None = constraint if self.constraint_supported else None
-        self.supports = SUPPORTS[0]
-        """Support requests, or the walk motor's mandatory ranges ("phases")."""
         self.last = self.walker.pose()
 
     # -- the walker ------------------------------------------------------------------------
@@ -134,6 +132,12 @@ class Session:
     def constraint_supported(self) -> bool:
         """Whether the walker offers support constraints (``set_constraint``)."""
         return hasattr(self.walker, "set_constraint")
+
+    @property
+    def supports(self) -> str:
+        """Support requests, or the walk motor's mandatory ranges (5.1 E), as the walker
+        has them."""
+        return SUPPORTS[1] if self.walker.model.phases else SUPPORTS[0]
 
     @property
     def height(self) -> float:
@@ -226,7 +230,7 @@ class Session:
                          response=w.response,
                          settings={k: getattr(self, k) for k in (
                              "time_scale", "paused", "loop", "path_request", "constraint",
-                             "supports", "model_name", "path_rev")})
+                             "model_name", "path_rev")})
 
     def _restore(self, snap: _Snapshot) -> None:
         self.walker = snap.walker
@@ -236,7 +240,6 @@ class Session:
             setattr(self, k, v)
         if self.constraint is not None and hasattr(w, "set_constraint"):
             w.set_constraint(self.constraint)
-        w.set_phases(self.supports == "phases")
 
     def apply_set(self, req: SetRequest) -> None:
         """Apply checked ``set`` parameters: body and table, motor, personification, rest."""
@@ -278,8 +281,7 @@ class Session:
             w.set_constraint(req.constraint)
             self.constraint = req.constraint
         if req.supports is not None:
-            w.set_phases(req.supports == "phases")
-            self.supports = req.supports
+            w.set_phases(req.supports == SUPPORTS[1])
 
     def _rebuild(self, height: float, model: str) -> None:
         """A walker of another height or table that goes on where this one is: same t%,
@@ -550,7 +552,7 @@ class Session:
                 "model": w.model.table, "path": w.model.path,
                 "public_path": bool(w.model.public_path), "style": self.current_style(),
                 "seed": self.seed, "name": w.style.name or "designed",
-                "constraint": self.constraint, "phases": self.supports == "phases"}
+                "constraint": self.constraint, "phases": bool(w.model.phases)}
 
 
 def export_clip(settings: dict[str, Any], seconds: float, fps: float = 60.0) -> Any:
