@@ -3,8 +3,11 @@ differentiation of the forward kinematics, and the yaw task on a foot rolled ont
 
 import numpy as np
 import pytest
+from reference_ik import jacobian as _jacobian
+from reference_ik import leg_fk
+from reference_ik import residuals as _residuals
 
-from freewalk.ik import Tasks, _jacobian, _residuals, leg_fk
+from freewalk.ik import Tasks
 from freewalk.rotations import axis_rotation
 from freewalk.walker import LEG_GEOMETRY
 

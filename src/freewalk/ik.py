@@ -7,7 +7,9 @@ correction; freewalk lets it drop a little when a leg cannot reach, with a stron
 the legs do the work). Foot inversion is freewalk's: without it the leg cannot rest a foot
 flat on its sole when the knee's axis is tilted (a crouch on a tight turn).
 
-Each iteration applies
+Each iteration applies (the arithmetic, one batch row at a time, is compiled by numba in
+:mod:`freewalk.ik_kernel`; this module holds the model's names and constants and flattens the
+batch for it)
 
     delta_q = J+ delta_x + (I - J+ J) z,
 
@@ -21,10 +23,14 @@ bounded (a trust region), so the knee never snaps through full extension.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
+from numpy.typing import ArrayLike
 
+from . import ik_kernel
 from .checks import FloatArray
 from .rotations import axis_rotation
 from .skeleton import JOINT_INDEX, Skeleton
@@ -49,6 +55,12 @@ POLISH_DAMPING = 0.1
 """Damping of those iterations, relative to the others."""
 DZ_LIMIT = 0.08
 """Largest pelvis drop or rise the correction may use, in leg lengths."""
+LEG_LENGTH = 0.53
+"""Leg length, in body heights (the unit of :data:`DZ_LIMIT`)."""
+STEP_LIMIT = 0.15
+"""Largest change of a joint angle in one iteration, radians (the trust region)."""
+DZ_STEP = 0.02
+"""Largest change of the pelvis offset in one iteration, metres."""
 
 
 @dataclass(frozen=True)
@@ -78,6 +90,13 @@ class LegGeometry:
             extremity_site=np.stack([offs[3], offs[7]]),
         )
 
+    @cached_property
+    def packed(self) -> FloatArray:
+        """(7, 2, 3) the offsets in the order of the fields, as the kernels take them."""
+        return np.ascontiguousarray(np.stack(
+            [self.hip, self.knee, self.ankle, self.toe, self.heel_site, self.base_site,
+             self.extremity_site]), dtype=np.float64)
+
 
 def _rx(a: FloatArray) -> FloatArray:
     return axis_rotation(0, a)
@@ -89,17 +108,6 @@ def _ry(a: FloatArray) -> FloatArray:
 
 def _rz(a: FloatArray) -> FloatArray:
     return axis_rotation(2, a)
-
-
-def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
-    """a x b over the last axis (np.cross is several times slower on small trailing axes)."""
-    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
-    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
-
-
-def _mv(m: FloatArray, v: FloatArray) -> FloatArray:
-    return np.asarray(np.einsum("...ij,...j->...i", m, v))
 
 
 def leg_rotations(q: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
@@ -126,42 +134,6 @@ class LegState:
     """(..., 2, 7, 3): world rotation axis of each DOF (signed)."""
     pivots: FloatArray
     """(..., 2, 7, 3): world position of each DOF's joint."""
-
-
-def leg_fk(geo: LegGeometry, root: FloatArray, root_rot: FloatArray, q: FloatArray,
-           height: FloatArray) -> LegState:
-    """Both legs from the pelvis (root position (..., 3), orientation (..., 3, 3)), joint
-    angles q (..., 2, 7) radians and body height (...) metres."""
-    h = np.asarray(height, dtype=np.float64)[..., None, None]
-    s = SIDES[:, None]
-    rr = root_rot[..., None, :, :]  # (..., 1, 3, 3)
-    up, knee_r, foot_r, toe_r = leg_rotations(q)
-    r_up = rr @ up
-    r_knee = r_up @ knee_r
-    r_foot = r_knee @ foot_r
-    r_toe = r_foot @ toe_r
-    hip = root[..., None, :] + _mv(rr, h * geo.hip)
-    knee = hip + _mv(r_up, h * geo.knee)
-    ankle = knee + _mv(r_knee, h * geo.ankle)
-    toe = ankle + _mv(r_foot, h * geo.toe)
-    sites = np.stack([ankle + _mv(r_foot, h * geo.heel_site),
-                      ankle + _mv(r_foot, h * geo.base_site),
-                      toe,
-                      toe + _mv(r_toe, h * geo.extremity_site)], axis=-2)
-    r_add = rr @ _rx(-SIDES * q[..., 0])
-    # a rotation's columns are its frame's axes: R @ e_k = R[..., :, k]
-    axes = np.stack([
-        -s * np.broadcast_to(rr[..., :, 0], hip.shape),
-        -r_add[..., :, 1],
-        s * r_up[..., :, 2],
-        r_up[..., :, 1],
-        -r_knee[..., :, 1],
-        -r_foot[..., :, 1],
-        -s * r_foot[..., :, 0],
-    ], axis=-2)
-    pivots = np.stack([hip, hip, hip, knee, ankle, toe, ankle], axis=-2)
-    return LegState(sites=sites, foot_x=r_foot[..., :, 0], toe_x=r_toe[..., :, 0],
-                    foot_y=r_foot[..., :, 1], axes=axes, pivots=pivots)
 
 
 @dataclass(frozen=True)
@@ -206,67 +178,42 @@ class Solution:
     """(...) largest remaining error of the main task, metres (or radians for orientation)."""
 
 
-def _residuals(state: LegState, tasks: Tasks) -> tuple[FloatArray, FloatArray]:
-    """Errors (..., 2, 19) and weights (..., 2, 19): 4 sites x 3, 4 heights, pitch, yaw,
-    roll."""
-    e_point = (tasks.point - state.sites)  # (..., 2, 4, 3)
-    e_height = tasks.height - state.sites[..., 2]
-    e_pitch = tasks.pitch - state.foot_x[..., 2]
-    e_yaw = -np.sum(_yaw_axis(state.foot_x, state.toe_x, tasks) * tasks.lateral, axis=-1)
-    e_roll = tasks.roll - state.foot_y[..., 2]
-    err = np.concatenate([e_point.reshape(*e_point.shape[:-2], 12), e_height,
-                          e_pitch[..., None], e_yaw[..., None], e_roll[..., None]], axis=-1)
-    w = np.concatenate([np.repeat(tasks.point_w, 3, axis=-1), tasks.height_w,
-                        tasks.pitch_w[..., None], tasks.yaw_w[..., None],
-                        tasks.roll_w[..., None]], axis=-1)
-    return err, w
 
 
-def _yaw_axis(foot: FloatArray, toe: FloatArray, tasks: Tasks, trailing: int = 1
-              ) -> FloatArray:
-    """The axis whose heading the yaw task holds (or its derivatives): the foot's long axis
-    blended towards the toe segment's by ``tasks.toe_yaw``."""
-    a = np.asarray(tasks.toe_yaw).reshape(np.shape(tasks.toe_yaw) + (1,) * trailing)
-    return np.asarray(foot + a * (toe - foot))
+def _arrays(*values: tuple[ArrayLike, int]) -> tuple[tuple[int, ...], list[FloatArray]]:
+    """The common batch shape of ``values`` (each an array and its number of trailing,
+    per-row axes) and the values as float64 arrays."""
+    arrays = [np.asarray(v, dtype=np.float64) for v, _ in values]
+    leads = {a.shape[: a.ndim - t] for a, (_, t) in zip(arrays, values, strict=True)}
+    batch = leads.pop() if len(leads) == 1 else np.broadcast_shapes(*leads)
+    return batch, arrays
 
 
-def _jacobian(state: LegState, tasks: Tasks) -> FloatArray:
-    """(..., 2, 19, 8): rows as in :func:`_residuals`, columns the leg's 7 DOFs and dz."""
-    arm = state.sites[..., None, :, :] - state.pivots[..., :, None, :]  # (..., 2, 7, 4, 3)
-    d_site = _cross(np.broadcast_to(state.axes[..., :, None, :], arm.shape), arm)
-    d_site[..., 5, :3, :] = 0.0  # the toe joint moves only the extremity
-    d_foot = _cross(state.axes, np.broadcast_to(state.foot_x[..., None, :], state.axes.shape))
-    d_foot[..., 5, :] = 0.0
-    d_toe = _cross(state.axes, np.broadcast_to(state.toe_x[..., None, :], state.axes.shape))
-    d_side = _cross(state.axes, np.broadcast_to(state.foot_y[..., None, :], state.axes.shape))
-    d_side[..., 5, :] = 0.0
-    shape = state.sites.shape[:-2]
-    n = N_DOF
-    jac = np.zeros((*shape, 19, n + 1))
-    jac[..., :12, :n] = np.moveaxis(d_site.reshape(*shape, n, 12), -2, -1)
-    jac[..., 12:16, :n] = np.moveaxis(d_site[..., 2], -2, -1)
-    jac[..., 16, :n] = d_foot[..., 2]
-    jac[..., 17, :n] = np.sum(_yaw_axis(d_foot, d_toe, tasks, 2) * tasks.lateral[..., None, :],
-                              axis=-1)
-    jac[..., 18, :n] = d_side[..., 2]
-    jac[..., 2:12:3, n] = 1.0  # dz moves every site straight up
-    jac[..., 12:16, n] = 1.0
-    return jac
+def _rows(a: FloatArray, batch: tuple[int, ...], trailing: int) -> FloatArray:
+    """``a`` broadcast to ``batch`` leading axes and flattened to (N, *its trailing axes),
+    C-contiguous (the one layout the kernels are compiled for)."""
+    tail = a.shape[a.ndim - trailing:]
+    if a.shape[: a.ndim - trailing] != batch:
+        a = np.broadcast_to(a, (*batch, *tail))
+    return np.ascontiguousarray(a).reshape(math.prod(batch), *tail)
 
 
-def spd_solve(a: FloatArray, b: FloatArray) -> FloatArray:
-    """Solve a @ x = b for a batch of small symmetric positive definite matrices a (..., n, n)
-    by Gaussian elimination without pivoting, vectorized over the batch.
-
-    Written out because LAPACK's per-matrix calls, behind a multi-threaded BLAS, cost
-    milliseconds each for 13 x 13 systems on a loaded machine; this costs n vector steps."""
-    n = a.shape[-1]
-    m = np.concatenate([a, b], axis=-1)
-    for k in range(n):
-        pivot = m[..., k, :] / m[..., k, k : k + 1]  # (..., n + r)
-        m -= m[..., :, k : k + 1] * pivot[..., None, :]
-        m[..., k, :] = pivot
-    return np.asarray(m[..., n:])
+def leg_fk(geo: LegGeometry, root: FloatArray, root_rot: FloatArray, q: FloatArray,
+           height: FloatArray) -> LegState:
+    """Both legs from the pelvis (root position (..., 3), orientation (..., 3, 3)), joint
+    angles q (..., 2, 7) radians and body height (...) metres; the leading axes broadcast."""
+    batch, (p, r, a, h) = _arrays((root, 1), (root_rot, 2), (q, 2), (height, 0))
+    n = math.prod(batch)
+    sites = np.empty((*batch, 2, 4, 3))
+    frames = np.empty((*batch, 2, 3, 3))
+    axes = np.empty((*batch, 2, N_DOF, 3))
+    pivots = np.empty((*batch, 2, N_DOF, 3))
+    ik_kernel.fk_rows(geo.packed, _rows(p, batch, 1), _rows(r, batch, 2), _rows(a, batch, 2),
+                      _rows(h, batch, 0), sites.reshape(n, 2, 4, 3),
+                      frames.reshape(n, 2, 3, 3), axes.reshape(n, 2, N_DOF, 3),
+                      pivots.reshape(n, 2, N_DOF, 3))
+    return LegState(sites=sites, foot_x=frames[..., 0, :], toe_x=frames[..., 1, :],
+                    foot_y=frames[..., 2, :], axes=axes, pivots=pivots)
 
 
 def solve(
@@ -289,56 +236,46 @@ def solve(
     ``q_coach`` (..., 2, 7) radians are the coach legs; ``active`` (..., 2) is 1 for a leg
     under correction and 0 for a leg left to the coach. ``q_start`` is the first guess: the
     coach (the paper's low-divergence mode, the default) or the current legs (the
-    high-divergence mode, with the same attraction towards the coach). Returns the corrected
+    high-divergence mode, with the same attraction towards the coach); ``dz_start`` the
+    pelvis offset's (default 0). The leading axes of every argument broadcast.
+
+    Each of the ``iterations`` applies delta_q = J+ e + (I - J+ J) z with the damped
+    pseudo-inverse (damping ``damping`` times :data:`DOF_STIFFNESS` for the joints and 4
+    times for the pelvis, which stays put without ``allow_pelvis``) and z = ``attraction``
+    (q_coach - q); the last :data:`POLISH` iterations drop z and scale the damping by
+    :data:`POLISH_DAMPING`. Every step is bounded by :data:`STEP_LIMIT` and :data:`DZ_STEP`,
+    q by :data:`LIMITS_DEG` and dz by :data:`DZ_LIMIT` leg lengths. Returns the corrected
     angles, the pelvis offset and the residual.
     """
-    limits = np.radians(LIMITS_DEG)
-    q = np.array(q_coach if q_start is None else q_start, dtype=np.float64)
-    q = np.clip(q, limits[:, 0], limits[:, 1])
-    batch = q.shape[:-2]
-    dz = np.zeros(batch) if dz_start is None else np.array(dz_start, dtype=np.float64)
-    h = np.asarray(height, dtype=np.float64)
-    up = np.array([0.0, 0.0, 1.0])
-    on = np.asarray(active, dtype=np.float64)
-    lam2 = damping**2
-    lam2_dz = 4.0 * lam2 if allow_pelvis else 1e12
-    # hip rotation and the toe are stiffer: the legs reach with hip, knee and ankle flexion
-    reg_q = DOF_STIFFNESS * lam2
-    for it in range(iterations):
-        if it == iterations - POLISH:
-            # the last iterations polish the main task: no pull towards the coach (which
-            # would leave a residual proportional to it) and a lighter damping
-            attraction, reg_q, lam2_dz = 0.0, reg_q * POLISH_DAMPING, lam2_dz * POLISH_DAMPING
-        st = leg_fk(geo, root + dz[..., None] * up, root_rot, q, h)
-        err, w = _residuals(st, tasks)
-        w = w * on[..., None]
-        jl = _jacobian(st, tasks)  # (..., 2, 19, 8): per leg, its 7 DOFs and dz
-        # With the damped pseudo-inverse J+ = A^-1 J^T W, A = J^T W J + L (L the damping),
-        #   J+ e + (I - J+ J) z = A^-1 (J^T W e + L z):
-        # the paper's solution as one damped solve with a single right-hand side. A has the
-        # legs' 7 x 7 blocks on its diagonal, coupled only through dz: solved by the Schur
-        # complement of dz.
-        jq, jz = jl[..., :N_DOF], jl[..., N_DOF]
-        jqt_w = np.swapaxes(jq, -1, -2) * w[..., None, :]  # (..., 2, 7, 19)
-        a_q = jqt_w @ jq + np.diag(reg_q)  # (..., 2, 7, 7)
-        c = np.einsum("...ij,...j->...i", jqt_w, jz)  # (..., 2, 7)
-        z_q = (q_coach - q) * attraction
-        z_z = -dz / h * attraction
-        b_q = np.einsum("...ij,...j->...i", jqt_w, err) + reg_q * z_q
-        b_z = np.sum(jz * w * err, axis=(-1, -2)) + lam2_dz * z_z
-        d = np.sum(jz * w * jz, axis=(-1, -2)) + lam2_dz
-        sol = spd_solve(a_q, np.stack([b_q, c], axis=-1))  # A_q^-1 [b_q, c]
-        x_z = (b_z - np.sum(c * sol[..., 0], axis=(-1, -2))) / (
-            d - np.sum(c * sol[..., 1], axis=(-1, -2)))
-        dq_legs = sol[..., 0] - sol[..., 1] * x_z[..., None, None]
-        dq = np.concatenate([dq_legs.reshape(*batch, 2 * N_DOF), x_z[..., None]], axis=-1)
-        step = np.clip(dq[..., :2 * N_DOF], -0.15, 0.15).reshape(*batch, 2, N_DOF)
-        q = np.clip(q + step * on[..., None], limits[:, 0], limits[:, 1])
-        if allow_pelvis:
-            dz = np.clip(dz + np.clip(dq[..., 2 * N_DOF], -0.02, 0.02), -DZ_LIMIT * 0.53 * h,
-                         DZ_LIMIT * 0.53 * h)
-    st = leg_fk(geo, root + dz[..., None] * up, root_rot, q, h)
-    err, w = _residuals(st, tasks)
-    w = w * on[..., None]
-    residual = np.max(np.abs(err) * (w > 0), axis=(-1, -2)) if err.size else np.zeros(batch)
-    return Solution(q=q, dz=dz, residual=np.asarray(residual))
+    t = tasks
+    batch, arrays = _arrays(
+        (root, 1), (root_rot, 2), (height, 0), (q_coach, 2),
+        (q_coach if q_start is None else q_start, 2), (0.0 if dz_start is None else dz_start, 0),
+        (active, 1), (t.point, 3), (t.lateral, 2), (t.point_w, 2), (t.height, 2),
+        (t.height_w, 2), (t.pitch, 1), (t.pitch_w, 1), (t.yaw_w, 1), (t.toe_yaw, 1),
+        (t.roll, 1), (t.roll_w, 1))
+    n = math.prod(batch)
+    site_w = np.empty((*batch, 2, 4, 3))  # the kernel's packing of the site rows' scalars
+    for k in range(3):
+        site_w[..., k] = arrays[9 + k]
+    foot = np.empty((*batch, 2, 6))  # ... and of each foot's
+    for k in range(6):
+        foot[..., k] = arrays[12 + k]
+    params = np.array([iterations, POLISH, POLISH_DAMPING, damping, attraction,
+                       1.0 if allow_pelvis else 0.0, DZ_LIMIT * LEG_LENGTH, STEP_LIMIT,
+                       DZ_STEP], dtype=np.float64)
+    q = np.empty((*batch, 2, N_DOF))
+    dz = np.empty(batch)
+    residual = np.empty(batch)
+    trailing = (1, 2, 0, 2, 2, 0, 1, 3, 2)
+    p, r, h, qc, q0, dz0, on, point, lateral = (
+        _rows(a, batch, k) for a, k in zip(arrays[:9], trailing, strict=True))
+    ik_kernel.solve_rows(geo.packed, p, r, h, qc, q0, dz0, on, point,
+                         site_w.reshape(n, 2, 4, 3), lateral, foot.reshape(n, 2, 6),
+                         _LIMITS_RAD, _STIFFNESS, params, q.reshape(n, 2, N_DOF),
+                         dz.reshape(n), residual.reshape(n))
+    return Solution(q=q, dz=dz, residual=residual)
+
+
+_LIMITS_RAD = np.ascontiguousarray(np.radians(LIMITS_DEG))
+_STIFFNESS = np.ascontiguousarray(DOF_STIFFNESS, dtype=np.float64)
