@@ -30,7 +30,6 @@ from functools import cached_property
 import numpy as np
 from numpy.typing import ArrayLike
 
-from . import ik_kernel
 from .checks import FloatArray
 from .rotations import axis_rotation
 from .skeleton import JOINT_INDEX, Skeleton
@@ -202,6 +201,8 @@ def leg_fk(geo: LegGeometry, root: FloatArray, root_rot: FloatArray, q: FloatArr
            height: FloatArray) -> LegState:
     """Both legs from the pelvis (root position (..., 3), orientation (..., 3, 3)), joint
     angles q (..., 2, 7) radians and body height (...) metres; the leading axes broadcast."""
+    from . import ik_kernel  # numba loads on first use (a third of a second)
+
     batch, (p, r, a, h) = _arrays((root, 1), (root_rot, 2), (q, 2), (height, 0))
     n = math.prod(batch)
     sites = np.empty((*batch, 2, 4, 3))
@@ -247,6 +248,8 @@ def solve(
     q by :data:`LIMITS_DEG` and dz by :data:`DZ_LIMIT` leg lengths. Returns the corrected
     angles, the pelvis offset and the residual.
     """
+    from . import ik_kernel
+
     t = tasks
     batch, arrays = _arrays(
         (root, 1), (root_rot, 2), (height, 0), (q_coach, 2),

@@ -48,9 +48,11 @@ SIGN = (1.0, -1.0)
 
 
 def _jit(f: F) -> F:
-    """numba's ``njit`` with an on-disk cache, keeping ``f``'s signature for the type
-    checker (numba has no type stubs)."""
-    return cast(F, numba.njit(cache=True)(f))
+    """numba's ``njit`` with an on-disk cache (``__pycache__``, or NUMBA_CACHE_DIR) and
+    NumPy's float semantics (a division by zero gives inf or NaN, as in the batched form,
+    instead of raising), keeping ``f``'s signature for the type checker (numba has no type
+    stubs)."""
+    return cast(F, numba.njit(cache=True, error_model="numpy")(f))
 
 
 @_jit
@@ -313,25 +315,27 @@ def solve_rows(geo: FloatArray, root: FloatArray, root_rot: FloatArray, height: 
                             jw[i, rows] = jac[s, r, i] * w[s, r]
                         e_live[rows] = err[s, r]
                         rows += 1
+                # J^T W J and J^T W [e, J_dz] summed row by row (the outer loop over rows
+                # leaves the entries' sums independent of each other, so they pipeline)
+                ms = m[s]
+                ms[:, :] = 0.0
                 for k in range(rows):
-                    b_z += jw[N_Q, k] * e_live[k]
-                    d += jw[N_Q, k] * jt[N_Q, k]
+                    e_k = e_live[k]
+                    z_k = jt[N_Q, k]
+                    b_z += jw[N_Q, k] * e_k
+                    d += jw[N_Q, k] * z_k
+                    for i in range(N_Q):
+                        jw_ik = jw[i, k]
+                        for j in range(i, N_Q):
+                            ms[i, j] += jw_ik * jt[j, k]
+                        ms[i, N_Q] += jw_ik * e_k
+                        ms[i, N_Q + 1] += jw_ik * z_k
                 for i in range(N_Q):
                     reg = stiffness[i] * lam2 * reg_scale
-                    for j in range(i, N_Q):
-                        acc = 0.0
-                        for k in range(rows):
-                            acc += jw[i, k] * jt[j, k]
-                        m[s, i, j] = acc
-                        m[s, j, i] = acc
-                    m[s, i, i] += reg
-                    acc_b = 0.0
-                    acc_c = 0.0
-                    for k in range(rows):
-                        acc_b += jw[i, k] * e_live[k]
-                        acc_c += jw[i, k] * jt[N_Q, k]
-                    m[s, i, N_Q] = acc_b + reg * (q_coach[n, s, i] - qn[s, i]) * attraction
-                    m[s, i, N_Q + 1] = acc_c
+                    for j in range(i + 1, N_Q):
+                        ms[j, i] = ms[i, j]
+                    ms[i, i] += reg
+                    ms[i, N_Q] += reg * (q_coach[n, s, i] - qn[s, i]) * attraction
             b_z += lam2_dz * (-dzn / h * attraction)
             # dz from the Schur complement: (d - c^T A_q^-1 c) x_z = b_z - c^T A_q^-1 b_q,
             # summed over the legs; then each leg's dq = A_q^-1 b_q - A_q^-1 c x_z
