@@ -7,9 +7,7 @@ correction; freewalk lets it drop a little when a leg cannot reach, with a stron
 the legs do the work). Foot inversion is freewalk's: without it the leg cannot rest a foot
 flat on its sole when the knee's axis is tilted (a crouch on a tight turn).
 
-Each iteration applies (the arithmetic, one batch row at a time, is compiled by numba in
-:mod:`freewalk.ik_kernel`; this module holds the model's names and constants and flattens the
-batch for it)
+Each iteration applies
 
     delta_q = J+ delta_x + (I - J+ J) z,
 
@@ -19,6 +17,11 @@ projected on the main task's null space. J+ is the damped pseudo-inverse
 to the divergence from the coach legs (q_coach - q), so whatever the constraints leave free
 keeps the personification. Joint limits are enforced after every iteration, and each step is
 bounded (a trust region), so the knee never snaps through full extension.
+
+The arithmetic (forward kinematics, task errors, Jacobian, the damped solve) is compiled by
+numba, one batch row at a time, in :mod:`freewalk.ik_kernel`; this module holds the model's
+names and constants and flattens the batch for it. tests/reference_ik.py is the same
+mathematics in batched NumPy, the second implementation the tests compare against.
 """
 
 from __future__ import annotations

@@ -1,12 +1,12 @@
-"""Compiled (numba) kernels of the correction's inverse kinematics (5.2), one batch row at a
-time: the legs' forward kinematics, the support tasks' errors and Jacobian, and the damped
-iteration
+"""Compiled (numba) kernels of the correction's inverse kinematics (Boulic, Magnenat-Thalmann
+and Thalmann 1990, 5.2), one batch row at a time: the legs' forward kinematics, the support
+tasks' errors and Jacobian, and the damped iteration
 
     delta_q = J+ delta_x + (I - J+ J) z
 
 with the pelvis offset dz coupled to both legs. :mod:`freewalk.ik` holds the model's names,
 constants and the typed entry points (:func:`freewalk.ik.solve`, :func:`freewalk.ik.leg_fk`);
-this module holds only the arithmetic, written out per row so that a 13-unknown solve costs
+this module holds only the arithmetic, written out per row so that a 15-unknown solve costs
 microseconds instead of the hundreds of NumPy calls its batched form makes.
 
 Array layouts (all float64, C-contiguous; N rows of the flattened batch, s the side, 0 left
@@ -241,6 +241,67 @@ def _residual(err: FloatArray, w: FloatArray) -> float:
 
 
 @_jit
+def _leg_system(jac: FloatArray, w: FloatArray, err: FloatArray, q_coach: FloatArray,
+                q: FloatArray, stiffness: FloatArray, lam2: float, scale: float,
+                attraction: float, m: FloatArray, jt: FloatArray, jw: FloatArray, e_live: FloatArray
+                ) -> tuple[float, float]:
+    """One leg's part of the damped normal equations: ``m`` (7, 9) = [A_q | b_q, c] with
+    A_q = J_q^T W J_q + L, b_q = J_q^T W e + L z (z = attraction (q_coach - q), L the
+    damping lambda^2 times each DOF's stiffness and ``scale``) and c = J_q^T W J_dz; returns
+    the leg's J_dz^T W e and J_dz^T W J_dz. ``jac`` (19, 8), ``w`` and ``err`` (19) are the leg's
+    rows; ``jt``, ``jw`` (8, 19) and ``e_live`` (19) are scratch."""
+    # the rows with a weight (the others add nothing), packed: jt = J^T, jw = J^T W
+    rows = 0
+    for r in range(N_ROWS):
+        if w[r] != 0.0:
+            for i in range(N_Q + 1):
+                jt[i, rows] = jac[r, i]
+                jw[i, rows] = jac[r, i] * w[r]
+            e_live[rows] = err[r]
+            rows += 1
+    # summed row by row: the entries' sums are independent of each other, so they pipeline
+    b_z = 0.0
+    d = 0.0
+    m[:, :] = 0.0
+    for k in range(rows):
+        e_k = e_live[k]
+        z_k = jt[N_Q, k]
+        b_z += jw[N_Q, k] * e_k
+        d += jw[N_Q, k] * z_k
+        for i in range(N_Q):
+            jw_ik = jw[i, k]
+            for j in range(i, N_Q):
+                m[i, j] += jw_ik * jt[j, k]
+            m[i, N_Q] += jw_ik * e_k
+            m[i, N_Q + 1] += jw_ik * z_k
+    for i in range(N_Q):
+        reg = stiffness[i] * lam2 * scale
+        for j in range(i + 1, N_Q):
+            m[j, i] = m[i, j]
+        m[i, i] += reg
+        m[i, N_Q] += reg * (q_coach[i] - q[i]) * attraction
+    return b_z, d
+
+
+@_jit
+def _schur(m: FloatArray, b_z: float, d: float, c: FloatArray) -> float:
+    """The pelvis unknown of the whole system by the Schur complement of dz:
+    (d - sum c^T A_q^-1 c) x_z = b_z - sum c^T A_q^-1 b_q over the legs, ``m`` (2, 7, 9) the
+    legs' [A_q | b_q, c]; leaves [A_q^-1 b_q, A_q^-1 c] in each leg's last two columns (its
+    dq = A_q^-1 b_q - A_q^-1 c x_z). ``c`` (7) is scratch."""
+    c_b = 0.0
+    c_c = 0.0
+    for s in range(2):
+        for i in range(N_Q):
+            c[i] = m[s, i, N_Q + 1]
+        _eliminate(m[s])
+        for i in range(N_Q):
+            c_b += c[i] * m[s, i, N_Q]
+            c_c += c[i] * m[s, i, N_Q + 1]
+    return (b_z - c_b) / (d - c_c)
+
+
+@_jit
 def solve_rows(geo: FloatArray, root: FloatArray, root_rot: FloatArray, height: FloatArray,
                q_coach: FloatArray, q_start: FloatArray, dz_start: FloatArray,
                active: FloatArray, point: FloatArray, site_w: FloatArray, lateral: FloatArray,
@@ -305,50 +366,12 @@ def solve_rows(geo: FloatArray, root: FloatArray, root_rot: FloatArray, height: 
             b_z = 0.0
             d = lam2_dz
             for s in range(2):
-                # the rows with a weight (the others add nothing), transposed and packed:
-                # jt = J^T, jw = J^T W, ew = W e over those rows
-                rows = 0
-                for r in range(N_ROWS):
-                    if w[s, r] != 0.0:
-                        for i in range(N_Q + 1):
-                            jt[i, rows] = jac[s, r, i]
-                            jw[i, rows] = jac[s, r, i] * w[s, r]
-                        e_live[rows] = err[s, r]
-                        rows += 1
-                # J^T W J and J^T W [e, J_dz] summed row by row (the outer loop over rows
-                # leaves the entries' sums independent of each other, so they pipeline)
-                ms = m[s]
-                ms[:, :] = 0.0
-                for k in range(rows):
-                    e_k = e_live[k]
-                    z_k = jt[N_Q, k]
-                    b_z += jw[N_Q, k] * e_k
-                    d += jw[N_Q, k] * z_k
-                    for i in range(N_Q):
-                        jw_ik = jw[i, k]
-                        for j in range(i, N_Q):
-                            ms[i, j] += jw_ik * jt[j, k]
-                        ms[i, N_Q] += jw_ik * e_k
-                        ms[i, N_Q + 1] += jw_ik * z_k
-                for i in range(N_Q):
-                    reg = stiffness[i] * lam2 * reg_scale
-                    for j in range(i + 1, N_Q):
-                        ms[j, i] = ms[i, j]
-                    ms[i, i] += reg
-                    ms[i, N_Q] += reg * (q_coach[n, s, i] - qn[s, i]) * attraction
+                bz_s, d_s = _leg_system(jac[s], w[s], err[s], q_coach[n, s], qn[s], stiffness,
+                                        lam2, reg_scale, attraction, m[s], jt, jw, e_live)
+                b_z += bz_s
+                d += d_s
             b_z += lam2_dz * (-dzn / h * attraction)
-            # dz from the Schur complement: (d - c^T A_q^-1 c) x_z = b_z - c^T A_q^-1 b_q,
-            # summed over the legs; then each leg's dq = A_q^-1 b_q - A_q^-1 c x_z
-            c_b = 0.0
-            c_c = 0.0
-            for s in range(2):
-                for i in range(N_Q):
-                    c[i] = m[s, i, N_Q + 1]
-                _eliminate(m[s])
-                for i in range(N_Q):
-                    c_b += c[i] * m[s, i, N_Q]
-                    c_c += c[i] * m[s, i, N_Q + 1]
-            x_z = (b_z - c_b) / (d - c_c)
+            x_z = _schur(m, b_z, d, c)
             for s in range(2):
                 on = active[n, s]
                 for i in range(N_Q):
