@@ -5,8 +5,9 @@ Usage (from the repository root)::
     .venv/bin/python scripts/make_calibrated.py [--check]
 
 Fits hip, knee and ankle control points (Appendix B structure) at the five speed groups
-(adult of 1.75 m, VR per ``freewalk.measured.group_vr``), the temporal coefficients (3.3) to
-the measured foot-off fractions, P and the pelvis / thorax amplitude scales, starting from
+(adult of 1.75 m, VR per ``freewalk.measured.group_vr``), the spatial law (3.2) to the measured
+step lengths, the temporal coefficients (3.3) to the measured foot-off fractions, P and the
+pelvis / thorax amplitude scales, starting from
 ``boulic1990``, then writes ``src/freewalk/trajectories/tables/calibrated.json`` (to a
 temporary file, then renamed). Prints the RMSE per group and the stance residuals. With
 ``--check`` nothing is written; the exit status says whether the shipped file is up to date.
@@ -21,7 +22,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from freewalk.fit import fit_table, table_json
+from freewalk.fit import CARRIED, fit_table, table_json
 from freewalk.io.atomic import atomic_output
 from freewalk.measured import (
     REFERENCE_HEIGHT,
@@ -52,6 +53,7 @@ def build() -> dict[str, Any]:
         name="calibrated",
         base=load_table("boulic1990"),
         source=SOURCE,
+        step_length=schwartz_spatiotemporal()["step_length_dimensionless"],
     )
 
 
@@ -68,7 +70,16 @@ def report(table: dict[str, Any]) -> None:
     print("RMSE in degrees (clinical conventions).")
     for curve, why in fit["points_added"].items():
         print(f"added to {curve}: {why}")
-    print(f"temporal: {table['temporal']}, clinical: {table['clinical']}")
+    print(f"temporal: {table['temporal']}, spatial: {table['spatial']}, "
+          f"clinical: {table['clinical']}")
+    carried = fit.get("carried_legs", {})
+    if carried:
+        print("carried legs: stance ankle drift over mid-support (fraction of the body's "
+              "speed) and RMSE (deg), before -> after:")
+    for vr, d in carried.items():
+        rmse = ", ".join(f"{c.split('_')[0]} {d[c + '_rmse_before']:.2f} -> "
+                         f"{d[c + '_rmse_after']:.2f}" for c in CARRIED)
+        print(f"  VR {vr}: drift {d['drift_before']:+.3f} -> {d['drift_after']:+.3f}, {rmse}")
 
 
 def main(argv: list[str] | None = None) -> int:

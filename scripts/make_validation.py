@@ -20,7 +20,8 @@ import math
 import sys
 from pathlib import Path
 
-from freewalk.measured import REFERENCE_HEIGHT, SPEED_GROUPS, group_vr
+from freewalk.consistency import stance_drift
+from freewalk.measured import REFERENCE_HEIGHT, SPEED_GROUPS, group_vr, schwartz_spatiotemporal
 from freewalk.trajectories import ControlTable, load_table
 from freewalk.validation import (
     INFO_ANGLES,
@@ -87,9 +88,26 @@ def _targets(name: str, table: ControlTable, curves: dict[str, dict[str, CurveCo
     word = "met" if met["stance_fraction"] else "NOT met"
     lines.append(f"- {name}, stance fraction: largest |model - measured| "
                  f"{check.worst_stance:.3f} (target <= {STANCE_TARGET:g}): **{word}**")
-    temporal = table.temporal
-    lines.append(f"- {name}: Ds% = {temporal.ds_slope:.4f} {temporal.ds_offset:+.4f} fc, "
+    laws = table.laws
+    lines.append(f"- {name}: LcR = {laws.lcr_coef:.4f} VR^{laws.lcr_exponent:.4f}, "
+                 f"Ds% = {laws.ds_slope:.4f} {laws.ds_offset:+.4f} fc, "
                  f"P = {table.pelvis_tilt_offset:.2f} deg, {len(table.vr_knots)} VR knots")
+    return lines
+
+
+def _carried_table(tables: dict[str, ControlTable], vrs: dict[str, float]) -> list[str]:
+    """Step length (3.2) and the stance ankle's drift (freewalk.consistency) per group."""
+    measured = schwartz_spatiotemporal()["step_length_dimensionless"]
+    head = "| group | VR | measured step (Tj) | " + " | ".join(
+        f"{t} step | {t} ankle drift" for t in TABLES) + " |"
+    lines = [head, "|" + "---|" * (3 + 2 * len(TABLES))]
+    for g in SPEED_GROUPS:
+        cells = []
+        for t in TABLES:
+            step = float(tables[t].laws.lcr(vrs[g])) / 2.0
+            drift = stance_drift(tables[t], vrs[g]).mean
+            cells += [f"{step:.3f} ({step / measured[g] - 1.0:+.1%})", f"{drift:+.1%}"]
+        lines.append(f"| {g} | {vrs[g]:.2f} | {measured[g]:.3f} | " + " | ".join(cells) + " |")
     return lines
 
 
@@ -134,6 +152,23 @@ def render() -> str:
         measured = MEASURED_ANGLE.get(col, col)
         title = col if measured == col else f"{col} (against {measured})"
         out += [f"### {title}", ""] + _angle_table(col, curves) + [""]
+    out += ["## Step length and a still stance foot", "",
+            "The calibrated table's spatial law LcR = c VR^e (3.2) is fitted to the measured "
+            "step lengths (twice them: LcR is a stride), the paper's LcR = 1.346 sqrt(VR) is "
+            "kept for boulic1990. Ankle drift: the stance ankle's mean forward velocity over "
+            "the mid-support (t% 0.15-0.45) as a fraction of the body's speed, without "
+            "correction (`freewalk.consistency.stance_drift`; target for the calibrated table: "
+            "under 3 % at every VR).",
+            "", "The fit can also move the leg angles the least it can so that the stance "
+            "ankle stays still (`freewalk fit --carry-legs`, `fit_table(carry_legs=True)`: a "
+            "consistency term against the measured curves). On these data it brings the drift "
+            "under 1.5 % at every VR from 0.2 to 3 for at most 0.7 deg more RMSE, but the "
+            "shipped table does not use it: the corrected walk (constraint 3) then measures "
+            "further from the data (knee RMSE 4.5 -> 7.6 deg at the free speed), because the "
+            "correction's work is elsewhere (the foot's roll at landing and push-off, the coach's "
+            "toes 1-6 cm under the floor late in the support), not in the mid-support drift. "
+            "Figures: issue 10's closing note.", ""]
+    out += _carried_table(tables, vrs) + [""]
     out += ["## Stance fraction", "",
             "Model: Ds% = Ds / Dc of the free gait at the group's VR (3.3); measured: "
             "foot_off_fraction.", ""] + _stance_table(stance) + [""]

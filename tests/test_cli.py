@@ -29,21 +29,28 @@ def run(*args: str) -> subprocess.CompletedProcess[str]:
 
 
 def test_gait_json_contract() -> None:
-    r = run("gait", "--vr", "1.2", "--height", "1.6", "--json")
+    r = run("gait", "--vr", "1.2", "--height", "1.6", "--json", "--model", "boulic1990")
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)
     assert set(d) == GAIT_KEYS
-    assert d["lcr"] == pytest.approx(1.346 * np.sqrt(1.2))
+    assert d["lcr"] == pytest.approx(1.346 * np.sqrt(1.2))  # the paper's law (3.2)
     assert d["speed_m_s"] == pytest.approx(1.2 * 0.53 * 1.6)
+    assert d["dc_s"] == pytest.approx(d["lcr"] / 1.2)
+    # the default (calibrated) model walks the measured step length: at VR 1.2, between
+    # Schwartz's slow (VR 0.94, step 0.640 Tj) and free (VR 1.40, 0.760 Tj) groups
+    r = run("gait", "--vr", "1.2", "--height", "1.6", "--json")
+    d = json.loads(r.stdout)
+    step = np.interp(np.log(1.2), np.log([0.944, 1.397]), [0.640, 0.760])
+    assert d["lcr"] / 2.0 == pytest.approx(step, rel=0.01)
     assert d["dc_s"] == pytest.approx(d["lcr"] / 1.2)
 
 
 def test_gait_entry_points(capsys: pytest.CaptureFixture[str]) -> None:
-    assert main(["gait", "--vr", "1.0", "--lcr", "1.8", "--json"]) == 0
+    assert main(["gait", "--vr", "1.0", "--lcr", "1.8", "--json", "--model", "boulic1990"]) == 0
     d = json.loads(capsys.readouterr().out)
     assert d["lcr"] == pytest.approx(1.8)
     assert d["dc_s"] == pytest.approx(1.346)  # Dc of the free gait at VR 1 held
-    assert main(["gait", "--vr", "1.0", "--fc", "0", "--json"]) == 0
+    assert main(["gait", "--vr", "1.0", "--fc", "0", "--json", "--model", "boulic1990"]) == 0
     d = json.loads(capsys.readouterr().out)
     assert d["vr"] == 0 and d["dc_s"] is None and d["lcr"] == pytest.approx(1.346)
 

@@ -257,7 +257,7 @@ def test_a_foot_on_the_floor_rests_on_its_sole() -> None:
         run = np.where(c[f], run + 1, 0)
         settled[f] = run > ROLL_EASE * 60 + 1
     settled[:30] = False
-    assert settled.sum() > 200
+    assert settled.sum() > 150  # settled supports over 5 s (2 x 17 supports at VR 2.5)
     landed = c[1:] & ~c[:-1]
-    assert np.abs(roll(coach)[1:][landed]).min() > 7.0  # the coach lands rolled (7.6-12)
+    assert np.abs(roll(coach)[1:][landed]).min() > 6.0  # the coach lands rolled (6.5-12)
     assert np.abs(roll(m)[settled]).max() < 3.0

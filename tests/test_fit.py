@@ -23,7 +23,7 @@ from freewalk.fit import (
     parse_assignments,
 )
 from freewalk.measured import GaitCurves, group_vr, schwartz_curves
-from freewalk.motor import Temporal
+from freewalk.motor import MotorLaws
 from freewalk.trajectories import SIDED_TRAJECTORIES, evaluate, load_table
 from freewalk.trajectories.table import table_from_dict
 from freewalk.validation import compare_curves
@@ -112,7 +112,7 @@ def test_recovered_table_structure(
     for vr in (0.0, *vrs.values(), 3.0):
         assert any(abs(k - vr) < 1e-12 for k in knots)
     # Without stance data the temporal coefficients are the base's.
-    assert table.temporal == load_table("boulic1990").temporal
+    assert table.laws == load_table("boulic1990").laws
     # Curves not fitted are carried over exactly (the base's knots are among ours).
     paper = load_table("boulic1990")
     t = np.linspace(0, 1, 101)
@@ -125,13 +125,13 @@ def test_recovered_table_structure(
 
 def test_temporal_recovery() -> None:
     vrs = np.array([0.5, 1.0, 1.5, 2.2])
-    truth = Temporal(ds_slope=0.8, ds_offset=-0.25)
+    truth = MotorLaws(ds_slope=0.8, ds_offset=-0.25)
     stance = truth.stance_fraction(np.sqrt(vrs) / 1.346)
-    fitted = fit_temporal(vrs, stance, Temporal())
+    fitted = fit_temporal(vrs, stance, MotorLaws())
     assert fitted.ds_slope == pytest.approx(0.8, abs=1e-9)
     assert fitted.ds_offset == pytest.approx(-0.25, abs=1e-9)
     # One group: only the slope a is fitted, the base's b is kept.
-    one = fit_temporal(vrs[:1], stance[:1], Temporal(0.752, -0.25))
+    one = fit_temporal(vrs[:1], stance[:1], MotorLaws(0.752, -0.25))
     assert one.ds_offset == -0.25
     assert one.stance_fraction(np.sqrt(vrs[:1]) / 1.346) == pytest.approx(stance[:1])
 
@@ -157,7 +157,7 @@ def test_calibrated_structure(calibrated) -> None:  # type: ignore[no-untyped-de
     assert calibrated.curves["ankle_flexion"].y.shape[0] == 6  # the paper's 5 + second rocker
     t = np.linspace(0, 1, 51)
     for vr in (0.4, 1.0, 2.5):
-        stance = paper.temporal.stance_fraction(np.sqrt(vr) / 1.346)  # the toe is tied to it
+        stance = paper.laws.stance_fraction(np.sqrt(vr) / 1.346)  # the toe is tied to it
         a = evaluate(calibrated, t, vr, stance)
         b = evaluate(paper, t, vr, stance)
         for curve in ("toe_flexion", "elbow_flexion"):
@@ -209,7 +209,7 @@ def test_fit_on_two_shipped_groups() -> None:
             assert result[g][col].rmse < 3.0
     # Two groups, two coefficients: the stance fractions are met exactly.
     for g, st in (("slow", 0.62), ("fast", 0.58)):
-        model = table.temporal.stance_fraction(np.sqrt(vrs[g]) / 1.346)
+        model = table.laws.stance_fraction(np.sqrt(vrs[g]) / 1.346)
         assert float(model) == pytest.approx(st, abs=1e-4)
 
 

@@ -5,7 +5,7 @@ import pytest
 
 from freewalk.errors import FreewalkError, ParameterError
 from freewalk.motor import (
-    PAPER_TEMPORAL,
+    PAPER_LAWS,
     fc_from_dc,
     free_gait,
     gait_from_fc,
@@ -86,7 +86,7 @@ def test_freezing_with_fc_zero() -> None:
 def test_stance_fraction_is_that_of_paper_formula() -> None:
     fc = np.sqrt(VR) / 1.346
     np.testing.assert_allclose(
-        PAPER_TEMPORAL.stance_fraction(fc), (0.752 / fc - 0.143) * fc
+        PAPER_LAWS.stance_fraction(fc), (0.752 / fc - 0.143) * fc
     )
 
 

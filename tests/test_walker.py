@@ -10,6 +10,7 @@ from freewalk.motion import walk_clip
 from freewalk.motor import free_gait
 from freewalk.path import Path
 from freewalk.schedule import parse_schedule
+from freewalk.trajectories import load_table
 from freewalk.walker import Crowd, Walker
 
 
@@ -118,7 +119,7 @@ def test_public_and_private_paths() -> None:
 def test_support_states_alternate() -> None:
     from freewalk.trajectories import load_table
 
-    temporal = load_table("calibrated").temporal
+    temporal = load_table("calibrated").laws
     gait = free_gait(1.4, temporal)
     m = walk_clip(5 * float(gait.dc), 600, vr=parse_schedule(1.4))  # five whole cycles
     sup = m.pose.support
@@ -173,9 +174,13 @@ def test_every_setter_gives_per_walker_targets() -> None:
     assert c.step(1 / 60).positions.shape == (3, 21, 3)
 
 
+LCR_TOP = load_table("calibrated").laws.lcr_max
+"""The default table's longest free cycle (2.33 for the paper's law, 2.10 calibrated)."""
+
+
 def _lcr_fc_transition(dt: float) -> list[float]:
     w = Walker(constraint=0, response=0.1)
-    w.set_lcr_fc(2.33, 0.1)
+    w.set_lcr_fc(LCR_TOP, 0.1)
     for _ in range(int(round(0.5 / dt))):
         w.step(dt)
     w.set_lcr_fc(0.1, 5.0)
@@ -189,11 +194,11 @@ def _lcr_fc_transition(dt: float) -> list[float]:
 
 
 def test_lcr_and_fc_changed_together_never_overshoot_vr_3() -> None:
-    # item 4: from LcR 2.33, fc 0.1 to LcR 0.1, fc 5 (VR 0.233 -> 0.5) the product of two
-    # separate first-order moves reached VR = 3.019 and every step raised ParameterError
+    # item 4: from the longest LcR, fc 0.1 to LcR 0.1, fc 5 (VR 0.21-0.23 -> 0.5) the product
+    # of two separate first-order moves reached VR = 3.019 and every step raised ParameterError
     vr = _lcr_fc_transition(1 / 60)
-    # VR moves between its two ends (0.233 and 0.5), never towards the limit 3
-    assert min(vr) >= 0.233 - 1e-3 and max(vr) <= 0.5 + 1e-3
+    # VR moves between its two ends, never towards the limit 3
+    assert min(vr) >= 0.1 * LCR_TOP - 1e-3 and max(vr) <= 0.5 + 1e-3
     assert all(b >= a - 1e-9 for a, b in zip(vr, vr[1:], strict=False))
     # continuous: a step four times shorter moves VR about four times less
     fine = _lcr_fc_transition(1 / 240)
@@ -205,7 +210,7 @@ def test_lcr_and_fc_changed_together_never_overshoot_vr_3() -> None:
 def test_single_parameter_changes_never_strand_the_walker() -> None:
     # item 4, the designer's single-parameter route: fc 0.1 -> lcr 2.33 -> lcr 0.1 -> fc 5
     w = Walker(constraint=0, response=0.1)
-    for setter, value in (("set_fc", 0.1), ("set_lcr", 2.33), ("set_lcr", 0.1),
+    for setter, value in (("set_fc", 0.1), ("set_lcr", LCR_TOP), ("set_lcr", 0.1),
                           ("set_fc", 5.0)):
         getattr(w, setter)(value)
         for _ in range(15):
@@ -220,7 +225,7 @@ def test_a_setter_asking_for_vr_over_3_is_refused_at_the_call() -> None:
     w.set_fc(2.0)
     before = w.state.target
     with pytest.raises(FreewalkError, match="LcR=2.*VR = LcR \\* fc <= 3"):
-        w.set_lcr(2.33)
+        w.set_lcr(2.0)
     assert w.state.target is before
     w.step(1 / 60)
 
@@ -242,11 +247,13 @@ def test_switching_back_to_vr_from_a_non_free_gait_is_continuous() -> None:
         w.step(1 / 60)
         lcr.append(float(w.state.gait.lcr[0]))
     # the first-order response moves LcR by the factor a of the way left at each step (it
-    # jumped to the free gait's 1.346 at once before)
+    # jumped to the free gait's LcR at once before: 1.346 by the paper's law, 1.311 by the
+    # calibrated table's)
+    free = float(load_table("calibrated").laws.lcr(1.0))
     a = 1.0 - np.exp(-(1 / 60) / 0.1)
     steps = [abs(y - x) for x, y in zip(lcr, lcr[1:], strict=False)]
-    assert max(steps) <= a * (1.346 - 0.5) * 1.01
-    assert lcr[-1] == pytest.approx(1.346, abs=1e-3)
+    assert max(steps) <= a * (free - 0.5) * 1.01
+    assert lcr[-1] == pytest.approx(free, abs=1e-3)
 
 
 @pytest.mark.parametrize("value", [True, None, 10**400, [1.0]])

@@ -105,7 +105,7 @@ def gait_summary(gait: Gait, height: float) -> dict[str, float | None]:
 def _motor(args: argparse.Namespace) -> Gait:
     """Apply the walk motor's entry points with the paper's priorities (4.1)."""
     table = load_table(args.model)
-    temporal = table.temporal
+    temporal = table.laws
     fc = None
     if args.dc is not None and args.fc is not None:
         raise ParameterError("Dc", args.dc, "either --dc or --fc, not both")

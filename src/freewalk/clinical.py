@@ -52,7 +52,7 @@ def clinical_cycle(
     """One cycle of the left leg from left heel strike, in clinical conventions (degrees).
 
     ``cycle`` runs over [0, 1] in ``points`` samples (both ends included, as in the data)."""
-    gait = free_gait(vr, table.temporal)
+    gait = free_gait(vr, table.laws)
     t = np.linspace(0.0, 1.0, points)
     traj = evaluate(table, t, gait.vr_shape, gait.stance_fraction)
     p = table.pelvis_tilt_offset

@@ -46,13 +46,14 @@ import argparse
 import csv
 import json
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from .checks import FloatArray, check_height, check_range
+from .consistency import drift_samples
 from .errors import ParameterError, TableError
 from .measured import (
     SPEED_GROUPS,
@@ -61,10 +62,17 @@ from .measured import (
     schwartz_spatiotemporal,
 )
 from .measured import group_vr as schwartz_group_vr
-from .motor import LCR_COEF, VR_MAX, Temporal
+from .motor import VR_MAX, MotorLaws
 from .trajectories import body
 from .trajectories.hermite import periodic_hermite
-from .trajectories.table import CURVES, ControlTable, load_table, table_from_dict
+from .trajectories.table import (
+    CURVES,
+    LCR_COEF_RANGE,
+    LCR_EXPONENT_RANGE,
+    ControlTable,
+    load_table,
+    table_from_dict,
+)
 
 # --------------------------------------------------------------------------------------------
 # Structure of the fitted curves
@@ -140,7 +148,7 @@ MIN_GAP = 0.02
 """Smallest t% between consecutive control points (no jump, no zero-width segment)."""
 
 STANCE_RANGE = (0.5, 0.95)
-"""Allowed support fractions Ds% (motor.Temporal clips to this range)."""
+"""Allowed support fractions Ds% (motor.MotorLaws clips to this range)."""
 
 
 # --------------------------------------------------------------------------------------------
@@ -296,17 +304,34 @@ def _base_start(
 # Linear fits: temporal coefficients, pelvis tilt offset, amplitude scales
 
 
-def fc_of(vr: FloatArray | float) -> FloatArray:
-    """Free-walking cycle frequency fc = sqrt(VR) / 1.346 (3.2)."""
-    return np.asarray(np.sqrt(vr) / LCR_COEF, dtype=np.float64)
+def fit_spatial(vrs: FloatArray, lcr: FloatArray, base: MotorLaws) -> MotorLaws:
+    """The spatial law LcR = c VR^e (3.2; the paper's c = 1.346, e = 1/2) through measured
+    relative cycle lengths (twice the dimensionless step length), by least squares on the
+    logarithms (equal relative errors). With a single group only ``c`` is fitted and ``e``
+    is the base's. Raises :class:`ParameterError` if the law leaves the tables' ranges."""
+    x, y = np.log(vrs), np.log(lcr)
+    if vrs.size >= 2 and np.ptp(x) > 1e-6:
+        e, log_c = np.polyfit(x, y, 1)
+    else:
+        e = base.lcr_exponent
+        log_c = float(np.mean(y - e * x))
+    c = float(np.exp(log_c))
+    if not (LCR_COEF_RANGE[0] <= c <= LCR_COEF_RANGE[1]
+            and LCR_EXPONENT_RANGE[0] <= e <= LCR_EXPONENT_RANGE[1]):
+        raise ParameterError(
+            "step_length", (lcr / 2.0).tolist(),
+            f"step lengths giving LcR = c VR^e with c in {list(LCR_COEF_RANGE)} and e in "
+            f"{list(LCR_EXPONENT_RANGE)} (the fit gives c={c:.3f}, e={e:.3f})")
+    return replace(base, lcr_coef=round(c, 5), lcr_exponent=round(float(e), 5))
 
 
-def fit_temporal(vrs: FloatArray, stance: FloatArray, base: Temporal) -> Temporal:
-    """Least-squares Ds% = a + b fc (3.3: Ds = a Dc + b) through measured stance fractions.
+def fit_temporal(vrs: FloatArray, stance: FloatArray, base: MotorLaws) -> MotorLaws:
+    """Least-squares Ds% = a + b fc (3.3: Ds = a Dc + b) through measured stance fractions,
+    fc that of free walking by the base's spatial law.
 
     With a single group only ``a`` is fitted and ``b`` is the base's. Raises
     :class:`ParameterError` if the result leaves the table's allowed ranges."""
-    fc = fc_of(vrs)
+    fc = base.fc(vrs)
     if vrs.size >= 2 and np.ptp(fc) > 1e-6:
         design = np.column_stack([np.ones_like(fc), fc])
         a, b = np.linalg.lstsq(design, stance, rcond=None)[0]
@@ -319,7 +344,7 @@ def fit_temporal(vrs: FloatArray, stance: FloatArray, base: Temporal) -> Tempora
             f"stance fractions giving Ds% = a + b fc with a in [0.5, 1] and b in [-1, 1] "
             f"(the fit gives a={a:.3f}, b={b:.3f})",
         )
-    return Temporal(ds_slope=float(a), ds_offset=float(b))
+    return replace(base, ds_slope=float(a), ds_offset=float(b))
 
 
 @dataclass(frozen=True)
@@ -449,7 +474,7 @@ def _base_coords(
     base: ControlTable, name: str, vr: float
 ) -> tuple[FloatArray, FloatArray]:
     i, w = base.knot_weights(np.array([vr]))
-    st = base.temporal.stance_fraction(fc_of(np.array([vr])))
+    st = base.laws.stance_fraction(base.laws.fc(np.array([vr])))
     t, y = base.points(name, i, w, st)
     return t[:, 0], y[:, 0]
 
@@ -502,6 +527,8 @@ def fit_table(
     scale_body: bool = True,
     description: str | None = None,
     source: str | None = None,
+    step_length: Mapping[str, float] | None = None,
+    carry_legs: bool = False,
 ) -> dict[str, Any]:
     """Fit a control-point table to measured gait curves (Appendix B structure, 3.3 timing).
 
@@ -520,6 +547,12 @@ def fit_table(
         points (:data:`PAPER_STRUCTURE`), plus a candidate of :data:`ADDABLE` where the
         paper's points leave a residual above :data:`DEMAND_DEG` in some group.
     scale_body : also fit the pelvis tilt/list/torsion and thorax torsion amplitudes.
+    step_length : speed group -> measured step length in leg lengths, or None to keep the
+        base table's spatial law. Given, the law LcR = c VR^e (3.2) is fitted to twice them
+        (:func:`fit_spatial`) before the temporal coefficients.
+    carry_legs : then move the hip and knee angles the least they can, against the measured
+        curves, so that the legs carry the body by LcR with a still stance foot (the fit's
+        consistency term, :func:`_carry_legs`).
 
     Returns
     -------
@@ -535,6 +568,19 @@ def fit_table(
     vrs = np.array([float(group_vr[g]) for g in order])
     curves = [groups[g] for g in order]
 
+    # 3.2: the spatial law from the measured step lengths.
+    laws = base.laws
+    if step_length is not None:
+        unknown = sorted(set(step_length) - set(groups))
+        if unknown:
+            raise ParameterError("step_length", unknown, f"lengths for known groups {order}")
+        for g, s in step_length.items():
+            check_range(f"step_length[{g}]", s, 0.05, 2.0, unit="Tj")
+        used = [g for g in order if g in step_length]
+        if used:
+            laws = fit_spatial(np.array([float(group_vr[g]) for g in used]),
+                               2.0 * np.array([float(step_length[g]) for g in used]), laws)
+
     # 3.3: temporal coefficients from the measured stance fractions.
     measured_stance: dict[str, float] = {}
     if stance is not None:
@@ -549,11 +595,11 @@ def fit_table(
         temporal = fit_temporal(
             np.array([float(group_vr[g]) for g in used]),
             np.array([measured_stance[g] for g in used]),
-            base.temporal,
+            laws,
         )
     else:
-        temporal = base.temporal
-    model_stance = np.asarray(temporal.stance_fraction(fc_of(vrs)), dtype=np.float64)
+        temporal = laws
+    model_stance = np.asarray(temporal.stance_fraction(temporal.fc(vrs)), dtype=np.float64)
 
     # Appendix A / 3.5: P and amplitude scales.
     bfit = fit_body(curves, vrs, base, model_stance, scale_body)
@@ -564,12 +610,12 @@ def fit_table(
     top = max(VR_MAX, float(base.vr_knots[-1]))
     fit_knots = np.concatenate([[0.0], vrs, [top]])
     # Below the slowest group the angles go to rest like the stride does, as sqrt(VR)
-    # (LcR = 1.346 sqrt(VR)), not linearly: knots in between carry that law.
+    # (the paper's LcR = 1.346 sqrt(VR)), not linearly: knots in between carry that law.
     low = float(vrs[0]) * LOW_FRACTIONS
     knots = np.unique(np.concatenate([fit_knots, base.vr_knots, low]))
     knots = knots[np.concatenate([[True], np.diff(knots) > 1e-6])]
-    stance_top = float(temporal.stance_fraction(fc_of(np.array(top))))
-    stance_zero = float(temporal.stance_fraction(fc_of(np.array(0.0))))
+    stance_top = float(temporal.stance_fraction(temporal.fc(np.array(top))))
+    stance_zero = float(temporal.stance_fraction(temporal.fc(np.array(0.0))))
 
     out_curves: dict[str, list[dict[str, Any]]] = {}
     rmse: dict[str, dict[str, float]] = {g: {} for g in order}
@@ -682,6 +728,7 @@ def fit_table(
         "vr_knots": [float(k) for k in knots],
         "temporal": {"ds_slope": round(temporal.ds_slope, 5),
                      "ds_offset": round(temporal.ds_offset, 5)},
+        "spatial": {"lcr_coef": temporal.lcr_coef, "lcr_exponent": temporal.lcr_exponent},
         "clinical": {"pelvis_tilt_offset_deg": round(float(p_offset), 3)},
         "shoulder_flexion": {"offset_deg": base.shoulder_offset,
                              "amplitude_per_vr": base.shoulder_amplitude_per_vr},
@@ -700,8 +747,102 @@ def fit_table(
     }
     if not body_scale:
         del table["body_scale"]
-    table_from_dict(json.loads(json.dumps(table)), f"fitted table {name!r}")
+    fitted = table_from_dict(json.loads(json.dumps(table)), f"fitted table {name!r}")
+    if carry_legs:
+        measured = {float(v): (c.cycle, {
+            "hip_flexion": c.angles["hip_flexion"][0] - p_offset,
+            "knee_flexion": c.angles["knee_flexion"][0],
+            "ankle_flexion": c.angles["ankle_dorsiflexion"][0]})
+            for v, c in zip(vrs, curves, strict=True)}
+        _carry_legs(table, fitted, measured)
+        table_from_dict(json.loads(json.dumps(table)), f"fitted table {name!r}")
     return table
+
+
+def _rms(r: FloatArray) -> float:
+    return round(float(np.sqrt(np.mean(r * r))), 3)
+
+
+STILL_WEIGHT = 40.0
+"""Weight (degrees per unit) of the stance ankle's mean drift (a fraction of the body's
+speed) against the angles' residuals in :func:`_carry_legs`: a drift of 1 % weighs as much
+as 0.4 deg on every sample of the curves."""
+SHAPE_WEIGHT = 10.0
+"""Weight (degrees per unit) of the drift's variation over the mid-support."""
+
+
+CARRIED = ("hip_flexion", "knee_flexion", "ankle_flexion")
+"""The curves :func:`_carry_legs` moves."""
+
+
+def _carry_legs(table: dict[str, Any], fitted: ControlTable,
+                measured: Mapping[float, tuple[FloatArray, dict[str, FloatArray]]]) -> None:
+    """Move the leg angles of every VR knot (in place, in ``table``) the least they can so
+    that the stance leg carries the body by LcR with a still foot on the floor.
+
+    Least squares (``scipy.optimize.least_squares``) of each knot's hip, knee and ankle
+    values (their times kept): the curves' residuals against the measured mean curves at a
+    group's knot (``measured``: VR -> (cycle, {curve: target in the model's convention})),
+    against the knot's own fitted curves elsewhere; plus the stance foot's consistency
+    (:mod:`freewalk.consistency`): the ankle's mean drift over the mid-support
+    (:data:`STILL_WEIGHT`) and its variation (:data:`SHAPE_WEIGHT`). Records the drift and
+    the RMSE at each group before and after in ``fit.carried_legs``.
+
+    Not used for the shipped ``calibrated`` table: it meets the drift target, but the
+    corrected walk then measures further from the data (docs/validation.md)."""
+    from scipy.optimize import least_squares
+
+    sizes = [fitted.curves[c].y.shape[0] for c in CARRIED]
+    cuts = np.cumsum(sizes)[:-1]
+    new_y = {c: fitted.curves[c].y.copy() for c in CARRIED}
+    grid = np.linspace(0.0, 1.0, 51)
+    report: dict[str, dict[str, float]] = {}
+    for k, vr in enumerate(fitted.vr_knots):
+        if vr <= 0.0:
+            continue
+        i, w = fitted.knot_weights(np.array([vr]))
+        stance = fitted.laws.stance_fraction(fitted.laws.fc(np.array([vr])))
+        times = {c: fitted.points(c, i, w, stance)[0][:, 0] for c in CARRIED}
+        cycle, targets = measured.get(float(vr), (grid, {
+            c: hermite_values(grid, times[c], fitted.curves[c].y[:, k]) for c in CARRIED}))
+
+        def with_y(y: FloatArray, k: int = k) -> ControlTable:
+            curves = dict(fitted.curves)
+            for c, part in zip(CARRIED, np.split(y, cuts), strict=True):
+                ys = curves[c].y.copy()
+                ys[:, k] = part
+                curves[c] = replace(curves[c], y=ys)
+            return replace(fitted, curves=curves)
+
+        def residuals(y: FloatArray, vr: float = float(vr), cycle: FloatArray = cycle,
+                      targets: dict[str, FloatArray] = targets,
+                      times: dict[str, FloatArray] = times) -> FloatArray:
+            angles = np.concatenate([hermite_values(cycle, times[c], part) - targets[c]
+                                     for c, part in zip(CARRIED, np.split(y, cuts),
+                                                        strict=True)])
+            drift = drift_samples(with_y(y), vr)
+            mean = float(np.mean(drift))
+            return np.concatenate([angles, [STILL_WEIGHT * mean * np.sqrt(angles.size)],
+                                   SHAPE_WEIGHT * (drift - mean)])
+
+        start = np.concatenate([fitted.curves[c].y[:, k] for c in CARRIED])
+        y = least_squares(residuals, start, diff_step=1e-4).x
+        for c, part in zip(CARRIED, np.split(y, cuts), strict=True):
+            new_y[c][:, k] = part
+        if float(vr) in measured:
+            n = cycle.size
+            before, after = residuals(start), residuals(y)
+            entry = {"drift_before": round(float(np.mean(drift_samples(fitted, float(vr)))), 4),
+                     "drift_after": round(float(np.mean(drift_samples(with_y(y), float(vr)))),
+                                          4)}
+            for m, c in enumerate(CARRIED):
+                entry[f"{c}_rmse_before"] = _rms(before[m * n:(m + 1) * n])
+                entry[f"{c}_rmse_after"] = _rms(after[m * n:(m + 1) * n])
+            report[f"{vr:.4f}"] = entry
+    for curve, y_all in new_y.items():
+        for j, point in enumerate(table["curves"][curve]):
+            point["y"] = [round(float(v), 3) for v in y_all[j]]
+    table["fit"]["carried_legs"] = report
 
 
 def _fit_curve_groups(
@@ -895,6 +1036,12 @@ def add_fit_command(subparsers: argparse._SubParsersAction[argparse.ArgumentPars
                    "from the shipped spatio-temporal data at --height)")
     p.add_argument("--stance", help="GROUP=FRACTION,... measured stance fractions (default "
                    "for the Schwartz group names: the shipped foot-off fractions)")
+    p.add_argument("--step-length", help="GROUP=LENGTH,... measured step lengths in leg "
+                   "lengths, for the spatial law LcR = c VR^e (default for the Schwartz group "
+                   "names: the shipped step lengths)")
+    p.add_argument("--carry-legs", action="store_true",
+                   help="move the hip, knee and ankle angles the least they can so that the "
+                   "uncorrected stance foot stays still (freewalk.consistency)")
     p.add_argument("--height", type=float, default=1.75,
                    help="body height H, m, for the default VRs (0.5..2.5)")
     p.add_argument("--name", help="name of the fitted table (default: the output's stem)")
@@ -912,14 +1059,18 @@ def cmd_fit(args: argparse.Namespace) -> int:
     groups = read_curves_file(args.curves)
     vr = parse_assignments(args.vr, "--vr")
     stance = parse_assignments(args.stance, "--stance")
+    steps = parse_assignments(args.step_length, "--step-length")
     known = set(SPEED_GROUPS)
     schwartz_vr = schwartz_group_vr(height)
     foot_off = schwartz_spatiotemporal().get("foot_off_fraction", {})
+    measured_steps = schwartz_spatiotemporal().get("step_length_dimensionless", {})
     for g in groups:
         if g not in vr and g in known:
             vr[g] = schwartz_vr[g]
         if args.stance is None and g in known and g in foot_off:
             stance[g] = foot_off[g]
+        if args.step_length is None and g in known and g in measured_steps:
+            steps[g] = measured_steps[g]
     for g in list(vr):
         if g not in groups:
             raise ParameterError(f"--vr {g}", vr[g], f"a group of the CSV: {sorted(groups)}")
@@ -933,6 +1084,7 @@ def cmd_fit(args: argparse.Namespace) -> int:
     table = fit_table(
         groups, vr, stance or None, name=args.name or Path(out).stem, base=base,
         source=f"freewalk fit {Path(args.curves).name} (base {base.name})",
+        step_length=steps or None, carry_legs=args.carry_legs,
     )
     text = table_json(table)
     with atomic_output(out) as tmp:

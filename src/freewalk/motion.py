@@ -103,7 +103,7 @@ def walk_clip(
     tj = LEG_FRACTION * h
     values = vr(times) if vr is not None else speed(times) / tj  # type: ignore[misc]
     name = "VR" if vr is not None else "VR (speed / Tj)"
-    gait = free_gait(check_range(name, values, 0.0, 3.0, unit="Tj/s"), table.temporal)
+    gait = free_gait(check_range(name, values, 0.0, 3.0, unit="Tj/s"), table.laws)
     sty = _as_style(style)
     check_constraint(constraint)
     wm = WalkerModel(table=table, heights=np.array([h]), path=path or Path.line(),

@@ -5,8 +5,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
-
 from .clinical import clinical_cycle
 from .io.atomic import atomic_output
 from .measured import nearest_group, schwartz_curves
@@ -50,7 +48,7 @@ def gait_report(
         for k, (table, cyc) in enumerate(zip(tables, cycles, strict=True)):
             ax.plot(100.0 * cyc["cycle"], cyc[column], color=colours[k % 3], lw=2,
                     label=table.name)
-        stance = 100.0 * float(tables[0].temporal.stance_fraction(np.sqrt(vr) / 1.346))
+        stance = 100.0 * float(tables[0].laws.stance_fraction(tables[0].laws.fc(vr)))
         ax.axvline(stance, color="0.3", lw=0.8)
         ax.axhline(0.0, color="0.6", lw=0.5)
         ax.set_title(title)

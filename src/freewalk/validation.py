@@ -145,7 +145,7 @@ def compare_stance(
     return {
         g: StanceComparison(
             group=g, vr=float(at[g]),
-            model=float(free_gait(float(at[g]), table.temporal).stance_fraction),
+            model=float(free_gait(float(at[g]), table.laws).stance_fraction),
             measured=float(s),
         )
         for g, s in st.items()

@@ -45,7 +45,6 @@ from .floor import Floor, LevelFloor
 from .ik import LegGeometry
 from .motor import (
     FC_MAX,
-    LCR_MAX,
     LEG_FRACTION,
     VR_MAX,
     Gait,
@@ -461,7 +460,7 @@ class Crowd:
     def set_vr(self, vr: ArrayLike) -> None:
         """VR drives: LcR and Dc follow (free walking)."""
         v = self._walkers("VR", vr, 0.0, VR_MAX, "Tj/s")
-        self.state.target = free_gait(v, self.model.table.temporal)
+        self.state.target = free_gait(v, self.model.table.laws)
         self.state.driven = "vr"
 
     def set_speed(self, speed_m_s: ArrayLike) -> None:
@@ -478,10 +477,10 @@ class Crowd:
 
     def set_lcr(self, lcr: ArrayLike) -> None:
         """LcR alone: Dc is held, VR adjusted."""
-        ln = self._walkers("LcR", lcr, 0.0, LCR_MAX, "Tj")
+        ln = self._walkers("LcR", lcr, 0.0, self.model.table.laws.lcr_max, "Tj")
         held = self.state.target.fc
         _check_vr("LcR", ln, ln, held)
-        self.state.target = gait_from_lcr(ln, held, self.model.table.temporal)
+        self.state.target = gait_from_lcr(ln, held, self.model.table.laws)
         self.state.driven = "lcr"
 
     def set_fc(self, fc: ArrayLike) -> None:
@@ -489,7 +488,7 @@ class Crowd:
         f = self._walkers("fc", fc, 0.0, FC_MAX, "Hz")
         held = self.state.target.lcr
         _check_vr("fc", f, held, f)
-        self.state.target = gait_from_fc(f, held, self.model.table.temporal)
+        self.state.target = gait_from_fc(f, held, self.model.table.laws)
         self.state.driven = "fc"
 
     def set_dc(self, dc: ArrayLike) -> None:
@@ -501,10 +500,10 @@ class Crowd:
 
     def set_lcr_fc(self, lcr: ArrayLike, fc: ArrayLike) -> None:
         """LcR and fc together: VR adjusted."""
-        ln = self._walkers("LcR", lcr, 0.0, LCR_MAX, "Tj")
+        ln = self._walkers("LcR", lcr, 0.0, self.model.table.laws.lcr_max, "Tj")
         f = self._walkers("fc", fc, 0.0, FC_MAX, "Hz")
         _check_vr("LcR", ln, ln, f)
-        self.state.target = gait_from_lcr_fc(ln, f, self.model.table.temporal)
+        self.state.target = gait_from_lcr_fc(ln, f, self.model.table.laws)
         self.state.driven = "lcr+fc"
 
     # -- personification (4.2), continuously modifiable -------------------------------------
@@ -639,7 +638,7 @@ class Crowd:
         if self.response == 0.0 or dt == 0.0:
             return target if dt > 0.0 or self.response == 0.0 else gait
         a = 1.0 - float(np.exp(-dt / self.response))
-        return gait_toward(gait, target, a, self.model.table.temporal,
+        return gait_toward(gait, target, a, self.model.table.laws,
                            by_vr=self.state.driven == "vr")
 
     def pose(self) -> Pose:
@@ -750,13 +749,13 @@ def _style_gait(style: Style, vr: ArrayLike, table: ControlTable) -> Gait:
     m = style.motor
     v = np.asarray(vr, dtype=np.float64)
     if "vr" in m:
-        return free_gait(np.full(v.shape, m["vr"]), table.temporal)
+        return free_gait(np.full(v.shape, m["vr"]), table.laws)
     if "lcr" in m or "fc" in m:
-        base = free_gait(v, table.temporal)
+        base = free_gait(v, table.laws)
         lcr = np.full(v.shape, m["lcr"]) if "lcr" in m else base.lcr
         fc = np.full(v.shape, m["fc"]) if "fc" in m else base.fc
-        return gait_from_lcr_fc(lcr, fc, table.temporal)
-    return free_gait(v.copy(), table.temporal)
+        return gait_from_lcr_fc(lcr, fc, table.laws)
+    return free_gait(v.copy(), table.laws)
 
 
 def _plain(where: str, value: ArrayLike) -> float | list[float]:

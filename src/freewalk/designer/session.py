@@ -447,7 +447,7 @@ class Session:
         if self.constraint is not None and hasattr(new, "set_constraint"):
             new.set_constraint(self.constraint)
         new.set_phases(old.model.phases)
-        temporal = new.model.table.temporal
+        temporal = new.model.table.laws
 
         def same(g: Gait) -> Gait:
             if st.driven == "vr":
@@ -562,6 +562,7 @@ class Session:
             "dc": _f(g.dc), "ds": _f(g.ds), "db": _f(g.db), "dds": _f(g.dds),
             "stance_fraction": _f(g.stance_fraction), "lcr_width": _f(g.lcr_width),
             "foot_angle_deg": _f(g.foot_angle),
+            "lcr_max": self.walker.model.table.laws.lcr_max,
             "speed_m_s": _f(phys["speed_m_s"]), "stride_m": _f(phys["stride_m"]),
             "cadence_steps_min": _f(phys["cadence_steps_min"]),
             "step_width_m": _f(phys["step_width_m"]), "leg_length_m": _f(phys["leg_length_m"]),

@@ -63,7 +63,7 @@ def evaluate(
     """
     tl, v = np.broadcast_arrays(np.asarray(t, dtype=np.float64), np.asarray(vr, np.float64))
     if stance is None:
-        ds = table.temporal.stance_fraction(np.sqrt(v) / 1.346)
+        ds = table.laws.stance_fraction(table.laws.fc(v))
     else:
         ds = np.broadcast_to(np.asarray(stance, dtype=np.float64), tl.shape)
     if tl.size <= CHUNK:

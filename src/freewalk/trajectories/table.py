@@ -12,9 +12,12 @@ JSON layout::
 
     {"name": ..., "vr_knots": [0, ..., 3.0],
      "temporal": {"ds_slope": a, "ds_offset": b},        # Ds = a Dc + b (3.3)
+     "spatial": {"lcr_coef": c, "lcr_exponent": e},      # optional, LcR = c VR^e (3.2)
      "clinical": {"pelvis_tilt_offset_deg": ...},        # anatomical pelvis frame, see docs
      "shoulder_flexion": {"offset_deg": ..., "amplitude_per_vr": ...},
      "body_scale": {"pelvis_tilt": [...per knot...], ...},   # optional, Appendix A amplitudes
+
+Without ``spatial`` the paper's law LcR = 1.346 sqrt(VR) holds.
      "curves": {"hip_flexion": [{"t": [...], "y": [...]}, ...], ...}}
 """
 
@@ -30,7 +33,7 @@ import numpy as np
 from ..checks import FloatArray, IntArray
 from ..errors import TableError
 from ..io.jsontext import read_json, read_json_file
-from ..motor import VR_MAX, Temporal
+from ..motor import VR_MAX, MotorLaws
 
 CURVES = (
     "hip_flexion",
@@ -74,7 +77,8 @@ class ControlTable:
     name: str
     vr_knots: FloatArray
     curves: dict[str, Curve]
-    temporal: Temporal
+    laws: MotorLaws
+    """The walk motor's spatial (3.2) and temporal (3.3) laws of this table."""
     pelvis_tilt_offset: float
     shoulder_offset: float
     shoulder_amplitude_per_vr: float
@@ -199,9 +203,9 @@ def table_from_dict(data: Any, origin: str = "table") -> ControlTable:
                 ts.append(_floats(f"{where} t", p["t"], k, *TIME_RANGE))
                 st.append(np.nan)
         curve = Curve(t=np.array(ts), y=np.array(ys), stance=np.array(st))
-        _check_order(f"{origin}: {name}", curve, knots, _temporal(data, origin))
+        _check_order(f"{origin}: {name}", curve, knots, _laws(data, origin))
         curves[name] = curve
-    temporal = _temporal(data, origin)
+    laws = _laws(data, origin)
     clinical = data.get("clinical", {})
     shoulder = data.get("shoulder_flexion", {"offset_deg": 3.0, "amplitude_per_vr": 9.88})
     if not isinstance(clinical, dict) or not isinstance(shoulder, dict):
@@ -222,7 +226,7 @@ def table_from_dict(data: Any, origin: str = "table") -> ControlTable:
         description=str(data.get("description", "")),
         vr_knots=knots,
         curves=curves,
-        temporal=temporal,
+        laws=laws,
         pelvis_tilt_offset=_number(
             f"{origin}: clinical.pelvis_tilt_offset_deg",
             clinical.get("pelvis_tilt_offset_deg", 10.0), -45.0, 45.0),
@@ -235,21 +239,30 @@ def table_from_dict(data: Any, origin: str = "table") -> ControlTable:
     )
 
 
-def _temporal(data: dict[str, Any], origin: str) -> Temporal:
+LCR_COEF_RANGE = (0.5, 3.0)
+LCR_EXPONENT_RANGE = (0.2, 0.8)
+"""Allowed spatial laws LcR = c VR^e: c and e (e < 1 keeps fc = VR^(1-e) / c increasing)."""
+
+
+def _laws(data: dict[str, Any], origin: str) -> MotorLaws:
     raw = data.get("temporal", {"ds_slope": 0.752, "ds_offset": -0.143})
-    if not isinstance(raw, dict):
-        raise TableError(f"{origin}: temporal must be an object")
-    return Temporal(
+    spatial = data.get("spatial", {"lcr_coef": 1.346, "lcr_exponent": 0.5})
+    if not isinstance(raw, dict) or not isinstance(spatial, dict):
+        raise TableError(f"{origin}: temporal and spatial must be objects")
+    return MotorLaws(
         ds_slope=_number(f"{origin}: temporal.ds_slope", raw.get("ds_slope"), 0.5, 1.0),
         ds_offset=_number(f"{origin}: temporal.ds_offset", raw.get("ds_offset"), -1.0, 1.0),
+        lcr_coef=_number(f"{origin}: spatial.lcr_coef", spatial.get("lcr_coef"),
+                         *LCR_COEF_RANGE),
+        lcr_exponent=_number(f"{origin}: spatial.lcr_exponent", spatial.get("lcr_exponent"),
+                             *LCR_EXPONENT_RANGE),
     )
 
 
-def _check_order(where: str, curve: Curve, knots: FloatArray, temporal: Temporal) -> None:
+def _check_order(where: str, curve: Curve, knots: FloatArray, laws: MotorLaws) -> None:
     """Control points must stay in cycle order, within one period, over all of [0, VR_MAX]."""
     vr = np.linspace(0.0, knots[-1], 301)
-    fc = np.sqrt(vr) / 1.346
-    stance = temporal.stance_fraction(fc)
+    stance = laws.stance_fraction(laws.fc(vr))
     t = np.array([np.interp(vr, knots, row) for row in curve.t])  # (points, 301)
     tied = ~np.isnan(curve.stance)
     t[tied] = stance[None, :] + curve.stance[tied][:, None]

@@ -417,6 +417,7 @@ function showGait(g) {
     el.className = `role ${roles[q]}`;
   }
   setControl("vr", g.target.vr);
+  if (g.lcr_max) $("lcr").max = g.lcr_max.toFixed(3); // the model's longest free cycle
   setControl("lcr", g.target.lcr);
   setControl("fc", g.target.fc, 3);
   if (!recentlyTouched("speed")) setControl("speed", g.target.vr * g.leg_length_m);
