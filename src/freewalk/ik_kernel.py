@@ -199,10 +199,10 @@ def jacobian_row(sites: FloatArray, frames: FloatArray, axes: FloatArray, pivots
 
 
 @_jit
-def _eliminate(m: FloatArray) -> None:
-    """Gauss-Jordan elimination without pivoting of ``m`` (n, n + r) = [A | B], A symmetric
-    positive definite (the damping makes it so): leaves A^-1 B in the last r columns."""
-    n = m.shape[0]
+def _eliminate(m: FloatArray, n: int) -> None:
+    """Gauss-Jordan elimination without pivoting of the first ``n`` rows of ``m``, [A | B]
+    with A (n, n) symmetric positive definite (the damping makes it so): leaves A^-1 B in
+    the columns after A."""
     width = m.shape[1]
     for k in range(n):
         inv = m[k, k]
@@ -243,61 +243,56 @@ def _residual(err: FloatArray, w: FloatArray) -> float:
 @_jit
 def _leg_system(jac: FloatArray, w: FloatArray, err: FloatArray, q_coach: FloatArray,
                 q: FloatArray, stiffness: FloatArray, lam2: float, scale: float,
-                attraction: float, m: FloatArray, jt: FloatArray, jw: FloatArray, e_live: FloatArray
-                ) -> tuple[float, float]:
-    """One leg's part of the damped normal equations: ``m`` (7, 9) = [A_q | b_q, c] with
-    A_q = J_q^T W J_q + L, b_q = J_q^T W e + L z (z = attraction (q_coach - q), L the
-    damping lambda^2 times each DOF's stiffness and ``scale``) and c = J_q^T W J_dz; returns
-    the leg's J_dz^T W e and J_dz^T W J_dz. ``jac`` (19, 8), ``w`` and ``err`` (19) are the leg's
-    rows; ``jt``, ``jw`` (8, 19) and ``e_live`` (19) are scratch."""
-    # the rows with a weight (the others add nothing), packed: jt = J^T, jw = J^T W
-    rows = 0
+                attraction: float, m: FloatArray, rows: FloatArray, w_rows: FloatArray
+                ) -> None:
+    """One leg's part of the damped normal equations, ``m`` (8, 9) = J^T W [J | e] + the
+    damping: its first 7 rows [A_q | c | b_q] with A_q = J_q^T W J_q + L, c = J_q^T W J_dz
+    and b_q = J_q^T W e + L z (z = attraction (q_coach - q), L the damping lambda^2 times each
+    DOF's stiffness and ``scale``); its last row [c^T | J_dz^T W J_dz | J_dz^T W e].
+    ``jac`` (19, 8), ``w`` and ``err`` (19) are the leg's task rows; ``rows`` (19, 9) and
+    ``w_rows`` (19, 8) are scratch."""
+    live = 0  # the rows with a weight (the others add nothing), packed: [J | e] and W J
     for r in range(N_ROWS):
         if w[r] != 0.0:
             for i in range(N_Q + 1):
-                jt[i, rows] = jac[r, i]
-                jw[i, rows] = jac[r, i] * w[r]
-            e_live[rows] = err[r]
-            rows += 1
-    # summed row by row: the entries' sums are independent of each other, so they pipeline
-    b_z = 0.0
-    d = 0.0
+                rows[live, i] = jac[r, i]
+                w_rows[live, i] = jac[r, i] * w[r]
+            rows[live, N_Q + 1] = err[r]
+            live += 1
+    # summed row by row as outer products: the 72 sums are independent, so they vectorize
     m[:, :] = 0.0
-    for k in range(rows):
-        e_k = e_live[k]
-        z_k = jt[N_Q, k]
-        b_z += jw[N_Q, k] * e_k
-        d += jw[N_Q, k] * z_k
-        for i in range(N_Q):
-            jw_ik = jw[i, k]
-            for j in range(i, N_Q):
-                m[i, j] += jw_ik * jt[j, k]
-            m[i, N_Q] += jw_ik * e_k
-            m[i, N_Q + 1] += jw_ik * z_k
+    for k in range(live):
+        for i in range(N_Q + 1):
+            wk = w_rows[k, i]
+            for j in range(N_Q + 2):
+                m[i, j] += wk * rows[k, j]
     for i in range(N_Q):
         reg = stiffness[i] * lam2 * scale
-        for j in range(i + 1, N_Q):
-            m[j, i] = m[i, j]
         m[i, i] += reg
-        m[i, N_Q] += reg * (q_coach[i] - q[i]) * attraction
-    return b_z, d
+        m[i, N_Q + 1] += reg * (q_coach[i] - q[i]) * attraction
 
 
 @_jit
-def _schur(m: FloatArray, b_z: float, d: float, c: FloatArray) -> float:
+def _schur(m: FloatArray, lam2_dz: float, z_z: float, c: FloatArray) -> float:
     """The pelvis unknown of the whole system by the Schur complement of dz:
-    (d - sum c^T A_q^-1 c) x_z = b_z - sum c^T A_q^-1 b_q over the legs, ``m`` (2, 7, 9) the
-    legs' [A_q | b_q, c]; leaves [A_q^-1 b_q, A_q^-1 c] in each leg's last two columns (its
-    dq = A_q^-1 b_q - A_q^-1 c x_z). ``c`` (7) is scratch."""
+    (d - sum c^T A_q^-1 c) x_z = b_z - sum c^T A_q^-1 b_q over the legs, with
+    d = sum J_dz^T W J_dz + lambda_dz^2 and b_z = sum J_dz^T W e + lambda_dz^2 z_z; ``m``
+    (2, 8, 9) the legs' systems (:func:`_leg_system`). Leaves [A_q^-1 c | A_q^-1 b_q] in each
+    leg's columns 7 and 8 (its dq = A_q^-1 b_q - A_q^-1 c x_z). ``c`` (7) is scratch."""
+    b_z = lam2_dz * z_z
+    d = lam2_dz
+    for s in range(2):
+        b_z += m[s, N_Q, N_Q + 1]
+        d += m[s, N_Q, N_Q]
     c_b = 0.0
     c_c = 0.0
     for s in range(2):
         for i in range(N_Q):
-            c[i] = m[s, i, N_Q + 1]
-        _eliminate(m[s])
+            c[i] = m[s, i, N_Q]
+        _eliminate(m[s], N_Q)
         for i in range(N_Q):
-            c_b += c[i] * m[s, i, N_Q]
-            c_c += c[i] * m[s, i, N_Q + 1]
+            c_b += c[i] * m[s, i, N_Q + 1]
+            c_c += c[i] * m[s, i, N_Q]
     return (b_z - c_b) / (d - c_c)
 
 
@@ -336,12 +331,11 @@ def solve_rows(geo: FloatArray, root: FloatArray, root_rot: FloatArray, height: 
     err = np.empty((2, N_ROWS))
     w = np.empty((2, N_ROWS))
     jac = np.empty((2, N_ROWS, N_Q + 1))
-    m = np.empty((2, N_Q, N_Q + 2))  # [A_q | b_q, c] per leg
+    m = np.empty((2, N_Q + 1, N_Q + 2))  # each leg's J^T W [J | e] + damping
     lifted = np.empty(3)
     c = np.empty(N_Q)
-    jt = np.empty((N_Q + 1, N_ROWS))
-    jw = np.empty((N_Q + 1, N_ROWS))
-    e_live = np.empty(N_ROWS)
+    rows = np.empty((N_ROWS, N_Q + 2))
+    w_rows = np.empty((N_ROWS, N_Q + 1))
     lam2 = damping * damping
     for n in range(root.shape[0]):
         h = height[n]
@@ -363,19 +357,14 @@ def solve_rows(geo: FloatArray, root: FloatArray, root_rot: FloatArray, height: 
             residuals_row(sites, frames, point[n], site_w[n], lateral[n], foot[n], active[n],
                           err, w)
             jacobian_row(sites, frames, axes, pivots, lateral[n], foot[n], jac)
-            b_z = 0.0
-            d = lam2_dz
             for s in range(2):
-                bz_s, d_s = _leg_system(jac[s], w[s], err[s], q_coach[n, s], qn[s], stiffness,
-                                        lam2, reg_scale, attraction, m[s], jt, jw, e_live)
-                b_z += bz_s
-                d += d_s
-            b_z += lam2_dz * (-dzn / h * attraction)
-            x_z = _schur(m, b_z, d, c)
+                _leg_system(jac[s], w[s], err[s], q_coach[n, s], qn[s], stiffness, lam2,
+                            reg_scale, attraction, m[s], rows, w_rows)
+            x_z = _schur(m, lam2_dz, -dzn / h * attraction, c)
             for s in range(2):
                 on = active[n, s]
                 for i in range(N_Q):
-                    step = _clip(m[s, i, N_Q] - m[s, i, N_Q + 1] * x_z, -q_step, q_step)
+                    step = _clip(m[s, i, N_Q + 1] - m[s, i, N_Q] * x_z, -q_step, q_step)
                     qn[s, i] = _clip(qn[s, i] + step * on, limits[i, 0], limits[i, 1])
             if allow_pelvis:
                 bound = dz_limit * h
