@@ -24,6 +24,10 @@ and 1 right):
 
 Each leg has 19 task rows (4 sites x 3 coordinates, 4 site heights, pitch, yaw, roll) and 8
 columns (its 7 DOFs and dz).
+
+The rows run on one thread: numba's default threading layer (workqueue) must not be entered
+from several Python threads at once (the designer exports in threads), and a ``prange`` over
+the 3,600 rows of a minute's clip gained only a fifth on a shared 2-core machine.
 """
 
 from __future__ import annotations
