@@ -1,5 +1,7 @@
-"""The correction's inverse kinematics (5.2): the Jacobian of every task row against numerical
-differentiation of the forward kinematics, and the yaw task on a foot rolled onto its toes."""
+"""The correction's inverse kinematics (5.2) in the NumPy reference (tests/reference_ik.py, the
+second implementation the compiled kernels are checked against in test_ik_kernel.py): the
+Jacobian of every task row against numerical differentiation of the forward kinematics, and
+the yaw task on a foot rolled onto its toes."""
 
 import numpy as np
 import pytest
