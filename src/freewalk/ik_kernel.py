@@ -263,13 +263,23 @@ def _leg_system(jac: FloatArray, w: FloatArray, err: FloatArray, q_coach: FloatA
                 w_rows[live, i] = jac[r, i] * w[r]
             rows[live, N_Q + 1] = err[r]
             live += 1
-    # summed row by row as outer products: the 72 sums are independent, so they vectorize
-    m[:, :] = 0.0
-    for k in range(live):
-        for i in range(N_Q + 1):
+    # each row of m as nine independent sums held in registers (no store inside the loop
+    # that could alias its inputs, so the sums pipeline)
+    for i in range(N_Q + 1):
+        a0 = a1 = a2 = a3 = a4 = a5 = a6 = a7 = a8 = 0.0
+        for k in range(live):
             wk = w_rows[k, i]
-            for j in range(N_Q + 2):
-                m[i, j] += wk * rows[k, j]
+            a0 += wk * rows[k, 0]
+            a1 += wk * rows[k, 1]
+            a2 += wk * rows[k, 2]
+            a3 += wk * rows[k, 3]
+            a4 += wk * rows[k, 4]
+            a5 += wk * rows[k, 5]
+            a6 += wk * rows[k, 6]
+            a7 += wk * rows[k, 7]
+            a8 += wk * rows[k, 8]
+        m[i, 0], m[i, 1], m[i, 2], m[i, 3], m[i, 4] = a0, a1, a2, a3, a4
+        m[i, 5], m[i, 6], m[i, 7], m[i, 8] = a5, a6, a7, a8
     for i in range(N_Q):
         reg = stiffness[i] * lam2 * scale
         m[i, i] += reg
