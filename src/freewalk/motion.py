@@ -1,19 +1,21 @@
-"""Clips: a walker's poses at a fixed frame rate, computed for all frames at once.
+"""Clips: a walker's poses at a fixed frame rate, computed a chunk of frames at a time.
 
-:func:`walk_clip` runs the same prediction as :meth:`Crowd.step` (walk motor, clock,
-trajectories, path; 5.1 B-D) over a batch of frames instead of a batch of walkers: the clock's
-trapezoid rule becomes a running sum over the frames, so a clip equals stepping a
-:class:`~freewalk.walker.Walker` frame by frame (tests check it).
+:func:`walk_chunks` yields a clip chunk by chunk (bounded memory, for streaming exports);
+:func:`walk_clip` concatenates the chunks into one :class:`Motion`. Both run the same
+prediction as :meth:`Crowd.step` (walk motor, clock, trajectories, path; 5.1 B-D) over a
+batch of frames instead of a batch of walkers: the clock's trapezoid rule becomes a running
+sum over the frames, so a clip equals stepping a :class:`~freewalk.walker.Walker` frame by
+frame (tests check it).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, fields
+from typing import Any
 
 import numpy as np
 
-from .adapt import Adaptation
 from .checks import FloatArray, check_height, check_range
 from .clock import cumulative
 from .errors import ParameterError
@@ -91,7 +93,74 @@ def walk_clip(
 
     Frames are at t = k / fps, k = 0 .. round(duration fps) - 1, the clip starting at left heel
     strike (t% = 0) at the start of the path. ``style`` personifies the gait (4.2); its motor
-    settings, if any, are ignored here: the schedule drives."""
+    settings, if any, are ignored here: the schedule drives. The clip is the concatenation of
+    the chunks of :func:`walk_chunks` (whose arguments these are); ``progress(done, total)``
+    is called after each chunk."""
+    stream = walk_chunks(duration, fps, vr=vr, speed=speed, height=height, model=model,
+                         path=path, public_path=public_path, style=style, seed=seed,
+                         constraint=constraint, floor=floor, phases=phases)
+    parts: list[Pose] = []
+    for chunk in stream:
+        parts.append(chunk.pose)
+        if progress is not None:
+            progress(chunk.stop, stream.frames)
+    return Motion(skeleton=stream.skeleton, fps=stream.fps, pose=concat_poses(parts))
+
+
+@dataclass(frozen=True)
+class Chunk:
+    """Frames ``start`` .. ``stop - 1`` of a clip: their poses, batched over frames."""
+
+    start: int
+    stop: int
+    pose: Pose
+
+
+@dataclass(frozen=True)
+class ClipStream:
+    """A clip known before it is computed (frame count, skeleton, rate), whose frames are
+    computed :data:`CHUNK_FRAMES` at a time when it is iterated: memory is bounded by a chunk
+    whatever the duration. Iterating again recomputes the same frames."""
+
+    skeleton: Skeleton
+    fps: float
+    frames: int
+    chunks: Callable[[], Iterator[Chunk]]
+    times: Callable[[int, int], FloatArray]
+    """times(start, stop): the times of frames start .. stop - 1, seconds, known before the
+    frames are computed (a glTF file states their range before its data)."""
+    joints: tuple[str, ...] = JOINTS
+
+    def __iter__(self) -> Iterator[Chunk]:
+        return self.chunks()
+
+    def motion(self, chunk: Chunk) -> Motion:
+        """One chunk as a (short) clip, its times those of the whole clip."""
+        return Motion(skeleton=self.skeleton, fps=self.fps, pose=chunk.pose, joints=self.joints)
+
+
+def walk_chunks(
+    duration: float,
+    fps: float = 60.0,
+    vr: Schedule | None = None,
+    speed: Schedule | None = None,
+    height: float = 1.75,
+    model: str | ControlTable = "calibrated",
+    path: Path | None = None,
+    public_path: bool = True,
+    style: Style | str | None = None,
+    seed: int = 0,
+    constraint: int = 3,
+    floor: Floor | None = None,
+    phases: bool = False,
+) -> ClipStream:
+    """The clip of :func:`walk_clip` as a stream of chunks of :data:`CHUNK_FRAMES` frames.
+
+    Every argument is checked here, before any frame is computed (the VR schedule at every
+    frame, chunk by chunk). Each chunk runs the prediction and correction (5.1 B-E) on its
+    frames; what links a chunk to the one before is carried: the clock's running integrals
+    t% and dP (trapezoid rule, 5.1 B: the last value and rate) and the support analysis
+    (:class:`~freewalk.correct.SupportState`)."""
     check_range("duration", duration, 0.0, 24 * 3600.0, low_open=True, unit="s")
     check_range("fps", fps, 1.0, 1000.0, unit="Hz")
     h = float(check_height(height))
@@ -99,34 +168,94 @@ def walk_clip(
         raise ParameterError("vr/speed", None, "exactly one of a VR or a speed schedule")
     table = model if isinstance(model, ControlTable) else load_table(model)
     frames = max(1, int(round(duration * fps)))
-    times = np.arange(frames) / fps
     tj = LEG_FRACTION * h
-    values = vr(times) if vr is not None else speed(times) / tj  # type: ignore[misc]
     name = "VR" if vr is not None else "VR (speed / Tj)"
-    gait = free_gait(check_range(name, values, 0.0, 3.0, unit="Tj/s"), table.laws)
+
+    def vr_at(times: FloatArray) -> FloatArray:
+        values = vr(times) if vr is not None else speed(times) / tj  # type: ignore[misc]
+        return check_range(name, values, 0.0, 3.0, unit="Tj/s")
+
+    size = CHUNK_FRAMES
+    for k in range(0, frames, size):
+        vr_at(np.arange(k, min(frames, k + size)) / fps)
     sty = _as_style(style)
     check_constraint(constraint)
     wm = WalkerModel(table=table, heights=np.array([h]), path=path or Path.line(),
                      public_path=public_path, seeds=np.array([sty.seed + int(seed)]),
                      constraint=int(constraint), floor=floor, phases=phases)
     person = Personification.from_style(sty)
-    t_pct = cumulative(gait.fc, 1.0 / fps)
-    adapt = adaptation(wm, gait, person)
-    d_pers = cumulative(gait.vr * adapt.lcp_ratio, 1.0 / fps)
-    clock = {k: times[:, None] * r for k, r in noise_rates(person).items()}
-    parts: list[Pose] = []
-    support = None
-    for k in range(0, frames, CHUNK_FRAMES):
-        sl = slice(k, min(frames, k + CHUNK_FRAMES))
-        pose, support = pose_at(wm, times[sl], t_pct[sl], d_pers[sl], gait.take(sl), person,
-                                {n: c[sl] for n, c in clock.items()}, support, walkers=0,
-                                frames=True,
-                                adapt=Adaptation(adapt.lcp_ratio[sl], adapt.tcp[sl],
-                                                 adapt.sway[sl]))
-        parts.append(pose)
-        if progress is not None:
-            progress(sl.stop, frames)
-    return Motion(skeleton=make_skeleton(h), fps=float(fps), pose=_concat(parts, gait))
+    rates = noise_rates(person)
+    dt = 1.0 / fps
+
+    def chunks() -> Iterator[Chunk]:
+        t_pct = _RunningIntegral(dt)
+        d_pers = _RunningIntegral(dt)
+        support = None
+        for k in range(0, frames, size):
+            times = np.arange(k, min(frames, k + size)) / fps
+            gait = free_gait(vr_at(times), table.laws)
+            adapt = adaptation(wm, gait, person)
+            pose, support = pose_at(wm, times, t_pct.next(gait.fc),
+                                    d_pers.next(gait.vr * adapt.lcp_ratio), gait, person,
+                                    {n: times[:, None] * r for n, r in rates.items()}, support,
+                                    walkers=0, frames=True, adapt=adapt)
+            yield Chunk(start=k, stop=k + times.shape[0], pose=pose)
+
+    return ClipStream(skeleton=make_skeleton(h), fps=float(fps), frames=frames, chunks=chunks,
+                      times=lambda start, stop: np.arange(start, stop) / fps)
+
+
+def as_stream(clip: Motion | ClipStream, size: int = CHUNK_FRAMES) -> ClipStream:
+    """``clip`` as a stream: a :class:`ClipStream` as it is, a :class:`Motion` (already in
+    memory) cut in chunks of ``size`` frames (views of its arrays, no copies)."""
+    if isinstance(clip, ClipStream):
+        return clip
+    motion = clip
+
+    def chunks() -> Iterator[Chunk]:
+        for k in range(0, motion.frames, size):
+            sl = slice(k, min(motion.frames, k + size))
+            yield Chunk(start=k, stop=sl.stop, pose=slice_pose(motion.pose, sl))
+
+    return ClipStream(skeleton=motion.skeleton, fps=motion.fps, frames=motion.frames,
+                      chunks=chunks, times=lambda start, stop: motion.times[start:stop],
+                      joints=motion.joints)
+
+
+def slice_pose(pose: Pose, frames: slice) -> Pose:
+    """The frames ``frames`` of a clip's pose. Arrays without the clip's frame axis (a
+    constant gait, a default field of a pose built by hand) are kept whole."""
+    total = int(np.shape(pose.positions)[0])
+
+    def cut(a: object) -> Any:
+        arr = np.asarray(a)
+        return arr[frames] if arr.ndim and arr.shape[0] == total else arr
+
+    gait = Gait(*(cut(getattr(pose.gait, f.name)) for f in fields(Gait)))
+    return Pose(gait=gait, **{f: cut(getattr(pose, f)) for f in POSE_ARRAYS})
+
+
+class _RunningIntegral:
+    """The trapezoidal running integral of :func:`freewalk.clock.cumulative` (from 0), fed
+    chunk by chunk: each chunk's values equal the whole clip's, bit for bit (the last value
+    and rate are carried, and the running sum restarts from the last value, as one sum over
+    the whole clip adds them)."""
+
+    def __init__(self, dt: float) -> None:
+        self.dt = dt
+        self.value: FloatArray | None = None
+        self.rate: FloatArray | None = None
+
+    def next(self, rates: FloatArray) -> FloatArray:
+        r = np.asarray(rates, dtype=np.float64)
+        if self.value is None or self.rate is None:
+            out = cumulative(r, self.dt)
+        else:
+            both = np.concatenate([self.rate[None], r])
+            steps = 0.5 * self.dt * (both[1:] + both[:-1])
+            out = np.cumsum(np.concatenate([self.value[None], steps]))[1:] + 0.0
+        self.value, self.rate = out[-1], r[-1]
+        return out
 
 
 POSE_ARRAYS = ("time", "positions", "rotations", "local", "sites", "phase", "support",
@@ -134,10 +263,13 @@ POSE_ARRAYS = ("time", "positions", "rotations", "local", "sites", "phase", "sup
 """The fields of a :class:`~freewalk.walker.Pose` that carry the frame axis in a clip."""
 
 
-def _concat(parts: list[Pose], gait: Gait) -> Pose:
+def concat_poses(parts: list[Pose]) -> Pose:
+    """The poses of consecutive chunks (frame axis first) as one batch over all frames."""
     if len(parts) == 1:
         return parts[0]
     cat = {f: np.concatenate([getattr(p, f) for p in parts]) for f in POSE_ARRAYS}
+    gait = Gait(*(np.concatenate([np.asarray(getattr(p.gait, f.name)) for p in parts])
+                  for f in fields(Gait)))
     return Pose(gait=gait, **cat)
 
 
