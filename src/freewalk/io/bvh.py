@@ -53,13 +53,14 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..checks import BoolArray, FloatArray
+from ..checks import BoolArray, FloatArray, IntArray
 from ..errors import ParameterError
 from ..rotations import axis_rotation
 from .atomic import atomic_output, check_output
 
 if TYPE_CHECKING:
-    from ..motion import Motion
+    from ..motion import ClipStream, Motion
+    from ..walker import Pose
 
 Progress = Callable[[int, int], None]
 """Called as progress(done_frames, total_frames)."""
@@ -135,47 +136,149 @@ def _distance(x: FloatArray, y: FloatArray) -> FloatArray:
     return np.asarray(np.abs(_wrap(x - y)).sum(axis=-1))
 
 
-def _lock_third(third: FloatArray, lock: BoolArray) -> FloatArray:
+def _lock_third(third: FloatArray, lock: BoolArray,
+                before: tuple[IntArray, FloatArray] | None = None) -> FloatArray:
     """The third angle (F, J) on gimbal-locked frames, where only a combination of the first
     and third is defined: interpolated over each locked run between the unlocked frames
     around it (held at the one there is, if only one), modulo 180 degrees (the two branches
-    of the solution differ by 180 in the third angle)."""
+    of the solution differ by 180 in the third angle).
+
+    ``before`` = (index, third angle) per joint, (J,) each: the last unlocked frame before
+    these frames (a negative index, counted from the first of them; index 0: none), for a
+    clip that comes in chunks."""
     frames = third.shape[0]
     t = np.arange(frames)[:, None]
-    before = np.maximum.accumulate(np.where(lock, -1, t), axis=0)
+    last = np.maximum.accumulate(np.where(lock, -1, t), axis=0)
     after = np.flip(np.minimum.accumulate(np.flip(np.where(lock, frames, t), 0), axis=0), 0)
-    has_b, has_a = before >= 0, after < frames
-    c_b = np.take_along_axis(third, np.clip(before, 0, frames - 1), axis=0)
+    has_b, has_a = last >= 0, after < frames
+    c_b = np.take_along_axis(third, np.clip(last, 0, frames - 1), axis=0)
+    if before is not None:
+        earlier = ~has_b & (before[0] < 0)
+        last = np.where(earlier, before[0], last)
+        c_b = np.where(earlier, before[1], c_b)
+        has_b = has_b | earlier
     c_a = np.take_along_axis(third, np.clip(after, 0, frames - 1), axis=0)
     both = has_b & has_a
-    w = (t - before) / np.where(after > before, after - before, 1)
+    w = (t - last) / np.where(after > last, after - last, 1)
     step = (c_a - c_b + 90.0) % 180.0 - 90.0
     held = np.where(has_b, c_b, np.where(has_a, c_a, 0.0))
     return np.asarray(np.where(both, c_b + w * step, held))
 
 
 def _continuous_angles(local_file: FloatArray) -> FloatArray:
-    """Angles (F, J, 3), degrees, of the local rotations (F, J, 3, 3), continuous over frames.
+    """Angles (F, J, 3), degrees, of the local rotations (F, J, 3, 3), continuous over frames
+    (:class:`AngleStream` given every frame at once)."""
+    return AngleStream().feed(local_file, final=True)[0]
+
+
+def _unwrap_steps(dd: FloatArray) -> FloatArray:
+    """What :func:`numpy.unwrap` (period 360) adds at each step of the differences ``dd``:
+    the multiple of 360 degrees that brings a jump back within +-180."""
+    ddmod = np.mod(dd - -180.0, 360.0) + -180.0
+    np.copyto(ddmod, 180.0, where=(ddmod == -180.0) & (dd > 0))
+    fix: FloatArray = ddmod - dd
+    np.copyto(fix, 0.0, where=np.abs(dd) < 180.0)
+    return fix
+
+
+class AngleStream:
+    """Continuous Euler angles of a clip's local rotations (file axes), fed chunk by chunk.
 
     Three steps, each vectorized over frames and joints: (1) principal angles, the third one
     interpolated over gimbal-locked frames (:func:`_lock_third`) and the first solved from
     it; (2) of the two equivalent triples (a, b, c) and (a + 180, 180 - b, c + 180), the one
     continuous with the frame before (a parity of branch switches, summed over the frames);
-    (3) unwrapping."""
-    ang = euler_angles(local_file)
-    i, j, _, _ = _order_axes(ROTATION_ORDER)
-    lock = np.hypot(local_file[..., i, i], local_file[..., i, j]) < LOCK_COS
-    if np.any(lock):
-        ang = euler_angles(local_file, third=_lock_third(ang[..., 2], lock))
-    alt = ang + np.array([180.0, 0.0, 180.0])
-    alt[..., 1] = 180.0 - ang[..., 1]
-    # switch[t]: the principal triple changes branch between frames t - 1 and t.
-    switch = np.zeros(lock.shape, dtype=np.int64)
-    switch[1:] = _distance(alt[1:], ang[:-1]) < _distance(ang[1:], ang[:-1])
-    use_alt = (np.cumsum(switch, axis=0) % 2).astype(bool)
-    ang = np.where(use_alt[..., None], alt, ang)
-    out: FloatArray = np.unwrap(ang, period=360.0, axis=0)
-    return out
+    (3) unwrapping (as :func:`numpy.unwrap`). Between chunks it carries the last frame's
+    angles, the branch parity, the unwrapping's running correction and each joint's last
+    unlocked frame, so the angles equal those of the whole clip at once, bit for bit. A
+    gimbal-locked run still open at the end of a chunk needs the unlocked frame after it:
+    its frames are held back until that frame comes (or the clip ends)."""
+
+    def __init__(self) -> None:
+        self.emitted = 0
+        self.held: list[tuple[FloatArray, ...]] = []
+        self.principal: FloatArray | None = None
+        self.parity: IntArray | None = None
+        self.chosen: FloatArray | None = None
+        self.correction: FloatArray | None = None
+        self.unlocked: tuple[IntArray, FloatArray] | None = None
+
+    def feed(self, local_file: FloatArray, extra: tuple[FloatArray, ...] = (),
+             final: bool = False) -> tuple[FloatArray, tuple[FloatArray, ...]]:
+        """Angles (n, J, 3) of the next frames that can be given, and the same frames of
+        ``extra`` (arrays with the frame axis first, held back with them); ``final``: the
+        clip ends with this chunk."""
+        parts = [*self.held, (local_file, *extra)]
+        buf = [np.concatenate(a) if len(parts) > 1 else np.asarray(a[0])
+               for a in zip(*parts, strict=True)]
+        rot = buf[0]
+        ang = euler_angles(rot)
+        i, j, _, _ = _order_axes(ROTATION_ORDER)
+        lock = np.hypot(rot[..., i, i], rot[..., i, j]) < LOCK_COS
+        n = rot.shape[0]
+        ready = n if final else _unlocked_prefix(lock)
+        self.held = [tuple(a[ready:] for a in buf)] if ready < n else []
+        if np.any(lock):
+            ang = euler_angles(rot, third=_lock_third(ang[..., 2], lock, self.unlocked))
+        ang, lock = ang[:ready], lock[:ready]
+        if ready == 0:
+            return ang, tuple(a[:0] for a in buf[1:])
+        self._remember_unlocked(ang[..., 2], lock)
+        out = self._unwrap(self._branches(ang))
+        self.emitted += ready
+        return out, tuple(a[:ready] for a in buf[1:])
+
+    def _remember_unlocked(self, third: FloatArray, lock: BoolArray) -> None:
+        """Each joint's last unlocked frame, as an index from the next chunk's first frame."""
+        n = lock.shape[0]
+        free = ~lock
+        found = free.any(axis=0)
+        last = n - 1 - np.argmax(free[::-1], axis=0)
+        c = third[last, np.arange(lock.shape[1])]
+        if self.unlocked is None:
+            self.unlocked = (np.where(found, last - n, 0), np.where(found, c, 0.0))
+        else:
+            old_index, old_c = self.unlocked
+            self.unlocked = (np.where(found, last - n, np.where(old_index < 0, old_index - n, 0)),
+                             np.where(found, c, old_c))
+
+    def _branches(self, ang: FloatArray) -> FloatArray:
+        alt = ang + np.array([180.0, 0.0, 180.0])
+        alt[..., 1] = 180.0 - ang[..., 1]
+        # switch[t]: the principal triple changes branch between frames t - 1 and t.
+        switch = np.zeros(ang.shape[:-1], dtype=np.int64)
+        switch[1:] = _distance(alt[1:], ang[:-1]) < _distance(ang[1:], ang[:-1])
+        if self.principal is not None:
+            switch[0] = _distance(alt[0], self.principal) < _distance(ang[0], self.principal)
+        count = np.cumsum(switch, axis=0)
+        if self.parity is not None:
+            count += self.parity
+        self.principal, self.parity = ang[-1], count[-1] % 2
+        use_alt = (count % 2).astype(bool)
+        return np.asarray(np.where(use_alt[..., None], alt, ang))
+
+    def _unwrap(self, p: FloatArray) -> FloatArray:
+        out = p.copy()
+        if self.chosen is None or self.correction is None:
+            fix = np.cumsum(_unwrap_steps(np.diff(p, axis=0)), axis=0)
+            out[1:] = p[1:] + fix
+            last = fix[-1] if fix.shape[0] else np.zeros(p.shape[1:])
+        else:
+            steps = _unwrap_steps(np.diff(np.concatenate([self.chosen[None], p]), axis=0))
+            fix = np.cumsum(np.concatenate([self.correction[None], steps]), axis=0)[1:]
+            out = p + fix
+            last = fix[-1]
+        self.chosen, self.correction = p[-1], last
+        return out
+
+
+def _unlocked_prefix(lock: BoolArray) -> int:
+    """Frames before the first of the gimbal-locked runs still open at the last frame (the
+    whole chunk if no joint is locked at its end)."""
+    n = lock.shape[0]
+    free = ~lock
+    last_free = np.where(free.any(axis=0), n - 1 - np.argmax(free[::-1], axis=0), -1)
+    return int(np.min(last_free + 1, initial=n))
 
 
 def _depth_first(parents: tuple[int, ...]) -> list[int]:
@@ -199,7 +302,7 @@ def _vec(v: FloatArray) -> str:
     return " ".join(f"{float(x) + 0.0:.9f}" for x in v)
 
 
-def _hierarchy(motion: Motion, order: list[int]) -> str:
+def _hierarchy(motion: Motion | ClipStream, order: list[int]) -> str:
     sk = motion.skeleton
     parents = sk.parents
     names = motion.joints
@@ -236,51 +339,70 @@ def _hierarchy(motion: Motion, order: list[int]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _check_motion(motion: Motion) -> None:
+def _check_motion(motion: Motion | ClipStream) -> None:
     fps = float(motion.fps)
     if not np.isfinite(fps) or fps <= 0.0:
         raise ParameterError("motion.fps", fps, "a finite frame rate > 0 Hz")
     if motion.frames < 1:
         raise ParameterError("motion.frames", motion.frames, "at least one frame")
-    n = len(motion.joints)
-    pose = motion.pose
-    if pose.positions.shape[1:] != (n, 3) or pose.local.shape != (motion.frames, n, 3, 3):
-        raise ParameterError("motion.pose", pose.local.shape, f"arrays for {n} joints")
+
+
+def _check_frames(pose: Pose, joints: int, where: str = "motion.pose") -> None:
+    """The arrays of ``joints`` joints this writer reads, finite."""
+    frames = pose.positions.shape[0]
+    if pose.positions.shape[1:] != (joints, 3) or pose.local.shape != (frames, joints, 3, 3):
+        raise ParameterError(where, pose.local.shape, f"arrays for {joints} joints")
     for name, arr in (("positions", pose.positions), ("local", pose.local)):
         bad = ~np.isfinite(arr)
         if bad.any():
-            raise ParameterError(f"motion.pose.{name}", arr[bad].ravel()[0], "finite values")
+            raise ParameterError(f"{where}.{name}", arr[bad].ravel()[0], "finite values")
 
 
-def write_bvh(motion: Motion, path: str | Path, progress: Progress | None = None) -> Path:
-    """Write ``motion`` to the BVH file ``path`` (conventions in the module docstring).
+def write_bvh(clip: Motion | ClipStream, path: str | Path,
+              progress: Progress | None = None) -> Path:
+    """Write ``clip`` to the BVH file ``path`` (conventions in the module docstring).
 
-    The path is checked first (extension ``.bvh``, writable folder: :class:`OutputError`),
-    the file is written beside the target and renamed over it at the end, so a failure
-    leaves no partial file. ``progress(done, total)`` is called after each chunk of
-    :data:`CHUNK_FRAMES` frames. Returns the path written.
+    ``clip`` is a clip in memory or a stream of chunks (:func:`freewalk.motion.walk_chunks`):
+    the header needs only the frame count, and the frames are converted and appended chunk
+    by chunk (:class:`AngleStream`), so memory does not grow with the duration. The path is
+    checked first (extension ``.bvh``, writable folder: :class:`OutputError`), the file is
+    written beside the target and renamed over it at the end, so a failure leaves no partial
+    file. ``progress(done, total)`` is called after each chunk (:data:`CHUNK_FRAMES` frames
+    for a clip in memory). Returns the path written.
     """
+    from ..motion import Motion, as_stream
+
     out = check_output(path, EXTENSIONS)
-    _check_motion(motion)
-    order = _depth_first(tuple(motion.skeleton.parents))
+    _check_motion(clip)
+    if isinstance(clip, Motion):
+        _check_frames(clip.pose, len(clip.joints))
+    stream = as_stream(clip, CHUNK_FRAMES)
+    order = _depth_first(tuple(stream.skeleton.parents))
     ix = np.asarray(order)
-    frames = motion.frames
+    frames = stream.frames
     c = FILE_FROM_WORLD
     root = order[0]
     row_fmt = " ".join(["%.6f"] * (3 + 3 * len(order))) + "\n"
     header = (
-        _hierarchy(motion, order)
-        + f"MOTION\nFrames: {frames}\nFrame Time: {1.0 / float(motion.fps)!r}\n"
+        _hierarchy(stream, order)
+        + f"MOTION\nFrames: {frames}\nFrame Time: {1.0 / float(stream.fps)!r}\n"
     )
-    local = motion.pose.local[:, ix]
-    angles = _continuous_angles(c @ local @ c.T).reshape(frames, -1)
-    root_pos = motion.pose.positions[:, root] @ c.T
+    angles = AngleStream()
     with atomic_output(out) as tmp, open(tmp, "w", encoding="ascii", newline="\n") as fh:
         fh.write(header)
-        for k in range(0, frames, CHUNK_FRAMES):
-            sl = slice(k, min(frames, k + CHUNK_FRAMES))
-            values = np.concatenate([root_pos[sl], angles[sl]], axis=1) + 0.0
-            fh.write((row_fmt * values.shape[0]) % tuple(values.ravel().tolist()))
+        for chunk in stream:
+            pose = chunk.pose
+            _check_frames(pose, len(stream.joints), f"chunk {chunk.start}:{chunk.stop}")
+            rows, (root_pos,) = angles.feed(c @ pose.local[:, ix] @ c.T,
+                                            (pose.positions[:, root] @ c.T,),
+                                            final=chunk.stop >= frames)
+            rows = rows.reshape(rows.shape[0], -1)
+            for k in range(0, rows.shape[0], CHUNK_FRAMES):
+                sl = slice(k, k + CHUNK_FRAMES)
+                values = np.concatenate([root_pos[sl], rows[sl]], axis=1) + 0.0
+                fh.write((row_fmt * values.shape[0]) % tuple(values.ravel().tolist()))
             if progress is not None:
-                progress(sl.stop, frames)
+                progress(chunk.stop, frames)
+        if angles.emitted != frames:
+            raise ParameterError("clip.frames", angles.emitted, f"the {frames} frames announced")
     return out
