@@ -115,6 +115,8 @@ def main() -> None:
     styles = ("default", "tired", "sneaking") if quick else (
         "default", *[s for s in BUILTIN_STYLES if s != "neutral"])
     vrs = (0.6, 1.4, 2.5) if quick else VRS
+    # warm-up: the first correction loads numba and the compiled kernels (not a clip's cost)
+    walk_clip(0.5, 60, vr=parse_schedule(1.0), constraint=3)
     print(HEADER)
     for label, run in (("clips", clips), ("stepped walkers", stepped)):
         tally = Tally()
