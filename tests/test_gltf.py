@@ -11,6 +11,7 @@ import shutil
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pygltflib
@@ -275,11 +276,11 @@ def test_bad_output(motion: Motion, tmp_path: Path) -> None:
 
 def test_failure_leaves_no_file(motion: Motion, tmp_path: Path,
                                 monkeypatch: pytest.MonkeyPatch) -> None:
-    def broken(doc: object, tmp: Path) -> None:
-        tmp.write_bytes(b"glTF partial")
+    def broken(fh: Any, *args: object) -> None:
+        fh.write(b"partial frames")
         raise OSError("disk full")
 
-    monkeypatch.setattr(gltf_mod, "_save", broken)
+    monkeypatch.setattr(gltf_mod, "_stream_animation", broken)
     with pytest.raises(OutputError, match=r"writing failed \(disk full\)"):
         write_glb(motion, tmp_path / "walk.glb")
     assert list(tmp_path.iterdir()) == []

@@ -26,9 +26,11 @@ such as Blender's, (x, y, z) -> (x, -z, y), lands exactly on freewalk's world).
 
 from __future__ import annotations
 
+import struct
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import BinaryIO
 
 import numpy as np
 import pygltflib as gl
@@ -36,7 +38,7 @@ from numpy.typing import NDArray
 
 from .. import __version__
 from ..errors import OutputError
-from ..motion import Motion, Progress
+from ..motion import ClipStream, Motion, Progress
 from ..skeleton import JOINT_INDEX, JOINTS, Skeleton
 from .atomic import atomic_output, check_output
 
@@ -163,23 +165,27 @@ _SEGMENTS: tuple[_Segment, ...] = (
 )
 
 
-def write_glb(motion: Motion, path: str | Path, progress: Progress | None = None) -> Path:
-    """Write ``motion`` to ``path`` (.glb): skinned skeleton, body mesh, animation ``walk``.
+def write_glb(clip: Motion | ClipStream, path: str | Path,
+              progress: Progress | None = None) -> Path:
+    """Write ``clip`` to ``path`` (.glb): skinned skeleton, body mesh, animation ``walk``.
 
-    The output is checked before any work (:class:`~freewalk.errors.OutputError` on an unknown
-    extension or an unwritable folder) and written atomically (no partial file on failure).
-    ``progress(done_frames, total_frames)`` is called as the frames are converted. Returns the
+    ``clip`` is a clip in memory or a stream of chunks (:func:`freewalk.motion.walk_chunks`).
+    The frame count fixes every accessor's size, hence the whole JSON chunk and the layout of
+    the binary chunk, before any frame is computed: the JSON is written first, then the
+    static data, and each chunk's root positions and joint rotations go to their places in
+    the binary chunk (:func:`_stream_animation`), so memory does not grow with the duration.
+    The output is checked before any work (:class:`~freewalk.errors.OutputError` on an
+    unknown extension or an unwritable folder) and written atomically (no partial file on
+    failure). ``progress(done_frames, total_frames)`` is called after each chunk. Returns the
     path written."""
+    from ..motion import as_stream
+
     target = check_output(path, (".glb",))
-    frames = motion.frames
-    times = np.asarray(motion.times, dtype=np.float32).reshape(-1)
-    if times.shape[0] != frames or frames < 1:
+    stream = as_stream(clip, CHUNK_FRAMES)
+    frames = stream.frames
+    if frames < 1:
         raise OutputError(f"output={str(path)!r}: the clip has no frames to write")
-    if frames > 1 and not bool(np.all(np.diff(times) > 0)):
-        raise OutputError(
-            f"output={str(path)!r}: the frame times are not strictly increasing in single "
-            f"precision (glTF stores float32 seconds); clip too long for fps={motion.fps:g}"
-        )
+    first, last = _time_range(stream, str(path))
     estimate = frames * (4 + 12 + 16 * len(JOINTS))
     if estimate > _MAX_GLB_BYTES - (1 << 20):
         raise OutputError(
@@ -188,8 +194,8 @@ def write_glb(motion: Motion, path: str | Path, progress: Progress | None = None
         )
 
     builder = _Builder()
-    rest = _rest_world(motion.skeleton)
-    nodes = _joint_nodes(motion.skeleton)
+    rest = _rest_world(stream.skeleton)
+    nodes = _joint_nodes(stream.skeleton)
 
     # Skin: inverse bind matrices of the rest pose (joint frames aligned with the world).
     ibm = np.tile(np.eye(4, dtype=np.float32), (len(JOINTS), 1, 1))
@@ -198,20 +204,17 @@ def write_glb(motion: Motion, path: str | Path, progress: Progress | None = None
     ibm_acc = builder.accessor(np.ascontiguousarray(ibm.transpose(0, 2, 1)), gl.MAT4)
 
     # Mesh.
-    mesh = _body_mesh(motion.skeleton, rest)
+    mesh = _body_mesh(stream.skeleton, rest)
     pos_acc = builder.accessor(mesh.positions, gl.VEC3, target=gl.ARRAY_BUFFER, bounds=True)
     nrm_acc = builder.accessor(mesh.normals, gl.VEC3, target=gl.ARRAY_BUFFER)
     jnt_acc = builder.accessor(mesh.joints, gl.VEC4, target=gl.ARRAY_BUFFER)
     wgt_acc = builder.accessor(mesh.weights, gl.VEC4, target=gl.ARRAY_BUFFER)
     idx_acc = builder.accessor(mesh.indices, gl.SCALAR, target=gl.ELEMENT_ARRAY_BUFFER)
 
-    # Animation.
-    t_acc = builder.accessor(times, gl.SCALAR, bounds=True)
-    root = _gltf_vec(np.asarray(motion.root, dtype=np.float64)).astype(np.float32)
-    root_acc = builder.accessor(root, gl.VEC3)
-    quats = _animation_quaternions(motion, progress)
-    rot_accs = [builder.accessor(np.ascontiguousarray(quats[:, j]), gl.VEC4)
-                for j in range(len(JOINTS))]
+    # Animation: room for every frame, filled chunk by chunk.
+    t_acc = builder.reserve(frames, gl.SCALAR, bounds=([first], [last]))
+    root_acc = builder.reserve(frames, gl.VEC3)
+    rot_accs = [builder.reserve(frames, gl.VEC4) for _ in JOINTS]
 
     body_index = len(nodes)
     nodes.append(gl.Node(name="Body", mesh=0, skin=0))
@@ -244,28 +247,104 @@ def write_glb(motion: Motion, path: str | Path, progress: Progress | None = None
         animations=[gl.Animation(name="walk", channels=channels, samplers=samplers)],
         accessors=builder.accessors,
         bufferViews=builder.views,
-        buffers=[gl.Buffer(byteLength=builder.length)],
+        buffers=[gl.Buffer(byteLength=builder.padded_length)],
     )
-    doc.set_binary_blob(builder.blob())
-    with atomic_output(target) as tmp:
-        _save(doc, tmp)
+    views = [builder.views[builder.accessors[a].bufferView or 0] for a in (t_acc, root_acc)]
+    rot_views = [builder.views[builder.accessors[a].bufferView or 0] for a in rot_accs]
+    with atomic_output(target) as tmp, open(tmp, "wb") as fh:
+        head = _glb_header(doc, builder.padded_length)
+        fh.write(head)
+        fh.write(builder.blob())
+        _stream_animation(fh, len(head), stream, views[0], views[1], rot_views, progress)
+        fh.seek(len(head) + builder.length)
+        fh.write(b"\x00" * (builder.padded_length - builder.length))
+        size = fh.seek(0, 2)
+    if size != len(head) + builder.padded_length:  # pragma: no cover (a bug, not an input)
+        raise AssertionError(f"wrote {size} bytes, not {len(head) + builder.padded_length}")
     return target
 
 
-def _save(doc: gl.GLTF2, tmp: Path) -> None:
-    """Write the GLB container (pygltflib pads the JSON chunk with spaces and every
-    bufferView to 4 bytes; the views are already aligned, so the layout is kept)."""
-    doc.save_binary(str(tmp))
+def _time_range(stream: ClipStream, shown: str) -> tuple[float, float]:
+    """The first and last frame times as glTF stores them (float32 seconds), after checking,
+    chunk by chunk, that they increase strictly in single precision."""
+    prev: np.float32 | None = None
+    first = 0.0
+    for k in range(0, stream.frames, CHUNK_FRAMES):
+        t = np.asarray(stream.times(k, min(stream.frames, k + CHUNK_FRAMES)),
+                       dtype=np.float32).reshape(-1)
+        both = t if prev is None else np.concatenate([[prev], t])
+        if not bool(np.all(np.diff(both) > 0)):
+            raise OutputError(
+                f"output={shown!r}: the frame times are not strictly increasing in single "
+                f"precision (glTF stores float32 seconds); clip too long for fps={stream.fps:g}"
+            )
+        if prev is None:
+            first = _json_number(t[0])
+        prev = t[-1]
+    assert prev is not None
+    return first, _json_number(prev)
+
+
+def _glb_header(doc: gl.GLTF2, bin_length: int) -> bytes:
+    """The GLB container up to the binary chunk's data: file header, the JSON chunk (the JSON
+    as pygltflib writes it, padded with spaces so the binary data is aligned) and the binary
+    chunk's header, for a binary chunk of ``bin_length`` bytes."""
+    text = doc.gltf_to_json(separators=(",", ":"), indent=None).encode("utf-8")
+    head = len(gl.MAGIC) + 8
+    text += b" " * (-(head + len(text)) % doc.required_alignment())
+    total = head + 16 + len(text) + bin_length
+    return b"".join([gl.MAGIC, struct.pack("<II", gl.GLTF_VERSION, total),
+                     struct.pack("<I", len(text)), gl.JSON.encode("utf-8"), text,
+                     struct.pack("<I", bin_length), gl.BIN.encode("utf-8")])
+
+
+def _stream_animation(fh: BinaryIO, start: int, stream: ClipStream, times: gl.BufferView,
+                      root: gl.BufferView, rotations: list[gl.BufferView],
+                      progress: Progress | None) -> None:
+    """Write the frame times, the root positions and each joint's rotations into their
+    bufferViews (the binary chunk's data begins at byte ``start`` of the file), chunk by
+    chunk; ``progress`` after each chunk."""
+    frames = stream.frames
+
+    def put(view: gl.BufferView, index: int, data: NDArray[np.generic]) -> None:
+        fh.seek(start + (view.byteOffset or 0) + index * data.itemsize * data[0].size)
+        fh.write(np.ascontiguousarray(data).astype("<f4", copy=False).tobytes())
+
+    for k in range(0, frames, CHUNK_FRAMES):
+        t = np.asarray(stream.times(k, min(frames, k + CHUNK_FRAMES)), dtype=np.float32)
+        put(times, k, t.reshape(-1))
+    quats = _QuaternionStream()
+    for chunk in stream:
+        pose_root = np.asarray(chunk.pose.positions[:, 0], dtype=np.float64)
+        put(root, chunk.start, _gltf_vec(pose_root).astype(np.float32))
+        q = quats.feed(chunk.pose.local)
+        for j, view in enumerate(rotations):
+            put(view, chunk.start, q[:, j])
+        if progress is not None:
+            progress(chunk.stop, frames)
 
 
 class _Builder:
-    """Collects bufferViews and accessors over one binary buffer (4-byte aligned views)."""
+    """Collects bufferViews and accessors over one binary buffer (4-byte aligned views): data
+    given now (:meth:`accessor`), then room reserved for data written later (:meth:`reserve`,
+    after every :meth:`accessor`)."""
 
     def __init__(self) -> None:
         self.views: list[gl.BufferView] = []
         self.accessors: list[gl.Accessor] = []
         self._chunks: list[bytes] = []
         self.length = 0
+        self._reserved = False
+
+    def _view(self, nbytes: int, target: int | None) -> int:
+        pad = -self.length % 4
+        if pad:
+            self._chunks.append(b"\x00" * pad)
+            self.length += pad
+        self.views.append(gl.BufferView(buffer=0, byteOffset=self.length,
+                                        byteLength=nbytes, target=target))
+        self.length += nbytes
+        return len(self.views) - 1
 
     def accessor(
         self,
@@ -274,20 +353,16 @@ class _Builder:
         target: int | None = None,
         bounds: bool = False,
     ) -> int:
+        if self._reserved:
+            raise AssertionError("accessors with data come before the reserved ones")
         arr = np.ascontiguousarray(data)
         ctype = {np.dtype(np.float32): _FLOAT, np.dtype(np.uint8): _UBYTE,
                  np.dtype(np.uint16): _USHORT}[arr.dtype]
         raw = arr.astype(arr.dtype.newbyteorder("<"), copy=False).tobytes()
-        pad = -self.length % 4
-        if pad:
-            self._chunks.append(b"\x00" * pad)
-            self.length += pad
-        self.views.append(gl.BufferView(buffer=0, byteOffset=self.length,
-                                        byteLength=len(raw), target=target))
+        view = self._view(len(raw), target)
         self._chunks.append(raw)
-        self.length += len(raw)
         count = int(arr.shape[0])
-        acc = gl.Accessor(bufferView=len(self.views) - 1, byteOffset=0, componentType=ctype,
+        acc = gl.Accessor(bufferView=view, byteOffset=0, componentType=ctype,
                           count=count, type=kind)
         if bounds:
             flat = arr.reshape(count, -1)
@@ -296,9 +371,30 @@ class _Builder:
         self.accessors.append(acc)
         return len(self.accessors) - 1
 
+    def reserve(self, count: int, kind: str,
+                bounds: tuple[list[float], list[float]] | None = None) -> int:
+        """A float32 accessor of ``count`` elements of ``kind`` whose data comes later."""
+        self._reserved = True
+        view = self._view(count * 4 * _COMPONENTS[kind], None)
+        acc = gl.Accessor(bufferView=view, byteOffset=0, componentType=_FLOAT, count=count,
+                          type=kind)
+        if bounds is not None:
+            acc.min, acc.max = bounds
+        self.accessors.append(acc)
+        return len(self.accessors) - 1
+
+    @property
+    def padded_length(self) -> int:
+        return self.length + (-self.length % 4)
+
     def blob(self) -> bytes:
-        pad = -self.length % 4
-        return b"".join(self._chunks) + b"\x00" * pad
+        """The data given so far (up to the first reserved view); everything, padded, when
+        nothing is reserved."""
+        data = b"".join(self._chunks)
+        return data if self._reserved else data + b"\x00" * (-self.length % 4)
+
+
+_COMPONENTS = {gl.SCALAR: 1, gl.VEC3: 3, gl.VEC4: 4, gl.MAT4: 16}
 
 
 def _json_number(v: np.generic) -> float | int:
@@ -370,26 +466,24 @@ def quaternions_xyzw(m: F64) -> F64:
     return q
 
 
-def _animation_quaternions(motion: Motion, progress: Progress | None) -> F32:
-    """(F, 21, 4) float32 local rotations in glTF axes, unit length, and sign-continuous along
-    the frames (q and -q are the same rotation; a flip would make a LINEAR sampler spin)."""
-    local = motion.pose.local
-    frames = motion.frames
-    out = np.empty((frames, local.shape[1], 4), dtype=np.float32)
-    prev: F64 | None = None
-    for k in range(0, frames, CHUNK_FRAMES):
-        sl = slice(k, min(frames, k + CHUNK_FRAMES))
-        q = quaternions_xyzw(np.asarray(local[sl], dtype=np.float64))
+class _QuaternionStream:
+    """Local rotations as float32 quaternions in glTF axes, unit length, and sign-continuous
+    along the frames (q and -q are the same rotation; a flip would make a LINEAR sampler
+    spin), fed chunk by chunk: the last quaternion of a chunk decides the signs of the next."""
+
+    def __init__(self) -> None:
+        self.prev: F64 | None = None
+
+    def feed(self, local: F64) -> F32:
+        """(n, 21, 4) quaternions of the local rotations (n, 21, 3, 3) of the next frames."""
+        q = quaternions_xyzw(np.asarray(local, dtype=np.float64))
         # Rotation C R C^T: the vector part turns like a vector, w is unchanged.
         q = np.concatenate([_gltf_vec(q[..., :3]), q[..., 3:]], axis=-1)
-        q = _continuous(q, prev)
-        prev = q[-1]
+        q = _continuous(q, self.prev)
+        self.prev = q[-1]
         q32 = q.astype(np.float32)
         q32 /= np.linalg.norm(q32, axis=-1, keepdims=True).astype(np.float32)
-        out[sl] = q32
-        if progress is not None:
-            progress(sl.stop, frames)
-    return out
+        return q32
 
 
 def _continuous(q: F64, prev: F64 | None) -> F64:
