@@ -180,38 +180,38 @@ def test_keyboard_interrupt_in_process(monkeypatch: pytest.MonkeyPatch,
     assert capsys.readouterr().err == "freewalk: interrupted (no output written)\n"
 
 
-# -- too long a clip: refused up front, naming --duration ------------------------------------
+# -- too long a clip for a .glb: refused up front, naming --duration and the format ---------
 
-def test_too_long_duration_refused_before_walking(tmp_path: Path) -> None:
-    """The issue's memory error: 24 h at 1000 fps (86.4 million frames, about 1.3 TB) is
-    refused on any machine, at once, naming --duration, the estimate and the limit."""
-    r = run("walk", "--duration", "86400", "--fps", "1000", "-o", "never-written.bvh",
+def test_too_long_glb_refused_before_walking(tmp_path: Path) -> None:
+    """24 h at 1000 fps (86.4 million frames) cannot stream into a .glb: 352 bytes of
+    animation a frame is 28.3 GiB, past the format's 4 GiB. Refused at once, naming
+    --duration, the format and the longest duration that fits (the other formats stream)."""
+    r = run("walk", "--duration", "86400", "--fps", "1000", "-o", "never-written.glb",
             cwd=tmp_path)
     line = one_line(r)
     assert r.returncode == 2
-    assert line.startswith("freewalk: error: --duration=86400 is not allowed: expected at most")
-    assert "86400000 frames need about 1318.4 GiB" in line and "available" in line
+    longest = (2**32 - 1024 - 2**20) // (4 + 12 + 16 * 21) / 1000
+    assert line.startswith(f"freewalk: error: --duration=86400 is not allowed: expected at "
+                           f"most {longest:.0f} s at --fps 1000 for a .glb output")
+    assert "86400000 frames need about 28.3 GiB" in line and ".bvh, .csv or .npz" in line
+    assert list(tmp_path.iterdir()) == []
 
 
-def test_memory_estimate_against_the_limit() -> None:
-    gib = 2**30
-    cli.check_clip_memory(60_000, 1000.0, 60.0, available=10 * gib)  # 0.9 GiB: fits
+def test_glb_time_resolution_limit() -> None:
+    """At 600 fps float32 seconds tell frames apart up to 2^14 s (spacing 2^-10 s <= 1/600
+    s), not beyond (2^-9 s > 1/600 s): checked on the float32 times themselves."""
+    fps = 600.0
+    k = np.arange(int(16384 * fps) - 2000, int(16384 * fps) + 2000)
+    t32 = (k / fps).astype(np.float32)
+    below, above = k < 16384 * fps, k >= 16384 * fps
+    assert (np.diff(t32[below]) > 0).all() and not (np.diff(t32[above]) > 0).all()
+    cli.check_glb_duration(int(16384 * fps), 16384.0, fps)
     with pytest.raises(ParameterError) as info:
-        cli.check_clip_memory(600_000, 10_000.0, 60.0, available=10 * gib)  # 9.2 GiB
+        cli.check_glb_duration(int(16390 * fps), 16390.0, fps)
     msg = str(info.value)
-    longest = 0.8 * 10 * gib // cli.BYTES_PER_FRAME / 60.0
-    assert msg.startswith("--duration=10000 is not allowed")
-    assert f"at most {longest:.0f} s at --fps 60" in msg
-    assert "600000 frames need about 9.2 GiB" in msg and "limit of 8.0 GiB" in msg
-    assert "10.0 GiB available" in msg
-
-
-def test_available_memory_is_plausible() -> None:
-    avail = cli.available_memory()
-    assert avail is not None
-    with open("/proc/meminfo") as fh:
-        total = next(int(line.split()[1]) * 1024 for line in fh if line.startswith("MemTotal"))
-    assert 0 < avail <= total
+    assert msg.startswith("--duration=16390 is not allowed: expected at most 16384 s at "
+                          "--fps 600 for a .glb output: a .glb stores its frame times as float32")
+    cli.check_glb_duration(86400 * 60, 86400.0, 60.0)  # the issue's day at 60 fps fits
 
 
 # -- item 11: messages that confused ---------------------------------------------------------

@@ -205,8 +205,10 @@ WALK_EXTENSIONS = (".bvh", ".glb", ".csv", ".npz")
 
 
 def cmd_walk(args: argparse.Namespace) -> int:
-    """Walk along a path under a VR or speed schedule and export the clip (5.1 A-D)."""
-    from .motion import walk_clip
+    """Walk along a path under a VR or speed schedule and export the clip (5.1 A-D), chunk by
+    chunk: each chunk of frames is computed, written and dropped, so memory stays bounded
+    whatever ``--duration``."""
+    from .motion import walk_chunks
     from .path import parse_path
     from .schedule import parse_schedule
 
@@ -221,7 +223,8 @@ def cmd_walk(args: argparse.Namespace) -> int:
     check_range("duration", args.duration, 0.0, 24 * 3600.0, low_open=True, unit="s")
     check_range("fps", args.fps, 1.0, 1000.0, unit="Hz")
     frames = max(1, int(round(args.duration * args.fps)))
-    check_clip_memory(frames, args.duration, args.fps)
+    if out.suffix.lower() == ".glb":
+        check_glb_duration(frames, args.duration, args.fps)
     if speed is not None:
         check_speed(speed, frames, args.fps, height)
     _check_supports(args)
@@ -233,13 +236,12 @@ def cmd_walk(args: argparse.Namespace) -> int:
         from .floor import load_floor
 
         floor = load_floor(args.floor)
-    with ProgressBar(frames, "walking") as tick:
-        motion = walk_clip(args.duration, args.fps, vr=vr, speed=speed, height=height,
-                           model=table, path=path, public_path=not args.private_path,
-                           style=style, seed=args.seed, constraint=args.constraint,
-                           floor=floor, phases=args.supports == SUPPORT_MODES[1], progress=tick)
-    with ProgressBar(frames, f"writing {out.name}") as tick:
-        export_motion(motion, out, tick)
+    stream = walk_chunks(args.duration, args.fps, vr=vr, speed=speed, height=height,
+                         model=table, path=path, public_path=not args.private_path,
+                         style=style, seed=args.seed, constraint=args.constraint, floor=floor,
+                         phases=args.supports == SUPPORT_MODES[1])
+    with ProgressBar(frames, f"walking to {out.name}") as tick:
+        export_motion(stream, out, tick)
     print(out)
     return 0
 
@@ -268,19 +270,23 @@ def speed_limit(height: float) -> float:
 
 def check_speed(speed: Schedule, frames: int, fps: float, height: float) -> None:
     """Check a ``--speed`` schedule (m/s) at every frame against [0, :func:`speed_limit`]
-    before the walk, so that the message speaks in m/s, not in VR."""
-    times = np.arange(frames) / fps
-    values = speed(times)
+    before the walk (a block of frames at a time), so that the message speaks in m/s, not in
+    VR."""
+    from .motion import CHUNK_FRAMES
+
     limit = speed_limit(height)
-    bad = np.flatnonzero((values < 0.0) | (values > limit))
-    if bad.size:
-        k = int(bad[0])
-        when = f" at t={times[k]:g} s" if np.ptp(values) > 0 else ""
-        raise CommandLineError(
-            f"--speed={values[k]:g} m/s{when} is not allowed: expected a speed in "
-            f"[0, {limit:.2f}] m/s for --height {height:g} m (the walk motor's limit VR "
-            f"{VR_MAX:g} leg lengths per second, leg length 0.53 H)"
-        )
+    for start in range(0, frames, CHUNK_FRAMES):
+        times = np.arange(start, min(frames, start + CHUNK_FRAMES)) / fps
+        values = speed(times)
+        bad = np.flatnonzero((values < 0.0) | (values > limit))
+        if bad.size:
+            k = int(bad[0])
+            when = f" at t={times[k]:g} s" if np.ptp(speed.values) > 0 else ""
+            raise CommandLineError(
+                f"--speed={values[k]:g} m/s{when} is not allowed: expected a speed in "
+                f"[0, {limit:.2f}] m/s for --height {height:g} m (the walk motor's limit VR "
+                f"{VR_MAX:g} leg lengths per second, leg length 0.53 H)"
+            )
 
 
 def _style_option(spec: str) -> Style:
@@ -298,101 +304,57 @@ def _style_option(spec: str) -> Style:
     return load_style(spec)
 
 
-BYTES_PER_FRAME = 16 * 1024
-"""Peak memory of ``freewalk walk`` per frame of clip, bytes. Measured with
-``/usr/bin/time -f %M freewalk walk --duration D -o OUT`` for D = 600 and 1200 s at 60 fps:
-14.5 KiB per frame for .bvh, 9.5 KiB for .glb, .npz and .csv; rounded up. The whole clip is
-held in memory until streaming exports exist."""
-
-MEMORY_SHARE = 0.8
-"""Share of the available memory a clip may take (the rest for the process and the system)."""
+GLB_BYTES_PER_FRAME = 4 + 12 + 16 * 21
+"""Bytes of animation per frame in a .glb: a float32 time, the root's position (3 float32)
+and a float32 quaternion per joint."""
 
 
-def _read_int(path: str) -> int | None:
-    try:
-        with open(path, encoding="ascii") as fh:
-            text = fh.read().strip()
-    except OSError:
-        return None
-    return int(text) if text.isdigit() else None
+def check_glb_duration(frames: int, duration: float, fps: float) -> None:
+    """Refuse, before the walk, a clip a .glb cannot hold, naming ``--duration``, the format
+    and the longest duration that fits at ``fps``: a GLB's length is a 32-bit field (4 GiB),
+    and its frame times are float32 seconds, which must still increase from frame to frame
+    (their spacing 2^(e - 23) near 2^e s must not exceed 1 / fps). The other formats have
+    neither limit."""
+    from .io.gltf import MAX_GLB_BYTES
 
-
-def available_memory() -> int | None:
-    """Memory this process can still take, bytes, or None if unknown: the kernel's
-    MemAvailable (/proc/meminfo), lowered to the headroom of a cgroup memory limit (a
-    container) when there is one; elsewhere the free physical pages."""
-    found: list[int] = []
-    try:
-        with open("/proc/meminfo", encoding="ascii") as fh:
-            for line in fh:
-                if line.startswith("MemAvailable:"):
-                    found.append(int(line.split()[1]) * 1024)
-    except (OSError, ValueError, IndexError):
-        pass
-    for limit_file, usage_file in (
-        ("/sys/fs/cgroup/memory.max", "/sys/fs/cgroup/memory.current"),
-        ("/sys/fs/cgroup/memory/memory.limit_in_bytes",
-         "/sys/fs/cgroup/memory/memory.usage_in_bytes"),
-    ):
-        limit, used = _read_int(limit_file), _read_int(usage_file)
-        if limit is not None and used is not None:
-            found.append(max(0, limit - used))
-    if not found:
-        try:
-            found.append(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
-        except (ValueError, OSError, AttributeError):
-            return None
-    return min(found)
-
-
-def check_clip_memory(frames: int, duration: float, fps: float,
-                      available: int | None = None) -> None:
-    """Refuse, before the walk, a clip whose estimated memory (``frames`` x
-    :data:`BYTES_PER_FRAME`) exceeds :data:`MEMORY_SHARE` of the available memory
-    (:func:`available_memory` unless ``available`` is given), naming ``--duration``, the
-    estimate, the limit and the longest duration that fits at ``fps``."""
-    available = available_memory() if available is None else available
-    if available is None:
+    by_size = (MAX_GLB_BYTES - (1 << 20)) // GLB_BYTES_PER_FRAME
+    # float32 has 24 significant bits: times below 2^e are 2^(e - 23) apart at most
+    e = math.floor(23 - math.log2(fps))
+    by_time = math.floor(2.0 ** (e + 1) * fps)  # frames whose last time is below 2^(e + 1) s
+    longest = min(by_size, by_time)
+    if frames <= longest:
         return
-    need = frames * BYTES_PER_FRAME
-    limit = int(available * MEMORY_SHARE)
-    if need <= limit:
-        return
-    longest = limit // BYTES_PER_FRAME / fps
-    gib = 2.0**30
+    why = (f"{frames} frames need about {frames * GLB_BYTES_PER_FRAME / 2**30:.1f} GiB and a "
+           ".glb holds at most 4 GiB" if frames > by_size else
+           f"a .glb stores its frame times as float32 seconds, {1.0 / fps:g} s apart at "
+           f"--fps {fps:g}, which float32 cannot tell apart beyond {2.0 ** (e + 1):g} s")
     raise ParameterError(
         "--duration", duration,
-        f"at most {longest:.0f} s at --fps {fps:g} on this machine: {frames} frames need "
-        f"about {need / gib:.1f} GiB of memory, more than the limit of {limit / gib:.1f} GiB "
-        f"({MEMORY_SHARE:.0%} of the {available / gib:.1f} GiB available); a lower --fps "
-        "or a shorter --duration fits",
+        f"at most {longest / fps:.0f} s at --fps {fps:g} for a .glb output: {why}; a lower "
+        "--fps, a shorter --duration, or a .bvh, .csv or .npz output (no such limit) fits",
     )
 
 
-def export_motion(motion: object, out: Path, progress: Callable[[int, int], None] | None) -> Path:
-    """Write a clip in the format its extension names (.bvh, .glb, .csv, .npz)."""
-    from .motion import Motion
+def export_motion(clip: object, out: Path, progress: Callable[[int, int], None] | None) -> Path:
+    """Write a clip (in memory, or a stream of chunks written as they are computed) in the
+    format its extension names (.bvh, .glb, .csv, .npz)."""
+    from .motion import ClipStream, Motion
 
-    assert isinstance(motion, Motion)
+    assert isinstance(clip, Motion | ClipStream)
     ext = out.suffix.lower()
     if ext == ".bvh":
         from .io.bvh import write_bvh
 
-        write_bvh(motion, out, progress=progress)
-        return out
+        return write_bvh(clip, out, progress=progress)
     if ext == ".glb":
         from .io.gltf import write_glb
 
-        write_glb(motion, out, progress=progress)
-        return out
+        return write_glb(clip, out, progress=progress)
     from .io.tables import write_csv, write_npz
 
     if ext == ".csv":
-        return write_csv(motion, out, progress=progress)
-    write_npz(motion, out)
-    if progress is not None:
-        progress(motion.frames, motion.frames)
-    return out
+        return write_csv(clip, out, progress=progress)
+    return write_npz(clip, out, progress=progress)
 
 
 class ProgressBar:

@@ -54,7 +54,7 @@ CHUNK_FRAMES = 8192
 _SIDES = 12
 """Vertices around each body segment."""
 
-_MAX_GLB_BYTES = 2**32 - 1024
+MAX_GLB_BYTES = 2**32 - 1024
 """A GLB's length field is 32 bits."""
 
 _FLOAT = gl.FLOAT
@@ -187,7 +187,7 @@ def write_glb(clip: Motion | ClipStream, path: str | Path,
         raise OutputError(f"output={str(path)!r}: the clip has no frames to write")
     first, last = _time_range(stream, str(path))
     estimate = frames * (4 + 12 + 16 * len(JOINTS))
-    if estimate > _MAX_GLB_BYTES - (1 << 20):
+    if estimate > MAX_GLB_BYTES - (1 << 20):
         raise OutputError(
             f"output={str(path)!r}: {frames} frames need about {estimate / 2**30:.1f} GiB; "
             f"a .glb holds at most 4 GiB"
