@@ -615,9 +615,12 @@ def _tasks(constraint: int, anchors: FloatArray, headings: FloatArray, requested
 
 # --- The planned correction (constraints 3-5 with support requests) -------------------------
 
-PIVOT_BAND = 0.04
+PIVOT_BAND = 0.1
 """Width (sine of the pitch) over which the point a landed foot pivots about passes from its
 heel to its ball and from its ball to its toes' extremity."""
+HEEL_HOLD = 0.03
+"""Seconds over which a foot landed on its heel passes from pivoting about its heel alone to
+the pitch's blend."""
 LET_GO = 0.9
 LET_GO_BAND = 0.05
 """A heel or ball further from its hip than LET_GO of its leg's full reach (to LET_GO +
@@ -658,9 +661,9 @@ FOLLOW_SPAN = 0.4
 """Part of the swing over which a swinging foot comes to follow the pelvis offset."""
 PREFER = 1.0
 """Share of the feet's mean vertical move that the pelvis follows where the legs allow."""
-DZ_TIME = 0.04
+DZ_TIME = 0.1
 """Time constant (seconds) of the filter the pelvis offset's preference goes through."""
-LAND_EASE = 0.07
+LAND_EASE = 0.15
 """Seconds over which a landed foot comes down from its swing clearance, held in place."""
 LAND_SOFTNESS = 0.003
 """Width (metres) of the smooth maximum of that descent and the coach's own height."""
@@ -786,6 +789,12 @@ def _planned(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Fl
     slope = sole[..., 2] / np.maximum(np.linalg.norm(sole, axis=-1), 1e-9)
     w_heel = _sigmoid((st.foot_x[..., 2] - slope) / PIVOT_BAND)
     w_ext = (1.0 - w_heel) * _sigmoid(-(st.toe_x[..., 2] - slope) / PIVOT_BAND)
+    # (a foot that lands on its heel pivots about it alone as it lands: the logistic hands
+    # over to the ball over HEEL_HOLD of its contact)
+    on_heel = (1.0 - _smootherstep(np.clip(since / HEEL_HOLD, 0.0, 1.0))) * (
+        st.foot_x[..., 2] > slope)
+    w_ext = w_ext * (1.0 - on_heel)
+    w_heel = w_heel + (1.0 - w_heel) * on_heel
     # ... and, late in the support, a heel or ball its leg can no longer reach hands the
     # pivot on to the points ahead (the foot rolls onto them), smoothly with the distance
     to_site = np.stack([geo.heel_site, geo.toe], axis=-2)  # (2, 2, 3) from the ankle
