@@ -631,6 +631,8 @@ PIVOT_WEIGHT = 4.0
 """Extra weight of the pivot's target in the correction's least squares."""
 FLOOR_SOFTNESS = 0.0012
 """Width (metres) of the smooth maximum that keeps every target point above the floor."""
+CLEAR_SOFTNESS = 0.0012
+"""Width (metres) of the smooth maximum that lifts a swinging foot clear of the floor."""
 HOVER_SOFTNESS = 0.00004
 """Width (metres) of the smooth maximum that holds a landed point on or above the floor."""
 LAND_PHASE = 0.97
@@ -650,12 +652,12 @@ LIFT_SPAN = 0.06
 """Part of the release over which a foot leaving the floor is lifted to SWING_LIFT."""
 SWING_LIFT = 0.007
 """Clearance (metres) of a swinging foot's every point above the floor."""
-RATE_SPAN = 0.2
+RATE_SPAN = 0.1
 """Part of a cycle over which a released foot's take-off rate fades."""
 STRETCH = 0.99
 """Fraction of a leg's length (hip to ankle) beyond which a foot on the floor rolls further
 onto its toes."""
-STRETCH_SOFTNESS = 0.004
+STRETCH_SOFTNESS = 0.01
 """Width (metres) of the smooth onset of that roll."""
 FOLLOW_SPAN = 0.4
 """Part of the swing over which a swinging foot comes to follow the pelvis offset."""
@@ -669,7 +671,7 @@ LAND_SOFTNESS = 0.003
 """Width (metres) of the smooth maximum of that descent and the coach's own height."""
 FLATTEN = 1.0
 """Share of a sunk pivot's lift that turning the foot towards flat takes off its ankle."""
-FLATTEN_SOFTNESS = 0.002
+FLATTEN_SOFTNESS = 0.01
 """Width (metres) of the smooth onset of that lift."""
 FLATTEN_RATE = 0.02
 """Lever (metres) below which the turn is damped (a pivot under the ankle)."""
@@ -703,9 +705,9 @@ def _clearance(pts: FloatArray, ground: FloatArray, clear: FloatArray) -> FloatA
     points, then a softplus, so the lift varies smoothly and the foot keeps its shape."""
     short = ground + clear[..., None] - pts[..., 2]
     top = short.max(axis=-1)
-    soft = top + FLOOR_SOFTNESS * np.log(np.exp((short - top[..., None]) / FLOOR_SOFTNESS)
+    soft = top + CLEAR_SOFTNESS * np.log(np.exp((short - top[..., None]) / CLEAR_SOFTNESS)
                                          .sum(axis=-1))
-    return _softplus(soft, FLOOR_SOFTNESS)
+    return _softplus(soft, CLEAR_SOFTNESS)
 
 
 def _saturate(x: FloatArray, limit: FloatArray) -> FloatArray:
@@ -935,9 +937,11 @@ def _planned(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Fl
     h0, h1 = _hermite(u)
     # (and leaves at the rate it had: a short-lived term of the take-off's rate, so that a
     # held point does not start at the coach's speed)
+    # (its rate fades smoothly over RATE_SPAN of a cycle, so that the foot gathers its
+    # coach's speed over that time, as the take-off's offset fades)
     ur = np.clip(u * span / RATE_SPAN, 0.0, 1.0)
-    g = ur * (1.0 - ur) ** 3 * RATE_SPAN
-    off_w = h0[..., None] * r_off + g[..., None] * r_rate
+    gone = RATE_SPAN * (ur - ur ** 4 * (2.5 + ur * (ur - 3.0)))  # the integral of 1 - s(ur)
+    off_w = h0[..., None] * (r_off + gone[..., None] * r_rate)
     off = np.where(contact[..., None], off_s, off_w)
     # the targets: the coach foot moved by the offset (about its ball in the swing, about the
     # pivot on the floor: the same move)
@@ -960,7 +964,10 @@ def _planned(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Fl
     # smooth maximum over its points, so the foot keeps its shape)
     swinging = ~(contact | never)
     toes_up = np.where(swinging, _clearance(pts[..., 2:, :], ground[..., 2:], clear), 0.0)
-    heel_p = pts[..., 0, :]
+    # (about the point under the heel at the toes' height: the toes rise straight up, not
+    # forward, when the foot is steep, as it leaves the floor)
+    heel_p = pts[..., 0, :].copy()
+    heel_p[..., 2] = np.minimum(heel_p[..., 2], pts[..., 2:, 2].min(axis=-1))
     arm_t = np.maximum(np.linalg.norm((pts[..., 3, :] - heel_p)[..., :2], axis=-1), 1e-3)
     tilt = rotvec_matrices(-np.clip(toes_up / arm_t, 0.0, TOES_UP_MAX)[..., None]
                       * np.stack([-np.sin(heading_c), np.cos(heading_c),
