@@ -650,7 +650,7 @@ DZ_PREFER_SOFTNESS = 0.006
 """Width (metres) of the smooth maximum of that and the preference below."""
 LIFT_SPAN = 0.06
 """Part of the release over which a foot leaving the floor is lifted to SWING_LIFT."""
-SWING_LIFT = 0.007
+SWING_LIFT = 0.006
 """Clearance (metres) of a swinging foot's every point above the floor."""
 RATE_SPAN = 0.1
 """Part of a cycle over which a released foot's take-off rate fades."""
