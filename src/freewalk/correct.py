@@ -128,6 +128,8 @@ class SupportState:
     """(..., 2) how far a swinging foot was lifted with the pelvis in its last frame of swing."""
     dz_filter: FloatArray = field(default_factory=lambda: np.full(2, np.nan))
     """(..., 2) the pelvis offset's preferred value and rate, filtered (NaN: not yet)."""
+    dz_rise: FloatArray = field(default_factory=lambda: np.full(2, np.nan))
+    """(..., 2) the pelvis offset and its rate after its rise filter (NaN: not yet)."""
     last_time: FloatArray = field(default_factory=lambda: np.full((), np.nan))
     """Time of the last frame, seconds (NaN: none yet)."""
 
@@ -150,6 +152,7 @@ class SupportState:
             release_phase=np.full((*batch, 2), -1.0),
             swing_lift=np.zeros((*batch, 2)),
             dz_filter=np.full((*batch, 2), np.nan),
+            dz_rise=np.full((*batch, 2), np.nan),
             last_time=np.full((), np.nan),
         )
 
@@ -665,6 +668,10 @@ PREFER = 1.0
 """Share of the feet's mean vertical move that the pelvis follows where the legs allow."""
 DZ_TIME = 0.1
 """Time constant (seconds) of the filter the pelvis offset's preference goes through."""
+DZ_RISE_TIME = 0.03
+"""Time constant (seconds) of the filter the pelvis offset rises through."""
+DZ_RISE_SOFTNESS = 0.0005
+"""Width (metres) of the smooth minimum that keeps it below what the legs allow."""
 LAND_EASE = 0.15
 """Seconds over which a landed foot comes down from its swing clearance, held in place."""
 LAND_SOFTNESS = 0.003
@@ -749,6 +756,36 @@ def _lowpass(x: FloatArray, times: FloatArray, carried: FloatArray, last_time: F
         e_new = (e + (v + w * e) * dt) * decay
         v = (v - (v + w * e) * w * dt) * decay
         y = x[k] + e_new
+        out[k] = y
+    return out, np.stack([y, v], axis=-1)
+
+
+def _below(x: FloatArray, times: FloatArray, carried: FloatArray, last_time: FloatArray,
+           tau: float) -> tuple[FloatArray, FloatArray]:
+    """x (F, ...) followed through a critically damped low-pass filter of time constant
+    ``tau`` that never exceeds it (a smooth minimum of the filtered value and x, fed back): x
+    falling is followed at once, x rising with the filter's lag. ``carried`` (..., 2) is the
+    (value, rate) at ``last_time`` (NaN: start on the first value). Returns the values and
+    the new carry."""
+    if tau <= 0.0:
+        return x, carried
+    w = 1.0 / tau
+    y = np.where(np.isfinite(carried[..., 0]), carried[..., 0], x[0])
+    v = np.where(np.isfinite(carried[..., 1]), carried[..., 1], 0.0)
+    t_last = float(np.asarray(last_time).reshape(-1)[0])
+    t_prev = t_last if np.isfinite(t_last) else float(np.asarray(times).reshape(-1)[0])
+    out = np.empty_like(x)
+    for k in range(x.shape[0]):
+        t_k = float(np.asarray(times[k]).reshape(-1)[0])
+        dt = min(max(t_k - t_prev, 0.0), 0.1)
+        t_prev = t_k
+        e = y - x[k]
+        decay = np.exp(-w * dt)
+        free = x[k] + (e + (v + w * e) * dt) * decay
+        v_free = (v - (v + w * e) * w * dt) * decay
+        new = -_smooth_max(-free, -x[k], DZ_RISE_SOFTNESS)
+        v = np.where(dt > 0.0, v_free + (new - free) / max(dt, 1e-9), v_free)
+        y = new
         out[k] = y
     return out, np.stack([y, v], axis=-1)
 
@@ -997,6 +1034,9 @@ def _planned(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Fl
                        DZ_PREFER_SOFTNESS)
     limit = DZ_LIMIT * 0.53 * h
     dz = -_saturate(soft, limit)
+    # (the pelvis rises through a filter, never above what the legs allow: released by a
+    # leg that takes off, it rises over DZ_RISE_TIME instead of within a few frames)
+    dz, dz_rise = _below(dz, times, state.dz_rise, state.last_time, DZ_RISE_TIME)
     # a swinging foot follows the pelvis offset in mid-swing (its leg keeps its coach's
     # bend), not at take-off or landing, and never below the floor
     whole = np.clip(np.mod(phase - r_phase, 1.0) / np.maximum(LAND_PHASE - r_phase, 0.05),
@@ -1029,7 +1069,7 @@ def _planned(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Fl
     sol = solve(geo, root, root_rot, h, q_coach, tasks, ones, None, iterations=iterations,
                 allow_pelvis=False, dz_start=dz)
     new = replace(state, swing_lift=np.where(contact[-1], landed_lift[-1], swing_lift[-1]),
-                  dz_filter=dz_filter,
+                  dz_filter=dz_filter, dz_rise=dz_rise,
                   last_time=np.asarray(times[-1], dtype=float),
                   last_offset=off_s[-1], last_phase=phase[-1], release_offset=r_off[-1],
                   release_rate=r_rate[-1], release_phase=r_phase[-1], last_q=sol.q[-1])
