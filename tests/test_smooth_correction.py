@@ -3,7 +3,9 @@ freewalk.correct), measured against the coach (the same walk with constraint 0),
 and for stepped walkers, on a few representative cases (bench/bench_contact.py runs the grid).
 
 Each test compares the corrected walk with its coach: the measures are ratios to, or
-differences from, what the uncorrected model does on the same frames."""
+differences from, what the uncorrected model does on the same frames. The figures quoted
+"before" are those of the planned correction before its smoothing round (docs/correction.md);
+each bound below fails on it."""
 
 from __future__ import annotations
 
@@ -12,7 +14,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from freewalk.metrics import contact_measures, smoothness_measures
+from freewalk.metrics import _leg_angles, contact_measures, smoothness_measures
 from freewalk.motion import Motion, record, walk_clip
 from freewalk.personify import load_style
 from freewalk.schedule import parse_schedule
@@ -33,38 +35,72 @@ def _stepped(style: str | None, vr: float, seconds: float = 4.0) -> tuple[Motion
             record(Walker(vr=vr, style=sty, constraint=0), seconds))
 
 
-@pytest.fixture(scope="module", params=CASES, ids=lambda c: f"{c[0] or 'default'}-{c[1]}")
+_CACHE: dict[tuple[str | None, float], tuple[Motion, Motion]] = {}
+
+
+def _case(style: str | None, vr: float) -> tuple[Motion, Motion]:
+    if (style, vr) not in _CACHE:
+        _CACHE[(style, vr)] = _clips(style, vr)
+    return _CACHE[(style, vr)]
+
+
+@pytest.fixture(params=CASES, ids=lambda c: f"{c[0] or 'default'}-{c[1]}")
 def clip(request: pytest.FixtureRequest) -> tuple[Motion, Motion]:
-    return _clips(*request.param)
+    return _case(*request.param)
 
 
 def test_a_landing_foot_moves_no_more_than_its_coach(clip: tuple[Motion, Motion]) -> None:
-    # issue 10's landing target: in the frame a foot lands, it moves no further than the
-    # coach's own foot (the planned swing is back on its coach by the landing; before, a
-    # foot held clear of the floor snapped onto its anchor: 2-36 mm more than the coach)
+    # issue 10's landing target (0 mm): in the frame a foot lands, it moves no further than
+    # the coach's own foot (before: up to 0.28 mm more for tired at VR 1.4; the per-frame
+    # correction before it snapped a foot held clear of the floor onto its anchor: 2-36 mm)
     m, coach = clip
     s = smoothness_measures(m, coach)
     assert m.pose.contact[1:].sum() > 100
-    assert s.landing_excess_mm <= 0.5, s
+    assert s.landing_excess_mm <= 0.05, s
 
 
-def test_the_planted_walk_shakes_far_less_than_before(clip: tuple[Motion, Motion]) -> None:
-    # issue 10's jitter target (1.25 x the coach's) is not met; the planned correction has
-    # 2.5-4 x the coach's jitter where the per-frame correction had 10-22 x (13.3 x for the
-    # default gait at VR 1.4). Bound it at 4.5 x, and its pops at 2.5 x (before: 3.4-11 x).
-    m, coach = clip
-    s = smoothness_measures(m, coach)
-    assert s.jitter_ratio < 4.5, s
-    assert s.pop_ratio < 2.5, s
-
-
-@pytest.mark.parametrize("style, vr", [(None, 0.3), (None, 0.6)])
-def test_no_pop_in_a_slow_walk(style: str | None, vr: float) -> None:
+def test_no_pop(clip: tuple[Motion, Motion]) -> None:
     # issue 10's pop target: the largest second difference of any joint at most 1.5 x the
-    # coach's (met for the default gait at VR 0.3 and 0.6: 1.0 and 1.2 x; 1.4-2.3 x at
-    # faster speeds)
-    m, coach = _clips(style, vr)
+    # coach's (now 1.0-1.25 x on these cases; before 1.0-1.6 x, the knee of a leg landing
+    # or taking off)
+    m, coach = clip
     assert smoothness_measures(m, coach).pop_ratio <= 1.5
+
+
+def test_the_planted_walk_shakes_less_than_before(clip: tuple[Motion, Motion]) -> None:
+    # issue 10's jitter target (1.25 x the coach's) is not met (see the xfail below): the
+    # corrected walk has 2.0 x the coach's jitter on these cases, where it had 2.4-2.7 x
+    # before and the per-frame correction 10-22 x
+    m, coach = clip
+    assert smoothness_measures(m, coach).jitter_ratio < 2.3
+
+
+@pytest.mark.xfail(strict=True, reason="issue 10: the corrected walk has 2.0 x the coach's "
+                   "jitter (target 1.25); see docs/correction.md")
+def test_the_planted_walk_shakes_no_more_than_its_coach() -> None:
+    m, coach = _case(None, 1.4)
+    assert smoothness_measures(m, coach).jitter_ratio <= 1.25
+
+
+@pytest.mark.parametrize("style, vr, bound", [(None, 0.6, 3.0), (None, 1.4, 4.5),
+                                              ("tired", 1.4, 3.5)])
+def test_the_correction_changes_the_legs_little_between_frames(style: str | None, vr: float,
+                                                               bound: float) -> None:
+    # issue 10's target: the correction (corrected - coach) of no leg angle changes by more
+    # than 3 deg between frames after the first 0.5 s. Met for the slow walk (2.6 deg; 2.9
+    # before); 4.2 and 3.1 deg for the default gait and tired at VR 1.4 (5.9 and 4.7 before)
+    m, _ = _case(style, vr)
+    assert contact_measures(m).correction_jump_deg <= bound
+
+
+@pytest.mark.parametrize("vr", [1.4, 2.5])
+def test_the_knee_does_not_snap_when_a_foot_lands_or_leaves(vr: float) -> None:
+    # the knee's angular rate, which spiked to 1.5-1.7 x its coach's largest when a foot
+    # landed and took off (500 deg/s against 295 at VR 1.4), stays within 1.3 x of it
+    m, coach = _case(None, vr)
+    knee = np.degrees(_leg_angles(m)[60:, :, 3])
+    knee0 = np.degrees(coach.pose.coach[60:, :, 3])
+    assert np.abs(np.diff(knee, axis=0)).max() <= 1.3 * np.abs(np.diff(knee0, axis=0)).max()
 
 
 def test_issue_4_targets_hold_with_the_planned_correction(clip: tuple[Motion, Motion]) -> None:
@@ -83,20 +119,21 @@ def test_a_stepped_walker_is_corrected_as_smoothly_as_a_clip(style: str | None) 
     s, sc = smoothness_measures(m, coach), smoothness_measures(c, c_coach)
     assert s.jitter_ratio == pytest.approx(sc.jitter_ratio, rel=0.05)
     assert s.pop_ratio == pytest.approx(sc.pop_ratio, rel=0.05)
-    assert s.landing_excess_mm <= 0.5
+    assert s.landing_excess_mm <= 0.05
     r = contact_measures(m)
     assert r.sliding_mean_mm <= 0.5 and r.sliding_max_mm <= 2.0 and r.penetration_mm <= 1.0
 
 
-def test_the_pelvis_offset_is_smooth() -> None:
+@pytest.mark.parametrize("vr", [1.4, 2.5])
+def test_the_pelvis_offset_is_smooth(vr: float) -> None:
     # the pelvis offset is planned (from the reach each leg needs and the feet's vertical
-    # moves), not solved per frame: the hips' jitter stays within a few times the coach's
-    # (it was 29 x for the default gait at VR 1.4)
-    m, coach = _clips(None, 1.4)
+    # moves, and it rises through a filter), not solved per frame: the hips' jitter stays
+    # within 1.6 x the coach's at VR 1.4 (3.5 x before) and 3.5 x at VR 2.5 (5.6 x before)
+    m, coach = _case(None, vr)
     hips = m.pose.positions[60:, 0]
     hips0 = coach.pose.positions[60:, 0]
 
     def jerk(p: np.ndarray) -> float:
         return float(np.linalg.norm(np.diff(p, n=3, axis=0), axis=-1).mean()) * 60.0 ** 3
 
-    assert jerk(hips) < 8.0 * jerk(hips0)
+    assert jerk(hips) < (1.6 if vr < 2.0 else 3.5) * jerk(hips0)
