@@ -3,8 +3,8 @@ a line, the left toe's height, horizontal speed and acceleration, and the left k
 rate, corrected (constraint 3) against the coach (constraint 0).
 
 ``--save FILE.npz`` writes the curves of the installed freewalk instead of drawing;
-``--before FILE.npz`` overlays curves saved so by another version (the per-frame correction
-before issue 10)."""
+``--before FILE.npz`` overlays curves saved so by another version (for the figure in
+docs/correction.md: the planned correction before its smoothing round, commit 66d1e07)."""
 
 from __future__ import annotations
 
@@ -58,7 +58,7 @@ def main() -> None:
         ax.plot(t, base[key][keep], color="tab:blue", lw=2.0, label="coach (constraint 0)")
         if before is not None:
             ax.plot(t, before[key][keep], color="tab:gray", lw=1.0,
-                    label="per-frame correction (before)")
+                    label="planned correction before smoothing")
         ax.plot(t, corr[key][keep], color="tab:orange", lw=1.4,
                 label="planned correction (constraint 3)")
         ax.fill_between(t, 0, 1, where=corr["contact"][keep] > 0, color="0.9",
