@@ -694,6 +694,10 @@ SHANK_FOLLOW = 0.4
 """Share of its shank's expected turn from the coach's that a foot on the floor pitches by."""
 SHANK_KNEE = 0.2
 """Knee bend (radians) from which that pitch sets in, in full from twice as much."""
+RETRY_RESIDUAL = 0.001
+"""A frame whose feet on the floor miss their targets by more (metres) is solved again."""
+RETRY_ITERATIONS = 6
+"""Further iterations of that solve."""
 N_OFFSET = 7
 """A foot's offset from its coach: translation (3), rotation vector (3), roll (1)."""
 
@@ -788,6 +792,19 @@ def _below(x: FloatArray, times: FloatArray, carried: FloatArray, last_time: Flo
         y = new
         out[k] = y
     return out, np.stack([y, v], axis=-1)
+
+
+def _contact_miss(geo: LegGeometry, root: FloatArray, root_rot: FloatArray, h: FloatArray,
+                  q: FloatArray, dz: FloatArray, pts: FloatArray, contact: BoolArray
+                  ) -> FloatArray:
+    """How far (F, ...) the feet on the floor are from their targets ``pts``, metres (a
+    swinging foot's target is a preference: the swing may fall short of it without a foot
+    slipping)."""
+    from .ik import leg_fk
+
+    done = leg_fk(geo, root + dz[..., None] * np.array([0.0, 0.0, 1.0]), root_rot, q, h)
+    miss = np.abs(done.sites - pts).max(axis=(-1, -2))  # (F, ..., 2)
+    return np.asarray(np.max(np.where(contact, miss, 0.0), axis=-1))
 
 
 def _hermite(u: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -1068,14 +1085,28 @@ def _planned(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Fl
                   yaw_w=zero, toe_yaw=zero, roll=st.foot_y[..., 2] + off[..., 6], roll_w=ones)
     sol = solve(geo, root, root_rot, h, q_coach, tasks, ones, None, iterations=iterations,
                 allow_pelvis=False, dz_start=dz)
+    q_sol = sol.q
+    residual = _contact_miss(geo, root, root_rot, h, q_sol, dz, pts, contact)
+    # a frame whose feet on the floor the solve left further than RETRY_RESIDUAL from their
+    # targets (the trust region can take more iterations than the budget, where a pivot
+    # hands over) is solved again from there, RETRY_ITERATIONS more: a tolerance on top of
+    # the fixed count, frame by frame (so a stepped walker does the same)
+    rows = np.flatnonzero(residual.ravel() > RETRY_RESIDUAL)
+    if rows.size:
+        again = solve(geo, _rows(root, rows, 1), _rows(root_rot, rows, 2),
+                      _rows(np.broadcast_to(h, residual.shape), rows, 0),
+                      _rows(q_coach, rows, 2),
+                      Tasks(*(_rows(np.asarray(getattr(tasks, f)), rows, TASK_TRAILING[f])
+                              for f in TASK_FIELDS)),
+                      _rows(ones, rows, 1), _rows(q_sol, rows, 2),
+                      iterations=RETRY_ITERATIONS, allow_pelvis=False,
+                      dz_start=_rows(dz, rows, 0))
+        q_sol = q_sol.copy()
+        _put(q_sol, rows, again.q, 2)
+        residual = _contact_miss(geo, root, root_rot, h, q_sol, dz, pts, contact)
     new = replace(state, swing_lift=np.where(contact[-1], landed_lift[-1], swing_lift[-1]),
                   dz_filter=dz_filter, dz_rise=dz_rise,
                   last_time=np.asarray(times[-1], dtype=float),
                   last_offset=off_s[-1], last_phase=phase[-1], release_offset=r_off[-1],
-                  release_rate=r_rate[-1], release_phase=r_phase[-1], last_q=sol.q[-1])
-    # the residual: how far the feet on the floor are from their targets (a swinging foot's
-    # target is a preference: the swing may fall short of it without a foot slipping)
-    done = leg_fk(geo, root + sol.dz[..., None] * np.array([0.0, 0.0, 1.0]), root_rot, sol.q, h)
-    miss = np.abs(done.sites - pts).max(axis=(-1, -2))  # (F, ..., 2)
-    residual = np.max(np.where(contact, miss, 0.0), axis=-1)
-    return sol.q, sol.dz, np.asarray(residual), new
+                  release_rate=r_rate[-1], release_phase=r_phase[-1], last_q=q_sol[-1])
+    return q_sol, dz, np.asarray(residual), new
