@@ -178,7 +178,7 @@ def _crouched_fast_turn() -> Motion:
                      constraint=3)
 
 
-@pytest.mark.xfail(strict=True, reason="issue 10: the planned correction keeps this walk 6.8 "
+@pytest.mark.xfail(strict=True, reason="issue 10: the planned correction keeps this walk 6.7 "
                    "deg from its coach (4.93 with the per-frame correction it replaced); "
                    "see docs/correction.md")
 def test_a_crouched_fast_turn_keeps_its_coach() -> None:
