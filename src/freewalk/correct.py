@@ -683,6 +683,8 @@ FLATTEN_SOFTNESS = 0.01
 FLATTEN_RATE = 0.02
 """Lever (metres) below which the turn is damped (a pivot under the ankle)."""
 FLATTEN_MAX = 0.15
+FLATTEN_CLAMP = 0.5
+"""Width (a share of the turn wanted) over which that turn is bounded by the way to flat."""
 """Largest turn (radians) towards flat."""
 FLATTEN_PELVIS = 0.75
 """Share of the feet's mean lift the pelvis is expected to rise by (taken off the leg's
@@ -733,6 +735,11 @@ def _smooth_max(a: FloatArray, b: FloatArray, width: float) -> FloatArray:
     """max(a, b), rounded over ``width`` where they are close (by width / 2 where equal)."""
     d = a - b
     return np.asarray(0.5 * (a + b + np.sqrt(d * d + width * width)))
+
+
+def _unit_clamp(x: FloatArray, width: float) -> FloatArray:
+    """x clamped to [0, 1], the corners rounded over ``width`` (a difference of softplus)."""
+    return np.asarray(_softplus(x, width) - _softplus(x - 1.0, width))
 
 
 def _smootherstep(u: FloatArray) -> FloatArray:
@@ -905,9 +912,11 @@ def _planned(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Fl
                      FLATTEN_SOFTNESS)
     want = -FLATTEN * lift * rate_z / (rate_z * rate_z + FLATTEN_RATE ** 2) * (
         1.0 - w_heel) ** 2
-    # (bent smoothly to flat: a hard stop there would jerk the ankle)
-    beta = np.sign(to_flat) * _saturate(np.maximum(want * np.sign(to_flat), 0.0),
-                                        np.maximum(np.abs(to_flat), 1e-4))
+    # (bent smoothly to flat, and smoothly to nothing where the coach's foot is already past
+    # flat: a hard stop there would jerk the ankle twice in every support, as the coach's
+    # foot pitch crosses flat)
+    safe = np.where(np.abs(want) > 1e-9, want, 1e-9)
+    beta = want * _unit_clamp(to_flat / safe, FLATTEN_CLAMP)
     # (eased in over LAND_EASE of a contact, as the landed foot comes down)
     beta = _saturate(beta, np.full(beta.shape, FLATTEN_MAX)) * _smootherstep(
         np.clip(since / LAND_EASE, 0.0, 1.0)) * contact
