@@ -839,8 +839,9 @@ def _planned(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Fl
     the swing (from the take-off's offset and rate to rest), so the foot comes down where
     and when its coach does. Every target point stays above the floor by a smooth maximum.
     The pelvis offset is planned from the targets (the drop each leg needs to reach its
-    ankle's target, smoothly combined), not left free per frame. One solve of the whole
-    targets: no weight switches, no guard passes."""
+    ankle's target, smoothly combined, rising through a filter), not left free per frame.
+    One solve of the whole targets (again, from there, for the frames it left more than
+    RETRY_RESIDUAL off): no weight switches, no guard passes."""
     from .ik import leg_fk
 
     st = leg_fk(geo, root, root_rot, q_coach, h)
