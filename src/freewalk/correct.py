@@ -128,6 +128,8 @@ class SupportState:
     """(..., 2) how far a swinging foot was lifted with the pelvis in its last frame of swing."""
     dz_filter: FloatArray = field(default_factory=lambda: np.full(2, np.nan))
     """(..., 2) the pelvis offset's preferred value and rate, filtered (NaN: not yet)."""
+    dz_rise: FloatArray = field(default_factory=lambda: np.full(2, np.nan))
+    """(..., 2) the pelvis offset and its rate after its rise filter (NaN: not yet)."""
     last_time: FloatArray = field(default_factory=lambda: np.full((), np.nan))
     """Time of the last frame, seconds (NaN: none yet)."""
 
@@ -150,6 +152,7 @@ class SupportState:
             release_phase=np.full((*batch, 2), -1.0),
             swing_lift=np.zeros((*batch, 2)),
             dz_filter=np.full((*batch, 2), np.nan),
+            dz_rise=np.full((*batch, 2), np.nan),
             last_time=np.full((), np.nan),
         )
 
@@ -615,9 +618,12 @@ def _tasks(constraint: int, anchors: FloatArray, headings: FloatArray, requested
 
 # --- The planned correction (constraints 3-5 with support requests) -------------------------
 
-PIVOT_BAND = 0.04
+PIVOT_BAND = 0.1
 """Width (sine of the pitch) over which the point a landed foot pivots about passes from its
 heel to its ball and from its ball to its toes' extremity."""
+HEEL_HOLD = 0.03
+"""Seconds over which a foot landed on its heel passes from pivoting about its heel alone to
+the pitch's blend."""
 LET_GO = 0.9
 LET_GO_BAND = 0.05
 """A heel or ball further from its hip than LET_GO of its leg's full reach (to LET_GO +
@@ -628,6 +634,8 @@ PIVOT_WEIGHT = 4.0
 """Extra weight of the pivot's target in the correction's least squares."""
 FLOOR_SOFTNESS = 0.0012
 """Width (metres) of the smooth maximum that keeps every target point above the floor."""
+CLEAR_SOFTNESS = 0.0012
+"""Width (metres) of the smooth maximum that lifts a swinging foot clear of the floor."""
 HOVER_SOFTNESS = 0.00004
 """Width (metres) of the smooth maximum that holds a landed point on or above the floor."""
 LAND_PHASE = 0.97
@@ -645,32 +653,38 @@ DZ_PREFER_SOFTNESS = 0.006
 """Width (metres) of the smooth maximum of that and the preference below."""
 LIFT_SPAN = 0.06
 """Part of the release over which a foot leaving the floor is lifted to SWING_LIFT."""
-SWING_LIFT = 0.007
+SWING_LIFT = 0.006
 """Clearance (metres) of a swinging foot's every point above the floor."""
-RATE_SPAN = 0.2
+RATE_SPAN = 0.1
 """Part of a cycle over which a released foot's take-off rate fades."""
 STRETCH = 0.99
 """Fraction of a leg's length (hip to ankle) beyond which a foot on the floor rolls further
 onto its toes."""
-STRETCH_SOFTNESS = 0.004
+STRETCH_SOFTNESS = 0.01
 """Width (metres) of the smooth onset of that roll."""
 FOLLOW_SPAN = 0.4
 """Part of the swing over which a swinging foot comes to follow the pelvis offset."""
 PREFER = 1.0
 """Share of the feet's mean vertical move that the pelvis follows where the legs allow."""
-DZ_TIME = 0.04
+DZ_TIME = 0.1
 """Time constant (seconds) of the filter the pelvis offset's preference goes through."""
-LAND_EASE = 0.07
+DZ_RISE_TIME = 0.03
+"""Time constant (seconds) of the filter the pelvis offset rises through."""
+DZ_RISE_SOFTNESS = 0.0005
+"""Width (metres) of the smooth minimum that keeps it below what the legs allow."""
+LAND_EASE = 0.15
 """Seconds over which a landed foot comes down from its swing clearance, held in place."""
 LAND_SOFTNESS = 0.003
 """Width (metres) of the smooth maximum of that descent and the coach's own height."""
 FLATTEN = 1.0
 """Share of a sunk pivot's lift that turning the foot towards flat takes off its ankle."""
-FLATTEN_SOFTNESS = 0.002
+FLATTEN_SOFTNESS = 0.01
 """Width (metres) of the smooth onset of that lift."""
 FLATTEN_RATE = 0.02
 """Lever (metres) below which the turn is damped (a pivot under the ankle)."""
 FLATTEN_MAX = 0.15
+FLATTEN_CLAMP = 0.5
+"""Width (a share of the turn wanted) over which that turn is bounded by the way to flat."""
 """Largest turn (radians) towards flat."""
 FLATTEN_PELVIS = 0.75
 """Share of the feet's mean lift the pelvis is expected to rise by (taken off the leg's
@@ -682,6 +696,10 @@ SHANK_FOLLOW = 0.4
 """Share of its shank's expected turn from the coach's that a foot on the floor pitches by."""
 SHANK_KNEE = 0.2
 """Knee bend (radians) from which that pitch sets in, in full from twice as much."""
+RETRY_RESIDUAL = 0.001
+"""A frame whose feet on the floor miss their targets by more (metres) is solved again."""
+RETRY_ITERATIONS = 6
+"""Further iterations of that solve."""
 N_OFFSET = 7
 """A foot's offset from its coach: translation (3), rotation vector (3), roll (1)."""
 
@@ -700,9 +718,9 @@ def _clearance(pts: FloatArray, ground: FloatArray, clear: FloatArray) -> FloatA
     points, then a softplus, so the lift varies smoothly and the foot keeps its shape."""
     short = ground + clear[..., None] - pts[..., 2]
     top = short.max(axis=-1)
-    soft = top + FLOOR_SOFTNESS * np.log(np.exp((short - top[..., None]) / FLOOR_SOFTNESS)
+    soft = top + CLEAR_SOFTNESS * np.log(np.exp((short - top[..., None]) / CLEAR_SOFTNESS)
                                          .sum(axis=-1))
-    return _softplus(soft, FLOOR_SOFTNESS)
+    return _softplus(soft, CLEAR_SOFTNESS)
 
 
 def _saturate(x: FloatArray, limit: FloatArray) -> FloatArray:
@@ -717,6 +735,11 @@ def _smooth_max(a: FloatArray, b: FloatArray, width: float) -> FloatArray:
     """max(a, b), rounded over ``width`` where they are close (by width / 2 where equal)."""
     d = a - b
     return np.asarray(0.5 * (a + b + np.sqrt(d * d + width * width)))
+
+
+def _unit_clamp(x: FloatArray, width: float) -> FloatArray:
+    """x clamped to [0, 1], the corners rounded over ``width`` (a difference of softplus)."""
+    return np.asarray(_softplus(x, width) - _softplus(x - 1.0, width))
 
 
 def _smootherstep(u: FloatArray) -> FloatArray:
@@ -748,6 +771,49 @@ def _lowpass(x: FloatArray, times: FloatArray, carried: FloatArray, last_time: F
     return out, np.stack([y, v], axis=-1)
 
 
+def _below(x: FloatArray, times: FloatArray, carried: FloatArray, last_time: FloatArray,
+           tau: float) -> tuple[FloatArray, FloatArray]:
+    """x (F, ...) followed through a critically damped low-pass filter of time constant
+    ``tau`` that never exceeds it (a smooth minimum of the filtered value and x, fed back): x
+    falling is followed at once, x rising with the filter's lag. ``carried`` (..., 2) is the
+    (value, rate) at ``last_time`` (NaN: start on the first value). Returns the values and
+    the new carry."""
+    if tau <= 0.0:
+        return x, carried
+    w = 1.0 / tau
+    y = np.where(np.isfinite(carried[..., 0]), carried[..., 0], x[0])
+    v = np.where(np.isfinite(carried[..., 1]), carried[..., 1], 0.0)
+    t_last = float(np.asarray(last_time).reshape(-1)[0])
+    t_prev = t_last if np.isfinite(t_last) else float(np.asarray(times).reshape(-1)[0])
+    out = np.empty_like(x)
+    for k in range(x.shape[0]):
+        t_k = float(np.asarray(times[k]).reshape(-1)[0])
+        dt = min(max(t_k - t_prev, 0.0), 0.1)
+        t_prev = t_k
+        e = y - x[k]
+        decay = np.exp(-w * dt)
+        free = x[k] + (e + (v + w * e) * dt) * decay
+        v_free = (v - (v + w * e) * w * dt) * decay
+        new = -_smooth_max(-free, -x[k], DZ_RISE_SOFTNESS)
+        v = np.where(dt > 0.0, v_free + (new - free) / max(dt, 1e-9), v_free)
+        y = new
+        out[k] = y
+    return out, np.stack([y, v], axis=-1)
+
+
+def _contact_miss(geo: LegGeometry, root: FloatArray, root_rot: FloatArray, h: FloatArray,
+                  q: FloatArray, dz: FloatArray, pts: FloatArray, contact: BoolArray
+                  ) -> FloatArray:
+    """How far (F, ...) the feet on the floor are from their targets ``pts``, metres (a
+    swinging foot's target is a preference: the swing may fall short of it without a foot
+    slipping)."""
+    from .ik import leg_fk
+
+    done = leg_fk(geo, root + dz[..., None] * np.array([0.0, 0.0, 1.0]), root_rot, q, h)
+    miss = np.abs(done.sites - pts).max(axis=(-1, -2))  # (F, ..., 2)
+    return np.asarray(np.max(np.where(contact, miss, 0.0), axis=-1))
+
+
 def _hermite(u: FloatArray) -> tuple[FloatArray, FloatArray]:
     """The quintic Hermite bases from (value 1, slope 0) and (0, 1) at u = 0 to rest (value,
     slope and curvature 0) at u = 1; zero curvature at u = 0 too."""
@@ -773,8 +839,9 @@ def _planned(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Fl
     the swing (from the take-off's offset and rate to rest), so the foot comes down where
     and when its coach does. Every target point stays above the floor by a smooth maximum.
     The pelvis offset is planned from the targets (the drop each leg needs to reach its
-    ankle's target, smoothly combined), not left free per frame. One solve of the whole
-    targets: no weight switches, no guard passes."""
+    ankle's target, smoothly combined, rising through a filter), not left free per frame.
+    One solve of the whole targets (again, from there, for the frames it left more than
+    RETRY_RESIDUAL off): no weight switches, no guard passes."""
     from .ik import leg_fk
 
     st = leg_fk(geo, root, root_rot, q_coach, h)
@@ -786,6 +853,12 @@ def _planned(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Fl
     slope = sole[..., 2] / np.maximum(np.linalg.norm(sole, axis=-1), 1e-9)
     w_heel = _sigmoid((st.foot_x[..., 2] - slope) / PIVOT_BAND)
     w_ext = (1.0 - w_heel) * _sigmoid(-(st.toe_x[..., 2] - slope) / PIVOT_BAND)
+    # (a foot that lands on its heel pivots about it alone as it lands: the logistic hands
+    # over to the ball over HEEL_HOLD of its contact)
+    on_heel = (1.0 - _smootherstep(np.clip(since / HEEL_HOLD, 0.0, 1.0))) * (
+        st.foot_x[..., 2] > slope)
+    w_ext = w_ext * (1.0 - on_heel)
+    w_heel = w_heel + (1.0 - w_heel) * on_heel
     # ... and, late in the support, a heel or ball its leg can no longer reach hands the
     # pivot on to the points ahead (the foot rolls onto them), smoothly with the distance
     to_site = np.stack([geo.heel_site, geo.toe], axis=-2)  # (2, 2, 3) from the ankle
@@ -840,9 +913,11 @@ def _planned(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Fl
                      FLATTEN_SOFTNESS)
     want = -FLATTEN * lift * rate_z / (rate_z * rate_z + FLATTEN_RATE ** 2) * (
         1.0 - w_heel) ** 2
-    # (bent smoothly to flat: a hard stop there would jerk the ankle)
-    beta = np.sign(to_flat) * _saturate(np.maximum(want * np.sign(to_flat), 0.0),
-                                        np.maximum(np.abs(to_flat), 1e-4))
+    # (bent smoothly to flat, and smoothly to nothing where the coach's foot is already past
+    # flat: a hard stop there would jerk the ankle twice in every support, as the coach's
+    # foot pitch crosses flat)
+    safe = np.where(np.abs(want) > 1e-9, want, 1e-9)
+    beta = want * _unit_clamp(to_flat / safe, FLATTEN_CLAMP)
     # (eased in over LAND_EASE of a contact, as the landed foot comes down)
     beta = _saturate(beta, np.full(beta.shape, FLATTEN_MAX)) * _smootherstep(
         np.clip(since / LAND_EASE, 0.0, 1.0)) * contact
@@ -926,9 +1001,11 @@ def _planned(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Fl
     h0, h1 = _hermite(u)
     # (and leaves at the rate it had: a short-lived term of the take-off's rate, so that a
     # held point does not start at the coach's speed)
+    # (its rate fades smoothly over RATE_SPAN of a cycle, so that the foot gathers its
+    # coach's speed over that time, as the take-off's offset fades)
     ur = np.clip(u * span / RATE_SPAN, 0.0, 1.0)
-    g = ur * (1.0 - ur) ** 3 * RATE_SPAN
-    off_w = h0[..., None] * r_off + g[..., None] * r_rate
+    gone = RATE_SPAN * (ur - ur ** 4 * (2.5 + ur * (ur - 3.0)))  # the integral of 1 - s(ur)
+    off_w = h0[..., None] * (r_off + gone[..., None] * r_rate)
     off = np.where(contact[..., None], off_s, off_w)
     # the targets: the coach foot moved by the offset (about its ball in the swing, about the
     # pivot on the floor: the same move)
@@ -951,7 +1028,10 @@ def _planned(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Fl
     # smooth maximum over its points, so the foot keeps its shape)
     swinging = ~(contact | never)
     toes_up = np.where(swinging, _clearance(pts[..., 2:, :], ground[..., 2:], clear), 0.0)
-    heel_p = pts[..., 0, :]
+    # (about the point under the heel at the toes' height: the toes rise straight up, not
+    # forward, when the foot is steep, as it leaves the floor)
+    heel_p = pts[..., 0, :].copy()
+    heel_p[..., 2] = np.minimum(heel_p[..., 2], pts[..., 2:, 2].min(axis=-1))
     arm_t = np.maximum(np.linalg.norm((pts[..., 3, :] - heel_p)[..., :2], axis=-1), 1e-3)
     tilt = rotvec_matrices(-np.clip(toes_up / arm_t, 0.0, TOES_UP_MAX)[..., None]
                       * np.stack([-np.sin(heading_c), np.cos(heading_c),
@@ -981,6 +1061,9 @@ def _planned(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Fl
                        DZ_PREFER_SOFTNESS)
     limit = DZ_LIMIT * 0.53 * h
     dz = -_saturate(soft, limit)
+    # (the pelvis rises through a filter, never above what the legs allow: released by a
+    # leg that takes off, it rises over DZ_RISE_TIME instead of within a few frames)
+    dz, dz_rise = _below(dz, times, state.dz_rise, state.last_time, DZ_RISE_TIME)
     # a swinging foot follows the pelvis offset in mid-swing (its leg keeps its coach's
     # bend), not at take-off or landing, and never below the floor
     whole = np.clip(np.mod(phase - r_phase, 1.0) / np.maximum(LAND_PHASE - r_phase, 0.05),
@@ -1012,14 +1095,28 @@ def _planned(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Fl
                   yaw_w=zero, toe_yaw=zero, roll=st.foot_y[..., 2] + off[..., 6], roll_w=ones)
     sol = solve(geo, root, root_rot, h, q_coach, tasks, ones, None, iterations=iterations,
                 allow_pelvis=False, dz_start=dz)
+    q_sol = sol.q
+    residual = _contact_miss(geo, root, root_rot, h, q_sol, dz, pts, contact)
+    # a frame whose feet on the floor the solve left further than RETRY_RESIDUAL from their
+    # targets (the trust region can take more iterations than the budget, where a pivot
+    # hands over) is solved again from there, RETRY_ITERATIONS more: a tolerance on top of
+    # the fixed count, frame by frame (so a stepped walker does the same)
+    rows = np.flatnonzero(residual.ravel() > RETRY_RESIDUAL)
+    if rows.size:
+        again = solve(geo, _rows(root, rows, 1), _rows(root_rot, rows, 2),
+                      _rows(np.broadcast_to(h, residual.shape), rows, 0),
+                      _rows(q_coach, rows, 2),
+                      Tasks(*(_rows(np.asarray(getattr(tasks, f)), rows, TASK_TRAILING[f])
+                              for f in TASK_FIELDS)),
+                      _rows(ones, rows, 1), _rows(q_sol, rows, 2),
+                      iterations=RETRY_ITERATIONS, allow_pelvis=False,
+                      dz_start=_rows(dz, rows, 0))
+        q_sol = q_sol.copy()
+        _put(q_sol, rows, again.q, 2)
+        residual = _contact_miss(geo, root, root_rot, h, q_sol, dz, pts, contact)
     new = replace(state, swing_lift=np.where(contact[-1], landed_lift[-1], swing_lift[-1]),
-                  dz_filter=dz_filter,
+                  dz_filter=dz_filter, dz_rise=dz_rise,
                   last_time=np.asarray(times[-1], dtype=float),
                   last_offset=off_s[-1], last_phase=phase[-1], release_offset=r_off[-1],
-                  release_rate=r_rate[-1], release_phase=r_phase[-1], last_q=sol.q[-1])
-    # the residual: how far the feet on the floor are from their targets (a swinging foot's
-    # target is a preference: the swing may fall short of it without a foot slipping)
-    done = leg_fk(geo, root + sol.dz[..., None] * np.array([0.0, 0.0, 1.0]), root_rot, sol.q, h)
-    miss = np.abs(done.sites - pts).max(axis=(-1, -2))  # (F, ..., 2)
-    residual = np.max(np.where(contact, miss, 0.0), axis=-1)
-    return sol.q, sol.dz, np.asarray(residual), new
+                  release_rate=r_rate[-1], release_phase=r_phase[-1], last_q=q_sol[-1])
+    return q_sol, dz, np.asarray(residual), new
