@@ -5,9 +5,8 @@ Usage (from the repository root)::
     .venv/bin/python scripts/make_calibrated.py [--check]
 
 Fits hip, knee and ankle control points (Appendix B structure) at the five speed groups
-(adult of 1.75 m, VR per ``freewalk.measured.group_vr``), the spatial law (3.2) to the measured
-step lengths, the temporal coefficients (3.3) to the measured foot-off fractions, P and the
-pelvis / thorax amplitude scales, starting from
+(adult of 1.75 m, VR per ``freewalk.measured.group_vr``), the temporal coefficients (3.3) to the
+measured foot-off fractions, P and the pelvis / thorax amplitude scales, starting from
 ``boulic1990``, then writes ``src/freewalk/trajectories/tables/calibrated.json`` (to a
 temporary file, then renamed). Prints the RMSE per group and the stance residuals. With
 ``--check`` nothing is written; the exit status says whether the shipped file is up to date.
@@ -53,7 +52,6 @@ def build() -> dict[str, Any]:
         name="calibrated",
         base=load_table("boulic1990"),
         source=SOURCE,
-        step_length=schwartz_spatiotemporal()["step_length_dimensionless"],
     )
 
 

@@ -21,8 +21,16 @@ import sys
 from pathlib import Path
 
 from freewalk.consistency import stance_drift
-from freewalk.measured import REFERENCE_HEIGHT, SPEED_GROUPS, group_vr, schwartz_spatiotemporal
+from freewalk.fit import fit_table
+from freewalk.measured import (
+    REFERENCE_HEIGHT,
+    SPEED_GROUPS,
+    group_vr,
+    schwartz_curves,
+    schwartz_spatiotemporal,
+)
 from freewalk.trajectories import ControlTable, load_table
+from freewalk.trajectories.table import table_from_dict
 from freewalk.validation import (
     INFO_ANGLES,
     MEASURED_ANGLE,
@@ -95,15 +103,27 @@ def _targets(name: str, table: ControlTable, curves: dict[str, dict[str, CurveCo
     return lines
 
 
+def _fitted_variants() -> dict[str, ControlTable]:
+    """The calibrated fit with the measured spatial law, without and with carried legs."""
+    data = schwartz_spatiotemporal()
+    out = {}
+    for label, carry in (("measured law", False), ("carried legs", True)):
+        fitted = fit_table(schwartz_curves(), group_vr(REFERENCE_HEIGHT),
+                           data["foot_off_fraction"], name=label, base=load_table("boulic1990"),
+                           step_length=data["step_length_dimensionless"], carry_legs=carry)
+        out[label] = table_from_dict(fitted, label)
+    return out
+
+
 def _carried_table(tables: dict[str, ControlTable], vrs: dict[str, float]) -> list[str]:
     """Step length (3.2) and the stance ankle's drift (freewalk.consistency) per group."""
     measured = schwartz_spatiotemporal()["step_length_dimensionless"]
     head = "| group | VR | measured step (Tj) | " + " | ".join(
-        f"{t} step | {t} ankle drift" for t in TABLES) + " |"
-    lines = [head, "|" + "---|" * (3 + 2 * len(TABLES))]
+        f"{t} step | {t} ankle drift" for t in tables) + " |"
+    lines = [head, "|" + "---|" * (3 + 2 * len(tables))]
     for g in SPEED_GROUPS:
         cells = []
-        for t in TABLES:
+        for t in tables:
             step = float(tables[t].laws.lcr(vrs[g])) / 2.0
             drift = stance_drift(tables[t], vrs[g]).mean
             cells += [f"{step:.3f} ({step / measured[g] - 1.0:+.1%})", f"{drift:+.1%}"]
@@ -152,23 +172,30 @@ def render() -> str:
         measured = MEASURED_ANGLE.get(col, col)
         title = col if measured == col else f"{col} (against {measured})"
         out += [f"### {title}", ""] + _angle_table(col, curves) + [""]
+    variants = _fitted_variants()
+    laws = variants["measured law"].laws
     out += ["## Step length and a still stance foot", "",
-            "The calibrated table's spatial law LcR = c VR^e (3.2) is fitted to the measured "
-            "step lengths (twice them: LcR is a stride), the paper's LcR = 1.346 sqrt(VR) is "
-            "kept for boulic1990. Ankle drift: the stance ankle's mean forward velocity over "
-            "the mid-support (t% 0.15-0.45) as a fraction of the body's speed, without "
-            "correction (`freewalk.consistency.stance_drift`; target for the calibrated table: "
-            "under 3 % at every VR).",
-            "", "The fit can also move the leg angles the least it can so that the stance "
-            "ankle stays still (`freewalk fit --carry-legs`, `fit_table(carry_legs=True)`: a "
-            "consistency term against the measured curves). On these data it brings the drift "
-            "under 1.5 % at every VR from 0.2 to 3 for at most 0.7 deg more RMSE, but the "
-            "shipped table does not use it: the corrected walk (constraint 3) then measures "
-            "further from the data (knee RMSE 4.5 -> 7.6 deg at the free speed), because the "
-            "correction's work is elsewhere (the foot's roll at landing and push-off, the coach's "
-            "toes 1-6 cm under the floor late in the support), not in the mid-support drift. "
-            "Figures: issue 10's closing note.", ""]
-    out += _carried_table(tables, vrs) + [""]
+            "Both shipped tables keep the paper's spatial law LcR = 1.346 sqrt(VR) (3.2). The "
+            "fit can give a table the law of the measured step lengths (`freewalk fit "
+            "--step-length measured`, `fit_table(step_length=...)`; twice them, LcR being a "
+            f"stride): LcR = {laws.lcr_coef:.4f} VR^{laws.lcr_exponent:.4f} on these data, "
+            "steps within 1 % of the measured ones where the paper's law is 5-10 % long at "
+            "the free to very fast speeds. It can also move the leg angles the least it can so "
+            "that the stance ankle stays still (`--carry-legs`, `fit_table(carry_legs=True)`: "
+            "a consistency term against the measured curves, at most 0.7 deg more RMSE). "
+            "Ankle drift: the stance ankle's mean forward velocity over the mid-support "
+            "(t% 0.15-0.45) as a fraction of the body's speed, without correction "
+            "(`freewalk.consistency.stance_drift`).", "",
+            "Neither is the calibrated table's default yet, because the corrected walk "
+            "(constraint 3, the default) measures further from the data with them: with the "
+            "measured law, knee and ankle RMSE to the measured curves at the very fast speed "
+            "5.8 -> 8.7 and 5.0 -> 7.6 deg, and the correction keeps the walk 5.7 deg from its "
+            "coach at VR 2.5 (issue 4's target: 5); with the carried legs as well, knee 5.3 -> "
+            "7.7 deg at the free speed. The correction's work is elsewhere: the foot's roll at "
+            "landing and push-off, and the coach's toes 1-6 cm under the floor late in the "
+            "support, not the mid-support drift. (Figures of issue 10's closing note, "
+            "measured on 10 s clips at each group's VR.)", ""]
+    out += _carried_table({**tables, **variants}, vrs) + [""]
     out += ["## Stance fraction", "",
             "Model: Ds% = Ds / Dc of the free gait at the group's VR (3.3); measured: "
             "foot_off_fraction.", ""] + _stance_table(stance) + [""]

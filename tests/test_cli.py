@@ -15,6 +15,8 @@ import pytest
 
 from freewalk.cli import main
 
+SCHWARTZ_CSV = Path(__file__).resolve().parents[1] / "src/freewalk/data/schwartz2008_kinematics.csv"
+
 GAIT_KEYS = {"vr", "lcr", "lcr_width", "foot_angle_deg", "dc_s", "ds_s", "db_s", "dds_s",
              "fc_hz", "stance_fraction", "speed_m_s", "stride_m", "cadence_steps_min",
              "leg_length_m"}
@@ -28,7 +30,7 @@ def run(*args: str) -> subprocess.CompletedProcess[str]:
                           text=True, check=False)
 
 
-def test_gait_json_contract() -> None:
+def test_gait_json_contract(tmp_path: Path) -> None:
     r = run("gait", "--vr", "1.2", "--height", "1.6", "--json", "--model", "boulic1990")
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)
@@ -36,9 +38,12 @@ def test_gait_json_contract() -> None:
     assert d["lcr"] == pytest.approx(1.346 * np.sqrt(1.2))  # the paper's law (3.2)
     assert d["speed_m_s"] == pytest.approx(1.2 * 0.53 * 1.6)
     assert d["dc_s"] == pytest.approx(d["lcr"] / 1.2)
-    # the default (calibrated) model walks the measured step length: at VR 1.2, between
-    # Schwartz's slow (VR 0.94, step 0.640 Tj) and free (VR 1.40, 0.760 Tj) groups
-    r = run("gait", "--vr", "1.2", "--height", "1.6", "--json")
+    # a table fitted with the measured step lengths walks them: at VR 1.2, between Schwartz's
+    # slow (VR 0.94, step 0.640 Tj) and free (VR 1.40, 0.760 Tj) groups
+    table = tmp_path / "measured.json"
+    assert main(["fit", str(SCHWARTZ_CSV), "-o", str(table), "--step-length",
+                 "very_slow=0.5099,slow=0.64,free=0.7596,fast=0.8497,very_fast=0.922"]) == 0
+    r = run("gait", "--vr", "1.2", "--height", "1.6", "--json", "--model", str(table))
     d = json.loads(r.stdout)
     step = np.interp(np.log(1.2), np.log([0.944, 1.397]), [0.640, 0.760])
     assert d["lcr"] / 2.0 == pytest.approx(step, rel=0.01)

@@ -51,15 +51,24 @@ def _ankle_drift(m: Motion, side: str = "Left") -> float:
     return float(v[mid].mean() / body[settled].mean())
 
 
-@pytest.fixture(scope="module")
-def carried() -> ControlTable:
-    """The calibrated fit with the consistency term (``carry_legs``), on the shipped data."""
+def _fitted(carry_legs: bool) -> ControlTable:
+    """The calibrated fit with the measured spatial law (and the consistency term)."""
     data = fit_table(schwartz_curves(), group_vr(HEIGHT),
-                     schwartz_spatiotemporal()["foot_off_fraction"], name="carried",
+                     schwartz_spatiotemporal()["foot_off_fraction"], name="measured law",
                      base=load_table("boulic1990"),
                      step_length=schwartz_spatiotemporal()["step_length_dimensionless"],
-                     carry_legs=True)
+                     carry_legs=carry_legs)
     return table_from_dict(data)
+
+
+@pytest.fixture(scope="module")
+def measured_law() -> ControlTable:
+    return _fitted(False)
+
+
+@pytest.fixture(scope="module")
+def carried() -> ControlTable:
+    return _fitted(True)
 
 
 @pytest.mark.parametrize("vr", [0.3, 0.6, 1.0, 1.4, 1.8, 2.5])
@@ -99,12 +108,14 @@ def test_the_model_level_drift_agrees_with_the_walked_clip() -> None:
         assert stance_drift(table, vr).mean == pytest.approx(_ankle_drift(_walk(vr)), abs=0.01)
 
 
-def test_the_calibrated_law_walks_the_measured_step_lengths() -> None:
+def test_the_fitted_law_walks_the_measured_step_lengths(measured_law: ControlTable) -> None:
     # each group's step length (Schwartz 2008, dimensionless, leg lengths) against the stride
     # the walk actually takes: the distance between two successive left heel strikes / 2
     measured = schwartz_spatiotemporal()["step_length_dimensionless"]
+    assert measured_law.laws.lcr_coef == pytest.approx(1.311, abs=0.01)
+    assert measured_law.laws.lcr_exponent == pytest.approx(0.4275, abs=0.01)
     for group, vr in group_vr(HEIGHT).items():
-        m = _walk(vr)
+        m = _walk(vr, measured_law)
         phase = m.pose.phase[:, 0]
         strikes = np.flatnonzero(np.diff(phase) < -0.5) + 1
         stride = np.diff(m.root[strikes, 0]).mean() / TJ
@@ -114,9 +125,13 @@ def test_the_calibrated_law_walks_the_measured_step_lengths() -> None:
             pytest.approx(vr * TJ, rel=1e-3))
 
 
-def test_the_paper_table_keeps_the_paper_law() -> None:
+def test_the_shipped_tables_keep_the_paper_law() -> None:
+    # (the calibrated table too: see docs/validation.md for why the measured law is not its
+    # default yet)
+    for name in ("boulic1990", "calibrated"):
+        laws = load_table(name).laws
+        assert (laws.lcr_coef, laws.lcr_exponent) == (LCR_COEF, 0.5)
     laws = load_table("boulic1990").laws
-    assert (laws.lcr_coef, laws.lcr_exponent) == (LCR_COEF, 0.5)
     vr = np.array([0.5, 1.0, 2.0])
     np.testing.assert_allclose(laws.lcr(vr), 1.346 * np.sqrt(vr))
     np.testing.assert_allclose(laws.fc(vr), np.sqrt(vr) / 1.346)
@@ -154,10 +169,11 @@ def test_tables_check_the_law_and_the_oscillation() -> None:
         table_from_dict(bad)
 
 
-def test_a_longer_cycle_than_the_law_allows_is_refused() -> None:
+def test_a_longer_cycle_than_the_law_allows_is_refused(measured_law: ControlTable) -> None:
     from freewalk.walker import Walker
 
-    w = Walker(constraint=0)
-    top = load_table("calibrated").laws.lcr_max  # 2.096: LcR at VR 3 by the fitted law
+    w = Walker(constraint=0, model=measured_law)
+    top = measured_law.laws.lcr_max  # 2.096: LcR at VR 3 by the fitted law
     with pytest.raises(ParameterError, match=rf"LcR=2.2 .*\[0, {top:.4f}"):
         w.set_lcr(2.2)
+    Walker(constraint=0).set_lcr(2.2)  # the paper's law goes to 2.33

@@ -1037,8 +1037,8 @@ def add_fit_command(subparsers: argparse._SubParsersAction[argparse.ArgumentPars
     p.add_argument("--stance", help="GROUP=FRACTION,... measured stance fractions (default "
                    "for the Schwartz group names: the shipped foot-off fractions)")
     p.add_argument("--step-length", help="GROUP=LENGTH,... measured step lengths in leg "
-                   "lengths, for the spatial law LcR = c VR^e (default for the Schwartz group "
-                   "names: the shipped step lengths)")
+                   "lengths, to fit the spatial law LcR = c VR^e (3.2); 'measured': the shipped "
+                   "Schwartz 2008 ones for its group names (default: keep the base's law)")
     p.add_argument("--carry-legs", action="store_true",
                    help="move the hip, knee and ankle angles the least they can so that the "
                    "uncorrected stance foot stays still (freewalk.consistency)")
@@ -1059,7 +1059,8 @@ def cmd_fit(args: argparse.Namespace) -> int:
     groups = read_curves_file(args.curves)
     vr = parse_assignments(args.vr, "--vr")
     stance = parse_assignments(args.stance, "--stance")
-    steps = parse_assignments(args.step_length, "--step-length")
+    measured = args.step_length == "measured"
+    steps = {} if measured else parse_assignments(args.step_length, "--step-length")
     known = set(SPEED_GROUPS)
     schwartz_vr = schwartz_group_vr(height)
     foot_off = schwartz_spatiotemporal().get("foot_off_fraction", {})
@@ -1069,7 +1070,7 @@ def cmd_fit(args: argparse.Namespace) -> int:
             vr[g] = schwartz_vr[g]
         if args.stance is None and g in known and g in foot_off:
             stance[g] = foot_off[g]
-        if args.step_length is None and g in known and g in measured_steps:
+        if measured and g in known and g in measured_steps:
             steps[g] = measured_steps[g]
     for g in list(vr):
         if g not in groups:
