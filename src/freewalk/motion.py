@@ -39,7 +39,7 @@ from .walker import (
 )
 
 CHUNK_FRAMES = 4096
-"""Frames computed per slice (cache blocking and progress reporting)."""
+"""Frames computed per chunk: the unit of streaming (memory), cache blocking and progress."""
 
 Progress = Callable[[int, int], None]
 """Called as progress(done_frames, total_frames)."""
@@ -133,10 +133,6 @@ class ClipStream:
 
     def __iter__(self) -> Iterator[Chunk]:
         return self.chunks()
-
-    def motion(self, chunk: Chunk) -> Motion:
-        """One chunk as a (short) clip, its times those of the whole clip."""
-        return Motion(skeleton=self.skeleton, fps=self.fps, pose=chunk.pose, joints=self.joints)
 
 
 def walk_chunks(
