@@ -6,6 +6,7 @@ from __future__ import annotations
 import tracemalloc
 import zipfile
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pygltflib
@@ -60,13 +61,13 @@ def test_chunks_concatenate_to_the_whole_clip(monkeypatch: pytest.MonkeyPatch,
     kw = {"duration": 8.0, "fps": 60.0, "vr": parse_schedule("0:0.8,5:1.6"),
           "path": WalkPath.circle(3.0), "style": "tired", "constraint": constraint}
     monkeypatch.setattr(motion_module, "CHUNK_FRAMES", 10_000)
-    whole = walk_clip(**kw)  # type: ignore[arg-type]
+    whole = walk_clip(**kw)
     monkeypatch.setattr(motion_module, "CHUNK_FRAMES", 97)
-    stream = walk_chunks(**kw)  # type: ignore[arg-type]
+    stream = walk_chunks(**kw)
     chunks = list(stream)
     assert [c.start for c in chunks] == list(range(0, 480, 97))
     assert stream.frames == whole.frames == chunks[-1].stop == 480
-    clip = walk_clip(**kw)  # type: ignore[arg-type]
+    clip = walk_clip(**kw)
     for f in POSE_ARRAYS:
         cat = np.concatenate([np.asarray(getattr(c.pose, f)) for c in chunks])
         np.testing.assert_allclose(cat, np.asarray(getattr(clip.pose, f)), rtol=0,
@@ -88,7 +89,7 @@ def test_bad_schedule_refused_before_any_frame() -> None:
 # ----------------------------------------------------------------- angles across chunks
 
 
-def _locked_rotations(frames: int) -> np.ndarray:
+def _locked_rotations(frames: int) -> np.ndarray[Any, Any]:
     """File-axes local rotations (F, 4, 3, 3): smooth YXZ angles whose middle angle sits at
     exactly +-90 degrees (gimbal lock) over runs of frames, one joint locked from the first
     frame, one up to the last."""
@@ -139,11 +140,11 @@ def test_streamed_file_equals_in_memory_file(fmt: str, tmp_path: Path,
           "path": WalkPath.circle(2.0), "constraint": 0}
     _small_chunks(monkeypatch, 10_000)
     monkeypatch.setattr(motion_module, "CHUNK_FRAMES", 50)
-    clip = walk_clip(**kw)  # type: ignore[arg-type]
+    clip = walk_clip(**kw)
     memory = export_motion(clip, tmp_path / f"memory.{fmt}", None)
     _small_chunks(monkeypatch, 50)
     calls: list[tuple[int, int]] = []
-    streamed = export_motion(walk_chunks(**kw), tmp_path / f"stream.{fmt}",  # type: ignore[arg-type]
+    streamed = export_motion(walk_chunks(**kw), tmp_path / f"stream.{fmt}",
                              lambda d, n: calls.append((d, n)))
     assert calls[-1] == (180, 180) and len(calls) >= 4
     if fmt == "npz":
@@ -173,7 +174,7 @@ def long_clip() -> Motion:
     return walk_clip(120.0, 60.0, vr=parse_schedule("0:0.6,30:1.8,90:1.0"))
 
 
-def _read(doc: pygltflib.GLTF2, index: int) -> np.ndarray:
+def _read(doc: pygltflib.GLTF2, index: int) -> np.ndarray[Any, Any]:
     acc = doc.accessors[index]
     view = doc.bufferViews[acc.bufferView]
     width = {"SCALAR": 1, "VEC3": 3, "VEC4": 4}[acc.type]
