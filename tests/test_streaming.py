@@ -256,3 +256,30 @@ def test_streaming_memory_does_not_grow_with_duration(tmp_path: Path,
     assert long < 1.2 * short, (short, long)
     held_short, held_long = peak(10.0, False), peak(40.0, False)
     assert held_long > 3.0 * held_short, (held_short, held_long)
+
+
+@pytest.mark.parametrize("fmt", FORMATS)
+def test_termination_mid_stream_leaves_nothing(fmt: str, tmp_path: Path,
+                                               monkeypatch: pytest.MonkeyPatch) -> None:
+    """A termination signal seen after the second chunk (as the CLI's progress callback
+    raises it): neither the file, nor its part file, nor an NPZ's scratch files remain, and
+    a file already there is left as it was."""
+    from freewalk.io.atomic import Terminated
+
+    _small_chunks(monkeypatch, 40)
+
+    def stop(done: int, total: int) -> None:
+        if done > 80:
+            raise Terminated(15)
+
+    target = tmp_path / f"w.{fmt}"
+    with pytest.raises(Terminated):
+        export_motion(walk_chunks(4.0, 60.0, vr=parse_schedule(1.2), constraint=0), target,
+                      stop)
+    assert list(tmp_path.iterdir()) == []
+    target.write_bytes(b"old")
+    with pytest.raises(Terminated):
+        export_motion(walk_chunks(4.0, 60.0, vr=parse_schedule(1.2), constraint=0), target,
+                      stop)
+    assert [p.name for p in tmp_path.iterdir()] == [target.name]
+    assert target.read_bytes() == b"old"
