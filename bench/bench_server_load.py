@@ -5,7 +5,8 @@ Clients: ``--clients`` (20) reading clients sending random valid and invalid mes
 each, ``--silent`` (5) that never read, one that floods 1000 height changes per second
 (reading its answers), and one observer that only counts frames. Printed: observer frames/s
 and largest gap, reading clients dropped, messages unanswered, silent clients closed, the
-server's RSS before and after.
+server's CPU use with no page connected (before and after the load; the walk pauses then)
+and its RSS before and after.
 
     python bench/bench_server_load.py --seconds 60
 """
@@ -15,6 +16,7 @@ from __future__ import annotations
 import argparse
 import asyncio
 import json
+import os
 import random
 import subprocess
 import sys
@@ -26,6 +28,8 @@ from typing import Any
 import websockets
 
 SERVER_LOG = "/tmp/freewalk-bench-server.log"
+IDLE_SECONDS = 5.0
+"""How long the server's CPU use is measured with no page connected, before and after."""
 
 VALID: list[dict[str, Any]] = [
     {"type": "set", "params": {"vr": 1.2}}, {"type": "set", "params": {"lcr": 1.2, "fc": 0.9}},
@@ -47,6 +51,19 @@ class Stats:
     answered: int = 0
     dropped: int = 0
     frames: list[float] = field(default_factory=list)
+
+
+def cpu_seconds(pid: int) -> float:
+    """User + system CPU time of a process so far (/proc/PID/stat), seconds."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def idle_cpu_percent(pid: int, seconds: float = IDLE_SECONDS) -> float:
+    """The server's CPU use while no page is connected, % of one core."""
+    start = cpu_seconds(pid)
+    time.sleep(seconds)
+    return 100.0 * (cpu_seconds(pid) - start) / seconds
 
 
 def rss_kib(pid: int) -> int:
@@ -178,8 +195,11 @@ def measure(seconds: float, clients: int = 20, silents: int = 5,
         url = proc.stdout.readline().split()[2].replace("http://", "ws://") + "ws"
         time.sleep(1.0)
         before = rss_kib(proc.pid)
+        idle_before = idle_cpu_percent(proc.pid)
         out = run(url, seconds, clients, silents)
         time.sleep(1.0)
+        out["idle_cpu_before_pct"] = idle_before
+        out["idle_cpu_after_pct"] = idle_cpu_percent(proc.pid)
         out["rss_before_mib"] = before / 1024
         out["rss_after_mib"] = rss_kib(proc.pid) / 1024
         out["server_alive"] = proc.poll() is None

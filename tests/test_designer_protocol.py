@@ -488,3 +488,25 @@ def test_command_prints_the_url_and_stops_cleanly_on_ctrl_c() -> None:
         if proc.poll() is None:
             proc.kill()
             proc.wait()
+
+
+def test_the_walk_pauses_while_no_page_is_connected(server: ThreadedServer) -> None:
+    # issue 13: the server walked (and burnt half a core) while no page was open; now it
+    # sleeps until a page connects, and the walk resumes where it stood
+    hub = server.hub
+    deadline = time.monotonic() + 5.0
+    while hub.clients and time.monotonic() < deadline:
+        time.sleep(0.02)
+    assert not hub.clients
+    time.sleep(0.1)
+    ticks, pauses = hub.ticks, hub.idle_pauses
+    time.sleep(0.5)
+    assert hub.ticks == ticks, "the walker stepped with no page connected"
+    assert hub.idle_pauses >= 1 and pauses >= 1
+    with client(server) as conn:
+        before = model_time(conn)
+        got = frames_for(conn, 0.5)
+        assert len(got) >= 10  # 60 Hz again (at least a sixth of it on a loaded machine)
+        assert got[-1]["t"] > got[0]["t"] >= before - 0.1
+    # (the model's clock resumed from where it paused, without the idle time's jump)
+    assert got[-1]["t"] - before < 0.5 * 1.5 + 0.2

@@ -377,18 +377,37 @@ class Hub:
         self.superseded = 0
         """Costly changes replaced by a later one before they were applied."""
         self.costly_rest = COSTLY_REST
+        self.connected = asyncio.Event()
+        """Set while a page is connected: without one the walk pauses (see :meth:`run`)."""
+        self.idle_pauses = 0
+        """How many times the walk paused for want of a page."""
+
+    def join(self, client: Client) -> None:
+        self.clients.add(client)
+        self.connected.set()
+
+    def leave(self, client: Client) -> None:
+        self.clients.discard(client)
+        if not self.clients:
+            self.connected.clear()
 
     # -- the stepping task -------------------------------------------------------------------
     async def run(self) -> None:
         """Step the walker at ``rate`` Hz and broadcast each frame (the model's clock is the
         wall clock times the session's time speed); a change shows in the next frame. After
         each frame the message budget starts again. Nothing raised by a step stops the
-        task."""
+        task. While no page is connected the walk pauses (the server sleeps, its model time
+        stands still) and resumes where it was when a page connects."""
         loop = asyncio.get_running_loop()
         period = 1.0 / self.rate
         last = loop.time()
         deadline = last + period
         while True:
+            if not self.connected.is_set():
+                self.idle_pauses += 1
+                await self.connected.wait()
+                last = loop.time()
+                deadline = last + period
             await asyncio.sleep(max(0.0, deadline - loop.time()))
             now = loop.time()
             self.step(now - last)
@@ -753,7 +772,7 @@ def create_app(session: Session | None = None, rate: float = DISPLAY_RATE,
     async def ws_endpoint(ws: WebSocket) -> None:
         await ws.accept()
         client = Client(ws)
-        hub.clients.add(client)
+        hub.join(client)
         client.send({"type": "hello", **hub.session.state()})
         pump = asyncio.create_task(client.pump())
         reader = asyncio.create_task(_read_messages(ws, client, hub))
@@ -762,7 +781,7 @@ def create_app(session: Session | None = None, rate: float = DISPLAY_RATE,
             # reader is cancelled with it.
             await asyncio.wait({pump, reader}, return_when=asyncio.FIRST_COMPLETED)
         finally:
-            hub.clients.discard(client)
+            hub.leave(client)
             client.close(client.close_reason or "disconnected")
             reader.cancel()
             with contextlib.suppress(asyncio.CancelledError, Exception):
