@@ -251,3 +251,51 @@ def test_frame_rate(page: Any) -> None:
         print(f"page: change -> streamed frame {lat[len(lat) // 2]:.1f} ms median over "
               f"{len(lat)} changes (sent by the page, measured when the frame arrives)")
     assert measured["fps"] >= MIN_FPS
+
+
+def test_an_export_out_of_range_says_the_limit(page: Any) -> None:
+    # issue 13: an export of 500 s was cancelled with no message and 0 s silently became 10
+    for value in ("500", "0", ""):
+        page.fill("#export-seconds", value)
+        page.dispatch_event("#export-seconds", "input")
+        msg = page.inner_text("#export-limit")
+        assert "0.1 to 120 s" in msg, (value, msg)
+        assert page.get_attribute("#export-bvh", "aria-disabled") == "true"
+        assert page.get_attribute("#export-bvh", "href") is None
+    page.fill("#export-seconds", "2")
+    page.dispatch_event("#export-seconds", "input")
+    assert page.inner_text("#export-limit") == ""
+    assert page.get_attribute("#export-bvh", "href") == "/api/export?format=bvh&seconds=2"
+
+
+def test_every_constraint_is_named_and_toasts_tell_success_from_error(page: Any) -> None:
+    # issue 13: constraint options 1, 2, 4 and 5 had no label; a success toast looked like
+    # an error
+    labels = page.eval_on_selector_all("#constraint option", "os => os.map(o => o.textContent)")
+    assert len(labels) == 6 and all(len(t.split(" ", 1)[1]) > 3 for t in labels), labels
+    page.evaluate("window.freewalk.send({type: 'dance'})")  # an error
+    page.wait_for_function("document.getElementById('toast').classList.contains('show')")
+    assert "error" in page.get_attribute("#toast", "class")
+    error_border = page.eval_on_selector("#toast", "t => getComputedStyle(t).borderColor")
+    page.evaluate("window.freewalk.toast('style loaded', false)")
+    assert "error" not in page.get_attribute("#toast", "class")
+    ok_border = page.eval_on_selector("#toast", "t => getComputedStyle(t).borderColor")
+    assert ok_border != error_border
+
+
+def test_a_style_keeps_the_speed_unless_asked(page: Any) -> None:
+    # issue 13: applying a style silently changed VR (tired walks at VR 0.75)
+    page.evaluate("window.freewalk.send({type: 'set', params: {vr: 1.2}})")
+    page.wait_for_function("Math.abs(window.freewalk.state.gait.target.vr - 1.2) < 1e-6")
+    page.select_option("#style-select", "tired")
+    page.click("#style-apply")
+    page.wait_for_function("window.freewalk.state.style.name === 'tired'")
+    assert page.evaluate("window.freewalk.state.gait.target.vr") == pytest.approx(1.2)
+    page.check("#style-motor")
+    page.select_option("#style-select", "brisk")
+    page.click("#style-apply")
+    page.wait_for_function("window.freewalk.state.style.name === 'brisk'")
+    assert page.evaluate("window.freewalk.state.gait.target.vr") == pytest.approx(2.0)
+    page.uncheck("#style-motor")
+    page.evaluate("window.freewalk.send({type: 'style', name: 'neutral'})")
+    page.wait_for_function("window.freewalk.state.style.name === 'neutral'")

@@ -372,7 +372,11 @@ def test_style_by_name_and_by_json(ws: ClientConnection, server: ThreadedServer)
     custom = {"name": "mine", "seed": 4, "motor": {"vr": 1.2},
               "trajectories": {"knee_flexion": {"alpha": 1.25, "beta": [2.0, 0.0]},
                                "vertical": {"noise": {"amplitude": 0.01, "smoothing": 0.5}}}}
-    ws.send(json.dumps({"type": "style", "style": custom}))
+    vr_before = st["gait"]["target"]["vr"]
+    ws.send(json.dumps({"type": "style", "style": {**custom, "name": "mine, its speed aside"}}))
+    st = wait_for(ws, lambda m: m["type"] == "state" and m["style"]["name"].endswith("aside"))
+    assert st["gait"]["target"]["vr"] == pytest.approx(vr_before)  # speed only if asked
+    ws.send(json.dumps({"type": "style", "style": custom, "motor": True}))
     st = wait_for(ws, lambda m: m["type"] == "state" and m["style"]["name"] == "mine")
     assert st["personification"]["knee_flexion"]["alpha"] == [1.25, 1.25]
     assert st["gait"]["target"]["vr"] == pytest.approx(1.2)

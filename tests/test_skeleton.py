@@ -8,7 +8,14 @@ from freewalk.errors import ParameterError
 from freewalk.motor import free_gait
 from freewalk.pose import local_rotations, root_offset
 from freewalk.rotations import rot_x, rot_y, rot_z
-from freewalk.skeleton import JOINT_INDEX, JOINTS, PARENTS, forward_kinematics, make_skeleton
+from freewalk.skeleton import (
+    JOINT_INDEX,
+    JOINTS,
+    PARENTS,
+    forward_kinematics,
+    make_skeleton,
+    site_positions,
+)
 from freewalk.trajectories import evaluate, load_table
 
 H = 1.8
@@ -93,3 +100,46 @@ def test_bad_height() -> None:
     for bad in (0.4, 2.6, np.nan):
         with pytest.raises(ParameterError, match=r"height=.*\[0.5, 2.5\]"):
             make_skeleton(bad)
+
+
+def test_fk_update_recomputes_only_the_given_joints() -> None:
+    """Updating a leg in place gives the full computation's result, and leaves the other
+    joints as they were (also through a non-contiguous result, written back)."""
+    rng = np.random.default_rng(5)
+    skel = make_skeleton(H)
+    ang = rng.normal(0, 40, (4, 21, 3))
+    rot = rot_z(ang[..., 0]) @ rot_x(ang[..., 1]) @ rot_y(ang[..., 2])
+    root = rng.normal(0, 1, (4, 3))
+    pos, world = forward_kinematics(skel, rot, root)
+    leg = tuple(JOINT_INDEX["Left" + n] for n in ("UpLeg", "Leg", "Foot", "ToeBase"))
+    changed = rot.copy()
+    changed[:, list(leg)] = rot_y(rng.normal(0, 30, (4, 4)))
+    want_pos, want_rot = forward_kinematics(skel, changed, root)
+    forward_kinematics(skel, changed, root, (pos, world, leg))
+    np.testing.assert_allclose(pos, want_pos, atol=1e-12)
+    np.testing.assert_allclose(world, want_rot, atol=1e-12)
+    # every other row of a larger result: a strided view, updated through a copy
+    big_pos, big_rot = np.zeros((8, 21, 3)), np.zeros((8, 21, 3, 3))
+    big_pos[::2], big_rot[::2] = forward_kinematics(skel, rot, root)
+    forward_kinematics(skel, changed, root, (big_pos[::2], big_rot[::2], leg))
+    np.testing.assert_allclose(big_pos[::2], want_pos, atol=1e-12)
+    np.testing.assert_allclose(big_rot[::2], want_rot, atol=1e-12)
+    assert not big_pos[1::2].any() and not big_rot[1::2].any()
+
+
+def test_site_positions_are_the_foot_offsets_turned_by_their_joint() -> None:
+    skel = make_skeleton(H)
+    rng = np.random.default_rng(6)
+    ang = rng.normal(0, 40, (3, 21, 3))
+    rot = rot_z(ang[..., 0]) @ rot_x(ang[..., 1]) @ rot_y(ang[..., 2])
+    pos, world = forward_kinematics(skel, rot, rng.normal(0, 1, (3, 3)))
+    sites = site_positions(skel, pos, world)
+    idx, offs = skel.site_offsets()
+    for k, (j, off) in enumerate(zip(idx, offs, strict=True)):
+        for r in range(3):
+            np.testing.assert_allclose(sites[r, k], pos[r, j] + world[r, j] @ off, atol=1e-12)
+    # the heel is a quarter foot behind and an ankle height below the ankle at rest
+    rest = np.broadcast_to(np.eye(3), (21, 3, 3))
+    p0, w0 = forward_kinematics(skel, rest, np.zeros(3))
+    heel = site_positions(skel, p0, w0)[0] - p0[JOINT_INDEX["LeftFoot"]]
+    np.testing.assert_allclose(heel, [-0.152 / 4 * H, 0.0, -0.039 * H], atol=1e-12)

@@ -14,6 +14,7 @@ apart (17 cm at 1.75 m): the hip breadth is the body's width, the joint centres 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -187,28 +188,57 @@ def forward_kinematics(
     the root excluded) of an earlier result whose other joints are unchanged (a corrected
     leg), in place.
 
-    The loop runs over the 21 joints (parents first), never over frames or walkers.
+    Compiled (:mod:`freewalk.fk_kernel`): one pass over the joints of each row.
     """
-    batch = local_rotations.shape[:-3]
+    from . import fk_kernel  # numba loads on first use
+
     n = len(skeleton.parents)
+    local = np.asarray(local_rotations, dtype=np.float64)
+    batch = local.shape[:-3]
+    rows = math.prod(batch)
+    parents = np.asarray(skeleton.parents, dtype=np.int64)
+    offsets = np.ascontiguousarray(skeleton.offsets, dtype=np.float64)
+    flat_local = np.ascontiguousarray(local).reshape(rows, n, 3, 3)
     if update is not None:
         pos, rot, joints = update
-    else:
-        rot = np.empty((*batch, n, 3, 3))
-        pos = np.empty((*batch, n, 3))
-        rot[..., 0, :, :] = local_rotations[..., 0, :, :]
-        pos[..., 0, :] = root_position
-        joints = tuple(range(1, n))
-    for j in joints:
-        p = skeleton.parents[j]
-        rot[..., j, :, :] = rot[..., p, :, :] @ local_rotations[..., j, :, :]
-        pos[..., j, :] = pos[..., p, :] + rot[..., p, :, :] @ skeleton.offsets[j]
+        flat_pos, flat_rot = _rows_view(pos, rows, (n, 3)), _rows_view(rot, rows, (n, 3, 3))
+        fk_kernel.fk_update_rows(parents, offsets, flat_local, np.asarray(joints, np.int64),
+                                 flat_pos, flat_rot)
+        if not pos.flags.c_contiguous:  # a copy was updated: write it back
+            pos[...] = flat_pos.reshape(pos.shape)
+        if not rot.flags.c_contiguous:
+            rot[...] = flat_rot.reshape(rot.shape)
+        return pos, rot
+    root = np.asarray(root_position, dtype=np.float64)
+    if root.shape[:-1] != batch:
+        root = np.broadcast_to(root, (*batch, 3))
+    rot = np.empty((*batch, n, 3, 3))
+    pos = np.empty((*batch, n, 3))
+    fk_kernel.fk_rows(parents, offsets, flat_local,
+                      np.ascontiguousarray(root).reshape(rows, 3),
+                      pos.reshape(rows, n, 3), rot.reshape(rows, n, 3, 3))
     return pos, rot
+
+
+def _rows_view(a: FloatArray, rows: int, tail: tuple[int, ...]) -> FloatArray:
+    """``a`` as (rows, *tail): a view when ``a`` is C-contiguous, else a contiguous copy."""
+    if a.flags.c_contiguous:
+        return a.reshape(rows, *tail)
+    return np.ascontiguousarray(a).reshape(rows, *tail)
 
 
 def site_positions(skeleton: Skeleton, positions: FloatArray, rotations: FloatArray) -> FloatArray:
     """World positions (..., 8, 3) of the support sites :data:`SITE_NAMES`."""
+    from . import fk_kernel
+
     idx, offs = skeleton.site_offsets()
-    ix = np.asarray(idx)
-    turned = np.einsum("...sij,sj->...si", rotations[..., ix, :, :], offs)
-    return np.asarray(positions[..., ix, :] + turned)
+    n = len(skeleton.parents)
+    batch = positions.shape[:-2]
+    rows = math.prod(batch)
+    out = np.empty((*batch, len(idx), 3))
+    fk_kernel.site_rows(np.asarray(idx, dtype=np.int64), np.ascontiguousarray(offs),
+                        np.ascontiguousarray(positions, dtype=np.float64).reshape(rows, n, 3),
+                        np.ascontiguousarray(rotations, dtype=np.float64).reshape(
+                            rows, n, 3, 3),
+                        out.reshape(rows, len(idx), 3))
+    return out

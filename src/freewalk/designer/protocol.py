@@ -8,7 +8,8 @@ Client to server (every message may carry an ``"id"``, echoed in the reply or er
 * ``{"type": "path", "points": [[x, y], ...], "tension": c, "closed": b}`` -- a cardinal
   spline through the points, or ``{"type": "path", "preset": "line" | "circle:R"}``.
 * ``{"type": "style", "style": {...}}`` (a style object, as in ``--style`` files) or
-  ``{"type": "style", "name": "tired"}`` (a shipped style).
+  ``{"type": "style", "name": "tired"}`` (a shipped style); ``"motor": true`` applies the
+  style's speed too (by default only its personification).
 * ``{"type": "pause"}``, ``{"type": "resume"}``, ``{"type": "restart"}`` (back to the start of
   the path), ``{"type": "state"}`` (ask for the state), ``{"type": "ping"}``,
   ``{"type": "export", "format": "bvh" | "glb" | "csv", "seconds": S}`` (answered with the

@@ -722,7 +722,7 @@ def create_app(session: Session | None = None, rate: float = DISPLAY_RATE,
         return hub.session.current_style().to_dict()
 
     @app.post("/api/style")
-    async def post_style(request: Request) -> JSONResponse:
+    async def post_style(request: Request, motor: bool = False) -> JSONResponse:
         kind = request.headers.get("content-type", "").split(";")[0].strip().lower()
         if kind != "application/json":
             return JSONResponse(error(f"a style is sent as application/json, not "
@@ -733,7 +733,7 @@ def create_app(session: Session | None = None, rate: float = DISPLAY_RATE,
                                 status_code=413)
         try:
             data = decode_json(body, "style")
-            hub.session.apply(Message(type="style", fields={"style": data}))
+            hub.session.apply(Message(type="style", fields={"style": data, "motor": motor}))
         except FreewalkError as exc:
             return JSONResponse(error(str(exc)), status_code=400)
         except Exception as exc:  # pragma: no cover - Session.apply wraps failures

@@ -471,10 +471,17 @@ class Session:
         self.path_rev += 1
 
     def apply_style(self, fields: dict[str, Any]) -> None:
-        """A shipped style by ``name``, or a ``style`` object (the ``--style`` format)."""
-        if ("name" in fields) == ("style" in fields) or set(fields) - {"name", "style"}:
+        """A shipped style by ``name``, or a ``style`` object (the ``--style`` format); its
+        motor settings (a speed) only with ``"motor": true``: choosing a style changes how
+        the figure walks, not how fast, unless asked."""
+        if ("name" in fields) == ("style" in fields) or set(fields) - {"name", "style",
+                                                                        "motor"}:
             raise ProtocolError("style: give either \"name\" (one of "
-                                f"{list(BUILTIN_STYLES)}) or \"style\" (a style object)")
+                                f"{list(BUILTIN_STYLES)}) or \"style\" (a style object), "
+                                "and optionally \"motor\": true to apply its speed too")
+        with_motor = fields.get("motor", False)
+        if not isinstance(with_motor, bool):
+            raise ProtocolError(f"style: motor={with_motor!r} must be true or false")
         if "name" in fields:
             name = fields["name"]
             if name not in BUILTIN_STYLES:
@@ -483,7 +490,7 @@ class Session:
             style = load_style(str(name))
         else:
             style = style_from_dict(fields["style"], "style")
-        self.set_style(style)
+        self.set_style(style if with_motor else replace(style, motor={}))
 
     def set_style(self, style: Style) -> None:
         self.walker.set_style(style)

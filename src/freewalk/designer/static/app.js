@@ -86,6 +86,7 @@ function toast(text, isError = true) {
   clearTimeout(toast.timer);
   toast.timer = setTimeout(() => { t.className = ""; }, 4000);
 }
+app.toast = toast;
 
 function onMessage(msg) {
   switch (msg.type) {
@@ -212,7 +213,7 @@ function bindControls() {
 
   $("style-select").addEventListener("change", () => { app.lastInput["style-select"] = performance.now(); });
   $("style-apply").addEventListener("click",
-    () => send({ type: "style", name: $("style-select").value }));
+    () => send({ type: "style", name: $("style-select").value, motor: $("style-motor").checked }));
   $("style-save").addEventListener("click", saveStyle);
   $("style-file").addEventListener("change", loadStyle);
   $("export-seconds").addEventListener("input", updateExportLinks);
@@ -244,10 +245,21 @@ function bindFloorClicks() {
   });
 }
 
+const EXPORT_SECONDS = [0.1, 120]; // the server's limits (GET /api/export)
+
 function updateExportLinks() {
-  const s = parseFloat($("export-seconds").value) || 10;
+  const el = $("export-seconds");
+  const s = Number(el.value);
+  const ok = el.value.trim() !== "" && Number.isFinite(s) && s >= EXPORT_SECONDS[0] &&
+    s <= EXPORT_SECONDS[1];
+  $("export-limit").textContent = ok ? "" :
+    `an export lasts ${EXPORT_SECONDS[0]} to ${EXPORT_SECONDS[1]} s (${el.value || "empty"} is out of range)`;
   for (const fmt of ["bvh", "glb", "csv"]) {
-    $(`export-${fmt}`).href = `/api/export?format=${fmt}&seconds=${s}`;
+    const a = $(`export-${fmt}`);
+    a.classList.toggle("disabled", !ok);
+    a.setAttribute("aria-disabled", String(!ok));
+    if (ok) a.href = `/api/export?format=${fmt}&seconds=${s}`;
+    else a.removeAttribute("href");
   }
 }
 
@@ -273,7 +285,7 @@ async function loadStyle() {
   const file = $("style-file").files[0];
   if (!file) return;
   const text = await file.text();
-  const r = await fetch("/api/style", { method: "POST", body: text,
+  const r = await fetch(`/api/style?motor=${$("style-motor").checked}`, { method: "POST", body: text,
     headers: { "Content-Type": "application/json" } });
   const body = await r.json();
   if (!r.ok) toast(body.message || "the style was refused");
