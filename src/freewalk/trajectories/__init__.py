@@ -11,12 +11,12 @@ t%l = t%, the right leg half a cycle later, t%r = t% + 0.5 (5.1 B).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..checks import FloatArray
-from . import body
-from .hermite import periodic_hermite
+from ..checks import FloatArray, IntArray
 from .table import BODY_TRAJECTORIES, BUILTIN_TABLES, CURVES, ControlTable, load_table
 
 Trajectories = dict[str, FloatArray]
@@ -61,52 +61,69 @@ def evaluate(
     -------
     dict of (...) arrays, and (..., 2) arrays (left, right) for the sided trajectories.
     """
-    tl, v = np.broadcast_arrays(np.asarray(t, dtype=np.float64), np.asarray(vr, np.float64))
+    from .. import trajectory_kernel  # numba loads on first use
+
+    tl, v = np.asarray(t, dtype=np.float64), np.asarray(vr, dtype=np.float64)
+    shape = np.broadcast_shapes(tl.shape, v.shape)
+    tl, v = np.broadcast_to(tl, shape), np.broadcast_to(v, shape)
     if stance is None:
         ds = table.laws.stance_fraction(table.laws.fc(v))
     else:
-        ds = np.broadcast_to(np.asarray(stance, dtype=np.float64), tl.shape)
-    if tl.size <= CHUNK:
-        return _evaluate(table, tl, v, ds)
-    # Cache blocking: large batches are evaluated in slices that stay in the CPU cache (about
-    # twice as fast as whole-array passes); the work inside a slice is fully vectorized.
-    shape = tl.shape
-    flat = [a.reshape(-1) for a in (tl, v, ds)]
-    out: Trajectories = {}
-    for k in range(0, tl.size, CHUNK):
-        part = _evaluate(table, *(a[k : k + CHUNK] for a in flat))
-        for name, values in part.items():
-            if name not in out:
-                out[name] = np.empty((tl.size, *values.shape[1:]))
-            out[name][k : k + CHUNK] = values
-    return {name: values.reshape(shape + values.shape[1:]) for name, values in out.items()}
+        ds = np.broadcast_to(np.asarray(stance, dtype=np.float64), shape)
+    size = math.prod(shape)
+    out = np.empty((*shape, len(ALL_TRAJECTORIES) + len(SIDED_TRAJECTORIES)))
+    knots, scale, ct, cy, cs, count, shoulder = packed(table)
+    trajectory_kernel.evaluate_rows(knots, scale, ct, cy, cs, count, shoulder,
+                                    np.ascontiguousarray(tl).reshape(size),
+                                    np.ascontiguousarray(v).reshape(size),
+                                    np.ascontiguousarray(ds).reshape(size),
+                                    out.reshape(size, -1))
+    columns: Trajectories = {}
+    k = 0
+    for name in ALL_TRAJECTORIES:
+        if name in SIDED_TRAJECTORIES:
+            columns[name] = out[..., k : k + 2]
+            k += 2
+        else:
+            columns[name] = out[..., k]
+            k += 1
+    return columns
 
 
-CHUNK = 1 << 15
-"""Samples per slice when evaluating large batches."""
+PACKED_CURVES = ("thorax_torsion", "hip_flexion", "knee_flexion", "ankle_flexion",
+                 "toe_flexion", "elbow_flexion")
+"""The curves in the order the kernel takes them."""
+
+Packed = tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, IntArray,
+               FloatArray]
+_PACKED: dict[int, tuple[ControlTable, Packed]] = {}
 
 
-def _evaluate(table: ControlTable, tl: FloatArray, v: FloatArray, ds: FloatArray) -> Trajectories:
-    i, w = table.knot_weights(v)
-    out: Trajectories = {
-        "vertical": body.vertical(tl, v) * table.scale("vertical", i, w),
-        "lateral": body.lateral(tl, v) * table.scale("lateral", i, w),
-        "forward": body.forward(tl, v, ds) * table.scale("forward", i, w),
-        "pelvis_tilt": body.pelvis_tilt(tl, v) * table.scale("pelvis_tilt", i, w),
-        "pelvis_list": body.pelvis_list(tl, v) * table.scale("pelvis_list", i, w),
-        "pelvis_torsion": body.pelvis_torsion(tl, v) * table.scale("pelvis_torsion", i, w),
-    }
-    kt, ky = table.points("thorax_torsion", i, w, ds)
-    out["thorax_torsion"] = periodic_hermite(tl, kt, ky)
-    tr = tl + 0.5  # t%r: the right leg is half a cycle behind (5.1 B)
-    for name in ("hip_flexion", "knee_flexion", "ankle_flexion", "toe_flexion", "elbow_flexion"):
-        kt, ky = table.points(name, i, w, ds)  # shared by both sides
-        out[name] = np.stack(
-            [periodic_hermite(tl, kt, ky), periodic_hermite(tr, kt, ky)], axis=-1
-        )
-    shoulder = (table.shoulder_offset, table.shoulder_amplitude_per_vr)
-    out["shoulder_flexion"] = np.stack(
-        [body.shoulder_flexion(tl, v, *shoulder), body.shoulder_flexion(tr, v, *shoulder)],
-        axis=-1,
-    )
-    return out
+def packed(table: ControlTable) -> Packed:
+    """The table as :func:`freewalk.trajectory_kernel.evaluate_rows` takes it: the VR knots
+    (K,), the Appendix A amplitude scales (6, K) (1 where the table sets none), the curves'
+    control-point times and values (6, P, K) (P the most points of a curve; the unused ones
+    are zero), the offsets from Ds% of the points tied to it (6, P) (NaN for a fixed time),
+    each curve's number of points (6,) and the shoulder's offset and amplitude per VR (2,).
+    Computed once per table."""
+    held = _PACKED.get(id(table))
+    if held is not None and held[0] is table:
+        return held[1]
+    knots = np.ascontiguousarray(table.vr_knots, dtype=np.float64)
+    scale = np.stack([np.broadcast_to(np.asarray(table.body_scale.get(name, 1.0), np.float64),
+                                      knots.shape) for name in BODY_TRAJECTORIES])
+    most = max(table.curves[c].t.shape[0] for c in PACKED_CURVES)
+    ct = np.zeros((len(PACKED_CURVES), most, knots.size))
+    cy = np.zeros_like(ct)
+    cs = np.full((len(PACKED_CURVES), most), np.nan)
+    count = np.zeros(len(PACKED_CURVES), dtype=np.int64)
+    for c, name in enumerate(PACKED_CURVES):
+        curve = table.curves[name]
+        m = curve.t.shape[0]
+        ct[c, :m], cy[c, :m], cs[c, :m], count[c] = curve.t, curve.y, curve.stance, m
+    shoulder = np.array([table.shoulder_offset, table.shoulder_amplitude_per_vr])
+    result: Packed = (knots, np.ascontiguousarray(scale), ct, cy, cs, count, shoulder)
+    if len(_PACKED) > 64:  # tables made on the fly (fits): forget the old ones
+        _PACKED.clear()
+    _PACKED[id(table)] = (table, result)
+    return result

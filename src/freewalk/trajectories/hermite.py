@@ -10,7 +10,10 @@ curve's extremes) and the last point joins the first one of the next cycle.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..checks import FloatArray
 
@@ -25,7 +28,7 @@ def h2(s: FloatArray) -> FloatArray:
     return (3.0 - 2.0 * s) * s * s
 
 
-def periodic_hermite(t: FloatArray, knots_t: FloatArray, knots_y: FloatArray) -> FloatArray:
+def periodic_hermite(t: ArrayLike, knots_t: ArrayLike, knots_y: ArrayLike) -> FloatArray:
     """Evaluate the periodic zero-slope Hermite curve at relative times ``t``.
 
     Parameters
@@ -39,34 +42,25 @@ def periodic_hermite(t: FloatArray, knots_t: FloatArray, knots_y: FloatArray) ->
 
     Returns
     -------
-    (...) array of curve values.
-
-    Notes
-    -----
-    The loop runs over the few control points, never over samples.
+    (...) array of curve values (compiled: :func:`freewalk.trajectory_kernel.hermite_at`
+    of each sample).
     """
-    n = knots_t.shape[0]
-    shape = np.broadcast_shapes(np.shape(t), knots_t.shape[1:], knots_y.shape[1:])
-    size = int(np.prod(shape))
+    from .. import trajectory_kernel  # numba loads on first use
 
-    def spread(k: FloatArray) -> FloatArray:
+    kt_in = np.asarray(knots_t, dtype=np.float64)
+    ky_in = np.asarray(knots_y, dtype=np.float64)
+    n = kt_in.shape[0]
+    shape = np.broadcast_shapes(np.shape(t), kt_in.shape[1:], ky_in.shape[1:])
+    size = math.prod(shape)
+
+    def rows(k: FloatArray) -> FloatArray:
+        """(size, n): each sample's control points, contiguous."""
         k = k.reshape(k.shape + (1,) * (len(shape) - (k.ndim - 1)))  # points axis stays first
-        return np.broadcast_to(k, (n, *shape)).reshape(n, size)
+        return np.ascontiguousarray(np.moveaxis(np.broadcast_to(k, (n, *shape)), 0, -1)
+                                    ).reshape(size, n)
 
-    kt, ky = spread(knots_t), spread(knots_y)
-    t0 = kt[0]
-    tt = t0 + np.mod(np.broadcast_to(t, shape).reshape(size) - t0, 1.0)  # [t0, t0 + 1)
-    idx = np.zeros(size, dtype=np.intp)
-    for j in range(1, n):
-        idx += kt[j] <= tt
-    flat = idx * size + np.arange(size)  # gather through flat indices: the fastest in numpy
-    ta = np.take(kt, flat)
-    ya = np.take(ky, flat)
-    last = idx == n - 1  # the last point joins the first one of the next cycle
-    flat += np.where(last, -(n - 1) * size, size)
-    width = np.take(kt, flat) + last - ta
-    yb = np.take(ky, flat)
-    # Segments of zero width are never selected (a point equal in time to the next one is
-    # counted past); the floor only guards the division.
-    s = (tt - ta) / np.maximum(width, 1e-12)
-    return np.asarray(ya + (yb - ya) * h2(s)).reshape(shape)
+    tt = np.ascontiguousarray(np.broadcast_to(np.asarray(t, dtype=np.float64), shape))
+    out = np.empty(shape)
+    trajectory_kernel.hermite_rows(tt.reshape(size), rows(kt_in), rows(ky_in),
+                                   out.reshape(size))
+    return out
