@@ -299,3 +299,34 @@ def test_a_style_keeps_the_speed_unless_asked(page: Any) -> None:
     page.uncheck("#style-motor")
     page.evaluate("window.freewalk.send({type: 'style', name: 'neutral'})")
     page.wait_for_function("window.freewalk.state.style.name === 'neutral'")
+
+
+def test_the_plots_never_hide_the_figure_and_fold_away(page: Any) -> None:
+    # issue 13: at 1280x720 the plots' overlay hid the feet and could not be hidden
+    page.set_viewport_size({"width": 1280, "height": 720})
+    try:
+        page.wait_for_timeout(200)
+        scene = page.eval_on_selector("#scene", "e => e.getBoundingClientRect().toJSON()")
+        plots = page.eval_on_selector("#plots", "e => e.getBoundingClientRect().toJSON()")
+        assert plots["height"] >= 90 and plots["top"] >= scene["bottom"]  # under, not over
+        page.click("#plots-taller")
+        page.wait_for_timeout(100)
+        taller = page.eval_on_selector("#plots", "e => e.getBoundingClientRect().height")
+        assert taller > plots["height"]
+        scene2 = page.eval_on_selector("#scene", "e => e.getBoundingClientRect().toJSON()")
+        plots2 = page.eval_on_selector("#plots", "e => e.getBoundingClientRect().toJSON()")
+        assert plots2["top"] >= scene2["bottom"]
+        page.click("#plots-toggle")
+        page.wait_for_timeout(100)
+        assert not page.is_visible("#plots")
+        full = page.eval_on_selector("#scene", "e => e.getBoundingClientRect().height")
+        assert full > scene2["height"] + taller - 1
+        page.click("#plots-toggle")
+        page.click("#plots-shorter")
+        assert page.is_visible("#plots")
+        # plain words first, the paper's symbol after
+        for sel, words in (("label[for=vr]", "walking speed"), ("label[for=lcr]", "stride length"),
+                           ("label[for=fc]", "cadence")):
+            assert page.inner_text(sel).startswith(words)
+    finally:
+        page.set_viewport_size({"width": 1280, "height": 800})

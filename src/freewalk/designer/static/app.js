@@ -217,6 +217,17 @@ function bindControls() {
   $("style-save").addEventListener("click", saveStyle);
   $("style-file").addEventListener("change", loadStyle);
   $("export-seconds").addEventListener("input", updateExportLinks);
+  $("plots-toggle").addEventListener("click", () => {
+    const hidden = $("view").classList.toggle("no-plots");
+    $("plots-toggle").textContent = hidden ? "show plots" : "hide plots";
+  });
+  for (const [id, by] of [["plots-taller", 40], ["plots-shorter", -40]]) {
+    $(id).addEventListener("click", () => {
+      const v = $("view");
+      const now = parseFloat(getComputedStyle(v).getPropertyValue("--plots-h")) || 170;
+      v.style.setProperty("--plots-h", `${Math.min(400, Math.max(90, now + by))}px`);
+    });
+  }
   updateExportLinks();
 }
 

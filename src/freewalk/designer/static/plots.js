@@ -52,6 +52,7 @@ export class CyclePlots {
     const dpr = window.devicePixelRatio || 1;
     const w = Math.round(c.clientWidth * dpr);
     const h = Math.round(c.clientHeight * dpr);
+    if (w === 0 || h === 0) return; // folded away
     if (c.width !== w || c.height !== h) { c.width = w; c.height = h; this.layerKey = null; }
     const key = `${w}x${h}`;
     if (this.layerKey !== key && this.data) {
