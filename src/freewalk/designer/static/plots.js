@@ -148,7 +148,14 @@ export class CyclePlots {
     g.fillStyle = "#9aa3ad";
     g.fillText(`${hi.toFixed(0)}`, x0 + 3, y0 + 11);
     g.fillText(`${lo.toFixed(0)}`, x0 + 3, y0 + ph - 3);
-    g.fillText("% cycle", x0 + pw - 42, y0 + ph + 13);
+    // the cycle's axis: ticks at 0, 25, 50, 75 and 100 % (heel strike to heel strike)
+    g.strokeStyle = "#3a414c";
+    for (const t of [0.25, 0.5, 0.75]) {
+      g.beginPath(); g.moveTo(X(t), y0 + ph); g.lineTo(X(t), y0 + ph - 4); g.stroke();
+    }
+    g.fillText("0", x0 - 2, y0 + ph + 13);
+    g.fillText("50", X(0.5) - 6, y0 + ph + 13);
+    g.fillText("100 % cycle", x0 + pw - 62, y0 + ph + 13);
   }
 
   curve(g, xs, ys, X, Yv) {
