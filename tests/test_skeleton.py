@@ -143,3 +143,47 @@ def test_site_positions_are_the_foot_offsets_turned_by_their_joint() -> None:
     p0, w0 = forward_kinematics(skel, rest, np.zeros(3))
     heel = site_positions(skel, p0, w0)[0] - p0[JOINT_INDEX["LeftFoot"]]
     np.testing.assert_allclose(heel, [-0.152 / 4 * H, 0.0, -0.039 * H], atol=1e-12)
+
+
+def test_local_rotations_follow_the_documented_mapping() -> None:
+    """Each joint's rotation against its product of axis rotations (freewalk.pose's table),
+    built here with freewalk.rotations, and the coach hip against the thigh it must hold."""
+    from freewalk.ik import leg_rotations
+    from freewalk.pose import coach_legs, hip_adduction
+
+    skel = make_skeleton(1.0)
+    g = free_gait(np.array([0.4, 1.3, 2.4]))
+    table = load_table("calibrated")
+    tr = evaluate(table, np.array([0.1, 0.45, 0.8]), g.vr_shape)
+    styled = {k: 1.2 * v + 3.0 for k, v in tr.items()}
+    turn = np.array([[0.1, -0.2], [0.0, 0.3], [-0.4, 0.0]])
+    rot = local_rotations(skel, styled, g.lcr_width, g.foot_angle, tr, turn=turn)
+    q = coach_legs(skel, styled, g.lcr_width, g.foot_angle, turn=turn)
+    j = JOINT_INDEX
+    for r in range(3):
+        t = {k: v[r] for k, v in styled.items()}
+        ref = {k: v[r] for k, v in tr.items()}
+        pelvis = rot_z(t["pelvis_torsion"]) @ rot_x(-t["pelvis_list"]) @ rot_y(-t["pelvis_tilt"])
+        ref_pelvis = (rot_z(ref["pelvis_torsion"]) @ rot_x(-ref["pelvis_list"])
+                      @ rot_y(-ref["pelvis_tilt"]))
+        np.testing.assert_allclose(rot[r, j["Hips"]], pelvis, atol=1e-12)
+        np.testing.assert_allclose(rot[r, j["Spine"]], ref_pelvis.T, atol=1e-12)
+        np.testing.assert_allclose(rot[r, j["Chest"]], rot_z(t["thorax_torsion"]), atol=1e-12)
+        np.testing.assert_allclose(rot[r, j["Neck"]], rot_z(-t["thorax_torsion"]), atol=1e-12)
+        np.testing.assert_allclose(rot[r, j["Head"]], np.eye(3), atol=0)
+        legs = leg_rotations(q[r])
+        add = float(hip_adduction(skel, g.lcr_width[r]))
+        for k, (side, s) in enumerate((("Left", 1.0), ("Right", -1.0))):
+            np.testing.assert_allclose(rot[r, j[side + "Arm"]],
+                                       rot_y(-t["shoulder_flexion"][k]), atol=1e-12)
+            np.testing.assert_allclose(rot[r, j[side + "ForeArm"]],
+                                       rot_y(-t["elbow_flexion"][k]), atol=1e-12)
+            for name, m in zip(("UpLeg", "Leg", "Foot", "ToeBase"), legs, strict=True):
+                np.testing.assert_allclose(rot[r, j[side + name]], m[k], atol=1e-12)
+            # the thigh in the body frame: tilted pelvis, adduction, flexion, opening + turn
+            thigh = (rot_y(-t["pelvis_tilt"]) @ rot_x(-s * add) @ rot_y(-t["hip_flexion"][k])
+                     @ rot_z(s * g.foot_angle[r] + np.degrees(turn[r, k])))
+            np.testing.assert_allclose(pelvis @ rot[r, j[side + "UpLeg"]], thigh, atol=1e-12)
+            np.testing.assert_allclose(np.degrees(q[r, k, 3:6]),
+                                       [t["knee_flexion"][k], t["ankle_flexion"][k],
+                                        t["toe_flexion"][k]], atol=1e-12)

@@ -22,14 +22,19 @@ z up at rest; angles in degrees in the paper's signs.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike
 
 from .checks import FloatArray
-from .ik import SIDES, leg_rotations
-from .rotations import rot_x, rot_y, rot_z, xyz_angles
-from .skeleton import JOINT_INDEX, Skeleton
-from .trajectories import Trajectories
+from .skeleton import Skeleton
+from .trajectories import (
+    ALL_TRAJECTORIES,
+    SCALAR_TRAJECTORIES,
+    SIDED_TRAJECTORIES,
+    Trajectories,
+)
 
 
 def hip_adduction(skeleton: Skeleton, lcr_width: FloatArray, sway: ArrayLike = 0.0
@@ -44,11 +49,32 @@ def hip_adduction(skeleton: Skeleton, lcr_width: FloatArray, sway: ArrayLike = 0
     return np.asarray(np.degrees(np.arcsin(np.clip(half_gap / skeleton.leg_length, -1.0, 1.0))))
 
 
+def pack(traj: Trajectories) -> tuple[tuple[int, ...], FloatArray]:
+    """The batch shape of ``traj`` and its trajectories as one (N, 19) array, in the column
+    order of :mod:`freewalk.trajectory_kernel` (that of :data:`ALL_TRAJECTORIES`, the sided
+    ones as left, right)."""
+    shape = np.broadcast_shapes(*(np.shape(traj[n]) for n in SCALAR_TRAJECTORIES),
+                                *(np.shape(traj[n])[:-1] for n in SIDED_TRAJECTORIES))
+    out = np.empty((*shape, len(SCALAR_TRAJECTORIES) + 2 * len(SIDED_TRAJECTORIES)))
+    k = 0
+    for name in ALL_TRAJECTORIES:
+        if name in SIDED_TRAJECTORIES:
+            out[..., k : k + 2] = traj[name]
+            k += 2
+        else:
+            out[..., k] = traj[name]
+            k += 1
+    return shape, out.reshape(math.prod(shape), -1)
+
+
 def pelvis_rotation(traj: Trajectories) -> FloatArray:
     """The pelvis in the body frame: Rz(torsion) Rx(-list) Ry(-tilt), (..., 3, 3)."""
-    return np.asarray(
-        rot_z(traj["pelvis_torsion"]) @ rot_x(-traj["pelvis_list"]) @ rot_y(-traj["pelvis_tilt"])
-    )
+    from . import pose_kernel  # numba loads on first use
+
+    shape, rows = pack(traj)
+    out = np.empty((*shape, 3, 3))
+    pose_kernel.pelvis_rows(rows, out.reshape(-1, 3, 3))
+    return out
 
 
 def local_rotations(
@@ -67,22 +93,27 @@ def local_rotations(
     The ``Spine`` undoes the pelvis rotation of ``trunk_reference`` (default: of ``traj``):
     given the reference (unpersonified) trajectories, the trunk stays upright through the
     reference pelvis motion and follows what a style adds to it (a forward lean, a limp's
-    list)."""
-    shape = np.shape(traj["pelvis_torsion"])
-    rot = np.broadcast_to(np.eye(3), (*shape, len(skeleton.joints), 3, 3)).copy()
-    pelvis = pelvis_rotation(traj)
-    ref = pelvis if trunk_reference is None else pelvis_rotation(trunk_reference)
-    j = JOINT_INDEX
-    rot[..., j["Hips"], :, :] = pelvis
-    rot[..., j["Spine"], :, :] = np.swapaxes(ref, -1, -2)
-    rot[..., j["Chest"], :, :] = rot_z(traj["thorax_torsion"])
-    rot[..., j["Neck"], :, :] = rot_z(-traj["thorax_torsion"])
-    for k, side in enumerate(("Left", "Right")):
-        rot[..., j[side + "Arm"], :, :] = rot_y(-traj["shoulder_flexion"][..., k])
-        rot[..., j[side + "ForeArm"], :, :] = rot_y(-traj["elbow_flexion"][..., k])
-    set_legs(rot, coach_legs(skeleton, traj, lcr_width, foot_angle, sway, turn)
-             if legs is None else legs)
-    return rot
+    list). Compiled (:func:`freewalk.pose_kernel.local_rows`)."""
+    from . import pose_kernel
+
+    shape, rows = pack(traj)
+    ref = rows if trunk_reference is None else _rows(pack(trunk_reference), shape, rows.shape)
+    q = (coach_legs(skeleton, traj, lcr_width, foot_angle, sway, turn) if legs is None
+         else np.asarray(legs, dtype=np.float64))
+    q_rows = np.ascontiguousarray(np.broadcast_to(q, (*shape, 2, 7))).reshape(-1, 2, 7)
+    out = np.empty((*shape, len(skeleton.joints), 3, 3))
+    pose_kernel.local_rows(rows, ref, q_rows, out.reshape(-1, len(skeleton.joints), 3, 3))
+    return out
+
+
+def _rows(packed: tuple[tuple[int, ...], FloatArray], shape: tuple[int, ...],
+          rows_shape: tuple[int, ...]) -> FloatArray:
+    """A packed (N, 19) table broadcast to the batch ``shape`` of another."""
+    own, rows = packed
+    if own == shape:
+        return rows
+    full = np.broadcast_to(rows.reshape(*own, -1), (*shape, rows_shape[-1]))
+    return np.ascontiguousarray(full).reshape(rows_shape)
 
 
 LEG_JOINTS = ("UpLeg", "Leg", "Foot", "ToeBase")
@@ -105,30 +136,42 @@ def coach_legs(
     the hip adduction follows the pelvic obliquity as the measured one does (Schwartz 2008:
     stance hip adduction rises with the pelvis on the supporting side).
 
+    The thigh in the body frame is Ry(-tilt) Rx(-s add) Ry(-hip flexion) Rz(s Op + turn);
+    relative to the pelvis it is split as Rx(a) Ry(b) Rz(c)
+    (:func:`freewalk.rotations.xyz_angles`) into adduction -s a, flexion -b and rotation s c
+    (compiled: :func:`freewalk.pose_kernel.coach_rows`).
+
     ``turn`` (..., 2) radians is an extra yaw of each foot by its hip rotation, positive to
     the left: the anticipation of a turn (:mod:`freewalk.turning`)."""
-    shape = np.shape(traj["hip_flexion"])
-    s = SIDES
-    add = np.broadcast_to(np.asarray(hip_adduction(skeleton, lcr_width, sway))[..., None],
-                          shape)
-    op = np.broadcast_to(np.asarray(foot_angle, dtype=np.float64)[..., None], shape)
-    tilt = rot_y(-np.asarray(traj["pelvis_tilt"]))[..., None, :, :]
-    # thigh in the body frame: the tilted pelvis, then adduction, flexion and opening
-    yaw = s * op + np.degrees(np.asarray(turn, dtype=np.float64))
-    thigh = tilt @ rot_x(-s * add) @ rot_y(-traj["hip_flexion"]) @ rot_z(yaw)
-    local = np.swapaxes(pelvis_rotation(traj), -1, -2)[..., None, :, :] @ thigh
-    a, b, c = np.moveaxis(np.degrees(xyz_angles(local)), -1, 0)
-    q = np.stack([-s * a, -b, s * c, traj["knee_flexion"], traj["ankle_flexion"],
-                  traj["toe_flexion"], np.zeros(shape)], axis=-1)
-    return np.asarray(np.radians(q))
+    from . import pose_kernel
+
+    shape, rows = pack(traj)
+    add = np.broadcast_to(np.asarray(hip_adduction(skeleton, lcr_width, sway),
+                                     dtype=np.float64), shape)
+    op = np.broadcast_to(np.asarray(foot_angle, dtype=np.float64), shape)
+    yaw = np.broadcast_to(np.asarray(turn, dtype=np.float64), (*shape, 2))
+    q = np.empty((*shape, 2, 7))
+    pose_kernel.coach_rows(rows, np.ascontiguousarray(add).reshape(-1),
+                           np.ascontiguousarray(op).reshape(-1),
+                           np.ascontiguousarray(yaw).reshape(-1, 2), q.reshape(-1, 2, 7))
+    return q
 
 
 def set_legs(rot: FloatArray, q: FloatArray) -> None:
-    """Write the leg joints' local rotations (in place) from angles q (..., 2, 7), radians."""
-    parts = leg_rotations(q)  # each (..., 2, 3, 3)
-    for k, side in enumerate(("Left", "Right")):
-        for name, r in zip(LEG_JOINTS, parts, strict=True):
-            rot[..., JOINT_INDEX[side + name], :, :] = r[..., k, :, :]
+    """Write the leg joints' local rotations (in place) from angles q (..., 2, 7), radians:
+    UpLeg Rx(-s add) Ry(-flex) Rz(s rot), Leg Ry(knee), Foot Ry(-ankle) Rx(-s inversion),
+    ToeBase Ry(-toe) (:func:`freewalk.pose_kernel.leg_rows`)."""
+    from . import pose_kernel
+
+    batch = rot.shape[:-3]
+    joints = rot.shape[-3]
+    flat = rot.reshape(-1, joints, 3, 3) if rot.flags.c_contiguous else np.ascontiguousarray(
+        rot).reshape(-1, joints, 3, 3)
+    angles = np.ascontiguousarray(np.broadcast_to(np.asarray(q, dtype=np.float64),
+                                                  (*batch, 2, 7))).reshape(-1, 2, 7)
+    pose_kernel.leg_rows(angles, flat)
+    if not rot.flags.c_contiguous:  # a copy was written: put it back
+        rot[...] = flat.reshape(rot.shape)
 
 
 def root_offset(skeleton: Skeleton, traj: Trajectories) -> FloatArray:
