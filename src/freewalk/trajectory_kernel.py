@@ -17,10 +17,7 @@ ankle, toe, shoulder and elbow flexion.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from typing import Any, cast
 
-import numba
 import numpy as np
 
 from .checks import FloatArray, IntArray
@@ -186,16 +183,30 @@ def evaluate_rows(knots: FloatArray, scale: FloatArray, curve_t: FloatArray,
         row[SHOULDER_COLUMN + 1] = shoulder_flexion_at(t + 0.5, v, shoulder[0], shoulder[1])
 
 
-def _ufunc(signature: str, f: Any) -> Callable[..., FloatArray]:
-    """A NumPy ufunc of the compiled scalar formula ``f`` (cached on disk)."""
-    vectorize: Any = numba.vectorize
-    return cast(Callable[..., FloatArray], vectorize([signature], cache=True)(f.py_func))
+BODY_FORMULAS = ("vertical", "lateral", "forward", "pelvis_tilt", "pelvis_list",
+                 "pelvis_torsion", "shoulder_flexion")
+"""The formulas :func:`body_rows` applies, by index."""
 
 
-vertical = _ufunc("float64(float64, float64)", vertical_at)
-lateral = _ufunc("float64(float64, float64)", lateral_at)
-forward = _ufunc("float64(float64, float64, float64)", forward_at)
-pelvis_tilt = _ufunc("float64(float64, float64)", pelvis_tilt_at)
-pelvis_list = _ufunc("float64(float64, float64)", pelvis_list_at)
-pelvis_torsion = _ufunc("float64(float64, float64)", pelvis_torsion_at)
-shoulder_flexion = _ufunc("float64(float64, float64, float64, float64)", shoulder_flexion_at)
+@jit
+def body_rows(which: int, t: FloatArray, vr: FloatArray, extra: FloatArray,
+              out: FloatArray) -> None:
+    """``out[r]`` = formula ``which`` (:data:`BODY_FORMULAS`) at ``t[r]``, ``vr[r]``;
+    ``extra`` (N, 2) holds the forward offset's Ds% (column 0) and the shoulder's offset and
+    amplitude per VR."""
+    for r in range(t.shape[0]):
+        tr, v = t[r], vr[r]
+        if which == 0:
+            out[r] = vertical_at(tr, v)
+        elif which == 1:
+            out[r] = lateral_at(tr, v)
+        elif which == 2:
+            out[r] = forward_at(tr, v, extra[r, 0])
+        elif which == 3:
+            out[r] = pelvis_tilt_at(tr, v)
+        elif which == 4:
+            out[r] = pelvis_list_at(tr, v)
+        elif which == 5:
+            out[r] = pelvis_torsion_at(tr, v)
+        else:
+            out[r] = shoulder_flexion_at(tr, v, extra[r, 0], extra[r, 1])

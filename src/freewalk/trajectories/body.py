@@ -21,18 +21,29 @@ the functions here apply them elementwise to arrays of any common batch shape.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike
 
 from ..checks import FloatArray
 
 
-def _apply(name: str, *args: ArrayLike) -> FloatArray:
+def _apply(name: str, t: ArrayLike, vr: ArrayLike, *extra: ArrayLike) -> FloatArray:
     """The compiled formula ``name`` applied elementwise (numba loads on first use)."""
     from .. import trajectory_kernel
 
-    return np.asarray(getattr(trajectory_kernel, name)(
-        *(np.asarray(a, dtype=np.float64) for a in args)))
+    args = [np.asarray(a, dtype=np.float64) for a in (t, vr, *extra)]
+    shape = np.broadcast_shapes(*(a.shape for a in args))
+    size = math.prod(shape)
+    flat = [np.ascontiguousarray(np.broadcast_to(a, shape)).reshape(size) for a in args]
+    more = np.zeros((size, 2))
+    for k, a in enumerate(flat[2:]):
+        more[:, k] = a
+    out = np.empty(shape)
+    trajectory_kernel.body_rows(trajectory_kernel.BODY_FORMULAS.index(name), flat[0], flat[1],
+                                more, out.reshape(size))
+    return out
 
 
 def vertical(t: ArrayLike, vr: ArrayLike) -> FloatArray:
