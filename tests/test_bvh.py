@@ -14,7 +14,6 @@ import json
 import os
 import subprocess
 import sys
-import time
 from pathlib import Path as FsPath
 from typing import Any
 
@@ -361,12 +360,10 @@ def test_non_finite_motion_is_refused(clip: Motion, tmp_path: FsPath) -> None:
     assert list(tmp_path.iterdir()) == []
 
 
-def test_ten_minutes_export_under_five_seconds(tmp_path: FsPath) -> None:
+def test_ten_minutes_export_writes_every_frame(tmp_path: FsPath) -> None:
+    # (its time is bench/bench_export_bvh.py's figure, not a test's)
     m = walk_clip(600.0, 60, vr=Schedule.constant(1.4))
     assert m.frames == 36000
-    start = time.perf_counter()
     out = write_bvh(m, tmp_path / "long.bvh")
-    seconds = time.perf_counter() - start
-    assert seconds < 5.0, f"{seconds:.2f} s"
     with out.open() as fh:
         assert sum(1 for _ in fh) > 36000

@@ -544,7 +544,9 @@ class Hub:
             client.send(reply)
         if session.rev != rev:
             if msg.id is not None:
-                client.send({"type": "ack", "id": msg.id, "rev": session.rev})
+                # (seq: the last frame computed before the change; the next one shows it)
+                client.send({"type": "ack", "id": msg.id, "rev": session.rev,
+                             "seq": session.seq})
             self.changed(path=session.path_rev != path_rev)
 
     async def worker(self) -> None:
