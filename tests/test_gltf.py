@@ -284,3 +284,34 @@ def test_failure_leaves_no_file(motion: Motion, tmp_path: Path,
     with pytest.raises(OutputError, match=r"writing failed \(disk full\)"):
         write_glb(motion, tmp_path / "walk.glb")
     assert list(tmp_path.iterdir()) == []
+
+
+BLENDER_RANGE = r"""
+import json, sys
+import bpy
+bpy.ops.wm.read_factory_settings(use_empty=True)
+scene = bpy.context.scene
+before = [scene.frame_start, scene.frame_end]
+scene.render.fps = int(sys.argv[2])
+bpy.ops.import_scene.gltf(filepath=sys.argv[1])
+imported = [scene.frame_start, scene.frame_end]
+first, last = bpy.data.actions["walk"].frame_range
+scene.frame_start, scene.frame_end = int(first), int(round(last))
+print("FREEWALK_JSON " + json.dumps({"before": before, "imported": imported,
+                                     "after": [scene.frame_start, scene.frame_end]}))
+"""
+
+
+def test_blender_frame_range_after_import(tmp_path: Path) -> None:
+    # issue 13: Blender imported a 600-frame GLB with the scene range left at 1-250;
+    # docs/export_gltf.md says why (glTF has no frame range) and gives this snippet
+    _blender_available()
+    clip = walk_clip(10.0, 60, vr=Schedule.constant(1.2), constraint=0)
+    path = write_glb(clip, tmp_path / "w.glb")
+    r = subprocess.run([sys.executable, "-c", BLENDER_RANGE, str(path), "60"],
+                       capture_output=True, text=True, check=False, timeout=600)
+    assert r.returncode == 0, r.stderr[-3000:]
+    out = json.loads([ln for ln in r.stdout.splitlines()
+                      if ln.startswith("FREEWALK_JSON ")][0].split(" ", 1)[1])
+    assert out["imported"] == out["before"] == [1, 250]  # the importer leaves the range
+    assert out["after"] == [0, clip.frames - 1]
