@@ -367,3 +367,21 @@ def test_ten_minutes_export_writes_every_frame(tmp_path: FsPath) -> None:
     out = write_bvh(m, tmp_path / "long.bvh")
     with out.open() as fh:
         assert sum(1 for _ in fh) > 36000
+
+
+def test_forward_turns_the_walk_to_the_file_axis(tmp_path: FsPath) -> None:
+    # issue 13: --forward +z (glTF's and many engines' convention) for BVH too: the Hips'
+    # position channels (the file's X Y Z, Y up) advance along +Z instead of +X
+    from freewalk.cli import main
+
+    def hips(extra: list[str]) -> np.ndarray:
+        out = tmp_path / f"w{len(extra)}.bvh"
+        assert main(["walk", "--vr", "1.2", "--duration", "3", "--constraint", "0", "-o",
+                     str(out), *extra]) == 0
+        rows = out.read_text().split("Frame Time:")[1].strip().splitlines()[1:]
+        return np.array([[float(v) for v in r.split()[:3]] for r in rows])
+
+    x, z = hips([]), hips(["--forward", "+z"])
+    assert (x[-1] - x[0])[0] > 2.5 and abs((z[-1] - z[0])[0]) < 0.05
+    assert (z[-1] - z[0])[2] == pytest.approx((x[-1] - x[0])[0], abs=1e-3)
+    np.testing.assert_allclose(z[:, 1], x[:, 1], atol=1e-4)

@@ -315,3 +315,40 @@ def test_blender_frame_range_after_import(tmp_path: Path) -> None:
                       if ln.startswith("FREEWALK_JSON ")][0].split(" ", 1)[1])
     assert out["imported"] == out["before"] == [1, 250]  # the importer leaves the range
     assert out["after"] == [0, clip.frames - 1]
+
+
+def _hips_translation(path: Path) -> np.ndarray:
+    doc = pygltflib.GLTF2().load(str(path))
+    anim = doc.animations[0]
+    ch = next(c for c in anim.channels if c.target.path == "translation")
+    return _read(doc, anim.samplers[ch.sampler].output).astype(np.float64)
+
+
+def test_forward_and_in_place_in_the_file(tmp_path: Path,
+                                         capsys: pytest.CaptureFixture[str]) -> None:
+    # issue 13: glTF's convention is +Z forward (the export faced +X), and engines want
+    # cycles in place; both through `freewalk walk`, read back from the files
+    from freewalk.cli import main
+
+    outs = {}
+    for name, extra in (("x", []), ("z", ["--forward", "+z"]), ("still", ["--in-place"])):
+        outs[name] = tmp_path / f"{name}.glb"
+        assert main(["walk", "--vr", "1.2", "--duration", "4", "--constraint", "0",
+                     "-o", str(outs[name]), *extra]) == 0
+    x, z, still = (_hips_translation(outs[k]) for k in ("x", "z", "still"))
+    walked = x[-1] - x[0]
+    assert walked[0] > 3.0 and abs(walked[2]) < 0.05  # along +X
+    walked_z = z[-1] - z[0]
+    assert walked_z[2] == pytest.approx(walked[0], abs=1e-4) and abs(walked_z[0]) < 0.05
+    np.testing.assert_allclose(z[:, 1], x[:, 1], atol=1e-6)  # heights unchanged
+    # in place: the progression is gone, the sway and bounce stay
+    assert np.ptp(still[:, 0]) < 0.1 and np.ptp(still[:, 2]) == pytest.approx(
+        np.ptp(x[:, 2]), abs=1e-4)
+    np.testing.assert_allclose(still[:, 1], x[:, 1], atol=1e-6)
+    for bad, words in ((["--path", "circle:2", "--in-place"], "straight path"),
+                       (["--forward", "+y"], "'+x', '+z', '-z'")):
+        assert main(["walk", *bad, "-o", str(tmp_path / "c.glb")]) == 2
+        assert words in capsys.readouterr().err
+    assert main(["walk", "--forward", "+z", "-o", str(tmp_path / "c.csv")]) == 2
+    assert "a .csv holds freewalk's own Z-up world" in capsys.readouterr().err
+    assert not list(tmp_path.glob("c.*"))

@@ -208,6 +208,7 @@ def cmd_walk(args: argparse.Namespace) -> int:
     """Walk along a path under a VR or speed schedule and export the clip (5.1 A-D), chunk by
     chunk: each chunk of frames is computed, written and dropped, so memory stays bounded
     whatever ``--duration``."""
+    from .io.placement import check_forward, check_in_place, placed
     from .motion import walk_chunks
     from .path import parse_path
     from .schedule import parse_schedule
@@ -229,6 +230,12 @@ def cmd_walk(args: argparse.Namespace) -> int:
         check_speed(speed, frames, args.fps, height)
     _check_supports(args)
     path = parse_path(args.path)
+    check_forward(args.forward)
+    if args.forward != "+x" and out.suffix.lower() not in (".bvh", ".glb"):
+        raise CommandLineError(f"--forward {args.forward}: the axis of a .bvh or .glb file "
+                               f"(Y up); a {out.suffix} holds freewalk's own Z-up world")
+    if args.in_place:
+        check_in_place(path)
     table = load_table(args.model)
     style = _style_option(args.style) if args.style is not None else None
     floor = None
@@ -241,7 +248,7 @@ def cmd_walk(args: argparse.Namespace) -> int:
                          style=style, seed=args.seed, constraint=args.constraint, floor=floor,
                          phases=args.supports == SUPPORT_MODES[1])
     with ProgressBar(frames, f"walking to {out.name}") as tick:
-        export_motion(stream, out, tick)
+        export_motion(placed(stream, path, args.in_place, args.forward), out, tick)
     print(out)
     return 0
 
@@ -443,6 +450,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--supports", choices=SUPPORT_MODES, default=SUPPORT_MODES[0],
                    help="what puts a foot on the floor: support requests (5.1 E, default) or "
                    "the walk motor's fixed support and balance ranges of the cycle")
+    p.add_argument("--in-place", action="store_true",
+                   help="take the walk's progression out (on the spot, for engines that move "
+                   "the character themselves; straight paths only)")
+    p.add_argument("--forward", default="+x",
+                   help="the file's axis the walk faces: +x (default), +z (glTF's convention) "
+                   "or -z")
     p.add_argument("-o", "--output", required=True, help="OUT.bvh, .glb, .csv or .npz")
     p.set_defaults(func=cmd_walk)
 

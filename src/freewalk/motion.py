@@ -255,7 +255,7 @@ class _RunningIntegral:
 
 
 POSE_ARRAYS = ("time", "positions", "rotations", "local", "sites", "phase", "support",
-               "double_support", "contact", "active_support", "residual", "coach")
+               "double_support", "contact", "active_support", "residual", "coach", "progress")
 """The fields of a :class:`~freewalk.walker.Pose` that carry the frame axis in a clip."""
 
 

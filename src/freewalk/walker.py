@@ -196,6 +196,9 @@ class Pose:
     """(...) largest constraint error the correction could not remove, metres."""
     coach: FloatArray = field(default_factory=lambda: np.zeros((2, 7)))
     """(..., 2, 7) the coach legs (5.1 C), radians, before the correction."""
+    progress: FloatArray = field(default_factory=lambda: np.zeros(()))
+    """(...) distance along the path of the body's average position, metres (what an engine's
+    root motion carries; :mod:`freewalk.io.placement` takes it out for in-place cycles)."""
 
     def take(self, index: int) -> Pose:
         """The pose of one walker of the batch."""
@@ -213,6 +216,7 @@ class Pose:
             active_support=self.active_support[index],
             residual=np.asarray(self.residual)[index],
             coach=self.coach[index],
+            progress=np.asarray(self.progress)[index],
         )
 
 
@@ -329,6 +333,7 @@ def pose_at(
         active_support=unlift(corr.support).astype(np.intp),
         residual=unlift(corr.residual),
         coach=q_coach,
+        progress=np.asarray(arc, dtype=np.float64),
     )
     return pose, corr.state
 
