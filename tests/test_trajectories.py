@@ -177,3 +177,21 @@ def test_batch_shapes(paper) -> None:  # type: ignore[no-untyped-def]
     whole = evaluate(paper, big, 2.0)["knee_flexion"]
     parts = evaluate(paper, big[:100], 2.0)["knee_flexion"]
     np.testing.assert_allclose(whole[:100], parts)
+
+
+def test_packed_trajectories_follow_their_entries(paper) -> None:  # type: ignore[no-untyped-def]
+    """evaluate's table is one packed array; an entry replaced afterwards is the one the
+    packed form carries (the pelvis rotation then turns by the new torsion)."""
+    from freewalk.pose import pelvis_rotation
+    from freewalk.rotations import rot_x, rot_y, rot_z
+    from freewalk.trajectories import packed_array
+
+    tr = evaluate(paper, np.array([0.1, 0.6]), np.array([1.0, 2.0]))
+    full = packed_array(tr)
+    assert full.shape == (2, 19)
+    np.testing.assert_array_equal(full[:, 5], tr["pelvis_torsion"])
+    np.testing.assert_array_equal(full[:, 7:9], tr["hip_flexion"])
+    tr["pelvis_torsion"] = np.array([30.0, -45.0])
+    assert packed_array(tr)[1, 5] == -45.0
+    want = rot_z(-45.0) @ rot_x(-tr["pelvis_list"][1]) @ rot_y(-tr["pelvis_tilt"][1])
+    np.testing.assert_allclose(pelvis_rotation(tr)[1], want, atol=1e-12)

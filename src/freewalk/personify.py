@@ -33,7 +33,12 @@ from numpy.typing import ArrayLike
 from .checks import FloatArray
 from .errors import StyleError
 from .io.jsontext import read_json, read_json_file
-from .trajectories import ALL_TRAJECTORIES, SIDED_TRAJECTORIES, Trajectories
+from .trajectories import (
+    ALL_TRAJECTORIES,
+    SIDED_TRAJECTORIES,
+    Trajectories,
+    pack_trajectories,
+)
 
 TRANSLATIONS = ("vertical", "lateral", "forward")
 ALPHA_RANGE = (-3.0, 3.0)
@@ -243,7 +248,8 @@ def personify(
             nz = smooth_noise(noise_clock[name], a, seed, name, 2 if sided else 1)
             val = val + (nz if sided else nz[..., 0])
         out[name] = np.asarray(val)
-    return out
+    # one packed table, as the compiled pose kernels take it
+    return pack_trajectories(out) if set(out) == set(ALL_TRAJECTORIES) else out
 
 
 def style_arrays(style: Style) -> dict[str, dict[str, FloatArray]]:

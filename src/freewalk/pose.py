@@ -22,19 +22,12 @@ z up at rest; angles in degrees in the paper's signs.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numpy.typing import ArrayLike
 
 from .checks import FloatArray
 from .skeleton import Skeleton
-from .trajectories import (
-    ALL_TRAJECTORIES,
-    SCALAR_TRAJECTORIES,
-    SIDED_TRAJECTORIES,
-    Trajectories,
-)
+from .trajectories import Trajectories, packed_array
 
 
 def hip_adduction(skeleton: Skeleton, lcr_width: FloatArray, sway: ArrayLike = 0.0
@@ -51,20 +44,11 @@ def hip_adduction(skeleton: Skeleton, lcr_width: FloatArray, sway: ArrayLike = 0
 
 def pack(traj: Trajectories) -> tuple[tuple[int, ...], FloatArray]:
     """The batch shape of ``traj`` and its trajectories as one (N, 19) array, in the column
-    order of :mod:`freewalk.trajectory_kernel` (that of :data:`ALL_TRAJECTORIES`, the sided
-    ones as left, right)."""
-    shape = np.broadcast_shapes(*(np.shape(traj[n]) for n in SCALAR_TRAJECTORIES),
-                                *(np.shape(traj[n])[:-1] for n in SIDED_TRAJECTORIES))
-    out = np.empty((*shape, len(SCALAR_TRAJECTORIES) + 2 * len(SIDED_TRAJECTORIES)))
-    k = 0
-    for name in ALL_TRAJECTORIES:
-        if name in SIDED_TRAJECTORIES:
-            out[..., k : k + 2] = traj[name]
-            k += 2
-        else:
-            out[..., k] = traj[name]
-            k += 1
-    return shape, out.reshape(math.prod(shape), -1)
+    order of :mod:`freewalk.trajectory_kernel` (no copy when ``traj`` is packed already, as
+    :func:`freewalk.trajectories.evaluate` and :func:`freewalk.personify.personify` return
+    them)."""
+    full = packed_array(traj)
+    return full.shape[:-1], np.ascontiguousarray(full).reshape(-1, full.shape[-1])
 
 
 def pelvis_rotation(traj: Trajectories) -> FloatArray:

@@ -37,11 +37,14 @@ __all__ = [
     "BUILTIN_TABLES",
     "CURVES",
     "ControlTable",
+    "PackedTrajectories",
     "SCALAR_TRAJECTORIES",
     "SIDED_TRAJECTORIES",
     "Trajectories",
     "evaluate",
     "load_table",
+    "pack_trajectories",
+    "packed_array",
 ]
 
 
@@ -71,23 +74,73 @@ def evaluate(
     else:
         ds = np.broadcast_to(np.asarray(stance, dtype=np.float64), shape)
     size = math.prod(shape)
-    out = np.empty((*shape, len(ALL_TRAJECTORIES) + len(SIDED_TRAJECTORIES)))
+    out = np.empty((*shape, N_COLUMNS))
     knots, scale, ct, cy, cs, count, shoulder = packed(table)
     trajectory_kernel.evaluate_rows(knots, scale, ct, cy, cs, count, shoulder,
                                     np.ascontiguousarray(tl).reshape(size),
                                     np.ascontiguousarray(v).reshape(size),
                                     np.ascontiguousarray(ds).reshape(size),
                                     out.reshape(size, -1))
-    columns: Trajectories = {}
+    return PackedTrajectories(out)
+
+
+N_COLUMNS = len(SCALAR_TRAJECTORIES) + 2 * len(SIDED_TRAJECTORIES)
+"""Columns of a packed table: one per scalar trajectory, two (left, right) per sided one."""
+
+
+class PackedTrajectories(dict[str, FloatArray]):
+    """Trajectories whose values are views of one array (..., 19), its columns in the order
+    of :data:`ALL_TRAJECTORIES` (the sided ones as left, right): the compiled kernels take
+    that array as it is (:meth:`rows`) instead of gathering the columns again."""
+
+    def __init__(self, full: FloatArray) -> None:
+        views: dict[str, FloatArray] = {}
+        k = 0
+        for name in ALL_TRAJECTORIES:
+            if name in SIDED_TRAJECTORIES:
+                views[name] = full[..., k : k + 2]
+                k += 2
+            else:
+                views[name] = full[..., k]
+                k += 1
+        super().__init__(views)
+        self._full = full
+        self._views = tuple(views.values())
+
+    def rows(self) -> FloatArray | None:
+        """The packed array, (..., 19), while every entry is still its view (None once one
+        has been replaced)."""
+        if len(self) != len(self._views) or any(
+                self.get(name) is not view
+                for name, view in zip(ALL_TRAJECTORIES, self._views, strict=True)):
+            return None
+        return self._full
+
+
+def packed_array(traj: Trajectories) -> FloatArray:
+    """``traj`` as one array (..., 19) in the order of :class:`PackedTrajectories` (its own
+    array, without a copy, when it is one still packed)."""
+    if isinstance(traj, PackedTrajectories):
+        full = traj.rows()
+        if full is not None:
+            return full
+    shape = np.broadcast_shapes(*(np.shape(traj[n]) for n in SCALAR_TRAJECTORIES),
+                                *(np.shape(traj[n])[:-1] for n in SIDED_TRAJECTORIES))
+    full = np.empty((*shape, N_COLUMNS))
     k = 0
     for name in ALL_TRAJECTORIES:
-        if name in SIDED_TRAJECTORIES:
-            columns[name] = out[..., k : k + 2]
-            k += 2
-        else:
-            columns[name] = out[..., k]
-            k += 1
-    return columns
+        width = 2 if name in SIDED_TRAJECTORIES else 1
+        full[..., k : k + width] = np.asarray(traj[name])[..., None] if width == 1 else traj[
+            name]
+        k += width
+    return full
+
+
+def pack_trajectories(traj: Trajectories) -> PackedTrajectories:
+    """``traj`` as a :class:`PackedTrajectories` (itself when it is one still packed)."""
+    if isinstance(traj, PackedTrajectories) and traj.rows() is not None:
+        return traj
+    return PackedTrajectories(packed_array(traj))
 
 
 PACKED_CURVES = ("thorax_torsion", "hip_flexion", "knee_flexion", "ankle_flexion",
