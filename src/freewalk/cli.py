@@ -63,6 +63,7 @@ from .schedule import Schedule
 from .trajectories import ControlTable, load_table
 
 if TYPE_CHECKING:
+    from .motion import Motion
     from .personify import Style
 
 Handler = Callable[[argparse.Namespace], int]
@@ -209,7 +210,7 @@ def cmd_walk(args: argparse.Namespace) -> int:
     chunk: each chunk of frames is computed, written and dropped, so memory stays bounded
     whatever ``--duration``."""
     from .io.placement import check_forward, check_in_place, placed
-    from .motion import walk_chunks
+    from .motion import ClipStream, walk_chunks
     from .path import parse_path
     from .schedule import parse_schedule
 
@@ -243,14 +244,41 @@ def cmd_walk(args: argparse.Namespace) -> int:
         from .floor import load_floor
 
         floor = load_floor(args.floor)
-    stream = walk_chunks(args.duration, args.fps, vr=vr, speed=speed, height=height,
-                         model=table, path=path, public_path=not args.private_path,
-                         style=style, seed=args.seed, constraint=args.constraint, floor=floor,
-                         phases=args.supports == SUPPORT_MODES[1])
+    clip: Motion | ClipStream
+    if args.cycle is not None:
+        clip = _cycles(args, vr, speed, height, table, path, style, floor)
+        frames = clip.frames
+    else:
+        clip = walk_chunks(args.duration, args.fps, vr=vr, speed=speed, height=height,
+                           model=table, path=path, public_path=not args.private_path,
+                           style=style, seed=args.seed, constraint=args.constraint, floor=floor,
+                           phases=args.supports == SUPPORT_MODES[1])
     with ProgressBar(frames, f"walking to {out.name}") as tick:
-        export_motion(placed(stream, path, args.in_place, args.forward), out, tick)
+        export_motion(placed(clip, path, args.in_place, args.forward), out, tick)
     print(out)
     return 0
+
+
+def _cycles(args: argparse.Namespace, vr: Schedule | None, speed: Schedule | None,
+            height: float, table: ControlTable, path: object, style: Style | None,
+            floor: object) -> Motion:
+    """``--cycle N``: a looping clip of N cycles (:func:`freewalk.motion.walk_cycles`), after
+    checking that the walk can loop: one constant VR, a straight line, no height field."""
+    from .motion import walk_cycles
+    from .path import LinePath
+
+    schedule = vr if vr is not None else speed
+    assert schedule is not None
+    if np.unique(schedule.values).size != 1:
+        raise CommandLineError("--cycle: a loop needs a constant --vr (or --speed), not a "
+                               "schedule")
+    if not isinstance(path, LinePath) or floor is not None:
+        raise CommandLineError("--cycle: a loop is walked on a straight line over flat ground "
+                               "(--path line, no --floor)")
+    value = float(schedule.values[0]) / (1.0 if vr is not None else LEG_FRACTION * height)
+    return walk_cycles(args.cycle, args.fps, vr=value, height=height, model=table, style=style,
+                       seed=args.seed, constraint=args.constraint,
+                       phases=args.supports == SUPPORT_MODES[1])
 
 
 def _check_supports(args: argparse.Namespace) -> None:
@@ -450,6 +478,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--supports", choices=SUPPORT_MODES, default=SUPPORT_MODES[0],
                    help="what puts a foot on the floor: support requests (5.1 E, default) or "
                    "the walk motor's fixed support and balance ranges of the cycle")
+    p.add_argument("--cycle", type=int, metavar="N",
+                   help="exactly N gait cycles at a constant --vr on a straight line, the last "
+                   "frame joining the first (a loop for engines; --duration is then unused)")
     p.add_argument("--in-place", action="store_true",
                    help="take the walk's progression out (on the spot, for engines that move "
                    "the character themselves; straight paths only)")

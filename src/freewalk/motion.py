@@ -11,7 +11,7 @@ frame (tests check it).
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
 from typing import Any
 
 import numpy as np
@@ -71,6 +71,83 @@ class Motion:
     def root(self) -> FloatArray:
         """(F, 3) world position of the root joint."""
         return self.pose.positions[:, 0]
+
+
+WARMUP_CYCLES = 2
+"""Cycles walked before a looping clip starts (the supports and the correction settle)."""
+MAX_CYCLES = 100
+"""Most cycles a looping clip may hold."""
+
+
+def walk_cycles(
+    cycles: int,
+    fps: float = 60.0,
+    vr: float = 1.4,
+    height: float = 1.75,
+    model: str | ControlTable = "calibrated",
+    style: Style | str | None = None,
+    seed: int = 0,
+    constraint: int = 3,
+    phases: bool = False,
+) -> Motion:
+    """Exactly ``cycles`` gait cycles of free walking at a constant ``vr`` on a straight line,
+    from a left heel strike to the next left heel strike ``cycles`` cycles later, both frames
+    included: the last frame is the first again, moved on by the cycles' length, so the clip
+    loops without a jump (a game engine's walk cycle; drop the last frame if the engine
+    repeats it). The cycles fit a whole number of frames: the rate is ``fps`` adjusted by at
+    most half a frame per clip (the clip's ``fps`` says which). The walk settles for
+    :data:`WARMUP_CYCLES` cycles first. A style with noise cannot loop and is refused, as are
+    a VR of 0 and a count outside [1, MAX_CYCLES]."""
+    if isinstance(cycles, bool) or not isinstance(cycles, int | np.integer) or not (
+            1 <= cycles <= MAX_CYCLES):
+        raise ParameterError("cycles", cycles, f"a whole number of cycles in [1, {MAX_CYCLES}]")
+    check_range("fps", fps, 1.0, 1000.0, unit="Hz")
+    check_range("vr", vr, 0.0, 3.0, low_open=True, unit="Tj/s")
+    table = model if isinstance(model, ControlTable) else load_table(model)
+    sty = _as_style(style)
+    noisy = [k for k, a in sty.noise_amplitude.items() if np.any(np.asarray(a) != 0.0)]
+    if noisy:
+        raise ParameterError("style", sty.name or "style",
+                             f"a style without noise for a looping clip (noise on {noisy})")
+    period = float(cycles / table.laws.fc(vr))  # seconds
+    steps = max(1, int(round(period * fps)))  # frames per loop, the last one excluded
+    rate = steps / period
+    warm = WARMUP_CYCLES * steps  # frames of the warm-up: a whole number of cycles too
+    whole = walk_clip((warm + steps + 1) / rate, rate, vr=Schedule.constant(vr), height=height,
+                      model=table, style=sty, seed=seed, constraint=constraint, phases=phases)
+    pose = _closed_loop(whole.skeleton, slice_pose(whole.pose, slice(warm, warm + steps + 1)))
+    # (from the path's start and time 0: the warm-up's stride and time taken off)
+    back = np.array([float(np.asarray(pose.progress)[0]), 0.0, 0.0])
+    pose = replace(pose, time=np.asarray(pose.time) - float(np.asarray(pose.time)[0]),
+                   positions=pose.positions - back, sites=pose.sites - back,
+                   progress=np.asarray(pose.progress) - back[0])
+    return Motion(skeleton=whole.skeleton, fps=rate, pose=pose)
+
+
+def _closed_loop(skeleton: Skeleton, pose: Pose) -> Pose:
+    """``pose`` (frames first) with what its last frame misses of its first (moved on by the
+    loop's advance) spread over the frames, growing linearly from nothing at the first frame:
+    each joint's rotation by a growing share of its missing rotation (scipy's rotation vectors),
+    the root by a growing share of its missing translation; positions and sites again by
+    forward kinematics. A walk whose supports and correction have settled misses nothing (the
+    clip is unchanged); the correction's discrete retries can leave about 0.5 mm."""
+    from scipy.spatial.transform import Rotation
+
+    from .skeleton import forward_kinematics, site_positions
+
+    local = pose.local
+    miss = Rotation.from_matrix(np.einsum("jab,jcb->jac", local[0], local[-1])).as_rotvec()
+    w = np.linspace(0.0, 1.0, local.shape[0])[:, None, None]  # (F, 1, 1)
+    turn = Rotation.from_rotvec((w * miss[None]).reshape(-1, 3)).as_matrix()
+    new_local = np.einsum("fjab,fjbc->fjac", turn.reshape(*local.shape), local)
+    root = pose.positions[:, 0]
+    advance = float(np.asarray(pose.progress)[-1] - np.asarray(pose.progress)[0])
+    gap = root[0] + np.array([advance, 0.0, 0.0]) - root[-1]
+    rel, world = forward_kinematics(skeleton, new_local, np.zeros(3))
+    new_root = root + w[:, :, 0] * gap[None]
+    positions = new_root[:, None, :] + rel
+    sites = new_root[:, None, :] + site_positions(skeleton, rel, world)
+    return replace(pose, local=new_local, rotations=world, positions=positions, sites=sites)
 
 
 def walk_clip(
