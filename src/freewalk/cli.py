@@ -202,7 +202,7 @@ _DEMO_EXTRAS: list[Callable[[Path], list[Path]]] = []
 """Further demo outputs registered by later modules (the walk exports)."""
 
 
-WALK_EXTENSIONS = (".bvh", ".glb", ".csv", ".npz")
+WALK_EXTENSIONS = (".bvh", ".glb", ".csv", ".npz", ".fbx")
 
 
 def cmd_walk(args: argparse.Namespace) -> int:
@@ -225,8 +225,12 @@ def cmd_walk(args: argparse.Namespace) -> int:
     check_range("duration", args.duration, 0.0, 24 * 3600.0, low_open=True, unit="s")
     check_range("fps", args.fps, 1.0, 1000.0, unit="Hz")
     frames = max(1, int(round(args.duration * args.fps)))
-    if out.suffix.lower() == ".glb":
+    if out.suffix.lower() in (".glb", ".fbx"):  # (an FBX is made from a GLB)
         check_glb_duration(frames, args.duration, args.fps)
+    if out.suffix.lower() == ".fbx":
+        from .io.fbx import check_fbx_support
+
+        check_fbx_support()
     if speed is not None:
         check_speed(speed, frames, args.fps, height)
     _check_supports(args)
@@ -385,6 +389,10 @@ def export_motion(clip: object, out: Path, progress: Callable[[int, int], None] 
         from .io.gltf import write_glb
 
         return write_glb(clip, out, progress=progress)
+    if ext == ".fbx":
+        from .io.fbx import write_fbx
+
+        return write_fbx(clip, out, progress=progress)
     from .io.tables import write_csv, write_npz
 
     if ext == ".csv":
