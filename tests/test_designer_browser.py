@@ -330,3 +330,15 @@ def test_the_plots_never_hide_the_figure_and_fold_away(page: Any) -> None:
             assert page.inner_text(sel).startswith(words)
     finally:
         page.set_viewport_size({"width": 1280, "height": 800})
+
+
+def test_save_take_downloads_the_recording(page: Any) -> None:
+    # issue 13: the live work could not be kept; now the session is recorded as a take
+    from freewalk.take import parse_take
+
+    page.evaluate("window.freewalk.send({type: 'set', params: {vr: 1.3}})")
+    page.wait_for_function("Math.abs(window.freewalk.state.gait.target.vr - 1.3) < 1e-6")
+    with page.expect_download() as dl:
+        page.click("#save-take")
+    take = parse_take(Path(dl.value.path()).read_text())
+    assert any(k.message == {"type": "set", "params": {"vr": 1.3}} for k in take.keys)

@@ -249,7 +249,10 @@ def cmd_walk(args: argparse.Namespace) -> int:
 
         floor = load_floor(args.floor)
     clip: Motion | ClipStream
-    if args.cycle is not None:
+    if args.take is not None:
+        clip = _take(args)
+        frames = clip.frames
+    elif args.cycle is not None:
         clip = _cycles(args, vr, speed, height, table, path, style, floor)
         frames = clip.frames
     else:
@@ -261,6 +264,18 @@ def cmd_walk(args: argparse.Namespace) -> int:
         export_motion(placed(clip, path, args.in_place, args.forward), out, tick)
     print(out)
     return 0
+
+
+def _take(args: argparse.Namespace) -> Motion:
+    """``--take FILE``: the take rendered at ``--fps`` (freewalk.take)."""
+    from .take import load_take, render_take
+
+    given = [o for o, v in (("--vr", args.vr), ("--speed", args.speed), ("--style", args.style),
+                            ("--cycle", args.cycle)) if v is not None]
+    if given:
+        raise CommandLineError(f"--take gives the whole walk: {', '.join(given)} cannot be "
+                               "given with it")
+    return render_take(load_take(args.take), args.fps)
 
 
 def _cycles(args: argparse.Namespace, vr: Schedule | None, speed: Schedule | None,
@@ -486,6 +501,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--supports", choices=SUPPORT_MODES, default=SUPPORT_MODES[0],
                    help="what puts a foot on the floor: support requests (5.1 E, default) or "
                    "the walk motor's fixed support and balance ranges of the cycle")
+    p.add_argument("--take", metavar="FILE.json",
+                   help="render a take (a designer recording or keyed settings, docs/takes.md) "
+                   "instead of --vr/--speed/--style: its start settings and keys drive")
     p.add_argument("--cycle", type=int, metavar="N",
                    help="exactly N gait cycles at a constant --vr on a straight line, the last "
                    "frame joining the first (a loop for engines; --duration is then unused)")

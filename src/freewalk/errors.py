@@ -55,6 +55,10 @@ class FloorError(FreewalkError):
     """A height field is malformed (NaN, holes, a grid that is not regular, too steep)."""
 
 
+class TakeError(FreewalkError):
+    """A take file (a recorded or keyed session, :mod:`freewalk.take`) is malformed."""
+
+
 def _show(value: Any) -> str:
     """A short rendering of an offending value: a number, the first bad element of an
     array with the array's shape, or (for anything else) a repr cut to 80 characters."""

@@ -353,8 +353,12 @@ def record(walker: Walker, duration: float, fps: float = 60.0) -> Motion:
     check_range("duration", duration, 0.0, 24 * 3600.0, low_open=True, unit="s")
     check_range("fps", fps, 1.0, 1000.0, unit="Hz")
     poses = [walker.step(1.0 / fps) for _ in range(max(1, int(round(duration * fps))))]
+    return motion_of(poses, float(walker.model.heights[0]), fps)
+
+
+def motion_of(poses: list[Pose], height: float, fps: float) -> Motion:
+    """A clip of the poses one walker took frame by frame (a batch of one each)."""
     stacked = {f: np.stack([np.asarray(getattr(p, f)) for p in poses]) for f in POSE_ARRAYS}
     gait = Gait(**{f.name: np.stack([np.asarray(getattr(p.gait, f.name)) for p in poses])
                    for f in fields(Gait)})
-    height = float(walker.model.heights[0])
     return Motion(skeleton=make_skeleton(height), fps=float(fps), pose=Pose(gait=gait, **stacked))

@@ -719,6 +719,14 @@ def create_app(session: Session | None = None, rate: float = DISPLAY_RATE,
         return {**hub.session.state(), "frame": hub.session.frame(),
                 "three_available": three is not None}
 
+    @app.get("/api/take")
+    async def get_take() -> Response:
+        """The session so far as a take file (freewalk.take): start settings and every
+        accepted change at its model time; `freewalk walk --take` renders it."""
+        body = dumps(hub.session.take().to_dict())
+        return Response(body, media_type="application/json",
+                        headers={"Content-Disposition": 'attachment; filename="take.json"'})
+
     @app.get("/api/style")
     async def get_style() -> dict[str, Any]:
         return hub.session.current_style().to_dict()

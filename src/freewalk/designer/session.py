@@ -44,6 +44,7 @@ from ..personify import (
 )
 from ..schedule import Schedule
 from ..skeleton import JOINTS, PARENTS, SITE_NAMES
+from ..take import KEYED_TYPES, Key, Take
 from ..trajectories import ALL_TRAJECTORIES, BUILTIN_TABLES, SIDED_TRAJECTORIES
 from ..walker import Pose, Walker, adaptation
 from .protocol import (
@@ -147,6 +148,10 @@ class _Snapshot:
     settings: dict[str, Any]
 
 
+MAX_RECORDED = 100_000
+"""Most changes a session records for its take (the rate limits allow about 100 a second)."""
+
+
 class Session:
     """The designer's one walker and its live settings (shared by every client)."""
 
@@ -176,6 +181,12 @@ class Session:
         self.path_request = PathRequest(kind="line")
         self.constraint: int | None = constraint if self.constraint_supported else None
         self.last = self.walker.pose()
+        self.start = {"height": height, "vr": vr, "model": model,
+                      "style": style if isinstance(style, str) else "neutral", "seed": seed,
+                      "constraint": constraint, "response": response}
+        """The settings the session started from (a take's ``start``)."""
+        self.recording: list[Key] = []
+        """Every accepted change that a take keys, at the model time it was applied."""
 
     # -- the walker ------------------------------------------------------------------------
     @property
@@ -339,7 +350,17 @@ class Session:
             raise ProtocolError(f"{t}: {_describe(exc)}") from exc
         self.undo = snap
         self.rev += 1
+        if t in KEYED_TYPES and len(self.recording) < MAX_RECORDED:
+            self.recording.append(Key(t=float(self.walker.state.time),
+                                      message={"type": t, **msg.fields}))
         return None
+
+    def take(self) -> Take:
+        """The session so far as a take (:mod:`freewalk.take`): its start settings and every
+        recorded change, up to the walker's time now."""
+        now = max(float(self.walker.state.time), 1.0 / 60.0)
+        return Take(duration=now, start=dict(self.start),
+                    keys=tuple(k for k in self.recording if k.t <= now))
 
     def check_walker(self) -> None:
         """Refuse motor settings the walker could not walk with: the walker's own response
