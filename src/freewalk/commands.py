@@ -19,5 +19,9 @@ def _register() -> None:
 
     SUBCOMMANDS.append(add_design_command)
 
+    from .sensing.command import add_radar_command
+
+    SUBCOMMANDS.append(add_radar_command)
+
 
 _register()

@@ -1,0 +1,113 @@
+"""``freewalk radar``: a walk's radar return, micro-Doppler spectrogram and segment kinematics
+(issue 14), as an .npz of arrays or a .png of the spectrogram."""
+
+from __future__ import annotations
+
+import argparse
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ParameterError
+
+MAX_WALK_FPS = 1000.0
+"""The walk is computed at the PRF up to this rate, then resampled to the pulses."""
+
+
+def _point(text: str) -> tuple[float, float, float]:
+    try:
+        x, y, z = (float(v) for v in text.split(","))
+    except ValueError as exc:
+        raise ParameterError("--radar", text, "a point X,Y,Z in metres") from exc
+    return x, y, z
+
+
+def add_radar_command(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = subparsers.add_parser("radar", help="a walk's monostatic radar return and its "
+                              "micro-Doppler spectrogram (.npz arrays or .png picture)")
+    p.add_argument("--vr", default="1.4", help="VR schedule (as for freewalk walk)")
+    p.add_argument("--height", type=float, default=1.75, help="body height H, m")
+    p.add_argument("--model", default="calibrated", help="control-point table")
+    p.add_argument("--duration", type=float, default=8.0, help="seconds (default 8)")
+    p.add_argument("--path", default="line", help="line, circle:R or a file")
+    p.add_argument("--style", help="a shipped style or a style file")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--constraint", type=int, default=3)
+    p.add_argument("--carrier", type=float, default=5.8e9, help="carrier frequency, Hz")
+    p.add_argument("--prf", type=float, default=1000.0, help="pulse repetition frequency, Hz")
+    p.add_argument("--radar", default="10,0,1", help="radar position X,Y,Z, metres")
+    p.add_argument("--noise-db", type=float, help="white noise this far below the signal")
+    p.add_argument("--window", default="hann", help="STFT window (scipy.signal)")
+    p.add_argument("--nperseg", type=int, default=256, help="STFT samples per segment")
+    p.add_argument("--noverlap", type=int, help="STFT overlap (default 7/8 of nperseg)")
+    p.add_argument("-o", "--output", required=True, help="OUT.npz or OUT.png")
+    p.set_defaults(func=cmd_radar)
+
+
+def cmd_radar(args: argparse.Namespace) -> int:
+    """Walk (as ``freewalk walk``), then compute the radar return and write it."""
+    from ..io.atomic import atomic_output, check_output
+    from ..motion import walk_clip
+    from ..path import parse_path
+    from ..schedule import parse_schedule
+    from .radar import radar
+    from .segments import segments
+
+    out = check_output(args.output, (".npz", ".png"))
+    where = _point(args.radar)
+    fps = min(float(args.prf), MAX_WALK_FPS)
+    motion = walk_clip(args.duration, fps, vr=parse_schedule(args.vr, "--vr"),
+                       height=args.height, model=args.model, path=parse_path(args.path),
+                       style=args.style, seed=args.seed, constraint=args.constraint)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        r = radar(motion, args.carrier, args.prf, where, args.noise_db, args.window,
+                  args.nperseg, args.noverlap)
+    for w in caught:
+        print(f"freewalk radar: warning: {w.message}")
+    if out.suffix.lower() == ".png":
+        _picture(r, out, args)
+    else:
+        seg = segments(motion)
+        with atomic_output(out) as tmp, tmp.open("wb") as fh:
+            np.savez_compressed(
+                fh, time=r.time, signal=r.signal, carrier=args.carrier, prf=r.prf,
+                wavelength=r.wavelength, radar=np.asarray(where),
+                spectrogram_db=r.spectrogram_db, spectrogram_time=r.spectrogram_time,
+                doppler_velocity=r.doppler_velocity, range_bins=r.range_bins,
+                range_time=r.range_time, max_unaliased_velocity=r.max_unaliased_velocity,
+                segment_time=motion.times, segment_names=np.array(seg.names),
+                segment_positions=seg.positions, segment_velocities=seg.velocities,
+                segment_axes=seg.axes, segment_lengths=seg.lengths)
+    print(out)
+    return 0
+
+
+def _picture(r: object, out: Path, args: argparse.Namespace) -> None:
+    """The spectrogram with its axes: time (s) and Doppler velocity (m/s), dB."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ..io.atomic import atomic_output
+
+    fig, ax = plt.subplots(figsize=(9, 4.5), dpi=110)
+    t = r.spectrogram_time  # type: ignore[attr-defined]
+    v = r.doppler_velocity  # type: ignore[attr-defined]
+    im = ax.pcolormesh(t, v, r.spectrogram_db, vmin=-50, vmax=0,  # type: ignore[attr-defined]
+                       shading="nearest", cmap="viridis")
+    seen = v[(r.spectrogram_db > -50.0).any(axis=1)]  # type: ignore[attr-defined]
+    if seen.size:
+        pad = 0.15 * max(float(np.ptp(seen)), 1.0)
+        ax.set_ylim(float(seen.min()) - pad, float(seen.max()) + pad)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("Doppler velocity (m/s, + approaching)")
+    ax.set_title(f"micro-Doppler of a walk: VR {args.vr}, carrier {args.carrier / 1e9:g} GHz, "
+                 f"PRF {args.prf:g} Hz, radar at {args.radar} m")
+    fig.colorbar(im, ax=ax, label="power (dB of the maximum)")
+    fig.tight_layout()
+    with atomic_output(out) as tmp, tmp.open("wb") as fh:
+        fig.savefig(fh, format="png")
+    plt.close(fig)
