@@ -80,7 +80,7 @@ RELEASE_FRACTION = 0.35
 """Part of the swing (balance) duration over which a leg that leaves the floor eases back to
 its coach: long enough not to whip the foot forward, short enough to land where the coach
 lands."""
-PLANNED = (3, 4)
+PLANNED = (3, 4, 5)
 """Constraints corrected by the planned correction (see :func:`_planned`); the others (and
 ``phases``) by the per-frame one."""
 HYSTERESIS = 0.002
@@ -330,7 +330,8 @@ def correct(
     if constraint in PLANNED and not phases:
         q, dz, residual, planned = _planned(geo, times, root, root_rot, h, q_coach, contact,
                                             laid, headings, phase, fl, state, roll_from,
-                                            tb - t_start, in_support, iterations)
+                                            tb - t_start, in_support, iterations,
+                                            uneven=constraint == 5)
         new_state = replace(planned, contact=contact[-1], anchors=laid[-1],
                             heading=headings[-1], blocked=blocked[-1],
                             in_support=in_support[-1], start_time=t_start[-1])
@@ -639,6 +640,9 @@ CLEAR_SOFTNESS = 0.0012
 HOVER_SOFTNESS = 0.00004
 """Width (metres) of the smooth maximum that holds a landed point on or above the floor."""
 LAND_PHASE = 0.97
+APPROACH = 0.3
+"""Part of the swing (up to LAND_PHASE) over which a swinging foot is turned to the slope
+it will land on."""
 """The cycle phase (t%) by which a released foot is back on its coach: its planned landing."""
 RELEASE_SPAN = 0.6
 """Part of the swing (from take-off to LAND_PHASE) over which a released foot returns to
@@ -665,6 +669,17 @@ STRETCH_SOFTNESS = 0.01
 FOLLOW_SPAN = 0.4
 """Part of the swing over which a swinging foot comes to follow the pelvis offset."""
 PREFER = 1.0
+RIDE = 1.0
+"""On a height field (constraint 5): share of the coach feet's mean depth under the floor by
+which the pelvis is expected to rise, so that a stretched leg rolls its foot onto its toes
+to let it (the body rides over the ground)."""
+PREFER_HIGH_SOFTNESS = 0.004
+"""On a height field: width (metres) of the smooth maximum of the two ankles' vertical moves
+that the pelvis prefers to follow (the higher foot: the one stepping up)."""
+
+"""Share of the feet's mean depth under the floor (their coach's) the pelvis is expected to
+rise by when a stretched leg's foot is rolled onto its toes."""
+"""Share of that mean taken over the feet on the floor only (the rest over both feet)."""
 """Share of the feet's mean vertical move that the pelvis follows where the legs allow."""
 DZ_TIME = 0.1
 """Time constant (seconds) of the filter the pelvis offset's preference goes through."""
@@ -700,6 +715,16 @@ RETRY_RESIDUAL = 0.001
 """A frame whose feet on the floor miss their targets by more (metres) is solved again."""
 RETRY_ITERATIONS = 6
 """Further iterations of that solve."""
+REST_LEVER = 0.1
+"""Lever (metres) that prices a turn of a foot on the floor against a lift of it: turning
+is preferred (the pivot stays on its anchor)."""
+REST_SOFTNESS = 0.00005
+"""Width (metres) over which a point's violation of the floor sets in (a softplus)."""
+REST_STIFFNESS = 2000.0
+"""Stiffness of the penalty on a point under the floor (per metre: a point on the floor is
+left 0.1-0.2 mm above it, a fix of 10 mm leaves 0.005 mm under)."""
+REST_NEWTON = 12
+"""Newton iterations of that fix."""
 N_OFFSET = 7
 """A foot's offset from its coach: translation (3), rotation vector (3), roll (1)."""
 
@@ -824,12 +849,95 @@ def _hermite(u: FloatArray) -> tuple[FloatArray, FloatArray]:
     return h0, h1
 
 
+def _approach(sites: FloatArray, ball: FloatArray, foot_x: FloatArray,
+              phase: FloatArray, r_phase: FloatArray, h: FloatArray, fl: Floor) -> FloatArray:
+    """The offset (..., 7) that turns a swinging foot, about its heel, to the slope of the
+    floor it is coming down on (the sole's pitch of anchors laid through its heel), eased in
+    over the last APPROACH of its swing: on the floor the foot is turned to its anchors'
+    slope, so it lands already turned. Zero on flat ground."""
+    heading = _heading(foot_x)
+    laid = _anchor_layout(np.zeros(heading.shape, dtype=np.intp), sites[..., 0, :], heading,
+                          h[..., None], fl)
+    sole = laid[..., 3, :] - laid[..., 0, :]
+    slope = sole[..., 2] / np.maximum(np.linalg.norm(sole, axis=-1), 1e-9)
+    whole = np.clip(np.mod(phase - r_phase, 1.0) / np.maximum(LAND_PHASE - r_phase, 0.05),
+                    0.0, 1.0)
+    ease = np.where(r_phase < 0.0, 0.0,
+                    _smootherstep(np.clip((whole - 1.0 + APPROACH) / APPROACH, 0.0, 1.0)))
+    lateral = np.stack([-np.sin(heading), np.cos(heading), np.zeros_like(heading)], -1)
+    rot = -(ease * np.arcsin(np.clip(slope, -1.0, 1.0)))[..., None] * lateral
+    arm = sites[..., 0, :] - ball
+    shift = arm - np.einsum("...ij,...j->...i", rotvec_matrices(rot), arm)
+    return np.concatenate([shift, rot, np.zeros((*heading.shape, 1))], axis=-1)
+
+
+def _rest_fix(x: FloatArray, deficit: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """The smallest rigid fix (lift L, pitch theta) (...) of a foot's points (..., 4) at
+    signed distances ``x`` ahead of its pivot, so that each rises by L + theta x to cover
+    its ``deficit`` (how far it is under the floor): min L^2 + (REST_LEVER
+    theta)^2, the constraints by a stiff penalty on a softplus of their violation (so the fix
+    varies smoothly as points come and go), by Newton's method (the problem is convex)."""
+    lam = np.zeros(deficit.shape[:-1])
+    th = np.zeros(deficit.shape[:-1])
+    w = REST_SOFTNESS
+    for _ in range(int(REST_NEWTON)):
+        r = deficit - lam[..., None] - th[..., None] * x
+        sp = _softplus(r, w)
+        d1 = _sigmoid(r / w)
+        d2 = d1 * (1.0 - d1) / w
+        k = REST_STIFFNESS * (d1 * d1 + sp * d2)
+        g_l = lam - REST_STIFFNESS * np.sum(sp * d1, axis=-1)
+        g_t = REST_LEVER ** 2 * th - REST_STIFFNESS * np.sum(sp * d1 * x, axis=-1)
+        h_ll = 1.0 + np.sum(k, axis=-1)
+        h_lt = np.sum(k * x, axis=-1)
+        h_tt = REST_LEVER ** 2 + np.sum(k * x * x, axis=-1)
+        det = h_ll * h_tt - h_lt * h_lt
+        lam = lam - (h_tt * g_l - h_lt * g_t) / det
+        th = th - (h_ll * g_t - h_lt * g_l) / det
+    return lam, th
+
+
+def _rest_rigid(sites: FloatArray, ball: FloatArray, pivot: FloatArray, d_s: FloatArray,
+                rot_s: FloatArray, headings: FloatArray, fl: Floor, contact: BoolArray
+                ) -> tuple[FloatArray, FloatArray]:
+    """The rigid move (``d_s`` of the ball, rotation vector ``rot_s``) of each foot on the
+    floor, turned about the image of its ``pivot`` by a pitch (and lifted by what turning
+    cannot do, see :func:`_rest_fix`) so that none of its points is under the floor: on a
+    bump the sole rests on the points that carry it, the foot keeps its shape (per-point
+    maxima would bend it, and the legs could not follow). Two rounds (the ground is read
+    again where the first one moved the points)."""
+    from scipy.spatial.transform import Rotation
+
+    fwd = np.stack([np.cos(headings), np.sin(headings)], axis=-1)
+    lateral = np.stack([-np.sin(headings), np.cos(headings), np.zeros_like(headings)], -1)
+    on = contact.astype(np.float64)
+    for _ in range(2):
+        rs = rotvec_matrices(rot_s)
+        pts = (ball + d_s)[..., None, :] + np.einsum("...ij,...kj->...ki", rs,
+                                                      sites - ball[..., None, :])
+        piv = ball + d_s + np.einsum("...ij,...j->...i", rs, pivot - ball)
+        x = np.sum((pts - piv[..., None, :])[..., :2] * fwd[..., None, :], axis=-1)
+        deficit = fl.height(pts) - pts[..., 2]
+        lam, th = _rest_fix(x, deficit)
+        lam, th = lam * on, th * on
+
+        fix = rotvec_matrices(-th[..., None] * lateral)
+        moved = piv + np.einsum("...ij,...j->...i", fix, ball + d_s - piv)
+        moved[..., 2] += lam
+        d_s = moved - ball
+        both = np.einsum("...ij,...jk->...ik", fix, rs)
+        rot_s = np.asarray(Rotation.from_matrix(both.reshape(-1, 3, 3)).as_rotvec()
+                           ).reshape(rot_s.shape)
+    return d_s, rot_s
+
+
 def _planned(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: FloatArray,
              h: FloatArray,
              q_coach: FloatArray, contact: BoolArray, anchors: FloatArray,
              headings: FloatArray, phase: FloatArray, fl: Floor, state: SupportState,
              roll_from: FloatArray, since: FloatArray, in_support: BoolArray,
-             iterations: int) -> tuple[FloatArray, FloatArray, FloatArray, SupportState]:
+             iterations: int, uneven: bool = False
+             ) -> tuple[FloatArray, FloatArray, FloatArray, SupportState]:
     """The correction as a plan, continuous in time by construction.
 
     Each foot's target is its coach foot moved rigidly. On the floor, the move keeps the
@@ -955,7 +1063,13 @@ def _planned(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Fl
         ..., None]
     rs = rotvec_matrices(rot_s)
     ank = a + np.einsum("...ij,...j->...i", rs, ankle - c)
-    arm = ank - hip
+    # (from the hip raised as the pelvis is expected to be where the floor stands above the
+    # coach's feet: the trailing foot rolls onto its toes so that the body can ride up)
+    hip_up = hip.copy()
+    if uneven:
+        sunk = _clearance(sites, fl.height(sites), np.zeros(contact.shape))
+        hip_up[..., 2] += RIDE * np.mean(sunk, axis=-1)[..., None]
+    arm = ank - hip_up
     dist = np.linalg.norm(arm, axis=-1)
     rate_b = np.sum(arm / dist[..., None] * np.cross(lateral, ank - a), axis=-1)
     excess = _softplus(dist - _smooth_max(STRETCH * full, np.linalg.norm(ankle - hip, axis=-1),
@@ -977,6 +1091,10 @@ def _planned(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Fl
                     - fl.height(centre - ROLL_SPAN * lateral[..., :2])) / ROLL_SPAN
     roll_s = across / np.sqrt(1.0 + across * across) + roll_from
     roll_s = roll_s + ROLL_KEEP * (st.foot_y[..., 2] - roll_s)
+    # on uneven ground the rigid foot is turned about its pivot (and lifted where turning
+    # cannot do it) until no point is under the floor: it rests on the points that carry it
+    if uneven:
+        d_s, rot_s = _rest_rigid(sites, ball, c, d_s, rot_s, headings, fl, contact)
     off_s = np.concatenate([d_s, rot_s, (roll_s - st.foot_y[..., 2])[..., None]], axis=-1)
     # the offset's rate per cycle at each frame in contact (from the frame before)
     prev_off = np.concatenate([state.last_offset[None], off_s[:-1]], axis=0)
@@ -1006,6 +1124,10 @@ def _planned(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Fl
     ur = np.clip(u * span / RATE_SPAN, 0.0, 1.0)
     gone = RATE_SPAN * (ur - ur ** 4 * (2.5 + ur * (ur - 3.0)))  # the integral of 1 - s(ur)
     off_w = h0[..., None] * (r_off + gone[..., None] * r_rate)
+    # (coming in to land on a slope, the foot takes on the slope it will land on, turned
+    # about its heel, as it does on the floor: the landing does not tilt it in one frame)
+    if uneven:
+        off_w = off_w + _approach(sites, ball, st.foot_x, phase, r_phase, h, fl)
     off = np.where(contact[..., None], off_s, off_w)
     # the targets: the coach foot moved by the offset (about its ball in the swing, about the
     # pivot on the floor: the same move)
@@ -1055,8 +1177,14 @@ def _planned(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Fl
     # moves), so that the legs keep their coach's bend
     # (a preference, so followed through a critically damped low-pass filter: it never
     # shakes the upper body)
-    prefer, dz_filter = _lowpass(-PREFER * np.mean(ankle_t[..., 2] - ankle[..., 2], axis=-1), times,
-                                 state.dz_filter, state.last_time, DZ_TIME)
+    # (on a height field, the higher of the two: the pelvis rises with a foot stepping up,
+    # the other leg's foot rolls onto its toes to let it, see RIDE)
+    move = ankle_t[..., 2] - ankle[..., 2]
+    moves = (_smooth_max(move[..., 0], move[..., 1], PREFER_HIGH_SOFTNESS) if uneven
+             else np.mean(move, axis=-1))
+    prefer, dz_filter = _lowpass(-PREFER * moves, times, state.dz_filter, state.last_time,
+                                 DZ_TIME)
+
     soft = _smooth_max(_smooth_max(need[..., 0], need[..., 1], DZ_SOFTNESS), prefer,
                        DZ_PREFER_SOFTNESS)
     limit = DZ_LIMIT * 0.53 * h
@@ -1071,6 +1199,10 @@ def _planned(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Fl
     follow = np.where(contact | (r_phase < 0.0), 0.0,
                       _smootherstep(np.clip(whole / FOLLOW_SPAN, 0.0, 1.0)))
     swing_lift = follow * dz[..., None]
+    if uneven:
+        # (less what the clearance already lifted it by: a foot lifted over a bump does not
+        # rise again with the pelvis, the pelvis rises to spare its leg)
+        swing_lift = swing_lift - raise_by
     # ... and a foot that lands so lifted comes down onto its anchor over LAND_EASE (held
     # in place): the lift of its last frame in the swing, fading
     k_swing = _last_index(~contact, -1)
