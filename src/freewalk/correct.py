@@ -275,7 +275,9 @@ def correct(
             # support state, held in place even where its coach lifts it (it then hovers)
             lifted &= ~in_support
         off = lifted | late
-    contact, start, anchors, headings = _contacts(on, off, state, depth, sites, foot_x, h, fl)
+    uneven = constraint == 5 and constraint in PLANNED and not phases
+    contact, start, anchors, headings = _contacts(on, off, state, depth, sites, foot_x, h, fl,
+                                                  uneven)
     if not phases and constraint != 0:
         # A foot its leg can no longer reach late in the support (a stride longer than the
         # legs) takes off there, and no new contact starts before its next support state.
@@ -289,7 +291,7 @@ def correct(
             last_begin = _last_index(begins, -2)
             blocked = last_cut > last_begin
             contact, start, anchors, headings = _contacts(
-                on & ~blocked, off | cut, state, depth, sites, foot_x, h, fl)
+                on & ~blocked, off | cut, state, depth, sites, foot_x, h, fl, uneven)
             lost = late_unreachable(geo, root, root_rot, h, anchors, contact, phase)
         else:
             blocked = np.zeros_like(contact)
@@ -331,7 +333,7 @@ def correct(
         q, dz, residual, planned = _planned(geo, times, root, root_rot, h, q_coach, contact,
                                             laid, headings, phase, fl, state, roll_from,
                                             tb - t_start, in_support, iterations,
-                                            uneven=constraint == 5)
+                                            uneven=uneven)
         new_state = replace(planned, contact=contact[-1], anchors=laid[-1],
                             heading=headings[-1], blocked=blocked[-1],
                             in_support=in_support[-1], start_time=t_start[-1])
@@ -515,8 +517,8 @@ def _put(a: FloatArray, rows: IntArray, values: FloatArray, trailing: int) -> No
 
 
 def _contacts(on: BoolArray, off: BoolArray, state: SupportState, depth: FloatArray,
-              sites: FloatArray, foot_x: FloatArray, h: FloatArray, fl: Floor
-              ) -> tuple[BoolArray, BoolArray, FloatArray, FloatArray]:
+              sites: FloatArray, foot_x: FloatArray, h: FloatArray, fl: Floor,
+              uneven: bool = False) -> tuple[BoolArray, BoolArray, FloatArray, FloatArray]:
     """Contacts from the requests (a Schmitt trigger over the frames, carried between
     chunks) and the anchors laid when each begins."""
     carried = state.contact[None]
@@ -529,6 +531,10 @@ def _contacts(on: BoolArray, off: BoolArray, state: SupportState, depth: FloatAr
     start = contact & ~before
     # Anchors: laid when a contact starts, carried while it lasts.
     first = np.argmax(depth, axis=-1)  # the deepest point touched first
+    if uneven:
+        # (on a height field the deepest point of the coach is where the ground rises, not
+        # what lands: a foot landing toes up is laid through its heel, where it comes down)
+        first = np.where(foot_x[..., 2] > 0.0, 0, first)
     point = np.take_along_axis(sites, first[..., None, None], axis=-2)[..., 0, :]
     heading = _heading(foot_x)
     new_anchor = _anchor_layout(first, point, heading, h[..., None], fl)
@@ -957,14 +963,16 @@ def _planned(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Fl
     ankle = st.pivots[..., 4, :]  # (F, ..., 2, 3)
     hip = st.pivots[..., 0, :]
     # the pivot: heel while the coach's toes are up, then the ball, then the extremity
+    # (the coach's pitch is the target's pitch on the floor: the target is the coach foot
+    # tilted by the sole's slope, below)
     sole = anchors[..., 3, :] - anchors[..., 0, :]
     slope = sole[..., 2] / np.maximum(np.linalg.norm(sole, axis=-1), 1e-9)
-    w_heel = _sigmoid((st.foot_x[..., 2] - slope) / PIVOT_BAND)
-    w_ext = (1.0 - w_heel) * _sigmoid(-(st.toe_x[..., 2] - slope) / PIVOT_BAND)
+    w_heel = _sigmoid(st.foot_x[..., 2] / PIVOT_BAND)
+    w_ext = (1.0 - w_heel) * _sigmoid(-st.toe_x[..., 2] / PIVOT_BAND)
     # (a foot that lands on its heel pivots about it alone as it lands: the logistic hands
     # over to the ball over HEEL_HOLD of its contact)
     on_heel = (1.0 - _smootherstep(np.clip(since / HEEL_HOLD, 0.0, 1.0))) * (
-        st.foot_x[..., 2] > slope)
+        st.foot_x[..., 2] > 0.0)
     w_ext = w_ext * (1.0 - on_heel)
     w_heel = w_heel + (1.0 - w_heel) * on_heel
     # ... and, late in the support, a heel or ball its leg can no longer reach hands the
@@ -989,7 +997,11 @@ def _planned(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Fl
         prev_c & ~contact, axis=0)
     down = np.where(swung, SWING_LIFT, 0.0) * (
         1.0 - _smootherstep(np.clip(since / LAND_EASE, 0.0, 1.0)))
-    above = _smooth_max(gap, down[..., None], LAND_SOFTNESS * down[..., None] / SWING_LIFT)
+    # (measured from the floor: on a height field an anchor may stand above it, where the
+    # rigid sole rests on other points)
+    raised = anchors[..., [0, 2, 3], 2] - fl.height(anchors[..., [0, 2, 3], :])
+    above = _smooth_max(gap, down[..., None] - raised,
+                        LAND_SOFTNESS * down[..., None] / SWING_LIFT)
     held[..., 2] += _softplus(above, HOVER_SOFTNESS)
     c = np.sum(wp * piv, axis=-2)
     a = np.sum(wp * held, axis=-2)
@@ -1005,8 +1017,7 @@ def _planned(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Fl
     # flat), rather than lifted whole: the ankle turns, the leg keeps its coach's bend
     coach_sole = sites[..., 3, :] - sites[..., 0, :]
     to_flat = np.arcsin(np.clip(coach_sole[..., 2] / np.maximum(
-        np.linalg.norm(coach_sole, axis=-1), 1e-9), -1.0, 1.0)) - np.arcsin(
-        np.clip(slope, -1.0, 1.0))
+        np.linalg.norm(coach_sole, axis=-1), 1e-9), -1.0, 1.0))
     rs0 = rotvec_matrices(rot_s)
     ank0 = a + np.einsum("...ij,...j->...i", rs0, ankle - c)
     rate_z = np.cross(lateral, ank0 - a)[..., 2]
