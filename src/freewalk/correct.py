@@ -46,43 +46,17 @@ from .skeleton import FOOT_LENGTH
 LIFT = 0.006
 """A point within this height of the floor is held horizontally (it lands and lifts off
 vertically), metres."""
-GUARD_PASSES = 3
-"""Passes of the no-penetration guard after the main correction."""
-SWING_TRIGGER = 0.008
-SWING_CLEARANCE = 0.012
-"""A point of a swinging foot lower than SWING_TRIGGER above the floor is raised to
-SWING_CLEARANCE (metres): the foot clears the ground, bumps included."""
-LANDING_PHASE = 0.05
-"""The last part of the cycle before a foot lands, where a foot held clear of the floor is
-lifted straight up (see :func:`_finish`)."""
-LANDING_DEPTH = 0.005
-"""... unless its coach is this far under the floor or more (metres): a foot coming down on a
-bump is lifted over it as before."""
 EARLY_CONTACT = 0.0
+"""A contact may start this fraction of a cycle before the leg's support state begins."""
 RELEASE_MARGIN = 0.0
+"""A contact ends at the latest this fraction of a cycle after the support state."""
 ROLL_SPAN = 0.04
 """Half the width over which the roll of a foot on the floor follows its slope, metres."""
 ROLL_EASE = 0.15
 """Seconds over which a landed foot is rolled level on the floor (see :func:`correct`)."""
-TOE_YAW_RISE = 0.05
-"""Height of the coach's heel above its toe (metres) at which a foot on its toes holds the
-heading of its toe segment (see :func:`_tasks`)."""
-SMOOTHING = 0.025
-"""Standard deviation (seconds) of the Gaussian that smooths a clip's correction over time."""
-SMOOTHING_ITERATIONS = 2
-SMOOTHING_TOLERANCE = 0.0005
-"""A smoothed frame whose constraint error grows by more than this (metres) is not kept."""
 REACH_MARGIN = 0.94
-"""A point further from the hip than this fraction of the leg's full reach is out of reach."""
-"""A contact ends at the latest this fraction of a cycle after the support state."""
-"""A contact may start this fraction of a cycle before the leg's support state begins."""
-RELEASE_FRACTION = 0.35
-"""Part of the swing (balance) duration over which a leg that leaves the floor eases back to
-its coach: long enough not to whip the foot forward, short enough to land where the coach
-lands."""
-PLANNED = (3, 4, 5)
-"""Constraints corrected by the planned correction (see :func:`_planned`); the others (and
-``phases``) by the per-frame one."""
+"""A point further from the hip than this fraction of the leg's full reach is out of reach
+(late in the support: the foot takes off there)."""
 HYSTERESIS = 0.002
 """A contact ends when every point of the foot is this far above the floor, metres."""
 LAYOUT = np.array([-FOOT_LENGTH / 4.0, 0.0, FOOT_LENGTH / 2.0, 3.0 * FOOT_LENGTH / 4.0])
@@ -102,12 +76,8 @@ class SupportState:
     """(..., 2, 4, 3) anchor points of each foot's four support points."""
     heading: FloatArray
     """(..., 2) anchored heading (yaw) of each foot, radians."""
-    release_q: FloatArray
-    """(..., 2, 7) correction (q - q_coach) when the last contact ended, radians."""
-    release_time: FloatArray
-    """(..., 2) time when the last contact ended, seconds."""
     last_q: FloatArray
-    """(..., 2, 7) the corrected legs of the last frame (for the high-divergence mode)."""
+    """(..., 2, 7) the corrected legs of the last frame."""
     blocked: BoolArray = field(default_factory=lambda: np.zeros(2, dtype=bool))
     """(..., 2) a foot that took off out of reach waits for its next support state."""
     in_support: BoolArray = field(default_factory=lambda: np.zeros(2, dtype=bool))
@@ -139,8 +109,6 @@ class SupportState:
             contact=np.zeros((*batch, 2), dtype=bool),
             anchors=np.zeros((*batch, 2, 4, 3)),
             heading=np.zeros((*batch, 2)),
-            release_q=np.zeros((*batch, 2, N_DOF)),
-            release_time=np.full((*batch, 2), -np.inf),
             last_q=np.full((*batch, 2, N_DOF), np.nan),
             blocked=np.zeros((*batch, 2), dtype=bool),
             in_support=np.ones((*batch, 2), dtype=bool),
@@ -247,7 +215,8 @@ def correct(
     ``root``/``root_rot`` are the predicted pelvis, ``q_coach`` (F, ..., 2, 7) the coach legs
     (radians), ``sites`` (F, ..., 2, 4, 3) and ``foot_x`` (F, ..., 2, 3) their support points
     and foot axes, ``in_support`` (F, ..., 2) the walk motor's support states, ``foot_y``
-    (F, ..., 2, 3) the coach feet's transverse axes (their roll; level if not given)."""
+    (F, ..., 2, 3) the coach feet's transverse axes (their roll; level if not given).
+    ``swing_time`` is accepted and unused (the release is timed by the cycle's ``phase``)."""
     fl = floor if floor is not None else FlatFloor()
     if phase is None:
         phase = np.where(in_support, 0.0, 0.5)
@@ -269,18 +238,17 @@ def correct(
         # ... and a contact ends when the foot lifts off, or at the latest a little after the
         # leg's support state is over (so a coach that drags its toe still swings)
         late = ~in_support & (phase - stance[..., None] > RELEASE_MARGIN) & ~early
-        lifted = (depth < -(LIFT + HYSTERESIS)).all(axis=-1)
-        if constraint in PLANNED:
-            # planned (see _planned): a foot that landed stays in contact through its
-            # support state, held in place even where its coach lifts it (it then hovers)
-            lifted &= ~in_support
+        # (a foot that landed stays in contact through its support state, held in place even
+        # where its coach lifts it: it then hovers, see _planned)
+        lifted = (depth < -(LIFT + HYSTERESIS)).all(axis=-1) & ~in_support
         off = lifted | late
-    uneven = constraint == 5 and constraint in PLANNED and not phases
+    uneven = constraint == 5
     contact, start, anchors, headings = _contacts(on, off, state, depth, sites, foot_x, h, fl,
                                                   uneven)
-    if not phases and constraint != 0:
+    if not phases and constraint >= 3:
         # A foot its leg can no longer reach late in the support (a stride longer than the
         # legs) takes off there, and no new contact starts before its next support state.
+        # (Constraints 1 and 2 let the foot follow its coach horizontally: always in reach.)
         lost = late_unreachable(geo, root, root_rot, h, anchors, contact, phase)
         held = depth > -LIFT
         cut = (held & ~lost).sum(axis=-1) == 0
@@ -308,17 +276,13 @@ def correct(
     # more than LIFT above its foot's deepest point (a heel rising, toes raised by the toe
     # joint) is not pulled down, however deep the whole coach foot sinks
     requested &= depth > depth.max(axis=-1, keepdims=True) - LIFT
-    if not phases and constraint != 0:
+    if not phases and constraint >= 3:
         # points out of reach late in the support let go (the foot rolls onto the others)
         requested &= ~lost
-    hover = np.maximum(-depth - lowered, 0.0)
     flat = requested[..., 1] | (requested[..., 0] & requested[..., 2:].any(axis=-1))
     deepest = 1 + np.argmax(np.where(requested, depth, -np.inf), axis=-1)
     support = np.where(contact, np.where(flat, 2, deepest), 0)  # a flat foot is on its base
 
-    laid = anchors  # the anchors on the floor, carried to the next chunk
-    anchors = anchors.copy()
-    anchors[..., 2] += hover
     # A foot lands with its coach's roll and is rolled level on the floor over ROLL_EASE
     # seconds of contact (at once it would snap the ankle by up to 13 deg).
     tb = np.broadcast_to(times.reshape((-1,) + (1,) * (contact.ndim - 1)), contact.shape)
@@ -328,128 +292,23 @@ def correct(
     u_roll = np.clip((tb - t_start) / ROLL_EASE, 0.0, 1.0)
     coach_roll = foot_y[..., 2] if foot_y is not None else np.zeros(contact.shape)
     roll_from = (1.0 - u_roll * u_roll * (3.0 - 2.0 * u_roll)) * coach_roll
-    tasks = _tasks(constraint, anchors, headings, requested, flat, sites, fl, hover, roll_from)
-    if constraint in PLANNED and not phases:
-        q, dz, residual, planned = _planned(geo, times, root, root_rot, h, q_coach, contact,
-                                            laid, headings, phase, fl, state, roll_from,
-                                            tb - t_start, in_support, iterations,
-                                            uneven=uneven)
-        new_state = replace(planned, contact=contact[-1], anchors=laid[-1],
-                            heading=headings[-1], blocked=blocked[-1],
-                            in_support=in_support[-1], start_time=t_start[-1])
-        return Correction(q=q, dz=dz, contact=contact, support=support.astype(np.intp),
-                          residual=residual, state=new_state)
+    carried = replace(state, contact=contact[-1], anchors=anchors[-1], heading=headings[-1],
+                      blocked=blocked[-1], in_support=in_support[-1], start_time=t_start[-1])
     if constraint == 0:
-        q = q_coach.copy()
-        dz = np.zeros(root.shape[:-1])
-        residual = np.zeros(root.shape[:-1])
-    else:
-        q_start = None
-        if np.isfinite(state.last_q).all() and q_coach.shape[0] == 1:
-            # 5.2: a large divergence between the current legs and the coach starts from the
-            # current legs (with the attraction towards the coach); a small one from the coach.
-            diverged = np.abs(state.last_q - q_coach[0]).max(axis=(-1, -2)) > np.radians(20.0)
-            q_start = np.where(diverged[..., None, None], state.last_q, q_coach[0])[None]
-        active = contact.astype(np.float64)
-        sol = solve(geo, root, root_rot, h, q_coach, tasks, active, q_start,
-                    iterations=iterations)
-        q, dz, residual = sol.q, sol.dz, sol.residual
-        if q.shape[0] > 2 and times.shape[0] == q.shape[0]:
-            q, dz, residual = _smooth(geo, times, root, root_rot, h, q_coach, q, dz,
-                                      residual, tasks, active)
-    if swing_time is None:
-        swing_time = np.full(root.shape[:-1], 0.4)
-    out = _finish(geo, times, root, root_rot, h, q_coach, q, dz, residual, contact, support,
-                  laid, headings, requested, flat, sites, fl, state, constraint, hover,
-                  np.broadcast_to(swing_time, root.shape[:-1]), phase, roll_from, tb)
-    return replace(out, state=replace(out.state, anchors=laid[-1], blocked=blocked[-1],
-                                      in_support=in_support[-1], start_time=t_start[-1]))
-
-
-def _finish(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: FloatArray,
-            h: FloatArray, q_coach: FloatArray, q: FloatArray, dz: FloatArray,
-            residual: FloatArray, contact: BoolArray, support: IntArray, anchors: FloatArray,
-            headings: FloatArray, requested: BoolArray, flat: BoolArray, sites: FloatArray,
-            fl: Floor, state: SupportState, constraint: int, hover: FloatArray,
-            swing_time: FloatArray, phase: FloatArray, roll_from: FloatArray,
-            tb: FloatArray) -> Correction:
-    """Blend the released legs back to their coach, then lift any point still under the
-    floor (a second, warm-started correction: no penetration in contact or in swing)."""
-    # A leg that left the floor eases back to its coach: the correction of its last contact
-    # frame fades out with a smoothstep over RELEASE_FRACTION of the swing.
-    dq = np.where(contact[..., None], q - q_coach, 0.0)
-    k_last = _last_index(contact, -1)
-    seen = k_last >= 0
-    pick = np.maximum(k_last, 0)
-    rel_q = np.where(seen[..., None], np.take_along_axis(dq, pick[..., None], axis=0),
-                     state.release_q[None])
-    rel_t = np.where(seen, np.take_along_axis(tb, pick, axis=0), state.release_time[None])
-    ease = np.clip(RELEASE_FRACTION * swing_time, 0.1, 0.6)[..., None]
-    u = np.clip((tb - rel_t) / ease, 0.0, 1.0)
-    w = 1.0 - u * u * (3.0 - 2.0 * u)
-    q = np.where(contact[..., None], q, q_coach + w[..., None] * rel_q)
-    # A foot coming in to land (t% -> 1) that is held clear of the floor is lifted straight
-    # up: a height task alone lets a nearly straight leg carry the foot forward as it lifts
-    # it (by 4-10 cm when the pelvis is lowered for the other leg), and the landing then
-    # pulled it back onto its anchor in one frame. The horizontal hold fades in over the
-    # last LANDING_PHASE of the cycle, and out where the coach's foot is under the floor.
-    u_land = np.clip((phase - 1.0 + LANDING_PHASE) / LANDING_PHASE, 0.0, 1.0)
-    coach_gap = sites[..., 2] - fl.height(sites)
-    landing_w = ((u_land * u_land * (3.0 - 2.0 * u_land))[..., None]
-                 * np.clip(1.0 + coach_gap / LANDING_DEPTH, 0.0, 1.0))
-    if constraint != 0:
-        pushed = np.zeros_like(requested)
-        swing_under = np.zeros_like(requested)
-        swing_xy = np.full((*requested.shape, 2), np.nan)
-        for _ in range(GUARD_PASSES):
-            after = _sites_after(geo, root, root_rot, h, q, dz)
-            gap = after[..., 2] - fl.height(after)
-            # a foot in contact: no point under the floor; a swinging foot: clear it by LIFT
-            under = np.where(contact[..., None], gap < -0.0003, gap < SWING_TRIGGER)
-            if not under.any():
-                break
-            # a point of a foot in contact pushed under the floor is held on it at full
-            # weight; a point of a swinging foot is lifted clear, wherever it is
-            pushed |= under & contact[..., None]
-            # a swinging foot is lifted by its lowest point only (lifting all its points
-            # would flatten the foot by swinging the knee)
-            lowest = np.argmin(gap, axis=-1)
-            only = np.zeros_like(under)
-            np.put_along_axis(only, lowest[..., None], True, axis=-1)
-            swing_under |= under & only & ~contact[..., None]
-            hov = np.where(pushed, 0.0, hover)
-            held = anchors.copy()
-            held[..., 2] += hov
-            lifted = _tasks(constraint, held, headings, requested | pushed, flat, sites, fl,
-                            hov, roll_from)
-            # (coming in to land: straight up, from where the first pass found it)
-            new = swing_under & np.isnan(swing_xy[..., 0])
-            swing_xy[new] = after[..., :2][new]
-            lift_to = fl.height(after) + SWING_CLEARANCE
-            clear = np.concatenate([swing_xy, lift_to[..., None]], axis=-1)
-            lifted = replace(lifted,
-                             point=np.where(swing_under[..., None], clear, lifted.point),
-                             point_w=np.where(swing_under, landing_w, lifted.point_w),
-                             height=np.where(swing_under, lift_to, lifted.height),
-                             height_w=np.maximum(lifted.height_w, swing_under.astype(float)))
-            active = (contact | (pushed | swing_under).any(axis=-1)).astype(np.float64)
-            # only the frames (or walkers) with a point to lift are solved again
-            rows = np.flatnonzero(under.any(axis=(-1, -2)).ravel())
-            q, dz, new_residual = _solve_rows(geo, root, root_rot, h, q, q, dz, residual,
-                                              lifted, active, rows, 4)
-            residual = np.maximum(residual, new_residual)
-            rel_q = np.where(contact[..., None], q - q_coach, rel_q)
-    new_state = replace(
-        state,
-        contact=contact[-1],
-        anchors=anchors[-1],
-        heading=headings[-1],
-        release_q=rel_q[-1],
-        release_time=rel_t[-1],
-        last_q=q[-1],
-    )
+        return Correction(q=q_coach.copy(), dz=np.zeros(root.shape[:-1]), contact=contact,
+                          support=support.astype(np.intp),
+                          residual=np.zeros(root.shape[:-1]),
+                          state=replace(carried, last_q=q_coach[-1]))
+    q, dz, residual, planned = _planned(
+        geo, times, root, root_rot, h, q_coach, contact, anchors, headings, phase, fl, state,
+        roll_from, tb - t_start, in_support, iterations,
+        Variant(hold=constraint >= 3, tilt=constraint != 1, uneven=uneven, phases=phases))
     return Correction(q=q, dz=dz, contact=contact, support=support.astype(np.intp),
-                      residual=residual, state=new_state)
+                      residual=residual,
+                      state=replace(planned, contact=carried.contact, anchors=carried.anchors,
+                                    heading=carried.heading, blocked=carried.blocked,
+                                    in_support=carried.in_support,
+                                    start_time=carried.start_time))
 
 
 TASK_FIELDS = ("point", "point_w", "height", "height_w", "pitch", "pitch_w", "lateral", "yaw_w",
@@ -458,50 +317,6 @@ TASK_TRAILING = {"point": 3, "point_w": 2, "height": 2, "height_w": 2, "pitch": 
                  "pitch_w": 1, "lateral": 2, "yaw_w": 1, "toe_yaw": 1,
                  "roll": 1, "roll_w": 1}
 """Trailing (non-batch) axes of each field of :class:`~freewalk.ik.Tasks`."""
-
-
-def _smooth(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: FloatArray,
-            h: FloatArray, q_coach: FloatArray, q: FloatArray, dz: FloatArray,
-            residual: FloatArray, tasks: Tasks, active: FloatArray
-            ) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """A clip's correction (q - q_coach and the pelvis offset) low-pass filtered over its
-    frames, then put back on the constraints by a short solve from there (the polish: the
-    smallest change that meets the main task). Points joining or leaving the task change
-    the solution within a frame; spreading that change over the neighbouring free frames
-    halves most jumps between frames. A frame the smoothed start makes worse (constraint
-    error up by more than SMOOTHING_TOLERANCE) keeps its own solution. Frame by frame
-    stepping (the designer, crowds) has no next frames and is not smoothed."""
-    from scipy.ndimage import gaussian_filter1d
-
-    dt = float(np.median(np.diff(times)))
-    if not dt > 0.0:
-        return q, dz, residual
-    sigma = SMOOTHING / dt
-    dq = gaussian_filter1d(q - q_coach, sigma, axis=0, mode="nearest")
-    dz_s = gaussian_filter1d(dz, sigma, axis=0, mode="nearest")
-    sol = solve(geo, root, root_rot, h, q_coach, tasks, active, q_coach + dq,
-                iterations=SMOOTHING_ITERATIONS, dz_start=dz_s)
-    keep = sol.residual <= residual + SMOOTHING_TOLERANCE
-    return (np.where(keep[..., None, None], sol.q, q), np.where(keep, sol.dz, dz),
-            np.where(keep, sol.residual, residual))
-
-
-def _solve_rows(geo: LegGeometry, root: FloatArray, root_rot: FloatArray, h: FloatArray,
-                q_coach: FloatArray, q: FloatArray, dz: FloatArray, residual: FloatArray,
-                tasks: Tasks, active: FloatArray, rows: IntArray, iterations: int
-                ) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Solve ``tasks`` again, warm-started from ``q``, for the batch entries ``rows`` only;
-    returns copies of q, dz and the residual with those entries replaced."""
-    sol = solve(geo, _rows(root, rows, 1), _rows(root_rot, rows, 2), _rows(h, rows, 0),
-                _rows(q_coach, rows, 2),
-                Tasks(*(_rows(np.asarray(getattr(tasks, f)), rows, TASK_TRAILING[f])
-                        for f in TASK_FIELDS)),
-                _rows(active, rows, 1), _rows(q, rows, 2), iterations=iterations)
-    q, dz, residual = q.copy(), dz.copy(), residual.copy()
-    _put(q, rows, sol.q, 2)
-    _put(dz, rows, sol.dz, 0)
-    _put(residual, rows, sol.residual, 0)
-    return q, dz, residual
 
 
 def _rows(a: FloatArray, rows: IntArray, trailing: int) -> FloatArray:
@@ -572,55 +387,6 @@ def late_unreachable(geo: LegGeometry, root: FloatArray, root_rot: FloatArray, h
     reach = (reach + np.linalg.norm(to_site, axis=-1)) * h[..., None, None]  # (..., 2, 4)
     dist = np.linalg.norm(anchors - hip[..., None, :], axis=-1)
     return np.asarray((dist > REACH_MARGIN * reach) & _late(contact, phase)[..., None])
-
-
-def _sites_after(geo: LegGeometry, root: FloatArray, root_rot: FloatArray, h: FloatArray,
-                 q: FloatArray, dz: FloatArray) -> FloatArray:
-    from .ik import leg_fk
-
-    st = leg_fk(geo, root + dz[..., None] * np.array([0.0, 0.0, 1.0]), root_rot, q, h)
-    return st.sites
-
-
-def _tasks(constraint: int, anchors: FloatArray, headings: FloatArray, requested: BoolArray,
-           flat: BoolArray, sites: FloatArray, fl: Floor, hover: FloatArray,
-           roll_from: FloatArray) -> Tasks:
-    """The main task of each constraint (see the module docstring). A point's weight fades
-    in and out over the LIFT band above the floor, so points join and leave the task
-    without a jump."""
-    fade = np.clip(1.0 - hover / LIFT, 0.0, 1.0)
-    req = requested * (0.05 + 0.95 * fade * fade * (3.0 - 2.0 * fade))
-    zero2 = np.zeros(requested.shape[:-1])
-    point_w = req if constraint >= 3 else np.zeros_like(req)
-    height_w = req if constraint in (1, 2) else np.zeros_like(req)
-    heights = fl.height(sites) + hover
-    # foot pitch: the sole as the anchors lay it (the floor's slope along the anchored
-    # heading; on uneven ground the line the rigid sole rests on)
-    c, s = np.cos(headings), np.sin(headings)
-    sole = anchors[..., 3, :] - anchors[..., 0, :]
-    sole[..., 2] -= hover[..., 3] - hover[..., 0]
-    pitch = sole[..., 2] / np.maximum(np.linalg.norm(sole, axis=-1), 1e-9)
-    pitch_w = flat.astype(np.float64) if constraint in (2, 4, 5) else zero2
-    lateral = np.stack([-s, c, np.zeros_like(c)], axis=-1)
-    yaw_w = requested.any(axis=-1).astype(np.float64) if constraint >= 3 else zero2
-    # a foot rolled onto its toes holds the heading of its toe segment, so that the
-    # extremity comes down on its anchor, not beside it (the toe segment of a pitched foot
-    # with any roll turns away from the foot's long axis); the held axis turns from the
-    # foot's to the toe segment's as the coach's heel rises above its toe, so the foot does
-    # not twist when its heel leaves the floor
-    rise = np.clip((sites[..., 0, 2] - sites[..., 2, 2]) / TOE_YAW_RISE, 0.0, 1.0)
-    toe_yaw = np.where(requested[..., 2:].any(axis=-1), rise * rise * (3.0 - 2.0 * rise), 0.0)
-    # a foot on the floor rests on its sole: level across, or across the floor's slope
-    # under it (the foot inversion, the subtalar joint, rolls it without moving its
-    # points); on its heel or its toes too (a heel is round, the ball of the foot wide)
-    centre = 0.5 * (anchors[..., 0, :2] + anchors[..., 3, :2])
-    across = 0.5 * (fl.height(centre + ROLL_SPAN * lateral[..., :2])
-                    - fl.height(centre - ROLL_SPAN * lateral[..., :2])) / ROLL_SPAN
-    roll = across / np.sqrt(1.0 + across * across) + roll_from
-    roll_w = requested.any(axis=-1).astype(np.float64) if constraint >= 2 else zero2
-    return Tasks(point=anchors, point_w=point_w, height=heights, height_w=height_w,
-                 pitch=pitch, pitch_w=pitch_w, lateral=lateral, yaw_w=yaw_w, toe_yaw=toe_yaw,
-                 roll=roll, roll_w=roll_w)
 
 
 # --- The planned correction (constraints 3-5 with support requests) -------------------------
@@ -937,12 +703,30 @@ def _rest_rigid(sites: FloatArray, ball: FloatArray, pivot: FloatArray, d_s: Flo
     return d_s, rot_s
 
 
+@dataclass(frozen=True)
+class Variant:
+    """What a constraint (and the support mode) asks of the planned targets."""
+
+    hold: bool = True
+    """The foot on the floor is held on its anchors, at its anchored heading (constraints
+    3-5); else it follows its coach horizontally, only its height is corrected (1, 2)."""
+    tilt: bool = True
+    """The foot on the floor is tilted to the sole's slope and rolled level on it (all but
+    constraint 1, which keeps its coach's orientation)."""
+    uneven: bool = False
+    """The floor is a height field (constraint 5): the rigid foot rests on the points that
+    carry it, turns to the slope it lands on, and the body rides over the ground."""
+    phases: bool = False
+    """The walk motor's support states are mandatory (5.1 E): a foot in its support state
+    is on the floor from its first frame, however high its coach holds it."""
+
+
 def _planned(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: FloatArray,
              h: FloatArray,
              q_coach: FloatArray, contact: BoolArray, anchors: FloatArray,
              headings: FloatArray, phase: FloatArray, fl: Floor, state: SupportState,
              roll_from: FloatArray, since: FloatArray, in_support: BoolArray,
-             iterations: int, uneven: bool = False
+             iterations: int, variant: Variant = Variant()
              ) -> tuple[FloatArray, FloatArray, FloatArray, SupportState]:
     """The correction as a plan, continuous in time by construction.
 
@@ -955,11 +739,19 @@ def _planned(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Fl
     The pelvis offset is planned from the targets (the drop each leg needs to reach its
     ankle's target, smoothly combined, rising through a filter), not left free per frame.
     One solve of the whole targets (again, from there, for the frames it left more than
-    RETRY_RESIDUAL off): no weight switches, no guard passes."""
+    RETRY_RESIDUAL off): no weight switches, no guard passes. The constraints are variants
+    of these targets (see :class:`Variant`)."""
     from .ik import leg_fk
 
+    uneven = variant.uneven
     st = leg_fk(geo, root, root_rot, q_coach, h)
     sites = st.sites  # (F, ..., 2, 4, 3)
+    if not variant.hold:
+        # (constraints 1 and 2: the foot's anchors are its coach's points on the floor, at
+        # every frame, its heading its coach's: only the heights are corrected)
+        anchors = sites.copy()
+        anchors[..., 2] = fl.height(sites)
+        headings = _heading(st.foot_x)
     ankle = st.pivots[..., 4, :]  # (F, ..., 2, 3)
     hip = st.pivots[..., 0, :]
     # the pivot: heel while the coach's toes are up, then the ball, then the extremity
@@ -967,12 +759,14 @@ def _planned(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Fl
     # tilted by the sole's slope, below)
     sole = anchors[..., 3, :] - anchors[..., 0, :]
     slope = sole[..., 2] / np.maximum(np.linalg.norm(sole, axis=-1), 1e-9)
-    w_heel = _sigmoid(st.foot_x[..., 2] / PIVOT_BAND)
-    w_ext = (1.0 - w_heel) * _sigmoid(-st.toe_x[..., 2] / PIVOT_BAND)
+    tilt = slope if variant.tilt else np.zeros_like(slope)
+    untilted = slope - tilt  # (the slope the coach's pitch is read against)
+    w_heel = _sigmoid((st.foot_x[..., 2] - untilted) / PIVOT_BAND)
+    w_ext = (1.0 - w_heel) * _sigmoid(-(st.toe_x[..., 2] - untilted) / PIVOT_BAND)
     # (a foot that lands on its heel pivots about it alone as it lands: the logistic hands
     # over to the ball over HEEL_HOLD of its contact)
     on_heel = (1.0 - _smootherstep(np.clip(since / HEEL_HOLD, 0.0, 1.0))) * (
-        st.foot_x[..., 2] > 0.0)
+        st.foot_x[..., 2] > untilted)
     w_ext = w_ext * (1.0 - on_heel)
     w_heel = w_heel + (1.0 - w_heel) * on_heel
     # ... and, late in the support, a heel or ball its leg can no longer reach hands the
@@ -1002,7 +796,9 @@ def _planned(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Fl
     raised = anchors[..., [0, 2, 3], 2] - fl.height(anchors[..., [0, 2, 3], :])
     above = _smooth_max(gap, down[..., None] - raised,
                         LAND_SOFTNESS * down[..., None] / SWING_LIFT)
-    held[..., 2] += _softplus(above, HOVER_SOFTNESS)
+    if not variant.phases:
+        # (a mandatory support range puts the foot on the floor at once, in every frame)
+        held[..., 2] += _softplus(above, HOVER_SOFTNESS)
     c = np.sum(wp * piv, axis=-2)
     a = np.sum(wp * held, axis=-2)
     # turned to the anchored heading, and tilted to the sole's slope
@@ -1010,14 +806,15 @@ def _planned(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Fl
     turn = np.angle(np.exp(1j * (headings - coach_heading)))
     lateral = np.stack([-np.sin(headings), np.cos(headings), np.zeros_like(headings)], -1)
     rot_s = turn[..., None] * np.array([0.0, 0.0, 1.0]) - np.arcsin(
-        np.clip(slope, -1.0, 1.0))[..., None] * lateral
+        np.clip(tilt, -1.0, 1.0))[..., None] * lateral
     ball = sites[..., 2, :]
     # a coach foot sunk into the floor is turned towards lying flat about its pivot (as far
     # as the floor requires to bring its ankle down by FLATTEN of the pivot's lift, never past
     # flat), rather than lifted whole: the ankle turns, the leg keeps its coach's bend
     coach_sole = sites[..., 3, :] - sites[..., 0, :]
     to_flat = np.arcsin(np.clip(coach_sole[..., 2] / np.maximum(
-        np.linalg.norm(coach_sole, axis=-1), 1e-9), -1.0, 1.0))
+        np.linalg.norm(coach_sole, axis=-1), 1e-9), -1.0, 1.0)) - np.arcsin(
+        np.clip(untilted, -1.0, 1.0))
     rs0 = rotvec_matrices(rot_s)
     ank0 = a + np.einsum("...ij,...j->...i", rs0, ankle - c)
     rate_z = np.cross(lateral, ank0 - a)[..., 2]
@@ -1102,8 +899,19 @@ def _planned(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Fl
                     - fl.height(centre - ROLL_SPAN * lateral[..., :2])) / ROLL_SPAN
     roll_s = across / np.sqrt(1.0 + across * across) + roll_from
     roll_s = roll_s + ROLL_KEEP * (st.foot_y[..., 2] - roll_s)
+    if not variant.tilt:
+        roll_s = st.foot_y[..., 2]  # (constraint 1: the coach's roll)
     # on uneven ground the rigid foot is turned about its pivot (and lifted where turning
     # cannot do it) until no point is under the floor: it rests on the points that carry it
+    if variant.phases:
+        # (a mandatory support range: the foot in its support state stands on the floor, its
+        # lowest point on it, however its coach holds it: a foot its leg rolls or turns
+        # about a pivot between its points is set down on them)
+        pts_s = (ball + d_s)[..., None, :] + np.einsum(
+            "...ij,...kj->...ki", rotvec_matrices(rot_s), sites - ball[..., None, :])
+        low = np.min(pts_s[..., 2] - fl.height(pts_s), axis=-1)
+        d_s = d_s.copy()
+        d_s[..., 2] -= np.where(contact, np.maximum(low, 0.0), 0.0)
     if uneven:
         d_s, rot_s = _rest_rigid(sites, ball, c, d_s, rot_s, headings, fl, contact)
     off_s = np.concatenate([d_s, rot_s, (roll_s - st.foot_y[..., 2])[..., None]], axis=-1)
@@ -1221,6 +1029,8 @@ def _planned(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Fl
                            np.take_along_axis(swing_lift, np.maximum(k_swing, 0), axis=0),
                            state.swing_lift[None])
     ease = 1.0 - _smootherstep(np.clip(since / LAND_EASE, 0.0, 1.0))
+    if variant.phases:
+        ease = np.zeros_like(ease)  # (a mandatory support range: on the floor at once)
     lifted = np.where(contact, np.maximum(landed_lift, 0.0) * ease, swing_lift)
     pts[..., 2] += lifted[..., None]
     # (lowered with the pelvis, a swinging foot still clears the floor)
