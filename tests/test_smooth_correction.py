@@ -14,6 +14,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from freewalk.floor import ramp_and_bumps
 from freewalk.metrics import _leg_angles, contact_measures, smoothness_measures
 from freewalk.motion import Motion, record, walk_clip
 from freewalk.personify import load_style
@@ -137,3 +138,55 @@ def test_the_pelvis_offset_is_smooth(vr: float) -> None:
         return float(np.linalg.norm(np.diff(p, n=3, axis=0), axis=-1).mean()) * 60.0 ** 3
 
     assert jerk(hips) < (1.6 if vr < 2.0 else 3.5) * jerk(hips0)
+
+
+# --- Constraint 5: the 10 % ramp with 3 cm bumps (freewalk.floor.ramp_and_bumps) ----------
+
+_RAMP: dict[float, tuple[Motion, Motion]] = {}
+
+
+def _ramp(vr: float) -> tuple[Motion, Motion]:
+    """A 6 s walk up the bumpy ramp (it starts 2 m ahead: the feet reach 3.8-8 m)
+    under constraint 5, and its coach (the same walk, constraint 0)."""
+    if vr not in _RAMP:
+        kw = {"vr": parse_schedule(vr), "floor": ramp_and_bumps()}
+        _RAMP[vr] = (walk_clip(6.0, 60, constraint=5, **kw),  # type: ignore[arg-type]
+                     walk_clip(6.0, 60, constraint=0, **kw))  # type: ignore[arg-type]
+    return _RAMP[vr]
+
+
+@pytest.mark.parametrize("vr", [0.6, 1.4])
+def test_constraint_5_keeps_issue_4s_targets_on_the_bumpy_ramp(vr: float) -> None:
+    # the planned correction on a height field: the rigid foot is turned about its pivot
+    # until no point is under the ground (before that, its points were held above it one
+    # by one and the legs could not follow: a foot rolling over a crest had its base 1.5-1.9
+    # mm under it); its coach's feet sink 30-60 mm into the ramp and its bumps
+    m, coach = _ramp(vr)
+    floor = ramp_and_bumps()
+    sites = m.pose.sites.reshape(m.frames, 2, 4, 3)
+    assert sites[..., 0].max() > 3.5  # up the ramp, over its bumps
+    r = contact_measures(m, floor)
+    assert r.contact_frames > 200
+    assert r.sliding_mean_mm <= 0.5 and r.sliding_max_mm <= 2.0, r
+    assert r.penetration_mm <= 1.0 and r.coach_rmse_deg <= 5.0, r
+    assert contact_measures(coach, floor).penetration_mm > 25.0
+
+
+@pytest.mark.parametrize("vr", [0.6, 1.4])
+def test_constraint_5_walks_up_the_bumpy_ramp_smoothly(vr: float) -> None:
+    # the per-frame correction constraint 5 used before shook: jitter 17-27 x its coach's,
+    # pops 9-12 x, landing feet moving 91-119 mm further than their coach's (VR 0.6 and
+    # 1.4). The planned one: jitter 2.7-3.1 x, pops 1.6-1.8 x, landings as the coach's
+    m, coach = _ramp(vr)
+    s = smoothness_measures(m, coach)
+    assert s.jitter_ratio < 3.5, s
+    assert s.pop_ratio < 2.2, s
+    assert s.landing_excess_mm <= 0.5, s
+
+
+@pytest.mark.xfail(strict=True, reason="issue 4 on the bumpy ramp at VR 2.5: RMSE to the coach "
+                   "6.7 deg (its coach's stance foot slides 18 cm over its anchor); see "
+                   "docs/correction.md")
+def test_constraint_5_keeps_its_coach_at_the_fastest_speed() -> None:
+    m, _ = _ramp(2.5)
+    assert contact_measures(m, ramp_and_bumps()).coach_rmse_deg <= 5.0
