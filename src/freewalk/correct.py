@@ -4,31 +4,37 @@ Support requests (5.1 E). A support point of a foot (heel, base, toe, extremity)
 request when the coach puts it under the floor; its priority is the depth (the divergence).
 Only the points the coach's own foot puts lowest request (those within ``LIFT`` of its deepest
 point): a heel the coach raises, or toes its toe joint lifts, are not pulled back down when the
-whole coach foot sinks. A foot is *in contact* from its first request until all its points are
-back above the floor (by a small hysteresis). When a contact starts, the foot is
-*anchored*: the four points of a flat foot are laid on the floor, turned to the foot's
-heading, through the point that touched first. While the contact lasts, every requested
-point is held at its anchor, so the foot rolls heel - base - toe - extremity over fixed
-points and never slides. Optionally (``phases``) the contact follows the walk motor's support
-state instead (the paper's "mandatory cycle range").
+whole coach foot sinks. A foot is *in contact* from its first request until its support state
+ends with all its points back above the floor (by a small hysteresis). When a contact starts,
+the foot is *anchored*: the four points of a flat foot are laid on the floor, turned to the
+foot's heading, through the point that touched first (on a height field, through the heel of
+a foot landing toes up; the rigid sole rests on the two points that carry it). Optionally
+(``phases``) the contact follows the walk motor's support state instead (the paper's
+"mandatory cycle range").
 
 Constraints (4.3), selectable 0-5:
 
 0. none: the coach legs are the legs;
-1. the requested points stay at the floor's height;
-2. as 1, and the support base (a foot flat on the floor) lies flat on it;
-3. the requested points stay fixed in the world (no sliding), and the foot does not spin
-   about them (its heading is held while it bears weight, also on a single point): the
+1. the feet on the floor are put at the floor's height (their coach's move lifted so that
+   the point they pivot about is on it; they keep their coach's orientation and slide with
+   it);
+2. as 1, and the sole is tilted to the floor's slope and rolled level on it (a foot flat on
+   the floor lies flat on it);
+3. the foot on the floor pivots about points fixed in the world (no sliding), and does not
+   spin about them (its heading is held while it bears weight, also on a single point): the
    default;
-4. as 3, and the foot's whole orientation is fixed (flat when on its base);
-5. as 3 on a world floor given as a height field, the base conforming to it (its pitch is
-   that of the line the rigid sole rests on).
+4. as 3, and the foot's whole orientation is fixed (flat when on its base): the same
+   targets, the foot flat on its base when its coach's is;
+5. as 3 on a world floor given as a height field: the rigid foot is turned about its pivot
+   until no point is under the ground, it lands turned to the slope, and the body rides
+   over the ground.
 
-The correction (:mod:`freewalk.ik`) moves the legs of the feet in contact; after a contact
-ends the leg eases back to its coach over a part (``RELEASE_FRACTION``) of the swing.
-Everything is vectorized:
-a chunk of frames of one walker (a clip) or one frame of many walkers (a crowd step) runs the
-same code, with the state carried between chunks in :class:`SupportState`.
+The correction is planned (:func:`_planned`): each foot's target is its coach foot moved
+rigidly, continuous in time by construction, one solve (:mod:`freewalk.ik`) of both legs
+per frame towards their targets with the coach as the secondary task; the constraints and
+the mandatory ranges are variants of those targets (:class:`Variant`). Everything is
+vectorized: a chunk of frames of one walker (a clip) or one frame of many walkers (a crowd
+step) runs the same code, with the plan carried between chunks in :class:`SupportState`.
 """
 
 from __future__ import annotations
