@@ -176,7 +176,7 @@ def test_constraint_5_keeps_issue_4s_targets_on_the_bumpy_ramp(vr: float) -> Non
 def test_constraint_5_walks_up_the_bumpy_ramp_smoothly(vr: float) -> None:
     # the per-frame correction constraint 5 used before shook: jitter 17-27 x its coach's,
     # pops 9-12 x, landing feet moving 91-119 mm further than their coach's (VR 0.6 and
-    # 1.4). The planned one: jitter 2.7-3.1 x, pops 1.6-1.8 x, landings as the coach's
+    # 1.4). The planned one: jitter 2.8-3.0 x, pops 1.6-1.7 x, landings as the coach's
     m, coach = _ramp(vr)
     s = smoothness_measures(m, coach)
     assert s.jitter_ratio < 3.5, s
@@ -185,7 +185,7 @@ def test_constraint_5_walks_up_the_bumpy_ramp_smoothly(vr: float) -> None:
 
 
 @pytest.mark.xfail(strict=True, reason="issue 4 on the bumpy ramp at VR 2.5: RMSE to the coach "
-                   "6.7 deg (its coach's stance foot slides 18 cm over its anchor); see "
+                   "5.8 deg (its coach's stance foot slides 14-18 cm over its anchor); see "
                    "docs/correction.md")
 def test_constraint_5_keeps_its_coach_at_the_fastest_speed() -> None:
     m, _ = _ramp(2.5)

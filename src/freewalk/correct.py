@@ -419,6 +419,8 @@ HOVER_SOFTNESS = 0.00004
 """Width (metres) of the smooth maximum that holds a landed point on or above the floor."""
 LAND_PHASE = 0.97
 APPROACH = 0.3
+TILT_SOFTNESS = 0.02
+"""Width (sine of the pitch) over which the tilt onto a slope sets in (see _slope_tilt)."""
 """Part of the swing (up to LAND_PHASE) over which a swinging foot is turned to the slope
 it will land on."""
 """The cycle phase (t%) by which a released foot is back on its coach: its planned landing."""
@@ -627,12 +629,34 @@ def _hermite(u: FloatArray) -> tuple[FloatArray, FloatArray]:
     return h0, h1
 
 
+def _sole_pitch(sites: FloatArray) -> FloatArray:
+    """The sine of the rise of a foot's sole line, heel to extremity (its points (..., 4, 3))."""
+    sole = sites[..., 3, :] - sites[..., 0, :]
+    return np.asarray(sole[..., 2] / np.maximum(np.linalg.norm(sole, axis=-1), 1e-9))
+
+
+def _soft_clamp(x: FloatArray, lo: FloatArray, hi: FloatArray, width: float) -> FloatArray:
+    """x clamped to [lo, hi], the corners rounded over ``width`` (exactly 0 where lo = hi = 0)."""
+    return np.asarray(x + _softplus(lo - x, width) - _softplus(x - hi, width))
+
+
+def _slope_tilt(slope: FloatArray, pitch: FloatArray) -> FloatArray:
+    """How far (the sine of the angle) to tilt a coach foot of ``pitch`` (the sine of its
+    long axis's rise) onto a floor of ``slope``: by the slope where its coach's foot lies
+    between level and the slope (it lies on the floor) or pitches away from the slope's side
+    (a heel rising on a rise: relative to the floor), not at all where it pitches beyond the
+    slope (a heel striking a rise keeps its coach's pitch; tilted by the slope as well, it
+    landed dorsiflexed by the slope more than its coach)."""
+    lo, hi = np.minimum(slope, 0.0), np.maximum(slope, 0.0)
+    return np.asarray(slope - _soft_clamp(pitch, lo, hi, TILT_SOFTNESS))
+
+
 def _approach(sites: FloatArray, ball: FloatArray, foot_x: FloatArray,
               phase: FloatArray, r_phase: FloatArray, h: FloatArray, fl: Floor) -> FloatArray:
-    """The offset (..., 7) that turns a swinging foot, about its heel, to the slope of the
-    floor it is coming down on (the sole's pitch of anchors laid through its heel), eased in
-    over the last APPROACH of its swing: on the floor the foot is turned to its anchors'
-    slope, so it lands already turned. Zero on flat ground."""
+    """The offset (..., 7) that tilts a swinging foot, about its heel, onto the slope of the
+    floor it is coming down on (the sole's pitch of anchors laid through its heel, as far as
+    :func:`_slope_tilt` tilts a foot on the floor), eased in over the last APPROACH of its
+    swing: it lands already tilted. Zero on flat ground."""
     heading = _heading(foot_x)
     laid = _anchor_layout(np.zeros(heading.shape, dtype=np.intp), sites[..., 0, :], heading,
                           h[..., None], fl)
@@ -643,7 +667,8 @@ def _approach(sites: FloatArray, ball: FloatArray, foot_x: FloatArray,
     ease = np.where(r_phase < 0.0, 0.0,
                     _smootherstep(np.clip((whole - 1.0 + APPROACH) / APPROACH, 0.0, 1.0)))
     lateral = np.stack([-np.sin(heading), np.cos(heading), np.zeros_like(heading)], -1)
-    rot = -(ease * np.arcsin(np.clip(slope, -1.0, 1.0)))[..., None] * lateral
+    tilt = _slope_tilt(slope, _sole_pitch(sites))
+    rot = -(ease * np.arcsin(np.clip(tilt, -1.0, 1.0)))[..., None] * lateral
     arm = sites[..., 0, :] - ball
     shift = arm - np.einsum("...ij,...j->...i", rotvec_matrices(rot), arm)
     return np.concatenate([shift, rot, np.zeros((*heading.shape, 1))], axis=-1)
@@ -766,13 +791,17 @@ def _planned(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Fl
     sole = anchors[..., 3, :] - anchors[..., 0, :]
     slope = sole[..., 2] / np.maximum(np.linalg.norm(sole, axis=-1), 1e-9)
     tilt = slope if variant.tilt else np.zeros_like(slope)
+    if uneven and variant.tilt:
+        # (on a height field, a heel striking a rise keeps its coach's pitch: see
+        # _slope_tilt)
+        tilt = _slope_tilt(slope, _sole_pitch(sites))
     untilted = slope - tilt  # (the slope the coach's pitch is read against)
     w_heel = _sigmoid((st.foot_x[..., 2] - untilted) / PIVOT_BAND)
     w_ext = (1.0 - w_heel) * _sigmoid(-(st.toe_x[..., 2] - untilted) / PIVOT_BAND)
     # (a foot that lands on its heel pivots about it alone as it lands: the logistic hands
     # over to the ball over HEEL_HOLD of its contact)
     on_heel = (1.0 - _smootherstep(np.clip(since / HEEL_HOLD, 0.0, 1.0))) * (
-        st.foot_x[..., 2] > untilted)
+        st.foot_x[..., 2] > (0.0 if uneven else untilted))
     w_ext = w_ext * (1.0 - on_heel)
     w_heel = w_heel + (1.0 - w_heel) * on_heel
     # ... and, late in the support, a heel or ball its leg can no longer reach hands the
