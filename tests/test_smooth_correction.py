@@ -176,12 +176,26 @@ def test_constraint_5_keeps_issue_4s_targets_on_the_bumpy_ramp(vr: float) -> Non
 def test_constraint_5_walks_up_the_bumpy_ramp_smoothly(vr: float) -> None:
     # the per-frame correction constraint 5 used before shook: jitter 17-27 x its coach's,
     # pops 9-12 x, landing feet moving 91-119 mm further than their coach's (VR 0.6 and
-    # 1.4). The planned one: jitter 2.8-3.0 x, pops 1.6-1.7 x, landings as the coach's
+    # 1.4). The planned one: jitter 2.6-2.7 x, pops 1.3-1.6 x, landings as the coach's
     m, coach = _ramp(vr)
     s = smoothness_measures(m, coach)
-    assert s.jitter_ratio < 3.5, s
-    assert s.pop_ratio < 2.2, s
+    assert s.jitter_ratio < 3.0, s
+    assert s.pop_ratio < 1.8, s
     assert s.landing_excess_mm <= 0.5, s
+
+
+def test_a_stepped_walker_walks_up_the_bumpy_ramp_as_a_clip_does() -> None:
+    # the designer's and crowds' code path (frame by frame, the plan carried from step to
+    # step) on a height field: issue 4's targets and the clip's smoothness
+    floor = ramp_and_bumps()
+    m = record(Walker(vr=1.4, floor=floor, constraint=5), 4.0)
+    coach = record(Walker(vr=1.4, floor=floor, constraint=0), 4.0)
+    assert m.pose.sites.reshape(m.frames, 2, 4, 3)[..., 0].max() > 3.5  # up the ramp
+    r = contact_measures(m, floor)
+    assert r.sliding_mean_mm <= 0.5 and r.sliding_max_mm <= 2.0, r
+    assert r.penetration_mm <= 1.0 and r.coach_rmse_deg <= 5.0, r
+    s = smoothness_measures(m, coach)
+    assert s.jitter_ratio < 3.0 and s.pop_ratio < 1.8 and s.landing_excess_mm <= 0.5, s
 
 
 @pytest.mark.xfail(strict=True, reason="issue 4 on the bumpy ramp at VR 2.5: RMSE to the coach "

@@ -449,7 +449,7 @@ STRETCH_SOFTNESS = 0.01
 FOLLOW_SPAN = 0.4
 """Part of the swing over which a swinging foot comes to follow the pelvis offset."""
 PREFER = 1.0
-RIDE = 1.0
+RIDE = 0.7
 """On a height field (constraint 5): share of the coach feet's mean depth under the floor by
 which the pelvis is expected to rise, so that a stretched leg rolls its foot onto its toes
 to let it (the body rides over the ground)."""
