@@ -5,7 +5,7 @@ request when the coach puts it under the floor; its priority is the depth (the d
 Only the points the coach's own foot puts lowest request (those within ``LIFT`` of its deepest
 point): a heel the coach raises, or toes its toe joint lifts, are not pulled back down when the
 whole coach foot sinks. A foot is *in contact* from its first request until its support state
-ends with all its points back above the floor (by a small hysteresis). When a contact starts,
+ends (or its leg can no longer reach it, late in the support). When a contact starts,
 the foot is *anchored*: the four points of a flat foot are laid on the floor, turned to the
 foot's heading, through the point that touched first (on a height field, through the heel of
 a foot landing toes up; the rigid sole rests on the two points that carry it). Optionally
