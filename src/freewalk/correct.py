@@ -4,31 +4,37 @@ Support requests (5.1 E). A support point of a foot (heel, base, toe, extremity)
 request when the coach puts it under the floor; its priority is the depth (the divergence).
 Only the points the coach's own foot puts lowest request (those within ``LIFT`` of its deepest
 point): a heel the coach raises, or toes its toe joint lifts, are not pulled back down when the
-whole coach foot sinks. A foot is *in contact* from its first request until all its points are
-back above the floor (by a small hysteresis). When a contact starts, the foot is
-*anchored*: the four points of a flat foot are laid on the floor, turned to the foot's
-heading, through the point that touched first. While the contact lasts, every requested
-point is held at its anchor, so the foot rolls heel - base - toe - extremity over fixed
-points and never slides. Optionally (``phases``) the contact follows the walk motor's support
-state instead (the paper's "mandatory cycle range").
+whole coach foot sinks. A foot is *in contact* from its first request until its support state
+ends (or its leg can no longer reach it, late in the support). When a contact starts,
+the foot is *anchored*: the four points of a flat foot are laid on the floor, turned to the
+foot's heading, through the point that touched first (on a height field, through the heel of
+a foot landing toes up; the rigid sole rests on the two points that carry it). Optionally
+(``phases``) the contact follows the walk motor's support state instead (the paper's
+"mandatory cycle range").
 
 Constraints (4.3), selectable 0-5:
 
 0. none: the coach legs are the legs;
-1. the requested points stay at the floor's height;
-2. as 1, and the support base (a foot flat on the floor) lies flat on it;
-3. the requested points stay fixed in the world (no sliding), and the foot does not spin
-   about them (its heading is held while it bears weight, also on a single point): the
+1. the feet on the floor are put at the floor's height (their coach's move lifted so that
+   the point they pivot about is on it; they keep their coach's orientation and slide with
+   it);
+2. as 1, and the sole is tilted to the floor's slope and rolled level on it (a foot flat on
+   the floor lies flat on it);
+3. the foot on the floor pivots about points fixed in the world (no sliding), and does not
+   spin about them (its heading is held while it bears weight, also on a single point): the
    default;
-4. as 3, and the foot's whole orientation is fixed (flat when on its base);
-5. as 3 on a world floor given as a height field, the base conforming to it (its pitch is
-   that of the line the rigid sole rests on).
+4. as 3, and the foot's whole orientation is fixed (flat when on its base): the same
+   targets, the foot flat on its base when its coach's is;
+5. as 3 on a world floor given as a height field: the rigid foot is turned about its pivot
+   until no point is under the ground, it lands turned to the slope, and the body rides
+   over the ground.
 
-The correction (:mod:`freewalk.ik`) moves the legs of the feet in contact; after a contact
-ends the leg eases back to its coach over a part (``RELEASE_FRACTION``) of the swing.
-Everything is vectorized:
-a chunk of frames of one walker (a clip) or one frame of many walkers (a crowd step) runs the
-same code, with the state carried between chunks in :class:`SupportState`.
+The correction is planned (:func:`_planned`): each foot's target is its coach foot moved
+rigidly, continuous in time by construction, one solve (:mod:`freewalk.ik`) of both legs
+per frame towards their targets with the coach as the secondary task; the constraints and
+the mandatory ranges are variants of those targets (:class:`Variant`). Everything is
+vectorized: a chunk of frames of one walker (a clip) or one frame of many walkers (a crowd
+step) runs the same code, with the plan carried between chunks in :class:`SupportState`.
 """
 
 from __future__ import annotations
@@ -46,43 +52,17 @@ from .skeleton import FOOT_LENGTH
 LIFT = 0.006
 """A point within this height of the floor is held horizontally (it lands and lifts off
 vertically), metres."""
-GUARD_PASSES = 3
-"""Passes of the no-penetration guard after the main correction."""
-SWING_TRIGGER = 0.008
-SWING_CLEARANCE = 0.012
-"""A point of a swinging foot lower than SWING_TRIGGER above the floor is raised to
-SWING_CLEARANCE (metres): the foot clears the ground, bumps included."""
-LANDING_PHASE = 0.05
-"""The last part of the cycle before a foot lands, where a foot held clear of the floor is
-lifted straight up (see :func:`_finish`)."""
-LANDING_DEPTH = 0.005
-"""... unless its coach is this far under the floor or more (metres): a foot coming down on a
-bump is lifted over it as before."""
 EARLY_CONTACT = 0.0
+"""A contact may start this fraction of a cycle before the leg's support state begins."""
 RELEASE_MARGIN = 0.0
+"""A contact ends at the latest this fraction of a cycle after the support state."""
 ROLL_SPAN = 0.04
 """Half the width over which the roll of a foot on the floor follows its slope, metres."""
 ROLL_EASE = 0.15
 """Seconds over which a landed foot is rolled level on the floor (see :func:`correct`)."""
-TOE_YAW_RISE = 0.05
-"""Height of the coach's heel above its toe (metres) at which a foot on its toes holds the
-heading of its toe segment (see :func:`_tasks`)."""
-SMOOTHING = 0.025
-"""Standard deviation (seconds) of the Gaussian that smooths a clip's correction over time."""
-SMOOTHING_ITERATIONS = 2
-SMOOTHING_TOLERANCE = 0.0005
-"""A smoothed frame whose constraint error grows by more than this (metres) is not kept."""
 REACH_MARGIN = 0.94
-"""A point further from the hip than this fraction of the leg's full reach is out of reach."""
-"""A contact ends at the latest this fraction of a cycle after the support state."""
-"""A contact may start this fraction of a cycle before the leg's support state begins."""
-RELEASE_FRACTION = 0.35
-"""Part of the swing (balance) duration over which a leg that leaves the floor eases back to
-its coach: long enough not to whip the foot forward, short enough to land where the coach
-lands."""
-PLANNED = (3, 4)
-"""Constraints corrected by the planned correction (see :func:`_planned`); the others (and
-``phases``) by the per-frame one."""
+"""A point further from the hip than this fraction of the leg's full reach is out of reach
+(late in the support: the foot takes off there)."""
 HYSTERESIS = 0.002
 """A contact ends when every point of the foot is this far above the floor, metres."""
 LAYOUT = np.array([-FOOT_LENGTH / 4.0, 0.0, FOOT_LENGTH / 2.0, 3.0 * FOOT_LENGTH / 4.0])
@@ -102,12 +82,8 @@ class SupportState:
     """(..., 2, 4, 3) anchor points of each foot's four support points."""
     heading: FloatArray
     """(..., 2) anchored heading (yaw) of each foot, radians."""
-    release_q: FloatArray
-    """(..., 2, 7) correction (q - q_coach) when the last contact ended, radians."""
-    release_time: FloatArray
-    """(..., 2) time when the last contact ended, seconds."""
     last_q: FloatArray
-    """(..., 2, 7) the corrected legs of the last frame (for the high-divergence mode)."""
+    """(..., 2, 7) the corrected legs of the last frame."""
     blocked: BoolArray = field(default_factory=lambda: np.zeros(2, dtype=bool))
     """(..., 2) a foot that took off out of reach waits for its next support state."""
     in_support: BoolArray = field(default_factory=lambda: np.zeros(2, dtype=bool))
@@ -139,8 +115,6 @@ class SupportState:
             contact=np.zeros((*batch, 2), dtype=bool),
             anchors=np.zeros((*batch, 2, 4, 3)),
             heading=np.zeros((*batch, 2)),
-            release_q=np.zeros((*batch, 2, N_DOF)),
-            release_time=np.full((*batch, 2), -np.inf),
             last_q=np.full((*batch, 2, N_DOF), np.nan),
             blocked=np.zeros((*batch, 2), dtype=bool),
             in_support=np.ones((*batch, 2), dtype=bool),
@@ -247,7 +221,8 @@ def correct(
     ``root``/``root_rot`` are the predicted pelvis, ``q_coach`` (F, ..., 2, 7) the coach legs
     (radians), ``sites`` (F, ..., 2, 4, 3) and ``foot_x`` (F, ..., 2, 3) their support points
     and foot axes, ``in_support`` (F, ..., 2) the walk motor's support states, ``foot_y``
-    (F, ..., 2, 3) the coach feet's transverse axes (their roll; level if not given)."""
+    (F, ..., 2, 3) the coach feet's transverse axes (their roll; level if not given).
+    ``swing_time`` is accepted and unused (the release is timed by the cycle's ``phase``)."""
     fl = floor if floor is not None else FlatFloor()
     if phase is None:
         phase = np.where(in_support, 0.0, 0.5)
@@ -269,16 +244,17 @@ def correct(
         # ... and a contact ends when the foot lifts off, or at the latest a little after the
         # leg's support state is over (so a coach that drags its toe still swings)
         late = ~in_support & (phase - stance[..., None] > RELEASE_MARGIN) & ~early
-        lifted = (depth < -(LIFT + HYSTERESIS)).all(axis=-1)
-        if constraint in PLANNED:
-            # planned (see _planned): a foot that landed stays in contact through its
-            # support state, held in place even where its coach lifts it (it then hovers)
-            lifted &= ~in_support
+        # (a foot that landed stays in contact through its support state, held in place even
+        # where its coach lifts it: it then hovers, see _planned)
+        lifted = (depth < -(LIFT + HYSTERESIS)).all(axis=-1) & ~in_support
         off = lifted | late
-    contact, start, anchors, headings = _contacts(on, off, state, depth, sites, foot_x, h, fl)
-    if not phases and constraint != 0:
+    uneven = constraint == 5
+    contact, start, anchors, headings = _contacts(on, off, state, depth, sites, foot_x, h, fl,
+                                                  uneven)
+    if not phases and constraint >= 3:
         # A foot its leg can no longer reach late in the support (a stride longer than the
         # legs) takes off there, and no new contact starts before its next support state.
+        # (Constraints 1 and 2 let the foot follow its coach horizontally: always in reach.)
         lost = late_unreachable(geo, root, root_rot, h, anchors, contact, phase)
         held = depth > -LIFT
         cut = (held & ~lost).sum(axis=-1) == 0
@@ -289,7 +265,7 @@ def correct(
             last_begin = _last_index(begins, -2)
             blocked = last_cut > last_begin
             contact, start, anchors, headings = _contacts(
-                on & ~blocked, off | cut, state, depth, sites, foot_x, h, fl)
+                on & ~blocked, off | cut, state, depth, sites, foot_x, h, fl, uneven)
             lost = late_unreachable(geo, root, root_rot, h, anchors, contact, phase)
         else:
             blocked = np.zeros_like(contact)
@@ -306,17 +282,13 @@ def correct(
     # more than LIFT above its foot's deepest point (a heel rising, toes raised by the toe
     # joint) is not pulled down, however deep the whole coach foot sinks
     requested &= depth > depth.max(axis=-1, keepdims=True) - LIFT
-    if not phases and constraint != 0:
+    if not phases and constraint >= 3:
         # points out of reach late in the support let go (the foot rolls onto the others)
         requested &= ~lost
-    hover = np.maximum(-depth - lowered, 0.0)
     flat = requested[..., 1] | (requested[..., 0] & requested[..., 2:].any(axis=-1))
     deepest = 1 + np.argmax(np.where(requested, depth, -np.inf), axis=-1)
     support = np.where(contact, np.where(flat, 2, deepest), 0)  # a flat foot is on its base
 
-    laid = anchors  # the anchors on the floor, carried to the next chunk
-    anchors = anchors.copy()
-    anchors[..., 2] += hover
     # A foot lands with its coach's roll and is rolled level on the floor over ROLL_EASE
     # seconds of contact (at once it would snap the ankle by up to 13 deg).
     tb = np.broadcast_to(times.reshape((-1,) + (1,) * (contact.ndim - 1)), contact.shape)
@@ -326,127 +298,23 @@ def correct(
     u_roll = np.clip((tb - t_start) / ROLL_EASE, 0.0, 1.0)
     coach_roll = foot_y[..., 2] if foot_y is not None else np.zeros(contact.shape)
     roll_from = (1.0 - u_roll * u_roll * (3.0 - 2.0 * u_roll)) * coach_roll
-    tasks = _tasks(constraint, anchors, headings, requested, flat, sites, fl, hover, roll_from)
-    if constraint in PLANNED and not phases:
-        q, dz, residual, planned = _planned(geo, times, root, root_rot, h, q_coach, contact,
-                                            laid, headings, phase, fl, state, roll_from,
-                                            tb - t_start, in_support, iterations)
-        new_state = replace(planned, contact=contact[-1], anchors=laid[-1],
-                            heading=headings[-1], blocked=blocked[-1],
-                            in_support=in_support[-1], start_time=t_start[-1])
-        return Correction(q=q, dz=dz, contact=contact, support=support.astype(np.intp),
-                          residual=residual, state=new_state)
+    carried = replace(state, contact=contact[-1], anchors=anchors[-1], heading=headings[-1],
+                      blocked=blocked[-1], in_support=in_support[-1], start_time=t_start[-1])
     if constraint == 0:
-        q = q_coach.copy()
-        dz = np.zeros(root.shape[:-1])
-        residual = np.zeros(root.shape[:-1])
-    else:
-        q_start = None
-        if np.isfinite(state.last_q).all() and q_coach.shape[0] == 1:
-            # 5.2: a large divergence between the current legs and the coach starts from the
-            # current legs (with the attraction towards the coach); a small one from the coach.
-            diverged = np.abs(state.last_q - q_coach[0]).max(axis=(-1, -2)) > np.radians(20.0)
-            q_start = np.where(diverged[..., None, None], state.last_q, q_coach[0])[None]
-        active = contact.astype(np.float64)
-        sol = solve(geo, root, root_rot, h, q_coach, tasks, active, q_start,
-                    iterations=iterations)
-        q, dz, residual = sol.q, sol.dz, sol.residual
-        if q.shape[0] > 2 and times.shape[0] == q.shape[0]:
-            q, dz, residual = _smooth(geo, times, root, root_rot, h, q_coach, q, dz,
-                                      residual, tasks, active)
-    if swing_time is None:
-        swing_time = np.full(root.shape[:-1], 0.4)
-    out = _finish(geo, times, root, root_rot, h, q_coach, q, dz, residual, contact, support,
-                  laid, headings, requested, flat, sites, fl, state, constraint, hover,
-                  np.broadcast_to(swing_time, root.shape[:-1]), phase, roll_from, tb)
-    return replace(out, state=replace(out.state, anchors=laid[-1], blocked=blocked[-1],
-                                      in_support=in_support[-1], start_time=t_start[-1]))
-
-
-def _finish(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: FloatArray,
-            h: FloatArray, q_coach: FloatArray, q: FloatArray, dz: FloatArray,
-            residual: FloatArray, contact: BoolArray, support: IntArray, anchors: FloatArray,
-            headings: FloatArray, requested: BoolArray, flat: BoolArray, sites: FloatArray,
-            fl: Floor, state: SupportState, constraint: int, hover: FloatArray,
-            swing_time: FloatArray, phase: FloatArray, roll_from: FloatArray,
-            tb: FloatArray) -> Correction:
-    """Blend the released legs back to their coach, then lift any point still under the
-    floor (a second, warm-started correction: no penetration in contact or in swing)."""
-    # A leg that left the floor eases back to its coach: the correction of its last contact
-    # frame fades out with a smoothstep over RELEASE_FRACTION of the swing.
-    dq = np.where(contact[..., None], q - q_coach, 0.0)
-    k_last = _last_index(contact, -1)
-    seen = k_last >= 0
-    pick = np.maximum(k_last, 0)
-    rel_q = np.where(seen[..., None], np.take_along_axis(dq, pick[..., None], axis=0),
-                     state.release_q[None])
-    rel_t = np.where(seen, np.take_along_axis(tb, pick, axis=0), state.release_time[None])
-    ease = np.clip(RELEASE_FRACTION * swing_time, 0.1, 0.6)[..., None]
-    u = np.clip((tb - rel_t) / ease, 0.0, 1.0)
-    w = 1.0 - u * u * (3.0 - 2.0 * u)
-    q = np.where(contact[..., None], q, q_coach + w[..., None] * rel_q)
-    # A foot coming in to land (t% -> 1) that is held clear of the floor is lifted straight
-    # up: a height task alone lets a nearly straight leg carry the foot forward as it lifts
-    # it (by 4-10 cm when the pelvis is lowered for the other leg), and the landing then
-    # pulled it back onto its anchor in one frame. The horizontal hold fades in over the
-    # last LANDING_PHASE of the cycle, and out where the coach's foot is under the floor.
-    u_land = np.clip((phase - 1.0 + LANDING_PHASE) / LANDING_PHASE, 0.0, 1.0)
-    coach_gap = sites[..., 2] - fl.height(sites)
-    landing_w = ((u_land * u_land * (3.0 - 2.0 * u_land))[..., None]
-                 * np.clip(1.0 + coach_gap / LANDING_DEPTH, 0.0, 1.0))
-    if constraint != 0:
-        pushed = np.zeros_like(requested)
-        swing_under = np.zeros_like(requested)
-        swing_xy = np.full((*requested.shape, 2), np.nan)
-        for _ in range(GUARD_PASSES):
-            after = _sites_after(geo, root, root_rot, h, q, dz)
-            gap = after[..., 2] - fl.height(after)
-            # a foot in contact: no point under the floor; a swinging foot: clear it by LIFT
-            under = np.where(contact[..., None], gap < -0.0003, gap < SWING_TRIGGER)
-            if not under.any():
-                break
-            # a point of a foot in contact pushed under the floor is held on it at full
-            # weight; a point of a swinging foot is lifted clear, wherever it is
-            pushed |= under & contact[..., None]
-            # a swinging foot is lifted by its lowest point only (lifting all its points
-            # would flatten the foot by swinging the knee)
-            lowest = np.argmin(gap, axis=-1)
-            only = np.zeros_like(under)
-            np.put_along_axis(only, lowest[..., None], True, axis=-1)
-            swing_under |= under & only & ~contact[..., None]
-            hov = np.where(pushed, 0.0, hover)
-            held = anchors.copy()
-            held[..., 2] += hov
-            lifted = _tasks(constraint, held, headings, requested | pushed, flat, sites, fl,
-                            hov, roll_from)
-            # (coming in to land: straight up, from where the first pass found it)
-            new = swing_under & np.isnan(swing_xy[..., 0])
-            swing_xy[new] = after[..., :2][new]
-            lift_to = fl.height(after) + SWING_CLEARANCE
-            clear = np.concatenate([swing_xy, lift_to[..., None]], axis=-1)
-            lifted = replace(lifted,
-                             point=np.where(swing_under[..., None], clear, lifted.point),
-                             point_w=np.where(swing_under, landing_w, lifted.point_w),
-                             height=np.where(swing_under, lift_to, lifted.height),
-                             height_w=np.maximum(lifted.height_w, swing_under.astype(float)))
-            active = (contact | (pushed | swing_under).any(axis=-1)).astype(np.float64)
-            # only the frames (or walkers) with a point to lift are solved again
-            rows = np.flatnonzero(under.any(axis=(-1, -2)).ravel())
-            q, dz, new_residual = _solve_rows(geo, root, root_rot, h, q, q, dz, residual,
-                                              lifted, active, rows, 4)
-            residual = np.maximum(residual, new_residual)
-            rel_q = np.where(contact[..., None], q - q_coach, rel_q)
-    new_state = replace(
-        state,
-        contact=contact[-1],
-        anchors=anchors[-1],
-        heading=headings[-1],
-        release_q=rel_q[-1],
-        release_time=rel_t[-1],
-        last_q=q[-1],
-    )
+        return Correction(q=q_coach.copy(), dz=np.zeros(root.shape[:-1]), contact=contact,
+                          support=support.astype(np.intp),
+                          residual=np.zeros(root.shape[:-1]),
+                          state=replace(carried, last_q=q_coach[-1]))
+    q, dz, residual, planned = _planned(
+        geo, times, root, root_rot, h, q_coach, contact, anchors, headings, phase, fl, state,
+        roll_from, tb - t_start, in_support, iterations,
+        Variant(hold=constraint >= 3, tilt=constraint != 1, uneven=uneven, phases=phases))
     return Correction(q=q, dz=dz, contact=contact, support=support.astype(np.intp),
-                      residual=residual, state=new_state)
+                      residual=residual,
+                      state=replace(planned, contact=carried.contact, anchors=carried.anchors,
+                                    heading=carried.heading, blocked=carried.blocked,
+                                    in_support=carried.in_support,
+                                    start_time=carried.start_time))
 
 
 TASK_FIELDS = ("point", "point_w", "height", "height_w", "pitch", "pitch_w", "lateral", "yaw_w",
@@ -455,50 +323,6 @@ TASK_TRAILING = {"point": 3, "point_w": 2, "height": 2, "height_w": 2, "pitch": 
                  "pitch_w": 1, "lateral": 2, "yaw_w": 1, "toe_yaw": 1,
                  "roll": 1, "roll_w": 1}
 """Trailing (non-batch) axes of each field of :class:`~freewalk.ik.Tasks`."""
-
-
-def _smooth(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: FloatArray,
-            h: FloatArray, q_coach: FloatArray, q: FloatArray, dz: FloatArray,
-            residual: FloatArray, tasks: Tasks, active: FloatArray
-            ) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """A clip's correction (q - q_coach and the pelvis offset) low-pass filtered over its
-    frames, then put back on the constraints by a short solve from there (the polish: the
-    smallest change that meets the main task). Points joining or leaving the task change
-    the solution within a frame; spreading that change over the neighbouring free frames
-    halves most jumps between frames. A frame the smoothed start makes worse (constraint
-    error up by more than SMOOTHING_TOLERANCE) keeps its own solution. Frame by frame
-    stepping (the designer, crowds) has no next frames and is not smoothed."""
-    from scipy.ndimage import gaussian_filter1d
-
-    dt = float(np.median(np.diff(times)))
-    if not dt > 0.0:
-        return q, dz, residual
-    sigma = SMOOTHING / dt
-    dq = gaussian_filter1d(q - q_coach, sigma, axis=0, mode="nearest")
-    dz_s = gaussian_filter1d(dz, sigma, axis=0, mode="nearest")
-    sol = solve(geo, root, root_rot, h, q_coach, tasks, active, q_coach + dq,
-                iterations=SMOOTHING_ITERATIONS, dz_start=dz_s)
-    keep = sol.residual <= residual + SMOOTHING_TOLERANCE
-    return (np.where(keep[..., None, None], sol.q, q), np.where(keep, sol.dz, dz),
-            np.where(keep, sol.residual, residual))
-
-
-def _solve_rows(geo: LegGeometry, root: FloatArray, root_rot: FloatArray, h: FloatArray,
-                q_coach: FloatArray, q: FloatArray, dz: FloatArray, residual: FloatArray,
-                tasks: Tasks, active: FloatArray, rows: IntArray, iterations: int
-                ) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Solve ``tasks`` again, warm-started from ``q``, for the batch entries ``rows`` only;
-    returns copies of q, dz and the residual with those entries replaced."""
-    sol = solve(geo, _rows(root, rows, 1), _rows(root_rot, rows, 2), _rows(h, rows, 0),
-                _rows(q_coach, rows, 2),
-                Tasks(*(_rows(np.asarray(getattr(tasks, f)), rows, TASK_TRAILING[f])
-                        for f in TASK_FIELDS)),
-                _rows(active, rows, 1), _rows(q, rows, 2), iterations=iterations)
-    q, dz, residual = q.copy(), dz.copy(), residual.copy()
-    _put(q, rows, sol.q, 2)
-    _put(dz, rows, sol.dz, 0)
-    _put(residual, rows, sol.residual, 0)
-    return q, dz, residual
 
 
 def _rows(a: FloatArray, rows: IntArray, trailing: int) -> FloatArray:
@@ -514,8 +338,8 @@ def _put(a: FloatArray, rows: IntArray, values: FloatArray, trailing: int) -> No
 
 
 def _contacts(on: BoolArray, off: BoolArray, state: SupportState, depth: FloatArray,
-              sites: FloatArray, foot_x: FloatArray, h: FloatArray, fl: Floor
-              ) -> tuple[BoolArray, BoolArray, FloatArray, FloatArray]:
+              sites: FloatArray, foot_x: FloatArray, h: FloatArray, fl: Floor,
+              uneven: bool = False) -> tuple[BoolArray, BoolArray, FloatArray, FloatArray]:
     """Contacts from the requests (a Schmitt trigger over the frames, carried between
     chunks) and the anchors laid when each begins."""
     carried = state.contact[None]
@@ -528,6 +352,10 @@ def _contacts(on: BoolArray, off: BoolArray, state: SupportState, depth: FloatAr
     start = contact & ~before
     # Anchors: laid when a contact starts, carried while it lasts.
     first = np.argmax(depth, axis=-1)  # the deepest point touched first
+    if uneven:
+        # (on a height field the deepest point of the coach is where the ground rises, not
+        # what lands: a foot landing toes up is laid through its heel, where it comes down)
+        first = np.where(foot_x[..., 2] > 0.0, 0, first)
     point = np.take_along_axis(sites, first[..., None, None], axis=-2)[..., 0, :]
     heading = _heading(foot_x)
     new_anchor = _anchor_layout(first, point, heading, h[..., None], fl)
@@ -567,55 +395,6 @@ def late_unreachable(geo: LegGeometry, root: FloatArray, root_rot: FloatArray, h
     return np.asarray((dist > REACH_MARGIN * reach) & _late(contact, phase)[..., None])
 
 
-def _sites_after(geo: LegGeometry, root: FloatArray, root_rot: FloatArray, h: FloatArray,
-                 q: FloatArray, dz: FloatArray) -> FloatArray:
-    from .ik import leg_fk
-
-    st = leg_fk(geo, root + dz[..., None] * np.array([0.0, 0.0, 1.0]), root_rot, q, h)
-    return st.sites
-
-
-def _tasks(constraint: int, anchors: FloatArray, headings: FloatArray, requested: BoolArray,
-           flat: BoolArray, sites: FloatArray, fl: Floor, hover: FloatArray,
-           roll_from: FloatArray) -> Tasks:
-    """The main task of each constraint (see the module docstring). A point's weight fades
-    in and out over the LIFT band above the floor, so points join and leave the task
-    without a jump."""
-    fade = np.clip(1.0 - hover / LIFT, 0.0, 1.0)
-    req = requested * (0.05 + 0.95 * fade * fade * (3.0 - 2.0 * fade))
-    zero2 = np.zeros(requested.shape[:-1])
-    point_w = req if constraint >= 3 else np.zeros_like(req)
-    height_w = req if constraint in (1, 2) else np.zeros_like(req)
-    heights = fl.height(sites) + hover
-    # foot pitch: the sole as the anchors lay it (the floor's slope along the anchored
-    # heading; on uneven ground the line the rigid sole rests on)
-    c, s = np.cos(headings), np.sin(headings)
-    sole = anchors[..., 3, :] - anchors[..., 0, :]
-    sole[..., 2] -= hover[..., 3] - hover[..., 0]
-    pitch = sole[..., 2] / np.maximum(np.linalg.norm(sole, axis=-1), 1e-9)
-    pitch_w = flat.astype(np.float64) if constraint in (2, 4, 5) else zero2
-    lateral = np.stack([-s, c, np.zeros_like(c)], axis=-1)
-    yaw_w = requested.any(axis=-1).astype(np.float64) if constraint >= 3 else zero2
-    # a foot rolled onto its toes holds the heading of its toe segment, so that the
-    # extremity comes down on its anchor, not beside it (the toe segment of a pitched foot
-    # with any roll turns away from the foot's long axis); the held axis turns from the
-    # foot's to the toe segment's as the coach's heel rises above its toe, so the foot does
-    # not twist when its heel leaves the floor
-    rise = np.clip((sites[..., 0, 2] - sites[..., 2, 2]) / TOE_YAW_RISE, 0.0, 1.0)
-    toe_yaw = np.where(requested[..., 2:].any(axis=-1), rise * rise * (3.0 - 2.0 * rise), 0.0)
-    # a foot on the floor rests on its sole: level across, or across the floor's slope
-    # under it (the foot inversion, the subtalar joint, rolls it without moving its
-    # points); on its heel or its toes too (a heel is round, the ball of the foot wide)
-    centre = 0.5 * (anchors[..., 0, :2] + anchors[..., 3, :2])
-    across = 0.5 * (fl.height(centre + ROLL_SPAN * lateral[..., :2])
-                    - fl.height(centre - ROLL_SPAN * lateral[..., :2])) / ROLL_SPAN
-    roll = across / np.sqrt(1.0 + across * across) + roll_from
-    roll_w = requested.any(axis=-1).astype(np.float64) if constraint >= 2 else zero2
-    return Tasks(point=anchors, point_w=point_w, height=heights, height_w=height_w,
-                 pitch=pitch, pitch_w=pitch_w, lateral=lateral, yaw_w=yaw_w, toe_yaw=toe_yaw,
-                 roll=roll, roll_w=roll_w)
-
-
 # --- The planned correction (constraints 3-5 with support requests) -------------------------
 
 PIVOT_BAND = 0.1
@@ -639,6 +418,11 @@ CLEAR_SOFTNESS = 0.0012
 HOVER_SOFTNESS = 0.00004
 """Width (metres) of the smooth maximum that holds a landed point on or above the floor."""
 LAND_PHASE = 0.97
+APPROACH = 0.3
+TILT_SOFTNESS = 0.02
+"""Width (sine of the pitch) over which the tilt onto a slope sets in (see _slope_tilt)."""
+"""Part of the swing (up to LAND_PHASE) over which a swinging foot is turned to the slope
+it will land on."""
 """The cycle phase (t%) by which a released foot is back on its coach: its planned landing."""
 RELEASE_SPAN = 0.6
 """Part of the swing (from take-off to LAND_PHASE) over which a released foot returns to
@@ -665,6 +449,17 @@ STRETCH_SOFTNESS = 0.01
 FOLLOW_SPAN = 0.4
 """Part of the swing over which a swinging foot comes to follow the pelvis offset."""
 PREFER = 1.0
+RIDE = 0.7
+"""On a height field (constraint 5): share of the coach feet's mean depth under the floor by
+which the pelvis is expected to rise, so that a stretched leg rolls its foot onto its toes
+to let it (the body rides over the ground)."""
+PREFER_HIGH_SOFTNESS = 0.004
+"""On a height field: width (metres) of the smooth maximum of the two ankles' vertical moves
+that the pelvis prefers to follow (the higher foot: the one stepping up)."""
+
+"""Share of the feet's mean depth under the floor (their coach's) the pelvis is expected to
+rise by when a stretched leg's foot is rolled onto its toes."""
+"""Share of that mean taken over the feet on the floor only (the rest over both feet)."""
 """Share of the feet's mean vertical move that the pelvis follows where the legs allow."""
 DZ_TIME = 0.1
 """Time constant (seconds) of the filter the pelvis offset's preference goes through."""
@@ -700,6 +495,16 @@ RETRY_RESIDUAL = 0.001
 """A frame whose feet on the floor miss their targets by more (metres) is solved again."""
 RETRY_ITERATIONS = 6
 """Further iterations of that solve."""
+REST_LEVER = 0.1
+"""Lever (metres) that prices a turn of a foot on the floor against a lift of it: turning
+is preferred (the pivot stays on its anchor)."""
+REST_SOFTNESS = 0.00005
+"""Width (metres) over which a point's violation of the floor sets in (a softplus)."""
+REST_STIFFNESS = 2000.0
+"""Stiffness of the penalty on a point under the floor (per metre: a point on the floor is
+left 0.1-0.2 mm above it, a fix of 10 mm leaves 0.005 mm under)."""
+REST_NEWTON = 12
+"""Newton iterations of that fix."""
 N_OFFSET = 7
 """A foot's offset from its coach: translation (3), rotation vector (3), roll (1)."""
 
@@ -824,12 +629,136 @@ def _hermite(u: FloatArray) -> tuple[FloatArray, FloatArray]:
     return h0, h1
 
 
+def _sole_pitch(sites: FloatArray) -> FloatArray:
+    """The sine of the rise of a foot's sole line, heel to extremity (its points (..., 4, 3))."""
+    sole = sites[..., 3, :] - sites[..., 0, :]
+    return np.asarray(sole[..., 2] / np.maximum(np.linalg.norm(sole, axis=-1), 1e-9))
+
+
+def _soft_clamp(x: FloatArray, lo: FloatArray, hi: FloatArray, width: float) -> FloatArray:
+    """x clamped to [lo, hi], the corners rounded over ``width`` (exactly 0 where lo = hi = 0)."""
+    return np.asarray(x + _softplus(lo - x, width) - _softplus(x - hi, width))
+
+
+def _slope_tilt(slope: FloatArray, pitch: FloatArray) -> FloatArray:
+    """How far (the sine of the angle) to tilt a coach foot of ``pitch`` (the sine of its
+    long axis's rise) onto a floor of ``slope``: by the slope where its coach's foot lies
+    between level and the slope (it lies on the floor) or pitches away from the slope's side
+    (a heel rising on a rise: relative to the floor), not at all where it pitches beyond the
+    slope (a heel striking a rise keeps its coach's pitch; tilted by the slope as well, it
+    landed dorsiflexed by the slope more than its coach)."""
+    lo, hi = np.minimum(slope, 0.0), np.maximum(slope, 0.0)
+    return np.asarray(slope - _soft_clamp(pitch, lo, hi, TILT_SOFTNESS))
+
+
+def _approach(sites: FloatArray, ball: FloatArray, foot_x: FloatArray,
+              phase: FloatArray, r_phase: FloatArray, h: FloatArray, fl: Floor) -> FloatArray:
+    """The offset (..., 7) that tilts a swinging foot, about its heel, onto the slope of the
+    floor it is coming down on (the sole's pitch of anchors laid through its heel, as far as
+    :func:`_slope_tilt` tilts a foot on the floor), eased in over the last APPROACH of its
+    swing: it lands already tilted. Zero on flat ground."""
+    heading = _heading(foot_x)
+    laid = _anchor_layout(np.zeros(heading.shape, dtype=np.intp), sites[..., 0, :], heading,
+                          h[..., None], fl)
+    sole = laid[..., 3, :] - laid[..., 0, :]
+    slope = sole[..., 2] / np.maximum(np.linalg.norm(sole, axis=-1), 1e-9)
+    whole = np.clip(np.mod(phase - r_phase, 1.0) / np.maximum(LAND_PHASE - r_phase, 0.05),
+                    0.0, 1.0)
+    ease = np.where(r_phase < 0.0, 0.0,
+                    _smootherstep(np.clip((whole - 1.0 + APPROACH) / APPROACH, 0.0, 1.0)))
+    lateral = np.stack([-np.sin(heading), np.cos(heading), np.zeros_like(heading)], -1)
+    tilt = _slope_tilt(slope, _sole_pitch(sites))
+    rot = -(ease * np.arcsin(np.clip(tilt, -1.0, 1.0)))[..., None] * lateral
+    arm = sites[..., 0, :] - ball
+    shift = arm - np.einsum("...ij,...j->...i", rotvec_matrices(rot), arm)
+    return np.concatenate([shift, rot, np.zeros((*heading.shape, 1))], axis=-1)
+
+
+def _rest_fix(x: FloatArray, deficit: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """The smallest rigid fix (lift L, pitch theta) (...) of a foot's points (..., 4) at
+    signed distances ``x`` ahead of its pivot, so that each rises by L + theta x to cover
+    its ``deficit`` (how far it is under the floor): min L^2 + (REST_LEVER
+    theta)^2, the constraints by a stiff penalty on a softplus of their violation (so the fix
+    varies smoothly as points come and go), by Newton's method (the problem is convex)."""
+    lam = np.zeros(deficit.shape[:-1])
+    th = np.zeros(deficit.shape[:-1])
+    w = REST_SOFTNESS
+    for _ in range(int(REST_NEWTON)):
+        r = deficit - lam[..., None] - th[..., None] * x
+        sp = _softplus(r, w)
+        d1 = _sigmoid(r / w)
+        d2 = d1 * (1.0 - d1) / w
+        k = REST_STIFFNESS * (d1 * d1 + sp * d2)
+        g_l = lam - REST_STIFFNESS * np.sum(sp * d1, axis=-1)
+        g_t = REST_LEVER ** 2 * th - REST_STIFFNESS * np.sum(sp * d1 * x, axis=-1)
+        h_ll = 1.0 + np.sum(k, axis=-1)
+        h_lt = np.sum(k * x, axis=-1)
+        h_tt = REST_LEVER ** 2 + np.sum(k * x * x, axis=-1)
+        det = h_ll * h_tt - h_lt * h_lt
+        lam = lam - (h_tt * g_l - h_lt * g_t) / det
+        th = th - (h_ll * g_t - h_lt * g_l) / det
+    return lam, th
+
+
+def _rest_rigid(sites: FloatArray, ball: FloatArray, pivot: FloatArray, d_s: FloatArray,
+                rot_s: FloatArray, headings: FloatArray, fl: Floor, contact: BoolArray
+                ) -> tuple[FloatArray, FloatArray]:
+    """The rigid move (``d_s`` of the ball, rotation vector ``rot_s``) of each foot on the
+    floor, turned about the image of its ``pivot`` by a pitch (and lifted by what turning
+    cannot do, see :func:`_rest_fix`) so that none of its points is under the floor: on a
+    bump the sole rests on the points that carry it, the foot keeps its shape (per-point
+    maxima would bend it, and the legs could not follow). Two rounds (the ground is read
+    again where the first one moved the points)."""
+    from scipy.spatial.transform import Rotation
+
+    fwd = np.stack([np.cos(headings), np.sin(headings)], axis=-1)
+    lateral = np.stack([-np.sin(headings), np.cos(headings), np.zeros_like(headings)], -1)
+    on = contact.astype(np.float64)
+    for _ in range(2):
+        rs = rotvec_matrices(rot_s)
+        pts = (ball + d_s)[..., None, :] + np.einsum("...ij,...kj->...ki", rs,
+                                                      sites - ball[..., None, :])
+        piv = ball + d_s + np.einsum("...ij,...j->...i", rs, pivot - ball)
+        x = np.sum((pts - piv[..., None, :])[..., :2] * fwd[..., None, :], axis=-1)
+        deficit = fl.height(pts) - pts[..., 2]
+        lam, th = _rest_fix(x, deficit)
+        lam, th = lam * on, th * on
+
+        fix = rotvec_matrices(-th[..., None] * lateral)
+        moved = piv + np.einsum("...ij,...j->...i", fix, ball + d_s - piv)
+        moved[..., 2] += lam
+        d_s = moved - ball
+        both = np.einsum("...ij,...jk->...ik", fix, rs)
+        rot_s = np.asarray(Rotation.from_matrix(both.reshape(-1, 3, 3)).as_rotvec()
+                           ).reshape(rot_s.shape)
+    return d_s, rot_s
+
+
+@dataclass(frozen=True)
+class Variant:
+    """What a constraint (and the support mode) asks of the planned targets."""
+
+    hold: bool = True
+    """The foot on the floor is held on its anchors, at its anchored heading (constraints
+    3-5); else it follows its coach horizontally, only its height is corrected (1, 2)."""
+    tilt: bool = True
+    """The foot on the floor is tilted to the sole's slope and rolled level on it (all but
+    constraint 1, which keeps its coach's orientation)."""
+    uneven: bool = False
+    """The floor is a height field (constraint 5): the rigid foot rests on the points that
+    carry it, turns to the slope it lands on, and the body rides over the ground."""
+    phases: bool = False
+    """The walk motor's support states are mandatory (5.1 E): a foot in its support state
+    is on the floor from its first frame, however high its coach holds it."""
+
+
 def _planned(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: FloatArray,
              h: FloatArray,
              q_coach: FloatArray, contact: BoolArray, anchors: FloatArray,
              headings: FloatArray, phase: FloatArray, fl: Floor, state: SupportState,
              roll_from: FloatArray, since: FloatArray, in_support: BoolArray,
-             iterations: int) -> tuple[FloatArray, FloatArray, FloatArray, SupportState]:
+             iterations: int, variant: Variant = Variant()
+             ) -> tuple[FloatArray, FloatArray, FloatArray, SupportState]:
     """The correction as a plan, continuous in time by construction.
 
     Each foot's target is its coach foot moved rigidly. On the floor, the move keeps the
@@ -841,22 +770,38 @@ def _planned(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Fl
     The pelvis offset is planned from the targets (the drop each leg needs to reach its
     ankle's target, smoothly combined, rising through a filter), not left free per frame.
     One solve of the whole targets (again, from there, for the frames it left more than
-    RETRY_RESIDUAL off): no weight switches, no guard passes."""
+    RETRY_RESIDUAL off): no weight switches, no guard passes. The constraints are variants
+    of these targets (see :class:`Variant`)."""
     from .ik import leg_fk
 
+    uneven = variant.uneven
     st = leg_fk(geo, root, root_rot, q_coach, h)
     sites = st.sites  # (F, ..., 2, 4, 3)
+    if not variant.hold:
+        # (constraints 1 and 2: the foot's anchors are its coach's points on the floor, at
+        # every frame, its heading its coach's: only the heights are corrected)
+        anchors = sites.copy()
+        anchors[..., 2] = fl.height(sites)
+        headings = _heading(st.foot_x)
     ankle = st.pivots[..., 4, :]  # (F, ..., 2, 3)
     hip = st.pivots[..., 0, :]
     # the pivot: heel while the coach's toes are up, then the ball, then the extremity
+    # (the coach's pitch is the target's pitch on the floor: the target is the coach foot
+    # tilted by the sole's slope, below)
     sole = anchors[..., 3, :] - anchors[..., 0, :]
     slope = sole[..., 2] / np.maximum(np.linalg.norm(sole, axis=-1), 1e-9)
-    w_heel = _sigmoid((st.foot_x[..., 2] - slope) / PIVOT_BAND)
-    w_ext = (1.0 - w_heel) * _sigmoid(-(st.toe_x[..., 2] - slope) / PIVOT_BAND)
+    tilt = slope if variant.tilt else np.zeros_like(slope)
+    if uneven and variant.tilt:
+        # (on a height field, a heel striking a rise keeps its coach's pitch: see
+        # _slope_tilt)
+        tilt = _slope_tilt(slope, _sole_pitch(sites))
+    untilted = slope - tilt  # (the slope the coach's pitch is read against)
+    w_heel = _sigmoid((st.foot_x[..., 2] - untilted) / PIVOT_BAND)
+    w_ext = (1.0 - w_heel) * _sigmoid(-(st.toe_x[..., 2] - untilted) / PIVOT_BAND)
     # (a foot that lands on its heel pivots about it alone as it lands: the logistic hands
     # over to the ball over HEEL_HOLD of its contact)
     on_heel = (1.0 - _smootherstep(np.clip(since / HEEL_HOLD, 0.0, 1.0))) * (
-        st.foot_x[..., 2] > slope)
+        st.foot_x[..., 2] > (0.0 if uneven else untilted))
     w_ext = w_ext * (1.0 - on_heel)
     w_heel = w_heel + (1.0 - w_heel) * on_heel
     # ... and, late in the support, a heel or ball its leg can no longer reach hands the
@@ -881,8 +826,14 @@ def _planned(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Fl
         prev_c & ~contact, axis=0)
     down = np.where(swung, SWING_LIFT, 0.0) * (
         1.0 - _smootherstep(np.clip(since / LAND_EASE, 0.0, 1.0)))
-    above = _smooth_max(gap, down[..., None], LAND_SOFTNESS * down[..., None] / SWING_LIFT)
-    held[..., 2] += _softplus(above, HOVER_SOFTNESS)
+    # (measured from the floor: on a height field an anchor may stand above it, where the
+    # rigid sole rests on other points)
+    raised = anchors[..., [0, 2, 3], 2] - fl.height(anchors[..., [0, 2, 3], :])
+    above = _smooth_max(gap, down[..., None] - raised,
+                        LAND_SOFTNESS * down[..., None] / SWING_LIFT)
+    if not variant.phases:
+        # (a mandatory support range puts the foot on the floor at once, in every frame)
+        held[..., 2] += _softplus(above, HOVER_SOFTNESS)
     c = np.sum(wp * piv, axis=-2)
     a = np.sum(wp * held, axis=-2)
     # turned to the anchored heading, and tilted to the sole's slope
@@ -890,7 +841,7 @@ def _planned(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Fl
     turn = np.angle(np.exp(1j * (headings - coach_heading)))
     lateral = np.stack([-np.sin(headings), np.cos(headings), np.zeros_like(headings)], -1)
     rot_s = turn[..., None] * np.array([0.0, 0.0, 1.0]) - np.arcsin(
-        np.clip(slope, -1.0, 1.0))[..., None] * lateral
+        np.clip(tilt, -1.0, 1.0))[..., None] * lateral
     ball = sites[..., 2, :]
     # a coach foot sunk into the floor is turned towards lying flat about its pivot (as far
     # as the floor requires to bring its ankle down by FLATTEN of the pivot's lift, never past
@@ -898,7 +849,7 @@ def _planned(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Fl
     coach_sole = sites[..., 3, :] - sites[..., 0, :]
     to_flat = np.arcsin(np.clip(coach_sole[..., 2] / np.maximum(
         np.linalg.norm(coach_sole, axis=-1), 1e-9), -1.0, 1.0)) - np.arcsin(
-        np.clip(slope, -1.0, 1.0))
+        np.clip(untilted, -1.0, 1.0))
     rs0 = rotvec_matrices(rot_s)
     ank0 = a + np.einsum("...ij,...j->...i", rs0, ankle - c)
     rate_z = np.cross(lateral, ank0 - a)[..., 2]
@@ -955,7 +906,13 @@ def _planned(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Fl
         ..., None]
     rs = rotvec_matrices(rot_s)
     ank = a + np.einsum("...ij,...j->...i", rs, ankle - c)
-    arm = ank - hip
+    # (from the hip raised as the pelvis is expected to be where the floor stands above the
+    # coach's feet: the trailing foot rolls onto its toes so that the body can ride up)
+    hip_up = hip.copy()
+    if uneven:
+        sunk = _clearance(sites, fl.height(sites), np.zeros(contact.shape))
+        hip_up[..., 2] += RIDE * np.mean(sunk, axis=-1)[..., None]
+    arm = ank - hip_up
     dist = np.linalg.norm(arm, axis=-1)
     rate_b = np.sum(arm / dist[..., None] * np.cross(lateral, ank - a), axis=-1)
     excess = _softplus(dist - _smooth_max(STRETCH * full, np.linalg.norm(ankle - hip, axis=-1),
@@ -977,6 +934,21 @@ def _planned(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Fl
                     - fl.height(centre - ROLL_SPAN * lateral[..., :2])) / ROLL_SPAN
     roll_s = across / np.sqrt(1.0 + across * across) + roll_from
     roll_s = roll_s + ROLL_KEEP * (st.foot_y[..., 2] - roll_s)
+    if not variant.tilt:
+        roll_s = st.foot_y[..., 2]  # (constraint 1: the coach's roll)
+    # on uneven ground the rigid foot is turned about its pivot (and lifted where turning
+    # cannot do it) until no point is under the floor: it rests on the points that carry it
+    if variant.phases:
+        # (a mandatory support range: the foot in its support state stands on the floor, its
+        # lowest point on it, however its coach holds it: a foot its leg rolls or turns
+        # about a pivot between its points is set down on them)
+        pts_s = (ball + d_s)[..., None, :] + np.einsum(
+            "...ij,...kj->...ki", rotvec_matrices(rot_s), sites - ball[..., None, :])
+        low = np.min(pts_s[..., 2] - fl.height(pts_s), axis=-1)
+        d_s = d_s.copy()
+        d_s[..., 2] -= np.where(contact, np.maximum(low, 0.0), 0.0)
+    if uneven:
+        d_s, rot_s = _rest_rigid(sites, ball, c, d_s, rot_s, headings, fl, contact)
     off_s = np.concatenate([d_s, rot_s, (roll_s - st.foot_y[..., 2])[..., None]], axis=-1)
     # the offset's rate per cycle at each frame in contact (from the frame before)
     prev_off = np.concatenate([state.last_offset[None], off_s[:-1]], axis=0)
@@ -1006,6 +978,10 @@ def _planned(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Fl
     ur = np.clip(u * span / RATE_SPAN, 0.0, 1.0)
     gone = RATE_SPAN * (ur - ur ** 4 * (2.5 + ur * (ur - 3.0)))  # the integral of 1 - s(ur)
     off_w = h0[..., None] * (r_off + gone[..., None] * r_rate)
+    # (coming in to land on a slope, the foot takes on the slope it will land on, turned
+    # about its heel, as it does on the floor: the landing does not tilt it in one frame)
+    if uneven:
+        off_w = off_w + _approach(sites, ball, st.foot_x, phase, r_phase, h, fl)
     off = np.where(contact[..., None], off_s, off_w)
     # the targets: the coach foot moved by the offset (about its ball in the swing, about the
     # pivot on the floor: the same move)
@@ -1055,8 +1031,14 @@ def _planned(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Fl
     # moves), so that the legs keep their coach's bend
     # (a preference, so followed through a critically damped low-pass filter: it never
     # shakes the upper body)
-    prefer, dz_filter = _lowpass(-PREFER * np.mean(ankle_t[..., 2] - ankle[..., 2], axis=-1), times,
-                                 state.dz_filter, state.last_time, DZ_TIME)
+    # (on a height field, the higher of the two: the pelvis rises with a foot stepping up,
+    # the other leg's foot rolls onto its toes to let it, see RIDE)
+    move = ankle_t[..., 2] - ankle[..., 2]
+    moves = (_smooth_max(move[..., 0], move[..., 1], PREFER_HIGH_SOFTNESS) if uneven
+             else np.mean(move, axis=-1))
+    prefer, dz_filter = _lowpass(-PREFER * moves, times, state.dz_filter, state.last_time,
+                                 DZ_TIME)
+
     soft = _smooth_max(_smooth_max(need[..., 0], need[..., 1], DZ_SOFTNESS), prefer,
                        DZ_PREFER_SOFTNESS)
     limit = DZ_LIMIT * 0.53 * h
@@ -1071,6 +1053,10 @@ def _planned(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Fl
     follow = np.where(contact | (r_phase < 0.0), 0.0,
                       _smootherstep(np.clip(whole / FOLLOW_SPAN, 0.0, 1.0)))
     swing_lift = follow * dz[..., None]
+    if uneven:
+        # (less what the clearance already lifted it by: a foot lifted over a bump does not
+        # rise again with the pelvis, the pelvis rises to spare its leg)
+        swing_lift = swing_lift - raise_by
     # ... and a foot that lands so lifted comes down onto its anchor over LAND_EASE (held
     # in place): the lift of its last frame in the swing, fading
     k_swing = _last_index(~contact, -1)
@@ -1078,6 +1064,8 @@ def _planned(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Fl
                            np.take_along_axis(swing_lift, np.maximum(k_swing, 0), axis=0),
                            state.swing_lift[None])
     ease = 1.0 - _smootherstep(np.clip(since / LAND_EASE, 0.0, 1.0))
+    if variant.phases:
+        ease = np.zeros_like(ease)  # (a mandatory support range: on the floor at once)
     lifted = np.where(contact, np.maximum(landed_lift, 0.0) * ease, swing_lift)
     pts[..., 2] += lifted[..., None]
     # (lowered with the pelvis, a swinging foot still clears the floor)
