@@ -213,7 +213,6 @@ def correct(
     iterations: int = 6,
     phase: FloatArray | None = None,
     stance: FloatArray | None = None,
-    swing_time: FloatArray | None = None,
     foot_y: FloatArray | None = None,
 ) -> Correction:
     """Supports and correction for a chunk of frames (axis 0) of a batch (axes 1..).
@@ -221,8 +220,7 @@ def correct(
     ``root``/``root_rot`` are the predicted pelvis, ``q_coach`` (F, ..., 2, 7) the coach legs
     (radians), ``sites`` (F, ..., 2, 4, 3) and ``foot_x`` (F, ..., 2, 3) their support points
     and foot axes, ``in_support`` (F, ..., 2) the walk motor's support states, ``foot_y``
-    (F, ..., 2, 3) the coach feet's transverse axes (their roll; level if not given).
-    ``swing_time`` is accepted and unused (the release is timed by the cycle's ``phase``)."""
+    (F, ..., 2, 3) the coach feet's transverse axes (their roll; level if not given)."""
     fl = floor if floor is not None else FlatFloor()
     if phase is None:
         phase = np.where(in_support, 0.0, 0.5)

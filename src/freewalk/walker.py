@@ -303,8 +303,6 @@ def pose_at(
         lift(state.support).astype(bool), prev, model.constraint, floor, model.phases,
         iterations=iterations, phase=lift(state.phase),
         stance=lift(np.broadcast_to(gait.stance_fraction, np.shape(root)[:-1])),
-        swing_time=lift(np.broadcast_to(
-            (1.0 - gait.stance_fraction) / np.maximum(gait.fc, 1e-3), np.shape(root)[:-1])),
         foot_y=lift(world[..., feet, :, :][..., 1]),
     )
 
