@@ -23,5 +23,9 @@ def _register() -> None:
 
     SUBCOMMANDS.append(add_radar_command)
 
+    from .datasets.command import add_dataset_command
+
+    SUBCOMMANDS.append(add_dataset_command)
+
 
 _register()

@@ -59,6 +59,11 @@ class TakeError(FreewalkError):
     """A take file (a recorded or keyed session, :mod:`freewalk.take`) is malformed."""
 
 
+class DatasetError(FreewalkError):
+    """A dataset request is malformed (a SPEC field, the clip count, a scheduler that does not
+    answer, an output folder holding another dataset) or a dataset folder is incomplete."""
+
+
 def _show(value: Any) -> str:
     """A short rendering of an offending value: a number, the first bad element of an
     array with the array's shape, or (for anything else) a repr cut to 80 characters."""

@@ -1,0 +1,61 @@
+"""``freewalk dataset``: many clips with parameters drawn from a SPEC, on Dask, as Parquet
+shards (docs/datasets.md)."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def _point(text: str) -> tuple[float, float, float]:
+    from ..errors import DatasetError
+
+    try:
+        x, y, z = (float(v) for v in text.split(","))
+    except ValueError as exc:
+        raise DatasetError(f"--radar-at={text!r}: expected a point X,Y,Z in metres") from exc
+    return x, y, z
+
+
+def add_dataset_command(
+        subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """Register ``freewalk dataset`` (handler in ``func``)."""
+    p = subparsers.add_parser("dataset", help="many walks with parameters drawn from a SPEC, "
+                              "computed on Dask, written as Parquet shards")
+    p.add_argument("--clips", type=int, required=True, help="number of clips N (>= 1)")
+    p.add_argument("--duration", type=float, default=10.0, help="seconds per clip")
+    p.add_argument("--fps", type=float, default=60.0, help="frames per second")
+    p.add_argument("--vary", default="{}", help="SPEC: a JSON/YAML object or a .json/.yaml "
+                   "file of ranges or choices per parameter (docs/datasets.md)")
+    p.add_argument("-o", "--output", required=True, help="dataset folder DIR")
+    p.add_argument("--seed", type=int, default=0, help="the dataset's seed")
+    p.add_argument("--shard-size", type=int, default=8, help="clips per shard (per task)")
+    p.add_argument("--scheduler", help="address of a running Dask scheduler (tcp://HOST:PORT); "
+                   "default: a local cluster")
+    p.add_argument("--workers", type=int, default=2, help="local cluster's worker processes")
+    p.add_argument("--resume", action="store_true",
+                   help="complete the dataset already in DIR (same arguments)")
+    p.add_argument("--segments", action="store_true", help="also segment kinematics")
+    p.add_argument("--radar", action="store_true", help="also the radar return of each clip")
+    p.add_argument("--carrier", type=float, default=5.8e9, help="radar carrier, Hz")
+    p.add_argument("--prf", type=float, default=1000.0, help="radar pulse rate, Hz")
+    p.add_argument("--radar-at", default="-5,0,1", help="radar position X,Y,Z, metres")
+    p.set_defaults(func=cmd_dataset)
+
+
+def cmd_dataset(args: argparse.Namespace) -> int:
+    """Check everything, then build the dataset with a progress bar in clips."""
+    from ..cli import ProgressBar
+    from .build import build
+    from .shards import RadarOptions
+
+    radar = (RadarOptions(args.carrier, args.prf, _point(args.radar_at)) if args.radar
+             else None)
+    frames = max(1, int(round(args.duration * args.fps)))
+    with ProgressBar(args.clips * frames, "dataset") as tick:
+        meta = build(args.output, args.clips, args.duration, args.fps, args.vary,
+                     seed=args.seed, shard_size=args.shard_size, segments=args.segments,
+                     radar=radar, scheduler=args.scheduler, workers=args.workers,
+                     resume=args.resume,
+                     progress=lambda done, total: tick(done * frames, total * frames))
+    print(meta)
+    return 0
