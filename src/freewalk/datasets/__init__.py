@@ -1,9 +1,9 @@
 """Datasets of many walks (issue 14): ``freewalk dataset`` draws each clip's parameters from a
 SPEC (:mod:`.spec`), computes the clips on Dask and writes them as Parquet shards
-(:mod:`.shards`, :mod:`.build`); :func:`load` reads them back (:mod:`.store`).
+(:mod:`.shards`, :mod:`.generate`); :func:`load` reads them back (:mod:`.store`).
 See docs/datasets.md."""
 
-from .build import build
+from .generate import build
 from .shards import DatasetConfig, RadarOptions
 from .spec import PARAMETERS, Spec, parse_spec
 from .store import Clip, Dataset, load

@@ -45,7 +45,7 @@ def add_dataset_command(
 def cmd_dataset(args: argparse.Namespace) -> int:
     """Check everything, then build the dataset with a progress bar in clips."""
     from ..cli import ProgressBar
-    from .build import build
+    from .generate import build
     from .shards import RadarOptions
 
     radar = (RadarOptions(args.carrier, args.prf, _point(args.radar_at)) if args.radar

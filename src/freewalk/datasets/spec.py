@@ -238,9 +238,9 @@ def _parse_choice(name: str, value: dict[str, Any]) -> Draw:
     return Draw(name, "choice", checked, weights=tuple(float(w) for w in weights))
 
 
-def parse_spec(source: str | dict[str, Any]) -> Spec:
+def parse_spec(source: str | dict[str, Any] | Any) -> Spec:
     """A SPEC from a dict, a JSON/YAML text, or the name of a .json/.yaml/.yml file."""
-    data = source if isinstance(source, dict) else _read(source)
+    data = _read(source) if isinstance(source, str) else source
     if not isinstance(data, dict):
         raise DatasetError(f"--vary: expected an object of parameters {list(PARAMETERS)}, got "
                            f"{type(data).__name__}")
