@@ -35,9 +35,11 @@ from .errors import StyleError
 from .io.jsontext import read_json, read_json_file
 from .trajectories import (
     ALL_TRAJECTORIES,
+    COLUMNS,
     SIDED_TRAJECTORIES,
+    PackedTrajectories,
     Trajectories,
-    pack_trajectories,
+    packed_array,
 )
 
 TRANSLATIONS = ("vertical", "lateral", "forward")
@@ -234,6 +236,9 @@ def personify(
     the scalar trajectories, (..., 2) for the sided ones; absent names are neutral.
     ``noise_clock[name]`` (..., sides) is the noise clock (see :func:`smooth_noise`), and
     ``seed`` (...) seeds the noise of each walker."""
+    kinds = (alpha, beta) if noise_amplitude is None else (alpha, beta, noise_amplitude)
+    if set(traj) == set(ALL_TRAJECTORIES) and all(set(d) == set(traj) for d in kinds):
+        return _personify_packed(traj, alpha, beta, noise_amplitude, noise_clock, seed)
     out: Trajectories = {}
     for name, ref in traj.items():
         val = ref
@@ -243,13 +248,39 @@ def personify(
             val = val + beta[name]
         amp = None if noise_amplitude is None else noise_amplitude.get(name)
         if amp is not None and noise_clock is not None and np.any(amp > 0):
-            sided = name in SIDED_TRAJECTORIES
-            a = amp if sided else np.asarray(amp)[..., None]
-            nz = smooth_noise(noise_clock[name], a, seed, name, 2 if sided else 1)
-            val = val + (nz if sided else nz[..., 0])
+            val = val + _noise(name, amp, noise_clock[name], seed)
         out[name] = np.asarray(val)
-    # one packed table, as the compiled pose kernels take it
-    return pack_trajectories(out) if set(out) == set(ALL_TRAJECTORIES) else out
+    return out
+
+
+def _noise(name: str, amp: FloatArray, clock: FloatArray, seed: ArrayLike) -> FloatArray:
+    """Trajectory ``name``'s noise: (..., 2) for a sided trajectory, (...) otherwise."""
+    sided = name in SIDED_TRAJECTORIES
+    a = amp if sided else np.asarray(amp)[..., None]
+    nz = smooth_noise(clock, a, seed, name, 2 if sided else 1)
+    return nz if sided else nz[..., 0]
+
+
+def _personify_packed(traj: Trajectories, alpha: dict[str, FloatArray],
+                      beta: dict[str, FloatArray], noise_amplitude: dict[str, FloatArray] | None,
+                      noise_clock: dict[str, FloatArray] | None, seed: ArrayLike
+                      ) -> PackedTrajectories:
+    """:func:`personify` of a whole table with every trajectory's values given: alpha and
+    beta applied to the packed table at once, the noise added to the trajectories whose
+    amplitude is not zero (the same operations, in the same order, as one trajectory at a
+    time)."""
+    full = packed_array(traj) * packed_array(alpha) + packed_array(beta)
+    out = PackedTrajectories(np.asarray(full, dtype=np.float64))
+    if noise_amplitude is None or noise_clock is None:
+        return out
+    amp = packed_array(noise_amplitude)
+    noisy = np.any(amp.reshape(-1, amp.shape[-1]) > 0, axis=0)
+    for name in ALL_TRAJECTORIES:
+        column = out[name]
+        k = COLUMNS[name]
+        if noisy[k : k + (2 if name in SIDED_TRAJECTORIES else 1)].any():
+            column[...] = column + _noise(name, noise_amplitude[name], noise_clock[name], seed)
+    return out
 
 
 def style_arrays(style: Style) -> dict[str, dict[str, FloatArray]]:

@@ -35,6 +35,7 @@ ALL_TRAJECTORIES = SCALAR_TRAJECTORIES + SIDED_TRAJECTORIES
 __all__ = [
     "ALL_TRAJECTORIES",
     "BUILTIN_TABLES",
+    "COLUMNS",
     "CURVES",
     "ControlTable",
     "PackedTrajectories",
@@ -86,6 +87,11 @@ def evaluate(
 
 N_COLUMNS = len(SCALAR_TRAJECTORIES) + 2 * len(SIDED_TRAJECTORIES)
 """Columns of a packed table: one per scalar trajectory, two (left, right) per sided one."""
+COLUMNS: dict[str, int] = {}
+"""The first column of each trajectory in a packed table."""
+for _name in ALL_TRAJECTORIES:
+    COLUMNS[_name] = sum(2 if n in SIDED_TRAJECTORIES else 1 for n in ALL_TRAJECTORIES[
+        : ALL_TRAJECTORIES.index(_name)])
 
 
 class PackedTrajectories(dict[str, FloatArray]):
