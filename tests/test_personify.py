@@ -188,3 +188,35 @@ def test_set_personification_refuses_bad_values(kwargs: dict[str, object], needl
 def test_set_personification_refuses_an_unknown_trajectory() -> None:
     with pytest.raises(StyleError, match="'bogus' is not a trajectory"):
         Walker(constraint=0).set_personification("bogus", noise_amplitude=1)
+
+
+def test_a_crowd_is_personified_trajectory_by_trajectory() -> None:
+    """Per-walker alpha, beta and noise on every trajectory (the crowd's case): each value is
+    alpha * reference + beta + the trajectory's own noise, and a trajectory whose amplitude
+    is zero for every walker gets no noise."""
+    table = load_table("calibrated")
+    n = 5
+    rng = np.random.default_rng(4)
+    ref = evaluate(table, rng.uniform(0, 1, n), rng.uniform(0.3, 2.5, n))
+    arr = style_arrays(load_style("limp_left"))
+    per = {kind: {k: np.broadcast_to(v, (n, *v.shape)) * rng.uniform(0.5, 1.5, (n, *v.shape))
+                  for k, v in d.items()} for kind, d in arr.items()}
+    per["noise_amplitude"]["pelvis_tilt"] = np.zeros(n)
+    per["noise_amplitude"]["hip_flexion"] = np.full((n, 2), 4.0)
+    clock = {k: rng.uniform(0, 30, (n, 2 if np.ndim(v) == 2 else 1))
+             for k, v in per["noise_amplitude"].items()}
+    seeds = np.arange(n) + 11
+    out = personify(ref, per["alpha"], per["beta"], per["noise_amplitude"], clock, seeds)
+    for name, value in out.items():
+        sided = np.ndim(ref[name]) == 2
+        amp = per["noise_amplitude"][name]
+        noise = smooth_noise(clock[name], amp if sided else amp[:, None], seeds, name,
+                             2 if sided else 1)
+        want = per["alpha"][name] * ref[name] + per["beta"][name] + (
+            noise if sided else noise[:, 0])
+        np.testing.assert_allclose(value, want, rtol=0, atol=1e-12, err_msg=name)
+    np.testing.assert_allclose(out["pelvis_tilt"],
+                               per["alpha"]["pelvis_tilt"] * ref["pelvis_tilt"]
+                               + per["beta"]["pelvis_tilt"], atol=1e-12)
+    assert np.abs(out["hip_flexion"] - per["alpha"]["hip_flexion"] * ref["hip_flexion"]
+                  - per["beta"]["hip_flexion"]).max() > 0.5
