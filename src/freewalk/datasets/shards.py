@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import json
 import warnings
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -205,6 +205,7 @@ def write_shard(directory: str, config_json: dict[str, Any], shard: int) -> int:
 
     folder = Path(directory)
     config = DatasetConfig.from_json(config_json)
+    config = replace(config, parsed=parse_spec(config.spec))  # parsed once per shard
     clips = config.shard_clips(shard)
     if shard_done(folder, config, shard):
         return len(clips)
