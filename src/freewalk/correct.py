@@ -550,10 +550,14 @@ def _smootherstep(u: FloatArray) -> FloatArray:
 
 
 def _lowpass(x: FloatArray, times: FloatArray, carried: FloatArray, last_time: FloatArray,
-             tau: float) -> tuple[FloatArray, FloatArray]:
+             tau: float, below: bool = False) -> tuple[FloatArray, FloatArray]:
     """x (F, ...) through a critically damped second-order low-pass filter of time constant
     ``tau`` over the frames, from the carried (value, rate) (..., 2) at ``last_time`` (NaN:
-    start at rest on the first value). Returns the filtered values and the new carry."""
+    start at rest on the first value). With ``below`` the filtered value never exceeds x (a
+    smooth minimum of the two, fed back): x falling is followed at once, x rising with the
+    filter's lag. Returns the filtered values and the new carry."""
+    if below and tau <= 0.0:
+        return x, carried
     w = 1.0 / tau
     y = np.where(np.isfinite(carried[..., 0]), carried[..., 0], x[0])
     v = np.where(np.isfinite(carried[..., 1]), carried[..., 1], 0.0)
@@ -567,39 +571,14 @@ def _lowpass(x: FloatArray, times: FloatArray, carried: FloatArray, last_time: F
         # exact for a constant input over the step (stable for any dt)
         e = y - x[k]
         decay = np.exp(-w * dt)
-        e_new = (e + (v + w * e) * dt) * decay
-        v = (v - (v + w * e) * w * dt) * decay
-        y = x[k] + e_new
-        out[k] = y
-    return out, np.stack([y, v], axis=-1)
-
-
-def _below(x: FloatArray, times: FloatArray, carried: FloatArray, last_time: FloatArray,
-           tau: float) -> tuple[FloatArray, FloatArray]:
-    """x (F, ...) followed through a critically damped low-pass filter of time constant
-    ``tau`` that never exceeds it (a smooth minimum of the filtered value and x, fed back): x
-    falling is followed at once, x rising with the filter's lag. ``carried`` (..., 2) is the
-    (value, rate) at ``last_time`` (NaN: start on the first value). Returns the values and
-    the new carry."""
-    if tau <= 0.0:
-        return x, carried
-    w = 1.0 / tau
-    y = np.where(np.isfinite(carried[..., 0]), carried[..., 0], x[0])
-    v = np.where(np.isfinite(carried[..., 1]), carried[..., 1], 0.0)
-    t_last = float(np.asarray(last_time).reshape(-1)[0])
-    t_prev = t_last if np.isfinite(t_last) else float(np.asarray(times).reshape(-1)[0])
-    out = np.empty_like(x)
-    for k in range(x.shape[0]):
-        t_k = float(np.asarray(times[k]).reshape(-1)[0])
-        dt = min(max(t_k - t_prev, 0.0), 0.1)
-        t_prev = t_k
-        e = y - x[k]
-        decay = np.exp(-w * dt)
         free = x[k] + (e + (v + w * e) * dt) * decay
         v_free = (v - (v + w * e) * w * dt) * decay
-        new = -_smooth_max(-free, -x[k], DZ_RISE_SOFTNESS)
-        v = np.where(dt > 0.0, v_free + (new - free) / max(dt, 1e-9), v_free)
-        y = new
+        if below:
+            new = -_smooth_max(-free, -x[k], DZ_RISE_SOFTNESS)
+            v = np.where(dt > 0.0, v_free + (new - free) / max(dt, 1e-9), v_free)
+            y = new
+        else:
+            y, v = free, v_free
         out[k] = y
     return out, np.stack([y, v], axis=-1)
 
@@ -1043,7 +1022,8 @@ def _planned(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Fl
     dz = -_saturate(soft, limit)
     # (the pelvis rises through a filter, never above what the legs allow: released by a
     # leg that takes off, it rises over DZ_RISE_TIME instead of within a few frames)
-    dz, dz_rise = _below(dz, times, state.dz_rise, state.last_time, DZ_RISE_TIME)
+    dz, dz_rise = _lowpass(dz, times, state.dz_rise, state.last_time, DZ_RISE_TIME,
+                           below=True)
     # a swinging foot follows the pelvis offset in mid-swing (its leg keeps its coach's
     # bend), not at take-off or landing, and never below the floor
     whole = np.clip(np.mod(phase - r_phase, 1.0) / np.maximum(LAND_PHASE - r_phase, 0.05),
