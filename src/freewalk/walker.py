@@ -436,8 +436,7 @@ class Crowd:
             support=SupportState.empty(shape), gait=gait, target=gait,
         )
         # Initial correction (5.2): bring the start state onto the constraints.
-        self._last = self._batch_pose(iterations=START_ITERATIONS.get(int(constraint),
-                                                                      LONG_START))
+        self._last = self._batch_pose(iterations=START_ITERATIONS)
         self._last_time, self._last_model = self.state.time, self.model
 
     @property
@@ -682,13 +681,12 @@ SUBSTEP_RESIDUAL = 0.005
 that step again in two halves."""
 
 
-START_ITERATIONS = {0: 12, 3: 12, 4: 12}
-LONG_START = 40
-"""Iterations of the start's correction per constraint. Measured on 2,000 walkers (VR 0-3,
-H 0.5-2.5 m, lanes +-3 m, line and circle): at constraints 3 and 4, 12 iterations give the
-residual of 40 (to 1 um), a start pose within 0.13 mm of theirs and the same next frames (the
-start's solution does not carry); at constraints 1, 2 and 5 it carries (the frames after
-differ by 1-2 cm), so they keep LONG_START."""
+START_ITERATIONS = 12
+"""Iterations of the start's correction (a step's take 6). Measured on 2,000 walkers (VR 0-3,
+H 0.5-2.5 m, lanes +-3 m, line and circle), against 40: at every constraint the same next
+frames (the start's solution does not carry), a start pose within 0.15 mm, the residual the
+same to 1 um (constraint 5: 0.17 mm instead of 0.03 on the plane; on the 10 % ramp with 3 cm
+bumps, 500 walkers, the same 0.30 mm and a start within 0.18 mm)."""
 
 
 MAX_WALKERS = 10_000_000
