@@ -12,7 +12,7 @@ Every timing covers computing and writing the shards and the metadata table, not
 cluster's start (printed apart); the workers and this process are warmed first (numba's
 compilation, imports). The machine is shared: run twice and take the lower figures.
 
-    python bench/bench_dataset.py [--duration 10] [--clips 16] [--workers 2] [--repeats 3]
+    python bench/bench_dataset.py [--duration 10] [--clips 32] [--workers 2] [--repeats 3]
                                   [--quick]
 """
 
@@ -75,8 +75,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--duration", type=float, default=10.0, help="seconds per clip")
     ap.add_argument("--fps", type=float, default=60.0)
-    ap.add_argument("--clips", type=int, default=16)
-    ap.add_argument("--shard-size", type=int, default=2)
+    ap.add_argument("--clips", type=int, default=32)
+    ap.add_argument("--shard-size", type=int, default=8, help="clips per task (the CLI default)")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--repeats", type=int, default=3, help="runs of the overhead's pair")
     ap.add_argument("--quick", action="store_true", help="4 clips of 5 s")
