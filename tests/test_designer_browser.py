@@ -342,3 +342,20 @@ def test_save_take_downloads_the_recording(page: Any) -> None:
         page.click("#save-take")
     take = parse_take(Path(dl.value.path()).read_text())
     assert any(k.message == {"type": "set", "params": {"vr": 1.3}} for k in take.keys)
+
+
+def test_undo_and_redo_from_the_keyboard(page: Any) -> None:
+    # issue 13: undo and redo for every parameter change (Ctrl-Z / Ctrl-Shift-Z and buttons)
+    page.evaluate("window.freewalk.send({type: 'set', params: {vr: 1.1}})")
+    page.wait_for_function("Math.abs(window.freewalk.state.gait.target.vr - 1.1) < 1e-6")
+    page.evaluate("window.freewalk.send({type: 'set', params: {vr: 1.9}})")
+    page.wait_for_function("Math.abs(window.freewalk.state.gait.target.vr - 1.9) < 1e-6")
+    page.click("#scene")
+    page.keyboard.press("Control+z")
+    page.wait_for_function("Math.abs(window.freewalk.state.gait.target.vr - 1.1) < 1e-6")
+    page.keyboard.press("Control+Shift+z")
+    page.wait_for_function("Math.abs(window.freewalk.state.gait.target.vr - 1.9) < 1e-6")
+    page.click("#undo")
+    page.wait_for_function("Math.abs(window.freewalk.state.gait.target.vr - 1.1) < 1e-6")
+    page.click("#redo")
+    page.wait_for_function("Math.abs(window.freewalk.state.gait.target.vr - 1.9) < 1e-6")

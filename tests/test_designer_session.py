@@ -50,3 +50,39 @@ def test_a_new_lap_starts_afresh_at_the_path_start() -> None:
     assert s.lap > laps + 1
     assert worst_residual < 0.01
     assert worst_jump < 0.3
+
+
+def test_undo_and_redo_step_through_the_changes() -> None:
+    # issue 13: there was no undo; now every change of the settings can be undone and redone,
+    # the walker moving back with its usual response (no jump of its time or place)
+    from freewalk.errors import FreewalkError
+
+    s = Session(vr=1.0, constraint=0)
+
+    def send(msg: dict[str, object]) -> None:
+        s.apply(parse_message(json.dumps(msg)))
+        for _ in range(3):
+            s.tick(1 / 60)
+
+    send({"type": "set", "params": {"vr": 1.8}})
+    send({"type": "set", "params": {"trajectories": {"knee_flexion": {"alpha": 1.3}}}})
+    send({"type": "path", "preset": "circle:3"})
+    knee = s.walker.state.person_target.values["alpha"]["knee_flexion"]
+    assert np.allclose(knee, 1.3) and s.path_request.kind == "circle"
+    t = s.walker.state.time
+    send({"type": "undo"})
+    assert s.path_request.kind == "line"
+    assert s.walker.state.time >= t  # time goes on: undo is a change, not a rewind
+    send({"type": "undo"})
+    assert np.allclose(s.walker.state.person_target.values["alpha"]["knee_flexion"], 1.0)
+    send({"type": "undo"})
+    assert float(s.walker.state.target.vr[0]) == pytest.approx(1.0)
+    with pytest.raises(FreewalkError, match="undo: nothing to undo"):
+        s.apply(parse_message(json.dumps({"type": "undo"})))
+    send({"type": "redo"})
+    assert float(s.walker.state.target.vr[0]) == pytest.approx(1.8)
+    send({"type": "redo"})
+    assert np.allclose(s.walker.state.person_target.values["alpha"]["knee_flexion"], 1.3)
+    send({"type": "set", "params": {"vr": 1.2}})  # a new change drops what was undone
+    with pytest.raises(FreewalkError, match="redo: nothing to redo"):
+        s.apply(parse_message(json.dumps({"type": "redo"})))

@@ -62,8 +62,8 @@ NUMBER_PARAMS: dict[str, tuple[float, float, str]] = {
 OTHER_PARAMS = ("model", "constraint", "supports", "loop", "public_path", "trajectories")
 MOTOR_PARAMS = ("vr", "speed", "lcr", "fc", "dc")
 
-MESSAGE_TYPES = ("set", "path", "style", "pause", "resume", "restart", "state", "ping",
-                 "export")
+MESSAGE_TYPES = ("set", "path", "style", "pause", "resume", "restart", "undo", "redo",
+                 "state", "ping", "export")
 
 
 class ProtocolError(FreewalkError):

@@ -148,6 +148,10 @@ class _Snapshot:
     settings: dict[str, Any]
 
 
+MAX_UNDO = 200
+"""Changes undo can go back through."""
+UNDOABLE = ("set", "path", "style")
+"""The messages undo and redo step through (pausing, restarting are not settings)."""
 MAX_RECORDED = 100_000
 """Most changes a session records for its take (the rate limits allow about 100 a second)."""
 
@@ -187,6 +191,11 @@ class Session:
         """The settings the session started from (a take's ``start``)."""
         self.recording: list[Key] = []
         """Every accepted change that a take keys, at the model time it was applied."""
+        self.history: list[dict[str, Any]] = []
+        """The settings before each accepted change, oldest first (what undo goes back to)."""
+        self.redo_stack: list[dict[str, Any]] = []
+        """The settings undone, for redo (cleared by a new change)."""
+        self._replaying = False
 
     # -- the walker ------------------------------------------------------------------------
     @property
@@ -320,8 +329,12 @@ class Session:
             fmt, seconds = parse_export(msg.fields)
             return {"type": "export", "format": fmt, "seconds": seconds,
                     "url": f"/api/export?format={fmt}&seconds={seconds:g}"}
-        if t in ("pause", "resume", "restart") and msg.fields:
+        if t in ("pause", "resume", "restart", "undo", "redo") and msg.fields:
             raise ProtocolError(f"{t}: takes no fields, got {sorted(msg.fields)}")
+        if t in ("undo", "redo"):
+            self._step_history(t)
+            return None
+        before = self._settings() if t in UNDOABLE and not self._replaying else None
         snap = self._snapshot()
         try:
             if t == "set":
@@ -350,10 +363,61 @@ class Session:
             raise ProtocolError(f"{t}: {_describe(exc)}") from exc
         self.undo = snap
         self.rev += 1
+        if before is not None:
+            self.history = [*self.history[-(MAX_UNDO - 1):], before]
+            self.redo_stack = []
         if t in KEYED_TYPES and len(self.recording) < MAX_RECORDED:
             self.recording.append(Key(t=float(self.walker.state.time),
                                       message={"type": t, **msg.fields}))
         return None
+
+    # -- undo and redo ---------------------------------------------------------------------
+    def _settings(self) -> dict[str, Any]:
+        """What undo puts back: the body, table, response, constraint, supports, the style
+        (personification and motor target) and the path; not the walker's time or place."""
+        return {"height": self.height, "model": self.model_name,
+                "response": float(self.walker.response), "constraint": self.constraint,
+                "supports": self.supports, "style": self.current_style().to_dict(),
+                "path": self.path_request}
+
+    def _messages_to(self, target: dict[str, Any]) -> list[Message]:
+        """The designer messages that take the settings from now to ``target``: applied as
+        any change, so the walker moves there with its usual response (no jump)."""
+        now = self._settings()
+        params = {k: target[k] for k in ("height", "model", "response", "constraint",
+                                         "supports")
+                  if target[k] is not None and target[k] != now[k]}
+        out = [Message(type="set", fields={"params": params})] if params else []
+        if target["style"] != now["style"]:
+            out.append(Message(type="style", fields={"style": target["style"], "motor": True}))
+        path: PathRequest = target["path"]
+        if path != now["path"]:
+            fields: dict[str, Any] = (
+                {"preset": "line"} if path.kind == "line"
+                else {"preset": f"circle:{path.radius:g}"} if path.kind == "circle"
+                else {"points": [list(p) for p in path.points], "tension": path.tension,
+                      "closed": path.closed})
+            out.append(Message(type="path", fields=fields))
+        return out
+
+    def _step_history(self, kind: str) -> None:
+        """``undo``: back to the settings before the last change (the change kept for
+        ``redo``); ``redo``: the change again."""
+        source, sink = ((self.history, self.redo_stack) if kind == "undo"
+                        else (self.redo_stack, self.history))
+        if not source:
+            raise ProtocolError(f"{kind}: nothing to {kind}")
+        target = source[-1]
+        now = self._settings()
+        self._replaying = True
+        try:
+            for m in self._messages_to(target):
+                self.apply(m)
+        finally:
+            self._replaying = False
+        source.pop()
+        sink.append(now)
+        self.rev += 1
 
     def take(self) -> Take:
         """The session so far as a take (:mod:`freewalk.take`): its start settings and every

@@ -184,6 +184,16 @@ function bindControls() {
   });
 
   $("pause").addEventListener("click", () => send({ type: app.state.paused ? "resume" : "pause" }));
+  $("undo").addEventListener("click", () => send({ type: "undo" }));
+  $("redo").addEventListener("click", () => send({ type: "redo" }));
+  document.addEventListener("keydown", (e) => {
+    // Ctrl+Z / Ctrl+Shift+Z (Cmd on a Mac), except where a text field has its own undo
+    const typing = e.target instanceof HTMLInputElement && e.target.type !== "range" &&
+      e.target.type !== "checkbox";
+    if (!(e.ctrlKey || e.metaKey) || e.key.toLowerCase() !== "z" || typing) return;
+    e.preventDefault();
+    send({ type: e.shiftKey ? "redo" : "undo" });
+  });
   $("restart").addEventListener("click", () => send({ type: "restart" }));
   $("freeze").addEventListener("click", () => {
     const g = app.frame ? app.frame.gait : null;
