@@ -259,6 +259,10 @@ def test_refusals_write_nothing(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
     assert "--clips=0" in capsys.readouterr().err
     with pytest.raises(DatasetError, match="--clips=-3"):
         build(out, clips=-3, duration=1.0, fps=30.0, vary={})
+    with pytest.raises(DatasetError, match="--seed=-1"):
+        build(out, clips=2, duration=1.0, fps=30.0, vary={}, seed=-1)
+    with pytest.raises(DatasetError, match="--duration=nan"):
+        build(out, clips=2, duration=float("nan"), fps=30.0, vary={})
     monkeypatch.setattr(generate, "CONNECT_TIMEOUT", 1.0)
     with pytest.raises(DatasetError, match="no Dask scheduler answered"):
         build(out, clips=2, duration=1.0, fps=30.0, vary={},

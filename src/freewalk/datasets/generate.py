@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import os
+import secrets
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -37,8 +38,10 @@ MAX_CLIPS = 10_000_000
 
 
 def check_request(clips: int, duration: float, fps: float, shard_size: int,
-                  workers: int) -> None:
+                  workers: int, seed: int = 0) -> None:
     """The numeric arguments, before anything else."""
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**63:
+        raise DatasetError(f"--seed={seed!r}: expected an integer 0 .. 2**63 - 1")
     if isinstance(clips, bool) or not isinstance(clips, int) or not 1 <= clips <= MAX_CLIPS:
         raise DatasetError(f"--clips={clips!r}: expected an integer 1 .. {MAX_CLIPS}")
     if not 0 < duration <= 3600:
@@ -110,7 +113,7 @@ def build(directory: str | os.PathLike[str], clips: int, duration: float, fps: f
     ``directory``; return the metadata table's path. ``radar``: a
     :class:`~freewalk.datasets.shards.RadarOptions` or None; ``progress(done, total)`` is
     called in clips."""
-    check_request(clips, duration, fps, shard_size, workers)
+    check_request(clips, duration, fps, shard_size, workers, seed)
     spec = parse_spec(vary)
     config = DatasetConfig(clips=clips, duration=float(duration), fps=float(fps),
                            spec=spec.source, seed=int(seed), shard_size=shard_size,
@@ -144,8 +147,9 @@ def _run(client: Any, folder: Path, config: DatasetConfig,
     if progress is not None:
         progress(done, config.clips)
     payload = config.to_json()
+    run = secrets.token_hex(4)  # keys unique to this run: a finished key is never reused
     futures = [client.submit(write_shard, str(folder.resolve()), payload, s, pure=False,
-                             retries=TASK_RETRIES, key=f"freewalk-shard-{s}-{os.getpid()}")
+                             retries=TASK_RETRIES, key=f"freewalk-shard-{s:05d}-{run}")
                for s in todo]
     try:
         for future in as_completed(futures):  # type: ignore[no-untyped-call]
