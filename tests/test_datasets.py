@@ -149,6 +149,8 @@ def test_clip_parameters_depend_on_seed_and_index_only() -> None:
 
 
 def test_worker_killed_mid_run_loses_no_clip(tmp_path: Path) -> None:
+    from distributed import Client
+
     out = tmp_path / "ds"
     clips, duration, fps = 6, 30.0, 200.0  # about a second of work per clip
     errors: list[BaseException] = []
@@ -163,15 +165,21 @@ def test_worker_killed_mid_run_loses_no_clip(tmp_path: Path) -> None:
 
         thread = threading.Thread(target=run)
         thread.start()
-        landed = 0
-        while thread.is_alive() and landed == 0:
-            landed = len(list((out / "shards").glob("frames-*.parquet"))) if out.exists() else 0
-            time.sleep(0.05)
-        os.kill(workers[0].pid, signal.SIGKILL)
+        landed, busy = 0, []
+        with Client(address, timeout=30) as watcher:
+            pids = watcher.run(os.getpid)  # worker address -> its process
+            while thread.is_alive() and not (landed and busy):
+                landed = len(list((out / "shards").glob("frames-*.parquet"))) \
+                    if out.exists() else 0
+                # the worker computing a shard now, by its pid, as the scheduler sees it
+                busy = [pids[w] for w, keys in watcher.processing().items() if keys]
+                time.sleep(0.05)
+        victim = next(p for p in workers if p.pid in busy)
+        os.kill(victim.pid, signal.SIGKILL)
         thread.join(timeout=120)
     assert not errors, errors
-    assert 1 <= landed < clips  # the kill came in the middle of the run
-    assert workers[0].wait(timeout=5) == -signal.SIGKILL
+    assert 1 <= landed < clips  # the kill came in the middle of the run, during a task
+    assert victim.wait(timeout=5) == -signal.SIGKILL
     ds = load(out)
     assert list(ds.metadata["clip"]) == list(range(clips))
     rows = _rows_per_clip(out, clips)
