@@ -5,6 +5,8 @@ Prints, for the same clips (VR uniform on [0.8, 1.8], height normal, line and ci
 - clip-seconds generated per wall second on a local Dask cluster of ``--workers`` processes
   (one thread each), without the correction (constraint 0), with it (constraint 3) and with
   it plus the radar return of every clip;
+- the largest worker's peak resident memory so far (a shard at a time: it grows with the
+  shard size and the clips' length, not with the number of clips);
 - the overhead of Dask: the same shards written by a plain loop in this process against a
   local cluster of one worker (same work, same files), ``dask / loop - 1``.
 
@@ -20,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import tempfile
 import time
 from pathlib import Path
@@ -48,6 +51,11 @@ def _warm() -> int:
         (Path(d) / "shards").mkdir()
         write_shard(d, _config(1, 1.0, 30.0, 3, 1, True).to_json(), 0)
     return 0
+
+
+def _peak_rss_mb() -> float:
+    """This process's peak resident memory so far, MB (Linux reports kB)."""
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
 def on_dask(client: Any, config: DatasetConfig) -> float:
@@ -96,7 +104,9 @@ def main() -> None:
                                          ("with correction and radar (1 kHz)", 3, True)):
             wall = on_dask(client, _config(a.clips, a.duration, a.fps, constraint,
                                            a.shard_size, radar))
-            print(f"  {label:36s} {wall:6.2f} s  {total / wall:7.1f} clip-s per wall s")
+            peak = max(client.run(_peak_rss_mb).values())
+            print(f"  {label:36s} {wall:6.2f} s  {total / wall:7.1f} clip-s per wall s  "
+                  f"worker peak RSS {peak:5.0f} MB")
     print("Dask overhead, constraint 3, one worker against a plain loop in one process "
           f"(best of {a.repeats}, alternated):")
     config = _config(a.clips, a.duration, a.fps, 3, a.shard_size, False)
