@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..checks import FloatArray
 from ..errors import DatasetError
@@ -29,18 +30,20 @@ class Clip:
     """(F, 2, 7) legs' DOFs after the correction (ik.DOFS order; Left, Right), radians."""
     coach: FloatArray
     """(F, 2, 7) the same before the correction."""
-    support: FloatArray
-    contact: FloatArray
-    active_support: FloatArray
+    support: NDArray[Any]
+    """(F, 2) booleans, as are ``contact`` and (F,) ``double_support``."""
+    contact: NDArray[Any]
+    active_support: NDArray[Any]
+    """(F, 2) int8: 0 none, 1 heel, 2 base, 3 toe, 4 extremity."""
     phase: FloatArray
-    """(F, 2) each."""
-    double_support: FloatArray
+    """(F, 2) t%l, t%r."""
+    double_support: NDArray[Any]
     segment_positions: FloatArray | None = None
     """(F, 14, 3) with ``--segments`` (sensing.SEGMENT_NAMES order), also velocities, axes."""
     segment_velocities: FloatArray | None = None
     segment_axes: FloatArray | None = None
     radar_time: FloatArray | None = None
-    radar_signal: FloatArray | None = None
+    radar_signal: NDArray[np.complex128] | None = None
     """(P,) complex baseband return at each pulse, with ``--radar``."""
 
 
@@ -68,12 +71,12 @@ class Dataset:
         shard = index // self.config.shard_size
         t = pq.read_table(frames_file(self.directory, shard), filters=[("clip", "==", index)])
 
-        def stack(names: list[str], shape: tuple[int, ...]) -> FloatArray:
+        def stack(names: list[str], shape: tuple[int, ...]) -> NDArray[Any]:
             cols = [t.column(n).to_numpy() for n in names]
-            out: FloatArray = np.stack(cols, axis=-1).reshape(len(t), *shape)
+            out: NDArray[Any] = np.stack(cols, axis=-1).reshape(len(t), *shape)
             return out
 
-        def sided(prefix: str) -> FloatArray:
+        def sided(prefix: str) -> NDArray[Any]:
             return stack([f"{prefix}.{s}" for s in SIDES], (2,))
 
         extra: dict[str, Any] = {}
