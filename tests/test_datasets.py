@@ -12,6 +12,7 @@ import subprocess
 import sys
 import threading
 import time
+import warnings
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -37,6 +38,7 @@ from freewalk.errors import DatasetError  # noqa: E402
 from freewalk.motion import walk_clip  # noqa: E402
 from freewalk.path import parse_path  # noqa: E402
 from freewalk.schedule import Schedule  # noqa: E402
+from freewalk.sensing import radar, segments  # noqa: E402
 
 SPEC = {"vr": {"uniform": [0.6, 2.0]}, "height": {"normal": [1.72, 0.08], "clip": [1.5, 1.95]},
         "style": {"choice": ["neutral", "tired", "proud"]},
@@ -124,7 +126,11 @@ def test_cluster_dataset_every_clip_once_and_as_computed_locally(cluster: str,
         np.testing.assert_array_equal(clip.support, here.pose.support)
         np.testing.assert_array_equal(clip.contact, here.pose.contact)
         assert clip.radar_signal is not None and clip.segment_positions is not None
-        assert clip.radar_signal.shape == (len(np.arange(0.0, 59 / 30 + 1e-9, 1 / 500)),)
+        np.testing.assert_array_equal(clip.segment_velocities, segments(here).velocities)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # the PRF aliases the feet: the same either way
+            np.testing.assert_array_equal(clip.radar_signal,
+                                          radar(here, 5.8e9, 500.0, (-5.0, 0.0, 1.0)).signal)
     # a shard computed in this process, without Dask, is the same table
     alone = tmp_path / "alone"
     (alone / "shards").mkdir(parents=True)
