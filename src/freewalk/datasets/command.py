@@ -4,6 +4,7 @@ shards (docs/datasets.md)."""
 from __future__ import annotations
 
 import argparse
+from collections.abc import Callable
 
 
 def _point(text: str) -> tuple[float, float, float]:
@@ -43,7 +44,10 @@ def add_dataset_command(
 
 
 def cmd_dataset(args: argparse.Namespace) -> int:
-    """Check everything, then build the dataset with a progress bar in clips."""
+    """Check everything, then build the dataset; the progress bar (in frames of finished
+    shards) appears once the checks have passed and the cluster answers."""
+    from contextlib import ExitStack
+
     from ..cli import ProgressBar
     from .generate import build
     from .shards import RadarOptions
@@ -51,11 +55,17 @@ def cmd_dataset(args: argparse.Namespace) -> int:
     radar = (RadarOptions(args.carrier, args.prf, _point(args.radar_at)) if args.radar
              else None)
     frames = max(1, int(round(args.duration * args.fps)))
-    with ProgressBar(args.clips * frames, "dataset") as tick:
+    with ExitStack() as stack:
+        ticks: list[Callable[[int, int], None]] = []
+
+        def progress(done: int, total: int) -> None:
+            if not ticks:
+                ticks.append(stack.enter_context(ProgressBar(total * frames, "dataset")))
+            ticks[0](done * frames, total * frames)
+
         meta = build(args.output, args.clips, args.duration, args.fps, args.vary,
                      seed=args.seed, shard_size=args.shard_size, segments=args.segments,
                      radar=radar, scheduler=args.scheduler, workers=args.workers,
-                     resume=args.resume,
-                     progress=lambda done, total: tick(done * frames, total * frames))
+                     resume=args.resume, progress=progress)
     print(meta)
     return 0
