@@ -16,7 +16,9 @@ BENCHES = (
     ("bench_walker.py", "Walker: mean speed, VR ramp, clip time, crowds (issue 3)"),
     ("bench_export_bvh.py", "BVH export of 10 minutes at 60 fps (issue 3: < 5 s)"),
     ("bench_export_gltf.py", "glTF export of 10 minutes at 60 fps"),
-    ("bench_contact.py", "Foot contact with and without correction (issue 4)"),
+    ("bench_contact.py", "Foot contact and smoothness of the correction (issues 4 and 10)"),
+    ("bench_ik.py", "The compiled IK solve and the corrected clip's cost (issues 10 and 12)"),
+    ("bench_crowd.py", "Crowds and one Walker's step (issue 12; docs/performance.md)"),
 )
 
 
