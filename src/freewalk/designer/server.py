@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import gc
 import logging
 import os
 import pickle
@@ -690,6 +691,10 @@ def create_app(session: Session | None = None, rate: float = DISPLAY_RATE,
 
     @contextlib.asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+        # The objects made so far (modules, numba's compiled kernels, the session) live as
+        # long as the server: kept out of the collector's full passes, which otherwise scan
+        # them all and held a frame up by 120-160 ms about twice a minute under load.
+        gc.freeze()
         tasks = [asyncio.create_task(hub.run()), asyncio.create_task(hub.worker())]
         try:
             yield
