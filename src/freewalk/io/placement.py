@@ -26,6 +26,7 @@ from ..checks import FloatArray
 from ..errors import ParameterError
 from ..motion import Chunk, ClipStream, Motion
 from ..path import LinePath, Path
+from ..rotations import rot_z
 from ..walker import Pose
 
 FORWARD_AXES = {"+x": 0.0, "+z": -90.0, "-z": 90.0}
@@ -49,12 +50,6 @@ def check_in_place(path: Path) -> FloatArray:
     return np.asarray(path.frame(np.zeros(1)).forward[0], dtype=np.float64)
 
 
-def _yaw_matrix(degrees: float) -> FloatArray:
-    a = np.radians(degrees)
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
 def place_pose(pose: Pose, shift: FloatArray | None, yaw: float) -> Pose:
     """``pose`` (frames first) moved back by ``shift`` (F, 3) and turned by ``yaw``."""
     pos, sites = pose.positions, pose.sites
@@ -63,7 +58,7 @@ def place_pose(pose: Pose, shift: FloatArray | None, yaw: float) -> Pose:
         sites = sites - shift[:, None, :]
     if yaw == 0.0:
         return replace(pose, positions=pos, sites=sites)
-    r = _yaw_matrix(yaw)
+    r = rot_z(yaw)
     local = pose.local.copy()
     local[:, 0] = r @ local[:, 0]
     return replace(pose, positions=pos @ r.T, sites=sites @ r.T,
