@@ -128,22 +128,11 @@ def take_from_dict(data: Any, origin: str = "take", text: str = "") -> Take:
 
 def _check_message(msg: Any) -> None:
     """The designer's own checks of a keyed message's fields (parameters, ranges, names)."""
-    from .designer.protocol import ProtocolError, parse_path, parse_set
-    from .personify import BUILTIN_STYLES, style_from_dict
+    from .designer.protocol import parse_path, parse_set, parse_style
 
-    if msg.type == "set":
-        parse_set(msg.fields)
-    elif msg.type == "path":
-        parse_path(msg.fields)
-    elif msg.type == "style":
-        f = msg.fields
-        if ("name" in f) == ("style" in f) or set(f) - {"name", "style", "motor"}:
-            raise ProtocolError("style: give either \"name\" or \"style\" (and \"motor\")")
-        if "name" in f and f["name"] not in BUILTIN_STYLES:
-            raise ProtocolError(f"style: name={f['name']!r} is not a shipped style; known: "
-                                f"{list(BUILTIN_STYLES)}")
-        if "style" in f:
-            style_from_dict(f["style"], "style")
+    check = {"set": parse_set, "path": parse_path, "style": parse_style}.get(msg.type)
+    if check is not None:
+        check(msg.fields)
 
 
 def load_take(spec: str | os.PathLike[str]) -> Take:

@@ -28,13 +28,14 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 from ..correct import SUPPORT_MODES
 from ..errors import FreewalkError
 from ..io.jsontext import read_json
 from ..motor import FC_MAX, LCR_MAX, VR_MAX
+from ..personify import BUILTIN_STYLES, Style, load_style, style_from_dict
 from ..trajectories import ALL_TRAJECTORIES, BUILTIN_TABLES
 
 PROTOCOL_VERSION = 1
@@ -265,6 +266,28 @@ def parse_path(fields: dict[str, Any]) -> PathRequest:
     tension = number("tension", fields.get("tension", 0.0), 0.0, 0.95)
     closed = _flag("closed", fields.get("closed", False))
     return PathRequest(kind="spline", points=tuple(out), tension=tension, closed=closed)
+
+
+def parse_style(fields: dict[str, Any]) -> Style:
+    """Check a ``style`` message: a shipped style by ``name``, or a ``style`` object (the
+    ``--style`` format); its motor settings (a speed) are kept only with ``"motor": true``
+    (choosing a style changes how the figure walks, not how fast, unless asked)."""
+    if ("name" in fields) == ("style" in fields) or set(fields) - {"name", "style", "motor"}:
+        raise ProtocolError("style: give either \"name\" (one of "
+                            f"{list(BUILTIN_STYLES)}) or \"style\" (a style object), "
+                            "and optionally \"motor\": true to apply its speed too")
+    with_motor = fields.get("motor", False)
+    if not isinstance(with_motor, bool):
+        raise ProtocolError(f"style: motor={with_motor!r} must be true or false")
+    if "name" in fields:
+        name = fields["name"]
+        if name not in BUILTIN_STYLES:
+            raise ProtocolError(f"style: name={name!r} is not a shipped style; known: "
+                                f"{list(BUILTIN_STYLES)}")
+        style = load_style(str(name))
+    else:
+        style = style_from_dict(fields["style"], "style")
+    return style if with_motor else replace(style, motor={})
 
 
 def parse_export(fields: dict[str, Any]) -> tuple[str, float]:

@@ -39,7 +39,6 @@ from ..personify import (
     SMOOTHING_RANGE,
     TRANSLATIONS,
     Style,
-    load_style,
     style_from_dict,
 )
 from ..schedule import Schedule
@@ -59,6 +58,7 @@ from .protocol import (
     parse_export,
     parse_path,
     parse_set,
+    parse_style,
 )
 
 log = logging.getLogger("freewalk.designer")
@@ -556,26 +556,8 @@ class Session:
         self.path_rev += 1
 
     def apply_style(self, fields: dict[str, Any]) -> None:
-        """A shipped style by ``name``, or a ``style`` object (the ``--style`` format); its
-        motor settings (a speed) only with ``"motor": true``: choosing a style changes how
-        the figure walks, not how fast, unless asked."""
-        if ("name" in fields) == ("style" in fields) or set(fields) - {"name", "style",
-                                                                        "motor"}:
-            raise ProtocolError("style: give either \"name\" (one of "
-                                f"{list(BUILTIN_STYLES)}) or \"style\" (a style object), "
-                                "and optionally \"motor\": true to apply its speed too")
-        with_motor = fields.get("motor", False)
-        if not isinstance(with_motor, bool):
-            raise ProtocolError(f"style: motor={with_motor!r} must be true or false")
-        if "name" in fields:
-            name = fields["name"]
-            if name not in BUILTIN_STYLES:
-                raise ProtocolError(f"style: name={name!r} is not a shipped style; known: "
-                                    f"{list(BUILTIN_STYLES)}")
-            style = load_style(str(name))
-        else:
-            style = style_from_dict(fields["style"], "style")
-        self.set_style(style if with_motor else replace(style, motor={}))
+        """A ``style`` message (:func:`~freewalk.designer.protocol.parse_style`)."""
+        self.set_style(parse_style(fields))
 
     def set_style(self, style: Style) -> None:
         self.walker.set_style(style)
