@@ -81,12 +81,14 @@ def test_lcr_with_fc_or_dc_is_answered_and_the_designer_keeps_running(
 
 def test_an_exception_in_a_handler_is_an_error_reply(
         ws: ClientConnection, server: ThreadedServer, monkeypatch: pytest.MonkeyPatch) -> None:
-    walker = server.hub.session.walker
+    from freewalk.walker import Walker
 
     def broken(*args: Any) -> None:
         raise IndexError("invalid index to scalar variable.")
 
-    monkeypatch.setattr(walker, "set_lcr_fc", broken)
+    # (on the class: a height or table change still on its way from the reset may replace
+    # the session's walker after this line)
+    monkeypatch.setattr(Walker, "set_lcr_fc", broken)
     before = answer(ws, {"type": "state"})["gait"]["target"]
     m = answer(ws, {"type": "set", "params": {"lcr": 1.2, "fc": 0.9}})
     assert m["type"] == "error" and "IndexError" in m["message"], m
