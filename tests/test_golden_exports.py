@@ -1,0 +1,66 @@
+"""What a user receives does not change with a reorganisation of the code (issue 11).
+
+The reference files in tests/data/golden were written by the code before the pipeline
+refactor (see the README there). Each walk is written again with today's code; text exports
+must match byte for byte and arrays to 1e-9 m.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import freewalk
+from freewalk.cli import main
+
+GOLDEN = Path(__file__).parent / "data" / "golden"
+EXAMPLES = Path(__file__).parent.parent / "examples"
+
+WALK = ["--vr", "0:1.2,2:1.8", "--path", "circle:4", "--style", "tired", "--seed", "3",
+        "--duration", "2", "--fps", "30"]
+CASES = {
+    "walk.csv": WALK, "walk.bvh": WALK, "walk.npz": WALK, "walk.glb": WALK,
+    "phases.npz": ["--speed", "1.3", "--supports", "phases", "--constraint", "2",
+                   "--duration", "1.5", "--fps", "40", "--style", "proud", "--seed", "1"],
+    "floor.npz": ["--vr", "1.5", "--constraint", "5", "--floor", str(EXAMPLES / "ramp.json"),
+                  "--duration", "1.5", "--fps", "30"],
+    "take.npz": ["--take", str(EXAMPLES / "take.json"), "--fps", "30"],
+    "cycle.bvh": ["--vr", "1.3", "--cycle", "1", "--in-place", "--forward", "+z",
+                  "--fps", "30"],
+}
+
+
+def _same_npz(new: Path, old: Path) -> None:
+    with np.load(new) as a, np.load(old) as b:
+        assert sorted(a.files) == sorted(b.files)
+        for key in b.files:
+            if b[key].dtype.kind in "fc":
+                np.testing.assert_allclose(a[key], b[key], rtol=0, atol=1e-9, err_msg=key)
+            else:
+                np.testing.assert_array_equal(a[key], b[key], err_msg=key)
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_export_unchanged(name: str, tmp_path: Path) -> None:
+    out = tmp_path / name
+    assert main(["walk", *CASES[name], "-o", str(out)]) == 0
+    if name.endswith(".npz"):
+        _same_npz(out, GOLDEN / name)
+    else:
+        assert out.read_bytes() == (GOLDEN / name).read_bytes()
+
+
+def test_stepped_walkers_unchanged() -> None:
+    crowd = freewalk.Crowd(3, height=[1.6, 1.75, 1.9], vr=[1.0, 1.4, 2.0], style="brisk", seed=5)
+    walker = freewalk.Walker(height=1.7, vr=1.2, style="limp_left", seed=2)
+    crowd_frames, walker_frames = [], []
+    for k in range(40):
+        if k == 15:
+            crowd.set_vr([1.5, 1.1, 1.8])
+            walker.set_speed(1.6)
+        crowd_frames.append(crowd.step(1 / 30).positions)
+        walker_frames.append(walker.step(1 / 30).positions)
+    with np.load(GOLDEN / "stepped.npz") as old:
+        np.testing.assert_allclose(np.array(crowd_frames), old["crowd"], rtol=0, atol=1e-9)
+        np.testing.assert_allclose(np.array(walker_frames), old["walker"], rtol=0, atol=1e-9)
