@@ -28,13 +28,13 @@ import time
 from dataclasses import replace
 from typing import Any
 
-from freewalk.floor import Floor, ramp_and_bumps
-from freewalk.metrics import contact_measures, physdiff_measures, smoothness_measures
-from freewalk.motion import Motion, record, walk_clip
-from freewalk.path import Path
-from freewalk.personify import BUILTIN_STYLES, load_style
-from freewalk.schedule import parse_schedule
-from freewalk.walker import Walker
+from freewalk.model.floor import Floor, ramp_and_bumps
+from freewalk.model.personify import BUILTIN_STYLES, load_style
+from freewalk.paths import Path
+from freewalk.walking.clip import Motion, record, walk_clip
+from freewalk.walking.crowd import Walker
+from freewalk.walking.metrics import contact_measures, physdiff_measures, smoothness_measures
+from freewalk.walking.schedule import parse_schedule
 
 VRS = (0.3, 0.6, 1.0, 1.4, 1.8, 2.5)
 PATHS = (("line", Path.line()), ("circle:2", Path.circle(2.0)))

@@ -78,7 +78,7 @@ def nbytes(obj: Any, seen: set[int] | None = None) -> int:
 def crowd_case(n: int, constraint: int, budget: float) -> tuple[float, float, float]:
     """(walker-frames/s, ms per step, whole case's wall time in s) of a crowd of n stepping
     at 60 Hz."""
-    from freewalk.walker import Crowd
+    from freewalk.walking.crowd import Crowd
 
     begin = time.perf_counter()
     c = Crowd(n, vr=np.linspace(0.3, 2.5, n), lane=np.arange(n) * 0.8, constraint=constraint)
@@ -97,7 +97,7 @@ def crowd_case(n: int, constraint: int, budget: float) -> tuple[float, float, fl
 
 def walker_case(constraint: int, steps: int) -> tuple[float, float]:
     """(mean, 99th percentile) of one Walker's full step, microseconds."""
-    from freewalk.walker import Walker
+    from freewalk.walking.crowd import Walker
 
     w = Walker(vr=1.4, constraint=constraint)
     for _ in range(60):
@@ -112,7 +112,7 @@ def walker_case(constraint: int, steps: int) -> tuple[float, float]:
 
 def construction(n: int, repeats: int = 3) -> float:
     """Best of ``repeats`` wall times of Crowd(n), seconds (default constraint 3)."""
-    from freewalk.walker import Crowd
+    from freewalk.walking.crowd import Crowd
 
     best = np.inf
     for _ in range(repeats):
@@ -122,7 +122,7 @@ def construction(n: int, repeats: int = 3) -> float:
     return float(best)
 
 
-COLD = ("import time; t0 = time.perf_counter(); from freewalk.walker import Walker; "
+COLD = ("import time; t0 = time.perf_counter(); from freewalk.walking.crowd import Walker; "
         "t1 = time.perf_counter(); w = Walker(vr=1.4); w.step(1 / 60); "
         "t2 = time.perf_counter(); print(f'{t1 - t0:.3f} {t2 - t1:.3f}')")
 
@@ -169,7 +169,7 @@ def main() -> None:
     built = construction(10_000, 1 if args.quick else 3)
     print(f"Crowd(10_000) built in {built:.3f} s [target < 0.5 s] "
           f"{'ok' if built < 0.5 else 'MISSED'}")
-    from freewalk.walker import Crowd
+    from freewalk.walking.crowd import Crowd
 
     c = Crowd(1_000)
     c.step(DT)

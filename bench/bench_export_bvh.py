@@ -14,8 +14,8 @@ import time
 from pathlib import Path
 
 from freewalk.io.bvh import write_bvh
-from freewalk.motion import walk_clip
-from freewalk.schedule import Schedule
+from freewalk.walking.clip import walk_clip
+from freewalk.walking.schedule import Schedule
 
 
 def main() -> None:

@@ -1,5 +1,6 @@
 """Speed of the correction's inverse kinematics (5.2): the compiled kernel
-(freewalk.ik_kernel, behind freewalk.ik.solve) against the batched NumPy implementation it
+(freewalk.walking.ik_kernel, behind freewalk.walking.ik.solve) against the batched NumPy
+implementation it
 replaced (tests/reference_ik.py, kept as the tests' second implementation).
 
 Prints:
@@ -29,13 +30,13 @@ from pathlib import Path
 
 import numpy as np
 
-import freewalk.correct
-import freewalk.ik
-from freewalk.ik import LegGeometry, Tasks, solve
-from freewalk.motion import walk_clip
-from freewalk.rotations import axis_rotation
-from freewalk.schedule import parse_schedule
-from freewalk.walker import LEG_GEOMETRY, Walker
+import freewalk.walking.correct
+import freewalk.walking.ik
+from freewalk.model.rotations import axis_rotation
+from freewalk.walking.clip import walk_clip
+from freewalk.walking.crowd import LEG_GEOMETRY, Walker
+from freewalk.walking.ik import LegGeometry, Tasks, solve
+from freewalk.walking.schedule import parse_schedule
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 import reference_ik  # noqa: E402
@@ -44,8 +45,8 @@ COLD_START = """
 import time
 t0 = time.perf_counter()
 import numpy as np
-from freewalk import ik
-from freewalk.walker import LEG_GEOMETRY
+from freewalk.walking import ik
+from freewalk.walking.crowd import LEG_GEOMETRY
 t1 = time.perf_counter()
 z = np.zeros((1, 2, 4))
 tasks = ik.Tasks(point=np.zeros((1, 2, 4, 3)), point_w=z, height=z, height_w=z,
@@ -67,7 +68,7 @@ def cold_start() -> None:
             out = subprocess.run([sys.executable, "-c", COLD_START], env=env, check=True,
                                  capture_output=True, text=True).stdout.split()
             print(f"cold start, {label:22s}: first solve + leg_fk {float(out[1]):6.2f} s "
-                  f"(import freewalk.ik {float(out[0]):.2f} s)")
+                  f"(import freewalk.walking.ik {float(out[0]):.2f} s)")
 
 
 def random_batch(n: int, rng: np.random.Generator) -> tuple[object, ...]:
@@ -115,19 +116,20 @@ def solve_rows(quick: bool) -> None:
 
 @contextmanager
 def numpy_ik() -> Iterator[None]:
-    """freewalk.ik's solve and leg_fk replaced by the NumPy reference's (correct.py binds
-    ``solve`` at import and looks ``leg_fk`` up in freewalk.ik at each call)."""
-    saved = (freewalk.ik.solve, freewalk.ik.leg_fk, getattr(freewalk.correct, "solve", None))
-    freewalk.ik.solve = reference_ik.solve  # type: ignore[assignment]
-    freewalk.ik.leg_fk = reference_ik.leg_fk
+    """freewalk.walking.ik's solve and leg_fk replaced by the NumPy reference's (correct.py binds
+    ``solve`` at import and looks ``leg_fk`` up in freewalk.walking.ik at each call)."""
+    saved = (freewalk.walking.ik.solve, freewalk.walking.ik.leg_fk,
+             getattr(freewalk.walking.correct, "solve", None))
+    freewalk.walking.ik.solve = reference_ik.solve  # type: ignore[assignment]
+    freewalk.walking.ik.leg_fk = reference_ik.leg_fk
     if saved[2] is not None:
-        freewalk.correct.solve = reference_ik.solve  # type: ignore[assignment]
+        freewalk.walking.correct.solve = reference_ik.solve  # type: ignore[assignment]
     try:
         yield
     finally:
-        freewalk.ik.solve, freewalk.ik.leg_fk = saved[0], saved[1]
+        freewalk.walking.ik.solve, freewalk.walking.ik.leg_fk = saved[0], saved[1]
         if saved[2] is not None:
-            freewalk.correct.solve = saved[2]
+            freewalk.walking.correct.solve = saved[2]
 
 
 def clip_times(duration: float) -> tuple[float, float]:

@@ -11,7 +11,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 
-from freewalk.trajectories import evaluate, load_table  # noqa: E402
+from freewalk.model.trajectories import evaluate, load_table  # noqa: E402
 
 N = 1_000_000
 

@@ -13,12 +13,12 @@ import time
 
 import numpy as np
 
-from freewalk.clock import cumulative
-from freewalk.motion import walk_clip
-from freewalk.path import Path
-from freewalk.schedule import parse_schedule
-from freewalk.trajectories import ALL_TRAJECTORIES, evaluate, load_table
-from freewalk.walker import Crowd
+from freewalk.model.trajectories import ALL_TRAJECTORIES, evaluate, load_table
+from freewalk.paths import Path
+from freewalk.walking.clip import walk_clip
+from freewalk.walking.clock import cumulative
+from freewalk.walking.crowd import Crowd
+from freewalk.walking.schedule import parse_schedule
 
 TJ = 0.53 * 1.75
 
@@ -93,7 +93,7 @@ def crowd() -> None:
 
 
 def single() -> None:
-    from freewalk.walker import Walker
+    from freewalk.walking.crowd import Walker
 
     for constraint in (0, 3):
         w = Walker(vr=1.4, constraint=constraint)

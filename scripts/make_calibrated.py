@@ -5,9 +5,11 @@ Usage (from the repository root)::
     .venv/bin/python scripts/make_calibrated.py [--check]
 
 Fits hip, knee and ankle control points (Appendix B structure) at the five speed groups
-(adult of 1.75 m, VR per ``freewalk.measured.group_vr``), the temporal coefficients (3.3) to the
+(adult of 1.75 m, VR per ``freewalk.fitting.measured.group_vr``), the temporal coefficients
+(3.3) to the
 measured foot-off fractions, P and the pelvis / thorax amplitude scales, starting from
-``boulic1990``, then writes ``src/freewalk/trajectories/tables/calibrated.json`` (to a
+``boulic1990``, then writes ``src/freewalk/model/trajectories/tables/calibrated.json`` (to
+a
 temporary file, then renamed). Prints the RMSE per group and the stance residuals. With
 ``--check`` nothing is written; the exit status says whether the shipped file is up to date.
 """
@@ -21,20 +23,20 @@ import time
 from pathlib import Path
 from typing import Any
 
-from freewalk.fit import CARRIED, fit_table, table_json
-from freewalk.io.atomic import atomic_output
-from freewalk.measured import (
+from freewalk.fitting.fit import CARRIED, fit_table, table_json
+from freewalk.fitting.measured import (
     REFERENCE_HEIGHT,
     group_vr,
     schwartz_curves,
     schwartz_spatiotemporal,
 )
-from freewalk.trajectories import load_table
+from freewalk.io.atomic import atomic_output
+from freewalk.model.trajectories import load_table
 
 ROOT = Path(__file__).resolve().parents[1]
-OUTPUT = ROOT / "src" / "freewalk" / "trajectories" / "tables" / "calibrated.json"
+OUTPUT = ROOT / "src" / "freewalk" / "model" / "trajectories" / "tables" / "calibrated.json"
 SOURCE = (
-    "Fitted by scripts/make_calibrated.py (freewalk.fit) to the mean curves of Schwartz MH, "
+    "Fitted by scripts/make_calibrated.py (freewalk.fitting) to the mean curves of Schwartz MH, "
     "Rozumalski A, Trost JP (2008) The effect of walking speed on the gait of typically "
     "developing children, J Biomech 41(8):1639-1650 (five speed groups, shipped in "
     "freewalk/data, CC BY-SA 4.0), scaled to an adult of 1.75 m (VR = v^ sqrt(g / 0.53 H)); "

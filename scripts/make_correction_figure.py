@@ -12,10 +12,10 @@ import sys
 
 import numpy as np
 
-from freewalk.metrics import _leg_angles
-from freewalk.motion import Motion, walk_clip
-from freewalk.schedule import parse_schedule
-from freewalk.skeleton import JOINT_INDEX
+from freewalk.model.skeleton import JOINT_INDEX
+from freewalk.walking.clip import Motion, walk_clip
+from freewalk.walking.metrics import _leg_angles
+from freewalk.walking.schedule import parse_schedule
 
 FPS = 60
 START, STRIDES = 2.0, 2

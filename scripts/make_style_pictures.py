@@ -11,9 +11,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from freewalk.personify import BUILTIN_STYLES, load_style  # noqa: E402
-from freewalk.skeleton import PARENTS  # noqa: E402
-from freewalk.walker import Walker  # noqa: E402
+from freewalk.model.personify import BUILTIN_STYLES, load_style  # noqa: E402
+from freewalk.model.skeleton import PARENTS  # noqa: E402
+from freewalk.walking.crowd import Walker  # noqa: E402
 
 OUT = Path(__file__).resolve().parents[1] / "docs" / "images"
 
@@ -56,7 +56,7 @@ def main() -> None:
 
 
 def _name(j: int) -> str:
-    from freewalk.skeleton import JOINTS
+    from freewalk.model.skeleton import JOINTS
 
     return JOINTS[j]
 

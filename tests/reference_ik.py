@@ -1,7 +1,7 @@
 """A second, independent implementation of the correction's inverse kinematics (5.2) in
-batched NumPy, for the tests to compare the compiled kernels (freewalk.ik_kernel) against.
+batched NumPy, for the tests to compare the compiled kernels (freewalk.walking.ik_kernel) against.
 
-It shares only the model's constants and data containers with freewalk.ik (joint limits,
+It shares only the model's constants and data containers with freewalk.walking.ik (joint limits,
 damping of each DOF, the polishing iterations, LegGeometry, Tasks, LegState); the forward
 kinematics, the task rows, their Jacobian and the damped solve are written here again, over
 whole batches with NumPy broadcasting, where the kernels loop over rows one at a time.
@@ -16,7 +16,8 @@ from __future__ import annotations
 import numpy as np
 
 from freewalk.checks import FloatArray
-from freewalk.ik import (
+from freewalk.model.rotations import axis_rotation
+from freewalk.walking.ik import (
     DOF_STIFFNESS,
     DZ_LIMIT,
     DZ_STEP,
@@ -32,7 +33,6 @@ from freewalk.ik import (
     Tasks,
     leg_rotations,
 )
-from freewalk.rotations import axis_rotation
 
 
 def _cross(a: FloatArray, b: FloatArray) -> FloatArray:

@@ -24,10 +24,10 @@ from scipy.spatial.transform import Rotation
 from freewalk.errors import OutputError, ParameterError
 from freewalk.io import bvh as bvh_module
 from freewalk.io.bvh import euler_angles, write_bvh
-from freewalk.motion import Motion, walk_clip
-from freewalk.path import Path
-from freewalk.schedule import Schedule
-from freewalk.skeleton import END_SITES, JOINT_INDEX, JOINTS, PARENTS
+from freewalk.model.skeleton import END_SITES, JOINT_INDEX, JOINTS, PARENTS
+from freewalk.paths import Path
+from freewalk.walking.clip import Motion, walk_clip
+from freewalk.walking.schedule import Schedule
 
 # freewalk world (z up) -> file (Y up): X = x, Y = z, Z = -y.
 C = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])

@@ -11,17 +11,17 @@ from importlib import resources
 import numpy as np
 import pytest
 
-from freewalk.consistency import MID_STANCE, stance_drift
 from freewalk.errors import ParameterError, TableError
-from freewalk.fit import fit_spatial, fit_table
-from freewalk.measured import group_vr, schwartz_curves, schwartz_spatiotemporal
-from freewalk.motion import Motion, walk_clip
-from freewalk.motor import LCR_COEF, PAPER_LAWS, MotorLaws
-from freewalk.schedule import parse_schedule
-from freewalk.skeleton import JOINTS
-from freewalk.trajectories import ControlTable, load_table
-from freewalk.trajectories.table import table_from_dict
-from freewalk.validation import compare_curves
+from freewalk.fitting.fit import fit_spatial, fit_table
+from freewalk.fitting.measured import group_vr, schwartz_curves, schwartz_spatiotemporal
+from freewalk.fitting.validation import compare_curves
+from freewalk.model.motor import LCR_COEF, PAPER_LAWS, MotorLaws
+from freewalk.model.skeleton import JOINTS
+from freewalk.model.trajectories import ControlTable, load_table
+from freewalk.model.trajectories.table import table_from_dict
+from freewalk.walking.clip import Motion, walk_clip
+from freewalk.walking.consistency import MID_STANCE, stance_drift
+from freewalk.walking.schedule import parse_schedule
 
 FPS = 120
 HEIGHT = 1.75
@@ -101,7 +101,7 @@ def test_the_paper_table_is_left_as_published() -> None:
 
 
 def test_the_model_level_drift_agrees_with_the_walked_clip() -> None:
-    # freewalk.consistency measures from the prediction's functions, the clip from the joint
+    # freewalk.walking.consistency measures from the prediction's functions, the clip from the joint
     # positions of a walk: two routes to the same figure
     table = load_table("calibrated")
     for vr in (0.6, 1.4):
@@ -153,7 +153,7 @@ def test_fit_spatial_recovers_a_known_law() -> None:
 
 
 def _shipped() -> dict[str, object]:
-    text = resources.files("freewalk.trajectories").joinpath("tables/calibrated.json")
+    text = resources.files("freewalk.model.trajectories").joinpath("tables/calibrated.json")
     data: dict[str, object] = json.loads(text.read_text())
     return data
 
@@ -170,7 +170,7 @@ def test_tables_check_the_law_and_the_oscillation() -> None:
 
 
 def test_a_longer_cycle_than_the_law_allows_is_refused(measured_law: ControlTable) -> None:
-    from freewalk.walker import Walker
+    from freewalk.walking.crowd import Walker
 
     w = Walker(constraint=0, model=measured_law)
     top = measured_law.laws.lcr_max  # 2.096: LcR at VR 3 by the fitted law

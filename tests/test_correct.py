@@ -9,12 +9,12 @@ import pytest
 
 from freewalk.cli import main
 from freewalk.errors import FreewalkError
-from freewalk.floor import FloorError, GridFloor, load_floor
-from freewalk.ik import LIMITS_DEG
-from freewalk.metrics import _leg_angles, contact_measures
-from freewalk.motion import Motion, walk_clip
-from freewalk.schedule import parse_schedule
-from freewalk.walker import Walker
+from freewalk.model.floor import FloorError, GridFloor, load_floor
+from freewalk.walking.clip import Motion, walk_clip
+from freewalk.walking.crowd import Walker
+from freewalk.walking.ik import LIMITS_DEG
+from freewalk.walking.metrics import _leg_angles, contact_measures
+from freewalk.walking.schedule import parse_schedule
 
 
 @pytest.fixture(scope="module")
@@ -65,7 +65,7 @@ def test_joint_limits_and_no_knee_popping(free_walk) -> None:  # type: ignore[no
 
 def test_unreachable_target_stays_finite_and_reports_residual() -> None:
     # a very long personified stride cannot be held: the correction does its best
-    from freewalk.personify import style_from_dict
+    from freewalk.model.personify import style_from_dict
 
     style = style_from_dict({"trajectories": {"hip_flexion": {"alpha": 2.5}}})
     m = walk_clip(3.0, 60, vr=parse_schedule(2.5), style=style)
@@ -97,8 +97,8 @@ def test_walker_steps_keep_feet_planted() -> None:
 
 def test_a_stepped_walker_meets_the_contact_targets_on_a_curve() -> None:
     # the designer's and crowds' code path: frame by frame, the high/low-divergence modes
-    from freewalk.motion import record
-    from freewalk.path import Path
+    from freewalk.paths import Path
+    from freewalk.walking.clip import record
 
     r = contact_measures(record(Walker(vr=1.8, path=Path.circle(2.0)), 5.0))
     assert r.contact_frames > 200
@@ -138,7 +138,7 @@ def test_npz_has_sites_and_support(tmp_path: FsPath) -> None:
 
 
 def test_corrected_legs_move_smoothly_on_ordinary_paths() -> None:
-    from freewalk.path import Path
+    from freewalk.paths import Path
 
     for path in (Path.line(), Path.circle(3.0)):
         m = walk_clip(4.0, 60, vr=parse_schedule(1.2), path=path)
@@ -151,7 +151,7 @@ def test_corrected_legs_move_smoothly_on_ordinary_paths() -> None:
 def test_every_style_keeps_its_feet_and_its_personality(style: str) -> None:
     # issue 4's targets with constraint 3 for each shipped style, on the tight circle at a
     # moderate speed and on the line at a fast one (bench/bench_contact.py runs them all)
-    from freewalk.path import Path
+    from freewalk.paths import Path
 
     for path, vr in ((Path.circle(2.0), 1.0), (Path.line(), 1.8)):
         m = walk_clip(6.0, 60, vr=parse_schedule(vr), path=path, style=style, constraint=3)
@@ -172,7 +172,7 @@ def test_a_crouched_fast_turn_keeps_the_toes_planted() -> None:
 
 
 def _crouched_fast_turn() -> Motion:
-    from freewalk.path import Path
+    from freewalk.paths import Path
 
     return walk_clip(6.0, 60, vr=parse_schedule(2.5), path=Path.circle(2.0), style="sneaking",
                      constraint=3)
@@ -238,9 +238,9 @@ def test_a_foot_on_the_floor_rests_on_its_sole() -> None:
     # lands rolled by about 12 deg. Held where it landed, it stood on its edge by 10-12 deg
     # through the support; now, once a landed foot has been rolled level (ROLL_EASE), it lies
     # level across on the floor (the subtalar joint, foot inversion, does it).
-    from freewalk.correct import ROLL_EASE
-    from freewalk.path import Path
-    from freewalk.skeleton import JOINT_INDEX
+    from freewalk.model.skeleton import JOINT_INDEX
+    from freewalk.paths import Path
+    from freewalk.walking.correct import ROLL_EASE
 
     kw = {"vr": parse_schedule(2.5), "path": Path.circle(2.0), "style": "sneaking"}
     m = walk_clip(6.0, 60, constraint=3, **kw)  # type: ignore[arg-type]

@@ -12,8 +12,8 @@ from scipy.spatial.transform import Rotation
 
 from freewalk.cli import main
 from freewalk.errors import ParameterError
-from freewalk.motion import Motion, walk_cycles
-from freewalk.trajectories import load_table
+from freewalk.model.trajectories import load_table
+from freewalk.walking.clip import Motion, walk_cycles
 
 
 def _wrap_mismatch(m: Motion) -> tuple[float, float]:

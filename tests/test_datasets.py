@@ -35,10 +35,10 @@ from freewalk.datasets import (  # noqa: E402
 )
 from freewalk.datasets.shards import frames_file, write_shard  # noqa: E402
 from freewalk.errors import DatasetError  # noqa: E402
-from freewalk.motion import walk_clip  # noqa: E402
-from freewalk.path import parse_path  # noqa: E402
-from freewalk.schedule import Schedule  # noqa: E402
+from freewalk.paths import parse_path  # noqa: E402
 from freewalk.sensing import radar, segments  # noqa: E402
+from freewalk.walking.clip import walk_clip  # noqa: E402
+from freewalk.walking.schedule import Schedule  # noqa: E402
 
 SPEC = {"vr": {"uniform": [0.6, 2.0]}, "height": {"normal": [1.72, 0.08], "clip": [1.5, 1.95]},
         "style": {"choice": ["neutral", "tired", "proud"]},

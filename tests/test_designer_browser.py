@@ -21,7 +21,7 @@ import pytest
 pytest.importorskip("fastapi", reason="the designer extra is not installed")
 
 from freewalk.designer.server import ThreadedServer  # noqa: E402
-from freewalk.personify import style_from_dict  # noqa: E402
+from freewalk.model.personify import style_from_dict  # noqa: E402
 
 CHROMIUM = os.environ.get("FREEWALK_CHROMIUM", "/usr/bin/chromium")
 ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking",
@@ -334,7 +334,7 @@ def test_the_plots_never_hide_the_figure_and_fold_away(page: Any) -> None:
 
 def test_save_take_downloads_the_recording(page: Any) -> None:
     # issue 13: the live work could not be kept; now the session is recorded as a take
-    from freewalk.take import parse_take
+    from freewalk.walking.take import parse_take
 
     page.evaluate("window.freewalk.send({type: 'set', params: {vr: 1.3}})")
     page.wait_for_function("Math.abs(window.freewalk.state.gait.target.vr - 1.3) < 1e-6")

@@ -22,8 +22,8 @@ pytest.importorskip("fastapi", reason="the designer extra is not installed")
 from websockets.sync.client import ClientConnection, connect  # noqa: E402
 
 from freewalk.designer.server import ThreadedServer  # noqa: E402
-from freewalk.personify import load_style  # noqa: E402
-from freewalk.skeleton import JOINTS  # noqa: E402
+from freewalk.model.personify import load_style  # noqa: E402
+from freewalk.model.skeleton import JOINTS  # noqa: E402
 
 Msg = dict[str, Any]
 

@@ -81,7 +81,7 @@ def test_lcr_with_fc_or_dc_is_answered_and_the_designer_keeps_running(
 
 def test_an_exception_in_a_handler_is_an_error_reply(
         ws: ClientConnection, server: ThreadedServer, monkeypatch: pytest.MonkeyPatch) -> None:
-    from freewalk.walker import Walker
+    from freewalk.walking.crowd import Walker
 
     def broken(*args: Any) -> None:
         raise IndexError("invalid index to scalar variable.")

@@ -14,9 +14,9 @@ import pytest
 from freewalk.errors import OutputError
 from freewalk.io import fbx as fbx_mod
 from freewalk.io.fbx import write_fbx
-from freewalk.motion import walk_clip
-from freewalk.schedule import Schedule
-from freewalk.skeleton import JOINT_INDEX
+from freewalk.model.skeleton import JOINT_INDEX
+from freewalk.walking.clip import walk_clip
+from freewalk.walking.schedule import Schedule
 
 READ = r"""
 import json, sys

@@ -1,4 +1,4 @@
-"""Fitting control-point tables (freewalk.fit): recovery of a known table, the shipped
+"""Fitting control-point tables (freewalk.fitting.fit): recovery of a known table, the shipped
 calibrated table's structure and continuity, and typed errors on bad input."""
 
 from __future__ import annotations
@@ -12,9 +12,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from freewalk.clinical import clinical_cycle
 from freewalk.errors import OutputError, ParameterError, TableError
-from freewalk.fit import (
+from freewalk.fitting.clinical import clinical_cycle
+from freewalk.fitting.fit import (
     PAPER_STRUCTURE,
     REST_ATTITUDE,
     add_fit_command,
@@ -22,11 +22,11 @@ from freewalk.fit import (
     fit_temporal,
     parse_assignments,
 )
-from freewalk.measured import GaitCurves, group_vr, schwartz_curves
-from freewalk.motor import MotorLaws
-from freewalk.trajectories import SIDED_TRAJECTORIES, evaluate, load_table
-from freewalk.trajectories.table import table_from_dict
-from freewalk.validation import compare_curves
+from freewalk.fitting.measured import GaitCurves, group_vr, schwartz_curves
+from freewalk.fitting.validation import compare_curves
+from freewalk.model.motor import MotorLaws
+from freewalk.model.trajectories import SIDED_TRAJECTORIES, evaluate, load_table
+from freewalk.model.trajectories.table import table_from_dict
 
 FITTED = ("hip_flexion", "knee_flexion", "ankle_dorsiflexion")
 
@@ -46,7 +46,7 @@ def synthetic_groups(table_name: str, vrs: dict[str, float]) -> dict[str, GaitCu
 
 def perturbed_paper() -> dict[str, object]:
     """The paper's table with every fitted point moved: a start that is not the answer."""
-    text = resources.files("freewalk.trajectories").joinpath("tables/boulic1990.json")
+    text = resources.files("freewalk.model.trajectories").joinpath("tables/boulic1990.json")
     data = json.loads(text.read_text())
     for curve in ("hip_flexion", "knee_flexion", "ankle_flexion"):
         for p in data["curves"][curve]:

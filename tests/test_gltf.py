@@ -20,10 +20,10 @@ import pytest
 from freewalk.errors import OutputError
 from freewalk.io import gltf as gltf_mod
 from freewalk.io.gltf import write_glb
-from freewalk.motion import Motion, walk_clip
-from freewalk.path import Path as WalkPath
-from freewalk.schedule import Schedule, parse_schedule
-from freewalk.skeleton import JOINT_INDEX, JOINTS, PARENTS
+from freewalk.model.skeleton import JOINT_INDEX, JOINTS, PARENTS
+from freewalk.paths import Path as WalkPath
+from freewalk.walking.clip import Motion, walk_clip
+from freewalk.walking.schedule import Schedule, parse_schedule
 
 ROOT = Path(__file__).resolve().parents[1]
 VALIDATE_JS = ROOT / "tests" / "js" / "validate_gltf.mjs"

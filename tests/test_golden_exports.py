@@ -6,6 +6,7 @@ must match byte for byte and arrays to 1e-9 m.
 """
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -13,6 +14,7 @@ import pytest
 
 import freewalk
 from freewalk.cli import main
+from freewalk.model.personify import load_style
 
 GOLDEN = Path(__file__).parent / "data" / "golden"
 EXAMPLES = Path(__file__).parent.parent / "examples"
@@ -52,8 +54,11 @@ def test_export_unchanged(name: str, tmp_path: Path) -> None:
 
 
 def test_stepped_walkers_unchanged() -> None:
-    crowd = freewalk.Crowd(3, height=[1.6, 1.75, 1.9], vr=[1.0, 1.4, 2.0], style="brisk", seed=5)
-    walker = freewalk.Walker(height=1.7, vr=1.2, style="limp_left", seed=2)
+    # (styles without their walk-motor settings: the VR given drives, as in a clip)
+    brisk = replace(load_style("brisk"), motor={})
+    limp = replace(load_style("limp_left"), motor={})
+    crowd = freewalk.Crowd(3, height=[1.6, 1.75, 1.9], vr=[1.0, 1.4, 2.0], style=brisk, seed=5)
+    walker = freewalk.Walker(height=1.7, vr=1.2, style=limp, seed=2)
     crowd_frames, walker_frames = [], []
     for k in range(40):
         if k == 15:

@@ -9,9 +9,9 @@ from reference_ik import jacobian as _jacobian
 from reference_ik import leg_fk
 from reference_ik import residuals as _residuals
 
-from freewalk.ik import Tasks
-from freewalk.rotations import axis_rotation
-from freewalk.walker import LEG_GEOMETRY
+from freewalk.model.rotations import axis_rotation
+from freewalk.walking.crowd import LEG_GEOMETRY
+from freewalk.walking.ik import Tasks
 
 
 def _tasks(toe_yaw: float, rng: np.random.Generator) -> Tasks:

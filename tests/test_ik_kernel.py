@@ -1,5 +1,5 @@
-"""The compiled inverse kinematics (freewalk.ik_kernel behind freewalk.ik.solve and
-freewalk.ik.leg_fk) against the batched NumPy implementation in tests/reference_ik.py, and
+"""The compiled inverse kinematics (freewalk.walking.ik_kernel behind freewalk.walking.ik.solve and
+freewalk.walking.ik.leg_fk) against the batched NumPy implementation in tests/reference_ik.py, and
 the kernel's own task Jacobian against finite differences of its task errors.
 
 The two solves run the same iteration (5.2: delta q = J+ e + (I - J+ J) z, damped, bounded,
@@ -16,10 +16,10 @@ from reference_ik import leg_fk as reference_fk
 from reference_ik import residuals as reference_residuals
 from reference_ik import solve as reference_solve
 
-from freewalk import ik_kernel
-from freewalk.ik import LIMITS_DEG, N_DOF, Tasks, leg_fk, solve
-from freewalk.rotations import axis_rotation
-from freewalk.walker import LEG_GEOMETRY
+from freewalk.model.rotations import axis_rotation
+from freewalk.walking import ik_kernel
+from freewalk.walking.crowd import LEG_GEOMETRY
+from freewalk.walking.ik import LIMITS_DEG, N_DOF, Tasks, leg_fk, solve
 
 TOL = 1e-9
 LIMITS = np.radians(LIMITS_DEG)

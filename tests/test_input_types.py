@@ -23,11 +23,11 @@ from freewalk.errors import (
     StyleError,
     TableError,
 )
-from freewalk.floor import GridFloor, load_floor, ramp_and_bumps
-from freewalk.path import Path, parse_path
-from freewalk.personify import load_style
-from freewalk.trajectories import load_table
-from freewalk.walker import Crowd, Walker
+from freewalk.model.floor import GridFloor, load_floor, ramp_and_bumps
+from freewalk.model.personify import load_style
+from freewalk.model.trajectories import load_table
+from freewalk.paths import Path, parse_path
+from freewalk.walking.crowd import Crowd, Walker
 
 DEEP = "[" * 5000 + "]" * 5000
 BINARY = bytes(range(128, 256)) * 4

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from freewalk.errors import FreewalkError, ParameterError
-from freewalk.motor import (
+from freewalk.model.motor import (
     PAPER_LAWS,
     fc_from_dc,
     free_gait,

@@ -1,4 +1,4 @@
-"""Tests of freewalk.path: cardinal-spline paths, adaptive sampling, arc length (paper 5.1 D).
+"""Tests of freewalk.paths: cardinal-spline paths, adaptive sampling, arc length (paper 5.1 D).
 
 Expectations come from independent computations: a cardinal spline written in its textbook
 matrix form, dense sampling of it, the analytic circle, and hand-derived special cases.
@@ -16,7 +16,7 @@ import pytest
 from numpy.typing import ArrayLike
 
 from freewalk.errors import FreewalkError, PathError
-from freewalk.path import DEFAULT_TOLERANCE, Path, PathCursor, SplinePath, parse_path
+from freewalk.paths import DEFAULT_TOLERANCE, Path, PathCursor, SplinePath, parse_path
 
 # -- an independent reference: the cardinal spline in matrix form ------------------------------
 
@@ -547,7 +547,7 @@ def test_circle_radius_outside_the_walkable_range(radius: Any) -> None:
 
 
 def test_circle_radius_at_the_bounds() -> None:
-    from freewalk.path import MAX_COORDINATE, MIN_RADIUS
+    from freewalk.paths import MAX_COORDINATE, MIN_RADIUS
 
     assert Path.circle(MIN_RADIUS).length == pytest.approx(2 * math.pi * MIN_RADIUS)
     assert Path.circle(MAX_COORDINATE).radius == MAX_COORDINATE

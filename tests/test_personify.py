@@ -8,8 +8,7 @@ import numpy as np
 import pytest
 
 from freewalk.errors import StyleError
-from freewalk.motion import walk_clip
-from freewalk.personify import (
+from freewalk.model.personify import (
     BUILTIN_STYLES,
     load_style,
     personify,
@@ -17,9 +16,10 @@ from freewalk.personify import (
     style_arrays,
     style_from_dict,
 )
-from freewalk.schedule import parse_schedule
-from freewalk.trajectories import evaluate, load_table
-from freewalk.walker import Walker
+from freewalk.model.trajectories import evaluate, load_table
+from freewalk.walking.clip import walk_clip
+from freewalk.walking.crowd import Walker
+from freewalk.walking.schedule import parse_schedule
 
 
 def test_alpha_beta_per_trajectory_and_side() -> None:

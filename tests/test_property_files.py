@@ -21,16 +21,17 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from freewalk.errors import FreewalkError
-from freewalk.fit import read_curves_file
-from freewalk.floor import load_floor
-from freewalk.path import parse_path
-from freewalk.personify import load_style
-from freewalk.trajectories import load_table
+from freewalk.fitting.fit import read_curves_file
+from freewalk.model.floor import load_floor
+from freewalk.model.personify import load_style
+from freewalk.model.trajectories import load_table
+from freewalk.paths import parse_path
 
 WORK = FilePath(tempfile.mkdtemp(prefix="freewalk-property-files-"))
 
 STYLE = resources.files("freewalk").joinpath("styles/limp_left.json").read_bytes()
-TABLE = resources.files("freewalk").joinpath("trajectories/tables/boulic1990.json").read_bytes()
+TABLES = resources.files("freewalk.model.trajectories").joinpath("tables")
+TABLE = TABLES.joinpath("boulic1990.json").read_bytes()
 PATH_JSON = json.dumps({"points": [[0, 0], [2, 0], [3, 1], [3, 3]], "tension": 0.2,
                         "closed": False, "alpha": 0.5}).encode()
 PATH_CSV = b"x,y\n0,0\n2,0\n3,1\n3,3\n"

@@ -5,7 +5,7 @@ every personification value, constraint and supports switches, paths, the respon
 values valid and invalid (out of range, NaN, wrong types, wrong shapes), between steps of
 0 to 0.1 s. After every call: a refusal is a FreewalkError and leaves the walker able to
 step; after every step, the pose is finite, the phases are in [0, 1), the corrected legs are
-within the IK joint limits (freewalk.ik.LIMITS_DEG), and time, t%, dR and dP never go back.
+within the IK joint limits (freewalk.walking.ik.LIMITS_DEG), and time, t%, dR and dP never go back.
 
 Most examples use constraint 0 (a corrected step costs about 7 ms); a tenth start with
 constraint 3, and the schedule may switch constraints. The walker property runs the profile's
@@ -24,11 +24,11 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from freewalk.errors import FreewalkError
-from freewalk.ik import LIMITS_DEG
-from freewalk.path import Path
-from freewalk.personify import BUILTIN_STYLES
-from freewalk.trajectories import ALL_TRAJECTORIES
-from freewalk.walker import Crowd, Pose, Walker
+from freewalk.model.personify import BUILTIN_STYLES
+from freewalk.model.trajectories import ALL_TRAJECTORIES
+from freewalk.paths import Path
+from freewalk.walking.crowd import Crowd, Pose, Walker
+from freewalk.walking.ik import LIMITS_DEG
 
 TEMPLATES = {0: Walker(constraint=0), 3: Walker(constraint=3)}
 CROWDS = {n: Crowd(n, constraint=0, height=np.linspace(1.5, 1.9, n)) for n in range(1, 5)}

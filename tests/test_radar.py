@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from freewalk.errors import ParameterError
-from freewalk.motion import Motion, walk_clip
-from freewalk.schedule import Schedule
+from freewalk.model.trajectories import load_table
 from freewalk.sensing import SEGMENT_NAMES, radar, segments
-from freewalk.trajectories import load_table
+from freewalk.walking.clip import Motion, walk_clip
+from freewalk.walking.schedule import Schedule
 
 CARRIER = 5.8e9
 PRF = 1000.0

@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 
 from freewalk.errors import ParameterError
-from freewalk.motor import free_gait
-from freewalk.pose import local_rotations, root_offset
-from freewalk.rotations import rot_x, rot_y, rot_z
-from freewalk.skeleton import (
+from freewalk.model.motor import free_gait
+from freewalk.model.pose import local_rotations, root_offset
+from freewalk.model.rotations import rot_x, rot_y, rot_z
+from freewalk.model.skeleton import (
     JOINT_INDEX,
     JOINTS,
     PARENTS,
@@ -16,7 +16,7 @@ from freewalk.skeleton import (
     make_skeleton,
     site_positions,
 )
-from freewalk.trajectories import evaluate, load_table
+from freewalk.model.trajectories import evaluate, load_table
 
 H = 1.8
 
@@ -146,10 +146,10 @@ def test_site_positions_are_the_foot_offsets_turned_by_their_joint() -> None:
 
 
 def test_local_rotations_follow_the_documented_mapping() -> None:
-    """Each joint's rotation against its product of axis rotations (freewalk.pose's table),
-    built here with freewalk.rotations, and the coach hip against the thigh it must hold."""
-    from freewalk.ik import leg_rotations
-    from freewalk.pose import coach_legs, hip_adduction
+    """Each joint's rotation against its product of axis rotations (freewalk.model.pose's table),
+    built here with freewalk.model.rotations, and the coach hip against the thigh it must hold."""
+    from freewalk.model.pose import coach_legs, hip_adduction
+    from freewalk.walking.ik import leg_rotations
 
     skel = make_skeleton(1.0)
     g = free_gait(np.array([0.4, 1.3, 2.4]))

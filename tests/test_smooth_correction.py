@@ -1,5 +1,5 @@
 """Issue 10: a correction that is continuous in time (the planned correction of
-freewalk.correct), measured against the coach (the same walk with constraint 0), for clips
+freewalk.walking.correct), measured against the coach (the same walk with constraint 0), for clips
 and for stepped walkers, on a few representative cases (bench/bench_contact.py runs the grid).
 
 Each test compares the corrected walk with its coach: the measures are ratios to, or
@@ -14,12 +14,12 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from freewalk.floor import ramp_and_bumps
-from freewalk.metrics import _leg_angles, contact_measures, smoothness_measures
-from freewalk.motion import Motion, record, walk_clip
-from freewalk.personify import load_style
-from freewalk.schedule import parse_schedule
-from freewalk.walker import Walker
+from freewalk.model.floor import ramp_and_bumps
+from freewalk.model.personify import load_style
+from freewalk.walking.clip import Motion, record, walk_clip
+from freewalk.walking.crowd import Walker
+from freewalk.walking.metrics import _leg_angles, contact_measures, smoothness_measures
+from freewalk.walking.schedule import parse_schedule
 
 CASES = [(None, 0.6), (None, 1.4), ("tired", 1.4), (None, 2.5)]
 
@@ -140,7 +140,7 @@ def test_the_pelvis_offset_is_smooth(vr: float) -> None:
     assert jerk(hips) < (1.6 if vr < 2.0 else 3.5) * jerk(hips0)
 
 
-# --- Constraint 5: the 10 % ramp with 3 cm bumps (freewalk.floor.ramp_and_bumps) ----------
+# --- Constraint 5: the 10 % ramp with 3 cm bumps (freewalk.model.floor.ramp_and_bumps) ----------
 
 _RAMP: dict[float, tuple[Motion, Motion]] = {}
 

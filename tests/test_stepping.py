@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from freewalk.path import Path
-from freewalk.walker import SUBSTEP_RESIDUAL, Crowd, Walker
+from freewalk.paths import Path
+from freewalk.walking.crowd import SUBSTEP_RESIDUAL, Crowd, Walker
 
 
 def test_pose_between_steps_is_the_last_step() -> None:

@@ -13,16 +13,16 @@ import pygltflib
 import pytest
 from scipy.spatial.transform import Rotation
 
-import freewalk.motion as motion_module
+import freewalk.walking.clip as motion_module
 from freewalk.cli import export_motion
-from freewalk.clock import cumulative
 from freewalk.io import bvh as bvh_module
 from freewalk.io import gltf as gltf_module
 from freewalk.io import tables as tables_module
 from freewalk.io.bvh import AngleStream, _continuous_angles
-from freewalk.motion import POSE_ARRAYS, Motion, walk_chunks, walk_clip
-from freewalk.path import Path as WalkPath
-from freewalk.schedule import parse_schedule
+from freewalk.paths import Path as WalkPath
+from freewalk.walking.clip import POSE_ARRAYS, Motion, walk_chunks, walk_clip
+from freewalk.walking.clock import cumulative
+from freewalk.walking.schedule import parse_schedule
 
 FORMATS = ("bvh", "csv", "npz", "glb")
 C = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])

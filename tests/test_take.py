@@ -17,7 +17,7 @@ from websockets.sync.client import connect
 from freewalk.cli import main
 from freewalk.designer.server import ThreadedServer
 from freewalk.errors import TakeError
-from freewalk.take import SCHEMA, load_take, parse_take, render_take, take_from_dict
+from freewalk.walking.take import SCHEMA, load_take, parse_take, render_take, take_from_dict
 
 TAKE = {"schema": SCHEMA, "duration": 5.0,
         "start": {"vr": 1.0, "response": 0.3, "constraint": 0},

@@ -4,9 +4,9 @@ control points (shared/reference/boulic1990_tables.md, transcribed here independ
 import numpy as np
 import pytest
 
-from freewalk.motor import free_gait
-from freewalk.trajectories import ALL_TRAJECTORIES, evaluate, load_table
-from freewalk.trajectories.hermite import h1, h2, periodic_hermite
+from freewalk.model.motor import free_gait
+from freewalk.model.trajectories import ALL_TRAJECTORIES, evaluate, load_table
+from freewalk.model.trajectories.hermite import h1, h2, periodic_hermite
 
 TAU = 2 * np.pi
 
@@ -182,9 +182,9 @@ def test_batch_shapes(paper) -> None:  # type: ignore[no-untyped-def]
 def test_packed_trajectories_follow_their_entries(paper) -> None:  # type: ignore[no-untyped-def]
     """evaluate's table is one packed array; an entry replaced afterwards is the one the
     packed form carries (the pelvis rotation then turns by the new torsion)."""
-    from freewalk.pose import pelvis_rotation
-    from freewalk.rotations import rot_x, rot_y, rot_z
-    from freewalk.trajectories import packed_array
+    from freewalk.model.pose import pelvis_rotation
+    from freewalk.model.rotations import rot_x, rot_y, rot_z
+    from freewalk.model.trajectories import packed_array
 
     tr = evaluate(paper, np.array([0.1, 0.6]), np.array([1.0, 2.0]))
     full = packed_array(tr)

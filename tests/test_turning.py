@@ -1,14 +1,14 @@
-"""Feet that anticipate a turn (freewalk.turning): on a curve the coach sets each foot down
+"""Feet that anticipate a turn (freewalk.walking.turning): on a curve the coach sets each foot down
 facing the heading of its mid-support, so a planted foot does not twist while the body turns
 above it, and on a straight path nothing changes."""
 
 import numpy as np
 
-from freewalk.motion import walk_clip
-from freewalk.path import Path
-from freewalk.schedule import parse_schedule
-from freewalk.skeleton import JOINT_INDEX
-from freewalk.turning import support_lead, turn_ahead
+from freewalk.model.skeleton import JOINT_INDEX
+from freewalk.paths import Path
+from freewalk.walking.clip import walk_clip
+from freewalk.walking.schedule import parse_schedule
+from freewalk.walking.turning import support_lead, turn_ahead
 
 
 def test_support_lead_runs_through_the_support_and_back_smoothly() -> None:
@@ -60,7 +60,7 @@ def test_a_supporting_foot_keeps_its_heading_on_a_curve() -> None:
     # the coach alone (no correction). On circle:2 at VR 1.4 the body turns by
     # speed * support duration / R (about 24 deg) during a support; the supporting foot
     # turns by a fraction of that (a foot turning with the body: the whole 24 deg)
-    from freewalk.motor import free_gait
+    from freewalk.model.motor import free_gait
 
     g = free_gait(1.4)
     turned = np.degrees(1.4 * 0.53 * 1.75 * float(g.stance_fraction / g.fc) / 2.0)

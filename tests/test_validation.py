@@ -1,4 +1,4 @@
-"""The shipped tables against the shipped Schwartz 2008 data (freewalk.validation), and the
+"""The shipped tables against the shipped Schwartz 2008 data (freewalk.fitting.validation), and the
 generated validation page."""
 
 from __future__ import annotations
@@ -9,10 +9,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from freewalk.clinical import clinical_cycle
-from freewalk.measured import SPEED_GROUPS, group_vr
-from freewalk.trajectories import load_table
-from freewalk.validation import (
+from freewalk.fitting.clinical import clinical_cycle
+from freewalk.fitting.measured import SPEED_GROUPS, group_vr
+from freewalk.fitting.validation import (
     RMSE_TARGET_DEG,
     STANCE_TARGET,
     TARGET_ANGLES,
@@ -23,6 +22,7 @@ from freewalk.validation import (
     pearson,
     rmse,
 )
+from freewalk.model.trajectories import load_table
 
 ROOT = Path(__file__).resolve().parents[1]
 

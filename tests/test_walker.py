@@ -4,14 +4,14 @@ stepping a Walker and computing a clip over frames."""
 import numpy as np
 import pytest
 
-from freewalk.clock import cumulative, cycle_state
 from freewalk.errors import FreewalkError, ScheduleError
-from freewalk.motion import walk_clip
-from freewalk.motor import free_gait
-from freewalk.path import Path
-from freewalk.schedule import parse_schedule
-from freewalk.trajectories import load_table
-from freewalk.walker import Crowd, Walker
+from freewalk.model.motor import free_gait
+from freewalk.model.trajectories import load_table
+from freewalk.paths import Path
+from freewalk.walking.clip import walk_clip
+from freewalk.walking.clock import cumulative, cycle_state
+from freewalk.walking.crowd import Crowd, Walker
+from freewalk.walking.schedule import parse_schedule
 
 
 def test_free_walking_unit_acceleration_matches_paper() -> None:
@@ -117,7 +117,7 @@ def test_public_and_private_paths() -> None:
 
 
 def test_support_states_alternate() -> None:
-    from freewalk.trajectories import load_table
+    from freewalk.model.trajectories import load_table
 
     temporal = load_table("calibrated").laws
     gait = free_gait(1.4, temporal)

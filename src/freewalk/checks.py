@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .errors import ParameterError, ShapeError
+from freewalk.errors import ParameterError, ShapeError
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]

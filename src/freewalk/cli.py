@@ -37,10 +37,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .checks import check_height, check_range
-from .correct import SUPPORT_MODES
-from .errors import FreewalkError, ParameterError, StyleError
-from .io.atomic import (
+from freewalk.checks import check_height, check_range
+from freewalk.errors import FreewalkError, ParameterError, StyleError
+from freewalk.io.atomic import (
     Terminated,
     atomic_output,
     check_folder,
@@ -48,7 +47,7 @@ from .io.atomic import (
     check_termination,
     request_termination,
 )
-from .motor import (
+from freewalk.model.motor import (
     LEG_FRACTION,
     VR_MAX,
     Gait,
@@ -59,12 +58,13 @@ from .motor import (
     gait_from_lcr,
     gait_from_lcr_fc,
 )
-from .schedule import Schedule
-from .trajectories import ControlTable, load_table
+from freewalk.model.trajectories import ControlTable, load_table
+from freewalk.walking.correct import SUPPORT_MODES
+from freewalk.walking.schedule import Schedule
 
 if TYPE_CHECKING:
-    from .motion import Motion
-    from .personify import Style
+    from freewalk.model.personify import Style
+    from freewalk.walking.clip import Motion
 
 Handler = Callable[[argparse.Namespace], int]
 
@@ -152,7 +152,7 @@ def cmd_cycle(args: argparse.Namespace) -> int:
 
 def write_cycle(table: ControlTable, vr: float, height: float, points: int, out: Path) -> Path:
     """One left-leg cycle in clinical conventions as CSV (``freewalk cycle``), atomically."""
-    from .clinical import CYCLE_COLUMNS, clinical_cycle
+    from freewalk.fitting.clinical import CYCLE_COLUMNS, clinical_cycle
 
     cyc = clinical_cycle(table, vr, height, points)
     with atomic_output(out) as tmp, tmp.open("w", newline="") as fh:
@@ -164,7 +164,7 @@ def write_cycle(table: ControlTable, vr: float, height: float, points: int, out:
 
 
 def cmd_report(args: argparse.Namespace) -> int:
-    from .report import gait_report
+    from freewalk.fitting.report import gait_report
 
     check_range("VR", args.vr, 0.0, 3.0, unit="Tj/s")
     height = float(check_height(args.height))
@@ -176,7 +176,7 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 def cmd_demo(args: argparse.Namespace) -> int:
     """The main job on built-in defaults: a default walk and a gait report in ./out."""
-    from .report import gait_report
+    from freewalk.fitting.report import gait_report
 
     folder = check_folder(args.output)
     written = []
@@ -185,8 +185,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
         gait_report([table, load_table("boulic1990")], 1.4, folder / "gait_report.png")
     )
     written.append(write_cycle(table, 1.4, 1.75, 101, folder / "cycle.csv"))
-    from .motion import walk_clip
-    from .schedule import parse_schedule
+    from freewalk.walking.clip import walk_clip
+    from freewalk.walking.schedule import parse_schedule
 
     walk = walk_clip(10.0, 60.0, vr=parse_schedule("0:0.6,4:1.4"), model=table)
     for name in ("walk.bvh", "walk.glb"):
@@ -209,10 +209,10 @@ def cmd_walk(args: argparse.Namespace) -> int:
     """Walk along a path under a VR or speed schedule and export the clip (5.1 A-D), chunk by
     chunk: each chunk of frames is computed, written and dropped, so memory stays bounded
     whatever ``--duration``."""
-    from .io.placement import check_forward, check_in_place, placed
-    from .motion import ClipStream, walk_chunks
-    from .path import parse_path
-    from .schedule import parse_schedule
+    from freewalk.io.placement import check_forward, check_in_place, placed
+    from freewalk.paths import parse_path
+    from freewalk.walking.clip import ClipStream, walk_chunks
+    from freewalk.walking.schedule import parse_schedule
 
     out = check_output(args.output, WALK_EXTENSIONS)
     height = float(check_height(args.height))
@@ -228,7 +228,7 @@ def cmd_walk(args: argparse.Namespace) -> int:
     if out.suffix.lower() in (".glb", ".fbx"):  # (an FBX is made from a GLB)
         check_glb_duration(frames, args.duration, args.fps)
     if out.suffix.lower() == ".fbx":
-        from .io.fbx import check_fbx_support
+        from freewalk.io.fbx import check_fbx_support
 
         check_fbx_support()
     if speed is not None:
@@ -245,7 +245,7 @@ def cmd_walk(args: argparse.Namespace) -> int:
     style = _style_option(args.style) if args.style is not None else None
     floor = None
     if args.floor is not None:
-        from .floor import load_floor
+        from freewalk.model.floor import load_floor
 
         floor = load_floor(args.floor)
     clip: Motion | ClipStream
@@ -267,8 +267,8 @@ def cmd_walk(args: argparse.Namespace) -> int:
 
 
 def _take(args: argparse.Namespace) -> Motion:
-    """``--take FILE``: the take rendered at ``--fps`` (freewalk.take)."""
-    from .take import load_take, render_take
+    """``--take FILE``: the take rendered at ``--fps`` (freewalk.walking.take)."""
+    from freewalk.walking.take import load_take, render_take
 
     given = [o for o, v in (("--vr", args.vr), ("--speed", args.speed), ("--style", args.style),
                             ("--cycle", args.cycle)) if v is not None]
@@ -281,10 +281,10 @@ def _take(args: argparse.Namespace) -> Motion:
 def _cycles(args: argparse.Namespace, vr: Schedule | None, speed: Schedule | None,
             height: float, table: ControlTable, path: object, style: Style | None,
             floor: object) -> Motion:
-    """``--cycle N``: a looping clip of N cycles (:func:`freewalk.motion.walk_cycles`), after
+    """``--cycle N``: a looping clip of N cycles (:func:`freewalk.walking.clip.walk_cycles`), after
     checking that the walk can loop: one constant VR, a straight line, no height field."""
-    from .motion import walk_cycles
-    from .path import LinePath
+    from freewalk.paths import LinePath
+    from freewalk.walking.clip import walk_cycles
 
     schedule = vr if vr is not None else speed
     assert schedule is not None
@@ -326,7 +326,7 @@ def check_speed(speed: Schedule, frames: int, fps: float, height: float) -> None
     """Check a ``--speed`` schedule (m/s) at every frame against [0, :func:`speed_limit`]
     before the walk (a block of frames at a time), so that the message speaks in m/s, not in
     VR."""
-    from .motion import CHUNK_FRAMES
+    from freewalk.walking.clip import CHUNK_FRAMES
 
     limit = speed_limit(height)
     for start in range(0, frames, CHUNK_FRAMES):
@@ -346,7 +346,7 @@ def check_speed(speed: Schedule, frames: int, fps: float, height: float) -> None
 def _style_option(spec: str) -> Style:
     """The ``--style`` option: a shipped style or a JSON file; a near miss of a shipped name
     (``sneeking``, ``Proud``) gets a suggestion."""
-    from .personify import BUILTIN_STYLES, load_style
+    from freewalk.model.personify import BUILTIN_STYLES, load_style
 
     if spec not in BUILTIN_STYLES and not Path(spec).is_file():
         close = difflib.get_close_matches(spec.lower(), BUILTIN_STYLES, n=3, cutoff=0.6)
@@ -369,7 +369,7 @@ def check_glb_duration(frames: int, duration: float, fps: float) -> None:
     and its frame times are float32 seconds, which must still increase from frame to frame
     (their spacing 2^(e - 23) near 2^e s must not exceed 1 / fps). The other formats have
     neither limit."""
-    from .io.gltf import MAX_GLB_BYTES
+    from freewalk.io.gltf import MAX_GLB_BYTES
 
     by_size = (MAX_GLB_BYTES - (1 << 20)) // GLB_BYTES_PER_FRAME
     # float32 has 24 significant bits: times below 2^e are 2^(e - 23) apart at most
@@ -392,23 +392,23 @@ def check_glb_duration(frames: int, duration: float, fps: float) -> None:
 def export_motion(clip: object, out: Path, progress: Callable[[int, int], None] | None) -> Path:
     """Write a clip (in memory, or a stream of chunks written as they are computed) in the
     format its extension names (.bvh, .glb, .csv, .npz)."""
-    from .motion import ClipStream, Motion
+    from freewalk.walking.clip import ClipStream, Motion
 
     assert isinstance(clip, Motion | ClipStream)
     ext = out.suffix.lower()
     if ext == ".bvh":
-        from .io.bvh import write_bvh
+        from freewalk.io.bvh import write_bvh
 
         return write_bvh(clip, out, progress=progress)
     if ext == ".glb":
-        from .io.gltf import write_glb
+        from freewalk.io.gltf import write_glb
 
         return write_glb(clip, out, progress=progress)
     if ext == ".fbx":
-        from .io.fbx import write_fbx
+        from freewalk.io.fbx import write_fbx
 
         return write_fbx(clip, out, progress=progress)
-    from .io.tables import write_csv, write_npz
+    from freewalk.io.tables import write_csv, write_npz
 
     if ext == ".csv":
         return write_csv(clip, out, progress=progress)
@@ -535,7 +535,7 @@ _COMMANDS: list[Callable[[argparse._SubParsersAction[argparse.ArgumentParser]], 
 def _register_optional_commands() -> None:
     if _COMMANDS:
         return
-    from . import commands
+    from freewalk import commands
 
     _COMMANDS.extend(commands.SUBCOMMANDS)
     _DEMO_EXTRAS.extend(commands.DEMO_EXTRAS)

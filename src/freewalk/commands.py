@@ -11,19 +11,19 @@ DEMO_EXTRAS: list[Callable[[Path], list[Path]]] = []
 
 
 def _register() -> None:
-    from .fit import add_fit_command
+    from freewalk.fitting.fit import add_fit_command
 
     SUBCOMMANDS.append(add_fit_command)
 
-    from .designer.cli import add_design_command
+    from freewalk.designer.cli import add_design_command
 
     SUBCOMMANDS.append(add_design_command)
 
-    from .sensing.command import add_radar_command
+    from freewalk.sensing.command import add_radar_command
 
     SUBCOMMANDS.append(add_radar_command)
 
-    from .datasets.command import add_dataset_command
+    from freewalk.datasets.command import add_dataset_command
 
     SUBCOMMANDS.append(add_dataset_command)
 

@@ -56,7 +56,7 @@ class FloorError(FreewalkError):
 
 
 class TakeError(FreewalkError):
-    """A take file (a recorded or keyed session, :mod:`freewalk.take`) is malformed."""
+    """A take file (a recorded or keyed session, :mod:`freewalk.walking.take`) is malformed."""
 
 
 class DatasetError(FreewalkError):

@@ -3,10 +3,10 @@ SPEC (:mod:`.spec`), computes the clips on Dask and writes them as Parquet shard
 (:mod:`.shards`, :mod:`.generate`); :func:`load` reads them back (:mod:`.store`).
 See docs/datasets.md."""
 
-from .generate import build
-from .shards import DatasetConfig, RadarOptions
-from .spec import PARAMETERS, Spec, parse_spec
-from .store import Clip, Dataset, load
+from freewalk.datasets.generate import build
+from freewalk.datasets.shards import DatasetConfig, RadarOptions
+from freewalk.datasets.spec import PARAMETERS, Spec, parse_spec
+from freewalk.datasets.store import Clip, Dataset, load
 
 __all__ = ["PARAMETERS", "Clip", "Dataset", "DatasetConfig", "RadarOptions", "Spec", "build",
            "load", "parse_spec"]

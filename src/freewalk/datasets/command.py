@@ -8,7 +8,7 @@ from collections.abc import Callable
 
 
 def _point(text: str) -> tuple[float, float, float]:
-    from ..errors import DatasetError
+    from freewalk.errors import DatasetError
 
     try:
         x, y, z = (float(v) for v in text.split(","))
@@ -48,9 +48,9 @@ def cmd_dataset(args: argparse.Namespace) -> int:
     shards) appears once the checks have passed and the cluster answers."""
     from contextlib import ExitStack
 
-    from ..cli import ProgressBar
-    from .generate import build
-    from .shards import RadarOptions
+    from freewalk.cli import ProgressBar
+    from freewalk.datasets.generate import build
+    from freewalk.datasets.shards import RadarOptions
 
     radar = (RadarOptions(args.carrier, args.prf, _point(args.radar_at)) if args.radar
              else None)

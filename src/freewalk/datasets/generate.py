@@ -19,15 +19,15 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-from ..errors import DatasetError
-from .shards import (
+from freewalk.datasets.shards import (
     DatasetConfig,
     frames_file,
     read_summaries,
     shard_done,
     write_shard,
 )
-from .spec import PARAMETERS, parse_spec
+from freewalk.datasets.spec import PARAMETERS, parse_spec
+from freewalk.errors import DatasetError
 
 CONNECT_TIMEOUT = 8.0
 """Seconds to wait for an existing scheduler before giving up (the request: under 10 s)."""
@@ -128,7 +128,7 @@ def build(directory: str | os.PathLike[str], clips: int, duration: float, fps: f
 
 def _start(folder: Path, config: DatasetConfig) -> None:
     """The folder, its shards folder and ``dataset.json`` (atomically; kept on resume)."""
-    from ..io.atomic import atomic_output, check_folder
+    from freewalk.io.atomic import atomic_output, check_folder
 
     check_folder(folder / "shards")
     stored = folder / "dataset.json"
@@ -166,7 +166,7 @@ def write_metadata(folder: Path, config: DatasetConfig) -> Path:
     measured summary (read from the shards)."""
     import pandas as pd
 
-    from ..io.atomic import atomic_output
+    from freewalk.io.atomic import atomic_output
 
     missing = [s for s in range(config.shards) if not shard_done(folder, config, s)]
     if missing:

@@ -31,8 +31,8 @@ from typing import Any
 
 import numpy as np
 
-from ..checks import FloatArray
-from .spec import Spec, parse_spec
+from freewalk.checks import FloatArray
+from freewalk.datasets.spec import Spec, parse_spec
 
 FORMAT = "freewalk.dataset/1"
 SIDES = ("Left", "Right")
@@ -114,11 +114,11 @@ def shard_done(directory: Path, config: DatasetConfig, shard: int) -> bool:
 
 
 def walk(config: DatasetConfig, params: dict[str, Any]) -> Any:
-    """The clip of ``params`` (a row of the metadata), as :func:`freewalk.motion.walk_clip`
+    """The clip of ``params`` (a row of the metadata), as :func:`freewalk.walking.clip.walk_clip`
     computes it."""
-    from ..motion import walk_clip
-    from ..path import parse_path
-    from ..schedule import Schedule
+    from freewalk.paths import parse_path
+    from freewalk.walking.clip import walk_clip
+    from freewalk.walking.schedule import Schedule
 
     vr = Schedule(np.array([0.0, config.duration]),
                   np.array([float(params["vr"]), float(params["vr_end"])]))
@@ -130,9 +130,9 @@ def walk(config: DatasetConfig, params: dict[str, Any]) -> Any:
 
 def frame_columns(config: DatasetConfig, motion: Any) -> dict[str, FloatArray]:
     """The frame table's columns of one clip (see the module docstring)."""
-    from ..ik import DOFS
-    from ..metrics import _leg_angles
-    from ..skeleton import JOINTS
+    from freewalk.model.skeleton import JOINTS
+    from freewalk.walking.ik import DOFS
+    from freewalk.walking.metrics import _leg_angles
 
     pose = motion.pose
     cols: dict[str, FloatArray] = {"time": np.asarray(pose.time, dtype=np.float64)}
@@ -153,7 +153,7 @@ def frame_columns(config: DatasetConfig, motion: Any) -> dict[str, FloatArray]:
     cols["residual"] = np.broadcast_to(np.asarray(pose.residual, dtype=np.float64),
                                        (motion.frames,))
     if config.segments:
-        from ..sensing import segments
+        from freewalk.sensing import segments
 
         seg = segments(motion)
         for prefix, values in (("segment", seg.positions), ("velocity", seg.velocities),
@@ -166,7 +166,7 @@ def frame_columns(config: DatasetConfig, motion: Any) -> dict[str, FloatArray]:
 
 def radar_columns(config: DatasetConfig, motion: Any) -> dict[str, FloatArray]:
     """The radar table's columns of one clip: the complex return at each pulse."""
-    from ..sensing import radar
+    from freewalk.sensing import radar
 
     assert config.radar is not None
     with warnings.catch_warnings():
@@ -201,7 +201,7 @@ def write_shard(directory: str, config_json: dict[str, Any], shard: int) -> int:
     a shard already complete is left alone."""
     import pyarrow.parquet as pq
 
-    from ..io.atomic import atomic_output
+    from freewalk.io.atomic import atomic_output
 
     folder = Path(directory)
     config = DatasetConfig.from_json(config_json)

@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import DatasetError, FreewalkError
+from freewalk.errors import DatasetError, FreewalkError
 
 
 @dataclass(frozen=True)
@@ -150,17 +150,17 @@ def _check_value(name: str, value: Any) -> Any:
         raise _fail(name, value, "not a string")
     try:
         if name == "style" and value != "none":
-            from ..personify import load_style
+            from freewalk.model.personify import load_style
 
             load_style(value)
         elif name == "path":
             if value != "line" and not value.startswith("circle:"):
                 raise _fail(name, value, "not line or circle:R")
-            from ..path import parse_path
+            from freewalk.paths import parse_path
 
             parse_path(value)
         elif name == "model":
-            from ..trajectories import load_table
+            from freewalk.model.trajectories import load_table
 
             load_table(value)
     except DatasetError:

@@ -11,9 +11,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..checks import FloatArray
-from ..errors import DatasetError
-from .shards import SIDES, DatasetConfig, frames_file, radar_file
+from freewalk.checks import FloatArray
+from freewalk.datasets.shards import SIDES, DatasetConfig, frames_file, radar_file
+from freewalk.errors import DatasetError
 
 
 @dataclass(frozen=True)
@@ -63,8 +63,8 @@ class Dataset:
         """Clip ``index`` read from its shard."""
         import pyarrow.parquet as pq
 
-        from ..ik import DOFS
-        from ..skeleton import JOINTS
+        from freewalk.model.skeleton import JOINTS
+        from freewalk.walking.ik import DOFS
 
         if not 0 <= index < self.config.clips:
             raise DatasetError(f"clip={index!r}: expected 0 .. {self.config.clips - 1}")
@@ -81,7 +81,7 @@ class Dataset:
 
         extra: dict[str, Any] = {}
         if self.config.segments:
-            from ..sensing import SEGMENT_NAMES
+            from freewalk.sensing import SEGMENT_NAMES
 
             for key, prefix in (("segment_positions", "segment"),
                                 ("segment_velocities", "velocity"), ("segment_axes", "axis")):

@@ -32,8 +32,8 @@ def add_design_command(subparsers: argparse._SubParsersAction[argparse.ArgumentP
 
 def cmd_design(args: argparse.Namespace) -> int:
     try:
-        from .server import bind, serve
-        from .session import Session
+        from freewalk.designer.server import bind, serve
+        from freewalk.designer.session import Session
     except ImportError as exc:
         print(f"freewalk design: error: {exc.name or exc} is missing; install the designer "
               "extra: pip install 'freewalk[designer]'", file=sys.stderr)

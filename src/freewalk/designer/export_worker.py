@@ -14,15 +14,15 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from ..errors import FreewalkError
-from .session import export_clip
+from freewalk.designer.session import export_clip
+from freewalk.errors import FreewalkError
 
 
 def write_export(settings: dict[str, Any], fmt: str, seconds: float, folder: Path) -> Path:
     """The clip of ``settings`` over ``seconds`` written as ``folder/freewalk.FMT``."""
-    from ..io.bvh import write_bvh
-    from ..io.gltf import write_glb
-    from ..io.tables import write_csv
+    from freewalk.io.bvh import write_bvh
+    from freewalk.io.gltf import write_glb
+    from freewalk.io.tables import write_csv
 
     clip = export_clip(settings, seconds)
     writers: dict[str, Callable[[Any, Path], Path]] = {

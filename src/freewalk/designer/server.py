@@ -59,8 +59,7 @@ from fastapi.responses import FileResponse, JSONResponse, Response
 from fastapi.staticfiles import StaticFiles
 from starlette.background import BackgroundTask
 
-from ..errors import FreewalkError
-from .protocol import (
+from freewalk.designer.protocol import (
     MAX_MESSAGE_BYTES,
     Message,
     MessageError,
@@ -71,7 +70,8 @@ from .protocol import (
     parse_export,
     parse_message,
 )
-from .session import ChangeUndoneError, Session
+from freewalk.designer.session import ChangeUndoneError, Session
+from freewalk.errors import FreewalkError
 
 log = logging.getLogger("freewalk.designer")
 
@@ -726,7 +726,7 @@ def create_app(session: Session | None = None, rate: float = DISPLAY_RATE,
 
     @app.get("/api/take")
     async def get_take() -> Response:
-        """The session so far as a take file (freewalk.take): start settings and every
+        """The session so far as a take file (freewalk.walking.take): start settings and every
         accepted change at its model time; `freewalk walk --take` renders it."""
         body = dumps(hub.session.take().to_dict())
         return Response(body, media_type="application/json",

@@ -1,4 +1,5 @@
-"""The designer's live walker: one :class:`~freewalk.walker.Walker` and the settings around it.
+"""The designer's live walker: one :class:`~freewalk.walking.crowd.Walker` and the settings
+around it.
 
 A :class:`Session` owns the walker that every browser tab sees. :meth:`Session.tick` advances
 it on the model's clock (wall time times the *time speed*, nothing while paused);
@@ -23,30 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from ..clinical import clinical_cycle
-from ..correct import SupportState
-from ..errors import FreewalkError
-from ..measured import nearest_group, schwartz_curves
-from ..motor import LEG_FRACTION, Gait, free_gait, gait_from_lcr_fc
-from ..path import Path, SplinePath
-from ..personify import (
-    ALPHA_RANGE,
-    BETA_RANGE_DEG,
-    BETA_RANGE_TJ,
-    BUILTIN_STYLES,
-    NOISE_RANGE_DEG,
-    NOISE_RANGE_TJ,
-    SMOOTHING_RANGE,
-    TRANSLATIONS,
-    Style,
-    style_from_dict,
-)
-from ..schedule import Schedule
-from ..skeleton import JOINTS, PARENTS, SITE_NAMES
-from ..take import KEYED_TYPES, Key, Take
-from ..trajectories import ALL_TRAJECTORIES, BUILTIN_TABLES, SIDED_TRAJECTORIES
-from ..walker import Pose, Walker, adaptation
-from .protocol import (
+from freewalk.designer.protocol import (
     CONSTRAINTS,
     NUMBER_PARAMS,
     PROTOCOL_VERSION,
@@ -60,6 +38,29 @@ from .protocol import (
     parse_set,
     parse_style,
 )
+from freewalk.errors import FreewalkError
+from freewalk.fitting.clinical import clinical_cycle
+from freewalk.fitting.measured import nearest_group, schwartz_curves
+from freewalk.model.motor import LEG_FRACTION, Gait, free_gait, gait_from_lcr_fc
+from freewalk.model.personify import (
+    ALPHA_RANGE,
+    BETA_RANGE_DEG,
+    BETA_RANGE_TJ,
+    BUILTIN_STYLES,
+    NOISE_RANGE_DEG,
+    NOISE_RANGE_TJ,
+    SMOOTHING_RANGE,
+    TRANSLATIONS,
+    Style,
+    style_from_dict,
+)
+from freewalk.model.skeleton import JOINTS, PARENTS, SITE_NAMES
+from freewalk.model.trajectories import ALL_TRAJECTORIES, BUILTIN_TABLES, SIDED_TRAJECTORIES
+from freewalk.paths import Path, SplinePath
+from freewalk.walking.correct import SupportState
+from freewalk.walking.crowd import Pose, Walker, adaptation
+from freewalk.walking.schedule import Schedule
+from freewalk.walking.take import KEYED_TYPES, Key, Take
 
 log = logging.getLogger("freewalk.designer")
 
@@ -77,7 +78,8 @@ LINE_EXTENT = (-20.0, 5000.0)
 """Where the drawn polyline of the straight path starts and ends (metres along x)."""
 
 PLOT_ANGLES = ("pelvis_tilt", "hip_flexion", "knee_flexion", "ankle_dorsiflexion")
-"""The clinical curves the page plots (names of :func:`freewalk.clinical.clinical_cycle`)."""
+"""The clinical curves the page plots (names of
+:func:`freewalk.fitting.clinical.clinical_cycle`)."""
 
 _DRIVE_ROLES = {
     "vr": ({"vr"}, set()),
@@ -420,7 +422,7 @@ class Session:
         self.rev += 1
 
     def take(self) -> Take:
-        """The session so far as a take (:mod:`freewalk.take`): its start settings and every
+        """The session so far as a take (:mod:`freewalk.walking.take`): its start settings and every
         recorded change, up to the walker's time now."""
         now = max(float(self.walker.state.time), 1.0 / 60.0)
         return Take(duration=now, start=dict(self.start),
@@ -742,7 +744,8 @@ class Session:
             b = np.asarray(v["beta"][name]).reshape(-1)
             return float(a[0]), float(b[0])
 
-        # The clinical mappings of freewalk.clinical, with personified = alpha * model + beta:
+        # The clinical mappings of freewalk.fitting.clinical, with personified = alpha * model +
+        # beta:
         # pelvis_tilt = P - tilt, hip = hip + P, knee and ankle unchanged (left leg).
         a, b = ab("pelvis_tilt")
         tilt = p - (a * (p - ref["pelvis_tilt"]) + b)
@@ -780,9 +783,9 @@ class Session:
 
 
 def export_clip(settings: dict[str, Any], seconds: float, fps: float = 60.0) -> Any:
-    """The current motion as a clip (:func:`freewalk.motion.walk_clip`) at the current VR,
+    """The current motion as a clip (:func:`freewalk.walking.clip.walk_clip`) at the current VR,
     height, table, path, personification and support constraint."""
-    from ..motion import walk_clip
+    from freewalk.walking.clip import walk_clip
 
     extra: dict[str, Any] = {}
     if settings["constraint"] is not None and \

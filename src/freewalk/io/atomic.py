@@ -21,7 +21,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager, suppress
 from pathlib import Path
 
-from ..errors import OutputError
+from freewalk.errors import OutputError
 
 PART_SUFFIX = ".freewalk.part"
 _PART_NAME = re.compile(r"^\..+\.(?P<pid>[0-9]+)-[0-9a-f]{8}" + re.escape(PART_SUFFIX) + "$")

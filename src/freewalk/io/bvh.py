@@ -2,7 +2,7 @@
 
 File layout
 -----------
-* ``HIERARCHY``: the 21 joints of :data:`freewalk.skeleton.JOINTS` (``Hips`` is the ROOT),
+* ``HIERARCHY``: the 21 joints of :data:`freewalk.model.skeleton.JOINTS` (``Hips`` is the ROOT),
   nested depth first, children in joint order, with the skeleton's rest offsets; an
   ``End Site`` closes every leaf (top of head, hand tips, toe tips:
   :meth:`Skeleton.end_site`).
@@ -53,14 +53,14 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..checks import BoolArray, FloatArray, IntArray
-from ..errors import ParameterError
-from ..rotations import axis_rotation
-from .atomic import atomic_output, check_output
+from freewalk.checks import BoolArray, FloatArray, IntArray
+from freewalk.errors import ParameterError
+from freewalk.io.atomic import atomic_output, check_output
+from freewalk.model.rotations import axis_rotation
 
 if TYPE_CHECKING:
-    from ..motion import ClipStream, Motion
-    from ..walker import Pose
+    from freewalk.walking.clip import ClipStream, Motion
+    from freewalk.walking.crowd import Pose
 
 Progress = Callable[[int, int], None]
 """Called as progress(done_frames, total_frames)."""
@@ -362,7 +362,7 @@ def write_bvh(clip: Motion | ClipStream, path: str | Path,
               progress: Progress | None = None) -> Path:
     """Write ``clip`` to the BVH file ``path`` (conventions in the module docstring).
 
-    ``clip`` is a clip in memory or a stream of chunks (:func:`freewalk.motion.walk_chunks`):
+    ``clip`` is a clip in memory or a stream of chunks (:func:`freewalk.walking.clip.walk_chunks`):
     the header needs only the frame count, and the frames are converted and appended chunk
     by chunk (:class:`AngleStream`), so memory does not grow with the duration. The path is
     checked first (extension ``.bvh``, writable folder: :class:`OutputError`), the file is
@@ -370,7 +370,7 @@ def write_bvh(clip: Motion | ClipStream, path: str | Path,
     file. ``progress(done, total)`` is called after each chunk (:data:`CHUNK_FRAMES` frames
     for a clip in memory). Returns the path written.
     """
-    from ..motion import Motion, as_stream
+    from freewalk.walking.clip import Motion, as_stream
 
     out = check_output(path, EXTENSIONS)
     _check_motion(clip)

@@ -18,10 +18,10 @@ import sys
 import tempfile
 from pathlib import Path
 
-from ..errors import OutputError
-from ..motion import ClipStream, Motion, Progress
-from .atomic import atomic_output, check_output, check_termination
-from .gltf import write_glb
+from freewalk.errors import OutputError
+from freewalk.io.atomic import atomic_output, check_output, check_termination
+from freewalk.io.gltf import write_glb
+from freewalk.walking.clip import ClipStream, Motion, Progress
 
 EXTRA = "freewalk[fbx]"
 """The optional dependency group that brings Blender's Python module."""

@@ -2,8 +2,8 @@
 
 Structure of the file (one scene, two root nodes):
 
-- ``Hips`` ... ``RightToeBase``: 21 joint nodes named as :data:`~freewalk.skeleton.JOINTS`,
-  nested as :data:`~freewalk.skeleton.PARENTS`. Each node's translation is the joint's rest
+- ``Hips`` ... ``RightToeBase``: 21 joint nodes named as :data:`~freewalk.model.skeleton.JOINTS`,
+  nested as :data:`~freewalk.model.skeleton.PARENTS`. Each node's translation is the joint's rest
   offset from its parent (``Hips``: the standing rest position above the origin), its rotation
   the identity (at rest every joint frame is aligned with the world).
 - ``Body``: a root node with the body mesh and the skin (no transform of its own, as glTF
@@ -36,11 +36,11 @@ import numpy as np
 import pygltflib as gl
 from numpy.typing import NDArray
 
-from .. import __version__
-from ..errors import OutputError
-from ..motion import ClipStream, Motion, Progress
-from ..skeleton import JOINT_INDEX, JOINTS, Skeleton
-from .atomic import atomic_output, check_output
+from freewalk import __version__
+from freewalk.errors import OutputError
+from freewalk.io.atomic import atomic_output, check_output
+from freewalk.model.skeleton import JOINT_INDEX, JOINTS, Skeleton
+from freewalk.walking.clip import ClipStream, Motion, Progress
 
 F64 = NDArray[np.float64]
 F32 = NDArray[np.float32]
@@ -169,7 +169,7 @@ def write_glb(clip: Motion | ClipStream, path: str | Path,
               progress: Progress | None = None) -> Path:
     """Write ``clip`` to ``path`` (.glb): skinned skeleton, body mesh, animation ``walk``.
 
-    ``clip`` is a clip in memory or a stream of chunks (:func:`freewalk.motion.walk_chunks`).
+    ``clip`` is a clip in memory or a stream of chunks (:func:`freewalk.walking.clip.walk_chunks`).
     The frame count fixes every accessor's size, hence the whole JSON chunk and the layout of
     the binary chunk, before any frame is computed: the JSON is written first, then the
     static data, and each chunk's root positions and joint rotations go to their places in
@@ -178,7 +178,7 @@ def write_glb(clip: Motion | ClipStream, path: str | Path,
     unknown extension or an unwritable folder) and written atomically (no partial file on
     failure). ``progress(done_frames, total_frames)`` is called after each chunk. Returns the
     path written."""
-    from ..motion import as_stream
+    from freewalk.walking.clip import as_stream
 
     target = check_output(path, (".glb",))
     stream = as_stream(clip, CHUNK_FRAMES)

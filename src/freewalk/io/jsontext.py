@@ -16,7 +16,7 @@ import re
 from pathlib import Path
 from typing import Any
 
-from ..errors import FreewalkError
+from freewalk.errors import FreewalkError
 
 MAX_DEPTH = 64
 """Deepest accepted nesting of arrays and objects (a style or a table needs 4)."""

@@ -22,12 +22,12 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..checks import FloatArray
-from ..errors import ParameterError
-from ..motion import Chunk, ClipStream, Motion
-from ..path import LinePath, Path
-from ..rotations import rot_z
-from ..walker import Pose
+from freewalk.checks import FloatArray
+from freewalk.errors import ParameterError
+from freewalk.model.rotations import rot_z
+from freewalk.paths import LinePath, Path
+from freewalk.walking.clip import Chunk, ClipStream, Motion
+from freewalk.walking.crowd import Pose
 
 FORWARD_AXES = {"+x": 0.0, "+z": -90.0, "-z": 90.0}
 """The yaw (degrees, about freewalk's Z up) that makes the walk face each file axis: the files

@@ -11,7 +11,7 @@ of each foot (5.1 E), 0 none, 1 heel, 2 base, 3 toe, 4 extremity; ``contact`` (f
 bool): the foot is held by a support request; ``residual`` (frames,): what the correction
 could not satisfy, metres.
 
-Both take a clip in memory or a stream of chunks (:func:`freewalk.motion.walk_chunks`) and
+Both take a clip in memory or a stream of chunks (:func:`freewalk.walking.clip.walk_chunks`) and
 write it chunk by chunk, so memory does not grow with the duration. A CSV is appended frame
 block by frame block. An NPZ is a zip of ``.npy`` members, each written whole before the
 next, while every member spans all the frames: each chunk's arrays are appended to a scratch
@@ -32,11 +32,11 @@ from typing import IO, Any
 
 import numpy as np
 
-from ..correct import SUPPORT_NAMES
-from ..motion import ClipStream, Motion, Progress, as_stream
-from ..skeleton import SITE_NAMES
-from ..walker import Pose
-from .atomic import atomic_output, part_name
+from freewalk.io.atomic import atomic_output, part_name
+from freewalk.model.skeleton import SITE_NAMES
+from freewalk.walking.clip import ClipStream, Motion, Progress, as_stream
+from freewalk.walking.correct import SUPPORT_NAMES
+from freewalk.walking.crowd import Pose
 
 CSV_BLOCK = 2000
 """Frames formatted per block of CSV rows."""

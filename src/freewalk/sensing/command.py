@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ParameterError
+from freewalk.errors import ParameterError
 
 MAX_WALK_FPS = 1000.0
 """The walk is computed at the PRF up to this rate, then resampled to the pulses."""
@@ -47,12 +47,12 @@ def add_radar_command(subparsers: argparse._SubParsersAction[argparse.ArgumentPa
 
 def cmd_radar(args: argparse.Namespace) -> int:
     """Walk (as ``freewalk walk``), then compute the radar return and write it."""
-    from ..io.atomic import atomic_output, check_output
-    from ..motion import walk_clip
-    from ..path import parse_path
-    from ..schedule import parse_schedule
-    from .radar import radar
-    from .segments import segments
+    from freewalk.io.atomic import atomic_output, check_output
+    from freewalk.paths import parse_path
+    from freewalk.sensing.radar import radar
+    from freewalk.sensing.segments import segments
+    from freewalk.walking.clip import walk_clip
+    from freewalk.walking.schedule import parse_schedule
 
     out = check_output(args.output, (".npz", ".png"))
     where = _point(args.radar)
@@ -91,7 +91,7 @@ def _picture(r: object, out: Path, args: argparse.Namespace) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from ..io.atomic import atomic_output
+    from freewalk.io.atomic import atomic_output
 
     fig, ax = plt.subplots(figsize=(9, 4.5), dpi=110)
     t = r.spectrogram_time  # type: ignore[attr-defined]

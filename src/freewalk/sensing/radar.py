@@ -24,10 +24,10 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..checks import FloatArray, check_range
-from ..errors import ParameterError
-from ..motion import Motion
-from .segments import SEGMENT_NAMES, Segments, segments
+from freewalk.checks import FloatArray, check_range
+from freewalk.errors import ParameterError
+from freewalk.sensing.segments import SEGMENT_NAMES, Segments, segments
+from freewalk.walking.clip import Motion
 
 LIGHT = 299_792_458.0
 """Speed of light, m/s."""

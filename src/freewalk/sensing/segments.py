@@ -13,9 +13,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..checks import FloatArray
-from ..motion import Motion
-from ..skeleton import JOINT_INDEX
+from freewalk.checks import FloatArray
+from freewalk.model.skeleton import JOINT_INDEX
+from freewalk.walking.clip import Motion
 
 SEGMENTS = (
     ("head", "Head", None),

@@ -1,0 +1,173 @@
+"""From trajectories to joint rotations: the model's angles placed on the standard skeleton.
+
+Mapping (docs/conventions.md gives the same in a table). Joint frames: x forward, y left,
+z up at rest; angles in degrees in the paper's signs.
+
+* Root ``Hips`` (the pelvis, Oc): Rz(torsion) Rx(-list) Ry(-tilt) in the body frame. The
+  paper's negative torsion brings the left hip forward, its negative list raises the left side
+  (the pelvis falls on the swinging side), its negative tilt is a forward tilt.
+* ``Spine`` undoes the reference pelvis rotation so the trunk stays upright (what a style
+  adds to the pelvis rotations carries the trunk); ``Chest`` turns by the
+  thorax torsion (in opposition to the pelvis); ``Neck`` turns back so the head faces the
+  walking direction.
+* Arms: shoulder flexion Ry(-a) at ``*Arm``, elbow flexion Ry(-a) at ``*ForeArm``.
+* Legs (:func:`coach_legs`, :func:`freewalk.walking.ik.leg_rotations`): at ``*UpLeg``
+  Rx(-/+ adduction) Ry(-hip flexion) Rz(+/- Op), where the adduction
+  brings the feet to the step width lcR Tj and Op (3.2) opens the feet outward; knee flexion
+  Ry(+a) at ``*Leg``; ankle flexion Ry(-a) at ``*Foot`` (dorsiflexion lifts the toes); toe
+  flexion Ry(-a) at ``*ToeBase``.
+* Translations (Appendix A) move Oc in the body frame: forward along x, lateral along y,
+  vertical along z, each times Tj; Oc rests at Tc above the virtual floor.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from freewalk.checks import FloatArray
+from freewalk.model.skeleton import Skeleton
+from freewalk.model.trajectories import Trajectories, packed_array
+
+
+def hip_adduction(skeleton: Skeleton, lcr_width: FloatArray, sway: ArrayLike = 0.0
+                  ) -> FloatArray:
+    """Adduction (degrees, >= 0 brings the foot toward the midline) that puts the feet at the
+    step width lcR Tj given the hip joint spacing. ``sway`` (Tj, from the primary adaptation)
+    is how far outside its half-width a foot would strike with the plain adduction (negative:
+    inside, as the body's sway and the pelvis torsion make it): the leg is adducted by as much
+    more, or less, so the feet land lcR Tj apart."""
+    half_gap = skeleton.hip_half_width - 0.5 * lcr_width * skeleton.leg_length + np.asarray(
+        sway) * skeleton.leg_length
+    return np.asarray(np.degrees(np.arcsin(np.clip(half_gap / skeleton.leg_length, -1.0, 1.0))))
+
+
+def pack(traj: Trajectories) -> tuple[tuple[int, ...], FloatArray]:
+    """The batch shape of ``traj`` and its trajectories as one (N, 19) array, in the column
+    order of :mod:`freewalk.model.trajectories.kernel` (no copy when ``traj`` is packed already, as
+    :func:`freewalk.model.trajectories.evaluate` and :func:`freewalk.model.personify.personify`
+    return
+    them)."""
+    full = packed_array(traj)
+    return full.shape[:-1], np.ascontiguousarray(full).reshape(-1, full.shape[-1])
+
+
+def pelvis_rotation(traj: Trajectories) -> FloatArray:
+    """The pelvis in the body frame: Rz(torsion) Rx(-list) Ry(-tilt), (..., 3, 3)."""
+    from freewalk.model import pose_kernel  # numba loads on first use
+
+    shape, rows = pack(traj)
+    out = np.empty((*shape, 3, 3))
+    pose_kernel.pelvis_rows(rows, out.reshape(-1, 3, 3))
+    return out
+
+
+def local_rotations(
+    skeleton: Skeleton,
+    traj: Trajectories,
+    lcr_width: FloatArray,
+    foot_angle: FloatArray,
+    trunk_reference: Trajectories | None = None,
+    sway: ArrayLike = 0.0,
+    turn: ArrayLike = 0.0,
+    legs: FloatArray | None = None,
+) -> FloatArray:
+    """Joint rotations (..., 21, 3, 3); entry 0 is the pelvis in the body frame. The legs are
+    the coach legs (:func:`coach_legs` of ``sway`` and ``turn``), or ``legs`` when given.
+
+    The ``Spine`` undoes the pelvis rotation of ``trunk_reference`` (default: of ``traj``):
+    given the reference (unpersonified) trajectories, the trunk stays upright through the
+    reference pelvis motion and follows what a style adds to it (a forward lean, a limp's
+    list). Compiled (:func:`freewalk.model.pose_kernel.local_rows`)."""
+    from freewalk.model import pose_kernel
+
+    shape, rows = pack(traj)
+    ref = rows if trunk_reference is None else _rows(pack(trunk_reference), shape, rows.shape)
+    q = (coach_legs(skeleton, traj, lcr_width, foot_angle, sway, turn) if legs is None
+         else np.asarray(legs, dtype=np.float64))
+    q_rows = np.ascontiguousarray(np.broadcast_to(q, (*shape, 2, 7))).reshape(-1, 2, 7)
+    out = np.empty((*shape, len(skeleton.joints), 3, 3))
+    pose_kernel.local_rows(rows, ref, q_rows, out.reshape(-1, len(skeleton.joints), 3, 3))
+    return out
+
+
+def _rows(packed: tuple[tuple[int, ...], FloatArray], shape: tuple[int, ...],
+          rows_shape: tuple[int, ...]) -> FloatArray:
+    """A packed (N, 19) table broadcast to the batch ``shape`` of another."""
+    own, rows = packed
+    if own == shape:
+        return rows
+    full = np.broadcast_to(rows.reshape(*own, -1), (*shape, rows_shape[-1]))
+    return np.ascontiguousarray(full).reshape(rows_shape)
+
+
+LEG_JOINTS = ("UpLeg", "Leg", "Foot", "ToeBase")
+
+
+def coach_legs(
+    skeleton: Skeleton, traj: Trajectories, lcr_width: FloatArray, foot_angle: FloatArray,
+    sway: ArrayLike = 0.0, turn: ArrayLike = 0.0,
+) -> FloatArray:
+    """The coach legs (5.1 C) as joint angles q (..., 2, 7), radians, in the order of
+    :data:`freewalk.walking.ik.DOFS`: hip adduction (to the step width), hip flexion, hip rotation
+    (the foot opening Op), knee, ankle and toe flexion, and foot inversion (0: the paper has
+    no curve for it; the correction uses it).
+
+    The hips carry the thighs through the pelvis list and torsion (freewalk's extension: the
+    paper gives no hip adduction or rotation curve): the thigh keeps its frontal and
+    transverse orientation in the body frame while the pelvis rocks and turns above it, and
+    only its flexion is taken relative to the pelvis (as the clinical hip flexion is). So a
+    supporting foot keeps its heading and stays flat instead of turning with the pelvis, and
+    the hip adduction follows the pelvic obliquity as the measured one does (Schwartz 2008:
+    stance hip adduction rises with the pelvis on the supporting side).
+
+    The thigh in the body frame is Ry(-tilt) Rx(-s add) Ry(-hip flexion) Rz(s Op + turn);
+    relative to the pelvis it is split as Rx(a) Ry(b) Rz(c)
+    (:func:`freewalk.model.rotations.xyz_angles`) into adduction -s a, flexion -b and rotation s c
+    (compiled: :func:`freewalk.model.pose_kernel.coach_rows`).
+
+    ``turn`` (..., 2) radians is an extra yaw of each foot by its hip rotation, positive to
+    the left: the anticipation of a turn (:mod:`freewalk.walking.turning`)."""
+    from freewalk.model import pose_kernel
+
+    shape, rows = pack(traj)
+    add = np.broadcast_to(np.asarray(hip_adduction(skeleton, lcr_width, sway),
+                                     dtype=np.float64), shape)
+    op = np.broadcast_to(np.asarray(foot_angle, dtype=np.float64), shape)
+    yaw = np.broadcast_to(np.asarray(turn, dtype=np.float64), (*shape, 2))
+    q = np.empty((*shape, 2, 7))
+    pose_kernel.coach_rows(rows, np.ascontiguousarray(add).reshape(-1),
+                           np.ascontiguousarray(op).reshape(-1),
+                           np.ascontiguousarray(yaw).reshape(-1, 2), q.reshape(-1, 2, 7))
+    return q
+
+
+def set_legs(rot: FloatArray, q: FloatArray) -> None:
+    """Write the leg joints' local rotations (in place) from angles q (..., 2, 7), radians:
+    UpLeg Rx(-s add) Ry(-flex) Rz(s rot), Leg Ry(knee), Foot Ry(-ankle) Rx(-s inversion),
+    ToeBase Ry(-toe) (:func:`freewalk.model.pose_kernel.leg_rows`)."""
+    from freewalk.model import pose_kernel
+
+    batch = rot.shape[:-3]
+    joints = rot.shape[-3]
+    flat = rot.reshape(-1, joints, 3, 3) if rot.flags.c_contiguous else np.ascontiguousarray(
+        rot).reshape(-1, joints, 3, 3)
+    angles = np.ascontiguousarray(np.broadcast_to(np.asarray(q, dtype=np.float64),
+                                                  (*batch, 2, 7))).reshape(-1, 2, 7)
+    pose_kernel.leg_rows(angles, flat)
+    if not rot.flags.c_contiguous:  # a copy was written: put it back
+        rot[...] = flat.reshape(rot.shape)
+
+
+def root_offset(skeleton: Skeleton, traj: Trajectories) -> FloatArray:
+    """Position of Oc in the body frame relative to the average position on the virtual
+    floor (..., 3), metres: Tj (forward, lateral, vertical) + (0, 0, Tc)."""
+    tj = skeleton.leg_length
+    return np.stack(
+        [
+            tj * traj["forward"],
+            tj * traj["lateral"],
+            skeleton.spine_height + tj * traj["vertical"],
+        ],
+        axis=-1,
+    )

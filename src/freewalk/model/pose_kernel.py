@@ -1,0 +1,169 @@
+"""Compiled (numba) kernels of the local joint rotations (:mod:`freewalk.model.pose`), one batch row
+at a time: the pelvis, the trunk, the arms, the coach legs (5.1 C) and the legs' rotations
+from their joint angles. :mod:`freewalk.model.pose` holds the mapping's documentation and the typed
+entry points and imports this module on first use.
+
+Layouts (float64, C-contiguous; N rows): trajectories ``traj`` (N, 19) in the column order of
+:mod:`freewalk.model.trajectories.kernel` (degrees and leg lengths, the paper's signs); leg angles
+``q`` (N, 2, 7) radians in the order of :data:`freewalk.walking.ik.DOFS`; local rotations ``local``
+(N, 21, 3, 3) in the order of :data:`freewalk.model.skeleton.JOINTS`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from freewalk.checks import FloatArray
+from freewalk.model.fk_kernel import jit
+
+# trajectory columns (freewalk.model.trajectories.kernel)
+TILT, LIST, TORSION, THORAX = 3, 4, 5, 6
+HIP, KNEE, ANKLE, TOE, SHOULDER, ELBOW = 7, 9, 11, 13, 15, 17
+# joints (freewalk.model.skeleton.JOINTS)
+HIPS, SPINE, CHEST, NECK = 0, 1, 2, 3
+ARM = (6, 10)
+FOREARM = (7, 11)
+UPLEG, LEG, FOOT, TOEBASE = (13, 17), (14, 18), (15, 19), (16, 20)
+SIGN = (1.0, -1.0)
+"""+1 left, -1 right."""
+
+
+@jit
+def set_axis(axis: int, angle: float, out: FloatArray) -> None:
+    """``out`` (3, 3) = the rotation about coordinate ``axis`` by ``angle`` radians
+    (:func:`freewalk.model.rotations.axis_rotation`)."""
+    c, s = math.cos(angle), math.sin(angle)
+    u, v = (axis + 1) % 3, (axis + 2) % 3
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = 0.0
+    out[axis, axis] = 1.0
+    out[u, u] = c
+    out[v, v] = c
+    out[u, v] = -s
+    out[v, u] = s
+
+
+@jit
+def turn_by(m: FloatArray, axis: int, angle: float, scratch: FloatArray) -> None:
+    """``m`` = m @ R_axis(angle) in place: column ``axis`` is kept, the other two turn."""
+    c, s = math.cos(angle), math.sin(angle)
+    u, v = (axis + 1) % 3, (axis + 2) % 3
+    for i in range(3):
+        scratch[i] = m[i, u]
+        m[i, u] = scratch[i] * c + m[i, v] * s
+        m[i, v] = m[i, v] * c - scratch[i] * s
+
+
+@jit
+def pelvis_into(row: FloatArray, out: FloatArray, scratch: FloatArray) -> None:
+    """``out`` = Rz(torsion) Rx(-list) Ry(-tilt) of trajectory row ``row`` (degrees)."""
+    set_axis(2, math.radians(row[TORSION]), out)
+    turn_by(out, 0, math.radians(-row[LIST]), scratch)
+    turn_by(out, 1, math.radians(-row[TILT]), scratch)
+
+
+@jit
+def dot_columns(a: FloatArray, i: int, b: FloatArray, j: int) -> float:
+    """(a^T b)[i, j]: column i of ``a`` dotted with column j of ``b``."""
+    return float(a[0, i] * b[0, j] + a[1, i] * b[1, j] + a[2, i] * b[2, j])
+
+
+@jit
+def coach_rows(traj: FloatArray, adduction: FloatArray, opening: FloatArray,
+               turn: FloatArray, q: FloatArray) -> None:
+    """The coach legs q (N, 2, 7) radians: the thigh held in the body frame as the tilted
+    pelvis, then adduction ``adduction`` (N,) degrees towards the midline, hip flexion and
+    the opening yaw s ``opening`` (N,) degrees + ``turn`` (N, 2) radians, taken relative to
+    the pelvis and split as Rx(a) Ry(b) Rz(c) (:func:`freewalk.model.rotations.xyz_angles`) into
+    adduction -s a, flexion -b and rotation s c; knee, ankle and toe flexion as they are;
+    inversion 0."""
+    pelvis = np.empty((3, 3))
+    thigh = np.empty((3, 3))
+    scratch = np.empty(3)
+    for r in range(traj.shape[0]):
+        row = traj[r]
+        pelvis_into(row, pelvis, scratch)
+        for k in range(2):
+            s = SIGN[k]
+            set_axis(1, math.radians(-row[TILT]), thigh)
+            turn_by(thigh, 0, math.radians(-s * adduction[r]), scratch)
+            turn_by(thigh, 1, math.radians(-row[HIP + k]), scratch)
+            turn_by(thigh, 2, math.radians(s * opening[r]) + turn[r, k], scratch)
+            # the thigh relative to the pelvis, pelvis^T thigh: only the entries used
+            m00, m01 = dot_columns(pelvis, 0, thigh, 0), dot_columns(pelvis, 0, thigh, 1)
+            m02, m12 = dot_columns(pelvis, 0, thigh, 2), dot_columns(pelvis, 1, thigh, 2)
+            m22 = dot_columns(pelvis, 2, thigh, 2)
+            a = math.atan2(-m12, m22)
+            b = math.asin(min(max(m02, -1.0), 1.0))
+            c = math.atan2(-m01, m00)
+            q[r, k, 0] = -s * a
+            q[r, k, 1] = -b
+            q[r, k, 2] = s * c
+            q[r, k, 3] = math.radians(row[KNEE + k])
+            q[r, k, 4] = math.radians(row[ANKLE + k])
+            q[r, k, 5] = math.radians(row[TOE + k])
+            q[r, k, 6] = 0.0
+
+
+@jit
+def legs_into(q: FloatArray, local: FloatArray, scratch: FloatArray) -> None:
+    """One row's leg joints from q (2, 7) radians: UpLeg Rx(-s add) Ry(-flex) Rz(s rot),
+    Leg Ry(knee), Foot Ry(-ankle) Rx(-s inversion), ToeBase Ry(-toe)."""
+    for k in range(2):
+        s = SIGN[k]
+        up = local[UPLEG[k]]
+        set_axis(0, -s * q[k, 0], up)
+        turn_by(up, 1, -q[k, 1], scratch)
+        turn_by(up, 2, s * q[k, 2], scratch)
+        set_axis(1, q[k, 3], local[LEG[k]])
+        foot = local[FOOT[k]]
+        set_axis(1, -q[k, 4], foot)
+        turn_by(foot, 0, -s * q[k, 6], scratch)
+        set_axis(1, -q[k, 5], local[TOEBASE[k]])
+
+
+@jit
+def leg_rows(q: FloatArray, local: FloatArray) -> None:
+    """The leg joints of every row from q (N, 2, 7), in place in ``local``."""
+    scratch = np.empty(3)
+    for r in range(q.shape[0]):
+        legs_into(q[r], local[r], scratch)
+
+
+@jit
+def local_rows(traj: FloatArray, reference: FloatArray, q: FloatArray,
+               local: FloatArray) -> None:
+    """Every joint's local rotation (N, 21, 3, 3): the pelvis of ``traj`` at the root, the
+    Spine undoing the pelvis of ``reference`` (transposed), the Chest by the thorax torsion and
+    the Neck back, the shoulder and elbow flexions Ry(-a), the legs from ``q``, identity
+    elsewhere."""
+    pelvis = np.empty((3, 3))
+    scratch = np.empty(3)
+    for r in range(traj.shape[0]):
+        row, out = traj[r], local[r]
+        for j in range(out.shape[0]):
+            for a in range(3):
+                for b in range(3):
+                    out[j, a, b] = 1.0 if a == b else 0.0
+        pelvis_into(row, out[HIPS], scratch)
+        pelvis_into(reference[r], pelvis, scratch)
+        for a in range(3):
+            for b in range(3):
+                out[SPINE, a, b] = pelvis[b, a]
+        set_axis(2, math.radians(row[THORAX]), out[CHEST])
+        set_axis(2, math.radians(-row[THORAX]), out[NECK])
+        for k in range(2):
+            set_axis(1, math.radians(-row[SHOULDER + k]), out[ARM[k]])
+            set_axis(1, math.radians(-row[ELBOW + k]), out[FOREARM[k]])
+        legs_into(q[r], out, scratch)
+
+
+@jit
+def pelvis_rows(traj: FloatArray, out: FloatArray) -> None:
+    """``out`` (N, 3, 3): the pelvis Rz(torsion) Rx(-list) Ry(-tilt) of every row."""
+    scratch = np.empty(3)
+    for r in range(traj.shape[0]):
+        pelvis_into(traj[r], out[r], scratch)

@@ -1,0 +1,213 @@
+"""Compiled (numba) kernels of the trajectories (Boulic, Magnenat-Thalmann and Thalmann 1990,
+3.4, 3.5, Appendices A and B), one sample at a time: the Appendix A formulas, the periodic
+zero-slope Hermite curves through the Appendix B control points, and :func:`evaluate_rows`,
+every trajectory of a batch in one pass.
+
+:mod:`freewalk.model.trajectories` (``evaluate``), :mod:`freewalk.model.trajectories.body` and
+:mod:`freewalk.model.trajectories.hermite` hold the names, the documentation and the typed entry
+points, and import this module on first use (numba loads then). The formulas live only here
+so that numba's on-disk cache, which follows this file, never serves a stale compiled copy.
+
+Layout of :func:`evaluate_rows`'s output (N, 19), the columns in the order of
+:data:`freewalk.model.trajectories.ALL_TRAJECTORIES`, each sided trajectory as (left, right):
+vertical, lateral, forward, pelvis tilt, list and torsion, thorax torsion, then hip, knee,
+ankle, toe, shoulder and elbow flexion.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from freewalk.checks import FloatArray, IntArray
+from freewalk.model.fk_kernel import jit
+
+TAU = 2.0 * math.pi
+N_COLUMNS = 19
+CURVE_COLUMNS = (6, 7, 9, 11, 13, 17)
+"""Output column of each packed curve: thorax torsion, then the left side of hip, knee,
+ankle, toe and elbow flexion (the right side is the next column)."""
+SHOULDER_COLUMN = 15
+
+
+@jit
+def vertical_at(t: float, vr: float) -> float:
+    """-Av + Av sin(2 pi (2 t% - 0.35)), Av = 0.015 VR."""
+    av = 0.015 * vr
+    return -av + av * math.sin(TAU * (2.0 * t - 0.35))
+
+
+@jit
+def lateral_at(t: float, vr: float) -> float:
+    """-Al sin(2 pi (t% - 0.1)), Al = -0.032 (VR >= 0.5), -0.128 (VR - VR^2) below."""
+    al = -0.032 if vr >= 0.5 else -0.128 * (vr - vr * vr)
+    return -al * math.sin(TAU * (t - 0.1))
+
+
+@jit
+def forward_at(t: float, vr: float, stance: float) -> float:
+    """Aa sin(2 pi (2 t% + 2 a)), a = 0.625 - Ds%, Aa = -0.021 (VR >= 0.5), -0.084 (VR -
+    VR^2) below."""
+    aa = -0.021 if vr >= 0.5 else -0.084 * (vr - vr * vr)
+    return aa * math.sin(TAU * (2.0 * t + 2.0 * (0.625 - stance)))
+
+
+@jit
+def pelvis_tilt_at(t: float, vr: float) -> float:
+    """-A1 + A1 sin(2 pi (2 t% - 0.1)), A1 = 2 (VR >= 0.5), 8 (VR - VR^2) below."""
+    a1 = 2.0 if vr >= 0.5 else 8.0 * (vr - vr * vr)
+    return -a1 + a1 * math.sin(TAU * (2.0 * t - 0.1))
+
+
+@jit
+def pelvis_list_at(t: float, vr: float) -> float:
+    """Four pieces c0 A2 + c1 A2 cos(2 pi rate (t% - start)), A2 = 1.66 VR, t% modulo 1:
+    [0, 0.15) -A2 + A2 cos(2 pi (t%/0.3)), [0.15, 0.5) -A2 - A2 cos(2 pi (t% - 0.15)/0.7),
+    [0.5, 0.65) A2 - A2 cos(2 pi (t% - 0.5)/0.3), [0.65, 1) A2 + A2 cos(2 pi (t% - 0.65)/0.7)."""
+    a2 = 1.66 * vr
+    tt = t % 1.0
+    if tt < 0.15:
+        start, rate, c0, c1 = 0.0, 10.0 / 3.0, -1.0, 1.0
+    elif tt < 0.5:
+        start, rate, c0, c1 = 0.15, 10.0 / 7.0, -1.0, -1.0
+    elif tt < 0.65:
+        start, rate, c0, c1 = 0.5, 10.0 / 3.0, 1.0, -1.0
+    else:
+        start, rate, c0, c1 = 0.65, 10.0 / 7.0, 1.0, 1.0
+    return a2 * (c0 + c1 * math.cos(TAU * rate * (tt - start)))
+
+
+@jit
+def pelvis_torsion_at(t: float, vr: float) -> float:
+    """-A3 cos(2 pi t%), A3 = 4 VR."""
+    return -4.0 * vr * math.cos(TAU * t)
+
+
+@jit
+def shoulder_flexion_at(t: float, vr: float, offset: float, per_vr: float) -> float:
+    """offset - as/2 - as cos(2 pi t%), as = per_vr VR."""
+    a = per_vr * vr
+    return offset - 0.5 * a - a * math.cos(TAU * t)
+
+
+@jit
+def hermite_at(t: float, kt: FloatArray, ky: FloatArray, n: int) -> float:
+    """The periodic curve through the first ``n`` control points (times ``kt``, values
+    ``ky``, in cycle order) at relative time ``t`` (taken modulo 1): in the segment from
+    point i to the next, with s its fraction of the segment, y[i] + (y[i+1] - y[i]) h2(s),
+    h2(s) = (3 - 2 s) s^2 (:func:`freewalk.model.trajectories.hermite.h2`). The last point joins
+    the first one of the next cycle. A point equal in time to the next one is counted past,
+    so a segment of zero width is never selected; the floor on the width only guards the
+    division."""
+    t0 = kt[0]
+    tt = t0 + (t - t0) % 1.0  # in [t0, t0 + 1)
+    i = 0
+    for j in range(1, n):
+        if kt[j] <= tt:
+            i += 1
+    if i == n - 1:
+        tb, yb = t0 + 1.0, ky[0]
+    else:
+        tb, yb = kt[i + 1], ky[i + 1]
+    s = (tt - kt[i]) / max(tb - kt[i], 1e-12)
+    return float(ky[i] + (yb - ky[i]) * ((3.0 - 2.0 * s) * s * s))
+
+
+@jit
+def hermite_rows(t: FloatArray, kt: FloatArray, ky: FloatArray, out: FloatArray) -> None:
+    """``out[r]`` = the curve through row r's control points ``kt[r]``, ``ky[r]`` at
+    ``t[r]``."""
+    n = kt.shape[1]
+    for r in range(t.shape[0]):
+        out[r] = hermite_at(t[r], kt[r], ky[r], n)
+
+
+@jit
+def knot_interval(knots: FloatArray, vr: float) -> tuple[int, float]:
+    """Index i of the knot interval holding ``vr`` (clipped to the table) and the weight w
+    of knot i + 1, in [0, 1]
+    (:meth:`freewalk.model.trajectories.table.ControlTable.knot_weights`)."""
+    k = knots.shape[0]
+    i = 0
+    for j in range(1, k - 1):
+        if knots[j] <= vr:
+            i = j
+    w = (vr - knots[i]) / (knots[i + 1] - knots[i])
+    return i, min(max(w, 0.0), 1.0)
+
+
+@jit
+def evaluate_rows(knots: FloatArray, scale: FloatArray, curve_t: FloatArray,
+                  curve_y: FloatArray, curve_stance: FloatArray, points: IntArray,
+                  shoulder: FloatArray, tl: FloatArray, vr: FloatArray, ds: FloatArray,
+                  out: FloatArray) -> None:
+    """Every trajectory of row r at left-leg time ``tl[r]``, VR ``vr[r]`` and support
+    fraction ``ds[r]`` into ``out[r]`` (19 columns, see the module doc); the right leg is at
+    t% + 0.5 (5.1 B).
+
+    The table, packed (:func:`freewalk.model.trajectories.packed`): ``knots`` (K,) the VR knots,
+    ``scale`` (6, K) the Appendix A amplitude scales, ``curve_t`` and ``curve_y`` (6, P, K)
+    the control points of thorax torsion, hip, knee, ankle, toe and elbow flexion at each
+    knot (``points`` (6,) of them used), ``curve_stance`` (6, P) the offset from Ds% of a
+    point tied to it (NaN for a fixed time), ``shoulder`` (2,) its offset and amplitude per
+    VR."""
+    n_curves = curve_t.shape[0]
+    kt = np.empty(curve_t.shape[1])  # one sample's control points, reused
+    ky = np.empty(curve_t.shape[1])
+    for r in range(tl.shape[0]):
+        t, v, d = tl[r], vr[r], ds[r]
+        i, w = knot_interval(knots, v)
+        row = out[r]
+        row[0] = vertical_at(t, v)
+        row[1] = lateral_at(t, v)
+        row[2] = forward_at(t, v, d)
+        row[3] = pelvis_tilt_at(t, v)
+        row[4] = pelvis_list_at(t, v)
+        row[5] = pelvis_torsion_at(t, v)
+        for b in range(6):
+            row[b] *= scale[b, i] + (scale[b, i + 1] - scale[b, i]) * w
+        for c in range(n_curves):
+            m = points[c]
+            for j in range(m):
+                st = curve_stance[c, j]
+                if math.isnan(st):
+                    kt[j] = curve_t[c, j, i] + (curve_t[c, j, i + 1] - curve_t[c, j, i]) * w
+                else:
+                    kt[j] = d + st
+                ky[j] = curve_y[c, j, i] + (curve_y[c, j, i + 1] - curve_y[c, j, i]) * w
+            col = CURVE_COLUMNS[c]
+            row[col] = hermite_at(t, kt, ky, m)
+            if c > 0:
+                row[col + 1] = hermite_at(t + 0.5, kt, ky, m)
+        row[SHOULDER_COLUMN] = shoulder_flexion_at(t, v, shoulder[0], shoulder[1])
+        row[SHOULDER_COLUMN + 1] = shoulder_flexion_at(t + 0.5, v, shoulder[0], shoulder[1])
+
+
+BODY_FORMULAS = ("vertical", "lateral", "forward", "pelvis_tilt", "pelvis_list",
+                 "pelvis_torsion", "shoulder_flexion")
+"""The formulas :func:`body_rows` applies, by index."""
+
+
+@jit
+def body_rows(which: int, t: FloatArray, vr: FloatArray, extra: FloatArray,
+              out: FloatArray) -> None:
+    """``out[r]`` = formula ``which`` (:data:`BODY_FORMULAS`) at ``t[r]``, ``vr[r]``;
+    ``extra`` (N, 2) holds the forward offset's Ds% (column 0) and the shoulder's offset and
+    amplitude per VR."""
+    for r in range(t.shape[0]):
+        tr, v = t[r], vr[r]
+        if which == 0:
+            out[r] = vertical_at(tr, v)
+        elif which == 1:
+            out[r] = lateral_at(tr, v)
+        elif which == 2:
+            out[r] = forward_at(tr, v, extra[r, 0])
+        elif which == 3:
+            out[r] = pelvis_tilt_at(tr, v)
+        elif which == 4:
+            out[r] = pelvis_list_at(tr, v)
+        elif which == 5:
+            out[r] = pelvis_torsion_at(tr, v)
+        else:
+            out[r] = shoulder_flexion_at(tr, v, extra[r, 0], extra[r, 1])

@@ -1,0 +1,74 @@
+"""Primary adaptation (4.3, 5.1 C): the personified stride and height of the virtual floor.
+
+From the personified pose at t% = 0 (left heel strike), LcP is twice the distance along x_body
+between the left and right support references (the heels), and TcP the height of the body
+coordinate system's average position above the support reference that starts (the left heel).
+The body then advances with VP and the virtual floor lies TcP below the average body position,
+so a personified stride is not dragged at the reference speed and the supports reach the floor
+whatever the style.
+
+freewalk takes VP = VR * LcP / LcP_ref, where LcP_ref is the same measure on the reference
+(unpersonified) pose: a neutral style then walks exactly at VR (the walk motor's velocity),
+and a style that lengthens or shortens the stride speeds up or slows down in proportion. (The
+paper's VP = LcP / Dc would make even the reference gait walk at the kinematic stride of its
+legs, a few per cent off VR.)
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from freewalk.checks import FloatArray
+from freewalk.model.motor import Gait
+from freewalk.model.personify import personify
+from freewalk.model.pose import local_rotations
+from freewalk.model.skeleton import Skeleton, forward_kinematics, site_positions
+from freewalk.model.trajectories import ControlTable, evaluate
+
+HEEL_LEFT, HEEL_RIGHT = 0, 4
+"""Indices of the heels in skeleton.SITE_NAMES."""
+
+
+class Adaptation(NamedTuple):
+    lcp_ratio: FloatArray
+    """LcP / LcP_ref: VP = VR * lcp_ratio."""
+    tcp: FloatArray
+    """TcP for a unit-height body (multiply by H), the height of Oc's average position above
+    the virtual floor."""
+    sway: FloatArray
+    """Lateral correction of the feet's landing (Tj) for the hip adduction
+    (:func:`freewalk.model.pose.hip_adduction`): what the body's sway, the pelvis rotations and the
+    personification do to where a foot strikes, so that the feet land lcR Tj apart."""
+
+
+def primary_adaptation(
+    unit: Skeleton,
+    table: ControlTable,
+    gait: Gait,
+    alpha: dict[str, FloatArray],
+    beta: dict[str, FloatArray],
+) -> Adaptation:
+    """LcP ratio and TcP for a batch (the gait's shape), from poses at t% = 0."""
+    shape = np.shape(gait.vr_shape)
+    traj = evaluate(table, np.zeros(shape), gait.vr_shape, gait.stance_fraction)
+    pers = personify(traj, alpha, beta)
+    both = {k: np.stack([traj[k], pers[k]]) for k in traj}  # (2, ...): reference, personified
+    ref = {k: np.stack([traj[k], traj[k]]) for k in traj}
+    rot = local_rotations(unit, both, gait.lcr_width, gait.foot_angle, ref)
+    root = np.zeros((*rot.shape[:-3], 3))
+    pos, world = forward_kinematics(unit, rot, root)
+    sites = site_positions(unit, pos, world)
+    step = sites[..., HEEL_LEFT, 0] - sites[..., HEEL_RIGHT, 0]  # (2, ...)
+    lcp_ref, lcp = 2.0 * step[0], 2.0 * step[1]
+    ratio = np.where(lcp_ref > 1e-6, np.maximum(lcp, 0.0) / np.maximum(lcp_ref, 1e-6), 1.0)
+    # TcP: from Oc's average position down to the left heel. The pose is in the body frame with
+    # Oc at the origin; Oc itself sits at its vertical offset from the average position.
+    vertical_now = pers["vertical"] * unit.leg_length
+    tcp = -sites[1, ..., HEEL_LEFT, 2] - vertical_now
+    # Step width: where the striking (left) heel lands from Oc's average position, against
+    # half the relative cycle width lcR (3.2).
+    land = sites[1, ..., HEEL_LEFT, 1] + pers["lateral"] * unit.leg_length
+    sway = (land - 0.5 * gait.lcr_width * unit.leg_length) / unit.leg_length
+    return Adaptation(lcp_ratio=np.asarray(ratio), tcp=np.asarray(tcp), sway=np.asarray(sway))

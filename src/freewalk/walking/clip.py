@@ -1,0 +1,364 @@
+"""Clips: a walker's poses at a fixed frame rate, computed a chunk of frames at a time.
+
+:func:`walk_chunks` yields a clip chunk by chunk (bounded memory, for streaming exports);
+:func:`walk_clip` concatenates the chunks into one :class:`Motion`. Both run the same
+prediction as :meth:`Crowd.step` (walk motor, clock, trajectories, path; 5.1 B-D) over a
+batch of frames instead of a batch of walkers: the clock's trapezoid rule becomes a running
+sum over the frames, so a clip equals stepping a :class:`~freewalk.walking.crowd.Walker` frame by
+frame (tests check it).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, fields, replace
+from typing import Any
+
+import numpy as np
+
+from freewalk.checks import FloatArray, check_height, check_range
+from freewalk.errors import ParameterError
+from freewalk.model.floor import Floor
+from freewalk.model.motor import LEG_FRACTION, Gait, free_gait
+from freewalk.model.personify import Style
+from freewalk.model.skeleton import JOINTS, Skeleton, make_skeleton
+from freewalk.model.trajectories import ControlTable, load_table
+from freewalk.paths import Path
+from freewalk.walking.clock import cumulative
+from freewalk.walking.crowd import (
+    Personification,
+    Pose,
+    Walker,
+    WalkerModel,
+    _as_style,
+    adaptation,
+    check_constraint,
+    noise_rates,
+    pose_at,
+)
+from freewalk.walking.schedule import Schedule
+
+CHUNK_FRAMES = 4096
+"""Frames computed per chunk: the unit of streaming (memory), cache blocking and progress."""
+
+Progress = Callable[[int, int], None]
+"""Called as progress(done_frames, total_frames)."""
+
+
+@dataclass(frozen=True)
+class Motion:
+    """One walker's clip: poses batched over frames, at ``fps`` frames per second."""
+
+    skeleton: Skeleton
+    fps: float
+    pose: Pose
+    """Every array has the frame axis first: positions (F, 21, 3), local (F, 21, 3, 3)..."""
+    joints: tuple[str, ...] = JOINTS
+
+    @property
+    def frames(self) -> int:
+        return int(self.pose.positions.shape[0])
+
+    @property
+    def times(self) -> FloatArray:
+        return np.asarray(self.pose.time)
+
+    @property
+    def positions(self) -> FloatArray:
+        return self.pose.positions
+
+    @property
+    def root(self) -> FloatArray:
+        """(F, 3) world position of the root joint."""
+        return self.pose.positions[:, 0]
+
+
+WARMUP_CYCLES = 2
+"""Cycles walked before a looping clip starts (the supports and the correction settle)."""
+MAX_CYCLES = 100
+"""Most cycles a looping clip may hold."""
+
+
+def walk_cycles(
+    cycles: int,
+    fps: float = 60.0,
+    vr: float = 1.4,
+    height: float = 1.75,
+    model: str | ControlTable = "calibrated",
+    style: Style | str | None = None,
+    seed: int = 0,
+    constraint: int = 3,
+    phases: bool = False,
+) -> Motion:
+    """Exactly ``cycles`` gait cycles of free walking at a constant ``vr`` on a straight line,
+    from a left heel strike to the next left heel strike ``cycles`` cycles later, both frames
+    included: the last frame is the first again, moved on by the cycles' length, so the clip
+    loops without a jump (a game engine's walk cycle; drop the last frame if the engine
+    repeats it). The cycles fit a whole number of frames: the rate is ``fps`` adjusted by at
+    most half a frame per clip (the clip's ``fps`` says which). The walk settles for
+    :data:`WARMUP_CYCLES` cycles first. A style with noise cannot loop and is refused, as are
+    a VR of 0 and a count outside [1, MAX_CYCLES]."""
+    if isinstance(cycles, bool) or not isinstance(cycles, int | np.integer) or not (
+            1 <= cycles <= MAX_CYCLES):
+        raise ParameterError("cycles", cycles, f"a whole number of cycles in [1, {MAX_CYCLES}]")
+    check_range("fps", fps, 1.0, 1000.0, unit="Hz")
+    check_range("vr", vr, 0.0, 3.0, low_open=True, unit="Tj/s")
+    table = model if isinstance(model, ControlTable) else load_table(model)
+    sty = _as_style(style)
+    noisy = [k for k, a in sty.noise_amplitude.items() if np.any(np.asarray(a) != 0.0)]
+    if noisy:
+        raise ParameterError("style", sty.name or "style",
+                             f"a style without noise for a looping clip (noise on {noisy})")
+    period = float(cycles / table.laws.fc(vr))  # seconds
+    steps = max(1, int(round(period * fps)))  # frames per loop, the last one excluded
+    rate = steps / period
+    warm = WARMUP_CYCLES * steps  # frames of the warm-up: a whole number of cycles too
+    whole = walk_clip((warm + steps + 1) / rate, rate, vr=Schedule.constant(vr), height=height,
+                      model=table, style=sty, seed=seed, constraint=constraint, phases=phases)
+    pose = _closed_loop(whole.skeleton, slice_pose(whole.pose, slice(warm, warm + steps + 1)))
+    # (from the path's start and time 0: the warm-up's stride and time taken off)
+    back = np.array([float(np.asarray(pose.progress)[0]), 0.0, 0.0])
+    pose = replace(pose, time=np.asarray(pose.time) - float(np.asarray(pose.time)[0]),
+                   positions=pose.positions - back, sites=pose.sites - back,
+                   progress=np.asarray(pose.progress) - back[0])
+    return Motion(skeleton=whole.skeleton, fps=rate, pose=pose)
+
+
+def _closed_loop(skeleton: Skeleton, pose: Pose) -> Pose:
+    """``pose`` (frames first) with what its last frame misses of its first (moved on by the
+    loop's advance) spread over the frames, growing linearly from nothing at the first frame:
+    each joint's rotation by a growing share of its missing rotation (scipy's rotation vectors),
+    the root by a growing share of its missing translation; positions and sites again by
+    forward kinematics. A walk whose supports and correction have settled misses nothing (the
+    clip is unchanged); the correction's discrete retries can leave about 0.5 mm."""
+    from scipy.spatial.transform import Rotation
+
+    from freewalk.model.skeleton import forward_kinematics, site_positions
+
+    local = pose.local
+    miss = Rotation.from_matrix(np.einsum("jab,jcb->jac", local[0], local[-1])).as_rotvec()
+    w = np.linspace(0.0, 1.0, local.shape[0])[:, None, None]  # (F, 1, 1)
+    turn = Rotation.from_rotvec((w * miss[None]).reshape(-1, 3)).as_matrix()
+    new_local = np.einsum("fjab,fjbc->fjac", turn.reshape(*local.shape), local)
+    root = pose.positions[:, 0]
+    advance = float(np.asarray(pose.progress)[-1] - np.asarray(pose.progress)[0])
+    gap = root[0] + np.array([advance, 0.0, 0.0]) - root[-1]
+    rel, world = forward_kinematics(skeleton, new_local, np.zeros(3))
+    new_root = root + w[:, :, 0] * gap[None]
+    positions = new_root[:, None, :] + rel
+    sites = new_root[:, None, :] + site_positions(skeleton, rel, world)
+    return replace(pose, local=new_local, rotations=world, positions=positions, sites=sites)
+
+
+def walk_clip(
+    duration: float,
+    fps: float = 60.0,
+    vr: Schedule | None = None,
+    speed: Schedule | None = None,
+    height: float = 1.75,
+    model: str | ControlTable = "calibrated",
+    path: Path | None = None,
+    public_path: bool = True,
+    style: Style | str | None = None,
+    seed: int = 0,
+    constraint: int = 3,
+    floor: Floor | None = None,
+    phases: bool = False,
+    progress: Progress | None = None,
+) -> Motion:
+    """Walk for ``duration`` seconds at ``fps``, VR (or speed in m/s) following a schedule.
+
+    Frames are at t = k / fps, k = 0 .. round(duration fps) - 1, the clip starting at left heel
+    strike (t% = 0) at the start of the path. ``style`` personifies the gait (4.2); its motor
+    settings, if any, are ignored here: the schedule drives. The clip is the concatenation of
+    the chunks of :func:`walk_chunks` (whose arguments these are); ``progress(done, total)``
+    is called after each chunk."""
+    stream = walk_chunks(duration, fps, vr=vr, speed=speed, height=height, model=model,
+                         path=path, public_path=public_path, style=style, seed=seed,
+                         constraint=constraint, floor=floor, phases=phases)
+    parts: list[Pose] = []
+    for chunk in stream:
+        parts.append(chunk.pose)
+        if progress is not None:
+            progress(chunk.stop, stream.frames)
+    return Motion(skeleton=stream.skeleton, fps=stream.fps, pose=concat_poses(parts))
+
+
+@dataclass(frozen=True)
+class Chunk:
+    """Frames ``start`` .. ``stop - 1`` of a clip: their poses, batched over frames."""
+
+    start: int
+    stop: int
+    pose: Pose
+
+
+@dataclass(frozen=True)
+class ClipStream:
+    """A clip known before it is computed (frame count, skeleton, rate), whose frames are
+    computed :data:`CHUNK_FRAMES` at a time when it is iterated: memory is bounded by a chunk
+    whatever the duration. Iterating again recomputes the same frames."""
+
+    skeleton: Skeleton
+    fps: float
+    frames: int
+    chunks: Callable[[], Iterator[Chunk]]
+    times: Callable[[int, int], FloatArray]
+    """times(start, stop): the times of frames start .. stop - 1, seconds, known before the
+    frames are computed (a glTF file states their range before its data)."""
+    joints: tuple[str, ...] = JOINTS
+
+    def __iter__(self) -> Iterator[Chunk]:
+        return self.chunks()
+
+
+def walk_chunks(
+    duration: float,
+    fps: float = 60.0,
+    vr: Schedule | None = None,
+    speed: Schedule | None = None,
+    height: float = 1.75,
+    model: str | ControlTable = "calibrated",
+    path: Path | None = None,
+    public_path: bool = True,
+    style: Style | str | None = None,
+    seed: int = 0,
+    constraint: int = 3,
+    floor: Floor | None = None,
+    phases: bool = False,
+) -> ClipStream:
+    """The clip of :func:`walk_clip` as a stream of chunks of :data:`CHUNK_FRAMES` frames.
+
+    Every argument is checked here, before any frame is computed (the VR schedule at every
+    frame, chunk by chunk). Each chunk runs the prediction and correction (5.1 B-E) on its
+    frames; what links a chunk to the one before is carried: the clock's running integrals
+    t% and dP (trapezoid rule, 5.1 B: the last value and rate) and the support analysis
+    (:class:`~freewalk.walking.correct.SupportState`)."""
+    check_range("duration", duration, 0.0, 24 * 3600.0, low_open=True, unit="s")
+    check_range("fps", fps, 1.0, 1000.0, unit="Hz")
+    h = float(check_height(height))
+    if (vr is None) == (speed is None):
+        raise ParameterError("vr/speed", None, "exactly one of a VR or a speed schedule")
+    table = model if isinstance(model, ControlTable) else load_table(model)
+    frames = max(1, int(round(duration * fps)))
+    tj = LEG_FRACTION * h
+    name = "VR" if vr is not None else "VR (speed / Tj)"
+
+    def vr_at(times: FloatArray) -> FloatArray:
+        values = vr(times) if vr is not None else speed(times) / tj  # type: ignore[misc]
+        return check_range(name, values, 0.0, 3.0, unit="Tj/s")
+
+    size = CHUNK_FRAMES
+    for k in range(0, frames, size):
+        vr_at(np.arange(k, min(frames, k + size)) / fps)
+    sty = _as_style(style)
+    check_constraint(constraint)
+    wm = WalkerModel(table=table, heights=np.array([h]), path=path or Path.line(),
+                     public_path=public_path, seeds=np.array([sty.seed + int(seed)]),
+                     constraint=int(constraint), floor=floor, phases=phases)
+    person = Personification.from_style(sty)
+    rates = noise_rates(person)
+    dt = 1.0 / fps
+
+    def chunks() -> Iterator[Chunk]:
+        t_pct = _RunningIntegral(dt)
+        d_pers = _RunningIntegral(dt)
+        support = None
+        for k in range(0, frames, size):
+            times = np.arange(k, min(frames, k + size)) / fps
+            gait = free_gait(vr_at(times), table.laws)
+            adapt = adaptation(wm, gait, person)
+            pose, support = pose_at(wm, times, t_pct.next(gait.fc),
+                                    d_pers.next(gait.vr * adapt.lcp_ratio), gait, person,
+                                    {n: times[:, None] * r for n, r in rates.items()}, support,
+                                    walkers=0, frames=True, adapt=adapt)
+            yield Chunk(start=k, stop=k + times.shape[0], pose=pose)
+
+    return ClipStream(skeleton=make_skeleton(h), fps=float(fps), frames=frames, chunks=chunks,
+                      times=lambda start, stop: np.arange(start, stop) / fps)
+
+
+def as_stream(clip: Motion | ClipStream, size: int = CHUNK_FRAMES) -> ClipStream:
+    """``clip`` as a stream: a :class:`ClipStream` as it is, a :class:`Motion` (already in
+    memory) cut in chunks of ``size`` frames (views of its arrays, no copies)."""
+    if isinstance(clip, ClipStream):
+        return clip
+    motion = clip
+
+    def chunks() -> Iterator[Chunk]:
+        for k in range(0, motion.frames, size):
+            sl = slice(k, min(motion.frames, k + size))
+            yield Chunk(start=k, stop=sl.stop, pose=slice_pose(motion.pose, sl))
+
+    return ClipStream(skeleton=motion.skeleton, fps=motion.fps, frames=motion.frames,
+                      chunks=chunks, times=lambda start, stop: motion.times[start:stop],
+                      joints=motion.joints)
+
+
+def slice_pose(pose: Pose, frames: slice) -> Pose:
+    """The frames ``frames`` of a clip's pose. Arrays without the clip's frame axis (a
+    constant gait, a default field of a pose built by hand) are kept whole."""
+    total = int(np.shape(pose.positions)[0])
+
+    def cut(a: object) -> Any:
+        arr = np.asarray(a)
+        return arr[frames] if arr.ndim and arr.shape[0] == total else arr
+
+    gait = Gait(*(cut(getattr(pose.gait, f.name)) for f in fields(Gait)))
+    return Pose(gait=gait, **{f: cut(getattr(pose, f)) for f in POSE_ARRAYS})
+
+
+class _RunningIntegral:
+    """The trapezoidal running integral of :func:`freewalk.walking.clock.cumulative` (from 0), fed
+    chunk by chunk: each chunk's values equal the whole clip's, bit for bit (the last value
+    and rate are carried, and the running sum restarts from the last value, as one sum over
+    the whole clip adds them)."""
+
+    def __init__(self, dt: float) -> None:
+        self.dt = dt
+        self.value: FloatArray | None = None
+        self.rate: FloatArray | None = None
+
+    def next(self, rates: FloatArray) -> FloatArray:
+        r = np.asarray(rates, dtype=np.float64)
+        if self.value is None or self.rate is None:
+            out = cumulative(r, self.dt)
+        else:
+            both = np.concatenate([self.rate[None], r])
+            steps = 0.5 * self.dt * (both[1:] + both[:-1])
+            out = np.cumsum(np.concatenate([self.value[None], steps]))[1:] + 0.0
+        self.value, self.rate = out[-1], r[-1]
+        return out
+
+
+POSE_ARRAYS = ("time", "positions", "rotations", "local", "sites", "phase", "support",
+               "double_support", "contact", "active_support", "residual", "coach", "progress")
+"""The fields of a :class:`~freewalk.walking.crowd.Pose` that carry the frame axis in a clip."""
+
+
+def concat_poses(parts: list[Pose]) -> Pose:
+    """The poses of consecutive chunks (frame axis first) as one batch over all frames."""
+    if len(parts) == 1:
+        return parts[0]
+    cat = {f: np.concatenate([getattr(p, f) for p in parts]) for f in POSE_ARRAYS}
+    gait = Gait(*(np.concatenate([np.asarray(getattr(p.gait, f.name)) for p in parts])
+                  for f in fields(Gait)))
+    return Pose(gait=gait, **cat)
+
+
+def record(walker: Walker, duration: float, fps: float = 60.0) -> Motion:
+    """Step ``walker`` for ``duration`` seconds at ``fps`` and keep its poses as a clip: what
+    the designer and crowds compute (frame by frame, with their settings' responses and the
+    stepped correction), measured like a clip."""
+    check_range("duration", duration, 0.0, 24 * 3600.0, low_open=True, unit="s")
+    check_range("fps", fps, 1.0, 1000.0, unit="Hz")
+    poses = [walker.step(1.0 / fps) for _ in range(max(1, int(round(duration * fps))))]
+    return motion_of(poses, float(walker.model.heights[0]), fps)
+
+
+def motion_of(poses: list[Pose], height: float, fps: float) -> Motion:
+    """A clip of the poses one walker took frame by frame (a batch of one each)."""
+    stacked = {f: np.stack([np.asarray(getattr(p, f)) for p in poses]) for f in POSE_ARRAYS}
+    gait = Gait(**{f.name: np.stack([np.asarray(getattr(p.gait, f.name)) for p in poses])
+                   for f in fields(Gait)})
+    return Motion(skeleton=make_skeleton(height), fps=float(fps), pose=Pose(gait=gait, **stacked))

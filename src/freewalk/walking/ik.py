@@ -1,0 +1,287 @@
+"""Correction by inverse kinematics (5.2), batched over any leading axes.
+
+The unknowns are the two legs' joint angles q = (hip adduction, hip flexion, hip rotation,
+knee flexion, ankle flexion, toe flexion, foot inversion) for the left and right leg, and,
+"where allowed", a vertical offset dz of the pelvis (the paper keeps the pelvis out of the
+correction; freewalk lets it drop a little when a leg cannot reach, with a strong damping so
+the legs do the work). Foot inversion is freewalk's: without it the leg cannot rest a foot
+flat on its sole when the knee's axis is tilted (a crouch on a tight turn).
+
+Each iteration applies
+
+    delta_q = J+ delta_x + (I - J+ J) z,
+
+the pseudo-inverse solution of the main task (the support constraints) plus a secondary task z
+projected on the main task's null space. J+ is the damped pseudo-inverse
+(J^T W J + lambda^2 I)^-1 J^T W, stable near singularities (a straight knee); z is proportional
+to the divergence from the coach legs (q_coach - q), so whatever the constraints leave free
+keeps the personification. Joint limits are enforced after every iteration, and each step is
+bounded (a trust region), so the knee never snaps through full extension.
+
+The arithmetic (forward kinematics, task errors, Jacobian, the damped solve) is compiled by
+numba, one batch row at a time, in :mod:`freewalk.walking.ik_kernel`; this module holds the model's
+names and constants and flattens the batch for it. tests/reference_ik.py is the same
+mathematics in batched NumPy, the second implementation the tests compare against.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from freewalk.checks import FloatArray
+from freewalk.model.rotations import axis_rotation
+from freewalk.model.skeleton import JOINT_INDEX, Skeleton
+
+DOFS = ("hip_adduction", "hip_flexion", "hip_rotation", "knee_flexion", "ankle_flexion",
+        "toe_flexion", "foot_inversion")
+N_DOF = len(DOFS)
+LIMITS_DEG = np.array([(-25.0, 25.0), (-42.0, 120.0), (-40.0, 40.0), (0.5, 140.0),
+                       (-50.0, 40.0), (-15.0, 70.0), (-10.0, 20.0)])
+"""Joint limits, degrees, in the order of :data:`DOFS`. Hip flexion is in the model's
+convention (the clinical angle minus the pelvis tilt offset P, about 12 deg): its -42 deg is
+about 30 deg of clinical hip extension, the normal passive range. Foot inversion (the
+subtalar joint, a roll about the foot's long axis; negative: eversion) has no curve in the
+paper: the coach keeps it at 0 and the correction uses it to rest a foot flat on its sole."""
+SIDES = np.array([1.0, -1.0])
+"""+1 left, -1 right."""
+DOF_STIFFNESS = np.array([2.0, 1.0, 10.0, 1.0, 1.0, 10.0, 4.0])
+"""Relative damping of each DOF in the damped pseudo-inverse."""
+POLISH = 2
+"""Last iterations of a solve that refine the main task only (see :func:`solve`)."""
+POLISH_DAMPING = 0.1
+"""Damping of those iterations, relative to the others."""
+DZ_LIMIT = 0.08
+"""Largest pelvis drop or rise the correction may use, in leg lengths."""
+LEG_LENGTH = 0.53
+"""Leg length, in body heights (the unit of :data:`DZ_LIMIT`)."""
+STEP_LIMIT = 0.15
+"""Largest change of a joint angle in one iteration, radians (the trust region)."""
+DZ_STEP = 0.02
+"""Largest change of the pelvis offset in one iteration, metres."""
+
+
+@dataclass(frozen=True)
+class LegGeometry:
+    """Rest offsets of the leg chain for a unit-height body, (2 sides, 3) each."""
+
+    hip: FloatArray
+    knee: FloatArray
+    ankle: FloatArray
+    toe: FloatArray
+    heel_site: FloatArray
+    base_site: FloatArray
+    extremity_site: FloatArray
+
+    @staticmethod
+    def of(unit: Skeleton) -> LegGeometry:
+        j = JOINT_INDEX
+        idx, offs = unit.site_offsets()
+        off = unit.offsets
+
+        def both(name: str) -> FloatArray:
+            return np.stack([off[j["Left" + name]], off[j["Right" + name]]])
+
+        return LegGeometry(
+            hip=both("UpLeg"), knee=both("Leg"), ankle=both("Foot"), toe=both("ToeBase"),
+            heel_site=np.stack([offs[0], offs[4]]), base_site=np.stack([offs[1], offs[5]]),
+            extremity_site=np.stack([offs[3], offs[7]]),
+        )
+
+    @cached_property
+    def packed(self) -> FloatArray:
+        """(7, 2, 3) the offsets in the order of the fields, as the kernels take them."""
+        return np.ascontiguousarray(np.stack(
+            [self.hip, self.knee, self.ankle, self.toe, self.heel_site, self.base_site,
+             self.extremity_site]), dtype=np.float64)
+
+
+def _rx(a: FloatArray) -> FloatArray:
+    return axis_rotation(0, a)
+
+
+def _ry(a: FloatArray) -> FloatArray:
+    return axis_rotation(1, a)
+
+
+def _rz(a: FloatArray) -> FloatArray:
+    return axis_rotation(2, a)
+
+
+def leg_rotations(q: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Local rotations of UpLeg, Leg, Foot and ToeBase from q (..., 2, 7) in radians:
+    Rx(-s add) Ry(-flex) Rz(s rot), Ry(knee), Ry(-ankle) Rx(-s inversion), Ry(-toe)."""
+    s = SIDES
+    up = _rx(-s * q[..., 0]) @ _ry(-q[..., 1]) @ _rz(s * q[..., 2])
+    return up, _ry(q[..., 3]), _ry(-q[..., 4]) @ _rx(-s * q[..., 6]), _ry(-q[..., 5])
+
+
+@dataclass(frozen=True)
+class LegState:
+    """Forward kinematics of both legs: world positions (..., 2, 3) and frames."""
+
+    sites: FloatArray
+    """(..., 2, 4, 3): heel, base, toe, extremity of each foot."""
+    foot_x: FloatArray
+    """(..., 2, 3): the foot's long axis (parallel to the sole)."""
+    toe_x: FloatArray
+    """(..., 2, 3): the toe segment's long axis (toe to extremity)."""
+    foot_y: FloatArray
+    """(..., 2, 3): the foot's transverse axis (its vertical component: the foot's roll)."""
+    axes: FloatArray
+    """(..., 2, 7, 3): world rotation axis of each DOF (signed)."""
+    pivots: FloatArray
+    """(..., 2, 7, 3): world position of each DOF's joint."""
+
+
+@dataclass(frozen=True)
+class Tasks:
+    """The main task (support constraints, 4.3) for a batch; weights 0 switch a row off.
+
+    * ``point``: (..., 2, 4, 3) world targets of the support sites, ``point_w`` (..., 2, 4):
+      the site is held at the target (constraints 3, 4, 5).
+    * ``height``: (..., 2, 4) floor heights, ``height_w``: only the site's height is held
+      (constraints 1, 2).
+    * ``pitch``: (..., 2) target vertical component of the foot's long axis (0 = flat on a
+      horizontal floor), ``pitch_w``.
+    * ``lateral``: (..., 2, 3) a horizontal vector the foot's long axis must stay
+      perpendicular to (fixed yaw, constraints 3, 4, 5), ``yaw_w``; ``toe_yaw`` (..., 2) in
+      [0, 1] moves that axis from the foot's (0) to the toe segment's (1): a foot rolled onto
+      its toes holds the heading of the part that is on the floor.
+    * ``roll``: (..., 2) target vertical component of the foot's transverse axis (0: level
+      across), ``roll_w``: a foot flat on the floor rests on its sole, not on its edge (its
+      four support points lie on one line, so they leave the roll free).
+    """
+
+    point: FloatArray
+    point_w: FloatArray
+    height: FloatArray
+    height_w: FloatArray
+    pitch: FloatArray
+    pitch_w: FloatArray
+    lateral: FloatArray
+    yaw_w: FloatArray
+    toe_yaw: FloatArray
+    roll: FloatArray
+    roll_w: FloatArray
+
+
+@dataclass(frozen=True)
+class Solution:
+    q: FloatArray
+    """(..., 2, 7) corrected joint angles, radians."""
+    dz: FloatArray
+    """(...) pelvis vertical offset, metres."""
+    residual: FloatArray
+    """(...) largest remaining error of the main task, metres (or radians for orientation)."""
+
+
+
+
+def _arrays(*values: tuple[ArrayLike, int]) -> tuple[tuple[int, ...], list[FloatArray]]:
+    """The common batch shape of ``values`` (each an array and its number of trailing,
+    per-row axes) and the values as float64 arrays."""
+    arrays = [np.asarray(v, dtype=np.float64) for v, _ in values]
+    leads = {a.shape[: a.ndim - t] for a, (_, t) in zip(arrays, values, strict=True)}
+    batch = leads.pop() if len(leads) == 1 else np.broadcast_shapes(*leads)
+    return batch, arrays
+
+
+def _rows(a: FloatArray, batch: tuple[int, ...], trailing: int) -> FloatArray:
+    """``a`` broadcast to ``batch`` leading axes and flattened to (N, *its trailing axes),
+    C-contiguous (the one layout the kernels are compiled for)."""
+    tail = a.shape[a.ndim - trailing:]
+    if a.shape[: a.ndim - trailing] != batch:
+        a = np.broadcast_to(a, (*batch, *tail))
+    return np.ascontiguousarray(a).reshape(math.prod(batch), *tail)
+
+
+def leg_fk(geo: LegGeometry, root: FloatArray, root_rot: FloatArray, q: FloatArray,
+           height: FloatArray) -> LegState:
+    """Both legs from the pelvis (root position (..., 3), orientation (..., 3, 3)), joint
+    angles q (..., 2, 7) radians and body height (...) metres; the leading axes broadcast."""
+    from freewalk.walking import ik_kernel  # numba loads on first use (a third of a second)
+
+    batch, (p, r, a, h) = _arrays((root, 1), (root_rot, 2), (q, 2), (height, 0))
+    n = math.prod(batch)
+    sites = np.empty((*batch, 2, 4, 3))
+    frames = np.empty((*batch, 2, 3, 3))
+    axes = np.empty((*batch, 2, N_DOF, 3))
+    pivots = np.empty((*batch, 2, N_DOF, 3))
+    ik_kernel.fk_rows(geo.packed, _rows(p, batch, 1), _rows(r, batch, 2), _rows(a, batch, 2),
+                      _rows(h, batch, 0), sites.reshape(n, 2, 4, 3),
+                      frames.reshape(n, 2, 3, 3), axes.reshape(n, 2, N_DOF, 3),
+                      pivots.reshape(n, 2, N_DOF, 3))
+    return LegState(sites=sites, foot_x=frames[..., 0, :], toe_x=frames[..., 1, :],
+                    foot_y=frames[..., 2, :], axes=axes, pivots=pivots)
+
+
+def solve(
+    geo: LegGeometry,
+    root: FloatArray,
+    root_rot: FloatArray,
+    height: FloatArray,
+    q_coach: FloatArray,
+    tasks: Tasks,
+    active: FloatArray,
+    q_start: FloatArray | None = None,
+    iterations: int = 8,
+    damping: float = 0.02,
+    attraction: float = 0.05,
+    allow_pelvis: bool = True,
+    dz_start: FloatArray | None = None,
+) -> Solution:
+    """Correct the legs of a batch towards the tasks (5.2).
+
+    ``q_coach`` (..., 2, 7) radians are the coach legs; ``active`` (..., 2) is 1 for a leg
+    under correction and 0 for a leg left to the coach. ``q_start`` is the first guess: the
+    coach (the paper's low-divergence mode, the default) or the current legs (the
+    high-divergence mode, with the same attraction towards the coach); ``dz_start`` the
+    pelvis offset's (default 0). The leading axes of every argument broadcast.
+
+    Each of the ``iterations`` applies delta_q = J+ e + (I - J+ J) z with the damped
+    pseudo-inverse (damping ``damping`` times :data:`DOF_STIFFNESS` for the joints and 4
+    times for the pelvis, which stays put without ``allow_pelvis``) and z = ``attraction``
+    (q_coach - q); the last :data:`POLISH` iterations drop z and scale the damping by
+    :data:`POLISH_DAMPING`. Every step is bounded by :data:`STEP_LIMIT` and :data:`DZ_STEP`,
+    q by :data:`LIMITS_DEG` and dz by :data:`DZ_LIMIT` leg lengths. Returns the corrected
+    angles, the pelvis offset and the residual.
+    """
+    from freewalk.walking import ik_kernel
+
+    t = tasks
+    batch, arrays = _arrays(
+        (root, 1), (root_rot, 2), (height, 0), (q_coach, 2),
+        (q_coach if q_start is None else q_start, 2), (0.0 if dz_start is None else dz_start, 0),
+        (active, 1), (t.point, 3), (t.lateral, 2), (t.point_w, 2), (t.height, 2),
+        (t.height_w, 2), (t.pitch, 1), (t.pitch_w, 1), (t.yaw_w, 1), (t.toe_yaw, 1),
+        (t.roll, 1), (t.roll_w, 1))
+    n = math.prod(batch)
+    site_w = np.empty((*batch, 2, 4, 3))  # the kernel's packing of the site rows' scalars
+    for k in range(3):
+        site_w[..., k] = arrays[9 + k]
+    foot = np.empty((*batch, 2, 6))  # ... and of each foot's
+    for k in range(6):
+        foot[..., k] = arrays[12 + k]
+    params = np.array([iterations, POLISH, POLISH_DAMPING, damping, attraction,
+                       1.0 if allow_pelvis else 0.0, DZ_LIMIT * LEG_LENGTH, STEP_LIMIT,
+                       DZ_STEP], dtype=np.float64)
+    q = np.empty((*batch, 2, N_DOF))
+    dz = np.empty(batch)
+    residual = np.empty(batch)
+    trailing = (1, 2, 0, 2, 2, 0, 1, 3, 2)
+    p, r, h, qc, q0, dz0, on, point, lateral = (
+        _rows(a, batch, k) for a, k in zip(arrays[:9], trailing, strict=True))
+    ik_kernel.solve_rows(geo.packed, p, r, h, qc, q0, dz0, on, point,
+                         site_w.reshape(n, 2, 4, 3), lateral, foot.reshape(n, 2, 6),
+                         _LIMITS_RAD, _STIFFNESS, params, q.reshape(n, 2, N_DOF),
+                         dz.reshape(n), residual.reshape(n))
+    return Solution(q=q, dz=dz, residual=residual)
+
+
+_LIMITS_RAD = np.ascontiguousarray(np.radians(LIMITS_DEG))
+_STIFFNESS = np.ascontiguousarray(DOF_STIFFNESS, dtype=np.float64)

@@ -1,0 +1,405 @@
+"""Compiled (numba) kernels of the correction's inverse kinematics (Boulic, Magnenat-Thalmann
+and Thalmann 1990, 5.2), one batch row at a time: the legs' forward kinematics, the support
+tasks' errors and Jacobian, and the damped iteration
+
+    delta_q = J+ delta_x + (I - J+ J) z
+
+with the pelvis offset dz coupled to both legs. :mod:`freewalk.walking.ik` holds the model's names,
+constants and the typed entry points (:func:`freewalk.walking.ik.solve`,
+:func:`freewalk.walking.ik.leg_fk`);
+this module holds only the arithmetic, written out per row so that a 15-unknown solve costs
+microseconds instead of the hundreds of NumPy calls its batched form makes.
+
+Array layouts (all float64, C-contiguous; N rows of the flattened batch, s the side, 0 left
+and 1 right):
+
+* ``geo`` (7, 2, 3): the rest offsets of hip, knee, ankle, toe and the heel, base and
+  extremity sites, for a unit-height body (:class:`freewalk.walking.ik.LegGeometry`);
+* a leg's state: ``sites`` (2, 4, 3) heel, base, toe, extremity; ``frames`` (2, 3, 3) the
+  foot's long axis, the toe segment's long axis and the foot's transverse axis; ``axes`` and
+  ``pivots`` (2, 7, 3) each DOF's world rotation axis (signed) and joint position;
+* the tasks: ``point`` (N, 2, 4, 3), ``site_w`` (N, 2, 4, 3) the weights and floor heights
+  of the site rows (point weight, floor height, height weight), ``lateral`` (N, 2, 3) and
+  ``foot`` (N, 2, 6) the per-foot scalars (pitch, pitch weight, yaw weight, toe_yaw, roll,
+  roll weight), as in :class:`freewalk.walking.ik.Tasks`.
+
+Each leg has 19 task rows (4 sites x 3 coordinates, 4 site heights, pitch, yaw, roll) and 8
+columns (its 7 DOFs and dz).
+
+The rows run on one thread: numba's default threading layer (workqueue) must not be entered
+from several Python threads at once (the designer exports in threads), and a ``prange`` over
+the 3,600 rows of a minute's clip gained only a fifth on a shared 2-core machine.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any, TypeVar, cast
+
+import numba
+import numpy as np
+
+from freewalk.checks import FloatArray
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+N_ROWS = 19
+"""Task rows per leg."""
+N_Q = 7
+"""DOFs per leg."""
+SIGN = (1.0, -1.0)
+"""+1 left, -1 right (the sign of the lateral DOFs' axes)."""
+
+
+def _jit(f: F) -> F:
+    """numba's ``njit`` with an on-disk cache (``__pycache__``, or NUMBA_CACHE_DIR) and
+    NumPy's float semantics (a division by zero gives inf or NaN, as in the batched form,
+    instead of raising), keeping ``f``'s signature for the type checker (numba has no type
+    stubs)."""
+    return cast(F, numba.njit(cache=True, error_model="numpy")(f))
+
+
+@_jit
+def _rotate_by(rot: FloatArray, axis: int, angle: float, out: FloatArray) -> None:
+    """``out`` = rot @ R_axis(angle), R_axis the rotation about coordinate ``axis`` by
+    ``angle`` radians (:func:`freewalk.model.rotations.axis_rotation`): column ``axis`` is kept,
+    the other two turn by the angle (``out`` distinct from ``rot``)."""
+    c, s = math.cos(angle), math.sin(angle)
+    u, v = (axis + 1) % 3, (axis + 2) % 3
+    for i in range(3):
+        out[i, axis] = rot[i, axis]
+        out[i, u] = rot[i, u] * c + rot[i, v] * s
+        out[i, v] = rot[i, v] * c - rot[i, u] * s
+
+
+@_jit
+def _place(origin: FloatArray, rot: FloatArray, offset: FloatArray, h: float,
+           out: FloatArray) -> None:
+    """``out`` = origin + rot @ (h offset): a joint or site from its parent."""
+    for i in range(3):
+        out[i] = origin[i] + (rot[i, 0] * offset[0] + rot[i, 1] * offset[1]
+                              + rot[i, 2] * offset[2]) * h
+
+
+@_jit
+def fk_row(geo: FloatArray, root: FloatArray, rr: FloatArray, q: FloatArray, h: float,
+           sites: FloatArray, frames: FloatArray, axes: FloatArray, pivots: FloatArray,
+           rot: FloatArray) -> None:
+    """Forward kinematics of both legs of one row: the pelvis at ``root`` (3) turned by
+    ``rr`` (3, 3), joint angles ``q`` (2, 7) radians, body height ``h`` metres. The local
+    rotations are Rx(-s add) Ry(-flex) Rz(s rot) at the hip, Ry(knee), Ry(-ankle)
+    Rx(-s inversion) at the ankle and Ry(-toe) at the toe
+    (:func:`freewalk.walking.ik.leg_rotations`).
+    Writes ``sites``, ``frames``, ``axes`` and ``pivots``; ``rot`` (7, 3, 3) is scratch."""
+    r_add, r_flex, r_up, r_knee, r_mid, r_foot, r_toe = (
+        rot[0], rot[1], rot[2], rot[3], rot[4], rot[5], rot[6])
+    for s in range(2):
+        sg = SIGN[s]
+        _rotate_by(rr, 0, -sg * q[s, 0], r_add)
+        _rotate_by(r_add, 1, -q[s, 1], r_flex)
+        _rotate_by(r_flex, 2, sg * q[s, 2], r_up)
+        _rotate_by(r_up, 1, q[s, 3], r_knee)
+        _rotate_by(r_knee, 1, -q[s, 4], r_mid)
+        _rotate_by(r_mid, 0, -sg * q[s, 6], r_foot)
+        _rotate_by(r_foot, 1, -q[s, 5], r_toe)
+        hip, knee, ankle, toe = pivots[s, 0], pivots[s, 3], pivots[s, 4], pivots[s, 5]
+        _place(root, rr, geo[0, s], h, hip)
+        _place(hip, r_up, geo[1, s], h, knee)
+        _place(knee, r_knee, geo[2, s], h, ankle)
+        _place(ankle, r_foot, geo[3, s], h, toe)
+        _place(ankle, r_foot, geo[4, s], h, sites[s, 0])
+        _place(ankle, r_foot, geo[5, s], h, sites[s, 1])
+        sites[s, 2, :] = toe
+        _place(toe, r_toe, geo[6, s], h, sites[s, 3])
+        for i in range(3):
+            pivots[s, 1, i] = hip[i]
+            pivots[s, 2, i] = hip[i]
+            pivots[s, 6, i] = ankle[i]
+            frames[s, 0, i] = r_foot[i, 0]
+            frames[s, 1, i] = r_toe[i, 0]
+            frames[s, 2, i] = r_foot[i, 1]
+            # a rotation's columns are its frame's axes
+            axes[s, 0, i] = -sg * rr[i, 0]
+            axes[s, 1, i] = -r_add[i, 1]
+            axes[s, 2, i] = sg * r_up[i, 2]
+            axes[s, 3, i] = r_up[i, 1]
+            axes[s, 4, i] = -r_knee[i, 1]
+            axes[s, 5, i] = -r_foot[i, 1]
+            axes[s, 6, i] = -sg * r_foot[i, 0]
+
+
+@_jit
+def residuals_row(sites: FloatArray, frames: FloatArray, point: FloatArray, site_w: FloatArray,
+                  lateral: FloatArray, foot: FloatArray, active: FloatArray, err: FloatArray,
+                  w: FloatArray) -> None:
+    """The main task's errors (target - value) ``err`` (2, 19) and weights ``w`` (2, 19) of
+    one row, each leg's weights times its ``active`` flag (2)."""
+    for s in range(2):
+        on = active[s]
+        for k in range(4):
+            for c in range(3):
+                err[s, 3 * k + c] = point[s, k, c] - sites[s, k, c]
+                w[s, 3 * k + c] = site_w[s, k, 0] * on
+            err[s, 12 + k] = site_w[s, k, 1] - sites[s, k, 2]
+            w[s, 12 + k] = site_w[s, k, 2] * on
+        blend = foot[s, 3]
+        held = 0.0  # the yaw task's axis: the foot's, blended towards the toe segment's
+        for c in range(3):
+            held += (frames[s, 0, c] + blend * (frames[s, 1, c] - frames[s, 0, c])) * lateral[s, c]
+        err[s, 16] = foot[s, 0] - frames[s, 0, 2]
+        err[s, 17] = -held
+        err[s, 18] = foot[s, 4] - frames[s, 2, 2]
+        w[s, 16] = foot[s, 1] * on
+        w[s, 17] = foot[s, 2] * on
+        w[s, 18] = foot[s, 5] * on
+
+
+@_jit
+def jacobian_row(sites: FloatArray, frames: FloatArray, axes: FloatArray, pivots: FloatArray,
+                 lateral: FloatArray, foot: FloatArray, jac: FloatArray) -> None:
+    """d value / d (q, dz) of each task row, ``jac`` (2, 19, 8), where the value is what the
+    row's error subtracts from its target. A DOF turning about the unit axis a through the
+    pivot p moves a point x at a x (x - p) and turns a frame axis f at a x f; the toe joint
+    moves only the extremity and turns only the toe segment; dz moves every site up."""
+    for s in range(2):
+        blend = foot[s, 3]
+        lx, ly, lz = lateral[s, 0], lateral[s, 1], lateral[s, 2]
+        for j in range(N_Q):
+            ax, ay, az = axes[s, j, 0], axes[s, j, 1], axes[s, j, 2]
+            px, py, pz = pivots[s, j, 0], pivots[s, j, 1], pivots[s, j, 2]
+            for k in range(4):
+                if j == 5 and k < 3:
+                    dx = dy = dz = 0.0
+                else:
+                    rx = sites[s, k, 0] - px
+                    ry = sites[s, k, 1] - py
+                    rz = sites[s, k, 2] - pz
+                    dx = ay * rz - az * ry
+                    dy = az * rx - ax * rz
+                    dz = ax * ry - ay * rx
+                jac[s, 3 * k, j] = dx
+                jac[s, 3 * k + 1, j] = dy
+                jac[s, 3 * k + 2, j] = dz
+                jac[s, 12 + k, j] = dz
+            # the frame axes' rates: a x f (the toe joint turns neither the foot nor its side)
+            tx = ay * frames[s, 1, 2] - az * frames[s, 1, 1]
+            ty = az * frames[s, 1, 0] - ax * frames[s, 1, 2]
+            tz = ax * frames[s, 1, 1] - ay * frames[s, 1, 0]
+            if j == 5:
+                fx = fy = fz = side_z = 0.0
+            else:
+                fx = ay * frames[s, 0, 2] - az * frames[s, 0, 1]
+                fy = az * frames[s, 0, 0] - ax * frames[s, 0, 2]
+                fz = ax * frames[s, 0, 1] - ay * frames[s, 0, 0]
+                side_z = ax * frames[s, 2, 1] - ay * frames[s, 2, 0]
+            jac[s, 16, j] = fz
+            jac[s, 17, j] = ((fx + blend * (tx - fx)) * lx + (fy + blend * (ty - fy)) * ly
+                             + (fz + blend * (tz - fz)) * lz)
+            jac[s, 18, j] = side_z
+        for r in range(N_ROWS):
+            jac[s, r, N_Q] = 0.0
+        for k in range(4):
+            jac[s, 3 * k + 2, N_Q] = 1.0
+            jac[s, 12 + k, N_Q] = 1.0
+
+
+@_jit
+def _eliminate(m: FloatArray, n: int) -> None:
+    """Gauss-Jordan elimination without pivoting of the first ``n`` rows of ``m``, [A | B]
+    with A (n, n) symmetric positive definite (the damping makes it so): leaves A^-1 B in
+    the columns after A."""
+    width = m.shape[1]
+    for k in range(n):
+        inv = m[k, k]
+        for j in range(k + 1, width):
+            m[k, j] = m[k, j] / inv
+        for i in range(n):
+            if i == k:
+                continue
+            f = m[i, k]
+            for j in range(k + 1, width):
+                m[i, j] -= f * m[k, j]
+
+
+@_jit
+def _clip(x: float, lo: float, hi: float) -> float:
+    """x within [lo, hi] (NaN stays NaN, as np.clip)."""
+    if x < lo:
+        return lo
+    if x > hi:
+        return hi
+    return x
+
+
+@_jit
+def _residual(err: FloatArray, w: FloatArray) -> float:
+    """Largest |error| of the rows with a positive weight (NaN if any is NaN)."""
+    worst = 0.0
+    for s in range(2):
+        for r in range(N_ROWS):
+            v = abs(err[s, r]) * (1.0 if w[s, r] > 0.0 else 0.0)
+            if math.isnan(v) or math.isnan(worst):
+                worst = math.nan
+            elif v > worst:
+                worst = v
+    return worst
+
+
+@_jit
+def _leg_system(jac: FloatArray, w: FloatArray, err: FloatArray, q_coach: FloatArray,
+                q: FloatArray, stiffness: FloatArray, lam2: float, scale: float,
+                attraction: float, m: FloatArray, rows: FloatArray, w_rows: FloatArray
+                ) -> None:
+    """One leg's part of the damped normal equations, ``m`` (8, 9) = J^T W [J | e] + the
+    damping: its first 7 rows [A_q | c | b_q] with A_q = J_q^T W J_q + L, c = J_q^T W J_dz
+    and b_q = J_q^T W e + L z (z = attraction (q_coach - q), L the damping lambda^2 times each
+    DOF's stiffness and ``scale``); its last row [c^T | J_dz^T W J_dz | J_dz^T W e].
+    ``jac`` (19, 8), ``w`` and ``err`` (19) are the leg's task rows; ``rows`` (19, 9) and
+    ``w_rows`` (19, 8) are scratch."""
+    live = 0  # the rows with a weight (the others add nothing), packed: [J | e] and W J
+    for r in range(N_ROWS):
+        if w[r] != 0.0:
+            for i in range(N_Q + 1):
+                rows[live, i] = jac[r, i]
+                w_rows[live, i] = jac[r, i] * w[r]
+            rows[live, N_Q + 1] = err[r]
+            live += 1
+    # each row of m as nine independent sums held in registers (no store inside the loop
+    # that could alias its inputs, so the sums pipeline)
+    for i in range(N_Q + 1):
+        a0 = a1 = a2 = a3 = a4 = a5 = a6 = a7 = a8 = 0.0
+        for k in range(live):
+            wk = w_rows[k, i]
+            a0 += wk * rows[k, 0]
+            a1 += wk * rows[k, 1]
+            a2 += wk * rows[k, 2]
+            a3 += wk * rows[k, 3]
+            a4 += wk * rows[k, 4]
+            a5 += wk * rows[k, 5]
+            a6 += wk * rows[k, 6]
+            a7 += wk * rows[k, 7]
+            a8 += wk * rows[k, 8]
+        m[i, 0], m[i, 1], m[i, 2], m[i, 3], m[i, 4] = a0, a1, a2, a3, a4
+        m[i, 5], m[i, 6], m[i, 7], m[i, 8] = a5, a6, a7, a8
+    for i in range(N_Q):
+        reg = stiffness[i] * lam2 * scale
+        m[i, i] += reg
+        m[i, N_Q + 1] += reg * (q_coach[i] - q[i]) * attraction
+
+
+@_jit
+def _schur(m: FloatArray, lam2_dz: float, z_z: float, c: FloatArray) -> float:
+    """The pelvis unknown of the whole system by the Schur complement of dz:
+    (d - sum c^T A_q^-1 c) x_z = b_z - sum c^T A_q^-1 b_q over the legs, with
+    d = sum J_dz^T W J_dz + lambda_dz^2 and b_z = sum J_dz^T W e + lambda_dz^2 z_z; ``m``
+    (2, 8, 9) the legs' systems (:func:`_leg_system`). Leaves [A_q^-1 c | A_q^-1 b_q] in each
+    leg's columns 7 and 8 (its dq = A_q^-1 b_q - A_q^-1 c x_z). ``c`` (7) is scratch."""
+    b_z = lam2_dz * z_z
+    d = lam2_dz
+    for s in range(2):
+        b_z += m[s, N_Q, N_Q + 1]
+        d += m[s, N_Q, N_Q]
+    c_b = 0.0
+    c_c = 0.0
+    for s in range(2):
+        for i in range(N_Q):
+            c[i] = m[s, i, N_Q]
+        _eliminate(m[s], N_Q)
+        for i in range(N_Q):
+            c_b += c[i] * m[s, i, N_Q + 1]
+            c_c += c[i] * m[s, i, N_Q]
+    return (b_z - c_b) / (d - c_c)
+
+
+@_jit
+def solve_rows(geo: FloatArray, root: FloatArray, root_rot: FloatArray, height: FloatArray,
+               q_coach: FloatArray, q_start: FloatArray, dz_start: FloatArray,
+               active: FloatArray, point: FloatArray, site_w: FloatArray, lateral: FloatArray,
+               foot: FloatArray, limits: FloatArray, stiffness: FloatArray,
+               params: FloatArray, q: FloatArray, dz: FloatArray, residual: FloatArray
+               ) -> None:
+    """Correct the legs of N rows towards their tasks (5.2); writes ``q`` (N, 2, 7), ``dz``
+    (N) and ``residual`` (N).
+
+    ``params`` = (iterations, polishing iterations, their damping factor, the damping
+    lambda, the attraction towards the coach, allow the pelvis (1) or not (0), the largest
+    |dz| in body heights, the largest step of a joint angle in radians and of dz in metres),
+    as :func:`freewalk.walking.ik.solve` sets them. Per iteration, with the damped pseudo-inverse
+    J+ = A^-1 J^T W, A = J^T W J + L (L the damping): J+ e + (I - J+ J) z = A^-1 (J^T W e +
+    L z), z the pull towards the coach; A holds the legs' 7 x 7 blocks on its diagonal,
+    coupled only through dz, and is solved by the Schur complement of dz. Each step is
+    bounded (a trust region) and the joint limits are applied after it."""
+    iterations = int(params[0])
+    polish = int(params[1])
+    polish_damping = params[2]
+    damping = params[3]
+    attraction0 = params[4]
+    allow_pelvis = params[5] > 0.0
+    dz_limit = params[6]
+    q_step = params[7]
+    dz_step = params[8]
+    sites = np.empty((2, 4, 3))
+    frames = np.empty((2, 3, 3))
+    axes = np.empty((2, N_Q, 3))
+    pivots = np.empty((2, N_Q, 3))
+    rot = np.empty((7, 3, 3))
+    err = np.empty((2, N_ROWS))
+    w = np.empty((2, N_ROWS))
+    jac = np.empty((2, N_ROWS, N_Q + 1))
+    m = np.empty((2, N_Q + 1, N_Q + 2))  # each leg's J^T W [J | e] + damping
+    lifted = np.empty(3)
+    c = np.empty(N_Q)
+    rows = np.empty((N_ROWS, N_Q + 2))
+    w_rows = np.empty((N_ROWS, N_Q + 1))
+    lam2 = damping * damping
+    for n in range(root.shape[0]):
+        h = height[n]
+        qn = q[n]
+        for s in range(2):
+            for i in range(N_Q):
+                qn[s, i] = _clip(q_start[n, s, i], limits[i, 0], limits[i, 1])
+        dzn = dz_start[n]
+        attraction = attraction0
+        reg_scale = 1.0
+        lam2_dz = 4.0 * lam2 if allow_pelvis else 1e12
+        for it in range(iterations):
+            if it == iterations - polish:
+                # the last iterations polish the main task: no pull towards the coach (which
+                # would leave a residual proportional to it) and a lighter damping
+                attraction, reg_scale, lam2_dz = 0.0, polish_damping, lam2_dz * polish_damping
+            lifted[0], lifted[1], lifted[2] = root[n, 0], root[n, 1], root[n, 2] + dzn
+            fk_row(geo, lifted, root_rot[n], qn, h, sites, frames, axes, pivots, rot)
+            residuals_row(sites, frames, point[n], site_w[n], lateral[n], foot[n], active[n],
+                          err, w)
+            jacobian_row(sites, frames, axes, pivots, lateral[n], foot[n], jac)
+            for s in range(2):
+                _leg_system(jac[s], w[s], err[s], q_coach[n, s], qn[s], stiffness, lam2,
+                            reg_scale, attraction, m[s], rows, w_rows)
+            x_z = _schur(m, lam2_dz, -dzn / h * attraction, c)
+            for s in range(2):
+                on = active[n, s]
+                for i in range(N_Q):
+                    step = _clip(m[s, i, N_Q + 1] - m[s, i, N_Q] * x_z, -q_step, q_step)
+                    qn[s, i] = _clip(qn[s, i] + step * on, limits[i, 0], limits[i, 1])
+            if allow_pelvis:
+                bound = dz_limit * h
+                dzn = _clip(dzn + _clip(x_z, -dz_step, dz_step), -bound, bound)
+        dz[n] = dzn
+        lifted[0], lifted[1], lifted[2] = root[n, 0], root[n, 1], root[n, 2] + dzn
+        fk_row(geo, lifted, root_rot[n], qn, h, sites, frames, axes, pivots, rot)
+        residuals_row(sites, frames, point[n], site_w[n], lateral[n], foot[n], active[n],
+                      err, w)
+        residual[n] = _residual(err, w)
+
+
+@_jit
+def fk_rows(geo: FloatArray, root: FloatArray, root_rot: FloatArray, q: FloatArray,
+            height: FloatArray, sites: FloatArray, frames: FloatArray, axes: FloatArray,
+            pivots: FloatArray) -> None:
+    """:func:`fk_row` over N rows: writes ``sites`` (N, 2, 4, 3), ``frames`` (N, 2, 3, 3),
+    ``axes`` and ``pivots`` (N, 2, 7, 3)."""
+    rot = np.empty((7, 3, 3))
+    for n in range(root.shape[0]):
+        fk_row(geo, root[n], root_rot[n], q[n], height[n], sites[n], frames[n], axes[n],
+               pivots[n], rot)

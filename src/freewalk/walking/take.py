@@ -1,0 +1,175 @@
+"""Takes: a walk keyed over time, recorded in the designer or written by hand, rendered to a
+clip (issue 13).
+
+A take holds the settings a session starts from (height, VR, table, style, seed, constraint,
+response) and a list of *keys*: at model time ``t`` (seconds), a designer message (the
+protocol of :mod:`freewalk.designer.protocol`: ``set`` of any parameter -- walk motor entry
+points with their priorities (4.1), height, table, constraint, every personification alpha,
+beta and noise (4.2) --, ``style``, ``path``, ``restart``). Between keys a parameter varies as
+the Walker's response makes it (its first-order filter, ``response`` seconds; a style blends
+by the personification's response). Rendering replays the keys in a headless designer session
+stepped at a fixed rate, so a take walks as the designer walked it.
+
+File (JSON, schema ``freewalk.take/1``)::
+
+    {"schema": "freewalk.take/1", "duration": 12.0,
+     "start": {"height": 1.75, "vr": 1.0, "model": "calibrated", "style": "neutral",
+               "seed": 0, "constraint": 3, "response": 0.3},
+     "keys": [{"t": 2.0, "message": {"type": "set", "params": {"vr": 1.8}}},
+              {"t": 6.5, "message": {"type": "style", "name": "tired"}}]}
+
+A key with an unknown message or parameter, a time out of [0, duration] or before the
+previous key's, or another schema version is refused with a :class:`~freewalk.errors.TakeError`
+naming the key and its line in the file.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from freewalk.errors import FreewalkError, TakeError
+from freewalk.io.jsontext import read_json, read_json_file
+from freewalk.walking.clip import Motion, motion_of
+
+SCHEMA = "freewalk.take/1"
+KEYED_TYPES = ("set", "style", "path", "restart")
+"""The messages a take keys (pausing is not part of a walk in model time)."""
+START_FIELDS = {"height": float, "vr": float, "model": str, "style": str, "seed": int,
+                "constraint": int, "response": float}
+"""The settings a take starts from, and their types."""
+MAX_DURATION = 3600.0
+"""Longest take, seconds."""
+
+
+@dataclass(frozen=True)
+class Key:
+    """A designer message applied at model time ``t`` (seconds)."""
+
+    t: float
+    message: dict[str, Any]
+
+
+@dataclass(frozen=True)
+class Take:
+    """A walk keyed over time (see the module docstring)."""
+
+    duration: float
+    start: dict[str, Any] = field(default_factory=dict)
+    keys: tuple[Key, ...] = ()
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"schema": SCHEMA, "duration": self.duration, "start": dict(self.start),
+                "keys": [{"t": k.t, "message": k.message} for k in self.keys]}
+
+
+def _key_lines(text: str) -> list[int]:
+    """The line of each key's ``"t"`` in the file, in order (for the error messages)."""
+    return [text.count("\n", 0, m.start()) + 1 for m in re.finditer(r'"t"\s*:', text)]
+
+
+def take_from_dict(data: Any, origin: str = "take", text: str = "") -> Take:
+    """Check a decoded take and build it; raises :class:`TakeError` naming the first bad
+    field (and, for a key, its index and line when ``text`` is the file's)."""
+    from freewalk.designer.protocol import parse_message
+
+    if not isinstance(data, dict):
+        raise TakeError(f"{origin}: a take is a JSON object, got {type(data).__name__}")
+    if data.get("schema") != SCHEMA:
+        raise TakeError(f"{origin}: schema={data.get('schema')!r} is not known; this version "
+                        f"reads {SCHEMA!r}")
+    unknown = set(data) - {"schema", "duration", "start", "keys"}
+    if unknown:
+        raise TakeError(f"{origin}: unknown field(s) {sorted(unknown)}")
+    duration = data.get("duration")
+    if isinstance(duration, bool) or not isinstance(duration, int | float) or not (
+            0.0 < duration <= MAX_DURATION):
+        raise TakeError(f"{origin}: duration={duration!r} must be a number of seconds in "
+                        f"(0, {MAX_DURATION:g}]")
+    start = data.get("start", {})
+    if not isinstance(start, dict) or set(start) - set(START_FIELDS):
+        raise TakeError(f"{origin}: start must be an object with fields among "
+                        f"{sorted(START_FIELDS)}")
+    for name, kind in START_FIELDS.items():
+        if name in start and (isinstance(start[name], bool) or not isinstance(
+                start[name], int | float if kind is float else kind)):
+            raise TakeError(f"{origin}: start.{name}={start[name]!r} must be a {kind.__name__}")
+    raw = data.get("keys", [])
+    if not isinstance(raw, list):
+        raise TakeError(f"{origin}: keys must be a list")
+    lines = _key_lines(text)
+    keys: list[Key] = []
+    for i, k in enumerate(raw):
+        where = f"{origin}: key {i}" + (f" (line {lines[i]})" if i < len(lines) else "")
+        if not isinstance(k, dict) or set(k) != {"t", "message"}:
+            raise TakeError(f"{where}: a key is an object with \"t\" and \"message\"")
+        t = k["t"]
+        if isinstance(t, bool) or not isinstance(t, int | float) or not 0.0 <= t <= duration:
+            raise TakeError(f"{where}: t={t!r} must be a time in [0, {duration:g}] s")
+        if keys and t < keys[-1].t:
+            raise TakeError(f"{where}: t={t:g} comes before the previous key's "
+                            f"{keys[-1].t:g}: keys are in time order")
+        msg = k["message"]
+        if not isinstance(msg, dict) or msg.get("type") not in KEYED_TYPES:
+            raise TakeError(f"{where}: message must be an object of type "
+                            f"{list(KEYED_TYPES)}")
+        try:
+            _check_message(parse_message(json.dumps(msg)))
+        except FreewalkError as exc:
+            raise TakeError(f"{where}: {exc}") from exc
+        keys.append(Key(t=float(t), message=msg))
+    return Take(duration=float(duration), start=dict(start), keys=tuple(keys))
+
+
+def _check_message(msg: Any) -> None:
+    """The designer's own checks of a keyed message's fields (parameters, ranges, names)."""
+    from freewalk.designer.protocol import parse_path, parse_set, parse_style
+
+    check = {"set": parse_set, "path": parse_path, "style": parse_style}.get(msg.type)
+    if check is not None:
+        check(msg.fields)
+
+
+def load_take(spec: str | os.PathLike[str]) -> Take:
+    """Read a take file (JSON, with the limits of :func:`freewalk.io.jsontext.read_json`)."""
+    data, origin = read_json_file(spec, "take", "a take file (JSON)", TakeError)
+    return take_from_dict(data, origin, Path(spec).read_text(encoding="utf-8", errors="replace"))
+
+
+def parse_take(text: str, origin: str = "take") -> Take:
+    """A take from its JSON text."""
+    return take_from_dict(read_json(text, origin, TakeError), origin, text)
+
+
+def render_take(take: Take, fps: float = 60.0,
+                progress: Callable[[int, int], None] | None = None) -> Motion:
+    """The take walked in a headless designer session stepped at ``fps``: each key is applied
+    before the first frame at or after its time, as the designer applies a message before its
+    next frame. Any key the session refuses (a change the walker cannot walk) raises a
+    :class:`TakeError` naming it."""
+    from freewalk.checks import check_range
+    from freewalk.designer.protocol import parse_message
+    from freewalk.designer.session import Session
+
+    check_range("fps", fps, 10.0, 1000.0, unit="Hz")  # (a session step is at most 0.1 s)
+    session = Session(**take.start)
+    frames = max(1, int(round(take.duration * fps)))
+    poses = []
+    pending = list(take.keys)
+    for k in range(frames):
+        now = float(session.walker.state.time)
+        while pending and pending[0].t <= now + 0.5 / fps:
+            key = pending.pop(0)
+            try:
+                session.apply(parse_message(json.dumps(key.message)))
+            except FreewalkError as exc:
+                raise TakeError(f"take: the key at t={key.t:g} s was refused: {exc}") from exc
+        poses.append(session.tick(1.0 / fps))
+        if progress is not None and (k + 1) % 256 == 0:
+            progress(k + 1, frames)
+    return motion_of(poses, float(session.walker.model.heights[0]), fps)
