@@ -34,7 +34,8 @@ import freewalk.walking.correct
 import freewalk.walking.ik
 from freewalk.model.rotations import axis_rotation
 from freewalk.walking.clip import walk_clip
-from freewalk.walking.crowd import LEG_GEOMETRY, Walker
+from freewalk.walking.correct import LEG_GEOMETRY
+from freewalk.walking.crowd import Walker
 from freewalk.walking.ik import LegGeometry, Tasks, solve
 from freewalk.walking.schedule import parse_schedule
 
@@ -46,7 +47,7 @@ import time
 t0 = time.perf_counter()
 import numpy as np
 from freewalk.walking import ik
-from freewalk.walking.crowd import LEG_GEOMETRY
+from freewalk.walking.correct import LEG_GEOMETRY
 t1 = time.perf_counter()
 z = np.zeros((1, 2, 4))
 tasks = ik.Tasks(point=np.zeros((1, 2, 4, 3)), point_w=z, height=z, height_w=z,

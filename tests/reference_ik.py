@@ -31,8 +31,27 @@ from freewalk.walking.ik import (
     LegState,
     Solution,
     Tasks,
-    leg_rotations,
 )
+
+
+def _rx(a: FloatArray) -> FloatArray:
+    return axis_rotation(0, a)
+
+
+def _ry(a: FloatArray) -> FloatArray:
+    return axis_rotation(1, a)
+
+
+def _rz(a: FloatArray) -> FloatArray:
+    return axis_rotation(2, a)
+
+
+def leg_rotations(q: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Local rotations of UpLeg, Leg, Foot and ToeBase from q (..., 2, 7) in radians:
+    Rx(-s add) Ry(-flex) Rz(s rot), Ry(knee), Ry(-ankle) Rx(-s inversion), Ry(-toe)."""
+    s = SIDES
+    up = _rx(-s * q[..., 0]) @ _ry(-q[..., 1]) @ _rz(s * q[..., 2])
+    return up, _ry(q[..., 3]), _ry(-q[..., 4]) @ _rx(-s * q[..., 6]), _ry(-q[..., 5])
 
 
 def _cross(a: FloatArray, b: FloatArray) -> FloatArray:

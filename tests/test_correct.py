@@ -240,7 +240,7 @@ def test_a_foot_on_the_floor_rests_on_its_sole() -> None:
     # level across on the floor (the subtalar joint, foot inversion, does it).
     from freewalk.model.skeleton import JOINT_INDEX
     from freewalk.paths import Path
-    from freewalk.walking.correct import ROLL_EASE
+    from freewalk.walking.supports import ROLL_EASE
 
     kw = {"vr": parse_schedule(2.5), "path": Path.circle(2.0), "style": "sneaking"}
     m = walk_clip(6.0, 60, constraint=3, **kw)  # type: ignore[arg-type]

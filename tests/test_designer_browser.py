@@ -147,10 +147,10 @@ def test_supports_control(page: Any, server: ThreadedServer) -> None:
     # (5.1 E) and back; the server's walker follows
     page.select_option("#supports", "phases")
     page.wait_for_function("window.freewalk.state.supports === 'phases'")
-    assert server.hub.session.walker.model.phases
+    assert server.hub.session.walker.options.phases
     page.select_option("#supports", "requests")
     page.wait_for_function("window.freewalk.state.supports === 'requests'")
-    assert not server.hub.session.walker.model.phases
+    assert not server.hub.session.walker.options.phases
 
 
 def test_path_editing_by_clicks_on_the_floor(page: Any, server: ThreadedServer) -> None:

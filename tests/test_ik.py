@@ -10,7 +10,7 @@ from reference_ik import leg_fk
 from reference_ik import residuals as _residuals
 
 from freewalk.model.rotations import axis_rotation
-from freewalk.walking.crowd import LEG_GEOMETRY
+from freewalk.walking.correct import LEG_GEOMETRY
 from freewalk.walking.ik import Tasks
 
 

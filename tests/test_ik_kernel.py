@@ -18,7 +18,7 @@ from reference_ik import solve as reference_solve
 
 from freewalk.model.rotations import axis_rotation
 from freewalk.walking import ik_kernel
-from freewalk.walking.crowd import LEG_GEOMETRY
+from freewalk.walking.correct import LEG_GEOMETRY
 from freewalk.walking.ik import LIMITS_DEG, N_DOF, Tasks, leg_fk, solve
 
 TOL = 1e-9

@@ -27,8 +27,9 @@ from freewalk.errors import FreewalkError
 from freewalk.model.personify import BUILTIN_STYLES
 from freewalk.model.trajectories import ALL_TRAJECTORIES
 from freewalk.paths import Path
-from freewalk.walking.crowd import Crowd, Pose, Walker
+from freewalk.walking.crowd import Crowd, Walker
 from freewalk.walking.ik import LIMITS_DEG
+from freewalk.walking.records import Pose
 
 TEMPLATES = {0: Walker(constraint=0), 3: Walker(constraint=3)}
 CROWDS = {n: Crowd(n, constraint=0, height=np.linspace(1.5, 1.9, n)) for n in range(1, 5)}
@@ -116,7 +117,7 @@ class Progress:
         assert np.isfinite(pose.positions).all() and np.isfinite(pose.rotations).all()
         assert np.isfinite(pose.sites).all() and np.isfinite(pose.residual).all()
         assert ((pose.phase >= 0.0) & (pose.phase < 1.0)).all()
-        if w.model.constraint != 0:
+        if w.options.constraint != 0:
             q = w.state.support.last_q
             held = np.asarray(pose.contact)[..., None] & np.ones(q.shape, dtype=bool)
             inside = (q >= LIMITS[:, 0] - 1e-9) & (q <= LIMITS[:, 1] + 1e-9)

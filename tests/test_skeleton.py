@@ -148,8 +148,9 @@ def test_site_positions_are_the_foot_offsets_turned_by_their_joint() -> None:
 def test_local_rotations_follow_the_documented_mapping() -> None:
     """Each joint's rotation against its product of axis rotations (freewalk.model.pose's table),
     built here with freewalk.model.rotations, and the coach hip against the thigh it must hold."""
+    from reference_ik import leg_rotations
+
     from freewalk.model.pose import coach_legs, hip_adduction
-    from freewalk.walking.ik import leg_rotations
 
     skel = make_skeleton(1.0)
     g = free_gait(np.array([0.4, 1.3, 2.4]))

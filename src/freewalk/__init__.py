@@ -2,6 +2,7 @@
 
 from freewalk.errors import FreewalkError
 from freewalk.walking.crowd import Crowd, Walker
+from freewalk.walking.options import WalkOptions
 
-__all__ = ["Crowd", "FreewalkError", "Walker"]
+__all__ = ["Crowd", "FreewalkError", "WalkOptions", "Walker"]
 __version__ = "0.1.0"

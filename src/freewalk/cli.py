@@ -59,8 +59,9 @@ from freewalk.model.motor import (
     gait_from_lcr_fc,
 )
 from freewalk.model.trajectories import ControlTable, load_table
-from freewalk.walking.correct import SUPPORT_MODES
+from freewalk.walking.options import WalkOptions
 from freewalk.walking.schedule import Schedule
+from freewalk.walking.supports import SUPPORT_MODES
 
 if TYPE_CHECKING:
     from freewalk.model.personify import Style
@@ -69,7 +70,6 @@ if TYPE_CHECKING:
 Handler = Callable[[argparse.Namespace], int]
 
 EXIT_INPUT, EXIT_FAILURE, EXIT_INTERRUPTED = 2, 1, 130
-SEED_MAX = 2**31 - 1
 """Largest ``--seed`` (the style's noise seed, a 32-bit signed integer)."""
 
 
@@ -210,60 +210,81 @@ def cmd_walk(args: argparse.Namespace) -> int:
     chunk: each chunk of frames is computed, written and dropped, so memory stays bounded
     whatever ``--duration``."""
     from freewalk.io.placement import check_forward, check_in_place, placed
-    from freewalk.paths import parse_path
-    from freewalk.walking.clip import ClipStream, walk_chunks
-    from freewalk.walking.schedule import parse_schedule
+    from freewalk.walking.clip import ClipStream, check_clip, walk_chunks
 
     out = check_output(args.output, WALK_EXTENSIONS)
-    height = float(check_height(args.height))
-    if args.vr is not None and args.speed is not None:
-        raise CommandLineError("give either --vr or --speed, not both")
-    vr = parse_schedule(args.vr, "--vr") if args.vr is not None else None
-    speed = parse_schedule(args.speed, "--speed") if args.speed is not None else None
-    if vr is None and speed is None:
-        vr = parse_schedule(1.4, "--vr")
-    check_range("duration", args.duration, 0.0, 24 * 3600.0, low_open=True, unit="s")
-    check_range("fps", args.fps, 1.0, 1000.0, unit="Hz")
-    frames = max(1, int(round(args.duration * args.fps)))
+    vr, speed = _schedules(args)
+    frames = check_clip(args.duration, args.fps)
     if out.suffix.lower() in (".glb", ".fbx"):  # (an FBX is made from a GLB)
         check_glb_duration(frames, args.duration, args.fps)
     if out.suffix.lower() == ".fbx":
         from freewalk.io.fbx import check_fbx_support
 
         check_fbx_support()
-    if speed is not None:
-        check_speed(speed, frames, args.fps, height)
-    _check_supports(args)
-    path = parse_path(args.path)
+    if args.floor is not None and args.constraint != 5:
+        raise CommandLineError(
+            f"--floor needs --constraint 5 (got --constraint {args.constraint}): only the "
+            "constraint 5 puts the feet on a height field"
+        )
     check_forward(args.forward)
     if args.forward != "+x" and out.suffix.lower() not in (".bvh", ".glb"):
         raise CommandLineError(f"--forward {args.forward}: the axis of a .bvh or .glb file "
                                f"(Y up); a {out.suffix} holds freewalk's own Z-up world")
+    options = walk_options(args)
+    if speed is not None:
+        check_speed(speed, frames, args.fps, float(options.height[0]))
     if args.in_place:
-        check_in_place(path)
-    table = load_table(args.model)
-    style = _style_option(args.style) if args.style is not None else None
-    floor = None
-    if args.floor is not None:
-        from freewalk.model.floor import load_floor
-
-        floor = load_floor(args.floor)
+        check_in_place(options.path)
     clip: Motion | ClipStream
     if args.take is not None:
         clip = _take(args)
         frames = clip.frames
     elif args.cycle is not None:
-        clip = _cycles(args, vr, speed, height, table, path, style, floor)
+        clip = _cycles(args, vr, speed, options)
         frames = clip.frames
     else:
-        clip = walk_chunks(args.duration, args.fps, vr=vr, speed=speed, height=height,
-                           model=table, path=path, public_path=not args.private_path,
-                           style=style, seed=args.seed, constraint=args.constraint, floor=floor,
-                           phases=args.supports == SUPPORT_MODES[1])
+        clip = walk_chunks(args.duration, args.fps, vr=vr, speed=speed, options=options)
     with ProgressBar(frames, f"walking to {out.name}") as tick:
-        export_motion(placed(clip, path, args.in_place, args.forward), out, tick)
+        export_motion(placed(clip, options.path, args.in_place, args.forward), out, tick)
     print(out)
     return 0
+
+
+def _schedules(args: argparse.Namespace) -> tuple[Schedule | None, Schedule | None]:
+    """``--vr`` or ``--speed`` (VR 1.4 when neither is given)."""
+    from freewalk.walking.schedule import parse_schedule
+
+    if args.vr is not None and args.speed is not None:
+        raise CommandLineError("give either --vr or --speed, not both")
+    if args.speed is not None:
+        return None, parse_schedule(args.speed, "--speed")
+    return parse_schedule(args.vr if args.vr is not None else DEFAULT_WALK_VR, "--vr"), None
+
+
+DEFAULT_WALK_VR = 1.4
+"""VR of ``freewalk walk`` given neither --vr nor --speed, Tj/s (a comfortable adult walk,
+about 1.3 m/s for a 1.75 m body)."""
+
+
+def walk_options(args: argparse.Namespace) -> WalkOptions:
+    """The walk's options from the command line's walk arguments, checked once (by
+    :meth:`WalkOptions.make`); an error names the command-line option."""
+    from freewalk.paths import parse_path
+
+    floor = None
+    if args.floor is not None:
+        from freewalk.model.floor import load_floor
+
+        floor = load_floor(args.floor)
+    style = _style_option(args.style) if args.style is not None else None
+    try:
+        return WalkOptions.make(
+            1, height=args.height, model=args.model, path=parse_path(args.path),
+            public_path=not args.private_path, style=style, seed=args.seed,
+            constraint=args.constraint, floor=floor, phases=args.supports == SUPPORT_MODES[1])
+    except ParameterError as exc:
+        raise ParameterError("--" + exc.name.replace("_", "-"), exc.value,
+                             exc.allowed) from None
 
 
 def _take(args: argparse.Namespace) -> Motion:
@@ -279,10 +300,10 @@ def _take(args: argparse.Namespace) -> Motion:
 
 
 def _cycles(args: argparse.Namespace, vr: Schedule | None, speed: Schedule | None,
-            height: float, table: ControlTable, path: object, style: Style | None,
-            floor: object) -> Motion:
-    """``--cycle N``: a looping clip of N cycles (:func:`freewalk.walking.clip.walk_cycles`), after
-    checking that the walk can loop: one constant VR, a straight line, no height field."""
+            options: WalkOptions) -> Motion:
+    """``--cycle N``: a looping clip of N cycles (:func:`freewalk.walking.clip.walk_cycles`),
+    after checking that the walk can loop: one constant VR, a straight line, no height
+    field."""
     from freewalk.paths import LinePath
     from freewalk.walking.clip import walk_cycles
 
@@ -291,29 +312,12 @@ def _cycles(args: argparse.Namespace, vr: Schedule | None, speed: Schedule | Non
     if np.unique(schedule.values).size != 1:
         raise CommandLineError("--cycle: a loop needs a constant --vr (or --speed), not a "
                                "schedule")
-    if not isinstance(path, LinePath) or floor is not None:
+    if not isinstance(options.path, LinePath) or options.floor is not None:
         raise CommandLineError("--cycle: a loop is walked on a straight line over flat ground "
                                "(--path line, no --floor)")
-    value = float(schedule.values[0]) / (1.0 if vr is not None else LEG_FRACTION * height)
-    return walk_cycles(args.cycle, args.fps, vr=value, height=height, model=table, style=style,
-                       seed=args.seed, constraint=args.constraint,
-                       phases=args.supports == SUPPORT_MODES[1])
-
-
-def _check_supports(args: argparse.Namespace) -> None:
-    """``--constraint``, ``--floor`` and ``--seed`` of ``freewalk walk``, before any file is
-    read."""
-    if args.constraint not in range(6):
-        raise ParameterError("--constraint", args.constraint, "an integer from 0 (none) to 5")
-    if args.floor is not None and args.constraint != 5:
-        raise CommandLineError(
-            f"--floor needs --constraint 5 (got --constraint {args.constraint}): only the "
-            "constraint 5 puts the feet on a height field"
-        )
-    if not 0 <= args.seed <= SEED_MAX:
-        raise CommandLineError(
-            f"--seed={args.seed} is not allowed: expected an integer in [0, {SEED_MAX}]"
-        )
+    value = float(schedule.values[0]) / (1.0 if vr is not None else
+                                         float(options.leg_lengths[0]))
+    return walk_cycles(args.cycle, args.fps, vr=value, options=options)
 
 
 def speed_limit(height: float) -> float:

@@ -69,6 +69,8 @@ def _show(value: Any) -> str:
     array with the array's shape, or (for anything else) a repr cut to 80 characters."""
     if isinstance(value, bool) or value is None or isinstance(value, str | bytes):
         return _short(repr(value))
+    if isinstance(value, int):  # (a count or a seed, exactly)
+        return str(value)
     try:
         import numpy as np
 

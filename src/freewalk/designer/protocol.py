@@ -36,7 +36,7 @@ from freewalk.io.jsontext import read_json
 from freewalk.model.motor import FC_MAX, LCR_MAX, VR_MAX
 from freewalk.model.personify import BUILTIN_STYLES, Style, load_style, style_from_dict
 from freewalk.model.trajectories import ALL_TRAJECTORIES, BUILTIN_TABLES
-from freewalk.walking.correct import SUPPORT_MODES
+from freewalk.walking.supports import SUPPORT_MODES
 
 PROTOCOL_VERSION = 1
 MAX_MESSAGE_BYTES = 64 * 1024

@@ -15,7 +15,6 @@ the walker when it offers ``set_constraint``; otherwise the setting is refused.
 from __future__ import annotations
 
 import copy
-import inspect
 import logging
 import math
 from collections.abc import Callable
@@ -57,9 +56,11 @@ from freewalk.model.personify import (
 from freewalk.model.skeleton import JOINTS, PARENTS, SITE_NAMES
 from freewalk.model.trajectories import ALL_TRAJECTORIES, BUILTIN_TABLES, SIDED_TRAJECTORIES
 from freewalk.paths import Path, SplinePath
-from freewalk.walking.correct import SupportState
-from freewalk.walking.crowd import Pose, Walker, adaptation
+from freewalk.walking.crowd import Walker
+from freewalk.walking.predict import adaptation
+from freewalk.walking.records import Pose, WalkerState
 from freewalk.walking.schedule import Schedule
+from freewalk.walking.supports import SupportState
 from freewalk.walking.take import KEYED_TYPES, Key, Take
 
 log = logging.getLogger("freewalk.designer")
@@ -142,11 +143,10 @@ def _describe(exc: BaseException) -> str:
 
 @dataclass
 class _Snapshot:
+    """A walker and its state (with its live options) and the session's own settings."""
+
     walker: Walker
-    state: Any
-    model: Any
-    style: Style
-    response: float
+    state: WalkerState
     settings: dict[str, Any]
 
 
@@ -172,7 +172,6 @@ class Session:
         response: float = 0.3,
     ) -> None:
         self.seed = seed
-        self.model_name = model
         self.walker = self._new_walker(height, vr, model, Path.line(), True, style, response,
                                        constraint)
         self.time_scale = 1.0
@@ -185,7 +184,6 @@ class Session:
         self.path_rev = 0
         self.lap = 0
         self.path_request = PathRequest(kind="line")
-        self.constraint: int | None = constraint if self.constraint_supported else None
         self.last = self.walker.pose()
         self.start = {"height": height, "vr": vr, "model": model,
                       "style": style if isinstance(style, str) else "neutral", "seed": seed,
@@ -201,46 +199,42 @@ class Session:
 
     # -- the walker ------------------------------------------------------------------------
     @property
-    def constraint_supported(self) -> bool:
-        """Whether the walker offers support constraints (``set_constraint``)."""
-        return hasattr(self.walker, "set_constraint")
+    def constraint(self) -> int:
+        """The walker's support constraint (4.3)."""
+        return self.walker.options.constraint
+
+    @property
+    def model_name(self) -> str:
+        """The name of the walker's control-point table."""
+        return self.walker.options.model.name
 
     @property
     def supports(self) -> str:
         """Support requests, or the walk motor's mandatory ranges (5.1 E), as the walker
         has them."""
-        return SUPPORTS[1] if self.walker.model.phases else SUPPORTS[0]
+        return SUPPORTS[1] if self.walker.options.phases else SUPPORTS[0]
 
     @property
     def height(self) -> float:
         return first(self.walker.model.heights)
 
     def _new_walker(self, height: float, vr: float, model: str, path: Path, public: bool,
-                    style: Style | str | None, response: float, constraint: int | None
-                    ) -> Walker:
-        kwargs: dict[str, Any] = {}
-        accepts = "constraint" in inspect.signature(Walker).parameters
-        if accepts and constraint is not None:
-            kwargs["constraint"] = constraint
-        w = Walker(height=height, vr=vr, model=model, path=path, public_path=public,
-                   style=style, seed=self.seed, response=response, **kwargs)
-        if not accepts and constraint is not None and hasattr(w, "set_constraint"):
-            w.set_constraint(constraint)
-        return w
+                    style: Style | str | None, response: float, constraint: int) -> Walker:
+        return Walker(vr, height=height, model=model, path=path, public_path=public,
+                      style=style, seed=self.seed, response=response, constraint=constraint)
 
     def _arc_length(self) -> float:
         """Where the walker is on its path, metres of arc length."""
-        m, st = self.walker.model, self.walker.state
-        return first(m.start) + first(st.d_pers) * LEG_FRACTION * first(m.heights)
+        o, st = self.walker.options, self.walker.state
+        return first(o.start) + first(st.d_pers) * LEG_FRACTION * first(o.height)
 
     def _place(self, s: float) -> None:
         """Put the walker at arc length ``s`` of its path (keeping the distance counters).
         A walker moved elsewhere (a new lap, a restart, a new path) lays its footplants
         afresh: the anchors of where it was are forgotten."""
-        m, st = self.walker.model, self.walker.state
+        st = self.walker.state
         moved = abs(s - self._arc_length()) > PLACE_TOLERANCE
-        start = s - st.d_pers * LEG_FRACTION * m.heights
-        self.walker.model = replace(m, start=np.asarray(start, dtype=np.float64))
+        self.walker.set_start(s - st.d_pers * LEG_FRACTION * self.walker.model.heights)
         if moved:
             st.support = SupportState.empty(np.shape(st.t_pct))
 
@@ -265,7 +259,7 @@ class Session:
                     raise WalkerStoppedError(f"the walker stopped: {_describe(exc)}") from exc
                 raise ChangeUndoneError("the walker could not step after the last change "
                                    f"({_describe(exc)}); the change was undone") from exc
-            path = self.walker.model.path
+            path = self.walker.options.path
             if self.loop and not path.closed and math.isfinite(path.length) \
                     and self._arc_length() > path.length:
                 self._place(0.0)
@@ -283,7 +277,7 @@ class Session:
         w = self.walker
         w.state.target, w.state.driven = snap.state.target, snap.state.driven
         w.state.person_target = snap.state.person_target
-        w.response, w.style = snap.response, snap.style
+        w.response, w.style = snap.state.options.response, snap.state.options.style
         self.rev += 1
         try:
             self.check_walker()
@@ -311,8 +305,8 @@ class Session:
             return None
         w = self.walker
         args = (req.numbers.get("height", self.height), first(w.state.target.vr),
-                req.model or self.model_name, w.model.path, bool(w.model.public_path),
-                w.style, w.response, 0 if self.constraint is not None else None)
+                req.model or self.model_name, w.options.path, bool(w.options.public_path),
+                w.style, w.response, 0)
         # (built uncorrected: its first pose is not kept, _rebuild carries the supports over
         # and sets the constraint, which saves the 40 IK iterations of a new walker's start)
         return lambda: self._new_walker(*args)
@@ -457,20 +451,15 @@ class Session:
     def _snapshot(self) -> _Snapshot:
         w = self.walker
         # a shallow copy: a step and every setter reassign the state's fields, never mutate
-        return _Snapshot(walker=w, state=replace(w.state), model=w.model, style=w.style,
-                         response=w.response,
+        return _Snapshot(walker=w, state=replace(w.state),
                          settings={k: getattr(self, k) for k in (
-                             "time_scale", "paused", "loop", "path_request", "constraint",
-                             "model_name", "path_rev")})
+                             "time_scale", "paused", "loop", "path_request", "path_rev")})
 
     def _restore(self, snap: _Snapshot) -> None:
         self.walker = snap.walker
-        w = self.walker
-        w.state, w.model, w.style, w.response = snap.state, snap.model, snap.style, snap.response
+        self.walker.state = snap.state
         for k, v in snap.settings.items():
             setattr(self, k, v)
-        if self.constraint is not None and hasattr(w, "set_constraint"):
-            w.set_constraint(self.constraint)
 
     def apply_set(self, req: SetRequest, prepared: Any = None) -> None:
         """Apply checked ``set`` parameters: body and table, motor, personification, rest
@@ -505,35 +494,27 @@ class Session:
             self.loop = req.loop
         if req.public_path is not None:
             s = self._arc_length()
-            w.with_path(w.model.path, public=req.public_path)
+            w.with_path(w.options.path, public=req.public_path)
             self._place(s)
         if req.constraint is not None:
-            if not hasattr(w, "set_constraint"):
-                raise ProtocolError("constraint: support constraints are not available in "
-                                    "this version of the walker")
             w.set_constraint(req.constraint)
-            self.constraint = req.constraint
         if req.supports is not None:
             w.set_phases(req.supports == SUPPORTS[1])
 
     def _rebuild(self, height: float, model: str, new: Walker | None = None) -> None:
         """A walker of another height or table that goes on where this one is: same t%,
-        distance, personification, motor settings and place on the path. ``new``: that
-        walker built beforehand (its path, style, response and constraint are brought up to
-        date here, in case they changed meanwhile)."""
+        distance, personification, motor settings, live settings and place on the path.
+        ``new``: that walker built beforehand (its live settings are brought up to date
+        here, in case they changed meanwhile)."""
         old = self.walker
-        st = old.state
+        st, was = old.state, old.options
         s = self._arc_length()
         if new is None:
-            new = self._new_walker(height, first(st.target.vr), model, old.model.path,
-                                   old.model.public_path, old.style, old.response,
-                                   0 if self.constraint is not None else None)
-        else:
-            new.with_path(old.model.path, public=bool(old.model.public_path))
-            new.style, new.response = old.style, old.response
-        if self.constraint is not None and hasattr(new, "set_constraint"):
-            new.set_constraint(self.constraint)
-        new.set_phases(old.model.phases)
+            new = self._new_walker(height, first(st.target.vr), model, was.path,
+                                   was.public_path, was.style, was.response, 0)
+        options = new.options.replace(path=was.path, public_path=was.public_path,
+                                      style=was.style, response=was.response,
+                                      constraint=was.constraint, phases=was.phases)
         temporal = new.model.table.laws
 
         def same(g: Gait) -> Gait:
@@ -542,11 +523,10 @@ class Session:
             return gait_from_lcr_fc(g.lcr, g.fc, temporal)
 
         gait, target = same(st.gait), same(st.target)
-        adapt = adaptation(new.model, gait, st.person)
-        new.state = replace(copy.deepcopy(st), gait=gait, target=target, adapt=adapt,
-                            vp=gait.vr * adapt.lcp_ratio)
+        adapt = adaptation(new.model.table, gait, st.person)
+        new.state = replace(copy.deepcopy(replace(st, last=None)), gait=gait, target=target,
+                            adapt=adapt, vp=gait.vr * adapt.lcp_ratio, options=options)
         self.walker = new
-        self.model_name = model
         self._place(s)
 
     def apply_path(self, req: PathRequest, prepared: Any = None) -> None:
@@ -605,12 +585,12 @@ class Session:
 
     def path_info(self, polyline: bool = True) -> dict[str, Any]:
         """The path: its kind, control points and (for drawing) the sampled polyline, metres."""
-        path = self.walker.model.path
+        path = self.walker.options.path
         req = self.path_request
         out: dict[str, Any] = {"kind": req.kind, "closed": bool(path.closed),
                                "length": _f(path.length), "rev": self.path_rev,
                                "points": [list(p) for p in req.points],
-                               "public": bool(self.walker.model.public_path)}
+                               "public": bool(self.walker.options.public_path)}
         if req.kind == "circle":
             out["radius"] = req.radius
         if not polyline:
@@ -696,7 +676,7 @@ class Session:
             "height": self.height,
             "model": self.model_name,
             "constraint": self.constraint,
-            "constraint_supported": self.constraint_supported,
+            "constraint_supported": True,  # (a key of the protocol: every walker has them)
             "supports": self.supports,
             "style": {"name": self.walker.style.name,
                       "description": self.walker.style.description},
@@ -775,11 +755,9 @@ class Session:
     def export_settings(self) -> dict[str, Any]:
         """What an export needs, captured now (the clip is computed elsewhere)."""
         w = self.walker
-        return {"vr": first(w.state.target.vr), "height": self.height,
-                "model": w.model.table, "path": w.model.path,
-                "public_path": bool(w.model.public_path), "style": self.current_style(),
-                "seed": self.seed, "name": w.style.name or "designed",
-                "constraint": self.constraint, "phases": bool(w.model.phases)}
+        # (a clip walks its path from the start: the live place on the path is left out)
+        return {"vr": first(w.state.target.vr), "name": w.style.name or "designed",
+                "options": w.options.replace(start=0.0, style=self.current_style())}
 
 
 def export_clip(settings: dict[str, Any], seconds: float, fps: float = 60.0) -> Any:
@@ -787,11 +765,5 @@ def export_clip(settings: dict[str, Any], seconds: float, fps: float = 60.0) -> 
     height, table, path, personification and support constraint."""
     from freewalk.walking.clip import walk_clip
 
-    extra: dict[str, Any] = {}
-    if settings["constraint"] is not None and \
-            "constraint" in inspect.signature(walk_clip).parameters:
-        extra["constraint"] = settings["constraint"]
     return walk_clip(seconds, fps=fps, vr=Schedule.constant(settings["vr"]),
-                     height=settings["height"], model=settings["model"], path=settings["path"],
-                     public_path=settings["public_path"], style=settings["style"],
-                     seed=settings["seed"], phases=settings.get("phases", False), **extra)
+                     options=settings["options"])

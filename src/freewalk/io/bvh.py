@@ -60,7 +60,7 @@ from freewalk.model.rotations import axis_rotation
 
 if TYPE_CHECKING:
     from freewalk.walking.clip import ClipStream, Motion
-    from freewalk.walking.crowd import Pose
+    from freewalk.walking.records import Pose
 
 Progress = Callable[[int, int], None]
 """Called as progress(done_frames, total_frames)."""

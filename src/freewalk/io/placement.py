@@ -27,7 +27,7 @@ from freewalk.errors import ParameterError
 from freewalk.model.rotations import rot_z
 from freewalk.paths import LinePath, Path
 from freewalk.walking.clip import Chunk, ClipStream, Motion
-from freewalk.walking.crowd import Pose
+from freewalk.walking.records import Pose
 
 FORWARD_AXES = {"+x": 0.0, "+z": -90.0, "-z": 90.0}
 """The yaw (degrees, about freewalk's Z up) that makes the walk face each file axis: the files

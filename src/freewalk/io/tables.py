@@ -35,8 +35,8 @@ import numpy as np
 from freewalk.io.atomic import atomic_output, part_name
 from freewalk.model.skeleton import SITE_NAMES
 from freewalk.walking.clip import ClipStream, Motion, Progress, as_stream
-from freewalk.walking.correct import SUPPORT_NAMES
-from freewalk.walking.crowd import Pose
+from freewalk.walking.records import Pose
+from freewalk.walking.supports import SUPPORT_NAMES
 
 CSV_BLOCK = 2000
 """Frames formatted per block of CSV rows."""

@@ -33,6 +33,7 @@ from numpy.typing import ArrayLike
 from freewalk.checks import FloatArray
 from freewalk.errors import StyleError
 from freewalk.io.jsontext import read_json, read_json_file
+from freewalk.model.motor import FC_MAX, LCR_MAX, VR_MAX
 from freewalk.model.trajectories import (
     ALL_TRAJECTORIES,
     COLUMNS,
@@ -162,7 +163,7 @@ def style_from_dict(data: Any, origin: str = "style") -> Style:
         raise StyleError(f"{origin}: motor takes vr, lcr and/or fc")
     if "vr" in motor and ({"lcr", "fc"} & set(motor)):
         raise StyleError(f"{origin}: motor: give vr, or lcr and/or fc, not both (4.1)")
-    limits = {"vr": (0.0, 3.0), "lcr": (0.0, 2.33), "fc": (0.0, 5.0)}
+    limits = {"vr": (0.0, VR_MAX), "lcr": (0.0, LCR_MAX), "fc": (0.0, FC_MAX)}
     motor_values = {k: float(_values(f"{origin}: motor.{k}", v, 1, *limits[k])[0])
                     for k, v in motor.items()}
     seed = data.get("seed", 0)

@@ -11,7 +11,7 @@ z up at rest; angles in degrees in the paper's signs.
   thorax torsion (in opposition to the pelvis); ``Neck`` turns back so the head faces the
   walking direction.
 * Arms: shoulder flexion Ry(-a) at ``*Arm``, elbow flexion Ry(-a) at ``*ForeArm``.
-* Legs (:func:`coach_legs`, :func:`freewalk.walking.ik.leg_rotations`): at ``*UpLeg``
+* Legs (:func:`coach_legs`, :func:`set_legs`): at ``*UpLeg``
   Rx(-/+ adduction) Ry(-hip flexion) Rz(+/- Op), where the adduction
   brings the feet to the step width lcR Tj and Op (3.2) opens the feet outward; knee flexion
   Ry(+a) at ``*Leg``; ankle flexion Ry(-a) at ``*Foot`` (dorsiflexion lifts the toes); toe

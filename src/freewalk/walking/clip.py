@@ -12,31 +12,26 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, fields, replace
-from typing import Any
+from typing import Any, Unpack
 
 import numpy as np
 
-from freewalk.checks import FloatArray, check_height, check_range
+from freewalk.checks import FloatArray, check_range
 from freewalk.errors import ParameterError
-from freewalk.model.floor import Floor
-from freewalk.model.motor import LEG_FRACTION, Gait, free_gait
-from freewalk.model.personify import Style
+from freewalk.model.motor import LEG_FRACTION, VR_MAX, Gait, free_gait
 from freewalk.model.skeleton import JOINTS, Skeleton, make_skeleton
-from freewalk.model.trajectories import ControlTable, load_table
-from freewalk.paths import Path
 from freewalk.walking.clock import cumulative
-from freewalk.walking.crowd import (
-    Personification,
-    Pose,
-    Walker,
-    WalkerModel,
-    _as_style,
-    adaptation,
-    check_constraint,
-    noise_rates,
-    pose_at,
-)
+from freewalk.walking.crowd import DEFAULT_VR, Walker, _style_gait
+from freewalk.walking.options import WalkOptions, WalkSettings
+from freewalk.walking.pipeline import pose_at
+from freewalk.walking.predict import adaptation
+from freewalk.walking.records import Moment, Personification, Pose, WalkerModel
 from freewalk.walking.schedule import Schedule
+
+MAX_DURATION = 24 * 3600.0
+"""Longest clip, seconds (a day: every export format but GLB streams, see freewalk.io)."""
+FPS_RANGE = (1.0, 1000.0)
+"""Frame rates a clip may have, Hz."""
 
 CHUNK_FRAMES = 4096
 """Frames computed per chunk: the unit of streaming (memory), cache blocking and progress."""
@@ -79,17 +74,9 @@ MAX_CYCLES = 100
 """Most cycles a looping clip may hold."""
 
 
-def walk_cycles(
-    cycles: int,
-    fps: float = 60.0,
-    vr: float = 1.4,
-    height: float = 1.75,
-    model: str | ControlTable = "calibrated",
-    style: Style | str | None = None,
-    seed: int = 0,
-    constraint: int = 3,
-    phases: bool = False,
-) -> Motion:
+def walk_cycles(cycles: int, fps: float = 60.0, vr: float = 1.4, *,
+                options: WalkOptions | None = None, **settings: Unpack[WalkSettings]
+                ) -> Motion:
     """Exactly ``cycles`` gait cycles of free walking at a constant ``vr`` on a straight line,
     from a left heel strike to the next left heel strike ``cycles`` cycles later, both frames
     included: the last frame is the first again, moved on by the cycles' length, so the clip
@@ -101,10 +88,10 @@ def walk_cycles(
     if isinstance(cycles, bool) or not isinstance(cycles, int | np.integer) or not (
             1 <= cycles <= MAX_CYCLES):
         raise ParameterError("cycles", cycles, f"a whole number of cycles in [1, {MAX_CYCLES}]")
-    check_range("fps", fps, 1.0, 1000.0, unit="Hz")
-    check_range("vr", vr, 0.0, 3.0, low_open=True, unit="Tj/s")
-    table = model if isinstance(model, ControlTable) else load_table(model)
-    sty = _as_style(style)
+    check_range("fps", fps, *FPS_RANGE, unit="Hz")
+    check_range("vr", vr, 0.0, VR_MAX, low_open=True, unit="Tj/s")
+    opts = _one_walker(options, settings)
+    table, sty = opts.model, opts.style
     noisy = [k for k, a in sty.noise_amplitude.items() if np.any(np.asarray(a) != 0.0)]
     if noisy:
         raise ParameterError("style", sty.name or "style",
@@ -113,8 +100,7 @@ def walk_cycles(
     steps = max(1, int(round(period * fps)))  # frames per loop, the last one excluded
     rate = steps / period
     warm = WARMUP_CYCLES * steps  # frames of the warm-up: a whole number of cycles too
-    whole = walk_clip((warm + steps + 1) / rate, rate, vr=Schedule.constant(vr), height=height,
-                      model=table, style=sty, seed=seed, constraint=constraint, phases=phases)
+    whole = walk_clip((warm + steps + 1) / rate, rate, vr=Schedule.constant(vr), options=opts)
     pose = _closed_loop(whole.skeleton, slice_pose(whole.pose, slice(warm, warm + steps + 1)))
     # (from the path's start and time 0: the warm-up's stride and time taken off)
     back = np.array([float(np.asarray(pose.progress)[0]), 0.0, 0.0])
@@ -150,32 +136,18 @@ def _closed_loop(skeleton: Skeleton, pose: Pose) -> Pose:
     return replace(pose, local=new_local, rotations=world, positions=positions, sites=sites)
 
 
-def walk_clip(
-    duration: float,
-    fps: float = 60.0,
-    vr: Schedule | None = None,
-    speed: Schedule | None = None,
-    height: float = 1.75,
-    model: str | ControlTable = "calibrated",
-    path: Path | None = None,
-    public_path: bool = True,
-    style: Style | str | None = None,
-    seed: int = 0,
-    constraint: int = 3,
-    floor: Floor | None = None,
-    phases: bool = False,
-    progress: Progress | None = None,
-) -> Motion:
+def walk_clip(duration: float, fps: float = 60.0, vr: Schedule | None = None,
+              speed: Schedule | None = None, progress: Progress | None = None, *,
+              options: WalkOptions | None = None, **settings: Unpack[WalkSettings]) -> Motion:
     """Walk for ``duration`` seconds at ``fps``, VR (or speed in m/s) following a schedule.
 
     Frames are at t = k / fps, k = 0 .. round(duration fps) - 1, the clip starting at left heel
-    strike (t% = 0) at the start of the path. ``style`` personifies the gait (4.2); its motor
-    settings, if any, are ignored here: the schedule drives. The clip is the concatenation of
-    the chunks of :func:`walk_chunks` (whose arguments these are); ``progress(done, total)``
-    is called after each chunk."""
-    stream = walk_chunks(duration, fps, vr=vr, speed=speed, height=height, model=model,
-                         path=path, public_path=public_path, style=style, seed=seed,
-                         constraint=constraint, floor=floor, phases=phases)
+    strike (t% = 0) at the start of the path. ``style`` personifies the gait (4.2); a VR or
+    speed schedule drives, and with neither the style's walk-motor settings do (as a
+    :class:`~freewalk.walking.crowd.Walker` given no VR). The clip is the concatenation of the
+    chunks of :func:`walk_chunks` (whose arguments these are); ``progress(done, total)`` is
+    called after each chunk."""
+    stream = walk_chunks(duration, fps, vr=vr, speed=speed, options=options, **settings)
     parts: list[Pose] = []
     for chunk in stream:
         parts.append(chunk.pose)
@@ -212,70 +184,84 @@ class ClipStream:
         return self.chunks()
 
 
-def walk_chunks(
-    duration: float,
-    fps: float = 60.0,
-    vr: Schedule | None = None,
-    speed: Schedule | None = None,
-    height: float = 1.75,
-    model: str | ControlTable = "calibrated",
-    path: Path | None = None,
-    public_path: bool = True,
-    style: Style | str | None = None,
-    seed: int = 0,
-    constraint: int = 3,
-    floor: Floor | None = None,
-    phases: bool = False,
-) -> ClipStream:
+def walk_chunks(duration: float, fps: float = 60.0, vr: Schedule | None = None,
+                speed: Schedule | None = None, *, options: WalkOptions | None = None,
+                **settings: Unpack[WalkSettings]) -> ClipStream:
     """The clip of :func:`walk_clip` as a stream of chunks of :data:`CHUNK_FRAMES` frames.
 
     Every argument is checked here, before any frame is computed (the VR schedule at every
-    frame, chunk by chunk). Each chunk runs the prediction and correction (5.1 B-E) on its
-    frames; what links a chunk to the one before is carried: the clock's running integrals
-    t% and dP (trapezoid rule, 5.1 B: the last value and rate) and the support analysis
-    (:class:`~freewalk.walking.correct.SupportState`)."""
-    check_range("duration", duration, 0.0, 24 * 3600.0, low_open=True, unit="s")
-    check_range("fps", fps, 1.0, 1000.0, unit="Hz")
-    h = float(check_height(height))
-    if (vr is None) == (speed is None):
-        raise ParameterError("vr/speed", None, "exactly one of a VR or a speed schedule")
-    table = model if isinstance(model, ControlTable) else load_table(model)
-    frames = max(1, int(round(duration * fps)))
-    tj = LEG_FRACTION * h
-    name = "VR" if vr is not None else "VR (speed / Tj)"
-
-    def vr_at(times: FloatArray) -> FloatArray:
-        values = vr(times) if vr is not None else speed(times) / tj  # type: ignore[misc]
-        return check_range(name, values, 0.0, 3.0, unit="Tj/s")
-
-    size = CHUNK_FRAMES
-    for k in range(0, frames, size):
-        vr_at(np.arange(k, min(frames, k + size)) / fps)
-    sty = _as_style(style)
-    check_constraint(constraint)
-    wm = WalkerModel(table=table, heights=np.array([h]), path=path or Path.line(),
-                     public_path=public_path, seeds=np.array([sty.seed + int(seed)]),
-                     constraint=int(constraint), floor=floor, phases=phases)
-    person = Personification.from_style(sty)
-    rates = noise_rates(person)
+    frame, chunk by chunk). Each chunk runs the pipeline (prediction then correction, 5.1 B-E,
+    5.2) on its frames; what links a chunk to the one before is carried: the clock's running
+    integrals t% and dP (trapezoid rule, 5.1 B: the last value and rate) and the support
+    analysis (:class:`~freewalk.walking.supports.SupportState`)."""
+    frames = check_clip(duration, fps)
+    if vr is not None and speed is not None:
+        raise ParameterError("vr/speed", None, "one of a VR or a speed schedule, not both")
+    opts = _one_walker(options, settings)
+    model = WalkerModel.of(opts)
+    gait_at = _schedule_gait(opts, vr, speed)
+    for k in range(0, frames, CHUNK_FRAMES):
+        gait_at(np.arange(k, min(frames, k + CHUNK_FRAMES)) / fps)
+    person = Personification.from_style(opts.style)
+    rates = person.noise_rates()
     dt = 1.0 / fps
 
     def chunks() -> Iterator[Chunk]:
         t_pct = _RunningIntegral(dt)
         d_pers = _RunningIntegral(dt)
         support = None
-        for k in range(0, frames, size):
-            times = np.arange(k, min(frames, k + size)) / fps
-            gait = free_gait(vr_at(times), table.laws)
-            adapt = adaptation(wm, gait, person)
-            pose, support = pose_at(wm, times, t_pct.next(gait.fc),
-                                    d_pers.next(gait.vr * adapt.lcp_ratio), gait, person,
-                                    {n: times[:, None] * r for n, r in rates.items()}, support,
-                                    walkers=0, frames=True, adapt=adapt)
+        for k in range(0, frames, CHUNK_FRAMES):
+            times = np.arange(k, min(frames, k + CHUNK_FRAMES)) / fps
+            gait = gait_at(times)
+            adapt = adaptation(model.table, gait, person)
+            moment = Moment(time=times, t_pct=t_pct.next(gait.fc),
+                            d_pers=d_pers.next(gait.vr * adapt.lcp_ratio), gait=gait,
+                            person=person,
+                            noise_clock={n: times[:, None] * r for n, r in rates.items()},
+                            adapt=adapt)
+            pose, support = pose_at(model, opts, moment, support, walkers=0, frames=True)
             yield Chunk(start=k, stop=k + times.shape[0], pose=pose)
 
-    return ClipStream(skeleton=make_skeleton(h), fps=float(fps), frames=frames, chunks=chunks,
+    return ClipStream(skeleton=make_skeleton(float(opts.height[0])), fps=float(fps),
+                      frames=frames, chunks=chunks,
                       times=lambda start, stop: np.arange(start, stop) / fps)
+
+
+def check_clip(duration: float, fps: float) -> int:
+    """The frame count of a clip of ``duration`` seconds at ``fps``, both checked."""
+    check_range("duration", duration, 0.0, MAX_DURATION, low_open=True, unit="s")
+    check_range("fps", fps, *FPS_RANGE, unit="Hz")
+    return max(1, int(round(duration * fps)))
+
+
+def _one_walker(options: WalkOptions | None, settings: WalkSettings) -> WalkOptions:
+    """The options of a clip's one walker."""
+    if options is None:
+        return WalkOptions.make(1, **settings)
+    if settings or options.n != 1:
+        raise ParameterError("options", f"{options.n} walkers",
+                             "the options of one walker, without other settings")
+    return options
+
+
+def _schedule_gait(opts: WalkOptions, vr: Schedule | None, speed: Schedule | None
+                   ) -> Callable[[FloatArray], Gait]:
+    """The gait at given times: the free gait of the VR (or speed / Tj) schedule, checked at
+    those times; with neither, the style's walk-motor gait (else the free gait at
+    DEFAULT_VR), constant."""
+    laws = opts.model.laws
+    if vr is None and speed is None:
+        still = _style_gait(opts.style, np.full(1, DEFAULT_VR), opts.model)
+        return lambda times: Gait(*(np.broadcast_to(np.asarray(getattr(still, f.name)),
+                                                    times.shape).copy() for f in fields(Gait)))
+    tj = LEG_FRACTION * float(opts.height[0])
+    name = "VR" if vr is not None else "VR (speed / Tj)"
+
+    def gait_at(times: FloatArray) -> Gait:
+        values = vr(times) if vr is not None else speed(times) / tj  # type: ignore[misc]
+        return free_gait(check_range(name, values, 0.0, VR_MAX, unit="Tj/s"), laws)
+
+    return gait_at
 
 
 def as_stream(clip: Motion | ClipStream, size: int = CHUNK_FRAMES) -> ClipStream:
@@ -350,9 +336,7 @@ def record(walker: Walker, duration: float, fps: float = 60.0) -> Motion:
     """Step ``walker`` for ``duration`` seconds at ``fps`` and keep its poses as a clip: what
     the designer and crowds compute (frame by frame, with their settings' responses and the
     stepped correction), measured like a clip."""
-    check_range("duration", duration, 0.0, 24 * 3600.0, low_open=True, unit="s")
-    check_range("fps", fps, 1.0, 1000.0, unit="Hz")
-    poses = [walker.step(1.0 / fps) for _ in range(max(1, int(round(duration * fps))))]
+    poses = [walker.step(1.0 / fps) for _ in range(check_clip(duration, fps))]
     return motion_of(poses, float(walker.model.heights[0]), fps)
 
 

@@ -1,16 +1,6 @@
-"""Prediction's supports and the correction (4.3, 5.1 E, 5.2): feet that stay planted.
-
-Support requests (5.1 E). A support point of a foot (heel, base, toe, extremity) raises a
-request when the coach puts it under the floor; its priority is the depth (the divergence).
-Only the points the coach's own foot puts lowest request (those within ``LIFT`` of its deepest
-point): a heel the coach raises, or toes its toe joint lifts, are not pulled back down when the
-whole coach foot sinks. A foot is *in contact* from its first request until its support state
-ends (or its leg can no longer reach it, late in the support). When a contact starts,
-the foot is *anchored*: the four points of a flat foot are laid on the floor, turned to the
-foot's heading, through the point that touched first (on a height field, through the heel of
-a foot landing toes up; the rigid sole rests on the two points that carry it). Optionally
-(``phases``) the contact follows the walk motor's support state instead (the paper's
-"mandatory cycle range").
+"""The correction (4.3, 5.2): the legs that keep the supports (:mod:`freewalk.walking.supports`,
+5.1 E) on the floor, with the coach (the prediction, :mod:`freewalk.walking.predict`) as the
+secondary task.
 
 Constraints (4.3), selectable 0-5:
 
@@ -34,101 +24,33 @@ rigidly, continuous in time by construction, one solve (:mod:`freewalk.walking.i
 per frame towards their targets with the coach as the secondary task; the constraints and
 the mandatory ranges are variants of those targets (:class:`Variant`). Everything is
 vectorized: a chunk of frames of one walker (a clip) or one frame of many walkers (a crowd
-step) runs the same code, with the plan carried between chunks in :class:`SupportState`.
+step) runs the same code, with the plan carried between chunks in
+:class:`~freewalk.walking.supports.SupportState`.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from freewalk.checks import BoolArray, FloatArray, IntArray
-from freewalk.model.floor import FlatFloor, Floor
+from freewalk.model.floor import Floor
+from freewalk.model.motor import LEG_FRACTION
 from freewalk.model.rotations import rotvec_matrices
-from freewalk.model.skeleton import FOOT_LENGTH
-from freewalk.walking.ik import DZ_LIMIT, N_DOF, LegGeometry, Tasks, solve
+from freewalk.walking.ik import DZ_LIMIT, LegGeometry, Tasks, solve
+from freewalk.walking.predict import UNIT_SKELETON, Prediction
+from freewalk.walking.supports import (
+    Supports,
+    SupportState,
+    analyse,
+    anchor_layout,
+    heading_of,
+    last_index,
+)
 
-LIFT = 0.006
-"""A point within this height of the floor is held horizontally (it lands and lifts off
-vertically), metres."""
-EARLY_CONTACT = 0.0
-"""A contact may start this fraction of a cycle before the leg's support state begins."""
-RELEASE_MARGIN = 0.0
-"""A contact ends at the latest this fraction of a cycle after the support state."""
-ROLL_SPAN = 0.04
-"""Half the width over which the roll of a foot on the floor follows its slope, metres."""
-ROLL_EASE = 0.15
-"""Seconds over which a landed foot is rolled level on the floor (see :func:`correct`)."""
-REACH_MARGIN = 0.94
-"""A point further from the hip than this fraction of the leg's full reach is out of reach
-(late in the support: the foot takes off there)."""
-HYSTERESIS = 0.002
-"""A contact ends when every point of the foot is this far above the floor, metres."""
-LAYOUT = np.array([-FOOT_LENGTH / 4.0, 0.0, FOOT_LENGTH / 2.0, 3.0 * FOOT_LENGTH / 4.0])
-"""x of heel, base, toe and extremity along a flat foot (fractions of H; y = 0)."""
-SUPPORT_NAMES = ("none", "heel", "base", "toe", "extremity")
-SUPPORT_MODES = ("requests", "phases")
-"""What puts a foot on the floor (5.1 E): support requests, or the walk motor's mandatory
-support and balance ranges (``phases``)."""
-
-
-@dataclass(frozen=True)
-class SupportState:
-    """What the support analysis carries from one chunk of frames to the next, (..., 2)."""
-
-    contact: BoolArray
-    anchors: FloatArray
-    """(..., 2, 4, 3) anchor points of each foot's four support points."""
-    heading: FloatArray
-    """(..., 2) anchored heading (yaw) of each foot, radians."""
-    last_q: FloatArray
-    """(..., 2, 7) the corrected legs of the last frame."""
-    blocked: BoolArray = field(default_factory=lambda: np.zeros(2, dtype=bool))
-    """(..., 2) a foot that took off out of reach waits for its next support state."""
-    in_support: BoolArray = field(default_factory=lambda: np.zeros(2, dtype=bool))
-    """(..., 2) the walk motor's support state of the last frame."""
-    start_time: FloatArray = field(default_factory=lambda: np.full(2, -np.inf))
-    """(..., 2) time when the current (or last) contact began, seconds."""
-    last_offset: FloatArray = field(default_factory=lambda: np.zeros((2, 7)))
-    """(..., 2, 7) the planned offset of each foot from its coach in the last frame."""
-    last_phase: FloatArray = field(default_factory=lambda: np.zeros(2))
-    """(..., 2) t% of each leg in the last frame."""
-    release_offset: FloatArray = field(default_factory=lambda: np.zeros((2, 7)))
-    """(..., 2, 7) the offset when the last contact ended (it fades out over the swing)."""
-    release_rate: FloatArray = field(default_factory=lambda: np.zeros((2, 7)))
-    """(..., 2, 7) its rate of change then, per cycle."""
-    release_phase: FloatArray = field(default_factory=lambda: np.full(2, -1.0))
-    """(..., 2) t% when the last contact ended (-1: no contact yet)."""
-    swing_lift: FloatArray = field(default_factory=lambda: np.zeros(2))
-    """(..., 2) how far a swinging foot was lifted with the pelvis in its last frame of swing."""
-    dz_filter: FloatArray = field(default_factory=lambda: np.full(2, np.nan))
-    """(..., 2) the pelvis offset's preferred value and rate, filtered (NaN: not yet)."""
-    dz_rise: FloatArray = field(default_factory=lambda: np.full(2, np.nan))
-    """(..., 2) the pelvis offset and its rate after its rise filter (NaN: not yet)."""
-    last_time: FloatArray = field(default_factory=lambda: np.full((), np.nan))
-    """Time of the last frame, seconds (NaN: none yet)."""
-
-    @staticmethod
-    def empty(batch: tuple[int, ...]) -> SupportState:
-        return SupportState(
-            contact=np.zeros((*batch, 2), dtype=bool),
-            anchors=np.zeros((*batch, 2, 4, 3)),
-            heading=np.zeros((*batch, 2)),
-            last_q=np.full((*batch, 2, N_DOF), np.nan),
-            blocked=np.zeros((*batch, 2), dtype=bool),
-            in_support=np.ones((*batch, 2), dtype=bool),
-            start_time=np.full((*batch, 2), -np.inf),
-            last_offset=np.zeros((*batch, 2, 7)),
-            last_phase=np.zeros((*batch, 2)),
-            release_offset=np.zeros((*batch, 2, 7)),
-            release_rate=np.zeros((*batch, 2, 7)),
-            release_phase=np.full((*batch, 2), -1.0),
-            swing_lift=np.zeros((*batch, 2)),
-            dz_filter=np.full((*batch, 2), np.nan),
-            dz_rise=np.full((*batch, 2), np.nan),
-            last_time=np.full((), np.nan),
-        )
+LEG_GEOMETRY = LegGeometry.of(UNIT_SKELETON)
+"""The legs of the standard skeleton as the correction's IK sees them."""
 
 
 @dataclass(frozen=True)
@@ -147,172 +69,26 @@ class Correction:
     """(F, ...) largest remaining constraint error, metres."""
     state: SupportState
 
-
-def _heading(foot_x: FloatArray) -> FloatArray:
-    return np.asarray(np.arctan2(foot_x[..., 1], foot_x[..., 0]))
-
-
-def _anchor_layout(first: IntArray, point: FloatArray, heading: FloatArray, height: FloatArray,
-                   floor: Floor) -> FloatArray:
-    """The four anchor points (..., 4, 3) of a flat foot through ``point`` (..., 3), where
-    ``first`` (...) is the support point that touched first."""
-    lay = LAYOUT * np.asarray(height)[..., None]  # (..., 4)
-    rel = lay - np.take_along_axis(lay, first[..., None], axis=-1)  # (..., 4)
-    c, s = np.cos(heading)[..., None], np.sin(heading)[..., None]
-    xy = point[..., None, :2] + np.stack([c * rel, s * rel], axis=-1)
-    z = _rest_on(rel, floor.height(xy))
-    # On a slope the rigid sole keeps its length: its points come closer horizontally by the
-    # cosine of the sole's pitch. One refinement lays them again at those distances.
-    span = rel[..., -1] - rel[..., 0]
-    slope = (z[..., -1] - z[..., 0]) / np.where(np.abs(span) > 1e-9, span, 1.0)
-    rel = rel / np.sqrt(1.0 + slope * slope)[..., None]
-    xy = point[..., None, :2] + np.stack([c * rel, s * rel], axis=-1)
-    z = _rest_on(rel, floor.height(xy))
-    return np.concatenate([xy, z[..., None]], axis=-1)
-
-
-def _rest_on(x: FloatArray, ground: FloatArray) -> FloatArray:
-    """Heights (..., 4) of a rigid foot's points (along-foot positions ``x``) resting on
-    uneven ground: the lowest straight line that no ground point rises above (the foot rocks
-    onto the two points that carry it). On flat ground this is the ground itself."""
-    best = np.full(ground.shape, np.inf)
-    best_sum = np.full(ground.shape[:-1], np.inf)
-    for i in range(4):
-        for j in range(i + 1, 4):
-            xi, xj = x[..., i : i + 1], x[..., j : j + 1]
-            zi, zj = ground[..., i : i + 1], ground[..., j : j + 1]
-            slope = (zj - zi) / np.where(np.abs(xj - xi) > 1e-9, xj - xi, 1.0)
-            line = zi + slope * (x - xi)
-            ok = (line >= ground - 1e-9).all(axis=-1) & (line.sum(axis=-1) < best_sum)
-            best = np.where(ok[..., None], line, best)
-            best_sum = np.where(ok, line.sum(axis=-1), best_sum)
-    return np.asarray(np.where(np.isfinite(best), best, ground))
-
-
-def _last_index(flags: BoolArray, initial: int) -> IntArray:
-    """Running index of the last frame (axis 0) where ``flags`` held; ``initial`` before."""
-    idx = np.arange(flags.shape[0]).reshape((-1,) + (1,) * (flags.ndim - 1))
-    marks = np.where(flags, idx, initial)
-    return np.asarray(np.maximum.accumulate(marks, axis=0))
-
-
-def correct(
-    geo: LegGeometry,
-    times: FloatArray,
-    root: FloatArray,
-    root_rot: FloatArray,
-    height: FloatArray,
-    q_coach: FloatArray,
-    sites: FloatArray,
-    foot_x: FloatArray,
-    in_support: BoolArray,
-    state: SupportState,
-    constraint: int,
-    floor: Floor | None = None,
-    phases: bool = False,
-    iterations: int = 6,
-    phase: FloatArray | None = None,
-    stance: FloatArray | None = None,
-    foot_y: FloatArray | None = None,
-) -> Correction:
-    """Supports and correction for a chunk of frames (axis 0) of a batch (axes 1..).
-
-    ``root``/``root_rot`` are the predicted pelvis, ``q_coach`` (F, ..., 2, 7) the coach legs
-    (radians), ``sites`` (F, ..., 2, 4, 3) and ``foot_x`` (F, ..., 2, 3) their support points
-    and foot axes, ``in_support`` (F, ..., 2) the walk motor's support states, ``foot_y``
-    (F, ..., 2, 3) the coach feet's transverse axes (their roll; level if not given)."""
-    fl = floor if floor is not None else FlatFloor()
-    if phase is None:
-        phase = np.where(in_support, 0.0, 0.5)
-    if stance is None:
-        stance = np.full(in_support.shape[:-1], 0.6)
-    h = np.broadcast_to(np.asarray(height, dtype=np.float64), root.shape[:-1])
-    ground = fl.height(sites)  # (F, ..., 2, 4)
-    depth = ground - sites[..., 2]
-    if phases:
-        on = in_support
-        off = ~in_support
-    else:
-        # A contact may begin while the leg is in its support state, or just before it (an
-        # early heel strike); in mid-swing a point under the floor only gets lifted (below).
-        near = depth > -LIFT
-        early = phase > 1.0 - EARLY_CONTACT  # only the heel or the base may land early
-        on = ((near & in_support[..., None]).any(axis=-1)
-              | ((near[..., :2]).any(axis=-1) & early))
-        # ... and a contact ends when the foot lifts off, or at the latest a little after the
-        # leg's support state is over (so a coach that drags its toe still swings)
-        late = ~in_support & (phase - stance[..., None] > RELEASE_MARGIN) & ~early
-        # (a foot that landed stays in contact through its support state, held in place even
-        # where its coach lifts it: it then hovers, see _planned)
-        lifted = (depth < -(LIFT + HYSTERESIS)).all(axis=-1) & ~in_support
-        off = lifted | late
-    uneven = constraint == 5
-    contact, start, anchors, headings = _contacts(on, off, state, depth, sites, foot_x, h, fl,
-                                                  uneven)
-    if not phases and constraint >= 3:
-        # A foot its leg can no longer reach late in the support (a stride longer than the
-        # legs) takes off there, and no new contact starts before its next support state.
-        # (Constraints 1 and 2 let the foot follow its coach horizontally: always in reach.)
-        lost = late_unreachable(geo, root, root_rot, h, anchors, contact, phase)
-        held = depth > -LIFT
-        cut = (held & ~lost).sum(axis=-1) == 0
-        cut &= (held & lost).any(axis=-1)
-        if cut.any() or state.blocked.any():
-            begins = in_support & ~np.concatenate([state.in_support[None], in_support[:-1]])
-            last_cut = _last_index(cut, np.where(state.blocked, -1, -3)[None].astype(int)[0])
-            last_begin = _last_index(begins, -2)
-            blocked = last_cut > last_begin
-            contact, start, anchors, headings = _contacts(
-                on & ~blocked, off | cut, state, depth, sites, foot_x, h, fl, uneven)
-            lost = late_unreachable(geo, root, root_rot, h, anchors, contact, phase)
-        else:
-            blocked = np.zeros_like(contact)
-    else:
-        blocked = np.zeros_like(contact)
-
-    # Which points are requested now (their priority: the depth). A requested point above
-    # the floor is held at its anchor horizontally and follows its coach down or up.
-    # With ``phases`` (a mandatory support range), a foot in its support state is on the
-    # floor however high its coach holds it: the coach foot is lowered onto the floor.
-    lowered = np.maximum(-depth.max(axis=-1, keepdims=True), 0.0) if phases else 0.0
-    requested = (depth + lowered > -LIFT) & contact[..., None]
-    # ... and only the points the coach's own foot puts lowest: a point the coach lifts by
-    # more than LIFT above its foot's deepest point (a heel rising, toes raised by the toe
-    # joint) is not pulled down, however deep the whole coach foot sinks
-    requested &= depth > depth.max(axis=-1, keepdims=True) - LIFT
-    if not phases and constraint >= 3:
-        # points out of reach late in the support let go (the foot rolls onto the others)
-        requested &= ~lost
-    flat = requested[..., 1] | (requested[..., 0] & requested[..., 2:].any(axis=-1))
-    deepest = 1 + np.argmax(np.where(requested, depth, -np.inf), axis=-1)
-    support = np.where(contact, np.where(flat, 2, deepest), 0)  # a flat foot is on its base
-
-    # A foot lands with its coach's roll and is rolled level on the floor over ROLL_EASE
-    # seconds of contact (at once it would snap the ankle by up to 13 deg).
-    tb = np.broadcast_to(times.reshape((-1,) + (1,) * (contact.ndim - 1)), contact.shape)
-    k_start = _last_index(start, -1)
-    t_start = np.where(k_start >= 0, np.take_along_axis(tb, np.maximum(k_start, 0), axis=0),
-                       state.start_time[None])
-    u_roll = np.clip((tb - t_start) / ROLL_EASE, 0.0, 1.0)
-    coach_roll = foot_y[..., 2] if foot_y is not None else np.zeros(contact.shape)
-    roll_from = (1.0 - u_roll * u_roll * (3.0 - 2.0 * u_roll)) * coach_roll
-    carried = replace(state, contact=contact[-1], anchors=anchors[-1], heading=headings[-1],
-                      blocked=blocked[-1], in_support=in_support[-1], start_time=t_start[-1])
+def correct(pred: Prediction, state: SupportState, constraint: int, phases: bool = False,
+            iterations: int = 6) -> Correction:
+    """Supports (5.1 E) and correction (5.2) of a chunk of the prediction ``pred``, frames
+    first (axis 0) then the batch: the legs that keep the supports on the floor, with the
+    coach as the secondary task."""
+    sup = analyse(LEG_GEOMETRY, pred, state, constraint, phases)
     if constraint == 0:
-        return Correction(q=q_coach.copy(), dz=np.zeros(root.shape[:-1]), contact=contact,
-                          support=support.astype(np.intp),
-                          residual=np.zeros(root.shape[:-1]),
-                          state=replace(carried, last_q=q_coach[-1]))
+        batch = pred.root.shape[:-1]
+        return Correction(q=pred.q_coach.copy(), dz=np.zeros(batch), contact=sup.contact,
+                          support=sup.support, residual=np.zeros(batch),
+                          state=replace(sup.carried, last_q=pred.q_coach[-1]))
     q, dz, residual, planned = _planned(
-        geo, times, root, root_rot, h, q_coach, contact, anchors, headings, phase, fl, state,
-        roll_from, tb - t_start, in_support, iterations,
-        Variant(hold=constraint >= 3, tilt=constraint != 1, uneven=uneven, phases=phases))
-    return Correction(q=q, dz=dz, contact=contact, support=support.astype(np.intp),
-                      residual=residual,
-                      state=replace(planned, contact=carried.contact, anchors=carried.anchors,
-                                    heading=carried.heading, blocked=carried.blocked,
-                                    in_support=carried.in_support,
-                                    start_time=carried.start_time))
+        LEG_GEOMETRY, pred, sup, state, iterations,
+        Variant(hold=constraint >= 3, tilt=constraint != 1, uneven=constraint == 5,
+                phases=phases))
+    c = sup.carried
+    return Correction(q=q, dz=dz, contact=sup.contact, support=sup.support, residual=residual,
+                      state=replace(planned, contact=c.contact, anchors=c.anchors,
+                                    heading=c.heading, blocked=c.blocked,
+                                    in_support=c.in_support, start_time=c.start_time))
 
 
 TASK_FIELDS = ("point", "point_w", "height", "height_w", "pitch", "pitch_w", "lateral", "yaw_w",
@@ -335,66 +111,10 @@ def _put(a: FloatArray, rows: IntArray, values: FloatArray, trailing: int) -> No
     a.reshape(int(np.prod(lead)), *a.shape[a.ndim - trailing:])[rows] = values
 
 
-def _contacts(on: BoolArray, off: BoolArray, state: SupportState, depth: FloatArray,
-              sites: FloatArray, foot_x: FloatArray, h: FloatArray, fl: Floor,
-              uneven: bool = False) -> tuple[BoolArray, BoolArray, FloatArray, FloatArray]:
-    """Contacts from the requests (a Schmitt trigger over the frames, carried between
-    chunks) and the anchors laid when each begins."""
-    carried = state.contact[None]
-    last_on = _last_index(on, -1)
-    last_off = _last_index(off, -1)
-    last_on = np.where((last_on < 0) & carried, -1, np.where(last_on < 0, -3, last_on))
-    last_off = np.where((last_off < 0) & ~carried, -2, np.where(last_off < 0, -4, last_off))
-    contact = last_on > last_off
-    before = np.concatenate([carried, contact[:-1]], axis=0)
-    start = contact & ~before
-    # Anchors: laid when a contact starts, carried while it lasts.
-    first = np.argmax(depth, axis=-1)  # the deepest point touched first
-    if uneven:
-        # (on a height field the deepest point of the coach is where the ground rises, not
-        # what lands: a foot landing toes up is laid through its heel, where it comes down)
-        first = np.where(foot_x[..., 2] > 0.0, 0, first)
-    point = np.take_along_axis(sites, first[..., None, None], axis=-2)[..., 0, :]
-    heading = _heading(foot_x)
-    new_anchor = _anchor_layout(first, point, heading, h[..., None], fl)
-    if not np.isfinite(np.asarray(state.last_time)).any():
-        # the walk's first frame: its feet did not land, they are where the coach has them
-        # (a foot rolling on its toes is not laid flat from its deepest point)
-        # (the points ahead of a deepest ball: a foot rolling on its toes)
-        ahead = (np.arange(4) >= first[0][..., None]) & (first[0] >= 2)[..., None]
-        laid0 = sites[0].copy()
-        laid0[..., 2] = fl.height(sites)[0]
-        new_anchor[0] = np.where(ahead[..., None], laid0, new_anchor[0])
-    k_start = _last_index(start, -1)
-    use_new = k_start >= 0
-    pick = np.maximum(k_start, 0)
-    anchors = np.where(use_new[..., None, None],
-                       np.take_along_axis(new_anchor, pick[..., None, None], axis=0),
-                       state.anchors[None])
-    headings = np.where(use_new, np.take_along_axis(heading, pick, axis=0), state.heading[None])
-    return contact, start, anchors, headings
-
-
-def _late(contact: BoolArray, phase: FloatArray) -> BoolArray:
-    """Feet (..., 2) in contact past mid-support, where points may go out of reach."""
-    return np.asarray(contact & (phase > 0.4) & (phase < 0.9))
-
-
-def late_unreachable(geo: LegGeometry, root: FloatArray, root_rot: FloatArray, h: FloatArray,
-                     anchors: FloatArray, contact: BoolArray, phase: FloatArray) -> BoolArray:
-    """Points (..., 2, 4) of feet past mid-support that their leg can no longer reach."""
-    hip = root[..., None, :] + np.einsum("...ij,sj->...si", root_rot, geo.hip) * h[
-        ..., None, None]
-    reach = (np.linalg.norm(geo.knee, axis=-1) + np.linalg.norm(geo.ankle, axis=-1))[:, None]
-    to_site = np.stack([geo.heel_site, geo.base_site, geo.toe,
-                        geo.toe + geo.extremity_site], axis=-2)  # (2, 4, 3) from the ankle
-    reach = (reach + np.linalg.norm(to_site, axis=-1)) * h[..., None, None]  # (..., 2, 4)
-    dist = np.linalg.norm(anchors - hip[..., None, :], axis=-1)
-    return np.asarray((dist > REACH_MARGIN * reach) & _late(contact, phase)[..., None])
-
-
 # --- The planned correction (constraints 3-5 with support requests) -------------------------
 
+ROLL_SPAN = 0.04
+"""Half the width over which the roll of a foot on the floor follows its slope, metres."""
 PIVOT_BAND = 0.1
 """Width (sine of the pitch) over which the point a landed foot pivots about passes from its
 heel to its ball and from its ball to its toes' extremity."""
@@ -634,8 +354,8 @@ def _approach(sites: FloatArray, ball: FloatArray, foot_x: FloatArray,
     floor it is coming down on (the sole's pitch of anchors laid through its heel, as far as
     :func:`_slope_tilt` tilts a foot on the floor), eased in over the last APPROACH of its
     swing: it lands already tilted. Zero on flat ground."""
-    heading = _heading(foot_x)
-    laid = _anchor_layout(np.zeros(heading.shape, dtype=np.intp), sites[..., 0, :], heading,
+    heading = heading_of(foot_x)
+    laid = anchor_layout(np.zeros(heading.shape, dtype=np.intp), sites[..., 0, :], heading,
                           h[..., None], fl)
     sole = laid[..., 3, :] - laid[..., 0, :]
     slope = sole[..., 2] / np.maximum(np.linalg.norm(sole, axis=-1), 1e-9)
@@ -729,13 +449,9 @@ class Variant:
     is on the floor from its first frame, however high its coach holds it."""
 
 
-def _planned(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: FloatArray,
-             h: FloatArray,
-             q_coach: FloatArray, contact: BoolArray, anchors: FloatArray,
-             headings: FloatArray, phase: FloatArray, fl: Floor, state: SupportState,
-             roll_from: FloatArray, since: FloatArray, in_support: BoolArray,
-             iterations: int, variant: Variant = Variant()
-             ) -> tuple[FloatArray, FloatArray, FloatArray, SupportState]:
+def _planned(geo: LegGeometry, pred: Prediction, sup: Supports, state: SupportState,
+             iterations: int, variant: Variant) -> tuple[FloatArray, FloatArray, FloatArray,
+                                                         SupportState]:
     """The correction as a plan, continuous in time by construction.
 
     Each foot's target is its coach foot moved rigidly. On the floor, the move keeps the
@@ -751,6 +467,11 @@ def _planned(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Fl
     of these targets (see :class:`Variant`)."""
     from freewalk.walking.ik import leg_fk
 
+    times, root, root_rot, h = pred.time, pred.root, pred.local[..., 0, :, :], pred.heights
+    q_coach, phase, fl = pred.q_coach, pred.cycle.phase, pred.floor
+    in_support = pred.cycle.support.astype(bool)
+    contact, anchors, headings = sup.contact, sup.anchors, sup.headings
+    roll_from, since = sup.roll_from, sup.since
     uneven = variant.uneven
     st = leg_fk(geo, root, root_rot, q_coach, h)
     sites = st.sites  # (F, ..., 2, 4, 3)
@@ -759,7 +480,7 @@ def _planned(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Fl
         # every frame, its heading its coach's: only the heights are corrected)
         anchors = sites.copy()
         anchors[..., 2] = fl.height(sites)
-        headings = _heading(st.foot_x)
+        headings = heading_of(st.foot_x)
     ankle = st.pivots[..., 4, :]  # (F, ..., 2, 3)
     hip = st.pivots[..., 0, :]
     # the pivot: heel while the coach's toes are up, then the ball, then the extremity
@@ -799,8 +520,7 @@ def _planned(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Fl
     # (a landed point comes down from the swing's clearance over LAND_EASE, held in place)
     # (not the first contact of a walk: that one has no swing before it)
     prev_c = np.concatenate([state.contact[None], contact[:-1]], axis=0)
-    swung = (state.release_phase[None] >= 0.0) | np.logical_or.accumulate(
-        prev_c & ~contact, axis=0)
+    swung = state.swung[None] | np.logical_or.accumulate(prev_c & ~contact, axis=0)
     down = np.where(swung, SWING_LIFT, 0.0) * (
         1.0 - _smootherstep(np.clip(since / LAND_EASE, 0.0, 1.0)))
     # (measured from the floor: on a height field an anchor may stand above it, where the
@@ -936,7 +656,7 @@ def _planned(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Fl
     rate = np.where(ok[..., None], (off_s - prev_off) / np.where(ok, dphi, 1.0)[..., None],
                     0.0)
     # released: from the last frame in contact
-    k_last = _last_index(contact, -1)
+    k_last = last_index(contact, -1)
     seen = k_last >= 0
     pick = np.maximum(k_last, 0)
     r_off = np.where(seen[..., None], np.take_along_axis(off_s, pick[..., None], axis=0),
@@ -1018,7 +738,7 @@ def _planned(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Fl
 
     soft = _smooth_max(_smooth_max(need[..., 0], need[..., 1], DZ_SOFTNESS), prefer,
                        DZ_PREFER_SOFTNESS)
-    limit = DZ_LIMIT * 0.53 * h
+    limit = DZ_LIMIT * LEG_FRACTION * h
     dz = -_saturate(soft, limit)
     # (the pelvis rises through a filter, never above what the legs allow: released by a
     # leg that takes off, it rises over DZ_RISE_TIME instead of within a few frames)
@@ -1037,7 +757,7 @@ def _planned(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Fl
         swing_lift = swing_lift - raise_by
     # ... and a foot that lands so lifted comes down onto its anchor over LAND_EASE (held
     # in place): the lift of its last frame in the swing, fading
-    k_swing = _last_index(~contact, -1)
+    k_swing = last_index(~contact, -1)
     landed_lift = np.where(k_swing >= 0,
                            np.take_along_axis(swing_lift, np.maximum(k_swing, 0), axis=0),
                            state.swing_lift[None])
@@ -1082,7 +802,7 @@ def _planned(geo: LegGeometry, times: FloatArray, root: FloatArray, root_rot: Fl
         residual = _contact_miss(geo, root, root_rot, h, q_sol, dz, pts, contact)
     new = replace(state, swing_lift=np.where(contact[-1], landed_lift[-1], swing_lift[-1]),
                   dz_filter=dz_filter, dz_rise=dz_rise,
-                  last_time=np.asarray(times[-1], dtype=float),
+                  last_time=np.asarray(times[-1], dtype=float), swung=swung[-1],
                   last_offset=off_s[-1], last_phase=phase[-1], release_offset=r_off[-1],
                   release_rate=r_rate[-1], release_phase=r_phase[-1], last_q=q_sol[-1])
     return q_sol, dz, np.asarray(residual), new

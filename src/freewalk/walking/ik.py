@@ -34,7 +34,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from freewalk.checks import FloatArray
-from freewalk.model.rotations import axis_rotation
+from freewalk.model.motor import LEG_FRACTION
 from freewalk.model.skeleton import JOINT_INDEX, Skeleton
 
 DOFS = ("hip_adduction", "hip_flexion", "hip_rotation", "knee_flexion", "ankle_flexion",
@@ -57,8 +57,6 @@ POLISH_DAMPING = 0.1
 """Damping of those iterations, relative to the others."""
 DZ_LIMIT = 0.08
 """Largest pelvis drop or rise the correction may use, in leg lengths."""
-LEG_LENGTH = 0.53
-"""Leg length, in body heights (the unit of :data:`DZ_LIMIT`)."""
 STEP_LIMIT = 0.15
 """Largest change of a joint angle in one iteration, radians (the trust region)."""
 DZ_STEP = 0.02
@@ -98,26 +96,6 @@ class LegGeometry:
         return np.ascontiguousarray(np.stack(
             [self.hip, self.knee, self.ankle, self.toe, self.heel_site, self.base_site,
              self.extremity_site]), dtype=np.float64)
-
-
-def _rx(a: FloatArray) -> FloatArray:
-    return axis_rotation(0, a)
-
-
-def _ry(a: FloatArray) -> FloatArray:
-    return axis_rotation(1, a)
-
-
-def _rz(a: FloatArray) -> FloatArray:
-    return axis_rotation(2, a)
-
-
-def leg_rotations(q: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-    """Local rotations of UpLeg, Leg, Foot and ToeBase from q (..., 2, 7) in radians:
-    Rx(-s add) Ry(-flex) Rz(s rot), Ry(knee), Ry(-ankle) Rx(-s inversion), Ry(-toe)."""
-    s = SIDES
-    up = _rx(-s * q[..., 0]) @ _ry(-q[..., 1]) @ _rz(s * q[..., 2])
-    return up, _ry(q[..., 3]), _ry(-q[..., 4]) @ _rx(-s * q[..., 6]), _ry(-q[..., 5])
 
 
 @dataclass(frozen=True)
@@ -268,7 +246,7 @@ def solve(
     for k in range(6):
         foot[..., k] = arrays[12 + k]
     params = np.array([iterations, POLISH, POLISH_DAMPING, damping, attraction,
-                       1.0 if allow_pelvis else 0.0, DZ_LIMIT * LEG_LENGTH, STEP_LIMIT,
+                       1.0 if allow_pelvis else 0.0, DZ_LIMIT * LEG_FRACTION, STEP_LIMIT,
                        DZ_STEP], dtype=np.float64)
     q = np.empty((*batch, 2, N_DOF))
     dz = np.empty(batch)

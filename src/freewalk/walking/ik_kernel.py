@@ -90,7 +90,7 @@ def fk_row(geo: FloatArray, root: FloatArray, rr: FloatArray, q: FloatArray, h: 
     ``rr`` (3, 3), joint angles ``q`` (2, 7) radians, body height ``h`` metres. The local
     rotations are Rx(-s add) Ry(-flex) Rz(s rot) at the hip, Ry(knee), Ry(-ankle)
     Rx(-s inversion) at the ankle and Ry(-toe) at the toe
-    (:func:`freewalk.walking.ik.leg_rotations`).
+    (:func:`freewalk.model.pose.set_legs`).
     Writes ``sites``, ``frames``, ``axes`` and ``pivots``; ``rot`` (7, 3, 3) is scratch."""
     r_add, r_flex, r_up, r_knee, r_mid, r_foot, r_toe = (
         rot[0], rot[1], rot[2], rot[3], rot[4], rot[5], rot[6])

@@ -1,0 +1,84 @@
+"""One pass of the paper's functional diagram (Fig. 9): prediction then correction -> Pose.
+
+:func:`pose_at` runs the prediction (:func:`freewalk.walking.predict.predict`, 5.1 A-D), the
+support analysis and correction (:func:`freewalk.walking.correct.correct`, 5.1 E and 5.2),
+puts the corrected legs on the skeleton and returns the :class:`~freewalk.walking.records.Pose`.
+The batch axis is always first: the walkers of a crowd's step, or the frames of one walker's
+chunk of a clip (``frames=True``), which the correction sees as its time axis.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+import numpy as np
+
+from freewalk.model.floor import LevelFloor
+from freewalk.model.pose import set_legs
+from freewalk.model.skeleton import JOINT_INDEX, forward_kinematics, site_positions
+from freewalk.walking.correct import correct
+from freewalk.walking.options import WalkOptions
+from freewalk.walking.predict import UNIT_SKELETON, Prediction, Walkers, predict
+from freewalk.walking.records import Moment, Pose, WalkerModel
+from freewalk.walking.supports import SupportState
+
+LEG_CHAIN = tuple(JOINT_INDEX[side + name] for side in ("Left", "Right")
+                  for name in ("UpLeg", "Leg", "Foot", "ToeBase"))
+"""The joints whose world placement the correction changes."""
+ITERATIONS = 6
+"""Iterations of the correction's IK solve per step (5.2)."""
+
+
+def pose_at(model: WalkerModel, options: WalkOptions, moment: Moment,
+            support: SupportState | None = None, walkers: Walkers | None = None,
+            frames: bool = False, iterations: int = ITERATIONS) -> tuple[Pose, SupportState]:
+    """Prediction then correction (5.1, 5.2) at ``moment``.
+
+    The batch is either walkers (one frame: ``frames=False``) or the frames of one walker
+    (``frames=True``, chronological, ``walkers`` selecting it). ``support`` carries the support
+    analysis between calls; the new one is returned with the pose."""
+    pred = predict(model, options, moment, walkers)
+    batch = () if frames else np.shape(pred.arc)
+    prev = support if support is not None else SupportState.empty(batch)
+    corr = correct(pred if frames else _frames_first(pred), prev, options.constraint,
+                   options.phases, iterations)
+
+    def own(a: Any) -> Any:
+        return np.asarray(a) if frames else np.asarray(a)[0]
+
+    local, root, rel, world, sites = pred.local, pred.root, pred.rel, pred.world, pred.sites
+    if options.constraint != 0:
+        set_legs(local, own(corr.q))
+        root = root + own(corr.dz)[..., None] * pred.frame.up
+        # only the legs changed: recompute their joints
+        forward_kinematics(UNIT_SKELETON, local, np.zeros(3), (rel, world, LEG_CHAIN))
+        sites = root[..., None, :] + pred.heights[..., None, None] * site_positions(
+            UNIT_SKELETON, rel, world)
+    pose = Pose(
+        time=np.asarray(moment.time, dtype=np.float64),
+        positions=root[..., None, :] + pred.heights[..., None, None] * rel,
+        rotations=world, local=local, sites=sites, phase=pred.cycle.phase,
+        support=pred.cycle.support, double_support=pred.cycle.double_support,
+        gait=moment.gait, contact=own(corr.contact).astype(bool),
+        active_support=own(corr.support).astype(np.intp), residual=own(corr.residual),
+        coach=pred.q_coach, progress=pred.arc,
+    )
+    return pose, corr.state
+
+
+def _frames_first(pred: Prediction) -> Prediction:
+    """The prediction of one frame of a batch of walkers with a frame axis of one put first
+    (the correction's time axis)."""
+    def lift(a: Any) -> Any:
+        return np.asarray(a)[None]
+
+    floor = pred.floor
+    if isinstance(floor, LevelFloor):
+        floor = LevelFloor(lift(floor.z))
+    return dataclasses.replace(
+        pred, time=np.asarray(pred.time).reshape(1), heights=lift(pred.heights),
+        cycle=type(pred.cycle)(*(lift(a) for a in pred.cycle)), stance=lift(pred.stance),
+        q_coach=lift(pred.q_coach), local=lift(pred.local), root=lift(pred.root),
+        rel=lift(pred.rel), world=lift(pred.world), sites=lift(pred.sites), arc=lift(pred.arc),
+        floor=floor)

@@ -1,0 +1,160 @@
+"""The prediction (5.1 A-D): from where a batch is in its walk to the coach's pose.
+
+In the order of the paper's functional diagram (Fig. 9): the trajectories at t% (3.4, 3.5,
+Appendices A and B) -> personification (4.2) -> the primary adaptation (4.3, 5.1 C) -> the feet
+turned ahead on a curved path -> the coach legs (5.1 C) -> the root on the path and on the
+floor (5.1 D) -> forward kinematics of the standard skeleton (3.1). The result,
+:class:`Prediction`, is what the correction (:mod:`freewalk.walking.correct`, 5.2) starts from.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from freewalk.checks import FloatArray, IntArray
+from freewalk.model.floor import Floor, LevelFloor
+from freewalk.model.motor import LEG_FRACTION, Gait
+from freewalk.model.personify import personify
+from freewalk.model.pose import coach_legs, local_rotations
+from freewalk.model.skeleton import (
+    JOINT_INDEX,
+    forward_kinematics,
+    make_skeleton,
+    site_positions,
+)
+from freewalk.model.trajectories import ControlTable, evaluate
+from freewalk.paths import LinePath, PathFrame
+from freewalk.walking.adapt import Adaptation, primary_adaptation
+from freewalk.walking.clock import CycleState, cycle_state
+from freewalk.walking.options import WalkOptions
+from freewalk.walking.records import Moment, Personification, WalkerModel
+from freewalk.walking.turning import support_lead, turn_ahead
+
+UNIT_SKELETON = make_skeleton(1.0)
+"""The standard skeleton for H = 1 m: every length scales with the height."""
+FEET = (JOINT_INDEX["LeftFoot"], JOINT_INDEX["RightFoot"])
+RIDE_SPAN = 0.4
+"""Half the length, metres, of the stretch of path around the body over which a world floor's
+height is averaged for the body to ride on (constraint 5): about half a stride, so that bumps
+move the feet, not the whole body."""
+RIDE_SAMPLES = 5
+"""Points over that stretch."""
+
+Walkers = int | slice | IntArray
+
+
+@dataclass(frozen=True)
+class Prediction:
+    """The coach's pose of a batch (leading axes ``...``) and what the correction needs."""
+
+    time: FloatArray
+    """Seconds: (F,) for the frames of a clip's chunk, () for a crowd's step (its walkers
+    share the time)."""
+    heights: FloatArray
+    """(...) body heights H, metres."""
+    cycle: CycleState
+    """(..., 2) each leg's t% and support state (5.1 B)."""
+    stance: FloatArray
+    """(...) the support state's share of the cycle."""
+    q_coach: FloatArray
+    """(..., 2, 7) the coach legs, radians (5.1 C)."""
+    local: FloatArray
+    """(..., 21, 3, 3) joint rotations; entry 0 is the root's world orientation."""
+    root: FloatArray
+    """(..., 3) world position of the root, metres."""
+    rel: FloatArray
+    """(..., 21, 3) joint positions relative to the root, for H = 1 m."""
+    world: FloatArray
+    """(..., 21, 3, 3) world joint orientations."""
+    sites: FloatArray
+    """(..., 8, 3) world support sites (skeleton.SITE_NAMES)."""
+    frame: PathFrame
+    """The path's frame at the body's arc length."""
+    arc: FloatArray
+    """(...) the body's arc length along the path, metres."""
+    floor: Floor
+    """The floor the supports stand on: the world floor, or the virtual floor (3.6, 4.3)."""
+
+    def sites_per_foot(self) -> FloatArray:
+        """(..., 2, 4, 3) the sites of each foot: heel, base, toe, extremity."""
+        return self.sites.reshape(*self.sites.shape[:-2], 2, 4, 3)
+
+    def feet_axes(self, axis: int) -> FloatArray:
+        """(..., 2, 3) the feet's world ``axis`` (0: x, along the foot; 1: y, across)."""
+        return np.asarray(self.world[..., FEET, :, :][..., axis])
+
+
+def predict(model: WalkerModel, options: WalkOptions, moment: Moment,
+            walkers: Walkers | None = None) -> Prediction:
+    """The coach's pose at ``moment`` (5.1 A-D) for the walkers ``walkers`` of the model
+    (all by default; one walker's index for a clip, whose batch axis is then its frames)."""
+    sel = slice(None) if walkers is None else walkers
+    h = model.heights[sel]
+    gait, values = moment.gait, moment.person.values
+    reference = evaluate(model.table, moment.t_pct, gait.vr_shape, gait.stance_fraction)
+    traj = personify(reference, values["alpha"], values["beta"], values["noise_amplitude"],
+                     moment.noise_clock, model.seeds[sel])
+    adapt = moment.adapt
+    cycle = cycle_state(moment.t_pct, gait.stance_fraction)
+    arc = options.start[sel] + moment.d_pers * LEG_FRACTION * h
+    turn = _turn(options, moment, arc, cycle, h)
+    q_coach = coach_legs(UNIT_SKELETON, traj, gait.lcr_width, gait.foot_angle, adapt.sway, turn)
+    local = local_rotations(UNIT_SKELETON, traj, gait.lcr_width, gait.foot_angle, reference,
+                            legs=q_coach)
+    tj = UNIT_SKELETON.leg_length
+    offset = h[..., None] * np.stack(
+        [tj * traj["forward"], tj * traj["lateral"], adapt.tcp + tj * traj["vertical"]], axis=-1
+    )
+    if not options.public_path:
+        offset[..., 2] -= adapt.tcp * h
+    offset[..., 1] += options.lane[sel]
+    frame = options.path.frame(arc)
+    heading = np.stack([frame.forward, frame.left, frame.up], axis=-1)  # (..., 3, 3)
+    root = frame.position + np.einsum("...ij,...j->...i", heading, offset)
+    if options.floor is not None and options.public_path:
+        root = root + _ride(options.floor, frame)[..., None] * frame.up
+    local[..., 0, :, :] = heading @ local[..., 0, :, :]
+    rel, world = forward_kinematics(UNIT_SKELETON, local, np.zeros(3))
+    sites = root[..., None, :] + h[..., None, None] * site_positions(UNIT_SKELETON, rel, world)
+    floor: Floor
+    if options.floor is not None:
+        floor = options.floor
+    else:
+        # the virtual floor (3.6, 4.3): under the path (public) or TcP below it (private)
+        floor = LevelFloor(frame.position[..., 2] - (0.0 if options.public_path
+                                                     else adapt.tcp * h))
+    return Prediction(
+        time=np.asarray(moment.time, dtype=np.float64),
+        heights=np.broadcast_to(h, np.shape(arc)), cycle=cycle,
+        stance=np.broadcast_to(gait.stance_fraction, np.shape(arc)), q_coach=q_coach,
+        local=local, root=root, rel=rel, world=world, sites=sites, frame=frame,
+        arc=np.asarray(arc, dtype=np.float64), floor=floor)
+
+
+def adaptation(table: ControlTable, gait: Gait, person: Personification) -> Adaptation:
+    """The primary adaptation (4.3, 5.1 C) of a batch; VP = VR * adaptation.lcp_ratio."""
+    v = person.values
+    return primary_adaptation(UNIT_SKELETON, table, gait, v["alpha"], v["beta"])
+
+
+def _turn(options: WalkOptions, moment: Moment, arc: FloatArray, cycle: CycleState,
+          h: FloatArray) -> FloatArray:
+    """(..., 2) how far each foot turns ahead of the body on a curved path: it lands facing
+    the heading of its mid-support (:mod:`freewalk.walking.turning`)."""
+    if isinstance(options.path, LinePath):
+        return np.zeros(cycle.phase.shape)
+    gait = moment.gait
+    stride = (gait.lcr * moment.adapt.lcp_ratio * LEG_FRACTION * h)[..., None]
+    return turn_ahead(options.path, arc,
+                      support_lead(cycle.phase, gait.stance_fraction) * stride)
+
+
+def _ride(floor: Floor, frame: PathFrame) -> FloatArray:
+    """(...) the world floor's height under the body for constraint 5: averaged over
+    +-RIDE_SPAN of path around it."""
+    around = frame.position[..., None, :] + np.linspace(-RIDE_SPAN, RIDE_SPAN, RIDE_SAMPLES)[
+        :, None] * frame.forward[..., None, :]
+    return np.asarray(np.mean(floor.height(around), axis=-1))
+

@@ -1,0 +1,210 @@
+"""The records of walking (5.1): what does not change (:class:`WalkerModel`), what evolves
+(:class:`WalkerState`, with the live :class:`~freewalk.walking.options.WalkOptions`), where a
+batch is in its walk (:class:`Moment`, the prediction's inputs) and what comes out (:class:`Pose`).
+
+Model and state are apart (pinocchio's model/data rule): a :class:`WalkerModel` is built once
+from the options and never replaced; the settings that may change while walking (the path, the
+constraint, a place on the path, the style) live in the state's options.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from freewalk.checks import BoolArray, FloatArray, IntArray
+from freewalk.model.motor import LEG_FRACTION, Gait
+from freewalk.model.personify import Style, style_arrays
+from freewalk.model.trajectories import ALL_TRAJECTORIES, SIDED_TRAJECTORIES, ControlTable
+from freewalk.walking.adapt import Adaptation
+from freewalk.walking.options import WalkOptions
+from freewalk.walking.supports import SupportState
+
+
+@dataclass(frozen=True)
+class WalkerModel:
+    """What does not change while walking (model data), taken from the options a crowd is
+    built with."""
+
+    table: ControlTable
+    heights: FloatArray
+    """(n,) body heights H, metres."""
+    seeds: IntArray
+    """(n,) noise seed of each walker (the style's seed plus the seed plus the walker's index)."""
+
+    @staticmethod
+    def of(options: WalkOptions) -> WalkerModel:
+        return WalkerModel(table=options.model, heights=options.height, seeds=options.seeds)
+
+    @property
+    def leg_lengths(self) -> FloatArray:
+        """Tj = 0.53 H of each walker, metres (3.1)."""
+        return np.asarray(LEG_FRACTION * self.heights)
+
+
+@dataclass(frozen=True)
+class Personification:
+    """Personification values of a batch (4.2): ``values[kind][trajectory]`` is (...) for the
+    scalar trajectories and (..., 2) for the sided ones; kinds are alpha, beta,
+    noise_amplitude and noise_smoothing (seconds)."""
+
+    values: dict[str, dict[str, FloatArray]]
+
+    @staticmethod
+    def from_style(style: Style, n: int | None = None) -> Personification:
+        arrays = style_arrays(style)
+        if n is not None:
+            arrays = {k: {t: np.broadcast_to(v, (n, *v.shape)).copy() for t, v in d.items()}
+                      for k, d in arrays.items()}
+        return Personification(arrays)
+
+    def toward(self, target: Personification, a: float) -> Personification:
+        """A step of the first-order response towards ``target``."""
+        return Personification({k: {t: v + a * (target.values[k][t] - v)
+                                    for t, v in d.items()} for k, d in self.values.items()})
+
+    def changed(self, kind: str, name: str, value: ArrayLike, index: ArrayLike | None = None
+                ) -> Personification:
+        """A copy with ``values[kind][name]`` set (for walkers ``index``, default all)."""
+        new = {k: dict(d) for k, d in self.values.items()}
+        arr = new[kind][name].copy()
+        if index is None:
+            arr[...] = value
+        else:
+            arr[np.asarray(index)] = value
+        new[kind][name] = arr
+        return Personification(new)
+
+    def noise_rates(self) -> dict[str, FloatArray]:
+        """d tau / dt = 1 / smoothing of every trajectory's noise clock, (..., sides)."""
+        out = {}
+        for name in ALL_TRAJECTORIES:
+            sm = self.values["noise_smoothing"][name]
+            out[name] = 1.0 / (sm if name in SIDED_TRAJECTORIES else np.asarray(sm)[..., None])
+        return out
+
+
+def same_adaptation(g0: Gait, g1: Gait, p0: Personification, p1: Personification) -> bool:
+    """Whether the primary adaptation of (g1, p1) is that of (g0, p0): it depends on the gait
+    only through the free gait of its cycle length (VR shape) and on the style's alpha and
+    beta (4.3)."""
+    if not np.array_equal(g0.vr_shape, g1.vr_shape):
+        return False
+    return all(np.array_equal(p0.values[k][t], p1.values[k][t])
+               for k in ("alpha", "beta") for t in p1.values[k])
+
+
+@dataclass
+class WalkerState:
+    """What evolves while walking (one entry per walker)."""
+
+    time: float
+    t_pct: FloatArray
+    """Unwrapped relative time t% of the left leg, cycles (integral of fc)."""
+    d_rel: FloatArray
+    """Covered relative distance dR, leg lengths (integral of VR)."""
+    d_pers: FloatArray
+    """Covered personified distance dP, leg lengths (integral of VP, 4.3)."""
+    vp: FloatArray
+    """VP, the personified velocity at ``time``, Tj/s."""
+    adapt: Adaptation
+    """The primary adaptation at ``time`` (LcP ratio, TcP)."""
+    person: Personification
+    person_target: Personification
+    noise_clock: dict[str, FloatArray]
+    """Noise clock of each trajectory (..., sides): integral of dt / smoothing."""
+    support: SupportState
+    """The support analysis and correction carried from step to step (5.1 E, 5.2)."""
+    gait: Gait
+    """The walk motor's output at ``time``."""
+    target: Gait
+    """The gait the animator's last settings ask for; ``gait`` follows it (see Crowd)."""
+    options: WalkOptions
+    """The live settings (path, constraint, place on the path, style, ...)."""
+    driven: str = "vr"
+    """The last entry point the animator drove: vr, lcr, fc or lcr+fc (4.1)."""
+    last: LastPose | None = None
+    """The last step's poses (see :meth:`~freewalk.walking.crowd.Crowd.pose`)."""
+
+
+@dataclass(frozen=True)
+class Pose:
+    """A pose of a batch of walkers (leading axes ``...``: walkers, or frames of a clip)."""
+
+    time: FloatArray
+    positions: FloatArray
+    """(..., 21, 3) world joint positions, metres."""
+    rotations: FloatArray
+    """(..., 21, 3, 3) world joint orientations."""
+    local: FloatArray
+    """(..., 21, 3, 3) joint rotations relative to the parent; entry 0 is the root's world
+    orientation (as a BVH or glTF file stores them)."""
+    sites: FloatArray
+    """(..., 8, 3) world positions of the support sites (skeleton.SITE_NAMES)."""
+    phase: FloatArray
+    """(..., 2) t%l and t%r in [0, 1)."""
+    support: BoolArray
+    """(..., 2) True while the leg is in its support state."""
+    double_support: BoolArray
+    """(...) True in double support."""
+    gait: Gait
+    contact: BoolArray = field(default_factory=lambda: np.zeros(2, dtype=bool))
+    """(..., 2) the foot is in contact (a support request holds it, 5.1 E)."""
+    active_support: IntArray = field(default_factory=lambda: np.zeros(2, dtype=np.intp))
+    """(..., 2) the active support: 0 none, 1 heel, 2 base, 3 toe, 4 extremity."""
+    residual: FloatArray = field(default_factory=lambda: np.zeros(()))
+    """(...) largest constraint error the correction could not remove, metres."""
+    coach: FloatArray = field(default_factory=lambda: np.zeros((2, 7)))
+    """(..., 2, 7) the coach legs (5.1 C), radians, before the correction."""
+    progress: FloatArray = field(default_factory=lambda: np.zeros(()))
+    """(...) distance along the path of the body's average position, metres (what an engine's
+    root motion carries; :mod:`freewalk.io.placement` takes it out for in-place cycles)."""
+
+    def take(self, index: int) -> Pose:
+        """The pose of one walker of the batch."""
+        return Pose(
+            time=self.time,
+            positions=self.positions[index],
+            rotations=self.rotations[index],
+            local=self.local[index],
+            sites=self.sites[index],
+            phase=self.phase[index],
+            support=self.support[index],
+            double_support=self.double_support[index],
+            gait=self.gait.take(index),
+            contact=self.contact[index],
+            active_support=self.active_support[index],
+            residual=np.asarray(self.residual)[index],
+            coach=self.coach[index],
+            progress=np.asarray(self.progress)[index],
+        )
+
+
+@dataclass(frozen=True)
+class Moment:
+    """Where a batch is in its walk: the prediction's inputs (5.1 B). Leading axes ``...``:
+    walkers (a crowd's step) or the frames of one walker (a clip's chunk)."""
+
+    time: FloatArray
+    """(...) seconds."""
+    t_pct: FloatArray
+    """(...) unwrapped relative time t% of the left leg, cycles (integral of fc)."""
+    d_pers: FloatArray
+    """(...) covered personified distance dP, leg lengths (integral of VP, 4.3)."""
+    gait: Gait
+    person: Personification
+    noise_clock: dict[str, FloatArray]
+    """Noise clock of each trajectory (..., sides): integral of dt / smoothing."""
+    adapt: Adaptation
+    """The primary adaptation (LcP ratio, TcP, 4.3)."""
+
+
+@dataclass(frozen=True)
+class LastPose:
+    """The poses of a crowd's last step, with the time and options they were computed at."""
+
+    time: float
+    options: WalkOptions
+    pose: Pose
