@@ -30,8 +30,6 @@ from pathlib import Path
 
 import numpy as np
 
-import freewalk.walking.correct
-import freewalk.walking.ik
 from freewalk.model.rotations import axis_rotation
 from freewalk.walking.clip import walk_clip
 from freewalk.walking.correct import LEG_GEOMETRY
@@ -117,20 +115,20 @@ def solve_rows(quick: bool) -> None:
 
 @contextmanager
 def numpy_ik() -> Iterator[None]:
-    """freewalk.walking.ik's solve and leg_fk replaced by the NumPy reference's (correct.py binds
-    ``solve`` at import and looks ``leg_fk`` up in freewalk.walking.ik at each call)."""
-    saved = (freewalk.walking.ik.solve, freewalk.walking.ik.leg_fk,
-             getattr(freewalk.walking.correct, "solve", None))
-    freewalk.walking.ik.solve = reference_ik.solve  # type: ignore[assignment]
-    freewalk.walking.ik.leg_fk = reference_ik.leg_fk
-    if saved[2] is not None:
-        freewalk.walking.correct.solve = reference_ik.solve  # type: ignore[assignment]
+    """The compiled IK's solve and leg_fk replaced by the NumPy reference's in every module
+    that binds them (the IK itself, the plan and the correction)."""
+    import freewalk.walking.plan
+
+    modules = (freewalk.walking.ik, freewalk.walking.plan, freewalk.walking.correct)
+    names = ("solve", "leg_fk")
+    saved = [(m, n, getattr(m, n)) for m in modules for n in names if hasattr(m, n)]
+    for m, n, _ in saved:
+        setattr(m, n, getattr(reference_ik, n))
     try:
         yield
     finally:
-        freewalk.walking.ik.solve, freewalk.walking.ik.leg_fk = saved[0], saved[1]
-        if saved[2] is not None:
-            freewalk.walking.correct.solve = saved[2]
+        for m, n, f in saved:
+            setattr(m, n, f)
 
 
 def clip_times(duration: float) -> tuple[float, float]:

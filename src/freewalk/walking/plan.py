@@ -1,0 +1,836 @@
+"""The planned correction (4.3, 5.2): where each foot and the pelvis should be, frame by frame,
+continuous in time by construction.
+
+The walk motor knows every coming footfall: when a foot lands, where it is anchored
+(:mod:`freewalk.walking.supports`), how it rolls over heel, ball and toes, when it takes off.
+Each foot's target is its coach foot (the prediction) moved rigidly: on the floor, about the
+point it pivots on, held on its anchor and turned to its anchored heading; in the swing, the
+move it had at take-off fading out, so the foot comes down where and when its coach does. The
+stages, in order: :func:`_pivot`, :func:`_stance_offset`, :func:`_release`,
+:func:`_swing_offset`, :func:`_targets`, :func:`_pelvis`, :func:`_swing_lift`; :func:`plan`
+runs them. The correction (:mod:`freewalk.walking.correct`) then solves the legs towards
+these targets.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from freewalk.checks import BoolArray, FloatArray
+from freewalk.model.floor import Floor
+from freewalk.model.motor import LEG_FRACTION
+from freewalk.model.rotations import rotvec_matrices
+from freewalk.walking.ik import DZ_LIMIT, LegGeometry, LegState, leg_fk
+from freewalk.walking.predict import Prediction
+from freewalk.walking.smooth import (
+    hermite_basis,
+    lowpass,
+    saturate,
+    sigmoid,
+    smooth_max,
+    smootherstep,
+    soft_clamp,
+    softplus,
+    unit_clamp,
+)
+from freewalk.walking.supports import (
+    Supports,
+    SupportState,
+    anchor_layout,
+    heading_of,
+    last_index,
+)
+
+ROLL_SPAN = 0.04
+"""Half the width over which the roll of a foot on the floor follows its slope, metres."""
+PIVOT_BAND = 0.1
+"""Width (sine of the pitch) over which the point a landed foot pivots about passes from its
+heel to its ball and from its ball to its toes' extremity."""
+HEEL_HOLD = 0.03
+"""Seconds over which a foot landed on its heel passes from pivoting about its heel alone to
+the pitch's blend."""
+LET_GO = 0.9
+LET_GO_BAND = 0.05
+"""A heel or ball further from its hip than LET_GO of its leg's full reach (to LET_GO +
+LET_GO_BAND) hands its pivot on to the points ahead, late in the support."""
+TOES_UP_MAX = 0.35
+"""Largest turn (radians) of a swinging foot's toes up to clear the floor."""
+PIVOT_WEIGHT = 4.0
+"""Extra weight of the pivot's target in the correction's least squares."""
+FLOOR_SOFTNESS = 0.0012
+"""Width (metres) of the smooth maximum that keeps every target point above the floor."""
+CLEAR_SOFTNESS = 0.0012
+"""Width (metres) of the smooth maximum that lifts a swinging foot clear of the floor."""
+HOVER_SOFTNESS = 0.00004
+"""Width (metres) of the smooth maximum that holds a landed point on or above the floor."""
+LAND_PHASE = 0.97
+APPROACH = 0.3
+TILT_SOFTNESS = 0.02
+"""Width (sine of the pitch) over which the tilt onto a slope sets in (see _slope_tilt)."""
+"""Part of the swing (up to LAND_PHASE) over which a swinging foot is turned to the slope
+it will land on."""
+"""The cycle phase (t%) by which a released foot is back on its coach: its planned landing."""
+RELEASE_SPAN = 0.6
+"""Part of the swing (from take-off to LAND_PHASE) over which a released foot returns to
+its coach."""
+MIN_RELEASE = 0.1
+"""Shortest part of a cycle over which a released foot returns to its coach."""
+REACH = 0.997
+"""Fraction of a leg's length (hip to ankle) beyond which the pelvis is lowered."""
+DZ_SOFTNESS = 0.008
+"""Width (metres) of the smooth maximum over the legs' needs that plans the pelvis offset."""
+DZ_PREFER_SOFTNESS = 0.006
+"""Width (metres) of the smooth maximum of that and the preference below."""
+LIFT_SPAN = 0.06
+"""Part of the release over which a foot leaving the floor is lifted to SWING_LIFT."""
+SWING_LIFT = 0.006
+"""Clearance (metres) of a swinging foot's every point above the floor."""
+RATE_SPAN = 0.1
+"""Part of a cycle over which a released foot's take-off rate fades."""
+STRETCH = 0.99
+"""Fraction of a leg's length (hip to ankle) beyond which a foot on the floor rolls further
+onto its toes."""
+STRETCH_SOFTNESS = 0.01
+"""Width (metres) of the smooth onset of that roll."""
+FOLLOW_SPAN = 0.4
+"""Part of the swing over which a swinging foot comes to follow the pelvis offset."""
+PREFER = 1.0
+RIDE = 0.7
+"""On a height field (constraint 5): share of the coach feet's mean depth under the floor by
+which the pelvis is expected to rise, so that a stretched leg rolls its foot onto its toes
+to let it (the body rides over the ground)."""
+PREFER_HIGH_SOFTNESS = 0.004
+"""On a height field: width (metres) of the smooth maximum of the two ankles' vertical moves
+that the pelvis prefers to follow (the higher foot: the one stepping up)."""
+
+"""Share of the feet's mean depth under the floor (their coach's) the pelvis is expected to
+rise by when a stretched leg's foot is rolled onto its toes."""
+"""Share of that mean taken over the feet on the floor only (the rest over both feet)."""
+"""Share of the feet's mean vertical move that the pelvis follows where the legs allow."""
+DZ_TIME = 0.1
+"""Time constant (seconds) of the filter the pelvis offset's preference goes through."""
+DZ_RISE_TIME = 0.03
+"""Time constant (seconds) of the filter the pelvis offset rises through."""
+DZ_RISE_SOFTNESS = 0.0005
+"""Width (metres) of the smooth minimum that keeps it below what the legs allow."""
+LAND_EASE = 0.15
+"""Seconds over which a landed foot comes down from its swing clearance, held in place."""
+LAND_SOFTNESS = 0.003
+"""Width (metres) of the smooth maximum of that descent and the coach's own height."""
+FLATTEN = 1.0
+"""Share of a sunk pivot's lift that turning the foot towards flat takes off its ankle."""
+FLATTEN_SOFTNESS = 0.01
+"""Width (metres) of the smooth onset of that lift."""
+FLATTEN_RATE = 0.02
+"""Lever (metres) below which the turn is damped (a pivot under the ankle)."""
+FLATTEN_MAX = 0.15
+FLATTEN_CLAMP = 0.5
+"""Width (a share of the turn wanted) over which that turn is bounded by the way to flat."""
+"""Largest turn (radians) towards flat."""
+FLATTEN_PELVIS = 0.75
+"""Share of the feet's mean lift the pelvis is expected to rise by (taken off the leg's
+shortening)."""
+ROLL_KEEP = 0.5
+"""Share of its coach's roll a foot on the floor keeps (the rest levels it on the floor; its
+support points lie on its long axis, so the roll does not lift them)."""
+SHANK_FOLLOW = 0.4
+"""Share of its shank's expected turn from the coach's that a foot on the floor pitches by."""
+SHANK_KNEE = 0.2
+"""Knee bend (radians) from which that pitch sets in, in full from twice as much."""
+REST_LEVER = 0.1
+"""Lever (metres) that prices a turn of a foot on the floor against a lift of it: turning
+is preferred (the pivot stays on its anchor)."""
+REST_SOFTNESS = 0.00005
+"""Width (metres) over which a point's violation of the floor sets in (a softplus)."""
+REST_STIFFNESS = 2000.0
+"""Stiffness of the penalty on a point under the floor (per metre: a point on the floor is
+left 0.1-0.2 mm above it, a fix of 10 mm leaves 0.005 mm under)."""
+REST_NEWTON = 12
+"""Newton iterations of that fix."""
+N_OFFSET = 7
+"""A foot's offset from its coach: translation (3), rotation vector (3), roll (1)."""
+LET_GO_PHASE = 0.3
+"""t% of a leg from which a point out of its reach may hand the pivot on (past mid-support)."""
+LET_GO_PHASE_BAND = 0.1
+"""Part of the cycle over which that hand-over is eased in."""
+STRETCH_ROUNDING = 0.002
+"""Metres over which the stretch limit (STRETCH of the leg, or the coach's own stretch) is
+rounded where the two are close."""
+STRETCH_MIN_RATE = 0.02
+"""Smallest rate of the ankle's distance per radian of extra pitch, in leg lengths (a leg
+nearly straight along the foot's roll gets a bounded pitch)."""
+STRETCH_MAX_PITCH = 0.6
+"""Largest extra pitch onto the toes for a stretched leg, radians."""
+REACH_ROUNDING = 0.002
+"""Metres over which the reach (REACH of the leg, or the coach's) is rounded."""
+MIN_RISE = 0.3
+"""The hip stands at least this fraction of the leg's reach above its ankle's target."""
+MIN_SWING_LEFT = 0.05
+"""Shortest part of a cycle over which a swinging foot follows the pelvis in."""
+MAX_RATE_STEP = 0.2
+"""Largest change of t% between two frames over which a take-off's rate is measured (a longer
+gap is a jump of the clock, not a rate)."""
+
+
+def _clearance(pts: FloatArray, ground: FloatArray, clear: FloatArray) -> FloatArray:
+    """How far (...) to lift each foot (its points (..., 4, 3) over ``ground`` (..., 4)) so
+    that its lowest point is ``clear`` (...) above the floor: a smooth maximum over the
+    points, then a softplus, so the lift varies smoothly and the foot keeps its shape."""
+    short = ground + clear[..., None] - pts[..., 2]
+    top = short.max(axis=-1)
+    soft = top + CLEAR_SOFTNESS * np.log(np.exp((short - top[..., None]) / CLEAR_SOFTNESS)
+                                         .sum(axis=-1))
+    return softplus(soft, CLEAR_SOFTNESS)
+
+
+def _sole_pitch(sites: FloatArray) -> FloatArray:
+    """The sine of the rise of a foot's sole line, heel to extremity (its points (..., 4, 3))."""
+    sole = sites[..., 3, :] - sites[..., 0, :]
+    return np.asarray(sole[..., 2] / np.maximum(np.linalg.norm(sole, axis=-1), 1e-9))
+
+
+def _slope_tilt(slope: FloatArray, pitch: FloatArray) -> FloatArray:
+    """How far (the sine of the angle) to tilt a coach foot of ``pitch`` (the sine of its
+    long axis's rise) onto a floor of ``slope``: by the slope where its coach's foot lies
+    between level and the slope (it lies on the floor) or pitches away from the slope's side
+    (a heel rising on a rise: relative to the floor), not at all where it pitches beyond the
+    slope (a heel striking a rise keeps its coach's pitch; tilted by the slope as well, it
+    landed dorsiflexed by the slope more than its coach)."""
+    lo, hi = np.minimum(slope, 0.0), np.maximum(slope, 0.0)
+    return np.asarray(slope - soft_clamp(pitch, lo, hi, TILT_SOFTNESS))
+
+
+def _approach(sites: FloatArray, ball: FloatArray, foot_x: FloatArray,
+              phase: FloatArray, r_phase: FloatArray, h: FloatArray, fl: Floor) -> FloatArray:
+    """The offset (..., 7) that tilts a swinging foot, about its heel, onto the slope of the
+    floor it is coming down on (the sole's pitch of anchors laid through its heel, as far as
+    :func:`_slope_tilt` tilts a foot on the floor), eased in over the last APPROACH of its
+    swing: it lands already tilted. Zero on flat ground."""
+    heading = heading_of(foot_x)
+    laid = anchor_layout(np.zeros(heading.shape, dtype=np.intp), sites[..., 0, :], heading,
+                          h[..., None], fl)
+    sole = laid[..., 3, :] - laid[..., 0, :]
+    slope = sole[..., 2] / np.maximum(np.linalg.norm(sole, axis=-1), 1e-9)
+    whole = np.clip(np.mod(phase - r_phase, 1.0) / np.maximum(LAND_PHASE - r_phase, 0.05),
+                    0.0, 1.0)
+    ease = np.where(r_phase < 0.0, 0.0,
+                    smootherstep(np.clip((whole - 1.0 + APPROACH) / APPROACH, 0.0, 1.0)))
+    lateral = np.stack([-np.sin(heading), np.cos(heading), np.zeros_like(heading)], -1)
+    tilt = _slope_tilt(slope, _sole_pitch(sites))
+    rot = -(ease * np.arcsin(np.clip(tilt, -1.0, 1.0)))[..., None] * lateral
+    arm = sites[..., 0, :] - ball
+    shift = arm - np.einsum("...ij,...j->...i", rotvec_matrices(rot), arm)
+    return np.concatenate([shift, rot, np.zeros((*heading.shape, 1))], axis=-1)
+
+
+def _rest_fix(x: FloatArray, deficit: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """The smallest rigid fix (lift L, pitch theta) (...) of a foot's points (..., 4) at
+    signed distances ``x`` ahead of its pivot, so that each rises by L + theta x to cover
+    its ``deficit`` (how far it is under the floor): min L^2 + (REST_LEVER
+    theta)^2, the constraints by a stiff penalty on a softplus of their violation (so the fix
+    varies smoothly as points come and go), by Newton's method (the problem is convex)."""
+    lam = np.zeros(deficit.shape[:-1])
+    th = np.zeros(deficit.shape[:-1])
+    w = REST_SOFTNESS
+    for _ in range(int(REST_NEWTON)):
+        r = deficit - lam[..., None] - th[..., None] * x
+        sp = softplus(r, w)
+        d1 = sigmoid(r / w)
+        d2 = d1 * (1.0 - d1) / w
+        k = REST_STIFFNESS * (d1 * d1 + sp * d2)
+        g_l = lam - REST_STIFFNESS * np.sum(sp * d1, axis=-1)
+        g_t = REST_LEVER ** 2 * th - REST_STIFFNESS * np.sum(sp * d1 * x, axis=-1)
+        h_ll = 1.0 + np.sum(k, axis=-1)
+        h_lt = np.sum(k * x, axis=-1)
+        h_tt = REST_LEVER ** 2 + np.sum(k * x * x, axis=-1)
+        det = h_ll * h_tt - h_lt * h_lt
+        lam = lam - (h_tt * g_l - h_lt * g_t) / det
+        th = th - (h_ll * g_t - h_lt * g_l) / det
+    return lam, th
+
+
+def _rest_rigid(sites: FloatArray, ball: FloatArray, pivot: FloatArray, d_s: FloatArray,
+                rot_s: FloatArray, headings: FloatArray, fl: Floor, contact: BoolArray
+                ) -> tuple[FloatArray, FloatArray]:
+    """The rigid move (``d_s`` of the ball, rotation vector ``rot_s``) of each foot on the
+    floor, turned about the image of its ``pivot`` by a pitch (and lifted by what turning
+    cannot do, see :func:`_rest_fix`) so that none of its points is under the floor: on a
+    bump the sole rests on the points that carry it, the foot keeps its shape (per-point
+    maxima would bend it, and the legs could not follow). Two rounds (the ground is read
+    again where the first one moved the points)."""
+    from scipy.spatial.transform import Rotation
+
+    fwd = np.stack([np.cos(headings), np.sin(headings)], axis=-1)
+    lateral = np.stack([-np.sin(headings), np.cos(headings), np.zeros_like(headings)], -1)
+    on = contact.astype(np.float64)
+    for _ in range(2):
+        rs = rotvec_matrices(rot_s)
+        pts = (ball + d_s)[..., None, :] + np.einsum("...ij,...kj->...ki", rs,
+                                                      sites - ball[..., None, :])
+        piv = ball + d_s + np.einsum("...ij,...j->...i", rs, pivot - ball)
+        x = np.sum((pts - piv[..., None, :])[..., :2] * fwd[..., None, :], axis=-1)
+        deficit = fl.height(pts) - pts[..., 2]
+        lam, th = _rest_fix(x, deficit)
+        lam, th = lam * on, th * on
+
+        fix = rotvec_matrices(-th[..., None] * lateral)
+        moved = piv + np.einsum("...ij,...j->...i", fix, ball + d_s - piv)
+        moved[..., 2] += lam
+        d_s = moved - ball
+        both = np.einsum("...ij,...jk->...ik", fix, rs)
+        rot_s = np.asarray(Rotation.from_matrix(both.reshape(-1, 3, 3)).as_rotvec()
+                           ).reshape(rot_s.shape)
+    return d_s, rot_s
+
+
+@dataclass(frozen=True)
+class Variant:
+    """What a constraint (and the support mode) asks of the planned targets."""
+
+    hold: bool = True
+    """The foot on the floor is held on its anchors, at its anchored heading (constraints
+    3-5); else it follows its coach horizontally, only its height is corrected (1, 2)."""
+    tilt: bool = True
+    """The foot on the floor is tilted to the sole's slope and rolled level on it (all but
+    constraint 1, which keeps its coach's orientation)."""
+    uneven: bool = False
+    """The floor is a height field (constraint 5): the rigid foot rests on the points that
+    carry it, turns to the slope it lands on, and the body rides over the ground."""
+    phases: bool = False
+    """The walk motor's support states are mandatory (5.1 E): a foot in its support state
+    is on the floor from its first frame, however high its coach holds it."""
+
+
+@dataclass(frozen=True)
+class Chunk:
+    """What every stage of the plan reads: a chunk of frames (axis 0) of the prediction, its
+    support analysis, the state carried from the chunk before, the constraint's variant, and
+    the coach legs' forward kinematics."""
+
+    geo: LegGeometry
+    pred: Prediction
+    sup: Supports
+    state: SupportState
+    variant: Variant
+    st: LegState
+    """The coach legs (5.1 C): their sites, joints and foot axes."""
+    anchors: FloatArray
+    """(F, ..., 2, 4, 3) the points the feet on the floor are held to."""
+    headings: FloatArray
+    """(F, ..., 2) the heading they are held at, radians."""
+
+    @staticmethod
+    def of(geo: LegGeometry, pred: Prediction, sup: Supports, state: SupportState,
+           variant: Variant) -> Chunk:
+        st = leg_fk(geo, pred.root, pred.local[..., 0, :, :], pred.q_coach, pred.heights)
+        anchors, headings = sup.anchors, sup.headings
+        if not variant.hold:
+            # (constraints 1 and 2: the foot's anchors are its coach's points on the floor,
+            # at every frame, its heading its coach's: only the heights are corrected)
+            anchors = st.sites.copy()
+            anchors[..., 2] = pred.floor.height(st.sites)
+            headings = heading_of(st.foot_x)
+        return Chunk(geo, pred, sup, state, variant, st, anchors, headings)
+
+    @property
+    def sites(self) -> FloatArray:
+        """(F, ..., 2, 4, 3) the coach feet's support points."""
+        return self.st.sites
+
+    @property
+    def ball(self) -> FloatArray:
+        """(F, ..., 2, 3) the coach feet's balls (the point a swinging foot turns about)."""
+        return self.st.sites[..., 2, :]
+
+    @property
+    def hip(self) -> FloatArray:
+        return self.st.pivots[..., 0, :]
+
+    @property
+    def ankle(self) -> FloatArray:
+        return self.st.pivots[..., 4, :]
+
+    @property
+    def full(self) -> FloatArray:
+        """(F, ..., 2) each leg's full length, hip to ankle, metres."""
+        g = self.geo
+        return np.asarray((np.linalg.norm(g.knee, axis=-1) + np.linalg.norm(g.ankle, axis=-1))
+                          * self.pred.heights[..., None])
+
+    @property
+    def contact(self) -> BoolArray:
+        return self.sup.contact
+
+    @property
+    def landed(self) -> FloatArray:
+        """(F, ..., 2) 0 at the start of a contact, rising to 1 over LAND_EASE."""
+        return smootherstep(np.clip(self.sup.since / LAND_EASE, 0.0, 1.0))
+
+
+@dataclass(frozen=True)
+class Pivot:
+    """The point a foot on the floor pivots about: heel, ball or toes' extremity, blended."""
+
+    weights: FloatArray
+    """(F, ..., 2, 3, 1) the shares of heel, ball and extremity."""
+    tilt: FloatArray
+    """(F, ..., 2) the sine of the slope the foot is tilted to."""
+    untilted: FloatArray
+    """(F, ..., 2) the slope the coach's pitch is read against."""
+    at: FloatArray
+    """(F, ..., 2, 3) the pivot on the coach foot."""
+    held: FloatArray
+    """(F, ..., 2, 3) where it is held: on its anchors (hovering as a landed foot comes
+    down)."""
+    swung: BoolArray
+    """(F, ..., 2) the foot has left the floor before (its landing comes down from a swing)."""
+
+    @property
+    def heel(self) -> FloatArray:
+        return self.weights[..., 0, 0]
+
+    @property
+    def ball(self) -> FloatArray:
+        return self.weights[..., 1, 0]
+
+    @property
+    def extremity(self) -> FloatArray:
+        return self.weights[..., 2, 0]
+
+
+def _pivot_weights(ch: Chunk) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The pivot's shares (F, ..., 2, 3, 1): the heel while the coach's toes are up, then the
+    ball, then the extremity (the coach's pitch is the target's pitch on the floor: the target
+    is the coach foot tilted by the sole's slope); with the tilt and the untilted slope."""
+    st, phase, since = ch.st, ch.pred.cycle.phase, ch.sup.since
+    uneven = ch.variant.uneven
+    sole = ch.anchors[..., 3, :] - ch.anchors[..., 0, :]
+    slope = sole[..., 2] / np.maximum(np.linalg.norm(sole, axis=-1), 1e-9)
+    tilt = slope if ch.variant.tilt else np.zeros_like(slope)
+    if uneven and ch.variant.tilt:
+        # (on a height field, a heel striking a rise keeps its coach's pitch: see
+        # _slope_tilt)
+        tilt = _slope_tilt(slope, _sole_pitch(ch.sites))
+    untilted = slope - tilt
+    w_heel = sigmoid((st.foot_x[..., 2] - untilted) / PIVOT_BAND)
+    w_ext = (1.0 - w_heel) * sigmoid(-(st.toe_x[..., 2] - untilted) / PIVOT_BAND)
+    # (a foot that lands on its heel pivots about it alone as it lands: the logistic hands
+    # over to the ball over HEEL_HOLD of its contact)
+    on_heel = (1.0 - smootherstep(np.clip(since / HEEL_HOLD, 0.0, 1.0))) * (
+        st.foot_x[..., 2] > (0.0 if uneven else untilted))
+    w_ext = w_ext * (1.0 - on_heel)
+    w_heel = w_heel + (1.0 - w_heel) * on_heel
+    # ... and, late in the support, a heel or ball its leg can no longer reach hands the
+    # pivot on to the points ahead (the foot rolls onto them), smoothly with the distance
+    geo = ch.geo
+    to_site = np.stack([geo.heel_site, geo.toe], axis=-2)  # (2, 2, 3) from the ankle
+    leg = (np.linalg.norm(geo.knee, axis=-1) + np.linalg.norm(geo.ankle, axis=-1))[:, None]
+    reach_p = (leg + np.linalg.norm(to_site, axis=-1)) * ch.pred.heights[..., None, None]
+    far = np.linalg.norm(ch.anchors[..., [0, 2], :] - ch.hip[..., None, :],
+                         axis=-1) / reach_p
+    late = smootherstep(np.clip((phase - LET_GO_PHASE) / LET_GO_PHASE_BAND, 0.0, 1.0))
+    keep = 1.0 - late[..., None] * smootherstep(np.clip((far - LET_GO) / LET_GO_BAND,
+                                                        0.0, 1.0))
+    w_ball = 1.0 - w_heel - w_ext
+    w_ball, w_heel = w_ball + w_heel * (1.0 - keep[..., 0]), w_heel * keep[..., 0]
+    w_ext, w_ball = w_ext + w_ball * (1.0 - keep[..., 1]), w_ball * keep[..., 1]
+    return np.stack([w_heel, w_ball, w_ext], axis=-1)[..., None], tilt, untilted
+
+
+def _pivot(ch: Chunk) -> Pivot:
+    """The pivot of each foot and where it is held (4.3: a support point fixed in the
+    world). A landed point comes down from the swing's clearance over LAND_EASE, held in
+    place (not the first contact of a walk: that one has no swing before it)."""
+    wp, tilt, untilted = _pivot_weights(ch)
+    fl, anchors, contact, state = ch.pred.floor, ch.anchors, ch.contact, ch.state
+    piv = ch.sites[..., [0, 2, 3], :]
+    gap = piv[..., 2] - fl.height(piv)
+    held = anchors[..., [0, 2, 3], :].copy()
+    prev_c = np.concatenate([state.contact[None], contact[:-1]], axis=0)
+    swung = state.swung[None] | np.logical_or.accumulate(prev_c & ~contact, axis=0)
+    down = np.where(swung, SWING_LIFT, 0.0) * (1.0 - ch.landed)
+    # (measured from the floor: on a height field an anchor may stand above it, where the
+    # rigid sole rests on other points)
+    raised = anchors[..., [0, 2, 3], 2] - fl.height(anchors[..., [0, 2, 3], :])
+    above = smooth_max(gap, down[..., None] - raised,
+                       LAND_SOFTNESS * down[..., None] / SWING_LIFT)
+    if not ch.variant.phases:
+        # (a mandatory support range puts the foot on the floor at once, in every frame)
+        held[..., 2] += softplus(above, HOVER_SOFTNESS)
+    return Pivot(weights=wp, tilt=tilt, untilted=untilted, at=np.sum(wp * piv, axis=-2),
+                 held=np.sum(wp * held, axis=-2), swung=swung)
+
+
+def _lateral(headings: FloatArray) -> FloatArray:
+    """(..., 3) the horizontal axis across a foot at ``headings``, pointing left."""
+    return np.stack([-np.sin(headings), np.cos(headings), np.zeros_like(headings)], -1)
+
+
+def _rotated(rot: FloatArray, a: FloatArray, p: FloatArray, c: FloatArray) -> FloatArray:
+    """The point ``p`` of a foot turned by the rotation vectors ``rot`` about ``c``, which
+    goes to ``a``."""
+    return np.asarray(a + np.einsum("...ij,...j->...i", rotvec_matrices(rot), p - c))
+
+
+def _turn_and_flatten(ch: Chunk, pv: Pivot) -> tuple[FloatArray, FloatArray]:
+    """The foot on the floor turned to its anchored heading and tilted to the sole's slope,
+    and, where its coach foot sinks into the floor, turned towards lying flat about its
+    pivot (as far as the floor requires to bring its ankle down by FLATTEN of the pivot's
+    lift, never past flat) rather than lifted whole: the ankle turns, the leg keeps its
+    coach's bend. Returns the rotation vectors (F, ..., 2, 3) and the pivot's lift."""
+    st, lateral = ch.st, _lateral(ch.headings)
+    coach_heading = np.arctan2(st.foot_x[..., 1], st.foot_x[..., 0])
+    turn = np.angle(np.exp(1j * (ch.headings - coach_heading)))
+    rot_s = turn[..., None] * np.array([0.0, 0.0, 1.0]) - np.arcsin(
+        np.clip(pv.tilt, -1.0, 1.0))[..., None] * lateral
+    coach_sole = ch.sites[..., 3, :] - ch.sites[..., 0, :]
+    to_flat = np.arcsin(np.clip(coach_sole[..., 2] / np.maximum(
+        np.linalg.norm(coach_sole, axis=-1), 1e-9), -1.0, 1.0)) - np.arcsin(
+        np.clip(pv.untilted, -1.0, 1.0))
+    ank0 = _rotated(rot_s, pv.held, ch.ankle, pv.at)
+    rate_z = np.cross(lateral, ank0 - pv.held)[..., 2]
+    # (and never further than the leg is shortened: a leg stretched to its anchor keeps its
+    # ankle up)
+    short = np.linalg.norm(ch.ankle - ch.hip, axis=-1) - np.linalg.norm(ank0 - ch.hip, axis=-1)
+    up = np.sum(pv.weights[..., 0] * ch.anchors[..., [0, 2, 3], 2], axis=-1) - pv.at[..., 2]
+    # (less the pelvis's expected rise: the mean of the feet's lifts, over both feet, on the
+    # floor or not: a foot leaving the floor is still that deep)
+    short = short - FLATTEN_PELVIS * np.mean(softplus(up, FLATTEN_SOFTNESS), axis=-1)[..., None]
+    lift = softplus(-smooth_max(-up, -short, FLATTEN_SOFTNESS), FLATTEN_SOFTNESS)
+    want = -FLATTEN * lift * rate_z / (rate_z * rate_z + FLATTEN_RATE ** 2) * (
+        1.0 - pv.heel) ** 2
+    # (bent smoothly to flat, and smoothly to nothing where the coach's foot is already past
+    # flat: a hard stop there would jerk the ankle twice in every support, as the coach's
+    # foot pitch crosses flat)
+    safe = np.where(np.abs(want) > 1e-9, want, 1e-9)
+    beta = want * unit_clamp(to_flat / safe, FLATTEN_CLAMP)
+    # (eased in over LAND_EASE of a contact, as the landed foot comes down)
+    beta = saturate(beta, np.full(beta.shape, FLATTEN_MAX)) * ch.landed * ch.contact
+    rot_s = rot_s + beta[..., None] * lateral
+    return rot_s + _shank_follow(ch, ank0, up), up
+
+
+def _shank_follow(ch: Chunk, ank0: FloatArray, up: FloatArray) -> FloatArray:
+    """A foot on the floor pitches with a share of its shank's expected turn from the
+    coach's (a two-link leg from the hip, raised as the pelvis is expected to be, to the
+    ankle's target ``ank0``, the foot turned to its heading and slope), so that its ankle
+    keeps nearer its coach's angle: the rotation vectors to add (F, ..., 2, 3). On bent knees
+    only (near straight, the two-link estimate is ill-conditioned), eased in over LAND_EASE
+    of a contact, as the flattening."""
+    if SHANK_FOLLOW == 0.0:
+        return np.zeros_like(ank0)
+    geo, h = ch.geo, ch.pred.heights
+    hip_t = ch.hip.copy()
+    hip_t[..., 2] += FLATTEN_PELVIS * np.mean(softplus(up, FLATTEN_SOFTNESS), axis=-1)[..., None]
+    l1 = np.linalg.norm(geo.knee, axis=-1) * h[..., None]
+    l2 = np.linalg.norm(geo.ankle, axis=-1) * h[..., None]
+    fwd = np.stack([np.cos(ch.headings), np.sin(ch.headings)], axis=-1)
+
+    def shank(hp: FloatArray, ak: FloatArray) -> FloatArray:
+        v = ak - hp
+        x = np.sum(v[..., :2] * fwd, axis=-1)
+        z = v[..., 2]
+        d = np.maximum(np.hypot(x, z), 1e-6)
+        alpha = np.arccos(np.clip((l1 * l1 + d * d - l2 * l2) / (2.0 * l1 * d), -1.0, 1.0))
+        th = np.arctan2(x, -z) + alpha  # the thigh's angle forward of down
+        kx, kz = l1 * np.sin(th), -l1 * np.cos(th)
+        return np.asarray(np.arctan2(x - kx, -(z - kz)))
+
+    turn_s = shank(hip_t, ank0) - shank(ch.hip, ch.ankle)
+    bent = smootherstep(np.clip((ch.pred.q_coach[..., 3] - SHANK_KNEE) / SHANK_KNEE, 0.0, 1.0)
+                        ) * ch.landed * ch.contact
+    return np.asarray(-(SHANK_FOLLOW * bent * turn_s)[..., None] * _lateral(ch.headings))
+
+
+def _stretch(ch: Chunk, pv: Pivot, rot_s: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """A leg that runs out of length late in the support rolls its foot further onto its
+    toes: a pitch about the ball (the toes' extremity staying on the floor by the toe joint,
+    or about the extremity once the foot has rolled onto it) that brings the ankle back
+    within STRETCH of the leg. Returns the foot's translation (of its ball) and rotation."""
+    full, lateral = ch.full, _lateral(ch.headings)
+    ank = _rotated(rot_s, pv.held, ch.ankle, pv.at)
+    # (from the hip raised as the pelvis is expected to be where the floor stands above the
+    # coach's feet: the trailing foot rolls onto its toes so that the body can ride up)
+    hip_up = ch.hip.copy()
+    if ch.variant.uneven:
+        sunk = _clearance(ch.sites, ch.pred.floor.height(ch.sites), np.zeros(ch.contact.shape))
+        hip_up[..., 2] += RIDE * np.mean(sunk, axis=-1)[..., None]
+    arm = ank - hip_up
+    dist = np.linalg.norm(arm, axis=-1)
+    rate_b = np.sum(arm / dist[..., None] * np.cross(lateral, ank - pv.held), axis=-1)
+    excess = softplus(dist - smooth_max(STRETCH * full,
+                                        np.linalg.norm(ch.ankle - ch.hip, axis=-1),
+                                        STRETCH_ROUNDING), STRETCH_SOFTNESS)
+    pitch_more = np.clip(excess / np.maximum(-rate_b, STRETCH_MIN_RATE * full), 0.0,
+                         STRETCH_MAX_PITCH) * (1.0 - pv.heel) ** 2
+    ball_t = _rotated(rot_s, pv.held, ch.ball, pv.at)
+    tip_t = _rotated(rot_s, pv.held, ch.sites[..., 3, :], pv.at)
+    share = (pv.extremity / np.maximum(pv.ball + pv.extremity, 1e-9))[..., None]
+    about = ball_t + share * (tip_t - ball_t)
+    d_s = _rotated(pitch_more[..., None] * lateral, about, ball_t, about) - ch.ball
+    return d_s, rot_s + pitch_more[..., None] * lateral
+
+
+def _roll(ch: Chunk) -> FloatArray:
+    """The foot's roll on the floor (F, ..., 2): the coach's at landing, eased to the floor's
+    across the foot (constraint 1: the coach's)."""
+    st, fl = ch.st, ch.pred.floor
+    if not ch.variant.tilt:
+        return np.asarray(st.foot_y[..., 2])
+    lateral = _lateral(ch.headings)
+    centre = 0.5 * (ch.anchors[..., 0, :2] + ch.anchors[..., 3, :2])
+    across = 0.5 * (fl.height(centre + ROLL_SPAN * lateral[..., :2])
+                    - fl.height(centre - ROLL_SPAN * lateral[..., :2])) / ROLL_SPAN
+    roll_s = across / np.sqrt(1.0 + across * across) + ch.sup.roll_from
+    return np.asarray(roll_s + ROLL_KEEP * (st.foot_y[..., 2] - roll_s))
+
+
+def _stance_offset(ch: Chunk, pv: Pivot) -> tuple[FloatArray, FloatArray]:
+    """The move (F, ..., 2, 7) of each coach foot onto its place on the floor: translation
+    of its ball, rotation vector, roll; with the pivot's lift."""
+    rot_s, up = _turn_and_flatten(ch, pv)
+    d_s, rot_s = _stretch(ch, pv, rot_s)
+    fl, ball, contact = ch.pred.floor, ch.ball, ch.contact
+    if ch.variant.phases:
+        # (a mandatory support range: the foot in its support state stands on the floor, its
+        # lowest point on it, however its coach holds it: a foot its leg rolls or turns
+        # about a pivot between its points is set down on them)
+        pts_s = (ball + d_s)[..., None, :] + np.einsum(
+            "...ij,...kj->...ki", rotvec_matrices(rot_s), ch.sites - ball[..., None, :])
+        low = np.min(pts_s[..., 2] - fl.height(pts_s), axis=-1)
+        d_s = d_s.copy()
+        d_s[..., 2] -= np.where(contact, np.maximum(low, 0.0), 0.0)
+    if ch.variant.uneven:
+        # on uneven ground the rigid foot is turned about its pivot (and lifted where
+        # turning cannot do it) until no point is under the floor: it rests on the points
+        # that carry it
+        d_s, rot_s = _rest_rigid(ch.sites, ball, pv.at, d_s, rot_s, ch.headings, fl, contact)
+    roll = _roll(ch) - ch.st.foot_y[..., 2]
+    return np.concatenate([d_s, rot_s, roll[..., None]], axis=-1), up
+
+
+@dataclass(frozen=True)
+class Release:
+    """A foot's take-off and the fading of its move over the swing."""
+
+    offset: FloatArray
+    """(F, ..., 2, 7) the move at the last frame in contact."""
+    rate: FloatArray
+    """(F, ..., 2, 7) its rate then, per cycle."""
+    phase: FloatArray
+    """(F, ..., 2) t% at that frame (-1: no contact yet)."""
+    progress: FloatArray
+    """(F, ..., 2) how far the fading has come, 0 at take-off to 1."""
+    seen: BoolArray
+    """(F, ..., 2) a contact in this chunk up to the frame."""
+
+
+def _release(ch: Chunk, off_s: FloatArray) -> Release:
+    """The take-off of each foot, from its last frame in contact: the move and its rate per
+    cycle then (from the frame before)."""
+    state, phase, contact = ch.state, ch.pred.cycle.phase, ch.contact
+    prev_off = np.concatenate([state.last_offset[None], off_s[:-1]], axis=0)
+    prev_phase = np.concatenate([state.last_phase[None], phase[:-1]], axis=0)
+    prev_contact = np.concatenate([state.contact[None], contact[:-1]], axis=0)
+    dphi = np.mod(phase - prev_phase, 1.0)
+    ok = prev_contact & contact & (dphi > 1e-6) & (dphi < MAX_RATE_STEP)
+    rate = np.where(ok[..., None], (off_s - prev_off) / np.where(ok, dphi, 1.0)[..., None],
+                    0.0)
+    k_last = last_index(contact, -1)
+    seen = k_last >= 0
+    pick = np.maximum(k_last, 0)
+    r_off = np.where(seen[..., None], np.take_along_axis(off_s, pick[..., None], axis=0),
+                     state.release_offset[None])
+    r_rate = np.where(seen[..., None], np.take_along_axis(rate, pick[..., None], axis=0),
+                      state.release_rate[None])
+    r_phase = np.where(seen, np.take_along_axis(phase, pick, axis=0), state.release_phase[None])
+    span = np.maximum(RELEASE_SPAN * (LAND_PHASE - r_phase), MIN_RELEASE)
+    u = np.clip(np.mod(phase - r_phase, 1.0) / span, 0.0, 1.0)
+    u = np.where(r_phase < 0.0, 1.0, u)
+    return Release(offset=r_off, rate=r_rate, phase=r_phase, progress=u, seen=seen)
+
+
+def _swing_offset(ch: Chunk, rel: Release) -> FloatArray:
+    """The move of a swinging foot (F, ..., 2, 7): the take-off's, fading along a quintic over
+    the swing (from its offset and rate to rest), so the foot comes down where and when its
+    coach does. It leaves at the rate it had (a short-lived term of the take-off's rate, so
+    that a held point does not start at the coach's speed), fading smoothly over RATE_SPAN of
+    a cycle, so that the foot gathers its coach's speed over that time."""
+    u = rel.progress
+    span = np.maximum(RELEASE_SPAN * (LAND_PHASE - rel.phase), MIN_RELEASE)
+    h0, _ = hermite_basis(u)
+    ur = np.clip(u * span / RATE_SPAN, 0.0, 1.0)
+    gone = RATE_SPAN * (ur - ur ** 4 * (2.5 + ur * (ur - 3.0)))  # the integral of 1 - s(ur)
+    off_w = h0[..., None] * (rel.offset + gone[..., None] * rel.rate)
+    if ch.variant.uneven:
+        # (coming in to land on a slope, the foot takes on the slope it will land on, turned
+        # about its heel, as it does on the floor: the landing does not tilt it in one frame)
+        off_w = off_w + _approach(ch.sites, ch.ball, ch.st.foot_x, ch.pred.cycle.phase,
+                                  rel.phase, ch.pred.heights, ch.pred.floor)
+    return np.asarray(off_w)
+
+
+@dataclass
+class Targets:
+    """The feet's targets of a chunk: the coach feet moved by their offsets, cleared above
+    the floor."""
+
+    points: FloatArray
+    """(F, ..., 2, 4, 3) the support sites' targets."""
+    ankles: FloatArray
+    """(F, ..., 2, 3) the ankles' targets."""
+    ground: FloatArray
+    """(F, ..., 2, 4) the floor under the targets."""
+    offset: FloatArray
+    """(F, ..., 2, 7) the move of each coach foot."""
+    clear: FloatArray
+    """(F, ..., 2) how far a swinging foot's lowest point must stay above the floor."""
+    raised: FloatArray
+    """(F, ..., 2) how far a swinging foot was lifted to clear it."""
+    free: BoolArray
+    """(F, ..., 2) the foot swings (neither in contact nor before its first one)."""
+
+
+def _targets(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
+    """The targets: the coach foot moved by the offset (about its ball in the swing, about
+    the pivot on the floor: the same move). A foot leaving the floor is lifted to clear it by
+    SWING_LIFT over LIFT_SPAN of its release (before the rate it left with has faded); toes
+    lower than that are lifted first by turning the foot up about its heel, as an ankle
+    dorsiflexing, then the whole foot by what its lowest point still needs (a smooth maximum
+    over its points, so the foot keeps its shape)."""
+    fl, contact, ball, st = ch.pred.floor, ch.contact, ch.ball, ch.st
+    rot = rotvec_matrices(off[..., 3:6])
+    base = ball + off[..., :3]
+    pts = base[..., None, :] + np.einsum("...ij,...kj->...ki", rot,
+                                         ch.sites - ball[..., None, :])
+    lam_z = smootherstep(np.clip(rel.progress / LIFT_SPAN, 0.0, 1.0))
+    # (no contact yet: the coach, cleared only while the walk motor swings the leg)
+    never = ~rel.seen & (ch.state.release_phase[None] < 0.0) & ch.pred.cycle.support
+    ankle_t = base + np.einsum("...ij,...j->...i", rot, ch.ankle - ball)
+    heading_c = np.arctan2(st.foot_x[..., 1], st.foot_x[..., 0]) + off[..., 5]
+    ground = fl.height(pts)
+    clear = np.where(contact | never, 0.0, SWING_LIFT * lam_z)
+    swinging = ~(contact | never)
+    toes_up = np.where(swinging, _clearance(pts[..., 2:, :], ground[..., 2:], clear), 0.0)
+    # (about the point under the heel at the toes' height: the toes rise straight up, not
+    # forward, when the foot is steep, as it leaves the floor)
+    heel_p = pts[..., 0, :].copy()
+    heel_p[..., 2] = np.minimum(heel_p[..., 2], pts[..., 2:, 2].min(axis=-1))
+    arm_t = np.maximum(np.linalg.norm((pts[..., 3, :] - heel_p)[..., :2], axis=-1), 1e-3)
+    tilt = rotvec_matrices(-np.clip(toes_up / arm_t, 0.0, TOES_UP_MAX)[..., None]
+                           * _lateral(heading_c))
+    pts = heel_p[..., None, :] + np.einsum("...ij,...kj->...ki", tilt,
+                                           pts - heel_p[..., None, :])
+    ankle_t = heel_p + np.einsum("...ij,...j->...i", tilt, ankle_t - heel_p)
+    ground = fl.height(pts)
+    raise_by = np.where(swinging, _clearance(pts, ground, clear), 0.0)
+    pts[..., 2] += raise_by[..., None]
+    pts[..., 2] = ground + softplus(pts[..., 2] - ground, _floor_softness(contact))
+    ankle_t[..., 2] += raise_by
+    return Targets(points=pts, ankles=ankle_t, ground=ground, offset=off, clear=clear,
+                   raised=raise_by, free=swinging)
+
+
+def _floor_softness(contact: BoolArray) -> FloatArray:
+    """How softly a target point is kept above the floor (a foot on the floor rests on it:
+    a sharper maximum)."""
+    return np.where(contact, HOVER_SOFTNESS, FLOOR_SOFTNESS)[..., None]
+
+
+def _pelvis(ch: Chunk, tg: Targets) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The pelvis offset (F, ...): lowered by what the legs need to reach their ankles'
+    targets (the leg may be as straight as its coach's: a coach walking on nearly straight
+    knees keeps them), and otherwise raised or lowered with the feet (the mean of the ankles'
+    vertical moves; on a height field the higher of the two, see RIDE), so that the legs
+    keep their coach's bend: a preference, followed through a critically damped low-pass
+    filter (it never shakes the upper body); it rises through a filter, never above what the
+    legs allow (released by a leg that takes off, it rises over DZ_RISE_TIME). Returns it
+    with the two filters' carried states."""
+    hip, ankle, times, state = ch.hip, ch.ankle, ch.pred.time, ch.state
+    reach = smooth_max(REACH * ch.full, np.linalg.norm(ankle - hip, axis=-1), REACH_ROUNDING)
+    flat = np.linalg.norm((tg.ankles - hip)[..., :2], axis=-1)
+    rise = np.sqrt(np.maximum(reach * reach - flat * flat, (MIN_RISE * reach) ** 2))
+    need = hip[..., 2] - (tg.ankles[..., 2] + rise)  # (F, ..., 2)
+    move = tg.ankles[..., 2] - ankle[..., 2]
+    moves = (smooth_max(move[..., 0], move[..., 1], PREFER_HIGH_SOFTNESS) if ch.variant.uneven
+             else np.mean(move, axis=-1))
+    prefer, dz_filter = lowpass(-PREFER * moves, times, state.dz_filter, state.last_time,
+                                DZ_TIME)
+    soft = smooth_max(smooth_max(need[..., 0], need[..., 1], DZ_SOFTNESS), prefer,
+                      DZ_PREFER_SOFTNESS)
+    dz = -saturate(soft, DZ_LIMIT * LEG_FRACTION * ch.pred.heights)
+    dz, dz_rise = lowpass(dz, times, state.dz_rise, state.last_time, DZ_RISE_TIME,
+                          below=DZ_RISE_SOFTNESS)
+    return dz, dz_filter, dz_rise
+
+
+def _swing_lift(ch: Chunk, tg: Targets, rel: Release, dz: FloatArray
+                ) -> tuple[FloatArray, FloatArray]:
+    """A swinging foot follows the pelvis offset in mid-swing (its leg keeps its coach's
+    bend), not at take-off or landing, and never below the floor; a foot that lands so
+    lifted comes down onto its anchor over LAND_EASE (held in place): the lift of its last
+    frame in the swing, fading. Moves the targets; returns the swing's lift and the lift
+    carried into the contact."""
+    contact, phase = ch.contact, ch.pred.cycle.phase
+    whole = np.clip(np.mod(phase - rel.phase, 1.0) / np.maximum(LAND_PHASE - rel.phase,
+                                                                 MIN_SWING_LEFT), 0.0, 1.0)
+    follow = np.where(contact | (rel.phase < 0.0), 0.0,
+                      smootherstep(np.clip(whole / FOLLOW_SPAN, 0.0, 1.0)))
+    swing_lift = follow * dz[..., None]
+    if ch.variant.uneven:
+        # (less what the clearance already lifted it by: a foot lifted over a bump does not
+        # rise again with the pelvis, the pelvis rises to spare its leg)
+        swing_lift = swing_lift - tg.raised
+    k_swing = last_index(~contact, -1)
+    landed_lift = np.where(k_swing >= 0,
+                           np.take_along_axis(swing_lift, np.maximum(k_swing, 0), axis=0),
+                           ch.state.swing_lift[None])
+    ease = np.zeros(contact.shape) if ch.variant.phases else 1.0 - ch.landed
+    pts, ground = tg.points, tg.ground
+    pts[..., 2] += np.where(contact, np.maximum(landed_lift, 0.0) * ease, swing_lift)[..., None]
+    # (lowered with the pelvis, a swinging foot still clears the floor)
+    pts[..., 2] += np.where(tg.free, _clearance(pts, ground, tg.clear), 0.0)[..., None]
+    pts[..., 2] = ground + softplus(pts[..., 2] - ground, _floor_softness(contact))
+    return swing_lift, landed_lift
+
+
+@dataclass(frozen=True)
+class Plan:
+    """The planned correction of a chunk: the targets, the pelvis offset, and what is
+    carried to the next chunk."""
+
+    targets: Targets
+    weights: FloatArray
+    """(F, ..., 2, 3, 1) the pivot's shares (the pivot counts most in the solve)."""
+    dz: FloatArray
+    """(F, ...) the pelvis offset, metres."""
+    state: SupportState
+
+
+def plan(ch: Chunk) -> Plan:
+    """The correction as a plan, continuous in time by construction (4.3, 5.2).
+
+    Each foot's target is its coach foot moved rigidly. On the floor, the move keeps the
+    point the foot pivots about on its anchor (:func:`_pivot`) and turns the foot to its
+    anchored heading and the sole's slope (:func:`_stance_offset`); in the swing, the move
+    made at take-off fades out over the swing (:func:`_swing_offset`). Every target point
+    stays above the floor by a smooth maximum (:func:`_targets`). The pelvis offset is
+    planned from the targets (:func:`_pelvis`), not left free per frame. The constraints are
+    variants of these targets (:class:`Variant`)."""
+    pv = _pivot(ch)
+    off_s, _ = _stance_offset(ch, pv)
+    rel = _release(ch, off_s)
+    off = np.where(ch.contact[..., None], off_s, _swing_offset(ch, rel))
+    tg = _targets(ch, off, rel)
+    dz, dz_filter, dz_rise = _pelvis(ch, tg)
+    swing_lift, landed_lift = _swing_lift(ch, tg, rel, dz)
+    c, phase = ch.contact, ch.pred.cycle.phase
+    state = replace(ch.state, swing_lift=np.where(c[-1], landed_lift[-1], swing_lift[-1]),
+                    dz_filter=dz_filter, dz_rise=dz_rise,
+                    last_time=np.asarray(ch.pred.time[-1], dtype=float), swung=pv.swung[-1],
+                    last_offset=off_s[-1], last_phase=phase[-1],
+                    release_offset=rel.offset[-1], release_rate=rel.rate[-1],
+                    release_phase=rel.phase[-1])
+    return Plan(targets=tg, weights=pv.weights, dz=dz, state=state)
