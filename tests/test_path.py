@@ -16,7 +16,14 @@ import pytest
 from numpy.typing import ArrayLike
 
 from freewalk.errors import FreewalkError, PathError
-from freewalk.paths import DEFAULT_TOLERANCE, Path, PathCursor, SplinePath, parse_path
+from freewalk.paths import (
+    DEFAULT_TOLERANCE,
+    Path,
+    PathCursor,
+    PathFrame,
+    SplinePath,
+    parse_path,
+)
 
 # -- an independent reference: the cardinal spline in matrix form ------------------------------
 
@@ -337,6 +344,57 @@ def test_cursor_on_exact_paths() -> None:
         s = np.array([0.0, 1.0, 20.0])
         np.testing.assert_array_equal(path.cursor().frame(s).position, path.frame(s).position)
 
+
+
+def test_cursor_on_a_path_defined_outside_the_package() -> None:
+    """A Path subclass written by a user works with a cursor through the base class alone."""
+
+    class Diagonal(Path):
+        """The line y = x from the origin: an exact path with no segments."""
+
+        @property
+        def length(self) -> float:
+            return math.inf
+
+        @property
+        def closed(self) -> bool:
+            return False
+
+        def frame(self, s: ArrayLike) -> PathFrame:
+            arr = np.asarray(s, dtype=np.float64)
+            fwd = np.broadcast_to(np.array([1.0, 1.0, 0.0]) / math.sqrt(2.0), (*arr.shape, 3))
+            up = np.broadcast_to(np.array([0.0, 0.0, 1.0]), (*arr.shape, 3))
+            return PathFrame(arr[..., None] * fwd, fwd, np.cross(up, fwd), up)
+
+    path = Diagonal()
+    cursor = path.cursor()
+    s = np.array([0.0, 1.0, 2.0])
+    for _ in range(3):
+        s = s + 0.5
+        got = cursor.frame(s)
+        np.testing.assert_allclose(got.position[:, 0], s / math.sqrt(2.0))
+        np.testing.assert_allclose(got.heading, math.pi / 4)
+    assert cursor.segments is None  # an exact path keeps no polyline segments
+
+
+@pytest.mark.parametrize("tension", [0.9, 0.99])
+@pytest.mark.parametrize("tolerance", [1e-3, 0.1])
+def test_arc_length_map_never_runs_backwards_at_high_tension(
+    tension: float, tolerance: float
+) -> None:
+    """Near the control points of a tense spline |C'| is small; the cubic map from arc
+    length to spline parameter would overshoot and turn back there (Fritsch and Carlson's
+    a^2 + b^2 > 9), so such segments map linearly: the position always advances along
+    forward as s grows, and stays on the spline."""
+    path = Path.from_points(
+        [[0, 0], [2, 0], [3, 1], [3, 3]], tension=tension, tolerance=tolerance
+    )
+    s = np.linspace(0.0, path.length, 20001)
+    f = path.frame(s)
+    advance = np.sum(np.diff(f.position, axis=0) * f.forward[:-1], axis=1)
+    assert advance.min() > 0.0
+    dense = reference_curve(path.points, tension)
+    assert distance_to_polyline(f.position[::50], dense).max() < 1e-3
 
 # -- built-in paths ----------------------------------------------------------------------------
 
