@@ -35,9 +35,10 @@ FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.intp]
 
 MIN_RADIUS = 0.5
-"""Smallest circle radius, metres (as in the designer). A walker's stride is up to 2.33 leg
-lengths (3 m for a 2.5 m body) and each foot stands lcR/2 (about 0.1 m) off the path: on a
-tighter circle the feet cross the centre within a step and the constraints cannot hold."""
+"""Smallest circle radius, metres (as in the designer). A walker's stride is up to
+:data:`~freewalk.model.motor.LCR_MAX` (about 2.33) leg lengths, 3 m for a 2.5 m body, and
+each foot stands lcR/2 (about 0.1 m) off the path: on a tighter circle the feet cross the
+centre within a step and the constraints cannot hold."""
 
 
 class PathFrame(NamedTuple):
