@@ -23,7 +23,8 @@ import time
 from pathlib import Path
 from typing import Any
 
-from freewalk.fitting.fit import CARRIED, fit_table, table_json
+from freewalk.fitting.carry import CARRIED
+from freewalk.fitting.fit import fit_table
 from freewalk.fitting.measured import (
     REFERENCE_HEIGHT,
     group_vr,
@@ -32,6 +33,7 @@ from freewalk.fitting.measured import (
 )
 from freewalk.io.atomic import atomic_output
 from freewalk.model.trajectories import load_table
+from freewalk.model.trajectories.table import table_json
 
 ROOT = Path(__file__).resolve().parents[1]
 OUTPUT = ROOT / "src" / "freewalk" / "model" / "trajectories" / "tables" / "calibrated.json"

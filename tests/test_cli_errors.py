@@ -94,7 +94,7 @@ def test_bad_invocation_is_one_line(tmp_path: Path, bad_files: dict[str, Path],
 def test_fit_reader_typed_errors(bad_files: dict[str, Path], tmp_path: Path) -> None:
     """fit's own reader: text that is not UTF-8, binary, too-long fields, no file."""
     from freewalk.errors import TableError
-    from freewalk.fitting.fit import read_curves_file
+    from freewalk.fitting.measured import read_curves_file
 
     with pytest.raises(TableError, match=r"not UTF-8 text \(byte 0\)"):
         read_curves_file(bad_files["binary"])

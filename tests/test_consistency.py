@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 from freewalk.errors import ParameterError, TableError
-from freewalk.fitting.fit import fit_spatial, fit_table
+from freewalk.fitting.fit import fit_table
+from freewalk.fitting.laws import fit_spatial
 from freewalk.fitting.measured import group_vr, schwartz_curves, schwartz_spatiotemporal
 from freewalk.fitting.validation import compare_curves
 from freewalk.model.motor import LCR_COEF, PAPER_LAWS, MotorLaws

@@ -14,19 +14,26 @@ import pytest
 
 from freewalk.errors import OutputError, ParameterError, TableError
 from freewalk.fitting.clinical import clinical_cycle
-from freewalk.fitting.fit import (
-    PAPER_STRUCTURE,
-    REST_ATTITUDE,
-    add_fit_command,
-    fit_table,
-    fit_temporal,
-    parse_assignments,
-)
+from freewalk.fitting.command import add_fit_command, parse_assignments
+from freewalk.fitting.fit import REST_ATTITUDE, fit_table
+from freewalk.fitting.laws import fit_temporal
 from freewalk.fitting.measured import GaitCurves, group_vr, schwartz_curves
+from freewalk.fitting.points import PAPER_STRUCTURE
 from freewalk.fitting.validation import compare_curves
 from freewalk.model.motor import MotorLaws
-from freewalk.model.trajectories import SIDED_TRAJECTORIES, evaluate, load_table
-from freewalk.model.trajectories.table import table_from_dict
+from freewalk.model.trajectories import (
+    BUILTIN_TABLES,
+    SIDED_TRAJECTORIES,
+    ControlTable,
+    evaluate,
+    load_table,
+)
+from freewalk.model.trajectories.table import (
+    table_from_dict,
+    table_json,
+    table_to_dict,
+    write_table,
+)
 
 FITTED = ("hip_flexion", "knee_flexion", "ankle_dorsiflexion")
 
@@ -293,3 +300,46 @@ def test_cli_writes_a_valid_table(tmp_path: Path, capsys: pytest.CaptureFixture[
     for g in groups:
         assert np.min(np.abs(table.vr_knots - group_vr(1.6)[g])) < 1e-9
     assert not list(tmp_path.glob(".*part"))  # the temporary file is gone
+
+
+# ------------------------------------------------------------------ the table's JSON format
+
+
+def assert_same_table(a: ControlTable, b: ControlTable) -> None:
+    """Every field of two tables equal: numbers exactly, NaN (a fixed time) matching NaN."""
+    assert (a.name, a.description, a.laws) == (b.name, b.description, b.laws)
+    assert (a.pelvis_tilt_offset, a.shoulder_offset, a.shoulder_amplitude_per_vr) == (
+        b.pelvis_tilt_offset, b.shoulder_offset, b.shoulder_amplitude_per_vr)
+    np.testing.assert_array_equal(a.vr_knots, b.vr_knots)
+    assert list(a.curves) == list(b.curves)
+    for name, curve in a.curves.items():
+        for part in ("t", "y", "stance"):
+            np.testing.assert_array_equal(getattr(curve, part), getattr(b.curves[name], part))
+    assert sorted(a.body_scale) == sorted(b.body_scale)
+    for name, row in a.body_scale.items():
+        np.testing.assert_array_equal(row, b.body_scale[name])
+
+
+@pytest.mark.parametrize("name", BUILTIN_TABLES)
+def test_table_written_then_read_is_the_same(name: str, tmp_path: Path) -> None:
+    table = load_table(name)
+    path = write_table(table_to_dict(table), tmp_path / f"{name}.json")
+    again = load_table(path)
+    assert_same_table(table, again)  # the name too: written, not taken from the file
+    # The comparison sees a change: one angle moved by a thousandth of a degree.
+    data = table_to_dict(table)
+    data["curves"]["knee_flexion"][1]["y"][2] += 1e-3
+    with pytest.raises(AssertionError):
+        assert_same_table(table, table_from_dict(data))
+
+
+def test_table_json_lays_out_the_shipped_calibrated_table() -> None:
+    # The shipped calibrated table was written by table_json: read back and written again it
+    # is the same text, byte for byte (one line per control point and per fit entry).
+    text = resources.files("freewalk.model.trajectories").joinpath(
+        "tables/calibrated.json").read_text()
+    data = json.loads(text)
+    assert table_json(data) == text
+    lines = text.splitlines()
+    points = sum(len(p) for p in data["curves"].values())
+    assert sum(line.lstrip().startswith('{"t": ') for line in lines) == points

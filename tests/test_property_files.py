@@ -21,7 +21,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from freewalk.errors import FreewalkError
-from freewalk.fitting.fit import read_curves_file
+from freewalk.fitting.measured import read_curves_file
 from freewalk.model.floor import load_floor
 from freewalk.model.personify import load_style
 from freewalk.model.trajectories import load_table

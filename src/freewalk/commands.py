@@ -11,7 +11,7 @@ DEMO_EXTRAS: list[Callable[[Path], list[Path]]] = []
 
 
 def _register() -> None:
-    from freewalk.fitting.fit import add_fit_command
+    from freewalk.fitting.command import add_fit_command
 
     SUBCOMMANDS.append(add_fit_command)
 

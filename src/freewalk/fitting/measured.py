@@ -3,11 +3,13 @@
 Five self-selected speed groups of typically developing children, joint angles over the cycle
 in clinical conventions, and spatio-temporal means; see ``freewalk/data/README.md`` for the
 source, licence (CC BY-SA 4.0) and conventions. The dimensionless speed v^ converts to the
-model's relative velocity as VR = v^ sqrt(g / L) with L = Tj = 0.53 H (Hof's scaling)."""
+model's relative velocity as VR = v^ sqrt(g / L) with L = Tj = LEG_FRACTION H = 0.53 H (Hof's
+scaling)."""
 
 from __future__ import annotations
 
 import csv
+from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import cache
 from importlib import resources
@@ -21,9 +23,17 @@ from freewalk.errors import TableError
 from freewalk.model.motor import LEG_FRACTION
 
 GRAVITY = 9.81
+"""Acceleration of gravity g, m/s^2 (Hof's dimensionless speed v^ = v / sqrt(g L))."""
 SPEED_GROUPS = ("very_slow", "slow", "free", "fast", "very_fast")
+"""Schwartz 2008's speed groups, slowest first."""
 REFERENCE_HEIGHT = 1.75
 """The adult the data are scaled to for comparisons (m)."""
+
+CURVES_COLUMNS = ("speed_group", "angle", "cycle", "mean_deg", "sd_deg")
+"""Columns of a curves CSV (docs/formats.md)."""
+CURVES_COLUMNS_TEXT = ", ".join(CURVES_COLUMNS)
+MIN_SAMPLES = 5
+"""Fewest cycle values of a measured curve (docs/formats.md; the fit asks for more)."""
 
 
 @dataclass(frozen=True)
@@ -35,15 +45,19 @@ class GaitCurves:
     angles: dict[str, tuple[FloatArray, FloatArray]]
 
 
+Rows = dict[str, dict[str, list[tuple[float, float, float]]]]
+"""group -> angle -> (cycle, mean, sd) rows as read."""
+
+
 def parse_curves(text: str, origin: str = "curves") -> dict[str, GaitCurves]:
-    """Parse a curves CSV (``speed_group, angle, cycle, mean_deg, sd_deg``) into groups.
+    """Parse a curves CSV (:data:`CURVES_COLUMNS`) into groups.
 
     Raises :class:`~freewalk.errors.TableError` naming the line of the first malformed row."""
     rows = csv.DictReader(StringIO(text))
-    need = {"speed_group", "angle", "cycle", "mean_deg", "sd_deg"}
+    need = set(CURVES_COLUMNS)
     if rows.fieldnames is None or not need <= set(rows.fieldnames):
         raise TableError(f"{origin}: expected columns {sorted(need)}, got {rows.fieldnames}")
-    raw: dict[str, dict[str, list[tuple[float, float, float]]]] = {}
+    raw: Rows = {}
     for line, r in enumerate(rows, start=2):
         try:
             c, m, s = float(r["cycle"]), float(r["mean_deg"]), float(r["sd_deg"])
@@ -57,32 +71,63 @@ def parse_curves(text: str, origin: str = "curves") -> dict[str, GaitCurves]:
         raw.setdefault(r["speed_group"], {}).setdefault(r["angle"], []).append((c, m, s))
     if not raw:
         raise TableError(f"{origin}: no data rows")
-    groups: dict[str, GaitCurves] = {}
-    for group, angles in raw.items():
-        cycle: FloatArray | None = None
-        out: dict[str, tuple[FloatArray, FloatArray]] = {}
-        for name, vals in angles.items():
-            arr = np.array(sorted(vals))
-            if len(arr) < 5 or (np.diff(arr[:, 0]) <= 0).any():
-                raise TableError(
-                    f"{origin}: {group}/{name} needs at least 5 distinct, increasing cycle values"
-                )
-            if cycle is None:
-                cycle = arr[:, 0]
-            elif arr.shape[0] != cycle.shape[0] or not np.allclose(arr[:, 0], cycle):
-                raise TableError(f"{origin}: {group}/{name} is sampled on another cycle grid")
-            out[name] = (arr[:, 1], arr[:, 2])
-        assert cycle is not None
-        groups[group] = GaitCurves(group=group, cycle=cycle, angles=out)
-    return groups
+    return {group: _group(origin, group, angles) for group, angles in raw.items()}
 
 
-def read_curves(path: str | Path) -> dict[str, GaitCurves]:
-    """Read a curves CSV file (the layout of the shipped Schwartz 2008 kinematics)."""
+def _group(origin: str, group: str, angles: Mapping[str, list[tuple[float, float, float]]]
+           ) -> GaitCurves:
+    """One group's curves, every angle sorted by cycle on one grid."""
+    cycle: FloatArray | None = None
+    out: dict[str, tuple[FloatArray, FloatArray]] = {}
+    for name, vals in angles.items():
+        arr = np.array(sorted(vals))
+        if len(arr) < MIN_SAMPLES or (np.diff(arr[:, 0]) <= 0).any():
+            raise TableError(
+                f"{origin}: {group}/{name} needs at least {MIN_SAMPLES} distinct, increasing "
+                "cycle values"
+            )
+        if cycle is None:
+            cycle = arr[:, 0]
+        elif arr.shape[0] != cycle.shape[0] or not np.allclose(arr[:, 0], cycle):
+            raise TableError(f"{origin}: {group}/{name} is sampled on another cycle grid")
+        out[name] = (arr[:, 1], arr[:, 2])
+    assert cycle is not None  # a group holds at least one angle
+    return GaitCurves(group=group, cycle=cycle, angles=out)
+
+
+MAX_CURVES_BYTES = 64 * 2**20
+"""Largest curves CSV read, bytes (the shipped Schwartz 2008 file is 0.2 MB)."""
+
+
+def read_curves_file(path: str | Path) -> dict[str, GaitCurves]:
+    """Read a curves CSV file (format in docs/formats.md; the layout of the shipped
+    Schwartz 2008 kinematics).
+
+    Raises :class:`TableError` naming the file for a missing, unreadable, oversized, binary
+    or non-UTF-8 file, for text the CSV reader cannot split (a field over its limit), and
+    for every malformed row (:func:`parse_curves`)."""
     p = Path(path)
+    name = f"curves={str(path)!r}"
+    expected = f"expected a CSV text file with columns {CURVES_COLUMNS_TEXT}"
     if not p.is_file():
-        raise TableError(f"curves={str(path)!r}: no such file")
-    return parse_curves(p.read_text(), str(p))
+        raise TableError(f"{name}: no such file")
+    try:
+        size = p.stat().st_size
+        if size > MAX_CURVES_BYTES:
+            raise TableError(f"{name}: {size} bytes, more than {MAX_CURVES_BYTES} ({expected})")
+        data = p.read_bytes()
+    except OSError as exc:
+        raise TableError(f"{name}: cannot be read ({exc.strerror or exc})") from exc
+    if b"\0" in data:
+        raise TableError(f"{name}: a binary file (NUL bytes); {expected}")
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise TableError(f"{name}: not UTF-8 text (byte {exc.start}); {expected}") from exc
+    try:
+        return parse_curves(text, str(p))
+    except csv.Error as exc:
+        raise TableError(f"{name}: not a CSV file ({exc}); {expected}") from exc
 
 
 def _data(name: str) -> str:
