@@ -6,12 +6,12 @@ Usage (from the repository root)::
 
 Fits hip, knee and ankle control points (Appendix B structure) at the five speed groups
 (adult of 1.75 m, VR per ``freewalk.fitting.measured.group_vr``), the temporal coefficients
-(3.3) to the
-measured foot-off fractions, P and the pelvis / thorax amplitude scales, starting from
-``boulic1990``, then writes ``src/freewalk/model/trajectories/tables/calibrated.json`` (to
-a
-temporary file, then renamed). Prints the RMSE per group and the stance residuals. With
-``--check`` nothing is written; the exit status says whether the shipped file is up to date.
+(3.3) to the measured foot-off fractions, P and the pelvis / thorax amplitude scales,
+starting from ``boulic1990`` (:func:`freewalk.fitting.fit.fit_table`), then writes
+``src/freewalk/model/trajectories/tables/calibrated.json`` in the layout of
+:func:`freewalk.model.trajectories.table.table_json` (to a temporary file, then renamed).
+Prints the RMSE per group and the stance residuals. With ``--check`` nothing is written; the
+exit status says whether the shipped file is up to date.
 """
 
 from __future__ import annotations

@@ -24,10 +24,11 @@ from __future__ import annotations
 import numpy as np
 
 from freewalk.checks import FloatArray
+from freewalk.fitting.measured import REFERENCE_HEIGHT
 from freewalk.model.motor import free_gait
 from freewalk.model.pose import coach_legs, local_rotations, root_offset
 from freewalk.model.skeleton import JOINT_INDEX, forward_kinematics, make_skeleton
-from freewalk.model.trajectories import ControlTable, evaluate
+from freewalk.model.trajectories import ControlTable, Trajectories, evaluate
 from freewalk.walking.adapt import primary_adaptation
 
 CYCLE_COLUMNS = (
@@ -46,36 +47,55 @@ CYCLE_COLUMNS = (
 """Columns of ``freewalk cycle`` (shared/DESIGN.md contract)."""
 
 
+CYCLE_POINTS = 101
+"""Default samples of a cycle, both ends included: a step of 1 % of the cycle (the default of
+``freewalk cycle --points``)."""
+
+
 def clinical_cycle(
-    table: ControlTable, vr: float, height: float = 1.75, points: int = 101
+    table: ControlTable, vr: float, height: float = REFERENCE_HEIGHT, points: int = CYCLE_POINTS
 ) -> dict[str, FloatArray]:
     """One cycle of the left leg from left heel strike, in clinical conventions (degrees).
 
-    ``cycle`` runs over [0, 1] in ``points`` samples (both ends included, as in the data)."""
+    ``cycle`` runs over [0, 1] in ``points`` samples (both ends included, as in the data).
+    The pose is the free gait's prediction at ``vr`` without personification, path or
+    correction: walk motor (3.2, 3.3) -> trajectories (Appendices A, B) -> the primary
+    adaptation's sway (5.1 C) -> coach legs and forward kinematics."""
     gait = free_gait(vr, table.laws)
     t = np.linspace(0.0, 1.0, points)
     traj = evaluate(table, t, gait.vr_shape, gait.stance_fraction)
-    p = table.pelvis_tilt_offset
     skel = make_skeleton(height)
     adapt = primary_adaptation(make_skeleton(1.0), table, gait, {}, {})
     rot = local_rotations(skel, traj, gait.lcr_width, gait.foot_angle, sway=adapt.sway)
     _, world = forward_kinematics(skel, rot, root_offset(skel, traj))
-    # Foot long axis: the foot frame's x axis, parallel to the sole (heel to toe tip).
-    axis = world[:, JOINT_INDEX["LeftFoot"], :, 0]
-    progression = -np.degrees(np.arctan2(axis[:, 1], axis[:, 0]))
     hip = np.degrees(coach_legs(skel, traj, gait.lcr_width, gait.foot_angle, adapt.sway))
+    angles = {"cycle": t, **_clinical_angles(traj, table.pelvis_tilt_offset),
+              "foot_progression": _foot_progression(world),
+              "hip_adduction": hip[:, 0, 0], "hip_rotation": -hip[:, 0, 2]}
+    return {k: angles[k] for k in (*CYCLE_COLUMNS, *EXTRA_COLUMNS)}
+
+
+EXTRA_COLUMNS = ("hip_adduction", "hip_rotation")
+"""Columns of :func:`clinical_cycle` after :data:`CYCLE_COLUMNS` (for the validation page)."""
+
+
+def _clinical_angles(traj: Trajectories, p: float) -> dict[str, FloatArray]:
+    """The trajectories in clinical conventions (the module's mapping; P = ``p``)."""
     return {
-        "cycle": t,
         "pelvis_tilt": p - traj["pelvis_tilt"],
         "pelvis_obliquity": -traj["pelvis_list"],
         "pelvis_rotation": -traj["pelvis_torsion"],
         "hip_flexion": traj["hip_flexion"][:, 0] + p,
         "knee_flexion": traj["knee_flexion"][:, 0],
         "ankle_dorsiflexion": traj["ankle_flexion"][:, 0],
-        "foot_progression": progression,
         "thorax_rotation": -traj["thorax_torsion"],
         "shoulder_flexion": traj["shoulder_flexion"][:, 0],
         "elbow_flexion": traj["elbow_flexion"][:, 0],
-        "hip_adduction": hip[:, 0, 0],
-        "hip_rotation": -hip[:, 0, 2],
     }
+
+
+def _foot_progression(world: FloatArray) -> FloatArray:
+    """The left foot's long axis (the foot frame's x axis, parallel to the sole, heel to toe
+    tip) against the walking direction +x, degrees, internal positive."""
+    axis = world[:, JOINT_INDEX["LeftFoot"], :, 0]
+    return np.asarray(-np.degrees(np.arctan2(axis[:, 1], axis[:, 0])))

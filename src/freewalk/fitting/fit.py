@@ -602,11 +602,8 @@ def fit_table(
         measured curves, so that the legs carry the body by LcR with a still stance foot
         (:func:`freewalk.fitting.carry.carry_legs`).
 
-    Returns
-    -------
-    The JSON-ready table (``table.py`` layout), already validated by ``table_from_dict``,
-    with a ``fit`` entry recording the per-group RMSE and stance residuals.
-    """
+    Returns the JSON-ready table (``table.py`` layout), validated by ``table_from_dict``,
+    with a ``fit`` entry recording the per-group RMSE and stance residuals."""
     struct = _structure(structure)
     data, laws, measured_stance = _groups_and_laws(
         groups, group_vr, stance, step_length, base, max(len(r) for r in struct.values()) + 1)

@@ -17,6 +17,7 @@ import numpy as np
 
 from freewalk.checks import BoolArray, FloatArray, IntArray
 from freewalk.errors import TableError
+from freewalk.fitting.measured import NOISE_DEG
 from freewalk.model.trajectories.hermite import periodic_hermite
 from freewalk.model.trajectories.table import ControlTable
 
@@ -79,9 +80,9 @@ ADDABLE: dict[str, tuple[tuple[int, Role], ...]] = {
 to a curve when the data demand them: when the paper's points leave a residual above
 :data:`DEMAND_DEG`."""
 
-DEMAND_DEG = 3.0
+DEMAND_DEG = NOISE_DEG
 """A residual larger than this anywhere in the cycle of some group is a feature the points
-miss (the data's README: treat differences below about 3 deg as noise)."""
+miss (degrees: the data's noise level)."""
 
 # --------------------------------------------------------------------------------------------
 # The least-squares problem

@@ -21,6 +21,7 @@ import numpy as np
 from freewalk.checks import FloatArray
 from freewalk.fitting.clinical import clinical_cycle
 from freewalk.fitting.measured import (
+    NOISE_DEG,
     REFERENCE_HEIGHT,
     GaitCurves,
     group_vr,
@@ -47,8 +48,19 @@ INFO_ANGLES = (
 MEASURED_ANGLE = {"thorax_rotation": "trunk_rotation"}
 """Model column -> measured angle where the names differ (else the same name)."""
 
-RMSE_TARGET_DEG = 3.0
+RMSE_TARGET_DEG = NOISE_DEG
+"""Largest RMSE of a target curve in any group, degrees (the data's noise level)."""
 STANCE_TARGET = 0.02
+"""Largest |model - measured| stance fraction, of a cycle (the SD of the measured foot-off
+fractions, 0.02 in four of the five groups)."""
+
+FINE_POINTS = 1001
+"""Samples of the model's cycle interpolated to a data grid that is not uniform (a step of
+0.1 % of the cycle)."""
+GRID_TOLERANCE = 1e-9
+"""Largest difference, cycles, between a data grid and a uniform one taken as the same."""
+CONSTANT_NORM = 1e-12
+"""Product of the curves' squared norms, deg^4, below which one is constant (r is NaN)."""
 
 
 @dataclass(frozen=True)
@@ -88,7 +100,7 @@ def pearson(a: FloatArray, b: FloatArray) -> float:
     da = np.asarray(a) - np.mean(a)
     db = np.asarray(b) - np.mean(b)
     den = float(np.sqrt(np.dot(da, da) * np.dot(db, db)))
-    return float(np.dot(da, db)) / den if den > 1e-12 else float("nan")
+    return float(np.dot(da, db)) / den if den > CONSTANT_NORM else float("nan")
 
 
 def model_cycle(
@@ -96,9 +108,9 @@ def model_cycle(
 ) -> dict[str, FloatArray]:
     """The model's clinical cycle (clinical.py) at ``vr`` sampled at the data's ``cycle``."""
     n = cycle.size
-    if n >= 2 and np.allclose(cycle, np.linspace(0.0, 1.0, n), atol=1e-9):
+    if n >= 2 and np.allclose(cycle, np.linspace(0.0, 1.0, n), atol=GRID_TOLERANCE):
         return clinical_cycle(table, vr, height, points=n)
-    fine = clinical_cycle(table, vr, height, points=1001)
+    fine = clinical_cycle(table, vr, height, points=FINE_POINTS)
     return {k: np.interp(cycle, fine["cycle"], v) for k, v in fine.items()}
 
 
