@@ -15,7 +15,8 @@ import pytest
 from freewalk.errors import OutputError, ParameterError, TableError
 from freewalk.fitting.clinical import clinical_cycle
 from freewalk.fitting.command import add_fit_command, parse_assignments
-from freewalk.fitting.fit import REST_ATTITUDE, fit_table
+from freewalk.fitting.fit import fit_table
+from freewalk.fitting.knots import REST_ATTITUDE
 from freewalk.fitting.laws import fit_temporal
 from freewalk.fitting.measured import GaitCurves, group_vr, schwartz_curves
 from freewalk.fitting.points import PAPER_STRUCTURE

@@ -29,7 +29,7 @@ re-estimates the numbers from measured curves such as Schwartz et al. (2008):
   slightly flexed 3 deg, ankle -3 deg), so the gait goes continuously to standing still.
 * Above the fastest group up to VR_MAX each point follows the base table's trend (the paper's
   range C) from the last group; an added point keeps its relative place between its
-  neighbours.
+  neighbours (the knots and rows: :mod:`freewalk.fitting.knots`).
 * Temporal coefficients: Ds% = a + b fc (3.3, Ds = a Dc + b) fitted by least squares to the
   measured stance fractions (foot off) at the model's fc = sqrt(VR) / 1.346 of each group
   (:mod:`freewalk.fitting.laws`).
@@ -54,36 +54,32 @@ import numpy as np
 from freewalk.checks import FloatArray, check_range
 from freewalk.errors import ParameterError, TableError
 from freewalk.fitting.carry import carry_legs as carry_table_legs
+from freewalk.fitting.knots import REST_ATTITUDE, Knots, leg_points, unfitted_curves
 from freewalk.fitting.laws import LAW_DIGITS, BodyFit, fit_body, fit_spatial, fit_temporal
 from freewalk.fitting.measured import GaitCurves
 from freewalk.fitting.points import (
     ADDABLE,
     ANGLE_DIGITS,
     DEMAND_DEG,
-    EXACT_DIGITS,
-    MIN_GAP,
     PAPER_STRUCTURE,
-    SCALE_DIGITS,
     T_DIGITS,
     CurveFit,
+    LegFit,
     Role,
     base_start,
     data_start,
     fit_curve,
-    project_order,
 )
 from freewalk.model.motor import VR_MAX, MotorLaws
-from freewalk.model.trajectories.table import CURVES, ControlTable, table_from_dict
+from freewalk.model.trajectories.table import ControlTable, table_from_dict
 
-MEASURED_ANGLE = {
+FITTED_ANGLE = {
     "hip_flexion": "hip_flexion",
     "knee_flexion": "knee_flexion",
     "ankle_flexion": "ankle_dorsiflexion",
 }
-"""Table curve -> measured clinical angle (clinical.py: same sign; the hip adds P)."""
-
-REST_ATTITUDE = {"hip_flexion": 0.0, "knee_flexion": 3.0, "ankle_flexion": -3.0}
-"""The immobile attitude at VR = 0 (3.1, Fig. 4: the knee slightly flexed), degrees."""
+"""Table curve -> the measured clinical angle it is fitted to (clinical.py: same sign; the
+hip adds P)."""
 
 STANCE_RANGE = (0.5, 0.95)
 """Allowed support fractions Ds% (motor.MotorLaws clips to this range)."""
@@ -100,19 +96,8 @@ MAX_SAMPLE_GAP = 0.1
 SAMPLE_SLACK = 1e-9
 """Rounding slack, cycles, of the gap test."""
 
-KNOT_MERGE = 1e-6
-"""Knots closer than this, Tj/s, are one knot (a group's VR on a base table's knot)."""
-
-FLAT_NEIGHBOURS_DEG = 1e-6
-"""Below this angle between an added point's neighbours, degrees, the point keeps its
-offset from them above the last group instead of its relative place."""
-
 VR_DIGITS = 4
 """Decimals of the groups' VRs in the fit's report."""
-
-LOW_FRACTIONS = np.array([0.1, 0.25, 0.45, 0.7])
-"""Knots below the slowest measured group, as fractions of its VR."""
-
 
 # --------------------------------------------------------------------------------------------
 # Checks of the input
@@ -148,7 +133,7 @@ def _check_groups(
 def _check_group(g: str, curves: GaitCurves, roles_max: int) -> None:
     """One group: every fitted angle present, finite, on one cycle grid covering the cycle,
     with more samples than twice the points (each point has a time and an angle)."""
-    for angle in MEASURED_ANGLE.values():
+    for angle in FITTED_ANGLE.values():
         if angle not in curves.angles:
             raise TableError(f"curves: group {g!r} has no {angle!r} curve")
     for angle, (mean, sd) in curves.angles.items():
@@ -174,9 +159,9 @@ def _check_group(g: str, curves: GaitCurves, roles_max: int) -> None:
 def _structure(structure: Mapping[str, Sequence[Role]] | None) -> dict[str, Sequence[Role]]:
     struct = dict(PAPER_STRUCTURE if structure is None else structure)
     for curve in struct:
-        if curve not in MEASURED_ANGLE:
+        if curve not in FITTED_ANGLE:
             raise TableError(f"structure: cannot fit curve {curve!r}; fitted: "
-                             f"{sorted(MEASURED_ANGLE)}")
+                             f"{sorted(FITTED_ANGLE)}")
     return struct
 
 
@@ -225,43 +210,7 @@ def _temporal_law(laws: MotorLaws, measured: Mapping[str, float],
 
 
 # --------------------------------------------------------------------------------------------
-# Knots
-
-
-@dataclass(frozen=True)
-class _Knots:
-    """The fitted table's VR knots: ``fit`` = 0, the groups, ``top``; ``low`` between 0 and
-    the slowest group; ``all`` the table's (those and the base's)."""
-
-    fit: FloatArray
-    low: FloatArray
-    all: FloatArray
-    top: float
-    stance_zero: float
-    """Ds% at VR = 0 and at ``top``, by the fitted laws."""
-    stance_top: float
-
-    @classmethod
-    def build(cls, vrs: FloatArray, base: ControlTable, laws: MotorLaws) -> _Knots:
-        top = max(VR_MAX, float(base.vr_knots[-1]))
-        fit_knots = np.concatenate([[0.0], vrs, [top]])
-        # Below the slowest group the angles go to rest like the stride does, as sqrt(VR)
-        # (the paper's LcR = 1.346 sqrt(VR)), not linearly: knots in between carry that law.
-        low = float(vrs[0]) * LOW_FRACTIONS
-        knots = np.unique(np.concatenate([fit_knots, base.vr_knots, low]))
-        knots = knots[np.concatenate([[True], np.diff(knots) > KNOT_MERGE])]
-        return cls(fit_knots, low, knots, top,
-                   float(laws.stance_fraction(laws.fc(np.array(0.0)))),
-                   float(laws.stance_fraction(laws.fc(np.array(top)))))
-
-
-def _interp_rows(x_from: FloatArray, rows: FloatArray, x_to: FloatArray) -> FloatArray:
-    """Linear interpolation of each row of ``rows`` (n, len(x_from)) to ``x_to``."""
-    return np.array([np.interp(x_to, x_from, r) for r in np.atleast_2d(rows)])
-
-
-# --------------------------------------------------------------------------------------------
-# The leg curves (Appendix B)
+# The leg curves at the groups (Appendix B)
 
 
 @dataclass(frozen=True)
@@ -273,17 +222,6 @@ class _Groups:
     curves: list[GaitCurves]
     stances: FloatArray
     """The model's Ds% at each group's VR, by the fitted laws."""
-
-
-@dataclass(frozen=True)
-class _LegFit:
-    """One leg curve fitted at every group: its points' roles, the fits in VR order, the
-    offsets from Ds% of the tied points, and why a point was added (None: none was)."""
-
-    roles: tuple[Role, ...]
-    fits: list[CurveFit]
-    tied: dict[int, float]
-    added: str | None
 
 
 def _fit_groups(
@@ -315,7 +253,7 @@ def _fit_groups(
 def _fit_curve_groups(
     base: ControlTable, curve: str, roles: tuple[Role, ...], data: _Groups,
     targets: Sequence[FloatArray],
-) -> _LegFit:
+) -> LegFit:
     """Fit one curve at every group; points tied to the support fraction get one offset from
     Ds% for all VR (the mean over the free fits), then the groups are refitted with it."""
     fits = _fit_groups(base, curve, roles, data, targets, None)
@@ -325,7 +263,7 @@ def _fit_curve_groups(
     }
     if tied:
         fits = _fit_groups(base, curve, roles, data, targets, tied)
-    return _LegFit(roles, fits, tied, None)
+    return LegFit(roles, fits, tied, None)
 
 
 def _worst(fits: Sequence[CurveFit]) -> float:
@@ -333,13 +271,13 @@ def _worst(fits: Sequence[CurveFit]) -> float:
 
 
 def _fit_leg(base: ControlTable, curve: str, paper_roles: Sequence[Role], data: _Groups,
-             p_offset: float, add_points: bool) -> _LegFit:
+             p_offset: float, add_points: bool) -> LegFit:
     """One leg curve at every group with the given points; with ``add_points``, a candidate
     of :data:`ADDABLE` is kept where the points miss a feature (a residual above
     :data:`DEMAND_DEG`) and the candidate lowers the worst residual (Appendix B keeps the
     points at the extremes)."""
     shift = p_offset if curve == "hip_flexion" else 0.0
-    targets = [c.angles[MEASURED_ANGLE[curve]][0] - shift for c in data.curves]
+    targets = [c.angles[FITTED_ANGLE[curve]][0] - shift for c in data.curves]
     leg = _fit_curve_groups(base, curve, tuple(paper_roles), data, targets)
     if not add_points or _worst(leg.fits) <= DEMAND_DEG:
         return leg
@@ -351,169 +289,15 @@ def _fit_leg(base: ControlTable, curve: str, paper_roles: Sequence[Role], data: 
             why = (f"{role.name.replace(' (added)', '')}: with the paper's points the "
                    f"largest residual was {worst:.1f} deg (> {DEMAND_DEG:g}), "
                    f"with it {better:.1f} deg")
-            leg = _LegFit(other.roles, other.fits, other.tied, why)
+            leg = LegFit(other.roles, other.fits, other.tied, why)
     return leg
-
-
-def _base_coords(base: ControlTable, name: str, vr: float) -> tuple[FloatArray, FloatArray]:
-    i, w = base.knot_weights(np.array([vr]))
-    st = base.laws.stance_fraction(base.laws.fc(np.array([vr])))
-    t, y = base.points(name, i, w, st)
-    return t[:, 0], y[:, 0]
-
-
-def _extrapolate(
-    last: CurveFit,
-    roles: Sequence[Role],
-    base: ControlTable,
-    name: str,
-    vr_last: float,
-    vr_top: float,
-) -> tuple[FloatArray, FloatArray]:
-    """Points at ``vr_top`` from the ``last`` group's: the base table's trend (the paper's
-    range C); an added point keeps its relative position between its neighbours."""
-    bt0, by0 = _base_coords(base, name, vr_last)
-    bt1, by1 = _base_coords(base, name, vr_top)
-    t = last.t.copy()
-    y = last.y.copy()
-    known = [r.paper is not None and r.paper < bt0.size for r in roles]
-    for j, r in enumerate(roles):
-        if known[j] and r.paper is not None:
-            t[j] += bt1[r.paper] - bt0[r.paper]
-            y[j] += by1[r.paper] - by0[r.paper]
-    for j in range(len(roles)):
-        if not known[j]:
-            t[j], y[j] = _between_neighbours(last, t, y, j)
-    lo = np.array([r.window[0] for r in roles])
-    hi = np.array([r.window[1] for r in roles])
-    return np.clip(t, lo, hi), y
-
-
-def _between_neighbours(last: CurveFit, t: FloatArray, y: FloatArray, j: int
-                        ) -> tuple[float, float]:
-    """Point ``j`` at the same relative place between its moved neighbours (``t``, ``y``) as
-    in ``last`` (periodic: the neighbours of the end points are across the cycle)."""
-    n = last.t.size
-    a, b = (j - 1) % n, (j + 1) % n
-    ta, tb = last.t[a] - (j == 0), last.t[b] + (j == n - 1)
-    ft = (last.t[j] - ta) / (tb - ta)
-    dy = last.y[b] - last.y[a]
-    ty_a, ty_b = t[a] - (j == 0), t[b] + (j == n - 1)
-    t_j = ty_a + ft * (ty_b - ty_a)
-    if abs(dy) > FLAT_NEIGHBOURS_DEG:
-        return t_j, y[a] + (last.y[j] - last.y[a]) / dy * (y[b] - y[a])
-    return t_j, y[a] + last.y[j] - last.y[a]
-
-
-def _fit_knot_rows(curve: str, leg: _LegFit, base: ControlTable, data: _Groups,
-                   knots: _Knots) -> tuple[FloatArray, FloatArray]:
-    """The points' (t, y) at ``knots.fit`` (points, 0 + groups + top): rest at 0, the fits,
-    the extrapolation at the top; tied times by Ds% at the end knots."""
-    fits, roles, tied = leg.fits, leg.roles, leg.tied
-    t_top, y_top = _extrapolate(fits[-1], roles, base, curve, float(data.vrs[-1]), knots.top)
-    if curve == "hip_flexion":
-        # Beyond the data the hip's range grows like the stride, as sqrt(VR) (it does so
-        # across the measured groups), so that the legs keep up with LcR.
-        y_last = fits[-1].y
-        mid = 0.5 * (y_last.max() + y_last.min())
-        y_top = mid + (y_last - mid) * np.sqrt(knots.top / float(data.vrs[-1]))
-    t_rows = np.column_stack([fits[0].t, *[f.t for f in fits], t_top])
-    y_rows = np.column_stack(
-        [np.full(len(roles), REST_ATTITUDE[curve]), *[f.y for f in fits], y_top])
-    for j in sorted(tied):  # the tied points' times at the end knots
-        t_rows[j, 0] = knots.stance_zero + tied[j]
-        t_rows[j, -1] = knots.stance_top + tied[j]
-    fixed = np.array([r.stance for r in roles])
-    t_rows[:, 0] = project_order(t_rows[:, 0], fixed, MIN_GAP)
-    t_rows[:, -1] = project_order(t_rows[:, -1], fixed, MIN_GAP)
-    return t_rows, y_rows
-
-
-def _leg_points(curve: str, leg: _LegFit, base: ControlTable, data: _Groups,
-                knots: _Knots) -> list[dict[str, Any]]:
-    """The curve's JSON points at every knot of the table. Between 0 and the slowest group
-    the angles grow from rest as sqrt(VR) (the ``low`` knots), the times stay the slowest
-    group's."""
-    t_rows, y_rows = _fit_knot_rows(curve, leg, base, data, knots)
-    low = knots.low
-    rest = np.full(len(leg.roles), REST_ATTITUDE[curve])
-    grow = np.sqrt(LOW_FRACTIONS)
-    curve_knots = np.concatenate([[0.0], low, knots.fit[1:]])
-    t_rows = np.column_stack([t_rows[:, :1], np.repeat(t_rows[:, 1:2], low.size, axis=1),
-                              t_rows[:, 1:]])
-    y_low = rest[:, None] + (y_rows[:, 1:2] - rest[:, None]) * grow[None, :]
-    y_rows = np.column_stack([y_rows[:, :1], y_low, y_rows[:, 1:]])
-    t_all = _interp_rows(curve_knots, t_rows, knots.all)
-    y_all = _interp_rows(curve_knots, y_rows, knots.all)
-    pts: list[dict[str, Any]] = []
-    for j, r in enumerate(leg.roles):
-        t_spec: Any = (
-            {"stance": round(leg.tied[j], T_DIGITS)} if r.stance
-            else [round(float(v), T_DIGITS) for v in t_all[j]]
-        )
-        pts.append({"t": t_spec, "y": [round(float(v), ANGLE_DIGITS) for v in y_all[j]]})
-    return pts
-
-
-# --------------------------------------------------------------------------------------------
-# The curves and scales carried over from the base table
-
-
-def _resample_curve(base: ControlTable, curve: str, knots: FloatArray) -> list[dict[str, Any]]:
-    """The base table's curve at ``knots`` (exact where ``knots`` holds the base's knots)."""
-    c = base.curves[curve]
-    pts: list[dict[str, Any]] = []
-    for j in range(c.y.shape[0]):
-        y = np.interp(knots, base.vr_knots, c.y[j])
-        t_spec: Any
-        if np.isnan(c.stance[j]):
-            t_spec = [round(float(v), EXACT_DIGITS)
-                      for v in np.interp(knots, base.vr_knots, c.t[j])]
-        else:
-            t_spec = {"stance": float(c.stance[j])}
-        pts.append({"t": t_spec, "y": [round(float(v), EXACT_DIGITS) for v in y]})
-    return pts
-
-
-def _scaled_thorax(base: ControlTable, scale: FloatArray, knots: _Knots
-                   ) -> list[dict[str, Any]]:
-    """The base's thorax torsion (3.5) scaled per fit knot by ``scale`` (fit knots,)."""
-    thorax = _resample_curve(base, "thorax_torsion", knots.fit)
-    for p in thorax:
-        y = np.asarray(p["y"], dtype=np.float64) * scale
-        p["y"] = [round(float(v), ANGLE_DIGITS) for v in np.interp(knots.all, knots.fit, y)]
-        if not isinstance(p["t"], dict):
-            p["t"] = [round(float(v), T_DIGITS)
-                      for v in np.interp(knots.all, knots.fit, p["t"])]
-    return thorax
-
-
-def _unfitted_curves(base: ControlTable, bfit: BodyFit, knots: _Knots,
-                     fitted: Mapping[str, list[dict[str, Any]]]
-                     ) -> tuple[dict[str, list[dict[str, Any]]], dict[str, list[float]]]:
-    """Every curve in :data:`CURVES` order (those not fitted carried over from the base,
-    exactly: its knots are among ours; the thorax scaled) and the ``body_scale`` rows (the
-    fitted scales, then the base's not refitted)."""
-    out = {c: fitted[c] if c in fitted else _resample_curve(base, c, knots.all) for c in CURVES}
-    scale_rows = {k: np.concatenate([[v[0]], v, [v[-1]]]) for k, v in bfit.scales.items()}
-    if "thorax_torsion" in scale_rows:
-        out["thorax_torsion"] = _scaled_thorax(base, scale_rows.pop("thorax_torsion"), knots)
-    body_scale = {
-        k: [round(float(v), SCALE_DIGITS) for v in np.interp(knots.all, knots.fit, row)]
-        for k, row in scale_rows.items()
-    }
-    for k, row in base.body_scale.items():
-        if k not in body_scale:
-            body_scale[k] = [round(float(v), SCALE_DIGITS)
-                             for v in np.interp(knots.all, base.vr_knots, row)]
-    return out, body_scale
 
 
 # --------------------------------------------------------------------------------------------
 # The table
 
 
-def _fit_report(data: _Groups, legs: Mapping[str, _LegFit],
+def _fit_report(data: _Groups, legs: Mapping[str, LegFit],
                 measured_stance: Mapping[str, float]) -> dict[str, Any]:
     """The ``fit`` entry: per group its VR, the RMSE and largest residual of each fitted
     curve and the stance residual; the tied points' offsets; the points added."""
@@ -527,7 +311,7 @@ def _fit_report(data: _Groups, legs: Mapping[str, _LegFit],
     }
 
     def per_group(k: int, value: str) -> dict[str, float]:
-        return {MEASURED_ANGLE[c]: round(getattr(leg.fits[k], value), ANGLE_DIGITS)
+        return {FITTED_ANGLE[c]: round(getattr(leg.fits[k], value), ANGLE_DIGITS)
                 for c, leg in legs.items()}
 
     return {
@@ -542,7 +326,7 @@ def _fit_report(data: _Groups, legs: Mapping[str, _LegFit],
     }
 
 
-def _describe(legs: Mapping[str, _LegFit], base: ControlTable) -> str:
+def _describe(legs: Mapping[str, LegFit], base: ControlTable) -> str:
     parts = []
     for curve, leg in legs.items():
         names = "; ".join(r.name for r in leg.roles)
@@ -641,13 +425,14 @@ def _groups_and_laws(
 
 
 def _table(name: str, base: ControlTable, data: _Groups, laws: MotorLaws, p_offset: float,
-           legs: Mapping[str, _LegFit], bfit: BodyFit, measured_stance: Mapping[str, float]
+           legs: Mapping[str, LegFit], bfit: BodyFit, measured_stance: Mapping[str, float]
            ) -> dict[str, Any]:
     """The JSON-ready table (the layout of :mod:`freewalk.model.trajectories.table`) with the
     fit's report."""
-    knots = _Knots.build(data.vrs, base, laws)
-    curves, body_scale = _unfitted_curves(
-        base, bfit, knots, {c: _leg_points(c, leg, base, data, knots) for c, leg in legs.items()})
+    knots = Knots.build(data.vrs, base, laws)
+    vr_last = float(data.vrs[-1])
+    curves, body_scale = unfitted_curves(
+        base, bfit, knots, {c: leg_points(c, leg, base, vr_last, knots) for c, leg in legs.items()})
     table: dict[str, Any] = {
         "name": name,
         "description": _describe(legs, base),

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 
@@ -42,7 +43,7 @@ class Role:
     """
 
     name: str
-    kind: str
+    kind: Literal["max", "min", "any"]
     window: tuple[float, float]
     paper: int | None
     stance: bool = False
@@ -119,6 +120,18 @@ class CurveFit:
     rmse: float
     max_abs: float
     """Largest |model - data| over the cycle, degrees."""
+
+
+@dataclass(frozen=True)
+class LegFit:
+    """One leg curve fitted at every group: its points' roles, the fits in VR order, the
+    offsets from Ds% of the tied points, and why a point was added (None: none was)."""
+
+    roles: tuple[Role, ...]
+    fits: list[CurveFit]
+    tied: dict[int, float]
+    added: str | None
+
 
 
 def project_order(t: FloatArray, fixed: BoolArray, gap: float) -> FloatArray:
