@@ -6,6 +6,8 @@ from __future__ import annotations
 import argparse
 import copy
 import json
+import runpy
+from dataclasses import replace
 from importlib import resources
 from pathlib import Path
 
@@ -344,3 +346,12 @@ def test_table_json_lays_out_the_shipped_calibrated_table() -> None:
     lines = text.splitlines()
     points = sum(len(p) for p in data["curves"].values())
     assert sum(line.lstrip().startswith('{"t": ') for line in lines) == points
+
+
+def test_calibrated_is_the_fit_of_the_shipped_data(calibrated) -> None:  # type: ignore[no-untyped-def]
+    # scripts/make_calibrated.py's fit gives the shipped table's numbers exactly (only the
+    # description's text is not compared: it names the fitting module).
+    script = runpy.run_path(str(Path(__file__).resolve().parents[1] / "scripts"
+                                / "make_calibrated.py"))
+    fitted = table_from_dict(script["build"]())
+    assert_same_table(replace(fitted, description=calibrated.description), calibrated)
