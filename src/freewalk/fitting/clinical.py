@@ -1,5 +1,5 @@
 """The model's angles in the clinical gait conventions of the measured data
-(Vicon Plug-in Gait / CGM, shared/data/schwartz2008/README.md), for one leg's cycle.
+(Vicon Plug-in Gait / CGM, src/freewalk/data/README.md), for one leg's cycle.
 
 Mapping, left leg, from left heel strike (docs/conventions.md):
 
@@ -44,7 +44,7 @@ CYCLE_COLUMNS = (
     "shoulder_flexion",
     "elbow_flexion",
 )
-"""Columns of ``freewalk cycle`` (shared/DESIGN.md contract)."""
+"""Columns of ``freewalk cycle`` (a contract of the command line, docs/formats.md)."""
 
 
 CYCLE_POINTS = 101

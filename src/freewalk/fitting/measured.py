@@ -30,7 +30,7 @@ REFERENCE_HEIGHT = 1.75
 """The adult the data are scaled to for comparisons (m)."""
 NOISE_DEG = 3.0
 """Differences from the mean curves below this are noise, degrees (the data's README,
-shared/data/schwartz2008/README.md)."""
+src/freewalk/data/README.md)."""
 
 CURVES_COLUMNS = ("speed_group", "angle", "cycle", "mean_deg", "sd_deg")
 """Columns of a curves CSV (docs/formats.md)."""

@@ -3,7 +3,7 @@
 21 joints, root ``Hips`` at the spine origin Oc (height Tc = 0.58 H), held as a ``parents``
 index array plus rest offsets. At rest every joint frame is aligned with the body frame:
 x forward, y to the left, z up. Segment lengths are fractions of the height H (Drillis and
-Contini, as restored in shared/reference/boulic1990_tables.md): hip joint 0.530 H (so the leg
+Contini, the body proportions the paper uses with Fig. 3): hip joint 0.530 H (so the leg
 length Tj = 0.53 H), knee 0.285 H, ankle 0.039 H, foot length 0.152 H, shoulder height
 0.818 H, upper arm 0.186 H, forearm 0.146 H, hand 0.108 H, shoulder width 0.259 H, chin
 0.870 H, top of head 1.0 H.
@@ -46,7 +46,8 @@ JOINTS: tuple[str, ...] = (
     "RightFoot",
     "RightToeBase",
 )
-"""Joint names of the exports (shared/DESIGN.md contract), parents before children."""
+"""Joint names of the exports (a contract of the file formats, docs/formats.md), parents
+before children."""
 
 PARENTS: tuple[int, ...] = (-1, 0, 1, 2, 3, 2, 5, 6, 7, 2, 9, 10, 11, 0, 13, 14, 15, 0, 17, 18, 19)
 
