@@ -60,6 +60,12 @@ def _jit(f: F) -> F:
     return cast(F, numba.njit(cache=True, error_model="numpy")(f))
 
 
+PELVIS_DAMPING = 4.0
+"""The pelvis offset's damping, relative to the joints' (it moves only where the legs cannot)."""
+PELVIS_LOCKED = 1e12
+"""The pelvis offset's damping when it is held (a solve with the pelvis planned, not free)."""
+
+
 @_jit
 def _rotate_by(rot: FloatArray, axis: int, angle: float, out: FloatArray) -> None:
     """``out`` = rot @ R_axis(angle), R_axis the rotation about coordinate ``axis`` by
@@ -354,43 +360,60 @@ def solve_rows(geo: FloatArray, root: FloatArray, root_rot: FloatArray, height: 
     w_rows = np.empty((N_ROWS, N_Q + 1))
     lam2 = damping * damping
     for n in range(root.shape[0]):
-        h = height[n]
-        qn = q[n]
-        for s in range(2):
-            for i in range(N_Q):
-                qn[s, i] = _clip(q_start[n, s, i], limits[i, 0], limits[i, 1])
-        dzn = dz_start[n]
-        attraction = attraction0
-        reg_scale = 1.0
-        lam2_dz = 4.0 * lam2 if allow_pelvis else 1e12
-        for it in range(iterations):
-            if it == iterations - polish:
-                # the last iterations polish the main task: no pull towards the coach (which
-                # would leave a residual proportional to it) and a lighter damping
-                attraction, reg_scale, lam2_dz = 0.0, polish_damping, lam2_dz * polish_damping
-            lifted[0], lifted[1], lifted[2] = root[n, 0], root[n, 1], root[n, 2] + dzn
-            fk_row(geo, lifted, root_rot[n], qn, h, sites, frames, axes, pivots, rot)
-            residuals_row(sites, frames, point[n], site_w[n], lateral[n], foot[n], active[n],
-                          err, w)
-            jacobian_row(sites, frames, axes, pivots, lateral[n], foot[n], jac)
-            for s in range(2):
-                _leg_system(jac[s], w[s], err[s], q_coach[n, s], qn[s], stiffness, lam2,
-                            reg_scale, attraction, m[s], rows, w_rows)
-            x_z = _schur(m, lam2_dz, -dzn / h * attraction, c)
-            for s in range(2):
-                on = active[n, s]
-                for i in range(N_Q):
-                    step = _clip(m[s, i, N_Q + 1] - m[s, i, N_Q] * x_z, -q_step, q_step)
-                    qn[s, i] = _clip(qn[s, i] + step * on, limits[i, 0], limits[i, 1])
-            if allow_pelvis:
-                bound = dz_limit * h
-                dzn = _clip(dzn + _clip(x_z, -dz_step, dz_step), -bound, bound)
-        dz[n] = dzn
-        lifted[0], lifted[1], lifted[2] = root[n, 0], root[n, 1], root[n, 2] + dzn
-        fk_row(geo, lifted, root_rot[n], qn, h, sites, frames, axes, pivots, rot)
-        residuals_row(sites, frames, point[n], site_w[n], lateral[n], foot[n], active[n],
-                      err, w)
+        dz[n] = _solve_row(geo, root[n], root_rot[n], height[n], q_coach[n], q_start[n],
+                           dz_start[n], active[n], point[n], site_w[n], lateral[n], foot[n],
+                           limits, stiffness, iterations, polish, polish_damping, lam2,
+                           attraction0, allow_pelvis, dz_limit, q_step, dz_step, q[n],
+                           sites, frames, axes, pivots, rot, err, w, jac, m, lifted, c, rows,
+                           w_rows)
         residual[n] = _residual(err, w)
+
+
+@_jit
+def _solve_row(geo: FloatArray, root: FloatArray, root_rot: FloatArray, h: float,
+               q_coach: FloatArray, q_start: FloatArray, dz_start: float, active: FloatArray,
+               point: FloatArray, site_w: FloatArray, lateral: FloatArray, foot: FloatArray,
+               limits: FloatArray, stiffness: FloatArray, iterations: int, polish: int,
+               polish_damping: float, lam2: float, attraction0: float, allow_pelvis: bool,
+               dz_limit: float, q_step: float, dz_step: float, qn: FloatArray,
+               sites: FloatArray, frames: FloatArray, axes: FloatArray, pivots: FloatArray,
+               rot: FloatArray, err: FloatArray, w: FloatArray, jac: FloatArray,
+               m: FloatArray, lifted: FloatArray, c: FloatArray, rows: FloatArray,
+               w_rows: FloatArray) -> float:
+    """One row of :func:`solve_rows`: writes its legs into ``qn`` (2, 7), leaves its final
+    residuals in ``err`` and ``w`` (the rest is scratch) and returns its pelvis offset."""
+    for s in range(2):
+        for i in range(N_Q):
+            qn[s, i] = _clip(q_start[s, i], limits[i, 0], limits[i, 1])
+    dzn = dz_start
+    attraction = attraction0
+    reg_scale = 1.0
+    lam2_dz = PELVIS_DAMPING * lam2 if allow_pelvis else PELVIS_LOCKED
+    for it in range(iterations):
+        if it == iterations - polish:
+            # the last iterations polish the main task: no pull towards the coach (which
+            # would leave a residual proportional to it) and a lighter damping
+            attraction, reg_scale, lam2_dz = 0.0, polish_damping, lam2_dz * polish_damping
+        lifted[0], lifted[1], lifted[2] = root[0], root[1], root[2] + dzn
+        fk_row(geo, lifted, root_rot, qn, h, sites, frames, axes, pivots, rot)
+        residuals_row(sites, frames, point, site_w, lateral, foot, active, err, w)
+        jacobian_row(sites, frames, axes, pivots, lateral, foot, jac)
+        for s in range(2):
+            _leg_system(jac[s], w[s], err[s], q_coach[s], qn[s], stiffness, lam2,
+                        reg_scale, attraction, m[s], rows, w_rows)
+        x_z = _schur(m, lam2_dz, -dzn / h * attraction, c)
+        for s in range(2):
+            on = active[s]
+            for i in range(N_Q):
+                step = _clip(m[s, i, N_Q + 1] - m[s, i, N_Q] * x_z, -q_step, q_step)
+                qn[s, i] = _clip(qn[s, i] + step * on, limits[i, 0], limits[i, 1])
+        if allow_pelvis:
+            bound = dz_limit * h
+            dzn = _clip(dzn + _clip(x_z, -dz_step, dz_step), -bound, bound)
+    lifted[0], lifted[1], lifted[2] = root[0], root[1], root[2] + dzn
+    fk_row(geo, lifted, root_rot, qn, h, sites, frames, axes, pivots, rot)
+    residuals_row(sites, frames, point, site_w, lateral, foot, active, err, w)
+    return dzn
 
 
 @_jit
