@@ -73,9 +73,38 @@ def test_cycle_csv_contract(tmp_path: Path, model: str) -> None:
 
 
 def test_report_png(tmp_path: Path) -> None:
+    """The gait report is a 2 x 5 grid of panels (17 x 7 in at 90 dpi): each panel holds the
+    curves of the two default tables (calibrated #c0392b, boulic1990 #2c3e50 drawn over it)
+    and, where Schwartz 2008 measured the angle, the normal band (grey 0.82); the shoulder and
+    elbow panels (last two) have no band."""
+    import matplotlib.image
+
     out = tmp_path / "r.png"
     assert main(["report", "--vr", "1.0", "-o", str(out)]) == 0
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    rgb = np.round(matplotlib.image.imread(out)[..., :3] * 255.0).astype(int)
+    assert rgb.shape == (7 * 90, 17 * 90, 3)
+    assert (rgb.min(axis=-1) < 250).mean() > 0.05  # not blank
+
+    def colour(hex_rgb: str, tol: int) -> np.ndarray:
+        want = np.array([int(hex_rgb[k:k + 2], 16) for k in (0, 2, 4)])
+        return np.asarray(np.abs(rgb - want).max(axis=-1) <= tol)
+
+    calibrated, paper, band = colour("c0392b", 10), colour("2c3e50", 10), colour("d1d1d1", 3)
+    assert calibrated.sum() > 2000 and paper.sum() > 2000
+    h, w = rgb.shape[0] // 2, rgb.shape[1] // 5
+    for k in range(10):
+        cell = (slice(h * (k // 5), h * (k // 5 + 1)), slice(w * (k % 5), w * (k % 5 + 1)))
+        curves = (calibrated | paper)[cell]
+        assert curves.sum() > 300, k  # a curve drawn across the panel
+        assert np.ptp(np.nonzero(curves)[1]) > 0.6 * w, k  # ... over the whole cycle
+        if k < 8:
+            assert band[cell].sum() > 5000, k
+        else:
+            assert band[cell].sum() < 1000, k
+    # the knee (panel 5) flexes by about 60 degrees in swing: its curve spans the axis
+    knee = calibrated[:h, 4 * w:]
+    assert np.ptp(np.nonzero(knee)[0]) > 0.25 * h
 
 
 @pytest.mark.parametrize(

@@ -74,10 +74,55 @@ def test_unreachable_target_stays_finite_and_reports_residual() -> None:
 
 
 def test_constraints_are_selectable() -> None:
-    for c in range(6):
-        w = Walker(vr=1.2, constraint=c)
-        p = w.step(1 / 60)
-        assert np.isfinite(p.positions).all()
+    """Each support constraint of 4.3 does what the paper says of it, told apart from the
+    others on the same walk (VR 1.2 on the line, 3 s): 0 lets the coach's feet sink; 1 holds
+    the support at the floor's height, the foot sliding with its coach and keeping its
+    coach's orientation; 2 also turns the support basis to the floor (the sole rolled towards
+    level); 3 fixes the support in the world (no sliding, heading held); 4 (in freewalk the
+    targets of 3, see freewalk.walking.correct) and 5 (on the flat plane) do as 3."""
+    from freewalk.model.skeleton import JOINT_INDEX
+
+    feet = [JOINT_INDEX["LeftFoot"], JOINT_INDEX["RightFoot"]]
+    fps = 60
+    clips = {c: walk_clip(3.0, fps, vr=parse_schedule(1.2), constraint=c) for c in range(6)}
+    coach = clips[0].pose
+
+    def measures(m: Motion) -> tuple[float, float, float, float]:
+        """Depth under the floor (m); sliding of the lowest point of a foot on the floor
+        (m per frame, mean); turn of a foot in contact (deg per frame, mean); the roll of a
+        flat foot 0.2 s after it landed, as a share of its coach's."""
+        s = m.pose.sites.reshape(m.frames, 2, 4, 3)
+        low = s[..., 2].min(axis=-1)
+        lowest = s[..., 2].argmin(axis=-1)[:-1, :, None, None]
+        held = (low[:-1] < 1e-3) & (low[1:] < 1e-3)
+        step = (np.take_along_axis(s[1:], lowest, axis=-2)
+                - np.take_along_axis(s[:-1], lowest, axis=-2))[..., 0, :2]
+        slide = float(np.linalg.norm(step, axis=-1)[held].mean())
+        toe = s[..., 3, :2] - s[..., 0, :2]
+        yaw = np.degrees(np.arctan2(toe[..., 1], toe[..., 0]))
+        both = m.pose.contact[:-1] & m.pose.contact[1:]
+        turn = float(np.abs((np.diff(yaw, axis=0) + 180.0) % 360.0 - 180.0)[both].mean())
+        age = np.zeros(m.pose.contact.shape)
+        for k in range(1, m.frames):
+            age[k] = np.where(m.pose.contact[k], age[k - 1] + 1.0 / fps, 0.0)
+        flat = m.pose.contact & (m.pose.active_support == 2) & (age > 0.2)
+        # the z of the foot's lateral axis: sin(roll) cos(pitch), whatever the heading
+        roll = np.abs(m.pose.rotations[:, feet, 2, 1])[flat]
+        coach_roll = np.abs(coach.rotations[:, feet, 2, 1])[flat]
+        return float(-s[..., 2].min()), slide, turn, float(roll.mean() / coach_roll.mean())
+
+    got = {c: measures(m) for c, m in clips.items()}
+    depth, slide, turn, roll = (dict(zip(got, x, strict=True)) for x in zip(*got.values(),
+                                                                           strict=True))
+    assert depth[0] > 0.005  # the coach's feet go under the floor ...
+    assert all(depth[c] < 0.001 for c in range(1, 6))  # ... every constraint holds them on it
+    # 1 and 2: the foot follows its coach horizontally (it slides); 3-5: it stays put
+    assert slide[1] > 0.002 and slide[2] > 0.002
+    assert all(slide[c] < 0.0005 for c in (3, 4, 5))
+    assert all(turn[c] < 0.3 * min(turn[1], turn[2]) for c in (3, 4, 5))  # heading held
+    # 1 keeps its coach's orientation; 2-5 roll the support basis towards the floor's level
+    assert roll[1] == pytest.approx(1.0, abs=0.02)
+    assert all(roll[c] < 0.7 for c in (2, 3, 4, 5))
     with pytest.raises(FreewalkError, match="constraint"):
         Walker(constraint=6)
 

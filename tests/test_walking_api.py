@@ -430,3 +430,27 @@ def test_constraint_5_stands_the_feet_on_the_height_field() -> None:
     assert up.sum() > 30 and flat.sum() > 30
     rise = float(np.mean(hp[up, 2] - height(x[up], np.zeros(up.sum()))) - np.mean(hp[flat, 2]))
     assert abs(rise) < 0.02
+
+
+# -- constraint 4 (4.3) -------------------------------------------------------------------------
+
+@pytest.mark.xfail(strict=True, reason="constraint 4 has the targets of constraint 3 in "
+                   "freewalk.walking.correct (Variant: hold and tilt alike): a flat foot on "
+                   "the floor turns by 0.34 deg a frame (median; up to 3.8) as under 3")
+def test_constraint_4_fixes_the_orientation_of_the_support_basis_in_the_world() -> None:
+    # 4.3: "4. the position and the orientation of the support basis are constrained in the
+    # world coordinate system" (3 constrains its position only)
+    feet = [15, 19]  # LeftFoot, RightFoot in the exports' joint order (DESIGN.md)
+    w = Walker(vr=1.2, constraint=4)
+    rot, flat = [], []
+    for _ in range(180):
+        p = w.step(DT)
+        rot.append(p.rotations[feet])
+        flat.append(p.contact & (p.active_support == 2))
+    r, on = np.array(rot), np.array(flat)
+    held = on[:-1] & on[1:]
+    rel = np.einsum("fkji,fkjl->fkil", r[:-1], r[1:])
+    turn = np.degrees(np.arccos(np.clip((np.trace(rel, axis1=-2, axis2=-1) - 1.0) / 2.0,
+                                        -1.0, 1.0)))
+    assert held.sum() > 50
+    assert float(np.median(turn[held])) < 0.05
