@@ -82,13 +82,6 @@ def client(server: ThreadedServer) -> ClientConnection:
     return connect(server.ws_url, max_size=None, max_queue=None, close_timeout=2)
 
 
-def model_time(conn: ClientConnection) -> float:
-    """The walker's clock now (a ping's reply jumps the queue of frames)."""
-    conn.send(json.dumps({"type": "ping", "id": "clock"}))
-    t: float = wait_for(conn, lambda m: m["type"] == "pong" and m["id"] == "clock")["t"]
-    return t
-
-
 def frames_for(conn: ClientConnection, seconds: float) -> list[Msg]:
     out: list[Msg] = []
     end = time.monotonic() + seconds
@@ -123,8 +116,8 @@ def http(server: ThreadedServer, path: str, data: bytes | None = None,
 # -- frames -----------------------------------------------------------------------------------
 
 def test_frames_carry_the_documented_fields(ws: ClientConnection) -> None:
-    frames = frames_for(ws, 0.5)
-    assert len(frames) >= 20, f"only {len(frames)} frames in 0.5 s (60 Hz expected)"
+    # 20 frames however long a loaded machine takes to send them (each within recv's bound)
+    frames = [frame(ws) for _ in range(20)]
     f = frames[-1]
     for key in ("t", "seq", "rev", "phase", "support", "joints", "sites", "gait", "paused"):
         assert key in f
@@ -142,9 +135,13 @@ def test_frames_carry_the_documented_fields(ws: ClientConnection) -> None:
                                                   "fc": "adjusted"}
     seqs = [x["seq"] for x in frames]
     assert seqs == sorted(seqs) and len(set(seqs)) == len(seqs)
+    # each tick (seq) advances the model clock by its wall time, at most 0.1 s (a stalled
+    # server does not jump): counted per tick, whatever the rate of the ticks (that rate is
+    # bench/bench_server_load.py's figure)
     times = [x["t"] for x in frames]
-    rate = (len(frames) - 1) / (times[-1] - times[0])
-    assert 45.0 < rate < 75.0, f"model clock at {rate:.1f} frames per model second"
+    per_tick = np.diff(times) / np.diff(seqs)
+    assert (per_tick > 0.0).all() and (per_tick <= 0.1 + 1e-9).all(), per_tick
+    print(f"\nmodel clock: {1.0 / float(np.mean(per_tick)):.1f} ticks per model second")
 
 
 def test_set_vr_changes_gait_and_motion_in_the_next_frame(ws: ClientConnection) -> None:
@@ -304,8 +301,18 @@ def test_mandatory_support_ranges(ws: ClientConnection) -> None:
 def test_two_clients_share_the_walker(ws: ClientConnection, server: ThreadedServer) -> None:
     with client(server) as other:
         assert recv(other)["type"] == "hello"
-        a, b = frame(ws), frame(other)
-        assert abs(a["t"] - b["t"]) < 0.2
+        # one walker: a frame of the same tick (seq) is the same for both clients. ``ws`` may
+        # hold frames it received before ``other`` connected: read it up to other's frames
+        # (a client may skip a tick when it reads late, so 30 of them to find common ones)
+        theirs = {f["seq"]: f for f in (frame(other) for _ in range(30))}
+        mine: dict[int, Msg] = {}
+        while (not mine or max(mine) < max(theirs)) and len(mine) < 2000:
+            f = frame(ws)
+            mine[f["seq"]] = f
+        common = sorted(set(mine) & set(theirs))
+        assert common, (sorted(mine), sorted(theirs))
+        for s in common:
+            assert mine[s]["t"] == theirs[s]["t"] and mine[s]["joints"] == theirs[s]["joints"]
         other.send(json.dumps({"type": "set", "params": {"vr": 1.7}}))
         st = wait_for(ws, lambda m: m["type"] == "state")
         assert st["gait"]["target"]["vr"] == 1.7
@@ -315,31 +322,49 @@ def test_two_clients_share_the_walker(ws: ClientConnection, server: ThreadedServ
         st = wait_for(other, lambda m: m["type"] == "state"
                       and m["personification"]["elbow_flexion"]["alpha"] == [1.4, 0.8])
         assert len(server.hub.clients) >= 2
-        assert len(frames_for(other, 0.3)) >= 10 and len(frames_for(ws, 0.3)) >= 10
+        # both keep receiving frames (counted, not timed)
+        for conn in (other, ws):
+            seqs = [frame(conn)["seq"] for _ in range(10)]
+            assert seqs == sorted(set(seqs))
 
 
 def test_pause_and_resume(ws: ClientConnection) -> None:
     ws.send(json.dumps({"type": "pause"}))
     wait_for(ws, lambda m: m["type"] == "frame" and m["paused"])
-    held = frames_for(ws, 0.3)
-    assert len(held) >= 5 and len({f["t"] for f in held}) == 1
+    held = [frame(ws) for _ in range(5)]  # counted, not timed
+    assert len({f["t"] for f in held}) == 1 and all(f["paused"] for f in held)
     assert len({json.dumps(f["joints"]) for f in held}) == 1
     ws.send(json.dumps({"type": "resume"}))
     wait_for(ws, lambda m: m["type"] == "frame" and not m["paused"])
-    moving = frames_for(ws, 0.5)
+    moving = [frame(ws) for _ in range(10)]
+    # the clock runs again: every frame later than the one before on the model's clock (its
+    # rate against the wall clock is test_time_speed_scales_the_model_clock's business)
     ts = [f["t"] for f in moving]
-    # The clock runs again (its rate is test_time_speed_scales_the_model_clock's business: a
-    # loaded CI machine once gave only 0.18 s of model time in 0.3 s of wall time here).
-    assert all(b > a for a, b in zip(ts, ts[1:], strict=False)) and ts[-1] > ts[0] + 0.1
+    assert all(b > a for a, b in zip(ts, ts[1:], strict=False)) and ts[0] > held[0]["t"]
+    assert len({json.dumps(f["joints"]) for f in moving}) == len(moving)
 
 
 def test_time_speed_scales_the_model_clock(ws: ClientConnection) -> None:
-    ws.send(json.dumps({"type": "set", "params": {"time_scale": 0.5}}))
-    wait_for(ws, lambda m: m["type"] == "state" and m["time_scale"] == 0.5)
-    t0, w0 = model_time(ws), time.monotonic()
-    time.sleep(1.0)  # long enough that one stalled tick (capped at 0.1 s) stays in tolerance
-    t1, w1 = model_time(ws), time.monotonic()
-    assert (t1 - t0) / (w1 - w0) == pytest.approx(0.5, abs=0.15)
+    """The model clock runs at the time speed times the wall clock: each tick advances it by
+    the tick's wall time times the speed. Measured per tick (seq) from the frames, as the
+    ratio of the median advance at speed 0.5 to that at speed 1 in windows alternated on the
+    same machine under the same load, not against the wall clock (a loaded machine stretches
+    the ticks, and a stalled one is capped at 0.1 s)."""
+
+    def per_tick(scale: float) -> float:
+        ws.send(json.dumps({"type": "set", "params": {"time_scale": scale}}))
+        wait_for(ws, lambda m: m["type"] == "state" and m["time_scale"] == scale)
+        frame(ws)  # a tick that may have straddled the change
+        frames = [frame(ws) for _ in range(30)]
+        t, seq = np.array([f["t"] for f in frames]), np.array([f["seq"] for f in frames])
+        return float(np.median(np.diff(t) / np.diff(seq)))
+
+    advance: dict[float, list[float]] = {1.0: [], 0.5: []}
+    for scale in (1.0, 0.5, 1.0, 0.5, 1.0):
+        advance[scale].append(per_tick(scale))
+    print(f"\nmodel seconds per tick: {advance[1.0]} at speed 1, {advance[0.5]} at 0.5")
+    ratio = float(np.median(advance[0.5]) / np.median(advance[1.0]))
+    assert ratio == pytest.approx(0.5, abs=0.1)
 
 
 def test_path_messages(ws: ClientConnection) -> None:
@@ -354,7 +379,9 @@ def test_path_messages(ws: ClientConnection) -> None:
     f = frame(ws)
     assert f["s"] < 0.2  # the walker starts the new path at its beginning
     assert math.hypot(*f["joints"]["Hips"][:2]) < 0.3
-    frames = frames_for(ws, 1.0)
+    frames = [f]  # a second of the model's clock (2,000 frames bound a stopped clock)
+    while frames[-1]["t"] < f["t"] + 1.0 and len(frames) < 2000:
+        frames.append(frame(ws))
     ys = [x["joints"]["Hips"][1] for x in frames]
     assert max(ys) > 0.1, "the walker should turn left along the spline"
     ws.send(json.dumps({"type": "path", "preset": "circle:3"}))
@@ -510,10 +537,12 @@ def test_the_walk_pauses_while_no_page_is_connected(server: ThreadedServer) -> N
     time.sleep(0.5)
     assert hub.ticks == ticks, "the walker stepped with no page connected"
     assert hub.idle_pauses >= 1 and pauses >= 1
+    paused_t, paused_seq = hub.session.walker.state.time, hub.session.seq
     with client(server) as conn:
-        before = model_time(conn)
-        got = frames_for(conn, 0.5)
-        assert len(got) >= 10  # 60 Hz again (at least a sixth of it on a loaded machine)
-        assert got[-1]["t"] > got[0]["t"] >= before - 0.1
-    # (the model's clock resumed from where it paused, without the idle time's jump)
-    assert got[-1]["t"] - before < 0.5 * 1.5 + 0.2
+        got = [frame(conn) for _ in range(10)]  # it walks again (counted, not timed)
+    ts, seqs = np.array([f["t"] for f in got]), np.array([f["seq"] for f in got])
+    assert (np.diff(ts) > 0.0).all() and ts[0] >= paused_t
+    # the model's clock resumed from where it paused, without the idle time's jump: no tick
+    # since the pause advanced it by more than a tick's cap (0.1 s), idle time included
+    assert (np.diff(np.concatenate([[paused_t], ts])) / np.diff(
+        np.concatenate([[paused_seq], seqs])) <= 0.1 + 1e-9).all()

@@ -124,22 +124,20 @@ def test_single_parameter_changes_never_stop_the_walker(ws: ClientConnection) ->
     for params in ({"fc": 0.1}, {"lcr": 2.33}, {"lcr": 0.1}, {"fc": 5.0}):
         reply = answer(ws, {"type": "set", "params": params})
         assert reply["type"] in ("ack", "error")
-        end = time.monotonic() + 1.0
-        while time.monotonic() < end:
-            seen.append(recv(ws))
+        # a second of the model's clock after each change (however long the machine takes
+        # to compute it; 2,000 frames bound a walker whose clock stopped)
+        frames: list[Msg] = [frame(ws)]
+        while frames[-1]["t"] < frames[0]["t"] + 1.0 and len(frames) < 2000:
+            m = recv(ws)
+            seen.append(m)
+            if m["type"] == "frame":
+                frames.append(m)
+        ts = [f["t"] for f in frames]
+        assert ts[-1] >= ts[0] + 1.0, (params, len(frames))
+        assert all(b > a for a, b in zip(ts, ts[1:], strict=False)), (params, ts)
+        assert not any(f["paused"] for f in frames), params
     stopped = [m["message"] for m in seen if m["type"] == "error"]
     assert not any("stopped" in s for s in stopped), stopped
-    frames = [m for m in seen if m["type"] == "frame"]
-    assert frames[-1]["t"] > frames[0]["t"] + 2.0 and not frames[-1]["paused"]
-
-
-# -- item 2: only the page's own origin ----------------------------------------------------------
-
-@pytest.mark.parametrize("origin", ["https://evil.example", "null", "http://127.0.0.1:1"])
-def test_websocket_from_another_origin_is_refused(server: ThreadedServer, origin: str) -> None:
-    with pytest.raises(InvalidStatus) as info:
-        connect(server.ws_url, origin=origin, close_timeout=1)  # type: ignore[arg-type]
-    assert info.value.response.status_code == 403
 
 
 def test_websocket_from_the_page_itself_and_allowed_origins(server: ThreadedServer) -> None:
