@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import copy
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 import pytest
@@ -26,7 +27,9 @@ SAME = 1e-9
 """Two computations of the same motion agree to this, metres."""
 POSE_FIELDS = ("time", "positions", "rotations", "local", "sites", "phase", "support",
                "double_support", "contact", "active_support", "residual", "coach", "progress")
-"""The array fields of a pose (the gait is compared on its own)."""
+"""The array fields of a pose."""
+GAIT_FIELDS = ("vr", "lcr", "fc", "stance_fraction")
+"""The walk motor's values a pose carries (3.2, 3.3)."""
 
 
 Floats = NDArray[np.float64]
@@ -34,10 +37,14 @@ Height = Callable[[Floats, Floats], Floats]
 """A floor's height z = h(x, y), metres."""
 
 
-def assert_same_pose(a: object, b: object, atol: float = 0.0) -> None:
-    for name in POSE_FIELDS:
-        np.testing.assert_allclose(np.asarray(getattr(a, name), dtype=np.float64),
-                                   np.asarray(getattr(b, name), dtype=np.float64),
+def assert_same_pose(a: Any, b: Any, atol: float = 0.0) -> None:
+    """Every field of two poses equal (to ``atol``: metres, radians), their gaits too."""
+    pairs = [(name, getattr(a, name), getattr(b, name)) for name in POSE_FIELDS]
+    pairs += [(f"gait.{name}", getattr(a.gait, name), getattr(b.gait, name))
+              for name in GAIT_FIELDS]
+    for name, x, y in pairs:
+        np.testing.assert_allclose(np.asarray(x, dtype=np.float64),
+                                   np.asarray(y, dtype=np.float64),
                                    atol=atol, rtol=0.0, err_msg=name)
 
 
@@ -227,6 +234,7 @@ def test_start_on_a_circle_is_a_rotation_about_its_centre() -> None:
     centre = np.array([0.0, r])
     crowd = Crowd(2, start=[0.0, s0], vr=1.2, path=Path.circle(r))
     p = crowd.pose()
+    np.testing.assert_allclose(p.progress, [0.0, s0], atol=1e-12)  # it begins at ``start``
     for k in range(60):
         if k:
             p = crowd.step(DT)
@@ -242,6 +250,12 @@ def test_a_lane_on_a_circle_keeps_the_arc_length_at_another_radius() -> None:
     r, lane = 3.0, 0.6
     centre = np.array([0.0, r])
     crowd = Crowd(2, lane=[0.0, lane], vr=1.2, path=Path.circle(r), start=[0.0, 1.0])
+    # it begins at its start, ``lane`` to the left of the path (towards the centre)
+    first = crowd.pose().positions[:, 0, :2]
+    inward = centre - circle_point(r, 1.0)
+    expected = circle_point(r, 1.0) + lane * inward / np.linalg.norm(inward)
+    assert float(np.linalg.norm(first[1] - expected)) < 0.06
+    assert float(np.linalg.norm(first[0])) < 0.06
     radius, angle, progress = [], [], []
     for _ in range(90):
         p = crowd.step(DT)
