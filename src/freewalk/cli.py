@@ -261,7 +261,8 @@ def cmd_walk(args: argparse.Namespace) -> int:
                            style=style, seed=args.seed, constraint=args.constraint, floor=floor,
                            phases=args.supports == SUPPORT_MODES[1])
     with ProgressBar(frames, f"walking to {out.name}") as tick:
-        export_motion(placed(clip, path, args.in_place, args.forward), out, tick)
+        export_motion(placed(clip, path, args.in_place, args.forward), out, tick,
+                      segments=args.segments)
     print(out)
     return 0
 
@@ -389,13 +390,19 @@ def check_glb_duration(frames: int, duration: float, fps: float) -> None:
     )
 
 
-def export_motion(clip: object, out: Path, progress: Callable[[int, int], None] | None) -> Path:
+def export_motion(clip: object, out: Path, progress: Callable[[int, int], None] | None,
+                  segments: bool = False) -> Path:
     """Write a clip (in memory, or a stream of chunks written as they are computed) in the
-    format its extension names (.bvh, .glb, .csv, .npz)."""
+    format its extension names (.bvh, .glb, .csv, .npz); ``segments``: the .npz also holds
+    the segments' kinematics (``--segments``, refused for another format before anything is
+    written)."""
     from freewalk.walking.clip import ClipStream, Motion
 
     assert isinstance(clip, Motion | ClipStream)
     ext = out.suffix.lower()
+    if segments and ext != ".npz":
+        raise CommandLineError(f"--segments adds arrays to a .npz output, not to a {ext} "
+                               "(`freewalk segments` writes them as a CSV)")
     if ext == ".bvh":
         from freewalk.io.bvh import write_bvh
 
@@ -412,7 +419,7 @@ def export_motion(clip: object, out: Path, progress: Callable[[int, int], None] 
 
     if ext == ".csv":
         return write_csv(clip, out, progress=progress)
-    return write_npz(clip, out, progress=progress)
+    return write_npz(clip, out, progress=progress, segments=segments)
 
 
 class ProgressBar:
@@ -513,6 +520,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--forward", default="+x",
                    help="the file's axis the walk faces: +x (default), +z (glTF's convention) "
                    "or -z")
+    p.add_argument("--segments", action="store_true",
+                   help="the .npz also holds the body segments' centres, velocities, axes "
+                   "and lengths (docs/sensing.md)")
     p.add_argument("-o", "--output", required=True, help="OUT.bvh, .glb, .csv or .npz")
     p.set_defaults(func=cmd_walk)
 

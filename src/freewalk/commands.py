@@ -19,9 +19,10 @@ def _register() -> None:
 
     SUBCOMMANDS.append(add_design_command)
 
-    from freewalk.sensing.command import add_radar_command
+    from freewalk.sensing.command import add_radar_command, add_segments_command
 
     SUBCOMMANDS.append(add_radar_command)
+    SUBCOMMANDS.append(add_segments_command)
 
     from freewalk.datasets.command import add_dataset_command
 

@@ -1,7 +1,8 @@
-"""Tabular motion exports: CSV (one row per frame and joint) and NPZ (arrays).
+"""Tabular motion exports: CSV (one row per frame and joint, or per frame and segment) and NPZ
+(arrays). The columns and arrays are a stable contract (docs/formats.md).
 
 CSV columns: ``frame, time, joint, x, y, z, left_support, right_support`` -- world
-positions in metres (shared/DESIGN.md contract), then the support state of each foot
+positions in metres, then the support state of each foot
 (1 while that leg is in its support state, 5.1 B, 0 in balance).
 
 NPZ arrays: ``positions`` (frames, joints, 3), ``joints``, ``fps``, ``times``, ``phase``
@@ -9,9 +10,12 @@ NPZ arrays: ``positions`` (frames, joints, 3), ``joints``, ``fps``, ``times``, `
 ``site_names``, and ``support`` (frames, 2, int8) with ``support_names``: the active support
 of each foot (5.1 E), 0 none, 1 heel, 2 base, 3 toe, 4 extremity; ``contact`` (frames, 2,
 bool): the foot is held by a support request; ``residual`` (frames,): what the correction
-could not satisfy, metres.
+could not satisfy, metres. On request, the segments' kinematics
+(:data:`SEGMENT_MEMBERS`, :mod:`freewalk.sensing.segments`) follow.
 
-Both take a clip in memory or a stream of chunks (:func:`freewalk.walking.clip.walk_chunks`) and
+The segment CSV (:func:`write_segments_csv`): :data:`SEGMENT_CSV_COLUMNS`.
+
+All take a clip in memory or a stream of chunks (:func:`freewalk.walking.clip.walk_chunks`) and
 write it chunk by chunk, so memory does not grow with the duration. A CSV is appended frame
 block by frame block. An NPZ is a zip of ``.npy`` members, each written whole before the
 next, while every member spans all the frames: each chunk's arrays are appended to a scratch
@@ -28,18 +32,23 @@ import zipfile
 from collections.abc import Callable, Iterator
 from contextlib import ExitStack, contextmanager
 from pathlib import Path
-from typing import IO, Any
+from typing import IO, TYPE_CHECKING, Any
 
 import numpy as np
 
 from freewalk.io.atomic import atomic_output, part_name
 from freewalk.model.skeleton import SITE_NAMES
-from freewalk.walking.clip import ClipStream, Motion, Progress, as_stream
+from freewalk.walking.clip import Chunk, ClipStream, Motion, Progress, as_stream
 from freewalk.walking.correct import SUPPORT_NAMES
 from freewalk.walking.crowd import Pose
 
+if TYPE_CHECKING:
+    from freewalk.sensing.segments import SegmentFrames
+
 CSV_BLOCK = 2000
 """Frames formatted per block of CSV rows."""
+COPY_BUFFER = 1 << 20
+"""Bytes read at a time when a scratch file is deflated into its member (1 MiB)."""
 
 NPZ_MEMBERS: tuple[tuple[str, Callable[[Pose], Any] | None], ...] = (
     ("positions", lambda p: p.positions.astype(np.float32)),
@@ -64,46 +73,97 @@ def _constants(stream: ClipStream) -> dict[str, Any]:
             "site_names": np.array(SITE_NAMES), "support_names": np.array(SUPPORT_NAMES)}
 
 
+SEGMENT_MEMBERS = ("segment_positions", "segment_velocities", "segment_axes",
+                   "segment_names", "segment_lengths")
+"""The NPZ members of ``segments=True`` (``freewalk walk --segments``), after the others:
+:mod:`freewalk.sensing.segments` per frame (float32, like ``positions``), their names and
+lengths."""
+
+_Layout = dict[str, tuple[np.dtype[Any], tuple[int, ...]]]
+"""Each member with a frame axis: its dtype and its shape after the frame axis."""
+
+
 def write_npz(clip: Motion | ClipStream, path: str | Path,
-              progress: Progress | None = None) -> Path:
-    """Write the clip's arrays (see module docstring) atomically, chunk by chunk;
-    ``progress(done, total)`` after each chunk."""
+              progress: Progress | None = None, segments: bool = False) -> Path:
+    """Write the clip's arrays (see module docstring; with ``segments`` also
+    :data:`SEGMENT_MEMBERS`) atomically, chunk by chunk; ``progress(done, total)`` after each
+    chunk."""
+    from freewalk.sensing.segments import SEGMENT_NAMES, SegmentTracker
+
     p = Path(path)
     stream = as_stream(clip)
     constants = _constants(stream)
+    names = [name for name, _ in NPZ_MEMBERS]
+    tracker = SegmentTracker(stream.skeleton) if segments else None
+    if tracker is not None:
+        names.extend(SEGMENT_MEMBERS)
+        constants.update(segment_names=np.array(SEGMENT_NAMES),
+                         segment_lengths=tracker.lengths)
     with atomic_output(p) as tmp, _scratch_files(p) as scratch:
-        meta: dict[str, tuple[np.dtype[Any], tuple[int, ...]]] = {}
+        layout: _Layout = {}
         for chunk in stream:
-            n = chunk.stop - chunk.start
-            for name, get in NPZ_MEMBERS:
-                if get is None or name in constants:
-                    continue
-                arr = np.ascontiguousarray(get(chunk.pose))
-                if arr.ndim == 0 or arr.shape[0] != n:  # no frame axis: one value for the clip
-                    constants[name] = arr
-                    continue
-                meta.setdefault(name, (arr.dtype, arr.shape[1:]))
-                scratch(name).write(arr.tobytes())
+            _append_pose(chunk, constants, layout, scratch)
+            if tracker is not None:
+                _append_segments(tracker.push(chunk.pose), layout, scratch)
             if progress is not None:
                 progress(chunk.stop, stream.frames)
-        with zipfile.ZipFile(tmp, mode="w", compression=zipfile.ZIP_DEFLATED,
-                             allowZip64=True) as zf:
-            for name, _ in NPZ_MEMBERS:
-                with zf.open(name + ".npy", "w", force_zip64=True) as member:
-                    if name in constants:
-                        np.lib.format.write_array(  # type: ignore[no-untyped-call]
-                            member, np.asanyarray(constants[name]), allow_pickle=False)
-                        continue
-                    dtype, rest = meta[name]
-                    descr = np.lib.format.dtype_to_descr(dtype)  # type: ignore[no-untyped-call]
-                    np.lib.format.write_array_header_1_0(  # type: ignore[no-untyped-call]
-                        member, {"descr": descr, "fortran_order": False,
-                                 "shape": (stream.frames, *rest)})
-                    source = scratch(name)
-                    source.flush()
-                    with open(source.name, "rb") as fh:
-                        shutil.copyfileobj(fh, member, 1 << 20)
+        if tracker is not None:
+            _append_segments(tracker.finish(), layout, scratch)
+        _zip_members(tmp, names, constants, layout, scratch, stream.frames)
     return p
+
+
+def _append(name: str, arr: Any, layout: _Layout, scratch: Callable[[str], IO[bytes]]) -> None:
+    """Append the rows of ``arr`` (frame axis first) to member ``name``'s scratch file."""
+    arr = np.ascontiguousarray(arr)
+    layout.setdefault(name, (arr.dtype, arr.shape[1:]))
+    scratch(name).write(arr.tobytes())
+
+
+def _append_pose(chunk: Chunk, constants: dict[str, Any], layout: _Layout,
+                 scratch: Callable[[str], IO[bytes]]) -> None:
+    """The :data:`NPZ_MEMBERS` of one chunk; a value without the frame axis (a pose field
+    that is one value for the clip) becomes a constant member."""
+    n = chunk.stop - chunk.start
+    for name, get in NPZ_MEMBERS:
+        if get is None or name in constants:
+            continue
+        arr = np.ascontiguousarray(get(chunk.pose))
+        if arr.ndim == 0 or arr.shape[0] != n:
+            constants[name] = arr
+        else:
+            _append(name, arr, layout, scratch)
+
+
+def _append_segments(frames: SegmentFrames, layout: _Layout,
+                     scratch: Callable[[str], IO[bytes]]) -> None:
+    for name, arr in (("segment_positions", frames.positions),
+                      ("segment_velocities", frames.velocities),
+                      ("segment_axes", frames.axes)):
+        _append(name, arr.astype(np.float32), layout, scratch)
+
+
+def _zip_members(target: Path, names: list[str], constants: dict[str, Any], layout: _Layout,
+                 scratch: Callable[[str], IO[bytes]], frames: int) -> None:
+    """Deflate each member in ``names`` order into the zip ``target``: a constant whole, a
+    member with a frame axis as the ``.npy`` header of its (frames, ...) array followed by
+    its scratch file's bytes."""
+    with zipfile.ZipFile(target, mode="w", compression=zipfile.ZIP_DEFLATED,
+                         allowZip64=True) as zf:
+        for name in names:
+            with zf.open(name + ".npy", "w", force_zip64=True) as member:
+                if name in constants:
+                    np.lib.format.write_array(  # type: ignore[no-untyped-call]
+                        member, np.asanyarray(constants[name]), allow_pickle=False)
+                    continue
+                dtype, rest = layout[name]
+                descr = np.lib.format.dtype_to_descr(dtype)  # type: ignore[no-untyped-call]
+                np.lib.format.write_array_header_1_0(  # type: ignore[no-untyped-call]
+                    member, {"descr": descr, "fortran_order": False, "shape": (frames, *rest)})
+                source = scratch(name)
+                source.flush()
+                with open(source.name, "rb") as fh:
+                    shutil.copyfileobj(fh, member, COPY_BUFFER)
 
 
 @contextmanager
@@ -160,6 +220,54 @@ def _csv_rows(pose: Pose, sl: slice, first: int, joints: int, names: Any) -> str
         s[:, 0].astype(str),
         s[:, 1].astype(str),
     ]
+    return _join_columns(cols)
+
+
+SEGMENT_CSV_COLUMNS = ("frame", "time", "segment", "x", "y", "z", "vx", "vy", "vz",
+                       "ax", "ay", "az", "length")
+"""The segment CSV (``freewalk segments``): one row per frame and segment, the centre
+(metres), its velocity (m/s) and the unit axis, world frame, and the segment's length."""
+
+
+def write_segments_csv(clip: Motion | ClipStream, path: str | Path,
+                       progress: Progress | None = None) -> Path:
+    """Write :data:`SEGMENT_CSV_COLUMNS` (:mod:`freewalk.sensing.segments`) atomically, a
+    block of :data:`CSV_BLOCK` frames at a time; ``progress(done, total)`` after each."""
+    from freewalk.sensing.segments import SEGMENT_NAMES, SegmentTracker
+
+    p = Path(path)
+    stream = as_stream(clip, CSV_BLOCK)
+    tracker = SegmentTracker(stream.skeleton)
+    names = np.array(SEGMENT_NAMES, dtype=object)
+    lengths = np.char.mod("%.5f", tracker.lengths)
+    with atomic_output(p) as tmp, tmp.open("w", newline="") as fh:
+        fh.write(",".join(SEGMENT_CSV_COLUMNS) + "\n")
+        for chunk in stream:
+            fh.write(_segment_rows(tracker.push(chunk.pose), names, lengths))
+            if progress is not None:
+                progress(chunk.stop, stream.frames)
+        fh.write(_segment_rows(tracker.finish(), names, lengths))
+    return p
+
+
+def _segment_rows(frames: SegmentFrames, names: Any, lengths: Any) -> str:
+    """The segment CSV rows of ``frames`` ("" for none)."""
+    n, count = frames.time.shape[0], len(names)
+    if n == 0:
+        return ""
+    frame = np.repeat(np.arange(frames.start, frames.start + n), count)
+    cols = [frame.astype(str), np.char.mod("%.6f", np.repeat(frames.time, count)),
+            np.tile(names, n).astype(str)]
+    for arr, fmt in ((frames.positions, "%.5f"), (frames.velocities, "%.5f"),
+                     (frames.axes, "%.6f")):
+        flat = arr.reshape(-1, 3)
+        cols.extend(np.char.mod(fmt, flat[:, k]) for k in range(3))
+    cols.append(np.tile(lengths, n))
+    return _join_columns(cols)
+
+
+def _join_columns(cols: list[Any]) -> str:
+    """Columns of strings joined into CSV lines, each ending with a newline."""
     rows = cols[0]
     for c in cols[1:]:
         rows = np.char.add(np.char.add(rows, ","), c)

@@ -1,11 +1,13 @@
-"""``freewalk radar``: a walk's radar return, micro-Doppler spectrogram and segment kinematics
-(issue 14), as an .npz of arrays or a .png of the spectrogram."""
+"""The sensing commands: ``freewalk radar`` (a walk's radar return, micro-Doppler spectrogram
+and segment kinematics, as an .npz of arrays or a .png of the spectrogram) and ``freewalk
+segments`` (the segments' kinematics as a CSV, streamed); docs/sensing.md."""
 
 from __future__ import annotations
 
 import argparse
 import warnings
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -13,6 +15,11 @@ from freewalk.errors import ParameterError
 
 MAX_WALK_FPS = 1000.0
 """The walk is computed at the PRF up to this rate, then resampled to the pulses."""
+RADAR_DURATION = 8.0
+"""Default ``freewalk radar --duration``, seconds: four to five gait cycles, enough for the
+spectrogram's periodicity to show."""
+SEGMENTS_DURATION = 10.0
+"""Default ``freewalk segments --duration``, seconds (that of ``freewalk walk``)."""
 
 
 def _point(text: str) -> tuple[float, float, float]:
@@ -23,17 +30,35 @@ def _point(text: str) -> tuple[float, float, float]:
     return x, y, z
 
 
-def add_radar_command(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    p = subparsers.add_parser("radar", help="a walk's monostatic radar return and its "
-                              "micro-Doppler spectrogram (.npz arrays or .png picture)")
+def add_walk_options(p: argparse.ArgumentParser, duration: float) -> None:
+    """The walk options of the sensing commands (a subset of ``freewalk walk``'s, same
+    meaning); ``duration``: the default ``--duration``, seconds."""
     p.add_argument("--vr", default="1.4", help="VR schedule (as for freewalk walk)")
     p.add_argument("--height", type=float, default=1.75, help="body height H, m")
     p.add_argument("--model", default="calibrated", help="control-point table")
-    p.add_argument("--duration", type=float, default=8.0, help="seconds (default 8)")
+    p.add_argument("--duration", type=float, default=duration,
+                   help=f"seconds (default {duration:g})")
     p.add_argument("--path", default="line", help="line, circle:R or a file")
     p.add_argument("--style", help="a shipped style or a style file")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--constraint", type=int, default=3)
+
+
+def walk_arguments(args: argparse.Namespace) -> dict[str, Any]:
+    """The keyword arguments of :func:`~freewalk.walking.clip.walk_clip` (or ``walk_chunks``)
+    that :func:`add_walk_options` gives."""
+    from freewalk.paths import parse_path
+    from freewalk.walking.schedule import parse_schedule
+
+    return {"vr": parse_schedule(args.vr, "--vr"), "height": args.height, "model": args.model,
+            "path": parse_path(args.path), "style": args.style, "seed": args.seed,
+            "constraint": args.constraint}
+
+
+def add_radar_command(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = subparsers.add_parser("radar", help="a walk's monostatic radar return and its "
+                              "micro-Doppler spectrogram (.npz arrays or .png picture)")
+    add_walk_options(p, RADAR_DURATION)
     p.add_argument("--carrier", type=float, default=5.8e9, help="carrier frequency, Hz")
     p.add_argument("--prf", type=float, default=1000.0, help="pulse repetition frequency, Hz")
     p.add_argument("--radar", default="10,0,1", help="radar position X,Y,Z, metres")
@@ -45,21 +70,42 @@ def add_radar_command(subparsers: argparse._SubParsersAction[argparse.ArgumentPa
     p.set_defaults(func=cmd_radar)
 
 
+def add_segments_command(
+        subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = subparsers.add_parser("segments", help="a walk's body segments (centre, velocity, "
+                              "axis, length per frame) as a CSV")
+    add_walk_options(p, SEGMENTS_DURATION)
+    p.add_argument("--fps", type=float, default=60.0, help="frames per second (default 60)")
+    p.add_argument("-o", "--output", required=True, help="OUT.csv")
+    p.set_defaults(func=cmd_segments)
+
+
+def cmd_segments(args: argparse.Namespace) -> int:
+    """Walk (as ``freewalk walk``, chunk by chunk) and write the segment CSV as it goes."""
+    from freewalk.cli import ProgressBar
+    from freewalk.io.atomic import check_output
+    from freewalk.io.tables import write_segments_csv
+    from freewalk.walking.clip import walk_chunks
+
+    out = check_output(args.output, (".csv",))
+    stream = walk_chunks(args.duration, args.fps, **walk_arguments(args))
+    with ProgressBar(stream.frames, f"segments to {out.name}") as tick:
+        write_segments_csv(stream, out, tick)
+    print(out)
+    return 0
+
+
 def cmd_radar(args: argparse.Namespace) -> int:
     """Walk (as ``freewalk walk``), then compute the radar return and write it."""
     from freewalk.io.atomic import atomic_output, check_output
-    from freewalk.paths import parse_path
     from freewalk.sensing.radar import radar
     from freewalk.sensing.segments import segments
     from freewalk.walking.clip import walk_clip
-    from freewalk.walking.schedule import parse_schedule
 
     out = check_output(args.output, (".npz", ".png"))
     where = _point(args.radar)
     fps = min(float(args.prf), MAX_WALK_FPS)
-    motion = walk_clip(args.duration, fps, vr=parse_schedule(args.vr, "--vr"),
-                       height=args.height, model=args.model, path=parse_path(args.path),
-                       style=args.style, seed=args.seed, constraint=args.constraint)
+    motion = walk_clip(args.duration, fps, **walk_arguments(args))
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         r = radar(motion, args.carrier, args.prf, where, args.noise_db, args.window,
