@@ -1,4 +1,5 @@
-"""The ``freewalk`` command (contracts in shared/DESIGN.md).
+"""The ``freewalk`` command. Its commands, options and outputs are a stable contract
+(docs/formats.md, docs/export.md, docs/conventions.md).
 
 Every failure ends in one line on stderr and a non-zero status (``--debug`` adds the
 traceback):
@@ -58,6 +59,7 @@ from freewalk.model.motor import (
     gait_from_lcr,
     gait_from_lcr_fc,
 )
+from freewalk.model.skeleton import JOINTS
 from freewalk.model.trajectories import ControlTable, load_table
 from freewalk.walking.correct import SUPPORT_MODES
 from freewalk.walking.schedule import Schedule
@@ -66,11 +68,33 @@ if TYPE_CHECKING:
     from freewalk.model.personify import Style
     from freewalk.walking.clip import Motion
 
-Handler = Callable[[argparse.Namespace], int]
-
 EXIT_INPUT, EXIT_FAILURE, EXIT_INTERRUPTED = 2, 1, 130
+SIGNAL_EXIT_BASE = 128
+"""A command ended by signal N exits with 128 + N (the shells' convention)."""
 SEED_MAX = 2**31 - 1
 """Largest ``--seed`` (the style's noise seed, a 32-bit signed integer)."""
+
+
+DEFAULT_HEIGHT = 1.75
+"""Default ``--height``, metres: an adult of about average height."""
+DEFAULT_DURATION, DEFAULT_FPS = 10.0, 60.0
+"""Default ``--duration`` (seconds: several gait cycles) and ``--fps`` (Hz: a display's
+rate) of a walk."""
+CYCLE_POINTS_MAX = 100_000
+"""Most samples ``freewalk cycle --points`` writes over one cycle (far beyond any use: a bound
+on the file's size)."""
+PROGRESS_MIN_FRAMES = 1200
+"""Jobs of fewer frames (20 s of clip at 60 fps: a few seconds of work) show no progress
+bar."""
+ERROR_LINE_MAX = 800
+"""Characters of the one-line error message beyond which it is cut."""
+
+DEMO_VR = "0:0.6,4:1.4"
+"""The demo walk's VR schedule (seconds:Tj/s): a slow start, then a brisk walk."""
+DEMO_REPORT_VR = 1.4
+"""VR of the demo's gait report and cycle, Tj/s: a usual walk."""
+CYCLE_POINTS = 101
+"""Default ``freewalk cycle --points``: every 1 % of the cycle, both ends included."""
 
 
 class CommandLineError(FreewalkError):
@@ -142,9 +166,9 @@ def cmd_gait(args: argparse.Namespace) -> int:
 
 
 def cmd_cycle(args: argparse.Namespace) -> int:
-    check_range("VR", args.vr, 0.0, 3.0, unit="Tj/s")
+    check_range("VR", args.vr, 0.0, VR_MAX, unit="Tj/s")
     height = float(check_height(args.height))
-    check_range("points", args.points, 2, 100000)
+    check_range("points", args.points, 2, CYCLE_POINTS_MAX)
     out = check_output(args.output, (".csv",))
     print(write_cycle(load_table(args.model), args.vr, height, int(args.points), out))
     return 0
@@ -166,7 +190,7 @@ def write_cycle(table: ControlTable, vr: float, height: float, points: int, out:
 def cmd_report(args: argparse.Namespace) -> int:
     from freewalk.fitting.report import gait_report
 
-    check_range("VR", args.vr, 0.0, 3.0, unit="Tj/s")
+    check_range("VR", args.vr, 0.0, VR_MAX, unit="Tj/s")
     height = float(check_height(args.height))
     out = check_output(args.output, (".png",))
     models = args.model or ["calibrated", "boulic1990"]
@@ -175,31 +199,25 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
-    """The main job on built-in defaults: a default walk and a gait report in ./out."""
+    """The main job on built-in defaults into a folder: a gait report, a cycle and a walk."""
     from freewalk.fitting.report import gait_report
-
-    folder = check_folder(args.output)
-    written = []
-    table = load_table("calibrated")
-    written.append(
-        gait_report([table, load_table("boulic1990")], 1.4, folder / "gait_report.png")
-    )
-    written.append(write_cycle(table, 1.4, 1.75, 101, folder / "cycle.csv"))
     from freewalk.walking.clip import walk_clip
     from freewalk.walking.schedule import parse_schedule
 
-    walk = walk_clip(10.0, 60.0, vr=parse_schedule("0:0.6,4:1.4"), model=table)
+    folder = check_folder(args.output)
+    table = load_table("calibrated")
+    written = [
+        gait_report([table, load_table("boulic1990")], DEMO_REPORT_VR,
+                    folder / "gait_report.png"),
+        write_cycle(table, DEMO_REPORT_VR, DEFAULT_HEIGHT, CYCLE_POINTS,
+                    folder / "cycle.csv"),
+    ]
+    walk = walk_clip(DEFAULT_DURATION, DEFAULT_FPS, vr=parse_schedule(DEMO_VR), model=table)
     for name in ("walk.bvh", "walk.glb"):
         written.append(export_motion(walk, folder / name, None))
-    for extra in _DEMO_EXTRAS:
-        written.extend(extra(folder))
     for p in written:
         print(p)
     return 0
-
-
-_DEMO_EXTRAS: list[Callable[[Path], list[Path]]] = []
-"""Further demo outputs registered by later modules (the walk exports)."""
 
 
 WALK_EXTENSIONS = (".bvh", ".glb", ".csv", ".npz", ".fbx")
@@ -359,9 +377,15 @@ def _style_option(spec: str) -> Style:
     return load_style(spec)
 
 
-GLB_BYTES_PER_FRAME = 4 + 12 + 16 * 21
+GLB_BYTES_PER_FRAME = 4 + 12 + 16 * len(JOINTS)
 """Bytes of animation per frame in a .glb: a float32 time, the root's position (3 float32)
 and a float32 quaternion per joint."""
+GLB_FIXED_BYTES = 1 << 20
+"""Bytes of a .glb set aside for what does not grow with the frames (the JSON chunk, the
+body mesh): 1 MiB, more than they take."""
+FLOAT32_FRACTION_BITS = 23
+"""Stored fraction bits of a float32 (24 significant bits): numbers below 2^(e + 1) are
+2^(e - 23) apart at most."""
 
 
 def check_glb_duration(frames: int, duration: float, fps: float) -> None:
@@ -372,9 +396,8 @@ def check_glb_duration(frames: int, duration: float, fps: float) -> None:
     neither limit."""
     from freewalk.io.gltf import MAX_GLB_BYTES
 
-    by_size = (MAX_GLB_BYTES - (1 << 20)) // GLB_BYTES_PER_FRAME
-    # float32 has 24 significant bits: times below 2^e are 2^(e - 23) apart at most
-    e = math.floor(23 - math.log2(fps))
+    by_size = (MAX_GLB_BYTES - GLB_FIXED_BYTES) // GLB_BYTES_PER_FRAME
+    e = math.floor(FLOAT32_FRACTION_BITS - math.log2(fps))
     by_time = math.floor(2.0 ** (e + 1) * fps)  # frames whose last time is below 2^(e + 1) s
     longest = min(by_size, by_time)
     if frames <= longest:
@@ -431,7 +454,7 @@ class ProgressBar:
         self.bar: object | None = None
 
     def __enter__(self) -> Callable[[int, int], None]:
-        if self.total < 1200:
+        if self.total < PROGRESS_MIN_FRAMES:
             return lambda done, total: check_termination()
         from rich.console import Console
         from rich.progress import Progress
@@ -454,7 +477,8 @@ class ProgressBar:
 
 def _add_motor_args(p: argparse.ArgumentParser, vr_required: bool = False) -> None:
     p.add_argument("--vr", type=float, required=vr_required, help="relative velocity VR, Tj/s")
-    p.add_argument("--height", type=float, default=1.75, help="body height H, m (0.5..2.5)")
+    p.add_argument("--height", type=float, default=DEFAULT_HEIGHT,
+                   help="body height H, m (0.5..2.5)")
     p.add_argument("--model", default="calibrated",
                    help="control-point table: calibrated, boulic1990, or a JSON file")
 
@@ -464,7 +488,21 @@ def build_parser() -> argparse.ArgumentParser:
         prog="freewalk", description="Human walking designed in real time (Boulic et al. 1990)"
     )
     sub = parser.add_subparsers(dest="command", required=True)
+    _add_motor_commands(sub)
+    _add_walk_command(sub)
+    p = sub.add_parser("demo", help="the main job on defaults: walk and report into a folder")
+    p.add_argument("-o", "--output", default="out", help="folder (default ./out)")
+    p.set_defaults(func=cmd_demo)
+    for register in _COMMANDS:
+        register(sub)
+    _add_debug(parser, False)
+    for command in sub.choices.values():
+        _add_debug(command, argparse.SUPPRESS)  # also accepted after the command's name
+    return parser
 
+
+def _add_motor_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """``gait``, ``cycle`` and ``report``: the walk motor and its curves (3.2, 3.3, 4.1)."""
     p = sub.add_parser("gait", help="the walk motor's global characteristics (3.2, 3.3, 4.1)")
     _add_motor_args(p)
     p.add_argument("--lcr", type=float, help="relative cycle length LcR (Dc held unless given)")
@@ -475,26 +513,33 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("cycle", help="one left-leg cycle in clinical conventions, CSV")
     _add_motor_args(p, vr_required=True)
-    p.add_argument("--points", type=int, default=101, help="samples over the cycle")
+    p.add_argument("--points", type=int, default=CYCLE_POINTS,
+                   help="samples over the cycle")
     p.add_argument("-o", "--output", required=True, help="FILE.csv")
     p.set_defaults(func=cmd_cycle)
 
     p = sub.add_parser("report", help="gait-report figure on the measured normal band, PNG")
     p.add_argument("--vr", type=float, required=True, help="relative velocity VR, Tj/s")
-    p.add_argument("--height", type=float, default=1.75, help="body height H, m")
+    p.add_argument("--height", type=float, default=DEFAULT_HEIGHT, help="body height H, m")
     p.add_argument("--model", action="append",
                    help="table(s) to draw (repeatable); default: calibrated and boulic1990")
     p.add_argument("-o", "--output", required=True, help="FILE.png")
     p.set_defaults(func=cmd_report)
 
+
+def _add_walk_command(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """``walk``: the options of :func:`cmd_walk`."""
     p = sub.add_parser("walk", help="walk a path and export BVH, glTF (.glb), CSV or NPZ")
     p.add_argument("--vr", help="VR schedule: a number or t0:v0,t1:v1,... (seconds:Tj/s)")
     p.add_argument("--speed", help="speed schedule in m/s, same form as --vr")
-    p.add_argument("--height", type=float, default=1.75, help="body height H, m (0.5..2.5)")
+    p.add_argument("--height", type=float, default=DEFAULT_HEIGHT,
+                   help="body height H, m (0.5..2.5)")
     p.add_argument("--model", default="calibrated",
                    help="control-point table: calibrated, boulic1990, or a JSON file")
-    p.add_argument("--duration", type=float, default=10.0, help="seconds (default 10)")
-    p.add_argument("--fps", type=float, default=60.0, help="frames per second (default 60)")
+    p.add_argument("--duration", type=float, default=DEFAULT_DURATION,
+                   help=f"seconds (default {DEFAULT_DURATION:g})")
+    p.add_argument("--fps", type=float, default=DEFAULT_FPS,
+                   help=f"frames per second (default {DEFAULT_FPS:g})")
     p.add_argument("--path", default="line",
                    help="line, circle:RADIUS, or a CSV/JSON file of x,y control points")
     p.add_argument("--private-path", action="store_true",
@@ -526,20 +571,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", required=True, help="OUT.bvh, .glb, .csv or .npz")
     p.set_defaults(func=cmd_walk)
 
-    p = sub.add_parser("demo", help="the main job on defaults: walk and report into a folder")
-    p.add_argument("-o", "--output", default="out", help="folder (default ./out)")
-    p.set_defaults(func=cmd_demo)
-
-    for register in _COMMANDS:
-        register(sub)
-    _add_debug(parser, False)
-    for command in sub.choices.values():
-        _add_debug(command, argparse.SUPPRESS)  # also accepted after the command's name
-    return parser
-
 
 _COMMANDS: list[Callable[[argparse._SubParsersAction[argparse.ArgumentParser]], None]] = []
-"""Subcommands contributed by other modules (fit, walk, design)."""
+"""Subcommands contributed by other modules (:mod:`freewalk.commands`: fit, design, radar,
+segments, dataset), registered when the command line is parsed so that ``import
+freewalk.cli`` stays light."""
 
 
 def _register_optional_commands() -> None:
@@ -548,7 +584,6 @@ def _register_optional_commands() -> None:
     from freewalk import commands
 
     _COMMANDS.extend(commands.SUBCOMMANDS)
-    _DEMO_EXTRAS.extend(commands.DEMO_EXTRAS)
 
 
 TERMINATING_SIGNALS = ("SIGTERM", "SIGHUP")
@@ -577,7 +612,7 @@ def terminate_cleanly() -> Iterator[None]:
             signal.signal(s, h)
 
 
-def _one_line(text: str, limit: int = 800) -> str:
+def _one_line(text: str, limit: int = ERROR_LINE_MAX) -> str:
     """``text`` on one line (whitespace runs collapsed), at most ``limit`` characters."""
     line = " ".join(text.split())
     return line if len(line) <= limit else line[: limit - 3] + "..."
@@ -612,11 +647,12 @@ def run_command(args: argparse.Namespace) -> int:
         return _fail("interrupted (no output written)", EXIT_INTERRUPTED, debug)
     except Terminated as exc:
         name = signal.Signals(exc.signum).name
-        return _fail(f"terminated by {name} (no output written)", 128 + exc.signum, debug)
+        return _fail(f"terminated by {name} (no output written)",
+                     SIGNAL_EXIT_BASE + exc.signum, debug)
     except BrokenPipeError:
         # stdout closed early (``freewalk gait | head -1``): nothing to say, nowhere to say it
         with _quiet_stdout():
-            return 128 + signal.SIGPIPE
+            return SIGNAL_EXIT_BASE + signal.SIGPIPE
     except OSError as exc:
         return _fail(f"error: {_os_error(exc)}", EXIT_FAILURE, debug)
     except MemoryError:

@@ -1,13 +1,11 @@
-"""Registry of the subcommands and demo outputs that live outside cli.py."""
+"""Registry of the subcommands that live outside cli.py: each adds its parser."""
 
 from __future__ import annotations
 
 import argparse
 from collections.abc import Callable
-from pathlib import Path
 
 SUBCOMMANDS: list[Callable[[argparse._SubParsersAction[argparse.ArgumentParser]], None]] = []
-DEMO_EXTRAS: list[Callable[[Path], list[Path]]] = []
 
 
 def _register() -> None:

@@ -66,13 +66,3 @@ def rot_z(angle_deg: ArrayLike) -> FloatArray:
     """Rotation about z by ``angle_deg``: (..., 3, 3)."""
     return _axis_rotation(angle_deg, 2)
 
-
-def heading_rotation(forward: FloatArray, up: FloatArray | None = None) -> FloatArray:
-    """Frame whose columns are (forward, left, up) from a forward direction (..., 3): the
-    body coordinate system's orientation on a path (5.1 D). ``up`` defaults to +z."""
-    f = np.asarray(forward, dtype=np.float64)
-    u = np.broadcast_to(np.array([0.0, 0.0, 1.0]) if up is None else up, f.shape)
-    f = f - np.sum(f * u, axis=-1, keepdims=True) * u
-    f = f / np.linalg.norm(f, axis=-1, keepdims=True)
-    left = np.cross(u, f)
-    return np.stack([f, left, u], axis=-1)

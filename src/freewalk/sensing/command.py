@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 
+from freewalk.cli import DEFAULT_DURATION, DEFAULT_FPS, DEFAULT_HEIGHT, ProgressBar
 from freewalk.errors import ParameterError
 
 MAX_WALK_FPS = 1000.0
@@ -18,8 +19,20 @@ MAX_WALK_FPS = 1000.0
 RADAR_DURATION = 8.0
 """Default ``freewalk radar --duration``, seconds: four to five gait cycles, enough for the
 spectrogram's periodicity to show."""
-SEGMENTS_DURATION = 10.0
-"""Default ``freewalk segments --duration``, seconds (that of ``freewalk walk``)."""
+CARRIER, PRF, RADAR_AT, NPERSEG = 5.8e9, 1000.0, "10,0,1", 256
+"""Defaults of ``freewalk radar``: a 5.8 GHz carrier (the ISM band of the simulators'
+examples), a 1 kHz PRF (unaliased up to 13 m/s there), the radar 10 m ahead of the start at
+1 m height, and 256-pulse STFT segments (a quarter second: a few per step)."""
+PICTURE_FLOOR_DB = -50.0
+"""The spectrogram picture's colour range starts this far below its maximum, dB."""
+PICTURE_PAD = 0.15
+"""Margin above and below the Doppler band the picture shows, fraction of its width."""
+PICTURE_MIN_BAND = 1.0
+"""m/s: the margins are those of a band at least this wide (a body standing still)."""
+PICTURE_SIZE, PICTURE_DPI = (9.0, 4.5), 110
+"""The picture's size, inches, and resolution, dots per inch (990 x 495 pixels)."""
+DEFAULT_VR = "1.4"
+"""Default ``--vr`` of the sensing commands, Tj/s: a usual walk (that of ``freewalk walk``)."""
 
 
 def _point(text: str) -> tuple[float, float, float]:
@@ -33,8 +46,8 @@ def _point(text: str) -> tuple[float, float, float]:
 def add_walk_options(p: argparse.ArgumentParser, duration: float) -> None:
     """The walk options of the sensing commands (a subset of ``freewalk walk``'s, same
     meaning); ``duration``: the default ``--duration``, seconds."""
-    p.add_argument("--vr", default="1.4", help="VR schedule (as for freewalk walk)")
-    p.add_argument("--height", type=float, default=1.75, help="body height H, m")
+    p.add_argument("--vr", default=DEFAULT_VR, help="VR schedule (as for freewalk walk)")
+    p.add_argument("--height", type=float, default=DEFAULT_HEIGHT, help="body height H, m")
     p.add_argument("--model", default="calibrated", help="control-point table")
     p.add_argument("--duration", type=float, default=duration,
                    help=f"seconds (default {duration:g})")
@@ -59,12 +72,12 @@ def add_radar_command(subparsers: argparse._SubParsersAction[argparse.ArgumentPa
     p = subparsers.add_parser("radar", help="a walk's monostatic radar return and its "
                               "micro-Doppler spectrogram (.npz arrays or .png picture)")
     add_walk_options(p, RADAR_DURATION)
-    p.add_argument("--carrier", type=float, default=5.8e9, help="carrier frequency, Hz")
-    p.add_argument("--prf", type=float, default=1000.0, help="pulse repetition frequency, Hz")
-    p.add_argument("--radar", default="10,0,1", help="radar position X,Y,Z, metres")
+    p.add_argument("--carrier", type=float, default=CARRIER, help="carrier frequency, Hz")
+    p.add_argument("--prf", type=float, default=PRF, help="pulse repetition frequency, Hz")
+    p.add_argument("--radar", default=RADAR_AT, help="radar position X,Y,Z, metres")
     p.add_argument("--noise-db", type=float, help="white noise this far below the signal")
     p.add_argument("--window", default="hann", help="STFT window (scipy.signal)")
-    p.add_argument("--nperseg", type=int, default=256, help="STFT samples per segment")
+    p.add_argument("--nperseg", type=int, default=NPERSEG, help="STFT samples per segment")
     p.add_argument("--noverlap", type=int, help="STFT overlap (default 7/8 of nperseg)")
     p.add_argument("-o", "--output", required=True, help="OUT.npz or OUT.png")
     p.set_defaults(func=cmd_radar)
@@ -74,15 +87,15 @@ def add_segments_command(
         subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = subparsers.add_parser("segments", help="a walk's body segments (centre, velocity, "
                               "axis, length per frame) as a CSV")
-    add_walk_options(p, SEGMENTS_DURATION)
-    p.add_argument("--fps", type=float, default=60.0, help="frames per second (default 60)")
+    add_walk_options(p, DEFAULT_DURATION)
+    p.add_argument("--fps", type=float, default=DEFAULT_FPS,
+                   help=f"frames per second (default {DEFAULT_FPS:g})")
     p.add_argument("-o", "--output", required=True, help="OUT.csv")
     p.set_defaults(func=cmd_segments)
 
 
 def cmd_segments(args: argparse.Namespace) -> int:
     """Walk (as ``freewalk walk``, chunk by chunk) and write the segment CSV as it goes."""
-    from freewalk.cli import ProgressBar
     from freewalk.io.atomic import check_output
     from freewalk.io.tables import write_segments_csv
     from freewalk.walking.clip import walk_chunks
@@ -139,14 +152,15 @@ def _picture(r: object, out: Path, args: argparse.Namespace) -> None:
 
     from freewalk.io.atomic import atomic_output
 
-    fig, ax = plt.subplots(figsize=(9, 4.5), dpi=110)
+    fig, ax = plt.subplots(figsize=PICTURE_SIZE, dpi=PICTURE_DPI)
     t = r.spectrogram_time  # type: ignore[attr-defined]
     v = r.doppler_velocity  # type: ignore[attr-defined]
-    im = ax.pcolormesh(t, v, r.spectrogram_db, vmin=-50, vmax=0,  # type: ignore[attr-defined]
-                       shading="nearest", cmap="viridis")
-    seen = v[(r.spectrogram_db > -50.0).any(axis=1)]  # type: ignore[attr-defined]
+    db = r.spectrogram_db  # type: ignore[attr-defined]
+    im = ax.pcolormesh(t, v, db, vmin=PICTURE_FLOOR_DB, vmax=0, shading="nearest",
+                       cmap="viridis")
+    seen = v[(db > PICTURE_FLOOR_DB).any(axis=1)]
     if seen.size:
-        pad = 0.15 * max(float(np.ptp(seen)), 1.0)
+        pad = PICTURE_PAD * max(float(np.ptp(seen)), PICTURE_MIN_BAND)
         ax.set_ylim(float(seen.min()) - pad, float(seen.max()) + pad)
     ax.set_xlabel("time (s)")
     ax.set_ylabel("Doppler velocity (m/s, + approaching)")

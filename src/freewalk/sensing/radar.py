@@ -26,7 +26,7 @@ from numpy.typing import ArrayLike
 
 from freewalk.checks import FloatArray, check_range
 from freewalk.errors import ParameterError
-from freewalk.sensing.segments import SEGMENT_NAMES, Segments, segments
+from freewalk.sensing.segments import SEGMENT_NAMES, TINY_LENGTH, Segments, segments
 from freewalk.walking.clip import Motion
 
 LIGHT = 299_792_458.0
@@ -37,6 +37,24 @@ RADIUS = {"head": 0.055, "neck": 0.03, "torso": 0.09, "pelvis": 0.085,
 anthropometric circumferences: torso about 1 m at 1.75 m, thigh 0.55 m, ...)."""
 RANGE_BIN = 0.05
 """Width of a bin of the range-time map, metres."""
+MIN_RANGE = 0.1
+"""Metres: the closest a radar may be to a segment's centre (the far-field model of a point
+scatterer at range R means nothing inside the body)."""
+CARRIER_RANGE = (1e8, 3e11)
+"""Carriers accepted, Hz: 100 MHz to 300 GHz (wavelengths 3 m to 1 mm, the radar bands)."""
+PRF_RANGE = (10.0, 1e5)
+"""Pulse repetition frequencies accepted, Hz."""
+NPERSEG_RANGE = (8, 1 << 16)
+"""Pulses per STFT segment accepted."""
+OVERLAP = (7, 8)
+"""Default overlap of the STFT segments, as a fraction (numerator, denominator) of their
+length: a smooth spectrogram over time (successive segments mostly share their pulses)."""
+END_SPEED_FACTOR = 1.5
+"""How much faster than its centre a segment's far end may move (the toe ahead of the foot's
+centre, the hand ahead of the forearm's): the margin of the aliasing warning."""
+TINY_POWER = 1e-30
+"""The floor of a power before its logarithm (-300 dB: an empty spectrogram gives finite
+decibels)."""
 
 
 def _radius(name: str) -> float:
@@ -86,16 +104,7 @@ def radar(motion: Motion, carrier: float = 24e9, prf: float | None = None,
     ``carrier`` Hz, pulsed at ``prf`` Hz (default: the clip's frame rate), from the segments
     ``parts`` (default all). Warns when the PRF aliases the walk's fastest segment. See the
     module docstring."""
-    check_range("carrier", carrier, 1e8, 3e11, unit="Hz")
-    prf_hz = float(motion.fps if prf is None else prf)
-    check_range("prf", prf_hz, 10.0, 1e5, unit="Hz")
-    where = np.asarray(position, dtype=np.float64)
-    if where.shape != (3,) or not np.isfinite(where).all():
-        raise ParameterError("radar", position, "a point x, y, z in metres")
-    check_range("nperseg", nperseg, 8, 1 << 16)
-    unknown = sorted(set(parts) - set(SEGMENT_NAMES))
-    if unknown or not parts:
-        raise ParameterError("parts", unknown or parts, f"segments among {list(SEGMENT_NAMES)}")
+    prf_hz, where = _check(motion, carrier, prf, position, nperseg, parts)
     seg = segments(motion)
     keep = [SEGMENT_NAMES.index(p) for p in parts]
     lam = LIGHT / carrier
@@ -104,50 +113,88 @@ def radar(motion: Motion, carrier: float = 24e9, prf: float | None = None,
     t = t0[0] + np.arange(n) / prf_hz
     centre = _resample(t0, seg.positions[:, keep], t)
     axis = _resample(t0, seg.axes[:, keep], t)
-    axis = axis / np.maximum(np.linalg.norm(axis, axis=-1, keepdims=True), 1e-12)
+    axis = axis / np.maximum(np.linalg.norm(axis, axis=-1, keepdims=True), TINY_LENGTH)
     los = centre - where
     dist = np.linalg.norm(los, axis=-1)  # (P, S)
-    if dist.min() < 0.1:
-        raise ParameterError("radar", position.__repr__(), "a point at least 0.1 m from every "
-                             f"body segment (it comes within {dist.min():.3f} m)")
+    if dist.min() < MIN_RANGE:
+        raise ParameterError("radar", position.__repr__(), f"a point at least {MIN_RANGE:g} m "
+                             f"from every body segment (it comes within {dist.min():.3f} m)")
     cos = np.abs(np.sum(los * axis, axis=-1)) / dist
-    sin2 = 1.0 - cos * cos
-    h = motion.skeleton.height
-    a = h * np.array([_radius(SEGMENT_NAMES[k]) for k in keep])
-    c = 0.5 * seg.lengths[keep]
-    sigma = np.pi * a**4 * c**2 / (a**2 * sin2 + c**2 * cos * cos) ** 2
+    a = motion.skeleton.height * np.array([_radius(SEGMENT_NAMES[k]) for k in keep])
+    sigma = _ellipsoid_rcs(a, 0.5 * seg.lengths[keep], cos)
     signal = np.sum(np.sqrt(sigma) / dist**2 * np.exp(-4j * np.pi * dist / lam), axis=-1)
     if noise_db is not None:
-        rng = np.random.default_rng(seed)
-        power = float(np.mean(np.abs(signal) ** 2)) * 10.0 ** (-noise_db / 10.0)
-        signal = signal + np.sqrt(power / 2.0) * (rng.standard_normal(n)
-                                                  + 1j * rng.standard_normal(n))
+        signal = signal + _noise(signal, noise_db, seed)
     v_max = prf_hz * lam / 4.0
-    fastest = _fastest_radial(seg, where)
+    _warn_aliasing(_fastest_radial(seg, where), v_max, prf_hz, carrier)
+    freq, tt, spec = _stft(signal, prf_hz, window, min(nperseg, n), noverlap)
+    power = np.abs(spec) ** 2
+    peak = max(float(power.max()), float(np.finfo(np.float64).tiny))
+    db = 10.0 * np.log10(np.maximum(power / peak, TINY_POWER))
+    range_bins, rt = _range_time(dist, sigma)
+    return RadarReturn(time=t, signal=signal, wavelength=lam, prf=prf_hz,
+                       spectrogram_time=t[0] + tt, doppler_velocity=freq * lam / 2.0,
+                       spectrogram_db=db, range_bins=range_bins, range_time=rt,
+                       max_unaliased_velocity=v_max)
+
+
+def _check(motion: Motion, carrier: float, prf: float | None, position: ArrayLike,
+           nperseg: int, parts: tuple[str, ...]) -> tuple[float, FloatArray]:
+    """Check :func:`radar`'s arguments; the PRF (Hz) and the radar's position."""
+    check_range("carrier", carrier, CARRIER_RANGE[0], CARRIER_RANGE[1], unit="Hz")
+    prf_hz = float(motion.fps if prf is None else prf)
+    check_range("prf", prf_hz, PRF_RANGE[0], PRF_RANGE[1], unit="Hz")
+    where = np.asarray(position, dtype=np.float64)
+    if where.shape != (3,) or not np.isfinite(where).all():
+        raise ParameterError("radar", position, "a point x, y, z in metres")
+    check_range("nperseg", nperseg, NPERSEG_RANGE[0], NPERSEG_RANGE[1])
+    unknown = sorted(set(parts) - set(SEGMENT_NAMES))
+    if unknown or not parts:
+        raise ParameterError("parts", unknown or parts, f"segments among {list(SEGMENT_NAMES)}")
+    return prf_hz, where
+
+
+def _ellipsoid_rcs(a: FloatArray, c: FloatArray, cos: FloatArray) -> FloatArray:
+    """sigma = pi a^4 c^2 / (a^2 sin^2 theta + c^2 cos^2 theta)^2, m^2: the cross-section of
+    an ellipsoid of semi-axes a = b and c seen at aspect angle theta (``cos``: cos theta)."""
+    sin2 = 1.0 - cos * cos
+    return np.asarray(np.pi * a**4 * c**2 / (a**2 * sin2 + c**2 * cos * cos) ** 2)
+
+
+def _noise(signal: FloatArray, noise_db: float, seed: int) -> FloatArray:
+    """Complex white Gaussian noise ``noise_db`` below the signal's mean power."""
+    rng = np.random.default_rng(seed)
+    n = signal.shape[0]
+    power = float(np.mean(np.abs(signal) ** 2)) * 10.0 ** (-noise_db / 10.0)
+    return np.asarray(np.sqrt(power / 2.0)
+                      * (rng.standard_normal(n) + 1j * rng.standard_normal(n)))
+
+
+def _warn_aliasing(fastest: float, v_max: float, prf_hz: float, carrier: float) -> None:
     if fastest > v_max:
         warnings.warn(f"radar: the PRF {prf_hz:g} Hz aliases the walk's Doppler: its fastest "
                       f"segment moves at {fastest:.2f} m/s along the line of sight, the PRF "
                       f"samples up to {v_max:.2f} m/s (prf lambda / 4) at {carrier:g} Hz",
-                      stacklevel=2)
-    freq, tt, spec = _stft(signal, prf_hz, window, min(nperseg, n), noverlap)
-    power = np.abs(spec) ** 2
-    db = 10.0 * np.log10(np.maximum(power / max(float(power.max()), 1e-300), 1e-30))
+                      stacklevel=3)
+
+
+def _range_time(dist: FloatArray, sigma: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """The range-time map: the bins' centres (R,) and the cross-section (R, P) of the
+    scatterers in each :data:`RANGE_BIN` wide bin at each pulse (``dist``, ``sigma``:
+    (P, S))."""
+    n = dist.shape[0]
     edges = np.arange(np.floor(dist.min() / RANGE_BIN), np.ceil(dist.max() / RANGE_BIN) + 2)
     edges = edges * RANGE_BIN
     idx = np.clip(np.digitize(dist, edges) - 1, 0, edges.size - 2)  # (P, S)
     rt = np.zeros((edges.size - 1, n))
     np.add.at(rt, (idx, np.broadcast_to(np.arange(n)[:, None], idx.shape)), sigma)
-    return RadarReturn(time=t, signal=signal, wavelength=lam, prf=prf_hz,
-                       spectrogram_time=t[0] + tt, doppler_velocity=freq * lam / 2.0,
-                       spectrogram_db=db, range_bins=0.5 * (edges[:-1] + edges[1:]),
-                       range_time=rt, max_unaliased_velocity=v_max)
+    return 0.5 * (edges[:-1] + edges[1:]), rt
 
 
 def _fastest_radial(seg: Segments, where: FloatArray) -> float:
     los = seg.positions - where
-    unit = los / np.maximum(np.linalg.norm(los, axis=-1, keepdims=True), 1e-12)
-    # (the ends of a segment move faster than its centre: the foot's toe, the hand)
-    return float(np.abs(np.sum(seg.velocities * unit, axis=-1)).max()) * 1.5
+    unit = los / np.maximum(np.linalg.norm(los, axis=-1, keepdims=True), TINY_LENGTH)
+    return float(np.abs(np.sum(seg.velocities * unit, axis=-1)).max()) * END_SPEED_FACTOR
 
 
 def _stft(signal: FloatArray, fs: float, window: str, nperseg: int, noverlap: int | None
@@ -155,7 +202,7 @@ def _stft(signal: FloatArray, fs: float, window: str, nperseg: int, noverlap: in
     """Two-sided STFT with the zero Doppler in the middle (scipy.signal.stft)."""
     from scipy.signal import stft
 
-    over = nperseg * 7 // 8 if noverlap is None else noverlap
+    over = nperseg * OVERLAP[0] // OVERLAP[1] if noverlap is None else noverlap
     if not 0 <= over < nperseg:
         raise ParameterError("noverlap", noverlap, f"an overlap in [0, {nperseg - 1}]")
     f, tt, z = stft(signal, fs=fs, window=window, nperseg=nperseg, noverlap=over,
