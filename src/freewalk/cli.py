@@ -59,7 +59,6 @@ from freewalk.model.motor import (
     gait_from_lcr,
     gait_from_lcr_fc,
 )
-from freewalk.model.skeleton import JOINTS
 from freewalk.model.trajectories import ControlTable, load_table
 from freewalk.walking.correct import SUPPORT_MODES
 from freewalk.walking.schedule import Schedule
@@ -377,12 +376,6 @@ def _style_option(spec: str) -> Style:
     return load_style(spec)
 
 
-GLB_BYTES_PER_FRAME = 4 + 12 + 16 * len(JOINTS)
-"""Bytes of animation per frame in a .glb: a float32 time, the root's position (3 float32)
-and a float32 quaternion per joint."""
-GLB_FIXED_BYTES = 1 << 20
-"""Bytes of a .glb set aside for what does not grow with the frames (the JSON chunk, the
-body mesh): 1 MiB, more than they take."""
 FLOAT32_FRACTION_BITS = 23
 """Stored fraction bits of a float32 (24 significant bits): numbers below 2^(e + 1) are
 2^(e - 23) apart at most."""
@@ -394,15 +387,15 @@ def check_glb_duration(frames: int, duration: float, fps: float) -> None:
     and its frame times are float32 seconds, which must still increase from frame to frame
     (their spacing 2^(e - 23) near 2^e s must not exceed 1 / fps). The other formats have
     neither limit."""
-    from freewalk.io.gltf import MAX_GLB_BYTES
+    from freewalk.io.gltf import BYTES_PER_FRAME, FIXED_BYTES, MAX_GLB_BYTES
 
-    by_size = (MAX_GLB_BYTES - GLB_FIXED_BYTES) // GLB_BYTES_PER_FRAME
+    by_size = (MAX_GLB_BYTES - FIXED_BYTES) // BYTES_PER_FRAME
     e = math.floor(FLOAT32_FRACTION_BITS - math.log2(fps))
     by_time = math.floor(2.0 ** (e + 1) * fps)  # frames whose last time is below 2^(e + 1) s
     longest = min(by_size, by_time)
     if frames <= longest:
         return
-    why = (f"{frames} frames need about {frames * GLB_BYTES_PER_FRAME / 2**30:.1f} GiB and a "
+    why = (f"{frames} frames need about {frames * BYTES_PER_FRAME / 2**30:.1f} GiB and a "
            ".glb holds at most 4 GiB" if frames > by_size else
            f"a .glb stores its frame times as float32 seconds, {1.0 / fps:g} s apart at "
            f"--fps {fps:g}, which float32 cannot tell apart beyond {2.0 ** (e + 1):g} s")

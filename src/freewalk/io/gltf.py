@@ -53,9 +53,24 @@ CHUNK_FRAMES = 8192
 
 _SIDES = 12
 """Vertices around each body segment."""
+NEARLY_PARALLEL = 0.9
+"""Cosine beyond which a segment's reference axis is too close to the segment to define its
+cross-section (another world axis is taken)."""
+_SQRT_FLOOR = 1e-300
+"""The floor under a square root of Shepperd's method: the branches not taken stay finite."""
 
 MAX_GLB_BYTES = 2**32 - 1024
 """A GLB's length field is 32 bits."""
+BYTES_PER_FRAME = 4 + 12 + 16 * len(JOINTS)
+"""Bytes of animation per frame: a float32 time, the root's position (3 float32) and a
+float32 quaternion per joint."""
+FIXED_BYTES = 1 << 20
+"""Bytes set aside for what does not grow with the frames (the JSON chunk, the body mesh):
+1 MiB, more than they take."""
+SKIN_COLOUR = (0.72, 0.66, 0.60, 1.0)
+"""The body's base colour, linear RGBA: a neutral light skin tone."""
+SKIN_ROUGHNESS = 0.8
+"""The body material's roughness (0 mirror, 1 matte), not metallic: skin and clothes."""
 
 _FLOAT = gl.FLOAT
 _UBYTE = gl.UNSIGNED_BYTE
@@ -182,86 +197,117 @@ def write_glb(clip: Motion | ClipStream, path: str | Path,
 
     target = check_output(path, (".glb",))
     stream = as_stream(clip, CHUNK_FRAMES)
-    frames = stream.frames
-    if frames < 1:
-        raise OutputError(f"output={str(path)!r}: the clip has no frames to write")
-    first, last = _time_range(stream, str(path))
-    estimate = frames * (4 + 12 + 16 * len(JOINTS))
-    if estimate > MAX_GLB_BYTES - (1 << 20):
-        raise OutputError(
-            f"output={str(path)!r}: {frames} frames need about {estimate / 2**30:.1f} GiB; "
-            f"a .glb holds at most 4 GiB"
-        )
-
+    first, last = _check_frames(stream, str(path))
     builder = _Builder()
     rest = _rest_world(stream.skeleton)
+    ibm_acc = _inverse_bind_matrices(builder, rest)
+    mesh = _mesh_primitive(builder, _body_mesh(stream.skeleton, rest))
+    anim = _reserve_animation(builder, stream.frames, first, last)
     nodes = _joint_nodes(stream.skeleton)
-
-    # Skin: inverse bind matrices of the rest pose (joint frames aligned with the world).
-    ibm = np.tile(np.eye(4, dtype=np.float32), (len(JOINTS), 1, 1))
-    ibm[:, :3, 3] = -_gltf_vec(rest).astype(np.float32)
-    # glTF matrices are column-major: write each matrix transposed in row-major order.
-    ibm_acc = builder.accessor(np.ascontiguousarray(ibm.transpose(0, 2, 1)), gl.MAT4)
-
-    # Mesh.
-    mesh = _body_mesh(stream.skeleton, rest)
-    pos_acc = builder.accessor(mesh.positions, gl.VEC3, target=gl.ARRAY_BUFFER, bounds=True)
-    nrm_acc = builder.accessor(mesh.normals, gl.VEC3, target=gl.ARRAY_BUFFER)
-    jnt_acc = builder.accessor(mesh.joints, gl.VEC4, target=gl.ARRAY_BUFFER)
-    wgt_acc = builder.accessor(mesh.weights, gl.VEC4, target=gl.ARRAY_BUFFER)
-    idx_acc = builder.accessor(mesh.indices, gl.SCALAR, target=gl.ELEMENT_ARRAY_BUFFER)
-
-    # Animation: room for every frame, filled chunk by chunk.
-    t_acc = builder.reserve(frames, gl.SCALAR, bounds=([first], [last]))
-    root_acc = builder.reserve(frames, gl.VEC3)
-    rot_accs = [builder.reserve(frames, gl.VEC4) for _ in JOINTS]
-
-    body_index = len(nodes)
     nodes.append(gl.Node(name="Body", mesh=0, skin=0))
-    samplers = [gl.AnimationSampler(input=t_acc, output=root_acc, interpolation=gl.ANIM_LINEAR)]
-    channels = [gl.AnimationChannel(sampler=0, target=gl.AnimationChannelTarget(
-        node=0, path="translation"))]
-    for j, acc in enumerate(rot_accs):
-        samplers.append(gl.AnimationSampler(input=t_acc, output=acc, interpolation=gl.ANIM_LINEAR))
-        channels.append(gl.AnimationChannel(sampler=len(samplers) - 1,
-                                            target=gl.AnimationChannelTarget(
-                                                node=j, path="rotation")))
-
     doc = gl.GLTF2(
         asset=gl.Asset(version="2.0", generator=f"freewalk {__version__}"),
         scene=0,
-        scenes=[gl.Scene(name="freewalk", nodes=[0, body_index])],
+        scenes=[gl.Scene(name="freewalk", nodes=[0, len(nodes) - 1])],
         nodes=nodes,
-        meshes=[gl.Mesh(name="Body", primitives=[gl.Primitive(
-            attributes=gl.Attributes(POSITION=pos_acc, NORMAL=nrm_acc, JOINTS_0=jnt_acc,
-                                     WEIGHTS_0=wgt_acc),
-            indices=idx_acc, material=0, mode=gl.TRIANGLES)])],
-        materials=[gl.Material(
-            name="Skin",
-            pbrMetallicRoughness=gl.PbrMetallicRoughness(
-                baseColorFactor=[0.72, 0.66, 0.60, 1.0], metallicFactor=0.0,
-                roughnessFactor=0.8),
-        )],
+        meshes=[gl.Mesh(name="Body", primitives=[mesh])],
+        materials=[gl.Material(name="Skin", pbrMetallicRoughness=gl.PbrMetallicRoughness(
+            baseColorFactor=list(SKIN_COLOUR), metallicFactor=0.0,
+            roughnessFactor=SKIN_ROUGHNESS))],
         skins=[gl.Skin(name="Skeleton", joints=list(range(len(JOINTS))), skeleton=0,
                        inverseBindMatrices=ibm_acc)],
-        animations=[gl.Animation(name="walk", channels=channels, samplers=samplers)],
+        animations=[anim.animation],
         accessors=builder.accessors,
         bufferViews=builder.views,
         buffers=[gl.Buffer(byteLength=builder.padded_length)],
     )
-    views = [builder.views[builder.accessors[a].bufferView or 0] for a in (t_acc, root_acc)]
-    rot_views = [builder.views[builder.accessors[a].bufferView or 0] for a in rot_accs]
+    _write_file(target, doc, builder, stream, anim, progress)
+    return target
+
+
+def _check_frames(stream: ClipStream, shown: str) -> tuple[float, float]:
+    """Refuse a clip a .glb cannot hold (no frames, more than 4 GiB, frame times float32
+    cannot tell apart); the first and last frame times."""
+    frames = stream.frames
+    if frames < 1:
+        raise OutputError(f"output={shown!r}: the clip has no frames to write")
+    first, last = _time_range(stream, shown)
+    estimate = frames * BYTES_PER_FRAME
+    if estimate > MAX_GLB_BYTES - FIXED_BYTES:
+        raise OutputError(
+            f"output={shown!r}: {frames} frames need about {estimate / 2**30:.1f} GiB; "
+            f"a .glb holds at most 4 GiB"
+        )
+    return first, last
+
+
+def _inverse_bind_matrices(builder: _Builder, rest: F64) -> int:
+    """The skin's inverse bind matrices of the rest pose (joint frames aligned with the
+    world): their accessor."""
+    ibm = np.tile(np.eye(4, dtype=np.float32), (len(JOINTS), 1, 1))
+    ibm[:, :3, 3] = -_gltf_vec(rest).astype(np.float32)
+    # glTF matrices are column-major: write each matrix transposed in row-major order.
+    return builder.accessor(np.ascontiguousarray(ibm.transpose(0, 2, 1)), gl.MAT4)
+
+
+def _mesh_primitive(builder: _Builder, mesh: _Mesh) -> gl.Primitive:
+    """The body mesh's accessors, as one skinned triangle primitive."""
+    attributes = gl.Attributes(
+        POSITION=builder.accessor(mesh.positions, gl.VEC3, target=gl.ARRAY_BUFFER,
+                                  bounds=True),
+        NORMAL=builder.accessor(mesh.normals, gl.VEC3, target=gl.ARRAY_BUFFER),
+        JOINTS_0=builder.accessor(mesh.joints, gl.VEC4, target=gl.ARRAY_BUFFER),
+        WEIGHTS_0=builder.accessor(mesh.weights, gl.VEC4, target=gl.ARRAY_BUFFER))
+    indices = builder.accessor(mesh.indices, gl.SCALAR, target=gl.ELEMENT_ARRAY_BUFFER)
+    return gl.Primitive(attributes=attributes, indices=indices, material=0, mode=gl.TRIANGLES)
+
+
+@dataclass(frozen=True)
+class _Animation:
+    """The animation ``walk`` and the accessors its frames are written into."""
+
+    animation: gl.Animation
+    times: int
+    root: int
+    rotations: list[int]
+
+
+def _reserve_animation(builder: _Builder, frames: int, first: float, last: float
+                       ) -> _Animation:
+    """Room for every frame (filled chunk by chunk later): one LINEAR sampler per channel
+    over the shared frame times, the root's translation then every joint's rotation."""
+    t_acc = builder.reserve(frames, gl.SCALAR, bounds=([first], [last]))
+    root_acc = builder.reserve(frames, gl.VEC3)
+    rot_accs = [builder.reserve(frames, gl.VEC4) for _ in JOINTS]
+    samplers = [gl.AnimationSampler(input=t_acc, output=acc, interpolation=gl.ANIM_LINEAR)
+                for acc in (root_acc, *rot_accs)]
+    channels = [gl.AnimationChannel(sampler=0, target=gl.AnimationChannelTarget(
+        node=0, path="translation"))]
+    channels.extend(gl.AnimationChannel(sampler=j + 1, target=gl.AnimationChannelTarget(
+        node=j, path="rotation")) for j in range(len(rot_accs)))
+    return _Animation(gl.Animation(name="walk", channels=channels, samplers=samplers),
+                      t_acc, root_acc, rot_accs)
+
+
+def _write_file(target: Path, doc: gl.GLTF2, builder: _Builder, stream: ClipStream,
+                anim: _Animation, progress: Progress | None) -> None:
+    """The GLB, atomically: the header and JSON, the static data, the frames chunk by chunk
+    into their reserved views, the padding."""
+
+    def view(acc: int) -> gl.BufferView:
+        return builder.views[builder.accessors[acc].bufferView or 0]
+
     with atomic_output(target) as tmp, open(tmp, "wb") as fh:
         head = _glb_header(doc, builder.padded_length)
         fh.write(head)
         fh.write(builder.blob())
-        _stream_animation(fh, len(head), stream, views[0], views[1], rot_views, progress)
+        _stream_animation(fh, len(head), stream, view(anim.times), view(anim.root),
+                          [view(a) for a in anim.rotations], progress)
         fh.seek(len(head) + builder.length)
         fh.write(b"\x00" * (builder.padded_length - builder.length))
         size = fh.seek(0, 2)
     if size != len(head) + builder.padded_length:  # pragma: no cover (a bug, not an input)
         raise AssertionError(f"wrote {size} bytes, not {len(head) + builder.padded_length}")
-    return target
 
 
 def _time_range(stream: ClipStream, shown: str) -> tuple[float, float]:
@@ -444,18 +490,18 @@ def quaternions_xyzw(m: F64) -> F64:
     q = np.empty((*r.shape[:-2], 4))
     with np.errstate(invalid="ignore", divide="ignore"):
         # branch w
-        s = np.sqrt(np.maximum(1.0 + tr, 1e-300)) * 2.0
+        s = np.sqrt(np.maximum(1.0 + tr, _SQRT_FLOOR)) * 2.0
         qw = np.stack([(r[..., 2, 1] - r[..., 1, 2]) / s, (r[..., 0, 2] - r[..., 2, 0]) / s,
                        (r[..., 1, 0] - r[..., 0, 1]) / s, 0.25 * s], axis=-1)
-        s = np.sqrt(np.maximum(1.0 + m00 - m11 - m22, 1e-300)) * 2.0
+        s = np.sqrt(np.maximum(1.0 + m00 - m11 - m22, _SQRT_FLOOR)) * 2.0
         qx = np.stack([0.25 * s, (r[..., 0, 1] + r[..., 1, 0]) / s,
                        (r[..., 0, 2] + r[..., 2, 0]) / s, (r[..., 2, 1] - r[..., 1, 2]) / s],
                       axis=-1)
-        s = np.sqrt(np.maximum(1.0 + m11 - m00 - m22, 1e-300)) * 2.0
+        s = np.sqrt(np.maximum(1.0 + m11 - m00 - m22, _SQRT_FLOOR)) * 2.0
         qy = np.stack([(r[..., 0, 1] + r[..., 1, 0]) / s, 0.25 * s,
                        (r[..., 1, 2] + r[..., 2, 1]) / s, (r[..., 0, 2] - r[..., 2, 0]) / s],
                       axis=-1)
-        s = np.sqrt(np.maximum(1.0 + m22 - m00 - m11, 1e-300)) * 2.0
+        s = np.sqrt(np.maximum(1.0 + m22 - m00 - m11, _SQRT_FLOOR)) * 2.0
         qz = np.stack([(r[..., 0, 2] + r[..., 2, 0]) / s, (r[..., 1, 2] + r[..., 2, 1]) / s,
                        0.25 * s, (r[..., 1, 0] - r[..., 0, 1]) / s], axis=-1)
     for branch, cand in enumerate((qw, qx, qy, qz)):
@@ -512,68 +558,23 @@ def _point(rest: F64, h: float, spec: tuple[str, tuple[float, float, float]]) ->
 
 def _body_mesh(skeleton: Skeleton, rest: F64, segments: Sequence[_Segment] = _SEGMENTS) -> _Mesh:
     """Rounded prisms in the rest pose (glTF axes), one per segment, rigidly skinned."""
-    h = skeleton.height
     pos: list[F64] = []
     nrm: list[F64] = []
     jnt: list[int] = []
     tri: list[NDArray[np.int64]] = []
     base = 0
-    ang = 2.0 * np.pi * np.arange(_SIDES) / _SIDES
-    cos, sin = np.cos(ang), np.sin(ang)
     for seg in segments:
-        a = _point(rest, h, seg.start)
-        b = _point(rest, h, seg.end)
-        axis = b - a
-        length = float(np.linalg.norm(axis))
-        d = axis / length
-        ref = np.asarray(seg.ref)
-        if abs(float(d @ ref)) > 0.9:
-            ref = np.array([1.0, 0.0, 0.0]) if abs(d[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-        u = ref - (ref @ d) * d
-        u /= np.linalg.norm(u)
-        v = np.cross(d, u)
-        rings = np.asarray(seg.rings)
-        n_r = rings.shape[0]
-        centres = a + rings[:, :1] * axis  # (R, 3)
-        ring_pts = (centres[:, None, :]
-                    + rings[:, 1, None, None] * h * cos[None, :, None] * u
-                    + rings[:, 2, None, None] * h * sin[None, :, None] * v)  # (R, S, 3)
-        side = ring_pts.reshape(-1, 3)
-        # Side quads between consecutive rings, split in two triangles.
-        idx = np.arange(n_r * _SIDES).reshape(n_r, _SIDES)
-        i0 = idx[:-1]
-        i1 = np.roll(idx[:-1], -1, axis=1)
-        i2 = idx[1:]
-        i3 = np.roll(idx[1:], -1, axis=1)
-        faces = np.concatenate([np.stack([i0, i1, i3], -1).reshape(-1, 3),
-                                np.stack([i0, i3, i2], -1).reshape(-1, 3)])
-        normals = _vertex_normals(side, faces)
-        # Caps: a centre vertex and a copy of the end ring, flat normals along the axis.
-        caps_pos = []
-        caps_nrm = []
-        cap_faces = []
-        offset = side.shape[0]
-        for ring, c, nvec in ((0, centres[0], -d), (n_r - 1, centres[-1], d)):
-            pts = np.vstack([c, ring_pts[ring]])
-            caps_pos.append(pts)
-            caps_nrm.append(np.tile(nvec, (pts.shape[0], 1)))
-            ids = offset + np.arange(_SIDES)
-            cap_faces.append(np.stack([np.full(_SIDES, offset), ids + 1, np.roll(ids, -1) + 1], -1))
-            offset += pts.shape[0]
-        verts = np.vstack([side, *caps_pos])
-        vnorm = np.vstack([normals, *caps_nrm])
-        all_faces = np.vstack([faces, *cap_faces])
-        all_faces = _outward(verts, all_faces, vnorm)
+        verts, vnorm, faces = _segment_surface(seg, rest, skeleton.height)
         pos.append(verts)
         nrm.append(vnorm)
         jnt.extend([JOINT_INDEX[seg.joint]] * verts.shape[0])
-        tri.append(all_faces + base)
+        tri.append(faces + base)
         base += verts.shape[0]
     positions = _gltf_vec(np.vstack(pos)).astype(np.float32)
     normals = _gltf_vec(np.vstack(nrm))
     normals /= np.linalg.norm(normals, axis=-1, keepdims=True)
     n_vert = positions.shape[0]
-    if n_vert > 65535:
+    if n_vert > np.iinfo(np.uint16).max:
         raise AssertionError("body mesh too large for 16-bit indices")
     joints = np.zeros((n_vert, 4), dtype=np.uint8)
     joints[:, 0] = jnt
@@ -581,6 +582,66 @@ def _body_mesh(skeleton: Skeleton, rest: F64, segments: Sequence[_Segment] = _SE
     weights[:, 0] = 1.0
     return _Mesh(positions=positions, normals=normals.astype(np.float32), joints=joints,
                  weights=weights, indices=np.vstack(tri).reshape(-1).astype(np.uint16))
+
+
+def _segment_surface(seg: _Segment, rest: F64, h: float
+                     ) -> tuple[F64, F64, NDArray[np.int64]]:
+    """One segment's closed surface (freewalk axes, body of height ``h``): its vertices, their
+    normals and its triangles, counter-clockwise seen from outside."""
+    a = _point(rest, h, seg.start)
+    axis = _point(rest, h, seg.end) - a
+    d = axis / float(np.linalg.norm(axis))
+    u, v = _cross_axes(d, np.asarray(seg.ref))
+    rings = np.asarray(seg.rings)
+    ang = 2.0 * np.pi * np.arange(_SIDES) / _SIDES
+    centres = a + rings[:, :1] * axis  # (R, 3)
+    ring_pts = (centres[:, None, :]
+                + rings[:, 1, None, None] * h * np.cos(ang)[None, :, None] * u
+                + rings[:, 2, None, None] * h * np.sin(ang)[None, :, None] * v)  # (R, S, 3)
+    side = ring_pts.reshape(-1, 3)
+    faces = _side_faces(rings.shape[0])
+    caps_pos, caps_nrm, cap_faces = _caps(ring_pts, centres, d, side.shape[0])
+    verts = np.vstack([side, *caps_pos])
+    vnorm = np.vstack([_vertex_normals(side, faces), *caps_nrm])
+    return verts, vnorm, _outward(verts, np.vstack([faces, *cap_faces]), vnorm)
+
+
+def _cross_axes(d: F64, ref: F64) -> tuple[F64, F64]:
+    """Unit axes (u, v) across the direction ``d``: ``ref`` made perpendicular to ``d``
+    (another world axis when ``ref`` is nearly along ``d``), and v = d x u."""
+    if abs(float(d @ ref)) > NEARLY_PARALLEL:
+        ref = np.array([1.0, 0.0, 0.0]) if abs(d[0]) < NEARLY_PARALLEL else np.array(
+            [0.0, 1.0, 0.0])
+    u = ref - (ref @ d) * d
+    u /= np.linalg.norm(u)
+    return u, np.cross(d, u)
+
+
+def _side_faces(n_rings: int) -> NDArray[np.int64]:
+    """The triangles between consecutive rings of :data:`_SIDES` vertices (each quad split
+    in two)."""
+    idx = np.arange(n_rings * _SIDES).reshape(n_rings, _SIDES)
+    i0 = idx[:-1]
+    i1 = np.roll(idx[:-1], -1, axis=1)
+    i2 = idx[1:]
+    i3 = np.roll(idx[1:], -1, axis=1)
+    return np.concatenate([np.stack([i0, i1, i3], -1).reshape(-1, 3),
+                           np.stack([i0, i3, i2], -1).reshape(-1, 3)])
+
+
+def _caps(ring_pts: F64, centres: F64, d: F64, offset: int
+          ) -> tuple[list[F64], list[F64], list[NDArray[np.int64]]]:
+    """The two end caps: a centre vertex and a copy of the end ring each, flat normals along
+    the axis ``d``; their vertex indices start at ``offset``."""
+    caps_pos, caps_nrm, cap_faces = [], [], []
+    for ring, c, nvec in ((0, centres[0], -d), (ring_pts.shape[0] - 1, centres[-1], d)):
+        pts = np.vstack([c, ring_pts[ring]])
+        caps_pos.append(pts)
+        caps_nrm.append(np.tile(nvec, (pts.shape[0], 1)))
+        ids = offset + np.arange(_SIDES)
+        cap_faces.append(np.stack([np.full(_SIDES, offset), ids + 1, np.roll(ids, -1) + 1], -1))
+        offset += pts.shape[0]
+    return caps_pos, caps_nrm, cap_faces
 
 
 def _vertex_normals(verts: F64, faces: NDArray[np.int64]) -> F64:
