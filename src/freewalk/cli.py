@@ -68,6 +68,7 @@ if TYPE_CHECKING:
     from freewalk.walking.clip import Motion
 
 EXIT_INPUT, EXIT_FAILURE, EXIT_INTERRUPTED = 2, 1, 130
+"""Exit statuses: bad input, a failure of the system or a bug, Ctrl-C (module docstring)."""
 SIGNAL_EXIT_BASE = 128
 """A command ended by signal N exits with 128 + N (the shells' convention)."""
 SEED_MAX = 2**31 - 1

@@ -35,6 +35,8 @@ TASK_RETRIES = 2
 """Reruns of a shard whose task raised (a worker lost mid-task is rerun by the scheduler
 itself, up to its ``allowed-failures``)."""
 MAX_CLIPS = 10_000_000
+"""Most clips of one dataset (``--clips``): a bound on its metadata table, far beyond the
+throughput of a day on a cluster."""
 
 
 def check_request(clips: int, duration: float, fps: float, shard_size: int,

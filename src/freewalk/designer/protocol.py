@@ -28,9 +28,11 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Collection
 from dataclasses import dataclass, field, replace
 from typing import Any
 
+from freewalk.checks import HEIGHT_RANGE
 from freewalk.errors import FreewalkError
 from freewalk.io.jsontext import read_json
 from freewalk.model.motor import FC_MAX, LCR_MAX, VR_MAX
@@ -39,24 +41,45 @@ from freewalk.model.trajectories import ALL_TRAJECTORIES, BUILTIN_TABLES
 from freewalk.walking.correct import SUPPORT_MODES
 
 PROTOCOL_VERSION = 1
+"""Sent with the state (``hello``); incremented when a message changes meaning."""
 MAX_MESSAGE_BYTES = 64 * 1024
 """Largest accepted client message (UTF-8 bytes); larger ones are answered by an error."""
 
 MAX_PATH_POINTS = 256
+"""Most control points of a spline ``path`` message (a hand-drawn path needs tens)."""
+PATH_EXTENT = 1e4
+"""Largest |x| or |y| of a path's control point, metres (10 km)."""
+CIRCLE_RADIUS = (0.5, 1000.0)
+"""Radii of a ``circle:R`` preset, metres: from the tightest turn a walker follows to 1 km."""
+MAX_TENSION = 0.95
+"""Largest cardinal tension of a spline (1 would make straight lines with corners)."""
 EXPORT_FORMATS = ("bvh", "glb", "csv")
 EXPORT_SECONDS = (0.1, 120.0)
+"""Shortest and longest export, seconds (a designer's export is a sample, not a dataset)."""
+EXPORT_SECONDS_DEFAULT = 10.0
+"""Seconds of an export that does not say."""
 CONSTRAINTS = (0, 5)
+"""The support constraints (4.3), 0 (none) to 5 (a height field)."""
 SUPPORTS = SUPPORT_MODES
+MAX_SPEED = 15.0
+"""Fastest ``speed`` accepted, m/s: beyond any body's VR limit (the walker's own check
+then names it)."""
+MAX_DC = 1.0e6
+"""Longest cycle duration accepted, seconds (a walk almost frozen)."""
+TIME_SCALES = (0.0, 4.0)
+"""The designer's time speed: from frozen to four times real time."""
+MAX_RESPONSE = 5.0
+"""Longest time constant of the walk motor's response to a new setting, seconds."""
 
 NUMBER_PARAMS: dict[str, tuple[float, float, str]] = {
     "vr": (0.0, VR_MAX, "Tj/s"),
-    "speed": (0.0, 15.0, "m/s"),
+    "speed": (0.0, MAX_SPEED, "m/s"),
     "lcr": (0.0, LCR_MAX, "Tj"),
     "fc": (0.0, FC_MAX, "Hz"),
-    "dc": (1.0 / FC_MAX, 1.0e6, "s"),
-    "height": (0.5, 2.5, "m"),
-    "time_scale": (0.0, 4.0, ""),
-    "response": (0.0, 5.0, "s"),
+    "dc": (1.0 / FC_MAX, MAX_DC, "s"),
+    "height": (*HEIGHT_RANGE, "m"),
+    "time_scale": (*TIME_SCALES, ""),
+    "response": (0.0, MAX_RESPONSE, "s"),
 }
 """Numeric ``set`` parameters and their ranges (ends included)."""
 
@@ -180,6 +203,21 @@ def parse_set(fields: dict[str, Any]) -> SetRequest:
     if unknown:
         raise ProtocolError(f"set: unknown parameter(s) {unknown}; known: "
                             f"{sorted([*NUMBER_PARAMS, *OTHER_PARAMS])}")
+    return SetRequest(
+        numbers=_numbers(params),
+        model=_choice("model", params.get("model"), BUILTIN_TABLES),
+        constraint=_constraint(params["constraint"]) if "constraint" in params else None,
+        supports=_choice("supports", params.get("supports"), SUPPORTS),
+        loop=_flag("loop", params["loop"]) if "loop" in params else None,
+        public_path=_flag("public_path", params["public_path"])
+        if "public_path" in params else None,
+        trajectories=_trajectories(params.get("trajectories", {})),
+    )
+
+
+def _numbers(params: dict[str, Any]) -> dict[str, float]:
+    """The numeric parameters, each in its range, and the walk motor's entries given
+    together only as the paper allows (4.1: VR alone, or LcR with fc)."""
     numbers = {k: number(k, params[k], *NUMBER_PARAMS[k]) for k in NUMBER_PARAMS if k in params}
     motor = {k for k in MOTOR_PARAMS if k in numbers}
     if len(motor & {"vr", "speed"}) == 2:
@@ -188,24 +226,27 @@ def parse_set(fields: dict[str, Any]) -> SetRequest:
         raise ProtocolError("set: give vr (or speed), or lcr and/or fc (or dc), not both (4.1)")
     if {"fc", "dc"} <= motor:
         raise ProtocolError("set: give fc or dc, not both")
-    model = params.get("model")
-    if model is not None and model not in BUILTIN_TABLES:
-        raise ProtocolError(f"model={model!r} is not allowed: expected one of "
-                            f"{list(BUILTIN_TABLES)}")
-    constraint = None
-    if "constraint" in params:
-        c = params["constraint"]
-        if isinstance(c, bool) or not isinstance(c, int) or not (
-            CONSTRAINTS[0] <= c <= CONSTRAINTS[1]
-        ):
-            raise ProtocolError(f"constraint={c!r} is not allowed: expected an integer in "
-                                f"[{CONSTRAINTS[0]}, {CONSTRAINTS[1]}] (0 = none)")
-        constraint = c
-    supports = params.get("supports")
-    if supports is not None and supports not in SUPPORTS:
-        raise ProtocolError(f"supports={supports!r} is not allowed: expected one of "
-                            f"{list(SUPPORTS)}")
-    trajectories = params.get("trajectories", {})
+    return numbers
+
+
+def _choice(name: str, value: Any, allowed: Collection[str]) -> str | None:
+    if value is not None and value not in allowed:
+        raise ProtocolError(f"{name}={value!r} is not allowed: expected one of {list(allowed)}")
+    return None if value is None else str(value)
+
+
+def _constraint(c: Any) -> int:
+    if isinstance(c, bool) or not isinstance(c, int) or not (
+        CONSTRAINTS[0] <= c <= CONSTRAINTS[1]
+    ):
+        raise ProtocolError(f"constraint={c!r} is not allowed: expected an integer in "
+                            f"[{CONSTRAINTS[0]}, {CONSTRAINTS[1]}] (0 = none)")
+    return c
+
+
+def _trajectories(trajectories: Any) -> dict[str, dict[str, Any]]:
+    """The form of a ``set``'s personification (the values are checked where the style is
+    built, as those of a style file)."""
     if not isinstance(trajectories, dict):
         raise ProtocolError("set: trajectories must be an object {name: {alpha, beta, noise}}")
     bad = sorted(set(trajectories) - set(ALL_TRAJECTORIES))
@@ -223,16 +264,7 @@ def parse_set(fields: dict[str, Any]) -> SetRequest:
                 raise ProtocolError(f"set: trajectories.{name}.noise must be an object "
                                     "{amplitude, smoothing}")
             _only(f"set: trajectories.{name}.noise", noise, ("amplitude", "smoothing"))
-    return SetRequest(
-        numbers=numbers,
-        model=model,
-        constraint=constraint,
-        supports=supports,
-        loop=_flag("loop", params["loop"]) if "loop" in params else None,
-        public_path=_flag("public_path", params["public_path"])
-        if "public_path" in params else None,
-        trajectories=trajectories,
-    )
+    return trajectories
 
 
 def parse_path(fields: dict[str, Any]) -> PathRequest:
@@ -251,7 +283,7 @@ def parse_path(fields: dict[str, Any]) -> PathRequest:
             except ValueError:
                 radius = math.nan
             return PathRequest(kind="circle",
-                               radius=number("circle radius", radius, 0.5, 1000.0, "m"))
+                               radius=number("circle radius", radius, *CIRCLE_RADIUS, "m"))
         raise ProtocolError(f"path: preset={preset!r} is not allowed: expected \"line\" or "
                             "\"circle:R\" (R in metres)")
     pts = fields["points"]
@@ -261,9 +293,9 @@ def parse_path(fields: dict[str, Any]) -> PathRequest:
     for i, p in enumerate(pts):
         if not isinstance(p, list) or len(p) != 2:
             raise ProtocolError(f"path: point {i} must be [x, y], got {p!r}")
-        out.append((number(f"point {i} x", p[0], -1e4, 1e4, "m"),
-                    number(f"point {i} y", p[1], -1e4, 1e4, "m")))
-    tension = number("tension", fields.get("tension", 0.0), 0.0, 0.95)
+        out.append((number(f"point {i} x", p[0], -PATH_EXTENT, PATH_EXTENT, "m"),
+                    number(f"point {i} y", p[1], -PATH_EXTENT, PATH_EXTENT, "m")))
+    tension = number("tension", fields.get("tension", 0.0), 0.0, MAX_TENSION)
     closed = _flag("closed", fields.get("closed", False))
     return PathRequest(kind="spline", points=tuple(out), tension=tension, closed=closed)
 
@@ -297,7 +329,8 @@ def parse_export(fields: dict[str, Any]) -> tuple[str, float]:
     if fmt not in EXPORT_FORMATS:
         raise ProtocolError(f"export: format={fmt!r} is not allowed: expected one of "
                             f"{list(EXPORT_FORMATS)}")
-    seconds = number("seconds", fields.get("seconds", 10.0), *EXPORT_SECONDS, "s")
+    seconds = number("seconds", fields.get("seconds", EXPORT_SECONDS_DEFAULT), *EXPORT_SECONDS,
+                     "s")
     return str(fmt), seconds
 
 

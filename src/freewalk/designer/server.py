@@ -60,6 +60,7 @@ from fastapi.staticfiles import StaticFiles
 from starlette.background import BackgroundTask
 
 from freewalk.designer.protocol import (
+    EXPORT_SECONDS_DEFAULT,
     MAX_MESSAGE_BYTES,
     Message,
     MessageError,
@@ -70,12 +71,16 @@ from freewalk.designer.protocol import (
     parse_export,
     parse_message,
 )
-from freewalk.designer.session import ChangeUndoneError, Session
+from freewalk.designer.session import Session
 from freewalk.errors import FreewalkError
 
 log = logging.getLogger("freewalk.designer")
 
 DISPLAY_RATE = 60.0
+"""Frames stepped and sent per second, Hz: a display's refresh rate."""
+CATCH_UP = 0.25
+"""After a late frame the next one is due this fraction of a period later (the schedule
+restarts rather than sending a burst of frames to catch up)."""
 MAX_QUEUED = 1024
 """Replies waiting for one client beyond which it is disconnected (it does not read)."""
 SEND_TIMEOUT = 5.0
@@ -105,6 +110,9 @@ COSTLY_REST = 2.0
 MAX_EXPORTS = 2
 """Exports computed at once; :data:`MAX_EXPORTS_WAITING` more wait, further ones get 503."""
 MAX_EXPORTS_WAITING = 4
+EXPORT_RETRY_AFTER = 5
+"""Seconds a refused (busy) export is told to wait before it asks again (``Retry-After``):
+about the time a short export takes."""
 LOOPBACK_NAMES = ("127.0.0.1", "localhost", "[::1]")
 
 MEDIA_TYPES = {"bvh": "text/plain", "glb": "model/gltf-binary", "csv": "text/csv"}
@@ -419,20 +427,17 @@ class Hub:
             self.ticked.clear()
             deadline += period
             if deadline < loop.time():
-                deadline = loop.time() + 0.25 * period
+                deadline = loop.time() + CATCH_UP * period
 
     def step(self, wall_dt: float) -> None:
         """One tick and its broadcasts; a failure is reported to every client, never
         raised."""
         try:
             self.session.tick(wall_dt)
-        except ChangeUndoneError as exc:
+        except FreewalkError as exc:  # a change undone, or the walker stopped
             self.broadcast(error(str(exc)))
             self.state_dirty = True
-        except FreewalkError as exc:
-            self.broadcast(error(str(exc)))
-            self.state_dirty = True
-        except Exception as exc:  # pragma: no cover - Session.tick wraps step failures
+        except Exception as exc:  # a bug outside the step Session.tick guards
             self.failures += 1
             log.exception("designer: a step failed")
             self.session.paused = True
@@ -688,12 +693,31 @@ def create_app(session: Session | None = None, rate: float = DISPLAY_RATE,
     hub = Hub(session or Session(), rate)
     three = find_three()
     exports = Exports()
+    app = FastAPI(title="freewalk designer", lifespan=_lifespan(hub, exports), docs_url=None,
+                  redoc_url=None)
+    app.state.hub = hub
+    app.state.exports = exports
+    app.add_middleware(OriginGuard, origins=Origins(tuple(allow_origins)))
+    app.mount("/static", StaticFiles(directory=static_dir()), name="static")
+    if three is not None:
+        app.mount("/vendor/three", StaticFiles(directory=three), name="three")
+    _add_pages(app, hub, three is not None)
+    _add_style(app, hub)
+    _add_export(app, hub, exports)
+    _add_websocket(app, hub)
+    return app
+
+
+def _lifespan(hub: Hub, exports: Exports
+              ) -> Callable[[FastAPI], contextlib.AbstractAsyncContextManager[None]]:
+    """The server's lifetime: the stepping task and the worker run while it serves; the
+    exports' folders are removed when it stops."""
 
     @contextlib.asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
         # The objects made so far (modules, numba's compiled kernels, the session) live as
         # long as the server: kept out of the collector's full passes, which otherwise scan
-        # them all and held a frame up by 120-160 ms about twice a minute under load.
+        # them all and hold a frame up by 120-160 ms about twice a minute under load.
         gc.freeze()
         tasks = [asyncio.create_task(hub.run()), asyncio.create_task(hub.worker())]
         try:
@@ -706,13 +730,11 @@ def create_app(session: Session | None = None, rate: float = DISPLAY_RATE,
                     await task
             exports.cleanup()
 
-    app = FastAPI(title="freewalk designer", lifespan=lifespan, docs_url=None, redoc_url=None)
-    app.state.hub = hub
-    app.state.exports = exports
-    app.add_middleware(OriginGuard, origins=Origins(tuple(allow_origins)))
-    app.mount("/static", StaticFiles(directory=static_dir()), name="static")
-    if three is not None:
-        app.mount("/vendor/three", StaticFiles(directory=three), name="three")
+    return lifespan
+
+
+def _add_pages(app: FastAPI, hub: Hub, three_available: bool) -> None:
+    """``/``, ``/api/state``, ``/api/take`` and ``/api/cycle``."""
 
     @app.get("/", include_in_schema=False)
     async def index() -> FileResponse:
@@ -722,7 +744,7 @@ def create_app(session: Session | None = None, rate: float = DISPLAY_RATE,
     @app.get("/api/state")
     async def get_state() -> dict[str, Any]:
         return {**hub.session.state(), "frame": hub.session.frame(),
-                "three_available": three is not None}
+                "three_available": three_available}
 
     @app.get("/api/take")
     async def get_take() -> Response:
@@ -731,6 +753,14 @@ def create_app(session: Session | None = None, rate: float = DISPLAY_RATE,
         body = dumps(hub.session.take().to_dict())
         return Response(body, media_type="application/json",
                         headers={"Content-Disposition": 'attachment; filename="take.json"'})
+
+    @app.get("/api/cycle")
+    async def get_cycle() -> dict[str, Any]:
+        return hub.session.cycle()
+
+
+def _add_style(app: FastAPI, hub: Hub) -> None:
+    """``/api/style``: GET the current style, POST one (JSON) to load."""
 
     @app.get("/api/style")
     async def get_style() -> dict[str, Any]:
@@ -758,12 +788,12 @@ def create_app(session: Session | None = None, rate: float = DISPLAY_RATE,
         hub.changed()
         return JSONResponse(hub.session.current_style().to_dict())
 
-    @app.get("/api/cycle")
-    async def get_cycle() -> dict[str, Any]:
-        return hub.session.cycle()
+
+def _add_export(app: FastAPI, hub: Hub, exports: Exports) -> None:
+    """``/api/export?format=F&seconds=S``: the walk from the current settings, as a file."""
 
     @app.get("/api/export")
-    async def get_export(format: str = "bvh", seconds: float = 10.0) -> Response:
+    async def get_export(format: str = "bvh", seconds: float = EXPORT_SECONDS_DEFAULT) -> Response:
         try:
             fmt, secs = parse_export({"format": format, "seconds": seconds})
         except ProtocolError as exc:
@@ -776,12 +806,17 @@ def create_app(session: Session | None = None, rate: float = DISPLAY_RATE,
                                 status_code=503)
         except ExportBusyError as exc:
             return JSONResponse(error(str(exc)), status_code=503,
-                                headers={"Retry-After": "5"})
+                                headers={"Retry-After": str(EXPORT_RETRY_AFTER)})
         except FreewalkError as exc:
             return JSONResponse(error(str(exc)), status_code=400)
         name = f"freewalk_{settings['name']}_vr{settings['vr']:.2f}.{fmt}"
         return FileResponse(out, media_type=MEDIA_TYPES[fmt], filename=name,
                             background=BackgroundTask(exports.release, out.parent))
+
+
+def _add_websocket(app: FastAPI, hub: Hub) -> None:
+    """``/ws``: the protocol of :mod:`freewalk.designer.protocol`, one client per
+    connection."""
 
     @app.websocket("/ws")
     async def ws_endpoint(ws: WebSocket) -> None:
@@ -804,13 +839,22 @@ def create_app(session: Session | None = None, rate: float = DISPLAY_RATE,
             with contextlib.suppress(asyncio.CancelledError, Exception):
                 await asyncio.wait_for(pump, 2 * CLOSE_TIMEOUT)
 
-    return app
-
 
 SEND_BUFFER = 256 * 1024
 """Kernel send buffer of each connection, bytes (inherited from the listening socket): a
 client that stops reading fills it within seconds, and is then closed (:data:`SEND_TIMEOUT`),
 instead of parking megabytes in an auto-tuned buffer first."""
+LISTEN_BACKLOG = 128
+"""Connections the listening socket queues before they are accepted."""
+GRACEFUL_SHUTDOWN = 2
+"""Seconds uvicorn waits for open connections when the designer stops."""
+WS_MAX_FRAME = 16 * 1024 * 1024
+"""Bytes of the largest WebSocket frame uvicorn reads (beyond it the connection is closed);
+a message above :data:`MAX_MESSAGE_BYTES` but below this is answered by an ``error``."""
+BROWSER_DELAY = 0.5
+"""Seconds between printing the URL and opening the browser (the server listens by then)."""
+THREAD_TIMEOUT = 10.0
+"""Seconds :class:`ThreadedServer` waits for its server to start, and to stop."""
 
 
 def bind(host: str = "127.0.0.1", port: int = 8000) -> socket.socket:
@@ -820,7 +864,7 @@ def bind(host: str = "127.0.0.1", port: int = 8000) -> socket.socket:
     sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
     sock.setsockopt(socket.SOL_SOCKET, socket.SO_SNDBUF, SEND_BUFFER)
     sock.bind((host, port))
-    sock.listen(128)
+    sock.listen(LISTEN_BACKLOG)
     sock.set_inheritable(True)
     return sock
 
@@ -835,7 +879,8 @@ def _server(app: FastAPI) -> Any:
     import uvicorn
 
     config = uvicorn.Config(app, log_level="warning", lifespan="on",
-                            timeout_graceful_shutdown=2, ws_max_size=16 * 1024 * 1024,
+                            timeout_graceful_shutdown=GRACEFUL_SHUTDOWN,
+                            ws_max_size=WS_MAX_FRAME,
                             ws_ping_interval=PING_INTERVAL, ws_ping_timeout=PING_TIMEOUT,
                             ws_per_message_deflate=False)
     return uvicorn.Server(config)
@@ -861,7 +906,7 @@ def serve(host: str = "127.0.0.1", port: int = 8000, open_browser: bool = True,
     if open_browser:
         import webbrowser
 
-        threading.Timer(0.5, webbrowser.open, args=(url,)).start()
+        threading.Timer(BROWSER_DELAY, webbrowser.open, args=(url,)).start()
     try:
         server.run(sockets=[sock])
     except (KeyboardInterrupt, asyncio.CancelledError):  # pragma: no cover - uvicorn
@@ -900,7 +945,7 @@ class ThreadedServer:
 
     def __enter__(self) -> ThreadedServer:
         self.thread.start()
-        deadline = time.monotonic() + 10.0
+        deadline = time.monotonic() + THREAD_TIMEOUT
         while not self.server.started:
             if time.monotonic() > deadline or not self.thread.is_alive():
                 raise RuntimeError("the designer server did not start")
@@ -909,5 +954,5 @@ class ThreadedServer:
 
     def __exit__(self, *exc: object) -> None:
         self.server.should_exit = True
-        self.thread.join(timeout=10.0)
+        self.thread.join(timeout=THREAD_TIMEOUT)
         self.sock.close()

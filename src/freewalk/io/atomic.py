@@ -157,9 +157,14 @@ def _fsync_path(path: Path, directory: bool = False) -> None:
         os.close(fd)
 
 
+PART_ATTEMPTS = 100
+"""Random part-file names tried before giving up (with 32 random bits each, a clash is
+already rare at the first)."""
+
+
 def _create_part(target: Path) -> Path:
     """Create this process's part file for ``target`` exclusively (mode 0600 until done)."""
-    for _ in range(100):
+    for _ in range(PART_ATTEMPTS):
         tmp = part_name(target)
         try:
             fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
