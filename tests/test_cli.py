@@ -1,4 +1,5 @@
-"""The command line: contracts of shared/DESIGN.md and one-line typed errors."""
+"""The command line: its contracts (commands, CSV columns, joint names; docs/formats.md,
+docs/conventions.md) and one-line typed errors."""
 
 import csv
 import json

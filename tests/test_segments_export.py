@@ -7,6 +7,8 @@ the skeleton's offsets along the chain) and the same at every frame."""
 from __future__ import annotations
 
 import csv
+from collections.abc import Callable, Iterator
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -16,7 +18,7 @@ from freewalk.cli import main
 from freewalk.io.tables import SEGMENT_CSV_COLUMNS, SEGMENT_MEMBERS, write_npz
 from freewalk.model.skeleton import JOINT_INDEX, PARENTS, make_skeleton
 from freewalk.sensing.segments import SEGMENTS, SegmentTracker, segments
-from freewalk.walking.clip import Motion, as_stream, walk_clip
+from freewalk.walking.clip import Chunk, ClipStream, Motion, as_stream, walk_clip
 from freewalk.walking.schedule import Schedule
 
 WALK = ["--vr", "0:0.6,1:1.6", "--duration", "2", "--fps", "50", "--height", "1.6",
@@ -158,3 +160,55 @@ def test_the_segment_command_refuses_bad_input(tmp_path: Path) -> None:
     assert main(["segments", "--fps", "0", "-o", str(tmp_path / "seg.csv")]) == 2
     assert main(["segments", "--constraint", "9", "-o", str(tmp_path / "seg.csv")]) == 2
     assert list(tmp_path.iterdir()) == []
+
+
+
+def _long_stream(motion: Motion, repeats: int,
+                 before_chunk: Callable[[int], None]) -> ClipStream:
+    """``motion`` played ``repeats`` times in a row, one chunk each (times shifted so they
+    keep increasing): a long clip without computing one. ``before_chunk(k)`` is called
+    before chunk ``k`` is handed over."""
+    span = motion.frames / motion.fps
+
+    def chunks() -> Iterator[Chunk]:
+        for k in range(repeats):
+            before_chunk(k)
+            pose = replace(motion.pose, time=np.asarray(motion.pose.time) + k * span)
+            yield Chunk(start=k * motion.frames, stop=(k + 1) * motion.frames, pose=pose)
+
+    return ClipStream(skeleton=motion.skeleton, fps=motion.fps,
+                      frames=repeats * motion.frames, chunks=chunks,
+                      times=lambda a, b: np.arange(a, b) / motion.fps)
+
+
+@pytest.mark.parametrize("writer", ["npz", "csv"])
+def test_the_segments_go_to_disk_chunk_by_chunk(motion: Motion, writer: str,
+                                                tmp_path: Path) -> None:
+    """Before each chunk is handed over, the frames of the chunks before it (but the last
+    frame, which waits for its velocity) are already on disk, in the part or scratch files
+    beside the output: the segments are written as they come, not gathered in memory."""
+    from freewalk.io.tables import write_segments_csv
+
+    out = tmp_path / f"walk.{writer}"
+    # the least a frame takes on disk: three float32 vectors per segment in the segments'
+    # scratch files (npz), or a row of text per segment (csv)
+    least = len(SEGMENTS) * (3 * 3 * 4 if writer == "npz" else 60)
+    seen: list[int] = []
+
+    def before_chunk(k: int) -> None:
+        if k >= 2:
+            on_disk = sum(f.stat().st_size for f in tmp_path.iterdir()
+                          if f != out and (writer == "csv" or "segment_" in f.name))
+            assert on_disk >= ((k - 1) * motion.frames - 1) * least, (k, on_disk)
+            seen.append(k)
+
+    repeats = 6
+    if writer == "npz":
+        write_npz(_long_stream(motion, repeats, before_chunk), out, segments=True)
+        with np.load(out) as z:
+            assert z["segment_velocities"].shape[0] == repeats * motion.frames
+    else:
+        write_segments_csv(_long_stream(motion, repeats, before_chunk), out)
+        assert len(out.read_text().splitlines()) == 1 + repeats * motion.frames * len(SEGMENTS)
+    assert seen == list(range(2, repeats))
+    assert sorted(f.name for f in tmp_path.iterdir()) == [out.name]
