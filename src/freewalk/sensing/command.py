@@ -53,8 +53,9 @@ def add_walk_options(p: argparse.ArgumentParser, duration: float) -> None:
                    help=f"seconds (default {duration:g})")
     p.add_argument("--path", default="line", help="line, circle:R or a file")
     p.add_argument("--style", help="a shipped style or a style file")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--constraint", type=int, default=3)
+    p.add_argument("--seed", type=int, default=0, help="seed of the style's noise")
+    p.add_argument("--constraint", type=int, default=3,
+                   help="support constraint 0 (none) to 5 (4.3); default 3: planted feet")
 
 
 def walk_arguments(args: argparse.Namespace) -> dict[str, Any]:
