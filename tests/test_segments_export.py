@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from freewalk.cli import main
+from freewalk.io import tables
 from freewalk.io.tables import SEGMENT_CSV_COLUMNS, SEGMENT_MEMBERS, write_npz
 from freewalk.model.skeleton import JOINT_INDEX, PARENTS, make_skeleton
 from freewalk.sensing.segments import SEGMENTS, SegmentTracker, segments
@@ -131,8 +132,9 @@ def test_segments_is_refused_for_other_formats(tmp_path: Path) -> None:
     assert list(tmp_path.iterdir()) == []
 
 
-def test_the_segment_csv_holds_the_npz_values(npz: dict[str, np.ndarray],
-                                             tmp_path: Path) -> None:
+def test_the_segment_csv_holds_the_npz_values(npz: dict[str, np.ndarray], tmp_path: Path,
+                                             monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(tables, "SEGMENT_CSV_BLOCK", 7)  # blocks end inside the walk
     out = tmp_path / "seg.csv"
     assert main(["segments", *WALK, "-o", str(out)]) == 0
     assert sorted(p.name for p in tmp_path.iterdir()) == ["seg.csv"]  # no part file left

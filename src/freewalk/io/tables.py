@@ -223,6 +223,8 @@ def _csv_rows(pose: Pose, sl: slice, first: int, joints: int, names: Any) -> str
     return _join_columns(cols)
 
 
+SEGMENT_CSV_BLOCK = 500
+"""Frames formatted per block of segment CSV rows (7,000 rows: a few MB of text)."""
 SEGMENT_CSV_COLUMNS = ("frame", "time", "segment", "x", "y", "z", "vx", "vy", "vz",
                        "ax", "ay", "az", "length")
 """The segment CSV (``freewalk segments``): one row per frame and segment, the centre
@@ -243,24 +245,30 @@ def write_segments_csv(clip: Motion | ClipStream, path: str | Path,
     with atomic_output(p) as tmp, tmp.open("w", newline="") as fh:
         fh.write(",".join(SEGMENT_CSV_COLUMNS) + "\n")
         for chunk in stream:
-            fh.write(_segment_rows(tracker.push(chunk.pose), names, lengths))
+            _write_segment_rows(fh, tracker.push(chunk.pose), names, lengths)
             if progress is not None:
                 progress(chunk.stop, stream.frames)
-        fh.write(_segment_rows(tracker.finish(), names, lengths))
+        _write_segment_rows(fh, tracker.finish(), names, lengths)
     return p
 
 
-def _segment_rows(frames: SegmentFrames, names: Any, lengths: Any) -> str:
-    """The segment CSV rows of ``frames`` ("" for none)."""
-    n, count = frames.time.shape[0], len(names)
-    if n == 0:
-        return ""
-    frame = np.repeat(np.arange(frames.start, frames.start + n), count)
-    cols = [frame.astype(str), np.char.mod("%.6f", np.repeat(frames.time, count)),
-            np.tile(names, n).astype(str)]
+def _write_segment_rows(fh: IO[str], frames: SegmentFrames, names: Any, lengths: Any) -> None:
+    """The segment CSV rows of ``frames``, formatted :data:`SEGMENT_CSV_BLOCK` frames at a
+    time (the text of a whole chunk would take many times its numbers' memory)."""
+    for k in range(0, frames.time.shape[0], SEGMENT_CSV_BLOCK):
+        fh.write(_segment_rows(frames, slice(k, k + SEGMENT_CSV_BLOCK), names, lengths))
+
+
+def _segment_rows(frames: SegmentFrames, sl: slice, names: Any, lengths: Any) -> str:
+    """The segment CSV rows of the frames ``sl`` of ``frames``."""
+    time = frames.time[sl]
+    n, count = time.shape[0], len(names)
+    first = frames.start + (sl.start or 0)
+    cols = [np.repeat(np.arange(first, first + n), count).astype(str),
+            np.char.mod("%.6f", np.repeat(time, count)), np.tile(names, n).astype(str)]
     for arr, fmt in ((frames.positions, "%.5f"), (frames.velocities, "%.5f"),
                      (frames.axes, "%.6f")):
-        flat = arr.reshape(-1, 3)
+        flat = arr[sl].reshape(-1, 3)
         cols.extend(np.char.mod(fmt, flat[:, k]) for k in range(3))
     cols.append(np.tile(lengths, n))
     return _join_columns(cols)
