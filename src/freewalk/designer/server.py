@@ -71,6 +71,7 @@ from freewalk.designer.protocol import (
     parse_message,
 )
 from freewalk.designer.session import ChangeUndoneError, Session
+from freewalk.designer.timeline import install as install_timeline
 from freewalk.errors import FreewalkError
 
 log = logging.getLogger("freewalk.designer")
@@ -723,6 +724,8 @@ def create_app(session: Session | None = None, rate: float = DISPLAY_RATE,
     async def get_state() -> dict[str, Any]:
         return {**hub.session.state(), "frame": hub.session.frame(),
                 "three_available": three is not None}
+
+    install_timeline(app)  # /api/timeline: takes scrubbed, played, trimmed (timeline.py)
 
     @app.get("/api/take")
     async def get_take() -> Response:

@@ -2,6 +2,7 @@
 // rate, turns every control into a protocol message (docs/designer.md).
 import { WalkerView } from "./scene.js";
 import { CyclePlots } from "./plots.js";
+import { Timeline } from "./timeline.js";
 
 const $ = (id) => document.getElementById(id);
 
@@ -406,6 +407,7 @@ function applyPersonification(person) {
 }
 
 // -- state and frames -----------------------------------------------------------------------
+app.applyPath = applyPath;
 function applyPath(path) {
   // A new path (hello, or a path message after a change): draw it with its control points.
   app.path = path;
@@ -456,14 +458,19 @@ function showGait(g) {
   if (!recentlyTouched("speed")) setControl("speed", g.target.vr * g.leg_length_m);
   $("dc-out").textContent = g.target.fc > 0 ? (1 / g.target.fc).toFixed(3) : "∞ (frozen)";
   $("freeze").classList.toggle("on", g.target.fc === 0);
+  showReadouts(g);
+}
+
+function showReadouts(g) {
+  // the HUD: the gait of the frame shown (live, or a take's on the timeline)
   $("stride").textContent = g.stride_m.toFixed(3);
   $("cadence").textContent = g.cadence_steps_min.toFixed(1);
   $("hud-speed").textContent = g.speed_m_s.toFixed(3);
   $("vr-now").textContent = g.vr.toFixed(3);
   $("lcr-now").textContent = g.lcr.toFixed(3);
-  $("dc-now").textContent = g.dc === null ? "∞" : g.dc.toFixed(3);
+  $("dc-now").textContent = g.fc > 0 ? (1 / g.fc).toFixed(3) : "∞";
   $("stance-now").textContent = (100 * g.stance_fraction).toFixed(1);
-  $("driven-now").textContent = g.driven;
+  $("driven-now").textContent = g.driven || "take";
 }
 
 function maybeRefreshCycle(g, rev) {
@@ -483,6 +490,8 @@ function maybeRefreshCycle(g, rev) {
 }
 
 let lastDrawnSeq = -1;
+const WORK_SAMPLES = 600; // display frames kept for the page's CPU time per frame
+
 function renderLoop() {
   requestAnimationFrame(renderLoop);
   const now = performance.now();
@@ -491,23 +500,32 @@ function renderLoop() {
   while (app.frameTimes.length && now - app.frameTimes[0] > 1000) app.frameTimes.shift();
   app.fps = app.rafTimes.length;
   app.frameRate = app.frameTimes.length;
-  const f = app.frame;
+  const tl = app.timeline;
+  if (app.frame) tl.live(app.frame, now);
+  tl.tick(now);
+  const f = tl.active ? tl.frame() : app.frame;
   if (f && f.seq !== lastDrawnSeq) {
     lastDrawnSeq = f.seq;
-    f.jointList = app.meta.joints.map((n) => f.joints[n]);
+    app.shown = f;
+    if (!f.jointList) f.jointList = app.meta.joints.map((n) => f.joints[n]);
     app.view.setFrame(f, app.state ? app.state.height / 1.75 : 1);
-    showGait(f.gait);
+    if (tl.active) showReadouts(f.gait);
+    else showGait(f.gait);
     const sup = [];
     if (f.support.left) sup.push("left");
     if (f.support.right) sup.push("right");
     $("support-now").textContent = `${sup.join(" + ") || "none"}${f.double_support
       ? " (double)" : ""}  t%l ${(100 * f.phase.left).toFixed(0)}`;
     $("time-now").textContent = f.t.toFixed(2);
-    maybeRefreshCycle(f.gait, f.rev);
+    if (!tl.active) maybeRefreshCycle(f.gait, f.rev);
   }
+  tl.draw();
   app.plots.draw(f ? f.phase.left : null);
   app.view.render();
   app.rendered += 1;
+  // the page's own CPU time for this display frame (its JavaScript, WebGL calls included)
+  app.work.push(performance.now() - now);
+  if (app.work.length > WORK_SAMPLES) app.work.shift();
   if (now - (app.adaptAt || 0) > 1000 && app.rafTimes.length > 5) {
     app.adaptAt = now;
     app.view.adapt(app.fps);
@@ -519,12 +537,14 @@ function renderLoop() {
     $("latency").textContent = app.latency === null ? "-" : app.latency.toFixed(1);
   }
 }
+app.work = [];
 app.rafTimes = [];
 
 function init(hello) {
   app.meta = hello.meta;
   app.view = new WalkerView($("scene"), hello.meta);
   app.plots = new CyclePlots($("plots"));
+  app.timeline = new Timeline(app, $);
   const sel = $("style-select");
   sel.innerHTML = hello.meta.styles.map((s) => `<option>${s}</option>`).join("");
   $("model").innerHTML = hello.meta.models.map((s) => `<option>${s}</option>`).join("");
