@@ -236,6 +236,7 @@ def page(server: ThreadedServer) -> Iterator[Any]:
         errors: list[str] = []
         pg.on("pageerror", lambda exc: errors.append(str(exc)))
         pg.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+        pg.errors = errors  # (a test that provokes a refused request takes its line out)
         pg.goto(server.url)
         pg.wait_for_function("window.freewalk && window.freewalk.ready && window.freewalk.frame",
                              timeout=20_000)
@@ -270,6 +271,8 @@ def test_review_the_live_recording(page: Any, server: ThreadedServer) -> None:
     # recording is a few seconds long here)
     assert not page.evaluate("window.freewalk.timeline.active")
     assert page.get_attribute("#tl-save", "aria-disabled") == "true"
+    page.wait_for_timeout(1500)
+    print_work(page, "live")
     page.evaluate("window.freewalk.send({type: 'set', params: {vr: 1.5}})")
     page.wait_for_function("Math.abs(window.freewalk.state.gait.target.vr - 1.5) < 1e-6")
     page.wait_for_timeout(600)
@@ -302,6 +305,24 @@ def test_load_a_take_and_scrub_it(page: Any, reference: Motion) -> None:
     assert np.linalg.norm(poses[1][0] - poses[0][0]) > 3.0
 
 
+def test_a_bad_take_file_says_which_key(page: Any, tmp_path: Path) -> None:
+    bad = json.loads(EXAMPLE.read_text())
+    bad["keys"][1]["t"] = 1.0  # before the key at 2 s
+    f = tmp_path / "bad.json"
+    f.write_text(json.dumps(bad, indent=1))
+    page.set_input_files("#take-file", str(f))
+    page.wait_for_function("window.freewalk.errors.some((e) => e.includes('key 1'))")
+    msg = page.inner_text("#toast")
+    assert "key 1 (line " in msg and "keys are in time order" in msg, msg
+    assert "error" in page.get_attribute("#toast", "class")
+    # the take on the timeline stays
+    assert page.evaluate("window.freewalk.timeline.take.keys.length") == 3
+    page.wait_for_timeout(200)
+    refused = [e for e in page.errors if "status of 400" in e]
+    assert len(refused) == 1  # chromium's console line for the refused request
+    page.errors.remove(refused[0])
+
+
 def test_a_key_mark_shows_its_settings(page: Any) -> None:
     x = page.evaluate("window.freewalk.timeline.clientX(4.0)")
     box = page.locator("#tl-strip").bounding_box()
@@ -311,20 +332,39 @@ def test_a_key_mark_shows_its_settings(page: Any) -> None:
     assert "knee flexion alpha = 1.2" in page.inner_text("#tl-key")
 
 
+def print_work(page: Any, what: str, frames: int = 90) -> None:
+    """The page's CPU time per display frame over its last ``frames`` frames (printed with
+    -s; a figure, not a test: it depends on the machine)."""
+    got = page.evaluate(f"[window.freewalk.work.slice(-{frames}), "
+                        f"window.freewalk.timelineWork.slice(-{frames})]")
+    work, timeline = (sorted(x) for x in got)
+    print(f"\npage CPU per frame {what}: median {work[len(work) // 2]:.2f} ms, p95 "
+          f"{work[int(0.95 * len(work))]:.2f} ms (the timeline's part: median "
+          f"{timeline[len(timeline) // 2]:.3f} ms, p95 {timeline[int(0.95 * len(timeline))]:.3f}"
+          f" ms) over {len(work)} frames; headless chromium, software WebGL")
+
+
 def test_play_runs_in_real_time(page: Any) -> None:
     page.evaluate("window.freewalk.timeline.seek(0.5)")
     page.click("#tl-play")
     got = page.evaluate("""() => new Promise((done) => {
       const tl = window.freewalk.timeline; const t0 = tl.t; const w0 = performance.now();
-      const n0 = window.freewalk.work.length;
-      setTimeout(() => done({dt: tl.t - t0, wall: (performance.now() - w0) / 1000,
-                             work: window.freewalk.work.slice(-60)}), 1500); })""")
+      setTimeout(() => done({dt: tl.t - t0, wall: (performance.now() - w0) / 1000}),
+                 2000); })""")
+    print_work(page, "while playing a take")
     page.click("#tl-play")
     assert got["dt"] == pytest.approx(got["wall"], abs=0.15)
-    work = sorted(got["work"])
-    print(f"\npage CPU per frame while playing a take: median {work[len(work) // 2]:.2f} ms, "
-          f"p95 {work[int(0.95 * len(work))]:.2f} ms over {len(work)} frames (headless "
-          "chromium, software WebGL)")
+    # the timeline's own calls, timed over many (the frame times above include the time the
+    # page's thread waits for a core on a loaded machine)
+    calls = page.evaluate("""() => { const tl = window.freewalk.timeline; const n = tl.clip.frames;
+      let t0 = performance.now();
+      for (let i = 0; i < n; i++) { tl.t = (i + 1) / 60; tl.frame(); }
+      const frame = (performance.now() - t0) / n;
+      t0 = performance.now();
+      for (let i = 0; i < n; i++) { tl.t = (i + 1) / 60; tl.draw(); }
+      return {frame, draw: (performance.now() - t0) / n, n}; }""")
+    print(f"timeline per call: a take's frame {1000 * calls['frame']:.1f} us, the strip "
+          f"{1000 * calls['draw']:.1f} us (mean over {calls['n']} frames)")
 
 
 def test_trim_then_save_gives_the_trimmed_take(page: Any) -> None:

@@ -58,7 +58,7 @@ MAX_TAKE_BYTES = 1024 * 1024
 """Largest take body the timeline reads (a recorded session keys up to 100 changes a second:
 a few minutes of dragging sliders is some hundreds of KiB)."""
 MAX_TIMELINE_SECONDS = 300.0
-"""Longest take the timeline renders: 18 000 frames, about 11 MB sent to the page and 160 s
+"""Longest take the timeline renders: 18 000 frames, about 13 MB sent to the page and 160 s
 of rendering on one core (9 ms a corrected frame); longer takes render with
 ``freewalk walk --take``."""
 CACHED_CLIPS = 4

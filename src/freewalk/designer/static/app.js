@@ -504,6 +504,7 @@ function renderLoop() {
   if (app.frame) tl.live(app.frame, now);
   tl.tick(now);
   const f = tl.active ? tl.frame() : app.frame;
+  let timelineMs = performance.now() - now;
   if (f && f.seq !== lastDrawnSeq) {
     lastDrawnSeq = f.seq;
     app.shown = f;
@@ -519,13 +520,16 @@ function renderLoop() {
     $("time-now").textContent = f.t.toFixed(2);
     if (!tl.active) maybeRefreshCycle(f.gait, f.rev);
   }
+  const drawAt = performance.now();
   tl.draw();
+  timelineMs += performance.now() - drawAt;
   app.plots.draw(f ? f.phase.left : null);
   app.view.render();
   app.rendered += 1;
   // the page's own CPU time for this display frame (its JavaScript, WebGL calls included)
   app.work.push(performance.now() - now);
-  if (app.work.length > WORK_SAMPLES) app.work.shift();
+  app.timelineWork.push(timelineMs);
+  if (app.work.length > WORK_SAMPLES) { app.work.shift(); app.timelineWork.shift(); }
   if (now - (app.adaptAt || 0) > 1000 && app.rafTimes.length > 5) {
     app.adaptAt = now;
     app.view.adapt(app.fps);
@@ -538,6 +542,7 @@ function renderLoop() {
   }
 }
 app.work = [];
+app.timelineWork = []; // the part of it the timeline takes (its frame and its strip)
 app.rafTimes = [];
 
 function init(hello) {

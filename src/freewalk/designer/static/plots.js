@@ -20,9 +20,12 @@ function interp(xs, ys, x) {
   return ys[ys.length - 1];
 }
 
+import { watchSize } from "./size.js";
+
 export class CyclePlots {
   constructor(canvas) {
     this.canvas = canvas;
+    this.size = watchSize(canvas);
     this.ctx = canvas.getContext("2d");
     this.data = null;
     this.ranges = {};
@@ -50,8 +53,8 @@ export class CyclePlots {
     // each frame copies it and marks the current phase.
     const c = this.canvas;
     const dpr = window.devicePixelRatio || 1;
-    const w = Math.round(c.clientWidth * dpr);
-    const h = Math.round(c.clientHeight * dpr);
+    const w = Math.round(this.size.w * dpr);
+    const h = Math.round(this.size.h * dpr);
     if (w === 0 || h === 0) return; // folded away
     if (c.width !== w || c.height !== h) { c.width = w; c.height = h; this.layerKey = null; }
     const key = `${w}x${h}`;
@@ -74,8 +77,8 @@ export class CyclePlots {
   }
 
   drawPanels(g, phase) {
-    const W = this.canvas.clientWidth;
-    const H = this.canvas.clientHeight;
+    const W = this.size.w;
+    const H = this.size.h;
     const names = this.data.angles;
     const n = names.length;
     const gap = 10;

@@ -3,6 +3,7 @@
 // World frame of freewalk: metres, z up, walking along +x at the start.
 import * as THREE from "three";
 import { OrbitControls } from "three/addons/controls/OrbitControls.js";
+import { watchSize } from "./size.js";
 
 const UP = new THREE.Vector3(0, 0, 1);
 const Y = new THREE.Vector3(0, 1, 0);
@@ -125,6 +126,7 @@ export class WalkerView {
 
     this.raycaster = new THREE.Raycaster();
     this.floorPlane = new THREE.Plane(UP, 0);
+    this.size = watchSize(canvas);
     this.resize();
   }
 
@@ -390,16 +392,15 @@ export class WalkerView {
   }
 
   resize() {
-    const w = this.canvas.clientWidth || 1;
-    const h = this.canvas.clientHeight || 1;
+    const w = this.size.w || 1;
+    const h = this.size.h || 1;
     this.renderer.setSize(w, h, false);
     this.camera.aspect = w / h;
     this.camera.updateProjectionMatrix();
   }
 
   render() {
-    const w = this.canvas.clientWidth;
-    const h = this.canvas.clientHeight;
+    const { w, h } = this.size;
     if (w !== this.width || h !== this.height) {
       this.width = w;
       this.height = h;

@@ -6,11 +6,12 @@
 // library computes for that take at that time.
 
 const PAD = 10; // px left and right of the strip's time axis
-const MARK_BAND = 14; // px at the top of the strip where the key marks sit
+const MARK_BAND = 15; // px at the top of the strip where the key marks sit
 const HANDLE_GRAB = 7; // px from a trim handle that grabs it
 const MARK_GRAB = 5; // px from a key mark that selects it
-const RECORDING_POLL_MS = 1000; // how often the live recording's marks are fetched (while live)
+const RECORDING_POLL_MS = 1000; // at most this often the live recording's marks are fetched
 const MAX_KEY_LINES = 6; // keys listed at once when a click hits several
+const LIVE_STEP = 0.5; // s: the live strip's length grows by this
 
 function fmt(v) {
   if (Array.isArray(v)) return `[${v.map(fmt).join(", ")}]`;
@@ -52,11 +53,15 @@ export function describeKey(msg) {
   }
 }
 
+import { watchSize } from "./size.js";
+
 export class Timeline {
   constructor(app, $) {
     this.app = app;
     this.$ = $;
     this.canvas = $("tl-strip");
+    this.head = $("tl-head");
+    this.size = watchSize(this.canvas);
     this.ctx = this.canvas.getContext("2d");
     this.active = false; // a take on the timeline (else: live)
     this.clip = null;
@@ -73,6 +78,7 @@ export class Timeline {
     this.selected = [];
     this.pausedLive = false;
     this.recordingAt = 0;
+    this.recordingRev = null; // the settings revision whose recording is shown
     this.bind();
   }
 
@@ -110,19 +116,19 @@ export class Timeline {
   }
 
   xOf(t) {
-    const w = this.canvas.clientWidth;
+    const w = this.size.w;
     return PAD + (w - 2 * PAD) * (this.duration > 0 ? t / this.duration : 0);
   }
 
   tOf(x) {
-    const w = this.canvas.clientWidth;
+    const w = this.size.w;
     const f = (x - PAD) / Math.max(1, w - 2 * PAD);
     return Math.min(this.duration, Math.max(0, f * this.duration));
   }
 
   clientX(t) {
     // The pixel (client coordinates) of time t on the strip: tests click and drag with it.
-    return this.canvas.getBoundingClientRect().left + this.xOf(t);
+    return this.canvas.getBoundingClientRect().left + this.canvas.clientLeft + this.xOf(t);
   }
 
   pointerDown(e) {
@@ -186,7 +192,8 @@ export class Timeline {
   }
 
   togglePlay() {
-    if (!this.active) { this.review(); return; }
+    if (this.rendering) return;
+    if (!this.active) { this.review(undefined, true); return; }
     this.playing = !this.playing;
     if (this.playing && this.t >= this.tOut - 0.5 / this.clip.fps) this.seek(this.tIn);
     this.lastTick = performance.now();
@@ -243,11 +250,12 @@ export class Timeline {
   // -- takes in -----------------------------------------------------------------------------
   // The live recording so far (GET /api/take), rendered onto the timeline; the live walk is
   // paused meanwhile (its clock stops, so the recording does not grow) and resumes on Live.
-  async review(at) {
+  async review(at, play = false) {
     const st = this.app.state;
     if (st && !st.paused) { this.app.send({ type: "pause" }); this.pausedLive = true; }
     const r = await fetch("/api/take");
     await this.render(await r.text(), at);
+    if (play && this.active) this.togglePlay();
   }
 
   async loadFile() {
@@ -291,7 +299,7 @@ export class Timeline {
     } catch (err) {
       this.app.errors.push(String(err.message || err));
       this.app.toast(String(err.message || err));
-      if (!this.active) this.$("tl-mode").textContent = "live";
+      if (!this.active) this.$("tl-mode").textContent = "live, recording";
     } finally {
       this.rendering = null;
     }
@@ -329,8 +337,10 @@ export class Timeline {
     this.playing = false;
     this.clip = null;
     this.shown = null;
+    this.take = null;
+    this.recordingRev = null; // (fetch the recording's marks again)
     this.$("tl-play").textContent = "▶";
-    this.$("tl-mode").textContent = "live";
+    this.$("tl-mode").textContent = "live, recording";
     this.$("tl-live").disabled = true;
     this.showKeys([]);
     this.updateLinks();
@@ -341,15 +351,18 @@ export class Timeline {
   // Live: the recording's duration is the walker's time, its marks the recorded changes.
   live(frame, now) {
     if (this.active) return;
-    this.duration = Math.max(frame.t, 1 / 60);
+    // (the strip's scale grows by whole steps, so its still part is redrawn twice a second)
+    this.duration = Math.max(LIVE_STEP, Math.ceil(frame.t / LIVE_STEP) * LIVE_STEP);
     this.t = frame.t;
     this.$("tl-time").textContent = frame.t.toFixed(2);
-    this.$("tl-duration").textContent = this.duration.toFixed(2);
-    if (now - this.recordingAt > RECORDING_POLL_MS && !this.polling) {
+    this.$("tl-duration").textContent = frame.t.toFixed(2);
+    // the recording grows only by accepted changes: fetched again after one (state rev)
+    const rev = this.app.state ? this.app.state.rev : null;
+    if (rev !== this.recordingRev && now - this.recordingAt > RECORDING_POLL_MS && !this.polling) {
       this.recordingAt = now;
       this.polling = true;
       fetch("/api/take").then((r) => r.json()).then((take) => {
-        if (!this.active) this.take = take;
+        if (!this.active) { this.take = take; this.recordingRev = rev; }
       }).catch(() => {}).finally(() => { this.polling = false; });
     }
   }
@@ -370,11 +383,33 @@ export class Timeline {
   }
 
   // -- drawing ----------------------------------------------------------------------------
+  // The strip: its still part (track, ticks, render progress, trim, marks) is drawn only when
+  // it changes; the head is an element moved over it (no drawing while it plays).
   draw() {
-    const c = this.canvas;
-    const w = c.clientWidth;
-    const h = c.clientHeight;
+    const { w, h } = this.size;
     const k = window.devicePixelRatio || 1;
+    const keys = this.take ? this.take.keys.length : 0;
+    const progress = this.rendering ? this.rendering.done : -1;
+    const still = [w, h, k, this.duration, this.active, this.tIn, this.tOut, keys,
+      this.selected.length, progress, this.clip && this.clip.key].join("|");
+    if (still !== this.stillDrawn) {
+      this.stillDrawn = still;
+      this.drawStill(w, h, k);
+    }
+    const xh = Math.round(2 * this.xOf(this.t)) / 2;
+    if (xh !== this.headDrawn) {
+      this.headDrawn = xh;
+      this.head.style.transform = `translateX(${xh}px)`;
+    }
+    const live = !this.active;
+    if (live !== this.headLive) {
+      this.headLive = live;
+      this.head.classList.toggle("live", live);
+    }
+  }
+
+  drawStill(w, h, k) {
+    const c = this.canvas;
     if (c.width !== Math.round(w * k) || c.height !== Math.round(h * k)) {
       c.width = Math.round(w * k);
       c.height = Math.round(h * k);
@@ -394,15 +429,11 @@ export class Timeline {
     }
     if (this.active) this.drawTrim(g, h);
     this.drawMarks(g);
-    const xh = this.xOf(this.t);
-    g.strokeStyle = this.active ? "#ffd166" : "#52c27a";
-    g.lineWidth = 2;
-    g.beginPath(); g.moveTo(xh, 0); g.lineTo(xh, h - 12); g.stroke();
   }
 
   drawTicks(g, h) {
     if (this.duration <= 0) return;
-    const w = this.canvas.clientWidth - 2 * PAD;
+    const w = this.size.w - 2 * PAD;
     const steps = [0.1, 0.25, 0.5, 1, 2, 5, 10, 15, 30, 60, 120, 300, 600, 1800];
     const every = steps.find((s) => (w * s) / this.duration >= 48) || 3600;
     g.fillStyle = "#9aa3ad";
@@ -438,7 +469,7 @@ export class Timeline {
       const on = this.selected.includes(key);
       g.fillStyle = on ? "#ffffff" : markColour(key.message.type);
       g.beginPath();
-      g.moveTo(x, 2); g.lineTo(x + 5, 7); g.lineTo(x, 12); g.lineTo(x - 5, 7);
+      g.moveTo(x, 2); g.lineTo(x + 6, 8); g.lineTo(x, 14); g.lineTo(x - 6, 8);
       g.closePath(); g.fill();
     }
   }
