@@ -10,6 +10,7 @@ from __future__ import annotations
 import http.client
 import json
 import os
+import time
 import urllib.error
 import urllib.request
 from collections.abc import Iterator
@@ -29,6 +30,7 @@ from freewalk.designer.timeline import (  # noqa: E402
     TimelineError,
     frames_between,
     parse_trim,
+    take_key,
     trim_take,
 )
 from freewalk.errors import TakeError  # noqa: E402
@@ -210,6 +212,25 @@ def test_bad_takes_are_refused_before_rendering(server: ThreadedServer) -> None:
         parse_take(text)
 
 
+def test_a_render_whose_page_goes_away_is_stopped(server: ThreadedServer) -> None:
+    timeline = server.app.state.timeline
+    renders = timeline.renders
+    take = {**json.loads(EXAMPLE.read_text()), "duration": 7.5}  # not rendered yet
+    host, port = server.url.split("//")[1].rstrip("/").split(":")
+    conn = http.client.HTTPConnection(host, int(port), timeout=30)
+    conn.request("POST", "/api/timeline", body=json.dumps(take),
+                 headers={"Content-Type": "application/json"})
+    answer = conn.getresponse()
+    assert json.loads(answer.readline())["type"] == "progress"
+    conn.close()  # the page went away while its take renders
+    deadline = time.monotonic() + 30.0
+    while timeline.running.locked() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not timeline.running.locked()
+    assert timeline.renders == renders  # killed, not finished
+    assert take_key(parse_take(json.dumps(take))) not in timeline.cache
+
+
 def test_the_timeline_needs_the_page_s_origin(server: ThreadedServer) -> None:
     req = urllib.request.Request(server.url + "api/timeline", data=EXAMPLE.read_bytes(),
                                  headers={"Content-Type": "application/json",
@@ -365,6 +386,16 @@ def test_play_runs_in_real_time(page: Any) -> None:
       return {frame, draw: (performance.now() - t0) / n, n}; }""")
     print(f"timeline per call: a take's frame {1000 * calls['frame']:.1f} us, the strip "
           f"{1000 * calls['draw']:.1f} us (mean over {calls['n']} frames)")
+
+
+def test_the_keyboard_steps_frames(page: Any) -> None:
+    page.evaluate("window.freewalk.timeline.seek(3.0)")
+    page.focus("#tl-strip")
+    page.keyboard.press("ArrowRight")
+    assert page.evaluate("window.freewalk.timeline.t") == pytest.approx(3.0 + 1 / 60)
+    page.keyboard.press("Shift+ArrowLeft")
+    assert page.evaluate("window.freewalk.timeline.t") == pytest.approx(3.0 - 9 / 60)
+    page.wait_for_function("window.freewalk.shown.index === 170")  # the frame at 2.85 s
 
 
 def test_trim_then_save_gives_the_trimmed_take(page: Any) -> None:

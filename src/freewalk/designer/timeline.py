@@ -365,18 +365,33 @@ def _write(motion: Motion, fmt: str, folder: Path) -> Path:
     return Path(writers[fmt](motion, folder / f"take.{fmt}"))
 
 
+def _refusal(exc: FreewalkError) -> JSONResponse:
+    """The HTTP answer to a refused timeline request."""
+    status = exc.status if isinstance(exc, TakeBodyError) else \
+        503 if isinstance(exc, TimelineBusyError) else \
+        404 if isinstance(exc, UnknownClipError) else 400
+    return JSONResponse(error(str(exc)), status_code=status)
+
+
+async def _export_file(clip: Motion, fmt: str) -> FileResponse:
+    """``clip`` written as a file of format ``fmt`` (in a thread: a few ms for a minute of
+    clip), in a temporary folder removed once it is sent."""
+    folder = Path(tempfile.mkdtemp(prefix="freewalk-timeline-"))
+    try:
+        out = await asyncio.to_thread(_write, clip, fmt, folder)
+    except BaseException:
+        shutil.rmtree(folder, ignore_errors=True)
+        raise
+    return FileResponse(out, media_type=MEDIA_TYPES[fmt], filename=f"take.{fmt}",
+                        background=BackgroundTask(shutil.rmtree, folder, True))
+
+
 def install(app: FastAPI) -> Timeline:
     """Add the timeline's endpoints (module docstring) to the designer's application."""
     from freewalk.designer.server import read_body  # (server.py imports this module)
 
     timeline = Timeline()
     app.state.timeline = timeline
-
-    def refusal(exc: FreewalkError) -> JSONResponse:
-        status = exc.status if isinstance(exc, TakeBodyError) else \
-            503 if isinstance(exc, TimelineBusyError) else \
-            404 if isinstance(exc, UnknownClipError) else 400
-        return JSONResponse(error(str(exc)), status_code=status)
 
     def trim_of(key: str, t_in: str | None, t_out: str | None
                 ) -> tuple[Rendered, float, float]:
@@ -392,7 +407,7 @@ def install(app: FastAPI) -> Timeline:
             take = parse_take_body(body, request.headers.get("content-type", ""))
             timeline.admit()
         except FreewalkError as exc:
-            return refusal(exc)
+            return _refusal(exc)
         return StreamingResponse(timeline.stream(take), media_type="application/x-ndjson")
 
     @app.get("/api/timeline/take")
@@ -402,7 +417,7 @@ def install(app: FastAPI) -> Timeline:
             rendered, a, b = trim_of(key, t_in, t_out)
             take = trim_take(rendered.take, a, b)
         except FreewalkError as exc:
-            return refusal(exc)
+            return _refusal(exc)
         return Response(dumps(take.to_dict()), media_type="application/json",
                         headers={"Content-Disposition": 'attachment; filename="take.json"'})
 
@@ -417,15 +432,8 @@ def install(app: FastAPI) -> Timeline:
             rendered, a, b = trim_of(key, t_in, t_out)
             clip = trim_clip(rendered.motion, a, b)
         except FreewalkError as exc:
-            return refusal(exc)
-        folder = Path(tempfile.mkdtemp(prefix="freewalk-timeline-"))
-        try:
-            out = await asyncio.to_thread(_write, clip, format, folder)
-        except BaseException:
-            shutil.rmtree(folder, ignore_errors=True)
-            raise
-        return FileResponse(out, media_type=MEDIA_TYPES[format], filename=f"take.{format}",
-                            background=BackgroundTask(shutil.rmtree, folder, True))
+            return _refusal(exc)
+        return await _export_file(clip, format)
 
     return timeline
 
