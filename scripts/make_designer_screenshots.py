@@ -23,6 +23,8 @@ TAKE = Path(__file__).resolve().parents[1] / "examples" / "take.json"
 TIMELINE_SHOT = ("designer_timeline.png", 4.6, (1.0, 7.0), 4.0)
 """The timeline picture: its file, the head's time, the trim (in, out) and the key clicked
 (seconds)."""
+TIMELINE_720 = "designer_timeline_720.png"
+"""The same page at 1280x720 (the smallest layout the page is tested at)."""
 
 CHROMIUM = "/usr/bin/chromium"
 ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking",
@@ -84,6 +86,10 @@ def main(argv: list[str] | None = None) -> int:
                   f"{page.evaluate('window.freewalk.state.style.name')}")
         if args.only != "styles":
             timeline_shot(page, out, args.settle)
+            page.set_viewport_size({"width": 1280, "height": 720})
+            time.sleep(0.5)
+            page.screenshot(path=str(out / TIMELINE_720))
+            print(f"{out / TIMELINE_720}: the same at 1280x720")
         browser.close()
     return 0
 

@@ -375,6 +375,15 @@ def test_play_runs_in_real_time(page: Any) -> None:
     print_work(page, "while playing a take")
     page.click("#tl-play")
     assert got["dt"] == pytest.approx(got["wall"], abs=0.15)
+    page.select_option("#tl-speed", "0.25")  # slow motion
+    page.click("#tl-play")
+    slow = page.evaluate("""() => new Promise((done) => {
+      const tl = window.freewalk.timeline; const t0 = tl.t; const w0 = performance.now();
+      setTimeout(() => done({dt: tl.t - t0, wall: (performance.now() - w0) / 1000}),
+                 2000); })""")
+    page.click("#tl-play")
+    page.select_option("#tl-speed", "1")
+    assert slow["dt"] == pytest.approx(0.25 * slow["wall"], abs=0.1)
     # the timeline's own calls, timed over many (the frame times above include the time the
     # page's thread waits for a core on a loaded machine)
     calls = page.evaluate("""() => { const tl = window.freewalk.timeline; const n = tl.clip.frames;

@@ -168,7 +168,9 @@ export class Timeline {
     box.innerHTML = lines.join("");
     box.hidden = false;
     const x = this.xOf(keys[0].t);
-    box.style.left = `${Math.max(0, Math.min(x - 20, this.canvas.clientWidth - box.offsetWidth))}px`;
+    const track = this.canvas.parentElement;
+    const left = Math.max(0, Math.min(x - 20, this.size.w - box.offsetWidth));
+    box.style.left = `${track.offsetLeft + left}px`;
   }
 
   // -- time -------------------------------------------------------------------------------
@@ -200,12 +202,13 @@ export class Timeline {
     this.$("tl-play").textContent = this.playing ? "❚❚" : "▶";
   }
 
-  // Called once per display frame: plays in real time, looping over the trimmed range.
+  // Called once per display frame: plays in real time (times the play speed), looping over
+  // the trimmed range.
   tick(now) {
     if (!this.active || !this.playing) return;
     const dt = Math.min(0.25, (now - this.lastTick) / 1000);
     this.lastTick = now;
-    let t = this.t + dt;
+    let t = this.t + dt * parseFloat(this.$("tl-speed").value);
     if (t > this.tOut + 0.5 / this.clip.fps) { t = this.tIn; this.epoch += 1; }
     this.t = Math.min(t, this.tOut);
     this.$("tl-time").textContent = this.t.toFixed(2);
