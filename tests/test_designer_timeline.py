@@ -7,6 +7,7 @@ headless Debian chromium through Playwright (as tests/test_designer_browser.py).
 
 from __future__ import annotations
 
+import asyncio
 import http.client
 import json
 import os
@@ -24,9 +25,12 @@ pytest.importorskip("fastapi", reason="the designer extra is not installed")
 
 from freewalk.designer.server import ThreadedServer  # noqa: E402
 from freewalk.designer.timeline import (  # noqa: E402
+    MAX_RENDERS_WAITING,
     MAX_TAKE_BYTES,
     MAX_TIMELINE_SECONDS,
     TIMELINE_FPS,
+    Timeline,
+    TimelineBusyError,
     TimelineError,
     frames_between,
     parse_trim,
@@ -96,6 +100,20 @@ def test_a_trim_at_zero_renders_as_the_original_up_to_its_end(reference: Motion)
     short = render_take(trim_take(load_take(EXAMPLE), 0.0, 3.0), TIMELINE_FPS)
     assert short.frames == 180
     assert np.abs(short.positions - reference.positions[:180]).max() < 1e-9
+
+
+def test_renders_beyond_the_queue_are_refused_as_busy() -> None:
+    async def check() -> None:
+        timeline = Timeline()
+        timeline.admit()  # idle: admitted
+        await timeline.running.acquire()  # a render running
+        timeline.waiting = MAX_RENDERS_WAITING - 1
+        timeline.admit()  # room to wait
+        timeline.waiting = MAX_RENDERS_WAITING
+        with pytest.raises(TimelineBusyError, match="busy"):
+            timeline.admit()
+
+    asyncio.run(check())
 
 
 # -- the endpoints ------------------------------------------------------------------------------
