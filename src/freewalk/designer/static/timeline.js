@@ -92,7 +92,10 @@ export class Timeline {
     const c = this.canvas;
     c.addEventListener("pointerdown", (e) => this.pointerDown(e));
     c.addEventListener("pointermove", (e) => this.pointerMove(e));
-    c.addEventListener("pointerup", (e) => { this.drag = null; c.releasePointerCapture(e.pointerId); });
+    c.addEventListener("pointerup", (e) => {
+      this.drag = null;
+      if (c.hasPointerCapture(e.pointerId)) c.releasePointerCapture(e.pointerId);
+    });
     c.addEventListener("keydown", (e) => this.key(e));
     document.addEventListener("pointerdown", (e) => {
       if (e.target !== c && !$("tl-key").contains(e.target)) this.showKeys([]);
@@ -187,8 +190,11 @@ export class Timeline {
   }
 
   setTrim(a, b) {
-    this.tIn = this.snap(Math.max(0, a));
-    this.tOut = this.snap(Math.min(this.duration, b));
+    const tIn = this.snap(Math.max(0, a));
+    const tOut = this.snap(Math.min(this.duration, b));
+    if (tOut - tIn < 0.5 / this.clip.fps) return; // (out must stay after in)
+    this.tIn = tIn;
+    this.tOut = tOut;
     this.seek(Math.min(Math.max(this.t, this.tIn), this.tOut));
     this.updateLinks();
   }
