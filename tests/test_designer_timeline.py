@@ -450,3 +450,20 @@ def test_trim_then_save_gives_the_trimmed_take(page: Any) -> None:
         page.click("#tl-bvh")
     bvh = Path(dl.value.path()).read_text()
     assert f"\nFrames: {round((t_out - t_in) * 60)}\n" in bvh
+
+
+def test_the_timeline_fits_a_narrow_view(page: Any) -> None:
+    # at 1024 px the view is 664 px wide: the timeline keeps its buttons on one row, under the
+    # 3D view and over the plots, overlapping neither
+    page.set_viewport_size({"width": 1024, "height": 700})
+    try:
+        page.wait_for_timeout(300)
+        box = {sel: page.eval_on_selector(sel, "e => e.getBoundingClientRect().toJSON()")
+               for sel in ("#scene", "#timeline", "#plots", "#tl-csv", "#tl-review", "#view")}
+        assert box["#timeline"]["top"] >= box["#scene"]["bottom"] - 0.5
+        assert box["#timeline"]["bottom"] <= box["#plots"]["top"] + 0.5
+        for sel in ("#tl-csv", "#tl-review"):
+            assert box[sel]["right"] <= box["#view"]["right"]
+            assert box[sel]["height"] < 24  # one line of text
+    finally:
+        page.set_viewport_size({"width": 1280, "height": 800})
