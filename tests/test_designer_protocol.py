@@ -257,18 +257,15 @@ def test_bad_messages_get_errors_and_streaming_goes_on(ws: ClientConnection) -> 
 
 
 def test_constraint_control(ws: ClientConnection, server: ThreadedServer) -> None:
-    supported = server.hub.session.constraint_supported
     ws.send(json.dumps({"type": "set", "params": {"constraint": 3}, "id": "c"}))
     m = wait_for(ws, lambda m: m.get("id") == "c" and m["type"] in ("ack", "error"))
-    if supported:
-        assert m["type"] == "ack"
-        st = wait_for(ws, lambda m: m["type"] == "state")
-        assert st["constraint"] == 3 and st["constraint_supported"]
-        frame(ws)
-        ws.send(json.dumps({"type": "set", "params": {"constraint": 0}}))
-        assert wait_for(ws, lambda m: m["type"] == "state")["constraint"] == 0
-    else:
-        assert m["type"] == "error" and "not available" in m["message"]
+    assert m["type"] == "ack"
+    st = wait_for(ws, lambda m: m["type"] == "state")
+    assert st["constraint"] == 3 and st["constraint_supported"]
+    frame(ws)
+    ws.send(json.dumps({"type": "set", "params": {"constraint": 0}}))
+    assert wait_for(ws, lambda m: m["type"] == "state")["constraint"] == 0
+    assert server.hub.session.walker.options.constraint == 0
 
 
 def test_mandatory_support_ranges(ws: ClientConnection) -> None:

@@ -72,6 +72,7 @@ from freewalk.designer.protocol import (
     parse_message,
 )
 from freewalk.designer.session import Session
+from freewalk.designer.timeline import install as install_timeline
 from freewalk.errors import FreewalkError
 
 log = logging.getLogger("freewalk.designer")
@@ -745,6 +746,8 @@ def _add_pages(app: FastAPI, hub: Hub, three_available: bool) -> None:
     async def get_state() -> dict[str, Any]:
         return {**hub.session.state(), "frame": hub.session.frame(),
                 "three_available": three_available}
+
+    install_timeline(app)  # /api/timeline: takes scrubbed, played, trimmed (timeline.py)
 
     @app.get("/api/take")
     async def get_take() -> Response:
