@@ -19,8 +19,8 @@ from freewalk.model.motor import LEG_FRACTION
 from freewalk.model.personify import load_style
 from freewalk.paths import Path
 from freewalk.walking.clip import walk_clip
-from freewalk.walking.crowd import DEFAULT_VR, Crowd, Walker
-from freewalk.walking.options import WalkOptions, WalkSettings
+from freewalk.walking.crowd import Crowd, Walker
+from freewalk.walking.options import DEFAULT_VR, WalkOptions, WalkSettings
 from freewalk.walking.schedule import Schedule
 
 FPS = 60.0

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, fields, replace
-from typing import Any, Unpack
+from typing import TYPE_CHECKING, Any, Unpack
 
 import numpy as np
 
@@ -21,8 +21,7 @@ from freewalk.errors import ParameterError
 from freewalk.model.motor import LEG_FRACTION, VR_MAX, Gait, free_gait
 from freewalk.model.skeleton import JOINTS, Skeleton, make_skeleton
 from freewalk.walking.clock import cumulative
-from freewalk.walking.crowd import DEFAULT_VR, Walker, _style_gait
-from freewalk.walking.options import WalkOptions, WalkSettings
+from freewalk.walking.options import DEFAULT_VR, WalkOptions, WalkSettings, style_gait
 from freewalk.walking.pipeline import pose_at
 from freewalk.walking.predict import adaptation
 from freewalk.walking.records import Moment, Personification, Pose, WalkerModel
@@ -32,6 +31,9 @@ MAX_DURATION = 24 * 3600.0
 """Longest clip, seconds (a day: every export format but GLB streams, see freewalk.io)."""
 FPS_RANGE = (1.0, 1000.0)
 """Frame rates a clip may have, Hz."""
+
+if TYPE_CHECKING:
+    from freewalk.walking.crowd import Walker
 
 CHUNK_FRAMES = 4096
 """Frames computed per chunk: the unit of streaming (memory), cache blocking and progress."""
@@ -251,7 +253,7 @@ def _schedule_gait(opts: WalkOptions, vr: Schedule | None, speed: Schedule | Non
     DEFAULT_VR), constant."""
     laws = opts.model.laws
     if vr is None and speed is None:
-        still = _style_gait(opts.style, np.full(1, DEFAULT_VR), opts.model)
+        still = style_gait(opts.style, np.full(1, DEFAULT_VR), opts.model)
         return lambda times: Gait(*(np.broadcast_to(np.asarray(getattr(still, f.name)),
                                                     times.shape).copy() for f in fields(Gait)))
     tj = LEG_FRACTION * float(opts.height[0])

@@ -37,11 +37,11 @@ from freewalk.model.motor import (
     gait_toward,
 )
 from freewalk.model.personify import Style
-from freewalk.model.trajectories import ALL_TRAJECTORIES, SIDED_TRAJECTORIES, ControlTable
+from freewalk.model.trajectories import ALL_TRAJECTORIES, SIDED_TRAJECTORIES
 from freewalk.paths import Path
 from freewalk.walking import batch
 from freewalk.walking.clock import trapezoid_step
-from freewalk.walking.options import WalkOptions, WalkSettings, as_style
+from freewalk.walking.options import DEFAULT_VR, WalkOptions, WalkSettings, as_style, style_gait
 from freewalk.walking.pipeline import ITERATIONS, pose_at
 from freewalk.walking.predict import adaptation
 from freewalk.walking.records import (
@@ -55,8 +55,6 @@ from freewalk.walking.records import (
 )
 from freewalk.walking.supports import SupportState
 
-DEFAULT_VR = 1.0
-"""VR of a crowd given none and a style without walk-motor settings, Tj/s (a slow walk)."""
 MIN_SUBSTEP = 1.0 / 480.0
 """Shortest step, seconds, that is taken again in halves (5.2's adaptive time increment)."""
 SUBSTEP_RESIDUAL = 0.005
@@ -207,7 +205,7 @@ class Crowd:
         self.state.options = replace(self.state.options, style=sty)
         self.state.person_target = Personification.from_style(sty, self.n)
         if sty.motor:
-            self.state.target = _style_gait(sty, self.state.target.vr, self.model.table)
+            self.state.target = style_gait(sty, self.state.target.vr, self.model.table)
             self.state.driven = "vr" if "vr" in sty.motor else "lcr+fc"
 
     def set_personification(self, name: str, *, alpha: ArrayLike | None = None,
@@ -388,7 +386,7 @@ def _start_gait(options: WalkOptions, vr: ArrayLike | None) -> Gait:
     table = options.model
     if vr is not None:
         return free_gait(per_walker("VR", vr, options.n, 0.0, VR_MAX, unit="Tj/s"), table.laws)
-    return _style_gait(options.style, np.full(options.n, DEFAULT_VR), table)
+    return style_gait(options.style, np.full(options.n, DEFAULT_VR), table)
 
 
 def _check_vr(name: str, value: FloatArray, lcr: FloatArray, fc: FloatArray) -> None:
@@ -401,20 +399,6 @@ def _check_vr(name: str, value: FloatArray, lcr: FloatArray, fc: FloatArray) -> 
             name, float(value[i]),
             f"a value for which VR = LcR * fc <= {VR_MAX:g} Tj/s (here LcR={float(lcr[i]):g} "
             f"Tj and fc={float(fc[i]):g} Hz give VR={float(vr[i]):.4g})")
-
-
-def _style_gait(style: Style, vr: ArrayLike, table: ControlTable) -> Gait:
-    """The gait a style asks for (its motor settings), else the free gait at ``vr``."""
-    m = style.motor
-    v = np.asarray(vr, dtype=np.float64)
-    if "vr" in m:
-        return free_gait(np.full(v.shape, m["vr"]), table.laws)
-    if "lcr" in m or "fc" in m:
-        base = free_gait(v, table.laws)
-        lcr = np.full(v.shape, m["lcr"]) if "lcr" in m else base.lcr
-        fc = np.full(v.shape, m["fc"]) if "fc" in m else base.fc
-        return gait_from_lcr_fc(lcr, fc, table.laws)
-    return free_gait(v.copy(), table.laws)
 
 
 def _plain(where: str, value: ArrayLike) -> float | list[float]:

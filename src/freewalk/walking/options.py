@@ -33,7 +33,7 @@ from freewalk.checks import (
 )
 from freewalk.errors import FloorError, ParameterError, PathError, StyleError, TableError
 from freewalk.model.floor import Floor
-from freewalk.model.motor import LEG_FRACTION
+from freewalk.model.motor import LEG_FRACTION, Gait, free_gait, gait_from_lcr_fc
 from freewalk.model.personify import Style, load_style
 from freewalk.model.trajectories import ControlTable, load_table
 from freewalk.paths import Path
@@ -54,6 +54,8 @@ DEFAULT_RESPONSE = 0.3
 an animator moves the gait smoothly, yet a change is complete within about a second."""
 MAX_RESPONSE = 60.0
 """Longest response time constant, seconds."""
+DEFAULT_VR = 1.0
+"""VR of a walk given none and a style without walk-motor settings, Tj/s (a slow walk)."""
 
 
 class WalkSettings(TypedDict, total=False):
@@ -218,3 +220,17 @@ DEFAULTS: dict[str, Any] = {
 }
 """The settings of a walk nobody configured: a 1.75 m body on the calibrated table walking the
 line along +x, neutral, with planted feet."""
+
+
+def style_gait(style: Style, vr: ArrayLike, table: ControlTable) -> Gait:
+    """The gait a style asks for (its walk-motor settings, 4.1), else the free gait at ``vr``."""
+    m = style.motor
+    v = np.asarray(vr, dtype=np.float64)
+    if "vr" in m:
+        return free_gait(np.full(v.shape, m["vr"]), table.laws)
+    if "lcr" in m or "fc" in m:
+        base = free_gait(v, table.laws)
+        lcr = np.full(v.shape, m["lcr"]) if "lcr" in m else base.lcr
+        fc = np.full(v.shape, m["fc"]) if "fc" in m else base.fc
+        return gait_from_lcr_fc(lcr, fc, table.laws)
+    return free_gait(v.copy(), table.laws)
