@@ -34,7 +34,7 @@ from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 from types import FrameType
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -256,6 +256,9 @@ def cmd_walk(args: argparse.Namespace) -> int:
     if args.take is not None:
         clip = _take(args)
         frames = clip.frames
+    elif args.set or (args.style is not None and _keys_style(args.style)):
+        clip = _keyed(args, vr, speed)
+        frames = clip.frames
     elif args.cycle is not None:
         clip = _cycles(args, vr, speed, options)
         frames = clip.frames
@@ -294,7 +297,7 @@ def walk_options(args: argparse.Namespace) -> WalkOptions:
         from freewalk.model.floor import load_floor
 
         floor = load_floor(args.floor)
-    style = _style_option(args.style) if args.style is not None else None
+    style = None if args.style is None or _keys_style(args.style) else _style_option(args.style)
     try:
         return WalkOptions.make(
             1, height=args.height, model=args.model, path=parse_path(args.path),
@@ -305,12 +308,66 @@ def walk_options(args: argparse.Namespace) -> WalkOptions:
                              exc.allowed) from None
 
 
+def _keyed(args: argparse.Namespace, vr: Schedule | None, speed: Schedule | None) -> Motion:
+    """``--set`` and style schedules: the walk as a take (every schedule point a key, the
+    Walker's response in between; :func:`freewalk.walking.take.take_from_schedules`),
+    rendered at ``--fps``."""
+    from freewalk.walking.take import parse_style_schedule, render_take, take_from_schedules
+
+    if args.cycle is not None or args.floor is not None or args.path not in ("line",) and (
+            not args.path.startswith("circle:")):
+        raise CommandLineError("--set and style schedules key a walk on --path line or "
+                               "circle:R without --floor or --cycle (a take; for a path file, "
+                               "key it in a take file, docs/takes.md)")
+    settings = [_set_schedule(spec) for spec in args.set]
+    styles = []
+    style = args.style
+    if style is not None and _keys_style(style):
+        styles, style = parse_style_schedule(style), None
+    motor = ("vr", vr) if vr is not None else ("speed", speed)
+    assert motor[1] is not None
+    settings.insert(0, (motor[0], list(zip(motor[1].times.tolist(), motor[1].values.tolist(),
+                                           strict=True))))
+    start = {"height": args.height, "model": args.model, "seed": args.seed,
+             "constraint": args.constraint}
+    if style is not None:
+        start["style"] = style
+    first: list[dict[str, Any]] = [{"type": "set", "params": {
+        "supports": args.supports, "public_path": not args.private_path}}]
+    if args.path != "line":
+        first.append({"type": "path", "preset": args.path})
+    take = take_from_schedules(args.duration, start, settings, styles, first,
+                               "the keyed walk (--vr/--speed, --set, --style)")
+    return render_take(take, args.fps)
+
+
+def _keys_style(spec: str) -> bool:
+    """Whether ``--style`` is a schedule of styles (``0:neutral,4:tired``)."""
+    from freewalk.walking.take import is_style_schedule
+
+    return is_style_schedule(spec)
+
+
+def _set_schedule(spec: str) -> tuple[str, list[tuple[float, float]]]:
+    """One ``--set NAME=SCHEDULE``."""
+    from freewalk.walking.schedule import parse_schedule
+
+    name, sep, text = spec.partition("=")
+    if not sep or not name.strip():
+        raise CommandLineError(f"--set {spec!r}: expected NAME=SCHEDULE, e.g. "
+                               "knee_flexion.beta=0:0,5:10")
+    schedule = parse_schedule(text, f"--set {name.strip()}")
+    return name.strip(), list(zip(schedule.times.tolist(), schedule.values.tolist(),
+                                  strict=True))
+
+
 def _take(args: argparse.Namespace) -> Motion:
     """``--take FILE``: the take rendered at ``--fps`` (freewalk.walking.take)."""
     from freewalk.walking.take import load_take, render_take
 
     given = [o for o, v in (("--vr", args.vr), ("--speed", args.speed), ("--style", args.style),
-                            ("--cycle", args.cycle)) if v is not None]
+                            ("--cycle", args.cycle), ("--set", args.set or None))
+             if v is not None]
     if given:
         raise CommandLineError(f"--take gives the whole walk: {', '.join(given)} cannot be "
                                "given with it")
@@ -542,7 +599,12 @@ def _add_walk_command(sub: argparse._SubParsersAction[argparse.ArgumentParser]) 
     p.add_argument("--private-path", action="store_true",
                    help="the path carries the body's average position, not the floor (4.3)")
     p.add_argument("--style", help="personification: a style JSON file or a shipped style "
-                   "(neutral, tired, proud, brisk, limp_left, sneaking)")
+                   "(neutral, tired, proud, brisk, limp_left, sneaking), or shipped styles over "
+                   "time t0:style0,t1:style1,... (each blends into the next)")
+    p.add_argument("--set", action="append", default=[], metavar="NAME=SCHEDULE",
+                   help="key any designer parameter over time, e.g. knee_flexion.beta=0:0,5:10 "
+                   "or height=0:1.6,8:1.9 (repeatable; the walk is then rendered as a take, "
+                   "docs/takes.md)")
     p.add_argument("--seed", type=int, default=0, help="seed of the style's noise")
     p.add_argument("--constraint", type=int, default=3,
                    help="support constraint 0 (none) to 5 (4.3); default 3: planted feet")

@@ -26,6 +26,7 @@ naming the key and its line in the file.
 from __future__ import annotations
 
 import json
+import math
 import os
 import re
 from collections.abc import Callable
@@ -173,3 +174,83 @@ def render_take(take: Take, fps: float = 60.0,
         if progress is not None and (k + 1) % 256 == 0:
             progress(k + 1, frames)
     return motion_of(poses, float(session.walker.model.heights[0]), fps)
+
+
+STYLE_SCHEDULE = re.compile(r"^\s*[-+0-9.]+\s*:")
+"""A ``--style`` value that is a schedule (``t0:name0,t1:name1,...``) rather than a style."""
+PERSONIFICATION_KINDS = ("alpha", "beta", "noise_amplitude", "noise_smoothing")
+"""What ``--set TRAJECTORY.KIND=...`` may key (4.2)."""
+
+
+def is_style_schedule(spec: str) -> bool:
+    """Whether a ``--style`` value keys styles over time (``0:neutral,4:tired``)."""
+    return bool(STYLE_SCHEDULE.match(spec))
+
+
+def parse_style_schedule(spec: str, option: str = "--style") -> list[tuple[float, str]]:
+    """``t0:name0,t1:name1,...`` (seconds:shipped style) in time order."""
+    out: list[tuple[float, str]] = []
+    for part in spec.split(","):
+        t_text, sep, name = part.partition(":")
+        try:
+            t = float(t_text)
+        except ValueError:
+            t = math.nan
+        if not sep or not math.isfinite(t) or t < 0.0 or not name.strip():
+            raise TakeError(f"{option}={spec!r}: expected t0:style0,t1:style1,... (seconds "
+                            f"from 0, a shipped style each); {part!r} is not one")
+        if out and t < out[-1][0]:
+            raise TakeError(f"{option}={spec!r}: the times must not decrease ({t:g} after "
+                            f"{out[-1][0]:g})")
+        out.append((t, name.strip()))
+    return out
+
+
+def _set_params(name: str, value: float, option: str) -> dict[str, Any]:
+    """The ``set`` message's parameters that put ``name`` (a designer parameter such as
+    ``vr`` or ``height``, or ``TRAJECTORY.KIND``) at ``value``."""
+    from freewalk.designer.protocol import MOTOR_PARAMS, NUMBER_PARAMS
+
+    if "." in name:
+        trajectory, _, kind = name.partition(".")
+        if kind not in PERSONIFICATION_KINDS:
+            raise TakeError(f"{option} {name}: the part after the dot is one of "
+                            f"{list(PERSONIFICATION_KINDS)}")
+        if kind.startswith("noise_"):
+            return {"trajectories": {trajectory: {"noise": {kind[len("noise_"):]: value}}}}
+        return {"trajectories": {trajectory: {kind: value}}}
+    if name not in NUMBER_PARAMS or name in ("time_scale",):
+        keyable = sorted(set(NUMBER_PARAMS) - {"time_scale"} | set(MOTOR_PARAMS))
+        raise TakeError(f"{option} {name}: not a parameter that can be keyed; keyable: "
+                        f"{keyable} or TRAJECTORY.KIND with KIND in "
+                        f"{list(PERSONIFICATION_KINDS)}")
+    return {name: value}
+
+
+def take_from_schedules(duration: float, start: dict[str, Any],
+                        settings: list[tuple[str, list[tuple[float, float]]]],
+                        styles: list[tuple[float, str]], first: list[dict[str, Any]],
+                        option: str = "--set") -> Take:
+    """A take from command-line schedules: ``settings`` (name, [(t, value), ...]) keyed at
+    their points, ``styles`` [(t, name)] keyed as style messages (a style blends into the
+    next over the personification's response), ``first`` messages keyed at t = 0 (the path,
+    the supports); points after ``duration`` are dropped (a schedule holds its last value).
+    Between keys a value follows the Walker's response (the walk motor's
+    first-order filter, the personification's), not a straight line. Checked as a take file
+    is (:func:`take_from_dict`): a bad name or value is a :class:`TakeError` naming it."""
+    keys: list[tuple[float, int, dict[str, Any]]] = []
+    order = 0
+    for msg in first:
+        keys.append((0.0, order, msg))
+        order += 1
+    for t, name in styles:
+        keys.append((t, order, {"type": "style", "name": name}))
+        order += 1
+    for name, points in settings:
+        for t, value in points:
+            keys.append((t, order, {"type": "set", "params": _set_params(name, value, option)}))
+            order += 1
+    keys.sort(key=lambda k: (k[0], k[1]))
+    data = {"schema": SCHEMA, "duration": duration, "start": start,
+            "keys": [{"t": t, "message": m} for t, _, m in keys if t <= duration]}
+    return take_from_dict(data, option)
