@@ -48,6 +48,7 @@ from freewalk.io.atomic import (
     check_termination,
     request_termination,
 )
+from freewalk.io.rigs import RigOptions, check_rig_options
 from freewalk.model.motor import (
     LEG_FRACTION,
     VR_MAX,
@@ -263,7 +264,7 @@ def cmd_walk(args: argparse.Namespace) -> int:
         clip = walk_chunks(args.duration, args.fps, vr=vr, speed=speed, options=options)
     with ProgressBar(frames, f"walking to {out.name}") as tick:
         export_motion(placed(clip, options.path, args.in_place, args.forward), out, tick,
-                      segments=args.segments)
+                      segments=args.segments, rig=RigOptions(args.rig, args.rest, args.root_bone))
     print(out)
     return 0
 
@@ -411,7 +412,7 @@ def check_glb_duration(frames: int, duration: float, fps: float) -> None:
 
 
 def export_motion(clip: object, out: Path, progress: Callable[[int, int], None] | None,
-                  segments: bool = False) -> Path:
+                  segments: bool = False, rig: RigOptions | None = None) -> Path:
     """Write a clip (in memory, or a stream of chunks written as they are computed) in the
     format its extension names (.bvh, .glb, .csv, .npz); ``segments``: the .npz also holds
     the segments' kinematics (``--segments``, refused for another format before anything is
@@ -423,18 +424,20 @@ def export_motion(clip: object, out: Path, progress: Callable[[int, int], None] 
     if segments and ext != ".npz":
         raise CommandLineError(f"--segments adds arrays to a .npz output, not to a {ext} "
                                "(`freewalk segments` writes them as a CSV)")
+    if rig is not None:  # (``rig``: --rig, --rest, --root-bone; freewalk.io.rigs)
+        check_rig_options(rig, ext)
     if ext == ".bvh":
         from freewalk.io.bvh import write_bvh
 
-        return write_bvh(clip, out, progress=progress)
+        return write_bvh(clip, out, progress=progress, rig=rig)
     if ext == ".glb":
         from freewalk.io.gltf import write_glb
 
-        return write_glb(clip, out, progress=progress)
+        return write_glb(clip, out, progress=progress, rig=rig)
     if ext == ".fbx":
         from freewalk.io.fbx import write_fbx
 
-        return write_fbx(clip, out, progress=progress)
+        return write_fbx(clip, out, progress=progress, rig=rig)
     from freewalk.io.tables import write_csv, write_npz
 
     if ext == ".csv":
@@ -562,6 +565,14 @@ def _add_walk_command(sub: argparse._SubParsersAction[argparse.ArgumentParser]) 
     p.add_argument("--forward", default="+x",
                    help="the file's axis the walk faces: +x (default), +z (glTF's convention) "
                    "or -z")
+    p.add_argument("--rig", default="freewalk",
+                   help="bones of a .bvh/.glb/.fbx: freewalk (default), mixamo or ue5 "
+                   "(docs/export.md)")
+    p.add_argument("--rest", help="rest pose of a .bvh/.glb/.fbx: model (arms hanging, the "
+                   "freewalk rig's default) or tpose (the presets' default)")
+    p.add_argument("--root-bone", action="store_true",
+                   help="a Root bone on the ground under the hips carries the root motion "
+                   "(freewalk rig, .glb/.fbx)")
     p.add_argument("--segments", action="store_true",
                    help="the .npz also holds the body segments' centres, velocities, axes "
                    "and lengths (docs/sensing.md)")

@@ -56,6 +56,7 @@ import numpy as np
 from freewalk.checks import BoolArray, FloatArray, IntArray
 from freewalk.errors import ParameterError
 from freewalk.io.atomic import atomic_output, check_output
+from freewalk.io.rigs import Layout, RigOptions, check_rig_options, make_layout, rigged
 from freewalk.model.rotations import axis_rotation
 
 if TYPE_CHECKING:
@@ -302,10 +303,10 @@ def _vec(v: FloatArray) -> str:
     return " ".join(f"{float(x) + 0.0:.9f}" for x in v)
 
 
-def _hierarchy(motion: Motion | ClipStream, order: list[int]) -> str:
-    sk = motion.skeleton
-    parents = sk.parents
-    names = motion.joints
+def _hierarchy(layout: Layout, order: list[int]) -> str:
+    """The HIERARCHY section of the layout's bones, depth first (``order``)."""
+    parents = layout.parents
+    names = layout.names
     children: dict[int, list[int]] = {j: [] for j in range(len(parents))}
     for j, p in enumerate(parents):
         if p >= 0:
@@ -317,7 +318,8 @@ def _hierarchy(motion: Motion | ClipStream, order: list[int]) -> str:
         pad = "\t" * depth
         lines.append(f"{pad}{'ROOT' if parents[j] < 0 else 'JOINT'} {names[j]}")
         lines.append(pad + "{")
-        lines.append(f"{pad}\tOFFSET {_vec(FILE_FROM_WORLD @ sk.offsets[j])}")
+        offset = layout.offsets[j] if parents[j] >= 0 else np.zeros(3)
+        lines.append(f"{pad}\tOFFSET {_vec(FILE_FROM_WORLD @ offset)}")
         if parents[j] < 0:
             lines.append(f"{pad}\tCHANNELS 6 Xposition Yposition Zposition {rot}")
         else:
@@ -325,10 +327,7 @@ def _hierarchy(motion: Motion | ClipStream, order: list[int]) -> str:
         for c in children[j]:
             emit(c, depth + 1)
         if not children[j]:
-            try:
-                tip = sk.end_site(names[j])
-            except KeyError:
-                tip = np.zeros(3)
+            tip = layout.ends.get(j, np.zeros(3))
             lines.append(f"{pad}\tEnd Site")
             lines.append(pad + "\t{")
             lines.append(f"{pad}\t\tOFFSET {_vec(FILE_FROM_WORLD @ tip)}")
@@ -359,7 +358,7 @@ def _check_frames(pose: Pose, joints: int, where: str = "motion.pose") -> None:
 
 
 def write_bvh(clip: Motion | ClipStream, path: str | Path,
-              progress: Progress | None = None) -> Path:
+              progress: Progress | None = None, rig: RigOptions | None = None) -> Path:
     """Write ``clip`` to the BVH file ``path`` (conventions in the module docstring).
 
     ``clip`` is a clip in memory or a stream of chunks (:func:`freewalk.walking.clip.walk_chunks`):
@@ -368,23 +367,29 @@ def write_bvh(clip: Motion | ClipStream, path: str | Path,
     checked first (extension ``.bvh``, writable folder: :class:`OutputError`), the file is
     written beside the target and renamed over it at the end, so a failure leaves no partial
     file. ``progress(done, total)`` is called after each chunk (:data:`CHUNK_FRAMES` frames
-    for a clip in memory). Returns the path written.
+    for a clip in memory). ``rig`` chooses the bones and the rest pose
+    (:mod:`freewalk.io.rigs`; default: the 21 joints at the model's rest). Returns the path
+    written.
     """
     from freewalk.walking.clip import Motion, as_stream
 
     out = check_output(path, EXTENSIONS)
+    rig = check_rig_options(rig or RigOptions(), out.suffix)
     _check_motion(clip)
     if isinstance(clip, Motion):
         _check_frames(clip.pose, len(clip.joints))
+    layout = make_layout(clip.skeleton, rig)
+    if not rig.is_default:
+        clip = rigged(clip, layout)
     stream = as_stream(clip, CHUNK_FRAMES)
-    order = _depth_first(tuple(stream.skeleton.parents))
+    order = _depth_first(layout.parents)
     ix = np.asarray(order)
     frames = stream.frames
     c = FILE_FROM_WORLD
     root = order[0]
     row_fmt = " ".join(["%.6f"] * (3 + 3 * len(order))) + "\n"
     header = (
-        _hierarchy(stream, order)
+        _hierarchy(layout, order)
         + f"MOTION\nFrames: {frames}\nFrame Time: {1.0 / float(stream.fps)!r}\n"
     )
     angles = AngleStream()

@@ -4,8 +4,9 @@ Python module ``bpy``).
 FBX is a closed format with no well-kept Python writer outside Blender, so freewalk does not
 write it itself: the clip goes to a GLB (:func:`freewalk.io.gltf.write_glb`, streamed), and a
 Blender process imports that GLB and writes the FBX with ``bpy.ops.export_scene.fbx`` (the
-armature with its 21 bones, the skinned body and the baked action, at the clip's frame rate
-and frame range, Y up and -Z forward as Blender writes FBX by default). Blender runs in a
+armature with its bones, the 21 joints or those of a rig preset, the skinned body and the
+baked action, at the clip's frame rate and frame range, Y up and -Z forward as Blender writes
+FBX by default). Blender runs in a
 subprocess: ``bpy`` is a large module that keeps global state, and a failure there must not
 take the caller down. The FBX is written to a part file and renamed (no partial file).
 """
@@ -21,6 +22,7 @@ from pathlib import Path
 from freewalk.errors import OutputError
 from freewalk.io.atomic import atomic_output, check_output, check_termination
 from freewalk.io.gltf import write_glb
+from freewalk.io.rigs import RigOptions, check_rig_options
 from freewalk.walking.clip import ClipStream, Motion, Progress
 
 EXTRA = "freewalk[fbx]"
@@ -54,14 +56,16 @@ def check_fbx_support() -> None:
 
 
 def write_fbx(clip: Motion | ClipStream, path: str | Path,
-              progress: Progress | None = None) -> Path:
+              progress: Progress | None = None, rig: RigOptions | None = None) -> Path:
     """Write ``clip`` to ``path`` (.fbx) through Blender (see the module docstring). The
-    output and Blender's module are checked before any work; ``progress`` is passed to the
-    GLB writer. Returns the path written."""
+    output, the rig options and Blender's module are checked before any work; ``progress``
+    and ``rig`` (:mod:`freewalk.io.rigs`) are passed to the GLB writer. Returns the path
+    written."""
     target = check_output(path, (".fbx",))
+    check_rig_options(rig or RigOptions(), target.suffix)
     check_fbx_support()
     with tempfile.TemporaryDirectory(prefix="freewalk-fbx-") as work:
-        glb = write_glb(clip, Path(work) / "walk.glb", progress=progress)
+        glb = write_glb(clip, Path(work) / "walk.glb", progress=progress, rig=rig)
         check_termination()
         with atomic_output(target) as tmp:
             done = subprocess.run([sys.executable, "-c", CONVERT, str(glb), str(tmp),

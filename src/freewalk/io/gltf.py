@@ -39,8 +39,10 @@ from numpy.typing import NDArray
 from freewalk import __version__
 from freewalk.errors import OutputError
 from freewalk.io.atomic import atomic_output, check_output
+from freewalk.io.rigs import Layout, RigOptions, check_rig_options, make_layout, rigged
 from freewalk.model.skeleton import JOINT_INDEX, JOINTS, Skeleton
 from freewalk.walking.clip import ClipStream, Motion, Progress
+from freewalk.walking.records import Pose
 
 F64 = NDArray[np.float64]
 F32 = NDArray[np.float32]
@@ -181,7 +183,7 @@ _SEGMENTS: tuple[_Segment, ...] = (
 
 
 def write_glb(clip: Motion | ClipStream, path: str | Path,
-              progress: Progress | None = None) -> Path:
+              progress: Progress | None = None, rig: RigOptions | None = None) -> Path:
     """Write ``clip`` to ``path`` (.glb): skinned skeleton, body mesh, animation ``walk``.
 
     ``clip`` is a clip in memory or a stream of chunks (:func:`freewalk.walking.clip.walk_chunks`).
@@ -191,19 +193,22 @@ def write_glb(clip: Motion | ClipStream, path: str | Path,
     the binary chunk (:func:`_stream_animation`), so memory does not grow with the duration.
     The output is checked before any work (:class:`~freewalk.errors.OutputError` on an
     unknown extension or an unwritable folder) and written atomically (no partial file on
-    failure). ``progress(done_frames, total_frames)`` is called after each chunk. Returns the
-    path written."""
+    failure). ``progress(done_frames, total_frames)`` is called after each chunk. ``rig``
+    chooses the bones and the rest pose (:mod:`freewalk.io.rigs`; default: the 21 joints at
+    the model's rest, the structure above). Returns the path written."""
     from freewalk.walking.clip import as_stream
 
     target = check_output(path, (".glb",))
-    stream = as_stream(clip, CHUNK_FRAMES)
+    rig = check_rig_options(rig or RigOptions(), target.suffix)
+    layout = make_layout(clip.skeleton, rig)
+    stream = as_stream(clip if rig.is_default else rigged(clip, layout), CHUNK_FRAMES)
     first, last = _check_frames(stream, str(path))
     builder = _Builder()
-    rest = _rest_world(stream.skeleton)
-    ibm_acc = _inverse_bind_matrices(builder, rest)
-    mesh = _mesh_primitive(builder, _body_mesh(stream.skeleton, rest))
-    anim = _reserve_animation(builder, stream.frames, first, last)
-    nodes = _joint_nodes(stream.skeleton)
+    ibm_acc = _inverse_bind_matrices(builder, layout.rest)
+    mesh = _mesh_primitive(builder, _body_mesh(stream.skeleton, _rest_world(stream.skeleton),
+                                               layout=layout))
+    anim = _reserve_animation(builder, stream.frames, first, last, layout)
+    nodes = _joint_nodes(layout)
     nodes.append(gl.Node(name="Body", mesh=0, skin=0))
     doc = gl.GLTF2(
         asset=gl.Asset(version="2.0", generator=f"freewalk {__version__}"),
@@ -214,14 +219,14 @@ def write_glb(clip: Motion | ClipStream, path: str | Path,
         materials=[gl.Material(name="Skin", pbrMetallicRoughness=gl.PbrMetallicRoughness(
             baseColorFactor=list(SKIN_COLOUR), metallicFactor=0.0,
             roughnessFactor=SKIN_ROUGHNESS))],
-        skins=[gl.Skin(name="Skeleton", joints=list(range(len(JOINTS))), skeleton=0,
+        skins=[gl.Skin(name="Skeleton", joints=list(range(len(layout.names))), skeleton=0,
                        inverseBindMatrices=ibm_acc)],
         animations=[anim.animation],
         accessors=builder.accessors,
         bufferViews=builder.views,
         buffers=[gl.Buffer(byteLength=builder.padded_length)],
     )
-    _write_file(target, doc, builder, stream, anim, progress)
+    _write_file(target, doc, builder, stream, anim, progress, layout)
     return target
 
 
@@ -244,7 +249,7 @@ def _check_frames(stream: ClipStream, shown: str) -> tuple[float, float]:
 def _inverse_bind_matrices(builder: _Builder, rest: F64) -> int:
     """The skin's inverse bind matrices of the rest pose (joint frames aligned with the
     world): their accessor."""
-    ibm = np.tile(np.eye(4, dtype=np.float32), (len(JOINTS), 1, 1))
+    ibm = np.tile(np.eye(4, dtype=np.float32), (rest.shape[0], 1, 1))
     ibm[:, :3, 3] = -_gltf_vec(rest).astype(np.float32)
     # glTF matrices are column-major: write each matrix transposed in row-major order.
     return builder.accessor(np.ascontiguousarray(ibm.transpose(0, 2, 1)), gl.MAT4)
@@ -268,29 +273,31 @@ class _Animation:
 
     animation: gl.Animation
     times: int
-    root: int
+    translations: list[int]
     rotations: list[int]
 
 
-def _reserve_animation(builder: _Builder, frames: int, first: float, last: float
-                       ) -> _Animation:
+def _reserve_animation(builder: _Builder, frames: int, first: float, last: float,
+                       layout: Layout) -> _Animation:
     """Room for every frame (filled chunk by chunk later): one LINEAR sampler per channel
-    over the shared frame times, the root's translation then every joint's rotation."""
+    over the shared frame times, the translations of the moving bones (the root; the pelvis
+    too under a root bone) then every bone's rotation."""
     t_acc = builder.reserve(frames, gl.SCALAR, bounds=([first], [last]))
-    root_acc = builder.reserve(frames, gl.VEC3)
-    rot_accs = [builder.reserve(frames, gl.VEC4) for _ in JOINTS]
+    move_accs = [builder.reserve(frames, gl.VEC3) for _ in layout.moving]
+    rot_accs = [builder.reserve(frames, gl.VEC4) for _ in layout.names]
     samplers = [gl.AnimationSampler(input=t_acc, output=acc, interpolation=gl.ANIM_LINEAR)
-                for acc in (root_acc, *rot_accs)]
-    channels = [gl.AnimationChannel(sampler=0, target=gl.AnimationChannelTarget(
-        node=0, path="translation"))]
-    channels.extend(gl.AnimationChannel(sampler=j + 1, target=gl.AnimationChannelTarget(
-        node=j, path="rotation")) for j in range(len(rot_accs)))
+                for acc in (*move_accs, *rot_accs)]
+    channels = [gl.AnimationChannel(sampler=k, target=gl.AnimationChannelTarget(
+        node=b, path="translation")) for k, b in enumerate(layout.moving)]
+    channels.extend(gl.AnimationChannel(sampler=j + len(move_accs),
+                                        target=gl.AnimationChannelTarget(node=j, path="rotation"))
+                    for j in range(len(rot_accs)))
     return _Animation(gl.Animation(name="walk", channels=channels, samplers=samplers),
-                      t_acc, root_acc, rot_accs)
+                      t_acc, move_accs, rot_accs)
 
 
 def _write_file(target: Path, doc: gl.GLTF2, builder: _Builder, stream: ClipStream,
-                anim: _Animation, progress: Progress | None) -> None:
+                anim: _Animation, progress: Progress | None, layout: Layout) -> None:
     """The GLB, atomically: the header and JSON, the static data, the frames chunk by chunk
     into their reserved views, the padding."""
 
@@ -301,8 +308,10 @@ def _write_file(target: Path, doc: gl.GLTF2, builder: _Builder, stream: ClipStre
         head = _glb_header(doc, builder.padded_length)
         fh.write(head)
         fh.write(builder.blob())
-        _stream_animation(fh, len(head), stream, view(anim.times), view(anim.root),
-                          [view(a) for a in anim.rotations], progress)
+        _stream_animation(fh, len(head), stream, view(anim.times),
+                          {b: view(a) for b, a in zip(layout.moving, anim.translations,
+                                                      strict=True)},
+                          [view(a) for a in anim.rotations], progress, layout.parents)
         fh.seek(len(head) + builder.length)
         fh.write(b"\x00" * (builder.padded_length - builder.length))
         size = fh.seek(0, 2)
@@ -345,9 +354,10 @@ def _glb_header(doc: gl.GLTF2, bin_length: int) -> bytes:
 
 
 def _stream_animation(fh: BinaryIO, start: int, stream: ClipStream, times: gl.BufferView,
-                      root: gl.BufferView, rotations: list[gl.BufferView],
-                      progress: Progress | None) -> None:
-    """Write the frame times, the root positions and each joint's rotations into their
+                      moving: dict[int, gl.BufferView], rotations: list[gl.BufferView],
+                      progress: Progress | None, parents: tuple[int, ...]) -> None:
+    """Write the frame times, the moving bones' translations (the root's position; a bone
+    under it: its position in its parent's frame) and each bone's rotations into their
     bufferViews (the binary chunk's data begins at byte ``start`` of the file), chunk by
     chunk; ``progress`` after each chunk."""
     frames = stream.frames
@@ -361,13 +371,23 @@ def _stream_animation(fh: BinaryIO, start: int, stream: ClipStream, times: gl.Bu
         put(times, k, t.reshape(-1))
     quats = _QuaternionStream()
     for chunk in stream:
-        pose_root = np.asarray(chunk.pose.positions[:, 0], dtype=np.float64)
-        put(root, chunk.start, _gltf_vec(pose_root).astype(np.float32))
+        for b, view in moving.items():
+            put(view, chunk.start, _gltf_vec(_translation(chunk.pose, b, parents[b])).astype(
+                np.float32))
         q = quats.feed(chunk.pose.local)
         for j, view in enumerate(rotations):
             put(view, chunk.start, q[:, j])
         if progress is not None:
             progress(chunk.stop, frames)
+
+
+def _translation(pose: Pose, bone: int, parent: int) -> F64:
+    """(F, 3) a bone's position in its parent's frame (the root's: in the world)."""
+    pos = np.asarray(pose.positions[:, bone], dtype=np.float64)
+    if parent < 0:
+        return pos
+    rel = pos - pose.positions[:, parent]
+    return np.asarray(np.einsum("fji,fj->fi", pose.rotations[:, parent], rel))
 
 
 class _Builder:
@@ -465,14 +485,13 @@ def _rest_world(skeleton: Skeleton) -> F64:
     return out
 
 
-def _joint_nodes(skeleton: Skeleton) -> list[gl.Node]:
-    rest = _rest_world(skeleton)
-    offsets = np.array(skeleton.offsets, dtype=np.float64)
-    offsets[0] = rest[0]
-    trans = _gltf_vec(offsets)
+def _joint_nodes(layout: Layout) -> list[gl.Node]:
+    """The bones' nodes: each one's rest offset from its parent (the root's: its rest
+    position), no rotation (bone frames aligned with the world at rest)."""
+    trans = _gltf_vec(layout.offsets)
     nodes = []
-    for j, name in enumerate(skeleton.joints):
-        children = [k for k, p in enumerate(skeleton.parents) if p == j]
+    for j, name in enumerate(layout.names):
+        children = [k for k, p in enumerate(layout.parents) if p == j]
         t = [float(np.float32(c)) for c in trans[j]]
         nodes.append(gl.Node(name=name, translation=t if any(t) else None,
                              children=children or []))
@@ -556,8 +575,11 @@ def _point(rest: F64, h: float, spec: tuple[str, tuple[float, float, float]]) ->
     return np.asarray(rest[JOINT_INDEX[name]] + np.asarray(off) * h, dtype=np.float64)
 
 
-def _body_mesh(skeleton: Skeleton, rest: F64, segments: Sequence[_Segment] = _SEGMENTS) -> _Mesh:
-    """Rounded prisms in the rest pose (glTF axes), one per segment, rigidly skinned."""
+def _body_mesh(skeleton: Skeleton, rest: F64, segments: Sequence[_Segment] = _SEGMENTS,
+               layout: Layout | None = None) -> _Mesh:
+    """Rounded prisms in the rest pose (glTF axes), one per segment, rigidly skinned. Built
+    on the model's rest ``rest``; with a ``layout`` each part is then moved rigidly to the
+    layout's rest pose (the T-pose's raised arms) and skinned to the bone of its joint."""
     pos: list[F64] = []
     nrm: list[F64] = []
     jnt: list[int] = []
@@ -570,8 +592,18 @@ def _body_mesh(skeleton: Skeleton, rest: F64, segments: Sequence[_Segment] = _SE
         jnt.extend([JOINT_INDEX[seg.joint]] * verts.shape[0])
         tri.append(faces + base)
         base += verts.shape[0]
-    positions = _gltf_vec(np.vstack(pos)).astype(np.float32)
-    normals = _gltf_vec(np.vstack(nrm))
+    points, directions = np.vstack(pos), np.vstack(nrm)
+    if layout is not None and not np.array_equal(layout.tpose, np.tile(np.eye(3), (len(JOINTS),
+                                                                                  1, 1))):
+        j = np.asarray(jnt)
+        turn = layout.tpose[j]
+        placed = layout.rest[np.asarray(layout.of_joint)[j]]
+        points = placed + np.einsum("vij,vj->vi", turn, points - rest[j])
+        directions = np.einsum("vij,vj->vi", turn, directions)
+    if layout is not None:
+        jnt = [layout.of_joint[k] for k in jnt]
+    positions = _gltf_vec(points).astype(np.float32)
+    normals = _gltf_vec(directions)
     normals /= np.linalg.norm(normals, axis=-1, keepdims=True)
     n_vert = positions.shape[0]
     if n_vert > np.iinfo(np.uint16).max:
