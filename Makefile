@@ -1,5 +1,6 @@
 # Two commands for a fresh machine: `make run` and `make test`. Both build ./.venv on demand;
-# `make test` also installs Debian's chromium (the designer's browser test) when it is missing.
+# `make test` also installs Debian's chromium (the designer's browser test) and Godot 3 (the
+# game-engine test of the exports) when they are missing.
 PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
@@ -38,6 +39,15 @@ $(CHROMIUM):
 
 browser: $(CHROMIUM)
 
+# Debian's Godot 3 (editor, headless server) and a virtual X server for the game-engine test
+# of the exports (tests/test_godot.py).
+GODOT ?= /usr/bin/godot3-server
+
+$(GODOT):
+	$(SUDO) apt-get update -q
+	$(SUDO) env DEBIAN_FRONTEND=noninteractive apt-get install -y -q godot3 godot3-server xvfb
+	test -x $(GODOT)
+
 run: $(STAMP) $(NODE_STAMP)
 	$(VENV)/bin/freewalk design
 
@@ -45,7 +55,7 @@ lint: $(TEST_STAMP)
 	$(VENV)/bin/ruff check src tests bench scripts
 	$(VENV)/bin/mypy src
 
-test: $(TEST_STAMP) $(NODE_STAMP) $(CHROMIUM) lint
+test: $(TEST_STAMP) $(NODE_STAMP) $(CHROMIUM) $(GODOT) lint
 	$(VENV)/bin/pytest -q
 
 bench: $(STAMP)
