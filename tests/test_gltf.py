@@ -20,6 +20,7 @@ import pytest
 from freewalk.errors import OutputError
 from freewalk.io import gltf as gltf_mod
 from freewalk.io.gltf import write_glb
+from freewalk.io.rigs import RigOptions
 from freewalk.model.skeleton import JOINT_INDEX, JOINTS, PARENTS
 from freewalk.paths import Path as WalkPath
 from freewalk.walking.clip import Motion, walk_clip
@@ -83,6 +84,28 @@ def test_validator_one_frame(tmp_path: Path) -> None:
     issues = report["issues"]
     assert isinstance(issues, dict)
     assert issues["numErrors"] == 0 and issues["numWarnings"] == 0, issues["messages"]
+
+
+@pytest.mark.parametrize("rig", [RigOptions(rest="tpose"), RigOptions(rig="mixamo"),
+                                 RigOptions(rig="ue5"), RigOptions(root_bone=True)],
+                         ids=["tpose", "mixamo", "ue5", "root-bone"])
+def test_validator_clean_for_every_rig(motion: Motion, tmp_path: Path, rig: RigOptions) -> None:
+    # issue 13: the rig presets, the T-pose and the root bone are valid glTF too (the
+    # positions they give are checked in tests/test_rigs.py and tests/test_godot.py)
+    report = validate(write_glb(motion, tmp_path / "rig.glb", rig=rig))
+    issues = report["issues"]
+    assert isinstance(issues, dict)
+    shown = json.dumps(issues["messages"][:20], indent=1)
+    assert issues["numErrors"] == 0 and issues["numWarnings"] == 0, shown
+    assert issues["numInfos"] == 0, shown
+    # every bone has a body part on it but the extra bones (held at rest) and the root bone
+    doc = pygltflib.GLTF2().load(str(tmp_path / "rig.glb"))
+    joints = _read(doc, doc.meshes[0].primitives[0].attributes.JOINTS_0)[:, 0]
+    names = [doc.nodes[j].name for j in doc.skins[0].joints]
+    bare = {names[k] for k in set(range(len(names))) - set(np.unique(joints).tolist())}
+    assert bare == {"tpose": set(), "mixamo": {"mixamorig:Spine1"}, "ue5": {"root", "spine_03"},
+                    "root-bone": {"Root"}}[
+        "tpose" if rig.rest == "tpose" else rig.rig if rig.rig != "freewalk" else "root-bone"]
 
 
 # ------------------------------------------------------------------------------- Blender

@@ -124,9 +124,13 @@ def _import(project: Path, names: list[str], home: Path) -> None:
                 break
             time.sleep(0.5)
     finally:
-        if proc.poll() is None:
+        if proc.poll() is None:  # (the group this test started: the editor and its X server)
             os.killpg(proc.pid, signal.SIGTERM)
-            proc.wait(timeout=30)
+            try:
+                proc.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                os.killpg(proc.pid, signal.SIGKILL)
+                proc.wait(timeout=30)
     missing = [n for n in names if not list((project / ".import").glob(f"{n}.glb-*.scn"))]
     assert not missing, f"Godot did not import {missing}"
 

@@ -241,6 +241,17 @@ def test_tpose_rest_with_the_same_animation(clip: Motion, tmp_path: Path, ext: s
     assert names == list(JOINTS) and parents == FREEWALK_PARENTS
     _arms_horizontal(names, rest)
     _check_positions(clip, names, world)
+    if ext == ".glb":  # the body mesh is in the T-pose too: the hand's part out to the side
+        doc = pygltflib.GLTF2().load(str(out))
+        prim = doc.meshes[0].primitives[0].attributes
+        pos = _acc(doc, prim.POSITION) @ C
+        joints = np.frombuffer(doc.binary_blob(), dtype=np.uint8, count=4 * len(pos),
+                               offset=doc.bufferViews[doc.accessors[prim.JOINTS_0].bufferView]
+                               .byteOffset or 0).reshape(-1, 4)[:, 0]
+        hand = pos[joints == names.index("LeftHand")]
+        arm = rest[names.index("LeftArm")]
+        assert np.abs(hand[:, 2] - arm[2]).max() < 0.05  # level with the shoulder joint
+        assert hand[:, 1].min() > rest[names.index("LeftHand")][1] - 0.02
     # the default rest keeps the arms hanging: the wrist well below the shoulder joint
     _, _, rest0, world0 = read(write(clip, tmp_path / f"d{ext}"))
     k = JOINT_INDEX
