@@ -223,11 +223,20 @@ def _check_positions(clip: Motion, names: list[str], world: np.ndarray) -> float
     return err
 
 
-def _arms_horizontal(names: list[str], rest: np.ndarray, prefix: str = "") -> None:
+def _arm_chain(rig: str, side: str) -> tuple[str, str, str]:
+    """The rig's bones at the shoulder joint, the elbow and the wrist of one side."""
+    if rig == "ue5":
+        s = side[0].lower()
+        return f"upperarm_{s}", f"lowerarm_{s}", f"hand_{s}"
+    prefix = M if rig == "mixamo" else ""
+    return prefix + side + "Arm", prefix + side + "ForeArm", prefix + side + "Hand"
+
+
+def _arms_horizontal(names: list[str], rest: np.ndarray, rig: str = "freewalk") -> None:
     """At rest the shoulder joint, elbow and wrist are level and on a line out to each side."""
     k = {n: i for i, n in enumerate(names)}
     for side, sign in (("Left", 1.0), ("Right", -1.0)):
-        arm, fore, hand = (rest[k[prefix + side + p]] for p in ("Arm", "ForeArm", "Hand"))
+        arm, fore, hand = (rest[k[n]] for n in _arm_chain(rig, side))
         np.testing.assert_allclose([fore[2], hand[2]], [arm[2], arm[2]], atol=1e-6)
         np.testing.assert_allclose([fore[0], hand[0]], [arm[0], arm[0]], atol=1e-6)
         assert sign * (fore[1] - arm[1]) > 0.2 and sign * (hand[1] - fore[1]) > 0.2
@@ -267,9 +276,8 @@ def test_presets_carry_the_walk(clip: Motion, tmp_path: Path, ext: str, rig: str
     want = MIXAMO_PARENTS if rig == "mixamo" else UE5_PARENTS
     assert parents == want and len(names) == len(want)
     _check_positions(clip, names, world)
-    if rig == "mixamo":
-        _arms_horizontal(names, rest, M)
-    else:
+    _arms_horizontal(names, rest, rig)
+    if rig == "ue5":
         assert np.abs(world[:, names.index("root"), 2]).max() == 0.0  # on the ground
 
 
@@ -327,6 +335,7 @@ for path in files:
         first = 1
     arm = [o for o in bpy.data.objects if o.type == "ARMATURE"][0]
     got = {"parents": {b.name: (b.parent.name if b.parent else None) for b in arm.data.bones},
+           "rest": {b.name: list(arm.matrix_world @ b.head_local) for b in arm.data.bones},
            "heads": {}}
     for f in frames:
         scene.frame_set(first + f)
@@ -363,6 +372,8 @@ def test_blender_imports_every_rig(clip: Motion, tmp_path: Path) -> None:
         res = got[str(path)]
         want = {"freewalk": FREEWALK_PARENTS, "mixamo": MIXAMO_PARENTS, "ue5": UE5_PARENTS}[rig]
         assert res["parents"] == want, path.name
+        names = list(want)
+        _arms_horizontal(names, np.array([res["rest"][n] for n in names]), rig)  # T-poses
         heads = {n: np.array([res["heads"][str(f)][n] for f in frames]) for n in want}
         err = max(float(np.abs(heads[n] - expected(clip, n)).max()) for n in want)
         assert err < MM, (path.name, err)

@@ -14,6 +14,10 @@ File layout
   (``0.016666666666666666`` at 60 fps). Motion values are printed with 6 decimals
   (micrometres, micro-degrees); offsets with 9.
 * Units: metres (import with scale 1).
+* Rigs (:mod:`freewalk.io.rigs`, ``write_bvh(..., rig=...)``): ``--rest tpose`` and the
+  ``mixamo`` preset write their bones and rest offsets in the same layout (the root's
+  OFFSET is 0: its position channels are absolute); a root bone under the pelvis (``ue5``,
+  ``--root-bone``) is refused, a BVH joint below the root having no position channels.
 
 Axes
 ----

@@ -16,6 +16,11 @@ Structure of the file (one scene, two root nodes):
   channels: the ``Hips`` translation and every joint's rotation (unit quaternions x, y, z, w,
   sign-continuous from frame to frame).
 
+That is the default rig. A rig preset, the T-pose or a root bone (:mod:`freewalk.io.rigs`,
+``write_glb(..., rig=...)``) gives other joint nodes (the rig's bones, still aligned with the
+world at rest), the body mesh moved to that rest pose and skinned to the bone of each joint,
+and translation channels for the root and, under a root bone, the pelvis.
+
 Axes: glTF is y-up, freewalk z-up. Coordinates are converted, not wrapped in an extra node:
 a freewalk vector (x, y, z) is written as (x, z, -y) (a rotation of -90 degrees about x), and
 a rotation R as C R C^T, i.e. a quaternion's vector part is converted like a vector. In glTF
