@@ -158,13 +158,17 @@ def check_rig_options(options: RigOptions, suffix: str | None = None) -> RigOpti
     if suffix is None or options.is_default:
         return options
     suffix = suffix.lower()
+    given = (("--rig", options.rig) if options.rig != "freewalk" else
+             ("--rest", options.rest) if options.rest not in (None, "model") else
+             ("--root-bone", True))
     if suffix not in (".bvh", ".glb", ".fbx"):
-        raise ParameterError("--rig/--rest/--root-bone", suffix,
-                             "a .bvh, .glb or .fbx output (a rig is a skeleton file's)")
+        raise ParameterError(given[0], given[1], f"a .bvh, .glb or .fbx output (a rig is a "
+                             f"skeleton file's; not a {suffix})")
     if suffix == ".bvh" and (options.root_bone or options.rig == "ue5"):
-        raise ParameterError("--rig/--root-bone", "ue5" if options.rig == "ue5" else "Root",
-                             "a .glb or .fbx output: a root bone under the pelvis needs the "
-                             "pelvis's translation animated, which a BVH joint cannot carry")
+        name, value = ("--rig", "ue5") if options.rig == "ue5" else ("--root-bone", True)
+        raise ParameterError(name, value, "a .glb or .fbx output: a root bone under the "
+                             "pelvis needs the pelvis's translation animated, which a BVH "
+                             "joint cannot carry")
     return options
 
 
