@@ -22,12 +22,15 @@ import pytest
 
 from freewalk.cli import main
 from freewalk.errors import ParameterError
+from freewalk.io import bvh as bvh_module
+from freewalk.io import gltf as gltf_module
 from freewalk.io.bvh import write_bvh
 from freewalk.io.fbx import write_fbx
 from freewalk.io.gltf import write_glb
 from freewalk.io.rigs import RigOptions
 from freewalk.model.skeleton import JOINT_INDEX, JOINTS, PARENTS
-from freewalk.walking.clip import Motion, walk_clip
+from freewalk.walking import clip as clip_module
+from freewalk.walking.clip import Motion, walk_chunks, walk_clip
 from freewalk.walking.schedule import Schedule
 
 C = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
@@ -384,3 +387,19 @@ def test_blender_imports_every_rig(clip: Motion, tmp_path: Path) -> None:
             assert stance.sum() > 10
             drift = np.abs(heads[name][stance] - expected(clip, name)[stance]).max()
             assert drift < MM, (path.name, name, drift)
+
+
+@pytest.mark.parametrize("ext", [".bvh", ".glb"])
+def test_streamed_rig_export_is_the_same_file(tmp_path: Path, ext: str,
+                                              monkeypatch: pytest.MonkeyPatch) -> None:
+    # a stream of chunks (16 frames) is retargeted chunk by chunk: the bytes of the clip in
+    # memory
+    write, read = READERS[ext]
+    rig = RigOptions(rig="mixamo")
+    vr = Schedule.constant(1.2)
+    whole = write(walk_clip(1.5, 30, vr=vr), tmp_path / f"whole{ext}", rig=rig)
+    for module in (clip_module, bvh_module, gltf_module):
+        monkeypatch.setattr(module, "CHUNK_FRAMES", 16)
+    streamed = write(walk_chunks(1.5, 30, vr=vr), tmp_path / f"chunks{ext}", rig=rig)
+    assert whole.read_bytes() == streamed.read_bytes()
+    assert len(read(streamed)[0]) == len(MIXAMO_PARENTS)

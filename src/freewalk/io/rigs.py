@@ -43,7 +43,7 @@ import numpy as np
 from freewalk.checks import FloatArray
 from freewalk.errors import ParameterError
 from freewalk.model.rotations import axis_rotation
-from freewalk.model.skeleton import END_SITES, JOINT_INDEX, JOINTS, Skeleton
+from freewalk.model.skeleton import END_SITES, JOINT_INDEX, JOINTS, PARENTS, Skeleton
 
 if TYPE_CHECKING:
     from freewalk.walking.clip import ClipStream, Motion
@@ -84,8 +84,6 @@ def _sides(left: tuple[Bone, ...], right_of: dict[str, str]) -> tuple[Bone, ...]
 
 
 def _freewalk_bones() -> tuple[Bone, ...]:
-    from freewalk.model.skeleton import PARENTS
-
     return tuple(Bone(n, JOINTS[p] if p >= 0 else None, n) for n, p in zip(JOINTS, PARENTS,
                                                                          strict=True))
 
@@ -302,7 +300,3 @@ def rigged(clip: Motion | ClipStream, layout: Layout) -> Motion | ClipStream:
 
     return replace(stream, chunks=chunks, joints=layout.names)
 
-
-def default_layout(skeleton: Skeleton) -> Layout:
-    """The freewalk rig at the model's rest (the exports' default)."""
-    return make_layout(skeleton)
