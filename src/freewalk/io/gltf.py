@@ -207,7 +207,7 @@ def write_glb(clip: Motion | ClipStream, path: str | Path,
     rig = check_rig_options(rig or RigOptions(), target.suffix)
     layout = make_layout(clip.skeleton, rig)
     stream = as_stream(clip if rig.is_default else rigged(clip, layout), CHUNK_FRAMES)
-    first, last = _check_frames(stream, str(path))
+    first, last = _check_frames(stream, str(path), _bytes_per_frame(layout))
     builder = _Builder()
     ibm_acc = _inverse_bind_matrices(builder, layout.rest)
     mesh = _mesh_primitive(builder, _body_mesh(stream.skeleton, _rest_world(stream.skeleton),
@@ -235,14 +235,20 @@ def write_glb(clip: Motion | ClipStream, path: str | Path,
     return target
 
 
-def _check_frames(stream: ClipStream, shown: str) -> tuple[float, float]:
+def _bytes_per_frame(layout: Layout) -> int:
+    """Bytes of animation per frame of a layout: :data:`BYTES_PER_FRAME` for the default."""
+    return 4 + 12 * len(layout.moving) + 16 * len(layout.names)
+
+
+def _check_frames(stream: ClipStream, shown: str, per_frame: int = BYTES_PER_FRAME
+                  ) -> tuple[float, float]:
     """Refuse a clip a .glb cannot hold (no frames, more than 4 GiB, frame times float32
     cannot tell apart); the first and last frame times."""
     frames = stream.frames
     if frames < 1:
         raise OutputError(f"output={shown!r}: the clip has no frames to write")
     first, last = _time_range(stream, shown)
-    estimate = frames * BYTES_PER_FRAME
+    estimate = frames * per_frame
     if estimate > MAX_GLB_BYTES - FIXED_BYTES:
         raise OutputError(
             f"output={shown!r}: {frames} frames need about {estimate / 2**30:.1f} GiB; "
