@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import io
 import json
-import os
 import struct
 import time
 from collections.abc import Iterator
@@ -21,13 +20,10 @@ import pytest
 
 pytest.importorskip("fastapi", reason="the designer extra is not installed")
 
+from browser import designer_page  # noqa: E402
+
 from freewalk.designer.server import ThreadedServer  # noqa: E402
 from freewalk.model.personify import style_from_dict  # noqa: E402
-
-CHROMIUM = os.environ.get("FREEWALK_CHROMIUM", "/usr/bin/chromium")
-ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking",
-        "--disable-component-update", "--disable-sync", "--no-first-run",
-        "--use-angle=swiftshader", "--enable-unsafe-swiftshader"]
 
 
 @pytest.fixture(scope="module")
@@ -38,28 +34,9 @@ def server() -> Iterator[ThreadedServer]:
 
 @pytest.fixture(scope="module")
 def page(server: ThreadedServer) -> Iterator[Any]:
-    if not Path(CHROMIUM).is_file():
-        pytest.fail(f"chromium is missing at {CHROMIUM}: install it (apt-get install -y "
-                    "chromium) to run the designer's browser test", pytrace=False)
-    try:
-        from playwright.sync_api import sync_playwright
-    except ImportError:
-        pytest.fail("the Python package playwright is missing (pip install -e '.[dev]')",
-                    pytrace=False)
-    with sync_playwright() as pw:
-        browser = pw.chromium.launch(executable_path=CHROMIUM, headless=True, args=ARGS)
-        context = browser.new_context(viewport={"width": 1280, "height": 800},
-                                      accept_downloads=True)
-        pg = context.new_page()
-        errors: list[str] = []
-        pg.on("pageerror", lambda exc: errors.append(str(exc)))
-        pg.goto(server.url)
-        pg.wait_for_function("window.freewalk && window.freewalk.ready && "
-                             "window.freewalk.frame && window.freewalk.plots.data",
-                             timeout=20_000)
+    with designer_page(server.url, "window.freewalk && window.freewalk.ready && "
+                       "window.freewalk.frame && window.freewalk.plots.data") as pg:
         yield pg
-        browser.close()
-    assert not errors, f"errors in the page: {errors}"
 
 
 def text(page: Any, selector: str) -> float:

@@ -10,7 +10,6 @@ from __future__ import annotations
 import asyncio
 import http.client
 import json
-import os
 import time
 import urllib.error
 import urllib.request
@@ -22,6 +21,8 @@ import numpy as np
 import pytest
 
 pytest.importorskip("fastapi", reason="the designer extra is not installed")
+
+from browser import designer_page  # noqa: E402
 
 from freewalk.designer.server import ThreadedServer  # noqa: E402
 from freewalk.designer.timeline import (  # noqa: E402
@@ -43,10 +44,6 @@ from freewalk.walking.take import Key, load_take, parse_take, render_take  # noq
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "examples" / "take.json"
-CHROMIUM = os.environ.get("FREEWALK_CHROMIUM", "/usr/bin/chromium")
-ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking",
-        "--disable-component-update", "--disable-sync", "--no-first-run",
-        "--use-angle=swiftshader", "--enable-unsafe-swiftshader"]
 SENT_ROUNDING = 0.5e-4
 """The page gets positions rounded to 0.1 mm (half of it either way)."""
 
@@ -262,26 +259,9 @@ def test_the_timeline_needs_the_page_s_origin(server: ThreadedServer) -> None:
 
 @pytest.fixture(scope="module")
 def page(server: ThreadedServer) -> Iterator[Any]:
-    if not Path(CHROMIUM).is_file():
-        pytest.fail(f"chromium is missing at {CHROMIUM}: install it (apt-get install -y "
-                    "chromium)", pytrace=False)
-    from playwright.sync_api import sync_playwright
-
-    with sync_playwright() as pw:
-        browser = pw.chromium.launch(executable_path=CHROMIUM, headless=True, args=ARGS)
-        context = browser.new_context(viewport={"width": 1280, "height": 800},
-                                      accept_downloads=True)
-        pg = context.new_page()
-        errors: list[str] = []
-        pg.on("pageerror", lambda exc: errors.append(str(exc)))
-        pg.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
-        pg.errors = errors  # (a test that provokes a refused request takes its line out)
-        pg.goto(server.url)
-        pg.wait_for_function("window.freewalk && window.freewalk.ready && window.freewalk.frame",
-                             timeout=20_000)
+    with designer_page(server.url, "window.freewalk && window.freewalk.ready && "
+                       "window.freewalk.frame", console_errors=True) as pg:
         yield pg
-        browser.close()
-    assert not errors, f"errors in the page: {errors}"
 
 
 def load_example(page: Any) -> None:
