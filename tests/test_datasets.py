@@ -191,9 +191,9 @@ def test_worker_killed_mid_run_loses_no_clip(tmp_path: Path) -> None:
     rows = _rows_per_clip(out, clips)
     assert all(rows[i] == list(range(6000)) for i in range(clips))
     last = ds.metadata.iloc[clips - 1].to_dict()
-    # (the same clip computed again by another process, after the kill: equal to rounding,
-    # 1e-12 m; NumPy's pairwise sums may round the last bit differently with the arrays'
-    # alignment in another process, 7e-15 m seen once in a loaded full run)
+    # (the clip computed again by another worker after the kill: equal to rounding, 1e-12 m;
+    # once in a loaded full run it differed from the local one by 7e-15 m, in the last bits,
+    # a cause not yet found: see the closing note of session 6)
     np.testing.assert_allclose(ds.clip(clips - 1).positions,
                                _local(last, duration, fps).positions, rtol=0, atol=1e-12)
 
