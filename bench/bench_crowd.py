@@ -11,11 +11,18 @@ One line per case, after the machine's description:
 * cold start: importing freewalk and the first step of a fresh process (numba loading its
   cached kernels), measured in a subprocess.
 
+Every line of a run uses the thread count the first line prints (``--threads``, else
+``FREEWALK_THREADS``, else every core numba allows; freewalk.threads). ``--kernels`` prints,
+instead of the cases above, each compiled kernel's time per row on 1 thread and on every
+thread, with its parallel threshold lifted so the parallel loop runs at every size (what
+the thresholds are measured from), and forward kinematics and the trajectories' evaluation
+in float32 against float64 on 10,000 rows.
+
 Targets (issue 12, one core): constraint 0 crowd of 10,000 >= 2,000,000 walker-frames/s,
 constraint 3 >= 300,000; Walker step mean < 150 us (constraint 0) and < 1 ms (3);
 Crowd(10_000) < 0.5 s; state < 4 KB per walker.
 
-Usage: ``python bench/bench_crowd.py [--quick] [--no-cold]``.
+Usage: ``python bench/bench_crowd.py [--quick] [--no-cold] [--threads N] [--kernels]``.
 """
 
 from __future__ import annotations
@@ -27,6 +34,7 @@ import platform
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -36,7 +44,8 @@ TARGETS = {0: 2_000_000.0, 3: 300_000.0}
 
 
 def machine() -> str:
-    """CPU model, logical cores, Python, NumPy and numba versions."""
+    """CPU model, logical cores, Python, NumPy and numba versions, the threads used, and the
+    load average (other processes share the machine)."""
     cpu = platform.processor() or "?"
     try:
         with open("/proc/cpuinfo") as fh:
@@ -46,16 +55,15 @@ def machine() -> str:
                     break
     except OSError:
         pass
-    try:
-        import numba
+    import numba
 
-        nb = numba.__version__
-        threads = numba.config.NUMBA_NUM_THREADS
-    except ImportError:
-        nb, threads = "absent", 0
+    from freewalk import threads
+
+    load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
     return (f"machine: {cpu}, {os.cpu_count()} logical cores, {platform.system()} "
             f"{platform.release()}; Python {platform.python_version()}, NumPy {np.__version__}, "
-            f"numba {nb} ({threads} threads)")
+            f"numba {numba.__version__}; "
+            f"threads {threads.get_threads()} of {threads.max_threads()}; load average {load}")
 
 
 def nbytes(obj: Any, seen: set[int] | None = None) -> int:
@@ -128,18 +136,142 @@ COLD = ("import time; t0 = time.perf_counter(); from freewalk.walking.crowd impo
 
 
 def cold_start() -> tuple[float, float]:
-    """(import, first Walker and step) seconds in a fresh process (kernels cached on disk)."""
+    """(import, first Walker and step) seconds in a fresh process (kernels cached on disk),
+    with this run's thread count."""
+    from freewalk import threads
+
+    env = dict(os.environ, FREEWALK_THREADS=str(threads.get_threads()))
     out = subprocess.run([sys.executable, "-c", COLD], check=True, capture_output=True,
-                         text=True).stdout.split()
+                         text=True, env=env).stdout.split()
     return float(out[0]), float(out[1])
+
+
+def layer() -> str:
+    """numba's threading layer, once a parallel kernel has started it."""
+    import numba
+
+    try:
+        return f"numba threading layer: {numba.threading_layer()}"
+    except ValueError:
+        return "numba threading layer: not started (every kernel ran serially)"
+
+
+def best_time(fn: Callable[[], object], reps: int, rounds: int = 5) -> float:
+    """Best over ``rounds`` of the mean wall time of ``reps`` calls, seconds."""
+    fn()
+    best = np.inf
+    for _ in range(rounds):
+        t0 = time.perf_counter()
+        for _ in range(reps):
+            fn()
+        best = min(best, (time.perf_counter() - t0) / reps)
+    return float(best)
+
+
+def kernel_inputs(n: int, dtype: type = np.float64) -> dict[str, Callable[[], object]]:
+    """One call of each compiled kernel on ``n`` rows of a crowd's data (the crowd's first
+    pose, its trajectories and the correction's tasks of random legs), by name."""
+    from freewalk.model import fk_kernel, pose_kernel, skeleton
+    from freewalk.model.trajectories import kernel as trajectory_kernel
+    from freewalk.model.trajectories import load_table, packed
+    from freewalk.walking.correct import LEG_GEOMETRY
+    from freewalk.walking.ik import N_DOF, Tasks, leg_fk, solve
+
+    rng = np.random.default_rng(0)
+    sk = skeleton.make_skeleton(1.8)
+    parents = np.asarray(sk.parents, np.int64)
+    offsets = np.ascontiguousarray(sk.offsets, dtype=dtype)
+    traj = np.ascontiguousarray(rng.uniform(-20.0, 40.0, (n, 19)))
+    local = np.empty((n, len(parents), 3, 3))
+    pose_kernel.local_rows(traj, traj, np.zeros((n, 2, 7)), local)
+    local = local.astype(dtype)
+    root = rng.normal(size=(n, 3)).astype(dtype)
+    pos, rot = np.empty((n, len(parents), 3), dtype), np.empty((n, len(parents), 3, 3), dtype)
+    table = [a.astype(dtype) if a.dtype == np.float64 else a
+             for a in packed(load_table())]
+    tl, vr = rng.uniform(0, 1, n).astype(dtype), rng.uniform(0.3, 2.5, n).astype(dtype)
+    ds, out = np.full(n, 0.6, dtype), np.empty((n, 19), dtype)
+    calls: dict[str, Callable[[], object]] = {
+        "forward kinematics": lambda: fk_kernel.fk_rows(parents, offsets, local, root, pos,
+                                                        rot),
+        "trajectories": lambda: trajectory_kernel.evaluate_rows(*table, tl, vr, ds, out),
+    }
+    if dtype is not np.float64:
+        return calls
+    q = np.radians(rng.uniform(-20, 40, (n, 2, N_DOF)))
+    rr = np.broadcast_to(np.eye(3), (n, 3, 3))
+    h = np.full(n, 1.8)
+    sites = leg_fk(LEG_GEOMETRY, root, rr, q, h).sites
+    tasks = Tasks(point=sites + rng.normal(size=(n, 2, 4, 3)) * 0.03,
+                  point_w=np.ones((n, 2, 4)), height=np.zeros((n, 2, 4)),
+                  height_w=np.zeros((n, 2, 4)), pitch=np.zeros((n, 2)),
+                  pitch_w=np.ones((n, 2)), lateral=np.broadcast_to([0.0, 1.0, 0.0], (n, 2, 3)),
+                  yaw_w=np.ones((n, 2)), toe_yaw=np.zeros((n, 2)), roll=np.zeros((n, 2)),
+                  roll_w=np.ones((n, 2)))
+    on = np.ones((n, 2))
+    calls["local rotations"] = lambda: pose_kernel.local_rows(traj, traj, q, local)
+    calls["IK solve (6 iterations)"] = lambda: solve(LEG_GEOMETRY, root, rr, h, q, tasks, on,
+                                                     iterations=6)
+    return calls
+
+
+THRESHOLDS = (("freewalk.model.fk_kernel", "PARALLEL_ROWS"),
+              ("freewalk.model.pose_kernel", "PARALLEL_ROWS"),
+              ("freewalk.model.trajectories.kernel", "PARALLEL_ROWS"),
+              ("freewalk.walking.ik_kernel", "SOLVE_PARALLEL_ROWS"),
+              ("freewalk.walking.ik_kernel", "FK_PARALLEL_ROWS"))
+
+
+def kernel_cases(sizes: list[int]) -> None:
+    """Each kernel's microseconds per row on one thread and on every thread (thresholds
+    lifted), then float32 against float64."""
+    import importlib
+
+    from freewalk import threads
+
+    for module, name in THRESHOLDS:
+        setattr(importlib.import_module(module), name, 1)
+    top = threads.max_threads()
+    for n in sizes:
+        calls = kernel_inputs(n)
+        reps = max(3, min(2000, 20_000 // n))
+        for what, call in calls.items():
+            times = []
+            for count in (1, top):
+                threads.set_threads(count)
+                times.append(best_time(call, reps if "IK" not in what else max(1, reps // 20)))
+            print(f"kernel {what:<24} n={n:>6,}: 1 thread {1e6 * times[0] / n:8.3f} us/row, "
+                  f"{top} threads {1e6 * times[1] / n:8.3f} us/row "
+                  f"({times[0] / times[1]:.2f}x)")
+    n = 10_000
+    for count in (1, top):
+        threads.set_threads(count)
+        wide, narrow = kernel_inputs(n), kernel_inputs(n, np.float32)
+        for what in narrow:
+            t64, t32 = best_time(wide[what], 20), best_time(narrow[what], 20)
+            print(f"kernel {what:<24} n={n:>6,} {count} thread(s): float64 {1e3 * t64:7.3f} ms, "
+                  f"float32 {1e3 * t32:7.3f} ms ({t64 / t32:.2f}x)")
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="skip n = 100,000, shorter runs")
     ap.add_argument("--no-cold", action="store_true", help="skip the cold-start subprocess")
+    ap.add_argument("--threads", type=int, default=None,
+                    help="CPU threads of the compiled kernels (default: FREEWALK_THREADS, "
+                    "else all)")
+    ap.add_argument("--kernels", action="store_true",
+                    help="only the kernels' serial and parallel times, and float32")
     args = ap.parse_args()
+    from freewalk import threads
+
+    if args.threads is not None:
+        threads.set_threads(args.threads)
     print(machine())
+    if args.kernels:
+        kernel_cases([1, 4, 16, 64, 128, 256, 1024, 10_000])
+        print(layer())
+        return
     if not args.no_cold:
         cold_start()  # the first run fills the on-disk cache if it is empty
         imp, first = cold_start()
@@ -176,6 +308,7 @@ def main() -> None:
     per = (nbytes(c.model) + nbytes(c.state)) / c.n
     print(f"state: {per:,.0f} bytes per walker (model + state arrays, n = 1,000) "
           f"[target < 4 KB] {'ok' if per < 4096 else 'MISSED'}")
+    print(layer())
 
 
 if __name__ == "__main__":

@@ -8,6 +8,8 @@ amplified by the damped systems' conditioning (about 1e-11 rad), so 1e-9 is asse
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 import pytest
 from hypothesis import given
@@ -193,3 +195,28 @@ def test_kernel_jacobian_matches_finite_differences(toe_yaw: float) -> None:
     numeric_dz = -(_kernel_errors(root + up, root_rot, q, h, tasks)[0]
                    - _kernel_errors(root - up, root_rot, q, h, tasks)[0]) / (2 * eps)
     np.testing.assert_allclose(jac[..., 7], numeric_dz, atol=1e-6)
+
+
+@pytest.mark.parametrize("blocks", [1, 2, 3, 7])
+def test_parallel_blocks_give_the_serial_result(blocks: int,
+                                                monkeypatch: pytest.MonkeyPatch) -> None:
+    """The rows split into ``blocks`` blocks, each with its own scratch, solve and place the
+    legs exactly as the serial loop does (and as the NumPy reference, to TOL)."""
+    rng = np.random.default_rng(11)
+    n = 41  # not a multiple of any block count above
+    root, root_rot, h, q_coach, tasks, active = _batch(n, rng, reach=0.05)
+    q_start = q_coach + rng.normal(size=q_coach.shape) * 0.2
+    args = (LEG_GEOMETRY, root, root_rot, h, q_coach, tasks, active, q_start)
+    serial, serial_fk = solve(*args), leg_fk(LEG_GEOMETRY, root, root_rot, q_start, h)
+
+    def split(_serial: object, parallel: Callable[..., None], _rows: int, _threshold: int,
+              *kernel_args: object) -> None:
+        parallel(blocks, *kernel_args)
+
+    monkeypatch.setattr(ik_kernel, "run", split)
+    split_sol, split_fk = solve(*args), leg_fk(LEG_GEOMETRY, root, root_rot, q_start, h)
+    for field in ("q", "dz", "residual"):
+        np.testing.assert_array_equal(getattr(split_sol, field), getattr(serial, field))
+    for field in ("sites", "axes", "pivots", "foot_x", "toe_x", "foot_y"):
+        np.testing.assert_array_equal(getattr(split_fk, field), getattr(serial_fk, field))
+    _assert_same(split_sol, reference_solve(*args))

@@ -4,9 +4,9 @@ sites, one batch row at a time.
 :mod:`freewalk.model.skeleton` holds the skeleton and the typed entry points
 (:func:`freewalk.model.skeleton.forward_kinematics`,
 :func:`freewalk.model.skeleton.site_positions`) and
-imports this module on first use, so that numba loads only when a pose is computed. Rows run
-on one thread (as :mod:`freewalk.walking.ik_kernel`'s do, for the same reason: the designer computes
-poses from several Python threads).
+imports this module on first use, so that numba loads only when a pose is computed. Each
+entry point here runs its rows serially or split between threads (:func:`freewalk.threads.run`,
+the same result either way).
 
 Layouts (float64, C-contiguous; N rows of the flattened batch, J joints): ``parents`` (J,)
 int64, ``offsets`` (J, 3), local rotations ``local`` (N, J, 3, 3), root positions ``root``
@@ -21,8 +21,15 @@ from typing import Any, TypeVar, cast
 import numba
 
 from freewalk.checks import FloatArray, IntArray
+from freewalk.threads import run
 
 F = TypeVar("F", bound=Callable[..., Any])
+
+PARALLEL_ROWS = 128
+"""Rows from which the parallel kernels here pay. A row of forward kinematics costs about
+0.5 us (21 joints); on the 2-core machine of docs/performance.md ("Threads") two threads
+took as long as one at 16 rows, 10 % less at 64, 20 % less at 128 and half at 256 and
+above: below 128 rows the second thread's start and wake-up eat most of what it saves."""
 
 
 def jit(f: F) -> F:
@@ -30,6 +37,18 @@ def jit(f: F) -> F:
     NumPy's float semantics (no exception on a division by zero), keeping ``f``'s signature
     for the type checker (numba has no type stubs)."""
     return cast(F, numba.njit(cache=True, error_model="numpy")(f))
+
+
+def parallel_jit(f: F) -> F:
+    """:func:`jit` with numba's parallel loops: ``numba.prange`` in ``f`` splits its
+    iterations between threads."""
+    return cast(F, numba.njit(cache=True, error_model="numpy", parallel=True)(f))
+
+
+@jit
+def _block(b: int, blocks: int, n: int) -> tuple[int, int]:
+    """Rows [lo, hi) of block ``b`` when ``n`` rows are split into ``blocks`` blocks."""
+    return b * n // blocks, (b + 1) * n // blocks
 
 
 @jit
@@ -47,38 +66,98 @@ def _joint(r: int, j: int, p: int, offsets: FloatArray, local: FloatArray, pos: 
 
 
 @jit
-def fk_rows(parents: IntArray, offsets: FloatArray, local: FloatArray, root: FloatArray,
-            pos: FloatArray, rot: FloatArray) -> None:
-    """Every joint of every row, parents first: the root takes ``root`` and its local
+def _fk_row(r: int, parents: IntArray, offsets: FloatArray, local: FloatArray,
+            root: FloatArray, pos: FloatArray, rot: FloatArray) -> None:
+    """Every joint of row ``r``, parents first: the root takes ``root`` and its local
     rotation (its world orientation), each other joint composes with its parent."""
-    n, joints = local.shape[0], local.shape[1]
-    for r in range(n):
-        for a in range(3):
-            pos[r, 0, a] = root[r, a]
-            for b in range(3):
-                rot[r, 0, a, b] = local[r, 0, a, b]
-        for j in range(1, joints):
-            _joint(r, j, parents[j], offsets, local, pos, rot)
+    for a in range(3):
+        pos[r, 0, a] = root[r, a]
+        for b in range(3):
+            rot[r, 0, a, b] = local[r, 0, a, b]
+    for j in range(1, local.shape[1]):
+        _joint(r, j, parents[j], offsets, local, pos, rot)
 
 
 @jit
-def fk_update_rows(parents: IntArray, offsets: FloatArray, local: FloatArray,
+def _fk_serial(parents: IntArray, offsets: FloatArray, local: FloatArray, root: FloatArray,
+               pos: FloatArray, rot: FloatArray) -> None:
+    for r in range(local.shape[0]):
+        _fk_row(r, parents, offsets, local, root, pos, rot)
+
+
+@parallel_jit
+def _fk_parallel(blocks: int, parents: IntArray, offsets: FloatArray, local: FloatArray,
+                 root: FloatArray, pos: FloatArray, rot: FloatArray) -> None:
+    for b in numba.prange(blocks):
+        lo, hi = _block(b, blocks, local.shape[0])
+        for r in range(lo, hi):
+            _fk_row(r, parents, offsets, local, root, pos, rot)
+
+
+def fk_rows(parents: IntArray, offsets: FloatArray, local: FloatArray, root: FloatArray,
+            pos: FloatArray, rot: FloatArray) -> None:
+    """Every joint of every row into ``pos`` and ``rot`` (:func:`_fk_row`)."""
+    run(_fk_serial, _fk_parallel, local.shape[0], PARALLEL_ROWS,
+        parents, offsets, local, root, pos, rot)
+
+
+@jit
+def _update_serial(parents: IntArray, offsets: FloatArray, local: FloatArray,
                    joints: IntArray, pos: FloatArray, rot: FloatArray) -> None:
-    """Recompute only ``joints`` (parents first, the root excluded) of an earlier result, in
-    place: the other joints are unchanged."""
     for r in range(local.shape[0]):
         for j in joints:
             _joint(r, j, parents[j], offsets, local, pos, rot)
 
 
+@parallel_jit
+def _update_parallel(blocks: int, parents: IntArray, offsets: FloatArray,
+                     local: FloatArray, joints: IntArray, pos: FloatArray,
+                     rot: FloatArray) -> None:
+    for b in numba.prange(blocks):
+        lo, hi = _block(b, blocks, local.shape[0])
+        for r in range(lo, hi):
+            for j in joints:
+                _joint(r, j, parents[j], offsets, local, pos, rot)
+
+
+def fk_update_rows(parents: IntArray, offsets: FloatArray, local: FloatArray,
+                   joints: IntArray, pos: FloatArray, rot: FloatArray) -> None:
+    """Recompute only ``joints`` (parents first, the root excluded) of an earlier result, in
+    place: the other joints are unchanged."""
+    run(_update_serial, _update_parallel, local.shape[0], PARALLEL_ROWS,
+        parents, offsets, local, joints, pos, rot)
+
+
 @jit
+def _site_row(r: int, joint: IntArray, offsets: FloatArray, pos: FloatArray, rot: FloatArray,
+              out: FloatArray) -> None:
+    """Row ``r``'s sites: site k at pos[joint k] + rot[joint k] offsets[k]."""
+    for k in range(joint.shape[0]):
+        j = joint[k]
+        for a in range(3):
+            out[r, k, a] = pos[r, j, a] + (rot[r, j, a, 0] * offsets[k, 0]
+                                           + rot[r, j, a, 1] * offsets[k, 1]
+                                           + rot[r, j, a, 2] * offsets[k, 2])
+
+
+@jit
+def _site_serial(joint: IntArray, offsets: FloatArray, pos: FloatArray, rot: FloatArray,
+                 out: FloatArray) -> None:
+    for r in range(pos.shape[0]):
+        _site_row(r, joint, offsets, pos, rot, out)
+
+
+@parallel_jit
+def _site_parallel(blocks: int, joint: IntArray, offsets: FloatArray, pos: FloatArray,
+                   rot: FloatArray, out: FloatArray) -> None:
+    for b in numba.prange(blocks):
+        lo, hi = _block(b, blocks, pos.shape[0])
+        for r in range(lo, hi):
+            _site_row(r, joint, offsets, pos, rot, out)
+
+
 def site_rows(joint: IntArray, offsets: FloatArray, pos: FloatArray, rot: FloatArray,
               out: FloatArray) -> None:
     """``out`` (N, S, 3): site k of each row at pos[joint k] + rot[joint k] offsets[k]."""
-    for r in range(pos.shape[0]):
-        for k in range(joint.shape[0]):
-            j = joint[k]
-            for a in range(3):
-                out[r, k, a] = pos[r, j, a] + (rot[r, j, a, 0] * offsets[k, 0]
-                                               + rot[r, j, a, 1] * offsets[k, 1]
-                                               + rot[r, j, a, 2] * offsets[k, 2])
+    run(_site_serial, _site_parallel, pos.shape[0], PARALLEL_ROWS,
+        joint, offsets, pos, rot, out)

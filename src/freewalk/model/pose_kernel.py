@@ -1,7 +1,9 @@
 """Compiled (numba) kernels of the local joint rotations (:mod:`freewalk.model.pose`), one batch row
 at a time: the pelvis, the trunk, the arms, the coach legs (5.1 C) and the legs' rotations
 from their joint angles. :mod:`freewalk.model.pose` holds the mapping's documentation and the typed
-entry points and imports this module on first use.
+entry points and imports this module on first use. Each entry point here runs its rows
+serially or split between threads in blocks, each block with its own scratch
+(:func:`freewalk.threads.run`, the same result either way).
 
 Layouts (float64, C-contiguous; N rows): trajectories ``traj`` (N, 19) in the column order of
 :mod:`freewalk.model.trajectories.kernel` (degrees and leg lengths, the paper's signs); leg angles
@@ -13,10 +15,12 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 
 from freewalk.checks import FloatArray
-from freewalk.model.fk_kernel import jit
+from freewalk.model.fk_kernel import jit, parallel_jit
+from freewalk.threads import run
 
 # trajectory columns (freewalk.model.trajectories.kernel)
 TILT, LIST, TORSION, THORAX = 3, 4, 5, 6
@@ -28,6 +32,10 @@ FOREARM = (7, 11)
 UPLEG, LEG, FOOT, TOEBASE = (13, 17), (14, 18), (15, 19), (16, 20)
 SIGN = (1.0, -1.0)
 """+1 left, -1 right."""
+PARALLEL_ROWS = 128
+"""Rows from which the parallel kernels here pay: a row of local rotations costs about as
+much as one of forward kinematics (:data:`freewalk.model.fk_kernel.PARALLEL_ROWS`, measured
+there), a few tenths of a microsecond."""
 
 
 @jit
@@ -72,18 +80,24 @@ def dot_columns(a: FloatArray, i: int, b: FloatArray, j: int) -> float:
 
 
 @jit
-def coach_rows(traj: FloatArray, adduction: FloatArray, opening: FloatArray,
-               turn: FloatArray, q: FloatArray) -> None:
-    """The coach legs q (N, 2, 7) radians: the thigh held in the body frame as the tilted
-    pelvis, then adduction ``adduction`` (N,) degrees towards the midline, hip flexion and
-    the opening yaw s ``opening`` (N,) degrees + ``turn`` (N, 2) radians, taken relative to
-    the pelvis and split as Rx(a) Ry(b) Rz(c) (:func:`freewalk.model.rotations.xyz_angles`) into
-    adduction -s a, flexion -b and rotation s c; knee, ankle and toe flexion as they are;
-    inversion 0."""
+def _block(r: int, blocks: int, n: int) -> tuple[int, int]:
+    """Rows [lo, hi) of block ``r`` when ``n`` rows are split into ``blocks`` blocks."""
+    return r * n // blocks, (r + 1) * n // blocks
+
+
+@jit
+def _coach_block(lo: int, hi: int, traj: FloatArray, adduction: FloatArray,
+                 opening: FloatArray, turn: FloatArray, q: FloatArray) -> None:
+    """The coach legs q (N, 2, 7) radians of rows ``lo`` to ``hi``: the thigh held in the
+    body frame as the tilted pelvis, then adduction ``adduction`` (N,) degrees towards the
+    midline, hip flexion and the opening yaw s ``opening`` (N,) degrees + ``turn`` (N, 2)
+    radians, taken relative to the pelvis and split as Rx(a) Ry(b) Rz(c)
+    (:func:`freewalk.model.rotations.xyz_angles`) into adduction -s a, flexion -b and
+    rotation s c; knee, ankle and toe flexion as they are; inversion 0."""
     pelvis = np.empty((3, 3))
     thigh = np.empty((3, 3))
     scratch = np.empty(3)
-    for r in range(traj.shape[0]):
+    for r in range(lo, hi):
         row = traj[r]
         pelvis_into(row, pelvis, scratch)
         for k in range(2):
@@ -109,6 +123,28 @@ def coach_rows(traj: FloatArray, adduction: FloatArray, opening: FloatArray,
 
 
 @jit
+def _coach_serial(traj: FloatArray, adduction: FloatArray, opening: FloatArray,
+                  turn: FloatArray, q: FloatArray) -> None:
+    _coach_block(0, traj.shape[0], traj, adduction, opening, turn, q)
+
+
+@parallel_jit
+def _coach_parallel(blocks: int, traj: FloatArray, adduction: FloatArray,
+                    opening: FloatArray, turn: FloatArray, q: FloatArray) -> None:
+    n = traj.shape[0]
+    for b in numba.prange(blocks):
+        lo, hi = _block(b, blocks, n)
+        _coach_block(lo, hi, traj, adduction, opening, turn, q)
+
+
+def coach_rows(traj: FloatArray, adduction: FloatArray, opening: FloatArray,
+               turn: FloatArray, q: FloatArray) -> None:
+    """The coach legs q (N, 2, 7) radians of every row (:func:`_coach_block`)."""
+    run(_coach_serial, _coach_parallel, traj.shape[0], PARALLEL_ROWS,
+        traj, adduction, opening, turn, q)
+
+
+@jit
 def legs_into(q: FloatArray, local: FloatArray, scratch: FloatArray) -> None:
     """One row's leg joints from q (2, 7) radians: UpLeg Rx(-s add) Ry(-flex) Rz(s rot),
     Leg Ry(knee), Foot Ry(-ankle) Rx(-s inversion), ToeBase Ry(-toe)."""
@@ -126,23 +162,41 @@ def legs_into(q: FloatArray, local: FloatArray, scratch: FloatArray) -> None:
 
 
 @jit
-def leg_rows(q: FloatArray, local: FloatArray) -> None:
-    """The leg joints of every row from q (N, 2, 7), in place in ``local``."""
+def _leg_block(lo: int, hi: int, q: FloatArray, local: FloatArray) -> None:
+    """The leg joints of rows ``lo`` to ``hi`` from q (N, 2, 7), in place in ``local``."""
     scratch = np.empty(3)
-    for r in range(q.shape[0]):
+    for r in range(lo, hi):
         legs_into(q[r], local[r], scratch)
 
 
 @jit
-def local_rows(traj: FloatArray, reference: FloatArray, q: FloatArray,
-               local: FloatArray) -> None:
-    """Every joint's local rotation (N, 21, 3, 3): the pelvis of ``traj`` at the root, the
-    Spine undoing the pelvis of ``reference`` (transposed), the Chest by the thorax torsion and
-    the Neck back, the shoulder and elbow flexions Ry(-a), the legs from ``q``, identity
-    elsewhere."""
+def _leg_serial(q: FloatArray, local: FloatArray) -> None:
+    _leg_block(0, q.shape[0], q, local)
+
+
+@parallel_jit
+def _leg_parallel(blocks: int, q: FloatArray, local: FloatArray) -> None:
+    n = q.shape[0]
+    for b in numba.prange(blocks):
+        lo, hi = _block(b, blocks, n)
+        _leg_block(lo, hi, q, local)
+
+
+def leg_rows(q: FloatArray, local: FloatArray) -> None:
+    """The leg joints of every row from q (N, 2, 7), in place in ``local``."""
+    run(_leg_serial, _leg_parallel, q.shape[0], PARALLEL_ROWS, q, local)
+
+
+@jit
+def _local_block(lo: int, hi: int, traj: FloatArray, reference: FloatArray, q: FloatArray,
+                 local: FloatArray) -> None:
+    """Every joint's local rotation (N, 21, 3, 3) of rows ``lo`` to ``hi``: the pelvis of
+    ``traj`` at the root, the Spine undoing the pelvis of ``reference`` (transposed), the
+    Chest by the thorax torsion and the Neck back, the shoulder and elbow flexions Ry(-a),
+    the legs from ``q``, identity elsewhere."""
     pelvis = np.empty((3, 3))
     scratch = np.empty(3)
-    for r in range(traj.shape[0]):
+    for r in range(lo, hi):
         row, out = traj[r], local[r]
         for j in range(out.shape[0]):
             for a in range(3):
@@ -162,8 +216,49 @@ def local_rows(traj: FloatArray, reference: FloatArray, q: FloatArray,
 
 
 @jit
+def _local_serial(traj: FloatArray, reference: FloatArray, q: FloatArray,
+                  local: FloatArray) -> None:
+    _local_block(0, traj.shape[0], traj, reference, q, local)
+
+
+@parallel_jit
+def _local_parallel(blocks: int, traj: FloatArray, reference: FloatArray,
+                    q: FloatArray, local: FloatArray) -> None:
+    n = traj.shape[0]
+    for b in numba.prange(blocks):
+        lo, hi = _block(b, blocks, n)
+        _local_block(lo, hi, traj, reference, q, local)
+
+
+def local_rows(traj: FloatArray, reference: FloatArray, q: FloatArray,
+               local: FloatArray) -> None:
+    """Every joint's local rotation (N, 21, 3, 3) of every row (:func:`_local_block`)."""
+    run(_local_serial, _local_parallel, traj.shape[0], PARALLEL_ROWS,
+        traj, reference, q, local)
+
+
+@jit
+def _pelvis_block(lo: int, hi: int, traj: FloatArray, out: FloatArray) -> None:
+    """``out`` (N, 3, 3): the pelvis Rz(torsion) Rx(-list) Ry(-tilt) of rows ``lo`` to
+    ``hi``."""
+    scratch = np.empty(3)
+    for r in range(lo, hi):
+        pelvis_into(traj[r], out[r], scratch)
+
+
+@jit
+def _pelvis_serial(traj: FloatArray, out: FloatArray) -> None:
+    _pelvis_block(0, traj.shape[0], traj, out)
+
+
+@parallel_jit
+def _pelvis_parallel(blocks: int, traj: FloatArray, out: FloatArray) -> None:
+    n = traj.shape[0]
+    for b in numba.prange(blocks):
+        lo, hi = _block(b, blocks, n)
+        _pelvis_block(lo, hi, traj, out)
+
+
 def pelvis_rows(traj: FloatArray, out: FloatArray) -> None:
     """``out`` (N, 3, 3): the pelvis Rz(torsion) Rx(-list) Ry(-tilt) of every row."""
-    scratch = np.empty(3)
-    for r in range(traj.shape[0]):
-        pelvis_into(traj[r], out[r], scratch)
+    run(_pelvis_serial, _pelvis_parallel, traj.shape[0], PARALLEL_ROWS, traj, out)

@@ -26,9 +26,9 @@ and 1 right):
 Each leg has 19 task rows (4 sites x 3 coordinates, 4 site heights, pitch, yaw, roll) and 8
 columns (its 7 DOFs and dz).
 
-The rows run on one thread: numba's default threading layer (workqueue) must not be entered
-from several Python threads at once (the designer exports in threads), and a ``prange`` over
-the 3,600 rows of a minute's clip gained only a fifth on a shared 2-core machine.
+:func:`solve_rows` and :func:`fk_rows` run their rows serially or split between threads in
+blocks, each block with its own scratch (:func:`freewalk.threads.run`, the same result
+either way).
 """
 
 from __future__ import annotations
@@ -41,6 +41,7 @@ import numba
 import numpy as np
 
 from freewalk.checks import FloatArray
+from freewalk.threads import run
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -58,6 +59,20 @@ def _jit(f: F) -> F:
     instead of raising), keeping ``f``'s signature for the type checker (numba has no type
     stubs)."""
     return cast(F, numba.njit(cache=True, error_model="numpy")(f))
+
+
+def _parallel_jit(f: F) -> F:
+    """:func:`_jit` with numba's parallel loops (``numba.prange`` splits its iterations
+    between threads)."""
+    return cast(F, numba.njit(cache=True, error_model="numpy", parallel=True)(f))
+
+
+SOLVE_PARALLEL_ROWS = 8
+"""Rows from which the parallel solve pays: a row's solve (6 iterations) costs about 10 us,
+so two threads gain from a handful of rows on (docs/performance.md, "Threads")."""
+FK_PARALLEL_ROWS = 256
+"""Rows from which the parallel legs' forward kinematics pays: a row costs about a quarter
+of a microsecond (docs/performance.md, "Threads")."""
 
 
 PELVIS_DAMPING = 4.0
@@ -319,14 +334,15 @@ def _schur(m: FloatArray, lam2_dz: float, z_z: float, c: FloatArray) -> float:
 
 
 @_jit
-def solve_rows(geo: FloatArray, root: FloatArray, root_rot: FloatArray, height: FloatArray,
-               q_coach: FloatArray, q_start: FloatArray, dz_start: FloatArray,
-               active: FloatArray, point: FloatArray, site_w: FloatArray, lateral: FloatArray,
-               foot: FloatArray, limits: FloatArray, stiffness: FloatArray,
-               params: FloatArray, q: FloatArray, dz: FloatArray, residual: FloatArray
-               ) -> None:
-    """Correct the legs of N rows towards their tasks (5.2); writes ``q`` (N, 2, 7), ``dz``
-    (N) and ``residual`` (N).
+def _solve_block(lo: int, hi: int, geo: FloatArray, root: FloatArray, root_rot: FloatArray,
+                 height: FloatArray, q_coach: FloatArray, q_start: FloatArray,
+                 dz_start: FloatArray, active: FloatArray, point: FloatArray,
+                 site_w: FloatArray, lateral: FloatArray, foot: FloatArray,
+                 limits: FloatArray, stiffness: FloatArray, params: FloatArray,
+                 q: FloatArray, dz: FloatArray, residual: FloatArray) -> None:
+    """Correct the legs of rows ``lo`` to ``hi`` towards their tasks (5.2); writes their
+    ``q`` (N, 2, 7), ``dz`` (N) and ``residual`` (N). The scratch arrays are allocated once
+    per block.
 
     ``params`` = (iterations, polishing iterations, their damping factor, the damping
     lambda, the attraction towards the coach, allow the pelvis (1) or not (0), the largest
@@ -359,7 +375,7 @@ def solve_rows(geo: FloatArray, root: FloatArray, root_rot: FloatArray, height: 
     rows = np.empty((N_ROWS, N_Q + 2))
     w_rows = np.empty((N_ROWS, N_Q + 1))
     lam2 = damping * damping
-    for n in range(root.shape[0]):
+    for n in range(lo, hi):
         dz[n] = _solve_row(geo, root[n], root_rot[n], height[n], q_coach[n], q_start[n],
                            dz_start[n], active[n], point[n], site_w[n], lateral[n], foot[n],
                            limits, stiffness, iterations, polish, polish_damping, lam2,
@@ -367,6 +383,52 @@ def solve_rows(geo: FloatArray, root: FloatArray, root_rot: FloatArray, height: 
                            sites, frames, axes, pivots, rot, err, w, jac, m, lifted, c, rows,
                            w_rows)
         residual[n] = _residual(err, w)
+
+
+@_jit
+def _block(b: int, blocks: int, n: int) -> tuple[int, int]:
+    """Rows [lo, hi) of block ``b`` when ``n`` rows are split into ``blocks`` blocks."""
+    return b * n // blocks, (b + 1) * n // blocks
+
+
+@_jit
+def _solve_serial(geo: FloatArray, root: FloatArray, root_rot: FloatArray,
+                  height: FloatArray, q_coach: FloatArray, q_start: FloatArray,
+                  dz_start: FloatArray, active: FloatArray, point: FloatArray,
+                  site_w: FloatArray, lateral: FloatArray, foot: FloatArray,
+                  limits: FloatArray, stiffness: FloatArray, params: FloatArray,
+                  q: FloatArray, dz: FloatArray, residual: FloatArray) -> None:
+    _solve_block(0, root.shape[0], geo, root, root_rot, height, q_coach, q_start, dz_start,
+                 active, point, site_w, lateral, foot, limits, stiffness, params, q, dz,
+                 residual)
+
+
+@_parallel_jit
+def _solve_parallel(blocks: int, geo: FloatArray, root: FloatArray, root_rot: FloatArray,
+                    height: FloatArray, q_coach: FloatArray, q_start: FloatArray,
+                    dz_start: FloatArray, active: FloatArray, point: FloatArray,
+                    site_w: FloatArray, lateral: FloatArray, foot: FloatArray,
+                    limits: FloatArray, stiffness: FloatArray, params: FloatArray,
+                    q: FloatArray, dz: FloatArray, residual: FloatArray) -> None:
+    n = root.shape[0]
+    for b in numba.prange(blocks):
+        lo, hi = _block(b, blocks, n)
+        _solve_block(lo, hi, geo, root, root_rot, height, q_coach, q_start, dz_start,
+                     active, point, site_w, lateral, foot, limits, stiffness, params, q, dz,
+                     residual)
+
+
+def solve_rows(geo: FloatArray, root: FloatArray, root_rot: FloatArray, height: FloatArray,
+               q_coach: FloatArray, q_start: FloatArray, dz_start: FloatArray,
+               active: FloatArray, point: FloatArray, site_w: FloatArray, lateral: FloatArray,
+               foot: FloatArray, limits: FloatArray, stiffness: FloatArray,
+               params: FloatArray, q: FloatArray, dz: FloatArray, residual: FloatArray
+               ) -> None:
+    """Correct the legs of N rows towards their tasks (5.2); writes ``q`` (N, 2, 7), ``dz``
+    (N) and ``residual`` (N) (:func:`_solve_block`; ``params`` as it documents)."""
+    run(_solve_serial, _solve_parallel, root.shape[0], SOLVE_PARALLEL_ROWS,
+        geo, root, root_rot, height, q_coach, q_start, dz_start, active, point, site_w,
+        lateral, foot, limits, stiffness, params, q, dz, residual)
 
 
 @_jit
@@ -417,12 +479,32 @@ def _solve_row(geo: FloatArray, root: FloatArray, root_rot: FloatArray, h: float
 
 
 @_jit
+def _fk_serial(geo: FloatArray, root: FloatArray, root_rot: FloatArray, q: FloatArray,
+               height: FloatArray, sites: FloatArray, frames: FloatArray, axes: FloatArray,
+               pivots: FloatArray) -> None:
+    rot = np.empty((7, 3, 3))
+    for n in range(root.shape[0]):
+        fk_row(geo, root[n], root_rot[n], q[n], height[n], sites[n], frames[n], axes[n],
+               pivots[n], rot)
+
+
+@_parallel_jit
+def _fk_parallel(blocks: int, geo: FloatArray, root: FloatArray, root_rot: FloatArray,
+                 q: FloatArray, height: FloatArray, sites: FloatArray, frames: FloatArray,
+                 axes: FloatArray, pivots: FloatArray) -> None:
+    n = root.shape[0]
+    for b in numba.prange(blocks):
+        lo, hi = _block(b, blocks, n)
+        rot = np.empty((7, 3, 3))
+        for r in range(lo, hi):
+            fk_row(geo, root[r], root_rot[r], q[r], height[r], sites[r], frames[r], axes[r],
+                   pivots[r], rot)
+
+
 def fk_rows(geo: FloatArray, root: FloatArray, root_rot: FloatArray, q: FloatArray,
             height: FloatArray, sites: FloatArray, frames: FloatArray, axes: FloatArray,
             pivots: FloatArray) -> None:
     """:func:`fk_row` over N rows: writes ``sites`` (N, 2, 4, 3), ``frames`` (N, 2, 3, 3),
     ``axes`` and ``pivots`` (N, 2, 7, 3)."""
-    rot = np.empty((7, 3, 3))
-    for n in range(root.shape[0]):
-        fk_row(geo, root[n], root_rot[n], q[n], height[n], sites[n], frames[n], axes[n],
-               pivots[n], rot)
+    run(_fk_serial, _fk_parallel, root.shape[0], FK_PARALLEL_ROWS,
+        geo, root, root_rot, q, height, sites, frames, axes, pivots)

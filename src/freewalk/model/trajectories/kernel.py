@@ -1,7 +1,9 @@
 """Compiled (numba) kernels of the trajectories (Boulic, Magnenat-Thalmann and Thalmann 1990,
 3.4, 3.5, Appendices A and B), one sample at a time: the Appendix A formulas, the periodic
 zero-slope Hermite curves through the Appendix B control points, and :func:`evaluate_rows`,
-every trajectory of a batch in one pass.
+every trajectory of a batch in one pass. Each batch entry point runs its rows serially or
+split between threads in blocks, each block with its own scratch
+(:func:`freewalk.threads.run`, the same result either way).
 
 :mod:`freewalk.model.trajectories` (``evaluate``), :mod:`freewalk.model.trajectories.body` and
 :mod:`freewalk.model.trajectories.hermite` hold the names, the documentation and the typed entry
@@ -18,10 +20,12 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 
 from freewalk.checks import FloatArray, IntArray
-from freewalk.model.fk_kernel import jit
+from freewalk.model.fk_kernel import jit, parallel_jit
+from freewalk.threads import run
 
 TAU = 2.0 * math.pi
 N_COLUMNS = 19
@@ -29,6 +33,10 @@ CURVE_COLUMNS = (6, 7, 9, 11, 13, 17)
 """Output column of each packed curve: thorax torsion, then the left side of hip, knee,
 ankle, toe and elbow flexion (the right side is the next column)."""
 SHOULDER_COLUMN = 15
+PARALLEL_ROWS = 128
+"""Samples from which the parallel kernels here pay: a sample of every trajectory costs
+about 0.2 us, a single curve's less; measured as for
+:data:`freewalk.model.fk_kernel.PARALLEL_ROWS` (docs/performance.md, "Threads")."""
 
 
 @jit
@@ -115,12 +123,30 @@ def hermite_at(t: float, kt: FloatArray, ky: FloatArray, n: int) -> float:
 
 
 @jit
+def _block(b: int, blocks: int, n: int) -> tuple[int, int]:
+    """Rows [lo, hi) of block ``b`` when ``n`` rows are split into ``blocks`` blocks."""
+    return b * n // blocks, (b + 1) * n // blocks
+
+
+@jit
+def _hermite_serial(t: FloatArray, kt: FloatArray, ky: FloatArray, out: FloatArray) -> None:
+    for r in range(t.shape[0]):
+        out[r] = hermite_at(t[r], kt[r], ky[r], kt.shape[1])
+
+
+@parallel_jit
+def _hermite_parallel(blocks: int, t: FloatArray, kt: FloatArray, ky: FloatArray,
+                      out: FloatArray) -> None:
+    for b in numba.prange(blocks):
+        lo, hi = _block(b, blocks, t.shape[0])
+        for r in range(lo, hi):
+            out[r] = hermite_at(t[r], kt[r], ky[r], kt.shape[1])
+
+
 def hermite_rows(t: FloatArray, kt: FloatArray, ky: FloatArray, out: FloatArray) -> None:
     """``out[r]`` = the curve through row r's control points ``kt[r]``, ``ky[r]`` at
     ``t[r]``."""
-    n = kt.shape[1]
-    for r in range(t.shape[0]):
-        out[r] = hermite_at(t[r], kt[r], ky[r], n)
+    run(_hermite_serial, _hermite_parallel, t.shape[0], PARALLEL_ROWS, t, kt, ky, out)
 
 
 @jit
@@ -138,13 +164,13 @@ def knot_interval(knots: FloatArray, vr: float) -> tuple[int, float]:
 
 
 @jit
-def evaluate_rows(knots: FloatArray, scale: FloatArray, curve_t: FloatArray,
-                  curve_y: FloatArray, curve_stance: FloatArray, points: IntArray,
-                  shoulder: FloatArray, tl: FloatArray, vr: FloatArray, ds: FloatArray,
-                  out: FloatArray) -> None:
-    """Every trajectory of row r at left-leg time ``tl[r]``, VR ``vr[r]`` and support
-    fraction ``ds[r]`` into ``out[r]`` (19 columns, see the module doc); the right leg is at
-    t% + 0.5 (5.1 B).
+def _evaluate_block(lo: int, hi: int, knots: FloatArray, scale: FloatArray,
+                    curve_t: FloatArray, curve_y: FloatArray, curve_stance: FloatArray,
+                    points: IntArray, shoulder: FloatArray, tl: FloatArray, vr: FloatArray,
+                    ds: FloatArray, out: FloatArray) -> None:
+    """Rows ``lo`` to ``hi`` of :func:`evaluate_rows`: every trajectory of row r at left-leg
+    time ``tl[r]``, VR ``vr[r]`` and support fraction ``ds[r]`` into ``out[r]`` (19 columns,
+    see the module doc); the right leg is at t% + 0.5 (5.1 B).
 
     The table, packed (:func:`freewalk.model.trajectories.packed`): ``knots`` (K,) the VR knots,
     ``scale`` (6, K) the Appendix A amplitude scales, ``curve_t`` and ``curve_y`` (6, P, K)
@@ -155,7 +181,7 @@ def evaluate_rows(knots: FloatArray, scale: FloatArray, curve_t: FloatArray,
     n_curves = curve_t.shape[0]
     kt = np.empty(curve_t.shape[1])  # one sample's control points, reused
     ky = np.empty(curve_t.shape[1])
-    for r in range(tl.shape[0]):
+    for r in range(lo, hi):
         t, v, d = tl[r], vr[r], ds[r]
         i, w = knot_interval(knots, v)
         row = out[r]
@@ -184,30 +210,81 @@ def evaluate_rows(knots: FloatArray, scale: FloatArray, curve_t: FloatArray,
         row[SHOULDER_COLUMN + 1] = shoulder_flexion_at(t + 0.5, v, shoulder[0], shoulder[1])
 
 
+@jit
+def _evaluate_serial(knots: FloatArray, scale: FloatArray, curve_t: FloatArray,
+                     curve_y: FloatArray, curve_stance: FloatArray, points: IntArray,
+                     shoulder: FloatArray, tl: FloatArray, vr: FloatArray, ds: FloatArray,
+                     out: FloatArray) -> None:
+    _evaluate_block(0, tl.shape[0], knots, scale, curve_t, curve_y, curve_stance, points,
+                    shoulder, tl, vr, ds, out)
+
+
+@parallel_jit
+def _evaluate_parallel(blocks: int, knots: FloatArray, scale: FloatArray,
+                       curve_t: FloatArray, curve_y: FloatArray, curve_stance: FloatArray,
+                       points: IntArray, shoulder: FloatArray, tl: FloatArray, vr: FloatArray,
+                       ds: FloatArray, out: FloatArray) -> None:
+    n = tl.shape[0]
+    for b in numba.prange(blocks):
+        lo, hi = _block(b, blocks, n)
+        _evaluate_block(lo, hi, knots, scale, curve_t, curve_y, curve_stance, points,
+                        shoulder, tl, vr, ds, out)
+
+
+def evaluate_rows(knots: FloatArray, scale: FloatArray, curve_t: FloatArray,
+                  curve_y: FloatArray, curve_stance: FloatArray, points: IntArray,
+                  shoulder: FloatArray, tl: FloatArray, vr: FloatArray, ds: FloatArray,
+                  out: FloatArray) -> None:
+    """Every trajectory of every row into ``out`` (N, 19) (:func:`_evaluate_block`)."""
+    run(_evaluate_serial, _evaluate_parallel, tl.shape[0], PARALLEL_ROWS, knots, scale,
+        curve_t, curve_y, curve_stance, points, shoulder, tl, vr, ds, out)
+
+
 BODY_FORMULAS = ("vertical", "lateral", "forward", "pelvis_tilt", "pelvis_list",
                  "pelvis_torsion", "shoulder_flexion")
 """The formulas :func:`body_rows` applies, by index."""
 
 
 @jit
+def _body_at(which: int, r: int, t: FloatArray, vr: FloatArray, extra: FloatArray,
+             out: FloatArray) -> None:
+    """``out[r]`` = formula ``which`` (:data:`BODY_FORMULAS`) at ``t[r]``, ``vr[r]``."""
+    tr, v = t[r], vr[r]
+    if which == 0:
+        out[r] = vertical_at(tr, v)
+    elif which == 1:
+        out[r] = lateral_at(tr, v)
+    elif which == 2:
+        out[r] = forward_at(tr, v, extra[r, 0])
+    elif which == 3:
+        out[r] = pelvis_tilt_at(tr, v)
+    elif which == 4:
+        out[r] = pelvis_list_at(tr, v)
+    elif which == 5:
+        out[r] = pelvis_torsion_at(tr, v)
+    else:
+        out[r] = shoulder_flexion_at(tr, v, extra[r, 0], extra[r, 1])
+
+
+@jit
+def _body_serial(which: int, t: FloatArray, vr: FloatArray, extra: FloatArray,
+                 out: FloatArray) -> None:
+    for r in range(t.shape[0]):
+        _body_at(which, r, t, vr, extra, out)
+
+
+@parallel_jit
+def _body_parallel(blocks: int, which: int, t: FloatArray, vr: FloatArray,
+                   extra: FloatArray, out: FloatArray) -> None:
+    for b in numba.prange(blocks):
+        lo, hi = _block(b, blocks, t.shape[0])
+        for r in range(lo, hi):
+            _body_at(which, r, t, vr, extra, out)
+
+
 def body_rows(which: int, t: FloatArray, vr: FloatArray, extra: FloatArray,
               out: FloatArray) -> None:
     """``out[r]`` = formula ``which`` (:data:`BODY_FORMULAS`) at ``t[r]``, ``vr[r]``;
     ``extra`` (N, 2) holds the forward offset's Ds% (column 0) and the shoulder's offset and
     amplitude per VR."""
-    for r in range(t.shape[0]):
-        tr, v = t[r], vr[r]
-        if which == 0:
-            out[r] = vertical_at(tr, v)
-        elif which == 1:
-            out[r] = lateral_at(tr, v)
-        elif which == 2:
-            out[r] = forward_at(tr, v, extra[r, 0])
-        elif which == 3:
-            out[r] = pelvis_tilt_at(tr, v)
-        elif which == 4:
-            out[r] = pelvis_list_at(tr, v)
-        elif which == 5:
-            out[r] = pelvis_torsion_at(tr, v)
-        else:
-            out[r] = shoulder_flexion_at(tr, v, extra[r, 0], extra[r, 1])
+    run(_body_serial, _body_parallel, t.shape[0], PARALLEL_ROWS, which, t, vr, extra, out)
