@@ -3,6 +3,7 @@ count, the serial fallback from concurrent Python threads, the typed errors."""
 
 from __future__ import annotations
 
+import importlib
 import os
 import subprocess
 import sys
@@ -17,9 +18,14 @@ import freewalk
 from freewalk import threads
 from freewalk.walking.crowd import Crowd
 
-WALKERS = 300
-"""Above every kernel's parallel threshold (the largest is 256 rows), so that two threads
-split every kernel of a step."""
+WALKERS = 50
+"""The crowd's size; every kernel's parallel threshold is lowered to 1 row (:func:`_restore`)
+so that two threads split every kernel of a step."""
+THRESHOLDS = (("freewalk.model.fk_kernel", "PARALLEL_ROWS"),
+              ("freewalk.model.pose_kernel", "PARALLEL_ROWS"),
+              ("freewalk.model.trajectories.kernel", "PARALLEL_ROWS"),
+              ("freewalk.walking.ik_kernel", "SOLVE_PARALLEL_ROWS"),
+              ("freewalk.walking.ik_kernel", "FK_PARALLEL_ROWS"))
 STEPS = 4
 DT = 1.0 / 60.0
 TOL = 1e-12
@@ -29,7 +35,9 @@ needs_two = pytest.mark.skipif(threads.max_threads() < 2,
 
 
 @pytest.fixture(autouse=True)
-def _restore() -> Iterator[None]:
+def _restore(monkeypatch: pytest.MonkeyPatch) -> Iterator[None]:
+    for module, name in THRESHOLDS:
+        monkeypatch.setattr(importlib.import_module(module), name, 1)
     before = threads.get_threads()
     yield
     threads.set_threads(before)

@@ -20,7 +20,12 @@ several Python threads (the designer exports from worker threads; the ``workqueu
 aborts the process if two threads enter it at once): a thread that finds the parallel
 kernels busy runs the serial one, with the same result.
 
-numba loads on first use, not when this module is imported.
+numba loads on first use, not when this module is imported. Importing this module sets
+``OMP_WAIT_POLICY`` to ``PASSIVE`` unless it is set already (:data:`WAIT_POLICY`): with the
+OpenMP layer's default, a worker thread spins between kernels for the CPU that the Python
+thread and NumPy need next, and on a machine shared with other processes a 2-thread crowd
+step at constraint 3 ran 2.5 to 3.3 times slower than on one thread (docs/performance.md,
+"Threads").
 """
 
 from __future__ import annotations
@@ -35,6 +40,12 @@ from freewalk.errors import ParameterError
 
 ENVIRONMENT = "FREEWALK_THREADS"
 """The environment variable read at import for the thread count."""
+WAIT_POLICY = ("OMP_WAIT_POLICY", "PASSIVE")
+"""OpenMP's waiting between parallel regions: sleep rather than spin (read by the OpenMP
+runtime when numba first starts it, so set at this module's import; a value already in the
+environment is kept)."""
+
+os.environ.setdefault(*WAIT_POLICY)
 
 
 class ThreadsError(ParameterError):

@@ -25,11 +25,12 @@ from freewalk.threads import run
 
 F = TypeVar("F", bound=Callable[..., Any])
 
-PARALLEL_ROWS = 128
+PARALLEL_ROWS = 1024
 """Rows from which the parallel kernels here pay. A row of forward kinematics costs about
-0.5 us (21 joints); on the 2-core machine of docs/performance.md ("Threads") two threads
-took as long as one at 16 rows, 10 % less at 64, 20 % less at 128 and half at 256 and
-above: below 128 rows the second thread's start and wake-up eat most of what it saves."""
+0.5 us (21 joints), and waking the second thread (OpenMP, passive waiting:
+:data:`freewalk.threads.WAIT_POLICY`) costs tens of microseconds on the 2-core machine of
+docs/performance.md ("Threads"): there two threads were slower than one at 256 rows (a
+speed-up of 0.57) and 1.3 times faster at 1,024."""
 
 
 def jit(f: F) -> F:

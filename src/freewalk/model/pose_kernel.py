@@ -32,10 +32,10 @@ FOREARM = (7, 11)
 UPLEG, LEG, FOOT, TOEBASE = (13, 17), (14, 18), (15, 19), (16, 20)
 SIGN = (1.0, -1.0)
 """+1 left, -1 right."""
-PARALLEL_ROWS = 128
-"""Rows from which the parallel kernels here pay: a row of local rotations costs about as
-much as one of forward kinematics (:data:`freewalk.model.fk_kernel.PARALLEL_ROWS`, measured
-there), a few tenths of a microsecond."""
+PARALLEL_ROWS = 1024
+"""Rows from which the parallel kernels here pay: a row of local rotations costs about
+0.3 us; two threads were slower than one at 256 rows and 1.26 times faster at 1,024
+(docs/performance.md, "Threads"; as :data:`freewalk.model.fk_kernel.PARALLEL_ROWS`)."""
 
 
 @jit

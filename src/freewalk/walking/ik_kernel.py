@@ -67,12 +67,16 @@ def _parallel_jit(f: F) -> F:
     return cast(F, numba.njit(cache=True, error_model="numpy", parallel=True)(f))
 
 
-SOLVE_PARALLEL_ROWS = 8
-"""Rows from which the parallel solve pays: a row's solve (6 iterations) costs about 10 us,
-so two threads gain from a handful of rows on (docs/performance.md, "Threads")."""
-FK_PARALLEL_ROWS = 256
+SOLVE_PARALLEL_ROWS = 200
+"""Rows from which the parallel solve pays. Alone, a row's solve (6 iterations) costs
+about 14 us and two threads were as fast as one at 16 rows, 1.4 times faster at 64 and 1.7
+to 1.85 times at 128 to 1,024; but a whole crowd step at constraint 3 (which solves its
+walkers' rows among NumPy work) was 11 % slower on two threads at 100 walkers and 8 %
+faster at 200 (docs/performance.md, "Threads")."""
+FK_PARALLEL_ROWS = 2048
 """Rows from which the parallel legs' forward kinematics pays: a row costs about a quarter
-of a microsecond (docs/performance.md, "Threads")."""
+of a microsecond, half of the skeleton's (:data:`freewalk.model.fk_kernel.PARALLEL_ROWS`,
+measured there), so twice its rows repay waking the second thread."""
 
 
 PELVIS_DAMPING = 4.0

@@ -33,10 +33,11 @@ CURVE_COLUMNS = (6, 7, 9, 11, 13, 17)
 """Output column of each packed curve: thorax torsion, then the left side of hip, knee,
 ankle, toe and elbow flexion (the right side is the next column)."""
 SHOULDER_COLUMN = 15
-PARALLEL_ROWS = 128
+PARALLEL_ROWS = 4096
 """Samples from which the parallel kernels here pay: a sample of every trajectory costs
-about 0.2 us, a single curve's less; measured as for
-:data:`freewalk.model.fk_kernel.PARALLEL_ROWS` (docs/performance.md, "Threads")."""
+about 0.2 us, so waking the second thread (tens of microseconds) is repaid only by a few
+thousand samples; two threads were slower than one at 1,024 (docs/performance.md,
+"Threads")."""
 
 
 @jit
