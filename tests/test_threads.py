@@ -121,10 +121,22 @@ def test_the_environment_variable_sets_the_count() -> None:
     assert done.stdout.split() == ["1"]
 
 
-def test_a_bad_environment_variable_is_named_on_first_use() -> None:
+def test_a_bad_environment_variable_is_named_by_the_first_kernel() -> None:
     code = ("from freewalk import threads\n"
-            "try:\n    threads.get_threads()\n"
+            "from freewalk.walking.crowd import Walker\n"
+            "try:\n    Walker(vr=1.4)\n"
             "except threads.ThreadsError as e:\n    print(e)\n")
     done = _in_fresh_process("lots", code)
     assert done.returncode == 0, done.stderr
     assert "FREEWALK_THREADS='lots' is not allowed: expected an integer from 1" in done.stdout
+
+
+def test_importing_freewalk_makes_openmp_wait_passively() -> None:
+    code = "import os, freewalk; print(os.environ['OMP_WAIT_POLICY'])"
+    done = _in_fresh_process("1", code)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == [threads.WAIT_POLICY[1]]
+    env = dict(os.environ, OMP_WAIT_POLICY="ACTIVE")
+    kept = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                          check=False)
+    assert kept.stdout.split() == ["ACTIVE"]  # a value already set is the user's

@@ -103,11 +103,8 @@ def run(serial: Callable[..., Any], parallel: Callable[..., Any], rows: int,
     Python thread is in a parallel kernel; else ``serial(*args)``. (The count is an argument,
     not read inside the kernel, because numba cannot cache a kernel that calls
     ``numba.get_num_threads``.)"""
-    if rows < threshold:
-        serial(*args)
-        return
-    count = get_threads()
-    if count == 1 or not _parallel_busy.acquire(blocking=False):
+    count = get_threads()  # (first call: a bad FREEWALK_THREADS is reported here)
+    if rows < threshold or count == 1 or not _parallel_busy.acquire(blocking=False):
         serial(*args)
         return
     try:
