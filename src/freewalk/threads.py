@@ -24,7 +24,7 @@ numba loads on first use, not when this module is imported. Importing this modul
 ``OMP_WAIT_POLICY`` to ``PASSIVE`` unless it is set already (:data:`WAIT_POLICY`): with the
 OpenMP layer's default, a worker thread spins between kernels for the CPU that the Python
 thread and NumPy need next, and on a machine shared with other processes a 2-thread crowd
-step at constraint 3 ran 2.5 to 3.3 times slower than on one thread (docs/performance.md,
+step at constraint 3 ran 2 to 3.3 times slower than on one thread (docs/performance.md,
 "Threads").
 """
 
