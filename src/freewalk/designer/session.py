@@ -524,7 +524,7 @@ class Session:
 
         gait, target = same(st.gait), same(st.target)
         adapt = adaptation(new.model.table, gait, st.person)
-        new.state = replace(copy.deepcopy(replace(st, last=None)), gait=gait, target=target,
+        new.state = replace(copy.deepcopy(st), gait=gait, target=target,
                             adapt=adapt, vp=gait.vr * adapt.lcp_ratio, options=options)
         self.walker = new
         self._place(s)

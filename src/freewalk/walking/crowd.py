@@ -112,7 +112,8 @@ class Crowd:
             support=SupportState.empty(shape), gait=gait, target=gait, options=options,
         )
         # Initial correction (5.2): bring the start state onto the constraints.
-        self.state.last = LastPose(0.0, options, self._batch_pose(START_ITERATIONS))
+        self._last = LastPose(0.0, options, self._batch_pose(START_ITERATIONS))
+        """The last step's poses: an output kept for :meth:`pose`, not state."""
 
     @property
     def n(self) -> int:
@@ -289,7 +290,7 @@ class Crowd:
             # only the walkers that need it take the step again, in two halves, so that a
             # walker moves as it would alone whatever crowd it is in
             pose = self._substep(saved, again, dt, gait, pose)
-        self.state.last = LastPose(self.state.time, self.state.options, pose)
+        self._last = LastPose(self.state.time, self.state.options, pose)
         return pose
 
     def _own_gait(self, gait: Gait) -> Gait:
@@ -311,13 +312,11 @@ class Crowd:
         n = self.n
         part = copy.copy(self)
         part.model = batch.take(self.model, walkers, n)
-        part.state = batch.take(replace(saved, last=None), walkers, n)
+        part.state = batch.take(saved, walkers, n)
         sub_gait = None if gait is None else batch.take(gait, walkers, n)
         part._advance(0.5 * dt, sub_gait)
         sub_pose = part._advance(0.5 * dt, sub_gait)
-        last = self.state.last
-        self.state = replace(batch.put(replace(self.state, last=None), walkers,
-                                       replace(part.state, last=None), n), last=last)
+        self.state = batch.put(self.state, walkers, part.state, n)
         return batch.put(pose, walkers, sub_pose, n)
 
     def _advance(self, dt: float, gait: Gait | None) -> Pose:
@@ -358,7 +357,7 @@ class Crowd:
         a change of the live settings (a path, a constraint, a place on the path), the poses
         computed again at the current state (the support analysis carried between steps is
         left as it was)."""
-        last = self.state.last
+        last = self._last
         if last is not None and last.options is self.state.options and \
                 last.time == self.state.time:
             return last.pose

@@ -125,8 +125,6 @@ class WalkerState:
     """The live settings (path, constraint, place on the path, style, ...)."""
     driven: str = "vr"
     """The last entry point the animator drove: vr, lcr, fc or lcr+fc (4.1)."""
-    last: LastPose | None = None
-    """The last step's poses (see :meth:`~freewalk.walking.crowd.Crowd.pose`)."""
 
 
 @dataclass(frozen=True)
