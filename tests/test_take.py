@@ -87,3 +87,29 @@ def test_the_designer_records_a_take_that_renders_as_it_walked(tmp_path: Path) -
     assert main(["walk", "--take", str(out), "-o", str(bvh)]) == 0
     assert f"Frames: {m.frames}" in bvh.read_text()
     assert main(["walk", "--take", str(out), "--vr", "1", "-o", str(bvh)]) == 2
+
+
+def test_a_session_started_with_a_style_object_keeps_it_in_its_take() -> None:
+    """A session given a Style (not a name) starts its take with that style itself, so the
+    take renders the walk the session walked."""
+    from dataclasses import replace
+
+    from freewalk.designer.session import Session
+    from freewalk.model.personify import load_style
+
+    tired = load_style("tired")
+    custom = replace(tired, name="my tired", motor={},
+                     beta={**tired.beta, "knee_flexion": np.array([9.0, 9.0])})
+    session = Session(style=custom)
+    poses = [session.tick(1 / 60) for _ in range(30)]
+    take = take_from_dict(session.take().to_dict())
+    assert take.start["style"]["name"] == "my tired"
+    m = render_take(take, fps=60)
+    np.testing.assert_allclose(m.positions[:30], [p.positions for p in poses], atol=1e-9)
+    # (a name would have been "neutral": the walk would differ)
+    neutral = render_take(take_from_dict({**take.to_dict(),
+                                          "start": {**take.start, "style": "neutral"}}), fps=60)
+    assert np.abs(neutral.positions[:30] - m.positions[:30]).max() > 0.005
+    bad = {**take.to_dict(), "start": {**take.start, "style": {"trajectories": {"x": {}}}}}
+    with pytest.raises(TakeError, match="start.style"):
+        take_from_dict(bad)

@@ -158,6 +158,14 @@ MAX_RECORDED = 100_000
 """Most changes a session records for its take (the rate limits allow about 100 a second)."""
 
 
+def _start_style(style: Style | str | None) -> str | dict[str, Any]:
+    """A session's start style as a take holds it: a shipped style's name or a file, or the
+    style itself (its JSON object) when it was given as a :class:`Style`."""
+    if style is None:
+        return "neutral"
+    return style if isinstance(style, str) else style.to_dict()
+
+
 class Session:
     """The designer's one walker and its live settings (shared by every client)."""
 
@@ -186,7 +194,7 @@ class Session:
         self.path_request = PathRequest(kind="line")
         self.last = self.walker.pose()
         self.start = {"height": height, "vr": vr, "model": model,
-                      "style": style if isinstance(style, str) else "neutral", "seed": seed,
+                      "style": _start_style(style), "seed": seed,
                       "constraint": constraint, "response": response}
         """The settings the session started from (a take's ``start``)."""
         self.recording: list[Key] = []

@@ -36,13 +36,15 @@ from typing import Any
 
 from freewalk.errors import FreewalkError, TakeError
 from freewalk.io.jsontext import read_json, read_json_file
+from freewalk.model.personify import style_from_dict
 from freewalk.walking.clip import Motion, motion_of
 
 SCHEMA = "freewalk.take/1"
 KEYED_TYPES = ("set", "style", "path", "restart")
 """The messages a take keys (pausing is not part of a walk in model time)."""
-START_FIELDS = {"height": float, "vr": float, "model": str, "style": str, "seed": int,
-                "constraint": int, "response": float}
+START_FIELDS: dict[str, type | tuple[type, ...]] = {
+    "height": float, "vr": float, "model": str, "style": (str, dict), "seed": int,
+    "constraint": int, "response": float}
 """The settings a take starts from, and their types."""
 MAX_DURATION = 3600.0
 """Longest take, seconds."""
@@ -99,7 +101,14 @@ def take_from_dict(data: Any, origin: str = "take", text: str = "") -> Take:
     for name, kind in START_FIELDS.items():
         if name in start and (isinstance(start[name], bool) or not isinstance(
                 start[name], int | float if kind is float else kind)):
-            raise TakeError(f"{origin}: start.{name}={start[name]!r} must be a {kind.__name__}")
+            kinds = kind if isinstance(kind, tuple) else (kind,)
+            what = " or ".join(k.__name__ for k in kinds)
+            raise TakeError(f"{origin}: start.{name}={start[name]!r} must be a {what}")
+    if isinstance(start.get("style"), dict):
+        try:
+            style_from_dict(start["style"], f"{origin}: start.style")
+        except FreewalkError as exc:
+            raise TakeError(str(exc)) from exc
     raw = data.get("keys", [])
     if not isinstance(raw, list):
         raise TakeError(f"{origin}: keys must be a list")
@@ -158,7 +167,10 @@ def render_take(take: Take, fps: float = 60.0,
     from freewalk.designer.session import Session
 
     check_range("fps", fps, 10.0, 1000.0, unit="Hz")  # (a session step is at most 0.1 s)
-    session = Session(**take.start)
+    start = dict(take.start)
+    if isinstance(start.get("style"), dict):
+        start["style"] = style_from_dict(start["style"], "take: start.style")
+    session = Session(**start)
     frames = max(1, int(round(take.duration * fps)))
     poses = []
     pending = list(take.keys)
