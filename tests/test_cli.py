@@ -185,8 +185,9 @@ def test_readme_commands_run(tmp_path: Path) -> None:
 def test_make_test_installs_chromium() -> None:
     """``make test`` (the README's test command) depends on the chromium install, through
     sudo unless root; a dry run with chromium absent shows the apt-get commands first."""
-    if shutil.which("make") is None:
-        pytest.skip("make is not installed")
+    if shutil.which("make") is None:  # (the README's two commands are make targets)
+        pytest.fail("make is not installed: the README's `make run` and `make test` need it",
+                    pytrace=False)
     r = subprocess.run(["make", "-n", "test", "CHROMIUM=/nonexistent/chromium"], cwd=ROOT,
                        capture_output=True, text=True, check=False)
     assert r.returncode == 0, r.stderr

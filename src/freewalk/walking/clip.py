@@ -21,7 +21,13 @@ from freewalk.errors import ParameterError
 from freewalk.model.motor import LEG_FRACTION, VR_MAX, Gait, free_gait
 from freewalk.model.skeleton import JOINTS, Skeleton, make_skeleton
 from freewalk.walking.clock import cumulative
-from freewalk.walking.options import DEFAULT_VR, WalkOptions, WalkSettings, style_gait
+from freewalk.walking.options import (
+    DEFAULT_VR,
+    WalkOptions,
+    WalkSettings,
+    given_options,
+    style_gait,
+)
 from freewalk.walking.pipeline import pose_at
 from freewalk.walking.predict import adaptation
 from freewalk.walking.records import Moment, Personification, Pose, WalkerModel
@@ -92,7 +98,7 @@ def walk_cycles(cycles: int, fps: float = 60.0, vr: float = 1.4, *,
         raise ParameterError("cycles", cycles, f"a whole number of cycles in [1, {MAX_CYCLES}]")
     check_range("fps", fps, *FPS_RANGE, unit="Hz")
     check_range("vr", vr, 0.0, VR_MAX, low_open=True, unit="Tj/s")
-    opts = _one_walker(options, settings)
+    opts = given_options(1, options, settings)
     table, sty = opts.model, opts.style
     noisy = [k for k, a in sty.noise_amplitude.items() if np.any(np.asarray(a) != 0.0)]
     if noisy:
@@ -199,7 +205,7 @@ def walk_chunks(duration: float, fps: float = 60.0, vr: Schedule | None = None,
     frames = check_clip(duration, fps)
     if vr is not None and speed is not None:
         raise ParameterError("vr/speed", None, "one of a VR or a speed schedule, not both")
-    opts = _one_walker(options, settings)
+    opts = given_options(1, options, settings)
     model = WalkerModel.of(opts)
     gait_at = _schedule_gait(opts, vr, speed)
     for k in range(0, frames, CHUNK_FRAMES):
@@ -234,16 +240,6 @@ def check_clip(duration: float, fps: float) -> int:
     check_range("duration", duration, 0.0, MAX_DURATION, low_open=True, unit="s")
     check_range("fps", fps, *FPS_RANGE, unit="Hz")
     return max(1, int(round(duration * fps)))
-
-
-def _one_walker(options: WalkOptions | None, settings: WalkSettings) -> WalkOptions:
-    """The options of a clip's one walker."""
-    if options is None:
-        return WalkOptions.make(1, **settings)
-    if settings or options.n != 1:
-        raise ParameterError("options", f"{options.n} walkers",
-                             "the options of one walker, without other settings")
-    return options
 
 
 def _schedule_gait(opts: WalkOptions, vr: Schedule | None, speed: Schedule | None

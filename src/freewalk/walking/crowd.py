@@ -41,7 +41,14 @@ from freewalk.model.trajectories import ALL_TRAJECTORIES, SIDED_TRAJECTORIES
 from freewalk.paths import Path
 from freewalk.walking import batch
 from freewalk.walking.clock import trapezoid_step
-from freewalk.walking.options import DEFAULT_VR, WalkOptions, WalkSettings, as_style, style_gait
+from freewalk.walking.options import (
+    DEFAULT_VR,
+    WalkOptions,
+    WalkSettings,
+    as_style,
+    given_options,
+    style_gait,
+)
 from freewalk.walking.pipeline import ITERATIONS, pose_at
 from freewalk.walking.predict import adaptation
 from freewalk.walking.records import (
@@ -94,11 +101,7 @@ class Crowd:
 
     def __init__(self, n: int = 1, vr: ArrayLike | None = None, *,
                  options: WalkOptions | None = None, **settings: Unpack[WalkSettings]) -> None:
-        if options is None:
-            options = WalkOptions.make(n, **settings)
-        elif settings or options.n != n:
-            raise ParameterError("options", f"{options.n} walkers",
-                                 f"the options of {n} walkers, without other settings")
+        options = given_options(n, options, settings)
         self.model = WalkerModel.of(options)
         gait = _start_gait(options, vr)
         person = Personification.from_style(options.style, options.n)

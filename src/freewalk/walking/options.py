@@ -149,6 +149,18 @@ MAX_WALKERS = 10_000_000
 """Largest crowd."""
 
 
+def given_options(n: int, options: WalkOptions | None, settings: WalkSettings) -> WalkOptions:
+    """The options a walk was given: ``options`` as they are (of ``n`` walkers, with no other
+    settings beside them), else built from the keyword ``settings``."""
+    if options is None:
+        return WalkOptions.make(n, **settings)
+    if settings or options.n != n:
+        walkers = "one walker" if n == 1 else f"{n} walkers"
+        raise ParameterError("options", f"{options.n} walkers",
+                             f"the options of {walkers}, without other settings")
+    return options
+
+
 def check_constraint(constraint: object) -> int:
     """The support constraints are 0 (none) to 5 (4.3)."""
     if isinstance(constraint, bool) or not isinstance(constraint, int | np.integer) or (

@@ -272,8 +272,7 @@ def analyse(geo: LegGeometry, pred: Prediction, state: SupportState, constraint:
                 pred.floor, uneven)
             lost = late_unreachable(geo, root, root_rot, pred.heights, anchors, contact,
                                     phase)
-    support = _active_support(depth, contact, lost if not phases and constraint >= 3
-                              else np.zeros_like(lost), phases)
+    support = _active_support(depth, contact, lost, phases)
     # A foot lands with its coach's roll and is rolled level on the floor over ROLL_EASE
     # seconds of contact (at once it would snap the ankle by up to 13 deg).
     tb = np.broadcast_to(pred.time.reshape((-1,) + (1,) * (contact.ndim - 1)), contact.shape)
