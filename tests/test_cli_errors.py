@@ -18,6 +18,7 @@ import pytest
 from freewalk import cli
 from freewalk.cli import main
 from freewalk.errors import ParameterError
+from freewalk.io.rigs import RigOptions
 
 ENTRY = [sys.executable, "-m", "freewalk"]
 NOT_UTF8 = bytes(range(128, 256)) * 4
@@ -195,6 +196,32 @@ def test_too_long_glb_refused_before_walking(tmp_path: Path) -> None:
                            f"most {longest:.0f} s at --fps 1000 for a .glb output")
     assert "86400000 frames need about 28.3 GiB" in line and ".bvh, .csv or .npz" in line
     assert list(tmp_path.iterdir()) == []
+
+
+def test_glb_size_limit_counts_the_rigs_bones(tmp_path: Path) -> None:
+    """The up-front size check counts the bones the chosen rig writes: the bytes of
+    animation per frame of a written --rig ue5 .glb (its animation accessors over its frames,
+    read back with pygltflib) set the longest clip refused for that rig, which is shorter than
+    the 21-joint default's."""
+    import pygltflib
+
+    out = tmp_path / "short.glb"
+    assert main(["walk", "--duration", "0.5", "--fps", "20", "--rig", "ue5", "-o",
+                 str(out)]) == 0
+    doc = pygltflib.GLTF2().load(str(out))
+    frames = doc.accessors[doc.animations[0].samplers[0].input].count
+    used = {s.input for s in doc.animations[0].samplers} | {
+        s.output for s in doc.animations[0].samplers}
+    sizes = {"SCALAR": 1, "VEC3": 3, "VEC4": 4}
+    per_frame = sum(4 * sizes[doc.accessors[i].type] * doc.accessors[i].count
+                    for i in used) // frames
+    assert per_frame > 4 + 12 + 16 * 21
+    fps = 1000.0
+    longest = (2**32 - 1024 - 2**20) // per_frame
+    cli.check_glb_duration(longest, longest / fps, fps, RigOptions("ue5"))
+    with pytest.raises(ParameterError, match="--duration"):
+        cli.check_glb_duration(longest + 1, (longest + 1) / fps, fps, RigOptions("ue5"))
+    cli.check_glb_duration(longest + 1, (longest + 1) / fps, fps)  # the default fits
 
 
 def test_glb_time_resolution_limit() -> None:

@@ -234,7 +234,8 @@ def cmd_walk(args: argparse.Namespace) -> int:
     vr, speed = _schedules(args)
     frames = check_clip(args.duration, args.fps)
     if out.suffix.lower() in (".glb", ".fbx"):  # (an FBX is made from a GLB)
-        check_glb_duration(frames, args.duration, args.fps)
+        check_glb_duration(frames, args.duration, args.fps,
+                           RigOptions(args.rig, args.rest, args.root_bone))
     if out.suffix.lower() == ".fbx":
         from freewalk.io.fbx import check_fbx_support
 
@@ -443,21 +444,25 @@ FLOAT32_FRACTION_BITS = 23
 2^(e - 23) apart at most."""
 
 
-def check_glb_duration(frames: int, duration: float, fps: float) -> None:
+def check_glb_duration(frames: int, duration: float, fps: float,
+                       rig: RigOptions | None = None) -> None:
     """Refuse, before the walk, a clip a .glb cannot hold, naming ``--duration``, the format
     and the longest duration that fits at ``fps``: a GLB's length is a 32-bit field (4 GiB),
     and its frame times are float32 seconds, which must still increase from frame to frame
     (their spacing 2^(e - 23) near 2^e s must not exceed 1 / fps). The other formats have
-    neither limit."""
-    from freewalk.io.gltf import BYTES_PER_FRAME, FIXED_BYTES, MAX_GLB_BYTES
+    neither limit. The bytes per frame are those of ``rig``'s bones."""
+    from freewalk.io.gltf import FIXED_BYTES, MAX_GLB_BYTES, bytes_per_frame
+    from freewalk.io.rigs import make_layout
+    from freewalk.model.skeleton import make_skeleton
 
-    by_size = (MAX_GLB_BYTES - FIXED_BYTES) // BYTES_PER_FRAME
+    per_frame = bytes_per_frame(make_layout(make_skeleton(), rig or RigOptions()))
+    by_size = (MAX_GLB_BYTES - FIXED_BYTES) // per_frame
     e = math.floor(FLOAT32_FRACTION_BITS - math.log2(fps))
     by_time = math.floor(2.0 ** (e + 1) * fps)  # frames whose last time is below 2^(e + 1) s
     longest = min(by_size, by_time)
     if frames <= longest:
         return
-    why = (f"{frames} frames need about {frames * BYTES_PER_FRAME / 2**30:.1f} GiB and a "
+    why = (f"{frames} frames need about {frames * per_frame / 2**30:.1f} GiB and a "
            ".glb holds at most 4 GiB" if frames > by_size else
            f"a .glb stores its frame times as float32 seconds, {1.0 / fps:g} s apart at "
            f"--fps {fps:g}, which float32 cannot tell apart beyond {2.0 ** (e + 1):g} s")

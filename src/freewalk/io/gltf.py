@@ -207,7 +207,7 @@ def write_glb(clip: Motion | ClipStream, path: str | Path,
     rig = check_rig_options(rig or RigOptions(), target.suffix)
     layout = make_layout(clip.skeleton, rig)
     stream = as_stream(clip if rig.is_default else rigged(clip, layout), CHUNK_FRAMES)
-    first, last = _check_frames(stream, str(path), _bytes_per_frame(layout))
+    first, last = _check_frames(stream, str(path), bytes_per_frame(layout))
     builder = _Builder()
     ibm_acc = _inverse_bind_matrices(builder, layout.rest)
     mesh = _mesh_primitive(builder, _body_mesh(stream.skeleton, _rest_world(stream.skeleton),
@@ -235,7 +235,7 @@ def write_glb(clip: Motion | ClipStream, path: str | Path,
     return target
 
 
-def _bytes_per_frame(layout: Layout) -> int:
+def bytes_per_frame(layout: Layout) -> int:
     """Bytes of animation per frame of a layout: :data:`BYTES_PER_FRAME` for the default."""
     return 4 + 12 * len(layout.moving) + 16 * len(layout.names)
 

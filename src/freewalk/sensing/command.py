@@ -11,7 +11,13 @@ from typing import Any
 
 import numpy as np
 
-from freewalk.cli import DEFAULT_DURATION, DEFAULT_FPS, DEFAULT_HEIGHT, ProgressBar
+from freewalk.cli import (
+    DEFAULT_DURATION,
+    DEFAULT_FPS,
+    DEFAULT_HEIGHT,
+    DEFAULT_WALK_VR,
+    ProgressBar,
+)
 from freewalk.errors import ParameterError
 
 MAX_WALK_FPS = 1000.0
@@ -31,8 +37,6 @@ PICTURE_MIN_BAND = 1.0
 """m/s: the margins are those of a band at least this wide (a body standing still)."""
 PICTURE_SIZE, PICTURE_DPI = (9.0, 4.5), 110
 """The picture's size, inches, and resolution, dots per inch (990 x 495 pixels)."""
-DEFAULT_VR = "1.4"
-"""Default ``--vr`` of the sensing commands, Tj/s: a usual walk (that of ``freewalk walk``)."""
 
 
 def _point(text: str) -> tuple[float, float, float]:
@@ -46,7 +50,8 @@ def _point(text: str) -> tuple[float, float, float]:
 def add_walk_options(p: argparse.ArgumentParser, duration: float) -> None:
     """The walk options of the sensing commands (a subset of ``freewalk walk``'s, same
     meaning); ``duration``: the default ``--duration``, seconds."""
-    p.add_argument("--vr", default=DEFAULT_VR, help="VR schedule (as for freewalk walk)")
+    p.add_argument("--vr", default=str(DEFAULT_WALK_VR),
+                   help="VR schedule (as for freewalk walk)")
     p.add_argument("--height", type=float, default=DEFAULT_HEIGHT, help="body height H, m")
     p.add_argument("--model", default="calibrated", help="control-point table")
     p.add_argument("--duration", type=float, default=duration,
