@@ -28,6 +28,7 @@ pytest.importorskip("fastapi", reason="the designer extra is not installed")
 from test_designer_protocol import frame, http, recv, reset, wait_for  # noqa: E402
 from websockets.exceptions import InvalidStatus  # noqa: E402
 from websockets.sync.client import ClientConnection, connect  # noqa: E402
+from websockets.typing import Origin  # noqa: E402
 
 from freewalk.designer import server as server_module  # noqa: E402
 from freewalk.designer.server import ExportBusyError, Exports, ThreadedServer  # noqa: E402
@@ -144,7 +145,7 @@ def test_websocket_from_the_page_itself_and_allowed_origins(server: ThreadedServ
     port = server.url.rsplit(":", 1)[1].strip("/")
     for origin in (f"http://127.0.0.1:{port}", f"http://localhost:{port}",
                    "http://studio.example:9000"):
-        with connect(server.ws_url, origin=origin, close_timeout=2) as c:  # type: ignore[arg-type]
+        with connect(server.ws_url, origin=Origin(origin), close_timeout=2) as c:
             assert recv(c)["type"] == "hello"
 
 
