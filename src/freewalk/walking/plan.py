@@ -45,9 +45,10 @@ from freewalk.walking.supports import (
 
 ROLL_SPAN = 0.04
 """Half the width over which the roll of a foot on the floor follows its slope, metres."""
-PIVOT_BAND = 0.1
+PIVOT_BAND = 0.12
 """Width (sine of the pitch) over which the point a landed foot pivots about passes from its
-heel to its ball and from its ball to its toes' extremity."""
+heel to its ball and from its ball to its toes' extremity (0.1 before the landing round:
+the wider hand-over rolls a landing foot down onto its ball more gently)."""
 HEEL_HOLD = 0.03
 """Seconds over which a foot landed on its heel passes from pivoting about its heel alone to
 the pitch's blend."""
@@ -63,8 +64,10 @@ FLOOR_SOFTNESS = 0.0012
 """Width (metres) of the smooth maximum that keeps every target point above the floor."""
 CLEAR_SOFTNESS = 0.0012
 """Width (metres) of the smooth maximum that lifts a swinging foot clear of the floor."""
-HOVER_SOFTNESS = 0.00004
-"""Width (metres) of the smooth maximum that holds a landed point on or above the floor."""
+HOVER_SOFTNESS = 0.001
+"""Width (metres) of the softplus that holds a landed point on or above the floor (a point
+on the floor is left 0.7 mm above it; 0.04 mm before the landing round, where a forefoot
+slapping down with its coach stopped at the floor within a frame)."""
 LAND_PHASE = 0.97
 APPROACH = 0.3
 TILT_SOFTNESS = 0.02
