@@ -64,9 +64,9 @@ FLOOR_SOFTNESS = 0.0012
 """Width (metres) of the smooth maximum that keeps every target point above the floor."""
 CLEAR_SOFTNESS = 0.0012
 """Width (metres) of the smooth maximum that lifts a swinging foot clear of the floor."""
-HOVER_SOFTNESS = 0.001
+HOVER_SOFTNESS = 0.0005
 """Width (metres) of the softplus that holds a landed point on or above the floor (a point
-on the floor is left 0.7 mm above it; 0.04 mm before the landing round, where a forefoot
+on the floor is left 0.35 mm above it; 0.04 mm before the landing round, where a forefoot
 slapping down with its coach stopped at the floor within a frame)."""
 LAND_PHASE = 0.97
 APPROACH = 0.3
