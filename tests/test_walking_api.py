@@ -448,9 +448,6 @@ def test_constraint_5_stands_the_feet_on_the_height_field() -> None:
 
 # -- constraint 4 (4.3) -------------------------------------------------------------------------
 
-@pytest.mark.xfail(strict=True, reason="constraint 4 has the targets of constraint 3 in "
-                   "freewalk.walking.correct (Variant: hold and tilt alike): a flat foot on "
-                   "the floor turns by 0.34 deg a frame (median; up to 3.8) as under 3")
 def test_constraint_4_fixes_the_orientation_of_the_support_basis_in_the_world() -> None:
     # 4.3: "4. the position and the orientation of the support basis are constrained in the
     # world coordinate system" (3 constrains its position only)
@@ -467,4 +464,7 @@ def test_constraint_4_fixes_the_orientation_of_the_support_basis_in_the_world() 
     turn = np.degrees(np.arccos(np.clip((np.trace(rel, axis1=-2, axis2=-1) - 1.0) / 2.0,
                                         -1.0, 1.0)))
     assert held.sum() > 50
+    # (measured: median 0.005 deg a frame; under constraint 3 0.34, the foot pitching and
+    # rolling with its coach on its base; the landing's first frame on the base turns by
+    # 2-3 deg, as the coach's foot is still coming down onto it)
     assert float(np.median(turn[held])) < 0.05

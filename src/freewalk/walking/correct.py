@@ -13,8 +13,9 @@ Constraints (4.3), selectable 0-5:
 3. the foot on the floor pivots about points fixed in the world (no sliding), and does not
    spin about them (its heading is held while it bears weight, also on a single point): the
    default;
-4. as 3, and the foot's whole orientation is fixed (flat when on its base): the same
-   targets, the foot flat on its base when its coach's is;
+4. as 3, and the foot's whole orientation is fixed while it bears weight on its base:
+   laid flat on the floor at its anchored heading as its coach's comes flat, until its
+   coach's heel rises (or its leg can no longer reach it flat);
 5. as 3 on a world floor given as a height field: the rigid foot is turned about its pivot
    until no point is under the ground, it lands turned to the slope, and the body rides
    over the ground.
@@ -78,7 +79,7 @@ def correct(pred: Prediction, state: SupportState, constraint: int, phases: bool
                           support=sup.support, residual=np.zeros(batch),
                           state=replace(sup.carried, last_q=pred.q_coach[-1]))
     variant = Variant(hold=constraint >= 3, tilt=constraint != 1, uneven=constraint == 5,
-                      phases=phases)
+                      phases=phases, flat=constraint == 4)
     planned = plan(Chunk.of(LEG_GEOMETRY, pred, sup, state, variant))
     q, residual = _solve(LEG_GEOMETRY, pred, planned, sup.contact, iterations)
     c = sup.carried

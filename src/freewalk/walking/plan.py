@@ -152,6 +152,24 @@ REST_STIFFNESS = 2000.0
 left 0.1-0.2 mm above it, a fix of 10 mm leaves 0.005 mm under)."""
 REST_NEWTON = 12
 """Newton iterations of that fix."""
+FLAT_LAND = 0.05
+"""Constraint 4: radians of its coach's pitch above the floor's slope (toes coming down)
+within which a landed foot lies flat on its base."""
+FLAT_LEAVE = 0.04
+"""... and below it (the heel rising)."""
+FLAT_BAND = 0.05
+"""Radians beyond that dead zone over which constraint 3's further pitches and roll come
+back."""
+FLAT_REACH = 0.99
+FLAT_REACH_BAND = 0.01
+"""Share of a leg's length (hip to ankle, the foot flat on its anchors) beyond which a
+flat foot lets its heel rise (in full FLAT_REACH_BAND further): a leg that cannot reach it
+flat rolls it onto its toes, as under constraint 3 (held flat, the pelvis dropped 32 mm at
+VR 2.5 and the heel let go 36 mm in a frame)."""
+FLAT_EASE = 0.05
+"""Seconds of a contact over which the landing side of the dead zone opens."""
+FLAT_SOFTNESS = 0.005
+"""Radians over which the dead zone's edges are rounded."""
 N_OFFSET = 7
 """A foot's offset from its coach: translation (3), rotation vector (3), roll (1)."""
 LET_GO_PHASE = 0.3
@@ -304,6 +322,10 @@ class Variant:
     phases: bool = False
     """The walk motor's support states are mandatory (5.1 E): a foot in its support state
     is on the floor from its first frame, however high its coach holds it."""
+    flat: bool = False
+    """The foot's whole orientation is fixed while it bears weight on its base (constraint
+    4): laid flat on the floor at its anchored heading, as its coach's comes flat, until
+    its coach's heel leaves (see :func:`_lay_flat`)."""
 
 
 @dataclass(frozen=True)
@@ -610,8 +632,66 @@ def _stance_offset(ch: Chunk, pv: Pivot) -> tuple[FloatArray, FloatArray]:
         # turning cannot do it) until no point is under the floor: it rests on the points
         # that carry it
         d_s, rot_s = _rest_rigid(ch.sites, ball, pv.at, d_s, rot_s, ch.headings, fl, contact)
-    roll = _roll(ch) - ch.st.foot_y[..., 2]
-    return np.concatenate([d_s, rot_s, roll[..., None]], axis=-1), up
+    roll = _roll(ch)
+    if ch.variant.flat:
+        d_s, rot_s, roll = _lay_flat(ch, pv, d_s, rot_s, roll)
+    return np.concatenate([d_s, rot_s, (roll - ch.st.foot_y[..., 2])[..., None]], axis=-1), up
+
+
+def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: FloatArray
+              ) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Constraint 4 (4.3: the orientation of the support basis fixed in the world): the move
+    of constraint 3 (``d_s``, ``rot_s``, ``roll``) with the foot laid along its anchors
+    (their heading and the floor's slope) while its coach's sole is within a dead zone of the
+    floor's slope: FLAT_LAND above it (toes still coming down; eased in over FLAT_EASE of the
+    contact, so the landing does not jump) and FLAT_LEAVE below it (the heel rising). Outside
+    it the foot pitches with its coach less the dead zone's width (at its coach's rate: the
+    offset fades in the swing as any take-off's), and constraint 3's further pitches
+    (flattening, shank follow, the stretched leg's roll onto the toes) and its roll come back
+    over FLAT_BAND beyond the zone: no switch inside a frame. The foot turns about its heel
+    while its toes are up, about its ball as its heel rises."""
+    st, lateral = ch.st, _lateral(ch.headings)
+    sole = ch.anchors[..., 3, :] - ch.anchors[..., 0, :]
+    u_t = sole / np.maximum(np.linalg.norm(sole, axis=-1), 1e-9)[..., None]
+    u_c = st.foot_x / np.maximum(np.linalg.norm(st.foot_x, axis=-1), 1e-9)[..., None]
+    axis = np.cross(u_c, u_t)
+    sin_a = np.linalg.norm(axis, axis=-1)
+    rot_f = axis * (np.arctan2(sin_a, np.sum(u_c * u_t, axis=-1))
+                    / np.maximum(sin_a, 1e-12))[..., None]  # the coach's axis onto the sole's
+    pitch = np.arcsin(np.clip(st.foot_x[..., 2], -1.0, 1.0)) - np.arcsin(
+        np.clip(pv.untilted, -1.0, 1.0))
+    land = FLAT_LAND * smootherstep(np.clip(ch.sup.since / FLAT_EASE, 0.0, 1.0))
+    dead = soft_clamp(pitch, np.full(pitch.shape, -FLAT_LEAVE), land, FLAT_SOFTNESS)
+    hover = pv.held[..., 2] - np.sum(pv.weights[..., 0] * ch.anchors[..., [0, 2, 3], 2], axis=-1)
+    ball_f = ch.anchors[..., 2, :].copy()
+    ball_f[..., 2] += hover
+    # (a leg that could not reach its ankle with the foot flat lets its heel rise: the foot
+    # leaves its base over FLAT_REACH_BAND of the leg's length beyond FLAT_REACH)
+    reach = np.linalg.norm(_rotated(rot_f, ball_f, ch.ankle, ch.ball) - ch.hip, axis=-1) / ch.full
+    w = ((1.0 - smootherstep(np.clip((pitch - land) / FLAT_BAND, 0.0, 1.0)))
+         * (1.0 - smootherstep(np.clip((-pitch - FLAT_LEAVE) / FLAT_BAND, 0.0, 1.0)))
+         * (1.0 - smootherstep(np.clip((reach - FLAT_REACH) / FLAT_REACH_BAND, 0.0, 1.0)))
+         * ch.contact)
+    # constraint 3's pitch from flat (the coach's and its further ones), and what else its
+    # move turns the foot by
+    dev = rot_s - rot_f
+    pitch_3 = -np.sum(dev * lateral, axis=-1)
+    other = dev + pitch_3[..., None] * lateral
+    pitch_4 = pitch - dead + (1.0 - w) * (pitch_3 - pitch)
+    rot_4 = rot_f + (1.0 - w)[..., None] * other - pitch_4[..., None] * lateral
+    # (the point it turns about: heel or ball, where constraint 3 has it, or, flat, the ball
+    # on its anchor at the height the pivot hovers at while a landed foot comes down)
+    heel = sigmoid(pitch / FLAT_SOFTNESS)[..., None]
+    about = ch.ball + heel * (ch.sites[..., 0, :] - ch.ball)
+    fixed = ((1.0 - w)[..., None] * _rotated(rot_s, ch.ball + d_s, about, ch.ball)
+             + w[..., None] * _rotated(rot_f, ball_f, about, ch.ball))
+    d_4 = _rotated(rot_4, fixed, ch.ball, about) - ch.ball
+    centre = 0.5 * (ch.anchors[..., 0, :2] + ch.anchors[..., 3, :2])
+    fl = ch.pred.floor
+    across = 0.5 * (fl.height(centre + ROLL_SPAN * lateral[..., :2])
+                    - fl.height(centre - ROLL_SPAN * lateral[..., :2])) / ROLL_SPAN
+    level = across / np.sqrt(1.0 + across * across)
+    return d_4, np.asarray(rot_4), np.asarray(roll + w * (level - roll))
 
 
 @dataclass(frozen=True)
