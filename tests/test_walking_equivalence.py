@@ -33,8 +33,9 @@ def _stepped(options: WalkOptions, frames: int) -> np.ndarray:
     return np.array([p.positions for p in poses])
 
 
-@pytest.mark.parametrize("constraint, floor", [(3, None), (5, ramp_and_bumps())],
-                         ids=["planted feet", "height field"])
+@pytest.mark.parametrize("constraint, floor",
+                         [(3, None), (4, None), (5, ramp_and_bumps())],
+                         ids=["planted feet", "flat on the base", "height field"])
 def test_clip_equals_stepped_walker_with_correction(constraint: int, floor: object) -> None:
     # a curved path and a noisy style, so that every stage of the pipeline takes part; no
     # response lag, so that the stepped gait is the clip's constant one
