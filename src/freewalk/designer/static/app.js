@@ -185,15 +185,20 @@ function bindControls() {
   });
 
   $("pause").addEventListener("click", () => send({ type: app.state.paused ? "resume" : "pause" }));
-  $("undo").addEventListener("click", () => send({ type: "undo" }));
-  $("redo").addEventListener("click", () => send({ type: "redo" }));
+  // (with a take on the timeline, undo and redo step through its key edits)
+  const undo = (redo) => {
+    if (app.timeline.active) app.timeline.keys[redo ? "redo" : "undo"]();
+    else send({ type: redo ? "redo" : "undo" });
+  };
+  $("undo").addEventListener("click", () => undo(false));
+  $("redo").addEventListener("click", () => undo(true));
   document.addEventListener("keydown", (e) => {
     // Ctrl+Z / Ctrl+Shift+Z (Cmd on a Mac), except where a text field has its own undo
     const typing = e.target instanceof HTMLInputElement && e.target.type !== "range" &&
       e.target.type !== "checkbox";
     if (!(e.ctrlKey || e.metaKey) || e.key.toLowerCase() !== "z" || typing) return;
     e.preventDefault();
-    send({ type: e.shiftKey ? "redo" : "undo" });
+    undo(e.shiftKey);
   });
   $("restart").addEventListener("click", () => send({ type: "restart" }));
   $("freeze").addEventListener("click", () => {
@@ -554,6 +559,7 @@ function init(hello) {
   sel.innerHTML = hello.meta.styles.map((s) => `<option>${s}</option>`).join("");
   $("model").innerHTML = hello.meta.models.map((s) => `<option>${s}</option>`).join("");
   buildPersonification(hello.meta);
+  app.timeline.keys.addPersonButtons(hello.meta);
   bindControls();
   window.addEventListener("resize", () => app.view.resize());
   requestAnimationFrame(renderLoop);

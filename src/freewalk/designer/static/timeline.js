@@ -54,6 +54,7 @@ export function describeKey(msg) {
 }
 
 import { watchSize } from "./size.js";
+import { KeyEditor } from "./keys.js";
 
 export class Timeline {
   constructor(app, $) {
@@ -79,8 +80,14 @@ export class Timeline {
     this.pausedLive = false;
     this.recordingAt = 0;
     this.recordingRev = null; // the settings revision whose recording is shown
+    this.stale = false; // the take was edited and its frames are being rendered again
+    this.again = false; // edited again while rendering: render the latest when done
+    this.edits = 0; // +1 at every key edit (the strip's marks are drawn again)
     this.bind();
+    this.keys = new KeyEditor(this, app, $);
   }
+
+  describe(msg) { return describeKey(msg); }
 
   // -- controls ---------------------------------------------------------------------------
   bind() {
@@ -89,6 +96,7 @@ export class Timeline {
     $("tl-review").addEventListener("click", () => this.review());
     $("tl-live").addEventListener("click", () => this.goLive());
     $("take-file").addEventListener("change", () => this.loadFile());
+    $("tl-new").addEventListener("click", () => this.newTake());
     const c = this.canvas;
     c.addEventListener("pointerdown", (e) => this.pointerDown(e));
     c.addEventListener("pointermove", (e) => this.pointerMove(e));
@@ -276,9 +284,11 @@ export class Timeline {
   }
 
   // POST a take's JSON to /api/timeline and read the answer's lines: progress, then the clip.
-  async render(text, at) {
+  async render(text, at, edited = false) {
     this.rendering = { done: 0, frames: 1 };
     this.$("tl-mode").textContent = "rendering";
+    let clip = null;
+    let failed = null;
     try {
       const r = await fetch("/api/timeline", { method: "POST", body: text,
         headers: { "Content-Type": "application/json" } });
@@ -289,7 +299,6 @@ export class Timeline {
       const reader = r.body.getReader();
       const decoder = new TextDecoder();
       let buf = "";
-      let clip = null;
       for (;;) {
         const { value, done } = await reader.read();
         if (value) buf += decoder.decode(value, { stream: true });
@@ -304,32 +313,91 @@ export class Timeline {
         if (done) break;
       }
       if (!clip) throw new Error("the render ended without a clip");
-      this.show(clip, at);
     } catch (err) {
-      this.app.errors.push(String(err.message || err));
-      this.app.toast(String(err.message || err));
-      if (!this.active) this.$("tl-mode").textContent = "live, recording";
+      failed = String(err.message || err);
     } finally {
       this.rendering = null;
     }
+    // (edited again meanwhile: the latest take is rendered, this one is not shown)
+    if (edited && this.again) { this.rerender(); return; }
+    if (failed === null) { this.show(clip, at, edited); return; }
+    this.app.errors.push(failed);
+    this.app.toast(failed);
+    if (!this.active) this.$("tl-mode").textContent = "live, recording";
+    else if (edited) this.refused();
   }
 
-  show(clip, at) {
+  // A key edit (keys.js): the edited take is shown at once (its marks and lanes), its frames
+  // follow when the server has rendered it (the previous frames are scrubbed meanwhile).
+  edited(take) {
+    this.take = take;
+    this.stale = true;
+    this.edits += 1;
+    this.keys.build();
+    this.updateLinks();
+    this.rerender();
+  }
+
+  rerender() {
+    if (this.rendering) { this.again = true; return; }
+    this.again = false;
+    this.render(JSON.stringify(this.take), this.t, true);
+  }
+
+  // The server refused an edited take: back to the last take rendered.
+  refused() {
+    this.take = this.clip.take;
+    this.stale = false;
+    this.edits += 1;
+    this.keys.build();
+    this.updateLinks();
+    this.$("tl-mode").textContent = `take, ${this.clip.frames} frames at ${this.clip.fps} fps`;
+  }
+
+  // An empty take of the given length from the session's start settings, to key values on.
+  async newTake() {
+    const seconds = parseFloat(this.$("tl-new-s").value);
+    if (!(seconds > 0 && seconds <= 300)) {
+      this.app.toast(`a new take lasts 0 to 300 s (${this.$("tl-new-s").value} is out of range)`);
+      return;
+    }
+    const st = this.app.state;
+    if (st && !st.paused) { this.app.send({ type: "pause" }); this.pausedLive = true; }
+    const r = await fetch("/api/take");
+    const recording = await r.json();
+    const take = { schema: recording.schema, duration: seconds, start: recording.start, keys: [] };
+    await this.render(JSON.stringify(take), 0);
+  }
+
+  show(clip, at, edited = false) {
     clip.joints = Float64Array.from(clip.joints);
     clip.sites = Float64Array.from(clip.sites);
+    const trim = [this.tIn, this.tOut];
     this.clip = clip;
     this.take = clip.take;
+    this.stale = false;
+    this.edits += 1;
     this.duration = clip.duration;
     this.active = true;
-    this.playing = false;
     this.index = -1;
     this.epoch += 1;
-    this.$("tl-play").textContent = "▶";
     this.$("tl-mode").textContent = `take, ${clip.frames} frames at ${clip.fps} fps`;
     this.$("tl-duration").textContent = this.duration.toFixed(2);
     this.$("tl-live").disabled = false;
+    this.keys.enable(true);
+    if (edited) {
+      // the same take, keys edited: the head, the trim and play stay
+      this.setTrim(trim[0], trim[1]);
+      this.seek(this.t);
+      this.keys.build();
+      return;
+    }
+    this.playing = false;
+    this.$("tl-play").textContent = "▶";
+    this.keys.forget();
     this.setTrim(0, this.duration);
     this.seek(at === undefined ? 0 : at);
+    this.keys.build();
     this.showKeys([]);
     // the path drawn is the take's own: the ground track of its hips
     const nj = clip.joint_names.length;
@@ -352,6 +420,11 @@ export class Timeline {
     this.$("tl-mode").textContent = "live, recording";
     this.$("tl-live").disabled = true;
     this.showKeys([]);
+    this.stale = false;
+    this.keys.forget();
+    this.keys.enable(false);
+    this.keys.select(-1);
+    this.keys.build();
     this.updateLinks();
     if (this.app.path) this.app.applyPath(this.app.path);
     if (this.pausedLive) { this.app.send({ type: "resume" }); this.pausedLive = false; }
@@ -377,7 +450,7 @@ export class Timeline {
   }
 
   updateLinks() {
-    const ok = this.active;
+    const ok = this.active && !this.stale;
     const q = ok ? `key=${this.clip.key}&in=${this.tIn.toFixed(6)}&out=${this.tOut.toFixed(6)}` : "";
     const links = [["tl-save", `/api/timeline/take?${q}`]];
     for (const f of ["bvh", "glb", "csv"]) links.push([`tl-${f}`, `/api/timeline/export?${q}&format=${f}`]);
@@ -400,7 +473,7 @@ export class Timeline {
     const keys = this.take ? this.take.keys.length : 0;
     const progress = this.rendering ? this.rendering.done : -1;
     const still = [w, h, k, this.duration, this.active, this.tIn, this.tOut, keys,
-      this.selected.length, progress, this.clip && this.clip.key].join("|");
+      this.selected.length, progress, this.clip && this.clip.key, this.edits].join("|");
     if (still !== this.stillDrawn) {
       this.stillDrawn = still;
       this.drawStill(w, h, k);

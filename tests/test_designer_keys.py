@@ -1,0 +1,213 @@
+"""Keyframes on the designer's timeline (issue 13): values keyed with the controls' Key buttons
+at the head's time, shown per parameter, moved, deleted, undone; the keyed timeline saved as a
+take and rendered by the library.
+
+The poses the page shows are checked against :func:`freewalk.walking.take.render_take` of the
+take the page saves, run here apart from the server; the saved keys against what the test
+keyed (times and values it chose). The page runs in headless Debian chromium through
+Playwright (tests/browser.py)."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+pytest.importorskip("fastapi", reason="the designer extra is not installed")
+
+from browser import designer_page  # noqa: E402
+
+from freewalk.designer.server import ThreadedServer  # noqa: E402
+from freewalk.walking.clip import Motion  # noqa: E402
+from freewalk.walking.take import Take, parse_take, render_take, take_from_dict  # noqa: E402
+
+FPS = 60.0
+SENT_ROUNDING = 0.5e-4
+"""The page gets positions rounded to 0.1 mm (half of it either way)."""
+SECONDS = 3.0
+"""The new takes' length (short: every edit is rendered again)."""
+
+
+@pytest.fixture(scope="module")
+def server() -> Iterator[ThreadedServer]:
+    with ThreadedServer() as srv:
+        yield srv
+
+
+@pytest.fixture(scope="module")
+def page(server: ThreadedServer) -> Iterator[Any]:
+    with designer_page(server.url, "window.freewalk && window.freewalk.ready && "
+                       "window.freewalk.frame", console_errors=True) as pg:
+        yield pg
+
+
+def rendered(page: Any) -> None:
+    """Wait until the take on the timeline is rendered (no edit waiting for its frames)."""
+    page.wait_for_function("window.freewalk.timeline.active && !window.freewalk.timeline.stale"
+                           " && !window.freewalk.timeline.rendering", timeout=60_000)
+
+
+def new_take(page: Any, seconds: float = SECONDS) -> None:
+    page.fill("#tl-new-s", str(seconds))
+    page.click("#tl-new")
+    page.wait_for_function(f"window.freewalk.timeline.active && "
+                           f"window.freewalk.timeline.duration === {seconds}", timeout=60_000)
+    rendered(page)
+    assert page.evaluate("window.freewalk.timeline.take.keys.length") == 0
+
+
+def set_slider(page: Any, sel: str, value: float) -> None:
+    page.eval_on_selector(sel, f"e => {{ e.value = {value}; "
+                          "e.dispatchEvent(new Event('input')); }")
+
+
+def key(page: Any, param: str, at: float) -> None:
+    """Put the head at ``at`` and press the Key button of ``param``."""
+    page.evaluate(f"window.freewalk.timeline.seek({at})")
+    sel = f"button.key-btn[data-param='{param}']"
+    page.eval_on_selector(sel, "e => { const d = e.closest('details'); if (d) d.open = true; }")
+    page.click(sel)
+    rendered(page)
+
+
+def saved(page: Any) -> Take:
+    with page.expect_download() as dl:
+        page.click("#tl-save")
+    return parse_take(Path(dl.value.path()).read_text())
+
+
+def shown_at(page: Any, t: float) -> dict[str, Any]:
+    page.evaluate(f"window.freewalk.timeline.seek({t})")
+    page.wait_for_function("window.freewalk.shown && window.freewalk.shown.index === "
+                           "Math.round(window.freewalk.timeline.t * 60) - 1")
+    got: dict[str, Any] = page.evaluate("({...window.freewalk.shown, jointList: null})")
+    return got
+
+
+def pose(shown: dict[str, Any], motion: Motion) -> np.ndarray:
+    return np.array([shown["joints"][n] for n in motion.joints])
+
+
+def lanes(page: Any) -> dict[str, list[float]]:
+    """Each lane's parameter and the times of its diamonds (from their place on the strip)."""
+    got: dict[str, list[float]] = page.evaluate("""() => {
+      const tl = window.freewalk.timeline; const out = {};
+      for (const lane of document.querySelectorAll('#tl-lanes .tl-lane')) {
+        out[lane.dataset.param] = [...lane.querySelectorAll('.kf')].map(
+          (d) => tl.tOf(parseFloat(d.style.left)));
+      }
+      return out; }""")
+    return got
+
+
+def test_a_keyed_personification_value(page: Any) -> None:
+    new_take(page)
+    assert page.is_enabled("button.key-btn[data-param='knee_flexion.alpha']")
+    set_slider(page, "#p-knee_flexion-alpha-0", 1.6)
+    key(page, "knee_flexion.alpha", 1.0)
+    set_slider(page, "#p-knee_flexion-alpha-0", 0.5)
+    key(page, "knee_flexion.alpha", 2.0)
+    # one lane, two diamonds where they were keyed
+    got = lanes(page)
+    assert list(got) == ["knee_flexion.alpha"]
+    assert got["knee_flexion.alpha"] == pytest.approx([1.0, 2.0], abs=0.02)
+    take = saved(page)
+    assert take.duration == SECONDS
+    assert [k.t for k in take.keys] == pytest.approx([1.0, 2.0], abs=1e-6)
+    assert [k.message for k in take.keys] == [
+        {"type": "set", "params": {"trajectories": {"knee_flexion": {"alpha": [a, a]}}}}
+        for a in (1.6, 0.5)]
+    # the page's pose between the keys and after them is the library's for the saved take
+    reference = render_take(take, FPS)
+    plain = render_take(take_from_dict({**take.to_dict(), "keys": []}), FPS)
+    for t in (1.5, 2.7):
+        shown = shown_at(page, t)
+        k = shown["index"]
+        assert shown["t"] == pytest.approx(reference.times[k], abs=1e-6)
+        assert np.abs(pose(shown, reference) - reference.positions[k]).max() \
+            <= SENT_ROUNDING + 1e-9
+        # (and the keys changed it: the knee bends otherwise than unkeyed)
+        assert np.abs(pose(shown, reference) - plain.positions[k]).max() > 0.005
+
+
+def diamond(page: Any, param: str, index: int) -> Any:
+    return page.locator(f"#tl-lanes .tl-lane[data-param='{param}'] .kf").nth(index)
+
+
+def test_keys_move_delete_undo_and_redo(page: Any) -> None:
+    # (the take of the test above: knee flexion alpha keyed at 1.0 and 2.0 s)
+    assert page.evaluate("window.freewalk.timeline.take.keys.map((k) => k.t)") == \
+        pytest.approx([1.0, 2.0], abs=1e-6)
+    # drag the second key to 2.5 s
+    box = diamond(page, "knee_flexion.alpha", 1).bounding_box()
+    x0, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+    x1 = page.evaluate("window.freewalk.timeline.clientX(2.5)")
+    page.mouse.move(x0, y)
+    page.mouse.down()
+    page.mouse.move((x0 + x1) / 2, y)
+    page.mouse.move(x1, y)
+    page.mouse.up()
+    rendered(page)
+    px = SECONDS / page.locator("#tl-strip").bounding_box()["width"]
+    moved = [k.t for k in saved(page).keys]
+    assert moved[0] == pytest.approx(1.0, abs=1e-6)
+    assert moved[1] == pytest.approx(2.5, abs=2 * px + 1 / FPS)
+    # the first key's time field: to 0.5 s
+    diamond(page, "knee_flexion.alpha", 0).click()
+    page.wait_for_selector("#tl-keyedit:not([hidden])")
+    assert "knee flexion alpha = [1.6, 1.6]" in page.inner_text("#tl-keyedit")
+    page.fill("#tl-keyedit-t", "0.5")
+    page.press("#tl-keyedit-t", "Enter")
+    rendered(page)
+    assert [k.t for k in saved(page).keys] == pytest.approx([0.5, moved[1]], abs=1e-6)
+    # delete the key at 0.5 s (it is the first in time)
+    diamond(page, "knee_flexion.alpha", 0).click()
+    page.click("#tl-keyedit-delete")
+    rendered(page)
+    after = saved(page)
+    assert [k.t for k in after.keys] == pytest.approx([moved[1]], abs=1e-6)
+    assert after.keys[0].message["params"]["trajectories"]["knee_flexion"]["alpha"] == [0.5, 0.5]
+    # undo (the button, then Ctrl+Z) back through the delete and the time field; redo once
+    page.click("#undo")
+    rendered(page)
+    assert [k.t for k in saved(page).keys] == pytest.approx([0.5, moved[1]], abs=1e-6)
+    page.locator("#tl-strip").focus()
+    page.keyboard.press("Control+z")
+    rendered(page)
+    assert [k.t for k in saved(page).keys] == pytest.approx(moved, abs=1e-6)
+    page.keyboard.press("Control+Shift+z")
+    rendered(page)
+    assert [k.t for k in saved(page).keys] == pytest.approx([0.5, moved[1]], abs=1e-6)
+
+
+def test_a_style_blend_keyed_on_the_timeline(page: Any) -> None:
+    new_take(page)
+    page.select_option("#style-select", "tired")
+    key(page, "style", 1.0)
+    assert list(lanes(page)) == ["style"]
+    take = saved(page)
+    assert [(k.t, k.message) for k in take.keys] == [(1.0, {"type": "style", "name": "tired"})]
+    reference = render_take(take, FPS)
+    neutral = render_take(take_from_dict({**take.to_dict(), "keys": []}), FPS)
+    tired = render_take(take_from_dict({**take.to_dict(), "keys": [
+        {"t": 0.0, "message": {"type": "style", "name": "tired"}}]}), FPS)
+    to_tired, to_neutral = [], []
+
+    def body(p: np.ndarray) -> np.ndarray:  # the posture: the joints about the hips
+        return p - p[0]
+
+    for t in (1.1, 1.4, 2.9):
+        shown = shown_at(page, t)
+        k = shown["index"]
+        got = pose(shown, reference)
+        assert np.abs(got - reference.positions[k]).max() <= SENT_ROUNDING + 1e-9
+        to_tired.append(np.abs(body(got) - body(tired.positions[k])).max())
+        to_neutral.append(np.abs(body(got) - body(neutral.positions[k])).max())
+    # a blend: from the neutral posture towards the tired one over the personification's
+    # response, not a jump at the key
+    assert to_tired[0] > to_tired[1] > to_tired[2]
+    assert to_neutral[0] < to_neutral[1] and to_neutral[0] < to_neutral[2]
+    assert to_tired[0] > 0.02 and to_neutral[0] > 0.005 and to_tired[2] < 0.01
