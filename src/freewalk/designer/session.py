@@ -178,10 +178,20 @@ class Session:
         seed: int = 0,
         constraint: int = DEFAULT_CONSTRAINT,
         response: float = 0.3,
+        walker: Walker | None = None,
     ) -> None:
+        """``walker``: go on with this walker (one walker, as it is: its settings are the
+        session's start and the other arguments are not used) instead of a new one."""
+        if walker is not None:
+            if walker.n != 1:
+                raise ProtocolError(f"walker: a session drives one walker, got {walker.n}")
+            o = walker.options
+            seed, height, model = int(o.seed), first(walker.model.heights), o.model.name
+            vr, style, response = first(walker.state.target.vr), o.style, float(o.response)
+            constraint = int(o.constraint)
         self.seed = seed
-        self.walker = self._new_walker(height, vr, model, Path.line(), True, style, response,
-                                       constraint)
+        self.walker = walker if walker is not None else self._new_walker(
+            height, vr, model, Path.line(), True, style, response, constraint)
         self.time_scale = 1.0
         self.paused = False
         self.loop = True

@@ -32,12 +32,18 @@ import re
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
 
 from freewalk.errors import FreewalkError, TakeError
 from freewalk.io.jsontext import read_json, read_json_file
 from freewalk.model.personify import style_from_dict
 from freewalk.walking.clip import Motion, motion_of
+from freewalk.walking.records import Pose
+
+if TYPE_CHECKING:
+    from freewalk.walking.crowd import Walker
 
 SCHEMA = "freewalk.take/1"
 KEYED_TYPES = ("set", "style", "path", "restart")
@@ -69,6 +75,15 @@ class Take:
     def to_dict(self) -> dict[str, Any]:
         return {"schema": SCHEMA, "duration": self.duration, "start": dict(self.start),
                 "keys": [{"t": k.t, "message": k.message} for k in self.keys]}
+
+    def drive(self, walker: Walker | None = None) -> TakePlayer:
+        """A :class:`TakePlayer` that plays this take on ``walker`` (an existing one, from
+        its time now) or on a walker built from the take's start settings."""
+        return TakePlayer(self, walker)
+
+    def render(self, fps: float = 60.0) -> Motion:
+        """The take as a clip (:func:`render_take`)."""
+        return render_take(self, fps)
 
 
 def _key_lines(text: str) -> list[int]:
@@ -156,36 +171,129 @@ def parse_take(text: str, origin: str = "take") -> Take:
     return take_from_dict(read_json(text, origin, TakeError), origin, text)
 
 
+MAX_STEP = 0.1
+"""Longest step of a :class:`TakePlayer`, seconds (a designer session steps at most this)."""
+MATCHED_START = ("height", "model", "seed")
+"""Start settings a walker driven by a take must already have (a walker of another height
+or table is a new walker; the seed is its noise's)."""
+
+
+class TakePlayer:
+    """A take applied to a walker: each :meth:`step` first applies the keys that are due, as
+    the designer applies a message before its next frame (a key at ``t`` before the first
+    step ending after ``t - dt / 2``), then steps the walker; between keys a value follows
+    the Walker's response (the walk motor's first-order filter, 4.1, and the
+    personification's, 4.2), so a style key blends into the next.
+
+    With ``walker=None`` the walker is built from the take's start settings, which is what
+    :func:`render_take` plays. With a walker (one walker of a
+    :class:`~freewalk.walking.crowd.Walker`, say a game character already walking), the
+    take's times count from the walker's time now; the start settings the take gives for
+    ``vr``, ``style``, ``constraint`` and ``response`` are applied to it first, where they
+    differ from the walker's (a style without its motor settings, as a ``style`` key), and
+    ``height``, ``model`` and ``seed``, when the take gives them, must be the walker's own
+    (:class:`~freewalk.errors.TakeError` otherwise). A ``height`` or ``model`` key
+    rebuilds the walker where it is, as the designer does: :attr:`walker` is the one being
+    driven."""
+
+    def __init__(self, take: Take, walker: Walker | None = None) -> None:
+        from freewalk.designer.session import Session
+
+        self.take = take
+        start = dict(take.start)
+        if isinstance(start.get("style"), dict):
+            start["style"] = style_from_dict(start["style"], "take: start.style")
+        if walker is None:
+            self.session = Session(**start)
+        else:
+            self.session = Session(walker=walker)
+            self._start_on(start)
+        self.t0 = float(self.session.walker.state.time)
+        """The walker's time when the take started."""
+        self._pending = list(take.keys)
+
+    def _start_on(self, start: dict[str, Any]) -> None:
+        """Bring the given walker to the take's start settings (see the class)."""
+        from freewalk.walking.options import as_style
+
+        session = self.session
+        own = {"height": session.height, "model": session.model_name, "seed": session.seed}
+        for name in MATCHED_START:
+            if name in start and start[name] != own[name]:
+                raise TakeError(f"take: start.{name}={start[name]!r} is not the walker's "
+                                f"({own[name]!r}); build the walker with the take's {name}")
+        w = session.walker
+        params: dict[str, Any] = {}
+        if "vr" in start and (w.state.driven != "vr" or start["vr"] != float(
+                np.asarray(w.state.target.vr).reshape(-1)[0])):
+            params["vr"] = start["vr"]
+        if "constraint" in start and start["constraint"] != w.options.constraint:
+            params["constraint"] = start["constraint"]
+        if "response" in start and start["response"] != w.response:
+            params["response"] = start["response"]
+        messages: list[dict[str, Any]] = [{"type": "set", "params": params}] if params else []
+        if "style" in start:
+            style = as_style(start["style"])
+            if style.to_dict() != w.style.to_dict():
+                messages.append({"type": "style", "style": style.to_dict()})
+        for msg in messages:
+            self._apply(msg, "start")
+
+    @property
+    def walker(self) -> Walker:
+        """The walker being driven."""
+        return self.session.walker
+
+    @property
+    def time(self) -> float:
+        """The take's time: seconds since the take started on the walker."""
+        return float(self.session.walker.state.time) - self.t0
+
+    @property
+    def done(self) -> bool:
+        """Whether the take's duration has been played."""
+        return self.time >= self.take.duration - 1e-9
+
+    def _apply(self, message: dict[str, Any], where: str) -> None:
+        from freewalk.designer.protocol import parse_message
+
+        try:
+            self.session.apply(parse_message(json.dumps(message)))
+        except FreewalkError as exc:
+            raise TakeError(f"take: the {where} was refused: {exc}") from exc
+
+    def step(self, dt: float) -> Pose:
+        """Apply the keys due, then step the walker by ``dt`` seconds (in (0, 0.1]); the
+        walker's pose after the step. Past the take's duration the walker walks on with
+        the last settings."""
+        from freewalk.checks import check_range
+
+        check_range("dt", dt, 0.0, MAX_STEP, low_open=True, unit="s")
+        now = self.time
+        while self._pending and self._pending[0].t <= now + 0.5 * dt:
+            key = self._pending.pop(0)
+            self._apply(key.message, f"key at t={key.t:g} s")
+        return self.session.tick(dt)
+
+
 def render_take(take: Take, fps: float = 60.0,
                 progress: Callable[[int, int], None] | None = None) -> Motion:
-    """The take walked in a headless designer session stepped at ``fps``: each key is applied
-    before the first frame at or after its time, as the designer applies a message before its
-    next frame. Any key the session refuses (a change the walker cannot walk) raises a
+    """The take walked in a headless designer session stepped at ``fps``
+    (:class:`TakePlayer` on a walker built from the take's start): each key is applied
+    before the first frame at or after its time, as the designer applies a message before
+    its next frame. Any key the session refuses (a change the walker cannot walk) raises a
     :class:`TakeError` naming it."""
     from freewalk.checks import check_range
-    from freewalk.designer.protocol import parse_message
-    from freewalk.designer.session import Session
 
     check_range("fps", fps, 10.0, 1000.0, unit="Hz")  # (a session step is at most 0.1 s)
-    start = dict(take.start)
-    if isinstance(start.get("style"), dict):
-        start["style"] = style_from_dict(start["style"], "take: start.style")
-    session = Session(**start)
+    player = TakePlayer(take)
     frames = max(1, int(round(take.duration * fps)))
     poses = []
-    pending = list(take.keys)
     for k in range(frames):
-        now = float(session.walker.state.time)
-        while pending and pending[0].t <= now + 0.5 / fps:
-            key = pending.pop(0)
-            try:
-                session.apply(parse_message(json.dumps(key.message)))
-            except FreewalkError as exc:
-                raise TakeError(f"take: the key at t={key.t:g} s was refused: {exc}") from exc
-        poses.append(session.tick(1.0 / fps))
+        poses.append(player.step(1.0 / fps))
         if progress is not None and (k + 1) % 256 == 0:
             progress(k + 1, frames)
-    return motion_of(poses, float(session.walker.model.heights[0]), fps)
+    return motion_of(poses, float(player.session.walker.model.heights[0]), fps)
 
 
 STYLE_SCHEDULE = re.compile(r"^\s*[-+0-9.]+\s*:")
