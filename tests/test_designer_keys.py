@@ -9,6 +9,9 @@ Playwright (tests/browser.py)."""
 
 from __future__ import annotations
 
+import json
+import subprocess
+import sys
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -21,12 +24,14 @@ pytest.importorskip("fastapi", reason="the designer extra is not installed")
 from browser import designer_page  # noqa: E402
 
 from freewalk.designer.server import ThreadedServer  # noqa: E402
+from freewalk.model.skeleton import JOINTS, PARENTS  # noqa: E402
 from freewalk.walking.clip import Motion  # noqa: E402
 from freewalk.walking.take import Take, parse_take, render_take, take_from_dict  # noqa: E402
 
 FPS = 60.0
 SENT_ROUNDING = 0.5e-4
 """The page gets positions rounded to 0.1 mm (half of it either way)."""
+ROOT = Path(__file__).resolve().parents[1]
 SECONDS = 3.0
 """The new takes' length (short: every edit is rendered again)."""
 
@@ -105,6 +110,7 @@ def lanes(page: Any) -> dict[str, list[float]]:
 
 def test_a_keyed_personification_value(page: Any) -> None:
     new_take(page)
+    plain = {t: shown_at(page, t) for t in (1.5, 2.7)}  # the take before it is keyed
     assert page.is_enabled("button.key-btn[data-param='knee_flexion.alpha']")
     set_slider(page, "#p-knee_flexion-alpha-0", 1.6)
     key(page, "knee_flexion.alpha", 1.0)
@@ -122,7 +128,6 @@ def test_a_keyed_personification_value(page: Any) -> None:
         for a in (1.6, 0.5)]
     # the page's pose between the keys and after them is the library's for the saved take
     reference = render_take(take, FPS)
-    plain = render_take(take_from_dict({**take.to_dict(), "keys": []}), FPS)
     for t in (1.5, 2.7):
         shown = shown_at(page, t)
         k = shown["index"]
@@ -130,7 +135,8 @@ def test_a_keyed_personification_value(page: Any) -> None:
         assert np.abs(pose(shown, reference) - reference.positions[k]).max() \
             <= SENT_ROUNDING + 1e-9
         # (and the keys changed it: the knee bends otherwise than unkeyed)
-        assert np.abs(pose(shown, reference) - plain.positions[k]).max() > 0.005
+        assert plain[t]["index"] == k
+        assert np.abs(pose(shown, reference) - pose(plain[t], reference)).max() > 0.005
 
 
 def diamond(page: Any, param: str, index: int) -> Any:
@@ -185,13 +191,13 @@ def test_keys_move_delete_undo_and_redo(page: Any) -> None:
 
 def test_a_style_blend_keyed_on_the_timeline(page: Any) -> None:
     new_take(page)
+    plain = {t: shown_at(page, t) for t in (1.1, 1.4, 2.9)}  # neutral, the take unkeyed
     page.select_option("#style-select", "tired")
     key(page, "style", 1.0)
     assert list(lanes(page)) == ["style"]
     take = saved(page)
     assert [(k.t, k.message) for k in take.keys] == [(1.0, {"type": "style", "name": "tired"})]
     reference = render_take(take, FPS)
-    neutral = render_take(take_from_dict({**take.to_dict(), "keys": []}), FPS)
     tired = render_take(take_from_dict({**take.to_dict(), "keys": [
         {"t": 0.0, "message": {"type": "style", "name": "tired"}}]}), FPS)
     to_tired, to_neutral = [], []
@@ -205,9 +211,90 @@ def test_a_style_blend_keyed_on_the_timeline(page: Any) -> None:
         got = pose(shown, reference)
         assert np.abs(got - reference.positions[k]).max() <= SENT_ROUNDING + 1e-9
         to_tired.append(np.abs(body(got) - body(tired.positions[k])).max())
-        to_neutral.append(np.abs(body(got) - body(neutral.positions[k])).max())
+        to_neutral.append(np.abs(body(got) - body(pose(plain[t], reference))).max())
     # a blend: from the neutral posture towards the tired one over the personification's
     # response, not a jump at the key
     assert to_tired[0] > to_tired[1] > to_tired[2]
     assert to_neutral[0] < to_neutral[1] and to_neutral[0] < to_neutral[2]
     assert to_tired[0] > 0.02 and to_neutral[0] > 0.005 and to_tired[2] < 0.01
+
+
+# -- a recording exported, opened by Blender and by the Khronos validator -----------------------
+
+BLENDER_SCRIPT = r"""
+import json, sys
+import bpy
+bvh, glb, fps, frames = sys.argv[1], sys.argv[2], float(sys.argv[3]), json.loads(sys.argv[4])
+glb_first = int(sys.argv[5])
+out = {}
+for kind, path in (("bvh", bvh), ("glb", glb)):
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    scene = bpy.context.scene
+    scene.render.fps = round(fps)
+    scene.render.fps_base = round(fps) / fps
+    if kind == "bvh":
+        result = bpy.ops.import_anim.bvh(filepath=path, frame_start=1, update_scene_fps=True)
+    else:
+        result = bpy.ops.import_scene.gltf(filepath=path)
+    arm = [o for o in scene.objects if o.type == "ARMATURE"][0]
+    got = {"result": sorted(result), "bones": [b.name for b in arm.data.bones],
+           "parents": {b.name: (b.parent.name if b.parent else None) for b in arm.data.bones},
+           "range": list(arm.animation_data.action.frame_range), "heads": {}}
+    for f in frames:
+        # (BVH frame f is Blender's frame_start + f; the glTF importer keys time * fps)
+        scene.frame_set(1 + f if kind == "bvh" else glb_first + f)
+        got["heads"][str(f)] = {b.name: list(arm.matrix_world @ b.head) for b in arm.pose.bones}
+    out[kind] = got
+print("FREEWALK_JSON " + json.dumps(out))
+"""
+
+
+def test_a_recording_exported_opens_in_blender_and_the_validator(page: Any, tmp_path: Path
+                                                                 ) -> None:
+    from test_gltf import validate
+
+    if page.is_enabled("#tl-live"):  # (a take of the tests above is on the timeline)
+        page.click("#tl-live")
+    page.wait_for_function("!window.freewalk.state.paused && !window.freewalk.timeline.active")
+    page.evaluate("window.freewalk.send({type: 'set', params: {vr: 1.4}})")
+    page.wait_for_timeout(1200)
+    page.click("#tl-review")
+    rendered(page)
+    clip = page.evaluate("(() => { const c = window.freewalk.timeline.clip; return "
+                         "{frames: c.frames, fps: c.fps, t: c.t, joints: Array.from(c.joints)}; "
+                         "})()")
+    frames = clip["frames"]
+    # the glTF keys each frame at its time: the recording's first frame is at 1 / fps
+    glb_first = round(clip["t"][0] * clip["fps"])
+    assert glb_first == 1
+    positions = np.array(clip["joints"]).reshape(frames, len(JOINTS), 3)
+    files = {}
+    for kind in ("bvh", "glb"):
+        with page.expect_download() as dl:
+            page.click(f"#tl-{kind}")
+        files[kind] = tmp_path / f"recording.{kind}"
+        dl.value.save_as(files[kind])
+    # the Khronos validator: a clean file with one animation
+    report = validate(files["glb"])
+    issues = report["issues"]
+    assert issues["numErrors"] == 0 and issues["numWarnings"] == 0, issues["messages"][:10]
+    assert report["info"]["animationCount"] == 1
+    # Blender's own importers: the 21 joints with their parents, the recording's frames, and
+    # the joints where the page showed them (1 mm; the page has them to 0.1 mm)
+    at = sorted({0, frames // 2, frames - 1})
+    r = subprocess.run([sys.executable, "-c", BLENDER_SCRIPT, str(files["bvh"]),
+                        str(files["glb"]), repr(clip["fps"]), json.dumps(at), str(glb_first)],
+                       capture_output=True, text=True, check=False, timeout=600)
+    lines = [ln for ln in r.stdout.splitlines() if ln.startswith("FREEWALK_JSON ")]
+    assert r.returncode == 0 and lines, r.stdout[-3000:] + r.stderr[-3000:]
+    got = json.loads(lines[-1].removeprefix("FREEWALK_JSON "))
+    parents = {n: (JOINTS[p] if p >= 0 else None) for n, p in zip(JOINTS, PARENTS, strict=True)}
+    for kind, first in (("bvh", 1.0), ("glb", float(glb_first))):
+        out = got[kind]
+        assert out["result"] == ["FINISHED"]
+        assert sorted(out["bones"]) == sorted(JOINTS) and out["parents"] == parents
+        # (the glTF keys its times as float32)
+        assert out["range"] == pytest.approx([first, first + frames - 1], abs=1e-3)
+        for f in at:
+            heads = np.array([out["heads"][str(f)][n] for n in JOINTS])
+            assert np.abs(heads - positions[f]).max() < 1e-3 + SENT_ROUNDING, (kind, f)
