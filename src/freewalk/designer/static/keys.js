@@ -71,10 +71,13 @@ export class KeyEditor {
     this.undoStack = [];
     this.redoStack = [];
     this.lanes = $("tl-lanes");
+    this.head = document.createElement("div"); // the timeline's head, across the lanes
+    this.head.id = "tl-lanes-head";
     this.drag = null;
     this.selectedKey = -1;
     this.addButtons();
-    window.addEventListener("resize", () => this.build());
+    // (the lanes follow the strip's width: its time axis is theirs)
+    new ResizeObserver(() => this.build()).observe($("tl-strip"));
   }
 
   // -- the Key buttons next to the controls ---------------------------------------------------
@@ -229,6 +232,7 @@ export class KeyEditor {
       });
     }
     const strip = this.$("tl-strip");
+    tl.size.w = strip.clientWidth; // (read here, out of any frame, in case it just changed)
     const left = strip.getBoundingClientRect().left - this.$("timeline").getBoundingClientRect().left;
     root.style.setProperty("--lane-left", `${Math.max(0, left)}px`);
     for (const [param, keys] of lanes) {
@@ -257,6 +261,7 @@ export class KeyEditor {
       }
       root.appendChild(lane);
     }
+    if (lanes.size) root.appendChild(this.head);
     const shown = Math.min(LANES_SHOWN, lanes.size);
     root.style.height = `${shown * LANE_H + (shown ? 2 : 0)}px`;
     this.$("view").style.setProperty("--lanes-h", `${shown * LANE_H + (shown ? 4 : 0)}px`);

@@ -482,6 +482,7 @@ export class Timeline {
     if (xh !== this.headDrawn) {
       this.headDrawn = xh;
       this.head.style.transform = `translateX(${xh}px)`;
+      this.keys.head.style.transform = `translateX(${xh}px)`;
     }
     const live = !this.active;
     if (live !== this.headLive) {
