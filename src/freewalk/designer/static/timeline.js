@@ -81,6 +81,7 @@ export class Timeline {
     this.recordingAt = 0;
     this.recordingRev = null; // the settings revision whose recording is shown
     this.stale = false; // the take was edited and its frames are being rendered again
+    this.generation = 0; // +1 when the take on the timeline is left (Live, another take)
     this.again = false; // edited again while rendering: render the latest when done
     this.edits = 0; // +1 at every key edit (the strip's marks are drawn again)
     this.bind();
@@ -285,6 +286,7 @@ export class Timeline {
 
   // POST a take's JSON to /api/timeline and read the answer's lines: progress, then the clip.
   async render(text, at, edited = false) {
+    const generation = this.generation;
     this.rendering = { done: 0, frames: 1 };
     this.$("tl-mode").textContent = "rendering";
     let clip = null;
@@ -318,7 +320,9 @@ export class Timeline {
     } finally {
       this.rendering = null;
     }
-    // (edited again meanwhile: the latest take is rendered, this one is not shown)
+    // (an edit whose take was left meanwhile, for Live or another take, is dropped; edited
+    // again meanwhile: the latest take is rendered, this one is not shown)
+    if (edited && generation !== this.generation) { this.again = false; return; }
     if (edited && this.again) { this.rerender(); return; }
     if (failed === null) { this.show(clip, at, edited); return; }
     this.app.errors.push(failed);
@@ -393,6 +397,7 @@ export class Timeline {
       return;
     }
     this.playing = false;
+    this.generation += 1;
     this.$("tl-play").textContent = "▶";
     this.keys.forget();
     this.setTrim(0, this.duration);
@@ -421,6 +426,7 @@ export class Timeline {
     this.$("tl-live").disabled = true;
     this.showKeys([]);
     this.stale = false;
+    this.generation += 1;
     this.keys.forget();
     this.keys.enable(false);
     this.keys.select(-1);
