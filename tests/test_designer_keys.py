@@ -23,6 +23,7 @@ pytest.importorskip("fastapi", reason="the designer extra is not installed")
 
 from browser import designer_page  # noqa: E402
 
+from freewalk.cli import main  # noqa: E402
 from freewalk.designer.server import ThreadedServer  # noqa: E402
 from freewalk.model.skeleton import JOINTS, PARENTS  # noqa: E402
 from freewalk.walking.clip import Motion  # noqa: E402
@@ -108,7 +109,7 @@ def lanes(page: Any) -> dict[str, list[float]]:
     return got
 
 
-def test_a_keyed_personification_value(page: Any) -> None:
+def test_a_keyed_personification_value(page: Any, tmp_path: Path) -> None:
     new_take(page)
     plain = {t: shown_at(page, t) for t in (1.5, 2.7)}  # the take before it is keyed
     assert page.is_enabled("button.key-btn[data-param='knee_flexion.alpha']")
@@ -128,6 +129,14 @@ def test_a_keyed_personification_value(page: Any) -> None:
         for a in (1.6, 0.5)]
     # the page's pose between the keys and after them is the library's for the saved take
     reference = render_take(take, FPS)
+    # the saved take is the walk: `freewalk walk --take` renders the same frames
+    (tmp_path / "keyed.json").write_text(json.dumps(take.to_dict()))
+    assert main(["walk", "--fps", "60", "--take", str(tmp_path / "keyed.json"), "-o",
+                 str(tmp_path / "keyed.npz")]) == 0
+    with np.load(tmp_path / "keyed.npz") as cli:
+        assert cli["positions"].shape == reference.positions.shape
+        # (the NPZ holds float32: half a unit in the last place at a few metres)
+        assert np.abs(cli["positions"] - reference.positions).max() < 1e-6
     for t in (1.5, 2.7):
         shown = shown_at(page, t)
         k = shown["index"]
