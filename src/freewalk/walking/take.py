@@ -194,7 +194,8 @@ class TakePlayer:
     ``height``, ``model`` and ``seed``, when the take gives them, must be the walker's own
     (:class:`~freewalk.errors.TakeError` otherwise). A ``height`` or ``model`` key
     rebuilds the walker where it is, as the designer does: :attr:`walker` is the one being
-    driven."""
+    driven; and a walker at the end of a finite open path starts it again (the designer's
+    ``loop``, which a ``set`` key of ``loop`` turns off)."""
 
     def __init__(self, take: Take, walker: Walker | None = None) -> None:
         from freewalk.designer.session import Session
