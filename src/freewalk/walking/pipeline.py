@@ -37,10 +37,16 @@ def pose_at(model: WalkerModel, options: WalkOptions, moment: Moment,
 
     The batch is either walkers (one frame: ``frames=False``) or the frames of one walker
     (``frames=True``, chronological, ``walkers`` selecting it). ``support`` carries the support
-    analysis between calls; the new one is returned with the pose."""
+    analysis between calls; the new one is returned with the pose (constraint 0 lays no
+    anchors: a walker switched from it to another constraint starts its support analysis
+    afresh, :meth:`~freewalk.walking.supports.SupportState.restarted`)."""
     pred = predict(model, options, moment, walkers)
     batch = () if frames else np.shape(pred.arc)
     prev = support if support is not None else SupportState.empty(batch)
+    if options.constraint != 0:
+        # a walker coming from constraint 0 (which lays no anchors) starts its support
+        # analysis afresh, as a new walker does
+        prev = prev.restarted()
     corr = correct(pred if frames else _frames_first(pred), prev, options.constraint,
                    options.phases, iterations)
 

@@ -83,7 +83,7 @@ class Prediction:
 
     def feet_axes(self, axis: int) -> FloatArray:
         """(..., 2, 3) the feet's world ``axis`` (0: x, along the foot; 1: y, across)."""
-        return np.asarray(self.world[..., FEET, :, :][..., axis])
+        return np.stack([self.world[..., j, :, axis] for j in FEET], axis=-2)
 
 
 def predict(model: WalkerModel, options: WalkOptions, moment: Moment,

@@ -18,13 +18,14 @@ carried in :class:`SupportState`.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+import math
+from dataclasses import dataclass, field, fields, replace
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from freewalk.checks import BoolArray, FloatArray, IntArray
-from freewalk.model.floor import Floor
+from freewalk.model.floor import Floor, LevelFloor
 from freewalk.model.skeleton import FOOT_LENGTH
 from freewalk.model.trajectories.hermite import h1
 from freewalk.walking.ik import N_DOF, LegGeometry
@@ -111,6 +112,30 @@ class SupportState:
             last_time=np.full((), np.nan),
         )
 
+    def laid(self) -> BoolArray:
+        """(...) walkers whose feet in contact have anchors: False for a walker one of whose
+        contacts began at constraint 0, which lays none (its coach is its pose)."""
+        return np.asarray(~np.isnan(self.anchors).any(axis=(-1, -2, -3)))
+
+    def restarted(self) -> SupportState:
+        """The analysis started afresh, as a new walker's, for the walkers without anchors
+        (:meth:`laid`; switched from constraint 0 to another): every per-walker entry that of
+        :meth:`empty` (the time of the last frame too, when every walker starts afresh).
+        Itself when every walker has its anchors."""
+        keep = self.laid()
+        if keep.all():
+            return self
+        fresh = SupportState.empty(keep.shape)
+        changes = {}
+        for f in fields(self):
+            old, new = np.asarray(getattr(self, f.name)), np.asarray(getattr(fresh, f.name))
+            if f.name == "last_time":
+                changes[f.name] = new if not keep.any() else old
+                continue
+            mask = keep.reshape(keep.shape + (1,) * (old.ndim - keep.ndim))
+            changes[f.name] = np.where(mask, old, new)
+        return replace(self, **changes)
+
 def heading_of(foot_x: FloatArray) -> FloatArray:
     return np.asarray(np.arctan2(foot_x[..., 1], foot_x[..., 0]))
 
@@ -161,9 +186,12 @@ def last_index(flags: BoolArray, initial: int) -> IntArray:
 
 def _contacts(on: BoolArray, off: BoolArray, state: SupportState, depth: FloatArray,
               sites: FloatArray, foot_x: FloatArray, h: FloatArray, fl: Floor,
-              uneven: bool = False) -> tuple[BoolArray, BoolArray, FloatArray, FloatArray]:
+              uneven: bool = False, lay: bool = True
+              ) -> tuple[BoolArray, BoolArray, FloatArray, FloatArray]:
     """Contacts from the requests (a Schmitt trigger over the frames, carried between
-    chunks) and the anchors laid when each begins."""
+    chunks) and the anchors laid when each begins (NaN without ``lay``: constraint 0, whose
+    pose is its coach, uses none; :meth:`SupportState.restarted` starts such a walker's
+    analysis afresh when its constraint changes)."""
     carried = state.contact[None]
     last_on = last_index(on, -1)
     last_off = last_index(off, -1)
@@ -172,31 +200,78 @@ def _contacts(on: BoolArray, off: BoolArray, state: SupportState, depth: FloatAr
     contact = last_on > last_off
     before = np.concatenate([carried, contact[:-1]], axis=0)
     start = contact & ~before
-    # Anchors: laid when a contact starts, carried while it lasts.
-    first = np.argmax(depth, axis=-1)  # the deepest point touched first
+    # Anchors: laid when a contact starts, carried while it lasts. Only the feet whose
+    # contact starts in a frame are laid (a few in a hundred of a crowd's feet at a step):
+    # the others carry theirs.
+    k_start = last_index(start, -1)
+    use_new = k_start >= 0
+    if not lay:
+        return (contact, start, np.where(use_new[..., None, None], np.nan, state.anchors[None]),
+                np.where(use_new, np.nan, state.heading[None]))
+    rows = np.flatnonzero(start)
+    new_anchor = np.zeros((*start.shape, 4, 3))
+    heading = np.zeros(start.shape)
+    if rows.size:
+        laid, laid_heading = _lay(rows, start.shape, state, depth, sites, foot_x, h, fl,
+                                  uneven)
+        new_anchor.reshape(-1, 4, 3)[rows] = laid
+        heading.reshape(-1)[rows] = laid_heading
+    pick = np.maximum(k_start, 0)
+    anchors = np.where(use_new[..., None, None], at_frames(new_anchor, pick[..., None, None]),
+                       state.anchors[None])
+    headings = np.where(use_new, at_frames(heading, pick), state.heading[None])
+    return contact, start, anchors, headings
+
+
+def at_frames(values: FloatArray, frames: IntArray) -> FloatArray:
+    """``values`` (F, ...) at the frames ``frames`` (F, ...) of axis 0 (itself for a
+    chunk of one frame, whose frames can only be 0)."""
+    if values.shape[0] == 1:
+        return values
+    return np.asarray(np.take_along_axis(values, frames, axis=0))
+
+
+def _lay(rows: IntArray, shape: tuple[int, ...], state: SupportState, depth: FloatArray,
+         sites: FloatArray, foot_x: FloatArray, h: FloatArray, fl: Floor, uneven: bool
+         ) -> tuple[FloatArray, FloatArray]:
+    """The anchors (M, 4, 3) and headings (M,) of the feet whose contact starts, ``rows``
+    of the flattened (F, ..., 2) frames and feet: the four points of a flat foot laid on the
+    floor, turned to the foot's heading, through the point that touched first."""
+    sites_m = sites.reshape(-1, 4, 3)[rows]
+    foot_x_m = foot_x.reshape(-1, 3)[rows]
+    first = np.argmax(depth.reshape(-1, 4)[rows], axis=-1)  # the deepest point touched first
     if uneven:
         # (on a height field the deepest point of the coach is where the ground rises, not
         # what lands: a foot landing toes up is laid through its heel, where it comes down)
-        first = np.where(foot_x[..., 2] > 0.0, 0, first)
-    point = np.take_along_axis(sites, first[..., None, None], axis=-2)[..., 0, :]
-    heading = heading_of(foot_x)
-    new_anchor = anchor_layout(first, point, heading, h[..., None], fl)
-    if not np.isfinite(np.asarray(state.last_time)).any():
-        # the walk's first frame: its feet did not land, they are where the coach has them
-        # (a foot rolling on its toes is not laid flat from its deepest point)
+        first = np.where(foot_x_m[..., 2] > 0.0, 0, first)
+    point = np.take_along_axis(sites_m, first[..., None, None], axis=-2)[..., 0, :]
+    heading = heading_of(foot_x_m)
+    h_m = np.broadcast_to(np.asarray(h)[..., None], shape).reshape(-1)[rows]
+    fl_m = _floor_rows(fl, shape, rows)
+    laid = anchor_layout(first, point, heading, h_m, fl_m)
+    per_frame = math.prod(shape[1:])
+    # the walk's first frame (a walker without a corrected frame yet): its feet did not land,
+    # they are where the coach has them (a foot rolling on its toes is not laid flat from its
+    # deepest point)
+    starting = np.isnan(np.asarray(state.last_q)).any(axis=-1).reshape(-1)
+    frame0 = (rows < per_frame) & starting[rows % per_frame]
+    if frame0.any():
         # (the points ahead of a deepest ball: a foot rolling on its toes)
-        ahead = (np.arange(4) >= first[0][..., None]) & (first[0] >= 2)[..., None]
-        laid0 = sites[0].copy()
-        laid0[..., 2] = fl.height(sites)[0]
-        new_anchor[0] = np.where(ahead[..., None], laid0, new_anchor[0])
-    k_start = last_index(start, -1)
-    use_new = k_start >= 0
-    pick = np.maximum(k_start, 0)
-    anchors = np.where(use_new[..., None, None],
-                       np.take_along_axis(new_anchor, pick[..., None, None], axis=0),
-                       state.anchors[None])
-    headings = np.where(use_new, np.take_along_axis(heading, pick, axis=0), state.heading[None])
-    return contact, start, anchors, headings
+        ahead = (np.arange(4) >= first[..., None]) & ((first >= 2) & frame0)[..., None]
+        laid0 = sites_m.copy()
+        laid0[..., 2] = fl_m.height(sites_m)
+        laid = np.where(ahead[..., None], laid0, laid)
+    return laid, heading
+
+
+def _floor_rows(fl: Floor, shape: tuple[int, ...], rows: IntArray) -> Floor:
+    """The floor under the entries ``rows`` of the flattened (F, ..., 2) frames and feet: a
+    level floor's heights taken there (a world floor is the same everywhere)."""
+    if isinstance(fl, LevelFloor):
+        z = np.asarray(fl.z)
+        return LevelFloor(np.broadcast_to(z.reshape(z.shape + (1,) * (len(shape) - z.ndim)),
+                                          shape).reshape(-1)[rows])
+    return fl
 
 
 def _late(contact: BoolArray, phase: FloatArray) -> BoolArray:
@@ -252,7 +327,8 @@ def analyse(geo: LegGeometry, pred: Prediction, state: SupportState, constraint:
     on, off = _requests(depth, in_support, phases)
     uneven = constraint == 5
     contact, start, anchors, headings = _contacts(on, off, state, depth, sites, foot_x,
-                                                  pred.heights, pred.floor, uneven)
+                                                  pred.heights, pred.floor, uneven,
+                                                  lay=constraint != 0)
     blocked = np.zeros_like(contact)
     lost = np.zeros(depth.shape, dtype=bool)
     if not phases and constraint >= 3:
@@ -277,7 +353,7 @@ def analyse(geo: LegGeometry, pred: Prediction, state: SupportState, constraint:
     # seconds of contact (at once it would snap the ankle by up to 13 deg).
     tb = np.broadcast_to(pred.time.reshape((-1,) + (1,) * (contact.ndim - 1)), contact.shape)
     k_start = last_index(start, -1)
-    t_start = np.where(k_start >= 0, np.take_along_axis(tb, np.maximum(k_start, 0), axis=0),
+    t_start = np.where(k_start >= 0, at_frames(tb, np.maximum(k_start, 0)),
                        state.start_time[None])
     u_roll = np.clip((tb - t_start) / ROLL_EASE, 0.0, 1.0)
     roll_from = h1(u_roll) * pred.feet_axes(1)[..., 2]
