@@ -215,7 +215,9 @@ def kernel_inputs(n: int, dtype: type = np.float64) -> dict[str, Callable[[], ob
     return calls
 
 
-THRESHOLDS = (("freewalk.model.fk_kernel", "PARALLEL_ROWS"),
+THRESHOLDS = (("freewalk.model.fused_kernel", "PARALLEL_ROWS"),
+              ("freewalk.model.personify_kernel", "PARALLEL_ROWS"),
+              ("freewalk.model.fk_kernel", "PARALLEL_ROWS"),
               ("freewalk.model.pose_kernel", "PARALLEL_ROWS"),
               ("freewalk.model.trajectories.kernel", "PARALLEL_ROWS"),
               ("freewalk.walking.ik_kernel", "SOLVE_PARALLEL_ROWS"),

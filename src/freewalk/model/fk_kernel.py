@@ -53,30 +53,36 @@ def _block(b: int, blocks: int, n: int) -> tuple[int, int]:
 
 
 @jit
-def _joint(r: int, j: int, p: int, offsets: FloatArray, local: FloatArray, pos: FloatArray,
-           rot: FloatArray) -> None:
-    """Joint ``j`` of row ``r`` from its parent ``p``: rot_j = rot_p local_j and
-    pos_j = pos_p + rot_p offset_j."""
+def joint_into(j: int, p: int, offsets: FloatArray, local: FloatArray, pos: FloatArray,
+               rot: FloatArray) -> None:
+    """Joint ``j`` of one row (``local`` (J, 3, 3), ``pos`` (J, 3), ``rot`` (J, 3, 3)) from
+    its parent ``p``: rot_j = rot_p local_j and pos_j = pos_p + rot_p offset_j."""
     for a in range(3):
-        p0, p1, p2 = rot[r, p, a, 0], rot[r, p, a, 1], rot[r, p, a, 2]
+        p0, p1, p2 = rot[p, a, 0], rot[p, a, 1], rot[p, a, 2]
         for b in range(3):
-            rot[r, j, a, b] = p0 * local[r, j, 0, b] + p1 * local[r, j, 1, b] + p2 * local[
-                r, j, 2, b]
-        pos[r, j, a] = pos[r, p, a] + (p0 * offsets[j, 0] + p1 * offsets[j, 1]
-                                       + p2 * offsets[j, 2])
+            rot[j, a, b] = p0 * local[j, 0, b] + p1 * local[j, 1, b] + p2 * local[j, 2, b]
+        pos[j, a] = pos[p, a] + (p0 * offsets[j, 0] + p1 * offsets[j, 1] + p2 * offsets[j, 2])
+
+
+@jit
+def fk_row(parents: IntArray, offsets: FloatArray, local: FloatArray, root: FloatArray,
+           pos: FloatArray, rot: FloatArray) -> None:
+    """Every joint of one row, parents first: the root takes ``root`` (3,) and its local
+    rotation (its world orientation), each other joint composes with its parent
+    (:func:`joint_into`)."""
+    for a in range(3):
+        pos[0, a] = root[a]
+        for b in range(3):
+            rot[0, a, b] = local[0, a, b]
+    for j in range(1, local.shape[0]):
+        joint_into(j, parents[j], offsets, local, pos, rot)
 
 
 @jit
 def _fk_row(r: int, parents: IntArray, offsets: FloatArray, local: FloatArray,
             root: FloatArray, pos: FloatArray, rot: FloatArray) -> None:
-    """Every joint of row ``r``, parents first: the root takes ``root`` and its local
-    rotation (its world orientation), each other joint composes with its parent."""
-    for a in range(3):
-        pos[r, 0, a] = root[r, a]
-        for b in range(3):
-            rot[r, 0, a, b] = local[r, 0, a, b]
-    for j in range(1, local.shape[1]):
-        _joint(r, j, parents[j], offsets, local, pos, rot)
+    """Row ``r`` of the batch (:func:`fk_row`)."""
+    fk_row(parents, offsets, local[r], root[r], pos[r], rot[r])
 
 
 @jit
@@ -107,7 +113,7 @@ def _update_serial(parents: IntArray, offsets: FloatArray, local: FloatArray,
                    joints: IntArray, pos: FloatArray, rot: FloatArray) -> None:
     for r in range(local.shape[0]):
         for j in joints:
-            _joint(r, j, parents[j], offsets, local, pos, rot)
+            joint_into(j, parents[j], offsets, local[r], pos[r], rot[r])
 
 
 @parallel_jit
@@ -118,7 +124,7 @@ def _update_parallel(blocks: int, parents: IntArray, offsets: FloatArray,
         lo, hi = _block(b, blocks, local.shape[0])
         for r in range(lo, hi):
             for j in joints:
-                _joint(r, j, parents[j], offsets, local, pos, rot)
+                joint_into(j, parents[j], offsets, local[r], pos[r], rot[r])
 
 
 def fk_update_rows(parents: IntArray, offsets: FloatArray, local: FloatArray,
@@ -130,15 +136,21 @@ def fk_update_rows(parents: IntArray, offsets: FloatArray, local: FloatArray,
 
 
 @jit
-def _site_row(r: int, joint: IntArray, offsets: FloatArray, pos: FloatArray, rot: FloatArray,
-              out: FloatArray) -> None:
-    """Row ``r``'s sites: site k at pos[joint k] + rot[joint k] offsets[k]."""
+def site_row(joint: IntArray, offsets: FloatArray, pos: FloatArray, rot: FloatArray,
+             out: FloatArray) -> None:
+    """One row's sites ``out`` (S, 3): site k at pos[joint k] + rot[joint k] offsets[k]."""
     for k in range(joint.shape[0]):
         j = joint[k]
         for a in range(3):
-            out[r, k, a] = pos[r, j, a] + (rot[r, j, a, 0] * offsets[k, 0]
-                                           + rot[r, j, a, 1] * offsets[k, 1]
-                                           + rot[r, j, a, 2] * offsets[k, 2])
+            out[k, a] = pos[j, a] + (rot[j, a, 0] * offsets[k, 0] + rot[j, a, 1] * offsets[k, 1]
+                                     + rot[j, a, 2] * offsets[k, 2])
+
+
+@jit
+def _site_row(r: int, joint: IntArray, offsets: FloatArray, pos: FloatArray, rot: FloatArray,
+              out: FloatArray) -> None:
+    """Row ``r``'s sites (:func:`site_row`)."""
+    site_row(joint, offsets, pos[r], rot[r], out[r])
 
 
 @jit

@@ -21,6 +21,7 @@ coherence").
 
 from __future__ import annotations
 
+import math
 import os
 import zlib
 from dataclasses import dataclass, field
@@ -30,13 +31,14 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from freewalk.checks import FloatArray
+from freewalk.checks import FloatArray, IntArray
 from freewalk.errors import StyleError
 from freewalk.io.jsontext import read_json, read_json_file
 from freewalk.model.motor import FC_MAX, LCR_MAX, VR_MAX
 from freewalk.model.trajectories import (
     ALL_TRAJECTORIES,
     COLUMNS,
+    N_COLUMNS,
     SIDED_TRAJECTORIES,
     PackedTrajectories,
     Trajectories,
@@ -266,22 +268,56 @@ def _personify_packed(traj: Trajectories, alpha: dict[str, FloatArray],
                       beta: dict[str, FloatArray], noise_amplitude: dict[str, FloatArray] | None,
                       noise_clock: dict[str, FloatArray] | None, seed: ArrayLike
                       ) -> PackedTrajectories:
-    """:func:`personify` of a whole table with every trajectory's values given: alpha and
-    beta applied to the packed table at once, the noise added to the trajectories whose
-    amplitude is not zero (the same operations, in the same order, as one trajectory at a
-    time)."""
-    full = packed_array(traj) * packed_array(alpha) + packed_array(beta)
-    out = PackedTrajectories(np.asarray(full, dtype=np.float64))
+    """:func:`personify` of a whole table with every trajectory's values given, compiled
+    (:func:`freewalk.model.personify_kernel.personify_rows`): alpha and beta applied to the
+    packed table, the noise added to the trajectories whose amplitude is not zero."""
+    from freewalk.model import personify_kernel  # numba loads on first use
+
+    ref, a, b = packed_array(traj), packed_array(alpha), packed_array(beta)
+    shape = np.broadcast_shapes(ref.shape, a.shape, b.shape)[:-1]
+    noise, noisy = noise_table(noise_amplitude, noise_clock, seed, shape)
+    out = np.empty((*shape, N_COLUMNS))
+    personify_kernel.personify_rows(table_rows(ref, shape), table_rows(a, shape),
+                                    table_rows(b, shape), table_rows(noise, shape), noisy,
+                                    out.reshape(-1, N_COLUMNS))
+    return PackedTrajectories(out)
+
+
+def table_rows(table: FloatArray, shape: tuple[int, ...]) -> FloatArray:
+    """A packed table (..., 19) for the batch ``shape`` as C-contiguous rows: (N, 19), or
+    (1, 19) for a table the same for the whole batch (the kernels take row r % rows).
+    Without a copy when it has that layout already."""
+    full = np.asarray(table, dtype=np.float64)
+    if math.prod(full.shape[:-1]) == 1:
+        return np.ascontiguousarray(full.reshape(1, N_COLUMNS))
+    if full.shape != (*shape, N_COLUMNS) or not full.flags.c_contiguous:
+        full = np.ascontiguousarray(np.broadcast_to(full, (*shape, N_COLUMNS)))
+    return full.reshape(-1, N_COLUMNS)
+
+
+def noise_table(noise_amplitude: dict[str, FloatArray] | None,
+                noise_clock: dict[str, FloatArray] | None, seed: ArrayLike,
+                shape: tuple[int, ...]) -> tuple[FloatArray, IntArray]:
+    """The noise of a batch ``shape`` as a packed table (..., 19) (:func:`smooth_noise` of
+    each trajectory whose amplitude is not zero anywhere in the batch; zero elsewhere) and
+    the (19,) int64 flags of the columns it is added to (both columns of such a sided
+    trajectory)."""
+    noisy = np.zeros(N_COLUMNS, dtype=np.int64)
     if noise_amplitude is None or noise_clock is None:
-        return out
+        return np.zeros(N_COLUMNS), noisy
     amp = packed_array(noise_amplitude)
-    noisy = np.any(amp.reshape(-1, amp.shape[-1]) > 0, axis=0)
+    some = np.any(amp.reshape(-1, amp.shape[-1]) > 0, axis=0)
+    if not some.any():
+        return np.zeros(N_COLUMNS), noisy
+    noise = np.zeros((*shape, N_COLUMNS))
     for name in ALL_TRAJECTORIES:
-        column = out[name]
         k = COLUMNS[name]
-        if noisy[k : k + (2 if name in SIDED_TRAJECTORIES else 1)].any():
-            column[...] = column + _noise(name, noise_amplitude[name], noise_clock[name], seed)
-    return out
+        width = 2 if name in SIDED_TRAJECTORIES else 1
+        if some[k : k + width].any():
+            noisy[k : k + width] = 1
+            nz = _noise(name, noise_amplitude[name], noise_clock[name], seed)
+            noise[..., k : k + width] = nz if width == 2 else np.asarray(nz)[..., None]
+    return noise, noisy
 
 
 def style_arrays(style: Style) -> dict[str, dict[str, FloatArray]]:

@@ -22,12 +22,22 @@ z up at rest; angles in degrees in the paper's signs.
 
 from __future__ import annotations
 
+import math
+from typing import NamedTuple
+
 import numpy as np
 from numpy.typing import ArrayLike
 
-from freewalk.checks import FloatArray
+from freewalk.checks import FloatArray, IntArray
 from freewalk.model.skeleton import Skeleton
-from freewalk.model.trajectories import Trajectories, packed_array
+from freewalk.model.trajectories import (
+    N_COLUMNS,
+    ControlTable,
+    PackedTrajectories,
+    Trajectories,
+    packed,
+    packed_array,
+)
 
 
 def hip_adduction(skeleton: Skeleton, lcr_width: FloatArray, sway: ArrayLike = 0.0
@@ -171,3 +181,93 @@ def root_offset(skeleton: Skeleton, traj: Trajectories) -> FloatArray:
         ],
         axis=-1,
     )
+
+
+class Posed(NamedTuple):
+    """The prediction's pass of a batch (leading axes ``...``, :func:`posed`)."""
+
+    reference: PackedTrajectories
+    """The trajectories at t% (3.4, 3.5, Appendices A and B)."""
+    traj: PackedTrajectories
+    """The personified trajectories (4.2)."""
+    q: FloatArray
+    """(..., 2, 7) the coach legs, radians (5.1 C)."""
+    local: FloatArray
+    """(..., J, 3, 3) the joints' local rotations; entry 0 the pelvis turned to ``heading``."""
+    rel: FloatArray
+    """(..., J, 3) joint positions relative to the root."""
+    world: FloatArray
+    """(..., J, 3, 3) world joint orientations."""
+    sites: FloatArray
+    """(..., 8, 3) the support sites relative to the root."""
+
+
+_SKELETON_ROWS: dict[int, tuple[Skeleton, tuple[IntArray, FloatArray, IntArray, FloatArray]]] = {}
+
+
+def _skeleton_rows(skeleton: Skeleton) -> tuple[IntArray, FloatArray, IntArray, FloatArray]:
+    """The skeleton as the kernels take it: parents, offsets, the sites' joints and offsets
+    (computed once per skeleton)."""
+    held = _SKELETON_ROWS.get(id(skeleton))
+    if held is not None and held[0] is skeleton:
+        return held[1]
+    idx, offs = skeleton.site_offsets()
+    rows = (np.asarray(skeleton.parents, dtype=np.int64),
+            np.ascontiguousarray(skeleton.offsets, dtype=np.float64),
+            np.asarray(idx, dtype=np.int64), np.ascontiguousarray(offs, dtype=np.float64))
+    if len(_SKELETON_ROWS) > 16:
+        _SKELETON_ROWS.clear()
+    _SKELETON_ROWS[id(skeleton)] = (skeleton, rows)
+    return rows
+
+
+def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
+          stance: ArrayLike, alpha: FloatArray, beta: FloatArray, noise: FloatArray,
+          noisy: IntArray, lcr_width: ArrayLike, foot_angle: ArrayLike, sway: ArrayLike,
+          turn: ArrayLike, heading: FloatArray) -> Posed:
+    """The prediction's pass (5.1 A-D) in one compiled kernel over the batch
+    (:mod:`freewalk.model.fused_kernel`): the trajectories at left-leg time ``t`` (t%), VR
+    ``vr`` (the gait's VR shape) and Ds% ``stance`` (:func:`freewalk.model.trajectories.evaluate`),
+    personified by the packed tables ``alpha``, ``beta`` and ``noise`` with its column flags
+    ``noisy`` (:func:`freewalk.model.personify.personify`,
+    :func:`freewalk.model.personify.noise_table`), the coach legs of ``lcr_width``,
+    ``foot_angle``, ``sway`` and ``turn`` (:func:`coach_legs`), the local rotations with the
+    trunk on the reference pelvis (:func:`local_rotations`) and the pelvis turned by
+    ``heading`` (..., 3, 3), then forward kinematics from the origin
+    (:func:`freewalk.model.skeleton.forward_kinematics`) and the support sites
+    (:func:`freewalk.model.skeleton.site_positions`). The same values as those functions
+    called one after the other."""
+    from freewalk.model import fused_kernel  # numba loads on first use
+    from freewalk.model.personify import table_rows
+
+    heading = np.asarray(heading, dtype=np.float64)
+    a, b, nz = (np.asarray(x, dtype=np.float64) for x in (alpha, beta, noise))
+    yaw = np.asarray(turn, dtype=np.float64)
+    shape = np.broadcast_shapes(np.shape(t), np.shape(vr), np.shape(stance), heading.shape[:-2],
+                                a.shape[:-1], b.shape[:-1], nz.shape[:-1], yaw.shape[:-1],
+                                np.shape(lcr_width), np.shape(foot_angle), np.shape(sway))
+    n = math.prod(shape)
+
+    def rows(x: ArrayLike, tail: tuple[int, ...] = ()) -> FloatArray:
+        full = np.broadcast_to(np.asarray(x, dtype=np.float64), (*shape, *tail))
+        return np.ascontiguousarray(full).reshape(n, *tail)
+
+    parents, offsets, site_joint, site_offsets = _skeleton_rows(skeleton)
+    joints = parents.shape[0]
+    reference = np.empty((*shape, N_COLUMNS))
+    traj = np.empty((*shape, N_COLUMNS))
+    q = np.empty((*shape, 2, 7))
+    local = np.empty((*shape, joints, 3, 3))
+    rel = np.empty((*shape, joints, 3))
+    world = np.empty((*shape, joints, 3, 3))
+    sites = np.empty((*shape, site_joint.shape[0], 3))
+    fused_kernel.pass_rows(
+        *packed(table), rows(t), rows(vr), rows(stance), table_rows(a, shape),
+        table_rows(b, shape), table_rows(nz, shape), noisy,
+        rows(hip_adduction(skeleton, np.asarray(lcr_width), sway)), rows(foot_angle),
+        rows(yaw, (2,)), rows(heading, (3, 3)), parents, offsets, site_joint, site_offsets,
+        reference.reshape(n, N_COLUMNS), traj.reshape(n, N_COLUMNS), q.reshape(n, 2, 7),
+        local.reshape(n, joints, 3, 3), rel.reshape(n, joints, 3),
+        world.reshape(n, joints, 3, 3), sites.reshape(n, -1, 3))
+    return Posed(PackedTrajectories(reference), PackedTrajectories(traj), q, local, rel, world,
+                 sites)

@@ -86,40 +86,48 @@ def _block(r: int, blocks: int, n: int) -> tuple[int, int]:
 
 
 @jit
+def coach_row(row: FloatArray, adduction: float, opening: float, turn: FloatArray,
+              q: FloatArray, pelvis: FloatArray, thigh: FloatArray, scratch: FloatArray
+              ) -> None:
+    """One row's coach legs q (2, 7) radians from its trajectories ``row``: the thigh held in
+    the body frame as the tilted pelvis, then adduction ``adduction`` degrees towards the
+    midline, hip flexion and the opening yaw s ``opening`` degrees + ``turn`` (2,) radians,
+    taken relative to the pelvis and split as Rx(a) Ry(b) Rz(c)
+    (:func:`freewalk.model.rotations.xyz_angles`) into adduction -s a, flexion -b and
+    rotation s c; knee, ankle and toe flexion as they are; inversion 0. ``pelvis``,
+    ``thigh`` (3, 3) and ``scratch`` (3,) are scratch."""
+    pelvis_into(row, pelvis, scratch)
+    for k in range(2):
+        s = SIGN[k]
+        set_axis(1, math.radians(-row[TILT]), thigh)
+        turn_by(thigh, 0, math.radians(-s * adduction), scratch)
+        turn_by(thigh, 1, math.radians(-row[HIP + k]), scratch)
+        turn_by(thigh, 2, math.radians(s * opening) + turn[k], scratch)
+        # the thigh relative to the pelvis, pelvis^T thigh: only the entries used
+        m00, m01 = dot_columns(pelvis, 0, thigh, 0), dot_columns(pelvis, 0, thigh, 1)
+        m02, m12 = dot_columns(pelvis, 0, thigh, 2), dot_columns(pelvis, 1, thigh, 2)
+        m22 = dot_columns(pelvis, 2, thigh, 2)
+        a = math.atan2(-m12, m22)
+        b = math.asin(min(max(m02, -1.0), 1.0))
+        c = math.atan2(-m01, m00)
+        q[k, 0] = -s * a
+        q[k, 1] = -b
+        q[k, 2] = s * c
+        q[k, 3] = math.radians(row[KNEE + k])
+        q[k, 4] = math.radians(row[ANKLE + k])
+        q[k, 5] = math.radians(row[TOE + k])
+        q[k, 6] = 0.0
+
+
+@jit
 def _coach_block(lo: int, hi: int, traj: FloatArray, adduction: FloatArray,
                  opening: FloatArray, turn: FloatArray, q: FloatArray) -> None:
-    """The coach legs q (N, 2, 7) radians of rows ``lo`` to ``hi``: the thigh held in the
-    body frame as the tilted pelvis, then adduction ``adduction`` (N,) degrees towards the
-    midline, hip flexion and the opening yaw s ``opening`` (N,) degrees + ``turn`` (N, 2)
-    radians, taken relative to the pelvis and split as Rx(a) Ry(b) Rz(c)
-    (:func:`freewalk.model.rotations.xyz_angles`) into adduction -s a, flexion -b and
-    rotation s c; knee, ankle and toe flexion as they are; inversion 0."""
+    """The coach legs q (N, 2, 7) radians of rows ``lo`` to ``hi`` (:func:`coach_row`)."""
     pelvis = np.empty((3, 3))
     thigh = np.empty((3, 3))
     scratch = np.empty(3)
     for r in range(lo, hi):
-        row = traj[r]
-        pelvis_into(row, pelvis, scratch)
-        for k in range(2):
-            s = SIGN[k]
-            set_axis(1, math.radians(-row[TILT]), thigh)
-            turn_by(thigh, 0, math.radians(-s * adduction[r]), scratch)
-            turn_by(thigh, 1, math.radians(-row[HIP + k]), scratch)
-            turn_by(thigh, 2, math.radians(s * opening[r]) + turn[r, k], scratch)
-            # the thigh relative to the pelvis, pelvis^T thigh: only the entries used
-            m00, m01 = dot_columns(pelvis, 0, thigh, 0), dot_columns(pelvis, 0, thigh, 1)
-            m02, m12 = dot_columns(pelvis, 0, thigh, 2), dot_columns(pelvis, 1, thigh, 2)
-            m22 = dot_columns(pelvis, 2, thigh, 2)
-            a = math.atan2(-m12, m22)
-            b = math.asin(min(max(m02, -1.0), 1.0))
-            c = math.atan2(-m01, m00)
-            q[r, k, 0] = -s * a
-            q[r, k, 1] = -b
-            q[r, k, 2] = s * c
-            q[r, k, 3] = math.radians(row[KNEE + k])
-            q[r, k, 4] = math.radians(row[ANKLE + k])
-            q[r, k, 5] = math.radians(row[TOE + k])
-            q[r, k, 6] = 0.0
+        coach_row(traj[r], adduction[r], opening[r], turn[r], q[r], pelvis, thigh, scratch)
 
 
 @jit
@@ -188,31 +196,38 @@ def leg_rows(q: FloatArray, local: FloatArray) -> None:
 
 
 @jit
+def local_row(row: FloatArray, reference: FloatArray, q: FloatArray, out: FloatArray,
+              pelvis: FloatArray, scratch: FloatArray) -> None:
+    """One row's local rotations ``out`` (21, 3, 3): the pelvis of its trajectories ``row``
+    at the root, the Spine undoing the pelvis of ``reference`` (transposed), the Chest by the
+    thorax torsion and the Neck back, the shoulder and elbow flexions Ry(-a), the legs from
+    ``q`` (2, 7), identity elsewhere. ``pelvis`` (3, 3) and ``scratch`` (3,) are scratch."""
+    for j in range(out.shape[0]):
+        for a in range(3):
+            for b in range(3):
+                out[j, a, b] = 1.0 if a == b else 0.0
+    pelvis_into(row, out[HIPS], scratch)
+    pelvis_into(reference, pelvis, scratch)
+    for a in range(3):
+        for b in range(3):
+            out[SPINE, a, b] = pelvis[b, a]
+    set_axis(2, math.radians(row[THORAX]), out[CHEST])
+    set_axis(2, math.radians(-row[THORAX]), out[NECK])
+    for k in range(2):
+        set_axis(1, math.radians(-row[SHOULDER + k]), out[ARM[k]])
+        set_axis(1, math.radians(-row[ELBOW + k]), out[FOREARM[k]])
+    legs_into(q, out, scratch)
+
+
+@jit
 def _local_block(lo: int, hi: int, traj: FloatArray, reference: FloatArray, q: FloatArray,
                  local: FloatArray) -> None:
-    """Every joint's local rotation (N, 21, 3, 3) of rows ``lo`` to ``hi``: the pelvis of
-    ``traj`` at the root, the Spine undoing the pelvis of ``reference`` (transposed), the
-    Chest by the thorax torsion and the Neck back, the shoulder and elbow flexions Ry(-a),
-    the legs from ``q``, identity elsewhere."""
+    """Every joint's local rotation (N, 21, 3, 3) of rows ``lo`` to ``hi``
+    (:func:`local_row`)."""
     pelvis = np.empty((3, 3))
     scratch = np.empty(3)
     for r in range(lo, hi):
-        row, out = traj[r], local[r]
-        for j in range(out.shape[0]):
-            for a in range(3):
-                for b in range(3):
-                    out[j, a, b] = 1.0 if a == b else 0.0
-        pelvis_into(row, out[HIPS], scratch)
-        pelvis_into(reference[r], pelvis, scratch)
-        for a in range(3):
-            for b in range(3):
-                out[SPINE, a, b] = pelvis[b, a]
-        set_axis(2, math.radians(row[THORAX]), out[CHEST])
-        set_axis(2, math.radians(-row[THORAX]), out[NECK])
-        for k in range(2):
-            set_axis(1, math.radians(-row[SHOULDER + k]), out[ARM[k]])
-            set_axis(1, math.radians(-row[ELBOW + k]), out[FOREARM[k]])
-        legs_into(q[r], out, scratch)
+        local_row(traj[r], reference[r], q[r], local[r], pelvis, scratch)
 
 
 @jit

@@ -58,6 +58,7 @@ from freewalk.walking.records import (
     Pose,
     WalkerModel,
     WalkerState,
+    clock_views,
     same_adaptation,
 )
 from freewalk.walking.supports import SupportState
@@ -111,7 +112,7 @@ class Crowd:
             time=0.0, t_pct=np.zeros(shape), d_rel=np.zeros(shape), d_pers=np.zeros(shape),
             vp=gait.vr * start_adapt.lcp_ratio, adapt=start_adapt, person=person,
             person_target=person,
-            noise_clock={k: np.zeros_like(v) for k, v in person.noise_rates().items()},
+            noise_clock=np.zeros_like(person.noise_rate_table()),
             support=SupportState.empty(shape), gait=gait, target=gait, options=options,
         )
         # Initial correction (5.2): bring the start state onto the constraints.
@@ -326,19 +327,18 @@ class Crowd:
         st = self.state
         before = st.gait
         after = gait if gait is not None else self._follow(before, st.target, dt)
-        rates_before = st.person.noise_rates()
+        rates_before = st.person.noise_rate_table()
         person_before = st.person
         a = 1.0 if self.response == 0.0 else 1.0 - float(np.exp(-dt / self.response))
         st.person = st.person.toward(st.person_target, a) if dt > 0 else st.person
-        rates_after = st.person.noise_rates()
+        rates_after = st.person.noise_rate_table()
         if not same_adaptation(before, after, person_before, st.person):
             st.adapt = adaptation(self.model.table, after, st.person)
         vp_after = np.asarray(after.vr * st.adapt.lcp_ratio)
         st.t_pct = trapezoid_step(st.t_pct, before.fc, after.fc, dt)
         st.d_rel = trapezoid_step(st.d_rel, before.vr, after.vr, dt)
         st.d_pers = trapezoid_step(st.d_pers, st.vp, vp_after, dt)
-        st.noise_clock = {k: trapezoid_step(v, rates_before[k], rates_after[k], dt)
-                          for k, v in st.noise_clock.items()}
+        st.noise_clock = trapezoid_step(st.noise_clock, rates_before, rates_after, dt)
         st.vp = vp_after
         st.time += float(dt)
         st.gait = after
@@ -373,7 +373,8 @@ class Crowd:
         """Where the walkers are in their walk (the prediction's inputs)."""
         st = self.state
         return Moment(time=np.asarray(st.time), t_pct=st.t_pct, d_pers=st.d_pers, gait=st.gait,
-                      person=st.person, noise_clock=st.noise_clock, adapt=st.adapt)
+                      person=st.person, noise_clock=clock_views(st.noise_clock),
+                      adapt=st.adapt)
 
     def _batch_pose(self, iterations: int = ITERATIONS) -> Pose:
         st = self.state

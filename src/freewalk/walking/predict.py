@@ -16,15 +16,10 @@ import numpy as np
 from freewalk.checks import FloatArray, IntArray
 from freewalk.model.floor import Floor, LevelFloor
 from freewalk.model.motor import LEG_FRACTION, Gait
-from freewalk.model.personify import personify
-from freewalk.model.pose import coach_legs, local_rotations
-from freewalk.model.skeleton import (
-    JOINT_INDEX,
-    forward_kinematics,
-    make_skeleton,
-    site_positions,
-)
-from freewalk.model.trajectories import ControlTable, evaluate
+from freewalk.model.personify import noise_table
+from freewalk.model.pose import posed
+from freewalk.model.skeleton import JOINT_INDEX, make_skeleton
+from freewalk.model.trajectories import ControlTable
 from freewalk.paths import LinePath, PathFrame
 from freewalk.walking.adapt import Adaptation, primary_adaptation
 from freewalk.walking.clock import CycleState, cycle_state
@@ -93,16 +88,23 @@ def predict(model: WalkerModel, options: WalkOptions, moment: Moment,
     sel = slice(None) if walkers is None else walkers
     h = model.heights[sel]
     gait, values = moment.gait, moment.person.values
-    reference = evaluate(model.table, moment.t_pct, gait.vr_shape, gait.stance_fraction)
-    traj = personify(reference, values["alpha"], values["beta"], values["noise_amplitude"],
-                     moment.noise_clock, model.seeds[sel])
     adapt = moment.adapt
     cycle = cycle_state(moment.t_pct, gait.stance_fraction)
     arc = options.start[sel] + moment.d_pers * LEG_FRACTION * h
     turn = _turn(options, moment, arc, cycle, h)
-    q_coach = coach_legs(UNIT_SKELETON, traj, gait.lcr_width, gait.foot_angle, adapt.sway, turn)
-    local = local_rotations(UNIT_SKELETON, traj, gait.lcr_width, gait.foot_angle, reference,
-                            legs=q_coach)
+    frame = options.path.frame(arc)
+    heading = np.stack([frame.forward, frame.left, frame.up], axis=-1)  # (..., 3, 3)
+    alpha, beta = moment.person.packed("alpha"), moment.person.packed("beta")
+    shape = np.broadcast_shapes(np.shape(moment.t_pct), np.shape(gait.vr_shape),
+                                heading.shape[:-2], alpha.shape[:-1])
+    noise, noisy = noise_table(values["noise_amplitude"], moment.noise_clock,
+                               model.seeds[sel], shape)
+    # 5.1 A-D in one compiled pass: trajectories, personification, coach legs, local
+    # rotations with the pelvis on the path's heading, forward kinematics, sites
+    done = posed(UNIT_SKELETON, model.table, moment.t_pct, gait.vr_shape, gait.stance_fraction,
+                 alpha, beta, noise, noisy, gait.lcr_width, gait.foot_angle, adapt.sway, turn,
+                 heading)
+    traj = done.traj
     tj = UNIT_SKELETON.leg_length
     offset = h[..., None] * np.stack(
         [tj * traj["forward"], tj * traj["lateral"], adapt.tcp + tj * traj["vertical"]], axis=-1
@@ -110,14 +112,11 @@ def predict(model: WalkerModel, options: WalkOptions, moment: Moment,
     if not options.public_path:
         offset[..., 2] -= adapt.tcp * h
     offset[..., 1] += options.lane[sel]
-    frame = options.path.frame(arc)
-    heading = np.stack([frame.forward, frame.left, frame.up], axis=-1)  # (..., 3, 3)
     root = frame.position + np.einsum("...ij,...j->...i", heading, offset)
     if options.floor is not None and options.public_path:
         root = root + _ride(options.floor, frame)[..., None] * frame.up
-    local[..., 0, :, :] = heading @ local[..., 0, :, :]
-    rel, world = forward_kinematics(UNIT_SKELETON, local, np.zeros(3))
-    sites = root[..., None, :] + h[..., None, None] * site_positions(UNIT_SKELETON, rel, world)
+    q_coach, local, rel, world = done.q, done.local, done.rel, done.world
+    sites = root[..., None, :] + h[..., None, None] * done.sites
     floor: Floor
     if options.floor is not None:
         floor = options.floor

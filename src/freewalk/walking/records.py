@@ -10,6 +10,7 @@ constraint, a place on the path, the style) live in the state's options.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -17,7 +18,14 @@ from numpy.typing import ArrayLike
 from freewalk.checks import BoolArray, FloatArray, IntArray
 from freewalk.model.motor import LEG_FRACTION, Gait
 from freewalk.model.personify import Style, style_arrays
-from freewalk.model.trajectories import ALL_TRAJECTORIES, SIDED_TRAJECTORIES, ControlTable
+from freewalk.model.trajectories import (
+    ALL_TRAJECTORIES,
+    COLUMNS,
+    SIDED_TRAJECTORIES,
+    ControlTable,
+    PackedTrajectories,
+    packed_array,
+)
 from freewalk.walking.adapt import Adaptation
 from freewalk.walking.options import WalkOptions
 from freewalk.walking.supports import SupportState
@@ -44,56 +52,80 @@ class WalkerModel:
         return np.asarray(LEG_FRACTION * self.heights)
 
 
+KINDS = ("alpha", "beta", "noise_amplitude", "noise_smoothing")
+"""The personification values of each trajectory (4.2)."""
+
+
 @dataclass(frozen=True)
 class Personification:
-    """Personification values of a batch (4.2): ``values[kind][trajectory]`` is (...) for the
-    scalar trajectories and (..., 2) for the sided ones; kinds are alpha, beta,
-    noise_amplitude and noise_smoothing (seconds)."""
+    """Personification values of a batch (4.2), one packed table (..., 19) per kind (alpha,
+    beta, noise_amplitude and noise_smoothing, seconds), its columns those of
+    :class:`~freewalk.model.trajectories.PackedTrajectories`. ``values[kind][trajectory]`` is
+    a view of it: (...) for the scalar trajectories and (..., 2) for the sided ones."""
 
-    values: dict[str, dict[str, FloatArray]]
+    tables: dict[str, FloatArray]
+
+    @cached_property
+    def values(self) -> dict[str, PackedTrajectories]:
+        """``values[kind][trajectory]``: views of :attr:`tables`."""
+        return {k: PackedTrajectories(t) for k, t in self.tables.items()}
+
+    def packed(self, kind: str) -> FloatArray:
+        """The table (..., 19) of ``kind``."""
+        return self.tables[kind]
 
     @staticmethod
     def from_style(style: Style, n: int | None = None) -> Personification:
         arrays = style_arrays(style)
+        tables = {k: packed_array(arrays[k]) for k in KINDS}
         if n is not None:
-            arrays = {k: {t: np.broadcast_to(v, (n, *v.shape)).copy() for t, v in d.items()}
-                      for k, d in arrays.items()}
-        return Personification(arrays)
+            tables = {k: np.broadcast_to(t, (n, *t.shape)).copy() for k, t in tables.items()}
+        return Personification(tables)
 
     def toward(self, target: Personification, a: float) -> Personification:
         """A step of the first-order response towards ``target``."""
-        return Personification({k: {t: v + a * (target.values[k][t] - v)
-                                    for t, v in d.items()} for k, d in self.values.items()})
+        return Personification({k: v + a * (target.tables[k] - v)
+                                for k, v in self.tables.items()})
 
     def changed(self, kind: str, name: str, value: ArrayLike, index: ArrayLike | None = None
                 ) -> Personification:
         """A copy with ``values[kind][name]`` set (for walkers ``index``, default all)."""
-        new = {k: dict(d) for k, d in self.values.items()}
-        arr = new[kind][name].copy()
+        tables = dict(self.tables)
+        tables[kind] = tables[kind].copy()
+        view = PackedTrajectories(tables[kind])[name]
         if index is None:
-            arr[...] = value
+            view[...] = value
         else:
-            arr[np.asarray(index)] = value
-        new[kind][name] = arr
-        return Personification(new)
+            view[np.asarray(index)] = value
+        return Personification(tables)
 
     def noise_rates(self) -> dict[str, FloatArray]:
         """d tau / dt = 1 / smoothing of every trajectory's noise clock, (..., sides)."""
-        out = {}
-        for name in ALL_TRAJECTORIES:
-            sm = self.values["noise_smoothing"][name]
-            out[name] = 1.0 / (sm if name in SIDED_TRAJECTORIES else np.asarray(sm)[..., None])
-        return out
+        return clock_views(self.noise_rate_table())
+
+    def noise_rate_table(self) -> FloatArray:
+        """d tau / dt of every column's noise clock, (..., 19)."""
+        return np.asarray(1.0 / self.tables["noise_smoothing"])
+
+
+def clock_views(table: FloatArray) -> dict[str, FloatArray]:
+    """A packed table of noise clocks (..., 19) as each trajectory's clock (..., sides):
+    views, the scalar trajectories with a last axis of one."""
+    out = {}
+    for name in ALL_TRAJECTORIES:
+        k = COLUMNS[name]
+        out[name] = table[..., k : k + (2 if name in SIDED_TRAJECTORIES else 1)]
+    return out
 
 
 def same_adaptation(g0: Gait, g1: Gait, p0: Personification, p1: Personification) -> bool:
     """Whether the primary adaptation of (g1, p1) is that of (g0, p0): it depends on the gait
     only through the free gait of its cycle length (VR shape) and on the style's alpha and
     beta (4.3)."""
-    if not np.array_equal(g0.vr_shape, g1.vr_shape):
-        return False
-    return all(np.array_equal(p0.values[k][t], p1.values[k][t])
-               for k in ("alpha", "beta") for t in p1.values[k])
+    if p0 is p1:
+        return np.array_equal(g0.vr_shape, g1.vr_shape)
+    return np.array_equal(g0.vr_shape, g1.vr_shape) and all(
+        np.array_equal(p0.tables[k], p1.tables[k]) for k in ("alpha", "beta"))
 
 
 @dataclass
@@ -113,8 +145,9 @@ class WalkerState:
     """The primary adaptation at ``time`` (LcP ratio, TcP)."""
     person: Personification
     person_target: Personification
-    noise_clock: dict[str, FloatArray]
-    """Noise clock of each trajectory (..., sides): integral of dt / smoothing."""
+    noise_clock: FloatArray
+    """Noise clock of every column of the packed trajectories (..., 19): integral of
+    dt / smoothing (:func:`clock_views` gives each trajectory's)."""
     support: SupportState
     """The support analysis and correction carried from step to step (5.1 E, 5.2)."""
     gait: Gait

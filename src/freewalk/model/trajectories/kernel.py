@@ -165,13 +165,13 @@ def knot_interval(knots: FloatArray, vr: float) -> tuple[int, float]:
 
 
 @jit
-def _evaluate_block(lo: int, hi: int, knots: FloatArray, scale: FloatArray,
-                    curve_t: FloatArray, curve_y: FloatArray, curve_stance: FloatArray,
-                    points: IntArray, shoulder: FloatArray, tl: FloatArray, vr: FloatArray,
-                    ds: FloatArray, out: FloatArray) -> None:
-    """Rows ``lo`` to ``hi`` of :func:`evaluate_rows`: every trajectory of row r at left-leg
-    time ``tl[r]``, VR ``vr[r]`` and support fraction ``ds[r]`` into ``out[r]`` (19 columns,
-    see the module doc); the right leg is at t% + 0.5 (5.1 B).
+def evaluate_row(knots: FloatArray, scale: FloatArray, curve_t: FloatArray,
+                 curve_y: FloatArray, curve_stance: FloatArray, points: IntArray,
+                 shoulder: FloatArray, t: float, v: float, d: float, kt: FloatArray,
+                 ky: FloatArray, row: FloatArray) -> None:
+    """Every trajectory of one sample at left-leg time ``t``, VR ``v`` and support fraction
+    ``d`` into ``row`` (19 columns, see the module doc); the right leg is at t% + 0.5
+    (5.1 B). ``kt`` and ``ky`` (P,) are scratch for one curve's control points.
 
     The table, packed (:func:`freewalk.model.trajectories.packed`): ``knots`` (K,) the VR knots,
     ``scale`` (6, K) the Appendix A amplitude scales, ``curve_t`` and ``curve_y`` (6, P, K)
@@ -179,36 +179,44 @@ def _evaluate_block(lo: int, hi: int, knots: FloatArray, scale: FloatArray,
     knot (``points`` (6,) of them used), ``curve_stance`` (6, P) the offset from Ds% of a
     point tied to it (NaN for a fixed time), ``shoulder`` (2,) its offset and amplitude per
     VR."""
-    n_curves = curve_t.shape[0]
+    i, w = knot_interval(knots, v)
+    row[0] = vertical_at(t, v)
+    row[1] = lateral_at(t, v)
+    row[2] = forward_at(t, v, d)
+    row[3] = pelvis_tilt_at(t, v)
+    row[4] = pelvis_list_at(t, v)
+    row[5] = pelvis_torsion_at(t, v)
+    for b in range(6):
+        row[b] *= scale[b, i] + (scale[b, i + 1] - scale[b, i]) * w
+    for c in range(curve_t.shape[0]):
+        m = points[c]
+        for j in range(m):
+            st = curve_stance[c, j]
+            if math.isnan(st):
+                kt[j] = curve_t[c, j, i] + (curve_t[c, j, i + 1] - curve_t[c, j, i]) * w
+            else:
+                kt[j] = d + st
+            ky[j] = curve_y[c, j, i] + (curve_y[c, j, i + 1] - curve_y[c, j, i]) * w
+        col = CURVE_COLUMNS[c]
+        row[col] = hermite_at(t, kt, ky, m)
+        if c > 0:
+            row[col + 1] = hermite_at(t + 0.5, kt, ky, m)
+    row[SHOULDER_COLUMN] = shoulder_flexion_at(t, v, shoulder[0], shoulder[1])
+    row[SHOULDER_COLUMN + 1] = shoulder_flexion_at(t + 0.5, v, shoulder[0], shoulder[1])
+
+
+@jit
+def _evaluate_block(lo: int, hi: int, knots: FloatArray, scale: FloatArray,
+                    curve_t: FloatArray, curve_y: FloatArray, curve_stance: FloatArray,
+                    points: IntArray, shoulder: FloatArray, tl: FloatArray, vr: FloatArray,
+                    ds: FloatArray, out: FloatArray) -> None:
+    """Rows ``lo`` to ``hi`` of :func:`evaluate_rows`: row r at ``tl[r]``, ``vr[r]``,
+    ``ds[r]`` (:func:`evaluate_row`)."""
     kt = np.empty(curve_t.shape[1])  # one sample's control points, reused
     ky = np.empty(curve_t.shape[1])
     for r in range(lo, hi):
-        t, v, d = tl[r], vr[r], ds[r]
-        i, w = knot_interval(knots, v)
-        row = out[r]
-        row[0] = vertical_at(t, v)
-        row[1] = lateral_at(t, v)
-        row[2] = forward_at(t, v, d)
-        row[3] = pelvis_tilt_at(t, v)
-        row[4] = pelvis_list_at(t, v)
-        row[5] = pelvis_torsion_at(t, v)
-        for b in range(6):
-            row[b] *= scale[b, i] + (scale[b, i + 1] - scale[b, i]) * w
-        for c in range(n_curves):
-            m = points[c]
-            for j in range(m):
-                st = curve_stance[c, j]
-                if math.isnan(st):
-                    kt[j] = curve_t[c, j, i] + (curve_t[c, j, i + 1] - curve_t[c, j, i]) * w
-                else:
-                    kt[j] = d + st
-                ky[j] = curve_y[c, j, i] + (curve_y[c, j, i + 1] - curve_y[c, j, i]) * w
-            col = CURVE_COLUMNS[c]
-            row[col] = hermite_at(t, kt, ky, m)
-            if c > 0:
-                row[col + 1] = hermite_at(t + 0.5, kt, ky, m)
-        row[SHOULDER_COLUMN] = shoulder_flexion_at(t, v, shoulder[0], shoulder[1])
-        row[SHOULDER_COLUMN + 1] = shoulder_flexion_at(t + 0.5, v, shoulder[0], shoulder[1])
+        evaluate_row(knots, scale, curve_t, curve_y, curve_stance, points, shoulder, tl[r],
+                     vr[r], ds[r], kt, ky, out[r])
 
 
 @jit

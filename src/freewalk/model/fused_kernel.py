@@ -1,0 +1,124 @@
+"""The prediction's per-walker pass (5.1 A-D) compiled as one kernel: for each batch row, the
+trajectories at t% (3.4, 3.5, Appendices A and B), personification (4.2), the coach legs
+(5.1 C), the local rotations with the pelvis turned to the path's heading (5.1 D), the
+skeleton's forward kinematics (3.1) and its support sites, written into preallocated output
+arrays. :func:`freewalk.model.pose.posed` is the typed entry point and imports this module on
+first use.
+
+The pass composes the row functions of the stage kernels
+(:func:`freewalk.model.trajectories.kernel.evaluate_row`,
+:func:`freewalk.model.personify_kernel.personify_row`,
+:func:`freewalk.model.pose_kernel.coach_row`, :func:`freewalk.model.pose_kernel.local_row`,
+:func:`freewalk.model.fk_kernel.fk_row`, :func:`freewalk.model.fk_kernel.site_row`): numba
+compiles them into this loop, so there is one implementation of each formula and no array
+between the stages goes through memory twice.
+
+Layouts (float64, C-contiguous; N rows): the packed table as
+:func:`freewalk.model.trajectories.packed` gives it; per row ``tl``, ``vr``, ``ds``,
+``adduction``, ``opening`` (N,), ``turn`` (N, 2), ``heading`` (N, 3, 3); ``alpha``,
+``beta``, ``noise`` (N, 19) or (1, 19) (as :mod:`freewalk.model.personify_kernel`);
+``noisy`` (19,) int64; the skeleton's ``parents`` (J,) int64, ``offsets`` (J, 3),
+``site_joint`` (S,) int64 and ``site_offsets`` (S, 3). Outputs: the reference and
+personified trajectories (N, 19), the coach legs (N, 2, 7), the local rotations
+(N, J, 3, 3) (entry 0 the pelvis in the world), the joints' positions relative to the root
+(N, J, 3) and world orientations (N, J, 3, 3), the sites relative to the root (N, S, 3).
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from freewalk.checks import FloatArray, IntArray
+from freewalk.model.fk_kernel import fk_row, jit, parallel_jit, site_row
+from freewalk.model.personify_kernel import personify_row
+from freewalk.model.pose_kernel import coach_row, local_row
+from freewalk.model.trajectories.kernel import evaluate_row
+from freewalk.threads import run
+
+PARALLEL_ROWS = 1024
+"""Rows from which the parallel pass pays: a row costs a few microseconds (every stage),
+more than forward kinematics alone, whose threshold is the same
+(:data:`freewalk.model.fk_kernel.PARALLEL_ROWS`)."""
+
+
+@jit
+def turn_to(heading: FloatArray, m: FloatArray, scratch: FloatArray) -> None:
+    """``m`` (3, 3) = heading @ m in place (the pelvis turned to the path's frame);
+    ``scratch`` (3,)."""
+    for b in range(3):
+        for a in range(3):
+            scratch[a] = heading[a, 0] * m[0, b] + heading[a, 1] * m[1, b] + heading[a, 2] * m[
+                2, b]
+        for a in range(3):
+            m[a, b] = scratch[a]
+
+
+@jit
+def _pass_block(lo: int, hi: int, knots: FloatArray, scale: FloatArray, curve_t: FloatArray,
+                curve_y: FloatArray, curve_stance: FloatArray, points: IntArray,
+                shoulder: FloatArray, tl: FloatArray, vr: FloatArray, ds: FloatArray,
+                alpha: FloatArray, beta: FloatArray, noise: FloatArray, noisy: IntArray,
+                adduction: FloatArray, opening: FloatArray, turn: FloatArray,
+                heading: FloatArray, parents: IntArray, offsets: FloatArray,
+                site_joint: IntArray, site_offsets: FloatArray, reference: FloatArray,
+                traj: FloatArray, q: FloatArray, local: FloatArray, rel: FloatArray,
+                world: FloatArray, sites: FloatArray) -> None:
+    """Rows ``lo`` to ``hi`` of the pass (see the module doc), each with the same scratch."""
+    kt = np.empty(curve_t.shape[1])
+    ky = np.empty(curve_t.shape[1])
+    pelvis = np.empty((3, 3))
+    thigh = np.empty((3, 3))
+    scratch = np.empty(3)
+    origin = np.zeros(3)
+    for r in range(lo, hi):
+        evaluate_row(knots, scale, curve_t, curve_y, curve_stance, points, shoulder, tl[r],
+                     vr[r], ds[r], kt, ky, reference[r])
+        personify_row(reference[r], alpha[r % alpha.shape[0]], beta[r % beta.shape[0]],
+                      noise[r % noise.shape[0]], noisy, traj[r])
+        coach_row(traj[r], adduction[r], opening[r], turn[r], q[r], pelvis, thigh, scratch)
+        local_row(traj[r], reference[r], q[r], local[r], pelvis, scratch)
+        turn_to(heading[r], local[r, 0], scratch)
+        fk_row(parents, offsets, local[r], origin, rel[r], world[r])
+        site_row(site_joint, site_offsets, rel[r], world[r], sites[r])
+
+
+@jit
+def _pass_serial(knots: FloatArray, scale: FloatArray, curve_t: FloatArray,
+                 curve_y: FloatArray, curve_stance: FloatArray, points: IntArray,
+                 shoulder: FloatArray, tl: FloatArray, vr: FloatArray, ds: FloatArray,
+                 alpha: FloatArray, beta: FloatArray, noise: FloatArray, noisy: IntArray,
+                 adduction: FloatArray, opening: FloatArray, turn: FloatArray,
+                 heading: FloatArray, parents: IntArray, offsets: FloatArray,
+                 site_joint: IntArray, site_offsets: FloatArray, reference: FloatArray,
+                 traj: FloatArray, q: FloatArray, local: FloatArray, rel: FloatArray,
+                 world: FloatArray, sites: FloatArray) -> None:
+    _pass_block(0, tl.shape[0], knots, scale, curve_t, curve_y, curve_stance, points,
+                shoulder, tl, vr, ds, alpha, beta, noise, noisy, adduction, opening, turn,
+                heading, parents, offsets, site_joint, site_offsets, reference, traj, q,
+                local, rel, world, sites)
+
+
+@parallel_jit
+def _pass_parallel(blocks: int, knots: FloatArray, scale: FloatArray, curve_t: FloatArray,
+                   curve_y: FloatArray, curve_stance: FloatArray, points: IntArray,
+                   shoulder: FloatArray, tl: FloatArray, vr: FloatArray, ds: FloatArray,
+                   alpha: FloatArray, beta: FloatArray, noise: FloatArray, noisy: IntArray,
+                   adduction: FloatArray, opening: FloatArray, turn: FloatArray,
+                   heading: FloatArray, parents: IntArray, offsets: FloatArray,
+                   site_joint: IntArray, site_offsets: FloatArray, reference: FloatArray,
+                   traj: FloatArray, q: FloatArray, local: FloatArray, rel: FloatArray,
+                   world: FloatArray, sites: FloatArray) -> None:
+    n = tl.shape[0]
+    for b in numba.prange(blocks):
+        lo, hi = b * n // blocks, (b + 1) * n // blocks
+        _pass_block(lo, hi, knots, scale, curve_t, curve_y, curve_stance, points, shoulder,
+                    tl, vr, ds, alpha, beta, noise, noisy, adduction, opening, turn,
+                    heading, parents, offsets, site_joint, site_offsets, reference, traj, q,
+                    local, rel, world, sites)
+
+
+def pass_rows(*args: FloatArray | IntArray) -> None:
+    """Every row of the pass, serially or split between threads (:func:`freewalk.threads.run`;
+    the arguments of :func:`_pass_serial`)."""
+    run(_pass_serial, _pass_parallel, args[7].shape[0], PARALLEL_ROWS, *args)

@@ -1,0 +1,125 @@
+"""The prediction's fused compiled pass (5.1 A-D, issue 12) against its stages called one after
+the other.
+
+The stages (the trajectories' evaluation, personification with its noise, the coach legs,
+the local rotations, forward kinematics and the support sites) are each checked against the
+paper and measured data elsewhere; the fused pass composes their compiled row functions in
+one loop over the walkers, so it must give what calling the stages in turn gives: here on
+random walkers (heights, speeds, places in the cycle), every shipped style with its noise,
+personification values changed per walker, and straight, circular and spline paths, on one
+thread and split between two.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Iterator
+
+import numpy as np
+import pytest
+
+from freewalk import threads
+from freewalk.model.motor import LEG_FRACTION
+from freewalk.model.personify import BUILTIN_STYLES, personify
+from freewalk.model.pose import coach_legs, local_rotations
+from freewalk.model.skeleton import forward_kinematics, site_positions
+from freewalk.model.trajectories import evaluate
+from freewalk.paths import Path
+from freewalk.walking.crowd import Crowd
+from freewalk.walking.options import WalkOptions
+from freewalk.walking.predict import UNIT_SKELETON, Prediction, _ride, _turn, predict
+from freewalk.walking.records import Moment, WalkerModel
+
+TOL = 1e-12
+THRESHOLDS = (("freewalk.model.fused_kernel", "PARALLEL_ROWS"),
+              ("freewalk.model.personify_kernel", "PARALLEL_ROWS"))
+PATHS = {"line": Path.line(), "circle": Path.circle(3.0),
+         "spline": Path.from_points([(0.0, 0.0), (4.0, 2.0), (8.0, -1.0), (12.0, 3.0)])}
+
+
+@pytest.fixture(autouse=True)
+def _restore() -> Iterator[None]:
+    before = threads.get_threads()
+    yield
+    threads.set_threads(before)
+
+
+def _stages(model: WalkerModel, options: WalkOptions, moment: Moment) -> dict[str, np.ndarray]:
+    """The prediction by its stages one after the other (the pipeline before the pass)."""
+    h = model.heights
+    gait, values, adapt = moment.gait, moment.person.values, moment.adapt
+    reference = evaluate(model.table, moment.t_pct, gait.vr_shape, gait.stance_fraction)
+    traj = personify(reference, values["alpha"], values["beta"], values["noise_amplitude"],
+                     moment.noise_clock, model.seeds)
+    from freewalk.walking.clock import cycle_state
+
+    cycle = cycle_state(moment.t_pct, gait.stance_fraction)
+    arc = options.start + moment.d_pers * LEG_FRACTION * h
+    turn = _turn(options, moment, arc, cycle, h)
+    q = coach_legs(UNIT_SKELETON, traj, gait.lcr_width, gait.foot_angle, adapt.sway, turn)
+    local = local_rotations(UNIT_SKELETON, traj, gait.lcr_width, gait.foot_angle, reference,
+                            legs=q)
+    tj = UNIT_SKELETON.leg_length
+    offset = h[..., None] * np.stack(
+        [tj * traj["forward"], tj * traj["lateral"], adapt.tcp + tj * traj["vertical"]], axis=-1)
+    if not options.public_path:
+        offset[..., 2] -= adapt.tcp * h
+    offset[..., 1] += options.lane
+    frame = options.path.frame(arc)
+    heading = np.stack([frame.forward, frame.left, frame.up], axis=-1)
+    root = frame.position + np.einsum("...ij,...j->...i", heading, offset)
+    if options.floor is not None and options.public_path:
+        root = root + _ride(options.floor, frame)[..., None] * frame.up
+    local[..., 0, :, :] = heading @ local[..., 0, :, :]
+    rel, world = forward_kinematics(UNIT_SKELETON, local, np.zeros(3))
+    sites = root[..., None, :] + h[..., None, None] * site_positions(UNIT_SKELETON, rel, world)
+    return {"q_coach": q, "local": local, "root": root, "rel": rel, "world": world,
+            "sites": sites}
+
+
+def _crowd(style: str, path: str, seed: int) -> Crowd:
+    rng = np.random.default_rng(seed)
+    n = 40
+    crowd = Crowd(n, vr=rng.uniform(0.0, 3.0, n), height=rng.uniform(0.6, 2.4, n),
+                  lane=rng.uniform(-2.0, 2.0, n), start=rng.uniform(0.0, 5.0, n), style=style,
+                  seed=seed, path=PATHS[path], public_path=bool(seed % 2))
+    # personification values that differ per walker (4.2), and noise on a few trajectories
+    crowd.set_personification("knee_flexion", alpha=[1.2, 0.8],
+                              noise_amplitude=3.0, noise_smoothing=0.4)
+    crowd.set_personification("pelvis_list", beta=2.5, noise_amplitude=1.5)
+    target = crowd.state.person_target
+    target.tables["alpha"][:] *= rng.uniform(0.8, 1.2, target.tables["alpha"].shape)
+    crowd.response = 0.3
+    crowd.set_vr(rng.uniform(0.0, 3.0, n))
+    for dt in rng.uniform(0.005, 0.05, 12):
+        crowd.step(float(dt))
+    return crowd
+
+
+@pytest.mark.parametrize("path", sorted(PATHS))
+@pytest.mark.parametrize("style", BUILTIN_STYLES)
+def test_the_fused_pass_is_its_stages_composed(style: str, path: str) -> None:
+    crowd = _crowd(style, path, seed=len(style) + len(path))
+    moment = crowd.moment()
+    want = _stages(crowd.model, crowd.options, moment)
+    for count in (1, 2) if threads.max_threads() >= 2 else (1,):
+        threads.set_threads(count)
+        got: Prediction = predict(crowd.model, crowd.options, moment)
+        for name, value in want.items():
+            assert np.abs(getattr(got, name) - value).max() <= TOL, (name, count)
+
+
+def test_the_fused_pass_splits_between_threads_to_the_bit(monkeypatch: pytest.MonkeyPatch
+                                                           ) -> None:
+    if threads.max_threads() < 2:
+        pytest.skip("numba allows one thread on this machine")
+    for module, name in THRESHOLDS:
+        monkeypatch.setattr(importlib.import_module(module), name, 1)
+    crowd = _crowd("tired", "spline", seed=3)
+    moment = crowd.moment()
+    threads.set_threads(1)
+    one = predict(crowd.model, crowd.options, moment)
+    threads.set_threads(2)
+    two = predict(crowd.model, crowd.options, moment)
+    for name in ("q_coach", "local", "root", "rel", "world", "sites"):
+        assert np.array_equal(getattr(one, name), getattr(two, name))
