@@ -28,7 +28,7 @@ from freewalk.paths import Path
 from freewalk.walking.crowd import Crowd
 from freewalk.walking.options import WalkOptions
 from freewalk.walking.predict import UNIT_SKELETON, Prediction, _ride, _turn, predict
-from freewalk.walking.records import Moment, WalkerModel
+from freewalk.walking.records import Moment, Personification, WalkerModel
 
 TOL = 1e-12
 THRESHOLDS = (("freewalk.model.fused_kernel", "PARALLEL_ROWS"),
@@ -88,7 +88,9 @@ def _crowd(style: str, path: str, seed: int) -> Crowd:
                               noise_amplitude=3.0, noise_smoothing=0.4)
     crowd.set_personification("pelvis_list", beta=2.5, noise_amplitude=1.5)
     target = crowd.state.person_target
-    target.tables["alpha"][:] *= rng.uniform(0.8, 1.2, target.tables["alpha"].shape)
+    tables = dict(target.tables)
+    tables["alpha"] = tables["alpha"] * rng.uniform(0.8, 1.2, tables["alpha"].shape)
+    crowd.state.person_target = Personification(tables)
     crowd.response = 0.3
     crowd.set_vr(rng.uniform(0.0, 3.0, n))
     for dt in rng.uniform(0.005, 0.05, 12):

@@ -275,7 +275,8 @@ def _personify_packed(traj: Trajectories, alpha: dict[str, FloatArray],
 
     ref, a, b = packed_array(traj), packed_array(alpha), packed_array(beta)
     shape = np.broadcast_shapes(ref.shape, a.shape, b.shape)[:-1]
-    noise, noisy = noise_table(noise_amplitude, noise_clock, seed, shape)
+    noise, noisy = noise_table(None if noise_amplitude is None else packed_array(
+        noise_amplitude), noise_clock, seed, shape)
     out = np.empty((*shape, N_COLUMNS))
     personify_kernel.personify_rows(table_rows(ref, shape), table_rows(a, shape),
                                     table_rows(b, shape), table_rows(noise, shape), noisy,
@@ -295,29 +296,30 @@ def table_rows(table: FloatArray, shape: tuple[int, ...]) -> FloatArray:
     return full.reshape(-1, N_COLUMNS)
 
 
-def noise_table(noise_amplitude: dict[str, FloatArray] | None,
-                noise_clock: dict[str, FloatArray] | None, seed: ArrayLike,
-                shape: tuple[int, ...]) -> tuple[FloatArray, IntArray]:
+def noise_table(amplitude: FloatArray | None, noise_clock: dict[str, FloatArray] | None,
+                seed: ArrayLike, shape: tuple[int, ...]) -> tuple[FloatArray, IntArray]:
     """The noise of a batch ``shape`` as a packed table (..., 19) (:func:`smooth_noise` of
-    each trajectory whose amplitude is not zero anywhere in the batch; zero elsewhere) and
-    the (19,) int64 flags of the columns it is added to (both columns of such a sided
-    trajectory)."""
+    each trajectory whose amplitude, in the packed table ``amplitude`` (..., 19), is not zero
+    anywhere in the batch; zero elsewhere) and the (19,) int64 flags of the columns it is
+    added to (both columns of such a sided trajectory)."""
     noisy = np.zeros(N_COLUMNS, dtype=np.int64)
-    if noise_amplitude is None or noise_clock is None:
-        return np.zeros(N_COLUMNS), noisy
-    amp = packed_array(noise_amplitude)
-    some = np.any(amp.reshape(-1, amp.shape[-1]) > 0, axis=0)
-    if not some.any():
-        return np.zeros(N_COLUMNS), noisy
+    if amplitude is None or noise_clock is None or not (amplitude > 0).any():
+        return _NO_NOISE, noisy
+    some = np.any(amplitude.reshape(-1, N_COLUMNS) > 0, axis=0)
     noise = np.zeros((*shape, N_COLUMNS))
     for name in ALL_TRAJECTORIES:
         k = COLUMNS[name]
         width = 2 if name in SIDED_TRAJECTORIES else 1
         if some[k : k + width].any():
             noisy[k : k + width] = 1
-            nz = _noise(name, noise_amplitude[name], noise_clock[name], seed)
+            amp = amplitude[..., k : k + width] if width == 2 else amplitude[..., k]
+            nz = _noise(name, amp, noise_clock[name], seed)
             noise[..., k : k + width] = nz if width == 2 else np.asarray(nz)[..., None]
     return noise, noisy
+
+
+_NO_NOISE = np.zeros((1, N_COLUMNS))
+"""The noise table of a batch without noise (read only by the kernels)."""
 
 
 def style_arrays(style: Style) -> dict[str, dict[str, FloatArray]]:

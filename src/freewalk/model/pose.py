@@ -33,7 +33,6 @@ from freewalk.model.skeleton import Skeleton
 from freewalk.model.trajectories import (
     N_COLUMNS,
     ControlTable,
-    PackedTrajectories,
     Trajectories,
     packed,
     packed_array,
@@ -186,10 +185,11 @@ def root_offset(skeleton: Skeleton, traj: Trajectories) -> FloatArray:
 class Posed(NamedTuple):
     """The prediction's pass of a batch (leading axes ``...``, :func:`posed`)."""
 
-    reference: PackedTrajectories
-    """The trajectories at t% (3.4, 3.5, Appendices A and B)."""
-    traj: PackedTrajectories
-    """The personified trajectories (4.2)."""
+    reference: FloatArray
+    """(..., 19) the trajectories at t% (3.4, 3.5, Appendices A and B), packed
+    (:class:`~freewalk.model.trajectories.PackedTrajectories` gives them by name)."""
+    traj: FloatArray
+    """(..., 19) the personified trajectories (4.2), packed."""
     q: FloatArray
     """(..., 2, 7) the coach legs, radians (5.1 C)."""
     local: FloatArray
@@ -269,5 +269,4 @@ def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
         reference.reshape(n, N_COLUMNS), traj.reshape(n, N_COLUMNS), q.reshape(n, 2, 7),
         local.reshape(n, joints, 3, 3), rel.reshape(n, joints, 3),
         world.reshape(n, joints, 3, 3), sites.reshape(n, -1, 3))
-    return Posed(PackedTrajectories(reference), PackedTrajectories(traj), q, local, rel, world,
-                 sites)
+    return Posed(reference, traj, q, local, rel, world, sites)

@@ -331,7 +331,8 @@ class Crowd:
         person_before = st.person
         a = 1.0 if self.response == 0.0 else 1.0 - float(np.exp(-dt / self.response))
         st.person = st.person.toward(st.person_target, a) if dt > 0 else st.person
-        rates_after = st.person.noise_rate_table()
+        rates_after = rates_before if st.person is person_before else \
+            st.person.noise_rate_table()
         if not same_adaptation(before, after, person_before, st.person):
             st.adapt = adaptation(self.model.table, after, st.person)
         vp_after = np.asarray(after.vr * st.adapt.lcp_ratio)
@@ -351,9 +352,14 @@ class Crowd:
         VR_MAX / LcR so that the gait on the way is always one the motor accepts."""
         if self.response == 0.0 or dt == 0.0:
             return target if dt > 0.0 or self.response == 0.0 else gait
+        by_vr = self.state.driven == "vr"
+        if gait is target or (by_vr and all(np.array_equal(getattr(gait, f), getattr(target, f))
+                                            for f in ("vr", "lcr", "fc"))):
+            # arrived: the response's fixed point is its target (VR + a * 0 for a free gait;
+            # the motor's laws give every other field from VR, LcR and fc)
+            return target
         a = 1.0 - float(np.exp(-dt / self.response))
-        return gait_toward(gait, target, a, self.model.table.laws,
-                           by_vr=self.state.driven == "vr")
+        return gait_toward(gait, target, a, self.model.table.laws, by_vr=by_vr)
 
     def pose(self) -> Pose:
         """The poses at the current state, without advancing: the last step's poses, or, after

@@ -19,7 +19,7 @@ from freewalk.model.motor import LEG_FRACTION, Gait
 from freewalk.model.personify import noise_table
 from freewalk.model.pose import posed
 from freewalk.model.skeleton import JOINT_INDEX, make_skeleton
-from freewalk.model.trajectories import ControlTable
+from freewalk.model.trajectories import COLUMNS, ControlTable
 from freewalk.paths import LinePath, PathFrame
 from freewalk.walking.adapt import Adaptation, primary_adaptation
 from freewalk.walking.clock import CycleState, cycle_state
@@ -38,6 +38,8 @@ RIDE_SAMPLES = 5
 """Points over that stretch."""
 
 Walkers = int | slice | IntArray
+FORWARD, LATERAL, VERTICAL = COLUMNS["forward"], COLUMNS["lateral"], COLUMNS["vertical"]
+"""The translations' columns of a packed trajectory table."""
 
 
 @dataclass(frozen=True)
@@ -87,17 +89,17 @@ def predict(model: WalkerModel, options: WalkOptions, moment: Moment,
     (all by default; one walker's index for a clip, whose batch axis is then its frames)."""
     sel = slice(None) if walkers is None else walkers
     h = model.heights[sel]
-    gait, values = moment.gait, moment.person.values
+    gait, person = moment.gait, moment.person
     adapt = moment.adapt
     cycle = cycle_state(moment.t_pct, gait.stance_fraction)
     arc = options.start[sel] + moment.d_pers * LEG_FRACTION * h
     turn = _turn(options, moment, arc, cycle, h)
     frame = options.path.frame(arc)
     heading = np.stack([frame.forward, frame.left, frame.up], axis=-1)  # (..., 3, 3)
-    alpha, beta = moment.person.packed("alpha"), moment.person.packed("beta")
+    alpha, beta = person.packed("alpha"), person.packed("beta")
     shape = np.broadcast_shapes(np.shape(moment.t_pct), np.shape(gait.vr_shape),
                                 heading.shape[:-2], alpha.shape[:-1])
-    noise, noisy = noise_table(values["noise_amplitude"], moment.noise_clock,
+    noise, noisy = noise_table(person.packed("noise_amplitude"), moment.noise_clock,
                                model.seeds[sel], shape)
     # 5.1 A-D in one compiled pass: trajectories, personification, coach legs, local
     # rotations with the pelvis on the path's heading, forward kinematics, sites
@@ -107,8 +109,8 @@ def predict(model: WalkerModel, options: WalkOptions, moment: Moment,
     traj = done.traj
     tj = UNIT_SKELETON.leg_length
     offset = h[..., None] * np.stack(
-        [tj * traj["forward"], tj * traj["lateral"], adapt.tcp + tj * traj["vertical"]], axis=-1
-    )
+        [tj * traj[..., FORWARD], tj * traj[..., LATERAL], adapt.tcp + tj * traj[..., VERTICAL]],
+        axis=-1)
     if not options.public_path:
         offset[..., 2] -= adapt.tcp * h
     offset[..., 1] += options.lane[sel]

@@ -83,9 +83,14 @@ class Personification:
         return Personification(tables)
 
     def toward(self, target: Personification, a: float) -> Personification:
-        """A step of the first-order response towards ``target``."""
-        return Personification({k: v + a * (target.tables[k] - v)
-                                for k, v in self.tables.items()})
+        """A step of the first-order response towards ``target`` (``target`` itself once
+        there: the step leaves the values as they are)."""
+        if self is target:
+            return self
+        moved = {k: v + a * (target.tables[k] - v) for k, v in self.tables.items()}
+        if all(np.array_equal(v, target.tables[k]) for k, v in moved.items()):
+            return target
+        return Personification(moved)
 
     def changed(self, kind: str, name: str, value: ArrayLike, index: ArrayLike | None = None
                 ) -> Personification:
