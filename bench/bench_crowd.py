@@ -22,7 +22,13 @@ Targets (issue 12, one core): constraint 0 crowd of 10,000 >= 2,000,000 walker-f
 constraint 3 >= 300,000; Walker step mean < 150 us (constraint 0) and < 1 ms (3);
 Crowd(10_000) < 0.5 s; state < 4 KB per walker.
 
-Usage: ``python bench/bench_crowd.py [--quick] [--no-cold] [--threads N] [--kernels]``.
+``--cpu`` times with the process's CPU time instead of the wall clock: on a machine shared
+with other processes (a load average above its cores) the wall clock counts the time the
+bench waited for a core, the CPU time only what it computed. It is meant with
+``--threads 1`` (with more threads it adds the threads' times up).
+
+Usage: ``python bench/bench_crowd.py [--quick] [--no-cold] [--threads N] [--kernels]
+[--cpu]``.
 """
 
 from __future__ import annotations
@@ -41,6 +47,8 @@ import numpy as np
 
 DT = 1.0 / 60.0
 TARGETS = {0: 2_000_000.0, 3: 300_000.0}
+clock: Callable[[], float] = time.perf_counter
+"""What the cases time with: the wall clock, or the process's CPU time (``--cpu``)."""
 
 
 def machine() -> str:
@@ -88,19 +96,19 @@ def crowd_case(n: int, constraint: int, budget: float) -> tuple[float, float, fl
     at 60 Hz."""
     from freewalk.walking.crowd import Crowd
 
-    begin = time.perf_counter()
+    begin = clock()
     c = Crowd(n, vr=np.linspace(0.3, 2.5, n), lane=np.arange(n) * 0.8, constraint=constraint)
     for _ in range(3):
         c.step(DT)  # warm-up
-    steps, start = 0, time.perf_counter()
+    steps, start = 0, clock()
     while True:
         c.step(DT)
         steps += 1
-        elapsed = time.perf_counter() - start
+        elapsed = clock() - start
         if elapsed > budget and steps >= 3:
             break
     per = elapsed / steps
-    return n / per, 1000.0 * per, time.perf_counter() - begin
+    return n / per, 1000.0 * per, clock() - begin
 
 
 def walker_case(constraint: int, steps: int) -> tuple[float, float]:
@@ -112,9 +120,9 @@ def walker_case(constraint: int, steps: int) -> tuple[float, float]:
         w.step(DT)
     times = np.empty(steps)
     for k in range(steps):
-        t0 = time.perf_counter()
+        t0 = clock()
         w.step(DT)
-        times[k] = time.perf_counter() - t0
+        times[k] = clock() - t0
     return 1e6 * float(times.mean()), 1e6 * float(np.percentile(times, 99))
 
 
@@ -124,9 +132,9 @@ def construction(n: int, repeats: int = 3) -> float:
 
     best = np.inf
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = clock()
         Crowd(n, vr=np.linspace(0.3, 2.5, n), lane=np.arange(n) * 0.8)
-        best = min(best, time.perf_counter() - t0)
+        best = min(best, clock() - t0)
     return float(best)
 
 
@@ -264,12 +272,17 @@ def main() -> None:
                     "else all)")
     ap.add_argument("--kernels", action="store_true",
                     help="only the kernels' serial and parallel times, and float32")
+    ap.add_argument("--cpu", action="store_true",
+                    help="time with the process's CPU time (for --threads 1 on a busy machine)")
     args = ap.parse_args()
+    global clock
+    if args.cpu:
+        clock = time.process_time
     from freewalk import threads
 
     if args.threads is not None:
         threads.set_threads(args.threads)
-    print(machine())
+    print(machine() + ("; timed with the process's CPU time" if args.cpu else ""))
     if args.kernels:
         kernel_cases([1, 4, 16, 64, 128, 256, 1024, 10_000])
         print(layer())

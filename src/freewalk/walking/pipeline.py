@@ -61,9 +61,11 @@ def pose_at(model: WalkerModel, options: WalkOptions, moment: Moment,
         forward_kinematics(UNIT_SKELETON, local, np.zeros(3), (rel, world, LEG_CHAIN))
         sites = root[..., None, :] + pred.heights[..., None, None] * site_positions(
             UNIT_SKELETON, rel, world)
+    positions = rel * pred.heights[..., None, None]
+    positions += root[..., None, :]
     pose = Pose(
         time=np.asarray(moment.time, dtype=np.float64),
-        positions=root[..., None, :] + pred.heights[..., None, None] * rel,
+        positions=positions,
         rotations=world, local=local, sites=sites, phase=pred.cycle.phase,
         support=pred.cycle.support, double_support=pred.cycle.double_support,
         gait=moment.gait, contact=own(corr.contact).astype(bool),

@@ -30,6 +30,8 @@ from freewalk.walking.turning import support_lead, turn_ahead
 UNIT_SKELETON = make_skeleton(1.0)
 """The standard skeleton for H = 1 m: every length scales with the height."""
 FEET = (JOINT_INDEX["LeftFoot"], JOINT_INDEX["RightFoot"])
+FEET_SLICE = slice(FEET[0], FEET[1] + 1, FEET[1] - FEET[0])
+"""The feet's joints as a slice (a view, not a copy, of the joint axis)."""
 RIDE_SPAN = 0.4
 """Half the length, metres, of the stretch of path around the body over which a world floor's
 height is averaged for the body to ride on (constraint 5): about half a stride, so that bumps
@@ -80,7 +82,7 @@ class Prediction:
 
     def feet_axes(self, axis: int) -> FloatArray:
         """(..., 2, 3) the feet's world ``axis`` (0: x, along the foot; 1: y, across)."""
-        return np.stack([self.world[..., j, :, axis] for j in FEET], axis=-2)
+        return np.asarray(self.world[..., FEET_SLICE, :, axis])
 
 
 def predict(model: WalkerModel, options: WalkOptions, moment: Moment,
@@ -118,7 +120,9 @@ def predict(model: WalkerModel, options: WalkOptions, moment: Moment,
     if options.floor is not None and options.public_path:
         root = root + _ride(options.floor, frame)[..., None] * frame.up
     q_coach, local, rel, world = done.q, done.local, done.rel, done.world
-    sites = root[..., None, :] + h[..., None, None] * done.sites
+    sites = done.sites
+    sites *= h[..., None, None]
+    sites += root[..., None, :]
     floor: Floor
     if options.floor is not None:
         floor = options.floor
