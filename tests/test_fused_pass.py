@@ -125,3 +125,13 @@ def test_the_fused_pass_splits_between_threads_to_the_bit(monkeypatch: pytest.Mo
     two = predict(crowd.model, crowd.options, moment)
     for name in ("q_coach", "local", "root", "rel", "world", "sites"):
         assert np.array_equal(getattr(one, name), getattr(two, name))
+
+
+def test_placing_a_unit_body_is_root_plus_height_times_its_points() -> None:
+    from freewalk.model.skeleton import placed
+
+    rng = np.random.default_rng(5)
+    rel, root, h = rng.normal(size=(6, 5, 21, 3)), rng.normal(size=(6, 5, 3)), rng.uniform(
+        0.5, 2.5, (6, 5))
+    assert np.array_equal(placed(rel, root, h), root[..., None, :] + h[..., None, None] * rel)
+    assert np.array_equal(placed(rel[0, 0], root[0, 0], 1.7), root[0, 0] + 1.7 * rel[0, 0])

@@ -174,3 +174,34 @@ def site_rows(joint: IntArray, offsets: FloatArray, pos: FloatArray, rot: FloatA
     """``out`` (N, S, 3): site k of each row at pos[joint k] + rot[joint k] offsets[k]."""
     run(_site_serial, _site_parallel, pos.shape[0], PARALLEL_ROWS,
         joint, offsets, pos, rot, out)
+
+
+@jit
+def _place_block(lo: int, hi: int, rel: FloatArray, root: FloatArray, height: FloatArray,
+                 out: FloatArray) -> None:
+    """Rows ``lo`` to ``hi``: out[r, k] = rel[r, k] * height[r] + root[r]."""
+    for r in range(lo, hi):
+        h = height[r]
+        for k in range(rel.shape[1]):
+            for a in range(3):
+                out[r, k, a] = rel[r, k, a] * h + root[r, a]
+
+
+@jit
+def _place_serial(rel: FloatArray, root: FloatArray, height: FloatArray, out: FloatArray
+                  ) -> None:
+    _place_block(0, rel.shape[0], rel, root, height, out)
+
+
+@parallel_jit
+def _place_parallel(blocks: int, rel: FloatArray, root: FloatArray, height: FloatArray,
+                    out: FloatArray) -> None:
+    for b in numba.prange(blocks):
+        lo, hi = _block(b, blocks, rel.shape[0])
+        _place_block(lo, hi, rel, root, height, out)
+
+
+def place_rows(rel: FloatArray, root: FloatArray, height: FloatArray, out: FloatArray) -> None:
+    """``out`` (N, K, 3): points ``rel`` (N, K, 3) of a unit-height body scaled by each row's
+    ``height`` (N,) and put at its ``root`` (N, 3), in one pass."""
+    run(_place_serial, _place_parallel, rel.shape[0], PARALLEL_ROWS, rel, root, height, out)

@@ -243,3 +243,24 @@ def site_positions(skeleton: Skeleton, positions: FloatArray, rotations: FloatAr
                             rows, n, 3, 3),
                         out.reshape(rows, len(idx), 3))
     return out
+
+
+def placed(relative: FloatArray, root: FloatArray, height: ArrayLike) -> FloatArray:
+    """World positions (..., K, 3) of points ``relative`` (..., K, 3) of the skeleton for
+    H = 1 m (joints from :func:`forward_kinematics` at the origin, or sites) on a body of
+    ``height`` (...) metres whose root is at ``root`` (..., 3): root + H relative
+    (compiled: :func:`freewalk.model.fk_kernel.place_rows`)."""
+    from freewalk.model import fk_kernel
+
+    rel = np.asarray(relative, dtype=np.float64)
+    batch = rel.shape[:-2]
+    rows = math.prod(batch)
+    out = np.empty(rel.shape)
+    fk_kernel.place_rows(
+        np.ascontiguousarray(rel).reshape(rows, rel.shape[-2], 3),
+        np.ascontiguousarray(np.broadcast_to(np.asarray(root, dtype=np.float64),
+                                             (*batch, 3))).reshape(rows, 3),
+        np.ascontiguousarray(np.broadcast_to(np.asarray(height, dtype=np.float64),
+                                             batch)).reshape(rows),
+        out.reshape(rows, rel.shape[-2], 3))
+    return out

@@ -16,7 +16,7 @@ import numpy as np
 
 from freewalk.model.floor import LevelFloor
 from freewalk.model.pose import set_legs
-from freewalk.model.skeleton import JOINT_INDEX, forward_kinematics, site_positions
+from freewalk.model.skeleton import JOINT_INDEX, forward_kinematics, placed, site_positions
 from freewalk.walking.correct import correct
 from freewalk.walking.options import WalkOptions
 from freewalk.walking.predict import UNIT_SKELETON, Prediction, Walkers, predict
@@ -59,13 +59,10 @@ def pose_at(model: WalkerModel, options: WalkOptions, moment: Moment,
         root = root + own(corr.dz)[..., None] * pred.frame.up
         # only the legs changed: recompute their joints
         forward_kinematics(UNIT_SKELETON, local, np.zeros(3), (rel, world, LEG_CHAIN))
-        sites = root[..., None, :] + pred.heights[..., None, None] * site_positions(
-            UNIT_SKELETON, rel, world)
-    positions = rel * pred.heights[..., None, None]
-    positions += root[..., None, :]
+        sites = placed(site_positions(UNIT_SKELETON, rel, world), root, pred.heights)
     pose = Pose(
         time=np.asarray(moment.time, dtype=np.float64),
-        positions=positions,
+        positions=placed(rel, root, pred.heights),
         rotations=world, local=local, sites=sites, phase=pred.cycle.phase,
         support=pred.cycle.support, double_support=pred.cycle.double_support,
         gait=moment.gait, contact=own(corr.contact).astype(bool),

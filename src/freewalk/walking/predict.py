@@ -18,7 +18,7 @@ from freewalk.model.floor import Floor, LevelFloor
 from freewalk.model.motor import LEG_FRACTION, Gait
 from freewalk.model.personify import noise_table
 from freewalk.model.pose import posed
-from freewalk.model.skeleton import JOINT_INDEX, make_skeleton
+from freewalk.model.skeleton import JOINT_INDEX, make_skeleton, placed
 from freewalk.model.trajectories import COLUMNS, ControlTable
 from freewalk.paths import LinePath, PathFrame
 from freewalk.walking.adapt import Adaptation, primary_adaptation
@@ -120,9 +120,7 @@ def predict(model: WalkerModel, options: WalkOptions, moment: Moment,
     if options.floor is not None and options.public_path:
         root = root + _ride(options.floor, frame)[..., None] * frame.up
     q_coach, local, rel, world = done.q, done.local, done.rel, done.world
-    sites = done.sites
-    sites *= h[..., None, None]
-    sites += root[..., None, :]
+    sites = placed(done.sites, root, h)
     floor: Floor
     if options.floor is not None:
         floor = options.floor
