@@ -16,7 +16,7 @@ import numpy as np
 
 from freewalk.model.floor import LevelFloor
 from freewalk.model.pose import set_legs
-from freewalk.model.skeleton import JOINT_INDEX, forward_kinematics, site_positions
+from freewalk.model.skeleton import JOINT_INDEX, forward_kinematics, placed, site_positions
 from freewalk.walking.correct import correct
 from freewalk.walking.options import WalkOptions
 from freewalk.walking.predict import UNIT_SKELETON, Prediction, Walkers, predict
@@ -37,10 +37,16 @@ def pose_at(model: WalkerModel, options: WalkOptions, moment: Moment,
 
     The batch is either walkers (one frame: ``frames=False``) or the frames of one walker
     (``frames=True``, chronological, ``walkers`` selecting it). ``support`` carries the support
-    analysis between calls; the new one is returned with the pose."""
+    analysis between calls; the new one is returned with the pose (constraint 0 lays no
+    anchors: a walker switched from it to another constraint starts its support analysis
+    afresh, :meth:`~freewalk.walking.supports.SupportState.restarted`)."""
     pred = predict(model, options, moment, walkers)
     batch = () if frames else np.shape(pred.arc)
     prev = support if support is not None else SupportState.empty(batch)
+    if options.constraint != 0:
+        # a walker coming from constraint 0 (which lays no anchors) starts its support
+        # analysis afresh, as a new walker does
+        prev = prev.restarted()
     corr = correct(pred if frames else _frames_first(pred), prev, options.constraint,
                    options.phases, iterations)
 
@@ -53,11 +59,10 @@ def pose_at(model: WalkerModel, options: WalkOptions, moment: Moment,
         root = root + own(corr.dz)[..., None] * pred.frame.up
         # only the legs changed: recompute their joints
         forward_kinematics(UNIT_SKELETON, local, np.zeros(3), (rel, world, LEG_CHAIN))
-        sites = root[..., None, :] + pred.heights[..., None, None] * site_positions(
-            UNIT_SKELETON, rel, world)
+        sites = placed(site_positions(UNIT_SKELETON, rel, world), root, pred.heights)
     pose = Pose(
         time=np.asarray(moment.time, dtype=np.float64),
-        positions=root[..., None, :] + pred.heights[..., None, None] * rel,
+        positions=placed(rel, root, pred.heights),
         rotations=world, local=local, sites=sites, phase=pred.cycle.phase,
         support=pred.cycle.support, double_support=pred.cycle.double_support,
         gait=moment.gait, contact=own(corr.contact).astype(bool),

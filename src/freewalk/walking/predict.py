@@ -16,15 +16,10 @@ import numpy as np
 from freewalk.checks import FloatArray, IntArray
 from freewalk.model.floor import Floor, LevelFloor
 from freewalk.model.motor import LEG_FRACTION, Gait
-from freewalk.model.personify import personify
-from freewalk.model.pose import coach_legs, local_rotations
-from freewalk.model.skeleton import (
-    JOINT_INDEX,
-    forward_kinematics,
-    make_skeleton,
-    site_positions,
-)
-from freewalk.model.trajectories import ControlTable, evaluate
+from freewalk.model.personify import noise_table
+from freewalk.model.pose import posed
+from freewalk.model.skeleton import JOINT_INDEX, make_skeleton, placed
+from freewalk.model.trajectories import COLUMNS, ControlTable
 from freewalk.paths import LinePath, PathFrame
 from freewalk.walking.adapt import Adaptation, primary_adaptation
 from freewalk.walking.clock import CycleState, cycle_state
@@ -35,6 +30,8 @@ from freewalk.walking.turning import support_lead, turn_ahead
 UNIT_SKELETON = make_skeleton(1.0)
 """The standard skeleton for H = 1 m: every length scales with the height."""
 FEET = (JOINT_INDEX["LeftFoot"], JOINT_INDEX["RightFoot"])
+FEET_SLICE = slice(FEET[0], FEET[1] + 1, FEET[1] - FEET[0])
+"""The feet's joints as a slice (a view, not a copy, of the joint axis)."""
 RIDE_SPAN = 0.4
 """Half the length, metres, of the stretch of path around the body over which a world floor's
 height is averaged for the body to ride on (constraint 5): about half a stride, so that bumps
@@ -43,6 +40,8 @@ RIDE_SAMPLES = 5
 """Points over that stretch."""
 
 Walkers = int | slice | IntArray
+FORWARD, LATERAL, VERTICAL = COLUMNS["forward"], COLUMNS["lateral"], COLUMNS["vertical"]
+"""The translations' columns of a packed trajectory table."""
 
 
 @dataclass(frozen=True)
@@ -83,7 +82,7 @@ class Prediction:
 
     def feet_axes(self, axis: int) -> FloatArray:
         """(..., 2, 3) the feet's world ``axis`` (0: x, along the foot; 1: y, across)."""
-        return np.asarray(self.world[..., FEET, :, :][..., axis])
+        return np.asarray(self.world[..., FEET_SLICE, :, axis])
 
 
 def predict(model: WalkerModel, options: WalkOptions, moment: Moment,
@@ -92,32 +91,36 @@ def predict(model: WalkerModel, options: WalkOptions, moment: Moment,
     (all by default; one walker's index for a clip, whose batch axis is then its frames)."""
     sel = slice(None) if walkers is None else walkers
     h = model.heights[sel]
-    gait, values = moment.gait, moment.person.values
-    reference = evaluate(model.table, moment.t_pct, gait.vr_shape, gait.stance_fraction)
-    traj = personify(reference, values["alpha"], values["beta"], values["noise_amplitude"],
-                     moment.noise_clock, model.seeds[sel])
+    gait, person = moment.gait, moment.person
     adapt = moment.adapt
     cycle = cycle_state(moment.t_pct, gait.stance_fraction)
     arc = options.start[sel] + moment.d_pers * LEG_FRACTION * h
     turn = _turn(options, moment, arc, cycle, h)
-    q_coach = coach_legs(UNIT_SKELETON, traj, gait.lcr_width, gait.foot_angle, adapt.sway, turn)
-    local = local_rotations(UNIT_SKELETON, traj, gait.lcr_width, gait.foot_angle, reference,
-                            legs=q_coach)
+    frame = options.path.frame(arc)
+    heading = np.stack([frame.forward, frame.left, frame.up], axis=-1)  # (..., 3, 3)
+    alpha, beta = person.packed("alpha"), person.packed("beta")
+    shape = np.broadcast_shapes(np.shape(moment.t_pct), np.shape(gait.vr_shape),
+                                heading.shape[:-2], alpha.shape[:-1])
+    noise, noisy = noise_table(person.packed("noise_amplitude"), moment.noise_clock,
+                               model.seeds[sel], shape)
+    # 5.1 A-D in one compiled pass: trajectories, personification, coach legs, local
+    # rotations with the pelvis on the path's heading, forward kinematics, sites
+    done = posed(UNIT_SKELETON, model.table, moment.t_pct, gait.vr_shape, gait.stance_fraction,
+                 alpha, beta, noise, noisy, gait.lcr_width, gait.foot_angle, adapt.sway, turn,
+                 heading)
+    traj = done.traj
     tj = UNIT_SKELETON.leg_length
     offset = h[..., None] * np.stack(
-        [tj * traj["forward"], tj * traj["lateral"], adapt.tcp + tj * traj["vertical"]], axis=-1
-    )
+        [tj * traj[..., FORWARD], tj * traj[..., LATERAL], adapt.tcp + tj * traj[..., VERTICAL]],
+        axis=-1)
     if not options.public_path:
         offset[..., 2] -= adapt.tcp * h
     offset[..., 1] += options.lane[sel]
-    frame = options.path.frame(arc)
-    heading = np.stack([frame.forward, frame.left, frame.up], axis=-1)  # (..., 3, 3)
     root = frame.position + np.einsum("...ij,...j->...i", heading, offset)
     if options.floor is not None and options.public_path:
         root = root + _ride(options.floor, frame)[..., None] * frame.up
-    local[..., 0, :, :] = heading @ local[..., 0, :, :]
-    rel, world = forward_kinematics(UNIT_SKELETON, local, np.zeros(3))
-    sites = root[..., None, :] + h[..., None, None] * site_positions(UNIT_SKELETON, rel, world)
+    q_coach, local, rel, world = done.q, done.local, done.rel, done.world
+    sites = placed(done.sites, root, h)
     floor: Floor
     if options.floor is not None:
         floor = options.floor
