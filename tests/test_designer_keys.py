@@ -279,10 +279,19 @@ def test_a_recording_exported_opens_in_blender_and_the_validator(page: Any, tmp_
     positions = np.array(clip["joints"]).reshape(frames, len(JOINTS), 3)
     files = {}
     for kind in ("bvh", "glb"):
-        with page.expect_download() as dl:
-            page.click(f"#tl-{kind}")
+        # the page's own export link, fetched in the page's browser context: clicked, headless
+        # chromium's download manager cancelled about half of these downloads when this test
+        # ran after the keyed ones (the link and the server's 200 answer were the same; the
+        # cause was not found, see the session 7 note), so the link is followed directly
+        link = page.locator(f"#tl-{kind}")
+        assert link.get_attribute("aria-disabled") == "false"
+        href = link.get_attribute("href")
+        assert href is not None and href.startswith("/api/timeline/export?")
+        answer = page.request.get(page.url.rstrip("/") + href)
+        assert answer.status == 200, answer.text()[:500]
+        assert f'filename="take.{kind}"' in answer.headers["content-disposition"]
         files[kind] = tmp_path / f"recording.{kind}"
-        dl.value.save_as(files[kind])
+        files[kind].write_bytes(answer.body())
     # the Khronos validator: a clean file with one animation
     report = validate(files["glb"])
     issues = report["issues"]
