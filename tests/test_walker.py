@@ -109,8 +109,9 @@ def test_public_and_private_paths() -> None:
     pub = Walker(path=Path.line(), public_path=True).pose()
     priv = Walker(path=Path.line(), public_path=False).pose()
     # public: the virtual floor is on the path (z = 0): at t% = 0 the left heel, the support
-    # that starts, touches it (TcP, 4.3), and Oc is about Tc above it
-    assert pub.sites[0, 2] == pytest.approx(0.0, abs=1e-4)
+    # that starts, touches it (TcP, 4.3; the correction holds a landed point at most 1 mm
+    # over the floor, never under it: the contact tests' bound), and Oc is about Tc above it
+    assert 0.0 <= pub.sites[0, 2] <= 1e-3
     assert pub.positions[0, 2] == pytest.approx(0.58 * 1.75, abs=0.05)
     # private: the path carries the average body position
     assert priv.positions[0, 2] == pytest.approx(0.0, abs=0.03)
