@@ -65,32 +65,30 @@ def lowpass(x: FloatArray, times: FloatArray, carried: FloatArray, last_time: Fl
              tau: float, below: float | None = None) -> tuple[FloatArray, FloatArray]:
     """x (F, ...) through a critically damped second-order low-pass filter of time constant
     ``tau`` over the frames, from the carried (value, rate) (..., 2) at ``last_time`` (NaN:
-    start at rest on the first value). With ``below`` (a softness) the filtered value never
+    start at rest on the first value). With ``below`` (a softness) the filter's value never
     exceeds x (a smooth minimum of the two, rounded over ``below``, fed back): x falling is
-    followed at once, x rising with the filter's lag. Returns the filtered values and the new
-    carry."""
+    followed at once, x rising with the filter's lag. Each step integrates the filter exactly
+    for the input held over it, at most LOWPASS_MAX_STEP long. Returns the filtered values
+    and the new carry. (The recursion over the frames is compiled:
+    :func:`freewalk.walking.smooth_kernel.lowpass_rows`.)"""
     if below is not None and tau <= 0.0:
         return x, carried
+    from freewalk.walking import smooth_kernel  # numba loads on first use
+
     w = 1.0 / tau
-    y = np.where(np.isfinite(carried[..., 0]), carried[..., 0], x[0])
-    v = np.where(np.isfinite(carried[..., 1]), carried[..., 1], 0.0)
+    xs = np.asarray(x, dtype=np.float64)
+    frames, batch = xs.shape[0], xs.shape[1:]
+    rows = np.ascontiguousarray(xs.reshape(frames, -1))
+    first = rows[0] if frames else np.zeros(rows.shape[1])
+    c = np.broadcast_to(np.asarray(carried, dtype=np.float64), (*batch, 2)).reshape(-1, 2)
+    carry = np.stack([np.where(np.isfinite(c[:, 0]), c[:, 0], first),
+                      np.where(np.isfinite(c[:, 1]), c[:, 1], 0.0)], axis=-1)
+    t = np.asarray(times, dtype=np.float64).reshape(frames, -1)[:, 0]
     t_last = float(np.asarray(last_time).reshape(-1)[0])
-    t_prev = t_last if np.isfinite(t_last) else float(np.asarray(times).reshape(-1)[0])
-    out = np.empty_like(x)
-    for k in range(x.shape[0]):
-        t_k = float(np.asarray(times[k]).reshape(-1)[0])
-        dt = min(max(t_k - t_prev, 0.0), LOWPASS_MAX_STEP)
-        t_prev = t_k
-        # exact for a constant input over the step (stable for any dt)
-        e = y - x[k]
-        decay = np.exp(-w * dt)
-        free = x[k] + (e + (v + w * e) * dt) * decay
-        v_free = (v - (v + w * e) * w * dt) * decay
-        if below is not None:
-            new = -smooth_max(-free, -x[k], below)
-            v = np.where(dt > 0.0, v_free + (new - free) / max(dt, 1e-9), v_free)
-            y = new
-        else:
-            y, v = free, v_free
-        out[k] = y
-    return out, np.stack([y, v], axis=-1)
+    start = t_last if np.isfinite(t_last) or not frames else float(t[0])
+    dt = np.minimum(np.maximum(np.diff(t, prepend=start), 0.0), LOWPASS_MAX_STEP)
+    decay = np.exp(-w * dt)
+    out = np.empty_like(rows)
+    smooth_kernel.lowpass_rows(rows, dt, decay, w, 0.0 if below is None else float(below),
+                               below is not None, carry, out)
+    return out.reshape(xs.shape), carry.reshape(*batch, 2)
