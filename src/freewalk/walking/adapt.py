@@ -12,10 +12,17 @@ freewalk takes VP = VR * LcP / LcP_ref, where LcP_ref is the same measure on the
 and a style that lengthens or shortens the stride speeds up or slows down in proportion. (The
 paper's VP = LcP / Dc would make even the reference gait walk at the kinematic stride of its
 legs, a few per cent off VR.)
+
+The measure depends on a row's gait (its VR shape, support fraction, cycle width and foot
+angle) and personification only, so rows that share them share it: a clip at a constant VR
+has one adaptation for all its frames, a crowd of one style one per gait. It is computed once
+per distinct row (bit for bit the same inputs) and copied to the others.
 """
 
 from __future__ import annotations
 
+import math
+from dataclasses import fields
 from typing import NamedTuple
 
 import numpy as np
@@ -25,7 +32,7 @@ from freewalk.model.motor import Gait
 from freewalk.model.personify import personify
 from freewalk.model.pose import local_rotations
 from freewalk.model.skeleton import Skeleton, forward_kinematics, site_positions
-from freewalk.model.trajectories import ControlTable, evaluate
+from freewalk.model.trajectories import SIDED_TRAJECTORIES, ControlTable, evaluate
 
 HEEL_LEFT, HEEL_RIGHT = 0, 4
 """Indices of the heels in skeleton.SITE_NAMES."""
@@ -43,6 +50,10 @@ class Adaptation(NamedTuple):
     personification do to where a foot strikes, so that the feet land lcR Tj apart."""
 
 
+GAIT_INPUTS = ("vr_shape", "stance_fraction", "lcr_width", "foot_angle")
+"""The fields of the gait the adaptation reads."""
+
+
 def primary_adaptation(
     unit: Skeleton,
     table: ControlTable,
@@ -50,7 +61,43 @@ def primary_adaptation(
     alpha: dict[str, FloatArray],
     beta: dict[str, FloatArray],
 ) -> Adaptation:
-    """LcP ratio and TcP for a batch (the gait's shape), from poses at t% = 0."""
+    """LcP ratio and TcP for a batch (the gait's shape), from poses at t% = 0: computed once
+    for each distinct row of the inputs (:data:`GAIT_INPUTS` of the gait, ``alpha`` and
+    ``beta``: scalar trajectories' (...), sided ones' (..., 2))."""
+    shape = np.shape(gait.vr_shape)
+    n = math.prod(shape)
+    if n <= 1:
+        return _adaptation(unit, table, gait, alpha, beta)
+    inputs = {f: np.broadcast_to(np.asarray(getattr(gait, f), dtype=np.float64), shape)
+              for f in GAIT_INPUTS}
+    person = [{k: np.broadcast_to(np.asarray(v, dtype=np.float64),
+                                  (*shape, 2) if k in SIDED_TRAJECTORIES else shape)
+               for k, v in d.items()} for d in (alpha, beta)]
+    key = np.concatenate([a.reshape(n, -1) for a in (*inputs.values(), *person[0].values(),
+                                                      *person[1].values())], axis=1)
+    bits = np.ascontiguousarray(key).view(np.int64)  # (equal bits: the same computation)
+    if np.all(bits == bits[0]):
+        first, inverse = np.zeros(1, dtype=np.intp), np.zeros(n, dtype=np.intp)
+    else:
+        _, first, inverse = np.unique(bits, axis=0, return_index=True, return_inverse=True)
+        if 2 * first.size > n:
+            return _adaptation(unit, table, gait, alpha, beta)
+    some = Gait(*(np.broadcast_to(np.asarray(getattr(gait, f.name)), shape).reshape(n)[first]
+                  for f in fields(Gait)))
+    part = _adaptation(unit, table, some,
+                       *({k: v.reshape(n, *v.shape[len(shape):])[first] for k, v in d.items()}
+                         for d in person))
+    return Adaptation(*(np.asarray(a[inverse.reshape(-1)].reshape(shape)) for a in part))
+
+
+def _adaptation(
+    unit: Skeleton,
+    table: ControlTable,
+    gait: Gait,
+    alpha: dict[str, FloatArray],
+    beta: dict[str, FloatArray],
+) -> Adaptation:
+    """:func:`primary_adaptation` of every row of the batch."""
     shape = np.shape(gait.vr_shape)
     traj = evaluate(table, np.zeros(shape), gait.vr_shape, gait.stance_fraction)
     pers = personify(traj, alpha, beta)
