@@ -14,7 +14,10 @@ same walk with constraint 0). Columns:
   (issue 10: <= 3);
 * land (mm): how much further a landing foot moves than the coach's own in the frame it
   lands (issue 10: <= 0);
-* cost x: the corrected clip's time over the coach clip's (issue 10: <= 1.5);
+* cost x: the corrected clip's CPU time over the coach clip's (issue 10: <= 1.5), the best
+  of ``--repeat N`` runs of each (1 by default: an 8 s clip takes 20 to 150 ms, so on a
+  machine shared with other work one run's ratio can be off by a factor of two; run with
+  FREEWALK_THREADS=1 for one core's cost);
 * skate / pen / float: PhysDiff's ground measures on the feet's support points, mm
   (PhysDiff's best published: 0.42 / 0.90 / 1.37).
 
@@ -68,10 +71,17 @@ class Tally:
                 f"{'ok' if ok4 else 'MISSED'} / {'ok' if ok10 else 'MISSED'}")
 
 
+REPEAT = 1
+"""Runs of each clip whose least CPU time is its cost (``--repeat N``)."""
+
+
 def timed(fn: Any, *args: Any, **kwargs: Any) -> tuple[Motion, float]:
-    start = time.perf_counter()
-    m = fn(*args, **kwargs)
-    return m, time.perf_counter() - start
+    best = float("inf")
+    for _ in range(REPEAT):
+        start = time.process_time()
+        m = fn(*args, **kwargs)
+        best = min(best, time.process_time() - start)
+    return m, best
 
 
 def clips(tally: Tally, styles: tuple[str, ...], vrs: tuple[float, ...]) -> None:
@@ -111,7 +121,10 @@ def stepped(tally: Tally, styles: tuple[str, ...], vrs: tuple[float, ...]) -> No
 
 
 def main() -> None:
+    global REPEAT
     quick = "--quick" in sys.argv
+    if "--repeat" in sys.argv:
+        REPEAT = int(sys.argv[sys.argv.index("--repeat") + 1])
     styles = ("default", "tired", "sneaking") if quick else (
         "default", *[s for s in BUILTIN_STYLES if s != "neutral"])
     vrs = (0.6, 1.4, 2.5) if quick else VRS
