@@ -62,6 +62,7 @@ CASES = (
     ("clip 60 s at 60 fps, constraint 0", 60.0, 60.0, 0),
     ("clip 60 s at 60 fps, constraint 3", 60.0, 60.0, 3),
 )
+TREES = "ABCDE"
 BVH = "10 min at 60 fps to BVH, constraint 3 (whole command)"
 
 
@@ -109,17 +110,18 @@ def describe(tree: Path) -> str:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--against", type=Path, help="another commit's tree (a git worktree)")
+    ap.add_argument("--against", type=Path, action="append", default=[],
+                    help="another commit's tree (a git worktree); may be given again")
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--bvh", action="store_true", help="also the 10-minute BVH command")
     args = ap.parse_args()
-    trees = [HERE] + ([args.against.resolve()] if args.against else [])
+    trees = [HERE] + [t.resolve() for t in args.against]
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} logical "
           f"cores, {platform.system()} {platform.release()}; Python {platform.python_version()}"
           f"; threads {args.threads}; load average {os.getloadavg()[0]:.2f} at the start")
     for i, tree in enumerate(trees):
-        print(f"tree {'AB'[i]}: {describe(tree)}")
+        print(f"tree {TREES[i]}: {describe(tree)}")
     best: dict[tuple[int, str], tuple[float, float]] = {}
 
     def keep(i: int, name: str, figure: tuple[float, float]) -> None:
@@ -137,23 +139,23 @@ def main() -> None:
     for name in names:
         for i in range(len(trees)):
             wall, cpu = best[i, name]
-            print(f"{name:55s} tree {'AB'[i]}: {wall:7.3f} s (CPU {cpu:7.3f} s)")
-        if len(trees) == 2:
-            print(f"{'':55s} A is {best[1, name][0] / best[0, name][0]:5.2f}x B's speed "
-                  f"(CPU time: {best[1, name][1] / best[0, name][1]:5.2f}x)")
+            print(f"{name:55s} tree {TREES[i]}: {wall:7.3f} s (CPU {cpu:7.3f} s)")
+        for i in range(1, len(trees)):
+            print(f"{'':55s} A is {best[i, name][0] / best[0, name][0]:5.2f}x {TREES[i]}'s "
+                  f"speed (CPU time: {best[i, name][1] / best[0, name][1]:5.2f}x)")
     for i in range(len(trees)):
         for fps in ("1000 Hz", "60 fps"):
             stem = f"clip {'10 s' if fps == '1000 Hz' else '60 s'} at {fps}, constraint"
             c3, c0 = best[i, f"{stem} 3"], best[i, f"{stem} 0"]
-            print(f"tree {'AB'[i]}: corrected clip's cost x at {fps}: {c3[0] / c0[0]:5.2f} "
+            print(f"tree {TREES[i]}: corrected clip's cost x at {fps}: {c3[0] / c0[0]:5.2f} "
                   f"(CPU time: {c3[1] / c0[1]:5.2f}) [issue 10: <= 1.5]")
-    if len(trees) == 2:
+    for i in range(1, len(trees)):
         for c, want in ((0, 20.0), (3, 5.0)):
             name = f"clip 10 s at 1000 Hz, constraint {c}"
-            gain = best[1, name][0] / best[0, name][0]
-            print(f"issue 12, clip constraint {c}: {gain:5.2f}x tree B (CPU time: "
-                  f"{best[1, name][1] / best[0, name][1]:5.2f}x) [target >= {want:g}x] "
-                  f"{'ok' if gain >= want else 'MISSED'}")
+            gain = best[i, name][0] / best[0, name][0]
+            print(f"issue 12, clip constraint {c}: {gain:5.2f}x tree "
+                  f"{TREES[i]} (CPU time: {best[i, name][1] / best[0, name][1]:5.2f}x) "
+                  f"[target against 8563f84 >= {want:g}x] {'ok' if gain >= want else 'MISSED'}")
     if args.bvh:
         wall = best[0, BVH][0]
         print(f"issue 12, 10 min to BVH: {wall:.2f} s [target < 1.5 s] "
