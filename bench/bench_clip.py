@@ -63,6 +63,8 @@ CASES = (
     ("clip 60 s at 60 fps, constraint 3", 60.0, 60.0, 3),
 )
 TREES = "ABCDE"
+BASE = "8563f84"
+"""The commit issue 12's clip targets are measured against."""
 BVH = "10 min at 60 fps to BVH, constraint 3 (whole command)"
 
 
@@ -150,12 +152,14 @@ def main() -> None:
             print(f"tree {TREES[i]}: corrected clip's cost x at {fps}: {c3[0] / c0[0]:5.2f} "
                   f"(CPU time: {c3[1] / c0[1]:5.2f}) [issue 10: <= 1.5]")
     for i in range(1, len(trees)):
+        if not describe(trees[i]).split("(")[-1].startswith(BASE):
+            continue
         for c, want in ((0, 20.0), (3, 5.0)):
             name = f"clip 10 s at 1000 Hz, constraint {c}"
             gain = best[i, name][0] / best[0, name][0]
             print(f"issue 12, clip constraint {c}: {gain:5.2f}x tree "
                   f"{TREES[i]} (CPU time: {best[i, name][1] / best[0, name][1]:5.2f}x) "
-                  f"[target against 8563f84 >= {want:g}x] {'ok' if gain >= want else 'MISSED'}")
+                  f"[target >= {want:g}x] {'ok' if gain >= want else 'MISSED'}")
     if args.bvh:
         wall = best[0, BVH][0]
         print(f"issue 12, 10 min to BVH: {wall:.2f} s [target < 1.5 s] "
