@@ -22,7 +22,10 @@ Constraints (4.3), selectable 0-5:
 
 The correction is planned (:mod:`freewalk.walking.plan`): each foot's target is its coach
 foot moved rigidly, continuous in time by construction, one solve (:mod:`freewalk.walking.ik`)
-of both legs per frame towards their targets with the coach as the secondary task; the
+of both legs per frame towards their targets with the coach as the secondary task, each frame
+from the legs the frame before ended with (the paper's high-divergence mode, 5.2: the
+iterations start from the current legs, the coach still the secondary task; a walk's first
+frame starts from the coach, its low-divergence mode); the
 constraints and the mandatory ranges are variants of those targets
 (:class:`~freewalk.walking.plan.Variant`). Everything is
 vectorized: a chunk of frames of one walker (a clip) or one frame of many walkers (a crowd
@@ -37,7 +40,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from freewalk.checks import BoolArray, FloatArray, IntArray
-from freewalk.walking.ik import LegGeometry, Tasks, leg_fk, solve
+from freewalk.walking.ik import LegGeometry, LegState, Tasks, solve_frames
 from freewalk.walking.plan import PIVOT_WEIGHT, Chunk, Plan, Variant, plan
 from freewalk.walking.predict import UNIT_SKELETON, Prediction
 from freewalk.walking.supports import SupportState, analyse
@@ -48,6 +51,12 @@ RETRY_RESIDUAL = 0.001
 """A frame whose feet on the floor miss their targets by more (metres) is solved again."""
 RETRY_ITERATIONS = 6
 """Further iterations of that solve."""
+WARM_ITERATIONS = 3
+"""Iterations of a frame's solve from the legs of the frame before (a step's or a clip
+frame's): one with the coach as the secondary task, two polishing the supports."""
+COLD_ITERATIONS = 12
+"""Iterations of a solve from the coach, where there are no legs before (a walk's first
+frame, a clip's or a stepped walker's alike)."""
 
 
 @dataclass(frozen=True)
@@ -80,8 +89,10 @@ def correct(pred: Prediction, state: SupportState, constraint: int, phases: bool
                           state=replace(sup.carried, last_q=pred.q_coach[-1]))
     variant = Variant(hold=constraint >= 3, tilt=constraint != 1, uneven=constraint == 5,
                       phases=phases, flat=constraint == 4)
-    planned = plan(Chunk.of(LEG_GEOMETRY, pred, sup, state, variant))
-    q, residual = _solve(LEG_GEOMETRY, pred, planned, sup.contact, iterations)
+    chunk = Chunk.of(LEG_GEOMETRY, pred, sup, state, variant)
+    planned = plan(chunk)
+    q, residual = _solve(LEG_GEOMETRY, pred, planned, sup.contact, chunk.st, state.last_q,
+                         iterations)
     c = sup.carried
     return Correction(q=q, dz=planned.dz, contact=sup.contact, support=sup.support,
                       residual=residual,
@@ -92,15 +103,22 @@ def correct(pred: Prediction, state: SupportState, constraint: int, phases: bool
 
 
 def _solve(geo: LegGeometry, pred: Prediction, planned: Plan, contact: BoolArray,
-           iterations: int) -> tuple[FloatArray, FloatArray]:
-    """One solve of both legs towards the planned targets (the IK of 5.2, the coach as the
-    secondary task; the pelvis offset planned, not free), and again, from there, for the
-    frames it left more than RETRY_RESIDUAL off: no weight switches, no guard passes.
-    Returns the legs (F, ..., 2, 7) and the residual (F, ...)."""
+           coach: LegState, last_q: FloatArray, iterations: int
+           ) -> tuple[FloatArray, FloatArray]:
+    """One solve of both legs per frame towards the planned targets (the IK of 5.2, the coach
+    as the secondary task; the pelvis offset planned, not free), frame after frame, each from
+    the legs the frame before ended with (``last_q``, the chunk before's last, for the first:
+    WARM_ITERATIONS, at most ``iterations``; from the coach where there is none:
+    COLD_ITERATIONS, at least ``iterations``); a frame its feet on the floor miss by more
+    than RETRY_RESIDUAL is solved again from there (the trust region can take more
+    iterations than the budget, where a pivot hands over), RETRY_ITERATIONS more: no weight
+    switches, no guard passes, the same frame by frame whether stepped or in a clip.
+    Returns the legs (F, ..., 2, 7) and how far the feet on the floor are from their targets
+    (F, ...), metres (a swinging foot's target is a preference: the swing may fall short of
+    it without a foot slipping)."""
     root, root_rot, h, q_coach = pred.root, pred.local[..., 0, :, :], pred.heights, pred.q_coach
     tg, dz = planned.targets, planned.dz
     pts, off = tg.points, tg.offset
-    coach = leg_fk(geo, root, root_rot, q_coach, h)
     zero = np.zeros(contact.shape)
     ones = np.ones(contact.shape)
     heading_now = np.arctan2(coach.foot_x[..., 1], coach.foot_x[..., 0]) + off[..., 5]
@@ -112,55 +130,9 @@ def _solve(geo: LegGeometry, pred: Prediction, planned: Plan, contact: BoolArray
                   height_w=np.zeros(pts.shape[:-1]), pitch=zero, pitch_w=zero, lateral=lat,
                   yaw_w=zero, toe_yaw=zero, roll=coach.foot_y[..., 2] + off[..., 6],
                   roll_w=ones)
-    q_sol = solve(geo, root, root_rot, h, q_coach, tasks, ones, None, iterations=iterations,
-                  allow_pelvis=False, dz_start=dz).q
-    residual = _contact_miss(geo, root, root_rot, h, q_sol, dz, pts, contact)
-    # a frame whose feet on the floor the solve left further than RETRY_RESIDUAL from their
-    # targets (the trust region can take more iterations than the budget, where a pivot
-    # hands over) is solved again from there, RETRY_ITERATIONS more: a tolerance on top of
-    # the fixed count, frame by frame (so a stepped walker does the same)
-    rows = np.flatnonzero(residual.ravel() > RETRY_RESIDUAL)
-    if rows.size:
-        again = solve(geo, _rows(root, rows, 1), _rows(root_rot, rows, 2),
-                      _rows(np.broadcast_to(h, residual.shape), rows, 0),
-                      _rows(q_coach, rows, 2),
-                      Tasks(*(_rows(np.asarray(getattr(tasks, f)), rows, TASK_TRAILING[f])
-                              for f in TASK_FIELDS)),
-                      _rows(ones, rows, 1), _rows(q_sol, rows, 2),
-                      iterations=RETRY_ITERATIONS, allow_pelvis=False,
-                      dz_start=_rows(dz, rows, 0))
-        q_sol = q_sol.copy()
-        _put(q_sol, rows, again.q, 2)
-        residual = _contact_miss(geo, root, root_rot, h, q_sol, dz, pts, contact)
-    return q_sol, np.asarray(residual)
-
-
-TASK_FIELDS = ("point", "point_w", "height", "height_w", "pitch", "pitch_w", "lateral", "yaw_w",
-               "toe_yaw", "roll", "roll_w")
-TASK_TRAILING = {"point": 3, "point_w": 2, "height": 2, "height_w": 2, "pitch": 1,
-                 "pitch_w": 1, "lateral": 2, "yaw_w": 1, "toe_yaw": 1,
-                 "roll": 1, "roll_w": 1}
-"""Trailing (non-batch) axes of each field of :class:`~freewalk.walking.ik.Tasks`."""
-
-
-def _rows(a: FloatArray, rows: IntArray, trailing: int) -> FloatArray:
-    """The batch entries ``rows`` (of the flattened leading axes) of ``a``."""
-    lead = a.shape[: a.ndim - trailing]
-    return np.asarray(a.reshape(int(np.prod(lead)), *a.shape[a.ndim - trailing:])[rows])
-
-
-def _put(a: FloatArray, rows: IntArray, values: FloatArray, trailing: int) -> None:
-    """Write ``values`` into the batch entries ``rows`` of ``a`` (in place)."""
-    lead = a.shape[: a.ndim - trailing]
-    a.reshape(int(np.prod(lead)), *a.shape[a.ndim - trailing:])[rows] = values
-
-
-def _contact_miss(geo: LegGeometry, root: FloatArray, root_rot: FloatArray, h: FloatArray,
-                  q: FloatArray, dz: FloatArray, pts: FloatArray, contact: BoolArray
-                  ) -> FloatArray:
-    """How far (F, ...) the feet on the floor are from their targets ``pts``, metres (a
-    swinging foot's target is a preference: the swing may fall short of it without a foot
-    slipping)."""
-    done = leg_fk(geo, root + dz[..., None] * np.array([0.0, 0.0, 1.0]), root_rot, q, h)
-    miss = np.abs(done.sites - pts).max(axis=(-1, -2))  # (F, ..., 2)
-    return np.asarray(np.max(np.where(contact, miss, 0.0), axis=-1))
+    q_sol, miss = solve_frames(geo, root, root_rot, h, q_coach, tasks, ones, last_q, contact,
+                               iterations=min(iterations, WARM_ITERATIONS),
+                               cold_iterations=max(iterations, COLD_ITERATIONS),
+                               retry_miss=RETRY_RESIDUAL, retry_iterations=RETRY_ITERATIONS,
+                               dz_start=dz)
+    return q_sol, np.asarray(miss)

@@ -19,9 +19,11 @@ keeps the personification. Joint limits are enforced after every iteration, and 
 bounded (a trust region), so the knee never snaps through full extension.
 
 The arithmetic (forward kinematics, task errors, Jacobian, the damped solve) is compiled by
-numba, one batch row at a time, in :mod:`freewalk.walking.ik_kernel`; this module holds the model's
-names and constants and flattens the batch for it. tests/reference_ik.py is the same
-mathematics in batched NumPy, the second implementation the tests compare against.
+numba, one batch row at a time, in :mod:`freewalk.walking.ik_kernel`
+(:func:`solve_frames`: a chunk's frames in order, each from the frame before's legs); this
+module holds the model's names and constants and flattens the batch for it.
+tests/reference_ik.py is the same mathematics in batched NumPy, the second implementation the
+tests compare against.
 """
 
 from __future__ import annotations
@@ -231,10 +233,82 @@ def solve(
     """
     from freewalk.walking import ik_kernel
 
-    t = tasks
+    batch, n, rows = _pack(root, root_rot, height, q_coach,
+                           q_coach if q_start is None else q_start,
+                           0.0 if dz_start is None else dz_start, active, tasks)
+    params = _params(iterations, damping, attraction, allow_pelvis)
+    q = np.empty((*batch, 2, N_DOF))
+    dz = np.empty(batch)
+    residual = np.empty(batch)
+    p, r, h, qc, q0, dz0, on, point, site_w, lateral, foot = rows
+    ik_kernel.solve_rows(geo.packed, p, r, h, qc, q0, dz0, on, point, site_w, lateral, foot,
+                         _LIMITS_RAD, _STIFFNESS, params, q.reshape(n, 2, N_DOF),
+                         dz.reshape(n), residual.reshape(n))
+    return Solution(q=q, dz=dz, residual=residual)
+
+
+def solve_frames(
+    geo: LegGeometry,
+    root: FloatArray,
+    root_rot: FloatArray,
+    height: FloatArray,
+    q_coach: FloatArray,
+    tasks: Tasks,
+    active: FloatArray,
+    q_prev: FloatArray,
+    contact: ArrayLike,
+    iterations: int,
+    cold_iterations: int,
+    retry_miss: float,
+    retry_iterations: int,
+    dz_start: FloatArray,
+    damping: float = 0.02,
+    attraction: float = 0.05,
+) -> tuple[FloatArray, FloatArray]:
+    """:func:`solve` for a chunk of frames (axis 0, then the batch of walkers), frame after
+    frame, each frame from the legs the frame before ended with: ``q_prev`` (..., 2, 7)
+    before the first frame (the last frame of the chunk before; NaN: from the coach, with
+    ``cold_iterations``), the chunk's own frames after it, with ``iterations``. The pelvis
+    offset is planned (``dz_start``, not free). A frame whose feet in ``contact`` (..., 2)
+    end more than ``retry_miss`` metres from their point targets is solved again from there
+    with ``retry_iterations``. Returns the legs (F, ..., 2, 7) and that miss (F, ...)."""
+    from freewalk.walking import ik_kernel
+
+    batch, n, rows = _pack(root, root_rot, height, q_coach, q_coach, dz_start, active, tasks)
+    frames = batch[0]
+    walkers = math.prod(batch[1:])
+    prev = np.ascontiguousarray(np.broadcast_to(np.asarray(q_prev, dtype=np.float64),
+                                                (*batch[1:], 2, N_DOF))).reshape(walkers, 2,
+                                                                                 N_DOF)
+    in_contact = _rows(np.asarray(contact, dtype=np.float64), batch, 1)
+    params = np.concatenate([_params(iterations, damping, attraction, False),
+                             [cold_iterations, retry_miss, retry_iterations]])
+    q = np.empty((*batch, 2, N_DOF))
+    dz = np.empty(batch)
+    miss = np.empty(batch)
+    p, r, h, qc, _, dz0, on, point, site_w, lateral, foot = rows
+    ik_kernel.solve_frames_rows(frames, geo.packed, p, r, h, qc, prev, dz0, on, point, site_w,
+                                lateral, foot, in_contact, _LIMITS_RAD, _STIFFNESS, params,
+                                q.reshape(n, 2, N_DOF), dz.reshape(n), miss.reshape(n))
+    return q, miss
+
+
+def _params(iterations: int, damping: float, attraction: float, allow_pelvis: bool
+            ) -> FloatArray:
+    """The kernels' ``params`` (:func:`freewalk.walking.ik_kernel._solve_block`)."""
+    return np.array([iterations, POLISH, POLISH_DAMPING, damping, attraction,
+                     1.0 if allow_pelvis else 0.0, DZ_LIMIT * LEG_FRACTION, STEP_LIMIT,
+                     DZ_STEP], dtype=np.float64)
+
+
+def _pack(root: FloatArray, root_rot: FloatArray, height: FloatArray, q_coach: FloatArray,
+          q_start: FloatArray, dz_start: FloatArray | float, active: FloatArray, t: Tasks
+          ) -> tuple[tuple[int, ...], int, tuple[FloatArray, ...]]:
+    """The batch shape, its row count and the solve's row arrays as the kernels take them:
+    root, root_rot, height, q_coach, q_start, dz_start, active, point, site_w, lateral,
+    foot."""
     batch, arrays = _arrays(
-        (root, 1), (root_rot, 2), (height, 0), (q_coach, 2),
-        (q_coach if q_start is None else q_start, 2), (0.0 if dz_start is None else dz_start, 0),
+        (root, 1), (root_rot, 2), (height, 0), (q_coach, 2), (q_start, 2), (dz_start, 0),
         (active, 1), (t.point, 3), (t.lateral, 2), (t.point_w, 2), (t.height, 2),
         (t.height_w, 2), (t.pitch, 1), (t.pitch_w, 1), (t.yaw_w, 1), (t.toe_yaw, 1),
         (t.roll, 1), (t.roll_w, 1))
@@ -245,20 +319,11 @@ def solve(
     foot = np.empty((*batch, 2, 6))  # ... and of each foot's
     for k in range(6):
         foot[..., k] = arrays[12 + k]
-    params = np.array([iterations, POLISH, POLISH_DAMPING, damping, attraction,
-                       1.0 if allow_pelvis else 0.0, DZ_LIMIT * LEG_FRACTION, STEP_LIMIT,
-                       DZ_STEP], dtype=np.float64)
-    q = np.empty((*batch, 2, N_DOF))
-    dz = np.empty(batch)
-    residual = np.empty(batch)
     trailing = (1, 2, 0, 2, 2, 0, 1, 3, 2)
     p, r, h, qc, q0, dz0, on, point, lateral = (
         _rows(a, batch, k) for a, k in zip(arrays[:9], trailing, strict=True))
-    ik_kernel.solve_rows(geo.packed, p, r, h, qc, q0, dz0, on, point,
-                         site_w.reshape(n, 2, 4, 3), lateral, foot.reshape(n, 2, 6),
-                         _LIMITS_RAD, _STIFFNESS, params, q.reshape(n, 2, N_DOF),
-                         dz.reshape(n), residual.reshape(n))
-    return Solution(q=q, dz=dz, residual=residual)
+    return batch, n, (p, r, h, qc, q0, dz0, on, point, site_w.reshape(n, 2, 4, 3), lateral,
+                      foot.reshape(n, 2, 6))
 
 
 _LIMITS_RAD = np.ascontiguousarray(np.radians(LIMITS_DEG))

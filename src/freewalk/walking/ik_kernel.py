@@ -28,7 +28,8 @@ columns (its 7 DOFs and dz).
 
 :func:`solve_rows` and :func:`fk_rows` run their rows serially or split between threads in
 blocks, each block with its own scratch (:func:`freewalk.threads.run`, the same result
-either way).
+either way). :func:`solve_frames_rows` solves a chunk's frames in order, each from the legs
+of the frame before, its walkers split between threads.
 """
 
 from __future__ import annotations
@@ -512,3 +513,145 @@ def fk_rows(geo: FloatArray, root: FloatArray, root_rot: FloatArray, q: FloatArr
     ``axes`` and ``pivots`` (N, 2, 7, 3)."""
     run(_fk_serial, _fk_parallel, root.shape[0], FK_PARALLEL_ROWS,
         geo, root, root_rot, q, height, sites, frames, axes, pivots)
+
+
+@_jit
+def _contact_miss(sites: FloatArray, point: FloatArray, contact: FloatArray) -> float:
+    """How far the sites (2, 4, 3) of the feet in ``contact`` (2: 1 or 0) are from their
+    targets ``point`` at most, metres (NaN if any is NaN)."""
+    worst = 0.0
+    for s in range(2):
+        if contact[s] == 0.0:
+            continue
+        for k in range(4):
+            for c in range(3):
+                v = abs(sites[s, k, c] - point[s, k, c])
+                if math.isnan(v) or math.isnan(worst):
+                    worst = math.nan
+                elif v > worst:
+                    worst = v
+    return worst
+
+
+@_jit
+def _frames_block(lo: int, hi: int, frames: int, geo: FloatArray, root: FloatArray,
+                  root_rot: FloatArray, height: FloatArray, q_coach: FloatArray,
+                  q_prev: FloatArray, dz_start: FloatArray, active: FloatArray,
+                  point: FloatArray, site_w: FloatArray, lateral: FloatArray, foot: FloatArray,
+                  contact: FloatArray, limits: FloatArray, stiffness: FloatArray,
+                  params: FloatArray, q: FloatArray, dz: FloatArray, miss: FloatArray) -> None:
+    """The solves of the walkers ``lo`` to ``hi`` of a chunk of ``frames`` frames (row n = f B
+    + b, B walkers), frame after frame, each from the legs the frame before ended with
+    (``q_prev`` (B, 2, 7) before the first frame; not finite: from the coach). ``params`` as
+    :func:`_solve_block`'s, then (iterations from the coach, the largest contact miss left
+    without a retry, the retry's iterations). A frame whose feet in ``contact`` miss their
+    targets by more is solved again from there. Writes ``q``, ``dz`` and ``miss`` (N)."""
+    warm_iterations = int(params[0])
+    polish = int(params[1])
+    polish_damping = params[2]
+    damping = params[3]
+    attraction0 = params[4]
+    allow_pelvis = params[5] > 0.0
+    dz_limit = params[6]
+    q_step = params[7]
+    dz_step = params[8]
+    cold_iterations = int(params[9])
+    retry_miss = params[10]
+    retry_iterations = int(params[11])
+    sites = np.empty((2, 4, 3))
+    frames_ = np.empty((2, 3, 3))
+    axes = np.empty((2, N_Q, 3))
+    pivots = np.empty((2, N_Q, 3))
+    rot = np.empty((7, 3, 3))
+    err = np.empty((2, N_ROWS))
+    w = np.empty((2, N_ROWS))
+    jac = np.empty((2, N_ROWS, N_Q + 1))
+    m = np.empty((2, N_Q + 1, N_Q + 2))
+    lifted = np.empty(3)
+    c = np.empty(N_Q)
+    rows = np.empty((N_ROWS, N_Q + 2))
+    w_rows = np.empty((N_ROWS, N_Q + 1))
+    start = np.empty((2, N_Q))
+    lam2 = damping * damping
+    walkers = q_prev.shape[0]
+    for b in range(lo, hi):
+        warm = True
+        for s in range(2):
+            for i in range(N_Q):
+                start[s, i] = q_prev[b, s, i]
+                warm = warm and math.isfinite(q_prev[b, s, i])
+        for f in range(frames):
+            n = f * walkers + b
+            if not warm:
+                for s in range(2):
+                    for i in range(N_Q):
+                        start[s, i] = q_coach[n, s, i]
+            iterations = warm_iterations if warm else cold_iterations
+            dzn = _solve_row(geo, root[n], root_rot[n], height[n], q_coach[n], start,
+                             dz_start[n], active[n], point[n], site_w[n], lateral[n], foot[n],
+                             limits, stiffness, iterations, polish, polish_damping, lam2,
+                             attraction0, allow_pelvis, dz_limit, q_step, dz_step, q[n],
+                             sites, frames_, axes, pivots, rot, err, w, jac, m, lifted, c,
+                             rows, w_rows)
+            worst = _contact_miss(sites, point[n], contact[n])
+            if worst > retry_miss:
+                for s in range(2):
+                    for i in range(N_Q):
+                        start[s, i] = q[n, s, i]
+                dzn = _solve_row(geo, root[n], root_rot[n], height[n], q_coach[n], start,
+                                 dzn, active[n], point[n], site_w[n], lateral[n], foot[n],
+                                 limits, stiffness, retry_iterations, polish, polish_damping,
+                                 lam2, attraction0, allow_pelvis, dz_limit, q_step, dz_step,
+                                 q[n], sites, frames_, axes, pivots, rot, err, w, jac, m,
+                                 lifted, c, rows, w_rows)
+                worst = _contact_miss(sites, point[n], contact[n])
+            dz[n] = dzn
+            miss[n] = worst
+            for s in range(2):
+                for i in range(N_Q):
+                    start[s, i] = q[n, s, i]
+            warm = True
+
+
+@_jit
+def _frames_serial(frames: int, geo: FloatArray, root: FloatArray, root_rot: FloatArray,
+                   height: FloatArray, q_coach: FloatArray, q_prev: FloatArray,
+                   dz_start: FloatArray, active: FloatArray, point: FloatArray,
+                   site_w: FloatArray, lateral: FloatArray, foot: FloatArray,
+                   contact: FloatArray, limits: FloatArray, stiffness: FloatArray,
+                   params: FloatArray, q: FloatArray, dz: FloatArray, miss: FloatArray) -> None:
+    _frames_block(0, q_prev.shape[0], frames, geo, root, root_rot, height, q_coach, q_prev,
+                  dz_start, active, point, site_w, lateral, foot, contact, limits, stiffness,
+                  params, q, dz, miss)
+
+
+@_parallel_jit
+def _frames_parallel(blocks: int, frames: int, geo: FloatArray, root: FloatArray,
+                     root_rot: FloatArray, height: FloatArray, q_coach: FloatArray,
+                     q_prev: FloatArray, dz_start: FloatArray, active: FloatArray,
+                     point: FloatArray, site_w: FloatArray, lateral: FloatArray,
+                     foot: FloatArray, contact: FloatArray, limits: FloatArray,
+                     stiffness: FloatArray, params: FloatArray, q: FloatArray,
+                     dz: FloatArray, miss: FloatArray) -> None:
+    n = q_prev.shape[0]
+    for blk in numba.prange(blocks):
+        lo, hi = _block(blk, blocks, n)
+        _frames_block(lo, hi, frames, geo, root, root_rot, height, q_coach, q_prev, dz_start,
+                      active, point, site_w, lateral, foot, contact, limits, stiffness,
+                      params, q, dz, miss)
+
+
+def solve_frames_rows(frames: int, geo: FloatArray, root: FloatArray, root_rot: FloatArray,
+                      height: FloatArray, q_coach: FloatArray, q_prev: FloatArray,
+                      dz_start: FloatArray, active: FloatArray, point: FloatArray,
+                      site_w: FloatArray, lateral: FloatArray, foot: FloatArray,
+                      contact: FloatArray, limits: FloatArray, stiffness: FloatArray,
+                      params: FloatArray, q: FloatArray, dz: FloatArray, miss: FloatArray
+                      ) -> None:
+    """The solves of a chunk of ``frames`` frames of B walkers (N = frames B rows, frames
+    first), each walker's frames in order, each from the frame before's legs
+    (:func:`_frames_block`); the walkers split between threads. Writes ``q`` (N, 2, 7), ``dz``
+    and ``miss`` (N)."""
+    run(_frames_serial, _frames_parallel, q_prev.shape[0], SOLVE_PARALLEL_ROWS,
+        frames, geo, root, root_rot, height, q_coach, q_prev, dz_start, active, point, site_w,
+        lateral, foot, contact, limits, stiffness, params, q, dz, miss)

@@ -1,0 +1,136 @@
+"""The correction's solve frame after frame, each frame from the legs the frame before ended
+with (walking/ik.solve_frames, walking/correct._solve): every frame is the solve of
+walking/ik.solve (checked against the NumPy reference in test_ik_kernel.py) from the frame
+before, a walk's first frame the solve from the coach, and the motion that of the former
+solve from the coach at every frame to a small fraction of a degree."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pytest
+
+import freewalk.walking.correct as correct_module
+from freewalk.walking.clip import walk_clip
+from freewalk.walking.correct import (
+    COLD_ITERATIONS,
+    RETRY_ITERATIONS,
+    RETRY_RESIDUAL,
+    WARM_ITERATIONS,
+)
+from freewalk.walking.ik import Tasks, leg_fk, solve, solve_frames
+from freewalk.walking.schedule import Schedule
+
+
+@pytest.fixture(scope="module")
+def chunk() -> dict[str, Any]:
+    """The arguments of the solve of a real clip's chunk (tired, VR 1.4, a circle, 3 s)."""
+    seen: list[dict[str, Any]] = []
+    real = correct_module.solve_frames
+
+    def spy(*args: Any, **kwargs: Any) -> Any:
+        names = ("geo", "root", "root_rot", "height", "q_coach", "tasks", "active", "q_prev",
+                 "contact")
+        seen.append({**dict(zip(names, args, strict=False)), **kwargs})
+        return real(*args, **kwargs)
+
+    correct_module.solve_frames = spy  # type: ignore[assignment]
+    try:
+        from freewalk.paths import Path
+
+        walk_clip(3.0, 60, vr=Schedule.constant(1.4), style="tired", path=Path.circle(3.0))
+    finally:
+        correct_module.solve_frames = real
+    return seen[0]
+
+
+def _frame(a: Any, k: int, frames: int) -> Any:
+    arr = np.asarray(a)
+    return arr[k:k + 1] if arr.ndim and arr.shape[0] == frames else arr
+
+
+def _tasks(t: Tasks, k: int, frames: int) -> Tasks:
+    return Tasks(*(_frame(getattr(t, f), k, frames) for f in Tasks.__dataclass_fields__))
+
+
+def _miss(c: dict[str, Any], q: np.ndarray, k: int, frames: int) -> float:
+    """The feet in contact's largest distance from their point targets at frame k."""
+    f = slice(k, k + 1)
+    done = leg_fk(c["geo"], c["root"][f] + c["dz_start"][f, None] * np.array([0.0, 0.0, 1.0]),
+                  c["root_rot"][f], q, np.broadcast_to(c["height"], (frames,))[f])
+    miss = np.abs(done.sites - c["tasks"].point[f]).max(axis=(-1, -2))
+    return float(np.max(np.where(c["contact"][f], miss, 0.0)))
+
+
+def test_each_frame_is_the_solve_from_the_frame_before(chunk: dict[str, Any]) -> None:
+    c = chunk
+    frames = c["root"].shape[0]
+    q, miss = solve_frames(c["geo"], c["root"], c["root_rot"], c["height"], c["q_coach"],
+                           c["tasks"], c["active"], c["q_prev"], c["contact"],
+                           iterations=WARM_ITERATIONS, cold_iterations=COLD_ITERATIONS,
+                           retry_miss=RETRY_RESIDUAL, retry_iterations=RETRY_ITERATIONS,
+                           dz_start=c["dz_start"])
+    assert np.all(np.isnan(c["q_prev"]))  # (the walk's first chunk: no legs before)
+    prev = None
+    retried = 0
+    for k in range(frames):
+        args = (c["geo"], _frame(c["root"], k, frames), _frame(c["root_rot"], k, frames),
+                _frame(np.broadcast_to(c["height"], (frames,)), k, frames),
+                _frame(c["q_coach"], k, frames), _tasks(c["tasks"], k, frames),
+                _frame(c["active"], k, frames))
+        dz = _frame(c["dz_start"], k, frames)
+        # the first frame from the coach, COLD_ITERATIONS; then from the frame before
+        one = solve(*args, prev, iterations=COLD_ITERATIONS if prev is None else
+                    WARM_ITERATIONS, allow_pelvis=False, dz_start=dz).q
+        if _miss(c, one, k, frames) > RETRY_RESIDUAL:
+            one = solve(*args, one, iterations=RETRY_ITERATIONS, allow_pelvis=False,
+                        dz_start=dz).q
+            retried += 1
+        assert np.array_equal(one[0], q[k]), k
+        assert miss[k] == _miss(c, one, k, frames)
+        prev = one
+    assert retried < frames // 10
+
+
+def test_the_motion_is_the_solve_from_the_coach_at_every_frame(chunk: dict[str, Any]) -> None:
+    # the former solve: every frame from the coach, 6 iterations; a frame that warm-starts
+    # from the legs before ends within 0.1 deg of it, its feet on the floor as close
+    c = chunk
+    q, miss = solve_frames(c["geo"], c["root"], c["root_rot"], c["height"], c["q_coach"],
+                           c["tasks"], c["active"], c["q_prev"], c["contact"],
+                           iterations=WARM_ITERATIONS, cold_iterations=COLD_ITERATIONS,
+                           retry_miss=RETRY_RESIDUAL, retry_iterations=RETRY_ITERATIONS,
+                           dz_start=c["dz_start"])
+    cold = solve(c["geo"], c["root"], c["root_rot"], c["height"], c["q_coach"], c["tasks"],
+                 c["active"], None, iterations=6, allow_pelvis=False, dz_start=c["dz_start"]).q
+    assert np.degrees(np.abs(q - cold)).max() < 0.1
+    frames = c["root"].shape[0]
+    cold_miss = np.array([_miss(c, cold[k:k + 1], k, frames) for k in range(frames)])
+    assert np.max(miss) <= max(np.max(cold_miss), RETRY_RESIDUAL) + 1e-5
+    assert np.mean(miss) <= np.mean(cold_miss) + 1e-5
+
+
+def test_a_chunk_split_in_two_is_the_chunk(chunk: dict[str, Any]) -> None:
+    # (the second part starts from the first part's last legs: what a clip's next chunk and
+    # a stepped walker's next step do)
+    c = chunk
+    frames = c["root"].shape[0]
+    kw = dict(iterations=WARM_ITERATIONS, cold_iterations=COLD_ITERATIONS,
+              retry_miss=RETRY_RESIDUAL, retry_iterations=RETRY_ITERATIONS)
+
+    def part(sl: slice, q_prev: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        def cut(a: Any) -> Any:
+            arr = np.asarray(a)
+            return arr[sl] if arr.ndim and arr.shape[0] == frames else arr
+
+        return solve_frames(c["geo"], cut(c["root"]), cut(c["root_rot"]), cut(c["height"]),
+                            cut(c["q_coach"]), Tasks(*(cut(getattr(c["tasks"], f))
+                                                       for f in Tasks.__dataclass_fields__)),
+                            cut(c["active"]), q_prev, cut(c["contact"]),
+                            dz_start=cut(c["dz_start"]), **kw)  # type: ignore[arg-type]
+
+    whole, _ = part(slice(None), c["q_prev"])
+    first, _ = part(slice(0, 70), c["q_prev"])
+    second, _ = part(slice(70, None), first[-1])
+    assert np.array_equal(np.concatenate([first, second]), whole)
