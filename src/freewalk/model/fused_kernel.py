@@ -8,7 +8,10 @@ first use.
 The pass composes the row functions of the stage kernels
 (:func:`freewalk.model.trajectories.kernel.evaluate_row`,
 :func:`freewalk.model.personify_kernel.personify_row`,
-:func:`freewalk.model.pose_kernel.coach_row`, :func:`freewalk.model.pose_kernel.local_row`,
+:func:`freewalk.model.pose_kernel.pelvis_into` (the pelvis once per row, passed to
+:func:`freewalk.model.pose_kernel.coach_from_pelvis` and
+:func:`freewalk.model.pose_kernel.local_from_pelvis`, the bodies of ``coach_row`` and
+``local_row``),
 :func:`freewalk.model.fk_kernel.fk_row`, :func:`freewalk.model.fk_kernel.site_row`): numba
 compiles them into this loop, so there is one implementation of each formula and no array
 between the stages goes through memory twice.
@@ -32,7 +35,7 @@ import numpy as np
 from freewalk.checks import FloatArray, IntArray
 from freewalk.model.fk_kernel import fk_row, jit, parallel_jit, site_row
 from freewalk.model.personify_kernel import personify_row
-from freewalk.model.pose_kernel import coach_row, local_row
+from freewalk.model.pose_kernel import coach_from_pelvis, local_from_pelvis, pelvis_into
 from freewalk.model.trajectories.kernel import evaluate_row
 from freewalk.threads import run
 
@@ -76,8 +79,11 @@ def _pass_block(lo: int, hi: int, knots: FloatArray, scale: FloatArray, curve_t:
                      vr[r], ds[r], kt, ky, reference[r])
         personify_row(reference[r], alpha[r % alpha.shape[0]], beta[r % beta.shape[0]],
                       noise[r % noise.shape[0]], noisy, traj[r])
-        coach_row(traj[r], adduction[r], opening[r], turn[r], q[r], pelvis, thigh, scratch)
-        local_row(traj[r], reference[r], q[r], local[r], pelvis, scratch)
+        # the pelvis once, for the coach legs and the local rotations
+        pelvis_into(traj[r], pelvis, scratch)
+        coach_from_pelvis(traj[r], pelvis, adduction[r], opening[r], turn[r], q[r], thigh,
+                          scratch)
+        local_from_pelvis(traj[r], pelvis, reference[r], q[r], local[r], pelvis, scratch)
         turn_to(heading[r], local[r, 0], scratch)
         fk_row(parents, offsets, local[r], origin, rel[r], world[r])
         site_row(site_joint, site_offsets, rel[r], world[r], sites[r])

@@ -95,8 +95,18 @@ def coach_row(row: FloatArray, adduction: float, opening: float, turn: FloatArra
     taken relative to the pelvis and split as Rx(a) Ry(b) Rz(c)
     (:func:`freewalk.model.rotations.xyz_angles`) into adduction -s a, flexion -b and
     rotation s c; knee, ankle and toe flexion as they are; inversion 0. ``pelvis``,
-    ``thigh`` (3, 3) and ``scratch`` (3,) are scratch."""
+    ``thigh`` (3, 3) and ``scratch`` (3,) are scratch (``pelvis`` holds the row's pelvis,
+    :func:`pelvis_into`, after it)."""
     pelvis_into(row, pelvis, scratch)
+    coach_from_pelvis(row, pelvis, adduction, opening, turn, q, thigh, scratch)
+
+
+@jit
+def coach_from_pelvis(row: FloatArray, pelvis: FloatArray, adduction: float, opening: float,
+                      turn: FloatArray, q: FloatArray, thigh: FloatArray, scratch: FloatArray
+                      ) -> None:
+    """:func:`coach_row` given the row's pelvis ``pelvis`` (3, 3) (:func:`pelvis_into`), so
+    that a pass computing it once passes it on (:func:`local_from_pelvis`)."""
     for k in range(2):
         s = SIGN[k]
         set_axis(1, math.radians(-row[TILT]), thigh)
@@ -202,11 +212,25 @@ def local_row(row: FloatArray, reference: FloatArray, q: FloatArray, out: FloatA
     at the root, the Spine undoing the pelvis of ``reference`` (transposed), the Chest by the
     thorax torsion and the Neck back, the shoulder and elbow flexions Ry(-a), the legs from
     ``q`` (2, 7), identity elsewhere. ``pelvis`` (3, 3) and ``scratch`` (3,) are scratch."""
+    pelvis_into(row, pelvis, scratch)
+    local_from_pelvis(row, pelvis, reference, q, out, pelvis, scratch)
+
+
+@jit
+def local_from_pelvis(row: FloatArray, row_pelvis: FloatArray, reference: FloatArray,
+                      q: FloatArray, out: FloatArray, pelvis: FloatArray, scratch: FloatArray
+                      ) -> None:
+    """:func:`local_row` given the pelvis ``row_pelvis`` (3, 3) of ``row``
+    (:func:`pelvis_into`, as :func:`coach_from_pelvis` takes it): computed once by a pass
+    that needs it for both. ``pelvis`` (3, 3) may be ``row_pelvis`` itself (it is read
+    first, then used as scratch)."""
     for j in range(out.shape[0]):
         for a in range(3):
             for b in range(3):
                 out[j, a, b] = 1.0 if a == b else 0.0
-    pelvis_into(row, out[HIPS], scratch)
+    for a in range(3):
+        for b in range(3):
+            out[HIPS, a, b] = row_pelvis[a, b]
     pelvis_into(reference, pelvis, scratch)
     for a in range(3):
         for b in range(3):
