@@ -192,14 +192,7 @@ def _contacts(on: BoolArray, off: BoolArray, state: SupportState, depth: FloatAr
     chunks) and the anchors laid when each begins (NaN without ``lay``: constraint 0, whose
     pose is its coach, uses none; :meth:`SupportState.restarted` starts such a walker's
     analysis afresh when its constraint changes)."""
-    carried = state.contact[None]
-    last_on = last_index(on, -1)
-    last_off = last_index(off, -1)
-    last_on = np.where((last_on < 0) & carried, -1, np.where(last_on < 0, -3, last_on))
-    last_off = np.where((last_off < 0) & ~carried, -2, np.where(last_off < 0, -4, last_off))
-    contact = last_on > last_off
-    before = np.concatenate([carried, contact[:-1]], axis=0)
-    start = contact & ~before
+    contact, start = _trigger(on, off, state.contact)
     # Anchors: laid when a contact starts, carried while it lasts. Only the feet whose
     # contact starts in a frame are laid (a few in a hundred of a crowd's feet at a step):
     # the others carry theirs.
@@ -221,6 +214,22 @@ def _contacts(on: BoolArray, off: BoolArray, state: SupportState, depth: FloatAr
                        state.anchors[None])
     headings = np.where(use_new, at_frames(heading, pick), state.heading[None])
     return contact, start, anchors, headings
+
+
+def _trigger(on: BoolArray, off: BoolArray, carried: BoolArray) -> tuple[BoolArray, BoolArray]:
+    """The contact (F, ..., 2) from a frame with ``on`` until one with ``off`` (which wins a
+    frame with both), ``carried`` (..., 2) before the chunk, and the frames where a contact
+    starts (compiled: :func:`freewalk.walking.supports_kernel.contact_rows`)."""
+    from freewalk.walking import supports_kernel  # numba loads on first use
+
+    frames = on.shape[0]
+    contact = np.empty(on.shape, dtype=bool)
+    start = np.empty(on.shape, dtype=bool)
+    supports_kernel.contact_rows(
+        np.ascontiguousarray(on).reshape(frames, -1), np.ascontiguousarray(off).reshape(frames, -1),
+        np.ascontiguousarray(np.broadcast_to(carried, on.shape[1:])).reshape(-1),
+        contact.reshape(frames, -1), start.reshape(frames, -1))
+    return contact, start
 
 
 def at_frames(values: FloatArray, frames: IntArray) -> FloatArray:
@@ -390,11 +399,14 @@ def _active_support(depth: FloatArray, contact: BoolArray, lost: BoolArray, phas
     the points the coach's own foot puts lowest are requested: a point the coach lifts by more
     than LIFT above its foot's deepest point (a heel rising, toes raised by the toe joint) is
     not pulled down, however deep the whole coach foot sinks; points out of reach late in the
-    support let go (the foot rolls onto the others)."""
-    lowered = np.maximum(-depth.max(axis=-1, keepdims=True), 0.0) if phases else 0.0
-    requested = (depth + lowered > -LIFT) & contact[..., None]
-    requested &= depth > depth.max(axis=-1, keepdims=True) - LIFT
-    requested &= ~lost
-    flat = requested[..., 1] | (requested[..., 0] & requested[..., 2:].any(axis=-1))
-    deepest = 1 + np.argmax(np.where(requested, depth, -np.inf), axis=-1)
-    return np.asarray(np.where(contact, np.where(flat, 2, deepest), 0))
+    support let go (the foot rolls onto the others). Compiled:
+    :func:`freewalk.walking.supports_kernel.active_rows`."""
+    from freewalk.walking import supports_kernel  # numba loads on first use
+
+    out = np.empty(contact.shape, dtype=np.int64)
+    supports_kernel.active_rows(
+        np.ascontiguousarray(depth, dtype=np.float64).reshape(-1, 4),
+        np.ascontiguousarray(contact).reshape(-1),
+        np.ascontiguousarray(np.broadcast_to(lost, depth.shape)).reshape(-1, 4), phases,
+        LIFT, out.reshape(-1))
+    return out
