@@ -36,7 +36,9 @@ from freewalk.checks import FloatArray, IntArray
 from freewalk.model.fk_kernel import fk_row, jit, parallel_jit, site_row
 from freewalk.model.personify_kernel import personify_row
 from freewalk.model.pose_kernel import coach_from_pelvis, local_from_pelvis, pelvis_into
+from freewalk.model.trajectories import COLUMNS
 from freewalk.model.trajectories.kernel import evaluate_row
+from freewalk.paths.frame_kernel import place_in_frame
 from freewalk.threads import run
 
 PARALLEL_ROWS = 1024
@@ -122,6 +124,31 @@ def _pass_parallel(blocks: int, knots: FloatArray, scale: FloatArray, curve_t: F
                     tl, vr, ds, alpha, beta, noise, noisy, adduction, opening, turn,
                     heading, parents, offsets, site_joint, site_offsets, reference, traj, q,
                     local, rel, world, sites)
+
+
+FORWARD, LATERAL, VERTICAL = COLUMNS["forward"], COLUMNS["lateral"], COLUMNS["vertical"]
+"""The translations' columns of a packed trajectory row."""
+
+
+@jit
+def root_rows(traj: FloatArray, h: FloatArray, tj: float, tcp: FloatArray, lane: FloatArray,
+              private: bool, position: FloatArray, heading: FloatArray, out: FloatArray
+              ) -> None:
+    """The root in the world (5.1 D), ``out`` (N, 3): the personified translations ``traj``
+    (forward, lateral, vertical, in leg lengths ``tj`` of the unit skeleton) of a body of
+    height ``h``, raised by TcP ``tcp`` (fractions of H) on a public path (not on a private
+    one, whose floor is TcP below it) and moved ``lane`` metres to the left, placed in the
+    path's frame (``position``, ``heading``:
+    :func:`freewalk.paths.frame_kernel.place_in_frame`)."""
+    offset = np.empty(3)
+    for r in range(traj.shape[0]):
+        hr = h[r]
+        offset[0] = hr * (tj * traj[r, FORWARD])
+        offset[1] = hr * (tj * traj[r, LATERAL]) + lane[r]
+        offset[2] = hr * (tcp[r] + tj * traj[r, VERTICAL])
+        if private:
+            offset[2] -= tcp[r] * hr
+        place_in_frame(position[r], heading[r], offset, out[r])
 
 
 def pass_rows(*args: FloatArray | IntArray) -> None:

@@ -116,6 +116,12 @@ class Path(ABC):
             If ``s`` holds NaN or infinity.
         """
 
+    def oriented(self, s: ArrayLike) -> tuple[PathFrame, FloatArray]:
+        """The frame at arc lengths ``s`` (:meth:`frame`) and its rotation (..., 3, 3) from
+        the path's frame to the world, whose columns are forward, left and up."""
+        f = self.frame(s)
+        return f, np.stack([f.forward, f.left, f.up], axis=-1)
+
     def position(self, s: ArrayLike) -> FloatArray:
         """Position at arc lengths ``s`` (shape ``(...)``), shape ``(..., 3)``."""
         return self.frame(s).position
@@ -202,12 +208,12 @@ class LinePath(Path):
         return False
 
     def frame(self, s: ArrayLike) -> PathFrame:
-        arr = check_arc_length(s)
-        pos = np.zeros((*arr.shape, 3))
-        pos[..., 0] = arr
-        return PathFrame(
-            pos, _const(arr.shape, 1, 0, 0), _const(arr.shape, 0, 1, 0), _const(arr.shape, 0, 0, 1)
-        )
+        return self.oriented(s)[0]
+
+    def oriented(self, s: ArrayLike) -> tuple[PathFrame, FloatArray]:
+        """The point (s, 0, 0) and the world frame (compiled:
+        :func:`freewalk.paths.frame_kernel.line_row`)."""
+        return _closed_form(0, 1.0, 1.0, s)
 
     def __repr__(self) -> str:
         return "Path.line()"
@@ -245,15 +251,12 @@ class CirclePath(Path):
         return True
 
     def frame(self, s: ArrayLike) -> PathFrame:
-        arr = check_arc_length(s)
-        r = self.radius
-        theta = np.mod(arr, self.length) / r
-        c, sn = np.cos(theta), np.sin(theta)
-        zero = np.zeros_like(theta)
-        pos = np.stack([r * sn, r * (1.0 - c), zero], axis=-1)
-        fwd = np.stack([c, sn, zero], axis=-1)
-        left = np.stack([-sn, c, zero], axis=-1)
-        return PathFrame(pos, fwd, left, _const(arr.shape, 0, 0, 1))
+        return self.oriented(s)[0]
+
+    def oriented(self, s: ArrayLike) -> tuple[PathFrame, FloatArray]:
+        """The class docstring's closed form (compiled:
+        :func:`freewalk.paths.frame_kernel.circle_row`)."""
+        return _closed_form(1, self.radius, self.length, s)
 
     def __repr__(self) -> str:
         return f"Path.circle({self.radius:g})"
@@ -314,6 +317,16 @@ def modulo_length(s: FloatArray, length: float) -> FloatArray:
     return np.asarray(np.where(sc >= length, 0.0, sc))
 
 
-def _const(shape: tuple[int, ...], x: float, y: float, z: float) -> FloatArray:
-    """The vector ``(x, y, z)`` repeated to shape ``(*shape, 3)`` (a writable copy)."""
-    return np.broadcast_to(np.array([x, y, z]), (*shape, 3)).copy()
+def _closed_form(kind: int, radius: float, length: float, s: ArrayLike
+                 ) -> tuple[PathFrame, FloatArray]:
+    """The frame and its rotation (:meth:`Path.oriented`) of a line (``kind`` 0) or a circle
+    (1) of ``radius`` and circumference ``length``, compiled
+    (:func:`freewalk.paths.frame_kernel.frame_rows`)."""
+    from freewalk.paths import frame_kernel  # numba loads on first use
+
+    arr = check_arc_length(s)
+    position = np.empty((*arr.shape, 3))
+    heading = np.empty((*arr.shape, 3, 3))
+    frame_kernel.frame_rows(kind, radius, length, np.ascontiguousarray(arr).reshape(-1),
+                            position.reshape(-1, 3), heading.reshape(-1, 3, 3))
+    return PathFrame(position, heading[..., 0], heading[..., 1], heading[..., 2]), heading

@@ -9,9 +9,11 @@ floor (5.1 D) -> forward kinematics of the standard skeleton (3.1). The result,
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from freewalk.checks import FloatArray, IntArray
 from freewalk.model.floor import Floor, LevelFloor
@@ -19,7 +21,7 @@ from freewalk.model.motor import LEG_FRACTION, Gait
 from freewalk.model.personify import noise_table
 from freewalk.model.pose import posed
 from freewalk.model.skeleton import JOINT_INDEX, make_skeleton, placed
-from freewalk.model.trajectories import COLUMNS, ControlTable
+from freewalk.model.trajectories import ControlTable
 from freewalk.paths import LinePath, PathFrame
 from freewalk.walking.adapt import Adaptation, primary_adaptation
 from freewalk.walking.clock import CycleState, cycle_state
@@ -40,8 +42,6 @@ RIDE_SAMPLES = 5
 """Points over that stretch."""
 
 Walkers = int | slice | IntArray
-FORWARD, LATERAL, VERTICAL = COLUMNS["forward"], COLUMNS["lateral"], COLUMNS["vertical"]
-"""The translations' columns of a packed trajectory table."""
 
 
 @dataclass(frozen=True)
@@ -96,8 +96,7 @@ def predict(model: WalkerModel, options: WalkOptions, moment: Moment,
     cycle = cycle_state(moment.t_pct, gait.stance_fraction)
     arc = options.start[sel] + moment.d_pers * LEG_FRACTION * h
     turn = _turn(options, moment, arc, cycle, h)
-    frame = options.path.frame(arc)
-    heading = np.stack([frame.forward, frame.left, frame.up], axis=-1)  # (..., 3, 3)
+    frame, heading = options.path.oriented(arc)
     alpha, beta = person.packed("alpha"), person.packed("beta")
     shape = np.broadcast_shapes(np.shape(moment.t_pct), np.shape(gait.vr_shape),
                                 heading.shape[:-2], alpha.shape[:-1])
@@ -108,15 +107,8 @@ def predict(model: WalkerModel, options: WalkOptions, moment: Moment,
     done = posed(UNIT_SKELETON, model.table, moment.t_pct, gait.vr_shape, gait.stance_fraction,
                  alpha, beta, noise, noisy, gait.lcr_width, gait.foot_angle, adapt.sway, turn,
                  heading)
-    traj = done.traj
-    tj = UNIT_SKELETON.leg_length
-    offset = h[..., None] * np.stack(
-        [tj * traj[..., FORWARD], tj * traj[..., LATERAL], adapt.tcp + tj * traj[..., VERTICAL]],
-        axis=-1)
-    if not options.public_path:
-        offset[..., 2] -= adapt.tcp * h
-    offset[..., 1] += options.lane[sel]
-    root = frame.position + np.einsum("...ij,...j->...i", heading, offset)
+    root = _root(done.traj, h, adapt.tcp, options.lane[sel], not options.public_path, frame,
+                 heading)
     if options.floor is not None and options.public_path:
         root = root + _ride(options.floor, frame)[..., None] * frame.up
     q_coach, local, rel, world = done.q, done.local, done.rel, done.world
@@ -134,6 +126,28 @@ def predict(model: WalkerModel, options: WalkOptions, moment: Moment,
         stance=np.broadcast_to(gait.stance_fraction, np.shape(arc)), q_coach=q_coach,
         local=local, root=root, rel=rel, world=world, sites=sites, frame=frame,
         arc=np.asarray(arc, dtype=np.float64), floor=floor)
+
+
+def _root(traj: FloatArray, h: FloatArray, tcp: FloatArray, lane: FloatArray, private: bool,
+          frame: PathFrame, heading: FloatArray) -> FloatArray:
+    """(..., 3) the root on the path (5.1 D): the personified translations ``traj`` of bodies
+    of heights ``h`` raised by TcP ``tcp`` on a public path, ``lane`` metres to the left, in
+    the path's frame (compiled: :func:`freewalk.model.fused_kernel.root_rows`)."""
+    from freewalk.model import fused_kernel  # numba loads on first use
+
+    shape = np.broadcast_shapes(traj.shape[:-1], np.shape(h), np.shape(tcp), np.shape(lane),
+                                heading.shape[:-2])
+    rows = math.prod(shape)
+
+    def flat(x: ArrayLike, tail: tuple[int, ...] = ()) -> FloatArray:
+        full = np.broadcast_to(np.asarray(x, dtype=np.float64), (*shape, *tail))
+        return np.ascontiguousarray(full).reshape(rows, *tail)
+
+    root = np.empty((*shape, 3))
+    fused_kernel.root_rows(flat(traj, (traj.shape[-1],)), flat(h), UNIT_SKELETON.leg_length,
+                           flat(tcp), flat(lane), private, flat(frame.position, (3,)),
+                           flat(heading, (3, 3)), root.reshape(rows, 3))
+    return root
 
 
 def adaptation(table: ControlTable, gait: Gait, person: Personification) -> Adaptation:
