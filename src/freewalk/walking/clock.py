@@ -9,6 +9,7 @@ For free walking at unit acceleration VR(t) = t this gives t% = 0.495 VR^(3/2)
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -17,16 +18,10 @@ from numpy.typing import ArrayLike
 from freewalk.checks import BoolArray, FloatArray
 
 
-def trapezoid_step(value: ArrayLike, rate_before: ArrayLike, rate_after: ArrayLike,
-                   dt: ArrayLike) -> FloatArray:
-    """One integration step: value + dt (rate_before + rate_after) / 2."""
-    return np.asarray(value + 0.5 * np.asarray(dt) * (np.asarray(rate_before) + rate_after))
-
-
 def cumulative(rates: ArrayLike, dt: float, start: ArrayLike = 0.0) -> FloatArray:
     """Trapezoidal running integral over the last axis (frames): out[..., 0] = start,
-    out[..., k] = start + sum of the trapezoids up to frame k. The same rule as
-    :func:`trapezoid_step`, applied to a whole clip at once."""
+    out[..., k] = start + sum of the trapezoids up to frame k. The same rule as a crowd's
+    step (:func:`advance`), applied to a whole clip at once."""
     r = np.asarray(rates, dtype=np.float64)
     steps = 0.5 * dt * (r[..., 1:] + r[..., :-1])
     out = np.empty_like(r)
@@ -51,14 +46,75 @@ class CycleState(NamedTuple):
 
 def cycle_state(t_left: ArrayLike, stance: ArrayLike) -> CycleState:
     """Cycle state of both legs: t%l = t% mod 1, t%r = (t% + 0.5) mod 1; a leg supports
-    while its t% < Ds%, and balances (swings) after."""
+    while its t% < Ds%, and balances (swings) after (compiled:
+    :func:`freewalk.walking.clock_kernel.cycle_rows`; the arrays have the shape of ``t_left``
+    and ``stance`` broadcast)."""
+    from freewalk.walking import clock_kernel  # numba loads on first use
+
     t = np.asarray(t_left, dtype=np.float64)
-    phase = np.mod(np.stack([t, t + 0.5], axis=-1), 1.0)
-    support = phase < np.asarray(stance)[..., None]
-    both = support.all(axis=-1)
-    return CycleState(
-        phase=phase,
-        support=support,
-        double_support=both,
-        single_support=support.any(axis=-1) & ~both,
-    )
+    ds = np.asarray(stance, dtype=np.float64)
+    shape = np.broadcast_shapes(t.shape, ds.shape)
+    phase = np.empty((*shape, 2))
+    support = np.empty((*shape, 2), dtype=bool)
+    both = np.empty(shape, dtype=bool)
+    single = np.empty(shape, dtype=bool)
+    clock_kernel.cycle_rows(_rows(t, shape), _rows(ds, shape), phase.reshape(-1, 2),
+                            support.reshape(-1, 2), both.reshape(-1), single.reshape(-1))
+    return CycleState(phase=phase, support=support, double_support=both,
+                      single_support=single)
+
+
+class Clocks(NamedTuple):
+    """The integrals of a step (:func:`advance`), each of its walkers' shape."""
+
+    t_pct: FloatArray
+    d_rel: FloatArray
+    d_pers: FloatArray
+    noise_clock: FloatArray
+    """(..., C) the noise clocks."""
+
+
+def advance(dt: float, t_pct: FloatArray, fc: tuple[FloatArray, FloatArray],
+            d_rel: FloatArray, vr: tuple[FloatArray, FloatArray], d_pers: FloatArray,
+            vp: tuple[FloatArray, FloatArray], noise_clock: FloatArray,
+            noise_rate: tuple[FloatArray, FloatArray]) -> Clocks:
+    """One step of ``dt`` seconds of a crowd's clocks (5.1 B): t% by fc, dR by VR, dP by VP and
+    the noise clocks by their rates, each rate given (before, after) the step; every value is
+    value + dt (rate before + rate after) / 2, in one compiled pass
+    (:func:`freewalk.walking.clock_kernel.advance_rows`). New arrays: the inputs are left as
+    they were (a step taken again from them, in halves, starts from the same clocks)."""
+    from freewalk.walking import clock_kernel  # numba loads on first use
+
+    shape = np.broadcast_shapes(np.shape(t_pct), np.shape(fc[0]), np.shape(fc[1]),
+                                np.shape(d_rel), np.shape(vr[0]), np.shape(vr[1]),
+                                np.shape(d_pers), np.shape(vp[0]), np.shape(vp[1]))
+    noise_shape = np.broadcast_shapes(np.shape(noise_clock), np.shape(noise_rate[0]),
+                                      np.shape(noise_rate[1]))
+    columns = noise_shape[-1]
+    out = Clocks(np.empty(shape), np.empty(shape), np.empty(shape), np.empty(noise_shape))
+
+    total = math.prod(noise_shape[:-1])
+
+    def table(x: FloatArray) -> FloatArray:
+        # (1, C) for a table shared by every row, else (N, C)
+        a = np.ascontiguousarray(x, dtype=np.float64)
+        if a.ndim and a.shape[-1] == columns and a.size // columns in (1, total):
+            return a.reshape(-1, columns)
+        return _rows(a, noise_shape).reshape(-1, columns)
+
+    clock_kernel.advance_rows(
+        float(dt), _rows(t_pct, shape), _rows(fc[0], shape), _rows(fc[1], shape),
+        _rows(d_rel, shape), _rows(vr[0], shape), _rows(vr[1], shape), _rows(d_pers, shape),
+        _rows(vp[0], shape), _rows(vp[1], shape), table(noise_clock), table(noise_rate[0]),
+        table(noise_rate[1]), out.t_pct.reshape(-1), out.d_rel.reshape(-1),
+        out.d_pers.reshape(-1), out.noise_clock.reshape(-1, columns))
+    return out
+
+
+def _rows(x: ArrayLike, shape: tuple[int, ...]) -> FloatArray:
+    """``x`` broadcast to ``shape``, float64 and C-contiguous, flattened (a view when it is
+    already so)."""
+    a = np.asarray(x, dtype=np.float64)
+    if a.shape != shape or not a.flags.c_contiguous:
+        a = np.ascontiguousarray(np.broadcast_to(a, shape))
+    return a.reshape(-1)

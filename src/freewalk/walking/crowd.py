@@ -40,7 +40,7 @@ from freewalk.model.personify import Style
 from freewalk.model.trajectories import ALL_TRAJECTORIES, SIDED_TRAJECTORIES
 from freewalk.paths import Path
 from freewalk.walking import batch
-from freewalk.walking.clock import trapezoid_step
+from freewalk.walking.clock import advance
 from freewalk.walking.options import (
     DEFAULT_VR,
     WalkOptions,
@@ -336,10 +336,9 @@ class Crowd:
         if not same_adaptation(before, after, person_before, st.person):
             st.adapt = adaptation(self.model.table, after, st.person)
         vp_after = np.asarray(after.vr * st.adapt.lcp_ratio)
-        st.t_pct = trapezoid_step(st.t_pct, before.fc, after.fc, dt)
-        st.d_rel = trapezoid_step(st.d_rel, before.vr, after.vr, dt)
-        st.d_pers = trapezoid_step(st.d_pers, st.vp, vp_after, dt)
-        st.noise_clock = trapezoid_step(st.noise_clock, rates_before, rates_after, dt)
+        st.t_pct, st.d_rel, st.d_pers, st.noise_clock = advance(
+            dt, st.t_pct, (before.fc, after.fc), st.d_rel, (before.vr, after.vr), st.d_pers,
+            (st.vp, vp_after), st.noise_clock, (rates_before, rates_after))
         st.vp = vp_after
         st.time += float(dt)
         st.gait = after
