@@ -29,6 +29,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from freewalk.checks import FloatArray, IntArray
+from freewalk.model.rows import as_rows
 from freewalk.model.skeleton import Skeleton
 from freewalk.model.trajectories import (
     N_COLUMNS,
@@ -249,8 +250,7 @@ def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
     n = math.prod(shape)
 
     def rows(x: ArrayLike, tail: tuple[int, ...] = ()) -> FloatArray:
-        full = np.broadcast_to(np.asarray(x, dtype=np.float64), (*shape, *tail))
-        return np.ascontiguousarray(full).reshape(n, *tail)
+        return as_rows(x, shape, tail)
 
     parents, offsets, site_joint, site_offsets = _skeleton_rows(skeleton)
     joints = parents.shape[0]

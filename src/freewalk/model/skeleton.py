@@ -22,6 +22,7 @@ from numpy.typing import ArrayLike
 
 from freewalk.checks import FloatArray, check_height
 from freewalk.model.motor import LEG_FRACTION, SPINE_FRACTION
+from freewalk.model.rows import as_rows
 
 JOINTS: tuple[str, ...] = (
     "Hips",
@@ -257,10 +258,7 @@ def placed(relative: FloatArray, root: FloatArray, height: ArrayLike) -> FloatAr
     rows = math.prod(batch)
     out = np.empty(rel.shape)
     fk_kernel.place_rows(
-        np.ascontiguousarray(rel).reshape(rows, rel.shape[-2], 3),
-        np.ascontiguousarray(np.broadcast_to(np.asarray(root, dtype=np.float64),
-                                             (*batch, 3))).reshape(rows, 3),
-        np.ascontiguousarray(np.broadcast_to(np.asarray(height, dtype=np.float64),
-                                             batch)).reshape(rows),
+        np.ascontiguousarray(rel).reshape(rows, rel.shape[-2], 3), as_rows(root, batch, (3,)),
+        as_rows(height, batch),
         out.reshape(rows, rel.shape[-2], 3))
     return out

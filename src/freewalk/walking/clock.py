@@ -16,6 +16,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from freewalk.checks import BoolArray, FloatArray
+from freewalk.model.rows import as_rows
 
 
 def cumulative(rates: ArrayLike, dt: float, start: ArrayLike = 0.0) -> FloatArray:
@@ -58,7 +59,7 @@ def cycle_state(t_left: ArrayLike, stance: ArrayLike) -> CycleState:
     support = np.empty((*shape, 2), dtype=bool)
     both = np.empty(shape, dtype=bool)
     single = np.empty(shape, dtype=bool)
-    clock_kernel.cycle_rows(_rows(t, shape), _rows(ds, shape), phase.reshape(-1, 2),
+    clock_kernel.cycle_rows(as_rows(t, shape), as_rows(ds, shape), phase.reshape(-1, 2),
                             support.reshape(-1, 2), both.reshape(-1), single.reshape(-1))
     return CycleState(phase=phase, support=support, double_support=both,
                       single_support=single)
@@ -100,21 +101,12 @@ def advance(dt: float, t_pct: FloatArray, fc: tuple[FloatArray, FloatArray],
         a = np.ascontiguousarray(x, dtype=np.float64)
         if a.ndim and a.shape[-1] == columns and a.size // columns in (1, total):
             return a.reshape(-1, columns)
-        return _rows(a, noise_shape).reshape(-1, columns)
+        return as_rows(a, noise_shape).reshape(-1, columns)
 
     clock_kernel.advance_rows(
-        float(dt), _rows(t_pct, shape), _rows(fc[0], shape), _rows(fc[1], shape),
-        _rows(d_rel, shape), _rows(vr[0], shape), _rows(vr[1], shape), _rows(d_pers, shape),
-        _rows(vp[0], shape), _rows(vp[1], shape), table(noise_clock), table(noise_rate[0]),
-        table(noise_rate[1]), out.t_pct.reshape(-1), out.d_rel.reshape(-1),
-        out.d_pers.reshape(-1), out.noise_clock.reshape(-1, columns))
+        float(dt), as_rows(t_pct, shape), as_rows(fc[0], shape), as_rows(fc[1], shape),
+        as_rows(d_rel, shape), as_rows(vr[0], shape), as_rows(vr[1], shape),
+        as_rows(d_pers, shape), as_rows(vp[0], shape), as_rows(vp[1], shape),
+        table(noise_clock), table(noise_rate[0]), table(noise_rate[1]), out.t_pct.reshape(-1),
+        out.d_rel.reshape(-1), out.d_pers.reshape(-1), out.noise_clock.reshape(-1, columns))
     return out
-
-
-def _rows(x: ArrayLike, shape: tuple[int, ...]) -> FloatArray:
-    """``x`` broadcast to ``shape``, float64 and C-contiguous, flattened (a view when it is
-    already so)."""
-    a = np.asarray(x, dtype=np.float64)
-    if a.shape != shape or not a.flags.c_contiguous:
-        a = np.ascontiguousarray(np.broadcast_to(a, shape))
-    return a.reshape(-1)

@@ -9,17 +9,16 @@ floor (5.1 D) -> forward kinematics of the standard skeleton (3.1). The result,
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import ArrayLike
 
 from freewalk.checks import FloatArray, IntArray
 from freewalk.model.floor import Floor, LevelFloor
 from freewalk.model.motor import LEG_FRACTION, Gait
 from freewalk.model.personify import noise_table
 from freewalk.model.pose import posed
+from freewalk.model.rows import as_rows
 from freewalk.model.skeleton import JOINT_INDEX, make_skeleton, placed
 from freewalk.model.trajectories import ControlTable
 from freewalk.paths import LinePath, PathFrame
@@ -137,16 +136,11 @@ def _root(traj: FloatArray, h: FloatArray, tcp: FloatArray, lane: FloatArray, pr
 
     shape = np.broadcast_shapes(traj.shape[:-1], np.shape(h), np.shape(tcp), np.shape(lane),
                                 heading.shape[:-2])
-    rows = math.prod(shape)
-
-    def flat(x: ArrayLike, tail: tuple[int, ...] = ()) -> FloatArray:
-        full = np.broadcast_to(np.asarray(x, dtype=np.float64), (*shape, *tail))
-        return np.ascontiguousarray(full).reshape(rows, *tail)
-
     root = np.empty((*shape, 3))
-    fused_kernel.root_rows(flat(traj, (traj.shape[-1],)), flat(h), UNIT_SKELETON.leg_length,
-                           flat(tcp), flat(lane), private, flat(frame.position, (3,)),
-                           flat(heading, (3, 3)), root.reshape(rows, 3))
+    fused_kernel.root_rows(as_rows(traj, shape, (traj.shape[-1],)), as_rows(h, shape),
+                           UNIT_SKELETON.leg_length, as_rows(tcp, shape), as_rows(lane, shape),
+                           private, as_rows(frame.position, shape, (3,)),
+                           as_rows(heading, shape, (3, 3)), root.reshape(-1, 3))
     return root
 
 
