@@ -29,7 +29,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from freewalk.checks import FloatArray, IntArray
-from freewalk.model.rows import as_rows
+from freewalk.model.rows import as_rows, shape_of
 from freewalk.model.skeleton import Skeleton
 from freewalk.model.trajectories import (
     N_COLUMNS,
@@ -244,9 +244,9 @@ def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
     heading = np.asarray(heading, dtype=np.float64)
     a, b, nz = (np.asarray(x, dtype=np.float64) for x in (alpha, beta, noise))
     yaw = np.asarray(turn, dtype=np.float64)
-    shape = np.broadcast_shapes(np.shape(t), np.shape(vr), np.shape(stance), heading.shape[:-2],
+    shape = np.broadcast_shapes(shape_of(t), shape_of(vr), shape_of(stance), heading.shape[:-2],
                                 a.shape[:-1], b.shape[:-1], nz.shape[:-1], yaw.shape[:-1],
-                                np.shape(lcr_width), np.shape(foot_angle), np.shape(sway))
+                                shape_of(lcr_width), shape_of(foot_angle), shape_of(sway))
     n = math.prod(shape)
 
     def rows(x: ArrayLike, tail: tuple[int, ...] = ()) -> FloatArray:

@@ -19,3 +19,8 @@ def as_rows(x: ArrayLike, shape: tuple[int, ...], tail: tuple[int, ...] = ()) ->
     if a.shape != full or not a.flags.c_contiguous:
         a = np.ascontiguousarray(np.broadcast_to(a, full))
     return a.reshape(math.prod(shape), *tail)
+
+
+def shape_of(x: ArrayLike) -> tuple[int, ...]:
+    """``np.shape(x)``, without its dispatch for an array."""
+    return x.shape if isinstance(x, np.ndarray) else np.shape(x)

@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from freewalk.checks import BoolArray, FloatArray
-from freewalk.model.rows import as_rows
+from freewalk.model.rows import as_rows, shape_of
 
 
 def cumulative(rates: ArrayLike, dt: float, start: ArrayLike = 0.0) -> FloatArray:
@@ -86,11 +86,11 @@ def advance(dt: float, t_pct: FloatArray, fc: tuple[FloatArray, FloatArray],
     they were (a step taken again from them, in halves, starts from the same clocks)."""
     from freewalk.walking import clock_kernel  # numba loads on first use
 
-    shape = np.broadcast_shapes(np.shape(t_pct), np.shape(fc[0]), np.shape(fc[1]),
-                                np.shape(d_rel), np.shape(vr[0]), np.shape(vr[1]),
-                                np.shape(d_pers), np.shape(vp[0]), np.shape(vp[1]))
-    noise_shape = np.broadcast_shapes(np.shape(noise_clock), np.shape(noise_rate[0]),
-                                      np.shape(noise_rate[1]))
+    shape = np.broadcast_shapes(shape_of(t_pct), shape_of(fc[0]), shape_of(fc[1]),
+                                shape_of(d_rel), shape_of(vr[0]), shape_of(vr[1]),
+                                shape_of(d_pers), shape_of(vp[0]), shape_of(vp[1]))
+    noise_shape = np.broadcast_shapes(shape_of(noise_clock), shape_of(noise_rate[0]),
+                                      shape_of(noise_rate[1]))
     columns = noise_shape[-1]
     out = Clocks(np.empty(shape), np.empty(shape), np.empty(shape), np.empty(noise_shape))
 

@@ -18,7 +18,7 @@ from freewalk.model.floor import Floor, LevelFloor
 from freewalk.model.motor import LEG_FRACTION, Gait
 from freewalk.model.personify import noise_table
 from freewalk.model.pose import posed
-from freewalk.model.rows import as_rows
+from freewalk.model.rows import as_rows, shape_of
 from freewalk.model.skeleton import JOINT_INDEX, make_skeleton, placed
 from freewalk.model.trajectories import ControlTable
 from freewalk.paths import LinePath, PathFrame
@@ -134,7 +134,7 @@ def _root(traj: FloatArray, h: FloatArray, tcp: FloatArray, lane: FloatArray, pr
     the path's frame (compiled: :func:`freewalk.model.fused_kernel.root_rows`)."""
     from freewalk.model import fused_kernel  # numba loads on first use
 
-    shape = np.broadcast_shapes(traj.shape[:-1], np.shape(h), np.shape(tcp), np.shape(lane),
+    shape = np.broadcast_shapes(traj.shape[:-1], shape_of(h), shape_of(tcp), shape_of(lane),
                                 heading.shape[:-2])
     root = np.empty((*shape, 3))
     fused_kernel.root_rows(as_rows(traj, shape, (traj.shape[-1],)), as_rows(h, shape),
