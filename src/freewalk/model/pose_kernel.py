@@ -236,7 +236,11 @@ def local_from_pelvis(row: FloatArray, row_pelvis: FloatArray, reference: FloatA
         for b in range(3):
             out[SPINE, a, b] = pelvis[b, a]
     set_axis(2, math.radians(row[THORAX]), out[CHEST])
-    set_axis(2, math.radians(-row[THORAX]), out[NECK])
+    # the Neck turns back by the thorax torsion: Rz(-a) = Rz(a)^T (cos even, sin odd: the
+    # same values as computing it, without two more transcendental calls)
+    for a in range(3):
+        for b in range(3):
+            out[NECK, a, b] = out[CHEST, b, a]
     for k in range(2):
         set_axis(1, math.radians(-row[SHOULDER + k]), out[ARM[k]])
         set_axis(1, math.radians(-row[ELBOW + k]), out[FOREARM[k]])

@@ -1,0 +1,37 @@
+"""The local rotations' row function (model/pose_kernel.local_row, which the fused pass calls
+with the pelvis it computed once) against the rotations of 3.1 built with NumPy: the pelvis
+Rz(torsion) Rx(-list) Ry(-tilt), the Spine undoing the reference pelvis, the Chest turned by
+the thorax torsion and the Neck turned back."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from freewalk.model import pose_kernel
+from freewalk.model.rotations import axis_rotation
+
+
+def pelvis(row: np.ndarray) -> np.ndarray:
+    r = np.radians
+    return np.asarray(axis_rotation(2, r(row[pose_kernel.TORSION]))
+                      @ axis_rotation(0, r(-row[pose_kernel.LIST]))
+                      @ axis_rotation(1, r(-row[pose_kernel.TILT])))
+
+
+def test_trunk_rotations_against_their_definitions() -> None:
+    rng = np.random.default_rng(5)
+    n = 64
+    traj = rng.uniform(-30.0, 30.0, (n, 19))
+    reference = traj + rng.uniform(-5.0, 5.0, (n, 19))
+    q = rng.uniform(-0.5, 0.5, (n, 2, 7))
+    local = np.empty((n, 21, 3, 3))
+    pose_kernel.local_rows(traj, reference, q, local)
+    for k in range(n):
+        np.testing.assert_allclose(local[k, pose_kernel.HIPS], pelvis(traj[k]), atol=1e-15)
+        np.testing.assert_allclose(local[k, pose_kernel.SPINE], pelvis(reference[k]).T,
+                                   atol=1e-15)
+        thorax = np.radians(traj[k, pose_kernel.THORAX])
+        np.testing.assert_allclose(local[k, pose_kernel.CHEST], axis_rotation(2, thorax),
+                                   atol=1e-15)
+        np.testing.assert_allclose(local[k, pose_kernel.NECK], axis_rotation(2, -thorax),
+                                   atol=1e-15)
