@@ -339,6 +339,21 @@ def _schur(m: FloatArray, lam2_dz: float, z_z: float, c: FloatArray) -> float:
 
 
 @_jit
+def _scratch() -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray,
+                        FloatArray, FloatArray, FloatArray, FloatArray, FloatArray,
+                        FloatArray, FloatArray, FloatArray]:
+    """The scratch arrays of one block of solves (:func:`_solve_row`'s), allocated once per
+    block: the legs' support sites, foot frames, joint axes and pivots, the joints'
+    rotations, each leg's residuals, weights and Jacobian, each leg's J^T W [J | e] + damping,
+    and the work rows of the normal equations."""
+    return (np.empty((2, 4, 3)), np.empty((2, 3, 3)), np.empty((2, N_Q, 3)),
+            np.empty((2, N_Q, 3)), np.empty((7, 3, 3)), np.empty((2, N_ROWS)),
+            np.empty((2, N_ROWS)), np.empty((2, N_ROWS, N_Q + 1)),
+            np.empty((2, N_Q + 1, N_Q + 2)), np.empty(3), np.empty(N_Q),
+            np.empty((N_ROWS, N_Q + 2)), np.empty((N_ROWS, N_Q + 1)))
+
+
+@_jit
 def _solve_block(lo: int, hi: int, geo: FloatArray, root: FloatArray, root_rot: FloatArray,
                  height: FloatArray, q_coach: FloatArray, q_start: FloatArray,
                  dz_start: FloatArray, active: FloatArray, point: FloatArray,
@@ -366,19 +381,8 @@ def _solve_block(lo: int, hi: int, geo: FloatArray, root: FloatArray, root_rot: 
     dz_limit = params[6]
     q_step = params[7]
     dz_step = params[8]
-    sites = np.empty((2, 4, 3))
-    frames = np.empty((2, 3, 3))
-    axes = np.empty((2, N_Q, 3))
-    pivots = np.empty((2, N_Q, 3))
-    rot = np.empty((7, 3, 3))
-    err = np.empty((2, N_ROWS))
-    w = np.empty((2, N_ROWS))
-    jac = np.empty((2, N_ROWS, N_Q + 1))
-    m = np.empty((2, N_Q + 1, N_Q + 2))  # each leg's J^T W [J | e] + damping
-    lifted = np.empty(3)
-    c = np.empty(N_Q)
-    rows = np.empty((N_ROWS, N_Q + 2))
-    w_rows = np.empty((N_ROWS, N_Q + 1))
+    (sites, frames, axes, pivots, rot, err, w, jac, m, lifted, c, rows,
+     w_rows) = _scratch()
     lam2 = damping * damping
     for n in range(lo, hi):
         dz[n] = _solve_row(geo, root[n], root_rot[n], height[n], q_coach[n], q_start[n],
@@ -558,19 +562,8 @@ def _frames_block(lo: int, hi: int, frames: int, geo: FloatArray, root: FloatArr
     cold_iterations = int(params[9])
     retry_miss = params[10]
     retry_iterations = int(params[11])
-    sites = np.empty((2, 4, 3))
-    frames_ = np.empty((2, 3, 3))
-    axes = np.empty((2, N_Q, 3))
-    pivots = np.empty((2, N_Q, 3))
-    rot = np.empty((7, 3, 3))
-    err = np.empty((2, N_ROWS))
-    w = np.empty((2, N_ROWS))
-    jac = np.empty((2, N_ROWS, N_Q + 1))
-    m = np.empty((2, N_Q + 1, N_Q + 2))
-    lifted = np.empty(3)
-    c = np.empty(N_Q)
-    rows = np.empty((N_ROWS, N_Q + 2))
-    w_rows = np.empty((N_ROWS, N_Q + 1))
+    (sites, frames_, axes, pivots, rot, err, w, jac, m, lifted, c, rows,
+     w_rows) = _scratch()
     start = np.empty((2, N_Q))
     lam2 = damping * damping
     walkers = q_prev.shape[0]
