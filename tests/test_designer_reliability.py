@@ -379,3 +379,4 @@ def test_a_port_in_use_says_cannot_listen() -> None:
         r = subprocess.run([sys.executable, "-m", "freewalk", "design", "--no-browser",
                             "--port", str(port)], capture_output=True, text=True, timeout=60)
     assert r.returncode == 2 and "cannot listen" in r.stderr and "Traceback" not in r.stderr
+

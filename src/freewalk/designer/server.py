@@ -71,6 +71,7 @@ from freewalk.designer.protocol import (
     parse_export,
     parse_message,
 )
+from freewalk.designer.responses import ExportFile
 from freewalk.designer.session import Session
 from freewalk.designer.timeline import install as install_timeline
 from freewalk.errors import FreewalkError
@@ -813,8 +814,8 @@ def _add_export(app: FastAPI, hub: Hub, exports: Exports) -> None:
         except FreewalkError as exc:
             return JSONResponse(error(str(exc)), status_code=400)
         name = f"freewalk_{settings['name']}_vr{settings['vr']:.2f}.{fmt}"
-        return FileResponse(out, media_type=MEDIA_TYPES[fmt], filename=name,
-                            background=BackgroundTask(exports.release, out.parent))
+        return ExportFile(out, media_type=MEDIA_TYPES[fmt], filename=name,
+                          background=BackgroundTask(exports.release, out.parent))
 
 
 def _add_websocket(app: FastAPI, hub: Hub) -> None:

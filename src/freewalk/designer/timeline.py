@@ -42,10 +42,11 @@ from typing import Any
 
 import numpy as np
 from fastapi import FastAPI, Query, Request
-from fastapi.responses import FileResponse, JSONResponse, Response, StreamingResponse
+from fastapi.responses import JSONResponse, Response, StreamingResponse
 from starlette.background import BackgroundTask
 
 from freewalk.designer.protocol import EXPORT_FORMATS, ProtocolError, dumps, error, number
+from freewalk.designer.responses import ExportFile
 from freewalk.errors import FreewalkError
 from freewalk.model.skeleton import JOINTS, SITE_NAMES
 from freewalk.walking.clip import Motion, slice_pose
@@ -373,7 +374,7 @@ def _refusal(exc: FreewalkError) -> JSONResponse:
     return JSONResponse(error(str(exc)), status_code=status)
 
 
-async def _export_file(clip: Motion, fmt: str) -> FileResponse:
+async def _export_file(clip: Motion, fmt: str) -> ExportFile:
     """``clip`` written as a file of format ``fmt`` (in a thread: a few ms for a minute of
     clip), in a temporary folder removed once it is sent."""
     folder = Path(tempfile.mkdtemp(prefix="freewalk-timeline-"))
@@ -382,8 +383,8 @@ async def _export_file(clip: Motion, fmt: str) -> FileResponse:
     except BaseException:
         shutil.rmtree(folder, ignore_errors=True)
         raise
-    return FileResponse(out, media_type=MEDIA_TYPES[fmt], filename=f"take.{fmt}",
-                        background=BackgroundTask(shutil.rmtree, folder, True))
+    return ExportFile(out, media_type=MEDIA_TYPES[fmt], filename=f"take.{fmt}",
+                      background=BackgroundTask(shutil.rmtree, folder, True))
 
 
 def install(app: FastAPI) -> Timeline:
