@@ -273,6 +273,25 @@ def test_a_style_keeps_the_speed_unless_asked(page: Any) -> None:
     page.wait_for_function("window.freewalk.state.style.name === 'neutral'")
 
 
+def assert_feet_in_view(page: Any) -> None:
+    """The figure's feet (the streamed frame's ankle, toe and toe-tip joints) are drawn inside
+    the view and nothing of the page lies on top of them: the element at each foot's pixel
+    is the WebGL canvas itself."""
+    feet: list[dict[str, Any]] = page.evaluate("""() => {
+      const f = window.freewalk; const canvas = document.getElementById('scene');
+      const r = canvas.getBoundingClientRect();
+      return ['LeftFoot', 'RightFoot', 'LeftToeBase', 'RightToeBase'].map((n) => {
+        const [x, y, z] = f.frame.joints[n]; const s = f.view.screenOf(x, y, z);
+        const top = document.elementFromPoint(s.x, s.y);
+        return {name: n, x: s.x, y: s.y, inside: s.x > r.left && s.x < r.right &&
+                s.y > r.top && s.y < r.bottom, onTop: top ? (top.id || top.tagName) : null};
+      });
+    }""")
+    for foot in feet:
+        assert foot["inside"], foot
+        assert foot["onTop"] == "scene", foot
+
+
 def test_the_plots_never_hide_the_figure_and_fold_away(page: Any) -> None:
     # issue 13: at 1280x720 the plots' overlay hid the feet and could not be hidden
     page.set_viewport_size({"width": 1280, "height": 720})
@@ -281,6 +300,7 @@ def test_the_plots_never_hide_the_figure_and_fold_away(page: Any) -> None:
         scene = page.eval_on_selector("#scene", "e => e.getBoundingClientRect().toJSON()")
         plots = page.eval_on_selector("#plots", "e => e.getBoundingClientRect().toJSON()")
         assert plots["height"] >= 90 and plots["top"] >= scene["bottom"]  # under, not over
+        assert_feet_in_view(page)
         page.click("#plots-taller")
         page.wait_for_timeout(100)
         taller = page.eval_on_selector("#plots", "e => e.getBoundingClientRect().height")
@@ -288,6 +308,7 @@ def test_the_plots_never_hide_the_figure_and_fold_away(page: Any) -> None:
         scene2 = page.eval_on_selector("#scene", "e => e.getBoundingClientRect().toJSON()")
         plots2 = page.eval_on_selector("#plots", "e => e.getBoundingClientRect().toJSON()")
         assert plots2["top"] >= scene2["bottom"]
+        assert_feet_in_view(page)
         page.click("#plots-toggle")
         page.wait_for_timeout(100)
         assert not page.is_visible("#plots")
