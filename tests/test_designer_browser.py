@@ -301,8 +301,25 @@ def test_the_plots_never_hide_the_figure_and_fold_away(page: Any) -> None:
         plots = page.eval_on_selector("#plots", "e => e.getBoundingClientRect().toJSON()")
         assert plots["height"] >= 90 and plots["top"] >= scene["bottom"]  # under, not over
         assert_feet_in_view(page)
+        # the plots' axis values and the phase marker: the canvas calls made while the
+        # plots are drawn again at their new size
+        page.evaluate("""() => { const P = CanvasRenderingContext2D.prototype;
+          window.__texts = []; window.__arcs = 0; P.__fillText = P.__fillText || P.fillText;
+          P.__arc = P.__arc || P.arc;
+          P.fillText = function (t, ...a) {
+            window.__texts.push(String(t)); return this.__fillText(t, ...a); };
+          P.arc = function (...a) { window.__arcs++; return this.__arc(...a); }; }""")
         page.click("#plots-taller")
-        page.wait_for_timeout(100)
+        page.wait_for_timeout(300)
+        drawn = page.evaluate("() => { const P = CanvasRenderingContext2D.prototype; "
+                              "P.fillText = P.__fillText; P.arc = P.__arc; "
+                              "return {texts: window.__texts, arcs: window.__arcs}; }")
+        texts = drawn["texts"]
+        for words in ("knee flexion (deg)", "hip flexion (deg)", "0", "50", "100 % cycle"):
+            assert words in texts, texts
+        values = [t for t in texts if t.lstrip("-").isdigit()]
+        assert len(values) >= 2 * 4, texts  # each panel's range: its top and bottom value
+        assert drawn["arcs"] >= 4  # the phase marker's dot on each of the four panels
         taller = page.eval_on_selector("#plots", "e => e.getBoundingClientRect().height")
         assert taller > plots["height"]
         scene2 = page.eval_on_selector("#scene", "e => e.getBoundingClientRect().toJSON()")
