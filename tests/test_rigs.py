@@ -157,12 +157,26 @@ def read_bvh(path: Path) -> tuple[list[str], dict[str, str | None], np.ndarray, 
         if parent is None:
             rest[k] = offsets[k]
             world_r[:, k], world_p[:, k] = rot, pos
-        else:
+        else:  # (position channels, on any joint, replace its OFFSET)
             q = idx[parent]
             rest[k] = rest[q] + offsets[k]
             world_r[:, k] = world_r[:, q] @ rot
-            world_p[:, k] = world_p[:, q] + np.einsum("fij,j->fi", world_r[:, q], offsets[k])
+            world_p[:, k] = world_p[:, q] + np.einsum("fij,fj->fi", world_r[:, q], pos)
     return names, parents, rest @ C, world_p @ C
+
+
+def bvh_channels(path: Path) -> dict[str, list[str]]:
+    """Each joint's CHANNELS, from the HIERARCHY's lines."""
+    out: dict[str, list[str]] = {}
+    name = ""
+    for line in path.read_text().split("MOTION")[0].splitlines():
+        words = line.split()
+        if words and words[0] in ("ROOT", "JOINT"):
+            name = words[1]
+        elif words and words[0] == "CHANNELS":
+            assert int(words[1]) == len(words) - 2
+            out[name] = words[2:]
+    return out
 
 
 # ------------------------------------------------------------------------------ GLB
@@ -271,7 +285,8 @@ def test_tpose_rest_with_the_same_animation(clip: Motion, tmp_path: Path, ext: s
     np.testing.assert_allclose(world0, world, atol=MM)
 
 
-@pytest.mark.parametrize("ext, rig", [(".bvh", "mixamo"), (".glb", "mixamo"), (".glb", "ue5")])
+@pytest.mark.parametrize("ext, rig", [(".bvh", "mixamo"), (".bvh", "ue5"), (".glb", "mixamo"),
+                                      (".glb", "ue5")])
 def test_presets_carry_the_walk(clip: Motion, tmp_path: Path, ext: str, rig: str) -> None:
     write, read = READERS[ext]
     names, parents, rest, world = read(write(clip, tmp_path / f"r{ext}",
@@ -284,25 +299,104 @@ def test_presets_carry_the_walk(clip: Motion, tmp_path: Path, ext: str, rig: str
         assert np.abs(world[:, names.index("root"), 2]).max() == 0.0  # on the ground
 
 
-def test_root_bone_of_the_freewalk_rig(clip: Motion, tmp_path: Path) -> None:
-    names, parents, rest, world = read_glb(write_glb(clip, tmp_path / "r.glb",
-                                                     rig=RigOptions(root_bone=True)))
-    assert parents == {**FREEWALK_PARENTS, "Root": None, "Hips": "Root"}
+ROOT_PARENTS = {"Root": None, **FREEWALK_PARENTS, "Hips": "Root"}
+POSITIONS = ["Xposition", "Yposition", "Zposition"]
+ROTATIONS = ["Yrotation", "Xrotation", "Zrotation"]
+
+
+@pytest.mark.parametrize("ext", [".bvh", ".glb"])
+def test_root_bone_of_the_freewalk_rig(clip: Motion, tmp_path: Path, ext: str) -> None:
+    write, read = READERS[ext]
+    out = write(clip, tmp_path / f"r{ext}", rig=RigOptions(root_bone=True))
+    names, parents, rest, world = read(out)
+    assert parents == ROOT_PARENTS and names[0] == "Root"
     np.testing.assert_allclose(rest[names.index("Root")], 0.0, atol=1e-12)
     _check_positions(clip, names, world)
+    root, hips = world[:, names.index("Root")], world[:, names.index("Hips")]
+    assert np.abs(root[:, 2]).max() == 0.0  # on the ground
+    np.testing.assert_allclose(root[:, :2], hips[:, :2], atol=MM)  # under the hips
+    assert root[-1, 0] - root[0, 0] > 2.0  # carrying the walk's progression
+    if ext == ".bvh":  # the ROOT and the pelvis below it have position channels, no other
+        channels = bvh_channels(out)
+        assert channels.pop("Root") == channels.pop("Hips") == POSITIONS + ROTATIONS
+        assert all(ch == ROTATIONS for ch in channels.values())
+        assert len(channels) == len(JOINTS) - 1
+
+
+def _loop(forward: str, in_place: bool) -> Motion:
+    """The loop ``freewalk walk --vr 1.3 --cycle 1 --fps 30`` exports, placed as the command
+    line places it."""
+    from freewalk.io.placement import placed
+    from freewalk.paths import parse_path
+    from freewalk.walking.clip import walk_cycles
+
+    m = placed(walk_cycles(1, 30, vr=1.3), parse_path("line"), in_place, forward)
+    assert isinstance(m, Motion)
+    return m
+
+
+@pytest.mark.parametrize("rig, forward, extra", [
+    ("Root", "+z", ["--root-bone", "--in-place", "--rest", "tpose"]),
+    ("root", "-z", ["--rig", "ue5"]),
+    ("root", "+x", ["--rig", "ue5", "--in-place", "--rest", "model"])])
+def test_root_bone_bvh_combines_like_the_glb(tmp_path: Path, rig: str, forward: str,
+                                             extra: list[str]) -> None:
+    # --cycle, --in-place, --forward and --rest with a root bone in a .bvh, through the
+    # command line, as a .glb takes them: the same bones at the same places in both files
+    files = {ext: tmp_path / f"loop{ext}" for ext in (".bvh", ".glb")}
+    for out in files.values():
+        assert main(["walk", "--vr", "1.3", "--cycle", "1", "--fps", "30", *extra,
+                     f"--forward={forward}", "-o", str(out)]) == 0
+    in_place = "--in-place" in extra
+    loop = _loop(forward, in_place)
+    names, parents, rest, world = read_bvh(files[".bvh"])
+    g_names, g_parents, g_rest, g_world = read_glb(files[".glb"])
+    assert names[0] == rig and parents == g_parents and sorted(names) == sorted(g_names)
+    order = [g_names.index(n) for n in names]
+    np.testing.assert_allclose(rest, g_rest[order], atol=1e-6)
+    np.testing.assert_allclose(world, g_world[:, order], atol=MM)
+    _check_positions(loop, names, world)
+    if "--rest" not in extra or "tpose" in extra:
+        _arms_horizontal(names, rest, "ue5" if rig == "root" else "freewalk")
+    root, pelvis = world[:, 0], world[:, 1]
+    assert np.abs(root[:, 2]).max() == 0.0
+    np.testing.assert_allclose(root[:, :2], pelvis[:, :2], atol=MM)
+    walked = root[-1] - root[0]
+    if in_place:  # no progression: the root stays at the origin but for the hips' sway
+        assert np.abs(root).max() < 0.05 and np.abs(walked).max() < 1e-4
+    else:  # the loop's stride along the file's forward axis (-z: freewalk's +y)
+        assert walked[1] > 1.0 and abs(walked[0]) < 1e-4
+    # the loop closes: first and last poses equal once the root's advance is taken out
+    np.testing.assert_allclose(world[-1] - walked, world[0], atol=1e-4)
 
 
 def test_bad_rig_options_before_anything_is_written(tmp_path: Path,
                                                     capsys: pytest.CaptureFixture[str]) -> None:
+    bvh = str(tmp_path / "a.bvh")
     for args, words in ((["--rig", "maya"], "--rig"), (["--rest", "apose"], "--rest"),
-                        (["--rig", "ue5", "-o", str(tmp_path / "a.bvh")], ".glb or .fbx"),
-                        (["--root-bone", "-o", str(tmp_path / "a.bvh")], ".glb or .fbx"),
                         (["--rig", "mixamo", "--root-bone"], "--root-bone"),
-                        (["--rest", "tpose", "-o", str(tmp_path / "a.csv")], ".bvh, .glb")):
+                        (["--rest", "tpose", "-o", str(tmp_path / "a.csv")], ".bvh, .glb"),
+                        # what no format can do, refused for a .bvh as for a .glb
+                        (["--rig", "mixamo", "--root-bone", "-o", bvh],
+                         "--root-bone=True is not allowed: expected the freewalk rig (--rig mixamo "
+                         "has no root bone)"),
+                        (["--rig", "ue5", "--root-bone", "-o", bvh],
+                         "--root-bone=True is not allowed: expected the freewalk rig (--rig ue5 "
+                         "has its own root)"),
+                        (["--root-bone", "-o", str(tmp_path / "a.npz")], ".bvh, .glb or .fbx"),
+                        (["--root-bone", "--in-place", "--path", "circle:2", "-o", bvh],
+                         "straight path"),
+                        (["--rig", "ue5", "--cycle", "1", "--vr", "0:1,1:2", "-o", bvh],
+                         "constant --vr"),
+                        (["--root-bone", "--cycle", "0", "-o", bvh], "cycles=0"),
+                        (["--root-bone", "--forward", "+y", "-o", bvh], "'+x', '+z', '-z'")):
         out = [] if "-o" in args else ["-o", str(tmp_path / "a.glb")]
         assert main(["walk", "--duration", "0.5", *args, *out]) == 2
         assert words in capsys.readouterr().err, args
     assert not list(tmp_path.iterdir())
+    with pytest.raises(ParameterError, match="has its own root"):
+        write_bvh(walk_clip(0.2, 30), tmp_path / "x.bvh",
+                  rig=RigOptions(rig="ue5", root_bone=True))
     with pytest.raises(ParameterError, match="--rig"):
         write_glb(walk_clip(0.2, 30), tmp_path / "x.glb", rig=RigOptions(rig="biped"))
     assert not list(tmp_path.iterdir())
@@ -389,17 +483,57 @@ def test_blender_imports_every_rig(clip: Motion, tmp_path: Path) -> None:
             assert drift < MM, (path.name, name, drift)
 
 
-@pytest.mark.parametrize("ext", [".bvh", ".glb"])
-def test_streamed_rig_export_is_the_same_file(tmp_path: Path, ext: str,
+def test_blender_imports_a_root_bone_bvh(clip: Motion, tmp_path: Path) -> None:
+    # Blender's BVH importer takes the position channels of the pelvis below the ROOT: the
+    # root at the top, the pelvis under it, every bone head on freewalk's joint, the root on
+    # the ground under the hips; in place (a loop facing +Z) the root does not travel
+    r = subprocess.run([sys.executable, "-c", "import bpy"], capture_output=True, check=False)
+    if r.returncode != 0:
+        pytest.fail("Blender's Python module is required: pip install 'freewalk[blender]'")
+    loop = _loop("+z", in_place=True)
+    cases = {
+        "ue5.bvh": (clip, RigOptions(rig="ue5"), UE5_PARENTS),
+        "root.bvh": (clip, RigOptions(root_bone=True), ROOT_PARENTS),
+        "still.bvh": (loop, RigOptions(root_bone=True, rest="tpose"), ROOT_PARENTS),
+    }
+    paths = {name: write_bvh(m, tmp_path / name, rig=rig) for name, (m, rig, _) in cases.items()}
+    frames = [0, 4, 9, 13, 18, 22, loop.frames - 1]
+    run = subprocess.run([sys.executable, "-c", BLENDER,
+                          json.dumps([str(p) for p in paths.values()]), json.dumps(frames)],
+                         capture_output=True, text=True, check=False, timeout=900)
+    lines = [ln for ln in run.stdout.splitlines() if ln.startswith("FREEWALK_JSON ")]
+    assert run.returncode == 0 and lines, run.stderr[-3000:]
+    got = json.loads(lines[-1].removeprefix("FREEWALK_JSON "))
+    for name, (m, _, want) in cases.items():
+        res = got[str(paths[name])]
+        assert res["parents"] == want, name
+        heads = {n: np.array([res["heads"][str(f)][n] for f in frames]) for n in want}
+        err = max(float(np.abs(heads[n] - expected(m, n)[frames]).max()) for n in want)
+        assert err < MM, (name, err)
+        print(f"blender {name}: largest bone error {err * 1000:.4f} mm")
+        root, pelvis = (heads[n] for n in (("root", "pelvis") if "root" in want else
+                                           ("Root", "Hips")))
+        assert np.abs(root[:, 2]).max() < 1e-6  # on the ground (Blender's float32)
+        np.testing.assert_allclose(root[:, :2], pelvis[:, :2], atol=MM)  # under the hips
+        if m is loop:  # in place: no progression, the root within the hips' sway of 0
+            assert np.abs(root).max() < 0.05
+        else:
+            assert root[-1, 0] - root[0, 0] > 0.5
+
+
+@pytest.mark.parametrize("ext, rig", [
+    (".bvh", RigOptions(rig="mixamo")), (".glb", RigOptions(rig="mixamo")),
+    (".bvh", RigOptions(rig="ue5")), (".bvh", RigOptions(root_bone=True, rest="tpose"))])
+def test_streamed_rig_export_is_the_same_file(tmp_path: Path, ext: str, rig: RigOptions,
                                               monkeypatch: pytest.MonkeyPatch) -> None:
     # a stream of chunks (16 frames) is retargeted chunk by chunk: the bytes of the clip in
-    # memory
+    # memory (a root bone's and the pelvis's position channels too)
     write, read = READERS[ext]
-    rig = RigOptions(rig="mixamo")
     vr = Schedule.constant(1.2)
     whole = write(walk_clip(1.5, 30, vr=vr), tmp_path / f"whole{ext}", rig=rig)
     for module in (clip_module, bvh_module, gltf_module):
         monkeypatch.setattr(module, "CHUNK_FRAMES", 16)
     streamed = write(walk_chunks(1.5, 30, vr=vr), tmp_path / f"chunks{ext}", rig=rig)
     assert whole.read_bytes() == streamed.read_bytes()
-    assert len(read(streamed)[0]) == len(MIXAMO_PARENTS)
+    want = {"mixamo": MIXAMO_PARENTS, "ue5": UE5_PARENTS, "freewalk": ROOT_PARENTS}[rig.rig]
+    assert read(streamed)[1] == want

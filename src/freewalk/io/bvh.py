@@ -15,9 +15,16 @@ File layout
   (micrometres, micro-degrees); offsets with 9.
 * Units: metres (import with scale 1).
 * Rigs (:mod:`freewalk.io.rigs`, ``write_bvh(..., rig=...)``): ``--rest tpose`` and the
-  ``mixamo`` preset write their bones and rest offsets in the same layout (the root's
-  OFFSET is 0: its position channels are absolute); a root bone under the pelvis (``ue5``,
-  ``--root-bone``) is refused, a BVH joint below the root having no position channels.
+  presets write their bones and rest offsets in the same layout (the root's OFFSET is 0: its
+  position channels are absolute).
+* Root bone (``ue5``'s ``root``, ``--root-bone``'s ``Root``): it is the ROOT, on the ground
+  under the hips, aligned with the world (its rotation channels stay 0), its position
+  channels the root motion. The pelvis joint below it has position channels too,
+  ``Xposition Yposition Zposition Yrotation Xrotation Zrotation``: its position in the
+  root's frame (file axes; they replace its OFFSET, which holds the rest pose, as a BVH
+  reader takes any joint's position channels), i.e. the moving bones of
+  :attr:`freewalk.io.rigs.Layout.moving` and :func:`freewalk.io.rigs.translation`, as the
+  GLB's translation channels. Every other joint has rotation channels only.
 
 Axes
 ----
@@ -60,7 +67,14 @@ import numpy as np
 from freewalk.checks import BoolArray, FloatArray, IntArray
 from freewalk.errors import ParameterError
 from freewalk.io.atomic import atomic_output, check_output
-from freewalk.io.rigs import Layout, RigOptions, check_rig_options, make_layout, rigged
+from freewalk.io.rigs import (
+    Layout,
+    RigOptions,
+    check_rig_options,
+    make_layout,
+    rigged,
+    translation,
+)
 from freewalk.model.rotations import axis_rotation
 
 if TYPE_CHECKING:
@@ -324,7 +338,7 @@ def _hierarchy(layout: Layout, order: list[int]) -> str:
         lines.append(pad + "{")
         offset = layout.offsets[j] if parents[j] >= 0 else np.zeros(3)
         lines.append(f"{pad}\tOFFSET {_vec(FILE_FROM_WORLD @ offset)}")
-        if parents[j] < 0:
+        if j in layout.moving:
             lines.append(f"{pad}\tCHANNELS 6 Xposition Yposition Zposition {rot}")
         else:
             lines.append(f"{pad}\tCHANNELS 3 {rot}")
@@ -340,6 +354,26 @@ def _hierarchy(layout: Layout, order: list[int]) -> str:
 
     emit(order[0], 0)
     return "\n".join(lines) + "\n"
+
+
+def _moving(layout: Layout, order: list[int]) -> tuple[int, ...]:
+    """The bones with position channels (:attr:`Layout.moving`), the ROOT first."""
+    moving = layout.moving
+    if moving[0] != order[0]:
+        raise ParameterError("layout.moving", moving, f"the root bone {order[0]} first")
+    return moving
+
+
+def _with_positions(rows: FloatArray, under: list[FloatArray], moving: tuple[int, ...],
+                    order: list[int]) -> FloatArray:
+    """A chunk's values after the root's position channels, in file order: the rotation
+    channels (n, 3 * bones) with the position channels ``under`` (n, 3) each of the moving
+    bones below the root inserted before their bone's rotations."""
+    for b, pos in sorted(zip(moving[1:], under, strict=True),
+                         key=lambda item: -order.index(item[0])):
+        k = 3 * order.index(b)
+        rows = np.concatenate([rows[:, :k], pos, rows[:, k:]], axis=1)
+    return rows
 
 
 def _check_motion(motion: Motion | ClipStream) -> None:
@@ -390,8 +424,8 @@ def write_bvh(clip: Motion | ClipStream, path: str | Path,
     ix = np.asarray(order)
     frames = stream.frames
     c = FILE_FROM_WORLD
-    root = order[0]
-    row_fmt = " ".join(["%.6f"] * (3 + 3 * len(order))) + "\n"
+    moving = _moving(layout, order)
+    row_fmt = " ".join(["%.6f"] * (3 * len(moving) + 3 * len(order))) + "\n"
     header = (
         _hierarchy(layout, order)
         + f"MOTION\nFrames: {frames}\nFrame Time: {1.0 / float(stream.fps)!r}\n"
@@ -402,10 +436,11 @@ def write_bvh(clip: Motion | ClipStream, path: str | Path,
         for chunk in stream:
             pose = chunk.pose
             _check_frames(pose, len(stream.joints), f"chunk {chunk.start}:{chunk.stop}")
-            rows, (root_pos,) = angles.feed(c @ pose.local[:, ix] @ c.T,
-                                            (pose.positions[:, root] @ c.T,),
-                                            final=chunk.stop >= frames)
-            rows = rows.reshape(rows.shape[0], -1)
+            rows, (root_pos, *under) = angles.feed(
+                c @ pose.local[:, ix] @ c.T,
+                tuple(translation(pose, b, layout.parents[b]) @ c.T for b in moving),
+                final=chunk.stop >= frames)
+            rows = _with_positions(rows.reshape(rows.shape[0], -1), under, moving, order)
             for k in range(0, rows.shape[0], CHUNK_FRAMES):
                 sl = slice(k, k + CHUNK_FRAMES)
                 values = np.concatenate([root_pos[sl], rows[sl]], axis=1) + 0.0

@@ -28,8 +28,9 @@ rest offsets gives freewalk's joint positions exactly.
 A *root bone* (``ue5``'s ``root``; ``--root-bone`` for the freewalk rig, named ``Root``) sits
 on the ground (z = 0) under the hips, aligned with the world, and carries the horizontal
 motion of the hips (the root motion an engine extracts); the pelvis's translation is then
-animated relative to it. BVH cannot carry that (its joints below the root have rotation
-channels only), so a root bone needs a .glb or .fbx.
+animated relative to it (:func:`translation`: the pelvis's position in the root's frame).
+Every format carries it: a GLB or FBX as the translation of the pelvis node, a BVH as
+position channels on the pelvis joint below the ROOT (:mod:`freewalk.io.bvh`).
 """
 
 from __future__ import annotations
@@ -162,11 +163,6 @@ def check_rig_options(options: RigOptions, suffix: str | None = None) -> RigOpti
     if suffix not in (".bvh", ".glb", ".fbx"):
         raise ParameterError(given[0], given[1], f"a .bvh, .glb or .fbx output (a rig is a "
                              f"skeleton file's; not a {suffix})")
-    if suffix == ".bvh" and (options.root_bone or options.rig == "ue5"):
-        name, value = ("--rig", "ue5") if options.rig == "ue5" else ("--root-bone", True)
-        raise ParameterError(name, value, "a .glb or .fbx output: a root bone under the "
-                             "pelvis needs the pelvis's translation animated, which a BVH "
-                             "joint cannot carry")
     return options
 
 
@@ -284,6 +280,17 @@ def bone_pose(pose: Pose, layout: Layout) -> Pose:
     child = parents >= 0
     local[:, child] = np.swapaxes(world[:, parents[child]], -1, -2) @ world[:, child]
     return replace(pose, positions=pos, rotations=world, local=local)
+
+
+def translation(pose: Pose, bone: int, parent: int) -> FloatArray:
+    """(F, 3) a bone's position in its parent's frame (the root's: in the world), freewalk's
+    axes, from a pose of the layout's bones (:func:`bone_pose`): what the translation
+    channels of a moving bone (:attr:`Layout.moving`) hold."""
+    pos = np.asarray(pose.positions[:, bone], dtype=np.float64)
+    if parent < 0:
+        return pos
+    rel = pos - pose.positions[:, parent]
+    return np.asarray(np.einsum("fji,fj->fi", pose.rotations[:, parent], rel))
 
 
 def rigged(clip: Motion | ClipStream, layout: Layout) -> Motion | ClipStream:
