@@ -634,12 +634,12 @@ def _add_walk_command(sub: argparse._SubParsersAction[argparse.ArgumentParser]) 
                    "or -z")
     p.add_argument("--rig", default="freewalk",
                    help="bones of a .bvh/.glb/.fbx: freewalk (default), mixamo or ue5 "
-                   "(docs/export.md)")
+                   "(with a root bone on the ground; docs/export.md)")
     p.add_argument("--rest", help="rest pose of a .bvh/.glb/.fbx: model (arms hanging, the "
                    "freewalk rig's default) or tpose (the presets' default)")
     p.add_argument("--root-bone", action="store_true",
                    help="a Root bone on the ground under the hips carries the root motion "
-                   "(freewalk rig, .glb/.fbx)")
+                   "(freewalk rig, .bvh/.glb/.fbx; --rig ue5 has its own root)")
     p.add_argument("--segments", action="store_true",
                    help="the .npz also holds the body segments' centres, velocities, axes "
                    "and lengths (docs/sensing.md)")
