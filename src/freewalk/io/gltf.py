@@ -44,10 +44,9 @@ from numpy.typing import NDArray
 from freewalk import __version__
 from freewalk.errors import OutputError
 from freewalk.io.atomic import atomic_output, check_output
-from freewalk.io.rigs import Layout, RigOptions, check_rig_options, make_layout, rigged
+from freewalk.io.rigs import Layout, RigOptions, check_rig_options, make_layout, rigged, translation
 from freewalk.model.skeleton import JOINT_INDEX, JOINTS, Skeleton
 from freewalk.walking.clip import ClipStream, Motion, Progress
-from freewalk.walking.records import Pose
 
 F64 = NDArray[np.float64]
 F32 = NDArray[np.float32]
@@ -383,22 +382,13 @@ def _stream_animation(fh: BinaryIO, start: int, stream: ClipStream, times: gl.Bu
     quats = _QuaternionStream()
     for chunk in stream:
         for b, view in moving.items():
-            put(view, chunk.start, _gltf_vec(_translation(chunk.pose, b, parents[b])).astype(
+            put(view, chunk.start, _gltf_vec(translation(chunk.pose, b, parents[b])).astype(
                 np.float32))
         q = quats.feed(chunk.pose.local)
         for j, view in enumerate(rotations):
             put(view, chunk.start, q[:, j])
         if progress is not None:
             progress(chunk.stop, frames)
-
-
-def _translation(pose: Pose, bone: int, parent: int) -> F64:
-    """(F, 3) a bone's position in its parent's frame (the root's: in the world)."""
-    pos = np.asarray(pose.positions[:, bone], dtype=np.float64)
-    if parent < 0:
-        return pos
-    rel = pos - pose.positions[:, parent]
-    return np.asarray(np.einsum("fji,fj->fi", pose.rotations[:, parent], rel))
 
 
 class _Builder:
