@@ -140,6 +140,11 @@ ROLL_KEEP = 0.5
 support points lie on its long axis, so the roll does not lift them)."""
 SHANK_FOLLOW = 0.4
 """Share of its shank's expected turn from the coach's that a foot on the floor pitches by."""
+SHANK_CAP = 0.95
+SHANK_CAP_SOFTNESS = 0.02
+"""Share of the leg's length at which the two-link estimate's hip-to-ankle distance is
+capped, rounded over SHANK_CAP_SOFTNESS of it (session 8: near a straight leg the arccos's
+slope is unbounded, and a leg taking off turned its foot by 1.8 deg for one frame)."""
 SHANK_KNEE = 0.2
 """Knee bend (radians) from which that pitch sets in, in full from twice as much."""
 REST_LEVER = 0.1
@@ -558,6 +563,10 @@ def _shank_follow(ch: Chunk, ank0: FloatArray, up: FloatArray) -> FloatArray:
         x = np.sum(v[..., :2] * fwd, axis=-1)
         z = v[..., 2]
         d = np.maximum(np.hypot(x, z), 1e-6)
+        # (capped short of a straight leg, where arccos's slope is unbounded: a nearly
+        # straight leg's estimate is that of a leg bent a little, with and without the
+        # move alike, so their difference stays small)
+        d = -smooth_max(-d, -SHANK_CAP * (l1 + l2), SHANK_CAP_SOFTNESS * (l1 + l2))
         alpha = np.arccos(np.clip((l1 * l1 + d * d - l2 * l2) / (2.0 * l1 * d), -1.0, 1.0))
         th = np.arctan2(x, -z) + alpha  # the thigh's angle forward of down
         kx, kz = l1 * np.sin(th), -l1 * np.cos(th)
