@@ -204,3 +204,31 @@ def test_a_stepped_walker_walks_up_the_bumpy_ramp_as_a_clip_does() -> None:
 def test_constraint_5_keeps_its_coach_at_the_fastest_speed() -> None:
     m, _ = _ramp(2.5)
     assert contact_measures(m, ramp_and_bumps()).coach_rmse_deg <= 5.0
+
+
+# --- The rounded maximum of the pelvis's plan (session 8) -----------------------------------
+
+def test_the_rounded_maximum_is_exact_beyond_its_width_and_smooth_within() -> None:
+    # freewalk.walking.smooth.ramp_max: max(a, b) where they differ by the width or more (the
+    # square-root smooth maximum it replaced in the pelvis's plan lifted two equal needs by
+    # half its width, 4 mm, at every landing), rounded between with a continuous slope and
+    # curvature, by 5/32 of the width where a = b
+    from freewalk.walking.smooth import ramp_max, smooth_max, smooth_ramp
+
+    w = 0.016
+    b = np.full(4001, -0.003)
+    a = b + np.linspace(-2.0 * w, 2.0 * w, 4001)
+    m = ramp_max(a, b, w)
+    out = np.abs(a - b) >= w
+    assert np.array_equal(m[out], np.maximum(a, b)[out])
+    assert np.all(m >= np.maximum(a, b) - 1e-15)
+    assert ramp_max(b[:1], b[:1], w)[0] == pytest.approx(b[0] + 5.0 / 32.0 * w, rel=1e-12)
+    assert smooth_max(b[:1], b[:1], w)[0] == pytest.approx(b[0] + 0.5 * w, rel=1e-12)
+    assert np.allclose(ramp_max(a, b, w), ramp_max(b, a, w), atol=1e-15)  # symmetric
+    h = a[1] - a[0]
+    slope = np.diff(m) / h
+    curv = np.diff(m, n=2) / h ** 2
+    assert slope.min() >= -1e-9 and slope.max() <= 1.0 + 1e-9
+    assert np.abs(np.diff(slope)).max() < 1e-2  # no kink
+    assert np.abs(np.diff(curv)).max() * w < 0.2  # the curvature has no step either
+    assert smooth_ramp(np.array(-w), w) == 0.0 and smooth_ramp(np.array(w), w) == w

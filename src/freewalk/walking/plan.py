@@ -27,6 +27,7 @@ from freewalk.walking.predict import Prediction
 from freewalk.walking.smooth import (
     hermite_basis,
     lowpass,
+    ramp_max,
     saturate,
     sigmoid,
     smooth_max,
@@ -82,10 +83,16 @@ MIN_RELEASE = 0.1
 """Shortest part of a cycle over which a released foot returns to its coach."""
 REACH = 0.997
 """Fraction of a leg's length (hip to ankle) beyond which the pelvis is lowered."""
-DZ_SOFTNESS = 0.008
-"""Width (metres) of the smooth maximum over the legs' needs that plans the pelvis offset."""
-DZ_PREFER_SOFTNESS = 0.006
-"""Width (metres) of the smooth maximum of that and the preference below."""
+DZ_SOFTNESS = 0.016
+"""Half-width (metres) of the rounded maximum (:func:`~freewalk.walking.smooth.ramp_max`)
+over the legs' needs that plans the pelvis offset. (Session 8: was a square-root smooth
+maximum 8 mm wide, which lowers the pelvis by 4 mm where the two needs are equal: at every
+landing both legs came within a few millimetres of their reach without needing the pelvis
+lower, and it dipped by 3 mm and rose again within 0.2 s; the rounded maximum is exact
+beyond its width and lifts by 5/32 of it where they are equal.)"""
+DZ_PREFER_SOFTNESS = 0.016
+"""Half-width (metres) of the rounded maximum of that and the preference below (6 mm of a
+square-root smooth maximum before session 8)."""
 LIFT_SPAN = 0.06
 """Part of the release over which a foot leaving the floor is lifted to SWING_LIFT."""
 SWING_LIFT = 0.006
@@ -116,8 +123,10 @@ DZ_TIME = 0.1
 """Time constant (seconds) of the filter the pelvis offset's preference goes through."""
 DZ_RISE_TIME = 0.03
 """Time constant (seconds) of the filter the pelvis offset rises through."""
-DZ_RISE_SOFTNESS = 0.0005
-"""Width (metres) of the smooth minimum that keeps it below what the legs allow."""
+DZ_RISE_SOFTNESS = 0.002
+"""Width (metres) of the smooth minimum that keeps it below what the legs allow (0.5 mm
+before session 8: the pelvis falling with a leg's reach turned within a frame or two, and
+the knees, nearly straight, carried the turn many times over)."""
 LAND_EASE = 0.15
 """Seconds over which a landed foot comes down from its swing clearance, held in place."""
 LAND_SOFTNESS = 0.003
@@ -850,8 +859,8 @@ def _pelvis(ch: Chunk, tg: Targets) -> tuple[FloatArray, FloatArray, FloatArray]
              else np.mean(move, axis=-1))
     prefer, dz_filter = lowpass(-PREFER * moves, times, state.dz_filter, state.last_time,
                                 DZ_TIME)
-    soft = smooth_max(smooth_max(need[..., 0], need[..., 1], DZ_SOFTNESS), prefer,
-                      DZ_PREFER_SOFTNESS)
+    soft = ramp_max(ramp_max(need[..., 0], need[..., 1], DZ_SOFTNESS), prefer,
+                    DZ_PREFER_SOFTNESS)
     dz = -saturate(soft, DZ_LIMIT * LEG_FRACTION * ch.pred.heights)
     dz, dz_rise = lowpass(dz, times, state.dz_rise, state.last_time, DZ_RISE_TIME,
                           below=DZ_RISE_SOFTNESS)

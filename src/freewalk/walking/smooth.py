@@ -18,6 +18,17 @@ def softplus(x: FloatArray, width: float | FloatArray) -> FloatArray:
     return np.asarray(width * np.logaddexp(0.0, x / width))
 
 
+def smooth_ramp(x: FloatArray, width: float | FloatArray) -> FloatArray:
+    """max(x, 0) rounded over [-width, width] (C3): exactly 0 below -width and x above
+    width, its slope a smootherstep between (5/32 width where x = 0). Unlike a softplus,
+    it has no tail: a value well below 0 gives 0 exactly, so the rounding can be as wide as
+    the motion through it needs."""
+    w = np.asarray(width, dtype=np.float64)
+    u = np.clip((np.asarray(x) / w + 1.0) * 0.5, 0.0, 1.0)
+    inside = 2.0 * w * u ** 4 * (2.5 + u * (u - 3.0))
+    return np.asarray(np.where(x >= w, x, inside))
+
+
 def sigmoid(x: FloatArray) -> FloatArray:
     """The logistic function, 0 to 1."""
     return np.asarray(0.5 * (1.0 + np.tanh(0.5 * x)))
@@ -35,6 +46,13 @@ def smooth_max(a: FloatArray, b: FloatArray, width: float) -> FloatArray:
     """max(a, b), rounded over ``width`` where they are close (by width / 2 where equal)."""
     d = a - b
     return np.asarray(0.5 * (a + b + np.sqrt(d * d + width * width)))
+
+
+def ramp_max(a: FloatArray, b: FloatArray, width: float | FloatArray) -> FloatArray:
+    """max(a, b), rounded where they are within ``width`` of each other (by 5/32 width
+    where equal) and exact beyond (:func:`smooth_ramp`; :func:`smooth_max`'s rounding
+    reaches further and lifts the maximum by width / 2 where they are equal)."""
+    return np.asarray(b + smooth_ramp(np.asarray(a) - b, width))
 
 
 def unit_clamp(x: FloatArray, width: float) -> FloatArray:
