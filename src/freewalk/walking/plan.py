@@ -31,6 +31,7 @@ from freewalk.walking.smooth import (
     saturate,
     sigmoid,
     smooth_max,
+    smooth_ramp,
     smootherstep,
     soft_clamp,
     softplus,
@@ -69,6 +70,12 @@ HOVER_SOFTNESS = 0.0005
 """Width (metres) of the softplus that holds a landed point on or above the floor (a point
 on the floor is left 0.35 mm above it; 0.04 mm before the landing round, where a forefoot
 slapping down with its coach stopped at the floor within a frame)."""
+PIVOT_HOVER = 0.004
+"""Half-width (metres) of the rounding (:func:`~freewalk.walking.smooth.smooth_ramp`) that
+holds a landed foot's pivot on or above the floor: on it from 4 mm below, at its coach's
+height (or its landing's descent) from 4 mm above (session 8; before, the softplus of
+HOVER_SOFTNESS, which a coach's toes sinking by 5 mm a frame at the take-off crossed within
+a frame). A pivot on the floor is left 0.6 mm above it, its points on the target 0.4-0.8 mm."""
 LAND_PHASE = 0.97
 APPROACH = 0.3
 TILT_SOFTNESS = 0.02
@@ -497,7 +504,7 @@ def _pivot(ch: Chunk) -> Pivot:
                        LAND_SOFTNESS * down[..., None] / SWING_LIFT)
     if not ch.variant.phases:
         # (a mandatory support range puts the foot on the floor at once, in every frame)
-        held[..., 2] += softplus(above, HOVER_SOFTNESS)
+        held[..., 2] += smooth_ramp(above, PIVOT_HOVER)
     return Pivot(weights=wp, tilt=tilt, untilted=untilted, at=np.sum(wp * piv, axis=-2),
                  held=np.sum(wp * held, axis=-2), swung=swung)
 
