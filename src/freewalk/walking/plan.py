@@ -27,9 +27,11 @@ from freewalk.walking.predict import Prediction
 from freewalk.walking.smooth import (
     hermite_basis,
     lowpass,
+    ramp_max,
     saturate,
     sigmoid,
     smooth_max,
+    smooth_ramp,
     smootherstep,
     soft_clamp,
     softplus,
@@ -68,6 +70,12 @@ HOVER_SOFTNESS = 0.0005
 """Width (metres) of the softplus that holds a landed point on or above the floor (a point
 on the floor is left 0.35 mm above it; 0.04 mm before the landing round, where a forefoot
 slapping down with its coach stopped at the floor within a frame)."""
+PIVOT_HOVER = 0.004
+"""Half-width (metres) of the rounding (:func:`~freewalk.walking.smooth.smooth_ramp`) that
+holds a landed foot's pivot on or above the floor: on it from 4 mm below, at its coach's
+height (or its landing's descent) from 4 mm above (session 8; before, the softplus of
+HOVER_SOFTNESS, which a coach's toes sinking by 5 mm a frame at the take-off crossed within
+a frame). A pivot on the floor is left 0.6 mm above it, its points on the target 0.4-0.8 mm."""
 LAND_PHASE = 0.97
 APPROACH = 0.3
 TILT_SOFTNESS = 0.02
@@ -82,10 +90,16 @@ MIN_RELEASE = 0.1
 """Shortest part of a cycle over which a released foot returns to its coach."""
 REACH = 0.997
 """Fraction of a leg's length (hip to ankle) beyond which the pelvis is lowered."""
-DZ_SOFTNESS = 0.008
-"""Width (metres) of the smooth maximum over the legs' needs that plans the pelvis offset."""
-DZ_PREFER_SOFTNESS = 0.006
-"""Width (metres) of the smooth maximum of that and the preference below."""
+DZ_SOFTNESS = 0.016
+"""Half-width (metres) of the rounded maximum (:func:`~freewalk.walking.smooth.ramp_max`)
+over the legs' needs that plans the pelvis offset. (Session 8: was a square-root smooth
+maximum 8 mm wide, which lowers the pelvis by 4 mm where the two needs are equal: at every
+landing both legs came within a few millimetres of their reach without needing the pelvis
+lower, and it dipped by 3 mm and rose again within 0.2 s; the rounded maximum is exact
+beyond its width and lifts by 5/32 of it where they are equal.)"""
+DZ_PREFER_SOFTNESS = 0.016
+"""Half-width (metres) of the rounded maximum of that and the preference below (6 mm of a
+square-root smooth maximum before session 8)."""
 LIFT_SPAN = 0.06
 """Part of the release over which a foot leaving the floor is lifted to SWING_LIFT."""
 SWING_LIFT = 0.006
@@ -116,8 +130,10 @@ DZ_TIME = 0.1
 """Time constant (seconds) of the filter the pelvis offset's preference goes through."""
 DZ_RISE_TIME = 0.03
 """Time constant (seconds) of the filter the pelvis offset rises through."""
-DZ_RISE_SOFTNESS = 0.0005
-"""Width (metres) of the smooth minimum that keeps it below what the legs allow."""
+DZ_RISE_SOFTNESS = 0.002
+"""Width (metres) of the smooth minimum that keeps it below what the legs allow (0.5 mm
+before session 8: the pelvis falling with a leg's reach turned within a frame or two, and
+the knees, nearly straight, carried the turn many times over)."""
 LAND_EASE = 0.15
 """Seconds over which a landed foot comes down from its swing clearance, held in place."""
 LAND_SOFTNESS = 0.003
@@ -140,6 +156,11 @@ ROLL_KEEP = 0.5
 support points lie on its long axis, so the roll does not lift them)."""
 SHANK_FOLLOW = 0.4
 """Share of its shank's expected turn from the coach's that a foot on the floor pitches by."""
+SHANK_CAP = 0.95
+SHANK_CAP_SOFTNESS = 0.02
+"""Share of the leg's length at which the two-link estimate's hip-to-ankle distance is
+capped, rounded over SHANK_CAP_SOFTNESS of it (session 8: near a straight leg the arccos's
+slope is unbounded, and a leg taking off turned its foot by 1.8 deg for one frame)."""
 SHANK_KNEE = 0.2
 """Knee bend (radians) from which that pitch sets in, in full from twice as much."""
 REST_LEVER = 0.1
@@ -483,7 +504,7 @@ def _pivot(ch: Chunk) -> Pivot:
                        LAND_SOFTNESS * down[..., None] / SWING_LIFT)
     if not ch.variant.phases:
         # (a mandatory support range puts the foot on the floor at once, in every frame)
-        held[..., 2] += softplus(above, HOVER_SOFTNESS)
+        held[..., 2] += smooth_ramp(above, PIVOT_HOVER)
     return Pivot(weights=wp, tilt=tilt, untilted=untilted, at=np.sum(wp * piv, axis=-2),
                  held=np.sum(wp * held, axis=-2), swung=swung)
 
@@ -558,6 +579,10 @@ def _shank_follow(ch: Chunk, ank0: FloatArray, up: FloatArray) -> FloatArray:
         x = np.sum(v[..., :2] * fwd, axis=-1)
         z = v[..., 2]
         d = np.maximum(np.hypot(x, z), 1e-6)
+        # (capped short of a straight leg, where arccos's slope is unbounded: a nearly
+        # straight leg's estimate is that of a leg bent a little, with and without the
+        # move alike, so their difference stays small)
+        d = -smooth_max(-d, -SHANK_CAP * (l1 + l2), SHANK_CAP_SOFTNESS * (l1 + l2))
         alpha = np.arccos(np.clip((l1 * l1 + d * d - l2 * l2) / (2.0 * l1 * d), -1.0, 1.0))
         th = np.arctan2(x, -z) + alpha  # the thigh's angle forward of down
         kx, kz = l1 * np.sin(th), -l1 * np.cos(th)
@@ -841,8 +866,8 @@ def _pelvis(ch: Chunk, tg: Targets) -> tuple[FloatArray, FloatArray, FloatArray]
              else np.mean(move, axis=-1))
     prefer, dz_filter = lowpass(-PREFER * moves, times, state.dz_filter, state.last_time,
                                 DZ_TIME)
-    soft = smooth_max(smooth_max(need[..., 0], need[..., 1], DZ_SOFTNESS), prefer,
-                      DZ_PREFER_SOFTNESS)
+    soft = ramp_max(ramp_max(need[..., 0], need[..., 1], DZ_SOFTNESS), prefer,
+                    DZ_PREFER_SOFTNESS)
     dz = -saturate(soft, DZ_LIMIT * LEG_FRACTION * ch.pred.heights)
     dz, dz_rise = lowpass(dz, times, state.dz_rise, state.last_time, DZ_RISE_TIME,
                           below=DZ_RISE_SOFTNESS)
