@@ -67,6 +67,7 @@ import numpy as np
 from freewalk.checks import BoolArray, FloatArray, IntArray
 from freewalk.errors import ParameterError
 from freewalk.io.atomic import atomic_output, check_output
+from freewalk.io.fixed_text import format_rows
 from freewalk.io.rigs import (
     Layout,
     RigOptions,
@@ -425,7 +426,6 @@ def write_bvh(clip: Motion | ClipStream, path: str | Path,
     frames = stream.frames
     c = FILE_FROM_WORLD
     moving = _moving(layout, order)
-    row_fmt = " ".join(["%.6f"] * (3 * len(moving) + 3 * len(order))) + "\n"
     header = (
         _hierarchy(layout, order)
         + f"MOTION\nFrames: {frames}\nFrame Time: {1.0 / float(stream.fps)!r}\n"
@@ -444,7 +444,7 @@ def write_bvh(clip: Motion | ClipStream, path: str | Path,
             for k in range(0, rows.shape[0], CHUNK_FRAMES):
                 sl = slice(k, k + CHUNK_FRAMES)
                 values = np.concatenate([root_pos[sl], rows[sl]], axis=1) + 0.0
-                fh.write((row_fmt * values.shape[0]) % tuple(values.ravel().tolist()))
+                fh.write(format_rows(values))  # "%.6f" each, by a space, rows by "\n"
             if progress is not None:
                 progress(chunk.stop, frames)
         if angles.emitted != frames:

@@ -1,0 +1,114 @@
+"""Compiled (numba) kernel of :func:`freewalk.io.fixed_text.format_rows`: a float64 block
+written as fixed-point ASCII, each value correctly rounded as Python's ``"%.{d}f"``.
+
+:mod:`freewalk.io.fixed_text` holds the typed entry point (it checks the block and the
+options, and falls back to Python's formatting outside the covered range); this module holds
+only the loop over the values. The method and why it is exact: that module's docstring.
+
+Layouts: ``values`` (N, M) float64, C-contiguous, every value finite with |x| < 1e15;
+``out`` uint8, at least N * M * (19 + decimals) bytes; ``0 <= decimals <= 9``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any, TypeVar, cast
+
+import numba
+import numpy as np
+
+from freewalk.checks import FloatArray
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+SPLIT = 134217729.0
+"""2**27 + 1: Veltkamp's constant, splitting a float64 into two halves of 26 bits."""
+
+SCALES = np.array([10.0 ** k for k in range(10)])
+"""10**d for d = 0..9, each exact in float64."""
+
+
+def _jit(f: F) -> F:
+    """numba's ``njit`` with an on-disk cache and NumPy's float semantics, keeping ``f``'s
+    signature for the type checker (as :mod:`freewalk.walking.ik_kernel`'s)."""
+    return cast(F, numba.njit(cache=True, error_model="numpy")(f))
+
+
+@_jit
+def two_product(a: float, b: float) -> tuple[float, float]:
+    """(p, e): p = fl(a * b) and p + e = a * b exactly (Dekker's product with Veltkamp's
+    split; exact while nothing overflows or underflows)."""
+    p = a * b
+    t = SPLIT * a
+    a_hi = t - (t - a)
+    a_lo = a - a_hi
+    t = SPLIT * b
+    b_hi = t - (t - b)
+    b_lo = b - b_hi
+    e = ((a_hi * b_hi - p) + a_hi * b_lo + a_lo * b_hi) + a_lo * b_lo
+    return p, e
+
+
+@_jit
+def rounded(x: float, decimals: int) -> tuple[np.int64, np.int64]:
+    """(integer part, decimals as an integer below 10**decimals) of |x| rounded to
+    ``decimals`` places, half to even, exactly as the binary value of x."""
+    scale = SCALES[decimals]
+    ax = abs(x)
+    ip = math.floor(ax)
+    frac = ax - ip  # exact
+    whole = np.int64(ip)
+    q = np.int64(0)
+    # Below 10**-(decimals + 6) the fraction cannot reach half a unit of the last place
+    # (and its error term could underflow).
+    if frac >= 1e-6 / scale:
+        p, e = two_product(frac, scale)
+        r = math.floor(p)
+        # p - r is exact (p < 2**52); minus 0.5 exact from 0.25 up (Sterbenz), and below
+        # 0.25 the sign cannot change; a float sum is zero only if it is exactly zero.
+        s = (p - r - 0.5) + e
+        q = np.int64(r)
+        last = q + whole if decimals == 0 else q  # 10**d is even for d >= 1
+        if s > 0.0 or (s == 0.0 and (last & 1) == 1):
+            q += 1
+    if q >= np.int64(scale):
+        q -= np.int64(scale)
+        whole += 1
+    return whole, q
+
+
+@_jit
+def fill_rows(values: FloatArray, decimals: int, sep: int, out: Any) -> int:
+    """Write the rows of ``values`` into ``out``: each value as ``"%.{decimals}f"``, the
+    byte ``sep`` between values, ``\\n`` after each row. Returns the bytes written."""
+    digits = np.empty(20, dtype=np.uint8)
+    n, m = values.shape
+    at = 0
+    for row in range(n):
+        for col in range(m):
+            x = values[row, col]
+            if np.signbit(x):
+                out[at] = 45  # '-', also for -0.0 and what rounds to zero
+                at += 1
+            whole, q = rounded(x, decimals)
+            k = 0
+            while True:
+                digits[k] = 48 + whole % 10
+                whole //= 10
+                k += 1
+                if whole == 0:
+                    break
+            for t in range(k - 1, -1, -1):
+                out[at] = digits[t]
+                at += 1
+            if decimals > 0:
+                out[at] = 46  # '.'
+                at += 1
+                for t in range(decimals - 1, -1, -1):
+                    out[at + t] = 48 + q % 10
+                    q //= 10
+                at += decimals
+            out[at] = sep if col < m - 1 else 10
+            at += 1
+    return at
