@@ -385,3 +385,18 @@ def test_forward_turns_the_walk_to_the_file_axis(tmp_path: FsPath) -> None:
     assert (x[-1] - x[0])[0] > 2.5 and abs((z[-1] - z[0])[0]) < 0.05
     assert (z[-1] - z[0])[2] == pytest.approx((x[-1] - x[0])[0], abs=1e-3)
     np.testing.assert_allclose(z[:, 1], x[:, 1], atol=1e-4)
+
+
+def test_file_rotations_are_the_change_of_basis_bit_for_bit() -> None:
+    # The writer gathers C @ R @ C.T entry by entry; the matrix product is the reference,
+    # with exact zeros of both signs (one-axis joints have many) and a reordering of joints.
+    rng = np.random.default_rng(3)
+    local = rng.normal(size=(40, 21, 3, 3))
+    local[rng.random(local.shape) < 0.4] = 0.0
+    local[rng.random(local.shape) < 0.2] = -0.0
+    joints = rng.permutation(21)[:17]
+    c = bvh_module.FILE_FROM_WORLD
+    want = c @ local[:, joints] @ c.T
+    got = bvh_module._file_rotations(local, joints)
+    assert got.shape == want.shape
+    assert np.array_equal(got.view(np.int64), want.view(np.int64))

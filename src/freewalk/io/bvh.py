@@ -396,6 +396,22 @@ def _check_frames(pose: Pose, joints: int, where: str = "motion.pose") -> None:
             raise ParameterError(f"{where}.{name}", arr[bad].ravel()[0], "finite values")
 
 
+def _file_rotations(local: FloatArray, joints: IntArray) -> FloatArray:
+    """``C @ local[:, joints] @ C.T`` of local rotations (F, J, 3, 3), ``C`` =
+    :data:`FILE_FROM_WORLD`: a signed permutation, so each entry is one entry of ``local``
+    times +-1, all gathered in one indexing (the batched product of 3x3 matrices was a third
+    of the writer's time). The same bits as the product: ``+ 0.0`` makes every zero +0, as a
+    sum of products starting from +0 gives."""
+    perm = np.argmax(np.abs(FILE_FROM_WORLD), axis=1)
+    sign = FILE_FROM_WORLD[np.arange(3), perm]
+    r = np.asarray(local)
+    entries = (9 * np.asarray(joints)[:, None] + (3 * perm[:, None] + perm).ravel()).ravel()
+    flat = r.reshape(r.shape[0], -1)[:, entries] * np.tile((sign[:, None] * sign).ravel(),
+                                                           len(joints))
+    out: FloatArray = (flat + 0.0).reshape(r.shape[0], len(joints), 3, 3)
+    return out
+
+
 def write_bvh(clip: Motion | ClipStream, path: str | Path,
               progress: Progress | None = None, rig: RigOptions | None = None) -> Path:
     """Write ``clip`` to the BVH file ``path`` (conventions in the module docstring).
@@ -437,7 +453,7 @@ def write_bvh(clip: Motion | ClipStream, path: str | Path,
             pose = chunk.pose
             _check_frames(pose, len(stream.joints), f"chunk {chunk.start}:{chunk.stop}")
             rows, (root_pos, *under) = angles.feed(
-                c @ pose.local[:, ix] @ c.T,
+                _file_rotations(pose.local, ix),
                 tuple(translation(pose, b, layout.parents[b]) @ c.T for b in moving),
                 final=chunk.stop >= frames)
             rows = _with_positions(rows.reshape(rows.shape[0], -1), under, moving, order)
