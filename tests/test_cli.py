@@ -200,3 +200,31 @@ def test_make_test_installs_chromium() -> None:
     assert lines[install].startswith("sudo ") == sudo
     ci = (ROOT / ".ci" / "run").read_text()
     assert "make test" in ci and "apt-get" not in ci
+
+
+def test_walk_loads_only_what_it_needs(tmp_path: Path) -> None:
+    # `freewalk walk` parses without the other modules' subcommands and without the Crowd
+    # and Take the package names lazily; those commands still parse in the same process.
+    out = tmp_path / "a.bvh"
+    code = (
+        "import sys\n"
+        "from freewalk.cli import main\n"
+        f"assert main(['walk', '--duration', '0.5', '-o', {str(out)!r}]) == 0\n"
+        "print(sorted(m for m in ('freewalk.fitting', 'freewalk.datasets', 'freewalk.designer',"
+        " 'freewalk.sensing', 'freewalk.walking.crowd', 'freewalk.walking.take')"
+        " if m in sys.modules))\n"
+        "try:\n"
+        "    main(['fit', '--help'])\n"
+        "except SystemExit as exc:\n"
+        "    print(exc.code)\n"
+        "import freewalk\n"
+        "print(freewalk.Crowd.__name__, freewalk.load_take.__name__)\n"
+    )
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       env={**os.environ, "PYTHONPATH": str(ROOT / "src")}, check=False)
+    assert r.returncode == 0, r.stderr
+    lines = r.stdout.strip().splitlines()
+    assert lines[0] == str(out) and lines[1] == "[]"  # walk prints the path it wrote
+    assert "usage: freewalk fit" in r.stdout and lines[-2] == "0"
+    assert lines[-1] == "Crowd load_take"
+    assert out.read_text().startswith("HIERARCHY")

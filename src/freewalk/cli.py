@@ -653,6 +653,19 @@ segments, dataset), registered when the command line is parsed so that ``import
 freewalk.cli`` stays light."""
 
 
+CORE_COMMANDS = ("gait", "cycle", "report", "walk", "demo")
+"""The commands this module defines: parsing one of them does not need :data:`_COMMANDS`."""
+
+
+def _needs_optional_commands(argv: Sequence[str]) -> bool:
+    """Whether parsing ``argv`` needs the other modules' subcommands: not when it names one
+    of :data:`CORE_COMMANDS` (``--debug`` may come before it), so that ``freewalk walk`` does
+    not import the fitting, sensing, dataset and designer modules; help, errors and their
+    commands still see every subcommand."""
+    words = [a for a in argv if a != "--debug"]
+    return not words or words[0] not in CORE_COMMANDS
+
+
 def _register_optional_commands() -> None:
     if _COMMANDS:
         return
@@ -758,7 +771,8 @@ def _add_debug(parser: argparse.ArgumentParser, default: object) -> None:
 def main(argv: Sequence[str] | None = None) -> int:
     """The ``freewalk`` entry point: parse, run, report failures in one line."""
     try:
-        _register_optional_commands()
+        if _needs_optional_commands(sys.argv[1:] if argv is None else argv):
+            _register_optional_commands()
         args = build_parser().parse_args(argv)
     except KeyboardInterrupt:
         print("freewalk: interrupted", file=sys.stderr)
