@@ -400,3 +400,29 @@ def test_file_rotations_are_the_change_of_basis_bit_for_bit() -> None:
     got = bvh_module._file_rotations(local, joints)
     assert got.shape == want.shape
     assert np.array_equal(got.view(np.int64), want.view(np.int64))
+
+
+def test_angle_wrapping_is_numpys_remainder_bit_for_bit() -> None:
+    # AngleStream's wrapped differences and unwrapping steps take a cheaper path than
+    # numpy.mod; NumPy's own formula is the reference, at the edges of the fast range
+    # (a tiny negative that rounds to 360 on the way up, -360, 720) and beyond it.
+    rng = np.random.default_rng(5)
+    # Inside the fast range (every value of an array must be: else NumPy's path is taken).
+    edges = np.array([-1e-14, -0.0, 0.0, -180.0, 180.0, 360.0, 540.0 - 1e-13, 1e-300,
+                      179.99999999999997, -180.00000000000003, -540.0, 539.9])
+    beyond = np.array([-540.0000000000001, 540.0, 900.0, 1e6, -1e6, 0.5])
+    for d in (edges, beyond, rng.uniform(-540.0, 900.0, 5000),
+              rng.uniform(-300.0, 400.0, 5000)):
+        want = (d + 180.0) % 360.0 - 180.0
+        got = bvh_module._wrap(d)
+        assert np.array_equal(got.view(np.int64), want.view(np.int64))
+        ddmod = np.mod(d - -180.0, 360.0) + -180.0
+        np.copyto(ddmod, 180.0, where=(ddmod == -180.0) & (d > 0))
+        fix = ddmod - d
+        np.copyto(fix, 0.0, where=np.abs(d) < 180.0)
+        steps = bvh_module._unwrap_steps(d)
+        assert np.array_equal(steps.view(np.int64), fix.view(np.int64))
+    x = rng.uniform(-180.0, 360.0, (50, 4, 3))
+    y = rng.uniform(-180.0, 360.0, (50, 4, 3))
+    want = np.abs((x - y + 180.0) % 360.0 - 180.0).sum(axis=-1)
+    assert np.array_equal(bvh_module._distance(x, y), want)

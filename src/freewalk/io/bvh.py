@@ -146,14 +146,32 @@ def euler_angles(
     return out
 
 
+def _mod360(t: FloatArray) -> FloatArray:
+    """``numpy.mod(t, 360.0)`` in place of ``t`` (a new float array), the same bits: for t in
+    [-360, 720) NumPy's remainder is t, t - 360 (exact) or t + 360 (rounded alike), chosen by
+    comparisons, cheaper than the division; outside that range NumPy's own."""
+    if not (bool(np.all(t >= -360.0)) and bool(np.all(t < 720.0))):
+        out: FloatArray = np.mod(t, 360.0)
+        return out
+    low, high = t < 0.0, t >= 360.0  # both first: -1e-14 + 360 rounds to 360, kept
+    np.add(t, 360.0, out=t, where=low)
+    np.subtract(t, 360.0, out=t, where=high)
+    return t
+
+
 def _wrap(deg: FloatArray) -> FloatArray:
-    """Angles wrapped to [-180, 180) degrees."""
-    return np.asarray((deg + 180.0) % 360.0 - 180.0)
+    """Angles wrapped to [-180, 180) degrees: (deg + 180) mod 360 - 180."""
+    t = _mod360(np.asarray(deg + 180.0))
+    t -= 180.0
+    return t
 
 
 def _distance(x: FloatArray, y: FloatArray) -> FloatArray:
-    """Sum over the three angles of the wrapped differences, degrees, (...)."""
-    return np.asarray(np.abs(_wrap(x - y)).sum(axis=-1))
+    """Sum over the three angles of the wrapped differences, degrees, (...): added in order,
+    as NumPy's ``sum`` over a last axis of three does."""
+    w = np.abs(_wrap(x - y))
+    out: FloatArray = w[..., 0] + w[..., 1] + w[..., 2]
+    return out
 
 
 def _lock_third(third: FloatArray, lock: BoolArray,
@@ -194,7 +212,7 @@ def _continuous_angles(local_file: FloatArray) -> FloatArray:
 def _unwrap_steps(dd: FloatArray) -> FloatArray:
     """What :func:`numpy.unwrap` (period 360) adds at each step of the differences ``dd``:
     the multiple of 360 degrees that brings a jump back within +-180."""
-    ddmod = np.mod(dd - -180.0, 360.0) + -180.0
+    ddmod = _mod360(np.asarray(dd - -180.0)) + -180.0
     np.copyto(ddmod, 180.0, where=(ddmod == -180.0) & (dd > 0))
     fix: FloatArray = ddmod - dd
     np.copyto(fix, 0.0, where=np.abs(dd) < 180.0)
