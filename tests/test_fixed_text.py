@@ -13,7 +13,7 @@ from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from freewalk.errors import ParameterError
-from freewalk.io.fixed_text import LIMIT, format_rows
+from freewalk.io.fixed_text import LIMIT, format_rows, format_table
 
 
 def python_rows(values: np.ndarray, decimals: int = 6, sep: str = " ") -> str:
@@ -141,3 +141,56 @@ def test_bad_options(kwargs: dict[str, object], name: str) -> None:
 def test_bad_shape() -> None:
     with pytest.raises(ParameterError, match="values"):
         format_rows(np.zeros(3))
+
+
+def python_table(values: np.ndarray, decimals: list[int], words: list[str], codes: list[int],
+                 at: int) -> str:
+    """The reference for tables: each field through Python's ``%``, the word inserted."""
+    lines = []
+    for row, code in zip(values.tolist(), codes, strict=True):
+        fields = [f"%.{d}f" % v for d, v in zip(decimals, row, strict=True)]
+        fields.insert(at, words[code])
+        lines.append(",".join(fields) + "\n")
+    return "".join(lines)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.integers(1, 6), st.integers(0, 5), st.data())
+def test_tables_with_a_word_field(m: int, n: int, data: st.DataObject) -> None:
+    decimals = data.draw(st.lists(st.integers(0, 9), min_size=m, max_size=m))
+    values = np.array(data.draw(st.lists(
+        st.lists(st.floats(-1e6, 1e6, allow_subnormal=True), min_size=m, max_size=m),
+        min_size=n, max_size=n)), dtype=np.float64).reshape(n, m)
+    words = data.draw(st.lists(st.text("abcXYZ_09 -", max_size=8), min_size=1, max_size=4))
+    codes = data.draw(st.lists(st.integers(0, len(words) - 1), min_size=n, max_size=n))
+    at = data.draw(st.integers(0, m))
+    got = format_table(values, decimals, ",", words, np.array(codes, dtype=np.int64), at)
+    assert got == python_table(values, decimals, words, codes, at)
+
+
+def test_table_as_the_csv_writes_it() -> None:
+    # frame (%d), time (%.6f), a joint's name, x y z (%.5f), two supports (%d)
+    values = np.array([[0.0, 0.0, -0.000004, 0.5, 1.234565, 1.0, 0.0],
+                       [1.0, 1 / 60, -1.000005, 2.0 ** -20, 1e5 / 3, 0.0, 1.0]])
+    text = format_table(values, (0, 6, 5, 5, 5, 0, 0), ",", ["Hips", "LeftFoot"],
+                        np.array([1, 0]), 2)
+    assert text == ("0,0.000000,LeftFoot,-0.00000,0.50000,1.23456,1,0\n"
+                    "1,0.016667,Hips,-1.00001,0.00000,33333.33333,0,1\n")
+    assert text == python_table(values, [0, 6, 5, 5, 5, 0, 0], ["Hips", "LeftFoot"], [1, 0], 2)
+    values[1, 3] = math.nan  # beyond the compiled path: Python's text, the same layout
+    assert format_table(values, (0, 6, 5, 5, 5, 0, 0), ",", ["Hips", "LeftFoot"],
+                        np.array([1, 0]), 2) == python_table(
+        values, [0, 6, 5, 5, 5, 0, 0], ["Hips", "LeftFoot"], [1, 0], 2)
+
+
+@pytest.mark.parametrize(("kwargs", "name"), [
+    ({"decimals": (1, 2, 3)}, "decimals"), ({"decimals": (1, True)}, "decimals"),
+    ({"word_at": 3, "words": ["a"], "codes": np.zeros(1, dtype=np.int64)}, "word_at"),
+    ({"word_at": -1, "words": ["a"], "codes": np.zeros(1, dtype=np.int64)}, "word_at"),
+    ({"word_at": 0, "words": ["a"], "codes": np.ones(1, dtype=np.int64)}, "codes"),
+    ({"word_at": 0, "words": ["a"], "codes": np.zeros(2, dtype=np.int64)}, "codes"),
+    ({"word_at": 0, "words": ["é"], "codes": np.zeros(1, dtype=np.int64)}, "words"),
+])
+def test_bad_table_options(kwargs: dict[str, object], name: str) -> None:
+    with pytest.raises(ParameterError, match=name):
+        format_table(np.zeros((1, 2)), **kwargs)  # type: ignore[arg-type]

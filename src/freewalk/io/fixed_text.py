@@ -27,9 +27,11 @@ block holding anything else (a larger value, an infinity, a NaN) is formatted by
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
-from freewalk.checks import FloatArray
+from freewalk.checks import FloatArray, IntArray
 from freewalk.errors import ParameterError
 
 LIMIT = 1e15
@@ -45,22 +47,76 @@ _WIDTH = 19
 def format_rows(values: FloatArray, decimals: int = 6, sep: str = " ") -> str:
     """The rows of the float block ``values`` (rows, values), each value as
     ``"%.{decimals}f" % value``, joined by ``sep`` (one ASCII character), each row ended by
-    ``"\\n"``: the characters Python's formatting gives (module docstring)."""
+    ``"\n"``: the characters Python's formatting gives (module docstring)."""
+    return format_table(values, decimals, sep)
+
+
+def format_table(values: FloatArray, decimals: int | Sequence[int] = 6, sep: str = ",",
+                 words: Sequence[str] = (), codes: IntArray | None = None,
+                 word_at: int | None = None) -> str:
+    """CSV-like rows: value ``j`` of each row of ``values`` (rows, M) as
+    ``"%.{d_j}f"`` (``decimals``: one count for every column or one per column), fields
+    joined by ``sep``, rows ended by ``"\n"``. With ``word_at`` (0 to M) a text field comes
+    before value ``word_at`` (after the last at M): ``words[codes[row]]``, ASCII."""
     arr = np.ascontiguousarray(values, dtype=np.float64)
     if arr.ndim != 2:
         raise ParameterError("values", arr.shape, "a 2-D block (rows, values)")
-    if isinstance(decimals, bool) or not isinstance(decimals, int | np.integer) \
-            or not 0 <= decimals <= MAX_DECIMALS:
-        raise ParameterError("decimals", decimals, f"an integer from 0 to {MAX_DECIMALS}")
+    n, m = arr.shape
+    places = _decimals(decimals, m)
     if not isinstance(sep, str) or len(sep) != 1 or not sep.isascii() or sep == "\n":
         raise ParameterError("sep", sep, "one ASCII character other than a newline")
-    if arr.shape[1] == 0:
-        return "\n" * arr.shape[0]
+    at = -1 if word_at is None else int(word_at)
+    if word_at is not None and not 0 <= at <= m:
+        raise ParameterError("word_at", word_at, f"a field index from 0 to {m}")
+    index = np.zeros(n, dtype=np.int64)
+    if at >= 0:
+        if not all(isinstance(w, str) and w.isascii() and "\n" not in w for w in words):
+            raise ParameterError("words", words, "ASCII strings without a newline")
+        index = np.asarray(codes, dtype=np.int64) if codes is not None else index
+        if index.shape != (n,) or (n and not (index.min() >= 0 and index.max() < len(words))):
+            raise ParameterError("codes", index.shape,
+                                 f"({n},) indices into the {len(words)} words")
+    if m == 0 and at < 0:
+        return "\n" * n
     if not bool(np.all(np.abs(arr) < LIMIT)):  # False for NaN and the infinities too
-        row = sep.join([f"%.{decimals}f"] * arr.shape[1]) + "\n"
-        return (row * arr.shape[0]) % tuple(arr.ravel().tolist())
+        return _python_table(arr, places, sep, words, index, at)
     from freewalk.io.fixed_text_kernel import fill_rows
 
-    out = np.empty(arr.size * (_WIDTH + decimals), dtype=np.uint8)
-    length = fill_rows(arr, int(decimals), ord(sep), out)
+    encoded = [w.encode("ascii") for w in words] if at >= 0 else []
+    starts = np.cumsum([0] + [len(w) for w in encoded], dtype=np.int64)
+    text = np.frombuffer(b"".join(encoded) or b"\0", dtype=np.uint8)
+    size = n * (m * _WIDTH + int(places.sum()) + 1 + (int(np.diff(starts).max()) + 1
+                                                      if at >= 0 and encoded else 0))
+    out = np.empty(max(size, 1), dtype=np.uint8)
+    length = fill_rows(arr, places, ord(sep), text, starts, index, at, out)
     return out[:length].tobytes().decode("ascii")
+
+
+def _decimals(decimals: int | Sequence[int], m: int) -> IntArray:
+    """Counts of decimals, one per column, each checked."""
+    if isinstance(decimals, int | np.integer) and not isinstance(decimals, bool):
+        given: list[object] = [decimals] * m
+    elif isinstance(decimals, Sequence | np.ndarray) and not isinstance(decimals, str):
+        given = list(decimals)
+    else:
+        given = [decimals]  # refused below
+    if len(given) != m or not all(
+            isinstance(d, int | np.integer) and not isinstance(d, bool)
+            and 0 <= d <= MAX_DECIMALS for d in given):
+        raise ParameterError("decimals", decimals,
+                             f"an integer from 0 to {MAX_DECIMALS}, or {m} of them")
+    return np.asarray(given, dtype=np.int64).reshape(m)
+
+
+def _python_table(arr: FloatArray, places: IntArray, sep: str, words: Sequence[str],
+                  index: IntArray, at: int) -> str:
+    """:func:`format_table`'s text by Python's ``%`` (values the compiled path does not
+    cover)."""
+    fmts = [f"%.{d}f" for d in places.tolist()]
+    lines = []
+    for row, code in zip(arr.tolist(), index.tolist(), strict=True):
+        fields = [f % v for f, v in zip(fmts, row, strict=True)]
+        if at >= 0:
+            fields.insert(at, words[code])
+        lines.append(sep.join(fields) + "\n")
+    return "".join(lines)

@@ -79,19 +79,33 @@ def rounded(x: float, decimals: int) -> tuple[np.int64, np.int64]:
 
 
 @_jit
-def fill_rows(values: FloatArray, decimals: int, sep: int, out: Any) -> int:
-    """Write the rows of ``values`` into ``out``: each value as ``"%.{decimals}f"``, the
-    byte ``sep`` between values, ``\\n`` after each row. Returns the bytes written."""
+def fill_rows(values: FloatArray, decimals: Any, sep: int, words: Any, starts: Any,
+              codes: Any, word_at: int, out: Any) -> int:
+    """Write the rows of ``values`` into ``out``: value ``col`` as
+    ``"%.{decimals[col]}f"``, the byte ``sep`` between fields, ``\n`` after each row; with
+    ``word_at >= 0`` a text field before value ``word_at`` (or last, at M): the bytes
+    ``words[starts[w]:starts[w + 1]]`` of word ``w = codes[row]``. Returns the bytes
+    written."""
     digits = np.empty(20, dtype=np.uint8)
     n, m = values.shape
     at = 0
     for row in range(n):
-        for col in range(m):
+        for col in range(m + 1):
+            if col == word_at:
+                w = codes[row]
+                for b in range(starts[w], starts[w + 1]):
+                    out[at] = words[b]
+                    at += 1
+                out[at] = sep if col < m else 10
+                at += 1
+            if col == m:
+                break
             x = values[row, col]
+            places = decimals[col]
             if np.signbit(x):
                 out[at] = 45  # '-', also for -0.0 and what rounds to zero
                 at += 1
-            whole, q = rounded(x, decimals)
+            whole, q = rounded(x, places)
             k = 0
             while True:
                 digits[k] = 48 + whole % 10
@@ -102,13 +116,16 @@ def fill_rows(values: FloatArray, decimals: int, sep: int, out: Any) -> int:
             for t in range(k - 1, -1, -1):
                 out[at] = digits[t]
                 at += 1
-            if decimals > 0:
+            if places > 0:
                 out[at] = 46  # '.'
                 at += 1
-                for t in range(decimals - 1, -1, -1):
+                for t in range(places - 1, -1, -1):
                     out[at + t] = 48 + q % 10
                     q //= 10
-                at += decimals
-            out[at] = sep if col < m - 1 else 10
+                at += places
+            if col < m - 1 or word_at == m:
+                out[at] = sep
+            else:
+                out[at] = 10
             at += 1
     return at

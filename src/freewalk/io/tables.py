@@ -37,6 +37,7 @@ from typing import IO, TYPE_CHECKING, Any
 import numpy as np
 
 from freewalk.io.atomic import atomic_output, part_name
+from freewalk.io.fixed_text import format_table
 from freewalk.model.skeleton import SITE_NAMES
 from freewalk.walking.clip import Chunk, ClipStream, Motion, Progress, as_stream
 from freewalk.walking.records import Pose
@@ -204,23 +205,17 @@ def write_csv(clip: Motion | ClipStream, path: str | Path,
 
 
 def _csv_rows(pose: Pose, sl: slice, first: int, joints: int, names: Any) -> str:
-    """The CSV rows of frames ``sl`` of a chunk whose first frame is ``first``."""
+    """The CSV rows of frames ``sl`` of a chunk whose first frame is ``first``: the numbers
+    as ``%d`` (frame, supports), ``%.6f`` (time) and ``%.5f`` (x, y, z), the joint's name
+    third (:func:`freewalk.io.fixed_text.format_table`)."""
     n = sl.stop - sl.start
-    frame = np.repeat(np.arange(first + sl.start, first + sl.stop), joints)
-    time = np.repeat(np.asarray(pose.time)[sl], joints)
-    xyz = pose.positions[sl].reshape(-1, 3)
-    s = np.repeat(pose.support[sl].astype(np.int8), joints, axis=0)
-    cols = [
-        frame.astype(str),
-        np.char.mod("%.6f", time),
-        np.tile(names, n).astype(str),
-        np.char.mod("%.5f", xyz[:, 0]),
-        np.char.mod("%.5f", xyz[:, 1]),
-        np.char.mod("%.5f", xyz[:, 2]),
-        s[:, 0].astype(str),
-        s[:, 1].astype(str),
-    ]
-    return _join_columns(cols)
+    cols = np.empty((n * joints, 7))
+    cols[:, 0] = np.repeat(np.arange(first + sl.start, first + sl.stop), joints)
+    cols[:, 1] = np.repeat(np.asarray(pose.time)[sl], joints)
+    cols[:, 2:5] = pose.positions[sl].reshape(-1, 3)
+    cols[:, 5:7] = np.repeat(pose.support[sl].astype(np.int8), joints, axis=0)
+    return format_table(cols, (0, 6, 5, 5, 5, 0, 0), ",", names.tolist(),
+                        np.tile(np.arange(joints), n), 2)
 
 
 SEGMENT_CSV_BLOCK = 500
@@ -241,7 +236,7 @@ def write_segments_csv(clip: Motion | ClipStream, path: str | Path,
     stream = as_stream(clip, CSV_BLOCK)
     tracker = SegmentTracker(stream.skeleton)
     names = np.array(SEGMENT_NAMES, dtype=object)
-    lengths = np.char.mod("%.5f", tracker.lengths)
+    lengths = np.asarray(tracker.lengths, dtype=np.float64)
     with atomic_output(p) as tmp, tmp.open("w", newline="") as fh:
         fh.write(",".join(SEGMENT_CSV_COLUMNS) + "\n")
         for chunk in stream:
@@ -260,23 +255,16 @@ def _write_segment_rows(fh: IO[str], frames: SegmentFrames, names: Any, lengths:
 
 
 def _segment_rows(frames: SegmentFrames, sl: slice, names: Any, lengths: Any) -> str:
-    """The segment CSV rows of the frames ``sl`` of ``frames``."""
+    """The segment CSV rows of the frames ``sl`` of ``frames``: frame, time (``%.6f``), the
+    segment's name, centre and velocity (``%.5f``), axis (``%.6f``), length (``%.5f``)."""
     time = frames.time[sl]
     n, count = time.shape[0], len(names)
     first = frames.start + (sl.start or 0)
-    cols = [np.repeat(np.arange(first, first + n), count).astype(str),
-            np.char.mod("%.6f", np.repeat(time, count)), np.tile(names, n).astype(str)]
-    for arr, fmt in ((frames.positions, "%.5f"), (frames.velocities, "%.5f"),
-                     (frames.axes, "%.6f")):
-        flat = arr[sl].reshape(-1, 3)
-        cols.extend(np.char.mod(fmt, flat[:, k]) for k in range(3))
-    cols.append(np.tile(lengths, n))
-    return _join_columns(cols)
-
-
-def _join_columns(cols: list[Any]) -> str:
-    """Columns of strings joined into CSV lines, each ending with a newline."""
-    rows = cols[0]
-    for c in cols[1:]:
-        rows = np.char.add(np.char.add(rows, ","), c)
-    return "\n".join(rows.tolist()) + "\n"
+    cols = np.empty((n * count, 12))
+    cols[:, 0] = np.repeat(np.arange(first, first + n), count)
+    cols[:, 1] = np.repeat(time, count)
+    for k, arr in enumerate((frames.positions, frames.velocities, frames.axes)):
+        cols[:, 2 + 3 * k:5 + 3 * k] = arr[sl].reshape(-1, 3)
+    cols[:, 11] = np.tile(lengths, n)
+    return format_table(cols, (0, 6, 5, 5, 5, 5, 5, 5, 6, 6, 6, 5), ",", names.tolist(),
+                        np.tile(np.arange(count), n), 2)
