@@ -28,6 +28,9 @@ SPLIT = 134217729.0
 SCALES = np.array([10.0 ** k for k in range(10)])
 """10**d for d = 0..9, each exact in float64."""
 
+PAIRS = np.frombuffer("".join(f"{k:02d}" for k in range(100)).encode("ascii"), dtype=np.uint8)
+"""The ASCII digits of 00 to 99, two bytes each: digits are written two at a time."""
+
 
 def _jit(f: F) -> F:
     """numba's ``njit`` with an on-disk cache and NumPy's float semantics, keeping ``f``'s
@@ -79,6 +82,24 @@ def rounded(x: float, decimals: int) -> tuple[np.int64, np.int64]:
 
 
 @_jit
+def put_digits(out: Any, end: int, value: int, count: int) -> None:
+    """The ``count`` last decimal digits of ``value`` >= 0 into ``out[end - count:end]``,
+    leading zeros included, two at a time."""
+    at = end
+    v = value
+    left = count
+    while left >= 2:
+        pair = 2 * (v % 100)
+        v //= 100
+        out[at - 1] = PAIRS[pair + 1]
+        out[at - 2] = PAIRS[pair]
+        at -= 2
+        left -= 2
+    if left == 1:
+        out[at - 1] = 48 + v % 10
+
+
+@_jit
 def fill_rows(values: FloatArray, decimals: Any, sep: int, words: Any, starts: Any,
               codes: Any, word_at: int, out: Any) -> int:
     """Write the rows of ``values`` into ``out``: value ``col`` as
@@ -86,7 +107,6 @@ def fill_rows(values: FloatArray, decimals: Any, sep: int, words: Any, starts: A
     ``word_at >= 0`` a text field before value ``word_at`` (or last, at M): the bytes
     ``words[starts[w]:starts[w + 1]]`` of word ``w = codes[row]``. Returns the bytes
     written."""
-    digits = np.empty(20, dtype=np.uint8)
     n, m = values.shape
     at = 0
     for row in range(n):
@@ -106,23 +126,17 @@ def fill_rows(values: FloatArray, decimals: Any, sep: int, words: Any, starts: A
                 out[at] = 45  # '-', also for -0.0 and what rounds to zero
                 at += 1
             whole, q = rounded(x, places)
-            k = 0
-            while True:
-                digits[k] = 48 + whole % 10
-                whole //= 10
-                k += 1
-                if whole == 0:
-                    break
-            for t in range(k - 1, -1, -1):
-                out[at] = digits[t]
-                at += 1
+            width = 1  # digits of the integer part (at most 16 below 1e15 + 1)
+            bound = np.int64(10)
+            while whole >= bound and width < 19:
+                width += 1
+                bound *= 10
+            at += width
+            put_digits(out, at, whole, width)
             if places > 0:
                 out[at] = 46  # '.'
-                at += 1
-                for t in range(places - 1, -1, -1):
-                    out[at + t] = 48 + q % 10
-                    q //= 10
-                at += places
+                at += 1 + places
+                put_digits(out, at, q, places)
             if col < m - 1 or word_at == m:
                 out[at] = sep
             else:
