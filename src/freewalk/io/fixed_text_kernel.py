@@ -82,7 +82,7 @@ def rounded(x: float, decimals: int) -> tuple[np.int64, np.int64]:
 
 
 @_jit
-def put_digits(out: Any, end: int, value: int, count: int) -> None:
+def put_digits(out: Any, end: int, value: int | np.int64, count: int) -> None:
     """The ``count`` last decimal digits of ``value`` >= 0 into ``out[end - count:end]``,
     leading zeros included, two at a time."""
     at = end
