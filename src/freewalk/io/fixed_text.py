@@ -2,8 +2,9 @@
 
 The exports print millions of numbers with a fixed count of decimals (a 10-minute BVH at 60
 fps: 2.4 million ``%.6f`` values), and Python's ``%`` formatting of them took most of the
-writer's time. :func:`format_rows` writes the same characters from a compiled loop
-(:mod:`freewalk.io.fixed_text_kernel`, numba, cached on disk).
+writer's time. :func:`format_rows` (the BVH's rows) and :func:`format_table` (the CSVs': a
+count of decimals per column and a name field) write the same characters from a compiled
+loop (:mod:`freewalk.io.fixed_text_kernel`, numba, cached on disk).
 
 Exactness
 ---------
@@ -47,7 +48,7 @@ _WIDTH = 19
 def format_rows(values: FloatArray, decimals: int = 6, sep: str = " ") -> str:
     """The rows of the float block ``values`` (rows, values), each value as
     ``"%.{decimals}f" % value``, joined by ``sep`` (one ASCII character), each row ended by
-    ``"\n"``: the characters Python's formatting gives (module docstring)."""
+    ``"\\n"``: the characters Python's formatting gives (module docstring). The BVH's rows."""
     return format_table(values, decimals, sep)
 
 
@@ -56,8 +57,10 @@ def format_table(values: FloatArray, decimals: int | Sequence[int] = 6, sep: str
                  word_at: int | None = None) -> str:
     """CSV-like rows: value ``j`` of each row of ``values`` (rows, M) as
     ``"%.{d_j}f"`` (``decimals``: one count for every column or one per column), fields
-    joined by ``sep``, rows ended by ``"\n"``. With ``word_at`` (0 to M) a text field comes
-    before value ``word_at`` (after the last at M): ``words[codes[row]]``, ASCII."""
+    joined by ``sep``, rows ended by ``"\\n"``. With ``word_at`` (0 to M) a text field comes
+    before value ``word_at`` (after the last at M): ``words[codes[row]]``, ASCII. The CSVs'
+    rows (:mod:`freewalk.io.tables`; their ``%d`` fields are integers below 2**53 at 0
+    decimals, the same text)."""
     arr = np.ascontiguousarray(values, dtype=np.float64)
     if arr.ndim != 2:
         raise ParameterError("values", arr.shape, "a 2-D block (rows, values)")

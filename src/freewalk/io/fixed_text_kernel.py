@@ -103,7 +103,7 @@ def put_digits(out: Any, end: int, value: int | np.int64, count: int) -> None:
 def fill_rows(values: FloatArray, decimals: Any, sep: int, words: Any, starts: Any,
               codes: Any, word_at: int, out: Any) -> int:
     """Write the rows of ``values`` into ``out``: value ``col`` as
-    ``"%.{decimals[col]}f"``, the byte ``sep`` between fields, ``\n`` after each row; with
+    ``"%.{decimals[col]}f"``, the byte ``sep`` between fields, ``\\n`` after each row; with
     ``word_at >= 0`` a text field before value ``word_at`` (or last, at M): the bytes
     ``words[starts[w]:starts[w + 1]]`` of word ``w = codes[row]``. Returns the bytes
     written."""
