@@ -67,6 +67,7 @@ import numpy as np
 from freewalk.checks import BoolArray, FloatArray, IntArray
 from freewalk.errors import ParameterError
 from freewalk.io.atomic import atomic_output, check_output
+from freewalk.io.fixed_text import format_rows
 from freewalk.io.rigs import (
     Layout,
     RigOptions,
@@ -145,14 +146,32 @@ def euler_angles(
     return out
 
 
+def _mod360(t: FloatArray) -> FloatArray:
+    """``numpy.mod(t, 360.0)`` in place of ``t`` (a new float array), the same bits: for t in
+    [-360, 720) NumPy's remainder is t, t - 360 (exact) or t + 360 (rounded alike), chosen by
+    comparisons, cheaper than the division; outside that range NumPy's own."""
+    if not (bool(np.all(t >= -360.0)) and bool(np.all(t < 720.0))):
+        out: FloatArray = np.mod(t, 360.0)
+        return out
+    low, high = t < 0.0, t >= 360.0  # both first: -1e-14 + 360 rounds to 360, kept
+    np.add(t, 360.0, out=t, where=low)
+    np.subtract(t, 360.0, out=t, where=high)
+    return t
+
+
 def _wrap(deg: FloatArray) -> FloatArray:
-    """Angles wrapped to [-180, 180) degrees."""
-    return np.asarray((deg + 180.0) % 360.0 - 180.0)
+    """Angles wrapped to [-180, 180) degrees: (deg + 180) mod 360 - 180."""
+    t = _mod360(np.asarray(deg + 180.0))
+    t -= 180.0
+    return t
 
 
 def _distance(x: FloatArray, y: FloatArray) -> FloatArray:
-    """Sum over the three angles of the wrapped differences, degrees, (...)."""
-    return np.asarray(np.abs(_wrap(x - y)).sum(axis=-1))
+    """Sum over the three angles of the wrapped differences, degrees, (...): added in order,
+    as NumPy's ``sum`` over a last axis of three does."""
+    w = np.abs(_wrap(x - y))
+    out: FloatArray = w[..., 0] + w[..., 1] + w[..., 2]
+    return out
 
 
 def _lock_third(third: FloatArray, lock: BoolArray,
@@ -193,7 +212,7 @@ def _continuous_angles(local_file: FloatArray) -> FloatArray:
 def _unwrap_steps(dd: FloatArray) -> FloatArray:
     """What :func:`numpy.unwrap` (period 360) adds at each step of the differences ``dd``:
     the multiple of 360 degrees that brings a jump back within +-180."""
-    ddmod = np.mod(dd - -180.0, 360.0) + -180.0
+    ddmod = _mod360(np.asarray(dd - -180.0)) + -180.0
     np.copyto(ddmod, 180.0, where=(ddmod == -180.0) & (dd > 0))
     fix: FloatArray = ddmod - dd
     np.copyto(fix, 0.0, where=np.abs(dd) < 180.0)
@@ -395,6 +414,22 @@ def _check_frames(pose: Pose, joints: int, where: str = "motion.pose") -> None:
             raise ParameterError(f"{where}.{name}", arr[bad].ravel()[0], "finite values")
 
 
+def _file_rotations(local: FloatArray, joints: IntArray) -> FloatArray:
+    """``C @ local[:, joints] @ C.T`` of local rotations (F, J, 3, 3), ``C`` =
+    :data:`FILE_FROM_WORLD`: a signed permutation, so each entry is one entry of ``local``
+    times +-1, all gathered in one indexing (the batched product of 3x3 matrices was a third
+    of the writer's time). The same bits as the product: ``+ 0.0`` makes every zero +0, as a
+    sum of products starting from +0 gives."""
+    perm = np.argmax(np.abs(FILE_FROM_WORLD), axis=1)
+    sign = FILE_FROM_WORLD[np.arange(3), perm]
+    r = np.asarray(local)
+    entries = (9 * np.asarray(joints)[:, None] + (3 * perm[:, None] + perm).ravel()).ravel()
+    flat = r.reshape(r.shape[0], -1)[:, entries] * np.tile((sign[:, None] * sign).ravel(),
+                                                           len(joints))
+    out: FloatArray = (flat + 0.0).reshape(r.shape[0], len(joints), 3, 3)
+    return out
+
+
 def write_bvh(clip: Motion | ClipStream, path: str | Path,
               progress: Progress | None = None, rig: RigOptions | None = None) -> Path:
     """Write ``clip`` to the BVH file ``path`` (conventions in the module docstring).
@@ -425,7 +460,6 @@ def write_bvh(clip: Motion | ClipStream, path: str | Path,
     frames = stream.frames
     c = FILE_FROM_WORLD
     moving = _moving(layout, order)
-    row_fmt = " ".join(["%.6f"] * (3 * len(moving) + 3 * len(order))) + "\n"
     header = (
         _hierarchy(layout, order)
         + f"MOTION\nFrames: {frames}\nFrame Time: {1.0 / float(stream.fps)!r}\n"
@@ -437,14 +471,14 @@ def write_bvh(clip: Motion | ClipStream, path: str | Path,
             pose = chunk.pose
             _check_frames(pose, len(stream.joints), f"chunk {chunk.start}:{chunk.stop}")
             rows, (root_pos, *under) = angles.feed(
-                c @ pose.local[:, ix] @ c.T,
+                _file_rotations(pose.local, ix),
                 tuple(translation(pose, b, layout.parents[b]) @ c.T for b in moving),
                 final=chunk.stop >= frames)
             rows = _with_positions(rows.reshape(rows.shape[0], -1), under, moving, order)
             for k in range(0, rows.shape[0], CHUNK_FRAMES):
                 sl = slice(k, k + CHUNK_FRAMES)
                 values = np.concatenate([root_pos[sl], rows[sl]], axis=1) + 0.0
-                fh.write((row_fmt * values.shape[0]) % tuple(values.ravel().tolist()))
+                fh.write(format_rows(values))  # "%.6f" each, by a space, rows by "\n"
             if progress is not None:
                 progress(chunk.stop, frames)
         if angles.emitted != frames:
