@@ -1,5 +1,3 @@
-import sys
+from freewalk.cli import run
 
-from freewalk.cli import main
-
-sys.exit(main())
+run()
