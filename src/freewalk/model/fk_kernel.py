@@ -56,12 +56,24 @@ def _block(b: int, blocks: int, n: int) -> tuple[int, int]:
 def joint_into(j: int, p: int, offsets: FloatArray, local: FloatArray, pos: FloatArray,
                rot: FloatArray) -> None:
     """Joint ``j`` of one row (``local`` (J, 3, 3), ``pos`` (J, 3), ``rot`` (J, 3, 3)) from
-    its parent ``p``: rot_j = rot_p local_j and pos_j = pos_p + rot_p offset_j."""
+    its parent ``p``: rot_j = rot_p local_j and pos_j = pos_p + rot_p offset_j. The joint's
+    local rotation and offset are read once into locals (the stores to ``rot`` could alias
+    them for the compiler, which would read them again for every entry); each entry is the
+    same sum in the same order."""
+    l00, l01, l02 = local[j, 0, 0], local[j, 0, 1], local[j, 0, 2]
+    l10, l11, l12 = local[j, 1, 0], local[j, 1, 1], local[j, 1, 2]
+    l20, l21, l22 = local[j, 2, 0], local[j, 2, 1], local[j, 2, 2]
+    o0, o1, o2 = offsets[j, 0], offsets[j, 1], offsets[j, 2]
     for a in range(3):
         p0, p1, p2 = rot[p, a, 0], rot[p, a, 1], rot[p, a, 2]
-        for b in range(3):
-            rot[j, a, b] = p0 * local[j, 0, b] + p1 * local[j, 1, b] + p2 * local[j, 2, b]
-        pos[j, a] = pos[p, a] + (p0 * offsets[j, 0] + p1 * offsets[j, 1] + p2 * offsets[j, 2])
+        x = pos[p, a] + (p0 * o0 + p1 * o1 + p2 * o2)
+        r0 = p0 * l00 + p1 * l10 + p2 * l20
+        r1 = p0 * l01 + p1 * l11 + p2 * l21
+        r2 = p0 * l02 + p1 * l12 + p2 * l22
+        rot[j, a, 0] = r0
+        rot[j, a, 1] = r1
+        rot[j, a, 2] = r2
+        pos[j, a] = x
 
 
 @jit

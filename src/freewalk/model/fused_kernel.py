@@ -82,9 +82,9 @@ def _pass_block(lo: int, hi: int, knots: FloatArray, scale: FloatArray, curve_t:
         personify_row(reference[r], alpha[r % alpha.shape[0]], beta[r % beta.shape[0]],
                       noise[r % noise.shape[0]], noisy, traj[r])
         # the pelvis once, for the coach legs and the local rotations
-        pelvis_into(traj[r], pelvis, scratch)
-        coach_from_pelvis(traj[r], pelvis, adduction[r], opening[r], turn[r], q[r], thigh,
-                          scratch)
+        ct, st = pelvis_into(traj[r], pelvis, scratch)
+        coach_from_pelvis(traj[r], pelvis, ct, st, adduction[r], opening[r], turn[r], q[r],
+                          thigh, scratch)
         local_from_pelvis(traj[r], pelvis, reference[r], q[r], local[r], pelvis, scratch)
         turn_to(heading[r], local[r, 0], scratch)
         fk_row(parents, offsets, local[r], origin, rel[r], world[r])

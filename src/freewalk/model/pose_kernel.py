@@ -42,7 +42,13 @@ PARALLEL_ROWS = 1024
 def set_axis(axis: int, angle: float, out: FloatArray) -> None:
     """``out`` (3, 3) = the rotation about coordinate ``axis`` by ``angle`` radians
     (:func:`freewalk.model.rotations.axis_rotation`)."""
-    c, s = math.cos(angle), math.sin(angle)
+    set_axis_cs(axis, math.cos(angle), math.sin(angle), out)
+
+
+@jit
+def set_axis_cs(axis: int, c: float, s: float, out: FloatArray) -> None:
+    """:func:`set_axis` given the angle's cosine ``c`` and sine ``s`` (computed once where
+    two rotations share them)."""
     u, v = (axis + 1) % 3, (axis + 2) % 3
     for i in range(3):
         for j in range(3):
@@ -57,7 +63,12 @@ def set_axis(axis: int, angle: float, out: FloatArray) -> None:
 @jit
 def turn_by(m: FloatArray, axis: int, angle: float, scratch: FloatArray) -> None:
     """``m`` = m @ R_axis(angle) in place: column ``axis`` is kept, the other two turn."""
-    c, s = math.cos(angle), math.sin(angle)
+    turn_by_cs(m, axis, math.cos(angle), math.sin(angle), scratch)
+
+
+@jit
+def turn_by_cs(m: FloatArray, axis: int, c: float, s: float, scratch: FloatArray) -> None:
+    """:func:`turn_by` given the angle's cosine ``c`` and sine ``s``."""
     u, v = (axis + 1) % 3, (axis + 2) % 3
     for i in range(3):
         scratch[i] = m[i, u]
@@ -66,11 +77,31 @@ def turn_by(m: FloatArray, axis: int, angle: float, scratch: FloatArray) -> None
 
 
 @jit
-def pelvis_into(row: FloatArray, out: FloatArray, scratch: FloatArray) -> None:
-    """``out`` = Rz(torsion) Rx(-list) Ry(-tilt) of trajectory row ``row`` (degrees)."""
+def same_bits(a: float, b: float) -> bool:
+    """``a`` and ``b`` the same number, the sign of a zero included (NaN never)."""
+    return a == b and math.copysign(1.0, a) == math.copysign(1.0, b)
+
+
+@jit
+def pelvis_into(row: FloatArray, out: FloatArray, scratch: FloatArray) -> tuple[float, float]:
+    """``out`` = Rz(torsion) Rx(-list) Ry(-tilt) of trajectory row ``row`` (degrees).
+    Returns the cosine and sine of -tilt (radians), which the coach legs' thighs share
+    (:func:`coach_from_pelvis`)."""
     set_axis(2, math.radians(row[TORSION]), out)
     turn_by(out, 0, math.radians(-row[LIST]), scratch)
-    turn_by(out, 1, math.radians(-row[TILT]), scratch)
+    tilt = math.radians(-row[TILT])
+    ct, st = math.cos(tilt), math.sin(tilt)
+    turn_by_cs(out, 1, ct, st, scratch)
+    return ct, st
+
+
+@jit
+def same_pelvis(row: FloatArray, other: FloatArray) -> bool:
+    """The pelvis angles (torsion, list, tilt) of trajectory rows ``row`` and ``other`` the
+    same numbers, so that their pelvis rotations are the same (the unpersonified reference of
+    a walker with a neutral personification)."""
+    return (same_bits(row[TORSION], other[TORSION]) and same_bits(row[LIST], other[LIST])
+            and same_bits(row[TILT], other[TILT]))
 
 
 @jit
@@ -97,20 +128,25 @@ def coach_row(row: FloatArray, adduction: float, opening: float, turn: FloatArra
     rotation s c; knee, ankle and toe flexion as they are; inversion 0. ``pelvis``,
     ``thigh`` (3, 3) and ``scratch`` (3,) are scratch (``pelvis`` holds the row's pelvis,
     :func:`pelvis_into`, after it)."""
-    pelvis_into(row, pelvis, scratch)
-    coach_from_pelvis(row, pelvis, adduction, opening, turn, q, thigh, scratch)
+    ct, st = pelvis_into(row, pelvis, scratch)
+    coach_from_pelvis(row, pelvis, ct, st, adduction, opening, turn, q, thigh, scratch)
 
 
 @jit
-def coach_from_pelvis(row: FloatArray, pelvis: FloatArray, adduction: float, opening: float,
-                      turn: FloatArray, q: FloatArray, thigh: FloatArray, scratch: FloatArray
-                      ) -> None:
-    """:func:`coach_row` given the row's pelvis ``pelvis`` (3, 3) (:func:`pelvis_into`), so
-    that a pass computing it once passes it on (:func:`local_from_pelvis`)."""
+def coach_from_pelvis(row: FloatArray, pelvis: FloatArray, ct: float, st: float,
+                      adduction: float, opening: float, turn: FloatArray, q: FloatArray,
+                      thigh: FloatArray, scratch: FloatArray) -> None:
+    """:func:`coach_row` given the row's pelvis ``pelvis`` (3, 3) and the cosine ``ct`` and
+    sine ``st`` of its -tilt (:func:`pelvis_into` returns them), so that a pass computing it
+    once passes it on (:func:`local_from_pelvis`). The thighs share the tilt's and the
+    adduction's sines and cosines (the right leg's adduction is the left's negated: the same
+    cosine, the sine negated, as libm computes them, even and odd)."""
+    add = math.radians(-adduction)
+    ca, sa = math.cos(add), math.sin(add)
     for k in range(2):
         s = SIGN[k]
-        set_axis(1, math.radians(-row[TILT]), thigh)
-        turn_by(thigh, 0, math.radians(-s * adduction), scratch)
+        set_axis_cs(1, ct, st, thigh)
+        turn_by_cs(thigh, 0, ca, s * sa, scratch)
         turn_by(thigh, 1, math.radians(-row[HIP + k]), scratch)
         turn_by(thigh, 2, math.radians(s * opening) + turn[k], scratch)
         # the thigh relative to the pelvis, pelvis^T thigh: only the entries used
@@ -175,7 +211,9 @@ def legs_into(q: FloatArray, local: FloatArray, scratch: FloatArray) -> None:
         set_axis(1, q[k, 3], local[LEG[k]])
         foot = local[FOOT[k]]
         set_axis(1, -q[k, 4], foot)
-        turn_by(foot, 0, -s * q[k, 6], scratch)
+        if q[k, 6] != 0.0:
+            # (no inversion, the coach's: Rx(0) leaves Ry(-ankle) as it is, bit for bit)
+            turn_by(foot, 0, -s * q[k, 6], scratch)
         set_axis(1, -q[k, 5], local[TOEBASE[k]])
 
 
@@ -231,10 +269,16 @@ def local_from_pelvis(row: FloatArray, row_pelvis: FloatArray, reference: FloatA
     for a in range(3):
         for b in range(3):
             out[HIPS, a, b] = row_pelvis[a, b]
-    pelvis_into(reference, pelvis, scratch)
-    for a in range(3):
-        for b in range(3):
-            out[SPINE, a, b] = pelvis[b, a]
+    if same_pelvis(row, reference):
+        # the reference's pelvis is the row's (a neutral personification of the pelvis)
+        for a in range(3):
+            for b in range(3):
+                out[SPINE, a, b] = out[HIPS, b, a]
+    else:
+        pelvis_into(reference, pelvis, scratch)
+        for a in range(3):
+            for b in range(3):
+                out[SPINE, a, b] = pelvis[b, a]
     set_axis(2, math.radians(row[THORAX]), out[CHEST])
     # the Neck turns back by the thorax torsion: Rz(-a) = Rz(a)^T (cos even, sin odd: the
     # same values as computing it, without two more transcendental calls)
