@@ -83,9 +83,11 @@ def _pass_block(lo: int, hi: int, knots: FloatArray, scale: FloatArray, curve_t:
                       noise[r % noise.shape[0]], noisy, traj[r])
         # the pelvis once, for the coach legs and the local rotations
         ct, st = pelvis_into(traj[r], pelvis, scratch)
+        # the coach legs, their thighs relative to the pelvis kept as the UpLeg joints
         coach_from_pelvis(traj[r], pelvis, ct, st, adduction[r], opening[r], turn[r], q[r],
-                          thigh, scratch)
-        local_from_pelvis(traj[r], pelvis, reference[r], q[r], local[r], pelvis, scratch)
+                          thigh, scratch, local[r], True)
+        local_from_pelvis(traj[r], pelvis, reference[r], q[r], local[r], pelvis, scratch,
+                          False)
         turn_to(heading[r], local[r, 0], scratch)
         fk_row(parents, offsets, local[r], origin, rel[r], world[r])
         site_row(site_joint, site_offsets, rel[r], world[r], sites[r])

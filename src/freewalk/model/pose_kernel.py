@@ -129,18 +129,25 @@ def coach_row(row: FloatArray, adduction: float, opening: float, turn: FloatArra
     ``thigh`` (3, 3) and ``scratch`` (3,) are scratch (``pelvis`` holds the row's pelvis,
     :func:`pelvis_into`, after it)."""
     ct, st = pelvis_into(row, pelvis, scratch)
-    coach_from_pelvis(row, pelvis, ct, st, adduction, opening, turn, q, thigh, scratch)
+    coach_from_pelvis(row, pelvis, ct, st, adduction, opening, turn, q, thigh, scratch,
+                      thigh.reshape((1, 3, 3)), False)
 
 
 @jit
 def coach_from_pelvis(row: FloatArray, pelvis: FloatArray, ct: float, st: float,
                       adduction: float, opening: float, turn: FloatArray, q: FloatArray,
-                      thigh: FloatArray, scratch: FloatArray) -> None:
+                      thigh: FloatArray, scratch: FloatArray, uplegs: FloatArray, keep: bool
+                      ) -> None:
     """:func:`coach_row` given the row's pelvis ``pelvis`` (3, 3) and the cosine ``ct`` and
     sine ``st`` of its -tilt (:func:`pelvis_into` returns them), so that a pass computing it
     once passes it on (:func:`local_from_pelvis`). The thighs share the tilt's and the
     adduction's sines and cosines (the right leg's adduction is the left's negated: the same
-    cosine, the sine negated, as libm computes them, even and odd)."""
+    cosine, the sine negated, as libm computes them, even and odd). With ``keep``, the
+    thighs relative to the pelvis, pelvis^T thigh (the UpLeg joints' local rotations, which
+    the angles q[k, :3] describe), go to ``uplegs`` (J, 3, 3) at the UpLeg joints (a local
+    rotations' row, :func:`local_from_pelvis` then keeps them instead of building them
+    again from the angles: three rotations of sines and cosines fewer a leg; the same
+    rotation to about 1e-16)."""
     add = math.radians(-adduction)
     ca, sa = math.cos(add), math.sin(add)
     for k in range(2):
@@ -153,6 +160,11 @@ def coach_from_pelvis(row: FloatArray, pelvis: FloatArray, ct: float, st: float,
         m00, m01 = dot_columns(pelvis, 0, thigh, 0), dot_columns(pelvis, 0, thigh, 1)
         m02, m12 = dot_columns(pelvis, 0, thigh, 2), dot_columns(pelvis, 1, thigh, 2)
         m22 = dot_columns(pelvis, 2, thigh, 2)
+        if keep:
+            j = UPLEG[k]
+            for a in range(3):
+                for b in range(3):
+                    uplegs[j, a, b] = dot_columns(pelvis, a, thigh, b)
         a = math.atan2(-m12, m22)
         b = math.asin(min(max(m02, -1.0), 1.0))
         c = math.atan2(-m01, m00)
@@ -199,15 +211,18 @@ def coach_rows(traj: FloatArray, adduction: FloatArray, opening: FloatArray,
 
 
 @jit
-def legs_into(q: FloatArray, local: FloatArray, scratch: FloatArray) -> None:
-    """One row's leg joints from q (2, 7) radians: UpLeg Rx(-s add) Ry(-flex) Rz(s rot),
-    Leg Ry(knee), Foot Ry(-ankle) Rx(-s inversion), ToeBase Ry(-toe)."""
+def legs_into(q: FloatArray, local: FloatArray, scratch: FloatArray, upleg: bool = True
+              ) -> None:
+    """One row's leg joints from q (2, 7) radians: UpLeg Rx(-s add) Ry(-flex) Rz(s rot)
+    (not without ``upleg``: ``local`` holds them), Leg Ry(knee), Foot Ry(-ankle)
+    Rx(-s inversion), ToeBase Ry(-toe)."""
     for k in range(2):
         s = SIGN[k]
-        up = local[UPLEG[k]]
-        set_axis(0, -s * q[k, 0], up)
-        turn_by(up, 1, -q[k, 1], scratch)
-        turn_by(up, 2, s * q[k, 2], scratch)
+        if upleg:
+            up = local[UPLEG[k]]
+            set_axis(0, -s * q[k, 0], up)
+            turn_by(up, 1, -q[k, 1], scratch)
+            turn_by(up, 2, s * q[k, 2], scratch)
         set_axis(1, q[k, 3], local[LEG[k]])
         foot = local[FOOT[k]]
         set_axis(1, -q[k, 4], foot)
@@ -256,13 +271,17 @@ def local_row(row: FloatArray, reference: FloatArray, q: FloatArray, out: FloatA
 
 @jit
 def local_from_pelvis(row: FloatArray, row_pelvis: FloatArray, reference: FloatArray,
-                      q: FloatArray, out: FloatArray, pelvis: FloatArray, scratch: FloatArray
-                      ) -> None:
+                      q: FloatArray, out: FloatArray, pelvis: FloatArray, scratch: FloatArray,
+                      upleg: bool = True) -> None:
     """:func:`local_row` given the pelvis ``row_pelvis`` (3, 3) of ``row``
     (:func:`pelvis_into`, as :func:`coach_from_pelvis` takes it): computed once by a pass
     that needs it for both. ``pelvis`` (3, 3) may be ``row_pelvis`` itself (it is read
-    first, then used as scratch)."""
+    first, then used as scratch). Without ``upleg`` the UpLeg joints of ``out`` are kept as
+    they are (the coach legs' thighs relative to the pelvis, :func:`coach_from_pelvis`
+    with ``keep``)."""
     for j in range(out.shape[0]):
+        if not upleg and (j == UPLEG[0] or j == UPLEG[1]):
+            continue
         for a in range(3):
             for b in range(3):
                 out[j, a, b] = 1.0 if a == b else 0.0
@@ -288,7 +307,7 @@ def local_from_pelvis(row: FloatArray, row_pelvis: FloatArray, reference: FloatA
     for k in range(2):
         set_axis(1, math.radians(-row[SHOULDER + k]), out[ARM[k]])
         set_axis(1, math.radians(-row[ELBOW + k]), out[FOREARM[k]])
-    legs_into(q, out, scratch)
+    legs_into(q, out, scratch, upleg)
 
 
 @jit
