@@ -199,8 +199,7 @@ def _contacts(on: BoolArray, off: BoolArray, state: SupportState, depth: FloatAr
     k_start = last_index(start, -1)
     use_new = k_start >= 0
     if not lay:
-        return (contact, start, np.where(use_new[..., None, None], np.nan, state.anchors[None]),
-                np.where(use_new, np.nan, state.heading[None]))
+        return (contact, start, *_unlaid(start, use_new, state))
     rows = np.flatnonzero(start)
     new_anchor = np.zeros((*start.shape, 4, 3))
     heading = np.zeros(start.shape)
@@ -214,6 +213,21 @@ def _contacts(on: BoolArray, off: BoolArray, state: SupportState, depth: FloatAr
                        state.anchors[None])
     headings = np.where(use_new, at_frames(heading, pick), state.heading[None])
     return contact, start, anchors, headings
+
+
+def _unlaid(start: BoolArray, use_new: BoolArray, state: SupportState
+            ) -> tuple[FloatArray, FloatArray]:
+    """The anchors (F, ..., 2, 4, 3) and headings (F, ..., 2) without laying any
+    (constraint 0): NaN from a contact's start on, the carried ones before it. In a chunk of
+    one frame whose starting feet have none already (a walk at constraint 0 since their last
+    contact), the carried arrays themselves (no new array of a crowd's anchors a step)."""
+    if start.shape[0] == 1:
+        rows = np.flatnonzero(start)
+        if np.isnan(state.anchors.reshape(-1, 12)[rows]).all() and \
+                np.isnan(state.heading.reshape(-1)[rows]).all():
+            return state.anchors[None], state.heading[None]
+    return (np.where(use_new[..., None, None], np.nan, state.anchors[None]),
+            np.where(use_new, np.nan, state.heading[None]))
 
 
 def _trigger(on: BoolArray, off: BoolArray, carried: BoolArray) -> tuple[BoolArray, BoolArray]:
