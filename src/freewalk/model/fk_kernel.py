@@ -19,11 +19,15 @@ from collections.abc import Callable
 from typing import Any, TypeVar, cast
 
 import numba
+from numba.extending import intrinsic
+from numba.np import arrayobj as _arrayobj
 
 from freewalk.checks import FloatArray, IntArray
 from freewalk.threads import run
 
 F = TypeVar("F", bound=Callable[..., Any])
+ARRAYOBJ: Any = _arrayobj
+"""numba's array model (untyped for the type checker)."""
 
 PARALLEL_ROWS = 1024
 """Rows from which the parallel kernels here pay. A row of forward kinematics costs about
@@ -44,6 +48,31 @@ def parallel_jit(f: F) -> F:
     """:func:`jit` with numba's parallel loops: ``numba.prange`` in ``f`` splits its
     iterations between threads."""
     return cast(F, numba.njit(cache=True, error_model="numpy", parallel=True)(f))
+
+
+@intrinsic
+def _borrowed(typingctx: Any, arr: Any) -> Any:
+    """numba intrinsic of :func:`borrowed`: the array's data, shape and strides in a new
+    array struct whose meminfo (the reference-counted owner) is null."""
+
+    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+        aty = signature.args[0]
+        src = ARRAYOBJ.make_array(aty)(context, builder, value=args[0])
+        out = ARRAYOBJ.make_array(aty)(context, builder)
+        ARRAYOBJ.populate_array(out, data=src.data, shape=src.shape, strides=src.strides,
+                                itemsize=src.itemsize, meminfo=None)
+        return out._getvalue()
+
+    return arr(arr), codegen
+
+
+borrowed = cast(Callable[[FloatArray], FloatArray], _borrowed)
+"""In a compiled function, a view of an array that holds no reference to it: the views
+taken of it (a row, a joint) then cost no reference counting (numba counts each view's
+reference to its owner with an atomic increment and decrement, calls a row function cannot
+inline; in a pass over a crowd tens of them a row, a quarter of the pass). Only for an
+argument of the compiled function (its caller keeps it alive for the call), never for an
+array the function allocates, and never returned."""
 
 
 @jit

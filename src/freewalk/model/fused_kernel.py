@@ -33,7 +33,7 @@ import numba
 import numpy as np
 
 from freewalk.checks import FloatArray, IntArray
-from freewalk.model.fk_kernel import fk_row, jit, parallel_jit, site_row
+from freewalk.model.fk_kernel import borrowed, fk_row, jit, parallel_jit, site_row
 from freewalk.model.personify_kernel import personify_row
 from freewalk.model.pose_kernel import coach_from_pelvis, local_from_pelvis, pelvis_into
 from freewalk.model.trajectories import COLUMNS
@@ -69,7 +69,13 @@ def _pass_block(lo: int, hi: int, knots: FloatArray, scale: FloatArray, curve_t:
                 site_joint: IntArray, site_offsets: FloatArray, reference: FloatArray,
                 traj: FloatArray, q: FloatArray, local: FloatArray, rel: FloatArray,
                 world: FloatArray, sites: FloatArray) -> None:
-    """Rows ``lo`` to ``hi`` of the pass (see the module doc), each with the same scratch."""
+    """Rows ``lo`` to ``hi`` of the pass (see the module doc), each with the same scratch.
+    The arrays a row takes views of are borrowed (:func:`freewalk.model.fk_kernel.borrowed`:
+    their views count no references)."""
+    alpha, beta, noise, turn, heading = (borrowed(alpha), borrowed(beta), borrowed(noise),
+                                         borrowed(turn), borrowed(heading))
+    reference, traj, q, local = borrowed(reference), borrowed(traj), borrowed(q), borrowed(local)
+    rel, world, sites = borrowed(rel), borrowed(world), borrowed(sites)
     kt = np.empty(curve_t.shape[1])
     ky = np.empty(curve_t.shape[1])
     pelvis = np.empty((3, 3))
@@ -143,6 +149,7 @@ def root_rows(traj: FloatArray, h: FloatArray, tj: float, tcp: FloatArray, lane:
     path's frame (``position``, ``heading``:
     :func:`freewalk.paths.frame_kernel.place_in_frame`)."""
     offset = np.empty(3)
+    position, heading, out = borrowed(position), borrowed(heading), borrowed(out)
     for r in range(traj.shape[0]):
         hr = h[r]
         offset[0] = hr * (tj * traj[r, FORWARD])

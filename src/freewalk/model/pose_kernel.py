@@ -162,9 +162,9 @@ def coach_from_pelvis(row: FloatArray, pelvis: FloatArray, ct: float, st: float,
         m22 = dot_columns(pelvis, 2, thigh, 2)
         if keep:
             j = UPLEG[k]
-            for a in range(3):
-                for b in range(3):
-                    uplegs[j, a, b] = dot_columns(pelvis, a, thigh, b)
+            for u in range(3):
+                for v in range(3):
+                    uplegs[j, u, v] = dot_columns(pelvis, u, thigh, v)
         a = math.atan2(-m12, m22)
         b = math.asin(min(max(m02, -1.0), 1.0))
         c = math.atan2(-m01, m00)
