@@ -73,8 +73,9 @@ def _stages(model: WalkerModel, options: WalkOptions, moment: Moment) -> dict[st
     local[..., 0, :, :] = heading @ local[..., 0, :, :]
     rel, world = forward_kinematics(UNIT_SKELETON, local, np.zeros(3))
     sites = root[..., None, :] + h[..., None, None] * site_positions(UNIT_SKELETON, rel, world)
+    positions = root[..., None, :] + h[..., None, None] * rel
     return {"q_coach": q, "local": local, "root": root, "rel": rel, "world": world,
-            "sites": sites}
+            "sites": sites, "positions": positions}
 
 
 def _crowd(style: str, path: str, seed: int) -> Crowd:
@@ -123,7 +124,7 @@ def test_the_fused_pass_splits_between_threads_to_the_bit(monkeypatch: pytest.Mo
     one = predict(crowd.model, crowd.options, moment)
     threads.set_threads(2)
     two = predict(crowd.model, crowd.options, moment)
-    for name in ("q_coach", "local", "root", "rel", "world", "sites"):
+    for name in ("q_coach", "local", "root", "rel", "positions", "world", "sites"):
         assert np.array_equal(getattr(one, name), getattr(two, name))
 
 

@@ -218,14 +218,22 @@ def site_rows(joint: IntArray, offsets: FloatArray, pos: FloatArray, rot: FloatA
 
 
 @jit
+def place_row(rel: FloatArray, root: FloatArray, h: float, out: FloatArray) -> None:
+    """One row's points ``out`` (K, 3) = rel (K, 3) * h + root (3,) (``out`` may be
+    ``rel``)."""
+    for k in range(rel.shape[0]):
+        for a in range(3):
+            out[k, a] = rel[k, a] * h + root[a]
+
+
+@jit
 def _place_block(lo: int, hi: int, rel: FloatArray, root: FloatArray, height: FloatArray,
                  out: FloatArray) -> None:
-    """Rows ``lo`` to ``hi``: out[r, k] = rel[r, k] * height[r] + root[r]."""
+    """Rows ``lo`` to ``hi``: out[r, k] = rel[r, k] * height[r] + root[r]
+    (:func:`place_row`)."""
+    rel, root, out = borrowed(rel), borrowed(root), borrowed(out)
     for r in range(lo, hi):
-        h = height[r]
-        for k in range(rel.shape[1]):
-            for a in range(3):
-                out[r, k, a] = rel[r, k, a] * h + root[r, a]
+        place_row(rel[r], root[r], height[r], out[r])
 
 
 @jit

@@ -33,13 +33,17 @@ import numba
 import numpy as np
 
 from freewalk.checks import FloatArray, IntArray
-from freewalk.model.fk_kernel import borrowed, fk_row, jit, parallel_jit, site_row
+from freewalk.model.fk_kernel import borrowed, fk_row, jit, parallel_jit, place_row, site_row
 from freewalk.model.personify_kernel import personify_row
 from freewalk.model.pose_kernel import coach_from_pelvis, local_from_pelvis, pelvis_into
 from freewalk.model.trajectories import COLUMNS
 from freewalk.model.trajectories.kernel import evaluate_row
 from freewalk.paths.frame_kernel import place_in_frame
 from freewalk.threads import run
+
+FORWARD, LATERAL, VERTICAL = COLUMNS["forward"], COLUMNS["lateral"], COLUMNS["vertical"]
+"""The translations' columns of a packed trajectory row."""
+
 
 PARALLEL_ROWS = 1024
 """Rows from which the parallel pass pays: a row costs a few microseconds (every stage),
@@ -66,9 +70,12 @@ def _pass_block(lo: int, hi: int, knots: FloatArray, scale: FloatArray, curve_t:
                 alpha: FloatArray, beta: FloatArray, noise: FloatArray, noisy: IntArray,
                 adduction: FloatArray, opening: FloatArray, turn: FloatArray,
                 heading: FloatArray, parents: IntArray, offsets: FloatArray,
-                site_joint: IntArray, site_offsets: FloatArray, reference: FloatArray,
+                site_joint: IntArray, site_offsets: FloatArray, h: FloatArray, tj: float,
+                tcp: FloatArray, lane: FloatArray, private: bool, position: FloatArray,
+                ride: bool, rise: FloatArray, up: FloatArray, reference: FloatArray,
                 traj: FloatArray, q: FloatArray, local: FloatArray, rel: FloatArray,
-                world: FloatArray, sites: FloatArray) -> None:
+                world: FloatArray, sites: FloatArray, root: FloatArray, positions: FloatArray
+                ) -> None:
     """Rows ``lo`` to ``hi`` of the pass (see the module doc), each with the same scratch.
     The arrays a row takes views of are borrowed (:func:`freewalk.model.fk_kernel.borrowed`:
     their views count no references)."""
@@ -76,6 +83,9 @@ def _pass_block(lo: int, hi: int, knots: FloatArray, scale: FloatArray, curve_t:
                                          borrowed(turn), borrowed(heading))
     reference, traj, q, local = borrowed(reference), borrowed(traj), borrowed(q), borrowed(local)
     rel, world, sites = borrowed(rel), borrowed(world), borrowed(sites)
+    position, up = borrowed(position), borrowed(up)
+    root, positions = borrowed(root), borrowed(positions)
+    offset = np.empty(3)
     kt = np.empty(curve_t.shape[1])
     ky = np.empty(curve_t.shape[1])
     pelvis = np.empty((3, 3))
@@ -97,6 +107,15 @@ def _pass_block(lo: int, hi: int, knots: FloatArray, scale: FloatArray, curve_t:
         turn_to(heading[r], local[r, 0], scratch)
         fk_row(parents, offsets, local[r], origin, rel[r], world[r])
         site_row(site_joint, site_offsets, rel[r], world[r], sites[r])
+        # the root on the path (5.1 D), raised by the world floor's ride, then the joints and
+        # the sites placed on a body of the row's height
+        root_row(traj[r], h[r], tj, tcp[r], lane[r], private, position[r], heading[r],
+                 offset, root[r])
+        if ride:
+            for a in range(3):
+                root[r, a] = root[r, a] + rise[r] * up[r, a]
+        place_row(rel[r], root[r], h[r], positions[r])
+        place_row(sites[r], root[r], h[r], sites[r])
 
 
 @jit
@@ -106,13 +125,17 @@ def _pass_serial(knots: FloatArray, scale: FloatArray, curve_t: FloatArray,
                  alpha: FloatArray, beta: FloatArray, noise: FloatArray, noisy: IntArray,
                  adduction: FloatArray, opening: FloatArray, turn: FloatArray,
                  heading: FloatArray, parents: IntArray, offsets: FloatArray,
-                 site_joint: IntArray, site_offsets: FloatArray, reference: FloatArray,
+                 site_joint: IntArray, site_offsets: FloatArray, h: FloatArray, tj: float,
+                 tcp: FloatArray, lane: FloatArray, private: bool, position: FloatArray,
+                 ride: bool, rise: FloatArray, up: FloatArray, reference: FloatArray,
                  traj: FloatArray, q: FloatArray, local: FloatArray, rel: FloatArray,
-                 world: FloatArray, sites: FloatArray) -> None:
+                 world: FloatArray, sites: FloatArray, root: FloatArray, positions: FloatArray
+                 ) -> None:
     _pass_block(0, tl.shape[0], knots, scale, curve_t, curve_y, curve_stance, points,
                 shoulder, tl, vr, ds, alpha, beta, noise, noisy, adduction, opening, turn,
-                heading, parents, offsets, site_joint, site_offsets, reference, traj, q,
-                local, rel, world, sites)
+                heading, parents, offsets, site_joint, site_offsets, h, tj, tcp, lane,
+                private, position, ride, rise, up, reference, traj, q, local, rel, world,
+                sites, root, positions)
 
 
 @parallel_jit
@@ -122,45 +145,55 @@ def _pass_parallel(blocks: int, knots: FloatArray, scale: FloatArray, curve_t: F
                    alpha: FloatArray, beta: FloatArray, noise: FloatArray, noisy: IntArray,
                    adduction: FloatArray, opening: FloatArray, turn: FloatArray,
                    heading: FloatArray, parents: IntArray, offsets: FloatArray,
-                   site_joint: IntArray, site_offsets: FloatArray, reference: FloatArray,
+                   site_joint: IntArray, site_offsets: FloatArray, h: FloatArray, tj: float,
+                   tcp: FloatArray, lane: FloatArray, private: bool, position: FloatArray,
+                   ride: bool, rise: FloatArray, up: FloatArray, reference: FloatArray,
                    traj: FloatArray, q: FloatArray, local: FloatArray, rel: FloatArray,
-                   world: FloatArray, sites: FloatArray) -> None:
+                   world: FloatArray, sites: FloatArray, root: FloatArray,
+                   positions: FloatArray) -> None:
     n = tl.shape[0]
     for b in numba.prange(blocks):
         lo, hi = b * n // blocks, (b + 1) * n // blocks
         _pass_block(lo, hi, knots, scale, curve_t, curve_y, curve_stance, points, shoulder,
                     tl, vr, ds, alpha, beta, noise, noisy, adduction, opening, turn,
-                    heading, parents, offsets, site_joint, site_offsets, reference, traj, q,
-                    local, rel, world, sites)
+                    heading, parents, offsets, site_joint, site_offsets, h, tj, tcp, lane,
+                    private, position, ride, rise, up, reference, traj, q, local, rel,
+                    world, sites, root, positions)
 
 
-FORWARD, LATERAL, VERTICAL = COLUMNS["forward"], COLUMNS["lateral"], COLUMNS["vertical"]
-"""The translations' columns of a packed trajectory row."""
+@jit
+def root_row(traj: FloatArray, hr: float, tj: float, tcp: float, lane: float, private: bool,
+             position: FloatArray, heading: FloatArray, offset: FloatArray, out: FloatArray
+             ) -> None:
+    """One row's root in the world (5.1 D), ``out`` (3,): the personified translations
+    ``traj`` (a packed row: forward, lateral, vertical, in leg lengths ``tj`` of the unit
+    skeleton) of a body of height ``hr``, raised by TcP ``tcp`` (a fraction of H) on a public
+    path (not on a private one, whose floor is TcP below it) and moved ``lane`` metres to the
+    left, placed in the path's frame (``position``, ``heading``:
+    :func:`freewalk.paths.frame_kernel.place_in_frame`); ``offset`` (3,) is scratch."""
+    offset[0] = hr * (tj * traj[FORWARD])
+    offset[1] = hr * (tj * traj[LATERAL]) + lane
+    offset[2] = hr * (tcp + tj * traj[VERTICAL])
+    if private:
+        offset[2] -= tcp * hr
+    place_in_frame(position, heading, offset, out)
 
 
 @jit
 def root_rows(traj: FloatArray, h: FloatArray, tj: float, tcp: FloatArray, lane: FloatArray,
               private: bool, position: FloatArray, heading: FloatArray, out: FloatArray
               ) -> None:
-    """The root in the world (5.1 D), ``out`` (N, 3): the personified translations ``traj``
-    (forward, lateral, vertical, in leg lengths ``tj`` of the unit skeleton) of a body of
-    height ``h``, raised by TcP ``tcp`` (fractions of H) on a public path (not on a private
-    one, whose floor is TcP below it) and moved ``lane`` metres to the left, placed in the
-    path's frame (``position``, ``heading``:
-    :func:`freewalk.paths.frame_kernel.place_in_frame`)."""
+    """The root in the world (5.1 D) of every row, ``out`` (N, 3) (:func:`root_row`; the
+    pass places it so itself)."""
     offset = np.empty(3)
-    position, heading, out = borrowed(position), borrowed(heading), borrowed(out)
+    traj, position, heading, out = (borrowed(traj), borrowed(position), borrowed(heading),
+                                    borrowed(out))
     for r in range(traj.shape[0]):
-        hr = h[r]
-        offset[0] = hr * (tj * traj[r, FORWARD])
-        offset[1] = hr * (tj * traj[r, LATERAL]) + lane[r]
-        offset[2] = hr * (tcp[r] + tj * traj[r, VERTICAL])
-        if private:
-            offset[2] -= tcp[r] * hr
-        place_in_frame(position[r], heading[r], offset, out[r])
+        root_row(traj[r], h[r], tj, tcp[r], lane[r], private, position[r], heading[r],
+                 offset, out[r])
 
 
-def pass_rows(*args: FloatArray | IntArray) -> None:
+def pass_rows(*args: FloatArray | IntArray | float | bool) -> None:
     """Every row of the pass, serially or split between threads (:func:`freewalk.threads.run`;
     the arguments of :func:`_pass_serial`)."""
-    run(_pass_serial, _pass_parallel, args[7].shape[0], PARALLEL_ROWS, *args)
+    run(_pass_serial, _pass_parallel, np.shape(args[7])[0], PARALLEL_ROWS, *args)

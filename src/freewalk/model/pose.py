@@ -200,7 +200,11 @@ class Posed(NamedTuple):
     world: FloatArray
     """(..., J, 3, 3) world joint orientations."""
     sites: FloatArray
-    """(..., 8, 3) the support sites relative to the root."""
+    """(..., 8, 3) the support sites in the world."""
+    root: FloatArray
+    """(..., 3) the root in the world (5.1 D)."""
+    positions: FloatArray
+    """(..., J, 3) the joints in the world: root + H rel."""
 
 
 _SKELETON_ROWS: dict[int, tuple[Skeleton, tuple[IntArray, FloatArray, IntArray, FloatArray]]] = {}
@@ -225,7 +229,9 @@ def _skeleton_rows(skeleton: Skeleton) -> tuple[IntArray, FloatArray, IntArray, 
 def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
           stance: ArrayLike, alpha: FloatArray, beta: FloatArray, noise: FloatArray,
           noisy: IntArray, lcr_width: ArrayLike, foot_angle: ArrayLike, sway: ArrayLike,
-          turn: ArrayLike, heading: FloatArray) -> Posed:
+          turn: ArrayLike, heading: FloatArray, height: ArrayLike, tcp: ArrayLike,
+          lane: ArrayLike, private: bool, position: FloatArray, up: FloatArray,
+          rise: ArrayLike | None = None) -> Posed:
     """The prediction's pass (5.1 A-D) in one compiled kernel over the batch
     (:mod:`freewalk.model.fused_kernel`): the trajectories at left-leg time ``t`` (t%), VR
     ``vr`` (the gait's VR shape) and Ds% ``stance`` (:func:`freewalk.model.trajectories.evaluate`),
@@ -236,8 +242,13 @@ def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
     trunk on the reference pelvis (:func:`local_rotations`) and the pelvis turned by
     ``heading`` (..., 3, 3), then forward kinematics from the origin
     (:func:`freewalk.model.skeleton.forward_kinematics`) and the support sites
-    (:func:`freewalk.model.skeleton.site_positions`). The same values as those functions
-    called one after the other."""
+    (:func:`freewalk.model.skeleton.site_positions`), and the root on the path (5.1 D:
+    :func:`freewalk.model.fused_kernel.root_row`; bodies of ``height`` metres, TcP ``tcp``,
+    ``lane`` metres to the left, ``private`` or public, the path's frame at ``position``
+    (..., 3) turned by ``heading``, raised by ``rise`` metres along ``up`` (..., 3) where a
+    world floor carries the body) with the joints and sites placed on it
+    (:func:`freewalk.model.skeleton.placed`). The same values as those functions called one
+    after the other."""
     from freewalk.model import fused_kernel  # numba loads on first use
     from freewalk.model.personify import table_rows
 
@@ -246,7 +257,10 @@ def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
     yaw = np.asarray(turn, dtype=np.float64)
     shape = np.broadcast_shapes(shape_of(t), shape_of(vr), shape_of(stance), heading.shape[:-2],
                                 a.shape[:-1], b.shape[:-1], nz.shape[:-1], yaw.shape[:-1],
-                                shape_of(lcr_width), shape_of(foot_angle), shape_of(sway))
+                                shape_of(lcr_width), shape_of(foot_angle), shape_of(sway),
+                                shape_of(height), shape_of(tcp), shape_of(lane),
+                                position.shape[:-1], up.shape[:-1],
+                                () if rise is None else shape_of(rise))
     n = math.prod(shape)
 
     def rows(x: ArrayLike, tail: tuple[int, ...] = ()) -> FloatArray:
@@ -261,12 +275,17 @@ def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
     rel = np.empty((*shape, joints, 3))
     world = np.empty((*shape, joints, 3, 3))
     sites = np.empty((*shape, site_joint.shape[0], 3))
+    root = np.empty((*shape, 3))
+    positions = np.empty((*shape, joints, 3))
     fused_kernel.pass_rows(
         *packed(table), rows(t), rows(vr), rows(stance), table_rows(a, shape),
         table_rows(b, shape), table_rows(nz, shape), noisy,
         rows(hip_adduction(skeleton, np.asarray(lcr_width), sway)), rows(foot_angle),
         rows(yaw, (2,)), rows(heading, (3, 3)), parents, offsets, site_joint, site_offsets,
-        reference.reshape(n, N_COLUMNS), traj.reshape(n, N_COLUMNS), q.reshape(n, 2, 7),
-        local.reshape(n, joints, 3, 3), rel.reshape(n, joints, 3),
-        world.reshape(n, joints, 3, 3), sites.reshape(n, -1, 3))
-    return Posed(reference, traj, q, local, rel, world, sites)
+        rows(height), skeleton.leg_length, rows(tcp), rows(lane), private,
+        rows(position, (3,)), rise is not None, rows(0.0 if rise is None else rise),
+        rows(up, (3,)), reference.reshape(n, N_COLUMNS), traj.reshape(n, N_COLUMNS),
+        q.reshape(n, 2, 7), local.reshape(n, joints, 3, 3), rel.reshape(n, joints, 3),
+        world.reshape(n, joints, 3, 3), sites.reshape(n, -1, 3), root.reshape(n, 3),
+        positions.reshape(n, joints, 3))
+    return Posed(reference, traj, q, local, rel, world, sites, root, positions)

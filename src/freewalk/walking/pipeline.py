@@ -54,15 +54,17 @@ def pose_at(model: WalkerModel, options: WalkOptions, moment: Moment,
         return np.asarray(a) if frames else np.asarray(a)[0]
 
     local, root, rel, world, sites = pred.local, pred.root, pred.rel, pred.world, pred.sites
+    positions = pred.positions
     if options.constraint != 0:
         set_legs(local, own(corr.q))
         root = root + own(corr.dz)[..., None] * pred.frame.up
         # only the legs changed: recompute their joints
         forward_kinematics(UNIT_SKELETON, local, np.zeros(3), (rel, world, LEG_CHAIN))
         sites = placed(site_positions(UNIT_SKELETON, rel, world), root, pred.heights)
+        positions = placed(rel, root, pred.heights)
     pose = Pose(
         time=np.asarray(moment.time, dtype=np.float64),
-        positions=placed(rel, root, pred.heights),
+        positions=positions,
         rotations=world, local=local, sites=sites, phase=pred.cycle.phase,
         support=pred.cycle.support, double_support=pred.cycle.double_support,
         gait=moment.gait, contact=own(corr.contact).astype(bool),
@@ -85,5 +87,6 @@ def _frames_first(pred: Prediction) -> Prediction:
         pred, time=np.asarray(pred.time).reshape(1), heights=lift(pred.heights),
         cycle=type(pred.cycle)(*(lift(a) for a in pred.cycle)), stance=lift(pred.stance),
         q_coach=lift(pred.q_coach), local=lift(pred.local), root=lift(pred.root),
-        rel=lift(pred.rel), world=lift(pred.world), sites=lift(pred.sites), arc=lift(pred.arc),
+        rel=lift(pred.rel), positions=lift(pred.positions), world=lift(pred.world),
+        sites=lift(pred.sites), arc=lift(pred.arc),
         floor=floor)

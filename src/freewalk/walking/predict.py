@@ -18,8 +18,7 @@ from freewalk.model.floor import Floor, LevelFloor
 from freewalk.model.motor import LEG_FRACTION, Gait
 from freewalk.model.personify import noise_table
 from freewalk.model.pose import posed
-from freewalk.model.rows import as_rows, shape_of
-from freewalk.model.skeleton import JOINT_INDEX, make_skeleton, placed
+from freewalk.model.skeleton import JOINT_INDEX, make_skeleton
 from freewalk.model.trajectories import ControlTable
 from freewalk.paths import LinePath, PathFrame
 from freewalk.walking.adapt import Adaptation, primary_adaptation
@@ -64,6 +63,8 @@ class Prediction:
     """(..., 3) world position of the root, metres."""
     rel: FloatArray
     """(..., 21, 3) joint positions relative to the root, for H = 1 m."""
+    positions: FloatArray
+    """(..., 21, 3) world joint positions of the coach's pose, metres: root + H rel."""
     world: FloatArray
     """(..., 21, 3, 3) world joint orientations."""
     sites: FloatArray
@@ -101,17 +102,18 @@ def predict(model: WalkerModel, options: WalkOptions, moment: Moment,
                                 heading.shape[:-2], alpha.shape[:-1])
     noise, noisy = noise_table(person.packed("noise_amplitude"), moment.noise_clock,
                                model.seeds[sel], shape)
+    # the world floor's height under the body, which it rides on (constraint 5)
+    rise = _ride(options.floor, frame) if options.floor is not None and options.public_path \
+        else None
     # 5.1 A-D in one compiled pass: trajectories, personification, coach legs, local
-    # rotations with the pelvis on the path's heading, forward kinematics, sites
+    # rotations with the pelvis on the path's heading, forward kinematics, sites, the root on
+    # the path and the joints and sites placed on it
     done = posed(UNIT_SKELETON, model.table, moment.t_pct, gait.vr_shape, gait.stance_fraction,
                  alpha, beta, noise, noisy, gait.lcr_width, gait.foot_angle, adapt.sway, turn,
-                 heading)
-    root = _root(done.traj, h, adapt.tcp, options.lane[sel], not options.public_path, frame,
-                 heading)
-    if options.floor is not None and options.public_path:
-        root = root + _ride(options.floor, frame)[..., None] * frame.up
+                 heading, h, adapt.tcp, options.lane[sel], not options.public_path,
+                 frame.position, frame.up, rise)
     q_coach, local, rel, world = done.q, done.local, done.rel, done.world
-    sites = placed(done.sites, root, h)
+    root, sites = done.root, done.sites
     floor: Floor
     if options.floor is not None:
         floor = options.floor
@@ -123,25 +125,8 @@ def predict(model: WalkerModel, options: WalkOptions, moment: Moment,
         time=np.asarray(moment.time, dtype=np.float64),
         heights=np.broadcast_to(h, np.shape(arc)), cycle=cycle,
         stance=np.broadcast_to(gait.stance_fraction, np.shape(arc)), q_coach=q_coach,
-        local=local, root=root, rel=rel, world=world, sites=sites, frame=frame,
-        arc=np.asarray(arc, dtype=np.float64), floor=floor)
-
-
-def _root(traj: FloatArray, h: FloatArray, tcp: FloatArray, lane: FloatArray, private: bool,
-          frame: PathFrame, heading: FloatArray) -> FloatArray:
-    """(..., 3) the root on the path (5.1 D): the personified translations ``traj`` of bodies
-    of heights ``h`` raised by TcP ``tcp`` on a public path, ``lane`` metres to the left, in
-    the path's frame (compiled: :func:`freewalk.model.fused_kernel.root_rows`)."""
-    from freewalk.model import fused_kernel  # numba loads on first use
-
-    shape = np.broadcast_shapes(traj.shape[:-1], shape_of(h), shape_of(tcp), shape_of(lane),
-                                heading.shape[:-2])
-    root = np.empty((*shape, 3))
-    fused_kernel.root_rows(as_rows(traj, shape, (traj.shape[-1],)), as_rows(h, shape),
-                           UNIT_SKELETON.leg_length, as_rows(tcp, shape), as_rows(lane, shape),
-                           private, as_rows(frame.position, shape, (3,)),
-                           as_rows(heading, shape, (3, 3)), root.reshape(-1, 3))
-    return root
+        local=local, root=root, rel=rel, positions=done.positions, world=world, sites=sites,
+        frame=frame, arc=np.asarray(arc, dtype=np.float64), floor=floor)
 
 
 def adaptation(table: ControlTable, gait: Gait, person: Personification) -> Adaptation:
