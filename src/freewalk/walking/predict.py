@@ -100,8 +100,8 @@ def predict(model: WalkerModel, options: WalkOptions, moment: Moment,
     alpha, beta = person.packed("alpha"), person.packed("beta")
     shape = np.broadcast_shapes(np.shape(moment.t_pct), np.shape(gait.vr_shape),
                                 heading.shape[:-2], alpha.shape[:-1])
-    noise, noisy = noise_table(person.packed("noise_amplitude"), moment.noise_clock,
-                               model.seeds[sel], shape)
+    noise, noisy = noise_table(person.packed("noise_amplitude") if person.noisy else None,
+                               moment.noise_clock, model.seeds[sel], shape)
     # the world floor's height under the body, which it rides on (constraint 5)
     rise = _ride(options.floor, frame) if options.floor is not None and options.public_path \
         else None

@@ -109,8 +109,18 @@ class Personification:
         return clock_views(self.noise_rate_table())
 
     def noise_rate_table(self) -> FloatArray:
-        """d tau / dt of every column's noise clock, (..., 19)."""
+        """d tau / dt of every column's noise clock, (..., 19) (computed once per record:
+        a crowd's step reads it for a personification that has not moved)."""
+        return self._noise_rates
+
+    @cached_property
+    def _noise_rates(self) -> FloatArray:
         return np.asarray(1.0 / self.tables["noise_smoothing"])
+
+    @cached_property
+    def noisy(self) -> bool:
+        """Whether any walker has noise on any trajectory (4.2: an amplitude above 0)."""
+        return bool((self.tables["noise_amplitude"] > 0).any())
 
 
 def clock_views(table: FloatArray) -> dict[str, FloatArray]:

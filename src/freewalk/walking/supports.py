@@ -178,9 +178,12 @@ def _rest_on(x: FloatArray, ground: FloatArray) -> FloatArray:
 
 
 def last_index(flags: BoolArray, initial: int) -> IntArray:
-    """Running index of the last frame (axis 0) where ``flags`` held; ``initial`` before."""
+    """Running index of the last frame (axis 0) where ``flags`` held; ``initial`` before
+    (in a chunk of one frame, 0 where they hold: a crowd's step runs no accumulation)."""
     idx = np.arange(flags.shape[0]).reshape((-1,) + (1,) * (flags.ndim - 1))
     marks = np.where(flags, idx, initial)
+    if flags.shape[0] == 1:
+        return np.asarray(marks)
     return np.asarray(np.maximum.accumulate(marks, axis=0))
 
 
@@ -398,7 +401,9 @@ def _requests(depth: FloatArray, in_support: BoolArray, phases: bool
     ``phases`` the contact is the support state."""
     if phases:
         return in_support, ~in_support
-    on = ((depth > -LIFT) & in_support[..., None]).any(axis=-1)
+    near = depth > -LIFT
+    # (any of the four points: three ORs, a quarter of numpy's reduction over an axis of 4)
+    on = (near[..., 0] | near[..., 1] | near[..., 2] | near[..., 3]) & in_support
     return np.asarray(on), ~in_support
 
 
