@@ -207,6 +207,8 @@ class Posed(NamedTuple):
     """(..., J, 3) the joints in the world: root + H rel."""
 
 
+_NO_RISE, _NO_UP = np.zeros(1), np.zeros((1, 3))
+"""The pass's rise and up without a world floor to ride (never read)."""
 _SKELETON_ROWS: dict[int, tuple[Skeleton, tuple[IntArray, FloatArray, IntArray, FloatArray]]] = {}
 
 
@@ -283,8 +285,9 @@ def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
         rows(hip_adduction(skeleton, np.asarray(lcr_width), sway)), rows(foot_angle),
         rows(yaw, (2,)), rows(heading, (3, 3)), parents, offsets, site_joint, site_offsets,
         rows(height), skeleton.leg_length, rows(tcp), rows(lane), private,
-        rows(position, (3,)), rise is not None, rows(0.0 if rise is None else rise),
-        rows(up, (3,)), reference.reshape(n, N_COLUMNS), traj.reshape(n, N_COLUMNS),
+        rows(position, (3,)), rise is not None, _NO_RISE if rise is None else rows(rise),
+        _NO_UP if rise is None else rows(up, (3,)),
+        reference.reshape(n, N_COLUMNS), traj.reshape(n, N_COLUMNS),
         q.reshape(n, 2, 7), local.reshape(n, joints, 3, 3), rel.reshape(n, joints, 3),
         world.reshape(n, joints, 3, 3), sites.reshape(n, -1, 3), root.reshape(n, 3),
         positions.reshape(n, joints, 3))

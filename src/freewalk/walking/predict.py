@@ -123,10 +123,18 @@ def predict(model: WalkerModel, options: WalkOptions, moment: Moment,
                                                      else adapt.tcp * h))
     return Prediction(
         time=np.asarray(moment.time, dtype=np.float64),
-        heights=np.broadcast_to(h, np.shape(arc)), cycle=cycle,
-        stance=np.broadcast_to(gait.stance_fraction, np.shape(arc)), q_coach=q_coach,
+        heights=_shaped(h, np.shape(arc)), cycle=cycle,
+        stance=_shaped(gait.stance_fraction, np.shape(arc)), q_coach=q_coach,
         local=local, root=root, rel=rel, positions=done.positions, world=world, sites=sites,
         frame=frame, arc=np.asarray(arc, dtype=np.float64), floor=floor)
+
+
+def _shaped(a: FloatArray, shape: tuple[int, ...]) -> FloatArray:
+    """``a`` broadcast to ``shape`` (itself when it has that shape: a step of one walker
+    skips numpy's broadcasting checks)."""
+    if isinstance(a, np.ndarray) and a.shape == shape:
+        return a
+    return np.broadcast_to(a, shape)
 
 
 def adaptation(table: ControlTable, gait: Gait, person: Personification) -> Adaptation:

@@ -244,7 +244,8 @@ def _trigger(on: BoolArray, off: BoolArray, carried: BoolArray) -> tuple[BoolArr
     start = np.empty(on.shape, dtype=bool)
     supports_kernel.contact_rows(
         np.ascontiguousarray(on).reshape(frames, -1), np.ascontiguousarray(off).reshape(frames, -1),
-        np.ascontiguousarray(np.broadcast_to(carried, on.shape[1:])).reshape(-1),
+        np.ascontiguousarray(carried if carried.shape == on.shape[1:]
+                             else np.broadcast_to(carried, on.shape[1:])).reshape(-1),
         contact.reshape(frames, -1), start.reshape(frames, -1))
     return contact, start
 
@@ -426,6 +427,7 @@ def _active_support(depth: FloatArray, contact: BoolArray, lost: BoolArray, phas
     supports_kernel.active_rows(
         np.ascontiguousarray(depth, dtype=np.float64).reshape(-1, 4),
         np.ascontiguousarray(contact).reshape(-1),
-        np.ascontiguousarray(np.broadcast_to(lost, depth.shape)).reshape(-1, 4), phases,
+        np.ascontiguousarray(lost if lost.shape == depth.shape
+                             else np.broadcast_to(lost, depth.shape)).reshape(-1, 4), phases,
         LIFT, out.reshape(-1))
     return out
