@@ -16,7 +16,7 @@ int64, ``offsets`` (J, 3), local rotations ``local`` (N, J, 3, 3), root position
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any, TypeVar, cast
+from typing import TYPE_CHECKING, Any, TypeVar, cast
 
 import numba
 from numba.extending import intrinsic
@@ -26,6 +26,7 @@ from freewalk.checks import FloatArray, IntArray
 from freewalk.threads import run
 
 F = TypeVar("F", bound=Callable[..., Any])
+A = TypeVar("A", FloatArray, IntArray)
 ARRAYOBJ: Any = _arrayobj
 """numba's array model (untyped for the type checker)."""
 
@@ -66,13 +67,18 @@ def _borrowed(typingctx: Any, arr: Any) -> Any:
     return arr(arr), codegen
 
 
-borrowed = cast(Callable[[FloatArray], FloatArray], _borrowed)
+if TYPE_CHECKING:
+    def borrowed(arr: A) -> A:
+        """(the type checker's view of the intrinsic below)"""
+else:
+    borrowed = _borrowed
 """In a compiled function, a view of an array that holds no reference to it: the views
-taken of it (a row, a joint) then cost no reference counting (numba counts each view's
-reference to its owner with an atomic increment and decrement, calls a row function cannot
-inline; in a pass over a crowd tens of them a row, a quarter of the pass). Only for an
-argument of the compiled function (its caller keeps it alive for the call), never for an
-array the function allocates, and never returned."""
+taken of it (a row, a joint) and the calls it is passed to then count no references (numba
+counts each view's and each call's reference to the array's owner with an atomic increment
+and decrement, around every call of a function it does not inline; in a pass over a crowd,
+tens of them a row, a fifth of the step). Only for an argument of the compiled function (its
+caller keeps it alive for the call), never for an array the function allocates, and never
+returned."""
 
 
 @jit

@@ -74,24 +74,30 @@ def _pass_block(lo: int, hi: int, knots: FloatArray, scale: FloatArray, curve_t:
                 tcp: FloatArray, lane: FloatArray, private: bool, position: FloatArray,
                 ride: bool, rise: FloatArray, up: FloatArray, reference: FloatArray,
                 traj: FloatArray, q: FloatArray, local: FloatArray, rel: FloatArray,
-                world: FloatArray, sites: FloatArray, root: FloatArray, positions: FloatArray
-                ) -> None:
-    """Rows ``lo`` to ``hi`` of the pass (see the module doc), each with the same scratch.
-    The arrays a row takes views of are borrowed (:func:`freewalk.model.fk_kernel.borrowed`:
-    their views count no references)."""
-    alpha, beta, noise, turn, heading = (borrowed(alpha), borrowed(beta), borrowed(noise),
-                                         borrowed(turn), borrowed(heading))
+                world: FloatArray, sites: FloatArray, root: FloatArray, positions: FloatArray,
+                curves: FloatArray, mats: FloatArray, vecs: FloatArray) -> None:
+    """Rows ``lo`` to ``hi`` of the pass (see the module doc), each with the same scratch:
+    ``curves`` (2, P) one curve's control points, ``mats`` (2, 3, 3) and ``vecs`` (3, 3),
+    allocated by the caller. Every array is borrowed
+    (:func:`freewalk.model.fk_kernel.borrowed`: its views and the row functions it is passed
+    to count no references)."""
+    knots, scale, curve_t, curve_y = (borrowed(knots), borrowed(scale), borrowed(curve_t),
+                                      borrowed(curve_y))
+    curve_stance, points, shoulder = borrowed(curve_stance), borrowed(points), borrowed(shoulder)
+    alpha, beta, noise, noisy = borrowed(alpha), borrowed(beta), borrowed(noise), borrowed(noisy)
+    turn, heading = borrowed(turn), borrowed(heading)
+    parents, offsets = borrowed(parents), borrowed(offsets)
+    site_joint, site_offsets = borrowed(site_joint), borrowed(site_offsets)
     reference, traj, q, local = borrowed(reference), borrowed(traj), borrowed(q), borrowed(local)
     rel, world, sites = borrowed(rel), borrowed(world), borrowed(sites)
     position, up = borrowed(position), borrowed(up)
     root, positions = borrowed(root), borrowed(positions)
-    offset = np.empty(3)
-    kt = np.empty(curve_t.shape[1])
-    ky = np.empty(curve_t.shape[1])
-    pelvis = np.empty((3, 3))
-    thigh = np.empty((3, 3))
-    scratch = np.empty(3)
-    origin = np.zeros(3)
+    curves, mats, vecs = borrowed(curves), borrowed(mats), borrowed(vecs)
+    kt, ky = curves[0], curves[1]
+    pelvis, thigh = mats[0], mats[1]
+    scratch, origin, offset = vecs[0], vecs[1], vecs[2]
+    for a in range(3):
+        origin[a] = 0.0
     for r in range(lo, hi):
         evaluate_row(knots, scale, curve_t, curve_y, curve_stance, points, shoulder, tl[r],
                      vr[r], ds[r], kt, ky, reference[r])
@@ -135,7 +141,8 @@ def _pass_serial(knots: FloatArray, scale: FloatArray, curve_t: FloatArray,
                 shoulder, tl, vr, ds, alpha, beta, noise, noisy, adduction, opening, turn,
                 heading, parents, offsets, site_joint, site_offsets, h, tj, tcp, lane,
                 private, position, ride, rise, up, reference, traj, q, local, rel, world,
-                sites, root, positions)
+                sites, root, positions, np.empty((2, curve_t.shape[1])), np.empty((2, 3, 3)),
+                np.empty((3, 3)))
 
 
 @parallel_jit
@@ -158,7 +165,8 @@ def _pass_parallel(blocks: int, knots: FloatArray, scale: FloatArray, curve_t: F
                     tl, vr, ds, alpha, beta, noise, noisy, adduction, opening, turn,
                     heading, parents, offsets, site_joint, site_offsets, h, tj, tcp, lane,
                     private, position, ride, rise, up, reference, traj, q, local, rel,
-                    world, sites, root, positions)
+                    world, sites, root, positions, np.empty((2, curve_t.shape[1])),
+                    np.empty((2, 3, 3)), np.empty((3, 3)))
 
 
 @jit
