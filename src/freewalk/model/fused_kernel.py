@@ -98,11 +98,14 @@ def _pass_block(lo: int, hi: int, knots: FloatArray, scale: FloatArray, curve_t:
     scratch, origin, offset = vecs[0], vecs[1], vecs[2]
     for a in range(3):
         origin[a] = 0.0
+    # a table of one row is every row's (r % 1 = 0; else r % N = r): no division a row
+    each_alpha, each_beta, each_noise = alpha.shape[0] > 1, beta.shape[0] > 1, noise.shape[0] > 1
     for r in range(lo, hi):
         evaluate_row(knots, scale, curve_t, curve_y, curve_stance, points, shoulder, tl[r],
                      vr[r], ds[r], kt, ky, reference[r])
-        personify_row(reference[r], alpha[r % alpha.shape[0]], beta[r % beta.shape[0]],
-                      noise[r % noise.shape[0]], noisy, traj[r])
+        personify_row(reference[r], alpha[r if each_alpha else 0],
+                      beta[r if each_beta else 0], noise[r if each_noise else 0], noisy,
+                      traj[r])
         # the pelvis once, for the coach legs and the local rotations
         ct, st = pelvis_into(traj[r], pelvis, scratch)
         # the coach legs, their thighs relative to the pelvis kept as the UpLeg joints

@@ -32,8 +32,10 @@ def advance_rows(dt: float, t: FloatArray, fc0: FloatArray, fc1: FloatArray,
         t_out[r] = trapezoid(t[r], fc0[r], fc1[r], dt)
         rel_out[r] = trapezoid(d_rel[r], vr0[r], vr1[r], dt)
         pers_out[r] = trapezoid(d_pers[r], vp0[r], vp1[r], dt)
+    # a table of one row is every row's (r % 1 = 0; else r % N = r): no division a row
+    each_a, each_b, each_c = noise.shape[0] > 1, rate0.shape[0] > 1, rate1.shape[0] > 1
     for r in range(noise_out.shape[0]):
-        a, b, c = r % noise.shape[0], r % rate0.shape[0], r % rate1.shape[0]
+        a, b, c = r if each_a else 0, r if each_b else 0, r if each_c else 0
         for k in range(noise_out.shape[1]):
             noise_out[r, k] = trapezoid(noise[a, k], rate0[b, k], rate1[c, k], dt)
 
