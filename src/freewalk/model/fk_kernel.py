@@ -16,14 +16,19 @@ int64, ``offsets`` (J, 3), local rotations ``local`` (N, J, 3, 3), root position
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any, TypeVar, cast
+from typing import TYPE_CHECKING, Any, TypeVar, cast
 
 import numba
+from numba.extending import intrinsic
+from numba.np import arrayobj as _arrayobj
 
 from freewalk.checks import FloatArray, IntArray
 from freewalk.threads import run
 
 F = TypeVar("F", bound=Callable[..., Any])
+A = TypeVar("A", FloatArray, IntArray)
+ARRAYOBJ: Any = _arrayobj
+"""numba's array model (untyped for the type checker)."""
 
 PARALLEL_ROWS = 1024
 """Rows from which the parallel kernels here pay. A row of forward kinematics costs about
@@ -46,6 +51,36 @@ def parallel_jit(f: F) -> F:
     return cast(F, numba.njit(cache=True, error_model="numpy", parallel=True)(f))
 
 
+@intrinsic
+def _borrowed(typingctx: Any, arr: Any) -> Any:
+    """numba intrinsic of :func:`borrowed`: the array's data, shape and strides in a new
+    array struct whose meminfo (the reference-counted owner) is null."""
+
+    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+        aty = signature.args[0]
+        src = ARRAYOBJ.make_array(aty)(context, builder, value=args[0])
+        out = ARRAYOBJ.make_array(aty)(context, builder)
+        ARRAYOBJ.populate_array(out, data=src.data, shape=src.shape, strides=src.strides,
+                                itemsize=src.itemsize, meminfo=None)
+        return out._getvalue()
+
+    return arr(arr), codegen
+
+
+if TYPE_CHECKING:
+    def borrowed(arr: A) -> A:
+        """(the type checker's view of the intrinsic below)"""
+else:
+    borrowed = _borrowed
+"""In a compiled function, a view of an array that holds no reference to it: the views
+taken of it (a row, a joint) and the calls it is passed to then count no references (numba
+counts each view's and each call's reference to the array's owner with an atomic increment
+and decrement, around every call of a function it does not inline; in a pass over a crowd,
+tens of them a row, a fifth of the step). Only for an argument of the compiled function (its
+caller keeps it alive for the call), never for an array the function allocates, and never
+returned."""
+
+
 @jit
 def _block(b: int, blocks: int, n: int) -> tuple[int, int]:
     """Rows [lo, hi) of block ``b`` when ``n`` rows are split into ``blocks`` blocks."""
@@ -56,12 +91,24 @@ def _block(b: int, blocks: int, n: int) -> tuple[int, int]:
 def joint_into(j: int, p: int, offsets: FloatArray, local: FloatArray, pos: FloatArray,
                rot: FloatArray) -> None:
     """Joint ``j`` of one row (``local`` (J, 3, 3), ``pos`` (J, 3), ``rot`` (J, 3, 3)) from
-    its parent ``p``: rot_j = rot_p local_j and pos_j = pos_p + rot_p offset_j."""
+    its parent ``p``: rot_j = rot_p local_j and pos_j = pos_p + rot_p offset_j. The joint's
+    local rotation and offset are read once into locals (the stores to ``rot`` could alias
+    them for the compiler, which would read them again for every entry); each entry is the
+    same sum in the same order."""
+    l00, l01, l02 = local[j, 0, 0], local[j, 0, 1], local[j, 0, 2]
+    l10, l11, l12 = local[j, 1, 0], local[j, 1, 1], local[j, 1, 2]
+    l20, l21, l22 = local[j, 2, 0], local[j, 2, 1], local[j, 2, 2]
+    o0, o1, o2 = offsets[j, 0], offsets[j, 1], offsets[j, 2]
     for a in range(3):
         p0, p1, p2 = rot[p, a, 0], rot[p, a, 1], rot[p, a, 2]
-        for b in range(3):
-            rot[j, a, b] = p0 * local[j, 0, b] + p1 * local[j, 1, b] + p2 * local[j, 2, b]
-        pos[j, a] = pos[p, a] + (p0 * offsets[j, 0] + p1 * offsets[j, 1] + p2 * offsets[j, 2])
+        x = pos[p, a] + (p0 * o0 + p1 * o1 + p2 * o2)
+        r0 = p0 * l00 + p1 * l10 + p2 * l20
+        r1 = p0 * l01 + p1 * l11 + p2 * l21
+        r2 = p0 * l02 + p1 * l12 + p2 * l22
+        rot[j, a, 0] = r0
+        rot[j, a, 1] = r1
+        rot[j, a, 2] = r2
+        pos[j, a] = x
 
 
 @jit
@@ -177,14 +224,22 @@ def site_rows(joint: IntArray, offsets: FloatArray, pos: FloatArray, rot: FloatA
 
 
 @jit
+def place_row(rel: FloatArray, root: FloatArray, h: float, out: FloatArray) -> None:
+    """One row's points ``out`` (K, 3) = rel (K, 3) * h + root (3,) (``out`` may be
+    ``rel``)."""
+    for k in range(rel.shape[0]):
+        for a in range(3):
+            out[k, a] = rel[k, a] * h + root[a]
+
+
+@jit
 def _place_block(lo: int, hi: int, rel: FloatArray, root: FloatArray, height: FloatArray,
                  out: FloatArray) -> None:
-    """Rows ``lo`` to ``hi``: out[r, k] = rel[r, k] * height[r] + root[r]."""
+    """Rows ``lo`` to ``hi``: out[r, k] = rel[r, k] * height[r] + root[r]
+    (:func:`place_row`)."""
+    rel, root, out = borrowed(rel), borrowed(root), borrowed(out)
     for r in range(lo, hi):
-        h = height[r]
-        for k in range(rel.shape[1]):
-            for a in range(3):
-                out[r, k, a] = rel[r, k, a] * h + root[r, a]
+        place_row(rel[r], root[r], height[r], out[r])
 
 
 @jit

@@ -42,7 +42,13 @@ PARALLEL_ROWS = 1024
 def set_axis(axis: int, angle: float, out: FloatArray) -> None:
     """``out`` (3, 3) = the rotation about coordinate ``axis`` by ``angle`` radians
     (:func:`freewalk.model.rotations.axis_rotation`)."""
-    c, s = math.cos(angle), math.sin(angle)
+    set_axis_cs(axis, math.cos(angle), math.sin(angle), out)
+
+
+@jit
+def set_axis_cs(axis: int, c: float, s: float, out: FloatArray) -> None:
+    """:func:`set_axis` given the angle's cosine ``c`` and sine ``s`` (computed once where
+    two rotations share them)."""
     u, v = (axis + 1) % 3, (axis + 2) % 3
     for i in range(3):
         for j in range(3):
@@ -57,7 +63,12 @@ def set_axis(axis: int, angle: float, out: FloatArray) -> None:
 @jit
 def turn_by(m: FloatArray, axis: int, angle: float, scratch: FloatArray) -> None:
     """``m`` = m @ R_axis(angle) in place: column ``axis`` is kept, the other two turn."""
-    c, s = math.cos(angle), math.sin(angle)
+    turn_by_cs(m, axis, math.cos(angle), math.sin(angle), scratch)
+
+
+@jit
+def turn_by_cs(m: FloatArray, axis: int, c: float, s: float, scratch: FloatArray) -> None:
+    """:func:`turn_by` given the angle's cosine ``c`` and sine ``s``."""
     u, v = (axis + 1) % 3, (axis + 2) % 3
     for i in range(3):
         scratch[i] = m[i, u]
@@ -66,11 +77,31 @@ def turn_by(m: FloatArray, axis: int, angle: float, scratch: FloatArray) -> None
 
 
 @jit
-def pelvis_into(row: FloatArray, out: FloatArray, scratch: FloatArray) -> None:
-    """``out`` = Rz(torsion) Rx(-list) Ry(-tilt) of trajectory row ``row`` (degrees)."""
+def same_bits(a: float, b: float) -> bool:
+    """``a`` and ``b`` the same number, the sign of a zero included (NaN never)."""
+    return a == b and math.copysign(1.0, a) == math.copysign(1.0, b)
+
+
+@jit
+def pelvis_into(row: FloatArray, out: FloatArray, scratch: FloatArray) -> tuple[float, float]:
+    """``out`` = Rz(torsion) Rx(-list) Ry(-tilt) of trajectory row ``row`` (degrees).
+    Returns the cosine and sine of -tilt (radians), which the coach legs' thighs share
+    (:func:`coach_from_pelvis`)."""
     set_axis(2, math.radians(row[TORSION]), out)
     turn_by(out, 0, math.radians(-row[LIST]), scratch)
-    turn_by(out, 1, math.radians(-row[TILT]), scratch)
+    tilt = math.radians(-row[TILT])
+    ct, st = math.cos(tilt), math.sin(tilt)
+    turn_by_cs(out, 1, ct, st, scratch)
+    return ct, st
+
+
+@jit
+def same_pelvis(row: FloatArray, other: FloatArray) -> bool:
+    """The pelvis angles (torsion, list, tilt) of trajectory rows ``row`` and ``other`` the
+    same numbers, so that their pelvis rotations are the same (the unpersonified reference of
+    a walker with a neutral personification)."""
+    return (same_bits(row[TORSION], other[TORSION]) and same_bits(row[LIST], other[LIST])
+            and same_bits(row[TILT], other[TILT]))
 
 
 @jit
@@ -97,26 +128,43 @@ def coach_row(row: FloatArray, adduction: float, opening: float, turn: FloatArra
     rotation s c; knee, ankle and toe flexion as they are; inversion 0. ``pelvis``,
     ``thigh`` (3, 3) and ``scratch`` (3,) are scratch (``pelvis`` holds the row's pelvis,
     :func:`pelvis_into`, after it)."""
-    pelvis_into(row, pelvis, scratch)
-    coach_from_pelvis(row, pelvis, adduction, opening, turn, q, thigh, scratch)
+    ct, st = pelvis_into(row, pelvis, scratch)
+    coach_from_pelvis(row, pelvis, ct, st, adduction, opening, turn, q, thigh, scratch,
+                      thigh.reshape((1, 3, 3)), False)
 
 
 @jit
-def coach_from_pelvis(row: FloatArray, pelvis: FloatArray, adduction: float, opening: float,
-                      turn: FloatArray, q: FloatArray, thigh: FloatArray, scratch: FloatArray
+def coach_from_pelvis(row: FloatArray, pelvis: FloatArray, ct: float, st: float,
+                      adduction: float, opening: float, turn: FloatArray, q: FloatArray,
+                      thigh: FloatArray, scratch: FloatArray, uplegs: FloatArray, keep: bool
                       ) -> None:
-    """:func:`coach_row` given the row's pelvis ``pelvis`` (3, 3) (:func:`pelvis_into`), so
-    that a pass computing it once passes it on (:func:`local_from_pelvis`)."""
+    """:func:`coach_row` given the row's pelvis ``pelvis`` (3, 3) and the cosine ``ct`` and
+    sine ``st`` of its -tilt (:func:`pelvis_into` returns them), so that a pass computing it
+    once passes it on (:func:`local_from_pelvis`). The thighs share the tilt's and the
+    adduction's sines and cosines (the right leg's adduction is the left's negated: the same
+    cosine, the sine negated, as libm computes them, even and odd). With ``keep``, the
+    thighs relative to the pelvis, pelvis^T thigh (the UpLeg joints' local rotations, which
+    the angles q[k, :3] describe), go to ``uplegs`` (J, 3, 3) at the UpLeg joints (a local
+    rotations' row, :func:`local_from_pelvis` then keeps them instead of building them
+    again from the angles: three rotations of sines and cosines fewer a leg; the same
+    rotation to about 1e-16)."""
+    add = math.radians(-adduction)
+    ca, sa = math.cos(add), math.sin(add)
     for k in range(2):
         s = SIGN[k]
-        set_axis(1, math.radians(-row[TILT]), thigh)
-        turn_by(thigh, 0, math.radians(-s * adduction), scratch)
+        set_axis_cs(1, ct, st, thigh)
+        turn_by_cs(thigh, 0, ca, s * sa, scratch)
         turn_by(thigh, 1, math.radians(-row[HIP + k]), scratch)
         turn_by(thigh, 2, math.radians(s * opening) + turn[k], scratch)
         # the thigh relative to the pelvis, pelvis^T thigh: only the entries used
         m00, m01 = dot_columns(pelvis, 0, thigh, 0), dot_columns(pelvis, 0, thigh, 1)
         m02, m12 = dot_columns(pelvis, 0, thigh, 2), dot_columns(pelvis, 1, thigh, 2)
         m22 = dot_columns(pelvis, 2, thigh, 2)
+        if keep:
+            j = UPLEG[k]
+            for u in range(3):
+                for v in range(3):
+                    uplegs[j, u, v] = dot_columns(pelvis, u, thigh, v)
         a = math.atan2(-m12, m22)
         b = math.asin(min(max(m02, -1.0), 1.0))
         c = math.atan2(-m01, m00)
@@ -163,19 +211,24 @@ def coach_rows(traj: FloatArray, adduction: FloatArray, opening: FloatArray,
 
 
 @jit
-def legs_into(q: FloatArray, local: FloatArray, scratch: FloatArray) -> None:
-    """One row's leg joints from q (2, 7) radians: UpLeg Rx(-s add) Ry(-flex) Rz(s rot),
-    Leg Ry(knee), Foot Ry(-ankle) Rx(-s inversion), ToeBase Ry(-toe)."""
+def legs_into(q: FloatArray, local: FloatArray, scratch: FloatArray, upleg: bool = True
+              ) -> None:
+    """One row's leg joints from q (2, 7) radians: UpLeg Rx(-s add) Ry(-flex) Rz(s rot)
+    (not without ``upleg``: ``local`` holds them), Leg Ry(knee), Foot Ry(-ankle)
+    Rx(-s inversion), ToeBase Ry(-toe)."""
     for k in range(2):
         s = SIGN[k]
-        up = local[UPLEG[k]]
-        set_axis(0, -s * q[k, 0], up)
-        turn_by(up, 1, -q[k, 1], scratch)
-        turn_by(up, 2, s * q[k, 2], scratch)
+        if upleg:
+            up = local[UPLEG[k]]
+            set_axis(0, -s * q[k, 0], up)
+            turn_by(up, 1, -q[k, 1], scratch)
+            turn_by(up, 2, s * q[k, 2], scratch)
         set_axis(1, q[k, 3], local[LEG[k]])
         foot = local[FOOT[k]]
         set_axis(1, -q[k, 4], foot)
-        turn_by(foot, 0, -s * q[k, 6], scratch)
+        if q[k, 6] != 0.0:
+            # (no inversion, the coach's: Rx(0) leaves Ry(-ankle) as it is, bit for bit)
+            turn_by(foot, 0, -s * q[k, 6], scratch)
         set_axis(1, -q[k, 5], local[TOEBASE[k]])
 
 
@@ -218,23 +271,33 @@ def local_row(row: FloatArray, reference: FloatArray, q: FloatArray, out: FloatA
 
 @jit
 def local_from_pelvis(row: FloatArray, row_pelvis: FloatArray, reference: FloatArray,
-                      q: FloatArray, out: FloatArray, pelvis: FloatArray, scratch: FloatArray
-                      ) -> None:
+                      q: FloatArray, out: FloatArray, pelvis: FloatArray, scratch: FloatArray,
+                      upleg: bool = True) -> None:
     """:func:`local_row` given the pelvis ``row_pelvis`` (3, 3) of ``row``
     (:func:`pelvis_into`, as :func:`coach_from_pelvis` takes it): computed once by a pass
     that needs it for both. ``pelvis`` (3, 3) may be ``row_pelvis`` itself (it is read
-    first, then used as scratch)."""
+    first, then used as scratch). Without ``upleg`` the UpLeg joints of ``out`` are kept as
+    they are (the coach legs' thighs relative to the pelvis, :func:`coach_from_pelvis`
+    with ``keep``)."""
     for j in range(out.shape[0]):
+        if not upleg and (j == UPLEG[0] or j == UPLEG[1]):
+            continue
         for a in range(3):
             for b in range(3):
                 out[j, a, b] = 1.0 if a == b else 0.0
     for a in range(3):
         for b in range(3):
             out[HIPS, a, b] = row_pelvis[a, b]
-    pelvis_into(reference, pelvis, scratch)
-    for a in range(3):
-        for b in range(3):
-            out[SPINE, a, b] = pelvis[b, a]
+    if same_pelvis(row, reference):
+        # the reference's pelvis is the row's (a neutral personification of the pelvis)
+        for a in range(3):
+            for b in range(3):
+                out[SPINE, a, b] = out[HIPS, b, a]
+    else:
+        pelvis_into(reference, pelvis, scratch)
+        for a in range(3):
+            for b in range(3):
+                out[SPINE, a, b] = pelvis[b, a]
     set_axis(2, math.radians(row[THORAX]), out[CHEST])
     # the Neck turns back by the thorax torsion: Rz(-a) = Rz(a)^T (cos even, sin odd: the
     # same values as computing it, without two more transcendental calls)
@@ -244,7 +307,7 @@ def local_from_pelvis(row: FloatArray, row_pelvis: FloatArray, reference: FloatA
     for k in range(2):
         set_axis(1, math.radians(-row[SHOULDER + k]), out[ARM[k]])
         set_axis(1, math.radians(-row[ELBOW + k]), out[FOREARM[k]])
-    legs_into(q, out, scratch)
+    legs_into(q, out, scratch, upleg)
 
 
 @jit

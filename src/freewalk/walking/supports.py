@@ -178,9 +178,12 @@ def _rest_on(x: FloatArray, ground: FloatArray) -> FloatArray:
 
 
 def last_index(flags: BoolArray, initial: int) -> IntArray:
-    """Running index of the last frame (axis 0) where ``flags`` held; ``initial`` before."""
+    """Running index of the last frame (axis 0) where ``flags`` held; ``initial`` before
+    (in a chunk of one frame, 0 where they hold: a crowd's step runs no accumulation)."""
     idx = np.arange(flags.shape[0]).reshape((-1,) + (1,) * (flags.ndim - 1))
     marks = np.where(flags, idx, initial)
+    if flags.shape[0] == 1:
+        return np.asarray(marks)
     return np.asarray(np.maximum.accumulate(marks, axis=0))
 
 
@@ -199,8 +202,7 @@ def _contacts(on: BoolArray, off: BoolArray, state: SupportState, depth: FloatAr
     k_start = last_index(start, -1)
     use_new = k_start >= 0
     if not lay:
-        return (contact, start, np.where(use_new[..., None, None], np.nan, state.anchors[None]),
-                np.where(use_new, np.nan, state.heading[None]))
+        return (contact, start, *_unlaid(start, use_new, state))
     rows = np.flatnonzero(start)
     new_anchor = np.zeros((*start.shape, 4, 3))
     heading = np.zeros(start.shape)
@@ -216,6 +218,21 @@ def _contacts(on: BoolArray, off: BoolArray, state: SupportState, depth: FloatAr
     return contact, start, anchors, headings
 
 
+def _unlaid(start: BoolArray, use_new: BoolArray, state: SupportState
+            ) -> tuple[FloatArray, FloatArray]:
+    """The anchors (F, ..., 2, 4, 3) and headings (F, ..., 2) without laying any
+    (constraint 0): NaN from a contact's start on, the carried ones before it. In a chunk of
+    one frame whose starting feet have none already (a walk at constraint 0 since their last
+    contact), the carried arrays themselves (no new array of a crowd's anchors a step)."""
+    if start.shape[0] == 1:
+        rows = np.flatnonzero(start)
+        if np.isnan(state.anchors.reshape(-1, 12)[rows]).all() and \
+                np.isnan(state.heading.reshape(-1)[rows]).all():
+            return state.anchors[None], state.heading[None]
+    return (np.where(use_new[..., None, None], np.nan, state.anchors[None]),
+            np.where(use_new, np.nan, state.heading[None]))
+
+
 def _trigger(on: BoolArray, off: BoolArray, carried: BoolArray) -> tuple[BoolArray, BoolArray]:
     """The contact (F, ..., 2) from a frame with ``on`` until one with ``off`` (which wins a
     frame with both), ``carried`` (..., 2) before the chunk, and the frames where a contact
@@ -227,7 +244,8 @@ def _trigger(on: BoolArray, off: BoolArray, carried: BoolArray) -> tuple[BoolArr
     start = np.empty(on.shape, dtype=bool)
     supports_kernel.contact_rows(
         np.ascontiguousarray(on).reshape(frames, -1), np.ascontiguousarray(off).reshape(frames, -1),
-        np.ascontiguousarray(np.broadcast_to(carried, on.shape[1:])).reshape(-1),
+        np.ascontiguousarray(carried if carried.shape == on.shape[1:]
+                             else np.broadcast_to(carried, on.shape[1:])).reshape(-1),
         contact.reshape(frames, -1), start.reshape(frames, -1))
     return contact, start
 
@@ -384,7 +402,9 @@ def _requests(depth: FloatArray, in_support: BoolArray, phases: bool
     ``phases`` the contact is the support state."""
     if phases:
         return in_support, ~in_support
-    on = ((depth > -LIFT) & in_support[..., None]).any(axis=-1)
+    near = depth > -LIFT
+    # (any of the four points: three ORs, a quarter of numpy's reduction over an axis of 4)
+    on = (near[..., 0] | near[..., 1] | near[..., 2] | near[..., 3]) & in_support
     return np.asarray(on), ~in_support
 
 
@@ -407,6 +427,7 @@ def _active_support(depth: FloatArray, contact: BoolArray, lost: BoolArray, phas
     supports_kernel.active_rows(
         np.ascontiguousarray(depth, dtype=np.float64).reshape(-1, 4),
         np.ascontiguousarray(contact).reshape(-1),
-        np.ascontiguousarray(np.broadcast_to(lost, depth.shape)).reshape(-1, 4), phases,
+        np.ascontiguousarray(lost if lost.shape == depth.shape
+                             else np.broadcast_to(lost, depth.shape)).reshape(-1, 4), phases,
         LIFT, out.reshape(-1))
     return out
