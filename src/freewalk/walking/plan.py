@@ -126,8 +126,11 @@ that the pelvis prefers to follow (the higher foot: the one stepping up)."""
 rise by when a stretched leg's foot is rolled onto its toes."""
 """Share of that mean taken over the feet on the floor only (the rest over both feet)."""
 """Share of the feet's mean vertical move that the pelvis follows where the legs allow."""
-DZ_TIME = 0.1
-"""Time constant (seconds) of the filter the pelvis offset's preference goes through."""
+DZ_TIME = 0.2
+"""Time constant (seconds) of the filter the pelvis offset's preference goes through.
+(Session 8, the pelvis at fast speeds: 0.1 s before; at VR 2.5 the preference follows a
+take-off foot's release, 50-67 mm above its sunk coach, up by 20-23 mm within 0.15 s, and
+the stance leg's reach takes it down again soon after: the slower filter rises less.)"""
 DZ_RISE_TIME = 0.03
 """Time constant (seconds) of the filter the pelvis offset rises through."""
 DZ_RISE_SOFTNESS = 0.002
@@ -191,6 +194,14 @@ FLAT_EASE = 0.05
 """Seconds of a contact over which the landing side of the dead zone opens."""
 FLAT_SOFTNESS = 0.005
 """Radians over which the dead zone's edges are rounded."""
+FLAT_LEAVE_ROUNDING = 0.08
+"""Radians over which the dead zone's heel-rising edge (FLAT_LEAVE) is rounded, a rounding
+without a tail (:func:`~freewalk.walking.smooth.smooth_ramp`: exact from FLAT_LEAVE -
+FLAT_LEAVE_ROUNDING on, and at most 1.1 mrad of pitch for a foot lying flat). (Session 8,
+the pelvis at fast speeds: rounded over FLAT_SOFTNESS before, the edge was crossed in two
+frames at VR 2.5, where the coach's heel rises by 0.035 rad a frame; the ankle's target
+turned up by 5 mm/frame^2 while the stance leg was at its reach, and its knee, nearly
+straight, popped: 1.6-1.7 times the coach's largest second difference.)"""
 N_OFFSET = 7
 """A foot's offset from its coach: translation (3), rotation vector (3), roll (1)."""
 LET_GO_PHASE = 0.3
@@ -686,7 +697,8 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
     pitch = np.arcsin(np.clip(st.foot_x[..., 2], -1.0, 1.0)) - np.arcsin(
         np.clip(pv.untilted, -1.0, 1.0))
     land = FLAT_LAND * smootherstep(np.clip(ch.sup.since / FLAT_EASE, 0.0, 1.0))
-    dead = soft_clamp(pitch, np.full(pitch.shape, -FLAT_LEAVE), land, FLAT_SOFTNESS)
+    dead = (pitch + smooth_ramp(-FLAT_LEAVE - pitch, FLAT_LEAVE_ROUNDING)
+            - softplus(pitch - land, FLAT_SOFTNESS))
     hover = pv.held[..., 2] - np.sum(pv.weights[..., 0] * ch.anchors[..., [0, 2, 3], 2], axis=-1)
     ball_f = ch.anchors[..., 2, :].copy()
     ball_f[..., 2] += hover
