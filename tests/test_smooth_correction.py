@@ -16,6 +16,7 @@ import pytest
 
 from freewalk.model.floor import ramp_and_bumps
 from freewalk.model.personify import load_style
+from freewalk.paths import Path
 from freewalk.walking.clip import Motion, record, walk_clip
 from freewalk.walking.crowd import Walker
 from freewalk.walking.metrics import _leg_angles, contact_measures, smoothness_measures
@@ -124,6 +125,18 @@ def test_a_stepped_walker_is_corrected_as_smoothly_as_a_clip(style: str | None) 
     assert s.landing_excess_mm <= 0.05
     r = contact_measures(m)
     assert r.sliding_mean_mm <= 0.5 and r.sliding_max_mm <= 2.0 and r.penetration_mm <= 1.0
+
+
+@pytest.mark.parametrize("path", [Path.line(), Path.circle(2.0)], ids=["line", "circle:2"])
+def test_a_flat_foot_lets_its_heel_rise_without_a_pop_at_the_fastest_speed(path: Path) -> None:
+    # issue 10's pop target under constraint 4 (the foot held flat on its base) at VR 2.5:
+    # the dead zone's heel-rising edge was crossed within two frames there while the stance
+    # leg was at its reach, and its nearly straight knee popped (1.63 x the coach's on a
+    # line, 1.74 on circle:2; now 1.28 and 1.36)
+    kw = {"vr": parse_schedule(2.5), "path": path}
+    m = walk_clip(5.0, 60, constraint=4, **kw)  # type: ignore[arg-type]
+    coach = walk_clip(5.0, 60, constraint=0, **kw)  # type: ignore[arg-type]
+    assert smoothness_measures(m, coach).pop_ratio <= 1.5
 
 
 @pytest.mark.parametrize("vr", [1.4, 2.5])
