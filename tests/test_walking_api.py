@@ -464,7 +464,8 @@ def test_constraint_4_fixes_the_orientation_of_the_support_basis_in_the_world() 
     turn = np.degrees(np.arccos(np.clip((np.trace(rel, axis1=-2, axis2=-1) - 1.0) / 2.0,
                                         -1.0, 1.0)))
     assert held.sum() > 50
-    # (measured: median 0.005 deg a frame; under constraint 3 0.34, the foot pitching and
+    # (measured: median 0.033 deg a frame, 0.005 before session 8 rounded the dead zone's
+    # heel-rising edge (plan.FLAT_LEAVE_ROUNDING); under constraint 3 0.34, the foot pitching and
     # rolling with its coach on its base; the landing's first frame on the base turns by
     # 2-3 deg, as the coach's foot is still coming down onto it)
     assert float(np.median(turn[held])) < 0.05

@@ -70,12 +70,14 @@ HOVER_SOFTNESS = 0.0005
 """Width (metres) of the softplus that holds a landed point on or above the floor (a point
 on the floor is left 0.35 mm above it; 0.04 mm before the landing round, where a forefoot
 slapping down with its coach stopped at the floor within a frame)."""
-PIVOT_HOVER = 0.004
+PIVOT_HOVER = 0.002
 """Half-width (metres) of the rounding (:func:`~freewalk.walking.smooth.smooth_ramp`) that
-holds a landed foot's pivot on or above the floor: on it from 4 mm below, at its coach's
-height (or its landing's descent) from 4 mm above (session 8; before, the softplus of
+holds a landed foot's pivot on or above the floor: on it from 2 mm below, at its coach's
+height (or its landing's descent) from 2 mm above (session 8; before, the softplus of
 HOVER_SOFTNESS, which a coach's toes sinking by 5 mm a frame at the take-off crossed within
-a frame). A pivot on the floor is left 0.6 mm above it, its points on the target 0.4-0.8 mm."""
+a frame). A pivot on the floor is left 0.3 mm above it. (4 mm was measured first: jitter
+0.7 % lower on five clips, but the foot bearing the weight on the bumpy ramp of constraint 5
+stood 1.07 mm above the field, median, against 0.91 mm at 2 mm and 0.77 mm before.)"""
 LAND_PHASE = 0.97
 APPROACH = 0.3
 TILT_SOFTNESS = 0.02
@@ -194,10 +196,15 @@ FLAT_EASE = 0.05
 """Seconds of a contact over which the landing side of the dead zone opens."""
 FLAT_SOFTNESS = 0.005
 """Radians over which the dead zone's edges are rounded."""
-FLAT_LEAVE_ROUNDING = 0.08
+FLAT_LEAVE_ROUNDING = 0.05
 """Radians over which the dead zone's heel-rising edge (FLAT_LEAVE) is rounded, a rounding
 without a tail (:func:`~freewalk.walking.smooth.smooth_ramp`: exact from FLAT_LEAVE -
-FLAT_LEAVE_ROUNDING on, and at most 1.1 mrad of pitch for a foot lying flat). (Session 8,
+FLAT_LEAVE_ROUNDING on; a foot lying flat keeps a little of its coach's pitch: on its base
+it turns by 0.033 deg a frame, median, at VR 1.2; 0.08 rad, the first value, let it turn by
+0.067, beyond constraint 4's fixed orientation, tests/test_walking_api.py; 0.0025 with the
+former softplus). The pops at VR 2.5 with 0.05: 1.33, 1.43 and 1.52 x the coach's (default
+line and circle:2, tired circle:2) against 1.28, 1.36, 1.52 with 0.08 and 1.74, 1.86 with
+the softplus. (Session 8,
 the pelvis at fast speeds: rounded over FLAT_SOFTNESS before, the edge was crossed in two
 frames at VR 2.5, where the coach's heel rises by 0.035 rad a frame; the ankle's target
 turned up by 5 mm/frame^2 while the stance leg was at its reach, and its knee, nearly
