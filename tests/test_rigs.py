@@ -15,6 +15,7 @@ import json
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pygltflib
@@ -442,6 +443,18 @@ print("FREEWALK_JSON " + json.dumps(out))
 """
 
 
+def _blender_heads(paths: list[Path], frames: list[int]) -> dict[str, Any]:
+    """What Blender (a separate process running BLENDER) reads from each file: its bones'
+    parents, rest heads and heads at ``frames``, keyed by the file's path."""
+    run = subprocess.run([sys.executable, "-c", BLENDER,
+                          json.dumps([str(p) for p in paths]), json.dumps(frames)],
+                         capture_output=True, text=True, check=False, timeout=900)
+    lines = [ln for ln in run.stdout.splitlines() if ln.startswith("FREEWALK_JSON ")]
+    assert run.returncode == 0 and lines, run.stderr[-3000:]
+    got: dict[str, Any] = json.loads(lines[-1].removeprefix("FREEWALK_JSON "))
+    return got
+
+
 def test_blender_imports_every_rig(clip: Motion, tmp_path: Path) -> None:
     r = subprocess.run([sys.executable, "-c", "import bpy"], capture_output=True, check=False)
     if r.returncode != 0:
@@ -459,12 +472,7 @@ def test_blender_imports_every_rig(clip: Motion, tmp_path: Path) -> None:
         ("ue5", "ue5.fbx"): write_fbx(clip, tmp_path / "ue5.fbx", rig=RigOptions(rig="ue5")),
     }
     frames = list(range(clip.frames))
-    run = subprocess.run([sys.executable, "-c", BLENDER,
-                          json.dumps([str(p) for p in files.values()]), json.dumps(frames)],
-                         capture_output=True, text=True, check=False, timeout=900)
-    lines = [ln for ln in run.stdout.splitlines() if ln.startswith("FREEWALK_JSON ")]
-    assert run.returncode == 0 and lines, run.stderr[-3000:]
-    got = json.loads(lines[-1].removeprefix("FREEWALK_JSON "))
+    got = _blender_heads(list(files.values()), frames)
     for (rig, _), path in files.items():
         res = got[str(path)]
         want = {"freewalk": FREEWALK_PARENTS, "mixamo": MIXAMO_PARENTS, "ue5": UE5_PARENTS}[rig]
@@ -498,12 +506,7 @@ def test_blender_imports_a_root_bone_bvh(clip: Motion, tmp_path: Path) -> None:
     }
     paths = {name: write_bvh(m, tmp_path / name, rig=rig) for name, (m, rig, _) in cases.items()}
     frames = [0, 4, 9, 13, 18, 22, loop.frames - 1]
-    run = subprocess.run([sys.executable, "-c", BLENDER,
-                          json.dumps([str(p) for p in paths.values()]), json.dumps(frames)],
-                         capture_output=True, text=True, check=False, timeout=900)
-    lines = [ln for ln in run.stdout.splitlines() if ln.startswith("FREEWALK_JSON ")]
-    assert run.returncode == 0 and lines, run.stderr[-3000:]
-    got = json.loads(lines[-1].removeprefix("FREEWALK_JSON "))
+    got = _blender_heads(list(paths.values()), frames)
     for name, (m, _, want) in cases.items():
         res = got[str(paths[name])]
         assert res["parents"] == want, name
