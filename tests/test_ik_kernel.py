@@ -21,7 +21,7 @@ from reference_ik import solve as reference_solve
 from freewalk.model.rotations import axis_rotation
 from freewalk.walking import ik_kernel
 from freewalk.walking.correct import LEG_GEOMETRY
-from freewalk.walking.ik import LIMITS_DEG, N_DOF, Tasks, leg_fk, solve
+from freewalk.walking.ik import LIMITS_DEG, N_DOF, Tasks, leg_fk, solve, solve_frames
 
 TOL = 1e-9
 LIMITS = np.radians(LIMITS_DEG)
@@ -220,3 +220,55 @@ def test_parallel_blocks_give_the_serial_result(blocks: int,
     for field in ("sites", "axes", "pivots", "foot_x", "toe_x", "foot_y"):
         np.testing.assert_array_equal(getattr(split_fk, field), getattr(serial_fk, field))
     _assert_same(split_sol, reference_solve(*args))
+
+
+def _row(tasks: Tasks, sel: slice | tuple[slice, slice]) -> Tasks:
+    return Tasks(**{f: getattr(tasks, f)[sel] for f in tasks.__dataclass_fields__})
+
+
+def test_each_row_of_a_block_is_its_solve_alone() -> None:
+    """A block's rows reuse one set of scratch arrays (allocated by the block's caller and
+    borrowed, with the rows of every argument): each row's legs, pelvis offset and residual
+    are exactly those of the row solved alone, whatever came before it in the block."""
+    rng = np.random.default_rng(5)
+    n = 9
+    root, root_rot, h, q_coach, tasks, active = _batch(n, rng, reach=0.1, active_p=0.5)
+    q_start = q_coach + rng.normal(size=q_coach.shape) * 0.3
+    dz_start = rng.normal(size=n) * 0.02
+    whole = solve(LEG_GEOMETRY, root, root_rot, h, q_coach, tasks, active, q_start,
+                  dz_start=dz_start)
+    for r in range(n):
+        s = slice(r, r + 1)
+        one = solve(LEG_GEOMETRY, root[s], root_rot[s], h[s], q_coach[s], _row(tasks, s),
+                    active[s], q_start[s], dz_start=dz_start[s])
+        for field in ("q", "dz", "residual"):
+            np.testing.assert_array_equal(getattr(one, field)[0], getattr(whole, field)[r])
+
+
+def test_each_walker_of_a_chunk_is_its_solve_alone() -> None:
+    """The same for the chunk's solve (frames in order, walkers in a block): a walker's
+    frames solved among others are exactly its frames solved alone; a walker without legs
+    before (NaN) starts from the coach, one with legs from them."""
+    rng = np.random.default_rng(8)
+    frames, walkers = 3, 4
+    root, root_rot, h, q_coach, tasks, active = _batch(frames * walkers, rng, reach=0.05)
+
+    def chunked(a: np.ndarray) -> np.ndarray:
+        return a.reshape(frames, walkers, *a.shape[1:])
+
+    root, root_rot, h, q_coach, active = (chunked(a) for a in (root, root_rot, h, q_coach,
+                                                                active))
+    tasks = Tasks(**{f: chunked(getattr(tasks, f)) for f in tasks.__dataclass_fields__})
+    q_prev = q_coach[0] + rng.normal(size=q_coach[0].shape) * 0.1
+    q_prev[1] = np.nan
+    contact = rng.uniform(size=(frames, walkers, 2)) < 0.5
+    dz_start = rng.normal(size=(frames, walkers)) * 0.01
+    q, miss = solve_frames(LEG_GEOMETRY, root, root_rot, h, q_coach, tasks, active, q_prev,
+                           contact, 2, 6, 0.002, 4, dz_start)
+    for b in range(walkers):
+        s = (slice(None), slice(b, b + 1))
+        q_one, miss_one = solve_frames(LEG_GEOMETRY, root[s], root_rot[s], h[s], q_coach[s],
+                                       _row(tasks, s), active[s], q_prev[b:b + 1],
+                                       contact[s], 2, 6, 0.002, 4, dz_start[s])
+        np.testing.assert_array_equal(q_one[:, 0], q[:, b])
+        np.testing.assert_array_equal(miss_one[:, 0], miss[:, b])

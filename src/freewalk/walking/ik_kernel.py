@@ -42,6 +42,7 @@ import numba
 import numpy as np
 
 from freewalk.checks import FloatArray
+from freewalk.model.fk_kernel import borrowed
 from freewalk.threads import run
 
 F = TypeVar("F", bound=Callable[..., Any])
@@ -52,6 +53,10 @@ N_Q = 7
 """DOFs per leg."""
 SIGN = (1.0, -1.0)
 """+1 left, -1 right (the sign of the lateral DOFs' axes)."""
+Scratch = tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray,
+                FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray,
+                FloatArray, FloatArray]
+"""A block's scratch arrays (:func:`_scratch`)."""
 
 
 def _jit(f: F) -> F:
@@ -339,18 +344,19 @@ def _schur(m: FloatArray, lam2_dz: float, z_z: float, c: FloatArray) -> float:
 
 
 @_jit
-def _scratch() -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray,
-                        FloatArray, FloatArray, FloatArray, FloatArray, FloatArray,
-                        FloatArray, FloatArray, FloatArray]:
+def _scratch() -> Scratch:
     """The scratch arrays of one block of solves (:func:`_solve_row`'s), allocated once per
-    block: the legs' support sites, foot frames, joint axes and pivots, the joints'
-    rotations, each leg's residuals, weights and Jacobian, each leg's J^T W [J | e] + damping,
-    and the work rows of the normal equations."""
+    block by the block's caller (:func:`_solve_serial`, :func:`_solve_parallel`...; the block
+    borrows them, which it could not do with arrays it allocated itself): the legs' support
+    sites, foot frames, joint axes and pivots, the joints' rotations, each leg's residuals,
+    weights and Jacobian, each leg's J^T W [J | e] + damping, the lifted root, the Schur
+    complement's column, the work rows of the normal equations, and a row's start legs
+    (2, 7)."""
     return (np.empty((2, 4, 3)), np.empty((2, 3, 3)), np.empty((2, N_Q, 3)),
             np.empty((2, N_Q, 3)), np.empty((7, 3, 3)), np.empty((2, N_ROWS)),
             np.empty((2, N_ROWS)), np.empty((2, N_ROWS, N_Q + 1)),
             np.empty((2, N_Q + 1, N_Q + 2)), np.empty(3), np.empty(N_Q),
-            np.empty((N_ROWS, N_Q + 2)), np.empty((N_ROWS, N_Q + 1)))
+            np.empty((N_ROWS, N_Q + 2)), np.empty((N_ROWS, N_Q + 1)), np.empty((2, N_Q)))
 
 
 @_jit
@@ -359,10 +365,13 @@ def _solve_block(lo: int, hi: int, geo: FloatArray, root: FloatArray, root_rot: 
                  dz_start: FloatArray, active: FloatArray, point: FloatArray,
                  site_w: FloatArray, lateral: FloatArray, foot: FloatArray,
                  limits: FloatArray, stiffness: FloatArray, params: FloatArray,
-                 q: FloatArray, dz: FloatArray, residual: FloatArray) -> None:
+                 q: FloatArray, dz: FloatArray, residual: FloatArray, scratch: Scratch
+                 ) -> None:
     """Correct the legs of rows ``lo`` to ``hi`` towards their tasks (5.2); writes their
-    ``q`` (N, 2, 7), ``dz`` (N) and ``residual`` (N). The scratch arrays are allocated once
-    per block.
+    ``q`` (N, 2, 7), ``dz`` (N) and ``residual`` (N). ``scratch`` (:func:`_scratch`) is
+    allocated by the caller, once per block. Every array is borrowed
+    (:func:`freewalk.model.fk_kernel.borrowed`): the rows taken of them and the row
+    functions they are passed to count no references.
 
     ``params`` = (iterations, polishing iterations, their damping factor, the damping
     lambda, the attraction towards the coach, allow the pelvis (1) or not (0), the largest
@@ -381,15 +390,26 @@ def _solve_block(lo: int, hi: int, geo: FloatArray, root: FloatArray, root_rot: 
     dz_limit = params[6]
     q_step = params[7]
     dz_step = params[8]
-    (sites, frames, axes, pivots, rot, err, w, jac, m, lifted, c, rows,
-     w_rows) = _scratch()
+    geo, root, root_rot, height = borrowed(geo), borrowed(root), borrowed(root_rot), borrowed(
+        height)
+    q_coach, dz_start, active = borrowed(q_coach), borrowed(dz_start), borrowed(active)
+    point, site_w, lateral, foot = borrowed(point), borrowed(site_w), borrowed(lateral), borrowed(
+        foot)
+    limits, stiffness, q, dz = borrowed(limits), borrowed(stiffness), borrowed(q), borrowed(dz)
+    (sites, frames_, axes, pivots, rot, err, w, jac, m, lifted, c, rows, w_rows,
+     _) = scratch
+    sites, frames_, axes, pivots = borrowed(sites), borrowed(frames_), borrowed(axes), borrowed(
+        pivots)
+    rot, err, w, jac, m = borrowed(rot), borrowed(err), borrowed(w), borrowed(jac), borrowed(m)
+    lifted, c, rows, w_rows = borrowed(lifted), borrowed(c), borrowed(rows), borrowed(w_rows)
+    q_start, residual = borrowed(q_start), borrowed(residual)
     lam2 = damping * damping
     for n in range(lo, hi):
         dz[n] = _solve_row(geo, root[n], root_rot[n], height[n], q_coach[n], q_start[n],
                            dz_start[n], active[n], point[n], site_w[n], lateral[n], foot[n],
                            limits, stiffness, iterations, polish, polish_damping, lam2,
                            attraction0, allow_pelvis, dz_limit, q_step, dz_step, q[n],
-                           sites, frames, axes, pivots, rot, err, w, jac, m, lifted, c, rows,
+                           sites, frames_, axes, pivots, rot, err, w, jac, m, lifted, c, rows,
                            w_rows)
         residual[n] = _residual(err, w)
 
@@ -409,7 +429,7 @@ def _solve_serial(geo: FloatArray, root: FloatArray, root_rot: FloatArray,
                   q: FloatArray, dz: FloatArray, residual: FloatArray) -> None:
     _solve_block(0, root.shape[0], geo, root, root_rot, height, q_coach, q_start, dz_start,
                  active, point, site_w, lateral, foot, limits, stiffness, params, q, dz,
-                 residual)
+                 residual, _scratch())
 
 
 @_parallel_jit
@@ -424,7 +444,7 @@ def _solve_parallel(blocks: int, geo: FloatArray, root: FloatArray, root_rot: Fl
         lo, hi = _block(b, blocks, n)
         _solve_block(lo, hi, geo, root, root_rot, height, q_coach, q_start, dz_start,
                      active, point, site_w, lateral, foot, limits, stiffness, params, q, dz,
-                     residual)
+                     residual, _scratch())
 
 
 def solve_rows(geo: FloatArray, root: FloatArray, root_rot: FloatArray, height: FloatArray,
@@ -488,13 +508,25 @@ def _solve_row(geo: FloatArray, root: FloatArray, root_rot: FloatArray, h: float
 
 
 @_jit
+def _fk_block(lo: int, hi: int, geo: FloatArray, root: FloatArray, root_rot: FloatArray,
+              q: FloatArray, height: FloatArray, sites: FloatArray, frames: FloatArray,
+              axes: FloatArray, pivots: FloatArray, rot: FloatArray) -> None:
+    """:func:`fk_row` of rows ``lo`` to ``hi``; ``rot`` (7, 3, 3) is scratch, allocated by the
+    caller. Every array is borrowed (as in :func:`_solve_block`)."""
+    geo, root, root_rot, q = borrowed(geo), borrowed(root), borrowed(root_rot), borrowed(q)
+    height, sites, frames = borrowed(height), borrowed(sites), borrowed(frames)
+    axes, pivots, rot = borrowed(axes), borrowed(pivots), borrowed(rot)
+    for n in range(lo, hi):
+        fk_row(geo, root[n], root_rot[n], q[n], height[n], sites[n], frames[n], axes[n],
+               pivots[n], rot)
+
+
+@_jit
 def _fk_serial(geo: FloatArray, root: FloatArray, root_rot: FloatArray, q: FloatArray,
                height: FloatArray, sites: FloatArray, frames: FloatArray, axes: FloatArray,
                pivots: FloatArray) -> None:
-    rot = np.empty((7, 3, 3))
-    for n in range(root.shape[0]):
-        fk_row(geo, root[n], root_rot[n], q[n], height[n], sites[n], frames[n], axes[n],
-               pivots[n], rot)
+    _fk_block(0, root.shape[0], geo, root, root_rot, q, height, sites, frames, axes, pivots,
+              np.empty((7, 3, 3)))
 
 
 @_parallel_jit
@@ -504,10 +536,8 @@ def _fk_parallel(blocks: int, geo: FloatArray, root: FloatArray, root_rot: Float
     n = root.shape[0]
     for b in numba.prange(blocks):
         lo, hi = _block(b, blocks, n)
-        rot = np.empty((7, 3, 3))
-        for r in range(lo, hi):
-            fk_row(geo, root[r], root_rot[r], q[r], height[r], sites[r], frames[r], axes[r],
-                   pivots[r], rot)
+        _fk_block(lo, hi, geo, root, root_rot, q, height, sites, frames, axes, pivots,
+                  np.empty((7, 3, 3)))
 
 
 def fk_rows(geo: FloatArray, root: FloatArray, root_rot: FloatArray, q: FloatArray,
@@ -543,13 +573,16 @@ def _frames_block(lo: int, hi: int, frames: int, geo: FloatArray, root: FloatArr
                   q_prev: FloatArray, dz_start: FloatArray, active: FloatArray,
                   point: FloatArray, site_w: FloatArray, lateral: FloatArray, foot: FloatArray,
                   contact: FloatArray, limits: FloatArray, stiffness: FloatArray,
-                  params: FloatArray, q: FloatArray, dz: FloatArray, miss: FloatArray) -> None:
+                  params: FloatArray, q: FloatArray, dz: FloatArray, miss: FloatArray,
+                  scratch: Scratch) -> None:
     """The solves of the walkers ``lo`` to ``hi`` of a chunk of ``frames`` frames (row n = f B
     + b, B walkers), frame after frame, each from the legs the frame before ended with
     (``q_prev`` (B, 2, 7) before the first frame; not finite: from the coach). ``params`` as
     :func:`_solve_block`'s, then (iterations from the coach, the largest contact miss left
     without a retry, the retry's iterations). A frame whose feet in ``contact`` miss their
-    targets by more is solved again from there. Writes ``q``, ``dz`` and ``miss`` (N)."""
+    targets by more is solved again from there. Writes ``q``, ``dz`` and ``miss`` (N).
+    ``scratch`` (:func:`_scratch`) is allocated by the caller, once per block; every array is
+    borrowed, as in :func:`_solve_block`."""
     warm_iterations = int(params[0])
     polish = int(params[1])
     polish_damping = params[2]
@@ -562,9 +595,20 @@ def _frames_block(lo: int, hi: int, frames: int, geo: FloatArray, root: FloatArr
     cold_iterations = int(params[9])
     retry_miss = params[10]
     retry_iterations = int(params[11])
-    (sites, frames_, axes, pivots, rot, err, w, jac, m, lifted, c, rows,
-     w_rows) = _scratch()
-    start = np.empty((2, N_Q))
+    geo, root, root_rot, height = borrowed(geo), borrowed(root), borrowed(root_rot), borrowed(
+        height)
+    q_coach, dz_start, active = borrowed(q_coach), borrowed(dz_start), borrowed(active)
+    point, site_w, lateral, foot = borrowed(point), borrowed(site_w), borrowed(lateral), borrowed(
+        foot)
+    limits, stiffness, q, dz = borrowed(limits), borrowed(stiffness), borrowed(q), borrowed(dz)
+    (sites, frames_, axes, pivots, rot, err, w, jac, m, lifted, c, rows, w_rows,
+     start) = scratch
+    sites, frames_, axes, pivots = borrowed(sites), borrowed(frames_), borrowed(axes), borrowed(
+        pivots)
+    rot, err, w, jac, m = borrowed(rot), borrowed(err), borrowed(w), borrowed(jac), borrowed(m)
+    lifted, c, rows, w_rows = borrowed(lifted), borrowed(c), borrowed(rows), borrowed(w_rows)
+    start, q_prev, contact, miss = borrowed(start), borrowed(q_prev), borrowed(contact), borrowed(
+        miss)
     lam2 = damping * damping
     walkers = q_prev.shape[0]
     for b in range(lo, hi):
@@ -615,7 +659,7 @@ def _frames_serial(frames: int, geo: FloatArray, root: FloatArray, root_rot: Flo
                    params: FloatArray, q: FloatArray, dz: FloatArray, miss: FloatArray) -> None:
     _frames_block(0, q_prev.shape[0], frames, geo, root, root_rot, height, q_coach, q_prev,
                   dz_start, active, point, site_w, lateral, foot, contact, limits, stiffness,
-                  params, q, dz, miss)
+                  params, q, dz, miss, _scratch())
 
 
 @_parallel_jit
@@ -631,7 +675,7 @@ def _frames_parallel(blocks: int, frames: int, geo: FloatArray, root: FloatArray
         lo, hi = _block(blk, blocks, n)
         _frames_block(lo, hi, frames, geo, root, root_rot, height, q_coach, q_prev, dz_start,
                       active, point, site_w, lateral, foot, contact, limits, stiffness,
-                      params, q, dz, miss)
+                      params, q, dz, miss, _scratch())
 
 
 def solve_frames_rows(frames: int, geo: FloatArray, root: FloatArray, root_rot: FloatArray,
