@@ -13,12 +13,12 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import Any, TypeVar, cast
+from typing import Any, TypeVar
 
-import numba
 import numpy as np
 
 from freewalk.checks import FloatArray
+from freewalk.compiled import jit as _jit
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -30,12 +30,6 @@ SCALES = np.array([10.0 ** k for k in range(10)])
 
 PAIRS = np.frombuffer("".join(f"{k:02d}" for k in range(100)).encode("ascii"), dtype=np.uint8)
 """The ASCII digits of 00 to 99, two bytes each: digits are written two at a time."""
-
-
-def _jit(f: F) -> F:
-    """numba's ``njit`` with an on-disk cache and NumPy's float semantics, keeping ``f``'s
-    signature for the type checker (as :mod:`freewalk.walking.ik_kernel`'s)."""
-    return cast(F, numba.njit(cache=True, error_model="numpy")(f))
 
 
 @_jit

@@ -16,13 +16,14 @@ int64, ``offsets`` (J, 3), local rotations ``local`` (N, J, 3, 3), root position
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any, TypeVar, cast
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import numba
 from numba.extending import intrinsic
 from numba.np import arrayobj as _arrayobj
 
 from freewalk.checks import FloatArray, IntArray
+from freewalk.compiled import jit, parallel_jit
 from freewalk.threads import run
 
 F = TypeVar("F", bound=Callable[..., Any])
@@ -36,19 +37,6 @@ PARALLEL_ROWS = 1024
 :data:`freewalk.threads.WAIT_POLICY`) costs tens of microseconds on the 2-core machine of
 docs/performance.md ("Threads"): there two threads were slower than one at 256 rows (a
 speed-up of 0.57) and 1.3 times faster at 1,024."""
-
-
-def jit(f: F) -> F:
-    """numba's ``njit`` with an on-disk cache (``__pycache__``, or NUMBA_CACHE_DIR) and
-    NumPy's float semantics (no exception on a division by zero), keeping ``f``'s signature
-    for the type checker (numba has no type stubs)."""
-    return cast(F, numba.njit(cache=True, error_model="numpy")(f))
-
-
-def parallel_jit(f: F) -> F:
-    """:func:`jit` with numba's parallel loops: ``numba.prange`` in ``f`` splits its
-    iterations between threads."""
-    return cast(F, numba.njit(cache=True, error_model="numpy", parallel=True)(f))
 
 
 @intrinsic

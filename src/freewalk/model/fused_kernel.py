@@ -33,7 +33,8 @@ import numba
 import numpy as np
 
 from freewalk.checks import FloatArray, IntArray
-from freewalk.model.fk_kernel import borrowed, fk_row, jit, parallel_jit, place_row, site_row
+from freewalk.compiled import jit, parallel_jit
+from freewalk.model.fk_kernel import borrowed, fk_row, place_row, site_row
 from freewalk.model.personify_kernel import personify_row
 from freewalk.model.pose_kernel import coach_from_pelvis, local_from_pelvis, pelvis_into
 from freewalk.model.trajectories import COLUMNS

@@ -14,7 +14,7 @@ from __future__ import annotations
 import numba
 
 from freewalk.checks import FloatArray, IntArray
-from freewalk.model.fk_kernel import jit, parallel_jit
+from freewalk.compiled import jit, parallel_jit
 from freewalk.threads import run
 
 PARALLEL_ROWS = 8192

@@ -19,7 +19,7 @@ import numba
 import numpy as np
 
 from freewalk.checks import FloatArray
-from freewalk.model.fk_kernel import jit, parallel_jit
+from freewalk.compiled import jit, parallel_jit
 from freewalk.threads import run
 
 # trajectory columns (freewalk.model.trajectories.kernel)

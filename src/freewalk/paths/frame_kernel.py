@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 
 from freewalk.checks import FloatArray
-from freewalk.model.fk_kernel import jit
+from freewalk.compiled import jit
 
 LINE, CIRCLE = 0, 1
 """The kinds of path these rows know."""

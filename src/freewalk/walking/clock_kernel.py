@@ -11,7 +11,7 @@ step (N,); the noise clocks and their rates (N, C) or (1, C) (one shared by ever
 from __future__ import annotations
 
 from freewalk.checks import BoolArray, FloatArray
-from freewalk.model.fk_kernel import jit
+from freewalk.compiled import jit
 
 
 @jit

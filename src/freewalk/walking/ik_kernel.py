@@ -36,12 +36,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import Any, TypeVar, cast
+from typing import Any, TypeVar
 
 import numba
 import numpy as np
 
 from freewalk.checks import FloatArray
+from freewalk.compiled import jit as _jit
+from freewalk.compiled import parallel_jit as _parallel_jit
 from freewalk.model.fk_kernel import borrowed
 from freewalk.threads import run
 
@@ -57,20 +59,6 @@ Scratch = tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, Floa
                 FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray,
                 FloatArray, FloatArray]
 """A block's scratch arrays (:func:`_scratch`)."""
-
-
-def _jit(f: F) -> F:
-    """numba's ``njit`` with an on-disk cache (``__pycache__``, or NUMBA_CACHE_DIR) and
-    NumPy's float semantics (a division by zero gives inf or NaN, as in the batched form,
-    instead of raising), keeping ``f``'s signature for the type checker (numba has no type
-    stubs)."""
-    return cast(F, numba.njit(cache=True, error_model="numpy")(f))
-
-
-def _parallel_jit(f: F) -> F:
-    """:func:`_jit` with numba's parallel loops (``numba.prange`` splits its iterations
-    between threads)."""
-    return cast(F, numba.njit(cache=True, error_model="numpy", parallel=True)(f))
 
 
 SOLVE_PARALLEL_ROWS = 200

@@ -15,19 +15,12 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import Any, TypeVar, cast
-
-import numba
+from typing import Any, TypeVar
 
 from freewalk.checks import FloatArray
+from freewalk.compiled import jit as _jit
 
 F = TypeVar("F", bound=Callable[..., Any])
-
-
-def _jit(f: F) -> F:
-    """numba's ``njit`` with an on-disk cache and NumPy's float semantics, keeping ``f``'s
-    signature for the type checker (as :mod:`freewalk.walking.ik_kernel`'s)."""
-    return cast(F, numba.njit(cache=True, error_model="numpy")(f))
 
 
 @_jit

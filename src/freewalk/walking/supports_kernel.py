@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 
 from freewalk.checks import BoolArray, FloatArray, IntArray
-from freewalk.model.fk_kernel import jit
+from freewalk.compiled import jit
 
 
 @jit

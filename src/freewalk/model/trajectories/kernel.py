@@ -24,7 +24,7 @@ import numba
 import numpy as np
 
 from freewalk.checks import FloatArray, IntArray
-from freewalk.model.fk_kernel import jit, parallel_jit
+from freewalk.compiled import jit, parallel_jit
 from freewalk.threads import run
 
 TAU = 2.0 * math.pi

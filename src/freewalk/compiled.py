@@ -1,0 +1,76 @@
+"""How freewalk compiles its kernels (numba), and the one guard its on-disk cache needs.
+
+Every compiled kernel (``*_kernel.py`` modules, :mod:`freewalk.model.trajectories.kernel`)
+is decorated by :func:`jit` or :func:`parallel_jit`: numba's ``njit`` with the cache on disk
+(``__pycache__`` beside the module, or ``NUMBA_CACHE_DIR``), so that a new process loads the
+machine code instead of compiling it again (issue 12's cold start), and NumPy's float
+semantics (no exception on a division by zero).
+
+The guard. numba keys a cached kernel on the source file the kernel itself lives in (its
+modification time and size). A kernel that calls compiled functions of *other* modules (the
+fused prediction pass calls the rows of ``pose_kernel``, ``fk_kernel``, ``personify_kernel``
+and the trajectories' kernel; the IK solve calls ``fk_kernel``) keeps its cached machine code
+when only one of those modules changes: it would run the old rows. Importing this module
+therefore drops every cache index of freewalk's kernels older than the newest kernel source
+(:func:`drop_stale_caches`): after an edit, the kernels compile once again, and otherwise
+nothing is removed. Installs are safe either way: numba also drops an index whose own source
+changed, and a read-only install's files are left alone.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any, TypeVar, cast
+
+import numba
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+PACKAGE = Path(__file__).resolve().parent
+"""The package's folder, where the kernel sources and their ``__pycache__`` folders are."""
+
+
+def kernel_sources(root: Path) -> list[Path]:
+    """The source files of compiled kernels under ``root``: the modules whose name ends in
+    ``kernel.py``."""
+    return sorted(p for p in root.rglob("*kernel.py") if "__pycache__" not in p.parts)
+
+
+def drop_stale_caches(root: Path = PACKAGE) -> list[Path]:
+    """Remove the numba cache files (index ``.nbi`` and data ``.nbc``) in the ``__pycache__``
+    folders under ``root`` whose index is older than the newest kernel source there (module
+    docstring); returns the removed indices. Files that cannot be removed (a read-only
+    install) are left; a ``NUMBA_CACHE_DIR`` elsewhere is numba's own to keep."""
+    sources = kernel_sources(root)
+    if not sources:
+        return []
+    newest = max(p.stat().st_mtime for p in sources)
+    dropped = []
+    for index in root.rglob("__pycache__/*.nbi"):
+        try:
+            if index.stat().st_mtime >= newest:
+                continue
+            stem = index.name.removesuffix(".nbi")
+            for data in index.parent.glob(f"{stem}.*.nbc"):
+                data.unlink(missing_ok=True)
+            index.unlink(missing_ok=True)
+        except OSError:
+            continue
+        dropped.append(index)
+    return dropped
+
+
+def jit(f: F) -> F:
+    """numba's ``njit`` with the on-disk cache and NumPy's float semantics, keeping ``f``'s
+    signature for the type checker (numba has no type stubs)."""
+    return cast(F, numba.njit(cache=True, error_model="numpy")(f))
+
+
+def parallel_jit(f: F) -> F:
+    """:func:`jit` with numba's parallel loops: ``numba.prange`` in ``f`` splits its
+    iterations between threads."""
+    return cast(F, numba.njit(cache=True, error_model="numpy", parallel=True)(f))
+
+
+drop_stale_caches()
