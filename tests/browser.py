@@ -34,7 +34,7 @@ def designer_page(url: str, ready: str, console_errors: bool = False) -> Iterato
         browser = pw.chromium.launch(executable_path=CHROMIUM, headless=True, args=ARGS)
         context = browser.new_context(viewport={"width": 1280, "height": 800},
                                       accept_downloads=True)
-        pg = context.new_page()
+        pg: Any = context.new_page()  # a Page given the ``errors`` attribute below
         errors: list[str] = []
         pg.on("pageerror", lambda exc: errors.append(str(exc)))
         if console_errors:

@@ -10,10 +10,11 @@ Property-based tests (hypothesis) run under a profile chosen by ``FREEWALK_HYPOT
 from __future__ import annotations
 
 import os
+from typing import Any
 
 from hypothesis import HealthCheck, settings
 
-_COMMON = {"deadline": None, "suppress_health_check": [HealthCheck.too_slow]}
+_COMMON: dict[str, Any] = {"deadline": None, "suppress_health_check": [HealthCheck.too_slow]}
 settings.register_profile("ci", max_examples=2000, derandomize=True, **_COMMON)
 settings.register_profile("thorough", max_examples=100_000, derandomize=True, **_COMMON)
 settings.register_profile("explore", max_examples=2000, **_COMMON)

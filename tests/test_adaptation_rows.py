@@ -8,15 +8,18 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from freewalk.model.motor import free_gait
+from freewalk.checks import FloatArray
+from freewalk.model.motor import Gait, free_gait
 from freewalk.model.personify import load_style
-from freewalk.walking.adapt import primary_adaptation
+from freewalk.model.trajectories import ControlTable
+from freewalk.walking.adapt import Adaptation, primary_adaptation
 from freewalk.walking.options import given_options
 from freewalk.walking.predict import UNIT_SKELETON
 from freewalk.walking.records import Personification
 
 
-def _alone(table, gait, alpha, beta, i):  # type: ignore[no-untyped-def]
+def _alone(table: ControlTable, gait: Gait, alpha: dict[str, FloatArray],
+           beta: dict[str, FloatArray], i: int) -> Adaptation:
     """Row ``i`` of the batch computed by itself (a batch of one)."""
     one = free_gait(np.asarray(gait.vr)[i:i + 1], table.laws)
     pick = [{k: np.asarray(v)[i:i + 1] if np.ndim(v) and np.shape(v)[0] == gait.vr.shape[0]

@@ -3,14 +3,26 @@ rows read and written through it, its views' reference counting skipped."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import Any, TypeVar, cast
+
 import numba
 import numpy as np
 
+from freewalk.checks import FloatArray
 from freewalk.model.fk_kernel import borrowed
 
+F = TypeVar("F", bound=Callable[..., Any])
 
-@numba.njit
-def _rows_through(a: np.ndarray, b: np.ndarray) -> float:
+
+def njit(f: F) -> F:
+    """numba's ``njit`` keeping ``f``'s signature for mypy (numba's stubs take a bare
+    ``@numba.njit`` for its decorator factory)."""
+    return cast(F, numba.njit(f))
+
+
+@njit
+def _rows_through(a: FloatArray, b: FloatArray) -> float:
     """Row r of ``b`` = 2 * row r of ``a`` + r, through borrowed views; the sum of ``a``
     read through them."""
     a, b = borrowed(a), borrowed(b)
@@ -23,8 +35,8 @@ def _rows_through(a: np.ndarray, b: np.ndarray) -> float:
     return total
 
 
-@numba.njit
-def _shape_of(a: np.ndarray) -> tuple[int, int, int]:
+@njit
+def _shape_of(a: FloatArray) -> tuple[int, int, int]:
     v = borrowed(a)
     return v.shape[0], v.shape[1], v[1].shape[0]
 

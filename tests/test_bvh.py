@@ -21,6 +21,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from freewalk.checks import FloatArray
 from freewalk.errors import OutputError, ParameterError
 from freewalk.io import bvh as bvh_module
 from freewalk.io.bvh import euler_angles, write_bvh
@@ -51,18 +52,19 @@ def bvh_file(clip: Motion, tmp_path_factory: pytest.TempPathFactory) -> FsPath:
     return out
 
 
-def expected_angles(local: np.ndarray) -> np.ndarray:
+def expected_angles(local: FloatArray) -> FloatArray:
     """(F, J, 3) degrees from scipy, in the file's axes, wrapped to (-180, 180]."""
     in_file = C @ local @ C.T
     flat = Rotation.from_matrix(in_file.reshape(-1, 3, 3)).as_euler("YXZ", degrees=True)
-    return flat.reshape(*local.shape[:-2], 3)
+    angles: FloatArray = flat.reshape(*local.shape[:-2], 3)
+    return angles
 
 
-def wrapped(deg: np.ndarray) -> np.ndarray:
+def wrapped(deg: FloatArray) -> FloatArray:
     return (deg + 180.0) % 360.0 - 180.0
 
 
-def world_end_sites(motion: Motion) -> dict[str, np.ndarray]:
+def world_end_sites(motion: Motion) -> dict[str, FloatArray]:
     """(F, 3) world position of each End Site, from the clip's world rotations."""
     pose = motion.pose
     return {
@@ -374,7 +376,7 @@ def test_forward_turns_the_walk_to_the_file_axis(tmp_path: FsPath) -> None:
     # position channels (the file's X Y Z, Y up) advance along +Z instead of +X
     from freewalk.cli import main
 
-    def hips(extra: list[str]) -> np.ndarray:
+    def hips(extra: list[str]) -> FloatArray:
         out = tmp_path / f"w{len(extra)}.bvh"
         assert main(["walk", "--vr", "1.2", "--duration", "3", "--constraint", "0", "-o",
                      str(out), *extra]) == 0

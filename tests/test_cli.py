@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from freewalk.checks import BoolArray
 from freewalk.cli import main
 
 SCHWARTZ_CSV = Path(__file__).resolve().parents[1] / "src/freewalk/data/schwartz2008_kinematics.csv"
@@ -87,7 +88,7 @@ def test_report_png(tmp_path: Path) -> None:
     assert rgb.shape == (7 * 90, 17 * 90, 3)
     assert (rgb.min(axis=-1) < 250).mean() > 0.05  # not blank
 
-    def colour(hex_rgb: str, tol: int) -> np.ndarray:
+    def colour(hex_rgb: str, tol: int) -> BoolArray:
         want = np.array([int(hex_rgb[k:k + 2], 16) for k in (0, 2, 4)])
         return np.asarray(np.abs(rgb - want).max(axis=-1) <= tol)
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from freewalk.checks import FloatArray
 from freewalk.model.motor import free_gait
 from freewalk.walking.clock import advance, cycle_state
 
@@ -18,6 +19,8 @@ def test_free_walk_at_unit_acceleration_integrates_to_the_closed_form() -> None:
     d_pers = np.zeros(3)
     noise = np.zeros((3, 19))
     rates = np.tile(1.0 / np.linspace(0.2, 2.0, 19), (3, 1))
+    vr0: FloatArray
+    vr1: FloatArray
     for k in range(steps):
         vr0, vr1 = np.full(3, k * dt), np.full(3, (k + 1) * dt)
         fc0, fc1 = free_gait(vr0).fc, free_gait(vr1).fc

@@ -7,6 +7,7 @@ from pathlib import Path as FsPath
 import numpy as np
 import pytest
 
+from freewalk.checks import FloatArray
 from freewalk.cli import main
 from freewalk.errors import FreewalkError
 from freewalk.model.floor import FloorError, GridFloor, load_floor
@@ -236,8 +237,9 @@ def test_mandatory_support_ranges_put_the_feet_on_the_floor(tmp_path: FsPath) ->
     # its feet late (above the floor for much of the walk motor's support state); with
     # --supports phases every frame of a support state has the foot on the floor, and no
     # frame of a balance state has it in contact.
-    def lowest(m):  # type: ignore[no-untyped-def]
-        return m.pose.sites.reshape(m.frames, 2, 4, 3)[..., 2].min(axis=-1)
+    def lowest(m: Motion) -> FloatArray:
+        low: FloatArray = m.pose.sites.reshape(m.frames, 2, 4, 3)[..., 2].min(axis=-1)
+        return low
 
     free = walk_clip(6.0, 60, vr=parse_schedule(1.0), style="limp_left", constraint=3)
     assert (lowest(free)[free.pose.support] > 0.01).sum() > 100  # requests: off the floor
@@ -267,9 +269,10 @@ def test_a_landing_foot_comes_down_where_its_coach_does(style: str | None) -> No
     m = walk_clip(6.0, 60, constraint=3, **kw)  # type: ignore[arg-type]
     coach = walk_clip(6.0, 60, constraint=0, **kw)  # type: ignore[arg-type]
 
-    def step(clip):  # type: ignore[no-untyped-def]
+    def step(clip: Motion) -> FloatArray:
         s = clip.pose.sites.reshape(clip.frames, 2, 4, 3)[..., :2]
-        return np.linalg.norm(np.diff(s, axis=0), axis=-1).max(axis=-1)  # (F - 1, 2)
+        moved: FloatArray = np.linalg.norm(np.diff(s, axis=0), axis=-1).max(axis=-1)  # (F - 1, 2)
+        return moved
 
     lands = m.pose.contact[1:] & ~m.pose.contact[:-1]
     lands[:30] = False  # after the start-up
@@ -292,8 +295,9 @@ def test_a_foot_on_the_floor_rests_on_its_sole() -> None:
     coach = walk_clip(6.0, 60, constraint=0, **kw)  # type: ignore[arg-type]
     feet = [JOINT_INDEX["LeftFoot"], JOINT_INDEX["RightFoot"]]
 
-    def roll(clip):  # type: ignore[no-untyped-def]
-        return np.degrees(np.arcsin(clip.pose.rotations[:, feet, 2, 1]))  # (F, 2)
+    def roll(clip: Motion) -> FloatArray:
+        rolled: FloatArray = np.degrees(np.arcsin(clip.pose.rotations[:, feet, 2, 1]))  # (F, 2)
+        return rolled
 
     c = m.pose.contact
     settled = np.zeros_like(c)

@@ -16,7 +16,7 @@ import warnings
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import pytest
@@ -24,6 +24,7 @@ import pytest
 pytest.importorskip("distributed")
 pq = pytest.importorskip("pyarrow.parquet")
 
+from freewalk.checks import FloatArray  # noqa: E402
 from freewalk.cli import main  # noqa: E402
 from freewalk.datasets import (  # noqa: E402
     DatasetConfig,
@@ -59,7 +60,7 @@ def dask_cluster() -> Iterator[tuple[str, list[subprocess.Popen[bytes]]]]:
 
     port = _free_port()
     address = f"tcp://127.0.0.1:{port}"
-    quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
+    quiet: dict[str, Any] = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
     procs = [subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler",
                                "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
                               **quiet)]
@@ -68,7 +69,8 @@ def dask_cluster() -> Iterator[tuple[str, list[subprocess.Popen[bytes]]]]:
             procs.append(subprocess.Popen(
                 [sys.executable, "-m", "distributed.cli.dask_worker", address, "--nthreads",
                  "1", "--no-nanny", "--no-dashboard", "--host", "127.0.0.1"], **quiet))
-        with Client(address, timeout=30) as client:
+        # distributed leaves Client.__init__ unannotated
+        with Client(address, timeout=30) as client:  # type: ignore[no-untyped-call]
             client.wait_for_workers(2, timeout=60)
         yield address, procs[1:]
     finally:
@@ -126,7 +128,8 @@ def test_cluster_dataset_every_clip_once_and_as_computed_locally(cluster: str,
         np.testing.assert_array_equal(clip.support, here.pose.support)
         np.testing.assert_array_equal(clip.contact, here.pose.contact)
         assert clip.radar_signal is not None and clip.segment_positions is not None
-        np.testing.assert_array_equal(clip.segment_velocities, segments(here).velocities)
+        np.testing.assert_array_equal(cast(FloatArray, clip.segment_velocities),
+                                      segments(here).velocities)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # the PRF aliases the feet: the same either way
             np.testing.assert_array_equal(clip.radar_signal,
@@ -171,8 +174,9 @@ def test_worker_killed_mid_run_loses_no_clip(tmp_path: Path) -> None:
 
         thread = threading.Thread(target=run)
         thread.start()
-        landed, busy = 0, []
-        with Client(address, timeout=30) as watcher:
+        landed = 0
+        busy: list[int] = []
+        with Client(address, timeout=30) as watcher:  # type: ignore[no-untyped-call]
             pids = watcher.run(os.getpid)  # worker address -> its process
             while thread.is_alive() and not (landed and busy):
                 landed = len(list((out / "shards").glob("frames-*.parquet"))) \

@@ -19,6 +19,8 @@ from typing import Any
 import numpy as np
 import pytest
 
+from freewalk.checks import FloatArray
+
 pytest.importorskip("fastapi", reason="the designer extra is not installed")
 
 from browser import designer_page  # noqa: E402
@@ -93,7 +95,7 @@ def shown_at(page: Any, t: float) -> dict[str, Any]:
     return got
 
 
-def pose(shown: dict[str, Any], motion: Motion) -> np.ndarray:
+def pose(shown: dict[str, Any], motion: Motion) -> FloatArray:
     return np.array([shown["joints"][n] for n in motion.joints])
 
 
@@ -211,8 +213,9 @@ def test_a_style_blend_keyed_on_the_timeline(page: Any) -> None:
         {"t": 0.0, "message": {"type": "style", "name": "tired"}}]}), FPS)
     to_tired, to_neutral = [], []
 
-    def body(p: np.ndarray) -> np.ndarray:  # the posture: the joints about the hips
-        return p - p[0]
+    def body(p: FloatArray) -> FloatArray:  # the posture: the joints about the hips
+        about_hips: FloatArray = p - p[0]
+        return about_hips
 
     for t in (1.1, 1.4, 2.9):
         shown = shown_at(page, t)

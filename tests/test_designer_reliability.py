@@ -15,6 +15,7 @@ import signal
 import socket
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 import urllib.request
@@ -294,7 +295,7 @@ def test_a_flood_of_height_changes_is_coalesced_and_rate_limited(
 
 def test_exports_are_bounded_and_their_folders_removed(
         tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(server_module.tempfile, "tempdir", str(tmp_path))
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
     release = asyncio.Event()
     running: list[int] = []
     peak = [0]

@@ -3,6 +3,7 @@ into Blender and its bones' world positions compared with freewalk's joints."""
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import subprocess
 import sys
@@ -62,7 +63,7 @@ def test_fbx_round_trip_through_blender(tmp_path: Path) -> None:
 
 def test_fbx_without_blender_names_the_extra(tmp_path: Path,
                                              monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(fbx_mod.importlib.util, "find_spec", lambda name: None)
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name: None)
     m = walk_clip(0.5, 60, vr=Schedule.constant(1.0), constraint=0)
     with pytest.raises(OutputError, match=r"pip install 'freewalk\[fbx\]'"):
         write_fbx(m, tmp_path / "walk.fbx")

@@ -10,6 +10,7 @@ import runpy
 from dataclasses import replace
 from importlib import resources
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -57,7 +58,7 @@ def synthetic_groups(table_name: str, vrs: dict[str, float]) -> dict[str, GaitCu
 def perturbed_paper() -> dict[str, object]:
     """The paper's table with every fitted point moved: a start that is not the answer."""
     text = resources.files("freewalk.model.trajectories").joinpath("tables/boulic1990.json")
-    data = json.loads(text.read_text())
+    data: dict[str, Any] = json.loads(text.read_text())
     for curve in ("hip_flexion", "knee_flexion", "ankle_flexion"):
         for p in data["curves"][curve]:
             p["y"] = [v + 4.0 for v in p["y"]]

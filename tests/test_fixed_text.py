@@ -12,17 +12,18 @@ import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
+from freewalk.checks import FloatArray
 from freewalk.errors import ParameterError
 from freewalk.io.fixed_text import LIMIT, format_rows, format_table
 
 
-def python_rows(values: np.ndarray, decimals: int = 6, sep: str = " ") -> str:
+def python_rows(values: FloatArray, decimals: int = 6, sep: str = " ") -> str:
     """The reference: each value through Python's ``%`` formatting, rows joined by hand."""
     fmt = f"%.{decimals}f"
     return "".join(sep.join(fmt % float(v) for v in row) + "\n" for row in values)
 
 
-def assert_same(values: list[float] | np.ndarray, decimals: int = 6, sep: str = " ") -> None:
+def assert_same(values: list[float] | FloatArray, decimals: int = 6, sep: str = " ") -> None:
     block = np.asarray(values, dtype=np.float64).reshape(1, -1)
     got = format_rows(block, decimals, sep)
     want = python_rows(block, decimals, sep)
@@ -143,7 +144,7 @@ def test_bad_shape() -> None:
         format_rows(np.zeros(3))
 
 
-def python_table(values: np.ndarray, decimals: list[int], words: list[str], codes: list[int],
+def python_table(values: FloatArray, decimals: list[int], words: list[str], codes: list[int],
                  at: int) -> str:
     """The reference for tables: each field through Python's ``%``, the word inserted."""
     lines = []

@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 
 from freewalk import threads
+from freewalk.checks import FloatArray
 from freewalk.model.motor import LEG_FRACTION
 from freewalk.model.personify import BUILTIN_STYLES, personify
 from freewalk.model.pose import coach_legs, local_rotations
@@ -44,7 +45,7 @@ def _restore() -> Iterator[None]:
     threads.set_threads(before)
 
 
-def _stages(model: WalkerModel, options: WalkOptions, moment: Moment) -> dict[str, np.ndarray]:
+def _stages(model: WalkerModel, options: WalkOptions, moment: Moment) -> dict[str, FloatArray]:
     """The prediction by its stages one after the other (the pipeline before the pass)."""
     h = model.heights
     gait, values, adapt = moment.gait, moment.person.values, moment.adapt

@@ -16,7 +16,9 @@ from typing import Any
 import numpy as np
 import pygltflib
 import pytest
+from numpy.typing import NDArray
 
+from freewalk.checks import FloatArray
 from freewalk.errors import OutputError
 from freewalk.io import gltf as gltf_mod
 from freewalk.io.gltf import write_glb
@@ -55,11 +57,11 @@ def _node() -> str:
     return node
 
 
-def validate(path: Path) -> dict[str, object]:
+def validate(path: Path) -> dict[str, Any]:
     r = subprocess.run([_node(), str(VALIDATE_JS), str(path)], capture_output=True, text=True,
                        cwd=ROOT, check=False, timeout=300)
     assert r.returncode == 0, r.stderr
-    report: dict[str, object] = json.loads(r.stdout)
+    report: dict[str, Any] = json.loads(r.stdout)
     return report
 
 
@@ -180,7 +182,7 @@ def test_blender_import(motion: Motion, glb: Path) -> None:
 # ------------------------------------------------------------------- pure-python read-back
 
 
-def _read(doc: pygltflib.GLTF2, index: int) -> np.ndarray:
+def _read(doc: pygltflib.GLTF2, index: int) -> NDArray[Any]:
     acc = doc.accessors[index]
     view = doc.bufferViews[acc.bufferView]
     dtype = {pygltflib.FLOAT: np.float32, pygltflib.UNSIGNED_BYTE: np.uint8,
@@ -193,7 +195,7 @@ def _read(doc: pygltflib.GLTF2, index: int) -> np.ndarray:
     return data.reshape(acc.count, width) if width > 1 else data
 
 
-def _quat_matrix(q: np.ndarray) -> np.ndarray:
+def _quat_matrix(q: FloatArray) -> FloatArray:
     x, y, z, w = (q[..., i].astype(np.float64) for i in range(4))
     return np.stack([
         np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
@@ -241,7 +243,7 @@ def test_animation_reproduces_positions(motion: Motion, glb: Path) -> None:
     anim = doc.animations[0]
     assert len(anim.channels) == 22
     times = None
-    rot: dict[int, np.ndarray] = {}
+    rot: dict[int, FloatArray] = {}
     root_t = None
     for ch in anim.channels:
         s = anim.samplers[ch.sampler]
@@ -340,7 +342,7 @@ def test_blender_frame_range_after_import(tmp_path: Path) -> None:
     assert out["after"] == [0, clip.frames - 1]
 
 
-def _hips_translation(path: Path) -> np.ndarray:
+def _hips_translation(path: Path) -> FloatArray:
     doc = pygltflib.GLTF2().load(str(path))
     anim = doc.animations[0]
     ch = next(c for c in anim.channels if c.target.path == "translation")

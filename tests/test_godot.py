@@ -22,10 +22,12 @@ import signal
 import subprocess
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
 
+from freewalk.checks import FloatArray
 from freewalk.io.gltf import write_glb
 from freewalk.io.placement import placed
 from freewalk.io.rigs import RigOptions, make_layout, rigged
@@ -135,7 +137,7 @@ def _import(project: Path, names: list[str], home: Path) -> None:
     assert not missing, f"Godot did not import {missing}"
 
 
-def _check(project: Path, ask: dict[str, list[float]], home: Path) -> dict[str, dict]:
+def _check(project: Path, ask: dict[str, list[float]], home: Path) -> dict[str, dict[str, Any]]:
     _, server, _ = _godot()
     (project / "check.json").write_text(json.dumps(ask))
     (project / "check.gd").write_text(CHECK)
@@ -144,11 +146,11 @@ def _check(project: Path, ask: dict[str, list[float]], home: Path) -> dict[str, 
                                                                  "HOME": str(home)})
     lines = [ln for ln in r.stdout.splitlines() if ln.startswith("FREEWALK_JSON ")]
     assert r.returncode == 0 and lines, r.stdout[-3000:] + r.stderr[-3000:]
-    out: dict[str, dict] = json.loads(lines[-1].removeprefix("FREEWALK_JSON "))
+    out: dict[str, dict[str, Any]] = json.loads(lines[-1].removeprefix("FREEWALK_JSON "))
     return out
 
 
-def _bones(clip: Motion, rig: RigOptions) -> tuple[tuple[str, ...], np.ndarray]:
+def _bones(clip: Motion, rig: RigOptions) -> tuple[tuple[str, ...], FloatArray]:
     """The bone names and their freewalk positions (F, B, 3) in glTF axes: the rig's bones
     on freewalk's joints (:mod:`freewalk.io.rigs`, checked against the joints in
     tests/test_rigs.py)."""
@@ -191,7 +193,7 @@ def _same(name: str) -> str:
     return "".join(c for c in name.lower() if c.isalnum() and c != "0")
 
 
-def _engine_order(got: dict, names: tuple[str, ...]) -> list[int]:
+def _engine_order(got: dict[str, Any], names: tuple[str, ...]) -> list[int]:
     """For each of freewalk's bones, its index in Godot's skeleton (matched by name)."""
     index = {_same(n): k for k, n in enumerate(got["bones"])}
     assert sorted(index) == sorted(_same(n) for n in names), got["bones"]
@@ -199,7 +201,7 @@ def _engine_order(got: dict, names: tuple[str, ...]) -> list[int]:
 
 
 @pytest.mark.parametrize("name", ["walk", "mixamo", "ue5", "loop"])
-def test_engine_bones_match_freewalk(godot_run: dict, name: str) -> None:
+def test_engine_bones_match_freewalk(godot_run: dict[str, Any], name: str) -> None:
     clip, rig, _ = godot_run["assets"][name]
     got = godot_run["got"][name]
     names, want = _bones(clip, rig)
@@ -215,7 +217,7 @@ def test_engine_bones_match_freewalk(godot_run: dict, name: str) -> None:
     assert err.max() < MM, dict(zip(names, 1000 * err, strict=True))
 
 
-def test_the_loop_wraps_without_a_jump(godot_run: dict) -> None:
+def test_the_loop_wraps_without_a_jump(godot_run: dict[str, Any]) -> None:
     # in place, the loop's last frame is its first: played in a loop, no bone jumps at the wrap
     engine = np.array(godot_run["got"]["loop"]["poses"])
     jump = float(np.linalg.norm(engine[-1] - engine[0], axis=-1).max())
@@ -223,7 +225,7 @@ def test_the_loop_wraps_without_a_jump(godot_run: dict) -> None:
     assert jump < MM
 
 
-def _planted_feet_error(godot_run: dict, name: str) -> float:
+def _planted_feet_error(godot_run: dict[str, Any], name: str) -> float:
     """The largest distance (m) of a foot or toe joint in Godot from freewalk's, over the
     frames of that leg's support."""
     clip, rig, _ = godot_run["assets"][name]
@@ -240,7 +242,7 @@ def _planted_feet_error(godot_run: dict, name: str) -> float:
     return slide
 
 
-def test_godot_defaults_make_planted_feet_slide(godot_run: dict) -> None:
+def test_godot_defaults_make_planted_feet_slide(godot_run: dict[str, Any]) -> None:
     # What resampling on import does: Godot's defaults (15 fps, optimizer on) move the feet
     # of the support phases off freewalk's positions (the figure quoted in docs/export.md).
     slides = {name: _planted_feet_error(godot_run, name) for name in ("defaults", "optimizer")}

@@ -9,6 +9,7 @@ from reference_ik import jacobian as _jacobian
 from reference_ik import leg_fk
 from reference_ik import residuals as _residuals
 
+from freewalk.checks import FloatArray
 from freewalk.model.rotations import axis_rotation
 from freewalk.walking.correct import LEG_GEOMETRY
 from freewalk.walking.ik import Tasks
@@ -33,7 +34,7 @@ def test_jacobian_matches_finite_differences(toe_yaw: float) -> None:
     tasks = _tasks(toe_yaw, rng)
     h = np.array(1.75)
 
-    def value(q_: np.ndarray, dz: float) -> np.ndarray:
+    def value(q_: FloatArray, dz: float) -> FloatArray:
         err, _ = _residuals(leg_fk(LEG_GEOMETRY, root + [0.0, 0.0, dz], root_rot, q_, h),
                             tasks)
         return -err  # the rows measure target - value: the Jacobian is d value / d q

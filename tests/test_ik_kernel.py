@@ -9,6 +9,7 @@ amplified by the damped systems' conditioning (about 1e-11 rad), so 1e-9 is asse
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 import pytest
@@ -18,17 +19,21 @@ from reference_ik import leg_fk as reference_fk
 from reference_ik import residuals as reference_residuals
 from reference_ik import solve as reference_solve
 
+from freewalk.checks import FloatArray
 from freewalk.model.rotations import axis_rotation
 from freewalk.walking import ik_kernel
 from freewalk.walking.correct import LEG_GEOMETRY
 from freewalk.walking.ik import LIMITS_DEG, N_DOF, Tasks, leg_fk, solve, solve_frames
+
+# the kernel's leg state: sites, frames, axes, pivots, lateral, foot
+LegState = tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]
 
 TOL = 1e-9
 LIMITS = np.radians(LIMITS_DEG)
 
 
 def _batch(n: int, rng: np.random.Generator, reach: float = 0.03, active_p: float = 0.7
-           ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, Tasks, np.ndarray]:
+           ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, Tasks, FloatArray]:
     """n rows of legs near a walk's, tasks ``reach`` metres (standard deviation) from their
     sites, every task row weighted somewhere, legs on with probability ``active_p``."""
     root = rng.normal(size=(n, 3)) * 0.05 + [0.0, 0.0, 0.9]
@@ -39,7 +44,7 @@ def _batch(n: int, rng: np.random.Generator, reach: float = 0.03, active_p: floa
     sites = reference_fk(LEG_GEOMETRY, root, root_rot, q_coach, h).sites
     heading = rng.uniform(-np.pi, np.pi, (n, 2))
 
-    def weights(shape: tuple[int, ...]) -> np.ndarray:
+    def weights(shape: tuple[int, ...]) -> FloatArray:
         return rng.uniform(0.0, 2.0, shape) * (rng.uniform(size=shape) < 0.6)
 
     tasks = Tasks(point=sites + rng.normal(size=(n, 2, 4, 3)) * reach,
@@ -71,8 +76,8 @@ def test_solve_matches_the_numpy_reference(n: int, seed: int, allow_pelvis: bool
     # a warm start partly outside the joint limits (the solve clips it first)
     q_start = q_coach + rng.normal(size=q_coach.shape) * 0.5 if warm else None
     dz_start = rng.normal(size=n) * 0.03 if with_dz else None
-    kw = {"q_start": q_start, "iterations": iterations, "allow_pelvis": allow_pelvis,
-          "dz_start": dz_start}
+    kw: dict[str, Any] = {"q_start": q_start, "iterations": iterations,
+                          "allow_pelvis": allow_pelvis, "dz_start": dz_start}
     _assert_same(solve(LEG_GEOMETRY, root, root_rot, h, q_coach, tasks, active, **kw),
                  reference_solve(LEG_GEOMETRY, root, root_rot, h, q_coach, tasks, active, **kw))
 
@@ -150,8 +155,8 @@ def test_leg_fk_matches_the_numpy_reference() -> None:
                                    atol=1e-14, rtol=0.0, err_msg=field)
 
 
-def _kernel_errors(root: np.ndarray, root_rot: np.ndarray, q: np.ndarray, h: float,
-                   tasks: Tasks) -> tuple[np.ndarray, tuple[np.ndarray, ...]]:
+def _kernel_errors(root: FloatArray, root_rot: FloatArray, q: FloatArray, h: float,
+                   tasks: Tasks) -> tuple[FloatArray, LegState]:
     """The kernel's task errors (2, 19) at (q, root) and its leg state."""
     sites, frames = np.empty((2, 4, 3)), np.empty((2, 3, 3))
     axes, pivots = np.empty((2, 7, 3)), np.empty((2, 7, 3))
@@ -253,7 +258,7 @@ def test_each_walker_of_a_chunk_is_its_solve_alone() -> None:
     frames, walkers = 3, 4
     root, root_rot, h, q_coach, tasks, active = _batch(frames * walkers, rng, reach=0.05)
 
-    def chunked(a: np.ndarray) -> np.ndarray:
+    def chunked(a: FloatArray) -> FloatArray:
         return a.reshape(frames, walkers, *a.shape[1:])
 
     root, root_rot, h, q_coach, active = (chunked(a) for a in (root, root_rot, h, q_coach,

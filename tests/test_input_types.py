@@ -107,7 +107,7 @@ def cases(tmp: FilePath) -> list[tuple[str, Callable[[], object], type[FreewalkE
         ("style={}", lambda: Walker(style={}), StyleError, "style"),  # type: ignore[arg-type]
         ("load_style(None)", lambda: load_style(None), StyleError, "style"),  # type: ignore[arg-type]
         ("load_table(None)", lambda: load_table(None), TableError, "model"),  # type: ignore[arg-type]
-        ("vr='abc'", lambda: Walker(vr="abc"), ParameterError, "VR"),  # type: ignore[arg-type]
+        ("vr='abc'", lambda: Walker(vr="abc"), ParameterError, "VR"),
         ("alpha='x'", lambda: walker().set_personification("hip_flexion", alpha="x"),
          StyleError, "hip_flexion.alpha"),
         ("bogus trajectory", lambda: walker().set_personification("bogus", noise_amplitude=1),
@@ -152,9 +152,9 @@ def cases(tmp: FilePath) -> list[tuple[str, Callable[[], object], type[FreewalkE
         ("circle:1e-9", lambda: parse_path("circle:1e-9"), PathError, "radius"),
         ("from_points all equal", lambda: Path.from_points([[1, 1]] * 4), PathError,
          "distinct"),
-        ("from_points NaN", lambda: Path.from_points([[0, 0], [math.nan, 1]]), PathError,
+        ("from_points NaN", lambda: Path.from_points([[0.0, 0.0], [math.nan, 1.0]]), PathError,
          "point 1"),
-        ("from_points 1e300", lambda: Path.from_points([[0, 0], [1e300, 1]]), PathError,
+        ("from_points 1e300", lambda: Path.from_points([[0.0, 0.0], [1e300, 1.0]]), PathError,
          "point 1"),
     ]
 
@@ -172,8 +172,10 @@ def test_bad_input_raises_a_typed_error_naming_it(index: int, tmp_path: FilePath
 
 
 def test_numpy_scalars_stay_accepted() -> None:
-    w = Crowd(np.int64(2), height=np.float32(1.7), vr=np.float64(1.2), seed=np.int32(3),
-              public_path=np.bool_(True), response=np.float32(0.2), constraint=0)
+    # numpy scalars where the signature says int, float, bool: accepted at run time
+    w = Crowd(np.int64(2), height=np.float32(1.7), vr=np.float64(1.2),  # type: ignore[arg-type]
+              seed=np.int32(3), public_path=np.bool_(True),  # type: ignore[arg-type]
+              response=np.float32(0.2), constraint=0)  # type: ignore[arg-type]
     w.set_lcr(np.float32(1.0))
     w.set_fc(np.array([0.8, 0.9]))
     assert w.state.target.vr.shape == (2,)

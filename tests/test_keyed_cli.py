@@ -5,31 +5,35 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
+from numpy.typing import NDArray
 
+from freewalk.checks import FloatArray
 from freewalk.cli import main
 from freewalk.model.skeleton import JOINT_INDEX
 
 FPS = "30"
 
 
-def _walk(tmp_path: Path, name: str, *args: str) -> dict[str, np.ndarray]:
+def _walk(tmp_path: Path, name: str, *args: str) -> dict[str, NDArray[Any]]:
     out = tmp_path / f"{name}.npz"
     assert main(["walk", "--fps", FPS, "-o", str(out), *args]) == 0
     with np.load(out) as data:
         return {k: data[k] for k in data.files}
 
 
-def _knee_flexion(positions: np.ndarray, side: str) -> np.ndarray:
+def _knee_flexion(positions: FloatArray, side: str) -> FloatArray:
     """The knee's flexion (F,), degrees, from the joint positions: the angle between the
     thigh and the shank (the knee turns about one axis)."""
     hip, knee, ankle = (positions[:, JOINT_INDEX[side + j]] for j in ("UpLeg", "Leg", "Foot"))
     thigh, shank = knee - hip, ankle - knee
     cos = np.sum(thigh * shank, axis=-1) / (np.linalg.norm(thigh, axis=-1)
                                              * np.linalg.norm(shank, axis=-1))
-    return np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
+    flexion: FloatArray = np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
+    return flexion
 
 
 def test_a_keyed_beta_adds_to_the_knee(tmp_path: Path) -> None:

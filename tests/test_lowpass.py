@@ -12,18 +12,19 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from freewalk.checks import FloatArray
 from freewalk.walking.smooth import LOWPASS_MAX_STEP, lowpass
 
 TAU = 0.1
 
 
-def step_response(t: np.ndarray, size: float, tau: float = TAU) -> tuple[np.ndarray, np.ndarray]:
+def step_response(t: FloatArray, size: float, tau: float = TAU) -> tuple[FloatArray, FloatArray]:
     w = 1.0 / tau
     return (size * (1.0 - (1.0 + w * t) * np.exp(-w * t)),
             size * w * w * t * np.exp(-w * t))
 
 
-def at_rest(value: float, shape: tuple[int, ...] = ()) -> np.ndarray:
+def at_rest(value: float, shape: tuple[int, ...] = ()) -> FloatArray:
     carry = np.zeros((*shape, 2))
     carry[..., 0] = value
     return carry

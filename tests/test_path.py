@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 from numpy.typing import ArrayLike
 
+from freewalk.checks import FloatArray
 from freewalk.errors import FreewalkError, PathError
 from freewalk.paths import (
     DEFAULT_TOLERANCE,
@@ -28,7 +29,7 @@ from freewalk.paths import (
 # -- an independent reference: the cardinal spline in matrix form ------------------------------
 
 
-def cardinal_matrix(tension: float) -> np.ndarray:
+def cardinal_matrix(tension: float) -> FloatArray:
     """Cardinal basis with s = (1 - c) / 2: C(t) = [t^3 t^2 t 1] M [P-1 P0 P1 P2]."""
     s = (1.0 - tension) / 2.0
     return np.array(
@@ -43,7 +44,7 @@ def cardinal_matrix(tension: float) -> np.ndarray:
 
 def reference_curve(
     points: ArrayLike, tension: float = 0.0, closed: bool = False, per_piece: int = 400
-) -> np.ndarray:
+) -> FloatArray:
     """Dense samples of the uniform cardinal spline, (pieces * per_piece + 1, 3)."""
     p = np.asarray(points, dtype=float)
     if p.shape[1] == 2:
@@ -62,7 +63,7 @@ def reference_curve(
     return np.vstack([*out, last])
 
 
-def distance_to_polyline(q: np.ndarray, poly: np.ndarray) -> np.ndarray:
+def distance_to_polyline(q: FloatArray, poly: FloatArray) -> FloatArray:
     """Distance of each point q (K, 3) to the polyline poly (M, 3)."""
     a, b = poly[:-1], poly[1:]
     ab = b - a

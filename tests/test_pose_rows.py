@@ -7,11 +7,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from freewalk.checks import FloatArray
 from freewalk.model import pose_kernel
 from freewalk.model.rotations import axis_rotation
 
 
-def pelvis(row: np.ndarray) -> np.ndarray:
+def pelvis(row: FloatArray) -> FloatArray:
     r = np.radians
     return np.asarray(axis_rotation(2, r(row[pose_kernel.TORSION]))
                       @ axis_rotation(0, r(-row[pose_kernel.LIST]))

@@ -7,9 +7,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from freewalk.checks import FloatArray
 from freewalk.errors import ParameterError
 from freewalk.model.trajectories import load_table
-from freewalk.sensing import SEGMENT_NAMES, radar, segments
+from freewalk.sensing import SEGMENT_NAMES, RadarReturn, radar, segments
 from freewalk.walking.clip import Motion, walk_clip
 from freewalk.walking.schedule import Schedule
 
@@ -23,17 +24,19 @@ def walk() -> Motion:
     return walk_clip(8.0, 250, vr=Schedule.constant(1.4), constraint=0)
 
 
-def _radial(m: Motion, name: str, where: np.ndarray = RADAR) -> np.ndarray:
+def _radial(m: Motion, name: str, where: FloatArray = RADAR) -> FloatArray:
     """Approach speed of a segment's centre along the line of sight (F,)."""
     seg = segments(m)
     k = SEGMENT_NAMES.index(name)
     los = seg.positions[:, k] - where
-    return -np.sum(seg.velocities[:, k] * los, axis=-1) / np.linalg.norm(los, axis=-1)
+    radial: FloatArray = -np.sum(seg.velocities[:, k] * los, axis=-1) / np.linalg.norm(los, axis=-1)
+    return radial
 
 
-def _centroid(r: object) -> np.ndarray:
-    p = 10.0 ** (r.spectrogram_db / 10.0)  # type: ignore[attr-defined]
-    return (r.doppler_velocity[:, None] * p).sum(0) / p.sum(0)  # type: ignore[attr-defined]
+def _centroid(r: RadarReturn) -> FloatArray:
+    p = 10.0 ** (r.spectrogram_db / 10.0)
+    centroid: FloatArray = (r.doppler_velocity[:, None] * p).sum(0) / p.sum(0)
+    return centroid
 
 
 def test_the_torso_line_sits_at_its_radial_velocity(walk: Motion) -> None:

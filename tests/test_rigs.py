@@ -21,6 +21,7 @@ import numpy as np
 import pygltflib
 import pytest
 
+from freewalk.checks import FloatArray
 from freewalk.cli import main
 from freewalk.errors import ParameterError
 from freewalk.io import bvh as bvh_module
@@ -75,7 +76,7 @@ def clip() -> Motion:
     return walk_clip(2.0, 30, vr=Schedule.constant(1.3), constraint=3)
 
 
-def expected(clip: Motion, name: str) -> np.ndarray:
+def expected(clip: Motion, name: str) -> FloatArray:
     """(F, 3) where bone ``name`` of any rig must be, from freewalk's joint positions."""
     p = clip.positions
     mid = {M + "Spine1": ("Spine", "Chest"), "spine_03": ("Chest", "Neck")}
@@ -83,7 +84,8 @@ def expected(clip: Motion, name: str) -> np.ndarray:
         a, b = mid[name]
         return 0.5 * (p[:, JOINT_INDEX[a]] + p[:, JOINT_INDEX[b]])
     if name in ("root", "Root"):
-        return p[:, 0] * np.array([1.0, 1.0, 0.0])
+        ground: FloatArray = p[:, 0] * np.array([1.0, 1.0, 0.0])
+        return ground
     joint = UE5_OF.get(name, {M + "Spine2": "Chest"}.get(name, name.removeprefix(M)))
     return p[:, JOINT_INDEX[joint]]
 
@@ -91,7 +93,7 @@ def expected(clip: Motion, name: str) -> np.ndarray:
 # ------------------------------------------------------------------------------ BVH
 
 
-def _rot(axis: str, deg: np.ndarray) -> np.ndarray:
+def _rot(axis: str, deg: FloatArray) -> FloatArray:
     a = np.radians(deg)
     c, s = np.cos(a), np.sin(a)
     o, z = np.ones_like(a), np.zeros_like(a)
@@ -100,13 +102,13 @@ def _rot(axis: str, deg: np.ndarray) -> np.ndarray:
     return np.moveaxis(np.array(rows), [0, 1], [-2, -1])
 
 
-def read_bvh(path: Path) -> tuple[list[str], dict[str, str | None], np.ndarray, np.ndarray]:
+def read_bvh(path: Path) -> tuple[list[str], dict[str, str | None], FloatArray, FloatArray]:
     """Names, parents, rest world positions (B, 3) and animated world positions (F, B, 3),
     in freewalk's axes, from the file's text alone."""
     tokens = path.read_text().split()
     names: list[str] = []
     parents: dict[str, str | None] = {}
-    offsets: list[np.ndarray] = []
+    offsets: list[FloatArray] = []
     channels: list[list[str]] = []
     stack: list[int] = []
     i, last, in_end = 0, -1, False
@@ -183,7 +185,7 @@ def bvh_channels(path: Path) -> dict[str, list[str]]:
 # ------------------------------------------------------------------------------ GLB
 
 
-def _acc(doc: pygltflib.GLTF2, index: int) -> np.ndarray:
+def _acc(doc: pygltflib.GLTF2, index: int) -> FloatArray:
     acc = doc.accessors[index]
     view = doc.bufferViews[acc.bufferView]
     width = {"SCALAR": 1, "VEC3": 3, "VEC4": 4, "MAT4": 16}[acc.type]
@@ -192,7 +194,7 @@ def _acc(doc: pygltflib.GLTF2, index: int) -> np.ndarray:
     return data.reshape(acc.count, width).astype(np.float64)
 
 
-def _quat(q: np.ndarray) -> np.ndarray:
+def _quat(q: FloatArray) -> FloatArray:
     x, y, z, w = (q[..., i] for i in range(4))
     return np.moveaxis(np.array([
         [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
@@ -200,7 +202,7 @@ def _quat(q: np.ndarray) -> np.ndarray:
         [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]]), [0, 1], [-2, -1])
 
 
-def read_glb(path: Path) -> tuple[list[str], dict[str, str | None], np.ndarray, np.ndarray]:
+def read_glb(path: Path) -> tuple[list[str], dict[str, str | None], FloatArray, FloatArray]:
     """Names, parents, rest world positions and animated world positions (freewalk's axes)
     of the skin's joints, by pygltflib and forward kinematics over the node tree."""
     doc = pygltflib.GLTF2().load(str(path))
@@ -213,9 +215,9 @@ def read_glb(path: Path) -> tuple[list[str], dict[str, str | None], np.ndarray, 
     tracks = {(ch.target.node, ch.target.path): _acc(doc, anim.samplers[ch.sampler].output)
               for ch in anim.channels}
     frames = _acc(doc, anim.samplers[0].input).shape[0]
-    world_r: dict[int, np.ndarray] = {}
-    world_p: dict[int, np.ndarray] = {}
-    rest: dict[int, np.ndarray] = {}
+    world_r: dict[int, FloatArray] = {}
+    world_p: dict[int, FloatArray] = {}
+    rest: dict[int, FloatArray] = {}
     for j in joints:  # parents first
         node = doc.nodes[j]
         t_rest = np.array(node.translation or [0.0, 0.0, 0.0])
@@ -235,7 +237,7 @@ def read_glb(path: Path) -> tuple[list[str], dict[str, str | None], np.ndarray, 
 READERS = {".bvh": (write_bvh, read_bvh), ".glb": (write_glb, read_glb)}
 
 
-def _check_positions(clip: Motion, names: list[str], world: np.ndarray) -> float:
+def _check_positions(clip: Motion, names: list[str], world: FloatArray) -> float:
     err = max(float(np.abs(world[:, k] - expected(clip, n)).max()) for k, n in enumerate(names))
     assert err < MM, err
     return err
@@ -250,7 +252,7 @@ def _arm_chain(rig: str, side: str) -> tuple[str, str, str]:
     return prefix + side + "Arm", prefix + side + "ForeArm", prefix + side + "Hand"
 
 
-def _arms_horizontal(names: list[str], rest: np.ndarray, rig: str = "freewalk") -> None:
+def _arms_horizontal(names: list[str], rest: FloatArray, rig: str = "freewalk") -> None:
     """At rest the shoulder joint, elbow and wrist are level and on a line out to each side."""
     k = {n: i for i, n in enumerate(names)}
     for side, sign in (("Left", 1.0), ("Right", -1.0)):

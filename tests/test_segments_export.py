@@ -10,9 +10,11 @@ import csv
 from collections.abc import Callable, Iterator
 from dataclasses import replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
+from numpy.typing import NDArray
 
 from freewalk.cli import main
 from freewalk.io import tables
@@ -31,7 +33,7 @@ JOINTED = [(k, s, e) for k, (_, s, e) in enumerate(SEGMENTS) if e is not None]
 
 
 @pytest.fixture(scope="module")
-def npz(tmp_path_factory: pytest.TempPathFactory) -> dict[str, np.ndarray]:
+def npz(tmp_path_factory: pytest.TempPathFactory) -> dict[str, NDArray[Any]]:
     out = tmp_path_factory.mktemp("seg") / "walk.npz"
     assert main(["walk", *WALK, "--segments", "-o", str(out)]) == 0
     with np.load(out) as z:
@@ -53,7 +55,7 @@ def _rest_length(start: str, end: str) -> float:
     return float(np.linalg.norm(total))
 
 
-def test_the_centre_is_the_midpoint_of_the_joints(npz: dict[str, np.ndarray]) -> None:
+def test_the_centre_is_the_midpoint_of_the_joints(npz: dict[str, NDArray[Any]]) -> None:
     pos = npz["positions"].astype(np.float64)
     assert list(npz["segment_names"]) == [name for name, _, _ in SEGMENTS]
     assert npz["segment_positions"].shape == (pos.shape[0], len(SEGMENTS), 3)
@@ -68,7 +70,7 @@ def test_the_centre_is_the_midpoint_of_the_joints(npz: dict[str, np.ndarray]) ->
     np.testing.assert_allclose(head, half, atol=2e-6)
 
 
-def test_the_velocity_is_the_central_difference(npz: dict[str, np.ndarray]) -> None:
+def test_the_velocity_is_the_central_difference(npz: dict[str, NDArray[Any]]) -> None:
     t = npz["times"]
     c = npz["segment_positions"].astype(np.float64)
     expected = np.empty_like(c)
@@ -81,7 +83,7 @@ def test_the_velocity_is_the_central_difference(npz: dict[str, np.ndarray]) -> N
     assert fwd[-10:].mean() > 1.5 * fwd[:10].mean()
 
 
-def test_the_length_is_the_skeletons_at_every_frame(npz: dict[str, np.ndarray]) -> None:
+def test_the_length_is_the_skeletons_at_every_frame(npz: dict[str, NDArray[Any]]) -> None:
     pos = npz["positions"].astype(np.float64)
     lengths = npz["segment_lengths"]
     for k, s, e in JOINTED:
@@ -132,7 +134,7 @@ def test_segments_is_refused_for_other_formats(tmp_path: Path) -> None:
     assert list(tmp_path.iterdir()) == []
 
 
-def test_the_segment_csv_holds_the_npz_values(npz: dict[str, np.ndarray], tmp_path: Path,
+def test_the_segment_csv_holds_the_npz_values(npz: dict[str, NDArray[Any]], tmp_path: Path,
                                              monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(tables, "SEGMENT_CSV_BLOCK", 7)  # blocks end inside the walk
     out = tmp_path / "seg.csv"

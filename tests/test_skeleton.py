@@ -1,9 +1,13 @@
 """The standard skeleton against the reference body proportions, and batched FK against a
 second, loop-based implementation of the chain rule."""
 
+from collections.abc import Callable
+from typing import Any
+
 import numpy as np
 import pytest
 
+from freewalk.checks import FloatArray
 from freewalk.errors import ParameterError
 from freewalk.model.motor import free_gait
 from freewalk.model.pose import local_rotations, root_offset
@@ -21,7 +25,7 @@ from freewalk.model.trajectories import evaluate, load_table
 H = 1.8
 
 
-def rest_positions(height: float) -> np.ndarray:
+def rest_positions(height: float) -> FloatArray:
     skel = make_skeleton(height)
     rot = np.broadcast_to(np.eye(3), (21, 3, 3))
     pos, _ = forward_kinematics(skel, rot, np.array([0, 0, skel.spine_height]))
@@ -45,7 +49,7 @@ def test_rest_heights_follow_reference_proportions(joint: str, fraction: float) 
 def test_segment_lengths_and_widths() -> None:
     p = rest_positions(H)
     j = JOINT_INDEX
-    d = lambda a, b: np.linalg.norm(p[j[a]] - p[j[b]])  # noqa: E731
+    d: Callable[[str, str], np.floating[Any]] = lambda a, b: np.linalg.norm(p[j[a]] - p[j[b]])  # noqa: E731
     assert d("LeftUpLeg", "LeftLeg") == pytest.approx(0.245 * H)
     assert d("LeftLeg", "LeftFoot") == pytest.approx(0.246 * H)
     assert d("LeftArm", "LeftForeArm") == pytest.approx(0.186 * H)

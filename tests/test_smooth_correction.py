@@ -14,6 +14,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from freewalk.checks import FloatArray
 from freewalk.model.floor import ramp_and_bumps
 from freewalk.model.personify import load_style
 from freewalk.paths import Path
@@ -148,7 +149,7 @@ def test_the_pelvis_offset_is_smooth(vr: float) -> None:
     hips = m.pose.positions[60:, 0]
     hips0 = coach.pose.positions[60:, 0]
 
-    def jerk(p: np.ndarray) -> float:
+    def jerk(p: FloatArray) -> float:
         return float(np.linalg.norm(np.diff(p, n=3, axis=0), axis=-1).mean()) * 60.0 ** 3
 
     assert jerk(hips) < (1.6 if vr < 2.0 else 3.5) * jerk(hips0)

@@ -58,7 +58,7 @@ def test_chunks_concatenate_to_the_whole_clip(monkeypatch: pytest.MonkeyPatch,
     numpy's vectorized sin, cos and arctan2 round the last bit differently in the SIMD body
     of an array and in its unaligned head and tail, which move with the chunk's length and
     its place in memory."""
-    kw = {"duration": 8.0, "fps": 60.0, "vr": parse_schedule("0:0.8,5:1.6"),
+    kw: dict[str, Any] = {"duration": 8.0, "fps": 60.0, "vr": parse_schedule("0:0.8,5:1.6"),
           "path": WalkPath.circle(3.0), "style": "tired", "constraint": constraint}
     monkeypatch.setattr(motion_module, "CHUNK_FRAMES", 10_000)
     whole = walk_clip(**kw)
@@ -136,7 +136,7 @@ def test_streamed_file_equals_in_memory_file(fmt: str, tmp_path: Path,
     chunk by chunk into the writer, the file is byte for byte the one the writer makes from
     the whole clip in memory at once (a .npz: the same members, byte for byte; the zip's
     timestamps differ)."""
-    kw = {"duration": 3.0, "fps": 60.0, "vr": parse_schedule("0:0.8,3:1.5"),
+    kw: dict[str, Any] = {"duration": 3.0, "fps": 60.0, "vr": parse_schedule("0:0.8,3:1.5"),
           "path": WalkPath.circle(2.0), "constraint": 0}
     _small_chunks(monkeypatch, 10_000)
     monkeypatch.setattr(motion_module, "CHUNK_FRAMES", 50)

@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 import pytest
 
+from freewalk.checks import FloatArray
 from freewalk.model.floor import Floor, ramp_and_bumps
 from freewalk.paths import Path
 from freewalk.walking import supports
@@ -109,14 +110,15 @@ def test_constraint_0_reports_the_flags_of_the_full_analysis() -> None:
 
 
 def _correction(walker: Walker, coach: Walker, steps: int, switch: int | None
-                ) -> np.ndarray:
+                ) -> FloatArray:
     """(steps, 21) each joint's distance from its coach's (the walk at constraint 0)."""
     out = []
     for k in range(steps):
         if k == switch:
             walker.set_constraint(3)
         out.append(walker.step(DT).positions - coach.step(DT).positions)
-    return np.linalg.norm(np.array(out), axis=-1)
+    distance: FloatArray = np.linalg.norm(np.array(out), axis=-1)
+    return distance
 
 
 @pytest.mark.parametrize("vr", [0.8, 1.4, 2.2])

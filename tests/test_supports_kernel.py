@@ -34,7 +34,8 @@ def active(depth: list[list[float]], contact: list[bool], lost: list[list[bool]]
     out = np.empty(d.shape[0], dtype=np.int64)
     lo = np.zeros(d.shape, dtype=bool) if lost is None else np.array(lost)
     supports_kernel.active_rows(d, np.array(contact), lo, phases, supports.LIFT, out)
-    return out.tolist()
+    rows: list[int] = out.tolist()
+    return rows
 
 
 def test_active_support_of_hand_worked_feet() -> None:

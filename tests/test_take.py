@@ -9,6 +9,7 @@ import math
 import time
 import urllib.request
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -19,7 +20,7 @@ from freewalk.designer.server import ThreadedServer
 from freewalk.errors import TakeError
 from freewalk.walking.take import SCHEMA, load_take, parse_take, render_take, take_from_dict
 
-TAKE = {"schema": SCHEMA, "duration": 5.0,
+TAKE: dict[str, Any] = {"schema": SCHEMA, "duration": 5.0,
         "start": {"vr": 1.0, "response": 0.3, "constraint": 0},
         "keys": [{"t": 2.0, "message": {"type": "set", "params": {"vr": 2.0}}},
                  {"t": 3.0, "message": {"type": "style", "name": "tired"}}]}

@@ -16,6 +16,7 @@ import pytest
 
 import freewalk
 from freewalk import threads
+from freewalk.checks import FloatArray
 from freewalk.walking.crowd import Crowd
 
 WALKERS = 50
@@ -43,7 +44,7 @@ def _restore(monkeypatch: pytest.MonkeyPatch) -> Iterator[None]:
     threads.set_threads(before)
 
 
-def _walk(count: int, constraint: int) -> list[np.ndarray]:
+def _walk(count: int, constraint: int) -> list[FloatArray]:
     """Positions, local rotations and sites of a crowd's first STEPS steps with ``count``
     threads."""
     threads.set_threads(count)
@@ -74,7 +75,7 @@ def test_python_threads_at_once_get_the_serial_result() -> None:
     (finding them busy) the serial ones; both give the poses of one thread."""
     reference = _walk(1, 3)
     threads.set_threads(2)
-    results: list[list[np.ndarray]] = [[], []]
+    results: list[list[FloatArray]] = [[], []]
 
     def work(k: int) -> None:
         results[k] = _walk(2, 3)

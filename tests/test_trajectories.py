@@ -4,6 +4,7 @@ control points (shared/reference/boulic1990_tables.md, transcribed here independ
 import numpy as np
 import pytest
 
+from freewalk.checks import FloatArray
 from freewalk.model.motor import free_gait
 from freewalk.model.trajectories import ALL_TRAJECTORIES, evaluate, load_table
 from freewalk.model.trajectories.hermite import h1, h2, periodic_hermite
@@ -56,7 +57,7 @@ NAMES = {"hip": "hip_flexion", "knee": "knee_flexion", "ankle": "ankle_flexion",
          "elbow": "elbow_flexion", "thorax": "thorax_torsion"}
 
 
-def _reference_curve(points: list[tuple[float, float]], t: np.ndarray) -> np.ndarray:
+def _reference_curve(points: list[tuple[float, float]], t: FloatArray) -> FloatArray:
     """Independent evaluation: y[i-1] h1(s) + y[i] h2(s) between neighbouring points."""
     ts = np.array([p[0] for p in points])
     ys = np.array([p[1] for p in points])

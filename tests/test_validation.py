@@ -15,6 +15,8 @@ from freewalk.fitting.validation import (
     RMSE_TARGET_DEG,
     STANCE_TARGET,
     TARGET_ANGLES,
+    CurveComparison,
+    StanceComparison,
     check_targets,
     compare_curves,
     compare_stance,
@@ -24,16 +26,19 @@ from freewalk.fitting.validation import (
 )
 from freewalk.model.trajectories import load_table
 
+# the calibrated table's comparisons with the measured curves and stance
+Results = tuple[dict[str, dict[str, CurveComparison]], dict[str, StanceComparison]]
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
 @pytest.fixture(scope="module")
-def calibrated_results():  # type: ignore[no-untyped-def]
+def calibrated_results() -> Results:
     table = load_table("calibrated")
     return compare_curves(table), compare_stance(table)
 
 
-def test_calibrated_meets_rmse_targets(calibrated_results) -> None:  # type: ignore[no-untyped-def]
+def test_calibrated_meets_rmse_targets(calibrated_results: Results) -> None:
     curves, _ = calibrated_results
     assert set(curves) == set(SPEED_GROUPS)
     for g in SPEED_GROUPS:
@@ -45,7 +50,7 @@ def test_calibrated_meets_rmse_targets(calibrated_results) -> None:  # type: ign
     assert all(curves[g]["knee_flexion"].vr == vrs[g] for g in SPEED_GROUPS)
 
 
-def test_calibrated_meets_stance_target(calibrated_results) -> None:  # type: ignore[no-untyped-def]
+def test_calibrated_meets_stance_target(calibrated_results: Results) -> None:
     curves, stance = calibrated_results
     assert set(stance) == set(SPEED_GROUPS)
     for g, s in stance.items():
@@ -54,7 +59,7 @@ def test_calibrated_meets_stance_target(calibrated_results) -> None:  # type: ig
 
 
 def test_hips_carry_the_thighs_through_the_pelvis_like_the_measured_hips(
-        calibrated_results) -> None:  # type: ignore[no-untyped-def]
+        calibrated_results: Results) -> None:
     """The coach's hip adduction follows the measured one (which mirrors the pelvic
     obliquity) over the cycle, and the foot's heading in stance stays as steady as the
     measured foot progression while the pelvis turns by several degrees."""

@@ -1,6 +1,8 @@
 """Walking through time (5.1 A-D): the clock, the cycle states, paths, and the equivalence of
 stepping a Walker and computing a clip over frames."""
 
+from collections.abc import Callable
+
 import numpy as np
 import pytest
 
@@ -163,9 +165,11 @@ def test_set_lcr_fc_with_scalars_then_step_at_once() -> None:
 
 def test_every_setter_gives_per_walker_targets() -> None:
     c = Crowd(3, constraint=0)
-    for call in (lambda: c.set_vr(1.2), lambda: c.set_speed([1.0, 1.1, 1.2]),
-                 lambda: c.set_lcr(1.1), lambda: c.set_fc([0.8, 0.9, 1.0]),
-                 lambda: c.set_dc(1.25), lambda: c.set_lcr_fc(1.0, [0.9, 1.0, 1.1])):
+    setters: tuple[Callable[[], None], ...] = (
+        lambda: c.set_vr(1.2), lambda: c.set_speed([1.0, 1.1, 1.2]),
+        lambda: c.set_lcr(1.1), lambda: c.set_fc([0.8, 0.9, 1.0]),
+        lambda: c.set_dc(1.25), lambda: c.set_lcr_fc(1.0, [0.9, 1.0, 1.1]))
+    for call in setters:
         call()
         for name in ("vr", "lcr", "fc", "stance_fraction"):
             assert np.shape(getattr(c.state.target, name)) == (3,)

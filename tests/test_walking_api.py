@@ -13,9 +13,9 @@ from typing import Any
 
 import numpy as np
 import pytest
-from numpy.typing import NDArray
 
 from freewalk import Crowd, FreewalkError, Walker
+from freewalk.checks import FloatArray
 from freewalk.model.floor import GridFloor
 from freewalk.paths import Path
 
@@ -32,7 +32,7 @@ GAIT_FIELDS = ("vr", "lcr", "fc", "stance_fraction")
 """The walk motor's values a pose carries (3.2, 3.3)."""
 
 
-Floats = NDArray[np.float64]
+Floats = FloatArray
 Height = Callable[[Floats, Floats], Floats]
 """A floor's height z = h(x, y), metres."""
 
@@ -377,7 +377,8 @@ def test_a_step_with_a_large_correction_error_is_taken_again_in_halves_for_that_
     # two others walk on easily. The step is 1/240 s so that a half step (1/480 s) by hand is
     # never divided again.
     path = Path.circle(0.6)
-    params = [dict(height=1.75, vr=2.0), dict(height=1.2, vr=0.6), dict(height=1.5, vr=1.0)]
+    params: list[dict[str, Any]] = [dict(height=1.75, vr=2.0), dict(height=1.2, vr=0.6),
+                                    dict(height=1.5, vr=1.0)]
     crowd = Crowd(3, height=[p["height"] for p in params], vr=[p["vr"] for p in params],
                   path=path)
     alone = [Walker(path=path, seed=i, **p) for i, p in enumerate(params)]

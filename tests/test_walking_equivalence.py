@@ -13,8 +13,9 @@ import dataclasses
 import numpy as np
 import pytest
 
+from freewalk.checks import FloatArray
 from freewalk.errors import FreewalkError, ParameterError
-from freewalk.model.floor import ramp_and_bumps
+from freewalk.model.floor import Floor, ramp_and_bumps
 from freewalk.model.motor import LEG_FRACTION
 from freewalk.model.personify import load_style
 from freewalk.paths import Path
@@ -27,7 +28,7 @@ FPS = 60.0
 VR = 1.3
 
 
-def _stepped(options: WalkOptions, frames: int) -> np.ndarray:
+def _stepped(options: WalkOptions, frames: int) -> FloatArray:
     walker = Walker(VR, options=options)
     poses = [walker.pose()] + [walker.step(1.0 / FPS) for _ in range(frames - 1)]
     return np.array([p.positions for p in poses])
@@ -36,7 +37,7 @@ def _stepped(options: WalkOptions, frames: int) -> np.ndarray:
 @pytest.mark.parametrize("constraint, floor",
                          [(3, None), (4, None), (5, ramp_and_bumps())],
                          ids=["planted feet", "flat on the base", "height field"])
-def test_clip_equals_stepped_walker_with_correction(constraint: int, floor: object) -> None:
+def test_clip_equals_stepped_walker_with_correction(constraint: int, floor: Floor | None) -> None:
     # a curved path and a noisy style, so that every stage of the pipeline takes part; no
     # response lag, so that the stepped gait is the clip's constant one
     options = WalkOptions.make(1, height=1.7, style="tired", seed=2, constraint=constraint,

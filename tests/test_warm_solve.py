@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 import freewalk.walking.correct as correct_module
+from freewalk.checks import FloatArray
 from freewalk.walking.clip import walk_clip
 from freewalk.walking.correct import (
     COLD_ITERATIONS,
@@ -27,7 +28,8 @@ from freewalk.walking.schedule import Schedule
 def chunk() -> dict[str, Any]:
     """The arguments of the solve of a real clip's chunk (tired, VR 1.4, a circle, 3 s)."""
     seen: list[dict[str, Any]] = []
-    real = correct_module.solve_frames
+    # the name correct.py looks up (imported there from ik.py), spied on where it is used
+    real = correct_module.solve_frames  # type: ignore[attr-defined]
 
     def spy(*args: Any, **kwargs: Any) -> Any:
         names = ("geo", "root", "root_rot", "height", "q_coach", "tasks", "active", "q_prev",
@@ -35,13 +37,13 @@ def chunk() -> dict[str, Any]:
         seen.append({**dict(zip(names, args, strict=False)), **kwargs})
         return real(*args, **kwargs)
 
-    correct_module.solve_frames = spy  # type: ignore[assignment]
+    correct_module.solve_frames = spy  # type: ignore[attr-defined]
     try:
         from freewalk.paths import Path
 
         walk_clip(3.0, 60, vr=Schedule.constant(1.4), style="tired", path=Path.circle(3.0))
     finally:
-        correct_module.solve_frames = real
+        correct_module.solve_frames = real  # type: ignore[attr-defined]
     return seen[0]
 
 
@@ -54,7 +56,7 @@ def _tasks(t: Tasks, k: int, frames: int) -> Tasks:
     return Tasks(*(_frame(getattr(t, f), k, frames) for f in Tasks.__dataclass_fields__))
 
 
-def _miss(c: dict[str, Any], q: np.ndarray, k: int, frames: int) -> float:
+def _miss(c: dict[str, Any], q: FloatArray, k: int, frames: int) -> float:
     """The feet in contact's largest distance from their point targets at frame k."""
     f = slice(k, k + 1)
     done = leg_fk(c["geo"], c["root"][f] + c["dz_start"][f, None] * np.array([0.0, 0.0, 1.0]),
@@ -119,7 +121,7 @@ def test_a_chunk_split_in_two_is_the_chunk(chunk: dict[str, Any]) -> None:
     kw = dict(iterations=WARM_ITERATIONS, cold_iterations=COLD_ITERATIONS,
               retry_miss=RETRY_RESIDUAL, retry_iterations=RETRY_ITERATIONS)
 
-    def part(sl: slice, q_prev: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def part(sl: slice, q_prev: FloatArray) -> tuple[FloatArray, FloatArray]:
         def cut(a: Any) -> Any:
             arr = np.asarray(a)
             return arr[sl] if arr.ndim and arr.shape[0] == frames else arr
