@@ -3,6 +3,7 @@ personality kept, typed errors for bad floors, and the exports' support fields."
 
 import json
 from pathlib import Path as FsPath
+from typing import Any
 
 import numpy as np
 import pytest
@@ -19,12 +20,12 @@ from freewalk.walking.schedule import parse_schedule
 
 
 @pytest.fixture(scope="module")
-def free_walk():  # type: ignore[no-untyped-def]
+def free_walk() -> tuple[Motion, Motion]:
     return (walk_clip(6.0, 60, vr=parse_schedule(1.0), constraint=0),
             walk_clip(6.0, 60, vr=parse_schedule(1.0), constraint=3))
 
 
-def test_correction_plants_the_feet(free_walk) -> None:  # type: ignore[no-untyped-def]
+def test_correction_plants_the_feet(free_walk: tuple[Motion, Motion]) -> None:
     raw, fixed = free_walk
     before, after = contact_measures(raw), contact_measures(fixed)
     # the uncorrected model slides and sinks; the corrected one meets the issue's targets
@@ -35,7 +36,7 @@ def test_correction_plants_the_feet(free_walk) -> None:  # type: ignore[no-untyp
     assert after.coach_rmse_deg <= 5.0
 
 
-def test_the_correction_changes_smoothly(free_walk) -> None:  # type: ignore[no-untyped-def]
+def test_the_correction_changes_smoothly(free_walk: tuple[Motion, Motion]) -> None:
     raw, fixed = free_walk
     # no correction: the legs are the coach; with it, the correction of a leg angle changes
     # by a few degrees per frame at most once walking (5.0 deg measured at VR 1.0; 5.8
@@ -44,7 +45,7 @@ def test_the_correction_changes_smoothly(free_walk) -> None:  # type: ignore[no-
     assert 0.0 < contact_measures(fixed).correction_jump_deg < 5.5
 
 
-def test_supports_roll_from_heel_to_toe(free_walk) -> None:  # type: ignore[no-untyped-def]
+def test_supports_roll_from_heel_to_toe(free_walk: tuple[Motion, Motion]) -> None:
     _, fixed = free_walk
     left = fixed.pose.active_support[:, 0]
     seq = [int(c) for k, c in enumerate(left) if k == 0 or c != left[k - 1]]
@@ -54,7 +55,7 @@ def test_supports_roll_from_heel_to_toe(free_walk) -> None:  # type: ignore[no-u
     assert fixed.pose.contact.any(axis=1).all()  # walking: always a foot on the floor
 
 
-def test_joint_limits_and_no_knee_popping(free_walk) -> None:  # type: ignore[no-untyped-def]
+def test_joint_limits_and_no_knee_popping(free_walk: tuple[Motion, Motion]) -> None:
     _, fixed = free_walk
     q = np.degrees(_leg_angles(fixed))
     lo, hi = LIMITS_DEG[:, 0], LIMITS_DEG[:, 1]
@@ -265,9 +266,9 @@ def test_a_landing_foot_comes_down_where_its_coach_does(style: str | None) -> No
     # that frame: a foot held clear of the floor at the end of the swing is lifted straight
     # up, not carried forward and then pulled back onto its anchor (that snapped the default
     # gait's foot back by 39-43 mm at every landing at VR 1.0, tired's by 97-101 mm).
-    kw = {"vr": parse_schedule(1.0), "style": style}
-    m = walk_clip(6.0, 60, constraint=3, **kw)  # type: ignore[arg-type]
-    coach = walk_clip(6.0, 60, constraint=0, **kw)  # type: ignore[arg-type]
+    kw: dict[str, Any] = {"vr": parse_schedule(1.0), "style": style}
+    m = walk_clip(6.0, 60, constraint=3, **kw)
+    coach = walk_clip(6.0, 60, constraint=0, **kw)
 
     def step(clip: Motion) -> FloatArray:
         s = clip.pose.sites.reshape(clip.frames, 2, 4, 3)[..., :2]
@@ -290,9 +291,10 @@ def test_a_foot_on_the_floor_rests_on_its_sole() -> None:
     from freewalk.paths import Path
     from freewalk.walking.supports import ROLL_EASE
 
-    kw = {"vr": parse_schedule(2.5), "path": Path.circle(2.0), "style": "sneaking"}
-    m = walk_clip(6.0, 60, constraint=3, **kw)  # type: ignore[arg-type]
-    coach = walk_clip(6.0, 60, constraint=0, **kw)  # type: ignore[arg-type]
+    kw: dict[str, Any] = {"vr": parse_schedule(2.5), "path": Path.circle(2.0),
+                          "style": "sneaking"}
+    m = walk_clip(6.0, 60, constraint=3, **kw)
+    coach = walk_clip(6.0, 60, constraint=0, **kw)
     feet = [JOINT_INDEX["LeftFoot"], JOINT_INDEX["RightFoot"]]
 
     def roll(clip: Motion) -> FloatArray:

@@ -13,6 +13,7 @@ from __future__ import annotations
 import importlib.util
 import sys
 from pathlib import Path
+from types import ModuleType
 
 import pytest
 
@@ -21,7 +22,7 @@ pytest.importorskip("fastapi", reason="the designer extra is not installed")
 BENCH = Path(__file__).resolve().parents[1] / "bench" / "bench_server_load.py"
 
 
-def _bench() -> object:
+def _bench() -> ModuleType:
     spec = importlib.util.spec_from_file_location("bench_server_load", BENCH)
     assert spec is not None and spec.loader is not None
     module = importlib.util.module_from_spec(spec)
@@ -31,7 +32,7 @@ def _bench() -> object:
 
 
 def test_ten_seconds_of_load() -> None:
-    out = _bench().measure(10.0)  # type: ignore[attr-defined]
+    out = _bench().measure(10.0)
     print("\n" + ", ".join(f"{k} {v:.1f}" if isinstance(v, float) else f"{k} {v}"
                            for k, v in out.items()))
     assert out["server_alive"]

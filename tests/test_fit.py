@@ -151,11 +151,11 @@ def test_temporal_recovery() -> None:
 
 
 @pytest.fixture(scope="module")
-def calibrated():  # type: ignore[no-untyped-def]
+def calibrated() -> ControlTable:
     return load_table("calibrated")
 
 
-def test_calibrated_structure(calibrated) -> None:  # type: ignore[no-untyped-def]
+def test_calibrated_structure(calibrated: ControlTable) -> None:
     knots = calibrated.vr_knots
     assert knots[0] == 0.0 and knots[-1] == pytest.approx(3.0)
     for vr in group_vr().values():
@@ -175,7 +175,7 @@ def test_calibrated_structure(calibrated) -> None:  # type: ignore[no-untyped-de
             np.testing.assert_allclose(a[curve], b[curve], atol=1e-5)
 
 
-def test_calibrated_rest_at_zero(calibrated) -> None:  # type: ignore[no-untyped-def]
+def test_calibrated_rest_at_zero(calibrated: ControlTable) -> None:
     t = np.linspace(0, 1, 201)
     traj = evaluate(calibrated, t, 0.0)
     for curve, rest in REST_ATTITUDE.items():
@@ -188,7 +188,7 @@ def test_calibrated_rest_at_zero(calibrated) -> None:  # type: ignore[no-untyped
     np.testing.assert_allclose(cyc["hip_flexion"], calibrated.pelvis_tilt_offset, atol=1e-9)
 
 
-def test_calibrated_continuous_in_t(calibrated) -> None:  # type: ignore[no-untyped-def]
+def test_calibrated_continuous_in_t(calibrated: ControlTable) -> None:
     t = np.linspace(0.0, 1.0, 4001)  # includes both ends: the cycle boundary
     for vr in (0.1, 0.56, 0.75, 1.4, 2.0, 2.6, 3.0):
         traj = evaluate(calibrated, t, vr)
@@ -198,7 +198,7 @@ def test_calibrated_continuous_in_t(calibrated) -> None:  # type: ignore[no-unty
             np.testing.assert_allclose(v[0], v[-1], atol=1e-9)  # periodic
 
 
-def test_calibrated_continuous_in_vr(calibrated) -> None:  # type: ignore[no-untyped-def]
+def test_calibrated_continuous_in_vr(calibrated: ControlTable) -> None:
     t = np.linspace(0.0, 1.0, 101)
     eps = 1e-7
     for k in calibrated.vr_knots[1:-1]:
@@ -349,7 +349,7 @@ def test_table_json_lays_out_the_shipped_calibrated_table() -> None:
     assert sum(line.lstrip().startswith('{"t": ') for line in lines) == points
 
 
-def test_calibrated_is_the_fit_of_the_shipped_data(calibrated) -> None:  # type: ignore[no-untyped-def]
+def test_calibrated_is_the_fit_of_the_shipped_data(calibrated: ControlTable) -> None:
     # scripts/make_calibrated.py's fit gives the shipped table's numbers exactly (only the
     # description's text is not compared: it names the fitting module).
     script = runpy.run_path(str(Path(__file__).resolve().parents[1] / "scripts"

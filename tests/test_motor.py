@@ -1,5 +1,7 @@
 """The walk motor against the paper's formulas (3.2, 3.3, 4.1)."""
 
+from collections.abc import Callable
+
 import numpy as np
 import pytest
 
@@ -109,7 +111,7 @@ def test_bad_vr_is_refused_with_range(bad: float) -> None:
         (lambda: gait_from_lcr_fc(2.3, 4.0), "VR"),
     ],
 )
-def test_bad_entry_points_name_the_parameter(call, name) -> None:  # type: ignore[no-untyped-def]
+def test_bad_entry_points_name_the_parameter(call: Callable[[], object], name: str) -> None:
     with pytest.raises(FreewalkError, match=name):
         call()
     assert issubclass(ParameterError, ValueError)

@@ -4,6 +4,8 @@ no Doppler for a body standing still or crossing the line of sight."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -104,7 +106,7 @@ def test_bad_radar_input(walk: Motion) -> None:
         radar(walk, 24e9, 500.0, RADAR)
 
 
-def test_the_command_writes_arrays_and_a_picture(tmp_path) -> None:  # type: ignore[no-untyped-def]
+def test_the_command_writes_arrays_and_a_picture(tmp_path: Path) -> None:
     from freewalk.cli import main
 
     npz = tmp_path / "r.npz"

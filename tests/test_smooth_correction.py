@@ -10,6 +10,7 @@ each bound below fails on it."""
 from __future__ import annotations
 
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
 import pytest
@@ -27,9 +28,9 @@ CASES = [(None, 0.6), (None, 1.4), ("tired", 1.4), (None, 2.5)]
 
 
 def _clips(style: str | None, vr: float, seconds: float = 5.0) -> tuple[Motion, Motion]:
-    kw = {"vr": parse_schedule(vr), "style": style}
-    return (walk_clip(seconds, 60, constraint=3, **kw),  # type: ignore[arg-type]
-            walk_clip(seconds, 60, constraint=0, **kw))  # type: ignore[arg-type]
+    kw: dict[str, Any] = {"vr": parse_schedule(vr), "style": style}
+    return (walk_clip(seconds, 60, constraint=3, **kw),
+            walk_clip(seconds, 60, constraint=0, **kw))
 
 
 def _stepped(style: str | None, vr: float, seconds: float = 4.0) -> tuple[Motion, Motion]:
@@ -134,9 +135,9 @@ def test_a_flat_foot_lets_its_heel_rise_without_a_pop_at_the_fastest_speed(path:
     # the dead zone's heel-rising edge was crossed within two frames there while the stance
     # leg was at its reach, and its nearly straight knee popped (1.63 x the coach's on a
     # line, 1.74 on circle:2; now 1.28 and 1.36)
-    kw = {"vr": parse_schedule(2.5), "path": path}
-    m = walk_clip(5.0, 60, constraint=4, **kw)  # type: ignore[arg-type]
-    coach = walk_clip(5.0, 60, constraint=0, **kw)  # type: ignore[arg-type]
+    kw: dict[str, Any] = {"vr": parse_schedule(2.5), "path": path}
+    m = walk_clip(5.0, 60, constraint=4, **kw)
+    coach = walk_clip(5.0, 60, constraint=0, **kw)
     assert smoothness_measures(m, coach).pop_ratio <= 1.5
 
 
@@ -164,9 +165,9 @@ def _ramp(vr: float) -> tuple[Motion, Motion]:
     """A 6 s walk up the bumpy ramp (it starts 2 m ahead: the feet reach 3.8-8 m)
     under constraint 5, and its coach (the same walk, constraint 0)."""
     if vr not in _RAMP:
-        kw = {"vr": parse_schedule(vr), "floor": ramp_and_bumps()}
-        _RAMP[vr] = (walk_clip(6.0, 60, constraint=5, **kw),  # type: ignore[arg-type]
-                     walk_clip(6.0, 60, constraint=0, **kw))  # type: ignore[arg-type]
+        kw: dict[str, Any] = {"vr": parse_schedule(vr), "floor": ramp_and_bumps()}
+        _RAMP[vr] = (walk_clip(6.0, 60, constraint=5, **kw),
+                     walk_clip(6.0, 60, constraint=0, **kw))
     return _RAMP[vr]
 
 

@@ -6,14 +6,14 @@ import pytest
 
 from freewalk.checks import FloatArray
 from freewalk.model.motor import free_gait
-from freewalk.model.trajectories import ALL_TRAJECTORIES, evaluate, load_table
+from freewalk.model.trajectories import ALL_TRAJECTORIES, ControlTable, evaluate, load_table
 from freewalk.model.trajectories.hermite import h1, h2, periodic_hermite
 
 TAU = 2 * np.pi
 
 
 @pytest.fixture(scope="module")
-def paper():  # type: ignore[no-untyped-def]
+def paper() -> ControlTable:
     return load_table("boulic1990")
 
 
@@ -74,7 +74,7 @@ def _reference_curve(points: list[tuple[float, float]], t: FloatArray) -> FloatA
 
 @pytest.mark.parametrize("joint", list(NAMES))
 @pytest.mark.parametrize("vr", [0.2, 0.45, 0.5, 0.8, 1.29, 1.3, 1.9, 2.6, 3.0])
-def test_paper_curves_match_reference_points(paper, joint, vr) -> None:  # type: ignore[no-untyped-def]
+def test_paper_curves_match_reference_points(paper: ControlTable, joint: str, vr: float) -> None:
     t = np.linspace(0, 1, 97, endpoint=False)
     got = evaluate(paper, t, vr)[NAMES[joint]]
     got = got[:, 0] if got.ndim == 2 else got
@@ -98,7 +98,7 @@ def test_hermite_basis_and_zero_slopes() -> None:
     assert periodic_hermite(np.array(0.95), kt, ky) == pytest.approx(7.0)
 
 
-def test_appendix_a_formulas(paper) -> None:  # type: ignore[no-untyped-def]
+def test_appendix_a_formulas(paper: ControlTable) -> None:
     t = np.linspace(0, 1, 50, endpoint=False)
     for vr in (0.3, 1.0, 2.2):
         tr = evaluate(paper, t, vr)
@@ -124,7 +124,7 @@ def test_appendix_a_formulas(paper) -> None:  # type: ignore[no-untyped-def]
                                    3 - as_ / 2 - as_ * np.cos(TAU * t))
 
 
-def test_body_moves_over_the_supporting_leg(paper) -> None:  # type: ignore[no-untyped-def]
+def test_body_moves_over_the_supporting_leg(paper: ControlTable) -> None:
     # mid left stance (t% = 0.35): Oc is to the left, the pelvis is raised on the left
     tr = evaluate(paper, np.array([0.35, 0.85]), 1.2)
     assert tr["lateral"][0] > 0 > tr["lateral"][1]
@@ -132,7 +132,7 @@ def test_body_moves_over_the_supporting_leg(paper) -> None:  # type: ignore[no-u
 
 
 @pytest.mark.parametrize("model", ["boulic1990", "calibrated"])
-def test_continuity_across_cycle_and_vr(model) -> None:  # type: ignore[no-untyped-def]
+def test_continuity_across_cycle_and_vr(model: str) -> None:
     table = load_table(model)
     eps = 1e-7
     vrs = np.concatenate([table.vr_knots[1:-1], [0.5, 1.3]])
@@ -149,7 +149,7 @@ def test_continuity_across_cycle_and_vr(model) -> None:  # type: ignore[no-untyp
 
 
 @pytest.mark.parametrize("model", ["boulic1990", "calibrated"])
-def test_right_side_is_half_a_cycle_behind(model) -> None:  # type: ignore[no-untyped-def]
+def test_right_side_is_half_a_cycle_behind(model: str) -> None:
     table = load_table(model)
     t = np.linspace(0, 1, 60, endpoint=False)
     a = evaluate(table, t, 1.5)
@@ -160,7 +160,7 @@ def test_right_side_is_half_a_cycle_behind(model) -> None:  # type: ignore[no-un
 
 
 @pytest.mark.parametrize("model", ["boulic1990", "calibrated"])
-def test_rest_attitude_at_vr_zero(model) -> None:  # type: ignore[no-untyped-def]
+def test_rest_attitude_at_vr_zero(model: str) -> None:
     table = load_table(model)
     tr = evaluate(table, np.linspace(0, 1, 30), 0.0)
     for name in ("vertical", "lateral", "forward", "pelvis_tilt", "pelvis_list",
@@ -169,7 +169,7 @@ def test_rest_attitude_at_vr_zero(model) -> None:  # type: ignore[no-untyped-def
     assert np.all((tr["knee_flexion"] >= 0) & (tr["knee_flexion"] <= 5))  # slightly flexed
 
 
-def test_batch_shapes(paper) -> None:  # type: ignore[no-untyped-def]
+def test_batch_shapes(paper: ControlTable) -> None:
     t = np.random.default_rng(0).random((4, 7))
     tr = evaluate(paper, t, np.full((4, 7), 1.1))
     assert tr["pelvis_list"].shape == (4, 7)
@@ -180,7 +180,7 @@ def test_batch_shapes(paper) -> None:  # type: ignore[no-untyped-def]
     np.testing.assert_allclose(whole[:100], parts)
 
 
-def test_packed_trajectories_follow_their_entries(paper) -> None:  # type: ignore[no-untyped-def]
+def test_packed_trajectories_follow_their_entries(paper: ControlTable) -> None:
     """evaluate's table is one packed array; an entry replaced afterwards is the one the
     packed form carries (the pelvis rotation then turns by the new torsion)."""
     from freewalk.model.pose import pelvis_rotation

@@ -118,8 +118,8 @@ def test_a_chunk_split_in_two_is_the_chunk(chunk: dict[str, Any]) -> None:
     # a stepped walker's next step do)
     c = chunk
     frames = c["root"].shape[0]
-    kw = dict(iterations=WARM_ITERATIONS, cold_iterations=COLD_ITERATIONS,
-              retry_miss=RETRY_RESIDUAL, retry_iterations=RETRY_ITERATIONS)
+    kw: dict[str, Any] = dict(iterations=WARM_ITERATIONS, cold_iterations=COLD_ITERATIONS,
+                              retry_miss=RETRY_RESIDUAL, retry_iterations=RETRY_ITERATIONS)
 
     def part(sl: slice, q_prev: FloatArray) -> tuple[FloatArray, FloatArray]:
         def cut(a: Any) -> Any:
@@ -130,7 +130,7 @@ def test_a_chunk_split_in_two_is_the_chunk(chunk: dict[str, Any]) -> None:
                             cut(c["q_coach"]), Tasks(*(cut(getattr(c["tasks"], f))
                                                        for f in Tasks.__dataclass_fields__)),
                             cut(c["active"]), q_prev, cut(c["contact"]),
-                            dz_start=cut(c["dz_start"]), **kw)  # type: ignore[arg-type]
+                            dz_start=cut(c["dz_start"]), **kw)
 
     whole, _ = part(slice(None), c["q_prev"])
     first, _ = part(slice(0, 70), c["q_prev"])
