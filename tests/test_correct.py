@@ -3,10 +3,12 @@ personality kept, typed errors for bad floors, and the exports' support fields."
 
 import json
 from pathlib import Path as FsPath
+from typing import Any
 
 import numpy as np
 import pytest
 
+from freewalk.checks import FloatArray
 from freewalk.cli import main
 from freewalk.errors import FreewalkError
 from freewalk.model.floor import FloorError, GridFloor, load_floor
@@ -18,12 +20,12 @@ from freewalk.walking.schedule import parse_schedule
 
 
 @pytest.fixture(scope="module")
-def free_walk():  # type: ignore[no-untyped-def]
+def free_walk() -> tuple[Motion, Motion]:
     return (walk_clip(6.0, 60, vr=parse_schedule(1.0), constraint=0),
             walk_clip(6.0, 60, vr=parse_schedule(1.0), constraint=3))
 
 
-def test_correction_plants_the_feet(free_walk) -> None:  # type: ignore[no-untyped-def]
+def test_correction_plants_the_feet(free_walk: tuple[Motion, Motion]) -> None:
     raw, fixed = free_walk
     before, after = contact_measures(raw), contact_measures(fixed)
     # the uncorrected model slides and sinks; the corrected one meets the issue's targets
@@ -34,7 +36,7 @@ def test_correction_plants_the_feet(free_walk) -> None:  # type: ignore[no-untyp
     assert after.coach_rmse_deg <= 5.0
 
 
-def test_the_correction_changes_smoothly(free_walk) -> None:  # type: ignore[no-untyped-def]
+def test_the_correction_changes_smoothly(free_walk: tuple[Motion, Motion]) -> None:
     raw, fixed = free_walk
     # no correction: the legs are the coach; with it, the correction of a leg angle changes
     # by a few degrees per frame at most once walking (5.0 deg measured at VR 1.0; 5.8
@@ -43,7 +45,7 @@ def test_the_correction_changes_smoothly(free_walk) -> None:  # type: ignore[no-
     assert 0.0 < contact_measures(fixed).correction_jump_deg < 5.5
 
 
-def test_supports_roll_from_heel_to_toe(free_walk) -> None:  # type: ignore[no-untyped-def]
+def test_supports_roll_from_heel_to_toe(free_walk: tuple[Motion, Motion]) -> None:
     _, fixed = free_walk
     left = fixed.pose.active_support[:, 0]
     seq = [int(c) for k, c in enumerate(left) if k == 0 or c != left[k - 1]]
@@ -53,7 +55,7 @@ def test_supports_roll_from_heel_to_toe(free_walk) -> None:  # type: ignore[no-u
     assert fixed.pose.contact.any(axis=1).all()  # walking: always a foot on the floor
 
 
-def test_joint_limits_and_no_knee_popping(free_walk) -> None:  # type: ignore[no-untyped-def]
+def test_joint_limits_and_no_knee_popping(free_walk: tuple[Motion, Motion]) -> None:
     _, fixed = free_walk
     q = np.degrees(_leg_angles(fixed))
     lo, hi = LIMITS_DEG[:, 0], LIMITS_DEG[:, 1]
@@ -236,8 +238,9 @@ def test_mandatory_support_ranges_put_the_feet_on_the_floor(tmp_path: FsPath) ->
     # its feet late (above the floor for much of the walk motor's support state); with
     # --supports phases every frame of a support state has the foot on the floor, and no
     # frame of a balance state has it in contact.
-    def lowest(m):  # type: ignore[no-untyped-def]
-        return m.pose.sites.reshape(m.frames, 2, 4, 3)[..., 2].min(axis=-1)
+    def lowest(m: Motion) -> FloatArray:
+        low: FloatArray = m.pose.sites.reshape(m.frames, 2, 4, 3)[..., 2].min(axis=-1)
+        return low
 
     free = walk_clip(6.0, 60, vr=parse_schedule(1.0), style="limp_left", constraint=3)
     assert (lowest(free)[free.pose.support] > 0.01).sum() > 100  # requests: off the floor
@@ -263,13 +266,14 @@ def test_a_landing_foot_comes_down_where_its_coach_does(style: str | None) -> No
     # that frame: a foot held clear of the floor at the end of the swing is lifted straight
     # up, not carried forward and then pulled back onto its anchor (that snapped the default
     # gait's foot back by 39-43 mm at every landing at VR 1.0, tired's by 97-101 mm).
-    kw = {"vr": parse_schedule(1.0), "style": style}
-    m = walk_clip(6.0, 60, constraint=3, **kw)  # type: ignore[arg-type]
-    coach = walk_clip(6.0, 60, constraint=0, **kw)  # type: ignore[arg-type]
+    kw: dict[str, Any] = {"vr": parse_schedule(1.0), "style": style}
+    m = walk_clip(6.0, 60, constraint=3, **kw)
+    coach = walk_clip(6.0, 60, constraint=0, **kw)
 
-    def step(clip):  # type: ignore[no-untyped-def]
+    def step(clip: Motion) -> FloatArray:
         s = clip.pose.sites.reshape(clip.frames, 2, 4, 3)[..., :2]
-        return np.linalg.norm(np.diff(s, axis=0), axis=-1).max(axis=-1)  # (F - 1, 2)
+        moved: FloatArray = np.linalg.norm(np.diff(s, axis=0), axis=-1).max(axis=-1)  # (F - 1, 2)
+        return moved
 
     lands = m.pose.contact[1:] & ~m.pose.contact[:-1]
     lands[:30] = False  # after the start-up
@@ -287,13 +291,15 @@ def test_a_foot_on_the_floor_rests_on_its_sole() -> None:
     from freewalk.paths import Path
     from freewalk.walking.supports import ROLL_EASE
 
-    kw = {"vr": parse_schedule(2.5), "path": Path.circle(2.0), "style": "sneaking"}
-    m = walk_clip(6.0, 60, constraint=3, **kw)  # type: ignore[arg-type]
-    coach = walk_clip(6.0, 60, constraint=0, **kw)  # type: ignore[arg-type]
+    kw: dict[str, Any] = {"vr": parse_schedule(2.5), "path": Path.circle(2.0),
+                          "style": "sneaking"}
+    m = walk_clip(6.0, 60, constraint=3, **kw)
+    coach = walk_clip(6.0, 60, constraint=0, **kw)
     feet = [JOINT_INDEX["LeftFoot"], JOINT_INDEX["RightFoot"]]
 
-    def roll(clip):  # type: ignore[no-untyped-def]
-        return np.degrees(np.arcsin(clip.pose.rotations[:, feet, 2, 1]))  # (F, 2)
+    def roll(clip: Motion) -> FloatArray:
+        rolled: FloatArray = np.degrees(np.arcsin(clip.pose.rotations[:, feet, 2, 1]))  # (F, 2)
+        return rolled
 
     c = m.pose.contact
     settled = np.zeros_like(c)

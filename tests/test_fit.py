@@ -10,6 +10,7 @@ import runpy
 from dataclasses import replace
 from importlib import resources
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -57,7 +58,7 @@ def synthetic_groups(table_name: str, vrs: dict[str, float]) -> dict[str, GaitCu
 def perturbed_paper() -> dict[str, object]:
     """The paper's table with every fitted point moved: a start that is not the answer."""
     text = resources.files("freewalk.model.trajectories").joinpath("tables/boulic1990.json")
-    data = json.loads(text.read_text())
+    data: dict[str, Any] = json.loads(text.read_text())
     for curve in ("hip_flexion", "knee_flexion", "ankle_flexion"):
         for p in data["curves"][curve]:
             p["y"] = [v + 4.0 for v in p["y"]]
@@ -150,11 +151,11 @@ def test_temporal_recovery() -> None:
 
 
 @pytest.fixture(scope="module")
-def calibrated():  # type: ignore[no-untyped-def]
+def calibrated() -> ControlTable:
     return load_table("calibrated")
 
 
-def test_calibrated_structure(calibrated) -> None:  # type: ignore[no-untyped-def]
+def test_calibrated_structure(calibrated: ControlTable) -> None:
     knots = calibrated.vr_knots
     assert knots[0] == 0.0 and knots[-1] == pytest.approx(3.0)
     for vr in group_vr().values():
@@ -174,7 +175,7 @@ def test_calibrated_structure(calibrated) -> None:  # type: ignore[no-untyped-de
             np.testing.assert_allclose(a[curve], b[curve], atol=1e-5)
 
 
-def test_calibrated_rest_at_zero(calibrated) -> None:  # type: ignore[no-untyped-def]
+def test_calibrated_rest_at_zero(calibrated: ControlTable) -> None:
     t = np.linspace(0, 1, 201)
     traj = evaluate(calibrated, t, 0.0)
     for curve, rest in REST_ATTITUDE.items():
@@ -187,7 +188,7 @@ def test_calibrated_rest_at_zero(calibrated) -> None:  # type: ignore[no-untyped
     np.testing.assert_allclose(cyc["hip_flexion"], calibrated.pelvis_tilt_offset, atol=1e-9)
 
 
-def test_calibrated_continuous_in_t(calibrated) -> None:  # type: ignore[no-untyped-def]
+def test_calibrated_continuous_in_t(calibrated: ControlTable) -> None:
     t = np.linspace(0.0, 1.0, 4001)  # includes both ends: the cycle boundary
     for vr in (0.1, 0.56, 0.75, 1.4, 2.0, 2.6, 3.0):
         traj = evaluate(calibrated, t, vr)
@@ -197,7 +198,7 @@ def test_calibrated_continuous_in_t(calibrated) -> None:  # type: ignore[no-unty
             np.testing.assert_allclose(v[0], v[-1], atol=1e-9)  # periodic
 
 
-def test_calibrated_continuous_in_vr(calibrated) -> None:  # type: ignore[no-untyped-def]
+def test_calibrated_continuous_in_vr(calibrated: ControlTable) -> None:
     t = np.linspace(0.0, 1.0, 101)
     eps = 1e-7
     for k in calibrated.vr_knots[1:-1]:
@@ -348,7 +349,7 @@ def test_table_json_lays_out_the_shipped_calibrated_table() -> None:
     assert sum(line.lstrip().startswith('{"t": ') for line in lines) == points
 
 
-def test_calibrated_is_the_fit_of_the_shipped_data(calibrated) -> None:  # type: ignore[no-untyped-def]
+def test_calibrated_is_the_fit_of_the_shipped_data(calibrated: ControlTable) -> None:
     # scripts/make_calibrated.py's fit gives the shipped table's numbers exactly (only the
     # description's text is not compared: it names the fitting module).
     script = runpy.run_path(str(Path(__file__).resolve().parents[1] / "scripts"
