@@ -348,6 +348,18 @@ def _scratch() -> Scratch:
 
 
 @_jit
+def _borrowed_scratch(scratch: Scratch) -> Scratch:
+    """The block's scratch arrays (:func:`_scratch`), each borrowed
+    (:func:`freewalk.model.fk_kernel.borrowed`): the rows that pass them on count no
+    references."""
+    (sites, frames, axes, pivots, rot, err, w, jac, m, lifted, c, rows, w_rows,
+     start) = scratch
+    return (borrowed(sites), borrowed(frames), borrowed(axes), borrowed(pivots), borrowed(rot),
+            borrowed(err), borrowed(w), borrowed(jac), borrowed(m), borrowed(lifted),
+            borrowed(c), borrowed(rows), borrowed(w_rows), borrowed(start))
+
+
+@_jit
 def _solve_block(lo: int, hi: int, geo: FloatArray, root: FloatArray, root_rot: FloatArray,
                  height: FloatArray, q_coach: FloatArray, q_start: FloatArray,
                  dz_start: FloatArray, active: FloatArray, point: FloatArray,
@@ -370,35 +382,19 @@ def _solve_block(lo: int, hi: int, geo: FloatArray, root: FloatArray, root_rot: 
     coupled only through dz, and is solved by the Schur complement of dz. Each step is
     bounded (a trust region) and the joint limits are applied after it."""
     iterations = int(params[0])
-    polish = int(params[1])
-    polish_damping = params[2]
-    damping = params[3]
-    attraction0 = params[4]
-    allow_pelvis = params[5] > 0.0
-    dz_limit = params[6]
-    q_step = params[7]
-    dz_step = params[8]
     geo, root, root_rot, height = borrowed(geo), borrowed(root), borrowed(root_rot), borrowed(
         height)
     q_coach, dz_start, active = borrowed(q_coach), borrowed(dz_start), borrowed(active)
     point, site_w, lateral, foot = borrowed(point), borrowed(site_w), borrowed(lateral), borrowed(
         foot)
     limits, stiffness, q, dz = borrowed(limits), borrowed(stiffness), borrowed(q), borrowed(dz)
-    (sites, frames_, axes, pivots, rot, err, w, jac, m, lifted, c, rows, w_rows,
-     _) = scratch
-    sites, frames_, axes, pivots = borrowed(sites), borrowed(frames_), borrowed(axes), borrowed(
-        pivots)
-    rot, err, w, jac, m = borrowed(rot), borrowed(err), borrowed(w), borrowed(jac), borrowed(m)
-    lifted, c, rows, w_rows = borrowed(lifted), borrowed(c), borrowed(rows), borrowed(w_rows)
-    q_start, residual = borrowed(q_start), borrowed(residual)
-    lam2 = damping * damping
+    q_start, residual, params = borrowed(q_start), borrowed(residual), borrowed(params)
+    work = _borrowed_scratch(scratch)
+    err, w = work[5], work[6]
     for n in range(lo, hi):
         dz[n] = _solve_row(geo, root[n], root_rot[n], height[n], q_coach[n], q_start[n],
                            dz_start[n], active[n], point[n], site_w[n], lateral[n], foot[n],
-                           limits, stiffness, iterations, polish, polish_damping, lam2,
-                           attraction0, allow_pelvis, dz_limit, q_step, dz_step, q[n],
-                           sites, frames_, axes, pivots, rot, err, w, jac, m, lifted, c, rows,
-                           w_rows)
+                           limits, stiffness, iterations, params, q[n], work)
         residual[n] = _residual(err, w)
 
 
@@ -452,15 +448,22 @@ def solve_rows(geo: FloatArray, root: FloatArray, root_rot: FloatArray, height: 
 def _solve_row(geo: FloatArray, root: FloatArray, root_rot: FloatArray, h: float,
                q_coach: FloatArray, q_start: FloatArray, dz_start: float, active: FloatArray,
                point: FloatArray, site_w: FloatArray, lateral: FloatArray, foot: FloatArray,
-               limits: FloatArray, stiffness: FloatArray, iterations: int, polish: int,
-               polish_damping: float, lam2: float, attraction0: float, allow_pelvis: bool,
-               dz_limit: float, q_step: float, dz_step: float, qn: FloatArray,
-               sites: FloatArray, frames: FloatArray, axes: FloatArray, pivots: FloatArray,
-               rot: FloatArray, err: FloatArray, w: FloatArray, jac: FloatArray,
-               m: FloatArray, lifted: FloatArray, c: FloatArray, rows: FloatArray,
-               w_rows: FloatArray) -> float:
-    """One row of :func:`solve_rows`: writes its legs into ``qn`` (2, 7), leaves its final
-    residuals in ``err`` and ``w`` (the rest is scratch) and returns its pelvis offset."""
+               limits: FloatArray, stiffness: FloatArray, iterations: int,
+               params: FloatArray, qn: FloatArray, work: Scratch) -> float:
+    """One row of :func:`solve_rows`, ``iterations`` of it: writes its legs into ``qn``
+    (2, 7), leaves its final residuals in ``work``'s ``err`` and ``w`` (the rest is scratch)
+    and returns its pelvis offset. ``params`` as :func:`_solve_block` documents (its first
+    entry, the iterations, is not read here); ``work``: the block's scratch, borrowed
+    (:func:`_borrowed_scratch`)."""
+    polish = int(params[1])
+    polish_damping = params[2]
+    lam2 = params[3] * params[3]
+    attraction0 = params[4]
+    allow_pelvis = params[5] > 0.0
+    dz_limit = params[6]
+    q_step = params[7]
+    dz_step = params[8]
+    sites, frames, axes, pivots, rot, err, w, jac, m, lifted, c, rows, w_rows, _ = work
     for s in range(2):
         for i in range(N_Q):
             qn[s, i] = _clip(q_start[s, i], limits[i, 0], limits[i, 1])
@@ -572,14 +575,6 @@ def _frames_block(lo: int, hi: int, frames: int, geo: FloatArray, root: FloatArr
     ``scratch`` (:func:`_scratch`) is allocated by the caller, once per block; every array is
     borrowed, as in :func:`_solve_block`."""
     warm_iterations = int(params[0])
-    polish = int(params[1])
-    polish_damping = params[2]
-    damping = params[3]
-    attraction0 = params[4]
-    allow_pelvis = params[5] > 0.0
-    dz_limit = params[6]
-    q_step = params[7]
-    dz_step = params[8]
     cold_iterations = int(params[9])
     retry_miss = params[10]
     retry_iterations = int(params[11])
@@ -589,15 +584,10 @@ def _frames_block(lo: int, hi: int, frames: int, geo: FloatArray, root: FloatArr
     point, site_w, lateral, foot = borrowed(point), borrowed(site_w), borrowed(lateral), borrowed(
         foot)
     limits, stiffness, q, dz = borrowed(limits), borrowed(stiffness), borrowed(q), borrowed(dz)
-    (sites, frames_, axes, pivots, rot, err, w, jac, m, lifted, c, rows, w_rows,
-     start) = scratch
-    sites, frames_, axes, pivots = borrowed(sites), borrowed(frames_), borrowed(axes), borrowed(
-        pivots)
-    rot, err, w, jac, m = borrowed(rot), borrowed(err), borrowed(w), borrowed(jac), borrowed(m)
-    lifted, c, rows, w_rows = borrowed(lifted), borrowed(c), borrowed(rows), borrowed(w_rows)
-    start, q_prev, contact, miss = borrowed(start), borrowed(q_prev), borrowed(contact), borrowed(
-        miss)
-    lam2 = damping * damping
+    q_prev, contact, miss = borrowed(q_prev), borrowed(contact), borrowed(miss)
+    params = borrowed(params)
+    work = _borrowed_scratch(scratch)
+    sites, start = work[0], work[13]
     walkers = q_prev.shape[0]
     for b in range(lo, hi):
         warm = True
@@ -614,10 +604,7 @@ def _frames_block(lo: int, hi: int, frames: int, geo: FloatArray, root: FloatArr
             iterations = warm_iterations if warm else cold_iterations
             dzn = _solve_row(geo, root[n], root_rot[n], height[n], q_coach[n], start,
                              dz_start[n], active[n], point[n], site_w[n], lateral[n], foot[n],
-                             limits, stiffness, iterations, polish, polish_damping, lam2,
-                             attraction0, allow_pelvis, dz_limit, q_step, dz_step, q[n],
-                             sites, frames_, axes, pivots, rot, err, w, jac, m, lifted, c,
-                             rows, w_rows)
+                             limits, stiffness, iterations, params, q[n], work)
             worst = _contact_miss(sites, point[n], contact[n])
             if worst > retry_miss:
                 for s in range(2):
@@ -625,10 +612,7 @@ def _frames_block(lo: int, hi: int, frames: int, geo: FloatArray, root: FloatArr
                         start[s, i] = q[n, s, i]
                 dzn = _solve_row(geo, root[n], root_rot[n], height[n], q_coach[n], start,
                                  dzn, active[n], point[n], site_w[n], lateral[n], foot[n],
-                                 limits, stiffness, retry_iterations, polish, polish_damping,
-                                 lam2, attraction0, allow_pelvis, dz_limit, q_step, dz_step,
-                                 q[n], sites, frames_, axes, pivots, rot, err, w, jac, m,
-                                 lifted, c, rows, w_rows)
+                                 limits, stiffness, retry_iterations, params, q[n], work)
                 worst = _contact_miss(sites, point[n], contact[n])
             dz[n] = dzn
             miss[n] = worst
