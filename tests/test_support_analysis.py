@@ -24,22 +24,16 @@ from freewalk.walking.crowd import Crowd, Walker
 from freewalk.walking.pipeline import _frames_first
 from freewalk.walking.predict import predict
 from freewalk.walking.schedule import Schedule
-from freewalk.walking.supports import SupportState, anchor_layout, heading_of, last_index
+from freewalk.walking.supports import SupportState, anchor_layout, heading_of
 
 DT = 1.0 / 60.0
 
 
-def _contacts_everywhere(on: Any, off: Any, state: SupportState, depth: Any, sites: Any,
-                         foot_x: Any, h: Any, fl: Floor, uneven: bool = False,
-                         lay: bool = True) -> tuple[Any, Any, Any, Any]:
-    """The former analysis: every foot of every frame laid, then picked."""
-    carried = state.contact[None]
-    last_on = last_index(on, -1)
-    last_off = last_index(off, -1)
-    last_on = np.where((last_on < 0) & carried, -1, np.where(last_on < 0, -3, last_on))
-    last_off = np.where((last_off < 0) & ~carried, -2, np.where(last_off < 0, -4, last_off))
-    contact = last_on > last_off
-    start = contact & ~np.concatenate([carried, contact[:-1]], axis=0)
+def _laid_everywhere(pred: Any, state: SupportState, depth: Any, sites: Any, start: Any,
+                     uneven: bool) -> tuple[Any, Any]:
+    """The former analysis: every foot of every frame laid (the analysis then picks the
+    frames where a contact starts)."""
+    foot_x, h, fl = pred.feet_axes(0), pred.heights, pred.floor
     first = np.argmax(depth, axis=-1)
     if uneven:
         first = np.where(foot_x[..., 2] > 0.0, 0, first)
@@ -51,14 +45,7 @@ def _contacts_everywhere(on: Any, off: Any, state: SupportState, depth: Any, sit
         laid0 = sites[0].copy()
         laid0[..., 2] = fl.height(sites)[0]
         new_anchor[0] = np.where(ahead[..., None], laid0, new_anchor[0])
-    k_start = last_index(start, -1)
-    use_new = k_start >= 0
-    pick = np.maximum(k_start, 0)
-    anchors = np.where(use_new[..., None, None],
-                       np.take_along_axis(new_anchor, pick[..., None, None], axis=0),
-                       state.anchors[None])
-    headings = np.where(use_new, np.take_along_axis(heading, pick, axis=0), state.heading[None])
-    return contact, start, anchors, headings
+    return new_anchor, heading
 
 
 def _crowd_walk(constraint: int, floor: Floor | None, steps: int) -> list[Any]:
@@ -77,7 +64,7 @@ def test_laying_only_the_starting_feet_is_the_former_analysis(
     now = _crowd_walk(constraint, floor, 50)
     clip_now = walk_clip(1.5, 60.0, vr=Schedule.constant(1.4), constraint=constraint,
                          floor=floor, style="tired", path=Path.circle(4.0))
-    monkeypatch.setattr(supports, "_contacts", _contacts_everywhere)
+    monkeypatch.setattr(supports, "_laid", _laid_everywhere)
     before = _crowd_walk(constraint, floor, 50)
     clip_before = walk_clip(1.5, 60.0, vr=Schedule.constant(1.4), constraint=constraint,
                             floor=floor, style="tired", path=Path.circle(4.0))

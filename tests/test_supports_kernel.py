@@ -1,10 +1,16 @@
-"""The support analysis's compiled flags (walking/supports_kernel.py) against hand-worked
-cases of the rules of 5.1 E: the contact's Schmitt trigger and the active support."""
+"""The support analysis's compiled kernels (walking/supports_kernel.py) against hand-worked
+cases of the rules of 5.1 E: the depths under the floor, the requests and the contact's
+Schmitt trigger, the active support, the anchors carried through a contact and the roll eased
+out of a landed foot."""
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
+from freewalk.checks import FloatArray
+from freewalk.model.trajectories.hermite import h1
 from freewalk.walking import supports, supports_kernel
 
 
@@ -58,3 +64,112 @@ def test_active_support_of_hand_worked_feet() -> None:
     # with phases a foot held above the floor is lowered onto it: its lowest points carry
     assert active([[-0.05, -0.05, -0.2, -0.2]], [True], phases=True) == [2]
     assert active([[-0.05, -0.05, -0.2, -0.2]], [True], phases=False) == [1]
+
+
+def flags(heights: list[list[float]], in_support: list[bool], carried: bool = False,
+          floor: float | list[list[float]] = 0.0, phases: bool = False,
+          retry: tuple[list[bool], list[bool]] | None = None
+          ) -> tuple[FloatArray, list[bool], list[bool]]:
+    """One foot over F frames (M = 1 foot: rows are frames): its points' heights."""
+    f = len(heights)
+    sites = np.zeros((f, 4, 3))
+    sites[:, :, 2] = heights
+    level = np.isscalar(floor)
+    # (the level floor at the same height in every frame: the kernel reads it at row r // 2,
+    # a walker's, for row r of the feet)
+    lz = np.full(f, floor) if level else np.zeros(1)
+    ground = np.zeros((1, 4)) if level else np.array(floor, dtype=np.float64)
+    depth = np.empty((f, 4))
+    contact = np.empty(f, dtype=bool)
+    start = np.empty(f, dtype=bool)
+    blocked, cut = (np.zeros(1, dtype=bool),) * 2 if retry is None else \
+        (np.array(retry[0]), np.array(retry[1]))
+    supports_kernel.flags_rows(sites, level, lz, ground, np.array(in_support),
+                               phases, supports.LIFT, retry is not None, blocked, cut,
+                               np.array([carried]), depth, contact, start)
+    return depth, contact.tolist(), start.tolist()
+
+
+def test_flags_from_the_points_depths_under_the_floor() -> None:
+    lift = supports.LIFT
+    above, near, under = 0.15, 0.5 * lift + 0.1, 0.09  # on a floor at z = 0.1
+    heights = [[above] * 4, [near, above, above, above], [under] * 4, [above] * 4, [near] * 4]
+    depth, contact, start = flags(heights, [True, True, True, False, True], floor=0.1)
+    np.testing.assert_allclose(depth[:, 0], [-0.05, -0.5 * lift, 0.01, -0.05, -0.5 * lift])
+    # a request (a point within LIFT of the floor) in the support state begins the contact;
+    # the end of the support state ends it; the next request begins a new one
+    assert contact == [False, True, True, False, True]
+    assert start == [False, True, False, False, True]
+    # a request out of the support state (mid-swing) begins none
+    assert flags([[under] * 4], [False], floor=0.1)[1] == [False]
+    # on a height field the ground under each point: the toe on a bump requests
+    ground = [[0.0, 0.0, 0.06, 0.06]]
+    depth, contact, _ = flags([[0.05] * 4], [True], floor=ground)
+    np.testing.assert_allclose(depth, [[-0.05, -0.05, 0.01, 0.01]])
+    assert contact == [True]
+    # with phases the contact is the support state, wherever the foot is
+    assert flags([[1.0] * 4, [1.0] * 4], [True, False], phases=True)[1:] == \
+        ([True, False], [True, False])
+    # carried into the chunk: no start; a blocked foot begins none, a cut one ends
+    assert flags([[0.0] * 4] * 2, [True, True], carried=True)[1:] == \
+        ([True, True], [False, False])
+    assert flags([[0.0] * 4] * 2, [True, True], retry=([True, False], [False, False]))[1:] == \
+        ([False, True], [False, True])
+    assert flags([[0.0] * 4] * 2, [True, True], carried=True,
+                 retry=([False, False], [True, False]))[1:] == ([False, True], [False, True])
+
+
+def carry(start: list[bool], time: list[float], lay: bool, t0: float = -np.inf,
+          anchor0: float = 7.0, roll: float = 0.2) -> dict[str, Any]:
+    """One foot (the left: M = 2 feet of one walker, the right never in contact) over F
+    frames; the anchors laid at frame k are all k + 1."""
+    f = len(start)
+    st = np.zeros((f, 2), dtype=bool)
+    st[:, 0] = start
+    laid = np.repeat(np.arange(1.0, f + 1.0), 2 * 12).reshape(f * 2, 4, 3)
+    world = np.zeros((f, 21, 3, 3))
+    world[:, 3, 2, 1] = roll  # the left foot's joint 3 here
+    out = {k: np.empty(f * 2) for k in ("headings", "since", "roll_from")}
+    anchors = np.empty((f * 2, 4, 3))
+    support = np.zeros(f * 2, dtype=np.intp)
+    start_time = np.empty(2)
+    wrote = supports_kernel.carry_rows(
+        st.reshape(-1), st.reshape(-1), lay, laid, laid[:, 0, 0].copy(),
+        np.full((2, 4, 3), anchor0), np.full(2, anchor0), np.full(2, t0), np.array(time),
+        world, 3, 4, supports.ROLL_EASE, np.zeros((f * 2, 4)), False, False, supports.LIFT,
+        anchors, out["headings"], out["since"], out["roll_from"], support, start_time)
+    out = {k: v.reshape(f, 2)[:, 0] for k, v in out.items()}
+    out["anchors"] = anchors.reshape(f, 2, 12)[:, 0]
+    out["wrote"] = wrote
+    out["start_time"] = start_time[0]
+    return out
+
+
+def test_anchors_carried_from_the_start_of_each_contact_and_the_roll_eased_out() -> None:
+    ease = supports.ROLL_EASE
+    time = [0.0, 0.5 * ease, ease, 2.0 * ease]
+    got = carry([False, True, False, False], time, lay=True, t0=-1.0)
+    # before the start the carried anchors; from it those laid at its frame (frame 1: 2.0)
+    assert got["anchors"][:, 0].tolist() == [7.0, 2.0, 2.0, 2.0]
+    assert (got["anchors"] == got["anchors"][:, :1]).all()
+    assert got["headings"].tolist() == [7.0, 2.0, 2.0, 2.0]
+    np.testing.assert_allclose(got["since"], [1.0, 0.0, 0.5 * ease, 1.5 * ease])
+    assert got["start_time"] == 0.5 * ease
+    # the roll from the coach's foot: all of it at the landing, h1(1/2) = 1/2 half way, none
+    # after ROLL_EASE (and none long after the last contact began)
+    np.testing.assert_allclose(got["roll_from"], [0.0, 0.2, 0.1, 0.0],
+                               atol=1e-15)
+    # without laying (constraint 0): NaN from the start on
+    got = carry([False, True, False], time[:3], lay=False)
+    assert np.isnan(got["anchors"][1:]).all() and (got["anchors"][0] == 7.0).all()
+    assert got["wrote"]
+    # one frame, no laying, the starting foot's anchors NaN already: nothing written (the
+    # caller takes the carried anchors, which are the same)
+    assert not carry([True], [0.0], lay=False, anchor0=np.nan)["wrote"]
+    assert carry([True], [0.0], lay=False, anchor0=1.0)["wrote"]
+    assert carry([False], [0.0], lay=False, anchor0=1.0)["wrote"] is False
+
+
+def test_compiled_ease_is_the_first_hermite_basis_function() -> None:
+    s = np.linspace(0.0, 1.0, 1001)
+    assert np.array_equal([supports_kernel.ease_h1(float(x)) for x in s], h1(s))

@@ -20,14 +20,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, fields, replace
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
 from freewalk.checks import BoolArray, FloatArray, IntArray
+from freewalk.frozen import evolve
 from freewalk.model.floor import Floor, LevelFloor
-from freewalk.model.skeleton import FOOT_LENGTH
-from freewalk.model.trajectories.hermite import h1
+from freewalk.model.rows import as_rows
+from freewalk.model.skeleton import FOOT_LENGTH, JOINT_INDEX
 from freewalk.walking.ik import N_DOF, LegGeometry
 
 if TYPE_CHECKING:
@@ -50,6 +51,8 @@ SUPPORT_MODES = ("requests", "phases")
 support and balance ranges (``phases``)."""
 ROLL_EASE = 0.15
 """Seconds over which a landed foot is rolled level on the floor (see :func:`correct`)."""
+FEET_JOINTS = (JOINT_INDEX["LeftFoot"], JOINT_INDEX["RightFoot"])
+"""The feet's joints (whose world y axis gives a foot's roll)."""
 
 @dataclass(frozen=True)
 class SupportState:
@@ -187,75 +190,149 @@ def last_index(flags: BoolArray, initial: int) -> IntArray:
     return np.asarray(np.maximum.accumulate(marks, axis=0))
 
 
-def _contacts(on: BoolArray, off: BoolArray, state: SupportState, depth: FloatArray,
-              sites: FloatArray, foot_x: FloatArray, h: FloatArray, fl: Floor,
-              uneven: bool = False, lay: bool = True
-              ) -> tuple[BoolArray, BoolArray, FloatArray, FloatArray]:
-    """Contacts from the requests (a Schmitt trigger over the frames, carried between
-    chunks) and the anchors laid when each begins (NaN without ``lay``: constraint 0, whose
-    pose is its coach, uses none; :meth:`SupportState.restarted` starts such a walker's
-    analysis afresh when its constraint changes)."""
-    contact, start = _trigger(on, off, state.contact)
-    # Anchors: laid when a contact starts, carried while it lasts. Only the feet whose
-    # contact starts in a frame are laid (a few in a hundred of a crowd's feet at a step):
-    # the others carry theirs.
-    k_start = last_index(start, -1)
-    use_new = k_start >= 0
-    if not lay:
-        return (contact, start, *_unlaid(start, use_new, state))
+def _bool_rows(a: BoolArray, shape: tuple[int, ...]) -> BoolArray:
+    """``a`` as a C-contiguous bool array of ``shape`` flattened (a view when it is one)."""
+    b = np.asarray(a, dtype=bool)
+    if b.shape != shape or not b.flags.c_contiguous:
+        b = np.ascontiguousarray(np.broadcast_to(b, shape))
+    return b.reshape(-1)
+
+
+def _float_rows(a: FloatArray, shape: tuple[int, ...]) -> FloatArray:
+    """``a`` as C-contiguous float64 of ``shape`` (a view when it is one)."""
+    b = np.asarray(a, dtype=np.float64)
+    if b.shape != shape or not b.flags.c_contiguous:
+        b = np.ascontiguousarray(np.broadcast_to(b, shape))
+    return b
+
+
+NO_FLAGS = np.zeros(1, dtype=bool)
+"""The blocked and cut flags of a first pass (:func:`_flags`'s ``retry`` not given)."""
+NO_GROUND = np.zeros((1, 4))
+"""The ground heights of a level floor's pass (the kernel reads its level instead)."""
+
+
+def _flags(floor: Floor, sites: FloatArray, in_support: BoolArray, carried: BoolArray,
+           phases: bool, retry: tuple[BoolArray, BoolArray] | None = None
+           ) -> tuple[FloatArray, BoolArray, BoolArray]:
+    """The depths (F, ..., 2, 4) of the support points under the floor, the contacts
+    (F, ..., 2) and the frames where one starts: the support requests through a Schmitt
+    trigger over the frames (carried between chunks, compiled:
+    :func:`freewalk.walking.supports_kernel.flags_rows`).
+
+    With support requests a contact begins while the leg is in its support state and a point
+    of its foot is within LIFT of the floor (in mid-swing a point under the floor is only
+    lifted, see :mod:`freewalk.walking.correct`); it lasts through the support state, the
+    foot held in place even where its coach lifts it (it then hovers), and ends with it (a
+    frame with both ends it). With ``phases`` the contact is the support state. ``retry``
+    (blocked, cut): a blocked foot begins no contact, a cut one ends there."""
+    from freewalk.walking import supports_kernel  # numba loads on first use
+
+    shape = sites.shape[:-2]  # (F, ..., 2)
+    depth = np.empty((*shape, 4))
+    contact = np.empty(shape, dtype=bool)
+    start = np.empty(shape, dtype=bool)
+    if isinstance(floor, LevelFloor):
+        # (a level floor's heights per walker of each frame, leading axes first)
+        z = np.asarray(floor.z)
+        level = as_rows(z.reshape(z.shape + (1,) * (len(shape) - 1 - z.ndim)), shape[:-1])
+        ground = NO_GROUND
+    else:
+        level, ground = depth.reshape(-1), as_rows(floor.height(sites), shape, (4,))
+    blocked, cut = (NO_FLAGS, NO_FLAGS) if retry is None else \
+        (_bool_rows(retry[0], shape), _bool_rows(retry[1], shape))
+    supports_kernel.flags_rows(
+        np.ascontiguousarray(sites, dtype=np.float64).reshape(-1, 4, 3),
+        isinstance(floor, LevelFloor), level, ground, _bool_rows(in_support, shape), phases,
+        LIFT, retry is not None, blocked, cut, _bool_rows(carried, shape[1:]),
+        depth.reshape(-1, 4), contact.reshape(-1), start.reshape(-1))
+    return depth, contact, start
+
+
+class Carried(NamedTuple):
+    """What :func:`_carry` gives: (F, ..., 2) but the anchors (F, ..., 2, 4, 3) and the start
+    times (..., 2) of the last frame."""
+
+    anchors: FloatArray
+    headings: FloatArray
+    since: FloatArray
+    roll_from: FloatArray
+    support: IntArray
+    start_time: FloatArray
+
+
+def _carry(pred: Prediction, state: SupportState, depth: FloatArray, contact: BoolArray,
+           start: BoolArray, laid: tuple[FloatArray, FloatArray] | None, with_support: bool,
+           phases: bool) -> Carried:
+    """The anchors and headings (``laid`` at the frames where a contact starts, NaN without:
+    constraint 0, whose pose is its coach, lays none, and
+    :meth:`SupportState.restarted` starts such a walker's analysis afresh when its
+    constraint changes), carried while the contact lasts; the seconds since it began; the
+    coach's roll still to be taken out of a landed foot: it lands with it and is rolled level
+    on the floor over ROLL_EASE seconds of contact (at once it would snap the ankle by up to
+    13 deg), by the first Hermite basis function; with ``with_support`` the active support
+    (:func:`_active_support` without lost points). Compiled:
+    :func:`freewalk.walking.supports_kernel.carry_rows`. In a chunk of one frame without
+    ``laid`` whose starting feet carry no anchors already (a walk at constraint 0 since
+    their last contact), the anchors and headings are the carried arrays themselves (no new
+    array of a crowd's anchors a step)."""
+    from freewalk.walking import supports_kernel  # numba loads on first use
+
+    shape = contact.shape  # (F, ..., 2)
+    feet = shape[1:]
+    anchors0 = _float_rows(state.anchors, (*feet, 4, 3))
+    heading0 = _float_rows(state.heading, feet)
+    anchors = np.empty((*shape, 4, 3))
+    headings = np.empty(shape)
+    since = np.empty(shape)
+    roll_from = np.empty(shape)
+    support = np.empty(shape, dtype=np.intp)
+    start_time = np.empty(feet)
+    world = pred.world
+    left, right = FEET_JOINTS
+    new_anchor, new_heading = (anchors, headings) if laid is None else laid
+    wrote = supports_kernel.carry_rows(
+        start.reshape(-1), contact.reshape(-1), laid is not None, new_anchor.reshape(-1, 4, 3),
+        new_heading.reshape(-1), anchors0.reshape(-1, 4, 3), heading0.reshape(-1),
+        _float_rows(state.start_time, feet).reshape(-1),
+        _float_rows(pred.time, shape[:1]),
+        np.ascontiguousarray(world).reshape(-1, *world.shape[-3:]), left, right, ROLL_EASE,
+        depth.reshape(-1, 4), with_support, phases, LIFT, anchors.reshape(-1, 4, 3),
+        headings.reshape(-1), since.reshape(-1), roll_from.reshape(-1), support.reshape(-1),
+        start_time.reshape(-1))
+    if not wrote:
+        anchors, headings = anchors0[None], heading0[None]
+    return Carried(anchors, headings, since, roll_from, support, start_time)
+
+
+def _contacts(pred: Prediction, state: SupportState, sites: FloatArray,
+              in_support: BoolArray, constraint: int, phases: bool, with_support: bool,
+              retry: tuple[BoolArray, BoolArray] | None = None
+              ) -> tuple[FloatArray, BoolArray, BoolArray, Carried]:
+    """The depths, contacts and their starts (:func:`_flags`), the anchors laid where a
+    contact begins (constraints 1-5: :func:`_lay`) and what is carried while it lasts
+    (:func:`_carry`)."""
+    depth, contact, start = _flags(pred.floor, sites, in_support, state.contact, phases, retry)
+    laid = None if constraint == 0 else _laid(pred, state, depth, sites, start,
+                                              constraint == 5)
+    return depth, contact, start, _carry(pred, state, depth, contact, start, laid,
+                                         with_support, phases)
+
+
+def _laid(pred: Prediction, state: SupportState, depth: FloatArray, sites: FloatArray,
+          start: BoolArray, uneven: bool) -> tuple[FloatArray, FloatArray]:
+    """The anchors (F, ..., 2, 4, 3) and headings (F, ..., 2) laid for the feet whose contact
+    starts (:func:`_lay`; a few in a hundred of a crowd's feet at a step), zero elsewhere
+    (what :func:`_carry` takes at those frames)."""
     rows = np.flatnonzero(start)
     new_anchor = np.zeros((*start.shape, 4, 3))
     heading = np.zeros(start.shape)
     if rows.size:
-        laid, laid_heading = _lay(rows, start.shape, state, depth, sites, foot_x, h, fl,
-                                  uneven)
-        new_anchor.reshape(-1, 4, 3)[rows] = laid
-        heading.reshape(-1)[rows] = laid_heading
-    pick = np.maximum(k_start, 0)
-    anchors = np.where(use_new[..., None, None], at_frames(new_anchor, pick[..., None, None]),
-                       state.anchors[None])
-    headings = np.where(use_new, at_frames(heading, pick), state.heading[None])
-    return contact, start, anchors, headings
-
-
-def _unlaid(start: BoolArray, use_new: BoolArray, state: SupportState
-            ) -> tuple[FloatArray, FloatArray]:
-    """The anchors (F, ..., 2, 4, 3) and headings (F, ..., 2) without laying any
-    (constraint 0): NaN from a contact's start on, the carried ones before it. In a chunk of
-    one frame whose starting feet have none already (a walk at constraint 0 since their last
-    contact), the carried arrays themselves (no new array of a crowd's anchors a step)."""
-    if start.shape[0] == 1:
-        rows = np.flatnonzero(start)
-        if np.isnan(state.anchors.reshape(-1, 12)[rows]).all() and \
-                np.isnan(state.heading.reshape(-1)[rows]).all():
-            return state.anchors[None], state.heading[None]
-    return (np.where(use_new[..., None, None], np.nan, state.anchors[None]),
-            np.where(use_new, np.nan, state.heading[None]))
-
-
-def _trigger(on: BoolArray, off: BoolArray, carried: BoolArray) -> tuple[BoolArray, BoolArray]:
-    """The contact (F, ..., 2) from a frame with ``on`` until one with ``off`` (which wins a
-    frame with both), ``carried`` (..., 2) before the chunk, and the frames where a contact
-    starts (compiled: :func:`freewalk.walking.supports_kernel.contact_rows`)."""
-    from freewalk.walking import supports_kernel  # numba loads on first use
-
-    frames = on.shape[0]
-    contact = np.empty(on.shape, dtype=bool)
-    start = np.empty(on.shape, dtype=bool)
-    supports_kernel.contact_rows(
-        np.ascontiguousarray(on).reshape(frames, -1), np.ascontiguousarray(off).reshape(frames, -1),
-        np.ascontiguousarray(carried if carried.shape == on.shape[1:]
-                             else np.broadcast_to(carried, on.shape[1:])).reshape(-1),
-        contact.reshape(frames, -1), start.reshape(frames, -1))
-    return contact, start
-
-
-def at_frames(values: FloatArray, frames: IntArray) -> FloatArray:
-    """``values`` (F, ...) at the frames ``frames`` (F, ...) of axis 0 (itself for a
-    chunk of one frame, whose frames can only be 0)."""
-    if values.shape[0] == 1:
-        return values
-    return np.asarray(np.take_along_axis(values, frames, axis=0))
+        laid_m, heading_m = _lay(rows, start.shape, state, depth, sites, pred.feet_axes(0),
+                                 pred.heights, pred.floor, uneven)
+        new_anchor.reshape(-1, 4, 3)[rows] = laid_m
+        heading.reshape(-1)[rows] = heading_m
+    return new_anchor, heading
 
 
 def _lay(rows: IntArray, shape: tuple[int, ...], state: SupportState, depth: FloatArray,
@@ -342,70 +419,43 @@ class Supports:
     """The analysis's part of the state carried to the next chunk."""
 
 
+
 def analyse(geo: LegGeometry, pred: Prediction, state: SupportState, constraint: int,
             phases: bool) -> Supports:
     """Support requests, contacts and anchors (5.1 E) of a chunk of the prediction ``pred``
     (frames first)."""
     sites = pred.sites_per_foot()
-    foot_x = pred.feet_axes(0)
-    in_support = pred.cycle.support.astype(bool)
-    phase = pred.cycle.phase
-    depth = pred.floor.height(sites) - sites[..., 2]  # (F, ..., 2, 4)
-    on, off = _requests(depth, in_support, phases)
-    uneven = constraint == 5
-    contact, start, anchors, headings = _contacts(on, off, state, depth, sites, foot_x,
-                                                  pred.heights, pred.floor, uneven,
-                                                  lay=constraint != 0)
+    in_support = np.asarray(pred.cycle.support, dtype=bool)
+    # points out of reach late in the support (constraints 3-5 without phases)
+    reach = not phases and constraint >= 3
+    depth, contact, start, done = _contacts(pred, state, sites, in_support, constraint,
+                                            phases, with_support=not reach)
     blocked = np.zeros_like(contact)
-    lost = np.zeros(depth.shape, dtype=bool)
-    if not phases and constraint >= 3:
+    support = done.support
+    if reach:
         # A foot its leg can no longer reach late in the support (a stride longer than the
         # legs) takes off there, and no new contact starts before its next support state.
         # (Constraints 1 and 2 let the foot follow its coach horizontally: always in reach.)
+        phase = pred.cycle.phase
         root, root_rot = pred.root, pred.local[..., 0, :, :]
-        lost = late_unreachable(geo, root, root_rot, pred.heights, anchors, contact, phase)
+        lost = late_unreachable(geo, root, root_rot, pred.heights, done.anchors, contact, phase)
         held = depth > -LIFT
         cut = ((held & ~lost).sum(axis=-1) == 0) & (held & lost).any(axis=-1)
         if cut.any() or state.blocked.any():
             begins = in_support & ~np.concatenate([state.in_support[None], in_support[:-1]])
             last_cut = last_index(cut, np.where(state.blocked, -1, -3)[None].astype(int)[0])
             blocked = last_cut > last_index(begins, -2)
-            contact, start, anchors, headings = _contacts(
-                on & ~blocked, off | cut, state, depth, sites, foot_x, pred.heights,
-                pred.floor, uneven)
-            lost = late_unreachable(geo, root, root_rot, pred.heights, anchors, contact,
+            depth, contact, start, done = _contacts(pred, state, sites, in_support, constraint,
+                                                    phases, False, (blocked, cut))
+            lost = late_unreachable(geo, root, root_rot, pred.heights, done.anchors, contact,
                                     phase)
-    support = _active_support(depth, contact, lost, phases)
-    # A foot lands with its coach's roll and is rolled level on the floor over ROLL_EASE
-    # seconds of contact (at once it would snap the ankle by up to 13 deg).
-    tb = np.broadcast_to(pred.time.reshape((-1,) + (1,) * (contact.ndim - 1)), contact.shape)
-    k_start = last_index(start, -1)
-    t_start = np.where(k_start >= 0, at_frames(tb, np.maximum(k_start, 0)),
-                       state.start_time[None])
-    u_roll = np.clip((tb - t_start) / ROLL_EASE, 0.0, 1.0)
-    roll_from = h1(u_roll) * pred.feet_axes(1)[..., 2]
-    carried = replace(state, contact=contact[-1], anchors=anchors[-1], heading=headings[-1],
-                      blocked=blocked[-1], in_support=in_support[-1], start_time=t_start[-1])
-    return Supports(contact=contact, anchors=anchors, headings=headings,
-                    support=support.astype(np.intp), since=tb - t_start,
-                    roll_from=np.asarray(roll_from), carried=carried)
-
-
-def _requests(depth: FloatArray, in_support: BoolArray, phases: bool
-              ) -> tuple[BoolArray, BoolArray]:
-    """When a contact may begin (``on``) and must end (``off``), (F, ..., 2).
-
-    With support requests a contact begins while the leg is in its support state and a point
-    of its foot is within LIFT of the floor (in mid-swing a point under the floor is only
-    lifted, see :mod:`freewalk.walking.correct`); it lasts through the support state, the foot
-    held in place even where its coach lifts it (it then hovers), and ends with it. With
-    ``phases`` the contact is the support state."""
-    if phases:
-        return in_support, ~in_support
-    near = depth > -LIFT
-    # (any of the four points: three ORs, a quarter of numpy's reduction over an axis of 4)
-    on = (near[..., 0] | near[..., 1] | near[..., 2] | near[..., 3]) & in_support
-    return np.asarray(on), ~in_support
+        support = _active_support(depth, contact, lost, phases)
+    carried = evolve(state, contact=contact[-1], anchors=done.anchors[-1],
+                     heading=done.headings[-1], blocked=blocked[-1], in_support=in_support[-1],
+                     start_time=done.start_time)
+    return Supports(contact=contact, anchors=done.anchors, headings=done.headings,
+                    support=support, since=done.since, roll_from=done.roll_from,
+                    carried=carried)
 
 
 def _active_support(depth: FloatArray, contact: BoolArray, lost: BoolArray, phases: bool
@@ -423,7 +473,7 @@ def _active_support(depth: FloatArray, contact: BoolArray, lost: BoolArray, phas
     :func:`freewalk.walking.supports_kernel.active_rows`."""
     from freewalk.walking import supports_kernel  # numba loads on first use
 
-    out = np.empty(contact.shape, dtype=np.int64)
+    out = np.empty(contact.shape, dtype=np.intp)
     supports_kernel.active_rows(
         np.ascontiguousarray(depth, dtype=np.float64).reshape(-1, 4),
         np.ascontiguousarray(contact).reshape(-1),

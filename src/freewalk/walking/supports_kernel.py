@@ -1,20 +1,44 @@
-"""Compiled (numba) kernels of the support analysis's flags (5.1 E,
-:mod:`freewalk.walking.supports`), one foot at a time over the frames of a chunk: the contact
-as a Schmitt trigger of the requests, and the active support from the support points' depths.
-:mod:`freewalk.walking.supports` holds the rules' documentation and imports this module on
+"""Compiled (numba) kernels of the support analysis (5.1 E, :mod:`freewalk.walking.supports`),
+one foot at a time over the frames of a chunk: the support points' depths under the floor,
+the support requests and the contact as a Schmitt trigger of them (:func:`flags_rows`); the
+anchors and headings carried while a contact lasts, the time since it began, the coach's roll
+still to be eased out of a landed foot and the active support (:func:`carry_rows`).
+:mod:`freewalk.walking.supports` holds the rules' documentation, lays the anchors of the
+feet whose contact starts between the two passes (on any floor) and imports this module on
 first use.
 
-Layouts (C-contiguous; F frames, M feet of the batch flattened): ``on``, ``off`` (F, M)
-bool; ``carried`` (M,) bool; ``depth`` (F * M, 4) float64 (floor height minus the point's
-height, heel, base, toe, extremity); ``contact`` (F * M,) bool; ``lost`` (F * M, 4) bool.
+Layouts (C-contiguous; F frames, B walkers of the batch, M = 2 B feet, R = F M rows of
+frames and feet, row ``r = k M + m`` for frame k and foot m; float64 unless said): ``sites``
+(R, 4, 3) the support points (heel, base, toe, extremity); ``level`` (F B,) a level floor's
+height under each walker of each frame, or ``ground`` (R, 4) the floor's height under each
+point; ``in_support`` (R,) bool; ``depth`` (R, 4) the floor's height minus the point's;
+``on``, ``off``, ``contact``, ``start`` (F, M) or (R,) bool; ``carried`` (M,) bool;
+``lost`` (R, 4) bool; ``anchors`` (R, 4, 3) and (M, 4, 3); ``world`` (F B, 21, 3, 3) the
+joints' world orientations; ``time`` (F,).
 """
 
 from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from freewalk.checks import BoolArray, FloatArray, IntArray
 from freewalk.compiled import jit
+
+NO_LOST = np.zeros((1, 4), dtype=np.bool_)
+"""No point lost (:func:`active_support`'s ``lost`` where none is given)."""
+
+
+@jit
+def trigger(c: bool, on: bool, off: bool) -> bool:
+    """One frame of the contact's Schmitt trigger: off (which wins a frame with both) ends
+    it, on begins it, else it stays ``c``."""
+    if off:
+        return False
+    if on:
+        return True
+    return c
 
 
 @jit
@@ -27,46 +51,156 @@ def contact_rows(on: BoolArray, off: BoolArray, carried: BoolArray, contact: Boo
         c = carried[m]
         for k in range(on.shape[0]):
             before = c
-            if off[k, m]:
-                c = False
-            elif on[k, m]:
-                c = True
+            c = trigger(c, on[k, m], off[k, m])
             contact[k, m] = c
             start[k, m] = c and not before
 
 
 @jit
+def active_support(depth: FloatArray, r: int, lost: BoolArray, lr: int, phases: bool,
+                   lift: float) -> int:
+    """The active support of the foot in contact of row ``r`` of ``depth``: 2 (base) for a
+    flat foot (its base requested, or its heel with its toe or extremity), else 1 + the
+    deepest requested point (1 heel when none is). A point is requested when it is within
+    ``lift`` of the floor (of its foot lowered onto the floor with ``phases``) and of its
+    foot's deepest point, and not lost (row ``lr`` of ``lost``; none when ``lr`` < 0)."""
+    deepest = depth[r, 0]
+    for p in range(1, 4):
+        deepest = max(deepest, depth[r, p])
+    lowered = max(-deepest, 0.0) if phases else 0.0
+    req0 = req1 = req2 = req3 = False
+    best = -math.inf
+    first = 0
+    for p in range(4):
+        d = depth[r, p]
+        asked = d + lowered > -lift and d > deepest - lift and not (lr >= 0 and lost[lr, p])
+        if asked and d > best:
+            best = d
+            first = p
+        if p == 0:
+            req0 = asked
+        elif p == 1:
+            req1 = asked
+        elif p == 2:
+            req2 = asked
+        else:
+            req3 = asked
+    return 2 if req1 or (req0 and (req2 or req3)) else 1 + first
+
+
+@jit
 def active_rows(depth: FloatArray, contact: BoolArray, lost: BoolArray, phases: bool,
                 lift: float, out: IntArray) -> None:
-    """``out`` (F * M,) the active support of each foot: 0 out of contact, else 2 (base) for a
-    flat foot (its base requested, or its heel with its toe or extremity), else 1 + the
-    deepest requested point (1 heel when none is). A point is requested when the foot is in
-    contact, the point within ``lift`` of the floor (of its foot lowered onto the floor with
-    ``phases``) and of its foot's deepest point, and not ``lost``
-    (:data:`freewalk.walking.supports.LIFT`)."""
+    """``out`` (R,) the active support of each foot (:func:`active_support`), 0 out of
+    contact (:data:`freewalk.walking.supports.LIFT` is ``lift``)."""
     for r in range(depth.shape[0]):
-        if not contact[r]:
-            out[r] = 0
-            continue
-        deepest = depth[r, 0]
-        for p in range(1, 4):
-            deepest = max(deepest, depth[r, p])
-        lowered = max(-deepest, 0.0) if phases else 0.0
-        req0 = req1 = req2 = req3 = False
-        best = -math.inf
-        first = 0
-        for p in range(4):
-            d = depth[r, p]
-            asked = d + lowered > -lift and d > deepest - lift and not lost[r, p]
-            if asked and d > best:
-                best = d
-                first = p
-            if p == 0:
-                req0 = asked
-            elif p == 1:
-                req1 = asked
-            elif p == 2:
-                req2 = asked
-            else:
-                req3 = asked
-        out[r] = 2 if req1 or (req0 and (req2 or req3)) else 1 + first
+        out[r] = active_support(depth, r, lost, r, phases, lift) if contact[r] else 0
+
+
+@jit
+def flags_rows(sites: FloatArray, is_level: bool, level: FloatArray, ground: FloatArray,
+               in_support: BoolArray, phases: bool, lift: float, retry: bool,
+               blocked: BoolArray, cut: BoolArray, carried: BoolArray, depth: FloatArray,
+               contact: BoolArray, start: BoolArray) -> None:
+    """Each row's ``depth`` (the floor's height, ``level`` under the row's walker when
+    ``is_level`` else ``ground``, minus the point's), the support requests and the contact
+    (:func:`trigger`, ``carried`` before the chunk) and the frames where it starts
+    (``start``). A contact may begin in the leg's support state when a point is within
+    ``lift`` of the floor (in its support state with ``phases``) and ends with it; with
+    ``retry`` a ``blocked`` foot begins none and a ``cut`` one ends there."""
+    feet = carried.shape[0]
+    frames = sites.shape[0] // feet if feet else 0
+    for m in range(feet):
+        c = carried[m]
+        for k in range(frames):
+            r = k * feet + m
+            near = False
+            for p in range(4):
+                g = level[r // 2] if is_level else ground[r, p]
+                d = g - sites[r, p, 2]
+                depth[r, p] = d
+                near = near or d > -lift
+            on = in_support[r] if phases else near and in_support[r]
+            off = not in_support[r]
+            if retry:
+                on = on and not blocked[r]
+                off = off or cut[r]
+            before = c
+            c = trigger(c, on, off)
+            contact[r] = c
+            start[r] = c and not before
+
+
+@jit
+def ease_h1(s: float) -> float:
+    """The first Hermite basis function (:func:`freewalk.model.trajectories.hermite.h1`):
+    1 at s = 0, 0 at s = 1, zero slope at both."""
+    return (2.0 * s - 3.0) * s * s + 1.0
+
+
+@jit
+def carry_rows(start: BoolArray, contact: BoolArray, lay: bool, laid: FloatArray,
+               laid_heading: FloatArray, anchors0: FloatArray, heading0: FloatArray,
+               start_time0: FloatArray, time: FloatArray, world: FloatArray, left: int,
+               right: int, ease: float, depth: FloatArray, with_support: bool, phases: bool,
+               lift: float, anchors: FloatArray, headings: FloatArray, since: FloatArray,
+               roll_from: FloatArray, support: IntArray, start_time: FloatArray) -> bool:
+    """Each row's anchors and heading: those ``laid`` at the frame its contact starts (NaN
+    without ``lay``), carried while it lasts (``anchors0``, ``heading0`` before the chunk);
+    ``since`` its start (``start_time0`` before the chunk; the last into ``start_time``); the
+    coach's roll (the foot's y axis's height in ``world``, joints ``left``, ``right``) still
+    to be taken out, eased over ``ease`` seconds of contact by :func:`ease_h1`; with
+    ``with_support`` the active support (:func:`active_rows` without lost points).
+
+    Returns whether ``anchors`` and ``headings`` were written: not for a chunk of one frame
+    without ``lay`` whose starting feet carry none already (NaN): they are then the carried
+    ones, and the caller takes those (a crowd's step writes no array of its anchors)."""
+    feet = start_time0.shape[0]
+    frames = time.shape[0]
+    write = lay or frames > 1
+    if not write:
+        for m in range(feet):
+            if start[m]:
+                if not math.isnan(heading0[m]):
+                    write = True
+                for p in range(4):
+                    for i in range(3):
+                        if not math.isnan(anchors0[m, p, i]):
+                            write = True
+    nan = math.nan
+    for m in range(feet):
+        t0 = start_time0[m]
+        a = m  # the row of the anchors carried: -1 NaN, else (source row, from laid)
+        from_laid = False
+        for k in range(frames):
+            r = k * feet + m
+            if start[r]:
+                t0 = time[k]
+                a = r if lay else -1
+                from_laid = lay
+            if write:
+                if a < 0:
+                    headings[r] = nan
+                    for p in range(4):
+                        for i in range(3):
+                            anchors[r, p, i] = nan
+                elif from_laid:
+                    headings[r] = laid_heading[a]
+                    for p in range(4):
+                        for i in range(3):
+                            anchors[r, p, i] = laid[a, p, i]
+                else:
+                    headings[r] = heading0[a]
+                    for p in range(4):
+                        for i in range(3):
+                            anchors[r, p, i] = anchors0[a, p, i]
+            s = time[k] - t0
+            since[r] = s
+            u = min(max(s / ease, 0.0), 1.0)
+            w = r // 2
+            roll_from[r] = ease_h1(u) * world[w, left if m % 2 == 0 else right, 2, 1]
+            if with_support:
+                support[r] = active_support(depth, r, NO_LOST, -1, phases, lift) \
+                    if contact[r] else 0
+        start_time[m] = t0
+    return write
