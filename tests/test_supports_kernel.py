@@ -173,3 +173,42 @@ def test_anchors_carried_from_the_start_of_each_contact_and_the_roll_eased_out()
 def test_compiled_ease_is_the_first_hermite_basis_function() -> None:
     s = np.linspace(0.0, 1.0, 1001)
     assert np.array_equal([supports_kernel.ease_h1(float(x)) for x in s], h1(s))
+
+
+def test_the_one_pass_of_constraint_0_is_the_two_passes_without_laying() -> None:
+    # random feet over 6 frames (2 walkers: 4 feet), some carried in contact, some carrying
+    # anchors (a walker switched to constraint 0): the one pass gives the two passes' values
+    rng = np.random.default_rng(5)
+    frames, feet = 6, 4
+    rows = frames * feet
+    sites = rng.uniform(-0.01, 0.03, (rows, 4, 3))
+    level = rng.uniform(0.0, 0.02, frames * 2)
+    in_support = rng.random(rows) < 0.6
+    carried = np.array([True, False, True, False])
+    anchors0 = np.where(np.array([1, 0, 0, 1])[:, None, None] > 0, np.nan,
+                        rng.normal(size=(feet, 4, 3)))
+    heading0 = np.array([np.nan, 0.3, 0.2, np.nan])
+    start_time0 = np.array([-np.inf, -0.05, -0.2, -np.inf])
+    time = np.arange(frames) / 60.0
+    world = rng.normal(size=(frames * 2, 21, 3, 3))
+    lift, ease = supports.LIFT, supports.ROLL_EASE
+    for phases in (False, True):
+        depth = np.empty((rows, 4))
+        contact = np.empty(rows, dtype=bool)
+        start = np.empty(rows, dtype=bool)
+        no = np.zeros(1, dtype=bool)
+        supports_kernel.flags_rows(sites, True, level, np.zeros((1, 4)), in_support, phases,
+                                   lift, False, no, no, carried, depth, contact, start)
+        two = [np.empty((rows, 4, 3)), np.empty(rows), np.empty(rows), np.empty(rows),
+               np.empty(rows, dtype=np.intp), np.empty(feet)]
+        supports_kernel.carry_rows(start, contact, False, two[0], two[1], anchors0, heading0,
+                                   start_time0, time, world, 3, 4, ease, depth, True, phases,
+                                   lift, *two)
+        one = [np.empty(rows, dtype=bool)] + [np.empty_like(a) for a in two]
+        assert supports_kernel.unlaid_rows(sites, True, level, np.zeros((1, 4)), in_support,
+                                           phases, lift, carried, anchors0, heading0,
+                                           start_time0, time, world, 3, 4, ease, *one)
+        assert np.array_equal(one[0], contact)
+        for a, b in zip(one[1:], two, strict=True):
+            assert np.array_equal(a, b, equal_nan=True)
+        assert start.any() and contact.any() and not contact.all()

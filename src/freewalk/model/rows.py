@@ -9,18 +9,34 @@ from numpy.typing import ArrayLike
 
 from freewalk.checks import FloatArray
 
+_FLOAT64 = np.dtype(np.float64)
+
 
 def as_rows(x: ArrayLike, shape: tuple[int, ...], tail: tuple[int, ...] = ()) -> FloatArray:
     """``x`` broadcast to ``(*shape, *tail)``, float64 and C-contiguous, as
-    ``(prod(shape), *tail)`` rows: a view of ``x`` when it is already so (no copy, and no
-    ``np.broadcast_to``: a step of one walker calls this a few dozen times)."""
-    a = np.asarray(x, dtype=np.float64)
+    ``(prod(shape), *tail)`` rows: ``x`` itself or a view of it when it is already so (no
+    copy, and no ``np.broadcast_to``: a step of one walker calls this a few dozen times)."""
+    a = x if type(x) is np.ndarray and x.dtype is _FLOAT64 else np.asarray(x, dtype=np.float64)
     full = (*shape, *tail)
     if a.shape != full or not a.flags.c_contiguous:
         a = np.ascontiguousarray(np.broadcast_to(a, full))
+    elif len(shape) == 1:
+        return a
     return a.reshape(math.prod(shape), *tail)
 
 
 def shape_of(x: ArrayLike) -> tuple[int, ...]:
     """``np.shape(x)``, without its dispatch for an array."""
     return x.shape if isinstance(x, np.ndarray) else np.shape(x)
+
+
+def broadcast_shape(*shapes: tuple[int, ...]) -> tuple[int, ...]:
+    """``np.broadcast_shapes(*shapes)`` (a ``ValueError`` for shapes that do not broadcast),
+    without NumPy's arrays built for it where every shape is ``()`` or one and the same (a
+    step of a crowd or of one walker)."""
+    out: tuple[int, ...] = ()
+    for s in shapes:
+        if s == out or not s:
+            continue
+        out = s if not out else np.broadcast_shapes(out, s)
+    return out

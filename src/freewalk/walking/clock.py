@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from freewalk.checks import BoolArray, FloatArray
-from freewalk.model.rows import as_rows, shape_of
+from freewalk.model.rows import as_rows, broadcast_shape, shape_of
 
 
 def cumulative(rates: ArrayLike, dt: float, start: ArrayLike = 0.0) -> FloatArray:
@@ -54,7 +54,7 @@ def cycle_state(t_left: ArrayLike, stance: ArrayLike) -> CycleState:
 
     t = np.asarray(t_left, dtype=np.float64)
     ds = np.asarray(stance, dtype=np.float64)
-    shape = np.broadcast_shapes(t.shape, ds.shape)
+    shape = broadcast_shape(t.shape, ds.shape)
     phase = np.empty((*shape, 2))
     support = np.empty((*shape, 2), dtype=bool)
     both = np.empty(shape, dtype=bool)
@@ -86,10 +86,10 @@ def advance(dt: float, t_pct: FloatArray, fc: tuple[FloatArray, FloatArray],
     they were (a step taken again from them, in halves, starts from the same clocks)."""
     from freewalk.walking import clock_kernel  # numba loads on first use
 
-    shape = np.broadcast_shapes(shape_of(t_pct), shape_of(fc[0]), shape_of(fc[1]),
+    shape = broadcast_shape(shape_of(t_pct), shape_of(fc[0]), shape_of(fc[1]),
                                 shape_of(d_rel), shape_of(vr[0]), shape_of(vr[1]),
                                 shape_of(d_pers), shape_of(vp[0]), shape_of(vp[1]))
-    noise_shape = np.broadcast_shapes(shape_of(noise_clock), shape_of(noise_rate[0]),
+    noise_shape = broadcast_shape(shape_of(noise_clock), shape_of(noise_rate[0]),
                                       shape_of(noise_rate[1]))
     columns = noise_shape[-1]
     out = Clocks(np.empty(shape), np.empty(shape), np.empty(shape), np.empty(noise_shape))

@@ -25,6 +25,7 @@ from numpy.typing import ArrayLike
 
 from freewalk.checks import FloatArray, IntArray, as_numbers, check_flag, check_scalar, per_walker
 from freewalk.errors import ParameterError, PathError, ShapeError, StyleError
+from freewalk.frozen import evolve
 from freewalk.model.motor import (
     FC_MAX,
     VR_MAX,
@@ -283,10 +284,11 @@ class Crowd:
         ``gait`` (optional) is the gait at the end of the step, taken as is; by default the
         gait moves towards the setters' target (see ``response``). The rates are averaged
         over the step (trapezoid rule)."""
-        check_scalar("dt", dt, 0.0, MAX_DT, unit="s")
+        if not (type(dt) is float and 0.0 <= dt <= MAX_DT):  # (the common case at once)
+            check_scalar("dt", dt, 0.0, MAX_DT, unit="s")
         if gait is not None:
             gait = self._own_gait(gait)
-        saved = replace(self.state)
+        saved = evolve(self.state)
         pose = self._advance(dt, gait)
         again = np.flatnonzero(np.asarray(pose.residual) > SUBSTEP_RESIDUAL)
         if dt > MIN_SUBSTEP and again.size:

@@ -9,11 +9,11 @@ chunk of a clip (``frames=True``), which the correction sees as its time axis.
 
 from __future__ import annotations
 
-import dataclasses
 from typing import Any
 
 import numpy as np
 
+from freewalk.frozen import evolve
 from freewalk.model.floor import LevelFloor
 from freewalk.model.pose import set_legs
 from freewalk.model.skeleton import JOINT_INDEX, forward_kinematics, placed, site_positions
@@ -77,16 +77,14 @@ def pose_at(model: WalkerModel, options: WalkOptions, moment: Moment,
 def _frames_first(pred: Prediction) -> Prediction:
     """The prediction of one frame of a batch of walkers with a frame axis of one put first
     (the correction's time axis)."""
-    def lift(a: Any) -> Any:
-        return np.asarray(a)[None]
-
     floor = pred.floor
     if isinstance(floor, LevelFloor):
-        floor = LevelFloor(lift(floor.z))
-    return dataclasses.replace(
-        pred, time=np.asarray(pred.time).reshape(1), heights=lift(pred.heights),
-        cycle=type(pred.cycle)(*(lift(a) for a in pred.cycle)), stance=lift(pred.stance),
-        q_coach=lift(pred.q_coach), local=lift(pred.local), root=lift(pred.root),
-        rel=lift(pred.rel), positions=lift(pred.positions), world=lift(pred.world),
-        sites=lift(pred.sites), arc=lift(pred.arc),
-        floor=floor)
+        floor = LevelFloor(np.asarray(floor.z)[None])
+    c = pred.cycle
+    return evolve(
+        pred, time=np.asarray(pred.time).reshape(1), heights=pred.heights[None],
+        cycle=type(c)(c.phase[None], c.support[None], c.double_support[None],
+                      c.single_support[None]),
+        stance=pred.stance[None], q_coach=pred.q_coach[None], local=pred.local[None],
+        root=pred.root[None], rel=pred.rel[None], positions=pred.positions[None],
+        world=pred.world[None], sites=pred.sites[None], arc=pred.arc[None], floor=floor)

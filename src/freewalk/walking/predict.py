@@ -18,6 +18,7 @@ from freewalk.model.floor import Floor, LevelFloor
 from freewalk.model.motor import LEG_FRACTION, Gait
 from freewalk.model.personify import noise_table
 from freewalk.model.pose import posed
+from freewalk.model.rows import broadcast_shape, shape_of
 from freewalk.model.skeleton import JOINT_INDEX, make_skeleton
 from freewalk.model.trajectories import ControlTable
 from freewalk.paths import LinePath, PathFrame
@@ -98,8 +99,8 @@ def predict(model: WalkerModel, options: WalkOptions, moment: Moment,
     turn = _turn(options, moment, arc, cycle, h)
     frame, heading = options.path.oriented(arc)
     alpha, beta = person.packed("alpha"), person.packed("beta")
-    shape = np.broadcast_shapes(np.shape(moment.t_pct), np.shape(gait.vr_shape),
-                                heading.shape[:-2], alpha.shape[:-1])
+    shape = broadcast_shape(shape_of(moment.t_pct), shape_of(gait.vr_shape),
+                            heading.shape[:-2], alpha.shape[:-1])
     noise, noisy = noise_table(person.packed("noise_amplitude") if person.noisy else None,
                                moment.noise_clock, model.seeds[sel], shape)
     # the world floor's height under the body, which it rides on (constraint 5)

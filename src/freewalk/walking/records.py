@@ -16,6 +16,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from freewalk.checks import BoolArray, FloatArray, IntArray
+from freewalk.frozen import evolve
 from freewalk.model.motor import LEG_FRACTION, Gait
 from freewalk.model.personify import Style, style_arrays
 from freewalk.model.trajectories import (
@@ -126,11 +127,14 @@ class Personification:
 def clock_views(table: FloatArray) -> dict[str, FloatArray]:
     """A packed table of noise clocks (..., 19) as each trajectory's clock (..., sides):
     views, the scalar trajectories with a last axis of one."""
-    out = {}
-    for name in ALL_TRAJECTORIES:
-        k = COLUMNS[name]
-        out[name] = table[..., k : k + (2 if name in SIDED_TRAJECTORIES else 1)]
-    return out
+    return {name: table[where] for name, where in _CLOCK_COLUMNS}
+
+
+_CLOCK_COLUMNS = tuple(
+    (name, (Ellipsis, slice(COLUMNS[name],
+                            COLUMNS[name] + (2 if name in SIDED_TRAJECTORIES else 1))))
+    for name in ALL_TRAJECTORIES)
+"""Each trajectory's columns of a packed table, as an index of its last axis."""
 
 
 def same_adaptation(g0: Gait, g1: Gait, p0: Personification, p1: Personification) -> bool:
@@ -210,8 +214,8 @@ class Pose:
 
     def take(self, index: int) -> Pose:
         """The pose of one walker of the batch."""
-        return Pose(
-            time=self.time,
+        return evolve(
+            self,
             positions=self.positions[index],
             rotations=self.rotations[index],
             local=self.local[index],

@@ -210,6 +210,31 @@ NO_FLAGS = np.zeros(1, dtype=bool)
 """The blocked and cut flags of a first pass (:func:`_flags`'s ``retry`` not given)."""
 NO_GROUND = np.zeros((1, 4))
 """The ground heights of a level floor's pass (the kernel reads its level instead)."""
+NO_LEVEL = np.zeros(1)
+"""The level of a floor that is not level (the kernel reads the ground instead)."""
+
+
+def _floor_under(floor: Floor, sites: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """The floor under the support points ``sites`` (F, ..., 2, 4, 3) as the kernels take
+    it: a level floor's heights per walker of each frame (F ...,) and NO_GROUND, or
+    NO_LEVEL and the ground's height under each point (F ... 2, 4)."""
+    shape = sites.shape[:-2]
+    if isinstance(floor, LevelFloor):
+        # (leading axes first, as LevelFloor.height broadcasts them)
+        z = np.asarray(floor.z)
+        if z.ndim != len(shape) - 1:
+            z = z.reshape(z.shape + (1,) * (len(shape) - 1 - z.ndim))
+        return as_rows(z, shape[:-1]), NO_GROUND
+    return NO_LEVEL, as_rows(floor.height(sites), shape, (4,))
+
+
+def _carried_rows(state: SupportState, feet: tuple[int, ...]
+                  ) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The anchors (M, 4, 3), headings (M,) and start times (M,) carried into a chunk, for
+    the feet (..., 2) of its batch flattened."""
+    return (_float_rows(state.anchors, (*feet, 4, 3)).reshape(-1, 4, 3),
+            _float_rows(state.heading, feet).reshape(-1),
+            _float_rows(state.start_time, feet).reshape(-1))
 
 
 def _flags(floor: Floor, sites: FloatArray, in_support: BoolArray, carried: BoolArray,
@@ -232,18 +257,12 @@ def _flags(floor: Floor, sites: FloatArray, in_support: BoolArray, carried: Bool
     depth = np.empty((*shape, 4))
     contact = np.empty(shape, dtype=bool)
     start = np.empty(shape, dtype=bool)
-    if isinstance(floor, LevelFloor):
-        # (a level floor's heights per walker of each frame, leading axes first)
-        z = np.asarray(floor.z)
-        level = as_rows(z.reshape(z.shape + (1,) * (len(shape) - 1 - z.ndim)), shape[:-1])
-        ground = NO_GROUND
-    else:
-        level, ground = depth.reshape(-1), as_rows(floor.height(sites), shape, (4,))
+    level, ground = _floor_under(floor, sites)
     blocked, cut = (NO_FLAGS, NO_FLAGS) if retry is None else \
         (_bool_rows(retry[0], shape), _bool_rows(retry[1], shape))
     supports_kernel.flags_rows(
         np.ascontiguousarray(sites, dtype=np.float64).reshape(-1, 4, 3),
-        isinstance(floor, LevelFloor), level, ground, _bool_rows(in_support, shape), phases,
+        ground is NO_GROUND, level, ground, _bool_rows(in_support, shape), phases,
         LIFT, retry is not None, blocked, cut, _bool_rows(carried, shape[1:]),
         depth.reshape(-1, 4), contact.reshape(-1), start.reshape(-1))
     return depth, contact, start
@@ -280,8 +299,7 @@ def _carry(pred: Prediction, state: SupportState, depth: FloatArray, contact: Bo
 
     shape = contact.shape  # (F, ..., 2)
     feet = shape[1:]
-    anchors0 = _float_rows(state.anchors, (*feet, 4, 3))
-    heading0 = _float_rows(state.heading, feet)
+    anchors0, heading0, start_time0 = _carried_rows(state, feet)
     anchors = np.empty((*shape, 4, 3))
     headings = np.empty(shape)
     since = np.empty(shape)
@@ -293,16 +311,48 @@ def _carry(pred: Prediction, state: SupportState, depth: FloatArray, contact: Bo
     new_anchor, new_heading = (anchors, headings) if laid is None else laid
     wrote = supports_kernel.carry_rows(
         start.reshape(-1), contact.reshape(-1), laid is not None, new_anchor.reshape(-1, 4, 3),
-        new_heading.reshape(-1), anchors0.reshape(-1, 4, 3), heading0.reshape(-1),
-        _float_rows(state.start_time, feet).reshape(-1),
+        new_heading.reshape(-1), anchors0, heading0, start_time0,
         _float_rows(pred.time, shape[:1]),
         np.ascontiguousarray(world).reshape(-1, *world.shape[-3:]), left, right, ROLL_EASE,
         depth.reshape(-1, 4), with_support, phases, LIFT, anchors.reshape(-1, 4, 3),
         headings.reshape(-1), since.reshape(-1), roll_from.reshape(-1), support.reshape(-1),
         start_time.reshape(-1))
     if not wrote:
-        anchors, headings = anchors0[None], heading0[None]
+        anchors, headings = state.anchors[None], state.heading[None]
     return Carried(anchors, headings, since, roll_from, support, start_time)
+
+
+def _unlaid(pred: Prediction, state: SupportState, sites: FloatArray, in_support: BoolArray,
+            phases: bool) -> tuple[BoolArray, Carried]:
+    """The contacts (F, ..., 2) and what :func:`_carry` gives, without laying anchors
+    (constraint 0) and without lost points: :func:`_flags` and :func:`_carry` in one
+    compiled pass (:func:`freewalk.walking.supports_kernel.unlaid_rows`)."""
+    from freewalk.walking import supports_kernel  # numba loads on first use
+
+    shape = sites.shape[:-2]  # (F, ..., 2)
+    feet = shape[1:]
+    level, ground = _floor_under(pred.floor, sites)
+    anchors0, heading0, start_time0 = _carried_rows(state, feet)
+    contact = np.empty(shape, dtype=bool)
+    anchors = np.empty((*shape, 4, 3))
+    headings = np.empty(shape)
+    since = np.empty(shape)
+    roll_from = np.empty(shape)
+    support = np.empty(shape, dtype=np.intp)
+    start_time = np.empty(feet)
+    world = pred.world
+    left, right = FEET_JOINTS
+    wrote = supports_kernel.unlaid_rows(
+        np.ascontiguousarray(sites, dtype=np.float64).reshape(-1, 4, 3), ground is NO_GROUND,
+        level, ground, _bool_rows(in_support, shape), phases, LIFT,
+        _bool_rows(state.contact, feet), anchors0, heading0, start_time0,
+        _float_rows(pred.time, shape[:1]),
+        np.ascontiguousarray(world).reshape(-1, *world.shape[-3:]), left, right, ROLL_EASE,
+        contact.reshape(-1), anchors.reshape(-1, 4, 3), headings.reshape(-1),
+        since.reshape(-1), roll_from.reshape(-1), support.reshape(-1), start_time.reshape(-1))
+    if not wrote:
+        anchors, headings = state.anchors[None], state.heading[None]
+    return contact, Carried(anchors, headings, since, roll_from, support, start_time)
 
 
 def _contacts(pred: Prediction, state: SupportState, sites: FloatArray,
@@ -428,9 +478,12 @@ def analyse(geo: LegGeometry, pred: Prediction, state: SupportState, constraint:
     in_support = np.asarray(pred.cycle.support, dtype=bool)
     # points out of reach late in the support (constraints 3-5 without phases)
     reach = not phases and constraint >= 3
-    depth, contact, start, done = _contacts(pred, state, sites, in_support, constraint,
-                                            phases, with_support=not reach)
-    blocked = np.zeros_like(contact)
+    if constraint == 0:
+        contact, done = _unlaid(pred, state, sites, in_support, phases)
+    else:
+        depth, contact, start, done = _contacts(pred, state, sites, in_support, constraint,
+                                                phases, with_support=not reach)
+    blocked = np.zeros(contact.shape, dtype=bool)
     support = done.support
     if reach:
         # A foot its leg can no longer reach late in the support (a stride longer than the

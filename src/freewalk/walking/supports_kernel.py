@@ -98,12 +98,26 @@ def active_rows(depth: FloatArray, contact: BoolArray, lost: BoolArray, phases: 
 
 
 @jit
+def foot_depth(sites: FloatArray, r: int, is_level: bool, level: FloatArray,
+               ground: FloatArray, lift: float, depth: FloatArray, d: int) -> bool:
+    """The depths of row ``r``'s four points under the floor (``level`` under the row's
+    walker when ``is_level``, else ``ground`` under each point) into row ``d`` of ``depth``;
+    whether one is within ``lift`` of the floor (a support request's condition)."""
+    near = False
+    for p in range(4):
+        g = level[r // 2] if is_level else ground[r, p]
+        x = g - sites[r, p, 2]
+        depth[d, p] = x
+        near = near or x > -lift
+    return near
+
+
+@jit
 def flags_rows(sites: FloatArray, is_level: bool, level: FloatArray, ground: FloatArray,
                in_support: BoolArray, phases: bool, lift: float, retry: bool,
                blocked: BoolArray, cut: BoolArray, carried: BoolArray, depth: FloatArray,
                contact: BoolArray, start: BoolArray) -> None:
-    """Each row's ``depth`` (the floor's height, ``level`` under the row's walker when
-    ``is_level`` else ``ground``, minus the point's), the support requests and the contact
+    """Each row's ``depth`` (:func:`foot_depth`), the support requests and the contact
     (:func:`trigger`, ``carried`` before the chunk) and the frames where it starts
     (``start``). A contact may begin in the leg's support state when a point is within
     ``lift`` of the floor (in its support state with ``phases``) and ends with it; with
@@ -114,12 +128,7 @@ def flags_rows(sites: FloatArray, is_level: bool, level: FloatArray, ground: Flo
         c = carried[m]
         for k in range(frames):
             r = k * feet + m
-            near = False
-            for p in range(4):
-                g = level[r // 2] if is_level else ground[r, p]
-                d = g - sites[r, p, 2]
-                depth[r, p] = d
-                near = near or d > -lift
+            near = foot_depth(sites, r, is_level, level, ground, lift, depth, r)
             on = in_support[r] if phases else near and in_support[r]
             off = not in_support[r]
             if retry:
@@ -129,6 +138,51 @@ def flags_rows(sites: FloatArray, is_level: bool, level: FloatArray, ground: Flo
             c = trigger(c, on, off)
             contact[r] = c
             start[r] = c and not before
+
+
+@jit
+def put_anchors(r: int, a: int, from_laid: bool, laid: FloatArray, laid_heading: FloatArray,
+                anchors0: FloatArray, heading0: FloatArray, anchors: FloatArray,
+                headings: FloatArray) -> None:
+    """Row ``r``'s anchors and heading: NaN for ``a`` < 0, else row ``a`` of ``laid`` (with
+    ``from_laid``) or of the carried ``anchors0``."""
+    if a < 0:
+        headings[r] = math.nan
+        for p in range(4):
+            for i in range(3):
+                anchors[r, p, i] = math.nan
+    elif from_laid:
+        headings[r] = laid_heading[a]
+        for p in range(4):
+            for i in range(3):
+                anchors[r, p, i] = laid[a, p, i]
+    else:
+        headings[r] = heading0[a]
+        for p in range(4):
+            for i in range(3):
+                anchors[r, p, i] = anchors0[a, p, i]
+
+
+@jit
+def laid_none(anchors0: FloatArray, heading0: FloatArray, m: int) -> bool:
+    """Whether foot ``m`` carries no anchors and no heading (NaN)."""
+    if not math.isnan(heading0[m]):
+        return False
+    for p in range(4):
+        for i in range(3):
+            if not math.isnan(anchors0[m, p, i]):
+                return False
+    return True
+
+
+@jit
+def eased_roll(since: float, ease: float, world: FloatArray, w: int, joint: int) -> float:
+    """The coach's roll (the height of the foot ``joint``'s y axis in row ``w`` of
+    ``world``) still to be taken out ``since`` seconds into a contact: eased out over
+    ``ease`` seconds by :func:`ease_h1`."""
+    u = min(max(since / ease, 0.0), 1.0)
+    roll: float = world[w, joint, 2, 1]
+    return ease_h1(u) * roll
 
 
 @jit
@@ -160,14 +214,8 @@ def carry_rows(start: BoolArray, contact: BoolArray, lay: bool, laid: FloatArray
     write = lay or frames > 1
     if not write:
         for m in range(feet):
-            if start[m]:
-                if not math.isnan(heading0[m]):
-                    write = True
-                for p in range(4):
-                    for i in range(3):
-                        if not math.isnan(anchors0[m, p, i]):
-                            write = True
-    nan = math.nan
+            if start[m] and not laid_none(anchors0, heading0, m):
+                write = True
     for m in range(feet):
         t0 = start_time0[m]
         a = m  # the row of the anchors carried: -1 NaN, else (source row, from laid)
@@ -179,28 +227,62 @@ def carry_rows(start: BoolArray, contact: BoolArray, lay: bool, laid: FloatArray
                 a = r if lay else -1
                 from_laid = lay
             if write:
-                if a < 0:
-                    headings[r] = nan
-                    for p in range(4):
-                        for i in range(3):
-                            anchors[r, p, i] = nan
-                elif from_laid:
-                    headings[r] = laid_heading[a]
-                    for p in range(4):
-                        for i in range(3):
-                            anchors[r, p, i] = laid[a, p, i]
-                else:
-                    headings[r] = heading0[a]
-                    for p in range(4):
-                        for i in range(3):
-                            anchors[r, p, i] = anchors0[a, p, i]
-            s = time[k] - t0
-            since[r] = s
-            u = min(max(s / ease, 0.0), 1.0)
-            w = r // 2
-            roll_from[r] = ease_h1(u) * world[w, left if m % 2 == 0 else right, 2, 1]
+                put_anchors(r, a, from_laid, laid, laid_heading, anchors0, heading0, anchors,
+                            headings)
+            since[r] = time[k] - t0
+            roll_from[r] = eased_roll(since[r], ease, world, r // 2,
+                                      left if m % 2 == 0 else right)
             if with_support:
                 support[r] = active_support(depth, r, NO_LOST, -1, phases, lift) \
                     if contact[r] else 0
+        start_time[m] = t0
+    return write
+
+
+@jit
+def unlaid_rows(sites: FloatArray, is_level: bool, level: FloatArray, ground: FloatArray,
+                in_support: BoolArray, phases: bool, lift: float, carried: BoolArray,
+                anchors0: FloatArray, heading0: FloatArray, start_time0: FloatArray,
+                time: FloatArray, world: FloatArray, left: int, right: int, ease: float,
+                contact: BoolArray, anchors: FloatArray, headings: FloatArray,
+                since: FloatArray, roll_from: FloatArray, support: IntArray,
+                start_time: FloatArray) -> bool:
+    """:func:`flags_rows` then :func:`carry_rows` (with the active support) in one pass,
+    without laying anchors (constraint 0: NaN from a contact's start on) and without a
+    retry: each row's contact, anchors, heading, time since its contact began, roll still
+    to be eased out and active support, and each foot's last start time. Returns whether
+    ``anchors`` and ``headings`` were written (as :func:`carry_rows`: not in a chunk of one
+    frame whose starting feet carry NaN already)."""
+    feet = carried.shape[0]
+    frames = time.shape[0]
+    write = frames > 1
+    depth = np.empty((1, 4))
+    for m in range(feet):
+        c = carried[m]
+        t0 = start_time0[m]
+        a = m
+        for k in range(frames):
+            r = k * feet + m
+            near = foot_depth(sites, r, is_level, level, ground, lift, depth, 0)
+            on = in_support[r] if phases else near and in_support[r]
+            before = c
+            c = trigger(c, on, not in_support[r])
+            contact[r] = c
+            if c and not before:
+                t0 = time[k]
+                a = -1
+                if not write and not laid_none(anchors0, heading0, m):
+                    # (one frame: the feet before this one are as they were carried)
+                    write = True
+                    for q in range(m):
+                        put_anchors(q, q, False, anchors0, heading0, anchors0, heading0,
+                                    anchors, headings)
+            if write:
+                put_anchors(r, a, False, anchors0, heading0, anchors0, heading0, anchors,
+                            headings)
+            since[r] = time[k] - t0
+            roll_from[r] = eased_roll(since[r], ease, world, r // 2,
+                                      left if m % 2 == 0 else right)
+            support[r] = active_support(depth, 0, NO_LOST, -1, phases, lift) if c else 0
         start_time[m] = t0
     return write
