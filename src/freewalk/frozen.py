@@ -18,9 +18,9 @@ def evolve(record: R, **changes: Any) -> R:
     a new instance, ``record`` left as it was; a name that is not a field of it is a
     ``TypeError`` (as :func:`dataclasses.replace` raises)."""
     fields = vars(record)
-    unknown = changes.keys() - fields.keys()
-    if unknown:
-        raise TypeError(f"{type(record).__name__} has no field {sorted(unknown)[0]!r}")
+    if not changes.keys() <= fields.keys():
+        unknown = sorted(changes.keys() - fields.keys())[0]
+        raise TypeError(f"{type(record).__name__} has no field {unknown!r}")
     new = object.__new__(type(record))
     state = vars(new)
     state.update(fields)

@@ -86,27 +86,26 @@ def advance(dt: float, t_pct: FloatArray, fc: tuple[FloatArray, FloatArray],
     they were (a step taken again from them, in halves, starts from the same clocks)."""
     from freewalk.walking import clock_kernel  # numba loads on first use
 
-    shape = broadcast_shape(shape_of(t_pct), shape_of(fc[0]), shape_of(fc[1]),
-                                shape_of(d_rel), shape_of(vr[0]), shape_of(vr[1]),
-                                shape_of(d_pers), shape_of(vp[0]), shape_of(vp[1]))
+    values = (t_pct, fc[0], fc[1], d_rel, vr[0], vr[1], d_pers, vp[0], vp[1])
+    shape = broadcast_shape(*[shape_of(x) for x in values])
     noise_shape = broadcast_shape(shape_of(noise_clock), shape_of(noise_rate[0]),
-                                      shape_of(noise_rate[1]))
+                                  shape_of(noise_rate[1]))
     columns = noise_shape[-1]
     out = Clocks(np.empty(shape), np.empty(shape), np.empty(shape), np.empty(noise_shape))
-
     total = math.prod(noise_shape[:-1])
 
     def table(x: FloatArray) -> FloatArray:
         # (1, C) for a table shared by every row, else (N, C)
         a = np.ascontiguousarray(x, dtype=np.float64)
+        if a.ndim == 2 and a.shape[-1] == columns and a.shape[0] in (1, total):
+            return a
         if a.ndim and a.shape[-1] == columns and a.size // columns in (1, total):
             return a.reshape(-1, columns)
         return as_rows(a, noise_shape).reshape(-1, columns)
 
+    t, fc0, fc1, rel, vr0, vr1, pers, vp0, vp1 = (as_rows(x, shape) for x in values)
     clock_kernel.advance_rows(
-        float(dt), as_rows(t_pct, shape), as_rows(fc[0], shape), as_rows(fc[1], shape),
-        as_rows(d_rel, shape), as_rows(vr[0], shape), as_rows(vr[1], shape),
-        as_rows(d_pers, shape), as_rows(vp[0], shape), as_rows(vp[1], shape),
-        table(noise_clock), table(noise_rate[0]), table(noise_rate[1]), out.t_pct.reshape(-1),
+        float(dt), t, fc0, fc1, rel, vr0, vr1, pers, vp0, vp1, table(noise_clock),
+        table(noise_rate[0]), table(noise_rate[1]), out.t_pct.reshape(-1),
         out.d_rel.reshape(-1), out.d_pers.reshape(-1), out.noise_clock.reshape(-1, columns))
     return out

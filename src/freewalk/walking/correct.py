@@ -40,6 +40,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from freewalk.checks import BoolArray, FloatArray, IntArray
+from freewalk.frozen import evolve
 from freewalk.walking.ik import LegGeometry, LegState, Tasks, solve_frames
 from freewalk.walking.plan import PIVOT_WEIGHT, Chunk, Plan, Variant, plan
 from freewalk.walking.predict import UNIT_SKELETON, Prediction
@@ -86,7 +87,7 @@ def correct(pred: Prediction, state: SupportState, constraint: int, phases: bool
         batch = pred.root.shape[:-1]
         return Correction(q=pred.q_coach.copy(), dz=np.zeros(batch), contact=sup.contact,
                           support=sup.support, residual=np.zeros(batch),
-                          state=replace(sup.carried, last_q=pred.q_coach[-1]))
+                          state=evolve(sup.carried, last_q=pred.q_coach[-1]))
     variant = Variant(hold=constraint >= 3, tilt=constraint != 1, uneven=constraint == 5,
                       phases=phases, flat=constraint == 4)
     chunk = Chunk.of(LEG_GEOMETRY, pred, sup, state, variant)

@@ -290,12 +290,12 @@ class Crowd:
             gait = self._own_gait(gait)
         saved = evolve(self.state)
         pose = self._advance(dt, gait)
-        again = np.flatnonzero(np.asarray(pose.residual) > SUBSTEP_RESIDUAL)
-        if dt > MIN_SUBSTEP and again.size:
+        over = np.asarray(pose.residual) > SUBSTEP_RESIDUAL
+        if dt > MIN_SUBSTEP and over.any():
             # 5.2: an adaptive time increment resolves corrections too large for one step;
             # only the walkers that need it take the step again, in two halves, so that a
             # walker moves as it would alone whatever crowd it is in
-            pose = self._substep(saved, again, dt, gait, pose)
+            pose = self._substep(saved, np.flatnonzero(over), dt, gait, pose)
         self._last = LastPose(self.state.time, self.state.options, pose)
         return pose
 

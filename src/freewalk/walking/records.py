@@ -142,7 +142,8 @@ def same_adaptation(g0: Gait, g1: Gait, p0: Personification, p1: Personification
     only through the free gait of its cycle length (VR shape) and on the style's alpha and
     beta (4.3)."""
     if p0 is p1:
-        return np.array_equal(g0.vr_shape, g1.vr_shape)
+        # (the same array: a step whose gait has not moved)
+        return g0.vr_shape is g1.vr_shape or np.array_equal(g0.vr_shape, g1.vr_shape)
     return np.array_equal(g0.vr_shape, g1.vr_shape) and all(
         np.array_equal(p0.tables[k], p1.tables[k]) for k in ("alpha", "beta"))
 
