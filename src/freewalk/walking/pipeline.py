@@ -41,8 +41,8 @@ def pose_at(model: WalkerModel, options: WalkOptions, moment: Moment,
     anchors: a walker switched from it to another constraint starts its support analysis
     afresh, :meth:`~freewalk.walking.supports.SupportState.restarted`)."""
     pred = predict(model, options, moment, walkers)
-    batch = () if frames else np.shape(pred.arc)
-    prev = support if support is not None else SupportState.empty(batch)
+    prev = support if support is not None else \
+        SupportState.empty(() if frames else pred.arc.shape)
     if options.constraint != 0:
         # a walker coming from constraint 0 (which lays no anchors) starts its support
         # analysis afresh, as a new walker does

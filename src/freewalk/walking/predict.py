@@ -10,6 +10,7 @@ floor (5.1 D) -> forward kinematics of the standard skeleton (3.1). The result,
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -90,19 +91,21 @@ def predict(model: WalkerModel, options: WalkOptions, moment: Moment,
             walkers: Walkers | None = None) -> Prediction:
     """The coach's pose at ``moment`` (5.1 A-D) for the walkers ``walkers`` of the model
     (all by default; one walker's index for a clip, whose batch axis is then its frames)."""
-    sel = slice(None) if walkers is None else walkers
-    h = model.heights[sel]
+    def pick(a: Any) -> Any:
+        return a if walkers is None else a[walkers]  # (every walker: no view made)
+
+    h = pick(model.heights)
     gait, person = moment.gait, moment.person
     adapt = moment.adapt
     cycle = cycle_state(moment.t_pct, gait.stance_fraction)
-    arc = options.start[sel] + moment.d_pers * LEG_FRACTION * h
+    arc = pick(options.start) + moment.d_pers * LEG_FRACTION * h
     turn = _turn(options, moment, arc, cycle, h)
     frame, heading = options.path.oriented(arc)
     alpha, beta = person.packed("alpha"), person.packed("beta")
     shape = broadcast_shape(shape_of(moment.t_pct), shape_of(gait.vr_shape),
                             heading.shape[:-2], alpha.shape[:-1])
     noise, noisy = noise_table(person.packed("noise_amplitude") if person.noisy else None,
-                               moment.noise_clock, model.seeds[sel], shape)
+                               moment.noise_clock, pick(model.seeds), shape)
     # the world floor's height under the body, which it rides on (constraint 5)
     rise = _ride(options.floor, frame) if options.floor is not None and options.public_path \
         else None
@@ -111,7 +114,7 @@ def predict(model: WalkerModel, options: WalkOptions, moment: Moment,
     # the path and the joints and sites placed on it
     done = posed(UNIT_SKELETON, model.table, moment.t_pct, gait.vr_shape, gait.stance_fraction,
                  alpha, beta, noise, noisy, gait.lcr_width, gait.foot_angle, adapt.sway, turn,
-                 heading, h, adapt.tcp, options.lane[sel], not options.public_path,
+                 heading, h, adapt.tcp, pick(options.lane), not options.public_path,
                  frame.position, frame.up, rise)
     q_coach, local, rel, world = done.q, done.local, done.rel, done.world
     root, sites = done.root, done.sites
@@ -124,8 +127,8 @@ def predict(model: WalkerModel, options: WalkOptions, moment: Moment,
                                                      else adapt.tcp * h))
     return Prediction(
         time=np.asarray(moment.time, dtype=np.float64),
-        heights=_shaped(h, np.shape(arc)), cycle=cycle,
-        stance=_shaped(gait.stance_fraction, np.shape(arc)), q_coach=q_coach,
+        heights=_shaped(h, shape_of(arc)), cycle=cycle,
+        stance=_shaped(gait.stance_fraction, shape_of(arc)), q_coach=q_coach,
         local=local, root=root, rel=rel, positions=done.positions, world=world, sites=sites,
         frame=frame, arc=np.asarray(arc, dtype=np.float64), floor=floor)
 

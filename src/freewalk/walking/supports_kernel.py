@@ -250,7 +250,8 @@ def unlaid_rows(sites: FloatArray, is_level: bool, level: FloatArray, ground: Fl
     """:func:`flags_rows` then :func:`carry_rows` (with the active support) in one pass,
     without laying anchors (constraint 0: NaN from a contact's start on) and without a
     retry: each row's contact, anchors, heading, time since its contact began, roll still
-    to be eased out and active support, and each foot's last start time. Returns whether
+    to be eased out (0 once eased out, where :func:`carry_rows` gives the roll times 0, a
+    zero of its sign) and active support, and each foot's last start time. Returns whether
     ``anchors`` and ``headings`` were written (as :func:`carry_rows`: not in a chunk of one
     frame whose starting feet carry NaN already)."""
     feet = carried.shape[0]
@@ -281,8 +282,10 @@ def unlaid_rows(sites: FloatArray, is_level: bool, level: FloatArray, ground: Fl
                 put_anchors(r, a, False, anchors0, heading0, anchors0, heading0, anchors,
                             headings)
             since[r] = time[k] - t0
-            roll_from[r] = eased_roll(since[r], ease, world, r // 2,
-                                      left if m % 2 == 0 else right)
+            # (eased out: nothing left to take out, 0, and the foot's orientation, out of
+            # cache in a crowd, not read; the roll is unused at constraint 0 but reported)
+            roll_from[r] = 0.0 if since[r] >= ease else \
+                eased_roll(since[r], ease, world, r // 2, left if m % 2 == 0 else right)
             support[r] = active_support(depth, 0, NO_LOST, -1, phases, lift) if c else 0
         start_time[m] = t0
     return write
