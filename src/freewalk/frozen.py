@@ -18,11 +18,11 @@ def evolve(record: R, **changes: Any) -> R:
     a new instance, ``record`` left as it was; a name that is not a field of it is a
     ``TypeError`` (as :func:`dataclasses.replace` raises)."""
     fields = vars(record)
-    if not changes.keys() <= fields.keys():
-        unknown = sorted(changes.keys() - fields.keys())[0]
-        raise TypeError(f"{type(record).__name__} has no field {unknown!r}")
     new = object.__new__(type(record))
     state = vars(new)
     state.update(fields)
     state.update(changes)
+    if len(state) != len(fields):  # (a name that is not a field added one)
+        unknown = sorted(changes.keys() - fields.keys())[0]
+        raise TypeError(f"{type(record).__name__} has no field {unknown!r}")
     return new

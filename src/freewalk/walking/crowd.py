@@ -291,7 +291,7 @@ class Crowd:
         saved = evolve(self.state)
         pose = self._advance(dt, gait)
         over = np.asarray(pose.residual) > SUBSTEP_RESIDUAL
-        if dt > MIN_SUBSTEP and over.any():
+        if dt > MIN_SUBSTEP and np.count_nonzero(over):
             # 5.2: an adaptive time increment resolves corrections too large for one step;
             # only the walkers that need it take the step again, in two halves, so that a
             # walker moves as it would alone whatever crowd it is in
@@ -331,8 +331,9 @@ class Crowd:
         after = gait if gait is not None else self._follow(before, st.target, dt)
         rates_before = st.person.noise_rate_table()
         person_before = st.person
-        a = 1.0 if self.response == 0.0 else 1.0 - float(np.exp(-dt / self.response))
-        st.person = st.person.toward(st.person_target, a) if dt > 0 else st.person
+        if dt > 0 and st.person is not st.person_target:  # (else toward leaves it)
+            a = 1.0 if self.response == 0.0 else 1.0 - float(np.exp(-dt / self.response))
+            st.person = st.person.toward(st.person_target, a)
         rates_after = rates_before if st.person is person_before else \
             st.person.noise_rate_table()
         if not same_adaptation(before, after, person_before, st.person):
