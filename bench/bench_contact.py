@@ -89,7 +89,7 @@ def clips(tally: Tally, styles: tuple[str, ...], vrs: tuple[float, ...]) -> None
         sty = None if style == "default" else style
         for name, path in PATHS:
             for vr in vrs:
-                kw = {"vr": parse_schedule(vr), "path": path, "style": sty}
+                kw: dict[str, Any] = {"vr": parse_schedule(vr), "path": path, "style": sty}
                 coach, t0 = timed(walk_clip, SECONDS, 60, constraint=0, **kw)
                 for c in (3, 4):
                     m, t = timed(walk_clip, SECONDS, 60, constraint=c, **kw)

@@ -19,6 +19,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
+import numpy.typing as npt
 
 from freewalk.io.bvh import CHUNK_FRAMES, AngleStream, _depth_first, _file_rotations, write_bvh
 from freewalk.io.fixed_text import format_rows
@@ -84,7 +85,7 @@ def _parts(motion: Motion, repeat: int) -> None:
     local, frames = motion.pose.local, motion.frames
     blocks = range(0, frames, CHUNK_FRAMES)
 
-    def angles() -> list[np.ndarray]:
+    def angles() -> list[npt.NDArray[np.float64]]:
         stream = AngleStream()
         return [stream.feed(_file_rotations(local[k:k + CHUNK_FRAMES], ix),
                             final=k + CHUNK_FRAMES >= frames)[0].reshape(-1, 3 * len(ix))

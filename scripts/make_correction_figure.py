@@ -11,6 +11,7 @@ from __future__ import annotations
 import sys
 
 import numpy as np
+import numpy.typing as npt
 
 from freewalk.model.skeleton import JOINT_INDEX
 from freewalk.walking.clip import Motion, walk_clip
@@ -21,7 +22,8 @@ FPS = 60
 START, STRIDES = 2.0, 2
 
 
-def curves(m: Motion, legs: np.ndarray | None = None) -> dict[str, np.ndarray]:
+def curves(m: Motion, legs: npt.NDArray[np.float64] | None = None
+           ) -> dict[str, npt.NDArray[np.float64]]:
     toe = m.positions[:, JOINT_INDEX["LeftToeBase"]]
     vel = np.gradient(toe, axis=0) * FPS
     acc = np.gradient(vel, axis=0) * FPS

@@ -91,6 +91,7 @@ def main(argv: list[str] | None = None) -> int:
         view = page.locator("#view").bounding_box()
         editor = page.locator("#tl-keyedit").bounding_box()
         strip = page.locator("#timeline").bounding_box()
+        assert view is not None and editor is not None and strip is not None
         top = editor["y"] - 6
         page.screenshot(path=str(out / "designer_keys_strip.png"), clip={
             "x": view["x"], "y": top, "width": view["width"],
