@@ -27,7 +27,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from freewalk.checks import FloatArray
+from freewalk.checks import FloatArray, IntArray
 from freewalk.model.motor import Gait
 from freewalk.model.personify import personify
 from freewalk.model.pose import local_rotations
@@ -73,12 +73,13 @@ def primary_adaptation(
     person = [{k: np.broadcast_to(np.asarray(v, dtype=np.float64),
                                   (*shape, 2) if k in SIDED_TRAJECTORIES else shape)
                for k, v in d.items()} for d in (alpha, beta)]
-    key = np.concatenate([a.reshape(n, -1) for a in (*inputs.values(), *person[0].values(),
-                                                      *person[1].values())], axis=1)
-    bits = np.ascontiguousarray(key).view(np.int64)  # (equal bits: the same computation)
-    if np.all(bits == bits[0]):
-        first, inverse = np.zeros(1, dtype=np.intp), np.zeros(n, dtype=np.intp)
+    columns = (*inputs.values(), *person[0].values(), *person[1].values())
+    inverse: IntArray | None = None
+    if all(_same_rows(a, len(shape)) for a in columns):  # (a clip at a constant VR)
+        first = np.zeros(1, dtype=np.intp)
     else:
+        key = np.concatenate([a.reshape(n, -1) for a in columns], axis=1)
+        bits = np.ascontiguousarray(key).view(np.int64)  # (equal bits: the same computation)
         _, first, inverse = np.unique(bits, axis=0, return_index=True, return_inverse=True)
         if 2 * first.size > n:
             return _adaptation(unit, table, gait, alpha, beta)
@@ -87,7 +88,18 @@ def primary_adaptation(
     part = _adaptation(unit, table, some,
                        *({k: v.reshape(n, *v.shape[len(shape):])[first] for k, v in d.items()}
                          for d in person))
+    if inverse is None:
+        return Adaptation(*(np.full(shape, a[0]) for a in part))
     return Adaptation(*(np.asarray(a[inverse.reshape(-1)].reshape(shape)) for a in part))
+
+
+def _same_rows(a: FloatArray, batch: int) -> bool:
+    """Whether every row of ``a`` (its first ``batch`` axes the rows) has the same bits: at
+    once for an array broadcast along them (stride 0), else compared as int64."""
+    if all(a.strides[i] == 0 or a.shape[i] == 1 for i in range(batch)):
+        return True
+    bits = np.ascontiguousarray(a).view(np.int64).reshape(math.prod(a.shape[:batch]), -1)
+    return bool(np.all(bits == bits[0]))
 
 
 def _adaptation(
