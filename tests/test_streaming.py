@@ -239,7 +239,8 @@ def test_streaming_memory_does_not_grow_with_duration(tmp_path: Path,
                                                       monkeypatch: pytest.MonkeyPatch) -> None:
     """The peak of Python-tracked memory (numpy's arrays included) while streaming an
     uncorrected walk to .bvh in chunks of 300 frames: the same for 40 s as for 10 s, where a
-    clip held in memory takes four times as much."""
+    clip held in memory takes what it holds on top of that, at least three times as much for
+    four times the duration."""
     _small_chunks(monkeypatch, 300)
 
     def peak(duration: float, stream: bool) -> int:
@@ -255,7 +256,7 @@ def test_streaming_memory_does_not_grow_with_duration(tmp_path: Path,
     short, long = peak(10.0, True), peak(40.0, True)
     assert long < 1.2 * short, (short, long)
     held_short, held_long = peak(10.0, False), peak(40.0, False)
-    assert held_long > 3.0 * held_short, (held_short, held_long)
+    assert held_long - long > 3.0 * (held_short - short), (short, long, held_short, held_long)
 
 
 @pytest.mark.parametrize("fmt", FORMATS)

@@ -1,7 +1,8 @@
 """Clips: a walker's poses at a fixed frame rate, computed a chunk of frames at a time.
 
 :func:`walk_chunks` yields a clip chunk by chunk (bounded memory, for streaming exports);
-:func:`walk_clip` concatenates the chunks into one :class:`Motion`. Both run the same
+:func:`walk_clip` computes a clip of a few chunks as one chunk and a longer one chunk by
+chunk into the whole clip's arrays, as one :class:`Motion`. Both run the same
 prediction as :meth:`Crowd.step` (walk motor, clock, trajectories, path; 5.1 B-D) over a
 batch of frames instead of a batch of walkers: the clock's trapezoid rule becomes a running
 sum over the frames, so a clip equals stepping a :class:`~freewalk.walking.crowd.Walker` frame by
@@ -152,16 +153,49 @@ def walk_clip(duration: float, fps: float = 60.0, vr: Schedule | None = None,
     Frames are at t = k / fps, k = 0 .. round(duration fps) - 1, the clip starting at left heel
     strike (t% = 0) at the start of the path. ``style`` personifies the gait (4.2); a VR or
     speed schedule drives, and with neither the style's walk-motor settings do (as a
-    :class:`~freewalk.walking.crowd.Walker` given no VR). The clip is the concatenation of the
-    chunks of :func:`walk_chunks` (whose arguments these are); ``progress(done, total)`` is
-    called after each chunk."""
-    stream = walk_chunks(duration, fps, vr=vr, speed=speed, options=options, **settings)
-    parts: list[Pose] = []
+    :class:`~freewalk.walking.crowd.Walker` given no VR). The clip holds the frames of
+    :func:`walk_chunks` (whose arguments these are): a clip of up to
+    :data:`WHOLE_CLIP_CHUNKS` chunks computed as one chunk (its arrays are the clip's,
+    nothing copied), a longer one chunk by chunk into the whole clip's arrays (memory: the
+    clip and a chunk); ``progress(done, total)`` is called after each chunk."""
+    frames = check_clip(duration, fps)
+    size = frames if frames <= WHOLE_CLIP_CHUNKS * CHUNK_FRAMES else CHUNK_FRAMES
+    stream = _stream(duration, fps, vr, speed, options, settings, size)
+    whole: dict[str, Any] | None = None
+    pose: Pose | None = None
     for chunk in stream:
-        parts.append(chunk.pose)
+        pose = chunk.pose
+        if chunk.stop - chunk.start < stream.frames:  # one of several chunks: copied in
+            whole = _into_clip(whole, pose, chunk.start, stream.frames)
         if progress is not None:
             progress(chunk.stop, stream.frames)
-    return Motion(skeleton=stream.skeleton, fps=stream.fps, pose=concat_poses(parts))
+    if whole is not None:
+        gait = Gait(**{f.name: whole["gait." + f.name] for f in fields(Gait)})
+        pose = Pose(gait=gait, **{f: whole[f] for f in POSE_ARRAYS})
+    assert pose is not None  # (a clip has at least one frame)
+    return Motion(skeleton=stream.skeleton, fps=stream.fps, pose=pose)
+
+
+WHOLE_CLIP_CHUNKS = 4
+"""Chunks (of :data:`CHUNK_FRAMES`) up to which :func:`walk_clip` computes a clip as one
+chunk: its memory is then the clip's poses and the chunk's intermediates (about as much
+again), no more than concatenating chunks would take (both at once), and no frame is
+copied."""
+
+
+def _into_clip(whole: dict[str, Any] | None, pose: Pose, start: int, frames: int
+               ) -> dict[str, Any]:
+    """The arrays of a whole clip of ``frames`` frames (the pose's fields, the gait's as
+    ``"gait.NAME"``), made at the first chunk with its dtypes and trailing shapes, with the
+    chunk ``pose`` of frames ``start`` .. copied in."""
+    parts = {f: np.asarray(getattr(pose, f)) for f in POSE_ARRAYS}
+    parts.update({"gait." + f.name: np.asarray(getattr(pose.gait, f.name))
+                  for f in fields(Gait)})
+    if whole is None:
+        whole = {k: np.empty((frames, *a.shape[1:]), dtype=a.dtype) for k, a in parts.items()}
+    for k, a in parts.items():
+        whole[k][start:start + a.shape[0]] = a
+    return whole
 
 
 @dataclass(frozen=True)
@@ -202,25 +236,34 @@ def walk_chunks(duration: float, fps: float = 60.0, vr: Schedule | None = None,
     5.2) on its frames; what links a chunk to the one before is carried: the clock's running
     integrals t% and dP (trapezoid rule, 5.1 B: the last value and rate) and the support
     analysis (:class:`~freewalk.walking.supports.SupportState`)."""
+    return _stream(duration, fps, vr, speed, options, settings, CHUNK_FRAMES)
+
+
+def _stream(duration: float, fps: float, vr: Schedule | None, speed: Schedule | None,
+            options: WalkOptions | None, settings: WalkSettings, size: int) -> ClipStream:
+    """:func:`walk_chunks` in chunks of ``size`` frames."""
     frames = check_clip(duration, fps)
     if vr is not None and speed is not None:
         raise ParameterError("vr/speed", None, "one of a VR or a speed schedule, not both")
     opts = given_options(1, options, settings)
     model = WalkerModel.of(opts)
     gait_at = _schedule_gait(opts, vr, speed)
-    for k in range(0, frames, CHUNK_FRAMES):
-        gait_at(np.arange(k, min(frames, k + CHUNK_FRAMES)) / fps)
+    # the schedule checked at every frame; the first chunk's gait kept for its first pass
+    first = [gait_at(_times(0, min(frames, size), fps))]
+    for k in range(size, frames, size):
+        gait_at(_times(k, min(frames, k + size), fps))
     person = Personification.from_style(opts.style)
-    rates = person.noise_rates()
+    rates = person.noise_rates() if person.noisy else {}
+    # (the noise clocks are read only where there is noise: predict's noise_table)
     dt = 1.0 / fps
 
     def chunks() -> Iterator[Chunk]:
         t_pct = _RunningIntegral(dt)
         d_pers = _RunningIntegral(dt)
         support = None
-        for k in range(0, frames, CHUNK_FRAMES):
-            times = np.arange(k, min(frames, k + CHUNK_FRAMES)) / fps
-            gait = gait_at(times)
+        for k in range(0, frames, size):
+            times = _times(k, min(frames, k + size), fps)
+            gait = first.pop() if k == 0 and first else gait_at(times)
             adapt = adaptation(model.table, gait, person)
             moment = Moment(time=times, t_pct=t_pct.next(gait.fc),
                             d_pers=d_pers.next(gait.vr * adapt.lcp_ratio), gait=gait,
@@ -231,8 +274,13 @@ def walk_chunks(duration: float, fps: float = 60.0, vr: Schedule | None = None,
             yield Chunk(start=k, stop=k + times.shape[0], pose=pose)
 
     return ClipStream(skeleton=make_skeleton(float(opts.height[0])), fps=float(fps),
-                      frames=frames, chunks=chunks,
-                      times=lambda start, stop: np.arange(start, stop) / fps)
+                      frames=frames, chunks=chunks, times=lambda start, stop: _times(
+                          start, stop, fps))
+
+
+def _times(start: int, stop: int, fps: float) -> FloatArray:
+    """The times of frames ``start`` .. ``stop - 1``, seconds: k / fps."""
+    return np.arange(start, stop) / fps
 
 
 def check_clip(duration: float, fps: float) -> int:
@@ -318,16 +366,6 @@ class _RunningIntegral:
 POSE_ARRAYS = ("time", "positions", "rotations", "local", "sites", "phase", "support",
                "double_support", "contact", "active_support", "residual", "coach", "progress")
 """The fields of a :class:`~freewalk.walking.crowd.Pose` that carry the frame axis in a clip."""
-
-
-def concat_poses(parts: list[Pose]) -> Pose:
-    """The poses of consecutive chunks (frame axis first) as one batch over all frames."""
-    if len(parts) == 1:
-        return parts[0]
-    cat = {f: np.concatenate([getattr(p, f) for p in parts]) for f in POSE_ARRAYS}
-    gait = Gait(*(np.concatenate([np.asarray(getattr(p.gait, f.name)) for p in parts])
-                  for f in fields(Gait)))
-    return Pose(gait=gait, **cat)
 
 
 def record(walker: Walker, duration: float, fps: float = 60.0) -> Motion:
