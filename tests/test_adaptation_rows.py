@@ -68,3 +68,32 @@ def test_a_clip_style_shared_by_every_frame() -> None:
         for got, want in zip(batch, one, strict=True):
             assert np.array_equal(got[i, j], want[0])
     assert batch.lcp_ratio[1, 1] != batch.lcp_ratio[1, 0]
+
+
+@pytest.mark.parametrize("shared", [True, False])
+def test_rows_all_alike_are_the_row_alone(shared: bool) -> None:
+    # every row the same (a clip at a constant VR): the style shared (scalars (), sided (2,))
+    # or given per row as equal arrays (n,) and (n, 2) that are not broadcast views
+    table = given_options(1, None, {}).model
+    gait = free_gait(np.full((3, 4), 1.3), table.laws)
+    style = load_style("sneaking")
+    values = Personification.from_style(style).values
+    alpha: dict[str, FloatArray] = dict(values["alpha"])
+    beta: dict[str, FloatArray] = dict(values["beta"])
+    if not shared:
+        alpha, beta = ({k: np.array(np.broadcast_to(v, (3, 4, *np.shape(v))))
+                        for k, v in d.items()} for d in (alpha, beta))
+    batch = primary_adaptation(UNIT_SKELETON, table, gait, alpha, beta)
+    one = primary_adaptation(UNIT_SKELETON, table, free_gait(np.array([1.3]), table.laws),
+                             values["alpha"], values["beta"])
+    for got, want in zip(batch, one, strict=True):
+        assert got.shape == (3, 4) and got.flags.writeable
+        assert np.array_equal(got, np.full((3, 4), want[0]))
+    # one row of another VR among them: that row its own, the others still the shared one
+    vr = np.full((3, 4), 1.3)
+    vr[2, 1] = 0.9
+    mixed = primary_adaptation(UNIT_SKELETON, table, free_gait(vr, table.laws), alpha, beta)
+    other = primary_adaptation(UNIT_SKELETON, table, free_gait(np.array([0.9]), table.laws),
+                               values["alpha"], values["beta"])
+    for got, want, odd in zip(mixed, one, other, strict=True):
+        assert np.array_equal(got[2, 1], odd[0]) and np.array_equal(got[0, 0], want[0])

@@ -27,7 +27,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from freewalk.checks import FloatArray, IntArray
+from freewalk.checks import FloatArray
 from freewalk.model.motor import Gait
 from freewalk.model.personify import personify
 from freewalk.model.pose import local_rotations
@@ -68,38 +68,54 @@ def primary_adaptation(
     n = math.prod(shape)
     if n <= 1:
         return _adaptation(unit, table, gait, alpha, beta)
+    tails = [{k: (2,) if k in SIDED_TRAJECTORIES else () for k in d} for d in (alpha, beta)]
+    if all(_same_rows(getattr(gait, f), shape) for f in GAIT_INPUTS) and all(
+            _same_rows(v, shape, tail[k]) for d, tail in zip((alpha, beta), tails, strict=True)
+            for k, v in d.items()):  # (a clip at a constant VR, a crowd alike)
+        one = _adaptation(unit, table, Gait(*(_first_row(getattr(gait, f.name), shape)
+                                              for f in fields(Gait))),
+                          *({k: _first_row(np.asarray(v, dtype=np.float64), shape, tail[k])
+                             for k, v in d.items()} for d, tail in zip((alpha, beta), tails,
+                                                                       strict=True)))
+        return Adaptation(*(np.full(shape, a[0]) for a in one))
     inputs = {f: np.broadcast_to(np.asarray(getattr(gait, f), dtype=np.float64), shape)
               for f in GAIT_INPUTS}
-    person = [{k: np.broadcast_to(np.asarray(v, dtype=np.float64),
-                                  (*shape, 2) if k in SIDED_TRAJECTORIES else shape)
-               for k, v in d.items()} for d in (alpha, beta)]
-    columns = (*inputs.values(), *person[0].values(), *person[1].values())
-    inverse: IntArray | None = None
-    if all(_same_rows(a, len(shape)) for a in columns):  # (a clip at a constant VR)
-        first = np.zeros(1, dtype=np.intp)
-    else:
-        key = np.concatenate([a.reshape(n, -1) for a in columns], axis=1)
-        bits = np.ascontiguousarray(key).view(np.int64)  # (equal bits: the same computation)
-        _, first, inverse = np.unique(bits, axis=0, return_index=True, return_inverse=True)
-        if 2 * first.size > n:
-            return _adaptation(unit, table, gait, alpha, beta)
+    person = [{k: np.broadcast_to(np.asarray(v, dtype=np.float64), (*shape, *tail[k]))
+               for k, v in d.items()} for d, tail in zip((alpha, beta), tails, strict=True)]
+    key = np.concatenate([a.reshape(n, -1) for a in (*inputs.values(), *person[0].values(),
+                                                      *person[1].values())], axis=1)
+    bits = np.ascontiguousarray(key).view(np.int64)  # (equal bits: the same computation)
+    _, first, inverse = np.unique(bits, axis=0, return_index=True, return_inverse=True)
+    if 2 * first.size > n:
+        return _adaptation(unit, table, gait, alpha, beta)
     some = Gait(*(np.broadcast_to(np.asarray(getattr(gait, f.name)), shape).reshape(n)[first]
                   for f in fields(Gait)))
     part = _adaptation(unit, table, some,
                        *({k: v.reshape(n, *v.shape[len(shape):])[first] for k, v in d.items()}
                          for d in person))
-    if inverse is None:
-        return Adaptation(*(np.full(shape, a[0]) for a in part))
     return Adaptation(*(np.asarray(a[inverse.reshape(-1)].reshape(shape)) for a in part))
 
 
-def _same_rows(a: FloatArray, batch: int) -> bool:
-    """Whether every row of ``a`` (its first ``batch`` axes the rows) has the same bits: at
-    once for an array broadcast along them (stride 0), else compared as int64."""
-    if all(a.strides[i] == 0 or a.shape[i] == 1 for i in range(batch)):
+def _same_rows(x: object, shape: tuple[int, ...], tail: tuple[int, ...] = ()) -> bool:
+    """Whether every row of ``x`` broadcast to (*shape, *tail) (the batch ``shape``) has the
+    same bits as float64: at once for an array without the batch's axes or broadcast along
+    them (stride 0), else compared as int64."""
+    a = np.asarray(x, dtype=np.float64)
+    if a.ndim <= len(tail):
         return True
-    bits = np.ascontiguousarray(a).view(np.int64).reshape(math.prod(a.shape[:batch]), -1)
+    b = np.broadcast_to(a, (*shape, *tail))
+    if all(b.strides[i] == 0 or b.shape[i] == 1 for i in range(len(shape))):
+        return True
+    bits = np.ascontiguousarray(b).view(np.int64).reshape(math.prod(shape), -1)
     return bool(np.all(bits == bits[0]))
+
+
+def _first_row(x: object, shape: tuple[int, ...], tail: tuple[int, ...] = ()) -> FloatArray:
+    """The first row of ``x`` broadcast to (*shape, *tail), as a batch of one (1, *tail)."""
+    a = np.asarray(x)
+    if a.ndim == len(tail):  # (without the batch's axes: every row's)
+        return a[None]
+    return np.asarray(np.broadcast_to(a, (*shape, *tail))[(0,) * len(shape)])[None]
 
 
 def _adaptation(
