@@ -3,6 +3,7 @@ equals the clip computed whole, in every format, and memory does not grow with i
 
 from __future__ import annotations
 
+import dataclasses
 import tracemalloc
 import zipfile
 from pathlib import Path
@@ -75,6 +76,34 @@ def test_chunks_concatenate_to_the_whole_clip(monkeypatch: pytest.MonkeyPatch,
         np.testing.assert_allclose(cat, np.asarray(getattr(whole.pose, f)), rtol=0,
                                    atol=1e-12 if constraint == 0 else 1e-9, err_msg=f)
     assert np.array_equal(stream.times(0, 480), whole.times)
+
+
+@pytest.mark.parametrize("frames", [150, 200, 201, 330])
+def test_clip_holds_the_streams_frames(monkeypatch: pytest.MonkeyPatch, frames: int) -> None:
+    """walk_clip of up to WHOLE_CLIP_CHUNKS chunks (of 50 frames here) is one chunk, computed
+    at once; a longer one is computed in the stream's chunks into the whole clip's arrays:
+    then it is the stream's frames exactly (the same computations), with their dtypes, the
+    gait's included, and progress is reported after each chunk."""
+    kw: dict[str, Any] = {"duration": frames / 60.0, "fps": 60.0,
+          "vr": parse_schedule("0:0.8,5:1.6"), "constraint": 3}
+    monkeypatch.setattr(motion_module, "CHUNK_FRAMES", 50)
+    calls: list[tuple[int, int]] = []
+    clip = walk_clip(**kw, progress=lambda d, n: calls.append((d, n)))
+    assert clip.frames == frames
+    if frames <= motion_module.WHOLE_CLIP_CHUNKS * 50:
+        assert calls == [(frames, frames)]
+        monkeypatch.setattr(motion_module, "CHUNK_FRAMES", frames)  # the stream in one chunk
+    else:
+        assert calls == [(min(k + 50, frames), frames) for k in range(0, frames, 50)]
+    chunks = list(walk_chunks(**kw))
+    for f in POSE_ARRAYS:
+        cat = np.concatenate([np.asarray(getattr(c.pose, f)) for c in chunks])
+        got = np.asarray(getattr(clip.pose, f))
+        assert got.dtype == cat.dtype and np.array_equal(got, cat), f
+    for g in dataclasses.fields(clip.pose.gait):
+        cat = np.concatenate([np.asarray(getattr(c.pose.gait, g.name)) for c in chunks])
+        got = np.asarray(getattr(clip.pose.gait, g.name))
+        assert got.dtype == cat.dtype and np.array_equal(got, cat), g.name
 
 
 def test_bad_schedule_refused_before_any_frame() -> None:
