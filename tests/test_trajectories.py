@@ -1,6 +1,8 @@
 """Level-2 trajectories against the paper's Appendix A formulas and the restored Appendix B
 control points (shared/reference/boulic1990_tables.md, transcribed here independently)."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -196,3 +198,29 @@ def test_packed_trajectories_follow_their_entries(paper: ControlTable) -> None:
     assert packed_array(tr)[1, 5] == -45.0
     want = rot_z(-45.0) @ rot_x(-tr["pelvis_list"][1]) @ rot_y(-tr["pelvis_tilt"][1])
     np.testing.assert_allclose(pelvis_rotation(tr)[1], want, atol=1e-12)
+
+
+@pytest.mark.parametrize("name", ["calibrated", "boulic1990"])
+def test_a_built_in_table_is_read_once_and_cannot_be_changed_by_a_caller(
+        name: str, tmp_path: Path) -> None:
+    """A built-in table is shared by every caller (read once per process): writing into one
+    of its arrays raises, and it holds what the same JSON read as a file holds."""
+    import importlib.resources
+
+    table = load_table(name)
+    assert load_table(name) is table
+    curve = table.curves["knee_flexion"]
+    for a in (table.vr_knots, curve.t, curve.y, curve.stance):
+        with pytest.raises(ValueError, match="read-only"):
+            a[0] = 0.0
+    text = importlib.resources.files("freewalk.model.trajectories").joinpath(
+        f"tables/{name}.json").read_bytes()
+    path = tmp_path / f"{name}.json"
+    path.write_bytes(text)
+    fresh = load_table(path)
+    assert fresh is not table
+    assert np.array_equal(fresh.vr_knots, table.vr_knots)
+    for key, c in fresh.curves.items():
+        for part in ("t", "y", "stance"):
+            assert np.array_equal(getattr(c, part), getattr(table.curves[key], part),
+                                  equal_nan=True)

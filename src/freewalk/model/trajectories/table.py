@@ -341,16 +341,37 @@ def _check_order(where: str, curve: Curve, knots: FloatArray, laws: MotorLaws) -
         raise TableError(f"{where}: control points span more than one cycle")
 
 
+_BUILTIN: dict[str, ControlTable] = {}
+"""The built-in tables, each read and validated once per process (a clip or a crowd asks for
+its table every time; parsing and checking the JSON took 1.5 ms of a 27 ms clip)."""
+
+
+def _read_only(table: ControlTable) -> ControlTable:
+    """``table`` with every array made read-only: a built-in table is shared by every caller,
+    so an attempt to write into it raises instead of changing everybody's walk."""
+    arrays = [table.vr_knots, *table.body_scale.values()]
+    for curve in table.curves.values():
+        arrays += [curve.t, curve.y, curve.stance]
+    for a in arrays:
+        a.flags.writeable = False
+    return table
+
+
 def load_table(spec: str | os.PathLike[str] = "calibrated") -> ControlTable:
-    """Load a built-in table by name (``calibrated``, ``boulic1990``) or a JSON file (read
-    with the limits of :func:`freewalk.io.jsontext.read_json`); anything else raises
+    """Load a built-in table by name (``calibrated``, ``boulic1990``: read once per process,
+    shared, its arrays read-only) or a JSON file (read with the limits of
+    :func:`freewalk.io.jsontext.read_json`, every time); anything else raises
     :class:`~freewalk.errors.TableError` naming ``model``."""
     if not isinstance(spec, str | os.PathLike):
         raise TableError(f"model={spec!r}: expected a built-in table name "
                          f"{list(BUILTIN_TABLES)} or a JSON file")
     if isinstance(spec, str) and spec in BUILTIN_TABLES:
-        text = resources.files(__package__).joinpath(f"tables/{spec}.json").read_bytes()
-        return table_from_dict(read_json(text, spec, TableError), spec)
+        held = _BUILTIN.get(spec)
+        if held is None:
+            text = resources.files(__package__).joinpath(f"tables/{spec}.json").read_bytes()
+            held = _BUILTIN[spec] = _read_only(table_from_dict(read_json(text, spec,
+                                                                         TableError), spec))
+        return held
     data, origin = read_json_file(spec, "model", f"a built-in table {list(BUILTIN_TABLES)}",
                                   TableError)
     return table_from_dict(data, origin)
