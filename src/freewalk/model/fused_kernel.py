@@ -17,7 +17,10 @@ compiles them into this loop, so there is one implementation of each formula and
 between the stages goes through memory twice.
 
 Layouts (float64, C-contiguous; N rows): the packed table as
-:func:`freewalk.model.trajectories.packed` gives it; per row ``tl``, ``vr``, ``ds``,
+:func:`freewalk.model.trajectories.packed` gives it; per row ``tl``, ``vr``, ``ds``; the
+gait's part of the trajectories kept per row or not (``keep``; ``gait_key`` (M, 2),
+``gait_blend`` (M, 6), ``gait_t`` and ``gait_y`` (M, 6, P):
+:class:`freewalk.model.trajectories.GaitCurves`, see :func:`_pass_block`);
 ``adduction``, ``opening`` (N,), ``turn`` (N, 2), ``heading`` (N, 3, 3); ``alpha``,
 ``beta``, ``noise`` (N, 19) or (1, 19) (as :mod:`freewalk.model.personify_kernel`);
 ``noisy`` (19,) int64; the skeleton's ``parents`` (J,) int64, ``offsets`` (J, 3),
@@ -29,6 +32,8 @@ personified trajectories (N, 19), the coach legs (N, 2, 7), the local rotations
 
 from __future__ import annotations
 
+import math
+
 import numba
 import numpy as np
 
@@ -38,7 +43,7 @@ from freewalk.model.fk_kernel import borrowed, fk_row, place_row, site_row
 from freewalk.model.personify_kernel import personify_row
 from freewalk.model.pose_kernel import coach_from_pelvis, local_from_pelvis, pelvis_into
 from freewalk.model.trajectories import COLUMNS
-from freewalk.model.trajectories.kernel import evaluate_row
+from freewalk.model.trajectories.kernel import gait_row, sample_row
 from freewalk.paths.frame_kernel import place_in_frame
 from freewalk.threads import run
 
@@ -65,21 +70,47 @@ def turn_to(heading: FloatArray, m: FloatArray, scratch: FloatArray) -> None:
 
 
 @jit
+def same_key(key: FloatArray, v: float, d: float) -> bool:
+    """Whether a row's kept gait part was computed at VR ``v`` and Ds% ``d``: ``key`` (2,)
+    holds the same numbers with the same signs (a NaN never matches)."""
+    return (key[0] == v and key[1] == d and math.copysign(1.0, key[0]) == math.copysign(1.0, v)
+            and math.copysign(1.0, key[1]) == math.copysign(1.0, d))
+
+
+@jit
+def gait_scratch(curve_t: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """One row of the pass's gait part (key, blend, times, values) as a block's scratch, its
+    key NaN (computed at the block's first row)."""
+    return (np.full((1, 2), np.nan), np.empty((1, 6)), np.empty((1, *curve_t.shape[:2])),
+            np.empty((1, *curve_t.shape[:2])))
+
+
+@jit
 def _pass_block(lo: int, hi: int, knots: FloatArray, scale: FloatArray, curve_t: FloatArray,
                 curve_y: FloatArray, curve_stance: FloatArray, points: IntArray,
                 shoulder: FloatArray, tl: FloatArray, vr: FloatArray, ds: FloatArray,
-                alpha: FloatArray, beta: FloatArray, noise: FloatArray, noisy: IntArray,
-                adduction: FloatArray, opening: FloatArray, turn: FloatArray,
+                keep: bool, gait_key: FloatArray, gait_blend: FloatArray,
+                gait_t: FloatArray, gait_y: FloatArray, alpha: FloatArray, beta: FloatArray,
+                noise: FloatArray, noisy: IntArray, adduction: FloatArray, opening: FloatArray,
+                turn: FloatArray,
                 heading: FloatArray, parents: IntArray, offsets: FloatArray,
                 site_joint: IntArray, site_offsets: FloatArray, h: FloatArray, tj: float,
                 tcp: FloatArray, lane: FloatArray, private: bool, position: FloatArray,
                 ride: bool, rise: FloatArray, up: FloatArray, reference: FloatArray,
                 traj: FloatArray, q: FloatArray, local: FloatArray, rel: FloatArray,
                 world: FloatArray, sites: FloatArray, root: FloatArray, positions: FloatArray,
-                curves: FloatArray, mats: FloatArray, vecs: FloatArray) -> None:
-    """Rows ``lo`` to ``hi`` of the pass (see the module doc), each with the same scratch:
-    ``curves`` (2, P) one curve's control points, ``mats`` (2, 3, 3) and ``vecs`` (3, 3),
-    allocated by the caller. Every array is borrowed
+                mats: FloatArray, vecs: FloatArray) -> None:
+    """Rows ``lo`` to ``hi`` of the pass (see the module doc), each with the same scratch
+    ``mats`` (2, 3, 3) and ``vecs`` (3, 3), allocated by the caller.
+
+    The part of the trajectories that depends on a row's gait alone (its VR shape and support
+    fraction: :func:`freewalk.model.trajectories.kernel.gait_row`) is in ``gait_blend`` (M, 6),
+    ``gait_t`` and ``gait_y`` (M, 6, P), computed at the VR and Ds% in ``gait_key`` (M, 2):
+    with ``keep`` each row's own (M = N, a crowd's, kept from step to step), else one row of
+    scratch for the block (M = 1); it is computed again only for a row whose VR or Ds% is not
+    its key's (the same bits, a NaN key never matches), so a walker whose gait holds, or a
+    clip's frames at one gait, interpolate the Appendix B control points once. Every array is
+    borrowed
     (:func:`freewalk.model.fk_kernel.borrowed`: its views and the row functions it is passed
     to count no references)."""
     knots, scale, curve_t, curve_y = (borrowed(knots), borrowed(scale), borrowed(curve_t),
@@ -93,8 +124,9 @@ def _pass_block(lo: int, hi: int, knots: FloatArray, scale: FloatArray, curve_t:
     rel, world, sites = borrowed(rel), borrowed(world), borrowed(sites)
     position, up = borrowed(position), borrowed(up)
     root, positions = borrowed(root), borrowed(positions)
-    curves, mats, vecs = borrowed(curves), borrowed(mats), borrowed(vecs)
-    kt, ky = curves[0], curves[1]
+    gait_key, gait_blend = borrowed(gait_key), borrowed(gait_blend)
+    gait_t, gait_y = borrowed(gait_t), borrowed(gait_y)
+    mats, vecs = borrowed(mats), borrowed(vecs)
     pelvis, thigh = mats[0], mats[1]
     scratch, origin, offset = vecs[0], vecs[1], vecs[2]
     for a in range(3):
@@ -102,8 +134,13 @@ def _pass_block(lo: int, hi: int, knots: FloatArray, scale: FloatArray, curve_t:
     # a table of one row is every row's (r % 1 = 0; else r % N = r): no division a row
     each_alpha, each_beta, each_noise = alpha.shape[0] > 1, beta.shape[0] > 1, noise.shape[0] > 1
     for r in range(lo, hi):
-        evaluate_row(knots, scale, curve_t, curve_y, curve_stance, points, shoulder, tl[r],
-                     vr[r], ds[r], kt, ky, reference[r])
+        g, v, d = r if keep else 0, vr[r], ds[r]
+        if not same_key(gait_key[g], v, d):
+            gait_row(knots, scale, curve_t, curve_y, curve_stance, points, v, d, gait_blend[g],
+                     gait_t[g], gait_y[g])
+            gait_key[g, 0], gait_key[g, 1] = v, d
+        sample_row(points, shoulder, tl[r], v, d, gait_blend[g], gait_t[g], gait_y[g],
+                   reference[r])
         personify_row(reference[r], alpha[r if each_alpha else 0],
                       beta[r if each_beta else 0], noise[r if each_noise else 0], noisy,
                       traj[r])
@@ -132,31 +169,37 @@ def _pass_block(lo: int, hi: int, knots: FloatArray, scale: FloatArray, curve_t:
 def _pass_serial(knots: FloatArray, scale: FloatArray, curve_t: FloatArray,
                  curve_y: FloatArray, curve_stance: FloatArray, points: IntArray,
                  shoulder: FloatArray, tl: FloatArray, vr: FloatArray, ds: FloatArray,
-                 alpha: FloatArray, beta: FloatArray, noise: FloatArray, noisy: IntArray,
-                 adduction: FloatArray, opening: FloatArray, turn: FloatArray,
-                 heading: FloatArray, parents: IntArray, offsets: FloatArray,
-                 site_joint: IntArray, site_offsets: FloatArray, h: FloatArray, tj: float,
+                 keep: bool, gait_key: FloatArray, gait_blend: FloatArray,
+                 gait_t: FloatArray, gait_y: FloatArray, alpha: FloatArray, beta: FloatArray,
+                 noise: FloatArray, noisy: IntArray, adduction: FloatArray,
+                 opening: FloatArray, turn: FloatArray, heading: FloatArray,
+                 parents: IntArray, offsets: FloatArray, site_joint: IntArray,
+                 site_offsets: FloatArray, h: FloatArray, tj: float,
                  tcp: FloatArray, lane: FloatArray, private: bool, position: FloatArray,
                  ride: bool, rise: FloatArray, up: FloatArray, reference: FloatArray,
                  traj: FloatArray, q: FloatArray, local: FloatArray, rel: FloatArray,
                  world: FloatArray, sites: FloatArray, root: FloatArray, positions: FloatArray
                  ) -> None:
+    if not keep:
+        gait_key, gait_blend, gait_t, gait_y = gait_scratch(curve_t)
     _pass_block(0, tl.shape[0], knots, scale, curve_t, curve_y, curve_stance, points,
-                shoulder, tl, vr, ds, alpha, beta, noise, noisy, adduction, opening, turn,
+                shoulder, tl, vr, ds, keep, gait_key, gait_blend, gait_t, gait_y, alpha, beta,
+                noise, noisy, adduction, opening, turn,
                 heading, parents, offsets, site_joint, site_offsets, h, tj, tcp, lane,
                 private, position, ride, rise, up, reference, traj, q, local, rel, world,
-                sites, root, positions, np.empty((2, curve_t.shape[1])), np.empty((2, 3, 3)),
-                np.empty((3, 3)))
+                sites, root, positions, np.empty((2, 3, 3)), np.empty((3, 3)))
 
 
 @parallel_jit
 def _pass_parallel(blocks: int, knots: FloatArray, scale: FloatArray, curve_t: FloatArray,
                    curve_y: FloatArray, curve_stance: FloatArray, points: IntArray,
                    shoulder: FloatArray, tl: FloatArray, vr: FloatArray, ds: FloatArray,
-                   alpha: FloatArray, beta: FloatArray, noise: FloatArray, noisy: IntArray,
-                   adduction: FloatArray, opening: FloatArray, turn: FloatArray,
-                   heading: FloatArray, parents: IntArray, offsets: FloatArray,
-                   site_joint: IntArray, site_offsets: FloatArray, h: FloatArray, tj: float,
+                   keep: bool, gait_key: FloatArray, gait_blend: FloatArray,
+                   gait_t: FloatArray, gait_y: FloatArray, alpha: FloatArray, beta: FloatArray,
+                   noise: FloatArray, noisy: IntArray, adduction: FloatArray,
+                   opening: FloatArray, turn: FloatArray, heading: FloatArray,
+                   parents: IntArray, offsets: FloatArray, site_joint: IntArray,
+                   site_offsets: FloatArray, h: FloatArray, tj: float,
                    tcp: FloatArray, lane: FloatArray, private: bool, position: FloatArray,
                    ride: bool, rise: FloatArray, up: FloatArray, reference: FloatArray,
                    traj: FloatArray, q: FloatArray, local: FloatArray, rel: FloatArray,
@@ -165,12 +208,16 @@ def _pass_parallel(blocks: int, knots: FloatArray, scale: FloatArray, curve_t: F
     n = tl.shape[0]
     for b in numba.prange(blocks):
         lo, hi = b * n // blocks, (b + 1) * n // blocks
+        if keep:
+            key, blend, kt, ky = gait_key, gait_blend, gait_t, gait_y
+        else:
+            key, blend, kt, ky = gait_scratch(curve_t)
         _pass_block(lo, hi, knots, scale, curve_t, curve_y, curve_stance, points, shoulder,
-                    tl, vr, ds, alpha, beta, noise, noisy, adduction, opening, turn,
+                    tl, vr, ds, keep, key, blend, kt, ky, alpha, beta, noise, noisy, adduction,
+                    opening, turn,
                     heading, parents, offsets, site_joint, site_offsets, h, tj, tcp, lane,
                     private, position, ride, rise, up, reference, traj, q, local, rel,
-                    world, sites, root, positions, np.empty((2, curve_t.shape[1])),
-                    np.empty((2, 3, 3)), np.empty((3, 3)))
+                    world, sites, root, positions, np.empty((2, 3, 3)), np.empty((3, 3)))
 
 
 @jit

@@ -34,6 +34,7 @@ from freewalk.model.skeleton import Skeleton
 from freewalk.model.trajectories import (
     N_COLUMNS,
     ControlTable,
+    GaitCurves,
     Trajectories,
     packed,
     packed_array,
@@ -209,6 +210,9 @@ class Posed(NamedTuple):
 
 _NO_RISE, _NO_UP = np.zeros(1), np.zeros((1, 3))
 """The pass's rise and up without a world floor to ride (never read)."""
+_NO_CURVES = (False, np.full((1, 2), np.nan), np.zeros((1, 6)), np.zeros((1, 6, 1)),
+              np.zeros((1, 6, 1)))
+"""The pass's gait part when no rows are kept (never read: the pass takes its own scratch)."""
 _SKELETON_ROWS: dict[int, tuple[Skeleton, tuple[IntArray, FloatArray, IntArray, FloatArray]]] = {}
 
 
@@ -233,7 +237,7 @@ def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
           noisy: IntArray, lcr_width: ArrayLike, foot_angle: ArrayLike, sway: ArrayLike,
           turn: ArrayLike, heading: FloatArray, height: ArrayLike, tcp: ArrayLike,
           lane: ArrayLike, private: bool, position: FloatArray, up: FloatArray,
-          rise: ArrayLike | None = None) -> Posed:
+          rise: ArrayLike | None = None, curves: GaitCurves | None = None) -> Posed:
     """The prediction's pass (5.1 A-D) in one compiled kernel over the batch
     (:mod:`freewalk.model.fused_kernel`): the trajectories at left-leg time ``t`` (t%), VR
     ``vr`` (the gait's VR shape) and Ds% ``stance`` (:func:`freewalk.model.trajectories.evaluate`),
@@ -250,7 +254,12 @@ def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
     (..., 3) turned by ``heading``, raised by ``rise`` metres along ``up`` (..., 3) where a
     world floor carries the body) with the joints and sites placed on it
     (:func:`freewalk.model.skeleton.placed`). The same values as those functions called one
-    after the other."""
+    after the other.
+
+    ``curves`` (a crowd's, one row per batch row) keeps what the trajectories take from each
+    row's gait between calls (:class:`~freewalk.model.trajectories.GaitCurves`); without
+    it (or when it is not of this table and batch) the pass computes that part once for each
+    run of rows at the same gait. The same values either way."""
     from freewalk.model import fused_kernel  # numba loads on first use
     from freewalk.model.personify import table_rows
 
@@ -279,8 +288,10 @@ def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
     sites = np.empty((*shape, site_joint.shape[0], 3))
     root = np.empty((*shape, 3))
     positions = np.empty((*shape, joints, 3))
+    gait = _NO_CURVES if curves is None or not curves.fits(table, n) else (
+        True, curves.key, curves.blend, curves.t, curves.y)
     fused_kernel.pass_rows(
-        *packed(table), rows(t), rows(vr), rows(stance), table_rows(a, shape),
+        *packed(table), rows(t), rows(vr), rows(stance), *gait, table_rows(a, shape),
         table_rows(b, shape), table_rows(nz, shape), noisy,
         rows(hip_adduction(skeleton, np.asarray(lcr_width), sway)), rows(foot_angle),
         rows(yaw, (2,)), rows(heading, (3, 3)), parents, offsets, site_joint, site_offsets,

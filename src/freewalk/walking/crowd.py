@@ -37,7 +37,7 @@ from freewalk.model.motor import (
     gait_toward,
 )
 from freewalk.model.personify import Style
-from freewalk.model.trajectories import ALL_TRAJECTORIES, SIDED_TRAJECTORIES
+from freewalk.model.trajectories import ALL_TRAJECTORIES, SIDED_TRAJECTORIES, GaitCurves
 from freewalk.paths import Path
 from freewalk.walking import batch
 from freewalk.walking.clock import advance
@@ -114,6 +114,7 @@ class Crowd:
             person_target=person,
             noise_clock=np.zeros_like(person.noise_rate_table()),
             support=SupportState.empty(shape), gait=gait, target=gait, options=options,
+            curves=GaitCurves.empty(self.model.table, options.n),
         )
         # Initial correction (5.2): bring the start state onto the constraints.
         self._last = LastPose(0.0, options, self._batch_pose(START_ITERATIONS))
@@ -379,7 +380,7 @@ class Crowd:
         st = self.state
         return Moment(time=np.asarray(st.time), t_pct=st.t_pct, d_pers=st.d_pers, gait=st.gait,
                       person=st.person, noise_clock=clock_views(st.noise_clock),
-                      adapt=st.adapt)
+                      adapt=st.adapt, curves=st.curves)
 
     def _batch_pose(self, iterations: int = ITERATIONS) -> Pose:
         st = self.state

@@ -111,7 +111,7 @@ def predict(model: WalkerModel, options: WalkOptions, moment: Moment,
     done = posed(UNIT_SKELETON, model.table, moment.t_pct, gait.vr_shape, gait.stance_fraction,
                  alpha, beta, noise, noisy, gait.lcr_width, gait.foot_angle, adapt.sway, turn,
                  heading, h, adapt.tcp, options.lane[sel], not options.public_path,
-                 frame.position, frame.up, rise)
+                 frame.position, frame.up, rise, moment.curves if walkers is None else None)
     q_coach, local, rel, world = done.q, done.local, done.rel, done.world
     root, sites = done.root, done.sites
     floor: Floor

@@ -23,6 +23,7 @@ from freewalk.model.trajectories import (
     COLUMNS,
     SIDED_TRAJECTORIES,
     ControlTable,
+    GaitCurves,
     PackedTrajectories,
     packed_array,
 )
@@ -173,6 +174,10 @@ class WalkerState:
     """The live settings (path, constraint, place on the path, style, ...)."""
     driven: str = "vr"
     """The last entry point the animator drove: vr, lcr, fc or lcr+fc (4.1)."""
+    curves: GaitCurves | None = None
+    """What each walker's trajectories take from its gait alone, kept while the gait holds
+    (a cache of the prediction's pass, recomputed for a walker whose gait changed; None:
+    computed at every step)."""
 
 
 @dataclass(frozen=True)
@@ -245,6 +250,9 @@ class Moment:
     """Noise clock of each trajectory (..., sides): integral of dt / smoothing."""
     adapt: Adaptation
     """The primary adaptation (LcP ratio, TcP, 4.3)."""
+    curves: GaitCurves | None = None
+    """A crowd's kept gait part of the trajectories (:attr:`WalkerState.curves`), one row per
+    walker; None for a clip's chunk."""
 
 
 @dataclass(frozen=True)

@@ -12,6 +12,7 @@ t%l = t%, the right leg half a cycle later, t%r = t% + 0.5 (5.1 B).
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -44,6 +45,7 @@ __all__ = [
     "COLUMNS",
     "CURVES",
     "ControlTable",
+    "GaitCurves",
     "PackedTrajectories",
     "SCALAR_TRAJECTORIES",
     "SIDED_TRAJECTORIES",
@@ -192,3 +194,39 @@ def packed(table: ControlTable) -> Packed:
         _PACKED.clear()
     _PACKED[id(table)] = (table, result)
     return result
+
+
+@dataclass(frozen=True)
+class GaitCurves:
+    """What each of ``n`` walkers' trajectories take from its gait alone (Appendices A and B
+    between the VR knots, :func:`freewalk.model.trajectories.kernel.gait_row`), kept by a crowd
+    from step to step: the prediction's pass (:func:`freewalk.model.pose.posed`) computes a
+    walker's again only when its VR shape or support fraction is not the one it was computed
+    at (a walker whose gait holds interpolates the control points once, not at every step;
+    the same bits either way). The arrays are the pass's to write; the walker axis is
+    first, so that a part of a crowd takes its walkers' rows (:mod:`freewalk.walking.batch`)."""
+
+    table: ControlTable
+    """The table the curves are of (for another, :meth:`fits` is False)."""
+    key: FloatArray
+    """(n, 2) the VR shape and Ds% each row was computed at (NaN: not yet)."""
+    blend: FloatArray
+    """(n, 6) the Appendix A amplitude scales at the row's VR."""
+    t: FloatArray
+    """(n, 6, P) the control points' times of the six curves (:data:`PACKED_CURVES`)."""
+    y: FloatArray
+    """(n, 6, P) their values, degrees."""
+
+    @staticmethod
+    def empty(table: ControlTable, n: int) -> GaitCurves:
+        """Curves for ``n`` walkers, none computed yet."""
+        points = packed(table)[2].shape[:2]
+        return GaitCurves(table, np.full((n, 2), np.nan), np.zeros((n, 6)),
+                          np.zeros((n, *points)), np.zeros((n, *points)))
+
+    def fits(self, table: ControlTable, n: int) -> bool:
+        """Whether these are curves of ``table`` for ``n`` rows, in the layout the pass
+        writes (C-contiguous float64)."""
+        return self.table is table and self.key.shape == (n, 2) and all(
+            a.flags.c_contiguous and a.flags.writeable and a.dtype == np.float64
+            for a in (self.key, self.blend, self.t, self.y))

@@ -165,21 +165,41 @@ def knot_interval(knots: FloatArray, vr: float) -> tuple[int, float]:
 
 
 @jit
-def evaluate_row(knots: FloatArray, scale: FloatArray, curve_t: FloatArray,
-                 curve_y: FloatArray, curve_stance: FloatArray, points: IntArray,
-                 shoulder: FloatArray, t: float, v: float, d: float, kt: FloatArray,
-                 ky: FloatArray, row: FloatArray) -> None:
-    """Every trajectory of one sample at left-leg time ``t``, VR ``v`` and support fraction
-    ``d`` into ``row`` (19 columns, see the module doc); the right leg is at t% + 0.5
-    (5.1 B). ``kt`` and ``ky`` (P,) are scratch for one curve's control points.
+def gait_row(knots: FloatArray, scale: FloatArray, curve_t: FloatArray, curve_y: FloatArray,
+             curve_stance: FloatArray, points: IntArray, v: float, d: float, blend: FloatArray,
+             kt: FloatArray, ky: FloatArray) -> None:
+    """What one sample's trajectories take from its gait alone, VR ``v`` and support fraction
+    ``d`` (Appendices A and B between the VR knots): ``blend`` (6,) the Appendix A amplitude
+    scales, ``kt`` and ``ky`` (6, P) the control points of the six curves (``points[c]`` of
+    curve c), interpolated linearly between the two knots around ``v`` (a point tied to the
+    support fraction at ``d`` plus its offset). A walker whose gait holds keeps them from
+    step to step (:class:`freewalk.model.trajectories.GaitCurves`).
 
-    The table, packed (:func:`freewalk.model.trajectories.packed`): ``knots`` (K,) the VR knots,
-    ``scale`` (6, K) the Appendix A amplitude scales, ``curve_t`` and ``curve_y`` (6, P, K)
-    the control points of thorax torsion, hip, knee, ankle, toe and elbow flexion at each
-    knot (``points`` (6,) of them used), ``curve_stance`` (6, P) the offset from Ds% of a
-    point tied to it (NaN for a fixed time), ``shoulder`` (2,) its offset and amplitude per
-    VR."""
+    The table, packed (:func:`freewalk.model.trajectories.packed`): ``knots`` (K,) the VR
+    knots, ``scale`` (6, K) the Appendix A amplitude scales, ``curve_t`` and ``curve_y``
+    (6, P, K) the control points of thorax torsion, hip, knee, ankle, toe and elbow flexion at
+    each knot (``points`` (6,) of them used), ``curve_stance`` (6, P) the offset from Ds% of a
+    point tied to it (NaN for a fixed time)."""
     i, w = knot_interval(knots, v)
+    for b in range(6):
+        blend[b] = scale[b, i] + (scale[b, i + 1] - scale[b, i]) * w
+    for c in range(curve_t.shape[0]):
+        for j in range(points[c]):
+            st = curve_stance[c, j]
+            if math.isnan(st):
+                kt[c, j] = curve_t[c, j, i] + (curve_t[c, j, i + 1] - curve_t[c, j, i]) * w
+            else:
+                kt[c, j] = d + st
+            ky[c, j] = curve_y[c, j, i] + (curve_y[c, j, i + 1] - curve_y[c, j, i]) * w
+
+
+@jit
+def sample_row(points: IntArray, shoulder: FloatArray, t: float, v: float, d: float,
+               blend: FloatArray, kt: FloatArray, ky: FloatArray, row: FloatArray) -> None:
+    """Every trajectory of one sample at left-leg time ``t`` into ``row`` (19 columns, see
+    the module doc), from its gait's part (:func:`gait_row` at VR ``v`` and support fraction
+    ``d``: ``blend``, ``kt``, ``ky``); the right leg is at t% + 0.5 (5.1 B). ``shoulder``
+    (2,) is the shoulder's offset and amplitude per VR."""
     row[0] = vertical_at(t, v)
     row[1] = lateral_at(t, v)
     row[2] = forward_at(t, v, d)
@@ -187,22 +207,27 @@ def evaluate_row(knots: FloatArray, scale: FloatArray, curve_t: FloatArray,
     row[4] = pelvis_list_at(t, v)
     row[5] = pelvis_torsion_at(t, v)
     for b in range(6):
-        row[b] *= scale[b, i] + (scale[b, i + 1] - scale[b, i]) * w
-    for c in range(curve_t.shape[0]):
+        row[b] *= blend[b]
+    for c in range(kt.shape[0]):
         m = points[c]
-        for j in range(m):
-            st = curve_stance[c, j]
-            if math.isnan(st):
-                kt[j] = curve_t[c, j, i] + (curve_t[c, j, i + 1] - curve_t[c, j, i]) * w
-            else:
-                kt[j] = d + st
-            ky[j] = curve_y[c, j, i] + (curve_y[c, j, i + 1] - curve_y[c, j, i]) * w
         col = CURVE_COLUMNS[c]
-        row[col] = hermite_at(t, kt, ky, m)
+        row[col] = hermite_at(t, kt[c], ky[c], m)
         if c > 0:
-            row[col + 1] = hermite_at(t + 0.5, kt, ky, m)
+            row[col + 1] = hermite_at(t + 0.5, kt[c], ky[c], m)
     row[SHOULDER_COLUMN] = shoulder_flexion_at(t, v, shoulder[0], shoulder[1])
     row[SHOULDER_COLUMN + 1] = shoulder_flexion_at(t + 0.5, v, shoulder[0], shoulder[1])
+
+
+@jit
+def evaluate_row(knots: FloatArray, scale: FloatArray, curve_t: FloatArray,
+                 curve_y: FloatArray, curve_stance: FloatArray, points: IntArray,
+                 shoulder: FloatArray, t: float, v: float, d: float, blend: FloatArray,
+                 kt: FloatArray, ky: FloatArray, row: FloatArray) -> None:
+    """Every trajectory of one sample at left-leg time ``t``, VR ``v`` and support fraction
+    ``d`` into ``row``: :func:`gait_row` then :func:`sample_row`, with ``blend`` (6,),
+    ``kt`` and ``ky`` (6, P) as scratch (the table as :func:`gait_row` takes it)."""
+    gait_row(knots, scale, curve_t, curve_y, curve_stance, points, v, d, blend, kt, ky)
+    sample_row(points, shoulder, t, v, d, blend, kt, ky, row)
 
 
 @jit
@@ -212,11 +237,12 @@ def _evaluate_block(lo: int, hi: int, knots: FloatArray, scale: FloatArray,
                     ds: FloatArray, out: FloatArray) -> None:
     """Rows ``lo`` to ``hi`` of :func:`evaluate_rows`: row r at ``tl[r]``, ``vr[r]``,
     ``ds[r]`` (:func:`evaluate_row`)."""
-    kt = np.empty(curve_t.shape[1])  # one sample's control points, reused
-    ky = np.empty(curve_t.shape[1])
+    blend = np.empty(6)  # one sample's part of its gait, reused
+    kt = np.empty(curve_t.shape[:2])
+    ky = np.empty(curve_t.shape[:2])
     for r in range(lo, hi):
         evaluate_row(knots, scale, curve_t, curve_y, curve_stance, points, shoulder, tl[r],
-                     vr[r], ds[r], kt, ky, out[r])
+                     vr[r], ds[r], blend, kt, ky, out[r])
 
 
 @jit
