@@ -114,17 +114,21 @@ def fk_row(parents: IntArray, offsets: FloatArray, local: FloatArray, root: Floa
 
 
 @jit
-def _fk_row(r: int, parents: IntArray, offsets: FloatArray, local: FloatArray,
-            root: FloatArray, pos: FloatArray, rot: FloatArray) -> None:
-    """Row ``r`` of the batch (:func:`fk_row`)."""
-    fk_row(parents, offsets, local[r], root[r], pos[r], rot[r])
+def _fk_block(lo: int, hi: int, parents: IntArray, offsets: FloatArray, local: FloatArray,
+              root: FloatArray, pos: FloatArray, rot: FloatArray) -> None:
+    """Rows ``lo`` to ``hi`` of the batch (:func:`fk_row`), every array borrowed
+    (:func:`borrowed`: no reference counted a row)."""
+    parents, offsets, local, root = borrowed(parents), borrowed(offsets), borrowed(
+        local), borrowed(root)
+    pos, rot = borrowed(pos), borrowed(rot)
+    for r in range(lo, hi):
+        fk_row(parents, offsets, local[r], root[r], pos[r], rot[r])
 
 
 @jit
 def _fk_serial(parents: IntArray, offsets: FloatArray, local: FloatArray, root: FloatArray,
                pos: FloatArray, rot: FloatArray) -> None:
-    for r in range(local.shape[0]):
-        _fk_row(r, parents, offsets, local, root, pos, rot)
+    _fk_block(0, local.shape[0], parents, offsets, local, root, pos, rot)
 
 
 @parallel_jit
@@ -132,23 +136,33 @@ def _fk_parallel(blocks: int, parents: IntArray, offsets: FloatArray, local: Flo
                  root: FloatArray, pos: FloatArray, rot: FloatArray) -> None:
     for b in numba.prange(blocks):
         lo, hi = _block(b, blocks, local.shape[0])
-        for r in range(lo, hi):
-            _fk_row(r, parents, offsets, local, root, pos, rot)
+        _fk_block(lo, hi, parents, offsets, local, root, pos, rot)
 
 
 def fk_rows(parents: IntArray, offsets: FloatArray, local: FloatArray, root: FloatArray,
             pos: FloatArray, rot: FloatArray) -> None:
-    """Every joint of every row into ``pos`` and ``rot`` (:func:`_fk_row`)."""
+    """Every joint of every row into ``pos`` and ``rot`` (:func:`_fk_block`)."""
     run(_fk_serial, _fk_parallel, local.shape[0], PARALLEL_ROWS,
         parents, offsets, local, root, pos, rot)
 
 
 @jit
-def _update_serial(parents: IntArray, offsets: FloatArray, local: FloatArray,
-                   joints: IntArray, pos: FloatArray, rot: FloatArray) -> None:
-    for r in range(local.shape[0]):
+def _update_block(lo: int, hi: int, parents: IntArray, offsets: FloatArray,
+                  local: FloatArray, joints: IntArray, pos: FloatArray, rot: FloatArray
+                  ) -> None:
+    """Rows ``lo`` to ``hi`` of :func:`fk_update_rows`, every array borrowed."""
+    parents, offsets, local, joints = borrowed(parents), borrowed(offsets), borrowed(
+        local), borrowed(joints)
+    pos, rot = borrowed(pos), borrowed(rot)
+    for r in range(lo, hi):
         for j in joints:
             joint_into(j, parents[j], offsets, local[r], pos[r], rot[r])
+
+
+@jit
+def _update_serial(parents: IntArray, offsets: FloatArray, local: FloatArray,
+                   joints: IntArray, pos: FloatArray, rot: FloatArray) -> None:
+    _update_block(0, local.shape[0], parents, offsets, local, joints, pos, rot)
 
 
 @parallel_jit
@@ -157,9 +171,7 @@ def _update_parallel(blocks: int, parents: IntArray, offsets: FloatArray,
                      rot: FloatArray) -> None:
     for b in numba.prange(blocks):
         lo, hi = _block(b, blocks, local.shape[0])
-        for r in range(lo, hi):
-            for j in joints:
-                joint_into(j, parents[j], offsets, local[r], pos[r], rot[r])
+        _update_block(lo, hi, parents, offsets, local, joints, pos, rot)
 
 
 def fk_update_rows(parents: IntArray, offsets: FloatArray, local: FloatArray,
@@ -182,17 +194,19 @@ def site_row(joint: IntArray, offsets: FloatArray, pos: FloatArray, rot: FloatAr
 
 
 @jit
-def _site_row(r: int, joint: IntArray, offsets: FloatArray, pos: FloatArray, rot: FloatArray,
-              out: FloatArray) -> None:
-    """Row ``r``'s sites (:func:`site_row`)."""
-    site_row(joint, offsets, pos[r], rot[r], out[r])
+def _site_block(lo: int, hi: int, joint: IntArray, offsets: FloatArray, pos: FloatArray,
+                rot: FloatArray, out: FloatArray) -> None:
+    """Rows ``lo`` to ``hi``'s sites (:func:`site_row`), every array borrowed."""
+    joint, offsets, pos, rot, out = borrowed(joint), borrowed(offsets), borrowed(
+        pos), borrowed(rot), borrowed(out)
+    for r in range(lo, hi):
+        site_row(joint, offsets, pos[r], rot[r], out[r])
 
 
 @jit
 def _site_serial(joint: IntArray, offsets: FloatArray, pos: FloatArray, rot: FloatArray,
                  out: FloatArray) -> None:
-    for r in range(pos.shape[0]):
-        _site_row(r, joint, offsets, pos, rot, out)
+    _site_block(0, pos.shape[0], joint, offsets, pos, rot, out)
 
 
 @parallel_jit
@@ -200,8 +214,7 @@ def _site_parallel(blocks: int, joint: IntArray, offsets: FloatArray, pos: Float
                    rot: FloatArray, out: FloatArray) -> None:
     for b in numba.prange(blocks):
         lo, hi = _block(b, blocks, pos.shape[0])
-        for r in range(lo, hi):
-            _site_row(r, joint, offsets, pos, rot, out)
+        _site_block(lo, hi, joint, offsets, pos, rot, out)
 
 
 def site_rows(joint: IntArray, offsets: FloatArray, pos: FloatArray, rot: FloatArray,

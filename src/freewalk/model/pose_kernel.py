@@ -20,6 +20,7 @@ import numpy as np
 
 from freewalk.checks import FloatArray
 from freewalk.compiled import jit, parallel_jit
+from freewalk.model.fk_kernel import borrowed
 from freewalk.threads import run
 
 # trajectory columns (freewalk.model.trajectories.kernel)
@@ -181,9 +182,20 @@ def coach_from_pelvis(row: FloatArray, pelvis: FloatArray, ct: float, st: float,
 def _coach_block(lo: int, hi: int, traj: FloatArray, adduction: FloatArray,
                  opening: FloatArray, turn: FloatArray, q: FloatArray) -> None:
     """The coach legs q (N, 2, 7) radians of rows ``lo`` to ``hi`` (:func:`coach_row`)."""
-    pelvis = np.empty((3, 3))
-    thigh = np.empty((3, 3))
-    scratch = np.empty(3)
+    mats, scratch = np.empty((2, 3, 3)), np.empty(3)
+    _coach_rows(lo, hi, traj, adduction, opening, turn, q, mats, scratch)
+
+
+@jit
+def _coach_rows(lo: int, hi: int, traj: FloatArray, adduction: FloatArray,
+                opening: FloatArray, turn: FloatArray, q: FloatArray, mats: FloatArray,
+                scratch: FloatArray) -> None:
+    """:func:`_coach_block` with its scratch ``mats`` (2, 3, 3) and ``scratch`` (3,), every
+    array borrowed (:func:`freewalk.model.fk_kernel.borrowed`: no reference counted a row)."""
+    traj, adduction, opening, turn = borrowed(traj), borrowed(adduction), borrowed(
+        opening), borrowed(turn)
+    q, mats, scratch = borrowed(q), borrowed(mats), borrowed(scratch)
+    pelvis, thigh = mats[0], mats[1]
     for r in range(lo, hi):
         coach_row(traj[r], adduction[r], opening[r], turn[r], q[r], pelvis, thigh, scratch)
 
@@ -235,7 +247,14 @@ def legs_into(q: FloatArray, local: FloatArray, scratch: FloatArray, upleg: bool
 @jit
 def _leg_block(lo: int, hi: int, q: FloatArray, local: FloatArray) -> None:
     """The leg joints of rows ``lo`` to ``hi`` from q (N, 2, 7), in place in ``local``."""
-    scratch = np.empty(3)
+    _leg_rows(lo, hi, q, local, np.empty(3))
+
+
+@jit
+def _leg_rows(lo: int, hi: int, q: FloatArray, local: FloatArray, scratch: FloatArray
+              ) -> None:
+    """:func:`_leg_block` with its scratch (3,), every array borrowed."""
+    q, local, scratch = borrowed(q), borrowed(local), borrowed(scratch)
     for r in range(lo, hi):
         legs_into(q[r], local[r], scratch)
 
@@ -315,8 +334,17 @@ def _local_block(lo: int, hi: int, traj: FloatArray, reference: FloatArray, q: F
                  local: FloatArray) -> None:
     """Every joint's local rotation (N, 21, 3, 3) of rows ``lo`` to ``hi``
     (:func:`local_row`)."""
-    pelvis = np.empty((3, 3))
-    scratch = np.empty(3)
+    _local_rows(lo, hi, traj, reference, q, local, np.empty((3, 3)), np.empty(3))
+
+
+@jit
+def _local_rows(lo: int, hi: int, traj: FloatArray, reference: FloatArray, q: FloatArray,
+                local: FloatArray, pelvis: FloatArray, scratch: FloatArray) -> None:
+    """:func:`_local_block` with its scratch ``pelvis`` (3, 3) and ``scratch`` (3,), every
+    array borrowed."""
+    traj, reference, q, local = borrowed(traj), borrowed(reference), borrowed(q), borrowed(
+        local)
+    pelvis, scratch = borrowed(pelvis), borrowed(scratch)
     for r in range(lo, hi):
         local_row(traj[r], reference[r], q[r], local[r], pelvis, scratch)
 
@@ -347,7 +375,14 @@ def local_rows(traj: FloatArray, reference: FloatArray, q: FloatArray,
 def _pelvis_block(lo: int, hi: int, traj: FloatArray, out: FloatArray) -> None:
     """``out`` (N, 3, 3): the pelvis Rz(torsion) Rx(-list) Ry(-tilt) of rows ``lo`` to
     ``hi``."""
-    scratch = np.empty(3)
+    _pelvis_rows(lo, hi, traj, out, np.empty(3))
+
+
+@jit
+def _pelvis_rows(lo: int, hi: int, traj: FloatArray, out: FloatArray, scratch: FloatArray
+                 ) -> None:
+    """:func:`_pelvis_block` with its scratch (3,), every array borrowed."""
+    traj, out, scratch = borrowed(traj), borrowed(out), borrowed(scratch)
     for r in range(lo, hi):
         pelvis_into(traj[r], out[r], scratch)
 

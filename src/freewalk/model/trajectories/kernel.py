@@ -25,6 +25,7 @@ import numpy as np
 
 from freewalk.checks import FloatArray, IntArray
 from freewalk.compiled import jit, parallel_jit
+from freewalk.model.fk_kernel import borrowed
 from freewalk.threads import run
 
 TAU = 2.0 * math.pi
@@ -237,9 +238,25 @@ def _evaluate_block(lo: int, hi: int, knots: FloatArray, scale: FloatArray,
                     ds: FloatArray, out: FloatArray) -> None:
     """Rows ``lo`` to ``hi`` of :func:`evaluate_rows`: row r at ``tl[r]``, ``vr[r]``,
     ``ds[r]`` (:func:`evaluate_row`)."""
-    blend = np.empty(6)  # one sample's part of its gait, reused
-    kt = np.empty(curve_t.shape[:2])
-    ky = np.empty(curve_t.shape[:2])
+    # one sample's part of its gait, reused
+    _evaluate_rows(lo, hi, knots, scale, curve_t, curve_y, curve_stance, points, shoulder,
+                   tl, vr, ds, out, np.empty(6), np.empty(curve_t.shape[:2]),
+                   np.empty(curve_t.shape[:2]))
+
+
+@jit
+def _evaluate_rows(lo: int, hi: int, knots: FloatArray, scale: FloatArray,
+                   curve_t: FloatArray, curve_y: FloatArray, curve_stance: FloatArray,
+                   points: IntArray, shoulder: FloatArray, tl: FloatArray, vr: FloatArray,
+                   ds: FloatArray, out: FloatArray, blend: FloatArray, kt: FloatArray,
+                   ky: FloatArray) -> None:
+    """:func:`_evaluate_block` with its scratch ``blend`` (6,), ``kt`` and ``ky`` (6, P), every
+    array borrowed (:func:`freewalk.model.fk_kernel.borrowed`: no reference counted a row)."""
+    knots, scale, curve_t, curve_y = borrowed(knots), borrowed(scale), borrowed(
+        curve_t), borrowed(curve_y)
+    curve_stance, points, shoulder = borrowed(curve_stance), borrowed(points), borrowed(
+        shoulder)
+    out, blend, kt, ky = borrowed(out), borrowed(blend), borrowed(kt), borrowed(ky)
     for r in range(lo, hi):
         evaluate_row(knots, scale, curve_t, curve_y, curve_stance, points, shoulder, tl[r],
                      vr[r], ds[r], blend, kt, ky, out[r])
