@@ -24,10 +24,11 @@ gait's part of the trajectories kept per row or not (``keep``; ``gait_key`` (M, 
 ``adduction``, ``opening`` (N,), ``turn`` (N, 2), ``heading`` (N, 3, 3); ``alpha``,
 ``beta``, ``noise`` (N, 19) or (1, 19) (as :mod:`freewalk.model.personify_kernel`);
 ``noisy`` (19,) int64; the skeleton's ``parents`` (J,) int64, ``offsets`` (J, 3),
-``site_joint`` (S,) int64 and ``site_offsets`` (S, 3). Outputs: the reference and
-personified trajectories (N, 19), the coach legs (N, 2, 7), the local rotations
-(N, J, 3, 3) (entry 0 the pelvis in the world), the joints' positions relative to the root
-(N, J, 3) and world orientations (N, J, 3, 3), the sites relative to the root (N, S, 3).
+``site_joint`` (S,) int64 and ``site_offsets`` (S, 3). Outputs: the coach legs (N, 2, 7),
+the local rotations (N, J, 3, 3) (entry 0 the pelvis in the world), the joints' positions
+relative to the root (N, J, 3) and world orientations (N, J, 3, 3), the sites (N, S, 3), the
+root (N, 3) and the joints in the world (N, J, 3). A row's reference and personified
+trajectories stay in its block's scratch (no caller reads them: 0.3 KB a row not written).
 """
 
 from __future__ import annotations
@@ -42,7 +43,7 @@ from freewalk.compiled import jit, parallel_jit
 from freewalk.model.fk_kernel import borrowed, fk_row, place_row, site_row
 from freewalk.model.personify_kernel import personify_row
 from freewalk.model.pose_kernel import coach_from_pelvis, local_from_pelvis, pelvis_into
-from freewalk.model.trajectories import COLUMNS
+from freewalk.model.trajectories import COLUMNS, N_COLUMNS
 from freewalk.model.trajectories.kernel import gait_row, sample_row
 from freewalk.paths.frame_kernel import place_in_frame
 from freewalk.threads import run
@@ -96,12 +97,13 @@ def _pass_block(lo: int, hi: int, knots: FloatArray, scale: FloatArray, curve_t:
                 heading: FloatArray, parents: IntArray, offsets: FloatArray,
                 site_joint: IntArray, site_offsets: FloatArray, h: FloatArray, tj: float,
                 tcp: FloatArray, lane: FloatArray, private: bool, position: FloatArray,
-                ride: bool, rise: FloatArray, up: FloatArray, reference: FloatArray,
-                traj: FloatArray, q: FloatArray, local: FloatArray, rel: FloatArray,
-                world: FloatArray, sites: FloatArray, root: FloatArray, positions: FloatArray,
-                mats: FloatArray, vecs: FloatArray) -> None:
+                ride: bool, rise: FloatArray, up: FloatArray, q: FloatArray,
+                local: FloatArray, rel: FloatArray, world: FloatArray, sites: FloatArray,
+                root: FloatArray, positions: FloatArray, rows: FloatArray, mats: FloatArray,
+                vecs: FloatArray) -> None:
     """Rows ``lo`` to ``hi`` of the pass (see the module doc), each with the same scratch
-    ``mats`` (2, 3, 3) and ``vecs`` (3, 3), allocated by the caller.
+    ``rows`` (2, 19) (its reference and personified trajectories, which no caller reads: not
+    written out), ``mats`` (2, 3, 3) and ``vecs`` (3, 3), allocated by the caller.
 
     The part of the trajectories that depends on a row's gait alone (its VR shape and support
     fraction: :func:`freewalk.model.trajectories.kernel.gait_row`) is in ``gait_blend`` (M, 6),
@@ -120,7 +122,8 @@ def _pass_block(lo: int, hi: int, knots: FloatArray, scale: FloatArray, curve_t:
     turn, heading = borrowed(turn), borrowed(heading)
     parents, offsets = borrowed(parents), borrowed(offsets)
     site_joint, site_offsets = borrowed(site_joint), borrowed(site_offsets)
-    reference, traj, q, local = borrowed(reference), borrowed(traj), borrowed(q), borrowed(local)
+    q, local, rows = borrowed(q), borrowed(local), borrowed(rows)
+    reference, traj = rows[0], rows[1]
     rel, world, sites = borrowed(rel), borrowed(world), borrowed(sites)
     position, up = borrowed(position), borrowed(up)
     root, positions = borrowed(root), borrowed(positions)
@@ -140,23 +143,23 @@ def _pass_block(lo: int, hi: int, knots: FloatArray, scale: FloatArray, curve_t:
                      gait_t[g], gait_y[g])
             gait_key[g, 0], gait_key[g, 1] = v, d
         sample_row(points, shoulder, tl[r], v, d, gait_blend[g], gait_t[g], gait_y[g],
-                   reference[r])
-        personify_row(reference[r], alpha[r if each_alpha else 0],
+                   reference)
+        personify_row(reference, alpha[r if each_alpha else 0],
                       beta[r if each_beta else 0], noise[r if each_noise else 0], noisy,
-                      traj[r])
+                      traj)
         # the pelvis once, for the coach legs and the local rotations
-        ct, st = pelvis_into(traj[r], pelvis, scratch)
+        ct, st = pelvis_into(traj, pelvis, scratch)
         # the coach legs, their thighs relative to the pelvis kept as the UpLeg joints
-        coach_from_pelvis(traj[r], pelvis, ct, st, adduction[r], opening[r], turn[r], q[r],
+        coach_from_pelvis(traj, pelvis, ct, st, adduction[r], opening[r], turn[r], q[r],
                           thigh, scratch, local[r], True)
-        local_from_pelvis(traj[r], pelvis, reference[r], q[r], local[r], pelvis, scratch,
+        local_from_pelvis(traj, pelvis, reference, q[r], local[r], pelvis, scratch,
                           False)
         turn_to(heading[r], local[r, 0], scratch)
         fk_row(parents, offsets, local[r], origin, rel[r], world[r])
         site_row(site_joint, site_offsets, rel[r], world[r], sites[r])
         # the root on the path (5.1 D), raised by the world floor's ride, then the joints and
         # the sites placed on a body of the row's height
-        root_row(traj[r], h[r], tj, tcp[r], lane[r], private, position[r], heading[r],
+        root_row(traj, h[r], tj, tcp[r], lane[r], private, position[r], heading[r],
                  offset, root[r])
         if ride:
             for a in range(3):
@@ -176,8 +179,8 @@ def _pass_serial(knots: FloatArray, scale: FloatArray, curve_t: FloatArray,
                  parents: IntArray, offsets: FloatArray, site_joint: IntArray,
                  site_offsets: FloatArray, h: FloatArray, tj: float,
                  tcp: FloatArray, lane: FloatArray, private: bool, position: FloatArray,
-                 ride: bool, rise: FloatArray, up: FloatArray, reference: FloatArray,
-                 traj: FloatArray, q: FloatArray, local: FloatArray, rel: FloatArray,
+                 ride: bool, rise: FloatArray, up: FloatArray, q: FloatArray,
+                 local: FloatArray, rel: FloatArray,
                  world: FloatArray, sites: FloatArray, root: FloatArray, positions: FloatArray
                  ) -> None:
     if not keep:
@@ -186,8 +189,9 @@ def _pass_serial(knots: FloatArray, scale: FloatArray, curve_t: FloatArray,
                 shoulder, tl, vr, ds, keep, gait_key, gait_blend, gait_t, gait_y, alpha, beta,
                 noise, noisy, adduction, opening, turn,
                 heading, parents, offsets, site_joint, site_offsets, h, tj, tcp, lane,
-                private, position, ride, rise, up, reference, traj, q, local, rel, world,
-                sites, root, positions, np.empty((2, 3, 3)), np.empty((3, 3)))
+                private, position, ride, rise, up, q, local, rel, world,
+                sites, root, positions, np.empty((2, N_COLUMNS)), np.empty((2, 3, 3)),
+                np.empty((3, 3)))
 
 
 @parallel_jit
@@ -201,8 +205,8 @@ def _pass_parallel(blocks: int, knots: FloatArray, scale: FloatArray, curve_t: F
                    parents: IntArray, offsets: FloatArray, site_joint: IntArray,
                    site_offsets: FloatArray, h: FloatArray, tj: float,
                    tcp: FloatArray, lane: FloatArray, private: bool, position: FloatArray,
-                   ride: bool, rise: FloatArray, up: FloatArray, reference: FloatArray,
-                   traj: FloatArray, q: FloatArray, local: FloatArray, rel: FloatArray,
+                   ride: bool, rise: FloatArray, up: FloatArray, q: FloatArray,
+                   local: FloatArray, rel: FloatArray,
                    world: FloatArray, sites: FloatArray, root: FloatArray,
                    positions: FloatArray) -> None:
     n = tl.shape[0]
@@ -216,8 +220,9 @@ def _pass_parallel(blocks: int, knots: FloatArray, scale: FloatArray, curve_t: F
                     tl, vr, ds, keep, key, blend, kt, ky, alpha, beta, noise, noisy, adduction,
                     opening, turn,
                     heading, parents, offsets, site_joint, site_offsets, h, tj, tcp, lane,
-                    private, position, ride, rise, up, reference, traj, q, local, rel,
-                    world, sites, root, positions, np.empty((2, 3, 3)), np.empty((3, 3)))
+                    private, position, ride, rise, up, q, local, rel, world,
+                    sites, root, positions, np.empty((2, N_COLUMNS)), np.empty((2, 3, 3)),
+                np.empty((3, 3)))
 
 
 @jit
@@ -248,7 +253,7 @@ def root_rows(traj: FloatArray, h: FloatArray, tj: float, tcp: FloatArray, lane:
     traj, position, heading, out = (borrowed(traj), borrowed(position), borrowed(heading),
                                     borrowed(out))
     for r in range(traj.shape[0]):
-        root_row(traj[r], h[r], tj, tcp[r], lane[r], private, position[r], heading[r],
+        root_row(traj, h[r], tj, tcp[r], lane[r], private, position[r], heading[r],
                  offset, out[r])
 
 

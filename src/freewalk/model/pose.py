@@ -32,7 +32,6 @@ from freewalk.checks import FloatArray, IntArray
 from freewalk.model.rows import as_rows, shape_of
 from freewalk.model.skeleton import Skeleton
 from freewalk.model.trajectories import (
-    N_COLUMNS,
     ControlTable,
     GaitCurves,
     Trajectories,
@@ -185,13 +184,11 @@ def root_offset(skeleton: Skeleton, traj: Trajectories) -> FloatArray:
 
 
 class Posed(NamedTuple):
-    """The prediction's pass of a batch (leading axes ``...``, :func:`posed`)."""
+    """The prediction's pass of a batch (leading axes ``...``, :func:`posed`). The
+    trajectories it evaluates and personifies on the way are not kept (no caller reads them;
+    :func:`freewalk.model.trajectories.evaluate` and :func:`freewalk.model.personify.personify`
+    give them)."""
 
-    reference: FloatArray
-    """(..., 19) the trajectories at t% (3.4, 3.5, Appendices A and B), packed
-    (:class:`~freewalk.model.trajectories.PackedTrajectories` gives them by name)."""
-    traj: FloatArray
-    """(..., 19) the personified trajectories (4.2), packed."""
     q: FloatArray
     """(..., 2, 7) the coach legs, radians (5.1 C)."""
     local: FloatArray
@@ -279,8 +276,6 @@ def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
 
     parents, offsets, site_joint, site_offsets = _skeleton_rows(skeleton)
     joints = parents.shape[0]
-    reference = np.empty((*shape, N_COLUMNS))
-    traj = np.empty((*shape, N_COLUMNS))
     q = np.empty((*shape, 2, 7))
     local = np.empty((*shape, joints, 3, 3))
     rel = np.empty((*shape, joints, 3))
@@ -298,8 +293,7 @@ def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
         rows(height), skeleton.leg_length, rows(tcp), rows(lane), private,
         rows(position, (3,)), rise is not None, _NO_RISE if rise is None else rows(rise),
         _NO_UP if rise is None else rows(up, (3,)),
-        reference.reshape(n, N_COLUMNS), traj.reshape(n, N_COLUMNS),
         q.reshape(n, 2, 7), local.reshape(n, joints, 3, 3), rel.reshape(n, joints, 3),
         world.reshape(n, joints, 3, 3), sites.reshape(n, -1, 3), root.reshape(n, 3),
         positions.reshape(n, joints, 3))
-    return Posed(reference, traj, q, local, rel, world, sites, root, positions)
+    return Posed(q, local, rel, world, sites, root, positions)
