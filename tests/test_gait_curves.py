@@ -14,6 +14,7 @@ import dataclasses
 
 import numpy as np
 
+from freewalk.checks import FloatArray
 from freewalk.model.trajectories import GaitCurves
 from freewalk.model.trajectories.table import BODY_TRAJECTORIES
 from freewalk.walking import batch
@@ -24,9 +25,9 @@ PACKED_CURVES = ("thorax_torsion", "hip_flexion", "knee_flexion", "ankle_flexion
 TOL = 1e-12
 
 
-def _arrays(obj: object, prefix: str = "") -> dict[str, np.ndarray]:
+def _arrays(obj: object, prefix: str = "") -> dict[str, FloatArray]:
     """Every float array of a record, by its field path."""
-    out: dict[str, np.ndarray] = {}
+    out: dict[str, FloatArray] = {}
     if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
         for f in dataclasses.fields(obj):
             out.update(_arrays(getattr(obj, f.name), f"{prefix}.{f.name}"))
@@ -85,9 +86,11 @@ def test_a_part_of_a_crowd_takes_its_walkers_curves() -> None:
     crowd = Crowd(n, vr=np.linspace(0.3, 2.7, n), constraint=0)
     crowd.step(1 / 60)
     which = np.array([1, 4, 8])
+    whole = crowd.state.curves
+    assert whole is not None
     part = batch.take(crowd.state, which, n)
     assert isinstance(part.curves, GaitCurves)
     assert part.curves.fits(crowd.model.table, which.size)
-    assert np.array_equal(part.curves.key, crowd.state.curves.key[which])
-    assert np.array_equal(part.curves.t, crowd.state.curves.t[which])
+    assert np.array_equal(part.curves.key, whole.key[which])
+    assert np.array_equal(part.curves.t, whole.t[which])
     assert not part.curves.fits(crowd.model.table, n)

@@ -6,8 +6,8 @@ arrays. :func:`freewalk.model.pose.posed` is the typed entry point and imports t
 first use.
 
 The pass composes the row functions of the stage kernels
-(:func:`freewalk.model.trajectories.kernel.evaluate_row`,
-:func:`freewalk.model.personify_kernel.personify_row`,
+(:func:`freewalk.model.trajectories.kernel.gait_row` and ``sample_row``, the two halves of
+``evaluate_row``, :func:`freewalk.model.personify_kernel.personify_row`,
 :func:`freewalk.model.pose_kernel.pelvis_into` (the pelvis once per row, passed to
 :func:`freewalk.model.pose_kernel.coach_from_pelvis` and
 :func:`freewalk.model.pose_kernel.local_from_pelvis`, the bodies of ``coach_row`` and
