@@ -253,7 +253,7 @@ def root_rows(traj: FloatArray, h: FloatArray, tj: float, tcp: FloatArray, lane:
     traj, position, heading, out = (borrowed(traj), borrowed(position), borrowed(heading),
                                     borrowed(out))
     for r in range(traj.shape[0]):
-        root_row(traj, h[r], tj, tcp[r], lane[r], private, position[r], heading[r],
+        root_row(traj[r], h[r], tj, tcp[r], lane[r], private, position[r], heading[r],
                  offset, out[r])
 
 
