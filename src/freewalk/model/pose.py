@@ -32,8 +32,8 @@ from freewalk.checks import FloatArray, IntArray
 from freewalk.model.rows import as_rows, shape_of
 from freewalk.model.skeleton import Skeleton
 from freewalk.model.trajectories import (
-    N_COLUMNS,
     ControlTable,
+    GaitCurves,
     Trajectories,
     packed,
     packed_array,
@@ -184,13 +184,11 @@ def root_offset(skeleton: Skeleton, traj: Trajectories) -> FloatArray:
 
 
 class Posed(NamedTuple):
-    """The prediction's pass of a batch (leading axes ``...``, :func:`posed`)."""
+    """The prediction's pass of a batch (leading axes ``...``, :func:`posed`). The
+    trajectories it evaluates and personifies on the way are not kept (no caller reads them;
+    :func:`freewalk.model.trajectories.evaluate` and :func:`freewalk.model.personify.personify`
+    give them)."""
 
-    reference: FloatArray
-    """(..., 19) the trajectories at t% (3.4, 3.5, Appendices A and B), packed
-    (:class:`~freewalk.model.trajectories.PackedTrajectories` gives them by name)."""
-    traj: FloatArray
-    """(..., 19) the personified trajectories (4.2), packed."""
     q: FloatArray
     """(..., 2, 7) the coach legs, radians (5.1 C)."""
     local: FloatArray
@@ -209,6 +207,9 @@ class Posed(NamedTuple):
 
 _NO_RISE, _NO_UP = np.zeros(1), np.zeros((1, 3))
 """The pass's rise and up without a world floor to ride (never read)."""
+_NO_CURVES = (False, np.full((1, 2), np.nan), np.zeros((1, 6)), np.zeros((1, 6, 1)),
+              np.zeros((1, 6, 1)))
+"""The pass's gait part when no rows are kept (never read: the pass takes its own scratch)."""
 _SKELETON_ROWS: dict[int, tuple[Skeleton, tuple[IntArray, FloatArray, IntArray, FloatArray]]] = {}
 
 
@@ -233,7 +234,7 @@ def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
           noisy: IntArray, lcr_width: ArrayLike, foot_angle: ArrayLike, sway: ArrayLike,
           turn: ArrayLike, heading: FloatArray, height: ArrayLike, tcp: ArrayLike,
           lane: ArrayLike, private: bool, position: FloatArray, up: FloatArray,
-          rise: ArrayLike | None = None) -> Posed:
+          rise: ArrayLike | None = None, curves: GaitCurves | None = None) -> Posed:
     """The prediction's pass (5.1 A-D) in one compiled kernel over the batch
     (:mod:`freewalk.model.fused_kernel`): the trajectories at left-leg time ``t`` (t%), VR
     ``vr`` (the gait's VR shape) and Ds% ``stance`` (:func:`freewalk.model.trajectories.evaluate`),
@@ -250,7 +251,12 @@ def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
     (..., 3) turned by ``heading``, raised by ``rise`` metres along ``up`` (..., 3) where a
     world floor carries the body) with the joints and sites placed on it
     (:func:`freewalk.model.skeleton.placed`). The same values as those functions called one
-    after the other."""
+    after the other.
+
+    ``curves`` (a crowd's, one row per batch row) keeps what the trajectories take from each
+    row's gait between calls (:class:`~freewalk.model.trajectories.GaitCurves`); without
+    it (or when it is not of this table and batch) the pass computes that part once for each
+    run of rows at the same gait. The same values either way."""
     from freewalk.model import fused_kernel  # numba loads on first use
     from freewalk.model.personify import table_rows
 
@@ -270,8 +276,6 @@ def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
 
     parents, offsets, site_joint, site_offsets = _skeleton_rows(skeleton)
     joints = parents.shape[0]
-    reference = np.empty((*shape, N_COLUMNS))
-    traj = np.empty((*shape, N_COLUMNS))
     q = np.empty((*shape, 2, 7))
     local = np.empty((*shape, joints, 3, 3))
     rel = np.empty((*shape, joints, 3))
@@ -279,16 +283,17 @@ def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
     sites = np.empty((*shape, site_joint.shape[0], 3))
     root = np.empty((*shape, 3))
     positions = np.empty((*shape, joints, 3))
+    gait = _NO_CURVES if curves is None or not curves.fits(table, n) else (
+        True, curves.key, curves.blend, curves.t, curves.y)
     fused_kernel.pass_rows(
-        *packed(table), rows(t), rows(vr), rows(stance), table_rows(a, shape),
+        *packed(table), rows(t), rows(vr), rows(stance), *gait, table_rows(a, shape),
         table_rows(b, shape), table_rows(nz, shape), noisy,
         rows(hip_adduction(skeleton, np.asarray(lcr_width), sway)), rows(foot_angle),
         rows(yaw, (2,)), rows(heading, (3, 3)), parents, offsets, site_joint, site_offsets,
         rows(height), skeleton.leg_length, rows(tcp), rows(lane), private,
         rows(position, (3,)), rise is not None, _NO_RISE if rise is None else rows(rise),
         _NO_UP if rise is None else rows(up, (3,)),
-        reference.reshape(n, N_COLUMNS), traj.reshape(n, N_COLUMNS),
         q.reshape(n, 2, 7), local.reshape(n, joints, 3, 3), rel.reshape(n, joints, 3),
         world.reshape(n, joints, 3, 3), sites.reshape(n, -1, 3), root.reshape(n, 3),
         positions.reshape(n, joints, 3))
-    return Posed(reference, traj, q, local, rel, world, sites, root, positions)
+    return Posed(q, local, rel, world, sites, root, positions)
