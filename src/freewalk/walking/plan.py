@@ -15,8 +15,10 @@ these targets.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from freewalk.checks import BoolArray, FloatArray
 from freewalk.model.floor import Floor
@@ -35,7 +37,6 @@ from freewalk.walking.smooth import (
     smootherstep,
     soft_clamp,
     softplus,
-    unit_clamp,
 )
 from freewalk.walking.supports import (
     Supports,
@@ -464,12 +465,14 @@ class Pivot:
         return self.weights[..., 2, 0]
 
 
-def _pivot_weights(ch: Chunk) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """The pivot's shares (F, ..., 2, 3, 1): the heel while the coach's toes are up, then the
-    ball, then the extremity (the coach's pitch is the target's pitch on the floor: the target
-    is the coach foot tilted by the sole's slope); with the tilt and the untilted slope."""
-    st, phase, since = ch.st, ch.pred.cycle.phase, ch.sup.since
-    uneven = ch.variant.uneven
+def _pivot_weights(ch: Chunk) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray,
+                                           FloatArray]:
+    """The logistic shares of the pivot's heel and extremity (F, ..., 2): the heel while the
+    coach's toes are up, then the ball, then the extremity (the coach's pitch is the
+    target's pitch on the floor: the target is the coach foot tilted by the sole's slope);
+    with the height above which the coach's heel lands on it (:func:`_pivot`), the tilt and
+    the untilted slope."""
+    st, uneven = ch.st, ch.variant.uneven
     sole = ch.anchors[..., 3, :] - ch.anchors[..., 0, :]
     slope = sole[..., 2] / np.maximum(np.linalg.norm(sole, axis=-1), 1e-9)
     tilt = slope if ch.variant.tilt else np.zeros_like(slope)
@@ -479,52 +482,66 @@ def _pivot_weights(ch: Chunk) -> tuple[FloatArray, FloatArray, FloatArray]:
         tilt = _slope_tilt(slope, _sole_pitch(ch.sites))
     untilted = slope - tilt
     w_heel = sigmoid((st.foot_x[..., 2] - untilted) / PIVOT_BAND)
-    w_ext = (1.0 - w_heel) * sigmoid(-(st.toe_x[..., 2] - untilted) / PIVOT_BAND)
-    # (a foot that lands on its heel pivots about it alone as it lands: the logistic hands
-    # over to the ball over HEEL_HOLD of its contact)
-    on_heel = (1.0 - smootherstep(np.clip(since / HEEL_HOLD, 0.0, 1.0))) * (
-        st.foot_x[..., 2] > (0.0 if uneven else untilted))
-    w_ext = w_ext * (1.0 - on_heel)
-    w_heel = w_heel + (1.0 - w_heel) * on_heel
-    # ... and, late in the support, a heel or ball its leg can no longer reach hands the
-    # pivot on to the points ahead (the foot rolls onto them), smoothly with the distance
-    geo = ch.geo
-    to_site = np.stack([geo.heel_site, geo.toe], axis=-2)  # (2, 2, 3) from the ankle
-    leg = (np.linalg.norm(geo.knee, axis=-1) + np.linalg.norm(geo.ankle, axis=-1))[:, None]
-    reach_p = (leg + np.linalg.norm(to_site, axis=-1)) * ch.pred.heights[..., None, None]
-    far = np.linalg.norm(ch.anchors[..., [0, 2], :] - ch.hip[..., None, :],
-                         axis=-1) / reach_p
-    late = smootherstep(np.clip((phase - LET_GO_PHASE) / LET_GO_PHASE_BAND, 0.0, 1.0))
-    keep = 1.0 - late[..., None] * smootherstep(np.clip((far - LET_GO) / LET_GO_BAND,
-                                                        0.0, 1.0))
-    w_ball = 1.0 - w_heel - w_ext
-    w_ball, w_heel = w_ball + w_heel * (1.0 - keep[..., 0]), w_heel * keep[..., 0]
-    w_ext, w_ball = w_ext + w_ball * (1.0 - keep[..., 1]), w_ball * keep[..., 1]
-    return np.stack([w_heel, w_ball, w_ext], axis=-1)[..., None], tilt, untilted
+    w_ext = sigmoid(-(st.toe_x[..., 2] - untilted) / PIVOT_BAND)
+    level = np.zeros_like(untilted) if uneven else untilted
+    return w_heel, w_ext, level, tilt, untilted
+
+
+def _rows(x: NDArray[Any], shape: tuple[int, ...], tail: tuple[int, ...] = ()) -> NDArray[Any]:
+    """``x`` broadcast to ``shape`` + ``tail`` (``shape`` a chunk's (F, ..., 2) per foot),
+    C-contiguous, as the kernels take it: (F, B, 2) + ``tail``, B the walkers."""
+    rows = (shape[0], int(np.prod(shape[1:-1], dtype=np.int64)), shape[-1])
+    return np.ascontiguousarray(np.broadcast_to(x, (*shape, *tail))).reshape(*rows, *tail)
 
 
 def _pivot(ch: Chunk) -> Pivot:
     """The pivot of each foot and where it is held (4.3: a support point fixed in the
-    world). A landed point comes down from the swing's clearance over LAND_EASE, held in
-    place (not the first contact of a walk: that one has no swing before it)."""
-    wp, tilt, untilted = _pivot_weights(ch)
-    fl, anchors, contact, state = ch.pred.floor, ch.anchors, ch.contact, ch.state
-    piv = ch.sites[..., [0, 2, 3], :]
-    gap = piv[..., 2] - fl.height(piv)
-    held = anchors[..., [0, 2, 3], :].copy()
-    prev_c = np.concatenate([state.contact[None], contact[:-1]], axis=0)
-    swung = state.swung[None] | np.logical_or.accumulate(prev_c & ~contact, axis=0)
-    down = np.where(swung, SWING_LIFT, 0.0) * (1.0 - ch.landed)
+    world). The shares of :func:`_pivot_weights`; a foot that lands on its heel pivots about
+    it alone as it lands (the logistic hands over to the ball over HEEL_HOLD of its
+    contact); late in the support, a heel or ball its leg can no longer reach hands the
+    pivot on to the points ahead (the foot rolls onto them), smoothly with the distance. A
+    landed point comes down from the swing's clearance over LAND_EASE, held in place (not
+    the first contact of a walk: that one has no swing before it). Compiled:
+    :func:`freewalk.walking.plan_kernel.pivot_rows` and ``held_rows``."""
+    from freewalk.walking import plan_kernel  # numba loads on first use
+
+    w_heel, w_ext, level, tilt, untilted = _pivot_weights(ch)
+    fl, anchors, contact, state, geo = ch.pred.floor, ch.anchors, ch.contact, ch.state, ch.geo
+    frames = contact.shape[0]
+    walkers = int(np.prod(contact.shape[1:-1], dtype=np.int64))
+    foot = (frames, walkers, 2)
+    to_site = np.stack([geo.heel_site, geo.toe], axis=-2)  # (2, 2, 3) from the ankle
+    leg = (np.linalg.norm(geo.knee, axis=-1) + np.linalg.norm(geo.ankle, axis=-1))[:, None]
+    reach_base = np.ascontiguousarray(leg + np.linalg.norm(to_site, axis=-1), dtype=np.float64)
     # (measured from the floor: on a height field an anchor may stand above it, where the
     # rigid sole rests on other points)
-    raised = anchors[..., [0, 2, 3], 2] - fl.height(anchors[..., [0, 2, 3], :])
-    above = smooth_max(gap, down[..., None] - raised,
-                       LAND_SOFTNESS * down[..., None] / SWING_LIFT)
-    if not ch.variant.phases:
-        # (a mandatory support range puts the foot on the floor at once, in every frame)
-        held[..., 2] += smooth_ramp(above, PIVOT_HOVER)
-    return Pivot(weights=wp, tilt=tilt, untilted=untilted, at=np.sum(wp * piv, axis=-2),
-                 held=np.sum(wp * held, axis=-2), swung=swung)
+    ground_piv = fl.height(ch.sites[..., [0, 2, 3], :])
+    ground_anc = fl.height(anchors[..., [0, 2, 3], :])
+    consts = np.array([HEEL_HOLD, LET_GO_PHASE, LET_GO_PHASE_BAND, LET_GO, LET_GO_BAND,
+                       LAND_EASE, SWING_LIFT, LAND_SOFTNESS])
+    weights = np.empty((*foot, 3))
+    at, above = np.empty((*foot, 3)), np.empty((*foot, 3))
+    swung = np.empty(foot, dtype=np.bool_)
+    c = contact.shape
+    plan_kernel.pivot_rows(
+        _rows(anchors, c, (4, 3)), _rows(ch.sites, c, (4, 3)), _rows(ch.st.foot_x[..., 2], c),
+        _rows(w_heel, c), _rows(w_ext, c), _rows(level, c), _rows(ch.sup.since, c),
+        _rows(ch.pred.cycle.phase, c),
+        np.ascontiguousarray(_rows(ch.pred.heights[..., None], c)[..., 0]),
+        reach_base, _rows(ch.hip, c, (3,)), _rows(ground_piv, c, (3,)),
+        _rows(ground_anc, c, (3,)), _rows(contact, c),
+        _rows(state.contact[None], (1, *c[1:]))[0], _rows(state.swung[None], (1, *c[1:]))[0],
+        consts, weights, at, above, swung)
+    # (a mandatory support range puts the foot on the floor at once, in every frame)
+    hover = (np.zeros_like(above) if ch.variant.phases
+             else np.ascontiguousarray(smooth_ramp(above, PIVOT_HOVER)))
+    held = np.empty((*foot, 3))
+    plan_kernel.held_rows(_rows(anchors, c, (4, 3)), hover, weights,
+                          not ch.variant.phases, held)
+    shape = contact.shape
+    return Pivot(weights=weights.reshape(*shape, 3, 1), tilt=tilt, untilted=untilted,
+                 at=at.reshape(*shape, 3), held=held.reshape(*shape, 3),
+                 swung=swung.reshape(shape))
 
 
 def _lateral(headings: FloatArray) -> FloatArray:
@@ -534,8 +551,15 @@ def _lateral(headings: FloatArray) -> FloatArray:
 
 def _rotated(rot: FloatArray, a: FloatArray, p: FloatArray, c: FloatArray) -> FloatArray:
     """The point ``p`` of a foot turned by the rotation vectors ``rot`` about ``c``, which
-    goes to ``a``."""
-    return np.asarray(a + np.einsum("...ij,...j->...i", rotvec_matrices(rot), p - c))
+    goes to ``a`` (compiled: :func:`freewalk.walking.plan_kernel.rotated_rows`)."""
+    from freewalk.walking import plan_kernel  # numba loads on first use
+
+    shape = np.broadcast_shapes(np.shape(rot), np.shape(a), np.shape(p), np.shape(c))
+    out = np.empty(shape)
+    rot_r, a_r, p_r, c_r = (np.ascontiguousarray(np.broadcast_to(x, shape)).reshape(-1, 3)
+                            for x in (rot, a, p, c))
+    plan_kernel.rotated_rows(rot_r, a_r, p_r, c_r, out.reshape(-1, 3))
+    return out
 
 
 def _turn_and_flatten(ch: Chunk, pv: Pivot) -> tuple[FloatArray, FloatArray]:
@@ -543,35 +567,38 @@ def _turn_and_flatten(ch: Chunk, pv: Pivot) -> tuple[FloatArray, FloatArray]:
     and, where its coach foot sinks into the floor, turned towards lying flat about its
     pivot (as far as the floor requires to bring its ankle down by FLATTEN of the pivot's
     lift, never past flat) rather than lifted whole: the ankle turns, the leg keeps its
-    coach's bend. Returns the rotation vectors (F, ..., 2, 3) and the pivot's lift."""
+    coach's bend. The turn is bounded by the leg's shortening (a leg stretched to its anchor
+    keeps its ankle up), less the pelvis's expected rise (the mean of the feet's lifts, over
+    both feet, on the floor or not: a foot leaving the floor is still that deep); it bends
+    smoothly to flat, and smoothly to nothing where the coach's foot is already past flat (a
+    hard stop there would jerk the ankle twice in every support, as the coach's foot pitch
+    crosses flat), and is eased in over LAND_EASE of a contact, as the landed foot comes
+    down. Returns the rotation vectors (F, ..., 2, 3) and the pivot's lift. (Compiled:
+    :func:`freewalk.walking.plan_kernel.turn_rows`; the arc functions here, in NumPy.)"""
+    from freewalk.walking import plan_kernel  # numba loads on first use
+
     st, lateral = ch.st, _lateral(ch.headings)
     coach_heading = np.arctan2(st.foot_x[..., 1], st.foot_x[..., 0])
     turn = np.angle(np.exp(1j * (ch.headings - coach_heading)))
-    rot_s = turn[..., None] * np.array([0.0, 0.0, 1.0]) - np.arcsin(
-        np.clip(pv.tilt, -1.0, 1.0))[..., None] * lateral
     coach_sole = ch.sites[..., 3, :] - ch.sites[..., 0, :]
     to_flat = np.arcsin(np.clip(coach_sole[..., 2] / np.maximum(
         np.linalg.norm(coach_sole, axis=-1), 1e-9), -1.0, 1.0)) - np.arcsin(
         np.clip(pv.untilted, -1.0, 1.0))
-    ank0 = _rotated(rot_s, pv.held, ch.ankle, pv.at)
-    rate_z = np.cross(lateral, ank0 - pv.held)[..., 2]
-    # (and never further than the leg is shortened: a leg stretched to its anchor keeps its
-    # ankle up)
-    short = np.linalg.norm(ch.ankle - ch.hip, axis=-1) - np.linalg.norm(ank0 - ch.hip, axis=-1)
-    up = np.sum(pv.weights[..., 0] * ch.anchors[..., [0, 2, 3], 2], axis=-1) - pv.at[..., 2]
-    # (less the pelvis's expected rise: the mean of the feet's lifts, over both feet, on the
-    # floor or not: a foot leaving the floor is still that deep)
-    short = short - FLATTEN_PELVIS * np.mean(softplus(up, FLATTEN_SOFTNESS), axis=-1)[..., None]
-    lift = softplus(-smooth_max(-up, -short, FLATTEN_SOFTNESS), FLATTEN_SOFTNESS)
-    want = -FLATTEN * lift * rate_z / (rate_z * rate_z + FLATTEN_RATE ** 2) * (
-        1.0 - pv.heel) ** 2
-    # (bent smoothly to flat, and smoothly to nothing where the coach's foot is already past
-    # flat: a hard stop there would jerk the ankle twice in every support, as the coach's
-    # foot pitch crosses flat)
-    safe = np.where(np.abs(want) > 1e-9, want, 1e-9)
-    beta = want * unit_clamp(to_flat / safe, FLATTEN_CLAMP)
-    # (eased in over LAND_EASE of a contact, as the landed foot comes down)
-    beta = saturate(beta, np.full(beta.shape, FLATTEN_MAX)) * ch.landed * ch.contact
+    shape = ch.contact.shape
+    foot = (shape[0], int(np.prod(shape[1:-1], dtype=np.int64)), 2)
+    consts = np.array([-FLATTEN, FLATTEN_RATE ** 2, FLATTEN_SOFTNESS, FLATTEN_PELVIS,
+                       FLATTEN_CLAMP])
+    rot_s, ank0 = np.empty((*foot, 3)), np.empty((*foot, 3))
+    up, want = np.empty(foot), np.empty(foot)
+    plan_kernel.turn_rows(
+        _rows(turn, shape), _rows(np.arcsin(np.clip(pv.tilt, -1.0, 1.0)), shape),
+        _rows(lateral, shape, (3,)), _rows(pv.held, shape, (3,)), _rows(ch.ankle, shape, (3,)),
+        _rows(pv.at, shape, (3,)), _rows(ch.hip, shape, (3,)),
+        _rows(pv.weights[..., 0], shape, (3,)), _rows(ch.anchors, shape, (4, 3)),
+        _rows(to_flat, shape), consts, rot_s, ank0, up, want)
+    rot_s, ank0 = rot_s.reshape(*shape, 3), ank0.reshape(*shape, 3)
+    up, want = up.reshape(shape), want.reshape(shape)
+    beta = saturate(want, np.full(want.shape, FLATTEN_MAX)) * ch.landed * ch.contact
     rot_s = rot_s + beta[..., None] * lateral
     return rot_s + _shank_follow(ch, ank0, up), up
 

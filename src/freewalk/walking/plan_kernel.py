@@ -1,0 +1,277 @@
+"""Compiled (numba) kernels of the planned correction (:mod:`freewalk.walking.plan`, 4.3, 5.2):
+the pivot of each foot on the floor (its heel / ball / extremity shares and where it is held,
+:func:`freewalk.walking.plan._pivot`), the turn of a foot on the floor to its anchored heading
+and the sole's slope with its flattening (:func:`freewalk.walking.plan._turn_and_flatten`),
+and a foot's points turned rigidly (:func:`freewalk.walking.plan._rotated`).
+
+:mod:`freewalk.walking.plan` holds the typed entry points: it reads the floor's heights
+(any :class:`~freewalk.model.floor.Floor`), broadcasts and flattens the arrays, and computes
+in NumPy the few transcendental functions whose NumPy loops round differently from the C
+library's that numba calls (``tanh``, ``arcsin``, ``arctan2``: NumPy's vectorized loops, the C
+library's elsewhere), so that the plan is the same to the bit as the NumPy expressions it
+replaces. These kernels do everything else, one row at a time, in the order of operations
+of those expressions (a sum over three terms as NumPy's reductions add them, left to right;
+a matrix times a vector as ``np.einsum`` adds its products: (first + last) + middle; a
+rotation vector's matrix by the formulas of scipy's ``Rotation.from_rotvec(...).as_matrix()``,
+:func:`freewalk.model.rotations.rotvec_matrices`).
+
+Array layouts (float64 unless said, C-contiguous): a row is one foot of one frame of one
+walker; ``(R, 3)`` points and vectors, ``(R, 4, 3)`` a foot's four support points (heel,
+base, ball, extremity), ``(R,)`` scalars per foot.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from freewalk.checks import BoolArray, FloatArray
+from freewalk.compiled import jit as _jit
+
+
+@_jit
+def _rotvec_matrix(w0: float, w1: float, w2: float
+                   ) -> tuple[float, float, float, float, float, float, float, float, float]:
+    """The rotation matrix (row by row) of the rotation vector (w0, w1, w2): its unit
+    quaternion (a Taylor series of sin(angle / 2) / angle below 1e-3 rad), then the matrix of
+    the quaternion, by the formulas (and in the order) scipy's Rotation uses."""
+    angle = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
+    if angle <= 1e-3:
+        angle2 = angle * angle
+        scale = 0.5 - angle2 / 48 + angle2 * angle2 / 3840
+    else:
+        scale = math.sin(angle / 2) / angle
+    x = scale * w0
+    y = scale * w1
+    z = scale * w2
+    w = math.cos(angle / 2)
+    x2 = x * x
+    y2 = y * y
+    z2 = z * z
+    w2_ = w * w
+    xy = x * y
+    zw = z * w
+    xz = x * z
+    yw = y * w
+    yz = y * z
+    xw = x * w
+    return (x2 - y2 - z2 + w2_, 2 * (xy - zw), 2 * (xz + yw),
+            2 * (xy + zw), - x2 + y2 - z2 + w2_, 2 * (yz - xw),
+            2 * (xz - yw), 2 * (yz + xw), - x2 - y2 + z2 + w2_)
+
+
+@_jit
+def _turn(m: tuple[float, float, float, float, float, float, float, float, float],
+          d0: float, d1: float, d2: float) -> tuple[float, float, float]:
+    """The matrix ``m`` (row by row) times (d0, d1, d2), its products added as ``np.einsum``
+    adds them over three terms: (first + last) + middle."""
+    return ((m[0] * d0 + m[2] * d2) + m[1] * d1,
+            (m[3] * d0 + m[5] * d2) + m[4] * d1,
+            (m[6] * d0 + m[8] * d2) + m[7] * d1)
+
+
+@_jit
+def rotated_rows(rot: FloatArray, a: FloatArray, p: FloatArray, c: FloatArray,
+                 out: FloatArray) -> None:
+    """Each row's point ``p`` turned by the rotation vector ``rot`` about ``c``, which goes
+    to ``a``: out = a + R(rot) (p - c); all (R, 3)."""
+    for r in range(rot.shape[0]):
+        m = _rotvec_matrix(rot[r, 0], rot[r, 1], rot[r, 2])
+        t0, t1, t2 = _turn(m, p[r, 0] - c[r, 0], p[r, 1] - c[r, 1], p[r, 2] - c[r, 2])
+        out[r, 0] = a[r, 0] + t0
+        out[r, 1] = a[r, 1] + t1
+        out[r, 2] = a[r, 2] + t2
+
+
+@_jit
+def _smootherstep(u: float) -> float:
+    """:func:`freewalk.walking.smooth.smootherstep` of one value."""
+    return u * u * u * (10.0 + u * (6.0 * u - 15.0))
+
+
+@_jit
+def _unit(x: float) -> float:
+    """x clipped to [0, 1]."""
+    return min(max(x, 0.0), 1.0)
+
+
+@_jit
+def _softplus(x: float, width: float) -> float:
+    """:func:`freewalk.walking.smooth.softplus` of one value."""
+    return float(width * np.logaddexp(0.0, x / width))
+
+
+@_jit
+def _smooth_max(a: float, b: float, width: float) -> float:
+    """:func:`freewalk.walking.smooth.smooth_max` of one pair."""
+    d = a - b
+    return 0.5 * (a + b + math.sqrt(d * d + width * width))
+
+
+@_jit
+def _norm(x: float, y: float, z: float) -> float:
+    """The length of (x, y, z), its squares added as NumPy's ``norm`` adds them."""
+    return math.sqrt(x * x + y * y + z * z)
+
+
+PIVOT_SITES = (0, 2, 3)
+"""The support points a foot pivots about: heel, ball, extremity."""
+
+
+@_jit
+def pivot_rows(anchors: FloatArray, sites: FloatArray, heel_z: FloatArray,
+               sig_heel: FloatArray, sig_ext: FloatArray, level: FloatArray,
+               since: FloatArray, phase: FloatArray, heights: FloatArray,
+               reach_base: FloatArray, hip: FloatArray, ground_piv: FloatArray,
+               ground_anc: FloatArray, contact: BoolArray, last_contact: BoolArray,
+               last_swung: BoolArray, consts: FloatArray, weights: FloatArray,
+               at: FloatArray, above: FloatArray, swung: BoolArray) -> None:
+    """The pivot's shares and the point on the coach foot (:func:`freewalk.walking.plan._pivot`).
+
+    Per frame k, walker b and foot s: the heel's and the extremity's logistic shares
+    (``sig_heel``, ``sig_ext``, computed by NumPy), the heel held alone over the first
+    ``heel_hold`` s of a contact while the coach's heel is above ``level``, the hand-over to
+    the points ahead late in the support of a heel or ball out of its leg's reach
+    (``reach_base`` (2 feet, 2 points): the leg's and the point's lengths, times the
+    height); the foot has swung (a contact left since the walk began); how far the pivot
+    points stand above the floor or the landing's descent (``above``, a smooth maximum, to be
+    rounded by the caller). Frames in order per walker. ``consts``: heel_hold,
+    let_go_phase, let_go_phase_band, let_go, let_go_band, land_ease, swing_lift,
+    land_softness.
+
+    Layouts: ``anchors``, ``sites`` (F, B, 2, 4, 3); ``hip`` (F, B, 2, 3); ``ground_piv``,
+    ``ground_anc`` the floor under the coach's and the anchors' heel, ball and extremity (F,
+    B, 2, 3); ``heights`` (F, B); ``last_contact``, ``last_swung`` (B, 2) carried from the
+    chunk before; per foot (F, B, 2) the rest; out ``weights``, ``at``, ``above`` (F, B, 2,
+    3) and ``swung`` (F, B, 2)."""
+    heel_hold, lg_phase, lg_phase_band, let_go, let_go_band = (
+        consts[0], consts[1], consts[2], consts[3], consts[4])
+    land_ease, swing_lift, land_softness = consts[5], consts[6], consts[7]
+    frames, walkers = contact.shape[0], contact.shape[1]
+    for b in range(walkers):
+        for s in range(2):
+            acc = False
+            for k in range(frames):
+                before = last_contact[b, s] if k == 0 else contact[k - 1, b, s]
+                acc = acc or (before and not contact[k, b, s])
+                sw = last_swung[b, s] or acc
+                swung[k, b, s] = sw
+                w_heel = sig_heel[k, b, s]
+                w_ext = (1.0 - w_heel) * sig_ext[k, b, s]
+                on_heel = (1.0 - _smootherstep(_unit(since[k, b, s] / heel_hold))) * (
+                    1.0 if heel_z[k, b, s] > level[k, b, s] else 0.0)
+                w_ext = w_ext * (1.0 - on_heel)
+                w_heel = w_heel + (1.0 - w_heel) * on_heel
+                late = _smootherstep(_unit((phase[k, b, s] - lg_phase) / lg_phase_band))
+                h = heights[k, b]
+                i = 0
+                far = (anchors[k, b, s, i, 0] - hip[k, b, s, 0],
+                       anchors[k, b, s, i, 1] - hip[k, b, s, 1],
+                       anchors[k, b, s, i, 2] - hip[k, b, s, 2])
+                far0 = _norm(far[0], far[1], far[2]) / (reach_base[s, 0] * h)
+                i = 2
+                far = (anchors[k, b, s, i, 0] - hip[k, b, s, 0],
+                       anchors[k, b, s, i, 1] - hip[k, b, s, 1],
+                       anchors[k, b, s, i, 2] - hip[k, b, s, 2])
+                far1 = _norm(far[0], far[1], far[2]) / (reach_base[s, 1] * h)
+                keep0 = 1.0 - late * _smootherstep(_unit((far0 - let_go) / let_go_band))
+                keep1 = 1.0 - late * _smootherstep(_unit((far1 - let_go) / let_go_band))
+                w_ball = 1.0 - w_heel - w_ext
+                w_ball, w_heel = w_ball + w_heel * (1.0 - keep0), w_heel * keep0
+                w_ext, w_ball = w_ext + w_ball * (1.0 - keep1), w_ball * keep1
+                weights[k, b, s, 0] = w_heel
+                weights[k, b, s, 1] = w_ball
+                weights[k, b, s, 2] = w_ext
+                landed = _smootherstep(_unit(since[k, b, s] / land_ease))
+                down = (swing_lift if sw else 0.0) * (1.0 - landed)
+                width = land_softness * down / swing_lift
+                for j in range(3):
+                    p = PIVOT_SITES[j]
+                    gap = sites[k, b, s, p, 2] - ground_piv[k, b, s, j]
+                    raised = anchors[k, b, s, p, 2] - ground_anc[k, b, s, j]
+                    above[k, b, s, j] = _smooth_max(gap, down - raised, width)
+                for c in range(3):
+                    at[k, b, s, c] = (w_heel * sites[k, b, s, 0, c] + w_ball * sites[k, b, s, 2, c]
+                                      + w_ext * sites[k, b, s, 3, c])
+
+
+@_jit
+def held_rows(anchors: FloatArray, hover: FloatArray, weights: FloatArray, lift: bool,
+              held: FloatArray) -> None:
+    """Where each pivot is held (F, B, 2, 3): its anchors (heel, ball, extremity), raised by
+    ``hover`` (F, B, 2, 3) with ``lift``, weighted by the pivot's shares (F, B, 2, 3)."""
+    frames, walkers = weights.shape[0], weights.shape[1]
+    for k in range(frames):
+        for b in range(walkers):
+            for s in range(2):
+                for c in range(3):
+                    t = 0.0
+                    for j in range(3):
+                        v = anchors[k, b, s, PIVOT_SITES[j], c]
+                        if lift and c == 2:
+                            v = v + hover[k, b, s, j]
+                        t = weights[k, b, s, j] * v if j == 0 else t + weights[k, b, s, j] * v
+                    held[k, b, s, c] = t
+
+
+@_jit
+def turn_rows(turn: FloatArray, asin_tilt: FloatArray, lateral: FloatArray, held: FloatArray,
+              ankle: FloatArray, at: FloatArray, hip: FloatArray, weights: FloatArray,
+              anchors: FloatArray, to_flat: FloatArray, consts: FloatArray,
+              rot_s: FloatArray, ank0: FloatArray, up: FloatArray, beta: FloatArray) -> None:
+    """The foot on the floor turned to its anchored heading and the sole's slope, and the
+    turn towards flat its sunk pivot asks for, before its saturation
+    (:func:`freewalk.walking.plan._turn_and_flatten`).
+
+    Per frame k and walker b, both feet (the pelvis's expected rise is the mean of their
+    lifts): the rotation vector ``rot_s`` (the heading's ``turn`` about the vertical, the
+    tilt ``asin_tilt`` about ``lateral``), the ankle ``ank0`` of the foot so turned about its
+    pivot ``at`` held at ``held``, the pivot's lift ``up`` (its anchors' height less its
+    coach's), and the turn ``beta`` towards flat (bounded by ``to_flat``, the way to flat,
+    a rounded clamp). ``consts``: -FLATTEN, FLATTEN_RATE ** 2, FLATTEN_SOFTNESS,
+    FLATTEN_PELVIS, FLATTEN_CLAMP. Layouts: (F, B, 2, 3) vectors, (F, B, 2) per foot,
+    ``weights`` (F, B, 2, 3), ``anchors`` (F, B, 2, 4, 3)."""
+    neg_flatten, rate_sq, soft = consts[0], consts[1], consts[2]
+    pelvis, clamp = consts[3], consts[4]
+    frames, walkers = turn.shape[0], turn.shape[1]
+    for k in range(frames):
+        for b in range(walkers):
+            for s in range(2):
+                a = asin_tilt[k, b, s]
+                t = turn[k, b, s]
+                r0 = t * 0.0 - a * lateral[k, b, s, 0]
+                r1 = t * 0.0 - a * lateral[k, b, s, 1]
+                r2 = t * 1.0 - a * lateral[k, b, s, 2]
+                rot_s[k, b, s, 0] = r0
+                rot_s[k, b, s, 1] = r1
+                rot_s[k, b, s, 2] = r2
+                m = _rotvec_matrix(r0, r1, r2)
+                t0, t1, t2 = _turn(m, ankle[k, b, s, 0] - at[k, b, s, 0],
+                                   ankle[k, b, s, 1] - at[k, b, s, 1],
+                                   ankle[k, b, s, 2] - at[k, b, s, 2])
+                ank0[k, b, s, 0] = held[k, b, s, 0] + t0
+                ank0[k, b, s, 1] = held[k, b, s, 1] + t1
+                ank0[k, b, s, 2] = held[k, b, s, 2] + t2
+                w = weights[k, b, s]
+                up[k, b, s] = (w[0] * anchors[k, b, s, 0, 2] + w[1] * anchors[k, b, s, 2, 2]
+                               + w[2] * anchors[k, b, s, 3, 2]) - at[k, b, s, 2]
+            rise = pelvis * ((_softplus(up[k, b, 0], soft) + _softplus(up[k, b, 1], soft)) / 2.0)
+            for s in range(2):
+                lat0, lat1 = lateral[k, b, s, 0], lateral[k, b, s, 1]
+                rate_z = (lat0 * (ank0[k, b, s, 1] - held[k, b, s, 1])
+                          - lat1 * (ank0[k, b, s, 0] - held[k, b, s, 0]))
+                short = (_norm(ankle[k, b, s, 0] - hip[k, b, s, 0],
+                               ankle[k, b, s, 1] - hip[k, b, s, 1],
+                               ankle[k, b, s, 2] - hip[k, b, s, 2])
+                         - _norm(ank0[k, b, s, 0] - hip[k, b, s, 0],
+                                 ank0[k, b, s, 1] - hip[k, b, s, 1],
+                                 ank0[k, b, s, 2] - hip[k, b, s, 2]))
+                short = short - rise
+                u = up[k, b, s]
+                lift = _softplus(-_smooth_max(-u, -short, soft), soft)
+                heel = 1.0 - weights[k, b, s, 0]
+                want = neg_flatten * lift * rate_z / (rate_z * rate_z + rate_sq) * (heel * heel)
+                safe = want if abs(want) > 1e-9 else 1e-9
+                x = to_flat[k, b, s] / safe
+                beta[k, b, s] = want * (_softplus(x, clamp) - _softplus(x - 1.0, clamp))
