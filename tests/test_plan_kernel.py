@@ -20,7 +20,7 @@ from scipy.spatial.transform import Rotation
 from freewalk.checks import FloatArray
 from freewalk.model.floor import ramp_and_bumps
 from freewalk.model.rotations import rotvec_matrices
-from freewalk.walking import plan as P
+from freewalk.walking import plan as planner
 from freewalk.walking.clip import walk_clip
 from freewalk.walking.crowd import Crowd
 from freewalk.walking.schedule import parse_schedule
@@ -35,31 +35,31 @@ from freewalk.walking.smooth import (
 )
 
 
-def _chunks(monkeypatch: pytest.MonkeyPatch, **settings: Any) -> list[P.Chunk]:
+def _chunks(monkeypatch: pytest.MonkeyPatch, **settings: Any) -> list[planner.Chunk]:
     """The chunks the planner sees in a 3 s clip at 60 fps with ``settings``."""
-    seen: list[P.Chunk] = []
-    real = P._pivot
+    seen: list[planner.Chunk] = []
+    real = planner._pivot
 
-    def spy(ch: P.Chunk) -> P.Pivot:
+    def spy(ch: planner.Chunk) -> planner.Pivot:
         seen.append(ch)
         return real(ch)
 
-    monkeypatch.setattr(P, "_pivot", spy)
+    monkeypatch.setattr(planner, "_pivot", spy)
     walk_clip(3.0, 60, **settings)
     monkeypatch.undo()
     return seen
 
 
-def _crowd_chunks(monkeypatch: pytest.MonkeyPatch) -> list[P.Chunk]:
-    seen: list[P.Chunk] = []
-    real = P._pivot
+def _crowd_chunks(monkeypatch: pytest.MonkeyPatch) -> list[planner.Chunk]:
+    seen: list[planner.Chunk] = []
+    real = planner._pivot
 
-    def spy(ch: P.Chunk) -> P.Pivot:
+    def spy(ch: planner.Chunk) -> planner.Pivot:
         seen.append(ch)
         return real(ch)
 
     crowd = Crowd(7, vr=np.linspace(0.4, 2.4, 7), lane=np.arange(7) * 0.8, constraint=3)
-    monkeypatch.setattr(P, "_pivot", spy)
+    monkeypatch.setattr(planner, "_pivot", spy)
     for _ in range(90):
         crowd.step(1 / 60)
     monkeypatch.undo()
@@ -76,7 +76,7 @@ CASES: dict[str, dict[str, Any]] = {
 }
 
 
-def _reference_pivot(ch: P.Chunk) -> P.Pivot:
+def _reference_pivot(ch: planner.Chunk) -> planner.Pivot:
     """The pivot, one NumPy operation at a time (the planner's expressions before they were
     compiled)."""
     st, phase, since, geo = ch.st, ch.pred.cycle.phase, ch.sup.since, ch.geo
@@ -85,11 +85,11 @@ def _reference_pivot(ch: P.Chunk) -> P.Pivot:
     slope = sole[..., 2] / np.maximum(np.linalg.norm(sole, axis=-1), 1e-9)
     tilt = slope if ch.variant.tilt else np.zeros_like(slope)
     if uneven and ch.variant.tilt:
-        tilt = P._slope_tilt(slope, P._sole_pitch(ch.sites))
+        tilt = planner._slope_tilt(slope, planner._sole_pitch(ch.sites))
     untilted = slope - tilt
-    w_heel = sigmoid((st.foot_x[..., 2] - untilted) / P.PIVOT_BAND)
-    w_ext = (1.0 - w_heel) * sigmoid(-(st.toe_x[..., 2] - untilted) / P.PIVOT_BAND)
-    on_heel = (1.0 - smootherstep(np.clip(since / P.HEEL_HOLD, 0.0, 1.0))) * (
+    w_heel = sigmoid((st.foot_x[..., 2] - untilted) / planner.PIVOT_BAND)
+    w_ext = (1.0 - w_heel) * sigmoid(-(st.toe_x[..., 2] - untilted) / planner.PIVOT_BAND)
+    on_heel = (1.0 - smootherstep(np.clip(since / planner.HEEL_HOLD, 0.0, 1.0))) * (
         st.foot_x[..., 2] > (0.0 if uneven else untilted))
     w_ext = w_ext * (1.0 - on_heel)
     w_heel = w_heel + (1.0 - w_heel) * on_heel
@@ -97,9 +97,10 @@ def _reference_pivot(ch: P.Chunk) -> P.Pivot:
     leg = (np.linalg.norm(geo.knee, axis=-1) + np.linalg.norm(geo.ankle, axis=-1))[:, None]
     reach_p = (leg + np.linalg.norm(to_site, axis=-1)) * ch.pred.heights[..., None, None]
     far = np.linalg.norm(ch.anchors[..., [0, 2], :] - ch.hip[..., None, :], axis=-1) / reach_p
-    late = smootherstep(np.clip((phase - P.LET_GO_PHASE) / P.LET_GO_PHASE_BAND, 0.0, 1.0))
-    keep = 1.0 - late[..., None] * smootherstep(np.clip((far - P.LET_GO) / P.LET_GO_BAND,
-                                                        0.0, 1.0))
+    late = smootherstep(np.clip((phase - planner.LET_GO_PHASE) / planner.LET_GO_PHASE_BAND,
+                                0.0, 1.0))
+    keep = 1.0 - late[..., None] * smootherstep(
+        np.clip((far - planner.LET_GO) / planner.LET_GO_BAND, 0.0, 1.0))
     w_ball = 1.0 - w_heel - w_ext
     w_ball, w_heel = w_ball + w_heel * (1.0 - keep[..., 0]), w_heel * keep[..., 0]
     w_ext, w_ball = w_ext + w_ball * (1.0 - keep[..., 1]), w_ball * keep[..., 1]
@@ -110,13 +111,13 @@ def _reference_pivot(ch: P.Chunk) -> P.Pivot:
     held = anchors[..., [0, 2, 3], :].copy()
     prev_c = np.concatenate([state.contact[None], contact[:-1]], axis=0)
     swung = state.swung[None] | np.logical_or.accumulate(prev_c & ~contact, axis=0)
-    down = np.where(swung, P.SWING_LIFT, 0.0) * (1.0 - ch.landed)
+    down = np.where(swung, planner.SWING_LIFT, 0.0) * (1.0 - ch.landed)
     raised = anchors[..., [0, 2, 3], 2] - fl.height(anchors[..., [0, 2, 3], :])
     above = smooth_max(gap, down[..., None] - raised,
-                       P.LAND_SOFTNESS * down[..., None] / P.SWING_LIFT)
+                       planner.LAND_SOFTNESS * down[..., None] / planner.SWING_LIFT)
     if not ch.variant.phases:
-        held[..., 2] += smooth_ramp(above, P.PIVOT_HOVER)
-    return P.Pivot(weights=wp, tilt=tilt, untilted=untilted, at=np.sum(wp * piv, axis=-2),
+        held[..., 2] += smooth_ramp(above, planner.PIVOT_HOVER)
+    return planner.Pivot(weights=wp, tilt=tilt, untilted=untilted, at=np.sum(wp * piv, axis=-2),
                    held=np.sum(wp * held, axis=-2), swung=swung)
 
 
@@ -125,9 +126,9 @@ def _reference_rotated(rot: FloatArray, a: FloatArray, p: FloatArray, c: FloatAr
     return np.asarray(a + np.einsum("...ij,...j->...i", rotvec_matrices(rot), p - c))
 
 
-def _reference_turn(ch: P.Chunk, pv: P.Pivot) -> tuple[FloatArray, FloatArray]:
+def _reference_turn(ch: planner.Chunk, pv: planner.Pivot) -> tuple[FloatArray, FloatArray]:
     """The turn and flattening of a foot on the floor, one NumPy operation at a time."""
-    st, lateral = ch.st, P._lateral(ch.headings)
+    st, lateral = ch.st, planner._lateral(ch.headings)
     coach_heading = np.arctan2(st.foot_x[..., 1], st.foot_x[..., 0])
     turn = np.angle(np.exp(1j * (ch.headings - coach_heading)))
     rot_s = turn[..., None] * np.array([0.0, 0.0, 1.0]) - np.arcsin(
@@ -140,20 +141,20 @@ def _reference_turn(ch: P.Chunk, pv: P.Pivot) -> tuple[FloatArray, FloatArray]:
     rate_z = np.cross(lateral, ank0 - pv.held)[..., 2]
     short = np.linalg.norm(ch.ankle - ch.hip, axis=-1) - np.linalg.norm(ank0 - ch.hip, axis=-1)
     up = np.sum(pv.weights[..., 0] * ch.anchors[..., [0, 2, 3], 2], axis=-1) - pv.at[..., 2]
-    short = short - P.FLATTEN_PELVIS * np.mean(softplus(up, P.FLATTEN_SOFTNESS),
+    short = short - planner.FLATTEN_PELVIS * np.mean(softplus(up, planner.FLATTEN_SOFTNESS),
                                                axis=-1)[..., None]
-    lift = softplus(-smooth_max(-up, -short, P.FLATTEN_SOFTNESS), P.FLATTEN_SOFTNESS)
-    want = -P.FLATTEN * lift * rate_z / (rate_z * rate_z + P.FLATTEN_RATE ** 2) * (
+    lift = softplus(-smooth_max(-up, -short, planner.FLATTEN_SOFTNESS), planner.FLATTEN_SOFTNESS)
+    want = -planner.FLATTEN * lift * rate_z / (rate_z * rate_z + planner.FLATTEN_RATE ** 2) * (
         1.0 - pv.heel) ** 2
     safe = np.where(np.abs(want) > 1e-9, want, 1e-9)
-    beta = want * unit_clamp(to_flat / safe, P.FLATTEN_CLAMP)
-    beta = saturate(beta, np.full(beta.shape, P.FLATTEN_MAX)) * ch.landed * ch.contact
+    beta = want * unit_clamp(to_flat / safe, planner.FLATTEN_CLAMP)
+    beta = saturate(beta, np.full(beta.shape, planner.FLATTEN_MAX)) * ch.landed * ch.contact
     rot_s = rot_s + beta[..., None] * lateral
-    return rot_s + P._shank_follow(ch, ank0, up), up
+    return rot_s + planner._shank_follow(ch, ank0, up), up
 
 
-def _same_pivot(ch: P.Chunk) -> P.Pivot:
-    pv, ref = P._pivot(ch), _reference_pivot(ch)
+def _same_pivot(ch: planner.Chunk) -> planner.Pivot:
+    pv, ref = planner._pivot(ch), _reference_pivot(ch)
     for name in ("weights", "tilt", "untilted", "at", "held", "swung"):
         got, want = getattr(pv, name), getattr(ref, name)
         assert got.shape == want.shape, name
@@ -167,7 +168,7 @@ def test_pivot_and_turn_as_numpy(case: str, monkeypatch: pytest.MonkeyPatch) -> 
     assert chunks
     for ch in chunks:
         pv = _same_pivot(ch)
-        rot, up = P._turn_and_flatten(ch, pv)
+        rot, up = planner._turn_and_flatten(ch, pv)
         rot_ref, up_ref = _reference_turn(ch, pv)
         assert np.array_equal(rot, rot_ref)
         assert np.array_equal(up, up_ref)
@@ -177,14 +178,14 @@ def test_crowd_chunks_as_numpy(monkeypatch: pytest.MonkeyPatch) -> None:
     for ch in _crowd_chunks(monkeypatch):
         assert ch.contact.shape == (1, 7, 2)
         pv = _same_pivot(ch)
-        rot, up = P._turn_and_flatten(ch, pv)
+        rot, up = planner._turn_and_flatten(ch, pv)
         rot_ref, up_ref = _reference_turn(ch, pv)
         assert np.array_equal(rot, rot_ref) and np.array_equal(up, up_ref)
 
 
 def test_pivot_shares_and_swing(monkeypatch: pytest.MonkeyPatch) -> None:
     (ch, *_) = _chunks(monkeypatch, vr=parse_schedule(1.4), constraint=3)
-    pv = P._pivot(ch)
+    pv = planner._pivot(ch)
     w = pv.weights[..., 0]
     np.testing.assert_allclose(w.sum(axis=-1), 1.0, rtol=0, atol=1e-12)
     assert (w >= -1e-12).all() and (w <= 1.0 + 1e-12).all()
@@ -209,13 +210,13 @@ def test_rotated_as_scipy() -> None:
         100, axis=0)
     rot[:3] = 0.0
     a, p, c = (rng.normal(size=(300, 2, 3)) for _ in range(3))
-    got = P._rotated(rot, a, p, c)
+    got = planner._rotated(rot, a, p, c)
     assert np.array_equal(got, _reference_rotated(rot, a, p, c))
     want = a + Rotation.from_rotvec(rot.reshape(-1, 3)).apply((p - c).reshape(-1, 3)
                                                               ).reshape(p.shape)
     np.testing.assert_allclose(got, want, rtol=0, atol=1e-14)
     # (broadcast: one centre for every row; a quarter turn about z)
-    quarter = P._rotated(np.array([0.0, 0.0, np.pi / 2]), np.zeros((4, 3)),
+    quarter = planner._rotated(np.array([0.0, 0.0, np.pi / 2]), np.zeros((4, 3)),
                          np.eye(3)[[0, 1, 2, 0]], np.zeros(3))
     np.testing.assert_allclose(quarter, [[0, 1, 0], [-1, 0, 0], [0, 0, 1], [0, 1, 0]],
                                rtol=0, atol=1e-15)

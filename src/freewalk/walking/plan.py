@@ -236,20 +236,37 @@ gap is a jump of the clock, not a rate)."""
 
 
 def _clearance(pts: FloatArray, ground: FloatArray, clear: FloatArray) -> FloatArray:
-    """How far (...) to lift each foot (its points (..., 4, 3) over ``ground`` (..., 4)) so
+    """How far (...) to lift each foot (its points (..., P, 3) over ``ground`` (..., P)) so
     that its lowest point is ``clear`` (...) above the floor: a smooth maximum over the
-    points, then a softplus, so the lift varies smoothly and the foot keeps its shape."""
-    short = ground + clear[..., None] - pts[..., 2]
-    top = short.max(axis=-1)
-    soft = top + CLEAR_SOFTNESS * np.log(np.exp((short - top[..., None]) / CLEAR_SOFTNESS)
-                                         .sum(axis=-1))
-    return softplus(soft, CLEAR_SOFTNESS)
+    points (a log-sum-exp of their shortfalls, CLEAR_SOFTNESS wide), then a softplus, so the
+    lift varies smoothly and the foot keeps its shape. (Compiled:
+    :func:`freewalk.walking.plan_kernel.clearance_parts` and ``clearance_rows``; the
+    exponentials and the logarithm in NumPy.)"""
+    from freewalk.walking import plan_kernel  # numba loads on first use
+
+    shape, n = np.shape(ground)[:-1], np.shape(pts)[-2]
+    rows = int(np.prod(shape, dtype=np.int64))
+    scaled, top, out = np.empty((rows, n)), np.empty(rows), np.empty(rows)
+    plan_kernel.clearance_parts(
+        np.ascontiguousarray(np.broadcast_to(pts, (*shape, n, 3))).reshape(rows, n, 3),
+        np.ascontiguousarray(ground).reshape(rows, n),
+        np.ascontiguousarray(np.broadcast_to(clear, shape), dtype=np.float64).reshape(rows),
+        CLEAR_SOFTNESS, scaled, top)
+    log_sum = np.log(np.exp(scaled).sum(axis=-1))
+    plan_kernel.clearance_rows(top, log_sum, CLEAR_SOFTNESS, out)
+    return out.reshape(shape)
 
 
 def _sole_pitch(sites: FloatArray) -> FloatArray:
-    """The sine of the rise of a foot's sole line, heel to extremity (its points (..., 4, 3))."""
-    sole = sites[..., 3, :] - sites[..., 0, :]
-    return np.asarray(sole[..., 2] / np.maximum(np.linalg.norm(sole, axis=-1), 1e-9))
+    """The sine of the rise of a foot's sole line, heel to extremity (its points (..., 4, 3);
+    compiled: :func:`freewalk.walking.plan_kernel.sole_pitch_rows`)."""
+    from freewalk.walking import plan_kernel  # numba loads on first use
+
+    shape = np.shape(sites)[:-2]
+    out = np.empty(shape)
+    plan_kernel.sole_pitch_rows(np.ascontiguousarray(sites, dtype=np.float64).reshape(-1, 4, 3),
+                                out.reshape(-1))
+    return out
 
 
 def _slope_tilt(slope: FloatArray, pitch: FloatArray) -> FloatArray:
@@ -473,8 +490,7 @@ def _pivot_weights(ch: Chunk) -> tuple[FloatArray, FloatArray, FloatArray, Float
     with the height above which the coach's heel lands on it (:func:`_pivot`), the tilt and
     the untilted slope."""
     st, uneven = ch.st, ch.variant.uneven
-    sole = ch.anchors[..., 3, :] - ch.anchors[..., 0, :]
-    slope = sole[..., 2] / np.maximum(np.linalg.norm(sole, axis=-1), 1e-9)
+    slope = _sole_pitch(ch.anchors)
     tilt = slope if ch.variant.tilt else np.zeros_like(slope)
     if uneven and ch.variant.tilt:
         # (on a height field, a heel striking a rise keeps its coach's pitch: see
@@ -515,8 +531,7 @@ def _pivot(ch: Chunk) -> Pivot:
     reach_base = np.ascontiguousarray(leg + np.linalg.norm(to_site, axis=-1), dtype=np.float64)
     # (measured from the floor: on a height field an anchor may stand above it, where the
     # rigid sole rests on other points)
-    ground_piv = fl.height(ch.sites[..., [0, 2, 3], :])
-    ground_anc = fl.height(anchors[..., [0, 2, 3], :])
+    ground_sites, ground_anc = fl.height(ch.sites), fl.height(anchors)
     consts = np.array([HEEL_HOLD, LET_GO_PHASE, LET_GO_PHASE_BAND, LET_GO, LET_GO_BAND,
                        LAND_EASE, SWING_LIFT, LAND_SOFTNESS])
     weights = np.empty((*foot, 3))
@@ -528,8 +543,8 @@ def _pivot(ch: Chunk) -> Pivot:
         _rows(w_heel, c), _rows(w_ext, c), _rows(level, c), _rows(ch.sup.since, c),
         _rows(ch.pred.cycle.phase, c),
         np.ascontiguousarray(_rows(ch.pred.heights[..., None], c)[..., 0]),
-        reach_base, _rows(ch.hip, c, (3,)), _rows(ground_piv, c, (3,)),
-        _rows(ground_anc, c, (3,)), _rows(contact, c),
+        reach_base, _rows(ch.st.pivots, c, (7, 3)), _rows(ground_sites, c, (4,)),
+        _rows(ground_anc, c, (4,)), _rows(contact, c),
         _rows(state.contact[None], (1, *c[1:]))[0], _rows(state.swung[None], (1, *c[1:]))[0],
         consts, weights, at, above, swung)
     # (a mandatory support range puts the foot on the floor at once, in every frame)
@@ -579,28 +594,29 @@ def _turn_and_flatten(ch: Chunk, pv: Pivot) -> tuple[FloatArray, FloatArray]:
 
     st, lateral = ch.st, _lateral(ch.headings)
     coach_heading = np.arctan2(st.foot_x[..., 1], st.foot_x[..., 0])
-    turn = np.angle(np.exp(1j * (ch.headings - coach_heading)))
-    coach_sole = ch.sites[..., 3, :] - ch.sites[..., 0, :]
-    to_flat = np.arcsin(np.clip(coach_sole[..., 2] / np.maximum(
-        np.linalg.norm(coach_sole, axis=-1), 1e-9), -1.0, 1.0)) - np.arcsin(
-        np.clip(pv.untilted, -1.0, 1.0))
+    d = ch.headings - coach_heading
+    turn = np.arctan2(np.sin(d), np.cos(d))  # (the angle of exp(i d): the same bits)
+    to_flat = (np.arcsin(np.clip(_sole_pitch(ch.sites), -1.0, 1.0))
+               - np.arcsin(np.clip(pv.untilted, -1.0, 1.0)))
     shape = ch.contact.shape
     foot = (shape[0], int(np.prod(shape[1:-1], dtype=np.int64)), 2)
     consts = np.array([-FLATTEN, FLATTEN_RATE ** 2, FLATTEN_SOFTNESS, FLATTEN_PELVIS,
-                       FLATTEN_CLAMP])
+                       FLATTEN_CLAMP, FLATTEN_MAX])
     rot_s, ank0 = np.empty((*foot, 3)), np.empty((*foot, 3))
-    up, want = np.empty(foot), np.empty(foot)
+    up, beta, bend = np.empty(foot), np.empty(foot), np.empty(foot)
+    lat = _rows(lateral, shape, (3,))
     plan_kernel.turn_rows(
-        _rows(turn, shape), _rows(np.arcsin(np.clip(pv.tilt, -1.0, 1.0)), shape),
-        _rows(lateral, shape, (3,)), _rows(pv.held, shape, (3,)), _rows(ch.ankle, shape, (3,)),
-        _rows(pv.at, shape, (3,)), _rows(ch.hip, shape, (3,)),
+        _rows(turn, shape), _rows(np.arcsin(np.clip(pv.tilt, -1.0, 1.0)), shape), lat,
+        _rows(pv.held, shape, (3,)), _rows(st.pivots, shape, (7, 3)), _rows(pv.at, shape, (3,)),
         _rows(pv.weights[..., 0], shape, (3,)), _rows(ch.anchors, shape, (4, 3)),
-        _rows(to_flat, shape), consts, rot_s, ank0, up, want)
-    rot_s, ank0 = rot_s.reshape(*shape, 3), ank0.reshape(*shape, 3)
-    up, want = up.reshape(shape), want.reshape(shape)
-    beta = saturate(want, np.full(want.shape, FLATTEN_MAX)) * ch.landed * ch.contact
-    rot_s = rot_s + beta[..., None] * lateral
-    return rot_s + _shank_follow(ch, ank0, up), up
+        _rows(to_flat, shape), consts, rot_s, ank0, up, beta, bend)
+    # (saturated at FLATTEN_MAX and eased in over LAND_EASE of a contact, as the landed foot
+    # comes down)
+    plan_kernel.flatten_rows(beta, np.tanh(bend), _rows(ch.sup.since, shape),
+                             _rows(ch.contact, shape), lat, np.array([FLATTEN_MAX, LAND_EASE]),
+                             rot_s)
+    ank0, up = ank0.reshape(*shape, 3), up.reshape(shape)
+    return rot_s.reshape(*shape, 3) + _shank_follow(ch, ank0, up), up
 
 
 def _shank_follow(ch: Chunk, ank0: FloatArray, up: FloatArray) -> FloatArray:

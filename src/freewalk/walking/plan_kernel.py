@@ -123,7 +123,7 @@ PIVOT_SITES = (0, 2, 3)
 def pivot_rows(anchors: FloatArray, sites: FloatArray, heel_z: FloatArray,
                sig_heel: FloatArray, sig_ext: FloatArray, level: FloatArray,
                since: FloatArray, phase: FloatArray, heights: FloatArray,
-               reach_base: FloatArray, hip: FloatArray, ground_piv: FloatArray,
+               reach_base: FloatArray, pivots: FloatArray, ground_sites: FloatArray,
                ground_anc: FloatArray, contact: BoolArray, last_contact: BoolArray,
                last_swung: BoolArray, consts: FloatArray, weights: FloatArray,
                at: FloatArray, above: FloatArray, swung: BoolArray) -> None:
@@ -140,11 +140,12 @@ def pivot_rows(anchors: FloatArray, sites: FloatArray, heel_z: FloatArray,
     let_go_phase, let_go_phase_band, let_go, let_go_band, land_ease, swing_lift,
     land_softness.
 
-    Layouts: ``anchors``, ``sites`` (F, B, 2, 4, 3); ``hip`` (F, B, 2, 3); ``ground_piv``,
-    ``ground_anc`` the floor under the coach's and the anchors' heel, ball and extremity (F,
-    B, 2, 3); ``heights`` (F, B); ``last_contact``, ``last_swung`` (B, 2) carried from the
-    chunk before; per foot (F, B, 2) the rest; out ``weights``, ``at``, ``above`` (F, B, 2,
-    3) and ``swung`` (F, B, 2)."""
+    Layouts: ``anchors``, ``sites`` (F, B, 2, 4, 3); ``pivots`` the coach legs' joints (F,
+    B, 2, 7, 3), the hip first; ``ground_sites``, ``ground_anc`` the floor under the coach's
+    and the anchors' points (F, B, 2, 4); ``heights`` (F, B); ``last_contact``,
+    ``last_swung`` (B, 2) carried from the chunk before; per foot (F, B, 2) the rest; out
+    ``weights``, ``at``, ``above`` (heel, ball, extremity: F, B, 2, 3) and ``swung`` (F, B,
+    2)."""
     heel_hold, lg_phase, lg_phase_band, let_go, let_go_band = (
         consts[0], consts[1], consts[2], consts[3], consts[4])
     land_ease, swing_lift, land_softness = consts[5], consts[6], consts[7]
@@ -166,14 +167,14 @@ def pivot_rows(anchors: FloatArray, sites: FloatArray, heel_z: FloatArray,
                 late = _smootherstep(_unit((phase[k, b, s] - lg_phase) / lg_phase_band))
                 h = heights[k, b]
                 i = 0
-                far = (anchors[k, b, s, i, 0] - hip[k, b, s, 0],
-                       anchors[k, b, s, i, 1] - hip[k, b, s, 1],
-                       anchors[k, b, s, i, 2] - hip[k, b, s, 2])
+                far = (anchors[k, b, s, i, 0] - pivots[k, b, s, 0, 0],
+                       anchors[k, b, s, i, 1] - pivots[k, b, s, 0, 1],
+                       anchors[k, b, s, i, 2] - pivots[k, b, s, 0, 2])
                 far0 = _norm(far[0], far[1], far[2]) / (reach_base[s, 0] * h)
                 i = 2
-                far = (anchors[k, b, s, i, 0] - hip[k, b, s, 0],
-                       anchors[k, b, s, i, 1] - hip[k, b, s, 1],
-                       anchors[k, b, s, i, 2] - hip[k, b, s, 2])
+                far = (anchors[k, b, s, i, 0] - pivots[k, b, s, 0, 0],
+                       anchors[k, b, s, i, 1] - pivots[k, b, s, 0, 1],
+                       anchors[k, b, s, i, 2] - pivots[k, b, s, 0, 2])
                 far1 = _norm(far[0], far[1], far[2]) / (reach_base[s, 1] * h)
                 keep0 = 1.0 - late * _smootherstep(_unit((far0 - let_go) / let_go_band))
                 keep1 = 1.0 - late * _smootherstep(_unit((far1 - let_go) / let_go_band))
@@ -188,8 +189,8 @@ def pivot_rows(anchors: FloatArray, sites: FloatArray, heel_z: FloatArray,
                 width = land_softness * down / swing_lift
                 for j in range(3):
                     p = PIVOT_SITES[j]
-                    gap = sites[k, b, s, p, 2] - ground_piv[k, b, s, j]
-                    raised = anchors[k, b, s, p, 2] - ground_anc[k, b, s, j]
+                    gap = sites[k, b, s, p, 2] - ground_sites[k, b, s, p]
+                    raised = anchors[k, b, s, p, 2] - ground_anc[k, b, s, p]
                     above[k, b, s, j] = _smooth_max(gap, down - raised, width)
                 for c in range(3):
                     at[k, b, s, c] = (w_heel * sites[k, b, s, 0, c] + w_ball * sites[k, b, s, 2, c]
@@ -217,9 +218,9 @@ def held_rows(anchors: FloatArray, hover: FloatArray, weights: FloatArray, lift:
 
 @_jit
 def turn_rows(turn: FloatArray, asin_tilt: FloatArray, lateral: FloatArray, held: FloatArray,
-              ankle: FloatArray, at: FloatArray, hip: FloatArray, weights: FloatArray,
-              anchors: FloatArray, to_flat: FloatArray, consts: FloatArray,
-              rot_s: FloatArray, ank0: FloatArray, up: FloatArray, beta: FloatArray) -> None:
+              pivots: FloatArray, at: FloatArray, weights: FloatArray, anchors: FloatArray,
+              to_flat: FloatArray, consts: FloatArray, rot_s: FloatArray, ank0: FloatArray,
+              up: FloatArray, beta: FloatArray, bend: FloatArray) -> None:
     """The foot on the floor turned to its anchored heading and the sole's slope, and the
     turn towards flat its sunk pivot asks for, before its saturation
     (:func:`freewalk.walking.plan._turn_and_flatten`).
@@ -228,12 +229,16 @@ def turn_rows(turn: FloatArray, asin_tilt: FloatArray, lateral: FloatArray, held
     lifts): the rotation vector ``rot_s`` (the heading's ``turn`` about the vertical, the
     tilt ``asin_tilt`` about ``lateral``), the ankle ``ank0`` of the foot so turned about its
     pivot ``at`` held at ``held``, the pivot's lift ``up`` (its anchors' height less its
-    coach's), and the turn ``beta`` towards flat (bounded by ``to_flat``, the way to flat,
-    a rounded clamp). ``consts``: -FLATTEN, FLATTEN_RATE ** 2, FLATTEN_SOFTNESS,
-    FLATTEN_PELVIS, FLATTEN_CLAMP. Layouts: (F, B, 2, 3) vectors, (F, B, 2) per foot,
-    ``weights`` (F, B, 2, 3), ``anchors`` (F, B, 2, 4, 3)."""
+    coach's), the turn ``beta`` towards flat (bounded by ``to_flat``, the way to flat, a
+    rounded clamp), and ``bend``, the argument of the hyperbolic tangent that saturates it
+    (:func:`freewalk.walking.smooth.saturate`; the caller takes it, then :func:`flatten_rows`).
+    ``consts``: -FLATTEN, FLATTEN_RATE ** 2, FLATTEN_SOFTNESS, FLATTEN_PELVIS, FLATTEN_CLAMP,
+    FLATTEN_MAX. Layouts: (F, B, 2, 3) vectors, (F, B, 2) per foot, ``pivots`` the coach legs'
+    joints (F, B, 2, 7, 3: hip first, ankle fifth), ``weights`` (F, B, 2, 3), ``anchors``
+    (F, B, 2, 4, 3)."""
     neg_flatten, rate_sq, soft = consts[0], consts[1], consts[2]
-    pelvis, clamp = consts[3], consts[4]
+    pelvis, clamp, limit = consts[3], consts[4], consts[5]
+    knee = 0.9 * limit
     frames, walkers = turn.shape[0], turn.shape[1]
     for k in range(frames):
         for b in range(walkers):
@@ -247,9 +252,9 @@ def turn_rows(turn: FloatArray, asin_tilt: FloatArray, lateral: FloatArray, held
                 rot_s[k, b, s, 1] = r1
                 rot_s[k, b, s, 2] = r2
                 m = _rotvec_matrix(r0, r1, r2)
-                t0, t1, t2 = _turn(m, ankle[k, b, s, 0] - at[k, b, s, 0],
-                                   ankle[k, b, s, 1] - at[k, b, s, 1],
-                                   ankle[k, b, s, 2] - at[k, b, s, 2])
+                t0, t1, t2 = _turn(m, pivots[k, b, s, 4, 0] - at[k, b, s, 0],
+                                   pivots[k, b, s, 4, 1] - at[k, b, s, 1],
+                                   pivots[k, b, s, 4, 2] - at[k, b, s, 2])
                 ank0[k, b, s, 0] = held[k, b, s, 0] + t0
                 ank0[k, b, s, 1] = held[k, b, s, 1] + t1
                 ank0[k, b, s, 2] = held[k, b, s, 2] + t2
@@ -261,12 +266,11 @@ def turn_rows(turn: FloatArray, asin_tilt: FloatArray, lateral: FloatArray, held
                 lat0, lat1 = lateral[k, b, s, 0], lateral[k, b, s, 1]
                 rate_z = (lat0 * (ank0[k, b, s, 1] - held[k, b, s, 1])
                           - lat1 * (ank0[k, b, s, 0] - held[k, b, s, 0]))
-                short = (_norm(ankle[k, b, s, 0] - hip[k, b, s, 0],
-                               ankle[k, b, s, 1] - hip[k, b, s, 1],
-                               ankle[k, b, s, 2] - hip[k, b, s, 2])
-                         - _norm(ank0[k, b, s, 0] - hip[k, b, s, 0],
-                                 ank0[k, b, s, 1] - hip[k, b, s, 1],
-                                 ank0[k, b, s, 2] - hip[k, b, s, 2]))
+                hp = pivots[k, b, s, 0]
+                short = (_norm(pivots[k, b, s, 4, 0] - hp[0], pivots[k, b, s, 4, 1] - hp[1],
+                               pivots[k, b, s, 4, 2] - hp[2])
+                         - _norm(ank0[k, b, s, 0] - hp[0], ank0[k, b, s, 1] - hp[1],
+                                 ank0[k, b, s, 2] - hp[2]))
                 short = short - rise
                 u = up[k, b, s]
                 lift = _softplus(-_smooth_max(-u, -short, soft), soft)
@@ -274,4 +278,67 @@ def turn_rows(turn: FloatArray, asin_tilt: FloatArray, lateral: FloatArray, held
                 want = neg_flatten * lift * rate_z / (rate_z * rate_z + rate_sq) * (heel * heel)
                 safe = want if abs(want) > 1e-9 else 1e-9
                 x = to_flat[k, b, s] / safe
-                beta[k, b, s] = want * (_softplus(x, clamp) - _softplus(x - 1.0, clamp))
+                v = want * (_softplus(x, clamp) - _softplus(x - 1.0, clamp))
+                beta[k, b, s] = v
+                bend[k, b, s] = max(abs(v) - knee, 0.0) / (limit - knee)
+
+
+@_jit
+def flatten_rows(beta: FloatArray, bent: FloatArray, since: FloatArray, contact: BoolArray,
+                 lateral: FloatArray, consts: FloatArray, rot_s: FloatArray) -> None:
+    """The turn towards flat saturated (``bent``: the hyperbolic tangent of
+    :func:`turn_rows`'s ``bend``), eased in over LAND_EASE of a contact and added to the
+    rotation vectors ``rot_s`` about ``lateral``. ``consts``: FLATTEN_MAX, LAND_EASE.
+    Layouts: (F, B, 2) per foot, (F, B, 2, 3) vectors."""
+    limit, land_ease = consts[0], consts[1]
+    knee = 0.9 * limit
+    frames, walkers = beta.shape[0], beta.shape[1]
+    for k in range(frames):
+        for b in range(walkers):
+            for s in range(2):
+                x = beta[k, b, s]
+                over = abs(x) - knee
+                bent_x = knee + (limit - knee) * bent[k, b, s]
+                sat = (bent_x if x > 0.0 else -bent_x) if over > 0.0 else x
+                landed = _smootherstep(_unit(since[k, b, s] / land_ease))
+                v = sat * landed * (1.0 if contact[k, b, s] else 0.0)
+                for c in range(3):
+                    rot_s[k, b, s, c] = rot_s[k, b, s, c] + v * lateral[k, b, s, c]
+
+
+@_jit
+def sole_pitch_rows(points: FloatArray, out: FloatArray) -> None:
+    """The sine of the rise of each foot's sole line, heel to extremity (its points (R, 4,
+    3)): out (R,)."""
+    for r in range(points.shape[0]):
+        d0 = points[r, 3, 0] - points[r, 0, 0]
+        d1 = points[r, 3, 1] - points[r, 0, 1]
+        d2 = points[r, 3, 2] - points[r, 0, 2]
+        out[r] = d2 / max(_norm(d0, d1, d2), 1e-9)
+
+
+@_jit
+def clearance_parts(points: FloatArray, ground: FloatArray, clear: FloatArray, width: float,
+                    scaled: FloatArray, top: FloatArray) -> None:
+    """The first half of :func:`freewalk.walking.plan._clearance`: how far each of a foot's
+    P points (R, P, 3) is short of ``clear`` (R,) above the floor (``ground`` (R, P)), the
+    largest shortfall ``top`` (R,), and each shortfall less it over ``width``, ``scaled``
+    (R, P), whose exponentials the caller takes (NumPy's, as the planner's expression did)."""
+    n = points.shape[1]
+    for r in range(points.shape[0]):
+        t = 0.0
+        for i in range(n):
+            short = ground[r, i] + clear[r] - points[r, i, 2]
+            scaled[r, i] = short
+            t = short if i == 0 else max(t, short)
+        top[r] = t
+        for i in range(n):
+            scaled[r, i] = (scaled[r, i] - t) / width
+
+
+@_jit
+def clearance_rows(top: FloatArray, log_sum: FloatArray, width: float, out: FloatArray) -> None:
+    """The second half: the smooth maximum of the shortfalls (``top`` plus ``width`` times
+    ``log_sum``, the logarithm of the sum of the exponentials), then its softplus: out (R,)."""
+    for r in range(top.shape[0]):
+        out[r] = _softplus(top[r] + width * log_sum[r], width)
