@@ -289,13 +289,12 @@ def _approach(sites: FloatArray, ball: FloatArray, foot_x: FloatArray,
     heading = heading_of(foot_x)
     laid = anchor_layout(np.zeros(heading.shape, dtype=np.intp), sites[..., 0, :], heading,
                           h[..., None], fl)
-    sole = laid[..., 3, :] - laid[..., 0, :]
-    slope = sole[..., 2] / np.maximum(np.linalg.norm(sole, axis=-1), 1e-9)
+    slope = _sole_pitch(laid)
     whole = np.clip(np.mod(phase - r_phase, 1.0) / np.maximum(LAND_PHASE - r_phase, 0.05),
                     0.0, 1.0)
     ease = np.where(r_phase < 0.0, 0.0,
                     smootherstep(np.clip((whole - 1.0 + APPROACH) / APPROACH, 0.0, 1.0)))
-    lateral = np.stack([-np.sin(heading), np.cos(heading), np.zeros_like(heading)], -1)
+    lateral = _lateral(heading)
     tilt = _slope_tilt(slope, _sole_pitch(sites))
     rot = -(ease * np.arcsin(np.clip(tilt, -1.0, 1.0)))[..., None] * lateral
     arm = sites[..., 0, :] - ball
@@ -341,7 +340,7 @@ def _rest_rigid(sites: FloatArray, ball: FloatArray, pivot: FloatArray, d_s: Flo
     from scipy.spatial.transform import Rotation
 
     fwd = np.stack([np.cos(headings), np.sin(headings)], axis=-1)
-    lateral = np.stack([-np.sin(headings), np.cos(headings), np.zeros_like(headings)], -1)
+    lateral = _lateral(headings)
     on = contact.astype(np.float64)
     for _ in range(2):
         rs = rotvec_matrices(rot_s)
@@ -560,8 +559,14 @@ def _pivot(ch: Chunk) -> Pivot:
 
 
 def _lateral(headings: FloatArray) -> FloatArray:
-    """(..., 3) the horizontal axis across a foot at ``headings``, pointing left."""
-    return np.stack([-np.sin(headings), np.cos(headings), np.zeros_like(headings)], -1)
+    """(..., 3) the horizontal axis across a foot at ``headings``, pointing left (compiled:
+    :func:`freewalk.walking.plan_kernel.lateral_rows`)."""
+    from freewalk.walking import plan_kernel  # numba loads on first use
+
+    h = np.asarray(headings, dtype=np.float64)
+    out = np.empty((*h.shape, 3))
+    plan_kernel.lateral_rows(np.ascontiguousarray(h).reshape(-1), out.reshape(-1, 3))
+    return out
 
 
 def _rotated(rot: FloatArray, a: FloatArray, p: FloatArray, c: FloatArray) -> FloatArray:

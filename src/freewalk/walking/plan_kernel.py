@@ -342,3 +342,13 @@ def clearance_rows(top: FloatArray, log_sum: FloatArray, width: float, out: Floa
     ``log_sum``, the logarithm of the sum of the exponentials), then its softplus: out (R,)."""
     for r in range(top.shape[0]):
         out[r] = _softplus(top[r] + width * log_sum[r], width)
+
+
+@_jit
+def lateral_rows(headings: FloatArray, out: FloatArray) -> None:
+    """The horizontal axis across a foot at each of ``headings`` (R,), pointing left: out
+    (R, 3)."""
+    for r in range(headings.shape[0]):
+        out[r, 0] = -math.sin(headings[r])
+        out[r, 1] = math.cos(headings[r])
+        out[r, 2] = 0.0
