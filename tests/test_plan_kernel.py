@@ -220,3 +220,47 @@ def test_rotated_as_scipy() -> None:
                          np.eye(3)[[0, 1, 2, 0]], np.zeros(3))
     np.testing.assert_allclose(quarter, [[0, 1, 0], [-1, 0, 0], [0, 0, 1], [0, 1, 0]],
                                rtol=0, atol=1e-15)
+
+
+def _reference_rest_fix(x: FloatArray, deficit: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """The rest fix's Newton iterations, one NumPy operation at a time."""
+    lam = np.zeros(deficit.shape[:-1])
+    th = np.zeros(deficit.shape[:-1])
+    w = planner.REST_SOFTNESS
+    for _ in range(int(planner.REST_NEWTON)):
+        r = deficit - lam[..., None] - th[..., None] * x
+        sp = softplus(r, w)
+        d1 = sigmoid(r / w)
+        d2 = d1 * (1.0 - d1) / w
+        k = planner.REST_STIFFNESS * (d1 * d1 + sp * d2)
+        g_l = lam - planner.REST_STIFFNESS * np.sum(sp * d1, axis=-1)
+        g_t = planner.REST_LEVER ** 2 * th - planner.REST_STIFFNESS * np.sum(sp * d1 * x, axis=-1)
+        h_ll = 1.0 + np.sum(k, axis=-1)
+        h_lt = np.sum(k * x, axis=-1)
+        h_tt = planner.REST_LEVER ** 2 + np.sum(k * x * x, axis=-1)
+        det = h_ll * h_tt - h_lt * h_lt
+        lam = lam - (h_tt * g_l - h_lt * g_t) / det
+        th = th - (h_ll * g_t - h_lt * g_l) / det
+    return lam, th
+
+
+def test_rest_fix_as_numpy_and_its_aim() -> None:
+    rng = np.random.default_rng(6)
+    # (a foot's four points from 5 cm behind its pivot to 20 cm ahead, from 1 cm under the
+    # floor to 1 cm above it; rows of frames and feet)
+    x = np.sort(rng.uniform(-0.05, 0.2, size=(400, 2, 4)), axis=-1)
+    deficit = rng.uniform(-0.01, 0.01, size=(400, 2, 4))
+    lam, th = planner._rest_fix(x, deficit)
+    lam_ref, th_ref = _reference_rest_fix(x, deficit)
+    assert lam.shape == th.shape == (400, 2)
+    assert np.array_equal(lam, lam_ref) and np.array_equal(th, th_ref)
+    # (its aim: every point ends at most a few hundredths of a millimetre under the floor;
+    # a foot with every point 5 mm or more above it is not moved)
+    left = deficit - lam[..., None] - th[..., None] * x
+    assert left.max() < 1e-4
+    above = planner._rest_fix(x, -0.005 - np.abs(deficit))
+    np.testing.assert_allclose(above, 0.0, rtol=0, atol=1e-12)
+    # (one point 10 mm under, at the pivot: lifted by it (within 0.1 mm), hardly turned)
+    one = np.array([[0.0, 0.05, 0.1, 0.15]]), np.array([[0.01, -0.02, -0.02, -0.02]])
+    lam_1, th_1 = planner._rest_fix(*one)
+    assert abs(lam_1[0] - 0.01) < 1e-4 and abs(th_1[0]) < 0.01

@@ -307,25 +307,22 @@ def _rest_fix(x: FloatArray, deficit: FloatArray) -> tuple[FloatArray, FloatArra
     signed distances ``x`` ahead of its pivot, so that each rises by L + theta x to cover
     its ``deficit`` (how far it is under the floor): min L^2 + (REST_LEVER
     theta)^2, the constraints by a stiff penalty on a softplus of their violation (so the fix
-    varies smoothly as points come and go), by Newton's method (the problem is convex)."""
-    lam = np.zeros(deficit.shape[:-1])
-    th = np.zeros(deficit.shape[:-1])
-    w = REST_SOFTNESS
+    varies smoothly as points come and go), by Newton's method (the problem is convex).
+    (Compiled: :func:`freewalk.walking.plan_kernel.rest_step`; the logistic's hyperbolic
+    tangent in NumPy.)"""
+    from freewalk.walking import plan_kernel  # numba loads on first use
+
+    shape, n = deficit.shape[:-1], deficit.shape[-1]
+    rows = int(np.prod(shape, dtype=np.int64))
+    xs = np.ascontiguousarray(np.broadcast_to(x, deficit.shape), dtype=np.float64).reshape(rows, n)
+    ds = np.ascontiguousarray(deficit, dtype=np.float64).reshape(rows, n)
+    lam, th = np.zeros(rows), np.zeros(rows)
+    r, arg = np.empty((rows, n)), np.empty((rows, n))
+    consts = np.array([REST_SOFTNESS, REST_STIFFNESS, REST_LEVER ** 2])
+    plan_kernel.rest_step(xs, ds, r, r, True, consts, lam, th, arg)
     for _ in range(int(REST_NEWTON)):
-        r = deficit - lam[..., None] - th[..., None] * x
-        sp = softplus(r, w)
-        d1 = sigmoid(r / w)
-        d2 = d1 * (1.0 - d1) / w
-        k = REST_STIFFNESS * (d1 * d1 + sp * d2)
-        g_l = lam - REST_STIFFNESS * np.sum(sp * d1, axis=-1)
-        g_t = REST_LEVER ** 2 * th - REST_STIFFNESS * np.sum(sp * d1 * x, axis=-1)
-        h_ll = 1.0 + np.sum(k, axis=-1)
-        h_lt = np.sum(k * x, axis=-1)
-        h_tt = REST_LEVER ** 2 + np.sum(k * x * x, axis=-1)
-        det = h_ll * h_tt - h_lt * h_lt
-        lam = lam - (h_tt * g_l - h_lt * g_t) / det
-        th = th - (h_ll * g_t - h_lt * g_l) / det
-    return lam, th
+        plan_kernel.rest_step(xs, ds, r, np.tanh(arg), False, consts, lam, th, arg)
+    return lam.reshape(shape), th.reshape(shape)
 
 
 def _rest_rigid(sites: FloatArray, ball: FloatArray, pivot: FloatArray, d_s: FloatArray,
@@ -343,20 +340,19 @@ def _rest_rigid(sites: FloatArray, ball: FloatArray, pivot: FloatArray, d_s: Flo
     lateral = _lateral(headings)
     on = contact.astype(np.float64)
     for _ in range(2):
-        rs = rotvec_matrices(rot_s)
-        pts = (ball + d_s)[..., None, :] + np.einsum("...ij,...kj->...ki", rs,
-                                                      sites - ball[..., None, :])
-        piv = ball + d_s + np.einsum("...ij,...j->...i", rs, pivot - ball)
+        pts = _rotated(rot_s[..., None, :], (ball + d_s)[..., None, :], sites,
+                       ball[..., None, :])
+        piv = _rotated(rot_s, ball + d_s, pivot, ball)
         x = np.sum((pts - piv[..., None, :])[..., :2] * fwd[..., None, :], axis=-1)
         deficit = fl.height(pts) - pts[..., 2]
         lam, th = _rest_fix(x, deficit)
         lam, th = lam * on, th * on
 
-        fix = rotvec_matrices(-th[..., None] * lateral)
-        moved = piv + np.einsum("...ij,...j->...i", fix, ball + d_s - piv)
+        fix_rot = -th[..., None] * lateral
+        moved = _rotated(fix_rot, piv, ball + d_s, piv)
         moved[..., 2] += lam
         d_s = moved - ball
-        both = np.einsum("...ij,...jk->...ik", fix, rs)
+        both = np.einsum("...ij,...jk->...ik", rotvec_matrices(fix_rot), rotvec_matrices(rot_s))
         rot_s = np.asarray(Rotation.from_matrix(both.reshape(-1, 3, 3)).as_rotvec()
                            ).reshape(rot_s.shape)
     return d_s, rot_s

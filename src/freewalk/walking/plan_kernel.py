@@ -352,3 +352,49 @@ def lateral_rows(headings: FloatArray, out: FloatArray) -> None:
         out[r, 0] = -math.sin(headings[r])
         out[r, 1] = math.cos(headings[r])
         out[r, 2] = 0.0
+
+
+@_jit
+def rest_step(x: FloatArray, deficit: FloatArray, r: FloatArray, t: FloatArray,
+              first: bool, consts: FloatArray, lam: FloatArray, th: FloatArray,
+              arg: FloatArray) -> None:
+    """One Newton step of :func:`freewalk.walking.plan._rest_fix` (unless ``first``: the
+    start), then the next step's residuals.
+
+    Each foot's fix (lift ``lam``, pitch ``th``, (R,)) minimises lam^2 + (lever th)^2 plus
+    a stiff penalty on the softplus of each point's violation r = deficit - lam - th x (R,
+    P): the step reads the residuals ``r`` and the hyperbolic tangents ``t`` of ``arg`` =
+    r / (2 width) (taken by the caller in NumPy, the logistic's), updates ``lam`` and
+    ``th``, and writes the new ``r`` and ``arg``. ``consts``: REST_SOFTNESS (width),
+    REST_STIFFNESS, REST_LEVER ** 2."""
+    w, stiff, lever_sq = consts[0], consts[1], consts[2]
+    n = x.shape[1]
+    for m in range(x.shape[0]):
+        if not first:
+            g_l, g_t, h_ll, h_lt, h_tt = 0.0, 0.0, 0.0, 0.0, 0.0
+            for i in range(n):
+                sp = _softplus(r[m, i], w)
+                d1 = 0.5 * (1.0 + t[m, i])
+                d2 = d1 * (1.0 - d1) / w
+                k = stiff * (d1 * d1 + sp * d2)
+                xi = x[m, i]
+                if i == 0:
+                    g_l, g_t = sp * d1, sp * d1 * xi
+                    h_ll, h_lt, h_tt = k, k * xi, k * xi * xi
+                else:
+                    g_l += sp * d1
+                    g_t += sp * d1 * xi
+                    h_ll += k
+                    h_lt += k * xi
+                    h_tt += k * xi * xi
+            g_l = lam[m] - stiff * g_l
+            g_t = lever_sq * th[m] - stiff * g_t
+            h_ll = 1.0 + h_ll
+            h_tt = lever_sq + h_tt
+            det = h_ll * h_tt - h_lt * h_lt
+            lam[m] = lam[m] - (h_tt * g_l - h_lt * g_t) / det
+            th[m] = th[m] - (h_ll * g_t - h_lt * g_l) / det
+        for i in range(n):
+            v = deficit[m, i] - lam[m] - th[m] * x[m, i]
+            r[m, i] = v
+            arg[m, i] = 0.5 * (v / w)
