@@ -264,3 +264,22 @@ def test_rest_fix_as_numpy_and_its_aim() -> None:
     one = np.array([[0.0, 0.05, 0.1, 0.15]]), np.array([[0.01, -0.02, -0.02, -0.02]])
     lam_1, th_1 = planner._rest_fix(*one)
     assert abs(lam_1[0] - 0.01) < 1e-4 and abs(th_1[0]) < 0.01
+
+
+def test_composed_as_scipy() -> None:
+    rng = np.random.default_rng(8)
+    first = rng.normal(size=(500, 2, 3)) * 0.3
+    then = rng.normal(size=(500, 2, 3))
+    first[:5] = 0.0
+    then[5:10] = 1e-5 * then[5:10]
+    got = planner._composed(first, then)
+    both = Rotation.from_rotvec(first.reshape(-1, 3)) * Rotation.from_rotvec(then.reshape(-1, 3))
+    assert np.array_equal(got, Rotation.from_matrix(
+        np.einsum("...ij,...jk->...ik", rotvec_matrices(first), rotvec_matrices(then))
+        .reshape(-1, 3, 3)).as_rotvec().reshape(got.shape))
+    np.testing.assert_allclose(got, both.as_rotvec().reshape(got.shape), rtol=0, atol=1e-12)
+    # (two turns about the vertical add up; past pi the vector is the canonical one)
+    z = planner._composed(np.array([0.0, 0.0, 0.4]), np.array([[0.0, 0.0, 0.5],
+                                                                [0.0, 0.0, 3.0]]))
+    np.testing.assert_allclose(z, [[0.0, 0.0, 0.9], [0.0, 0.0, 3.4 - 2 * np.pi]], rtol=0,
+                               atol=1e-14)

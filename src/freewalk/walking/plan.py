@@ -334,8 +334,6 @@ def _rest_rigid(sites: FloatArray, ball: FloatArray, pivot: FloatArray, d_s: Flo
     bump the sole rests on the points that carry it, the foot keeps its shape (per-point
     maxima would bend it, and the legs could not follow). Two rounds (the ground is read
     again where the first one moved the points)."""
-    from scipy.spatial.transform import Rotation
-
     fwd = np.stack([np.cos(headings), np.sin(headings)], axis=-1)
     lateral = _lateral(headings)
     on = contact.astype(np.float64)
@@ -352,9 +350,7 @@ def _rest_rigid(sites: FloatArray, ball: FloatArray, pivot: FloatArray, d_s: Flo
         moved = _rotated(fix_rot, piv, ball + d_s, piv)
         moved[..., 2] += lam
         d_s = moved - ball
-        both = np.einsum("...ij,...jk->...ik", rotvec_matrices(fix_rot), rotvec_matrices(rot_s))
-        rot_s = np.asarray(Rotation.from_matrix(both.reshape(-1, 3, 3)).as_rotvec()
-                           ).reshape(rot_s.shape)
+        rot_s = _composed(fix_rot, rot_s)
     return d_s, rot_s
 
 
@@ -575,6 +571,21 @@ def _rotated(rot: FloatArray, a: FloatArray, p: FloatArray, c: FloatArray) -> Fl
     rot_r, a_r, p_r, c_r = (np.ascontiguousarray(np.broadcast_to(x, shape)).reshape(-1, 3)
                             for x in (rot, a, p, c))
     plan_kernel.rotated_rows(rot_r, a_r, p_r, c_r, out.reshape(-1, 3))
+    return out
+
+
+def _composed(first: FloatArray, then: FloatArray) -> FloatArray:
+    """The rotation vectors (..., 3) of the rotations ``then`` followed by ``first`` (rotation
+    vectors (..., 3)), as scipy's ``Rotation.from_matrix`` of the product of their matrices
+    gives them (compiled: :func:`freewalk.walking.plan_kernel.compose_rows`; the product of
+    two rotation matrices passes scipy's orthogonality check, so it is never projected)."""
+    from freewalk.walking import plan_kernel  # numba loads on first use
+
+    shape = np.broadcast_shapes(np.shape(first), np.shape(then))
+    out = np.empty(shape)
+    plan_kernel.compose_rows(np.ascontiguousarray(np.broadcast_to(first, shape)).reshape(-1, 3),
+                             np.ascontiguousarray(np.broadcast_to(then, shape)).reshape(-1, 3),
+                             out.reshape(-1, 3))
     return out
 
 

@@ -398,3 +398,68 @@ def rest_step(x: FloatArray, deficit: FloatArray, r: FloatArray, t: FloatArray,
             v = deficit[m, i] - lam[m] - th[m] * x[m, i]
             r[m, i] = v
             arg[m, i] = 0.5 * (v / w)
+
+
+@_jit
+def _matrix_rotvec(m: tuple[float, float, float, float, float, float, float, float, float]
+                   ) -> tuple[float, float, float]:
+    """The rotation vector of the rotation matrix ``m`` (row by row), by the formulas (and in
+    the order) of scipy's ``Rotation.from_matrix(...).as_rotvec()`` for a matrix that passes
+    its orthogonality check (a product of rotation matrices): the quaternion from the
+    largest of the diagonal and the trace, normalised, then the canonical rotation vector (a
+    Taylor series of angle / sin(angle / 2) below 1e-3 rad)."""
+    d0, d1, d2 = m[0], m[4], m[8]
+    d3 = m[0] + m[4] + m[8]
+    choice, best = 0, d0
+    if d1 > best:
+        choice, best = 1, d1
+    if d2 > best:
+        choice, best = 2, d2
+    if d3 > best:
+        choice = 3
+    q = [0.0, 0.0, 0.0, 0.0]
+    if choice != 3:
+        i = choice
+        j = (i + 1) % 3
+        k = (j + 1) % 3
+        q[i] = 1 - d3 + 2 * m[4 * i]
+        q[j] = m[3 * j + i] + m[3 * i + j]
+        q[k] = m[3 * k + i] + m[3 * i + k]
+        q[3] = m[3 * k + j] - m[3 * j + k]
+    else:
+        q[0] = m[7] - m[5]
+        q[1] = m[2] - m[6]
+        q[2] = m[3] - m[1]
+        q[3] = 1 + d3
+    norm = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    x, y, z, w = q[0] / norm, q[1] / norm, q[2] / norm, q[3] / norm
+    if (w < 0 or (w == 0 and x < 0) or (w == 0 and x == 0 and y < 0)
+            or (w == 0 and x == 0 and y == 0 and z < 0)):
+        x, y, z, w = x * -1.0, y * -1.0, z * -1.0, w * -1.0
+    angle = 2 * math.atan2(math.sqrt(x * x + y * y + z * z), w)
+    if angle <= 1e-3:
+        angle2 = angle * angle
+        scale = 2 + angle2 / 12 + 7 * angle2 * angle2 / 2880
+    else:
+        scale = angle / math.sin(angle / 2)
+    return scale * x, scale * y, scale * z
+
+
+@_jit
+def compose_rows(first: FloatArray, then: FloatArray, out: FloatArray) -> None:
+    """The rotation vector (R, 3) of the rotation ``then`` followed by ``first`` (rotation
+    vectors (R, 3)): R(first) R(then), the matrix product's terms added left to right (as
+    ``np.einsum`` adds them for a product of matrices), back to a rotation vector as scipy
+    does (:func:`_matrix_rotvec`)."""
+    for r in range(first.shape[0]):
+        a = _rotvec_matrix(first[r, 0], first[r, 1], first[r, 2])
+        b = _rotvec_matrix(then[r, 0], then[r, 1], then[r, 2])
+        c = (a[0] * b[0] + a[1] * b[3] + a[2] * b[6], a[0] * b[1] + a[1] * b[4] + a[2] * b[7],
+             a[0] * b[2] + a[1] * b[5] + a[2] * b[8], a[3] * b[0] + a[4] * b[3] + a[5] * b[6],
+             a[3] * b[1] + a[4] * b[4] + a[5] * b[7], a[3] * b[2] + a[4] * b[5] + a[5] * b[8],
+             a[6] * b[0] + a[7] * b[3] + a[8] * b[6], a[6] * b[1] + a[7] * b[4] + a[8] * b[7],
+             a[6] * b[2] + a[7] * b[5] + a[8] * b[8])
+        v = _matrix_rotvec(c)
+        out[r, 0] = v[0]
+        out[r, 1] = v[1]
+        out[r, 2] = v[2]
