@@ -298,7 +298,7 @@ def _approach(sites: FloatArray, ball: FloatArray, foot_x: FloatArray,
     tilt = _slope_tilt(slope, _sole_pitch(sites))
     rot = -(ease * np.arcsin(np.clip(tilt, -1.0, 1.0)))[..., None] * lateral
     arm = sites[..., 0, :] - ball
-    shift = arm - np.einsum("...ij,...j->...i", rotvec_matrices(rot), arm)
+    shift = arm - _rotated(rot, np.zeros(3), arm, np.zeros(3))
     return np.concatenate([shift, rot, np.zeros((*heading.shape, 1))], axis=-1)
 
 
