@@ -15,8 +15,10 @@ these targets.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from freewalk.checks import BoolArray, FloatArray
 from freewalk.model.floor import Floor
@@ -35,7 +37,6 @@ from freewalk.walking.smooth import (
     smootherstep,
     soft_clamp,
     softplus,
-    unit_clamp,
 )
 from freewalk.walking.supports import (
     Supports,
@@ -235,20 +236,37 @@ gap is a jump of the clock, not a rate)."""
 
 
 def _clearance(pts: FloatArray, ground: FloatArray, clear: FloatArray) -> FloatArray:
-    """How far (...) to lift each foot (its points (..., 4, 3) over ``ground`` (..., 4)) so
+    """How far (...) to lift each foot (its points (..., P, 3) over ``ground`` (..., P)) so
     that its lowest point is ``clear`` (...) above the floor: a smooth maximum over the
-    points, then a softplus, so the lift varies smoothly and the foot keeps its shape."""
-    short = ground + clear[..., None] - pts[..., 2]
-    top = short.max(axis=-1)
-    soft = top + CLEAR_SOFTNESS * np.log(np.exp((short - top[..., None]) / CLEAR_SOFTNESS)
-                                         .sum(axis=-1))
-    return softplus(soft, CLEAR_SOFTNESS)
+    points (a log-sum-exp of their shortfalls, CLEAR_SOFTNESS wide), then a softplus, so the
+    lift varies smoothly and the foot keeps its shape. (Compiled:
+    :func:`freewalk.walking.plan_kernel.clearance_parts` and ``clearance_rows``; the
+    exponentials and the logarithm in NumPy.)"""
+    from freewalk.walking import plan_kernel  # numba loads on first use
+
+    shape, n = np.shape(ground)[:-1], np.shape(pts)[-2]
+    rows = int(np.prod(shape, dtype=np.int64))
+    scaled, top, out = np.empty((rows, n)), np.empty(rows), np.empty(rows)
+    plan_kernel.clearance_parts(
+        np.ascontiguousarray(np.broadcast_to(pts, (*shape, n, 3))).reshape(rows, n, 3),
+        np.ascontiguousarray(ground).reshape(rows, n),
+        np.ascontiguousarray(np.broadcast_to(clear, shape), dtype=np.float64).reshape(rows),
+        CLEAR_SOFTNESS, scaled, top)
+    log_sum = np.log(np.exp(scaled).sum(axis=-1))
+    plan_kernel.clearance_rows(top, log_sum, CLEAR_SOFTNESS, out)
+    return out.reshape(shape)
 
 
 def _sole_pitch(sites: FloatArray) -> FloatArray:
-    """The sine of the rise of a foot's sole line, heel to extremity (its points (..., 4, 3))."""
-    sole = sites[..., 3, :] - sites[..., 0, :]
-    return np.asarray(sole[..., 2] / np.maximum(np.linalg.norm(sole, axis=-1), 1e-9))
+    """The sine of the rise of a foot's sole line, heel to extremity (its points (..., 4, 3);
+    compiled: :func:`freewalk.walking.plan_kernel.sole_pitch_rows`)."""
+    from freewalk.walking import plan_kernel  # numba loads on first use
+
+    shape = np.shape(sites)[:-2]
+    out = np.empty(shape)
+    plan_kernel.sole_pitch_rows(np.ascontiguousarray(sites, dtype=np.float64).reshape(-1, 4, 3),
+                                out.reshape(-1))
+    return out
 
 
 def _slope_tilt(slope: FloatArray, pitch: FloatArray) -> FloatArray:
@@ -271,17 +289,16 @@ def _approach(sites: FloatArray, ball: FloatArray, foot_x: FloatArray,
     heading = heading_of(foot_x)
     laid = anchor_layout(np.zeros(heading.shape, dtype=np.intp), sites[..., 0, :], heading,
                           h[..., None], fl)
-    sole = laid[..., 3, :] - laid[..., 0, :]
-    slope = sole[..., 2] / np.maximum(np.linalg.norm(sole, axis=-1), 1e-9)
+    slope = _sole_pitch(laid)
     whole = np.clip(np.mod(phase - r_phase, 1.0) / np.maximum(LAND_PHASE - r_phase, 0.05),
                     0.0, 1.0)
     ease = np.where(r_phase < 0.0, 0.0,
                     smootherstep(np.clip((whole - 1.0 + APPROACH) / APPROACH, 0.0, 1.0)))
-    lateral = np.stack([-np.sin(heading), np.cos(heading), np.zeros_like(heading)], -1)
+    lateral = _lateral(heading)
     tilt = _slope_tilt(slope, _sole_pitch(sites))
     rot = -(ease * np.arcsin(np.clip(tilt, -1.0, 1.0)))[..., None] * lateral
     arm = sites[..., 0, :] - ball
-    shift = arm - np.einsum("...ij,...j->...i", rotvec_matrices(rot), arm)
+    shift = arm - _rotated(rot, np.zeros(3), arm, np.zeros(3))
     return np.concatenate([shift, rot, np.zeros((*heading.shape, 1))], axis=-1)
 
 
@@ -290,25 +307,22 @@ def _rest_fix(x: FloatArray, deficit: FloatArray) -> tuple[FloatArray, FloatArra
     signed distances ``x`` ahead of its pivot, so that each rises by L + theta x to cover
     its ``deficit`` (how far it is under the floor): min L^2 + (REST_LEVER
     theta)^2, the constraints by a stiff penalty on a softplus of their violation (so the fix
-    varies smoothly as points come and go), by Newton's method (the problem is convex)."""
-    lam = np.zeros(deficit.shape[:-1])
-    th = np.zeros(deficit.shape[:-1])
-    w = REST_SOFTNESS
+    varies smoothly as points come and go), by Newton's method (the problem is convex).
+    (Compiled: :func:`freewalk.walking.plan_kernel.rest_step`; the logistic's hyperbolic
+    tangent in NumPy.)"""
+    from freewalk.walking import plan_kernel  # numba loads on first use
+
+    shape, n = deficit.shape[:-1], deficit.shape[-1]
+    rows = int(np.prod(shape, dtype=np.int64))
+    xs = np.ascontiguousarray(np.broadcast_to(x, deficit.shape), dtype=np.float64).reshape(rows, n)
+    ds = np.ascontiguousarray(deficit, dtype=np.float64).reshape(rows, n)
+    lam, th = np.zeros(rows), np.zeros(rows)
+    r, arg = np.empty((rows, n)), np.empty((rows, n))
+    consts = np.array([REST_SOFTNESS, REST_STIFFNESS, REST_LEVER ** 2])
+    plan_kernel.rest_step(xs, ds, r, r, True, consts, lam, th, arg)
     for _ in range(int(REST_NEWTON)):
-        r = deficit - lam[..., None] - th[..., None] * x
-        sp = softplus(r, w)
-        d1 = sigmoid(r / w)
-        d2 = d1 * (1.0 - d1) / w
-        k = REST_STIFFNESS * (d1 * d1 + sp * d2)
-        g_l = lam - REST_STIFFNESS * np.sum(sp * d1, axis=-1)
-        g_t = REST_LEVER ** 2 * th - REST_STIFFNESS * np.sum(sp * d1 * x, axis=-1)
-        h_ll = 1.0 + np.sum(k, axis=-1)
-        h_lt = np.sum(k * x, axis=-1)
-        h_tt = REST_LEVER ** 2 + np.sum(k * x * x, axis=-1)
-        det = h_ll * h_tt - h_lt * h_lt
-        lam = lam - (h_tt * g_l - h_lt * g_t) / det
-        th = th - (h_ll * g_t - h_lt * g_l) / det
-    return lam, th
+        plan_kernel.rest_step(xs, ds, r, np.tanh(arg), False, consts, lam, th, arg)
+    return lam.reshape(shape), th.reshape(shape)
 
 
 def _rest_rigid(sites: FloatArray, ball: FloatArray, pivot: FloatArray, d_s: FloatArray,
@@ -320,28 +334,23 @@ def _rest_rigid(sites: FloatArray, ball: FloatArray, pivot: FloatArray, d_s: Flo
     bump the sole rests on the points that carry it, the foot keeps its shape (per-point
     maxima would bend it, and the legs could not follow). Two rounds (the ground is read
     again where the first one moved the points)."""
-    from scipy.spatial.transform import Rotation
-
     fwd = np.stack([np.cos(headings), np.sin(headings)], axis=-1)
-    lateral = np.stack([-np.sin(headings), np.cos(headings), np.zeros_like(headings)], -1)
+    lateral = _lateral(headings)
     on = contact.astype(np.float64)
     for _ in range(2):
-        rs = rotvec_matrices(rot_s)
-        pts = (ball + d_s)[..., None, :] + np.einsum("...ij,...kj->...ki", rs,
-                                                      sites - ball[..., None, :])
-        piv = ball + d_s + np.einsum("...ij,...j->...i", rs, pivot - ball)
+        pts = _rotated(rot_s[..., None, :], (ball + d_s)[..., None, :], sites,
+                       ball[..., None, :])
+        piv = _rotated(rot_s, ball + d_s, pivot, ball)
         x = np.sum((pts - piv[..., None, :])[..., :2] * fwd[..., None, :], axis=-1)
         deficit = fl.height(pts) - pts[..., 2]
         lam, th = _rest_fix(x, deficit)
         lam, th = lam * on, th * on
 
-        fix = rotvec_matrices(-th[..., None] * lateral)
-        moved = piv + np.einsum("...ij,...j->...i", fix, ball + d_s - piv)
+        fix_rot = -th[..., None] * lateral
+        moved = _rotated(fix_rot, piv, ball + d_s, piv)
         moved[..., 2] += lam
         d_s = moved - ball
-        both = np.einsum("...ij,...jk->...ik", fix, rs)
-        rot_s = np.asarray(Rotation.from_matrix(both.reshape(-1, 3, 3)).as_rotvec()
-                           ).reshape(rot_s.shape)
+        rot_s = _composed(fix_rot, rot_s)
     return d_s, rot_s
 
 
@@ -464,14 +473,15 @@ class Pivot:
         return self.weights[..., 2, 0]
 
 
-def _pivot_weights(ch: Chunk) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """The pivot's shares (F, ..., 2, 3, 1): the heel while the coach's toes are up, then the
-    ball, then the extremity (the coach's pitch is the target's pitch on the floor: the target
-    is the coach foot tilted by the sole's slope); with the tilt and the untilted slope."""
-    st, phase, since = ch.st, ch.pred.cycle.phase, ch.sup.since
-    uneven = ch.variant.uneven
-    sole = ch.anchors[..., 3, :] - ch.anchors[..., 0, :]
-    slope = sole[..., 2] / np.maximum(np.linalg.norm(sole, axis=-1), 1e-9)
+def _pivot_weights(ch: Chunk) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray,
+                                           FloatArray]:
+    """The logistic shares of the pivot's heel and extremity (F, ..., 2): the heel while the
+    coach's toes are up, then the ball, then the extremity (the coach's pitch is the
+    target's pitch on the floor: the target is the coach foot tilted by the sole's slope);
+    with the height above which the coach's heel lands on it (:func:`_pivot`), the tilt and
+    the untilted slope."""
+    st, uneven = ch.st, ch.variant.uneven
+    slope = _sole_pitch(ch.anchors)
     tilt = slope if ch.variant.tilt else np.zeros_like(slope)
     if uneven and ch.variant.tilt:
         # (on a height field, a heel striking a rise keeps its coach's pitch: see
@@ -479,63 +489,104 @@ def _pivot_weights(ch: Chunk) -> tuple[FloatArray, FloatArray, FloatArray]:
         tilt = _slope_tilt(slope, _sole_pitch(ch.sites))
     untilted = slope - tilt
     w_heel = sigmoid((st.foot_x[..., 2] - untilted) / PIVOT_BAND)
-    w_ext = (1.0 - w_heel) * sigmoid(-(st.toe_x[..., 2] - untilted) / PIVOT_BAND)
-    # (a foot that lands on its heel pivots about it alone as it lands: the logistic hands
-    # over to the ball over HEEL_HOLD of its contact)
-    on_heel = (1.0 - smootherstep(np.clip(since / HEEL_HOLD, 0.0, 1.0))) * (
-        st.foot_x[..., 2] > (0.0 if uneven else untilted))
-    w_ext = w_ext * (1.0 - on_heel)
-    w_heel = w_heel + (1.0 - w_heel) * on_heel
-    # ... and, late in the support, a heel or ball its leg can no longer reach hands the
-    # pivot on to the points ahead (the foot rolls onto them), smoothly with the distance
-    geo = ch.geo
-    to_site = np.stack([geo.heel_site, geo.toe], axis=-2)  # (2, 2, 3) from the ankle
-    leg = (np.linalg.norm(geo.knee, axis=-1) + np.linalg.norm(geo.ankle, axis=-1))[:, None]
-    reach_p = (leg + np.linalg.norm(to_site, axis=-1)) * ch.pred.heights[..., None, None]
-    far = np.linalg.norm(ch.anchors[..., [0, 2], :] - ch.hip[..., None, :],
-                         axis=-1) / reach_p
-    late = smootherstep(np.clip((phase - LET_GO_PHASE) / LET_GO_PHASE_BAND, 0.0, 1.0))
-    keep = 1.0 - late[..., None] * smootherstep(np.clip((far - LET_GO) / LET_GO_BAND,
-                                                        0.0, 1.0))
-    w_ball = 1.0 - w_heel - w_ext
-    w_ball, w_heel = w_ball + w_heel * (1.0 - keep[..., 0]), w_heel * keep[..., 0]
-    w_ext, w_ball = w_ext + w_ball * (1.0 - keep[..., 1]), w_ball * keep[..., 1]
-    return np.stack([w_heel, w_ball, w_ext], axis=-1)[..., None], tilt, untilted
+    w_ext = sigmoid(-(st.toe_x[..., 2] - untilted) / PIVOT_BAND)
+    level = np.zeros_like(untilted) if uneven else untilted
+    return w_heel, w_ext, level, tilt, untilted
+
+
+def _rows(x: NDArray[Any], shape: tuple[int, ...], tail: tuple[int, ...] = ()) -> NDArray[Any]:
+    """``x`` broadcast to ``shape`` + ``tail`` (``shape`` a chunk's (F, ..., 2) per foot),
+    C-contiguous, as the kernels take it: (F, B, 2) + ``tail``, B the walkers."""
+    rows = (shape[0], int(np.prod(shape[1:-1], dtype=np.int64)), shape[-1])
+    return np.ascontiguousarray(np.broadcast_to(x, (*shape, *tail))).reshape(*rows, *tail)
 
 
 def _pivot(ch: Chunk) -> Pivot:
     """The pivot of each foot and where it is held (4.3: a support point fixed in the
-    world). A landed point comes down from the swing's clearance over LAND_EASE, held in
-    place (not the first contact of a walk: that one has no swing before it)."""
-    wp, tilt, untilted = _pivot_weights(ch)
-    fl, anchors, contact, state = ch.pred.floor, ch.anchors, ch.contact, ch.state
-    piv = ch.sites[..., [0, 2, 3], :]
-    gap = piv[..., 2] - fl.height(piv)
-    held = anchors[..., [0, 2, 3], :].copy()
-    prev_c = np.concatenate([state.contact[None], contact[:-1]], axis=0)
-    swung = state.swung[None] | np.logical_or.accumulate(prev_c & ~contact, axis=0)
-    down = np.where(swung, SWING_LIFT, 0.0) * (1.0 - ch.landed)
+    world). The shares of :func:`_pivot_weights`; a foot that lands on its heel pivots about
+    it alone as it lands (the logistic hands over to the ball over HEEL_HOLD of its
+    contact); late in the support, a heel or ball its leg can no longer reach hands the
+    pivot on to the points ahead (the foot rolls onto them), smoothly with the distance. A
+    landed point comes down from the swing's clearance over LAND_EASE, held in place (not
+    the first contact of a walk: that one has no swing before it). Compiled:
+    :func:`freewalk.walking.plan_kernel.pivot_rows` and ``held_rows``."""
+    from freewalk.walking import plan_kernel  # numba loads on first use
+
+    w_heel, w_ext, level, tilt, untilted = _pivot_weights(ch)
+    fl, anchors, contact, state, geo = ch.pred.floor, ch.anchors, ch.contact, ch.state, ch.geo
+    frames = contact.shape[0]
+    walkers = int(np.prod(contact.shape[1:-1], dtype=np.int64))
+    foot = (frames, walkers, 2)
+    to_site = np.stack([geo.heel_site, geo.toe], axis=-2)  # (2, 2, 3) from the ankle
+    leg = (np.linalg.norm(geo.knee, axis=-1) + np.linalg.norm(geo.ankle, axis=-1))[:, None]
+    reach_base = np.ascontiguousarray(leg + np.linalg.norm(to_site, axis=-1), dtype=np.float64)
     # (measured from the floor: on a height field an anchor may stand above it, where the
     # rigid sole rests on other points)
-    raised = anchors[..., [0, 2, 3], 2] - fl.height(anchors[..., [0, 2, 3], :])
-    above = smooth_max(gap, down[..., None] - raised,
-                       LAND_SOFTNESS * down[..., None] / SWING_LIFT)
-    if not ch.variant.phases:
-        # (a mandatory support range puts the foot on the floor at once, in every frame)
-        held[..., 2] += smooth_ramp(above, PIVOT_HOVER)
-    return Pivot(weights=wp, tilt=tilt, untilted=untilted, at=np.sum(wp * piv, axis=-2),
-                 held=np.sum(wp * held, axis=-2), swung=swung)
+    ground_sites, ground_anc = fl.height(ch.sites), fl.height(anchors)
+    consts = np.array([HEEL_HOLD, LET_GO_PHASE, LET_GO_PHASE_BAND, LET_GO, LET_GO_BAND,
+                       LAND_EASE, SWING_LIFT, LAND_SOFTNESS])
+    weights = np.empty((*foot, 3))
+    at, above = np.empty((*foot, 3)), np.empty((*foot, 3))
+    swung = np.empty(foot, dtype=np.bool_)
+    c = contact.shape
+    plan_kernel.pivot_rows(
+        _rows(anchors, c, (4, 3)), _rows(ch.sites, c, (4, 3)), _rows(ch.st.foot_x[..., 2], c),
+        _rows(w_heel, c), _rows(w_ext, c), _rows(level, c), _rows(ch.sup.since, c),
+        _rows(ch.pred.cycle.phase, c),
+        np.ascontiguousarray(_rows(ch.pred.heights[..., None], c)[..., 0]),
+        reach_base, _rows(ch.st.pivots, c, (7, 3)), _rows(ground_sites, c, (4,)),
+        _rows(ground_anc, c, (4,)), _rows(contact, c),
+        _rows(state.contact[None], (1, *c[1:]))[0], _rows(state.swung[None], (1, *c[1:]))[0],
+        consts, weights, at, above, swung)
+    # (a mandatory support range puts the foot on the floor at once, in every frame)
+    hover = (np.zeros_like(above) if ch.variant.phases
+             else np.ascontiguousarray(smooth_ramp(above, PIVOT_HOVER)))
+    held = np.empty((*foot, 3))
+    plan_kernel.held_rows(_rows(anchors, c, (4, 3)), hover, weights,
+                          not ch.variant.phases, held)
+    shape = contact.shape
+    return Pivot(weights=weights.reshape(*shape, 3, 1), tilt=tilt, untilted=untilted,
+                 at=at.reshape(*shape, 3), held=held.reshape(*shape, 3),
+                 swung=swung.reshape(shape))
 
 
 def _lateral(headings: FloatArray) -> FloatArray:
-    """(..., 3) the horizontal axis across a foot at ``headings``, pointing left."""
-    return np.stack([-np.sin(headings), np.cos(headings), np.zeros_like(headings)], -1)
+    """(..., 3) the horizontal axis across a foot at ``headings``, pointing left (compiled:
+    :func:`freewalk.walking.plan_kernel.lateral_rows`)."""
+    from freewalk.walking import plan_kernel  # numba loads on first use
+
+    h = np.asarray(headings, dtype=np.float64)
+    out = np.empty((*h.shape, 3))
+    plan_kernel.lateral_rows(np.ascontiguousarray(h).reshape(-1), out.reshape(-1, 3))
+    return out
 
 
 def _rotated(rot: FloatArray, a: FloatArray, p: FloatArray, c: FloatArray) -> FloatArray:
     """The point ``p`` of a foot turned by the rotation vectors ``rot`` about ``c``, which
-    goes to ``a``."""
-    return np.asarray(a + np.einsum("...ij,...j->...i", rotvec_matrices(rot), p - c))
+    goes to ``a`` (compiled: :func:`freewalk.walking.plan_kernel.rotated_rows`)."""
+    from freewalk.walking import plan_kernel  # numba loads on first use
+
+    shape = np.broadcast_shapes(np.shape(rot), np.shape(a), np.shape(p), np.shape(c))
+    out = np.empty(shape)
+    rot_r, a_r, p_r, c_r = (np.ascontiguousarray(np.broadcast_to(x, shape)).reshape(-1, 3)
+                            for x in (rot, a, p, c))
+    plan_kernel.rotated_rows(rot_r, a_r, p_r, c_r, out.reshape(-1, 3))
+    return out
+
+
+def _composed(first: FloatArray, then: FloatArray) -> FloatArray:
+    """The rotation vectors (..., 3) of the rotations ``then`` followed by ``first`` (rotation
+    vectors (..., 3)), as scipy's ``Rotation.from_matrix`` of the product of their matrices
+    gives them (compiled: :func:`freewalk.walking.plan_kernel.compose_rows`; the product of
+    two rotation matrices passes scipy's orthogonality check, so it is never projected)."""
+    from freewalk.walking import plan_kernel  # numba loads on first use
+
+    shape = np.broadcast_shapes(np.shape(first), np.shape(then))
+    out = np.empty(shape)
+    plan_kernel.compose_rows(np.ascontiguousarray(np.broadcast_to(first, shape)).reshape(-1, 3),
+                             np.ascontiguousarray(np.broadcast_to(then, shape)).reshape(-1, 3),
+                             out.reshape(-1, 3))
+    return out
 
 
 def _turn_and_flatten(ch: Chunk, pv: Pivot) -> tuple[FloatArray, FloatArray]:
@@ -543,37 +594,41 @@ def _turn_and_flatten(ch: Chunk, pv: Pivot) -> tuple[FloatArray, FloatArray]:
     and, where its coach foot sinks into the floor, turned towards lying flat about its
     pivot (as far as the floor requires to bring its ankle down by FLATTEN of the pivot's
     lift, never past flat) rather than lifted whole: the ankle turns, the leg keeps its
-    coach's bend. Returns the rotation vectors (F, ..., 2, 3) and the pivot's lift."""
+    coach's bend. The turn is bounded by the leg's shortening (a leg stretched to its anchor
+    keeps its ankle up), less the pelvis's expected rise (the mean of the feet's lifts, over
+    both feet, on the floor or not: a foot leaving the floor is still that deep); it bends
+    smoothly to flat, and smoothly to nothing where the coach's foot is already past flat (a
+    hard stop there would jerk the ankle twice in every support, as the coach's foot pitch
+    crosses flat), and is eased in over LAND_EASE of a contact, as the landed foot comes
+    down. Returns the rotation vectors (F, ..., 2, 3) and the pivot's lift. (Compiled:
+    :func:`freewalk.walking.plan_kernel.turn_rows`; the arc functions here, in NumPy.)"""
+    from freewalk.walking import plan_kernel  # numba loads on first use
+
     st, lateral = ch.st, _lateral(ch.headings)
     coach_heading = np.arctan2(st.foot_x[..., 1], st.foot_x[..., 0])
-    turn = np.angle(np.exp(1j * (ch.headings - coach_heading)))
-    rot_s = turn[..., None] * np.array([0.0, 0.0, 1.0]) - np.arcsin(
-        np.clip(pv.tilt, -1.0, 1.0))[..., None] * lateral
-    coach_sole = ch.sites[..., 3, :] - ch.sites[..., 0, :]
-    to_flat = np.arcsin(np.clip(coach_sole[..., 2] / np.maximum(
-        np.linalg.norm(coach_sole, axis=-1), 1e-9), -1.0, 1.0)) - np.arcsin(
-        np.clip(pv.untilted, -1.0, 1.0))
-    ank0 = _rotated(rot_s, pv.held, ch.ankle, pv.at)
-    rate_z = np.cross(lateral, ank0 - pv.held)[..., 2]
-    # (and never further than the leg is shortened: a leg stretched to its anchor keeps its
-    # ankle up)
-    short = np.linalg.norm(ch.ankle - ch.hip, axis=-1) - np.linalg.norm(ank0 - ch.hip, axis=-1)
-    up = np.sum(pv.weights[..., 0] * ch.anchors[..., [0, 2, 3], 2], axis=-1) - pv.at[..., 2]
-    # (less the pelvis's expected rise: the mean of the feet's lifts, over both feet, on the
-    # floor or not: a foot leaving the floor is still that deep)
-    short = short - FLATTEN_PELVIS * np.mean(softplus(up, FLATTEN_SOFTNESS), axis=-1)[..., None]
-    lift = softplus(-smooth_max(-up, -short, FLATTEN_SOFTNESS), FLATTEN_SOFTNESS)
-    want = -FLATTEN * lift * rate_z / (rate_z * rate_z + FLATTEN_RATE ** 2) * (
-        1.0 - pv.heel) ** 2
-    # (bent smoothly to flat, and smoothly to nothing where the coach's foot is already past
-    # flat: a hard stop there would jerk the ankle twice in every support, as the coach's
-    # foot pitch crosses flat)
-    safe = np.where(np.abs(want) > 1e-9, want, 1e-9)
-    beta = want * unit_clamp(to_flat / safe, FLATTEN_CLAMP)
-    # (eased in over LAND_EASE of a contact, as the landed foot comes down)
-    beta = saturate(beta, np.full(beta.shape, FLATTEN_MAX)) * ch.landed * ch.contact
-    rot_s = rot_s + beta[..., None] * lateral
-    return rot_s + _shank_follow(ch, ank0, up), up
+    d = ch.headings - coach_heading
+    turn = np.arctan2(np.sin(d), np.cos(d))  # (the angle of exp(i d): the same bits)
+    to_flat = (np.arcsin(np.clip(_sole_pitch(ch.sites), -1.0, 1.0))
+               - np.arcsin(np.clip(pv.untilted, -1.0, 1.0)))
+    shape = ch.contact.shape
+    foot = (shape[0], int(np.prod(shape[1:-1], dtype=np.int64)), 2)
+    consts = np.array([-FLATTEN, FLATTEN_RATE ** 2, FLATTEN_SOFTNESS, FLATTEN_PELVIS,
+                       FLATTEN_CLAMP, FLATTEN_MAX])
+    rot_s, ank0 = np.empty((*foot, 3)), np.empty((*foot, 3))
+    up, beta, bend = np.empty(foot), np.empty(foot), np.empty(foot)
+    lat = _rows(lateral, shape, (3,))
+    plan_kernel.turn_rows(
+        _rows(turn, shape), _rows(np.arcsin(np.clip(pv.tilt, -1.0, 1.0)), shape), lat,
+        _rows(pv.held, shape, (3,)), _rows(st.pivots, shape, (7, 3)), _rows(pv.at, shape, (3,)),
+        _rows(pv.weights[..., 0], shape, (3,)), _rows(ch.anchors, shape, (4, 3)),
+        _rows(to_flat, shape), consts, rot_s, ank0, up, beta, bend)
+    # (saturated at FLATTEN_MAX and eased in over LAND_EASE of a contact, as the landed foot
+    # comes down)
+    plan_kernel.flatten_rows(beta, np.tanh(bend), _rows(ch.sup.since, shape),
+                             _rows(ch.contact, shape), lat, np.array([FLATTEN_MAX, LAND_EASE]),
+                             rot_s)
+    ank0, up = ank0.reshape(*shape, 3), up.reshape(shape)
+    return rot_s.reshape(*shape, 3) + _shank_follow(ch, ank0, up), up
 
 
 def _shank_follow(ch: Chunk, ank0: FloatArray, up: FloatArray) -> FloatArray:

@@ -1,0 +1,465 @@
+"""Compiled (numba) kernels of the planned correction (:mod:`freewalk.walking.plan`, 4.3, 5.2):
+the pivot of each foot on the floor (its heel / ball / extremity shares and where it is held,
+:func:`freewalk.walking.plan._pivot`), the turn of a foot on the floor to its anchored heading
+and the sole's slope with its flattening (:func:`freewalk.walking.plan._turn_and_flatten`),
+and a foot's points turned rigidly (:func:`freewalk.walking.plan._rotated`).
+
+:mod:`freewalk.walking.plan` holds the typed entry points: it reads the floor's heights
+(any :class:`~freewalk.model.floor.Floor`), broadcasts and flattens the arrays, and computes
+in NumPy the few transcendental functions whose NumPy loops round differently from the C
+library's that numba calls (``tanh``, ``arcsin``, ``arctan2``: NumPy's vectorized loops, the C
+library's elsewhere), so that the plan is the same to the bit as the NumPy expressions it
+replaces. These kernels do everything else, one row at a time, in the order of operations
+of those expressions (a sum over three terms as NumPy's reductions add them, left to right;
+a matrix times a vector as ``np.einsum`` adds its products: (first + last) + middle; a
+rotation vector's matrix by the formulas of scipy's ``Rotation.from_rotvec(...).as_matrix()``,
+:func:`freewalk.model.rotations.rotvec_matrices`).
+
+Array layouts (float64 unless said, C-contiguous): a row is one foot of one frame of one
+walker; ``(R, 3)`` points and vectors, ``(R, 4, 3)`` a foot's four support points (heel,
+base, ball, extremity), ``(R,)`` scalars per foot.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from freewalk.checks import BoolArray, FloatArray
+from freewalk.compiled import jit as _jit
+
+
+@_jit
+def _rotvec_matrix(w0: float, w1: float, w2: float
+                   ) -> tuple[float, float, float, float, float, float, float, float, float]:
+    """The rotation matrix (row by row) of the rotation vector (w0, w1, w2): its unit
+    quaternion (a Taylor series of sin(angle / 2) / angle below 1e-3 rad), then the matrix of
+    the quaternion, by the formulas (and in the order) scipy's Rotation uses."""
+    angle = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
+    if angle <= 1e-3:
+        angle2 = angle * angle
+        scale = 0.5 - angle2 / 48 + angle2 * angle2 / 3840
+    else:
+        scale = math.sin(angle / 2) / angle
+    x = scale * w0
+    y = scale * w1
+    z = scale * w2
+    w = math.cos(angle / 2)
+    x2 = x * x
+    y2 = y * y
+    z2 = z * z
+    w2_ = w * w
+    xy = x * y
+    zw = z * w
+    xz = x * z
+    yw = y * w
+    yz = y * z
+    xw = x * w
+    return (x2 - y2 - z2 + w2_, 2 * (xy - zw), 2 * (xz + yw),
+            2 * (xy + zw), - x2 + y2 - z2 + w2_, 2 * (yz - xw),
+            2 * (xz - yw), 2 * (yz + xw), - x2 - y2 + z2 + w2_)
+
+
+@_jit
+def _turn(m: tuple[float, float, float, float, float, float, float, float, float],
+          d0: float, d1: float, d2: float) -> tuple[float, float, float]:
+    """The matrix ``m`` (row by row) times (d0, d1, d2), its products added as ``np.einsum``
+    adds them over three terms: (first + last) + middle."""
+    return ((m[0] * d0 + m[2] * d2) + m[1] * d1,
+            (m[3] * d0 + m[5] * d2) + m[4] * d1,
+            (m[6] * d0 + m[8] * d2) + m[7] * d1)
+
+
+@_jit
+def rotated_rows(rot: FloatArray, a: FloatArray, p: FloatArray, c: FloatArray,
+                 out: FloatArray) -> None:
+    """Each row's point ``p`` turned by the rotation vector ``rot`` about ``c``, which goes
+    to ``a``: out = a + R(rot) (p - c); all (R, 3)."""
+    for r in range(rot.shape[0]):
+        m = _rotvec_matrix(rot[r, 0], rot[r, 1], rot[r, 2])
+        t0, t1, t2 = _turn(m, p[r, 0] - c[r, 0], p[r, 1] - c[r, 1], p[r, 2] - c[r, 2])
+        out[r, 0] = a[r, 0] + t0
+        out[r, 1] = a[r, 1] + t1
+        out[r, 2] = a[r, 2] + t2
+
+
+@_jit
+def _smootherstep(u: float) -> float:
+    """:func:`freewalk.walking.smooth.smootherstep` of one value."""
+    return u * u * u * (10.0 + u * (6.0 * u - 15.0))
+
+
+@_jit
+def _unit(x: float) -> float:
+    """x clipped to [0, 1]."""
+    return min(max(x, 0.0), 1.0)
+
+
+@_jit
+def _softplus(x: float, width: float) -> float:
+    """:func:`freewalk.walking.smooth.softplus` of one value."""
+    return float(width * np.logaddexp(0.0, x / width))
+
+
+@_jit
+def _smooth_max(a: float, b: float, width: float) -> float:
+    """:func:`freewalk.walking.smooth.smooth_max` of one pair."""
+    d = a - b
+    return 0.5 * (a + b + math.sqrt(d * d + width * width))
+
+
+@_jit
+def _norm(x: float, y: float, z: float) -> float:
+    """The length of (x, y, z), its squares added as NumPy's ``norm`` adds them."""
+    return math.sqrt(x * x + y * y + z * z)
+
+
+PIVOT_SITES = (0, 2, 3)
+"""The support points a foot pivots about: heel, ball, extremity."""
+
+
+@_jit
+def pivot_rows(anchors: FloatArray, sites: FloatArray, heel_z: FloatArray,
+               sig_heel: FloatArray, sig_ext: FloatArray, level: FloatArray,
+               since: FloatArray, phase: FloatArray, heights: FloatArray,
+               reach_base: FloatArray, pivots: FloatArray, ground_sites: FloatArray,
+               ground_anc: FloatArray, contact: BoolArray, last_contact: BoolArray,
+               last_swung: BoolArray, consts: FloatArray, weights: FloatArray,
+               at: FloatArray, above: FloatArray, swung: BoolArray) -> None:
+    """The pivot's shares and the point on the coach foot (:func:`freewalk.walking.plan._pivot`).
+
+    Per frame k, walker b and foot s: the heel's and the extremity's logistic shares
+    (``sig_heel``, ``sig_ext``, computed by NumPy), the heel held alone over the first
+    ``heel_hold`` s of a contact while the coach's heel is above ``level``, the hand-over to
+    the points ahead late in the support of a heel or ball out of its leg's reach
+    (``reach_base`` (2 feet, 2 points): the leg's and the point's lengths, times the
+    height); the foot has swung (a contact left since the walk began); how far the pivot
+    points stand above the floor or the landing's descent (``above``, a smooth maximum, to be
+    rounded by the caller). Frames in order per walker. ``consts``: heel_hold,
+    let_go_phase, let_go_phase_band, let_go, let_go_band, land_ease, swing_lift,
+    land_softness.
+
+    Layouts: ``anchors``, ``sites`` (F, B, 2, 4, 3); ``pivots`` the coach legs' joints (F,
+    B, 2, 7, 3), the hip first; ``ground_sites``, ``ground_anc`` the floor under the coach's
+    and the anchors' points (F, B, 2, 4); ``heights`` (F, B); ``last_contact``,
+    ``last_swung`` (B, 2) carried from the chunk before; per foot (F, B, 2) the rest; out
+    ``weights``, ``at``, ``above`` (heel, ball, extremity: F, B, 2, 3) and ``swung`` (F, B,
+    2)."""
+    heel_hold, lg_phase, lg_phase_band, let_go, let_go_band = (
+        consts[0], consts[1], consts[2], consts[3], consts[4])
+    land_ease, swing_lift, land_softness = consts[5], consts[6], consts[7]
+    frames, walkers = contact.shape[0], contact.shape[1]
+    for b in range(walkers):
+        for s in range(2):
+            acc = False
+            for k in range(frames):
+                before = last_contact[b, s] if k == 0 else contact[k - 1, b, s]
+                acc = acc or (before and not contact[k, b, s])
+                sw = last_swung[b, s] or acc
+                swung[k, b, s] = sw
+                w_heel = sig_heel[k, b, s]
+                w_ext = (1.0 - w_heel) * sig_ext[k, b, s]
+                on_heel = (1.0 - _smootherstep(_unit(since[k, b, s] / heel_hold))) * (
+                    1.0 if heel_z[k, b, s] > level[k, b, s] else 0.0)
+                w_ext = w_ext * (1.0 - on_heel)
+                w_heel = w_heel + (1.0 - w_heel) * on_heel
+                late = _smootherstep(_unit((phase[k, b, s] - lg_phase) / lg_phase_band))
+                h = heights[k, b]
+                i = 0
+                far = (anchors[k, b, s, i, 0] - pivots[k, b, s, 0, 0],
+                       anchors[k, b, s, i, 1] - pivots[k, b, s, 0, 1],
+                       anchors[k, b, s, i, 2] - pivots[k, b, s, 0, 2])
+                far0 = _norm(far[0], far[1], far[2]) / (reach_base[s, 0] * h)
+                i = 2
+                far = (anchors[k, b, s, i, 0] - pivots[k, b, s, 0, 0],
+                       anchors[k, b, s, i, 1] - pivots[k, b, s, 0, 1],
+                       anchors[k, b, s, i, 2] - pivots[k, b, s, 0, 2])
+                far1 = _norm(far[0], far[1], far[2]) / (reach_base[s, 1] * h)
+                keep0 = 1.0 - late * _smootherstep(_unit((far0 - let_go) / let_go_band))
+                keep1 = 1.0 - late * _smootherstep(_unit((far1 - let_go) / let_go_band))
+                w_ball = 1.0 - w_heel - w_ext
+                w_ball, w_heel = w_ball + w_heel * (1.0 - keep0), w_heel * keep0
+                w_ext, w_ball = w_ext + w_ball * (1.0 - keep1), w_ball * keep1
+                weights[k, b, s, 0] = w_heel
+                weights[k, b, s, 1] = w_ball
+                weights[k, b, s, 2] = w_ext
+                landed = _smootherstep(_unit(since[k, b, s] / land_ease))
+                down = (swing_lift if sw else 0.0) * (1.0 - landed)
+                width = land_softness * down / swing_lift
+                for j in range(3):
+                    p = PIVOT_SITES[j]
+                    gap = sites[k, b, s, p, 2] - ground_sites[k, b, s, p]
+                    raised = anchors[k, b, s, p, 2] - ground_anc[k, b, s, p]
+                    above[k, b, s, j] = _smooth_max(gap, down - raised, width)
+                for c in range(3):
+                    at[k, b, s, c] = (w_heel * sites[k, b, s, 0, c] + w_ball * sites[k, b, s, 2, c]
+                                      + w_ext * sites[k, b, s, 3, c])
+
+
+@_jit
+def held_rows(anchors: FloatArray, hover: FloatArray, weights: FloatArray, lift: bool,
+              held: FloatArray) -> None:
+    """Where each pivot is held (F, B, 2, 3): its anchors (heel, ball, extremity), raised by
+    ``hover`` (F, B, 2, 3) with ``lift``, weighted by the pivot's shares (F, B, 2, 3)."""
+    frames, walkers = weights.shape[0], weights.shape[1]
+    for k in range(frames):
+        for b in range(walkers):
+            for s in range(2):
+                for c in range(3):
+                    t = 0.0
+                    for j in range(3):
+                        v = anchors[k, b, s, PIVOT_SITES[j], c]
+                        if lift and c == 2:
+                            v = v + hover[k, b, s, j]
+                        t = weights[k, b, s, j] * v if j == 0 else t + weights[k, b, s, j] * v
+                    held[k, b, s, c] = t
+
+
+@_jit
+def turn_rows(turn: FloatArray, asin_tilt: FloatArray, lateral: FloatArray, held: FloatArray,
+              pivots: FloatArray, at: FloatArray, weights: FloatArray, anchors: FloatArray,
+              to_flat: FloatArray, consts: FloatArray, rot_s: FloatArray, ank0: FloatArray,
+              up: FloatArray, beta: FloatArray, bend: FloatArray) -> None:
+    """The foot on the floor turned to its anchored heading and the sole's slope, and the
+    turn towards flat its sunk pivot asks for, before its saturation
+    (:func:`freewalk.walking.plan._turn_and_flatten`).
+
+    Per frame k and walker b, both feet (the pelvis's expected rise is the mean of their
+    lifts): the rotation vector ``rot_s`` (the heading's ``turn`` about the vertical, the
+    tilt ``asin_tilt`` about ``lateral``), the ankle ``ank0`` of the foot so turned about its
+    pivot ``at`` held at ``held``, the pivot's lift ``up`` (its anchors' height less its
+    coach's), the turn ``beta`` towards flat (bounded by ``to_flat``, the way to flat, a
+    rounded clamp), and ``bend``, the argument of the hyperbolic tangent that saturates it
+    (:func:`freewalk.walking.smooth.saturate`; the caller takes it, then :func:`flatten_rows`).
+    ``consts``: -FLATTEN, FLATTEN_RATE ** 2, FLATTEN_SOFTNESS, FLATTEN_PELVIS, FLATTEN_CLAMP,
+    FLATTEN_MAX. Layouts: (F, B, 2, 3) vectors, (F, B, 2) per foot, ``pivots`` the coach legs'
+    joints (F, B, 2, 7, 3: hip first, ankle fifth), ``weights`` (F, B, 2, 3), ``anchors``
+    (F, B, 2, 4, 3)."""
+    neg_flatten, rate_sq, soft = consts[0], consts[1], consts[2]
+    pelvis, clamp, limit = consts[3], consts[4], consts[5]
+    knee = 0.9 * limit
+    frames, walkers = turn.shape[0], turn.shape[1]
+    for k in range(frames):
+        for b in range(walkers):
+            for s in range(2):
+                a = asin_tilt[k, b, s]
+                t = turn[k, b, s]
+                r0 = t * 0.0 - a * lateral[k, b, s, 0]
+                r1 = t * 0.0 - a * lateral[k, b, s, 1]
+                r2 = t * 1.0 - a * lateral[k, b, s, 2]
+                rot_s[k, b, s, 0] = r0
+                rot_s[k, b, s, 1] = r1
+                rot_s[k, b, s, 2] = r2
+                m = _rotvec_matrix(r0, r1, r2)
+                t0, t1, t2 = _turn(m, pivots[k, b, s, 4, 0] - at[k, b, s, 0],
+                                   pivots[k, b, s, 4, 1] - at[k, b, s, 1],
+                                   pivots[k, b, s, 4, 2] - at[k, b, s, 2])
+                ank0[k, b, s, 0] = held[k, b, s, 0] + t0
+                ank0[k, b, s, 1] = held[k, b, s, 1] + t1
+                ank0[k, b, s, 2] = held[k, b, s, 2] + t2
+                w = weights[k, b, s]
+                up[k, b, s] = (w[0] * anchors[k, b, s, 0, 2] + w[1] * anchors[k, b, s, 2, 2]
+                               + w[2] * anchors[k, b, s, 3, 2]) - at[k, b, s, 2]
+            rise = pelvis * ((_softplus(up[k, b, 0], soft) + _softplus(up[k, b, 1], soft)) / 2.0)
+            for s in range(2):
+                lat0, lat1 = lateral[k, b, s, 0], lateral[k, b, s, 1]
+                rate_z = (lat0 * (ank0[k, b, s, 1] - held[k, b, s, 1])
+                          - lat1 * (ank0[k, b, s, 0] - held[k, b, s, 0]))
+                hp = pivots[k, b, s, 0]
+                short = (_norm(pivots[k, b, s, 4, 0] - hp[0], pivots[k, b, s, 4, 1] - hp[1],
+                               pivots[k, b, s, 4, 2] - hp[2])
+                         - _norm(ank0[k, b, s, 0] - hp[0], ank0[k, b, s, 1] - hp[1],
+                                 ank0[k, b, s, 2] - hp[2]))
+                short = short - rise
+                u = up[k, b, s]
+                lift = _softplus(-_smooth_max(-u, -short, soft), soft)
+                heel = 1.0 - weights[k, b, s, 0]
+                want = neg_flatten * lift * rate_z / (rate_z * rate_z + rate_sq) * (heel * heel)
+                safe = want if abs(want) > 1e-9 else 1e-9
+                x = to_flat[k, b, s] / safe
+                v = want * (_softplus(x, clamp) - _softplus(x - 1.0, clamp))
+                beta[k, b, s] = v
+                bend[k, b, s] = max(abs(v) - knee, 0.0) / (limit - knee)
+
+
+@_jit
+def flatten_rows(beta: FloatArray, bent: FloatArray, since: FloatArray, contact: BoolArray,
+                 lateral: FloatArray, consts: FloatArray, rot_s: FloatArray) -> None:
+    """The turn towards flat saturated (``bent``: the hyperbolic tangent of
+    :func:`turn_rows`'s ``bend``), eased in over LAND_EASE of a contact and added to the
+    rotation vectors ``rot_s`` about ``lateral``. ``consts``: FLATTEN_MAX, LAND_EASE.
+    Layouts: (F, B, 2) per foot, (F, B, 2, 3) vectors."""
+    limit, land_ease = consts[0], consts[1]
+    knee = 0.9 * limit
+    frames, walkers = beta.shape[0], beta.shape[1]
+    for k in range(frames):
+        for b in range(walkers):
+            for s in range(2):
+                x = beta[k, b, s]
+                over = abs(x) - knee
+                bent_x = knee + (limit - knee) * bent[k, b, s]
+                sat = (bent_x if x > 0.0 else -bent_x) if over > 0.0 else x
+                landed = _smootherstep(_unit(since[k, b, s] / land_ease))
+                v = sat * landed * (1.0 if contact[k, b, s] else 0.0)
+                for c in range(3):
+                    rot_s[k, b, s, c] = rot_s[k, b, s, c] + v * lateral[k, b, s, c]
+
+
+@_jit
+def sole_pitch_rows(points: FloatArray, out: FloatArray) -> None:
+    """The sine of the rise of each foot's sole line, heel to extremity (its points (R, 4,
+    3)): out (R,)."""
+    for r in range(points.shape[0]):
+        d0 = points[r, 3, 0] - points[r, 0, 0]
+        d1 = points[r, 3, 1] - points[r, 0, 1]
+        d2 = points[r, 3, 2] - points[r, 0, 2]
+        out[r] = d2 / max(_norm(d0, d1, d2), 1e-9)
+
+
+@_jit
+def clearance_parts(points: FloatArray, ground: FloatArray, clear: FloatArray, width: float,
+                    scaled: FloatArray, top: FloatArray) -> None:
+    """The first half of :func:`freewalk.walking.plan._clearance`: how far each of a foot's
+    P points (R, P, 3) is short of ``clear`` (R,) above the floor (``ground`` (R, P)), the
+    largest shortfall ``top`` (R,), and each shortfall less it over ``width``, ``scaled``
+    (R, P), whose exponentials the caller takes (NumPy's, as the planner's expression did)."""
+    n = points.shape[1]
+    for r in range(points.shape[0]):
+        t = 0.0
+        for i in range(n):
+            short = ground[r, i] + clear[r] - points[r, i, 2]
+            scaled[r, i] = short
+            t = short if i == 0 else max(t, short)
+        top[r] = t
+        for i in range(n):
+            scaled[r, i] = (scaled[r, i] - t) / width
+
+
+@_jit
+def clearance_rows(top: FloatArray, log_sum: FloatArray, width: float, out: FloatArray) -> None:
+    """The second half: the smooth maximum of the shortfalls (``top`` plus ``width`` times
+    ``log_sum``, the logarithm of the sum of the exponentials), then its softplus: out (R,)."""
+    for r in range(top.shape[0]):
+        out[r] = _softplus(top[r] + width * log_sum[r], width)
+
+
+@_jit
+def lateral_rows(headings: FloatArray, out: FloatArray) -> None:
+    """The horizontal axis across a foot at each of ``headings`` (R,), pointing left: out
+    (R, 3)."""
+    for r in range(headings.shape[0]):
+        out[r, 0] = -math.sin(headings[r])
+        out[r, 1] = math.cos(headings[r])
+        out[r, 2] = 0.0
+
+
+@_jit
+def rest_step(x: FloatArray, deficit: FloatArray, r: FloatArray, t: FloatArray,
+              first: bool, consts: FloatArray, lam: FloatArray, th: FloatArray,
+              arg: FloatArray) -> None:
+    """One Newton step of :func:`freewalk.walking.plan._rest_fix` (unless ``first``: the
+    start), then the next step's residuals.
+
+    Each foot's fix (lift ``lam``, pitch ``th``, (R,)) minimises lam^2 + (lever th)^2 plus
+    a stiff penalty on the softplus of each point's violation r = deficit - lam - th x (R,
+    P): the step reads the residuals ``r`` and the hyperbolic tangents ``t`` of ``arg`` =
+    r / (2 width) (taken by the caller in NumPy, the logistic's), updates ``lam`` and
+    ``th``, and writes the new ``r`` and ``arg``. ``consts``: REST_SOFTNESS (width),
+    REST_STIFFNESS, REST_LEVER ** 2."""
+    w, stiff, lever_sq = consts[0], consts[1], consts[2]
+    n = x.shape[1]
+    for m in range(x.shape[0]):
+        if not first:
+            g_l, g_t, h_ll, h_lt, h_tt = 0.0, 0.0, 0.0, 0.0, 0.0
+            for i in range(n):
+                sp = _softplus(r[m, i], w)
+                d1 = 0.5 * (1.0 + t[m, i])
+                d2 = d1 * (1.0 - d1) / w
+                k = stiff * (d1 * d1 + sp * d2)
+                xi = x[m, i]
+                if i == 0:
+                    g_l, g_t = sp * d1, sp * d1 * xi
+                    h_ll, h_lt, h_tt = k, k * xi, k * xi * xi
+                else:
+                    g_l += sp * d1
+                    g_t += sp * d1 * xi
+                    h_ll += k
+                    h_lt += k * xi
+                    h_tt += k * xi * xi
+            g_l = lam[m] - stiff * g_l
+            g_t = lever_sq * th[m] - stiff * g_t
+            h_ll = 1.0 + h_ll
+            h_tt = lever_sq + h_tt
+            det = h_ll * h_tt - h_lt * h_lt
+            lam[m] = lam[m] - (h_tt * g_l - h_lt * g_t) / det
+            th[m] = th[m] - (h_ll * g_t - h_lt * g_l) / det
+        for i in range(n):
+            v = deficit[m, i] - lam[m] - th[m] * x[m, i]
+            r[m, i] = v
+            arg[m, i] = 0.5 * (v / w)
+
+
+@_jit
+def _matrix_rotvec(m: tuple[float, float, float, float, float, float, float, float, float]
+                   ) -> tuple[float, float, float]:
+    """The rotation vector of the rotation matrix ``m`` (row by row), by the formulas (and in
+    the order) of scipy's ``Rotation.from_matrix(...).as_rotvec()`` for a matrix that passes
+    its orthogonality check (a product of rotation matrices): the quaternion from the
+    largest of the diagonal and the trace, normalised, then the canonical rotation vector (a
+    Taylor series of angle / sin(angle / 2) below 1e-3 rad)."""
+    d0, d1, d2 = m[0], m[4], m[8]
+    d3 = m[0] + m[4] + m[8]
+    choice, best = 0, d0
+    if d1 > best:
+        choice, best = 1, d1
+    if d2 > best:
+        choice, best = 2, d2
+    if d3 > best:
+        choice = 3
+    q = [0.0, 0.0, 0.0, 0.0]
+    if choice != 3:
+        i = choice
+        j = (i + 1) % 3
+        k = (j + 1) % 3
+        q[i] = 1 - d3 + 2 * m[4 * i]
+        q[j] = m[3 * j + i] + m[3 * i + j]
+        q[k] = m[3 * k + i] + m[3 * i + k]
+        q[3] = m[3 * k + j] - m[3 * j + k]
+    else:
+        q[0] = m[7] - m[5]
+        q[1] = m[2] - m[6]
+        q[2] = m[3] - m[1]
+        q[3] = 1 + d3
+    norm = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    x, y, z, w = q[0] / norm, q[1] / norm, q[2] / norm, q[3] / norm
+    if (w < 0 or (w == 0 and x < 0) or (w == 0 and x == 0 and y < 0)
+            or (w == 0 and x == 0 and y == 0 and z < 0)):
+        x, y, z, w = x * -1.0, y * -1.0, z * -1.0, w * -1.0
+    angle = 2 * math.atan2(math.sqrt(x * x + y * y + z * z), w)
+    if angle <= 1e-3:
+        angle2 = angle * angle
+        scale = 2 + angle2 / 12 + 7 * angle2 * angle2 / 2880
+    else:
+        scale = angle / math.sin(angle / 2)
+    return scale * x, scale * y, scale * z
+
+
+@_jit
+def compose_rows(first: FloatArray, then: FloatArray, out: FloatArray) -> None:
+    """The rotation vector (R, 3) of the rotation ``then`` followed by ``first`` (rotation
+    vectors (R, 3)): R(first) R(then), the matrix product's terms added left to right (as
+    ``np.einsum`` adds them for a product of matrices), back to a rotation vector as scipy
+    does (:func:`_matrix_rotvec`)."""
+    for r in range(first.shape[0]):
+        a = _rotvec_matrix(first[r, 0], first[r, 1], first[r, 2])
+        b = _rotvec_matrix(then[r, 0], then[r, 1], then[r, 2])
+        c = (a[0] * b[0] + a[1] * b[3] + a[2] * b[6], a[0] * b[1] + a[1] * b[4] + a[2] * b[7],
+             a[0] * b[2] + a[1] * b[5] + a[2] * b[8], a[3] * b[0] + a[4] * b[3] + a[5] * b[6],
+             a[3] * b[1] + a[4] * b[4] + a[5] * b[7], a[3] * b[2] + a[4] * b[5] + a[5] * b[8],
+             a[6] * b[0] + a[7] * b[3] + a[8] * b[6], a[6] * b[1] + a[7] * b[4] + a[8] * b[7],
+             a[6] * b[2] + a[7] * b[5] + a[8] * b[8])
+        v = _matrix_rotvec(c)
+        out[r, 0] = v[0]
+        out[r, 1] = v[1]
+        out[r, 2] = v[2]
