@@ -248,3 +248,21 @@ def test_the_rounded_maximum_is_exact_beyond_its_width_and_smooth_within() -> No
     assert np.abs(np.diff(slope)).max() < 1e-2  # no kink
     assert np.abs(np.diff(curv)).max() * w < 0.2  # the curvature has no step either
     assert smooth_ramp(np.array(-w), w) == 0.0 and smooth_ramp(np.array(w), w) == w
+
+
+@pytest.mark.parametrize("style, stepped", [(None, False), ("tired", False), (None, True)])
+def test_the_pelvis_planned_ahead_shakes_a_fast_walk_less(monkeypatch: pytest.MonkeyPatch,
+                                                          style: str | None,
+                                                          stepped: bool) -> None:
+    # session 9: at VR 2.5 the stance leg runs out of reach every step and the pelvis, planned
+    # from the legs' need at the frame, came down after it; read a cycle ahead
+    # (plan.DZ_AHEAD, the cycle before's need), it comes down before. The same walk without
+    # the look-ahead has 1.66 / 1.52 / 1.7 x the coach's jitter (default, tired, stepped
+    # default), with it 1.50 / 1.43 / 1.5: at least 5 % less, in a clip and stepped alike
+    from freewalk.walking import plan
+
+    run = _stepped if stepped else _clips
+    with_it = smoothness_measures(*run(style, 2.5)).jitter_ratio
+    monkeypatch.setattr(plan, "DZ_AHEAD", 0.0)
+    without = smoothness_measures(*run(style, 2.5)).jitter_ratio
+    assert with_it < 0.95 * without, (with_it, without)

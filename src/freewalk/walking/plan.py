@@ -26,6 +26,7 @@ from freewalk.walking.ik import DZ_LIMIT, LegGeometry, LegState, leg_fk
 from freewalk.walking.predict import Prediction
 from freewalk.walking.smooth import (
     hermite_basis,
+    lookahead,
     lowpass,
     ramp_max,
     saturate,
@@ -133,6 +134,13 @@ DZ_TIME = 0.2
 (Session 8, the pelvis at fast speeds: 0.1 s before; at VR 2.5 the preference follows a
 take-off foot's release, 50-67 mm above its sunk coach, up by 20-23 mm within 0.15 s, and
 the stance leg's reach takes it down again soon after: the slower filter rises less.)"""
+DZ_AHEAD = 0.15
+"""Seconds ahead over which the pelvis offset is lowered for the legs' coming need, read
+from the cycle before (:func:`~freewalk.walking.smooth.lookahead`; 0: none)."""
+DZ_AHEAD_TIME = 0.03
+"""Time constant (seconds) of the filter run backwards over that coming need."""
+DZ_AHEAD_SOFTNESS = 0.0005
+"""Half-width (metres) of the tail-less rounding of that filter's minimum with its input."""
 DZ_RISE_TIME = 0.03
 """Time constant (seconds) of the filter the pelvis offset rises through."""
 DZ_RISE_SOFTNESS = 0.002
@@ -866,15 +874,20 @@ def _floor_softness(contact: BoolArray) -> FloatArray:
     return np.where(contact, HOVER_SOFTNESS, FLOOR_SOFTNESS)[..., None]
 
 
-def _pelvis(ch: Chunk, tg: Targets) -> tuple[FloatArray, FloatArray, FloatArray]:
+def _pelvis(ch: Chunk, tg: Targets
+            ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
     """The pelvis offset (F, ...): lowered by what the legs need to reach their ankles'
     targets (the leg may be as straight as its coach's: a coach walking on nearly straight
     knees keeps them), and otherwise raised or lowered with the feet (the mean of the ankles'
     vertical moves; on a height field the higher of the two, see RIDE), so that the legs
     keep their coach's bend: a preference, followed through a critically damped low-pass
     filter (it never shakes the upper body); it rises through a filter, never above what the
-    legs allow (released by a leg that takes off, it rises over DZ_RISE_TIME). Returns it
-    with the two filters' carried states."""
+    legs allow (released by a leg that takes off, it rises over DZ_RISE_TIME). The walk
+    motor's cycle repeats, so the legs' need of the coming DZ_AHEAD seconds is read from the
+    cycle before (:func:`~freewalk.walking.smooth.lookahead`, carried in the state: causal,
+    the same stepped frame by frame), and the pelvis comes down ahead of it, as a filter run
+    backwards from it would (session 9; not on a height field). Returns it with the two
+    filters' carried states and the look-ahead's table and last frame."""
     hip, ankle, times, state = ch.hip, ch.ankle, ch.pred.time, ch.state
     reach = smooth_max(REACH * ch.full, np.linalg.norm(ankle - hip, axis=-1), REACH_ROUNDING)
     flat = np.linalg.norm((tg.ankles - hip)[..., :2], axis=-1)
@@ -885,12 +898,22 @@ def _pelvis(ch: Chunk, tg: Targets) -> tuple[FloatArray, FloatArray, FloatArray]
              else np.mean(move, axis=-1))
     prefer, dz_filter = lowpass(-PREFER * moves, times, state.dz_filter, state.last_time,
                                 DZ_TIME)
-    soft = ramp_max(ramp_max(need[..., 0], need[..., 1], DZ_SOFTNESS), prefer,
-                    DZ_PREFER_SOFTNESS)
+    legs = ramp_max(need[..., 0], need[..., 1], DZ_SOFTNESS)
+    if DZ_AHEAD > 0.0 and not ch.variant.uneven:
+        # (the legs' coming need as it was a cycle before: on a height field the next step
+        # meets other ground, so the cycle before does not tell it)
+        ahead, table, last = lookahead(legs, prefer, ch.pred.cycle.phase[..., 0], times,
+                                       state.need_table, state.need_last, state.last_time,
+                                       DZ_AHEAD_TIME, DZ_AHEAD_SOFTNESS, DZ_PREFER_SOFTNESS,
+                                       DZ_AHEAD)
+        soft = -ahead
+    else:
+        soft = ramp_max(legs, prefer, DZ_PREFER_SOFTNESS)
+        table, last = state.need_table, state.need_last
     dz = -saturate(soft, DZ_LIMIT * LEG_FRACTION * ch.pred.heights)
     dz, dz_rise = lowpass(dz, times, state.dz_rise, state.last_time, DZ_RISE_TIME,
                           below=DZ_RISE_SOFTNESS)
-    return dz, dz_filter, dz_rise
+    return dz, dz_filter, dz_rise, table, last
 
 
 def _swing_lift(ch: Chunk, tg: Targets, rel: Release, dz: FloatArray
@@ -951,11 +974,12 @@ def plan(ch: Chunk) -> Plan:
     rel = _release(ch, off_s)
     off = np.where(ch.contact[..., None], off_s, _swing_offset(ch, rel))
     tg = _targets(ch, off, rel)
-    dz, dz_filter, dz_rise = _pelvis(ch, tg)
+    dz, dz_filter, dz_rise, need_table, need_last = _pelvis(ch, tg)
     swing_lift, landed_lift = _swing_lift(ch, tg, rel, dz)
     c, phase = ch.contact, ch.pred.cycle.phase
     state = replace(ch.state, swing_lift=np.where(c[-1], landed_lift[-1], swing_lift[-1]),
-                    dz_filter=dz_filter, dz_rise=dz_rise,
+                    dz_filter=dz_filter, dz_rise=dz_rise, need_table=need_table,
+                    need_last=need_last,
                     last_time=np.asarray(ch.pred.time[-1], dtype=float), swung=pv.swung[-1],
                     last_offset=off_s[-1], last_phase=phase[-1],
                     release_offset=rel.offset[-1], release_rate=rel.rate[-1],

@@ -110,3 +110,45 @@ def lowpass(x: FloatArray, times: FloatArray, carried: FloatArray, last_time: Fl
     smooth_kernel.lowpass_rows(rows, dt, decay, w, 0.0 if below is None else float(below),
                                below is not None, carry, out)
     return out.reshape(xs.shape), carry.reshape(*batch, 2)
+
+
+LOOKAHEAD_BINS = 100
+"""Bins over a cycle of the table of the legs' needs that :func:`lookahead` reads ahead."""
+
+
+def lookahead(need: FloatArray, prefer: FloatArray, phase: FloatArray, times: FloatArray,
+              table: FloatArray, last: FloatArray, last_time: FloatArray, tau: float,
+              below: float, prefer_width: float, horizon: float
+              ) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The pelvis's planned drop (F, ...) read ahead of the frames, causally: the legs' need
+    ``need`` (F, ...) of the coming ``horizon`` seconds as it was at the same t% (``phase``,
+    (F, ...)) of the cycle before (a table (..., LOOKAHEAD_BINS) carried with ``last``
+    (..., 2), the t% and need of the last frame), each joined with the frame's ``prefer`` by
+    a rounded maximum, then negated and run backwards in time through the filter of
+    :func:`lowpass` with ``below`` (time constant ``tau``): never above the frame's own
+    negated join, and lowered ahead of a coming need as a filter that follows falls at once
+    would have been, coming back from it. Returns it with the new table and ``last``. (The
+    recursion is compiled: :func:`freewalk.walking.smooth_kernel.lookahead_rows`.)"""
+    from freewalk.walking import smooth_kernel  # numba loads on first use
+
+    ns = np.asarray(need, dtype=np.float64)
+    frames, batch = ns.shape[0], ns.shape[1:]
+    rows = np.ascontiguousarray(ns.reshape(frames, -1))
+    pref = np.ascontiguousarray(np.broadcast_to(np.asarray(prefer, dtype=np.float64),
+                                                ns.shape).reshape(frames, -1))
+    ph = np.ascontiguousarray(np.broadcast_to(np.asarray(phase, dtype=np.float64),
+                                              ns.shape).reshape(frames, -1))
+    tab = np.array(np.broadcast_to(np.asarray(table, dtype=np.float64),
+                                   (*batch, LOOKAHEAD_BINS)).reshape(-1, LOOKAHEAD_BINS))
+    lst = np.array(np.broadcast_to(np.asarray(last, dtype=np.float64), (*batch, 2))
+                   .reshape(-1, 2))
+    t = np.asarray(times, dtype=np.float64).reshape(frames, -1)[:, 0]
+    t_last = float(np.asarray(last_time).reshape(-1)[0])
+    start = t_last if np.isfinite(t_last) or not frames else float(t[0])
+    dt = np.minimum(np.maximum(np.diff(t, prepend=start), 0.0), LOWPASS_MAX_STEP)
+    out = np.empty_like(rows)
+    smooth_kernel.lookahead_rows(rows, pref, ph, np.ascontiguousarray(dt), 1.0 / tau,
+                                 float(below), float(prefer_width), float(horizon), tab, lst,
+                                 out)
+    return (out.reshape(ns.shape), tab.reshape(*batch, LOOKAHEAD_BINS),
+            lst.reshape(*batch, 2))

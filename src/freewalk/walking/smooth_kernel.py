@@ -60,3 +60,100 @@ def lowpass_rows(x: FloatArray, dt: FloatArray, decay: FloatArray, w: float,
             out[k, m] = y
         carry[m, 0] = y
         carry[m, 1] = v
+
+
+@_jit
+def _ramp(x: float, width: float) -> float:
+    """:func:`freewalk.walking.smooth.smooth_ramp` of one value."""
+    if x >= width:
+        return x
+    u = min(max((x / width + 1.0) * 0.5, 0.0), 1.0)
+    return 2.0 * width * u ** 4 * (2.5 + u * (u - 3.0))
+
+
+@_jit
+def _ramp_slope(x: float, width: float) -> float:
+    """The slope of :func:`_ramp` at ``x`` (a smootherstep from 0 to 1 over [-width, width])."""
+    u = min(max((x / width + 1.0) * 0.5, 0.0), 1.0)
+    return u * u * u * (10.0 + u * (6.0 * u - 15.0))
+
+
+
+@_jit
+def lookahead_rows(need: FloatArray, prefer: FloatArray, phase: FloatArray, dt: FloatArray,
+                   w: float, below: float, prefer_width: float, horizon: float,
+                   table: FloatArray, last: FloatArray, out: FloatArray) -> None:
+    """The pelvis's coming need, read from the cycle before (the walk motor's cycle repeats):
+    for each frame k of each row m, the legs' need ``need`` (F, M) is written into ``table``
+    (M, B) at the bin centres of the cycle (t% of ``phase``, (F, M)) that the frame passed
+    (linearly between the frame before, ``last`` (M, 2): its t% and need, NaN for none, and
+    this one), then the needs of the coming ``horizon`` seconds are read from the table
+    ahead of the frame's t% (at the frame's rate of t%, in steps of its ``dt``; linearly
+    between bin centres; a bin never written reads as the frame's own need), each joined
+    with the frame's ``prefer`` by a rounded maximum (:func:`freewalk.walking.smooth.ramp_max`,
+    ``prefer_width``), and the negated joins are run backwards in time, from the last one at
+    rest, through :func:`lowpass_rows`'s filter with its smooth minimum (``w``, ``below``):
+    ``out`` is the filter's value at the frame, never above the frame's own negated join,
+    lowered ahead of a coming need by as much as the filter would have fallen to it."""
+    frames, rows = need.shape
+    bins = table.shape[1]
+    for m in range(rows):
+        ph0 = last[m, 0]
+        n0 = last[m, 1]
+        for k in range(frames):
+            ph = phase[k, m]
+            nk = need[k, m]
+            step = dt[k]
+            rate = 0.0
+            if step > 0.0 and math.isfinite(ph0) and math.isfinite(n0):
+                adv = ph - ph0
+                adv -= math.floor(adv)
+                if adv < 0.5:
+                    rate = adv / step
+                    start = ph0 * bins - 0.5
+                    end = (ph0 + adv) * bins - 0.5
+                    j = int(math.floor(start)) + 1
+                    while j <= end:
+                        frac = (j - start) / (end - start) if end > start else 1.0
+                        table[m, j % bins] = n0 + (nk - n0) * frac
+                        j += 1
+            # the frame's own join, and the coming ones backwards in time
+            d = nk - prefer[k, m]
+            x0 = -(prefer[k, m] + _ramp(d, prefer_width))
+            y = x0
+            if rate > 0.0:
+                # (rounded, not ceiled: the same count for a step of the same length
+                # within rounding, in a clip and stepped frame by frame)
+                count = max(min(int(horizon / step + 0.5), 256), 1)
+                y = 0.0
+                v = 0.0
+                decay = math.exp(-w * step)
+                for i in range(count, -1, -1):
+                    if i == 0:
+                        xi = x0
+                    else:
+                        u = (ph + i * step * rate) * bins - 0.5
+                        lo = int(math.floor(u))
+                        f = u - lo
+                        a = table[m, lo % bins]
+                        b = table[m, (lo + 1) % bins]
+                        ni = a + (b - a) * f
+                        if not math.isfinite(ni):
+                            ni = nk
+                        xi = -(prefer[k, m] + _ramp(ni - prefer[k, m], prefer_width))
+                    if i == count:
+                        y = xi
+                        continue
+                    e = y - xi
+                    free = xi + (e + (v + w * e) * step) * decay
+                    v_free = (v - (v + w * e) * w * step) * decay
+                    # (rounded towards the input from 2 below under it; where it holds
+                    # the value at the input, the input's rate over the step, 0)
+                    d = xi - free - below
+                    y = xi - _ramp(d, below)
+                    v = v_free * _ramp_slope(d, below)
+            out[k, m] = y
+            ph0 = ph
+            n0 = nk
+        last[m, 0] = ph0
+        last[m, 1] = n0

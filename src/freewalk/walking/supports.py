@@ -29,6 +29,7 @@ from freewalk.model.floor import Floor, LevelFloor
 from freewalk.model.skeleton import FOOT_LENGTH
 from freewalk.model.trajectories.hermite import h1
 from freewalk.walking.ik import N_DOF, LegGeometry
+from freewalk.walking.smooth import LOOKAHEAD_BINS
 
 if TYPE_CHECKING:
     from freewalk.walking.predict import Prediction
@@ -89,6 +90,12 @@ class SupportState:
     before it)."""
     last_time: FloatArray = field(default_factory=lambda: np.full((), np.nan))
     """Time of the last frame, seconds (NaN: none yet)."""
+    need_table: FloatArray = field(
+        default_factory=lambda: np.full(LOOKAHEAD_BINS, np.nan))
+    """(..., LOOKAHEAD_BINS) the legs' need for the pelvis over the last cycle, by t% (NaN:
+    not yet; :func:`freewalk.walking.smooth.lookahead`)."""
+    need_last: FloatArray = field(default_factory=lambda: np.full(2, np.nan))
+    """(..., 2) the t% and that need of the last frame (NaN: none yet)."""
 
     @staticmethod
     def empty(batch: tuple[int, ...]) -> SupportState:
@@ -110,6 +117,8 @@ class SupportState:
             dz_rise=np.full((*batch, 2), np.nan),
             swung=np.zeros((*batch, 2), dtype=bool),
             last_time=np.full((), np.nan),
+            need_table=np.full((*batch, LOOKAHEAD_BINS), np.nan),
+            need_last=np.full((*batch, 2), np.nan),
         )
 
     def laid(self) -> BoolArray:
