@@ -25,6 +25,7 @@ from numpy.typing import ArrayLike
 
 from freewalk.checks import FloatArray, IntArray, as_numbers, check_flag, check_scalar, per_walker
 from freewalk.errors import ParameterError, PathError, ShapeError, StyleError
+from freewalk.frozen import evolve
 from freewalk.model.motor import (
     FC_MAX,
     VR_MAX,
@@ -284,17 +285,18 @@ class Crowd:
         ``gait`` (optional) is the gait at the end of the step, taken as is; by default the
         gait moves towards the setters' target (see ``response``). The rates are averaged
         over the step (trapezoid rule)."""
-        check_scalar("dt", dt, 0.0, MAX_DT, unit="s")
+        if not (type(dt) is float and 0.0 <= dt <= MAX_DT):  # (the common case at once)
+            check_scalar("dt", dt, 0.0, MAX_DT, unit="s")
         if gait is not None:
             gait = self._own_gait(gait)
-        saved = replace(self.state)
+        saved = evolve(self.state)
         pose = self._advance(dt, gait)
-        again = np.flatnonzero(np.asarray(pose.residual) > SUBSTEP_RESIDUAL)
-        if dt > MIN_SUBSTEP and again.size:
+        over = np.asarray(pose.residual) > SUBSTEP_RESIDUAL
+        if dt > MIN_SUBSTEP and np.count_nonzero(over):
             # 5.2: an adaptive time increment resolves corrections too large for one step;
             # only the walkers that need it take the step again, in two halves, so that a
             # walker moves as it would alone whatever crowd it is in
-            pose = self._substep(saved, again, dt, gait, pose)
+            pose = self._substep(saved, np.flatnonzero(over), dt, gait, pose)
         self._last = LastPose(self.state.time, self.state.options, pose)
         return pose
 
@@ -330,8 +332,9 @@ class Crowd:
         after = gait if gait is not None else self._follow(before, st.target, dt)
         rates_before = st.person.noise_rate_table()
         person_before = st.person
-        a = 1.0 if self.response == 0.0 else 1.0 - float(np.exp(-dt / self.response))
-        st.person = st.person.toward(st.person_target, a) if dt > 0 else st.person
+        if dt > 0 and st.person is not st.person_target:  # (else toward leaves it)
+            a = 1.0 if self.response == 0.0 else 1.0 - float(np.exp(-dt / self.response))
+            st.person = st.person.toward(st.person_target, a)
         rates_after = rates_before if st.person is person_before else \
             st.person.noise_rate_table()
         if not same_adaptation(before, after, person_before, st.person):
