@@ -29,7 +29,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from freewalk.checks import FloatArray, IntArray
-from freewalk.model.rows import as_rows, shape_of
+from freewalk.model.rows import as_rows, broadcast_shape, shape_of
 from freewalk.model.skeleton import Skeleton
 from freewalk.model.trajectories import (
     ControlTable,
@@ -49,7 +49,10 @@ def hip_adduction(skeleton: Skeleton, lcr_width: FloatArray, sway: ArrayLike = 0
     more, or less, so the feet land lcR Tj apart."""
     half_gap = skeleton.hip_half_width - 0.5 * lcr_width * skeleton.leg_length + np.asarray(
         sway) * skeleton.leg_length
-    return np.asarray(np.degrees(np.arcsin(np.clip(half_gap / skeleton.leg_length, -1.0, 1.0))))
+    # (the clip as the minimum of the maximum: the same values, without np.clip's dispatch,
+    # 5-8 us of a walker's step)
+    ratio = np.minimum(np.maximum(half_gap / skeleton.leg_length, -1.0), 1.0)
+    return np.asarray(np.degrees(np.arcsin(ratio)))
 
 
 def pack(traj: Trajectories) -> tuple[tuple[int, ...], FloatArray]:
@@ -263,12 +266,12 @@ def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
     heading = np.asarray(heading, dtype=np.float64)
     a, b, nz = (np.asarray(x, dtype=np.float64) for x in (alpha, beta, noise))
     yaw = np.asarray(turn, dtype=np.float64)
-    shape = np.broadcast_shapes(shape_of(t), shape_of(vr), shape_of(stance), heading.shape[:-2],
-                                a.shape[:-1], b.shape[:-1], nz.shape[:-1], yaw.shape[:-1],
-                                shape_of(lcr_width), shape_of(foot_angle), shape_of(sway),
-                                shape_of(height), shape_of(tcp), shape_of(lane),
-                                position.shape[:-1], up.shape[:-1],
-                                () if rise is None else shape_of(rise))
+    shape = broadcast_shape(shape_of(t), shape_of(vr), shape_of(stance), heading.shape[:-2],
+                            a.shape[:-1], b.shape[:-1], nz.shape[:-1], yaw.shape[:-1],
+                            shape_of(lcr_width), shape_of(foot_angle), shape_of(sway),
+                            shape_of(height), shape_of(tcp), shape_of(lane),
+                            position.shape[:-1], up.shape[:-1],
+                            () if rise is None else shape_of(rise))
     n = math.prod(shape)
 
     def rows(x: ArrayLike, tail: tuple[int, ...] = ()) -> FloatArray:
