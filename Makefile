@@ -53,7 +53,7 @@ run: $(STAMP) $(NODE_STAMP)
 
 lint: $(TEST_STAMP)
 	$(VENV)/bin/ruff check src tests bench scripts
-	$(VENV)/bin/mypy src tests
+	$(VENV)/bin/mypy src tests bench scripts
 
 test: $(TEST_STAMP) $(NODE_STAMP) $(CHROMIUM) $(GODOT) lint
 	$(VENV)/bin/pytest -q

@@ -44,6 +44,9 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
+
+FloatArray = npt.NDArray[Any]
 
 DT = 1.0 / 60.0
 TARGETS = {0: 2_000_000.0, 3: 300_000.0}
@@ -159,7 +162,7 @@ def layer() -> str:
     import numba
 
     try:
-        return f"numba threading layer: {numba.threading_layer()}"
+        return f"numba threading layer: {numba.threading_layer()}"  # type: ignore[attr-defined]
     except ValueError:
         return "numba threading layer: not started (every kernel ran serially)"
 
@@ -188,21 +191,26 @@ def kernel_inputs(n: int, dtype: type = np.float64) -> dict[str, Callable[[], ob
     rng = np.random.default_rng(0)
     sk = skeleton.make_skeleton(1.8)
     parents = np.asarray(sk.parents, np.int64)
-    offsets = np.ascontiguousarray(sk.offsets, dtype=dtype)
+    offsets: FloatArray = np.ascontiguousarray(sk.offsets, dtype=dtype)
     traj = np.ascontiguousarray(rng.uniform(-20.0, 40.0, (n, 19)))
     local = np.empty((n, len(parents), 3, 3))
     pose_kernel.local_rows(traj, traj, np.zeros((n, 2, 7)), local)
     local = local.astype(dtype)
-    root = rng.normal(size=(n, 3)).astype(dtype)
-    pos, rot = np.empty((n, len(parents), 3), dtype), np.empty((n, len(parents), 3, 3), dtype)
-    table = [a.astype(dtype) if a.dtype == np.float64 else a
-             for a in packed(load_table())]
-    tl, vr = rng.uniform(0, 1, n).astype(dtype), rng.uniform(0.3, 2.5, n).astype(dtype)
-    ds, out = np.full(n, 0.6, dtype), np.empty((n, 19), dtype)
+    root: FloatArray = rng.normal(size=(n, 3)).astype(dtype)
+    pos: FloatArray = np.empty((n, len(parents), 3), dtype)
+    rot: FloatArray = np.empty((n, len(parents), 3, 3), dtype)
+    table: tuple[Any, ...] = tuple(a.astype(dtype) if a.dtype == np.float64 else a
+                                   for a in packed(load_table()))
+    knots, scale, curve_t, curve_y, curve_stance, points, shoulder = table
+    tl: FloatArray = rng.uniform(0, 1, n).astype(dtype)
+    vr: FloatArray = rng.uniform(0.3, 2.5, n).astype(dtype)
+    ds: FloatArray = np.full(n, 0.6, dtype)
+    out: FloatArray = np.empty((n, 19), dtype)
     calls: dict[str, Callable[[], object]] = {
         "forward kinematics": lambda: fk_kernel.fk_rows(parents, offsets, local, root, pos,
                                                         rot),
-        "trajectories": lambda: trajectory_kernel.evaluate_rows(*table, tl, vr, ds, out),
+        "trajectories": lambda: trajectory_kernel.evaluate_rows(
+            knots, scale, curve_t, curve_y, curve_stance, points, shoulder, tl, vr, ds, out),
     }
     if dtype is not np.float64:
         return calls

@@ -138,11 +138,11 @@ def carry(start: list[bool], time: list[float], lay: bool, t0: float = -np.inf,
         np.full((2, 4, 3), anchor0), np.full(2, anchor0), np.full(2, t0), np.array(time),
         world, 3, 4, supports.ROLL_EASE, np.zeros((f * 2, 4)), False, False, supports.LIFT,
         anchors, out["headings"], out["since"], out["roll_from"], support, start_time)
-    out = {k: v.reshape(f, 2)[:, 0] for k, v in out.items()}
-    out["anchors"] = anchors.reshape(f, 2, 12)[:, 0]
-    out["wrote"] = wrote
-    out["start_time"] = start_time[0]
-    return out
+    got: dict[str, Any] = {k: v.reshape(f, 2)[:, 0] for k, v in out.items()}
+    got["anchors"] = anchors.reshape(f, 2, 12)[:, 0]
+    got["wrote"] = wrote
+    got["start_time"] = start_time[0]
+    return got
 
 
 def test_anchors_carried_from_the_start_of_each_contact_and_the_roll_eased_out() -> None:
@@ -199,8 +199,8 @@ def test_the_one_pass_of_constraint_0_is_the_two_passes_without_laying() -> None
         no = np.zeros(1, dtype=bool)
         supports_kernel.flags_rows(sites, True, level, np.zeros((1, 4)), in_support, phases,
                                    lift, False, no, no, carried, depth, contact, start)
-        two = [np.empty((rows, 4, 3)), np.empty(rows), np.empty(rows), np.empty(rows),
-               np.empty(rows, dtype=np.intp), np.empty(feet)]
+        two: list[Any] = [np.empty((rows, 4, 3)), np.empty(rows), np.empty(rows),
+                          np.empty(rows), np.empty(rows, dtype=np.intp), np.empty(feet)]
         supports_kernel.carry_rows(start, contact, False, two[0], two[1], anchors0, heading0,
                                    start_time0, time, world, 3, 4, ease, depth, True, phases,
                                    lift, *two)
