@@ -222,6 +222,28 @@ def test_rotated_as_scipy() -> None:
                                rtol=0, atol=1e-15)
 
 
+
+def test_rotated_points_as_the_targets_einsum() -> None:
+    # a foot's four points turned by one rotation per foot (broadcast over the points), as the
+    # targets' ``np.einsum("...ij,...kj->...ki", ...)`` of scipy's matrices gives them
+    rng = np.random.default_rng(7)
+    rot = rng.normal(size=(10_000, 3)) * rng.choice([1.0, 1e-2, 1e-4], size=(10_000, 1))
+    base, ball = rng.normal(size=(10_000, 3)), rng.normal(size=(10_000, 3))
+    sites = rng.normal(size=(10_000, 4, 3))
+    got = planner._rotated(rot[:, None, :], base[:, None, :], sites, ball[:, None, :])
+    want = base[:, None, :] + np.einsum("...ij,...kj->...ki", rotvec_matrices(rot),
+                                        sites - ball[:, None, :])
+    assert np.array_equal(got, want)
+    # (a turn about the vertical through the ball: each point keeps its height and its
+    # distance from the ball's vertical, and the ball goes to ``base``)
+    yaw = np.array([0.0, 0.0, 0.7])
+    pts = planner._rotated(yaw, np.zeros(3), sites[:5], np.zeros(3))
+    np.testing.assert_allclose(pts[..., 2], sites[:5, :, 2], rtol=0, atol=1e-15)
+    np.testing.assert_allclose(np.hypot(pts[..., 0], pts[..., 1]),
+                               np.hypot(sites[:5, :, 0], sites[:5, :, 1]), rtol=0, atol=1e-14)
+    assert np.array_equal(planner._rotated(yaw, base[0], ball[0], ball[0]), base[0])
+
+
 def _reference_rest_fix(x: FloatArray, deficit: FloatArray) -> tuple[FloatArray, FloatArray]:
     """The rest fix's Newton iterations, one NumPy operation at a time."""
     lam = np.zeros(deficit.shape[:-1])

@@ -23,7 +23,6 @@ from numpy.typing import NDArray
 from freewalk.checks import BoolArray, FloatArray
 from freewalk.model.floor import Floor
 from freewalk.model.motor import LEG_FRACTION
-from freewalk.model.rotations import rotvec_matrices
 from freewalk.walking.ik import DZ_LIMIT, LegGeometry, LegState, leg_fk
 from freewalk.walking.predict import Prediction
 from freewalk.walking.smooth import (
@@ -728,8 +727,8 @@ def _stance_offset(ch: Chunk, pv: Pivot) -> tuple[FloatArray, FloatArray]:
         # (a mandatory support range: the foot in its support state stands on the floor, its
         # lowest point on it, however its coach holds it: a foot its leg rolls or turns
         # about a pivot between its points is set down on them)
-        pts_s = (ball + d_s)[..., None, :] + np.einsum(
-            "...ij,...kj->...ki", rotvec_matrices(rot_s), ch.sites - ball[..., None, :])
+        pts_s = _rotated(rot_s[..., None, :], (ball + d_s)[..., None, :], ch.sites,
+                         ball[..., None, :])
         low = np.min(pts_s[..., 2] - fl.height(pts_s), axis=-1)
         d_s = d_s.copy()
         d_s[..., 2] -= np.where(contact, np.maximum(low, 0.0), 0.0)
@@ -891,14 +890,15 @@ def _targets(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
     dorsiflexing, then the whole foot by what its lowest point still needs (a smooth maximum
     over its points, so the foot keeps its shape)."""
     fl, contact, ball, st = ch.pred.floor, ch.contact, ch.ball, ch.st
-    rot = rotvec_matrices(off[..., 3:6])
+    # (the foot turned rigidly: compiled, :func:`_rotated`, the same bits as the matrices'
+    # products by ``np.einsum``)
+    turn = off[..., 3:6]
     base = ball + off[..., :3]
-    pts = base[..., None, :] + np.einsum("...ij,...kj->...ki", rot,
-                                         ch.sites - ball[..., None, :])
+    pts = _rotated(turn[..., None, :], base[..., None, :], ch.sites, ball[..., None, :])
     lam_z = smootherstep(np.clip(rel.progress / LIFT_SPAN, 0.0, 1.0))
     # (no contact yet: the coach, cleared only while the walk motor swings the leg)
     never = ~rel.seen & (ch.state.release_phase[None] < 0.0) & ch.pred.cycle.support
-    ankle_t = base + np.einsum("...ij,...j->...i", rot, ch.ankle - ball)
+    ankle_t = _rotated(turn, base, ch.ankle, ball)
     heading_c = np.arctan2(st.foot_x[..., 1], st.foot_x[..., 0]) + off[..., 5]
     ground = fl.height(pts)
     clear = np.where(contact | never, 0.0, SWING_LIFT * lam_z)
@@ -909,11 +909,9 @@ def _targets(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
     heel_p = pts[..., 0, :].copy()
     heel_p[..., 2] = np.minimum(heel_p[..., 2], pts[..., 2:, 2].min(axis=-1))
     arm_t = np.maximum(np.linalg.norm((pts[..., 3, :] - heel_p)[..., :2], axis=-1), 1e-3)
-    tilt = rotvec_matrices(-np.clip(toes_up / arm_t, 0.0, TOES_UP_MAX)[..., None]
-                           * _lateral(heading_c))
-    pts = heel_p[..., None, :] + np.einsum("...ij,...kj->...ki", tilt,
-                                           pts - heel_p[..., None, :])
-    ankle_t = heel_p + np.einsum("...ij,...j->...i", tilt, ankle_t - heel_p)
+    tilt = -np.clip(toes_up / arm_t, 0.0, TOES_UP_MAX)[..., None] * _lateral(heading_c)
+    pts = _rotated(tilt[..., None, :], heel_p[..., None, :], pts, heel_p[..., None, :])
+    ankle_t = _rotated(tilt, heel_p, ankle_t, heel_p)
     ground = fl.height(pts)
     raise_by = np.where(swinging, _clearance(pts, ground, clear), 0.0)
     pts[..., 2] += raise_by[..., None]
