@@ -234,6 +234,10 @@ def test_rotated_points_as_the_targets_einsum() -> None:
     want = base[:, None, :] + np.einsum("...ij,...kj->...ki", rotvec_matrices(rot),
                                         sites - ball[:, None, :])
     assert np.array_equal(got, want)
+    # (the matrix once per foot: the same bits; broadcast, one rotation for all feet)
+    assert np.array_equal(planner._rotated_points(rot, base, sites, ball), want)
+    assert np.array_equal(planner._rotated_points(rot[0], base, sites, ball),
+                          planner._rotated(rot[0], base[:, None, :], sites, ball[:, None, :]))
     # (a turn about the vertical through the ball: each point keeps its height and its
     # distance from the ball's vertical, and the ball goes to ``base``)
     yaw = np.array([0.0, 0.0, 0.7])

@@ -345,8 +345,7 @@ def _rest_rigid(sites: FloatArray, ball: FloatArray, pivot: FloatArray, d_s: Flo
     lateral = _lateral(headings)
     on = contact.astype(np.float64)
     for _ in range(2):
-        pts = _rotated(rot_s[..., None, :], (ball + d_s)[..., None, :], sites,
-                       ball[..., None, :])
+        pts = _rotated_points(rot_s, ball + d_s, sites, ball)
         piv = _rotated(rot_s, ball + d_s, pivot, ball)
         x = np.sum((pts - piv[..., None, :])[..., :2] * fwd[..., None, :], axis=-1)
         deficit = fl.height(pts) - pts[..., 2]
@@ -581,6 +580,24 @@ def _rotated(rot: FloatArray, a: FloatArray, p: FloatArray, c: FloatArray) -> Fl
     return out
 
 
+
+def _rotated_points(rot: FloatArray, a: FloatArray, p: FloatArray, c: FloatArray
+                    ) -> FloatArray:
+    """A foot's points ``p`` (..., P, 3) turned by its rotation vector ``rot`` about ``c``,
+    which goes to ``a`` (rot, a, c: (..., 3), one per foot): :func:`_rotated` of each point,
+    the rotation's matrix computed once per foot (compiled:
+    :func:`freewalk.walking.plan_kernel.rotated_points_rows`)."""
+    from freewalk.walking import plan_kernel  # numba loads on first use
+
+    feet = np.broadcast_shapes(np.shape(rot), np.shape(a), np.shape(c), np.shape(p)[:-2] + (3,))
+    shape = (*feet[:-1], np.shape(p)[-2], 3)
+    out = np.empty(shape)
+    rot_r, a_r, c_r = (np.ascontiguousarray(np.broadcast_to(x, feet)).reshape(-1, 3)
+                       for x in (rot, a, c))
+    p_r = np.ascontiguousarray(np.broadcast_to(p, shape)).reshape(-1, shape[-2], 3)
+    plan_kernel.rotated_points_rows(rot_r, a_r, p_r, c_r, out.reshape(-1, shape[-2], 3))
+    return out
+
 def _composed(first: FloatArray, then: FloatArray) -> FloatArray:
     """The rotation vectors (..., 3) of the rotations ``then`` followed by ``first`` (rotation
     vectors (..., 3)), as scipy's ``Rotation.from_matrix`` of the product of their matrices
@@ -727,8 +744,7 @@ def _stance_offset(ch: Chunk, pv: Pivot) -> tuple[FloatArray, FloatArray]:
         # (a mandatory support range: the foot in its support state stands on the floor, its
         # lowest point on it, however its coach holds it: a foot its leg rolls or turns
         # about a pivot between its points is set down on them)
-        pts_s = _rotated(rot_s[..., None, :], (ball + d_s)[..., None, :], ch.sites,
-                         ball[..., None, :])
+        pts_s = _rotated_points(rot_s, ball + d_s, ch.sites, ball)
         low = np.min(pts_s[..., 2] - fl.height(pts_s), axis=-1)
         d_s = d_s.copy()
         d_s[..., 2] -= np.where(contact, np.maximum(low, 0.0), 0.0)
@@ -890,11 +906,11 @@ def _targets(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
     dorsiflexing, then the whole foot by what its lowest point still needs (a smooth maximum
     over its points, so the foot keeps its shape)."""
     fl, contact, ball, st = ch.pred.floor, ch.contact, ch.ball, ch.st
-    # (the foot turned rigidly: compiled, :func:`_rotated`, the same bits as the matrices'
+    # (the foot turned rigidly: compiled, :func:`_rotated_points`, the same bits as the matrices'
     # products by ``np.einsum``)
     turn = off[..., 3:6]
     base = ball + off[..., :3]
-    pts = _rotated(turn[..., None, :], base[..., None, :], ch.sites, ball[..., None, :])
+    pts = _rotated_points(turn, base, ch.sites, ball)
     lam_z = smootherstep(np.clip(rel.progress / LIFT_SPAN, 0.0, 1.0))
     # (no contact yet: the coach, cleared only while the walk motor swings the leg)
     never = ~rel.seen & (ch.state.release_phase[None] < 0.0) & ch.pred.cycle.support
@@ -910,7 +926,7 @@ def _targets(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
     heel_p[..., 2] = np.minimum(heel_p[..., 2], pts[..., 2:, 2].min(axis=-1))
     arm_t = np.maximum(np.linalg.norm((pts[..., 3, :] - heel_p)[..., :2], axis=-1), 1e-3)
     tilt = -np.clip(toes_up / arm_t, 0.0, TOES_UP_MAX)[..., None] * _lateral(heading_c)
-    pts = _rotated(tilt[..., None, :], heel_p[..., None, :], pts, heel_p[..., None, :])
+    pts = _rotated_points(tilt, heel_p, pts, heel_p)
     ankle_t = _rotated(tilt, heel_p, ankle_t, heel_p)
     ground = fl.height(pts)
     raise_by = np.where(swinging, _clearance(pts, ground, clear), 0.0)

@@ -84,6 +84,23 @@ def rotated_rows(rot: FloatArray, a: FloatArray, p: FloatArray, c: FloatArray,
         out[r, 2] = a[r, 2] + t2
 
 
+
+@_jit
+def rotated_points_rows(rot: FloatArray, a: FloatArray, p: FloatArray, c: FloatArray,
+                        out: FloatArray) -> None:
+    """A foot's P points ``p`` (R, P, 3) turned by its rotation vector ``rot`` about ``c``,
+    which goes to ``a`` (rot, a, c: (R, 3), one per foot): out = a + R(rot) (p - c) (R, P,
+    3), the rotation's matrix computed once per foot (the same matrix, so the same bits, as
+    :func:`rotated_rows` of each point)."""
+    for r in range(rot.shape[0]):
+        m = _rotvec_matrix(rot[r, 0], rot[r, 1], rot[r, 2])
+        for i in range(p.shape[1]):
+            t0, t1, t2 = _turn(m, p[r, i, 0] - c[r, 0], p[r, i, 1] - c[r, 1],
+                               p[r, i, 2] - c[r, 2])
+            out[r, i, 0] = a[r, 0] + t0
+            out[r, i, 1] = a[r, 1] + t1
+            out[r, i, 2] = a[r, 2] + t2
+
 @_jit
 def _smootherstep(u: float) -> float:
     """:func:`freewalk.walking.smooth.smootherstep` of one value."""
