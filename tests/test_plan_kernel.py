@@ -183,6 +183,47 @@ def test_crowd_chunks_as_numpy(monkeypatch: pytest.MonkeyPatch) -> None:
         assert np.array_equal(rot, rot_ref) and np.array_equal(up, up_ref)
 
 
+
+def _reference_stretch(ch: planner.Chunk, pv: planner.Pivot, rot_s: FloatArray
+                       ) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The stretched leg's roll onto the toes, one NumPy operation at a time; with the pitch."""
+    full, lateral = ch.full, planner._lateral(ch.headings)
+    ank = _reference_rotated(rot_s, pv.held, ch.ankle, pv.at)
+    hip_up = ch.hip.copy()
+    if ch.variant.uneven:
+        sunk = planner._clearance(ch.sites, ch.pred.floor.height(ch.sites),
+                                  np.zeros(ch.contact.shape))
+        hip_up[..., 2] += planner.RIDE * np.mean(sunk, axis=-1)[..., None]
+    arm = ank - hip_up
+    dist = np.linalg.norm(arm, axis=-1)
+    rate_b = np.sum(arm / dist[..., None] * np.cross(lateral, ank - pv.held), axis=-1)
+    excess = softplus(dist - smooth_max(planner.STRETCH * full,
+                                        np.linalg.norm(ch.ankle - ch.hip, axis=-1),
+                                        planner.STRETCH_ROUNDING), planner.STRETCH_SOFTNESS)
+    pitch = np.clip(excess / np.maximum(-rate_b, planner.STRETCH_MIN_RATE * full), 0.0,
+                    planner.STRETCH_MAX_PITCH) * (1.0 - pv.heel) ** 2
+    ball_t = _reference_rotated(rot_s, pv.held, ch.ball, pv.at)
+    tip_t = _reference_rotated(rot_s, pv.held, ch.sites[..., 3, :], pv.at)
+    share = (pv.extremity / np.maximum(pv.ball + pv.extremity, 1e-9))[..., None]
+    about = ball_t + share * (tip_t - ball_t)
+    d_s = _reference_rotated(pitch[..., None] * lateral, about, ball_t, about) - ch.ball
+    return d_s, rot_s + pitch[..., None] * lateral, pitch
+
+
+def test_stretch_as_numpy(monkeypatch: pytest.MonkeyPatch) -> None:
+    pitched = 0
+    chunks = [ch for case in sorted(CASES) for ch in _chunks(monkeypatch, **CASES[case])]
+    for ch in chunks + _crowd_chunks(monkeypatch):
+        pv = planner._pivot(ch)
+        rot_s, _ = planner._turn_and_flatten(ch, pv)
+        d_s, rot = planner._stretch(ch, pv, rot_s)
+        d_ref, rot_ref, pitch = _reference_stretch(ch, pv, rot_s)
+        assert np.array_equal(d_s, d_ref) and np.array_equal(rot, rot_ref)
+        pitched += int(np.count_nonzero(pitch > 1e-4))
+    # (the walks stretch their legs: the roll onto the toes is taken, not only its absence)
+    assert pitched > 10
+
+
 def test_pivot_shares_and_swing(monkeypatch: pytest.MonkeyPatch) -> None:
     (ch, *_) = _chunks(monkeypatch, vr=parse_schedule(1.4), constraint=3)
     pv = planner._pivot(ch)

@@ -695,30 +695,35 @@ def _stretch(ch: Chunk, pv: Pivot, rot_s: FloatArray) -> tuple[FloatArray, Float
     """A leg that runs out of length late in the support rolls its foot further onto its
     toes: a pitch about the ball (the toes' extremity staying on the floor by the toe joint,
     or about the extremity once the foot has rolled onto it) that brings the ankle back
-    within STRETCH of the leg. Returns the foot's translation (of its ball) and rotation."""
-    full, lateral = ch.full, _lateral(ch.headings)
-    ank = _rotated(rot_s, pv.held, ch.ankle, pv.at)
-    # (from the hip raised as the pelvis is expected to be where the floor stands above the
-    # coach's feet: the trailing foot rolls onto its toes so that the body can ride up)
-    hip_up = ch.hip.copy()
-    if ch.variant.uneven:
-        sunk = _clearance(ch.sites, ch.pred.floor.height(ch.sites), np.zeros(ch.contact.shape))
-        hip_up[..., 2] += RIDE * np.mean(sunk, axis=-1)[..., None]
-    arm = ank - hip_up
-    dist = np.linalg.norm(arm, axis=-1)
-    rate_b = np.sum(arm / dist[..., None] * np.cross(lateral, ank - pv.held), axis=-1)
-    excess = softplus(dist - smooth_max(STRETCH * full,
-                                        np.linalg.norm(ch.ankle - ch.hip, axis=-1),
-                                        STRETCH_ROUNDING), STRETCH_SOFTNESS)
-    pitch_more = np.clip(excess / np.maximum(-rate_b, STRETCH_MIN_RATE * full), 0.0,
-                         STRETCH_MAX_PITCH) * (1.0 - pv.heel) ** 2
-    ball_t = _rotated(rot_s, pv.held, ch.ball, pv.at)
-    tip_t = _rotated(rot_s, pv.held, ch.sites[..., 3, :], pv.at)
-    share = (pv.extremity / np.maximum(pv.ball + pv.extremity, 1e-9))[..., None]
-    about = ball_t + share * (tip_t - ball_t)
-    d_s = _rotated(pitch_more[..., None] * lateral, about, ball_t, about) - ch.ball
-    return d_s, rot_s + pitch_more[..., None] * lateral
+    within STRETCH of the leg. Returns the foot's translation (of its ball) and rotation
+    (compiled: :func:`freewalk.walking.plan_kernel.stretch_rows`)."""
+    from freewalk.walking import plan_kernel  # numba loads on first use
 
+    shape = ch.contact.shape
+    hip_up = ch.hip
+    if ch.variant.uneven:
+        # (from the hip raised as the pelvis is expected to be where the floor stands above
+        # the coach's feet: the trailing foot rolls onto its toes so that the body can ride up)
+        sunk = _clearance(ch.sites, ch.pred.floor.height(ch.sites), np.zeros(shape))
+        hip_up = ch.hip.copy()
+        hip_up[..., 2] += RIDE * np.mean(sunk, axis=-1)[..., None]
+    vectors = (rot_s, pv.held, pv.at, ch.ankle, ch.ball, ch.sites[..., 3, :], hip_up, ch.hip,
+               _lateral(ch.headings))
+    rows = [np.ascontiguousarray(np.broadcast_to(v, (*shape, 3)), dtype=np.float64
+                                 ).reshape(-1, 3) for v in vectors]
+    full = np.ascontiguousarray(np.broadcast_to(ch.full, shape)).reshape(-1)
+    weights = np.ascontiguousarray(np.broadcast_to(pv.weights[..., 0], (*shape, 3))
+                                   ).reshape(-1, 3)
+    d_s, rot = np.empty((*shape, 3)), np.empty((*shape, 3))
+    plan_kernel.stretch_rows(*rows, full, weights, _STRETCH_CONSTS, d_s.reshape(-1, 3),
+                             rot.reshape(-1, 3))
+    return d_s, rot
+
+
+_STRETCH_CONSTS = np.array([STRETCH, STRETCH_ROUNDING, STRETCH_SOFTNESS, STRETCH_MIN_RATE,
+                            STRETCH_MAX_PITCH])
+"""The stretched leg's constants as :func:`freewalk.walking.plan_kernel.stretch_rows` takes
+them."""
 
 def _roll(ch: Chunk) -> FloatArray:
     """The foot's roll on the floor (F, ..., 2): the coach's at landing, eased to the floor's

@@ -323,6 +323,58 @@ def flatten_rows(beta: FloatArray, bent: FloatArray, since: FloatArray, contact:
                     rot_s[k, b, s, c] = rot_s[k, b, s, c] + v * lateral[k, b, s, c]
 
 
+
+@_jit
+def stretch_rows(rot_s: FloatArray, held: FloatArray, at: FloatArray, ankle: FloatArray,
+                 ball: FloatArray, tip: FloatArray, hip_up: FloatArray, hip: FloatArray,
+                 lateral: FloatArray, full: FloatArray, weights: FloatArray,
+                 consts: FloatArray, d_s: FloatArray, rot: FloatArray) -> None:
+    """A leg that runs out of length late in the support rolls its foot further onto its
+    toes (:func:`freewalk.walking.plan._stretch`), one foot a row: the foot turned by
+    ``rot_s`` about its pivot ``at`` held at ``held``; the pitch about ``lateral`` that
+    brings its ankle back within STRETCH of the leg (its length ``full``, from ``hip_up``,
+    the hip raised as the pelvis is expected to be; the coach's reach from ``hip``), about
+    the ball or the extremity (the pivot's shares ``weights``: heel, ball, extremity); out
+    the ball's move ``d_s`` (from the coach's ``ball``) and the rotation vector ``rot``.
+    (R, 3) points and vectors, (R,) ``full``, (R, 3) ``weights``; ``consts``: STRETCH,
+    STRETCH_ROUNDING, STRETCH_SOFTNESS, STRETCH_MIN_RATE, STRETCH_MAX_PITCH."""
+    stretch, rounding, soft = consts[0], consts[1], consts[2]
+    min_rate, max_pitch = consts[3], consts[4]
+    for r in range(rot_s.shape[0]):
+        m = _rotvec_matrix(rot_s[r, 0], rot_s[r, 1], rot_s[r, 2])
+        t0, t1, t2 = _turn(m, ankle[r, 0] - at[r, 0], ankle[r, 1] - at[r, 1],
+                           ankle[r, 2] - at[r, 2])
+        k0, k1, k2 = held[r, 0] + t0, held[r, 1] + t1, held[r, 2] + t2
+        a0, a1, a2 = k0 - hip_up[r, 0], k1 - hip_up[r, 1], k2 - hip_up[r, 2]
+        dist = _norm(a0, a1, a2)
+        e0, e1, e2 = k0 - held[r, 0], k1 - held[r, 1], k2 - held[r, 2]
+        l0, l1, l2 = lateral[r, 0], lateral[r, 1], lateral[r, 2]
+        c0 = l1 * e2 - l2 * e1
+        c1 = l2 * e0 - l0 * e2
+        c2 = l0 * e1 - l1 * e0
+        rate_b = (a0 / dist * c0 + a1 / dist * c1) + a2 / dist * c2
+        reach = _norm(ankle[r, 0] - hip[r, 0], ankle[r, 1] - hip[r, 1], ankle[r, 2] - hip[r, 2])
+        excess = _softplus(dist - _smooth_max(stretch * full[r], reach, rounding), soft)
+        heel = 1.0 - weights[r, 0]
+        pitch = (min(max(excess / max(-rate_b, min_rate * full[r]), 0.0), max_pitch)
+                 * (heel * heel))
+        u0, u1, u2 = _turn(m, ball[r, 0] - at[r, 0], ball[r, 1] - at[r, 1],
+                           ball[r, 2] - at[r, 2])
+        b0, b1, b2 = held[r, 0] + u0, held[r, 1] + u1, held[r, 2] + u2
+        v0, v1, v2 = _turn(m, tip[r, 0] - at[r, 0], tip[r, 1] - at[r, 1], tip[r, 2] - at[r, 2])
+        p0, p1, p2 = held[r, 0] + v0, held[r, 1] + v1, held[r, 2] + v2
+        share = weights[r, 2] / max(weights[r, 1] + weights[r, 2], 1e-9)
+        o0, o1, o2 = b0 + share * (p0 - b0), b1 + share * (p1 - b1), b2 + share * (p2 - b2)
+        w0, w1, w2 = pitch * l0, pitch * l1, pitch * l2
+        n = _rotvec_matrix(w0, w1, w2)
+        s0, s1, s2 = _turn(n, b0 - o0, b1 - o1, b2 - o2)
+        d_s[r, 0] = (o0 + s0) - ball[r, 0]
+        d_s[r, 1] = (o1 + s1) - ball[r, 1]
+        d_s[r, 2] = (o2 + s2) - ball[r, 2]
+        rot[r, 0] = rot_s[r, 0] + w0
+        rot[r, 1] = rot_s[r, 1] + w1
+        rot[r, 2] = rot_s[r, 2] + w2
+
 @_jit
 def sole_pitch_rows(points: FloatArray, out: FloatArray) -> None:
     """The sine of the rise of each foot's sole line, heel to extremity (its points (R, 4,
