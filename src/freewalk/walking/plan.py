@@ -709,14 +709,15 @@ def _stretch(ch: Chunk, pv: Pivot, rot_s: FloatArray) -> tuple[FloatArray, Float
         hip_up[..., 2] += RIDE * np.mean(sunk, axis=-1)[..., None]
     vectors = (rot_s, pv.held, pv.at, ch.ankle, ch.ball, ch.sites[..., 3, :], hip_up, ch.hip,
                _lateral(ch.headings))
-    rows = [np.ascontiguousarray(np.broadcast_to(v, (*shape, 3)), dtype=np.float64
-                                 ).reshape(-1, 3) for v in vectors]
+    rot_r, held, at, ankle, ball, tip, up_r, hip, lateral = (
+        np.ascontiguousarray(np.broadcast_to(v, (*shape, 3)), dtype=np.float64).reshape(-1, 3)
+        for v in vectors)
     full = np.ascontiguousarray(np.broadcast_to(ch.full, shape)).reshape(-1)
     weights = np.ascontiguousarray(np.broadcast_to(pv.weights[..., 0], (*shape, 3))
                                    ).reshape(-1, 3)
     d_s, rot = np.empty((*shape, 3)), np.empty((*shape, 3))
-    plan_kernel.stretch_rows(*rows, full, weights, _STRETCH_CONSTS, d_s.reshape(-1, 3),
-                             rot.reshape(-1, 3))
+    plan_kernel.stretch_rows(rot_r, held, at, ankle, ball, tip, up_r, hip, lateral, full,
+                             weights, _STRETCH_CONSTS, d_s.reshape(-1, 3), rot.reshape(-1, 3))
     return d_s, rot
 
 
