@@ -224,6 +224,46 @@ def test_stretch_as_numpy(monkeypatch: pytest.MonkeyPatch) -> None:
     assert pitched > 10
 
 
+
+def _reference_release(ch: planner.Chunk, off_s: FloatArray) -> planner.Release:
+    """The take-off of each foot, one NumPy operation at a time."""
+    state, phase, contact = ch.state, ch.pred.cycle.phase, ch.contact
+    prev_off = np.concatenate([state.last_offset[None], off_s[:-1]], axis=0)
+    prev_phase = np.concatenate([state.last_phase[None], phase[:-1]], axis=0)
+    prev_contact = np.concatenate([state.contact[None], contact[:-1]], axis=0)
+    dphi = np.mod(phase - prev_phase, 1.0)
+    ok = prev_contact & contact & (dphi > 1e-6) & (dphi < planner.MAX_RATE_STEP)
+    rate = np.where(ok[..., None], (off_s - prev_off) / np.where(ok, dphi, 1.0)[..., None],
+                    0.0)
+    idx = np.arange(contact.shape[0]).reshape((-1,) + (1,) * (contact.ndim - 1))
+    k_last = np.maximum.accumulate(np.where(contact, idx, -1), axis=0)
+    seen = k_last >= 0
+    pick = np.maximum(k_last, 0)
+    r_off = np.where(seen[..., None], np.take_along_axis(off_s, pick[..., None], axis=0),
+                     state.release_offset[None])
+    r_rate = np.where(seen[..., None], np.take_along_axis(rate, pick[..., None], axis=0),
+                      state.release_rate[None])
+    r_phase = np.where(seen, np.take_along_axis(phase, pick, axis=0), state.release_phase[None])
+    span = np.maximum(planner.RELEASE_SPAN * (planner.LAND_PHASE - r_phase), planner.MIN_RELEASE)
+    u = np.clip(np.mod(phase - r_phase, 1.0) / span, 0.0, 1.0)
+    u = np.where(r_phase < 0.0, 1.0, u)
+    return planner.Release(offset=r_off, rate=r_rate, phase=r_phase, progress=u, seen=seen)
+
+
+def test_release_as_numpy(monkeypatch: pytest.MonkeyPatch) -> None:
+    rated = 0
+    chunks = [ch for case in sorted(CASES) for ch in _chunks(monkeypatch, **CASES[case])]
+    for ch in chunks + _crowd_chunks(monkeypatch):
+        off_s, _ = planner._stance_offset(ch, planner._pivot(ch))
+        rel, ref = planner._release(ch, off_s), _reference_release(ch, off_s)
+        for name in ("offset", "rate", "phase", "progress", "seen"):
+            got, want = getattr(rel, name), getattr(ref, name)
+            assert got.shape == want.shape and np.array_equal(got, want), name
+        rated += int(np.count_nonzero(rel.rate))
+    # (take-offs with a rate and fading swings: not only the carried state)
+    assert rated > 100
+
+
 def test_pivot_shares_and_swing(monkeypatch: pytest.MonkeyPatch) -> None:
     (ch, *_) = _chunks(monkeypatch, vr=parse_schedule(1.4), constraint=3)
     pv = planner._pivot(ch)

@@ -840,28 +840,34 @@ class Release:
 
 def _release(ch: Chunk, off_s: FloatArray) -> Release:
     """The take-off of each foot, from its last frame in contact: the move and its rate per
-    cycle then (from the frame before)."""
-    state, phase, contact = ch.state, ch.pred.cycle.phase, ch.contact
-    prev_off = np.concatenate([state.last_offset[None], off_s[:-1]], axis=0)
-    prev_phase = np.concatenate([state.last_phase[None], phase[:-1]], axis=0)
-    prev_contact = np.concatenate([state.contact[None], contact[:-1]], axis=0)
-    dphi = np.mod(phase - prev_phase, 1.0)
-    ok = prev_contact & contact & (dphi > 1e-6) & (dphi < MAX_RATE_STEP)
-    rate = np.where(ok[..., None], (off_s - prev_off) / np.where(ok, dphi, 1.0)[..., None],
-                    0.0)
-    k_last = last_index(contact, -1)
-    seen = k_last >= 0
-    pick = np.maximum(k_last, 0)
-    r_off = np.where(seen[..., None], np.take_along_axis(off_s, pick[..., None], axis=0),
-                     state.release_offset[None])
-    r_rate = np.where(seen[..., None], np.take_along_axis(rate, pick[..., None], axis=0),
-                      state.release_rate[None])
-    r_phase = np.where(seen, np.take_along_axis(phase, pick, axis=0), state.release_phase[None])
-    span = np.maximum(RELEASE_SPAN * (LAND_PHASE - r_phase), MIN_RELEASE)
-    u = np.clip(np.mod(phase - r_phase, 1.0) / span, 0.0, 1.0)
-    u = np.where(r_phase < 0.0, 1.0, u)
-    return Release(offset=r_off, rate=r_rate, phase=r_phase, progress=u, seen=seen)
+    cycle then (from the frame before) (compiled:
+    :func:`freewalk.walking.plan_kernel.release_rows`)."""
+    from freewalk.walking import plan_kernel  # numba loads on first use
 
+    state, shape = ch.state, ch.contact.shape
+    feet = shape[1:]
+    phase = _rows(ch.pred.cycle.phase, shape)
+
+    def carried(x: FloatArray, tail: tuple[int, ...] = ()) -> FloatArray:
+        return np.ascontiguousarray(np.broadcast_to(x, (*feet, *tail)), dtype=np.float64
+                                    ).reshape(phase.shape[1], 2, *tail)
+
+    r_off, r_rate = np.empty((*shape, 7)), np.empty((*shape, 7))
+    r_phase, progress = np.empty(shape), np.empty(shape)
+    seen = np.empty(shape, dtype=np.bool_)
+    plan_kernel.release_rows(
+        _rows(off_s, shape, (7,)), phase, _rows(ch.contact, shape),
+        carried(state.last_offset, (7,)), carried(state.last_phase),
+        np.ascontiguousarray(np.broadcast_to(state.contact, feet)).reshape(-1, 2),
+        carried(state.release_offset, (7,)), carried(state.release_rate, (7,)),
+        carried(state.release_phase), _RELEASE_CONSTS, r_off.reshape(*phase.shape, 7),
+        r_rate.reshape(*phase.shape, 7), r_phase.reshape(phase.shape),
+        progress.reshape(phase.shape), seen.reshape(phase.shape))
+    return Release(offset=r_off, rate=r_rate, phase=r_phase, progress=progress, seen=seen)
+
+
+_RELEASE_CONSTS = np.array([MAX_RATE_STEP, RELEASE_SPAN, LAND_PHASE, MIN_RELEASE])
+"""The take-off's constants as :func:`freewalk.walking.plan_kernel.release_rows` takes them."""
 
 def _swing_offset(ch: Chunk, rel: Release) -> FloatArray:
     """The move of a swinging foot (F, ..., 2, 7): the take-off's, fading along a quintic over

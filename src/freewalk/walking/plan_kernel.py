@@ -375,6 +375,57 @@ def stretch_rows(rot_s: FloatArray, held: FloatArray, at: FloatArray, ankle: Flo
         rot[r, 1] = rot_s[r, 1] + w1
         rot[r, 2] = rot_s[r, 2] + w2
 
+
+@_jit
+def release_rows(off_s: FloatArray, phase: FloatArray, contact: BoolArray,
+                 last_offset: FloatArray, last_phase: FloatArray, last_contact: BoolArray,
+                 release_offset: FloatArray, release_rate: FloatArray,
+                 release_phase: FloatArray, consts: FloatArray, r_off: FloatArray,
+                 r_rate: FloatArray, r_phase: FloatArray, progress: FloatArray,
+                 seen: BoolArray) -> None:
+    """The take-off of each foot (:func:`freewalk.walking.plan._release`): per frame k,
+    walker b and foot s, the move ``off_s`` (F, B, 2, 7) at the foot's last frame in contact
+    up to k, its rate per cycle then (from the frame before, ``last_offset`` and
+    ``last_phase``, (B, 2, 7) and (B, 2), carried from the chunk before with
+    ``last_contact``; 0 where the frame before was not in contact or the phase did not
+    advance by a little under MAX_RATE_STEP), its phase ``r_phase`` (the carried release's
+    before a contact in this chunk: ``release_offset``, ``release_rate``,
+    ``release_phase``), how far the fading has come (``progress``, 0 at take-off to 1) and
+    whether a contact was ``seen`` in the chunk. ``consts``: MAX_RATE_STEP, RELEASE_SPAN,
+    LAND_PHASE, MIN_RELEASE. Phases as fractions of a cycle, modulo 1 as NumPy's
+    ``np.mod``."""
+    max_step, span_share, land, min_span = consts[0], consts[1], consts[2], consts[3]
+    frames, walkers = contact.shape[0], contact.shape[1]
+    for b in range(walkers):
+        for s in range(2):
+            on = False
+            ph = release_phase[b, s]
+            for k in range(frames):
+                if contact[k, b, s]:
+                    before = last_contact[b, s] if k == 0 else contact[k - 1, b, s]
+                    prev_phase = last_phase[b, s] if k == 0 else phase[k - 1, b, s]
+                    dphi = (phase[k, b, s] - prev_phase) % 1.0
+                    ok = before and dphi > 1e-6 and dphi < max_step
+                    for c in range(7):
+                        prev = last_offset[b, s, c] if k == 0 else off_s[k - 1, b, s, c]
+                        r_off[k, b, s, c] = off_s[k, b, s, c]
+                        r_rate[k, b, s, c] = (off_s[k, b, s, c] - prev) / dphi if ok else 0.0
+                    ph = phase[k, b, s]
+                    on = True
+                else:
+                    for c in range(7):
+                        if k == 0:
+                            r_off[k, b, s, c] = release_offset[b, s, c]
+                            r_rate[k, b, s, c] = release_rate[b, s, c]
+                        else:
+                            r_off[k, b, s, c] = r_off[k - 1, b, s, c]
+                            r_rate[k, b, s, c] = r_rate[k - 1, b, s, c]
+                r_phase[k, b, s] = ph
+                seen[k, b, s] = on
+                span = max(span_share * (land - ph), min_span)
+                u = min(max(((phase[k, b, s] - ph) % 1.0) / span, 0.0), 1.0)
+                progress[k, b, s] = 1.0 if ph < 0.0 else u
+
 @_jit
 def sole_pitch_rows(points: FloatArray, out: FloatArray) -> None:
     """The sine of the rise of each foot's sole line, heel to extremity (its points (R, 4,
