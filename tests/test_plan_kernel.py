@@ -126,6 +126,50 @@ def _reference_rotated(rot: FloatArray, a: FloatArray, p: FloatArray, c: FloatAr
     return np.asarray(a + np.einsum("...ij,...j->...i", rotvec_matrices(rot), p - c))
 
 
+
+def _reference_shank_follow(ch: planner.Chunk, ank0: FloatArray, up: FloatArray) -> FloatArray:
+    """The foot's share of its shank's expected turn, one NumPy operation at a time."""
+    geo, h = ch.geo, ch.pred.heights
+    hip_t = ch.hip.copy()
+    hip_t[..., 2] += planner.FLATTEN_PELVIS * np.mean(softplus(up, planner.FLATTEN_SOFTNESS),
+                                                      axis=-1)[..., None]
+    l1 = np.linalg.norm(geo.knee, axis=-1) * h[..., None]
+    l2 = np.linalg.norm(geo.ankle, axis=-1) * h[..., None]
+    fwd = np.stack([np.cos(ch.headings), np.sin(ch.headings)], axis=-1)
+
+    def shank(hp: FloatArray, ak: FloatArray) -> FloatArray:
+        v = ak - hp
+        x = np.sum(v[..., :2] * fwd, axis=-1)
+        z = v[..., 2]
+        d = np.maximum(np.hypot(x, z), 1e-6)
+        d = -smooth_max(-d, -planner.SHANK_CAP * (l1 + l2),
+                        planner.SHANK_CAP_SOFTNESS * (l1 + l2))
+        alpha = np.arccos(np.clip((l1 * l1 + d * d - l2 * l2) / (2.0 * l1 * d), -1.0, 1.0))
+        th = np.arctan2(x, -z) + alpha
+        kx, kz = l1 * np.sin(th), -l1 * np.cos(th)
+        return np.asarray(np.arctan2(x - kx, -(z - kz)))
+
+    turn_s = shank(hip_t, ank0) - shank(ch.hip, ch.ankle)
+    bent = smootherstep(np.clip((ch.pred.q_coach[..., 3] - planner.SHANK_KNEE)
+                                / planner.SHANK_KNEE, 0.0, 1.0)) * ch.landed * ch.contact
+    return np.asarray(-(planner.SHANK_FOLLOW * bent * turn_s)[..., None]
+                      * planner._lateral(ch.headings))
+
+
+def test_shank_follow_as_numpy(monkeypatch: pytest.MonkeyPatch) -> None:
+    followed = 0
+    chunks = [ch for case in sorted(CASES) for ch in _chunks(monkeypatch, **CASES[case])]
+    rng = np.random.default_rng(5)
+    for ch in chunks + _crowd_chunks(monkeypatch):
+        ank0 = ch.ankle + rng.normal(size=ch.ankle.shape) * 0.02
+        up = rng.normal(size=ch.contact.shape) * 0.01
+        got, want = planner._shank_follow(ch, ank0, up), _reference_shank_follow(ch, ank0, up)
+        assert got.shape == want.shape and np.array_equal(got, want)
+        followed += int(np.count_nonzero(np.abs(got).max(axis=-1) > 1e-4))
+    # (feet on the floor on bent knees follow their shank: not only zeros compared)
+    assert followed > 100
+
+
 def _reference_turn(ch: planner.Chunk, pv: planner.Pivot) -> tuple[FloatArray, FloatArray]:
     """The turn and flattening of a foot on the floor, one NumPy operation at a time."""
     st, lateral = ch.st, planner._lateral(ch.headings)
@@ -150,7 +194,7 @@ def _reference_turn(ch: planner.Chunk, pv: planner.Pivot) -> tuple[FloatArray, F
     beta = want * unit_clamp(to_flat / safe, planner.FLATTEN_CLAMP)
     beta = saturate(beta, np.full(beta.shape, planner.FLATTEN_MAX)) * ch.landed * ch.contact
     rot_s = rot_s + beta[..., None] * lateral
-    return rot_s + planner._shank_follow(ch, ank0, up), up
+    return rot_s + _reference_shank_follow(ch, ank0, up), up
 
 
 def _same_pivot(ch: planner.Chunk) -> planner.Pivot:

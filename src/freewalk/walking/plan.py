@@ -664,32 +664,42 @@ def _shank_follow(ch: Chunk, ank0: FloatArray, up: FloatArray) -> FloatArray:
     of a contact, as the flattening."""
     if SHANK_FOLLOW == 0.0:
         return np.zeros_like(ank0)
-    geo, h = ch.geo, ch.pred.heights
-    hip_t = ch.hip.copy()
-    hip_t[..., 2] += FLATTEN_PELVIS * np.mean(softplus(up, FLATTEN_SOFTNESS), axis=-1)[..., None]
-    l1 = np.linalg.norm(geo.knee, axis=-1) * h[..., None]
-    l2 = np.linalg.norm(geo.ankle, axis=-1) * h[..., None]
-    fwd = np.stack([np.cos(ch.headings), np.sin(ch.headings)], axis=-1)
+    from freewalk.walking import plan_kernel  # numba loads on first use
 
-    def shank(hp: FloatArray, ak: FloatArray) -> FloatArray:
-        v = ak - hp
-        x = np.sum(v[..., :2] * fwd, axis=-1)
-        z = v[..., 2]
-        d = np.maximum(np.hypot(x, z), 1e-6)
-        # (capped short of a straight leg, where arccos's slope is unbounded: a nearly
-        # straight leg's estimate is that of a leg bent a little, with and without the
-        # move alike, so their difference stays small)
-        d = -smooth_max(-d, -SHANK_CAP * (l1 + l2), SHANK_CAP_SOFTNESS * (l1 + l2))
-        alpha = np.arccos(np.clip((l1 * l1 + d * d - l2 * l2) / (2.0 * l1 * d), -1.0, 1.0))
-        th = np.arctan2(x, -z) + alpha  # the thigh's angle forward of down
-        kx, kz = l1 * np.sin(th), -l1 * np.cos(th)
-        return np.asarray(np.arctan2(x - kx, -(z - kz)))
+    # (compiled: :func:`freewalk.walking.plan_kernel.shank_parts`, ``shank_knees`` and
+    # ``shank_follow_rows``; the arc functions between them, NumPy's. The length of the leg
+    # is capped short of straight, where arccos's slope is unbounded: a nearly straight
+    # leg's estimate is that of a leg bent a little, with and without the move alike, so
+    # their difference stays small)
+    geo, shape = ch.geo, ch.contact.shape
 
-    turn_s = shank(hip_t, ank0) - shank(ch.hip, ch.ankle)
-    bent = smootherstep(np.clip((ch.pred.q_coach[..., 3] - SHANK_KNEE) / SHANK_KNEE, 0.0, 1.0)
-                        ) * ch.landed * ch.contact
-    return np.asarray(-(SHANK_FOLLOW * bent * turn_s)[..., None] * _lateral(ch.headings))
+    def rows(v: FloatArray, tail: tuple[int, ...] = ()) -> FloatArray:
+        return np.ascontiguousarray(np.broadcast_to(v, (*shape, *tail)), dtype=np.float64
+                                    ).reshape(-1, *tail)
 
+    h = ch.pred.heights[..., None]
+    l1 = rows(np.linalg.norm(geo.knee, axis=-1) * h)
+    l2 = rows(np.linalg.norm(geo.ankle, axis=-1) * h)
+    headings = rows(ch.headings)
+    n = l1.shape[0]
+    x, z, arg = np.empty((2, n)), np.empty((2, n)), np.empty((2, n))
+    plan_kernel.shank_parts(rows(ch.hip, (3,)), rows(ch.ankle, (3,)), rows(ank0, (3,)),
+                            rows(up), headings, l1, l2, _SHANK_CONSTS, x, z, arg)
+    alpha = np.arccos(arg)
+    at = np.arctan2(x, -z)  # the thigh's angle forward of down, less alpha
+    kx, kz = np.empty((2, n)), np.empty((2, n))
+    plan_kernel.shank_knees(x, z, alpha, at, l1, kx, kz)
+    out = np.empty((*shape, 3))
+    plan_kernel.shank_follow_rows(np.arctan2(kx, kz), rows(ch.pred.q_coach[..., 3]),
+                                  rows(ch.sup.since), _rows(ch.contact, shape).reshape(-1),
+                                  headings, _SHANK_FOLLOW_CONSTS, out.reshape(-1, 3))
+    return out
+
+
+_SHANK_CONSTS = np.array([FLATTEN_PELVIS, FLATTEN_SOFTNESS, SHANK_CAP, SHANK_CAP_SOFTNESS])
+"""The shank's constants as :func:`freewalk.walking.plan_kernel.shank_parts` takes them."""
+_SHANK_FOLLOW_CONSTS = np.array([SHANK_KNEE, SHANK_FOLLOW, LAND_EASE])
+"""... and :func:`freewalk.walking.plan_kernel.shank_follow_rows`."""
 
 def _stretch(ch: Chunk, pv: Pivot, rot_s: FloatArray) -> tuple[FloatArray, FloatArray]:
     """A leg that runs out of length late in the support rolls its foot further onto its

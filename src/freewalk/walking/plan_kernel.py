@@ -426,6 +426,76 @@ def release_rows(off_s: FloatArray, phase: FloatArray, contact: BoolArray,
                 u = min(max(((phase[k, b, s] - ph) % 1.0) / span, 0.0), 1.0)
                 progress[k, b, s] = 1.0 if ph < 0.0 else u
 
+
+@_jit
+def shank_parts(hip: FloatArray, ankle: FloatArray, ank0: FloatArray, up: FloatArray,
+                headings: FloatArray, l1: FloatArray, l2: FloatArray, consts: FloatArray,
+                x: FloatArray, z: FloatArray, arg: FloatArray) -> None:
+    """The first part of :func:`freewalk.walking.plan._shank_follow`, one foot a row (the
+    two feet of a walker in consecutive rows): each of its two-link legs (0: from the hip
+    raised as the pelvis is expected to be, the mean of the feet's softplus lifts ``up``
+    times FLATTEN_PELVIS, to the turned ankle ``ank0``; 1: the coach's, ``hip`` to
+    ``ankle``) in the sagittal plane of the foot's heading (``x`` forward, ``z`` up, (2,
+    R)), its length capped short of straight, and the cosine of the thigh's angle to the
+    hip-ankle line, clipped to [-1, 1] (``arg``: its arc cosine the caller takes, NumPy's).
+    ``l1``, ``l2`` (R,) the thigh's and the shank's lengths; ``consts``: FLATTEN_PELVIS,
+    FLATTEN_SOFTNESS, SHANK_CAP, SHANK_CAP_SOFTNESS."""
+    pelvis, soft, cap, cap_soft = consts[0], consts[1], consts[2], consts[3]
+    for r in range(hip.shape[0]):
+        m = r - r % 2
+        rise = pelvis * ((_softplus(up[m], soft) + _softplus(up[m + 1], soft)) / 2.0)
+        f0, f1 = math.cos(headings[r]), math.sin(headings[r])
+        a1, a2 = l1[r], l2[r]
+        ll = a1 + a2
+        for j in range(2):
+            if j == 0:
+                v0, v1 = ank0[r, 0] - hip[r, 0], ank0[r, 1] - hip[r, 1]
+                v2 = ank0[r, 2] - (hip[r, 2] + rise)
+            else:
+                v0, v1 = ankle[r, 0] - hip[r, 0], ankle[r, 1] - hip[r, 1]
+                v2 = ankle[r, 2] - hip[r, 2]
+            xv = v0 * f0 + v1 * f1
+            d = max(math.hypot(xv, v2), 1e-6)
+            d = -_smooth_max(-d, -(cap * ll), cap_soft * ll)
+            c = (a1 * a1 + d * d - a2 * a2) / (2.0 * a1 * d)
+            x[j, r] = xv
+            z[j, r] = v2
+            arg[j, r] = min(max(c, -1.0), 1.0)
+
+
+@_jit
+def shank_knees(x: FloatArray, z: FloatArray, alpha: FloatArray, at: FloatArray,
+                l1: FloatArray, kx: FloatArray, kz: FloatArray) -> None:
+    """The second part: each leg's thigh at ``at`` (the arc tangent of the hip-ankle line,
+    forward of down) plus ``alpha`` (the arc cosine), its knee, and the shank's line from
+    the knee to the ankle (``kx`` forward, ``kz`` down: its angle, the caller's arc
+    tangent); (2, R) and (R,) ``l1``."""
+    for j in range(2):
+        for r in range(x.shape[1]):
+            th = at[j, r] + alpha[j, r]
+            kx[j, r] = x[j, r] - l1[r] * math.sin(th)
+            kz[j, r] = -(z[j, r] - -l1[r] * math.cos(th))
+
+
+@_jit
+def shank_follow_rows(shank: FloatArray, knee: FloatArray, since: FloatArray,
+                      contact: BoolArray, headings: FloatArray, consts: FloatArray,
+                      out: FloatArray) -> None:
+    """The last part: the rotation vector (R, 3) a foot on the floor adds, SHANK_FOLLOW of
+    its shank's expected turn (``shank`` (2, R): the moved leg's angle less the coach's),
+    about the axis across the foot, on bent knees (the coach's ``knee`` angle, in full from
+    twice SHANK_KNEE), eased in over LAND_EASE of a contact. ``consts``: SHANK_KNEE,
+    SHANK_FOLLOW, LAND_EASE."""
+    knee_at, follow, land_ease = consts[0], consts[1], consts[2]
+    for r in range(shank.shape[1]):
+        turn = shank[0, r] - shank[1, r]
+        bent = (_smootherstep(_unit((knee[r] - knee_at) / knee_at))
+                * _smootherstep(_unit(since[r] / land_ease))) * (1.0 if contact[r] else 0.0)
+        v = -(follow * bent * turn)
+        out[r, 0] = v * -math.sin(headings[r])
+        out[r, 1] = v * math.cos(headings[r])
+        out[r, 2] = v * 0.0
+
 @_jit
 def sole_pitch_rows(points: FloatArray, out: FloatArray) -> None:
     """The sine of the rise of each foot's sole line, heel to extremity (its points (R, 4,
