@@ -126,6 +126,50 @@ def _reference_rotated(rot: FloatArray, a: FloatArray, p: FloatArray, c: FloatAr
     return np.asarray(a + np.einsum("...ij,...j->...i", rotvec_matrices(rot), p - c))
 
 
+
+def _reference_shank_follow(ch: planner.Chunk, ank0: FloatArray, up: FloatArray) -> FloatArray:
+    """The foot's share of its shank's expected turn, one NumPy operation at a time."""
+    geo, h = ch.geo, ch.pred.heights
+    hip_t = ch.hip.copy()
+    hip_t[..., 2] += planner.FLATTEN_PELVIS * np.mean(softplus(up, planner.FLATTEN_SOFTNESS),
+                                                      axis=-1)[..., None]
+    l1 = np.linalg.norm(geo.knee, axis=-1) * h[..., None]
+    l2 = np.linalg.norm(geo.ankle, axis=-1) * h[..., None]
+    fwd = np.stack([np.cos(ch.headings), np.sin(ch.headings)], axis=-1)
+
+    def shank(hp: FloatArray, ak: FloatArray) -> FloatArray:
+        v = ak - hp
+        x = np.sum(v[..., :2] * fwd, axis=-1)
+        z = v[..., 2]
+        d = np.maximum(np.hypot(x, z), 1e-6)
+        d = -smooth_max(-d, -planner.SHANK_CAP * (l1 + l2),
+                        planner.SHANK_CAP_SOFTNESS * (l1 + l2))
+        alpha = np.arccos(np.clip((l1 * l1 + d * d - l2 * l2) / (2.0 * l1 * d), -1.0, 1.0))
+        th = np.arctan2(x, -z) + alpha
+        kx, kz = l1 * np.sin(th), -l1 * np.cos(th)
+        return np.asarray(np.arctan2(x - kx, -(z - kz)))
+
+    turn_s = shank(hip_t, ank0) - shank(ch.hip, ch.ankle)
+    bent = smootherstep(np.clip((ch.pred.q_coach[..., 3] - planner.SHANK_KNEE)
+                                / planner.SHANK_KNEE, 0.0, 1.0)) * ch.landed * ch.contact
+    return np.asarray(-(planner.SHANK_FOLLOW * bent * turn_s)[..., None]
+                      * planner._lateral(ch.headings))
+
+
+def test_shank_follow_as_numpy(monkeypatch: pytest.MonkeyPatch) -> None:
+    followed = 0
+    chunks = [ch for case in sorted(CASES) for ch in _chunks(monkeypatch, **CASES[case])]
+    rng = np.random.default_rng(5)
+    for ch in chunks + _crowd_chunks(monkeypatch):
+        ank0 = ch.ankle + rng.normal(size=ch.ankle.shape) * 0.02
+        up = rng.normal(size=ch.contact.shape) * 0.01
+        got, want = planner._shank_follow(ch, ank0, up), _reference_shank_follow(ch, ank0, up)
+        assert got.shape == want.shape and np.array_equal(got, want)
+        followed += int(np.count_nonzero(np.abs(got).max(axis=-1) > 1e-4))
+    # (feet on the floor on bent knees follow their shank: not only zeros compared)
+    assert followed > 100
+
+
 def _reference_turn(ch: planner.Chunk, pv: planner.Pivot) -> tuple[FloatArray, FloatArray]:
     """The turn and flattening of a foot on the floor, one NumPy operation at a time."""
     st, lateral = ch.st, planner._lateral(ch.headings)
@@ -150,7 +194,7 @@ def _reference_turn(ch: planner.Chunk, pv: planner.Pivot) -> tuple[FloatArray, F
     beta = want * unit_clamp(to_flat / safe, planner.FLATTEN_CLAMP)
     beta = saturate(beta, np.full(beta.shape, planner.FLATTEN_MAX)) * ch.landed * ch.contact
     rot_s = rot_s + beta[..., None] * lateral
-    return rot_s + planner._shank_follow(ch, ank0, up), up
+    return rot_s + _reference_shank_follow(ch, ank0, up), up
 
 
 def _same_pivot(ch: planner.Chunk) -> planner.Pivot:
@@ -181,6 +225,87 @@ def test_crowd_chunks_as_numpy(monkeypatch: pytest.MonkeyPatch) -> None:
         rot, up = planner._turn_and_flatten(ch, pv)
         rot_ref, up_ref = _reference_turn(ch, pv)
         assert np.array_equal(rot, rot_ref) and np.array_equal(up, up_ref)
+
+
+
+def _reference_stretch(ch: planner.Chunk, pv: planner.Pivot, rot_s: FloatArray
+                       ) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The stretched leg's roll onto the toes, one NumPy operation at a time; with the pitch."""
+    full, lateral = ch.full, planner._lateral(ch.headings)
+    ank = _reference_rotated(rot_s, pv.held, ch.ankle, pv.at)
+    hip_up = ch.hip.copy()
+    if ch.variant.uneven:
+        sunk = planner._clearance(ch.sites, ch.pred.floor.height(ch.sites),
+                                  np.zeros(ch.contact.shape))
+        hip_up[..., 2] += planner.RIDE * np.mean(sunk, axis=-1)[..., None]
+    arm = ank - hip_up
+    dist = np.linalg.norm(arm, axis=-1)
+    rate_b = np.sum(arm / dist[..., None] * np.cross(lateral, ank - pv.held), axis=-1)
+    excess = softplus(dist - smooth_max(planner.STRETCH * full,
+                                        np.linalg.norm(ch.ankle - ch.hip, axis=-1),
+                                        planner.STRETCH_ROUNDING), planner.STRETCH_SOFTNESS)
+    pitch = np.clip(excess / np.maximum(-rate_b, planner.STRETCH_MIN_RATE * full), 0.0,
+                    planner.STRETCH_MAX_PITCH) * (1.0 - pv.heel) ** 2
+    ball_t = _reference_rotated(rot_s, pv.held, ch.ball, pv.at)
+    tip_t = _reference_rotated(rot_s, pv.held, ch.sites[..., 3, :], pv.at)
+    share = (pv.extremity / np.maximum(pv.ball + pv.extremity, 1e-9))[..., None]
+    about = ball_t + share * (tip_t - ball_t)
+    d_s = _reference_rotated(pitch[..., None] * lateral, about, ball_t, about) - ch.ball
+    return d_s, rot_s + pitch[..., None] * lateral, pitch
+
+
+def test_stretch_as_numpy(monkeypatch: pytest.MonkeyPatch) -> None:
+    pitched = 0
+    chunks = [ch for case in sorted(CASES) for ch in _chunks(monkeypatch, **CASES[case])]
+    for ch in chunks + _crowd_chunks(monkeypatch):
+        pv = planner._pivot(ch)
+        rot_s, _ = planner._turn_and_flatten(ch, pv)
+        d_s, rot = planner._stretch(ch, pv, rot_s)
+        d_ref, rot_ref, pitch = _reference_stretch(ch, pv, rot_s)
+        assert np.array_equal(d_s, d_ref) and np.array_equal(rot, rot_ref)
+        pitched += int(np.count_nonzero(pitch > 1e-4))
+    # (the walks stretch their legs: the roll onto the toes is taken, not only its absence)
+    assert pitched > 10
+
+
+
+def _reference_release(ch: planner.Chunk, off_s: FloatArray) -> planner.Release:
+    """The take-off of each foot, one NumPy operation at a time."""
+    state, phase, contact = ch.state, ch.pred.cycle.phase, ch.contact
+    prev_off = np.concatenate([state.last_offset[None], off_s[:-1]], axis=0)
+    prev_phase = np.concatenate([state.last_phase[None], phase[:-1]], axis=0)
+    prev_contact = np.concatenate([state.contact[None], contact[:-1]], axis=0)
+    dphi = np.mod(phase - prev_phase, 1.0)
+    ok = prev_contact & contact & (dphi > 1e-6) & (dphi < planner.MAX_RATE_STEP)
+    rate = np.where(ok[..., None], (off_s - prev_off) / np.where(ok, dphi, 1.0)[..., None],
+                    0.0)
+    idx = np.arange(contact.shape[0]).reshape((-1,) + (1,) * (contact.ndim - 1))
+    k_last = np.maximum.accumulate(np.where(contact, idx, -1), axis=0)
+    seen = k_last >= 0
+    pick = np.maximum(k_last, 0)
+    r_off = np.where(seen[..., None], np.take_along_axis(off_s, pick[..., None], axis=0),
+                     state.release_offset[None])
+    r_rate = np.where(seen[..., None], np.take_along_axis(rate, pick[..., None], axis=0),
+                      state.release_rate[None])
+    r_phase = np.where(seen, np.take_along_axis(phase, pick, axis=0), state.release_phase[None])
+    span = np.maximum(planner.RELEASE_SPAN * (planner.LAND_PHASE - r_phase), planner.MIN_RELEASE)
+    u = np.clip(np.mod(phase - r_phase, 1.0) / span, 0.0, 1.0)
+    u = np.where(r_phase < 0.0, 1.0, u)
+    return planner.Release(offset=r_off, rate=r_rate, phase=r_phase, progress=u, seen=seen)
+
+
+def test_release_as_numpy(monkeypatch: pytest.MonkeyPatch) -> None:
+    rated = 0
+    chunks = [ch for case in sorted(CASES) for ch in _chunks(monkeypatch, **CASES[case])]
+    for ch in chunks + _crowd_chunks(monkeypatch):
+        off_s, _ = planner._stance_offset(ch, planner._pivot(ch))
+        rel, ref = planner._release(ch, off_s), _reference_release(ch, off_s)
+        for name in ("offset", "rate", "phase", "progress", "seen"):
+            got, want = getattr(rel, name), getattr(ref, name)
+            assert got.shape == want.shape and np.array_equal(got, want), name
+        rated += int(np.count_nonzero(rel.rate))
+    # (take-offs with a rate and fading swings: not only the carried state)
+    assert rated > 100
 
 
 def test_pivot_shares_and_swing(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -220,6 +345,32 @@ def test_rotated_as_scipy() -> None:
                          np.eye(3)[[0, 1, 2, 0]], np.zeros(3))
     np.testing.assert_allclose(quarter, [[0, 1, 0], [-1, 0, 0], [0, 0, 1], [0, 1, 0]],
                                rtol=0, atol=1e-15)
+
+
+
+def test_rotated_points_as_the_targets_einsum() -> None:
+    # a foot's four points turned by one rotation per foot (broadcast over the points), as the
+    # targets' ``np.einsum("...ij,...kj->...ki", ...)`` of scipy's matrices gives them
+    rng = np.random.default_rng(7)
+    rot = rng.normal(size=(10_000, 3)) * rng.choice([1.0, 1e-2, 1e-4], size=(10_000, 1))
+    base, ball = rng.normal(size=(10_000, 3)), rng.normal(size=(10_000, 3))
+    sites = rng.normal(size=(10_000, 4, 3))
+    got = planner._rotated(rot[:, None, :], base[:, None, :], sites, ball[:, None, :])
+    want = base[:, None, :] + np.einsum("...ij,...kj->...ki", rotvec_matrices(rot),
+                                        sites - ball[:, None, :])
+    assert np.array_equal(got, want)
+    # (the matrix once per foot: the same bits; broadcast, one rotation for all feet)
+    assert np.array_equal(planner._rotated_points(rot, base, sites, ball), want)
+    assert np.array_equal(planner._rotated_points(rot[0], base, sites, ball),
+                          planner._rotated(rot[0], base[:, None, :], sites, ball[:, None, :]))
+    # (a turn about the vertical through the ball: each point keeps its height and its
+    # distance from the ball's vertical, and the ball goes to ``base``)
+    yaw = np.array([0.0, 0.0, 0.7])
+    pts = planner._rotated(yaw, np.zeros(3), sites[:5], np.zeros(3))
+    np.testing.assert_allclose(pts[..., 2], sites[:5, :, 2], rtol=0, atol=1e-15)
+    np.testing.assert_allclose(np.hypot(pts[..., 0], pts[..., 1]),
+                               np.hypot(sites[:5, :, 0], sites[:5, :, 1]), rtol=0, atol=1e-14)
+    assert np.array_equal(planner._rotated(yaw, base[0], ball[0], ball[0]), base[0])
 
 
 def _reference_rest_fix(x: FloatArray, deficit: FloatArray) -> tuple[FloatArray, FloatArray]:

@@ -23,7 +23,6 @@ from numpy.typing import NDArray
 from freewalk.checks import BoolArray, FloatArray
 from freewalk.model.floor import Floor
 from freewalk.model.motor import LEG_FRACTION
-from freewalk.model.rotations import rotvec_matrices
 from freewalk.walking.ik import DZ_LIMIT, LegGeometry, LegState, leg_fk
 from freewalk.walking.predict import Prediction
 from freewalk.walking.smooth import (
@@ -346,8 +345,7 @@ def _rest_rigid(sites: FloatArray, ball: FloatArray, pivot: FloatArray, d_s: Flo
     lateral = _lateral(headings)
     on = contact.astype(np.float64)
     for _ in range(2):
-        pts = _rotated(rot_s[..., None, :], (ball + d_s)[..., None, :], sites,
-                       ball[..., None, :])
+        pts = _rotated_points(rot_s, ball + d_s, sites, ball)
         piv = _rotated(rot_s, ball + d_s, pivot, ball)
         x = np.sum((pts - piv[..., None, :])[..., :2] * fwd[..., None, :], axis=-1)
         deficit = fl.height(pts) - pts[..., 2]
@@ -582,6 +580,24 @@ def _rotated(rot: FloatArray, a: FloatArray, p: FloatArray, c: FloatArray) -> Fl
     return out
 
 
+
+def _rotated_points(rot: FloatArray, a: FloatArray, p: FloatArray, c: FloatArray
+                    ) -> FloatArray:
+    """A foot's points ``p`` (..., P, 3) turned by its rotation vector ``rot`` about ``c``,
+    which goes to ``a`` (rot, a, c: (..., 3), one per foot): :func:`_rotated` of each point,
+    the rotation's matrix computed once per foot (compiled:
+    :func:`freewalk.walking.plan_kernel.rotated_points_rows`)."""
+    from freewalk.walking import plan_kernel  # numba loads on first use
+
+    feet = np.broadcast_shapes(np.shape(rot), np.shape(a), np.shape(c), np.shape(p)[:-2] + (3,))
+    shape = (*feet[:-1], np.shape(p)[-2], 3)
+    out = np.empty(shape)
+    rot_r, a_r, c_r = (np.ascontiguousarray(np.broadcast_to(x, feet)).reshape(-1, 3)
+                       for x in (rot, a, c))
+    p_r = np.ascontiguousarray(np.broadcast_to(p, shape)).reshape(-1, shape[-2], 3)
+    plan_kernel.rotated_points_rows(rot_r, a_r, p_r, c_r, out.reshape(-1, shape[-2], 3))
+    return out
+
 def _composed(first: FloatArray, then: FloatArray) -> FloatArray:
     """The rotation vectors (..., 3) of the rotations ``then`` followed by ``first`` (rotation
     vectors (..., 3)), as scipy's ``Rotation.from_matrix`` of the product of their matrices
@@ -648,61 +664,77 @@ def _shank_follow(ch: Chunk, ank0: FloatArray, up: FloatArray) -> FloatArray:
     of a contact, as the flattening."""
     if SHANK_FOLLOW == 0.0:
         return np.zeros_like(ank0)
-    geo, h = ch.geo, ch.pred.heights
-    hip_t = ch.hip.copy()
-    hip_t[..., 2] += FLATTEN_PELVIS * np.mean(softplus(up, FLATTEN_SOFTNESS), axis=-1)[..., None]
-    l1 = np.linalg.norm(geo.knee, axis=-1) * h[..., None]
-    l2 = np.linalg.norm(geo.ankle, axis=-1) * h[..., None]
-    fwd = np.stack([np.cos(ch.headings), np.sin(ch.headings)], axis=-1)
+    from freewalk.walking import plan_kernel  # numba loads on first use
 
-    def shank(hp: FloatArray, ak: FloatArray) -> FloatArray:
-        v = ak - hp
-        x = np.sum(v[..., :2] * fwd, axis=-1)
-        z = v[..., 2]
-        d = np.maximum(np.hypot(x, z), 1e-6)
-        # (capped short of a straight leg, where arccos's slope is unbounded: a nearly
-        # straight leg's estimate is that of a leg bent a little, with and without the
-        # move alike, so their difference stays small)
-        d = -smooth_max(-d, -SHANK_CAP * (l1 + l2), SHANK_CAP_SOFTNESS * (l1 + l2))
-        alpha = np.arccos(np.clip((l1 * l1 + d * d - l2 * l2) / (2.0 * l1 * d), -1.0, 1.0))
-        th = np.arctan2(x, -z) + alpha  # the thigh's angle forward of down
-        kx, kz = l1 * np.sin(th), -l1 * np.cos(th)
-        return np.asarray(np.arctan2(x - kx, -(z - kz)))
+    # (compiled: :func:`freewalk.walking.plan_kernel.shank_parts`, ``shank_knees`` and
+    # ``shank_follow_rows``; the arc functions between them, NumPy's. The length of the leg
+    # is capped short of straight, where arccos's slope is unbounded: a nearly straight
+    # leg's estimate is that of a leg bent a little, with and without the move alike, so
+    # their difference stays small)
+    geo, shape = ch.geo, ch.contact.shape
 
-    turn_s = shank(hip_t, ank0) - shank(ch.hip, ch.ankle)
-    bent = smootherstep(np.clip((ch.pred.q_coach[..., 3] - SHANK_KNEE) / SHANK_KNEE, 0.0, 1.0)
-                        ) * ch.landed * ch.contact
-    return np.asarray(-(SHANK_FOLLOW * bent * turn_s)[..., None] * _lateral(ch.headings))
+    def rows(v: FloatArray, tail: tuple[int, ...] = ()) -> FloatArray:
+        return np.ascontiguousarray(np.broadcast_to(v, (*shape, *tail)), dtype=np.float64
+                                    ).reshape(-1, *tail)
 
+    h = ch.pred.heights[..., None]
+    l1 = rows(np.linalg.norm(geo.knee, axis=-1) * h)
+    l2 = rows(np.linalg.norm(geo.ankle, axis=-1) * h)
+    headings = rows(ch.headings)
+    n = l1.shape[0]
+    x, z, arg = np.empty((2, n)), np.empty((2, n)), np.empty((2, n))
+    plan_kernel.shank_parts(rows(ch.hip, (3,)), rows(ch.ankle, (3,)), rows(ank0, (3,)),
+                            rows(up), headings, l1, l2, _SHANK_CONSTS, x, z, arg)
+    alpha = np.arccos(arg)
+    at = np.arctan2(x, -z)  # the thigh's angle forward of down, less alpha
+    kx, kz = np.empty((2, n)), np.empty((2, n))
+    plan_kernel.shank_knees(x, z, alpha, at, l1, kx, kz)
+    out = np.empty((*shape, 3))
+    plan_kernel.shank_follow_rows(np.arctan2(kx, kz), rows(ch.pred.q_coach[..., 3]),
+                                  rows(ch.sup.since), _rows(ch.contact, shape).reshape(-1),
+                                  headings, _SHANK_FOLLOW_CONSTS, out.reshape(-1, 3))
+    return out
+
+
+_SHANK_CONSTS = np.array([FLATTEN_PELVIS, FLATTEN_SOFTNESS, SHANK_CAP, SHANK_CAP_SOFTNESS])
+"""The shank's constants as :func:`freewalk.walking.plan_kernel.shank_parts` takes them."""
+_SHANK_FOLLOW_CONSTS = np.array([SHANK_KNEE, SHANK_FOLLOW, LAND_EASE])
+"""... and :func:`freewalk.walking.plan_kernel.shank_follow_rows`."""
 
 def _stretch(ch: Chunk, pv: Pivot, rot_s: FloatArray) -> tuple[FloatArray, FloatArray]:
     """A leg that runs out of length late in the support rolls its foot further onto its
     toes: a pitch about the ball (the toes' extremity staying on the floor by the toe joint,
     or about the extremity once the foot has rolled onto it) that brings the ankle back
-    within STRETCH of the leg. Returns the foot's translation (of its ball) and rotation."""
-    full, lateral = ch.full, _lateral(ch.headings)
-    ank = _rotated(rot_s, pv.held, ch.ankle, pv.at)
-    # (from the hip raised as the pelvis is expected to be where the floor stands above the
-    # coach's feet: the trailing foot rolls onto its toes so that the body can ride up)
-    hip_up = ch.hip.copy()
-    if ch.variant.uneven:
-        sunk = _clearance(ch.sites, ch.pred.floor.height(ch.sites), np.zeros(ch.contact.shape))
-        hip_up[..., 2] += RIDE * np.mean(sunk, axis=-1)[..., None]
-    arm = ank - hip_up
-    dist = np.linalg.norm(arm, axis=-1)
-    rate_b = np.sum(arm / dist[..., None] * np.cross(lateral, ank - pv.held), axis=-1)
-    excess = softplus(dist - smooth_max(STRETCH * full,
-                                        np.linalg.norm(ch.ankle - ch.hip, axis=-1),
-                                        STRETCH_ROUNDING), STRETCH_SOFTNESS)
-    pitch_more = np.clip(excess / np.maximum(-rate_b, STRETCH_MIN_RATE * full), 0.0,
-                         STRETCH_MAX_PITCH) * (1.0 - pv.heel) ** 2
-    ball_t = _rotated(rot_s, pv.held, ch.ball, pv.at)
-    tip_t = _rotated(rot_s, pv.held, ch.sites[..., 3, :], pv.at)
-    share = (pv.extremity / np.maximum(pv.ball + pv.extremity, 1e-9))[..., None]
-    about = ball_t + share * (tip_t - ball_t)
-    d_s = _rotated(pitch_more[..., None] * lateral, about, ball_t, about) - ch.ball
-    return d_s, rot_s + pitch_more[..., None] * lateral
+    within STRETCH of the leg. Returns the foot's translation (of its ball) and rotation
+    (compiled: :func:`freewalk.walking.plan_kernel.stretch_rows`)."""
+    from freewalk.walking import plan_kernel  # numba loads on first use
 
+    shape = ch.contact.shape
+    hip_up = ch.hip
+    if ch.variant.uneven:
+        # (from the hip raised as the pelvis is expected to be where the floor stands above
+        # the coach's feet: the trailing foot rolls onto its toes so that the body can ride up)
+        sunk = _clearance(ch.sites, ch.pred.floor.height(ch.sites), np.zeros(shape))
+        hip_up = ch.hip.copy()
+        hip_up[..., 2] += RIDE * np.mean(sunk, axis=-1)[..., None]
+    vectors = (rot_s, pv.held, pv.at, ch.ankle, ch.ball, ch.sites[..., 3, :], hip_up, ch.hip,
+               _lateral(ch.headings))
+    rot_r, held, at, ankle, ball, tip, up_r, hip, lateral = (
+        np.ascontiguousarray(np.broadcast_to(v, (*shape, 3)), dtype=np.float64).reshape(-1, 3)
+        for v in vectors)
+    full = np.ascontiguousarray(np.broadcast_to(ch.full, shape)).reshape(-1)
+    weights = np.ascontiguousarray(np.broadcast_to(pv.weights[..., 0], (*shape, 3))
+                                   ).reshape(-1, 3)
+    d_s, rot = np.empty((*shape, 3)), np.empty((*shape, 3))
+    plan_kernel.stretch_rows(rot_r, held, at, ankle, ball, tip, up_r, hip, lateral, full,
+                             weights, _STRETCH_CONSTS, d_s.reshape(-1, 3), rot.reshape(-1, 3))
+    return d_s, rot
+
+
+_STRETCH_CONSTS = np.array([STRETCH, STRETCH_ROUNDING, STRETCH_SOFTNESS, STRETCH_MIN_RATE,
+                            STRETCH_MAX_PITCH])
+"""The stretched leg's constants as :func:`freewalk.walking.plan_kernel.stretch_rows` takes
+them."""
 
 def _roll(ch: Chunk) -> FloatArray:
     """The foot's roll on the floor (F, ..., 2): the coach's at landing, eased to the floor's
@@ -728,8 +760,7 @@ def _stance_offset(ch: Chunk, pv: Pivot) -> tuple[FloatArray, FloatArray]:
         # (a mandatory support range: the foot in its support state stands on the floor, its
         # lowest point on it, however its coach holds it: a foot its leg rolls or turns
         # about a pivot between its points is set down on them)
-        pts_s = (ball + d_s)[..., None, :] + np.einsum(
-            "...ij,...kj->...ki", rotvec_matrices(rot_s), ch.sites - ball[..., None, :])
+        pts_s = _rotated_points(rot_s, ball + d_s, ch.sites, ball)
         low = np.min(pts_s[..., 2] - fl.height(pts_s), axis=-1)
         d_s = d_s.copy()
         d_s[..., 2] -= np.where(contact, np.maximum(low, 0.0), 0.0)
@@ -819,28 +850,34 @@ class Release:
 
 def _release(ch: Chunk, off_s: FloatArray) -> Release:
     """The take-off of each foot, from its last frame in contact: the move and its rate per
-    cycle then (from the frame before)."""
-    state, phase, contact = ch.state, ch.pred.cycle.phase, ch.contact
-    prev_off = np.concatenate([state.last_offset[None], off_s[:-1]], axis=0)
-    prev_phase = np.concatenate([state.last_phase[None], phase[:-1]], axis=0)
-    prev_contact = np.concatenate([state.contact[None], contact[:-1]], axis=0)
-    dphi = np.mod(phase - prev_phase, 1.0)
-    ok = prev_contact & contact & (dphi > 1e-6) & (dphi < MAX_RATE_STEP)
-    rate = np.where(ok[..., None], (off_s - prev_off) / np.where(ok, dphi, 1.0)[..., None],
-                    0.0)
-    k_last = last_index(contact, -1)
-    seen = k_last >= 0
-    pick = np.maximum(k_last, 0)
-    r_off = np.where(seen[..., None], np.take_along_axis(off_s, pick[..., None], axis=0),
-                     state.release_offset[None])
-    r_rate = np.where(seen[..., None], np.take_along_axis(rate, pick[..., None], axis=0),
-                      state.release_rate[None])
-    r_phase = np.where(seen, np.take_along_axis(phase, pick, axis=0), state.release_phase[None])
-    span = np.maximum(RELEASE_SPAN * (LAND_PHASE - r_phase), MIN_RELEASE)
-    u = np.clip(np.mod(phase - r_phase, 1.0) / span, 0.0, 1.0)
-    u = np.where(r_phase < 0.0, 1.0, u)
-    return Release(offset=r_off, rate=r_rate, phase=r_phase, progress=u, seen=seen)
+    cycle then (from the frame before) (compiled:
+    :func:`freewalk.walking.plan_kernel.release_rows`)."""
+    from freewalk.walking import plan_kernel  # numba loads on first use
 
+    state, shape = ch.state, ch.contact.shape
+    feet = shape[1:]
+    phase = _rows(ch.pred.cycle.phase, shape)
+
+    def carried(x: FloatArray, tail: tuple[int, ...] = ()) -> FloatArray:
+        return np.ascontiguousarray(np.broadcast_to(x, (*feet, *tail)), dtype=np.float64
+                                    ).reshape(phase.shape[1], 2, *tail)
+
+    r_off, r_rate = np.empty((*shape, 7)), np.empty((*shape, 7))
+    r_phase, progress = np.empty(shape), np.empty(shape)
+    seen = np.empty(shape, dtype=np.bool_)
+    plan_kernel.release_rows(
+        _rows(off_s, shape, (7,)), phase, _rows(ch.contact, shape),
+        carried(state.last_offset, (7,)), carried(state.last_phase),
+        np.ascontiguousarray(np.broadcast_to(state.contact, feet)).reshape(-1, 2),
+        carried(state.release_offset, (7,)), carried(state.release_rate, (7,)),
+        carried(state.release_phase), _RELEASE_CONSTS, r_off.reshape(*phase.shape, 7),
+        r_rate.reshape(*phase.shape, 7), r_phase.reshape(phase.shape),
+        progress.reshape(phase.shape), seen.reshape(phase.shape))
+    return Release(offset=r_off, rate=r_rate, phase=r_phase, progress=progress, seen=seen)
+
+
+_RELEASE_CONSTS = np.array([MAX_RATE_STEP, RELEASE_SPAN, LAND_PHASE, MIN_RELEASE])
+"""The take-off's constants as :func:`freewalk.walking.plan_kernel.release_rows` takes them."""
 
 def _swing_offset(ch: Chunk, rel: Release) -> FloatArray:
     """The move of a swinging foot (F, ..., 2, 7): the take-off's, fading along a quintic over
@@ -891,14 +928,15 @@ def _targets(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
     dorsiflexing, then the whole foot by what its lowest point still needs (a smooth maximum
     over its points, so the foot keeps its shape)."""
     fl, contact, ball, st = ch.pred.floor, ch.contact, ch.ball, ch.st
-    rot = rotvec_matrices(off[..., 3:6])
+    # (the foot turned rigidly: compiled, :func:`_rotated_points`, the same bits as the matrices'
+    # products by ``np.einsum``)
+    turn = off[..., 3:6]
     base = ball + off[..., :3]
-    pts = base[..., None, :] + np.einsum("...ij,...kj->...ki", rot,
-                                         ch.sites - ball[..., None, :])
+    pts = _rotated_points(turn, base, ch.sites, ball)
     lam_z = smootherstep(np.clip(rel.progress / LIFT_SPAN, 0.0, 1.0))
     # (no contact yet: the coach, cleared only while the walk motor swings the leg)
     never = ~rel.seen & (ch.state.release_phase[None] < 0.0) & ch.pred.cycle.support
-    ankle_t = base + np.einsum("...ij,...j->...i", rot, ch.ankle - ball)
+    ankle_t = _rotated(turn, base, ch.ankle, ball)
     heading_c = np.arctan2(st.foot_x[..., 1], st.foot_x[..., 0]) + off[..., 5]
     ground = fl.height(pts)
     clear = np.where(contact | never, 0.0, SWING_LIFT * lam_z)
@@ -909,11 +947,9 @@ def _targets(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
     heel_p = pts[..., 0, :].copy()
     heel_p[..., 2] = np.minimum(heel_p[..., 2], pts[..., 2:, 2].min(axis=-1))
     arm_t = np.maximum(np.linalg.norm((pts[..., 3, :] - heel_p)[..., :2], axis=-1), 1e-3)
-    tilt = rotvec_matrices(-np.clip(toes_up / arm_t, 0.0, TOES_UP_MAX)[..., None]
-                           * _lateral(heading_c))
-    pts = heel_p[..., None, :] + np.einsum("...ij,...kj->...ki", tilt,
-                                           pts - heel_p[..., None, :])
-    ankle_t = heel_p + np.einsum("...ij,...j->...i", tilt, ankle_t - heel_p)
+    tilt = -np.clip(toes_up / arm_t, 0.0, TOES_UP_MAX)[..., None] * _lateral(heading_c)
+    pts = _rotated_points(tilt, heel_p, pts, heel_p)
+    ankle_t = _rotated(tilt, heel_p, ankle_t, heel_p)
     ground = fl.height(pts)
     raise_by = np.where(swinging, _clearance(pts, ground, clear), 0.0)
     pts[..., 2] += raise_by[..., None]

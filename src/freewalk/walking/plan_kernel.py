@@ -84,6 +84,23 @@ def rotated_rows(rot: FloatArray, a: FloatArray, p: FloatArray, c: FloatArray,
         out[r, 2] = a[r, 2] + t2
 
 
+
+@_jit
+def rotated_points_rows(rot: FloatArray, a: FloatArray, p: FloatArray, c: FloatArray,
+                        out: FloatArray) -> None:
+    """A foot's P points ``p`` (R, P, 3) turned by its rotation vector ``rot`` about ``c``,
+    which goes to ``a`` (rot, a, c: (R, 3), one per foot): out = a + R(rot) (p - c) (R, P,
+    3), the rotation's matrix computed once per foot (the same matrix, so the same bits, as
+    :func:`rotated_rows` of each point)."""
+    for r in range(rot.shape[0]):
+        m = _rotvec_matrix(rot[r, 0], rot[r, 1], rot[r, 2])
+        for i in range(p.shape[1]):
+            t0, t1, t2 = _turn(m, p[r, i, 0] - c[r, 0], p[r, i, 1] - c[r, 1],
+                               p[r, i, 2] - c[r, 2])
+            out[r, i, 0] = a[r, 0] + t0
+            out[r, i, 1] = a[r, 1] + t1
+            out[r, i, 2] = a[r, 2] + t2
+
 @_jit
 def _smootherstep(u: float) -> float:
     """:func:`freewalk.walking.smooth.smootherstep` of one value."""
@@ -305,6 +322,179 @@ def flatten_rows(beta: FloatArray, bent: FloatArray, since: FloatArray, contact:
                 for c in range(3):
                     rot_s[k, b, s, c] = rot_s[k, b, s, c] + v * lateral[k, b, s, c]
 
+
+
+@_jit
+def stretch_rows(rot_s: FloatArray, held: FloatArray, at: FloatArray, ankle: FloatArray,
+                 ball: FloatArray, tip: FloatArray, hip_up: FloatArray, hip: FloatArray,
+                 lateral: FloatArray, full: FloatArray, weights: FloatArray,
+                 consts: FloatArray, d_s: FloatArray, rot: FloatArray) -> None:
+    """A leg that runs out of length late in the support rolls its foot further onto its
+    toes (:func:`freewalk.walking.plan._stretch`), one foot a row: the foot turned by
+    ``rot_s`` about its pivot ``at`` held at ``held``; the pitch about ``lateral`` that
+    brings its ankle back within STRETCH of the leg (its length ``full``, from ``hip_up``,
+    the hip raised as the pelvis is expected to be; the coach's reach from ``hip``), about
+    the ball or the extremity (the pivot's shares ``weights``: heel, ball, extremity); out
+    the ball's move ``d_s`` (from the coach's ``ball``) and the rotation vector ``rot``.
+    (R, 3) points and vectors, (R,) ``full``, (R, 3) ``weights``; ``consts``: STRETCH,
+    STRETCH_ROUNDING, STRETCH_SOFTNESS, STRETCH_MIN_RATE, STRETCH_MAX_PITCH."""
+    stretch, rounding, soft = consts[0], consts[1], consts[2]
+    min_rate, max_pitch = consts[3], consts[4]
+    for r in range(rot_s.shape[0]):
+        m = _rotvec_matrix(rot_s[r, 0], rot_s[r, 1], rot_s[r, 2])
+        t0, t1, t2 = _turn(m, ankle[r, 0] - at[r, 0], ankle[r, 1] - at[r, 1],
+                           ankle[r, 2] - at[r, 2])
+        k0, k1, k2 = held[r, 0] + t0, held[r, 1] + t1, held[r, 2] + t2
+        a0, a1, a2 = k0 - hip_up[r, 0], k1 - hip_up[r, 1], k2 - hip_up[r, 2]
+        dist = _norm(a0, a1, a2)
+        e0, e1, e2 = k0 - held[r, 0], k1 - held[r, 1], k2 - held[r, 2]
+        l0, l1, l2 = lateral[r, 0], lateral[r, 1], lateral[r, 2]
+        c0 = l1 * e2 - l2 * e1
+        c1 = l2 * e0 - l0 * e2
+        c2 = l0 * e1 - l1 * e0
+        rate_b = (a0 / dist * c0 + a1 / dist * c1) + a2 / dist * c2
+        reach = _norm(ankle[r, 0] - hip[r, 0], ankle[r, 1] - hip[r, 1], ankle[r, 2] - hip[r, 2])
+        excess = _softplus(dist - _smooth_max(stretch * full[r], reach, rounding), soft)
+        heel = 1.0 - weights[r, 0]
+        pitch = (min(max(excess / max(-rate_b, min_rate * full[r]), 0.0), max_pitch)
+                 * (heel * heel))
+        u0, u1, u2 = _turn(m, ball[r, 0] - at[r, 0], ball[r, 1] - at[r, 1],
+                           ball[r, 2] - at[r, 2])
+        b0, b1, b2 = held[r, 0] + u0, held[r, 1] + u1, held[r, 2] + u2
+        v0, v1, v2 = _turn(m, tip[r, 0] - at[r, 0], tip[r, 1] - at[r, 1], tip[r, 2] - at[r, 2])
+        p0, p1, p2 = held[r, 0] + v0, held[r, 1] + v1, held[r, 2] + v2
+        share = weights[r, 2] / max(weights[r, 1] + weights[r, 2], 1e-9)
+        o0, o1, o2 = b0 + share * (p0 - b0), b1 + share * (p1 - b1), b2 + share * (p2 - b2)
+        w0, w1, w2 = pitch * l0, pitch * l1, pitch * l2
+        n = _rotvec_matrix(w0, w1, w2)
+        s0, s1, s2 = _turn(n, b0 - o0, b1 - o1, b2 - o2)
+        d_s[r, 0] = (o0 + s0) - ball[r, 0]
+        d_s[r, 1] = (o1 + s1) - ball[r, 1]
+        d_s[r, 2] = (o2 + s2) - ball[r, 2]
+        rot[r, 0] = rot_s[r, 0] + w0
+        rot[r, 1] = rot_s[r, 1] + w1
+        rot[r, 2] = rot_s[r, 2] + w2
+
+
+@_jit
+def release_rows(off_s: FloatArray, phase: FloatArray, contact: BoolArray,
+                 last_offset: FloatArray, last_phase: FloatArray, last_contact: BoolArray,
+                 release_offset: FloatArray, release_rate: FloatArray,
+                 release_phase: FloatArray, consts: FloatArray, r_off: FloatArray,
+                 r_rate: FloatArray, r_phase: FloatArray, progress: FloatArray,
+                 seen: BoolArray) -> None:
+    """The take-off of each foot (:func:`freewalk.walking.plan._release`): per frame k,
+    walker b and foot s, the move ``off_s`` (F, B, 2, 7) at the foot's last frame in contact
+    up to k, its rate per cycle then (from the frame before, ``last_offset`` and
+    ``last_phase``, (B, 2, 7) and (B, 2), carried from the chunk before with
+    ``last_contact``; 0 where the frame before was not in contact or the phase did not
+    advance by a little under MAX_RATE_STEP), its phase ``r_phase`` (the carried release's
+    before a contact in this chunk: ``release_offset``, ``release_rate``,
+    ``release_phase``), how far the fading has come (``progress``, 0 at take-off to 1) and
+    whether a contact was ``seen`` in the chunk. ``consts``: MAX_RATE_STEP, RELEASE_SPAN,
+    LAND_PHASE, MIN_RELEASE. Phases as fractions of a cycle, modulo 1 as NumPy's
+    ``np.mod``."""
+    max_step, span_share, land, min_span = consts[0], consts[1], consts[2], consts[3]
+    frames, walkers = contact.shape[0], contact.shape[1]
+    for b in range(walkers):
+        for s in range(2):
+            on = False
+            ph = release_phase[b, s]
+            for k in range(frames):
+                if contact[k, b, s]:
+                    before = last_contact[b, s] if k == 0 else contact[k - 1, b, s]
+                    prev_phase = last_phase[b, s] if k == 0 else phase[k - 1, b, s]
+                    dphi = (phase[k, b, s] - prev_phase) % 1.0
+                    ok = before and dphi > 1e-6 and dphi < max_step
+                    for c in range(7):
+                        prev = last_offset[b, s, c] if k == 0 else off_s[k - 1, b, s, c]
+                        r_off[k, b, s, c] = off_s[k, b, s, c]
+                        r_rate[k, b, s, c] = (off_s[k, b, s, c] - prev) / dphi if ok else 0.0
+                    ph = phase[k, b, s]
+                    on = True
+                else:
+                    for c in range(7):
+                        if k == 0:
+                            r_off[k, b, s, c] = release_offset[b, s, c]
+                            r_rate[k, b, s, c] = release_rate[b, s, c]
+                        else:
+                            r_off[k, b, s, c] = r_off[k - 1, b, s, c]
+                            r_rate[k, b, s, c] = r_rate[k - 1, b, s, c]
+                r_phase[k, b, s] = ph
+                seen[k, b, s] = on
+                span = max(span_share * (land - ph), min_span)
+                u = min(max(((phase[k, b, s] - ph) % 1.0) / span, 0.0), 1.0)
+                progress[k, b, s] = 1.0 if ph < 0.0 else u
+
+
+@_jit
+def shank_parts(hip: FloatArray, ankle: FloatArray, ank0: FloatArray, up: FloatArray,
+                headings: FloatArray, l1: FloatArray, l2: FloatArray, consts: FloatArray,
+                x: FloatArray, z: FloatArray, arg: FloatArray) -> None:
+    """The first part of :func:`freewalk.walking.plan._shank_follow`, one foot a row (the
+    two feet of a walker in consecutive rows): each of its two-link legs (0: from the hip
+    raised as the pelvis is expected to be, the mean of the feet's softplus lifts ``up``
+    times FLATTEN_PELVIS, to the turned ankle ``ank0``; 1: the coach's, ``hip`` to
+    ``ankle``) in the sagittal plane of the foot's heading (``x`` forward, ``z`` up, (2,
+    R)), its length capped short of straight, and the cosine of the thigh's angle to the
+    hip-ankle line, clipped to [-1, 1] (``arg``: its arc cosine the caller takes, NumPy's).
+    ``l1``, ``l2`` (R,) the thigh's and the shank's lengths; ``consts``: FLATTEN_PELVIS,
+    FLATTEN_SOFTNESS, SHANK_CAP, SHANK_CAP_SOFTNESS."""
+    pelvis, soft, cap, cap_soft = consts[0], consts[1], consts[2], consts[3]
+    for r in range(hip.shape[0]):
+        m = r - r % 2
+        rise = pelvis * ((_softplus(up[m], soft) + _softplus(up[m + 1], soft)) / 2.0)
+        f0, f1 = math.cos(headings[r]), math.sin(headings[r])
+        a1, a2 = l1[r], l2[r]
+        ll = a1 + a2
+        for j in range(2):
+            if j == 0:
+                v0, v1 = ank0[r, 0] - hip[r, 0], ank0[r, 1] - hip[r, 1]
+                v2 = ank0[r, 2] - (hip[r, 2] + rise)
+            else:
+                v0, v1 = ankle[r, 0] - hip[r, 0], ankle[r, 1] - hip[r, 1]
+                v2 = ankle[r, 2] - hip[r, 2]
+            xv = v0 * f0 + v1 * f1
+            d = max(math.hypot(xv, v2), 1e-6)
+            d = -_smooth_max(-d, -(cap * ll), cap_soft * ll)
+            c = (a1 * a1 + d * d - a2 * a2) / (2.0 * a1 * d)
+            x[j, r] = xv
+            z[j, r] = v2
+            arg[j, r] = min(max(c, -1.0), 1.0)
+
+
+@_jit
+def shank_knees(x: FloatArray, z: FloatArray, alpha: FloatArray, at: FloatArray,
+                l1: FloatArray, kx: FloatArray, kz: FloatArray) -> None:
+    """The second part: each leg's thigh at ``at`` (the arc tangent of the hip-ankle line,
+    forward of down) plus ``alpha`` (the arc cosine), its knee, and the shank's line from
+    the knee to the ankle (``kx`` forward, ``kz`` down: its angle, the caller's arc
+    tangent); (2, R) and (R,) ``l1``."""
+    for j in range(2):
+        for r in range(x.shape[1]):
+            th = at[j, r] + alpha[j, r]
+            kx[j, r] = x[j, r] - l1[r] * math.sin(th)
+            kz[j, r] = -(z[j, r] - -l1[r] * math.cos(th))
+
+
+@_jit
+def shank_follow_rows(shank: FloatArray, knee: FloatArray, since: FloatArray,
+                      contact: BoolArray, headings: FloatArray, consts: FloatArray,
+                      out: FloatArray) -> None:
+    """The last part: the rotation vector (R, 3) a foot on the floor adds, SHANK_FOLLOW of
+    its shank's expected turn (``shank`` (2, R): the moved leg's angle less the coach's),
+    about the axis across the foot, on bent knees (the coach's ``knee`` angle, in full from
+    twice SHANK_KNEE), eased in over LAND_EASE of a contact. ``consts``: SHANK_KNEE,
+    SHANK_FOLLOW, LAND_EASE."""
+    knee_at, follow, land_ease = consts[0], consts[1], consts[2]
+    for r in range(shank.shape[1]):
+        turn = shank[0, r] - shank[1, r]
+        bent = (_smootherstep(_unit((knee[r] - knee_at) / knee_at))
+                * _smootherstep(_unit(since[r] / land_ease))) * (1.0 if contact[r] else 0.0)
+        v = -(follow * bent * turn)
+        out[r, 0] = v * -math.sin(headings[r])
+        out[r, 1] = v * math.cos(headings[r])
+        out[r, 2] = v * 0.0
 
 @_jit
 def sole_pitch_rows(points: FloatArray, out: FloatArray) -> None:
