@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, DTypeLike, NDArray
 
 from freewalk.checks import FloatArray
 
@@ -40,3 +41,13 @@ def broadcast_shape(*shapes: tuple[int, ...]) -> tuple[int, ...]:
             continue
         out = s if not out else np.broadcast_shapes(out, s)
     return out
+
+
+def contiguous(x: ArrayLike, shape: tuple[int, ...], dtype: DTypeLike = None) -> NDArray[Any]:
+    """``np.ascontiguousarray(np.broadcast_to(x, shape), dtype=dtype)``: ``x`` itself when it
+    is already a C-contiguous array of that shape (and dtype), without NumPy's broadcast (a
+    Walker's corrected step asks for about 60 of these)."""
+    if (type(x) is np.ndarray and x.shape == shape and x.flags.c_contiguous
+            and (dtype is None or x.dtype == dtype)):
+        return x
+    return np.ascontiguousarray(np.broadcast_to(x, shape), dtype=dtype)

@@ -14,6 +14,7 @@ these targets.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -23,6 +24,7 @@ from numpy.typing import NDArray
 from freewalk.checks import BoolArray, FloatArray
 from freewalk.model.floor import Floor
 from freewalk.model.motor import LEG_FRACTION
+from freewalk.model.rows import contiguous
 from freewalk.walking.ik import DZ_LIMIT, LegGeometry, LegState, leg_fk
 from freewalk.walking.predict import Prediction
 from freewalk.walking.smooth import (
@@ -255,9 +257,9 @@ def _clearance(pts: FloatArray, ground: FloatArray, clear: FloatArray) -> FloatA
     rows = int(np.prod(shape, dtype=np.int64))
     scaled, top, out = np.empty((rows, n)), np.empty(rows), np.empty(rows)
     plan_kernel.clearance_parts(
-        np.ascontiguousarray(np.broadcast_to(pts, (*shape, n, 3))).reshape(rows, n, 3),
+        contiguous(pts, (*shape, n, 3)).reshape(rows, n, 3),
         np.ascontiguousarray(ground).reshape(rows, n),
-        np.ascontiguousarray(np.broadcast_to(clear, shape), dtype=np.float64).reshape(rows),
+        contiguous(clear, shape, np.float64).reshape(rows),
         CLEAR_SOFTNESS, scaled, top)
     log_sum = np.log(np.exp(scaled).sum(axis=-1))
     plan_kernel.clearance_rows(top, log_sum, CLEAR_SOFTNESS, out)
@@ -321,7 +323,7 @@ def _rest_fix(x: FloatArray, deficit: FloatArray) -> tuple[FloatArray, FloatArra
 
     shape, n = deficit.shape[:-1], deficit.shape[-1]
     rows = int(np.prod(shape, dtype=np.int64))
-    xs = np.ascontiguousarray(np.broadcast_to(x, deficit.shape), dtype=np.float64).reshape(rows, n)
+    xs = contiguous(x, deficit.shape, np.float64).reshape(rows, n)
     ds = np.ascontiguousarray(deficit, dtype=np.float64).reshape(rows, n)
     lam, th = np.zeros(rows), np.zeros(rows)
     r, arg = np.empty((rows, n)), np.empty((rows, n))
@@ -503,8 +505,8 @@ def _pivot_weights(ch: Chunk) -> tuple[FloatArray, FloatArray, FloatArray, Float
 def _rows(x: NDArray[Any], shape: tuple[int, ...], tail: tuple[int, ...] = ()) -> NDArray[Any]:
     """``x`` broadcast to ``shape`` + ``tail`` (``shape`` a chunk's (F, ..., 2) per foot),
     C-contiguous, as the kernels take it: (F, B, 2) + ``tail``, B the walkers."""
-    rows = (shape[0], int(np.prod(shape[1:-1], dtype=np.int64)), shape[-1])
-    return np.ascontiguousarray(np.broadcast_to(x, (*shape, *tail))).reshape(*rows, *tail)
+    rows = (shape[0], math.prod(shape[1:-1]), shape[-1])
+    return contiguous(x, (*shape, *tail)).reshape(*rows, *tail)
 
 
 def _pivot(ch: Chunk) -> Pivot:
@@ -574,7 +576,7 @@ def _rotated(rot: FloatArray, a: FloatArray, p: FloatArray, c: FloatArray) -> Fl
 
     shape = np.broadcast_shapes(np.shape(rot), np.shape(a), np.shape(p), np.shape(c))
     out = np.empty(shape)
-    rot_r, a_r, p_r, c_r = (np.ascontiguousarray(np.broadcast_to(x, shape)).reshape(-1, 3)
+    rot_r, a_r, p_r, c_r = (contiguous(x, shape).reshape(-1, 3)
                             for x in (rot, a, p, c))
     plan_kernel.rotated_rows(rot_r, a_r, p_r, c_r, out.reshape(-1, 3))
     return out
@@ -592,9 +594,9 @@ def _rotated_points(rot: FloatArray, a: FloatArray, p: FloatArray, c: FloatArray
     feet = np.broadcast_shapes(np.shape(rot), np.shape(a), np.shape(c), np.shape(p)[:-2] + (3,))
     shape = (*feet[:-1], np.shape(p)[-2], 3)
     out = np.empty(shape)
-    rot_r, a_r, c_r = (np.ascontiguousarray(np.broadcast_to(x, feet)).reshape(-1, 3)
+    rot_r, a_r, c_r = (contiguous(x, feet).reshape(-1, 3)
                        for x in (rot, a, c))
-    p_r = np.ascontiguousarray(np.broadcast_to(p, shape)).reshape(-1, shape[-2], 3)
+    p_r = contiguous(p, shape).reshape(-1, shape[-2], 3)
     plan_kernel.rotated_points_rows(rot_r, a_r, p_r, c_r, out.reshape(-1, shape[-2], 3))
     return out
 
@@ -607,8 +609,8 @@ def _composed(first: FloatArray, then: FloatArray) -> FloatArray:
 
     shape = np.broadcast_shapes(np.shape(first), np.shape(then))
     out = np.empty(shape)
-    plan_kernel.compose_rows(np.ascontiguousarray(np.broadcast_to(first, shape)).reshape(-1, 3),
-                             np.ascontiguousarray(np.broadcast_to(then, shape)).reshape(-1, 3),
+    plan_kernel.compose_rows(contiguous(first, shape).reshape(-1, 3),
+                             contiguous(then, shape).reshape(-1, 3),
                              out.reshape(-1, 3))
     return out
 
@@ -674,8 +676,7 @@ def _shank_follow(ch: Chunk, ank0: FloatArray, up: FloatArray) -> FloatArray:
     geo, shape = ch.geo, ch.contact.shape
 
     def rows(v: FloatArray, tail: tuple[int, ...] = ()) -> FloatArray:
-        return np.ascontiguousarray(np.broadcast_to(v, (*shape, *tail)), dtype=np.float64
-                                    ).reshape(-1, *tail)
+        return contiguous(v, (*shape, *tail), np.float64).reshape(-1, *tail)
 
     h = ch.pred.heights[..., None]
     l1 = rows(np.linalg.norm(geo.knee, axis=-1) * h)
@@ -720,11 +721,10 @@ def _stretch(ch: Chunk, pv: Pivot, rot_s: FloatArray) -> tuple[FloatArray, Float
     vectors = (rot_s, pv.held, pv.at, ch.ankle, ch.ball, ch.sites[..., 3, :], hip_up, ch.hip,
                _lateral(ch.headings))
     rot_r, held, at, ankle, ball, tip, up_r, hip, lateral = (
-        np.ascontiguousarray(np.broadcast_to(v, (*shape, 3)), dtype=np.float64).reshape(-1, 3)
+        contiguous(v, (*shape, 3), np.float64).reshape(-1, 3)
         for v in vectors)
-    full = np.ascontiguousarray(np.broadcast_to(ch.full, shape)).reshape(-1)
-    weights = np.ascontiguousarray(np.broadcast_to(pv.weights[..., 0], (*shape, 3))
-                                   ).reshape(-1, 3)
+    full = contiguous(ch.full, shape).reshape(-1)
+    weights = contiguous(pv.weights[..., 0], (*shape, 3)).reshape(-1, 3)
     d_s, rot = np.empty((*shape, 3)), np.empty((*shape, 3))
     plan_kernel.stretch_rows(rot_r, held, at, ankle, ball, tip, up_r, hip, lateral, full,
                              weights, _STRETCH_CONSTS, d_s.reshape(-1, 3), rot.reshape(-1, 3))
@@ -859,8 +859,7 @@ def _release(ch: Chunk, off_s: FloatArray) -> Release:
     phase = _rows(ch.pred.cycle.phase, shape)
 
     def carried(x: FloatArray, tail: tuple[int, ...] = ()) -> FloatArray:
-        return np.ascontiguousarray(np.broadcast_to(x, (*feet, *tail)), dtype=np.float64
-                                    ).reshape(phase.shape[1], 2, *tail)
+        return contiguous(x, (*feet, *tail), np.float64).reshape(phase.shape[1], 2, *tail)
 
     r_off, r_rate = np.empty((*shape, 7)), np.empty((*shape, 7))
     r_phase, progress = np.empty(shape), np.empty(shape)
@@ -868,7 +867,7 @@ def _release(ch: Chunk, off_s: FloatArray) -> Release:
     plan_kernel.release_rows(
         _rows(off_s, shape, (7,)), phase, _rows(ch.contact, shape),
         carried(state.last_offset, (7,)), carried(state.last_phase),
-        np.ascontiguousarray(np.broadcast_to(state.contact, feet)).reshape(-1, 2),
+        contiguous(state.contact, feet).reshape(-1, 2),
         carried(state.release_offset, (7,)), carried(state.release_rate, (7,)),
         carried(state.release_phase), _RELEASE_CONSTS, r_off.reshape(*phase.shape, 7),
         r_rate.reshape(*phase.shape, 7), r_phase.reshape(phase.shape),
