@@ -82,6 +82,16 @@ def test_bad_trims_are_refused() -> None:
     assert parse_trim(8.0, None, None) == (0.0, 8.0)
 
 
+def test_a_trim_point_the_page_rounded_past_the_end_is_the_end() -> None:
+    # the page writes trim points with six decimals (timeline.js): a take of 3.0449996 s
+    # trimmed to its end asks for out=3.045000 (a failure seen in the browser test)
+    duration = 3.0449996
+    assert parse_trim(duration, 1.0, float(f"{duration:.6f}")) == (1.0, duration)
+    assert parse_trim(duration, None, 3.0450001) == (0.0, duration)
+    with pytest.raises(TimelineError, match="out=3.046"):
+        parse_trim(duration, None, 3.046)
+
+
 def test_a_trimmed_range_holds_the_frames_of_the_trimmed_take(reference: Motion) -> None:
     # frame k of a take is its pose at (k + 1) / fps: (a, b] holds (b - a) * fps frames,
     # as many as the take trimmed to (a, b] renders

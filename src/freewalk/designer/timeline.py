@@ -127,13 +127,21 @@ def query_number(name: str, text: str | None) -> float | None:
                             "seconds") from None
 
 
+TRIM_ROUNDING = 5e-7
+"""Seconds a trim point may lie beyond the take's ends and be taken as the end: the page
+writes its trim points with six decimals, so a take of 3.0449996 s ends at "3.045000"."""
+
+
 def parse_trim(duration: float, t_in: Any, t_out: Any) -> tuple[float, float]:
-    """Checked trim points ``0 <= in < out <= duration`` (seconds; None: the take's ends)."""
+    """Checked trim points ``0 <= in < out <= duration`` (seconds; None: the take's ends;
+    within :data:`TRIM_ROUNDING` of an end: that end)."""
     try:
-        a = 0.0 if t_in is None else number("in", t_in, 0.0, duration, "s")
-        b = duration if t_out is None else number("out", t_out, 0.0, duration, "s")
+        a = 0.0 if t_in is None else number("in", t_in, 0.0, duration + TRIM_ROUNDING, "s")
+        b = duration if t_out is None else number("out", t_out, 0.0, duration + TRIM_ROUNDING,
+                                                  "s")
     except ProtocolError as exc:
         raise TimelineError(f"trim: {exc}") from None
+    a, b = min(a, duration), min(b, duration)
     if b - a < 1.0 / TIMELINE_FPS:
         raise TimelineError(f"trim: in={a:g} s and out={b:g} s leave less than one frame "
                             f"(1/{TIMELINE_FPS:g} s); out must come after in")
