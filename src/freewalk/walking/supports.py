@@ -289,6 +289,13 @@ class Carried(NamedTuple):
     start_time: FloatArray
 
 
+def _empty_carried(shape: tuple[int, ...]) -> Carried:
+    """The outputs :func:`_carry` and :func:`_unlaid` fill, for a chunk of ``shape``
+    (F, ..., 2)."""
+    return Carried(np.empty((*shape, 4, 3)), np.empty(shape), np.empty(shape), np.empty(shape),
+                   np.empty(shape, dtype=np.intp), np.empty(shape[1:]))
+
+
 def _carry(pred: Prediction, state: SupportState, depth: FloatArray, contact: BoolArray,
            start: BoolArray, laid: tuple[FloatArray, FloatArray] | None, with_support: bool,
            phases: bool) -> Carried:
@@ -307,14 +314,8 @@ def _carry(pred: Prediction, state: SupportState, depth: FloatArray, contact: Bo
     from freewalk.walking import supports_kernel  # numba loads on first use
 
     shape = contact.shape  # (F, ..., 2)
-    feet = shape[1:]
-    anchors0, heading0, start_time0 = _carried_rows(state, feet)
-    anchors = np.empty((*shape, 4, 3))
-    headings = np.empty(shape)
-    since = np.empty(shape)
-    roll_from = np.empty(shape)
-    support = np.empty(shape, dtype=np.intp)
-    start_time = np.empty(feet)
+    anchors0, heading0, start_time0 = _carried_rows(state, shape[1:])
+    anchors, headings, since, roll_from, support, start_time = _empty_carried(shape)
     world = pred.world
     left, right = FEET_JOINTS
     new_anchor, new_heading = (anchors, headings) if laid is None else laid
@@ -343,12 +344,7 @@ def _unlaid(pred: Prediction, state: SupportState, sites: FloatArray, in_support
     level, ground = _floor_under(pred.floor, sites)
     anchors0, heading0, start_time0 = _carried_rows(state, feet)
     contact = np.empty(shape, dtype=bool)
-    anchors = np.empty((*shape, 4, 3))
-    headings = np.empty(shape)
-    since = np.empty(shape)
-    roll_from = np.empty(shape)
-    support = np.empty(shape, dtype=np.intp)
-    start_time = np.empty(feet)
+    anchors, headings, since, roll_from, support, start_time = _empty_carried(shape)
     world = pred.world
     left, right = FEET_JOINTS
     wrote = supports_kernel.unlaid_rows(
