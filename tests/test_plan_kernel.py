@@ -31,8 +31,13 @@ from freewalk.walking.smooth import (
     smooth_ramp,
     smootherstep,
     softplus,
-    unit_clamp,
 )
+
+
+def unit_clamp(x: FloatArray, width: float) -> FloatArray:
+    """x clamped to [0, 1], the corners rounded over ``width``: the flattening's saturation
+    as the planner wrote it in NumPy before it was compiled (a difference of softplus)."""
+    return np.asarray(softplus(x, width) - softplus(x - 1.0, width))
 
 
 def _chunks(monkeypatch: pytest.MonkeyPatch, **settings: Any) -> list[planner.Chunk]:

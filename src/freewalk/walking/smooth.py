@@ -55,11 +55,6 @@ def ramp_max(a: FloatArray, b: FloatArray, width: float | FloatArray) -> FloatAr
     return np.asarray(b + smooth_ramp(np.asarray(a) - b, width))
 
 
-def unit_clamp(x: FloatArray, width: float) -> FloatArray:
-    """x clamped to [0, 1], the corners rounded over ``width`` (a difference of softplus)."""
-    return np.asarray(softplus(x, width) - softplus(x - 1.0, width))
-
-
 def smootherstep(u: FloatArray) -> FloatArray:
     return np.asarray(u * u * u * (10.0 + u * (6.0 * u - 15.0)))
 
