@@ -9,6 +9,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from freewalk.checks import FloatArray
+from freewalk.model import steady_math
 
 
 def axis_rotation(axis: int, angle_rad: ArrayLike) -> FloatArray:
@@ -43,8 +44,8 @@ def xyz_angles(m: FloatArray) -> FloatArray:
     m02 = sin b, m12 = -sin a cos b, m22 = cos a cos b, m01 = -cos b sin c, m00 = cos b cos c.
     """
     b = np.arcsin(np.clip(m[..., 0, 2], -1.0, 1.0))
-    a = np.arctan2(-m[..., 1, 2], m[..., 2, 2])
-    c = np.arctan2(-m[..., 0, 1], m[..., 0, 0])
+    a = steady_math.arctan2(-m[..., 1, 2], m[..., 2, 2])
+    c = steady_math.arctan2(-m[..., 0, 1], m[..., 0, 0])
     return np.stack([a, b, c], axis=-1)
 
 

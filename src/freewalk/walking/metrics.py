@@ -64,6 +64,7 @@ def contact_measures(motion: Motion, floor: Floor | None = None) -> ContactMeasu
 
 def _leg_angles(motion: Motion) -> FloatArray:
     """The legs' joint angles (F, 2, 7) radians recovered from the local rotations."""
+    from freewalk.model import steady_math
     from freewalk.model.skeleton import JOINT_INDEX
     from freewalk.walking.ik import N_DOF, SIDES
 
@@ -79,10 +80,10 @@ def _leg_angles(motion: Motion) -> FloatArray:
         for j, name in ((3, "Leg"), (4, "Foot"), (5, "ToeBase")):
             m = loc[:, JOINT_INDEX[side + name]]
             # Ry(t) Rx(u): m00 = cos t, m20 = -sin t, m11 = cos u, m12 = -sin u
-            ang = np.arctan2(-m[:, 2, 0], m[:, 0, 0])
+            ang = steady_math.arctan2(-m[:, 2, 0], m[:, 0, 0])
             out[:, k, j] = ang if j == 3 else -ang
             if name == "Foot":  # Foot = Ry(-ankle) Rx(-s inversion)
-                out[:, k, 6] = s * np.arctan2(m[:, 1, 2], m[:, 1, 1])
+                out[:, k, 6] = s * steady_math.arctan2(m[:, 1, 2], m[:, 1, 1])
     return out
 
 
