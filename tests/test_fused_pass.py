@@ -137,3 +137,60 @@ def test_placing_a_unit_body_is_root_plus_height_times_its_points() -> None:
         0.5, 2.5, (6, 5))
     assert np.array_equal(placed(rel, root, h), root[..., None, :] + h[..., None, None] * rel)
     assert np.array_equal(placed(rel[0, 0], root[0, 0], 1.7), root[0, 0] + 1.7 * rel[0, 0])
+
+
+OUTPUTS = ("q_coach", "local", "root", "positions", "world", "sites")
+"""The prediction's arrays a pose is built of (all but the relative positions)."""
+
+
+@pytest.mark.parametrize("count", [1, 2])
+def test_without_correction_the_pass_keeps_no_relative_positions(
+        count: int, monkeypatch: pytest.MonkeyPatch) -> None:
+    if count > threads.max_threads():
+        pytest.skip("numba allows one thread on this machine")
+    for module, name in THRESHOLDS:  # (split between threads at any batch)
+        monkeypatch.setattr(importlib.import_module(module), name, 1)
+    from dataclasses import replace
+
+    crowd = _crowd("tired", "spline", seed=11)
+    moment = crowd.moment()
+    want = _stages(crowd.model, crowd.options, moment)
+    threads.set_threads(count)
+    kept = predict(crowd.model, crowd.options, moment)
+    bare = predict(crowd.model, replace(crowd.options, constraint=0), moment)
+    assert kept.rel is not None and bare.rel is None
+    for name in OUTPUTS:
+        assert np.array_equal(getattr(bare, name), getattr(kept, name)), name
+    # the joints placed from the relative positions the stages give: root + H rel
+    h = crowd.model.heights[:, None, None]
+    assert np.abs(bare.positions - (want["root"][:, None, :] + h * want["rel"])).max() <= TOL
+
+
+def test_a_clips_pass_writes_one_allocation_from_a_huge_page(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    from freewalk.model import pose as pose_module
+    from freewalk.model.pose import HUGE_PAGE
+    from freewalk.walking.clip import _stream
+
+    frames = 3000
+
+    def clip() -> list[FloatArray]:
+        stream = _stream(frames / 1000.0, 1000.0, None, None, None, {"constraint": 0}, frames)
+        pose = next(iter(stream)).pose
+        return [pose.coach, pose.local, pose.rotations, pose.sites, pose.positions]
+
+    arrays = clip()
+    base = arrays[0].base
+    assert base is not None and all(a.base is base for a in arrays)
+    spans = sorted((a.ctypes.data, a.ctypes.data + a.nbytes) for a in arrays)
+    assert spans[0][0] % HUGE_PAGE == 0
+    assert all(end <= start for (_, end), (start, _) in zip(spans, spans[1:], strict=False))
+    assert all(a.flags.c_contiguous and a.flags.writeable for a in arrays)
+    # the same bits as in separate arrays (a crowd's step)
+    separate = pose_module.outputs
+    monkeypatch.setattr(pose_module, "outputs",
+                        lambda shape, tails, together: separate(shape, tails, False))
+    apart = clip()
+    assert all(a.base is None for a in apart)
+    for got, want in zip(arrays, apart, strict=True):
+        assert np.array_equal(got, want)

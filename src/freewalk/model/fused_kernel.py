@@ -28,7 +28,10 @@ gait's part of the trajectories kept per row or not (``keep``; ``gait_key`` (M, 
 the local rotations (N, J, 3, 3) (entry 0 the pelvis in the world), the joints' positions
 relative to the root (N, J, 3) and world orientations (N, J, 3, 3), the sites (N, S, 3), the
 root (N, 3) and the joints in the world (N, J, 3). A row's reference and personified
-trajectories stay in its block's scratch (no caller reads them: 0.3 KB a row not written).
+trajectories stay in its block's scratch (no caller reads them: 0.3 KB a row not written);
+so do the relative positions when ``rel`` is one row (1, J, 3) for N > 1 (each block of the
+parallel pass then takes its own: 0.5 KB a row not written, where only the placed joints are
+read, as without correction).
 """
 
 from __future__ import annotations
@@ -136,6 +139,7 @@ def _pass_block(lo: int, hi: int, knots: FloatArray, scale: FloatArray, curve_t:
         origin[a] = 0.0
     # a table of one row is every row's (r % 1 = 0; else r % N = r): no division a row
     each_alpha, each_beta, each_noise = alpha.shape[0] > 1, beta.shape[0] > 1, noise.shape[0] > 1
+    each_rel = rel.shape[0] > 1
     for r in range(lo, hi):
         g, v, d = r if keep else 0, vr[r], ds[r]
         if not same_key(gait_key[g], v, d):
@@ -155,8 +159,9 @@ def _pass_block(lo: int, hi: int, knots: FloatArray, scale: FloatArray, curve_t:
         local_from_pelvis(traj, pelvis, reference, q[r], local[r], pelvis, scratch,
                           False)
         turn_to(heading[r], local[r, 0], scratch)
-        fk_row(parents, offsets, local[r], origin, rel[r], world[r])
-        site_row(site_joint, site_offsets, rel[r], world[r], sites[r])
+        kr = r if each_rel else 0
+        fk_row(parents, offsets, local[r], origin, rel[kr], world[r])
+        site_row(site_joint, site_offsets, rel[kr], world[r], sites[r])
         # the root on the path (5.1 D), raised by the world floor's ride, then the joints and
         # the sites placed on a body of the row's height
         root_row(traj, h[r], tj, tcp[r], lane[r], private, position[r], heading[r],
@@ -164,7 +169,7 @@ def _pass_block(lo: int, hi: int, knots: FloatArray, scale: FloatArray, curve_t:
         if ride:
             for a in range(3):
                 root[r, a] = root[r, a] + rise[r] * up[r, a]
-        place_row(rel[r], root[r], h[r], positions[r])
+        place_row(rel[kr], root[r], h[r], positions[r])
         place_row(sites[r], root[r], h[r], sites[r])
 
 
@@ -212,6 +217,8 @@ def _pass_parallel(blocks: int, knots: FloatArray, scale: FloatArray, curve_t: F
     n = tl.shape[0]
     for b in numba.prange(blocks):
         lo, hi = b * n // blocks, (b + 1) * n // blocks
+        # (the relative positions not kept: each block's own row of scratch)
+        own_rel = rel if rel.shape[0] == n else np.empty(rel.shape)
         if keep:
             key, blend, kt, ky = gait_key, gait_blend, gait_t, gait_y
         else:
@@ -220,7 +227,7 @@ def _pass_parallel(blocks: int, knots: FloatArray, scale: FloatArray, curve_t: F
                     tl, vr, ds, keep, key, blend, kt, ky, alpha, beta, noise, noisy, adduction,
                     opening, turn,
                     heading, parents, offsets, site_joint, site_offsets, h, tj, tcp, lane,
-                    private, position, ride, rise, up, q, local, rel, world,
+                    private, position, ride, rise, up, q, local, own_rel, world,
                     sites, root, positions, np.empty((2, N_COLUMNS)), np.empty((2, 3, 3)),
                 np.empty((3, 3)))
 

@@ -196,8 +196,8 @@ class Posed(NamedTuple):
     """(..., 2, 7) the coach legs, radians (5.1 C)."""
     local: FloatArray
     """(..., J, 3, 3) the joints' local rotations; entry 0 the pelvis turned to ``heading``."""
-    rel: FloatArray
-    """(..., J, 3) joint positions relative to the root."""
+    rel: FloatArray | None
+    """(..., J, 3) joint positions relative to the root (None: not kept, ``keep_rel``)."""
     world: FloatArray
     """(..., J, 3, 3) world joint orientations."""
     sites: FloatArray
@@ -232,12 +232,44 @@ def _skeleton_rows(skeleton: Skeleton) -> tuple[IntArray, FloatArray, IntArray, 
     return rows
 
 
+HUGE_PAGE = 2 << 20
+"""Bytes of a transparent huge page (x86-64, arm64 with 4 KB pages)."""
+
+
+def outputs(shape: tuple[int, ...], tails: tuple[tuple[int, ...], ...], together: bool
+            ) -> tuple[FloatArray, ...]:
+    """New float64 arrays of ``(*shape, *tail)`` for each of ``tails``; with ``together``,
+    views of one allocation starting at a huge page's boundary.
+
+    The first write to fresh memory costs its page faults and the kernel's zeroing of each
+    page: 4.4 KB a frame of a clip's poses, 44 MB for 10 s at 1000 Hz, about 8 ms of the
+    pass's 18 in separate arrays, where those under 4 MB (the sites, the coach legs, the root)
+    take a fault a 4 KB page. In one allocation (NumPy advises huge pages for any of 4 MB or
+    more) every page written is a huge one, the block's first 2 MB boundary on (the pages
+    before it and the slack after the arrays, up to 4 MB, are never touched, so never
+    backed): 22 faults instead of about 2,700, the zeroing alone left (measured: 3.4 ms
+    instead of 6.0 for the same bytes written once at a stride of 4 KB). The arrays share the
+    block: a view of one keeps all of it (a clip's fields are kept together)."""
+    sizes = [math.prod(shape) * math.prod(t) for t in tails]
+    if not together:
+        return tuple(np.empty((*shape, *t)) for t in tails)
+    total = sum(sizes)
+    block = np.empty(total + 2 * HUGE_PAGE // 8)
+    at = (-block.ctypes.data % HUGE_PAGE) // 8
+    out = []
+    for size, tail in zip(sizes, tails, strict=True):
+        out.append(block[at:at + size].reshape(*shape, *tail))
+        at += size
+    return tuple(out)
+
+
 def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
           stance: ArrayLike, alpha: FloatArray, beta: FloatArray, noise: FloatArray,
           noisy: IntArray, lcr_width: ArrayLike, foot_angle: ArrayLike, sway: ArrayLike,
           turn: ArrayLike, heading: FloatArray, height: ArrayLike, tcp: ArrayLike,
           lane: ArrayLike, private: bool, position: FloatArray, up: FloatArray,
-          rise: ArrayLike | None = None, curves: GaitCurves | None = None) -> Posed:
+          rise: ArrayLike | None = None, curves: GaitCurves | None = None,
+          together: bool = False, keep_rel: bool = True) -> Posed:
     """The prediction's pass (5.1 A-D) in one compiled kernel over the batch
     (:mod:`freewalk.model.fused_kernel`): the trajectories at left-leg time ``t`` (t%), VR
     ``vr`` (the gait's VR shape) and Ds% ``stance`` (:func:`freewalk.model.trajectories.evaluate`),
@@ -259,7 +291,13 @@ def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
     ``curves`` (a crowd's, one row per batch row) keeps what the trajectories take from each
     row's gait between calls (:class:`~freewalk.model.trajectories.GaitCurves`); without
     it (or when it is not of this table and batch) the pass computes that part once for each
-    run of rows at the same gait. The same values either way."""
+    run of rows at the same gait. The same values either way.
+
+    ``together`` puts the outputs in one allocation (:func:`outputs`: a clip's chunk, whose
+    arrays are written once and kept; a crowd's step keeps one allocation each, which the
+    C library reuses from step to step). Without ``keep_rel`` the joints' positions relative
+    to the root stay in the pass's scratch (``Posed.rel`` is None: where only the placed
+    joints are read, as without correction)."""
     from freewalk.model import fused_kernel  # numba loads on first use
     from freewalk.model.personify import table_rows
 
@@ -279,13 +317,11 @@ def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
 
     parents, offsets, site_joint, site_offsets = _skeleton_rows(skeleton)
     joints = parents.shape[0]
-    q = np.empty((*shape, 2, 7))
-    local = np.empty((*shape, joints, 3, 3))
-    rel = np.empty((*shape, joints, 3))
-    world = np.empty((*shape, joints, 3, 3))
-    sites = np.empty((*shape, site_joint.shape[0], 3))
-    root = np.empty((*shape, 3))
-    positions = np.empty((*shape, joints, 3))
+    q, local, world, sites, root, positions = outputs(
+        shape, ((2, 7), (joints, 3, 3), (joints, 3, 3), (site_joint.shape[0], 3), (3,),
+                (joints, 3)), together)
+    # (not kept: one row of scratch, see freewalk.model.fused_kernel)
+    rel = np.empty((*shape, joints, 3) if keep_rel else (1, joints, 3))
     gait = _NO_CURVES if curves is None or not curves.fits(table, n) else (
         True, curves.key, curves.blend, curves.t, curves.y)
     fused_kernel.pass_rows(
@@ -296,7 +332,7 @@ def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
         rows(height), skeleton.leg_length, rows(tcp), rows(lane), private,
         rows(position, (3,)), rise is not None, _NO_RISE if rise is None else rows(rise),
         _NO_UP if rise is None else rows(up, (3,)),
-        q.reshape(n, 2, 7), local.reshape(n, joints, 3, 3), rel.reshape(n, joints, 3),
+        q.reshape(n, 2, 7), local.reshape(n, joints, 3, 3), rel.reshape(-1, joints, 3),
         world.reshape(n, joints, 3, 3), sites.reshape(n, -1, 3), root.reshape(n, 3),
         positions.reshape(n, joints, 3))
-    return Posed(q, local, rel, world, sites, root, positions)
+    return Posed(q, local, rel if keep_rel else None, world, sites, root, positions)

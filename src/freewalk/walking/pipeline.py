@@ -40,7 +40,7 @@ def pose_at(model: WalkerModel, options: WalkOptions, moment: Moment,
     analysis between calls; the new one is returned with the pose (constraint 0 lays no
     anchors: a walker switched from it to another constraint starts its support analysis
     afresh, :meth:`~freewalk.walking.supports.SupportState.restarted`)."""
-    pred = predict(model, options, moment, walkers)
+    pred = predict(model, options, moment, walkers, frames)
     prev = support if support is not None else \
         SupportState.empty(() if frames else pred.arc.shape)
     if options.constraint != 0:
@@ -59,6 +59,7 @@ def pose_at(model: WalkerModel, options: WalkOptions, moment: Moment,
         set_legs(local, own(corr.q))
         root = root + own(corr.dz)[..., None] * pred.frame.up
         # only the legs changed: recompute their joints
+        assert rel is not None  # (kept with a correction: predict)
         forward_kinematics(UNIT_SKELETON, local, np.zeros(3), (rel, world, LEG_CHAIN))
         sites = placed(site_positions(UNIT_SKELETON, rel, world), root, pred.heights)
         positions = placed(rel, root, pred.heights)
@@ -86,5 +87,6 @@ def _frames_first(pred: Prediction) -> Prediction:
         cycle=type(c)(c.phase[None], c.support[None], c.double_support[None],
                       c.single_support[None]),
         stance=pred.stance[None], q_coach=pred.q_coach[None], local=pred.local[None],
-        root=pred.root[None], rel=pred.rel[None], positions=pred.positions[None],
+        root=pred.root[None], rel=None if pred.rel is None else pred.rel[None],
+        positions=pred.positions[None],
         world=pred.world[None], sites=pred.sites[None], arc=pred.arc[None], floor=floor)

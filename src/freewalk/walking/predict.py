@@ -63,8 +63,10 @@ class Prediction:
     """(..., 21, 3, 3) joint rotations; entry 0 is the root's world orientation."""
     root: FloatArray
     """(..., 3) world position of the root, metres."""
-    rel: FloatArray
-    """(..., 21, 3) joint positions relative to the root, for H = 1 m."""
+    rel: FloatArray | None
+    """(..., 21, 3) joint positions relative to the root, for H = 1 m (None without
+    correction, constraint 0: only the placed joints are read, and the pass keeps these in
+    its scratch)."""
     positions: FloatArray
     """(..., 21, 3) world joint positions of the coach's pose, metres: root + H rel."""
     world: FloatArray
@@ -88,9 +90,10 @@ class Prediction:
 
 
 def predict(model: WalkerModel, options: WalkOptions, moment: Moment,
-            walkers: Walkers | None = None) -> Prediction:
+            walkers: Walkers | None = None, frames: bool = False) -> Prediction:
     """The coach's pose at ``moment`` (5.1 A-D) for the walkers ``walkers`` of the model
-    (all by default; one walker's index for a clip, whose batch axis is then its frames)."""
+    (all by default; one walker's index for a clip, whose batch axis is then its frames:
+    ``frames``, its pass's outputs in one allocation, :func:`freewalk.model.pose.outputs`)."""
     def pick(a: Any) -> Any:
         return a if walkers is None else a[walkers]  # (every walker: no view made)
 
@@ -115,7 +118,8 @@ def predict(model: WalkerModel, options: WalkOptions, moment: Moment,
     done = posed(UNIT_SKELETON, model.table, moment.t_pct, gait.vr_shape, gait.stance_fraction,
                  alpha, beta, noise, noisy, gait.lcr_width, gait.foot_angle, adapt.sway, turn,
                  heading, h, adapt.tcp, pick(options.lane), not options.public_path,
-                 frame.position, frame.up, rise, moment.curves if walkers is None else None)
+                 frame.position, frame.up, rise, moment.curves if walkers is None else None,
+                 together=frames, keep_rel=options.constraint != 0)
     q_coach, local, rel, world = done.q, done.local, done.rel, done.world
     root, sites = done.root, done.sites
     floor: Floor
