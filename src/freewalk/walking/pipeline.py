@@ -69,7 +69,8 @@ def pose_at(model: WalkerModel, options: WalkOptions, moment: Moment,
         rotations=world, local=local, sites=sites, phase=pred.cycle.phase,
         support=pred.cycle.support, double_support=pred.cycle.double_support,
         gait=moment.gait, contact=own(corr.contact).astype(bool),
-        active_support=own(corr.support).astype(np.intp), residual=own(corr.residual),
+        active_support=np.asarray(own(corr.support), dtype=np.intp),
+        residual=own(corr.residual),
         coach=pred.q_coach, progress=pred.arc,
     )
     return pose, corr.state
