@@ -194,3 +194,30 @@ def test_a_clips_pass_writes_one_allocation_from_a_huge_page(
     assert all(a.base is None for a in apart)
     for got, want in zip(arrays, apart, strict=True):
         assert np.array_equal(got, want)
+
+
+def test_a_clips_block_is_kept_for_the_next_clip_only_once_none_of_its_arrays_is_left(
+        ) -> None:
+    from freewalk.walking.clip import walk_clip
+
+    def clip(seconds: float) -> FloatArray:
+        return walk_clip(seconds, 500.0, constraint=0).pose.local
+
+    def span(a: FloatArray) -> tuple[int, int]:
+        block = np.asarray(a.base)  # (the whole block: one flat array)
+        assert block.ndim == 1 and np.shares_memory(block, a)
+        return block.ctypes.data, block.ctypes.data + block.nbytes
+
+    first = clip(2.0)
+    lo, hi = span(first)
+    held = first[:10].copy()
+    view = first[3:7]  # (a view of one field keeps the block)
+    del first
+    other = clip(2.0)
+    assert not lo <= other.ctypes.data < hi
+    assert np.array_equal(view, held[3:7])  # (untouched by the clip computed since)
+    del view
+    again = clip(1.0)  # a shorter clip: the block freed is large enough
+    assert lo <= again.ctypes.data < hi
+    assert np.array_equal(again[:10], held)  # the same frames, the same bits
+    del other, again

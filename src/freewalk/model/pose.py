@@ -22,7 +22,10 @@ z up at rest; angles in degrees in the paper's signs.
 
 from __future__ import annotations
 
+import ctypes
 import math
+import threading
+import weakref
 from typing import NamedTuple
 
 import numpy as np
@@ -236,6 +239,43 @@ HUGE_PAGE = 2 << 20
 """Bytes of a transparent huge page (x86-64, arm64 with 4 KB pages)."""
 
 
+KEEP_MAX = 128 << 20
+"""Bytes of the largest block kept for the next clip (:func:`_block`; a clip computed as one
+chunk, :data:`freewalk.walking.clip.WHOLE_CLIP_CHUNKS` chunks of 4,096 frames, takes 67 MB)."""
+_kept: list[FloatArray] = []
+"""The block kept (at most one)."""
+_kept_lock = threading.Lock()
+
+
+def _block(count: int) -> FloatArray:
+    """A float64 array of ``count`` elements or more for a clip's outputs: the block kept
+    from an earlier one if it is large enough, else a new one; either way given back to be
+    kept (:func:`_keep`) once no array of it is left.
+
+    A library may not set its caller's C library to keep freed memory (glibc returns a
+    clip's 40 MB to the kernel when it is freed, and the next clip's first writes pay page
+    faults and the zeroing of every page: 3-5 ms of a 20 ms clip); it keeps its own: the
+    largest block freed, up to :data:`KEEP_MAX` bytes, one at a time. The arrays are views of
+    a ctypes buffer over the block, whose end (the last view gone) gives the block back."""
+    with _kept_lock:
+        block = _kept.pop() if _kept and _kept[0].size >= count else None
+    if block is None:
+        block = np.empty(count)
+    owner = (ctypes.c_char * block.nbytes).from_address(block.ctypes.data)
+    weakref.finalize(owner, _keep, block)
+    out: FloatArray = np.frombuffer(memoryview(owner).cast("B"), dtype=np.float64)
+    return out
+
+
+def _keep(block: FloatArray) -> None:
+    """Keep ``block`` for the next clip if it is the largest freed (up to KEEP_MAX)."""
+    if block.nbytes > KEEP_MAX:
+        return
+    with _kept_lock:
+        if not _kept or _kept[0].size < block.size:
+            _kept[:] = [block]
+
+
 def outputs(shape: tuple[int, ...], tails: tuple[tuple[int, ...], ...], together: bool
             ) -> tuple[FloatArray, ...]:
     """New float64 arrays of ``(*shape, *tail)`` for each of ``tails``; with ``together``,
@@ -249,12 +289,14 @@ def outputs(shape: tuple[int, ...], tails: tuple[tuple[int, ...], ...], together
     before it and the slack after the arrays, up to 4 MB, are never touched, so never
     backed): 22 faults instead of about 2,700, the zeroing alone left (measured: 3.4 ms
     instead of 6.0 for the same bytes written once at a stride of 4 KB). The arrays share the
-    block: a view of one keeps all of it (a clip's fields are kept together)."""
+    block: a view of one keeps all of it (a clip's fields are kept together). The block is
+    :func:`_block`'s: the one of an earlier clip whose arrays are all gone, where there is one
+    large enough, its pages written already (no zeroing at all)."""
     sizes = [math.prod(shape) * math.prod(t) for t in tails]
     if not together:
         return tuple(np.empty((*shape, *t)) for t in tails)
     total = sum(sizes)
-    block = np.empty(total + 2 * HUGE_PAGE // 8)
+    block = _block(total + 2 * HUGE_PAGE // 8)
     at = (-block.ctypes.data % HUGE_PAGE) // 8
     out = []
     for size, tail in zip(sizes, tails, strict=True):
