@@ -9,7 +9,9 @@ per case and tree, and the ratios of this tree to the other.
 
 * ``clip 10 s at 1000 Hz``: ``walk_clip(10, 1000, vr=1.4)`` without correction (constraint 0)
   and with it (constraint 3), after a warm-up clip (the kernels loaded). Issue 12: at least
-  20x and 5x the speed of commit 8563f84.
+  20x and 5x the speed of commit 8563f84. The line ``..., the first of its size`` is the
+  uncorrected clip's first run in each process (its memory new to the process; the best of
+  those runs).
 * ``clip 60 s at 60 fps``: the same at 60 fps, and the corrected clip's cost over the
   uncorrected one's (issue 10: at most 1.5).
 * ``--bvh``: ``freewalk walk --duration 600 --fps 60 -o walk.bvh`` (constraint 3, the default),
@@ -34,6 +36,10 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent.parent
 
+FIRST = ", the first of its size"
+"""The first case's first run in its process (a clip's memory fresh from the kernel: no
+earlier clip of its size freed whose memory the library or the C library could reuse)."""
+
 CHILD = r"""
 import json, sys, time
 try:
@@ -46,13 +52,15 @@ cases = json.loads(sys.argv[1])
 for constraint in (0, 3):  # loads numba and the kernels
     walk_clip(1.0, 1000, vr=Schedule.constant(1.4), constraint=constraint)
 out = {}
-for _ in range(2):
+for k in range(2):
     for name, duration, fps, constraint in cases:
         start, cpu = time.perf_counter(), time.process_time()
         walk_clip(duration, fps, vr=Schedule.constant(1.4), constraint=constraint)
         wall, cpu = time.perf_counter() - start, time.process_time() - cpu
         if name not in out or wall < out[name][0]:
             out[name] = (wall, cpu)
+        if k == 0 and name == cases[0][0]:  # (no memory of a clip of its size freed yet)
+            out[name + FIRST] = (wall, cpu)
 print(json.dumps(out))
 """
 
@@ -78,7 +86,8 @@ def environment(tree: Path, threads: int) -> dict[str, str]:
 
 def clips(tree: Path, threads: int) -> dict[str, tuple[float, float]]:
     spec = json.dumps([list(c) for c in CASES])
-    done = subprocess.run([sys.executable, "-c", CHILD, spec], env=environment(tree, threads),
+    done = subprocess.run([sys.executable, "-c", f"FIRST = {FIRST!r}\n" + CHILD, spec],
+                          env=environment(tree, threads),
                           capture_output=True, text=True, check=True)
     return {k: (float(v[0]), float(v[1])) for k, v in json.loads(done.stdout).items()}
 
@@ -137,13 +146,14 @@ def main() -> None:
                     keep(i, name, figure)
                 if args.bvh:
                     keep(i, BVH, bvh(tree, args.threads, Path(tmp)))
-    names = [c[0] for c in CASES] + ([BVH] if args.bvh else [])
+    names = [CASES[0][0], CASES[0][0] + FIRST] + [c[0] for c in CASES[1:]] + (
+        [BVH] if args.bvh else [])
     for name in names:
         for i in range(len(trees)):
             wall, cpu = best[i, name]
-            print(f"{name:55s} tree {TREES[i]}: {wall:7.3f} s (CPU {cpu:7.3f} s)")
+            print(f"{name:60s} tree {TREES[i]}: {wall:7.3f} s (CPU {cpu:7.3f} s)")
         for i in range(1, len(trees)):
-            print(f"{'':55s} A is {best[i, name][0] / best[0, name][0]:5.2f}x {TREES[i]}'s "
+            print(f"{'':60s} A is {best[i, name][0] / best[0, name][0]:5.2f}x {TREES[i]}'s "
                   f"speed (CPU time: {best[i, name][1] / best[0, name][1]:5.2f}x)")
     for i in range(len(trees)):
         for fps in ("1000 Hz", "60 fps"):
