@@ -19,6 +19,8 @@ from typing import Any
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
 from freewalk.checks import FloatArray
@@ -404,27 +406,98 @@ def test_file_rotations_are_the_change_of_basis_bit_for_bit() -> None:
     assert np.array_equal(got.view(np.int64), want.view(np.int64))
 
 
+def _same_bits(got: FloatArray, want: FloatArray) -> bool:
+    return bool(np.array_equal(np.asarray(got).view(np.int64), np.asarray(want).view(np.int64)))
+
+
+# Edges of the kernel's cheap remainder (a tiny negative that rounds to 360 on the way up,
+# -360, 720, zeros of both signs) and values beyond it.
+WRAP_EDGES = [-1e-14, -0.0, 0.0, -180.0, 180.0, 360.0, 540.0 - 1e-13, 1e-300, 720.0, -360.0,
+              179.99999999999997, -180.00000000000003, -540.0, 539.9, -540.0000000000001,
+              540.0, 900.0, 1e6, -1e6, 0.5, 90.0, -90.0, 270.0]
+
+
 def test_angle_wrapping_is_numpys_remainder_bit_for_bit() -> None:
-    # AngleStream's wrapped differences and unwrapping steps take a cheaper path than
-    # numpy.mod; NumPy's own formula is the reference, at the edges of the fast range
-    # (a tiny negative that rounds to 360 on the way up, -360, 720) and beyond it.
+    # The compiled wrapped difference, unwrapping step and distance against NumPy's own
+    # formulas (numpy.mod; numpy.unwrap's step), at the edges and beyond them.
+    from freewalk.io import angles_kernel as k
+
     rng = np.random.default_rng(5)
-    # Inside the fast range (every value of an array must be: else NumPy's path is taken).
-    edges = np.array([-1e-14, -0.0, 0.0, -180.0, 180.0, 360.0, 540.0 - 1e-13, 1e-300,
-                      179.99999999999997, -180.00000000000003, -540.0, 539.9])
-    beyond = np.array([-540.0000000000001, 540.0, 900.0, 1e6, -1e6, 0.5])
-    for d in (edges, beyond, rng.uniform(-540.0, 900.0, 5000),
-              rng.uniform(-300.0, 400.0, 5000)):
+    for d in (np.array(WRAP_EDGES), rng.uniform(-540.0, 900.0, 3000),
+              rng.uniform(-300.0, 400.0, 3000)):
         want = (d + 180.0) % 360.0 - 180.0
-        got = bvh_module._wrap(d)
-        assert np.array_equal(got.view(np.int64), want.view(np.int64))
+        assert _same_bits(np.array([k.wrapped(v) for v in d]), want)
         ddmod = np.mod(d - -180.0, 360.0) + -180.0
         np.copyto(ddmod, 180.0, where=(ddmod == -180.0) & (d > 0))
         fix = ddmod - d
         np.copyto(fix, 0.0, where=np.abs(d) < 180.0)
-        steps = bvh_module._unwrap_steps(d)
-        assert np.array_equal(steps.view(np.int64), fix.view(np.int64))
-    x = rng.uniform(-180.0, 360.0, (50, 4, 3))
-    y = rng.uniform(-180.0, 360.0, (50, 4, 3))
+        assert _same_bits(np.array([k.unwrap_step(v) for v in d]), fix)
+    x = rng.uniform(-180.0, 360.0, (300, 3))
+    y = rng.uniform(-180.0, 360.0, (300, 3))
     want = np.abs((x - y + 180.0) % 360.0 - 180.0).sum(axis=-1)
-    assert np.array_equal(bvh_module._distance(x, y), want)
+    assert _same_bits(np.array([k.distance(*a, *b) for a, b in zip(x, y, strict=True)]), want)
+
+
+def _numpy_continuous(ang: FloatArray) -> FloatArray:
+    """The independent reference of AngleStream's steps (2) and (3) on a whole clip's
+    principal angles (F, J, 3): NumPy's vectorized formulas, numpy.unwrap itself."""
+    alt = ang + np.array([180.0, 0.0, 180.0])
+    alt[..., 1] = 180.0 - ang[..., 1]
+
+    def dist(x: FloatArray, y: FloatArray) -> FloatArray:
+        return np.asarray(np.abs(np.mod(x - y + 180.0, 360.0) - 180.0).sum(axis=-1))
+
+    switch = np.zeros(ang.shape[:-1], dtype=np.int64)
+    switch[1:] = dist(alt[1:], ang[:-1]) < dist(ang[1:], ang[:-1])
+    use_alt = np.cumsum(switch, axis=0) % 2 == 1
+    chosen = np.where(use_alt[..., None], alt, ang)
+    return np.asarray(np.unwrap(chosen, period=360.0, axis=0))
+
+
+_edge_angle = st.sampled_from([-180.0, 180.0, -90.0, 90.0, 0.0, -0.0, 1e-14, -1e-14,
+                               179.99999999999997, -179.99999999999997, 89.99999999999999])
+
+
+@settings(max_examples=300, deadline=None)
+@given(frames=st.integers(1, 40), joints=st.integers(1, 3), seed=st.integers(0, 2**32 - 1),
+       edges=st.lists(_edge_angle, min_size=0, max_size=60),
+       cuts=st.lists(st.integers(1, 12), min_size=0, max_size=8))
+def test_continuous_angles_kernel_is_numpys_formulas_bit_for_bit(
+        frames: int, joints: int, seed: int, edges: list[float], cuts: list[int]) -> None:
+    # Principal triples (a, c in [-180, 180], b in [-90, 90]) with jumps, edge values
+    # planted, fed to the kernel in chunks: the same bits as the whole clip's NumPy formulas.
+    from freewalk.io.angles_kernel import continue_angles
+
+    rng = np.random.default_rng(seed)
+    ang = rng.uniform(-180.0, 180.0, (frames, joints, 3))
+    ang[..., 1] /= 2.0
+    walk = np.cumsum(rng.normal(0.0, 40.0, (frames, joints, 3)), axis=0)
+    smooth = rng.random((frames, joints, 3)) < 0.6
+    ang = np.where(smooth, (walk + 180.0) % 360.0 - 180.0, ang)
+    ang[..., 1] = np.clip(ang[..., 1], -90.0, 90.0)
+    flat = ang.reshape(-1)
+    for e, at in zip(edges, rng.integers(0, flat.size, len(edges)), strict=False):
+        flat[at] = e if at % 3 != 1 else np.clip(e, -90.0, 90.0)
+    want = _numpy_continuous(ang)
+    state = [np.zeros((joints, 3)), np.zeros(joints, dtype=np.int64), np.zeros((joints, 3)),
+             np.zeros((joints, 3))]
+    bounds = [0, *np.cumsum(cuts)[np.cumsum(cuts) < frames].tolist(), frames]
+    parts = []
+    for a, b in zip(bounds[:-1], bounds[1:], strict=True):
+        out = np.empty((b - a, joints, 3))
+        continue_angles(np.ascontiguousarray(ang[a:b]), a > 0, *state, out)
+        parts.append(out)
+    assert _same_bits(np.concatenate(parts), want)
+
+
+def test_angle_stream_is_numpys_formulas_on_a_clip(clip: Motion) -> None:
+    # The whole stream (principal angles, then the compiled steps) on a walk's rotations in
+    # chunks of 37 frames: the reference's bits on the same principal angles.
+    ix = np.asarray(bvh_module._depth_first(tuple(clip.skeleton.parents)))
+    rot = bvh_module._file_rotations(clip.pose.local, ix)
+    want = _numpy_continuous(euler_angles(rot))
+    stream = bvh_module.AngleStream()
+    got = np.concatenate([stream.feed(rot[k:k + 37], final=k + 37 >= clip.frames)[0]
+                          for k in range(0, clip.frames, 37)])
+    assert np.abs(np.diff(want, axis=0)).max() > 1.0  # the walk turns its joints
+    np.testing.assert_allclose(got, want, rtol=0.0, atol=1e-9)

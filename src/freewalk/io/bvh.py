@@ -129,7 +129,13 @@ def euler_angles(
     combination of a and c is defined: c is then taken from ``third`` (degrees, shape
     (...)), or 0, and a solved from it.
     """
-    r = np.asarray(rotations, dtype=np.float64)
+    return _euler(np.asarray(rotations, dtype=np.float64), order, third)[0]
+
+
+def _euler(r: FloatArray, order: str, third: FloatArray | None = None
+           ) -> tuple[FloatArray, BoolArray]:
+    """:func:`euler_angles` of ``r`` and where it is gimbal locked (|cos b| <
+    :data:`LOCK_COS`)."""
     i, j, k, e = _order_axes(order)
     cos_b = np.hypot(r[..., i, i], r[..., i, j])
     b = np.arctan2(e * r[..., i, k], cos_b)
@@ -143,35 +149,7 @@ def euler_angles(
         rest = r @ np.swapaxes(_axis_rotation(k, c), -1, -2)
         a = np.where(lock, np.arctan2(e * rest[..., k, j], rest[..., j, j]), a)
     out: FloatArray = np.degrees(np.stack([a, b, c], axis=-1))
-    return out
-
-
-def _mod360(t: FloatArray) -> FloatArray:
-    """``numpy.mod(t, 360.0)`` in place of ``t`` (a new float array), the same bits: for t in
-    [-360, 720) NumPy's remainder is t, t - 360 (exact) or t + 360 (rounded alike), chosen by
-    comparisons, cheaper than the division; outside that range NumPy's own."""
-    if not (bool(np.all(t >= -360.0)) and bool(np.all(t < 720.0))):
-        out: FloatArray = np.mod(t, 360.0)
-        return out
-    low, high = t < 0.0, t >= 360.0  # both first: -1e-14 + 360 rounds to 360, kept
-    np.add(t, 360.0, out=t, where=low)
-    np.subtract(t, 360.0, out=t, where=high)
-    return t
-
-
-def _wrap(deg: FloatArray) -> FloatArray:
-    """Angles wrapped to [-180, 180) degrees: (deg + 180) mod 360 - 180."""
-    t = _mod360(np.asarray(deg + 180.0))
-    t -= 180.0
-    return t
-
-
-def _distance(x: FloatArray, y: FloatArray) -> FloatArray:
-    """Sum over the three angles of the wrapped differences, degrees, (...): added in order,
-    as NumPy's ``sum`` over a last axis of three does."""
-    w = np.abs(_wrap(x - y))
-    out: FloatArray = w[..., 0] + w[..., 1] + w[..., 2]
-    return out
+    return out, lock
 
 
 def _lock_third(third: FloatArray, lock: BoolArray,
@@ -209,28 +187,21 @@ def _continuous_angles(local_file: FloatArray) -> FloatArray:
     return AngleStream().feed(local_file, final=True)[0]
 
 
-def _unwrap_steps(dd: FloatArray) -> FloatArray:
-    """What :func:`numpy.unwrap` (period 360) adds at each step of the differences ``dd``:
-    the multiple of 360 degrees that brings a jump back within +-180."""
-    ddmod = _mod360(np.asarray(dd - -180.0)) + -180.0
-    np.copyto(ddmod, 180.0, where=(ddmod == -180.0) & (dd > 0))
-    fix: FloatArray = ddmod - dd
-    np.copyto(fix, 0.0, where=np.abs(dd) < 180.0)
-    return fix
-
-
 class AngleStream:
     """Continuous Euler angles of a clip's local rotations (file axes), fed chunk by chunk.
 
-    Three steps, each vectorized over frames and joints: (1) principal angles, the third one
-    interpolated over gimbal-locked frames (:func:`_lock_third`) and the first solved from
-    it; (2) of the two equivalent triples (a, b, c) and (a + 180, 180 - b, c + 180), the one
-    continuous with the frame before (a parity of branch switches, summed over the frames);
-    (3) unwrapping (as :func:`numpy.unwrap`). Between chunks it carries the last frame's
-    angles, the branch parity, the unwrapping's running correction and each joint's last
-    unlocked frame, so the angles equal those of the whole clip at once, bit for bit. A
-    gimbal-locked run still open at the end of a chunk needs the unlocked frame after it:
-    its frames are held back until that frame comes (or the clip ends)."""
+    Three steps: (1) principal angles, vectorized over frames and joints (NumPy's
+    ``arctan2``), the third one interpolated over gimbal-locked frames (:func:`_lock_third`)
+    and the first solved from it; (2) of the two equivalent triples (a, b, c) and
+    (a + 180, 180 - b, c + 180), the one continuous with the frame before (a parity of branch
+    switches over the frames); (3) unwrapping (as :func:`numpy.unwrap`). Steps (2) and (3)
+    are one compiled pass over the frames (:func:`freewalk.io.angles_kernel.continue_angles`,
+    NumPy's arithmetic operation for operation). Between chunks it carries the last frame's
+    principal angles, the branch parity, the last chosen angles, the unwrapping's running
+    correction and each joint's last unlocked frame, so the angles equal those of the whole
+    clip at once, bit for bit. A gimbal-locked run still open at the end of a chunk needs
+    the unlocked frame after it: its frames are held back until that frame comes (or the
+    clip ends)."""
 
     def __init__(self) -> None:
         self.emitted = 0
@@ -249,10 +220,8 @@ class AngleStream:
         parts = [*self.held, (local_file, *extra)]
         buf = [np.concatenate(a) if len(parts) > 1 else np.asarray(a[0])
                for a in zip(*parts, strict=True)]
-        rot = buf[0]
-        ang = euler_angles(rot)
-        i, j, _, _ = _order_axes(ROTATION_ORDER)
-        lock = np.hypot(rot[..., i, i], rot[..., i, j]) < LOCK_COS
+        rot = np.asarray(buf[0], dtype=np.float64)
+        ang, lock = _euler(rot, ROTATION_ORDER)
         n = rot.shape[0]
         ready = n if final else _unlocked_prefix(lock)
         self.held = [tuple(a[ready:] for a in buf)] if ready < n else []
@@ -262,7 +231,7 @@ class AngleStream:
         if ready == 0:
             return ang, tuple(a[:0] for a in buf[1:])
         self._remember_unlocked(ang[..., 2], lock)
-        out = self._unwrap(self._branches(ang))
+        out = self._continue(np.ascontiguousarray(ang))
         self.emitted += ready
         return out, tuple(a[:ready] for a in buf[1:])
 
@@ -280,33 +249,20 @@ class AngleStream:
             self.unlocked = (np.where(found, last - n, np.where(old_index < 0, old_index - n, 0)),
                              np.where(found, c, old_c))
 
-    def _branches(self, ang: FloatArray) -> FloatArray:
-        alt = ang + np.array([180.0, 0.0, 180.0])
-        alt[..., 1] = 180.0 - ang[..., 1]
-        # switch[t]: the principal triple changes branch between frames t - 1 and t.
-        switch = np.zeros(ang.shape[:-1], dtype=np.int64)
-        switch[1:] = _distance(alt[1:], ang[:-1]) < _distance(ang[1:], ang[:-1])
-        if self.principal is not None:
-            switch[0] = _distance(alt[0], self.principal) < _distance(ang[0], self.principal)
-        count = np.cumsum(switch, axis=0)
-        if self.parity is not None:
-            count += self.parity
-        self.principal, self.parity = ang[-1], count[-1] % 2
-        use_alt = (count % 2).astype(bool)
-        return np.asarray(np.where(use_alt[..., None], alt, ang))
+    def _continue(self, ang: FloatArray) -> FloatArray:
+        """Steps (2) and (3) on the principal angles ``ang`` (n, J, 3), the state carried."""
+        from freewalk.io.angles_kernel import continue_angles
 
-    def _unwrap(self, p: FloatArray) -> FloatArray:
-        out = p.copy()
-        if self.chosen is None or self.correction is None:
-            fix = np.cumsum(_unwrap_steps(np.diff(p, axis=0)), axis=0)
-            out[1:] = p[1:] + fix
-            last = fix[-1] if fix.shape[0] else np.zeros(p.shape[1:])
-        else:
-            steps = _unwrap_steps(np.diff(np.concatenate([self.chosen[None], p]), axis=0))
-            fix = np.cumsum(np.concatenate([self.correction[None], steps]), axis=0)[1:]
-            out = p + fix
-            last = fix[-1]
-        self.chosen, self.correction = p[-1], last
+        started = self.principal is not None
+        if (self.principal is None or self.parity is None or self.chosen is None
+                or self.correction is None):
+            joints = ang.shape[1]
+            self.principal, self.chosen, self.correction = (np.zeros((joints, 3))
+                                                            for _ in range(3))
+            self.parity = np.zeros(joints, dtype=np.int64)
+        out = np.empty_like(ang)
+        continue_angles(ang, started, self.principal, self.parity, self.chosen,
+                        self.correction, out)
         return out
 
 
