@@ -229,3 +229,52 @@ def test_walk_loads_only_what_it_needs(tmp_path: Path) -> None:
     assert "usage: freewalk fit" in r.stdout and lines[-2] == "0"
     assert lines[-1] == "Crowd load_take"
     assert out.read_text().startswith("HIERARCHY")
+
+
+def _collector_states(tmp_path: Path, *argv: str) -> list[str]:
+    """Run ``freewalk.cli.run()`` (the console script's entry) on ``argv`` in a subprocess
+    and print: the collector's state when the walk's export or gait's command starts, at
+    each block of rows written, and at the exit with whether objects are frozen."""
+    code = (
+        "import atexit, gc, sys\n"
+        "from freewalk import cli\n"
+        "def spy(name):\n"
+        "    f = getattr(cli, name)\n"
+        "    def wrapped(*a, **k):\n"
+        "        print(name, gc.isenabled())\n"
+        "        return f(*a, **k)\n"
+        "    setattr(cli, name, wrapped)\n"
+        "spy('cmd_gait'); spy('export_motion')\n"
+        "import freewalk.io.bvh as bvh\n"
+        "orig = bvh.format_rows\n"
+        "def rows(*a, **k):\n"
+        "    print('writing', gc.isenabled())\n"
+        "    return orig(*a, **k)\n"
+        "bvh.format_rows = rows\n"
+        "atexit.register(lambda: print('exit', gc.isenabled(), gc.get_freeze_count() > 1000))\n"
+        f"sys.argv = ['freewalk', *{list(argv)!r}]\n"
+        "cli.run()\n"
+    )
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       cwd=tmp_path, env={**os.environ, "PYTHONPATH": str(ROOT / "src")},
+                       check=False)
+    assert r.returncode == 0, r.stderr
+    return [line for line in r.stdout.splitlines() if line.split()[0] in
+            ("cmd_gait", "export_motion", "writing", "exit")]
+
+
+def test_the_collector_waits_for_the_walks_first_chunk(tmp_path: Path) -> None:
+    # In the command's own process the garbage collector is off until the walk's first chunk
+    # has been written (its kernels loaded), then on again with the objects alive frozen;
+    # every other command has it on from its start; in-process callers keep theirs.
+    walk = _collector_states(tmp_path, "walk", "--duration", "150", "-o", "a.bvh")
+    writing = [line == "writing True" for line in walk[1:-1]]
+    assert walk[0] == "export_motion False" and walk[-1] == "exit True True"
+    assert not writing[0] and writing[-1] and writing == sorted(writing)  # off, then on
+    gait = _collector_states(tmp_path, "gait", "--vr", "1.2")
+    assert gait == ["cmd_gait True", "exit True True"]
+    import gc
+
+    frozen = gc.get_freeze_count()
+    assert main(["gait", "--vr", "1.2"]) == 0
+    assert gc.isenabled() and gc.get_freeze_count() == frozen

@@ -255,10 +255,13 @@ def cmd_walk(args: argparse.Namespace) -> int:
     if args.in_place:
         check_in_place(options.path)
     clip: Motion | ClipStream
+    keyed = bool(args.set) or (args.style is not None and _keys_style(args.style))
+    if args.take is not None or keyed or args.cycle is not None:
+        _collector_from_now()  # a clip made in memory: the collector on while it is made
     if args.take is not None:
         clip = _take(args)
         frames = clip.frames
-    elif args.set or (args.style is not None and _keys_style(args.style)):
+    elif keyed:
         clip = _keyed(args, vr, speed)
         frames = clip.frames
     elif args.cycle is not None:
@@ -267,7 +270,8 @@ def cmd_walk(args: argparse.Namespace) -> int:
     else:
         clip = walk_chunks(args.duration, args.fps, vr=vr, speed=speed, options=options)
     with ProgressBar(frames, f"walking to {out.name}") as tick:
-        export_motion(placed(clip, options.path, args.in_place, args.forward), out, tick,
+        export_motion(placed(clip, options.path, args.in_place, args.forward), out,
+                      _first_chunk_then(tick),
                       segments=args.segments, rig=RigOptions(args.rig, args.rest, args.root_bone))
     print(out)
     return 0
@@ -471,6 +475,17 @@ def check_glb_duration(frames: int, duration: float, fps: float,
         f"at most {longest / fps:.0f} s at --fps {fps:g} for a .glb output: {why}; a lower "
         "--fps, a shorter --duration, or a .bvh, .csv or .npz output (no such limit) fits",
     )
+
+
+def _first_chunk_then(tick: Callable[[int, int], None]) -> Callable[[int, int], None]:
+    """``tick``, after :func:`_collector_from_now` at its first call (the first chunk written:
+    the walk's kernels and the writer's are loaded by then)."""
+
+    def first(done: int, total: int) -> None:
+        _collector_from_now()
+        tick(done, total)
+
+    return first
 
 
 def export_motion(clip: object, out: Path, progress: Callable[[int, int], None] | None,
@@ -725,6 +740,8 @@ def run_command(args: argparse.Namespace) -> int:
     """Run the parsed command; turn every failure into one line on stderr and an exit status
     (see the module docstring)."""
     debug = bool(getattr(args, "debug", False))
+    if args.func is not cmd_walk:
+        _collector_from_now()
     try:
         with terminate_cleanly():
             code: int = args.func(args)
@@ -768,18 +785,42 @@ def _add_debug(parser: argparse.ArgumentParser, default: object) -> None:
                         help="on failure, show the traceback as well")
 
 
+_OWN_PROCESS = False
+"""Set by :func:`run`: the process is the command's own (not a test calling :func:`main`), so
+the garbage collector may be frozen for it (:func:`_collector_from_now`)."""
+
+
 def run() -> None:
     """The console script and ``python -m freewalk``: :func:`main`, then the process's exit.
 
-    Before exiting, the objects alive are frozen out of the garbage collector's reach
-    (:func:`gc.freeze`): the interpreter's last collection then skips numba's many compiled
-    objects, 0.3-0.45 s of a short command's time (measured on ``freewalk walk``). Tests call
-    :func:`main` in-process instead, which leaves their collector alone."""
+    The garbage collector is off from the start until the command's work begins
+    (:func:`run_command`), or for ``walk`` until its kernels are loaded
+    (:func:`_collector_from_now`, after the first chunk): the objects alive then (the
+    modules, numba's compiled objects) are frozen out of its reach, so its collections during
+    the walk traverse only the walk's own objects (the collector took 0.13-0.26 s of a
+    10-minute walk to BVH, most of it traversing numba's objects again and again). Before
+    exiting, the objects alive are frozen (:func:`gc.freeze`): the interpreter's last
+    collection then skips numba's many compiled objects, 0.3-0.45 s of a short command's
+    time (measured on ``freewalk walk``). Tests call :func:`main` in-process instead, which
+    leaves their collector alone."""
     import gc
 
+    global _OWN_PROCESS
+    _OWN_PROCESS = True
+    gc.disable()
     code = main()
     gc.freeze()
     sys.exit(code)
+
+
+def _collector_from_now() -> None:
+    """In the command's own process (:func:`run`), freeze the objects alive and turn the
+    garbage collector back on (once; nothing in-process or when it is on already)."""
+    import gc
+
+    if _OWN_PROCESS and not gc.isenabled():
+        gc.freeze()
+        gc.enable()
 
 
 def main(argv: Sequence[str] | None = None) -> int:
