@@ -404,6 +404,10 @@ def test_file_rotations_are_the_change_of_basis_bit_for_bit() -> None:
     got = bvh_module._file_rotations(local, joints)
     assert got.shape == want.shape
     assert np.array_equal(got.view(np.int64), want.view(np.int64))
+    # (the compiled gather reads no index outside the joints it is given)
+    for bad in ([21], [-1], [0, 30]):
+        with pytest.raises(ParameterError, match="joints"):
+            bvh_module._file_rotations(local, np.array(bad))
 
 
 def _same_bits(got: FloatArray, want: FloatArray) -> bool:

@@ -67,6 +67,13 @@ def jit(f: F) -> F:
     return cast(F, numba.njit(cache=True, error_model="numpy")(f))
 
 
+def nogil_jit(f: F) -> F:
+    """:func:`jit` releasing the GIL while it runs: for kernels called from a worker thread
+    (the exports' conversion, :mod:`freewalk.io.overlap`), so that they run beside the
+    caller's thread."""
+    return cast(F, numba.njit(cache=True, error_model="numpy", nogil=True)(f))
+
+
 def parallel_jit(f: F) -> F:
     """:func:`jit` with numba's parallel loops: ``numba.prange`` in ``f`` splits its
     iterations between threads."""

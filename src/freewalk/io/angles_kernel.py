@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from freewalk.compiled import jit
+from freewalk.compiled import jit, nogil_jit
 
 
 @jit
@@ -71,7 +71,7 @@ def distance(a0: float, a1: float, a2: float, b0: float, b1: float, b2: float) -
     return abs(wrapped(a0 - b0)) + abs(wrapped(a1 - b1)) + abs(wrapped(a2 - b2))
 
 
-@jit
+@nogil_jit
 def continue_angles(angles: Any, started: bool, principal: Any, parity: Any, chosen: Any,
                     correction: Any, out: Any) -> None:
     """Continuous angles of a chunk's principal triples ``angles`` into ``out``.
@@ -110,3 +110,17 @@ def continue_angles(angles: Any, started: bool, principal: Any, parity: Any, cho
         principal[j, 0], principal[j, 1], principal[j, 2] = q0, q1, q2
         chosen[j, 0], chosen[j, 1], chosen[j, 2] = c0, c1, c2
         correction[j, 0], correction[j, 1], correction[j, 2] = f0, f1, f2
+
+
+@nogil_jit
+def file_rotations(local: Any, joints: Any, perm: Any, sign: Any, out: Any) -> None:
+    """``out[f, n] = C @ local[f, joints[n]] @ C.T`` for a signed permutation ``C`` (row a
+    has ``sign[a]`` in column ``perm[a]``): each entry one entry of ``local`` times
+    ``sign[a] * sign[b]``, plus 0.0 (every zero +0, as the matrix product's sums give).
+    ``local`` (F, J, 3, 3) float64, ``out`` (F, len(joints), 3, 3)."""
+    for f in range(local.shape[0]):
+        for n in range(joints.shape[0]):
+            j = joints[n]
+            for a in range(3):
+                for b in range(3):
+                    out[f, n, a, b] = local[f, j, perm[a], perm[b]] * (sign[a] * sign[b]) + 0.0

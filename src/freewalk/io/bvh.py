@@ -373,16 +373,22 @@ def _check_frames(pose: Pose, joints: int, where: str = "motion.pose") -> None:
 def _file_rotations(local: FloatArray, joints: IntArray) -> FloatArray:
     """``C @ local[:, joints] @ C.T`` of local rotations (F, J, 3, 3), ``C`` =
     :data:`FILE_FROM_WORLD`: a signed permutation, so each entry is one entry of ``local``
-    times +-1, all gathered in one indexing (the batched product of 3x3 matrices was a third
-    of the writer's time). The same bits as the product: ``+ 0.0`` makes every zero +0, as a
-    sum of products starting from +0 gives."""
+    times +-1, gathered by a compiled loop
+    (:func:`freewalk.io.angles_kernel.file_rotations`; the batched product of 3x3 matrices
+    was a third of the writer's time, NumPy's fancy indexing of the entries still 0.05 s of
+    a 10-minute clip). The same bits as the product: ``+ 0.0`` makes every zero +0, as a sum
+    of products starting from +0 gives."""
+    from freewalk.io.angles_kernel import file_rotations
+
     perm = np.argmax(np.abs(FILE_FROM_WORLD), axis=1)
     sign = FILE_FROM_WORLD[np.arange(3), perm]
-    r = np.asarray(local)
-    entries = (9 * np.asarray(joints)[:, None] + (3 * perm[:, None] + perm).ravel()).ravel()
-    flat = r.reshape(r.shape[0], -1)[:, entries] * np.tile((sign[:, None] * sign).ravel(),
-                                                           len(joints))
-    out: FloatArray = (flat + 0.0).reshape(r.shape[0], len(joints), 3, 3)
+    r = np.ascontiguousarray(local, dtype=np.float64)
+    ix = np.ascontiguousarray(joints, dtype=np.int64)
+    if r.ndim != 4 or r.shape[2:] != (3, 3) or (ix.size and not 0 <= ix.min() <= ix.max()
+                                                  < r.shape[1]):
+        raise ParameterError("local", r.shape, f"(frames, joints, 3, 3) with joints {ix}")
+    out: FloatArray = np.empty((r.shape[0], ix.shape[0], 3, 3))
+    file_rotations(r, ix, perm, sign, out)
     return out
 
 
