@@ -60,7 +60,12 @@ class LevelFloor(Floor):
     def height(self, xy: ArrayLike) -> FloatArray:
         p = np.asarray(xy, dtype=np.float64)
         extra = p.ndim - 1 - self.z.ndim
-        return np.broadcast_to(self.z.reshape(self.z.shape + (1,) * extra), p.shape[:-1]).copy()
+        z = self.z.reshape(self.z.shape + (1,) * extra)
+        if extra < 0:  # (NumPy's error for a batch that does not broadcast)
+            return np.broadcast_to(z, p.shape[:-1]).copy()
+        out = np.empty(p.shape[:-1], dtype=z.dtype)
+        out[...] = z  # (the copy of the broadcast, by assignment: no broadcast's Python)
+        return out
 
 
 @dataclass(frozen=True)

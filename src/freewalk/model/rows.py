@@ -47,7 +47,13 @@ def contiguous(x: ArrayLike, shape: tuple[int, ...], dtype: DTypeLike = None) ->
     """``np.ascontiguousarray(np.broadcast_to(x, shape), dtype=dtype)``: ``x`` itself when it
     is already a C-contiguous array of that shape (and dtype), without NumPy's broadcast (a
     Walker's corrected step asks for about 60 of these)."""
-    if (type(x) is np.ndarray and x.shape == shape and x.flags.c_contiguous
-            and (dtype is None or x.dtype == dtype)):
-        return x
+    if type(x) is np.ndarray:
+        if x.shape == shape and x.flags.c_contiguous and (dtype is None or x.dtype == dtype):
+            return x
+        if shape and x.ndim <= len(shape):
+            # (a copy by assignment: the same values as NumPy's broadcast and copy, without
+            # the broadcast's Python; shape () keeps NumPy's (1,) result)
+            out = np.empty(shape, x.dtype if dtype is None else dtype)
+            out[...] = x
+            return out
     return np.ascontiguousarray(np.broadcast_to(x, shape), dtype=dtype)

@@ -99,6 +99,36 @@ class LegGeometry:
             [self.hip, self.knee, self.ankle, self.toe, self.heel_site, self.base_site,
              self.extremity_site]), dtype=np.float64)
 
+    @cached_property
+    def thigh(self) -> FloatArray:
+        """(2,) each thigh's length, hip to knee, for a unit-height body."""
+        return np.asarray(np.linalg.norm(self.knee, axis=-1))
+
+    @cached_property
+    def shank(self) -> FloatArray:
+        """(2,) each shank's length, knee to ankle, for a unit-height body."""
+        return np.asarray(np.linalg.norm(self.ankle, axis=-1))
+
+    @cached_property
+    def leg(self) -> FloatArray:
+        """(2,) each leg's full length, hip to ankle, for a unit-height body."""
+        return np.asarray(self.thigh + self.shank)
+
+    @cached_property
+    def site_reach(self) -> FloatArray:
+        """(2, 4) each leg's reach, hip to its heel, base, toe and extremity sites, for a
+        unit-height body (the leg's length and the site's distance from the ankle)."""
+        to_site = np.stack([self.heel_site, self.base_site, self.toe,
+                            self.toe + self.extremity_site], axis=-2)  # (2, 4, 3)
+        return np.asarray(self.leg[:, None] + np.linalg.norm(to_site, axis=-1))
+
+    @cached_property
+    def heel_ball_reach(self) -> FloatArray:
+        """(2, 2) the same, to the heel and to the ball (the toe joint), C-contiguous."""
+        to_site = np.stack([self.heel_site, self.toe], axis=-2)  # (2, 2, 3) from the ankle
+        return np.ascontiguousarray(self.leg[:, None] + np.linalg.norm(to_site, axis=-1),
+                                    dtype=np.float64)
+
 
 @dataclass(frozen=True)
 class LegState:

@@ -437,8 +437,7 @@ class Chunk:
     def full(self) -> FloatArray:
         """(F, ..., 2) each leg's full length, hip to ankle, metres."""
         g = self.geo
-        return np.asarray((np.linalg.norm(g.knee, axis=-1) + np.linalg.norm(g.ankle, axis=-1))
-                          * self.pred.heights[..., None])
+        return np.asarray(g.leg * self.pred.heights[..., None])
 
     @property
     def contact(self) -> BoolArray:
@@ -525,9 +524,7 @@ def _pivot(ch: Chunk) -> Pivot:
     frames = contact.shape[0]
     walkers = int(np.prod(contact.shape[1:-1], dtype=np.int64))
     foot = (frames, walkers, 2)
-    to_site = np.stack([geo.heel_site, geo.toe], axis=-2)  # (2, 2, 3) from the ankle
-    leg = (np.linalg.norm(geo.knee, axis=-1) + np.linalg.norm(geo.ankle, axis=-1))[:, None]
-    reach_base = np.ascontiguousarray(leg + np.linalg.norm(to_site, axis=-1), dtype=np.float64)
+    reach_base = geo.heel_ball_reach
     # (measured from the floor: on a height field an anchor may stand above it, where the
     # rigid sole rests on other points)
     ground_sites, ground_anc = fl.height(ch.sites), fl.height(anchors)
@@ -679,8 +676,8 @@ def _shank_follow(ch: Chunk, ank0: FloatArray, up: FloatArray) -> FloatArray:
         return contiguous(v, (*shape, *tail), np.float64).reshape(-1, *tail)
 
     h = ch.pred.heights[..., None]
-    l1 = rows(np.linalg.norm(geo.knee, axis=-1) * h)
-    l2 = rows(np.linalg.norm(geo.ankle, axis=-1) * h)
+    l1 = rows(geo.thigh * h)
+    l2 = rows(geo.shank * h)
     headings = rows(ch.headings)
     n = l1.shape[0]
     x, z, arg = np.empty((2, n)), np.empty((2, n)), np.empty((2, n))

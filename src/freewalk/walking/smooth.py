@@ -93,18 +93,40 @@ def lowpass(x: FloatArray, times: FloatArray, carried: FloatArray, last_time: Fl
     frames, batch = xs.shape[0], xs.shape[1:]
     rows = np.ascontiguousarray(xs.reshape(frames, -1))
     first = rows[0] if frames else np.zeros(rows.shape[1])
-    c = np.broadcast_to(np.asarray(carried, dtype=np.float64), (*batch, 2)).reshape(-1, 2)
-    carry = np.stack([np.where(np.isfinite(c[:, 0]), c[:, 0], first),
-                      np.where(np.isfinite(c[:, 1]), c[:, 1], 0.0)], axis=-1)
-    t = np.asarray(times, dtype=np.float64).reshape(frames, -1)[:, 0]
-    t_last = float(np.asarray(last_time).reshape(-1)[0])
-    start = t_last if np.isfinite(t_last) or not frames else float(t[0])
-    dt = np.minimum(np.maximum(np.diff(t, prepend=start), 0.0), LOWPASS_MAX_STEP)
+    c = _rows_of(carried, (*batch, 2)).reshape(-1, 2)
+    carry = np.empty((rows.shape[1], 2))
+    carry[:, 0] = np.where(np.isfinite(c[:, 0]), c[:, 0], first)
+    carry[:, 1] = np.where(np.isfinite(c[:, 1]), c[:, 1], 0.0)
+    dt = _time_steps(times, frames, last_time)
     decay = np.exp(-w * dt)
     out = np.empty_like(rows)
     smooth_kernel.lowpass_rows(rows, dt, decay, w, 0.0 if below is None else float(below),
                                below is not None, carry, out)
     return out.reshape(xs.shape), carry.reshape(*batch, 2)
+
+
+def _rows_of(x: FloatArray, shape: tuple[int, ...], copy: bool = False) -> FloatArray:
+    """``x`` broadcast to ``shape``, float64 and C-contiguous (a copy with ``copy``): ``x``
+    itself, or the copy by assignment, when it has that shape, without NumPy's broadcast."""
+    a = np.asarray(x, dtype=np.float64)
+    if a.shape != shape:
+        return np.array(np.broadcast_to(a, shape))
+    if copy or not a.flags.c_contiguous:
+        return a.copy()
+    return a
+
+
+def _time_steps(times: FloatArray, frames: int, last_time: FloatArray) -> FloatArray:
+    """The frames' time steps (F,) from ``last_time`` (NaN: the first frame's step is 0),
+    clipped to [0, LOWPASS_MAX_STEP] (``times`` (F, ...) alike across the batch)."""
+    t = np.asarray(times, dtype=np.float64).reshape(frames, -1)[:, 0]
+    t_last = float(np.asarray(last_time).reshape(-1)[0])
+    start = t_last if np.isfinite(t_last) or not frames else float(t[0])
+    dt = np.empty(frames)
+    if frames:
+        dt[0] = t[0] - start
+        np.subtract(t[1:], t[:-1], out=dt[1:])
+    return np.minimum(np.maximum(dt, 0.0), LOWPASS_MAX_STEP)
 
 
 LOOKAHEAD_BINS = 100
@@ -129,20 +151,14 @@ def lookahead(need: FloatArray, prefer: FloatArray, phase: FloatArray, times: Fl
     ns = np.asarray(need, dtype=np.float64)
     frames, batch = ns.shape[0], ns.shape[1:]
     rows = np.ascontiguousarray(ns.reshape(frames, -1))
-    pref = np.ascontiguousarray(np.broadcast_to(np.asarray(prefer, dtype=np.float64),
-                                                ns.shape).reshape(frames, -1))
-    ph = np.ascontiguousarray(np.broadcast_to(np.asarray(phase, dtype=np.float64),
-                                              ns.shape).reshape(frames, -1))
-    tab = np.array(np.broadcast_to(np.asarray(table, dtype=np.float64),
-                                   (*batch, LOOKAHEAD_BINS)).reshape(-1, LOOKAHEAD_BINS))
-    lst = np.array(np.broadcast_to(np.asarray(last, dtype=np.float64), (*batch, 2))
-                   .reshape(-1, 2))
-    t = np.asarray(times, dtype=np.float64).reshape(frames, -1)[:, 0]
-    t_last = float(np.asarray(last_time).reshape(-1)[0])
-    start = t_last if np.isfinite(t_last) or not frames else float(t[0])
-    dt = np.minimum(np.maximum(np.diff(t, prepend=start), 0.0), LOWPASS_MAX_STEP)
+    pref = _rows_of(prefer, ns.shape).reshape(frames, -1)
+    ph = _rows_of(phase, ns.shape).reshape(frames, -1)
+    # (the table and the last frame are updated in place: copies, never the carried arrays)
+    tab = _rows_of(table, (*batch, LOOKAHEAD_BINS), copy=True).reshape(-1, LOOKAHEAD_BINS)
+    lst = _rows_of(last, (*batch, 2), copy=True).reshape(-1, 2)
+    dt = _time_steps(times, frames, last_time)
     out = np.empty_like(rows)
-    smooth_kernel.lookahead_rows(rows, pref, ph, np.ascontiguousarray(dt), 1.0 / tau,
+    smooth_kernel.lookahead_rows(rows, pref, ph, dt, 1.0 / tau,
                                  float(below), float(prefer_width), float(horizon), tab, lst,
                                  out)
     return (out.reshape(ns.shape), tab.reshape(*batch, LOOKAHEAD_BINS),

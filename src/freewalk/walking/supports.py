@@ -444,10 +444,7 @@ def late_unreachable(geo: LegGeometry, root: FloatArray, root_rot: FloatArray, h
     """Points (..., 2, 4) of feet past mid-support that their leg can no longer reach."""
     hip = root[..., None, :] + np.einsum("...ij,sj->...si", root_rot, geo.hip) * h[
         ..., None, None]
-    reach = (np.linalg.norm(geo.knee, axis=-1) + np.linalg.norm(geo.ankle, axis=-1))[:, None]
-    to_site = np.stack([geo.heel_site, geo.base_site, geo.toe,
-                        geo.toe + geo.extremity_site], axis=-2)  # (2, 4, 3) from the ankle
-    reach = (reach + np.linalg.norm(to_site, axis=-1)) * h[..., None, None]  # (..., 2, 4)
+    reach = geo.site_reach * h[..., None, None]  # (..., 2, 4)
     dist = np.linalg.norm(anchors - hip[..., None, :], axis=-1)
     return np.asarray((dist > REACH_MARGIN * reach) & _late(contact, phase)[..., None])
 
