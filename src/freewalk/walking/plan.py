@@ -24,11 +24,13 @@ from numpy.typing import NDArray
 from freewalk.checks import BoolArray, FloatArray
 from freewalk.model.floor import Floor
 from freewalk.model.motor import LEG_FRACTION
-from freewalk.model.rows import contiguous
+from freewalk.model.rows import broadcast_shape, contiguous
 from freewalk.walking.ik import DZ_LIMIT, LegGeometry, LegState, leg_fk
 from freewalk.walking.predict import Prediction
 from freewalk.walking.smooth import (
+    clip,
     hermite_basis,
+    length,
     lookahead,
     lowpass,
     ramp_max,
@@ -254,7 +256,7 @@ def _clearance(pts: FloatArray, ground: FloatArray, clear: FloatArray) -> FloatA
     from freewalk.walking import plan_kernel  # numba loads on first use
 
     shape, n = np.shape(ground)[:-1], np.shape(pts)[-2]
-    rows = int(np.prod(shape, dtype=np.int64))
+    rows = math.prod(shape)
     scaled, top, out = np.empty((rows, n)), np.empty(rows), np.empty(rows)
     plan_kernel.clearance_parts(
         contiguous(pts, (*shape, n, 3)).reshape(rows, n, 3),
@@ -299,13 +301,13 @@ def _approach(sites: FloatArray, ball: FloatArray, foot_x: FloatArray,
     laid = anchor_layout(np.zeros(heading.shape, dtype=np.intp), sites[..., 0, :], heading,
                           h[..., None], fl)
     slope = _sole_pitch(laid)
-    whole = np.clip(np.mod(phase - r_phase, 1.0) / np.maximum(LAND_PHASE - r_phase, 0.05),
+    whole = clip(np.mod(phase - r_phase, 1.0) / np.maximum(LAND_PHASE - r_phase, 0.05),
                     0.0, 1.0)
     ease = np.where(r_phase < 0.0, 0.0,
-                    smootherstep(np.clip((whole - 1.0 + APPROACH) / APPROACH, 0.0, 1.0)))
+                    smootherstep(clip((whole - 1.0 + APPROACH) / APPROACH, 0.0, 1.0)))
     lateral = _lateral(heading)
     tilt = _slope_tilt(slope, _sole_pitch(sites))
-    rot = -(ease * np.arcsin(np.clip(tilt, -1.0, 1.0)))[..., None] * lateral
+    rot = -(ease * np.arcsin(clip(tilt, -1.0, 1.0)))[..., None] * lateral
     arm = sites[..., 0, :] - ball
     shift = arm - _rotated(rot, np.zeros(3), arm, np.zeros(3))
     return np.concatenate([shift, rot, np.zeros((*heading.shape, 1))], axis=-1)
@@ -322,7 +324,7 @@ def _rest_fix(x: FloatArray, deficit: FloatArray) -> tuple[FloatArray, FloatArra
     from freewalk.walking import plan_kernel  # numba loads on first use
 
     shape, n = deficit.shape[:-1], deficit.shape[-1]
-    rows = int(np.prod(shape, dtype=np.int64))
+    rows = math.prod(shape)
     xs = contiguous(x, deficit.shape, np.float64).reshape(rows, n)
     ds = np.ascontiguousarray(deficit, dtype=np.float64).reshape(rows, n)
     lam, th = np.zeros(rows), np.zeros(rows)
@@ -446,7 +448,7 @@ class Chunk:
     @property
     def landed(self) -> FloatArray:
         """(F, ..., 2) 0 at the start of a contact, rising to 1 over LAND_EASE."""
-        return smootherstep(np.clip(self.sup.since / LAND_EASE, 0.0, 1.0))
+        return smootherstep(clip(self.sup.since / LAND_EASE, 0.0, 1.0))
 
 
 @dataclass(frozen=True)
@@ -522,7 +524,7 @@ def _pivot(ch: Chunk) -> Pivot:
     w_heel, w_ext, level, tilt, untilted = _pivot_weights(ch)
     fl, anchors, contact, state, geo = ch.pred.floor, ch.anchors, ch.contact, ch.state, ch.geo
     frames = contact.shape[0]
-    walkers = int(np.prod(contact.shape[1:-1], dtype=np.int64))
+    walkers = math.prod(contact.shape[1:-1])
     foot = (frames, walkers, 2)
     reach_base = geo.heel_ball_reach
     # (measured from the floor: on a height field an anchor may stand above it, where the
@@ -571,7 +573,7 @@ def _rotated(rot: FloatArray, a: FloatArray, p: FloatArray, c: FloatArray) -> Fl
     goes to ``a`` (compiled: :func:`freewalk.walking.plan_kernel.rotated_rows`)."""
     from freewalk.walking import plan_kernel  # numba loads on first use
 
-    shape = np.broadcast_shapes(np.shape(rot), np.shape(a), np.shape(p), np.shape(c))
+    shape = broadcast_shape(np.shape(rot), np.shape(a), np.shape(p), np.shape(c))
     out = np.empty(shape)
     rot_r, a_r, p_r, c_r = (contiguous(x, shape).reshape(-1, 3)
                             for x in (rot, a, p, c))
@@ -588,7 +590,7 @@ def _rotated_points(rot: FloatArray, a: FloatArray, p: FloatArray, c: FloatArray
     :func:`freewalk.walking.plan_kernel.rotated_points_rows`)."""
     from freewalk.walking import plan_kernel  # numba loads on first use
 
-    feet = np.broadcast_shapes(np.shape(rot), np.shape(a), np.shape(c), np.shape(p)[:-2] + (3,))
+    feet = broadcast_shape(np.shape(rot), np.shape(a), np.shape(c), np.shape(p)[:-2] + (3,))
     shape = (*feet[:-1], np.shape(p)[-2], 3)
     out = np.empty(shape)
     rot_r, a_r, c_r = (contiguous(x, feet).reshape(-1, 3)
@@ -604,7 +606,7 @@ def _composed(first: FloatArray, then: FloatArray) -> FloatArray:
     two rotation matrices passes scipy's orthogonality check, so it is never projected)."""
     from freewalk.walking import plan_kernel  # numba loads on first use
 
-    shape = np.broadcast_shapes(np.shape(first), np.shape(then))
+    shape = broadcast_shape(np.shape(first), np.shape(then))
     out = np.empty(shape)
     plan_kernel.compose_rows(contiguous(first, shape).reshape(-1, 3),
                              contiguous(then, shape).reshape(-1, 3),
@@ -631,17 +633,17 @@ def _turn_and_flatten(ch: Chunk, pv: Pivot) -> tuple[FloatArray, FloatArray]:
     coach_heading = np.arctan2(st.foot_x[..., 1], st.foot_x[..., 0])
     d = ch.headings - coach_heading
     turn = np.arctan2(np.sin(d), np.cos(d))  # (the angle of exp(i d): the same bits)
-    to_flat = (np.arcsin(np.clip(_sole_pitch(ch.sites), -1.0, 1.0))
-               - np.arcsin(np.clip(pv.untilted, -1.0, 1.0)))
+    to_flat = (np.arcsin(clip(_sole_pitch(ch.sites), -1.0, 1.0))
+               - np.arcsin(clip(pv.untilted, -1.0, 1.0)))
     shape = ch.contact.shape
-    foot = (shape[0], int(np.prod(shape[1:-1], dtype=np.int64)), 2)
+    foot = (shape[0], math.prod(shape[1:-1]), 2)
     consts = np.array([-FLATTEN, FLATTEN_RATE ** 2, FLATTEN_SOFTNESS, FLATTEN_PELVIS,
                        FLATTEN_CLAMP, FLATTEN_MAX])
     rot_s, ank0 = np.empty((*foot, 3)), np.empty((*foot, 3))
     up, beta, bend = np.empty(foot), np.empty(foot), np.empty(foot)
     lat = _rows(lateral, shape, (3,))
     plan_kernel.turn_rows(
-        _rows(turn, shape), _rows(np.arcsin(np.clip(pv.tilt, -1.0, 1.0)), shape), lat,
+        _rows(turn, shape), _rows(np.arcsin(clip(pv.tilt, -1.0, 1.0)), shape), lat,
         _rows(pv.held, shape, (3,)), _rows(st.pivots, shape, (7, 3)), _rows(pv.at, shape, (3,)),
         _rows(pv.weights[..., 0], shape, (3,)), _rows(ch.anchors, shape, (4, 3)),
         _rows(to_flat, shape), consts, rot_s, ank0, up, beta, bend)
@@ -714,7 +716,7 @@ def _stretch(ch: Chunk, pv: Pivot, rot_s: FloatArray) -> tuple[FloatArray, Float
         # the coach's feet: the trailing foot rolls onto its toes so that the body can ride up)
         sunk = _clearance(ch.sites, ch.pred.floor.height(ch.sites), np.zeros(shape))
         hip_up = ch.hip.copy()
-        hip_up[..., 2] += RIDE * np.mean(sunk, axis=-1)[..., None]
+        hip_up[..., 2] += RIDE * (np.add.reduce(sunk, axis=-1) / sunk.shape[-1])[..., None]
     vectors = (rot_s, pv.held, pv.at, ch.ankle, ch.ball, ch.sites[..., 3, :], hip_up, ch.hip,
                _lateral(ch.headings))
     rot_r, held, at, ankle, ball, tip, up_r, hip, lateral = (
@@ -786,15 +788,15 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
     while its toes are up, about its ball as its heel rises."""
     st, lateral = ch.st, _lateral(ch.headings)
     sole = ch.anchors[..., 3, :] - ch.anchors[..., 0, :]
-    u_t = sole / np.maximum(np.linalg.norm(sole, axis=-1), 1e-9)[..., None]
-    u_c = st.foot_x / np.maximum(np.linalg.norm(st.foot_x, axis=-1), 1e-9)[..., None]
+    u_t = sole / np.maximum(length(sole), 1e-9)[..., None]
+    u_c = st.foot_x / np.maximum(length(st.foot_x), 1e-9)[..., None]
     axis = np.cross(u_c, u_t)
-    sin_a = np.linalg.norm(axis, axis=-1)
+    sin_a = length(axis)
     rot_f = axis * (np.arctan2(sin_a, np.sum(u_c * u_t, axis=-1))
                     / np.maximum(sin_a, 1e-12))[..., None]  # the coach's axis onto the sole's
-    pitch = np.arcsin(np.clip(st.foot_x[..., 2], -1.0, 1.0)) - np.arcsin(
-        np.clip(pv.untilted, -1.0, 1.0))
-    land = FLAT_LAND * smootherstep(np.clip(ch.sup.since / FLAT_EASE, 0.0, 1.0))
+    pitch = np.arcsin(clip(st.foot_x[..., 2], -1.0, 1.0)) - np.arcsin(
+        clip(pv.untilted, -1.0, 1.0))
+    land = FLAT_LAND * smootherstep(clip(ch.sup.since / FLAT_EASE, 0.0, 1.0))
     dead = (pitch + smooth_ramp(-FLAT_LEAVE - pitch, FLAT_LEAVE_ROUNDING)
             - softplus(pitch - land, FLAT_SOFTNESS))
     hover = pv.held[..., 2] - np.sum(pv.weights[..., 0] * ch.anchors[..., [0, 2, 3], 2], axis=-1)
@@ -802,10 +804,10 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
     ball_f[..., 2] += hover
     # (a leg that could not reach its ankle with the foot flat lets its heel rise: the foot
     # leaves its base over FLAT_REACH_BAND of the leg's length beyond FLAT_REACH)
-    reach = np.linalg.norm(_rotated(rot_f, ball_f, ch.ankle, ch.ball) - ch.hip, axis=-1) / ch.full
-    w = ((1.0 - smootherstep(np.clip((pitch - land) / FLAT_BAND, 0.0, 1.0)))
-         * (1.0 - smootherstep(np.clip((-pitch - FLAT_LEAVE) / FLAT_BAND, 0.0, 1.0)))
-         * (1.0 - smootherstep(np.clip((reach - FLAT_REACH) / FLAT_REACH_BAND, 0.0, 1.0)))
+    reach = length(_rotated(rot_f, ball_f, ch.ankle, ch.ball) - ch.hip) / ch.full
+    w = ((1.0 - smootherstep(clip((pitch - land) / FLAT_BAND, 0.0, 1.0)))
+         * (1.0 - smootherstep(clip((-pitch - FLAT_LEAVE) / FLAT_BAND, 0.0, 1.0)))
+         * (1.0 - smootherstep(clip((reach - FLAT_REACH) / FLAT_REACH_BAND, 0.0, 1.0)))
          * ch.contact)
     # constraint 3's pitch from flat (the coach's and its further ones), and what else its
     # move turns the foot by
@@ -884,7 +886,7 @@ def _swing_offset(ch: Chunk, rel: Release) -> FloatArray:
     u = rel.progress
     span = np.maximum(RELEASE_SPAN * (LAND_PHASE - rel.phase), MIN_RELEASE)
     h0, _ = hermite_basis(u)
-    ur = np.clip(u * span / RATE_SPAN, 0.0, 1.0)
+    ur = clip(u * span / RATE_SPAN, 0.0, 1.0)
     gone = RATE_SPAN * (ur - ur ** 4 * (2.5 + ur * (ur - 3.0)))  # the integral of 1 - s(ur)
     off_w = h0[..., None] * (rel.offset + gone[..., None] * rel.rate)
     if ch.variant.uneven:
@@ -928,11 +930,16 @@ def _targets(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
     # products by ``np.einsum``)
     turn = off[..., 3:6]
     base = ball + off[..., :3]
-    pts = _rotated_points(turn, base, ch.sites, ball)
-    lam_z = smootherstep(np.clip(rel.progress / LIFT_SPAN, 0.0, 1.0))
+    # (the ankle turned with the foot's points, as a fifth point: the same matrix, the same
+    # bits as :func:`_rotated` of it, in one call)
+    foot = np.empty((*ch.sites.shape[:-2], 5, 3))
+    foot[..., :4, :] = ch.sites
+    foot[..., 4, :] = ch.ankle
+    foot = _rotated_points(turn, base, foot, ball)
+    pts = foot[..., :4, :]
+    lam_z = smootherstep(clip(rel.progress / LIFT_SPAN, 0.0, 1.0))
     # (no contact yet: the coach, cleared only while the walk motor swings the leg)
     never = ~rel.seen & (ch.state.release_phase[None] < 0.0) & ch.pred.cycle.support
-    ankle_t = _rotated(turn, base, ch.ankle, ball)
     heading_c = np.arctan2(st.foot_x[..., 1], st.foot_x[..., 0]) + off[..., 5]
     ground = fl.height(pts)
     clear = np.where(contact | never, 0.0, SWING_LIFT * lam_z)
@@ -942,10 +949,10 @@ def _targets(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
     # forward, when the foot is steep, as it leaves the floor)
     heel_p = pts[..., 0, :].copy()
     heel_p[..., 2] = np.minimum(heel_p[..., 2], pts[..., 2:, 2].min(axis=-1))
-    arm_t = np.maximum(np.linalg.norm((pts[..., 3, :] - heel_p)[..., :2], axis=-1), 1e-3)
-    tilt = -np.clip(toes_up / arm_t, 0.0, TOES_UP_MAX)[..., None] * _lateral(heading_c)
-    pts = _rotated_points(tilt, heel_p, pts, heel_p)
-    ankle_t = _rotated(tilt, heel_p, ankle_t, heel_p)
+    arm_t = np.maximum(length((pts[..., 3, :] - heel_p)[..., :2]), 1e-3)
+    tilt = -clip(toes_up / arm_t, 0.0, TOES_UP_MAX)[..., None] * _lateral(heading_c)
+    foot = _rotated_points(tilt, heel_p, foot, heel_p)
+    pts, ankle_t = np.ascontiguousarray(foot[..., :4, :]), foot[..., 4, :].copy()
     ground = fl.height(pts)
     raise_by = np.where(swinging, _clearance(pts, ground, clear), 0.0)
     pts[..., 2] += raise_by[..., None]
@@ -976,13 +983,13 @@ def _pelvis(ch: Chunk, tg: Targets
     backwards from it would (session 9; not on a height field). Returns it with the two
     filters' carried states and the look-ahead's table and last frame."""
     hip, ankle, times, state = ch.hip, ch.ankle, ch.pred.time, ch.state
-    reach = smooth_max(REACH * ch.full, np.linalg.norm(ankle - hip, axis=-1), REACH_ROUNDING)
-    flat = np.linalg.norm((tg.ankles - hip)[..., :2], axis=-1)
+    reach = smooth_max(REACH * ch.full, length(ankle - hip), REACH_ROUNDING)
+    flat = length((tg.ankles - hip)[..., :2])
     rise = np.sqrt(np.maximum(reach * reach - flat * flat, (MIN_RISE * reach) ** 2))
     need = hip[..., 2] - (tg.ankles[..., 2] + rise)  # (F, ..., 2)
     move = tg.ankles[..., 2] - ankle[..., 2]
     moves = (smooth_max(move[..., 0], move[..., 1], PREFER_HIGH_SOFTNESS) if ch.variant.uneven
-             else np.mean(move, axis=-1))
+             else np.add.reduce(move, axis=-1) / 2)  # (np.mean's sum and division)
     prefer, dz_filter = lowpass(-PREFER * moves, times, state.dz_filter, state.last_time,
                                 DZ_TIME)
     legs = ramp_max(need[..., 0], need[..., 1], DZ_SOFTNESS)
@@ -1011,10 +1018,10 @@ def _swing_lift(ch: Chunk, tg: Targets, rel: Release, dz: FloatArray
     frame in the swing, fading. Moves the targets; returns the swing's lift and the lift
     carried into the contact."""
     contact, phase = ch.contact, ch.pred.cycle.phase
-    whole = np.clip(np.mod(phase - rel.phase, 1.0) / np.maximum(LAND_PHASE - rel.phase,
+    whole = clip(np.mod(phase - rel.phase, 1.0) / np.maximum(LAND_PHASE - rel.phase,
                                                                  MIN_SWING_LEFT), 0.0, 1.0)
     follow = np.where(contact | (rel.phase < 0.0), 0.0,
-                      smootherstep(np.clip(whole / FOLLOW_SPAN, 0.0, 1.0)))
+                      smootherstep(clip(whole / FOLLOW_SPAN, 0.0, 1.0)))
     swing_lift = follow * dz[..., None]
     if ch.variant.uneven:
         # (less what the clearance already lifted it by: a foot lifted over a bump does not

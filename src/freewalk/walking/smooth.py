@@ -13,6 +13,20 @@ LOWPASS_MAX_STEP = 0.1
 not make the filtered value jump)."""
 
 
+_CLIP: np.ufunc = np.core.umath.clip  # type: ignore[attr-defined]  # (not in the stubs)
+
+
+def clip(x: FloatArray, lo: FloatArray | float, hi: FloatArray | float) -> FloatArray:
+    """``np.clip(x, lo, hi)``: the same ufunc, without ``np.clip``'s Python (a step of one
+    walker clips a dozen arrays of two feet)."""
+    return np.asarray(_CLIP(x, lo, hi))
+
+
+def length(v: FloatArray) -> FloatArray:
+    """``np.linalg.norm(v, axis=-1)``: the same products and sum, without its Python."""
+    return np.asarray(np.sqrt(np.add.reduce(v * v, axis=-1)))
+
+
 def softplus(x: FloatArray, width: float | FloatArray) -> FloatArray:
     """max(x, 0) rounded over ``width`` (width * log(1 + exp(x / width)))."""
     return np.asarray(width * np.logaddexp(0.0, x / width))
@@ -24,7 +38,7 @@ def smooth_ramp(x: FloatArray, width: float | FloatArray) -> FloatArray:
     it has no tail: a value well below 0 gives 0 exactly, so the rounding can be as wide as
     the motion through it needs."""
     w = np.asarray(width, dtype=np.float64)
-    u = np.clip((np.asarray(x) / w + 1.0) * 0.5, 0.0, 1.0)
+    u = clip((np.asarray(x) / w + 1.0) * 0.5, 0.0, 1.0)
     inside = 2.0 * w * u ** 4 * (2.5 + u * (u - 3.0))
     return np.asarray(np.where(x >= w, x, inside))
 

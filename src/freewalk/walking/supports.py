@@ -30,7 +30,7 @@ from freewalk.model.floor import Floor, LevelFloor
 from freewalk.model.rows import as_rows
 from freewalk.model.skeleton import FOOT_LENGTH, JOINT_INDEX
 from freewalk.walking.ik import N_DOF, LegGeometry
-from freewalk.walking.smooth import LOOKAHEAD_BINS
+from freewalk.walking.smooth import LOOKAHEAD_BINS, length
 
 if TYPE_CHECKING:
     from freewalk.walking.predict import Prediction
@@ -445,7 +445,7 @@ def late_unreachable(geo: LegGeometry, root: FloatArray, root_rot: FloatArray, h
     hip = root[..., None, :] + np.einsum("...ij,sj->...si", root_rot, geo.hip) * h[
         ..., None, None]
     reach = geo.site_reach * h[..., None, None]  # (..., 2, 4)
-    dist = np.linalg.norm(anchors - hip[..., None, :], axis=-1)
+    dist = length(anchors - hip[..., None, :])
     return np.asarray((dist > REACH_MARGIN * reach) & _late(contact, phase)[..., None])
 
 
