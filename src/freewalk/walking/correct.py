@@ -35,7 +35,7 @@ step) runs the same code, with the plan carried between chunks in
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -88,8 +88,7 @@ def correct(pred: Prediction, state: SupportState, constraint: int, phases: bool
         return Correction(q=pred.q_coach.copy(), dz=np.zeros(batch), contact=sup.contact,
                           support=sup.support, residual=np.zeros(batch),
                           state=evolve(sup.carried, last_q=pred.q_coach[-1]))
-    variant = Variant(hold=constraint >= 3, tilt=constraint != 1, uneven=constraint == 5,
-                      phases=phases, flat=constraint == 4)
+    variant = _variant(constraint, phases)
     chunk = Chunk.of(LEG_GEOMETRY, pred, sup, state, variant)
     planned = plan(chunk)
     q, residual = _solve(LEG_GEOMETRY, pred, planned, sup.contact, chunk.st, state.last_q,
@@ -97,10 +96,24 @@ def correct(pred: Prediction, state: SupportState, constraint: int, phases: bool
     c = sup.carried
     return Correction(q=q, dz=planned.dz, contact=sup.contact, support=sup.support,
                       residual=residual,
-                      state=replace(planned.state, contact=c.contact, anchors=c.anchors,
+                      state=evolve(planned.state, contact=c.contact, anchors=c.anchors,
                                     heading=c.heading, blocked=c.blocked,
                                     in_support=c.in_support, start_time=c.start_time,
                                     last_q=q[-1]))
+
+
+_VARIANTS: dict[tuple[int, bool], Variant] = {}
+
+
+def _variant(constraint: int, phases: bool) -> Variant:
+    """The plan's :class:`~freewalk.walking.plan.Variant` of a constraint (records made once:
+    they are frozen)."""
+    v = _VARIANTS.get((constraint, phases))
+    if v is None:
+        v = _VARIANTS[constraint, phases] = Variant(
+            hold=constraint >= 3, tilt=constraint != 1, uneven=constraint == 5, phases=phases,
+            flat=constraint == 4)
+    return v
 
 
 def _solve(geo: LegGeometry, pred: Prediction, planned: Plan, contact: BoolArray,
@@ -123,10 +136,16 @@ def _solve(geo: LegGeometry, pred: Prediction, planned: Plan, contact: BoolArray
     zero = np.zeros(contact.shape)
     ones = np.ones(contact.shape)
     heading_now = np.arctan2(coach.foot_x[..., 1], coach.foot_x[..., 0]) + off[..., 5]
-    lat = np.stack([-np.sin(heading_now), np.cos(heading_now), zero], axis=-1)
-    # (the point a foot on the floor pivots about counts most where not all can be met)
+    lat = np.empty((*heading_now.shape, 3))
+    lat[..., 0] = -np.sin(heading_now)
+    lat[..., 1] = np.cos(heading_now)
+    lat[..., 2] = 0.0
+    # (the point a foot on the floor pivots about counts most where not all can be met: its
+    # heel, ball and extremity)
     point_w = np.ones(pts.shape[:-1])
-    point_w[..., [0, 2, 3]] += PIVOT_WEIGHT * planned.weights[..., 0] * contact[..., None]
+    extra = PIVOT_WEIGHT * planned.weights[..., 0] * contact[..., None]
+    point_w[..., 0] += extra[..., 0]
+    point_w[..., 2:] += extra[..., 1:]
     tasks = Tasks(point=pts, point_w=point_w, height=tg.ground,
                   height_w=np.zeros(pts.shape[:-1]), pitch=zero, pitch_w=zero, lateral=lat,
                   yaw_w=zero, toe_yaw=zero, roll=coach.foot_y[..., 2] + off[..., 6],

@@ -214,7 +214,7 @@ def leg_fk(geo: LegGeometry, root: FloatArray, root_rot: FloatArray, q: FloatArr
            height: FloatArray) -> LegState:
     """Both legs from the pelvis (root position (..., 3), orientation (..., 3, 3)), joint
     angles q (..., 2, 7) radians and body height (...) metres; the leading axes broadcast."""
-    from freewalk.walking import ik_kernel  # numba loads on first use (a third of a second)
+    import freewalk.walking.ik_kernel as ik_kernel  # numba loads on first use (a third of a second)
 
     batch, (p, r, a, h) = _arrays((root, 1), (root_rot, 2), (q, 2), (height, 0))
     n = math.prod(batch)
@@ -261,7 +261,7 @@ def solve(
     q by :data:`LIMITS_DEG` and dz by :data:`DZ_LIMIT` leg lengths. Returns the corrected
     angles, the pelvis offset and the residual.
     """
-    from freewalk.walking import ik_kernel
+    import freewalk.walking.ik_kernel as ik_kernel
 
     batch, n, rows = _pack(root, root_rot, height, q_coach,
                            q_coach if q_start is None else q_start,
@@ -302,7 +302,7 @@ def solve_frames(
     offset is planned (``dz_start``, not free). A frame whose feet in ``contact`` (..., 2)
     end more than ``retry_miss`` metres from their point targets is solved again from there
     with ``retry_iterations``. Returns the legs (F, ..., 2, 7) and that miss (F, ...)."""
-    from freewalk.walking import ik_kernel
+    import freewalk.walking.ik_kernel as ik_kernel
 
     batch, n, rows = _pack(root, root_rot, height, q_coach, q_coach, dz_start, active, tasks)
     frames = batch[0]

@@ -15,13 +15,15 @@ these targets.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from freewalk.checks import BoolArray, FloatArray
+from freewalk.frozen import evolve
 from freewalk.model.floor import Floor
 from freewalk.model.motor import LEG_FRACTION
 from freewalk.model.rows import broadcast_shape, contiguous
@@ -253,7 +255,7 @@ def _clearance(pts: FloatArray, ground: FloatArray, clear: FloatArray) -> FloatA
     lift varies smoothly and the foot keeps its shape. (Compiled:
     :func:`freewalk.walking.plan_kernel.clearance_parts` and ``clearance_rows``; the
     exponentials and the logarithm in NumPy.)"""
-    from freewalk.walking import plan_kernel  # numba loads on first use
+    import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
 
     shape, n = np.shape(ground)[:-1], np.shape(pts)[-2]
     rows = math.prod(shape)
@@ -263,7 +265,7 @@ def _clearance(pts: FloatArray, ground: FloatArray, clear: FloatArray) -> FloatA
         np.ascontiguousarray(ground).reshape(rows, n),
         contiguous(clear, shape, np.float64).reshape(rows),
         CLEAR_SOFTNESS, scaled, top)
-    log_sum = np.log(np.exp(scaled).sum(axis=-1))
+    log_sum = np.log(np.add.reduce(np.exp(scaled), axis=-1))  # (ndarray.sum's reduction)
     plan_kernel.clearance_rows(top, log_sum, CLEAR_SOFTNESS, out)
     return out.reshape(shape)
 
@@ -271,7 +273,7 @@ def _clearance(pts: FloatArray, ground: FloatArray, clear: FloatArray) -> FloatA
 def _sole_pitch(sites: FloatArray) -> FloatArray:
     """The sine of the rise of a foot's sole line, heel to extremity (its points (..., 4, 3);
     compiled: :func:`freewalk.walking.plan_kernel.sole_pitch_rows`)."""
-    from freewalk.walking import plan_kernel  # numba loads on first use
+    import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
 
     shape = np.shape(sites)[:-2]
     out = np.empty(shape)
@@ -321,7 +323,7 @@ def _rest_fix(x: FloatArray, deficit: FloatArray) -> tuple[FloatArray, FloatArra
     varies smoothly as points come and go), by Newton's method (the problem is convex).
     (Compiled: :func:`freewalk.walking.plan_kernel.rest_step`; the logistic's hyperbolic
     tangent in NumPy.)"""
-    from freewalk.walking import plan_kernel  # numba loads on first use
+    import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
 
     shape, n = deficit.shape[:-1], deficit.shape[-1]
     rows = math.prod(shape)
@@ -351,7 +353,7 @@ def _rest_rigid(sites: FloatArray, ball: FloatArray, pivot: FloatArray, d_s: Flo
     for _ in range(2):
         pts = _rotated_points(rot_s, ball + d_s, sites, ball)
         piv = _rotated(rot_s, ball + d_s, pivot, ball)
-        x = np.sum((pts - piv[..., None, :])[..., :2] * fwd[..., None, :], axis=-1)
+        x = np.add.reduce((pts - piv[..., None, :])[..., :2] * fwd[..., None, :], axis=-1)
         deficit = fl.height(pts) - pts[..., 2]
         lam, th = _rest_fix(x, deficit)
         lam, th = lam * on, th * on
@@ -435,7 +437,7 @@ class Chunk:
     def ankle(self) -> FloatArray:
         return self.st.pivots[..., 4, :]
 
-    @property
+    @cached_property
     def full(self) -> FloatArray:
         """(F, ..., 2) each leg's full length, hip to ankle, metres."""
         g = self.geo
@@ -506,8 +508,11 @@ def _pivot_weights(ch: Chunk) -> tuple[FloatArray, FloatArray, FloatArray, Float
 def _rows(x: NDArray[Any], shape: tuple[int, ...], tail: tuple[int, ...] = ()) -> NDArray[Any]:
     """``x`` broadcast to ``shape`` + ``tail`` (``shape`` a chunk's (F, ..., 2) per foot),
     C-contiguous, as the kernels take it: (F, B, 2) + ``tail``, B the walkers."""
-    rows = (shape[0], math.prod(shape[1:-1]), shape[-1])
-    return contiguous(x, (*shape, *tail)).reshape(*rows, *tail)
+    full = (*shape, *tail)
+    a = contiguous(x, full)
+    if len(shape) == 3:  # (one batch axis: the rows' shape already)
+        return a
+    return a.reshape(shape[0], math.prod(shape[1:-1]), shape[-1], *tail)
 
 
 def _pivot(ch: Chunk) -> Pivot:
@@ -519,7 +524,7 @@ def _pivot(ch: Chunk) -> Pivot:
     landed point comes down from the swing's clearance over LAND_EASE, held in place (not
     the first contact of a walk: that one has no swing before it). Compiled:
     :func:`freewalk.walking.plan_kernel.pivot_rows` and ``held_rows``."""
-    from freewalk.walking import plan_kernel  # numba loads on first use
+    import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
 
     w_heel, w_ext, level, tilt, untilted = _pivot_weights(ch)
     fl, anchors, contact, state, geo = ch.pred.floor, ch.anchors, ch.contact, ch.state, ch.geo
@@ -560,7 +565,7 @@ def _pivot(ch: Chunk) -> Pivot:
 def _lateral(headings: FloatArray) -> FloatArray:
     """(..., 3) the horizontal axis across a foot at ``headings``, pointing left (compiled:
     :func:`freewalk.walking.plan_kernel.lateral_rows`)."""
-    from freewalk.walking import plan_kernel  # numba loads on first use
+    import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
 
     h = np.asarray(headings, dtype=np.float64)
     out = np.empty((*h.shape, 3))
@@ -571,7 +576,7 @@ def _lateral(headings: FloatArray) -> FloatArray:
 def _rotated(rot: FloatArray, a: FloatArray, p: FloatArray, c: FloatArray) -> FloatArray:
     """The point ``p`` of a foot turned by the rotation vectors ``rot`` about ``c``, which
     goes to ``a`` (compiled: :func:`freewalk.walking.plan_kernel.rotated_rows`)."""
-    from freewalk.walking import plan_kernel  # numba loads on first use
+    import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
 
     shape = broadcast_shape(np.shape(rot), np.shape(a), np.shape(p), np.shape(c))
     out = np.empty(shape)
@@ -588,7 +593,7 @@ def _rotated_points(rot: FloatArray, a: FloatArray, p: FloatArray, c: FloatArray
     which goes to ``a`` (rot, a, c: (..., 3), one per foot): :func:`_rotated` of each point,
     the rotation's matrix computed once per foot (compiled:
     :func:`freewalk.walking.plan_kernel.rotated_points_rows`)."""
-    from freewalk.walking import plan_kernel  # numba loads on first use
+    import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
 
     feet = broadcast_shape(np.shape(rot), np.shape(a), np.shape(c), np.shape(p)[:-2] + (3,))
     shape = (*feet[:-1], np.shape(p)[-2], 3)
@@ -604,7 +609,7 @@ def _composed(first: FloatArray, then: FloatArray) -> FloatArray:
     vectors (..., 3)), as scipy's ``Rotation.from_matrix`` of the product of their matrices
     gives them (compiled: :func:`freewalk.walking.plan_kernel.compose_rows`; the product of
     two rotation matrices passes scipy's orthogonality check, so it is never projected)."""
-    from freewalk.walking import plan_kernel  # numba loads on first use
+    import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
 
     shape = broadcast_shape(np.shape(first), np.shape(then))
     out = np.empty(shape)
@@ -627,7 +632,7 @@ def _turn_and_flatten(ch: Chunk, pv: Pivot) -> tuple[FloatArray, FloatArray]:
     crosses flat), and is eased in over LAND_EASE of a contact, as the landed foot comes
     down. Returns the rotation vectors (F, ..., 2, 3) and the pivot's lift. (Compiled:
     :func:`freewalk.walking.plan_kernel.turn_rows`; the arc functions here, in NumPy.)"""
-    from freewalk.walking import plan_kernel  # numba loads on first use
+    import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
 
     st, lateral = ch.st, _lateral(ch.headings)
     coach_heading = np.arctan2(st.foot_x[..., 1], st.foot_x[..., 0])
@@ -665,7 +670,7 @@ def _shank_follow(ch: Chunk, ank0: FloatArray, up: FloatArray) -> FloatArray:
     of a contact, as the flattening."""
     if SHANK_FOLLOW == 0.0:
         return np.zeros_like(ank0)
-    from freewalk.walking import plan_kernel  # numba loads on first use
+    import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
 
     # (compiled: :func:`freewalk.walking.plan_kernel.shank_parts`, ``shank_knees`` and
     # ``shank_follow_rows``; the arc functions between them, NumPy's. The length of the leg
@@ -707,7 +712,7 @@ def _stretch(ch: Chunk, pv: Pivot, rot_s: FloatArray) -> tuple[FloatArray, Float
     or about the extremity once the foot has rolled onto it) that brings the ankle back
     within STRETCH of the leg. Returns the foot's translation (of its ball) and rotation
     (compiled: :func:`freewalk.walking.plan_kernel.stretch_rows`)."""
-    from freewalk.walking import plan_kernel  # numba loads on first use
+    import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
 
     shape = ch.contact.shape
     hip_up = ch.hip
@@ -760,7 +765,7 @@ def _stance_offset(ch: Chunk, pv: Pivot) -> tuple[FloatArray, FloatArray]:
         # lowest point on it, however its coach holds it: a foot its leg rolls or turns
         # about a pivot between its points is set down on them)
         pts_s = _rotated_points(rot_s, ball + d_s, ch.sites, ball)
-        low = np.min(pts_s[..., 2] - fl.height(pts_s), axis=-1)
+        low = np.minimum.reduce(pts_s[..., 2] - fl.height(pts_s), axis=-1)
         d_s = d_s.copy()
         d_s[..., 2] -= np.where(contact, np.maximum(low, 0.0), 0.0)
     if ch.variant.uneven:
@@ -792,14 +797,15 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
     u_c = st.foot_x / np.maximum(length(st.foot_x), 1e-9)[..., None]
     axis = np.cross(u_c, u_t)
     sin_a = length(axis)
-    rot_f = axis * (np.arctan2(sin_a, np.sum(u_c * u_t, axis=-1))
+    rot_f = axis * (np.arctan2(sin_a, np.add.reduce(u_c * u_t, axis=-1))
                     / np.maximum(sin_a, 1e-12))[..., None]  # the coach's axis onto the sole's
     pitch = np.arcsin(clip(st.foot_x[..., 2], -1.0, 1.0)) - np.arcsin(
         clip(pv.untilted, -1.0, 1.0))
     land = FLAT_LAND * smootherstep(clip(ch.sup.since / FLAT_EASE, 0.0, 1.0))
     dead = (pitch + smooth_ramp(-FLAT_LEAVE - pitch, FLAT_LEAVE_ROUNDING)
             - softplus(pitch - land, FLAT_SOFTNESS))
-    hover = pv.held[..., 2] - np.sum(pv.weights[..., 0] * ch.anchors[..., [0, 2, 3], 2], axis=-1)
+    hover = pv.held[..., 2] - np.add.reduce(pv.weights[..., 0] * ch.anchors[..., [0, 2, 3], 2],
+                                            axis=-1)
     ball_f = ch.anchors[..., 2, :].copy()
     ball_f[..., 2] += hover
     # (a leg that could not reach its ankle with the foot flat lets its heel rise: the foot
@@ -812,7 +818,7 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
     # constraint 3's pitch from flat (the coach's and its further ones), and what else its
     # move turns the foot by
     dev = rot_s - rot_f
-    pitch_3 = -np.sum(dev * lateral, axis=-1)
+    pitch_3 = -np.add.reduce(dev * lateral, axis=-1)
     other = dev + pitch_3[..., None] * lateral
     pitch_4 = pitch - dead + (1.0 - w) * (pitch_3 - pitch)
     rot_4 = rot_f + (1.0 - w)[..., None] * other - pitch_4[..., None] * lateral
@@ -851,7 +857,7 @@ def _release(ch: Chunk, off_s: FloatArray) -> Release:
     """The take-off of each foot, from its last frame in contact: the move and its rate per
     cycle then (from the frame before) (compiled:
     :func:`freewalk.walking.plan_kernel.release_rows`)."""
-    from freewalk.walking import plan_kernel  # numba loads on first use
+    import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
 
     state, shape = ch.state, ch.contact.shape
     feet = shape[1:]
@@ -948,7 +954,7 @@ def _targets(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
     # (about the point under the heel at the toes' height: the toes rise straight up, not
     # forward, when the foot is steep, as it leaves the floor)
     heel_p = pts[..., 0, :].copy()
-    heel_p[..., 2] = np.minimum(heel_p[..., 2], pts[..., 2:, 2].min(axis=-1))
+    heel_p[..., 2] = np.minimum(heel_p[..., 2], np.minimum.reduce(pts[..., 2:, 2], axis=-1))
     arm_t = np.maximum(length((pts[..., 3, :] - heel_p)[..., :2]), 1e-3)
     tilt = -clip(toes_up / arm_t, 0.0, TOES_UP_MAX)[..., None] * _lateral(heading_c)
     foot = _rotated_points(tilt, heel_p, foot, heel_p)
@@ -1029,7 +1035,8 @@ def _swing_lift(ch: Chunk, tg: Targets, rel: Release, dz: FloatArray
         swing_lift = swing_lift - tg.raised
     k_swing = last_index(~contact, -1)
     landed_lift = np.where(k_swing >= 0,
-                           np.take_along_axis(swing_lift, np.maximum(k_swing, 0), axis=0),
+                           swing_lift if swing_lift.shape[0] == 1  # (a step: index 0)
+                           else np.take_along_axis(swing_lift, np.maximum(k_swing, 0), axis=0),
                            ch.state.swing_lift[None])
     ease = np.zeros(contact.shape) if ch.variant.phases else 1.0 - ch.landed
     pts, ground = tg.points, tg.ground
@@ -1071,7 +1078,7 @@ def plan(ch: Chunk) -> Plan:
     dz, dz_filter, dz_rise, need_table, need_last = _pelvis(ch, tg)
     swing_lift, landed_lift = _swing_lift(ch, tg, rel, dz)
     c, phase = ch.contact, ch.pred.cycle.phase
-    state = replace(ch.state, swing_lift=np.where(c[-1], landed_lift[-1], swing_lift[-1]),
+    state = evolve(ch.state, swing_lift=np.where(c[-1], landed_lift[-1], swing_lift[-1]),
                     dz_filter=dz_filter, dz_rise=dz_rise, need_table=need_table,
                     need_last=need_last,
                     last_time=np.asarray(ch.pred.time[-1], dtype=float), swung=pv.swung[-1],

@@ -100,7 +100,7 @@ def lowpass(x: FloatArray, times: FloatArray, carried: FloatArray, last_time: Fl
     :func:`freewalk.walking.smooth_kernel.lowpass_rows`.)"""
     if below is not None and tau <= 0.0:
         return x, carried
-    from freewalk.walking import smooth_kernel  # numba loads on first use
+    import freewalk.walking.smooth_kernel as smooth_kernel  # numba loads on first use
 
     w = 1.0 / tau
     xs = np.asarray(x, dtype=np.float64)
@@ -160,7 +160,7 @@ def lookahead(need: FloatArray, prefer: FloatArray, phase: FloatArray, times: Fl
     negated join, and lowered ahead of a coming need as a filter that follows falls at once
     would have been, coming back from it. Returns it with the new table and ``last``. (The
     recursion is compiled: :func:`freewalk.walking.smooth_kernel.lookahead_rows`.)"""
-    from freewalk.walking import smooth_kernel  # numba loads on first use
+    import freewalk.walking.smooth_kernel as smooth_kernel  # numba loads on first use
 
     ns = np.asarray(need, dtype=np.float64)
     frames, batch = ns.shape[0], ns.shape[1:]

@@ -260,7 +260,7 @@ def _flags(floor: Floor, sites: FloatArray, in_support: BoolArray, carried: Bool
     foot held in place even where its coach lifts it (it then hovers), and ends with it (a
     frame with both ends it). With ``phases`` the contact is the support state. ``retry``
     (blocked, cut): a blocked foot begins no contact, a cut one ends there."""
-    from freewalk.walking import supports_kernel  # numba loads on first use
+    import freewalk.walking.supports_kernel as supports_kernel  # numba loads on first use
 
     shape = sites.shape[:-2]  # (F, ..., 2)
     depth = np.empty((*shape, 4))
@@ -311,7 +311,7 @@ def _carry(pred: Prediction, state: SupportState, depth: FloatArray, contact: Bo
     ``laid`` whose starting feet carry no anchors already (a walk at constraint 0 since
     their last contact), the anchors and headings are the carried arrays themselves (no new
     array of a crowd's anchors a step)."""
-    from freewalk.walking import supports_kernel  # numba loads on first use
+    import freewalk.walking.supports_kernel as supports_kernel  # numba loads on first use
 
     shape = contact.shape  # (F, ..., 2)
     anchors0, heading0, start_time0 = _carried_rows(state, shape[1:])
@@ -337,7 +337,7 @@ def _unlaid(pred: Prediction, state: SupportState, sites: FloatArray, in_support
     """The contacts (F, ..., 2) and what :func:`_carry` gives, without laying anchors
     (constraint 0) and without lost points: :func:`_flags` and :func:`_carry` in one
     compiled pass (:func:`freewalk.walking.supports_kernel.unlaid_rows`)."""
-    from freewalk.walking import supports_kernel  # numba loads on first use
+    import freewalk.walking.supports_kernel as supports_kernel  # numba loads on first use
 
     shape = sites.shape[:-2]  # (F, ..., 2)
     feet = shape[1:]
@@ -526,7 +526,7 @@ def _active_support(depth: FloatArray, contact: BoolArray, lost: BoolArray, phas
     not pulled down, however deep the whole coach foot sinks; points out of reach late in the
     support let go (the foot rolls onto the others). Compiled:
     :func:`freewalk.walking.supports_kernel.active_rows`."""
-    from freewalk.walking import supports_kernel  # numba loads on first use
+    import freewalk.walking.supports_kernel as supports_kernel  # numba loads on first use
 
     out = np.empty(contact.shape, dtype=np.intp)
     supports_kernel.active_rows(
