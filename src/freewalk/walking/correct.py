@@ -135,7 +135,7 @@ def _solve(geo: LegGeometry, pred: Prediction, planned: Plan, contact: BoolArray
     pts, off = tg.points, tg.offset
     zero = np.zeros(contact.shape)
     ones = np.ones(contact.shape)
-    heading_now = np.arctan2(coach.foot_x[..., 1], coach.foot_x[..., 0]) + off[..., 5]
+    heading_now = tg.heading  # (the coach's heading turned by the move)
     lat = np.empty((*heading_now.shape, 3))
     lat[..., 0] = -np.sin(heading_now)
     lat[..., 1] = np.cos(heading_now)

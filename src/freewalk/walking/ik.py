@@ -37,6 +37,7 @@ from numpy.typing import ArrayLike
 
 from freewalk.checks import FloatArray
 from freewalk.model.motor import LEG_FRACTION
+from freewalk.model.rows import contiguous
 from freewalk.model.skeleton import JOINT_INDEX, Skeleton
 
 DOFS = ("hip_adduction", "hip_flexion", "hip_rotation", "knee_flexion", "ankle_flexion",
@@ -307,9 +308,8 @@ def solve_frames(
     batch, n, rows = _pack(root, root_rot, height, q_coach, q_coach, dz_start, active, tasks)
     frames = batch[0]
     walkers = math.prod(batch[1:])
-    prev = np.ascontiguousarray(np.broadcast_to(np.asarray(q_prev, dtype=np.float64),
-                                                (*batch[1:], 2, N_DOF))).reshape(walkers, 2,
-                                                                                 N_DOF)
+    prev = contiguous(np.asarray(q_prev, dtype=np.float64),
+                      (*batch[1:], 2, N_DOF)).reshape(walkers, 2, N_DOF)
     in_contact = _rows(np.asarray(contact, dtype=np.float64), batch, 1)
     params = np.concatenate([_params(iterations, damping, attraction, False),
                              [cold_iterations, retry_miss, retry_iterations]])

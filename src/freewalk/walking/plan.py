@@ -424,18 +424,31 @@ class Chunk:
         """(F, ..., 2, 4, 3) the coach feet's support points."""
         return self.st.sites
 
-    @property
+    @cached_property
     def ball(self) -> FloatArray:
-        """(F, ..., 2, 3) the coach feet's balls (the point a swinging foot turns about)."""
-        return self.st.sites[..., 2, :]
+        """(F, ..., 2, 3) the coach feet's balls (the point a swinging foot turns about).
+        (This and the joints below: C-contiguous copies, made once a chunk, as the kernels
+        take them.)"""
+        return np.ascontiguousarray(self.st.sites[..., 2, :])
 
-    @property
+    @cached_property
     def hip(self) -> FloatArray:
-        return self.st.pivots[..., 0, :]
+        return np.ascontiguousarray(self.st.pivots[..., 0, :])
 
-    @property
+    @cached_property
     def ankle(self) -> FloatArray:
-        return self.st.pivots[..., 4, :]
+        return np.ascontiguousarray(self.st.pivots[..., 4, :])
+
+    @cached_property
+    def coach_heading(self) -> FloatArray:
+        """(F, ..., 2) the heading of each coach foot's long axis, radians."""
+        return np.asarray(np.arctan2(self.st.foot_x[..., 1], self.st.foot_x[..., 0]))
+
+    @cached_property
+    def lateral(self) -> FloatArray:
+        """(F, ..., 2, 3) the horizontal axis across each foot at its held heading, pointing
+        left (:func:`_lateral`)."""
+        return _lateral(self.headings)
 
     @cached_property
     def full(self) -> FloatArray:
@@ -634,9 +647,8 @@ def _turn_and_flatten(ch: Chunk, pv: Pivot) -> tuple[FloatArray, FloatArray]:
     :func:`freewalk.walking.plan_kernel.turn_rows`; the arc functions here, in NumPy.)"""
     import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
 
-    st, lateral = ch.st, _lateral(ch.headings)
-    coach_heading = np.arctan2(st.foot_x[..., 1], st.foot_x[..., 0])
-    d = ch.headings - coach_heading
+    st, lateral = ch.st, ch.lateral
+    d = ch.headings - ch.coach_heading
     turn = np.arctan2(np.sin(d), np.cos(d))  # (the angle of exp(i d): the same bits)
     to_flat = (np.arcsin(clip(_sole_pitch(ch.sites), -1.0, 1.0))
                - np.arcsin(clip(pv.untilted, -1.0, 1.0)))
@@ -723,7 +735,7 @@ def _stretch(ch: Chunk, pv: Pivot, rot_s: FloatArray) -> tuple[FloatArray, Float
         hip_up = ch.hip.copy()
         hip_up[..., 2] += RIDE * (np.add.reduce(sunk, axis=-1) / sunk.shape[-1])[..., None]
     vectors = (rot_s, pv.held, pv.at, ch.ankle, ch.ball, ch.sites[..., 3, :], hip_up, ch.hip,
-               _lateral(ch.headings))
+               ch.lateral)
     rot_r, held, at, ankle, ball, tip, up_r, hip, lateral = (
         contiguous(v, (*shape, 3), np.float64).reshape(-1, 3)
         for v in vectors)
@@ -746,7 +758,7 @@ def _roll(ch: Chunk) -> FloatArray:
     st, fl = ch.st, ch.pred.floor
     if not ch.variant.tilt:
         return np.asarray(st.foot_y[..., 2])
-    lateral = _lateral(ch.headings)
+    lateral = ch.lateral
     centre = 0.5 * (ch.anchors[..., 0, :2] + ch.anchors[..., 3, :2])
     across = 0.5 * (fl.height(centre + ROLL_SPAN * lateral[..., :2])
                     - fl.height(centre - ROLL_SPAN * lateral[..., :2])) / ROLL_SPAN
@@ -791,7 +803,7 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
     (flattening, shank follow, the stretched leg's roll onto the toes) and its roll come back
     over FLAT_BAND beyond the zone: no switch inside a frame. The foot turns about its heel
     while its toes are up, about its ball as its heel rises."""
-    st, lateral = ch.st, _lateral(ch.headings)
+    st, lateral = ch.st, ch.lateral
     sole = ch.anchors[..., 3, :] - ch.anchors[..., 0, :]
     u_t = sole / np.maximum(length(sole), 1e-9)[..., None]
     u_c = st.foot_x / np.maximum(length(st.foot_x), 1e-9)[..., None]
@@ -916,6 +928,8 @@ class Targets:
     """(F, ..., 2, 4) the floor under the targets."""
     offset: FloatArray
     """(F, ..., 2, 7) the move of each coach foot."""
+    heading: FloatArray
+    """(F, ..., 2) the heading of each moved foot (its coach's turned by the move), radians."""
     clear: FloatArray
     """(F, ..., 2) how far a swinging foot's lowest point must stay above the floor."""
     raised: FloatArray
@@ -931,7 +945,7 @@ def _targets(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
     lower than that are lifted first by turning the foot up about its heel, as an ankle
     dorsiflexing, then the whole foot by what its lowest point still needs (a smooth maximum
     over its points, so the foot keeps its shape)."""
-    fl, contact, ball, st = ch.pred.floor, ch.contact, ch.ball, ch.st
+    fl, contact, ball = ch.pred.floor, ch.contact, ch.ball
     # (the foot turned rigidly: compiled, :func:`_rotated_points`, the same bits as the matrices'
     # products by ``np.einsum``)
     turn = off[..., 3:6]
@@ -946,7 +960,7 @@ def _targets(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
     lam_z = smootherstep(clip(rel.progress / LIFT_SPAN, 0.0, 1.0))
     # (no contact yet: the coach, cleared only while the walk motor swings the leg)
     never = ~rel.seen & (ch.state.release_phase[None] < 0.0) & ch.pred.cycle.support
-    heading_c = np.arctan2(st.foot_x[..., 1], st.foot_x[..., 0]) + off[..., 5]
+    heading_c = ch.coach_heading + off[..., 5]
     ground = fl.height(pts)
     clear = np.where(contact | never, 0.0, SWING_LIFT * lam_z)
     swinging = ~(contact | never)
@@ -964,8 +978,8 @@ def _targets(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
     pts[..., 2] += raise_by[..., None]
     pts[..., 2] = ground + softplus(pts[..., 2] - ground, _floor_softness(contact))
     ankle_t[..., 2] += raise_by
-    return Targets(points=pts, ankles=ankle_t, ground=ground, offset=off, clear=clear,
-                   raised=raise_by, free=swinging)
+    return Targets(points=pts, ankles=ankle_t, ground=ground, offset=off, heading=heading_c,
+                   clear=clear, raised=raise_by, free=swinging)
 
 
 def _floor_softness(contact: BoolArray) -> FloatArray:

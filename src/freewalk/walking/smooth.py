@@ -4,6 +4,8 @@ the targets vary continuously (C1 or better) in time.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from freewalk.checks import FloatArray
@@ -135,12 +137,13 @@ def _time_steps(times: FloatArray, frames: int, last_time: FloatArray) -> FloatA
     clipped to [0, LOWPASS_MAX_STEP] (``times`` (F, ...) alike across the batch)."""
     t = np.asarray(times, dtype=np.float64).reshape(frames, -1)[:, 0]
     t_last = float(np.asarray(last_time).reshape(-1)[0])
-    start = t_last if np.isfinite(t_last) or not frames else float(t[0])
+    start = t_last if math.isfinite(t_last) or not frames else float(t[0])
     dt = np.empty(frames)
     if frames:
         dt[0] = t[0] - start
         np.subtract(t[1:], t[:-1], out=dt[1:])
-    return np.minimum(np.maximum(dt, 0.0), LOWPASS_MAX_STEP)
+    np.maximum(dt, 0.0, out=dt)
+    return np.minimum(dt, LOWPASS_MAX_STEP, out=dt)
 
 
 LOOKAHEAD_BINS = 100
