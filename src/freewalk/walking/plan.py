@@ -43,6 +43,7 @@ from freewalk.walking.smooth import (
     smootherstep,
     soft_clamp,
     softplus,
+    time_steps,
 )
 from freewalk.walking.supports import (
     Supports,
@@ -1010,8 +1011,9 @@ def _pelvis(ch: Chunk, tg: Targets
     move = tg.ankles[..., 2] - ankle[..., 2]
     moves = (smooth_max(move[..., 0], move[..., 1], PREFER_HIGH_SOFTNESS) if ch.variant.uneven
              else np.add.reduce(move, axis=-1) / 2)  # (np.mean's sum and division)
+    steps = time_steps(times, times.shape[0], state.last_time)  # (the three filters')
     prefer, dz_filter = lowpass(-PREFER * moves, times, state.dz_filter, state.last_time,
-                                DZ_TIME)
+                                DZ_TIME, steps=steps)
     legs = ramp_max(need[..., 0], need[..., 1], DZ_SOFTNESS)
     if DZ_AHEAD > 0.0 and not ch.variant.uneven:
         # (the legs' coming need as it was a cycle before: on a height field the next step
@@ -1019,14 +1021,14 @@ def _pelvis(ch: Chunk, tg: Targets
         ahead, table, last = lookahead(legs, prefer, ch.pred.cycle.phase[..., 0], times,
                                        state.need_table, state.need_last, state.last_time,
                                        DZ_AHEAD_TIME, DZ_AHEAD_SOFTNESS, DZ_PREFER_SOFTNESS,
-                                       DZ_AHEAD)
+                                       DZ_AHEAD, steps=steps)
         soft = -ahead
     else:
         soft = ramp_max(legs, prefer, DZ_PREFER_SOFTNESS)
         table, last = state.need_table, state.need_last
     dz = -saturate(soft, DZ_LIMIT * LEG_FRACTION * ch.pred.heights)
     dz, dz_rise = lowpass(dz, times, state.dz_rise, state.last_time, DZ_RISE_TIME,
-                          below=DZ_RISE_SOFTNESS)
+                          below=DZ_RISE_SOFTNESS, steps=steps)
     return dz, dz_filter, dz_rise, table, last
 
 

@@ -91,14 +91,16 @@ def hermite_basis(u: FloatArray) -> tuple[FloatArray, FloatArray]:
 
 
 def lowpass(x: FloatArray, times: FloatArray, carried: FloatArray, last_time: FloatArray,
-             tau: float, below: float | None = None) -> tuple[FloatArray, FloatArray]:
+             tau: float, below: float | None = None, *, steps: FloatArray | None = None
+             ) -> tuple[FloatArray, FloatArray]:
     """x (F, ...) through a critically damped second-order low-pass filter of time constant
     ``tau`` over the frames, from the carried (value, rate) (..., 2) at ``last_time`` (NaN:
     start at rest on the first value). With ``below`` (a softness) the filter's value never
     exceeds x (a smooth minimum of the two, rounded over ``below``, fed back): x falling is
     followed at once, x rising with the filter's lag. Each step integrates the filter exactly
     for the input held over it, at most LOWPASS_MAX_STEP long. Returns the filtered values
-    and the new carry. (The recursion over the frames is compiled:
+    and the new carry. ``steps``: the frames' :func:`time_steps`, when the caller has them.
+    (The recursion over the frames is compiled:
     :func:`freewalk.walking.smooth_kernel.lowpass_rows`.)"""
     if below is not None and tau <= 0.0:
         return x, carried
@@ -108,12 +110,9 @@ def lowpass(x: FloatArray, times: FloatArray, carried: FloatArray, last_time: Fl
     xs = np.asarray(x, dtype=np.float64)
     frames, batch = xs.shape[0], xs.shape[1:]
     rows = np.ascontiguousarray(xs.reshape(frames, -1))
-    first = rows[0] if frames else np.zeros(rows.shape[1])
-    c = _rows_of(carried, (*batch, 2)).reshape(-1, 2)
-    carry = np.empty((rows.shape[1], 2))
-    carry[:, 0] = np.where(np.isfinite(c[:, 0]), c[:, 0], first)
-    carry[:, 1] = np.where(np.isfinite(c[:, 1]), c[:, 1], 0.0)
-    dt = _time_steps(times, frames, last_time)
+    # (a copy: the kernel writes the new carry into it, from NaN at rest on the first input)
+    carry = _rows_of(carried, (*batch, 2), copy=True).reshape(-1, 2)
+    dt = time_steps(times, frames, last_time) if steps is None else steps
     decay = np.exp(-w * dt)
     out = np.empty_like(rows)
     smooth_kernel.lowpass_rows(rows, dt, decay, w, 0.0 if below is None else float(below),
@@ -132,7 +131,7 @@ def _rows_of(x: FloatArray, shape: tuple[int, ...], copy: bool = False) -> Float
     return a
 
 
-def _time_steps(times: FloatArray, frames: int, last_time: FloatArray) -> FloatArray:
+def time_steps(times: FloatArray, frames: int, last_time: FloatArray) -> FloatArray:
     """The frames' time steps (F,) from ``last_time`` (NaN: the first frame's step is 0),
     clipped to [0, LOWPASS_MAX_STEP] (``times`` (F, ...) alike across the batch)."""
     t = np.asarray(times, dtype=np.float64).reshape(frames, -1)[:, 0]
@@ -152,8 +151,8 @@ LOOKAHEAD_BINS = 100
 
 def lookahead(need: FloatArray, prefer: FloatArray, phase: FloatArray, times: FloatArray,
               table: FloatArray, last: FloatArray, last_time: FloatArray, tau: float,
-              below: float, prefer_width: float, horizon: float
-              ) -> tuple[FloatArray, FloatArray, FloatArray]:
+              below: float, prefer_width: float, horizon: float, *,
+              steps: FloatArray | None = None) -> tuple[FloatArray, FloatArray, FloatArray]:
     """The pelvis's planned drop (F, ...) read ahead of the frames, causally: the legs' need
     ``need`` (F, ...) of the coming ``horizon`` seconds as it was at the same t% (``phase``,
     (F, ...)) of the cycle before (a table (..., LOOKAHEAD_BINS) carried with ``last``
@@ -162,7 +161,8 @@ def lookahead(need: FloatArray, prefer: FloatArray, phase: FloatArray, times: Fl
     :func:`lowpass` with ``below`` (time constant ``tau``): never above the frame's own
     negated join, and lowered ahead of a coming need as a filter that follows falls at once
     would have been, coming back from it. Returns it with the new table and ``last``. (The
-    recursion is compiled: :func:`freewalk.walking.smooth_kernel.lookahead_rows`.)"""
+    recursion is compiled: :func:`freewalk.walking.smooth_kernel.lookahead_rows`; ``steps``
+    as :func:`lowpass` takes them.)"""
     import freewalk.walking.smooth_kernel as smooth_kernel  # numba loads on first use
 
     ns = np.asarray(need, dtype=np.float64)
@@ -173,7 +173,7 @@ def lookahead(need: FloatArray, prefer: FloatArray, phase: FloatArray, times: Fl
     # (the table and the last frame are updated in place: copies, never the carried arrays)
     tab = _rows_of(table, (*batch, LOOKAHEAD_BINS), copy=True).reshape(-1, LOOKAHEAD_BINS)
     lst = _rows_of(last, (*batch, 2), copy=True).reshape(-1, 2)
-    dt = _time_steps(times, frames, last_time)
+    dt = time_steps(times, frames, last_time) if steps is None else steps
     out = np.empty_like(rows)
     smooth_kernel.lookahead_rows(rows, pref, ph, dt, 1.0 / tau,
                                  float(below), float(prefer_width), float(horizon), tab, lst,

@@ -8,7 +8,7 @@ depends on the frame before and so cannot be a NumPy expression over the frames.
 
 Array layouts (float64, C-contiguous): ``x`` and ``out`` (F, M), F frames of M rows;
 ``dt`` and ``decay`` (F); ``carry`` (M, 2) the (value, rate) before the first frame on entry
-and after the last one on return.
+(NaN: none) and after the last one on return.
 """
 
 from __future__ import annotations
@@ -36,11 +36,17 @@ def lowpass_rows(x: FloatArray, dt: FloatArray, decay: FloatArray, w: float,
 
     stable for any dt. With ``soft`` the new value is the smooth minimum of y' and x_k,
     rounded over ``below`` (-smooth_max(-y', -x_k), :func:`freewalk.walking.smooth.smooth_max`),
-    and the rate takes the difference over the step: the value never exceeds the input."""
+    and the rate takes the difference over the step: the value never exceeds the input.
+    A carried value that is not finite (NaN: no frame before) starts at rest on the first
+    frame's input (0 with no frame), a carried rate that is not finite at 0."""
     frames, rows = x.shape
     for m in range(rows):
         y = carry[m, 0]
         v = carry[m, 1]
+        if not math.isfinite(y):
+            y = x[0, m] if frames else 0.0
+        if not math.isfinite(v):
+            v = 0.0
         for k in range(frames):
             xk = x[k, m]
             step = dt[k]
