@@ -311,8 +311,12 @@ def solve_frames(
     prev = contiguous(np.asarray(q_prev, dtype=np.float64),
                       (*batch[1:], 2, N_DOF)).reshape(walkers, 2, N_DOF)
     in_contact = _rows(np.asarray(contact, dtype=np.float64), batch, 1)
-    params = np.concatenate([_params(iterations, damping, attraction, False),
-                             [cold_iterations, retry_miss, retry_iterations]])
+    key = (iterations, damping, attraction, cold_iterations, retry_miss, retry_iterations)
+    params = _FRAMES_PARAMS.get(key)
+    if params is None:  # (made once per setting: a step of one walker asks for it)
+        params = _FRAMES_PARAMS[key] = np.concatenate(
+            [_params(iterations, damping, attraction, False),
+             [cold_iterations, retry_miss, retry_iterations]])
     q = np.empty((*batch, 2, N_DOF))
     dz = np.empty(batch)
     miss = np.empty(batch)
@@ -321,6 +325,10 @@ def solve_frames(
                                 lateral, foot, in_contact, _LIMITS_RAD, _STIFFNESS, params,
                                 q.reshape(n, 2, N_DOF), dz.reshape(n), miss.reshape(n))
     return q, miss
+
+
+_FRAMES_PARAMS: dict[tuple[int, float, float, int, float, int], FloatArray] = {}
+""":func:`solve_frames`' kernel parameters, per setting."""
 
 
 def _params(iterations: int, damping: float, attraction: float, allow_pelvis: bool

@@ -271,6 +271,15 @@ def _clearance(pts: FloatArray, ground: FloatArray, clear: FloatArray) -> FloatA
     return out.reshape(shape)
 
 
+def _swing_clearance(free: BoolArray, pts: FloatArray, ground: FloatArray, clear: FloatArray
+                     ) -> FloatArray:
+    """:func:`_clearance` of the swinging feet (``free``, (...)), 0 for the others (all 0,
+    without computing it, when no foot swings: double support)."""
+    if not free.any():
+        return np.zeros(free.shape)
+    return np.asarray(np.where(free, _clearance(pts, ground, clear), 0.0))
+
+
 def _sole_pitch(sites: FloatArray) -> FloatArray:
     """The sine of the rise of a foot's sole line, heel to extremity (its points (..., 4, 3);
     compiled: :func:`freewalk.walking.plan_kernel.sole_pitch_rows`)."""
@@ -965,7 +974,7 @@ def _targets(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
     ground = fl.height(pts)
     clear = np.where(contact | never, 0.0, SWING_LIFT * lam_z)
     swinging = ~(contact | never)
-    toes_up = np.where(swinging, _clearance(pts[..., 2:, :], ground[..., 2:], clear), 0.0)
+    toes_up = _swing_clearance(swinging, pts[..., 2:, :], ground[..., 2:], clear)
     # (about the point under the heel at the toes' height: the toes rise straight up, not
     # forward, when the foot is steep, as it leaves the floor)
     heel_p = pts[..., 0, :].copy()
@@ -975,7 +984,7 @@ def _targets(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
     foot = _rotated_points(tilt, heel_p, foot, heel_p)
     pts, ankle_t = np.ascontiguousarray(foot[..., :4, :]), foot[..., 4, :].copy()
     ground = fl.height(pts)
-    raise_by = np.where(swinging, _clearance(pts, ground, clear), 0.0)
+    raise_by = _swing_clearance(swinging, pts, ground, clear)
     pts[..., 2] += raise_by[..., None]
     pts[..., 2] = ground + softplus(pts[..., 2] - ground, _floor_softness(contact))
     ankle_t[..., 2] += raise_by
@@ -1058,7 +1067,7 @@ def _swing_lift(ch: Chunk, tg: Targets, rel: Release, dz: FloatArray
     pts, ground = tg.points, tg.ground
     pts[..., 2] += np.where(contact, np.maximum(landed_lift, 0.0) * ease, swing_lift)[..., None]
     # (lowered with the pelvis, a swinging foot still clears the floor)
-    pts[..., 2] += np.where(tg.free, _clearance(pts, ground, tg.clear), 0.0)[..., None]
+    pts[..., 2] += _swing_clearance(tg.free, pts, ground, tg.clear)[..., None]
     pts[..., 2] = ground + softplus(pts[..., 2] - ground, _floor_softness(contact))
     return swing_lift, landed_lift
 
