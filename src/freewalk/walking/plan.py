@@ -24,7 +24,7 @@ from numpy.typing import NDArray
 
 from freewalk.checks import BoolArray, FloatArray
 from freewalk.frozen import evolve
-from freewalk.model.floor import Floor
+from freewalk.model.floor import FlatFloor, Floor, LevelFloor
 from freewalk.model.motor import LEG_FRACTION
 from freewalk.model.rows import broadcast_shape, contiguous
 from freewalk.walking.ik import DZ_LIMIT, LegGeometry, LegState, leg_fk
@@ -269,6 +269,13 @@ def _clearance(pts: FloatArray, ground: FloatArray, clear: FloatArray) -> FloatA
     log_sum = np.log(np.add.reduce(np.exp(scaled), axis=-1))  # (ndarray.sum's reduction)
     plan_kernel.clearance_rows(top, log_sum, CLEAR_SOFTNESS, out)
     return out.reshape(shape)
+
+
+def _level(fl: Floor) -> bool:
+    """The floor's heights do not depend on where (:class:`~freewalk.model.floor.FlatFloor`,
+    :class:`~freewalk.model.floor.LevelFloor`): heights of points of one shape are the same
+    array's, whichever points."""
+    return type(fl) is LevelFloor or type(fl) is FlatFloor
 
 
 def _swing_clearance(free: BoolArray, pts: FloatArray, ground: FloatArray, clear: FloatArray
@@ -557,7 +564,8 @@ def _pivot(ch: Chunk) -> Pivot:
     reach_base = geo.heel_ball_reach
     # (measured from the floor: on a height field an anchor may stand above it, where the
     # rigid sole rests on other points)
-    ground_sites, ground_anc = fl.height(ch.sites), fl.height(anchors)
+    ground_sites = fl.height(ch.sites)
+    ground_anc = ground_sites if _level(fl) else fl.height(anchors)
     consts = np.array([HEEL_HOLD, LET_GO_PHASE, LET_GO_PHASE_BAND, LET_GO, LET_GO_BAND,
                        LAND_EASE, SWING_LIFT, LAND_SOFTNESS])
     weights = np.empty((*foot, 3))
@@ -983,7 +991,8 @@ def _targets(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
     tilt = -clip(toes_up / arm_t, 0.0, TOES_UP_MAX)[..., None] * _lateral(heading_c)
     foot = _rotated_points(tilt, heel_p, foot, heel_p)
     pts, ankle_t = np.ascontiguousarray(foot[..., :4, :]), foot[..., 4, :].copy()
-    ground = fl.height(pts)
+    if not _level(fl):
+        ground = fl.height(pts)
     raise_by = _swing_clearance(swinging, pts, ground, clear)
     pts[..., 2] += raise_by[..., None]
     pts[..., 2] = ground + softplus(pts[..., 2] - ground, _floor_softness(contact))
