@@ -37,6 +37,7 @@ from numpy.typing import ArrayLike
 
 from freewalk.checks import FloatArray
 from freewalk.model.motor import LEG_FRACTION
+from freewalk.model.rows import contiguous
 from freewalk.model.skeleton import JOINT_INDEX, Skeleton
 
 DOFS = ("hip_adduction", "hip_flexion", "hip_rotation", "knee_flexion", "ankle_flexion",
@@ -98,6 +99,36 @@ class LegGeometry:
         return np.ascontiguousarray(np.stack(
             [self.hip, self.knee, self.ankle, self.toe, self.heel_site, self.base_site,
              self.extremity_site]), dtype=np.float64)
+
+    @cached_property
+    def thigh(self) -> FloatArray:
+        """(2,) each thigh's length, hip to knee, for a unit-height body."""
+        return np.asarray(np.linalg.norm(self.knee, axis=-1))
+
+    @cached_property
+    def shank(self) -> FloatArray:
+        """(2,) each shank's length, knee to ankle, for a unit-height body."""
+        return np.asarray(np.linalg.norm(self.ankle, axis=-1))
+
+    @cached_property
+    def leg(self) -> FloatArray:
+        """(2,) each leg's full length, hip to ankle, for a unit-height body."""
+        return np.asarray(self.thigh + self.shank)
+
+    @cached_property
+    def site_reach(self) -> FloatArray:
+        """(2, 4) each leg's reach, hip to its heel, base, toe and extremity sites, for a
+        unit-height body (the leg's length and the site's distance from the ankle)."""
+        to_site = np.stack([self.heel_site, self.base_site, self.toe,
+                            self.toe + self.extremity_site], axis=-2)  # (2, 4, 3)
+        return np.asarray(self.leg[:, None] + np.linalg.norm(to_site, axis=-1))
+
+    @cached_property
+    def heel_ball_reach(self) -> FloatArray:
+        """(2, 2) the same, to the heel and to the ball (the toe joint), C-contiguous."""
+        to_site = np.stack([self.heel_site, self.toe], axis=-2)  # (2, 2, 3) from the ankle
+        return np.ascontiguousarray(self.leg[:, None] + np.linalg.norm(to_site, axis=-1),
+                                    dtype=np.float64)
 
 
 @dataclass(frozen=True)
@@ -184,7 +215,7 @@ def leg_fk(geo: LegGeometry, root: FloatArray, root_rot: FloatArray, q: FloatArr
            height: FloatArray) -> LegState:
     """Both legs from the pelvis (root position (..., 3), orientation (..., 3, 3)), joint
     angles q (..., 2, 7) radians and body height (...) metres; the leading axes broadcast."""
-    from freewalk.walking import ik_kernel  # numba loads on first use (a third of a second)
+    import freewalk.walking.ik_kernel as ik_kernel  # numba loads on first use (a third of a second)
 
     batch, (p, r, a, h) = _arrays((root, 1), (root_rot, 2), (q, 2), (height, 0))
     n = math.prod(batch)
@@ -231,7 +262,7 @@ def solve(
     q by :data:`LIMITS_DEG` and dz by :data:`DZ_LIMIT` leg lengths. Returns the corrected
     angles, the pelvis offset and the residual.
     """
-    from freewalk.walking import ik_kernel
+    import freewalk.walking.ik_kernel as ik_kernel
 
     batch, n, rows = _pack(root, root_rot, height, q_coach,
                            q_coach if q_start is None else q_start,
@@ -272,17 +303,20 @@ def solve_frames(
     offset is planned (``dz_start``, not free). A frame whose feet in ``contact`` (..., 2)
     end more than ``retry_miss`` metres from their point targets is solved again from there
     with ``retry_iterations``. Returns the legs (F, ..., 2, 7) and that miss (F, ...)."""
-    from freewalk.walking import ik_kernel
+    import freewalk.walking.ik_kernel as ik_kernel
 
     batch, n, rows = _pack(root, root_rot, height, q_coach, q_coach, dz_start, active, tasks)
     frames = batch[0]
     walkers = math.prod(batch[1:])
-    prev = np.ascontiguousarray(np.broadcast_to(np.asarray(q_prev, dtype=np.float64),
-                                                (*batch[1:], 2, N_DOF))).reshape(walkers, 2,
-                                                                                 N_DOF)
+    prev = contiguous(np.asarray(q_prev, dtype=np.float64),
+                      (*batch[1:], 2, N_DOF)).reshape(walkers, 2, N_DOF)
     in_contact = _rows(np.asarray(contact, dtype=np.float64), batch, 1)
-    params = np.concatenate([_params(iterations, damping, attraction, False),
-                             [cold_iterations, retry_miss, retry_iterations]])
+    key = (iterations, damping, attraction, cold_iterations, retry_miss, retry_iterations)
+    params = _FRAMES_PARAMS.get(key)
+    if params is None:  # (made once per setting: a step of one walker asks for it)
+        params = _FRAMES_PARAMS[key] = np.concatenate(
+            [_params(iterations, damping, attraction, False),
+             [cold_iterations, retry_miss, retry_iterations]])
     q = np.empty((*batch, 2, N_DOF))
     dz = np.empty(batch)
     miss = np.empty(batch)
@@ -291,6 +325,10 @@ def solve_frames(
                                 lateral, foot, in_contact, _LIMITS_RAD, _STIFFNESS, params,
                                 q.reshape(n, 2, N_DOF), dz.reshape(n), miss.reshape(n))
     return q, miss
+
+
+_FRAMES_PARAMS: dict[tuple[int, float, float, int, float, int], FloatArray] = {}
+""":func:`solve_frames`' kernel parameters, per setting."""
 
 
 def _params(iterations: int, damping: float, attraction: float, allow_pelvis: bool

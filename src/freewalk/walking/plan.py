@@ -15,20 +15,24 @@ these targets.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from freewalk.checks import BoolArray, FloatArray
-from freewalk.model.floor import Floor
+from freewalk.frozen import evolve
+from freewalk.model.floor import FlatFloor, Floor, LevelFloor
 from freewalk.model.motor import LEG_FRACTION
-from freewalk.model.rows import contiguous
+from freewalk.model.rows import broadcast_shape, contiguous
 from freewalk.walking.ik import DZ_LIMIT, LegGeometry, LegState, leg_fk
 from freewalk.walking.predict import Prediction
 from freewalk.walking.smooth import (
+    clip,
     hermite_basis,
+    length,
     lookahead,
     lowpass,
     ramp_max,
@@ -39,6 +43,7 @@ from freewalk.walking.smooth import (
     smootherstep,
     soft_clamp,
     softplus,
+    time_steps,
 )
 from freewalk.walking.supports import (
     Supports,
@@ -251,25 +256,41 @@ def _clearance(pts: FloatArray, ground: FloatArray, clear: FloatArray) -> FloatA
     lift varies smoothly and the foot keeps its shape. (Compiled:
     :func:`freewalk.walking.plan_kernel.clearance_parts` and ``clearance_rows``; the
     exponentials and the logarithm in NumPy.)"""
-    from freewalk.walking import plan_kernel  # numba loads on first use
+    import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
 
     shape, n = np.shape(ground)[:-1], np.shape(pts)[-2]
-    rows = int(np.prod(shape, dtype=np.int64))
+    rows = math.prod(shape)
     scaled, top, out = np.empty((rows, n)), np.empty(rows), np.empty(rows)
     plan_kernel.clearance_parts(
         contiguous(pts, (*shape, n, 3)).reshape(rows, n, 3),
         np.ascontiguousarray(ground).reshape(rows, n),
         contiguous(clear, shape, np.float64).reshape(rows),
         CLEAR_SOFTNESS, scaled, top)
-    log_sum = np.log(np.exp(scaled).sum(axis=-1))
+    log_sum = np.log(np.add.reduce(np.exp(scaled), axis=-1))  # (ndarray.sum's reduction)
     plan_kernel.clearance_rows(top, log_sum, CLEAR_SOFTNESS, out)
     return out.reshape(shape)
+
+
+def _level(fl: Floor) -> bool:
+    """The floor's heights do not depend on where (:class:`~freewalk.model.floor.FlatFloor`,
+    :class:`~freewalk.model.floor.LevelFloor`): heights of points of one shape are the same
+    array's, whichever points."""
+    return type(fl) is LevelFloor or type(fl) is FlatFloor
+
+
+def _swing_clearance(free: BoolArray, pts: FloatArray, ground: FloatArray, clear: FloatArray
+                     ) -> FloatArray:
+    """:func:`_clearance` of the swinging feet (``free``, (...)), 0 for the others (all 0,
+    without computing it, when no foot swings: double support)."""
+    if not free.any():
+        return np.zeros(free.shape)
+    return np.asarray(np.where(free, _clearance(pts, ground, clear), 0.0))
 
 
 def _sole_pitch(sites: FloatArray) -> FloatArray:
     """The sine of the rise of a foot's sole line, heel to extremity (its points (..., 4, 3);
     compiled: :func:`freewalk.walking.plan_kernel.sole_pitch_rows`)."""
-    from freewalk.walking import plan_kernel  # numba loads on first use
+    import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
 
     shape = np.shape(sites)[:-2]
     out = np.empty(shape)
@@ -299,13 +320,13 @@ def _approach(sites: FloatArray, ball: FloatArray, foot_x: FloatArray,
     laid = anchor_layout(np.zeros(heading.shape, dtype=np.intp), sites[..., 0, :], heading,
                           h[..., None], fl)
     slope = _sole_pitch(laid)
-    whole = np.clip(np.mod(phase - r_phase, 1.0) / np.maximum(LAND_PHASE - r_phase, 0.05),
+    whole = clip(np.mod(phase - r_phase, 1.0) / np.maximum(LAND_PHASE - r_phase, 0.05),
                     0.0, 1.0)
     ease = np.where(r_phase < 0.0, 0.0,
-                    smootherstep(np.clip((whole - 1.0 + APPROACH) / APPROACH, 0.0, 1.0)))
+                    smootherstep(clip((whole - 1.0 + APPROACH) / APPROACH, 0.0, 1.0)))
     lateral = _lateral(heading)
     tilt = _slope_tilt(slope, _sole_pitch(sites))
-    rot = -(ease * np.arcsin(np.clip(tilt, -1.0, 1.0)))[..., None] * lateral
+    rot = -(ease * np.arcsin(clip(tilt, -1.0, 1.0)))[..., None] * lateral
     arm = sites[..., 0, :] - ball
     shift = arm - _rotated(rot, np.zeros(3), arm, np.zeros(3))
     return np.concatenate([shift, rot, np.zeros((*heading.shape, 1))], axis=-1)
@@ -319,10 +340,10 @@ def _rest_fix(x: FloatArray, deficit: FloatArray) -> tuple[FloatArray, FloatArra
     varies smoothly as points come and go), by Newton's method (the problem is convex).
     (Compiled: :func:`freewalk.walking.plan_kernel.rest_step`; the logistic's hyperbolic
     tangent in NumPy.)"""
-    from freewalk.walking import plan_kernel  # numba loads on first use
+    import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
 
     shape, n = deficit.shape[:-1], deficit.shape[-1]
-    rows = int(np.prod(shape, dtype=np.int64))
+    rows = math.prod(shape)
     xs = contiguous(x, deficit.shape, np.float64).reshape(rows, n)
     ds = np.ascontiguousarray(deficit, dtype=np.float64).reshape(rows, n)
     lam, th = np.zeros(rows), np.zeros(rows)
@@ -349,7 +370,7 @@ def _rest_rigid(sites: FloatArray, ball: FloatArray, pivot: FloatArray, d_s: Flo
     for _ in range(2):
         pts = _rotated_points(rot_s, ball + d_s, sites, ball)
         piv = _rotated(rot_s, ball + d_s, pivot, ball)
-        x = np.sum((pts - piv[..., None, :])[..., :2] * fwd[..., None, :], axis=-1)
+        x = np.add.reduce((pts - piv[..., None, :])[..., :2] * fwd[..., None, :], axis=-1)
         deficit = fl.height(pts) - pts[..., 2]
         lam, th = _rest_fix(x, deficit)
         lam, th = lam * on, th * on
@@ -420,25 +441,37 @@ class Chunk:
         """(F, ..., 2, 4, 3) the coach feet's support points."""
         return self.st.sites
 
-    @property
+    @cached_property
     def ball(self) -> FloatArray:
-        """(F, ..., 2, 3) the coach feet's balls (the point a swinging foot turns about)."""
-        return self.st.sites[..., 2, :]
+        """(F, ..., 2, 3) the coach feet's balls (the point a swinging foot turns about).
+        (This and the joints below: C-contiguous copies, made once a chunk, as the kernels
+        take them.)"""
+        return np.ascontiguousarray(self.st.sites[..., 2, :])
 
-    @property
+    @cached_property
     def hip(self) -> FloatArray:
-        return self.st.pivots[..., 0, :]
+        return np.ascontiguousarray(self.st.pivots[..., 0, :])
 
-    @property
+    @cached_property
     def ankle(self) -> FloatArray:
-        return self.st.pivots[..., 4, :]
+        return np.ascontiguousarray(self.st.pivots[..., 4, :])
 
-    @property
+    @cached_property
+    def coach_heading(self) -> FloatArray:
+        """(F, ..., 2) the heading of each coach foot's long axis, radians."""
+        return np.asarray(np.arctan2(self.st.foot_x[..., 1], self.st.foot_x[..., 0]))
+
+    @cached_property
+    def lateral(self) -> FloatArray:
+        """(F, ..., 2, 3) the horizontal axis across each foot at its held heading, pointing
+        left (:func:`_lateral`)."""
+        return _lateral(self.headings)
+
+    @cached_property
     def full(self) -> FloatArray:
         """(F, ..., 2) each leg's full length, hip to ankle, metres."""
         g = self.geo
-        return np.asarray((np.linalg.norm(g.knee, axis=-1) + np.linalg.norm(g.ankle, axis=-1))
-                          * self.pred.heights[..., None])
+        return np.asarray(g.leg * self.pred.heights[..., None])
 
     @property
     def contact(self) -> BoolArray:
@@ -447,7 +480,7 @@ class Chunk:
     @property
     def landed(self) -> FloatArray:
         """(F, ..., 2) 0 at the start of a contact, rising to 1 over LAND_EASE."""
-        return smootherstep(np.clip(self.sup.since / LAND_EASE, 0.0, 1.0))
+        return smootherstep(clip(self.sup.since / LAND_EASE, 0.0, 1.0))
 
 
 @dataclass(frozen=True)
@@ -505,8 +538,11 @@ def _pivot_weights(ch: Chunk) -> tuple[FloatArray, FloatArray, FloatArray, Float
 def _rows(x: NDArray[Any], shape: tuple[int, ...], tail: tuple[int, ...] = ()) -> NDArray[Any]:
     """``x`` broadcast to ``shape`` + ``tail`` (``shape`` a chunk's (F, ..., 2) per foot),
     C-contiguous, as the kernels take it: (F, B, 2) + ``tail``, B the walkers."""
-    rows = (shape[0], math.prod(shape[1:-1]), shape[-1])
-    return contiguous(x, (*shape, *tail)).reshape(*rows, *tail)
+    full = (*shape, *tail)
+    a = contiguous(x, full)
+    if len(shape) == 3:  # (one batch axis: the rows' shape already)
+        return a
+    return a.reshape(shape[0], math.prod(shape[1:-1]), shape[-1], *tail)
 
 
 def _pivot(ch: Chunk) -> Pivot:
@@ -518,19 +554,18 @@ def _pivot(ch: Chunk) -> Pivot:
     landed point comes down from the swing's clearance over LAND_EASE, held in place (not
     the first contact of a walk: that one has no swing before it). Compiled:
     :func:`freewalk.walking.plan_kernel.pivot_rows` and ``held_rows``."""
-    from freewalk.walking import plan_kernel  # numba loads on first use
+    import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
 
     w_heel, w_ext, level, tilt, untilted = _pivot_weights(ch)
     fl, anchors, contact, state, geo = ch.pred.floor, ch.anchors, ch.contact, ch.state, ch.geo
     frames = contact.shape[0]
-    walkers = int(np.prod(contact.shape[1:-1], dtype=np.int64))
+    walkers = math.prod(contact.shape[1:-1])
     foot = (frames, walkers, 2)
-    to_site = np.stack([geo.heel_site, geo.toe], axis=-2)  # (2, 2, 3) from the ankle
-    leg = (np.linalg.norm(geo.knee, axis=-1) + np.linalg.norm(geo.ankle, axis=-1))[:, None]
-    reach_base = np.ascontiguousarray(leg + np.linalg.norm(to_site, axis=-1), dtype=np.float64)
+    reach_base = geo.heel_ball_reach
     # (measured from the floor: on a height field an anchor may stand above it, where the
     # rigid sole rests on other points)
-    ground_sites, ground_anc = fl.height(ch.sites), fl.height(anchors)
+    ground_sites = fl.height(ch.sites)
+    ground_anc = ground_sites if _level(fl) else fl.height(anchors)
     consts = np.array([HEEL_HOLD, LET_GO_PHASE, LET_GO_PHASE_BAND, LET_GO, LET_GO_BAND,
                        LAND_EASE, SWING_LIFT, LAND_SOFTNESS])
     weights = np.empty((*foot, 3))
@@ -561,7 +596,7 @@ def _pivot(ch: Chunk) -> Pivot:
 def _lateral(headings: FloatArray) -> FloatArray:
     """(..., 3) the horizontal axis across a foot at ``headings``, pointing left (compiled:
     :func:`freewalk.walking.plan_kernel.lateral_rows`)."""
-    from freewalk.walking import plan_kernel  # numba loads on first use
+    import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
 
     h = np.asarray(headings, dtype=np.float64)
     out = np.empty((*h.shape, 3))
@@ -572,9 +607,9 @@ def _lateral(headings: FloatArray) -> FloatArray:
 def _rotated(rot: FloatArray, a: FloatArray, p: FloatArray, c: FloatArray) -> FloatArray:
     """The point ``p`` of a foot turned by the rotation vectors ``rot`` about ``c``, which
     goes to ``a`` (compiled: :func:`freewalk.walking.plan_kernel.rotated_rows`)."""
-    from freewalk.walking import plan_kernel  # numba loads on first use
+    import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
 
-    shape = np.broadcast_shapes(np.shape(rot), np.shape(a), np.shape(p), np.shape(c))
+    shape = broadcast_shape(np.shape(rot), np.shape(a), np.shape(p), np.shape(c))
     out = np.empty(shape)
     rot_r, a_r, p_r, c_r = (contiguous(x, shape).reshape(-1, 3)
                             for x in (rot, a, p, c))
@@ -589,9 +624,9 @@ def _rotated_points(rot: FloatArray, a: FloatArray, p: FloatArray, c: FloatArray
     which goes to ``a`` (rot, a, c: (..., 3), one per foot): :func:`_rotated` of each point,
     the rotation's matrix computed once per foot (compiled:
     :func:`freewalk.walking.plan_kernel.rotated_points_rows`)."""
-    from freewalk.walking import plan_kernel  # numba loads on first use
+    import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
 
-    feet = np.broadcast_shapes(np.shape(rot), np.shape(a), np.shape(c), np.shape(p)[:-2] + (3,))
+    feet = broadcast_shape(np.shape(rot), np.shape(a), np.shape(c), np.shape(p)[:-2] + (3,))
     shape = (*feet[:-1], np.shape(p)[-2], 3)
     out = np.empty(shape)
     rot_r, a_r, c_r = (contiguous(x, feet).reshape(-1, 3)
@@ -605,9 +640,9 @@ def _composed(first: FloatArray, then: FloatArray) -> FloatArray:
     vectors (..., 3)), as scipy's ``Rotation.from_matrix`` of the product of their matrices
     gives them (compiled: :func:`freewalk.walking.plan_kernel.compose_rows`; the product of
     two rotation matrices passes scipy's orthogonality check, so it is never projected)."""
-    from freewalk.walking import plan_kernel  # numba loads on first use
+    import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
 
-    shape = np.broadcast_shapes(np.shape(first), np.shape(then))
+    shape = broadcast_shape(np.shape(first), np.shape(then))
     out = np.empty(shape)
     plan_kernel.compose_rows(contiguous(first, shape).reshape(-1, 3),
                              contiguous(then, shape).reshape(-1, 3),
@@ -628,23 +663,22 @@ def _turn_and_flatten(ch: Chunk, pv: Pivot) -> tuple[FloatArray, FloatArray]:
     crosses flat), and is eased in over LAND_EASE of a contact, as the landed foot comes
     down. Returns the rotation vectors (F, ..., 2, 3) and the pivot's lift. (Compiled:
     :func:`freewalk.walking.plan_kernel.turn_rows`; the arc functions here, in NumPy.)"""
-    from freewalk.walking import plan_kernel  # numba loads on first use
+    import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
 
-    st, lateral = ch.st, _lateral(ch.headings)
-    coach_heading = np.arctan2(st.foot_x[..., 1], st.foot_x[..., 0])
-    d = ch.headings - coach_heading
+    st, lateral = ch.st, ch.lateral
+    d = ch.headings - ch.coach_heading
     turn = np.arctan2(np.sin(d), np.cos(d))  # (the angle of exp(i d): the same bits)
-    to_flat = (np.arcsin(np.clip(_sole_pitch(ch.sites), -1.0, 1.0))
-               - np.arcsin(np.clip(pv.untilted, -1.0, 1.0)))
+    to_flat = (np.arcsin(clip(_sole_pitch(ch.sites), -1.0, 1.0))
+               - np.arcsin(clip(pv.untilted, -1.0, 1.0)))
     shape = ch.contact.shape
-    foot = (shape[0], int(np.prod(shape[1:-1], dtype=np.int64)), 2)
+    foot = (shape[0], math.prod(shape[1:-1]), 2)
     consts = np.array([-FLATTEN, FLATTEN_RATE ** 2, FLATTEN_SOFTNESS, FLATTEN_PELVIS,
                        FLATTEN_CLAMP, FLATTEN_MAX])
     rot_s, ank0 = np.empty((*foot, 3)), np.empty((*foot, 3))
     up, beta, bend = np.empty(foot), np.empty(foot), np.empty(foot)
     lat = _rows(lateral, shape, (3,))
     plan_kernel.turn_rows(
-        _rows(turn, shape), _rows(np.arcsin(np.clip(pv.tilt, -1.0, 1.0)), shape), lat,
+        _rows(turn, shape), _rows(np.arcsin(clip(pv.tilt, -1.0, 1.0)), shape), lat,
         _rows(pv.held, shape, (3,)), _rows(st.pivots, shape, (7, 3)), _rows(pv.at, shape, (3,)),
         _rows(pv.weights[..., 0], shape, (3,)), _rows(ch.anchors, shape, (4, 3)),
         _rows(to_flat, shape), consts, rot_s, ank0, up, beta, bend)
@@ -666,7 +700,7 @@ def _shank_follow(ch: Chunk, ank0: FloatArray, up: FloatArray) -> FloatArray:
     of a contact, as the flattening."""
     if SHANK_FOLLOW == 0.0:
         return np.zeros_like(ank0)
-    from freewalk.walking import plan_kernel  # numba loads on first use
+    import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
 
     # (compiled: :func:`freewalk.walking.plan_kernel.shank_parts`, ``shank_knees`` and
     # ``shank_follow_rows``; the arc functions between them, NumPy's. The length of the leg
@@ -679,8 +713,8 @@ def _shank_follow(ch: Chunk, ank0: FloatArray, up: FloatArray) -> FloatArray:
         return contiguous(v, (*shape, *tail), np.float64).reshape(-1, *tail)
 
     h = ch.pred.heights[..., None]
-    l1 = rows(np.linalg.norm(geo.knee, axis=-1) * h)
-    l2 = rows(np.linalg.norm(geo.ankle, axis=-1) * h)
+    l1 = rows(geo.thigh * h)
+    l2 = rows(geo.shank * h)
     headings = rows(ch.headings)
     n = l1.shape[0]
     x, z, arg = np.empty((2, n)), np.empty((2, n)), np.empty((2, n))
@@ -708,7 +742,7 @@ def _stretch(ch: Chunk, pv: Pivot, rot_s: FloatArray) -> tuple[FloatArray, Float
     or about the extremity once the foot has rolled onto it) that brings the ankle back
     within STRETCH of the leg. Returns the foot's translation (of its ball) and rotation
     (compiled: :func:`freewalk.walking.plan_kernel.stretch_rows`)."""
-    from freewalk.walking import plan_kernel  # numba loads on first use
+    import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
 
     shape = ch.contact.shape
     hip_up = ch.hip
@@ -717,9 +751,9 @@ def _stretch(ch: Chunk, pv: Pivot, rot_s: FloatArray) -> tuple[FloatArray, Float
         # the coach's feet: the trailing foot rolls onto its toes so that the body can ride up)
         sunk = _clearance(ch.sites, ch.pred.floor.height(ch.sites), np.zeros(shape))
         hip_up = ch.hip.copy()
-        hip_up[..., 2] += RIDE * np.mean(sunk, axis=-1)[..., None]
+        hip_up[..., 2] += RIDE * (np.add.reduce(sunk, axis=-1) / sunk.shape[-1])[..., None]
     vectors = (rot_s, pv.held, pv.at, ch.ankle, ch.ball, ch.sites[..., 3, :], hip_up, ch.hip,
-               _lateral(ch.headings))
+               ch.lateral)
     rot_r, held, at, ankle, ball, tip, up_r, hip, lateral = (
         contiguous(v, (*shape, 3), np.float64).reshape(-1, 3)
         for v in vectors)
@@ -742,7 +776,7 @@ def _roll(ch: Chunk) -> FloatArray:
     st, fl = ch.st, ch.pred.floor
     if not ch.variant.tilt:
         return np.asarray(st.foot_y[..., 2])
-    lateral = _lateral(ch.headings)
+    lateral = ch.lateral
     centre = 0.5 * (ch.anchors[..., 0, :2] + ch.anchors[..., 3, :2])
     across = 0.5 * (fl.height(centre + ROLL_SPAN * lateral[..., :2])
                     - fl.height(centre - ROLL_SPAN * lateral[..., :2])) / ROLL_SPAN
@@ -761,7 +795,7 @@ def _stance_offset(ch: Chunk, pv: Pivot) -> tuple[FloatArray, FloatArray]:
         # lowest point on it, however its coach holds it: a foot its leg rolls or turns
         # about a pivot between its points is set down on them)
         pts_s = _rotated_points(rot_s, ball + d_s, ch.sites, ball)
-        low = np.min(pts_s[..., 2] - fl.height(pts_s), axis=-1)
+        low = np.minimum.reduce(pts_s[..., 2] - fl.height(pts_s), axis=-1)
         d_s = d_s.copy()
         d_s[..., 2] -= np.where(contact, np.maximum(low, 0.0), 0.0)
     if ch.variant.uneven:
@@ -787,33 +821,34 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
     (flattening, shank follow, the stretched leg's roll onto the toes) and its roll come back
     over FLAT_BAND beyond the zone: no switch inside a frame. The foot turns about its heel
     while its toes are up, about its ball as its heel rises."""
-    st, lateral = ch.st, _lateral(ch.headings)
+    st, lateral = ch.st, ch.lateral
     sole = ch.anchors[..., 3, :] - ch.anchors[..., 0, :]
-    u_t = sole / np.maximum(np.linalg.norm(sole, axis=-1), 1e-9)[..., None]
-    u_c = st.foot_x / np.maximum(np.linalg.norm(st.foot_x, axis=-1), 1e-9)[..., None]
+    u_t = sole / np.maximum(length(sole), 1e-9)[..., None]
+    u_c = st.foot_x / np.maximum(length(st.foot_x), 1e-9)[..., None]
     axis = np.cross(u_c, u_t)
-    sin_a = np.linalg.norm(axis, axis=-1)
-    rot_f = axis * (np.arctan2(sin_a, np.sum(u_c * u_t, axis=-1))
+    sin_a = length(axis)
+    rot_f = axis * (np.arctan2(sin_a, np.add.reduce(u_c * u_t, axis=-1))
                     / np.maximum(sin_a, 1e-12))[..., None]  # the coach's axis onto the sole's
-    pitch = np.arcsin(np.clip(st.foot_x[..., 2], -1.0, 1.0)) - np.arcsin(
-        np.clip(pv.untilted, -1.0, 1.0))
-    land = FLAT_LAND * smootherstep(np.clip(ch.sup.since / FLAT_EASE, 0.0, 1.0))
+    pitch = np.arcsin(clip(st.foot_x[..., 2], -1.0, 1.0)) - np.arcsin(
+        clip(pv.untilted, -1.0, 1.0))
+    land = FLAT_LAND * smootherstep(clip(ch.sup.since / FLAT_EASE, 0.0, 1.0))
     dead = (pitch + smooth_ramp(-FLAT_LEAVE - pitch, FLAT_LEAVE_ROUNDING)
             - softplus(pitch - land, FLAT_SOFTNESS))
-    hover = pv.held[..., 2] - np.sum(pv.weights[..., 0] * ch.anchors[..., [0, 2, 3], 2], axis=-1)
+    hover = pv.held[..., 2] - np.add.reduce(pv.weights[..., 0] * ch.anchors[..., [0, 2, 3], 2],
+                                            axis=-1)
     ball_f = ch.anchors[..., 2, :].copy()
     ball_f[..., 2] += hover
     # (a leg that could not reach its ankle with the foot flat lets its heel rise: the foot
     # leaves its base over FLAT_REACH_BAND of the leg's length beyond FLAT_REACH)
-    reach = np.linalg.norm(_rotated(rot_f, ball_f, ch.ankle, ch.ball) - ch.hip, axis=-1) / ch.full
-    w = ((1.0 - smootherstep(np.clip((pitch - land) / FLAT_BAND, 0.0, 1.0)))
-         * (1.0 - smootherstep(np.clip((-pitch - FLAT_LEAVE) / FLAT_BAND, 0.0, 1.0)))
-         * (1.0 - smootherstep(np.clip((reach - FLAT_REACH) / FLAT_REACH_BAND, 0.0, 1.0)))
+    reach = length(_rotated(rot_f, ball_f, ch.ankle, ch.ball) - ch.hip) / ch.full
+    w = ((1.0 - smootherstep(clip((pitch - land) / FLAT_BAND, 0.0, 1.0)))
+         * (1.0 - smootherstep(clip((-pitch - FLAT_LEAVE) / FLAT_BAND, 0.0, 1.0)))
+         * (1.0 - smootherstep(clip((reach - FLAT_REACH) / FLAT_REACH_BAND, 0.0, 1.0)))
          * ch.contact)
     # constraint 3's pitch from flat (the coach's and its further ones), and what else its
     # move turns the foot by
     dev = rot_s - rot_f
-    pitch_3 = -np.sum(dev * lateral, axis=-1)
+    pitch_3 = -np.add.reduce(dev * lateral, axis=-1)
     other = dev + pitch_3[..., None] * lateral
     pitch_4 = pitch - dead + (1.0 - w) * (pitch_3 - pitch)
     rot_4 = rot_f + (1.0 - w)[..., None] * other - pitch_4[..., None] * lateral
@@ -852,7 +887,7 @@ def _release(ch: Chunk, off_s: FloatArray) -> Release:
     """The take-off of each foot, from its last frame in contact: the move and its rate per
     cycle then (from the frame before) (compiled:
     :func:`freewalk.walking.plan_kernel.release_rows`)."""
-    from freewalk.walking import plan_kernel  # numba loads on first use
+    import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
 
     state, shape = ch.state, ch.contact.shape
     feet = shape[1:]
@@ -887,7 +922,7 @@ def _swing_offset(ch: Chunk, rel: Release) -> FloatArray:
     u = rel.progress
     span = np.maximum(RELEASE_SPAN * (LAND_PHASE - rel.phase), MIN_RELEASE)
     h0, _ = hermite_basis(u)
-    ur = np.clip(u * span / RATE_SPAN, 0.0, 1.0)
+    ur = clip(u * span / RATE_SPAN, 0.0, 1.0)
     gone = RATE_SPAN * (ur - ur ** 4 * (2.5 + ur * (ur - 3.0)))  # the integral of 1 - s(ur)
     off_w = h0[..., None] * (rel.offset + gone[..., None] * rel.rate)
     if ch.variant.uneven:
@@ -911,6 +946,8 @@ class Targets:
     """(F, ..., 2, 4) the floor under the targets."""
     offset: FloatArray
     """(F, ..., 2, 7) the move of each coach foot."""
+    heading: FloatArray
+    """(F, ..., 2) the heading of each moved foot (its coach's turned by the move), radians."""
     clear: FloatArray
     """(F, ..., 2) how far a swinging foot's lowest point must stay above the floor."""
     raised: FloatArray
@@ -926,36 +963,42 @@ def _targets(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
     lower than that are lifted first by turning the foot up about its heel, as an ankle
     dorsiflexing, then the whole foot by what its lowest point still needs (a smooth maximum
     over its points, so the foot keeps its shape)."""
-    fl, contact, ball, st = ch.pred.floor, ch.contact, ch.ball, ch.st
+    fl, contact, ball = ch.pred.floor, ch.contact, ch.ball
     # (the foot turned rigidly: compiled, :func:`_rotated_points`, the same bits as the matrices'
     # products by ``np.einsum``)
     turn = off[..., 3:6]
     base = ball + off[..., :3]
-    pts = _rotated_points(turn, base, ch.sites, ball)
-    lam_z = smootherstep(np.clip(rel.progress / LIFT_SPAN, 0.0, 1.0))
+    # (the ankle turned with the foot's points, as a fifth point: the same matrix, the same
+    # bits as :func:`_rotated` of it, in one call)
+    foot = np.empty((*ch.sites.shape[:-2], 5, 3))
+    foot[..., :4, :] = ch.sites
+    foot[..., 4, :] = ch.ankle
+    foot = _rotated_points(turn, base, foot, ball)
+    pts = foot[..., :4, :]
+    lam_z = smootherstep(clip(rel.progress / LIFT_SPAN, 0.0, 1.0))
     # (no contact yet: the coach, cleared only while the walk motor swings the leg)
     never = ~rel.seen & (ch.state.release_phase[None] < 0.0) & ch.pred.cycle.support
-    ankle_t = _rotated(turn, base, ch.ankle, ball)
-    heading_c = np.arctan2(st.foot_x[..., 1], st.foot_x[..., 0]) + off[..., 5]
+    heading_c = ch.coach_heading + off[..., 5]
     ground = fl.height(pts)
     clear = np.where(contact | never, 0.0, SWING_LIFT * lam_z)
     swinging = ~(contact | never)
-    toes_up = np.where(swinging, _clearance(pts[..., 2:, :], ground[..., 2:], clear), 0.0)
+    toes_up = _swing_clearance(swinging, pts[..., 2:, :], ground[..., 2:], clear)
     # (about the point under the heel at the toes' height: the toes rise straight up, not
     # forward, when the foot is steep, as it leaves the floor)
     heel_p = pts[..., 0, :].copy()
-    heel_p[..., 2] = np.minimum(heel_p[..., 2], pts[..., 2:, 2].min(axis=-1))
-    arm_t = np.maximum(np.linalg.norm((pts[..., 3, :] - heel_p)[..., :2], axis=-1), 1e-3)
-    tilt = -np.clip(toes_up / arm_t, 0.0, TOES_UP_MAX)[..., None] * _lateral(heading_c)
-    pts = _rotated_points(tilt, heel_p, pts, heel_p)
-    ankle_t = _rotated(tilt, heel_p, ankle_t, heel_p)
-    ground = fl.height(pts)
-    raise_by = np.where(swinging, _clearance(pts, ground, clear), 0.0)
+    heel_p[..., 2] = np.minimum(heel_p[..., 2], np.minimum.reduce(pts[..., 2:, 2], axis=-1))
+    arm_t = np.maximum(length((pts[..., 3, :] - heel_p)[..., :2]), 1e-3)
+    tilt = -clip(toes_up / arm_t, 0.0, TOES_UP_MAX)[..., None] * _lateral(heading_c)
+    foot = _rotated_points(tilt, heel_p, foot, heel_p)
+    pts, ankle_t = np.ascontiguousarray(foot[..., :4, :]), foot[..., 4, :].copy()
+    if not _level(fl):
+        ground = fl.height(pts)
+    raise_by = _swing_clearance(swinging, pts, ground, clear)
     pts[..., 2] += raise_by[..., None]
     pts[..., 2] = ground + softplus(pts[..., 2] - ground, _floor_softness(contact))
     ankle_t[..., 2] += raise_by
-    return Targets(points=pts, ankles=ankle_t, ground=ground, offset=off, clear=clear,
-                   raised=raise_by, free=swinging)
+    return Targets(points=pts, ankles=ankle_t, ground=ground, offset=off, heading=heading_c,
+                   clear=clear, raised=raise_by, free=swinging)
 
 
 def _floor_softness(contact: BoolArray) -> FloatArray:
@@ -979,15 +1022,16 @@ def _pelvis(ch: Chunk, tg: Targets
     backwards from it would (session 9; not on a height field). Returns it with the two
     filters' carried states and the look-ahead's table and last frame."""
     hip, ankle, times, state = ch.hip, ch.ankle, ch.pred.time, ch.state
-    reach = smooth_max(REACH * ch.full, np.linalg.norm(ankle - hip, axis=-1), REACH_ROUNDING)
-    flat = np.linalg.norm((tg.ankles - hip)[..., :2], axis=-1)
+    reach = smooth_max(REACH * ch.full, length(ankle - hip), REACH_ROUNDING)
+    flat = length((tg.ankles - hip)[..., :2])
     rise = np.sqrt(np.maximum(reach * reach - flat * flat, (MIN_RISE * reach) ** 2))
     need = hip[..., 2] - (tg.ankles[..., 2] + rise)  # (F, ..., 2)
     move = tg.ankles[..., 2] - ankle[..., 2]
     moves = (smooth_max(move[..., 0], move[..., 1], PREFER_HIGH_SOFTNESS) if ch.variant.uneven
-             else np.mean(move, axis=-1))
+             else np.add.reduce(move, axis=-1) / 2)  # (np.mean's sum and division)
+    steps = time_steps(times, times.shape[0], state.last_time)  # (the three filters')
     prefer, dz_filter = lowpass(-PREFER * moves, times, state.dz_filter, state.last_time,
-                                DZ_TIME)
+                                DZ_TIME, steps=steps)
     legs = ramp_max(need[..., 0], need[..., 1], DZ_SOFTNESS)
     if DZ_AHEAD > 0.0 and not ch.variant.uneven:
         # (the legs' coming need as it was a cycle before: on a height field the next step
@@ -995,14 +1039,14 @@ def _pelvis(ch: Chunk, tg: Targets
         ahead, table, last = lookahead(legs, prefer, ch.pred.cycle.phase[..., 0], times,
                                        state.need_table, state.need_last, state.last_time,
                                        DZ_AHEAD_TIME, DZ_AHEAD_SOFTNESS, DZ_PREFER_SOFTNESS,
-                                       DZ_AHEAD)
+                                       DZ_AHEAD, steps=steps)
         soft = -ahead
     else:
         soft = ramp_max(legs, prefer, DZ_PREFER_SOFTNESS)
         table, last = state.need_table, state.need_last
     dz = -saturate(soft, DZ_LIMIT * LEG_FRACTION * ch.pred.heights)
     dz, dz_rise = lowpass(dz, times, state.dz_rise, state.last_time, DZ_RISE_TIME,
-                          below=DZ_RISE_SOFTNESS)
+                          below=DZ_RISE_SOFTNESS, steps=steps)
     return dz, dz_filter, dz_rise, table, last
 
 
@@ -1014,10 +1058,10 @@ def _swing_lift(ch: Chunk, tg: Targets, rel: Release, dz: FloatArray
     frame in the swing, fading. Moves the targets; returns the swing's lift and the lift
     carried into the contact."""
     contact, phase = ch.contact, ch.pred.cycle.phase
-    whole = np.clip(np.mod(phase - rel.phase, 1.0) / np.maximum(LAND_PHASE - rel.phase,
+    whole = clip(np.mod(phase - rel.phase, 1.0) / np.maximum(LAND_PHASE - rel.phase,
                                                                  MIN_SWING_LEFT), 0.0, 1.0)
     follow = np.where(contact | (rel.phase < 0.0), 0.0,
-                      smootherstep(np.clip(whole / FOLLOW_SPAN, 0.0, 1.0)))
+                      smootherstep(clip(whole / FOLLOW_SPAN, 0.0, 1.0)))
     swing_lift = follow * dz[..., None]
     if ch.variant.uneven:
         # (less what the clearance already lifted it by: a foot lifted over a bump does not
@@ -1025,13 +1069,14 @@ def _swing_lift(ch: Chunk, tg: Targets, rel: Release, dz: FloatArray
         swing_lift = swing_lift - tg.raised
     k_swing = last_index(~contact, -1)
     landed_lift = np.where(k_swing >= 0,
-                           np.take_along_axis(swing_lift, np.maximum(k_swing, 0), axis=0),
+                           swing_lift if swing_lift.shape[0] == 1  # (a step: index 0)
+                           else np.take_along_axis(swing_lift, np.maximum(k_swing, 0), axis=0),
                            ch.state.swing_lift[None])
     ease = np.zeros(contact.shape) if ch.variant.phases else 1.0 - ch.landed
     pts, ground = tg.points, tg.ground
     pts[..., 2] += np.where(contact, np.maximum(landed_lift, 0.0) * ease, swing_lift)[..., None]
     # (lowered with the pelvis, a swinging foot still clears the floor)
-    pts[..., 2] += np.where(tg.free, _clearance(pts, ground, tg.clear), 0.0)[..., None]
+    pts[..., 2] += _swing_clearance(tg.free, pts, ground, tg.clear)[..., None]
     pts[..., 2] = ground + softplus(pts[..., 2] - ground, _floor_softness(contact))
     return swing_lift, landed_lift
 
@@ -1067,7 +1112,7 @@ def plan(ch: Chunk) -> Plan:
     dz, dz_filter, dz_rise, need_table, need_last = _pelvis(ch, tg)
     swing_lift, landed_lift = _swing_lift(ch, tg, rel, dz)
     c, phase = ch.contact, ch.pred.cycle.phase
-    state = replace(ch.state, swing_lift=np.where(c[-1], landed_lift[-1], swing_lift[-1]),
+    state = evolve(ch.state, swing_lift=np.where(c[-1], landed_lift[-1], swing_lift[-1]),
                     dz_filter=dz_filter, dz_rise=dz_rise, need_table=need_table,
                     need_last=need_last,
                     last_time=np.asarray(ch.pred.time[-1], dtype=float), swung=pv.swung[-1],

@@ -4,6 +4,8 @@ the targets vary continuously (C1 or better) in time.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from freewalk.checks import FloatArray
@@ -11,6 +13,20 @@ from freewalk.checks import FloatArray
 LOWPASS_MAX_STEP = 0.1
 """Longest time step a low-pass filter integrates at once, seconds (a stalled stepper does
 not make the filtered value jump)."""
+
+
+_CLIP: np.ufunc = np.core.umath.clip  # type: ignore[attr-defined]  # (not in the stubs)
+
+
+def clip(x: FloatArray, lo: FloatArray | float, hi: FloatArray | float) -> FloatArray:
+    """``np.clip(x, lo, hi)``: the same ufunc, without ``np.clip``'s Python (a step of one
+    walker clips a dozen arrays of two feet)."""
+    return np.asarray(_CLIP(x, lo, hi))
+
+
+def length(v: FloatArray) -> FloatArray:
+    """``np.linalg.norm(v, axis=-1)``: the same products and sum, without its Python."""
+    return np.asarray(np.sqrt(np.add.reduce(v * v, axis=-1)))
 
 
 def softplus(x: FloatArray, width: float | FloatArray) -> FloatArray:
@@ -24,7 +40,7 @@ def smooth_ramp(x: FloatArray, width: float | FloatArray) -> FloatArray:
     it has no tail: a value well below 0 gives 0 exactly, so the rounding can be as wide as
     the motion through it needs."""
     w = np.asarray(width, dtype=np.float64)
-    u = np.clip((np.asarray(x) / w + 1.0) * 0.5, 0.0, 1.0)
+    u = clip((np.asarray(x) / w + 1.0) * 0.5, 0.0, 1.0)
     inside = 2.0 * w * u ** 4 * (2.5 + u * (u - 3.0))
     return np.asarray(np.where(x >= w, x, inside))
 
@@ -75,36 +91,58 @@ def hermite_basis(u: FloatArray) -> tuple[FloatArray, FloatArray]:
 
 
 def lowpass(x: FloatArray, times: FloatArray, carried: FloatArray, last_time: FloatArray,
-             tau: float, below: float | None = None) -> tuple[FloatArray, FloatArray]:
+             tau: float, below: float | None = None, *, steps: FloatArray | None = None
+             ) -> tuple[FloatArray, FloatArray]:
     """x (F, ...) through a critically damped second-order low-pass filter of time constant
     ``tau`` over the frames, from the carried (value, rate) (..., 2) at ``last_time`` (NaN:
     start at rest on the first value). With ``below`` (a softness) the filter's value never
     exceeds x (a smooth minimum of the two, rounded over ``below``, fed back): x falling is
     followed at once, x rising with the filter's lag. Each step integrates the filter exactly
     for the input held over it, at most LOWPASS_MAX_STEP long. Returns the filtered values
-    and the new carry. (The recursion over the frames is compiled:
+    and the new carry. ``steps``: the frames' :func:`time_steps`, when the caller has them.
+    (The recursion over the frames is compiled:
     :func:`freewalk.walking.smooth_kernel.lowpass_rows`.)"""
     if below is not None and tau <= 0.0:
         return x, carried
-    from freewalk.walking import smooth_kernel  # numba loads on first use
+    import freewalk.walking.smooth_kernel as smooth_kernel  # numba loads on first use
 
     w = 1.0 / tau
     xs = np.asarray(x, dtype=np.float64)
     frames, batch = xs.shape[0], xs.shape[1:]
     rows = np.ascontiguousarray(xs.reshape(frames, -1))
-    first = rows[0] if frames else np.zeros(rows.shape[1])
-    c = np.broadcast_to(np.asarray(carried, dtype=np.float64), (*batch, 2)).reshape(-1, 2)
-    carry = np.stack([np.where(np.isfinite(c[:, 0]), c[:, 0], first),
-                      np.where(np.isfinite(c[:, 1]), c[:, 1], 0.0)], axis=-1)
-    t = np.asarray(times, dtype=np.float64).reshape(frames, -1)[:, 0]
-    t_last = float(np.asarray(last_time).reshape(-1)[0])
-    start = t_last if np.isfinite(t_last) or not frames else float(t[0])
-    dt = np.minimum(np.maximum(np.diff(t, prepend=start), 0.0), LOWPASS_MAX_STEP)
+    # (a copy: the kernel writes the new carry into it, from NaN at rest on the first input)
+    carry = _rows_of(carried, (*batch, 2), copy=True).reshape(-1, 2)
+    dt = time_steps(times, frames, last_time) if steps is None else steps
     decay = np.exp(-w * dt)
     out = np.empty_like(rows)
     smooth_kernel.lowpass_rows(rows, dt, decay, w, 0.0 if below is None else float(below),
                                below is not None, carry, out)
     return out.reshape(xs.shape), carry.reshape(*batch, 2)
+
+
+def _rows_of(x: FloatArray, shape: tuple[int, ...], copy: bool = False) -> FloatArray:
+    """``x`` broadcast to ``shape``, float64 and C-contiguous (a copy with ``copy``): ``x``
+    itself, or the copy by assignment, when it has that shape, without NumPy's broadcast."""
+    a = np.asarray(x, dtype=np.float64)
+    if a.shape != shape:
+        return np.array(np.broadcast_to(a, shape))
+    if copy or not a.flags.c_contiguous:
+        return a.copy()
+    return a
+
+
+def time_steps(times: FloatArray, frames: int, last_time: FloatArray) -> FloatArray:
+    """The frames' time steps (F,) from ``last_time`` (NaN: the first frame's step is 0),
+    clipped to [0, LOWPASS_MAX_STEP] (``times`` (F, ...) alike across the batch)."""
+    t = np.asarray(times, dtype=np.float64).reshape(frames, -1)[:, 0]
+    t_last = float(np.asarray(last_time).reshape(-1)[0])
+    start = t_last if math.isfinite(t_last) or not frames else float(t[0])
+    dt = np.empty(frames)
+    if frames:
+        dt[0] = t[0] - start
+        np.subtract(t[1:], t[:-1], out=dt[1:])
+    np.maximum(dt, 0.0, out=dt)
+    return np.minimum(dt, LOWPASS_MAX_STEP, out=dt)
 
 
 LOOKAHEAD_BINS = 100
@@ -113,8 +151,8 @@ LOOKAHEAD_BINS = 100
 
 def lookahead(need: FloatArray, prefer: FloatArray, phase: FloatArray, times: FloatArray,
               table: FloatArray, last: FloatArray, last_time: FloatArray, tau: float,
-              below: float, prefer_width: float, horizon: float
-              ) -> tuple[FloatArray, FloatArray, FloatArray]:
+              below: float, prefer_width: float, horizon: float, *,
+              steps: FloatArray | None = None) -> tuple[FloatArray, FloatArray, FloatArray]:
     """The pelvis's planned drop (F, ...) read ahead of the frames, causally: the legs' need
     ``need`` (F, ...) of the coming ``horizon`` seconds as it was at the same t% (``phase``,
     (F, ...)) of the cycle before (a table (..., LOOKAHEAD_BINS) carried with ``last``
@@ -123,26 +161,21 @@ def lookahead(need: FloatArray, prefer: FloatArray, phase: FloatArray, times: Fl
     :func:`lowpass` with ``below`` (time constant ``tau``): never above the frame's own
     negated join, and lowered ahead of a coming need as a filter that follows falls at once
     would have been, coming back from it. Returns it with the new table and ``last``. (The
-    recursion is compiled: :func:`freewalk.walking.smooth_kernel.lookahead_rows`.)"""
-    from freewalk.walking import smooth_kernel  # numba loads on first use
+    recursion is compiled: :func:`freewalk.walking.smooth_kernel.lookahead_rows`; ``steps``
+    as :func:`lowpass` takes them.)"""
+    import freewalk.walking.smooth_kernel as smooth_kernel  # numba loads on first use
 
     ns = np.asarray(need, dtype=np.float64)
     frames, batch = ns.shape[0], ns.shape[1:]
     rows = np.ascontiguousarray(ns.reshape(frames, -1))
-    pref = np.ascontiguousarray(np.broadcast_to(np.asarray(prefer, dtype=np.float64),
-                                                ns.shape).reshape(frames, -1))
-    ph = np.ascontiguousarray(np.broadcast_to(np.asarray(phase, dtype=np.float64),
-                                              ns.shape).reshape(frames, -1))
-    tab = np.array(np.broadcast_to(np.asarray(table, dtype=np.float64),
-                                   (*batch, LOOKAHEAD_BINS)).reshape(-1, LOOKAHEAD_BINS))
-    lst = np.array(np.broadcast_to(np.asarray(last, dtype=np.float64), (*batch, 2))
-                   .reshape(-1, 2))
-    t = np.asarray(times, dtype=np.float64).reshape(frames, -1)[:, 0]
-    t_last = float(np.asarray(last_time).reshape(-1)[0])
-    start = t_last if np.isfinite(t_last) or not frames else float(t[0])
-    dt = np.minimum(np.maximum(np.diff(t, prepend=start), 0.0), LOWPASS_MAX_STEP)
+    pref = _rows_of(prefer, ns.shape).reshape(frames, -1)
+    ph = _rows_of(phase, ns.shape).reshape(frames, -1)
+    # (the table and the last frame are updated in place: copies, never the carried arrays)
+    tab = _rows_of(table, (*batch, LOOKAHEAD_BINS), copy=True).reshape(-1, LOOKAHEAD_BINS)
+    lst = _rows_of(last, (*batch, 2), copy=True).reshape(-1, 2)
+    dt = time_steps(times, frames, last_time) if steps is None else steps
     out = np.empty_like(rows)
-    smooth_kernel.lookahead_rows(rows, pref, ph, np.ascontiguousarray(dt), 1.0 / tau,
+    smooth_kernel.lookahead_rows(rows, pref, ph, dt, 1.0 / tau,
                                  float(below), float(prefer_width), float(horizon), tab, lst,
                                  out)
     return (out.reshape(ns.shape), tab.reshape(*batch, LOOKAHEAD_BINS),
