@@ -805,8 +805,11 @@ def run() -> None:
     leaves their collector alone."""
     import gc
 
+    from freewalk.compiled import skip_blas_probe
+
     global _OWN_PROCESS
     _OWN_PROCESS = True
+    skip_blas_probe()  # numba's start without scipy.linalg (0.12 s)
     gc.disable()
     code = main()
     gc.freeze()

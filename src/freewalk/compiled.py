@@ -118,7 +118,13 @@ def _in_blas_probe() -> bool:
     return False
 
 
-if "numba.np.arraymath" not in sys.modules and not any(
-        isinstance(f, _NoBlasProbe) for f in sys.meta_path):
-    sys.meta_path.insert(0, _NoBlasProbe())
+def skip_blas_probe() -> None:
+    """Install :class:`_NoBlasProbe` (once; nothing if numba's implementations are loaded
+    already). Only the command line's own process does (:func:`freewalk.cli.run`): a
+    library does not change how a third party's imports go in its caller's process."""
+    if "numba.np.arraymath" not in sys.modules and not any(
+            isinstance(f, _NoBlasProbe) for f in sys.meta_path):
+        sys.meta_path.insert(0, _NoBlasProbe())
+
+
 drop_stale_caches()
