@@ -489,7 +489,8 @@ def test_continuous_angles_kernel_is_numpys_formulas_bit_for_bit(
     parts = []
     for a, b in zip(bounds[:-1], bounds[1:], strict=True):
         out = np.empty((b - a, joints, 3))
-        continue_angles(np.ascontiguousarray(ang[a:b]), a > 0, *state, out)
+        continue_angles(np.ascontiguousarray(ang[a:b]), a > 0, state[0], state[1], state[2],
+                        state[3], out)
         parts.append(out)
     assert _same_bits(np.concatenate(parts), want)
 
