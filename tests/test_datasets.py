@@ -196,8 +196,9 @@ def test_worker_killed_mid_run_loses_no_clip(tmp_path: Path) -> None:
     assert all(rows[i] == list(range(6000)) for i in range(clips))
     last = ds.metadata.iloc[clips - 1].to_dict()
     # (the clip computed again by another worker after the kill: equal to rounding, 1e-12 m;
-    # once in a loaded full run it differed from the local one by 7e-15 m, in the last bits,
-    # a cause not yet found: see the closing note of session 6)
+    # once in a loaded full run it differed from the local one by 7e-15 m, in the last bits:
+    # NumPy's arctan2 on strided inputs, whose path depended on the heap, found in session 10
+    # and guarded by tests/test_steady_math.py; the tolerance stays for a path not yet seen)
     np.testing.assert_allclose(ds.clip(clips - 1).positions,
                                _local(last, duration, fps).positions, rtol=0, atol=1e-12)
 

@@ -76,6 +76,7 @@ from freewalk.io.rigs import (
     rigged,
     translation,
 )
+from freewalk.model import steady_math
 from freewalk.model.rotations import axis_rotation
 
 if TYPE_CHECKING:
@@ -137,17 +138,17 @@ def _euler(r: FloatArray, order: str, third: FloatArray | None = None
     """:func:`euler_angles` of ``r`` and where it is gimbal locked (|cos b| <
     :data:`LOCK_COS`)."""
     i, j, k, e = _order_axes(order)
-    cos_b = np.hypot(r[..., i, i], r[..., i, j])
+    cos_b = steady_math.hypot(r[..., i, i], r[..., i, j])
     b = np.arctan2(e * r[..., i, k], cos_b)
-    a = np.arctan2(-e * r[..., j, k], r[..., k, k])
-    c = np.arctan2(-e * r[..., i, j], r[..., i, i])
+    a = steady_math.arctan2(-e * r[..., j, k], r[..., k, k])
+    c = steady_math.arctan2(-e * r[..., i, j], r[..., i, i])
     lock: BoolArray = cos_b < LOCK_COS
     if np.any(lock):
         c_lock = np.zeros(c.shape) if third is None else np.radians(np.asarray(third))
         c = np.where(lock, np.broadcast_to(c_lock, c.shape), c)
         # R @ R_C(c)^T = R_A(a) @ R_B(b): its column B is R_A(a) e_B = cos a e_B + e sin a e_C.
         rest = r @ np.swapaxes(_axis_rotation(k, c), -1, -2)
-        a = np.where(lock, np.arctan2(e * rest[..., k, j], rest[..., j, j]), a)
+        a = np.where(lock, steady_math.arctan2(e * rest[..., k, j], rest[..., j, j]), a)
     out: FloatArray = np.degrees(np.stack([a, b, c], axis=-1))
     return out, lock
 

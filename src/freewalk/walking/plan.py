@@ -459,7 +459,7 @@ class Chunk:
     @cached_property
     def coach_heading(self) -> FloatArray:
         """(F, ..., 2) the heading of each coach foot's long axis, radians."""
-        return np.asarray(np.arctan2(self.st.foot_x[..., 1], self.st.foot_x[..., 0]))
+        return heading_of(self.st.foot_x)
 
     @cached_property
     def lateral(self) -> FloatArray:

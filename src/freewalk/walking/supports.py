@@ -26,6 +26,7 @@ import numpy as np
 
 from freewalk.checks import BoolArray, FloatArray, IntArray
 from freewalk.frozen import evolve
+from freewalk.model import steady_math
 from freewalk.model.floor import Floor, LevelFloor
 from freewalk.model.rows import as_rows
 from freewalk.model.skeleton import FOOT_LENGTH, JOINT_INDEX
@@ -149,7 +150,8 @@ class SupportState:
         return replace(self, **changes)
 
 def heading_of(foot_x: FloatArray) -> FloatArray:
-    return np.asarray(np.arctan2(foot_x[..., 1], foot_x[..., 0]))
+    """The heading (...) of feet whose long axes are ``foot_x`` (..., 3), radians."""
+    return steady_math.arctan2(foot_x[..., 1], foot_x[..., 0])
 
 
 def anchor_layout(first: IntArray, point: FloatArray, heading: FloatArray, height: FloatArray,
