@@ -83,9 +83,9 @@ def correct(pred: Prediction, state: SupportState, constraint: int, phases: bool
     first (axis 0) then the batch: the legs that keep the supports on the floor, with the
     coach as the secondary task (delta q = J+ e + (I - J+ J) z)."""
     sup = analyse(LEG_GEOMETRY, pred, state, constraint, phases)
-    if constraint == 0:
+    if constraint == 0:  # the legs are the coach's: q is the prediction's own array, not a copy
         batch = pred.root.shape[:-1]
-        return Correction(q=pred.q_coach.copy(), dz=np.zeros(batch), contact=sup.contact,
+        return Correction(q=pred.q_coach, dz=np.zeros(batch), contact=sup.contact,
                           support=sup.support, residual=np.zeros(batch),
                           state=evolve(sup.carried, last_q=pred.q_coach[-1]))
     variant = _variant(constraint, phases)
