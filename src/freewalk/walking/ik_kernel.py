@@ -55,6 +55,16 @@ N_Q = 7
 """DOFs per leg."""
 SIGN = (1.0, -1.0)
 """+1 left, -1 right (the sign of the lateral DOFs' axes)."""
+TOE = 5
+"""The toe joint's DOF: it moves only the extremity and turns only the toe segment."""
+DENSE = (0, 1, 2, 3, 4, 6)
+"""The DOFs whose Jacobian column has no zero by construction (all but the toe and dz)."""
+N_DENSE = len(DENSE)
+TOE_ROWS = (9, 10, 11, 15, 17)
+"""The task rows the toe joint moves (:func:`jacobian_row`): the extremity's coordinates
+and height and the yaw task (its axis blends towards the toe segment's)."""
+DZ_ROWS = (2, 5, 8, 11, 12, 13, 14, 15)
+"""The task rows the pelvis offset dz moves: the sites' heights, as points and as heights."""
 Scratch = tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray,
                 FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray,
                 FloatArray, FloatArray]
@@ -224,20 +234,21 @@ def jacobian_row(sites: FloatArray, frames: FloatArray, axes: FloatArray, pivots
 
 
 @_jit
-def _eliminate(m: FloatArray, n: int) -> None:
-    """Gauss-Jordan elimination without pivoting of the first ``n`` rows of ``m``, [A | B]
-    with A (n, n) symmetric positive definite (the damping makes it so): leaves A^-1 B in
-    the columns after A."""
-    width = m.shape[1]
-    for k in range(n):
+def _eliminate(m: FloatArray) -> None:
+    """Gauss-Jordan elimination without pivoting of one leg's system ``m`` (8, 9), its first
+    7 rows [A | B] with A (7, 7) symmetric positive definite (the damping makes it so): leaves
+    A^-1 B in its columns 7 and 8. Its sizes are constants, so the compiler can unroll it."""
+    for k in range(N_Q):
         inv = m[k, k]
-        for j in range(k + 1, width):
+        for j in range(k + 1, N_Q + 2):
             m[k, j] = m[k, j] / inv
-        for i in range(n):
-            if i == k:
-                continue
+        for i in range(k):
             f = m[i, k]
-            for j in range(k + 1, width):
+            for j in range(k + 1, N_Q + 2):
+                m[i, j] -= f * m[k, j]
+        for i in range(k + 1, N_Q):
+            f = m[i, k]
+            for j in range(k + 1, N_Q + 2):
                 m[i, j] -= f * m[k, j]
 
 
@@ -266,6 +277,42 @@ def _residual(err: FloatArray, w: FloatArray) -> float:
 
 
 @_jit
+def _sparse_column(jac: FloatArray, w: FloatArray, err: FloatArray, col: int,
+                   nonzero: tuple[int, ...], m: FloatArray) -> None:
+    """Column ``col`` of one leg's normal equations ``m`` (8, 9) in its dense rows and its
+    own row (:func:`_leg_system`), J's column ``col`` nonzero only in the task rows
+    ``nonzero``: the same sums, in the same order, without the zeros."""
+    d0 = d1 = d2 = d3 = d4 = d6 = 0.0  # the dense rows' entries, m[i, col]
+    a0 = a1 = a2 = a3 = a4 = a5 = a6 = a7 = a8 = 0.0  # its own row, m[col, :]
+    for r in nonzero:
+        wr = w[r]
+        if wr == 0.0:
+            continue
+        jc = jac[r, col]
+        j0, j1, j2, j3, j4, j5, j6, j7 = (jac[r, 0], jac[r, 1], jac[r, 2], jac[r, 3],
+                                          jac[r, 4], jac[r, 5], jac[r, 6], jac[r, 7])
+        d0 += j0 * wr * jc
+        d1 += j1 * wr * jc
+        d2 += j2 * wr * jc
+        d3 += j3 * wr * jc
+        d4 += j4 * wr * jc
+        d6 += j6 * wr * jc
+        wc = jc * wr
+        a0 += wc * j0
+        a1 += wc * j1
+        a2 += wc * j2
+        a3 += wc * j3
+        a4 += wc * j4
+        a5 += wc * j5
+        a6 += wc * j6
+        a7 += wc * j7
+        a8 += wc * err[r]
+    m[0, col], m[1, col], m[2, col], m[3, col], m[4, col], m[6, col] = d0, d1, d2, d3, d4, d6
+    m[col, 0], m[col, 1], m[col, 2], m[col, 3], m[col, 4] = a0, a1, a2, a3, a4
+    m[col, 5], m[col, 6], m[col, 7], m[col, 8] = a5, a6, a7, a8
+
+
+@_jit
 def _leg_system(jac: FloatArray, w: FloatArray, err: FloatArray, q_coach: FloatArray,
                 q: FloatArray, stiffness: FloatArray, lam2: float, scale: float,
                 attraction: float, m: FloatArray, rows: FloatArray, w_rows: FloatArray
@@ -275,21 +322,29 @@ def _leg_system(jac: FloatArray, w: FloatArray, err: FloatArray, q_coach: FloatA
     and b_q = J_q^T W e + L z (z = attraction (q_coach - q), L the damping lambda^2 times each
     DOF's stiffness and ``scale``); its last row [c^T | J_dz^T W J_dz | J_dz^T W e].
     ``jac`` (19, 8), ``w`` and ``err`` (19) are the leg's task rows; ``rows`` (19, 9) and
-    ``w_rows`` (19, 8) are scratch."""
-    live = 0  # the rows with a weight (the others add nothing), packed: [J | e] and W J
+    ``w_rows`` (19, 8) are scratch.
+
+    Each entry is the sum over the rows with a weight, in row order, of (J_ri w_r) J_rj (or
+    e_r). J's zeros are not added (:data:`TOE_ROWS`, :data:`DZ_ROWS`): the products they
+    would add are zeros, which leave a sum that starts at +0 unchanged (finite J and W; a
+    NaN or infinite weight or error spoils the whole solve either way)."""
+    live = 0  # the rows with a weight, packed: their dense columns [J_d | e] and W J_d
     for r in range(N_ROWS):
-        if w[r] != 0.0:
-            for i in range(N_Q + 1):
-                rows[live, i] = jac[r, i]
-                w_rows[live, i] = jac[r, i] * w[r]
-            rows[live, N_Q + 1] = err[r]
+        wr = w[r]
+        if wr != 0.0:
+            j0, j1, j2, j3, j4, j6 = jac[r, 0], jac[r, 1], jac[r, 2], jac[r, 3], jac[r, 4], jac[
+                r, 6]
+            rows[live, 0], rows[live, 1], rows[live, 2] = j0, j1, j2
+            rows[live, 3], rows[live, 4], rows[live, 5], rows[live, 6] = j3, j4, j6, err[r]
+            w_rows[live, 0], w_rows[live, 1], w_rows[live, 2] = j0 * wr, j1 * wr, j2 * wr
+            w_rows[live, 3], w_rows[live, 4], w_rows[live, 5] = j3 * wr, j4 * wr, j6 * wr
             live += 1
-    # each row of m as nine independent sums held in registers (no store inside the loop
-    # that could alias its inputs, so the sums pipeline)
-    for i in range(N_Q + 1):
-        a0 = a1 = a2 = a3 = a4 = a5 = a6 = a7 = a8 = 0.0
+    # the dense block, each row of it as seven independent sums held in registers (no store
+    # inside the loop that could alias its inputs, so the sums pipeline)
+    for d in range(N_DENSE):
+        a0 = a1 = a2 = a3 = a4 = a5 = a6 = 0.0
         for k in range(live):
-            wk = w_rows[k, i]
+            wk = w_rows[k, d]
             a0 += wk * rows[k, 0]
             a1 += wk * rows[k, 1]
             a2 += wk * rows[k, 2]
@@ -297,10 +352,13 @@ def _leg_system(jac: FloatArray, w: FloatArray, err: FloatArray, q_coach: FloatA
             a4 += wk * rows[k, 4]
             a5 += wk * rows[k, 5]
             a6 += wk * rows[k, 6]
-            a7 += wk * rows[k, 7]
-            a8 += wk * rows[k, 8]
+        i = d if d < TOE else d + 1
         m[i, 0], m[i, 1], m[i, 2], m[i, 3], m[i, 4] = a0, a1, a2, a3, a4
-        m[i, 5], m[i, 6], m[i, 7], m[i, 8] = a5, a6, a7, a8
+        m[i, 6], m[i, N_Q + 1] = a5, a6
+    # the sparse columns of J, the toe joint's and dz's: the dense rows' entries there, and
+    # their own rows of m
+    _sparse_column(jac, w, err, TOE, TOE_ROWS, m)
+    _sparse_column(jac, w, err, N_Q, DZ_ROWS, m)
     for i in range(N_Q):
         reg = stiffness[i] * lam2 * scale
         m[i, i] += reg
@@ -324,7 +382,7 @@ def _schur(m: FloatArray, lam2_dz: float, z_z: float, c: FloatArray) -> float:
     for s in range(2):
         for i in range(N_Q):
             c[i] = m[s, i, N_Q]
-        _eliminate(m[s], N_Q)
+        _eliminate(m[s])
         for i in range(N_Q):
             c_b += c[i] * m[s, i, N_Q + 1]
             c_c += c[i] * m[s, i, N_Q]
