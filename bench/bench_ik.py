@@ -12,7 +12,10 @@ Prints:
 * the corrected / uncorrected clip cost (walk_clip with constraint 3 over constraint 0, VR
   1.4, 60 fps, 8 s and 60 s, best of 5 after a warm-up call; issue 10's target <= 1.5), with
   the kernel and, side by side, with the NumPy solve and forward kinematics put back;
-* a stepped Walker(vr=1.4)'s step time, constraint 3 and 0, both ways.
+* a stepped Walker(vr=1.4)'s step time, constraint 3 and 0, both ways;
+* the crowd's solve alone: the arguments of one ``solve_frames_rows`` call captured in a step
+  of ``Crowd(10_000, constraint=3)`` (2,000 with ``--quick``), then that call run again on
+  one thread, best of 15 of CPU time.
 
 ``--quick`` skips the 10,000-row batch and the 60 s clip.
 """
@@ -31,9 +34,10 @@ from pathlib import Path
 import numpy as np
 
 from freewalk.model.rotations import axis_rotation
+from freewalk.threads import get_threads, set_threads
 from freewalk.walking.clip import walk_clip
 from freewalk.walking.correct import LEG_GEOMETRY
-from freewalk.walking.crowd import Walker
+from freewalk.walking.crowd import Crowd, Walker
 from freewalk.walking.ik import LegGeometry, Tasks, solve
 from freewalk.walking.schedule import parse_schedule
 
@@ -166,6 +170,40 @@ def clips_and_walker(quick: bool) -> None:
                   f"{1e3 * off:6.2f} ms")
 
 
+def crowd_solve(quick: bool) -> None:
+    from freewalk.walking import ik_kernel
+
+    n = 2_000 if quick else 10_000
+    captured: list[tuple[object, ...]] = []
+    original = ik_kernel.solve_frames_rows
+
+    def capture(*args: object) -> None:
+        captured.append(tuple(a.copy() if isinstance(a, np.ndarray) else a for a in args))
+        original(*args)  # type: ignore[arg-type]
+
+    crowd = Crowd(n, constraint=3)
+    crowd.step(1 / 60)
+    ik_kernel.solve_frames_rows = capture  # type: ignore[assignment]
+    try:
+        for _ in range(3):
+            crowd.step(1 / 60)
+    finally:
+        ik_kernel.solve_frames_rows = original  # type: ignore[assignment]
+    args = captured[-1]
+    best = np.inf
+    before = get_threads()
+    set_threads(1)
+    try:
+        for _ in range(15):
+            start = time.process_time()
+            original(*args)  # type: ignore[arg-type]
+            best = min(best, time.process_time() - start)
+    finally:
+        set_threads(before)
+    print(f"crowd solve alone, n = {n:,}, constraint 3, one thread: {1e3 * best:7.2f} ms "
+          f"({1e6 * best / n:5.2f} us a walker)")
+
+
 @contextmanager
 def _nothing() -> Iterator[None]:
     yield
@@ -176,3 +214,4 @@ if __name__ == "__main__":
     cold_start()
     solve_rows(quick)
     clips_and_walker(quick)
+    crowd_solve(quick)
