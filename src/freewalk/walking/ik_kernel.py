@@ -237,19 +237,32 @@ def jacobian_row(sites: FloatArray, frames: FloatArray, axes: FloatArray, pivots
 def _eliminate(m: FloatArray) -> None:
     """Gauss-Jordan elimination without pivoting of one leg's system ``m`` (8, 9), its first
     7 rows [A | B] with A (7, 7) symmetric positive definite (the damping makes it so): leaves
-    A^-1 B in its columns 7 and 8. Its sizes are constants, so the compiler can unroll it."""
+    A^-1 B in its columns 7 and 8. Step k divides each entry j > k of the pivot row by the
+    pivot and subtracts it, times each other row's factor (its column k, read before the
+    step and unchanged by it), from that row: column by column, with the seven factors held
+    in registers and the sizes constants, but per entry the same operations in the same
+    order as row by row."""
     for k in range(N_Q):
         inv = m[k, k]
+        f0, f1, f2, f3, f4, f5, f6 = m[0, k], m[1, k], m[2, k], m[3, k], m[4, k], m[5, k], m[6, k]
         for j in range(k + 1, N_Q + 2):
-            m[k, j] = m[k, j] / inv
-        for i in range(k):
-            f = m[i, k]
-            for j in range(k + 1, N_Q + 2):
-                m[i, j] -= f * m[k, j]
-        for i in range(k + 1, N_Q):
-            f = m[i, k]
-            for j in range(k + 1, N_Q + 2):
-                m[i, j] -= f * m[k, j]
+            pj = m[k, j] / inv
+            m[k, j] = pj
+            # every row but k (the pivot's own row is done)
+            if k != 0:
+                m[0, j] -= f0 * pj
+            if k != 1:
+                m[1, j] -= f1 * pj
+            if k != 2:
+                m[2, j] -= f2 * pj
+            if k != 3:
+                m[3, j] -= f3 * pj
+            if k != 4:
+                m[4, j] -= f4 * pj
+            if k != 5:
+                m[5, j] -= f5 * pj
+            if k != 6:
+                m[6, j] -= f6 * pj
 
 
 @_jit
