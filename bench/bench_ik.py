@@ -188,7 +188,7 @@ def crowd_solve(quick: bool) -> None:
         for _ in range(3):
             crowd.step(1 / 60)
     finally:
-        ik_kernel.solve_frames_rows = original  # type: ignore[assignment]
+        ik_kernel.solve_frames_rows = original
     args = captured[-1]
     best = np.inf
     before = get_threads()

@@ -9,6 +9,8 @@ whatever the frame rate.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -43,7 +45,7 @@ def test_the_step_response_is_the_closed_form(fps: float) -> None:
     # (the filter's own character: no overshoot, and 1 - 2 e^-1 of the way after tau)
     assert np.all(np.diff(y) > 0.0) and np.all(y < 0.7)
     k = int(round(TAU * fps)) - 1
-    assert y[k] == pytest.approx(0.7 * (1.0 - 2.0 / np.e), abs=1e-12)
+    assert y[k] == pytest.approx(0.7 * (1.0 - 2.0 / math.e), abs=1e-12)
 
 
 def test_uneven_steps_and_a_stall_are_integrated_exactly() -> None:
