@@ -103,6 +103,9 @@ def run(serial: Callable[..., Any], parallel: Callable[..., Any], rows: int,
     Python thread is in a parallel kernel; else ``serial(*args)``. (The count is an argument,
     not read inside the kernel, because numba cannot cache a kernel that calls
     ``numba.get_num_threads``.)"""
+    if rows < threshold and _count is not None:  # (a small batch: serial at once)
+        serial(*args)
+        return
     count = get_threads()  # (first call: a bad FREEWALK_THREADS is reported here)
     if rows < threshold or count == 1 or not _parallel_busy.acquire(blocking=False):
         serial(*args)

@@ -32,7 +32,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from freewalk.checks import FloatArray, IntArray
-from freewalk.model.rows import as_rows, broadcast_shape, shape_of
+from freewalk.model.rows import as_rows, broadcast_shape, contiguous, shape_of
 from freewalk.model.skeleton import Skeleton
 from freewalk.model.trajectories import (
     ControlTable,
@@ -168,8 +168,8 @@ def set_legs(rot: FloatArray, q: FloatArray) -> None:
     joints = rot.shape[-3]
     flat = rot.reshape(-1, joints, 3, 3) if rot.flags.c_contiguous else np.ascontiguousarray(
         rot).reshape(-1, joints, 3, 3)
-    angles = np.ascontiguousarray(np.broadcast_to(np.asarray(q, dtype=np.float64),
-                                                  (*batch, 2, 7))).reshape(-1, 2, 7)
+    # (q itself where it has the batch's shape already: a corrected step's legs)
+    angles = contiguous(np.asarray(q, dtype=np.float64), (*batch, 2, 7)).reshape(-1, 2, 7)
     pose_kernel.leg_rows(angles, flat)
     if not rot.flags.c_contiguous:  # a copy was written: put it back
         rot[...] = flat.reshape(rot.shape)
@@ -219,7 +219,7 @@ _NO_CURVES = (False, np.full((1, 2), np.nan), np.zeros((1, 6)), np.zeros((1, 6, 
 _SKELETON_ROWS: dict[int, tuple[Skeleton, tuple[IntArray, FloatArray, IntArray, FloatArray]]] = {}
 
 
-def _skeleton_rows(skeleton: Skeleton) -> tuple[IntArray, FloatArray, IntArray, FloatArray]:
+def skeleton_rows(skeleton: Skeleton) -> tuple[IntArray, FloatArray, IntArray, FloatArray]:
     """The skeleton as the kernels take it: parents, offsets, the sites' joints and offsets
     (computed once per skeleton)."""
     held = _SKELETON_ROWS.get(id(skeleton))
@@ -357,7 +357,7 @@ def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
     def rows(x: ArrayLike, tail: tuple[int, ...] = ()) -> FloatArray:
         return as_rows(x, shape, tail)
 
-    parents, offsets, site_joint, site_offsets = _skeleton_rows(skeleton)
+    parents, offsets, site_joint, site_offsets = skeleton_rows(skeleton)
     joints = parents.shape[0]
     q, local, world, sites, root, positions = outputs(
         shape, ((2, 7), (joints, 3, 3), (joints, 3, 3), (site_joint.shape[0], 3), (3,),

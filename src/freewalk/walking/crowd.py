@@ -380,14 +380,21 @@ class Crowd:
 
     def moment(self) -> Moment:
         """Where the walkers are in their walk (the prediction's inputs)."""
+        return self._moment(True)
+
+    def _moment(self, clocks: bool) -> Moment:
+        """:meth:`moment`; without ``clocks`` the noise clocks' views are left out (None)
+        where no walker has noise (the prediction reads them only for a noisy
+        personification: 19 views a step saved)."""
         st = self.state
+        views = clock_views(st.noise_clock) if clocks or st.person.noisy else None
         return Moment(time=np.asarray(st.time), t_pct=st.t_pct, d_pers=st.d_pers, gait=st.gait,
-                      person=st.person, noise_clock=clock_views(st.noise_clock),
+                      person=st.person, noise_clock=views,
                       adapt=st.adapt, curves=st.curves)
 
     def _batch_pose(self, iterations: int = ITERATIONS) -> Pose:
         st = self.state
-        pose, st.support = pose_at(self.model, st.options, self.moment(), st.support,
+        pose, st.support = pose_at(self.model, st.options, self._moment(False), st.support,
                                    iterations=iterations)
         return pose
 

@@ -13,9 +13,10 @@ from typing import Any
 
 import numpy as np
 
+from freewalk.checks import FloatArray
 from freewalk.frozen import evolve
 from freewalk.model.floor import LevelFloor
-from freewalk.model.pose import set_legs
+from freewalk.model.pose import set_legs, skeleton_rows
 from freewalk.model.skeleton import JOINT_INDEX, forward_kinematics, placed, site_positions
 from freewalk.walking.correct import correct
 from freewalk.walking.options import WalkOptions
@@ -60,8 +61,7 @@ def pose_at(model: WalkerModel, options: WalkOptions, moment: Moment,
         root = root + own(corr.dz)[..., None] * pred.frame.up
         # only the legs changed: recompute their joints
         assert rel is not None  # (kept with a correction: predict)
-        forward_kinematics(UNIT_SKELETON, local, np.zeros(3), (rel, world, LEG_CHAIN))
-        sites = placed(site_positions(UNIT_SKELETON, rel, world), root, pred.heights)
+        sites = placed(_legs_again(local, rel, world), root, pred.heights)
         positions = placed(rel, root, pred.heights)
     pose = Pose(
         time=np.asarray(moment.time, dtype=np.float64),
@@ -74,6 +74,34 @@ def pose_at(model: WalkerModel, options: WalkOptions, moment: Moment,
         coach=pred.q_coach, progress=pred.arc,
     )
     return pose, corr.state
+
+
+_LEG_CHAIN_ROWS = np.asarray(LEG_CHAIN, dtype=np.int64)
+
+
+def _legs_again(local: FloatArray, rel: FloatArray, world: FloatArray) -> FloatArray:
+    """The legs' joints of ``rel`` and ``world`` recomputed in place from the corrected
+    ``local`` (:func:`~freewalk.model.skeleton.forward_kinematics` with the leg chain as its
+    update) and the support sites (:func:`~freewalk.model.skeleton.site_positions`) of the
+    result, for H = 1 m: the same kernels on the unit skeleton's rows as the pass takes them
+    (:func:`freewalk.model.pose.skeleton_rows`, built once), without those functions'
+    conversions where the pass's arrays are C-contiguous already (every step)."""
+    if not (local.flags.c_contiguous and rel.flags.c_contiguous
+            and world.flags.c_contiguous):
+        forward_kinematics(UNIT_SKELETON, local, np.zeros(3), (rel, world, LEG_CHAIN))
+        return site_positions(UNIT_SKELETON, rel, world)
+    from freewalk.model import fk_kernel  # numba loads on first use
+
+    parents, offsets, site_joint, site_offsets = skeleton_rows(UNIT_SKELETON)
+    joints = parents.shape[0]
+    rows = local.size // (joints * 9)
+    flat_rel, flat_world = rel.reshape(rows, joints, 3), world.reshape(rows, joints, 3, 3)
+    fk_kernel.fk_update_rows(parents, offsets, local.reshape(rows, joints, 3, 3),
+                             _LEG_CHAIN_ROWS, flat_rel, flat_world)
+    sites = np.empty((*rel.shape[:-2], site_joint.shape[0], 3))
+    fk_kernel.site_rows(site_joint, site_offsets, flat_rel, flat_world,
+                        sites.reshape(rows, -1, 3))
+    return sites
 
 
 def _frames_first(pred: Prediction) -> Prediction:

@@ -9,7 +9,7 @@ constraint, a place on the path, the style) live in the state's options.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from functools import cached_property
 
 import numpy as np
@@ -220,6 +220,7 @@ class Pose:
 
     def take(self, index: int) -> Pose:
         """The pose of one walker of the batch."""
+        g = vars(self.gait)
         return evolve(
             self,
             positions=self.positions[index],
@@ -229,13 +230,24 @@ class Pose:
             phase=self.phase[index],
             support=self.support[index],
             double_support=self.double_support[index],
-            gait=self.gait.take(index),
+            # (Gait.take's values, without its dataclass fields() and asarray calls: a
+            # Walker's every step takes one)
+            gait=Gait(*(_row(g[name], index) for name in _GAIT_FIELDS)),
             contact=self.contact[index],
             active_support=self.active_support[index],
-            residual=np.asarray(self.residual)[index],
+            residual=_row(self.residual, index),
             coach=self.coach[index],
-            progress=np.asarray(self.progress)[index],
+            progress=_row(self.progress, index),
         )
+
+
+_GAIT_FIELDS = tuple(f.name for f in fields(Gait))
+"""The gait's fields in the order of its ``__init__``."""
+
+
+def _row(a: ArrayLike, index: int) -> FloatArray:
+    """``np.asarray(a)[index]`` (its own value for an array: no ``asarray`` call)."""
+    return a[index] if type(a) is np.ndarray else np.asarray(a)[index]  # type: ignore[no-any-return]
 
 
 @dataclass(frozen=True)
@@ -251,8 +263,9 @@ class Moment:
     """(...) covered personified distance dP, leg lengths (integral of VP, 4.3)."""
     gait: Gait
     person: Personification
-    noise_clock: dict[str, FloatArray]
-    """Noise clock of each trajectory (..., sides): integral of dt / smoothing."""
+    noise_clock: dict[str, FloatArray] | None
+    """Noise clock of each trajectory (..., sides): integral of dt / smoothing (None: not
+    given, where no walker has noise and only the prediction reads it)."""
     adapt: Adaptation
     """The primary adaptation (LcP ratio, TcP, 4.3)."""
     curves: GaitCurves | None = None
