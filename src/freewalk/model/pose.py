@@ -311,7 +311,8 @@ def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
           turn: ArrayLike, heading: FloatArray, height: ArrayLike, tcp: ArrayLike,
           lane: ArrayLike, private: bool, position: FloatArray, up: FloatArray,
           rise: ArrayLike | None = None, curves: GaitCurves | None = None,
-          together: bool = False, keep_rel: bool = True) -> Posed:
+          together: bool = False, keep_rel: bool = True,
+          adduction: FloatArray | None = None) -> Posed:
     """The prediction's pass (5.1 A-D) in one compiled kernel over the batch
     (:mod:`freewalk.model.fused_kernel`): the trajectories at left-leg time ``t`` (t%), VR
     ``vr`` (the gait's VR shape) and Ds% ``stance`` (:func:`freewalk.model.trajectories.evaluate`),
@@ -339,7 +340,10 @@ def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
     arrays are written once and kept; a crowd's step keeps one allocation each, which the
     C library reuses from step to step). Without ``keep_rel`` the joints' positions relative
     to the root stay in the pass's scratch (``Posed.rel`` is None: where only the placed
-    joints are read, as without correction)."""
+    joints are read, as without correction).
+
+    ``adduction``: :func:`hip_adduction` of ``lcr_width`` and ``sway`` where the caller
+    holds it already (a crowd's step at an unchanged gait); computed here without it."""
     from freewalk.model import fused_kernel  # numba loads on first use
     from freewalk.model.personify import table_rows
 
@@ -369,7 +373,8 @@ def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
     fused_kernel.pass_rows(
         *packed(table), rows(t), rows(vr), rows(stance), *gait, table_rows(a, shape),
         table_rows(b, shape), table_rows(nz, shape), noisy,
-        rows(hip_adduction(skeleton, np.asarray(lcr_width), sway)), rows(foot_angle),
+        rows(hip_adduction(skeleton, np.asarray(lcr_width), sway) if adduction is None
+             else adduction), rows(foot_angle),
         rows(yaw, (2,)), rows(heading, (3, 3)), parents, offsets, site_joint, site_offsets,
         rows(height), skeleton.leg_length, rows(tcp), rows(lane), private,
         rows(position, (3,)), rise is not None, _NO_RISE if rise is None else rows(rise),

@@ -282,7 +282,7 @@ def _swing_clearance(free: BoolArray, pts: FloatArray, ground: FloatArray, clear
                      ) -> FloatArray:
     """:func:`_clearance` of the swinging feet (``free``, (...)), 0 for the others (all 0,
     without computing it, when no foot swings: double support)."""
-    if not free.any():
+    if not np.count_nonzero(free):  # (free.any(), without its Python)
         return np.zeros(free.shape)
     return np.asarray(np.where(free, _clearance(pts, ground, clear), 0.0))
 
@@ -566,8 +566,7 @@ def _pivot(ch: Chunk) -> Pivot:
     # rigid sole rests on other points)
     ground_sites = fl.height(ch.sites)
     ground_anc = ground_sites if _level(fl) else fl.height(anchors)
-    consts = np.array([HEEL_HOLD, LET_GO_PHASE, LET_GO_PHASE_BAND, LET_GO, LET_GO_BAND,
-                       LAND_EASE, SWING_LIFT, LAND_SOFTNESS])
+    consts = _PIVOT_CONSTS
     weights = np.empty((*foot, 3))
     at, above = np.empty((*foot, 3)), np.empty((*foot, 3))
     swung = np.empty(foot, dtype=np.bool_)
@@ -591,6 +590,11 @@ def _pivot(ch: Chunk) -> Pivot:
     return Pivot(weights=weights.reshape(*shape, 3, 1), tilt=tilt, untilted=untilted,
                  at=at.reshape(*shape, 3), held=held.reshape(*shape, 3),
                  swung=swung.reshape(shape))
+
+
+_PIVOT_CONSTS = np.array([HEEL_HOLD, LET_GO_PHASE, LET_GO_PHASE_BAND, LET_GO, LET_GO_BAND,
+                          LAND_EASE, SWING_LIFT, LAND_SOFTNESS])
+"""The pivot's constants as :func:`freewalk.walking.plan_kernel.pivot_rows` takes them."""
 
 
 def _lateral(headings: FloatArray) -> FloatArray:
@@ -672,8 +676,7 @@ def _turn_and_flatten(ch: Chunk, pv: Pivot) -> tuple[FloatArray, FloatArray]:
                - np.arcsin(clip(pv.untilted, -1.0, 1.0)))
     shape = ch.contact.shape
     foot = (shape[0], math.prod(shape[1:-1]), 2)
-    consts = np.array([-FLATTEN, FLATTEN_RATE ** 2, FLATTEN_SOFTNESS, FLATTEN_PELVIS,
-                       FLATTEN_CLAMP, FLATTEN_MAX])
+    consts = _TURN_CONSTS
     rot_s, ank0 = np.empty((*foot, 3)), np.empty((*foot, 3))
     up, beta, bend = np.empty(foot), np.empty(foot), np.empty(foot)
     lat = _rows(lateral, shape, (3,))
@@ -685,10 +688,16 @@ def _turn_and_flatten(ch: Chunk, pv: Pivot) -> tuple[FloatArray, FloatArray]:
     # (saturated at FLATTEN_MAX and eased in over LAND_EASE of a contact, as the landed foot
     # comes down)
     plan_kernel.flatten_rows(beta, np.tanh(bend), _rows(ch.sup.since, shape),
-                             _rows(ch.contact, shape), lat, np.array([FLATTEN_MAX, LAND_EASE]),
-                             rot_s)
+                             _rows(ch.contact, shape), lat, _FLATTEN_CONSTS, rot_s)
     ank0, up = ank0.reshape(*shape, 3), up.reshape(shape)
     return rot_s.reshape(*shape, 3) + _shank_follow(ch, ank0, up), up
+
+
+_TURN_CONSTS = np.array([-FLATTEN, FLATTEN_RATE ** 2, FLATTEN_SOFTNESS, FLATTEN_PELVIS,
+                         FLATTEN_CLAMP, FLATTEN_MAX])
+"""The flattening's constants as :func:`freewalk.walking.plan_kernel.turn_rows` takes them."""
+_FLATTEN_CONSTS = np.array([FLATTEN_MAX, LAND_EASE])
+"""... and :func:`freewalk.walking.plan_kernel.flatten_rows`."""
 
 
 def _shank_follow(ch: Chunk, ank0: FloatArray, up: FloatArray) -> FloatArray:

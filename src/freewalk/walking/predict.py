@@ -18,7 +18,7 @@ from freewalk.checks import FloatArray, IntArray
 from freewalk.model.floor import Floor, LevelFloor
 from freewalk.model.motor import LEG_FRACTION, Gait
 from freewalk.model.personify import noise_table
-from freewalk.model.pose import posed
+from freewalk.model.pose import hip_adduction, posed
 from freewalk.model.rows import broadcast_shape, shape_of
 from freewalk.model.skeleton import JOINT_INDEX, make_skeleton
 from freewalk.model.trajectories import ControlTable
@@ -119,7 +119,8 @@ def predict(model: WalkerModel, options: WalkOptions, moment: Moment,
                  alpha, beta, noise, noisy, gait.lcr_width, gait.foot_angle, adapt.sway, turn,
                  heading, h, adapt.tcp, pick(options.lane), not options.public_path,
                  frame.position, frame.up, rise, moment.curves if walkers is None else None,
-                 together=frames, keep_rel=options.constraint != 0)
+                 together=frames, keep_rel=options.constraint != 0,
+                 adduction=None if walkers is not None else _adduction(gait, adapt))
     q_coach, local, rel, world = done.q, done.local, done.rel, done.world
     root, sites = done.root, done.sites
     floor: Floor
@@ -135,6 +136,24 @@ def predict(model: WalkerModel, options: WalkOptions, moment: Moment,
         stance=_shaped(gait.stance_fraction, shape_of(arc)), q_coach=q_coach,
         local=local, root=root, rel=rel, positions=done.positions, world=world, sites=sites,
         frame=frame, arc=np.asarray(arc, dtype=np.float64), floor=floor)
+
+
+_held_adduction: tuple[FloatArray, FloatArray, FloatArray] | None = None
+"""The last crowd step's gait step width, primary adaptation sway and hip adduction."""
+
+
+def _adduction(gait: Gait, adapt: Adaptation) -> FloatArray:
+    """:func:`~freewalk.model.pose.hip_adduction` of a crowd's step: the last step's where
+    its gait's step width and its adaptation's sway are the same arrays (a walk at a gait
+    that holds: its records are replaced, never written, when the gait or the style moves),
+    else computed (and held for the next step)."""
+    global _held_adduction
+    held = _held_adduction
+    if held is not None and held[0] is gait.lcr_width and held[1] is adapt.sway:
+        return held[2]
+    out = hip_adduction(UNIT_SKELETON, np.asarray(gait.lcr_width), adapt.sway)
+    _held_adduction = (gait.lcr_width, adapt.sway, out)
+    return out
 
 
 def _shaped(a: FloatArray, shape: tuple[int, ...]) -> FloatArray:

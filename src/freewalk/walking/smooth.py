@@ -39,6 +39,17 @@ def smooth_ramp(x: FloatArray, width: float | FloatArray) -> FloatArray:
     width, its slope a smootherstep between (5/32 width where x = 0). Unlike a softplus,
     it has no tail: a value well below 0 gives 0 exactly, so the rounding can be as wide as
     the motion through it needs."""
+    if type(width) is float and type(x) is np.ndarray and x.dtype == np.float64 \
+            and x.flags.c_contiguous:
+        # (the same operations compiled around NumPy's power: a step of one walker ramps two
+        # small arrays, :mod:`freewalk.walking.ramp_kernel`)
+        import freewalk.walking.ramp_kernel as ramp_kernel  # numba loads on first use
+
+        flat = x.reshape(-1)
+        u, out = np.empty(flat.shape), np.empty(flat.shape)
+        ramp_kernel.ramp_u(flat, width, u)
+        ramp_kernel.ramp_out(flat, width, u, u ** 4, out)
+        return out.reshape(x.shape)
     w = np.asarray(width, dtype=np.float64)
     u = clip((np.asarray(x) / w + 1.0) * 0.5, 0.0, 1.0)
     inside = 2.0 * w * u ** 4 * (2.5 + u * (u - 3.0))

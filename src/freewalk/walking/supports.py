@@ -128,7 +128,8 @@ class SupportState:
     def laid(self) -> BoolArray:
         """(...) walkers whose feet in contact have anchors: False for a walker one of whose
         contacts began at constraint 0, which lays none (its coach is its pose)."""
-        return np.asarray(~np.isnan(self.anchors).any(axis=(-1, -2, -3)))
+        # (ndarray.any's reduction, without its Python: every corrected step asks)
+        return np.asarray(~np.logical_or.reduce(np.isnan(self.anchors), axis=(-1, -2, -3)))
 
     def restarted(self) -> SupportState:
         """The analysis started afresh, as a new walker's, for the walkers without anchors
@@ -136,7 +137,7 @@ class SupportState:
         :meth:`empty` (the time of the last frame too, when every walker starts afresh).
         Itself when every walker has its anchors."""
         keep = self.laid()
-        if keep.all():
+        if np.count_nonzero(keep) == keep.size:  # (keep.all(), without its Python)
             return self
         fresh = SupportState.empty(keep.shape)
         changes = {}
@@ -497,8 +498,11 @@ def analyse(geo: LegGeometry, pred: Prediction, state: SupportState, constraint:
         root, root_rot = pred.root, pred.local[..., 0, :, :]
         lost = late_unreachable(geo, root, root_rot, pred.heights, done.anchors, contact, phase)
         held = depth > -LIFT
-        cut = ((held & ~lost).sum(axis=-1) == 0) & (held & lost).any(axis=-1)
-        if cut.any() or state.blocked.any():
+        # (ndarray.sum and .any's reductions and count_nonzero for .any(), without their
+        # Python: every step at constraints 3-5)
+        cut = (np.add.reduce(held & ~lost, axis=-1) == 0) & np.logical_or.reduce(
+            held & lost, axis=-1)
+        if np.count_nonzero(cut) or np.count_nonzero(state.blocked):
             begins = in_support & ~np.concatenate([state.in_support[None], in_support[:-1]])
             last_cut = last_index(cut, np.where(state.blocked, -1, -3)[None].astype(int)[0])
             blocked = last_cut > last_index(begins, -2)
