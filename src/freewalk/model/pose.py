@@ -363,9 +363,15 @@ def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
 
     parents, offsets, site_joint, site_offsets = skeleton_rows(skeleton)
     joints = parents.shape[0]
-    q, local, world, sites, root, positions = outputs(
-        shape, ((2, 7), (joints, 3, 3), (joints, 3, 3), (site_joint.shape[0], 3), (3,),
-                (joints, 3)), together)
+    if together:
+        q, local, world, sites, root, positions = outputs(
+            shape, ((2, 7), (joints, 3, 3), (joints, 3, 3), (site_joint.shape[0], 3), (3,),
+                    (joints, 3)), together)
+    else:  # (outputs' separate arrays, without its sizes: every step of a crowd)
+        q, local, world = (np.empty((*shape, 2, 7)), np.empty((*shape, joints, 3, 3)),
+                           np.empty((*shape, joints, 3, 3)))
+        sites, root = np.empty((*shape, site_joint.shape[0], 3)), np.empty((*shape, 3))
+        positions = np.empty((*shape, joints, 3))
     # (not kept: one row of scratch, see freewalk.model.fused_kernel)
     rel = np.empty((*shape, joints, 3) if keep_rel else (1, joints, 3))
     gait = _NO_CURVES if curves is None or not curves.fits(table, n) else (

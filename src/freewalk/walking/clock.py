@@ -84,10 +84,27 @@ def advance(dt: float, t_pct: FloatArray, fc: tuple[FloatArray, FloatArray],
     value + dt (rate before + rate after) / 2, in one compiled pass
     (:func:`freewalk.walking.clock_kernel.advance_rows`). New arrays: the inputs are left as
     they were (a step taken again from them, in halves, starts from the same clocks)."""
+    values = (t_pct, fc[0], fc[1], d_rel, vr[0], vr[1], d_pers, vp[0], vp[1])
+    shape = shape_of(t_pct)
+    for x in values:
+        if type(x) is not np.ndarray or x.shape != shape or x.dtype != np.float64 \
+                or not x.flags.c_contiguous:
+            break
+    else:
+        # (every value the kernel's row already, as a crowd's step has them: no broadcast,
+        # no conversion; their shape the rows' when it is one axis)
+        if len(shape) == 1:
+            return _advanced(dt, values, shape, noise_clock, noise_rate)
+    shape = broadcast_shape(*[shape_of(x) for x in values])
+    return _advanced(dt, tuple(as_rows(x, shape) for x in values), shape, noise_clock,
+                     noise_rate)
+
+
+def _advanced(dt: float, values: tuple[FloatArray, ...], shape: tuple[int, ...],
+              noise_clock: FloatArray, noise_rate: tuple[FloatArray, FloatArray]) -> Clocks:
+    """:func:`advance` of the values as the kernel's rows (N,) of the batch ``shape``."""
     from freewalk.walking import clock_kernel  # numba loads on first use
 
-    values = (t_pct, fc[0], fc[1], d_rel, vr[0], vr[1], d_pers, vp[0], vp[1])
-    shape = broadcast_shape(*[shape_of(x) for x in values])
     noise_shape = broadcast_shape(shape_of(noise_clock), shape_of(noise_rate[0]),
                                   shape_of(noise_rate[1]))
     columns = noise_shape[-1]
@@ -103,7 +120,7 @@ def advance(dt: float, t_pct: FloatArray, fc: tuple[FloatArray, FloatArray],
             return a.reshape(-1, columns)
         return as_rows(a, noise_shape).reshape(-1, columns)
 
-    t, fc0, fc1, rel, vr0, vr1, pers, vp0, vp1 = (as_rows(x, shape) for x in values)
+    t, fc0, fc1, rel, vr0, vr1, pers, vp0, vp1 = values
     clock_kernel.advance_rows(
         float(dt), t, fc0, fc1, rel, vr0, vr1, pers, vp0, vp1, table(noise_clock),
         table(noise_rate[0]), table(noise_rate[1]), out.t_pct.reshape(-1),

@@ -134,7 +134,7 @@ def _solve(geo: LegGeometry, pred: Prediction, planned: Plan, contact: BoolArray
     tg, dz = planned.targets, planned.dz
     pts, off = tg.points, tg.offset
     zero = np.zeros(contact.shape)
-    ones = np.ones(contact.shape)
+    ones = _ones(contact.shape)
     heading_now = tg.heading  # (the coach's heading turned by the move)
     lat = np.empty((*heading_now.shape, 3))
     lat[..., 0] = -np.sin(heading_now)
@@ -142,7 +142,7 @@ def _solve(geo: LegGeometry, pred: Prediction, planned: Plan, contact: BoolArray
     lat[..., 2] = 0.0
     # (the point a foot on the floor pivots about counts most where not all can be met: its
     # heel, ball and extremity)
-    point_w = np.ones(pts.shape[:-1])
+    point_w = _ones(pts.shape[:-1])
     extra = PIVOT_WEIGHT * planned.weights[..., 0] * contact[..., None]
     point_w[..., 0] += extra[..., 0]
     point_w[..., 2:] += extra[..., 1:]
@@ -156,3 +156,11 @@ def _solve(geo: LegGeometry, pred: Prediction, planned: Plan, contact: BoolArray
                                retry_miss=RETRY_RESIDUAL, retry_iterations=RETRY_ITERATIONS,
                                dz_start=dz)
     return q_sol, np.asarray(miss)
+
+
+def _ones(shape: tuple[int, ...]) -> FloatArray:
+    """``np.ones(shape)``: a new array of ones, without its Python (``np.ones`` is a Python
+    function; a corrected step asks for two)."""
+    out = np.empty(shape)
+    out.fill(1.0)
+    return out
