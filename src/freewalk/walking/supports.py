@@ -178,18 +178,38 @@ def _rest_on(x: FloatArray, ground: FloatArray) -> FloatArray:
     """Heights (..., 4) of a rigid foot's points (along-foot positions ``x``) resting on
     uneven ground: the lowest straight line that no ground point rises above (the foot rocks
     onto the two points that carry it). On flat ground this is the ground itself."""
+    if _flat(x, ground):
+        # (every foot's four heights the same: the first pair's line is the lowest, and each
+        # later pair's has the same sum, which never replaces it; the same line as the loop's
+        # first, without the five others: a step where a foot lands lays its anchors twice)
+        out = np.empty(ground.shape)
+        out[...] = _pair_line(x, ground, 0, 1)
+        return out
     best = np.full(ground.shape, np.inf)
     best_sum = np.full(ground.shape[:-1], np.inf)
     for i in range(4):
         for j in range(i + 1, 4):
-            xi, xj = x[..., i : i + 1], x[..., j : j + 1]
-            zi, zj = ground[..., i : i + 1], ground[..., j : j + 1]
-            slope = (zj - zi) / np.where(np.abs(xj - xi) > 1e-9, xj - xi, 1.0)
-            line = zi + slope * (x - xi)
+            line = _pair_line(x, ground, i, j)
             ok = (line >= ground - 1e-9).all(axis=-1) & (line.sum(axis=-1) < best_sum)
             best = np.where(ok[..., None], line, best)
             best_sum = np.where(ok, line.sum(axis=-1), best_sum)
     return np.asarray(np.where(np.isfinite(best), best, ground))
+
+
+def _pair_line(x: FloatArray, ground: FloatArray, i: int, j: int) -> FloatArray:
+    """The heights (..., 4) at ``x`` of the straight line through the ground under points
+    ``i`` and ``j`` (:func:`_rest_on`)."""
+    xi, xj = x[..., i : i + 1], x[..., j : j + 1]
+    zi, zj = ground[..., i : i + 1], ground[..., j : j + 1]
+    slope = (zj - zi) / np.where(np.abs(xj - xi) > 1e-9, xj - xi, 1.0)
+    return np.asarray(zi + slope * (x - xi))
+
+
+def _flat(x: FloatArray, ground: FloatArray) -> bool:
+    """Whether every foot's ground heights (..., 4) are one and the same finite value and
+    its points ``x`` finite, with the shapes :func:`_rest_on`'s loop keeps."""
+    return bool(x.shape == ground.shape and not np.count_nonzero(ground != ground[..., :1])
+                and np.isfinite(ground).all() and np.isfinite(x).all())
 
 
 def last_index(flags: BoolArray, initial: int) -> IntArray:
@@ -447,9 +467,16 @@ def late_unreachable(geo: LegGeometry, root: FloatArray, root_rot: FloatArray, h
     """Points (..., 2, 4) of feet past mid-support that their leg can no longer reach."""
     hip = root[..., None, :] + np.einsum("...ij,sj->...si", root_rot, geo.hip) * h[
         ..., None, None]
+    late = _late(contact, phase)[..., None]
+    if not np.count_nonzero(late):
+        # (no foot past mid-support: none is lost, whatever its reach; the shape of the
+        # expression below, without it)
+        return np.zeros(np.broadcast_shapes(
+            anchors.shape[:-1], (*root.shape[:-1], 1, 1), (*root_rot.shape[:-2], 2, 1),
+            (*np.shape(h), *geo.site_reach.shape), late.shape), dtype=bool)
     reach = geo.site_reach * h[..., None, None]  # (..., 2, 4)
     dist = length(anchors - hip[..., None, :])
-    return np.asarray((dist > REACH_MARGIN * reach) & _late(contact, phase)[..., None])
+    return np.asarray((dist > REACH_MARGIN * reach) & late)
 
 
 
