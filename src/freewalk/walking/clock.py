@@ -65,6 +65,9 @@ def cycle_state(t_left: ArrayLike, stance: ArrayLike) -> CycleState:
                       single_support=single)
 
 
+_FLOAT64 = np.dtype(np.float64)
+
+
 class Clocks(NamedTuple):
     """The integrals of a step (:func:`advance`), each of its walkers' shape."""
 
@@ -87,7 +90,7 @@ def advance(dt: float, t_pct: FloatArray, fc: tuple[FloatArray, FloatArray],
     values = (t_pct, fc[0], fc[1], d_rel, vr[0], vr[1], d_pers, vp[0], vp[1])
     shape = shape_of(t_pct)
     for x in values:
-        if type(x) is not np.ndarray or x.shape != shape or x.dtype != np.float64 \
+        if type(x) is not np.ndarray or x.shape != shape or x.dtype is not _FLOAT64 \
                 or not x.flags.c_contiguous:
             break
     else:
