@@ -32,7 +32,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from freewalk.checks import FloatArray, IntArray
-from freewalk.model.rows import as_rows, broadcast_shape, shape_of
+from freewalk.model.rows import as_rows, broadcast_shape, contiguous, shape_of
 from freewalk.model.skeleton import Skeleton
 from freewalk.model.trajectories import (
     ControlTable,
@@ -168,8 +168,8 @@ def set_legs(rot: FloatArray, q: FloatArray) -> None:
     joints = rot.shape[-3]
     flat = rot.reshape(-1, joints, 3, 3) if rot.flags.c_contiguous else np.ascontiguousarray(
         rot).reshape(-1, joints, 3, 3)
-    angles = np.ascontiguousarray(np.broadcast_to(np.asarray(q, dtype=np.float64),
-                                                  (*batch, 2, 7))).reshape(-1, 2, 7)
+    # (q itself where it has the batch's shape already: a corrected step's legs)
+    angles = contiguous(np.asarray(q, dtype=np.float64), (*batch, 2, 7)).reshape(-1, 2, 7)
     pose_kernel.leg_rows(angles, flat)
     if not rot.flags.c_contiguous:  # a copy was written: put it back
         rot[...] = flat.reshape(rot.shape)
@@ -219,7 +219,7 @@ _NO_CURVES = (False, np.full((1, 2), np.nan), np.zeros((1, 6)), np.zeros((1, 6, 
 _SKELETON_ROWS: dict[int, tuple[Skeleton, tuple[IntArray, FloatArray, IntArray, FloatArray]]] = {}
 
 
-def _skeleton_rows(skeleton: Skeleton) -> tuple[IntArray, FloatArray, IntArray, FloatArray]:
+def skeleton_rows(skeleton: Skeleton) -> tuple[IntArray, FloatArray, IntArray, FloatArray]:
     """The skeleton as the kernels take it: parents, offsets, the sites' joints and offsets
     (computed once per skeleton)."""
     held = _SKELETON_ROWS.get(id(skeleton))
@@ -311,7 +311,8 @@ def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
           turn: ArrayLike, heading: FloatArray, height: ArrayLike, tcp: ArrayLike,
           lane: ArrayLike, private: bool, position: FloatArray, up: FloatArray,
           rise: ArrayLike | None = None, curves: GaitCurves | None = None,
-          together: bool = False, keep_rel: bool = True) -> Posed:
+          together: bool = False, keep_rel: bool = True,
+          adduction: FloatArray | None = None) -> Posed:
     """The prediction's pass (5.1 A-D) in one compiled kernel over the batch
     (:mod:`freewalk.model.fused_kernel`): the trajectories at left-leg time ``t`` (t%), VR
     ``vr`` (the gait's VR shape) and Ds% ``stance`` (:func:`freewalk.model.trajectories.evaluate`),
@@ -339,7 +340,10 @@ def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
     arrays are written once and kept; a crowd's step keeps one allocation each, which the
     C library reuses from step to step). Without ``keep_rel`` the joints' positions relative
     to the root stay in the pass's scratch (``Posed.rel`` is None: where only the placed
-    joints are read, as without correction)."""
+    joints are read, as without correction).
+
+    ``adduction``: :func:`hip_adduction` of ``lcr_width`` and ``sway`` where the caller
+    holds it already (a crowd's step at an unchanged gait); computed here without it."""
     from freewalk.model import fused_kernel  # numba loads on first use
     from freewalk.model.personify import table_rows
 
@@ -357,11 +361,17 @@ def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
     def rows(x: ArrayLike, tail: tuple[int, ...] = ()) -> FloatArray:
         return as_rows(x, shape, tail)
 
-    parents, offsets, site_joint, site_offsets = _skeleton_rows(skeleton)
+    parents, offsets, site_joint, site_offsets = skeleton_rows(skeleton)
     joints = parents.shape[0]
-    q, local, world, sites, root, positions = outputs(
-        shape, ((2, 7), (joints, 3, 3), (joints, 3, 3), (site_joint.shape[0], 3), (3,),
-                (joints, 3)), together)
+    if together:
+        q, local, world, sites, root, positions = outputs(
+            shape, ((2, 7), (joints, 3, 3), (joints, 3, 3), (site_joint.shape[0], 3), (3,),
+                    (joints, 3)), together)
+    else:  # (outputs' separate arrays, without its sizes: every step of a crowd)
+        q, local, world = (np.empty((*shape, 2, 7)), np.empty((*shape, joints, 3, 3)),
+                           np.empty((*shape, joints, 3, 3)))
+        sites, root = np.empty((*shape, site_joint.shape[0], 3)), np.empty((*shape, 3))
+        positions = np.empty((*shape, joints, 3))
     # (not kept: one row of scratch, see freewalk.model.fused_kernel)
     rel = np.empty((*shape, joints, 3) if keep_rel else (1, joints, 3))
     gait = _NO_CURVES if curves is None or not curves.fits(table, n) else (
@@ -369,7 +379,8 @@ def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
     fused_kernel.pass_rows(
         *packed(table), rows(t), rows(vr), rows(stance), *gait, table_rows(a, shape),
         table_rows(b, shape), table_rows(nz, shape), noisy,
-        rows(hip_adduction(skeleton, np.asarray(lcr_width), sway)), rows(foot_angle),
+        rows(hip_adduction(skeleton, np.asarray(lcr_width), sway) if adduction is None
+             else adduction), rows(foot_angle),
         rows(yaw, (2,)), rows(heading, (3, 3)), parents, offsets, site_joint, site_offsets,
         rows(height), skeleton.leg_length, rows(tcp), rows(lane), private,
         rows(position, (3,)), rise is not None, _NO_RISE if rise is None else rows(rise),
