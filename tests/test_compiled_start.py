@@ -1,5 +1,6 @@
-"""freewalk.compiled's start: in the command line's process numba's BLAS probe finds no SciPy,
-every other import does; a library process is left alone."""
+"""numba's start (freewalk.startup): in the command line's process numba's start-up probes find
+no SciPy and no PyYAML (every other import does, a configuration file is still read) and no
+extension entry point is looked for; a library process is left alone."""
 
 from __future__ import annotations
 
@@ -11,9 +12,10 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _run(code: str) -> list[str]:
-    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                       env={**os.environ, "PYTHONPATH": str(ROOT / "src")}, check=False)
+def _run(code: str, cwd: Path | None = None, path: str = "") -> list[str]:
+    python_path = os.pathsep.join(p for p in (str(ROOT / "src"), path) if p)
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=cwd,
+                       env={**os.environ, "PYTHONPATH": python_path}, check=False)
     assert r.returncode == 0, r.stderr
     return r.stdout.split()
 
@@ -22,8 +24,8 @@ def test_a_kernel_runs_without_scipy_linalg_and_scipy_still_imports() -> None:
     out = _run(
         "import sys\n"
         "import numpy as np, numba\n"
-        "from freewalk.compiled import skip_blas_probe\n"
-        "skip_blas_probe()\n"
+        "from freewalk.startup import skip_probes\n"
+        "skip_probes()\n"
         "from freewalk.io.fixed_text import format_rows\n"
         "assert format_rows(np.array([[0.5, -2.0]])) == '0.500000 -2.000000\\n'\n"
         "import numba.np.arraymath as am\n"
@@ -44,8 +46,8 @@ def test_scipy_imported_first_is_left_alone() -> None:
     out = _run(
         "import scipy.linalg\n"
         "import numpy as np\n"
-        "from freewalk.compiled import skip_blas_probe\n"
-        "skip_blas_probe()\n"
+        "from freewalk.startup import skip_probes\n"
+        "skip_probes()\n"
         "from freewalk.io.fixed_text import format_rows\n"
         "print(format_rows(np.array([[1.0]])).strip())\n"
         "import numba.np.arraymath as am\n"
@@ -61,8 +63,8 @@ def test_a_library_process_keeps_numbas_probe() -> None:
         "from freewalk.io.fixed_text import format_rows\n"
         "format_rows(np.array([[1.0]]))\n"
         "import numba.np.arraymath as am\n"
-        "from freewalk.compiled import _NoBlasProbe\n"
-        "print(am._HAVE_BLAS, any(isinstance(f, _NoBlasProbe) for f in sys.meta_path))\n"
+        "from freewalk.startup import _NoProbes\n"
+        "print(am._HAVE_BLAS, any(isinstance(f, _NoProbes) for f in sys.meta_path))\n"
     )
     assert out == ["True", "False"]
 
@@ -78,3 +80,65 @@ def test_the_command_lines_process_skips_it(tmp_path: Path) -> None:
         "    print(e.code, 'scipy.linalg' in sys.modules)\n"
     )
     assert out[-2:] == ["0", "False"]
+
+
+def _walk(out: Path, then: str) -> str:
+    """Code that runs ``freewalk walk`` in its own process's way (cli.run), then ``then``."""
+    return (
+        "import sys\n"
+        f"sys.argv = ['freewalk', 'walk', '--duration', '0.5', '-o', {str(out)!r}]\n"
+        "from freewalk import cli\n"
+        "try:\n"
+        "    cli.run()\n"
+        "except SystemExit as e:\n"
+        "    print(e.code)\n"
+        + then
+    )
+
+
+def test_the_command_lines_process_imports_neither_yaml_nor_scipy_nor_metadata(
+        tmp_path: Path) -> None:
+    out = _run(_walk(tmp_path / "a.bvh", "print(*(m in sys.modules for m in ("
+                     "'scipy', 'yaml', 'importlib.metadata')))\n"), cwd=tmp_path)
+    assert out[-4:] == ["0", "False", "False", "False"]
+    assert (tmp_path / "a.bvh").read_text().startswith("HIERARCHY")
+
+
+def test_a_numba_configuration_file_is_still_read(tmp_path: Path) -> None:
+    # numba reads .numba_config.yaml from the current folder with PyYAML: with the file
+    # there, PyYAML is not refused and its setting (NUMBA_OPT = 2; numba's default is 3)
+    # holds in the command's process.
+    (tmp_path / ".numba_config.yaml").write_text("opt: '2'\n")
+    out = _run(_walk(tmp_path / "a.bvh", "import numba\n"
+                     "print(int(numba.config.OPT), 'yaml' in sys.modules)\n"), cwd=tmp_path)
+    assert out[-3:] == ["0", "2", "True"]
+
+
+def _extension(root: Path) -> str:
+    """An installed numba extension (a distribution whose ``numba_extensions`` entry point
+    ``init`` prints a line), in the folder ``root``; returns that folder for sys.path."""
+    (root / "fake_numba_ext.py").write_text("def init():\n    print('extension-init')\n")
+    info = root / "fake_numba_ext-1.0.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: fake-numba-ext\n"
+                                   "Version: 1.0\n")
+    (info / "entry_points.txt").write_text("[numba_extensions]\ninit = fake_numba_ext:init\n")
+    return str(root)
+
+
+def test_a_library_process_runs_numbas_extensions(tmp_path: Path) -> None:
+    out = _run(
+        "import numpy as np\n"
+        "from freewalk.io.fixed_text import format_rows\n"
+        "print(format_rows(np.array([[1.0]])).strip())\n",
+        path=_extension(tmp_path))
+    assert out == ["extension-init", "1.000000"]
+
+
+def test_the_command_lines_process_runs_no_extension(tmp_path: Path) -> None:
+    (tmp_path / "ext").mkdir()
+    path = _extension(tmp_path / "ext")
+    out = _run(_walk(tmp_path / "a.bvh", "import numba.core.entrypoints as ep\n"
+                     "print(ep._already_initialized)\n"), path=path)
+    assert "extension-init" not in out
+    assert out[-2:] == ["0", "True"]

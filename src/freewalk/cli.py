@@ -805,11 +805,11 @@ def run() -> None:
     leaves their collector alone."""
     import gc
 
-    from freewalk.compiled import skip_blas_probe
+    from freewalk.startup import skip_start_probes
 
     global _OWN_PROCESS
     _OWN_PROCESS = True
-    skip_blas_probe()  # numba's start without scipy.linalg (0.12 s)
+    skip_start_probes()  # numba's start without scipy.linalg nor the extensions' scan
     gc.disable()
     code = main()
     gc.freeze()

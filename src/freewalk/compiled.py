@@ -19,12 +19,8 @@ changed, and a read-only install's files are left alone.
 
 from __future__ import annotations
 
-import importlib.abc
-import importlib.machinery
-import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from pathlib import Path
-from types import ModuleType
 from typing import Any, TypeVar, cast
 
 import numba
@@ -82,49 +78,6 @@ def parallel_jit(f: F) -> F:
     """:func:`jit` with numba's parallel loops: ``numba.prange`` in ``f`` splits its
     iterations between threads."""
     return cast(F, numba.njit(cache=True, error_model="numpy", parallel=True)(f))
-
-
-class _NoBlasProbe(importlib.abc.MetaPathFinder):
-    """Refuses SciPy to numba's BLAS probe, and to nothing else.
-
-    When numba loads its implementations (on the first kernel, cached or not),
-    ``numba.np.arraymath`` asks at import whether BLAS is there (``_check_blas``, which
-    imports ``scipy.linalg.cython_blas`` and with it all of ``scipy.linalg``: 0.12-0.13 s of
-    CPU, about a tenth of ``freewalk walk``'s 10-minute BVH). The answer only chooses how
-    kernels compiled in this process compute ``np.convolve`` and ``np.correlate`` (BLAS's dot
-    or a loop); freewalk's kernels use neither. This finder makes that one probe find no
-    SciPy (so numba takes the loop), recognised by the probe's own frame on the stack; every
-    other import of SciPy, including numba's own for ``np.dot`` or ``np.linalg`` in a kernel,
-    goes on as usual. If numba renames its probe, nothing is refused any more."""
-
-    NAMES = frozenset({"scipy", "scipy.linalg", "scipy.linalg.cython_blas"})
-
-    def find_spec(self, fullname: str, path: Sequence[str] | None = None,
-                  target: ModuleType | None = None) -> importlib.machinery.ModuleSpec | None:
-        if fullname in self.NAMES and _in_blas_probe():
-            raise ImportError(f"{fullname} not imported for numba's BLAS probe "
-                              "(freewalk.compiled)")
-        return None
-
-
-def _in_blas_probe() -> bool:
-    """Whether numba's ``numba.np.arraymath._check_blas`` is on the calling stack."""
-    frame = sys._getframe(1)
-    while frame is not None:
-        code = frame.f_code
-        if code.co_name == "_check_blas" and code.co_filename.endswith("arraymath.py"):
-            return True
-        frame = frame.f_back  # type: ignore[assignment]
-    return False
-
-
-def skip_blas_probe() -> None:
-    """Install :class:`_NoBlasProbe` (once; nothing if numba's implementations are loaded
-    already). Only the command line's own process does (:func:`freewalk.cli.run`): a
-    library does not change how a third party's imports go in its caller's process."""
-    if "numba.np.arraymath" not in sys.modules and not any(
-            isinstance(f, _NoBlasProbe) for f in sys.meta_path):
-        sys.meta_path.insert(0, _NoBlasProbe())
 
 
 drop_stale_caches()
