@@ -2,7 +2,7 @@
 "10 minutes at 60 fps with planted feet, to BVH: under 1.5 s"), process start to exit.
 
 Usage: python bench/bench_bvh_command.py [--rounds N] [--threads 1,2] [--before SRC_DIR]
-       [--duration S] [--fps F]
+       [--duration S] [--fps F] [--bytecode cached|source]
 
 Each round runs the command once per thread count (``FREEWALK_THREADS``) under
 ``/usr/bin/time`` (wall, user, system seconds and the peak resident set), with this tree's
@@ -11,6 +11,14 @@ numba cache) right after it, so that both see the same load. A first unrecorded 
 warms the numba caches. Prints one line per run, then the best of each (tree, threads), the
 load average before and after, and whether every file of a tree has the same md5 as the
 first tree's (the bytes must not change).
+
+``--bytecode``: ``cached`` (the default) runs the command as an installed package runs, its
+modules' bytecode (``.pyc``) compiled once and read by every run after: the child's
+``PYTHONDONTWRITEBYTECODE`` is dropped and ``PYTHONPYCACHEPREFIX`` points at a folder of
+this bench's own per tree (the trees' sources and their numba caches are left as they are).
+``source`` keeps the caller's environment: with ``PYTHONDONTWRITEBYTECODE`` set (as on this
+project's machines) and no ``.pyc`` in a source tree, every run compiles freewalk's ~60
+modules from source again (about 0.1 s, which an install never pays).
 """
 
 from __future__ import annotations
@@ -26,9 +34,12 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parents[1] / "src"
 
 
-def _run(src: Path, threads: int, out: Path, duration: float, fps: float
-         ) -> tuple[float, float, float, int]:
+def _run(src: Path, threads: int, out: Path, duration: float, fps: float,
+         pycache: Path | None = None) -> tuple[float, float, float, int]:
     env = {**os.environ, "PYTHONPATH": str(src), "FREEWALK_THREADS": str(threads)}
+    if pycache is not None:  # --bytecode cached (module docstring)
+        env.pop("PYTHONDONTWRITEBYTECODE", None)
+        env["PYTHONPYCACHEPREFIX"] = str(pycache)
     cmd = ["/usr/bin/time", "-f", "%e %U %S %M", sys.executable, "-m", "freewalk", "walk",
            "--duration", f"{duration:g}", "--fps", f"{fps:g}", "-o", str(out)]
     r = subprocess.run(cmd, env=env, capture_output=True, text=True, check=False)
@@ -50,21 +61,26 @@ def main() -> None:
                     help="the src folder of a tree to compare with (e.g. a worktree of main)")
     ap.add_argument("--duration", type=float, default=600.0)
     ap.add_argument("--fps", type=float, default=60.0)
+    ap.add_argument("--bytecode", choices=("cached", "source"), default="cached",
+                    help="modules' bytecode cached as an install has it, or compiled from "
+                         "source in every run (module docstring)")
     args = ap.parse_args()
     threads = [int(t) for t in args.threads.split(",")]
     trees = [("this", HERE)] + ([("before", args.before.resolve())] if args.before else [])
     results: dict[tuple[str, int], list[tuple[float, float, float, int]]] = {}
     digests: dict[str, set[str]] = {name: set() for name, _ in trees}
-    print(f"load average before: {_load()}")
+    print(f"load average before: {_load()}; bytecode: {args.bytecode}")
     with tempfile.TemporaryDirectory() as tmp:
-        for _name, src in trees:  # warm the numba caches, unrecorded
+        pycache = {name: Path(tmp) / f"pycache-{name}" if args.bytecode == "cached" else None
+                   for name, _ in trees}
+        for name, src in trees:  # warm the numba caches (and the bytecode), unrecorded
             for t in threads:
-                _run(src, t, Path(tmp) / "warm.bvh", args.duration, args.fps)
+                _run(src, t, Path(tmp) / "warm.bvh", args.duration, args.fps, pycache[name])
         for k in range(args.rounds):
             for t in threads:
                 for name, src in trees:
                     out = Path(tmp) / f"{name}.bvh"
-                    res = _run(src, t, out, args.duration, args.fps)
+                    res = _run(src, t, out, args.duration, args.fps, pycache[name])
                     digests[name].add(hashlib.md5(out.read_bytes()).hexdigest())
                     results.setdefault((name, t), []).append(res)
                     print(f"round {k + 1} {name:6s} threads {t}: wall {res[0]:.2f} s, user "
