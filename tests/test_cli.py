@@ -278,3 +278,54 @@ def test_the_collector_waits_for_the_walks_first_chunk(tmp_path: Path) -> None:
     frozen = gc.get_freeze_count()
     assert main(["gait", "--vr", "1.2"]) == 0
     assert gc.isenabled() and gc.get_freeze_count() == frozen
+
+
+def _leaving(tmp_path: Path, before: str, vr: str = "1.2") -> subprocess.CompletedProcess[str]:
+    """``freewalk gait --vr VR`` through ``cli.run()`` in a subprocess, after ``before``; an
+    ``atexit`` function prints a line and leaves an object whose ``__del__`` prints
+    ``finalized`` when the interpreter's finalization clears the builtins."""
+    code = (
+        "import atexit, builtins, os, sys, threading, time\n"
+        "class Noisy:\n"
+        "    def __del__(self):\n"
+        "        os.write(1, b'finalized\\n')\n"
+        "def at_exit():\n"
+        "    print('atexit')\n"
+        "    builtins.KEEP = Noisy()\n"
+        "atexit.register(at_exit)\n"
+        + before +
+        f"sys.argv = ['freewalk', 'gait', '--vr', {vr!r}]\n"
+        "from freewalk import cli\n"
+        "cli.run()\n"
+    )
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          cwd=tmp_path, env={**os.environ, "PYTHONPATH": str(ROOT / "src")},
+                          check=False)
+
+
+def test_the_command_leaves_without_the_interpreters_finalization(tmp_path: Path) -> None:
+    # cli.run: the atexit functions run and the output is flushed, the status kept; the
+    # module teardown (where Noisy's __del__ would print) is skipped.
+    r = _leaving(tmp_path, "")
+    lines = r.stdout.splitlines()
+    assert r.returncode == 0, r.stderr
+    assert lines[0].split() == ["vr", "1.2000"] and lines[-1] == "atexit"
+    assert "finalized" not in lines
+    bad = _leaving(tmp_path, "", vr="9")
+    assert bad.returncode == 2 and bad.stderr.startswith("freewalk: error: VR=9")
+    assert bad.stdout.splitlines() == ["atexit"]
+
+
+def test_another_thread_alive_gets_the_usual_exit(tmp_path: Path) -> None:
+    # A thread still running when the command ends: the interpreter waits for it (its line
+    # is printed) and finalizes as usual.
+    r = _leaving(tmp_path, "def late():\n"
+                 "    while not getattr(sys.modules.get('freewalk.cli'), '_OWN_PROCESS', 0):\n"
+                 "        time.sleep(0.01)\n"
+                 "    time.sleep(0.5)\n"  # (the command is done by then)
+                 "    print('thread done', flush=True)\n"
+                 "threading.Thread(target=late).start()\n")
+    assert r.returncode == 0, r.stderr
+    lines = r.stdout.splitlines()
+    assert lines[0].split() == ["vr", "1.2000"]
+    assert lines[-3:] == ["thread done", "atexit", "finalized"]

@@ -70,29 +70,21 @@ def test_a_library_process_keeps_numbas_probe() -> None:
 
 
 def test_the_command_lines_process_skips_it(tmp_path: Path) -> None:
-    out = _run(
-        "import sys\n"
-        f"sys.argv = ['freewalk', 'walk', '--duration', '0.5', '-o', {str(tmp_path / 'a.bvh')!r}]\n"
-        "from freewalk import cli\n"
-        "try:\n"
-        "    cli.run()\n"
-        "except SystemExit as e:\n"
-        "    print(e.code, 'scipy.linalg' in sys.modules)\n"
-    )
-    assert out[-2:] == ["0", "False"]
+    out = _run(_walk(tmp_path / "a.bvh", "print('scipy.linalg' in sys.modules)\n"))
+    assert out[-1:] == ["False"]
 
 
 def _walk(out: Path, then: str) -> str:
-    """Code that runs ``freewalk walk`` in its own process's way (cli.run), then ``then``."""
+    """Code that runs ``freewalk walk`` in its own process's way (cli.run), then ``then``
+    (lines of code) in an ``atexit`` function: cli.run ends the process itself."""
     return (
-        "import sys\n"
+        "import atexit, sys\n"
+        "def report():\n"
+        + "".join(f"    {line}\n" for line in then.splitlines()) +
+        "atexit.register(report)\n"
         f"sys.argv = ['freewalk', 'walk', '--duration', '0.5', '-o', {str(out)!r}]\n"
         "from freewalk import cli\n"
-        "try:\n"
-        "    cli.run()\n"
-        "except SystemExit as e:\n"
-        "    print(e.code)\n"
-        + then
+        "cli.run()\n"
     )
 
 
@@ -100,7 +92,7 @@ def test_the_command_lines_process_imports_neither_yaml_nor_scipy_nor_metadata(
         tmp_path: Path) -> None:
     out = _run(_walk(tmp_path / "a.bvh", "print(*(m in sys.modules for m in ("
                      "'scipy', 'yaml', 'importlib.metadata')))\n"), cwd=tmp_path)
-    assert out[-4:] == ["0", "False", "False", "False"]
+    assert out[-3:] == ["False", "False", "False"]
     assert (tmp_path / "a.bvh").read_text().startswith("HIERARCHY")
 
 
@@ -111,7 +103,7 @@ def test_a_numba_configuration_file_is_still_read(tmp_path: Path) -> None:
     (tmp_path / ".numba_config.yaml").write_text("opt: '2'\n")
     out = _run(_walk(tmp_path / "a.bvh", "import numba\n"
                      "print(int(numba.config.OPT), 'yaml' in sys.modules)\n"), cwd=tmp_path)
-    assert out[-3:] == ["0", "2", "True"]
+    assert out[-2:] == ["2", "True"]
 
 
 def _extension(root: Path) -> str:
@@ -141,4 +133,4 @@ def test_the_command_lines_process_runs_no_extension(tmp_path: Path) -> None:
     out = _run(_walk(tmp_path / "a.bvh", "import numba.core.entrypoints as ep\n"
                      "print(ep._already_initialized)\n"), path=path)
     assert "extension-init" not in out
-    assert out[-2:] == ["0", "True"]
+    assert out[-1:] == ["True"]
