@@ -329,3 +329,96 @@ def test_another_thread_alive_gets_the_usual_exit(tmp_path: Path) -> None:
     lines = r.stdout.splitlines()
     assert lines[0].split() == ["vr", "1.2000"]
     assert lines[-3:] == ["thread done", "atexit", "finalized"]
+
+
+_BAR_CODE = (
+    "import sys\n"
+    "from freewalk.cli import main\n"
+    "code = main(sys.argv[1:])\n"
+    "print('rich' in sys.modules, code)\n"
+)
+"""``freewalk walk`` in-process in a subprocess, then whether rich was imported."""
+
+
+def _walk_with_stderr(tmp_path: Path, stderr: int, env: dict[str, str]
+                      ) -> subprocess.Popen[str]:
+    argv = ["walk", "--duration", "25", "-o", str(tmp_path / "a.bvh")]  # 1,500 frames
+    return subprocess.Popen([sys.executable, "-c", _BAR_CODE, *argv], stdout=subprocess.PIPE,
+                            stderr=stderr, text=True, cwd=tmp_path,
+                            env={**os.environ, "PYTHONPATH": str(ROOT / "src"), **env})
+
+
+def test_the_progress_bar_shows_on_a_terminal(tmp_path: Path) -> None:
+    # stderr on a pseudo-terminal: rich's bar is drawn there, labelled, up to 100 %.
+    import pty
+    import threading
+
+    master, slave = pty.openpty()
+    got: list[bytes] = []
+
+    def drain() -> None:
+        while True:
+            try:
+                data = os.read(master, 4096)
+            except OSError:  # (EIO once the last writer has closed the terminal)
+                return
+            if not data:
+                return
+            got.append(data)
+
+    reader = threading.Thread(target=drain)
+    reader.start()
+    env = {"TERM": "xterm", "COLUMNS": "100"}
+    with _walk_with_stderr(tmp_path, slave, env) as proc:
+        os.close(slave)
+        out, _ = proc.communicate(timeout=300)
+    reader.join(timeout=10)
+    os.close(master)
+    text = b"".join(got).decode("utf-8", "replace")
+    assert proc.returncode == 0 and out.split()[-2:] == ["True", "0"]
+    assert "walking to a.bvh" in text and "100%" in text
+
+
+def test_no_bar_and_no_rich_off_a_terminal(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+                                           ) -> None:
+    # stderr a pipe: nothing on it, rich not imported; FORCE_COLOR (rich's own override)
+    # still gets rich's output.
+    for name in ("TTY_COMPATIBLE", "FORCE_COLOR"):
+        monkeypatch.delenv(name, raising=False)
+    with _walk_with_stderr(tmp_path, subprocess.PIPE, {}) as proc:
+        out, err = proc.communicate(timeout=300)
+    assert proc.returncode == 0 and out.split()[-2:] == ["False", "0"] and err == ""
+    with _walk_with_stderr(tmp_path, subprocess.PIPE, {"FORCE_COLOR": "1"}) as proc:
+        out, err = proc.communicate(timeout=300)
+    assert proc.returncode == 0 and out.split()[-2:] == ["True", "0"]
+    assert "walking to a.bvh" in err
+
+
+@pytest.mark.parametrize(("env", "tty", "expected"), [
+    ({}, False, False), ({}, True, True), ({"TTY_COMPATIBLE": "0"}, True, False),
+    ({"TTY_COMPATIBLE": "1"}, False, True), ({"FORCE_COLOR": "1"}, False, True),
+    ({"FORCE_COLOR": ""}, True, False), ({"TTY_COMPATIBLE": "0", "FORCE_COLOR": "1"}, True,
+                                         False)])
+def test_may_be_terminal_agrees_with_rich(env: dict[str, str], tty: bool, expected: bool,
+                                          monkeypatch: pytest.MonkeyPatch) -> None:
+    from rich.console import Console
+
+    from freewalk.cli import may_be_terminal
+
+    class Stream:
+        def isatty(self) -> bool:
+            return tty
+
+        def write(self, text: str) -> int:
+            return len(text)
+
+        def flush(self) -> None:
+            pass
+
+    for name in ("TTY_COMPATIBLE", "FORCE_COLOR", "JUPYTER_COLUMNS", "JUPYTER_LINES"):
+        monkeypatch.delenv(name, raising=False)
+    for name, value in env.items():
+        monkeypatch.setenv(name, value)
+    stream = Stream()
+    assert may_be_terminal(stream) is expected
+    assert Console(file=stream).is_terminal is expected  # type: ignore[arg-type]

@@ -523,15 +523,20 @@ def export_motion(clip: object, out: Path, progress: Callable[[int, int], None] 
 
 
 class ProgressBar:
-    """A rich progress bar on stderr for long jobs (silent below a few seconds of clip); its
-    callback also stops the job if a termination signal has been received."""
+    """A rich progress bar on stderr for long jobs, when stderr is a terminal (silent below a
+    few seconds of clip); its callback also stops the job if a termination signal has been
+    received.
+
+    Off a terminal (a pipe, a file, a log) rich draws no bar: it would only print the bar's
+    last state once the job is done. freewalk then prints nothing and does not import rich
+    (25-30 ms of a 10-minute walk to BVH): :func:`may_be_terminal`."""
 
     def __init__(self, total: int, label: str) -> None:
         self.total, self.label = total, label
         self.bar: object | None = None
 
     def __enter__(self) -> Callable[[int, int], None]:
-        if self.total < PROGRESS_MIN_FRAMES:
+        if self.total < PROGRESS_MIN_FRAMES or not may_be_terminal(sys.stderr):
             return lambda done, total: check_termination()
         from rich.console import Console
         from rich.progress import Progress
@@ -550,6 +555,23 @@ class ProgressBar:
     def __exit__(self, *exc: object) -> None:
         if self.bar is not None:
             self.bar.stop()  # type: ignore[attr-defined]
+
+
+def may_be_terminal(stream: object) -> bool:
+    """Whether rich would take ``stream`` for a terminal (its ``Console.is_terminal``, in
+    its order): ``TTY_COMPATIBLE=0`` no, ``TTY_COMPATIBLE=1`` yes, ``FORCE_COLOR`` set: yes
+    unless empty, otherwise whether the stream is a TTY. (rich's own test, made when the bar
+    starts, still decides; this one only saves importing rich where it would draw none.)"""
+    tty_compatible = os.environ.get("TTY_COMPATIBLE", "")
+    if tty_compatible in ("0", "1"):
+        return tty_compatible == "1"
+    force_color = os.environ.get("FORCE_COLOR")
+    if force_color is not None:
+        return force_color != ""
+    try:
+        return bool(stream.isatty())  # type: ignore[attr-defined]
+    except (AttributeError, ValueError):  # (no isatty, or a closed stream)
+        return False
 
 
 def _add_motor_args(p: argparse.ArgumentParser, vr_required: bool = False) -> None:
