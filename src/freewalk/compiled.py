@@ -68,9 +68,9 @@ def jit(f: F) -> F:
 
 
 def nogil_jit(f: F) -> F:
-    """:func:`jit` releasing the GIL while it runs: for kernels called from a worker thread
-    (the exports' conversion, :mod:`freewalk.io.overlap`), so that they run beside the
-    caller's thread."""
+    """:func:`jit` releasing the GIL while it runs, so that a kernel called from a worker
+    thread runs beside the caller's: the writers' conversion (:mod:`freewalk.io.angles_kernel`,
+    :mod:`freewalk.io.fixed_text_kernel`; no writer runs in a worker thread yet)."""
     return cast(F, numba.njit(cache=True, error_model="numpy", nogil=True)(f))
 
 
