@@ -278,3 +278,147 @@ def test_the_collector_waits_for_the_walks_first_chunk(tmp_path: Path) -> None:
     frozen = gc.get_freeze_count()
     assert main(["gait", "--vr", "1.2"]) == 0
     assert gc.isenabled() and gc.get_freeze_count() == frozen
+
+
+def _leaving(tmp_path: Path, before: str, vr: str = "1.2") -> subprocess.CompletedProcess[str]:
+    """``freewalk gait --vr VR`` through ``cli.run()`` in a subprocess, after ``before``; an
+    ``atexit`` function prints a line and leaves an object whose ``__del__`` prints
+    ``finalized`` when the interpreter's finalization clears the builtins."""
+    code = (
+        "import atexit, builtins, os, sys, threading, time\n"
+        "class Noisy:\n"
+        "    def __del__(self):\n"
+        "        os.write(1, b'finalized\\n')\n"
+        "def at_exit():\n"
+        "    print('atexit')\n"
+        "    builtins.KEEP = Noisy()\n"
+        "atexit.register(at_exit)\n"
+        + before +
+        f"sys.argv = ['freewalk', 'gait', '--vr', {vr!r}]\n"
+        "from freewalk import cli\n"
+        "cli.run()\n"
+    )
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          cwd=tmp_path, env={**os.environ, "PYTHONPATH": str(ROOT / "src")},
+                          check=False)
+
+
+def test_the_command_leaves_without_the_interpreters_finalization(tmp_path: Path) -> None:
+    # cli.run: the atexit functions run and the output is flushed, the status kept; the
+    # module teardown (where Noisy's __del__ would print) is skipped.
+    r = _leaving(tmp_path, "")
+    lines = r.stdout.splitlines()
+    assert r.returncode == 0, r.stderr
+    assert lines[0].split() == ["vr", "1.2000"] and lines[-1] == "atexit"
+    assert "finalized" not in lines
+    bad = _leaving(tmp_path, "", vr="9")
+    assert bad.returncode == 2 and bad.stderr.startswith("freewalk: error: VR=9")
+    assert bad.stdout.splitlines() == ["atexit"]
+
+
+def test_another_thread_alive_gets_the_usual_exit(tmp_path: Path) -> None:
+    # A thread still running when the command ends: the interpreter waits for it (its line
+    # is printed) and finalizes as usual.
+    r = _leaving(tmp_path, "def late():\n"
+                 "    while not getattr(sys.modules.get('freewalk.cli'), '_OWN_PROCESS', 0):\n"
+                 "        time.sleep(0.01)\n"
+                 "    time.sleep(0.5)\n"  # (the command is done by then)
+                 "    print('thread done', flush=True)\n"
+                 "threading.Thread(target=late).start()\n")
+    assert r.returncode == 0, r.stderr
+    lines = r.stdout.splitlines()
+    assert lines[0].split() == ["vr", "1.2000"]
+    assert lines[-3:] == ["thread done", "atexit", "finalized"]
+
+
+_BAR_CODE = (
+    "import sys\n"
+    "from freewalk.cli import main\n"
+    "code = main(sys.argv[1:])\n"
+    "print('rich' in sys.modules, code)\n"
+)
+"""``freewalk walk`` in-process in a subprocess, then whether rich was imported."""
+
+
+def _walk_with_stderr(tmp_path: Path, stderr: int, env: dict[str, str]
+                      ) -> subprocess.Popen[str]:
+    argv = ["walk", "--duration", "25", "-o", str(tmp_path / "a.bvh")]  # 1,500 frames
+    return subprocess.Popen([sys.executable, "-c", _BAR_CODE, *argv], stdout=subprocess.PIPE,
+                            stderr=stderr, text=True, cwd=tmp_path,
+                            env={**os.environ, "PYTHONPATH": str(ROOT / "src"), **env})
+
+
+def test_the_progress_bar_shows_on_a_terminal(tmp_path: Path) -> None:
+    # stderr on a pseudo-terminal: rich's bar is drawn there, labelled, up to 100 %.
+    import pty
+    import threading
+
+    master, slave = pty.openpty()
+    got: list[bytes] = []
+
+    def drain() -> None:
+        while True:
+            try:
+                data = os.read(master, 4096)
+            except OSError:  # (EIO once the last writer has closed the terminal)
+                return
+            if not data:
+                return
+            got.append(data)
+
+    reader = threading.Thread(target=drain)
+    reader.start()
+    env = {"TERM": "xterm", "COLUMNS": "100"}
+    with _walk_with_stderr(tmp_path, slave, env) as proc:
+        os.close(slave)
+        out, _ = proc.communicate(timeout=300)
+    reader.join(timeout=10)
+    os.close(master)
+    text = b"".join(got).decode("utf-8", "replace")
+    assert proc.returncode == 0 and out.split()[-2:] == ["True", "0"]
+    assert "walking to a.bvh" in text and "100%" in text
+
+
+def test_no_bar_and_no_rich_off_a_terminal(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+                                           ) -> None:
+    # stderr a pipe: nothing on it, rich not imported; FORCE_COLOR (rich's own override)
+    # still gets rich's output.
+    for name in ("TTY_COMPATIBLE", "FORCE_COLOR"):
+        monkeypatch.delenv(name, raising=False)
+    with _walk_with_stderr(tmp_path, subprocess.PIPE, {}) as proc:
+        out, err = proc.communicate(timeout=300)
+    assert proc.returncode == 0 and out.split()[-2:] == ["False", "0"] and err == ""
+    with _walk_with_stderr(tmp_path, subprocess.PIPE, {"FORCE_COLOR": "1"}) as proc:
+        out, err = proc.communicate(timeout=300)
+    assert proc.returncode == 0 and out.split()[-2:] == ["True", "0"]
+    assert "walking to a.bvh" in err
+
+
+@pytest.mark.parametrize(("env", "tty", "expected"), [
+    ({}, False, False), ({}, True, True), ({"TTY_COMPATIBLE": "0"}, True, False),
+    ({"TTY_COMPATIBLE": "1"}, False, True), ({"FORCE_COLOR": "1"}, False, True),
+    ({"FORCE_COLOR": ""}, True, False), ({"TTY_COMPATIBLE": "0", "FORCE_COLOR": "1"}, True,
+                                         False)])
+def test_may_be_terminal_agrees_with_rich(env: dict[str, str], tty: bool, expected: bool,
+                                          monkeypatch: pytest.MonkeyPatch) -> None:
+    from rich.console import Console
+
+    from freewalk.cli import may_be_terminal
+
+    class Stream:
+        def isatty(self) -> bool:
+            return tty
+
+        def write(self, text: str) -> int:
+            return len(text)
+
+        def flush(self) -> None:
+            pass
+
+    for name in ("TTY_COMPATIBLE", "FORCE_COLOR", "JUPYTER_COLUMNS", "JUPYTER_LINES"):
+        monkeypatch.delenv(name, raising=False)
+    for name, value in env.items():
+        monkeypatch.setenv(name, value)
+    stream = Stream()
+    assert may_be_terminal(stream) is expected
+    assert Console(file=stream).is_terminal is expected  # type: ignore[arg-type]

@@ -34,7 +34,7 @@ from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 from types import FrameType
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NoReturn
 
 import numpy as np
 
@@ -523,15 +523,20 @@ def export_motion(clip: object, out: Path, progress: Callable[[int, int], None] 
 
 
 class ProgressBar:
-    """A rich progress bar on stderr for long jobs (silent below a few seconds of clip); its
-    callback also stops the job if a termination signal has been received."""
+    """A rich progress bar on stderr for long jobs, when stderr is a terminal (silent below a
+    few seconds of clip); its callback also stops the job if a termination signal has been
+    received.
+
+    Off a terminal (a pipe, a file, a log) rich draws no bar: it would only print the bar's
+    last state once the job is done. freewalk then prints nothing and does not import rich
+    (25-30 ms of a 10-minute walk to BVH): :func:`may_be_terminal`."""
 
     def __init__(self, total: int, label: str) -> None:
         self.total, self.label = total, label
         self.bar: object | None = None
 
     def __enter__(self) -> Callable[[int, int], None]:
-        if self.total < PROGRESS_MIN_FRAMES:
+        if self.total < PROGRESS_MIN_FRAMES or not may_be_terminal(sys.stderr):
             return lambda done, total: check_termination()
         from rich.console import Console
         from rich.progress import Progress
@@ -550,6 +555,23 @@ class ProgressBar:
     def __exit__(self, *exc: object) -> None:
         if self.bar is not None:
             self.bar.stop()  # type: ignore[attr-defined]
+
+
+def may_be_terminal(stream: object) -> bool:
+    """Whether rich would take ``stream`` for a terminal (its ``Console.is_terminal``, in
+    its order): ``TTY_COMPATIBLE=0`` no, ``TTY_COMPATIBLE=1`` yes, ``FORCE_COLOR`` set: yes
+    unless empty, otherwise whether the stream is a TTY. (rich's own test, made when the bar
+    starts, still decides; this one only saves importing rich where it would draw none.)"""
+    tty_compatible = os.environ.get("TTY_COMPATIBLE", "")
+    if tty_compatible in ("0", "1"):
+        return tty_compatible == "1"
+    force_color = os.environ.get("FORCE_COLOR")
+    if force_color is not None:
+        return force_color != ""
+    try:
+        return bool(stream.isatty())  # type: ignore[attr-defined]
+    except (AttributeError, ValueError):  # (no isatty, or a closed stream)
+        return False
 
 
 def _add_motor_args(p: argparse.ArgumentParser, vr_required: bool = False) -> None:
@@ -801,18 +823,43 @@ def run() -> None:
     10-minute walk to BVH, most of it traversing numba's objects again and again). Before
     exiting, the objects alive are frozen (:func:`gc.freeze`): the interpreter's last
     collection then skips numba's many compiled objects, 0.3-0.45 s of a short command's
-    time (measured on ``freewalk walk``). Tests call :func:`main` in-process instead, which
-    leaves their collector alone."""
+    time (measured on ``freewalk walk``); the exit itself skips the interpreter's
+    finalization (:func:`_leave`). Tests call :func:`main` in-process instead, which leaves
+    their collector alone."""
     import gc
 
-    from freewalk.compiled import skip_blas_probe
+    from freewalk.startup import skip_start_probes
 
     global _OWN_PROCESS
     _OWN_PROCESS = True
-    skip_blas_probe()  # numba's start without scipy.linalg (0.12 s)
+    skip_start_probes()  # numba's start without scipy.linalg nor the extensions' scan
     gc.disable()
     code = main()
     gc.freeze()
+    _leave(code)
+
+
+def _leave(code: int) -> NoReturn:
+    """Exit the command's own process with status ``code``: the ``atexit`` functions run and
+    the standard streams are flushed, as in a usual exit, then :func:`os._exit` ends the
+    process without the interpreter's finalization, which only tears down its ~1,000
+    modules (numba's) and frees memory the system reclaims anyway (25-40 ms of ``freewalk
+    walk``, measured). The usual :func:`sys.exit` when another thread is alive (the
+    interpreter would wait for it) or a stream cannot be flushed (a closed pipe: the usual
+    exit reports it as before)."""
+    import atexit
+
+    if threading.active_count() == 1:
+        try:
+            sys.stdout.flush()
+            sys.stderr.flush()
+            atexit._run_exitfuncs()  # (cleared once run: a sys.exit after runs none again)
+            sys.stdout.flush()
+            sys.stderr.flush()
+        except (OSError, ValueError):
+            pass
+        else:
+            os._exit(code)
     sys.exit(code)
 
 
