@@ -5,10 +5,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from freewalk.checks import FloatArray
 from freewalk.walking.smooth import smooth_ramp
 
 
-def _numpy_ramp(x: np.ndarray, width: float) -> np.ndarray:
+def _numpy_ramp(x: FloatArray, width: float) -> FloatArray:
     """The ramp as NumPy computes it: 2 w u^4 (2.5 + u (u - 3)), u = clip((x / w + 1) / 2,
     0, 1), and x itself from x >= w on."""
     w = np.asarray(width, dtype=np.float64)

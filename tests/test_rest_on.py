@@ -8,6 +8,7 @@ import itertools
 
 import numpy as np
 
+from freewalk.checks import FloatArray
 from freewalk.walking.supports import _rest_on
 
 X = np.array([-0.065, 0.0, 0.13, 0.195])
@@ -24,7 +25,7 @@ def test_on_flat_ground_the_points_are_the_ground() -> None:
         assert np.array_equal(got, ground)
 
 
-def _lowest_line(x: np.ndarray, ground: np.ndarray) -> np.ndarray:
+def _lowest_line(x: FloatArray, ground: FloatArray) -> FloatArray:
     """The expectation, by brute force over the pairs of points of one foot."""
     best, best_sum = ground, np.inf
     for i, j in itertools.combinations(range(4), 2):
