@@ -1,6 +1,6 @@
 """docs/images/crowd_throughput.png: walker-frames per second against the crowd size n, before
-and after the compiled prediction, and the compiled kernels on one thread and on two,
-constraint 0 and 3, with issue 12's targets.
+and after the compiled prediction, the compiled kernels on one thread and on two, and after
+session 10 on one thread, constraint 0 and 3, with issue 12's targets.
 
 The figures are the bench's own output (``python bench/bench_crowd.py``) as docs/performance.md
 quotes it: the ``crowd n=`` lines of its fenced blocks under the headings of :data:`RUNS`.
@@ -22,8 +22,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 ROOT = Path(__file__).resolve().parent.parent
 LINE = re.compile(r"crowd n=\s*([\d,]+) constraint (\d):\s+([\d,]+) walker-frames/s")
 TARGETS = {0: 2_000_000, 3: 300_000}
-RUNS = (("Before", ":"), ("After", "--"), ("One thread", "-"), ("Two threads", "-."))
-"""The document's headings whose bench blocks are drawn, and each one's line style."""
+RUNS = (("Before", ":", "o"), ("After", "--", "o"), ("One thread", "-", "o"),
+        ("Two threads", "-.", "o"), ("Session 10, one thread", "-", "s"))
+"""The document's headings whose bench blocks are drawn, each one's line style and marker."""
 
 
 def runs(text: str) -> dict[str, dict[int, list[tuple[int, float]]]]:
@@ -32,7 +33,7 @@ def runs(text: str) -> dict[str, dict[int, list[tuple[int, float]]]]:
     out: dict[str, dict[int, list[tuple[int, float]]]] = {}
     for part in re.split(r"^#+ ", text, flags=re.M):
         title = part.split("\n", 1)[0].strip()
-        key = next((k for k, _ in RUNS if title.startswith(k)), None)
+        key = next((k for k, _, _ in RUNS if title.startswith(k)), None)
         if key is None or key in out:
             continue
         found: dict[int, list[tuple[int, float]]] = {}
@@ -51,10 +52,10 @@ def main() -> None:
     data = runs(doc.read_text())
     fig, ax = plt.subplots(figsize=(7.5, 4.8), dpi=110)
     colours = {0: "tab:blue", 3: "tab:orange"}
-    for key, style in RUNS:
+    for key, style, marker in RUNS:
         for c, points in sorted(data.get(key, {}).items()):
             n, rate = zip(*sorted(points), strict=True)
-            ax.plot(n, rate, style, marker="o", color=colours[c],
+            ax.plot(n, rate, style, marker=marker, color=colours[c],
                     label=f"{key.lower()}, constraint {c}")
     for c, target in TARGETS.items():
         ax.axhline(target, color=colours[c], lw=0.8, ls="--")
