@@ -187,9 +187,8 @@ def test_a_clips_pass_writes_one_allocation_from_a_huge_page(
     assert all(end <= start for (_, end), (start, _) in zip(spans, spans[1:], strict=False))
     assert all(a.flags.c_contiguous and a.flags.writeable for a in arrays)
     # the same bits as in separate arrays (a crowd's step)
-    separate = pose_module.outputs
     monkeypatch.setattr(pose_module, "outputs",
-                        lambda shape, tails, together: separate(shape, tails, False))
+                        lambda shape, tails: tuple(np.empty((*shape, *t)) for t in tails))
     apart = clip()
     assert all(a.base is None for a in apart)
     for got, want in zip(arrays, apart, strict=True):

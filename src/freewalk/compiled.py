@@ -67,13 +67,6 @@ def jit(f: F) -> F:
     return cast(F, numba.njit(cache=True, error_model="numpy")(f))
 
 
-def nogil_jit(f: F) -> F:
-    """:func:`jit` releasing the GIL while it runs, so that a kernel called from a worker
-    thread runs beside the caller's: the writers' conversion (:mod:`freewalk.io.angles_kernel`,
-    :mod:`freewalk.io.fixed_text_kernel`; no writer runs in a worker thread yet)."""
-    return cast(F, numba.njit(cache=True, error_model="numpy", nogil=True)(f))
-
-
 def parallel_jit(f: F) -> F:
     """:func:`jit` with numba's parallel loops: ``numba.prange`` in ``f`` splits its
     iterations between threads."""

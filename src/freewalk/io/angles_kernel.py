@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from freewalk.compiled import jit, nogil_jit
+from freewalk.compiled import jit
 
 
 @jit
@@ -71,7 +71,7 @@ def distance(a0: float, a1: float, a2: float, b0: float, b1: float, b2: float) -
     return abs(wrapped(a0 - b0)) + abs(wrapped(a1 - b1)) + abs(wrapped(a2 - b2))
 
 
-@nogil_jit
+@jit
 def continue_angles(angles: Any, started: bool, principal: Any, parity: Any, chosen: Any,
                     correction: Any, out: Any) -> None:
     """Continuous angles of a chunk's principal triples ``angles`` into ``out``.
@@ -112,7 +112,7 @@ def continue_angles(angles: Any, started: bool, principal: Any, parity: Any, cho
         correction[j, 0], correction[j, 1], correction[j, 2] = f0, f1, f2
 
 
-@nogil_jit
+@jit
 def file_rotations(local: Any, joints: Any, perm: Any, sign: Any, out: Any) -> None:
     """``out[f, n] = C @ local[f, joints[n]] @ C.T`` for a signed permutation ``C`` (row a
     has ``sign[a]`` in column ``perm[a]``): each entry one entry of ``local`` times

@@ -19,7 +19,6 @@ import numpy as np
 
 from freewalk.checks import FloatArray
 from freewalk.compiled import jit as _jit
-from freewalk.compiled import nogil_jit
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -94,7 +93,7 @@ def put_digits(out: Any, end: int, value: int | np.int64, count: int) -> None:
         out[at - 1] = 48 + v % 10
 
 
-@nogil_jit
+@_jit
 def fill_rows(values: FloatArray, decimals: Any, sep: int, words: Any, starts: Any,
               codes: Any, word_at: int, out: Any) -> int:
     """Write the rows of ``values`` into ``out``: value ``col`` as

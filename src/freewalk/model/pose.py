@@ -276,10 +276,11 @@ def _keep(block: FloatArray) -> None:
             _kept[:] = [block]
 
 
-def outputs(shape: tuple[int, ...], tails: tuple[tuple[int, ...], ...], together: bool
+def outputs(shape: tuple[int, ...], tails: tuple[tuple[int, ...], ...]
             ) -> tuple[FloatArray, ...]:
-    """New float64 arrays of ``(*shape, *tail)`` for each of ``tails``; with ``together``,
-    views of one allocation starting at a huge page's boundary.
+    """Float64 arrays of ``(*shape, *tail)`` for each of ``tails``, views of one allocation
+    starting at a huge page's boundary (a clip's chunk; a crowd's step takes separate arrays,
+    :func:`posed`).
 
     The first write to fresh memory costs its page faults and the kernel's zeroing of each
     page: 4.4 KB a frame of a clip's poses, 44 MB for 10 s at 1000 Hz, about 8 ms of the
@@ -293,8 +294,6 @@ def outputs(shape: tuple[int, ...], tails: tuple[tuple[int, ...], ...], together
     :func:`_block`'s: the one of an earlier clip whose arrays are all gone, where there is one
     large enough, its pages written already (no zeroing at all)."""
     sizes = [math.prod(shape) * math.prod(t) for t in tails]
-    if not together:
-        return tuple(np.empty((*shape, *t)) for t in tails)
     total = sum(sizes)
     block = _block(total + 2 * HUGE_PAGE // 8)
     at = (-block.ctypes.data % HUGE_PAGE) // 8
@@ -366,7 +365,7 @@ def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
     if together:
         q, local, world, sites, root, positions = outputs(
             shape, ((2, 7), (joints, 3, 3), (joints, 3, 3), (site_joint.shape[0], 3), (3,),
-                    (joints, 3)), together)
+                    (joints, 3)))
     else:  # (outputs' separate arrays, without its sizes: every step of a crowd)
         q, local, world = (np.empty((*shape, 2, 7)), np.empty((*shape, joints, 3, 3)),
                            np.empty((*shape, joints, 3, 3)))
