@@ -32,6 +32,7 @@ import numba
 import numpy as np
 
 from freewalk.checks import FloatArray
+from freewalk.model.pose_kernel import set_axis, set_axis_cs
 from freewalk.model.trig_kernel import NEAR, sin_cos, sin_cos_near
 
 
@@ -72,6 +73,28 @@ def chain_libm(x0: float, n: int) -> float:
         total += c
         x = x0 + s
     return total + x
+
+
+@numba.njit(cache=True)
+def rotations_libm(angles: FloatArray, out: FloatArray) -> None:
+    for i in range(angles.size):
+        set_axis(1, angles[i], out[i])
+
+
+@numba.njit(cache=True)
+def rotations_scalar(angles: FloatArray, out: FloatArray) -> None:
+    for i in range(angles.size):
+        s, c = sin_cos(angles[i])
+        set_axis_cs(1, c, s, out[i])
+
+
+@numba.njit(cache=True)
+def rotations_batched(angles: FloatArray, out: FloatArray, s: FloatArray, c: FloatArray
+                      ) -> None:
+    for i in range(angles.size):
+        s[i], c[i] = sin_cos_near(angles[i])
+    for i in range(angles.size):
+        set_axis_cs(1, c[i], s[i], out[i])
 
 
 def numpy_loop(x: FloatArray, s: FloatArray, c: FloatArray) -> None:
@@ -115,6 +138,17 @@ def main() -> None:
     for label, chain in (("math.sin + math.cos, dependent chain", chain_libm),
                          ("sin_cos, dependent chain", chain_ours)):
         print(f"{label:44s} {best_ns(partial(chain, 0.3, n), n, args.repeat):9.2f}")
+
+    print("\nrotations about one axis (pose_kernel.set_axis), ns per rotation:")
+    m = min(n, 140_000)  # a crowd of 10,000's 14 leg angles
+    angles, out = x[:m].copy(), np.empty((m, 3, 3))
+    sm, cm = np.empty(m), np.empty(m)
+    for label, run in (("set_axis (libm's sincos)", partial(rotations_libm, angles, out)),
+                       ("sin_cos then set_axis_cs, per angle",
+                        partial(rotations_scalar, angles, out)),
+                       ("sin_cos_near over the batch, then set_axis_cs",
+                        partial(rotations_batched, angles, out, sm, cm))):
+        print(f"{label:44s} {best_ns(run, m, args.repeat):9.2f}")
 
     print(f"\n{'error, ULP (max / mean)':28s} {'sin ours':>15s} {'sin libm':>15s} "
           f"{'cos ours':>15s} {'cos libm':>15s}")
