@@ -6,8 +6,18 @@ paper's section 5.1 C, the local rotations): through libm, each pair is a call t
 ``sincos`` (about 18 ns on this machine, issue 12), about half of the pass's time at constraint
 0. numba's SVML path would give vector versions, but PyPI's llvmlite is not built with
 SVML (``numba -s``: "llvmlite Using SVML Patched LLVM: False"). The functions here are plain
-float arithmetic, no call: LLVM inlines them into the kernels, and can vectorize a loop over an
-array calling :func:`sin_cos_near`.
+float arithmetic, no call: LLVM inlines :func:`sin_cos_near` into a loop over an array of
+angles and vectorizes it (bench/bench_trig.py: about 3 ns a sine and cosine pair against 23 ns
+for libm's in the same loop, and a batch of rotations about one axis 6.9 ns a rotation against
+23 ns for :func:`freewalk.model.pose_kernel.set_axis`).
+
+Where it pays. Only over a batch of angles. Called angle by angle in the row kernels (the
+fused pass's rows), it was measured slower than libm's ``sincos`` (a crowd of 10,000 at
+constraint 0, one thread: about 0.6 to 1 ms a step slower; at constraint 3 about 10 %): the
+inlined arithmetic makes the small row functions (``set_axis``, ``turn_by``, the trajectories'
+``*_at``) too big for LLVM to inline into the pass, and in a dependent chain its latency is
+no shorter than glibc's table-driven sine (21 ns against 19 ns a pair). The kernels keep
+libm's until a pass computes its rows' angles first and their sines and cosines in one loop.
 
 The method (Cody and Waite's reduction, then polynomials):
 
