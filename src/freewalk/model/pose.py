@@ -240,47 +240,90 @@ HUGE_PAGE = 2 << 20
 
 
 KEEP_MAX = 128 << 20
-"""Bytes of the largest block kept for the next clip (:func:`_block`; a clip computed as one
-chunk, :data:`freewalk.walking.clip.WHOLE_CLIP_CHUNKS` chunks of 4,096 frames, takes 67 MB)."""
-_kept: list[FloatArray] = []
-"""The block kept (at most one)."""
-_kept_lock = threading.Lock()
+"""Bytes of the largest block kept for the next clip (:data:`CLIP_BLOCKS`; a clip computed as
+one chunk, :data:`freewalk.walking.clip.WHOLE_CLIP_CHUNKS` chunks of 4,096 frames, takes
+67 MB)."""
 
 
-def _block(count: int) -> FloatArray:
-    """A float64 array of ``count`` elements or more for a clip's outputs: the block kept
-    from an earlier one if it is large enough, else a new one; either way given back to be
-    kept (:func:`_keep`) once no array of it is left.
+class Blocks:
+    """Float64 blocks kept from one computation to the next, each given again only once no
+    array of it is left (:func:`outputs` takes its arrays from one).
 
-    A library may not set its caller's C library to keep freed memory (glibc returns a
-    clip's 40 MB to the kernel when it is freed, and the next clip's first writes pay page
-    faults and the zeroing of every page: 3-5 ms of a 20 ms clip); it keeps its own: the
-    largest block freed, up to :data:`KEEP_MAX` bytes, one at a time. The arrays are views of
-    a ctypes buffer over the block, whose end (the last view gone) gives the block back."""
-    with _kept_lock:
-        block = _kept.pop() if _kept and _kept[0].size >= count else None
-    if block is None:
-        block = np.empty(count)
-    owner = (ctypes.c_char * block.nbytes).from_address(block.ctypes.data)
-    weakref.finalize(owner, _keep, block)
-    out: FloatArray = np.frombuffer(memoryview(owner).cast("B"), dtype=np.float64)
-    return out
+    A library may not set its caller's C library to keep freed memory: glibc returns any
+    freed array of more than its largest mmap threshold (32 MB) to the kernel, and the next
+    one's first writes pay a page fault and the zeroing of every page (a clip's 40 MB: 3-5 ms
+    of a 20 ms clip; a crowd of 100,000's step, 350 MB of outputs: about 240 ms of 430). It
+    keeps its own: a block whose arrays are all gone comes back here (its views are of a
+    ctypes buffer over the block, whose end, the last view gone, gives it back), and
+    :meth:`take` gives the smallest kept block large enough, its pages written already.
+
+    So an array the caller still holds is never written again: a caller who keeps every
+    result gets fresh memory each time, one who drops them (a game loop, a clip's chunks
+    written out) gets the same blocks back. ``keep`` is how many freed blocks are kept (the
+    largest), ``limit`` the largest block kept, bytes (None: any). Kept blocks live as long
+    as this object: the module's :data:`CLIP_BLOCKS` for clips, a crowd's own for its steps
+    (:class:`freewalk.walking.crowd.Crowd`: released with it; a block still in use when its
+    owner is gone is simply freed at its end)."""
+
+    def __init__(self, keep: int = 1, limit: int | None = None) -> None:
+        self.keep = keep
+        self.limit = limit
+        self._free: list[FloatArray] = []
+        self._lock = threading.Lock()
+
+    def __reduce__(self) -> tuple[type[Blocks], tuple[int, int | None]]:
+        """A copy (a crowd's, deep or pickled) keeps no block: its own memory from its
+        first step on."""
+        return Blocks, (self.keep, self.limit)
+
+    def take(self, count: int) -> FloatArray:
+        """A float64 array of ``count`` elements or more: the smallest kept block large
+        enough, else a new one; either way given back (:meth:`give`) once no view of it is
+        left."""
+        with self._lock:
+            fits = [i for i, b in enumerate(self._free) if b.size >= count]
+            block = self._free.pop(min(fits, key=lambda i: self._free[i].size)) if fits \
+                else None
+        if block is None:
+            block = np.empty(count)
+        owner = (ctypes.c_char * block.nbytes).from_address(block.ctypes.data)
+        weakref.finalize(owner, _give_back, weakref.ref(self), block)
+        out: FloatArray = np.frombuffer(memoryview(owner).cast("B"), dtype=np.float64)
+        return out
+
+    def give(self, block: FloatArray) -> None:
+        """Keep ``block`` (none of its views left) if it is among the ``keep`` largest freed
+        and not above ``limit``."""
+        if self.limit is not None and block.nbytes > self.limit:
+            return
+        with self._lock:
+            self._free.append(block)
+            if len(self._free) > self.keep:  # (by index: == on arrays compares elements)
+                self._free.pop(min(range(len(self._free)), key=lambda i: self._free[i].size))
+
+    def kept(self) -> int:
+        """Bytes held in the blocks kept (none of them in use)."""
+        with self._lock:
+            return sum(b.nbytes for b in self._free)
 
 
-def _keep(block: FloatArray) -> None:
-    """Keep ``block`` for the next clip if it is the largest freed (up to KEEP_MAX)."""
-    if block.nbytes > KEEP_MAX:
-        return
-    with _kept_lock:
-        if not _kept or _kept[0].size < block.size:
-            _kept[:] = [block]
+def _give_back(pool: weakref.ref[Blocks], block: FloatArray) -> None:
+    """A block's last view is gone: back to its pool if that still exists."""
+    owner = pool()
+    if owner is not None:
+        owner.give(block)
 
 
-def outputs(shape: tuple[int, ...], tails: tuple[tuple[int, ...], ...]
-            ) -> tuple[FloatArray, ...]:
-    """Float64 arrays of ``(*shape, *tail)`` for each of ``tails``, views of one allocation
-    starting at a huge page's boundary (a clip's chunk; a crowd's step takes separate arrays,
-    :func:`posed`).
+CLIP_BLOCKS = Blocks(keep=1, limit=KEEP_MAX)
+"""The block kept for the next clip's chunk (at most one, the largest freed, up to
+:data:`KEEP_MAX`: held by the library for the process's life, so capped)."""
+
+
+def outputs(shape: tuple[int, ...], tails: tuple[tuple[int, ...], ...],
+            blocks: Blocks = CLIP_BLOCKS) -> tuple[FloatArray, ...]:
+    """Float64 arrays of ``(*shape, *tail)`` for each of ``tails``, views of one block of
+    ``blocks`` starting at a huge page's boundary (a clip's chunk: :data:`CLIP_BLOCKS`; a
+    crowd's step: the crowd's own, :func:`posed`).
 
     The first write to fresh memory costs its page faults and the kernel's zeroing of each
     page: 4.4 KB a frame of a clip's poses, 44 MB for 10 s at 1000 Hz, about 8 ms of the
@@ -291,11 +334,11 @@ def outputs(shape: tuple[int, ...], tails: tuple[tuple[int, ...], ...]
     backed): 22 faults instead of about 2,700, the zeroing alone left (measured: 3.4 ms
     instead of 6.0 for the same bytes written once at a stride of 4 KB). The arrays share the
     block: a view of one keeps all of it (a clip's fields are kept together). The block is
-    :func:`_block`'s: the one of an earlier clip whose arrays are all gone, where there is one
-    large enough, its pages written already (no zeroing at all)."""
+    :meth:`Blocks.take`'s: one of an earlier clip (or step) whose arrays are all gone, where
+    there is one large enough, its pages written already (no zeroing at all)."""
     sizes = [math.prod(shape) * math.prod(t) for t in tails]
     total = sum(sizes)
-    block = _block(total + 2 * HUGE_PAGE // 8)
+    block = blocks.take(total + 2 * HUGE_PAGE // 8)
     at = (-block.ctypes.data % HUGE_PAGE) // 8
     out = []
     for size, tail in zip(sizes, tails, strict=True):
@@ -311,7 +354,7 @@ def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
           lane: ArrayLike, private: bool, position: FloatArray, up: FloatArray,
           rise: ArrayLike | None = None, curves: GaitCurves | None = None,
           together: bool = False, keep_rel: bool = True,
-          adduction: FloatArray | None = None) -> Posed:
+          adduction: FloatArray | None = None, blocks: Blocks | None = None) -> Posed:
     """The prediction's pass (5.1 A-D) in one compiled kernel over the batch
     (:mod:`freewalk.model.fused_kernel`): the trajectories at left-leg time ``t`` (t%), VR
     ``vr`` (the gait's VR shape) and Ds% ``stance`` (:func:`freewalk.model.trajectories.evaluate`),
@@ -335,11 +378,13 @@ def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
     it (or when it is not of this table and batch) the pass computes that part once for each
     run of rows at the same gait. The same values either way.
 
-    ``together`` puts the outputs in one allocation (:func:`outputs`: a clip's chunk, whose
-    arrays are written once and kept; a crowd's step keeps one allocation each, which the
-    C library reuses from step to step). Without ``keep_rel`` the joints' positions relative
-    to the root stay in the pass's scratch (``Posed.rel`` is None: where only the placed
-    joints are read, as without correction).
+    ``together`` puts the outputs in one block of :data:`CLIP_BLOCKS` (:func:`outputs`: a
+    clip's chunk, whose arrays are written once and kept); ``blocks`` puts them (and ``rel``)
+    in one of those blocks instead (a crowd's own, :class:`Blocks`: a crowd's step whose
+    poses the caller dropped writes the memory of an earlier step's, never that of a pose
+    still held); without either they are separate arrays. Without ``keep_rel`` the joints'
+    positions relative to the root stay in the pass's scratch (``Posed.rel`` is None: where
+    only the placed joints are read, as without correction).
 
     ``adduction``: :func:`hip_adduction` of ``lcr_width`` and ``sway`` where the caller
     holds it already (a crowd's step at an unchanged gait); computed here without it."""
@@ -362,17 +407,20 @@ def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
 
     parents, offsets, site_joint, site_offsets = skeleton_rows(skeleton)
     joints = parents.shape[0]
-    if together:
-        q, local, world, sites, root, positions = outputs(
-            shape, ((2, 7), (joints, 3, 3), (joints, 3, 3), (site_joint.shape[0], 3), (3,),
-                    (joints, 3)))
-    else:  # (outputs' separate arrays, without its sizes: every step of a crowd)
-        q, local, world = (np.empty((*shape, 2, 7)), np.empty((*shape, joints, 3, 3)),
-                           np.empty((*shape, joints, 3, 3)))
-        sites, root = np.empty((*shape, site_joint.shape[0], 3)), np.empty((*shape, 3))
-        positions = np.empty((*shape, joints, 3))
-    # (not kept: one row of scratch, see freewalk.model.fused_kernel)
-    rel = np.empty((*shape, joints, 3) if keep_rel else (1, joints, 3))
+    tails = ((2, 7), (joints, 3, 3), (joints, 3, 3), (site_joint.shape[0], 3), (3,),
+             (joints, 3))
+    # (without keep_rel, rel is one row of scratch, see freewalk.model.fused_kernel)
+    rel_shape = (*shape, joints, 3) if keep_rel else (1, joints, 3)
+    if blocks is not None:
+        q, local, world, sites, root, positions, *kept = outputs(
+            shape, tails + (((joints, 3),) if keep_rel else ()), blocks)
+        rel = kept[0] if keep_rel else np.empty(rel_shape)
+    elif together:
+        q, local, world, sites, root, positions = outputs(shape, tails)
+        rel = np.empty(rel_shape)
+    else:  # (separate arrays: a part of a crowd's step taken again in halves)
+        q, local, world, sites, root, positions = (np.empty((*shape, *t)) for t in tails)
+        rel = np.empty(rel_shape)
     gait = _NO_CURVES if curves is None or not curves.fits(table, n) else (
         True, curves.key, curves.blend, curves.t, curves.y)
     fused_kernel.pass_rows(

@@ -38,6 +38,7 @@ from freewalk.model.motor import (
     gait_toward,
 )
 from freewalk.model.personify import Style
+from freewalk.model.pose import Blocks
 from freewalk.model.trajectories import ALL_TRAJECTORIES, SIDED_TRAJECTORIES, GaitCurves
 from freewalk.paths import Path
 from freewalk.walking import batch
@@ -64,6 +65,10 @@ from freewalk.walking.records import (
 )
 from freewalk.walking.supports import SupportState
 
+CROWD_BLOCKS = 4
+"""Freed blocks a crowd keeps (:class:`~freewalk.model.pose.Blocks`): a step's pose is
+computed while the last one is still held (by the crowd for :meth:`Crowd.pose`, by a caller's
+variable), so two blocks take turns, a few more where a caller holds a pose a little longer."""
 MIN_SUBSTEP = 1.0 / 480.0
 """Shortest step, seconds, that is taken again in halves (5.2's adaptive time increment)."""
 SUBSTEP_RESIDUAL = 0.005
@@ -117,6 +122,8 @@ class Crowd:
             support=SupportState.empty(shape), gait=gait, target=gait, options=options,
             curves=GaitCurves.empty(self.model.table, options.n),
         )
+        self._blocks: Blocks | None = Blocks(keep=CROWD_BLOCKS)
+        """The memory of the steps' large arrays, kept from step to step (see :meth:`step`)."""
         # Initial correction (5.2): bring the start state onto the constraints.
         self._last = LastPose(0.0, options, self._batch_pose(START_ITERATIONS))
         """The last step's poses: an output kept for :meth:`pose`, not state."""
@@ -284,7 +291,15 @@ class Crowd:
 
         ``gait`` (optional) is the gait at the end of the step, taken as is; by default the
         gait moves towards the setters' target (see ``response``). The rates are averaged
-        over the step (trapezoid rule)."""
+        over the step (trapezoid rule).
+
+        The pose's large arrays are views of a block of memory the crowd keeps
+        (:class:`~freewalk.model.pose.Blocks`, released with the crowd): a step writes the
+        block of an earlier step only once no array of that step's pose is held any more. So
+        a pose the caller keeps is never overwritten (keeping every pose simply takes fresh
+        memory each step), and a caller who drops them (a game loop) writes the same memory
+        every step instead of having fresh memory mapped, faulted in and zeroed (above
+        glibc's 32 MB mmap threshold: from about 20,000 walkers on)."""
         if not (type(dt) is float and 0.0 <= dt <= MAX_DT):  # (the common case at once)
             check_scalar("dt", dt, 0.0, MAX_DT, unit="s")
         if gait is not None:
@@ -318,6 +333,7 @@ class Crowd:
         crowd's pose with theirs replaced (their state too)."""
         n = self.n
         part = copy.copy(self)
+        part._blocks = None  # (its arrays are copied into the crowd's pose: separate ones)
         part.model = batch.take(self.model, walkers, n)
         part.state = batch.take(saved, walkers, n)
         sub_gait = None if gait is None else batch.take(gait, walkers, n)
@@ -395,7 +411,7 @@ class Crowd:
     def _batch_pose(self, iterations: int = ITERATIONS) -> Pose:
         st = self.state
         pose, st.support = pose_at(self.model, st.options, self._moment(False), st.support,
-                                   iterations=iterations)
+                                   iterations=iterations, blocks=self._blocks)
         return pose
 
 

@@ -16,7 +16,7 @@ import numpy as np
 from freewalk.checks import FloatArray
 from freewalk.frozen import evolve
 from freewalk.model.floor import LevelFloor
-from freewalk.model.pose import set_legs, skeleton_rows
+from freewalk.model.pose import Blocks, set_legs, skeleton_rows
 from freewalk.model.skeleton import JOINT_INDEX, forward_kinematics, placed, site_positions
 from freewalk.walking.correct import correct
 from freewalk.walking.options import WalkOptions
@@ -33,15 +33,20 @@ ITERATIONS = 6
 
 def pose_at(model: WalkerModel, options: WalkOptions, moment: Moment,
             support: SupportState | None = None, walkers: Walkers | None = None,
-            frames: bool = False, iterations: int = ITERATIONS) -> tuple[Pose, SupportState]:
+            frames: bool = False, iterations: int = ITERATIONS,
+            blocks: Blocks | None = None) -> tuple[Pose, SupportState]:
     """Prediction then correction (5.1, 5.2) at ``moment``.
 
     The batch is either walkers (one frame: ``frames=False``) or the frames of one walker
     (``frames=True``, chronological, ``walkers`` selecting it). ``support`` carries the support
     analysis between calls; the new one is returned with the pose (constraint 0 lays no
     anchors: a walker switched from it to another constraint starts its support analysis
-    afresh, :meth:`~freewalk.walking.supports.SupportState.restarted`)."""
-    pred = predict(model, options, moment, walkers, frames)
+    afresh, :meth:`~freewalk.walking.supports.SupportState.restarted`).
+
+    ``blocks``: where a crowd's step takes its large arrays (the crowd's own, kept from step to
+    step: :class:`~freewalk.model.pose.Blocks`); a block is written again only once no array
+    of its step is held, so a pose the caller keeps is never overwritten."""
+    pred = predict(model, options, moment, walkers, frames, blocks)
     prev = support if support is not None else \
         SupportState.empty(() if frames else pred.arc.shape)
     if options.constraint != 0:

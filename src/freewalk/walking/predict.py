@@ -18,7 +18,7 @@ from freewalk.checks import FloatArray, IntArray
 from freewalk.model.floor import Floor, LevelFloor
 from freewalk.model.motor import LEG_FRACTION, Gait
 from freewalk.model.personify import noise_table
-from freewalk.model.pose import hip_adduction, posed
+from freewalk.model.pose import Blocks, hip_adduction, posed
 from freewalk.model.rows import broadcast_shape, shape_of
 from freewalk.model.skeleton import JOINT_INDEX, make_skeleton
 from freewalk.model.trajectories import ControlTable
@@ -90,10 +90,12 @@ class Prediction:
 
 
 def predict(model: WalkerModel, options: WalkOptions, moment: Moment,
-            walkers: Walkers | None = None, frames: bool = False) -> Prediction:
+            walkers: Walkers | None = None, frames: bool = False,
+            blocks: Blocks | None = None) -> Prediction:
     """The coach's pose at ``moment`` (5.1 A-D) for the walkers ``walkers`` of the model
     (all by default; one walker's index for a clip, whose batch axis is then its frames:
-    ``frames``, its pass's outputs in one allocation, :func:`freewalk.model.pose.outputs`)."""
+    ``frames``, its pass's outputs in one allocation, :func:`freewalk.model.pose.outputs`;
+    a crowd's step in one of the crowd's ``blocks``, :func:`freewalk.model.pose.posed`)."""
     def pick(a: Any) -> Any:
         return a if walkers is None else a[walkers]  # (every walker: no view made)
 
@@ -119,7 +121,7 @@ def predict(model: WalkerModel, options: WalkOptions, moment: Moment,
                  alpha, beta, noise, noisy, gait.lcr_width, gait.foot_angle, adapt.sway, turn,
                  heading, h, adapt.tcp, pick(options.lane), not options.public_path,
                  frame.position, frame.up, rise, moment.curves if walkers is None else None,
-                 together=frames, keep_rel=options.constraint != 0,
+                 together=frames, keep_rel=options.constraint != 0, blocks=blocks,
                  adduction=None if walkers is not None else _adduction(gait, adapt))
     q_coach, local, rel, world = done.q, done.local, done.rel, done.world
     root, sites = done.root, done.sites

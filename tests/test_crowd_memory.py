@@ -1,0 +1,158 @@
+"""A crowd's step takes its large arrays from memory the crowd keeps (issue 12: throughput
+linear to 100,000 walkers), and a pose a caller keeps is never overwritten by a later step.
+
+The expectations are independent of the pool: a pose held is compared with a copy taken when
+it was returned; the motion with the crowd's memory is compared with the same crowd stepped
+with separate fresh arrays (``_blocks = None``: main's path); the reuse is observed as the
+process's minor page faults per step and the address of the step's memory.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import gc
+import resource
+from typing import Any
+
+import numpy as np
+import pytest
+
+from freewalk.model.pose import Blocks
+from freewalk.walking.crowd import Crowd, Walker
+from freewalk.walking.records import Pose
+
+DT = 1.0 / 60.0
+
+
+def _arrays(pose: Pose) -> dict[str, np.ndarray[Any, Any]]:
+    values = {f.name: getattr(pose, f.name) for f in dataclasses.fields(pose)}
+    return {k: v for k, v in values.items() if isinstance(v, np.ndarray)}
+
+
+def _copy(pose: Pose) -> dict[str, np.ndarray[Any, Any]]:
+    return {k: v.copy() for k, v in _arrays(pose).items()}
+
+
+def _same(pose: Pose, held: dict[str, np.ndarray[Any, Any]]) -> bool:
+    now = _arrays(pose)
+    return now.keys() == held.keys() and all(np.array_equal(now[k], held[k]) for k in held)
+
+
+def _crowd(n: int, constraint: int) -> Crowd:
+    return Crowd(n, vr=np.linspace(0.3, 2.5, n), lane=np.arange(n) * 0.8,
+                 constraint=constraint, seed=3)
+
+
+@pytest.mark.parametrize("constraint", [0, 3])
+def test_a_pose_kept_across_later_steps_is_unchanged(constraint: int) -> None:
+    crowd = _crowd(50, constraint)
+    kept = [crowd.step(DT) for _ in range(3)]
+    held = [_copy(p) for p in kept]
+    view = kept[1].positions[10:20]  # (a view alone keeps its step's memory)
+    view_held = view.copy()
+    del kept[1]
+    for _ in range(30):
+        crowd.step(DT)  # (dropped: their memory is taken again)
+    assert _same(kept[0], held[0]) and _same(kept[1], held[2])
+    assert np.array_equal(view, view_held)
+
+
+@pytest.mark.parametrize("constraint", [0, 3])
+def test_the_motion_is_the_same_bits_as_with_fresh_arrays(constraint: int) -> None:
+    pooled, fresh = _crowd(50, constraint), _crowd(50, constraint)
+    fresh._blocks = None  # (separate arrays every step)
+    for k in range(120):
+        if k == 60:
+            pooled.set_vr(1.1)  # (a gait change on the way)
+            fresh.set_vr(1.1)
+        got, want = pooled.step(DT), fresh.step(DT)
+        assert _same(got, _copy(want)), k
+        assert np.array_equal(pooled.state.t_pct, fresh.state.t_pct)
+
+
+def test_every_pose_kept_takes_fresh_memory() -> None:
+    crowd = _crowd(50, 3)
+    poses = [crowd.step(DT) for _ in range(12)]
+    starts = {p.local.ctypes.data for p in poses}
+    assert len(starts) == len(poses)  # no two steps share memory while both are held
+    assert crowd._blocks is not None and crowd._blocks.kept() == 0
+
+
+@pytest.mark.parametrize("constraint", [0, 3])
+def test_a_crowd_whose_poses_are_dropped_writes_the_same_memory(constraint: int) -> None:
+    # 20,000 walkers: the pass's arrays are 30 MB each, as large as glibc's largest mmap
+    # threshold, so fresh ones are mapped, faulted in and zeroed (main: about 40 faults a
+    # step at constraint 0, more at 3)
+    crowd = _crowd(20_000, constraint)
+    for _ in range(3):
+        crowd.step(DT)
+    faults, starts = [], set()
+    for _ in range(8):
+        before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+        pose = crowd.step(DT)
+        faults.append(resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before)
+        starts.add(pose.local.ctypes.data)
+        del pose
+    assert sorted(faults)[len(faults) // 2] <= 4, faults
+    assert len(starts) <= 2  # two blocks taking turns (the last pose is held by the crowd)
+
+
+def test_a_crowds_memory_goes_with_the_crowd() -> None:
+    crowd = _crowd(50, 0)
+    pose = crowd.step(DT)
+    pool = crowd._blocks
+    assert pool is not None and pool.kept() > 0  # (the start's pose, dropped by the step)
+    held = _copy(pose)
+    ref = __import__("weakref").ref(pool)
+    del crowd, pool
+    gc.collect()
+    assert ref() is None  # released with the crowd, though one of its poses is alive
+    assert _same(pose, held)
+    del pose  # (its block has no pool to go back to: simply freed)
+    gc.collect()
+
+
+def test_blocks_give_a_block_again_only_once_no_view_of_it_is_left() -> None:
+    pool = Blocks(keep=2)
+    first = pool.take(1000)
+    view = first[100:200]
+    del first
+    assert pool.kept() == 0  # (a view keeps it)
+    second = pool.take(1000)
+    assert not np.shares_memory(second, view)
+    del view
+    assert pool.kept() >= 1000 * 8
+    third = pool.take(500)  # the smallest kept block large enough
+    assert pool.kept() == 0 and third.size >= 1000
+    del second, third
+    assert pool.kept() == 2 * 1000 * 8
+    big = pool.take(5000)  # none large enough: a new one
+    assert pool.kept() == 2 * 1000 * 8 and big.size == 5000
+    del big  # three freed, two kept: the largest
+    assert pool.kept() == (5000 + 1000) * 8
+
+
+def test_a_crowds_blocks_have_no_cap_but_the_clips_keeps_its_own() -> None:
+    from freewalk.model.pose import CLIP_BLOCKS, KEEP_MAX
+
+    assert CLIP_BLOCKS.limit == KEEP_MAX
+    pool = Blocks(keep=1)
+    block = pool.take(KEEP_MAX // 8 + 1)  # (never written: no page of it is backed)
+    del block
+    assert pool.kept() > KEEP_MAX
+    capped = Blocks(keep=1, limit=KEEP_MAX)
+    block = capped.take(KEEP_MAX // 8 + 1)
+    del block
+    assert capped.kept() == 0
+
+
+def test_a_walker_steps_and_poses_as_with_fresh_arrays() -> None:
+    pooled, fresh = Walker(1.2, constraint=3, seed=5), Walker(1.2, constraint=3, seed=5)
+    fresh._blocks = None
+    for _ in range(40):
+        got = pooled.step(DT)
+        assert _same(got, _copy(fresh.step(DT)))
+        assert _same(pooled.pose(), _copy(got))  # (the designer's read after a step)
+    pooled.set_constraint(0)
+    fresh.set_constraint(0)
+    assert _same(pooled.pose(), _copy(fresh.pose()))  # (computed again at the new setting)
