@@ -246,17 +246,20 @@ def site_positions(skeleton: Skeleton, positions: FloatArray, rotations: FloatAr
     return out
 
 
-def placed(relative: FloatArray, root: FloatArray, height: ArrayLike) -> FloatArray:
+def placed(relative: FloatArray, root: FloatArray, height: ArrayLike,
+           out: FloatArray | None = None) -> FloatArray:
     """World positions (..., K, 3) of points ``relative`` (..., K, 3) of the skeleton for
     H = 1 m (joints from :func:`forward_kinematics` at the origin, or sites) on a body of
     ``height`` (...) metres whose root is at ``root`` (..., 3): root + H relative
-    (compiled: :func:`freewalk.model.fk_kernel.place_rows`)."""
+    (compiled: :func:`freewalk.model.fk_kernel.place_rows`), written into ``out`` (C-contiguous,
+    of that shape) where given."""
     from freewalk.model import fk_kernel
 
     rel = np.asarray(relative, dtype=np.float64)
     batch = rel.shape[:-2]
     rows = math.prod(batch)
-    out = np.empty(rel.shape)
+    if out is None:
+        out = np.empty(rel.shape)
     fk_kernel.place_rows(
         np.ascontiguousarray(rel).reshape(rows, rel.shape[-2], 3), as_rows(root, batch, (3,)),
         as_rows(height, batch),

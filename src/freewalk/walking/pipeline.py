@@ -16,7 +16,7 @@ import numpy as np
 from freewalk.checks import FloatArray
 from freewalk.frozen import evolve
 from freewalk.model.floor import LevelFloor
-from freewalk.model.pose import Blocks, set_legs, skeleton_rows
+from freewalk.model.pose import Blocks, outputs, set_legs, skeleton_rows
 from freewalk.model.skeleton import JOINT_INDEX, forward_kinematics, placed, site_positions
 from freewalk.walking.correct import correct
 from freewalk.walking.options import WalkOptions
@@ -66,8 +66,11 @@ def pose_at(model: WalkerModel, options: WalkOptions, moment: Moment,
         root = root + own(corr.dz)[..., None] * pred.frame.up
         # only the legs changed: recompute their joints
         assert rel is not None  # (kept with a correction: predict)
-        sites = placed(_legs_again(local, rel, world), root, pred.heights)
-        positions = placed(rel, root, pred.heights)
+        # (a crowd's step: the corrected sites and joints in a block of its own too)
+        unit, sites, positions = (None, None, None) if blocks is None or frames else outputs(
+            rel.shape[:-2], ((pred.sites.shape[-2], 3),) * 2 + ((rel.shape[-2], 3),), blocks)
+        sites = placed(_legs_again(local, rel, world, unit), root, pred.heights, sites)
+        positions = placed(rel, root, pred.heights, positions)
     pose = Pose(
         time=np.asarray(moment.time, dtype=np.float64),
         positions=positions,
@@ -84,13 +87,15 @@ def pose_at(model: WalkerModel, options: WalkOptions, moment: Moment,
 _LEG_CHAIN_ROWS = np.asarray(LEG_CHAIN, dtype=np.int64)
 
 
-def _legs_again(local: FloatArray, rel: FloatArray, world: FloatArray) -> FloatArray:
+def _legs_again(local: FloatArray, rel: FloatArray, world: FloatArray,
+                sites: FloatArray | None = None) -> FloatArray:
     """The legs' joints of ``rel`` and ``world`` recomputed in place from the corrected
     ``local`` (:func:`~freewalk.model.skeleton.forward_kinematics` with the leg chain as its
     update) and the support sites (:func:`~freewalk.model.skeleton.site_positions`) of the
     result, for H = 1 m: the same kernels on the unit skeleton's rows as the pass takes them
     (:func:`freewalk.model.pose.skeleton_rows`, built once), without those functions'
-    conversions where the pass's arrays are C-contiguous already (every step)."""
+    conversions where the pass's arrays are C-contiguous already (every step); the sites
+    written into ``sites`` where given (C-contiguous, of their shape)."""
     if not (local.flags.c_contiguous and rel.flags.c_contiguous
             and world.flags.c_contiguous):
         forward_kinematics(UNIT_SKELETON, local, np.zeros(3), (rel, world, LEG_CHAIN))
@@ -103,7 +108,8 @@ def _legs_again(local: FloatArray, rel: FloatArray, world: FloatArray) -> FloatA
     flat_rel, flat_world = rel.reshape(rows, joints, 3), world.reshape(rows, joints, 3, 3)
     fk_kernel.fk_update_rows(parents, offsets, local.reshape(rows, joints, 3, 3),
                              _LEG_CHAIN_ROWS, flat_rel, flat_world)
-    sites = np.empty((*rel.shape[:-2], site_joint.shape[0], 3))
+    if sites is None:
+        sites = np.empty((*rel.shape[:-2], site_joint.shape[0], 3))
     fk_kernel.site_rows(site_joint, site_offsets, flat_rel, flat_world,
                         sites.reshape(rows, -1, 3))
     return sites
