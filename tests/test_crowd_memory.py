@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import dataclasses
 import gc
-import resource
 from typing import Any
 
 import numpy as np
@@ -81,19 +80,22 @@ def test_every_pose_kept_takes_fresh_memory() -> None:
 @pytest.mark.parametrize("constraint", [0, 3])
 def test_a_crowd_whose_poses_are_dropped_writes_the_same_memory(constraint: int) -> None:
     # 20,000 walkers: the pass's arrays are 30 MB each, as large as glibc's largest mmap
-    # threshold, so fresh ones are mapped, faulted in and zeroed (main: about 40 faults a
-    # step at constraint 0, more at 3)
+    # threshold (main: fresh ones mapped, faulted in and zeroed at most steps)
     crowd = _crowd(20_000, constraint)
+    pool = crowd._blocks
+    assert pool is not None
     for _ in range(3):
         crowd.step(DT)
-    faults, starts = [], set()
-    for _ in range(8):
-        before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+    starts = set()
+    for _ in range(6):
+        # the blocks kept before the step (allocated all along: fresh memory cannot be there)
+        kept = [(b.ctypes.data, b.ctypes.data + b.nbytes) for b in pool._free]
         pose = crowd.step(DT)
-        faults.append(resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before)
+        for a in (pose.local, pose.rotations, pose.positions, pose.sites):
+            assert any(lo <= a.ctypes.data and a.ctypes.data + a.nbytes <= hi
+                       for lo, hi in kept)
         starts.add(pose.local.ctypes.data)
         del pose
-    assert sorted(faults)[len(faults) // 2] <= 4, faults
     assert len(starts) <= 2  # two blocks taking turns (the last pose is held by the crowd)
 
 

@@ -67,10 +67,11 @@ def pose_at(model: WalkerModel, options: WalkOptions, moment: Moment,
         # only the legs changed: recompute their joints
         assert rel is not None  # (kept with a correction: predict)
         # (a crowd's step: the corrected sites and joints in a block of its own too)
-        unit, sites, positions = (None, None, None) if blocks is None or frames else outputs(
-            rel.shape[:-2], ((pred.sites.shape[-2], 3),) * 2 + ((rel.shape[-2], 3),), blocks)
-        sites = placed(_legs_again(local, rel, world, unit), root, pred.heights, sites)
-        positions = placed(rel, root, pred.heights, positions)
+        into: tuple[FloatArray | None, ...] = (None, None, None) if blocks is None or frames \
+            else outputs(rel.shape[:-2], ((pred.sites.shape[-2], 3),) * 2
+                         + ((rel.shape[-2], 3),), blocks)
+        sites = placed(_legs_again(local, rel, world, into[0]), root, pred.heights, into[1])
+        positions = placed(rel, root, pred.heights, into[2])
     pose = Pose(
         time=np.asarray(moment.time, dtype=np.float64),
         positions=positions,
