@@ -114,8 +114,9 @@ def test_a_crowds_memory_goes_with_the_crowd() -> None:
     gc.collect()
 
 
-def test_blocks_give_a_block_again_only_once_no_view_of_it_is_left() -> None:
-    pool = Blocks(keep=2)
+@pytest.mark.parametrize("largest", [False, True])
+def test_blocks_give_a_block_again_only_once_no_view_of_it_is_left(largest: bool) -> None:
+    pool = Blocks(keep=2, largest=largest)
     first = pool.take(1000)
     view = first[100:200]
     del first
@@ -130,8 +131,18 @@ def test_blocks_give_a_block_again_only_once_no_view_of_it_is_left() -> None:
     assert pool.kept() == 2 * 1000 * 8
     big = pool.take(5000)  # none large enough: a new one
     assert pool.kept() == 2 * 1000 * 8 and big.size == 5000
-    del big  # three freed, two kept: the largest
-    assert pool.kept() == (5000 + 1000) * 8
+    del big
+
+
+@pytest.mark.parametrize(("largest", "left"), [(False, 1000 + 2000), (True, 5000 + 2000)])
+def test_blocks_beyond_keep_let_the_smallest_or_the_first_freed_go(largest: bool,
+                                                                   left: int) -> None:
+    pool = Blocks(keep=2, largest=largest)
+    a, b, c = pool.take(5000), pool.take(1000), pool.take(2000)
+    del a, b
+    assert pool.kept() == 6000 * 8
+    del c  # three freed, two kept: the two largest, or the two last freed
+    assert pool.kept() == left * 8
 
 
 def test_a_crowds_blocks_have_no_cap_but_the_clips_keeps_its_own() -> None:

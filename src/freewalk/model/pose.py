@@ -259,22 +259,26 @@ class Blocks:
 
     So an array the caller still holds is never written again: a caller who keeps every
     result gets fresh memory each time, one who drops them (a game loop, a clip's chunks
-    written out) gets the same blocks back. ``keep`` is how many freed blocks are kept (the
-    largest), ``limit`` the largest block kept, bytes (None: any). Kept blocks live as long
-    as this object: the module's :data:`CLIP_BLOCKS` for clips, a crowd's own for its steps
+    written out) gets the same blocks back. ``keep`` is how many freed blocks are kept: the
+    largest (``largest``: a clip's, whose chunks differ in length) or the last freed (a
+    crowd's, whose steps take blocks of two sizes, the pass's and the corrected arrays', two
+    of each taking turns: the last freed are those its next steps take); ``limit`` the
+    largest block kept, bytes (None: any). Kept blocks live as long as this object: the
+    module's :data:`CLIP_BLOCKS` for clips, a crowd's own for its steps
     (:class:`freewalk.walking.crowd.Crowd`: released with it; a block still in use when its
     owner is gone is simply freed at its end)."""
 
-    def __init__(self, keep: int = 1, limit: int | None = None) -> None:
+    def __init__(self, keep: int = 1, limit: int | None = None, largest: bool = False) -> None:
         self.keep = keep
         self.limit = limit
+        self.largest = largest
         self._free: list[FloatArray] = []
         self._lock = threading.Lock()
 
-    def __reduce__(self) -> tuple[type[Blocks], tuple[int, int | None]]:
+    def __reduce__(self) -> tuple[type[Blocks], tuple[int, int | None, bool]]:
         """A copy (a crowd's, deep or pickled) keeps no block: its own memory from its
         first step on."""
-        return Blocks, (self.keep, self.limit)
+        return Blocks, (self.keep, self.limit, self.largest)
 
     def take(self, count: int) -> FloatArray:
         """A float64 array of ``count`` elements or more: the smallest kept block large
@@ -292,14 +296,15 @@ class Blocks:
         return out
 
     def give(self, block: FloatArray) -> None:
-        """Keep ``block`` (none of its views left) if it is among the ``keep`` largest freed
-        and not above ``limit``."""
+        """Keep ``block`` (none of its views left) unless it is above ``limit``; beyond
+        ``keep`` blocks the smallest (``largest``) or the one freed first is let go."""
         if self.limit is not None and block.nbytes > self.limit:
             return
         with self._lock:
             self._free.append(block)
             if len(self._free) > self.keep:  # (by index: == on arrays compares elements)
-                self._free.pop(min(range(len(self._free)), key=lambda i: self._free[i].size))
+                self._free.pop(min(range(len(self._free)), key=lambda i: self._free[i].size)
+                               if self.largest else 0)
 
     def kept(self) -> int:
         """Bytes held in the blocks kept (none of them in use)."""
@@ -314,7 +319,7 @@ def _give_back(pool: weakref.ref[Blocks], block: FloatArray) -> None:
         owner.give(block)
 
 
-CLIP_BLOCKS = Blocks(keep=1, limit=KEEP_MAX)
+CLIP_BLOCKS = Blocks(keep=1, limit=KEEP_MAX, largest=True)
 """The block kept for the next clip's chunk (at most one, the largest freed, up to
 :data:`KEEP_MAX`: held by the library for the process's life, so capped)."""
 

@@ -65,10 +65,12 @@ from freewalk.walking.records import (
 )
 from freewalk.walking.supports import SupportState
 
-CROWD_BLOCKS = 4
-"""Freed blocks a crowd keeps (:class:`~freewalk.model.pose.Blocks`): a step's pose is
-computed while the last one is still held (by the crowd for :meth:`Crowd.pose`, by a caller's
-variable), so two blocks take turns, a few more where a caller holds a pose a little longer."""
+CROWD_BLOCKS = 2
+"""Freed blocks a crowd keeps, the last freed (:class:`~freewalk.model.pose.Blocks`): a step's
+pose is computed while the last one is still held (by the crowd for :meth:`Crowd.pose`, by a
+caller's variable), so two blocks of each size take turns, one of each free at a step's start
+(the pass's outputs; at a constraint, the corrected sites and joints). A caller holding more
+poses takes fresh memory for them; what it drops beyond these two is freed at once."""
 MIN_SUBSTEP = 1.0 / 480.0
 """Shortest step, seconds, that is taken again in halves (5.2's adaptive time increment)."""
 SUBSTEP_RESIDUAL = 0.005
