@@ -38,8 +38,13 @@ def _same(pose: Pose, held: dict[str, np.ndarray[Any, Any]]) -> bool:
 
 
 def _crowd(n: int, constraint: int) -> Crowd:
-    return Crowd(n, vr=np.linspace(0.3, 2.5, n), lane=np.arange(n) * 0.8,
-                 constraint=constraint, seed=3)
+    """A crowd taking its steps' arrays from its blocks at any size (from 4,000 walkers on
+    by default: CROWD_BLOCK_MIN)."""
+    crowd = Crowd(n, vr=np.linspace(0.3, 2.5, n), lane=np.arange(n) * 0.8,
+                  constraint=constraint, seed=3)
+    assert crowd._blocks is not None
+    crowd._blocks.least = 0
+    return crowd
 
 
 @pytest.mark.parametrize("constraint", [0, 3])
@@ -101,9 +106,10 @@ def test_a_crowd_whose_poses_are_dropped_writes_the_same_memory(constraint: int)
 
 def test_a_crowds_memory_goes_with_the_crowd() -> None:
     crowd = _crowd(50, 0)
+    crowd.step(DT)
     pose = crowd.step(DT)
     pool = crowd._blocks
-    assert pool is not None and pool.kept() > 0  # (the start's pose, dropped by the step)
+    assert pool is not None and pool.kept() > 0  # (the first step's pose, dropped)
     held = _copy(pose)
     ref = __import__("weakref").ref(pool)
     del crowd, pool
@@ -159,8 +165,19 @@ def test_a_crowds_blocks_have_no_cap_but_the_clips_keeps_its_own() -> None:
     assert capped.kept() == 0
 
 
+@pytest.mark.parametrize("constraint", [0, 3])
+def test_a_walker_and_a_small_crowd_take_separate_arrays(constraint: int) -> None:
+    # (a block costs a Walker's step 15 us: taken only from CROWD_BLOCK_MIN bytes on)
+    for crowd in (Walker(1.2, constraint=constraint), Crowd(500, constraint=constraint)):
+        poses = [crowd.step(DT) for _ in range(4)]
+        del poses
+        assert crowd._blocks is not None and crowd._blocks.kept() == 0  # none given back
+
+
 def test_a_walker_steps_and_poses_as_with_fresh_arrays() -> None:
     pooled, fresh = Walker(1.2, constraint=3, seed=5), Walker(1.2, constraint=3, seed=5)
+    assert pooled._blocks is not None
+    pooled._blocks.least = 0
     fresh._blocks = None
     for _ in range(40):
         got = pooled.step(DT)

@@ -268,17 +268,20 @@ class Blocks:
     (:class:`freewalk.walking.crowd.Crowd`: released with it; a block still in use when its
     owner is gone is simply freed at its end)."""
 
-    def __init__(self, keep: int = 1, limit: int | None = None, largest: bool = False) -> None:
+    def __init__(self, keep: int = 1, limit: int | None = None, largest: bool = False,
+                 least: int = 0) -> None:
         self.keep = keep
         self.limit = limit
         self.largest = largest
+        self.least = least
+        """Bytes below which :func:`outputs` takes separate arrays instead of a block."""
         self._free: list[FloatArray] = []
         self._lock = threading.Lock()
 
-    def __reduce__(self) -> tuple[type[Blocks], tuple[int, int | None, bool]]:
+    def __reduce__(self) -> tuple[type[Blocks], tuple[int, int | None, bool, int]]:
         """A copy (a crowd's, deep or pickled) keeps no block: its own memory from its
         first step on."""
-        return Blocks, (self.keep, self.limit, self.largest)
+        return Blocks, (self.keep, self.limit, self.largest, self.least)
 
     def take(self, count: int) -> FloatArray:
         """A float64 array of ``count`` elements or more: the smallest kept block large
@@ -340,9 +343,13 @@ def outputs(shape: tuple[int, ...], tails: tuple[tuple[int, ...], ...],
     instead of 6.0 for the same bytes written once at a stride of 4 KB). The arrays share the
     block: a view of one keeps all of it (a clip's fields are kept together). The block is
     :meth:`Blocks.take`'s: one of an earlier clip (or step) whose arrays are all gone, where
-    there is one large enough, its pages written already (no zeroing at all)."""
+    there is one large enough, its pages written already (no zeroing at all). Arrays of
+    fewer than ``blocks.least`` bytes in all are separate ones (a small crowd's step, a
+    Walker's: see :data:`freewalk.walking.crowd.CROWD_BLOCK_MIN`)."""
     sizes = [math.prod(shape) * math.prod(t) for t in tails]
     total = sum(sizes)
+    if 8 * total < blocks.least:
+        return tuple(np.empty((*shape, *t)) for t in tails)
     block = blocks.take(total + 2 * HUGE_PAGE // 8)
     at = (-block.ctypes.data % HUGE_PAGE) // 8
     out = []

@@ -71,6 +71,12 @@ pose is computed while the last one is still held (by the crowd for :meth:`Crowd
 caller's variable), so two blocks of each size take turns, one of each free at a step's start
 (the pass's outputs; at a constraint, the corrected sites and joints). A caller holding more
 poses takes fresh memory for them; what it drops beyond these two is freed at once."""
+CROWD_BLOCK_MIN = 16 << 20
+"""Bytes of a step's arrays (4.4 KB a walker at constraint 0, 5 at 3) from which a crowd takes
+them from its blocks (from about 4,000 walkers on). Below, the C library keeps freed arrays in
+its heap for the next step (glibc: those under its mmap threshold, which rises with the sizes
+freed up to 32 MB), and taking a block (a ctypes buffer and a finalizer, 15 us a block) would
+cost a Walker's step 30 us of its 125 (constraint 0; 70 of 930 at 3), measured."""
 MIN_SUBSTEP = 1.0 / 480.0
 """Shortest step, seconds, that is taken again in halves (5.2's adaptive time increment)."""
 SUBSTEP_RESIDUAL = 0.005
@@ -124,7 +130,7 @@ class Crowd:
             support=SupportState.empty(shape), gait=gait, target=gait, options=options,
             curves=GaitCurves.empty(self.model.table, options.n),
         )
-        self._blocks: Blocks | None = Blocks(keep=CROWD_BLOCKS)
+        self._blocks: Blocks | None = Blocks(keep=CROWD_BLOCKS, least=CROWD_BLOCK_MIN)
         """The memory of the steps' large arrays, kept from step to step (see :meth:`step`)."""
         # Initial correction (5.2): bring the start state onto the constraints.
         self._last = LastPose(0.0, options, self._batch_pose(START_ITERATIONS))
