@@ -2,7 +2,8 @@
 
 For each n and constraint, one line: the step's time (best and median of ``--steps`` steps,
 one thread, the process's CPU time: the kernel's zeroing of fresh pages is counted, as the
-system time it is) and the median minor page faults a step, after a warm-up; the caller
+system time it is), the median minor page faults a step, after a warm-up, and the process's
+peak resident memory so far (the cases run in order); the caller
 drops every pose (a game loop). Runs on any tree (no import of what it measures), so that a
 before-tree and this one can be run alternately in the same minutes:
 
@@ -40,7 +41,8 @@ def case(n: int, constraint: int, steps: int) -> str:
         faults.append(resource.getrusage(resource.RUSAGE_SELF).ru_minflt - f0)
     ms = np.asarray(times) * 1e3
     return (f"n={n:>7,} C{constraint}  best {ms.min():8.1f} ms  median {np.median(ms):8.1f} ms"
-            f"  faults/step {int(np.median(faults)):6d}")
+            f"  faults/step {int(np.median(faults)):6d}  peak RSS so far "
+            f"{resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:6.0f} MB")
 
 
 def main() -> None:
