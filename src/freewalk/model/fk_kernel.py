@@ -19,6 +19,8 @@ from collections.abc import Callable
 from typing import TYPE_CHECKING, Any, TypeVar
 
 import numba
+from llvmlite import ir
+from numba.core import types
 from numba.extending import intrinsic
 from numba.np import arrayobj as _arrayobj
 
@@ -75,28 +77,82 @@ def _block(b: int, blocks: int, n: int) -> tuple[int, int]:
     return b * n // blocks, (b + 1) * n // blocks
 
 
+@intrinsic
+def _joint_lanes_intrinsic(typingctx: Any, j: Any, p: Any, offsets: Any, local: Any, pos: Any,
+                 rot: Any) -> Any:
+    """numba intrinsic of :func:`joint_into` (its arrays float64 and C-contiguous): each row
+    ``a`` of rot_p times the joint's local rotation and offset side by side, four lanes of
+    one vector, lane c = (p0 * m0c + p1 * m1c) + p2 * m2c with m = [local_j | offset_j]
+    (3, 4): the same products and sums, in the same order, as the scalar formulas, so the
+    same bits (no fused multiply-add: LLVM contracts only with fast-math flags, which these
+    instructions do not carry)."""
+    arrays = (offsets, local, pos, rot)
+    if not all(isinstance(t, types.Array) and t.dtype == types.float64 and t.layout == "C"
+               for t in arrays):
+        return None
+
+    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+        i64, dbl = ir.IntType(64), ir.DoubleType()
+        vec = ir.VectorType(dbl, 4)
+        jv, pv = args[0], args[1]
+        data = [ARRAYOBJ.make_array(t)(context, builder, value=v).data
+                for t, v in zip(signature.args[2:], args[2:], strict=True)]
+        off, loc, pos_d, rot_d = data
+
+        def at(ptr: Any, base: Any, k: int) -> Any:
+            return builder.gep(ptr, [builder.add(base, ir.Constant(i64, k))])
+
+        def splat(x: Any) -> Any:
+            one = builder.insert_element(ir.Constant(vec, None), x, ir.Constant(i64, 0))
+            return builder.shuffle_vector(one, ir.Constant(vec, None),
+                                          ir.Constant(ir.VectorType(ir.IntType(32), 4), None))
+
+        j9, j3 = builder.mul(jv, ir.Constant(i64, 9)), builder.mul(jv, ir.Constant(i64, 3))
+        p9, p3 = builder.mul(pv, ir.Constant(i64, 9)), builder.mul(pv, ir.Constant(i64, 3))
+        rows = []
+        for b in range(3):
+            # row b of the local rotation (for b = 2 loaded from one entry earlier and
+            # shifted: the four doubles read stay inside the joint's matrix) and the offset
+            start = 3 * b if b < 2 else 5
+            v = builder.load(builder.bitcast(at(loc, j9, start), vec.as_pointer()), align=8)
+            if b == 2:
+                v = builder.shuffle_vector(v, v, ir.Constant(
+                    ir.VectorType(ir.IntType(32), 4), [1, 2, 3, 0]))
+            o = builder.load(at(off, j3, b))
+            rows.append(builder.insert_element(v, o, ir.Constant(i64, 3)))
+        for a in range(3):
+            p_ = [splat(builder.load(at(rot_d, p9, 3 * a + b))) for b in range(3)]
+            lanes = builder.fadd(builder.fadd(builder.fmul(p_[0], rows[0]),
+                                              builder.fmul(p_[1], rows[1])),
+                                 builder.fmul(p_[2], rows[2]))
+            for c in range(3):
+                builder.store(builder.extract_element(lanes, ir.Constant(i64, c)),
+                              at(rot_d, j9, 3 * a + c))
+            x = builder.fadd(builder.load(at(pos_d, p3, a)),
+                             builder.extract_element(lanes, ir.Constant(i64, 3)))
+            builder.store(x, at(pos_d, j3, a))
+        return context.get_dummy_value()
+
+    return types.void(types.int64, types.int64, *arrays), codegen
+
+
+if TYPE_CHECKING:
+    def _joint_lanes(j: int, p: int, offsets: FloatArray, local: FloatArray, pos: FloatArray,
+                     rot: FloatArray) -> None:
+        """(the type checker's view of the intrinsic above)"""
+else:
+    _joint_lanes = _joint_lanes_intrinsic
+
+
 @jit
 def joint_into(j: int, p: int, offsets: FloatArray, local: FloatArray, pos: FloatArray,
                rot: FloatArray) -> None:
     """Joint ``j`` of one row (``local`` (J, 3, 3), ``pos`` (J, 3), ``rot`` (J, 3, 3)) from
-    its parent ``p``: rot_j = rot_p local_j and pos_j = pos_p + rot_p offset_j. The joint's
-    local rotation and offset are read once into locals (the stores to ``rot`` could alias
-    them for the compiler, which would read them again for every entry); each entry is the
-    same sum in the same order."""
-    l00, l01, l02 = local[j, 0, 0], local[j, 0, 1], local[j, 0, 2]
-    l10, l11, l12 = local[j, 1, 0], local[j, 1, 1], local[j, 1, 2]
-    l20, l21, l22 = local[j, 2, 0], local[j, 2, 1], local[j, 2, 2]
-    o0, o1, o2 = offsets[j, 0], offsets[j, 1], offsets[j, 2]
-    for a in range(3):
-        p0, p1, p2 = rot[p, a, 0], rot[p, a, 1], rot[p, a, 2]
-        x = pos[p, a] + (p0 * o0 + p1 * o1 + p2 * o2)
-        r0 = p0 * l00 + p1 * l10 + p2 * l20
-        r1 = p0 * l01 + p1 * l11 + p2 * l21
-        r2 = p0 * l02 + p1 * l12 + p2 * l22
-        rot[j, a, 0] = r0
-        rot[j, a, 1] = r1
-        rot[j, a, 2] = r2
-        pos[j, a] = x
+    its parent ``p``: rot_j = rot_p local_j and pos_j = pos_p + rot_p offset_j, each entry
+    the sum over b of rot_p[a, b] times local_j[b, c] (or offset_j[b]) in the order b = 0,
+    1, 2 (the offset's sum then added to pos_p), computed four entries at a time
+    (:func:`_joint_lanes_intrinsic`)."""
+    _joint_lanes(j, p, offsets, local, pos, rot)
 
 
 @jit

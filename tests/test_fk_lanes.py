@@ -1,0 +1,168 @@
+"""The compiled forward kinematics (3.1), computed four entries at a time
+(:func:`freewalk.model.fk_kernel.joint_into`), against independent expectations: the same
+sums written out in plain Python floats (IEEE doubles, one operation at a time, left to
+right: the same bits, the sign of a zero included), on rows built so that many entries and
+products are exact zeros of either sign, infinite or NaN; and a NumPy chain of matrix
+products (np.matmul) within 1e-12."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from freewalk.model import fk_kernel
+from freewalk.model.rotations import axis_rotation
+from freewalk.model.skeleton import PARENTS, make_skeleton
+
+J = len(PARENTS)
+PARENT_ROWS = np.asarray(PARENTS, dtype=np.int64)
+
+
+def python_fk(parents: np.ndarray, offsets: np.ndarray, local: np.ndarray, root: np.ndarray,
+              joints: range | list[int] | None = None, pos: np.ndarray | None = None,
+              rot: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """One row's FK in Python floats: rot_j[a][c] = (p0 l0c + p1 l1c) + p2 l2c and pos_j[a] =
+    pos_p[a] + ((p0 o0 + p1 o1) + p2 o2), p = row a of the parent's rotation."""
+    n = len(parents)
+    if pos is None or rot is None:
+        pos = np.empty((n, 3))
+        rot = np.empty((n, 3, 3))
+        pos[0] = root
+        rot[0] = local[0]
+    for j in (range(1, n) if joints is None else joints):
+        p = int(parents[j])
+        lj = [[float(local[j, b, c]) for c in range(3)] for b in range(3)]
+        o = [float(v) for v in offsets[j]]
+        for a in range(3):
+            p0, p1, p2 = (float(v) for v in rot[p, a])
+            pos[j, a] = float(pos[p, a]) + (p0 * o[0] + p1 * o[1] + p2 * o[2])
+            for c in range(3):
+                rot[j, a, c] = p0 * lj[0][c] + p1 * lj[1][c] + p2 * lj[2][c]
+    return pos, rot
+
+
+def same_bits(a: np.ndarray, b: np.ndarray) -> bool:
+    """The same numbers bit for bit (zero signs included), NaN where the other is NaN (a
+    NaN's payload is the hardware's choice)."""
+    nan = np.isnan(a)
+    return bool(np.array_equal(nan, np.isnan(b))
+                and np.array_equal(a[~nan].view(np.int64), b[~nan].view(np.int64)))
+
+
+def zero_rich_rows(rows: int, seed: int) -> np.ndarray:
+    """Local rotations (rows, J, 3, 3) whose entries are drawn from exact zeros of both
+    signs, +-1, +-0.5 and random values, with structured joints among them: the identity,
+    rotations about one coordinate axis (by 0 too: a sine of -0), the zero matrix."""
+    rng = np.random.default_rng(seed)
+    values = np.array([0.0, -0.0, 0.0, -0.0, 1.0, -1.0, 0.5, -0.5])
+    local = values[rng.integers(0, values.size, (rows, J, 3, 3))]
+    pick = rng.random((rows, J, 3, 3)) < 0.3
+    local[pick] = rng.uniform(-1.0, 1.0, int(pick.sum()))
+    for r in range(rows):
+        for j in range(J):
+            kind = rng.integers(0, 5)
+            if kind == 0:
+                local[r, j] = np.eye(3)
+            elif kind == 1:
+                angle = rng.choice([0.0, -0.0, rng.uniform(-3.0, 3.0)])
+                local[r, j] = axis_rotation(int(rng.integers(0, 3)), angle)
+                local[r, j, local[r, j] == 0.0] *= rng.choice([1.0, -1.0])
+            elif kind == 2:
+                local[r, j] = 0.0 * rng.choice([1.0, -1.0], (3, 3))
+    return local
+
+
+def zero_rich_offsets(seed: int) -> np.ndarray:
+    """Offsets (J, 3) with exact zeros of both signs among them."""
+    rng = np.random.default_rng(seed)
+    offsets = rng.uniform(-0.5, 0.5, (J, 3))
+    offsets[rng.random((J, 3)) < 0.4] = 0.0
+    offsets[rng.random((J, 3)) < 0.2] = -0.0
+    return offsets
+
+
+def kernel_fk(offsets: np.ndarray, local: np.ndarray, root: np.ndarray
+              ) -> tuple[np.ndarray, np.ndarray]:
+    rows = local.shape[0]
+    pos, rot = np.empty((rows, J, 3)), np.empty((rows, J, 3, 3))
+    fk_kernel.fk_rows(PARENT_ROWS, offsets, local, root, pos, rot)
+    return pos, rot
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_zero_signs_as_the_full_sums(seed: int) -> None:
+    local = zero_rich_rows(40, seed)
+    offsets = zero_rich_offsets(seed)
+    root = np.random.default_rng(seed).choice([0.0, -0.0, 1.5], (40, 3))
+    pos, rot = kernel_fk(offsets, local, root)
+    zeros = rot[rot == 0.0]
+    # the rows hit the cases: results that are zeros of each sign, from sums of products
+    assert np.signbit(zeros).sum() > 100 and (~np.signbit(zeros)).sum() > 100
+    pzeros = pos[pos == 0.0]
+    assert np.signbit(pzeros).sum() > 10 and (~np.signbit(pzeros)).sum() > 10
+    for r in range(local.shape[0]):
+        want_pos, want_rot = python_fk(PARENT_ROWS, offsets, local[r], root[r])
+        assert same_bits(pos[r], want_pos), r
+        assert same_bits(rot[r], want_rot), r
+
+
+def test_infinite_and_nan_entries_as_the_full_sums() -> None:
+    local = zero_rich_rows(30, 7)
+    rng = np.random.default_rng(7)
+    specials = np.array([np.inf, -np.inf, np.nan])
+    for r in range(local.shape[0]):
+        j, b, c = rng.integers(0, J), rng.integers(0, 3), rng.integers(0, 3)
+        local[r, j, b, c] = specials[r % 3]
+    offsets = zero_rich_offsets(7)
+    root = np.zeros((30, 3))
+    pos, rot = kernel_fk(offsets, local, root)
+    assert np.isnan(rot).any() and np.isinf(rot).any()
+    for r in range(local.shape[0]):
+        want_pos, want_rot = python_fk(PARENT_ROWS, offsets, local[r], root[r])
+        assert same_bits(pos[r], want_pos), r
+        assert same_bits(rot[r], want_rot), r
+
+
+def test_update_as_the_full_sums() -> None:
+    """:func:`freewalk.model.fk_kernel.fk_update_rows` recomputes the listed joints only,
+    with the same bits; the others are left as they are."""
+    local = zero_rich_rows(20, 3)
+    offsets = zero_rich_offsets(3)
+    root = np.zeros((20, 3))
+    pos, rot = kernel_fk(offsets, local, root)
+    changed = local.copy()
+    changed[:, 14:17] = zero_rich_rows(20, 4)[:, 14:17]
+    leg = np.array([14, 15, 16], dtype=np.int64)
+    before_pos, before_rot = pos.copy(), rot.copy()
+    fk_kernel.fk_update_rows(PARENT_ROWS, offsets, changed, leg, pos, rot)
+    others = np.setdiff1d(np.arange(J), leg)
+    assert same_bits(pos[:, others], before_pos[:, others])
+    assert same_bits(rot[:, others], before_rot[:, others])
+    for r in range(20):
+        want_pos, want_rot = python_fk(PARENT_ROWS, offsets, changed[r], root[r], [14, 15, 16],
+                                       before_pos[r].copy(), before_rot[r].copy())
+        assert same_bits(pos[r], want_pos), r
+        assert same_bits(rot[r], want_rot), r
+
+
+def random_rotations(shape: tuple[int, ...], rng: np.random.Generator) -> np.ndarray:
+    q, _ = np.linalg.qr(rng.normal(size=(*shape, 3, 3)))
+    return np.asarray(q)
+
+
+def test_against_a_numpy_chain_of_matrix_products() -> None:
+    rng = np.random.default_rng(11)
+    rows = 64
+    local = random_rotations((rows, J), rng)
+    root = rng.normal(size=(rows, 3))
+    offsets = np.asarray(make_skeleton(1.0).offsets, dtype=np.float64)
+    pos, rot = kernel_fk(offsets, local, root)
+    want_rot = np.empty_like(rot)
+    want_pos = np.empty_like(pos)
+    want_rot[:, 0], want_pos[:, 0] = local[:, 0], root
+    for j in range(1, J):
+        p = PARENTS[j]
+        want_rot[:, j] = np.matmul(want_rot[:, p], local[:, j])
+        want_pos[:, j] = want_pos[:, p] + np.matmul(want_rot[:, p], offsets[j])
+    np.testing.assert_allclose(rot, want_rot, rtol=0.0, atol=1e-12)
+    np.testing.assert_allclose(pos, want_pos, rtol=0.0, atol=1e-12)
