@@ -239,14 +239,33 @@ def fk_update_rows(parents: IntArray, offsets: FloatArray, local: FloatArray,
 
 
 @jit
+def site_at(joint: IntArray, offsets: FloatArray, pos: FloatArray, rot: FloatArray, k: int,
+            a: int) -> float:
+    """Coordinate ``a`` of one row's site ``k``: pos[joint k] + rot[joint k] offsets[k]."""
+    j = joint[k]
+    return float(pos[j, a] + (rot[j, a, 0] * offsets[k, 0] + rot[j, a, 1] * offsets[k, 1]
+                              + rot[j, a, 2] * offsets[k, 2]))
+
+
+@jit
 def site_row(joint: IntArray, offsets: FloatArray, pos: FloatArray, rot: FloatArray,
              out: FloatArray) -> None:
-    """One row's sites ``out`` (S, 3): site k at pos[joint k] + rot[joint k] offsets[k]."""
+    """One row's sites ``out`` (S, 3): site k at pos[joint k] + rot[joint k] offsets[k]
+    (:func:`site_at`)."""
     for k in range(joint.shape[0]):
-        j = joint[k]
         for a in range(3):
-            out[k, a] = pos[j, a] + (rot[j, a, 0] * offsets[k, 0] + rot[j, a, 1] * offsets[k, 1]
-                                     + rot[j, a, 2] * offsets[k, 2])
+            out[k, a] = site_at(joint, offsets, pos, rot, k, a)
+
+
+@jit
+def placed_site_row(joint: IntArray, offsets: FloatArray, pos: FloatArray, rot: FloatArray,
+                    h: float, root: FloatArray, out: FloatArray) -> None:
+    """One row's sites ``out`` (S, 3) placed on a body of height ``h`` at ``root`` (3,):
+    :func:`site_row` then :func:`place_row` in one pass (each site times h plus the root,
+    the same bits)."""
+    for k in range(joint.shape[0]):
+        for a in range(3):
+            out[k, a] = site_at(joint, offsets, pos, rot, k, a) * h + root[a]
 
 
 @jit
