@@ -166,3 +166,35 @@ def test_against_a_numpy_chain_of_matrix_products() -> None:
         want_pos[:, j] = want_pos[:, p] + np.matmul(want_rot[:, p], offsets[j])
     np.testing.assert_allclose(rot, want_rot, rtol=0.0, atol=1e-12)
     np.testing.assert_allclose(pos, want_pos, rtol=0.0, atol=1e-12)
+
+
+def test_placed_rows_as_the_python_sums() -> None:
+    """:func:`freewalk.model.fk_kernel.placed_fk_row` (the pass's FK, each joint placed as
+    it is computed) and :func:`freewalk.model.fk_kernel.placed_site_row`: pos * h + root and
+    (pos_j + rot_j o_k) * h + root in Python floats, bit for bit."""
+    local = zero_rich_rows(10, 5)
+    offsets = zero_rich_offsets(5)
+    rng = np.random.default_rng(5)
+    site_joint = np.array([15, 15, 16, 16, 19, 19, 20, 20], dtype=np.int64)
+    site_offsets = rng.choice([0.0, -0.0, 0.1, -0.07], (8, 3))
+    for r in range(local.shape[0]):
+        h = float(rng.choice([1.0, 1.75, -0.0, 0.5]))
+        root = rng.choice([0.0, -0.0, 2.5, -1.0], 3)
+        pos, rot, placed = np.empty((J, 3)), np.empty((J, 3, 3)), np.empty((J, 3))
+        fk_kernel.placed_fk_row(PARENT_ROWS, offsets, local[r], np.zeros(3), h, root, pos, rot,
+                                placed)
+        want_pos, want_rot = python_fk(PARENT_ROWS, offsets, local[r], np.zeros(3))
+        want_placed = np.array([[float(want_pos[j, a]) * h + float(root[a]) for a in range(3)]
+                                for j in range(J)])
+        assert same_bits(pos, want_pos) and same_bits(rot, want_rot)
+        assert same_bits(placed, want_placed), r
+        sites = np.empty((8, 3))
+        fk_kernel.placed_site_row(site_joint, site_offsets, pos, rot, h, root, sites)
+        want_sites = np.empty((8, 3))
+        for k, j in enumerate(site_joint):
+            o = [float(v) for v in site_offsets[k]]
+            for a in range(3):
+                s = float(pos[j, a]) + (float(rot[j, a, 0]) * o[0] + float(rot[j, a, 1]) * o[1]
+                                        + float(rot[j, a, 2]) * o[2])
+                want_sites[k, a] = s * h + float(root[a])
+        assert same_bits(sites, want_sites), r

@@ -77,27 +77,30 @@ def _block(b: int, blocks: int, n: int) -> tuple[int, int]:
     return b * n // blocks, (b + 1) * n // blocks
 
 
-@intrinsic
-def _joint_lanes_intrinsic(typingctx: Any, j: Any, p: Any, offsets: Any, local: Any, pos: Any,
-                 rot: Any) -> Any:
-    """numba intrinsic of :func:`joint_into` (its arrays float64 and C-contiguous): each row
-    ``a`` of rot_p times the joint's local rotation and offset side by side, four lanes of
-    one vector, lane c = (p0 * m0c + p1 * m1c) + p2 * m2c with m = [local_j | offset_j]
+def _c_doubles(*arrays: Any) -> bool:
+    """Whether every numba type given is a C-contiguous float64 array."""
+    return all(isinstance(t, types.Array) and t.dtype == types.float64 and t.layout == "C"
+               for t in arrays)
+
+
+def _lanes_codegen(placing: bool) -> Any:
+    """The code of :func:`_joint_lanes_intrinsic` (arguments j, p, offsets, local, pos, rot)
+    and, with ``placing``, of :func:`_placed_lanes_intrinsic` (then h, root, placed): each
+    row ``a`` of rot_p times the joint's local rotation and offset side by side, four lanes
+    of one vector, lane c = (p0 * m0c + p1 * m1c) + p2 * m2c with m = [local_j | offset_j]
     (3, 4): the same products and sums, in the same order, as the scalar formulas, so the
     same bits (no fused multiply-add: LLVM contracts only with fast-math flags, which these
-    instructions do not carry)."""
-    arrays = (offsets, local, pos, rot)
-    if not all(isinstance(t, types.Array) and t.dtype == types.float64 and t.layout == "C"
-               for t in arrays):
-        return None
+    instructions do not carry); pos_j[a] = pos_p[a] + lane 3, and placed, placed_j[a] =
+    pos_j[a] * h + root[a] (:func:`place_row`'s sum)."""
 
     def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
         i64, dbl = ir.IntType(64), ir.DoubleType()
         vec = ir.VectorType(dbl, 4)
         jv, pv = args[0], args[1]
-        data = [ARRAYOBJ.make_array(t)(context, builder, value=v).data
-                for t, v in zip(signature.args[2:], args[2:], strict=True)]
-        off, loc, pos_d, rot_d = data
+        arrays = [(t, v) for t, v in zip(signature.args, args, strict=True)
+                  if isinstance(t, types.Array)]
+        data = [ARRAYOBJ.make_array(t)(context, builder, value=v).data for t, v in arrays]
+        off, loc, pos_d, rot_d = data[:4]
 
         def at(ptr: Any, base: Any, k: int) -> Any:
             return builder.gep(ptr, [builder.add(base, ir.Constant(i64, k))])
@@ -131,17 +134,50 @@ def _joint_lanes_intrinsic(typingctx: Any, j: Any, p: Any, offsets: Any, local: 
             x = builder.fadd(builder.load(at(pos_d, p3, a)),
                              builder.extract_element(lanes, ir.Constant(i64, 3)))
             builder.store(x, at(pos_d, j3, a))
+            if placing:
+                root_d, placed_d = data[4], data[5]
+                y = builder.fadd(builder.fmul(x, args[6]),
+                                 builder.load(at(root_d, ir.Constant(i64, 0), a)))
+                builder.store(y, at(placed_d, j3, a))
         return context.get_dummy_value()
 
-    return types.void(types.int64, types.int64, *arrays), codegen
+    return codegen
+
+
+@intrinsic
+def _joint_lanes_intrinsic(typingctx: Any, j: Any, p: Any, offsets: Any, local: Any, pos: Any,
+                           rot: Any) -> Any:
+    """numba intrinsic of :func:`joint_into` (its arrays float64 and C-contiguous; the code:
+    :func:`_lanes_codegen`)."""
+    if not _c_doubles(offsets, local, pos, rot):
+        return None
+    return (types.void(types.int64, types.int64, offsets, local, pos, rot),
+            _lanes_codegen(False))
+
+
+@intrinsic
+def _placed_lanes_intrinsic(typingctx: Any, j: Any, p: Any, offsets: Any, local: Any,
+                            pos: Any, rot: Any, h: Any, root: Any, placed: Any) -> Any:
+    """numba intrinsic of :func:`placed_joint_into` (as :func:`_joint_lanes_intrinsic`,
+    ``h`` float64)."""
+    if not (_c_doubles(offsets, local, pos, rot, root, placed) and h == types.float64):
+        return None
+    return (types.void(types.int64, types.int64, offsets, local, pos, rot, types.float64,
+                       root, placed), _lanes_codegen(True))
 
 
 if TYPE_CHECKING:
     def _joint_lanes(j: int, p: int, offsets: FloatArray, local: FloatArray, pos: FloatArray,
                      rot: FloatArray) -> None:
         """(the type checker's view of the intrinsic above)"""
+
+    def _placed_lanes(j: int, p: int, offsets: FloatArray, local: FloatArray,
+                      pos: FloatArray, rot: FloatArray, h: float, root: FloatArray,
+                      placed: FloatArray) -> None:
+        """(the type checker's view of the intrinsic above)"""
 else:
     _joint_lanes = _joint_lanes_intrinsic
+    _placed_lanes = _placed_lanes_intrinsic
 
 
 @jit
@@ -151,8 +187,17 @@ def joint_into(j: int, p: int, offsets: FloatArray, local: FloatArray, pos: Floa
     its parent ``p``: rot_j = rot_p local_j and pos_j = pos_p + rot_p offset_j, each entry
     the sum over b of rot_p[a, b] times local_j[b, c] (or offset_j[b]) in the order b = 0,
     1, 2 (the offset's sum then added to pos_p), computed four entries at a time
-    (:func:`_joint_lanes_intrinsic`)."""
+    (:func:`_lanes_codegen`)."""
     _joint_lanes(j, p, offsets, local, pos, rot)
+
+
+@jit
+def placed_joint_into(j: int, p: int, offsets: FloatArray, local: FloatArray,
+                      pos: FloatArray, rot: FloatArray, h: float, root: FloatArray,
+                      placed: FloatArray) -> None:
+    """:func:`joint_into`, and joint ``j`` placed on a body of height ``h`` at ``root`` (3,):
+    placed[j] = pos[j] * h + root (:func:`place_row`'s sum), while pos[j] is at hand."""
+    _placed_lanes(j, p, offsets, local, pos, rot, h, root, placed)
 
 
 @jit
@@ -167,6 +212,23 @@ def fk_row(parents: IntArray, offsets: FloatArray, local: FloatArray, root: Floa
             rot[0, a, b] = local[0, a, b]
     for j in range(1, local.shape[0]):
         joint_into(j, parents[j], offsets, local, pos, rot)
+
+
+@jit
+def placed_fk_row(parents: IntArray, offsets: FloatArray, local: FloatArray,
+                  origin: FloatArray, h: float, root: FloatArray, pos: FloatArray,
+                  rot: FloatArray, placed: FloatArray) -> None:
+    """:func:`fk_row` from ``origin`` (3,), each joint also placed on a body of height ``h``
+    at ``root`` (3,) as it is computed: ``placed`` (J, 3) = pos * h + root, the same bits
+    as :func:`place_row` on ``pos`` after :func:`fk_row`, without a second pass over
+    ``pos`` (:func:`placed_joint_into`)."""
+    for a in range(3):
+        pos[0, a] = origin[a]
+        placed[0, a] = pos[0, a] * h + root[a]
+        for b in range(3):
+            rot[0, a, b] = local[0, a, b]
+    for j in range(1, local.shape[0]):
+        placed_joint_into(j, parents[j], offsets, local, pos, rot, h, root, placed)
 
 
 @jit

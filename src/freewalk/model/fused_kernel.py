@@ -12,7 +12,8 @@ The pass composes the row functions of the stage kernels
 :func:`freewalk.model.pose_kernel.coach_from_pelvis` and
 :func:`freewalk.model.pose_kernel.local_from_pelvis`, the bodies of ``coach_row`` and
 ``local_row``),
-:func:`freewalk.model.fk_kernel.fk_row`, :func:`freewalk.model.fk_kernel.placed_site_row`): numba
+:func:`freewalk.model.fk_kernel.placed_fk_row`,
+:func:`freewalk.model.fk_kernel.placed_site_row`): numba
 compiles them into this loop, so there is one implementation of each formula and no array
 between the stages goes through memory twice.
 
@@ -43,7 +44,7 @@ import numpy as np
 
 from freewalk.checks import FloatArray, IntArray
 from freewalk.compiled import jit, parallel_jit
-from freewalk.model.fk_kernel import borrowed, fk_row, place_row, placed_site_row
+from freewalk.model.fk_kernel import borrowed, placed_fk_row, placed_site_row
 from freewalk.model.personify_kernel import personify_row
 from freewalk.model.pose_kernel import coach_from_pelvis, local_from_pelvis, pelvis_into
 from freewalk.model.trajectories import COLUMNS, N_COLUMNS
@@ -159,16 +160,16 @@ def _pass_block(lo: int, hi: int, knots: FloatArray, scale: FloatArray, curve_t:
         local_from_pelvis(traj, pelvis, reference, q[r], local[r], pelvis, scratch,
                           False)
         turn_to(heading[r], local[r, 0], scratch)
-        kr = r if each_rel else 0
-        fk_row(parents, offsets, local[r], origin, rel[kr], world[r])
-        # the root on the path (5.1 D), raised by the world floor's ride, then the joints and
-        # the sites placed on a body of the row's height
+        # the root on the path (5.1 D), raised by the world floor's ride; the joints (placed
+        # on a body of the row's height as they are computed) and the sites, placed so
         root_row(traj, h[r], tj, tcp[r], lane[r], private, position[r], heading[r],
                  offset, root[r])
         if ride:
             for a in range(3):
                 root[r, a] = root[r, a] + rise[r] * up[r, a]
-        place_row(rel[kr], root[r], h[r], positions[r])
+        kr = r if each_rel else 0
+        placed_fk_row(parents, offsets, local[r], origin, h[r], root[r], rel[kr], world[r],
+                      positions[r])
         placed_site_row(site_joint, site_offsets, rel[kr], world[r], h[r], root[r], sites[r])
 
 
