@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from freewalk.checks import FloatArray, IntArray
 from freewalk.model import fk_kernel
 from freewalk.model.rotations import axis_rotation
 from freewalk.model.skeleton import PARENTS, make_skeleton
@@ -18,9 +19,9 @@ J = len(PARENTS)
 PARENT_ROWS = np.asarray(PARENTS, dtype=np.int64)
 
 
-def python_fk(parents: np.ndarray, offsets: np.ndarray, local: np.ndarray, root: np.ndarray,
-              joints: range | list[int] | None = None, pos: np.ndarray | None = None,
-              rot: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+def python_fk(parents: IntArray, offsets: FloatArray, local: FloatArray, root: FloatArray,
+              joints: range | list[int] | None = None, pos: FloatArray | None = None,
+              rot: FloatArray | None = None) -> tuple[FloatArray, FloatArray]:
     """One row's FK in Python floats: rot_j[a][c] = (p0 l0c + p1 l1c) + p2 l2c and pos_j[a] =
     pos_p[a] + ((p0 o0 + p1 o1) + p2 o2), p = row a of the parent's rotation."""
     n = len(parents)
@@ -41,7 +42,7 @@ def python_fk(parents: np.ndarray, offsets: np.ndarray, local: np.ndarray, root:
     return pos, rot
 
 
-def same_bits(a: np.ndarray, b: np.ndarray) -> bool:
+def same_bits(a: FloatArray, b: FloatArray) -> bool:
     """The same numbers bit for bit (zero signs included), NaN where the other is NaN (a
     NaN's payload is the hardware's choice)."""
     nan = np.isnan(a)
@@ -49,7 +50,7 @@ def same_bits(a: np.ndarray, b: np.ndarray) -> bool:
                 and np.array_equal(a[~nan].view(np.int64), b[~nan].view(np.int64)))
 
 
-def zero_rich_rows(rows: int, seed: int) -> np.ndarray:
+def zero_rich_rows(rows: int, seed: int) -> FloatArray:
     """Local rotations (rows, J, 3, 3) whose entries are drawn from exact zeros of both
     signs, +-1, +-0.5 and random values, with structured joints among them: the identity,
     rotations about one coordinate axis (by 0 too: a sine of -0), the zero matrix."""
@@ -69,10 +70,10 @@ def zero_rich_rows(rows: int, seed: int) -> np.ndarray:
                 local[r, j, local[r, j] == 0.0] *= rng.choice([1.0, -1.0])
             elif kind == 2:
                 local[r, j] = 0.0 * rng.choice([1.0, -1.0], (3, 3))
-    return local
+    return np.asarray(local, dtype=np.float64)
 
 
-def zero_rich_offsets(seed: int) -> np.ndarray:
+def zero_rich_offsets(seed: int) -> FloatArray:
     """Offsets (J, 3) with exact zeros of both signs among them."""
     rng = np.random.default_rng(seed)
     offsets = rng.uniform(-0.5, 0.5, (J, 3))
@@ -81,8 +82,8 @@ def zero_rich_offsets(seed: int) -> np.ndarray:
     return offsets
 
 
-def kernel_fk(offsets: np.ndarray, local: np.ndarray, root: np.ndarray
-              ) -> tuple[np.ndarray, np.ndarray]:
+def kernel_fk(offsets: FloatArray, local: FloatArray, root: FloatArray
+              ) -> tuple[FloatArray, FloatArray]:
     rows = local.shape[0]
     pos, rot = np.empty((rows, J, 3)), np.empty((rows, J, 3, 3))
     fk_kernel.fk_rows(PARENT_ROWS, offsets, local, root, pos, rot)
@@ -145,7 +146,7 @@ def test_update_as_the_full_sums() -> None:
         assert same_bits(rot[r], want_rot), r
 
 
-def random_rotations(shape: tuple[int, ...], rng: np.random.Generator) -> np.ndarray:
+def random_rotations(shape: tuple[int, ...], rng: np.random.Generator) -> FloatArray:
     q, _ = np.linalg.qr(rng.normal(size=(*shape, 3, 3)))
     return np.asarray(q)
 
