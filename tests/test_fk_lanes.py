@@ -199,3 +199,23 @@ def test_placed_rows_as_the_python_sums() -> None:
                                         + float(rot[j, a, 2]) * o[2])
                 want_sites[k, a] = s * h + float(root[a])
         assert same_bits(sites, want_sites), r
+
+
+def test_product_into_as_the_python_sums() -> None:
+    """:func:`freewalk.model.fk_kernel.product_into` (the pass's pelvis turned to the path's
+    frame): m = left @ m in place, entry (a, c) = (l_a0 m_0c + l_a1 m_1c) + l_a2 m_2c in
+    Python floats, bit for bit, on zero-rich matrices; and np.matmul within 1e-12."""
+    pairs = zero_rich_rows(4, 9).reshape(-1, 2, 3, 3)
+    rng = np.random.default_rng(9)
+    pairs[:4] = rng.normal(size=(4, 2, 3, 3))
+    hits = 0
+    for left, m in pairs:
+        got = m.copy()
+        fk_kernel.product_into(np.ascontiguousarray(left), got)
+        want = np.array([[float(left[a, 0]) * float(m[0, c]) + float(left[a, 1]) * float(m[1, c])
+                          + float(left[a, 2]) * float(m[2, c]) for c in range(3)]
+                         for a in range(3)])
+        assert same_bits(got, want)
+        np.testing.assert_allclose(got, np.matmul(left, m), rtol=0.0, atol=1e-12)
+        hits += int(np.signbit(got[got == 0.0]).sum())
+    assert hits > 10

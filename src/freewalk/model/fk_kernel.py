@@ -83,6 +83,54 @@ def _c_doubles(*arrays: Any) -> bool:
                for t in arrays)
 
 
+I64, DOUBLE = ir.IntType(64), ir.DoubleType()
+LANES = ir.VectorType(DOUBLE, 4)
+"""LLVM's types of the lanes' code: an index, a double, four doubles."""
+
+
+def _at(builder: Any, ptr: Any, base: Any, k: int) -> Any:
+    """The address of entry ``base`` + ``k`` of an array's data ``ptr`` (double*)."""
+    return builder.gep(ptr, [builder.add(base, ir.Constant(I64, k))])
+
+
+def _matrix_rows(builder: Any, ptr: Any, base: Any, last: list[Any]) -> list[Any]:
+    """The three rows of the 3 x 3 matrix at entry ``base`` of ``ptr`` as four lanes each,
+    lane 3 of row b ``last[b]``: rows 0 and 1 loaded from their first entry, row 2 from one
+    entry earlier and shifted (the four doubles read stay inside the matrix)."""
+    rows = []
+    for b in range(3):
+        start = 3 * b if b < 2 else 5
+        v = builder.load(builder.bitcast(_at(builder, ptr, base, start), LANES.as_pointer()),
+                         align=8)
+        if b == 2:
+            v = builder.shuffle_vector(v, v, ir.Constant(ir.VectorType(ir.IntType(32), 4),
+                                                         [1, 2, 3, 0]))
+        rows.append(builder.insert_element(v, last[b], ir.Constant(I64, 3)))
+    return rows
+
+
+def _row_times(builder: Any, ptr: Any, base: Any, rows: list[Any]) -> Any:
+    """Row p = (p0, p1, p2) at entry ``base`` of ``ptr`` times ``rows`` (:func:`_matrix_rows`):
+    lane c = (p0 * m0c + p1 * m1c) + p2 * m2c."""
+    p_ = []
+    for b in range(3):
+        one = builder.insert_element(ir.Constant(LANES, None),
+                                     builder.load(_at(builder, ptr, base, b)),
+                                     ir.Constant(I64, 0))
+        p_.append(builder.shuffle_vector(one, ir.Constant(LANES, None), ir.Constant(
+            ir.VectorType(ir.IntType(32), 4), None)))
+    return builder.fadd(builder.fadd(builder.fmul(p_[0], rows[0]),
+                                     builder.fmul(p_[1], rows[1])),
+                        builder.fmul(p_[2], rows[2]))
+
+
+def _store_three(builder: Any, lanes: Any, ptr: Any, base: Any) -> None:
+    """Lanes 0, 1, 2 into entries ``base`` to ``base`` + 2 of ``ptr``."""
+    for c in range(3):
+        builder.store(builder.extract_element(lanes, ir.Constant(I64, c)),
+                      _at(builder, ptr, base, c))
+
+
 def _lanes_codegen(placing: bool) -> Any:
     """The code of :func:`_joint_lanes_intrinsic` (arguments j, p, offsets, local, pos, rot)
     and, with ``placing``, of :func:`_placed_lanes_intrinsic` (then h, root, placed): each
@@ -94,51 +142,29 @@ def _lanes_codegen(placing: bool) -> Any:
     pos_j[a] * h + root[a] (:func:`place_row`'s sum)."""
 
     def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
-        i64, dbl = ir.IntType(64), ir.DoubleType()
-        vec = ir.VectorType(dbl, 4)
+        i64 = I64
         jv, pv = args[0], args[1]
         arrays = [(t, v) for t, v in zip(signature.args, args, strict=True)
                   if isinstance(t, types.Array)]
         data = [ARRAYOBJ.make_array(t)(context, builder, value=v).data for t, v in arrays]
         off, loc, pos_d, rot_d = data[:4]
 
-        def at(ptr: Any, base: Any, k: int) -> Any:
-            return builder.gep(ptr, [builder.add(base, ir.Constant(i64, k))])
-
-        def splat(x: Any) -> Any:
-            one = builder.insert_element(ir.Constant(vec, None), x, ir.Constant(i64, 0))
-            return builder.shuffle_vector(one, ir.Constant(vec, None),
-                                          ir.Constant(ir.VectorType(ir.IntType(32), 4), None))
-
         j9, j3 = builder.mul(jv, ir.Constant(i64, 9)), builder.mul(jv, ir.Constant(i64, 3))
         p9, p3 = builder.mul(pv, ir.Constant(i64, 9)), builder.mul(pv, ir.Constant(i64, 3))
-        rows = []
-        for b in range(3):
-            # row b of the local rotation (for b = 2 loaded from one entry earlier and
-            # shifted: the four doubles read stay inside the joint's matrix) and the offset
-            start = 3 * b if b < 2 else 5
-            v = builder.load(builder.bitcast(at(loc, j9, start), vec.as_pointer()), align=8)
-            if b == 2:
-                v = builder.shuffle_vector(v, v, ir.Constant(
-                    ir.VectorType(ir.IntType(32), 4), [1, 2, 3, 0]))
-            o = builder.load(at(off, j3, b))
-            rows.append(builder.insert_element(v, o, ir.Constant(i64, 3)))
+        rows = _matrix_rows(builder, loc, j9,
+                            [builder.load(_at(builder, off, j3, b)) for b in range(3)])
         for a in range(3):
-            p_ = [splat(builder.load(at(rot_d, p9, 3 * a + b))) for b in range(3)]
-            lanes = builder.fadd(builder.fadd(builder.fmul(p_[0], rows[0]),
-                                              builder.fmul(p_[1], rows[1])),
-                                 builder.fmul(p_[2], rows[2]))
-            for c in range(3):
-                builder.store(builder.extract_element(lanes, ir.Constant(i64, c)),
-                              at(rot_d, j9, 3 * a + c))
-            x = builder.fadd(builder.load(at(pos_d, p3, a)),
+            lanes = _row_times(builder, rot_d, builder.add(p9, ir.Constant(i64, 3 * a)),
+                               rows)
+            _store_three(builder, lanes, rot_d, builder.add(j9, ir.Constant(i64, 3 * a)))
+            x = builder.fadd(builder.load(_at(builder, pos_d, p3, a)),
                              builder.extract_element(lanes, ir.Constant(i64, 3)))
-            builder.store(x, at(pos_d, j3, a))
+            builder.store(x, _at(builder, pos_d, j3, a))
             if placing:
                 root_d, placed_d = data[4], data[5]
                 y = builder.fadd(builder.fmul(x, args[6]),
-                                 builder.load(at(root_d, ir.Constant(i64, 0), a)))
-                builder.store(y, at(placed_d, j3, a))
+                                 builder.load(_at(builder, root_d, ir.Constant(i64, 0), a)))
+                builder.store(y, _at(builder, placed_d, j3, a))
         return context.get_dummy_value()
 
     return codegen
@@ -166,6 +192,27 @@ def _placed_lanes_intrinsic(typingctx: Any, j: Any, p: Any, offsets: Any, local:
                        root, placed), _lanes_codegen(True))
 
 
+@intrinsic
+def _product_lanes_intrinsic(typingctx: Any, left: Any, m: Any) -> Any:
+    """numba intrinsic of :func:`product_into` (float64, C-contiguous): every row of ``m``
+    loaded first, then row a of left @ m as :func:`_row_times` gives it (lane 3 unused,
+    zero)."""
+    if not _c_doubles(left, m):
+        return None
+
+    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+        left_d, m_d = (ARRAYOBJ.make_array(t)(context, builder, value=v).data
+                       for t, v in zip(signature.args, args, strict=True))
+        zero, nought = ir.Constant(I64, 0), ir.Constant(DOUBLE, 0.0)
+        rows = _matrix_rows(builder, m_d, zero, [nought] * 3)
+        for a in range(3):
+            lanes = _row_times(builder, left_d, ir.Constant(I64, 3 * a), rows)
+            _store_three(builder, lanes, m_d, ir.Constant(I64, 3 * a))
+        return context.get_dummy_value()
+
+    return types.void(left, m), codegen
+
+
 if TYPE_CHECKING:
     def _joint_lanes(j: int, p: int, offsets: FloatArray, local: FloatArray, pos: FloatArray,
                      rot: FloatArray) -> None:
@@ -175,9 +222,20 @@ if TYPE_CHECKING:
                       pos: FloatArray, rot: FloatArray, h: float, root: FloatArray,
                       placed: FloatArray) -> None:
         """(the type checker's view of the intrinsic above)"""
+
+    def _product_lanes(left: FloatArray, m: FloatArray) -> None:
+        """(the type checker's view of the intrinsic above)"""
 else:
     _joint_lanes = _joint_lanes_intrinsic
+    _product_lanes = _product_lanes_intrinsic
     _placed_lanes = _placed_lanes_intrinsic
+
+
+@jit
+def product_into(left: FloatArray, m: FloatArray) -> None:
+    """``m`` (3, 3) = left (3, 3) @ m in place, entry (a, c) the sum over b of left[a, b]
+    times m[b, c] in the order b = 0, 1, 2 (:func:`_product_lanes_intrinsic`)."""
+    _product_lanes(left, m)
 
 
 @jit

@@ -44,7 +44,7 @@ import numpy as np
 
 from freewalk.checks import FloatArray, IntArray
 from freewalk.compiled import jit, parallel_jit
-from freewalk.model.fk_kernel import borrowed, placed_fk_row, placed_site_row
+from freewalk.model.fk_kernel import borrowed, placed_fk_row, placed_site_row, product_into
 from freewalk.model.personify_kernel import personify_row
 from freewalk.model.pose_kernel import coach_from_pelvis, local_from_pelvis, pelvis_into
 from freewalk.model.trajectories import COLUMNS, N_COLUMNS
@@ -60,18 +60,6 @@ PARALLEL_ROWS = 1024
 """Rows from which the parallel pass pays: a row costs a few microseconds (every stage),
 more than forward kinematics alone, whose threshold is the same
 (:data:`freewalk.model.fk_kernel.PARALLEL_ROWS`)."""
-
-
-@jit
-def turn_to(heading: FloatArray, m: FloatArray, scratch: FloatArray) -> None:
-    """``m`` (3, 3) = heading @ m in place (the pelvis turned to the path's frame);
-    ``scratch`` (3,)."""
-    for b in range(3):
-        for a in range(3):
-            scratch[a] = heading[a, 0] * m[0, b] + heading[a, 1] * m[1, b] + heading[a, 2] * m[
-                2, b]
-        for a in range(3):
-            m[a, b] = scratch[a]
 
 
 @jit
@@ -159,7 +147,8 @@ def _pass_block(lo: int, hi: int, knots: FloatArray, scale: FloatArray, curve_t:
                           thigh, scratch, local[r], True)
         local_from_pelvis(traj, pelvis, reference, q[r], local[r], pelvis, scratch,
                           False)
-        turn_to(heading[r], local[r, 0], scratch)
+        # the pelvis turned to the path's frame: heading @ pelvis in place
+        product_into(heading[r], local[r, 0])
         # the root on the path (5.1 D), raised by the world floor's ride; the joints (placed
         # on a body of the row's height as they are computed) and the sites, placed so
         root_row(traj, h[r], tj, tcp[r], lane[r], private, position[r], heading[r],
