@@ -19,6 +19,8 @@ from collections.abc import Callable
 from typing import TYPE_CHECKING, Any, TypeVar
 
 import numba
+from llvmlite import ir
+from numba.core import types
 from numba.extending import intrinsic
 from numba.np import arrayobj as _arrayobj
 
@@ -75,28 +77,185 @@ def _block(b: int, blocks: int, n: int) -> tuple[int, int]:
     return b * n // blocks, (b + 1) * n // blocks
 
 
+def _c_doubles(*arrays: Any) -> bool:
+    """Whether every numba type given is a C-contiguous float64 array."""
+    return all(isinstance(t, types.Array) and t.dtype == types.float64 and t.layout == "C"
+               for t in arrays)
+
+
+I64, DOUBLE = ir.IntType(64), ir.DoubleType()
+LANES = ir.VectorType(DOUBLE, 4)
+"""LLVM's types of the lanes' code: an index, a double, four doubles."""
+
+
+def _at(builder: Any, ptr: Any, base: Any, k: int) -> Any:
+    """The address of entry ``base`` + ``k`` of an array's data ``ptr`` (double*)."""
+    return builder.gep(ptr, [builder.add(base, ir.Constant(I64, k))])
+
+
+def _matrix_rows(builder: Any, ptr: Any, base: Any, last: list[Any]) -> list[Any]:
+    """The three rows of the 3 x 3 matrix at entry ``base`` of ``ptr`` as four lanes each,
+    lane 3 of row b ``last[b]``: rows 0 and 1 loaded from their first entry, row 2 from one
+    entry earlier and shifted (the four doubles read stay inside the matrix)."""
+    rows = []
+    for b in range(3):
+        start = 3 * b if b < 2 else 5
+        v = builder.load(builder.bitcast(_at(builder, ptr, base, start), LANES.as_pointer()),
+                         align=8)
+        if b == 2:
+            v = builder.shuffle_vector(v, v, ir.Constant(ir.VectorType(ir.IntType(32), 4),
+                                                         [1, 2, 3, 0]))
+        rows.append(builder.insert_element(v, last[b], ir.Constant(I64, 3)))
+    return rows
+
+
+def _row_times(builder: Any, ptr: Any, base: Any, rows: list[Any]) -> Any:
+    """Row p = (p0, p1, p2) at entry ``base`` of ``ptr`` times ``rows`` (:func:`_matrix_rows`):
+    lane c = (p0 * m0c + p1 * m1c) + p2 * m2c."""
+    p_ = []
+    for b in range(3):
+        one = builder.insert_element(ir.Constant(LANES, None),
+                                     builder.load(_at(builder, ptr, base, b)),
+                                     ir.Constant(I64, 0))
+        p_.append(builder.shuffle_vector(one, ir.Constant(LANES, None), ir.Constant(
+            ir.VectorType(ir.IntType(32), 4), None)))
+    return builder.fadd(builder.fadd(builder.fmul(p_[0], rows[0]),
+                                     builder.fmul(p_[1], rows[1])),
+                        builder.fmul(p_[2], rows[2]))
+
+
+def _store_three(builder: Any, lanes: Any, ptr: Any, base: Any) -> None:
+    """Lanes 0, 1, 2 into entries ``base`` to ``base`` + 2 of ``ptr``."""
+    for c in range(3):
+        builder.store(builder.extract_element(lanes, ir.Constant(I64, c)),
+                      _at(builder, ptr, base, c))
+
+
+def _lanes_codegen(placing: bool) -> Any:
+    """The code of :func:`_joint_lanes_intrinsic` (arguments j, p, offsets, local, pos, rot)
+    and, with ``placing``, of :func:`_placed_lanes_intrinsic` (then h, root, placed): each
+    row ``a`` of rot_p times the joint's local rotation and offset side by side, four lanes
+    of one vector, lane c = (p0 * m0c + p1 * m1c) + p2 * m2c with m = [local_j | offset_j]
+    (3, 4): the same products and sums, in the same order, as the scalar formulas, so the
+    same bits (no fused multiply-add: LLVM contracts only with fast-math flags, which these
+    instructions do not carry); pos_j[a] = pos_p[a] + lane 3, and placed, placed_j[a] =
+    pos_j[a] * h + root[a] (:func:`place_row`'s sum)."""
+
+    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+        i64 = I64
+        jv, pv = args[0], args[1]
+        arrays = [(t, v) for t, v in zip(signature.args, args, strict=True)
+                  if isinstance(t, types.Array)]
+        data = [ARRAYOBJ.make_array(t)(context, builder, value=v).data for t, v in arrays]
+        off, loc, pos_d, rot_d = data[:4]
+
+        j9, j3 = builder.mul(jv, ir.Constant(i64, 9)), builder.mul(jv, ir.Constant(i64, 3))
+        p9, p3 = builder.mul(pv, ir.Constant(i64, 9)), builder.mul(pv, ir.Constant(i64, 3))
+        rows = _matrix_rows(builder, loc, j9,
+                            [builder.load(_at(builder, off, j3, b)) for b in range(3)])
+        for a in range(3):
+            lanes = _row_times(builder, rot_d, builder.add(p9, ir.Constant(i64, 3 * a)),
+                               rows)
+            _store_three(builder, lanes, rot_d, builder.add(j9, ir.Constant(i64, 3 * a)))
+            x = builder.fadd(builder.load(_at(builder, pos_d, p3, a)),
+                             builder.extract_element(lanes, ir.Constant(i64, 3)))
+            builder.store(x, _at(builder, pos_d, j3, a))
+            if placing:
+                root_d, placed_d = data[4], data[5]
+                y = builder.fadd(builder.fmul(x, args[6]),
+                                 builder.load(_at(builder, root_d, ir.Constant(i64, 0), a)))
+                builder.store(y, _at(builder, placed_d, j3, a))
+        return context.get_dummy_value()
+
+    return codegen
+
+
+@intrinsic
+def _joint_lanes_intrinsic(typingctx: Any, j: Any, p: Any, offsets: Any, local: Any, pos: Any,
+                           rot: Any) -> Any:
+    """numba intrinsic of :func:`joint_into` (its arrays float64 and C-contiguous; the code:
+    :func:`_lanes_codegen`)."""
+    if not _c_doubles(offsets, local, pos, rot):
+        return None
+    return (types.void(types.int64, types.int64, offsets, local, pos, rot),
+            _lanes_codegen(False))
+
+
+@intrinsic
+def _placed_lanes_intrinsic(typingctx: Any, j: Any, p: Any, offsets: Any, local: Any,
+                            pos: Any, rot: Any, h: Any, root: Any, placed: Any) -> Any:
+    """numba intrinsic of :func:`placed_joint_into` (as :func:`_joint_lanes_intrinsic`,
+    ``h`` float64)."""
+    if not (_c_doubles(offsets, local, pos, rot, root, placed) and h == types.float64):
+        return None
+    return (types.void(types.int64, types.int64, offsets, local, pos, rot, types.float64,
+                       root, placed), _lanes_codegen(True))
+
+
+@intrinsic
+def _product_lanes_intrinsic(typingctx: Any, left: Any, m: Any) -> Any:
+    """numba intrinsic of :func:`product_into` (float64, C-contiguous): every row of ``m``
+    loaded first, then row a of left @ m as :func:`_row_times` gives it (lane 3 unused,
+    zero)."""
+    if not _c_doubles(left, m):
+        return None
+
+    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+        left_d, m_d = (ARRAYOBJ.make_array(t)(context, builder, value=v).data
+                       for t, v in zip(signature.args, args, strict=True))
+        zero, nought = ir.Constant(I64, 0), ir.Constant(DOUBLE, 0.0)
+        rows = _matrix_rows(builder, m_d, zero, [nought] * 3)
+        for a in range(3):
+            lanes = _row_times(builder, left_d, ir.Constant(I64, 3 * a), rows)
+            _store_three(builder, lanes, m_d, ir.Constant(I64, 3 * a))
+        return context.get_dummy_value()
+
+    return types.void(left, m), codegen
+
+
+if TYPE_CHECKING:
+    def _joint_lanes(j: int, p: int, offsets: FloatArray, local: FloatArray, pos: FloatArray,
+                     rot: FloatArray) -> None:
+        """(the type checker's view of the intrinsic above)"""
+
+    def _placed_lanes(j: int, p: int, offsets: FloatArray, local: FloatArray,
+                      pos: FloatArray, rot: FloatArray, h: float, root: FloatArray,
+                      placed: FloatArray) -> None:
+        """(the type checker's view of the intrinsic above)"""
+
+    def _product_lanes(left: FloatArray, m: FloatArray) -> None:
+        """(the type checker's view of the intrinsic above)"""
+else:
+    _joint_lanes = _joint_lanes_intrinsic
+    _product_lanes = _product_lanes_intrinsic
+    _placed_lanes = _placed_lanes_intrinsic
+
+
+@jit
+def product_into(left: FloatArray, m: FloatArray) -> None:
+    """``m`` (3, 3) = left (3, 3) @ m in place, entry (a, c) the sum over b of left[a, b]
+    times m[b, c] in the order b = 0, 1, 2 (:func:`_product_lanes_intrinsic`)."""
+    _product_lanes(left, m)
+
+
 @jit
 def joint_into(j: int, p: int, offsets: FloatArray, local: FloatArray, pos: FloatArray,
                rot: FloatArray) -> None:
     """Joint ``j`` of one row (``local`` (J, 3, 3), ``pos`` (J, 3), ``rot`` (J, 3, 3)) from
-    its parent ``p``: rot_j = rot_p local_j and pos_j = pos_p + rot_p offset_j. The joint's
-    local rotation and offset are read once into locals (the stores to ``rot`` could alias
-    them for the compiler, which would read them again for every entry); each entry is the
-    same sum in the same order."""
-    l00, l01, l02 = local[j, 0, 0], local[j, 0, 1], local[j, 0, 2]
-    l10, l11, l12 = local[j, 1, 0], local[j, 1, 1], local[j, 1, 2]
-    l20, l21, l22 = local[j, 2, 0], local[j, 2, 1], local[j, 2, 2]
-    o0, o1, o2 = offsets[j, 0], offsets[j, 1], offsets[j, 2]
-    for a in range(3):
-        p0, p1, p2 = rot[p, a, 0], rot[p, a, 1], rot[p, a, 2]
-        x = pos[p, a] + (p0 * o0 + p1 * o1 + p2 * o2)
-        r0 = p0 * l00 + p1 * l10 + p2 * l20
-        r1 = p0 * l01 + p1 * l11 + p2 * l21
-        r2 = p0 * l02 + p1 * l12 + p2 * l22
-        rot[j, a, 0] = r0
-        rot[j, a, 1] = r1
-        rot[j, a, 2] = r2
-        pos[j, a] = x
+    its parent ``p``: rot_j = rot_p local_j and pos_j = pos_p + rot_p offset_j, each entry
+    the sum over b of rot_p[a, b] times local_j[b, c] (or offset_j[b]) in the order b = 0,
+    1, 2 (the offset's sum then added to pos_p), computed four entries at a time
+    (:func:`_lanes_codegen`)."""
+    _joint_lanes(j, p, offsets, local, pos, rot)
+
+
+@jit
+def placed_joint_into(j: int, p: int, offsets: FloatArray, local: FloatArray,
+                      pos: FloatArray, rot: FloatArray, h: float, root: FloatArray,
+                      placed: FloatArray) -> None:
+    """:func:`joint_into`, and joint ``j`` placed on a body of height ``h`` at ``root`` (3,):
+    placed[j] = pos[j] * h + root (:func:`place_row`'s sum), while pos[j] is at hand."""
+    _placed_lanes(j, p, offsets, local, pos, rot, h, root, placed)
 
 
 @jit
@@ -111,6 +270,23 @@ def fk_row(parents: IntArray, offsets: FloatArray, local: FloatArray, root: Floa
             rot[0, a, b] = local[0, a, b]
     for j in range(1, local.shape[0]):
         joint_into(j, parents[j], offsets, local, pos, rot)
+
+
+@jit
+def placed_fk_row(parents: IntArray, offsets: FloatArray, local: FloatArray,
+                  origin: FloatArray, h: float, root: FloatArray, pos: FloatArray,
+                  rot: FloatArray, placed: FloatArray) -> None:
+    """:func:`fk_row` from ``origin`` (3,), each joint also placed on a body of height ``h``
+    at ``root`` (3,) as it is computed: ``placed`` (J, 3) = pos * h + root, the same bits
+    as :func:`place_row` on ``pos`` after :func:`fk_row`, without a second pass over
+    ``pos`` (:func:`placed_joint_into`)."""
+    for a in range(3):
+        pos[0, a] = origin[a]
+        placed[0, a] = pos[0, a] * h + root[a]
+        for b in range(3):
+            rot[0, a, b] = local[0, a, b]
+    for j in range(1, local.shape[0]):
+        placed_joint_into(j, parents[j], offsets, local, pos, rot, h, root, placed)
 
 
 @jit
@@ -183,14 +359,33 @@ def fk_update_rows(parents: IntArray, offsets: FloatArray, local: FloatArray,
 
 
 @jit
+def site_at(joint: IntArray, offsets: FloatArray, pos: FloatArray, rot: FloatArray, k: int,
+            a: int) -> float:
+    """Coordinate ``a`` of one row's site ``k``: pos[joint k] + rot[joint k] offsets[k]."""
+    j = joint[k]
+    return float(pos[j, a] + (rot[j, a, 0] * offsets[k, 0] + rot[j, a, 1] * offsets[k, 1]
+                              + rot[j, a, 2] * offsets[k, 2]))
+
+
+@jit
 def site_row(joint: IntArray, offsets: FloatArray, pos: FloatArray, rot: FloatArray,
              out: FloatArray) -> None:
-    """One row's sites ``out`` (S, 3): site k at pos[joint k] + rot[joint k] offsets[k]."""
+    """One row's sites ``out`` (S, 3): site k at pos[joint k] + rot[joint k] offsets[k]
+    (:func:`site_at`)."""
     for k in range(joint.shape[0]):
-        j = joint[k]
         for a in range(3):
-            out[k, a] = pos[j, a] + (rot[j, a, 0] * offsets[k, 0] + rot[j, a, 1] * offsets[k, 1]
-                                     + rot[j, a, 2] * offsets[k, 2])
+            out[k, a] = site_at(joint, offsets, pos, rot, k, a)
+
+
+@jit
+def placed_site_row(joint: IntArray, offsets: FloatArray, pos: FloatArray, rot: FloatArray,
+                    h: float, root: FloatArray, out: FloatArray) -> None:
+    """One row's sites ``out`` (S, 3) placed on a body of height ``h`` at ``root`` (3,):
+    :func:`site_row` then :func:`place_row` in one pass (each site times h plus the root,
+    the same bits)."""
+    for k in range(joint.shape[0]):
+        for a in range(3):
+            out[k, a] = site_at(joint, offsets, pos, rot, k, a) * h + root[a]
 
 
 @jit
