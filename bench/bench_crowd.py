@@ -20,7 +20,8 @@ in float32 against float64 on 10,000 rows.
 
 Targets (issue 12, one core): constraint 0 crowd of 10,000 >= 2,000,000 walker-frames/s,
 constraint 3 >= 300,000; Walker step mean < 150 us (constraint 0) and < 1 ms (3);
-Crowd(10_000) < 0.5 s; state < 4 KB per walker.
+Crowd(10_000) < 0.5 s; state < 4 KB per walker; throughput linear in n (without ``--quick``: a
+walker at n = 100,000 costs at most :data:`LINEAR` times its cost at n = 1,000).
 
 ``--cpu`` times with the process's CPU time instead of the wall clock: on a machine shared
 with other processes (a load average above its cores) the wall clock counts the time the
@@ -271,6 +272,25 @@ def kernel_cases(sizes: list[int]) -> None:
                   f"float32 {1e3 * t32:7.3f} ms ({t64 / t32:.2f}x)")
 
 
+LINEAR = 1.3
+"""Largest cost a walker at n = 100,000 may have, as a multiple of its cost at n = 1,000, for
+the throughput to count as linear in n (issue 12). Not 1.0: at n = 1,000 a step's outputs
+(3.7 MB) fit in this machine's L2 cache (4 MB) and from n = 10,000 on they do not, which
+costs up to 20 % a walker (measured, docs/performance.md "Session 11"); fresh memory mapped
+every step made it 3.6 times (session 10)."""
+
+
+def linearity(constraint: int, per_walker: dict[int, float]) -> str:
+    """The line judging throughput linear in n: the cost a walker at n = 100,000 against
+    n = 1,000 and n = 10,000 (``per_walker``: ms a walker a step, by n)."""
+    big = per_walker[100_000]
+    over = big / per_walker[1_000]
+    tens = f", {big / per_walker[10_000]:.2f}x n = 10,000's" if 10_000 in per_walker else ""
+    ok = "ok" if over <= LINEAR else "MISSED"
+    return (f"crowd constraint {constraint}: a walker at n = 100,000 costs {over:.2f}x its cost "
+            f"at n = 1,000{tens} [target: linear, <= {LINEAR:g}x] {ok}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="skip n = 100,000, shorter runs")
@@ -304,6 +324,7 @@ def main() -> None:
     sizes = [1, 10, 100, 1_000, 10_000] + ([] if args.quick else [100_000])
     for constraint in (0, 3):
         whole = 0.0
+        per_walker: dict[int, float] = {}
         for n in sizes:
             if n == 100_000 and 10.0 * whole > 60.0:
                 print(f"crowd n={n:>7,} constraint {constraint}: skipped (about "
@@ -316,6 +337,9 @@ def main() -> None:
                 note = f" [target >= {TARGETS[constraint]:,.0f}] {ok}"
             print(f"crowd n={n:>7,} constraint {constraint}: {rate:>12,.0f} walker-frames/s, "
                   f"{ms:9.3f} ms per step{note}")
+            per_walker[n] = ms / n
+        if 1_000 in per_walker and 100_000 in per_walker:
+            print(linearity(constraint, per_walker))
     for constraint, target in ((0, 150.0), (3, 1000.0)):
         mean, p99 = walker_case(constraint, 300 if args.quick else 1000)
         ok = "ok" if mean < target else "MISSED"
