@@ -23,7 +23,8 @@ ROOT = Path(__file__).resolve().parent.parent
 LINE = re.compile(r"crowd n=\s*([\d,]+) constraint (\d):\s+([\d,]+) walker-frames/s")
 TARGETS = {0: 2_000_000, 3: 300_000}
 RUNS = (("Before", ":", "o"), ("After", "--", "o"), ("One thread", "-", "o"),
-        ("Two threads", "-.", "o"), ("Session 10, one thread", "-", "s"))
+        ("Two threads", "-.", "o"), ("Session 10, one thread", "-", "s"),
+        ("Session 11, one thread", "-", "^"))
 """The document's headings whose bench blocks are drawn, each one's line style and marker."""
 
 
