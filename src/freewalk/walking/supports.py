@@ -20,9 +20,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, fields, replace
-from typing import TYPE_CHECKING, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
+from numpy.typing import NDArray
 
 from freewalk.checks import BoolArray, FloatArray, IntArray
 from freewalk.frozen import evolve
@@ -31,7 +32,7 @@ from freewalk.model.floor import Floor, LevelFloor
 from freewalk.model.rows import as_rows
 from freewalk.model.skeleton import FOOT_LENGTH, JOINT_INDEX
 from freewalk.walking.ik import N_DOF, LegGeometry
-from freewalk.walking.smooth import LOOKAHEAD_BINS, length
+from freewalk.walking.smooth import LOOKAHEAD_BINS
 
 if TYPE_CHECKING:
     from freewalk.walking.predict import Prediction
@@ -456,27 +457,35 @@ def _floor_rows(fl: Floor, shape: tuple[int, ...], rows: IntArray) -> Floor:
     return fl
 
 
-def _late(contact: BoolArray, phase: FloatArray) -> BoolArray:
-    """Feet (..., 2) in contact past mid-support, where points may go out of reach."""
-    early, late = LATE_SUPPORT
-    return np.asarray(contact & (phase > early) & (phase < late))
-
-
 def late_unreachable(geo: LegGeometry, root: FloatArray, root_rot: FloatArray, h: FloatArray,
                      anchors: FloatArray, contact: BoolArray, phase: FloatArray) -> BoolArray:
-    """Points (..., 2, 4) of feet past mid-support that their leg can no longer reach."""
-    hip = root[..., None, :] + np.einsum("...ij,sj->...si", root_rot, geo.hip) * h[
-        ..., None, None]
-    late = _late(contact, phase)[..., None]
-    if not np.count_nonzero(late):
-        # (no foot past mid-support: none is lost, whatever its reach; the shape of the
-        # expression below, without it)
-        return np.zeros(np.broadcast_shapes(
-            anchors.shape[:-1], (*root.shape[:-1], 1, 1), (*root_rot.shape[:-2], 2, 1),
-            (*np.shape(h), *geo.site_reach.shape), late.shape), dtype=bool)
-    reach = geo.site_reach * h[..., None, None]  # (..., 2, 4)
-    dist = length(anchors - hip[..., None, :])
-    return np.asarray((dist > REACH_MARGIN * reach) & late)
+    """Points (..., 2, 4) of feet in contact past mid-support (t% within LATE_SUPPORT) that
+    their leg can no longer reach: further from the hip (``root`` (..., 3) plus ``root_rot``
+    (..., 3, 3) times the leg's hip, of the height ``h`` (...)) than REACH_MARGIN of the
+    point's full reach. Compiled: :func:`freewalk.walking.supports_kernel.unreachable_rows`
+    (reading the pelvis's orientation where it lies, any strides)."""
+    import freewalk.walking.supports_kernel as supports_kernel  # numba loads on first use
+
+    lead = np.broadcast_shapes(root.shape[:-1], root_rot.shape[:-2], np.shape(h),
+                               anchors.shape[:-3], contact.shape[:-1], phase.shape[:-1])
+
+    def rows(a: NDArray[Any], tail: tuple[int, ...]) -> NDArray[Any]:
+        return np.asarray(a if a.shape == (*lead, *tail)
+                          else np.broadcast_to(a, (*lead, *tail))).reshape(-1, *tail)
+
+    out = np.empty((*lead, 2, 4), dtype=bool)
+    early, late = LATE_SUPPORT
+    supports_kernel.unreachable_rows(
+        rows(np.asarray(root, dtype=np.float64), (3,)),
+        rows(np.asarray(root_rot, dtype=np.float64), (3, 3)),
+        np.ascontiguousarray(geo.hip, dtype=np.float64),
+        rows(np.asarray(h, dtype=np.float64), ()),
+        rows(np.asarray(anchors, dtype=np.float64), (2, 4, 3)),
+        rows(np.asarray(contact, dtype=bool), (2,)),
+        rows(np.asarray(phase, dtype=np.float64), (2,)), early, late,
+        np.ascontiguousarray(geo.site_reach, dtype=np.float64), REACH_MARGIN,
+        out.reshape(-1, 2, 4))
+    return out
 
 
 

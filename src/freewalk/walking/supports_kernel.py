@@ -289,3 +289,38 @@ def unlaid_rows(sites: FloatArray, is_level: bool, level: FloatArray, ground: Fl
             support[r] = active_support(depth, 0, NO_LOST, -1, phases, lift) if c else 0
         start_time[m] = t0
     return write
+
+
+@jit
+def unreachable_rows(root: FloatArray, rot: FloatArray, hip: FloatArray, h: FloatArray,
+                     anchors: FloatArray, contact: BoolArray, phase: FloatArray,
+                     early: float, late: float, reach: FloatArray, margin: float,
+                     out: BoolArray) -> None:
+    """Points out of their leg's reach late in the support
+    (:func:`freewalk.walking.supports.late_unreachable`), one walker of one frame a row:
+    ``root`` (B, 3) and ``rot`` (B, 3, 3) the pelvis's place and orientation (any strides),
+    ``hip`` (2, 3) the hips in the pelvis and ``reach`` (2, 4) each point's full reach
+    (fractions of H), ``h`` (B,) the heights, ``anchors`` (B, 2, 4, 3), ``contact`` and
+    ``phase`` (B, 2); ``out`` (B, 2, 4): in contact with ``early`` < t% < ``late`` and
+    further from the hip than ``margin`` times the reach. The same operations as the NumPy
+    expressions they replace: the hip's matrix product as ``np.einsum`` adds its three
+    products ((first + last) + middle), the squared distance as ``np.add.reduce``, left to
+    right."""
+    for b in range(root.shape[0]):
+        hb = h[b]
+        for s in range(2):
+            on = contact[b, s] and phase[b, s] > early and phase[b, s] < late
+            if not on:
+                for p in range(4):
+                    out[b, s, p] = False
+                continue
+            x0, x1, x2 = hip[s, 0], hip[s, 1], hip[s, 2]
+            c0 = root[b, 0] + ((rot[b, 0, 0] * x0 + rot[b, 0, 2] * x2) + rot[b, 0, 1] * x1) * hb
+            c1 = root[b, 1] + ((rot[b, 1, 0] * x0 + rot[b, 1, 2] * x2) + rot[b, 1, 1] * x1) * hb
+            c2 = root[b, 2] + ((rot[b, 2, 0] * x0 + rot[b, 2, 2] * x2) + rot[b, 2, 1] * x1) * hb
+            for p in range(4):
+                d0 = anchors[b, s, p, 0] - c0
+                d1 = anchors[b, s, p, 1] - c1
+                d2 = anchors[b, s, p, 2] - c2
+                dist = math.sqrt((d0 * d0 + d1 * d1) + d2 * d2)
+                out[b, s, p] = dist > margin * (reach[s, p] * hb)
