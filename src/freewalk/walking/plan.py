@@ -271,6 +271,24 @@ def _clearance(pts: FloatArray, ground: FloatArray, clear: FloatArray) -> FloatA
     return out.reshape(shape)
 
 
+def _distance(a: FloatArray, b: FloatArray, axes: int = 3) -> FloatArray:
+    """The distance (...) between the points ``a`` and ``b`` (..., 3), over their first
+    ``axes`` coordinates (2: horizontally): ``length((a - b)[..., :axes])`` to the bit,
+    without its temporaries (compiled: :func:`freewalk.walking.plan_kernel.distance_rows`,
+    reading the points where they lie)."""
+    import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
+
+    shape = np.broadcast_shapes(np.shape(a)[:-1], np.shape(b)[:-1])
+
+    def rows(v: FloatArray) -> FloatArray:
+        v = np.asarray(v, dtype=np.float64)
+        return (v if v.shape[:-1] == shape else np.broadcast_to(v, (*shape, 3))).reshape(-1, 3)
+
+    out = np.empty(shape)
+    plan_kernel.distance_rows(rows(a), rows(b), axes, out.reshape(-1))
+    return out
+
+
 def _level(fl: Floor) -> bool:
     """The floor's heights do not depend on where (:class:`~freewalk.model.floor.FlatFloor`,
     :class:`~freewalk.model.floor.LevelFloor`): heights of points of one shape are the same
@@ -996,7 +1014,7 @@ def _targets(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
     # forward, when the foot is steep, as it leaves the floor)
     heel_p = pts[..., 0, :].copy()
     heel_p[..., 2] = np.minimum(heel_p[..., 2], np.minimum.reduce(pts[..., 2:, 2], axis=-1))
-    arm_t = np.maximum(length((pts[..., 3, :] - heel_p)[..., :2]), 1e-3)
+    arm_t = np.maximum(_distance(pts[..., 3, :], heel_p, 2), 1e-3)
     tilt = -clip(toes_up / arm_t, 0.0, TOES_UP_MAX)[..., None] * _lateral(heading_c)
     foot = _rotated_points(tilt, heel_p, foot, heel_p)
     pts, ankle_t = np.ascontiguousarray(foot[..., :4, :]), foot[..., 4, :].copy()
@@ -1031,8 +1049,8 @@ def _pelvis(ch: Chunk, tg: Targets
     backwards from it would (session 9; not on a height field). Returns it with the two
     filters' carried states and the look-ahead's table and last frame."""
     hip, ankle, times, state = ch.hip, ch.ankle, ch.pred.time, ch.state
-    reach = smooth_max(REACH * ch.full, length(ankle - hip), REACH_ROUNDING)
-    flat = length((tg.ankles - hip)[..., :2])
+    reach = smooth_max(REACH * ch.full, _distance(ankle, hip), REACH_ROUNDING)
+    flat = _distance(tg.ankles, hip, 2)
     rise = np.sqrt(np.maximum(reach * reach - flat * flat, (MIN_RISE * reach) ** 2))
     need = hip[..., 2] - (tg.ankles[..., 2] + rise)  # (F, ..., 2)
     move = tg.ankles[..., 2] - ankle[..., 2]
