@@ -129,8 +129,15 @@ class SupportState:
     def laid(self) -> BoolArray:
         """(...) walkers whose feet in contact have anchors: False for a walker one of whose
         contacts began at constraint 0, which lays none (its coach is its pose)."""
-        # (ndarray.any's reduction, without its Python: every corrected step asks)
-        return np.asarray(~np.logical_or.reduce(np.isnan(self.anchors), axis=(-1, -2, -3)))
+        # (compiled, :func:`freewalk.walking.supports_kernel.laid_rows`: every corrected step
+        # asks, and a NaN test and a reduction over the anchors cost a crowd a millisecond)
+        import freewalk.walking.supports_kernel as supports_kernel  # numba loads on first use
+
+        anchors = np.asarray(self.anchors, dtype=np.float64)
+        shape = anchors.shape[:-3]
+        out = np.empty(shape, dtype=bool)
+        supports_kernel.laid_rows(anchors.reshape(math.prod(shape), -1), out.reshape(-1))
+        return out
 
     def restarted(self) -> SupportState:
         """The analysis started afresh, as a new walker's, for the walkers without anchors
@@ -533,11 +540,7 @@ def analyse(geo: LegGeometry, pred: Prediction, state: SupportState, constraint:
         phase = pred.cycle.phase
         root, root_rot = pred.root, pred.local[..., 0, :, :]
         lost = late_unreachable(geo, root, root_rot, pred.heights, done.anchors, contact, phase)
-        held = depth > -LIFT
-        # (ndarray.sum and .any's reductions and count_nonzero for .any(), without their
-        # Python: every step at constraints 3-5)
-        cut = (np.add.reduce(held & ~lost, axis=-1) == 0) & np.logical_or.reduce(
-            held & lost, axis=-1)
+        cut = _cut(depth, lost)
         if np.count_nonzero(cut) or np.count_nonzero(state.blocked):
             begins = in_support & ~np.concatenate([state.in_support[None], in_support[:-1]])
             last_cut = last_index(cut, np.where(state.blocked, -1, -3)[None].astype(int)[0])
@@ -553,6 +556,21 @@ def analyse(geo: LegGeometry, pred: Prediction, state: SupportState, constraint:
     return Supports(contact=contact, anchors=done.anchors, headings=done.headings,
                     support=support, since=done.since, roll_from=done.roll_from,
                     carried=carried)
+
+
+def _cut(depth: FloatArray, lost: BoolArray) -> BoolArray:
+    """Feet (...) whose points held on the floor (``depth`` (..., 4) above -LIFT) are all
+    out of reach (``lost``), at least one: they take off (compiled, one foot a row:
+    :func:`freewalk.walking.supports_kernel.cut_rows`; every step at constraints 3-5)."""
+    import freewalk.walking.supports_kernel as supports_kernel  # numba loads on first use
+
+    out = np.empty(depth.shape[:-1], dtype=bool)
+    supports_kernel.cut_rows(
+        np.asarray(depth, dtype=np.float64).reshape(-1, 4),
+        np.asarray(lost if lost.shape == depth.shape
+                   else np.broadcast_to(lost, depth.shape)).reshape(-1, 4), LIFT,
+        out.reshape(-1))
+    return out
 
 
 def _active_support(depth: FloatArray, contact: BoolArray, lost: BoolArray, phases: bool

@@ -324,3 +324,34 @@ def unreachable_rows(root: FloatArray, rot: FloatArray, hip: FloatArray, h: Floa
                 d2 = anchors[b, s, p, 2] - c2
                 dist = math.sqrt((d0 * d0 + d1 * d1) + d2 * d2)
                 out[b, s, p] = dist > margin * (reach[s, p] * hb)
+
+
+@jit
+def laid_rows(anchors: FloatArray, out: BoolArray) -> None:
+    """Walkers whose anchors (B, K: both feet's points' coordinates, flattened) are all
+    numbers (:meth:`freewalk.walking.supports.SupportState.laid`): ``out`` (B,) False where
+    one is NaN, stopping at the first."""
+    for b in range(anchors.shape[0]):
+        ok = True
+        for k in range(anchors.shape[1]):
+            if math.isnan(anchors[b, k]):
+                ok = False
+                break
+        out[b] = ok
+
+
+@jit
+def cut_rows(depth: FloatArray, lost: BoolArray, lift: float, out: BoolArray) -> None:
+    """Feet (R,) whose points held on the floor (``depth`` (R, 4) above -``lift``) are all
+    out of reach (``lost`` (R, 4)), at least one: the foot takes off
+    (:func:`freewalk.walking.supports.analyse`)."""
+    for r in range(depth.shape[0]):
+        kept = False
+        gone = False
+        for p in range(4):
+            if depth[r, p] > -lift:
+                if lost[r, p]:
+                    gone = True
+                else:
+                    kept = True
+        out[r] = gone and not kept
