@@ -181,13 +181,15 @@ def lookahead(need: FloatArray, prefer: FloatArray, phase: FloatArray, times: Fl
     rows = np.ascontiguousarray(ns.reshape(frames, -1))
     pref = _rows_of(prefer, ns.shape).reshape(frames, -1)
     ph = _rows_of(phase, ns.shape).reshape(frames, -1)
-    # (the table and the last frame are updated in place: copies, never the carried arrays)
-    tab = _rows_of(table, (*batch, LOOKAHEAD_BINS), copy=True).reshape(-1, LOOKAHEAD_BINS)
+    # (the table is written into a new array as the kernel copies each row of the carried
+    # one, and the last frame is updated in a copy: never the carried arrays)
+    carried = _rows_of(table, (*batch, LOOKAHEAD_BINS)).reshape(-1, LOOKAHEAD_BINS)
+    tab = np.empty(carried.shape)
     lst = _rows_of(last, (*batch, 2), copy=True).reshape(-1, 2)
     dt = time_steps(times, frames, last_time) if steps is None else steps
     out = np.empty_like(rows)
     smooth_kernel.lookahead_rows(rows, pref, ph, dt, 1.0 / tau,
-                                 float(below), float(prefer_width), float(horizon), tab, lst,
-                                 out)
+                                 float(below), float(prefer_width), float(horizon), carried,
+                                 tab, lst, out)
     return (out.reshape(ns.shape), tab.reshape(*batch, LOOKAHEAD_BINS),
             lst.reshape(*batch, 2))

@@ -88,7 +88,8 @@ def _ramp_slope(x: float, width: float) -> float:
 @_jit
 def lookahead_rows(need: FloatArray, prefer: FloatArray, phase: FloatArray, dt: FloatArray,
                    w: float, below: float, prefer_width: float, horizon: float,
-                   table: FloatArray, last: FloatArray, out: FloatArray) -> None:
+                   carried: FloatArray, table: FloatArray, last: FloatArray,
+                   out: FloatArray) -> None:
     """The pelvis's coming need, read from the cycle before (the walk motor's cycle repeats):
     for each frame k of each row m, the legs' need ``need`` (F, M) is written into ``table``
     (M, B) at the bin centres of the cycle (t% of ``phase``, (F, M)) that the frame passed
@@ -100,10 +101,14 @@ def lookahead_rows(need: FloatArray, prefer: FloatArray, phase: FloatArray, dt: 
     ``prefer_width``), and the negated joins are run backwards in time, from the last one at
     rest, through :func:`lowpass_rows`'s filter with its smooth minimum (``w``, ``below``):
     ``out`` is the filter's value at the frame, never above the frame's own negated join,
-    lowered ahead of a coming need by as much as the filter would have fallen to it."""
+    lowered ahead of a coming need by as much as the filter would have fallen to it.
+    ``table`` starts as the ``carried`` table (M, B), copied row by row as each row begins
+    (one pass over the table, not a copy then the rows; ``carried`` is never written)."""
     frames, rows = need.shape
     bins = table.shape[1]
     for m in range(rows):
+        for j in range(bins):
+            table[m, j] = carried[m, j]
         ph0 = last[m, 0]
         n0 = last[m, 1]
         for k in range(frames):
