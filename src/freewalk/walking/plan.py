@@ -266,8 +266,10 @@ def _clearance(pts: FloatArray, ground: FloatArray, clear: FloatArray) -> FloatA
         np.ascontiguousarray(ground).reshape(rows, n),
         contiguous(clear, shape, np.float64).reshape(rows),
         CLEAR_SOFTNESS, scaled, top)
-    log_sum = np.log(np.add.reduce(np.exp(scaled), axis=-1))  # (ndarray.sum's reduction)
-    plan_kernel.clearance_rows(top, log_sum, CLEAR_SOFTNESS, out)
+    # (the exponentials' sums compiled, ``sum_rows``: the reduction's order, P < 8 terms)
+    exp = np.exp(scaled, out=scaled)
+    plan_kernel.sum_rows(exp, out)
+    plan_kernel.clearance_rows(top, np.log(out), CLEAR_SOFTNESS, out)
     return out.reshape(shape)
 
 

@@ -527,6 +527,19 @@ def clearance_parts(points: FloatArray, ground: FloatArray, clear: FloatArray, w
 
 
 @_jit
+def sum_rows(x: FloatArray, out: FloatArray) -> None:
+    """Each row's sum of ``x`` (R, P), into ``out`` (R,): left to right, as
+    ``np.add.reduce(x, axis=-1)`` adds fewer than 8 terms (a foot's P = 2 or 4 points'
+    exponentials in :func:`freewalk.walking.plan._clearance`; NumPy's pairwise sum takes
+    blocks from 8 on)."""
+    for r in range(x.shape[0]):
+        s = x[r, 0]
+        for i in range(1, x.shape[1]):
+            s += x[r, i]
+        out[r] = s
+
+
+@_jit
 def clearance_rows(top: FloatArray, log_sum: FloatArray, width: float, out: FloatArray) -> None:
     """The second half: the smooth maximum of the shortfalls (``top`` plus ``width`` times
     ``log_sum``, the logarithm of the sum of the exponentials), then its softplus: out (R,)."""
