@@ -291,6 +291,18 @@ def _distance(a: FloatArray, b: FloatArray, axes: int = 3) -> FloatArray:
     return out
 
 
+def _heel_pivot(pts: FloatArray) -> FloatArray:
+    """The point under a foot's heel (its points (..., 4, 3)) at its toes' height where they
+    are lower (np.minimum's: NaN wins): what the toes turn up about (compiled:
+    :func:`freewalk.walking.plan_kernel.heel_pivot_rows`, reading the points where they lie)."""
+    import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
+
+    a = np.asarray(pts, dtype=np.float64)
+    out = np.empty((*a.shape[:-2], 3))
+    plan_kernel.heel_pivot_rows(a.reshape(-1, 4, 3), out.reshape(-1, 3))
+    return out
+
+
 def _level(fl: Floor) -> bool:
     """The floor's heights do not depend on where (:class:`~freewalk.model.floor.FlatFloor`,
     :class:`~freewalk.model.floor.LevelFloor`): heights of points of one shape are the same
@@ -1014,8 +1026,7 @@ def _targets(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
     toes_up = _swing_clearance(swinging, pts[..., 2:, :], ground[..., 2:], clear)
     # (about the point under the heel at the toes' height: the toes rise straight up, not
     # forward, when the foot is steep, as it leaves the floor)
-    heel_p = pts[..., 0, :].copy()
-    heel_p[..., 2] = np.minimum(heel_p[..., 2], np.minimum.reduce(pts[..., 2:, 2], axis=-1))
+    heel_p = _heel_pivot(pts)
     arm_t = np.maximum(_distance(pts[..., 3, :], heel_p, 2), 1e-3)
     tilt = -clip(toes_up / arm_t, 0.0, TOES_UP_MAX)[..., None] * _lateral(heading_c)
     foot = _rotated_points(tilt, heel_p, foot, heel_p)

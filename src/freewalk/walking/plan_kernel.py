@@ -681,3 +681,20 @@ def distance_rows(a: FloatArray, b: FloatArray, axes: int, out: FloatArray) -> N
             d = a[r, k] - b[r, k]
             s += d * d
         out[r] = math.sqrt(s)
+
+
+@_jit
+def _minimum(a: float, b: float) -> float:
+    """``np.minimum`` of two values: the first if it is lower or NaN, else the second."""
+    return a if (a < b or math.isnan(a)) else b
+
+
+@_jit
+def heel_pivot_rows(points: FloatArray, out: FloatArray) -> None:
+    """The point a foot's toes are turned up about (:func:`freewalk.walking.plan._targets`):
+    its heel (``points`` (R, 4, 3), any strides), lowered to its toe's or extremity's height
+    where one is lower; ``out`` (R, 3)."""
+    for r in range(points.shape[0]):
+        out[r, 0] = points[r, 0, 0]
+        out[r, 1] = points[r, 0, 1]
+        out[r, 2] = _minimum(points[r, 0, 2], _minimum(points[r, 2, 2], points[r, 3, 2]))
