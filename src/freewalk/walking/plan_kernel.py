@@ -527,6 +527,19 @@ def clearance_parts(points: FloatArray, ground: FloatArray, clear: FloatArray, w
 
 
 @_jit
+def sum_rows(x: FloatArray, out: FloatArray) -> None:
+    """Each row's sum of ``x`` (R, P), into ``out`` (R,): left to right, as
+    ``np.add.reduce(x, axis=-1)`` adds fewer than 8 terms (a foot's P = 2 or 4 points'
+    exponentials in :func:`freewalk.walking.plan._clearance`; NumPy's pairwise sum takes
+    blocks from 8 on)."""
+    for r in range(x.shape[0]):
+        s = x[r, 0]
+        for i in range(1, x.shape[1]):
+            s += x[r, i]
+        out[r] = s
+
+
+@_jit
 def clearance_rows(top: FloatArray, log_sum: FloatArray, width: float, out: FloatArray) -> None:
     """The second half: the smooth maximum of the shortfalls (``top`` plus ``width`` times
     ``log_sum``, the logarithm of the sum of the exponentials), then its softplus: out (R,)."""
@@ -653,3 +666,35 @@ def compose_rows(first: FloatArray, then: FloatArray, out: FloatArray) -> None:
         out[r, 0] = v[0]
         out[r, 1] = v[1]
         out[r, 2] = v[2]
+
+
+@_jit
+def distance_rows(a: FloatArray, b: FloatArray, axes: int, out: FloatArray) -> None:
+    """The distance between each row's points ``a`` and ``b`` (R, 3), over their first
+    ``axes`` coordinates (2: horizontally), into ``out`` (R,): the square root of the
+    squared differences added left to right, as ``np.add.reduce`` adds them
+    (:func:`freewalk.walking.smooth.length` of ``a - b``); any strides."""
+    for r in range(a.shape[0]):
+        d = a[r, 0] - b[r, 0]
+        s = d * d
+        for k in range(1, axes):
+            d = a[r, k] - b[r, k]
+            s += d * d
+        out[r] = math.sqrt(s)
+
+
+@_jit
+def _minimum(a: float, b: float) -> float:
+    """``np.minimum`` of two values: the first if it is lower or NaN, else the second."""
+    return a if (a < b or math.isnan(a)) else b
+
+
+@_jit
+def heel_pivot_rows(points: FloatArray, out: FloatArray) -> None:
+    """The point a foot's toes are turned up about (:func:`freewalk.walking.plan._targets`):
+    its heel (``points`` (R, 4, 3), any strides), lowered to its toe's or extremity's height
+    where one is lower; ``out`` (R, 3)."""
+    for r in range(points.shape[0]):
+        out[r, 0] = points[r, 0, 0]
+        out[r, 1] = points[r, 0, 1]
+        out[r, 2] = _minimum(points[r, 0, 2], _minimum(points[r, 2, 2], points[r, 3, 2]))
