@@ -33,7 +33,7 @@ from numpy.typing import ArrayLike
 
 from freewalk.checks import FloatArray, IntArray
 from freewalk.model.rows import as_rows, broadcast_shape, contiguous, shape_of
-from freewalk.model.skeleton import Skeleton
+from freewalk.model.skeleton import Skeleton, skeleton_rows
 from freewalk.model.trajectories import (
     ControlTable,
     GaitCurves,
@@ -216,23 +216,6 @@ _NO_RISE, _NO_UP = np.zeros(1), np.zeros((1, 3))
 _NO_CURVES = (False, np.full((1, 2), np.nan), np.zeros((1, 6)), np.zeros((1, 6, 1)),
               np.zeros((1, 6, 1)))
 """The pass's gait part when no rows are kept (never read: the pass takes its own scratch)."""
-_SKELETON_ROWS: dict[int, tuple[Skeleton, tuple[IntArray, FloatArray, IntArray, FloatArray]]] = {}
-
-
-def skeleton_rows(skeleton: Skeleton) -> tuple[IntArray, FloatArray, IntArray, FloatArray]:
-    """The skeleton as the kernels take it: parents, offsets, the sites' joints and offsets
-    (computed once per skeleton)."""
-    held = _SKELETON_ROWS.get(id(skeleton))
-    if held is not None and held[0] is skeleton:
-        return held[1]
-    idx, offs = skeleton.site_offsets()
-    rows = (np.asarray(skeleton.parents, dtype=np.int64),
-            np.ascontiguousarray(skeleton.offsets, dtype=np.float64),
-            np.asarray(idx, dtype=np.int64), np.ascontiguousarray(offs, dtype=np.float64))
-    if len(_SKELETON_ROWS) > 16:
-        _SKELETON_ROWS.clear()
-    _SKELETON_ROWS[id(skeleton)] = (skeleton, rows)
-    return rows
 
 
 HUGE_PAGE = 2 << 20

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from freewalk.checks import FloatArray, check_height
+from freewalk.checks import FloatArray, IntArray, check_height
 from freewalk.model.motor import LEG_FRACTION, SPINE_FRACTION
 from freewalk.model.rows import as_rows
 
@@ -166,11 +166,30 @@ def make_skeleton(height: ArrayLike = 1.75) -> Skeleton:
     return Skeleton(height=h, offsets=_rest_offsets() * h)
 
 
+_SKELETON_ROWS: dict[int, tuple[Skeleton, tuple[IntArray, FloatArray, IntArray, FloatArray]]] = {}
+
+
+def skeleton_rows(skeleton: Skeleton) -> tuple[IntArray, FloatArray, IntArray, FloatArray]:
+    """The skeleton as the kernels take it: parents, offsets, the sites' joints and offsets
+    (computed once per skeleton)."""
+    held = _SKELETON_ROWS.get(id(skeleton))
+    if held is not None and held[0] is skeleton:
+        return held[1]
+    idx, offs = skeleton.site_offsets()
+    rows = (np.asarray(skeleton.parents, dtype=np.int64),
+            np.ascontiguousarray(skeleton.offsets, dtype=np.float64),
+            np.asarray(idx, dtype=np.int64), np.ascontiguousarray(offs, dtype=np.float64))
+    if len(_SKELETON_ROWS) > 16:
+        _SKELETON_ROWS.clear()
+    _SKELETON_ROWS[id(skeleton)] = (skeleton, rows)
+    return rows
+
+
 def forward_kinematics(
     skeleton: Skeleton,
     local_rotations: FloatArray,
     root_position: FloatArray,
-    update: tuple[FloatArray, FloatArray, tuple[int, ...]] | None = None,
+    update: tuple[FloatArray, FloatArray, tuple[int, ...] | IntArray] | None = None,
 ) -> tuple[FloatArray, FloatArray]:
     """World joint positions and orientations, batched over any leading axes.
 
@@ -198,8 +217,7 @@ def forward_kinematics(
     local = np.asarray(local_rotations, dtype=np.float64)
     batch = local.shape[:-3]
     rows = math.prod(batch)
-    parents = np.asarray(skeleton.parents, dtype=np.int64)
-    offsets = np.ascontiguousarray(skeleton.offsets, dtype=np.float64)
+    parents, offsets, _, _ = skeleton_rows(skeleton)
     flat_local = np.ascontiguousarray(local).reshape(rows, n, 3, 3)
     if update is not None:
         pos, rot, joints = update
@@ -229,16 +247,19 @@ def _rows_view(a: FloatArray, rows: int, tail: tuple[int, ...]) -> FloatArray:
     return np.ascontiguousarray(a).reshape(rows, *tail)
 
 
-def site_positions(skeleton: Skeleton, positions: FloatArray, rotations: FloatArray) -> FloatArray:
-    """World positions (..., 8, 3) of the support sites :data:`SITE_NAMES`."""
+def site_positions(skeleton: Skeleton, positions: FloatArray, rotations: FloatArray,
+                   out: FloatArray | None = None) -> FloatArray:
+    """World positions (..., 8, 3) of the support sites :data:`SITE_NAMES`, written into
+    ``out`` (C-contiguous, of that shape) where given."""
     from freewalk.model import fk_kernel
 
-    idx, offs = skeleton.site_offsets()
+    _, _, idx, offs = skeleton_rows(skeleton)
     n = len(skeleton.parents)
     batch = positions.shape[:-2]
     rows = math.prod(batch)
-    out = np.empty((*batch, len(idx), 3))
-    fk_kernel.site_rows(np.asarray(idx, dtype=np.int64), np.ascontiguousarray(offs),
+    if out is None:
+        out = np.empty((*batch, len(idx), 3))
+    fk_kernel.site_rows(idx, offs,
                         np.ascontiguousarray(positions, dtype=np.float64).reshape(rows, n, 3),
                         np.ascontiguousarray(rotations, dtype=np.float64).reshape(
                             rows, n, 3, 3),

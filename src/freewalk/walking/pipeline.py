@@ -16,7 +16,7 @@ import numpy as np
 from freewalk.checks import FloatArray
 from freewalk.frozen import evolve
 from freewalk.model.floor import LevelFloor
-from freewalk.model.pose import Blocks, outputs, set_legs, skeleton_rows
+from freewalk.model.pose import Blocks, outputs, set_legs
 from freewalk.model.skeleton import JOINT_INDEX, forward_kinematics, placed, site_positions
 from freewalk.walking.correct import correct
 from freewalk.walking.options import WalkOptions
@@ -86,34 +86,17 @@ def pose_at(model: WalkerModel, options: WalkOptions, moment: Moment,
 
 
 _LEG_CHAIN_ROWS = np.asarray(LEG_CHAIN, dtype=np.int64)
+"""The leg chain's joints as the FK update takes them (converted once)."""
 
 
 def _legs_again(local: FloatArray, rel: FloatArray, world: FloatArray,
                 sites: FloatArray | None = None) -> FloatArray:
     """The legs' joints of ``rel`` and ``world`` recomputed in place from the corrected
-    ``local`` (:func:`~freewalk.model.skeleton.forward_kinematics` with the leg chain as its
-    update) and the support sites (:func:`~freewalk.model.skeleton.site_positions`) of the
-    result, for H = 1 m: the same kernels on the unit skeleton's rows as the pass takes them
-    (:func:`freewalk.model.pose.skeleton_rows`, built once), without those functions'
-    conversions where the pass's arrays are C-contiguous already (every step); the sites
-    written into ``sites`` where given (C-contiguous, of their shape)."""
-    if not (local.flags.c_contiguous and rel.flags.c_contiguous
-            and world.flags.c_contiguous):
-        forward_kinematics(UNIT_SKELETON, local, np.zeros(3), (rel, world, LEG_CHAIN))
-        return site_positions(UNIT_SKELETON, rel, world)
-    from freewalk.model import fk_kernel  # numba loads on first use
-
-    parents, offsets, site_joint, site_offsets = skeleton_rows(UNIT_SKELETON)
-    joints = parents.shape[0]
-    rows = local.size // (joints * 9)
-    flat_rel, flat_world = rel.reshape(rows, joints, 3), world.reshape(rows, joints, 3, 3)
-    fk_kernel.fk_update_rows(parents, offsets, local.reshape(rows, joints, 3, 3),
-                             _LEG_CHAIN_ROWS, flat_rel, flat_world)
-    if sites is None:
-        sites = np.empty((*rel.shape[:-2], site_joint.shape[0], 3))
-    fk_kernel.site_rows(site_joint, site_offsets, flat_rel, flat_world,
-                        sites.reshape(rows, -1, 3))
-    return sites
+    ``local`` (the leg chain as :func:`~freewalk.model.skeleton.forward_kinematics`'s update)
+    and the support sites of the result (:func:`~freewalk.model.skeleton.site_positions`,
+    into ``sites`` where given), for H = 1 m."""
+    forward_kinematics(UNIT_SKELETON, local, np.zeros(3), (rel, world, _LEG_CHAIN_ROWS))
+    return site_positions(UNIT_SKELETON, rel, world, sites)
 
 
 def _frames_first(pred: Prediction) -> Prediction:
