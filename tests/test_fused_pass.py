@@ -188,7 +188,8 @@ def test_a_clips_pass_writes_one_allocation_from_a_huge_page(
     assert all(a.flags.c_contiguous and a.flags.writeable for a in arrays)
     # the same bits as in separate arrays (a crowd's step)
     monkeypatch.setattr(pose_module, "outputs",
-                        lambda shape, tails: tuple(np.empty((*shape, *t)) for t in tails))
+                        lambda shape, tails, blocks=None: tuple(np.empty((*shape, *t))
+                                                                     for t in tails))
     apart = clip()
     assert all(a.base is None for a in apart)
     for got, want in zip(arrays, apart, strict=True):

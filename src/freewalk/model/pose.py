@@ -348,8 +348,8 @@ def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
           turn: ArrayLike, heading: FloatArray, height: ArrayLike, tcp: ArrayLike,
           lane: ArrayLike, private: bool, position: FloatArray, up: FloatArray,
           rise: ArrayLike | None = None, curves: GaitCurves | None = None,
-          together: bool = False, keep_rel: bool = True,
-          adduction: FloatArray | None = None, blocks: Blocks | None = None) -> Posed:
+          keep_rel: bool = True, adduction: FloatArray | None = None,
+          blocks: Blocks | None = None) -> Posed:
     """The prediction's pass (5.1 A-D) in one compiled kernel over the batch
     (:mod:`freewalk.model.fused_kernel`): the trajectories at left-leg time ``t`` (t%), VR
     ``vr`` (the gait's VR shape) and Ds% ``stance`` (:func:`freewalk.model.trajectories.evaluate`),
@@ -373,13 +373,12 @@ def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
     it (or when it is not of this table and batch) the pass computes that part once for each
     run of rows at the same gait. The same values either way.
 
-    ``together`` puts the outputs in one block of :data:`CLIP_BLOCKS` (:func:`outputs`: a
-    clip's chunk, whose arrays are written once and kept); ``blocks`` puts them (and ``rel``)
-    in one of those blocks instead (a crowd's own, :class:`Blocks`: a crowd's step whose
-    poses the caller dropped writes the memory of an earlier step's, never that of a pose
-    still held); without either they are separate arrays. Without ``keep_rel`` the joints'
-    positions relative to the root stay in the pass's scratch (``Posed.rel`` is None: where
-    only the placed joints are read, as without correction).
+    ``blocks`` puts the outputs (and ``rel``) in one block of that pool (:func:`outputs`:
+    :data:`CLIP_BLOCKS` for a clip's chunk, whose arrays are written once and kept; a crowd's
+    own for its step, whose poses the caller dropped: it writes the memory of an earlier
+    step's, never that of a pose still held); without it they are separate arrays. Without
+    ``keep_rel`` the joints' positions relative to the root stay in the pass's scratch
+    (``Posed.rel`` is None: where only the placed joints are read, as without correction).
 
     ``adduction``: :func:`hip_adduction` of ``lcr_width`` and ``sway`` where the caller
     holds it already (a crowd's step at an unchanged gait); computed here without it."""
@@ -410,9 +409,6 @@ def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
         q, local, world, sites, root, positions, *kept = outputs(
             shape, tails + (((joints, 3),) if keep_rel else ()), blocks)
         rel = kept[0] if keep_rel else np.empty(rel_shape)
-    elif together:
-        q, local, world, sites, root, positions = outputs(shape, tails)
-        rel = np.empty(rel_shape)
     else:  # (separate arrays: a part of a crowd's step taken again in halves)
         q, local, world, sites, root, positions = (np.empty((*shape, *t)) for t in tails)
         rel = np.empty(rel_shape)

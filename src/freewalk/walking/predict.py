@@ -18,7 +18,7 @@ from freewalk.checks import FloatArray, IntArray
 from freewalk.model.floor import Floor, LevelFloor
 from freewalk.model.motor import LEG_FRACTION, Gait
 from freewalk.model.personify import noise_table
-from freewalk.model.pose import Blocks, hip_adduction, posed
+from freewalk.model.pose import CLIP_BLOCKS, Blocks, hip_adduction, posed
 from freewalk.model.rows import broadcast_shape, shape_of
 from freewalk.model.skeleton import JOINT_INDEX, make_skeleton
 from freewalk.model.trajectories import ControlTable
@@ -121,7 +121,7 @@ def predict(model: WalkerModel, options: WalkOptions, moment: Moment,
                  alpha, beta, noise, noisy, gait.lcr_width, gait.foot_angle, adapt.sway, turn,
                  heading, h, adapt.tcp, pick(options.lane), not options.public_path,
                  frame.position, frame.up, rise, moment.curves if walkers is None else None,
-                 together=frames, keep_rel=options.constraint != 0, blocks=blocks,
+                 keep_rel=options.constraint != 0, blocks=CLIP_BLOCKS if frames else blocks,
                  adduction=None if walkers is not None else _adduction(gait, adapt))
     q_coach, local, rel, world = done.q, done.local, done.rel, done.world
     root, sites = done.root, done.sites
