@@ -80,7 +80,7 @@ def test_the_planted_walk_shakes_less_than_before(clip: tuple[Motion, Motion]) -
     assert smoothness_measures(m, coach).jitter_ratio < 1.85
 
 
-@pytest.mark.xfail(strict=True, reason="issue 10: the corrected walk has 1.75 x the coach's "
+@pytest.mark.xfail(strict=True, reason="issue 10: the corrected walk has 1.62 x the coach's "
                    "jitter (target 1.25); see docs/correction.md")
 def test_the_planted_walk_shakes_no_more_than_its_coach() -> None:
     m, coach = _case(None, 1.4)
@@ -266,3 +266,50 @@ def test_the_pelvis_planned_ahead_shakes_a_fast_walk_less(monkeypatch: pytest.Mo
     monkeypatch.setattr(plan, "DZ_AHEAD", 0.0)
     without = smoothness_measures(*run(style, 2.5)).jitter_ratio
     assert with_it < 0.95 * without, (with_it, without)
+
+
+def _knee_jerk_where_the_toes_clear(m: Motion, coach: Motion) -> float:
+    """The largest ratio, over the frames of the swing where the coach's toes' extremity rises
+    past the swing clearance (where the toes' lift ends), of the corrected knee's third
+    difference to its coach's, over the four third differences that end there or after."""
+    from freewalk.model.skeleton import JOINT_INDEX
+    from freewalk.walking.plan import SWING_LIFT
+
+    sites = coach.pose.sites.reshape(coach.frames, 2, 4, 3)
+    worst = 0.0
+    for i, side in enumerate(("Left", "Right")):
+        swing = ~np.asarray(m.pose.contact, dtype=bool)[:, i]
+        ext = sites[:, i, 3, 2]
+        clears = np.nonzero((ext[1:] >= SWING_LIFT) & (ext[:-1] < SWING_LIFT)
+                            & swing[1:] & swing[:-1])[0] + 1
+        jerks = [np.linalg.norm(np.diff(c.pose.positions[:, JOINT_INDEX[side + "Leg"]], n=3,
+                                        axis=0), axis=-1) for c in (m, coach)]
+        for f in clears[clears > 60]:
+            w = slice(f - 4, f)  # (the differences ending at frames f - 1 .. f + 2)
+            worst = max(worst, float(jerks[0][w].max() / jerks[1][w].max()))
+    return worst
+
+
+@pytest.mark.parametrize("style, stepped", [(None, False), ("tired", False), (None, True)],
+                         ids=["default", "tired", "stepped"])
+def test_the_toes_let_go_of_their_lift_smoothly(monkeypatch: pytest.MonkeyPatch,
+                                                style: str | None, stepped: bool) -> None:
+    # session 12: a swinging foot's toes turned up to clear the floor let go of the turn
+    # through a filter (plan.TOES_UP_TIME) instead of within the frame where the coach's toes
+    # rise past the clearance (7 mm a frame). Let go at once (TOES_UP_TIME = 0), the knee's
+    # third difference there is up to 13.8 x its coach's at VR 2.5 (with the filter 3.2 x),
+    # and the walk's jitter 1.49 / 1.42 / 1.47 x the coach's (default, tired, stepped
+    # default) against 1.40 / 1.32 / 1.38: at least 4 % less, in a clip and stepped alike
+    from freewalk.walking import plan
+
+    run = _stepped if stepped else _clips
+    m, coach = run(style, 2.5)
+    with_it = smoothness_measures(m, coach).jitter_ratio
+    if not stepped and style is None:
+        assert _knee_jerk_where_the_toes_clear(m, coach) <= 4.0
+    monkeypatch.setattr(plan, "TOES_UP_TIME", 0.0)
+    m0, coach0 = run(style, 2.5)
+    without = smoothness_measures(m0, coach0).jitter_ratio
+    if not stepped and style is None:
+        assert _knee_jerk_where_the_toes_clear(m0, coach0) > 5.0  # (the measure sees it)
+    assert with_it < 0.96 * without, (with_it, without)

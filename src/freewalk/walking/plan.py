@@ -68,6 +68,18 @@ LET_GO_BAND = 0.05
 LET_GO_BAND) hands its pivot on to the points ahead, late in the support."""
 TOES_UP_MAX = 0.35
 """Largest turn (radians) of a swinging foot's toes up to clear the floor."""
+TOES_UP_TIME = 0.04
+"""Seconds (the time constant of a critically damped filter) over which a swinging foot's
+toes come down again once its coach's toes clear the floor: the lift of the toes follows a
+rising need at once and lets go of a falling one through the filter (session 12). The need
+falls to zero within a frame as the coach's toes rise past the clearance (7 mm a frame at
+VR 1.4); let go at once, the turn ended with a jump of the ankle's rate, the knee's third
+difference 14 times its coach's there."""
+TOES_UP_SOFTNESS = 0.002
+"""Rounding (metres) of the filtered lift's smooth maximum with the need."""
+TOES_UP_FADE = 0.85
+"""t% from which a lift still held by the filter fades out (a smootherstep) by LAND_PHASE:
+a foot comes down to land as its coach does, its toes no more turned up than they need."""
 PIVOT_WEIGHT = 4.0
 """Extra weight of the pivot's target in the correction's least squares."""
 FLOOR_SOFTNESS = 0.0012
@@ -995,6 +1007,8 @@ class Targets:
     """(F, ..., 2) how far a swinging foot was lifted to clear it."""
     free: BoolArray
     """(F, ..., 2) the foot swings (neither in contact nor before its first one)."""
+    toes_carry: FloatArray
+    """(..., 2, 2) the toes' lift filter's carry after the chunk (:func:`_toes_up`)."""
 
 
 def _targets(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
@@ -1023,7 +1037,8 @@ def _targets(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
     ground = fl.height(pts)
     clear = np.where(contact | never, 0.0, SWING_LIFT * lam_z)
     swinging = ~(contact | never)
-    toes_up = _swing_clearance(swinging, pts[..., 2:, :], ground[..., 2:], clear)
+    need = _swing_clearance(swinging, pts[..., 2:, :], ground[..., 2:], clear)
+    toes_up, toes_carry = _toes_up(ch, need, swinging)
     # (about the point under the heel at the toes' height: the toes rise straight up, not
     # forward, when the foot is steep, as it leaves the floor)
     heel_p = _heel_pivot(pts)
@@ -1038,7 +1053,27 @@ def _targets(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
     pts[..., 2] = ground + softplus(pts[..., 2] - ground, _floor_softness(contact))
     ankle_t[..., 2] += raise_by
     return Targets(points=pts, ankles=ankle_t, ground=ground, offset=off, heading=heading_c,
-                   clear=clear, raised=raise_by, free=swinging)
+                   clear=clear, raised=raise_by, free=swinging, toes_carry=toes_carry)
+
+
+def _toes_up(ch: Chunk, need: FloatArray, swinging: BoolArray) -> tuple[FloatArray, FloatArray]:
+    """How far (F, ..., 2) a swinging foot's toes are lifted (turned up about its heel): the
+    toes' ``need`` (their :func:`_clearance`) followed at once where it rises and let go of
+    through a filter (TOES_UP_TIME) where it falls, so that the turn ends with the foot's
+    rate, not in a frame; a lift still held late in the swing fades out by the planned
+    landing (TOES_UP_FADE), never below the need. Returns it with the filter's carry (the
+    filter runs on the negated need, whose value never exceeds its input). Not on a height
+    field: there the need changes with the ground the toes pass over (a bump's crest), not
+    with the coach's swing alone, and a lift held beyond a crest turned the foot up by 5 cm
+    at VR 2.5 on the bumpy ramp (its toes' second difference 6.7 times its coach's)."""
+    if not _level(ch.pred.floor):
+        return need, ch.state.toes_up
+    held, carry = lowpass(-need, ch.pred.time, ch.state.toes_up, ch.state.last_time,
+                          TOES_UP_TIME, below=TOES_UP_SOFTNESS)
+    fade = 1.0 - smootherstep(clip((ch.pred.cycle.phase - TOES_UP_FADE)
+                                   / (LAND_PHASE - TOES_UP_FADE), 0.0, 1.0))
+    lift = np.maximum(need, -held * fade)
+    return np.where(swinging, lift, 0.0), carry
 
 
 def _floor_softness(contact: BoolArray) -> FloatArray:
@@ -1154,6 +1189,7 @@ def plan(ch: Chunk) -> Plan:
     c, phase = ch.contact, ch.pred.cycle.phase
     state = evolve(ch.state, swing_lift=np.where(c[-1], landed_lift[-1], swing_lift[-1]),
                     dz_filter=dz_filter, dz_rise=dz_rise, need_table=need_table,
+                    toes_up=tg.toes_carry,
                     need_last=need_last,
                     last_time=np.asarray(ch.pred.time[-1], dtype=float), swung=pv.swung[-1],
                     last_offset=off_s[-1], last_phase=phase[-1],

@@ -90,6 +90,9 @@ class SupportState:
     """(..., 2) the pelvis offset's preferred value and rate, filtered (NaN: not yet)."""
     dz_rise: FloatArray = field(default_factory=lambda: np.full(2, np.nan))
     """(..., 2) the pelvis offset and its rate after its rise filter (NaN: not yet)."""
+    toes_up: FloatArray = field(default_factory=lambda: np.full((2, 2), np.nan))
+    """(..., 2, 2) each swinging foot's toes' lift (negated) and its rate after the filter
+    that lets it go (:func:`freewalk.walking.plan._toes_up`; NaN: not yet)."""
     swung: BoolArray = field(default_factory=lambda: np.zeros(2, dtype=bool))
     """(..., 2) the foot has left the floor at least once (its first contact had no swing
     before it)."""
@@ -120,6 +123,7 @@ class SupportState:
             swing_lift=np.zeros((*batch, 2)),
             dz_filter=np.full((*batch, 2), np.nan),
             dz_rise=np.full((*batch, 2), np.nan),
+            toes_up=np.full((*batch, 2, 2), np.nan),
             swung=np.zeros((*batch, 2), dtype=bool),
             last_time=np.full((), np.nan),
             need_table=np.full((*batch, LOOKAHEAD_BINS), np.nan),
