@@ -18,9 +18,9 @@ import math
 import numba
 import numpy as np
 
-from freewalk.checks import FloatArray
+from freewalk.checks import FloatArray, IntArray
 from freewalk.compiled import jit, parallel_jit
-from freewalk.model.fk_kernel import borrowed
+from freewalk.model.fk_kernel import borrowed, joint_into, place_row, placed_site_row
 from freewalk.threads import run
 
 # trajectory columns (freewalk.model.trajectories.kernel)
@@ -275,6 +275,91 @@ def _leg_parallel(blocks: int, q: FloatArray, local: FloatArray) -> None:
 def leg_rows(q: FloatArray, local: FloatArray) -> None:
     """The leg joints of every row from q (N, 2, 7), in place in ``local``."""
     run(_leg_serial, _leg_parallel, q.shape[0], PARALLEL_ROWS, q, local)
+
+
+@jit
+def corrected_row(q: FloatArray, local: FloatArray, parents: IntArray, offsets: FloatArray,
+                  joints: IntArray, site_joint: IntArray, site_offsets: FloatArray,
+                  root: FloatArray, h: float, rel: FloatArray, world: FloatArray,
+                  sites: FloatArray, positions: FloatArray, scratch: FloatArray) -> None:
+    """One row of a corrected pose (5.2) while the row is at hand: the legs' local rotations
+    from the corrected angles ``q`` (2, 7) into ``local`` (J, 3, 3) (:func:`legs_into`), the
+    leg chain ``joints`` (parents first) of ``rel`` (J, 3) and ``world`` (J, 3, 3) again
+    from them (:func:`freewalk.model.fk_kernel.joint_into`, for H = 1 m), the support sites
+    ``sites`` (S, 3) placed on a body of height ``h`` at ``root`` (3,)
+    (:func:`freewalk.model.fk_kernel.placed_site_row`) and every joint placed, ``positions``
+    (J, 3) = rel * h + root (:func:`freewalk.model.fk_kernel.place_row`): the same bits as
+    those kernels' passes one after the other."""
+    legs_into(q, local, scratch)
+    for j in joints:
+        joint_into(j, parents[j], offsets, local, rel, world)
+    placed_site_row(site_joint, site_offsets, rel, world, h, root, sites)
+    place_row(rel, root, h, positions)
+
+
+@jit
+def _corrected_block(lo: int, hi: int, q: FloatArray, local: FloatArray, parents: IntArray,
+                     offsets: FloatArray, joints: IntArray, site_joint: IntArray,
+                     site_offsets: FloatArray, root: FloatArray, height: FloatArray,
+                     rel: FloatArray, world: FloatArray, sites: FloatArray,
+                     positions: FloatArray) -> None:
+    """Rows ``lo`` to ``hi`` of :func:`corrected_rows` (:func:`corrected_row`)."""
+    _corrected_rows(lo, hi, q, local, parents, offsets, joints, site_joint, site_offsets,
+                    root, height, rel, world, sites, positions, np.empty(3))
+
+
+@jit
+def _corrected_rows(lo: int, hi: int, q: FloatArray, local: FloatArray, parents: IntArray,
+                    offsets: FloatArray, joints: IntArray, site_joint: IntArray,
+                    site_offsets: FloatArray, root: FloatArray, height: FloatArray,
+                    rel: FloatArray, world: FloatArray, sites: FloatArray,
+                    positions: FloatArray, scratch: FloatArray) -> None:
+    """:func:`_corrected_block` with its scratch (3,), every array borrowed."""
+    q, local, parents, offsets = borrowed(q), borrowed(local), borrowed(parents), borrowed(
+        offsets)
+    joints, site_joint, site_offsets = borrowed(joints), borrowed(site_joint), borrowed(
+        site_offsets)
+    root, height, rel, world = borrowed(root), borrowed(height), borrowed(rel), borrowed(
+        world)
+    sites, positions, scratch = borrowed(sites), borrowed(positions), borrowed(scratch)
+    for r in range(lo, hi):
+        corrected_row(q[r], local[r], parents, offsets, joints, site_joint, site_offsets,
+                      root[r], height[r], rel[r], world[r], sites[r], positions[r], scratch)
+
+
+@jit
+def _corrected_serial(q: FloatArray, local: FloatArray, parents: IntArray,
+                      offsets: FloatArray, joints: IntArray, site_joint: IntArray,
+                      site_offsets: FloatArray, root: FloatArray, height: FloatArray,
+                      rel: FloatArray, world: FloatArray, sites: FloatArray,
+                      positions: FloatArray) -> None:
+    _corrected_block(0, q.shape[0], q, local, parents, offsets, joints, site_joint,
+                     site_offsets, root, height, rel, world, sites, positions)
+
+
+@parallel_jit
+def _corrected_parallel(blocks: int, q: FloatArray, local: FloatArray, parents: IntArray,
+                        offsets: FloatArray, joints: IntArray, site_joint: IntArray,
+                        site_offsets: FloatArray, root: FloatArray, height: FloatArray,
+                        rel: FloatArray, world: FloatArray, sites: FloatArray,
+                        positions: FloatArray) -> None:
+    n = q.shape[0]
+    for b in numba.prange(blocks):
+        lo, hi = _block(b, blocks, n)
+        _corrected_block(lo, hi, q, local, parents, offsets, joints, site_joint,
+                         site_offsets, root, height, rel, world, sites, positions)
+
+
+def corrected_rows(q: FloatArray, local: FloatArray, parents: IntArray, offsets: FloatArray,
+                   joints: IntArray, site_joint: IntArray, site_offsets: FloatArray,
+                   root: FloatArray, height: FloatArray, rel: FloatArray, world: FloatArray,
+                   sites: FloatArray, positions: FloatArray) -> None:
+    """The corrected pose of every row in one pass (:func:`corrected_row`): ``q`` (N, 2, 7)
+    radians, ``root`` (N, 3), ``height`` (N,); ``local`` (N, J, 3, 3), ``rel`` (N, J, 3) and
+    ``world`` (N, J, 3, 3) updated in place; writes ``sites`` (N, S, 3) and ``positions``
+    (N, J, 3)."""
+    run(_corrected_serial, _corrected_parallel, q.shape[0], PARALLEL_ROWS, q, local, parents,
+        offsets, joints, site_joint, site_offsets, root, height, rel, world, sites, positions)
 
 
 @jit

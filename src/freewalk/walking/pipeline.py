@@ -9,6 +9,7 @@ chunk of a clip (``frames=True``), which the correction sees as its time axis.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -16,8 +17,9 @@ import numpy as np
 from freewalk.checks import FloatArray
 from freewalk.frozen import evolve
 from freewalk.model.floor import LevelFloor
-from freewalk.model.pose import Blocks, outputs, set_legs
-from freewalk.model.skeleton import JOINT_INDEX, forward_kinematics, placed, site_positions
+from freewalk.model.pose import Blocks, outputs
+from freewalk.model.rows import as_rows, contiguous
+from freewalk.model.skeleton import JOINT_INDEX, skeleton_rows
 from freewalk.walking.correct import correct
 from freewalk.walking.options import WalkOptions
 from freewalk.walking.predict import UNIT_SKELETON, Prediction, Walkers, predict
@@ -62,16 +64,15 @@ def pose_at(model: WalkerModel, options: WalkOptions, moment: Moment,
     local, root, rel, world, sites = pred.local, pred.root, pred.rel, pred.world, pred.sites
     positions = pred.positions
     if options.constraint != 0:
-        set_legs(local, own(corr.q))
         root = root + own(corr.dz)[..., None] * pred.frame.up
         # only the legs changed: recompute their joints
         assert rel is not None  # (kept with a correction: predict)
         # (a crowd's step: the corrected sites and joints in a block of its own too)
-        into: tuple[FloatArray | None, ...] = (None, None, None) if blocks is None or frames \
-            else outputs(rel.shape[:-2], ((pred.sites.shape[-2], 3),) * 2
-                         + ((rel.shape[-2], 3),), blocks)
-        sites = placed(_legs_again(local, rel, world, into[0]), root, pred.heights, into[1])
-        positions = placed(rel, root, pred.heights, into[2])
+        batch, joints = rel.shape[:-2], rel.shape[-2]
+        sites, positions = (np.empty((*batch, pred.sites.shape[-2], 3)),
+                            np.empty((*batch, joints, 3))) if blocks is None or frames \
+            else outputs(batch, ((pred.sites.shape[-2], 3), (joints, 3)), blocks)
+        _legs_again(own(corr.q), local, rel, world, root, pred.heights, sites, positions)
     pose = Pose(
         time=np.asarray(moment.time, dtype=np.float64),
         positions=positions,
@@ -89,14 +90,42 @@ _LEG_CHAIN_ROWS = np.asarray(LEG_CHAIN, dtype=np.int64)
 """The leg chain's joints as the FK update takes them (converted once)."""
 
 
-def _legs_again(local: FloatArray, rel: FloatArray, world: FloatArray,
-                sites: FloatArray | None = None) -> FloatArray:
-    """The legs' joints of ``rel`` and ``world`` recomputed in place from the corrected
-    ``local`` (the leg chain as :func:`~freewalk.model.skeleton.forward_kinematics`'s update)
-    and the support sites of the result (:func:`~freewalk.model.skeleton.site_positions`,
-    into ``sites`` where given), for H = 1 m."""
-    forward_kinematics(UNIT_SKELETON, local, np.zeros(3), (rel, world, _LEG_CHAIN_ROWS))
-    return site_positions(UNIT_SKELETON, rel, world, sites)
+def _legs_again(q: FloatArray, local: FloatArray, rel: FloatArray, world: FloatArray,
+                root: FloatArray, heights: FloatArray, sites: FloatArray,
+                positions: FloatArray) -> None:
+    """The corrected legs put on the skeleton in one pass over the rows
+    (:func:`freewalk.model.pose_kernel.corrected_rows`): their local rotations from the
+    corrected angles ``q`` (..., 2, 7) written into ``local`` (as
+    :func:`~freewalk.model.pose.set_legs`), the leg chain's joints of ``rel`` and ``world``
+    recomputed in place from them for H = 1 m (as
+    :func:`~freewalk.model.skeleton.forward_kinematics`'s update), the support sites placed
+    on the body of ``heights`` at ``root`` into ``sites`` (as
+    :func:`~freewalk.model.skeleton.site_positions` then
+    :func:`~freewalk.model.skeleton.placed`) and every joint placed into ``positions`` (as
+    :func:`~freewalk.model.skeleton.placed` of ``rel``): the same bits as those calls one
+    after the other. ``sites`` and ``positions`` are C-contiguous; an array of the others
+    that is not is written through a contiguous copy."""
+    from freewalk.model import pose_kernel  # numba loads on first use
+
+    parents, offsets, site_joint, site_offsets = skeleton_rows(UNIT_SKELETON)
+    batch, joints = rel.shape[:-2], rel.shape[-2]
+    n = math.prod(batch)
+    flat = [_rows_view(a, n, a.shape[len(batch):]) for a in (local, rel, world)]
+    pose_kernel.corrected_rows(
+        contiguous(np.asarray(q, dtype=np.float64), (*batch, 2, 7)).reshape(n, 2, 7),
+        flat[0], parents, offsets, _LEG_CHAIN_ROWS, site_joint, site_offsets,
+        as_rows(root, batch, (3,)), as_rows(heights, batch), flat[1], flat[2],
+        sites.reshape(n, len(site_joint), 3), positions.reshape(n, joints, 3))
+    for a, f in zip((local, rel, world), flat, strict=True):
+        if not a.flags.c_contiguous:  # a copy was written: put it back
+            a[...] = f.reshape(a.shape)
+
+
+def _rows_view(a: FloatArray, rows: int, tail: tuple[int, ...]) -> FloatArray:
+    """``a`` as (rows, *tail): a view when ``a`` is C-contiguous, else a contiguous copy."""
+    if a.flags.c_contiguous:
+        return a.reshape(rows, *tail)
+    return np.ascontiguousarray(a).reshape(rows, *tail)
 
 
 def _frames_first(pred: Prediction) -> Prediction:
