@@ -211,6 +211,19 @@ def _rows(a: FloatArray, batch: tuple[int, ...], trailing: int) -> FloatArray:
     return np.ascontiguousarray(a).reshape(math.prod(batch), *tail)
 
 
+def _rotation_rows(a: FloatArray, batch: tuple[int, ...]) -> FloatArray:
+    """Rotations ``a`` (*batch, 3, 3) as (N, 3, 3) rows: a view where each matrix is
+    C-contiguous and the rows are at one stride (the pelvis of a pose's local rotations,
+    ``local[..., 0, :, :]``: its (N, 3, 3) rows 21 matrices apart, which the kernels read
+    where they are instead of a copy of 0.7 MB a step of 10,000 walkers), else (a broadcast
+    or read-only array too) as :func:`_rows` gives them."""
+    if a.shape[:-2] == batch and a.strides[-2:] == (24, 8) and a.flags.writeable:
+        view = a.reshape(math.prod(batch), 3, 3)
+        if np.may_share_memory(view, a):  # (a reshape that needed no copy)
+            return view
+    return _rows(a, batch, 2)
+
+
 def leg_fk(geo: LegGeometry, root: FloatArray, root_rot: FloatArray, q: FloatArray,
            height: FloatArray) -> LegState:
     """Both legs from the pelvis (root position (..., 3), orientation (..., 3, 3)), joint
@@ -223,7 +236,8 @@ def leg_fk(geo: LegGeometry, root: FloatArray, root_rot: FloatArray, q: FloatArr
     frames = np.empty((*batch, 2, 3, 3))
     axes = np.empty((*batch, 2, N_DOF, 3))
     pivots = np.empty((*batch, 2, N_DOF, 3))
-    ik_kernel.fk_rows(geo.packed, _rows(p, batch, 1), _rows(r, batch, 2), _rows(a, batch, 2),
+    ik_kernel.fk_rows(geo.packed, _rows(p, batch, 1), _rotation_rows(r, batch),
+                      _rows(a, batch, 2),
                       _rows(h, batch, 0), sites.reshape(n, 2, 4, 3),
                       frames.reshape(n, 2, 3, 3), axes.reshape(n, 2, N_DOF, 3),
                       pivots.reshape(n, 2, N_DOF, 3))
@@ -359,7 +373,8 @@ def _pack(root: FloatArray, root_rot: FloatArray, height: FloatArray, q_coach: F
         foot[..., k] = arrays[12 + k]
     trailing = (1, 2, 0, 2, 2, 0, 1, 3, 2)
     p, r, h, qc, q0, dz0, on, point, lateral = (
-        _rows(a, batch, k) for a, k in zip(arrays[:9], trailing, strict=True))
+        _rotation_rows(a, batch) if i == 1 else _rows(a, batch, k)
+        for i, (a, k) in enumerate(zip(arrays[:9], trailing, strict=True)))
     return batch, n, (p, r, h, qc, q0, dz0, on, point, site_w.reshape(n, 2, 4, 3), lateral,
                       foot.reshape(n, 2, 6))
 
