@@ -9,7 +9,9 @@ bits:
   forward kinematics update, the sites of the result, then the sites and the joints placed
   (``placed`` twice);
 * ``fused``: :func:`freewalk.walking.pipeline._legs_again`, one pass over the rows
-  (:func:`freewalk.model.pose_kernel.corrected_rows`).
+  (:func:`freewalk.model.pose_kernel.corrected_rows`), given the cosines and sines of the
+  legs' angles (a step's solve computes them in its last forward kinematics and hands them
+  on: their stores are the solve's, not timed here).
 
 The inputs are a pose of random leg angles within the joints' limits (inversion included)
 on random pelvis orientations. Each run checks that both give the same bits.
@@ -20,6 +22,7 @@ Usage: ``python bench/bench_corrected_legs.py [--rows N ...] [--repeat K]``.
 from __future__ import annotations
 
 import argparse
+import math
 import time
 from collections.abc import Callable
 
@@ -34,12 +37,17 @@ from freewalk.walking import pipeline
 from freewalk.walking.ik import LIMITS_DEG
 from freewalk.walking.predict import UNIT_SKELETON
 
-Arrays = tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]
+Arrays = tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray,
+               FloatArray]
+SIGNS = np.array([[-1.0, -1.0, 1.0, 1.0, -1.0, -1.0, -1.0],
+                  [1.0, -1.0, -1.0, 1.0, -1.0, -1.0, 1.0]])
+"""The sign of each leg angle as its rotation takes it (-s add, -flex, s rot, knee, -ankle,
+-toe, -s inversion; s = +1 left, -1 right)."""
 
 
 def inputs(n: int, seed: int = 0) -> Arrays:
     """q (n, 2, 7), local (n, 21, 3, 3), rel (n, 21, 3), world (n, 21, 3, 3), root (n, 3),
-    heights (n,)."""
+    heights (n,) and the cosines and sines of q's angles (n, 2, 7, 2), the C library's."""
     rng = np.random.default_rng(seed)
     lim = np.radians(LIMITS_DEG)
     q = rng.uniform(lim[:, 0], lim[:, 1], size=(n, 2, 7))
@@ -50,12 +58,16 @@ def inputs(n: int, seed: int = 0) -> Arrays:
     rel, world = forward_kinematics(UNIT_SKELETON, local, np.zeros(3))
     root = rng.uniform(-50.0, 50.0, (n, 3))
     heights = rng.uniform(1.5, 1.95, n)
-    return q, local, rel, world, root, heights
+    angles = (q * SIGNS).tolist()
+    trig = np.array([[[(math.cos(a), math.sin(a)) for a in leg] for leg in row]
+                     for row in angles])
+    return q, local, rel, world, root, heights, trig
 
 
 def passes(q: FloatArray, local: FloatArray, rel: FloatArray, world: FloatArray,
-           root: FloatArray, heights: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """The passes one after the other (the module docstring)."""
+           root: FloatArray, heights: FloatArray, trig: FloatArray
+           ) -> tuple[FloatArray, FloatArray]:
+    """The passes one after the other (the module docstring; ``trig`` unused)."""
     set_legs(local, q)
     forward_kinematics(UNIT_SKELETON, local, np.zeros(3), (rel, world, pipeline._LEG_CHAIN_ROWS))
     sites = placed(site_positions(UNIT_SKELETON, rel, world), root, heights)
@@ -63,11 +75,12 @@ def passes(q: FloatArray, local: FloatArray, rel: FloatArray, world: FloatArray,
 
 
 def fused(q: FloatArray, local: FloatArray, rel: FloatArray, world: FloatArray,
-          root: FloatArray, heights: FloatArray) -> tuple[FloatArray, FloatArray]:
+          root: FloatArray, heights: FloatArray, trig: FloatArray
+          ) -> tuple[FloatArray, FloatArray]:
     """The one pass (:func:`freewalk.walking.pipeline._legs_again`)."""
     sites = np.empty((*rel.shape[:-2], 8, 3))
     positions = np.empty(rel.shape)
-    pipeline._legs_again(q, local, rel, world, root, heights, sites, positions)
+    pipeline._legs_again(q, trig, local, rel, world, root, heights, sites, positions)
     return sites, positions
 
 

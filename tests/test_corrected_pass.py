@@ -8,6 +8,9 @@ and broadcast inputs), and against the paper's chain written in NumPy matrix pro
 
 from __future__ import annotations
 
+import math
+from typing import Any
+
 import numpy as np
 import pytest
 
@@ -21,9 +24,11 @@ from freewalk.model.skeleton import (
     placed,
     site_positions,
 )
-from freewalk.walking import pipeline
+from freewalk.walking import correct, pipeline
+from freewalk.walking.clip import walk_clip
 from freewalk.walking.ik import LIMITS_DEG
 from freewalk.walking.predict import UNIT_SKELETON
+from freewalk.walking.schedule import Schedule
 
 Case = tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]
 
@@ -57,11 +62,26 @@ def passes(q: FloatArray, local: FloatArray, rel: FloatArray, world: FloatArray,
     return sites, placed(rel, root, heights)
 
 
+def python_trig(q: FloatArray) -> FloatArray:
+    """The cosine and sine (..., 2, 7, 2) of each leg angle as its rotation takes it (-s add,
+    -flex, s rot, knee, -ankle, -toe, -s inversion; s = +1 left, -1 right), in Python's
+    math (the C library's, as the solve computes them)."""
+    out = np.empty((*q.shape, 2))
+    signs = np.array([[-1.0, -1.0, 1.0, 1.0, -1.0, -1.0, -1.0],
+                      [1.0, -1.0, -1.0, 1.0, -1.0, -1.0, 1.0]])
+    for idx in np.ndindex(q.shape):
+        angle = float(signs[idx[-2], idx[-1]] * q[idx])
+        out[idx] = math.cos(angle), math.sin(angle)
+    return out
+
+
 def one_pass(q: FloatArray, local: FloatArray, rel: FloatArray, world: FloatArray,
-             root: FloatArray, heights: FloatArray) -> tuple[FloatArray, FloatArray]:
+             root: FloatArray, heights: FloatArray, trig: FloatArray | None = None
+             ) -> tuple[FloatArray, FloatArray]:
     sites = np.empty((*rel.shape[:-2], 8, 3))
     positions = np.empty(rel.shape)
-    pipeline._legs_again(q, local, rel, world, root, heights, sites, positions)
+    pipeline._legs_again(q, python_trig(q) if trig is None else trig, local, rel, world, root,
+                         heights, sites, positions)
     return sites, positions
 
 
@@ -143,3 +163,35 @@ def test_against_the_chain_in_numpy() -> None:
     sites, positions = one_pass(*c)
     np.testing.assert_allclose(sites, want_sites, rtol=0, atol=1e-12)
     np.testing.assert_allclose(positions, want_positions, rtol=0, atol=1e-12)
+
+
+def test_the_rotations_come_from_the_given_cosines_and_sines() -> None:
+    """The pass takes the solve's cosines and sines as they are (it computes none): with
+    those of other angles, the legs' rotations are those of the other angles."""
+    c = copies(case(5, 2))
+    other = c[0] * 0.5
+    a, b = copies(c), copies(c)
+    one_pass(a[0], *a[1:], trig=python_trig(other))
+    passes(other, *b[1:])
+    assert same_bits(a[1], b[1]) and same_bits(a[3], b[3])
+
+
+def test_the_solves_cosines_and_sines() -> None:
+    """A corrected clip's Correction.trig: the C library's cosine and sine of each of its
+    legs' angles, bit for bit (what the one pass takes instead of computing them)."""
+    seen: list[correct.Correction] = []
+    real = correct.correct
+
+    def spy(*args: Any, **kwargs: Any) -> correct.Correction:
+        out = real(*args, **kwargs)
+        seen.append(out)
+        return out
+
+    pipeline.correct = spy  # type: ignore[attr-defined]
+    try:
+        walk_clip(0.5, 60, vr=Schedule.constant(1.3), constraint=4)
+    finally:
+        pipeline.correct = real  # type: ignore[attr-defined]
+    corr = seen[0]
+    assert corr.trig is not None and corr.trig.shape == (*corr.q.shape, 2)
+    assert same_bits(corr.trig, python_trig(corr.q))

@@ -223,25 +223,43 @@ def coach_rows(traj: FloatArray, adduction: FloatArray, opening: FloatArray,
 
 
 @jit
-def legs_into(q: FloatArray, local: FloatArray, scratch: FloatArray, upleg: bool = True
-              ) -> None:
+def legs_into(q: FloatArray, local: FloatArray, scratch: FloatArray, upleg: bool = True,
+              trig: FloatArray | None = None) -> None:
     """One row's leg joints from q (2, 7) radians: UpLeg Rx(-s add) Ry(-flex) Rz(s rot)
     (not without ``upleg``: ``local`` holds them), Leg Ry(knee), Foot Ry(-ankle)
-    Rx(-s inversion), ToeBase Ry(-toe)."""
+    Rx(-s inversion), ToeBase Ry(-toe). ``trig`` (2, 7, 2), where given, holds the cosine
+    and sine of each of those angles (the IK solve's, :func:`freewalk.walking.ik_kernel.fk_row`:
+    the same numbers), which are then not computed again."""
     for k in range(2):
         s = SIGN[k]
         if upleg:
             up = local[UPLEG[k]]
-            set_axis(0, -s * q[k, 0], up)
-            turn_by(up, 1, -q[k, 1], scratch)
-            turn_by(up, 2, s * q[k, 2], scratch)
-        set_axis(1, q[k, 3], local[LEG[k]])
+            c, sn = _cos_sin(-s * q[k, 0], trig, k, 0)
+            set_axis_cs(0, c, sn, up)
+            c, sn = _cos_sin(-q[k, 1], trig, k, 1)
+            turn_by_cs(up, 1, c, sn, scratch)
+            c, sn = _cos_sin(s * q[k, 2], trig, k, 2)
+            turn_by_cs(up, 2, c, sn, scratch)
+        c, sn = _cos_sin(q[k, 3], trig, k, 3)
+        set_axis_cs(1, c, sn, local[LEG[k]])
         foot = local[FOOT[k]]
-        set_axis(1, -q[k, 4], foot)
+        c, sn = _cos_sin(-q[k, 4], trig, k, 4)
+        set_axis_cs(1, c, sn, foot)
         if q[k, 6] != 0.0:
             # (no inversion, the coach's: Rx(0) leaves Ry(-ankle) as it is, bit for bit)
-            turn_by(foot, 0, -s * q[k, 6], scratch)
-        set_axis(1, -q[k, 5], local[TOEBASE[k]])
+            c, sn = _cos_sin(-s * q[k, 6], trig, k, 6)
+            turn_by_cs(foot, 0, c, sn, scratch)
+        c, sn = _cos_sin(-q[k, 5], trig, k, 5)
+        set_axis_cs(1, c, sn, local[TOEBASE[k]])
+
+
+@jit
+def _cos_sin(angle: float, trig: FloatArray | None, k: int, i: int) -> tuple[float, float]:
+    """The cosine and sine of ``angle``, leg ``k``'s DOF ``i``: ``trig[k, i]`` where given
+    (:func:`legs_into`), else computed."""
+    if trig is None:
+        return math.cos(angle), math.sin(angle)
+    return trig[k, i, 0], trig[k, i, 1]
 
 
 @jit
@@ -278,19 +296,21 @@ def leg_rows(q: FloatArray, local: FloatArray) -> None:
 
 
 @jit
-def corrected_row(q: FloatArray, local: FloatArray, parents: IntArray, offsets: FloatArray,
-                  joints: IntArray, site_joint: IntArray, site_offsets: FloatArray,
-                  root: FloatArray, h: float, rel: FloatArray, world: FloatArray,
-                  sites: FloatArray, positions: FloatArray, scratch: FloatArray) -> None:
+def corrected_row(q: FloatArray, trig: FloatArray, local: FloatArray, parents: IntArray,
+                  offsets: FloatArray, joints: IntArray, site_joint: IntArray,
+                  site_offsets: FloatArray, root: FloatArray, h: float, rel: FloatArray,
+                  world: FloatArray, sites: FloatArray, positions: FloatArray,
+                  scratch: FloatArray) -> None:
     """One row of a corrected pose (5.2) while the row is at hand: the legs' local rotations
-    from the corrected angles ``q`` (2, 7) into ``local`` (J, 3, 3) (:func:`legs_into`), the
+    from the corrected angles ``q`` (2, 7) and their cosines and sines ``trig`` (2, 7, 2)
+    into ``local`` (J, 3, 3) (:func:`legs_into`), the
     leg chain ``joints`` (parents first) of ``rel`` (J, 3) and ``world`` (J, 3, 3) again
     from them (:func:`freewalk.model.fk_kernel.joint_into`, for H = 1 m), the support sites
     ``sites`` (S, 3) placed on a body of height ``h`` at ``root`` (3,)
     (:func:`freewalk.model.fk_kernel.placed_site_row`) and every joint placed, ``positions``
     (J, 3) = rel * h + root (:func:`freewalk.model.fk_kernel.place_row`): the same bits as
     those kernels' passes one after the other."""
-    legs_into(q, local, scratch)
+    legs_into(q, local, scratch, True, trig)
     for j in joints:
         joint_into(j, parents[j], offsets, local, rel, world)
     placed_site_row(site_joint, site_offsets, rel, world, h, root, sites)
@@ -298,68 +318,75 @@ def corrected_row(q: FloatArray, local: FloatArray, parents: IntArray, offsets: 
 
 
 @jit
-def _corrected_block(lo: int, hi: int, q: FloatArray, local: FloatArray, parents: IntArray,
-                     offsets: FloatArray, joints: IntArray, site_joint: IntArray,
+def _corrected_block(lo: int, hi: int, q: FloatArray, trig: FloatArray, local: FloatArray,
+                     parents: IntArray, offsets: FloatArray, joints: IntArray,
+                     site_joint: IntArray,
                      site_offsets: FloatArray, root: FloatArray, height: FloatArray,
                      rel: FloatArray, world: FloatArray, sites: FloatArray,
                      positions: FloatArray) -> None:
     """Rows ``lo`` to ``hi`` of :func:`corrected_rows` (:func:`corrected_row`)."""
-    _corrected_rows(lo, hi, q, local, parents, offsets, joints, site_joint, site_offsets,
-                    root, height, rel, world, sites, positions, np.empty(3))
+    _corrected_rows(lo, hi, q, trig, local, parents, offsets, joints, site_joint,
+                    site_offsets, root, height, rel, world, sites, positions, np.empty(3))
 
 
 @jit
-def _corrected_rows(lo: int, hi: int, q: FloatArray, local: FloatArray, parents: IntArray,
-                    offsets: FloatArray, joints: IntArray, site_joint: IntArray,
+def _corrected_rows(lo: int, hi: int, q: FloatArray, trig: FloatArray, local: FloatArray,
+                    parents: IntArray, offsets: FloatArray, joints: IntArray,
+                    site_joint: IntArray,
                     site_offsets: FloatArray, root: FloatArray, height: FloatArray,
                     rel: FloatArray, world: FloatArray, sites: FloatArray,
                     positions: FloatArray, scratch: FloatArray) -> None:
     """:func:`_corrected_block` with its scratch (3,), every array borrowed."""
-    q, local, parents, offsets = borrowed(q), borrowed(local), borrowed(parents), borrowed(
-        offsets)
+    q, trig, local = borrowed(q), borrowed(trig), borrowed(local)
+    parents, offsets = borrowed(parents), borrowed(offsets)
     joints, site_joint, site_offsets = borrowed(joints), borrowed(site_joint), borrowed(
         site_offsets)
     root, height, rel, world = borrowed(root), borrowed(height), borrowed(rel), borrowed(
         world)
     sites, positions, scratch = borrowed(sites), borrowed(positions), borrowed(scratch)
     for r in range(lo, hi):
-        corrected_row(q[r], local[r], parents, offsets, joints, site_joint, site_offsets,
-                      root[r], height[r], rel[r], world[r], sites[r], positions[r], scratch)
+        corrected_row(q[r], trig[r], local[r], parents, offsets, joints, site_joint,
+                      site_offsets, root[r], height[r], rel[r], world[r], sites[r],
+                      positions[r], scratch)
 
 
 @jit
-def _corrected_serial(q: FloatArray, local: FloatArray, parents: IntArray,
-                      offsets: FloatArray, joints: IntArray, site_joint: IntArray,
-                      site_offsets: FloatArray, root: FloatArray, height: FloatArray,
+def _corrected_serial(q: FloatArray, trig: FloatArray, local: FloatArray,
+                      parents: IntArray, offsets: FloatArray, joints: IntArray,
+                      site_joint: IntArray, site_offsets: FloatArray, root: FloatArray,
+                      height: FloatArray,
                       rel: FloatArray, world: FloatArray, sites: FloatArray,
                       positions: FloatArray) -> None:
-    _corrected_block(0, q.shape[0], q, local, parents, offsets, joints, site_joint,
+    _corrected_block(0, q.shape[0], q, trig, local, parents, offsets, joints, site_joint,
                      site_offsets, root, height, rel, world, sites, positions)
 
 
 @parallel_jit
-def _corrected_parallel(blocks: int, q: FloatArray, local: FloatArray, parents: IntArray,
-                        offsets: FloatArray, joints: IntArray, site_joint: IntArray,
-                        site_offsets: FloatArray, root: FloatArray, height: FloatArray,
+def _corrected_parallel(blocks: int, q: FloatArray, trig: FloatArray, local: FloatArray,
+                        parents: IntArray, offsets: FloatArray, joints: IntArray,
+                        site_joint: IntArray, site_offsets: FloatArray, root: FloatArray,
+                        height: FloatArray,
                         rel: FloatArray, world: FloatArray, sites: FloatArray,
                         positions: FloatArray) -> None:
     n = q.shape[0]
     for b in numba.prange(blocks):
         lo, hi = _block(b, blocks, n)
-        _corrected_block(lo, hi, q, local, parents, offsets, joints, site_joint,
+        _corrected_block(lo, hi, q, trig, local, parents, offsets, joints, site_joint,
                          site_offsets, root, height, rel, world, sites, positions)
 
 
-def corrected_rows(q: FloatArray, local: FloatArray, parents: IntArray, offsets: FloatArray,
-                   joints: IntArray, site_joint: IntArray, site_offsets: FloatArray,
-                   root: FloatArray, height: FloatArray, rel: FloatArray, world: FloatArray,
-                   sites: FloatArray, positions: FloatArray) -> None:
+def corrected_rows(q: FloatArray, trig: FloatArray, local: FloatArray, parents: IntArray,
+                   offsets: FloatArray, joints: IntArray, site_joint: IntArray,
+                   site_offsets: FloatArray, root: FloatArray, height: FloatArray,
+                   rel: FloatArray, world: FloatArray, sites: FloatArray, positions: FloatArray
+                   ) -> None:
     """The corrected pose of every row in one pass (:func:`corrected_row`): ``q`` (N, 2, 7)
-    radians, ``root`` (N, 3), ``height`` (N,); ``local`` (N, J, 3, 3), ``rel`` (N, J, 3) and
-    ``world`` (N, J, 3, 3) updated in place; writes ``sites`` (N, S, 3) and ``positions``
-    (N, J, 3)."""
-    run(_corrected_serial, _corrected_parallel, q.shape[0], PARALLEL_ROWS, q, local, parents,
-        offsets, joints, site_joint, site_offsets, root, height, rel, world, sites, positions)
+    radians and their cosines and sines ``trig`` (N, 2, 7, 2), ``root`` (N, 3), ``height``
+    (N,); ``local`` (N, J, 3, 3), ``rel`` (N, J, 3) and ``world`` (N, J, 3, 3) updated in
+    place; writes ``sites`` (N, S, 3) and ``positions`` (N, J, 3)."""
+    run(_corrected_serial, _corrected_parallel, q.shape[0], PARALLEL_ROWS, q, trig, local,
+        parents, offsets, joints, site_joint, site_offsets, root, height, rel, world, sites,
+        positions)
 
 
 @jit

@@ -75,6 +75,10 @@ class Correction:
     residual: FloatArray
     """(F, ...) largest remaining constraint error, metres."""
     state: SupportState
+    trig: FloatArray | None = None
+    """(F, ..., 2, 7, 2) the cosine and sine of each angle of ``q`` as the legs' rotations
+    take it (:func:`freewalk.walking.ik.solve_frames`'s); None at constraint 0 (``q`` is the
+    coach's)."""
 
 
 def correct(pred: Prediction, state: SupportState, constraint: int, phases: bool = False,
@@ -91,11 +95,11 @@ def correct(pred: Prediction, state: SupportState, constraint: int, phases: bool
     variant = _variant(constraint, phases)
     chunk = Chunk.of(LEG_GEOMETRY, pred, sup, state, variant)
     planned = plan(chunk)
-    q, residual = _solve(LEG_GEOMETRY, pred, planned, sup.contact, chunk.st, state.last_q,
-                         iterations)
+    q, residual, trig = _solve(LEG_GEOMETRY, pred, planned, sup.contact, chunk.st,
+                               state.last_q, iterations)
     c = sup.carried
     return Correction(q=q, dz=planned.dz, contact=sup.contact, support=sup.support,
-                      residual=residual,
+                      residual=residual, trig=trig,
                       state=evolve(planned.state, contact=c.contact, anchors=c.anchors,
                                     heading=c.heading, blocked=c.blocked,
                                     in_support=c.in_support, start_time=c.start_time,
@@ -118,7 +122,7 @@ def _variant(constraint: int, phases: bool) -> Variant:
 
 def _solve(geo: LegGeometry, pred: Prediction, planned: Plan, contact: BoolArray,
            coach: LegState, last_q: FloatArray, iterations: int
-           ) -> tuple[FloatArray, FloatArray]:
+           ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """One solve of both legs per frame towards the planned targets (the IK of 5.2, the coach
     as the secondary task; the pelvis offset planned, not free), frame after frame, each from
     the legs the frame before ended with (``last_q``, the chunk before's last, for the first:
@@ -127,9 +131,10 @@ def _solve(geo: LegGeometry, pred: Prediction, planned: Plan, contact: BoolArray
     than RETRY_RESIDUAL is solved again from there (the trust region can take more
     iterations than the budget, where a pivot hands over), RETRY_ITERATIONS more: no weight
     switches, no guard passes, the same frame by frame whether stepped or in a clip.
-    Returns the legs (F, ..., 2, 7) and how far the feet on the floor are from their targets
+    Returns the legs (F, ..., 2, 7), how far the feet on the floor are from their targets
     (F, ...), metres (a swinging foot's target is a preference: the swing may fall short of
-    it without a foot slipping)."""
+    it without a foot slipping), and the cosines and sines of the legs' angles
+    (:attr:`Correction.trig`)."""
     root, root_rot, h, q_coach = pred.root, pred.local[..., 0, :, :], pred.heights, pred.q_coach
     tg, dz = planned.targets, planned.dz
     pts, off = tg.points, tg.offset
@@ -146,6 +151,7 @@ def _solve(geo: LegGeometry, pred: Prediction, planned: Plan, contact: BoolArray
     extra = PIVOT_WEIGHT * planned.weights[..., 0] * contact[..., None]
     point_w[..., 0] += extra[..., 0]
     point_w[..., 2:] += extra[..., 1:]
+    trig = np.empty((*contact.shape, 7, 2))
     tasks = Tasks(point=pts, point_w=point_w, height=tg.ground,
                   height_w=np.zeros(pts.shape[:-1]), pitch=zero, pitch_w=zero, lateral=lat,
                   yaw_w=zero, toe_yaw=zero, roll=coach.foot_y[..., 2] + off[..., 6],
@@ -154,8 +160,8 @@ def _solve(geo: LegGeometry, pred: Prediction, planned: Plan, contact: BoolArray
                                iterations=min(iterations, WARM_ITERATIONS),
                                cold_iterations=max(iterations, COLD_ITERATIONS),
                                retry_miss=RETRY_RESIDUAL, retry_iterations=RETRY_ITERATIONS,
-                               dz_start=dz)
-    return q_sol, np.asarray(miss)
+                               dz_start=dz, trig=trig)
+    return q_sol, np.asarray(miss), trig
 
 
 def _ones(shape: tuple[int, ...]) -> FloatArray:

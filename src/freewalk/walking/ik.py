@@ -309,6 +309,7 @@ def solve_frames(
     dz_start: FloatArray,
     damping: float = 0.02,
     attraction: float = 0.05,
+    trig: FloatArray | None = None,
 ) -> tuple[FloatArray, FloatArray]:
     """:func:`solve` for a chunk of frames (axis 0, then the batch of walkers), frame after
     frame, each frame from the legs the frame before ended with: ``q_prev`` (..., 2, 7)
@@ -316,7 +317,12 @@ def solve_frames(
     ``cold_iterations``), the chunk's own frames after it, with ``iterations``. The pelvis
     offset is planned (``dz_start``, not free). A frame whose feet in ``contact`` (..., 2)
     end more than ``retry_miss`` metres from their point targets is solved again from there
-    with ``retry_iterations``. Returns the legs (F, ..., 2, 7) and that miss (F, ...)."""
+    with ``retry_iterations``. Returns the legs (F, ..., 2, 7) and that miss (F, ...);
+    ``trig`` (F, ..., 2, 7, 2), C-contiguous, where given, receives the cosine and sine of
+    each of the legs' angles as their rotations take them (the solve's last forward
+    kinematics computed them: :func:`freewalk.walking.ik_kernel.fk_row`), from which the
+    pose's local rotations need no sine or cosine again
+    (:func:`freewalk.model.pose_kernel.corrected_rows`)."""
     import freewalk.walking.ik_kernel as ik_kernel
 
     batch, n, rows = _pack(root, root_rot, height, q_coach, q_coach, dz_start, active, tasks)
@@ -334,10 +340,11 @@ def solve_frames(
     q = np.empty((*batch, 2, N_DOF))
     dz = np.empty(batch)
     miss = np.empty(batch)
+    cs = np.empty((n, 2, N_DOF, 2)) if trig is None else trig.reshape(n, 2, N_DOF, 2)
     p, r, h, qc, _, dz0, on, point, site_w, lateral, foot = rows
     ik_kernel.solve_frames_rows(frames, geo.packed, p, r, h, qc, prev, dz0, on, point, site_w,
                                 lateral, foot, in_contact, _LIMITS_RAD, _STIFFNESS, params,
-                                q.reshape(n, 2, N_DOF), dz.reshape(n), miss.reshape(n))
+                                q.reshape(n, 2, N_DOF), dz.reshape(n), miss.reshape(n), cs)
     return q, miss
 
 

@@ -67,7 +67,7 @@ DZ_ROWS = (2, 5, 8, 11, 12, 13, 14, 15)
 """The task rows the pelvis offset dz moves: the sites' heights, as points and as heights."""
 Scratch = tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray,
                 FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray,
-                FloatArray, FloatArray]
+                FloatArray, FloatArray, FloatArray]
 """A block's scratch arrays (:func:`_scratch`)."""
 
 
@@ -90,16 +90,19 @@ PELVIS_LOCKED = 1e12
 
 
 @_jit
-def _rotate_by(rot: FloatArray, axis: int, angle: float, out: FloatArray) -> None:
+def _rotate_by(rot: FloatArray, axis: int, angle: float, out: FloatArray
+               ) -> tuple[float, float]:
     """``out`` = rot @ R_axis(angle), R_axis the rotation about coordinate ``axis`` by
     ``angle`` radians (:func:`freewalk.model.rotations.axis_rotation`): column ``axis`` is kept,
-    the other two turn by the angle (``out`` distinct from ``rot``)."""
+    the other two turn by the angle (``out`` distinct from ``rot``). Returns the angle's
+    cosine and sine."""
     c, s = math.cos(angle), math.sin(angle)
     u, v = (axis + 1) % 3, (axis + 2) % 3
     for i in range(3):
         out[i, axis] = rot[i, axis]
         out[i, u] = rot[i, u] * c + rot[i, v] * s
         out[i, v] = rot[i, v] * c - rot[i, u] * s
+    return c, s
 
 
 @_jit
@@ -114,24 +117,33 @@ def _place(origin: FloatArray, rot: FloatArray, offset: FloatArray, h: float,
 @_jit
 def fk_row(geo: FloatArray, root: FloatArray, rr: FloatArray, q: FloatArray, h: float,
            sites: FloatArray, frames: FloatArray, axes: FloatArray, pivots: FloatArray,
-           rot: FloatArray) -> None:
+           rot: FloatArray, trig: FloatArray | None = None) -> None:
     """Forward kinematics of both legs of one row: the pelvis at ``root`` (3) turned by
     ``rr`` (3, 3), joint angles ``q`` (2, 7) radians, body height ``h`` metres. The local
     rotations are Rx(-s add) Ry(-flex) Rz(s rot) at the hip, Ry(knee), Ry(-ankle)
     Rx(-s inversion) at the ankle and Ry(-toe) at the toe
     (:func:`freewalk.model.pose.set_legs`).
-    Writes ``sites``, ``frames``, ``axes`` and ``pivots``; ``rot`` (7, 3, 3) is scratch."""
+    Writes ``sites``, ``frames``, ``axes`` and ``pivots``; ``rot`` (7, 3, 3) is scratch.
+    Where given, also ``trig`` (2, 7, 2): the cosine and sine of each DOF's angle as its
+    rotation takes it (-s add, -flex, s rot, knee, -ankle, -toe, -s inversion: those of
+    :func:`freewalk.model.pose_kernel.legs_into`), so that the legs' local rotations of the
+    solve's result need no sine or cosine again (:func:`_frames_block`)."""
     r_add, r_flex, r_up, r_knee, r_mid, r_foot, r_toe = (
         rot[0], rot[1], rot[2], rot[3], rot[4], rot[5], rot[6])
     for s in range(2):
         sg = SIGN[s]
-        _rotate_by(rr, 0, -sg * q[s, 0], r_add)
-        _rotate_by(r_add, 1, -q[s, 1], r_flex)
-        _rotate_by(r_flex, 2, sg * q[s, 2], r_up)
-        _rotate_by(r_up, 1, q[s, 3], r_knee)
-        _rotate_by(r_knee, 1, -q[s, 4], r_mid)
-        _rotate_by(r_mid, 0, -sg * q[s, 6], r_foot)
-        _rotate_by(r_foot, 1, -q[s, 5], r_toe)
+        c0, s0 = _rotate_by(rr, 0, -sg * q[s, 0], r_add)
+        c1, s1 = _rotate_by(r_add, 1, -q[s, 1], r_flex)
+        c2, s2 = _rotate_by(r_flex, 2, sg * q[s, 2], r_up)
+        c3, s3 = _rotate_by(r_up, 1, q[s, 3], r_knee)
+        c4, s4 = _rotate_by(r_knee, 1, -q[s, 4], r_mid)
+        c6, s6 = _rotate_by(r_mid, 0, -sg * q[s, 6], r_foot)
+        c5, s5 = _rotate_by(r_foot, 1, -q[s, 5], r_toe)
+        if trig is not None:
+            t = trig[s]
+            t[0, 0], t[0, 1], t[1, 0], t[1, 1], t[2, 0], t[2, 1] = c0, s0, c1, s1, c2, s2
+            t[3, 0], t[3, 1], t[4, 0], t[4, 1], t[5, 0], t[5, 1] = c3, s3, c4, s4, c5, s5
+            t[6, 0], t[6, 1] = c6, s6
         hip, knee, ankle, toe = pivots[s, 0], pivots[s, 3], pivots[s, 4], pivots[s, 5]
         _place(root, rr, geo[0, s], h, hip)
         _place(hip, r_up, geo[1, s], h, knee)
@@ -409,13 +421,15 @@ def _scratch() -> Scratch:
     borrows them, which it could not do with arrays it allocated itself): the legs' support
     sites, foot frames, joint axes and pivots, the joints' rotations, each leg's residuals,
     weights and Jacobian, each leg's J^T W [J | e] + damping, the lifted root, the Schur
-    complement's column, the work rows of the normal equations, and a row's start legs
-    (2, 7)."""
+    complement's column, the work rows of the normal equations, a row's start legs (2, 7)
+    and the cosines and sines of its final legs' angles (2, 7, 2): :func:`fk_row`'s
+    ``trig``, which :func:`_solve_row` leaves there."""
     return (np.empty((2, 4, 3)), np.empty((2, 3, 3)), np.empty((2, N_Q, 3)),
             np.empty((2, N_Q, 3)), np.empty((7, 3, 3)), np.empty((2, N_ROWS)),
             np.empty((2, N_ROWS)), np.empty((2, N_ROWS, N_Q + 1)),
             np.empty((2, N_Q + 1, N_Q + 2)), np.empty(3), np.empty(N_Q),
-            np.empty((N_ROWS, N_Q + 2)), np.empty((N_ROWS, N_Q + 1)), np.empty((2, N_Q)))
+            np.empty((N_ROWS, N_Q + 2)), np.empty((N_ROWS, N_Q + 1)), np.empty((2, N_Q)),
+            np.empty((2, N_Q, 2)))
 
 
 @_jit
@@ -424,10 +438,10 @@ def _borrowed_scratch(scratch: Scratch) -> Scratch:
     (:func:`freewalk.model.fk_kernel.borrowed`): the rows that pass them on count no
     references."""
     (sites, frames, axes, pivots, rot, err, w, jac, m, lifted, c, rows, w_rows,
-     start) = scratch
+     start, trig) = scratch
     return (borrowed(sites), borrowed(frames), borrowed(axes), borrowed(pivots), borrowed(rot),
             borrowed(err), borrowed(w), borrowed(jac), borrowed(m), borrowed(lifted),
-            borrowed(c), borrowed(rows), borrowed(w_rows), borrowed(start))
+            borrowed(c), borrowed(rows), borrowed(w_rows), borrowed(start), borrowed(trig))
 
 
 @_jit
@@ -522,7 +536,8 @@ def _solve_row(geo: FloatArray, root: FloatArray, root_rot: FloatArray, h: float
                limits: FloatArray, stiffness: FloatArray, iterations: int,
                params: FloatArray, qn: FloatArray, work: Scratch) -> float:
     """One row of :func:`solve_rows`, ``iterations`` of it: writes its legs into ``qn``
-    (2, 7), leaves its final residuals in ``work``'s ``err`` and ``w`` (the rest is scratch)
+    (2, 7), leaves its final residuals in ``work``'s ``err`` and ``w`` and the cosines and
+    sines of its legs' angles in its ``trig`` (:func:`fk_row`; the rest is scratch)
     and returns its pelvis offset. ``params`` as :func:`_solve_block` documents (its first
     entry, the iterations, is not read here); ``work``: the block's scratch, borrowed
     (:func:`_borrowed_scratch`)."""
@@ -534,7 +549,7 @@ def _solve_row(geo: FloatArray, root: FloatArray, root_rot: FloatArray, h: float
     dz_limit = params[6]
     q_step = params[7]
     dz_step = params[8]
-    sites, frames, axes, pivots, rot, err, w, jac, m, lifted, c, rows, w_rows, _ = work
+    sites, frames, axes, pivots, rot, err, w, jac, m, lifted, c, rows, w_rows, _, trig = work
     for s in range(2):
         for i in range(N_Q):
             qn[s, i] = _clip(q_start[s, i], limits[i, 0], limits[i, 1])
@@ -564,7 +579,7 @@ def _solve_row(geo: FloatArray, root: FloatArray, root_rot: FloatArray, h: float
             bound = dz_limit * h
             dzn = _clip(dzn + _clip(x_z, -dz_step, dz_step), -bound, bound)
     lifted[0], lifted[1], lifted[2] = root[0], root[1], root[2] + dzn
-    fk_row(geo, lifted, root_rot, qn, h, sites, frames, axes, pivots, rot)
+    fk_row(geo, lifted, root_rot, qn, h, sites, frames, axes, pivots, rot, trig)
     residuals_row(sites, frames, point, site_w, lateral, foot, active, err, w)
     return dzn
 
@@ -636,13 +651,15 @@ def _frames_block(lo: int, hi: int, frames: int, geo: FloatArray, root: FloatArr
                   point: FloatArray, site_w: FloatArray, lateral: FloatArray, foot: FloatArray,
                   contact: FloatArray, limits: FloatArray, stiffness: FloatArray,
                   params: FloatArray, q: FloatArray, dz: FloatArray, miss: FloatArray,
-                  scratch: Scratch) -> None:
+                  trig: FloatArray, scratch: Scratch) -> None:
     """The solves of the walkers ``lo`` to ``hi`` of a chunk of ``frames`` frames (row n = f B
     + b, B walkers), frame after frame, each from the legs the frame before ended with
     (``q_prev`` (B, 2, 7) before the first frame; not finite: from the coach). ``params`` as
     :func:`_solve_block`'s, then (iterations from the coach, the largest contact miss left
     without a retry, the retry's iterations). A frame whose feet in ``contact`` miss their
-    targets by more is solved again from there. Writes ``q``, ``dz`` and ``miss`` (N).
+    targets by more is solved again from there. Writes ``q``, ``dz`` and ``miss`` (N) and
+    ``trig`` (N, 2, 7, 2): the cosines and sines of each row's final legs' angles
+    (:func:`fk_row`'s).
     ``scratch`` (:func:`_scratch`) is allocated by the caller, once per block; every array is
     borrowed, as in :func:`_solve_block`."""
     warm_iterations = int(params[0])
@@ -655,10 +672,11 @@ def _frames_block(lo: int, hi: int, frames: int, geo: FloatArray, root: FloatArr
     point, site_w, lateral, foot = borrowed(point), borrowed(site_w), borrowed(lateral), borrowed(
         foot)
     limits, stiffness, q, dz = borrowed(limits), borrowed(stiffness), borrowed(q), borrowed(dz)
-    q_prev, contact, miss = borrowed(q_prev), borrowed(contact), borrowed(miss)
+    q_prev, contact, miss, trig = borrowed(q_prev), borrowed(contact), borrowed(
+        miss), borrowed(trig)
     params = borrowed(params)
     work = _borrowed_scratch(scratch)
-    sites, start = work[0], work[13]
+    sites, start, last = work[0], work[13], work[14]
     walkers = q_prev.shape[0]
     for b in range(lo, hi):
         warm = True
@@ -689,6 +707,9 @@ def _frames_block(lo: int, hi: int, frames: int, geo: FloatArray, root: FloatArr
             miss[n] = worst
             for s in range(2):
                 for i in range(N_Q):
+                    trig[n, s, i, 0], trig[n, s, i, 1] = last[s, i, 0], last[s, i, 1]
+            for s in range(2):
+                for i in range(N_Q):
                     start[s, i] = q[n, s, i]
             warm = True
 
@@ -699,10 +720,11 @@ def _frames_serial(frames: int, geo: FloatArray, root: FloatArray, root_rot: Flo
                    dz_start: FloatArray, active: FloatArray, point: FloatArray,
                    site_w: FloatArray, lateral: FloatArray, foot: FloatArray,
                    contact: FloatArray, limits: FloatArray, stiffness: FloatArray,
-                   params: FloatArray, q: FloatArray, dz: FloatArray, miss: FloatArray) -> None:
+                   params: FloatArray, q: FloatArray, dz: FloatArray, miss: FloatArray,
+                   trig: FloatArray) -> None:
     _frames_block(0, q_prev.shape[0], frames, geo, root, root_rot, height, q_coach, q_prev,
                   dz_start, active, point, site_w, lateral, foot, contact, limits, stiffness,
-                  params, q, dz, miss, _scratch())
+                  params, q, dz, miss, trig, _scratch())
 
 
 @_parallel_jit
@@ -712,13 +734,13 @@ def _frames_parallel(blocks: int, frames: int, geo: FloatArray, root: FloatArray
                      point: FloatArray, site_w: FloatArray, lateral: FloatArray,
                      foot: FloatArray, contact: FloatArray, limits: FloatArray,
                      stiffness: FloatArray, params: FloatArray, q: FloatArray,
-                     dz: FloatArray, miss: FloatArray) -> None:
+                     dz: FloatArray, miss: FloatArray, trig: FloatArray) -> None:
     n = q_prev.shape[0]
     for blk in numba.prange(blocks):
         lo, hi = _block(blk, blocks, n)
         _frames_block(lo, hi, frames, geo, root, root_rot, height, q_coach, q_prev, dz_start,
                       active, point, site_w, lateral, foot, contact, limits, stiffness,
-                      params, q, dz, miss, _scratch())
+                      params, q, dz, miss, trig, _scratch())
 
 
 def solve_frames_rows(frames: int, geo: FloatArray, root: FloatArray, root_rot: FloatArray,
@@ -726,12 +748,13 @@ def solve_frames_rows(frames: int, geo: FloatArray, root: FloatArray, root_rot: 
                       dz_start: FloatArray, active: FloatArray, point: FloatArray,
                       site_w: FloatArray, lateral: FloatArray, foot: FloatArray,
                       contact: FloatArray, limits: FloatArray, stiffness: FloatArray,
-                      params: FloatArray, q: FloatArray, dz: FloatArray, miss: FloatArray
-                      ) -> None:
+                      params: FloatArray, q: FloatArray, dz: FloatArray, miss: FloatArray,
+                      trig: FloatArray) -> None:
     """The solves of a chunk of ``frames`` frames of B walkers (N = frames B rows, frames
     first), each walker's frames in order, each from the frame before's legs
     (:func:`_frames_block`); the walkers split between threads. Writes ``q`` (N, 2, 7), ``dz``
-    and ``miss`` (N)."""
+    and ``miss`` (N) and ``trig`` (N, 2, 7, 2), the cosines and sines of q's angles as the
+    legs' rotations take them (:func:`fk_row`)."""
     run(_frames_serial, _frames_parallel, q_prev.shape[0], SOLVE_PARALLEL_ROWS,
         frames, geo, root, root_rot, height, q_coach, q_prev, dz_start, active, point, site_w,
-        lateral, foot, contact, limits, stiffness, params, q, dz, miss)
+        lateral, foot, contact, limits, stiffness, params, q, dz, miss, trig)

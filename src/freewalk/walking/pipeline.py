@@ -72,7 +72,9 @@ def pose_at(model: WalkerModel, options: WalkOptions, moment: Moment,
         sites, positions = (np.empty((*batch, pred.sites.shape[-2], 3)),
                             np.empty((*batch, joints, 3))) if blocks is None or frames \
             else outputs(batch, ((pred.sites.shape[-2], 3), (joints, 3)), blocks)
-        _legs_again(own(corr.q), local, rel, world, root, pred.heights, sites, positions)
+        assert corr.trig is not None  # (a solve's, at constraint > 0)
+        _legs_again(own(corr.q), own(corr.trig), local, rel, world, root, pred.heights, sites,
+                    positions)
     pose = Pose(
         time=np.asarray(moment.time, dtype=np.float64),
         positions=positions,
@@ -90,14 +92,15 @@ _LEG_CHAIN_ROWS = np.asarray(LEG_CHAIN, dtype=np.int64)
 """The leg chain's joints as the FK update takes them (converted once)."""
 
 
-def _legs_again(q: FloatArray, local: FloatArray, rel: FloatArray, world: FloatArray,
-                root: FloatArray, heights: FloatArray, sites: FloatArray,
+def _legs_again(q: FloatArray, trig: FloatArray, local: FloatArray, rel: FloatArray,
+                world: FloatArray, root: FloatArray, heights: FloatArray, sites: FloatArray,
                 positions: FloatArray) -> None:
     """The corrected legs put on the skeleton in one pass over the rows
     (:func:`freewalk.model.pose_kernel.corrected_rows`): their local rotations from the
-    corrected angles ``q`` (..., 2, 7) written into ``local`` (as
-    :func:`~freewalk.model.pose.set_legs`), the leg chain's joints of ``rel`` and ``world``
-    recomputed in place from them for H = 1 m (as
+    corrected angles ``q`` (..., 2, 7) and the cosines and sines of those angles ``trig``
+    (..., 2, 7, 2: the solve's, :attr:`~freewalk.walking.correct.Correction.trig`) written
+    into ``local`` (as :func:`~freewalk.model.pose.set_legs` from ``q`` alone), the leg
+    chain's joints of ``rel`` and ``world`` recomputed in place from them for H = 1 m (as
     :func:`~freewalk.model.skeleton.forward_kinematics`'s update), the support sites placed
     on the body of ``heights`` at ``root`` into ``sites`` (as
     :func:`~freewalk.model.skeleton.site_positions` then
@@ -113,6 +116,7 @@ def _legs_again(q: FloatArray, local: FloatArray, rel: FloatArray, world: FloatA
     flat = [_rows_view(a, n, a.shape[len(batch):]) for a in (local, rel, world)]
     pose_kernel.corrected_rows(
         contiguous(np.asarray(q, dtype=np.float64), (*batch, 2, 7)).reshape(n, 2, 7),
+        contiguous(np.asarray(trig, dtype=np.float64), (*batch, 2, 7, 2)).reshape(n, 2, 7, 2),
         flat[0], parents, offsets, _LEG_CHAIN_ROWS, site_joint, site_offsets,
         as_rows(root, batch, (3,)), as_rows(heights, batch), flat[1], flat[2],
         sites.reshape(n, len(site_joint), 3), positions.reshape(n, joints, 3))
