@@ -147,10 +147,14 @@ def _solve(geo: LegGeometry, pred: Prediction, planned: Plan, contact: BoolArray
     lat[..., 2] = 0.0
     # (the point a foot on the floor pivots about counts most where not all can be met: its
     # heel, ball and extremity)
-    point_w = _ones(pts.shape[:-1])
-    extra = PIVOT_WEIGHT * planned.weights[..., 0] * contact[..., None]
-    point_w[..., 0] += extra[..., 0]
-    point_w[..., 2:] += extra[..., 1:]
+    # (1 + PIVOT_WEIGHT share contact at the heel, ball and extremity, 1 at the base: each
+    # sum written once into its place, without a mixed bool-float product's casting buffer)
+    extra = PIVOT_WEIGHT * planned.weights[..., 0]
+    np.multiply(extra, contact[..., None], out=extra)
+    point_w = np.empty(pts.shape[:-1])
+    np.add(extra[..., :1], 1.0, out=point_w[..., :1])
+    point_w[..., 1] = 1.0
+    np.add(extra[..., 1:], 1.0, out=point_w[..., 2:])
     trig = np.empty((*contact.shape, 7, 2))
     tasks = Tasks(point=pts, point_w=point_w, height=tg.ground,
                   height_w=np.zeros(pts.shape[:-1]), pitch=zero, pitch_w=zero, lateral=lat,
