@@ -195,3 +195,22 @@ def test_the_solves_cosines_and_sines() -> None:
     corr = seen[0]
     assert corr.trig is not None and corr.trig.shape == (*corr.q.shape, 2)
     assert same_bits(corr.trig, python_trig(corr.q))
+
+
+def test_one_thread_and_two_alike() -> None:
+    """The rows split between two threads (from PARALLEL_ROWS rows) give the serial bits."""
+    from freewalk import threads
+    from freewalk.model.pose_kernel import PARALLEL_ROWS
+
+    c = case(PARALLEL_ROWS + 77, 5)
+    before = threads.get_threads()
+    outs = []
+    try:
+        for count in (1, 2):
+            threads.set_threads(count)
+            a = copies(c)
+            outs.append(a + one_pass(*a))
+    finally:
+        threads.set_threads(before)
+    for x, y in zip(*outs, strict=True):
+        assert same_bits(x, y)
