@@ -313,3 +313,46 @@ def test_the_toes_let_go_of_their_lift_smoothly(monkeypatch: pytest.MonkeyPatch,
     if not stepped and style is None:
         assert _knee_jerk_where_the_toes_clear(m0, coach0) > 5.0  # (the measure sees it)
     assert with_it < 0.96 * without, (with_it, without)
+
+
+def _knee_jerk_coming_in_to_land(m: Motion, coach: Motion) -> float:
+    """The corrected knee's third differences over the late swing (the seven that end by
+    each heel strike after the first second), summed, over its coach's: the mean over the
+    strikes of both legs."""
+    from freewalk.model.skeleton import JOINT_INDEX
+
+    contact = np.asarray(m.pose.contact, dtype=bool)
+    ratios = []
+    for i, side in enumerate(("Left", "Right")):
+        jerks = [np.linalg.norm(np.diff(c.pose.positions[:, JOINT_INDEX[side + "Leg"]], n=3,
+                                        axis=0), axis=-1) for c in (m, coach)]
+        strikes = np.nonzero(contact[1:, i] & ~contact[:-1, i])[0] + 1
+        for s in strikes[strikes > 60]:
+            w = slice(s - 9, s - 2)  # (the differences over frames s - 9 .. s)
+            ratios.append(float(jerks[0][w].sum() / jerks[1][w].sum()))
+    return float(np.mean(ratios))
+
+
+@pytest.mark.parametrize("style, stepped", [(None, False), ("tired", False), (None, True)],
+                         ids=["default", "tired", "stepped"])
+def test_a_landing_heel_slows_down_to_its_clearance_ahead(monkeypatch: pytest.MonkeyPatch,
+                                                          style: str | None,
+                                                          stepped: bool) -> None:
+    # session 12: a swinging foot's lift to its clearance is read a swing ahead
+    # (plan.LIFT_AHEAD, the swing before's need by t%), so the heel coming in to land slows
+    # down to its 6 mm over more frames than the two in which the clearance stopped it (its
+    # coach's heel comes down at 0.4-0.8 m/s). Without it (LIFT_AHEAD = 0) the knee's third
+    # differences over the last frames of the swing are 19.4 / 30.5 / 20.2 x its coach's at
+    # VR 1.4 (default, tired, stepped default), with it 12.4 / 16.7 / 12.5; the walk's jitter
+    # 1.621 / 1.596 / 1.597 x the coach's against 1.598 / 1.534 / 1.570
+    from freewalk.walking import plan
+
+    run = _stepped if stepped else _clips
+    m, coach = run(style, 1.4)
+    with_it = smoothness_measures(m, coach).jitter_ratio, _knee_jerk_coming_in_to_land(m, coach)
+    monkeypatch.setattr(plan, "LIFT_AHEAD", 0.0)
+    m0, coach0 = run(style, 1.4)
+    without = (smoothness_measures(m0, coach0).jitter_ratio,
+               _knee_jerk_coming_in_to_land(m0, coach0))
+    assert with_it[1] < 0.75 * without[1], (with_it, without)
+    assert with_it[0] < 0.99 * without[0], (with_it, without)

@@ -80,6 +80,13 @@ TOES_UP_SOFTNESS = 0.002
 TOES_UP_FADE = 0.85
 """t% from which a lift still held by the filter fades out (a smootherstep) by LAND_PHASE:
 a foot comes down to land as its coach does, its toes no more turned up than they need."""
+LIFT_AHEAD = 0.15
+"""Seconds of a swinging foot's coming need of a whole lift (to its clearance) read ahead
+from its swing before (:func:`_ahead`; 0: none)."""
+LIFT_AHEAD_TIME = 0.03
+"""Time constant (seconds) of the filter run backwards from that coming need."""
+AHEAD_SOFTNESS = 0.0005
+"""Rounding (metres) of that filter's minimum with its input (as DZ_AHEAD_SOFTNESS's)."""
 PIVOT_WEIGHT = 4.0
 """Extra weight of the pivot's target in the correction's least squares."""
 FLOOR_SOFTNESS = 0.0012
@@ -1009,6 +1016,10 @@ class Targets:
     """(F, ..., 2) the foot swings (neither in contact nor before its first one)."""
     toes_carry: FloatArray
     """(..., 2, 2) the toes' lift filter's carry after the chunk (:func:`_toes_up`)."""
+    lift_table: FloatArray
+    """(..., 2, LOOKAHEAD_BINS) the table of the lift's need after the chunk (:func:`_ahead`)."""
+    lift_last: FloatArray
+    """(..., 2, 2) its last frame's t% and need."""
 
 
 def _targets(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
@@ -1049,11 +1060,36 @@ def _targets(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
     if not _level(fl):
         ground = fl.height(pts)
     raise_by = _swing_clearance(swinging, pts, ground, clear)
+    raise_by, lift_table, lift_last = _ahead(ch, raise_by, swinging)
     pts[..., 2] += raise_by[..., None]
     pts[..., 2] = ground + softplus(pts[..., 2] - ground, _floor_softness(contact))
     ankle_t[..., 2] += raise_by
     return Targets(points=pts, ankles=ankle_t, ground=ground, offset=off, heading=heading_c,
-                   clear=clear, raised=raise_by, free=swinging, toes_carry=toes_carry)
+                   clear=clear, raised=raise_by, free=swinging, toes_carry=toes_carry,
+                   lift_table=lift_table, lift_last=lift_last)
+
+
+def _ahead(ch: Chunk, need: FloatArray, swinging: BoolArray
+           ) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """A swinging foot's lift to its clearance (F, ..., 2), read ahead: the walk motor's swing
+    repeats, so the ``need`` (:func:`_swing_clearance`) of the coming LIFT_AHEAD seconds is
+    read from the foot's swing before, by its own t% (a table carried in the state,
+    :func:`~freewalk.walking.smooth.lookahead`), and run backwards in time through a critically
+    damped filter (LIFT_AHEAD_TIME): the lift rises ahead of a coming need, never below the
+    frame's own, and follows a fall at once (the landing's last frame in the swing is lifted as
+    before). Coming in to land, the heel then slows over more frames than the two in which its
+    clearance stopped it (its coach's comes down at 0.4-0.8 m/s; session 12). Returns it with
+    the new table and last frame. Causal: a stepped walker does the same; its first swing reads
+    nothing ahead. Not on a height field (there the need changes with the ground ahead)."""
+    state = ch.state
+    if LIFT_AHEAD <= 0.0 or not _level(ch.pred.floor):
+        return need, state.lift_table, state.lift_last
+    # (the need joined with nothing: a preference of -1 m, below every need, exactly)
+    ahead, table, last = lookahead(need, np.full(np.shape(need), -1.0), ch.pred.cycle.phase,
+                                   ch.pred.time, state.lift_table, state.lift_last,
+                                   state.last_time, LIFT_AHEAD_TIME, AHEAD_SOFTNESS, 1e-9,
+                                   LIFT_AHEAD)
+    return np.where(swinging, -ahead, 0.0), table, last
 
 
 def _toes_up(ch: Chunk, need: FloatArray, swinging: BoolArray) -> tuple[FloatArray, FloatArray]:
@@ -1189,7 +1225,7 @@ def plan(ch: Chunk) -> Plan:
     c, phase = ch.contact, ch.pred.cycle.phase
     state = evolve(ch.state, swing_lift=np.where(c[-1], landed_lift[-1], swing_lift[-1]),
                     dz_filter=dz_filter, dz_rise=dz_rise, need_table=need_table,
-                    toes_up=tg.toes_carry,
+                    toes_up=tg.toes_carry, lift_table=tg.lift_table, lift_last=tg.lift_last,
                     need_last=need_last,
                     last_time=np.asarray(ch.pred.time[-1], dtype=float), swung=pv.swung[-1],
                     last_offset=off_s[-1], last_phase=phase[-1],

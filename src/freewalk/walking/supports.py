@@ -104,6 +104,12 @@ class SupportState:
     not yet; :func:`freewalk.walking.smooth.lookahead`)."""
     need_last: FloatArray = field(default_factory=lambda: np.full(2, np.nan))
     """(..., 2) the t% and that need of the last frame (NaN: none yet)."""
+    lift_table: FloatArray = field(
+        default_factory=lambda: np.full((2, LOOKAHEAD_BINS), np.nan))
+    """(..., 2, LOOKAHEAD_BINS) each foot's need of a whole lift (its clearance) in its last
+    swing, by its t% (NaN: not yet; :func:`freewalk.walking.plan._ahead`)."""
+    lift_last: FloatArray = field(default_factory=lambda: np.full((2, 2), np.nan))
+    """(..., 2, 2) each foot's t% and that need in the last frame (NaN: none yet)."""
 
     @staticmethod
     def empty(batch: tuple[int, ...]) -> SupportState:
@@ -128,6 +134,8 @@ class SupportState:
             last_time=np.full((), np.nan),
             need_table=np.full((*batch, LOOKAHEAD_BINS), np.nan),
             need_last=np.full((*batch, 2), np.nan),
+            lift_table=np.full((*batch, 2, LOOKAHEAD_BINS), np.nan),
+            lift_last=np.full((*batch, 2, 2), np.nan),
         )
 
     def laid(self) -> BoolArray:
