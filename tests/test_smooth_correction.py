@@ -356,3 +356,49 @@ def test_a_landing_heel_slows_down_to_its_clearance_ahead(monkeypatch: pytest.Mo
                _knee_jerk_coming_in_to_land(m0, coach0))
     assert with_it[1] < 0.75 * without[1], (with_it, without)
     assert with_it[0] < 0.99 * without[0], (with_it, without)
+
+
+def _knee_jerk_at_take_off(m: Motion, coach: Motion) -> float:
+    """The corrected knee's third differences over each take-off after the first second (the
+    four over the three frames either side of the foot's first frame in the swing), summed,
+    over its coach's: the mean over the take-offs of both legs."""
+    from freewalk.model.skeleton import JOINT_INDEX
+
+    contact = np.asarray(m.pose.contact, dtype=bool)
+    ratios = []
+    for i, side in enumerate(("Left", "Right")):
+        jerks = [np.linalg.norm(np.diff(c.pose.positions[:, JOINT_INDEX[side + "Leg"]], n=3,
+                                        axis=0), axis=-1) for c in (m, coach)]
+        leaves = np.nonzero(~contact[1:, i] & contact[:-1, i])[0] + 1
+        for s in leaves[leaves > 60]:
+            w = slice(s - 3, s + 1)  # (the differences over frames s - 3 .. s + 3)
+            ratios.append(float(jerks[0][w].sum() / jerks[1][w].sum()))
+    return float(np.mean(ratios))
+
+
+@pytest.mark.parametrize("style, stepped", [(None, False), ("tired", False), (None, True)],
+                         ids=["default", "tired", "stepped"])
+def test_a_foot_taking_off_is_lifted_by_no_more_than_the_floor_band_needs_at_once(
+        monkeypatch: pytest.MonkeyPatch, style: str | None, stepped: bool) -> None:
+    # session 12: a foot leaving the floor is lifted by plan.LIFT_START (0.6) of its 6 mm
+    # clearance in its first frame of swing (enough to leave the metric's 5 mm band, so
+    # that it does not count as sliding) and by the rest over plan.LIFT_SPAN (0.2) of its
+    # release; before, by all of it within the first frame (LIFT_SPAN 0.06, less than a
+    # frame's progress). Before, the knee's third differences at the take-off at VR 0.6 were
+    # 19.0 / 26.5 / 18.6 x its coach's (default, tired, stepped default), now 9.9 / 14.9 /
+    # 9.6; the walk's jitter 1.827 / 1.853 / 1.858 x the coach's, now 1.729 / 1.734 / 1.754;
+    # the largest slide the same (0.28 / 0.06 / 0.28 mm)
+    from freewalk.walking import plan
+
+    run = _stepped if stepped else _clips
+    m, coach = run(style, 0.6)
+    with_it = (smoothness_measures(m, coach).jitter_ratio, _knee_jerk_at_take_off(m, coach),
+               contact_measures(m).sliding_max_mm)
+    monkeypatch.setattr(plan, "LIFT_START", 0.0)
+    monkeypatch.setattr(plan, "LIFT_SPAN", 0.06)
+    m0, coach0 = run(style, 0.6)
+    without = (smoothness_measures(m0, coach0).jitter_ratio,
+               _knee_jerk_at_take_off(m0, coach0), contact_measures(m0).sliding_max_mm)
+    assert with_it[1] < 0.65 * without[1], (with_it, without)
+    assert with_it[0] < 0.96 * without[0], (with_it, without)
+    assert with_it[2] <= without[2] + 0.05, (with_it, without)

@@ -129,10 +129,23 @@ beyond its width and lifts by 5/32 of it where they are equal.)"""
 DZ_PREFER_SOFTNESS = 0.016
 """Half-width (metres) of the rounded maximum of that and the preference below (6 mm of a
 square-root smooth maximum before session 8)."""
-LIFT_SPAN = 0.06
-"""Part of the release over which a foot leaving the floor is lifted to SWING_LIFT."""
+LIFT_SPAN = 0.2
+"""Part of the release over which a foot leaving the floor is lifted from LIFT_START to
+SWING_LIFT (a smootherstep; 0.06 before session 12, less than a frame's progress at VR 1.4)."""
+LIFT_SPAN_FIELD = 0.06
+"""Part of the release over which a foot leaving a height field is lifted to SWING_LIFT, from
+0 (LIFT_START and LIFT_SPAN are for level floors: on the bumpy ramp they let a foot at VR 0.6
+slide 2.3 mm within the band as it left)."""
 SWING_LIFT = 0.006
 """Clearance (metres) of a swinging foot's every point above the floor."""
+LIFT_START = 0.6
+"""Share of SWING_LIFT a foot leaving the floor is lifted by from its first frame in the swing
+(session 12). The lift there is a step by necessity: a foot whose lowest point moves within
+the 5 mm band of the floor (``metrics.CONTACT_BAND``) counts as sliding, and the toes leave
+at 7-12 mm a frame; 3.6 mm, with the clearance's roundings, takes them out of the band in
+that frame in every style at VR 0.3-2.5 on a line and circle:2 (0.5 of it did not: 2.0 mm
+slides). Not on a height field (LIFT_SPAN_FIELD). Before, the
+whole clearance within the first frame: the toes rose 7 mm there against their coach's 3."""
 RATE_SPAN = 0.1
 """Part of a cycle over which a released foot's take-off rate fades."""
 STRETCH = 0.99
@@ -1025,7 +1038,7 @@ class Targets:
 def _targets(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
     """The targets: the coach foot moved by the offset (about its ball in the swing, about
     the pivot on the floor: the same move). A foot leaving the floor is lifted to clear it by
-    SWING_LIFT over LIFT_SPAN of its release (before the rate it left with has faded); toes
+    LIFT_START of SWING_LIFT at once, by all of it over LIFT_SPAN of its release; toes
     lower than that are lifted first by turning the foot up about its heel, as an ankle
     dorsiflexing, then the whole foot by what its lowest point still needs (a smooth maximum
     over its points, so the foot keeps its shape)."""
@@ -1041,7 +1054,9 @@ def _targets(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
     foot[..., 4, :] = ch.ankle
     foot = _rotated_points(turn, base, foot, ball)
     pts = foot[..., :4, :]
-    lam_z = smootherstep(clip(rel.progress / LIFT_SPAN, 0.0, 1.0))
+    # (on a height field as before session 12: there the toes may leave over a bump's slope)
+    start, span = (LIFT_START, LIFT_SPAN) if _level(fl) else (0.0, LIFT_SPAN_FIELD)
+    lam_z = start + (1.0 - start) * smootherstep(clip(rel.progress / span, 0.0, 1.0))
     # (no contact yet: the coach, cleared only while the walk motor swings the leg)
     never = ~rel.seen & (ch.state.release_phase[None] < 0.0) & ch.pred.cycle.support
     heading_c = ch.coach_heading + off[..., 5]
