@@ -87,6 +87,12 @@ LIFT_AHEAD_TIME = 0.03
 """Time constant (seconds) of the filter run backwards from that coming need."""
 AHEAD_SOFTNESS = 0.0005
 """Rounding (metres) of that filter's minimum with its input (as DZ_AHEAD_SOFTNESS's)."""
+TOES_UP_AT_REST = True
+"""The toes' lift filter (TOES_UP_TIME) rests on the need wherever the foot does not swing,
+and starts from rest on it in the foot's first frame of swing (session 12): run through the
+stance on a need of 0, it met the take-off's need (3.5-5.4 mm in the first frame) as a fall
+followed at once, and carried that frame's rate on: the toes' lift kept rising by 1-2 mm
+for two frames after the need had gone."""
 PIVOT_WEIGHT = 4.0
 """Extra weight of the pivot's target in the correction's least squares."""
 FLOOR_SOFTNESS = 0.0012
@@ -1113,14 +1119,16 @@ def _toes_up(ch: Chunk, need: FloatArray, swinging: BoolArray) -> tuple[FloatArr
     through a filter (TOES_UP_TIME) where it falls, so that the turn ends with the foot's
     rate, not in a frame; a lift still held late in the swing fades out by the planned
     landing (TOES_UP_FADE), never below the need. Returns it with the filter's carry (the
-    filter runs on the negated need, whose value never exceeds its input). Not on a height
+    filter runs on the negated need, whose value never exceeds its input; it rests on it where
+the foot does not swing, TOES_UP_AT_REST). Not on a height
     field: there the need changes with the ground the toes pass over (a bump's crest), not
     with the coach's swing alone, and a lift held beyond a crest turned the foot up by 5 cm
     at VR 2.5 on the bumpy ramp (its toes' second difference 6.7 times its coach's)."""
     if not _level(ch.pred.floor):
         return need, ch.state.toes_up
     held, carry = lowpass(-need, ch.pred.time, ch.state.toes_up, ch.state.last_time,
-                          TOES_UP_TIME, below=TOES_UP_SOFTNESS)
+                          TOES_UP_TIME, below=TOES_UP_SOFTNESS,
+                          restart=~swinging if TOES_UP_AT_REST else None)
     fade = 1.0 - smootherstep(clip((ch.pred.cycle.phase - TOES_UP_FADE)
                                    / (LAND_PHASE - TOES_UP_FADE), 0.0, 1.0))
     lift = np.maximum(need, -held * fade)

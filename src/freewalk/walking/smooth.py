@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 
-from freewalk.checks import FloatArray
+from freewalk.checks import BoolArray, FloatArray
 
 LOWPASS_MAX_STEP = 0.1
 """Longest time step a low-pass filter integrates at once, seconds (a stalled stepper does
@@ -102,8 +102,8 @@ def hermite_basis(u: FloatArray) -> tuple[FloatArray, FloatArray]:
 
 
 def lowpass(x: FloatArray, times: FloatArray, carried: FloatArray, last_time: FloatArray,
-             tau: float, below: float | None = None, *, steps: FloatArray | None = None
-             ) -> tuple[FloatArray, FloatArray]:
+             tau: float, below: float | None = None, *, steps: FloatArray | None = None,
+             restart: BoolArray | None = None) -> tuple[FloatArray, FloatArray]:
     """x (F, ...) through a critically damped second-order low-pass filter of time constant
     ``tau`` over the frames, from the carried (value, rate) (..., 2) at ``last_time`` (NaN:
     start at rest on the first value). With ``below`` (a softness) the filter's value never
@@ -111,6 +111,9 @@ def lowpass(x: FloatArray, times: FloatArray, carried: FloatArray, last_time: Fl
     followed at once, x rising with the filter's lag. Each step integrates the filter exactly
     for the input held over it, at most LOWPASS_MAX_STEP long. Returns the filtered values
     and the new carry. ``steps``: the frames' :func:`time_steps`, when the caller has them.
+    ``restart`` (F, ...): frames at which the filter rests on x (its value x, exactly), the
+    frame after each starting from rest on its own x (as after a NaN carry; a chunk that
+    ends on one carries NaN on).
     (The recursion over the frames is compiled:
     :func:`freewalk.walking.smooth_kernel.lowpass_rows`.)"""
     if below is not None and tau <= 0.0:
@@ -126,9 +129,15 @@ def lowpass(x: FloatArray, times: FloatArray, carried: FloatArray, last_time: Fl
     dt = time_steps(times, frames, last_time) if steps is None else steps
     decay = np.exp(-w * dt)
     out = np.empty_like(rows)
+    again = (_NO_RESTART if restart is None
+             else np.ascontiguousarray(np.broadcast_to(restart, xs.shape)).reshape(frames, -1))
     smooth_kernel.lowpass_rows(rows, dt, decay, w, 0.0 if below is None else float(below),
-                               below is not None, carry, out)
+                               below is not None, again, carry, out)
     return out.reshape(xs.shape), carry.reshape(*batch, 2)
+
+
+_NO_RESTART = np.zeros((0, 0), dtype=bool)
+"""No frame at which a filter rests (:func:`lowpass`'s ``restart`` None)."""
 
 
 def _rows_of(x: FloatArray, shape: tuple[int, ...], copy: bool = False) -> FloatArray:

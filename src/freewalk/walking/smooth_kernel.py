@@ -17,7 +17,7 @@ import math
 from collections.abc import Callable
 from typing import Any, TypeVar
 
-from freewalk.checks import FloatArray
+from freewalk.checks import BoolArray, FloatArray
 from freewalk.compiled import jit as _jit
 
 F = TypeVar("F", bound=Callable[..., Any])
@@ -25,7 +25,8 @@ F = TypeVar("F", bound=Callable[..., Any])
 
 @_jit
 def lowpass_rows(x: FloatArray, dt: FloatArray, decay: FloatArray, w: float,
-                 below: float, soft: bool, carry: FloatArray, out: FloatArray) -> None:
+                 below: float, soft: bool, restart: BoolArray, carry: FloatArray,
+                 out: FloatArray) -> None:
     """The filter of time constant 1 / ``w`` over the F frames of ``x``, each frame's step
     ``dt`` (seconds) and ``decay`` = exp(-w dt) given, from and back into ``carry``.
 
@@ -38,8 +39,12 @@ def lowpass_rows(x: FloatArray, dt: FloatArray, decay: FloatArray, w: float,
     rounded over ``below`` (-smooth_max(-y', -x_k), :func:`freewalk.walking.smooth.smooth_max`),
     and the rate takes the difference over the step: the value never exceeds the input.
     A carried value that is not finite (NaN: no frame before) starts at rest on the first
-    frame's input (0 with no frame), a carried rate that is not finite at 0."""
+    frame's input (0 with no frame), a carried rate that is not finite at 0. ``restart``
+    (F, M), or (0, 0) for none: at a frame where it is set the filter rests on the input (its
+    value exactly the input), and the frame after starts from rest on its own input as from a
+    NaN carry (a last frame so set leaves NaN in ``carry``)."""
     frames, rows = x.shape
+    again = restart.shape[0] > 0
     for m in range(rows):
         y = carry[m, 0]
         v = carry[m, 1]
@@ -49,6 +54,16 @@ def lowpass_rows(x: FloatArray, dt: FloatArray, decay: FloatArray, w: float,
             v = 0.0
         for k in range(frames):
             xk = x[k, m]
+            if again:
+                if restart[k, m]:
+                    # (at rest on the input; the next frame starts from rest on its own)
+                    out[k, m] = xk
+                    y = math.nan
+                    v = math.nan
+                    continue
+                if not math.isfinite(y):
+                    y = xk
+                    v = 0.0
             step = dt[k]
             e = y - xk
             free = xk + (e + (v + w * e) * step) * decay[k]
