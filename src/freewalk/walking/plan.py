@@ -80,6 +80,19 @@ TOES_UP_SOFTNESS = 0.002
 TOES_UP_FADE = 0.85
 """t% from which a lift still held by the filter fades out (a smootherstep) by LAND_PHASE:
 a foot comes down to land as its coach does, its toes no more turned up than they need."""
+LIFT_AHEAD = 0.15
+"""Seconds of a swinging foot's coming need of a whole lift (to its clearance) read ahead
+from its swing before (:func:`_ahead`; 0: none)."""
+LIFT_AHEAD_TIME = 0.03
+"""Time constant (seconds) of the filter run backwards from that coming need."""
+AHEAD_SOFTNESS = 0.0005
+"""Rounding (metres) of that filter's minimum with its input (as DZ_AHEAD_SOFTNESS's)."""
+TOES_UP_AT_REST = True
+"""The toes' lift filter (TOES_UP_TIME) rests on the need wherever the foot does not swing,
+and starts from rest on it in the foot's first frame of swing (session 12): run through the
+stance on a need of 0, it met the take-off's need (3.5-5.4 mm in the first frame) as a fall
+followed at once, and carried that frame's rate on: the toes' lift kept rising by 1-2 mm
+for two frames after the need had gone."""
 PIVOT_WEIGHT = 4.0
 """Extra weight of the pivot's target in the correction's least squares."""
 FLOOR_SOFTNESS = 0.0012
@@ -122,10 +135,23 @@ beyond its width and lifts by 5/32 of it where they are equal.)"""
 DZ_PREFER_SOFTNESS = 0.016
 """Half-width (metres) of the rounded maximum of that and the preference below (6 mm of a
 square-root smooth maximum before session 8)."""
-LIFT_SPAN = 0.06
-"""Part of the release over which a foot leaving the floor is lifted to SWING_LIFT."""
+LIFT_SPAN = 0.2
+"""Part of the release over which a foot leaving the floor is lifted from LIFT_START to
+SWING_LIFT (a smootherstep; 0.06 before session 12, less than a frame's progress at VR 1.4)."""
+LIFT_SPAN_FIELD = 0.06
+"""Part of the release over which a foot leaving a height field is lifted to SWING_LIFT, from
+0 (LIFT_START and LIFT_SPAN are for level floors: on the bumpy ramp they let a foot at VR 0.6
+slide 2.3 mm within the band as it left)."""
 SWING_LIFT = 0.006
 """Clearance (metres) of a swinging foot's every point above the floor."""
+LIFT_START = 0.6
+"""Share of SWING_LIFT a foot leaving the floor is lifted by from its first frame in the swing
+(session 12). The lift there is a step by necessity: a foot whose lowest point moves within
+the 5 mm band of the floor (``metrics.CONTACT_BAND``) counts as sliding, and the toes leave
+at 7-12 mm a frame; 3.6 mm, with the clearance's roundings, takes them out of the band in
+that frame in every style at VR 0.3-2.5 on a line and circle:2 (0.5 of it did not: 2.0 mm
+slides). Not on a height field (LIFT_SPAN_FIELD). Before, the
+whole clearance within the first frame: the toes rose 7 mm there against their coach's 3."""
 RATE_SPAN = 0.1
 """Part of a cycle over which a released foot's take-off rate fades."""
 STRETCH = 0.99
@@ -1009,12 +1035,16 @@ class Targets:
     """(F, ..., 2) the foot swings (neither in contact nor before its first one)."""
     toes_carry: FloatArray
     """(..., 2, 2) the toes' lift filter's carry after the chunk (:func:`_toes_up`)."""
+    lift_table: FloatArray
+    """(..., 2, LOOKAHEAD_BINS) the table of the lift's need after the chunk (:func:`_ahead`)."""
+    lift_last: FloatArray
+    """(..., 2, 2) its last frame's t% and need."""
 
 
 def _targets(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
     """The targets: the coach foot moved by the offset (about its ball in the swing, about
     the pivot on the floor: the same move). A foot leaving the floor is lifted to clear it by
-    SWING_LIFT over LIFT_SPAN of its release (before the rate it left with has faded); toes
+    LIFT_START of SWING_LIFT at once, by all of it over LIFT_SPAN of its release; toes
     lower than that are lifted first by turning the foot up about its heel, as an ankle
     dorsiflexing, then the whole foot by what its lowest point still needs (a smooth maximum
     over its points, so the foot keeps its shape)."""
@@ -1030,7 +1060,9 @@ def _targets(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
     foot[..., 4, :] = ch.ankle
     foot = _rotated_points(turn, base, foot, ball)
     pts = foot[..., :4, :]
-    lam_z = smootherstep(clip(rel.progress / LIFT_SPAN, 0.0, 1.0))
+    # (on a height field as before session 12: there the toes may leave over a bump's slope)
+    start, span = (LIFT_START, LIFT_SPAN) if _level(fl) else (0.0, LIFT_SPAN_FIELD)
+    lam_z = start + (1.0 - start) * smootherstep(clip(rel.progress / span, 0.0, 1.0))
     # (no contact yet: the coach, cleared only while the walk motor swings the leg)
     never = ~rel.seen & (ch.state.release_phase[None] < 0.0) & ch.pred.cycle.support
     heading_c = ch.coach_heading + off[..., 5]
@@ -1049,11 +1081,36 @@ def _targets(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
     if not _level(fl):
         ground = fl.height(pts)
     raise_by = _swing_clearance(swinging, pts, ground, clear)
+    raise_by, lift_table, lift_last = _ahead(ch, raise_by, swinging)
     pts[..., 2] += raise_by[..., None]
     pts[..., 2] = ground + softplus(pts[..., 2] - ground, _floor_softness(contact))
     ankle_t[..., 2] += raise_by
     return Targets(points=pts, ankles=ankle_t, ground=ground, offset=off, heading=heading_c,
-                   clear=clear, raised=raise_by, free=swinging, toes_carry=toes_carry)
+                   clear=clear, raised=raise_by, free=swinging, toes_carry=toes_carry,
+                   lift_table=lift_table, lift_last=lift_last)
+
+
+def _ahead(ch: Chunk, need: FloatArray, swinging: BoolArray
+           ) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """A swinging foot's lift to its clearance (F, ..., 2), read ahead: the walk motor's swing
+    repeats, so the ``need`` (:func:`_swing_clearance`) of the coming LIFT_AHEAD seconds is
+    read from the foot's swing before, by its own t% (a table carried in the state,
+    :func:`~freewalk.walking.smooth.lookahead`), and run backwards in time through a critically
+    damped filter (LIFT_AHEAD_TIME): the lift rises ahead of a coming need, never below the
+    frame's own, and follows a fall at once (the landing's last frame in the swing is lifted as
+    before). Coming in to land, the heel then slows over more frames than the two in which its
+    clearance stopped it (its coach's comes down at 0.4-0.8 m/s; session 12). Returns it with
+    the new table and last frame. Causal: a stepped walker does the same; its first swing reads
+    nothing ahead. Not on a height field (there the need changes with the ground ahead)."""
+    state = ch.state
+    if LIFT_AHEAD <= 0.0 or not _level(ch.pred.floor):
+        return need, state.lift_table, state.lift_last
+    # (the need joined with nothing: a preference of -1 m, below every need, exactly)
+    ahead, table, last = lookahead(need, np.full(np.shape(need), -1.0), ch.pred.cycle.phase,
+                                   ch.pred.time, state.lift_table, state.lift_last,
+                                   state.last_time, LIFT_AHEAD_TIME, AHEAD_SOFTNESS, 1e-9,
+                                   LIFT_AHEAD)
+    return np.where(swinging, -ahead, 0.0), table, last
 
 
 def _toes_up(ch: Chunk, need: FloatArray, swinging: BoolArray) -> tuple[FloatArray, FloatArray]:
@@ -1062,14 +1119,16 @@ def _toes_up(ch: Chunk, need: FloatArray, swinging: BoolArray) -> tuple[FloatArr
     through a filter (TOES_UP_TIME) where it falls, so that the turn ends with the foot's
     rate, not in a frame; a lift still held late in the swing fades out by the planned
     landing (TOES_UP_FADE), never below the need. Returns it with the filter's carry (the
-    filter runs on the negated need, whose value never exceeds its input). Not on a height
+    filter runs on the negated need, whose value never exceeds its input; it rests on it where
+the foot does not swing, TOES_UP_AT_REST). Not on a height
     field: there the need changes with the ground the toes pass over (a bump's crest), not
     with the coach's swing alone, and a lift held beyond a crest turned the foot up by 5 cm
     at VR 2.5 on the bumpy ramp (its toes' second difference 6.7 times its coach's)."""
     if not _level(ch.pred.floor):
         return need, ch.state.toes_up
     held, carry = lowpass(-need, ch.pred.time, ch.state.toes_up, ch.state.last_time,
-                          TOES_UP_TIME, below=TOES_UP_SOFTNESS)
+                          TOES_UP_TIME, below=TOES_UP_SOFTNESS,
+                          restart=~swinging if TOES_UP_AT_REST else None)
     fade = 1.0 - smootherstep(clip((ch.pred.cycle.phase - TOES_UP_FADE)
                                    / (LAND_PHASE - TOES_UP_FADE), 0.0, 1.0))
     lift = np.maximum(need, -held * fade)
@@ -1189,7 +1248,7 @@ def plan(ch: Chunk) -> Plan:
     c, phase = ch.contact, ch.pred.cycle.phase
     state = evolve(ch.state, swing_lift=np.where(c[-1], landed_lift[-1], swing_lift[-1]),
                     dz_filter=dz_filter, dz_rise=dz_rise, need_table=need_table,
-                    toes_up=tg.toes_carry,
+                    toes_up=tg.toes_carry, lift_table=tg.lift_table, lift_last=tg.lift_last,
                     need_last=need_last,
                     last_time=np.asarray(ch.pred.time[-1], dtype=float), swung=pv.swung[-1],
                     last_offset=off_s[-1], last_phase=phase[-1],
