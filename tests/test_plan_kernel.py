@@ -122,8 +122,18 @@ def _reference_pivot(ch: planner.Chunk) -> planner.Pivot:
                        planner.LAND_SOFTNESS * down[..., None] / planner.SWING_LIFT)
     if not ch.variant.phases:
         held[..., 2] += smooth_ramp(above, planner.PIVOT_HOVER)
+    held_p = np.sum(wp * held, axis=-2)
+    if not ch.variant.phases:
+        # (a landed foot coming down keeps a share of its heel's lift beyond the shares' mean)
+        lift = held[..., 2] - piv[..., 2]
+        beyond = lift[..., 0] - np.sum(wp[..., 0] * lift, axis=-1)
+        w = planner.LAND_HEEL_ROUNDING
+        u = np.clip((beyond / w + 1.0) * 0.5, 0.0, 1.0)
+        ramp = np.where(beyond >= w, beyond, 2.0 * w * ((u * u) * (u * u)) * (2.5 + u * (u - 3.0)))
+        ease = (1.0 - ch.landed) * smootherstep(np.clip(since / planner.HEEL_HOLD, 0.0, 1.0))
+        held_p[..., 2] += planner.LAND_HEEL * np.where(contact & swung, ease, 0.0) * ramp
     return planner.Pivot(weights=wp, tilt=tilt, untilted=untilted, at=np.sum(wp * piv, axis=-2),
-                   held=np.sum(wp * held, axis=-2), swung=swung)
+                   held=held_p, swung=swung)
 
 
 def _reference_rotated(rot: FloatArray, a: FloatArray, p: FloatArray, c: FloatArray

@@ -313,3 +313,45 @@ def test_the_toes_let_go_of_their_lift_smoothly(monkeypatch: pytest.MonkeyPatch,
     if not stepped and style is None:
         assert _knee_jerk_where_the_toes_clear(m0, coach0) > 5.0  # (the measure sees it)
     assert with_it < 0.96 * without, (with_it, without)
+
+
+def _heel_drop_after_the_strike(m: Motion) -> float:
+    """The largest drop (mm) of a landed heel from the frame its foot lands to the next, over
+    the landings after the first second (both feet): a heel coming down from its swing's
+    clearance comes down smoothly, it does not fall and rise again."""
+    sites = m.pose.sites.reshape(m.frames, 2, 4, 3)
+    contact = np.asarray(m.pose.contact, dtype=bool)
+    worst = 0.0
+    for i in range(2):
+        lands = np.nonzero(contact[1:, i] & ~contact[:-1, i])[0] + 1
+        for k in lands[(lands > 60) & (lands < m.frames - 1)]:
+            worst = max(worst, float(sites[k, i, 0, 2] - sites[k + 1, i, 0, 2]) * 1000.0)
+    return worst
+
+
+@pytest.mark.parametrize("style, stepped", [(None, False), ("tired", False), (None, True)],
+                         ids=["default", "tired", "stepped"])
+def test_a_landed_heel_keeps_its_lift_as_the_pivot_hands_over(
+        monkeypatch: pytest.MonkeyPatch, style: str | None, stepped: bool) -> None:
+    # session 12: a landed foot coming down from its swing's clearance is held by its pivot,
+    # whose lift is its shares' mean of its points' lifts; as the pivot hands over from the
+    # heel to the ball (HEEL_HOLD) while the coach's heel is sunk under the floor and its toes
+    # are still up, the mean let the heel's lift go (the heel 6.2 -> 5.5 mm in the frame after
+    # the strike, then up again to 13 mm as the foot rolls). With half the heel's own lift kept
+    # beyond the mean (plan.LAND_HEEL) the heel does not fall, and at VR 1.4 the walk's largest
+    # second difference is 1.03 / 0.92 / 1.0 x the coach's (default, tired, stepped default)
+    # against 1.15 / 0.97 / 1.1 without, its jitter 1.583 / 1.562 against 1.621 / 1.596
+    from freewalk.walking import plan
+
+    run = _stepped if stepped else _clips
+    m, coach = run(style, 1.4)
+    with_it = smoothness_measures(m, coach)
+    monkeypatch.setattr(plan, "_HELD_CONSTS", np.array([0.0, plan.LAND_HEEL_ROUNDING]))
+    m0, coach0 = run(style, 1.4)
+    without = smoothness_measures(m0, coach0)
+    if style is None:
+        assert _heel_drop_after_the_strike(m) <= 0.25
+        assert _heel_drop_after_the_strike(m0) > 0.4  # (the measure sees it)
+    assert with_it.pop_ratio < 0.96 * without.pop_ratio, (with_it.pop_ratio, without.pop_ratio)
+    assert with_it.jitter_ratio < 0.99 * without.jitter_ratio, (with_it.jitter_ratio,
+                                                                without.jitter_ratio)

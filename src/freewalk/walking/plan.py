@@ -170,6 +170,13 @@ LAND_EASE = 0.15
 """Seconds over which a landed foot comes down from its swing clearance, held in place."""
 LAND_SOFTNESS = 0.003
 """Width (metres) of the smooth maximum of that descent and the coach's own height."""
+LAND_HEEL = 0.5
+"""Share of a landed heel's own lift that the foot keeps while it comes down (from the end
+of HEEL_HOLD to LAND_EASE), where the pivot's shares' mean of its points' lifts is less (the
+coach's heel sunk under the floor while its toes are still up): the mean let the sunk heel's
+lift go as the pivot handed over to the ball (session 12; 0: the mean alone, as before)."""
+LAND_HEEL_ROUNDING = 0.01
+"""Half-width (metres) of the rounding of that excess of the heel's lift to 0 below."""
 FLATTEN = 1.0
 """Share of a sunk pivot's lift that turning the foot towards flat takes off its ankle."""
 FLATTEN_SOFTNESS = 0.01
@@ -596,7 +603,8 @@ def _pivot(ch: Chunk) -> Pivot:
     contact); late in the support, a heel or ball its leg can no longer reach hands the
     pivot on to the points ahead (the foot rolls onto them), smoothly with the distance. A
     landed point comes down from the swing's clearance over LAND_EASE, held in place (not
-    the first contact of a walk: that one has no swing before it). Compiled:
+    the first contact of a walk: that one has no swing before it), keeping a share of its
+    heel's own lift as the pivot hands over (LAND_HEEL). Compiled:
     :func:`freewalk.walking.plan_kernel.pivot_rows` and ``held_rows``."""
     import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
 
@@ -628,8 +636,11 @@ def _pivot(ch: Chunk) -> Pivot:
     hover = (np.zeros_like(above) if ch.variant.phases
              else np.ascontiguousarray(smooth_ramp(above, PIVOT_HOVER)))
     held = np.empty((*foot, 3))
-    plan_kernel.held_rows(_rows(anchors, c, (4, 3)), hover, weights,
-                          not ch.variant.phases, held)
+    # (a landed foot coming down, from the end of its heel's hold to LAND_EASE: see LAND_HEEL)
+    ease = np.where(contact & swung.reshape(c), (1.0 - ch.landed) * smootherstep(
+        clip(ch.sup.since / HEEL_HOLD, 0.0, 1.0)), 0.0)
+    plan_kernel.held_rows(_rows(anchors, c, (4, 3)), _rows(ch.sites, c, (4, 3)), hover, weights,
+                          _rows(ease, c), not ch.variant.phases, _HELD_CONSTS, held)
     shape = contact.shape
     return Pivot(weights=weights.reshape(*shape, 3, 1), tilt=tilt, untilted=untilted,
                  at=at.reshape(*shape, 3), held=held.reshape(*shape, 3),
@@ -639,6 +650,8 @@ def _pivot(ch: Chunk) -> Pivot:
 _PIVOT_CONSTS = np.array([HEEL_HOLD, LET_GO_PHASE, LET_GO_PHASE_BAND, LET_GO, LET_GO_BAND,
                           LAND_EASE, SWING_LIFT, LAND_SOFTNESS])
 """The pivot's constants as :func:`freewalk.walking.plan_kernel.pivot_rows` takes them."""
+_HELD_CONSTS = np.array([LAND_HEEL, LAND_HEEL_ROUNDING])
+"""... and :func:`freewalk.walking.plan_kernel.held_rows`."""
 
 
 def _lateral(headings: FloatArray) -> FloatArray:

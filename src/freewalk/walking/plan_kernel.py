@@ -120,6 +120,17 @@ def _softplus(x: float, width: float) -> float:
 
 
 @_jit
+def _smooth_ramp(x: float, width: float) -> float:
+    """:func:`freewalk.walking.smooth.smooth_ramp` of one value: max(x, 0) rounded (C3) over
+    [-width, width], exactly 0 below (its fourth power as two products)."""
+    if x >= width:
+        return x
+    u = _unit((x / width + 1.0) * 0.5)
+    u2 = u * u
+    return 2.0 * width * (u2 * u2) * (2.5 + u * (u - 3.0))
+
+
+@_jit
 def _smooth_max(a: float, b: float, width: float) -> float:
     """:func:`freewalk.walking.smooth.smooth_max` of one pair."""
     d = a - b
@@ -215,10 +226,16 @@ def pivot_rows(anchors: FloatArray, sites: FloatArray, heel_z: FloatArray,
 
 
 @_jit
-def held_rows(anchors: FloatArray, hover: FloatArray, weights: FloatArray, lift: bool,
-              held: FloatArray) -> None:
+def held_rows(anchors: FloatArray, sites: FloatArray, hover: FloatArray, weights: FloatArray,
+              ease: FloatArray, lift: bool, consts: FloatArray, held: FloatArray) -> None:
     """Where each pivot is held (F, B, 2, 3): its anchors (heel, ball, extremity), raised by
-    ``hover`` (F, B, 2, 3) with ``lift``, weighted by the pivot's shares (F, B, 2, 3)."""
+    ``hover`` (F, B, 2, 3) with ``lift``, weighted by the pivot's shares (F, B, 2, 3). With
+    ``lift``, a landed foot coming down (``ease`` (F, B, 2)) is raised further by the heel's
+    lift beyond the shares' mean of the points' lifts (a point's lift: its held height less
+    its coach's, ``sites`` (F, B, 2, 4, 3)), rounded to 0 below over ``consts[1]``
+    (LAND_HEEL_ROUNDING), in part ``consts[0]`` (LAND_HEEL)
+    (:func:`freewalk.walking.plan._pivot`)."""
+    share, rounding = consts[0], consts[1]
     frames, walkers = weights.shape[0], weights.shape[1]
     for k in range(frames):
         for b in range(walkers):
@@ -231,6 +248,14 @@ def held_rows(anchors: FloatArray, hover: FloatArray, weights: FloatArray, lift:
                             v = v + hover[k, b, s, j]
                         t = weights[k, b, s, j] * v if j == 0 else t + weights[k, b, s, j] * v
                     held[k, b, s, c] = t
+                e = share * ease[k, b, s]
+                if lift and e != 0.0:
+                    w = weights[k, b, s]
+                    up0 = (anchors[k, b, s, 0, 2] + hover[k, b, s, 0]) - sites[k, b, s, 0, 2]
+                    up1 = (anchors[k, b, s, 2, 2] + hover[k, b, s, 1]) - sites[k, b, s, 2, 2]
+                    up2 = (anchors[k, b, s, 3, 2] + hover[k, b, s, 2]) - sites[k, b, s, 3, 2]
+                    mean = (w[0] * up0 + w[1] * up1) + w[2] * up2
+                    held[k, b, s, 2] = held[k, b, s, 2] + e * _smooth_ramp(up0 - mean, rounding)
 
 
 @_jit
