@@ -4,7 +4,8 @@ rate, corrected (constraint 3) against the coach (constraint 0).
 
 ``--save FILE.npz`` writes the curves of the installed freewalk instead of drawing;
 ``--before FILE.npz`` overlays curves saved so by another version (for the figure in
-docs/correction.md: the planned correction before its smoothing round, commit 66d1e07)."""
+docs/correction.md: the planned correction before its smoothing round, commit 66d1e07), named
+in the legend by ``--before-label TEXT``."""
 
 from __future__ import annotations
 
@@ -50,6 +51,8 @@ def main() -> None:
     base = curves(coach, coach.pose.coach)
     before = (dict(np.load(sys.argv[sys.argv.index("--before") + 1]))
               if "--before" in sys.argv else None)
+    before_label = (sys.argv[sys.argv.index("--before-label") + 1]
+                    if "--before-label" in sys.argv else "planned correction before smoothing")
     stride = 1.0 / float(m.pose.gait.fc[0])
     keep = (base["t"] >= START) & (base["t"] <= START + STRIDES * stride)
     rows = (("height", "toe height (cm)"), ("speed", "toe horizontal speed (m/s)"),
@@ -60,7 +63,7 @@ def main() -> None:
         ax.plot(t, base[key][keep], color="tab:blue", lw=2.0, label="coach (constraint 0)")
         if before is not None:
             ax.plot(t, before[key][keep], color="tab:gray", lw=1.0,
-                    label="planned correction before smoothing")
+                    label=before_label)
         ax.plot(t, corr[key][keep], color="tab:orange", lw=1.4,
                 label="planned correction (constraint 3)")
         ax.fill_between(t, 0, 1, where=corr["contact"][keep] > 0, color="0.9",
