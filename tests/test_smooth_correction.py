@@ -501,3 +501,16 @@ def test_a_landed_heel_keeps_its_lift_as_the_pivot_hands_over(
     assert with_it.pop_ratio < 0.96 * without.pop_ratio, (with_it.pop_ratio, without.pop_ratio)
     assert with_it.jitter_ratio < 0.99 * without.jitter_ratio, (with_it.jitter_ratio,
                                                                 without.jitter_ratio)
+
+
+@pytest.mark.parametrize("vr", [1.0, 1.8])
+def test_a_foot_landing_late_has_let_go_of_its_toes_lift(vr: float) -> None:
+    # limp_left's feet land late in their support state, after the cycle's t% has wrapped to
+    # 0: a toes' lift still held by its filter (plan.TOES_UP_TIME) fades out by the planned
+    # landing over the part of the swing done (plan._swung_part), not over the t%, which
+    # brought the held lift back after the wrap and dropped it in the frame the foot landed
+    # (0.44 and 0.21 mm more than its coach's foot at VR 1.0 and 1.8; now 0)
+    kw: dict[str, Any] = {"vr": parse_schedule(vr), "style": "limp_left"}
+    m = walk_clip(8.0, 60, constraint=3, **kw)
+    coach = walk_clip(8.0, 60, constraint=0, **kw)
+    assert smoothness_measures(m, coach).landing_excess_mm <= 0.02

@@ -77,9 +77,13 @@ VR 1.4); let go at once, the turn ended with a jump of the ankle's rate, the kne
 difference 14 times its coach's there."""
 TOES_UP_SOFTNESS = 0.002
 """Rounding (metres) of the filtered lift's smooth maximum with the need."""
-TOES_UP_FADE = 0.85
-"""t% from which a lift still held by the filter fades out (a smootherstep) by LAND_PHASE:
-a foot comes down to land as its coach does, its toes no more turned up than they need."""
+TOES_UP_FADE = 0.6
+"""Part of the swing (from take-off to LAND_PHASE, :func:`_swung_part`) from which a lift
+still held by the filter fades out (a smootherstep) by the planned landing: a foot comes down
+to land as its coach does, its toes no more turned up than they need. (Read first from the
+cycle's t%, 0.85 to LAND_PHASE: a foot landing late, after the t% wrapped to 0, had its held
+lift back and dropped it in the frame it landed, limp_left by 0.2-0.4 mm more than its
+coach.)"""
 LIFT_AHEAD = 0.15
 """Seconds of a swinging foot's coming need of a whole lift (to its clearance) read ahead
 from its swing before (:func:`_ahead`; 0: none)."""
@@ -1083,7 +1087,7 @@ def _targets(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
     clear = np.where(contact | never, 0.0, SWING_LIFT * lam_z)
     swinging = ~(contact | never)
     need = _swing_clearance(swinging, pts[..., 2:, :], ground[..., 2:], clear)
-    toes_up, toes_carry = _toes_up(ch, need, swinging)
+    toes_up, toes_carry = _toes_up(ch, need, swinging, rel)
     # (about the point under the heel at the toes' height: the toes rise straight up, not
     # forward, when the foot is steep, as it leaves the floor)
     heel_p = _heel_pivot(pts)
@@ -1126,7 +1130,8 @@ def _ahead(ch: Chunk, need: FloatArray, swinging: BoolArray
     return np.where(swinging, -ahead, 0.0), table, last
 
 
-def _toes_up(ch: Chunk, need: FloatArray, swinging: BoolArray) -> tuple[FloatArray, FloatArray]:
+def _toes_up(ch: Chunk, need: FloatArray, swinging: BoolArray, rel: Release
+             ) -> tuple[FloatArray, FloatArray]:
     """How far (F, ..., 2) a swinging foot's toes are lifted (turned up about its heel): the
     toes' ``need`` (their :func:`_clearance`) followed at once where it rises and let go of
     through a filter (TOES_UP_TIME) where it falls, so that the turn ends with the foot's
@@ -1142,8 +1147,8 @@ the foot does not swing, TOES_UP_AT_REST). Not on a height
     held, carry = lowpass(-need, ch.pred.time, ch.state.toes_up, ch.state.last_time,
                           TOES_UP_TIME, below=TOES_UP_SOFTNESS,
                           restart=~swinging if TOES_UP_AT_REST else None)
-    fade = 1.0 - smootherstep(clip((ch.pred.cycle.phase - TOES_UP_FADE)
-                                   / (LAND_PHASE - TOES_UP_FADE), 0.0, 1.0))
+    fade = 1.0 - smootherstep(clip((_swung_part(ch.pred.cycle.phase, rel) - TOES_UP_FADE)
+                                   / (1.0 - TOES_UP_FADE), 0.0, 1.0))
     lift = np.maximum(need, -held * fade)
     return np.where(swinging, lift, 0.0), carry
 
@@ -1197,6 +1202,14 @@ def _pelvis(ch: Chunk, tg: Targets
     return dz, dz_filter, dz_rise, table, last
 
 
+def _swung_part(phase: FloatArray, rel: Release) -> FloatArray:
+    """How much (...) of a swinging foot's swing is done, from its take-off (0) to its
+    planned landing (1, LAND_PHASE; and after it, a foot landing late: the cycle's t% wraps
+    to 0 at 1, this does not)."""
+    return clip(np.mod(phase - rel.phase, 1.0) / np.maximum(LAND_PHASE - rel.phase,
+                                                            MIN_SWING_LEFT), 0.0, 1.0)
+
+
 def _swing_lift(ch: Chunk, tg: Targets, rel: Release, dz: FloatArray
                 ) -> tuple[FloatArray, FloatArray]:
     """A swinging foot follows the pelvis offset in mid-swing (its leg keeps its coach's
@@ -1205,8 +1218,7 @@ def _swing_lift(ch: Chunk, tg: Targets, rel: Release, dz: FloatArray
     frame in the swing, fading. Moves the targets; returns the swing's lift and the lift
     carried into the contact."""
     contact, phase = ch.contact, ch.pred.cycle.phase
-    whole = clip(np.mod(phase - rel.phase, 1.0) / np.maximum(LAND_PHASE - rel.phase,
-                                                                 MIN_SWING_LEFT), 0.0, 1.0)
+    whole = _swung_part(phase, rel)
     follow = np.where(contact | (rel.phase < 0.0), 0.0,
                       smootherstep(clip(whole / FOLLOW_SPAN, 0.0, 1.0)))
     swing_lift = follow * dz[..., None]
