@@ -186,3 +186,21 @@ def test_a_walker_steps_and_poses_as_with_fresh_arrays() -> None:
     pooled.set_constraint(0)
     fresh.set_constraint(0)
     assert _same(pooled.pose(), _copy(fresh.pose()))  # (computed again at the new setting)
+
+
+def test_a_walker_carries_less_than_4_kb_between_steps() -> None:
+    # issue 12's bound on the state: the arrays a crowd carries from step to step (its model
+    # and its state, counted as bench/bench_crowd.py counts them) stay under 4 KB a walker at
+    # the default constraint. Session 12's swing table at the pelvis table's 100 bins a cycle
+    # made them 4,803 bytes; at supports.LIFT_BINS (40), 3,843
+    import importlib.util
+    from pathlib import Path
+
+    spec = importlib.util.spec_from_file_location(
+        "bench_crowd", Path(__file__).parent.parent / "bench" / "bench_crowd.py")
+    assert spec is not None and spec.loader is not None
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    crowd = Crowd(1_000, constraint=3)
+    crowd.step(1 / 60)
+    assert (bench.nbytes(crowd.model) + bench.nbytes(crowd.state)) / crowd.n < 4096

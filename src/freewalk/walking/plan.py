@@ -46,6 +46,7 @@ from freewalk.walking.smooth import (
     time_steps,
 )
 from freewalk.walking.supports import (
+    LIFT_BINS,
     Supports,
     SupportState,
     anchor_layout,
@@ -1053,7 +1054,7 @@ class Targets:
     toes_carry: FloatArray
     """(..., 2, 2) the toes' lift filter's carry after the chunk (:func:`_toes_up`)."""
     lift_table: FloatArray
-    """(..., 2, LOOKAHEAD_BINS) the table of the lift's need after the chunk (:func:`_ahead`)."""
+    """(..., 2, LIFT_BINS) the table of the lift's need after the chunk (:func:`_ahead`)."""
     lift_last: FloatArray
     """(..., 2, 2) its last frame's t% and need."""
 
@@ -1126,7 +1127,7 @@ def _ahead(ch: Chunk, need: FloatArray, swinging: BoolArray
     ahead, table, last = lookahead(need, np.full(np.shape(need), -1.0), ch.pred.cycle.phase,
                                    ch.pred.time, state.lift_table, state.lift_last,
                                    state.last_time, LIFT_AHEAD_TIME, AHEAD_SOFTNESS, 1e-9,
-                                   LIFT_AHEAD)
+                                   LIFT_AHEAD, bins=LIFT_BINS)
     return np.where(swinging, -ahead, 0.0), table, last
 
 

@@ -172,7 +172,8 @@ LOOKAHEAD_BINS = 100
 def lookahead(need: FloatArray, prefer: FloatArray, phase: FloatArray, times: FloatArray,
               table: FloatArray, last: FloatArray, last_time: FloatArray, tau: float,
               below: float, prefer_width: float, horizon: float, *,
-              steps: FloatArray | None = None) -> tuple[FloatArray, FloatArray, FloatArray]:
+              steps: FloatArray | None = None, bins: int = LOOKAHEAD_BINS
+              ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """The pelvis's planned drop (F, ...) read ahead of the frames, causally: the legs' need
     ``need`` (F, ...) of the coming ``horizon`` seconds as it was at the same t% (``phase``,
     (F, ...)) of the cycle before (a table (..., LOOKAHEAD_BINS) carried with ``last``
@@ -182,7 +183,7 @@ def lookahead(need: FloatArray, prefer: FloatArray, phase: FloatArray, times: Fl
     negated join, and lowered ahead of a coming need as a filter that follows falls at once
     would have been, coming back from it. Returns it with the new table and ``last``. (The
     recursion is compiled: :func:`freewalk.walking.smooth_kernel.lookahead_rows`; ``steps``
-    as :func:`lowpass` takes them.)"""
+    as :func:`lowpass` takes them; ``bins``: the table's over a cycle.)"""
     import freewalk.walking.smooth_kernel as smooth_kernel  # numba loads on first use
 
     ns = np.asarray(need, dtype=np.float64)
@@ -192,7 +193,7 @@ def lookahead(need: FloatArray, prefer: FloatArray, phase: FloatArray, times: Fl
     ph = _rows_of(phase, ns.shape).reshape(frames, -1)
     # (the table is written into a new array as the kernel copies each row of the carried
     # one, and the last frame is updated in a copy: never the carried arrays)
-    carried = _rows_of(table, (*batch, LOOKAHEAD_BINS)).reshape(-1, LOOKAHEAD_BINS)
+    carried = _rows_of(table, (*batch, bins)).reshape(-1, bins)
     tab = np.empty(carried.shape)
     lst = _rows_of(last, (*batch, 2), copy=True).reshape(-1, 2)
     dt = time_steps(times, frames, last_time) if steps is None else steps
@@ -200,5 +201,5 @@ def lookahead(need: FloatArray, prefer: FloatArray, phase: FloatArray, times: Fl
     smooth_kernel.lookahead_rows(rows, pref, ph, dt, 1.0 / tau,
                                  float(below), float(prefer_width), float(horizon), carried,
                                  tab, lst, out)
-    return (out.reshape(ns.shape), tab.reshape(*batch, LOOKAHEAD_BINS),
+    return (out.reshape(ns.shape), tab.reshape(*batch, bins),
             lst.reshape(*batch, 2))

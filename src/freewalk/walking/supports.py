@@ -34,6 +34,13 @@ from freewalk.model.skeleton import FOOT_LENGTH, JOINT_INDEX
 from freewalk.walking.ik import N_DOF, LegGeometry
 from freewalk.walking.smooth import LOOKAHEAD_BINS
 
+LIFT_BINS = 40
+"""Bins over a cycle of each foot's table of its swing's lift (``SupportState.lift_table``;
+:func:`freewalk.walking.plan._ahead`): 0.025 of a cycle, 1.7 frames at VR 1.4 and 60 fps.
+(The pelvis's table's 100 made the state 4.8 KB a walker, issue 12's bound being 4 KB: now
+3.8 KB; with 40 the six clips of docs/correction.md "Session 12" have 1.454 times their
+coach's jitter, with 100 1.446.)"""
+
 if TYPE_CHECKING:
     from freewalk.walking.predict import Prediction
 
@@ -105,8 +112,8 @@ class SupportState:
     need_last: FloatArray = field(default_factory=lambda: np.full(2, np.nan))
     """(..., 2) the t% and that need of the last frame (NaN: none yet)."""
     lift_table: FloatArray = field(
-        default_factory=lambda: np.full((2, LOOKAHEAD_BINS), np.nan))
-    """(..., 2, LOOKAHEAD_BINS) each foot's need of a whole lift (its clearance) in its last
+        default_factory=lambda: np.full((2, LIFT_BINS), np.nan))
+    """(..., 2, LIFT_BINS) each foot's need of a whole lift (its clearance) in its last
     swing, by its t% (NaN: not yet; :func:`freewalk.walking.plan._ahead`)."""
     lift_last: FloatArray = field(default_factory=lambda: np.full((2, 2), np.nan))
     """(..., 2, 2) each foot's t% and that need in the last frame (NaN: none yet)."""
@@ -134,7 +141,7 @@ class SupportState:
             last_time=np.full((), np.nan),
             need_table=np.full((*batch, LOOKAHEAD_BINS), np.nan),
             need_last=np.full((*batch, 2), np.nan),
-            lift_table=np.full((*batch, 2, LOOKAHEAD_BINS), np.nan),
+            lift_table=np.full((*batch, 2, LIFT_BINS), np.nan),
             lift_last=np.full((*batch, 2, 2), np.nan),
         )
 
