@@ -306,7 +306,10 @@ def _reference_release(ch: planner.Chunk, off_s: FloatArray) -> planner.Release:
     span = np.maximum(planner.RELEASE_SPAN * (planner.LAND_PHASE - r_phase), planner.MIN_RELEASE)
     u = np.clip(np.mod(phase - r_phase, 1.0) / span, 0.0, 1.0)
     u = np.where(r_phase < 0.0, 1.0, u)
-    return planner.Release(offset=r_off, rate=r_rate, phase=r_phase, progress=u, seen=seen)
+    part = np.clip(np.mod(phase - r_phase, 1.0)
+                   / np.maximum(planner.LAND_PHASE - r_phase, planner.MIN_SWING_LEFT), 0.0, 1.0)
+    return planner.Release(offset=r_off, rate=r_rate, phase=r_phase, progress=u, seen=seen,
+                           part=part)
 
 
 def test_release_as_numpy(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -315,7 +318,7 @@ def test_release_as_numpy(monkeypatch: pytest.MonkeyPatch) -> None:
     for ch in chunks + _crowd_chunks(monkeypatch):
         off_s, _ = planner._stance_offset(ch, planner._pivot(ch))
         rel, ref = planner._release(ch, off_s), _reference_release(ch, off_s)
-        for name in ("offset", "rate", "phase", "progress", "seen"):
+        for name in ("offset", "rate", "phase", "progress", "seen", "part"):
             got, want = getattr(rel, name), getattr(ref, name)
             assert got.shape == want.shape and np.array_equal(got, want), name
         rated += int(np.count_nonzero(rel.rate))

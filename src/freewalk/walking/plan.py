@@ -564,6 +564,12 @@ class Chunk:
         """(F, ..., 2) 0 at the start of a contact, rising to 1 over LAND_EASE."""
         return smootherstep(clip(self.sup.since / LAND_EASE, 0.0, 1.0))
 
+    @cached_property
+    def steps(self) -> FloatArray:
+        """(F,) the frames' time steps for the plan's filters (:func:`time_steps`, once a
+        chunk: each filter call would compute them again)."""
+        return time_steps(self.pred.time, self.pred.time.shape[0], self.state.last_time)
+
 
 @dataclass(frozen=True)
 class Pivot:
@@ -978,6 +984,8 @@ class Release:
     """(F, ..., 2) how far the fading has come, 0 at take-off to 1."""
     seen: BoolArray
     """(F, ..., 2) a contact in this chunk up to the frame."""
+    part: FloatArray
+    """(F, ..., 2) how much of the swing is done (:func:`_swung_part`)."""
 
 
 def _release(ch: Chunk, off_s: FloatArray) -> Release:
@@ -1004,7 +1012,8 @@ def _release(ch: Chunk, off_s: FloatArray) -> Release:
         carried(state.release_phase), _RELEASE_CONSTS, r_off.reshape(*phase.shape, 7),
         r_rate.reshape(*phase.shape, 7), r_phase.reshape(phase.shape),
         progress.reshape(phase.shape), seen.reshape(phase.shape))
-    return Release(offset=r_off, rate=r_rate, phase=r_phase, progress=progress, seen=seen)
+    return Release(offset=r_off, rate=r_rate, phase=r_phase, progress=progress, seen=seen,
+                   part=_swung_part(ch.pred.cycle.phase, r_phase))
 
 
 _RELEASE_CONSTS = np.array([MAX_RATE_STEP, RELEASE_SPAN, LAND_PHASE, MIN_RELEASE])
@@ -1127,7 +1136,7 @@ def _ahead(ch: Chunk, need: FloatArray, swinging: BoolArray
     ahead, table, last = lookahead(need, np.full(np.shape(need), -1.0), ch.pred.cycle.phase,
                                    ch.pred.time, state.lift_table, state.lift_last,
                                    state.last_time, LIFT_AHEAD_TIME, AHEAD_SOFTNESS, 1e-9,
-                                   LIFT_AHEAD, bins=LIFT_BINS)
+                                   LIFT_AHEAD, steps=ch.steps, bins=LIFT_BINS)
     return np.where(swinging, -ahead, 0.0), table, last
 
 
@@ -1146,9 +1155,9 @@ the foot does not swing, TOES_UP_AT_REST). Not on a height
     if not _level(ch.pred.floor):
         return need, ch.state.toes_up
     held, carry = lowpass(-need, ch.pred.time, ch.state.toes_up, ch.state.last_time,
-                          TOES_UP_TIME, below=TOES_UP_SOFTNESS,
+                          TOES_UP_TIME, below=TOES_UP_SOFTNESS, steps=ch.steps,
                           restart=~swinging if TOES_UP_AT_REST else None)
-    fade = 1.0 - smootherstep(clip((_swung_part(ch.pred.cycle.phase, rel) - TOES_UP_FADE)
+    fade = 1.0 - smootherstep(clip((rel.part - TOES_UP_FADE)
                                    / (1.0 - TOES_UP_FADE), 0.0, 1.0))
     lift = np.maximum(need, -held * fade)
     return np.where(swinging, lift, 0.0), carry
@@ -1182,7 +1191,7 @@ def _pelvis(ch: Chunk, tg: Targets
     move = tg.ankles[..., 2] - ankle[..., 2]
     moves = (smooth_max(move[..., 0], move[..., 1], PREFER_HIGH_SOFTNESS) if ch.variant.uneven
              else np.add.reduce(move, axis=-1) / 2)  # (np.mean's sum and division)
-    steps = time_steps(times, times.shape[0], state.last_time)  # (the three filters')
+    steps = ch.steps  # (the three filters')
     prefer, dz_filter = lowpass(-PREFER * moves, times, state.dz_filter, state.last_time,
                                 DZ_TIME, steps=steps)
     legs = ramp_max(need[..., 0], need[..., 1], DZ_SOFTNESS)
@@ -1203,12 +1212,12 @@ def _pelvis(ch: Chunk, tg: Targets
     return dz, dz_filter, dz_rise, table, last
 
 
-def _swung_part(phase: FloatArray, rel: Release) -> FloatArray:
+def _swung_part(phase: FloatArray, r_phase: FloatArray) -> FloatArray:
     """How much (...) of a swinging foot's swing is done, from its take-off (0) to its
     planned landing (1, LAND_PHASE; and after it, a foot landing late: the cycle's t% wraps
     to 0 at 1, this does not)."""
-    return clip(np.mod(phase - rel.phase, 1.0) / np.maximum(LAND_PHASE - rel.phase,
-                                                            MIN_SWING_LEFT), 0.0, 1.0)
+    return clip(np.mod(phase - r_phase, 1.0) / np.maximum(LAND_PHASE - r_phase,
+                                                          MIN_SWING_LEFT), 0.0, 1.0)
 
 
 def _swing_lift(ch: Chunk, tg: Targets, rel: Release, dz: FloatArray
@@ -1218,8 +1227,8 @@ def _swing_lift(ch: Chunk, tg: Targets, rel: Release, dz: FloatArray
     lifted comes down onto its anchor over LAND_EASE (held in place): the lift of its last
     frame in the swing, fading. Moves the targets; returns the swing's lift and the lift
     carried into the contact."""
-    contact, phase = ch.contact, ch.pred.cycle.phase
-    whole = _swung_part(phase, rel)
+    contact = ch.contact
+    whole = rel.part
     follow = np.where(contact | (rel.phase < 0.0), 0.0,
                       smootherstep(clip(whole / FOLLOW_SPAN, 0.0, 1.0)))
     swing_lift = follow * dz[..., None]
