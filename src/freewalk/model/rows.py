@@ -26,6 +26,14 @@ def as_rows(x: ArrayLike, shape: tuple[int, ...], tail: tuple[int, ...] = ()) ->
     return a.reshape(math.prod(shape), *tail)
 
 
+def rows_view(a: NDArray[Any], rows: int, tail: tuple[int, ...]) -> NDArray[Any]:
+    """``a`` as (rows, *tail): a view when ``a`` is C-contiguous, else a contiguous copy (a
+    caller that writes into it puts a copy back)."""
+    if a.flags.c_contiguous:
+        return a.reshape(rows, *tail)
+    return np.ascontiguousarray(a).reshape(rows, *tail)
+
+
 def shape_of(x: ArrayLike) -> tuple[int, ...]:
     """``np.shape(x)``, without its dispatch for an array."""
     return x.shape if isinstance(x, np.ndarray) else np.shape(x)

@@ -22,7 +22,7 @@ from numpy.typing import ArrayLike
 
 from freewalk.checks import FloatArray, IntArray, check_height
 from freewalk.model.motor import LEG_FRACTION, SPINE_FRACTION
-from freewalk.model.rows import as_rows
+from freewalk.model.rows import as_rows, rows_view
 
 JOINTS: tuple[str, ...] = (
     "Hips",
@@ -221,7 +221,7 @@ def forward_kinematics(
     flat_local = np.ascontiguousarray(local).reshape(rows, n, 3, 3)
     if update is not None:
         pos, rot, joints = update
-        flat_pos, flat_rot = _rows_view(pos, rows, (n, 3)), _rows_view(rot, rows, (n, 3, 3))
+        flat_pos, flat_rot = rows_view(pos, rows, (n, 3)), rows_view(rot, rows, (n, 3, 3))
         fk_kernel.fk_update_rows(parents, offsets, flat_local, np.asarray(joints, np.int64),
                                  flat_pos, flat_rot)
         if not pos.flags.c_contiguous:  # a copy was updated: write it back
@@ -238,13 +238,6 @@ def forward_kinematics(
                       np.ascontiguousarray(root).reshape(rows, 3),
                       pos.reshape(rows, n, 3), rot.reshape(rows, n, 3, 3))
     return pos, rot
-
-
-def _rows_view(a: FloatArray, rows: int, tail: tuple[int, ...]) -> FloatArray:
-    """``a`` as (rows, *tail): a view when ``a`` is C-contiguous, else a contiguous copy."""
-    if a.flags.c_contiguous:
-        return a.reshape(rows, *tail)
-    return np.ascontiguousarray(a).reshape(rows, *tail)
 
 
 def site_positions(skeleton: Skeleton, positions: FloatArray, rotations: FloatArray,

@@ -18,7 +18,7 @@ from freewalk.checks import FloatArray
 from freewalk.frozen import evolve
 from freewalk.model.floor import LevelFloor
 from freewalk.model.pose import Blocks, outputs
-from freewalk.model.rows import as_rows, contiguous
+from freewalk.model.rows import as_rows, contiguous, rows_view
 from freewalk.model.skeleton import JOINT_INDEX, skeleton_rows
 from freewalk.walking.correct import correct
 from freewalk.walking.options import WalkOptions
@@ -113,7 +113,7 @@ def _legs_again(q: FloatArray, trig: FloatArray, local: FloatArray, rel: FloatAr
     parents, offsets, site_joint, site_offsets = skeleton_rows(UNIT_SKELETON)
     batch, joints = rel.shape[:-2], rel.shape[-2]
     n = math.prod(batch)
-    flat = [_rows_view(a, n, a.shape[len(batch):]) for a in (local, rel, world)]
+    flat = [rows_view(a, n, a.shape[len(batch):]) for a in (local, rel, world)]
     pose_kernel.corrected_rows(
         contiguous(np.asarray(q, dtype=np.float64), (*batch, 2, 7)).reshape(n, 2, 7),
         contiguous(np.asarray(trig, dtype=np.float64), (*batch, 2, 7, 2)).reshape(n, 2, 7, 2),
@@ -123,13 +123,6 @@ def _legs_again(q: FloatArray, trig: FloatArray, local: FloatArray, rel: FloatAr
     for a, f in zip((local, rel, world), flat, strict=True):
         if not a.flags.c_contiguous:  # a copy was written: put it back
             a[...] = f.reshape(a.shape)
-
-
-def _rows_view(a: FloatArray, rows: int, tail: tuple[int, ...]) -> FloatArray:
-    """``a`` as (rows, *tail): a view when ``a`` is C-contiguous, else a contiguous copy."""
-    if a.flags.c_contiguous:
-        return a.reshape(rows, *tail)
-    return np.ascontiguousarray(a).reshape(rows, *tail)
 
 
 def _frames_first(pred: Prediction) -> Prediction:

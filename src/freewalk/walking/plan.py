@@ -1147,11 +1147,11 @@ def _toes_up(ch: Chunk, need: FloatArray, swinging: BoolArray, rel: Release
     through a filter (TOES_UP_TIME) where it falls, so that the turn ends with the foot's
     rate, not in a frame; a lift still held late in the swing fades out by the planned
     landing (TOES_UP_FADE), never below the need. Returns it with the filter's carry (the
-    filter runs on the negated need, whose value never exceeds its input; it rests on it where
-the foot does not swing, TOES_UP_AT_REST). Not on a height
-    field: there the need changes with the ground the toes pass over (a bump's crest), not
-    with the coach's swing alone, and a lift held beyond a crest turned the foot up by 5 cm
-    at VR 2.5 on the bumpy ramp (its toes' second difference 6.7 times its coach's)."""
+    filter runs on the negated need, whose value never exceeds its input; it rests on it
+    where the foot does not swing, TOES_UP_AT_REST). Not on a height field: there the need
+    changes with the ground the toes pass over (a bump's crest), not with the coach's swing
+    alone, and a lift held beyond a crest turned the foot up by 5 cm at VR 2.5 on the bumpy
+    ramp (its toes' second difference 6.7 times its coach's)."""
     if not _level(ch.pred.floor):
         return need, ch.state.toes_up
     held, carry = lowpass(-need, ch.pred.time, ch.state.toes_up, ch.state.last_time,
