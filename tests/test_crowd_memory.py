@@ -37,6 +37,42 @@ def _same(pose: Pose, held: dict[str, np.ndarray[Any, Any]]) -> bool:
     return now.keys() == held.keys() and all(np.array_equal(now[k], held[k]) for k in held)
 
 
+MOTION_TOL = 1e-9
+"""The largest difference, in any array of a pose (metres, radians), allowed between the
+same motion computed in the crowd's blocks and in fresh arrays.
+
+On this machine the two are the same bits, also with every allocation poisoned (glibc's
+``perturb`` without its tcache, NaN or 1e30 in NumPy's empty arrays and in each block taken),
+with the fresh arrays at each of the eight 8-byte offsets modulo 64, on 1, 4 or 8 threads, and
+after the suite's first 13 files. CI's machine (stop 23, same code) found them different at
+the first step after a gait change: vectorised library loops on another CPU can round in the
+last bit by the memory's alignment, which a pool changes. A pool's own defects (a stale or an
+overwritten array) move a joint by millimetres, a million times this bound."""
+
+
+def _largest_difference(pose: Pose, held: dict[str, np.ndarray[Any, Any]]
+                        ) -> tuple[str, float]:
+    """The array of ``pose`` farthest from its ``held`` copy, and how far (inf where the
+    shapes or the set of arrays differ, where one is NaN and the other not, or where an
+    array of integers or flags differs at all)."""
+    now = _arrays(pose)
+    if now.keys() != held.keys():
+        return "fields", np.inf
+    worst = ("", 0.0)
+    for k, want in held.items():
+        got = now[k]
+        if got.dtype.kind != "f":
+            if not np.array_equal(got, want):
+                return k, np.inf
+            continue
+        if got.shape != want.shape or not np.array_equal(np.isnan(got), np.isnan(want)):
+            return k, np.inf
+        d = float(np.nanmax(np.abs(got - want), initial=0.0))
+        if d > worst[1]:
+            worst = (k, d)
+    return worst
+
+
 def _crowd(n: int, constraint: int) -> Crowd:
     """A crowd taking its steps' arrays from its blocks at any size (from 4,000 walkers on
     by default: CROWD_BLOCK_MIN)."""
@@ -62,7 +98,7 @@ def test_a_pose_kept_across_later_steps_is_unchanged(constraint: int) -> None:
 
 
 @pytest.mark.parametrize("constraint", [0, 3])
-def test_the_motion_is_the_same_bits_as_with_fresh_arrays(constraint: int) -> None:
+def test_the_motion_is_the_same_as_with_fresh_arrays(constraint: int) -> None:
     pooled, fresh = _crowd(50, constraint), _crowd(50, constraint)
     fresh._blocks = None  # (separate arrays every step)
     for k in range(120):
@@ -70,8 +106,9 @@ def test_the_motion_is_the_same_bits_as_with_fresh_arrays(constraint: int) -> No
             pooled.set_vr(1.1)  # (a gait change on the way)
             fresh.set_vr(1.1)
         got, want = pooled.step(DT), fresh.step(DT)
-        assert _same(got, _copy(want)), k
-        assert np.array_equal(pooled.state.t_pct, fresh.state.t_pct)
+        name, diff = _largest_difference(got, _copy(want))
+        assert diff <= MOTION_TOL, (k, name, diff)
+        assert np.abs(pooled.state.t_pct - fresh.state.t_pct).max() <= MOTION_TOL, k
 
 
 def test_every_pose_kept_takes_fresh_memory() -> None:
@@ -181,11 +218,12 @@ def test_a_walker_steps_and_poses_as_with_fresh_arrays() -> None:
     fresh._blocks = None
     for _ in range(40):
         got = pooled.step(DT)
-        assert _same(got, _copy(fresh.step(DT)))
+        assert _largest_difference(got, _copy(fresh.step(DT)))[1] <= MOTION_TOL
         assert _same(pooled.pose(), _copy(got))  # (the designer's read after a step)
     pooled.set_constraint(0)
     fresh.set_constraint(0)
-    assert _same(pooled.pose(), _copy(fresh.pose()))  # (computed again at the new setting)
+    # (computed again at the new setting)
+    assert _largest_difference(pooled.pose(), _copy(fresh.pose()))[1] <= MOTION_TOL
 
 
 def test_a_walker_carries_less_than_4_kb_between_steps() -> None:
