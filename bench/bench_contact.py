@@ -21,6 +21,10 @@ same walk with constraint 0). Columns:
 * skate / pen / float: PhysDiff's ground measures on the feet's support points, mm
   (PhysDiff's best published: 0.42 / 0.90 / 1.37).
 
+Last, the cost of a long clip: 10 minutes at 60 fps (VR 1.4), uncorrected and corrected, CPU
+time, against the figures of the day issue 10 was filed (2.1 s and 7.0 s): the target's ratio
+and its intent (a corrected clip as cheap as the uncorrected one was then) side by side.
+
 ``--quick`` runs the default gait and two styles at three speeds only.
 """
 
@@ -120,6 +124,27 @@ def stepped(tally: Tally, styles: tuple[str, ...], vrs: tuple[float, ...]) -> No
                 sys.stdout.flush()
 
 
+ISSUE_DAY = (2.1, 7.0)
+"""10 minutes at 60 fps, uncorrected and corrected, seconds, when issue 10 was filed."""
+
+
+def long_clip_cost(repeat: int = 2) -> str:
+    """The line comparing a 10-minute clip's cost with and without correction (CPU time, best
+    of ``repeat``) with the issue's day."""
+    best = {}
+    for c in (0, 3):
+        runs = []
+        for _ in range(repeat):
+            start = time.process_time()
+            walk_clip(600.0, 60, vr=parse_schedule(1.4), constraint=c)
+            runs.append(time.process_time() - start)
+        best[c] = min(runs)
+    return (f"10 min at 60 fps, VR 1.4: uncorrected {best[0]:.2f} s, corrected {best[3]:.2f} s "
+            f"(cost x {best[3] / best[0]:.1f} [target <= 1.5]); when issue 10 was filed "
+            f"{ISSUE_DAY[0]:.1f} s and {ISSUE_DAY[1]:.1f} s: the corrected clip now costs "
+            f"{best[3] / ISSUE_DAY[0]:.2f}x the uncorrected one of then")
+
+
 def main() -> None:
     global REPEAT
     quick = "--quick" in sys.argv
@@ -137,6 +162,7 @@ def main() -> None:
         run(tally, styles, vrs)
         print(f"{label}: issue 4's targets met in {tally.contact_ok} of {tally.cases} cases, "
               f"issue 10's in {tally.smooth_ok} ({time.perf_counter() - start:.0f} s)")
+    print(long_clip_cost())
 
 
 if __name__ == "__main__":
