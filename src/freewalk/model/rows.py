@@ -21,7 +21,7 @@ def as_rows(x: ArrayLike, shape: tuple[int, ...], tail: tuple[int, ...] = ()) ->
     full = (*shape, *tail)
     if a.shape != full or not a.flags.c_contiguous:
         a = np.ascontiguousarray(np.broadcast_to(a, full))
-    elif len(shape) == 1:
+    elif shape[:1] and not shape[1:]:  # (one axis: len(shape) == 1, without len()'s call)
         return a
     return a.reshape(math.prod(shape), *tail)
 
@@ -65,3 +65,14 @@ def contiguous(x: ArrayLike, shape: tuple[int, ...], dtype: DTypeLike = None) ->
             out[...] = x
             return out
     return np.ascontiguousarray(np.broadcast_to(x, shape), dtype=dtype)
+
+
+def contiguous_rows(shape: tuple[int, ...], rows: tuple[int, ...], *xs: ArrayLike,
+                    dtype: DTypeLike = None) -> list[NDArray[Any]]:
+    """``contiguous(x, shape, dtype).reshape(rows)`` of each of ``xs``, in one call: each
+    ``x`` that is already a C-contiguous array of that shape (and dtype) only reshaped (a
+    view), without :func:`contiguous`'s call (a corrected step of one walker takes a few
+    dozen arrays into the plan's kernels this way)."""
+    return [x.reshape(rows) if type(x) is np.ndarray and x.shape == shape
+            and x.flags.c_contiguous and (dtype is None or x.dtype == dtype)
+            else contiguous(x, shape, dtype).reshape(rows) for x in xs]

@@ -165,7 +165,7 @@ def _solve(geo: LegGeometry, pred: Prediction, planned: Plan, contact: BoolArray
                                cold_iterations=max(iterations, COLD_ITERATIONS),
                                retry_miss=RETRY_RESIDUAL, retry_iterations=RETRY_ITERATIONS,
                                dz_start=dz, trig=trig)
-    return q_sol, np.asarray(miss), trig
+    return q_sol, miss, trig
 
 
 def _ones(shape: tuple[int, ...]) -> FloatArray:

@@ -50,6 +50,7 @@ convention (the clinical angle minus the pelvis tilt offset P, about 12 deg): it
 about 30 deg of clinical hip extension, the normal passive range. Foot inversion (the
 subtalar joint, a roll about the foot's long axis; negative: eversion) has no curve in the
 paper: the coach keeps it at 0 and the correction uses it to rest a foot flat on its sole."""
+_FLOAT64 = np.dtype(np.float64)
 SIDES = np.array([1.0, -1.0])
 """+1 left, -1 right."""
 DOF_STIFFNESS = np.array([2.0, 1.0, 10.0, 1.0, 1.0, 10.0, 4.0])
@@ -196,7 +197,9 @@ class Solution:
 def _arrays(*values: tuple[ArrayLike, int]) -> tuple[tuple[int, ...], list[FloatArray]]:
     """The common batch shape of ``values`` (each an array and its number of trailing,
     per-row axes) and the values as float64 arrays."""
-    arrays = [np.asarray(v, dtype=np.float64) for v, _ in values]
+    # (np.asarray inlined: the array itself, without the call, where it is float64 already)
+    arrays = [v if type(v) is np.ndarray and v.dtype is _FLOAT64
+              else np.asarray(v, dtype=np.float64) for v, _ in values]
     leads = {a.shape[: a.ndim - t] for a, (_, t) in zip(arrays, values, strict=True)}
     batch = leads.pop() if len(leads) == 1 else np.broadcast_shapes(*leads)
     return batch, arrays
@@ -208,6 +211,8 @@ def _rows(a: FloatArray, batch: tuple[int, ...], trailing: int) -> FloatArray:
     tail = a.shape[a.ndim - trailing:]
     if a.shape[: a.ndim - trailing] != batch:
         a = np.broadcast_to(a, (*batch, *tail))
+    elif a.flags.c_contiguous:  # (as it is: no ascontiguousarray call)
+        return a.reshape(-1, *tail) if a.size else a.reshape(math.prod(batch), *tail)
     return np.ascontiguousarray(a).reshape(math.prod(batch), *tail)
 
 
@@ -328,8 +333,9 @@ def solve_frames(
     batch, n, rows = _pack(root, root_rot, height, q_coach, q_coach, dz_start, active, tasks)
     frames = batch[0]
     walkers = math.prod(batch[1:])
-    prev = contiguous(np.asarray(q_prev, dtype=np.float64),
-                      (*batch[1:], 2, N_DOF)).reshape(walkers, 2, N_DOF)
+    if type(q_prev) is not np.ndarray or q_prev.dtype is not _FLOAT64:
+        q_prev = np.asarray(q_prev, dtype=np.float64)
+    prev = contiguous(q_prev, (*batch[1:], 2, N_DOF)).reshape(walkers, 2, N_DOF)
     in_contact = _rows(np.asarray(contact, dtype=np.float64), batch, 1)
     key = (iterations, damping, attraction, cold_iterations, retry_miss, retry_iterations)
     params = _FRAMES_PARAMS.get(key)
@@ -378,13 +384,17 @@ def _pack(root: FloatArray, root_rot: FloatArray, height: FloatArray, q_coach: F
     foot = np.empty((*batch, 2, 6))  # ... and of each foot's
     for k in range(6):
         foot[..., k] = arrays[12 + k]
-    trailing = (1, 2, 0, 2, 2, 0, 1, 3, 2)
-    p, r, h, qc, q0, dz0, on, point, lateral = (
-        _rotation_rows(a, batch) if i == 1 else _rows(a, batch, k)
-        for i, (a, k) in enumerate(zip(arrays[:9], trailing, strict=True)))
+    # (:func:`_rows`'s test inlined: an array of the batch's rows already, only reshaped)
+    p, r, h, qc, q0, dz0, on, point, lateral = [
+        _rotation_rows(a, batch) if i == 1
+        else a.reshape(n, *a.shape[a.ndim - k:])
+        if a.shape[:a.ndim - k] == batch and a.flags.c_contiguous else _rows(a, batch, k)
+        for i, (a, k) in enumerate(zip(arrays[:9], _TRAILING, strict=True))]
     return batch, n, (p, r, h, qc, q0, dz0, on, point, site_w.reshape(n, 2, 4, 3), lateral,
                       foot.reshape(n, 2, 6))
 
 
+_TRAILING = (1, 2, 0, 2, 2, 0, 1, 3, 2)
+"""The trailing (per-row) axes of :func:`_pack`'s first nine arrays."""
 _LIMITS_RAD = np.ascontiguousarray(np.radians(LIMITS_DEG))
 _STIFFNESS = np.ascontiguousarray(DOF_STIFFNESS, dtype=np.float64)

@@ -15,6 +15,7 @@ these targets.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
 from typing import Any
@@ -26,7 +27,7 @@ from freewalk.checks import BoolArray, FloatArray
 from freewalk.frozen import evolve
 from freewalk.model.floor import FlatFloor, Floor, LevelFloor
 from freewalk.model.motor import LEG_FRACTION
-from freewalk.model.rows import broadcast_shape, contiguous
+from freewalk.model.rows import broadcast_shape, contiguous, contiguous_rows, shape_of
 from freewalk.walking.ik import DZ_LIMIT, LegGeometry, LegState, leg_fk
 from freewalk.walking.predict import Prediction
 from freewalk.walking.smooth import (
@@ -308,14 +309,17 @@ def _clearance(pts: FloatArray, ground: FloatArray, clear: FloatArray) -> FloatA
     exponentials and the logarithm in NumPy.)"""
     import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
 
-    shape, n = np.shape(ground)[:-1], np.shape(pts)[-2]
+    shape, n = shape_of(ground)[:-1], shape_of(pts)[-2]
     rows = math.prod(shape)
-    scaled, top, out = np.empty((rows, n)), np.empty(rows), np.empty(rows)
-    plan_kernel.clearance_parts(
-        contiguous(pts, (*shape, n, 3)).reshape(rows, n, 3),
-        np.ascontiguousarray(ground).reshape(rows, n),
-        contiguous(clear, shape, np.float64).reshape(rows),
-        CLEAR_SOFTNESS, scaled, top)
+    scaled = np.empty((rows, n))
+    top: FloatArray
+    out: FloatArray
+    top, out = np.empty((2, rows))  # (two rows of one array: one call)
+    g = ground if type(ground) is np.ndarray and ground.flags.c_contiguous \
+        else np.ascontiguousarray(ground)
+    p_r, = contiguous_rows((*shape, n, 3), (rows, n, 3), pts)
+    c_r, = contiguous_rows(shape, (rows,), clear, dtype=np.float64)
+    plan_kernel.clearance_parts(p_r, g.reshape(rows, n), c_r, CLEAR_SOFTNESS, scaled, top)
     # (the exponentials' sums compiled, ``sum_rows``: the reduction's order, P < 8 terms)
     exp = np.exp(scaled, out=scaled)
     plan_kernel.sum_rows(exp, out)
@@ -330,14 +334,15 @@ def _distance(a: FloatArray, b: FloatArray, axes: int = 3) -> FloatArray:
     reading the points where they lie)."""
     import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
 
-    shape = np.broadcast_shapes(np.shape(a)[:-1], np.shape(b)[:-1])
-
-    def rows(v: FloatArray) -> FloatArray:
-        v = np.asarray(v, dtype=np.float64)
-        return (v if v.shape[:-1] == shape else np.broadcast_to(v, (*shape, 3))).reshape(-1, 3)
-
+    shape = broadcast_shape(shape_of(a)[:-1], shape_of(b)[:-1])
+    full = (*shape, 3)
+    # (np.asarray inlined, without the call where it is a float64 array already)
+    a_r = a if type(a) is np.ndarray and a.dtype == np.float64 else np.asarray(a, np.float64)
+    b_r = b if type(b) is np.ndarray and b.dtype == np.float64 else np.asarray(b, np.float64)
+    a_r = a_r if a_r.shape[:-1] == shape else np.broadcast_to(a_r, full)
+    b_r = b_r if b_r.shape[:-1] == shape else np.broadcast_to(b_r, full)
     out = np.empty(shape)
-    plan_kernel.distance_rows(rows(a), rows(b), axes, out.reshape(-1))
+    plan_kernel.distance_rows(a_r.reshape(-1, 3), b_r.reshape(-1, 3), axes, out.reshape(-1))
     return out
 
 
@@ -347,7 +352,8 @@ def _heel_pivot(pts: FloatArray) -> FloatArray:
     :func:`freewalk.walking.plan_kernel.heel_pivot_rows`, reading the points where they lie)."""
     import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
 
-    a = np.asarray(pts, dtype=np.float64)
+    a = pts if type(pts) is np.ndarray and pts.dtype == np.float64 \
+        else np.asarray(pts, dtype=np.float64)
     out = np.empty((*a.shape[:-2], 3))
     plan_kernel.heel_pivot_rows(a.reshape(-1, 4, 3), out.reshape(-1, 3))
     return out
@@ -364,9 +370,16 @@ def _swing_clearance(free: BoolArray, pts: FloatArray, ground: FloatArray, clear
                      ) -> FloatArray:
     """:func:`_clearance` of the swinging feet (``free``, (...)), 0 for the others (all 0,
     without computing it, when no foot swings: double support)."""
-    if not np.count_nonzero(free):  # (free.any(), without its Python)
+    if not _COUNT_NONZERO(free):  # (free.any(), without its Python)
         return np.zeros(free.shape)
-    return np.asarray(np.where(free, _clearance(pts, ground, clear), 0.0))
+    out = np.where(free, _clearance(pts, ground, clear), 0.0)
+    return out if type(out) is np.ndarray else np.asarray(out)
+
+
+_COUNT_NONZERO: Callable[[BoolArray], int] = (
+    np.core.multiarray.count_nonzero)  # type: ignore[attr-defined]
+"""``np.count_nonzero`` of an array: NumPy's compiled function, without its Python wrapper
+and dispatcher."""
 
 
 def _sole_pitch(sites: FloatArray) -> FloatArray:
@@ -374,10 +387,11 @@ def _sole_pitch(sites: FloatArray) -> FloatArray:
     compiled: :func:`freewalk.walking.plan_kernel.sole_pitch_rows`)."""
     import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
 
-    shape = np.shape(sites)[:-2]
+    shape = shape_of(sites)[:-2]
     out = np.empty(shape)
-    plan_kernel.sole_pitch_rows(np.ascontiguousarray(sites, dtype=np.float64).reshape(-1, 4, 3),
-                                out.reshape(-1))
+    a = sites if type(sites) is np.ndarray and sites.dtype == np.float64 \
+        and sites.flags.c_contiguous else np.ascontiguousarray(sites, dtype=np.float64)
+    plan_kernel.sole_pitch_rows(a.reshape(-1, 4, 3), out.reshape(-1))
     return out
 
 
@@ -627,10 +641,30 @@ def _rows(x: NDArray[Any], shape: tuple[int, ...], tail: tuple[int, ...] = ()) -
     """``x`` broadcast to ``shape`` + ``tail`` (``shape`` a chunk's (F, ..., 2) per foot),
     C-contiguous, as the kernels take it: (F, B, 2) + ``tail``, B the walkers."""
     full = (*shape, *tail)
-    a = contiguous(x, full)
-    if len(shape) == 3:  # (one batch axis: the rows' shape already)
+    # (:func:`~freewalk.model.rows.contiguous`'s test inlined: ``x`` itself, without the
+    # call, where it is already so; a step of one walker asks for about 30 of these)
+    a = x if type(x) is np.ndarray and x.shape == full and x.flags.c_contiguous \
+        else contiguous(x, full)
+    # (the number of axes by slices, not len()'s call)
+    if shape[2:] and not shape[3:]:  # (one batch axis: the rows' shape already)
         return a
+    if not shape[2:]:  # (one walker: a batch of one, the view by indexing, not a call)
+        return a[:, None]
     return a.reshape(shape[0], math.prod(shape[1:-1]), shape[-1], *tail)
+
+
+def _rows_many(shape: tuple[int, ...], tail: tuple[int, ...], *xs: NDArray[Any]
+               ) -> list[NDArray[Any]]:
+    """:func:`_rows` of each of ``xs``, in one call (its test inlined: a kernel of the plan
+    takes a dozen of these)."""
+    full = (*shape, *tail)
+    if shape[2:] and not shape[3:]:  # (one batch axis: (F, B, 2), the rows' shape already)
+        return [x if type(x) is np.ndarray and x.shape == full and x.flags.c_contiguous
+                else contiguous(x, full) for x in xs]
+    if not shape[2:]:  # (no batch axis: (F, 2))
+        return [(x if type(x) is np.ndarray and x.shape == full and x.flags.c_contiguous
+                 else contiguous(x, full))[:, None] for x in xs]
+    return [_rows(x, shape, tail) for x in xs]
 
 
 def _pivot(ch: Chunk) -> Pivot:
@@ -653,31 +687,38 @@ def _pivot(ch: Chunk) -> Pivot:
     reach_base = geo.heel_ball_reach
     # (measured from the floor: on a height field an anchor may stand above it, where the
     # rigid sole rests on other points)
-    ground_sites = fl.height(ch.sites)
+    sites = ch.sites
+    ground_sites = fl.height(sites)
     ground_anc = ground_sites if _level(fl) else fl.height(anchors)
     consts = _PIVOT_CONSTS
-    weights = np.empty((*foot, 3))
-    at, above = np.empty((*foot, 3)), np.empty((*foot, 3))
+    weights, at, above = np.empty((3, *foot, 3))  # (three of one array: one call)
     swung = np.empty(foot, dtype=np.bool_)
     c = contact.shape
+    anchor_rows, site_rows = _rows_many(c, (4, 3), anchors, sites)
+    foot_z, heel_w, ext_w, level_r, since_r, phase_r, contact_r = _rows_many(
+        c, (), ch.st.foot_x[..., 2], w_heel, w_ext, level, ch.sup.since, ch.pred.cycle.phase,
+        contact)
+    ground_s, ground_a = _rows_many(c, (4,), ground_sites, ground_anc)
+    was_on, was_swung = _rows_many((1, *c[1:]), (), state.contact[None], state.swung[None])
     plan_kernel.pivot_rows(
-        _rows(anchors, c, (4, 3)), _rows(ch.sites, c, (4, 3)), _rows(ch.st.foot_x[..., 2], c),
-        _rows(w_heel, c), _rows(w_ext, c), _rows(level, c), _rows(ch.sup.since, c),
-        _rows(ch.pred.cycle.phase, c),
+        anchor_rows, site_rows, foot_z, heel_w, ext_w, level_r, since_r, phase_r,
         np.ascontiguousarray(_rows(ch.pred.heights[..., None], c)[..., 0]),
-        reach_base, _rows(ch.st.pivots, c, (7, 3)), _rows(ground_sites, c, (4,)),
-        _rows(ground_anc, c, (4,)), _rows(contact, c),
-        _rows(state.contact[None], (1, *c[1:]))[0], _rows(state.swung[None], (1, *c[1:]))[0],
-        consts, weights, at, above, swung)
+        reach_base, _rows(ch.st.pivots, c, (7, 3)), ground_s, ground_a, contact_r,
+        was_on[0], was_swung[0], consts, weights, at, above, swung)
     # (a mandatory support range puts the foot on the floor at once, in every frame)
-    hover = (np.zeros_like(above) if ch.variant.phases
-             else np.ascontiguousarray(smooth_ramp(above, PIVOT_HOVER)))
-    held = np.empty((*foot, 3))
-    # (a landed foot coming down, from the end of its heel's hold to LAND_EASE: see LAND_HEEL)
-    ease = np.where(contact & swung.reshape(c), (1.0 - ch.landed) * smootherstep(
-        clip(ch.sup.since / HEEL_HOLD, 0.0, 1.0)), 0.0)
-    plan_kernel.held_rows(_rows(anchors, c, (4, 3)), _rows(ch.sites, c, (4, 3)), hover, weights,
-                          _rows(ease, c), not ch.variant.phases, _HELD_CONSTS, held)
+    if ch.variant.phases:
+        hover = np.zeros_like(above)
+    else:
+        hover = smooth_ramp(above, PIVOT_HOVER)
+        if not hover.flags.c_contiguous:
+            hover = np.ascontiguousarray(hover)
+    held, ease = np.empty((*foot, 3)), np.empty(foot)
+    # (a landed foot coming down, from the end of its heel's hold to LAND_EASE: see LAND_HEEL;
+    # compiled, ``land_ease_rows``)
+    since, on = contiguous_rows(c, (-1,), ch.sup.since, contact)
+    plan_kernel.land_ease_rows(on, swung.reshape(-1), since, _EASE_CONSTS, ease.reshape(-1))
+    plan_kernel.held_rows(anchor_rows, site_rows, hover, weights, ease,
+                          not ch.variant.phases, _HELD_CONSTS, held)
     shape = contact.shape
     return Pivot(weights=weights.reshape(*shape, 3, 1), tilt=tilt, untilted=untilted,
                  at=at.reshape(*shape, 3), held=held.reshape(*shape, 3),
@@ -689,6 +730,8 @@ _PIVOT_CONSTS = np.array([HEEL_HOLD, LET_GO_PHASE, LET_GO_PHASE_BAND, LET_GO, LE
 """The pivot's constants as :func:`freewalk.walking.plan_kernel.pivot_rows` takes them."""
 _HELD_CONSTS = np.array([LAND_HEEL, LAND_HEEL_ROUNDING])
 """... and :func:`freewalk.walking.plan_kernel.held_rows`."""
+_EASE_CONSTS = np.array([LAND_EASE, HEEL_HOLD])
+"""... and :func:`freewalk.walking.plan_kernel.land_ease_rows`."""
 
 
 def _lateral(headings: FloatArray) -> FloatArray:
@@ -696,9 +739,11 @@ def _lateral(headings: FloatArray) -> FloatArray:
     :func:`freewalk.walking.plan_kernel.lateral_rows`)."""
     import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
 
-    h = np.asarray(headings, dtype=np.float64)
+    h = headings if type(headings) is np.ndarray and headings.dtype == np.float64 \
+        else np.asarray(headings, dtype=np.float64)
     out = np.empty((*h.shape, 3))
-    plan_kernel.lateral_rows(np.ascontiguousarray(h).reshape(-1), out.reshape(-1, 3))
+    flat = h.reshape(-1) if h.flags.c_contiguous else np.ascontiguousarray(h).reshape(-1)
+    plan_kernel.lateral_rows(flat, out.reshape(-1, 3))
     return out
 
 
@@ -707,10 +752,9 @@ def _rotated(rot: FloatArray, a: FloatArray, p: FloatArray, c: FloatArray) -> Fl
     goes to ``a`` (compiled: :func:`freewalk.walking.plan_kernel.rotated_rows`)."""
     import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
 
-    shape = broadcast_shape(np.shape(rot), np.shape(a), np.shape(p), np.shape(c))
+    shape = broadcast_shape(shape_of(rot), shape_of(a), shape_of(p), shape_of(c))
     out = np.empty(shape)
-    rot_r, a_r, p_r, c_r = (contiguous(x, shape).reshape(-1, 3)
-                            for x in (rot, a, p, c))
+    rot_r, a_r, p_r, c_r = contiguous_rows(shape, (-1, 3), rot, a, p, c)
     plan_kernel.rotated_rows(rot_r, a_r, p_r, c_r, out.reshape(-1, 3))
     return out
 
@@ -724,12 +768,12 @@ def _rotated_points(rot: FloatArray, a: FloatArray, p: FloatArray, c: FloatArray
     :func:`freewalk.walking.plan_kernel.rotated_points_rows`)."""
     import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
 
-    feet = broadcast_shape(np.shape(rot), np.shape(a), np.shape(c), np.shape(p)[:-2] + (3,))
-    shape = (*feet[:-1], np.shape(p)[-2], 3)
+    p_shape = shape_of(p)
+    feet = broadcast_shape(shape_of(rot), shape_of(a), shape_of(c), p_shape[:-2] + (3,))
+    shape = (*feet[:-1], p_shape[-2], 3)
     out = np.empty(shape)
-    rot_r, a_r, c_r = (contiguous(x, feet).reshape(-1, 3)
-                       for x in (rot, a, c))
-    p_r = contiguous(p, shape).reshape(-1, shape[-2], 3)
+    rot_r, a_r, c_r = contiguous_rows(feet, (-1, 3), rot, a, c)
+    p_r, = contiguous_rows(shape, (-1, shape[-2], 3), p)
     plan_kernel.rotated_points_rows(rot_r, a_r, p_r, c_r, out.reshape(-1, shape[-2], 3))
     return out
 
@@ -740,11 +784,10 @@ def _composed(first: FloatArray, then: FloatArray) -> FloatArray:
     two rotation matrices passes scipy's orthogonality check, so it is never projected)."""
     import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
 
-    shape = broadcast_shape(np.shape(first), np.shape(then))
+    shape = broadcast_shape(shape_of(first), shape_of(then))
     out = np.empty(shape)
-    plan_kernel.compose_rows(contiguous(first, shape).reshape(-1, 3),
-                             contiguous(then, shape).reshape(-1, 3),
-                             out.reshape(-1, 3))
+    first_r, then_r = contiguous_rows(shape, (-1, 3), first, then)
+    plan_kernel.compose_rows(first_r, then_r, out.reshape(-1, 3))
     return out
 
 
@@ -768,21 +811,24 @@ def _turn_and_flatten(ch: Chunk, pv: Pivot) -> tuple[FloatArray, FloatArray]:
     turn = np.arctan2(np.sin(d), np.cos(d))  # (the angle of exp(i d): the same bits)
     to_flat = (np.arcsin(clip(_sole_pitch(ch.sites), -1.0, 1.0))
                - np.arcsin(clip(pv.untilted, -1.0, 1.0)))
-    shape = ch.contact.shape
+    contact = ch.contact
+    shape = contact.shape
     foot = (shape[0], math.prod(shape[1:-1]), 2)
     consts = _TURN_CONSTS
-    rot_s, ank0 = np.empty((*foot, 3)), np.empty((*foot, 3))
-    up, beta, bend = np.empty(foot), np.empty(foot), np.empty(foot)
-    lat = _rows(lateral, shape, (3,))
+    # (the outputs as rows of two arrays: two calls, not five)
+    rot_s, ank0 = np.empty((2, *foot, 3))
+    up, beta, bend = np.empty((3, *foot))
+    lat, held, at, weights = _rows_many(shape, (3,), lateral, pv.held, pv.at,
+                                        pv.weights[..., 0])
+    turn_r, tilt_r, flat_r, since_r, contact_r = _rows_many(
+        shape, (), turn, np.arcsin(clip(pv.tilt, -1.0, 1.0)), to_flat, ch.sup.since, contact)
     plan_kernel.turn_rows(
-        _rows(turn, shape), _rows(np.arcsin(clip(pv.tilt, -1.0, 1.0)), shape), lat,
-        _rows(pv.held, shape, (3,)), _rows(st.pivots, shape, (7, 3)), _rows(pv.at, shape, (3,)),
-        _rows(pv.weights[..., 0], shape, (3,)), _rows(ch.anchors, shape, (4, 3)),
-        _rows(to_flat, shape), consts, rot_s, ank0, up, beta, bend)
+        turn_r, tilt_r, lat, held, _rows(st.pivots, shape, (7, 3)), at, weights,
+        _rows(ch.anchors, shape, (4, 3)), flat_r, consts, rot_s, ank0, up, beta, bend)
     # (saturated at FLATTEN_MAX and eased in over LAND_EASE of a contact, as the landed foot
     # comes down)
-    plan_kernel.flatten_rows(beta, np.tanh(bend), _rows(ch.sup.since, shape),
-                             _rows(ch.contact, shape), lat, _FLATTEN_CONSTS, rot_s)
+    plan_kernel.flatten_rows(beta, np.tanh(bend), since_r, contact_r, lat, _FLATTEN_CONSTS,
+                             rot_s)
     ank0, up = ank0.reshape(*shape, 3), up.reshape(shape)
     return rot_s.reshape(*shape, 3) + _shank_follow(ch, ank0, up), up
 
@@ -810,27 +856,26 @@ def _shank_follow(ch: Chunk, ank0: FloatArray, up: FloatArray) -> FloatArray:
     # is capped short of straight, where arccos's slope is unbounded: a nearly straight
     # leg's estimate is that of a leg bent a little, with and without the move alike, so
     # their difference stays small)
-    geo, shape = ch.geo, ch.contact.shape
-
-    def rows(v: FloatArray, tail: tuple[int, ...] = ()) -> FloatArray:
-        return contiguous(v, (*shape, *tail), np.float64).reshape(-1, *tail)
-
+    contact = ch.contact
+    geo, shape = ch.geo, contact.shape
     h = ch.pred.heights[..., None]
-    l1 = rows(geo.thigh * h)
-    l2 = rows(geo.shank * h)
-    headings = rows(ch.headings)
+    # (the rows, float64 and C-contiguous, in one call each way)
+    l1, l2, headings, up_r, knee_c, since = contiguous_rows(
+        shape, (-1,), geo.thigh * h, geo.shank * h, ch.headings, up,
+        ch.pred.q_coach[..., 3], ch.sup.since, dtype=np.float64)
+    on, = contiguous_rows(shape, (-1,), contact)
+    hip, ankle, ank0_r = contiguous_rows((*shape, 3), (-1, 3), ch.hip, ch.ankle, ank0,
+                                         dtype=np.float64)
     n = l1.shape[0]
-    x, z, arg = np.empty((2, n)), np.empty((2, n)), np.empty((2, n))
-    plan_kernel.shank_parts(rows(ch.hip, (3,)), rows(ch.ankle, (3,)), rows(ank0, (3,)),
-                            rows(up), headings, l1, l2, _SHANK_CONSTS, x, z, arg)
+    x, z, arg, kx, kz = np.empty((5, 2, n))  # (five of one array: one call)
+    plan_kernel.shank_parts(hip, ankle, ank0_r, up_r, headings, l1, l2, _SHANK_CONSTS, x, z,
+                            arg)
     alpha = np.arccos(arg)
     at = np.arctan2(x, -z)  # the thigh's angle forward of down, less alpha
-    kx, kz = np.empty((2, n)), np.empty((2, n))
     plan_kernel.shank_knees(x, z, alpha, at, l1, kx, kz)
     out = np.empty((*shape, 3))
-    plan_kernel.shank_follow_rows(np.arctan2(kx, kz), rows(ch.pred.q_coach[..., 3]),
-                                  rows(ch.sup.since), _rows(ch.contact, shape).reshape(-1),
-                                  headings, _SHANK_FOLLOW_CONSTS, out.reshape(-1, 3))
+    plan_kernel.shank_follow_rows(np.arctan2(kx, kz), knee_c, since, on, headings,
+                                  _SHANK_FOLLOW_CONSTS, out.reshape(-1, 3))
     return out
 
 

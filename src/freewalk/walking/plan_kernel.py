@@ -259,6 +259,35 @@ def held_rows(anchors: FloatArray, sites: FloatArray, hover: FloatArray, weights
 
 
 @_jit
+def _clip_unit(x: float) -> float:
+    """``np.clip(x, 0.0, 1.0)`` of one value, to the bit: NaN kept (:func:`_unit` gives 0
+    for a NaN), -0.0 clipped to 0.0 as NumPy's clip does."""
+    if x <= 0.0:
+        return 0.0
+    if x > 1.0:
+        return 1.0
+    return x
+
+
+@_jit
+def land_ease_rows(contact: BoolArray, swung: BoolArray, since: FloatArray,
+                   consts: FloatArray, out: FloatArray) -> None:
+    """How far a landed foot is still coming down (R,) (:func:`freewalk.walking.plan._pivot`):
+    ``(1 - landed) * smootherstep(clip(since / HEEL_HOLD, 0, 1))`` where the foot is in
+    ``contact`` after a swing (``swung``), else 0; ``landed`` is
+    ``smootherstep(clip(since / LAND_EASE, 0, 1))`` (:attr:`freewalk.walking.plan.Chunk.landed`),
+    ``since`` the seconds since the contact began. ``consts``: LAND_EASE, HEEL_HOLD. The
+    NumPy expression's operations, in its order (the same bits)."""
+    land_ease, hold = consts[0], consts[1]
+    for r in range(since.shape[0]):
+        if contact[r] and swung[r]:
+            landed = _smootherstep(_clip_unit(since[r] / land_ease))
+            out[r] = (1.0 - landed) * _smootherstep(_clip_unit(since[r] / hold))
+        else:
+            out[r] = 0.0
+
+
+@_jit
 def turn_rows(turn: FloatArray, asin_tilt: FloatArray, lateral: FloatArray, held: FloatArray,
               pivots: FloatArray, at: FloatArray, weights: FloatArray, anchors: FloatArray,
               to_flat: FloatArray, consts: FloatArray, rot_s: FloatArray, ank0: FloatArray,

@@ -21,17 +21,22 @@ _CLIP: np.ufunc = np.core.umath.clip  # type: ignore[attr-defined]  # (not in th
 def clip(x: FloatArray, lo: FloatArray | float, hi: FloatArray | float) -> FloatArray:
     """``np.clip(x, lo, hi)``: the same ufunc, without ``np.clip``'s Python (a step of one
     walker clips a dozen arrays of two feet)."""
-    return np.asarray(_CLIP(x, lo, hi))
+    out = _CLIP(x, lo, hi)
+    # (np.asarray of a ufunc's result: the array itself, without the call, where it is one;
+    # the functions below alike)
+    return out if type(out) is np.ndarray else np.asarray(out)
 
 
 def length(v: FloatArray) -> FloatArray:
     """``np.linalg.norm(v, axis=-1)``: the same products and sum, without its Python."""
-    return np.asarray(np.sqrt(np.add.reduce(v * v, axis=-1)))
+    out = np.sqrt(np.add.reduce(v * v, axis=-1))
+    return out if type(out) is np.ndarray else np.asarray(out)
 
 
 def softplus(x: FloatArray, width: float | FloatArray) -> FloatArray:
     """max(x, 0) rounded over ``width`` (width * log(1 + exp(x / width)))."""
-    return np.asarray(width * np.logaddexp(0.0, x / width))
+    out = width * np.logaddexp(0.0, x / width)
+    return out if type(out) is np.ndarray else np.asarray(out)
 
 
 def smooth_ramp(x: FloatArray, width: float | FloatArray) -> FloatArray:
@@ -53,12 +58,14 @@ def smooth_ramp(x: FloatArray, width: float | FloatArray) -> FloatArray:
     w = np.asarray(width, dtype=np.float64)
     u = clip((np.asarray(x) / w + 1.0) * 0.5, 0.0, 1.0)
     inside = 2.0 * w * u ** 4 * (2.5 + u * (u - 3.0))
-    return np.asarray(np.where(x >= w, x, inside))
+    out = np.where(x >= w, x, inside)
+    return out if type(out) is np.ndarray else np.asarray(out)
 
 
 def sigmoid(x: FloatArray) -> FloatArray:
     """The logistic function, 0 to 1."""
-    return np.asarray(0.5 * (1.0 + np.tanh(0.5 * x)))
+    out = 0.5 * (1.0 + np.tanh(0.5 * x))
+    return out if type(out) is np.ndarray else np.asarray(out)
 
 
 def saturate(x: FloatArray, limit: FloatArray) -> FloatArray:
@@ -66,29 +73,36 @@ def saturate(x: FloatArray, limit: FloatArray) -> FloatArray:
     knee = 0.9 * limit
     over = np.abs(x) - knee
     bent = knee + (limit - knee) * np.tanh(np.maximum(over, 0.0) / (limit - knee))
-    return np.asarray(np.where(over > 0.0, np.sign(x) * bent, x))
+    out = np.where(over > 0.0, np.sign(x) * bent, x)
+    return out if type(out) is np.ndarray else np.asarray(out)
 
 
 def smooth_max(a: FloatArray, b: FloatArray, width: float) -> FloatArray:
     """max(a, b), rounded over ``width`` where they are close (by width / 2 where equal)."""
     d = a - b
-    return np.asarray(0.5 * (a + b + np.sqrt(d * d + width * width)))
+    out = 0.5 * (a + b + np.sqrt(d * d + width * width))
+    return out if type(out) is np.ndarray else np.asarray(out)
 
 
 def ramp_max(a: FloatArray, b: FloatArray, width: float | FloatArray) -> FloatArray:
     """max(a, b), rounded where they are within ``width`` of each other (by 5/32 width
     where equal) and exact beyond (:func:`smooth_ramp`; :func:`smooth_max`'s rounding
     reaches further and lifts the maximum by width / 2 where they are equal)."""
-    return np.asarray(b + smooth_ramp(np.asarray(a) - b, width))
+    out = b + smooth_ramp((a if type(a) is np.ndarray else np.asarray(a)) - b, width)
+    return out if type(out) is np.ndarray else np.asarray(out)
 
 
 def smootherstep(u: FloatArray) -> FloatArray:
-    return np.asarray(u * u * u * (10.0 + u * (6.0 * u - 15.0)))
+    """6 u^5 - 15 u^4 + 10 u^3, in Horner's order: 0 to 1 over [0, 1], its slope and
+    curvature 0 at both ends."""
+    out = u * u * u * (10.0 + u * (6.0 * u - 15.0))
+    return out if type(out) is np.ndarray else np.asarray(out)
 
 
 def soft_clamp(x: FloatArray, lo: FloatArray, hi: FloatArray, width: float) -> FloatArray:
     """x clamped to [lo, hi], the corners rounded over ``width`` (exactly 0 where lo = hi = 0)."""
-    return np.asarray(x + softplus(lo - x, width) - softplus(x - hi, width))
+    out = x + softplus(lo - x, width) - softplus(x - hi, width)
+    return out if type(out) is np.ndarray else np.asarray(out)
 
 
 def hermite_basis(u: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -121,21 +135,31 @@ def lowpass(x: FloatArray, times: FloatArray, carried: FloatArray, last_time: Fl
     import freewalk.walking.smooth_kernel as smooth_kernel  # numba loads on first use
 
     w = 1.0 / tau
-    xs = np.asarray(x, dtype=np.float64)
+    # (np.asarray and np.ascontiguousarray inlined, here and below: the array itself where
+    # it is one already, without the calls; a step of one walker runs five of these filters)
+    xs = x if type(x) is np.ndarray and x.dtype is _FLOAT64 else np.asarray(x, np.float64)
     frames, batch = xs.shape[0], xs.shape[1:]
-    rows = np.ascontiguousarray(xs.reshape(frames, -1))
+    rows = xs.reshape(frames, -1)
+    if not rows.flags.c_contiguous:
+        rows = np.ascontiguousarray(rows)
     # (a copy: the kernel writes the new carry into it, from NaN at rest on the first input)
     carry = _rows_of(carried, (*batch, 2), copy=True).reshape(-1, 2)
     dt = time_steps(times, frames, last_time) if steps is None else steps
     decay = np.exp(-w * dt)
-    out = np.empty_like(rows)
-    again = (_NO_RESTART if restart is None
-             else np.ascontiguousarray(np.broadcast_to(restart, xs.shape)).reshape(frames, -1))
+    out = np.empty(rows.shape)
+    if restart is None:
+        again = _NO_RESTART
+    elif type(restart) is np.ndarray and restart.shape == xs.shape \
+            and restart.flags.c_contiguous:
+        again = restart.reshape(frames, -1)
+    else:
+        again = np.ascontiguousarray(np.broadcast_to(restart, xs.shape)).reshape(frames, -1)
     smooth_kernel.lowpass_rows(rows, dt, decay, w, 0.0 if below is None else float(below),
                                below is not None, again, carry, out)
     return out.reshape(xs.shape), carry.reshape(*batch, 2)
 
 
+_FLOAT64 = np.dtype(np.float64)
 _NO_RESTART = np.zeros((0, 0), dtype=bool)
 """No frame at which a filter rests (:func:`lowpass`'s ``restart`` None)."""
 
@@ -143,7 +167,7 @@ _NO_RESTART = np.zeros((0, 0), dtype=bool)
 def _rows_of(x: FloatArray, shape: tuple[int, ...], copy: bool = False) -> FloatArray:
     """``x`` broadcast to ``shape``, float64 and C-contiguous (a copy with ``copy``): ``x``
     itself, or the copy by assignment, when it has that shape, without NumPy's broadcast."""
-    a = np.asarray(x, dtype=np.float64)
+    a = x if type(x) is np.ndarray and x.dtype is _FLOAT64 else np.asarray(x, np.float64)
     if a.shape != shape:
         return np.array(np.broadcast_to(a, shape))
     if copy or not a.flags.c_contiguous:
@@ -186,9 +210,12 @@ def lookahead(need: FloatArray, prefer: FloatArray, phase: FloatArray, times: Fl
     as :func:`lowpass` takes them; ``bins``: the table's over a cycle.)"""
     import freewalk.walking.smooth_kernel as smooth_kernel  # numba loads on first use
 
-    ns = np.asarray(need, dtype=np.float64)
+    ns = need if type(need) is np.ndarray and need.dtype is _FLOAT64 \
+        else np.asarray(need, np.float64)
     frames, batch = ns.shape[0], ns.shape[1:]
-    rows = np.ascontiguousarray(ns.reshape(frames, -1))
+    rows = ns.reshape(frames, -1)
+    if not rows.flags.c_contiguous:
+        rows = np.ascontiguousarray(rows)
     pref = _rows_of(prefer, ns.shape).reshape(frames, -1)
     ph = _rows_of(phase, ns.shape).reshape(frames, -1)
     # (the table is written into a new array as the kernel copies each row of the carried
@@ -197,7 +224,7 @@ def lookahead(need: FloatArray, prefer: FloatArray, phase: FloatArray, times: Fl
     tab = np.empty(carried.shape)
     lst = _rows_of(last, (*batch, 2), copy=True).reshape(-1, 2)
     dt = time_steps(times, frames, last_time) if steps is None else steps
-    out = np.empty_like(rows)
+    out = np.empty(rows.shape)
     smooth_kernel.lookahead_rows(rows, pref, ph, dt, 1.0 / tau,
                                  float(below), float(prefer_width), float(horizon), carried,
                                  tab, lst, out)

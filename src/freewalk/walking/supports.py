@@ -19,6 +19,7 @@ carried in :class:`SupportState`.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field, fields, replace
 from typing import TYPE_CHECKING, Any, NamedTuple
 
@@ -29,7 +30,7 @@ from freewalk.checks import BoolArray, FloatArray, IntArray
 from freewalk.frozen import evolve
 from freewalk.model import steady_math
 from freewalk.model.floor import Floor, LevelFloor
-from freewalk.model.rows import as_rows
+from freewalk.model.rows import as_rows, broadcast_shape, shape_of
 from freewalk.model.skeleton import FOOT_LENGTH, JOINT_INDEX
 from freewalk.walking.ik import N_DOF, LegGeometry
 from freewalk.walking.smooth import LOOKAHEAD_BINS
@@ -251,7 +252,7 @@ def last_index(flags: BoolArray, initial: int) -> IntArray:
 
 def _bool_rows(a: BoolArray, shape: tuple[int, ...]) -> BoolArray:
     """``a`` as a C-contiguous bool array of ``shape`` flattened (a view when it is one)."""
-    b = np.asarray(a, dtype=bool)
+    b = a if type(a) is np.ndarray and a.dtype == np.bool_ else np.asarray(a, dtype=bool)
     if b.shape != shape or not b.flags.c_contiguous:
         b = np.ascontiguousarray(np.broadcast_to(b, shape))
     return b.reshape(-1)
@@ -259,11 +260,17 @@ def _bool_rows(a: BoolArray, shape: tuple[int, ...]) -> BoolArray:
 
 def _float_rows(a: FloatArray, shape: tuple[int, ...]) -> FloatArray:
     """``a`` as C-contiguous float64 of ``shape`` (a view when it is one)."""
-    b = np.asarray(a, dtype=np.float64)
+    b = a if type(a) is np.ndarray and a.dtype is _FLOAT64 else np.asarray(a, np.float64)
     if b.shape != shape or not b.flags.c_contiguous:
         b = np.ascontiguousarray(np.broadcast_to(b, shape))
     return b
 
+
+_FLOAT64 = np.dtype(np.float64)
+_COUNT_NONZERO: Callable[[NDArray[Any]], int] = (
+    np.core.multiarray.count_nonzero)  # type: ignore[attr-defined]
+"""``np.count_nonzero`` of an array: NumPy's compiled function, without its Python wrapper
+and dispatcher."""
 
 NO_FLAGS = np.zeros(1, dtype=bool)
 """The blocked and cut flags of a first pass (:func:`_flags`'s ``retry`` not given)."""
@@ -492,24 +499,29 @@ def late_unreachable(geo: LegGeometry, root: FloatArray, root_rot: FloatArray, h
     (reading the pelvis's orientation where it lies, any strides)."""
     import freewalk.walking.supports_kernel as supports_kernel  # numba loads on first use
 
-    lead = np.broadcast_shapes(root.shape[:-1], root_rot.shape[:-2], np.shape(h),
-                               anchors.shape[:-3], contact.shape[:-1], phase.shape[:-1])
+    lead = broadcast_shape(root.shape[:-1], root_rot.shape[:-2], shape_of(h),
+                           anchors.shape[:-3], contact.shape[:-1], phase.shape[:-1])
 
-    def rows(a: NDArray[Any], tail: tuple[int, ...]) -> NDArray[Any]:
-        return np.asarray(a if a.shape == (*lead, *tail)
-                          else np.broadcast_to(a, (*lead, *tail))).reshape(-1, *tail)
+    def rows(a: NDArray[Any], tail: tuple[int, ...], dtype: type = np.float64
+             ) -> NDArray[Any]:
+        # (np.asarray inlined: the array itself, without the call, where it is one of the
+        # dtype already; a step of one walker reads seven of these)
+        if type(a) is not np.ndarray or a.dtype != dtype:
+            a = np.asarray(a, dtype=dtype)
+        full = (*lead, *tail)
+        return (a if a.shape == full else np.broadcast_to(a, full)).reshape(-1, *tail)
 
     out = np.empty((*lead, 2, 4), dtype=bool)
     early, late = LATE_SUPPORT
+    hip, reach = geo.hip, geo.site_reach  # (C-contiguous float64 already, as a rule)
+    if not (hip.dtype is _FLOAT64 and hip.flags.c_contiguous):
+        hip = np.ascontiguousarray(hip, dtype=np.float64)
+    if not (reach.dtype is _FLOAT64 and reach.flags.c_contiguous):
+        reach = np.ascontiguousarray(reach, dtype=np.float64)
     supports_kernel.unreachable_rows(
-        rows(np.asarray(root, dtype=np.float64), (3,)),
-        rows(np.asarray(root_rot, dtype=np.float64), (3, 3)),
-        np.ascontiguousarray(geo.hip, dtype=np.float64),
-        rows(np.asarray(h, dtype=np.float64), ()),
-        rows(np.asarray(anchors, dtype=np.float64), (2, 4, 3)),
-        rows(np.asarray(contact, dtype=bool), (2,)),
-        rows(np.asarray(phase, dtype=np.float64), (2,)), early, late,
-        np.ascontiguousarray(geo.site_reach, dtype=np.float64), REACH_MARGIN,
+        rows(root, (3,)), rows(root_rot, (3, 3)), hip, rows(h, ()),
+        rows(anchors, (2, 4, 3)), rows(contact, (2,), np.bool_), rows(phase, (2,)),
+        early, late, reach, REACH_MARGIN,
         out.reshape(-1, 2, 4))
     return out
 
@@ -542,7 +554,9 @@ def analyse(geo: LegGeometry, pred: Prediction, state: SupportState, constraint:
     """Support requests, contacts and anchors (5.1 E) of a chunk of the prediction ``pred``
     (frames first)."""
     sites = pred.sites_per_foot()
-    in_support = np.asarray(pred.cycle.support, dtype=bool)
+    in_support = pred.cycle.support
+    if type(in_support) is not np.ndarray or in_support.dtype != np.bool_:
+        in_support = np.asarray(in_support, dtype=bool)
     # points out of reach late in the support (constraints 3-5 without phases)
     reach = not phases and constraint >= 3
     if constraint == 0:
@@ -560,7 +574,7 @@ def analyse(geo: LegGeometry, pred: Prediction, state: SupportState, constraint:
         root, root_rot = pred.root, pred.local[..., 0, :, :]
         lost = late_unreachable(geo, root, root_rot, pred.heights, done.anchors, contact, phase)
         cut = _cut(depth, lost)
-        if np.count_nonzero(cut) or np.count_nonzero(state.blocked):
+        if _COUNT_NONZERO(cut) or _COUNT_NONZERO(state.blocked):
             begins = in_support & ~np.concatenate([state.in_support[None], in_support[:-1]])
             last_cut = last_index(cut, np.where(state.blocked, -1, -3)[None].astype(int)[0])
             blocked = last_cut > last_index(begins, -2)
@@ -584,11 +598,11 @@ def _cut(depth: FloatArray, lost: BoolArray) -> BoolArray:
     import freewalk.walking.supports_kernel as supports_kernel  # numba loads on first use
 
     out = np.empty(depth.shape[:-1], dtype=bool)
-    supports_kernel.cut_rows(
-        np.asarray(depth, dtype=np.float64).reshape(-1, 4),
-        np.asarray(lost if lost.shape == depth.shape
-                   else np.broadcast_to(lost, depth.shape)).reshape(-1, 4), LIFT,
-        out.reshape(-1))
+    if type(depth) is not np.ndarray or depth.dtype is not _FLOAT64:
+        depth = np.asarray(depth, dtype=np.float64)
+    if lost.shape != depth.shape:
+        lost = np.broadcast_to(lost, depth.shape)
+    supports_kernel.cut_rows(depth.reshape(-1, 4), lost.reshape(-1, 4), LIFT, out.reshape(-1))
     return out
 
 
@@ -608,10 +622,15 @@ def _active_support(depth: FloatArray, contact: BoolArray, lost: BoolArray, phas
     import freewalk.walking.supports_kernel as supports_kernel  # numba loads on first use
 
     out = np.empty(contact.shape, dtype=np.intp)
-    supports_kernel.active_rows(
-        np.ascontiguousarray(depth, dtype=np.float64).reshape(-1, 4),
-        np.ascontiguousarray(contact).reshape(-1),
-        np.ascontiguousarray(lost if lost.shape == depth.shape
-                             else np.broadcast_to(lost, depth.shape)).reshape(-1, 4), phases,
-        LIFT, out.reshape(-1))
+    # (np.ascontiguousarray inlined: the arrays themselves where they are so already)
+    if not (depth.dtype is _FLOAT64 and depth.flags.c_contiguous):
+        depth = np.ascontiguousarray(depth, dtype=np.float64)
+    if not contact.flags.c_contiguous:
+        contact = np.ascontiguousarray(contact)
+    if lost.shape != depth.shape:
+        lost = np.broadcast_to(lost, depth.shape)
+    if not lost.flags.c_contiguous:
+        lost = np.ascontiguousarray(lost)
+    supports_kernel.active_rows(depth.reshape(-1, 4), contact.reshape(-1),
+                                lost.reshape(-1, 4), phases, LIFT, out.reshape(-1))
     return out
