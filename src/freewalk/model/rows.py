@@ -35,8 +35,9 @@ def rows_view(a: NDArray[Any], rows: int, tail: tuple[int, ...]) -> NDArray[Any]
 
 
 def shape_of(x: ArrayLike) -> tuple[int, ...]:
-    """``np.shape(x)``, without its dispatch for an array."""
-    return x.shape if isinstance(x, np.ndarray) else np.shape(x)
+    """``np.shape(x)``, without its dispatch for an array (nor ``isinstance``'s call: a
+    subclass takes NumPy's way, to the same shape)."""
+    return x.shape if type(x) is np.ndarray else np.shape(x)
 
 
 def broadcast_shape(*shapes: tuple[int, ...]) -> tuple[int, ...]:

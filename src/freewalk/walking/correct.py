@@ -161,8 +161,10 @@ def _solve(geo: LegGeometry, pred: Prediction, planned: Plan, contact: BoolArray
                   yaw_w=zero, toe_yaw=zero, roll=coach.foot_y[..., 2] + off[..., 6],
                   roll_w=ones)
     q_sol, miss = solve_frames(geo, root, root_rot, h, q_coach, tasks, ones, last_q, contact,
-                               iterations=min(iterations, WARM_ITERATIONS),
-                               cold_iterations=max(iterations, COLD_ITERATIONS),
+                               iterations=WARM_ITERATIONS if iterations > WARM_ITERATIONS
+                               else iterations,  # (min and max without their calls)
+                               cold_iterations=COLD_ITERATIONS if iterations < COLD_ITERATIONS
+                               else iterations,
                                retry_miss=RETRY_RESIDUAL, retry_iterations=RETRY_ITERATIONS,
                                dz_start=dz, trig=trig)
     return q_sol, miss, trig

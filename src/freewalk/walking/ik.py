@@ -241,9 +241,12 @@ def leg_fk(geo: LegGeometry, root: FloatArray, root_rot: FloatArray, q: FloatArr
     frames = np.empty((*batch, 2, 3, 3))
     axes = np.empty((*batch, 2, N_DOF, 3))
     pivots = np.empty((*batch, 2, N_DOF, 3))
-    ik_kernel.fk_rows(geo.packed, _rows(p, batch, 1), _rotation_rows(r, batch),
-                      _rows(a, batch, 2),
-                      _rows(h, batch, 0), sites.reshape(n, 2, 4, 3),
+    # (:func:`_rows`'s test inlined, as in :func:`_pack`)
+    p_r, a_r, h_r = [x.reshape(n, *x.shape[x.ndim - k:])
+                     if x.shape[:x.ndim - k] == batch and x.flags.c_contiguous
+                     else _rows(x, batch, k) for x, k in ((p, 1), (a, 2), (h, 0))]
+    ik_kernel.fk_rows(geo.packed, p_r, _rotation_rows(r, batch), a_r, h_r,
+                      sites.reshape(n, 2, 4, 3),
                       frames.reshape(n, 2, 3, 3), axes.reshape(n, 2, N_DOF, 3),
                       pivots.reshape(n, 2, N_DOF, 3))
     return LegState(sites=sites, foot_x=frames[..., 0, :], toe_x=frames[..., 1, :],
@@ -332,10 +335,12 @@ def solve_frames(
 
     batch, n, rows = _pack(root, root_rot, height, q_coach, q_coach, dz_start, active, tasks)
     frames = batch[0]
-    walkers = math.prod(batch[1:])
+    walkers = n // frames if frames else math.prod(batch[1:])
     if type(q_prev) is not np.ndarray or q_prev.dtype is not _FLOAT64:
         q_prev = np.asarray(q_prev, dtype=np.float64)
-    prev = contiguous(q_prev, (*batch[1:], 2, N_DOF)).reshape(walkers, 2, N_DOF)
+    shape = (*batch[1:], 2, N_DOF)
+    prev = (q_prev if q_prev.shape == shape and q_prev.flags.c_contiguous
+            else contiguous(q_prev, shape)).reshape(walkers, 2, N_DOF)
     in_contact = _rows(np.asarray(contact, dtype=np.float64), batch, 1)
     key = (iterations, damping, attraction, cold_iterations, retry_miss, retry_iterations)
     params = _FRAMES_PARAMS.get(key)

@@ -27,7 +27,7 @@ from freewalk.checks import BoolArray, FloatArray
 from freewalk.frozen import evolve
 from freewalk.model.floor import FlatFloor, Floor, LevelFloor
 from freewalk.model.motor import LEG_FRACTION
-from freewalk.model.rows import broadcast_shape, contiguous, contiguous_rows, shape_of
+from freewalk.model.rows import broadcast_shape, contiguous, contiguous_rows
 from freewalk.walking.ik import DZ_LIMIT, LegGeometry, LegState, leg_fk
 from freewalk.walking.predict import Prediction
 from freewalk.walking.smooth import (
@@ -309,16 +309,23 @@ def _clearance(pts: FloatArray, ground: FloatArray, clear: FloatArray) -> FloatA
     exponentials and the logarithm in NumPy.)"""
     import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
 
-    shape, n = shape_of(ground)[:-1], shape_of(pts)[-2]
+    # (np.shape, np.ascontiguousarray and :func:`~freewalk.model.rows.contiguous` inlined
+    # where the arrays are so already: a step of one walker clears its feet twice or three
+    # times)
+    g = ground if type(ground) is np.ndarray and ground.flags.c_contiguous \
+        else np.ascontiguousarray(ground)
+    shape, n = g.shape[:-1], (pts.shape if type(pts) is np.ndarray else np.shape(pts))[-2]
     rows = math.prod(shape)
     scaled = np.empty((rows, n))
     top: FloatArray
     out: FloatArray
     top, out = np.empty((2, rows))  # (two rows of one array: one call)
-    g = ground if type(ground) is np.ndarray and ground.flags.c_contiguous \
-        else np.ascontiguousarray(ground)
-    p_r, = contiguous_rows((*shape, n, 3), (rows, n, 3), pts)
-    c_r, = contiguous_rows(shape, (rows,), clear, dtype=np.float64)
+    full = (*shape, n, 3)
+    p_r = pts.reshape(rows, n, 3) if type(pts) is np.ndarray and pts.shape == full \
+        and pts.flags.c_contiguous else contiguous(pts, full).reshape(rows, n, 3)
+    c_r = clear.reshape(rows) if type(clear) is np.ndarray and clear.shape == shape \
+        and clear.dtype == np.float64 and clear.flags.c_contiguous \
+        else contiguous(clear, shape, np.float64).reshape(rows)
     plan_kernel.clearance_parts(p_r, g.reshape(rows, n), c_r, CLEAR_SOFTNESS, scaled, top)
     # (the exponentials' sums compiled, ``sum_rows``: the reduction's order, P < 8 terms)
     exp = np.exp(scaled, out=scaled)
@@ -334,11 +341,11 @@ def _distance(a: FloatArray, b: FloatArray, axes: int = 3) -> FloatArray:
     reading the points where they lie)."""
     import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
 
-    shape = broadcast_shape(shape_of(a)[:-1], shape_of(b)[:-1])
-    full = (*shape, 3)
     # (np.asarray inlined, without the call where it is a float64 array already)
     a_r = a if type(a) is np.ndarray and a.dtype == np.float64 else np.asarray(a, np.float64)
     b_r = b if type(b) is np.ndarray and b.dtype == np.float64 else np.asarray(b, np.float64)
+    shape = broadcast_shape(a_r.shape[:-1], b_r.shape[:-1])
+    full = (*shape, 3)
     a_r = a_r if a_r.shape[:-1] == shape else np.broadcast_to(a_r, full)
     b_r = b_r if b_r.shape[:-1] == shape else np.broadcast_to(b_r, full)
     out = np.empty(shape)
@@ -387,10 +394,10 @@ def _sole_pitch(sites: FloatArray) -> FloatArray:
     compiled: :func:`freewalk.walking.plan_kernel.sole_pitch_rows`)."""
     import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
 
-    shape = shape_of(sites)[:-2]
-    out = np.empty(shape)
     a = sites if type(sites) is np.ndarray and sites.dtype == np.float64 \
         and sites.flags.c_contiguous else np.ascontiguousarray(sites, dtype=np.float64)
+    shape = a.shape[:-2]
+    out = np.empty(shape)
     plan_kernel.sole_pitch_rows(a.reshape(-1, 4, 3), out.reshape(-1))
     return out
 
@@ -532,9 +539,10 @@ class Chunk:
             headings = heading_of(st.foot_x)
         return Chunk(geo, pred, sup, state, variant, st, anchors, headings)
 
-    @property
+    @cached_property
     def sites(self) -> FloatArray:
-        """(F, ..., 2, 4, 3) the coach feet's support points."""
+        """(F, ..., 2, 4, 3) the coach feet's support points. (This and :attr:`contact`:
+        cached, as the stages read them a dozen times a chunk, each a call as a property.)"""
         return self.st.sites
 
     @cached_property
@@ -569,8 +577,9 @@ class Chunk:
         g = self.geo
         return np.asarray(g.leg * self.pred.heights[..., None])
 
-    @property
+    @cached_property
     def contact(self) -> BoolArray:
+        """(F, ..., 2) the feet in contact (the support analysis's)."""
         return self.sup.contact
 
     @property
@@ -682,7 +691,8 @@ def _pivot(ch: Chunk) -> Pivot:
     w_heel, w_ext, level, tilt, untilted = _pivot_weights(ch)
     fl, anchors, contact, state, geo = ch.pred.floor, ch.anchors, ch.contact, ch.state, ch.geo
     frames = contact.shape[0]
-    walkers = math.prod(contact.shape[1:-1])
+    walkers = contact.shape[1] if contact.shape[2:] and not contact.shape[3:] \
+        else math.prod(contact.shape[1:-1])  # (one batch axis: without math.prod's call)
     foot = (frames, walkers, 2)
     reach_base = geo.heel_ball_reach
     # (measured from the floor: on a height field an anchor may stand above it, where the
@@ -700,9 +710,15 @@ def _pivot(ch: Chunk) -> Pivot:
         contact)
     ground_s, ground_a = _rows_many(c, (4,), ground_sites, ground_anc)
     was_on, was_swung = _rows_many((1, *c[1:]), (), state.contact[None], state.swung[None])
+    # (the heights (F, ...) as (F, B) rows, one per walker: the array itself where it is so,
+    # else broadcast over the feet and one foot's taken)
+    heights = ch.pred.heights
+    if not (type(heights) is np.ndarray and heights.shape == c[:-1]
+            and heights.dtype == np.float64 and heights.flags.c_contiguous):
+        heights = np.ascontiguousarray(_rows(np.asarray(heights)[..., None], c)[..., 0])
     plan_kernel.pivot_rows(
         anchor_rows, site_rows, foot_z, heel_w, ext_w, level_r, since_r, phase_r,
-        np.ascontiguousarray(_rows(ch.pred.heights[..., None], c)[..., 0]),
+        heights.reshape(frames, walkers),
         reach_base, _rows(ch.st.pivots, c, (7, 3)), ground_s, ground_a, contact_r,
         was_on[0], was_swung[0], consts, weights, at, above, swung)
     # (a mandatory support range puts the foot on the floor at once, in every frame)
@@ -752,7 +768,8 @@ def _rotated(rot: FloatArray, a: FloatArray, p: FloatArray, c: FloatArray) -> Fl
     goes to ``a`` (compiled: :func:`freewalk.walking.plan_kernel.rotated_rows`)."""
     import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
 
-    shape = broadcast_shape(shape_of(rot), shape_of(a), shape_of(p), shape_of(c))
+    shape = broadcast_shape(*[x.shape if type(x) is np.ndarray else np.shape(x)
+                              for x in (rot, a, p, c)])  # (np.shape inlined for arrays)
     out = np.empty(shape)
     rot_r, a_r, p_r, c_r = contiguous_rows(shape, (-1, 3), rot, a, p, c)
     plan_kernel.rotated_rows(rot_r, a_r, p_r, c_r, out.reshape(-1, 3))
@@ -768,9 +785,10 @@ def _rotated_points(rot: FloatArray, a: FloatArray, p: FloatArray, c: FloatArray
     :func:`freewalk.walking.plan_kernel.rotated_points_rows`)."""
     import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
 
-    p_shape = shape_of(p)
-    feet = broadcast_shape(shape_of(rot), shape_of(a), shape_of(c), p_shape[:-2] + (3,))
-    shape = (*feet[:-1], p_shape[-2], 3)
+    rot_s, a_s, p_s, c_s = [x.shape if type(x) is np.ndarray else np.shape(x)
+                            for x in (rot, a, p, c)]  # (np.shape inlined for arrays)
+    feet = broadcast_shape(rot_s, a_s, c_s, p_s[:-2] + (3,))
+    shape = (*feet[:-1], p_s[-2], 3)
     out = np.empty(shape)
     rot_r, a_r, c_r = contiguous_rows(feet, (-1, 3), rot, a, c)
     p_r, = contiguous_rows(shape, (-1, shape[-2], 3), p)
@@ -784,7 +802,8 @@ def _composed(first: FloatArray, then: FloatArray) -> FloatArray:
     two rotation matrices passes scipy's orthogonality check, so it is never projected)."""
     import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
 
-    shape = broadcast_shape(shape_of(first), shape_of(then))
+    shape = broadcast_shape(*[x.shape if type(x) is np.ndarray else np.shape(x)
+                              for x in (first, then)])  # (np.shape inlined for arrays)
     out = np.empty(shape)
     first_r, then_r = contiguous_rows(shape, (-1, 3), first, then)
     plan_kernel.compose_rows(first_r, then_r, out.reshape(-1, 3))
@@ -1177,8 +1196,11 @@ def _ahead(ch: Chunk, need: FloatArray, swinging: BoolArray
     state = ch.state
     if LIFT_AHEAD <= 0.0 or not _level(ch.pred.floor):
         return need, state.lift_table, state.lift_last
-    # (the need joined with nothing: a preference of -1 m, below every need, exactly)
-    ahead, table, last = lookahead(need, np.full(np.shape(need), -1.0), ch.pred.cycle.phase,
+    # (the need joined with nothing: a preference of -1 m, below every need, exactly;
+    # np.full's array without its Python)
+    nothing = np.empty(need.shape)
+    nothing.fill(-1.0)
+    ahead, table, last = lookahead(need, nothing, ch.pred.cycle.phase,
                                    ch.pred.time, state.lift_table, state.lift_last,
                                    state.last_time, LIFT_AHEAD_TIME, AHEAD_SOFTNESS, 1e-9,
                                    LIFT_AHEAD, steps=ch.steps, bins=LIFT_BINS)

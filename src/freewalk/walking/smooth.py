@@ -51,7 +51,9 @@ def smooth_ramp(x: FloatArray, width: float | FloatArray) -> FloatArray:
         import freewalk.walking.ramp_kernel as ramp_kernel  # numba loads on first use
 
         flat = x.reshape(-1)
-        u, out = np.empty(flat.shape), np.empty(flat.shape)
+        u: FloatArray
+        out: FloatArray
+        u, out = np.empty((2, *flat.shape))  # (two rows of one array: one call)
         ramp_kernel.ramp_u(flat, width, u)
         ramp_kernel.ramp_out(flat, width, u, u ** 4, out)
         return out.reshape(x.shape)
@@ -143,7 +145,12 @@ def lowpass(x: FloatArray, times: FloatArray, carried: FloatArray, last_time: Fl
     if not rows.flags.c_contiguous:
         rows = np.ascontiguousarray(rows)
     # (a copy: the kernel writes the new carry into it, from NaN at rest on the first input)
-    carry = _rows_of(carried, (*batch, 2), copy=True).reshape(-1, 2)
+    # (``_rows_of(carried, (*batch, 2), copy=True)`` inlined where it has that shape already)
+    if type(carried) is np.ndarray and carried.dtype is _FLOAT64 \
+            and carried.shape == (*batch, 2):
+        carry = carried.reshape(-1, 2).copy()
+    else:
+        carry = _rows_of(carried, (*batch, 2), copy=True).reshape(-1, 2)
     dt = time_steps(times, frames, last_time) if steps is None else steps
     decay = np.exp(-w * dt)
     out = np.empty(rows.shape)
@@ -216,13 +223,20 @@ def lookahead(need: FloatArray, prefer: FloatArray, phase: FloatArray, times: Fl
     rows = ns.reshape(frames, -1)
     if not rows.flags.c_contiguous:
         rows = np.ascontiguousarray(rows)
-    pref = _rows_of(prefer, ns.shape).reshape(frames, -1)
-    ph = _rows_of(phase, ns.shape).reshape(frames, -1)
+    # (``_rows_of`` inlined where the array is so already: only its reshape's call)
+    pref, ph = [x.reshape(frames, -1) if type(x) is np.ndarray and x.dtype is _FLOAT64
+                and x.shape == ns.shape and x.flags.c_contiguous
+                else _rows_of(x, ns.shape).reshape(frames, -1) for x in (prefer, phase)]
     # (the table is written into a new array as the kernel copies each row of the carried
     # one, and the last frame is updated in a copy: never the carried arrays)
-    carried = _rows_of(table, (*batch, bins)).reshape(-1, bins)
+    carried = table.reshape(-1, bins) if type(table) is np.ndarray \
+        and table.dtype is _FLOAT64 and table.shape == (*batch, bins) \
+        and table.flags.c_contiguous else _rows_of(table, (*batch, bins)).reshape(-1, bins)
     tab = np.empty(carried.shape)
-    lst = _rows_of(last, (*batch, 2), copy=True).reshape(-1, 2)
+    if type(last) is np.ndarray and last.dtype is _FLOAT64 and last.shape == (*batch, 2):
+        lst = last.reshape(-1, 2).copy()
+    else:
+        lst = _rows_of(last, (*batch, 2), copy=True).reshape(-1, 2)
     dt = time_steps(times, frames, last_time) if steps is None else steps
     out = np.empty(rows.shape)
     smooth_kernel.lookahead_rows(rows, pref, ph, dt, 1.0 / tau,

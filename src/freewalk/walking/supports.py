@@ -326,8 +326,10 @@ def _flags(floor: Floor, sites: FloatArray, in_support: BoolArray, carried: Bool
     level, ground = _floor_under(floor, sites)
     blocked, cut = (NO_FLAGS, NO_FLAGS) if retry is None else \
         (_bool_rows(retry[0], shape), _bool_rows(retry[1], shape))
+    if not (sites.dtype is _FLOAT64 and sites.flags.c_contiguous):
+        sites = np.ascontiguousarray(sites, dtype=np.float64)
     supports_kernel.flags_rows(
-        np.ascontiguousarray(sites, dtype=np.float64).reshape(-1, 4, 3),
+        sites.reshape(-1, 4, 3),
         ground is NO_GROUND, level, ground, _bool_rows(in_support, shape), phases,
         LIFT, retry is not None, blocked, cut, _bool_rows(carried, shape[1:]),
         depth.reshape(-1, 4), contact.reshape(-1), start.reshape(-1))
@@ -380,7 +382,8 @@ def _carry(pred: Prediction, state: SupportState, depth: FloatArray, contact: Bo
         start.reshape(-1), contact.reshape(-1), laid is not None, new_anchor.reshape(-1, 4, 3),
         new_heading.reshape(-1), anchors0, heading0, start_time0,
         _float_rows(pred.time, shape[:1]),
-        np.ascontiguousarray(world).reshape(-1, *world.shape[-3:]), left, right, ROLL_EASE,
+        (world if world.flags.c_contiguous else np.ascontiguousarray(world)).reshape(
+            -1, *world.shape[-3:]), left, right, ROLL_EASE,
         depth.reshape(-1, 4), with_support, phases, LIFT, anchors.reshape(-1, 4, 3),
         headings.reshape(-1), since.reshape(-1), roll_from.reshape(-1), support.reshape(-1),
         start_time.reshape(-1))
@@ -409,7 +412,8 @@ def _unlaid(pred: Prediction, state: SupportState, sites: FloatArray, in_support
         level, ground, _bool_rows(in_support, shape), phases, LIFT,
         _bool_rows(state.contact, feet), anchors0, heading0, start_time0,
         _float_rows(pred.time, shape[:1]),
-        np.ascontiguousarray(world).reshape(-1, *world.shape[-3:]), left, right, ROLL_EASE,
+        (world if world.flags.c_contiguous else np.ascontiguousarray(world)).reshape(
+            -1, *world.shape[-3:]), left, right, ROLL_EASE,
         contact.reshape(-1), anchors.reshape(-1, 4, 3), headings.reshape(-1),
         since.reshape(-1), roll_from.reshape(-1), support.reshape(-1), start_time.reshape(-1))
     if not wrote:
