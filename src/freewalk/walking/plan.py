@@ -31,6 +31,7 @@ from freewalk.model.rows import broadcast_shape, contiguous, contiguous_rows
 from freewalk.walking.ik import DZ_LIMIT, LegGeometry, LegState, leg_fk
 from freewalk.walking.predict import Prediction
 from freewalk.walking.smooth import (
+    CLIP_UFUNC,
     clip,
     hermite_basis,
     length,
@@ -828,8 +829,9 @@ def _turn_and_flatten(ch: Chunk, pv: Pivot) -> tuple[FloatArray, FloatArray]:
     st, lateral = ch.st, ch.lateral
     d = ch.headings - ch.coach_heading
     turn = np.arctan2(np.sin(d), np.cos(d))  # (the angle of exp(i d): the same bits)
-    to_flat = (np.arcsin(clip(_sole_pitch(ch.sites), -1.0, 1.0))
-               - np.arcsin(clip(pv.untilted, -1.0, 1.0)))
+    # (np.clip's ufunc itself: no call of :func:`~freewalk.walking.smooth.clip`)
+    to_flat = (np.arcsin(CLIP_UFUNC(_sole_pitch(ch.sites), -1.0, 1.0))
+               - np.arcsin(CLIP_UFUNC(pv.untilted, -1.0, 1.0)))
     contact = ch.contact
     shape = contact.shape
     foot = (shape[0], math.prod(shape[1:-1]), 2)
@@ -840,7 +842,8 @@ def _turn_and_flatten(ch: Chunk, pv: Pivot) -> tuple[FloatArray, FloatArray]:
     lat, held, at, weights = _rows_many(shape, (3,), lateral, pv.held, pv.at,
                                         pv.weights[..., 0])
     turn_r, tilt_r, flat_r, since_r, contact_r = _rows_many(
-        shape, (), turn, np.arcsin(clip(pv.tilt, -1.0, 1.0)), to_flat, ch.sup.since, contact)
+        shape, (), turn, np.arcsin(CLIP_UFUNC(pv.tilt, -1.0, 1.0)), to_flat, ch.sup.since,
+        contact)
     plan_kernel.turn_rows(
         turn_r, tilt_r, lat, held, _rows(st.pivots, shape, (7, 3)), at, weights,
         _rows(ch.anchors, shape, (4, 3)), flat_r, consts, rot_s, ank0, up, beta, bend)

@@ -16,6 +16,9 @@ not make the filtered value jump)."""
 
 
 _CLIP: np.ufunc = np.core.umath.clip  # type: ignore[attr-defined]  # (not in the stubs)
+CLIP_UFUNC: np.ufunc = _CLIP
+"""``np.clip``'s ufunc itself, for a caller that clips arrays in an expression without even
+:func:`clip`'s call (its result an array for arrays)."""
 
 
 def clip(x: FloatArray, lo: FloatArray | float, hi: FloatArray | float) -> FloatArray:
