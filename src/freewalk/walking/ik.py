@@ -50,6 +50,7 @@ convention (the clinical angle minus the pelvis tilt offset P, about 12 deg): it
 about 30 deg of clinical hip extension, the normal passive range. Foot inversion (the
 subtalar joint, a roll about the foot's long axis; negative: eversion) has no curve in the
 paper: the coach keeps it at 0 and the correction uses it to rest a foot flat on its sole."""
+_FLOAT64 = np.dtype(np.float64)
 SIDES = np.array([1.0, -1.0])
 """+1 left, -1 right."""
 DOF_STIFFNESS = np.array([2.0, 1.0, 10.0, 1.0, 1.0, 10.0, 4.0])
@@ -196,7 +197,9 @@ class Solution:
 def _arrays(*values: tuple[ArrayLike, int]) -> tuple[tuple[int, ...], list[FloatArray]]:
     """The common batch shape of ``values`` (each an array and its number of trailing,
     per-row axes) and the values as float64 arrays."""
-    arrays = [np.asarray(v, dtype=np.float64) for v, _ in values]
+    # (np.asarray inlined: the array itself, without the call, where it is float64 already)
+    arrays = [v if type(v) is np.ndarray and v.dtype is _FLOAT64
+              else np.asarray(v, dtype=np.float64) for v, _ in values]
     leads = {a.shape[: a.ndim - t] for a, (_, t) in zip(arrays, values, strict=True)}
     batch = leads.pop() if len(leads) == 1 else np.broadcast_shapes(*leads)
     return batch, arrays
@@ -208,6 +211,8 @@ def _rows(a: FloatArray, batch: tuple[int, ...], trailing: int) -> FloatArray:
     tail = a.shape[a.ndim - trailing:]
     if a.shape[: a.ndim - trailing] != batch:
         a = np.broadcast_to(a, (*batch, *tail))
+    elif a.flags.c_contiguous:  # (as it is: no ascontiguousarray call)
+        return a.reshape(-1, *tail) if a.size else a.reshape(math.prod(batch), *tail)
     return np.ascontiguousarray(a).reshape(math.prod(batch), *tail)
 
 
@@ -236,9 +241,12 @@ def leg_fk(geo: LegGeometry, root: FloatArray, root_rot: FloatArray, q: FloatArr
     frames = np.empty((*batch, 2, 3, 3))
     axes = np.empty((*batch, 2, N_DOF, 3))
     pivots = np.empty((*batch, 2, N_DOF, 3))
-    ik_kernel.fk_rows(geo.packed, _rows(p, batch, 1), _rotation_rows(r, batch),
-                      _rows(a, batch, 2),
-                      _rows(h, batch, 0), sites.reshape(n, 2, 4, 3),
+    # (:func:`_rows`'s test inlined, as in :func:`_pack`)
+    p_r, a_r, h_r = [x.reshape(n, *x.shape[x.ndim - k:])
+                     if x.shape[:x.ndim - k] == batch and x.flags.c_contiguous
+                     else _rows(x, batch, k) for x, k in ((p, 1), (a, 2), (h, 0))]
+    ik_kernel.fk_rows(geo.packed, p_r, _rotation_rows(r, batch), a_r, h_r,
+                      sites.reshape(n, 2, 4, 3),
                       frames.reshape(n, 2, 3, 3), axes.reshape(n, 2, N_DOF, 3),
                       pivots.reshape(n, 2, N_DOF, 3))
     return LegState(sites=sites, foot_x=frames[..., 0, :], toe_x=frames[..., 1, :],
@@ -327,9 +335,12 @@ def solve_frames(
 
     batch, n, rows = _pack(root, root_rot, height, q_coach, q_coach, dz_start, active, tasks)
     frames = batch[0]
-    walkers = math.prod(batch[1:])
-    prev = contiguous(np.asarray(q_prev, dtype=np.float64),
-                      (*batch[1:], 2, N_DOF)).reshape(walkers, 2, N_DOF)
+    walkers = n // frames if frames else math.prod(batch[1:])
+    if type(q_prev) is not np.ndarray or q_prev.dtype is not _FLOAT64:
+        q_prev = np.asarray(q_prev, dtype=np.float64)
+    shape = (*batch[1:], 2, N_DOF)
+    prev = (q_prev if q_prev.shape == shape and q_prev.flags.c_contiguous
+            else contiguous(q_prev, shape)).reshape(walkers, 2, N_DOF)
     in_contact = _rows(np.asarray(contact, dtype=np.float64), batch, 1)
     key = (iterations, damping, attraction, cold_iterations, retry_miss, retry_iterations)
     params = _FRAMES_PARAMS.get(key)
@@ -378,13 +389,17 @@ def _pack(root: FloatArray, root_rot: FloatArray, height: FloatArray, q_coach: F
     foot = np.empty((*batch, 2, 6))  # ... and of each foot's
     for k in range(6):
         foot[..., k] = arrays[12 + k]
-    trailing = (1, 2, 0, 2, 2, 0, 1, 3, 2)
-    p, r, h, qc, q0, dz0, on, point, lateral = (
-        _rotation_rows(a, batch) if i == 1 else _rows(a, batch, k)
-        for i, (a, k) in enumerate(zip(arrays[:9], trailing, strict=True)))
+    # (:func:`_rows`'s test inlined: an array of the batch's rows already, only reshaped)
+    p, r, h, qc, q0, dz0, on, point, lateral = [
+        _rotation_rows(a, batch) if i == 1
+        else a.reshape(n, *a.shape[a.ndim - k:])
+        if a.shape[:a.ndim - k] == batch and a.flags.c_contiguous else _rows(a, batch, k)
+        for i, (a, k) in enumerate(zip(arrays[:9], _TRAILING, strict=True))]
     return batch, n, (p, r, h, qc, q0, dz0, on, point, site_w.reshape(n, 2, 4, 3), lateral,
                       foot.reshape(n, 2, 6))
 
 
+_TRAILING = (1, 2, 0, 2, 2, 0, 1, 3, 2)
+"""The trailing (per-row) axes of :func:`_pack`'s first nine arrays."""
 _LIMITS_RAD = np.ascontiguousarray(np.radians(LIMITS_DEG))
 _STIFFNESS = np.ascontiguousarray(DOF_STIFFNESS, dtype=np.float64)
