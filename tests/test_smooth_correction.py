@@ -515,3 +515,50 @@ def test_a_foot_landing_late_has_let_go_of_its_toes_lift(vr: float) -> None:
     m = walk_clip(8.0, 60, constraint=3, **kw)
     coach = walk_clip(8.0, 60, constraint=0, **kw)
     assert smoothness_measures(m, coach).landing_excess_mm <= 0.02
+
+
+def _knee_jerk_at_the_strike(m: Motion, coach: Motion) -> float:
+    """The corrected knee's third differences over the strike's two frames (the two that
+    span the frame a foot lands and the one after, after the first second), summed, over its
+    coach's: the mean over the strikes of both legs."""
+    from freewalk.model.skeleton import JOINT_INDEX
+
+    contact = np.asarray(m.pose.contact, dtype=bool)
+    ratios = []
+    for i, side in enumerate(("Left", "Right")):
+        jerks = [np.linalg.norm(np.diff(c.pose.positions[:, JOINT_INDEX[side + "Leg"]], n=3,
+                                        axis=0), axis=-1) for c in (m, coach)]
+        strikes = np.nonzero(contact[1:, i] & ~contact[:-1, i])[0] + 1
+        for s in strikes[(strikes > 60) & (strikes < m.frames - 2)]:
+            w = slice(s - 2, s)  # (the differences over frames s - 2 .. s + 1 and s - 1 .. s + 2)
+            ratios.append(float(jerks[0][w].sum() / jerks[1][w].sum()))
+    return float(np.mean(ratios))
+
+
+@pytest.mark.parametrize("style, stepped", [(None, False), ("tired", False), (None, True)],
+                         ids=["default", "tired", "stepped"])
+def test_a_landed_heel_keeps_its_lift_from_the_frame_after_the_strike(
+        monkeypatch: pytest.MonkeyPatch, style: str | None, stepped: bool) -> None:
+    # session 13: the share of a landed heel's own lift that the foot keeps (plan.LAND_HEEL)
+    # set in over HEEL_HOLD (0.03 s), 0.57 of it in the frame after the strike at 60 fps,
+    # where the heel's hold has begun to hand over and the coach's heel still sinks: the heel
+    # fell back 0.1 mm there (6.24 -> 6.15 mm, then up to 8.35), the landing leg's shortening
+    # stopped dead and the knee's third difference was 3,000 m/s^3 against its coach's 43.
+    # Set in over plan.LAND_HEEL_TIME (0.015 s) it is whole by that frame: at VR 1.4 the
+    # knee's third differences over the strike's two frames are 22.4 / 15.4 / 21.5 x its
+    # coach's (default, tired, stepped default) against 26.1 / 17.3 / 25.8, the walk's jitter
+    # 1.504 / 1.405 / 1.473 x the coach's against 1.522 / 1.435 / 1.495
+    from freewalk.walking import plan
+
+    run = _stepped if stepped else _clips
+    m, coach = run(style, 1.4)
+    with_it = smoothness_measures(m, coach).jitter_ratio, _knee_jerk_at_the_strike(m, coach)
+    monkeypatch.setattr(plan, "LAND_HEEL_TIME", plan.HEEL_HOLD)
+    m0, coach0 = run(style, 1.4)
+    without = (smoothness_measures(m0, coach0).jitter_ratio,
+               _knee_jerk_at_the_strike(m0, coach0))
+    if style is None:
+        assert _heel_drop_after_the_strike(m) <= 0.02
+        assert _heel_drop_after_the_strike(m0) > 0.1  # (the measure sees it)
+    assert with_it[1] < 0.92 * without[1], (with_it, without)
+    assert with_it[0] < 0.99 * without[0], (with_it, without)

@@ -202,10 +202,19 @@ LAND_EASE = 0.15
 LAND_SOFTNESS = 0.003
 """Width (metres) of the smooth maximum of that descent and the coach's own height."""
 LAND_HEEL = 0.5
-"""Share of a landed heel's own lift that the foot keeps while it comes down (from the end
-of HEEL_HOLD to LAND_EASE), where the pivot's shares' mean of its points' lifts is less (the
-coach's heel sunk under the floor while its toes are still up): the mean let the sunk heel's
-lift go as the pivot handed over to the ball (session 12; 0: the mean alone, as before)."""
+"""Share of a landed heel's own lift that the foot keeps while it comes down (from
+LAND_HEEL_TIME after its strike to LAND_EASE), where the pivot's shares' mean of its points'
+lifts is less (the coach's heel sunk under the floor while its toes are still up): the mean
+let the sunk heel's lift go as the pivot handed over to the ball (session 12; 0: the mean
+alone, as before)."""
+LAND_HEEL_TIME = 0.015
+"""Seconds after the strike over which that share sets in (a smootherstep; session 13: was
+HEEL_HOLD, 0.03 s). In the frame after the strike (at 60 fps) the heel's hold has begun to
+hand the pivot over and the coach's heel still sinks: the share at 0.57 of itself there
+held the heel 0.4 mm lower than in the frames around it (6.15 mm between 6.24 and 8.35), so
+the landing leg's shortening stopped dead at the strike and the knee's third difference
+was 3,000 m/s^3 against its coach's 43 (default gait, VR 1.4); with the share in full from
+that frame, 2,200."""
 LAND_HEEL_ROUNDING = 0.01
 """Half-width (metres) of the rounding of that excess of the heel's lift to 0 below."""
 FLATTEN = 1.0
@@ -673,9 +682,10 @@ def _pivot(ch: Chunk) -> Pivot:
     hover = (np.zeros_like(above) if ch.variant.phases
              else np.ascontiguousarray(smooth_ramp(above, PIVOT_HOVER)))
     held = np.empty((*foot, 3))
-    # (a landed foot coming down, from the end of its heel's hold to LAND_EASE: see LAND_HEEL)
+    # (a landed foot coming down, from LAND_HEEL_TIME after its strike to LAND_EASE: see
+    # LAND_HEEL)
     ease = np.where(contact & swung.reshape(c), (1.0 - ch.landed) * smootherstep(
-        clip(ch.sup.since / HEEL_HOLD, 0.0, 1.0)), 0.0)
+        clip(ch.sup.since / LAND_HEEL_TIME, 0.0, 1.0)), 0.0)
     plan_kernel.held_rows(_rows(anchors, c, (4, 3)), _rows(ch.sites, c, (4, 3)), hover, weights,
                           _rows(ease, c), not ch.variant.phases, _HELD_CONSTS, held)
     shape = contact.shape
