@@ -211,10 +211,10 @@ LAND_HEEL_TIME = 0.015
 """Seconds after the strike over which that share sets in (a smootherstep; session 13: was
 HEEL_HOLD, 0.03 s). In the frame after the strike (at 60 fps) the heel's hold has begun to
 hand the pivot over and the coach's heel still sinks: the share at 0.57 of itself there
-held the heel 0.4 mm lower than in the frames around it (6.15 mm between 6.24 and 8.35), so
-the landing leg's shortening stopped dead at the strike and the knee's third difference
-was 3,000 m/s^3 against its coach's 43 (default gait, VR 1.4); with the share in full from
-that frame, 2,200."""
+(with its rounding's 5/32 of LAND_HEEL_ROUNDING where the excess is 0) held the heel at 6.15
+mm, between 6.24 and 8.35 (6.57 in full), so the landing leg's shortening stopped dead at
+the strike and the knee's third difference was 3,000 m/s^3 against its coach's 43 (default
+gait, VR 1.4); with the share in full from that frame, 2,200."""
 LAND_HEEL_ROUNDING = 0.01
 """Half-width (metres) of the rounding of that excess of the heel's lift to 0 below."""
 FLATTEN = 1.0
