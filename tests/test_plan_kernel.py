@@ -130,7 +130,8 @@ def _reference_pivot(ch: planner.Chunk) -> planner.Pivot:
         w = planner.LAND_HEEL_ROUNDING
         u = np.clip((beyond / w + 1.0) * 0.5, 0.0, 1.0)
         ramp = np.where(beyond >= w, beyond, 2.0 * w * ((u * u) * (u * u)) * (2.5 + u * (u - 3.0)))
-        ease = (1.0 - ch.landed) * smootherstep(np.clip(since / planner.HEEL_HOLD, 0.0, 1.0))
+        onset = planner.HEEL_HOLD if ch.variant.flat else planner.LAND_HEEL_TIME
+        ease = (1.0 - ch.landed) * smootherstep(np.clip(since / onset, 0.0, 1.0))
         held_p[..., 2] += planner.LAND_HEEL * np.where(contact & swung, ease, 0.0) * ramp
     return planner.Pivot(weights=wp, tilt=tilt, untilted=untilted, at=np.sum(wp * piv, axis=-2),
                    held=held_p, swung=swung)

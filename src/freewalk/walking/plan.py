@@ -214,7 +214,11 @@ hand the pivot over and the coach's heel still sinks: the share at 0.57 of itsel
 (with its rounding's 5/32 of LAND_HEEL_ROUNDING where the excess is 0) held the heel at 6.15
 mm, between 6.24 and 8.35 (6.57 in full), so the landing leg's shortening stopped dead at
 the strike and the knee's third difference was 3,000 m/s^3 against its coach's 43 (default
-gait, VR 1.4); with the share in full from that frame, 2,200."""
+gait, VR 1.4); with the share in full from that frame, 2,200. Not for a foot laid flat
+(constraint 4, :func:`_lay_flat`): it is held at the pivot's hover, so the share lifts the
+whole flat foot, and the earlier onset did not pay there (six clips 1.651 -> 1.654 x the
+coach's jitter, the grid's mean 1.825 -> 1.829, one more case with a pop beyond 1.5 x): it
+keeps HEEL_HOLD."""
 LAND_HEEL_ROUNDING = 0.01
 """Half-width (metres) of the rounding of that excess of the heel's lift to 0 below."""
 FLATTEN = 1.0
@@ -683,9 +687,10 @@ def _pivot(ch: Chunk) -> Pivot:
              else np.ascontiguousarray(smooth_ramp(above, PIVOT_HOVER)))
     held = np.empty((*foot, 3))
     # (a landed foot coming down, from LAND_HEEL_TIME after its strike to LAND_EASE: see
-    # LAND_HEEL)
+    # LAND_HEEL; a foot laid flat, constraint 4, from the end of its heel's hold)
+    onset = HEEL_HOLD if ch.variant.flat else LAND_HEEL_TIME
     ease = np.where(contact & swung.reshape(c), (1.0 - ch.landed) * smootherstep(
-        clip(ch.sup.since / LAND_HEEL_TIME, 0.0, 1.0)), 0.0)
+        clip(ch.sup.since / onset, 0.0, 1.0)), 0.0)
     plan_kernel.held_rows(_rows(anchors, c, (4, 3)), _rows(ch.sites, c, (4, 3)), hover, weights,
                           _rows(ease, c), not ch.variant.phases, _HELD_CONSTS, held)
     shape = contact.shape
