@@ -204,10 +204,23 @@ LAND_EASE = 0.15
 LAND_SOFTNESS = 0.003
 """Width (metres) of the smooth maximum of that descent and the coach's own height."""
 LAND_HEEL = 0.5
-"""Share of a landed heel's own lift that the foot keeps while it comes down (from the end
-of HEEL_HOLD to LAND_EASE), where the pivot's shares' mean of its points' lifts is less (the
-coach's heel sunk under the floor while its toes are still up): the mean let the sunk heel's
-lift go as the pivot handed over to the ball (session 12; 0: the mean alone, as before)."""
+"""Share of a landed heel's own lift that the foot keeps while it comes down (from
+LAND_HEEL_TIME after its strike to LAND_EASE), where the pivot's shares' mean of its points'
+lifts is less (the coach's heel sunk under the floor while its toes are still up): the mean
+let the sunk heel's lift go as the pivot handed over to the ball (session 12; 0: the mean
+alone, as before)."""
+LAND_HEEL_TIME = 0.015
+"""Seconds after the strike over which that share sets in (a smootherstep; session 13: was
+HEEL_HOLD, 0.03 s). In the frame after the strike (at 60 fps) the heel's hold has begun to
+hand the pivot over and the coach's heel still sinks: the share at 0.57 of itself there
+(with its rounding's 5/32 of LAND_HEEL_ROUNDING where the excess is 0) held the heel at 6.15
+mm, between 6.24 and 8.35 (6.57 in full), so the landing leg's shortening stopped dead at
+the strike and the knee's third difference was 3,000 m/s^3 against its coach's 43 (default
+gait, VR 1.4); with the share in full from that frame, 2,200. Not for a foot laid flat
+(constraint 4, :func:`_lay_flat`): it is held at the pivot's hover, so the share lifts the
+whole flat foot, and the earlier onset did not pay there (six clips 1.651 -> 1.654 x the
+coach's jitter, the grid's mean 1.825 -> 1.829, one more case with a pop beyond 1.5 x): it
+keeps HEEL_HOLD."""
 LAND_HEEL_ROUNDING = 0.01
 """Half-width (metres) of the rounding of that excess of the heel's lift to 0 below."""
 FLATTEN = 1.0
@@ -730,10 +743,13 @@ def _pivot(ch: Chunk) -> Pivot:
         if not hover.flags.c_contiguous:
             hover = np.ascontiguousarray(hover)
     held, ease = np.empty((*foot, 3)), np.empty(foot)
-    # (a landed foot coming down, from the end of its heel's hold to LAND_EASE: see LAND_HEEL;
-    # compiled, ``land_ease_rows``)
+    # (a landed foot coming down, from LAND_HEEL_TIME after its strike to LAND_EASE: see
+    # LAND_HEEL; a foot laid flat, constraint 4, from the end of its heel's hold; compiled,
+    # ``land_ease_rows``)
     since, on = contiguous_rows(c, (-1,), ch.sup.since, contact)
-    plan_kernel.land_ease_rows(on, swung.reshape(-1), since, _EASE_CONSTS, ease.reshape(-1))
+    plan_kernel.land_ease_rows(on, swung.reshape(-1), since,
+                               _EASE_CONSTS_FLAT if ch.variant.flat else _EASE_CONSTS,
+                               ease.reshape(-1))
     plan_kernel.held_rows(anchor_rows, site_rows, hover, weights, ease,
                           not ch.variant.phases, _HELD_CONSTS, held)
     shape = contact.shape
@@ -747,8 +763,10 @@ _PIVOT_CONSTS = np.array([HEEL_HOLD, LET_GO_PHASE, LET_GO_PHASE_BAND, LET_GO, LE
 """The pivot's constants as :func:`freewalk.walking.plan_kernel.pivot_rows` takes them."""
 _HELD_CONSTS = np.array([LAND_HEEL, LAND_HEEL_ROUNDING])
 """... and :func:`freewalk.walking.plan_kernel.held_rows`."""
-_EASE_CONSTS = np.array([LAND_EASE, HEEL_HOLD])
-"""... and :func:`freewalk.walking.plan_kernel.land_ease_rows`."""
+_EASE_CONSTS = np.array([LAND_EASE, LAND_HEEL_TIME])
+"""... and :func:`freewalk.walking.plan_kernel.land_ease_rows` (the onset LAND_HEEL_TIME; a
+foot laid flat, constraint 4: HEEL_HOLD, :data:`_EASE_CONSTS_FLAT`)."""
+_EASE_CONSTS_FLAT = np.array([LAND_EASE, HEEL_HOLD])
 
 
 def _lateral(headings: FloatArray) -> FloatArray:

@@ -273,10 +273,11 @@ def _clip_unit(x: float) -> float:
 def land_ease_rows(contact: BoolArray, swung: BoolArray, since: FloatArray,
                    consts: FloatArray, out: FloatArray) -> None:
     """How far a landed foot is still coming down (R,) (:func:`freewalk.walking.plan._pivot`):
-    ``(1 - landed) * smootherstep(clip(since / HEEL_HOLD, 0, 1))`` where the foot is in
+    ``(1 - landed) * smootherstep(clip(since / onset, 0, 1))`` where the foot is in
     ``contact`` after a swing (``swung``), else 0; ``landed`` is
     ``smootherstep(clip(since / LAND_EASE, 0, 1))`` (:attr:`freewalk.walking.plan.Chunk.landed`),
-    ``since`` the seconds since the contact began. ``consts``: LAND_EASE, HEEL_HOLD. The
+    ``since`` the seconds since the contact began. ``consts``: LAND_EASE, the onset
+    (LAND_HEEL_TIME; HEEL_HOLD for a foot laid flat). The
     NumPy expression's operations, in its order (the same bits)."""
     land_ease, hold = consts[0], consts[1]
     for r in range(since.shape[0]):
