@@ -515,3 +515,49 @@ def test_a_foot_landing_late_has_let_go_of_its_toes_lift(vr: float) -> None:
     m = walk_clip(8.0, 60, constraint=3, **kw)
     coach = walk_clip(8.0, 60, constraint=0, **kw)
     assert smoothness_measures(m, coach).landing_excess_mm <= 0.02
+
+
+def _knee_jerk_in_the_loading_response(m: Motion, coach: Motion) -> float:
+    """The corrected knee's third differences over each loading response after the first
+    second (the four over the foot's frames 1 to 7 of its contact), summed, over its coach's:
+    the mean over the landings of both legs."""
+    from freewalk.model.skeleton import JOINT_INDEX
+
+    contact = np.asarray(m.pose.contact, dtype=bool)
+    ratios = []
+    for i, side in enumerate(("Left", "Right")):
+        jerks = [np.linalg.norm(np.diff(c.pose.positions[:, JOINT_INDEX[side + "Leg"]], n=3,
+                                        axis=0), axis=-1) for c in (m, coach)]
+        lands = np.nonzero(contact[1:, i] & ~contact[:-1, i])[0] + 1
+        for s in lands[(lands > 60) & (lands < m.frames - 7)]:
+            w = slice(s + 1, s + 5)  # (the differences over frames s + 1 .. s + 7)
+            ratios.append(float(jerks[0][w].sum() / jerks[1][w].sum()))
+    return float(np.mean(ratios))
+
+
+@pytest.mark.parametrize("style, stepped", [(None, False), ("tired", False), (None, True)],
+                         ids=["default", "tired", "stepped"])
+def test_the_stretch_roll_lets_go_smoothly_in_the_loading_response(
+        monkeypatch: pytest.MonkeyPatch, style: str | None, stepped: bool) -> None:
+    # session 13: after the strike the stretched leg's roll onto its toes (plan._stretch)
+    # rises over 3-4 frames as the pivot leaves the heel and fell back by half within two
+    # more; it now lets go through a filter (plan.STRETCH_HOLD_TIME, plan._stretch_held)
+    # and still rises at once (tired's forefoot, which slaps 23 mm through its floor, is
+    # stopped: no penetration). At VR 1.4 the knee's third differences over frames 1-7 of a
+    # contact were 53 / 19 / 55 times its coach's (default, tired, stepped default), now
+    # 19 / 12 / 18; the walk's jitter 1.522 / 1.435 / 1.495 times the coach's, now 1.446 /
+    # 1.410 / 1.414
+    from freewalk.walking import plan
+
+    run = _stepped if stepped else _clips
+    m, coach = run(style, 1.4)
+    with_it = smoothness_measures(m, coach).jitter_ratio, _knee_jerk_in_the_loading_response(
+        m, coach)
+    monkeypatch.setattr(plan, "STRETCH_HOLD_TIME", 0.0)
+    m0, coach0 = run(style, 1.4)
+    without = (smoothness_measures(m0, coach0).jitter_ratio,
+               _knee_jerk_in_the_loading_response(m0, coach0))
+    assert with_it[1] < 0.7 * without[1], (with_it, without)
+    assert with_it[0] < without[0] - 0.015, (with_it, without)
+    r = contact_measures(m)
+    assert r.penetration_mm <= 0.05 and r.sliding_max_mm <= 0.5, r

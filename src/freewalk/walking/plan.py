@@ -164,6 +164,19 @@ STRETCH = 0.99
 onto its toes."""
 STRETCH_SOFTNESS = 0.01
 """Width (metres) of the smooth onset of that roll."""
+STRETCH_HOLD_TIME = 0.02
+"""Time constant (seconds) of the critically damped filter through which a foot on the floor
+lets go of its stretched leg's roll onto its toes in the loading response
+(:func:`_stretch_held`; 0: at once, as before session 13). 0.015-0.04 were measured: within
+0.3 % of each other on six clips, the longer ones worse for tired at VR 2.5."""
+STRETCH_HOLD_SOFTNESS = 0.002
+"""Rounding (radians) of that filter's smooth maximum with the roll the leg needs."""
+STRETCH_HOLD_FROM = 0.1
+STRETCH_HOLD_SPAN = 0.2
+"""Seconds of a contact from which the hold fades out (a smootherstep), and over how long:
+held into the late support, the roll's hold moved the take-off (on the six clips the
+jitter rose from 1.45 to 1.52 times the coach's, the other leg's take-off in the frames
+after a strike)."""
 FOLLOW_SPAN = 0.4
 """Part of the swing over which a swinging foot comes to follow the pelvis offset."""
 PREFER = 1.0
@@ -839,11 +852,13 @@ _SHANK_CONSTS = np.array([FLATTEN_PELVIS, FLATTEN_SOFTNESS, SHANK_CAP, SHANK_CAP
 _SHANK_FOLLOW_CONSTS = np.array([SHANK_KNEE, SHANK_FOLLOW, LAND_EASE])
 """... and :func:`freewalk.walking.plan_kernel.shank_follow_rows`."""
 
-def _stretch(ch: Chunk, pv: Pivot, rot_s: FloatArray) -> tuple[FloatArray, FloatArray]:
+def _stretch(ch: Chunk, pv: Pivot, rot_s: FloatArray, least: FloatArray | None = None
+             ) -> tuple[FloatArray, FloatArray]:
     """A leg that runs out of length late in the support rolls its foot further onto its
     toes: a pitch about the ball (the toes' extremity staying on the floor by the toe joint,
     or about the extremity once the foot has rolled onto it) that brings the ankle back
-    within STRETCH of the leg. Returns the foot's translation (of its ball) and rotation
+    within STRETCH of the leg, or ``least`` (F, ..., 2, radians) where that is more
+    (:func:`_stretch_held`). Returns the foot's translation (of its ball) and rotation
     (compiled: :func:`freewalk.walking.plan_kernel.stretch_rows`)."""
     import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
 
@@ -864,8 +879,45 @@ def _stretch(ch: Chunk, pv: Pivot, rot_s: FloatArray) -> tuple[FloatArray, Float
     weights = contiguous(pv.weights[..., 0], (*shape, 3)).reshape(-1, 3)
     d_s, rot = np.empty((*shape, 3)), np.empty((*shape, 3))
     plan_kernel.stretch_rows(rot_r, held, at, ankle, ball, tip, up_r, hip, lateral, full,
-                             weights, _STRETCH_CONSTS, d_s.reshape(-1, 3), rot.reshape(-1, 3))
+                             weights,
+                             _NO_LEAST if least is None else contiguous(least, shape).reshape(-1),
+                             _STRETCH_CONSTS, d_s.reshape(-1, 3), rot.reshape(-1, 3))
     return d_s, rot
+
+
+_NO_LEAST = np.zeros(0)
+"""No least pitch (:func:`freewalk.walking.plan_kernel.stretch_rows` takes its leg's own)."""
+
+
+def _stretch_held(ch: Chunk, pv: Pivot, rot_s: FloatArray
+                  ) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The stretched leg's roll onto its toes (:func:`_stretch`) let go of smoothly in the
+    loading response (session 13): the pitch it needs is followed at once where it rises (a
+    forefoot slapping through the floor is stopped in the frame it needs it) and let go of
+    through a critically damped filter (STRETCH_HOLD_TIME) where it falls, from the end of
+    the heel's hold (HEEL_HOLD) of a contact to STRETCH_HOLD_FROM, faded out over
+    STRETCH_HOLD_SPAN (later in the support the roll is the take-off's, as before). The
+    need rises over 3-4 frames after the strike as the pivot leaves the heel and falls back
+    by half within two more as the hip comes over the foot. Returns the foot's translation
+    and rotation, as :func:`_stretch`, with the filter's carry (it rests on 0 where the foot
+    is not on the floor). Not under constraint 4, whose foot is laid flat as it lands
+    (:func:`_lay_flat`): there the held roll came back through the lay-flat's weight as it
+    rose, and tired's jitter rose from 1.59 to 1.67 times its coach's."""
+    d_s, rot = _stretch(ch, pv, rot_s)
+    state, contact = ch.state, ch.contact
+    if STRETCH_HOLD_TIME <= 0.0 or ch.variant.flat:
+        return d_s, rot, state.stretch_hold
+    need = np.where(contact, np.add.reduce((rot - rot_s) * ch.lateral, axis=-1), 0.0)
+    held, carry = lowpass(-need, ch.pred.time, state.stretch_hold, state.last_time,
+                          STRETCH_HOLD_TIME, below=STRETCH_HOLD_SOFTNESS, steps=ch.steps,
+                          restart=~contact)
+    since = ch.sup.since
+    share = (smootherstep(clip(since / HEEL_HOLD, 0.0, 1.0))
+             * (1.0 - smootherstep(clip((since - STRETCH_HOLD_FROM) / STRETCH_HOLD_SPAN,
+                                        0.0, 1.0))))
+    least = need + share * (np.maximum(need, -held) - need)
+    d_s, rot = _stretch(ch, pv, rot_s, least)
+    return d_s, rot, carry
 
 
 _STRETCH_CONSTS = np.array([STRETCH, STRETCH_ROUNDING, STRETCH_SOFTNESS, STRETCH_MIN_RATE,
@@ -889,9 +941,10 @@ def _roll(ch: Chunk) -> FloatArray:
 
 def _stance_offset(ch: Chunk, pv: Pivot) -> tuple[FloatArray, FloatArray]:
     """The move (F, ..., 2, 7) of each coach foot onto its place on the floor: translation
-    of its ball, rotation vector, roll; with the pivot's lift."""
-    rot_s, up = _turn_and_flatten(ch, pv)
-    d_s, rot_s = _stretch(ch, pv, rot_s)
+    of its ball, rotation vector, roll; with the stretch roll's hold to carry
+    (:func:`_stretch_held`)."""
+    rot_s, _ = _turn_and_flatten(ch, pv)
+    d_s, rot_s, hold = _stretch_held(ch, pv, rot_s)
     fl, ball, contact = ch.pred.floor, ch.ball, ch.contact
     if ch.variant.phases:
         # (a mandatory support range: the foot in its support state stands on the floor, its
@@ -909,7 +962,8 @@ def _stance_offset(ch: Chunk, pv: Pivot) -> tuple[FloatArray, FloatArray]:
     roll = _roll(ch)
     if ch.variant.flat:
         d_s, rot_s, roll = _lay_flat(ch, pv, d_s, rot_s, roll)
-    return np.concatenate([d_s, rot_s, (roll - ch.st.foot_y[..., 2])[..., None]], axis=-1), up
+    return (np.concatenate([d_s, rot_s, (roll - ch.st.foot_y[..., 2])[..., None]], axis=-1),
+            hold)
 
 
 def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: FloatArray
@@ -1274,7 +1328,7 @@ def plan(ch: Chunk) -> Plan:
     planned from the targets (:func:`_pelvis`), not left free per frame. The constraints are
     variants of these targets (:class:`Variant`)."""
     pv = _pivot(ch)
-    off_s, _ = _stance_offset(ch, pv)
+    off_s, stretch_hold = _stance_offset(ch, pv)
     rel = _release(ch, off_s)
     off = np.where(ch.contact[..., None], off_s, _swing_offset(ch, rel))
     tg = _targets(ch, off, rel)
@@ -1283,8 +1337,8 @@ def plan(ch: Chunk) -> Plan:
     c, phase = ch.contact, ch.pred.cycle.phase
     state = evolve(ch.state, swing_lift=np.where(c[-1], landed_lift[-1], swing_lift[-1]),
                     dz_filter=dz_filter, dz_rise=dz_rise, need_table=need_table,
-                    toes_up=tg.toes_carry, lift_table=tg.lift_table, lift_last=tg.lift_last,
-                    need_last=need_last,
+                    toes_up=tg.toes_carry, stretch_hold=stretch_hold,
+                    lift_table=tg.lift_table, lift_last=tg.lift_last, need_last=need_last,
                     last_time=np.asarray(ch.pred.time[-1], dtype=float), swung=pv.swung[-1],
                     last_offset=off_s[-1], last_phase=phase[-1],
                     release_offset=rel.offset[-1], release_rate=rel.rate[-1],

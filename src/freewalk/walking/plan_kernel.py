@@ -353,16 +353,18 @@ def flatten_rows(beta: FloatArray, bent: FloatArray, since: FloatArray, contact:
 def stretch_rows(rot_s: FloatArray, held: FloatArray, at: FloatArray, ankle: FloatArray,
                  ball: FloatArray, tip: FloatArray, hip_up: FloatArray, hip: FloatArray,
                  lateral: FloatArray, full: FloatArray, weights: FloatArray,
-                 consts: FloatArray, d_s: FloatArray, rot: FloatArray) -> None:
+                 least: FloatArray, consts: FloatArray, d_s: FloatArray, rot: FloatArray
+                 ) -> None:
     """A leg that runs out of length late in the support rolls its foot further onto its
     toes (:func:`freewalk.walking.plan._stretch`), one foot a row: the foot turned by
     ``rot_s`` about its pivot ``at`` held at ``held``; the pitch about ``lateral`` that
     brings its ankle back within STRETCH of the leg (its length ``full``, from ``hip_up``,
     the hip raised as the pelvis is expected to be; the coach's reach from ``hip``), about
-    the ball or the extremity (the pivot's shares ``weights``: heel, ball, extremity); out
-    the ball's move ``d_s`` (from the coach's ``ball``) and the rotation vector ``rot``.
-    (R, 3) points and vectors, (R,) ``full``, (R, 3) ``weights``; ``consts``: STRETCH,
-    STRETCH_ROUNDING, STRETCH_SOFTNESS, STRETCH_MIN_RATE, STRETCH_MAX_PITCH."""
+    the ball or the extremity (the pivot's shares ``weights``: heel, ball, extremity), or
+    ``least`` (R,) where that is more ((0,) for none); out the ball's move ``d_s`` (from the
+    coach's ``ball``) and the rotation vector ``rot``. (R, 3) points and vectors, (R,)
+    ``full``, (R, 3) ``weights``; ``consts``: STRETCH, STRETCH_ROUNDING, STRETCH_SOFTNESS,
+    STRETCH_MIN_RATE, STRETCH_MAX_PITCH."""
     stretch, rounding, soft = consts[0], consts[1], consts[2]
     min_rate, max_pitch = consts[3], consts[4]
     for r in range(rot_s.shape[0]):
@@ -383,6 +385,8 @@ def stretch_rows(rot_s: FloatArray, held: FloatArray, at: FloatArray, ankle: Flo
         heel = 1.0 - weights[r, 0]
         pitch = (min(max(excess / max(-rate_b, min_rate * full[r]), 0.0), max_pitch)
                  * (heel * heel))
+        if least.shape[0] > 0:
+            pitch = max(pitch, least[r])
         u0, u1, u2 = _turn(m, ball[r, 0] - at[r, 0], ball[r, 1] - at[r, 1],
                            ball[r, 2] - at[r, 2])
         b0, b1, b2 = held[r, 0] + u0, held[r, 1] + u1, held[r, 2] + u2

@@ -100,6 +100,10 @@ class SupportState:
     toes_up: FloatArray = field(default_factory=lambda: np.full((2, 2), np.nan))
     """(..., 2, 2) each swinging foot's toes' lift (negated) and its rate after the filter
     that lets it go (:func:`freewalk.walking.plan._toes_up`; NaN: not yet)."""
+    stretch_hold: FloatArray = field(default_factory=lambda: np.full((2, 2), np.nan))
+    """(..., 2, 2) each foot's stretch roll (negated) and its rate after the filter that lets
+    it go in the loading response (:func:`freewalk.walking.plan._stretch_held`; NaN: not
+    yet)."""
     swung: BoolArray = field(default_factory=lambda: np.zeros(2, dtype=bool))
     """(..., 2) the foot has left the floor at least once (its first contact had no swing
     before it)."""
@@ -137,6 +141,7 @@ class SupportState:
             dz_filter=np.full((*batch, 2), np.nan),
             dz_rise=np.full((*batch, 2), np.nan),
             toes_up=np.full((*batch, 2, 2), np.nan),
+            stretch_hold=np.full((*batch, 2, 2), np.nan),
             swung=np.zeros((*batch, 2), dtype=bool),
             last_time=np.full((), np.nan),
             need_table=np.full((*batch, LOOKAHEAD_BINS), np.nan),
