@@ -545,8 +545,8 @@ def test_the_stretch_roll_lets_go_smoothly_in_the_loading_response(
     # and still rises at once (tired's forefoot, which slaps 23 mm through its floor, is
     # stopped: no penetration). At VR 1.4 the knee's third differences over frames 1-7 of a
     # contact were 53 / 19 / 55 times its coach's (default, tired, stepped default), now
-    # 19 / 12 / 18; the walk's jitter 1.522 / 1.435 / 1.495 times the coach's, now 1.446 /
-    # 1.410 / 1.414
+    # 19 / 12 / 18; the walk's jitter 1.522 / 1.435 / 1.495 times the coach's, now 1.448 /
+    # 1.409 / 1.418
     from freewalk.walking import plan
 
     run = _stepped if stepped else _clips

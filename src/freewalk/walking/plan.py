@@ -169,8 +169,11 @@ STRETCH_HOLD_TIME = 0.02
 lets go of its stretched leg's roll onto its toes in the loading response
 (:func:`_stretch_held`; 0: at once, as before session 13). 0.015-0.04 were measured: within
 0.3 % of each other on six clips, the longer ones worse for tired at VR 2.5."""
-STRETCH_HOLD_SOFTNESS = 0.002
-"""Rounding (radians) of that filter's smooth maximum with the roll the leg needs."""
+STRETCH_HOLD_SOFTNESS = 0.001
+"""Rounding (radians) of that filter's smooth maximum with the roll the leg needs (the
+smooth maximum's tail leaves the roll about this much above the need while the filter rests
+on it: at 0.002, brisk on a line at VR 2.5 slid 0.96 mm, 0.39 without the hold, 0.38 at
+0.001; on the six clips 0.0005-0.002 are within 0.1 %)."""
 STRETCH_HOLD_FROM = 0.1
 STRETCH_HOLD_SPAN = 0.2
 """Seconds of a contact from which the hold fades out (a smootherstep), and over how long:
