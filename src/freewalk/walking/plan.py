@@ -918,8 +918,12 @@ def _stretch_held(ch: Chunk, pv: Pivot, rot_s: FloatArray
     share = (smootherstep(clip(since / HEEL_HOLD, 0.0, 1.0))
              * (1.0 - smootherstep(clip((since - STRETCH_HOLD_FROM) / STRETCH_HOLD_SPAN,
                                         0.0, 1.0))))
-    least = need + share * (np.maximum(need, -held) - need)
-    d_s, rot = _stretch(ch, pv, rot_s, least)
+    lift = share * (np.maximum(need, -held) - need)
+    held_on = lift > 0.0
+    if held_on.any():
+        # (elsewhere -1: the kernel keeps its own pitch exactly, whatever the other rows; a
+        # stepped walker's frame outside the hold is not solved again)
+        d_s, rot = _stretch(ch, pv, rot_s, np.where(held_on, need + lift, -1.0))
     return d_s, rot, carry
 
 
