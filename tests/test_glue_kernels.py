@@ -29,11 +29,12 @@ def _same_bits(a: FloatArray, b: FloatArray) -> bool:
     return a.shape == b.shape and a.dtype == b.dtype and a.tobytes() == b.tobytes()
 
 
-def _ease_reference(contact: BoolArray, swung: BoolArray, since: FloatArray) -> FloatArray:
+def _ease_reference(contact: BoolArray, swung: BoolArray, since: FloatArray, onset: float
+                    ) -> FloatArray:
     """The pivot's ease of a landed foot, as :func:`freewalk.walking.plan._pivot` computed it
-    in NumPy before session 13 (``Chunk.landed`` then the heel's hold)."""
+    in NumPy before session 13 (``Chunk.landed`` then the share's onset)."""
     landed = smooth.smootherstep(np.clip(since / planner.LAND_EASE, 0.0, 1.0))
-    hold = smooth.smootherstep(np.clip(since / planner.HEEL_HOLD, 0.0, 1.0))
+    hold = smooth.smootherstep(np.clip(since / onset, 0.0, 1.0))
     return np.asarray(np.where(contact & swung, (1.0 - landed) * hold, 0.0))
 
 
@@ -46,12 +47,15 @@ def test_land_ease_rows_is_the_numpy_expression() -> None:
     contact = rng.random(n) < 0.7
     swung = rng.random(n) < 0.8
     contact[:8] = swung[:8] = True
-    out = np.empty(n)
-    plan_kernel.land_ease_rows(contact, swung, since, planner._EASE_CONSTS, out)
-    assert _same_bits(out, _ease_reference(contact, swung, since))
-    # (a NaN since in contact after a swing stays NaN, as np.clip keeps it; elsewhere 0)
-    assert np.isnan(out[4])
-    assert np.all(out[~(contact & swung)] == 0.0)
+    # (the onset LAND_HEEL_TIME; HEEL_HOLD for a foot laid flat, constraint 4)
+    for consts, onset in ((planner._EASE_CONSTS, planner.LAND_HEEL_TIME),
+                          (planner._EASE_CONSTS_FLAT, planner.HEEL_HOLD)):
+        out = np.empty(n)
+        plan_kernel.land_ease_rows(contact, swung, since, consts, out)
+        assert _same_bits(out, _ease_reference(contact, swung, since, onset))
+        # (a NaN since in contact after a swing stays NaN, as np.clip keeps it; elsewhere 0)
+        assert np.isnan(out[4])
+        assert np.all(out[~(contact & swung)] == 0.0)
 
 
 def test_clip_unit_keeps_numpy_clip_bits() -> None:
