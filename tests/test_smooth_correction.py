@@ -73,14 +73,14 @@ def test_no_pop(clip: tuple[Motion, Motion]) -> None:
 
 def test_the_planted_walk_shakes_less_than_before(clip: tuple[Motion, Motion]) -> None:
     # issue 10's jitter target (1.25 x the coach's) is not met (see the xfail below): the
-    # corrected walk has 1.67-1.80 x the coach's jitter on these cases (session 8), where it
-    # had 1.80-1.94 x after session 7, 2.4-2.7 x before the smoothing round and the
-    # per-frame correction 10-22 x
+    # corrected walk has 1.34-1.63 x the coach's jitter on these cases (session 13), where it
+    # had 1.67-1.80 x after session 8, 1.80-1.94 x after session 7, 2.4-2.7 x before the
+    # smoothing round and the per-frame correction 10-22 x
     m, coach = clip
-    assert smoothness_measures(m, coach).jitter_ratio < 1.85
+    assert smoothness_measures(m, coach).jitter_ratio < 1.7
 
 
-@pytest.mark.xfail(strict=True, reason="issue 10: the corrected walk has 1.51 x the coach's "
+@pytest.mark.xfail(strict=True, reason="issue 10: the corrected walk has 1.43 x the coach's "
                    "jitter (target 1.25); see docs/correction.md")
 def test_the_planted_walk_shakes_no_more_than_its_coach() -> None:
     m, coach = _case(None, 1.4)
