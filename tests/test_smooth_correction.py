@@ -359,10 +359,13 @@ def test_a_landing_heel_slows_down_to_its_clearance_ahead(monkeypatch: pytest.Mo
     assert with_it[0] < 0.99 * without[0], (with_it, without)
 
 
-def _jerk_at_take_off(m: Motion, coach: Motion, joint: str = "Leg") -> float:
-    """The corrected ``joint``'s (the knee's, the toes') third differences over each take-off
-    after the first second (the four over the three frames either side of the foot's first
-    frame in the swing), summed, over its coach's: the mean over the take-offs of both legs."""
+def _jerk_around(m: Motion, coach: Motion, joint: str, landing: bool, lo: int, hi: int
+                 ) -> float:
+    """The corrected ``joint``'s (the knee's "Leg", the toes' "ToeBase") third differences
+    ``lo`` to ``hi`` (exclusive) about each of a foot's strikes (``landing``: its first frame
+    in contact) or take-offs (its first frame in the swing) after the first second, summed,
+    over its coach's: the mean over the events of both legs (difference k spans frames k to
+    k + 3; an event whose window runs past the clip is left out)."""
     from freewalk.model.skeleton import JOINT_INDEX
 
     contact = np.asarray(m.pose.contact, dtype=bool)
@@ -370,11 +373,19 @@ def _jerk_at_take_off(m: Motion, coach: Motion, joint: str = "Leg") -> float:
     for i, side in enumerate(("Left", "Right")):
         jerks = [np.linalg.norm(np.diff(c.pose.positions[:, JOINT_INDEX[side + joint]], n=3,
                                         axis=0), axis=-1) for c in (m, coach)]
-        leaves = np.nonzero(~contact[1:, i] & contact[:-1, i])[0] + 1
-        for s in leaves[leaves > 60]:
-            w = slice(s - 3, s + 1)  # (the differences over frames s - 3 .. s + 3)
+        now, before = (contact[1:, i], contact[:-1, i]) if landing else (
+            ~contact[1:, i], ~contact[:-1, i])
+        events = np.nonzero(now & ~before)[0] + 1
+        for e in events[(events > 60) & (events + hi <= jerks[0].shape[0])]:
+            w = slice(e + lo, e + hi)
             ratios.append(float(jerks[0][w].sum() / jerks[1][w].sum()))
     return float(np.mean(ratios))
+
+
+def _jerk_at_take_off(m: Motion, coach: Motion, joint: str = "Leg") -> float:
+    """:func:`_jerk_around` each take-off: the four differences over the three frames either
+    side of the foot's first frame in the swing."""
+    return _jerk_around(m, coach, joint, False, -3, 1)
 
 
 @pytest.mark.parametrize("style, stepped", [(None, False), ("tired", False), (None, True)],
@@ -518,21 +529,9 @@ def test_a_foot_landing_late_has_let_go_of_its_toes_lift(vr: float) -> None:
 
 
 def _knee_jerk_at_the_strike(m: Motion, coach: Motion) -> float:
-    """The corrected knee's third differences over the strike's two frames (the two that
-    span the frame a foot lands and the one after, after the first second), summed, over its
-    coach's: the mean over the strikes of both legs."""
-    from freewalk.model.skeleton import JOINT_INDEX
-
-    contact = np.asarray(m.pose.contact, dtype=bool)
-    ratios = []
-    for i, side in enumerate(("Left", "Right")):
-        jerks = [np.linalg.norm(np.diff(c.pose.positions[:, JOINT_INDEX[side + "Leg"]], n=3,
-                                        axis=0), axis=-1) for c in (m, coach)]
-        strikes = np.nonzero(contact[1:, i] & ~contact[:-1, i])[0] + 1
-        for s in strikes[(strikes > 60) & (strikes < m.frames - 2)]:
-            w = slice(s - 2, s)  # (the differences over frames s - 2 .. s + 1 and s - 1 .. s + 2)
-            ratios.append(float(jerks[0][w].sum() / jerks[1][w].sum()))
-    return float(np.mean(ratios))
+    """:func:`_jerk_around` each strike, the knee: the two differences that span the frame a
+    foot lands and the one after."""
+    return _jerk_around(m, coach, "Leg", True, -2, 0)
 
 
 @pytest.mark.parametrize("style, stepped", [(None, False), ("tired", False), (None, True)],
@@ -566,21 +565,9 @@ def test_a_landed_heel_keeps_its_lift_from_the_frame_after_the_strike(
 
 
 def _knee_jerk_in_the_loading_response(m: Motion, coach: Motion) -> float:
-    """The corrected knee's third differences over each loading response after the first
-    second (the four over the foot's frames 1 to 7 of its contact), summed, over its coach's:
-    the mean over the landings of both legs."""
-    from freewalk.model.skeleton import JOINT_INDEX
-
-    contact = np.asarray(m.pose.contact, dtype=bool)
-    ratios = []
-    for i, side in enumerate(("Left", "Right")):
-        jerks = [np.linalg.norm(np.diff(c.pose.positions[:, JOINT_INDEX[side + "Leg"]], n=3,
-                                        axis=0), axis=-1) for c in (m, coach)]
-        lands = np.nonzero(contact[1:, i] & ~contact[:-1, i])[0] + 1
-        for s in lands[(lands > 60) & (lands < m.frames - 7)]:
-            w = slice(s + 1, s + 5)  # (the differences over frames s + 1 .. s + 7)
-            ratios.append(float(jerks[0][w].sum() / jerks[1][w].sum()))
-    return float(np.mean(ratios))
+    """:func:`_jerk_around` each strike, the knee: the four differences over the foot's frames
+    1 to 7 of its contact."""
+    return _jerk_around(m, coach, "Leg", True, 1, 5)
 
 
 @pytest.mark.parametrize("style, stepped", [(None, False), ("tired", False), (None, True)],
