@@ -317,7 +317,7 @@ def test_release_as_numpy(monkeypatch: pytest.MonkeyPatch) -> None:
     rated = 0
     chunks = [ch for case in sorted(CASES) for ch in _chunks(monkeypatch, **CASES[case])]
     for ch in chunks + _crowd_chunks(monkeypatch):
-        off_s, _ = planner._stance_offset(ch, planner._pivot(ch))
+        off_s = planner._stance_offset(ch, planner._pivot(ch))[0]
         rel, ref = planner._release(ch, off_s), _reference_release(ch, off_s)
         for name in ("offset", "rate", "phase", "progress", "seen", "part"):
             got, want = getattr(rel, name), getattr(ref, name)

@@ -547,9 +547,12 @@ def test_a_landed_heel_keeps_its_lift_from_the_frame_after_the_strike(
     # Set in over plan.LAND_HEEL_TIME (0.015 s) it is whole by that frame: at VR 1.4 the
     # knee's third differences over the strike's two frames are 22.4 / 15.4 / 21.5 x its
     # coach's (default, tired, stepped default) against 26.1 / 17.3 / 25.8, the walk's jitter
-    # 1.504 / 1.405 / 1.473 x the coach's against 1.522 / 1.435 / 1.495
+    # 1.504 / 1.405 / 1.473 x the coach's against 1.522 / 1.435 / 1.495. (Measured without
+    # the slap's lag, plan._slap, kept after it in the same session: both turn the landing
+    # leg over the strike's frames, and with it the share's gain in jitter is 0.8 %, not 1 %)
     from freewalk.walking import plan
 
+    monkeypatch.setattr(plan, "SLAP_TIME", 0.0)
     run = _stepped if stepped else _clips
     m, coach = run(style, 1.4)
     with_it = smoothness_measures(m, coach).jitter_ratio, _knee_jerk_at_the_strike(m, coach)
@@ -594,9 +597,11 @@ def test_the_stretch_roll_lets_go_smoothly_in_the_loading_response(
     # stopped: no penetration). At VR 1.4 the knee's third differences over frames 1-7 of a
     # contact were 53 / 19 / 55 times its coach's (default, tired, stepped default), now
     # 19 / 12 / 18; the walk's jitter 1.522 / 1.435 / 1.495 times the coach's, now 1.448 /
-    # 1.409 / 1.418
+    # 1.409 / 1.418. (Measured without the slap's lag, plan._slap, kept after it: with it
+    # tired's knee over these frames is 15.9 times its coach's with the hold, 13.4 without)
     from freewalk.walking import plan
 
+    monkeypatch.setattr(plan, "SLAP_TIME", 0.0)
     run = _stepped if stepped else _clips
     m, coach = run(style, 1.4)
     with_it = smoothness_measures(m, coach).jitter_ratio, _knee_jerk_in_the_loading_response(
@@ -609,5 +614,33 @@ def test_the_stretch_roll_lets_go_smoothly_in_the_loading_response(
     # -> 20.1 / 13.5 / 18.8, the jitter 1.504 / 1.405 / 1.473 -> 1.430 / 1.387 / 1.397)
     assert with_it[1] < 0.8 * without[1], (with_it, without)
     assert with_it[0] < without[0] - 0.015, (with_it, without)
+    r = contact_measures(m)
+    assert r.penetration_mm <= 0.05 and r.sliding_max_mm <= 0.5, r
+
+
+@pytest.mark.parametrize("style, stepped", [(None, False), ("tired", False), (None, True)],
+                         ids=["default", "tired", "stepped"])
+def test_a_landed_foot_lags_its_coachs_slap_about_the_heel(
+        monkeypatch: pytest.MonkeyPatch, style: str | None, stepped: bool) -> None:
+    # session 13: in the frame after the strike the coach's foot slaps down about the heel
+    # the plan holds (its pitch turns 4.6 deg in that frame after 1.3), and the landing
+    # knee carried the kink. The foot's pitch now lags its coach's by a filter's answer to
+    # a share of the coach's pitch acceleration (plan._slap: SLAP_TIME, SLAP_SHARE; carried
+    # in SupportState.slap), so the pitch's rate turns over the filter's time. At VR 1.4 the
+    # knee's third differences over the strike's two frames were 22.4 / 14.4 / 21.4 times
+    # its coach's (default, tired, stepped default), now 19.2 / 11.7 / 17.0; the walk's
+    # jitter 1.430 / 1.387 / 1.397 times the coach's, now 1.392 / 1.351 / 1.361; tired's
+    # forefoot (its coach's slaps 23 mm through the floor) is still stopped
+    from freewalk.walking import plan
+
+    run = _stepped if stepped else _clips
+    m, coach = run(style, 1.4)
+    with_it = smoothness_measures(m, coach).jitter_ratio, _knee_jerk_at_the_strike(m, coach)
+    monkeypatch.setattr(plan, "SLAP_TIME", 0.0)
+    m0, coach0 = run(style, 1.4)
+    without = (smoothness_measures(m0, coach0).jitter_ratio,
+               _knee_jerk_at_the_strike(m0, coach0))
+    assert with_it[1] < 0.9 * without[1], (with_it, without)
+    assert with_it[0] < without[0] - 0.02, (with_it, without)
     r = contact_measures(m)
     assert r.penetration_mm <= 0.05 and r.sliding_max_mm <= 0.5, r

@@ -176,6 +176,13 @@ STRETCH_HOLD_SOFTNESS = 0.001
 smooth maximum's tail leaves the roll about this much above the need while the filter rests
 on it: at 0.002, brisk on a line at VR 2.5 slid 0.96 mm, 0.39 without the hold, 0.38 at
 0.001; on the six clips 0.0005-0.002 are within 0.1 %)."""
+SLAP_TIME = 0.015
+"""Time constant (s) of the filter whose lag smooths the coach foot's slap about its heel at
+the strike (:func:`_slap`; 0: none)."""
+SLAP_SPAN = 0.15
+"""Seconds of a contact over which the coach's pitch acceleration drives it."""
+SLAP_SHARE = 0.7
+"""The share of the coach's pitch acceleration that the lag answers."""
 STRETCH_HOLD_FROM = 0.1
 STRETCH_HOLD_SPAN = 0.2
 """Seconds of a contact from which the hold fades out (a smootherstep), and over how long:
@@ -1012,6 +1019,39 @@ def _stretch_held(ch: Chunk, pv: Pivot, rot_s: FloatArray
     return d_s, rot, carry
 
 
+def _slap(ch: Chunk, pv: Pivot) -> tuple[FloatArray, FloatArray]:
+    """How far (F, ..., 2, radians, toes up) a landed foot's pitch lags its coach's as the
+    coach's foot slaps down about its heel at the strike (session 13): the coach's pitch p
+    followed by a critically damped filter that tracks its value and its rate (p_f'' =
+    w^2 (p - p_f) + 2 w (p' - p_f'), w = 1 / SLAP_TIME), from rest on the coach's pitch and
+    rate at the strike: the offset e = p_f - p answers the coach's pitch acceleration, e'' +
+    2 w e' + w^2 e = -p'', so the pitch's rate turns over SLAP_TIME instead of in a frame,
+    and e comes back to 0 by itself once the coach's rate is steady. The acceleration (the
+    second difference of the pitch over the frames' steps) drives it from the frame after
+    the strike to SLAP_SPAN of a contact (the foot then flat), of a foot that landed from a
+    swing; elsewhere e decays on its own and is not applied. Returns the offset (0 off the
+    floor) and the carry: the filter's (e, e') and the coach's pitch in the last two
+    frames."""
+    state, contact = ch.state, ch.contact
+    carried = state.slap
+    if SLAP_TIME <= 0.0:
+        return np.zeros(contact.shape), carried
+    pitch = np.arcsin(CLIP_UFUNC(ch.st.foot_x[..., 2], -1.0, 1.0))
+    shape = pitch.shape
+    carried = np.broadcast_to(carried, (*shape[1:], 4))
+    seq = np.concatenate([carried[None, ..., 3], carried[None, ..., 2], pitch], axis=0)
+    d2 = seq[2:] - 2.0 * seq[1:-1] + seq[:-2]
+    dt = ch.steps.reshape(-1, *([1] * (len(shape) - 1)))
+    since = ch.sup.since
+    drive = (contact & (since > 0.0) & (since < SLAP_SPAN) & pv.swung
+             & np.isfinite(d2) & (dt > 0.0))
+    x = np.where(drive, -d2 * (SLAP_SHARE * SLAP_TIME ** 2) / np.where(dt > 0.0, dt * dt, 1.0), 0.0)
+    e, carry = lowpass(x, ch.pred.time, carried[..., :2], state.last_time, SLAP_TIME,
+                       steps=ch.steps)
+    last = np.stack([pitch[-1], seq[-2]], axis=-1)
+    return np.where(contact, e, 0.0), np.concatenate([carry, last], axis=-1)
+
+
 _STRETCH_CONSTS = np.array([STRETCH, STRETCH_ROUNDING, STRETCH_SOFTNESS, STRETCH_MIN_RATE,
                             STRETCH_MAX_PITCH])
 """The stretched leg's constants as :func:`freewalk.walking.plan_kernel.stretch_rows` takes
@@ -1031,11 +1071,14 @@ def _roll(ch: Chunk) -> FloatArray:
     return np.asarray(roll_s + ROLL_KEEP * (st.foot_y[..., 2] - roll_s))
 
 
-def _stance_offset(ch: Chunk, pv: Pivot) -> tuple[FloatArray, FloatArray]:
+def _stance_offset(ch: Chunk, pv: Pivot) -> tuple[FloatArray, FloatArray, FloatArray]:
     """The move (F, ..., 2, 7) of each coach foot onto its place on the floor: translation
-    of its ball, rotation vector, roll; with the stretch roll's hold to carry
-    (:func:`_stretch_held`)."""
+    of its ball, rotation vector, roll; with the stretch roll's hold and the slap's lag to
+    carry (:func:`_stretch_held`, :func:`_slap`: the landed foot turned about its pivot, the
+    heel as it lands, by the lag)."""
     rot_s, _ = _turn_and_flatten(ch, pv)
+    lag, slap = _slap(ch, pv)
+    rot_s = rot_s - lag[..., None] * ch.lateral
     d_s, rot_s, hold = _stretch_held(ch, pv, rot_s)
     fl, ball, contact = ch.pred.floor, ch.ball, ch.contact
     if ch.variant.phases:
@@ -1055,7 +1098,7 @@ def _stance_offset(ch: Chunk, pv: Pivot) -> tuple[FloatArray, FloatArray]:
     if ch.variant.flat:
         d_s, rot_s, roll = _lay_flat(ch, pv, d_s, rot_s, roll)
     return (np.concatenate([d_s, rot_s, (roll - ch.st.foot_y[..., 2])[..., None]], axis=-1),
-            hold)
+            hold, slap)
 
 
 def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: FloatArray
@@ -1423,7 +1466,7 @@ def plan(ch: Chunk) -> Plan:
     planned from the targets (:func:`_pelvis`), not left free per frame. The constraints are
     variants of these targets (:class:`Variant`)."""
     pv = _pivot(ch)
-    off_s, stretch_hold = _stance_offset(ch, pv)
+    off_s, stretch_hold, slap = _stance_offset(ch, pv)
     rel = _release(ch, off_s)
     off = np.where(ch.contact[..., None], off_s, _swing_offset(ch, rel))
     tg = _targets(ch, off, rel)
@@ -1432,7 +1475,7 @@ def plan(ch: Chunk) -> Plan:
     c, phase = ch.contact, ch.pred.cycle.phase
     state = evolve(ch.state, swing_lift=np.where(c[-1], landed_lift[-1], swing_lift[-1]),
                     dz_filter=dz_filter, dz_rise=dz_rise, need_table=need_table,
-                    toes_up=tg.toes_carry, stretch_hold=stretch_hold,
+                    toes_up=tg.toes_carry, stretch_hold=stretch_hold, slap=slap,
                     lift_table=tg.lift_table, lift_last=tg.lift_last, need_last=need_last,
                     last_time=np.asarray(ch.pred.time[-1], dtype=float), swung=pv.swung[-1],
                     last_offset=off_s[-1], last_phase=phase[-1],

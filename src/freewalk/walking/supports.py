@@ -105,6 +105,10 @@ class SupportState:
     """(..., 2, 2) each foot's stretch roll (negated) and its rate after the filter that lets
     it go in the loading response (:func:`freewalk.walking.plan._stretch_held`; NaN: not
     yet)."""
+    slap: FloatArray = field(default_factory=lambda: np.full((2, 4), np.nan))
+    """(..., 2, 4) each foot's pitch offset that lags its coach's slap at the strike and its
+    rate (the filter's carry), then its coach's pitch in the last two frames
+    (:func:`freewalk.walking.plan._slap`; NaN: not yet)."""
     swung: BoolArray = field(default_factory=lambda: np.zeros(2, dtype=bool))
     """(..., 2) the foot has left the floor at least once (its first contact had no swing
     before it)."""
@@ -143,6 +147,7 @@ class SupportState:
             dz_rise=np.full((*batch, 2), np.nan),
             toes_up=np.full((*batch, 2, 2), np.nan),
             stretch_hold=np.full((*batch, 2, 2), np.nan),
+            slap=np.full((*batch, 2, 4), np.nan),
             swung=np.zeros((*batch, 2), dtype=bool),
             last_time=np.full((), np.nan),
             need_table=np.full((*batch, LOOKAHEAD_BINS), np.nan),
