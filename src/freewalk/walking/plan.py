@@ -1024,14 +1024,16 @@ def _slap(ch: Chunk, pv: Pivot) -> tuple[FloatArray, FloatArray]:
     coach's foot slaps down about its heel at the strike (session 13): the coach's pitch p
     followed by a critically damped filter that tracks its value and its rate (p_f'' =
     w^2 (p - p_f) + 2 w (p' - p_f'), w = 1 / SLAP_TIME), from rest on the coach's pitch and
-    rate at the strike: the offset e = p_f - p answers the coach's pitch acceleration, e'' +
-    2 w e' + w^2 e = -p'', so the pitch's rate turns over SLAP_TIME instead of in a frame,
-    and e comes back to 0 by itself once the coach's rate is steady. The acceleration (the
-    second difference of the pitch over the frames' steps) drives it from the frame after
-    the strike to SLAP_SPAN of a contact (the foot then flat), of a foot that landed from a
-    swing; elsewhere e decays on its own and is not applied. Returns the offset (0 off the
-    floor) and the carry: the filter's (e, e') and the coach's pitch in the last two
-    frames."""
+    rate at the strike: the offset e = p_f - p answers the coach's pitch acceleration,
+    e'' + 2 w e' + w^2 e = -k p'' (k = SLAP_SHARE), so the pitch's rate turns over
+    SLAP_TIME instead of in a frame, and e comes back to 0 by itself once the coach's rate
+    is steady. The share is below 1 as the lag takes up the coach's change of rate in the
+    frame it comes: whole, it took the correction's largest change between frames past
+    3 deg (tired at VR 1.4 and 2.5). The acceleration (the second difference of the pitch
+    over the frames' steps) drives it from the frame after the strike to SLAP_SPAN of a
+    contact (the foot then flat), of a foot that landed from a swing; elsewhere e decays on
+    its own and is not applied. Returns the offset (0 off the floor) and the carry: the
+    filter's (e, e') and the coach's pitch in the last two frames."""
     state, contact = ch.state, ch.contact
     carried = state.slap
     if SLAP_TIME <= 0.0:
@@ -1045,7 +1047,8 @@ def _slap(ch: Chunk, pv: Pivot) -> tuple[FloatArray, FloatArray]:
     since = ch.sup.since
     drive = (contact & (since > 0.0) & (since < SLAP_SPAN) & pv.swung
              & np.isfinite(d2) & (dt > 0.0))
-    x = np.where(drive, -d2 * (SLAP_SHARE * SLAP_TIME ** 2) / np.where(dt > 0.0, dt * dt, 1.0), 0.0)
+    gain = SLAP_SHARE * SLAP_TIME ** 2  # (-k p'' / w^2, p'' = d2 / dt^2)
+    x = np.where(drive, -d2 * gain / np.where(dt > 0.0, dt * dt, 1.0), 0.0)
     e, carry = lowpass(x, ch.pred.time, carried[..., :2], state.last_time, SLAP_TIME,
                        steps=ch.steps)
     last = np.stack([pitch[-1], seq[-2]], axis=-1)
