@@ -611,3 +611,85 @@ def test_the_stretch_roll_lets_go_smoothly_in_the_loading_response(
     assert with_it[0] < without[0] - 0.015, (with_it, without)
     r = contact_measures(m)
     assert r.penetration_mm <= 0.05 and r.sliding_max_mm <= 0.5, r
+
+
+def test_a_landing_foot_keeps_of_its_coach_pitch_a_share_that_comes_to_rest() -> None:
+    # constraint 4's dead zone, landing side (plan._landing_pitch), by hand: p^2 / (p + c),
+    # p the pitch's positive part, c = FLAT_LAND (0.05) once the zone is open (FLAT_EASE)
+    from freewalk.walking import plan
+
+    pitch = np.array([0.2, 0.1, 0.05, 0.02, -0.05])
+    p = np.array([0.2, 0.1, 0.05, 0.005 * np.log(1.0 + np.exp(4.0))])  # (0.02 rounded)
+    at_strike = plan._landing_pitch(pitch, np.zeros(5))
+    # (the zone shut: the coach's pitch, its negative side rounded to 0)
+    np.testing.assert_allclose(at_strike[:4], p, atol=1e-6)
+    assert 0.0 < at_strike[4] < 1e-6
+    open_ = plan._landing_pitch(pitch, np.full(5, plan.FLAT_EASE))
+    np.testing.assert_allclose(open_[:4], p * p / (p + 0.05), rtol=1e-4)
+    np.testing.assert_allclose(open_[:3], [0.04 / 0.25, 0.01 / 0.15, 0.0025 / 0.1],
+                               rtol=1e-4)
+    # its slope in the pitch, p (p + 2c) / (p + c)^2, falls gradually towards 0 as the toes
+    # come down (a softplus of p - c: 1 down to the edge, 0 within FLAT_SOFTNESS below it)
+    fine = np.linspace(0.0, 0.2, 2001)
+    slope = np.gradient(plan._landing_pitch(fine, np.full(fine.shape, 1.0)), fine)
+    assert np.all(slope >= 0.0) and np.all(np.diff(slope) > 0.0) and slope[0] < 0.1
+    np.testing.assert_allclose(slope[[250, 2000]], [0.025 * 0.125 / 0.075 ** 2,
+                                                    0.2 * 0.3 / 0.25 ** 2], atol=5e-3)
+    halfway = plan._landing_pitch(pitch, np.full(5, 0.5 * plan.FLAT_EASE))
+    np.testing.assert_allclose(halfway[0], 0.04 / 0.225, rtol=1e-3)
+
+
+def _flat_pitch_jerk(m: Motion) -> float:
+    """Mean over a clip's contacts after the first second of the largest |3rd difference|
+    of the foot's pitch (heel to toe tip, from the pose's sites) over frames -2..7 of the
+    contact, radians."""
+    sites = m.pose.sites.reshape(m.frames, 2, 4, 3)
+    d = sites[:, :, 3] - sites[:, :, 0]
+    pitch = np.arctan2(d[..., 2], np.linalg.norm(d[..., :2], axis=-1))
+    contact = np.asarray(m.pose.contact, dtype=bool)
+    jerks = [float(np.abs(np.diff(pitch[f - 2:f + 8, leg], n=3)).max())
+             for leg in range(2)
+             for f in np.nonzero(contact[1:, leg] & ~contact[:-1, leg])[0] + 1
+             if f >= m.fps and f + 8 <= m.frames]
+    return float(np.mean(jerks))
+
+
+def test_constraint_4_lays_a_landing_foot_flat_smoothly(monkeypatch: pytest.MonkeyPatch
+                                                        ) -> None:
+    # session 13: under constraint 4 the landing side of the lay-flat's dead zone was a
+    # softplus of the coach's pitch less FLAT_LAND eased in over 0.05 s, constraint 3's
+    # pitches back over FLAT_BAND (0.05 rad) above it: the foot's pitch fell 0.114 rad in
+    # the frame before flat and stopped within the next. Now the foot keeps p^2 / (p + c) of
+    # its coach's pitch (plan._landing_pitch, over FLAT_EASE 0.08 s, FLAT_LAND_BAND 0.08):
+    # the foot's pitch's largest third difference in a landing, default / tired VR 1.4,
+    # 108.5 / 108.6 -> 89.5 / 88.5 mrad; jitter at VR 2.5 1.650 -> 1.527 times the coach's;
+    # tired's pops 1.207 -> 1.228 times (FLAT_EASE 0.08 alone: 1.35)
+    from freewalk.walking import plan
+    from freewalk.walking.smooth import smootherstep, softplus
+
+    def walk(style: str | None, vr: float) -> tuple[Motion, Motion]:
+        kw: dict[str, Any] = {"vr": parse_schedule(vr), "style": style}
+        return (walk_clip(5.0, 60, constraint=4, **kw), walk_clip(5.0, 60, constraint=0, **kw))
+
+    def measures() -> list[tuple[float, float, float]]:
+        out = []
+        for style, vr in [(None, 1.4), ("tired", 1.4), (None, 2.5)]:
+            m, coach = walk(style, vr)
+            s = smoothness_measures(m, coach)
+            out.append((_flat_pitch_jerk(m), s.jitter_ratio, s.pop_ratio))
+        return out
+
+    def edge(pitch: FloatArray, since: FloatArray) -> FloatArray:
+        land = plan.FLAT_LAND * smootherstep(np.clip(since / 0.05, 0.0, 1.0))
+        return softplus(pitch - land, plan.FLAT_SOFTNESS)
+
+    with_it = measures()
+    monkeypatch.setattr(plan, "_landing_pitch", edge)
+    monkeypatch.setattr(plan, "FLAT_LAND_BAND", plan.FLAT_BAND)
+    without = measures()
+    for k in (0, 1):
+        assert with_it[k][0] < 0.9 * without[k][0], (with_it, without)
+    assert with_it[2][1] < without[2][1] - 0.05, (with_it, without)
+    assert with_it[1][2] < without[1][2] + 0.05, (with_it, without)
+    assert all(w[1] < o[1] + 0.003 for w, o in zip(with_it, without, strict=True)), (
+        with_it, without)

@@ -288,8 +288,13 @@ FLAT_REACH_BAND = 0.01
 flat foot lets its heel rise (in full FLAT_REACH_BAND further): a leg that cannot reach it
 flat rolls it onto its toes, as under constraint 3 (held flat, the pelvis dropped 32 mm at
 VR 2.5 and the heel let go 36 mm in a frame)."""
-FLAT_EASE = 0.05
-"""Seconds of a contact over which the landing side of the dead zone opens."""
+FLAT_EASE = 0.08
+"""Seconds of a contact over which the landing side of the dead zone opens (its width a
+smootherstep of the contact's time: :func:`_landing_pitch`). 0.05 before session 13."""
+FLAT_LAND_BAND = 0.08
+"""Radians of a landing foot's pitch, laid flat (:func:`_landing_pitch`), over which
+constraint 3's further pitches and roll come back on the dead zone's landing side (FLAT_BAND
+beyond FLAT_LAND before session 13)."""
 FLAT_SOFTNESS = 0.005
 """Radians over which the dead zone's edges are rounded."""
 FLAT_LEAVE_ROUNDING = 0.05
@@ -1063,13 +1068,15 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
     """Constraint 4 (4.3: the orientation of the support basis fixed in the world): the move
     of constraint 3 (``d_s``, ``rot_s``, ``roll``) with the foot laid along its anchors
     (their heading and the floor's slope) while its coach's sole is within a dead zone of the
-    floor's slope: FLAT_LAND above it (toes still coming down; eased in over FLAT_EASE of the
-    contact, so the landing does not jump) and FLAT_LEAVE below it (the heel rising). Outside
-    it the foot pitches with its coach less the dead zone's width (at its coach's rate: the
-    offset fades in the swing as any take-off's), and constraint 3's further pitches
-    (flattening, shank follow, the stretched leg's roll onto the toes) and its roll come back
-    over FLAT_BAND beyond the zone: no switch inside a frame. The foot turns about its heel
-    while its toes are up, about its ball as its heel rises."""
+    floor's slope: up to FLAT_LAND above it (toes still coming down: the pitch left to the
+    foot, :func:`_landing_pitch`, comes to rest as its toes reach the floor, the zone opened
+    over FLAT_EASE of the contact, so the landing does not jump) and FLAT_LEAVE below it (the
+    heel rising). Outside it the foot pitches with its coach less the dead zone's width (at
+    its coach's rate: the offset fades in the swing as any take-off's), and constraint 3's
+    further pitches (flattening, shank follow, the stretched leg's roll onto the toes) and its
+    roll come back as the foot's pitch rises over FLAT_LAND_BAND (landing side) or the
+    coach's falls over FLAT_BAND beyond FLAT_LEAVE: no switch inside a frame. The foot turns
+    about its heel while its toes are up, about its ball as its heel rises."""
     st, lateral = ch.st, ch.lateral
     sole = ch.anchors[..., 3, :] - ch.anchors[..., 0, :]
     u_t = sole / np.maximum(length(sole), 1e-9)[..., None]
@@ -1080,9 +1087,8 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
                     / np.maximum(sin_a, 1e-12))[..., None]  # the coach's axis onto the sole's
     pitch = np.arcsin(clip(st.foot_x[..., 2], -1.0, 1.0)) - np.arcsin(
         clip(pv.untilted, -1.0, 1.0))
-    land = FLAT_LAND * smootherstep(clip(ch.sup.since / FLAT_EASE, 0.0, 1.0))
-    dead = (pitch + smooth_ramp(-FLAT_LEAVE - pitch, FLAT_LEAVE_ROUNDING)
-            - softplus(pitch - land, FLAT_SOFTNESS))
+    landing = _landing_pitch(pitch, ch.sup.since)
+    dead = pitch + smooth_ramp(-FLAT_LEAVE - pitch, FLAT_LEAVE_ROUNDING) - landing
     hover = pv.held[..., 2] - np.add.reduce(pv.weights[..., 0] * ch.anchors[..., [0, 2, 3], 2],
                                             axis=-1)
     ball_f = ch.anchors[..., 2, :].copy()
@@ -1090,7 +1096,7 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
     # (a leg that could not reach its ankle with the foot flat lets its heel rise: the foot
     # leaves its base over FLAT_REACH_BAND of the leg's length beyond FLAT_REACH)
     reach = length(_rotated(rot_f, ball_f, ch.ankle, ch.ball) - ch.hip) / ch.full
-    w = ((1.0 - smootherstep(clip((pitch - land) / FLAT_BAND, 0.0, 1.0)))
+    w = ((1.0 - smootherstep(clip(landing / FLAT_LAND_BAND, 0.0, 1.0)))
          * (1.0 - smootherstep(clip((-pitch - FLAT_LEAVE) / FLAT_BAND, 0.0, 1.0)))
          * (1.0 - smootherstep(clip((reach - FLAT_REACH) / FLAT_REACH_BAND, 0.0, 1.0)))
          * ch.contact)
@@ -1114,6 +1120,21 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
                     - fl.height(centre - ROLL_SPAN * lateral[..., :2])) / ROLL_SPAN
     level = across / np.sqrt(1.0 + across * across)
     return d_4, np.asarray(rot_4), np.asarray(roll + w * (level - roll))
+
+
+def _landing_pitch(pitch: FloatArray, since: FloatArray) -> FloatArray:
+    """Constraint 4: the pitch (radians above the floor's slope) a landing foot keeps of its
+    coach's ``pitch`` on the dead zone's landing side, ``since`` seconds into its contact:
+    p^2 / (p + c), p the coach's pitch's positive part (a softplus, FLAT_SOFTNESS wide), c the
+    zone's width, FLAT_LAND times a smootherstep of since / FLAT_EASE. It is p at the strike
+    (c = 0), p - c for a pitch far above the zone, and it comes to flat with a slope of 0 as
+    the coach's toes come down: the foot slows to rest on its base at its coach's pace
+    rather than stopping at the zone's edge within a frame (session 13: with the zone's
+    edge a softplus of p - c, the foot's pitch fell 0.114 rad in the frame before it and
+    0.039 in it, default gait at VR 1.4)."""
+    p = softplus(pitch, FLAT_SOFTNESS)
+    c = FLAT_LAND * smootherstep(clip(since / FLAT_EASE, 0.0, 1.0))
+    return np.asarray(p * p / (p + c))
 
 
 @dataclass(frozen=True)
