@@ -615,7 +615,7 @@ def test_the_stretch_roll_lets_go_smoothly_in_the_loading_response(
 
 def test_a_landing_foot_keeps_of_its_coach_pitch_a_share_that_comes_to_rest() -> None:
     # constraint 4's dead zone, landing side (plan._landing_pitch), by hand: p^2 / (p + c),
-    # p the pitch's positive part, c = FLAT_LAND (0.05) once the zone is open (FLAT_EASE)
+    # p the pitch's positive part, c = FLAT_LAND (0.05) once the zone is open
     from freewalk.walking import plan
 
     pitch = np.array([0.2, 0.1, 0.05, 0.02, -0.05])
@@ -624,7 +624,7 @@ def test_a_landing_foot_keeps_of_its_coach_pitch_a_share_that_comes_to_rest() ->
     # (the zone shut: the coach's pitch, its negative side rounded to 0)
     np.testing.assert_allclose(at_strike[:4], p, atol=1e-6)
     assert 0.0 < at_strike[4] < 1e-6
-    open_ = plan._landing_pitch(pitch, np.full(5, plan.FLAT_EASE))
+    open_ = plan._landing_pitch(pitch, np.full(5, plan.FLAT_EASE_STEEP))
     np.testing.assert_allclose(open_[:4], p * p / (p + 0.05), rtol=1e-4)
     np.testing.assert_allclose(open_[:3], [0.04 / 0.25, 0.01 / 0.15, 0.0025 / 0.1],
                                rtol=1e-4)
@@ -635,8 +635,15 @@ def test_a_landing_foot_keeps_of_its_coach_pitch_a_share_that_comes_to_rest() ->
     assert np.all(slope >= 0.0) and np.all(np.diff(slope) > 0.0) and slope[0] < 0.1
     np.testing.assert_allclose(slope[[250, 2000]], [0.025 * 0.125 / 0.075 ** 2,
                                                     0.2 * 0.3 / 0.25 ** 2], atol=5e-3)
-    halfway = plan._landing_pitch(pitch, np.full(5, 0.5 * plan.FLAT_EASE))
-    np.testing.assert_allclose(halfway[0], 0.04 / 0.225, rtol=1e-3)
+    # the zone opens over FLAT_EASE (0.05 s) under toes barely up, FLAT_EASE_STEEP (0.1 s)
+    # under toes FLAT_EASE_PITCH (0.2 rad) up: at 0.05 s half open (smootherstep(0.5) = 0.5)
+    # under 0.2 rad, all but open (smootherstep(0.99) = 0.99998) under 0.02
+    at_ease = plan._landing_pitch(pitch, np.full(5, plan.FLAT_EASE))
+    np.testing.assert_allclose(at_ease[0], 0.04 / 0.225, rtol=1e-4)
+    np.testing.assert_allclose(at_ease[3], open_[3], rtol=1e-3)
+    # (toes 0.1 rad up: over 0.05 + 0.05 smootherstep(0.5) = 0.075 s, at 0.05 s
+    # smootherstep(2/3) = 0.790 open)
+    np.testing.assert_allclose(at_ease[1], 0.01 / (0.1 + 0.05 * 0.790123), rtol=1e-4)
 
 
 def _flat_pitch_jerk(m: Motion) -> float:
@@ -660,10 +667,11 @@ def test_constraint_4_lays_a_landing_foot_flat_smoothly(monkeypatch: pytest.Monk
     # softplus of the coach's pitch less FLAT_LAND eased in over 0.05 s, constraint 3's
     # pitches back over FLAT_BAND (0.05 rad) above it: the foot's pitch fell 0.114 rad in
     # the frame before flat and stopped within the next. Now the foot keeps p^2 / (p + c) of
-    # its coach's pitch (plan._landing_pitch, over FLAT_EASE 0.08 s, FLAT_LAND_BAND 0.08):
-    # the foot's pitch's largest third difference in a landing, default / tired VR 1.4,
-    # 108.5 / 108.6 -> 89.5 / 88.5 mrad; jitter at VR 2.5 1.650 -> 1.527 times the coach's;
-    # tired's pops 1.207 -> 1.228 times (FLAT_EASE 0.08 alone: 1.35)
+    # its coach's pitch (plan._landing_pitch: c opened over 0.05-0.1 s, the longer the
+    # higher the toes; FLAT_LAND_BAND 0.1): the foot's pitch's largest third difference in
+    # a landing, default / tired VR 1.4, 108.5 / 108.6 -> 91.9 / 91.9 mrad; jitter at VR 2.5
+    # 1.650 -> 1.522 times the coach's; tired's pops 1.207 -> 1.152 times (FLAT_EASE 0.08
+    # alone: 1.35)
     from freewalk.walking import plan
     from freewalk.walking.smooth import smootherstep, softplus
 
@@ -690,6 +698,6 @@ def test_constraint_4_lays_a_landing_foot_flat_smoothly(monkeypatch: pytest.Monk
     for k in (0, 1):
         assert with_it[k][0] < 0.9 * without[k][0], (with_it, without)
     assert with_it[2][1] < without[2][1] - 0.05, (with_it, without)
-    assert with_it[1][2] < without[1][2] + 0.05, (with_it, without)
-    assert all(w[1] < o[1] + 0.003 for w, o in zip(with_it, without, strict=True)), (
+    assert all(w[2] <= o[2] for w, o in zip(with_it, without, strict=True)), (with_it, without)
+    assert all(w[1] < o[1] + 0.015 for w, o in zip(with_it, without, strict=True)), (
         with_it, without)

@@ -288,10 +288,16 @@ FLAT_REACH_BAND = 0.01
 flat foot lets its heel rise (in full FLAT_REACH_BAND further): a leg that cannot reach it
 flat rolls it onto its toes, as under constraint 3 (held flat, the pelvis dropped 32 mm at
 VR 2.5 and the heel let go 36 mm in a frame)."""
-FLAT_EASE = 0.08
-"""Seconds of a contact over which the landing side of the dead zone opens (its width a
-smootherstep of the contact's time: :func:`_landing_pitch`). 0.05 before session 13."""
-FLAT_LAND_BAND = 0.08
+FLAT_EASE = 0.05
+"""Seconds of a contact over which the landing side of the dead zone opens under a foot
+whose coach's toes are barely up (its width a smootherstep of the contact's time:
+:func:`_landing_pitch`)."""
+FLAT_EASE_STEEP = 0.1
+"""... and under one whose coach's toes are FLAT_EASE_PITCH up or more (in between, a
+smootherstep of the pitch; session 13)."""
+FLAT_EASE_PITCH = 0.2
+"""Radians (see FLAT_EASE_STEEP)."""
+FLAT_LAND_BAND = 0.1
 """Radians of a landing foot's pitch, laid flat (:func:`_landing_pitch`), over which
 constraint 3's further pitches and roll come back on the dead zone's landing side (FLAT_BAND
 beyond FLAT_LAND before session 13)."""
@@ -1070,13 +1076,14 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
     (their heading and the floor's slope) while its coach's sole is within a dead zone of the
     floor's slope: up to FLAT_LAND above it (toes still coming down: the pitch left to the
     foot, :func:`_landing_pitch`, comes to rest as its toes reach the floor, the zone opened
-    over FLAT_EASE of the contact, so the landing does not jump) and FLAT_LEAVE below it (the
-    heel rising). Outside it the foot pitches with its coach less the dead zone's width (at
-    its coach's rate: the offset fades in the swing as any take-off's), and constraint 3's
-    further pitches (flattening, shank follow, the stretched leg's roll onto the toes) and its
-    roll come back as the foot's pitch rises over FLAT_LAND_BAND (landing side) or the
-    coach's falls over FLAT_BAND beyond FLAT_LEAVE: no switch inside a frame. The foot turns
-    about its heel while its toes are up, about its ball as its heel rises."""
+    over FLAT_EASE to FLAT_EASE_STEEP of the contact, so the landing does not jump) and
+    FLAT_LEAVE below it (the heel rising). Outside it the foot pitches with its coach less
+    the dead zone's width (at its coach's rate: the offset fades in the swing as any
+    take-off's), and constraint 3's further pitches (flattening, shank follow, the stretched
+    leg's roll onto the toes) and its roll come back as the foot's pitch rises over
+    FLAT_LAND_BAND (landing side) or the coach's falls over FLAT_BAND beyond FLAT_LEAVE: no
+    switch inside a frame. The foot turns about its heel while its toes are up, about its
+    ball as its heel rises."""
     st, lateral = ch.st, ch.lateral
     sole = ch.anchors[..., 3, :] - ch.anchors[..., 0, :]
     u_t = sole / np.maximum(length(sole), 1e-9)[..., None]
@@ -1126,14 +1133,17 @@ def _landing_pitch(pitch: FloatArray, since: FloatArray) -> FloatArray:
     """Constraint 4: the pitch (radians above the floor's slope) a landing foot keeps of its
     coach's ``pitch`` on the dead zone's landing side, ``since`` seconds into its contact:
     p^2 / (p + c), p the coach's pitch's positive part (a softplus, FLAT_SOFTNESS wide), c the
-    zone's width, FLAT_LAND times a smootherstep of since / FLAT_EASE. It is p at the strike
-    (c = 0), p - c for a pitch far above the zone, and it comes to flat with a slope of 0 as
-    the coach's toes come down: the foot slows to rest on its base at its coach's pace
-    rather than stopping at the zone's edge within a frame (session 13: with the zone's
-    edge a softplus of p - c, the foot's pitch fell 0.114 rad in the frame before it and
-    0.039 in it, default gait at VR 1.4)."""
+    zone's width, FLAT_LAND times a smootherstep of since / T, T from FLAT_EASE (toes barely
+    up: a forefoot slapping down is met at once) to FLAT_EASE_STEEP (toes FLAT_EASE_PITCH up
+    or more: a heel strike). It is p at the strike (c = 0), p - c for a pitch far above the
+    zone, and it comes to flat with a slope of 0 as the coach's toes come down: the foot
+    slows to rest on its base at its coach's pace rather than stopping at the zone's edge
+    within a frame (session 13: with the zone's edge a softplus of p - c, the foot's pitch
+    fell 0.114 rad in the frame before it and 0.039 in it, default gait at VR 1.4)."""
     p = softplus(pitch, FLAT_SOFTNESS)
-    c = FLAT_LAND * smootherstep(clip(since / FLAT_EASE, 0.0, 1.0))
+    ease = FLAT_EASE + (FLAT_EASE_STEEP - FLAT_EASE) * smootherstep(
+        clip(p / FLAT_EASE_PITCH, 0.0, 1.0))
+    c = FLAT_LAND * smootherstep(clip(since / ease, 0.0, 1.0))
     return np.asarray(p * p / (p + c))
 
 
