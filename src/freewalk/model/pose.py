@@ -70,7 +70,7 @@ def pack(traj: Trajectories) -> tuple[tuple[int, ...], FloatArray]:
 
 def pelvis_rotation(traj: Trajectories) -> FloatArray:
     """The pelvis in the body frame: Rz(torsion) Rx(-list) Ry(-tilt), (..., 3, 3)."""
-    from freewalk.model import pose_kernel  # numba loads on first use
+    import freewalk.model.pose_kernel as pose_kernel  # numba loads on first use
 
     shape, rows = pack(traj)
     out = np.empty((*shape, 3, 3))
@@ -95,7 +95,7 @@ def local_rotations(
     given the reference (unpersonified) trajectories, the trunk stays upright through the
     reference pelvis motion and follows what a style adds to it (a forward lean, a limp's
     list). Compiled (:func:`freewalk.model.pose_kernel.local_rows`)."""
-    from freewalk.model import pose_kernel
+    import freewalk.model.pose_kernel as pose_kernel
 
     shape, rows = pack(traj)
     ref = rows if trunk_reference is None else _rows(pack(trunk_reference), shape, rows.shape)
@@ -144,7 +144,7 @@ def coach_legs(
 
     ``turn`` (..., 2) radians is an extra yaw of each foot by its hip rotation, positive to
     the left: the anticipation of a turn (:mod:`freewalk.walking.turning`)."""
-    from freewalk.model import pose_kernel
+    import freewalk.model.pose_kernel as pose_kernel
 
     shape, rows = pack(traj)
     add = np.broadcast_to(np.asarray(hip_adduction(skeleton, lcr_width, sway),
@@ -162,7 +162,7 @@ def set_legs(rot: FloatArray, q: FloatArray) -> None:
     """Write the leg joints' local rotations (in place) from angles q (..., 2, 7), radians:
     UpLeg Rx(-s add) Ry(-flex) Rz(s rot), Leg Ry(knee), Foot Ry(-ankle) Rx(-s inversion),
     ToeBase Ry(-toe) (:func:`freewalk.model.pose_kernel.leg_rows`)."""
-    from freewalk.model import pose_kernel
+    import freewalk.model.pose_kernel as pose_kernel
 
     batch = rot.shape[:-3]
     joints = rot.shape[-3]
@@ -329,10 +329,20 @@ def outputs(shape: tuple[int, ...], tails: tuple[tuple[int, ...], ...],
     there is one large enough, its pages written already (no zeroing at all). Arrays of
     fewer than ``blocks.least`` bytes in all are separate ones (a small crowd's step, a
     Walker's: see :data:`freewalk.walking.crowd.CROWD_BLOCK_MIN`)."""
-    sizes = [math.prod(shape) * math.prod(t) for t in tails]
-    total = sum(sizes)
+    # (the sizes by products in the loop, without math.prod's two calls a tail)
+    n = 1
+    for d in shape:
+        n *= d
+    sizes = []
+    total = 0
+    for t in tails:
+        size = n
+        for d in t:
+            size *= d
+        sizes.append(size)
+        total += size
     if 8 * total < blocks.least:
-        return tuple(np.empty((*shape, *t)) for t in tails)
+        return tuple([np.empty((*shape, *t)) for t in tails])
     block = blocks.take(total + 2 * HUGE_PAGE // 8)
     at = (-block.ctypes.data % HUGE_PAGE) // 8
     out = []
@@ -382,7 +392,7 @@ def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
 
     ``adduction``: :func:`hip_adduction` of ``lcr_width`` and ``sway`` where the caller
     holds it already (a crowd's step at an unchanged gait); computed here without it."""
-    from freewalk.model import fused_kernel  # numba loads on first use
+    import freewalk.model.fused_kernel as fused_kernel  # numba loads on first use
     from freewalk.model.personify import table_rows
 
     heading = np.asarray(heading, dtype=np.float64)
@@ -395,9 +405,6 @@ def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
                             position.shape[:-1], up.shape[:-1],
                             () if rise is None else shape_of(rise))
     n = math.prod(shape)
-
-    def rows(x: ArrayLike, tail: tuple[int, ...] = ()) -> FloatArray:
-        return as_rows(x, shape, tail)
 
     parents, offsets, site_joint, site_offsets = skeleton_rows(skeleton)
     joints = parents.shape[0]
@@ -414,15 +421,17 @@ def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
         rel = np.empty(rel_shape)
     gait = _NO_CURVES if curves is None or not curves.fits(table, n) else (
         True, curves.key, curves.blend, curves.t, curves.y)
+    sh = shape  # (as_rows called directly: a closure over the shape was one call more each)
     fused_kernel.pass_rows(
-        *packed(table), rows(t), rows(vr), rows(stance), *gait, table_rows(a, shape),
-        table_rows(b, shape), table_rows(nz, shape), noisy,
-        rows(hip_adduction(skeleton, np.asarray(lcr_width), sway) if adduction is None
-             else adduction), rows(foot_angle),
-        rows(yaw, (2,)), rows(heading, (3, 3)), parents, offsets, site_joint, site_offsets,
-        rows(height), skeleton.leg_length, rows(tcp), rows(lane), private,
-        rows(position, (3,)), rise is not None, _NO_RISE if rise is None else rows(rise),
-        _NO_UP if rise is None else rows(up, (3,)),
+        *packed(table), as_rows(t, sh), as_rows(vr, sh), as_rows(stance, sh), *gait,
+        table_rows(a, sh), table_rows(b, sh), table_rows(nz, sh), noisy,
+        as_rows(hip_adduction(skeleton, np.asarray(lcr_width), sway) if adduction is None
+                else adduction, sh), as_rows(foot_angle, sh),
+        as_rows(yaw, sh, (2,)), as_rows(heading, sh, (3, 3)), parents, offsets, site_joint,
+        site_offsets, as_rows(height, sh), skeleton.leg_length, as_rows(tcp, sh),
+        as_rows(lane, sh), private, as_rows(position, sh, (3,)), rise is not None,
+        _NO_RISE if rise is None else as_rows(rise, sh),
+        _NO_UP if rise is None else as_rows(up, sh, (3,)),
         q.reshape(n, 2, 7), local.reshape(n, joints, 3, 3), rel.reshape(-1, joints, 3),
         world.reshape(n, joints, 3, 3), sites.reshape(n, -1, 3), root.reshape(n, 3),
         positions.reshape(n, joints, 3))

@@ -322,7 +322,7 @@ def _closed_form(kind: int, radius: float, length: float, s: ArrayLike
     """The frame and its rotation (:meth:`Path.oriented`) of a line (``kind`` 0) or a circle
     (1) of ``radius`` and circumference ``length``, compiled
     (:func:`freewalk.paths.frame_kernel.frame_rows`)."""
-    from freewalk.paths import frame_kernel  # numba loads on first use
+    import freewalk.paths.frame_kernel as frame_kernel  # numba loads on first use
 
     arr = check_arc_length(s)
     position = np.empty((*arr.shape, 3))

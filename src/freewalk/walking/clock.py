@@ -50,17 +50,24 @@ def cycle_state(t_left: ArrayLike, stance: ArrayLike) -> CycleState:
     while its t% < Ds%, and balances (swings) after (compiled:
     :func:`freewalk.walking.clock_kernel.cycle_rows`; the arrays have the shape of ``t_left``
     and ``stance`` broadcast)."""
-    from freewalk.walking import clock_kernel  # numba loads on first use
+    import freewalk.walking.clock_kernel as clock_kernel  # numba loads on first use
 
-    t = np.asarray(t_left, dtype=np.float64)
-    ds = np.asarray(stance, dtype=np.float64)
+    # (np.asarray inlined: the array itself where it is one of float64 already)
+    t = t_left if type(t_left) is np.ndarray and t_left.dtype is _FLOAT64 \
+        else np.asarray(t_left, dtype=np.float64)
+    ds = stance if type(stance) is np.ndarray and stance.dtype is _FLOAT64 \
+        else np.asarray(stance, dtype=np.float64)
     shape = broadcast_shape(t.shape, ds.shape)
     phase = np.empty((*shape, 2))
     support = np.empty((*shape, 2), dtype=bool)
     both = np.empty(shape, dtype=bool)
     single = np.empty(shape, dtype=bool)
-    clock_kernel.cycle_rows(as_rows(t, shape), as_rows(ds, shape), phase.reshape(-1, 2),
-                            support.reshape(-1, 2), both.reshape(-1), single.reshape(-1))
+    if shape[:1] and not shape[1:]:  # (one axis: the outputs are the kernel's rows already)
+        clock_kernel.cycle_rows(as_rows(t, shape), as_rows(ds, shape), phase, support, both,
+                                single)
+    else:
+        clock_kernel.cycle_rows(as_rows(t, shape), as_rows(ds, shape), phase.reshape(-1, 2),
+                                support.reshape(-1, 2), both.reshape(-1), single.reshape(-1))
     return CycleState(phase=phase, support=support, double_support=both,
                       single_support=single)
 
@@ -106,7 +113,7 @@ def advance(dt: float, t_pct: FloatArray, fc: tuple[FloatArray, FloatArray],
 def _advanced(dt: float, values: tuple[FloatArray, ...], shape: tuple[int, ...],
               noise_clock: FloatArray, noise_rate: tuple[FloatArray, FloatArray]) -> Clocks:
     """:func:`advance` of the values as the kernel's rows (N,) of the batch ``shape``."""
-    from freewalk.walking import clock_kernel  # numba loads on first use
+    import freewalk.walking.clock_kernel as clock_kernel  # numba loads on first use
 
     noise_shape = broadcast_shape(shape_of(noise_clock), shape_of(noise_rate[0]),
                                   shape_of(noise_rate[1]))
@@ -116,7 +123,8 @@ def _advanced(dt: float, values: tuple[FloatArray, ...], shape: tuple[int, ...],
 
     def table(x: FloatArray) -> FloatArray:
         # (1, C) for a table shared by every row, else (N, C)
-        a = np.ascontiguousarray(x, dtype=np.float64)
+        a = x if type(x) is np.ndarray and x.dtype is _FLOAT64 and x.flags.c_contiguous \
+            else np.ascontiguousarray(x, dtype=np.float64)
         if a.ndim == 2 and a.shape[-1] == columns and a.shape[0] in (1, total):
             return a
         if a.ndim and a.shape[-1] == columns and a.size // columns in (1, total):
@@ -126,6 +134,15 @@ def _advanced(dt: float, values: tuple[FloatArray, ...], shape: tuple[int, ...],
     t, fc0, fc1, rel, vr0, vr1, pers, vp0, vp1 = values
     clock_kernel.advance_rows(
         float(dt), t, fc0, fc1, rel, vr0, vr1, pers, vp0, vp1, table(noise_clock),
-        table(noise_rate[0]), table(noise_rate[1]), out.t_pct.reshape(-1),
-        out.d_rel.reshape(-1), out.d_pers.reshape(-1), out.noise_clock.reshape(-1, columns))
+        table(noise_rate[0]), table(noise_rate[1]), *_flat(out, shape, noise_shape, columns))
     return out
+
+
+def _flat(out: Clocks, shape: tuple[int, ...], noise_shape: tuple[int, ...], columns: int
+          ) -> tuple[FloatArray, ...]:
+    """The new clocks as the kernel's rows: (N,) and (N, C), each array itself where it has
+    that shape already (a crowd's step: no reshape's call)."""
+    if shape[:1] and not shape[1:] and noise_shape[1:] and not noise_shape[2:]:
+        return out
+    return (out.t_pct.reshape(-1), out.d_rel.reshape(-1), out.d_pers.reshape(-1),
+            out.noise_clock.reshape(-1, columns))

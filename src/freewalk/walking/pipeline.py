@@ -58,13 +58,18 @@ def pose_at(model: WalkerModel, options: WalkOptions, moment: Moment,
     corr = correct(pred if frames else _frames_first(pred), prev, options.constraint,
                    options.phases, iterations)
 
-    def own(a: Any) -> Any:
-        return np.asarray(a) if frames else np.asarray(a)[0]
-
+    # (each walker's or frame's own of the correction's arrays, in one comprehension: the
+    # frame axis of one dropped for walkers; an array indexed as it is, without asarray)
+    own: list[Any] = [
+        np.asarray(a) if frames else a[0] if type(a) is np.ndarray else np.asarray(a)[0]
+        for a in (corr.contact, corr.support, corr.residual, corr.dz, corr.q, corr.trig)
+        if a is not None]
+    contact, support, residual = own[:3]
     local, root, rel, world, sites = pred.local, pred.root, pred.rel, pred.world, pred.sites
     positions = pred.positions
     if options.constraint != 0:
-        root = root + own(corr.dz)[..., None] * pred.frame.up
+        dz, q, trig = own[3:]  # (the solve's trig: at constraint > 0)
+        root = root + dz[..., None] * pred.frame.up
         # only the legs changed: recompute their joints
         assert rel is not None  # (kept with a correction: predict)
         # (a crowd's step: the corrected sites and joints in a block of its own too)
@@ -72,17 +77,14 @@ def pose_at(model: WalkerModel, options: WalkOptions, moment: Moment,
         sites, positions = (np.empty((*batch, pred.sites.shape[-2], 3)),
                             np.empty((*batch, joints, 3))) if blocks is None or frames \
             else outputs(batch, ((pred.sites.shape[-2], 3), (joints, 3)), blocks)
-        assert corr.trig is not None  # (a solve's, at constraint > 0)
-        _legs_again(own(corr.q), own(corr.trig), local, rel, world, root, pred.heights, sites,
-                    positions)
+        _legs_again(q, trig, local, rel, world, root, pred.heights, sites, positions)
     pose = Pose(
         time=np.asarray(moment.time, dtype=np.float64),
         positions=positions,
         rotations=world, local=local, sites=sites, phase=pred.cycle.phase,
         support=pred.cycle.support, double_support=pred.cycle.double_support,
-        gait=moment.gait, contact=own(corr.contact).astype(bool),
-        active_support=np.asarray(own(corr.support), dtype=np.intp),
-        residual=own(corr.residual),
+        gait=moment.gait, contact=contact.astype(bool),
+        active_support=np.asarray(support, dtype=np.intp), residual=residual,
         coach=pred.q_coach, progress=pred.arc,
     )
     return pose, corr.state
@@ -108,7 +110,7 @@ def _legs_again(q: FloatArray, trig: FloatArray, local: FloatArray, rel: FloatAr
     :func:`~freewalk.model.skeleton.placed` of ``rel``): the same bits as those calls one
     after the other. ``sites`` and ``positions`` are C-contiguous; an array of the others
     that is not is written through a contiguous copy."""
-    from freewalk.model import pose_kernel  # numba loads on first use
+    import freewalk.model.pose_kernel as pose_kernel  # numba loads on first use
 
     parents, offsets, site_joint, site_offsets = skeleton_rows(UNIT_SKELETON)
     batch, joints = rel.shape[:-2], rel.shape[-2]

@@ -17,14 +17,13 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from functools import cached_property
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from freewalk.checks import BoolArray, FloatArray
-from freewalk.frozen import evolve
+from freewalk.frozen import evolve, once
 from freewalk.model.floor import FlatFloor, Floor, LevelFloor
 from freewalk.model.motor import LEG_FRACTION
 from freewalk.model.rows import broadcast_shape, contiguous, contiguous_rows
@@ -569,45 +568,45 @@ class Chunk:
             headings = heading_of(st.foot_x)
         return Chunk(geo, pred, sup, state, variant, st, anchors, headings)
 
-    @cached_property
+    @once
     def sites(self) -> FloatArray:
         """(F, ..., 2, 4, 3) the coach feet's support points. (This and :attr:`contact`:
         cached, as the stages read them a dozen times a chunk, each a call as a property.)"""
         return self.st.sites
 
-    @cached_property
+    @once
     def ball(self) -> FloatArray:
         """(F, ..., 2, 3) the coach feet's balls (the point a swinging foot turns about).
         (This and the joints below: C-contiguous copies, made once a chunk, as the kernels
         take them.)"""
         return np.ascontiguousarray(self.st.sites[..., 2, :])
 
-    @cached_property
+    @once
     def hip(self) -> FloatArray:
         return np.ascontiguousarray(self.st.pivots[..., 0, :])
 
-    @cached_property
+    @once
     def ankle(self) -> FloatArray:
         return np.ascontiguousarray(self.st.pivots[..., 4, :])
 
-    @cached_property
+    @once
     def coach_heading(self) -> FloatArray:
         """(F, ..., 2) the heading of each coach foot's long axis, radians."""
         return heading_of(self.st.foot_x)
 
-    @cached_property
+    @once
     def lateral(self) -> FloatArray:
         """(F, ..., 2, 3) the horizontal axis across each foot at its held heading, pointing
         left (:func:`_lateral`)."""
         return _lateral(self.headings)
 
-    @cached_property
+    @once
     def full(self) -> FloatArray:
         """(F, ..., 2) each leg's full length, hip to ankle, metres."""
         g = self.geo
         return np.asarray(g.leg * self.pred.heights[..., None])
 
-    @cached_property
+    @once
     def contact(self) -> BoolArray:
         """(F, ..., 2) the feet in contact (the support analysis's)."""
         return self.sup.contact
@@ -617,7 +616,7 @@ class Chunk:
         """(F, ..., 2) 0 at the start of a contact, rising to 1 over LAND_EASE."""
         return smootherstep(clip(self.sup.since / LAND_EASE, 0.0, 1.0))
 
-    @cached_property
+    @once
     def steps(self) -> FloatArray:
         """(F,) the frames' time steps for the plan's filters (:func:`time_steps`, once a
         chunk: each filter call would compute them again)."""

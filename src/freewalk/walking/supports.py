@@ -158,7 +158,8 @@ class SupportState:
         # asks, and a NaN test and a reduction over the anchors cost a crowd a millisecond)
         import freewalk.walking.supports_kernel as supports_kernel  # numba loads on first use
 
-        anchors = np.asarray(self.anchors, dtype=np.float64)
+        anchors = self.anchors if type(self.anchors) is np.ndarray \
+            and self.anchors.dtype is _FLOAT64 else np.asarray(self.anchors, dtype=np.float64)
         shape = anchors.shape[:-3]
         out = np.empty(shape, dtype=bool)
         supports_kernel.laid_rows(anchors.reshape(math.prod(shape), -1), out.reshape(-1))
@@ -170,7 +171,7 @@ class SupportState:
         :meth:`empty` (the time of the last frame too, when every walker starts afresh).
         Itself when every walker has its anchors."""
         keep = self.laid()
-        if np.count_nonzero(keep) == keep.size:  # (keep.all(), without its Python)
+        if _COUNT_NONZERO(keep) == keep.size:  # (keep.all(), without its Python)
             return self
         fresh = SupportState.empty(keep.shape)
         changes = {}
