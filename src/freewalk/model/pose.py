@@ -32,7 +32,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from freewalk.checks import FloatArray, IntArray
-from freewalk.model.rows import as_rows, broadcast_shape, contiguous, shape_of
+from freewalk.model.rows import broadcast_shape, contiguous, rows_many
 from freewalk.model.skeleton import Skeleton, skeleton_rows
 from freewalk.model.trajectories import (
     ControlTable,
@@ -211,6 +211,7 @@ class Posed(NamedTuple):
     """(..., J, 3) the joints in the world: root + H rel."""
 
 
+_FLOAT64 = np.dtype(np.float64)
 _NO_RISE, _NO_UP = np.zeros(1), np.zeros((1, 3))
 """The pass's rise and up without a world floor to ride (never read)."""
 _NO_CURVES = (False, np.full((1, 2), np.nan), np.zeros((1, 6)), np.zeros((1, 6, 1)),
@@ -329,20 +330,20 @@ def outputs(shape: tuple[int, ...], tails: tuple[tuple[int, ...], ...],
     there is one large enough, its pages written already (no zeroing at all). Arrays of
     fewer than ``blocks.least`` bytes in all are separate ones (a small crowd's step, a
     Walker's: see :data:`freewalk.walking.crowd.CROWD_BLOCK_MIN`)."""
-    # (the sizes by products in the loop, without math.prod's two calls a tail)
+    # (the total by products in loops first, without math.prod's two calls a tail: a
+    # Walker's step takes separate arrays)
     n = 1
     for d in shape:
         n *= d
-    sizes = []
     total = 0
     for t in tails:
         size = n
         for d in t:
             size *= d
-        sizes.append(size)
         total += size
     if 8 * total < blocks.least:
         return tuple([np.empty((*shape, *t)) for t in tails])
+    sizes = [math.prod(shape) * math.prod(t) for t in tails]
     block = blocks.take(total + 2 * HUGE_PAGE // 8)
     at = (-block.ctypes.data % HUGE_PAGE) // 8
     out = []
@@ -395,15 +396,16 @@ def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
     import freewalk.model.fused_kernel as fused_kernel  # numba loads on first use
     from freewalk.model.personify import table_rows
 
-    heading = np.asarray(heading, dtype=np.float64)
-    a, b, nz = (np.asarray(x, dtype=np.float64) for x in (alpha, beta, noise))
-    yaw = np.asarray(turn, dtype=np.float64)
-    shape = broadcast_shape(shape_of(t), shape_of(vr), shape_of(stance), heading.shape[:-2],
-                            a.shape[:-1], b.shape[:-1], nz.shape[:-1], yaw.shape[:-1],
-                            shape_of(lcr_width), shape_of(foot_angle), shape_of(sway),
-                            shape_of(height), shape_of(tcp), shape_of(lane),
-                            position.shape[:-1], up.shape[:-1],
-                            () if rise is None else shape_of(rise))
+    # (np.asarray and shape_of inlined in comprehensions: one call each, not one an array)
+    heading, a, b, nz, yaw = [
+        x if type(x) is np.ndarray and x.dtype is _FLOAT64 else np.asarray(x, dtype=np.float64)
+        for x in (heading, alpha, beta, noise, turn)]
+    shape = broadcast_shape(
+        heading.shape[:-2], a.shape[:-1], b.shape[:-1], nz.shape[:-1], yaw.shape[:-1],
+        position.shape[:-1], up.shape[:-1],
+        *[x.shape if type(x) is np.ndarray else np.shape(x) for x in (
+            t, vr, stance, lcr_width, foot_angle, sway, height, tcp, lane,
+            0.0 if rise is None else rise)])
     n = math.prod(shape)
 
     parents, offsets, site_joint, site_offsets = skeleton_rows(skeleton)
@@ -421,17 +423,20 @@ def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
         rel = np.empty(rel_shape)
     gait = _NO_CURVES if curves is None or not curves.fits(table, n) else (
         True, curves.key, curves.blend, curves.t, curves.y)
-    sh = shape  # (as_rows called directly: a closure over the shape was one call more each)
+    sh = shape
+    (t_rows, vr_rows, stance_rows, add_rows, angle_rows, yaw_rows, heading_rows, height_rows,
+     tcp_rows, lane_rows, position_rows, *raised) = rows_many(
+        sh, (t, ()), (vr, ()), (stance, ()),
+        (hip_adduction(skeleton, np.asarray(lcr_width), sway) if adduction is None
+         else adduction, ()), (foot_angle, ()), (yaw, (2,)), (heading, (3, 3)), (height, ()),
+        (tcp, ()), (lane, ()), (position, (3,)),
+        *(() if rise is None else ((rise, ()), (up, (3,)))))
     fused_kernel.pass_rows(
-        *packed(table), as_rows(t, sh), as_rows(vr, sh), as_rows(stance, sh), *gait,
-        table_rows(a, sh), table_rows(b, sh), table_rows(nz, sh), noisy,
-        as_rows(hip_adduction(skeleton, np.asarray(lcr_width), sway) if adduction is None
-                else adduction, sh), as_rows(foot_angle, sh),
-        as_rows(yaw, sh, (2,)), as_rows(heading, sh, (3, 3)), parents, offsets, site_joint,
-        site_offsets, as_rows(height, sh), skeleton.leg_length, as_rows(tcp, sh),
-        as_rows(lane, sh), private, as_rows(position, sh, (3,)), rise is not None,
-        _NO_RISE if rise is None else as_rows(rise, sh),
-        _NO_UP if rise is None else as_rows(up, sh, (3,)),
+        *packed(table), t_rows, vr_rows, stance_rows, *gait,
+        table_rows(a, sh), table_rows(b, sh), table_rows(nz, sh), noisy, add_rows, angle_rows,
+        yaw_rows, heading_rows, parents, offsets, site_joint, site_offsets, height_rows,
+        skeleton.leg_length, tcp_rows, lane_rows, private, position_rows, rise is not None,
+        *(raised or (_NO_RISE, _NO_UP)),
         q.reshape(n, 2, 7), local.reshape(n, joints, 3, 3), rel.reshape(-1, joints, 3),
         world.reshape(n, joints, 3, 3), sites.reshape(n, -1, 3), root.reshape(n, 3),
         positions.reshape(n, joints, 3))

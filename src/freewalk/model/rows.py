@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -11,6 +12,11 @@ from numpy.typing import ArrayLike, DTypeLike, NDArray
 from freewalk.checks import FloatArray
 
 _FLOAT64 = np.dtype(np.float64)
+
+count_nonzero: Callable[[NDArray[Any]], int] = (
+    np.core.multiarray.count_nonzero)  # type: ignore[attr-defined]
+"""``np.count_nonzero`` of an array: NumPy's compiled function, without its Python wrapper
+and dispatcher (nor ``ndarray.any``'s Python: one call, not three)."""
 
 
 def as_rows(x: ArrayLike, shape: tuple[int, ...], tail: tuple[int, ...] = ()) -> FloatArray:
@@ -24,6 +30,18 @@ def as_rows(x: ArrayLike, shape: tuple[int, ...], tail: tuple[int, ...] = ()) ->
     elif shape[:1] and not shape[1:]:  # (one axis: len(shape) == 1, without len()'s call)
         return a
     return a.reshape(math.prod(shape), *tail)
+
+
+def rows_many(shape: tuple[int, ...], *xs: tuple[ArrayLike, tuple[int, ...]]
+              ) -> list[FloatArray]:
+    """:func:`as_rows` ``(x, shape, tail)`` of each ``(x, tail)`` of ``xs``, in one call:
+    with ``shape`` of one axis each ``x`` that is a float64 C-contiguous array of
+    ``(*shape, *tail)`` already is itself, without :func:`as_rows`'s call (the prediction's
+    pass of a step takes a dozen arrays this way)."""
+    one = shape != () and not shape[1:]
+    return [x if one and type(x) is np.ndarray and x.dtype is _FLOAT64
+            and x.shape == (*shape, *tail) and x.flags.c_contiguous
+            else as_rows(x, shape, tail) for x, tail in xs]
 
 
 def rows_view(a: NDArray[Any], rows: int, tail: tuple[int, ...]) -> NDArray[Any]:

@@ -39,6 +39,7 @@ from freewalk.model.motor import (
 )
 from freewalk.model.personify import Style
 from freewalk.model.pose import Blocks
+from freewalk.model.rows import count_nonzero
 from freewalk.model.trajectories import ALL_TRAJECTORIES, SIDED_TRAJECTORIES, GaitCurves
 from freewalk.paths import Path
 from freewalk.walking import batch
@@ -315,7 +316,7 @@ class Crowd:
         saved = evolve(self.state)
         pose = self._advance(dt, gait)
         over = np.asarray(pose.residual) > SUBSTEP_RESIDUAL
-        if dt > MIN_SUBSTEP and np.count_nonzero(over):
+        if dt > MIN_SUBSTEP and count_nonzero(over):
             # 5.2: an adaptive time increment resolves corrections too large for one step;
             # only the walkers that need it take the step again, in two halves, so that a
             # walker moves as it would alone whatever crowd it is in

@@ -10,7 +10,6 @@ floor (5.1 D) -> forward kinematics of the standard skeleton (3.1). The result,
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
@@ -19,7 +18,7 @@ from freewalk.model.floor import Floor, LevelFloor
 from freewalk.model.motor import LEG_FRACTION, Gait
 from freewalk.model.personify import noise_table
 from freewalk.model.pose import CLIP_BLOCKS, Blocks, hip_adduction, posed
-from freewalk.model.rows import broadcast_shape, shape_of
+from freewalk.model.rows import broadcast_shape
 from freewalk.model.skeleton import JOINT_INDEX, make_skeleton
 from freewalk.model.trajectories import ControlTable
 from freewalk.paths import LinePath, PathFrame
@@ -89,6 +88,9 @@ class Prediction:
         return np.asarray(self.world[..., FEET_SLICE, :, axis])
 
 
+_FLOAT64 = np.dtype(np.float64)
+
+
 def predict(model: WalkerModel, options: WalkOptions, moment: Moment,
             walkers: Walkers | None = None, frames: bool = False,
             blocks: Blocks | None = None) -> Prediction:
@@ -96,21 +98,24 @@ def predict(model: WalkerModel, options: WalkOptions, moment: Moment,
     (all by default; one walker's index for a clip, whose batch axis is then its frames:
     ``frames``, its pass's outputs in one allocation, :func:`freewalk.model.pose.outputs`;
     a crowd's step in one of the crowd's ``blocks``, :func:`freewalk.model.pose.posed`)."""
-    def pick(a: Any) -> Any:
-        return a if walkers is None else a[walkers]  # (every walker: no view made)
-
-    h = pick(model.heights)
+    # (the walkers' rows of an array: every walker's, without a view, where walkers is None;
+    # inlined, a step of one walker made four calls of a local function for it)
+    every = walkers is None
+    h = model.heights if every else model.heights[walkers]
     gait, person = moment.gait, moment.person
     adapt = moment.adapt
     cycle = cycle_state(moment.t_pct, gait.stance_fraction)
-    arc = pick(options.start) + moment.d_pers * LEG_FRACTION * h
+    arc = (options.start if every else options.start[walkers]) \
+        + moment.d_pers * LEG_FRACTION * h
     turn = _turn(options, moment, arc, cycle, h)
     frame, heading = options.path.oriented(arc)
     alpha, beta = person.packed("alpha"), person.packed("beta")
-    shape = broadcast_shape(shape_of(moment.t_pct), shape_of(gait.vr_shape),
+    shape = broadcast_shape(*[x.shape if type(x) is np.ndarray else np.shape(x)
+                              for x in (moment.t_pct, gait.vr_shape)],
                             heading.shape[:-2], alpha.shape[:-1])
     noise, noisy = noise_table(person.packed("noise_amplitude") if person.noisy else None,
-                               moment.noise_clock, pick(model.seeds), shape)
+                               moment.noise_clock, model.seeds if every else model.seeds[walkers],
+                               shape)
     # the world floor's height under the body, which it rides on (constraint 5)
     rise = _ride(options.floor, frame) if options.floor is not None and options.public_path \
         else None
@@ -119,7 +124,8 @@ def predict(model: WalkerModel, options: WalkOptions, moment: Moment,
     # the path and the joints and sites placed on it
     done = posed(UNIT_SKELETON, model.table, moment.t_pct, gait.vr_shape, gait.stance_fraction,
                  alpha, beta, noise, noisy, gait.lcr_width, gait.foot_angle, adapt.sway, turn,
-                 heading, h, adapt.tcp, pick(options.lane), not options.public_path,
+                 heading, h, adapt.tcp, options.lane if every else options.lane[walkers],
+                 not options.public_path,
                  frame.position, frame.up, rise, moment.curves if walkers is None else None,
                  keep_rel=options.constraint != 0, blocks=CLIP_BLOCKS if frames else blocks,
                  adduction=None if walkers is not None else _adduction(gait, adapt))
@@ -132,12 +138,16 @@ def predict(model: WalkerModel, options: WalkOptions, moment: Moment,
         # the virtual floor (3.6, 4.3): under the path (public) or TcP below it (private)
         floor = LevelFloor(frame.position[..., 2] - (0.0 if options.public_path
                                                      else adapt.tcp * h))
+    arc = arc if type(arc) is np.ndarray and arc.dtype is _FLOAT64 \
+        else np.asarray(arc, dtype=np.float64)
+    stance = gait.stance_fraction
     return Prediction(
         time=np.asarray(moment.time, dtype=np.float64),
-        heights=_shaped(h, shape_of(arc)), cycle=cycle,
-        stance=_shaped(gait.stance_fraction, shape_of(arc)), q_coach=q_coach,
+        heights=h if type(h) is np.ndarray and h.shape == arc.shape else _shaped(h, arc.shape),
+        cycle=cycle, stance=stance if type(stance) is np.ndarray and stance.shape == arc.shape
+        else _shaped(stance, arc.shape), q_coach=q_coach,
         local=local, root=root, rel=rel, positions=done.positions, world=world, sites=sites,
-        frame=frame, arc=np.asarray(arc, dtype=np.float64), floor=floor)
+        frame=frame, arc=arc, floor=floor)
 
 
 _held_adduction: tuple[FloatArray, FloatArray, FloatArray] | None = None

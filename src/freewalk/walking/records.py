@@ -220,7 +220,7 @@ class Pose:
 
     def take(self, index: int) -> Pose:
         """The pose of one walker of the batch."""
-        g = vars(self.gait)
+        g = self.gait.__dict__
         return evolve(
             self,
             positions=self.positions[index],
@@ -230,9 +230,10 @@ class Pose:
             phase=self.phase[index],
             support=self.support[index],
             double_support=self.double_support[index],
-            # (Gait.take's values, without its dataclass fields() and asarray calls: a
-            # Walker's every step takes one)
-            gait=Gait(*(_row(g[name], index) for name in _GAIT_FIELDS)),
+            # (Gait.take's values, without its dataclass fields() and asarray calls, each
+            # array's row inlined, in one comprehension: a Walker's every step takes one)
+            gait=Gait(*[a[index] if type(a) is np.ndarray else _row(a, index)
+                        for a in [g[name] for name in _GAIT_FIELDS]]),
             contact=self.contact[index],
             active_support=self.active_support[index],
             residual=_row(self.residual, index),

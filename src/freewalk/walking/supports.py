@@ -19,7 +19,6 @@ carried in :class:`SupportState`.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass, field, fields, replace
 from typing import TYPE_CHECKING, Any, NamedTuple
 
@@ -30,7 +29,7 @@ from freewalk.checks import BoolArray, FloatArray, IntArray
 from freewalk.frozen import evolve
 from freewalk.model import steady_math
 from freewalk.model.floor import Floor, LevelFloor
-from freewalk.model.rows import as_rows, broadcast_shape, shape_of
+from freewalk.model.rows import as_rows, broadcast_shape, count_nonzero, shape_of
 from freewalk.model.skeleton import FOOT_LENGTH, JOINT_INDEX
 from freewalk.walking.ik import N_DOF, LegGeometry
 from freewalk.walking.smooth import LOOKAHEAD_BINS
@@ -171,7 +170,7 @@ class SupportState:
         :meth:`empty` (the time of the last frame too, when every walker starts afresh).
         Itself when every walker has its anchors."""
         keep = self.laid()
-        if _COUNT_NONZERO(keep) == keep.size:  # (keep.all(), without its Python)
+        if count_nonzero(keep) == keep.size:  # (keep.all(), without its Python)
             return self
         fresh = SupportState.empty(keep.shape)
         changes = {}
@@ -273,10 +272,6 @@ def _float_rows(a: FloatArray, shape: tuple[int, ...]) -> FloatArray:
 
 
 _FLOAT64 = np.dtype(np.float64)
-_COUNT_NONZERO: Callable[[NDArray[Any]], int] = (
-    np.core.multiarray.count_nonzero)  # type: ignore[attr-defined]
-"""``np.count_nonzero`` of an array: NumPy's compiled function, without its Python wrapper
-and dispatcher."""
 
 NO_FLAGS = np.zeros(1, dtype=bool)
 """The blocked and cut flags of a first pass (:func:`_flags`'s ``retry`` not given)."""
@@ -584,7 +579,7 @@ def analyse(geo: LegGeometry, pred: Prediction, state: SupportState, constraint:
         root, root_rot = pred.root, pred.local[..., 0, :, :]
         lost = late_unreachable(geo, root, root_rot, pred.heights, done.anchors, contact, phase)
         cut = _cut(depth, lost)
-        if _COUNT_NONZERO(cut) or _COUNT_NONZERO(state.blocked):
+        if count_nonzero(cut) or count_nonzero(state.blocked):
             begins = in_support & ~np.concatenate([state.in_support[None], in_support[:-1]])
             last_cut = last_index(cut, np.where(state.blocked, -1, -3)[None].astype(int)[0])
             blocked = last_cut > last_index(begins, -2)
