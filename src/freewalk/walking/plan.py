@@ -998,16 +998,19 @@ def _stretch_held(ch: Chunk, pv: Pivot, rot_s: FloatArray
     held, carry = lowpass(-need, ch.pred.time, state.stretch_hold, state.last_time,
                           STRETCH_HOLD_TIME, below=STRETCH_HOLD_SOFTNESS, steps=ch.steps,
                           restart=~contact)
-    since = ch.sup.since
-    share = (smootherstep(clip(since / HEEL_HOLD, 0.0, 1.0))
-             * (1.0 - smootherstep(clip((since - STRETCH_HOLD_FROM) / STRETCH_HOLD_SPAN,
-                                        0.0, 1.0))))
-    lift = share * (np.maximum(need, -held) - need)
-    held_on = lift > 0.0
-    if held_on.any():
+    # (the hold's share over the support, its lift of the need and the pitch to solve again
+    # at, need + lift, in one compiled pass: ``hold_kernel.stretch_hold_rows``; the constants
+    # read at each call)
+    import freewalk.walking.hold_kernel as hold_kernel  # numba loads on first use
+
+    since, need_rows, held_rows = contiguous_rows(need.shape, (-1,), ch.sup.since, need, held)
+    pitch = np.empty(need.shape)
+    if hold_kernel.stretch_hold_rows(
+            need_rows, held_rows, since,
+            np.array([HEEL_HOLD, STRETCH_HOLD_FROM, STRETCH_HOLD_SPAN]), pitch.reshape(-1)):
         # (elsewhere -1: the kernel keeps its own pitch exactly, whatever the other rows; a
         # stepped walker's frame outside the hold is not solved again)
-        d_s, rot = _stretch(ch, pv, rot_s, np.where(held_on, need + lift, -1.0))
+        d_s, rot = _stretch(ch, pv, rot_s, pitch)
     return d_s, rot, carry
 
 
