@@ -17,14 +17,13 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from functools import cached_property
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from freewalk.checks import BoolArray, FloatArray
-from freewalk.frozen import evolve
+from freewalk.frozen import evolve, once
 from freewalk.model.floor import FlatFloor, Floor, LevelFloor
 from freewalk.model.motor import LEG_FRACTION
 from freewalk.model.rows import broadcast_shape, contiguous, contiguous_rows
@@ -587,45 +586,45 @@ class Chunk:
             headings = heading_of(st.foot_x)
         return Chunk(geo, pred, sup, state, variant, st, anchors, headings)
 
-    @cached_property
+    @once
     def sites(self) -> FloatArray:
         """(F, ..., 2, 4, 3) the coach feet's support points. (This and :attr:`contact`:
         cached, as the stages read them a dozen times a chunk, each a call as a property.)"""
         return self.st.sites
 
-    @cached_property
+    @once
     def ball(self) -> FloatArray:
         """(F, ..., 2, 3) the coach feet's balls (the point a swinging foot turns about).
         (This and the joints below: C-contiguous copies, made once a chunk, as the kernels
         take them.)"""
         return np.ascontiguousarray(self.st.sites[..., 2, :])
 
-    @cached_property
+    @once
     def hip(self) -> FloatArray:
         return np.ascontiguousarray(self.st.pivots[..., 0, :])
 
-    @cached_property
+    @once
     def ankle(self) -> FloatArray:
         return np.ascontiguousarray(self.st.pivots[..., 4, :])
 
-    @cached_property
+    @once
     def coach_heading(self) -> FloatArray:
         """(F, ..., 2) the heading of each coach foot's long axis, radians."""
         return heading_of(self.st.foot_x)
 
-    @cached_property
+    @once
     def lateral(self) -> FloatArray:
         """(F, ..., 2, 3) the horizontal axis across each foot at its held heading, pointing
         left (:func:`_lateral`)."""
         return _lateral(self.headings)
 
-    @cached_property
+    @once
     def full(self) -> FloatArray:
         """(F, ..., 2) each leg's full length, hip to ankle, metres."""
         g = self.geo
         return np.asarray(g.leg * self.pred.heights[..., None])
 
-    @cached_property
+    @once
     def contact(self) -> BoolArray:
         """(F, ..., 2) the feet in contact (the support analysis's)."""
         return self.sup.contact
@@ -635,7 +634,7 @@ class Chunk:
         """(F, ..., 2) 0 at the start of a contact, rising to 1 over LAND_EASE."""
         return smootherstep(clip(self.sup.since / LAND_EASE, 0.0, 1.0))
 
-    @cached_property
+    @once
     def steps(self) -> FloatArray:
         """(F,) the frames' time steps for the plan's filters (:func:`time_steps`, once a
         chunk: each filter call would compute them again)."""
@@ -1017,16 +1016,19 @@ def _stretch_held(ch: Chunk, pv: Pivot, rot_s: FloatArray
     held, carry = lowpass(-need, ch.pred.time, state.stretch_hold, state.last_time,
                           STRETCH_HOLD_TIME, below=STRETCH_HOLD_SOFTNESS, steps=ch.steps,
                           restart=~contact)
-    since = ch.sup.since
-    share = (smootherstep(clip(since / HEEL_HOLD, 0.0, 1.0))
-             * (1.0 - smootherstep(clip((since - STRETCH_HOLD_FROM) / STRETCH_HOLD_SPAN,
-                                        0.0, 1.0))))
-    lift = share * (np.maximum(need, -held) - need)
-    held_on = lift > 0.0
-    if held_on.any():
+    # (the hold's share over the support, its lift of the need and the pitch to solve again
+    # at, need + lift, in one compiled pass: ``hold_kernel.stretch_hold_rows``; the constants
+    # read at each call)
+    import freewalk.walking.hold_kernel as hold_kernel  # numba loads on first use
+
+    since, need_rows, held_rows = contiguous_rows(need.shape, (-1,), ch.sup.since, need, held)
+    pitch = np.empty(need.shape)
+    if hold_kernel.stretch_hold_rows(
+            need_rows, held_rows, since,
+            np.array([HEEL_HOLD, STRETCH_HOLD_FROM, STRETCH_HOLD_SPAN]), pitch.reshape(-1)):
         # (elsewhere -1: the kernel keeps its own pitch exactly, whatever the other rows; a
         # stepped walker's frame outside the hold is not solved again)
-        d_s, rot = _stretch(ch, pv, rot_s, np.where(held_on, need + lift, -1.0))
+        d_s, rot = _stretch(ch, pv, rot_s, pitch)
     return d_s, rot, carry
 
 
