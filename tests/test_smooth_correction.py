@@ -9,6 +9,7 @@ each bound below fails on it."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import replace
 from typing import Any
 
@@ -346,17 +347,31 @@ def test_a_landing_heel_slows_down_to_its_clearance_ahead(monkeypatch: pytest.Mo
     # VR 1.4 (default, tired, stepped default), with it 15.5 / 17.0 / 15.9 (with the table's
     # 40 bins a cycle, supports.LIFT_BINS; 13.2 / 16.0 / 13.4 with 100); the walk's jitter
     # 1.539 / 1.480 / 1.515 x the coach's against 1.522 / 1.435 / 1.495
+    _, _, with_it, without = _with_and_without(monkeypatch, style, stepped, 1.4,
+                                               {"LIFT_AHEAD": 0.0}, _knee_jerk_coming_in_to_land)
+    assert with_it[1] < 0.8 * without[1], (with_it, without)
+    assert with_it[0] < 0.99 * without[0], (with_it, without)
+
+
+Pair = tuple[float, float]
+
+
+def _with_and_without(monkeypatch: pytest.MonkeyPatch, style: str | None, stepped: bool,
+                      vr: float, off: dict[str, Any],
+                      measure: Callable[[Motion, Motion], float]
+                      ) -> tuple[Motion, Motion, Pair, Pair]:
+    """The corrected walk (a clip, or a walker stepped: ``stepped``) with a feature of the plan
+    and with it switched off (its constants ``off`` patched in ``plan``): the two walks, and
+    for each its jitter over its coach's and ``measure`` of it and its coach."""
     from freewalk.walking import plan
 
     run = _stepped if stepped else _clips
-    m, coach = run(style, 1.4)
-    with_it = smoothness_measures(m, coach).jitter_ratio, _knee_jerk_coming_in_to_land(m, coach)
-    monkeypatch.setattr(plan, "LIFT_AHEAD", 0.0)
-    m0, coach0 = run(style, 1.4)
-    without = (smoothness_measures(m0, coach0).jitter_ratio,
-               _knee_jerk_coming_in_to_land(m0, coach0))
-    assert with_it[1] < 0.8 * without[1], (with_it, without)
-    assert with_it[0] < 0.99 * without[0], (with_it, without)
+    m, coach = run(style, vr)
+    with_it = smoothness_measures(m, coach).jitter_ratio, measure(m, coach)
+    for name, value in off.items():
+        monkeypatch.setattr(plan, name, value)
+    m0, coach0 = run(style, vr)
+    return m, m0, with_it, (smoothness_measures(m0, coach0).jitter_ratio, measure(m0, coach0))
 
 
 def _jerk_around(m: Motion, coach: Motion, joint: str, landing: bool, lo: int, hi: int
@@ -460,14 +475,8 @@ def test_the_toes_lift_starts_from_rest_at_take_off(monkeypatch: pytest.MonkeyPa
     # gone): at VR 2.5 the knee's third differences at the take-off were 2.50 / 3.17 / 2.32 x
     # its coach's (default, tired, stepped default), now 1.60 / 2.97 / 1.44; the walk's jitter
     # 1.375 / 1.288 / 1.359 x the coach's, now 1.347 / 1.273 / 1.331
-    from freewalk.walking import plan
-
-    run = _stepped if stepped else _clips
-    m, coach = run(style, 2.5)
-    with_it = smoothness_measures(m, coach).jitter_ratio, _jerk_at_take_off(m, coach)
-    monkeypatch.setattr(plan, "TOES_UP_AT_REST", False)
-    m0, coach0 = run(style, 2.5)
-    without = smoothness_measures(m0, coach0).jitter_ratio, _jerk_at_take_off(m0, coach0)
+    _, _, with_it, without = _with_and_without(monkeypatch, style, stepped, 2.5,
+                                               {"TOES_UP_AT_REST": False}, _jerk_at_take_off)
     assert with_it[1] < 0.95 * without[1], (with_it, without)
     assert with_it[0] < without[0] - 0.01, (with_it, without)
 
@@ -552,14 +561,10 @@ def test_a_landed_heel_keeps_its_lift_from_the_frame_after_the_strike(
     from freewalk.walking import plan
 
     monkeypatch.setattr(plan, "SLAP_TIME", 0.0)
-    run = _stepped if stepped else _clips
-    m, coach = run(style, 1.4)
-    with_it = smoothness_measures(m, coach).jitter_ratio, _knee_jerk_at_the_strike(m, coach)
     # (the onset as the compiled ease takes it: plan._EASE_CONSTS, made at import)
-    monkeypatch.setattr(plan, "_EASE_CONSTS", plan._EASE_CONSTS_FLAT)
-    m0, coach0 = run(style, 1.4)
-    without = (smoothness_measures(m0, coach0).jitter_ratio,
-               _knee_jerk_at_the_strike(m0, coach0))
+    m, m0, with_it, without = _with_and_without(
+        monkeypatch, style, stepped, 1.4, {"_EASE_CONSTS": plan._EASE_CONSTS_FLAT},
+        _knee_jerk_at_the_strike)
     if style is None:
         assert _heel_drop_after_the_strike(m) <= 0.02
         assert _heel_drop_after_the_strike(m0) > 0.1  # (the measure sees it)
@@ -589,14 +594,9 @@ def test_the_stretch_roll_lets_go_smoothly_in_the_loading_response(
     from freewalk.walking import plan
 
     monkeypatch.setattr(plan, "SLAP_TIME", 0.0)
-    run = _stepped if stepped else _clips
-    m, coach = run(style, 1.4)
-    with_it = smoothness_measures(m, coach).jitter_ratio, _knee_jerk_in_the_loading_response(
-        m, coach)
-    monkeypatch.setattr(plan, "STRETCH_HOLD_TIME", 0.0)
-    m0, coach0 = run(style, 1.4)
-    without = (smoothness_measures(m0, coach0).jitter_ratio,
-               _knee_jerk_in_the_loading_response(m0, coach0))
+    m, _, with_it, without = _with_and_without(monkeypatch, style, stepped, 1.4,
+                                               {"STRETCH_HOLD_TIME": 0.0},
+                                               _knee_jerk_in_the_loading_response)
     # (with the strike's heel share of the same session, merged after: 54.6 / 17.5 / 55.6
     # -> 20.1 / 13.5 / 18.8, the jitter 1.504 / 1.405 / 1.473 -> 1.430 / 1.387 / 1.397)
     assert with_it[1] < 0.8 * without[1], (with_it, without)
@@ -618,15 +618,8 @@ def test_a_landed_foot_lags_its_coachs_slap_about_the_heel(
     # its coach's (default, tired, stepped default), now 19.2 / 11.7 / 17.0; the walk's
     # jitter 1.430 / 1.387 / 1.397 times the coach's, now 1.392 / 1.351 / 1.361; tired's
     # forefoot (its coach's slaps 23 mm through the floor) is still stopped
-    from freewalk.walking import plan
-
-    run = _stepped if stepped else _clips
-    m, coach = run(style, 1.4)
-    with_it = smoothness_measures(m, coach).jitter_ratio, _knee_jerk_at_the_strike(m, coach)
-    monkeypatch.setattr(plan, "SLAP_TIME", 0.0)
-    m0, coach0 = run(style, 1.4)
-    without = (smoothness_measures(m0, coach0).jitter_ratio,
-               _knee_jerk_at_the_strike(m0, coach0))
+    m, _, with_it, without = _with_and_without(monkeypatch, style, stepped, 1.4,
+                                               {"SLAP_TIME": 0.0}, _knee_jerk_at_the_strike)
     assert with_it[1] < 0.9 * without[1], (with_it, without)
     assert with_it[0] < without[0] - 0.02, (with_it, without)
     r = contact_measures(m)
