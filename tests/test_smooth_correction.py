@@ -714,3 +714,37 @@ def test_constraint_4_lays_a_landing_foot_flat_smoothly(monkeypatch: pytest.Monk
     assert all(w[2] <= o[2] for w, o in zip(with_it, without, strict=True)), (with_it, without)
     assert all(w[1] < o[1] + 0.015 for w, o in zip(with_it, without, strict=True)), (
         with_it, without)
+
+
+def _knee_jerk_before_take_off(m: Motion, coach: Motion) -> float:
+    """:func:`_jerk_around` each take-off, the knee: the four differences over frames 8 to 2
+    before the foot's first frame in the swing (late in the support, where its coach's leg
+    comes back within STRETCH of its length)."""
+    return _jerk_around(m, coach, "Leg", False, -8, -4)
+
+
+@pytest.mark.parametrize("style, stepped", [(None, False), ("tired", False), (None, True)],
+                         ids=["default", "tired", "stepped"])
+def test_the_stretch_limit_hands_over_to_the_coachs_reach_smoothly(
+        monkeypatch: pytest.MonkeyPatch, style: str | None, stepped: bool) -> None:
+    # session 14: the stretched leg's limit (plan._stretch) is the larger of STRETCH of the
+    # leg and its coach's own reach, rounded over plan.STRETCH_ROUNDING. The coach's reach
+    # crosses STRETCH at 2-4 mm a frame twice a support (frames 4-5 after the strike, where
+    # the roll onto the toes turns from its rise to its fall, and 4-5 frames before the
+    # take-off): rounded over 2 mm (before) the limit turned within a frame. Over 3 mm, at
+    # VR 1.4, the knee's third differences over frames 8-2 before a take-off are 2.07 / 1.85 /
+    # 2.13 times its coach's (default, tired, stepped default) against 2.28 / 2.33 / 2.49,
+    # over frames 1-7 of a contact 20.7 / 16.1 / 19.8 against 21.9 / 15.9 / 21.0; the walk's
+    # jitter 1.385 / 1.348 / 1.356 times the coach's against 1.392 / 1.360 / 1.363. (1 mm more
+    # slack everywhere instead, STRETCH 0.991, gains nothing: 1.403 on default at VR 1.4)
+    from freewalk.walking import plan
+
+    rounded = plan._STRETCH_CONSTS.copy()
+    rounded[1] = 0.002
+    m, _, with_it, without = _with_and_without(monkeypatch, style, stepped, 1.4,
+                                               {"_STRETCH_CONSTS": rounded},
+                                               _knee_jerk_before_take_off)
+    assert with_it[1] < 0.93 * without[1], (with_it, without)
+    assert with_it[0] < without[0] - 0.004, (with_it, without)
+    r = contact_measures(m)
+    assert r.penetration_mm <= 0.05 and r.sliding_max_mm <= 0.5, r
