@@ -24,7 +24,7 @@ from freewalk.walking.correct import correct
 from freewalk.walking.options import WalkOptions
 from freewalk.walking.predict import UNIT_SKELETON, Prediction, Walkers, predict
 from freewalk.walking.records import Moment, Pose, WalkerModel
-from freewalk.walking.supports import SupportState
+from freewalk.walking.supports import SupportState, unlaid_step
 
 LEG_CHAIN = tuple(JOINT_INDEX[side + name] for side in ("Left", "Right")
                   for name in ("UpLeg", "Leg", "Foot", "ToeBase"))
@@ -55,16 +55,23 @@ def pose_at(model: WalkerModel, options: WalkOptions, moment: Moment,
         # a walker coming from constraint 0 (which lays no anchors) starts its support
         # analysis afresh, as a new walker does
         prev = prev.restarted()
-    corr = correct(pred if frames else _frames_first(pred), prev, options.constraint,
-                   options.phases, iterations)
-
-    # (each walker's or frame's own of the correction's arrays, in one comprehension: the
-    # frame axis of one dropped for walkers; an array indexed as it is, without asarray)
-    own: list[Any] = [
-        np.asarray(a) if frames else a[0] if type(a) is np.ndarray else np.asarray(a)[0]
-        for a in (corr.contact, corr.support, corr.residual, corr.dz, corr.q, corr.trig)
-        if a is not None]
-    contact, support, residual = own[:3]
+    if options.constraint == 0 and not frames:
+        # (one frame of walkers whose legs are their coach's: its supports without a frame
+        # axis, nor a correction's record)
+        contact, active, state = unlaid_step(pred, prev, options.phases)
+        residual = np.zeros(pred.arc.shape)
+    else:
+        corr = correct(pred if frames else _frames_first(pred), prev, options.constraint,
+                       options.phases, iterations)
+        # (each walker's or frame's own of the correction's arrays, in one comprehension:
+        # the frame axis of one dropped for walkers; an array indexed as it is, without
+        # asarray)
+        own: list[Any] = [
+            np.asarray(a) if frames else a[0] if type(a) is np.ndarray else np.asarray(a)[0]
+            for a in (corr.contact, corr.support, corr.residual, corr.dz, corr.q, corr.trig)
+            if a is not None]
+        contact, active, residual = own[:3]
+        state = corr.state
     local, root, rel, world, sites = pred.local, pred.root, pred.rel, pred.world, pred.sites
     positions = pred.positions
     if options.constraint != 0:
@@ -84,10 +91,10 @@ def pose_at(model: WalkerModel, options: WalkOptions, moment: Moment,
         rotations=world, local=local, sites=sites, phase=pred.cycle.phase,
         support=pred.cycle.support, double_support=pred.cycle.double_support,
         gait=moment.gait, contact=contact.astype(bool),
-        active_support=np.asarray(support, dtype=np.intp), residual=residual,
+        active_support=np.asarray(active, dtype=np.intp), residual=residual,
         coach=pred.q_coach, progress=pred.arc,
     )
-    return pose, corr.state
+    return pose, state
 
 
 _LEG_CHAIN_ROWS = np.asarray(LEG_CHAIN, dtype=np.int64)

@@ -354,11 +354,11 @@ class Carried(NamedTuple):
     start_time: FloatArray
 
 
-def _empty_carried(shape: tuple[int, ...]) -> Carried:
+def _empty_carried(shape: tuple[int, ...], feet: tuple[int, ...]) -> Carried:
     """The outputs :func:`_carry` and :func:`_unlaid` fill, for a chunk of ``shape``
-    (F, ..., 2)."""
+    (F, ..., 2) (or one frame without its axis) of the ``feet`` (..., 2)."""
     return Carried(np.empty((*shape, 4, 3)), np.empty(shape), np.empty(shape), np.empty(shape),
-                   np.empty(shape, dtype=np.intp), np.empty(shape[1:]))
+                   np.empty(shape, dtype=np.intp), np.empty(feet))
 
 
 def _carry(pred: Prediction, state: SupportState, depth: FloatArray, contact: BoolArray,
@@ -380,7 +380,8 @@ def _carry(pred: Prediction, state: SupportState, depth: FloatArray, contact: Bo
 
     shape = contact.shape  # (F, ..., 2)
     anchors0, heading0, start_time0 = _carried_rows(state, shape[1:])
-    anchors, headings, since, roll_from, support, start_time = _empty_carried(shape)
+    anchors, headings, since, roll_from, support, start_time = _empty_carried(
+        shape, shape[1:])
     world = pred.world
     left, right = FEET_JOINTS
     new_anchor, new_heading = (anchors, headings) if laid is None else laid
@@ -399,32 +400,51 @@ def _carry(pred: Prediction, state: SupportState, depth: FloatArray, contact: Bo
 
 
 def _unlaid(pred: Prediction, state: SupportState, sites: FloatArray, in_support: BoolArray,
-            phases: bool) -> tuple[BoolArray, Carried]:
-    """The contacts (F, ..., 2) and what :func:`_carry` gives, without laying anchors
-    (constraint 0) and without lost points: :func:`_flags` and :func:`_carry` in one
-    compiled pass (:func:`freewalk.walking.supports_kernel.unlaid_rows`)."""
+            phases: bool, shape: tuple[int, ...], frames: bool = True
+            ) -> tuple[BoolArray, Carried]:
+    """The contacts and what :func:`_carry` gives, without laying anchors (constraint 0)
+    and without lost points: :func:`_flags` and :func:`_carry` in one compiled pass
+    (:func:`freewalk.walking.supports_kernel.unlaid_rows`). ``shape`` is the outputs':
+    (F, ..., 2) for a chunk, or the batch's (..., 2) for one frame of it without its axis
+    (not ``frames``: :func:`unlaid_step`; the same rows); the start times are the feet's
+    (..., 2) either way."""
     import freewalk.walking.supports_kernel as supports_kernel  # numba loads on first use
 
-    shape = sites.shape[:-2]  # (F, ..., 2)
-    feet = shape[1:]
+    feet = shape[1:] if frames else shape  # (..., 2)
     level, ground = _floor_under(pred.floor, sites)
     anchors0, heading0, start_time0 = _carried_rows(state, feet)
     contact = np.empty(shape, dtype=bool)
-    anchors, headings, since, roll_from, support, start_time = _empty_carried(shape)
+    anchors, headings, since, roll_from, support, start_time = _empty_carried(shape, feet)
     world = pred.world
     left, right = FEET_JOINTS
     wrote = supports_kernel.unlaid_rows(
         np.ascontiguousarray(sites, dtype=np.float64).reshape(-1, 4, 3), ground is NO_GROUND,
         level, ground, _bool_rows(in_support, shape), phases, LIFT,
         _bool_rows(state.contact, feet), anchors0, heading0, start_time0,
-        _float_rows(pred.time, shape[:1]),
+        _float_rows(pred.time, shape[:1] if frames else (1,)),
         (world if world.flags.c_contiguous else np.ascontiguousarray(world)).reshape(
             -1, *world.shape[-3:]), left, right, ROLL_EASE,
         contact.reshape(-1), anchors.reshape(-1, 4, 3), headings.reshape(-1),
         since.reshape(-1), roll_from.reshape(-1), support.reshape(-1), start_time.reshape(-1))
     if not wrote:
-        anchors, headings = state.anchors[None], state.heading[None]
+        anchors, headings = anchors0.reshape(anchors.shape), heading0.reshape(headings.shape)
     return contact, Carried(anchors, headings, since, roll_from, support, start_time)
+
+
+def unlaid_step(pred: Prediction, state: SupportState, phases: bool
+                ) -> tuple[BoolArray, IntArray, SupportState]:
+    """The support analysis (5.1 E) of one frame of a batch at constraint 0 (a crowd's
+    step: ``pred`` without a frame axis, whose legs are its coach's): the contacts (..., 2),
+    the active supports (..., 2) and the state carried to the next step (its legs the
+    coach's), the same as :func:`analyse` of that frame with a frame axis of one put first,
+    without that axis's views."""
+    in_support = pred.cycle.support
+    contact, done = _unlaid(pred, state, pred.sites_per_foot(), in_support, phases,
+                            in_support.shape, frames=False)
+    carried = evolve(state, contact=contact, anchors=done.anchors, heading=done.headings,
+                     blocked=np.zeros(contact.shape, dtype=bool), in_support=in_support,
+                     start_time=done.start_time, last_q=pred.q_coach)
+    return contact, done.support, carried
 
 
 def _contacts(pred: Prediction, state: SupportState, sites: FloatArray,
@@ -570,7 +590,8 @@ def analyse(geo: LegGeometry, pred: Prediction, state: SupportState, constraint:
     # points out of reach late in the support (constraints 3-5 without phases)
     reach = not phases and constraint >= 3
     if constraint == 0:
-        contact, done = _unlaid(pred, state, sites, in_support, phases)
+        contact, done = _unlaid(pred, state, sites, in_support, phases,
+                                sites.shape[:-2])
     else:
         depth, contact, start, done = _contacts(pred, state, sites, in_support, constraint,
                                                 phases, with_support=not reach)
