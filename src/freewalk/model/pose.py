@@ -433,7 +433,10 @@ def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
         *(() if rise is None else ((rise, ()), (up, (3,)))))
     fused_kernel.pass_rows(
         *packed(table), t_rows, vr_rows, stance_rows, *gait,
-        table_rows(a, sh), table_rows(b, sh), table_rows(nz, sh), noisy, add_rows, angle_rows,
+        # (a table that is its rows already, (1, 19) or (N, 19) as a Walker's and a crowd's
+        # are, itself: no table_rows call, whose rows are the same values)
+        *[x if x.ndim == 2 and (x.shape[0] == 1 or x.shape[0] == n) and x.flags.c_contiguous
+          else table_rows(x, sh) for x in (a, b, nz)], noisy, add_rows, angle_rows,
         yaw_rows, heading_rows, parents, offsets, site_joint, site_offsets, height_rows,
         skeleton.leg_length, tcp_rows, lane_rows, private, position_rows, rise is not None,
         *(raised or (_NO_RISE, _NO_UP)),
