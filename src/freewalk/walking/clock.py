@@ -120,22 +120,30 @@ def _advanced(dt: float, values: tuple[FloatArray, ...], shape: tuple[int, ...],
     columns = noise_shape[-1]
     out = Clocks(np.empty(shape), np.empty(shape), np.empty(shape), np.empty(noise_shape))
     total = math.prod(noise_shape[:-1])
-
-    def table(x: FloatArray) -> FloatArray:
-        # (1, C) for a table shared by every row, else (N, C)
-        a = x if type(x) is np.ndarray and x.dtype is _FLOAT64 and x.flags.c_contiguous \
-            else np.ascontiguousarray(x, dtype=np.float64)
-        if a.ndim == 2 and a.shape[-1] == columns and a.shape[0] in (1, total):
-            return a
-        if a.ndim and a.shape[-1] == columns and a.size // columns in (1, total):
-            return a.reshape(-1, columns)
-        return as_rows(a, noise_shape).reshape(-1, columns)
-
+    # (each table that is the kernel's already, (1, C) or (N, C) as a Walker's and a crowd's
+    # are, itself: no _table call)
+    tables = [x if type(x) is np.ndarray and x.dtype is _FLOAT64 and x.flags.c_contiguous
+              and x.ndim == 2 and x.shape[-1] == columns and x.shape[0] in (1, total)
+              else _table(x, noise_shape) for x in (noise_clock, *noise_rate)]
     t, fc0, fc1, rel, vr0, vr1, pers, vp0, vp1 = values
     clock_kernel.advance_rows(
-        float(dt), t, fc0, fc1, rel, vr0, vr1, pers, vp0, vp1, table(noise_clock),
-        table(noise_rate[0]), table(noise_rate[1]), *_flat(out, shape, noise_shape, columns))
+        float(dt), t, fc0, fc1, rel, vr0, vr1, pers, vp0, vp1, *tables,
+        *_flat(out, shape, noise_shape, columns))
     return out
+
+
+def _table(x: FloatArray, noise_shape: tuple[int, ...]) -> FloatArray:
+    """A noise clock or rate table as the kernel's rows: (1, C) for a table shared by every
+    row of the batch ``noise_shape`` (..., C), else (N, C)."""
+    columns = noise_shape[-1]
+    total = math.prod(noise_shape[:-1])
+    a = x if type(x) is np.ndarray and x.dtype is _FLOAT64 and x.flags.c_contiguous \
+        else np.ascontiguousarray(x, dtype=np.float64)
+    if a.ndim == 2 and a.shape[-1] == columns and a.shape[0] in (1, total):
+        return a
+    if a.ndim and a.shape[-1] == columns and a.size // columns in (1, total):
+        return a.reshape(-1, columns)
+    return as_rows(a, noise_shape).reshape(-1, columns)
 
 
 def _flat(out: Clocks, shape: tuple[int, ...], noise_shape: tuple[int, ...], columns: int
