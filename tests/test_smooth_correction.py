@@ -704,6 +704,8 @@ def test_constraint_4_lays_a_landing_foot_flat_smoothly(monkeypatch: pytest.Monk
         land = plan.FLAT_LAND * smootherstep(np.clip(since / 0.05, 0.0, 1.0))
         return softplus(pitch - land, plan.FLAT_SOFTNESS)
 
+    # (session 14's eased hand-over off in both: this measures session 13's form alone)
+    monkeypatch.setattr(plan, "FLAT_HAND", 0.0)
     with_it = measures()
     monkeypatch.setattr(plan, "_landing_pitch", edge)
     monkeypatch.setattr(plan, "FLAT_LAND_BAND", plan.FLAT_BAND)
@@ -714,3 +716,37 @@ def test_constraint_4_lays_a_landing_foot_flat_smoothly(monkeypatch: pytest.Monk
     assert all(w[2] <= o[2] for w, o in zip(with_it, without, strict=True)), (with_it, without)
     assert all(w[1] < o[1] + 0.015 for w, o in zip(with_it, without, strict=True)), (
         with_it, without)
+
+
+def test_constraint_4_hands_a_heel_strike_over_to_the_flat_foot_smoothly(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 14: constraint 4's lay-flat weight on the landing side was a smootherstep of
+    # the pitch the foot keeps over FLAT_LAND_BAND; after a heel strike its coach's toes come
+    # down 0.05 rad a frame and crossed it within two frames (0, 0.47, 0.86), and the knee
+    # popped 1.56 times its coach's (default gait on circle:2 at VR 1.0, 8 s). Now, under a
+    # coach that struck with its toes up, the weight is eased in over FLAT_HAND (0.15 s) of
+    # the contact: 1.34 times; a foot landing nearly flat is laid flat at once as before.
+    from freewalk.walking import plan
+    from freewalk.walking.smooth import smootherstep
+
+    # the form by hand: by the pitch alone under a flat strike or after FLAT_HAND; under a
+    # strike with the toes FLAT_EASE_PITCH up, 0 at the strike and half at FLAT_HAND / 2
+    # (smootherstep(0.5) = 0.5)
+    landing = np.array([0.0, 0.05, 0.0, 0.0, 0.2])
+    since = np.array([0.0, 0.0, 0.0, plan.FLAT_HAND / 2, plan.FLAT_HAND])
+    strike = np.array([0.0, 0.0, 0.3, plan.FLAT_EASE_PITCH, 0.3])
+    by_pitch = 1.0 - smootherstep(np.clip(landing / plan.FLAT_LAND_BAND, 0.0, 1.0))
+    np.testing.assert_allclose(plan._flat_hand_over(landing, since, strike),
+                               [1.0, 0.5, 0.0, 0.5, by_pitch[4]], atol=1e-12)
+
+    kw: dict[str, Any] = {"vr": parse_schedule(1.0), "path": Path.circle(2.0)}
+    coach = walk_clip(8.0, 60, constraint=0, **kw)
+
+    def pops() -> float:
+        return smoothness_measures(walk_clip(8.0, 60, constraint=4, **kw), coach).pop_ratio
+
+    with_it = pops()
+    monkeypatch.setattr(plan, "FLAT_HAND", 0.0)
+    without = pops()
+    assert with_it <= 1.5 < without, (with_it, without)
+    assert with_it < without - 0.15, (with_it, without)

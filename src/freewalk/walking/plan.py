@@ -307,6 +307,10 @@ FLAT_LAND_BAND = 0.1
 """Radians of a landing foot's pitch, laid flat (:func:`_landing_pitch`), over which
 constraint 3's further pitches and roll come back on the dead zone's landing side (FLAT_BAND
 beyond FLAT_LAND before session 13)."""
+FLAT_HAND = 0.15
+"""Seconds of a contact over which that weight is eased in under a foot whose coach struck
+the floor with its toes up (:func:`_flat_hand_over`; 0: not eased, as in session 13, which
+handed over within two frames)."""
 FLAT_SOFTNESS = 0.005
 """Radians over which the dead zone's edges are rounded."""
 FLAT_LEAVE_ROUNDING = 0.05
@@ -1129,9 +1133,10 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
     the dead zone's width (at its coach's rate: the offset fades in the swing as any
     take-off's), and constraint 3's further pitches (flattening, shank follow, the stretched
     leg's roll onto the toes) and its roll come back as the foot's pitch rises over
-    FLAT_LAND_BAND (landing side) or the coach's falls over FLAT_BAND beyond FLAT_LEAVE: no
-    switch inside a frame. The foot turns about its heel while its toes are up, about its
-    ball as its heel rises."""
+    FLAT_LAND_BAND (landing side; after a heel strike the flat foot's weight is eased in over
+    FLAT_HAND, :func:`_flat_hand_over`) or the coach's falls over FLAT_BAND beyond
+    FLAT_LEAVE: no switch inside a frame. The foot turns about its heel
+    while its toes are up, about its ball as its heel rises."""
     st, lateral = ch.st, ch.lateral
     sole = ch.anchors[..., 3, :] - ch.anchors[..., 0, :]
     u_t = sole / np.maximum(length(sole), 1e-9)[..., None]
@@ -1140,8 +1145,7 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
     sin_a = length(axis)
     rot_f = axis * (np.arctan2(sin_a, np.add.reduce(u_c * u_t, axis=-1))
                     / np.maximum(sin_a, 1e-12))[..., None]  # the coach's axis onto the sole's
-    pitch = np.arcsin(clip(st.foot_x[..., 2], -1.0, 1.0)) - np.arcsin(
-        clip(pv.untilted, -1.0, 1.0))
+    pitch = _coach_pitch(ch, pv)
     landing = _landing_pitch(pitch, ch.sup.since)
     dead = pitch + smooth_ramp(-FLAT_LEAVE - pitch, FLAT_LEAVE_ROUNDING) - landing
     hover = pv.held[..., 2] - np.add.reduce(pv.weights[..., 0] * ch.anchors[..., [0, 2, 3], 2],
@@ -1151,7 +1155,7 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
     # (a leg that could not reach its ankle with the foot flat lets its heel rise: the foot
     # leaves its base over FLAT_REACH_BAND of the leg's length beyond FLAT_REACH)
     reach = length(_rotated(rot_f, ball_f, ch.ankle, ch.ball) - ch.hip) / ch.full
-    w = ((1.0 - smootherstep(clip(landing / FLAT_LAND_BAND, 0.0, 1.0)))
+    w = (_flat_hand_over(landing, ch.sup.since, _strike_pitch(ch, pitch))
          * (1.0 - smootherstep(clip((-pitch - FLAT_LEAVE) / FLAT_BAND, 0.0, 1.0)))
          * (1.0 - smootherstep(clip((reach - FLAT_REACH) / FLAT_REACH_BAND, 0.0, 1.0)))
          * ch.contact)
@@ -1175,6 +1179,43 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
                     - fl.height(centre - ROLL_SPAN * lateral[..., :2])) / ROLL_SPAN
     level = across / np.sqrt(1.0 + across * across)
     return d_4, np.asarray(rot_4), np.asarray(roll + w * (level - roll))
+
+
+def _coach_pitch(ch: Chunk, pv: Pivot) -> FloatArray:
+    """(F, ..., 2) the coach foot's pitch above the floor's slope, radians (toes up: > 0)."""
+    return np.asarray(np.arcsin(clip(ch.st.foot_x[..., 2], -1.0, 1.0))
+                      - np.arcsin(clip(pv.untilted, -1.0, 1.0)))
+
+
+def _strike_pitch(ch: Chunk, pitch: FloatArray) -> FloatArray:
+    """(F, ..., 2) the coach's ``pitch`` in the first frame of each foot's current (or last)
+    contact: that frame's in the chunk, else the one carried (``SupportState.strike_pitch``).
+    Causal: a stepped walker has the same."""
+    contact, state = ch.contact, ch.state
+    before = np.concatenate([np.broadcast_to(state.contact, contact.shape[1:])[None],
+                             contact[:-1]])
+    k = last_index(contact & ~before, -1)
+    at = np.take_along_axis(pitch, np.maximum(k, 0), axis=0)
+    return np.asarray(np.where(k >= 0, at, state.strike_pitch[None]))
+
+
+def _flat_hand_over(landing: FloatArray, since: FloatArray, strike: FloatArray
+                    ) -> FloatArray:
+    """Constraint 4: the lay-flat's weight on the dead zone's landing side, ``since``
+    seconds into a contact: by the pitch the foot keeps (``landing``, :func:`_landing_pitch`)
+    over FLAT_LAND_BAND, eased in over FLAT_HAND for a foot whose coach struck the floor
+    with its toes up (``strike``, its pitch then, :func:`_strike_pitch`; in full from
+    FLAT_EASE_PITCH): the weight's rate starts at 0 there. By the pitch alone (session 13,
+    FLAT_HAND = 0) the coach's toes coming down at 0.05 rad a frame crossed the band within
+    two frames (0, 0.47, 0.86 in the frames after a heel strike, default gait on circle:2 at
+    VR 1.0; its knee popped 1.56 times its coach's); a foot landing nearly flat (tired's
+    forefoot, 0.03 rad at VR 0.6) is still laid flat at once."""
+    by_pitch = 1.0 - smootherstep(clip(landing / FLAT_LAND_BAND, 0.0, 1.0))
+    if FLAT_HAND <= 0.0:
+        return np.asarray(by_pitch)
+    late = smootherstep(clip(strike / FLAT_EASE_PITCH, 0.0, 1.0)) * (
+        1.0 - smootherstep(clip(since / FLAT_HAND, 0.0, 1.0)))
+    return np.asarray(by_pitch * (1.0 - late))
 
 
 def _landing_pitch(pitch: FloatArray, since: FloatArray) -> FloatArray:
@@ -1503,6 +1544,8 @@ def plan(ch: Chunk) -> Plan:
     variants of these targets (:class:`Variant`)."""
     pv = _pivot(ch)
     off_s, stretch_hold, slap = _stance_offset(ch, pv)
+    strike = (_strike_pitch(ch, _coach_pitch(ch, pv))[-1] if ch.variant.flat
+              else ch.state.strike_pitch)
     rel = _release(ch, off_s)
     off = np.where(ch.contact[..., None], off_s, _swing_offset(ch, rel))
     tg = _targets(ch, off, rel)
@@ -1513,6 +1556,7 @@ def plan(ch: Chunk) -> Plan:
                     dz_filter=dz_filter, dz_rise=dz_rise, need_table=need_table,
                     toes_up=tg.toes_carry, stretch_hold=stretch_hold, slap=slap,
                     lift_table=tg.lift_table, lift_last=tg.lift_last, need_last=need_last,
+                    strike_pitch=strike,
                     last_time=np.asarray(ch.pred.time[-1], dtype=float), swung=pv.swung[-1],
                     last_offset=off_s[-1], last_phase=phase[-1],
                     release_offset=rel.offset[-1], release_rate=rel.rate[-1],

@@ -108,6 +108,9 @@ class SupportState:
     """(..., 2, 4) each foot's pitch offset that lags its coach's slap at the strike and its
     rate (the filter's carry), then its coach's pitch in the last two frames
     (:func:`freewalk.walking.plan._slap`; NaN: not yet)."""
+    strike_pitch: FloatArray = field(default_factory=lambda: np.zeros(2))
+    """(..., 2) constraint 4: each foot's coach's pitch in the first frame of its current (or
+    last) contact (:func:`freewalk.walking.plan._strike_pitch`)."""
     swung: BoolArray = field(default_factory=lambda: np.zeros(2, dtype=bool))
     """(..., 2) the foot has left the floor at least once (its first contact had no swing
     before it)."""
@@ -147,6 +150,7 @@ class SupportState:
             toes_up=np.full((*batch, 2, 2), np.nan),
             stretch_hold=np.full((*batch, 2, 2), np.nan),
             slap=np.full((*batch, 2, 4), np.nan),
+            strike_pitch=np.zeros((*batch, 2)),
             swung=np.zeros((*batch, 2), dtype=bool),
             last_time=np.full((), np.nan),
             need_table=np.full((*batch, LOOKAHEAD_BINS), np.nan),
