@@ -750,3 +750,27 @@ def test_constraint_4_hands_a_heel_strike_over_to_the_flat_foot_smoothly(
     without = pops()
     assert with_it <= 1.5 < without, (with_it, without)
     assert with_it < without - 0.15, (with_it, without)
+
+
+def test_a_foot_about_to_take_off_rises_before_it_leaves(monkeypatch: pytest.MonkeyPatch
+                                                          ) -> None:
+    # session 14: a foot's toes were held on the floor to the last frame of its contact,
+    # then stepped through the metric's 5 mm band (0.65 -> 6.1 mm in one frame, default gait
+    # at VR 1.4). Now the foot rises straight up by LEAVE_LIFT (1.5 mm) over the last
+    # LEAVE_SPAN (0.05) of its support state: jitter at VR 0.6 1.622 -> 1.580 times the
+    # coach's; the toes stay on their anchors (issue 4's slides within their targets)
+    from freewalk.walking import plan
+
+    kw: dict[str, Any] = {"vr": parse_schedule(0.6)}
+    coach = walk_clip(5.0, 60, constraint=0, **kw)
+
+    def measures() -> tuple[float, float, float]:
+        m = walk_clip(5.0, 60, constraint=3, **kw)
+        r = contact_measures(m)
+        return smoothness_measures(m, coach).jitter_ratio, r.sliding_mean_mm, r.sliding_max_mm
+
+    with_it = measures()
+    monkeypatch.setattr(plan, "LEAVE_LIFT", 0.0)
+    without = measures()
+    assert with_it[0] < without[0] - 0.02, (with_it, without)
+    assert with_it[1] <= 0.5 and with_it[2] <= max(2.0 * without[2], 0.5), (with_it, without)

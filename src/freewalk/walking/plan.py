@@ -150,6 +150,15 @@ LIFT_SPAN_FIELD = 0.06
 slide 2.3 mm within the band as it left)."""
 SWING_LIFT = 0.006
 """Clearance (metres) of a swinging foot's every point above the floor."""
+LEAVE_LIFT = 0.0015
+"""Metres a foot about to take off is lifted straight up by the end of its support state
+(:func:`_leaving`; 0: none, as before session 14: its toes held on the floor to the last
+frame, then stepped through the 5 mm contact band)."""
+LEAVE_SPAN = 0.05
+"""Share of a cycle before the support state's end over which that lift rises."""
+LEAVE_AGE = 0.1
+"""Seconds of a contact before which a foot is not lifted so (one landing late in its
+support state)."""
 LIFT_START = 0.6
 """Share of SWING_LIFT a foot leaving the floor is lifted by from its first frame in the swing
 (session 12). The lift there is a step by necessity: a foot whose lowest point moves within
@@ -1375,12 +1384,27 @@ def _targets(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
         ground = fl.height(pts)
     raise_by = _swing_clearance(swinging, pts, ground, clear)
     raise_by, lift_table, lift_last = _ahead(ch, raise_by, swinging)
+    if _level(fl) and LEAVE_LIFT > 0.0:
+        raise_by = raise_by + _leaving(ch)
     pts[..., 2] += raise_by[..., None]
     pts[..., 2] = ground + softplus(pts[..., 2] - ground, _floor_softness(contact))
     ankle_t[..., 2] += raise_by
     return Targets(points=pts, ankles=ankle_t, ground=ground, offset=off, heading=heading_c,
                    clear=clear, raised=raise_by, free=swinging, toes_carry=toes_carry,
                    lift_table=lift_table, lift_last=lift_last)
+
+
+def _leaving(ch: Chunk) -> FloatArray:
+    """(F, ..., 2) how far a foot about to take off is lifted straight up in its contact's
+    last LEAVE_SPAN of a cycle (a smootherstep to LEAVE_LIFT at its support state's end, Ds%),
+    so that its swing lift starts from a rising foot, not a step. Not in a contact younger
+    than LEAVE_AGE (a foot landing late in its support state)."""
+    phase = ch.pred.cycle.phase
+    stance = np.asarray(ch.pred.stance)[..., None]
+    u = clip((phase - stance) / LEAVE_SPAN + 1.0, 0.0, 1.0)
+    young = smootherstep(clip(ch.sup.since / LEAVE_AGE, 0.0, 1.0))
+    return np.asarray(np.where(ch.contact & (phase < stance),
+                               LEAVE_LIFT * smootherstep(u) * young, 0.0))
 
 
 def _ahead(ch: Chunk, need: FloatArray, swinging: BoolArray
