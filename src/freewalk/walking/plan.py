@@ -1346,7 +1346,8 @@ class Targets:
 def _targets(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
     """The targets: the coach foot moved by the offset (about its ball in the swing, about
     the pivot on the floor: the same move). A foot leaving the floor is lifted to clear it by
-    LIFT_START of SWING_LIFT at once, by all of it over LIFT_SPAN of its release; toes
+    LIFT_START of SWING_LIFT at once (after rising by LEAVE_LIFT in its contact's last
+    frames, :func:`_leaving`), by all of it over LIFT_SPAN of its release; toes
     lower than that are lifted first by turning the foot up about its heel, as an ankle
     dorsiflexing, then the whole foot by what its lowest point still needs (a smooth maximum
     over its points, so the foot keeps its shape)."""
@@ -1384,7 +1385,9 @@ def _targets(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
         ground = fl.height(pts)
     raise_by = _swing_clearance(swinging, pts, ground, clear)
     raise_by, lift_table, lift_last = _ahead(ch, raise_by, swinging)
-    if _level(fl) and LEAVE_LIFT > 0.0:
+    if _level(fl) and LEAVE_LIFT > 0.0 and not ch.variant.phases:
+        # (a foot about to take off rises first; not in a mandatory support range, whose
+        # feet stand on the floor to its last frame)
         raise_by = raise_by + _leaving(ch)
     pts[..., 2] += raise_by[..., None]
     pts[..., 2] = ground + softplus(pts[..., 2] - ground, _floor_softness(contact))
