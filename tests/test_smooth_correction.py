@@ -724,8 +724,8 @@ def test_constraint_4_hands_a_heel_strike_over_to_the_flat_foot_smoothly(
     # the pitch the foot keeps over FLAT_LAND_BAND; after a heel strike its coach's toes come
     # down 0.05 rad a frame and crossed it within two frames (0, 0.47, 0.86), and the knee
     # popped 1.56 times its coach's (default gait on circle:2 at VR 1.0, 8 s). Now, under a
-    # coach that struck with its toes up, the weight is eased in over FLAT_HAND (0.15 s) of
-    # the contact: 1.34 times; a foot landing nearly flat is laid flat at once as before.
+    # coach that struck with its toes up, the weight is eased in over FLAT_HAND (0.1 s) of
+    # the contact: 1.23 times; a foot landing nearly flat is laid flat at once as before.
     from freewalk.walking import plan
     from freewalk.walking.smooth import smootherstep
 
