@@ -704,6 +704,8 @@ def test_constraint_4_lays_a_landing_foot_flat_smoothly(monkeypatch: pytest.Monk
         land = plan.FLAT_LAND * smootherstep(np.clip(since / 0.05, 0.0, 1.0))
         return softplus(pitch - land, plan.FLAT_SOFTNESS)
 
+    # (session 14's eased hand-over off in both: this measures session 13's form alone)
+    monkeypatch.setattr(plan, "FLAT_HAND", 0.0)
     with_it = measures()
     monkeypatch.setattr(plan, "_landing_pitch", edge)
     monkeypatch.setattr(plan, "FLAT_LAND_BAND", plan.FLAT_BAND)
@@ -748,3 +750,61 @@ def test_the_stretch_limit_hands_over_to_the_coachs_reach_smoothly(
     assert with_it[0] < without[0] - 0.004, (with_it, without)
     r = contact_measures(m)
     assert r.penetration_mm <= 0.05 and r.sliding_max_mm <= 0.5, r
+
+
+def test_constraint_4_hands_a_heel_strike_over_to_the_flat_foot_smoothly(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 14: constraint 4's lay-flat weight on the landing side was a smootherstep of
+    # the pitch the foot keeps over FLAT_LAND_BAND; after a heel strike its coach's toes come
+    # down 0.05 rad a frame and crossed it within two frames (0, 0.47, 0.86), and the knee
+    # popped 1.56 times its coach's (default gait on circle:2 at VR 1.0, 8 s). Now, under a
+    # coach that struck with its toes up, the weight is eased in over FLAT_HAND (0.1 s) of
+    # the contact: 1.23 times; a foot landing nearly flat is laid flat at once as before.
+    from freewalk.walking import plan
+    from freewalk.walking.smooth import smootherstep
+
+    # the form by hand: by the pitch alone under a flat strike or after FLAT_HAND; under a
+    # strike with the toes FLAT_EASE_PITCH up, 0 at the strike and half at FLAT_HAND / 2
+    # (smootherstep(0.5) = 0.5)
+    landing = np.array([0.0, 0.05, 0.0, 0.0, 0.2])
+    since = np.array([0.0, 0.0, 0.0, plan.FLAT_HAND / 2, plan.FLAT_HAND])
+    strike = np.array([0.0, 0.0, 0.3, plan.FLAT_EASE_PITCH, 0.3])
+    by_pitch = 1.0 - smootherstep(np.clip(landing / plan.FLAT_LAND_BAND, 0.0, 1.0))
+    np.testing.assert_allclose(plan._flat_hand_over(landing, since, strike),
+                               [1.0, 0.5, 0.0, 0.5, by_pitch[4]], atol=1e-12)
+
+    kw: dict[str, Any] = {"vr": parse_schedule(1.0), "path": Path.circle(2.0)}
+    coach = walk_clip(8.0, 60, constraint=0, **kw)
+
+    def pops() -> float:
+        return smoothness_measures(walk_clip(8.0, 60, constraint=4, **kw), coach).pop_ratio
+
+    with_it = pops()
+    monkeypatch.setattr(plan, "FLAT_HAND", 0.0)
+    without = pops()
+    assert with_it <= 1.5 < without, (with_it, without)
+    assert with_it < without - 0.15, (with_it, without)
+
+
+def test_a_foot_about_to_take_off_rises_before_it_leaves(monkeypatch: pytest.MonkeyPatch
+                                                          ) -> None:
+    # session 14: a foot's toes were held on the floor to the last frame of its contact,
+    # then stepped through the metric's 5 mm band (0.65 -> 6.1 mm in one frame, default gait
+    # at VR 1.4). Now the foot rises straight up by LEAVE_LIFT (1.5 mm) over the last
+    # LEAVE_SPAN (0.05) of its support state: jitter at VR 0.6 1.622 -> 1.580 times the
+    # coach's; the toes stay on their anchors (issue 4's slides within their targets)
+    from freewalk.walking import plan
+
+    kw: dict[str, Any] = {"vr": parse_schedule(0.6)}
+    coach = walk_clip(5.0, 60, constraint=0, **kw)
+
+    def measures() -> tuple[float, float, float]:
+        m = walk_clip(5.0, 60, constraint=3, **kw)
+        r = contact_measures(m)
+        return smoothness_measures(m, coach).jitter_ratio, r.sliding_mean_mm, r.sliding_max_mm
+
+    with_it = measures()
+    monkeypatch.setattr(plan, "LEAVE_LIFT", 0.0)
+    without = measures()
+    assert with_it[0] < without[0] - 0.02, (with_it, without)
+    assert with_it[1] <= 0.5 and with_it[2] <= max(2.0 * without[2], 0.5), (with_it, without)

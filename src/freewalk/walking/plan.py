@@ -150,6 +150,15 @@ LIFT_SPAN_FIELD = 0.06
 slide 2.3 mm within the band as it left)."""
 SWING_LIFT = 0.006
 """Clearance (metres) of a swinging foot's every point above the floor."""
+LEAVE_LIFT = 0.0015
+"""Metres a foot about to take off is lifted straight up by the end of its support state
+(:func:`_leaving`; 0: none, as before session 14: its toes held on the floor to the last
+frame, then stepped through the 5 mm contact band)."""
+LEAVE_SPAN = 0.05
+"""Share of a cycle before the support state's end over which that lift rises."""
+LEAVE_AGE = 0.1
+"""Seconds of a contact before which a foot is not lifted so (one landing late in its
+support state)."""
 LIFT_START = 0.6
 """Share of SWING_LIFT a foot leaving the floor is lifted by from its first frame in the swing
 (session 12). The lift there is a step by necessity: a foot whose lowest point moves within
@@ -307,6 +316,10 @@ FLAT_LAND_BAND = 0.1
 """Radians of a landing foot's pitch, laid flat (:func:`_landing_pitch`), over which
 constraint 3's further pitches and roll come back on the dead zone's landing side (FLAT_BAND
 beyond FLAT_LAND before session 13)."""
+FLAT_HAND = 0.1
+"""Seconds of a contact over which that weight is eased in under a foot whose coach struck
+the floor with its toes up (:func:`_flat_hand_over`; 0: not eased, as in session 13, which
+handed over within two frames)."""
 FLAT_SOFTNESS = 0.005
 """Radians over which the dead zone's edges are rounded."""
 FLAT_LEAVE_ROUNDING = 0.05
@@ -1135,9 +1148,10 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
     the dead zone's width (at its coach's rate: the offset fades in the swing as any
     take-off's), and constraint 3's further pitches (flattening, shank follow, the stretched
     leg's roll onto the toes) and its roll come back as the foot's pitch rises over
-    FLAT_LAND_BAND (landing side) or the coach's falls over FLAT_BAND beyond FLAT_LEAVE: no
-    switch inside a frame. The foot turns about its heel while its toes are up, about its
-    ball as its heel rises."""
+    FLAT_LAND_BAND (landing side; after a heel strike the flat foot's weight is eased in over
+    FLAT_HAND, :func:`_flat_hand_over`) or the coach's falls over FLAT_BAND beyond
+    FLAT_LEAVE: no switch inside a frame. The foot turns about its heel
+    while its toes are up, about its ball as its heel rises."""
     st, lateral = ch.st, ch.lateral
     sole = ch.anchors[..., 3, :] - ch.anchors[..., 0, :]
     u_t = sole / np.maximum(length(sole), 1e-9)[..., None]
@@ -1146,8 +1160,7 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
     sin_a = length(axis)
     rot_f = axis * (np.arctan2(sin_a, np.add.reduce(u_c * u_t, axis=-1))
                     / np.maximum(sin_a, 1e-12))[..., None]  # the coach's axis onto the sole's
-    pitch = np.arcsin(clip(st.foot_x[..., 2], -1.0, 1.0)) - np.arcsin(
-        clip(pv.untilted, -1.0, 1.0))
+    pitch = _coach_pitch(ch, pv)
     landing = _landing_pitch(pitch, ch.sup.since)
     dead = pitch + smooth_ramp(-FLAT_LEAVE - pitch, FLAT_LEAVE_ROUNDING) - landing
     hover = pv.held[..., 2] - np.add.reduce(pv.weights[..., 0] * ch.anchors[..., [0, 2, 3], 2],
@@ -1157,7 +1170,7 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
     # (a leg that could not reach its ankle with the foot flat lets its heel rise: the foot
     # leaves its base over FLAT_REACH_BAND of the leg's length beyond FLAT_REACH)
     reach = length(_rotated(rot_f, ball_f, ch.ankle, ch.ball) - ch.hip) / ch.full
-    w = ((1.0 - smootherstep(clip(landing / FLAT_LAND_BAND, 0.0, 1.0)))
+    w = (_flat_hand_over(landing, ch.sup.since, _strike_pitch(ch, pitch))
          * (1.0 - smootherstep(clip((-pitch - FLAT_LEAVE) / FLAT_BAND, 0.0, 1.0)))
          * (1.0 - smootherstep(clip((reach - FLAT_REACH) / FLAT_REACH_BAND, 0.0, 1.0)))
          * ch.contact)
@@ -1181,6 +1194,43 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
                     - fl.height(centre - ROLL_SPAN * lateral[..., :2])) / ROLL_SPAN
     level = across / np.sqrt(1.0 + across * across)
     return d_4, np.asarray(rot_4), np.asarray(roll + w * (level - roll))
+
+
+def _coach_pitch(ch: Chunk, pv: Pivot) -> FloatArray:
+    """(F, ..., 2) the coach foot's pitch above the floor's slope, radians (toes up: > 0)."""
+    return np.asarray(np.arcsin(clip(ch.st.foot_x[..., 2], -1.0, 1.0))
+                      - np.arcsin(clip(pv.untilted, -1.0, 1.0)))
+
+
+def _strike_pitch(ch: Chunk, pitch: FloatArray) -> FloatArray:
+    """(F, ..., 2) the coach's ``pitch`` in the first frame of each foot's current (or last)
+    contact: that frame's in the chunk, else the one carried (``SupportState.strike_pitch``).
+    Causal: a stepped walker has the same."""
+    contact, state = ch.contact, ch.state
+    before = np.concatenate([np.broadcast_to(state.contact, contact.shape[1:])[None],
+                             contact[:-1]])
+    k = last_index(contact & ~before, -1)
+    at = np.take_along_axis(pitch, np.maximum(k, 0), axis=0)
+    return np.asarray(np.where(k >= 0, at, state.strike_pitch[None]))
+
+
+def _flat_hand_over(landing: FloatArray, since: FloatArray, strike: FloatArray
+                    ) -> FloatArray:
+    """Constraint 4: the lay-flat's weight on the dead zone's landing side, ``since``
+    seconds into a contact: by the pitch the foot keeps (``landing``, :func:`_landing_pitch`)
+    over FLAT_LAND_BAND, eased in over FLAT_HAND for a foot whose coach struck the floor
+    with its toes up (``strike``, its pitch then, :func:`_strike_pitch`; in full from
+    FLAT_EASE_PITCH): the weight's rate starts at 0 there. By the pitch alone (session 13,
+    FLAT_HAND = 0) the coach's toes coming down at 0.05 rad a frame crossed the band within
+    two frames (0, 0.47, 0.86 in the frames after a heel strike, default gait on circle:2 at
+    VR 1.0; its knee popped 1.56 times its coach's); a foot landing nearly flat (tired's
+    forefoot, 0.03 rad at VR 0.6) is still laid flat at once."""
+    by_pitch = 1.0 - smootherstep(clip(landing / FLAT_LAND_BAND, 0.0, 1.0))
+    if FLAT_HAND <= 0.0:
+        return np.asarray(by_pitch)
+    late = smootherstep(clip(strike / FLAT_EASE_PITCH, 0.0, 1.0)) * (
+        1.0 - smootherstep(clip(since / FLAT_HAND, 0.0, 1.0)))
+    return np.asarray(by_pitch * (1.0 - late))
 
 
 def _landing_pitch(pitch: FloatArray, since: FloatArray) -> FloatArray:
@@ -1302,7 +1352,8 @@ class Targets:
 def _targets(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
     """The targets: the coach foot moved by the offset (about its ball in the swing, about
     the pivot on the floor: the same move). A foot leaving the floor is lifted to clear it by
-    LIFT_START of SWING_LIFT at once, by all of it over LIFT_SPAN of its release; toes
+    LIFT_START of SWING_LIFT at once (after rising by LEAVE_LIFT in its contact's last
+    frames, :func:`_leaving`), by all of it over LIFT_SPAN of its release; toes
     lower than that are lifted first by turning the foot up about its heel, as an ankle
     dorsiflexing, then the whole foot by what its lowest point still needs (a smooth maximum
     over its points, so the foot keeps its shape)."""
@@ -1340,12 +1391,29 @@ def _targets(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
         ground = fl.height(pts)
     raise_by = _swing_clearance(swinging, pts, ground, clear)
     raise_by, lift_table, lift_last = _ahead(ch, raise_by, swinging)
+    if _level(fl) and LEAVE_LIFT > 0.0 and not ch.variant.phases:
+        # (a foot about to take off rises first; not in a mandatory support range, whose
+        # feet stand on the floor to its last frame)
+        raise_by = raise_by + _leaving(ch)
     pts[..., 2] += raise_by[..., None]
     pts[..., 2] = ground + softplus(pts[..., 2] - ground, _floor_softness(contact))
     ankle_t[..., 2] += raise_by
     return Targets(points=pts, ankles=ankle_t, ground=ground, offset=off, heading=heading_c,
                    clear=clear, raised=raise_by, free=swinging, toes_carry=toes_carry,
                    lift_table=lift_table, lift_last=lift_last)
+
+
+def _leaving(ch: Chunk) -> FloatArray:
+    """(F, ..., 2) how far a foot about to take off is lifted straight up in its contact's
+    last LEAVE_SPAN of a cycle (a smootherstep to LEAVE_LIFT at its support state's end, Ds%),
+    so that its swing lift starts from a rising foot, not a step. Not in a contact younger
+    than LEAVE_AGE (a foot landing late in its support state)."""
+    phase = ch.pred.cycle.phase
+    stance = np.asarray(ch.pred.stance)[..., None]
+    u = clip((phase - stance) / LEAVE_SPAN + 1.0, 0.0, 1.0)
+    young = smootherstep(clip(ch.sup.since / LEAVE_AGE, 0.0, 1.0))
+    return np.asarray(np.where(ch.contact & (phase < stance),
+                               LEAVE_LIFT * smootherstep(u) * young, 0.0))
 
 
 def _ahead(ch: Chunk, need: FloatArray, swinging: BoolArray
@@ -1509,6 +1577,8 @@ def plan(ch: Chunk) -> Plan:
     variants of these targets (:class:`Variant`)."""
     pv = _pivot(ch)
     off_s, stretch_hold, slap = _stance_offset(ch, pv)
+    strike = (_strike_pitch(ch, _coach_pitch(ch, pv))[-1] if ch.variant.flat
+              else ch.state.strike_pitch)
     rel = _release(ch, off_s)
     off = np.where(ch.contact[..., None], off_s, _swing_offset(ch, rel))
     tg = _targets(ch, off, rel)
@@ -1519,6 +1589,7 @@ def plan(ch: Chunk) -> Plan:
                     dz_filter=dz_filter, dz_rise=dz_rise, need_table=need_table,
                     toes_up=tg.toes_carry, stretch_hold=stretch_hold, slap=slap,
                     lift_table=tg.lift_table, lift_last=tg.lift_last, need_last=need_last,
+                    strike_pitch=strike,
                     last_time=np.asarray(ch.pred.time[-1], dtype=float), swung=pv.swung[-1],
                     last_offset=off_s[-1], last_phase=phase[-1],
                     release_offset=rel.offset[-1], release_rate=rel.rate[-1],
