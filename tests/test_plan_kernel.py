@@ -34,13 +34,6 @@ from freewalk.walking.smooth import (
 )
 
 
-def _ramp(x: FloatArray, w: float) -> FloatArray:
-    """max(x, 0) rounded over [-w, w] by a C3 polynomial (its fourth power as two products,
-    as the kernels write it), exactly 0 below and x above."""
-    u = np.clip((x / w + 1.0) * 0.5, 0.0, 1.0)
-    return np.where(x >= w, x, 2.0 * w * ((u * u) * (u * u)) * (2.5 + u * (u - 3.0)))
-
-
 def unit_clamp(x: FloatArray, width: float) -> FloatArray:
     """x clamped to [0, 1], the corners rounded over ``width``: the flattening's saturation
     as the planner wrote it in NumPy before it was compiled (a difference of softplus)."""
@@ -134,7 +127,9 @@ def _reference_pivot(ch: planner.Chunk) -> planner.Pivot:
         # (a landed foot coming down keeps a share of its heel's lift beyond the shares' mean)
         lift = held[..., 2] - piv[..., 2]
         beyond = lift[..., 0] - np.sum(wp[..., 0] * lift, axis=-1)
-        ramp = _ramp(beyond, planner.LAND_HEEL_ROUNDING)
+        w = planner.LAND_HEEL_ROUNDING
+        u = np.clip((beyond / w + 1.0) * 0.5, 0.0, 1.0)
+        ramp = np.where(beyond >= w, beyond, 2.0 * w * ((u * u) * (u * u)) * (2.5 + u * (u - 3.0)))
         onset = planner.HEEL_HOLD if ch.variant.flat else planner.LAND_HEEL_TIME
         ease = (1.0 - ch.landed) * smootherstep(np.clip(since / onset, 0.0, 1.0))
         held_p[..., 2] += planner.LAND_HEEL * np.where(contact & swung, ease, 0.0) * ramp
@@ -262,9 +257,9 @@ def _reference_stretch(ch: planner.Chunk, pv: planner.Pivot, rot_s: FloatArray
     arm = ank - hip_up
     dist = np.linalg.norm(arm, axis=-1)
     rate_b = np.sum(arm / dist[..., None] * np.cross(lateral, ank - pv.held), axis=-1)
-    reach = np.linalg.norm(ch.ankle - ch.hip, axis=-1)
-    limit = reach + _ramp(planner.STRETCH * full - reach, planner.STRETCH_ROUNDING)
-    excess = softplus(dist - limit, planner.STRETCH_SOFTNESS)
+    excess = softplus(dist - smooth_max(planner.STRETCH * full,
+                                        np.linalg.norm(ch.ankle - ch.hip, axis=-1),
+                                        planner.STRETCH_ROUNDING), planner.STRETCH_SOFTNESS)
     pitch = np.clip(excess / np.maximum(-rate_b, planner.STRETCH_MIN_RATE * full), 0.0,
                     planner.STRETCH_MAX_PITCH) * (1.0 - pv.heel) ** 2
     ball_t = _reference_rotated(rot_s, pv.held, ch.ball, pv.at)

@@ -748,28 +748,3 @@ def test_the_stretch_limit_hands_over_to_the_coachs_reach_smoothly(
     assert with_it[0] < without[0] - 0.004, (with_it, without)
     r = contact_measures(m)
     assert r.penetration_mm <= 0.05 and r.sliding_max_mm <= 0.5, r
-
-
-@pytest.mark.parametrize("style, vr, jump", [(None, 1.4, 3.3), ("tired", 2.5, 3.0)],
-                         ids=["default", "tired"])
-def test_the_stretch_limit_rounded_wide_without_slack(
-        monkeypatch: pytest.MonkeyPatch, style: str | None, vr: float, jump: float) -> None:
-    # session 14 (roundmax): the stretch limit's rounded maximum is a C3 polynomial blend
-    # (plan_kernel._smooth_ramp, the pelvis's ramp_max), exact beyond STRETCH_ROUNDING of the
-    # crossing, so it can be wide without the hyperbola's slack (w / 2 where equal, a tail
-    # beyond). Over 10 mm, six 5 s clips' jitter is 1.384 times the coach's (1.388 with the
-    # hyperbola over 3 mm before); the same blend over 3 mm turns within a frame again: 1.400,
-    # default VR 1.4 1.383 against 1.407, tired VR 2.5 1.248 against 1.267, whose largest
-    # correction change stays under 3 deg (2.90; 2.97 before).
-    from freewalk.walking import plan
-
-    narrow = plan._STRETCH_CONSTS.copy()
-    narrow[1] = 0.003
-    m, _, with_it, without = _with_and_without(
-        monkeypatch, style, False, vr, {"_STRETCH_CONSTS": narrow},
-        lambda m, coach: contact_measures(m).correction_jump_deg)
-    assert with_it[0] < without[0] - 0.01, (with_it, without)
-    # (default's largest change, 3.27 deg, is its strike's at VR 1.4 with either rounding)
-    assert with_it[1] <= jump, (with_it, without)
-    r = contact_measures(m)
-    assert r.penetration_mm <= 0.05 and r.sliding_max_mm <= 0.5, r

@@ -328,17 +328,15 @@ LET_GO_PHASE = 0.3
 """t% of a leg from which a point out of its reach may hand the pivot on (past mid-support)."""
 LET_GO_PHASE_BAND = 0.1
 """Part of the cycle over which that hand-over is eased in."""
-STRETCH_ROUNDING = 0.010
-"""Metres either side of their crossing over which the stretch limit (STRETCH of the leg, or
-the coach's own stretch) is rounded (a C3 polynomial blend,
-:func:`~freewalk.walking.smooth.ramp_max`: 5/32 of it of slack where the two are equal, exact
-beyond). The coach's reach crosses STRETCH at 2-4 mm a frame at 60 fps twice a support, 4-5
-frames after the strike (where the roll onto the toes turns from its rise to its fall) and 4-5
-frames before the take-off. Session 14: a hyperbolic smooth maximum over 2 mm turned the limit
-within a frame (3 mm: six clips' jitter 1.388; 4-5 mm 1.386 but tired's largest correction
-change at VR 2.5 past 3 deg, its slack w / 2 and its tail growing with the width); the blend
-over 3 / 6 / 8 / 10 / 14 mm gives 1.400 / 1.388 / 1.385 / 1.384 / 1.385 (tired VR 2.5 2.90 deg
-at 10). 1 mm more slack everywhere (STRETCH 0.991) gains nothing."""
+STRETCH_ROUNDING = 0.003
+"""Metres over which the stretch limit (STRETCH of the leg, or the coach's own stretch) is
+rounded where the two are close (a hyperbolic smooth maximum). The coach's reach crosses
+STRETCH at 2-4 mm a frame at 60 fps twice a support, 4-5 frames after the strike (where the
+roll onto the toes turns from its rise to its fall) and 4-5 frames before the take-off: over
+0.002 (before session 14) the limit turned within a frame, and the knee carried the kink.
+0.004-0.005 gain a little more on six clips (jitter 1.386 against 1.388 at 0.003) but take
+tired's largest correction change at VR 2.5 past 3 deg (2.95 -> 3.02); 1 mm more slack
+everywhere instead (STRETCH 0.991) gains nothing."""
 STRETCH_MIN_RATE = 0.02
 """Smallest rate of the ankle's distance per radian of extra pitch, in leg lengths (a leg
 nearly straight along the foot's roll gets a bounded pitch)."""

@@ -391,9 +391,7 @@ def stretch_rows(rot_s: FloatArray, held: FloatArray, at: FloatArray, ankle: Flo
     brings its ankle back within STRETCH of the leg (its length ``full``, from ``hip_up``,
     the hip raised as the pelvis is expected to be; the coach's reach from ``hip``), about
     the ball or the extremity (the pivot's shares ``weights``: heel, ball, extremity), or
-    ``least`` (R,) where that is more ((0,) for none); the limit is the larger of STRETCH of
-    ``full`` and the coach's reach, rounded within STRETCH_ROUNDING of their crossing
-    (:func:`_smooth_ramp`, exact beyond); out the ball's move ``d_s`` (from the
+    ``least`` (R,) where that is more ((0,) for none); out the ball's move ``d_s`` (from the
     coach's ``ball``) and the rotation vector ``rot``. (R, 3) points and vectors, (R,)
     ``full``, (R, 3) ``weights``; ``consts``: STRETCH, STRETCH_ROUNDING, STRETCH_SOFTNESS,
     STRETCH_MIN_RATE, STRETCH_MAX_PITCH."""
@@ -413,8 +411,7 @@ def stretch_rows(rot_s: FloatArray, held: FloatArray, at: FloatArray, ankle: Flo
         c2 = l0 * e1 - l1 * e0
         rate_b = (a0 / dist * c0 + a1 / dist * c1) + a2 / dist * c2
         reach = _norm(ankle[r, 0] - hip[r, 0], ankle[r, 1] - hip[r, 1], ankle[r, 2] - hip[r, 2])
-        limit = reach + _smooth_ramp(stretch * full[r] - reach, rounding)
-        excess = _softplus(dist - limit, soft)
+        excess = _softplus(dist - _smooth_max(stretch * full[r], reach, rounding), soft)
         heel = 1.0 - weights[r, 0]
         pitch = (min(max(excess / max(-rate_b, min_rate * full[r]), 0.0), max_pitch)
                  * (heel * heel))
