@@ -256,4 +256,6 @@ def root_rows(traj: FloatArray, h: FloatArray, tj: float, tcp: FloatArray, lane:
 def pass_rows(*args: FloatArray | IntArray | float | bool) -> None:
     """Every row of the pass, serially or split between threads (:func:`freewalk.threads.run`;
     the arguments of :func:`_pass_serial`)."""
-    run(_pass_serial, _pass_parallel, np.shape(args[7])[0], PARALLEL_ROWS, *args)
+    tl = args[7]  # (N,) rows: an array, its shape read without np.shape's Python wrapper
+    assert isinstance(tl, np.ndarray)
+    run(_pass_serial, _pass_parallel, tl.shape[0], PARALLEL_ROWS, *args)

@@ -302,9 +302,9 @@ def noise_table(amplitude: FloatArray | None, noise_clock: dict[str, FloatArray]
     each trajectory whose amplitude, in the packed table ``amplitude`` (..., 19), is not zero
     anywhere in the batch; zero elsewhere) and the (19,) int64 flags of the columns it is
     added to (both columns of such a sided trajectory)."""
-    noisy = np.zeros(N_COLUMNS, dtype=np.int64)
     if amplitude is None or noise_clock is None or not (amplitude > 0).any():
-        return _NO_NOISE, noisy
+        return _NO_NOISE, _NOT_NOISY
+    noisy = np.zeros(N_COLUMNS, dtype=np.int64)
     some = np.any(amplitude.reshape(-1, N_COLUMNS) > 0, axis=0)
     noise = np.zeros((*shape, N_COLUMNS))
     for name in ALL_TRAJECTORIES:
@@ -320,6 +320,9 @@ def noise_table(amplitude: FloatArray | None, noise_clock: dict[str, FloatArray]
 
 _NO_NOISE = np.zeros((1, N_COLUMNS))
 """The noise table of a batch without noise (read only by the kernels)."""
+_NOT_NOISY = np.zeros(N_COLUMNS, dtype=np.int64)
+"""The column flags of a batch without noise: none (read only by the kernels; one array for
+every step, not a new one)."""
 
 
 def style_arrays(style: Style) -> dict[str, dict[str, FloatArray]]:

@@ -32,7 +32,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from freewalk.checks import FloatArray, IntArray
-from freewalk.model.rows import broadcast_shape, contiguous, rows_many
+from freewalk.model.rows import broadcast_shape, contiguous, rows_many, shape_of
 from freewalk.model.skeleton import Skeleton, skeleton_rows
 from freewalk.model.trajectories import (
     ControlTable,
@@ -404,8 +404,8 @@ def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
         heading.shape[:-2], a.shape[:-1], b.shape[:-1], nz.shape[:-1], yaw.shape[:-1],
         position.shape[:-1], up.shape[:-1],
         *[x.shape if type(x) is np.ndarray else np.shape(x) for x in (
-            t, vr, stance, lcr_width, foot_angle, sway, height, tcp, lane,
-            0.0 if rise is None else rise)])
+            t, vr, stance, lcr_width, foot_angle, sway, height, tcp, lane)],
+        () if rise is None else shape_of(rise))
     n = math.prod(shape)
 
     parents, offsets, site_joint, site_offsets = skeleton_rows(skeleton)

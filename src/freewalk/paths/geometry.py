@@ -317,6 +317,9 @@ def modulo_length(s: FloatArray, length: float) -> FloatArray:
     return np.asarray(np.where(sc >= length, 0.0, sc))
 
 
+_FLOAT64 = np.dtype(np.float64)
+
+
 def _closed_form(kind: int, radius: float, length: float, s: ArrayLike
                  ) -> tuple[PathFrame, FloatArray]:
     """The frame and its rotation (:meth:`Path.oriented`) of a line (``kind`` 0) or a circle
@@ -324,9 +327,16 @@ def _closed_form(kind: int, radius: float, length: float, s: ArrayLike
     (:func:`freewalk.paths.frame_kernel.frame_rows`)."""
     import freewalk.paths.frame_kernel as frame_kernel  # numba loads on first use
 
-    arr = check_arc_length(s)
-    position = np.empty((*arr.shape, 3))
-    heading = np.empty((*arr.shape, 3, 3))
-    frame_kernel.frame_rows(kind, radius, length, np.ascontiguousarray(arr).reshape(-1),
-                            position.reshape(-1, 3), heading.reshape(-1, 3, 3))
+    if type(s) is np.ndarray and s.dtype is _FLOAT64 and s.shape == (1,) \
+            and s.flags.c_contiguous and math.isfinite(s[0]):
+        # (one walker's arc length, checked without NumPy's isfinite and all: the kernel's
+        # row and the outputs' shape already)
+        position, heading = np.empty((1, 3)), np.empty((1, 3, 3))
+        frame_kernel.frame_rows(kind, radius, length, s, position, heading)
+    else:
+        arr = check_arc_length(s)
+        position = np.empty((*arr.shape, 3))
+        heading = np.empty((*arr.shape, 3, 3))
+        frame_kernel.frame_rows(kind, radius, length, np.ascontiguousarray(arr).reshape(-1),
+                                position.reshape(-1, 3), heading.reshape(-1, 3, 3))
     return PathFrame(position, heading[..., 0], heading[..., 1], heading[..., 2]), heading

@@ -278,6 +278,15 @@ def _float_rows(a: FloatArray, shape: tuple[int, ...]) -> FloatArray:
 
 _FLOAT64 = np.dtype(np.float64)
 
+
+def _one_time(time: FloatArray) -> FloatArray:
+    """The time () of a batch's one frame as the kernel's (1,) frame times: a view of a
+    float64 array, without ``np.broadcast_to``'s Python (:func:`_float_rows` otherwise)."""
+    if type(time) is np.ndarray and time.dtype is _FLOAT64 and time.shape == ():
+        return time.reshape(1)
+    return _float_rows(time, (1,))
+
+
 NO_FLAGS = np.zeros(1, dtype=bool)
 """The blocked and cut flags of a first pass (:func:`_flags`'s ``retry`` not given)."""
 NO_GROUND = np.zeros((1, 4))
@@ -421,7 +430,7 @@ def _unlaid(pred: Prediction, state: SupportState, sites: FloatArray, in_support
         np.ascontiguousarray(sites, dtype=np.float64).reshape(-1, 4, 3), ground is NO_GROUND,
         level, ground, _bool_rows(in_support, shape), phases, LIFT,
         _bool_rows(state.contact, feet), anchors0, heading0, start_time0,
-        _float_rows(pred.time, shape[:1] if frames else (1,)),
+        _float_rows(pred.time, shape[:1]) if frames else _one_time(pred.time),
         (world if world.flags.c_contiguous else np.ascontiguousarray(world)).reshape(
             -1, *world.shape[-3:]), left, right, ROLL_EASE,
         contact.reshape(-1), anchors.reshape(-1, 4, 3), headings.reshape(-1),
