@@ -253,9 +253,8 @@ def root_rows(traj: FloatArray, h: FloatArray, tj: float, tcp: FloatArray, lane:
                  offset, out[r])
 
 
-def pass_rows(*args: FloatArray | IntArray | float | bool) -> None:
-    """Every row of the pass, serially or split between threads (:func:`freewalk.threads.run`;
-    the arguments of :func:`_pass_serial`)."""
-    tl = args[7]  # (N,) rows: an array, its shape read without np.shape's Python wrapper
-    assert isinstance(tl, np.ndarray)
-    run(_pass_serial, _pass_parallel, tl.shape[0], PARALLEL_ROWS, *args)
+def pass_rows(rows: int, *args: FloatArray | IntArray | float | bool) -> None:
+    """Every one of the ``rows`` rows of the pass (N, the caller's: no shape read here),
+    serially or split between threads (:func:`freewalk.threads.run`; the arguments of
+    :func:`_pass_serial`)."""
+    run(_pass_serial, _pass_parallel, rows, PARALLEL_ROWS, *args)

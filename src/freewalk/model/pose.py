@@ -431,8 +431,10 @@ def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
          else adduction, ()), (foot_angle, ()), (yaw, (2,)), (heading, (3, 3)), (height, ()),
         (tcp, ()), (lane, ()), (position, (3,)),
         *(() if rise is None else ((rise, ()), (up, (3,)))))
+    # (a batch of one axis: its outputs are the kernel's rows already, no reshape's call)
+    one = sh[:1] and not sh[1:]
     fused_kernel.pass_rows(
-        *packed(table), t_rows, vr_rows, stance_rows, *gait,
+        n, *packed(table), t_rows, vr_rows, stance_rows, *gait,
         # (a table that is its rows already, (1, 19) or (N, 19) as a Walker's and a crowd's
         # are, itself: no table_rows call, whose rows are the same values)
         *[x if x.ndim == 2 and (x.shape[0] == 1 or x.shape[0] == n) and x.flags.c_contiguous
@@ -440,7 +442,8 @@ def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
         yaw_rows, heading_rows, parents, offsets, site_joint, site_offsets, height_rows,
         skeleton.leg_length, tcp_rows, lane_rows, private, position_rows, rise is not None,
         *(raised or (_NO_RISE, _NO_UP)),
-        q.reshape(n, 2, 7), local.reshape(n, joints, 3, 3), rel.reshape(-1, joints, 3),
-        world.reshape(n, joints, 3, 3), sites.reshape(n, -1, 3), root.reshape(n, 3),
-        positions.reshape(n, joints, 3))
+        *((q, local, rel, world, sites, root, positions) if one else (
+            q.reshape(n, 2, 7), local.reshape(n, joints, 3, 3), rel.reshape(-1, joints, 3),
+            world.reshape(n, joints, 3, 3), sites.reshape(n, -1, 3), root.reshape(n, 3),
+            positions.reshape(n, joints, 3))))
     return Posed(q, local, rel if keep_rel else None, world, sites, root, positions)
