@@ -60,3 +60,21 @@ def test_noise_table_without_noise_flags_no_column() -> None:
     assert noisy.shape == (N_COLUMNS,) and noisy.dtype == np.int64
     assert not noisy.any() and not flags.any() and not noise.any() and not again.any()
     assert noise.shape == (1, N_COLUMNS)
+
+
+def test_a_walkers_pose_gait_is_its_gait_row() -> None:
+    from dataclasses import fields
+
+    from freewalk.walking.crowd import Walker
+
+    w = Walker(vr=1.0, constraint=0, response=0.0)
+    first = w.step(1.0 / 60.0)
+    second = w.step(1.0 / 60.0)  # (the gait holds: its row is the last step's)
+    want = w.state.gait.take(0)
+    for pose in (first, second):
+        for f in fields(want):
+            assert same_bits(getattr(pose.gait, f.name), getattr(want, f.name))
+    w.set_vr(2.0)  # (a new gait: its own row)
+    third = w.step(1.0 / 60.0)
+    assert same_bits(third.gait.vr, 2.0)
+    assert same_bits(first.gait.vr, 1.0)

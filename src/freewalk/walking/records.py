@@ -220,7 +220,6 @@ class Pose:
 
     def take(self, index: int) -> Pose:
         """The pose of one walker of the batch."""
-        g = self.gait.__dict__
         return evolve(
             self,
             positions=self.positions[index],
@@ -230,10 +229,7 @@ class Pose:
             phase=self.phase[index],
             support=self.support[index],
             double_support=self.double_support[index],
-            # (Gait.take's values, without its dataclass fields() and asarray calls, each
-            # array's row inlined, in one comprehension: a Walker's every step takes one)
-            gait=Gait(*[a[index] if type(a) is np.ndarray else _row(a, index)
-                        for a in [g[name] for name in _GAIT_FIELDS]]),
+            gait=_gait_row(self.gait, index),
             contact=self.contact[index],
             active_support=self.active_support[index],
             residual=_row(self.residual, index),
@@ -244,6 +240,25 @@ class Pose:
 
 _GAIT_FIELDS = tuple(f.name for f in fields(Gait))
 """The gait's fields in the order of its ``__init__``."""
+
+_held_row: tuple[Gait, int, Gait] | None = None
+"""The last batch gait a pose's row was taken of, the row's index and its gait."""
+
+
+def _gait_row(gait: Gait, index: int) -> Gait:
+    """``gait.take(index)``'s values (without its dataclass ``fields()`` and ``asarray``
+    calls, each array's row inlined, in one comprehension): the last call's gait where
+    ``gait`` and ``index`` are the same (a Walker at a gait that holds: a gait's records are
+    replaced, never written, and a row's values are NumPy scalars, which nothing writes)."""
+    global _held_row
+    held = _held_row
+    if held is not None and held[0] is gait and held[1] == index:
+        return held[2]
+    g = gait.__dict__
+    row = Gait(*[a[index] if type(a) is np.ndarray else _row(a, index)
+                 for a in [g[name] for name in _GAIT_FIELDS]])
+    _held_row = (gait, index, row)
+    return row
 
 
 def _row(a: ArrayLike, index: int) -> FloatArray:
