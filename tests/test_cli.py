@@ -9,6 +9,7 @@ import shlex
 import shutil
 import subprocess
 import sys
+from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -166,20 +167,54 @@ def test_readme_has_the_examples() -> None:
     assert any(c.startswith("freewalk fit examples/my_curves.csv") for c in cmds)
 
 
+def readme_waits(cmds: list[list[str]]) -> list[set[int]]:
+    """For each command's words, the earlier commands it waits for: those whose ``-o`` output
+    it names among its words (``fit ... -o my_table.json`` before ``gait --model
+    my_table.json``; a later command writing the same file waits too)."""
+    outputs = [words[words.index("-o") + 1] if "-o" in words else None for words in cmds]
+    return [{j for j in range(i) if outputs[j] is not None and outputs[j] in words}
+            for i, words in enumerate(cmds)]
+
+
+def test_readme_waits_follow_the_outputs_named() -> None:
+    cmds = [["freewalk", "fit", "c.csv", "-o", "t.json"], ["freewalk", "gait", "--json"],
+            ["freewalk", "gait", "--model", "t.json"], ["freewalk", "walk", "-o", "t.json"]]
+    assert readme_waits(cmds) == [set(), set(), {0}, {0}]
+    readme = readme_commands()
+    fit = [i for i, c in enumerate(readme) if c.startswith("freewalk fit ")]
+    model = [i for i, c in enumerate(readme) if "--model my_table.json" in c]
+    waits = readme_waits([shlex.split(c) for c in readme])
+    assert len(fit) == len(model) == 1 and waits[model[0]] == set(fit)
+
+
 def test_readme_commands_run(tmp_path: Path) -> None:
-    """Every README command line, in order, in a fresh folder holding a copy of examples/
-    (the README's commands run from the repository root): each succeeds and writes what its
-    -o names."""
+    """Every README command line, in a fresh folder holding a copy of examples/ (the README's
+    commands run from the repository root): each succeeds and writes what its -o names. Two
+    run at a time, in order, a command starting only once every earlier command whose output
+    it names (readme_waits) has finished."""
     shutil.copytree(ROOT / "examples", tmp_path / "examples")
     env = dict(os.environ, PATH=f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}")
-    for cmd in readme_commands():
-        words = shlex.split(cmd)
+    cmds = [shlex.split(cmd) for cmd in readme_commands()]
+    done: list[Future[tuple[subprocess.CompletedProcess[str], bool]]] = []
+
+    def run_after(words: list[str], waits: set[int]
+                  ) -> tuple[subprocess.CompletedProcess[str], bool]:
+        """The command's process once those it waits for have finished, and whether its -o
+        file is there and not empty when it ends (before any later command may write it)."""
+        for j in waits:
+            done[j].result()  # (earlier: submitted, so started or finished, before this one)
         r = subprocess.run([sys.executable, "-m", "freewalk", *words[1:]], cwd=tmp_path,
                            env=env, capture_output=True, text=True, check=False)
-        assert r.returncode == 0, f"{cmd}: {r.stderr}"
-        if "-o" in words:
-            out = tmp_path / words[words.index("-o") + 1]
-            assert out.is_file() and out.stat().st_size > 0, cmd
+        out = tmp_path / words[words.index("-o") + 1] if "-o" in words else None
+        return r, out is None or (out.is_file() and out.stat().st_size > 0)
+
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        for words, waits in zip(cmds, readme_waits(cmds), strict=True):
+            done.append(pool.submit(run_after, words, waits))
+    for words, future in zip(cmds, done, strict=True):
+        r, written = future.result()
+        assert r.returncode == 0, f"{shlex.join(words)}: {r.stderr}"
+        assert written, shlex.join(words)
     assert [p.name for p in tmp_path.iterdir() if p.name.endswith(".part")] == []
 
 
