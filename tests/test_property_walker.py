@@ -9,8 +9,14 @@ within the IK joint limits (freewalk.walking.ik.LIMITS_DEG), and time, t%, dR an
 
 Most examples use constraint 0 (a corrected step costs about 7 ms); a tenth start with
 constraint 3, and the schedule may switch constraints. The walker property runs the profile's
-examples (2,000 in ci, about 30 s), the crowd property too (examples of about 25 ms: about
-55 s in ci)."""
+examples (2,000 in ci, about 30 s). The crowd property (examples of about 25 ms) runs 1,000
+in ci: its own concern, per-walker values for crowds of 1 to 4, is caught within them.
+Deliberate bugs (monkeypatched in a throwaway script, session 14), each caught by the crowd
+property at 2,000 examples, then at 1,000 (the example that caught it): a list of n + 1 values
+passing per_walker's shape check (129, then 28), set_dc without its shape check (42, 193),
+step accepting a dt down to -1 s (53, 493; 500 examples caught it at 493 too, too near their
+end to be kept). NaN or 10 times the range passing per_walker, and set_lcr's VR check removed
+or made after its change, were caught by neither count."""
 
 from __future__ import annotations
 
@@ -20,6 +26,7 @@ import math
 from typing import Any
 
 import numpy as np
+from conftest import ci_examples
 from hypothesis import given
 from hypothesis import strategies as st
 
@@ -152,8 +159,7 @@ def test_property_live_changes_never_break_a_walker(which: int, plan: list[Any])
     run(w, plan)
 
 
-
-
+@ci_examples(1000)
 @given(st.integers(1, 4).flatmap(lambda n: st.tuples(st.just(n), schedule(n))))
 def test_property_live_changes_never_break_a_crowd(drawn: tuple[int, list[Any]]) -> None:
     n, plan = drawn
