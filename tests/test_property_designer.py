@@ -3,7 +3,12 @@ several clients never drop a client that reads, and every message with an id is 
 reply, an ``ack`` or an ``error``); text that is not a message with an id gets an ``error``.
 
 One server and three connections serve every example (a few messages each), so an example
-costs a few milliseconds; the costly-change worker does not rest between changes here."""
+costs a few milliseconds; the costly-change worker does not rest between changes here.
+
+It runs 500 examples in the ci profile. Deliberate bugs (monkeypatched in a throwaway script,
+session 14), each caught at the same example by 2,000, 1,000 and 500 examples: a costly change
+replaced in the queue not answered (its superseded ack never sent: example 56), the errors of
+ids ending in 3 sent without their id (12), the acks of ids ending in 7 not sent (27)."""
 
 from __future__ import annotations
 
@@ -16,6 +21,7 @@ from typing import Any
 import pytest
 
 pytest.importorskip("fastapi", reason="the designer extra is not installed")
+from conftest import ci_examples  # noqa: E402
 from hypothesis import given  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 from test_designer_protocol import recv  # noqa: E402
@@ -90,6 +96,7 @@ def _drain_until(conn: ClientConnection, ids: set[str], errors: int) -> None:
             errors -= 1
 
 
+@ci_examples(500)
 @given(st.lists(step, min_size=1, max_size=5))
 def test_every_message_is_answered_and_no_reader_is_dropped(
         clients: list[ClientConnection], steps: list[tuple[int, Any]]) -> None:
