@@ -4,7 +4,12 @@ the kernel's own task Jacobian against finite differences of its task errors.
 
 The two solves run the same iteration (5.2: delta q = J+ e + (I - J+ J) z, damped, bounded,
 clipped to the joint limits) in different orders of arithmetic; they agree to rounding
-amplified by the damped systems' conditioning (about 1e-11 rad), so 1e-9 is asserted."""
+amplified by the damped systems' conditioning (about 1e-11 rad), so 1e-9 is asserted.
+
+The solve's property runs 1,000 examples in the ci profile. Deliberate bugs (a scratch copy of
+ik_kernel.py, session 14), each caught at the same example by 2,000 and 1,000 examples: one
+polishing iteration fewer (example 4), the pelvis offset's bound 1.5 times DZ_LIMIT (39), the
+warm start not clipped to the joint limits (3), a joint's step bound twice q_step (4)."""
 
 from __future__ import annotations
 
@@ -13,6 +18,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from conftest import ci_examples
 from hypothesis import given
 from hypothesis import strategies as st
 from reference_ik import leg_fk as reference_fk
@@ -65,6 +71,7 @@ def _assert_same(a: object, b: object) -> None:
         np.testing.assert_allclose(x, y, rtol=0.0, atol=TOL, err_msg=field)
 
 
+@ci_examples(1000)
 @given(n=st.integers(0, 5), seed=st.integers(0, 2**32 - 1), allow_pelvis=st.booleans(),
        warm=st.booleans(), with_dz=st.booleans(), iterations=st.integers(0, 8),
        reach=st.sampled_from([0.0, 0.03, 0.3]), active_p=st.sampled_from([0.0, 0.5, 1.0]))
