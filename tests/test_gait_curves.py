@@ -11,6 +11,7 @@ rows stale.
 from __future__ import annotations
 
 import dataclasses
+from typing import Any
 
 import numpy as np
 
@@ -94,3 +95,24 @@ def test_a_part_of_a_crowd_takes_its_walkers_curves() -> None:
     assert np.array_equal(part.curves.key, whole.key[which])
     assert np.array_equal(part.curves.t, whole.t[which])
     assert not part.curves.fits(crowd.model.table, n)
+
+
+def test_curves_fit_only_their_table_count_and_writable_float_layout() -> None:
+    """``fits`` against each of its conditions, one broken at a time: the table itself (not
+    an equal copy), ``n`` rows, and every array C-contiguous, writeable float64."""
+    crowd = Crowd(3, vr=1.2, constraint=0)
+    table = crowd.model.table
+    curves = GaitCurves.empty(table, 3)
+    assert curves.fits(table, 3)
+    assert not curves.fits(table, 4)
+    assert not curves.fits(dataclasses.replace(table), 3)
+    for name in ("key", "blend", "t", "y"):
+        a = getattr(curves, name)
+        strided = np.repeat(a, 2, axis=-1)[..., ::2]
+        frozen = a.copy()
+        frozen.flags.writeable = False
+        for bad in (strided, frozen, a.astype(np.float32), a.copy()):
+            field: dict[str, Any] = {name: bad}
+            fit = dataclasses.replace(curves, **field).fits(table, 3)
+            assert fit is (bad.flags.c_contiguous and bad.flags.writeable
+                           and bad.dtype == np.float64), name

@@ -227,6 +227,11 @@ class GaitCurves:
     def fits(self, table: ControlTable, n: int) -> bool:
         """Whether these are curves of ``table`` for ``n`` rows, in the layout the pass
         writes (C-contiguous float64)."""
-        return self.table is table and self.key.shape == (n, 2) and all(
-            a.flags.c_contiguous and a.flags.writeable and a.dtype == np.float64
-            for a in (self.key, self.blend, self.t, self.y))
+        if self.table is not table or self.key.shape != (n, 2):
+            return False
+        # (a loop, not all() of a generator: a crowd's and a Walker's step asks each step)
+        for a in (self.key, self.blend, self.t, self.y):
+            flags = a.flags
+            if not (flags.c_contiguous and flags.writeable and a.dtype == np.float64):
+                return False
+        return True
