@@ -212,3 +212,20 @@ def test_the_one_pass_of_constraint_0_is_the_two_passes_without_laying() -> None
         for a, b in zip(one[1:], two, strict=True):
             assert np.array_equal(a, b, equal_nan=True)
         assert start.any() and contact.any() and not contact.all()
+
+
+def test_site_rows_are_the_contiguous_float_rows_they_replaced() -> None:
+    """``_site_rows`` is ``np.ascontiguousarray(sites, np.float64).reshape(-1, 4, 3)``: the
+    same values and layout for rows of one, two and three leading axes, float32 and strided
+    points; points that are such rows already come back themselves."""
+    rng = np.random.default_rng(5)
+    for lead in ((6,), (1, 2), (3, 1, 2)):
+        base = rng.normal(size=(*lead, 4, 3))
+        cases: list[Any] = [base, base.astype(np.float32), np.repeat(base, 2, axis=-1)[..., ::2]]
+        for sites in cases:
+            got = supports._site_rows(sites)
+            want = np.ascontiguousarray(sites, dtype=np.float64).reshape(-1, 4, 3)
+            assert got.dtype == np.float64 and got.flags.c_contiguous
+            assert got.shape == want.shape and np.array_equal(got, want)
+        flat = base.reshape(-1, 4, 3)
+        assert supports._site_rows(flat) is flat

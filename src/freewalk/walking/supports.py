@@ -313,6 +313,14 @@ def _floor_under(floor: Floor, sites: FloatArray) -> tuple[FloatArray, FloatArra
     return NO_LEVEL, as_rows(floor.height(sites), shape, (4,))
 
 
+def _site_rows(sites: FloatArray) -> FloatArray:
+    """The support points (..., 4, 3) as the kernels' (M, 4, 3) C-contiguous float64 rows
+    (without np.ascontiguousarray's call where they are so already)."""
+    if not (sites.dtype is _FLOAT64 and sites.flags.c_contiguous):
+        sites = np.ascontiguousarray(sites, dtype=np.float64)
+    return sites if sites.ndim == 3 else sites.reshape(-1, 4, 3)
+
+
 def _carried_rows(state: SupportState, feet: tuple[int, ...]
                   ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """The anchors (M, 4, 3), headings (M,) and start times (M,) carried into a chunk, for
@@ -345,10 +353,8 @@ def _flags(floor: Floor, sites: FloatArray, in_support: BoolArray, carried: Bool
     level, ground = _floor_under(floor, sites)
     blocked, cut = (NO_FLAGS, NO_FLAGS) if retry is None else \
         (_bool_rows(retry[0], shape), _bool_rows(retry[1], shape))
-    if not (sites.dtype is _FLOAT64 and sites.flags.c_contiguous):
-        sites = np.ascontiguousarray(sites, dtype=np.float64)
     supports_kernel.flags_rows(
-        sites.reshape(-1, 4, 3),
+        _site_rows(sites),
         ground is NO_GROUND, level, ground, _bool_rows(in_support, shape), phases,
         LIFT, retry is not None, blocked, cut, _bool_rows(carried, shape[1:]),
         depth.reshape(-1, 4), contact.reshape(-1), start.reshape(-1))
@@ -431,12 +437,11 @@ def _unlaid(pred: Prediction, state: SupportState, sites: FloatArray, in_support
     world = pred.world
     left, right = FEET_JOINTS
     wrote = supports_kernel.unlaid_rows(
-        np.ascontiguousarray(sites, dtype=np.float64).reshape(-1, 4, 3), ground is NO_GROUND,
-        level, ground, _bool_rows(in_support, shape), phases, LIFT,
-        _bool_rows(state.contact, feet), anchors0, heading0, start_time0,
+        _site_rows(sites), ground is NO_GROUND, level, ground, _bool_rows(in_support, shape),
+        phases, LIFT, _bool_rows(state.contact, feet), anchors0, heading0, start_time0,
         _float_rows(pred.time, shape[:1]) if frames else _one_time(pred.time),
-        (world if world.flags.c_contiguous else np.ascontiguousarray(world)).reshape(
-            -1, *world.shape[-3:]), left, right, ROLL_EASE,
+        world if world.ndim == 4 and world.flags.c_contiguous else np.ascontiguousarray(
+            world).reshape(-1, *world.shape[-3:]), left, right, ROLL_EASE,
         contact.reshape(-1), anchors.reshape(-1, 4, 3), headings.reshape(-1),
         since.reshape(-1), roll_from.reshape(-1), support.reshape(-1), start_time.reshape(-1))
     if not wrote:
