@@ -141,3 +141,26 @@ def test_importing_freewalk_makes_openmp_wait_passively() -> None:
     kept = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
                           check=False)
     assert kept.stdout.split() == ["ACTIVE"]  # a value already set is the user's
+
+
+@pytest.mark.parametrize("count", [1, 2])
+@pytest.mark.parametrize("rows", [1, 5])
+def test_run_packed_calls_the_kernels_as_run_does(count: int, rows: int) -> None:
+    """``run_packed(..., args)`` is ``run(..., *args)``: the serial kernel with the arguments
+    below the threshold (3 rows) or at one thread, else the parallel one with the count
+    first."""
+    threads.set_threads(min(count, threads.max_threads()))
+    args = (np.arange(3.0), 2, True)
+    seen: list[tuple[str, tuple[object, ...]]] = []
+
+    def serial(*a: object) -> None:
+        seen.append(("serial", a))
+
+    def parallel(*a: object) -> None:
+        seen.append(("parallel", a))
+
+    threads.run(serial, parallel, rows, 3, *args)
+    threads.run_packed(serial, parallel, rows, 3, args)
+    want = ("parallel", (threads.get_threads(), *args)) \
+        if rows >= 3 and threads.get_threads() > 1 else ("serial", args)
+    assert seen == [want, want]

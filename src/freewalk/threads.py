@@ -103,6 +103,14 @@ def run(serial: Callable[..., Any], parallel: Callable[..., Any], rows: int,
     Python thread is in a parallel kernel; else ``serial(*args)``. (The count is an argument,
     not read inside the kernel, because numba cannot cache a kernel that calls
     ``numba.get_num_threads``.)"""
+    run_packed(serial, parallel, rows, threshold, args)
+
+
+def run_packed(serial: Callable[..., Any], parallel: Callable[..., Any], rows: int,
+               threshold: int, args: tuple[Any, ...]) -> None:
+    """:func:`run` of the kernel arguments ``args`` packed already (a caller that takes
+    them as ``*args`` itself: they are unpacked once, into the kernel's call, not packed a
+    second time)."""
     if rows < threshold and _count is not None:  # (a small batch: serial at once)
         serial(*args)
         return

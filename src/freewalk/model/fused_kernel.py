@@ -50,7 +50,7 @@ from freewalk.model.pose_kernel import coach_from_pelvis, local_from_pelvis, pel
 from freewalk.model.trajectories import COLUMNS, N_COLUMNS
 from freewalk.model.trajectories.kernel import gait_row, sample_row
 from freewalk.paths.frame_kernel import place_in_frame
-from freewalk.threads import run
+from freewalk.threads import run_packed
 
 FORWARD, LATERAL, VERTICAL = COLUMNS["forward"], COLUMNS["lateral"], COLUMNS["vertical"]
 """The translations' columns of a packed trajectory row."""
@@ -257,4 +257,4 @@ def pass_rows(rows: int, *args: FloatArray | IntArray | float | bool) -> None:
     """Every one of the ``rows`` rows of the pass (N, the caller's: no shape read here),
     serially or split between threads (:func:`freewalk.threads.run`; the arguments of
     :func:`_pass_serial`)."""
-    run(_pass_serial, _pass_parallel, rows, PARALLEL_ROWS, *args)
+    run_packed(_pass_serial, _pass_parallel, rows, PARALLEL_ROWS, args)
