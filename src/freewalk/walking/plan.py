@@ -1106,11 +1106,13 @@ def _roll(ch: Chunk) -> FloatArray:
     return np.asarray(roll_s + ROLL_KEEP * (st.foot_y[..., 2] - roll_s))
 
 
-def _stance_offset(ch: Chunk, pv: Pivot) -> tuple[FloatArray, FloatArray, FloatArray]:
+def _stance_offset(ch: Chunk, pv: Pivot
+                   ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
     """The move (F, ..., 2, 7) of each coach foot onto its place on the floor: translation
-    of its ball, rotation vector, roll; with the stretch roll's hold and the slap's lag to
-    carry (:func:`_stretch_held`, :func:`_slap`: the landed foot turned about its pivot, the
-    heel as it lands, by the lag)."""
+    of its ball, rotation vector, roll; with the stretch roll's hold, the slap's lag and
+    constraint 4's strike pitch to carry (:func:`_stretch_held`, :func:`_slap`: the landed
+    foot turned about its pivot, the heel as it lands, by the lag; :func:`_lay_flat`, the
+    carried one where the foot is not laid flat)."""
     rot_s, _ = _turn_and_flatten(ch, pv)
     lag, slap = _slap(ch, pv)
     rot_s = rot_s - lag[..., None] * ch.lateral
@@ -1130,14 +1132,15 @@ def _stance_offset(ch: Chunk, pv: Pivot) -> tuple[FloatArray, FloatArray, FloatA
         # that carry it
         d_s, rot_s = _rest_rigid(ch.sites, ball, pv.at, d_s, rot_s, ch.headings, fl, contact)
     roll = _roll(ch)
+    strike = ch.state.strike_pitch
     if ch.variant.flat:
-        d_s, rot_s, roll = _lay_flat(ch, pv, d_s, rot_s, roll)
+        d_s, rot_s, roll, strike = _lay_flat(ch, pv, d_s, rot_s, roll)
     return (np.concatenate([d_s, rot_s, (roll - ch.st.foot_y[..., 2])[..., None]], axis=-1),
-            hold, slap)
+            hold, slap, strike)
 
 
 def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: FloatArray
-              ) -> tuple[FloatArray, FloatArray, FloatArray]:
+              ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
     """Constraint 4 (4.3: the orientation of the support basis fixed in the world): the move
     of constraint 3 (``d_s``, ``rot_s``, ``roll``) with the foot laid along its anchors
     (their heading and the floor's slope) while its coach's sole is within a dead zone of the
@@ -1151,7 +1154,9 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
     FLAT_LAND_BAND (landing side; after a heel strike the flat foot's weight is eased in over
     FLAT_HAND, :func:`_flat_hand_over`) or the coach's falls over FLAT_BAND beyond
     FLAT_LEAVE: no switch inside a frame. The foot turns about its heel
-    while its toes are up, about its ball as its heel rises."""
+    while its toes are up, about its ball as its heel rises. Returns the move and the
+    coach's pitch at each foot's last strike (:func:`_strike_pitch`, its last frame) to
+    carry."""
     st, lateral = ch.st, ch.lateral
     sole = ch.anchors[..., 3, :] - ch.anchors[..., 0, :]
     u_t = sole / np.maximum(length(sole), 1e-9)[..., None]
@@ -1170,7 +1175,8 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
     # (a leg that could not reach its ankle with the foot flat lets its heel rise: the foot
     # leaves its base over FLAT_REACH_BAND of the leg's length beyond FLAT_REACH)
     reach = length(_rotated(rot_f, ball_f, ch.ankle, ch.ball) - ch.hip) / ch.full
-    w = (_flat_hand_over(landing, ch.sup.since, _strike_pitch(ch, pitch))
+    strike = _strike_pitch(ch, pitch)
+    w = (_flat_hand_over(landing, ch.sup.since, strike)
          * (1.0 - smootherstep(clip((-pitch - FLAT_LEAVE) / FLAT_BAND, 0.0, 1.0)))
          * (1.0 - smootherstep(clip((reach - FLAT_REACH) / FLAT_REACH_BAND, 0.0, 1.0)))
          * ch.contact)
@@ -1193,7 +1199,7 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
     across = 0.5 * (fl.height(centre + ROLL_SPAN * lateral[..., :2])
                     - fl.height(centre - ROLL_SPAN * lateral[..., :2])) / ROLL_SPAN
     level = across / np.sqrt(1.0 + across * across)
-    return d_4, np.asarray(rot_4), np.asarray(roll + w * (level - roll))
+    return d_4, np.asarray(rot_4), np.asarray(roll + w * (level - roll)), strike[-1]
 
 
 def _coach_pitch(ch: Chunk, pv: Pivot) -> FloatArray:
@@ -1576,9 +1582,7 @@ def plan(ch: Chunk) -> Plan:
     planned from the targets (:func:`_pelvis`), not left free per frame. The constraints are
     variants of these targets (:class:`Variant`)."""
     pv = _pivot(ch)
-    off_s, stretch_hold, slap = _stance_offset(ch, pv)
-    strike = (_strike_pitch(ch, _coach_pitch(ch, pv))[-1] if ch.variant.flat
-              else ch.state.strike_pitch)
+    off_s, stretch_hold, slap, strike = _stance_offset(ch, pv)
     rel = _release(ch, off_s)
     off = np.where(ch.contact[..., None], off_s, _swing_offset(ch, rel))
     tg = _targets(ch, off, rel)
