@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from freewalk.checks import FloatArray
+from freewalk.checks import BoolArray, FloatArray
 from freewalk.model.floor import ramp_and_bumps
 from freewalk.model.personify import load_style
 from freewalk.paths import Path
@@ -808,3 +808,47 @@ def test_a_foot_about_to_take_off_rises_before_it_leaves(monkeypatch: pytest.Mon
     without = measures()
     assert with_it[0] < without[0] - 0.02, (with_it, without)
     assert with_it[1] <= 0.5 and with_it[2] <= max(2.0 * without[2], 0.5), (with_it, without)
+
+
+def test_constraint_4_lets_a_flat_foot_go_through_a_filter(monkeypatch: pytest.MonkeyPatch
+                                                           ) -> None:
+    # session 15: constraint 4's lay-flat let a foot go by its heel rising (FLAT_BAND) and
+    # its leg's reach (FLAT_REACH_BAND) at once, the share crossing its band within two to
+    # three frames. Past the loading response (FLAT_TIME_FROM) it now goes through a
+    # critically damped filter (FLAT_TIME): tired at VR 2.5, jitter 1.56 -> 1.41 times
+    # its coach's (five seconds)
+    from freewalk.walking import plan
+
+    dt, tau = 1.0 / 60.0, plan.FLAT_TIME
+    kw: dict[str, Any] = {"vr": parse_schedule(2.5), "style": "tired"}
+    coach = walk_clip(5.0, 60, constraint=0, **kw)
+    inner = plan._flat_let_go
+
+    def measures() -> tuple[float, float, float]:
+        shares: list[FloatArray] = []
+        late: list[BoolArray] = []
+
+        def recorded(ch: Any, share: FloatArray) -> tuple[FloatArray, FloatArray]:
+            out = inner(ch, share)
+            shares.append(np.asarray(out[0]).reshape(share.shape[0], -1))
+            late.append((ch.contact & (ch.sup.since >= plan.FLAT_TIME_FROM + dt))
+                        .reshape(share.shape[0], -1))
+            return out
+
+        monkeypatch.setattr(plan, "_flat_let_go", recorded)
+        m = walk_clip(5.0, 60, constraint=4, **kw)
+        monkeypatch.setattr(plan, "_flat_let_go", inner)
+        w, on = np.concatenate(shares), np.concatenate(late)
+        assert w.shape[0] == m.frames
+        step = np.abs(np.diff(w, axis=0))[on[1:] & on[:-1]]
+        s = smoothness_measures(m, coach)
+        return s.jitter_ratio, s.pop_ratio, float(step.max())
+
+    with_it = measures()
+    monkeypatch.setattr(plan, "FLAT_TIME", 0.0)
+    without = measures()
+    # a critically damped filter's impulse response w^2 t exp(-w t) peaks at w / e: driven by
+    # a share within [0, 1], its value moves by at most dt w / e a frame
+    assert with_it[2] <= dt / (tau * np.e) + 1e-9 < 0.5 < without[2], (with_it, without)
+    assert with_it[0] < without[0] - 0.08, (with_it, without)
+    assert with_it[1] <= without[1] + 0.02, (with_it, without)

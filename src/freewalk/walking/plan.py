@@ -303,6 +303,18 @@ FLAT_REACH_BAND = 0.01
 flat foot lets its heel rise (in full FLAT_REACH_BAND further): a leg that cannot reach it
 flat rolls it onto its toes, as under constraint 3 (held flat, the pelvis dropped 32 mm at
 VR 2.5 and the heel let go 36 mm in a frame)."""
+FLAT_TIME = 0.02
+"""Seconds: time constant of the critically damped filter through which constraint 4's
+lay-flat lets go of a foot by its heel rising and its leg's reach (the shares of FLAT_BAND and
+FLAT_REACH_BAND) from FLAT_TIME_FROM of a contact on (:func:`_flat_let_go`; 0: none, as
+before session 15): the share's rate starts and ends at 0 instead of crossing its band within
+two to three frames. 0.03 and 0.04 gain a little more jitter but move the foot further from
+its coach (proud on circle:2 at VR 2.5: RMSE 4.88 -> 5.05 / 5.24 deg, over issue 4's 5)."""
+FLAT_TIME_FROM = 0.1
+"""Seconds of a contact before which that share is followed at once (the filter rests on it
+there, and off the floor): in the loading response its pulse after the strike lagged, the
+slow gaits' knee popped at the landing (limp_left at VR 0.3: 1.42 -> 1.58 times its coach's,
+filtered from the strike on at 0.015 s)."""
 FLAT_EASE = 0.05
 """Seconds of a contact over which the landing side of the dead zone opens under a foot
 whose coach's toes are barely up (its width a smootherstep of the contact's time:
@@ -1107,12 +1119,12 @@ def _roll(ch: Chunk) -> FloatArray:
 
 
 def _stance_offset(ch: Chunk, pv: Pivot
-                   ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+                   ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
     """The move (F, ..., 2, 7) of each coach foot onto its place on the floor: translation
-    of its ball, rotation vector, roll; with the stretch roll's hold, the slap's lag and
-    constraint 4's strike pitch to carry (:func:`_stretch_held`, :func:`_slap`: the landed
-    foot turned about its pivot, the heel as it lands, by the lag; :func:`_lay_flat`, the
-    carried one where the foot is not laid flat)."""
+    of its ball, rotation vector, roll; with the stretch roll's hold, the slap's lag,
+    constraint 4's strike pitch and its let-go filter to carry (:func:`_stretch_held`,
+    :func:`_slap`: the landed foot turned about its pivot, the heel as it lands, by the lag;
+    :func:`_lay_flat`, the carried ones where the foot is not laid flat)."""
     rot_s, _ = _turn_and_flatten(ch, pv)
     lag, slap = _slap(ch, pv)
     rot_s = rot_s - lag[..., None] * ch.lateral
@@ -1132,15 +1144,15 @@ def _stance_offset(ch: Chunk, pv: Pivot
         # that carry it
         d_s, rot_s = _rest_rigid(ch.sites, ball, pv.at, d_s, rot_s, ch.headings, fl, contact)
     roll = _roll(ch)
-    strike = ch.state.strike_pitch
+    strike, flat = ch.state.strike_pitch, ch.state.flat_filter
     if ch.variant.flat:
-        d_s, rot_s, roll, strike = _lay_flat(ch, pv, d_s, rot_s, roll)
+        d_s, rot_s, roll, strike, flat = _lay_flat(ch, pv, d_s, rot_s, roll)
     return (np.concatenate([d_s, rot_s, (roll - ch.st.foot_y[..., 2])[..., None]], axis=-1),
-            hold, slap, strike)
+            hold, slap, strike, flat)
 
 
 def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: FloatArray
-              ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+              ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
     """Constraint 4 (4.3: the orientation of the support basis fixed in the world): the move
     of constraint 3 (``d_s``, ``rot_s``, ``roll``) with the foot laid along its anchors
     (their heading and the floor's slope) while its coach's sole is within a dead zone of the
@@ -1154,9 +1166,9 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
     FLAT_LAND_BAND (landing side; after a heel strike the flat foot's weight is eased in over
     FLAT_HAND, :func:`_flat_hand_over`) or the coach's falls over FLAT_BAND beyond
     FLAT_LEAVE: no switch inside a frame. The foot turns about its heel
-    while its toes are up, about its ball as its heel rises. Returns the move and the
-    coach's pitch at each foot's last strike (:func:`_strike_pitch`, its last frame) to
-    carry."""
+    while its toes are up, about its ball as its heel rises. Returns the move, the
+    coach's pitch at each foot's last strike (:func:`_strike_pitch`, its last frame) and the
+    let-go filter's carry (:func:`_flat_let_go`)."""
     st, lateral = ch.st, ch.lateral
     sole = ch.anchors[..., 3, :] - ch.anchors[..., 0, :]
     u_t = sole / np.maximum(length(sole), 1e-9)[..., None]
@@ -1173,13 +1185,14 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
     ball_f = ch.anchors[..., 2, :].copy()
     ball_f[..., 2] += hover
     # (a leg that could not reach its ankle with the foot flat lets its heel rise: the foot
-    # leaves its base over FLAT_REACH_BAND of the leg's length beyond FLAT_REACH)
+    # leaves its base over FLAT_REACH_BAND of the leg's length beyond FLAT_REACH; that share
+    # and the heel-rising side's are let go through a filter, :func:`_flat_let_go`)
     reach = length(_rotated(rot_f, ball_f, ch.ankle, ch.ball) - ch.hip) / ch.full
     strike = _strike_pitch(ch, pitch)
-    w = (_flat_hand_over(landing, ch.sup.since, strike)
-         * (1.0 - smootherstep(clip((-pitch - FLAT_LEAVE) / FLAT_BAND, 0.0, 1.0)))
-         * (1.0 - smootherstep(clip((reach - FLAT_REACH) / FLAT_REACH_BAND, 0.0, 1.0)))
-         * ch.contact)
+    leave, flat = _flat_let_go(ch, (
+        (1.0 - smootherstep(clip((-pitch - FLAT_LEAVE) / FLAT_BAND, 0.0, 1.0)))
+        * (1.0 - smootherstep(clip((reach - FLAT_REACH) / FLAT_REACH_BAND, 0.0, 1.0)))))
+    w = _flat_hand_over(landing, ch.sup.since, strike) * leave * ch.contact
     # constraint 3's pitch from flat (the coach's and its further ones), and what else its
     # move turns the foot by
     dev = rot_s - rot_f
@@ -1199,7 +1212,22 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
     across = 0.5 * (fl.height(centre + ROLL_SPAN * lateral[..., :2])
                     - fl.height(centre - ROLL_SPAN * lateral[..., :2])) / ROLL_SPAN
     level = across / np.sqrt(1.0 + across * across)
-    return d_4, np.asarray(rot_4), np.asarray(roll + w * (level - roll)), strike[-1]
+    return (d_4, np.asarray(rot_4), np.asarray(roll + w * (level - roll)), strike[-1],
+            flat)
+
+
+def _flat_let_go(ch: Chunk, share: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Constraint 4: the lay-flat's ``share`` (F, ..., 2) by the heel rising and the leg's
+    reach, through a critically damped filter over FLAT_TIME
+    (:func:`~freewalk.walking.smooth.lowpass`) from FLAT_TIME_FROM of a contact on (before
+    it and off the floor the filter rests on the share), so that the foot's heel rises with a
+    rate that starts and ends at 0 (session 14 measured tired's heel-rising share going
+    0.87, 0.08, 0 within two frames). Returns it with the filter's carry
+    (``SupportState.flat_filter``); FLAT_TIME = 0: the share as it is."""
+    if FLAT_TIME <= 0.0:
+        return share, ch.state.flat_filter
+    return lowpass(share, ch.pred.time, ch.state.flat_filter, ch.state.last_time, FLAT_TIME,
+                   steps=ch.steps, restart=~ch.contact | (ch.sup.since < FLAT_TIME_FROM))
 
 
 def _coach_pitch(ch: Chunk, pv: Pivot) -> FloatArray:
@@ -1582,7 +1610,7 @@ def plan(ch: Chunk) -> Plan:
     planned from the targets (:func:`_pelvis`), not left free per frame. The constraints are
     variants of these targets (:class:`Variant`)."""
     pv = _pivot(ch)
-    off_s, stretch_hold, slap, strike = _stance_offset(ch, pv)
+    off_s, stretch_hold, slap, strike, flat = _stance_offset(ch, pv)
     rel = _release(ch, off_s)
     off = np.where(ch.contact[..., None], off_s, _swing_offset(ch, rel))
     tg = _targets(ch, off, rel)
@@ -1593,7 +1621,7 @@ def plan(ch: Chunk) -> Plan:
                     dz_filter=dz_filter, dz_rise=dz_rise, need_table=need_table,
                     toes_up=tg.toes_carry, stretch_hold=stretch_hold, slap=slap,
                     lift_table=tg.lift_table, lift_last=tg.lift_last, need_last=need_last,
-                    strike_pitch=strike,
+                    strike_pitch=strike, flat_filter=flat,
                     last_time=np.asarray(ch.pred.time[-1], dtype=float), swung=pv.swung[-1],
                     last_offset=off_s[-1], last_phase=phase[-1],
                     release_offset=rel.offset[-1], release_rate=rel.rate[-1],

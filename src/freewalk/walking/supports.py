@@ -111,6 +111,9 @@ class SupportState:
     strike_pitch: FloatArray = field(default_factory=lambda: np.zeros(2))
     """(..., 2) constraint 4: each foot's coach's pitch in the first frame of its current (or
     last) contact (:func:`freewalk.walking.plan._strike_pitch`)."""
+    flat_filter: FloatArray = field(default_factory=lambda: np.full((2, 2), np.nan))
+    """(..., 2, 2) constraint 4: each foot's lay-flat share and its rate after its filter
+    (:func:`freewalk.walking.plan._flat_filtered`; NaN: not yet)."""
     swung: BoolArray = field(default_factory=lambda: np.zeros(2, dtype=bool))
     """(..., 2) the foot has left the floor at least once (its first contact had no swing
     before it)."""
@@ -151,6 +154,7 @@ class SupportState:
             stretch_hold=np.full((*batch, 2, 2), np.nan),
             slap=np.full((*batch, 2, 4), np.nan),
             strike_pitch=np.zeros((*batch, 2)),
+            flat_filter=np.full((*batch, 2, 2), np.nan),
             swung=np.zeros((*batch, 2), dtype=bool),
             last_time=np.full((), np.nan),
             need_table=np.full((*batch, LOOKAHEAD_BINS), np.nan),
