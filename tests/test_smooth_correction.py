@@ -808,3 +808,37 @@ def test_a_foot_about_to_take_off_rises_before_it_leaves(monkeypatch: pytest.Mon
     without = measures()
     assert with_it[0] < without[0] - 0.02, (with_it, without)
     assert with_it[1] <= 0.5 and with_it[2] <= max(2.0 * without[2], 0.5), (with_it, without)
+
+
+def _riders_excess(m: Motion, coach: Motion) -> float:
+    """The 13 joints above the hips (the pelvis and what rides on it: spine, neck, head,
+    arms): their mean |third difference| x fps^3 after the first second, less the coach's."""
+    from freewalk.model.skeleton import JOINTS
+
+    up = [k for k, name in enumerate(JOINTS)
+          if not any(part in name for part in ("UpLeg", "Leg", "Foot", "Toe"))]
+    assert len(up) == 13
+
+    def jerk(x: Motion) -> float:
+        p = x.pose.positions[int(x.fps):, up]
+        return float(np.linalg.norm(np.diff(p, n=3, axis=0), axis=-1).mean()) * x.fps ** 3
+
+    return jerk(m) - jerk(coach)
+
+
+@pytest.mark.parametrize("stepped", [False, True], ids=["clip", "stepped"])
+def test_the_pelvis_offset_is_smoothed_within_what_the_legs_allow(
+        monkeypatch: pytest.MonkeyPatch, stepped: bool) -> None:
+    # session 15: at VR 0.6 (the default gait, the worst of the six clips) the pelvis offset
+    # rides the legs' reach all through the cycle, and the rise filter and the look-ahead
+    # each follow one direction at once: the offset's third differences (8.2 m/s^3) rode on
+    # the 13 joints above the hips, 19 % of the walk's excess over its coach's. Now the offset
+    # goes last through a 0.01 s low-pass, kept within DZ_SMOOTH_LAG above it and below what
+    # the legs allow: the riders' excess 5.2 -> 4.2 m/s^3, jitter 1.574 -> 1.553 x the coach's
+    m, m0, with_it, without = _with_and_without(
+        monkeypatch, None, stepped, 0.6, {"DZ_SMOOTH_TIME": 0.0}, _riders_excess)
+    assert with_it[1] < 0.85 * without[1], (with_it, without)
+    assert with_it[0] < without[0] - 0.01, (with_it, without)
+    r, r0 = contact_measures(m), contact_measures(m0)
+    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.05 and r.sliding_mean_mm <= 0.5, (r, r0)
+    assert r.penetration_mm <= 1.0 and r.coach_rmse_deg <= r0.coach_rmse_deg + 0.1, (r, r0)

@@ -230,6 +230,18 @@ DZ_RISE_SOFTNESS = 0.002
 """Width (metres) of the smooth minimum that keeps it below what the legs allow (0.5 mm
 before session 8: the pelvis falling with a leg's reach turned within a frame or two, and
 the knees, nearly straight, carried the turn many times over)."""
+DZ_SMOOTH_TIME = 0.01
+"""Time constant (seconds) of the critically damped low-pass, both ways, the pelvis offset
+goes through last (:func:`_pelvis_smoothed`; 0: none). Session 15: the offset's third
+differences (8 m/s^3 at VR 0.6) ride on the 13 joints above the hips."""
+DZ_SMOOTH_LAG = 0.002
+"""How far (metres) that filter may lag above the offset it smooths (a pelvis coming down
+for the legs' need follows it within this)."""
+DZ_SMOOTH_MARGIN = 0.001
+"""How far (metres) below what the legs allow at the frame (their need joined with the
+preference, before the look-ahead) the smoothed offset stays."""
+DZ_SMOOTH_ROUNDING = 0.004
+"""Half-width (metres) of the tail-less rounded minimums that keep it below those two."""
 LAND_EASE = 0.15
 """Seconds over which a landed foot comes down from its swing clearance, held in place."""
 LAND_SOFTNESS = 0.003
@@ -1478,7 +1490,7 @@ def _floor_softness(contact: BoolArray) -> FloatArray:
 
 
 def _pelvis(ch: Chunk, tg: Targets
-            ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+            ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
     """The pelvis offset (F, ...): lowered by what the legs need to reach their ankles'
     targets (the leg may be as straight as its coach's: a coach walking on nearly straight
     knees keeps them), and otherwise raised or lowered with the feet (the mean of the ankles'
@@ -1489,7 +1501,8 @@ def _pelvis(ch: Chunk, tg: Targets
     motor's cycle repeats, so the legs' need of the coming DZ_AHEAD seconds is read from the
     cycle before (:func:`~freewalk.walking.smooth.lookahead`, carried in the state: causal,
     the same stepped frame by frame), and the pelvis comes down ahead of it, as a filter run
-    backwards from it would (session 9; not on a height field). Returns it with the two
+    backwards from it would (session 9; not on a height field), and the offset is smoothed
+    last within what the legs allow (:func:`_pelvis_smoothed`). Returns it with the three
     filters' carried states and the look-ahead's table and last frame."""
     hip, ankle, times, state = ch.hip, ch.ankle, ch.pred.time, ch.state
     reach = smooth_max(REACH * ch.full, _distance(ankle, hip), REACH_ROUNDING)
@@ -1514,10 +1527,33 @@ def _pelvis(ch: Chunk, tg: Targets
     else:
         soft = ramp_max(legs, prefer, DZ_PREFER_SOFTNESS)
         table, last = state.need_table, state.need_last
-    dz = -saturate(soft, DZ_LIMIT * LEG_FRACTION * ch.pred.heights)
+    limit = DZ_LIMIT * LEG_FRACTION * ch.pred.heights
+    dz = -saturate(soft, limit)
     dz, dz_rise = lowpass(dz, times, state.dz_rise, state.last_time, DZ_RISE_TIME,
                           below=DZ_RISE_SOFTNESS, steps=steps)
-    return dz, dz_filter, dz_rise, table, last
+    if DZ_SMOOTH_TIME > 0.0 and DZ_AHEAD > 0.0 and not ch.variant.uneven:
+        allowed = -saturate(ramp_max(legs, prefer, DZ_PREFER_SOFTNESS), limit)
+        dz, dz_smooth = _pelvis_smoothed(ch, dz, allowed)
+    else:
+        dz_smooth = state.dz_smooth
+    return dz, dz_filter, dz_rise, dz_smooth, table, last
+
+
+def _pelvis_smoothed(ch: Chunk, dz: FloatArray, allowed: FloatArray
+                     ) -> tuple[FloatArray, FloatArray]:
+    """The pelvis offset ``dz`` (F, ...) through a critically damped low-pass both ways
+    (DZ_SMOOTH_TIME), kept below the smaller of dz + DZ_SMOOTH_LAG and what the legs allow at
+    the frame (``allowed``: their need joined with the preference, before the look-ahead)
+    less DZ_SMOOTH_MARGIN, by tail-less rounded minimums (DZ_SMOOTH_ROUNDING). The rise filter
+    and the look-ahead each follow one direction at once (a fall, a coming need), so the
+    offset carries the legs' need's sharp turns; this smooths them where the legs leave room,
+    and a pelvis that must come down still does, within DZ_SMOOTH_LAG. Returns it with the
+    filter's carry (its unbounded value and rate). Causal: a stepped walker does the same.
+    Not on a height field (there the look-ahead is off, and the offset as before)."""
+    lagged, carry = lowpass(dz, ch.pred.time, ch.state.dz_smooth, ch.state.last_time,
+                            DZ_SMOOTH_TIME, steps=ch.steps)
+    cap = -ramp_max(-(allowed - DZ_SMOOTH_MARGIN), -(dz + DZ_SMOOTH_LAG), DZ_SMOOTH_ROUNDING)
+    return -ramp_max(-lagged, -cap, DZ_SMOOTH_ROUNDING), carry
 
 
 def _swung_part(phase: FloatArray, r_phase: FloatArray) -> FloatArray:
@@ -1586,11 +1622,12 @@ def plan(ch: Chunk) -> Plan:
     rel = _release(ch, off_s)
     off = np.where(ch.contact[..., None], off_s, _swing_offset(ch, rel))
     tg = _targets(ch, off, rel)
-    dz, dz_filter, dz_rise, need_table, need_last = _pelvis(ch, tg)
+    dz, dz_filter, dz_rise, dz_smooth, need_table, need_last = _pelvis(ch, tg)
     swing_lift, landed_lift = _swing_lift(ch, tg, rel, dz)
     c, phase = ch.contact, ch.pred.cycle.phase
     state = evolve(ch.state, swing_lift=np.where(c[-1], landed_lift[-1], swing_lift[-1]),
-                    dz_filter=dz_filter, dz_rise=dz_rise, need_table=need_table,
+                    dz_filter=dz_filter, dz_rise=dz_rise, dz_smooth=dz_smooth,
+                    need_table=need_table,
                     toes_up=tg.toes_carry, stretch_hold=stretch_hold, slap=slap,
                     lift_table=tg.lift_table, lift_last=tg.lift_last, need_last=need_last,
                     strike_pitch=strike,
