@@ -842,3 +842,29 @@ def test_the_pelvis_offset_is_smoothed_within_what_the_legs_allow(
     r, r0 = contact_measures(m), contact_measures(m0)
     assert r.sliding_max_mm <= r0.sliding_max_mm + 0.05 and r.sliding_mean_mm <= 0.5, (r, r0)
     assert r.penetration_mm <= 1.0 and r.coach_rmse_deg <= r0.coach_rmse_deg + 0.1, (r, r0)
+
+
+@pytest.mark.parametrize("stepped", [False, True], ids=["clip", "stepped"])
+def test_the_smoothed_pelvis_comes_in_without_sliding_the_first_steps(
+        monkeypatch: pytest.MonkeyPatch, stepped: bool) -> None:
+    # session 15: the pelvis offset's last low-pass starts at rest, and in a fast walk's
+    # first frames the offset rises a millimetre a frame: lagging it, the planted foot slid
+    # 0.98 mm (sneaking on a line at VR 2.5) against 0.32 with no low-pass. Eased in over
+    # DZ_SMOOTH_EASE from the offset itself, the first steps slide as without the low-pass
+    from freewalk.walking import plan
+
+    sty = load_style("sneaking")
+    sty = replace(sty, motor={}) if stepped else sty
+
+    def largest_slide() -> float:
+        m = record(Walker(vr=2.5, style=sty, constraint=3), 2.0) if stepped else \
+            walk_clip(2.0, 60, constraint=3, vr=parse_schedule(2.5), style="sneaking")
+        return contact_measures(m).sliding_max_mm
+
+    with_it = largest_slide()
+    monkeypatch.setattr(plan, "DZ_SMOOTH_EASE", 0.0)
+    at_once = largest_slide()
+    monkeypatch.setattr(plan, "DZ_SMOOTH_TIME", 0.0)
+    unsmoothed = largest_slide()
+    assert with_it <= unsmoothed + 0.05, (with_it, at_once, unsmoothed)
+    assert at_once > unsmoothed + 0.3, (with_it, at_once, unsmoothed)

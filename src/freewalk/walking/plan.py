@@ -242,6 +242,10 @@ DZ_SMOOTH_MARGIN = 0.001
 preference, before the look-ahead) the smoothed offset stays."""
 DZ_SMOOTH_ROUNDING = 0.004
 """Half-width (metres) of the tail-less rounded minimums that keep it below those two."""
+DZ_SMOOTH_EASE = 0.2
+"""Seconds from the walk's first frame over which that smoothing comes in (a smootherstep
+from the offset itself): the filter starts at rest, and the offset rises a millimetre a frame
+in a fast walk's first frames (its lag there slid the planted foot 1 mm; 0: none)."""
 LAND_EASE = 0.15
 """Seconds over which a landed foot comes down from its swing clearance, held in place."""
 LAND_SOFTNESS = 0.003
@@ -1489,8 +1493,9 @@ def _floor_softness(contact: BoolArray) -> FloatArray:
     return np.where(contact, HOVER_SOFTNESS, FLOOR_SOFTNESS)[..., None]
 
 
-def _pelvis(ch: Chunk, tg: Targets
-            ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+def _pelvis(ch: Chunk, tg: Targets) -> tuple[FloatArray, FloatArray, FloatArray,
+                                               tuple[FloatArray, FloatArray], FloatArray,
+                                               FloatArray]:
     """The pelvis offset (F, ...): lowered by what the legs need to reach their ankles'
     targets (the leg may be as straight as its coach's: a coach walking on nearly straight
     knees keeps them), and otherwise raised or lowered with the feet (the mean of the ankles'
@@ -1533,14 +1538,14 @@ def _pelvis(ch: Chunk, tg: Targets
                           below=DZ_RISE_SOFTNESS, steps=steps)
     if DZ_SMOOTH_TIME > 0.0 and DZ_AHEAD > 0.0 and not ch.variant.uneven:
         allowed = -saturate(ramp_max(legs, prefer, DZ_PREFER_SOFTNESS), limit)
-        dz, dz_smooth = _pelvis_smoothed(ch, dz, allowed)
+        dz, dz_smooth, since = _pelvis_smoothed(ch, dz, allowed)
     else:
-        dz_smooth = state.dz_smooth
-    return dz, dz_filter, dz_rise, dz_smooth, table, last
+        dz_smooth, since = state.dz_smooth, state.dz_smooth_since
+    return dz, dz_filter, dz_rise, (dz_smooth, since), table, last
 
 
 def _pelvis_smoothed(ch: Chunk, dz: FloatArray, allowed: FloatArray
-                     ) -> tuple[FloatArray, FloatArray]:
+                     ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """The pelvis offset ``dz`` (F, ...) through a critically damped low-pass both ways
     (DZ_SMOOTH_TIME), kept below the smaller of dz + DZ_SMOOTH_LAG and what the legs allow at
     the frame (``allowed``: their need joined with the preference, before the look-ahead)
@@ -1548,12 +1553,23 @@ def _pelvis_smoothed(ch: Chunk, dz: FloatArray, allowed: FloatArray
     and the look-ahead each follow one direction at once (a fall, a coming need), so the
     offset carries the legs' need's sharp turns; this smooths them where the legs leave room,
     and a pelvis that must come down still does, within DZ_SMOOTH_LAG. Returns it with the
-    filter's carry (its unbounded value and rate). Causal: a stepped walker does the same.
-    Not on a height field (there the look-ahead is off, and the offset as before)."""
-    lagged, carry = lowpass(dz, ch.pred.time, ch.state.dz_smooth, ch.state.last_time,
-                            DZ_SMOOTH_TIME, steps=ch.steps)
+    filter's carry (its unbounded value and rate). It comes in over the walk's first
+    DZ_SMOOTH_EASE seconds (a smootherstep from ``dz`` itself, from the time carried in
+    ``SupportState.dz_smooth_since``, returned too): the filter starts at rest. Causal: a
+    stepped walker does the same. Not on a height field (there the look-ahead is off, and the
+    offset as before)."""
+    times, state = ch.pred.time, ch.state
+    lagged, carry = lowpass(dz, times, state.dz_smooth, state.last_time, DZ_SMOOTH_TIME,
+                            steps=ch.steps)
     cap = -ramp_max(-(allowed - DZ_SMOOTH_MARGIN), -(dz + DZ_SMOOTH_LAG), DZ_SMOOTH_ROUNDING)
-    return -ramp_max(-lagged, -cap, DZ_SMOOTH_ROUNDING), carry
+    smoothed = -ramp_max(-lagged, -cap, DZ_SMOOTH_ROUNDING)
+    since = np.where(np.isnan(state.dz_smooth_since), np.reshape(times, -1)[0],
+                     state.dz_smooth_since)
+    if DZ_SMOOTH_EASE <= 0.0:
+        return smoothed, carry, since
+    t = np.reshape(times, (-1,) + (1,) * (dz.ndim - 1))
+    ease = smootherstep(clip((t - since) / DZ_SMOOTH_EASE, 0.0, 1.0))
+    return dz + ease * (smoothed - dz), carry, since
 
 
 def _swung_part(phase: FloatArray, r_phase: FloatArray) -> FloatArray:
@@ -1622,12 +1638,12 @@ def plan(ch: Chunk) -> Plan:
     rel = _release(ch, off_s)
     off = np.where(ch.contact[..., None], off_s, _swing_offset(ch, rel))
     tg = _targets(ch, off, rel)
-    dz, dz_filter, dz_rise, dz_smooth, need_table, need_last = _pelvis(ch, tg)
+    dz, dz_filter, dz_rise, (dz_smooth, since), need_table, need_last = _pelvis(ch, tg)
     swing_lift, landed_lift = _swing_lift(ch, tg, rel, dz)
     c, phase = ch.contact, ch.pred.cycle.phase
     state = evolve(ch.state, swing_lift=np.where(c[-1], landed_lift[-1], swing_lift[-1]),
                     dz_filter=dz_filter, dz_rise=dz_rise, dz_smooth=dz_smooth,
-                    need_table=need_table,
+                    dz_smooth_since=since, need_table=need_table,
                     toes_up=tg.toes_carry, stretch_hold=stretch_hold, slap=slap,
                     lift_table=tg.lift_table, lift_last=tg.lift_last, need_last=need_last,
                     strike_pitch=strike,

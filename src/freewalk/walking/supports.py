@@ -100,6 +100,9 @@ class SupportState:
     dz_smooth: FloatArray = field(default_factory=lambda: np.full(2, np.nan))
     """(..., 2) the pelvis offset and its rate after the low-pass it goes through last,
     before its bounds (:func:`freewalk.walking.plan._pelvis_smoothed`; NaN: not yet)."""
+    dz_smooth_since: FloatArray = field(default_factory=lambda: np.full((), np.nan))
+    """(...) the time that low-pass started at, seconds (it comes in from then; NaN: not
+    yet)."""
     toes_up: FloatArray = field(default_factory=lambda: np.full((2, 2), np.nan))
     """(..., 2, 2) each swinging foot's toes' lift (negated) and its rate after the filter
     that lets it go (:func:`freewalk.walking.plan._toes_up`; NaN: not yet)."""
@@ -151,6 +154,7 @@ class SupportState:
             dz_filter=np.full((*batch, 2), np.nan),
             dz_rise=np.full((*batch, 2), np.nan),
             dz_smooth=np.full((*batch, 2), np.nan),
+            dz_smooth_since=np.full(batch, np.nan),
             toes_up=np.full((*batch, 2, 2), np.nan),
             stretch_hold=np.full((*batch, 2, 2), np.nan),
             slap=np.full((*batch, 2, 4), np.nan),
