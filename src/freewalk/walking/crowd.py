@@ -313,6 +313,12 @@ class Crowd:
             check_scalar("dt", dt, 0.0, MAX_DT, unit="s")
         if gait is not None:
             gait = self._own_gait(gait)
+        if self.state.options.constraint == 0:
+            # (constraint 0 corrects nothing: its residual is zero, no step is taken again,
+            # so neither the state before the step is kept nor the residual read)
+            pose = self._advance(dt, gait)
+            self._last = LastPose(self.state.time, self.state.options, pose)
+            return pose
         saved = evolve(self.state)
         pose = self._advance(dt, gait)
         over = np.asarray(pose.residual) > SUBSTEP_RESIDUAL
@@ -362,9 +368,13 @@ class Crowd:
             st.person = st.person.toward(st.person_target, a)
         rates_after = rates_before if st.person is person_before else \
             st.person.noise_rate_table()
+        adapt_before = st.adapt
         if not same_adaptation(before, after, person_before, st.person):
             st.adapt = adaptation(self.model.table, after, st.person)
-        vp_after = np.asarray(after.vr * st.adapt.lcp_ratio)
+        # VP = VR * the LcP ratio (4.3): the state's own where neither the gait nor the
+        # adaptation moved (a walk at a gait that holds: the same product of the same arrays)
+        vp_after = st.vp if after is before and st.adapt is adapt_before else \
+            np.asarray(after.vr * st.adapt.lcp_ratio)
         st.t_pct, st.d_rel, st.d_pers, st.noise_clock = advance(
             dt, st.t_pct, (before.fc, after.fc), st.d_rel, (before.vr, after.vr), st.d_pers,
             (st.vp, vp_after), st.noise_clock, (rates_before, rates_after))
