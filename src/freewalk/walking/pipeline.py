@@ -17,14 +17,18 @@ import numpy as np
 from freewalk.checks import FloatArray
 from freewalk.frozen import evolve
 from freewalk.model.floor import LevelFloor
-from freewalk.model.pose import Blocks, outputs
+from freewalk.model.motor import LEG_FRACTION
+from freewalk.model.personify import noise_table
+from freewalk.model.pose import _NO_CURVES, Blocks, outputs
 from freewalk.model.rows import as_rows, contiguous, rows_view
 from freewalk.model.skeleton import JOINT_INDEX, skeleton_rows
+from freewalk.model.trajectories import packed
+from freewalk.paths import LinePath
 from freewalk.walking.correct import correct
 from freewalk.walking.options import WalkOptions
-from freewalk.walking.predict import UNIT_SKELETON, Prediction, Walkers, predict
+from freewalk.walking.predict import UNIT_SKELETON, Prediction, Walkers, _adduction, predict
 from freewalk.walking.records import Moment, Pose, WalkerModel
-from freewalk.walking.supports import SupportState, unlaid_step
+from freewalk.walking.supports import FEET_JOINTS, LIFT, ROLL_EASE, SupportState, unlaid_step
 
 LEG_CHAIN = tuple(JOINT_INDEX[side + name] for side in ("Left", "Right")
                   for name in ("UpLeg", "Leg", "Foot", "ToeBase"))
@@ -48,6 +52,10 @@ def pose_at(model: WalkerModel, options: WalkOptions, moment: Moment,
     ``blocks``: where a crowd's step takes its large arrays (the crowd's own, kept from step to
     step: :class:`~freewalk.model.pose.Blocks`); a block is written again only once no array
     of its step is held, so a pose the caller keeps is never overwritten."""
+    if options.constraint == 0 and walkers is None and not frames:
+        done = step0(model, options, moment, support)
+        if done is not None:
+            return done
     pred = predict(model, options, moment, walkers, frames, blocks)
     prev = support if support is not None else \
         SupportState.empty(() if frames else pred.arc.shape)
@@ -94,6 +102,104 @@ def pose_at(model: WalkerModel, options: WalkOptions, moment: Moment,
         active_support=np.asarray(active, dtype=np.intp), residual=residual,
         coach=pred.q_coach, progress=pred.arc,
     )
+    return pose, state
+
+
+STEP0_ROWS = 1024
+"""Walkers below which :func:`step0` takes a step (the prediction's pass is serial there,
+:data:`freewalk.model.fused_kernel.PARALLEL_ROWS`; its outputs separate arrays, below
+:data:`freewalk.walking.crowd.CROWD_BLOCK_MIN`)."""
+_FLOAT64 = np.dtype(np.float64)
+_BOOL = np.dtype(np.bool_)
+_TJ = UNIT_SKELETON.leg_length
+"""The unit skeleton's leg length (a property: read once)."""
+
+
+def _rows_of(n: int, *xs: object) -> bool:
+    """Whether each of ``xs`` is a C-contiguous float64 array of shape (n,)."""
+    shape = (n,)
+    for x in xs:
+        if not (type(x) is np.ndarray and x.dtype is _FLOAT64 and x.shape == shape
+                and x.flags.c_contiguous):
+            return False
+    return True
+
+
+def _tables_of(n: int, *xs: FloatArray) -> bool:
+    """Whether each of ``xs`` is a packed table the pass takes as its rows: C-contiguous
+    float64 (1, C) or (n, C)."""
+    for x in xs:
+        if not (type(x) is np.ndarray and x.dtype is _FLOAT64 and x.ndim == 2
+                and (x.shape[0] == 1 or x.shape[0] == n) and x.flags.c_contiguous):
+            return False
+    return True
+
+
+def _carried_of(state: SupportState, n: int) -> bool:
+    """Whether the support state's contacts (n, 2) bool, anchors (n, 2, 4, 3), headings and
+    start times (n, 2) float64 are C-contiguous arrays of those shapes."""
+    feet = (n, 2)
+    for x, shape, dtype in ((state.contact, feet, _BOOL), (state.anchors, (n, 2, 4, 3),
+                                                           _FLOAT64),
+                            (state.heading, feet, _FLOAT64), (state.start_time, feet, _FLOAT64)):
+        if not (type(x) is np.ndarray and x.dtype == dtype and x.shape == shape
+                and x.flags.c_contiguous):
+            return False
+    return True
+
+
+def step0(model: WalkerModel, options: WalkOptions, moment: Moment,
+          support: SupportState | None) -> tuple[Pose, SupportState] | None:
+    """:func:`pose_at` of one frame of every walker at constraint 0 in one compiled call
+    (:func:`freewalk.walking.step0_kernel.step0_rows`: the cycle state, the arc length and
+    the path's frame, the prediction's pass, the virtual floor and
+    :func:`~freewalk.walking.supports.unlaid_step`'s support analysis): the same pose and
+    support state, bit for bit, without the glue between those stages. None where the step
+    is not one it takes (a path other than the straight line, a world floor, a batch of
+    :data:`STEP0_ROWS` or more, arrays not in the kernel's layout, an arc length that is not
+    finite): :func:`pose_at` then takes the stages one by one."""
+    h = model.heights
+    n = h.shape[0]
+    gait, person, adapt = moment.gait, moment.person, moment.adapt
+    if n >= STEP0_ROWS or type(options.path) is not LinePath or options.floor is not None:
+        return None
+    prev = support if support is not None else SupportState.empty((n,))
+    alpha, beta = person.packed("alpha"), person.packed("beta")
+    noise, noisy = noise_table(person.packed("noise_amplitude") if person.noisy else None,
+                               moment.noise_clock, model.seeds, (n,))
+    adduction = _adduction(gait, adapt)
+    if not (_rows_of(n, moment.t_pct, gait.vr_shape, gait.stance_fraction, moment.d_pers,
+                     options.start, h, adduction, gait.foot_angle, adapt.tcp, options.lane)
+            and _tables_of(n, alpha, beta, noise) and _carried_of(prev, n)):
+        return None
+    import freewalk.walking.step0_kernel as step0_kernel  # numba loads on first use
+
+    table = model.table
+    curves = moment.curves
+    kept: tuple[bool, FloatArray, FloatArray, FloatArray, FloatArray] = \
+        _NO_CURVES if curves is None or not curves.fits(table, n) else (
+            True, curves.key, curves.blend, curves.t, curves.y)
+    parents, offsets, site_joint, site_offsets = skeleton_rows(UNIT_SKELETON)
+    left, right = FEET_JOINTS
+    (finite, wrote, phase, in_support, both, arc, q, local, world, sites, positions, contact,
+     anchors, headings, active, start_time) = step0_kernel.step0_rows(
+        moment.t_pct, gait.vr_shape, gait.stance_fraction, moment.d_pers, options.start,
+        LEG_FRACTION, *packed(table), *kept, alpha, beta, noise, noisy, adduction,
+        gait.foot_angle, np.zeros((n, 2)), parents, offsets, site_joint, site_offsets, h,
+        _TJ, adapt.tcp, options.lane, not options.public_path, options.phases, LIFT,
+        prev.contact, prev.anchors, prev.heading, prev.start_time, float(moment.time), left,
+        right, ROLL_EASE)
+    if not finite:
+        return None
+    pose = Pose(
+        time=np.asarray(moment.time, dtype=np.float64), positions=positions, rotations=world,
+        local=local, sites=sites, phase=phase, support=in_support, double_support=both,
+        gait=gait, contact=contact.astype(bool), active_support=active,
+        residual=np.zeros(arc.shape), coach=q, progress=arc)
+    state = evolve(prev, contact=contact, anchors=anchors if wrote else prev.anchors,
+                   heading=headings if wrote else prev.heading,
+                   blocked=np.zeros(contact.shape, dtype=bool), in_support=in_support,
+                   start_time=start_time, last_q=q)
     return pose, state
 
 
