@@ -89,6 +89,13 @@ def test_steps_step0_does_not_take() -> None:
     # (an arc length that is not finite, past the options' own check: the stages refuse it)
     far = dataclasses.replace(w.state.options, start=np.array([np.inf]))
     assert step0(w.model, far, w._moment(False), w.state.support) is None
+    # a crowd whose outputs go in its blocks (from Blocks.least bytes on) takes the pass
+    pooled = Crowd(3, constraint=0)
+    assert pooled._blocks is not None
+    moment, st = pooled._moment(False), pooled.state
+    assert step0(pooled.model, st.options, moment, st.support, pooled._blocks) is not None
+    pooled._blocks.least = 0
+    assert step0(pooled.model, st.options, moment, st.support, pooled._blocks) is None
 
 
 def test_a_walker_at_constraint_0_steps_through_step0() -> None:

@@ -53,7 +53,7 @@ def pose_at(model: WalkerModel, options: WalkOptions, moment: Moment,
     step: :class:`~freewalk.model.pose.Blocks`); a block is written again only once no array
     of its step is held, so a pose the caller keeps is never overwritten."""
     if options.constraint == 0 and walkers is None and not frames:
-        done = step0(model, options, moment, support)
+        done = step0(model, options, moment, support, blocks)
         if done is not None:
             return done
     pred = predict(model, options, moment, walkers, frames, blocks)
@@ -148,20 +148,38 @@ def _carried_of(state: SupportState, n: int) -> bool:
     return True
 
 
+def _pass_floats() -> int:
+    """Float64 values a walker of the prediction's pass writes out (the coach legs, the
+    local and world rotations, the sites, the root and the joints:
+    :func:`freewalk.model.pose.posed`'s outputs)."""
+    parents, _, site_joint, _ = skeleton_rows(UNIT_SKELETON)
+    joints, sites = parents.shape[0], site_joint.shape[0]
+    return 2 * 7 + 2 * joints * 9 + sites * 3 + 3 + joints * 3
+
+
+_PASS_BYTES = 8 * _pass_floats()
+"""Bytes of a walker's pass outputs: a crowd takes them from its blocks from
+``Blocks.least`` on (:func:`freewalk.model.pose.outputs`), which :func:`step0` leaves to
+the pass."""
+
+
 def step0(model: WalkerModel, options: WalkOptions, moment: Moment,
-          support: SupportState | None) -> tuple[Pose, SupportState] | None:
+          support: SupportState | None, blocks: Blocks | None = None
+          ) -> tuple[Pose, SupportState] | None:
     """:func:`pose_at` of one frame of every walker at constraint 0 in one compiled call
     (:func:`freewalk.walking.step0_kernel.step0_rows`: the cycle state, the arc length and
     the path's frame, the prediction's pass, the virtual floor and
     :func:`~freewalk.walking.supports.unlaid_step`'s support analysis): the same pose and
     support state, bit for bit, without the glue between those stages. None where the step
     is not one it takes (a path other than the straight line, a world floor, a batch of
-    :data:`STEP0_ROWS` or more, arrays not in the kernel's layout, an arc length that is not
-    finite): :func:`pose_at` then takes the stages one by one."""
+    :data:`STEP0_ROWS` or more, one whose outputs would be in a block of ``blocks``, arrays
+    not in the kernel's layout, an arc length that is not finite): :func:`pose_at` then
+    takes the stages one by one."""
     h = model.heights
     n = h.shape[0]
     gait, person, adapt = moment.gait, moment.person, moment.adapt
-    if n >= STEP0_ROWS or type(options.path) is not LinePath or options.floor is not None:
+    if n >= STEP0_ROWS or type(options.path) is not LinePath or options.floor is not None \
+            or (blocks is not None and _PASS_BYTES * n >= blocks.least):
         return None
     prev = support if support is not None else SupportState.empty((n,))
     alpha, beta = person.packed("alpha"), person.packed("beta")
