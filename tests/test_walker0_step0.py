@@ -15,11 +15,13 @@ from dataclasses import fields
 import numpy as np
 import pytest
 
+from freewalk.frozen import built
 from freewalk.model.motor import LEG_FRACTION
 from freewalk.paths import Path
 from freewalk.walking.crowd import Crowd, Walker
 from freewalk.walking.pipeline import step0
 from freewalk.walking.predict import predict
+from freewalk.walking.records import LastPose, Moment, Pose
 from freewalk.walking.supports import SupportState, unlaid_step
 
 DT = 1.0 / 60.0
@@ -107,3 +109,18 @@ def test_a_walker_at_constraint_0_steps_through_step0() -> None:
         a, b = getattr(first, f.name), getattr(second, f.name)
         if isinstance(a, np.ndarray) and a.size > 1:
             assert not np.shares_memory(a, b), f.name
+
+
+def test_records_built_without_init_hold_every_field() -> None:
+    w = Walker(1.1, constraint=0)
+    w.step(DT)
+    for record, cls in ((w._last, LastPose), (w._last.pose, Pose), (w._moment(False), Moment)):
+        assert type(record) is cls
+        assert list(record.__dict__) and set(record.__dict__) == {f.name for f in fields(cls)}
+    pose = w._last.pose
+    values = {f.name: getattr(pose, f.name) for f in fields(Pose)}
+    made = built(Pose, **values)
+    assert all(getattr(made, k) is v for k, v in values.items())
+    assert repr(made) == repr(Pose(**values))
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        made.time = 0.0  # type: ignore[misc, assignment]

@@ -30,6 +30,17 @@ def evolve(record: R, **changes: Any) -> R:
     return new
 
 
+def built(cls: type[R], **values: Any) -> R:
+    """A new instance of the dataclass ``cls`` whose fields are ``values``, without its
+    ``__init__`` (a frozen dataclass's sets each field by ``object.__setattr__``: about 6 us
+    for a pose's 14, under 1 us so). For the dataclasses :func:`evolve` is for; the caller
+    gives every field, defaults included (the names are not checked: a field left out
+    would be missing, a test of each caller holds them)."""
+    new = object.__new__(cls)
+    object.__setattr__(new, "__dict__", values)
+    return new
+
+
 class once(Generic[T]):  # noqa: N801 (named as the decorator it is, like cached_property)
     """A property computed at its first read of an instance and kept in the instance's
     dictionary (which later reads find first: no call at all), as

@@ -25,7 +25,7 @@ from numpy.typing import ArrayLike
 
 from freewalk.checks import FloatArray, IntArray, as_numbers, check_flag, check_scalar, per_walker
 from freewalk.errors import ParameterError, PathError, ShapeError, StyleError
-from freewalk.frozen import evolve
+from freewalk.frozen import built, evolve
 from freewalk.model.motor import (
     FC_MAX,
     VR_MAX,
@@ -317,7 +317,8 @@ class Crowd:
             # (constraint 0 corrects nothing: its residual is zero, no step is taken again,
             # so neither the state before the step is kept nor the residual read)
             pose = self._advance(dt, gait)
-            self._last = LastPose(self.state.time, self.state.options, pose)
+            self._last = built(LastPose, time=self.state.time, options=self.state.options,
+                               pose=pose)
             return pose
         saved = evolve(self.state)
         pose = self._advance(dt, gait)
@@ -423,9 +424,9 @@ class Crowd:
         personification: 19 views a step saved)."""
         st = self.state
         views = clock_views(st.noise_clock) if clocks or st.person.noisy else None
-        return Moment(time=np.asarray(st.time), t_pct=st.t_pct, d_pers=st.d_pers, gait=st.gait,
-                      person=st.person, noise_clock=views,
-                      adapt=st.adapt, curves=st.curves)
+        return built(Moment, time=np.asarray(st.time), t_pct=st.t_pct, d_pers=st.d_pers,
+                     gait=st.gait, person=st.person, noise_clock=views, adapt=st.adapt,
+                     curves=st.curves)
 
     def _batch_pose(self, iterations: int = ITERATIONS) -> Pose:
         st = self.state

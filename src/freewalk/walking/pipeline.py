@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from freewalk.checks import FloatArray
-from freewalk.frozen import evolve
+from freewalk.frozen import built, evolve
 from freewalk.model.floor import LevelFloor
 from freewalk.model.motor import LEG_FRACTION
 from freewalk.model.personify import noise_table
@@ -209,9 +209,10 @@ def step0(model: WalkerModel, options: WalkOptions, moment: Moment,
         right, ROLL_EASE)
     if not finite:
         return None
-    pose = Pose(
-        time=np.asarray(moment.time, dtype=np.float64), positions=positions, rotations=world,
-        local=local, sites=sites, phase=phase, support=in_support, double_support=both,
+    pose = built(
+        Pose, time=np.asarray(moment.time, dtype=np.float64), positions=positions,
+        rotations=world, local=local, sites=sites, phase=phase, support=in_support,
+        double_support=both,
         gait=gait, contact=contact.astype(bool), active_support=active,
         residual=np.zeros(arc.shape), coach=q, progress=arc)
     state = evolve(prev, contact=contact, anchors=anchors if wrote else prev.anchors,
