@@ -51,7 +51,10 @@ def pose_at(model: WalkerModel, options: WalkOptions, moment: Moment,
 
     ``blocks``: where a crowd's step takes its large arrays (the crowd's own, kept from step to
     step: :class:`~freewalk.model.pose.Blocks`); a block is written again only once no array
-    of its step is held, so a pose the caller keeps is never overwritten."""
+    of its step is held, so a pose the caller keeps is never overwritten.
+
+    A step of walkers at constraint 0 is one compiled call where :func:`step0` takes it (the
+    same values)."""
     if options.constraint == 0 and walkers is None and not frames:
         done = step0(model, options, moment, support, blocks)
         if done is not None:
