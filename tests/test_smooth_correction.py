@@ -849,7 +849,8 @@ def test_constraint_4_lets_a_flat_foot_go_through_a_filter(monkeypatch: pytest.M
     without = measures()
     # a critically damped filter's impulse response w^2 t exp(-w t) peaks at w / e: driven by
     # a share within [0, 1], its value moves by at most dt w / e a frame
-    assert with_it[2] <= dt / (tau * np.e) + 1e-9 < 0.5 < without[2], (with_it, without)
+    peak = dt / (tau * float(np.exp(1.0)))
+    assert with_it[2] <= peak + 1e-9 < 0.5 < without[2], (with_it, without)
     assert with_it[0] < without[0] - 0.08, (with_it, without)
     assert with_it[1] <= without[1] + 0.02, (with_it, without)
 
