@@ -16,6 +16,7 @@ import itertools
 import json
 import time
 from collections.abc import Iterator
+from contextlib import ExitStack
 from typing import Any
 
 import pytest
@@ -69,15 +70,14 @@ step = st.tuples(st.integers(0, CLIENTS - 1), st.one_of(message, message, messag
 
 @pytest.fixture(scope="module")
 def clients() -> Iterator[list[ClientConnection]]:
-    with ThreadedServer() as srv:
+    with ThreadedServer() as srv, ExitStack() as stack:  # (the connections closed first)
         srv.hub.costly_rest = 0.0
-        conns = [connect(srv.ws_url, max_size=None, max_queue=None, close_timeout=2)
+        conns = [stack.enter_context(connect(srv.ws_url, max_size=None, max_queue=None,
+                                             close_timeout=2))
                  for _ in range(CLIENTS)]
         for c in conns:
             assert recv(c)["type"] == "hello"
         yield conns
-        for c in conns:
-            c.close()
 
 
 _ids = itertools.count()
