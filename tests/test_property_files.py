@@ -141,8 +141,13 @@ def corruption(original: bytes, json_doc: bool) -> st.SearchStrategy[bytes]:
 def _accepted_or_named(loader: Callable[[str], object], name: str, data: bytes,
                        fields: tuple[str, ...] = ()) -> None:
     """Write ``data`` to ``name`` and load it: success, or a FreewalkError naming the file
-    (or, where the loader reports a field without the file, the field)."""
+    (or, where the loader reports a field without the file, the field).
+
+    The file of the last example is removed first, not truncated: ext4 writes a file that is
+    truncated and written again to the disk when it is closed (its ``auto_da_alloc``), a
+    few milliseconds an example that a new file does not wait for."""
     target = WORK / name
+    target.unlink(missing_ok=True)
     target.write_bytes(data)
     try:
         loader(str(target))
