@@ -4,7 +4,18 @@ message names the file or the field, never another exception (issue 9).
 Each property starts from a file freewalk ships or documents (a style, a path as JSON and
 as CSV, a control table, a curves CSV for ``fit``, a floor as NPZ and as JSON) and corrupts
 it at random: bytes flipped, cut, inserted; or, for JSON, keys deleted, values replaced by
-other types, huge numbers and deep nesting. (Takes have no file format yet: issue 13.)"""
+other types, huge numbers and deep nesting. (Takes have no file format yet: issue 13.)
+
+Each property runs 500 examples in the ci profile. Deliberate bugs (a loader's source changed
+in a throwaway script, session 15), each caught at the same example by 2,000 and by 500
+examples: for every JSON file, integers of any length let through to ``int`` (jsontext's
+``MAX_INT_DIGITS`` unbounded: style at example 5, path JSON 91, table 152, floor JSON 248);
+the floor JSON's ragged grid not caught as ``ValueError`` (24) and a non-number coordinate
+let through to ``float`` (27); the floor NPZ's ``ValueError`` (1) or ``BadZipFile`` (3) not
+caught; the path CSV's non-UTF-8 text not caught (7) and its bad row re-raised as
+``ValueError`` (3); the curves' non-UTF-8 text (7) and ``csv.Error`` (69) not caught. Neither
+count caught the path CSV without its row-width checks or its empty-file check, the NPZ
+without ``struct.error`` or the curves without their NUL check (no other exception follows)."""
 
 from __future__ import annotations
 
@@ -17,6 +28,7 @@ from pathlib import Path as FilePath
 from typing import Any
 
 import numpy as np
+from conftest import ci_examples
 from hypothesis import given
 from hypothesis import strategies as st
 
@@ -169,36 +181,43 @@ def test_the_originals_load() -> None:
         assert loader(str(target)) is not None
 
 
+@ci_examples(500)
 @given(corruption(STYLE, json_doc=True))
 def test_property_corrupted_style(data: bytes) -> None:
     _accepted_or_named(load_style, "style.json", data)
 
 
+@ci_examples(500)
 @given(corruption(TABLE, json_doc=True))
 def test_property_corrupted_table(data: bytes) -> None:
     _accepted_or_named(load_table, "table.json", data)
 
 
+@ci_examples(500)
 @given(corruption(PATH_JSON, json_doc=True))
 def test_property_corrupted_path_json(data: bytes) -> None:
     _accepted_or_named(parse_path, "path.json", data)
 
 
+@ci_examples(500)
 @given(corruption(PATH_CSV, json_doc=False))
 def test_property_corrupted_path_csv(data: bytes) -> None:
     _accepted_or_named(parse_path, "path.csv", data)
 
 
+@ci_examples(500)
 @given(corruption(CURVES, json_doc=False))
 def test_property_corrupted_curves(data: bytes) -> None:
     _accepted_or_named(read_curves_file, "curves.csv", data)
 
 
+@ci_examples(500)
 @given(corruption(FLOOR_NPZ, json_doc=False))
 def test_property_corrupted_floor_npz(data: bytes) -> None:
     _accepted_or_named(load_floor, "floor.npz", data)
 
 
+@ci_examples(500)
 @given(corruption(FLOOR_JSON, json_doc=True))
 def test_property_corrupted_floor_json(data: bytes) -> None:
     _accepted_or_named(load_floor, "floor.json", data)
