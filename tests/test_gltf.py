@@ -58,15 +58,41 @@ def _node() -> str:
 
 
 def validate(path: Path) -> dict[str, Any]:
-    r = subprocess.run([_node(), str(VALIDATE_JS), str(path)], capture_output=True, text=True,
-                       cwd=ROOT, check=False, timeout=300)
-    assert r.returncode == 0, r.stderr
-    report: dict[str, Any] = json.loads(r.stdout)
+    report: dict[str, Any] = validate_all([path])[0]
     return report
 
 
-def test_validator_clean(glb: Path) -> None:
-    report = validate(glb)
+def validate_all(paths: list[Path]) -> list[dict[str, Any]]:
+    """The validator's report of each file, from one node process (the validator loads once)."""
+    r = subprocess.run([_node(), str(VALIDATE_JS), *map(str, paths)], capture_output=True,
+                       text=True, cwd=ROOT, check=False, timeout=300)
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    reports: list[dict[str, Any]] = out if len(paths) > 1 else [out]
+    assert [rep["uri"] for rep in reports] == [p.name for p in paths]  # in the order given
+    return reports
+
+
+RIGS = {"tpose": RigOptions(rest="tpose"), "mixamo": RigOptions(rig="mixamo"),
+        "ue5": RigOptions(rig="ue5"), "root-bone": RigOptions(root_bone=True)}
+
+
+@pytest.fixture(scope="module")
+def reports(motion: Motion, glb: Path, tmp_path_factory: pytest.TempPathFactory
+            ) -> dict[str, tuple[Path, dict[str, Any]]]:
+    """Each validator test's file and its report: the module's clip (``walk``), a one-frame
+    clip and the clip on each rig of :data:`RIGS`, validated in one node process."""
+    folder = tmp_path_factory.mktemp("validated")
+    one = walk_clip(1.0 / 60.0, 60, vr=Schedule.constant(1.0))
+    files = {"walk": glb, "one": write_glb(one, folder / "one.glb")}
+    files |= {name: write_glb(motion, folder / f"{name}.glb", rig=rig)
+              for name, rig in RIGS.items()}
+    return dict(zip(files, zip(files.values(), validate_all(list(files.values())),
+                               strict=True), strict=True))
+
+
+def test_validator_clean(reports: dict[str, tuple[Path, dict[str, Any]]]) -> None:
+    report = reports["walk"][1]
     issues = report["issues"]
     assert isinstance(issues, dict)
     shown = json.dumps(issues["messages"][:20], indent=1)
@@ -80,28 +106,27 @@ def test_validator_clean(glb: Path) -> None:
     assert 300 <= info["totalVertexCount"] <= 5000
 
 
-def test_validator_one_frame(tmp_path: Path) -> None:
-    m = walk_clip(1.0 / 60.0, 60, vr=Schedule.constant(1.0))
-    report = validate(write_glb(m, tmp_path / "one.glb"))
+def test_validator_one_frame(reports: dict[str, tuple[Path, dict[str, Any]]]) -> None:
+    report = reports["one"][1]
     issues = report["issues"]
     assert isinstance(issues, dict)
     assert issues["numErrors"] == 0 and issues["numWarnings"] == 0, issues["messages"]
 
 
-@pytest.mark.parametrize("rig", [RigOptions(rest="tpose"), RigOptions(rig="mixamo"),
-                                 RigOptions(rig="ue5"), RigOptions(root_bone=True)],
-                         ids=["tpose", "mixamo", "ue5", "root-bone"])
-def test_validator_clean_for_every_rig(motion: Motion, tmp_path: Path, rig: RigOptions) -> None:
+@pytest.mark.parametrize("name", list(RIGS))
+def test_validator_clean_for_every_rig(reports: dict[str, tuple[Path, dict[str, Any]]],
+                                       name: str) -> None:
     # issue 13: the rig presets, the T-pose and the root bone are valid glTF too (the
     # positions they give are checked in tests/test_rigs.py and tests/test_godot.py)
-    report = validate(write_glb(motion, tmp_path / "rig.glb", rig=rig))
+    path, report = reports[name]
+    rig = RIGS[name]
     issues = report["issues"]
     assert isinstance(issues, dict)
     shown = json.dumps(issues["messages"][:20], indent=1)
     assert issues["numErrors"] == 0 and issues["numWarnings"] == 0, shown
     assert issues["numInfos"] == 0, shown
     # every bone has a body part on it but the extra bones (held at rest) and the root bone
-    doc = pygltflib.GLTF2().load(str(tmp_path / "rig.glb"))
+    doc = pygltflib.GLTF2().load(str(path))
     joints = _read(doc, doc.meshes[0].primitives[0].attributes.JOINTS_0)[:, 0]
     names = [doc.nodes[j].name for j in doc.skins[0].joints]
     bare = {names[k] for k in set(range(len(names))) - set(np.unique(joints).tolist())}
