@@ -365,12 +365,19 @@ def test_non_finite_motion_is_refused(clip: Motion, tmp_path: FsPath) -> None:
 
 
 def test_ten_minutes_export_writes_every_frame(tmp_path: FsPath) -> None:
-    # (its time is bench/bench_export_bvh.py's figure, not a test's)
-    m = walk_clip(600.0, 60, vr=Schedule.constant(1.4))
+    # (its time is bench/bench_export_bvh.py's figure, not a test's.) The writer is under
+    # test, so the legs are the coach's (constraint 0, as the module's clip): the default
+    # constraint's ten minutes took 20 s of CPU to plan and correct, the writer 0.4 s
+    m = walk_clip(600.0, 60, vr=Schedule.constant(1.4), constraint=0)
     assert m.frames == 36000
     out = write_bvh(m, tmp_path / "long.bvh")
     with out.open() as fh:
-        assert sum(1 for _ in fh) > 36000
+        lines = [ln.strip() for ln in fh]
+    at = lines.index("MOTION")
+    assert lines[at + 1] == "Frames: 36000"
+    rows = lines[at + 3:]  # (after the Frame Time line)
+    assert len(rows) == 36000
+    assert {len(r.split()) for r in rows} == {6 + 3 * (len(JOINTS) - 1)}
 
 
 def test_forward_turns_the_walk_to_the_file_axis(tmp_path: FsPath) -> None:
