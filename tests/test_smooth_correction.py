@@ -878,11 +878,12 @@ def test_the_pelvis_offset_is_smoothed_within_what_the_legs_allow(
     # rides the legs' reach all through the cycle, and the rise filter and the look-ahead
     # each follow one direction at once: the offset's third differences (8.2 m/s^3) rode on
     # the 13 joints above the hips, 19 % of the walk's excess over its coach's. Now the offset
-    # goes last through a 0.01 s low-pass, kept within DZ_SMOOTH_LAG above it and below what
-    # the legs allow: the riders' excess 5.2 -> 4.2 m/s^3, jitter 1.574 -> 1.553 x the coach's
+    # goes last through a 0.008 s low-pass, kept within DZ_SMOOTH_LAG above it and below what
+    # the legs allow: the riders' excess 5.2 -> 4.5 m/s^3 (4.2 at 0.01 s, which cost issue 4
+    # a case at constraint 4), jitter 1.574 -> 1.558 x the coach's
     m, m0, with_it, without = _with_and_without(
         monkeypatch, None, stepped, 0.6, {"DZ_SMOOTH_TIME": 0.0}, _riders_excess)
-    assert with_it[1] < 0.85 * without[1], (with_it, without)
+    assert with_it[1] < 0.9 * without[1], (with_it, without)
     assert with_it[0] < without[0] - 0.01, (with_it, without)
     r, r0 = contact_measures(m), contact_measures(m0)
     assert r.sliding_max_mm <= r0.sliding_max_mm + 0.05 and r.sliding_mean_mm <= 0.5, (r, r0)

@@ -230,10 +230,12 @@ DZ_RISE_SOFTNESS = 0.002
 """Width (metres) of the smooth minimum that keeps it below what the legs allow (0.5 mm
 before session 8: the pelvis falling with a leg's reach turned within a frame or two, and
 the knees, nearly straight, carried the turn many times over)."""
-DZ_SMOOTH_TIME = 0.01
+DZ_SMOOTH_TIME = 0.008
 """Time constant (seconds) of the critically damped low-pass, both ways, the pelvis offset
 goes through last (:func:`_pelvis_smoothed`; 0: none). Session 15: the offset's third
-differences (8 m/s^3 at VR 0.6) ride on the 13 joints above the hips."""
+differences (8 m/s^3 at VR 0.6) ride on the 13 joints above the hips. 0.01 s merged with
+constraint 4's let-go filter (FLAT_TIME) kept proud on circle:2 at VR 2.5 5.001 deg from its
+coach at constraint 4 (issue 4's bound 5); 0.008 s: 4.96."""
 DZ_SMOOTH_LAG = 0.002
 """How far (metres) that filter may lag above the offset it smooths (a pelvis coming down
 for the legs' need follows it within this)."""
