@@ -214,8 +214,8 @@ class Posed(NamedTuple):
 _FLOAT64 = np.dtype(np.float64)
 _NO_RISE, _NO_UP = np.zeros(1), np.zeros((1, 3))
 """The pass's rise and up without a world floor to ride (never read)."""
-_NO_CURVES = (False, np.full((1, 2), np.nan), np.zeros((1, 6)), np.zeros((1, 6, 1)),
-              np.zeros((1, 6, 1)))
+NO_CURVES = (False, np.full((1, 2), np.nan), np.zeros((1, 6)), np.zeros((1, 6, 1)),
+             np.zeros((1, 6, 1)))
 """The pass's gait part when no rows are kept (never read: the pass takes its own scratch)."""
 
 
@@ -421,7 +421,7 @@ def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
     else:  # (separate arrays: a part of a crowd's step taken again in halves)
         q, local, world, sites, root, positions = (np.empty((*shape, *t)) for t in tails)
         rel = np.empty(rel_shape)
-    gait = _NO_CURVES if curves is None or not curves.fits(table, n) else (
+    gait = NO_CURVES if curves is None or not curves.fits(table, n) else (
         True, curves.key, curves.blend, curves.t, curves.y)
     sh = shape
     (t_rows, vr_rows, stance_rows, add_rows, angle_rows, yaw_rows, heading_rows, height_rows,

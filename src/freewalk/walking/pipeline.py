@@ -19,14 +19,14 @@ from freewalk.frozen import built, evolve
 from freewalk.model.floor import LevelFloor
 from freewalk.model.motor import LEG_FRACTION
 from freewalk.model.personify import noise_table
-from freewalk.model.pose import _NO_CURVES, Blocks, outputs
+from freewalk.model.pose import NO_CURVES, Blocks, outputs
 from freewalk.model.rows import as_rows, contiguous, rows_view
 from freewalk.model.skeleton import JOINT_INDEX, skeleton_rows
 from freewalk.model.trajectories import packed
 from freewalk.paths import LinePath
 from freewalk.walking.correct import correct
 from freewalk.walking.options import WalkOptions
-from freewalk.walking.predict import UNIT_SKELETON, Prediction, Walkers, _adduction, predict
+from freewalk.walking.predict import UNIT_SKELETON, Prediction, Walkers, predict, step_adduction
 from freewalk.walking.records import Moment, Pose, WalkerModel
 from freewalk.walking.supports import FEET_JOINTS, LIFT, ROLL_EASE, SupportState, unlaid_step
 
@@ -188,7 +188,7 @@ def step0(model: WalkerModel, options: WalkOptions, moment: Moment,
     alpha, beta = person.packed("alpha"), person.packed("beta")
     noise, noisy = noise_table(person.packed("noise_amplitude") if person.noisy else None,
                                moment.noise_clock, model.seeds, (n,))
-    adduction = _adduction(gait, adapt)
+    adduction = step_adduction(gait, adapt)
     if not (_rows_of(n, moment.t_pct, gait.vr_shape, gait.stance_fraction, moment.d_pers,
                      options.start, h, adduction, gait.foot_angle, adapt.tcp, options.lane)
             and _tables_of(n, alpha, beta, noise) and _carried_of(prev, n)):
@@ -198,7 +198,7 @@ def step0(model: WalkerModel, options: WalkOptions, moment: Moment,
     table = model.table
     curves = moment.curves
     kept: tuple[bool, FloatArray, FloatArray, FloatArray, FloatArray] = \
-        _NO_CURVES if curves is None or not curves.fits(table, n) else (
+        NO_CURVES if curves is None or not curves.fits(table, n) else (
             True, curves.key, curves.blend, curves.t, curves.y)
     parents, offsets, site_joint, site_offsets = skeleton_rows(UNIT_SKELETON)
     left, right = FEET_JOINTS

@@ -128,7 +128,7 @@ def predict(model: WalkerModel, options: WalkOptions, moment: Moment,
                  not options.public_path,
                  frame.position, frame.up, rise, moment.curves if walkers is None else None,
                  keep_rel=options.constraint != 0, blocks=CLIP_BLOCKS if frames else blocks,
-                 adduction=None if walkers is not None else _adduction(gait, adapt))
+                 adduction=None if walkers is not None else step_adduction(gait, adapt))
     q_coach, local, rel, world = done.q, done.local, done.rel, done.world
     root, sites = done.root, done.sites
     floor: Floor
@@ -154,7 +154,7 @@ _held_adduction: tuple[FloatArray, FloatArray, FloatArray] | None = None
 """The last crowd step's gait step width, primary adaptation sway and hip adduction."""
 
 
-def _adduction(gait: Gait, adapt: Adaptation) -> FloatArray:
+def step_adduction(gait: Gait, adapt: Adaptation) -> FloatArray:
     """:func:`~freewalk.model.pose.hip_adduction` of a crowd's step: the last step's where
     its gait's step width and its adaptation's sway are the same arrays (a walk at a gait
     that holds: its records are replaced, never written, when the gait or the style moves),
