@@ -69,8 +69,8 @@ class Tally:
         self.contact_ok += ok4
         self.smooth_ok += ok10
         return (f"{label:40s} {r.sliding_mean_mm:6.3f} {r.sliding_max_mm:5.2f} "
-                f"{r.penetration_mm:5.2f} {r.coach_rmse_deg:5.2f} {s.jitter_ratio:6.1f} "
-                f"{s.pop_ratio:6.1f} {r.correction_jump_deg:5.1f} {s.landing_excess_mm:6.1f} "
+                f"{r.penetration_mm:5.2f} {r.coach_rmse_deg:5.2f} {s.jitter_ratio:6.3f} "
+                f"{s.pop_ratio:6.3f} {r.correction_jump_deg:5.2f} {s.landing_excess_mm:6.1f} "
                 f"{cost:6.1f} {p.skate_mm:5.2f} {p.penetrate_mm:5.2f} {p.float_mm:5.2f}  "
                 f"{'ok' if ok4 else 'MISSED'} / {'ok' if ok10 else 'MISSED'}")
 
