@@ -914,3 +914,54 @@ def test_the_smoothed_pelvis_comes_in_without_sliding_the_first_steps(
     unsmoothed = largest_slide()
     assert with_it <= unsmoothed + 0.05, (with_it, at_once, unsmoothed)
     assert at_once > unsmoothed + 0.3, (with_it, at_once, unsmoothed)
+
+
+def test_the_ride_depth_is_each_points_depth_rounded_without_a_tail() -> None:
+    # session 15: the depth the pelvis is expected to rise by on a height field is the mean,
+    # over the two coach feet's eight points, of each point's depth under the floor rounded
+    # tail-less over RIDE_ROUNDING: exactly the depth beyond it, exactly 0 above it, and
+    # 5/32 of the rounding where a point is on the floor (smooth_ramp's value at 0)
+    from freewalk.walking import plan
+
+    floor = ramp_and_bumps()
+    w = plan.RIDE_ROUNDING
+    xy = np.array([[2.1, 0.0], [2.4, 0.1], [2.9, -0.1], [3.3, 0.0]])
+    ground = floor.height(xy)
+    sites = np.zeros((2, 4, 3))
+    sites[..., :2] = xy
+    sites[0, :, 2] = ground - np.array([0.05, 0.03, 2 * w, 0.0])  # three deep, one on it
+    sites[1, :, 2] = ground + np.array([0.03, 0.08, 0.0, 1.5 * w])  # one on it, three above
+    depth = plan._ride_depth(sites[None], floor)
+    on_it = 5.0 / 32.0 * w
+    expected = (0.05 + 0.03 + 2 * w + on_it + on_it) / 8.0
+    assert depth.shape == (1,)
+    assert abs(float(depth[0]) - expected) < 1e-9, (depth, expected)
+
+
+def test_the_body_rides_over_the_bumps_on_each_points_depth(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 15: a stretched leg's foot rolls onto its toes as though the pelvis were raised
+    # by RIDE of the coach feet's mean depth under the floor. That depth was the mean of each
+    # foot's deepest point (a maximum 1.2 mm wide, handed over from heel to toes, that crossed
+    # the floor within a frame or two) and its knees shook: 39 % of each leg's excess jitter
+    # came from the late stance and the landing. Now each point counts, rounded tail-less over
+    # 2 cm, RIDE 0.7 -> 1.0: on the bumpy ramp at VR 1.4 (6 s) jitter 2.33 -> 1.98 x the
+    # coach's, the same slides, RMSE 4.46 -> 4.57 deg
+    from freewalk.walking import plan
+
+    floor = ramp_and_bumps()
+    m, coach = _ramp(1.4)
+
+    def deepest_points(sites: FloatArray, fl: Any) -> FloatArray:
+        sunk = plan._clearance(sites, fl.height(sites), np.zeros(sites.shape[:-2]))
+        return np.asarray(np.add.reduce(sunk, axis=-1) / 2)
+
+    monkeypatch.setattr(plan, "_ride_depth", deepest_points)
+    monkeypatch.setattr(plan, "RIDE", 0.7)
+    m0 = walk_clip(6.0, 60, constraint=5, vr=parse_schedule(1.4), floor=floor)
+    s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
+    assert s.jitter_ratio < s0.jitter_ratio - 0.25, (s, s0)
+    assert s.pop_ratio <= s0.pop_ratio + 0.05, (s, s0)
+    r, r0 = contact_measures(m, floor), contact_measures(m0, floor)
+    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.05 and r.sliding_mean_mm <= 0.5, (r, r0)
+    assert r.penetration_mm <= 1.0 and r.coach_rmse_deg <= 5.0, (r, r0)

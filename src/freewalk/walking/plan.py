@@ -200,10 +200,16 @@ after a strike)."""
 FOLLOW_SPAN = 0.4
 """Part of the swing over which a swinging foot comes to follow the pelvis offset."""
 PREFER = 1.0
-RIDE = 0.7
-"""On a height field (constraint 5): share of the coach feet's mean depth under the floor by
-which the pelvis is expected to rise, so that a stretched leg rolls its foot onto its toes
-to let it (the body rides over the ground)."""
+RIDE = 1.0
+"""On a height field (constraint 5): share of the coach feet's mean depth under the floor
+(:func:`_ride_depth`) by which the pelvis is expected to rise, so that a stretched leg rolls
+its foot onto its toes to let it (the body rides over the ground). 0.7 of the feet's deepest
+points' mean before session 15; of the mean over their points 0.7 shook least but left the
+walk further from its coach (RMSE up to 5.12 deg at VR 1.8), 1.2 turned the correction by
+more than 3 deg between frames at VR 0.3."""
+RIDE_ROUNDING = 0.02
+"""On a height field: width (metres) over which a coach foot's point's depth under the floor
+is rounded where it crosses the floor (:func:`_ride_depth`)."""
 PREFER_HIGH_SOFTNESS = 0.004
 """On a height field: width (metres) of the smooth maximum of the two ankles' vertical moves
 that the pelvis prefers to follow (the higher foot: the one stepping up)."""
@@ -1006,6 +1012,17 @@ _SHANK_CONSTS = np.array([FLATTEN_PELVIS, FLATTEN_SOFTNESS, SHANK_CAP, SHANK_CAP
 _SHANK_FOLLOW_CONSTS = np.array([SHANK_KNEE, SHANK_FOLLOW, LAND_EASE])
 """... and :func:`freewalk.walking.plan_kernel.shank_follow_rows`."""
 
+def _ride_depth(sites: FloatArray, fl: Floor) -> FloatArray:
+    """(F, ...) the coach feet's mean depth under a height field, which the pelvis is
+    expected to rise by (RIDE): over the two feet's points (..., 2, 4, 3), each point's depth
+    under the floor rounded tail-less over RIDE_ROUNDING (:func:`smooth_ramp`), so that the
+    depth changes smoothly as points of a foot pass through the floor (the deepest point of
+    each foot, a maximum 1.2 mm wide, handed over from heel to toes and crossed the floor
+    within a frame or two: session 15)."""
+    depth = smooth_ramp(fl.height(sites) - sites[..., 2], RIDE_ROUNDING)
+    return np.asarray(np.add.reduce(depth, axis=(-2, -1)) / (depth.shape[-2] * depth.shape[-1]))
+
+
 def _stretch(ch: Chunk, pv: Pivot, rot_s: FloatArray, least: FloatArray | None = None
              ) -> tuple[FloatArray, FloatArray]:
     """A leg that runs out of length late in the support rolls its foot further onto its
@@ -1021,9 +1038,8 @@ def _stretch(ch: Chunk, pv: Pivot, rot_s: FloatArray, least: FloatArray | None =
     if ch.variant.uneven:
         # (from the hip raised as the pelvis is expected to be where the floor stands above
         # the coach's feet: the trailing foot rolls onto its toes so that the body can ride up)
-        sunk = _clearance(ch.sites, ch.pred.floor.height(ch.sites), np.zeros(shape))
         hip_up = ch.hip.copy()
-        hip_up[..., 2] += RIDE * (np.add.reduce(sunk, axis=-1) / sunk.shape[-1])[..., None]
+        hip_up[..., 2] += RIDE * _ride_depth(ch.sites, ch.pred.floor)[..., None]
     vectors = (rot_s, pv.held, pv.at, ch.ankle, ch.ball, ch.sites[..., 3, :], hip_up, ch.hip,
                ch.lateral)
     rot_r, held, at, ankle, ball, tip, up_r, hip, lateral = (
