@@ -251,9 +251,10 @@ def _reference_stretch(ch: planner.Chunk, pv: planner.Pivot, rot_s: FloatArray
     ank = _reference_rotated(rot_s, pv.held, ch.ankle, pv.at)
     hip_up = ch.hip.copy()
     if ch.variant.uneven:
-        sunk = planner._clearance(ch.sites, ch.pred.floor.height(ch.sites),
-                                  np.zeros(ch.contact.shape))
-        hip_up[..., 2] += planner.RIDE * np.mean(sunk, axis=-1)[..., None]
+        # (each coach point's depth under the floor, rounded tail-less: session 15)
+        depth = smooth_ramp(ch.pred.floor.height(ch.sites) - ch.sites[..., 2],
+                            planner.RIDE_ROUNDING)
+        hip_up[..., 2] += planner.RIDE * np.mean(depth, axis=(-2, -1))[..., None]
     arm = ank - hip_up
     dist = np.linalg.norm(arm, axis=-1)
     rate_b = np.sum(arm / dist[..., None] * np.cross(lateral, ank - pv.held), axis=-1)
