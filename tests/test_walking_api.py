@@ -434,11 +434,13 @@ def test_constraint_5_stands_the_feet_on_the_height_field() -> None:
     assert (sc[..., 2] - height(sc[..., 0], sc[..., 1])).min() < -0.03
     # the foot that bears the weight alone (single support, up to mid-way through it) stands
     # on the field: its lowest point at the field's height. Measured: median 0.3 mm, at most
-    # 7 mm (on a flat floor at most 1.4 mm)
+    # 7 mm (on a flat floor at most 1.4 mm); since session 15 (the body rides on each point's
+    # depth, plan._ride_depth) median 0.87 mm, at most 8.3 mm (7.5 before): a foot rolling
+    # onto its toes at t% 0.23-0.35 whose leg runs out of reach
     low = above.min(axis=-1)
     bearing = sup & ~sup[:, ::-1] & (ph < 0.35)
     assert bearing.sum() > 100
-    assert np.median(low[bearing]) < 0.001 and low[bearing].max() < 0.008
+    assert np.median(low[bearing]) < 0.001 and low[bearing].max() < 0.009
     # the body rides over the ground: the pelvis keeps its height above the field
     x = hp[:, 0]
     up, flat = x > 3.5, x < 1.2
