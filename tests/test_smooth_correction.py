@@ -22,7 +22,12 @@ from freewalk.model.personify import load_style
 from freewalk.paths import Path
 from freewalk.walking.clip import Motion, record, walk_clip
 from freewalk.walking.crowd import Walker
-from freewalk.walking.metrics import _leg_angles, contact_measures, smoothness_measures
+from freewalk.walking.metrics import (
+    ContactMeasures,
+    _leg_angles,
+    contact_measures,
+    smoothness_measures,
+)
 from freewalk.walking.schedule import parse_schedule
 
 CASES = [(None, 0.6), (None, 1.4), ("tired", 1.4), (None, 2.5)]
@@ -792,9 +797,12 @@ def test_a_foot_about_to_take_off_rises_before_it_leaves(monkeypatch: pytest.Mon
     # then stepped through the metric's 5 mm band (0.65 -> 6.1 mm in one frame, default gait
     # at VR 1.4). Now the foot rises straight up by LEAVE_LIFT (1.5 mm) over the last
     # LEAVE_SPAN (0.05) of its support state: jitter at VR 0.6 1.622 -> 1.580 times the
-    # coach's; the toes stay on their anchors (issue 4's slides within their targets)
+    # coach's; the toes stay on their anchors (issue 4's slides within their targets).
+    # (Measured without session 15's toes' lift, LEAVE_TOES, which does most of it since.)
     from freewalk.walking import plan
 
+    monkeypatch.setattr(plan, "LEAVE_TOES", 0.0)
+    monkeypatch.setattr(plan, "LEAVE_LIFT", 0.0015)
     kw: dict[str, Any] = {"vr": parse_schedule(0.6)}
     coach = walk_clip(5.0, 60, constraint=0, **kw)
 
@@ -914,3 +922,43 @@ def test_the_smoothed_pelvis_comes_in_without_sliding_the_first_steps(
     unsmoothed = largest_slide()
     assert with_it <= unsmoothed + 0.05, (with_it, at_once, unsmoothed)
     assert at_once > unsmoothed + 0.3, (with_it, at_once, unsmoothed)
+
+
+def _toe_jerk_at_take_off(m: Motion) -> float:
+    """Mean over the take-offs after the first second of the largest |third difference| of
+    the toes' extremity's height (m/s^3) in the four frames either side of the first swing
+    frame."""
+    toes = m.pose.sites.reshape(m.frames, 2, 4, 3)[:, :, 3, 2]
+    jerk = np.abs(np.diff(toes, n=3, axis=0)) * m.fps ** 3  # (k spans frames k..k+3)
+    con = np.asarray(m.pose.contact, dtype=bool)
+    offs = [(k + 1, s) for k, s in zip(*np.nonzero(con[:-1] & ~con[1:]), strict=True)
+            if int(m.fps) <= k and k + 6 < m.frames]
+    return float(np.mean([jerk[f - 4:f + 2, s].max() for f, s in offs]))
+
+
+def test_the_toes_rise_ahead_of_the_take_off(monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 15: at VR 0.6 the other leg's take-off was the largest single feature of the
+    # jitter (its knee, ankle and ball, frames -1..+1 of the take-off: 24 % of the clip's
+    # excess): the toes, lifted 1.5 mm straight up (LEAVE_LIFT) and held, stepped up 3.8 mm
+    # in the first swing frame, where the swing's clearance lifts them by turning the foot
+    # about its heel. Now they are turned up so (LEAVE_TOES 3 mm) from 0.1 s before the
+    # take-off, and leave rising: jitter 1.558 -> 1.457 times the coach's, slides as before
+    from freewalk.walking import plan
+
+    kw: dict[str, Any] = {"vr": parse_schedule(0.6)}
+    coach = walk_clip(5.0, 60, constraint=0, **kw)
+
+    def measures() -> tuple[float, float, ContactMeasures]:
+        m = walk_clip(5.0, 60, constraint=3, **kw)
+        return smoothness_measures(m, coach).jitter_ratio, _toe_jerk_at_take_off(m), \
+            contact_measures(m)
+
+    with_it = measures()
+    monkeypatch.setattr(plan, "LEAVE_TOES", 0.0)
+    monkeypatch.setattr(plan, "LEAVE_LIFT", 0.0015)
+    without = measures()
+    assert with_it[0] < without[0] - 0.05, (with_it, without)
+    assert with_it[1] < 0.6 * without[1], (with_it, without)
+    r, r0 = with_it[2], without[2]
+    assert r.sliding_mean_mm <= r0.sliding_mean_mm + 0.02, (r, r0)
+    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.02, (r, r0)

@@ -150,15 +150,30 @@ LIFT_SPAN_FIELD = 0.06
 slide 2.3 mm within the band as it left)."""
 SWING_LIFT = 0.006
 """Clearance (metres) of a swinging foot's every point above the floor."""
-LEAVE_LIFT = 0.0015
+LEAVE_LIFT = 0.00075
 """Metres a foot about to take off is lifted straight up by the end of its support state
 (:func:`_leaving`; 0: none, as before session 14: its toes held on the floor to the last
-frame, then stepped through the 5 mm contact band)."""
+frame, then stepped through the 5 mm contact band). 1.5 mm before session 15's toes' lift
+(LEAVE_TOES), which does the rest."""
+LEAVE_LIFT_FLAT = 0.0015
+"""LEAVE_LIFT under constraint 4 (whose flat foot is let go by its own filter, and which keeps
+session 14's take-off: the toes' lift, LEAVE_TOES, cost it 1.483 -> 1.500 on the six clips)."""
 LEAVE_SPAN = 0.05
 """Share of a cycle before the support state's end over which that lift rises."""
 LEAVE_AGE = 0.1
 """Seconds of a contact before which a foot is not lifted so (one landing late in its
 support state)."""
+LEAVE_TOES = 0.003
+"""Metres the toes of a foot about to take off are lifted by (turned up about its heel, as
+the swing lifts them first, :func:`_toes_up`) at the top of a smootherstep that rises from
+LEAVE_TOES_BEFORE seconds before its support state's end to LEAVE_TOES_AFTER after it; the
+foot leaves at the part of it it has reached (0.86 of it, 2.6 mm) and at its rate, so the
+swing's lift takes over from toes already rising (session 15; 0: none)."""
+LEAVE_TOES_BEFORE = 0.1
+"""Seconds before the support state's end from which the toes' lift rises."""
+LEAVE_TOES_AFTER = 0.04
+"""Seconds after the support state's end at which the toes' lift (cut at the take-off) would
+reach LEAVE_TOES."""
 LIFT_START = 0.6
 """Share of SWING_LIFT a foot leaving the floor is lifted by from its first frame in the swing
 (session 12). The lift there is a step by necessity: a foot whose lowest point moves within
@@ -1432,6 +1447,11 @@ def _targets(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
     swinging = ~(contact | never)
     need = _swing_clearance(swinging, pts[..., 2:, :], ground[..., 2:], clear)
     toes_up, toes_carry = _toes_up(ch, need, swinging, rel)
+    leaving = (_level(fl) and max(LEAVE_LIFT, LEAVE_LIFT_FLAT, LEAVE_TOES) > 0.0
+               and not ch.variant.phases)
+    if leaving:
+        leave_up, leave_tilt = _leaving(ch)
+        toes_up = toes_up + leave_tilt
     # (about the point under the heel at the toes' height: the toes rise straight up, not
     # forward, when the foot is steep, as it leaves the floor)
     heel_p = _heel_pivot(pts)
@@ -1443,10 +1463,10 @@ def _targets(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
         ground = fl.height(pts)
     raise_by = _swing_clearance(swinging, pts, ground, clear)
     raise_by, lift_table, lift_last = _ahead(ch, raise_by, swinging)
-    if _level(fl) and LEAVE_LIFT > 0.0 and not ch.variant.phases:
+    if leaving:
         # (a foot about to take off rises first; not in a mandatory support range, whose
         # feet stand on the floor to its last frame)
-        raise_by = raise_by + _leaving(ch)
+        raise_by = raise_by + leave_up
     pts[..., 2] += raise_by[..., None]
     pts[..., 2] = ground + softplus(pts[..., 2] - ground, _floor_softness(contact))
     ankle_t[..., 2] += raise_by
@@ -1455,17 +1475,34 @@ def _targets(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
                    lift_table=lift_table, lift_last=lift_last)
 
 
-def _leaving(ch: Chunk) -> FloatArray:
-    """(F, ..., 2) how far a foot about to take off is lifted straight up in its contact's
+def _leaving(ch: Chunk) -> tuple[FloatArray, FloatArray]:
+    """How far (F, ..., 2) a foot about to take off is lifted straight up in its contact's
     last LEAVE_SPAN of a cycle (a smootherstep to LEAVE_LIFT at its support state's end, Ds%),
-    so that its swing lift starts from a rising foot, not a step. Not in a contact younger
-    than LEAVE_AGE (a foot landing late in its support state)."""
+    and how far its toes are lifted (:data:`LEAVE_TOES`, over seconds: the same number of
+    frames at every speed), so that its swing lift starts from a rising foot, not a step.
+    Not in a contact younger than LEAVE_AGE (a foot landing late in its support state)."""
     phase = ch.pred.cycle.phase
-    stance = np.asarray(ch.pred.stance)[..., None]
-    u = clip((phase - stance) / LEAVE_SPAN + 1.0, 0.0, 1.0)
-    young = smootherstep(clip(ch.sup.since / LEAVE_AGE, 0.0, 1.0))
-    return np.asarray(np.where(ch.contact & (phase < stance),
-                               LEAVE_LIFT * smootherstep(u) * young, 0.0))
+    before = phase - np.asarray(ch.pred.stance)[..., None]  # (t% less Ds%: < 0 on the floor)
+    young = np.where(ch.contact & (before < 0.0),
+                     smootherstep(clip(ch.sup.since / LEAVE_AGE, 0.0, 1.0)), 0.0)
+    toes = 0.0 if ch.variant.flat else LEAVE_TOES
+    lift = LEAVE_LIFT_FLAT if ch.variant.flat else LEAVE_LIFT
+    up = lift * smootherstep(clip(before / LEAVE_SPAN + 1.0, 0.0, 1.0))
+    if toes <= 0.0:
+        return np.asarray(up * young), np.zeros(young.shape)
+    u = (before / _phase_rate(ch) + LEAVE_TOES_BEFORE) / (LEAVE_TOES_BEFORE + LEAVE_TOES_AFTER)
+    return np.asarray(up * young), np.asarray(toes * smootherstep(clip(u, 0.0, 1.0)) * young)
+
+
+def _phase_rate(ch: Chunk) -> FloatArray:
+    """(F, ..., 2) each leg's t% per second, from the frame before (the state's last frame
+    for a chunk's first; 1 where there is none: a walk's first frame)."""
+    phase = ch.pred.cycle.phase
+    prev = np.concatenate([np.broadcast_to(ch.state.last_phase, phase.shape[1:])[None],
+                           phase[:-1]], 0)
+    dt = ch.steps.reshape((-1,) + (1,) * (phase.ndim - 1))
+    rate = np.mod(phase - prev, 1.0) / np.where(dt > 0.0, dt, 1.0)
+    return np.asarray(np.where((dt > 0.0) & (rate > 0.0), rate, 1.0))
 
 
 def _ahead(ch: Chunk, need: FloatArray, swinging: BoolArray
