@@ -479,7 +479,13 @@ def test_the_toes_lift_starts_from_rest_at_take_off(monkeypatch: pytest.MonkeyPa
     # once and carried that frame's rate on (the lift rose 1-2 mm more after the need had
     # gone): at VR 2.5 the knee's third differences at the take-off were 2.50 / 3.17 / 2.32 x
     # its coach's (default, tired, stepped default), now 1.60 / 2.97 / 1.44; the walk's jitter
-    # 1.375 / 1.288 / 1.359 x the coach's, now 1.347 / 1.273 / 1.331
+    # 1.375 / 1.288 / 1.359 x the coach's, now 1.347 / 1.273 / 1.331. (Measured with session
+    # 14's take-off: with session 15's toes turned up ahead of it, LEAVE_TOES, the lift
+    # filter run through the stance measures 0.002-0.009 lower.)
+    from freewalk.walking import plan
+
+    monkeypatch.setattr(plan, "LEAVE_TOES", 0.0)
+    monkeypatch.setattr(plan, "LEAVE_LIFT", 0.0015)
     _, _, with_it, without = _with_and_without(monkeypatch, style, stepped, 2.5,
                                                {"TOES_UP_AT_REST": False}, _jerk_at_take_off)
     assert with_it[1] < 0.95 * without[1], (with_it, without)
