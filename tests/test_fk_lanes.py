@@ -219,3 +219,32 @@ def test_product_into_as_the_python_sums() -> None:
         np.testing.assert_allclose(got, np.matmul(left, m), rtol=0.0, atol=1e-12)
         hits += int(np.signbit(got[got == 0.0]).sum())
     assert hits > 10
+
+
+@pytest.mark.parametrize("placing", [False, True])
+def test_a_joint_writes_its_own_entries_only(placing: bool) -> None:
+    """A joint's rotation is stored as three four-wide vectors, the third from one entry
+    earlier (:func:`freewalk.model.fk_kernel._store_matrix`): after one joint, every entry of
+    the other joints, and the entries just past the array (the last joint of a view into a
+    larger buffer), keep their sentinel; the joint's own hold the Python sums."""
+    rng = np.random.default_rng(13)
+    local = random_rotations((J,), rng)
+    offsets = rng.normal(size=(J, 3))
+    sentinel = -7.25
+    for j in (1, 7, J - 1):
+        p = PARENTS[j]
+        rot_buf, pos_buf = np.full((J + 1, 3, 3), sentinel), np.full((J + 1, 3), sentinel)
+        placed_buf = np.full((J + 1, 3), sentinel)
+        rot_buf[p], pos_buf[p] = random_rotations((), rng), rng.normal(size=3)
+        rot, pos, placed = rot_buf[:J], pos_buf[:J], placed_buf[:J]
+        want_rot, want_pos = rot_buf.copy(), pos_buf.copy()
+        python_fk(PARENT_ROWS, offsets, local, np.zeros(3), [j], want_pos, want_rot)
+        if placing:
+            fk_kernel.placed_joint_into(j, p, offsets, local, pos, rot, 1.5, np.ones(3), placed)
+            assert same_bits(placed_buf[j], want_pos[j] * 1.5 + 1.0)
+            assert np.all(np.delete(placed_buf, j, axis=0) == sentinel)
+        else:
+            fk_kernel.joint_into(j, p, offsets, local, pos, rot)
+        assert same_bits(rot_buf, want_rot), j
+        assert same_bits(pos_buf, want_pos), j
+        assert np.all(np.delete(rot_buf, [j, p], axis=0) == sentinel)

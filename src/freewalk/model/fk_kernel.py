@@ -131,6 +131,20 @@ def _store_three(builder: Any, lanes: Any, ptr: Any, base: Any) -> None:
                       _at(builder, ptr, base, c))
 
 
+def _store_matrix(builder: Any, rows: list[Any], ptr: Any, base: Any) -> None:
+    """Lanes 0, 1, 2 of ``rows[b]`` (b = 0, 1, 2) into row b of the 3 x 3 matrix at entry
+    ``base`` of ``ptr``, as three four-wide stores that stay inside the matrix: row 0 at its
+    first entry and row 1 at its first entry (each lane 3 written over by the next store),
+    row 2 from one entry earlier, shifted, its lane 0 row 1's lane 2 (the mirror of
+    :func:`_matrix_rows`' loads). The same values land in the same entries as
+    :func:`_store_three` row by row; nine extracts and scalar stores become three stores."""
+    last = builder.shuffle_vector(rows[1], rows[2], ir.Constant(
+        ir.VectorType(ir.IntType(32), 4), [2, 4, 5, 6]))
+    for start, v in ((0, rows[0]), (3, rows[1]), (5, last)):
+        builder.store(v, builder.bitcast(_at(builder, ptr, base, start), LANES.as_pointer()),
+                      align=8)
+
+
 def _lanes_codegen(placing: bool) -> Any:
     """The code of :func:`_joint_lanes_intrinsic` (arguments j, p, offsets, local, pos, rot)
     and, with ``placing``, of :func:`_placed_lanes_intrinsic` (then h, root, placed): each
@@ -153,10 +167,10 @@ def _lanes_codegen(placing: bool) -> Any:
         p9, p3 = builder.mul(pv, ir.Constant(i64, 9)), builder.mul(pv, ir.Constant(i64, 3))
         rows = _matrix_rows(builder, loc, j9,
                             [builder.load(_at(builder, off, j3, b)) for b in range(3)])
-        for a in range(3):
-            lanes = _row_times(builder, rot_d, builder.add(p9, ir.Constant(i64, 3 * a)),
-                               rows)
-            _store_three(builder, lanes, rot_d, builder.add(j9, ir.Constant(i64, 3 * a)))
+        products = [_row_times(builder, rot_d, builder.add(p9, ir.Constant(i64, 3 * a)), rows)
+                    for a in range(3)]
+        _store_matrix(builder, products, rot_d, j9)
+        for a, lanes in enumerate(products):
             x = builder.fadd(builder.load(_at(builder, pos_d, p3, a)),
                              builder.extract_element(lanes, ir.Constant(i64, 3)))
             builder.store(x, _at(builder, pos_d, j3, a))
