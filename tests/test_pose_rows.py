@@ -36,3 +36,21 @@ def test_trunk_rotations_against_their_definitions() -> None:
                                    atol=1e-15)
         np.testing.assert_allclose(local[k, pose_kernel.NECK], axis_rotation(2, -thorax),
                                    atol=1e-15)
+
+
+def test_every_entry_written_whatever_the_memory_held() -> None:
+    """local_rows writes each joint's every entry (the identity only where no rotation of its
+    own goes: the head, the shoulders and the hands): rows computed into memory full of NaN
+    and into memory full of 7.0 are the same bits, and those joints are the identity."""
+    rng = np.random.default_rng(8)
+    n = 16
+    traj = rng.uniform(-30.0, 30.0, (n, 19))
+    q = rng.uniform(-0.5, 0.5, (n, 2, 7))
+    q[::2, :, 6] = 0.0  # (no inversion: the Foot's second turn skipped)
+    into_nan, into_seven = np.full((n, 21, 3, 3), np.nan), np.full((n, 21, 3, 3), 7.0)
+    for out in (into_nan, into_seven):
+        pose_kernel.local_rows(traj, traj.copy(), q, out)
+    assert np.array_equal(into_nan.view(np.int64), into_seven.view(np.int64))
+    identity = [j for j in range(21) if not pose_kernel.rotated_here(j)]
+    assert identity == [4, 5, 8, 9, 12]
+    assert np.array_equal(into_nan[:, identity], np.broadcast_to(np.eye(3), (n, 5, 3, 3)))

@@ -401,6 +401,17 @@ def local_row(row: FloatArray, reference: FloatArray, q: FloatArray, out: FloatA
 
 
 @jit
+def rotated_here(j: int) -> bool:
+    """Whether :func:`local_from_pelvis` writes joint ``j``'s every entry with a rotation of
+    its own (the trunk, the arms, the legs; the UpLeg joints built or kept): only the other
+    joints (the head, the shoulders, the hands) take the identity, so that no entry is
+    written twice."""
+    return (j <= NECK or j == ARM[0] or j == ARM[1] or j == FOREARM[0] or j == FOREARM[1]
+            or j == UPLEG[0] or j == UPLEG[1] or j == LEG[0] or j == LEG[1] or j == FOOT[0]
+            or j == FOOT[1] or j == TOEBASE[0] or j == TOEBASE[1])
+
+
+@jit
 def local_from_pelvis(row: FloatArray, row_pelvis: FloatArray, reference: FloatArray,
                       q: FloatArray, out: FloatArray, pelvis: FloatArray, scratch: FloatArray,
                       upleg: bool = True) -> None:
@@ -411,11 +422,10 @@ def local_from_pelvis(row: FloatArray, row_pelvis: FloatArray, reference: FloatA
     they are (the coach legs' thighs relative to the pelvis, :func:`coach_from_pelvis`
     with ``keep``)."""
     for j in range(out.shape[0]):
-        if not upleg and (j == UPLEG[0] or j == UPLEG[1]):
-            continue
-        for a in range(3):
-            for b in range(3):
-                out[j, a, b] = 1.0 if a == b else 0.0
+        if not rotated_here(j):
+            for a in range(3):
+                for b in range(3):
+                    out[j, a, b] = 1.0 if a == b else 0.0
     for a in range(3):
         for b in range(3):
             out[HIPS, a, b] = row_pelvis[a, b]
