@@ -20,7 +20,9 @@ changed, and a read-only install's files are left alone.
 from __future__ import annotations
 
 from collections.abc import Callable
+from importlib import import_module
 from pathlib import Path
+from types import ModuleType
 from typing import Any, TypeVar, cast
 
 import numba
@@ -35,6 +37,31 @@ def kernel_sources(root: Path) -> list[Path]:
     """The source files of compiled kernels under ``root``: the modules whose name ends in
     ``kernel.py``."""
     return sorted(p for p in root.rglob("*kernel.py") if "__pycache__" not in p.parts)
+
+
+def kernel_modules(root: Path = PACKAGE) -> list[ModuleType]:
+    """Every kernel module of the package under ``root`` (:func:`kernel_sources`), imported."""
+    top = PACKAGE.parent
+    return [import_module(".".join(p.relative_to(top).with_suffix("").parts))
+            for p in kernel_sources(root)]
+
+
+def dispatchers(module: ModuleType) -> list[Any]:
+    """The compiled kernels (numba dispatchers, :func:`jit` and :func:`parallel_jit`) that
+    ``module`` itself defines, in name order (those it imports from other modules are
+    theirs)."""
+    return [v for _, v in sorted(vars(module).items())
+            if isinstance(v, numba.core.dispatcher.Dispatcher)
+            and v.py_func.__module__ == module.__name__]
+
+
+def uncached(modules: list[ModuleType]) -> list[str]:
+    """The kernels of ``modules`` (``module.name``) that have no machine code in numba's
+    on-disk cache for their current source: no index file, or one numba would drop (its
+    source's stamp changed), or one with no signature in it. Empty once every kernel has
+    been compiled (in this process or any before it) and nothing changed since."""
+    return [f"{m.__name__}.{d.__name__}" for m in modules for d in dispatchers(m)
+            if not d._cache._cache_file._load_index()]  # (numba's own reading of its index)
 
 
 def drop_stale_caches(root: Path = PACKAGE) -> list[Path]:
