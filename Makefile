@@ -6,7 +6,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: run test lint bench docs clean browser
+.PHONY: run test lint kernels bench docs clean browser
 
 NODE_STAMP := node_modules/.installed
 TEST_STAMP := $(VENV)/.installed-test
@@ -55,7 +55,15 @@ lint: $(TEST_STAMP)
 	$(VENV)/bin/ruff check src tests bench scripts
 	$(VENV)/bin/mypy src tests bench scripts
 
-test: $(TEST_STAMP) $(NODE_STAMP) $(CHROMIUM) $(GODOT) lint
+# Every numba kernel compiled into its on-disk cache (and checked: none missing), so that no
+# test compiles one (a fresh clone: about 3 minutes of one core; a warm cache: 4 s).
+kernels: $(STAMP)
+	$(PY) scripts/compile_kernels.py
+
+# The lint and the kernels' compilation side by side (mypy keeps one core busy, numba's
+# compiler the other); either failing stops the tests.
+test: $(TEST_STAMP) $(NODE_STAMP) $(CHROMIUM) $(GODOT)
+	$(MAKE) --no-print-directory -j2 lint kernels
 	$(VENV)/bin/pytest -q
 
 bench: $(STAMP)

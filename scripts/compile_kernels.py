@@ -34,7 +34,7 @@ from types import ModuleType
 import numpy as np
 
 from freewalk.compiled import dispatchers, kernel_modules, uncached
-from freewalk.threads import max_threads, set_threads
+from freewalk.threads import get_threads, max_threads, set_threads
 
 LOW_ROWS = 1
 """Every parallel threshold during the parallel pass: any batch runs the ``prange`` loop."""
@@ -163,9 +163,10 @@ STEPS: list[tuple[str, Callable[[], None]]] = [
 @contextmanager
 def parallel_everywhere(modules: list[ModuleType]) -> Iterator[None]:
     """Every ``*PARALLEL_ROWS`` threshold of ``modules`` at :data:`LOW_ROWS` and two threads,
-    restored afterwards."""
+    both restored afterwards."""
     saved = {(m, name): value for m in modules for name, value in vars(m).items()
              if name.endswith("PARALLEL_ROWS") and isinstance(value, int)}
+    threads = get_threads()
     for (m, name) in saved:
         setattr(m, name, LOW_ROWS)
     set_threads(2)
@@ -174,6 +175,7 @@ def parallel_everywhere(modules: list[ModuleType]) -> Iterator[None]:
     finally:
         for (m, name), value in saved.items():
             setattr(m, name, value)
+        set_threads(threads)
 
 
 def _passes(modules: list[ModuleType]) -> list[tuple[str, Callable[[], None]]]:
