@@ -38,6 +38,8 @@ from freewalk.threads import get_threads, max_threads, set_threads
 
 LOW_ROWS = 1
 """Every parallel threshold during the parallel pass: any batch runs the ``prange`` loop."""
+SHORT_CHUNK = 50
+"""Frames of a chunk in the chunk-by-chunk clip (the real chunks are 4,096 frames)."""
 CROWD = 24
 """Walkers of the crowd steps (a batch, not a single walker's rows)."""
 
@@ -62,9 +64,11 @@ def _walkers(constraint: int) -> None:
 
 
 def _clips(constraint: int) -> None:
-    """Clips at ``constraint``: on a circle, tired on a VR ramp (and the floor at 5)."""
+    """Clips at ``constraint``: on a circle, tired on a VR ramp (and the floor at 5), and one
+    computed chunk by chunk into the whole clip's arrays (chunks of :data:`SHORT_CHUNK`)."""
     from freewalk.model.floor import ramp_and_bumps
     from freewalk.paths.parsing import parse_path
+    from freewalk.walking import clip
     from freewalk.walking.clip import walk_clip
     from freewalk.walking.schedule import parse_schedule
 
@@ -72,6 +76,13 @@ def _clips(constraint: int) -> None:
     walk_clip(2.0, 60.0, constraint=constraint, path=parse_path("circle:2"), floor=floor)
     walk_clip(2.0, 60.0, constraint=constraint, style="tired",
               vr=parse_schedule("0:0.5,2:2.3"))
+    chunk = clip.CHUNK_FRAMES
+    clip.CHUNK_FRAMES = SHORT_CHUNK  # a clip of more chunks than one pass: chunk by chunk
+    try:
+        walk_clip((clip.WHOLE_CLIP_CHUNKS * SHORT_CHUNK + 1) / 60.0, 60.0,
+                  vr=parse_schedule("0:0.8,5:1.6"), constraint=constraint)
+    finally:
+        clip.CHUNK_FRAMES = chunk
 
 
 def _exports() -> None:
