@@ -313,22 +313,19 @@ class Crowd:
             check_scalar("dt", dt, 0.0, MAX_DT, unit="s")
         if gait is not None:
             gait = self._own_gait(gait)
-        if self.state.options.constraint == 0:
-            # (constraint 0 corrects nothing: its residual is zero, no step is taken again,
-            # so neither the state before the step is kept nor the residual read)
-            pose = self._advance(dt, gait)
-            self._last = built(LastPose, time=self.state.time, options=self.state.options,
-                               pose=pose)
-            return pose
-        saved = evolve(self.state)
+        # (constraint 0 corrects nothing: its residual is zero, no step is taken again, so
+        # neither the state before the step is kept nor the residual read)
+        saved = evolve(self.state) if self.state.options.constraint != 0 else None
         pose = self._advance(dt, gait)
-        over = np.asarray(pose.residual) > SUBSTEP_RESIDUAL
-        if dt > MIN_SUBSTEP and count_nonzero(over):
-            # 5.2: an adaptive time increment resolves corrections too large for one step;
-            # only the walkers that need it take the step again, in two halves, so that a
-            # walker moves as it would alone whatever crowd it is in
-            pose = self._substep(saved, np.flatnonzero(over), dt, gait, pose)
-        self._last = LastPose(self.state.time, self.state.options, pose)
+        if saved is not None and dt > MIN_SUBSTEP:
+            over = np.asarray(pose.residual) > SUBSTEP_RESIDUAL
+            if count_nonzero(over):
+                # 5.2: an adaptive time increment resolves corrections too large for one
+                # step; only the walkers that need it take the step again, in two halves, so
+                # that a walker moves as it would alone whatever crowd it is in
+                pose = self._substep(saved, np.flatnonzero(over), dt, gait, pose)
+        self._last = built(LastPose, time=self.state.time, options=self.state.options,
+                           pose=pose)
         return pose
 
     def _own_gait(self, gait: Gait) -> Gait:

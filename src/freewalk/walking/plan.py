@@ -1027,6 +1027,7 @@ _SHANK_CONSTS = np.array([FLATTEN_PELVIS, FLATTEN_SOFTNESS, SHANK_CAP, SHANK_CAP
 _SHANK_FOLLOW_CONSTS = np.array([SHANK_KNEE, SHANK_FOLLOW, LAND_EASE])
 """... and :func:`freewalk.walking.plan_kernel.shank_follow_rows`."""
 
+
 def _ride_depth(sites: FloatArray, fl: Floor) -> FloatArray:
     """(F, ...) the coach feet's mean depth under a height field, which the pelvis is
     expected to rise by (RIDE): over the two feet's points (..., 2, 4, 3), each point's depth
@@ -1604,7 +1605,10 @@ def _pelvis(ch: Chunk, tg: Targets) -> tuple[FloatArray, FloatArray, FloatArray,
     prefer, dz_filter = lowpass(-PREFER * moves, times, state.dz_filter, state.last_time,
                                 DZ_TIME, steps=steps)
     legs = ramp_max(need[..., 0], need[..., 1], DZ_SOFTNESS)
-    if DZ_AHEAD > 0.0 and not ch.variant.uneven:
+    now = ramp_max(legs, prefer, DZ_PREFER_SOFTNESS)  # (the legs' need joined with the preference)
+    limit = DZ_LIMIT * LEG_FRACTION * ch.pred.heights
+    ahead_on = DZ_AHEAD > 0.0 and not ch.variant.uneven
+    if ahead_on:
         # (the legs' coming need as it was a cycle before: on a height field the next step
         # meets other ground, so the cycle before does not tell it)
         ahead, table, last = lookahead(legs, prefer, ch.pred.cycle.phase[..., 0], times,
@@ -1613,15 +1617,13 @@ def _pelvis(ch: Chunk, tg: Targets) -> tuple[FloatArray, FloatArray, FloatArray,
                                        DZ_AHEAD, steps=steps)
         soft = -ahead
     else:
-        soft = ramp_max(legs, prefer, DZ_PREFER_SOFTNESS)
+        soft = now
         table, last = state.need_table, state.need_last
-    limit = DZ_LIMIT * LEG_FRACTION * ch.pred.heights
     dz = -saturate(soft, limit)
     dz, dz_rise = lowpass(dz, times, state.dz_rise, state.last_time, DZ_RISE_TIME,
                           below=DZ_RISE_SOFTNESS, steps=steps)
-    if DZ_SMOOTH_TIME > 0.0 and DZ_AHEAD > 0.0 and not ch.variant.uneven:
-        allowed = -saturate(ramp_max(legs, prefer, DZ_PREFER_SOFTNESS), limit)
-        dz, dz_smooth, since = _pelvis_smoothed(ch, dz, allowed)
+    if DZ_SMOOTH_TIME > 0.0 and ahead_on:
+        dz, dz_smooth, since = _pelvis_smoothed(ch, dz, -saturate(now, limit))
     else:
         dz_smooth, since = state.dz_smooth, state.dz_smooth_since
     return dz, dz_filter, dz_rise, (dz_smooth, since), table, last

@@ -119,7 +119,7 @@ class SupportState:
     last) contact (:func:`freewalk.walking.plan._strike_pitch`)."""
     flat_filter: FloatArray = field(default_factory=lambda: np.full((2, 2), np.nan))
     """(..., 2, 2) constraint 4: each foot's lay-flat share and its rate after its filter
-    (:func:`freewalk.walking.plan._flat_filtered`; NaN: not yet)."""
+    (:func:`freewalk.walking.plan._flat_let_go`; NaN: not yet)."""
     swung: BoolArray = field(default_factory=lambda: np.zeros(2, dtype=bool))
     """(..., 2) the foot has left the floor at least once (its first contact had no swing
     before it)."""
