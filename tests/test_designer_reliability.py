@@ -381,3 +381,32 @@ def test_a_port_in_use_says_cannot_listen() -> None:
                             "--port", str(port)], capture_output=True, text=True, timeout=60)
     assert r.returncode == 2 and "cannot listen" in r.stderr and "Traceback" not in r.stderr
 
+
+
+def test_an_export_whose_file_is_gone_ends_without_a_traceback(tmp_path: Path
+                                                                          ) -> None:
+    # a stopping server removes the exports' folders (Exports.cleanup): a clean-clone CI run
+    # saw the file go between its stat and its opening, and uvicorn printed the
+    # FileNotFoundError as a traceback
+    from freewalk.designer.responses import ExportFile
+
+    out = tmp_path / "walk.glb"
+    out.write_bytes(b"glTF")
+    answer = ExportFile(out, media_type="model/gltf-binary", filename="walk.glb",
+                        stat_result=os.stat(out))
+    out.unlink()
+    sent: list[dict[str, object]] = []
+
+    async def receive() -> dict[str, object]:  # (the client waits for its answer)
+        await asyncio.sleep(3600.0)
+        return {"type": "http.disconnect"}
+
+    async def send(message: dict[str, object]) -> None:
+        sent.append(message)
+
+    scope = {"type": "http", "method": "GET", "path": "/api/export", "headers": []}
+    asyncio.run(answer(scope, receive, send))  # type: ignore[arg-type]  (no FileNotFoundError)
+    # ended quietly: a 503 if its answer had not started, else no byte of the file sent
+    assert sent and sent[0]["type"] == "http.response.start", sent
+    assert sent[0]["status"] == 503 or all(b"glTF" not in m.get("body", b"")  # type: ignore[operator]
+                                           for m in sent), sent
