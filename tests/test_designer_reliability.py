@@ -405,8 +405,9 @@ def test_an_export_whose_file_is_gone_ends_without_a_traceback(tmp_path: Path
         sent.append(message)
 
     scope = {"type": "http", "method": "GET", "path": "/api/export", "headers": []}
-    asyncio.run(answer(scope, receive, send))  # type: ignore[arg-type]  (no FileNotFoundError)
-    # ended quietly: a 503 if its answer had not started, else no byte of the file sent
+    asyncio.run(answer(scope, receive, send))  # type: ignore[arg-type]
+    # no FileNotFoundError: ended quietly, a 503 if its answer had not started, else no
+    # byte of the file sent
     assert sent and sent[0]["type"] == "http.response.start", sent
     assert sent[0]["status"] == 503 or all(b"glTF" not in m.get("body", b"")  # type: ignore[operator]
                                            for m in sent), sent
