@@ -1019,3 +1019,33 @@ def test_the_toes_rise_ahead_of_the_take_off(monkeypatch: pytest.MonkeyPatch) ->
     r, r0 = with_it[2], without[2]
     assert r.sliding_mean_mm <= r0.sliding_mean_mm + 0.02, (r, r0)
     assert r.sliding_max_mm <= r0.sliding_max_mm + 0.02, (r, r0)
+
+
+def test_a_foot_already_off_the_floor_is_not_lifted_at_its_take_off(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 16: brisk's coach (VR 1.0-1.8) lifts its foot off the floor before its support
+    # state ends (its lowest point 19 mm up in the last contact frame at VR 1.4); session 15's
+    # toes' lift and the leave lift still turned and raised it by 3.1 mm there, and were cut at
+    # the take-off, where the swing's clearance (a height above the floor) has nothing to add:
+    # a step down of the toes. Faded out above LEAVE_HIGH, brisk at VR 1.4 goes 1.413 -> 1.307
+    # times its coach's jitter and its toes' jerk at the take-off comes back near its coach's;
+    # the default gait, whose coach's feet are under the floor there, is as it was.
+    from freewalk.walking import plan
+
+    def measures(style: str | None) -> tuple[float, float, ContactMeasures]:
+        kw: dict[str, Any] = {"vr": parse_schedule(1.4), "style": style}
+        coach = walk_clip(5.0, 60, constraint=0, **kw)
+        m = walk_clip(5.0, 60, constraint=3, **kw)
+        return (smoothness_measures(m, coach).jitter_ratio,
+                _toe_jerk_at_take_off(m) / _toe_jerk_at_take_off(coach), contact_measures(m))
+
+    brisk, default = measures("brisk"), measures(None)
+    monkeypatch.setattr(plan, "LEAVE_HIGH_SPAN", 0.0)
+    brisk0, default0 = measures("brisk"), measures(None)
+    assert brisk[0] < brisk0[0] - 0.08, (brisk, brisk0)
+    assert brisk[1] < 2.0 < 4.0 < brisk0[1], (brisk, brisk0)
+    r, r0 = brisk[2], brisk0[2]
+    assert r.sliding_mean_mm <= r0.sliding_mean_mm + 0.002, (r, r0)
+    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.02, (r, r0)
+    assert abs(default[0] - default0[0]) < 1e-4 and abs(default[1] - default0[1]) < 1e-3, \
+        (default, default0)

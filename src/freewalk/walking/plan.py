@@ -174,6 +174,15 @@ LEAVE_TOES_BEFORE = 0.1
 LEAVE_TOES_AFTER = 0.04
 """Seconds after the support state's end at which the toes' lift (cut at the take-off) would
 reach LEAVE_TOES."""
+LEAVE_HIGH = 0.002
+"""Height (metres) of a foot's lowest target point above the floor from which its take-off
+lift and toes' lift (:func:`_leaving`) fade out, to none at LEAVE_HIGH + LEAVE_HIGH_SPAN (a
+smootherstep): a foot whose coach has left the floor before its support state ends (brisk at
+VR 1.0-1.8, 8-19 mm up in its last contact frame) is not lifted further, as the swing's
+clearance that the lifts lead into does not lift it either (session 16; the lifts cut at the
+take-off were a step there)."""
+LEAVE_HIGH_SPAN = 0.006
+"""Width (metres) of that fade."""
 LIFT_START = 0.6
 """Share of SWING_LIFT a foot leaving the floor is lifted by from its first frame in the swing
 (session 12). The lift there is a step by necessity: a foot whose lowest point moves within
@@ -1467,7 +1476,7 @@ def _targets(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
     leaving = (_level(fl) and max(LEAVE_LIFT, LEAVE_LIFT_FLAT, LEAVE_TOES) > 0.0
                and not ch.variant.phases)
     if leaving:
-        leave_up, leave_tilt = _leaving(ch)
+        leave_up, leave_tilt = _leaving(ch, np.min(pts[..., 2] - ground, -1))
         toes_up = toes_up + leave_tilt
     # (about the point under the heel at the toes' height: the toes rise straight up, not
     # forward, when the foot is steep, as it leaves the floor)
@@ -1492,23 +1501,28 @@ def _targets(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
                    lift_table=lift_table, lift_last=lift_last)
 
 
-def _leaving(ch: Chunk) -> tuple[FloatArray, FloatArray]:
+def _leaving(ch: Chunk, height: FloatArray) -> tuple[FloatArray, FloatArray]:
     """How far (F, ..., 2) a foot about to take off is lifted straight up in its contact's
     last LEAVE_SPAN of a cycle (a smootherstep to LEAVE_LIFT at its support state's end, Ds%),
     and how far its toes are lifted (:data:`LEAVE_TOES`, over seconds: the same number of
     frames at every speed), so that its swing lift starts from a rising foot, not a step.
-    Not in a contact younger than LEAVE_AGE (a foot landing late in its support state)."""
+    Not in a contact younger than LEAVE_AGE (a foot landing late in its support state), nor
+    for a foot whose lowest target point is ``height`` (F, ..., 2) above the floor beyond
+    LEAVE_HIGH (faded out over LEAVE_HIGH_SPAN)."""
     phase = ch.pred.cycle.phase
     before = phase - np.asarray(ch.pred.stance)[..., None]  # (t% less Ds%: < 0 on the floor)
-    young = np.where(ch.contact & (before < 0.0),
-                     smootherstep(clip(ch.sup.since / LEAVE_AGE, 0.0, 1.0)), 0.0)
+    low: FloatArray | float = 1.0
+    if LEAVE_HIGH_SPAN > 0.0:
+        low = 1.0 - smootherstep(clip((height - LEAVE_HIGH) / LEAVE_HIGH_SPAN, 0.0, 1.0))
+    share = np.where(ch.contact & (before < 0.0),
+                     smootherstep(clip(ch.sup.since / LEAVE_AGE, 0.0, 1.0)) * low, 0.0)
     toes = 0.0 if ch.variant.flat else LEAVE_TOES
     lift = LEAVE_LIFT_FLAT if ch.variant.flat else LEAVE_LIFT
     up = lift * smootherstep(clip(before / LEAVE_SPAN + 1.0, 0.0, 1.0))
     if toes <= 0.0:
-        return np.asarray(up * young), np.zeros(young.shape)
+        return np.asarray(up * share), np.zeros(share.shape)
     u = (before / _phase_rate(ch) + LEAVE_TOES_BEFORE) / (LEAVE_TOES_BEFORE + LEAVE_TOES_AFTER)
-    return np.asarray(up * young), np.asarray(toes * smootherstep(clip(u, 0.0, 1.0)) * young)
+    return np.asarray(up * share), np.asarray(toes * smootherstep(clip(u, 0.0, 1.0)) * share)
 
 
 def _phase_rate(ch: Chunk) -> FloatArray:
