@@ -21,17 +21,17 @@ from freewalk.walking.schedule import Schedule
 def solve_args() -> tuple[tuple[Any, ...], dict[str, Any]]:
     """The arguments of the solve of a real clip's chunk (C3, VR 1.6, 1 s)."""
     seen: list[tuple[tuple[Any, ...], dict[str, Any]]] = []
-    real = correct_module.solve_frames  # type: ignore[attr-defined]
+    real = correct_module.solve_packed_frames  # type: ignore[attr-defined]
 
     def spy(*args: Any, **kwargs: Any) -> Any:
         seen.append((args, kwargs))
         return real(*args, **kwargs)
 
-    correct_module.solve_frames = spy  # type: ignore[attr-defined]
+    correct_module.solve_packed_frames = spy  # type: ignore[attr-defined]
     try:
         walk_clip(1.0, 60, vr=Schedule.constant(1.6), constraint=3)
     finally:
-        correct_module.solve_frames = real  # type: ignore[attr-defined]
+        correct_module.solve_packed_frames = real  # type: ignore[attr-defined]
     return seen[0]
 
 
@@ -58,9 +58,9 @@ def test_same_bits_as_from_a_copy(solve_args: tuple[tuple[Any, ...], dict[str, A
     dense = ik.leg_fk(LEG_GEOMETRY, root, copy, q_coach, h)
     for f in ("sites", "foot_x", "toe_x", "foot_y", "axes", "pivots"):
         assert np.array_equal(getattr(strided, f), getattr(dense, f))
-    q, miss = ik.solve_frames(*args, **kwargs)
+    q, miss = ik.solve_packed_frames(*args, **kwargs)
     dense_args = list(args)
     dense_args[2] = copy
-    q_copy, miss_copy = ik.solve_frames(*dense_args, **kwargs)
+    q_copy, miss_copy = ik.solve_packed_frames(*dense_args, **kwargs)
     assert np.array_equal(q, q_copy) and np.array_equal(miss, miss_copy, equal_nan=True)
     assert not np.array_equal(q, q_coach)  # (the solve moved the legs)

@@ -28,22 +28,34 @@ from freewalk.walking.schedule import Schedule
 def chunk() -> dict[str, Any]:
     """The arguments of the solve of a real clip's chunk (tired, VR 1.4, a circle, 3 s)."""
     seen: list[dict[str, Any]] = []
-    # the name correct.py looks up (imported there from ik.py), spied on where it is used
-    real = correct_module.solve_frames  # type: ignore[attr-defined]
+    # the name correct.py looks up (imported there from ik.py), spied on where it is used:
+    # the solve of the tasks in the kernels' packing, its arguments read back as the Tasks
+    # and contacts of :func:`solve_frames`
+    real = correct_module.solve_packed_frames  # type: ignore[attr-defined]
 
     def spy(*args: Any, **kwargs: Any) -> Any:
-        names = ("geo", "root", "root_rot", "height", "q_coach", "tasks", "active", "q_prev",
-                 "contact")
-        seen.append({**dict(zip(names, args, strict=False)), **kwargs})
+        names = ("geo", "root", "root_rot", "height", "q_coach", "dz_start", "point",
+                 "site_w", "lateral", "foot", "in_contact", "q_prev")
+        got = {**dict(zip(names, args, strict=False)), **kwargs}
+        site_w, foot = got.pop("site_w"), got.pop("foot")
+        got["tasks"] = Tasks(
+            point=got.pop("point"), point_w=site_w[..., 0], height=site_w[..., 1],
+            height_w=site_w[..., 2], pitch=foot[..., 0], pitch_w=foot[..., 1],
+            lateral=got.pop("lateral"), yaw_w=foot[..., 2], toe_yaw=foot[..., 3],
+            roll=foot[..., 4], roll_w=foot[..., 5])
+        got["contact"] = got.pop("in_contact") == 1.0
+        got["active"] = np.ones(got["contact"].shape)
+        got.pop("trig")
+        seen.append(got)
         return real(*args, **kwargs)
 
-    correct_module.solve_frames = spy  # type: ignore[attr-defined]
+    correct_module.solve_packed_frames = spy  # type: ignore[attr-defined]
     try:
         from freewalk.paths import Path
 
         walk_clip(3.0, 60, vr=Schedule.constant(1.4), style="tired", path=Path.circle(3.0))
     finally:
-        correct_module.solve_frames = real  # type: ignore[attr-defined]
+        correct_module.solve_packed_frames = real  # type: ignore[attr-defined]
     return seen[0]
 
 

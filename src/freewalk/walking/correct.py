@@ -35,13 +35,15 @@ step) runs the same code, with the plan carried between chunks in
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from freewalk.checks import BoolArray, FloatArray, IntArray
 from freewalk.frozen import evolve
-from freewalk.walking.ik import LegGeometry, LegState, Tasks, solve_frames
+from freewalk.model.rows import contiguous, contiguous_rows
+from freewalk.walking.ik import LegGeometry, LegState, solve_packed_frames
 from freewalk.walking.plan import PIVOT_WEIGHT, Chunk, Plan, Variant, plan
 from freewalk.walking.predict import UNIT_SKELETON, Prediction
 from freewalk.walking.supports import SupportState, analyse
@@ -77,7 +79,7 @@ class Correction:
     state: SupportState
     trig: FloatArray | None = None
     """(F, ..., 2, 7, 2) the cosine and sine of each angle of ``q`` as the legs' rotations
-    take it (:func:`freewalk.walking.ik.solve_frames`'s); None at constraint 0 (``q`` is the
+    take it (:func:`freewalk.walking.ik.solve_packed_frames`'s); None at constraint 0 (``q`` is the
     coach's)."""
 
 
@@ -135,44 +137,31 @@ def _solve(geo: LegGeometry, pred: Prediction, planned: Plan, contact: BoolArray
     (F, ...), metres (a swinging foot's target is a preference: the swing may fall short of
     it without a foot slipping), and the cosines and sines of the legs' angles
     (:attr:`Correction.trig`)."""
-    root, root_rot, h, q_coach = pred.root, pred.local[..., 0, :, :], pred.heights, pred.q_coach
+    import freewalk.walking.ik_kernel as ik_kernel  # numba loads on first use
+
     tg, dz = planned.targets, planned.dz
-    pts, off = tg.points, tg.offset
-    zero = np.zeros(contact.shape)
-    ones = _ones(contact.shape)
-    heading_now = tg.heading  # (the coach's heading turned by the move)
-    lat = np.empty((*heading_now.shape, 3))
-    lat[..., 0] = -np.sin(heading_now)
-    lat[..., 1] = np.cos(heading_now)
-    lat[..., 2] = 0.0
-    # (the point a foot on the floor pivots about counts most where not all can be met: its
-    # heel, ball and extremity)
-    # (1 + PIVOT_WEIGHT share contact at the heel, ball and extremity, 1 at the base: each
-    # sum written once into its place, without a mixed bool-float product's casting buffer)
-    extra = PIVOT_WEIGHT * planned.weights[..., 0]
-    np.multiply(extra, contact[..., None], out=extra)
-    point_w = np.empty(pts.shape[:-1])
-    np.add(extra[..., :1], 1.0, out=point_w[..., :1])
-    point_w[..., 1] = 1.0
-    np.add(extra[..., 1:], 1.0, out=point_w[..., 2:])
-    trig = np.empty((*contact.shape, 7, 2))
-    tasks = Tasks(point=pts, point_w=point_w, height=tg.ground,
-                  height_w=np.zeros(pts.shape[:-1]), pitch=zero, pitch_w=zero, lateral=lat,
-                  yaw_w=zero, toe_yaw=zero, roll=coach.foot_y[..., 2] + off[..., 6],
-                  roll_w=ones)
-    q_sol, miss = solve_frames(geo, root, root_rot, h, q_coach, tasks, ones, last_q, contact,
-                               iterations=WARM_ITERATIONS if iterations > WARM_ITERATIONS
-                               else iterations,  # (min and max without their calls)
-                               cold_iterations=COLD_ITERATIONS if iterations < COLD_ITERATIONS
-                               else iterations,
-                               retry_miss=RETRY_RESIDUAL, retry_iterations=RETRY_ITERATIONS,
-                               dz_start=dz, trig=trig)
+    feet = contact.shape
+    n = math.prod(feet[:-1])
+    # (the tasks written in the solve's packing in one compiled pass: the point targets'
+    # weights, the floor under them, the roll, the lateral axis of the foot's heading (the
+    # coach's turned by the move), the contact; no task for the pitch, the yaw or the toes)
+    site_w, foot, lat, in_contact = (np.empty((*feet, 4, 3)), np.empty((*feet, 6)),
+                                     np.empty((*feet, 3)), np.empty(feet))
+    roll, sin_h, cos_h = contiguous_rows(feet, (n, 2), coach.foot_y[..., 2] + tg.offset[..., 6],
+                                         np.sin(tg.heading), np.cos(tg.heading))
+    ik_kernel.planned_tasks_rows(
+        contiguous(planned.weights[..., 0], (*feet, 3)).reshape(n, 2, 3),
+        contiguous(contact, feet, np.bool_).reshape(n, 2),
+        contiguous(tg.ground, (*feet, 4)).reshape(n, 2, 4), roll, sin_h, cos_h, PIVOT_WEIGHT,
+        site_w.reshape(n, 2, 4, 3), foot.reshape(n, 2, 6), lat.reshape(n, 2, 3),
+        in_contact.reshape(n, 2))
+    trig = np.empty((*feet, 7, 2))
+    q_sol, miss = solve_packed_frames(
+        geo, pred.root, pred.local[..., 0, :, :], pred.heights, pred.q_coach, dz,
+        contiguous(tg.points, (*feet, 4, 3)), site_w, lat, foot, in_contact, last_q,
+        iterations=WARM_ITERATIONS if iterations > WARM_ITERATIONS
+        else iterations,  # (min and max without their calls)
+        cold_iterations=COLD_ITERATIONS if iterations < COLD_ITERATIONS else iterations,
+        retry_miss=RETRY_RESIDUAL, retry_iterations=RETRY_ITERATIONS, trig=trig)
     return q_sol, miss, trig
 
-
-def _ones(shape: tuple[int, ...]) -> FloatArray:
-    """``np.ones(shape)``: a new array of ones, without its Python (``np.ones`` is a Python
-    function; a corrected step asks for two)."""
-    out = np.empty(shape)
-    out.fill(1.0)
-    return out

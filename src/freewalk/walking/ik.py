@@ -331,9 +331,76 @@ def solve_frames(
     kinematics computed them: :func:`freewalk.walking.ik_kernel.fk_row`), from which the
     pose's local rotations need no sine or cosine again
     (:func:`freewalk.model.pose_kernel.corrected_rows`)."""
+    batch, n, rows = _pack(root, root_rot, height, q_coach, q_coach, dz_start, active, tasks)
+    p, r, h, qc, _, dz0, on, point, site_w, lateral, foot = rows
+    return _frames_solved(geo, batch, n, (p, r, h, qc, dz0, on, point, site_w, lateral, foot),
+                          q_prev, _rows(np.asarray(contact, dtype=np.float64), batch, 1),
+                          (iterations, damping, attraction, cold_iterations, retry_miss,
+                           retry_iterations), trig)
+
+
+def solve_packed_frames(
+    geo: LegGeometry,
+    root: FloatArray,
+    root_rot: FloatArray,
+    height: FloatArray,
+    q_coach: FloatArray,
+    dz_start: FloatArray,
+    point: FloatArray,
+    site_w: FloatArray,
+    lateral: FloatArray,
+    foot: FloatArray,
+    in_contact: FloatArray,
+    q_prev: FloatArray,
+    iterations: int,
+    cold_iterations: int,
+    retry_miss: float,
+    retry_iterations: int,
+    trig: FloatArray,
+    damping: float = 0.02,
+    attraction: float = 0.05,
+) -> tuple[FloatArray, FloatArray]:
+    """:func:`solve_frames` of every leg under correction (``active`` 1) with its tasks given
+    as the kernels take them (:func:`_pack`'s packing, C-contiguous float64 of the chunk's
+    batch (F, ...): ``point`` (..., 2, 4, 3), ``site_w`` (..., 2, 4, 3), ``lateral``
+    (..., 2, 3), ``foot`` (..., 2, 6) and the contact ``in_contact`` (..., 2) as 1.0 or 0.0,
+    :func:`freewalk.walking.ik_kernel.planned_tasks_rows`'s): the same solve without the
+    tasks' packing (the planned correction's step: :func:`freewalk.walking.correct._solve`)."""
+    batch, n, rows = _pack_legs(root, root_rot, height, q_coach, dz_start)
+    p, r, h, qc, dz0 = rows
+    on = np.empty((n, 2))
+    on.fill(1.0)
+    return _frames_solved(geo, batch, n, (p, r, h, qc, dz0, on, *[
+        a.reshape(n, *a.shape[len(batch):]) for a in (point, site_w, lateral, foot)]),
+        q_prev, in_contact.reshape(n, 2), (iterations, damping, attraction, cold_iterations,
+                                           retry_miss, retry_iterations), trig)
+
+
+def _pack_legs(root: FloatArray, root_rot: FloatArray, height: FloatArray, q_coach: FloatArray,
+               dz_start: FloatArray) -> tuple[tuple[int, ...], int, tuple[FloatArray, ...]]:
+    """The batch shape, its row count and the legs' rows of a solve as the kernels take them
+    (root, root_rot, height, q_coach, dz_start: :func:`_pack`'s first arrays, the start from
+    the coach's)."""
+    batch, arrays = _arrays((root, 1), (root_rot, 2), (height, 0), (q_coach, 2),
+                            (dz_start, 0))
+    n = math.prod(batch)
+    return batch, n, tuple(
+        _rotation_rows(a, batch) if i == 1
+        else a.reshape(n, *a.shape[a.ndim - k:])
+        if a.shape[:a.ndim - k] == batch and a.flags.c_contiguous else _rows(a, batch, k)
+        for i, (a, k) in enumerate(zip(arrays, (1, 2, 0, 2, 0), strict=True)))
+
+
+def _frames_solved(geo: LegGeometry, batch: tuple[int, ...], n: int,
+                   rows: tuple[FloatArray, ...], q_prev: FloatArray, in_contact: FloatArray,
+                   key: tuple[int, float, float, int, float, int], trig: FloatArray | None
+                   ) -> tuple[FloatArray, FloatArray]:
+    """:func:`solve_frames`' kernel call on the packed ``rows`` (root, root_rot, height,
+    q_coach, dz_start, active, point, site_w, lateral, foot) of the ``batch`` (``n`` rows,
+    frames first), the contact rows ``in_contact`` (N, 2) and the setting ``key``
+    (iterations, damping, attraction, cold_iterations, retry_miss, retry_iterations)."""
     import freewalk.walking.ik_kernel as ik_kernel
 
-    batch, n, rows = _pack(root, root_rot, height, q_coach, q_coach, dz_start, active, tasks)
     frames = batch[0]
     walkers = n // frames if frames else math.prod(batch[1:])
     if type(q_prev) is not np.ndarray or q_prev.dtype is not _FLOAT64:
@@ -341,10 +408,9 @@ def solve_frames(
     shape = (*batch[1:], 2, N_DOF)
     prev = (q_prev if q_prev.shape == shape and q_prev.flags.c_contiguous
             else contiguous(q_prev, shape)).reshape(walkers, 2, N_DOF)
-    in_contact = _rows(np.asarray(contact, dtype=np.float64), batch, 1)
-    key = (iterations, damping, attraction, cold_iterations, retry_miss, retry_iterations)
     params = _FRAMES_PARAMS.get(key)
     if params is None:  # (made once per setting: a step of one walker asks for it)
+        iterations, damping, attraction, cold_iterations, retry_miss, retry_iterations = key
         params = _FRAMES_PARAMS[key] = np.concatenate(
             [_params(iterations, damping, attraction, False),
              [cold_iterations, retry_miss, retry_iterations]])
@@ -352,7 +418,7 @@ def solve_frames(
     dz = np.empty(batch)
     miss = np.empty(batch)
     cs = np.empty((n, 2, N_DOF, 2)) if trig is None else trig.reshape(n, 2, N_DOF, 2)
-    p, r, h, qc, _, dz0, on, point, site_w, lateral, foot = rows
+    p, r, h, qc, dz0, on, point, site_w, lateral, foot = rows
     ik_kernel.solve_frames_rows(frames, geo.packed, p, r, h, qc, prev, dz0, on, point, site_w,
                                 lateral, foot, in_contact, _LIMITS_RAD, _STIFFNESS, params,
                                 q.reshape(n, 2, N_DOF), dz.reshape(n), miss.reshape(n), cs)

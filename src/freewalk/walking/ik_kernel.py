@@ -41,7 +41,7 @@ from typing import Any, TypeVar
 import numba
 import numpy as np
 
-from freewalk.checks import FloatArray
+from freewalk.checks import BoolArray, FloatArray
 from freewalk.compiled import jit as _jit
 from freewalk.compiled import parallel_jit as _parallel_jit
 from freewalk.model.fk_kernel import borrowed
@@ -758,3 +758,40 @@ def solve_frames_rows(frames: int, geo: FloatArray, root: FloatArray, root_rot: 
     run(_frames_serial, _frames_parallel, q_prev.shape[0], SOLVE_PARALLEL_ROWS,
         frames, geo, root, root_rot, height, q_coach, q_prev, dz_start, active, point, site_w,
         lateral, foot, contact, limits, stiffness, params, q, dz, miss, trig)
+
+
+@_jit
+def planned_tasks_rows(weights: FloatArray, contact: BoolArray, ground: FloatArray,
+                       roll: FloatArray, sin_h: FloatArray, cos_h: FloatArray,
+                       pivot_weight: float, site_w: FloatArray, foot: FloatArray,
+                       lateral: FloatArray, in_contact: FloatArray) -> None:
+    """The planned correction's tasks of N rows written in the solve's packing
+    (:func:`freewalk.walking.ik._pack`'s, which the kernels above take): ``site_w``
+    (N, 2, 4, 3) each support site's point weight, floor height and height weight (0), the
+    point weight 1 + ``pivot_weight`` share contact at the heel, ball and extremity
+    (``weights`` (N, 2, 3): the pivot's shares; the share times 1.0 or 0.0 as the contact,
+    ``contact`` (N, 2), then plus 1) and 1 at the base, the height that of ``ground``
+    (N, 2, 4); ``foot`` (N, 2, 6) the pitch, its weight, the yaw's weight and the toe's yaw
+    (all 0), the roll ``roll`` (N, 2) and its weight (1); ``lateral`` (N, 2, 3) each foot's
+    lateral axis (-sin, cos, 0) from the sines and cosines of its heading; ``in_contact``
+    (N, 2) the contact as 1.0 or 0.0."""
+    n = contact.shape[0]
+    for i in range(n):
+        for f in range(2):
+            on = 1.0 if contact[i, f] else 0.0
+            in_contact[i, f] = on
+            for k in range(4):
+                if k == 1:
+                    w = 1.0
+                else:
+                    w = pivot_weight * weights[i, f, 0 if k == 0 else k - 1] * on + 1.0
+                site_w[i, f, k, 0] = w
+                site_w[i, f, k, 1] = ground[i, f, k]
+                site_w[i, f, k, 2] = 0.0
+            for k in range(4):
+                foot[i, f, k] = 0.0
+            foot[i, f, 4] = roll[i, f]
+            foot[i, f, 5] = 1.0
+            lateral[i, f, 0] = -sin_h[i, f]
+            lateral[i, f, 1] = cos_h[i, f]
+            lateral[i, f, 2] = 0.0
