@@ -99,7 +99,14 @@ def ramp_max(a: FloatArray, b: FloatArray, width: float | FloatArray) -> FloatAr
 
 def smootherstep(u: FloatArray) -> FloatArray:
     """6 u^5 - 15 u^4 + 10 u^3, in Horner's order: 0 to 1 over [0, 1], its slope and
-    curvature 0 at both ends."""
+    curvature 0 at both ends. (A C-contiguous float64 array in one compiled pass, the same
+    operations: :func:`freewalk.walking.smooth_kernel.smootherstep_rows`.)"""
+    if type(u) is np.ndarray and u.dtype is _FLOAT64 and u.flags.c_contiguous:
+        import freewalk.walking.smooth_kernel as smooth_kernel  # numba loads on first use
+
+        done = np.empty(u.shape)
+        smooth_kernel.smootherstep_rows(u.reshape(-1), done.reshape(-1))
+        return done
     out = u * u * u * (10.0 + u * (6.0 * u - 15.0))
     return out if type(out) is np.ndarray else np.asarray(out)
 
@@ -112,7 +119,16 @@ def soft_clamp(x: FloatArray, lo: FloatArray, hi: FloatArray, width: float) -> F
 
 def hermite_basis(u: FloatArray) -> tuple[FloatArray, FloatArray]:
     """The quintic Hermite bases from (value 1, slope 0) and (0, 1) at u = 0 to rest (value,
-    slope and curvature 0) at u = 1; zero curvature at u = 0 too."""
+    slope and curvature 0) at u = 1; zero curvature at u = 0 too. (A C-contiguous float64
+    array in one compiled pass, the same operations:
+    :func:`freewalk.walking.smooth_kernel.hermite_rows`.)"""
+    if type(u) is np.ndarray and u.dtype is _FLOAT64 and u.flags.c_contiguous:
+        import freewalk.walking.smooth_kernel as smooth_kernel  # numba loads on first use
+
+        both = np.empty((2, *u.shape))  # (two rows of one array: one call)
+        rows = both.reshape(2, -1)
+        smooth_kernel.hermite_rows(u.reshape(-1), rows[0], rows[1])
+        return both[0], both[1]  # (of a 0-d array, scalars: as its NumPy expressions)
     u2 = u * u
     u3 = u2 * u
     h0 = 1.0 - 10.0 * u3 + 15.0 * u3 * u - 6.0 * u3 * u2

@@ -183,3 +183,26 @@ def lookahead_rows(need: FloatArray, prefer: FloatArray, phase: FloatArray, dt: 
             n0 = nk
         last[m, 0] = ph0
         last[m, 1] = n0
+
+
+@_jit
+def smootherstep_rows(u: FloatArray, out: FloatArray) -> None:
+    """``out`` = u u u (10 + u (6 u - 15)) of each value of the flat ``u`` (N,): the
+    operations of :func:`freewalk.walking.smooth.smootherstep`'s NumPy expression in its
+    order, one pass instead of its six ufunc calls (a step of one walker takes eight)."""
+    for i in range(u.shape[0]):
+        v = u[i]
+        out[i] = v * v * v * (10.0 + v * (6.0 * v - 15.0))
+
+
+@_jit
+def hermite_rows(u: FloatArray, h0: FloatArray, h1: FloatArray) -> None:
+    """``h0`` = 1 - 10 u^3 + 15 u^3 u - 6 u^3 u^2 and ``h1`` = u - 6 u^3 + 8 u^3 u - 3 u^3 u^2
+    of each value of the flat ``u`` (N,), u^2 = u u and u^3 = u^2 u: the operations of
+    :func:`freewalk.walking.smooth.hermite_basis`'s NumPy expressions in their order."""
+    for i in range(u.shape[0]):
+        v = u[i]
+        v2 = v * v
+        v3 = v2 * v
+        h0[i] = 1.0 - 10.0 * v3 + 15.0 * v3 * v - 6.0 * v3 * v2
+        h1[i] = v - 6.0 * v3 + 8.0 * v3 * v - 3.0 * v3 * v2
