@@ -96,8 +96,9 @@ def pose_at(model: WalkerModel, options: WalkOptions, moment: Moment,
                             np.empty((*batch, joints, 3))) if blocks is None or frames \
             else outputs(batch, ((pred.sites.shape[-2], 3), (joints, 3)), blocks)
         _legs_again(q, trig, local, rel, world, root, pred.heights, sites, positions)
-    pose = Pose(
-        time=np.asarray(moment.time, dtype=np.float64),
+    # (every field given, without the frozen dataclass's __init__: as :func:`step0`)
+    pose = built(
+        Pose, time=np.asarray(moment.time, dtype=np.float64),
         positions=positions,
         rotations=world, local=local, sites=sites, phase=pred.cycle.phase,
         support=pred.cycle.support, double_support=pred.cycle.double_support,

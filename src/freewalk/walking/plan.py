@@ -1058,9 +1058,8 @@ def _stretch(ch: Chunk, pv: Pivot, rot_s: FloatArray, least: FloatArray | None =
         hip_up[..., 2] += RIDE * _ride_depth(ch.sites, ch.pred.floor)[..., None]
     vectors = (rot_s, pv.held, pv.at, ch.ankle, ch.ball, ch.sites[..., 3, :], hip_up, ch.hip,
                ch.lateral)
-    rot_r, held, at, ankle, ball, tip, up_r, hip, lateral = (
-        contiguous(v, (*shape, 3), np.float64).reshape(-1, 3)
-        for v in vectors)
+    rot_r, held, at, ankle, ball, tip, up_r, hip, lateral = contiguous_rows(
+        (*shape, 3), (-1, 3), *vectors, dtype=np.float64)
     full = contiguous(ch.full, shape).reshape(-1)
     weights = contiguous(pv.weights[..., 0], (*shape, 3)).reshape(-1, 3)
     d_s, rot = np.empty((*shape, 3)), np.empty((*shape, 3))
