@@ -83,3 +83,14 @@ def test_only_caches_older_than_the_newest_kernel_source_are_dropped(tmp_path: P
     assert sorted(p.name for p in cache.iterdir()) == sorted(f.name for f in files[3:])
     assert drop_stale_caches(tmp_path) == []  # nothing stale is left
     assert drop_stale_caches(tmp_path / "nothing here") == []
+
+
+def test_kernel_sources_are_the_kernel_modules_outside_the_caches(tmp_path: Path) -> None:
+    from freewalk.compiled import kernel_sources
+
+    for name in ("a_kernel.py", "sub/b_kernel.py", "sub/deep/c_kernel.py", "plain.py",
+                 "sub/__pycache__/d_kernel.py", "sub/kernel.txt"):
+        (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / name).write_text("")
+    assert kernel_sources(tmp_path) == [tmp_path / "a_kernel.py", tmp_path / "sub/b_kernel.py",
+                                        tmp_path / "sub/deep/c_kernel.py"]

@@ -19,6 +19,7 @@ changed, and a read-only install's files are left alone.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
 from importlib import import_module
 from pathlib import Path
@@ -36,7 +37,26 @@ PACKAGE = Path(__file__).resolve().parent
 def kernel_sources(root: Path) -> list[Path]:
     """The source files of compiled kernels under ``root``: the modules whose name ends in
     ``kernel.py``."""
-    return sorted(p for p in root.rglob("*kernel.py") if "__pycache__" not in p.parts)
+    return _tree(root)[0]
+
+
+def _tree(root: Path) -> tuple[list[Path], list[os.DirEntry[str]]]:
+    """One walk of the folders under ``root`` (``__pycache__`` folders not entered): the
+    kernel sources (:func:`kernel_sources`, sorted) and the numba cache indices (``.nbi``)
+    in the ``__pycache__`` folders, as directory entries (:func:`os.scandir`'s; pathlib's
+    recursive globs took 6-8 ms of every command's start over the package's ~500 files)."""
+    sources: list[Path] = []
+    indices: list[os.DirEntry[str]] = []
+    for folder, subfolders, files in os.walk(root):
+        if "__pycache__" in subfolders:
+            subfolders.remove("__pycache__")
+            try:
+                with os.scandir(os.path.join(folder, "__pycache__")) as cache:
+                    indices += [e for e in cache if e.name.endswith(".nbi")]
+            except OSError:
+                pass
+        sources += [Path(folder, f) for f in files if f.endswith("kernel.py")]
+    return sorted(sources), indices
 
 
 def kernel_modules(root: Path = PACKAGE) -> list[ModuleType]:
@@ -69,15 +89,16 @@ def drop_stale_caches(root: Path = PACKAGE) -> list[Path]:
     folders under ``root`` whose index is older than the newest kernel source there (module
     docstring); returns the removed indices. Files that cannot be removed (a read-only
     install) are left; a ``NUMBA_CACHE_DIR`` elsewhere is numba's own to keep."""
-    sources = kernel_sources(root)
+    sources, indices = _tree(root)
     if not sources:
         return []
     newest = max(p.stat().st_mtime for p in sources)
     dropped = []
-    for index in root.rglob("__pycache__/*.nbi"):
+    for entry in indices:
         try:
-            if index.stat().st_mtime >= newest:
+            if entry.stat().st_mtime >= newest:
                 continue
+            index = Path(entry.path)
             stem = index.name.removesuffix(".nbi")
             for data in index.parent.glob(f"{stem}.*.nbc"):
                 data.unlink(missing_ok=True)
