@@ -97,3 +97,14 @@ def test_rows_all_alike_are_the_row_alone(shared: bool) -> None:
                                values["alpha"], values["beta"])
     for got, want, odd in zip(mixed, one, other, strict=True):
         assert np.array_equal(got[2, 1], odd[0]) and np.array_equal(got[0, 0], want[0])
+
+
+def test_distinct_counts_bit_patterns_as_a_unique_of_the_int64_view_does() -> None:
+    from freewalk.walking.adapt import _distinct
+
+    x = np.array([0.0, -0.0, 1.5, 1.5, np.nan, 2.0, 0.0, -1.0])
+    assert _distinct(x) == np.unique(x.view(np.int64)).size == 6  # (-0 and +0 differ)
+    assert _distinct(np.empty(0)) == 0
+    assert _distinct(np.full(7, 3.25)) == 1
+    y = np.random.default_rng(3).integers(0, 50, 400).astype(np.float64)
+    assert _distinct(y) == np.unique(y).size

@@ -80,6 +80,8 @@ def primary_adaptation(
         return Adaptation(*(np.full(shape, a[0]) for a in one))
     inputs = {f: np.broadcast_to(np.asarray(getattr(gait, f), dtype=np.float64), shape)
               for f in GAIT_INPUTS}
+    if 2 * _distinct(inputs[GAIT_INPUTS[0]].reshape(n)) > n:  # (rows differ at least there)
+        return _adaptation(unit, table, gait, alpha, beta)
     person = [{k: np.broadcast_to(np.asarray(v, dtype=np.float64), (*shape, *tail[k]))
                for k, v in d.items()} for d, tail in zip((alpha, beta), tails, strict=True)]
     key = np.concatenate([a.reshape(n, -1) for a in (*inputs.values(), *person[0].values(),
@@ -94,6 +96,14 @@ def primary_adaptation(
                        *({k: v.reshape(n, *v.shape[len(shape):])[first] for k, v in d.items()}
                          for d in person))
     return Adaptation(*(np.asarray(a[inverse.reshape(-1)].reshape(shape)) for a in part))
+
+
+def _distinct(x: FloatArray) -> int:
+    """How many distinct float64 bit patterns the 1-D ``x`` holds: a lower bound on the
+    distinct rows of any key that has ``x`` as a column (a crowd of n different VRs is
+    known to be worth no sharing without sorting its whole key, 13-16 ms for 10,000)."""
+    bits = np.sort(np.ascontiguousarray(x).view(np.int64))
+    return int(bits.size and 1 + np.count_nonzero(bits[1:] != bits[:-1]))
 
 
 def _same_rows(x: object, shape: tuple[int, ...], tail: tuple[int, ...] = ()) -> bool:
