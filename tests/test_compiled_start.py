@@ -134,3 +134,46 @@ def test_the_command_lines_process_runs_no_extension(tmp_path: Path) -> None:
                      "print(ep._already_initialized)\n"), path=path)
     assert "extension-init" not in out
     assert out[-1:] == ["True"]
+
+
+def test_the_commands_cached_loads_skip_the_registries_and_compiling_still_works(
+        tmp_path: Path) -> None:
+    # In the command's process a cached kernel loads without numba's implementations
+    # (numba.cpython.charseq is one of the modules only the registries' refresh imports),
+    # gives the formatter's characters; a kernel compiled afterwards (a new module: in no
+    # cache yet), allocating its array in NRT, runs as NumPy computes.
+    (tmp_path / "late_kernel.py").write_text(
+        "import numpy as np\n"
+        "from freewalk.compiled import jit\n\n\n"
+        "@jit\n"
+        "def late(x):\n"
+        "    out = np.empty(x.shape[0])\n"
+        "    for i in range(x.shape[0]):\n"
+        "        out[i] = np.sin(x[i]) * 2.0\n"
+        "    return out\n")
+    out = _run(
+        "import sys\n"
+        "from freewalk.startup import skip_start_probes\n"
+        "skip_start_probes()\n"
+        "import numpy as np\n"
+        "from freewalk.compiled import load_cached_without_registries\n"
+        "from freewalk.io.fixed_text import format_rows\n"
+        "print(load_cached_without_registries())\n"
+        "assert format_rows(np.array([[0.5, -2.0]])) == '0.500000 -2.000000\\n'\n"
+        "print('numba.cpython.charseq' in sys.modules)\n"
+        "from late_kernel import late\n"
+        "x = np.linspace(0.0, 3.0, 7)\n"
+        "print(np.array_equal(late(x), np.sin(x) * 2.0))\n",
+        path=str(tmp_path))
+    assert out == ["True", "False", "True"]
+
+
+def test_a_library_process_keeps_numbas_cached_loads() -> None:
+    out = _run(
+        "import numpy as np\n"
+        "from freewalk.compiled import load_cached_without_registries\n"
+        "from freewalk.io.fixed_text import format_rows\n"
+        "format_rows(np.array([[1.0]]))\n"
+        "import sys\n"
+        "print(load_cached_without_registries(), 'numba.cpython.charseq' in sys.modules)\n")
+    assert out == ["False", "True"]

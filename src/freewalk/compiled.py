@@ -121,4 +121,43 @@ def parallel_jit(f: F) -> F:
     return cast(F, numba.njit(cache=True, error_model="numpy", parallel=True)(f))
 
 
+def load_cached_without_registries() -> bool:
+    """In the command line's own process (:func:`freewalk.startup.command_process`), make
+    numba's loads of cached machine code skip its registries: returns whether it did.
+
+    Every load from numba's disk cache (``Cache.load_overload``) first refreshes the CPU
+    target's contexts: the first time, that imports numba's implementations of Python and
+    NumPy (``numba.cpython.*``, ``numba.np.*``, typed containers, jitclass...) and installs
+    their typing and lowering registries, 0.15-0.2 s of CPU that a 10-minute walk to BVH
+    paid on its first kernel. A cached kernel is machine code already: to run it needs only
+    numba's runtime (NRT, its memory management, initialised here as the refresh does) and
+    the code's own symbols; the registries serve compiling, and numba's compiler refreshes
+    both contexts itself before every compilation (a kernel that is not in the cache then
+    compiles as usual). The same machine code runs: the same bits. A library process (a
+    test, ``import freewalk``) keeps numba's loads as they are; a numba whose cache lacks
+    the expected methods is left alone (False)."""
+    from numba.core import caching
+
+    from freewalk.startup import command_process
+
+    cache = caching.Cache
+    if not command_process() or not all(hasattr(cache, name) for name in (
+            "load_overload", "_load_overload", "_guard_against_spurious_io_errors")):
+        return False
+    if getattr(cache.load_overload, "_freewalk", False):
+        return True
+    from numba.core.runtime.nrt import rtsys
+
+    def load_overload(self: Any, sig: Any, target_context: Any) -> Any:
+        """numba's ``Cache.load_overload`` without the contexts' refresh (above)."""
+        rtsys.initialize(target_context)
+        with self._guard_against_spurious_io_errors():
+            return self._load_overload(sig, target_context)
+
+    load_overload._freewalk = True  # type: ignore[attr-defined]
+    setattr(cache, "load_overload", load_overload)  # noqa: B010 (a method replaced)
+    return True
+
+
 drop_stale_caches()
+load_cached_without_registries()

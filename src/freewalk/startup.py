@@ -129,7 +129,21 @@ def skip_extension_scan() -> None:
         sys.meta_path.insert(0, _NoExtensionScan())
 
 
+_COMMAND_PROCESS = False
+"""Set by :func:`skip_start_probes`: the process is the command line's own."""
+
+
 def skip_start_probes() -> None:
-    """Both (module docstring): called by :func:`freewalk.cli.run` only."""
+    """Both (module docstring): called by :func:`freewalk.cli.run` only. Marks the process
+    as the command's (:func:`command_process`)."""
+    global _COMMAND_PROCESS
+    _COMMAND_PROCESS = True
     skip_probes()
     skip_extension_scan()
+
+
+def command_process() -> bool:
+    """Whether the process is the command line's own (:func:`skip_start_probes` ran), where
+    :mod:`freewalk.compiled` also loads cached kernels without numba's registries
+    (:func:`freewalk.compiled.load_cached_without_registries`)."""
+    return _COMMAND_PROCESS
