@@ -345,8 +345,8 @@ def main() -> None:
         ok = "ok" if mean < target else "MISSED"
         print(f"walker step constraint {constraint}: mean {mean:8.1f} us, p99 {p99:8.1f} us "
               f"[target mean < {target:.0f} us] {ok}")
-    built = construction(10_000, 1 if args.quick else 3)
-    print(f"Crowd(10_000) built in {built:.3f} s [target < 0.5 s] "
+    built = construction(10_000, 3)  # (best of 3 with --quick too: one build swings 0.45-0.7 s)
+    print(f"Crowd(10_000) built in {built:.3f} s, best of 3 [target < 0.5 s] "
           f"{'ok' if built < 0.5 else 'MISSED'}")
     from freewalk.walking.crowd import Crowd
 
