@@ -161,11 +161,15 @@ def test_the_commands_cached_loads_skip_the_registries_and_compiling_still_works
         "print(load_cached_without_registries())\n"
         "assert format_rows(np.array([[0.5, -2.0]])) == '0.500000 -2.000000\\n'\n"
         "print('numba.cpython.charseq' in sys.modules)\n"
+        "from freewalk.compiled import check_cache_folders_once\n"
+        "print(check_cache_folders_once())\n"
         "from late_kernel import late\n"
         "x = np.linspace(0.0, 3.0, 7)\n"
         "print(np.array_equal(late(x), np.sin(x) * 2.0))\n",
         path=str(tmp_path))
-    assert out == ["True", "False", "True"]
+    assert out == ["True", "False", "True", "True"]
+    # (its folder, new to the process, checked and written as numba does)
+    assert list((tmp_path / "__pycache__").glob("late_kernel.late-*.nbi"))
 
 
 def test_a_library_process_keeps_numbas_cached_loads() -> None:
@@ -175,5 +179,7 @@ def test_a_library_process_keeps_numbas_cached_loads() -> None:
         "from freewalk.io.fixed_text import format_rows\n"
         "format_rows(np.array([[1.0]]))\n"
         "import sys\n"
-        "print(load_cached_without_registries(), 'numba.cpython.charseq' in sys.modules)\n")
-    assert out == ["False", "True"]
+        "from freewalk.compiled import check_cache_folders_once\n"
+        "print(load_cached_without_registries(), 'numba.cpython.charseq' in sys.modules,\n"
+        "      check_cache_folders_once())\n")
+    assert out == ["False", "True", "False"]

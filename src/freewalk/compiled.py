@@ -159,5 +159,42 @@ def load_cached_without_registries() -> bool:
     return True
 
 
+def check_cache_folders_once() -> bool:
+    """In the command line's own process, make numba check each cache folder once: returns
+    whether it did.
+
+    Every kernel decorated with the disk cache (:func:`jit`) has numba's cache locator
+    ensure its folder (``_CacheLocator.ensure_cache_path``: ``os.makedirs`` and a temporary
+    file created and removed to prove the folder writable): 180-190 times for the ~15 kernel
+    modules ``freewalk walk`` imports, 15-18 ms, for five folders. Here the first check of a
+    folder (by a locator of a kind) is numba's own, and a later check of the same folder by
+    the same kind of locator, in this process, passes at once; a folder that failed is
+    checked again. A library process and a numba without that method are left alone
+    (False)."""
+    from numba.core import caching
+
+    from freewalk.startup import command_process
+
+    locator = caching._CacheLocator
+    if not command_process() or not hasattr(locator, "ensure_cache_path"):
+        return False
+    ensure: Callable[[Any], None] = locator.ensure_cache_path
+    if getattr(ensure, "_freewalk", False):
+        return True
+    checked: set[tuple[type, str]] = set()
+
+    def ensure_once(self: Any) -> None:
+        """numba's check of the folder, once per folder and kind of locator (above)."""
+        key = (type(self), str(self.get_cache_path()))
+        if key not in checked:
+            ensure(self)  # (raises as numba's own: that locator is then passed over)
+            checked.add(key)
+
+    ensure_once._freewalk = True  # type: ignore[attr-defined]
+    setattr(locator, "ensure_cache_path", ensure_once)  # noqa: B010 (a method replaced)
+    return True
+
+
 drop_stale_caches()
 load_cached_without_registries()
+check_cache_folders_once()
