@@ -19,6 +19,7 @@ changed, and a read-only install's files are left alone.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
 from importlib import import_module
 from pathlib import Path
@@ -36,7 +37,26 @@ PACKAGE = Path(__file__).resolve().parent
 def kernel_sources(root: Path) -> list[Path]:
     """The source files of compiled kernels under ``root``: the modules whose name ends in
     ``kernel.py``."""
-    return sorted(p for p in root.rglob("*kernel.py") if "__pycache__" not in p.parts)
+    return _tree(root)[0]
+
+
+def _tree(root: Path) -> tuple[list[Path], list[os.DirEntry[str]]]:
+    """One walk of the folders under ``root`` (``__pycache__`` folders not entered): the
+    kernel sources (:func:`kernel_sources`, sorted) and the numba cache indices (``.nbi``)
+    in the ``__pycache__`` folders, as directory entries (:func:`os.scandir`'s; pathlib's
+    recursive globs took 6-8 ms of every command's start over the package's ~500 files)."""
+    sources: list[Path] = []
+    indices: list[os.DirEntry[str]] = []
+    for folder, subfolders, files in os.walk(root):
+        if "__pycache__" in subfolders:
+            subfolders.remove("__pycache__")
+            try:
+                with os.scandir(os.path.join(folder, "__pycache__")) as cache:
+                    indices += [e for e in cache if e.name.endswith(".nbi")]
+            except OSError:
+                pass
+        sources += [Path(folder, f) for f in files if f.endswith("kernel.py")]
+    return sorted(sources), indices
 
 
 def kernel_modules(root: Path = PACKAGE) -> list[ModuleType]:
@@ -69,15 +89,16 @@ def drop_stale_caches(root: Path = PACKAGE) -> list[Path]:
     folders under ``root`` whose index is older than the newest kernel source there (module
     docstring); returns the removed indices. Files that cannot be removed (a read-only
     install) are left; a ``NUMBA_CACHE_DIR`` elsewhere is numba's own to keep."""
-    sources = kernel_sources(root)
+    sources, indices = _tree(root)
     if not sources:
         return []
     newest = max(p.stat().st_mtime for p in sources)
     dropped = []
-    for index in root.rglob("__pycache__/*.nbi"):
+    for entry in indices:
         try:
-            if index.stat().st_mtime >= newest:
+            if entry.stat().st_mtime >= newest:
                 continue
+            index = Path(entry.path)
             stem = index.name.removesuffix(".nbi")
             for data in index.parent.glob(f"{stem}.*.nbc"):
                 data.unlink(missing_ok=True)
@@ -100,4 +121,80 @@ def parallel_jit(f: F) -> F:
     return cast(F, numba.njit(cache=True, error_model="numpy", parallel=True)(f))
 
 
+def load_cached_without_registries() -> bool:
+    """In the command line's own process (:func:`freewalk.startup.command_process`), make
+    numba's loads of cached machine code skip its registries: returns whether it did.
+
+    Every load from numba's disk cache (``Cache.load_overload``) first refreshes the CPU
+    target's contexts: the first time, that imports numba's implementations of Python and
+    NumPy (``numba.cpython.*``, ``numba.np.*``, typed containers, jitclass...) and installs
+    their typing and lowering registries, 0.15-0.2 s of CPU that a 10-minute walk to BVH
+    paid on its first kernel. A cached kernel is machine code already: to run it needs only
+    numba's runtime (NRT, its memory management, initialised here as the refresh does) and
+    the code's own symbols; the registries serve compiling, and numba's compiler refreshes
+    both contexts itself before every compilation (a kernel that is not in the cache then
+    compiles as usual). The same machine code runs: the same bits. A library process (a
+    test, ``import freewalk``) keeps numba's loads as they are; a numba whose cache lacks
+    the expected methods is left alone (False)."""
+    from numba.core import caching
+
+    from freewalk.startup import command_process
+
+    cache = caching.Cache
+    if not command_process() or not all(hasattr(cache, name) for name in (
+            "load_overload", "_load_overload", "_guard_against_spurious_io_errors")):
+        return False
+    if getattr(cache.load_overload, "_freewalk", False):
+        return True
+    from numba.core.runtime.nrt import rtsys
+
+    def load_overload(self: Any, sig: Any, target_context: Any) -> Any:
+        """numba's ``Cache.load_overload`` without the contexts' refresh (above)."""
+        rtsys.initialize(target_context)
+        with self._guard_against_spurious_io_errors():
+            return self._load_overload(sig, target_context)
+
+    load_overload._freewalk = True  # type: ignore[attr-defined]
+    setattr(cache, "load_overload", load_overload)  # noqa: B010 (a method replaced)
+    return True
+
+
+def check_cache_folders_once() -> bool:
+    """In the command line's own process, make numba check each cache folder once: returns
+    whether it did.
+
+    Every kernel decorated with the disk cache (:func:`jit`) has numba's cache locator
+    ensure its folder (``_CacheLocator.ensure_cache_path``: ``os.makedirs`` and a temporary
+    file created and removed to prove the folder writable): 180-190 times for the ~15 kernel
+    modules ``freewalk walk`` imports, 15-18 ms, for five folders. Here the first check of a
+    folder (by a locator of a kind) is numba's own, and a later check of the same folder by
+    the same kind of locator, in this process, passes at once; a folder that failed is
+    checked again. A library process and a numba without that method are left alone
+    (False)."""
+    from numba.core import caching
+
+    from freewalk.startup import command_process
+
+    locator = caching._CacheLocator
+    if not command_process() or not hasattr(locator, "ensure_cache_path"):
+        return False
+    ensure: Callable[[Any], None] = locator.ensure_cache_path
+    if getattr(ensure, "_freewalk", False):
+        return True
+    checked: set[tuple[type, str]] = set()
+
+    def ensure_once(self: Any) -> None:
+        """numba's check of the folder, once per folder and kind of locator (above)."""
+        key = (type(self), str(self.get_cache_path()))
+        if key not in checked:
+            ensure(self)  # (raises as numba's own: that locator is then passed over)
+            checked.add(key)
+
+    ensure_once._freewalk = True  # type: ignore[attr-defined]
+    setattr(locator, "ensure_cache_path", ensure_once)  # noqa: B010 (a method replaced)
+    return True
+
+
 drop_stale_caches()
+load_cached_without_registries()
+check_cache_folders_once()
