@@ -24,6 +24,7 @@ from freewalk.walking.clip import Motion, record, walk_clip
 from freewalk.walking.crowd import Walker
 from freewalk.walking.metrics import (
     ContactMeasures,
+    SmoothnessMeasures,
     _leg_angles,
     contact_measures,
     smoothness_measures,
@@ -1019,3 +1020,47 @@ def test_the_toes_rise_ahead_of_the_take_off(monkeypatch: pytest.MonkeyPatch) ->
     r, r0 = with_it[2], without[2]
     assert r.sliding_mean_mm <= r0.sliding_mean_mm + 0.02, (r, r0)
     assert r.sliding_max_mm <= r0.sliding_max_mm + 0.02, (r, r0)
+
+
+def _pitch_gap_before_landing(m: Motion, coach: Motion) -> float:
+    """Largest difference (mm) between the corrected foot's heel-over-toes height (its heel
+    site's height less its toes' extremity's) and its coach's, in the last swing frame
+    before each landing after the first second."""
+    sites = m.pose.sites.reshape(m.frames, 2, 4, 3)
+    c_sites = coach.pose.sites.reshape(coach.frames, 2, 4, 3)
+    con = np.asarray(m.pose.contact, dtype=bool)
+    gaps = [abs((sites[k, s, 0, 2] - sites[k, s, 3, 2])
+                - (c_sites[k, s, 0, 2] - c_sites[k, s, 3, 2]))
+            for k, s in zip(*np.nonzero(~con[:-1] & con[1:]), strict=True) if k >= m.fps]
+    return 1000.0 * float(max(gaps))
+
+
+def test_the_slowest_walk_comes_in_to_land_on_its_coachs_pitch(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 16: tired at VR 0.3, whose coach's toes are 6-8 mm under the floor in the
+    # swing's last frames: the toes' lift (turned up about the heel) held their need to the
+    # last swing frame, and the foot turned down onto its coach's pitch in the frame it
+    # landed (its lowest point 12.5 mm down there against the coach's 1.9; 63 % of the clip's
+    # jitter excess in the three third differences about the strike). Faded out by the
+    # planned landing need and all (TOES_UP_NEED_FADE), the whole foot's clearance lift
+    # takes the need over: the foot lands on its coach's pitch
+    from freewalk.walking import plan
+
+    kw: dict[str, Any] = {"vr": parse_schedule(0.3), "style": "tired"}
+    coach = walk_clip(5.0, 60, constraint=0, **kw)
+
+    def measures() -> tuple[SmoothnessMeasures, float, ContactMeasures]:
+        m = walk_clip(5.0, 60, constraint=3, **kw)
+        return smoothness_measures(m, coach), _pitch_gap_before_landing(m, coach), \
+            contact_measures(m)
+
+    s, gap, r = measures()
+    monkeypatch.setattr(plan, "TOES_UP_NEED_FADE", False)
+    s0, gap0, r0 = measures()
+    assert gap < 1.0 < 10.0 < gap0, (gap, gap0)
+    assert s.landing_excess_mm < 0.5 * s0.landing_excess_mm, (s, s0)
+    assert s.jitter_ratio < s0.jitter_ratio - 0.3, (s, s0)
+    assert s.pop_ratio <= s0.pop_ratio + 0.05, (s, s0)
+    assert r.sliding_mean_mm <= r0.sliding_mean_mm + 0.02, (r, r0)
+    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.02, (r, r0)
+    assert r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)

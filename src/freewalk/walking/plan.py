@@ -86,6 +86,15 @@ to land as its coach does, its toes no more turned up than they need. (Read firs
 cycle's t%, 0.85 to LAND_PHASE: a foot landing late, after the t% wrapped to 0, had its held
 lift back and dropped it in the frame it landed, limp_left by 0.2-0.4 mm more than its
 coach.)"""
+TOES_UP_NEED_FADE = True
+"""The toes' lift fades out by the planned landing (TOES_UP_FADE) need and all, not only the
+part the filter still holds (session 16; False: never below the need, as before; not under
+constraint 4, which lays a landed foot flat): the clearance's lift of the whole foot
+(:func:`_targets`) takes over what the toes still need, so a foot comes in to land on its
+coach's pitch. In the slowest walks the coach's toes are under the floor in the swing's last
+frames (tired at VR 0.3: 6-8 mm; the turn up about the heel lifted them 12-14 mm), and the
+foot, turned up to its swing's last frame, turned down onto its coach's pitch in the frame
+it landed: its toes came down 12.5 mm there against the coach's 1.9."""
 LIFT_AHEAD = 0.15
 """Seconds of a swinging foot's coming need of a whole lift (to its clearance) read ahead
 from its swing before (:func:`_ahead`; 0: none)."""
@@ -1553,13 +1562,14 @@ def _toes_up(ch: Chunk, need: FloatArray, swinging: BoolArray, rel: Release
     """How far (F, ..., 2) a swinging foot's toes are lifted (turned up about its heel): the
     toes' ``need`` (their :func:`_clearance`) followed at once where it rises and let go of
     through a filter (TOES_UP_TIME) where it falls, so that the turn ends with the foot's
-    rate, not in a frame; a lift still held late in the swing fades out by the planned
-    landing (TOES_UP_FADE), never below the need. Returns it with the filter's carry (the
-    filter runs on the negated need, whose value never exceeds its input; it rests on it
-    where the foot does not swing, TOES_UP_AT_REST). Not on a height field: there the need
-    changes with the ground the toes pass over (a bump's crest), not with the coach's swing
-    alone, and a lift held beyond a crest turned the foot up by 5 cm at VR 2.5 on the bumpy
-    ramp (its toes' second difference 6.7 times its coach's)."""
+    rate, not in a frame; late in the swing the lift fades out by the planned landing
+    (TOES_UP_FADE), the need with it (TOES_UP_NEED_FADE: the whole foot's clearance lift
+    takes it over; under constraint 4 only the held part, never below the need). Returns it
+    with the filter's carry (the filter runs on the negated need, whose value never exceeds
+    its input; it rests on it where the foot does not swing, TOES_UP_AT_REST). Not on a
+    height field: there the need changes with the ground the toes pass over (a bump's crest),
+    not with the coach's swing alone, and a lift held beyond a crest turned the foot up by
+    5 cm at VR 2.5 on the bumpy ramp (its toes' second difference 6.7 times its coach's)."""
     if not _level(ch.pred.floor):
         return need, ch.state.toes_up
     held, carry = lowpass(-need, ch.pred.time, ch.state.toes_up, ch.state.last_time,
@@ -1567,7 +1577,10 @@ def _toes_up(ch: Chunk, need: FloatArray, swinging: BoolArray, rel: Release
                           restart=~swinging if TOES_UP_AT_REST else None)
     fade = 1.0 - smootherstep(clip((rel.part - TOES_UP_FADE)
                                    / (1.0 - TOES_UP_FADE), 0.0, 1.0))
-    lift = np.maximum(need, -held * fade)
+    if TOES_UP_NEED_FADE and not ch.variant.flat:
+        lift = np.maximum(need, -held) * fade
+    else:
+        lift = np.maximum(need, -held * fade)
     return np.where(swinging, lift, 0.0), carry
 
 
