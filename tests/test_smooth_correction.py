@@ -1064,3 +1064,35 @@ def test_the_slowest_walk_comes_in_to_land_on_its_coachs_pitch(
     assert r.sliding_mean_mm <= r0.sliding_mean_mm + 0.02, (r, r0)
     assert r.sliding_max_mm <= r0.sliding_max_mm + 0.02, (r, r0)
     assert r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)
+
+
+def test_the_slowest_flat_footed_walk_comes_in_to_land_level(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 16: constraint 4 lays a landed foot flat; tired at VR 0.3 came in with its toes
+    # turned up for their need (the foot's heel 8-9 mm under its toes in its last swing
+    # frame) and was laid flat in the frame it landed (its toes 8.3 mm down, 7.6 mm more than
+    # its coach's). Its toes' need now fades to what levels the coach foot, which comes in
+    # toes down (TOES_UP_LEVEL_BAND): the foot is level as it lands
+    from freewalk.walking import plan
+
+    kw: dict[str, Any] = {"vr": parse_schedule(0.3), "style": "tired"}
+    coach = walk_clip(5.0, 60, constraint=0, **kw)
+
+    def measures() -> tuple[SmoothnessMeasures, float, ContactMeasures]:
+        m = walk_clip(5.0, 60, constraint=4, **kw)
+        sites = m.pose.sites.reshape(m.frames, 2, 4, 3)
+        con = np.asarray(m.pose.contact, dtype=bool)
+        tilt = [abs(sites[k, s, 0, 2] - sites[k, s, 3, 2])
+                for k, s in zip(*np.nonzero(~con[:-1] & con[1:]), strict=True) if k >= m.fps]
+        return smoothness_measures(m, coach), 1000.0 * float(max(tilt)), contact_measures(m)
+
+    s, tilt, r = measures()
+    monkeypatch.setattr(plan, "TOES_UP_LEVEL_BAND", 0.0)
+    s0, tilt0, r0 = measures()
+    assert tilt < 0.5 < 5.0 < tilt0, (tilt, tilt0)
+    assert s.landing_excess_mm < 0.5 < 5.0 < s0.landing_excess_mm, (s, s0)
+    assert s.jitter_ratio < s0.jitter_ratio - 0.3, (s, s0)
+    assert s.pop_ratio <= s0.pop_ratio + 0.05, (s, s0)
+    assert r.sliding_mean_mm <= r0.sliding_mean_mm + 0.02, (r, r0)
+    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.02, (r, r0)
+    assert r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)

@@ -95,6 +95,13 @@ coach's pitch. In the slowest walks the coach's toes are under the floor in the 
 frames (tired at VR 0.3: 6-8 mm; the turn up about the heel lifted them 12-14 mm), and the
 foot, turned up to its swing's last frame, turned down onto its coach's pitch in the frame
 it landed: its toes came down 12.5 mm there against the coach's 1.9."""
+TOES_UP_LEVEL_BAND = 0.003
+"""Constraint 4 (session 16): metres of a coach foot's heel's height over its toes' (its
+toes down) over which the toes' need, late in the swing (TOES_UP_FADE), fades to what
+levels the foot, the pitch it is laid flat at as it lands (0: none). A foot coming in toes
+up keeps its need to the landing (faded whole as under constraint 3, the six clips' C4 mean
+rose from 1.483 to 1.524 times the coach's jitter). Tired at VR 0.3: its toes, lifted
+14 mm by the turn, came down 8.3 mm as it was laid flat in the frame it landed."""
 LIFT_AHEAD = 0.15
 """Seconds of a swinging foot's coming need of a whole lift (to its clearance) read ahead
 from its swing before (:func:`_ahead`; 0: none)."""
@@ -1472,7 +1479,7 @@ def _targets(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
     clear = np.where(contact | never, 0.0, SWING_LIFT * lam_z)
     swinging = ~(contact | never)
     need = _swing_clearance(swinging, pts[..., 2:, :], ground[..., 2:], clear)
-    toes_up, toes_carry = _toes_up(ch, need, swinging, rel)
+    toes_up, toes_carry = _toes_up(ch, need, swinging, rel, pts[..., 0, 2] - pts[..., 3, 2])
     leaving = (_level(fl) and max(LEAVE_LIFT, LEAVE_LIFT_FLAT, LEAVE_TOES) > 0.0
                and not ch.variant.phases)
     if leaving:
@@ -1557,14 +1564,16 @@ def _ahead(ch: Chunk, need: FloatArray, swinging: BoolArray
     return np.where(swinging, -ahead, 0.0), table, last
 
 
-def _toes_up(ch: Chunk, need: FloatArray, swinging: BoolArray, rel: Release
-             ) -> tuple[FloatArray, FloatArray]:
+def _toes_up(ch: Chunk, need: FloatArray, swinging: BoolArray, rel: Release,
+             level: FloatArray) -> tuple[FloatArray, FloatArray]:
     """How far (F, ..., 2) a swinging foot's toes are lifted (turned up about its heel): the
     toes' ``need`` (their :func:`_clearance`) followed at once where it rises and let go of
     through a filter (TOES_UP_TIME) where it falls, so that the turn ends with the foot's
     rate, not in a frame; late in the swing the lift fades out by the planned landing
     (TOES_UP_FADE), the need with it (TOES_UP_NEED_FADE: the whole foot's clearance lift
-    takes it over; under constraint 4 only the held part, never below the need). Returns it
+    takes it over; under constraint 4 the held part, and of the need what a coach foot
+    coming in toes down does not need to lie level, ``level`` its heel's height less its
+    toes' extremity's, F, ..., 2: TOES_UP_LEVEL_BAND). Returns it
     with the filter's carry (the filter runs on the negated need, whose value never exceeds
     its input; it rests on it where the foot does not swing, TOES_UP_AT_REST). Not on a
     height field: there the need changes with the ground the toes pass over (a bump's crest),
@@ -1579,6 +1588,12 @@ def _toes_up(ch: Chunk, need: FloatArray, swinging: BoolArray, rel: Release
                                    / (1.0 - TOES_UP_FADE), 0.0, 1.0))
     if TOES_UP_NEED_FADE and not ch.variant.flat:
         lift = np.maximum(need, -held) * fade
+    elif TOES_UP_LEVEL_BAND > 0.0 and ch.variant.flat:
+        # (constraint 4 lays a landed foot flat: a coach foot coming in toes down keeps of
+        # the need only what levels it, its heel's height over its toes', by the landing)
+        share = smootherstep(clip(level / TOES_UP_LEVEL_BAND, 0.0, 1.0))
+        kept = need - (1.0 - fade) * share * np.maximum(need - np.maximum(level, 0.0), 0.0)
+        lift = np.maximum(kept, -held * fade)
     else:
         lift = np.maximum(need, -held * fade)
     return np.where(swinging, lift, 0.0), carry
