@@ -166,6 +166,17 @@ LIFT_SPAN_FIELD = 0.06
 slide 2.3 mm within the band as it left)."""
 SWING_LIFT = 0.006
 """Clearance (metres) of a swinging foot's every point above the floor."""
+TOES_UP_FIELD_SHARE = 0.75
+"""On a height field (session 16): share of a swinging foot's toes' need (their clearance,
+:func:`_swing_clearance` of its two toe points) met by turning the foot up about its heel;
+the whole foot's clearance lifts it by what its points still need (1: all of it turned, as
+before). There the need is the ground under the toes as they pass over it (a bump's slope
+ahead of them), and turning the foot by all of it traced the bumps' profile in the ankle:
+the ankles' excess jitter lay 85-95 % in their own swing. A lift of the whole foot shares it
+with the knee and hip, whose lever is longer."""
+TOES_UP_FIELD_SPAN = 0.05
+"""Part of the swing from its take-off over which that share falls from 1 (a smootherstep):
+the toes leave the field turning up, as on a level floor."""
 LEAVE_LIFT = 0.00075
 """Metres a foot about to take off is lifted straight up by the end of its support state
 (:func:`_leaving`; 0: none, as before session 14: its toes held on the floor to the last
@@ -253,6 +264,11 @@ is rounded where it crosses the floor (:func:`_ride_depth`)."""
 PREFER_HIGH_SOFTNESS = 0.004
 """On a height field: width (metres) of the smooth maximum of the two ankles' vertical moves
 that the pelvis prefers to follow (the higher foot: the one stepping up)."""
+PREFER_UNCLEARED = True
+"""On a height field (session 16): the ankles' vertical moves that the pelvis prefers to
+follow leave out a swinging foot's lift to clear the field (``Targets.raised``): a foot
+lifted over a bump is not a foot stepping up, and the pelvis (13 joints ride on it) followed
+the clearance's every frame (False: as before)."""
 
 """Share of the feet's mean depth under the floor (their coach's) the pelvis is expected to
 rise by when a stretched leg's foot is rolled onto its toes."""
@@ -1487,6 +1503,9 @@ def _targets(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
     clear = np.where(contact | never, 0.0, SWING_LIFT * lam_z)
     swinging = ~(contact | never)
     need = _swing_clearance(swinging, pts[..., 2:, :], ground[..., 2:], clear)
+    if TOES_UP_FIELD_SHARE != 1.0 and not _level(fl):
+        u = smootherstep(clip(rel.part / TOES_UP_FIELD_SPAN, 0.0, 1.0))
+        need = need * (1.0 - (1.0 - TOES_UP_FIELD_SHARE) * u)
     toes_up, toes_carry = _toes_up(ch, need, swinging, rel, pts[..., 0, 2] - pts[..., 3, 2])
     leaving = (_level(fl) and max(LEAVE_LIFT, LEAVE_LIFT_FLAT, LEAVE_TOES) > 0.0
                and not ch.variant.phases)
@@ -1640,6 +1659,8 @@ def _pelvis(ch: Chunk, tg: Targets) -> tuple[FloatArray, FloatArray, FloatArray,
     rise = np.sqrt(np.maximum(reach * reach - flat * flat, (MIN_RISE * reach) ** 2))
     need = hip[..., 2] - (tg.ankles[..., 2] + rise)  # (F, ..., 2)
     move = tg.ankles[..., 2] - ankle[..., 2]
+    if PREFER_UNCLEARED and ch.variant.uneven:
+        move = move - tg.raised  # (0 for a foot on the floor)
     moves = (smooth_max(move[..., 0], move[..., 1], PREFER_HIGH_SOFTNESS) if ch.variant.uneven
              else np.add.reduce(move, axis=-1) / 2)  # (np.mean's sum and division)
     steps = ch.steps  # (the three filters')
