@@ -1126,3 +1126,55 @@ def test_the_slowest_flat_footed_walk_comes_in_to_land_level(
     assert r.sliding_mean_mm <= r0.sliding_mean_mm + 0.02, (r, r0)
     assert r.sliding_max_mm <= r0.sliding_max_mm + 0.02, (r, r0)
     assert r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)
+
+
+def _swing_jerk(motion: Motion, coach: Motion, settle: float = 1.0) -> tuple[float, float]:
+    """(the toes' site's mean |third difference| in its own swing, the root joint's over the
+    clip) after ``settle`` seconds, each as a multiple of the coach's in the same frames."""
+    start = int(round(settle * motion.fps))
+
+    def jerk(x: FloatArray, mask: BoolArray | None = None) -> float:
+        d = np.linalg.norm(np.diff(x[start:], 3, axis=0), axis=-1)
+        return float(d.mean() if mask is None else d[mask[start:][1:-2]].mean())
+
+    free = ~np.asarray(motion.pose.contact, dtype=bool)
+    sites = motion.pose.sites.reshape(motion.frames, 2, 4, 3)
+    csites = coach.pose.sites.reshape(coach.frames, 2, 4, 3)
+    toes = np.mean([jerk(sites[:, k, 3], free[:, k]) / jerk(csites[:, k, 3], free[:, k])
+                    for k in range(2)])
+    return float(toes), jerk(motion.pose.positions[:, 0]) / jerk(coach.pose.positions[:, 0])
+
+
+def test_the_bumpy_ramp_swings_its_toes_and_keeps_its_pelvis_off_the_clearance(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 16: on the bumpy ramp (constraint 5) the toes' need is the ground passing under
+    # them, and turning the foot up by all of it traced the bumps in the ankle; the pelvis
+    # followed the swinging foot's lift over the field as if it stepped up. Now a share of
+    # the toes' need is turned up (TOES_UP_FIELD_SHARE), the rest lifted whole, and the
+    # pelvis's preference leaves the clearance's lift out (PREFER_UNCLEARED)
+    from freewalk.walking import plan
+
+    floor = ramp_and_bumps()
+    kw: dict[str, Any] = {"vr": parse_schedule(1.0), "floor": floor}
+    coach = walk_clip(6.0, 60, constraint=0, **kw)
+
+    def measures(share: float, uncleared: bool
+                 ) -> tuple[SmoothnessMeasures, tuple[float, float], ContactMeasures]:
+        monkeypatch.setattr(plan, "TOES_UP_FIELD_SHARE", share)
+        monkeypatch.setattr(plan, "PREFER_UNCLEARED", uncleared)
+        m = walk_clip(6.0, 60, constraint=5, **kw)
+        return smoothness_measures(m, coach), _swing_jerk(m, coach), contact_measures(m, floor)
+
+    s, (toes, pelvis), r = measures(plan.TOES_UP_FIELD_SHARE, True)
+    _, (toes_all, _), _ = measures(1.0, True)
+    _, (_, pelvis_cleared), _ = measures(plan.TOES_UP_FIELD_SHARE, False)
+    s0, _, r0 = measures(1.0, False)
+    assert toes < toes_all - 0.1, (toes, toes_all)
+    assert pelvis < pelvis_cleared - 0.05, (pelvis, pelvis_cleared)
+    assert s.jitter_ratio < s0.jitter_ratio - 0.07, (s, s0)
+    assert s.pop_ratio <= s0.pop_ratio + 0.05, (s, s0)
+    assert s.landing_excess_mm <= s0.landing_excess_mm + 0.1, (s, s0)
+    assert r.penetration_mm <= 1.0 and r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)
+    assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.1, (r, r0)
+    assert r.sliding_mean_mm <= r0.sliding_mean_mm + 0.02, (r, r0)
+    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.02, (r, r0)
