@@ -52,11 +52,6 @@ RETRY_RESIDUAL = 0.001
 """A frame whose feet on the floor miss their targets by more (metres) is solved again."""
 RETRY_ITERATIONS = 6
 """Further iterations of that solve."""
-SWING_RESIDUAL = 0.005
-"""A frame whose swinging feet miss their targets by more (metres) is solved again: the
-warm solve can fall short of a swinging foot's target in alternate frames (a pure jitter)."""
-SWING_ITERATIONS = 6
-"""Further iterations of that solve."""
 WARM_ITERATIONS = 3
 """Iterations of a frame's solve from the legs of the frame before (a step's or a clip
 frame's): one with the coach as the secondary task, two polishing the supports."""
@@ -134,8 +129,7 @@ def _solve(geo: LegGeometry, pred: Prediction, planned: Plan, contact: BoolArray
     WARM_ITERATIONS, at most ``iterations``; from the coach where there is none:
     COLD_ITERATIONS, at least ``iterations``); a frame its feet on the floor miss by more
     than RETRY_RESIDUAL is solved again from there (the trust region can take more
-    iterations than the budget, where a pivot hands over), RETRY_ITERATIONS more, and so
-    is one its swinging feet miss by more than SWING_RESIDUAL, SWING_ITERATIONS more: no weight
+    iterations than the budget, where a pivot hands over), RETRY_ITERATIONS more: no weight
     switches, no guard passes, the same frame by frame whether stepped or in a clip.
     Returns the legs (F, ..., 2, 7), how far the feet on the floor are from their targets
     (F, ...), metres (a swinging foot's target is a preference: the swing may fall short of
@@ -172,8 +166,7 @@ def _solve(geo: LegGeometry, pred: Prediction, planned: Plan, contact: BoolArray
                                cold_iterations=COLD_ITERATIONS if iterations < COLD_ITERATIONS
                                else iterations,
                                retry_miss=RETRY_RESIDUAL, retry_iterations=RETRY_ITERATIONS,
-                               dz_start=dz, trig=trig, swing_miss=SWING_RESIDUAL,
-                               swing_iterations=SWING_ITERATIONS)
+                               dz_start=dz, trig=trig)
     return q_sol, miss, trig
 
 

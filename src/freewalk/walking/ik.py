@@ -318,8 +318,6 @@ def solve_frames(
     damping: float = 0.02,
     attraction: float = 0.05,
     trig: FloatArray | None = None,
-    swing_miss: float = math.inf,
-    swing_iterations: int = 0,
 ) -> tuple[FloatArray, FloatArray]:
     """:func:`solve` for a chunk of frames (axis 0, then the batch of walkers), frame after
     frame, each frame from the legs the frame before ended with: ``q_prev`` (..., 2, 7)
@@ -327,9 +325,7 @@ def solve_frames(
     ``cold_iterations``), the chunk's own frames after it, with ``iterations``. The pelvis
     offset is planned (``dz_start``, not free). A frame whose feet in ``contact`` (..., 2)
     end more than ``retry_miss`` metres from their point targets is solved again from there
-    with ``retry_iterations``; one whose swinging feet (not in ``contact``) end more than
-    ``swing_miss`` metres from theirs, with ``swing_iterations`` (the larger where both
-    apply; none by default). Returns the legs (F, ..., 2, 7) and that miss (F, ...);
+    with ``retry_iterations``. Returns the legs (F, ..., 2, 7) and that miss (F, ...);
     ``trig`` (F, ..., 2, 7, 2), C-contiguous, where given, receives the cosine and sine of
     each of the legs' angles as their rotations take them (the solve's last forward
     kinematics computed them: :func:`freewalk.walking.ik_kernel.fk_row`), from which the
@@ -346,13 +342,12 @@ def solve_frames(
     prev = (q_prev if q_prev.shape == shape and q_prev.flags.c_contiguous
             else contiguous(q_prev, shape)).reshape(walkers, 2, N_DOF)
     in_contact = _rows(np.asarray(contact, dtype=np.float64), batch, 1)
-    key = (iterations, damping, attraction, cold_iterations, retry_miss, retry_iterations,
-           swing_miss, swing_iterations)
+    key = (iterations, damping, attraction, cold_iterations, retry_miss, retry_iterations)
     params = _FRAMES_PARAMS.get(key)
     if params is None:  # (made once per setting: a step of one walker asks for it)
         params = _FRAMES_PARAMS[key] = np.concatenate(
             [_params(iterations, damping, attraction, False),
-             [cold_iterations, retry_miss, retry_iterations, swing_miss, swing_iterations]])
+             [cold_iterations, retry_miss, retry_iterations]])
     q = np.empty((*batch, 2, N_DOF))
     dz = np.empty(batch)
     miss = np.empty(batch)
@@ -364,7 +359,7 @@ def solve_frames(
     return q, miss
 
 
-_FRAMES_PARAMS: dict[tuple[int, float, float, int, float, int, float, int], FloatArray] = {}
+_FRAMES_PARAMS: dict[tuple[int, float, float, int, float, int], FloatArray] = {}
 """:func:`solve_frames`' kernel parameters, per setting."""
 
 

@@ -630,23 +630,9 @@ def fk_rows(geo: FloatArray, root: FloatArray, root_rot: FloatArray, q: FloatArr
 def _contact_miss(sites: FloatArray, point: FloatArray, contact: FloatArray) -> float:
     """How far the sites (2, 4, 3) of the feet in ``contact`` (2: 1 or 0) are from their
     targets ``point`` at most, metres (NaN if any is NaN)."""
-    return _feet_miss(sites, point, contact, 1.0)
-
-
-@_jit
-def _swing_miss(sites: FloatArray, point: FloatArray, contact: FloatArray) -> float:
-    """:func:`_contact_miss` of the swinging feet (those not in ``contact``)."""
-    return _feet_miss(sites, point, contact, 0.0)
-
-
-@_jit
-def _feet_miss(sites: FloatArray, point: FloatArray, contact: FloatArray, which: float
-               ) -> float:
-    """How far the sites (2, 4, 3) of the feet whose ``contact`` (2: 1 or 0) is ``which``
-    are from their targets ``point`` at most, metres (NaN if any is NaN)."""
     worst = 0.0
     for s in range(2):
-        if contact[s] != which:
+        if contact[s] == 0.0:
             continue
         for k in range(4):
             for c in range(3):
@@ -670,10 +656,8 @@ def _frames_block(lo: int, hi: int, frames: int, geo: FloatArray, root: FloatArr
     + b, B walkers), frame after frame, each from the legs the frame before ended with
     (``q_prev`` (B, 2, 7) before the first frame; not finite: from the coach). ``params`` as
     :func:`_solve_block`'s, then (iterations from the coach, the largest contact miss left
-    without a retry, the retry's iterations, the largest swinging feet's miss left without a
-    retry, its retry's iterations). A frame whose feet in ``contact`` miss their targets by
-    more, or whose swinging feet miss theirs by more, is solved again from there (with the
-    larger of the two retries' iterations that apply). Writes ``q``, ``dz`` and ``miss`` (N) and
+    without a retry, the retry's iterations). A frame whose feet in ``contact`` miss their
+    targets by more is solved again from there. Writes ``q``, ``dz`` and ``miss`` (N) and
     ``trig`` (N, 2, 7, 2): the cosines and sines of each row's final legs' angles
     (:func:`fk_row`'s).
     ``scratch`` (:func:`_scratch`) is allocated by the caller, once per block; every array is
@@ -682,8 +666,6 @@ def _frames_block(lo: int, hi: int, frames: int, geo: FloatArray, root: FloatArr
     cold_iterations = int(params[9])
     retry_miss = params[10]
     retry_iterations = int(params[11])
-    swing_retry_miss = params[12]
-    swing_retry_iterations = int(params[13])
     geo, root, root_rot, height = borrowed(geo), borrowed(root), borrowed(root_rot), borrowed(
         height)
     q_coach, dz_start, active = borrowed(q_coach), borrowed(dz_start), borrowed(active)
@@ -713,17 +695,13 @@ def _frames_block(lo: int, hi: int, frames: int, geo: FloatArray, root: FloatArr
                              dz_start[n], active[n], point[n], site_w[n], lateral[n], foot[n],
                              limits, stiffness, iterations, params, q[n], work)
             worst = _contact_miss(sites, point[n], contact[n])
-            again = retry_iterations if worst > retry_miss else 0
-            if (swing_retry_iterations > again
-                    and _swing_miss(sites, point[n], contact[n]) > swing_retry_miss):
-                again = swing_retry_iterations
-            if again > 0:
+            if worst > retry_miss:
                 for s in range(2):
                     for i in range(N_Q):
                         start[s, i] = q[n, s, i]
                 dzn = _solve_row(geo, root[n], root_rot[n], height[n], q_coach[n], start,
                                  dzn, active[n], point[n], site_w[n], lateral[n], foot[n],
-                                 limits, stiffness, again, params, q[n], work)
+                                 limits, stiffness, retry_iterations, params, q[n], work)
                 worst = _contact_miss(sites, point[n], contact[n])
             dz[n] = dzn
             miss[n] = worst
