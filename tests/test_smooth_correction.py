@@ -1049,3 +1049,42 @@ def test_a_foot_already_off_the_floor_is_not_lifted_at_its_take_off(
     assert r.sliding_max_mm <= r0.sliding_max_mm + 0.02, (r, r0)
     assert abs(default[0] - default0[0]) < 1e-4 and abs(default[1] - default0[1]) < 1e-3, \
         (default, default0)
+
+
+def _largest_second_difference(m: Motion, after: int = 60) -> float:
+    """The largest |second difference| of any joint's position after ``after`` frames, m."""
+    p = m.pose.positions
+    return float(np.linalg.norm(p[2:] - 2.0 * p[1:-1] + p[:-2], axis=-1)[after:].max())
+
+
+def test_a_straight_swinging_knee_is_held_at_its_limit(monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 16: brisk on circle:2 at VR 1.8 (C4) swings its right leg to a straight knee
+    # around the other foot's strike after a flight phase; the solve clipped the knee at its
+    # limit after a step solved for its free motion, and fell short of that foot's targets
+    # by 12-33 mm in alternate frames (more iterations converged no better): a zigzag of the
+    # toe, foot and knee, the clip's largest second difference 4.8 times its coach's. With
+    # the knee held at its limit and the rest of the step solved given it, 2.7 times and the
+    # jitter 2.27 -> 1.54 times; the default gait (no straight swinging knee) is the same to
+    # the bit.
+    from freewalk.walking import correct
+
+    def clips() -> tuple[Motion, Motion]:
+        brisk = walk_clip(5.0, 60, constraint=4, vr=parse_schedule(1.8), style="brisk",
+                          path=Path.circle(2.0))
+        default = walk_clip(5.0, 60, constraint=3, vr=parse_schedule(1.4))
+        return brisk, default
+
+    coach = walk_clip(5.0, 60, constraint=0, vr=parse_schedule(1.8), style="brisk",
+                      path=Path.circle(2.0))
+    brisk, default = clips()
+    monkeypatch.setattr(correct, "HOLD_SWING_KNEE", False)
+    brisk0, default0 = clips()
+    pop_coach = _largest_second_difference(coach)
+    assert _largest_second_difference(brisk) < 3.2 * pop_coach < 4.0 * pop_coach \
+        < _largest_second_difference(brisk0)
+    jitter, jitter0 = (smoothness_measures(m, coach).jitter_ratio for m in (brisk, brisk0))
+    assert jitter < jitter0 - 0.5, (jitter, jitter0)
+    r, r0 = contact_measures(brisk), contact_measures(brisk0)
+    assert r.sliding_mean_mm <= r0.sliding_mean_mm + 0.002, (r, r0)
+    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.02, (r, r0)
+    assert np.array_equal(default.pose.positions, default0.pose.positions)

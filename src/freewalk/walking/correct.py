@@ -52,6 +52,11 @@ RETRY_RESIDUAL = 0.001
 """A frame whose feet on the floor miss their targets by more (metres) is solved again."""
 RETRY_ITERATIONS = 6
 """Further iterations of that solve."""
+HOLD_SWING_KNEE = True
+"""A swinging leg's knee that a step of the solve would take past its limit (straight) is
+held at it and the rest of the step solved given it (:func:`freewalk.walking.ik.solve_frames`):
+clipped after the step instead, a straight swinging knee missed its foot's targets by
+10-30 mm in alternate frames."""
 WARM_ITERATIONS = 3
 """Iterations of a frame's solve from the legs of the frame before (a step's or a clip
 frame's): one with the coach as the secondary task, two polishing the supports."""
@@ -129,7 +134,8 @@ def _solve(geo: LegGeometry, pred: Prediction, planned: Plan, contact: BoolArray
     WARM_ITERATIONS, at most ``iterations``; from the coach where there is none:
     COLD_ITERATIONS, at least ``iterations``); a frame its feet on the floor miss by more
     than RETRY_RESIDUAL is solved again from there (the trust region can take more
-    iterations than the budget, where a pivot hands over), RETRY_ITERATIONS more: no weight
+    iterations than the budget, where a pivot hands over), RETRY_ITERATIONS more; a
+    swinging leg's knee is held at its limit where a step would pass it (HOLD_SWING_KNEE): no weight
     switches, no guard passes, the same frame by frame whether stepped or in a clip.
     Returns the legs (F, ..., 2, 7), how far the feet on the floor are from their targets
     (F, ...), metres (a swinging foot's target is a preference: the swing may fall short of
@@ -166,7 +172,7 @@ def _solve(geo: LegGeometry, pred: Prediction, planned: Plan, contact: BoolArray
                                cold_iterations=COLD_ITERATIONS if iterations < COLD_ITERATIONS
                                else iterations,
                                retry_miss=RETRY_RESIDUAL, retry_iterations=RETRY_ITERATIONS,
-                               dz_start=dz, trig=trig)
+                               dz_start=dz, trig=trig, hold_swing_knee=HOLD_SWING_KNEE)
     return q_sol, miss, trig
 
 

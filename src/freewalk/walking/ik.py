@@ -318,6 +318,7 @@ def solve_frames(
     damping: float = 0.02,
     attraction: float = 0.05,
     trig: FloatArray | None = None,
+    hold_swing_knee: bool = False,
 ) -> tuple[FloatArray, FloatArray]:
     """:func:`solve` for a chunk of frames (axis 0, then the batch of walkers), frame after
     frame, each frame from the legs the frame before ended with: ``q_prev`` (..., 2, 7)
@@ -325,7 +326,10 @@ def solve_frames(
     ``cold_iterations``), the chunk's own frames after it, with ``iterations``. The pelvis
     offset is planned (``dz_start``, not free). A frame whose feet in ``contact`` (..., 2)
     end more than ``retry_miss`` metres from their point targets is solved again from there
-    with ``retry_iterations``. Returns the legs (F, ..., 2, 7) and that miss (F, ...);
+    with ``retry_iterations``. With ``hold_swing_knee``, the knee of a leg not in ``contact``
+    that an iteration's step would take past its limit is held at it and the rest of the
+    step solved given it (:func:`freewalk.walking.ik_kernel._hold_knees`). Returns the legs
+    (F, ..., 2, 7) and that miss (F, ...);
     ``trig`` (F, ..., 2, 7, 2), C-contiguous, where given, receives the cosine and sine of
     each of the legs' angles as their rotations take them (the solve's last forward
     kinematics computed them: :func:`freewalk.walking.ik_kernel.fk_row`), from which the
@@ -342,12 +346,13 @@ def solve_frames(
     prev = (q_prev if q_prev.shape == shape and q_prev.flags.c_contiguous
             else contiguous(q_prev, shape)).reshape(walkers, 2, N_DOF)
     in_contact = _rows(np.asarray(contact, dtype=np.float64), batch, 1)
-    key = (iterations, damping, attraction, cold_iterations, retry_miss, retry_iterations)
+    key = (iterations, damping, attraction, cold_iterations, retry_miss, retry_iterations,
+           hold_swing_knee)
     params = _FRAMES_PARAMS.get(key)
     if params is None:  # (made once per setting: a step of one walker asks for it)
         params = _FRAMES_PARAMS[key] = np.concatenate(
             [_params(iterations, damping, attraction, False),
-             [cold_iterations, retry_miss, retry_iterations]])
+             [cold_iterations, retry_miss, retry_iterations, 1.0 if hold_swing_knee else 0.0]])
     q = np.empty((*batch, 2, N_DOF))
     dz = np.empty(batch)
     miss = np.empty(batch)
@@ -359,7 +364,7 @@ def solve_frames(
     return q, miss
 
 
-_FRAMES_PARAMS: dict[tuple[int, float, float, int, float, int], FloatArray] = {}
+_FRAMES_PARAMS: dict[tuple[int, float, float, int, float, int, bool], FloatArray] = {}
 """:func:`solve_frames`' kernel parameters, per setting."""
 
 

@@ -55,6 +55,8 @@ N_Q = 7
 """DOFs per leg."""
 SIGN = (1.0, -1.0)
 """+1 left, -1 right (the sign of the lateral DOFs' axes)."""
+KNEE = 3
+"""The knee's DOF: at its lower limit the leg is straight (its reach singular)."""
 TOE = 5
 """The toe joint's DOF: it moves only the extremity and turns only the toe segment."""
 DENSE = (0, 1, 2, 3, 4, 6)
@@ -87,6 +89,8 @@ PELVIS_DAMPING = 4.0
 """The pelvis offset's damping, relative to the joints' (it moves only where the legs cannot)."""
 PELVIS_LOCKED = 1e12
 """The pelvis offset's damping when it is held (a solve with the pelvis planned, not free)."""
+NO_HELD = np.zeros(2)
+"""No leg's knee held at its limit (:func:`_solve_row`'s ``held``)."""
 
 
 @_jit
@@ -479,7 +483,7 @@ def _solve_block(lo: int, hi: int, geo: FloatArray, root: FloatArray, root_rot: 
     for n in range(lo, hi):
         dz[n] = _solve_row(geo, root[n], root_rot[n], height[n], q_coach[n], q_start[n],
                            dz_start[n], active[n], point[n], site_w[n], lateral[n], foot[n],
-                           limits, stiffness, iterations, params, q[n], work)
+                           limits, stiffness, iterations, params, q[n], work, NO_HELD)
         residual[n] = _residual(err, w)
 
 
@@ -530,15 +534,64 @@ def solve_rows(geo: FloatArray, root: FloatArray, root_rot: FloatArray, height: 
 
 
 @_jit
+def _hold_knees(jac: FloatArray, w: FloatArray, err: FloatArray, q_coach: FloatArray,
+                qn: FloatArray, stiffness: FloatArray, lam2: float, scale: float,
+                attraction: float, m: FloatArray, rows: FloatArray, w_rows: FloatArray,
+                c: FloatArray, lam2_dz: float, z_z: float, x_z: float, held: FloatArray,
+                active: FloatArray, limits: FloatArray, q_step: float) -> float:
+    """An iteration's step with the knee of each leg in ``held`` (2) that the step (``m`` as
+    :func:`_schur` leaves it, the pelvis unknown ``x_z``) would take past its limit held at
+    that limit: the legs' systems (:func:`_leg_system`) made again, the knee's row replaced
+    by dq_knee = limit - q_knee, and solved again (the other DOFs' step given the knee's:
+    clipping the knee after a step solved for its free motion leaves the rest of the step
+    aimed at a reach the leg no longer has, a straight swinging knee's target missed by
+    10-30 mm in alternate frames). Returns the pelvis unknown; ``m`` left as :func:`_schur`
+    leaves it. Without such a knee, ``x_z`` and ``m`` unchanged."""
+    b0 = _knee_bound(m[0], x_z, held[0] * active[0], qn[0, KNEE], limits, q_step)
+    b1 = _knee_bound(m[1], x_z, held[1] * active[1], qn[1, KNEE], limits, q_step)
+    if math.isnan(b0) and math.isnan(b1):
+        return x_z
+    for s in range(2):
+        _leg_system(jac[s], w[s], err[s], q_coach[s], qn[s], stiffness, lam2, scale,
+                    attraction, m[s], rows, w_rows)
+        b = b0 if s == 0 else b1
+        if not math.isnan(b):
+            for j in range(N_Q + 2):
+                m[s, KNEE, j] = 0.0
+            m[s, KNEE, KNEE] = 1.0
+            m[s, KNEE, N_Q + 1] = b - qn[s, KNEE]
+    return _schur(m, lam2_dz, z_z, c)
+
+
+@_jit
+def _knee_bound(m: FloatArray, x_z: float, on: float, q_knee: float, limits: FloatArray,
+                q_step: float) -> float:
+    """The knee limit that one leg's step (its solved system ``m`` (8, 9), the pelvis unknown
+    ``x_z``, bounded by ``q_step``) would take its knee ``q_knee`` past, where ``on``; NaN
+    if none (or not ``on``)."""
+    if on == 0.0:
+        return math.nan
+    v = q_knee + _clip(m[KNEE, N_Q + 1] - m[KNEE, N_Q] * x_z, -q_step, q_step)
+    lo, hi = float(limits[KNEE, 0]), float(limits[KNEE, 1])
+    if v < lo:
+        return lo
+    if v > hi:
+        return hi
+    return math.nan
+
+
+@_jit
 def _solve_row(geo: FloatArray, root: FloatArray, root_rot: FloatArray, h: float,
                q_coach: FloatArray, q_start: FloatArray, dz_start: float, active: FloatArray,
                point: FloatArray, site_w: FloatArray, lateral: FloatArray, foot: FloatArray,
                limits: FloatArray, stiffness: FloatArray, iterations: int,
-               params: FloatArray, qn: FloatArray, work: Scratch) -> float:
+               params: FloatArray, qn: FloatArray, work: Scratch, held: FloatArray) -> float:
     """One row of :func:`solve_rows`, ``iterations`` of it: writes its legs into ``qn``
     (2, 7), leaves its final residuals in ``work``'s ``err`` and ``w`` and the cosines and
     sines of its legs' angles in its ``trig`` (:func:`fk_row`; the rest is scratch)
-    and returns its pelvis offset. ``params`` as :func:`_solve_block` documents (its first
+    and returns its pelvis offset. A leg whose ``held`` (2) is nonzero has its knee held at
+    its limit where a step would take it past (:func:`_hold_knees`). ``params`` as
+    :func:`_solve_block` documents (its first
     entry, the iterations, is not read here); ``work``: the block's scratch, borrowed
     (:func:`_borrowed_scratch`)."""
     polish = int(params[1])
@@ -570,6 +623,10 @@ def _solve_row(geo: FloatArray, root: FloatArray, root_rot: FloatArray, h: float
             _leg_system(jac[s], w[s], err[s], q_coach[s], qn[s], stiffness, lam2,
                         reg_scale, attraction, m[s], rows, w_rows)
         x_z = _schur(m, lam2_dz, -dzn / h * attraction, c)
+        if held[0] != 0.0 or held[1] != 0.0:
+            x_z = _hold_knees(jac, w, err, q_coach, qn, stiffness, lam2, reg_scale, attraction,
+                              m, rows, w_rows, c, lam2_dz, -dzn / h * attraction, x_z, held,
+                              active, limits, q_step)
         for s in range(2):
             on = active[s]
             for i in range(N_Q):
@@ -656,8 +713,10 @@ def _frames_block(lo: int, hi: int, frames: int, geo: FloatArray, root: FloatArr
     + b, B walkers), frame after frame, each from the legs the frame before ended with
     (``q_prev`` (B, 2, 7) before the first frame; not finite: from the coach). ``params`` as
     :func:`_solve_block`'s, then (iterations from the coach, the largest contact miss left
-    without a retry, the retry's iterations). A frame whose feet in ``contact`` miss their
-    targets by more is solved again from there. Writes ``q``, ``dz`` and ``miss`` (N) and
+    without a retry, the retry's iterations, nonzero: the knees of the legs not in
+    ``contact`` held at their limits, :func:`_hold_knees`). A frame whose feet in
+    ``contact`` miss their targets by more is solved again from there. Writes ``q``, ``dz``
+    and ``miss`` (N) and
     ``trig`` (N, 2, 7, 2): the cosines and sines of each row's final legs' angles
     (:func:`fk_row`'s).
     ``scratch`` (:func:`_scratch`) is allocated by the caller, once per block; every array is
@@ -666,6 +725,7 @@ def _frames_block(lo: int, hi: int, frames: int, geo: FloatArray, root: FloatArr
     cold_iterations = int(params[9])
     retry_miss = params[10]
     retry_iterations = int(params[11])
+    hold_swing = params[12]
     geo, root, root_rot, height = borrowed(geo), borrowed(root), borrowed(root_rot), borrowed(
         height)
     q_coach, dz_start, active = borrowed(q_coach), borrowed(dz_start), borrowed(active)
@@ -678,6 +738,7 @@ def _frames_block(lo: int, hi: int, frames: int, geo: FloatArray, root: FloatArr
     work = _borrowed_scratch(scratch)
     sites, start, last = work[0], work[13], work[14]
     walkers = q_prev.shape[0]
+    held = np.empty(2)
     for b in range(lo, hi):
         warm = True
         for s in range(2):
@@ -686,6 +747,8 @@ def _frames_block(lo: int, hi: int, frames: int, geo: FloatArray, root: FloatArr
                 warm = warm and math.isfinite(q_prev[b, s, i])
         for f in range(frames):
             n = f * walkers + b
+            held[0] = (1.0 - contact[n, 0]) * hold_swing
+            held[1] = (1.0 - contact[n, 1]) * hold_swing
             if not warm:
                 for s in range(2):
                     for i in range(N_Q):
@@ -693,7 +756,7 @@ def _frames_block(lo: int, hi: int, frames: int, geo: FloatArray, root: FloatArr
             iterations = warm_iterations if warm else cold_iterations
             dzn = _solve_row(geo, root[n], root_rot[n], height[n], q_coach[n], start,
                              dz_start[n], active[n], point[n], site_w[n], lateral[n], foot[n],
-                             limits, stiffness, iterations, params, q[n], work)
+                             limits, stiffness, iterations, params, q[n], work, held)
             worst = _contact_miss(sites, point[n], contact[n])
             if worst > retry_miss:
                 for s in range(2):
@@ -701,7 +764,8 @@ def _frames_block(lo: int, hi: int, frames: int, geo: FloatArray, root: FloatArr
                         start[s, i] = q[n, s, i]
                 dzn = _solve_row(geo, root[n], root_rot[n], height[n], q_coach[n], start,
                                  dzn, active[n], point[n], site_w[n], lateral[n], foot[n],
-                                 limits, stiffness, retry_iterations, params, q[n], work)
+                                 limits, stiffness, retry_iterations, params, q[n], work,
+                                 held)
                 worst = _contact_miss(sites, point[n], contact[n])
             dz[n] = dzn
             miss[n] = worst
