@@ -318,6 +318,7 @@ def solve_frames(
     damping: float = 0.02,
     attraction: float = 0.05,
     trig: FloatArray | None = None,
+    hold_swing_knee: bool = False,
 ) -> tuple[FloatArray, FloatArray]:
     """:func:`solve` for a chunk of frames (axis 0, then the batch of walkers), frame after
     frame, each frame from the legs the frame before ended with: ``q_prev`` (..., 2, 7)
@@ -325,7 +326,10 @@ def solve_frames(
     ``cold_iterations``), the chunk's own frames after it, with ``iterations``. The pelvis
     offset is planned (``dz_start``, not free). A frame whose feet in ``contact`` (..., 2)
     end more than ``retry_miss`` metres from their point targets is solved again from there
-    with ``retry_iterations``. Returns the legs (F, ..., 2, 7) and that miss (F, ...);
+    with ``retry_iterations``. With ``hold_swing_knee``, the knee of a leg not in ``contact``
+    that an iteration's step would take past its limit is held at it and the rest of the
+    step solved given it (:func:`freewalk.walking.ik_kernel._hold_knees`). Returns the legs
+    (F, ..., 2, 7) and that miss (F, ...);
     ``trig`` (F, ..., 2, 7, 2), C-contiguous, where given, receives the cosine and sine of
     each of the legs' angles as their rotations take them (the solve's last forward
     kinematics computed them: :func:`freewalk.walking.ik_kernel.fk_row`), from which the
@@ -336,7 +340,7 @@ def solve_frames(
     return _frames_solved(geo, batch, n, (p, r, h, qc, dz0, on, point, site_w, lateral, foot),
                           q_prev, _rows(np.asarray(contact, dtype=np.float64), batch, 1),
                           (iterations, damping, attraction, cold_iterations, retry_miss,
-                           retry_iterations), trig)
+                           retry_iterations, hold_swing_knee), trig)
 
 
 def solve_packed_frames(
@@ -359,6 +363,7 @@ def solve_packed_frames(
     trig: FloatArray,
     damping: float = 0.02,
     attraction: float = 0.05,
+    hold_swing_knee: bool = False,
 ) -> tuple[FloatArray, FloatArray]:
     """:func:`solve_frames` of every leg under correction (``active`` 1) with its tasks given
     as the kernels take them (:func:`_pack`'s packing, C-contiguous float64 of the chunk's
@@ -373,7 +378,8 @@ def solve_packed_frames(
     return _frames_solved(geo, batch, n, (p, r, h, qc, dz0, on, *[
         a.reshape(n, *a.shape[len(batch):]) for a in (point, site_w, lateral, foot)]),
         q_prev, in_contact.reshape(n, 2), (iterations, damping, attraction, cold_iterations,
-                                           retry_miss, retry_iterations), trig)
+                                           retry_miss, retry_iterations, hold_swing_knee),
+        trig)
 
 
 def _pack_legs(root: FloatArray, root_rot: FloatArray, height: FloatArray, q_coach: FloatArray,
@@ -393,12 +399,14 @@ def _pack_legs(root: FloatArray, root_rot: FloatArray, height: FloatArray, q_coa
 
 def _frames_solved(geo: LegGeometry, batch: tuple[int, ...], n: int,
                    rows: tuple[FloatArray, ...], q_prev: FloatArray, in_contact: FloatArray,
-                   key: tuple[int, float, float, int, float, int], trig: FloatArray | None
+                   key: tuple[int, float, float, int, float, int, bool],
+                   trig: FloatArray | None
                    ) -> tuple[FloatArray, FloatArray]:
     """:func:`solve_frames`' kernel call on the packed ``rows`` (root, root_rot, height,
     q_coach, dz_start, active, point, site_w, lateral, foot) of the ``batch`` (``n`` rows,
     frames first), the contact rows ``in_contact`` (N, 2) and the setting ``key``
-    (iterations, damping, attraction, cold_iterations, retry_miss, retry_iterations)."""
+    (iterations, damping, attraction, cold_iterations, retry_miss, retry_iterations,
+    hold_swing_knee)."""
     import freewalk.walking.ik_kernel as ik_kernel
 
     frames = batch[0]
@@ -410,10 +418,11 @@ def _frames_solved(geo: LegGeometry, batch: tuple[int, ...], n: int,
             else contiguous(q_prev, shape)).reshape(walkers, 2, N_DOF)
     params = _FRAMES_PARAMS.get(key)
     if params is None:  # (made once per setting: a step of one walker asks for it)
-        iterations, damping, attraction, cold_iterations, retry_miss, retry_iterations = key
+        (iterations, damping, attraction, cold_iterations, retry_miss, retry_iterations,
+         hold) = key
         params = _FRAMES_PARAMS[key] = np.concatenate(
             [_params(iterations, damping, attraction, False),
-             [cold_iterations, retry_miss, retry_iterations]])
+             [cold_iterations, retry_miss, retry_iterations, 1.0 if hold else 0.0]])
     q = np.empty((*batch, 2, N_DOF))
     dz = np.empty(batch)
     miss = np.empty(batch)
@@ -425,7 +434,7 @@ def _frames_solved(geo: LegGeometry, batch: tuple[int, ...], n: int,
     return q, miss
 
 
-_FRAMES_PARAMS: dict[tuple[int, float, float, int, float, int], FloatArray] = {}
+_FRAMES_PARAMS: dict[tuple[int, float, float, int, float, int, bool], FloatArray] = {}
 """:func:`solve_frames`' kernel parameters, per setting."""
 
 
