@@ -1126,3 +1126,32 @@ def test_the_slowest_flat_footed_walk_comes_in_to_land_level(
     assert r.sliding_mean_mm <= r0.sliding_mean_mm + 0.02, (r, r0)
     assert r.sliding_max_mm <= r0.sliding_max_mm + 0.02, (r, r0)
     assert r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)
+
+
+def test_a_foot_landing_on_its_ball_takes_its_stretched_legs_roll_over_frames(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 16: limp_left's right foot lands on its ball with its leg near straight (0.997
+    # of its length at VR 0.6), and the stretched leg's roll onto the toes (2.3 deg) came in
+    # its first frame on the floor: the knee bent 7 deg more than its coach's within that
+    # frame (a pop 2.4 times its coach's). The roll it has at the strike is now eased in over
+    # LANDING_TURN, about the pivot the whole move holds: issue 10's bounds on the largest
+    # change of the correction (3 deg) and on the pops (1.5 x the coach's) are met, and the
+    # foot does not slide more
+    from freewalk.walking import plan
+
+    kw: dict[str, Any] = {"vr": parse_schedule(0.6), "style": "limp_left"}
+    coach = walk_clip(6.0, 60, constraint=0, **kw)
+
+    def measures() -> tuple[SmoothnessMeasures, ContactMeasures]:
+        m = walk_clip(6.0, 60, constraint=3, **kw)
+        return smoothness_measures(m, coach), contact_measures(m)
+
+    s, r = measures()
+    monkeypatch.setattr(plan, "LANDING_TURN", 0.0)
+    s0, r0 = measures()
+    assert r.correction_jump_deg <= 3.0 < 5.0 < r0.correction_jump_deg, (r, r0)
+    assert s.pop_ratio <= 1.5 < 2.0 < s0.pop_ratio, (s, s0)
+    assert s.jitter_ratio < s0.jitter_ratio - 0.2, (s, s0)
+    assert r.sliding_mean_mm <= r0.sliding_mean_mm + 0.005, (r, r0)
+    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.01, (r, r0)
+    assert r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)

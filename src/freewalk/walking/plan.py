@@ -140,6 +140,12 @@ TILT_SOFTNESS = 0.02
 """Part of the swing (up to LAND_PHASE) over which a swinging foot is turned to the slope
 it will land on."""
 """The cycle phase (t%) by which a released foot is back on its coach: its planned landing."""
+LANDING_TURN = 0.12
+"""Seconds of a contact over which the stretched leg's roll a foot landing on its ball or
+toes had in its first frame on the floor is eased in (:func:`_landing_turn`; 0: at once)."""
+LANDING_TURN_HEEL = 0.25
+"""The heel's share of the pivot at the strike up to which that roll is eased in, fading
+out to it (a foot landing on its heel holds its pitch on its heel)."""
 RELEASE_SPAN = 0.6
 """Part of the swing (from take-off to LAND_PHASE) over which a released foot returns to
 its coach."""
@@ -1193,16 +1199,19 @@ def _roll(ch: Chunk) -> FloatArray:
 
 
 def _stance_offset(ch: Chunk, pv: Pivot
-                   ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+                   ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray,
+                              FloatArray]:
     """The move (F, ..., 2, 7) of each coach foot onto its place on the floor: translation
     of its ball, rotation vector, roll; with the stretch roll's hold, the slap's lag,
-    constraint 4's strike pitch and its let-go filter to carry (:func:`_stretch_held`,
-    :func:`_slap`: the landed foot turned about its pivot, the heel as it lands, by the lag;
-    :func:`_lay_flat`, the carried ones where the foot is not laid flat)."""
+    constraint 4's strike pitch and its let-go filter and the landing's eased roll to carry
+    (:func:`_stretch_held`, :func:`_slap`: the landed foot turned about its pivot, the heel
+    as it lands, by the lag; :func:`_lay_flat`, the carried ones where the foot is not laid
+    flat; :func:`_landing_turn`)."""
     rot_s, _ = _turn_and_flatten(ch, pv)
     lag, slap = _slap(ch, pv)
     rot_s = rot_s - lag[..., None] * ch.lateral
-    d_s, rot_s, hold = _stretch_held(ch, pv, rot_s)
+    d_s, rot_t, hold = _stretch_held(ch, pv, rot_s)
+    d_s, rot_s, landing = _landing_turn(ch, pv, d_s, rot_t, rot_s)
     fl, ball, contact = ch.pred.floor, ch.ball, ch.contact
     if ch.variant.phases:
         # (a mandatory support range: the foot in its support state stands on the floor, its
@@ -1222,7 +1231,48 @@ def _stance_offset(ch: Chunk, pv: Pivot
     if ch.variant.flat:
         d_s, rot_s, roll, strike, flat = _lay_flat(ch, pv, d_s, rot_s, roll)
     return (np.concatenate([d_s, rot_s, (roll - ch.st.foot_y[..., 2])[..., None]], axis=-1),
-            hold, slap, strike, flat)
+            hold, slap, strike, flat, landing)
+
+
+def _landing_turn(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray,
+                  unstretched: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The move on the floor (the ball's translation ``d_s``, rotation vectors ``rot_s``) of
+    a foot that has just landed from a swing on its ball or toes, with the stretched leg's
+    roll it had in its first frame on the floor (``rot_s`` less ``unstretched``, about its
+    lateral axis: :func:`_stretch_held`) eased in over LANDING_TURN of its contact, from 0
+    at the strike, by a smootherstep, about its pivot held where the whole move puts it (it
+    does not slide); the roll's later changes come as they are. Faded out by the heel's
+    share of the pivot at the strike over LANDING_TURN_HEEL (a foot landing on its heel
+    holds its pitch there). Session 16: limp_left's right foot lands on its ball with its
+    leg near straight (0.997 of its length at VR 0.6, 1.0 at 2.5): the stretch's roll,
+    2.3 deg at VR 0.6, came in its first frame on the floor and the knee bent 7 deg more than
+    its coach's within it. Returns the move and each foot's eased roll at its last strike,
+    to carry (``SupportState.landing_turn``). Not on a height field (the swing's approach
+    has tilted the foot to the slope, :func:`_approach`) nor where the foot is laid flat
+    (:func:`_lay_flat` has its own landing)."""
+    state, v = ch.state, ch.variant
+    if LANDING_TURN <= 0.0 or v.uneven or v.flat:
+        return d_s, rot_s, state.landing_turn
+    contact, lateral = ch.contact, ch.lateral
+    before = np.concatenate([np.broadcast_to(state.contact, contact.shape[1:])[None],
+                             contact[:-1]])
+    strike = contact & ~before & pv.swung
+    share = 1.0 - smootherstep(clip(pv.heel / LANDING_TURN_HEEL, 0.0, 1.0))
+    roll = np.add.reduce((rot_s - unstretched) * lateral, axis=-1) * share
+    # (each frame's last strike, in the chunk or carried)
+    frames = np.arange(contact.shape[0]).reshape(-1, *([1] * (contact.ndim - 1)))
+    last = np.maximum.accumulate(np.where(contact & ~before, frames, -1), axis=0)
+    at = np.where(strike, roll, 0.0)
+    eased = np.where(last >= 0, np.take_along_axis(at, np.maximum(last, 0), axis=0),
+                     np.broadcast_to(state.landing_turn, contact.shape[1:])[None])
+    left = np.where(contact & pv.swung,
+                    1.0 - smootherstep(clip(ch.sup.since / LANDING_TURN, 0.0, 1.0)), 0.0)
+    if not bool(np.any(left * eased != 0.0)):
+        return d_s, rot_s, eased[-1]
+    ball = ch.ball
+    pivot = _rotated(rot_s, ball + d_s, pv.at, ball)
+    rot_e = rot_s - (left * eased)[..., None] * lateral
+    return pivot - _rotated(rot_e, ball, pv.at, ball), rot_e, eased[-1]
 
 
 def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: FloatArray
@@ -1760,7 +1810,7 @@ def plan(ch: Chunk) -> Plan:
     planned from the targets (:func:`_pelvis`), not left free per frame. The constraints are
     variants of these targets (:class:`Variant`)."""
     pv = _pivot(ch)
-    off_s, stretch_hold, slap, strike, flat = _stance_offset(ch, pv)
+    off_s, stretch_hold, slap, strike, flat, landing = _stance_offset(ch, pv)
     rel = _release(ch, off_s)
     off = np.where(ch.contact[..., None], off_s, _swing_offset(ch, rel))
     tg = _targets(ch, off, rel)
@@ -1772,7 +1822,7 @@ def plan(ch: Chunk) -> Plan:
                     dz_smooth_since=since, need_table=need_table,
                     toes_up=tg.toes_carry, stretch_hold=stretch_hold, slap=slap,
                     lift_table=tg.lift_table, lift_last=tg.lift_last, need_last=need_last,
-                    strike_pitch=strike, flat_filter=flat,
+                    strike_pitch=strike, flat_filter=flat, landing_turn=landing,
                     last_time=np.asarray(ch.pred.time[-1], dtype=float), swung=pv.swung[-1],
                     last_offset=off_s[-1], last_phase=phase[-1],
                     release_offset=rel.offset[-1], release_rate=rel.rate[-1],

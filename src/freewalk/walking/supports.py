@@ -117,6 +117,9 @@ class SupportState:
     strike_pitch: FloatArray = field(default_factory=lambda: np.zeros(2))
     """(..., 2) constraint 4: each foot's coach's pitch in the first frame of its current (or
     last) contact (:func:`freewalk.walking.plan._strike_pitch`)."""
+    landing_turn: FloatArray = field(default_factory=lambda: np.zeros(2))
+    """(..., 2) each foot's stretched leg's roll at the strike of its current (or last)
+    contact, as it is eased in (:func:`freewalk.walking.plan._landing_turn`)."""
     flat_filter: FloatArray = field(default_factory=lambda: np.full((2, 2), np.nan))
     """(..., 2, 2) constraint 4: each foot's lay-flat share and its rate after its filter
     (:func:`freewalk.walking.plan._flat_let_go`; NaN: not yet)."""
@@ -162,6 +165,7 @@ class SupportState:
             stretch_hold=np.full((*batch, 2, 2), np.nan),
             slap=np.full((*batch, 2, 4), np.nan),
             strike_pitch=np.zeros((*batch, 2)),
+            landing_turn=np.zeros((*batch, 2)),
             flat_filter=np.full((*batch, 2, 2), np.nan),
             swung=np.zeros((*batch, 2), dtype=bool),
             last_time=np.full((), np.nan),
