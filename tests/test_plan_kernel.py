@@ -260,7 +260,8 @@ def _reference_stretch(ch: planner.Chunk, pv: planner.Pivot, rot_s: FloatArray
     rate_b = np.sum(arm / dist[..., None] * np.cross(lateral, ank - pv.held), axis=-1)
     excess = softplus(dist - smooth_max(planner.STRETCH * full,
                                         np.linalg.norm(ch.ankle - ch.hip, axis=-1),
-                                        planner.STRETCH_ROUNDING), planner.STRETCH_SOFTNESS)
+                                        planner.STRETCH_ROUNDING),
+                      planner._stretch_softness(ch))
     pitch = np.clip(excess / np.maximum(-rate_b, planner.STRETCH_MIN_RATE * full), 0.0,
                     planner.STRETCH_MAX_PITCH) * (1.0 - pv.heel) ** 2
     ball_t = _reference_rotated(rot_s, pv.held, ch.ball, pv.at)

@@ -1126,3 +1126,45 @@ def test_the_slowest_flat_footed_walk_comes_in_to_land_level(
     assert r.sliding_mean_mm <= r0.sliding_mean_mm + 0.02, (r, r0)
     assert r.sliding_max_mm <= r0.sliding_max_mm + 0.02, (r, r0)
     assert r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)
+
+
+def test_the_slowest_walks_stretch_roll_has_a_narrow_onset(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 16: at VR 0.3 the coach's leg is straight through the support and the landed
+    # foot's ankle within its reach, yet the stretch roll's 10 mm softplus reported 4-7 mm of
+    # "excess" there: a roll onto the toes that lifted the heel 7 -> 15 mm as the pivot left
+    # it. Below a cycle frequency of 0.5 Hz the onset is 6 mm wide (STRETCH_SLOW_SOFTNESS,
+    # blended back to 10 mm by 0.57 Hz, from the frame after the strike): the heel rises
+    # 10.0 mm over its coach's in frames 2-6 after a strike, 16.6 without, and the walk's
+    # jitter is 1.730 times its coach's, 2.066 without (5 s, line, C3); at VR 1.4 (fc
+    # 0.88 Hz) the walk is the same to the bit
+    from freewalk.walking import plan
+
+    def walks(vr: float) -> tuple[Motion, Motion]:
+        kw: dict[str, Any] = {"vr": parse_schedule(vr)}
+        return walk_clip(5.0, 60, constraint=3, **kw), walk_clip(5.0, 60, constraint=0, **kw)
+
+    def heel_rise(m: Motion, coach: Motion) -> float:
+        # (the landed heel's largest height over its coach's in frames 2-6 after each strike
+        # after the first second, mm, the mean over the strikes)
+        con = np.asarray(m.pose.contact, dtype=bool)
+        heel = [c.pose.sites.reshape(m.frames, 2, 4, 3)[..., 0, 2] for c in (m, coach)]
+        rises = [float(np.max(heel[0][k + 3:k + 8, s] - heel[1][k + 3:k + 8, s]))
+                 for k, s in zip(*np.nonzero(~con[:-1] & con[1:]), strict=True)
+                 if m.fps <= k < m.frames - 8]
+        return 1000.0 * float(np.mean(rises))
+
+    m, coach = walks(0.3)
+    fast, _ = walks(1.4)
+    s, rise, r = smoothness_measures(m, coach), heel_rise(m, coach), contact_measures(m)
+    monkeypatch.setattr(plan, "STRETCH_SLOW_SOFTNESS", plan.STRETCH_SOFTNESS)
+    m0, _ = walks(0.3)
+    fast0, _ = walks(1.4)
+    s0, rise0, r0 = smoothness_measures(m0, coach), heel_rise(m0, coach), contact_measures(m0)
+    assert np.array_equal(fast.pose.positions, fast0.pose.positions)
+    assert rise < rise0 - 4.0, (rise, rise0)
+    assert s.jitter_ratio < s0.jitter_ratio - 0.25, (s, s0)
+    assert s.pop_ratio <= s0.pop_ratio + 0.05, (s, s0)
+    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.05, (r, r0)
+    assert r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)
+    assert r.coach_rmse_deg <= 5.0, r

@@ -25,7 +25,7 @@ from numpy.typing import NDArray
 from freewalk.checks import BoolArray, FloatArray
 from freewalk.frozen import evolve, once
 from freewalk.model.floor import FlatFloor, Floor, LevelFloor
-from freewalk.model.motor import LEG_FRACTION
+from freewalk.model.motor import LEG_FRACTION, PAPER_LAWS
 from freewalk.model.rows import broadcast_shape, contiguous, contiguous_rows
 from freewalk.walking.ik import DZ_LIMIT, LegGeometry, LegState, leg_fk
 from freewalk.walking.predict import Prediction
@@ -213,7 +213,23 @@ STRETCH = 0.99
 """Fraction of a leg's length (hip to ankle) beyond which a foot on the floor rolls further
 onto its toes."""
 STRETCH_SOFTNESS = 0.01
-"""Width (metres) of the smooth onset of that roll."""
+"""Width (metres) of the smooth onset of that roll (a softplus of the ankle's excess over
+the limit), from fc 0.57 Hz (VR 0.59; :func:`_stretch_softness`)."""
+STRETCH_SLOW_SOFTNESS = 0.006
+"""That width in the slowest walks' support (session 16): at VR 0.3 the 10 mm softplus's
+tail reported 3.7-6.9 mm of excess with the leg within reach, and the roll it asked for
+raised the heel as the pivot handed over from it (0.005 took limp_left's RMSE to its coach
+past 5 deg under constraint 4)."""
+STRETCH_SLOW_FC = (0.5, 0.57)
+"""Cycle frequencies fc (Hz) below which the slow width holds, and by which it is blended
+(a smootherstep) back to STRETCH_SOFTNESS (VR 0.3 / 0.6 / 1.0 walk at fc 0.407 / 0.575 /
+0.743); read as the support's share of the cycle, Ds% = 0.752 - 0.143 fc (3.3), the
+prediction's ``stance``."""
+STRETCH_SLOW_RAMP = 0.001
+"""Seconds of a contact over which the slow width comes in from the strike (a smootherstep:
+the landing frame keeps the wide onset, whose roll holds up a foot that lands flat, as
+tired's; 5 mm from the strike itself, tired at VR 0.3 had 3.19 times its coach's jitter,
+pops 1.64)."""
 STRETCH_HOLD_TIME = 0.02
 """Time constant (seconds) of the critically damped filter through which a foot on the floor
 lets go of its stretched leg's roll onto its toes in the loading response
@@ -1087,13 +1103,36 @@ def _stretch(ch: Chunk, pv: Pivot, rot_s: FloatArray, least: FloatArray | None =
         (*shape, 3), (-1, 3), *vectors, dtype=np.float64)
     full = contiguous(ch.full, shape).reshape(-1)
     weights = contiguous(pv.weights[..., 0], (*shape, 3)).reshape(-1, 3)
+    soft = contiguous(_stretch_softness(ch), shape).reshape(-1)
     d_s, rot = np.empty((*shape, 3)), np.empty((*shape, 3))
     plan_kernel.stretch_rows(rot_r, held, at, ankle, ball, tip, up_r, hip, lateral, full,
-                             weights,
+                             weights, soft,
                              _NO_LEAST if least is None else contiguous(least, shape).reshape(-1),
                              _STRETCH_CONSTS, d_s.reshape(-1, 3), rot.reshape(-1, 3))
     return d_s, rot
 
+
+def _stretch_softness(ch: Chunk) -> FloatArray:
+    """The width (F, ..., 2, metres) of the stretch roll's onset (:func:`_stretch`):
+    STRETCH_SLOW_SOFTNESS where the walk's cycle frequency fc is below STRETCH_SLOW_FC[0],
+    blended (a smootherstep of fc) to STRETCH_SOFTNESS by STRETCH_SLOW_FC[1], from the
+    frame after the strike (STRETCH_SLOW_RAMP). fc is read from the support's share of the
+    cycle, the prediction's ``stance`` (the paper's temporal law Ds% = a + b fc, 3.3,
+    inverted; a table with other laws reads its own share as the paper's fc), a smooth
+    function of VR: a VR ramp moves the width without a step. Where fc reaches
+    STRETCH_SLOW_FC[1] the width is STRETCH_SOFTNESS exactly."""
+    stance = ch.pred.stance[..., None]
+    fc = (_STANCE_AT_REST - stance) / _STANCE_PER_FC
+    lo, hi = STRETCH_SLOW_FC
+    slow = 1.0 - smootherstep(CLIP_UFUNC((fc - lo) / (hi - lo), 0.0, 1.0))
+    narrow = slow * smootherstep(CLIP_UFUNC(ch.sup.since / STRETCH_SLOW_RAMP, 0.0, 1.0))
+    return np.asarray(STRETCH_SOFTNESS - (STRETCH_SOFTNESS - STRETCH_SLOW_SOFTNESS) * narrow)
+
+
+_STANCE_AT_REST = PAPER_LAWS.ds_slope
+_STANCE_PER_FC = -PAPER_LAWS.ds_offset
+"""Ds% = a + b fc (3.3, the paper's a and b): the support's share of the cycle at fc = 0,
+and what it loses per Hz."""
 
 _NO_LEAST = np.zeros(0)
 """No least pitch (:func:`freewalk.walking.plan_kernel.stretch_rows` takes its leg's own)."""
@@ -1173,8 +1212,7 @@ def _slap(ch: Chunk, pv: Pivot) -> tuple[FloatArray, FloatArray]:
     return np.where(contact, e, 0.0), np.concatenate([carry, last], axis=-1)
 
 
-_STRETCH_CONSTS = np.array([STRETCH, STRETCH_ROUNDING, STRETCH_SOFTNESS, STRETCH_MIN_RATE,
-                            STRETCH_MAX_PITCH])
+_STRETCH_CONSTS = np.array([STRETCH, STRETCH_ROUNDING, STRETCH_MIN_RATE, STRETCH_MAX_PITCH])
 """The stretched leg's constants as :func:`freewalk.walking.plan_kernel.stretch_rows` takes
 them."""
 

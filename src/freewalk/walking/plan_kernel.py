@@ -382,7 +382,7 @@ def flatten_rows(beta: FloatArray, bent: FloatArray, since: FloatArray, contact:
 @_jit
 def stretch_rows(rot_s: FloatArray, held: FloatArray, at: FloatArray, ankle: FloatArray,
                  ball: FloatArray, tip: FloatArray, hip_up: FloatArray, hip: FloatArray,
-                 lateral: FloatArray, full: FloatArray, weights: FloatArray,
+                 lateral: FloatArray, full: FloatArray, weights: FloatArray, soft: FloatArray,
                  least: FloatArray, consts: FloatArray, d_s: FloatArray, rot: FloatArray
                  ) -> None:
     """A leg that runs out of length late in the support rolls its foot further onto its
@@ -391,12 +391,12 @@ def stretch_rows(rot_s: FloatArray, held: FloatArray, at: FloatArray, ankle: Flo
     brings its ankle back within STRETCH of the leg (its length ``full``, from ``hip_up``,
     the hip raised as the pelvis is expected to be; the coach's reach from ``hip``), about
     the ball or the extremity (the pivot's shares ``weights``: heel, ball, extremity), or
-    ``least`` (R,) where that is more ((0,) for none); out the ball's move ``d_s`` (from the
-    coach's ``ball``) and the rotation vector ``rot``. (R, 3) points and vectors, (R,)
-    ``full``, (R, 3) ``weights``; ``consts``: STRETCH, STRETCH_ROUNDING, STRETCH_SOFTNESS,
-    STRETCH_MIN_RATE, STRETCH_MAX_PITCH."""
-    stretch, rounding, soft = consts[0], consts[1], consts[2]
-    min_rate, max_pitch = consts[3], consts[4]
+    ``least`` (R,) where that is more ((0,) for none), the excess over the limit a softplus
+    ``soft`` (R,) metres wide; out the ball's move ``d_s`` (from the coach's ``ball``) and the
+    rotation vector ``rot``. (R, 3) points and vectors, (R,) ``full`` and ``soft``, (R, 3)
+    ``weights``; ``consts``: STRETCH, STRETCH_ROUNDING, STRETCH_MIN_RATE, STRETCH_MAX_PITCH."""
+    stretch, rounding = consts[0], consts[1]
+    min_rate, max_pitch = consts[2], consts[3]
     for r in range(rot_s.shape[0]):
         m = _rotvec_matrix(rot_s[r, 0], rot_s[r, 1], rot_s[r, 2])
         t0, t1, t2 = _turn(m, ankle[r, 0] - at[r, 0], ankle[r, 1] - at[r, 1],
@@ -411,7 +411,7 @@ def stretch_rows(rot_s: FloatArray, held: FloatArray, at: FloatArray, ankle: Flo
         c2 = l0 * e1 - l1 * e0
         rate_b = (a0 / dist * c0 + a1 / dist * c1) + a2 / dist * c2
         reach = _norm(ankle[r, 0] - hip[r, 0], ankle[r, 1] - hip[r, 1], ankle[r, 2] - hip[r, 2])
-        excess = _softplus(dist - _smooth_max(stretch * full[r], reach, rounding), soft)
+        excess = _softplus(dist - _smooth_max(stretch * full[r], reach, rounding), soft[r])
         heel = 1.0 - weights[r, 0]
         pitch = (min(max(excess / max(-rate_b, min_rate * full[r]), 0.0), max_pitch)
                  * (heel * heel))
