@@ -31,8 +31,7 @@ def _jacobian(rng: np.random.Generator) -> FloatArray:
     q = np.radians(rng.uniform(-30.0, 50.0, (2, N_Q)))
     sites, frames = np.empty((2, 4, 3)), np.empty((2, 3, 3))
     axes, pivots = np.empty((2, N_Q, 3)), np.empty((2, N_Q, 3))
-    ik_kernel.fk_row(LEG_GEOMETRY.packed, root, root_rot, q, 1.75, sites, frames, axes, pivots,
-                     np.empty((7, 3, 3)))
+    ik_kernel.fk_row(LEG_GEOMETRY.packed, root, root_rot, q, 1.75, sites, frames, axes, pivots)
     heading = rng.uniform(-np.pi, np.pi, 2)
     lateral = np.stack([-np.sin(heading), np.cos(heading), np.zeros(2)], -1)
     foot = np.zeros((2, 6))

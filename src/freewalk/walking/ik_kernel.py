@@ -69,7 +69,7 @@ DZ_ROWS = (2, 5, 8, 11, 12, 13, 14, 15)
 """The task rows the pelvis offset dz moves: the sites' heights, as points and as heights."""
 Scratch = tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray,
                 FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray,
-                FloatArray, FloatArray, FloatArray]
+                FloatArray, FloatArray]
 """A block's scratch arrays (:func:`_scratch`)."""
 
 
@@ -93,85 +93,129 @@ NO_HELD = np.zeros(2)
 """No leg's knee held at its limit (:func:`_solve_row`'s ``held``)."""
 
 
-@_jit
-def _rotate_by(rot: FloatArray, axis: int, angle: float, out: FloatArray
-               ) -> tuple[float, float]:
-    """``out`` = rot @ R_axis(angle), R_axis the rotation about coordinate ``axis`` by
-    ``angle`` radians (:func:`freewalk.model.rotations.axis_rotation`): column ``axis`` is kept,
-    the other two turn by the angle (``out`` distinct from ``rot``). Returns the angle's
-    cosine and sine."""
-    c, s = math.cos(angle), math.sin(angle)
-    u, v = (axis + 1) % 3, (axis + 2) % 3
-    for i in range(3):
-        out[i, axis] = rot[i, axis]
-        out[i, u] = rot[i, u] * c + rot[i, v] * s
-        out[i, v] = rot[i, v] * c - rot[i, u] * s
-    return c, s
+Rot = tuple[float, float, float, float, float, float, float, float, float]
+"""A rotation matrix held in registers, row by row: (r00, r01, r02, r10, ..., r22)."""
 
 
 @_jit
-def _place(origin: FloatArray, rot: FloatArray, offset: FloatArray, h: float,
-           out: FloatArray) -> None:
-    """``out`` = origin + rot @ (h offset): a joint or site from its parent."""
-    for i in range(3):
-        out[i] = origin[i] + (rot[i, 0] * offset[0] + rot[i, 1] * offset[1]
-                              + rot[i, 2] * offset[2]) * h
+def _rows(rot: FloatArray) -> Rot:
+    """The 3 x 3 array ``rot`` as a :data:`Rot`."""
+    return (rot[0, 0], rot[0, 1], rot[0, 2], rot[1, 0], rot[1, 1], rot[1, 2],
+            rot[2, 0], rot[2, 1], rot[2, 2])
+
+
+@_jit
+def _turn_x(r: Rot, c: float, s: float) -> Rot:
+    """r @ Rx(angle), ``c`` and ``s`` the angle's cosine and sine
+    (:func:`freewalk.model.rotations.axis_rotation`): column x kept, y' = y c + z s and
+    z' = z c - y s."""
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = r
+    return (r00, r01 * c + r02 * s, r02 * c - r01 * s,
+            r10, r11 * c + r12 * s, r12 * c - r11 * s,
+            r20, r21 * c + r22 * s, r22 * c - r21 * s)
+
+
+@_jit
+def _turn_y(r: Rot, c: float, s: float) -> Rot:
+    """r @ Ry(angle): column y kept, z' = z c + x s and x' = x c - z s."""
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = r
+    return (r00 * c - r02 * s, r01, r02 * c + r00 * s,
+            r10 * c - r12 * s, r11, r12 * c + r10 * s,
+            r20 * c - r22 * s, r21, r22 * c + r20 * s)
+
+
+@_jit
+def _turn_z(r: Rot, c: float, s: float) -> Rot:
+    """r @ Rz(angle): column z kept, x' = x c + y s and y' = y c - x s."""
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = r
+    return (r00 * c + r01 * s, r01 * c - r00 * s, r02,
+            r10 * c + r11 * s, r11 * c - r10 * s, r12,
+            r20 * c + r21 * s, r21 * c - r20 * s, r22)
+
+
+@_jit
+def _place(origin: tuple[float, float, float], r: Rot, offset: FloatArray, h: float
+           ) -> tuple[float, float, float]:
+    """origin + r @ (h offset): a joint or site from its parent."""
+    o0, o1, o2 = offset[0], offset[1], offset[2]
+    return (origin[0] + (r[0] * o0 + r[1] * o1 + r[2] * o2) * h,
+            origin[1] + (r[3] * o0 + r[4] * o1 + r[5] * o2) * h,
+            origin[2] + (r[6] * o0 + r[7] * o1 + r[8] * o2) * h)
+
+
+@_jit
+def _store(p: tuple[float, float, float], out: FloatArray) -> None:
+    """``out`` (3) = the point ``p``."""
+    out[0], out[1], out[2] = p[0], p[1], p[2]
+
+
+@_jit
+def _store_column(r: Rot, col: int, sign: float, out: FloatArray) -> None:
+    """``out`` (3) = ``sign`` times column ``col`` of ``r`` (a frame's axis)."""
+    out[0], out[1], out[2] = sign * r[col], sign * r[3 + col], sign * r[6 + col]
 
 
 @_jit
 def fk_row(geo: FloatArray, root: FloatArray, rr: FloatArray, q: FloatArray, h: float,
            sites: FloatArray, frames: FloatArray, axes: FloatArray, pivots: FloatArray,
-           rot: FloatArray, trig: FloatArray | None = None) -> None:
+           trig: FloatArray | None = None) -> None:
     """Forward kinematics of both legs of one row: the pelvis at ``root`` (3) turned by
     ``rr`` (3, 3), joint angles ``q`` (2, 7) radians, body height ``h`` metres. The local
     rotations are Rx(-s add) Ry(-flex) Rz(s rot) at the hip, Ry(knee), Ry(-ankle)
     Rx(-s inversion) at the ankle and Ry(-toe) at the toe
-    (:func:`freewalk.model.pose.set_legs`).
-    Writes ``sites``, ``frames``, ``axes`` and ``pivots``; ``rot`` (7, 3, 3) is scratch.
+    (:func:`freewalk.model.pose.set_legs`); the leg's rotations are held in registers
+    (:data:`Rot`), not stored.
+    Writes ``sites``, ``frames``, ``axes`` and ``pivots``.
     Where given, also ``trig`` (2, 7, 2): the cosine and sine of each DOF's angle as its
     rotation takes it (-s add, -flex, s rot, knee, -ankle, -toe, -s inversion: those of
     :func:`freewalk.model.pose_kernel.legs_into`), so that the legs' local rotations of the
     solve's result need no sine or cosine again (:func:`_frames_block`)."""
-    r_add, r_flex, r_up, r_knee, r_mid, r_foot, r_toe = (
-        rot[0], rot[1], rot[2], rot[3], rot[4], rot[5], rot[6])
+    r_root = _rows(rr)
+    origin = (root[0], root[1], root[2])
     for s in range(2):
         sg = SIGN[s]
-        c0, s0 = _rotate_by(rr, 0, -sg * q[s, 0], r_add)
-        c1, s1 = _rotate_by(r_add, 1, -q[s, 1], r_flex)
-        c2, s2 = _rotate_by(r_flex, 2, sg * q[s, 2], r_up)
-        c3, s3 = _rotate_by(r_up, 1, q[s, 3], r_knee)
-        c4, s4 = _rotate_by(r_knee, 1, -q[s, 4], r_mid)
-        c6, s6 = _rotate_by(r_mid, 0, -sg * q[s, 6], r_foot)
-        c5, s5 = _rotate_by(r_foot, 1, -q[s, 5], r_toe)
+        angles = (-sg * q[s, 0], -q[s, 1], sg * q[s, 2], q[s, 3], -q[s, 4], -q[s, 5],
+                  -sg * q[s, 6])
+        c0, s0 = math.cos(angles[0]), math.sin(angles[0])
+        c1, s1 = math.cos(angles[1]), math.sin(angles[1])
+        c2, s2 = math.cos(angles[2]), math.sin(angles[2])
+        c3, s3 = math.cos(angles[3]), math.sin(angles[3])
+        c4, s4 = math.cos(angles[4]), math.sin(angles[4])
+        c5, s5 = math.cos(angles[5]), math.sin(angles[5])
+        c6, s6 = math.cos(angles[6]), math.sin(angles[6])
+        r_add = _turn_x(r_root, c0, s0)
+        r_flex = _turn_y(r_add, c1, s1)
+        r_up = _turn_z(r_flex, c2, s2)
+        r_knee = _turn_y(r_up, c3, s3)
+        r_mid = _turn_y(r_knee, c4, s4)
+        r_foot = _turn_x(r_mid, c6, s6)
+        r_toe = _turn_y(r_foot, c5, s5)
         if trig is not None:
             t = trig[s]
             t[0, 0], t[0, 1], t[1, 0], t[1, 1], t[2, 0], t[2, 1] = c0, s0, c1, s1, c2, s2
             t[3, 0], t[3, 1], t[4, 0], t[4, 1], t[5, 0], t[5, 1] = c3, s3, c4, s4, c5, s5
             t[6, 0], t[6, 1] = c6, s6
-        hip, knee, ankle, toe = pivots[s, 0], pivots[s, 3], pivots[s, 4], pivots[s, 5]
-        _place(root, rr, geo[0, s], h, hip)
-        _place(hip, r_up, geo[1, s], h, knee)
-        _place(knee, r_knee, geo[2, s], h, ankle)
-        _place(ankle, r_foot, geo[3, s], h, toe)
-        _place(ankle, r_foot, geo[4, s], h, sites[s, 0])
-        _place(ankle, r_foot, geo[5, s], h, sites[s, 1])
-        sites[s, 2, :] = toe
-        _place(toe, r_toe, geo[6, s], h, sites[s, 3])
-        for i in range(3):
-            pivots[s, 1, i] = hip[i]
-            pivots[s, 2, i] = hip[i]
-            pivots[s, 6, i] = ankle[i]
-            frames[s, 0, i] = r_foot[i, 0]
-            frames[s, 1, i] = r_toe[i, 0]
-            frames[s, 2, i] = r_foot[i, 1]
-            # a rotation's columns are its frame's axes
-            axes[s, 0, i] = -sg * rr[i, 0]
-            axes[s, 1, i] = -r_add[i, 1]
-            axes[s, 2, i] = sg * r_up[i, 2]
-            axes[s, 3, i] = r_up[i, 1]
-            axes[s, 4, i] = -r_knee[i, 1]
-            axes[s, 5, i] = -r_foot[i, 1]
-            axes[s, 6, i] = -sg * r_foot[i, 0]
+        hip = _place(origin, r_root, geo[0, s], h)
+        knee = _place(hip, r_up, geo[1, s], h)
+        ankle = _place(knee, r_knee, geo[2, s], h)
+        toe = _place(ankle, r_foot, geo[3, s], h)
+        for j, p in enumerate((hip, hip, hip, knee, ankle, toe, ankle)):
+            _store(p, pivots[s, j])
+        _store(_place(ankle, r_foot, geo[4, s], h), sites[s, 0])
+        _store(_place(ankle, r_foot, geo[5, s], h), sites[s, 1])
+        _store(toe, sites[s, 2])
+        _store(_place(toe, r_toe, geo[6, s], h), sites[s, 3])
+        # a rotation's columns are its frame's axes
+        _store_column(r_foot, 0, 1.0, frames[s, 0])
+        _store_column(r_toe, 0, 1.0, frames[s, 1])
+        _store_column(r_foot, 1, 1.0, frames[s, 2])
+        _store_column(r_root, 0, -sg, axes[s, 0])
+        _store_column(r_add, 1, -1.0, axes[s, 1])
+        _store_column(r_up, 2, sg, axes[s, 2])
+        _store_column(r_up, 1, 1.0, axes[s, 3])
+        _store_column(r_knee, 1, -1.0, axes[s, 4])
+        _store_column(r_foot, 1, -1.0, axes[s, 5])
+        _store_column(r_foot, 0, -sg, axes[s, 6])
 
 
 @_jit
@@ -423,13 +467,13 @@ def _scratch() -> Scratch:
     """The scratch arrays of one block of solves (:func:`_solve_row`'s), allocated once per
     block by the block's caller (:func:`_solve_serial`, :func:`_solve_parallel`...; the block
     borrows them, which it could not do with arrays it allocated itself): the legs' support
-    sites, foot frames, joint axes and pivots, the joints' rotations, each leg's residuals,
+    sites, foot frames, joint axes and pivots, each leg's residuals,
     weights and Jacobian, each leg's J^T W [J | e] + damping, the lifted root, the Schur
     complement's column, the work rows of the normal equations, a row's start legs (2, 7)
     and the cosines and sines of its final legs' angles (2, 7, 2): :func:`fk_row`'s
     ``trig``, which :func:`_solve_row` leaves there."""
     return (np.empty((2, 4, 3)), np.empty((2, 3, 3)), np.empty((2, N_Q, 3)),
-            np.empty((2, N_Q, 3)), np.empty((7, 3, 3)), np.empty((2, N_ROWS)),
+            np.empty((2, N_Q, 3)), np.empty((2, N_ROWS)),
             np.empty((2, N_ROWS)), np.empty((2, N_ROWS, N_Q + 1)),
             np.empty((2, N_Q + 1, N_Q + 2)), np.empty(3), np.empty(N_Q),
             np.empty((N_ROWS, N_Q + 2)), np.empty((N_ROWS, N_Q + 1)), np.empty((2, N_Q)),
@@ -441,9 +485,9 @@ def _borrowed_scratch(scratch: Scratch) -> Scratch:
     """The block's scratch arrays (:func:`_scratch`), each borrowed
     (:func:`freewalk.model.fk_kernel.borrowed`): the rows that pass them on count no
     references."""
-    (sites, frames, axes, pivots, rot, err, w, jac, m, lifted, c, rows, w_rows,
+    (sites, frames, axes, pivots, err, w, jac, m, lifted, c, rows, w_rows,
      start, trig) = scratch
-    return (borrowed(sites), borrowed(frames), borrowed(axes), borrowed(pivots), borrowed(rot),
+    return (borrowed(sites), borrowed(frames), borrowed(axes), borrowed(pivots),
             borrowed(err), borrowed(w), borrowed(jac), borrowed(m), borrowed(lifted),
             borrowed(c), borrowed(rows), borrowed(w_rows), borrowed(start), borrowed(trig))
 
@@ -479,7 +523,7 @@ def _solve_block(lo: int, hi: int, geo: FloatArray, root: FloatArray, root_rot: 
     limits, stiffness, q, dz = borrowed(limits), borrowed(stiffness), borrowed(q), borrowed(dz)
     q_start, residual, params = borrowed(q_start), borrowed(residual), borrowed(params)
     work = _borrowed_scratch(scratch)
-    err, w = work[5], work[6]
+    err, w = work[4], work[5]
     for n in range(lo, hi):
         dz[n] = _solve_row(geo, root[n], root_rot[n], height[n], q_coach[n], q_start[n],
                            dz_start[n], active[n], point[n], site_w[n], lateral[n], foot[n],
@@ -602,7 +646,7 @@ def _solve_row(geo: FloatArray, root: FloatArray, root_rot: FloatArray, h: float
     dz_limit = params[6]
     q_step = params[7]
     dz_step = params[8]
-    sites, frames, axes, pivots, rot, err, w, jac, m, lifted, c, rows, w_rows, _, trig = work
+    sites, frames, axes, pivots, err, w, jac, m, lifted, c, rows, w_rows, _, trig = work
     for s in range(2):
         for i in range(N_Q):
             qn[s, i] = _clip(q_start[s, i], limits[i, 0], limits[i, 1])
@@ -616,7 +660,7 @@ def _solve_row(geo: FloatArray, root: FloatArray, root_rot: FloatArray, h: float
             # would leave a residual proportional to it) and a lighter damping
             attraction, reg_scale, lam2_dz = 0.0, polish_damping, lam2_dz * polish_damping
         lifted[0], lifted[1], lifted[2] = root[0], root[1], root[2] + dzn
-        fk_row(geo, lifted, root_rot, qn, h, sites, frames, axes, pivots, rot)
+        fk_row(geo, lifted, root_rot, qn, h, sites, frames, axes, pivots)
         residuals_row(sites, frames, point, site_w, lateral, foot, active, err, w)
         jacobian_row(sites, frames, axes, pivots, lateral, foot, jac)
         for s in range(2):
@@ -636,7 +680,7 @@ def _solve_row(geo: FloatArray, root: FloatArray, root_rot: FloatArray, h: float
             bound = dz_limit * h
             dzn = _clip(dzn + _clip(x_z, -dz_step, dz_step), -bound, bound)
     lifted[0], lifted[1], lifted[2] = root[0], root[1], root[2] + dzn
-    fk_row(geo, lifted, root_rot, qn, h, sites, frames, axes, pivots, rot, trig)
+    fk_row(geo, lifted, root_rot, qn, h, sites, frames, axes, pivots, trig)
     residuals_row(sites, frames, point, site_w, lateral, foot, active, err, w)
     return dzn
 
@@ -644,23 +688,22 @@ def _solve_row(geo: FloatArray, root: FloatArray, root_rot: FloatArray, h: float
 @_jit
 def _fk_block(lo: int, hi: int, geo: FloatArray, root: FloatArray, root_rot: FloatArray,
               q: FloatArray, height: FloatArray, sites: FloatArray, frames: FloatArray,
-              axes: FloatArray, pivots: FloatArray, rot: FloatArray) -> None:
-    """:func:`fk_row` of rows ``lo`` to ``hi``; ``rot`` (7, 3, 3) is scratch, allocated by the
-    caller. Every array is borrowed (as in :func:`_solve_block`)."""
+              axes: FloatArray, pivots: FloatArray) -> None:
+    """:func:`fk_row` of rows ``lo`` to ``hi``. Every array is borrowed (as in
+    :func:`_solve_block`)."""
     geo, root, root_rot, q = borrowed(geo), borrowed(root), borrowed(root_rot), borrowed(q)
     height, sites, frames = borrowed(height), borrowed(sites), borrowed(frames)
-    axes, pivots, rot = borrowed(axes), borrowed(pivots), borrowed(rot)
+    axes, pivots = borrowed(axes), borrowed(pivots)
     for n in range(lo, hi):
         fk_row(geo, root[n], root_rot[n], q[n], height[n], sites[n], frames[n], axes[n],
-               pivots[n], rot)
+               pivots[n])
 
 
 @_jit
 def _fk_serial(geo: FloatArray, root: FloatArray, root_rot: FloatArray, q: FloatArray,
                height: FloatArray, sites: FloatArray, frames: FloatArray, axes: FloatArray,
                pivots: FloatArray) -> None:
-    _fk_block(0, root.shape[0], geo, root, root_rot, q, height, sites, frames, axes, pivots,
-              np.empty((7, 3, 3)))
+    _fk_block(0, root.shape[0], geo, root, root_rot, q, height, sites, frames, axes, pivots)
 
 
 @_parallel_jit
@@ -670,8 +713,7 @@ def _fk_parallel(blocks: int, geo: FloatArray, root: FloatArray, root_rot: Float
     n = root.shape[0]
     for b in numba.prange(blocks):
         lo, hi = _block(b, blocks, n)
-        _fk_block(lo, hi, geo, root, root_rot, q, height, sites, frames, axes, pivots,
-                  np.empty((7, 3, 3)))
+        _fk_block(lo, hi, geo, root, root_rot, q, height, sites, frames, axes, pivots)
 
 
 def fk_rows(geo: FloatArray, root: FloatArray, root_rot: FloatArray, q: FloatArray,
@@ -736,7 +778,7 @@ def _frames_block(lo: int, hi: int, frames: int, geo: FloatArray, root: FloatArr
         miss), borrowed(trig)
     params = borrowed(params)
     work = _borrowed_scratch(scratch)
-    sites, start, last = work[0], work[13], work[14]
+    sites, start, last = work[0], work[12], work[13]
     walkers = q_prev.shape[0]
     held = np.empty(2)
     for b in range(lo, hi):
