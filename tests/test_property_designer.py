@@ -96,6 +96,10 @@ def _drain_until(conn: ClientConnection, ids: set[str], errors: int) -> None:
             errors -= 1
 
 
+# (websockets' keepalive pings, the clients' and the server's, draw their payload from the
+# `random` module in their own threads; one that falls while Hypothesis draws an example
+# makes it warn that a strategy used `random`, which none of these does)
+@pytest.mark.filterwarnings("ignore:Do not use the `random` module inside strategies")
 @ci_examples(500)
 @given(st.lists(step, min_size=1, max_size=5))
 def test_every_message_is_answered_and_no_reader_is_dropped(
