@@ -513,3 +513,31 @@ def test_angle_stream_is_numpys_formulas_on_a_clip(clip: Motion) -> None:
                           for k in range(0, clip.frames, 37)])
     assert np.abs(np.diff(want, axis=0)).max() > 1.0  # the walk turns its joints
     np.testing.assert_allclose(got, want, rtol=0.0, atol=1e-9)
+
+
+@pytest.mark.parametrize("order", ["YXZ", "ZYX", "XZY"])
+def test_principal_angles_are_numpys_formulas_bit_for_bit(clip: Motion, order: str) -> None:
+    # The compiled gather of the entries and the compiled conversion to degrees against
+    # NumPy's expressions on contiguous copies (hypot, arctan2, degrees of the stack): a
+    # walk's rotations, random ones, a strided view, and gimbal-locked frames.
+    ix = np.asarray(bvh_module._depth_first(tuple(clip.skeleton.parents)))
+    walk = bvh_module._file_rotations(clip.pose.local, ix)
+    random = Rotation.random(3000, random_state=7).as_matrix().reshape(100, 30, 3, 3)
+    i, j, k, e = bvh_module._order_axes(order)
+    for r in (walk, random, random[:, ::3]):
+        def entry(a: int, b: int, s: float = 1.0, r: FloatArray = r) -> FloatArray:
+            return np.ascontiguousarray(s * r[..., a, b])
+        cos_b = np.hypot(entry(i, i), entry(i, j))
+        want = np.degrees(np.stack([np.arctan2(entry(j, k, -e), entry(k, k)),
+                                    np.arctan2(entry(i, k, e), cos_b),
+                                    np.arctan2(entry(i, j, -e), entry(i, i))], axis=-1))
+        got, lock = bvh_module._euler(r, order)
+        assert _same_bits(got, want)
+        assert not lock.any()
+    locked = Rotation.from_euler(order, [[30.0, 90.0, -40.0], [10.0, -90.0, 5.0]],
+                                 degrees=True).as_matrix()
+    got, lock = bvh_module._euler(locked, order)
+    assert lock.all()
+    np.testing.assert_allclose(got[:, 2], 0.0, atol=1e-12)  # the third taken as 0
+    back = Rotation.from_euler(order, got, degrees=True).as_matrix()
+    np.testing.assert_allclose(back, locked, atol=1e-6)

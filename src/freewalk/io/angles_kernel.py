@@ -22,6 +22,7 @@ state (J, 3) / (J,) arrays updated in place; ``out`` (N, J, 3) float64.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -124,3 +125,31 @@ def file_rotations(local: Any, joints: Any, perm: Any, sign: Any, out: Any) -> N
             for a in range(3):
                 for b in range(3):
                     out[f, n, a, b] = local[f, j, perm[a], perm[b]] * (sign[a] * sign[b]) + 0.0
+
+
+DEGREES = 180.0 / math.pi
+"""What :func:`numpy.degrees` multiplies by (its result, the same bits: ``x * (180 / pi)``)."""
+
+
+@jit
+def euler_terms(rot: Any, i: int, j: int, k: int, e: float, terms: Any) -> None:
+    """The entries of the rotations ``rot`` (N, 3, 3) that the Euler angles of order
+    (i, j, k) and parity ``e`` read, one C-contiguous row each of ``terms`` (6, N):
+    ``r_ii``, ``r_ij``, ``e r_ik``, ``-e r_jk``, ``r_kk``, ``-e r_ij`` (the products by
+    +-1 exact, as NumPy's)."""
+    for n in range(rot.shape[0]):
+        terms[0, n] = rot[n, i, i]
+        terms[1, n] = rot[n, i, j]
+        terms[2, n] = e * rot[n, i, k]
+        terms[3, n] = -e * rot[n, j, k]
+        terms[4, n] = rot[n, k, k]
+        terms[5, n] = -e * rot[n, i, j]
+
+
+@jit
+def degree_triples(angles: Any, out: Any) -> None:
+    """``out[n, m] = angles[m, n] * (180 / pi)``: the rows (3, N) of radians as triples (N, 3)
+    of degrees, :func:`numpy.degrees` of their stack."""
+    for n in range(angles.shape[1]):
+        for m in range(3):
+            out[n, m] = angles[m, n] * DEGREES

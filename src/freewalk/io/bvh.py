@@ -136,21 +136,38 @@ def euler_angles(
 def _euler(r: FloatArray, order: str, third: FloatArray | None = None
            ) -> tuple[FloatArray, BoolArray]:
     """:func:`euler_angles` of ``r`` and where it is gimbal locked (|cos b| <
-    :data:`LOCK_COS`)."""
+    :data:`LOCK_COS`).
+
+    The entries read are gathered into contiguous rows in one compiled pass
+    (:func:`freewalk.io.angles_kernel.euler_terms`), so NumPy's ``hypot`` and ``arctan2``
+    run their vector code on them (:mod:`freewalk.model.steady_math`) with no other copy,
+    and the radians come out as triples of degrees in another
+    (:func:`freewalk.io.angles_kernel.degree_triples`): NumPy's operations, the same bits."""
+    from freewalk.io.angles_kernel import degree_triples, euler_terms
+
     i, j, k, e = _order_axes(order)
-    cos_b = steady_math.hypot(r[..., i, i], r[..., i, j])
-    b = np.arctan2(e * r[..., i, k], cos_b)
-    a = steady_math.arctan2(-e * r[..., j, k], r[..., k, k])
-    c = steady_math.arctan2(-e * r[..., i, j], r[..., i, i])
-    lock: BoolArray = cos_b < LOCK_COS
+    shape = r.shape[:-2]
+    rot = np.ascontiguousarray(r.reshape(-1, 3, 3))
+    terms = np.empty((6, rot.shape[0]))
+    euler_terms(rot, i, j, k, e, terms)
+    r_ii, r_ij, sin_b, sin_a, cos_a, sin_c = terms
+    rad = np.empty((3, rot.shape[0]))
+    cos_b = np.hypot(r_ii, r_ij)
+    np.arctan2(sin_a, cos_a, out=rad[0])
+    np.arctan2(sin_b, cos_b, out=rad[1])
+    np.arctan2(sin_c, r_ii, out=rad[2])
+    lock: BoolArray = (cos_b < LOCK_COS).reshape(shape)
     if np.any(lock):
+        a, b, c = (x.reshape(shape) for x in rad)
         c_lock = np.zeros(c.shape) if third is None else np.radians(np.asarray(third))
         c = np.where(lock, np.broadcast_to(c_lock, c.shape), c)
         # R @ R_C(c)^T = R_A(a) @ R_B(b): its column B is R_A(a) e_B = cos a e_B + e sin a e_C.
         rest = r @ np.swapaxes(_axis_rotation(k, c), -1, -2)
         a = np.where(lock, steady_math.arctan2(e * rest[..., k, j], rest[..., j, j]), a)
-    out: FloatArray = np.degrees(np.stack([a, b, c], axis=-1))
-    return out, lock
+        rad = np.stack([a.ravel(), b.ravel(), c.ravel()])
+    out: FloatArray = np.empty((rot.shape[0], 3))
+    degree_triples(rad, out)
+    return out.reshape(*shape, 3), lock
 
 
 def _lock_third(third: FloatArray, lock: BoolArray,
