@@ -195,3 +195,22 @@ def test_table_as_the_csv_writes_it() -> None:
 def test_bad_table_options(kwargs: dict[str, object], name: str) -> None:
     with pytest.raises(ParameterError, match=name):
         format_table(np.zeros((1, 2)), **kwargs)  # type: ignore[arg-type]
+
+
+def test_near_and_beyond_the_reach_of_the_products_error() -> None:
+    # Within 10**d * 2**-52 of a tie the product's error term decides the last digit; farther
+    # out the float product alone does. Decimal halves (k + 1/2) / 10**d at every count of
+    # decimals, with integer parts of 1 to 13 digits, and every double up to 40 ulps either
+    # side, so both paths and their border are crossed.
+    rng = np.random.default_rng(12)
+    for d in range(10):
+        for whole in (0, 7, 123, 98765, 10 ** 9 + 3, 3 * 10 ** 12):
+            k = rng.integers(0, 10 ** d, 8)
+            values = []
+            for x0 in (whole + (k + 0.5) / 10.0 ** d).tolist():
+                up = down = x0
+                values.append(x0)
+                for _ in range(40):
+                    up, down = math.nextafter(up, math.inf), math.nextafter(down, -math.inf)
+                    values += [up, down]
+            assert_same(values + [-v for v in values], d)

@@ -28,6 +28,11 @@ SPLIT = 134217729.0
 SCALES = np.array([10.0 ** k for k in range(10)])
 """10**d for d = 0..9, each exact in float64."""
 
+NEAR_TIE = np.array([10.0 ** k * 2.0 ** -52 for k in range(10)])
+"""10**d * 2**-52 for d = 0..9: above the error of ``fl(f * 10**d)`` for a fraction f < 1
+(at most half an ulp, 2**-53 of the product): farther than this from a tie, the float product
+alone decides the rounding."""
+
 PAIRS = np.frombuffer("".join(f"{k:02d}" for k in range(100)).encode("ascii"), dtype=np.uint8)
 """The ASCII digits of 00 to 99, two bytes each: digits are written two at a time."""
 
@@ -48,49 +53,53 @@ def two_product(a: float, b: float) -> tuple[float, float]:
 
 
 @_jit
-def rounded(x: float, decimals: int) -> tuple[np.int64, np.int64]:
+def rounded(x: float, decimals: int) -> tuple[np.uint64, np.uint64]:
     """(integer part, decimals as an integer below 10**decimals) of |x| rounded to
-    ``decimals`` places, half to even, exactly as the binary value of x."""
+    ``decimals`` places, half to even, exactly as the binary value of x. The product's error
+    term (:func:`two_product`) is computed only within :data:`NEAR_TIE` of a tie, where it
+    can decide; elsewhere its sign cannot change that of the distance to the tie."""
     scale = SCALES[decimals]
     ax = abs(x)
     ip = math.floor(ax)
     frac = ax - ip  # exact
-    whole = np.int64(ip)
-    q = np.int64(0)
+    whole = np.uint64(ip)
+    q = np.uint64(0)
     # Below 10**-(decimals + 6) the fraction cannot reach half a unit of the last place
     # (and its error term could underflow).
     if frac >= 1e-6 / scale:
-        p, e = two_product(frac, scale)
+        p = frac * scale
         r = math.floor(p)
         # p - r is exact (p < 2**52); minus 0.5 exact from 0.25 up (Sterbenz), and below
         # 0.25 the sign cannot change; a float sum is zero only if it is exactly zero.
-        s = (p - r - 0.5) + e
-        q = np.int64(r)
+        s = p - r - 0.5
+        if abs(s) <= NEAR_TIE[decimals]:
+            s += two_product(frac, scale)[1]
+        q = np.uint64(r)
         last = q + whole if decimals == 0 else q  # 10**d is even for d >= 1
-        if s > 0.0 or (s == 0.0 and (last & 1) == 1):
-            q += 1
-    if q >= np.int64(scale):
-        q -= np.int64(scale)
-        whole += 1
+        if s > 0.0 or (s == 0.0 and (last & np.uint64(1)) == np.uint64(1)):
+            q += np.uint64(1)
+    if q >= np.uint64(scale):
+        q -= np.uint64(scale)
+        whole += np.uint64(1)
     return whole, q
 
 
 @_jit
-def put_digits(out: Any, end: int, value: int | np.int64, count: int) -> None:
-    """The ``count`` last decimal digits of ``value`` >= 0 into ``out[end - count:end]``,
-    leading zeros included, two at a time."""
+def put_digits(out: Any, end: int, value: np.uint64, count: int) -> None:
+    """The ``count`` last decimal digits of ``value`` into ``out[end - count:end]``, leading
+    zeros included, two at a time (unsigned: the remainders need no sign fix)."""
     at = end
     v = value
     left = count
     while left >= 2:
-        pair = 2 * (v % 100)
-        v //= 100
-        out[at - 1] = PAIRS[pair + 1]
+        pair = np.uint64(2) * (v % np.uint64(100))
+        v //= np.uint64(100)
+        out[at - 1] = PAIRS[pair + np.uint64(1)]
         out[at - 2] = PAIRS[pair]
         at -= 2
         left -= 2
     if left == 1:
-        out[at - 1] = 48 + v % 10
+        out[at - 1] = np.uint64(48) + v % np.uint64(10)
 
 
 @_jit
@@ -121,10 +130,10 @@ def fill_rows(values: FloatArray, decimals: Any, sep: int, words: Any, starts: A
                 at += 1
             whole, q = rounded(x, places)
             width = 1  # digits of the integer part (at most 16 below 1e15 + 1)
-            bound = np.int64(10)
+            bound = np.uint64(10)
             while whole >= bound and width < 19:
                 width += 1
-                bound *= 10
+                bound *= np.uint64(10)
             at += width
             put_digits(out, at, whole, width)
             if places > 0:
