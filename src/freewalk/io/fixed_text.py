@@ -81,8 +81,6 @@ def format_table(values: FloatArray, decimals: int | Sequence[int] = 6, sep: str
                                  f"({n},) indices into the {len(words)} words")
     if m == 0 and at < 0:
         return "\n" * n
-    if not bool(np.all(np.abs(arr) < LIMIT)):  # False for NaN and the infinities too
-        return _python_table(arr, places, sep, words, index, at)
     from freewalk.io.fixed_text_kernel import fill_rows
 
     encoded = [w.encode("ascii") for w in words] if at >= 0 else []
@@ -91,7 +89,9 @@ def format_table(values: FloatArray, decimals: int | Sequence[int] = 6, sep: str
     size = n * (m * _WIDTH + int(places.sum()) + 1 + (int(np.diff(starts).max()) + 1
                                                       if at >= 0 and encoded else 0))
     out = np.empty(max(size, 1), dtype=np.uint8)
-    length = fill_rows(arr, places, ord(sep), text, starts, index, at, out)
+    length = fill_rows(arr, places, ord(sep), text, starts, index, at, LIMIT, out)
+    if length < 0:  # a value beyond LIMIT, an infinity or a NaN
+        return _python_table(arr, places, sep, words, index, at)
     return out[:length].tobytes().decode("ascii")
 
 

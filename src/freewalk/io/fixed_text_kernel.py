@@ -5,7 +5,8 @@ written as fixed-point ASCII, each value correctly rounded as Python's ``"%.{d}f
 options, and falls back to Python's formatting outside the covered range); this module holds
 only the loop over the values. The method and why it is exact: that module's docstring.
 
-Layouts: ``values`` (N, M) float64, C-contiguous, every value finite with |x| < 1e15;
+Layouts: ``values`` (N, M) float64, C-contiguous (a value that is not finite with
+|x| < 1e15 stops the loop: the caller formats the block otherwise);
 ``out`` uint8, at least N * M * (19 + decimals) bytes; ``0 <= decimals <= 9``.
 """
 
@@ -104,12 +105,13 @@ def put_digits(out: Any, end: int, value: np.uint64, count: int) -> None:
 
 @_jit
 def fill_rows(values: FloatArray, decimals: Any, sep: int, words: Any, starts: Any,
-              codes: Any, word_at: int, out: Any) -> int:
+              codes: Any, word_at: int, limit: float, out: Any) -> int:
     """Write the rows of ``values`` into ``out``: value ``col`` as
     ``"%.{decimals[col]}f"``, the byte ``sep`` between fields, ``\\n`` after each row; with
     ``word_at >= 0`` a text field before value ``word_at`` (or last, at M): the bytes
     ``words[starts[w]:starts[w + 1]]`` of word ``w = codes[row]``. Returns the bytes
-    written."""
+    written, or -1 at the first value not below ``limit`` in magnitude (or NaN): the block
+    is then not covered, and ``out`` holds a part of it."""
     n, m = values.shape
     at = 0
     for row in range(n):
@@ -124,6 +126,8 @@ def fill_rows(values: FloatArray, decimals: Any, sep: int, words: Any, starts: A
             if col == m:
                 break
             x = values[row, col]
+            if not abs(x) < limit:
+                return -1
             places = decimals[col]
             if np.signbit(x):
                 out[at] = 45  # '-', also for -0.0 and what rounds to zero
