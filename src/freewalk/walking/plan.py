@@ -39,7 +39,6 @@ from freewalk.walking.smooth import (
     ramp_max,
     saturate,
     sigmoid,
-    smooth_max,
     smooth_ramp,
     smootherstep,
     soft_clamp,
@@ -1725,6 +1724,40 @@ def _floor_softness(contact: BoolArray) -> FloatArray:
     return np.where(contact, HOVER_SOFTNESS, FLOOR_SOFTNESS)[..., None]
 
 
+_PELVIS_CONSTS = np.array([REACH, REACH_ROUNDING, MIN_RISE, PREFER_HIGH_SOFTNESS, -PREFER,
+                           DZ_LIMIT * LEG_FRACTION])
+"""The constants of :func:`freewalk.walking.plan_kernel.pelvis_need_rows`."""
+
+
+def _pelvis_need(ch: Chunk, tg: Targets) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """What the pelvis offset is planned from (:func:`_pelvis`): each leg's need (F, ...,
+    2), how far the pelvis must come down for the leg to reach its ankle's target (at most
+    REACH of its full length, or its coach's hip-ankle distance where longer, rounded over
+    REACH_ROUNDING; its hip at least MIN_RISE of that above the target); the preference's
+    input (F, ...), -PREFER times the mean of the ankles' vertical moves (on a height field
+    the higher of the two, less the clearance's lift: PREFER_UNCLEARED); and the offset's
+    limit (F, ...), DZ_LIMIT of the leg's share of the height. (Compiled:
+    :func:`freewalk.walking.plan_kernel.pelvis_need_rows`, the NumPy expressions'
+    operations in their order.)"""
+    import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
+
+    shape = ch.contact.shape
+    rows = math.prod(shape)
+    hip, ankle, ankle_t = contiguous_rows((*shape, 3), (rows, 3), ch.hip, ch.ankle, tg.ankles,
+                                          dtype=np.float64)
+    full, raised = contiguous_rows(shape, (rows,), ch.full, tg.raised, dtype=np.float64)
+    heights = contiguous(ch.pred.heights, shape[:-1], np.float64).reshape(rows // 2)
+    need = np.empty(shape)
+    pref: FloatArray
+    limit: FloatArray
+    pref, limit = np.empty((2, *shape[:-1]))  # (two rows of one array: one call)
+    uneven = ch.variant.uneven
+    plan_kernel.pelvis_need_rows(hip, ankle, ankle_t, full, raised, heights, uneven,
+                                 PREFER_UNCLEARED and uneven, _PELVIS_CONSTS,
+                                 need.reshape(rows), pref.reshape(-1), limit.reshape(-1))
+    return need, pref, limit
+
+
 def _pelvis(ch: Chunk, tg: Targets) -> tuple[FloatArray, FloatArray, FloatArray,
                                                tuple[FloatArray, FloatArray], FloatArray,
                                                FloatArray]:
@@ -1741,22 +1774,13 @@ def _pelvis(ch: Chunk, tg: Targets) -> tuple[FloatArray, FloatArray, FloatArray,
     backwards from it would (session 9; not on a height field), and the offset is smoothed
     last within what the legs allow (:func:`_pelvis_smoothed`). Returns it with the three
     filters' carried states and the look-ahead's table and last frame."""
-    hip, ankle, times, state = ch.hip, ch.ankle, ch.pred.time, ch.state
-    reach = smooth_max(REACH * ch.full, _distance(ankle, hip), REACH_ROUNDING)
-    flat = _distance(tg.ankles, hip, 2)
-    rise = np.sqrt(np.maximum(reach * reach - flat * flat, (MIN_RISE * reach) ** 2))
-    need = hip[..., 2] - (tg.ankles[..., 2] + rise)  # (F, ..., 2)
-    move = tg.ankles[..., 2] - ankle[..., 2]
-    if PREFER_UNCLEARED and ch.variant.uneven:
-        move = move - tg.raised  # (0 for a foot on the floor)
-    moves = (smooth_max(move[..., 0], move[..., 1], PREFER_HIGH_SOFTNESS) if ch.variant.uneven
-             else np.add.reduce(move, axis=-1) / 2)  # (np.mean's sum and division)
+    times, state = ch.pred.time, ch.state
+    need, moves, limit = _pelvis_need(ch, tg)
     steps = ch.steps  # (the three filters')
-    prefer, dz_filter = lowpass(-PREFER * moves, times, state.dz_filter, state.last_time,
+    prefer, dz_filter = lowpass(moves, times, state.dz_filter, state.last_time,
                                 DZ_TIME, steps=steps)
     legs = ramp_max(need[..., 0], need[..., 1], DZ_SOFTNESS)
     now = ramp_max(legs, prefer, DZ_PREFER_SOFTNESS)  # (the legs' need joined with the preference)
-    limit = DZ_LIMIT * LEG_FRACTION * ch.pred.heights
     ahead_on = DZ_AHEAD > 0.0 and not ch.variant.uneven
     if ahead_on:
         # (the legs' coming need as it was a cycle before: on a height field the next step

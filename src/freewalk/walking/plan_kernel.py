@@ -757,3 +757,59 @@ def heel_pivot_rows(points: FloatArray, out: FloatArray) -> None:
         out[r, 0] = points[r, 0, 0]
         out[r, 1] = points[r, 0, 1]
         out[r, 2] = _minimum(points[r, 0, 2], _minimum(points[r, 2, 2], points[r, 3, 2]))
+
+
+@_jit
+def _maximum(a: float, b: float) -> float:
+    """``np.maximum`` of two values: the first if it is higher or NaN, else the second (a
+    NaN second too)."""
+    return a if (a >= b or math.isnan(a)) else b
+
+
+@_jit
+def pelvis_need_rows(hip: FloatArray, ankle: FloatArray, ankle_t: FloatArray,
+                     full: FloatArray, raised: FloatArray, heights: FloatArray, uneven: bool,
+                     unclear: bool, consts: FloatArray, need: FloatArray, pref: FloatArray,
+                     limit: FloatArray) -> None:
+    """The legs' need and the feet's preference of the pelvis offset
+    (:func:`freewalk.walking.plan._pelvis`), one foot a row (the two feet of a walker's frame
+    in consecutive rows 2 w and 2 w + 1, ``w`` its row of the walkers' frames).
+
+    Per foot: its reach, the smooth maximum (REACH_ROUNDING) of REACH of its leg's ``full``
+    length (R,) and the coach's hip-ankle distance (``hip``, ``ankle`` (R, 3)); the height
+    its hip must stand above the ankle's target ``ankle_t`` (R, 3) to reach it (at least
+    MIN_RISE of the reach) and so the drop ``need`` (R,) the leg needs. Per walker's frame
+    (W,): the preference's input ``pref``, -PREFER times the mean (``uneven``: the smooth
+    maximum, PREFER_HIGH_SOFTNESS) of the ankles' vertical moves (less ``raised`` (R,), the
+    clearance's lift, where ``unclear``), and the offset's ``limit``, DZ_LIMIT of the leg's
+    share of ``heights`` (W,). ``consts``: REACH, REACH_ROUNDING, MIN_RISE,
+    PREFER_HIGH_SOFTNESS, -PREFER, DZ_LIMIT * LEG_FRACTION. The NumPy expressions'
+    operations, in their order (the same bits): sums of squares left to right, ``(x) ** 2``
+    as NumPy's square, ``np.maximum``'s NaN."""
+    reach_share, reach_w, min_rise = consts[0], consts[1], consts[2]
+    high_w, neg_prefer, share = consts[3], consts[4], consts[5]
+    for w in range(heights.shape[0]):
+        m0 = 0.0
+        for s in range(2):
+            r = 2 * w + s
+            h0 = ankle[r, 0] - hip[r, 0]
+            h1 = ankle[r, 1] - hip[r, 1]
+            h2 = ankle[r, 2] - hip[r, 2]
+            reach = _smooth_max(reach_share * full[r], math.sqrt(h0 * h0 + h1 * h1 + h2 * h2),
+                                reach_w)
+            f0 = ankle_t[r, 0] - hip[r, 0]
+            f1 = ankle_t[r, 1] - hip[r, 1]
+            flat = math.sqrt(f0 * f0 + f1 * f1)
+            low = min_rise * reach
+            rise = math.sqrt(_maximum(reach * reach - flat * flat, low * low))
+            need[r] = hip[r, 2] - (ankle_t[r, 2] + rise)
+            move = ankle_t[r, 2] - ankle[r, 2]
+            if unclear:
+                move = move - raised[r]
+            if s == 0:
+                m0 = move
+            elif uneven:
+                pref[w] = neg_prefer * _smooth_max(m0, move, high_w)
+            else:
+                pref[w] = neg_prefer * ((m0 + move) / 2.0)
+        limit[w] = share * heights[w]

@@ -1,0 +1,118 @@
+"""The pelvis offset's need and preference (plan._pelvis_need, compiled in
+plan_kernel.pelvis_need_rows) against the NumPy expressions of plan._pelvis it replaced, to
+the bit: on random points (NaN among them, both branches of the rise's maximum, level and
+uneven variants, with and without a batch axis) and on the chunks of real walks (constraint
+3 on the level, constraint 5 on the bumpy ramp)."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+from typing import Any, cast
+
+import numpy as np
+import pytest
+
+from freewalk.checks import FloatArray
+from freewalk.model.floor import ramp_and_bumps
+from freewalk.model.motor import LEG_FRACTION
+from freewalk.walking import plan
+from freewalk.walking.crowd import Walker
+from freewalk.walking.ik import DZ_LIMIT
+from freewalk.walking.smooth import smooth_max
+
+
+def numpy_need(ch: Any, tg: Any) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The expressions of ``plan._pelvis`` before they were compiled, one array operation at
+    a time."""
+    hip, ankle = ch.hip, ch.ankle
+    d = ankle - hip
+    reach = smooth_max(plan.REACH * ch.full, np.sqrt(np.add.reduce(d * d, axis=-1)),
+                       plan.REACH_ROUNDING)
+    f = (tg.ankles - hip)[..., :2]
+    flat = np.sqrt(np.add.reduce(f * f, axis=-1))
+    rise = np.sqrt(np.maximum(reach * reach - flat * flat, (plan.MIN_RISE * reach) ** 2))
+    need = hip[..., 2] - (tg.ankles[..., 2] + rise)
+    move = tg.ankles[..., 2] - ankle[..., 2]
+    if plan.PREFER_UNCLEARED and ch.variant.uneven:
+        move = move - tg.raised
+    moves = (smooth_max(move[..., 0], move[..., 1], plan.PREFER_HIGH_SOFTNESS)
+             if ch.variant.uneven else np.add.reduce(move, axis=-1) / 2)
+    return need, -plan.PREFER * moves, DZ_LIMIT * LEG_FRACTION * ch.pred.heights
+
+
+def assert_same_bits(got: FloatArray, want: FloatArray) -> None:
+    """The same shape, NaN at the same places, every other value the same float64 (its
+    sign of zero too)."""
+    assert got.shape == want.shape and got.dtype == want.dtype == np.float64
+    nan = np.isnan(want)
+    np.testing.assert_array_equal(np.isnan(got), nan)
+    np.testing.assert_array_equal(got[~nan].view(np.int64), want[~nan].view(np.int64))
+
+
+def random_chunk(rng: np.random.Generator, shape: tuple[int, ...], uneven: bool
+                 ) -> tuple[Any, Any]:
+    """A chunk's and targets' stand-ins of per-foot ``shape`` (F, ..., 2), with NaN in a
+    few coordinates of each input."""
+    def pts(scale: float) -> FloatArray:
+        x = rng.normal(scale=scale, size=(*shape, 3))
+        x.reshape(-1)[rng.integers(0, x.size, 3)] = np.nan
+        return x
+
+    full = rng.uniform(0.5, 1.2, size=shape)
+    full.reshape(-1)[rng.integers(0, full.size)] = np.nan
+    heights = rng.uniform(1.5, 2.0, size=shape[:-1])
+    raised = np.where(rng.random(shape) < 0.5, 0.0, rng.uniform(0.0, 0.05, size=shape))
+    ch = SimpleNamespace(hip=pts(0.6), ankle=pts(0.6), full=full,
+                         contact=np.zeros(shape, dtype=bool),
+                         pred=SimpleNamespace(heights=heights),
+                         variant=SimpleNamespace(uneven=uneven))
+    tg = SimpleNamespace(ankles=pts(0.6), raised=raised)
+    return ch, tg
+
+
+@pytest.mark.parametrize("shape", [(5, 7, 2), (40, 2), (1, 1, 2), (3, 2, 4, 2)])
+@pytest.mark.parametrize("uneven", [False, True])
+def test_need_is_the_numpy_expressions_to_the_bit(shape: tuple[int, ...], uneven: bool
+                                                  ) -> None:
+    rng = np.random.default_rng(12)
+    for _ in range(20):
+        ch, tg = random_chunk(rng, shape, uneven)
+        want = numpy_need(ch, tg)
+        got = plan._pelvis_need(cast(plan.Chunk, ch), cast(plan.Targets, tg))
+        for g, w in zip(got, want, strict=True):
+            assert_same_bits(g, w)
+
+
+def test_both_branches_of_the_rise_are_met() -> None:
+    """The random points reach beyond the leg (the rise at MIN_RISE of the reach) and within
+    it: the maximum's two sides are both checked above."""
+    rng = np.random.default_rng(12)
+    ch, tg = random_chunk(rng, (5, 7, 2), False)
+    d = ch.ankle - ch.hip
+    reach = smooth_max(plan.REACH * ch.full, np.sqrt(np.add.reduce(d * d, axis=-1)),
+                       plan.REACH_ROUNDING)
+    f = (tg.ankles - ch.hip)[..., :2]
+    short = reach * reach - np.add.reduce(f * f, axis=-1) < (plan.MIN_RISE * reach) ** 2
+    assert short.any() and (~short & ~np.isnan(reach)).any()
+
+
+@pytest.mark.parametrize("constraint", [3, 5])
+def test_need_of_real_walks_to_the_bit(constraint: int, monkeypatch: pytest.MonkeyPatch
+                                       ) -> None:
+    seen: list[tuple[plan.Chunk, plan.Targets]] = []
+    real = plan._pelvis
+
+    def spy(ch: plan.Chunk, tg: plan.Targets) -> Any:
+        seen.append((ch, tg))
+        return real(ch, tg)
+
+    monkeypatch.setattr(plan, "_pelvis", spy)
+    w = Walker(1.3, constraint=constraint, seed=2,
+               floor=ramp_and_bumps() if constraint == 5 else None)
+    for _ in range(90):
+        w.step(1 / 60)
+    monkeypatch.undo()
+    assert len(seen) >= 90 and seen[0][0].variant.uneven == (constraint == 5)
+    for ch, tg in seen:
+        for g, want in zip(plan._pelvis_need(ch, tg), numpy_need(ch, tg), strict=True):
+            assert_same_bits(g, np.asarray(want))
