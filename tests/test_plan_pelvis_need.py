@@ -1,8 +1,9 @@
 """The pelvis offset's need and preference (plan._pelvis_need, compiled in
-plan_kernel.pelvis_need_rows) against the NumPy expressions of plan._pelvis it replaced, to
-the bit: on random points (NaN among them, both branches of the rise's maximum, level and
-uneven variants, with and without a batch axis) and on the chunks of real walks (constraint
-3 on the level, constraint 5 on the bumpy ramp)."""
+plan_kernel.pelvis_need_rows) and its two saturations (plan._neg_saturated) against the
+NumPy expressions of plan._pelvis they replaced, to the bit: on random points (NaN among
+them, both branches of the rise's maximum, level and uneven variants, with and without a
+batch axis), random offsets within, beyond and far beyond the saturation's knee, and on the
+chunks of real walks (constraint 3 on the level, constraint 5 on the bumpy ramp)."""
 
 from __future__ import annotations
 
@@ -18,7 +19,7 @@ from freewalk.model.motor import LEG_FRACTION
 from freewalk.walking import plan
 from freewalk.walking.crowd import Walker
 from freewalk.walking.ik import DZ_LIMIT
-from freewalk.walking.smooth import smooth_max
+from freewalk.walking.smooth import saturate, smooth_max
 
 
 def numpy_need(ch: Any, tg: Any) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -114,5 +115,24 @@ def test_need_of_real_walks_to_the_bit(constraint: int, monkeypatch: pytest.Monk
     monkeypatch.undo()
     assert len(seen) >= 90 and seen[0][0].variant.uneven == (constraint == 5)
     for ch, tg in seen:
-        for g, want in zip(plan._pelvis_need(ch, tg), numpy_need(ch, tg), strict=True):
+        need, moves, limit = numpy_need(ch, tg)
+        for g, want in zip(plan._pelvis_need(ch, tg), (need, moves, limit), strict=True):
             assert_same_bits(g, np.asarray(want))
+        for g, x in zip(plan._neg_saturated(need[..., 0], need[..., 1], limit),
+                        (need[..., 0], need[..., 1]), strict=True):
+            assert_same_bits(g, -saturate(x, limit))
+
+
+@pytest.mark.parametrize("shape", [(1, 1), (40,), (6, 60), (3, 2, 4)])
+def test_neg_saturated_is_minus_saturate_to_the_bit(shape: tuple[int, ...]) -> None:
+    rng = np.random.default_rng(16)
+    limit = rng.uniform(0.05, 0.2, size=shape)
+    for scale in (0.01, 0.1, 1.0):
+        a, b = rng.normal(scale=scale, size=(2, *shape))
+        a.reshape(-1)[0] = np.nan
+        b.reshape(-1)[-1] = -0.0
+        a.reshape(-1)[-1] = np.inf
+        got = plan._neg_saturated(a, b, limit)
+        for g, x in zip(got, (a, b), strict=True):
+            assert_same_bits(g, -saturate(x, limit))
+            assert (np.abs(g[~np.isnan(g)]) <= limit[~np.isnan(g)]).all()

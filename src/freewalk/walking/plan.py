@@ -37,7 +37,6 @@ from freewalk.walking.smooth import (
     lookahead,
     lowpass,
     ramp_max,
-    saturate,
     sigmoid,
     smooth_ramp,
     smootherstep,
@@ -1758,6 +1757,24 @@ def _pelvis_need(ch: Chunk, tg: Targets) -> tuple[FloatArray, FloatArray, FloatA
     return need, pref, limit
 
 
+def _neg_saturated(a: FloatArray, b: FloatArray, limit: FloatArray
+                   ) -> tuple[FloatArray, FloatArray]:
+    """``-saturate(a, limit)`` and ``-saturate(b, limit)`` (all (F, ...)), to the bit: the
+    pelvis offset's two saturations (:func:`_pelvis`), compiled in two passes
+    (:func:`freewalk.walking.plan_kernel.saturate_args`, ``neg_saturated_rows``) about one
+    call of NumPy's ``tanh`` (NumPy's vectorized loop, as :func:`saturate` takes it)."""
+    import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
+
+    shape = limit.shape
+    a_r, b_r, lim = contiguous_rows(shape, (-1,), a, b, limit, dtype=np.float64)
+    arg = np.empty((2, lim.shape[0]))
+    plan_kernel.saturate_args(a_r, b_r, lim, arg)
+    t = np.tanh(arg, out=arg)
+    out = np.empty((2, *shape))
+    plan_kernel.neg_saturated_rows(a_r, b_r, lim, t, out.reshape(2, -1))
+    return out[0], out[1]
+
+
 def _pelvis(ch: Chunk, tg: Targets) -> tuple[FloatArray, FloatArray, FloatArray,
                                                tuple[FloatArray, FloatArray], FloatArray,
                                                FloatArray]:
@@ -1793,11 +1810,11 @@ def _pelvis(ch: Chunk, tg: Targets) -> tuple[FloatArray, FloatArray, FloatArray,
     else:
         soft = now
         table, last = state.need_table, state.need_last
-    dz = -saturate(soft, limit)
+    dz, allowed = _neg_saturated(soft, now, limit)
     dz, dz_rise = lowpass(dz, times, state.dz_rise, state.last_time, DZ_RISE_TIME,
                           below=DZ_RISE_SOFTNESS, steps=steps)
     if DZ_SMOOTH_TIME > 0.0 and ahead_on:
-        dz, dz_smooth, since = _pelvis_smoothed(ch, dz, -saturate(now, limit))
+        dz, dz_smooth, since = _pelvis_smoothed(ch, dz, allowed)
     else:
         dz_smooth, since = state.dz_smooth, state.dz_smooth_since
     return dz, dz_filter, dz_rise, (dz_smooth, since), table, last

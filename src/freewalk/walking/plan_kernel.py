@@ -813,3 +813,46 @@ def pelvis_need_rows(hip: FloatArray, ankle: FloatArray, ankle_t: FloatArray,
             else:
                 pref[w] = neg_prefer * ((m0 + move) / 2.0)
         limit[w] = share * heights[w]
+
+
+@_jit
+def _sign(x: float) -> float:
+    """``np.sign`` of one value: 1, -1, 0 (of either zero) or NaN."""
+    if x > 0.0:
+        return 1.0
+    if x < 0.0:
+        return -1.0
+    return 0.0 if x == 0.0 else x
+
+
+@_jit
+def saturate_args(a: FloatArray, b: FloatArray, limit: FloatArray, arg: FloatArray) -> None:
+    """The first half of :func:`freewalk.walking.smooth.saturate` of ``a`` and of ``b``
+    (W,), both bent beyond 90 % of +-``limit`` (W,): how far each is beyond the knee over
+    the rest of the way, ``arg`` (2, W), whose hyperbolic tangents the caller takes (NumPy's:
+    :func:`freewalk.walking.plan._pelvis`'s two saturations)."""
+    for w in range(limit.shape[0]):
+        knee = 0.9 * limit[w]
+        arg[0, w] = _maximum(abs(a[w]) - knee, 0.0) / (limit[w] - knee)
+        arg[1, w] = _maximum(abs(b[w]) - knee, 0.0) / (limit[w] - knee)
+
+
+@_jit
+def _neg_bent(x: float, lim: float, t: float) -> float:
+    """-saturate(x, lim) of one value, the tangent ``t`` of its :func:`saturate_args`."""
+    knee = 0.9 * lim
+    if abs(x) - knee > 0.0:
+        return -(_sign(x) * (knee + (lim - knee) * t))
+    return -x
+
+
+@_jit
+def neg_saturated_rows(a: FloatArray, b: FloatArray, limit: FloatArray, t: FloatArray,
+                       out: FloatArray) -> None:
+    """The second half: ``-saturate(a, limit)`` and ``-saturate(b, limit)`` (out (2, W)),
+    from the tangents ``t`` (2, W) of :func:`saturate_args`: x itself where it is within the
+    knee (a NaN too), else its sign times the knee plus the rest of the way times the
+    tangent; negated. The NumPy expression's operations, in its order (the same bits)."""
+    for w in range(limit.shape[0]):
+        out[0, w] = _neg_bent(a[w], limit[w], t[0, w])
+        out[1, w] = _neg_bent(b[w], limit[w], t[1, w])
