@@ -136,3 +136,33 @@ def test_neg_saturated_is_minus_saturate_to_the_bit(shape: tuple[int, ...]) -> N
         for g, x in zip(got, (a, b), strict=True):
             assert_same_bits(g, -saturate(x, limit))
             assert (np.abs(g[~np.isnan(g)]) <= limit[~np.isnan(g)]).all()
+
+
+@pytest.mark.parametrize("walkers, starts", [(1, 1), (9, 9), (9, 1)])
+def test_smooth_ease_is_the_numpy_expression_to_the_bit(walkers: int, starts: int) -> None:
+    """The pelvis offset's smoothing eased in (plan_kernel.smooth_ease_rows, in
+    plan._pelvis_smoothed) against its NumPy expression: a NaN start replaced by the chunk's
+    first time, one start for every walker or one each, frames before and after the ease."""
+    import freewalk.walking.plan_kernel as plan_kernel
+
+    rng = np.random.default_rng(5)
+    frames = 30
+    times = np.cumsum(rng.uniform(0.005, 0.02, size=frames)) + 1.0
+    dz, smoothed = rng.normal(scale=0.02, size=(2, frames, walkers))
+    dz[3, 0] = np.nan
+    carried = rng.uniform(0.8, 1.2, size=starts)
+    carried[0] = np.nan
+    since = np.where(np.isnan(carried), times[0], carried)
+    ease = smootherstep_np(np.clip((times[:, None] - since) / plan.DZ_SMOOTH_EASE, 0.0, 1.0))
+    want = dz + ease * (smoothed - dz)
+    got = np.empty((frames, walkers))
+    start = carried.copy()
+    plan_kernel.smooth_ease_rows(dz, smoothed, times, start, plan.DZ_SMOOTH_EASE, got)
+    assert_same_bits(got, want)
+    assert_same_bits(start, since)
+    assert ((ease > 0.0) & (ease < 1.0)).any() and (ease == 1.0).any()
+
+
+def smootherstep_np(u: FloatArray) -> FloatArray:
+    """6 u^5 - 15 u^4 + 10 u^3 in Horner's order, in NumPy."""
+    return np.asarray(u * u * u * (10.0 + u * (6.0 * u - 15.0)))

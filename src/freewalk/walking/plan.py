@@ -1839,13 +1839,20 @@ def _pelvis_smoothed(ch: Chunk, dz: FloatArray, allowed: FloatArray
                             steps=ch.steps)
     cap = -ramp_max(-(allowed - DZ_SMOOTH_MARGIN), -(dz + DZ_SMOOTH_LAG), DZ_SMOOTH_ROUNDING)
     smoothed = -ramp_max(-lagged, -cap, DZ_SMOOTH_ROUNDING)
-    since = np.where(np.isnan(state.dz_smooth_since), np.reshape(times, -1)[0],
-                     state.dz_smooth_since)
+    import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
+
+    # (a copy of the carried start, its NaN replaced by the chunk's first time in the kernel)
+    since = np.array(state.dz_smooth_since, dtype=np.float64)
     if DZ_SMOOTH_EASE <= 0.0:
-        return smoothed, carry, since
-    t = np.reshape(times, (-1,) + (1,) * (dz.ndim - 1))
-    ease = smootherstep(clip((t - since) / DZ_SMOOTH_EASE, 0.0, 1.0))
-    return dz + ease * (smoothed - dz), carry, since
+        return smoothed, carry, np.where(np.isnan(since), np.reshape(times, -1)[0], since)
+    shape = dz.shape
+    frames = shape[0]
+    dz_r, sm_r = contiguous_rows(shape, (frames, -1), dz, smoothed, dtype=np.float64)
+    (t,) = contiguous_rows((frames,), (frames,), times, dtype=np.float64)
+    out = np.empty(shape)
+    plan_kernel.smooth_ease_rows(dz_r, sm_r, t, since.reshape(-1), DZ_SMOOTH_EASE,
+                                 out.reshape(frames, -1))
+    return out, carry, since
 
 
 def _swung_part(phase: FloatArray, r_phase: FloatArray) -> FloatArray:

@@ -856,3 +856,23 @@ def neg_saturated_rows(a: FloatArray, b: FloatArray, limit: FloatArray, t: Float
     for w in range(limit.shape[0]):
         out[0, w] = _neg_bent(a[w], limit[w], t[0, w])
         out[1, w] = _neg_bent(b[w], limit[w], t[1, w])
+
+
+@_jit
+def smooth_ease_rows(dz: FloatArray, smoothed: FloatArray, times: FloatArray,
+                     since: FloatArray, ease_time: float, out: FloatArray) -> None:
+    """The pelvis offset's smoothing eased in (:func:`freewalk.walking.plan._pelvis_smoothed`):
+    per frame k (``times`` (F,)) and walker w, ``dz + ease (smoothed - dz)`` (F, W), the ease
+    a smootherstep of the seconds since the walk began over ``ease_time`` (DZ_SMOOTH_EASE),
+    clipped to [0, 1] as ``np.clip``; ``since`` (W,) the walk's start (or (1,): one for
+    every walker), NaN replaced in place by the chunk's first time (a walk's first chunk).
+    The NumPy expression's operations, in its order (the same bits)."""
+    one = since.shape[0] != dz.shape[1]
+    for j in range(since.shape[0]):
+        if math.isnan(since[j]):
+            since[j] = times[0]
+    for w in range(dz.shape[1]):
+        s0 = since[0 if one else w]
+        for k in range(times.shape[0]):
+            ease = _smootherstep(_clip_unit((times[k] - s0) / ease_time))
+            out[k, w] = dz[k, w] + ease * (smoothed[k, w] - dz[k, w])
