@@ -757,3 +757,122 @@ def heel_pivot_rows(points: FloatArray, out: FloatArray) -> None:
         out[r, 0] = points[r, 0, 0]
         out[r, 1] = points[r, 0, 1]
         out[r, 2] = _minimum(points[r, 0, 2], _minimum(points[r, 2, 2], points[r, 3, 2]))
+
+
+@_jit
+def _maximum(a: float, b: float) -> float:
+    """``np.maximum`` of two values: the first if it is higher or NaN, else the second (a
+    NaN second too)."""
+    return a if (a >= b or math.isnan(a)) else b
+
+
+@_jit
+def pelvis_need_rows(hip: FloatArray, ankle: FloatArray, ankle_t: FloatArray,
+                     full: FloatArray, raised: FloatArray, heights: FloatArray, uneven: bool,
+                     unclear: bool, consts: FloatArray, need: FloatArray, pref: FloatArray,
+                     limit: FloatArray) -> None:
+    """The legs' need and the feet's preference of the pelvis offset
+    (:func:`freewalk.walking.plan._pelvis`), one foot a row (the two feet of a walker's frame
+    in consecutive rows 2 w and 2 w + 1, ``w`` its row of the walkers' frames).
+
+    Per foot: its reach, the smooth maximum (REACH_ROUNDING) of REACH of its leg's ``full``
+    length (R,) and the coach's hip-ankle distance (``hip``, ``ankle`` (R, 3)); the height
+    its hip must stand above the ankle's target ``ankle_t`` (R, 3) to reach it (at least
+    MIN_RISE of the reach) and so the drop ``need`` (R,) the leg needs. Per walker's frame
+    (W,): the preference's input ``pref``, -PREFER times the mean (``uneven``: the smooth
+    maximum, PREFER_HIGH_SOFTNESS) of the ankles' vertical moves (less ``raised`` (R,), the
+    clearance's lift, where ``unclear``), and the offset's ``limit``, DZ_LIMIT of the leg's
+    share of ``heights`` (W,). ``consts``: REACH, REACH_ROUNDING, MIN_RISE,
+    PREFER_HIGH_SOFTNESS, -PREFER, DZ_LIMIT * LEG_FRACTION. The NumPy expressions'
+    operations, in their order (the same bits): sums of squares left to right, ``(x) ** 2``
+    as NumPy's square, ``np.maximum``'s NaN."""
+    reach_share, reach_w, min_rise = consts[0], consts[1], consts[2]
+    high_w, neg_prefer, share = consts[3], consts[4], consts[5]
+    for w in range(heights.shape[0]):
+        m0 = 0.0
+        for s in range(2):
+            r = 2 * w + s
+            h0 = ankle[r, 0] - hip[r, 0]
+            h1 = ankle[r, 1] - hip[r, 1]
+            h2 = ankle[r, 2] - hip[r, 2]
+            reach = _smooth_max(reach_share * full[r], math.sqrt(h0 * h0 + h1 * h1 + h2 * h2),
+                                reach_w)
+            f0 = ankle_t[r, 0] - hip[r, 0]
+            f1 = ankle_t[r, 1] - hip[r, 1]
+            flat = math.sqrt(f0 * f0 + f1 * f1)
+            low = min_rise * reach
+            rise = math.sqrt(_maximum(reach * reach - flat * flat, low * low))
+            need[r] = hip[r, 2] - (ankle_t[r, 2] + rise)
+            move = ankle_t[r, 2] - ankle[r, 2]
+            if unclear:
+                move = move - raised[r]
+            if s == 0:
+                m0 = move
+            elif uneven:
+                pref[w] = neg_prefer * _smooth_max(m0, move, high_w)
+            else:
+                pref[w] = neg_prefer * ((m0 + move) / 2.0)
+        limit[w] = share * heights[w]
+
+
+@_jit
+def _sign(x: float) -> float:
+    """``np.sign`` of one value: 1, -1, 0 (of either zero) or NaN."""
+    if x > 0.0:
+        return 1.0
+    if x < 0.0:
+        return -1.0
+    return 0.0 if x == 0.0 else x
+
+
+@_jit
+def saturate_args(a: FloatArray, b: FloatArray, limit: FloatArray, arg: FloatArray) -> None:
+    """The first half of :func:`freewalk.walking.smooth.saturate` of ``a`` and of ``b``
+    (W,), both bent beyond 90 % of +-``limit`` (W,): how far each is beyond the knee over
+    the rest of the way, ``arg`` (2, W), whose hyperbolic tangents the caller takes (NumPy's:
+    :func:`freewalk.walking.plan._pelvis`'s two saturations)."""
+    for w in range(limit.shape[0]):
+        knee = 0.9 * limit[w]
+        arg[0, w] = _maximum(abs(a[w]) - knee, 0.0) / (limit[w] - knee)
+        arg[1, w] = _maximum(abs(b[w]) - knee, 0.0) / (limit[w] - knee)
+
+
+@_jit
+def _neg_bent(x: float, lim: float, t: float) -> float:
+    """-saturate(x, lim) of one value, the tangent ``t`` of its :func:`saturate_args`."""
+    knee = 0.9 * lim
+    if abs(x) - knee > 0.0:
+        return -(_sign(x) * (knee + (lim - knee) * t))
+    return -x
+
+
+@_jit
+def neg_saturated_rows(a: FloatArray, b: FloatArray, limit: FloatArray, t: FloatArray,
+                       out: FloatArray) -> None:
+    """The second half: ``-saturate(a, limit)`` and ``-saturate(b, limit)`` (out (2, W)),
+    from the tangents ``t`` (2, W) of :func:`saturate_args`: x itself where it is within the
+    knee (a NaN too), else its sign times the knee plus the rest of the way times the
+    tangent; negated. The NumPy expression's operations, in its order (the same bits)."""
+    for w in range(limit.shape[0]):
+        out[0, w] = _neg_bent(a[w], limit[w], t[0, w])
+        out[1, w] = _neg_bent(b[w], limit[w], t[1, w])
+
+
+@_jit
+def smooth_ease_rows(dz: FloatArray, smoothed: FloatArray, times: FloatArray,
+                     since: FloatArray, ease_time: float, out: FloatArray) -> None:
+    """The pelvis offset's smoothing eased in (:func:`freewalk.walking.plan._pelvis_smoothed`):
+    per frame k (``times`` (F,)) and walker w, ``dz + ease (smoothed - dz)`` (F, W), the ease
+    a smootherstep of the seconds since the walk began over ``ease_time`` (DZ_SMOOTH_EASE),
+    clipped to [0, 1] as ``np.clip``; ``since`` (W,) the walk's start (or (1,): one for
+    every walker), NaN replaced in place by the chunk's first time (a walk's first chunk).
+    The NumPy expression's operations, in its order (the same bits)."""
+    one = since.shape[0] != dz.shape[1]
+    for j in range(since.shape[0]):
+        if math.isnan(since[j]):
+            since[j] = times[0]
+    for w in range(dz.shape[1]):
+        s0 = since[0 if one else w]
+        for k in range(times.shape[0]):
+            ease = _smootherstep(_clip_unit((times[k] - s0) / ease_time))
+            out[k, w] = dz[k, w] + ease * (smoothed[k, w] - dz[k, w])
