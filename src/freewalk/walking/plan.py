@@ -1306,17 +1306,10 @@ def _landing_turn(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray,
     if LANDING_TURN <= 0.0 or v.uneven or v.flat:
         return d_s, rot_s, state.landing_turn
     contact, lateral = ch.contact, ch.lateral
-    before = np.concatenate([np.broadcast_to(state.contact, contact.shape[1:])[None],
-                             contact[:-1]])
-    strike = contact & ~before & pv.swung
     share = 1.0 - smootherstep(clip(pv.heel / LANDING_TURN_HEEL, 0.0, 1.0))
     roll = np.add.reduce((rot_s - unstretched) * lateral, axis=-1) * share
-    # (each frame's last strike, in the chunk or carried)
-    frames = np.arange(contact.shape[0]).reshape(-1, *([1] * (contact.ndim - 1)))
-    last = np.maximum.accumulate(np.where(contact & ~before, frames, -1), axis=0)
-    at = np.where(strike, roll, 0.0)
-    eased = np.where(last >= 0, np.take_along_axis(at, np.maximum(last, 0), axis=0),
-                     np.broadcast_to(state.landing_turn, contact.shape[1:])[None])
+    # (each frame's roll at its foot's last strike from a swing, in the chunk or carried)
+    eased = _at_strike(ch, np.where(contact & pv.swung, roll, 0.0), state.landing_turn)
     left = np.where(contact & pv.swung,
                     1.0 - smootherstep(clip(ch.sup.since / LANDING_TURN, 0.0, 1.0)), 0.0)
     if not bool(np.any(left * eased != 0.0)):
@@ -1416,12 +1409,19 @@ def _strike_pitch(ch: Chunk, pitch: FloatArray) -> FloatArray:
     """(F, ..., 2) the coach's ``pitch`` in the first frame of each foot's current (or last)
     contact: that frame's in the chunk, else the one carried (``SupportState.strike_pitch``).
     Causal: a stepped walker has the same."""
+    return _at_strike(ch, pitch, ch.state.strike_pitch)
+
+
+def _at_strike(ch: Chunk, values: FloatArray, carried: FloatArray) -> FloatArray:
+    """(F, ..., 2) ``values`` (F, ..., 2) in the first frame of each foot's current (or
+    last) contact: that frame's in the chunk, else ``carried`` (..., 2), the state's value
+    of the chunk before. Causal: a stepped walker has the same."""
     contact, state = ch.contact, ch.state
     before = np.concatenate([np.broadcast_to(state.contact, contact.shape[1:])[None],
                              contact[:-1]])
     k = last_index(contact & ~before, -1)
-    at = np.take_along_axis(pitch, np.maximum(k, 0), axis=0)
-    return np.asarray(np.where(k >= 0, at, state.strike_pitch[None]))
+    at = np.take_along_axis(values, np.maximum(k, 0), axis=0)
+    return np.asarray(np.where(k >= 0, at, np.asarray(carried)[None]))
 
 
 def _flat_hand_over(landing: FloatArray, since: FloatArray, strike: FloatArray
