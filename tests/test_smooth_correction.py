@@ -1288,3 +1288,47 @@ def test_the_slowest_walks_stretch_roll_has_a_narrow_onset(
     assert r.sliding_max_mm <= r0.sliding_max_mm + 0.05, (r, r0)
     assert r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)
     assert r.coach_rmse_deg <= 5.0, r
+
+
+def test_constraint_4_levels_a_landing_foot_s_roll_smoothly(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 17: a forefoot landing nearly flat (tired) has constraint 4's lay-flat weight
+    # at once, and its roll went from its coach's to level across the floor in its first
+    # frame on the floor (3-5 deg of foot inversion in a frame: on circle:2 at VR 0.6 the
+    # correction's largest jump, 4.85 deg over 5 s). Eased in over FLAT_ROLL_TIME of the
+    # contact, the foot's largest turn a frame in the first four frames of a landing (the
+    # mean over the landings after the first second) is 1.63 deg against its coach's 1.20,
+    # 3.09 without; the walk's jitter 1.511 against 1.555 times its coach's
+    from freewalk.walking import plan
+
+    kw: dict[str, Any] = {"vr": parse_schedule(0.6), "style": "tired",
+                          "path": Path.circle(2.0)}
+    coach = walk_clip(5.0, 60, constraint=0, **kw)
+
+    def landing_turn(m: Motion) -> float:
+        # (the angle of the feet's world rotation from frame to frame, deg: its largest in
+        # the first four frames of each contact after the first second, the mean)
+        r = m.pose.rotations[:, [15, 19]]  # LeftFoot, RightFoot
+        rel = np.einsum("fkji,fkjl->fkil", r[:-1], r[1:])
+        cos = (np.trace(rel, axis1=-2, axis2=-1) - 1.0) / 2.0
+        turn = np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
+        con = np.asarray(m.pose.contact, dtype=bool)
+        firsts = [float(turn[k:k + 4, s].max())
+                  for k, s in zip(*np.nonzero(~con[:-1] & con[1:]), strict=True)
+                  if m.fps <= k < m.frames - 5]
+        assert len(firsts) >= 3
+        return float(np.mean(firsts))
+
+    m = walk_clip(5.0, 60, constraint=4, **kw)
+    monkeypatch.setattr(plan, "FLAT_ROLL_TIME", 0.0)
+    m0 = walk_clip(5.0, 60, constraint=4, **kw)
+    turn, turn0, own = landing_turn(m), landing_turn(m0), landing_turn(coach)
+    assert turn < own + 0.6 < turn0 - 1.0, (turn, own, turn0)
+    s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
+    r, r0 = contact_measures(m), contact_measures(m0)
+    assert r.correction_jump_deg <= 3.0 < 4.0 < r0.correction_jump_deg, (r, r0)
+    assert s.jitter_ratio < s0.jitter_ratio - 0.03, (s, s0)
+    assert s.pop_ratio <= s0.pop_ratio + 0.01, (s, s0)
+    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.01, (r, r0)
+    assert r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)
+    assert s.landing_excess_mm <= s0.landing_excess_mm + 0.01, (s, s0)

@@ -403,6 +403,14 @@ FLAT_REACH_BAND = 0.01
 flat foot lets its heel rise (in full FLAT_REACH_BAND further): a leg that cannot reach it
 flat rolls it onto its toes, as under constraint 3 (held flat, the pelvis dropped 32 mm at
 VR 2.5 and the heel let go 36 mm in a frame)."""
+FLAT_ROLL_TIME = 0.08
+"""Constraint 4: seconds of a contact over which the lay-flat's roll, level across the floor,
+comes in (a smootherstep of the contact's time times the lay-flat's weight,
+:func:`_flat_roll`; 0: with the weight alone, as before session 17). A forefoot landing
+nearly flat (tired) has its weight at once, and its roll went level in its first frame on the
+floor: 3-5 deg of foot inversion in a frame (tired on circle:2 at VR 0.6: 4.95 deg, the
+correction's largest jump). 0.1 s turned the foot on its base more at VR 1.8 (median 0.124
+-> 0.170 deg a frame, tests/test_walking_api.py's measure); 0.08 s leaves it as it was."""
 FLAT_TIME = 0.02
 """Seconds: time constant of the critically damped filter through which constraint 4's
 lay-flat lets go of a foot by its heel rising and its leg's reach (the shares of FLAT_BAND and
@@ -1335,7 +1343,8 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
     FLAT_LAND_BAND (landing side; after a heel strike the flat foot's weight is eased in over
     FLAT_HAND, :func:`_flat_hand_over`) or the coach's falls over FLAT_BAND beyond
     FLAT_LEAVE: no switch inside a frame. The foot turns about its heel
-    while its toes are up, about its ball as its heel rises. Returns the move, the
+    while its toes are up, about its ball as its heel rises; its roll comes level across
+    the floor over FLAT_ROLL_TIME of a contact (:func:`_flat_roll`). Returns the move, the
     coach's pitch at each foot's last strike (:func:`_strike_pitch`, its last frame) and the
     let-go filter's carry (:func:`_flat_let_go`)."""
     st, lateral = ch.st, ch.lateral
@@ -1381,8 +1390,19 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
     across = 0.5 * (fl.height(centre + ROLL_SPAN * lateral[..., :2])
                     - fl.height(centre - ROLL_SPAN * lateral[..., :2])) / ROLL_SPAN
     level = across / np.sqrt(1.0 + across * across)
-    return (d_4, np.asarray(rot_4), np.asarray(roll + w * (level - roll)), strike[-1],
+    w_roll = _flat_roll(w, ch.sup.since)
+    return (d_4, np.asarray(rot_4), np.asarray(roll + w_roll * (level - roll)), strike[-1],
             flat)
+
+
+def _flat_roll(w: FloatArray, since: FloatArray) -> FloatArray:
+    """Constraint 4: the share (F, ..., 2) of the roll that levels a foot across the floor:
+    the lay-flat's weight ``w`` times a smootherstep of its contact's time ``since`` (seconds)
+    over FLAT_ROLL_TIME, so that a foot landing flat (its weight 1 at once) turns from its
+    coach's roll to level with a rate starting at 0 (FLAT_ROLL_TIME = 0: ``w`` itself)."""
+    if FLAT_ROLL_TIME <= 0.0:
+        return w
+    return np.asarray(w * smootherstep(clip(since / FLAT_ROLL_TIME, 0.0, 1.0)))
 
 
 def _flat_let_go(ch: Chunk, share: FloatArray) -> tuple[FloatArray, FloatArray]:
