@@ -5,6 +5,12 @@ PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
+# The package's bytecode written beside its sources, as an installed wheel has it: Python reads
+# a current .pyc even under PYTHONDONTWRITEBYTECODE=1 (which only stops it writing one), so the
+# command line's start does not compile the ~60 modules it imports from source (0.12-0.3 s of
+# `freewalk walk`). A .pyc is checked against its source's time and size: an edited module is
+# compiled from source again until the next `make`.
+BYTECODE = $(PY) -m compileall -q src/freewalk
 
 .PHONY: run test lint kernels bench docs clean browser
 
@@ -15,6 +21,7 @@ $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -e '.[dev,designer]'
+	$(BYTECODE)
 	touch $(STAMP)
 
 # The test clients: Blender as a Python module (bpy) and the other heavy checkers.
@@ -56,8 +63,10 @@ lint: $(TEST_STAMP)
 	$(VENV)/bin/mypy src tests bench scripts
 
 # Every numba kernel compiled into its on-disk cache (and checked: none missing), so that no
-# test compiles one (a fresh clone: about 3 minutes of one core; a warm cache: 4 s).
+# test compiles one (a fresh clone: about 3 minutes of one core; a warm cache: 4 s), and the
+# package's bytecode brought up to date (BYTECODE, above).
 kernels: $(STAMP)
+	$(BYTECODE)
 	$(PY) scripts/compile_kernels.py
 
 # The lint and the kernels' compilation side by side (mypy keeps one core busy, numba's

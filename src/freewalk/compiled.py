@@ -20,13 +20,15 @@ changed, and a read-only install's files are left alone.
 from __future__ import annotations
 
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from importlib import import_module
 from pathlib import Path
 from types import ModuleType
 from typing import Any, TypeVar, cast
 
 import numba
+from llvmlite.binding import ffi as llvm_ffi
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -133,7 +135,8 @@ def load_cached_without_registries() -> bool:
     numba's runtime (NRT, its memory management, initialised here as the refresh does) and
     the code's own symbols; the registries serve compiling, and numba's compiler refreshes
     both contexts itself before every compilation (a kernel that is not in the cache then
-    compiles as usual). The same machine code runs: the same bits. A library process (a
+    compiles as usual). The same machine code runs: the same bits. Each load also runs
+    without the LLVM lock's events (:func:`llvm_lock_events_suspended`). A library process (a
     test, ``import freewalk``) keeps numba's loads as they are; a numba whose cache lacks
     the expected methods is left alone (False)."""
     from numba.core import caching
@@ -149,14 +152,45 @@ def load_cached_without_registries() -> bool:
     from numba.core.runtime.nrt import rtsys
 
     def load_overload(self: Any, sig: Any, target_context: Any) -> Any:
-        """numba's ``Cache.load_overload`` without the contexts' refresh (above)."""
+        """numba's ``Cache.load_overload`` without the contexts' refresh (above), and
+        without the LLVM lock's events (:func:`llvm_lock_events_suspended`)."""
         rtsys.initialize(target_context)
-        with self._guard_against_spurious_io_errors():
+        with self._guard_against_spurious_io_errors(), llvm_lock_events_suspended():
             return self._load_overload(sig, target_context)
 
     load_overload._freewalk = True  # type: ignore[attr-defined]
     setattr(cache, "load_overload", load_overload)  # noqa: B010 (a method replaced)
     return True
+
+
+@contextmanager
+def llvm_lock_events_suspended() -> Iterator[bool]:
+    """Within the block, llvmlite's calls into LLVM do not broadcast numba's
+    ``"numba:llvm_lock"`` events; yields whether they were suspended.
+
+    llvmlite takes one lock around every call into LLVM and runs the callbacks registered
+    on it at each acquire and release; numba registers one pair, which broadcasts the
+    start and the end of a ``"numba:llvm_lock"`` event (two event objects and their
+    listeners' walk, in Python). The only listeners are numba's compile timers (the
+    ``llvm_lock`` time of a dispatcher's compile result, a diagnostic). Loading the ~45
+    cached kernels of ``freewalk walk`` makes ~8,600 such calls: the callbacks cost 15-25 ms
+    of CPU. The lock's own reentrant lock is held throughout, so no other thread is between
+    an acquire's callbacks and its release's while the callbacks are away, and they are
+    restored (the same list) at the end, also on an error. A llvmlite without that lock
+    is left alone (False)."""
+    lock = getattr(getattr(llvm_ffi, "lib", None), "_lock", None)
+    inner = getattr(lock, "_lock", None)
+    callbacks = getattr(lock, "_cblist", None)
+    if inner is None or not isinstance(callbacks, list):
+        yield False
+        return
+    with inner:
+        saved = callbacks[:]
+        callbacks.clear()
+        try:
+            yield True
+        finally:
+            callbacks[:] = saved
 
 
 def check_cache_folders_once() -> bool:
