@@ -20,6 +20,7 @@ changed, and a read-only install's files are left alone.
 from __future__ import annotations
 
 import os
+import struct
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from importlib import import_module
@@ -27,6 +28,7 @@ from pathlib import Path
 from types import ModuleType
 from typing import Any, TypeVar, cast
 
+import llvmlite.binding as llvm_binding
 import numba
 from llvmlite.binding import ffi as llvm_ffi
 
@@ -193,6 +195,102 @@ def llvm_lock_events_suspended() -> Iterator[bool]:
             callbacks[:] = saved
 
 
+ELF_SYMBOL = struct.Struct("<IBBHQQ")
+"""An ELF64 symbol table entry, little-endian: name offset, info (binding << 4 | type),
+other, section index, value, size."""
+ELF_SECTION = struct.Struct("<IIQQQQIIQQ")
+"""An ELF64 section header, little-endian: name, type, flags, address, offset, size, link,
+info, alignment, entry size."""
+SHT_SYMTAB = 2
+"""The section type of a symbol table."""
+EXPORTED_BINDINGS = (1, 2)
+"""ELF's global and weak bindings: the symbols MCJIT can give an address for by name."""
+
+
+def exported_symbols(obj: bytes) -> set[str] | None:
+    """The names of the symbols an ELF64 little-endian object file defines with a global or
+    weak binding (its symbol tables' entries in a section: not undefined, section index
+    0), or None if ``obj`` is not such a file with a symbol table (numba's own
+    reading is then used: :func:`unserialize_without_bitcode`)."""
+    if len(obj) < 64 or obj[:6] != b"\x7fELF\x02\x01":
+        return None
+    (offset,) = struct.unpack_from("<Q", obj, 0x28)
+    entry, count = struct.unpack_from("<HH", obj, 0x3A)
+    if entry != ELF_SECTION.size or offset + count * entry > len(obj):
+        return None
+    sections = [ELF_SECTION.unpack_from(obj, offset + i * entry) for i in range(count)]
+    names: set[str] = set()
+    tables = [s for s in sections if s[1] == SHT_SYMTAB]
+    for table in tables:
+        strings = sections[table[6]][4]
+        for name, info, _, index, _, _ in ELF_SYMBOL.iter_unpack(
+                obj[table[4]:table[4] + table[5]]):
+            if index != 0 and name and info >> 4 in EXPORTED_BINDINGS:
+                start = strings + name
+                names.add(obj[start:obj.index(b"\0", start)].decode())
+    return names if tables else None
+
+
+def unserialize_without_bitcode() -> bool:
+    """In the command line's own process, load numba's cached libraries without parsing
+    their LLVM bitcode until something links against them: returns whether it did.
+
+    A kernel cached as machine code (numba's "object" kind) carries its object file and the
+    whole optimized LLVM module as bitcode. numba's ``CPUCodeLibrary._unserialize`` parses
+    that bitcode at every load (1.45 MB for ``freewalk walk``'s 53 loads: 0.1 s of CPU, 40 %
+    of the loads) for two uses: the names the library defines, which numba's ``JitEngine``
+    checks before asking MCJIT for an address (MCJIT must not be asked for an unknown one),
+    and the module to link into code compiled later that calls the kernel. Here the names
+    are read from the object file's symbol table (its global and weak symbols: the ones
+    MCJIT can give an address for; the module's other definitions are internal, never
+    looked up by name), and the bitcode is parsed the first time the library is linked
+    (``_get_module_for_linking``), so a kernel compiled in this process links as before.
+    The machine code is the same object file: the same bits. A library process, another
+    kind of cached library, an object file that is not ELF64 (another platform) and a
+    numba without those methods keep numba's own loading (False)."""
+    from numba.core import codegen as numba_codegen
+
+    from freewalk.startup import command_process
+
+    library = getattr(numba_codegen, "CPUCodeLibrary", None)
+    needed = ("_unserialize", "_get_module_for_linking", "enable_object_caching",
+              "_set_compiled_object", "_finalize_final_module")
+    if not command_process() or library is None or not all(
+            hasattr(library, n) for n in needed):
+        return False
+    if getattr(library._get_module_for_linking, "_freewalk", False):
+        return True
+    numbas_unserialize = library._unserialize.__func__
+    numbas_linking = library._get_module_for_linking
+
+    def unserialize(cls: Any, codegen: Any, state: Any) -> Any:
+        """numba's ``_unserialize``, the bitcode left unparsed (above)."""
+        name, kind, data = state
+        names = exported_symbols(data[0]) if kind == "object" else None
+        if not names:
+            return numbas_unserialize(cls, codegen, state)
+        self = codegen.create_library(name)
+        self.enable_object_caching()
+        self._set_compiled_object(data[0])
+        self._freewalk_bitcode = data[1]
+        self._finalize_final_module()
+        codegen._engine._defined_symbols |= names
+        return self
+
+    def module_for_linking(self: Any) -> Any:
+        """numba's ``_get_module_for_linking``, the bitcode of a library loaded by
+        ``unserialize`` parsed first."""
+        bitcode = self.__dict__.pop("_freewalk_bitcode", None)
+        if bitcode is not None:
+            self._shared_module = llvm_binding.parse_bitcode(bitcode)
+        return numbas_linking(self)
+
+    module_for_linking._freewalk = True  # type: ignore[attr-defined]
+    setattr(library, "_unserialize", classmethod(unserialize))  # noqa: B010
+    setattr(library, "_get_module_for_linking", module_for_linking)  # noqa: B010
+    return True
+
+
 def check_cache_folders_once() -> bool:
     """In the command line's own process, make numba check each cache folder once: returns
     whether it did.
@@ -231,4 +329,5 @@ def check_cache_folders_once() -> bool:
 
 drop_stale_caches()
 load_cached_without_registries()
+unserialize_without_bitcode()
 check_cache_folders_once()
