@@ -20,13 +20,17 @@ changed, and a read-only install's files are left alone.
 from __future__ import annotations
 
 import os
-from collections.abc import Callable
+import struct
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from importlib import import_module
 from pathlib import Path
 from types import ModuleType
 from typing import Any, TypeVar, cast
 
+import llvmlite.binding as llvm_binding
 import numba
+from llvmlite.binding import ffi as llvm_ffi
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -133,7 +137,8 @@ def load_cached_without_registries() -> bool:
     numba's runtime (NRT, its memory management, initialised here as the refresh does) and
     the code's own symbols; the registries serve compiling, and numba's compiler refreshes
     both contexts itself before every compilation (a kernel that is not in the cache then
-    compiles as usual). The same machine code runs: the same bits. A library process (a
+    compiles as usual). The same machine code runs: the same bits. Each load also runs
+    without the LLVM lock's events (:func:`llvm_lock_events_suspended`). A library process (a
     test, ``import freewalk``) keeps numba's loads as they are; a numba whose cache lacks
     the expected methods is left alone (False)."""
     from numba.core import caching
@@ -149,13 +154,140 @@ def load_cached_without_registries() -> bool:
     from numba.core.runtime.nrt import rtsys
 
     def load_overload(self: Any, sig: Any, target_context: Any) -> Any:
-        """numba's ``Cache.load_overload`` without the contexts' refresh (above)."""
+        """numba's ``Cache.load_overload`` without the contexts' refresh (above), and
+        without the LLVM lock's events (:func:`llvm_lock_events_suspended`)."""
         rtsys.initialize(target_context)
-        with self._guard_against_spurious_io_errors():
+        with self._guard_against_spurious_io_errors(), llvm_lock_events_suspended():
             return self._load_overload(sig, target_context)
 
     load_overload._freewalk = True  # type: ignore[attr-defined]
     setattr(cache, "load_overload", load_overload)  # noqa: B010 (a method replaced)
+    return True
+
+
+@contextmanager
+def llvm_lock_events_suspended() -> Iterator[bool]:
+    """Within the block, llvmlite's calls into LLVM do not broadcast numba's
+    ``"numba:llvm_lock"`` events; yields whether they were suspended.
+
+    llvmlite takes one lock around every call into LLVM and runs the callbacks registered
+    on it at each acquire and release; numba registers one pair, which broadcasts the
+    start and the end of a ``"numba:llvm_lock"`` event (two event objects and their
+    listeners' walk, in Python). The only listeners are numba's compile timers (the
+    ``llvm_lock`` time of a dispatcher's compile result, a diagnostic). Loading the ~45
+    cached kernels of ``freewalk walk`` makes ~8,600 such calls: the callbacks cost 15-25 ms
+    of CPU. The lock's own reentrant lock is held throughout, so no other thread is between
+    an acquire's callbacks and its release's while the callbacks are away, and they are
+    restored (the same list) at the end, also on an error. A llvmlite without that lock
+    is left alone (False)."""
+    lock = getattr(getattr(llvm_ffi, "lib", None), "_lock", None)
+    inner = getattr(lock, "_lock", None)
+    callbacks = getattr(lock, "_cblist", None)
+    if inner is None or not isinstance(callbacks, list):
+        yield False
+        return
+    with inner:
+        saved = callbacks[:]
+        callbacks.clear()
+        try:
+            yield True
+        finally:
+            callbacks[:] = saved
+
+
+ELF_SYMBOL = struct.Struct("<IBBHQQ")
+"""An ELF64 symbol table entry, little-endian: name offset, info (binding << 4 | type),
+other, section index, value, size."""
+ELF_SECTION = struct.Struct("<IIQQQQIIQQ")
+"""An ELF64 section header, little-endian: name, type, flags, address, offset, size, link,
+info, alignment, entry size."""
+SHT_SYMTAB = 2
+"""The section type of a symbol table."""
+EXPORTED_BINDINGS = (1, 2)
+"""ELF's global and weak bindings: the symbols MCJIT can give an address for by name."""
+
+
+def exported_symbols(obj: bytes) -> set[str] | None:
+    """The names of the symbols an ELF64 little-endian object file defines with a global or
+    weak binding (its symbol tables' entries in a section: not undefined, section index
+    0), or None if ``obj`` is not such a file with a symbol table (numba's own
+    reading is then used: :func:`unserialize_without_bitcode`)."""
+    if len(obj) < 64 or obj[:6] != b"\x7fELF\x02\x01":
+        return None
+    (offset,) = struct.unpack_from("<Q", obj, 0x28)
+    entry, count = struct.unpack_from("<HH", obj, 0x3A)
+    if entry != ELF_SECTION.size or offset + count * entry > len(obj):
+        return None
+    sections = [ELF_SECTION.unpack_from(obj, offset + i * entry) for i in range(count)]
+    names: set[str] = set()
+    tables = [s for s in sections if s[1] == SHT_SYMTAB]
+    for table in tables:
+        strings = sections[table[6]][4]
+        for name, info, _, index, _, _ in ELF_SYMBOL.iter_unpack(
+                obj[table[4]:table[4] + table[5]]):
+            if index != 0 and name and info >> 4 in EXPORTED_BINDINGS:
+                start = strings + name
+                names.add(obj[start:obj.index(b"\0", start)].decode())
+    return names if tables else None
+
+
+def unserialize_without_bitcode() -> bool:
+    """In the command line's own process, load numba's cached libraries without parsing
+    their LLVM bitcode until something links against them: returns whether it did.
+
+    A kernel cached as machine code (numba's "object" kind) carries its object file and the
+    whole optimized LLVM module as bitcode. numba's ``CPUCodeLibrary._unserialize`` parses
+    that bitcode at every load (1.45 MB for ``freewalk walk``'s 53 loads: 0.1 s of CPU, 40 %
+    of the loads) for two uses: the names the library defines, which numba's ``JitEngine``
+    checks before asking MCJIT for an address (MCJIT must not be asked for an unknown one),
+    and the module to link into code compiled later that calls the kernel. Here the names
+    are read from the object file's symbol table (its global and weak symbols: the ones
+    MCJIT can give an address for; the module's other definitions are internal, never
+    looked up by name), and the bitcode is parsed the first time the library is linked
+    (``_get_module_for_linking``), so a kernel compiled in this process links as before.
+    The machine code is the same object file: the same bits. A library process, another
+    kind of cached library, an object file that is not ELF64 (another platform) and a
+    numba without those methods keep numba's own loading (False)."""
+    from numba.core import codegen as numba_codegen
+
+    from freewalk.startup import command_process
+
+    library = getattr(numba_codegen, "CPUCodeLibrary", None)
+    needed = ("_unserialize", "_get_module_for_linking", "enable_object_caching",
+              "_set_compiled_object", "_finalize_final_module")
+    if not command_process() or library is None or not all(
+            hasattr(library, n) for n in needed):
+        return False
+    if getattr(library._get_module_for_linking, "_freewalk", False):
+        return True
+    numbas_unserialize = library._unserialize.__func__
+    numbas_linking = library._get_module_for_linking
+
+    def unserialize(cls: Any, codegen: Any, state: Any) -> Any:
+        """numba's ``_unserialize``, the bitcode left unparsed (above)."""
+        name, kind, data = state
+        names = exported_symbols(data[0]) if kind == "object" else None
+        if not names:
+            return numbas_unserialize(cls, codegen, state)
+        self = codegen.create_library(name)
+        self.enable_object_caching()
+        self._set_compiled_object(data[0])
+        self._freewalk_bitcode = data[1]
+        self._finalize_final_module()
+        codegen._engine._defined_symbols |= names
+        return self
+
+    def module_for_linking(self: Any) -> Any:
+        """numba's ``_get_module_for_linking``, the bitcode of a library loaded by
+        ``unserialize`` parsed first."""
+        bitcode = self.__dict__.pop("_freewalk_bitcode", None)
+        if bitcode is not None:
+            self._shared_module = llvm_binding.parse_bitcode(bitcode)
+        return numbas_linking(self)
+
+    module_for_linking._freewalk = True  # type: ignore[attr-defined]
+    setattr(library, "_unserialize", classmethod(unserialize))  # noqa: B010
+    setattr(library, "_get_module_for_linking", module_for_linking)  # noqa: B010
     return True
 
 
@@ -197,4 +329,5 @@ def check_cache_folders_once() -> bool:
 
 drop_stale_caches()
 load_cached_without_registries()
+unserialize_without_bitcode()
 check_cache_folders_once()
