@@ -19,6 +19,7 @@ from scipy.spatial.transform import Rotation
 
 from freewalk.checks import FloatArray
 from freewalk.model.floor import ramp_and_bumps
+from freewalk.model.motor import PAPER_LAWS
 from freewalk.model.rotations import rotvec_matrices
 from freewalk.walking import plan as planner
 from freewalk.walking.clip import walk_clip
@@ -208,7 +209,13 @@ def _reference_turn(ch: planner.Chunk, pv: planner.Pivot) -> tuple[FloatArray, F
         1.0 - pv.heel) ** 2
     safe = np.where(np.abs(want) > 1e-9, want, 1e-9)
     beta = want * unit_clamp(to_flat / safe, planner.FLATTEN_CLAMP)
-    beta = saturate(beta, np.full(beta.shape, planner.FLATTEN_MAX)) * ch.landed * ch.contact
+    # (the largest turn: FLATTEN_MAX, blended to FLATTEN_FAST_MAX over the cycle frequencies
+    # FLATTEN_FAST_FC, fc read from the support's share Ds% = a + b fc, session 17)
+    fc = (PAPER_LAWS.ds_slope - ch.pred.stance) / -PAPER_LAWS.ds_offset
+    lo, hi = planner.FLATTEN_FAST_FC
+    fast = smootherstep(np.clip((fc - lo) / (hi - lo), 0.0, 1.0))[..., None]
+    limit = planner.FLATTEN_MAX - (planner.FLATTEN_MAX - planner.FLATTEN_FAST_MAX) * fast
+    beta = saturate(beta, np.broadcast_to(limit, beta.shape)) * ch.landed * ch.contact
     rot_s = rot_s + beta[..., None] * lateral
     return rot_s + _reference_shank_follow(ch, ank0, up), up
 

@@ -1288,3 +1288,43 @@ def test_the_slowest_walks_stretch_roll_has_a_narrow_onset(
     assert r.sliding_max_mm <= r0.sliding_max_mm + 0.05, (r, r0)
     assert r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)
     assert r.coach_rmse_deg <= 5.0, r
+
+
+def test_the_fastest_walks_turn_less_towards_flat_at_the_take_off(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 17: at VR 1.8 the turn towards flat (the coach's toes sinking as the foot
+    # leaves) grew to 0.13 rad in a contact's last four frames, and the knee's correction
+    # changed by up to 3.9 deg in a frame at the take-off. From fc 1.08 Hz the turn is held
+    # to FLATTEN_FAST_MAX (0.1 rad by fc 1.2): the knee's largest change between frames
+    # within three frames of a take-off falls below 3 deg, the walk's jitter does not rise;
+    # at VR 1.4 (fc 1.055) the walk is the same to the bit
+    from freewalk.walking import plan
+
+    def walks(vr: float) -> tuple[Motion, Motion]:
+        kw: dict[str, Any] = {"vr": parse_schedule(vr)}
+        return walk_clip(5.0, 60, constraint=3, **kw), walk_clip(5.0, 60, constraint=0, **kw)
+
+    def take_off_knee(m: Motion) -> float:
+        # (the knee's correction, corrected less coach, deg: its largest change between
+        # frames k-1 and k for k within 3 frames of a take-off after the first half second)
+        knee = np.degrees(_leg_angles(m)[..., 3] - m.pose.coach[..., 3])
+        step = np.abs(np.diff(knee, axis=0))  # step[k - 1]: frame k-1 -> k
+        con = np.asarray(m.pose.contact, dtype=bool)
+        offs = [(k + 1, s) for k, s in zip(*np.nonzero(con[:-1] & ~con[1:]), strict=True)]
+        return max(float(step[k - 4:k + 2, s].max()) for k, s in offs if k >= 0.5 * m.fps)
+
+    m, coach = walks(1.8)
+    slow, _ = walks(1.4)
+    s, r = smoothness_measures(m, coach), contact_measures(m)
+    monkeypatch.setattr(plan, "FLATTEN_FAST_MAX", plan.FLATTEN_MAX)
+    m0, _ = walks(1.8)
+    slow0, _ = walks(1.4)
+    s0, r0 = smoothness_measures(m0, coach), contact_measures(m0)
+    assert np.array_equal(slow.pose.positions, slow0.pose.positions)
+    assert take_off_knee(m) < 3.0 < 3.5 < take_off_knee(m0), (take_off_knee(m), take_off_knee(m0))
+    assert r.correction_jump_deg < r0.correction_jump_deg - 0.5, (r, r0)
+    assert s.jitter_ratio < s0.jitter_ratio, (s, s0)
+    assert s.pop_ratio <= s0.pop_ratio + 0.01, (s, s0)
+    assert s.landing_excess_mm <= s0.landing_excess_mm + 0.01, (s, s0)
+    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.05, (r, r0)
+    assert r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)

@@ -361,9 +361,20 @@ FLATTEN_SOFTNESS = 0.01
 FLATTEN_RATE = 0.02
 """Lever (metres) below which the turn is damped (a pivot under the ankle)."""
 FLATTEN_MAX = 0.15
+"""Largest turn (radians) towards flat (up to FLATTEN_FAST_FC[0])."""
+FLATTEN_FAST_MAX = 0.1
+"""That largest turn in the fastest walks (session 17): at VR 1.8 the turn reached 0.13 rad
+in the last four frames of a contact, the toes' extremity sinking, and the knee's
+correction changed by 3.9 deg in a frame at the take-off (0.1: 2.9 deg, jitter 1.277 ->
+1.245 times the coach's); at VR 0.6-1.4 the wider turn pays (0.12 everywhere: default 0.6
+1.469 -> 1.543)."""
+FLATTEN_FAST_FC = (1.08, 1.2)
+"""Cycle frequencies fc (Hz) from which the largest turn is blended (a smootherstep of fc)
+from FLATTEN_MAX to FLATTEN_FAST_MAX, and by which it is there, read as
+:func:`_stretch_softness` reads it (the default gait at VR 1.4 / 1.6 / 1.8 / 2.5 reads
+1.055 / 1.142 / 1.223 / 1.476)."""
 FLATTEN_CLAMP = 0.5
 """Width (a share of the turn wanted) over which that turn is bounded by the way to flat."""
-"""Largest turn (radians) towards flat."""
 FLATTEN_PELVIS = 0.75
 """Share of the feet's mean lift the pelvis is expected to rise by (taken off the leg's
 shortening)."""
@@ -1026,22 +1037,39 @@ def _turn_and_flatten(ch: Chunk, pv: Pivot) -> tuple[FloatArray, FloatArray]:
     turn_r, tilt_r, flat_r, since_r, contact_r = _rows_many(
         shape, (), turn, np.arcsin(CLIP_UFUNC(pv.tilt, -1.0, 1.0)), to_flat, ch.sup.since,
         contact)
+    limits = _rows(_flatten_limit(ch), shape)
     plan_kernel.turn_rows(
         turn_r, tilt_r, lat, held, _rows(st.pivots, shape, (7, 3)), at, weights,
-        _rows(ch.anchors, shape, (4, 3)), flat_r, consts, rot_s, ank0, up, beta, bend)
-    # (saturated at FLATTEN_MAX and eased in over LAND_EASE of a contact, as the landed foot
+        _rows(ch.anchors, shape, (4, 3)), flat_r, limits, consts, rot_s, ank0, up, beta,
+        bend)
+    # (saturated at the limit and eased in over LAND_EASE of a contact, as the landed foot
     # comes down)
-    plan_kernel.flatten_rows(beta, np.tanh(bend), since_r, contact_r, lat, _FLATTEN_CONSTS,
-                             rot_s)
+    plan_kernel.flatten_rows(beta, np.tanh(bend), since_r, contact_r, lat, limits,
+                             _FLATTEN_CONSTS, rot_s)
     ank0, up = ank0.reshape(*shape, 3), up.reshape(shape)
     return rot_s.reshape(*shape, 3) + _shank_follow(ch, ank0, up), up
 
 
 _TURN_CONSTS = np.array([-FLATTEN, FLATTEN_RATE ** 2, FLATTEN_SOFTNESS, FLATTEN_PELVIS,
-                         FLATTEN_CLAMP, FLATTEN_MAX])
+                         FLATTEN_CLAMP])
 """The flattening's constants as :func:`freewalk.walking.plan_kernel.turn_rows` takes them."""
-_FLATTEN_CONSTS = np.array([FLATTEN_MAX, LAND_EASE])
+_FLATTEN_CONSTS = np.array([LAND_EASE])
 """... and :func:`freewalk.walking.plan_kernel.flatten_rows`."""
+
+
+def _flatten_limit(ch: Chunk) -> FloatArray:
+    """The largest turn towards flat (F, ..., 2, radians) of each foot: FLATTEN_MAX up to a
+    cycle frequency fc of FLATTEN_FAST_FC[0], blended (a smootherstep of fc) to
+    FLATTEN_FAST_MAX by FLATTEN_FAST_FC[1] (session 17: in the fastest walks the turn's
+    growth in a contact's last frames, as the coach's toes sink, was the knee's largest
+    change between frames at the take-off). fc as :func:`_stretch_softness` reads it, from
+    the support's share of the cycle: a smooth function of VR. FLATTEN_MAX exactly up to
+    FLATTEN_FAST_FC[0]."""
+    stance = np.broadcast_to(ch.pred.stance[..., None], ch.contact.shape)
+    fc = (_STANCE_AT_REST - stance) / _STANCE_PER_FC
+    lo, hi = FLATTEN_FAST_FC
+    fast = smootherstep(CLIP_UFUNC((fc - lo) / (hi - lo), 0.0, 1.0))
+    return np.asarray(FLATTEN_MAX - (FLATTEN_MAX - FLATTEN_FAST_MAX) * fast)
 
 
 def _shank_follow(ch: Chunk, ank0: FloatArray, up: FloatArray) -> FloatArray:

@@ -291,8 +291,8 @@ def land_ease_rows(contact: BoolArray, swung: BoolArray, since: FloatArray,
 @_jit
 def turn_rows(turn: FloatArray, asin_tilt: FloatArray, lateral: FloatArray, held: FloatArray,
               pivots: FloatArray, at: FloatArray, weights: FloatArray, anchors: FloatArray,
-              to_flat: FloatArray, consts: FloatArray, rot_s: FloatArray, ank0: FloatArray,
-              up: FloatArray, beta: FloatArray, bend: FloatArray) -> None:
+              to_flat: FloatArray, limits: FloatArray, consts: FloatArray, rot_s: FloatArray,
+              ank0: FloatArray, up: FloatArray, beta: FloatArray, bend: FloatArray) -> None:
     """The foot on the floor turned to its anchored heading and the sole's slope, and the
     turn towards flat its sunk pivot asks for, before its saturation
     (:func:`freewalk.walking.plan._turn_and_flatten`).
@@ -302,15 +302,14 @@ def turn_rows(turn: FloatArray, asin_tilt: FloatArray, lateral: FloatArray, held
     tilt ``asin_tilt`` about ``lateral``), the ankle ``ank0`` of the foot so turned about its
     pivot ``at`` held at ``held``, the pivot's lift ``up`` (its anchors' height less its
     coach's), the turn ``beta`` towards flat (bounded by ``to_flat``, the way to flat, a
-    rounded clamp), and ``bend``, the argument of the hyperbolic tangent that saturates it
-    (:func:`freewalk.walking.smooth.saturate`; the caller takes it, then :func:`flatten_rows`).
-    ``consts``: -FLATTEN, FLATTEN_RATE ** 2, FLATTEN_SOFTNESS, FLATTEN_PELVIS, FLATTEN_CLAMP,
-    FLATTEN_MAX. Layouts: (F, B, 2, 3) vectors, (F, B, 2) per foot, ``pivots`` the coach legs'
-    joints (F, B, 2, 7, 3: hip first, ankle fifth), ``weights`` (F, B, 2, 3), ``anchors``
-    (F, B, 2, 4, 3)."""
+    rounded clamp), and ``bend``, the argument of the hyperbolic tangent that saturates it at
+    the foot's ``limits`` (F, B, 2; :func:`freewalk.walking.smooth.saturate`; the caller takes
+    it, then :func:`flatten_rows`). ``consts``: -FLATTEN, FLATTEN_RATE ** 2,
+    FLATTEN_SOFTNESS, FLATTEN_PELVIS, FLATTEN_CLAMP. Layouts: (F, B, 2, 3) vectors, (F, B, 2)
+    per foot, ``pivots`` the coach legs' joints (F, B, 2, 7, 3: hip first, ankle fifth),
+    ``weights`` (F, B, 2, 3), ``anchors`` (F, B, 2, 4, 3)."""
     neg_flatten, rate_sq, soft = consts[0], consts[1], consts[2]
-    pelvis, clamp, limit = consts[3], consts[4], consts[5]
-    knee = 0.9 * limit
+    pelvis, clamp = consts[3], consts[4]
     frames, walkers = turn.shape[0], turn.shape[1]
     for k in range(frames):
         for b in range(walkers):
@@ -352,22 +351,26 @@ def turn_rows(turn: FloatArray, asin_tilt: FloatArray, lateral: FloatArray, held
                 x = to_flat[k, b, s] / safe
                 v = want * (_softplus(x, clamp) - _softplus(x - 1.0, clamp))
                 beta[k, b, s] = v
+                limit = limits[k, b, s]
+                knee = 0.9 * limit
                 bend[k, b, s] = max(abs(v) - knee, 0.0) / (limit - knee)
 
 
 @_jit
 def flatten_rows(beta: FloatArray, bent: FloatArray, since: FloatArray, contact: BoolArray,
-                 lateral: FloatArray, consts: FloatArray, rot_s: FloatArray) -> None:
-    """The turn towards flat saturated (``bent``: the hyperbolic tangent of
-    :func:`turn_rows`'s ``bend``), eased in over LAND_EASE of a contact and added to the
-    rotation vectors ``rot_s`` about ``lateral``. ``consts``: FLATTEN_MAX, LAND_EASE.
-    Layouts: (F, B, 2) per foot, (F, B, 2, 3) vectors."""
-    limit, land_ease = consts[0], consts[1]
-    knee = 0.9 * limit
+                 lateral: FloatArray, limits: FloatArray, consts: FloatArray,
+                 rot_s: FloatArray) -> None:
+    """The turn towards flat saturated at the foot's ``limits`` (``bent``: the hyperbolic
+    tangent of :func:`turn_rows`'s ``bend``), eased in over LAND_EASE of a contact and added
+    to the rotation vectors ``rot_s`` about ``lateral``. ``consts``: LAND_EASE. Layouts:
+    (F, B, 2) per foot, (F, B, 2, 3) vectors."""
+    land_ease = consts[0]
     frames, walkers = beta.shape[0], beta.shape[1]
     for k in range(frames):
         for b in range(walkers):
             for s in range(2):
+                limit = limits[k, b, s]
+                knee = 0.9 * limit
                 x = beta[k, b, s]
                 over = abs(x) - knee
                 bent_x = knee + (limit - knee) * bent[k, b, s]
