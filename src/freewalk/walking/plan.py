@@ -1215,21 +1215,31 @@ def _slap(ch: Chunk, pv: Pivot) -> tuple[FloatArray, FloatArray]:
     carried = state.slap
     if SLAP_TIME <= 0.0:
         return np.zeros(contact.shape), carried
+    # (the pitch's arcsin NumPy's; the second difference and the filter's input, then the
+    # lag on the floor and the carry, in compiled passes:
+    # :func:`freewalk.walking.stance_offset_kernel.slap_drive_rows` and ``slap_out_rows``)
+    import freewalk.walking.stance_offset_kernel as stance_kernel  # numba loads on first use
+
     pitch = np.arcsin(CLIP_UFUNC(ch.st.foot_x[..., 2], -1.0, 1.0))
-    shape = pitch.shape
-    carried = np.broadcast_to(carried, (*shape[1:], 4))
-    seq = np.concatenate([carried[None, ..., 3], carried[None, ..., 2], pitch], axis=0)
-    d2 = seq[2:] - 2.0 * seq[1:-1] + seq[:-2]
-    dt = ch.steps.reshape(-1, *([1] * (len(shape) - 1)))
-    since = ch.sup.since
-    drive = (contact & (since > 0.0) & (since < SLAP_SPAN) & pv.swung
-             & np.isfinite(d2) & (dt > 0.0))
-    gain = SLAP_SHARE * SLAP_TIME ** 2  # (-k p'' / w^2, p'' = d2 / dt^2)
-    x = np.where(drive, -d2 * gain / np.where(dt > 0.0, dt * dt, 1.0), 0.0)
-    e, carry = lowpass(x, ch.pred.time, carried[..., :2], state.last_time, SLAP_TIME,
-                       steps=ch.steps)
-    last = np.stack([pitch[-1], seq[-2]], axis=-1)
-    return np.where(contact, e, 0.0), np.concatenate([carry, last], axis=-1)
+    shape = contact.shape
+    cols = shape[1:]
+    pitch_r, since = contiguous_rows(shape, (-1,), pitch, ch.sup.since, dtype=np.float64)
+    on, swung = contiguous_rows(shape, (-1,), contact, pv.swung, dtype=np.bool_)
+    carried_r, = contiguous_rows((*cols, 4), (-1, 4), carried, dtype=np.float64)
+    x, carry = np.empty(shape), np.empty((*cols, 4))
+    stance_kernel.slap_drive_rows(pitch_r, carried_r, ch.steps, since, on, swung, _SLAP_CONSTS,
+                                  x.reshape(-1), carry.reshape(-1, 4))
+    e, filtered = lowpass(x, ch.pred.time, carried_r[:, :2].reshape((*cols, 2)),
+                          state.last_time, SLAP_TIME, steps=ch.steps)
+    lag = np.empty(shape)
+    stance_kernel.slap_out_rows(e.reshape(-1), on, filtered.reshape(-1, 2), lag.reshape(-1),
+                                carry.reshape(-1, 4))
+    return lag, carry
+
+
+_SLAP_CONSTS = np.array([SLAP_SPAN, SLAP_SHARE * SLAP_TIME ** 2])
+"""The slap's constants as :func:`freewalk.walking.stance_offset_kernel.slap_drive_rows`
+takes them: SLAP_SPAN and the gain (-k p'' / w^2, p'' = d2 / dt^2)."""
 
 
 _STRETCH_CONSTS = np.array([STRETCH, STRETCH_ROUNDING, STRETCH_MIN_RATE, STRETCH_MAX_PITCH])
@@ -1305,19 +1315,36 @@ def _landing_turn(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray,
     state, v = ch.state, ch.variant
     if LANDING_TURN <= 0.0 or v.uneven or v.flat:
         return d_s, rot_s, state.landing_turn
-    contact, lateral = ch.contact, ch.lateral
-    share = 1.0 - smootherstep(clip(pv.heel / LANDING_TURN_HEEL, 0.0, 1.0))
-    roll = np.add.reduce((rot_s - unstretched) * lateral, axis=-1) * share
-    # (each frame's roll at its foot's last strike from a swing, in the chunk or carried)
-    eased = _at_strike(ch, np.where(contact & pv.swung, roll, 0.0), state.landing_turn)
-    left = np.where(contact & pv.swung,
-                    1.0 - smootherstep(clip(ch.sup.since / LANDING_TURN, 0.0, 1.0)), 0.0)
-    if not bool(np.any(left * eased != 0.0)):
-        return d_s, rot_s, eased[-1]
-    ball = ch.ball
-    pivot = _rotated(rot_s, ball + d_s, pv.at, ball)
-    rot_e = rot_s - (left * eased)[..., None] * lateral
-    return pivot - _rotated(rot_e, ball, pv.at, ball), rot_e, eased[-1]
+    # (compiled: :func:`freewalk.walking.stance_offset_kernel.landing_turn_rows`, the roll's
+    # share, its value at each foot's last strike from a swing (in the chunk or carried) and
+    # its weight left, then ``landing_turn_move`` where any foot is still turned)
+    import freewalk.walking.stance_offset_kernel as stance_kernel  # numba loads on first use
+
+    contact = ch.contact
+    shape = contact.shape
+    cols = shape[1:]
+    rot_r, unstretched_r, lateral_r = contiguous_rows((*shape, 3), (-1, 3), rot_s, unstretched,
+                                                      ch.lateral, dtype=np.float64)
+    heel, since = contiguous_rows(shape, (-1,), pv.heel, ch.sup.since, dtype=np.float64)
+    on, swung = contiguous_rows(shape, (-1,), contact, pv.swung, dtype=np.bool_)
+    contact0, = contiguous_rows(cols, (-1,), state.contact, dtype=np.bool_)
+    carried, = contiguous_rows(cols, (-1,), state.landing_turn, dtype=np.float64)
+    scale, eased = np.empty(shape), np.empty(cols)
+    if not stance_kernel.landing_turn_rows(heel, rot_r, unstretched_r, lateral_r, on, swung,
+                                           since, contact0, carried, _LANDING_TURN_CONSTS,
+                                           scale.reshape(-1), eased.reshape(-1)):
+        return d_s, rot_s, eased
+    d_r, ball, at = contiguous_rows((*shape, 3), (-1, 3), d_s, ch.ball, pv.at,
+                                    dtype=np.float64)
+    d_e, rot_e = np.empty((2, *shape, 3))
+    stance_kernel.landing_turn_move(rot_r, d_r, ball, at, lateral_r, scale.reshape(-1),
+                                    d_e.reshape(-1, 3), rot_e.reshape(-1, 3))
+    return d_e, rot_e, eased
+
+
+_LANDING_TURN_CONSTS = np.array([LANDING_TURN, LANDING_TURN_HEEL])
+"""The landing turn's constants as
+:func:`freewalk.walking.stance_offset_kernel.landing_turn_rows` takes them."""
 
 
 def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: FloatArray

@@ -1,0 +1,222 @@
+"""The stance offset's compiled passes (freewalk.walking.stance_offset_kernel, in
+plan._stance_offset) against the NumPy expressions they replaced, to the bit (NaN at the
+same places, every other value's int64 view): the landing turn (plan._landing_turn) and the
+slap's lag (plan._slap) on random chunks (NaN among the inputs; strikes in the chunk and
+carried, feet still turned and none; steps of 0, pitches beyond the sine's range; with and
+without a batch axis) and on the chunks of real walks (constraint 3 on the level, a limping
+and a tired style; constraint 5 on the bumpy ramp)."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+from typing import Any, cast
+
+import numpy as np
+import pytest
+
+from freewalk.checks import FloatArray
+from freewalk.model.floor import ramp_and_bumps
+from freewalk.walking import plan
+from freewalk.walking.crowd import Walker
+from freewalk.walking.smooth import lowpass
+from freewalk.walking.supports import last_index
+
+
+def numpy_landing_turn(ch: Any, pv: Any, d_s: FloatArray, rot_s: FloatArray,
+                       unstretched: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """``plan._landing_turn`` before it was compiled, one array operation at a time (its
+    ``_at_strike`` and ``smootherstep`` written out)."""
+    state, v = ch.state, ch.variant
+    if plan.LANDING_TURN <= 0.0 or v.uneven or v.flat:
+        return d_s, rot_s, state.landing_turn
+    contact, lateral = ch.contact, ch.lateral
+    u = np.clip(pv.heel / plan.LANDING_TURN_HEEL, 0.0, 1.0)
+    share = 1.0 - u * u * u * (10.0 + u * (6.0 * u - 15.0))
+    roll = np.add.reduce((rot_s - unstretched) * lateral, axis=-1) * share
+    values = np.where(contact & pv.swung, roll, 0.0)
+    before = np.concatenate([np.broadcast_to(state.contact, contact.shape[1:])[None],
+                             contact[:-1]])
+    k = last_index(contact & ~before, -1)
+    at = np.take_along_axis(values, np.maximum(k, 0), axis=0)
+    eased = np.where(k >= 0, at, np.asarray(state.landing_turn)[None])
+    u = np.clip(ch.sup.since / plan.LANDING_TURN, 0.0, 1.0)
+    left = np.where(contact & pv.swung, 1.0 - u * u * u * (10.0 + u * (6.0 * u - 15.0)), 0.0)
+    if not bool(np.any(left * eased != 0.0)):
+        return d_s, rot_s, eased[-1]
+    ball = ch.ball
+    pivot = plan._rotated(rot_s, ball + d_s, pv.at, ball)
+    rot_e = rot_s - (left * eased)[..., None] * lateral
+    return pivot - plan._rotated(rot_e, ball, pv.at, ball), rot_e, eased[-1]
+
+
+def numpy_slap(ch: Any, pv: Any) -> tuple[FloatArray, FloatArray]:
+    """``plan._slap`` before it was compiled, one array operation at a time (the filter
+    itself, :func:`~freewalk.walking.smooth.lowpass`, as it called it)."""
+    state, contact = ch.state, ch.contact
+    carried = state.slap
+    pitch = np.arcsin(np.clip(ch.st.foot_x[..., 2], -1.0, 1.0))
+    shape = pitch.shape
+    carried = np.broadcast_to(carried, (*shape[1:], 4))
+    seq = np.concatenate([carried[None, ..., 3], carried[None, ..., 2], pitch], axis=0)
+    d2 = seq[2:] - 2.0 * seq[1:-1] + seq[:-2]
+    dt = ch.steps.reshape(-1, *([1] * (len(shape) - 1)))
+    since = ch.sup.since
+    drive = (contact & (since > 0.0) & (since < plan.SLAP_SPAN) & pv.swung
+             & np.isfinite(d2) & (dt > 0.0))
+    gain = plan.SLAP_SHARE * plan.SLAP_TIME ** 2
+    x = np.where(drive, -d2 * gain / np.where(dt > 0.0, dt * dt, 1.0), 0.0)
+    e, carry = lowpass(x, ch.pred.time, carried[..., :2], state.last_time, plan.SLAP_TIME,
+                       steps=ch.steps)
+    last = np.stack([pitch[-1], seq[-2]], axis=-1)
+    return np.where(contact, e, 0.0), np.concatenate([carry, last], axis=-1)
+
+
+def assert_same_bits(got: FloatArray, want: FloatArray) -> None:
+    """The same shape, NaN at the same places, every other value the same float64 (its
+    sign of zero too)."""
+    got, want = np.asarray(got), np.asarray(want)
+    assert got.shape == want.shape and got.dtype == want.dtype == np.float64
+    nan = np.isnan(want)
+    np.testing.assert_array_equal(np.isnan(got), nan)
+    np.testing.assert_array_equal(got[~nan].view(np.int64), want[~nan].view(np.int64))
+
+
+def random_landing(rng: np.random.Generator, shape: tuple[int, ...], recent: bool
+                   ) -> tuple[Any, Any, FloatArray, FloatArray, FloatArray]:
+    """A chunk's and pivot's stand-ins of per-foot ``shape`` (F, ..., 2) and the move's
+    arrays, NaN in a few values of each; ``recent``: some feet landed within LANDING_TURN
+    (still turned), else every contact older (and the roll's inputs without NaN, which
+    would leave a NaN weight)."""
+    def vec(scale: float, nan: bool = True) -> FloatArray:
+        x = rng.normal(scale=scale, size=(*shape, 3))
+        if nan:
+            x.reshape(-1)[rng.integers(0, x.size, 2)] = np.nan
+        return x
+
+    contact = rng.random(shape) < 0.6
+    since = rng.uniform(0.0, 0.3 if recent else 0.0, size=shape) \
+        + (0.0 if recent else plan.LANDING_TURN + 0.01)
+    since.reshape(-1)[rng.integers(0, since.size)] = np.nan if recent else 1.0
+    heel = rng.uniform(-0.1, 0.4, size=shape)
+    if recent:
+        heel.reshape(-1)[rng.integers(0, heel.size)] = np.nan
+    carried = rng.normal(scale=0.03, size=shape[1:])
+    carried.reshape(-1)[0] = -0.0
+    state = SimpleNamespace(contact=rng.random(shape[1:]) < 0.5, landing_turn=carried)
+    ch = SimpleNamespace(contact=contact, lateral=vec(1.0, recent), ball=vec(0.2),
+                         sup=SimpleNamespace(since=since), state=state,
+                         variant=plan.Variant())
+    pv = SimpleNamespace(heel=heel, swung=rng.random(shape) < 0.8, at=vec(0.2))
+    rot_s = vec(0.3, recent)
+    unstretched = rot_s + np.where(rng.random((*shape, 1)) < 0.5, 0.0, vec(0.05, recent))
+    return ch, pv, vec(0.05), rot_s, unstretched
+
+
+@pytest.mark.parametrize("shape", [(6, 7, 2), (40, 2), (1, 1, 2), (3, 2, 4, 2)])
+@pytest.mark.parametrize("recent", [False, True])
+def test_landing_turn_is_the_numpy_expressions_to_the_bit(shape: tuple[int, ...],
+                                                          recent: bool) -> None:
+    rng = np.random.default_rng(17)
+    moved = 0
+    for _ in range(30):
+        ch, pv, d_s, rot_s, unstretched = random_landing(rng, shape, recent)
+        want = numpy_landing_turn(ch, pv, d_s, rot_s, unstretched)
+        moved += want[1] is not rot_s
+        got = plan._landing_turn(cast(plan.Chunk, ch), cast(plan.Pivot, pv), d_s, rot_s,
+                                 unstretched)
+        for g, w in zip(got, want, strict=True):
+            assert_same_bits(g, w)
+    # (both sides met: the feet turned back, and none, where the contacts are old)
+    assert (moved > 0) == recent
+
+
+def spied_walk(monkeypatch: pytest.MonkeyPatch, name: str, walker: Walker, steps: int
+               ) -> list[tuple[Any, ...]]:
+    """The arguments of every call of ``plan.<name>`` over ``steps`` steps of ``walker``."""
+    seen: list[tuple[Any, ...]] = []
+    real = getattr(plan, name)
+
+    def spy(*args: Any) -> Any:
+        seen.append(args)
+        return real(*args)
+
+    monkeypatch.setattr(plan, name, spy)
+    for _ in range(steps):
+        walker.step(1 / 60)
+    monkeypatch.undo()
+    return seen
+
+
+@pytest.mark.parametrize("constraint, style", [(3, "neutral"), (3, "limp_left"),
+                                               (5, "neutral")])
+def test_landing_turn_of_real_walks_to_the_bit(constraint: int, style: str,
+                                               monkeypatch: pytest.MonkeyPatch) -> None:
+    w = Walker(0.8, constraint=constraint, seed=2, style=style,
+               floor=ramp_and_bumps() if constraint == 5 else None)
+    seen = spied_walk(monkeypatch, "_landing_turn", w, 120)
+    assert len(seen) >= 120
+    moved = 0
+    for args in seen:
+        want = numpy_landing_turn(*args)
+        moved += want[1] is not args[3]
+        for g, x in zip(plan._landing_turn(*args), want, strict=True):
+            assert_same_bits(g, x)
+    # (limp_left's right foot lands on its ball: its roll is eased in; a heel strike's is
+    # faded out by the heel's share, and a height field has no landing turn)
+    assert (moved > 0) == (style == "limp_left")
+
+
+def random_slap(rng: np.random.Generator, shape: tuple[int, ...], batch_carry: bool
+                ) -> tuple[Any, Any]:
+    """A chunk's and pivot's stand-ins for the slap of per-foot ``shape`` (F, ..., 2): the
+    coach's pitch's sine (a few beyond +-1 and NaN), contacts young and old, steps of 0
+    among them; the carry one per foot of the batch or one (2, 4) for all
+    (``batch_carry``)."""
+    frames = shape[0]
+    sine = rng.uniform(-0.4, 0.4, size=shape)
+    sine.reshape(-1)[rng.integers(0, sine.size, 2)] = (1.5, np.nan)
+    foot_x = np.zeros((*shape, 3))
+    foot_x[..., 2] = sine
+    since = rng.uniform(-0.02, 0.3, size=shape)
+    since.reshape(-1)[rng.integers(0, since.size)] = np.nan
+    steps = rng.uniform(0.005, 0.03, size=frames)
+    steps[rng.random(frames) < 0.2] = 0.0
+    slap = rng.normal(scale=0.05, size=(*shape[1:], 4) if batch_carry else (2, 4))
+    slap.reshape(-1)[0] = np.nan
+    state = SimpleNamespace(slap=slap, last_time=0.5)
+    ch = SimpleNamespace(contact=rng.random(shape) < 0.7, st=SimpleNamespace(foot_x=foot_x),
+                         sup=SimpleNamespace(since=since), steps=steps,
+                         pred=SimpleNamespace(time=0.5 + np.cumsum(steps)), state=state)
+    return ch, SimpleNamespace(swung=rng.random(shape) < 0.8)
+
+
+@pytest.mark.parametrize("shape", [(6, 7, 2), (40, 2), (1, 1, 2), (1, 2), (3, 2, 4, 2)])
+@pytest.mark.parametrize("batch_carry", [False, True])
+def test_slap_is_the_numpy_expressions_to_the_bit(shape: tuple[int, ...], batch_carry: bool
+                                                  ) -> None:
+    rng = np.random.default_rng(13)
+    driven = 0
+    for _ in range(30):
+        ch, pv = random_slap(rng, shape, batch_carry)
+        want = numpy_slap(ch, pv)
+        driven += bool((want[0] != 0.0).any())
+        for g, w in zip(plan._slap(cast(plan.Chunk, ch), cast(plan.Pivot, pv)), want,
+                        strict=True):
+            assert_same_bits(g, w)
+    assert driven > 0
+
+
+@pytest.mark.parametrize("constraint, style", [(3, "neutral"), (3, "tired"), (5, "neutral")])
+def test_slap_of_real_walks_to_the_bit(constraint: int, style: str,
+                                       monkeypatch: pytest.MonkeyPatch) -> None:
+    w = Walker(1.3, constraint=constraint, seed=2, style=style,
+               floor=ramp_and_bumps() if constraint == 5 else None)
+    seen = spied_walk(monkeypatch, "_slap", w, 120)
+    assert len(seen) >= 120
+    driven = 0
+    for args in seen:
+        want = numpy_slap(*args)
+        driven += bool((want[0] != 0.0).any())
+        for g, x in zip(plan._slap(*args), want, strict=True):
+            assert_same_bits(g, x)
+    assert driven > 0
