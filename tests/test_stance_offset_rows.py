@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from freewalk.checks import FloatArray
-from freewalk.model.floor import ramp_and_bumps
+from freewalk.model.floor import FlatFloor, Floor, FunctionFloor, LevelFloor, ramp_and_bumps
 from freewalk.walking import plan
 from freewalk.walking.crowd import Walker
 from freewalk.walking.smooth import lowpass
@@ -69,6 +69,66 @@ def numpy_slap(ch: Any, pv: Any) -> tuple[FloatArray, FloatArray]:
                        steps=ch.steps)
     last = np.stack([pitch[-1], seq[-2]], axis=-1)
     return np.where(contact, e, 0.0), np.concatenate([carry, last], axis=-1)
+
+
+def numpy_roll(ch: Any) -> FloatArray:
+    """``plan._roll`` before it was compiled."""
+    st, fl = ch.st, ch.pred.floor
+    if not ch.variant.tilt:
+        return np.asarray(st.foot_y[..., 2])
+    lateral = ch.lateral
+    centre = 0.5 * (ch.anchors[..., 0, :2] + ch.anchors[..., 3, :2])
+    across = 0.5 * (fl.height(centre + plan.ROLL_SPAN * lateral[..., :2])
+                    - fl.height(centre - plan.ROLL_SPAN * lateral[..., :2])) / plan.ROLL_SPAN
+    roll_s = across / np.sqrt(1.0 + across * across) + ch.sup.roll_from
+    return np.asarray(roll_s + plan.ROLL_KEEP * (st.foot_y[..., 2] - roll_s))
+
+
+def numpy_need(ch: Any, rot: FloatArray, rot_s: FloatArray) -> FloatArray:
+    """The stretched leg's roll in ``plan._stretch_held`` before it was compiled."""
+    return np.asarray(np.where(ch.contact, np.add.reduce((rot - rot_s) * ch.lateral, axis=-1),
+                               0.0))
+
+
+def numpy_stance_offset(ch: plan.Chunk, pv: plan.Pivot) -> tuple[FloatArray, ...]:
+    """``plan._stance_offset`` with the expressions compiled since in NumPy (the landing
+    turn, the slap, the stretch's need, the roll, the move's rows; the stages that were
+    compiled before called as they are)."""
+    import freewalk.walking.hold_kernel as hold_kernel
+
+    rot_s, _ = plan._turn_and_flatten(ch, pv)
+    lag, slap = numpy_slap(ch, pv)
+    rot_s = rot_s - lag[..., None] * ch.lateral
+    d_s, rot_t = plan._stretch(ch, pv, rot_s)
+    hold = ch.state.stretch_hold
+    if not ch.variant.flat:
+        need = numpy_need(ch, rot_t, rot_s)
+        held, hold = lowpass(-need, ch.pred.time, ch.state.stretch_hold, ch.state.last_time,
+                             plan.STRETCH_HOLD_TIME, below=plan.STRETCH_HOLD_SOFTNESS,
+                             steps=ch.steps, restart=~ch.contact)
+        pitch = np.empty(need.shape)
+        if hold_kernel.stretch_hold_rows(need.reshape(-1), np.ascontiguousarray(held).reshape(-1),
+                                         np.ascontiguousarray(ch.sup.since).reshape(-1),
+                                         np.array([plan.HEEL_HOLD, plan.STRETCH_HOLD_FROM,
+                                                   plan.STRETCH_HOLD_SPAN]),
+                                         pitch.reshape(-1)):
+            d_s, rot_t = plan._stretch(ch, pv, rot_s, pitch)
+    d_s, rot_s, landing = numpy_landing_turn(ch, pv, d_s, rot_t, rot_s)
+    fl, ball, contact = ch.pred.floor, ch.ball, ch.contact
+    if ch.variant.phases:
+        pts_s = plan._rotated_points(rot_s, ball + d_s, ch.sites, ball)
+        low = np.minimum.reduce(pts_s[..., 2] - fl.height(pts_s), axis=-1)
+        d_s = d_s.copy()
+        d_s[..., 2] -= np.where(contact, np.maximum(low, 0.0), 0.0)
+    if ch.variant.uneven:
+        d_s, rot_s = plan._rest_rigid(ch.sites, ball, pv.at, d_s, rot_s, ch.headings, fl,
+                                      contact)
+    roll = numpy_roll(ch)
+    strike, flat = ch.state.strike_pitch, ch.state.flat_filter
+    if ch.variant.flat:
+        d_s, rot_s, roll, strike, flat = plan._lay_flat(ch, pv, d_s, rot_s, roll)
+    return (np.concatenate([d_s, rot_s, (roll - ch.st.foot_y[..., 2])[..., None]], axis=-1),
+            hold, slap, strike, flat, landing)
 
 
 def assert_same_bits(got: FloatArray, want: FloatArray) -> None:
@@ -220,3 +280,73 @@ def test_slap_of_real_walks_to_the_bit(constraint: int, style: str,
         for g, x in zip(plan._slap(*args), want, strict=True):
             assert_same_bits(g, x)
     assert driven > 0
+
+
+@pytest.mark.parametrize("shape", [(6, 7, 2), (40, 2), (1, 1, 2), (3, 2, 4, 2)])
+@pytest.mark.parametrize("floor", ["flat", "level", "function"])
+def test_roll_is_the_numpy_expressions_to_the_bit(shape: tuple[int, ...], floor: str) -> None:
+    """The roll on a flat floor, a level floor per frame and walker, and a height function
+    (NaN in the anchors, the lateral axes and the coach's roll)."""
+    rng = np.random.default_rng(3)
+    for _ in range(10):
+        fl: Floor = {"flat": FlatFloor(0.1),
+                     "level": LevelFloor(rng.normal(size=shape[:-1])),
+                     "function": FunctionFloor(lambda x, y: 0.05 * np.sin(3 * x) * y)}[floor]
+        anchors = rng.normal(size=(*shape, 4, 3))
+        lateral = rng.normal(size=(*shape, 3))
+        foot_y = rng.normal(scale=0.3, size=(*shape, 3))
+        for x in (anchors, lateral, foot_y):
+            x.reshape(-1)[rng.integers(0, x.size)] = np.nan
+        if floor == "function":  # (its heights checked finite: no NaN point)
+            anchors = np.nan_to_num(anchors)
+            lateral = np.nan_to_num(lateral)
+        ch = SimpleNamespace(st=SimpleNamespace(foot_y=foot_y), anchors=anchors,
+                             lateral=lateral, contact=np.zeros(shape, dtype=bool),
+                             pred=SimpleNamespace(floor=fl), variant=plan.Variant(),
+                             sup=SimpleNamespace(roll_from=rng.normal(scale=0.01,
+                                                                      size=shape)))
+        assert_same_bits(plan._roll(cast(plan.Chunk, ch)), numpy_roll(ch))
+
+
+@pytest.mark.parametrize("shape", [(6, 7, 2), (1, 1, 2), (3, 2, 4, 2)])
+def test_need_and_move_rows_are_the_numpy_expressions_to_the_bit(shape: tuple[int, ...]
+                                                                 ) -> None:
+    """The stretch's need (where and the sum over the axes, -0.0 terms among them) and the
+    move's rows (the concatenation) against NumPy's."""
+    import freewalk.walking.stance_offset_kernel as stance_kernel
+
+    rng = np.random.default_rng(8)
+    rot, rot_s, lateral, d_s, foot_y = rng.normal(size=(5, *shape, 3))
+    rot_s.reshape(-1)[:6] = rot.reshape(-1)[:6]  # ((rot - rot_s) . lateral: 0.0 + -0.0 ...)
+    lateral.reshape(-1)[:3] = -lateral.reshape(-1)[:3] ** 2
+    rot.reshape(-1)[rng.integers(0, rot.size, 2)] = np.nan
+    contact = rng.random(shape) < 0.5
+    contact.reshape(-1)[:2] = True
+    roll = rng.normal(size=shape)
+    need = np.empty(shape)
+    stance_kernel.stretch_need_rows(rot.reshape(-1, 3), rot_s.reshape(-1, 3),
+                                    lateral.reshape(-1, 3), contact.reshape(-1),
+                                    need.reshape(-1))
+    ch = SimpleNamespace(contact=contact, lateral=lateral)
+    assert_same_bits(need, numpy_need(ch, rot, rot_s))
+    move = np.empty((*shape, 7))
+    stance_kernel.stance_move_rows(d_s.reshape(-1, 3), rot.reshape(-1, 3), roll.reshape(-1),
+                                   foot_y.reshape(-1, 3), move.reshape(-1, 7))
+    assert_same_bits(move, np.concatenate([d_s, rot, (roll - foot_y[..., 2])[..., None]],
+                                          axis=-1))
+
+
+@pytest.mark.parametrize("constraint, style", [(3, "neutral"), (3, "limp_left"),
+                                               (4, "tired"), (5, "neutral")])
+def test_stance_offset_of_real_walks_to_the_bit(constraint: int, style: str,
+                                                monkeypatch: pytest.MonkeyPatch) -> None:
+    """The whole stance offset of every chunk of real walks against its NumPy expressions
+    (:func:`numpy_stance_offset`), all six of its results."""
+    w = Walker(1.1, constraint=constraint, seed=4, style=style,
+               floor=ramp_and_bumps() if constraint == 5 else None)
+    seen = spied_walk(monkeypatch, "_stance_offset", w, 90)
+    assert len(seen) >= 90
+    for ch, pv in seen:
+        want = numpy_stance_offset(ch, pv)
+        for g, x in zip(plan._stance_offset(ch, pv), want, strict=True):
+            assert_same_bits(g, x)

@@ -1176,7 +1176,16 @@ def _stretch_held(ch: Chunk, pv: Pivot, rot_s: FloatArray
     state, contact = ch.state, ch.contact
     if STRETCH_HOLD_TIME <= 0.0 or ch.variant.flat:
         return d_s, rot, state.stretch_hold
-    need = np.where(contact, np.add.reduce((rot - rot_s) * ch.lateral, axis=-1), 0.0)
+    import freewalk.walking.stance_offset_kernel as stance_kernel  # numba loads on first use
+
+    # (the roll the stretch adds, on the floor: compiled,
+    # :func:`freewalk.walking.stance_offset_kernel.stretch_need_rows`)
+    shape = contact.shape
+    rot_r, rot_s_r, lateral = contiguous_rows((*shape, 3), (-1, 3), rot, rot_s, ch.lateral,
+                                              dtype=np.float64)
+    on, = contiguous_rows(shape, (-1,), contact, dtype=np.bool_)
+    need = np.empty(shape)
+    stance_kernel.stretch_need_rows(rot_r, rot_s_r, lateral, on, need.reshape(-1))
     held, carry = lowpass(-need, ch.pred.time, state.stretch_hold, state.last_time,
                           STRETCH_HOLD_TIME, below=STRETCH_HOLD_SOFTNESS, steps=ch.steps,
                           restart=~contact)
@@ -1252,12 +1261,29 @@ def _roll(ch: Chunk) -> FloatArray:
     st, fl = ch.st, ch.pred.floor
     if not ch.variant.tilt:
         return np.asarray(st.foot_y[..., 2])
-    lateral = ch.lateral
-    centre = 0.5 * (ch.anchors[..., 0, :2] + ch.anchors[..., 3, :2])
-    across = 0.5 * (fl.height(centre + ROLL_SPAN * lateral[..., :2])
-                    - fl.height(centre - ROLL_SPAN * lateral[..., :2])) / ROLL_SPAN
-    roll_s = across / np.sqrt(1.0 + across * across) + ch.sup.roll_from
-    return np.asarray(roll_s + ROLL_KEEP * (st.foot_y[..., 2] - roll_s))
+    # (the floor's points and the roll from its heights there in compiled passes:
+    # :func:`freewalk.walking.stance_offset_kernel.roll_points_rows` and ``roll_rows``; the
+    # heights the floor's own)
+    import freewalk.walking.stance_offset_kernel as stance_kernel  # numba loads on first use
+
+    shape = ch.contact.shape
+    anchors, = contiguous_rows((*shape, 4, 3), (-1, 4, 3), ch.anchors, dtype=np.float64)
+    lateral, coach = contiguous_rows((*shape, 3), (-1, 3), ch.lateral, st.foot_y,
+                                     dtype=np.float64)
+    pts = np.empty((2, *shape, 2))
+    stance_kernel.roll_points_rows(anchors, lateral, ROLL_SPAN, pts[0].reshape(-1, 2),
+                                   pts[1].reshape(-1, 2))
+    left, right, roll_from = contiguous_rows(shape, (-1,), fl.height(pts[0]),
+                                             fl.height(pts[1]), ch.sup.roll_from,
+                                             dtype=np.float64)
+    roll = np.empty(shape)
+    stance_kernel.roll_rows(left, right, roll_from, coach, _ROLL_CONSTS, roll.reshape(-1))
+    return roll
+
+
+_ROLL_CONSTS = np.array([ROLL_SPAN, ROLL_KEEP])
+"""The roll's constants as :func:`freewalk.walking.stance_offset_kernel.roll_rows` takes
+them."""
 
 
 def _stance_offset(ch: Chunk, pv: Pivot
@@ -1292,8 +1318,17 @@ def _stance_offset(ch: Chunk, pv: Pivot
     strike, flat = ch.state.strike_pitch, ch.state.flat_filter
     if ch.variant.flat:
         d_s, rot_s, roll, strike, flat = _lay_flat(ch, pv, d_s, rot_s, roll)
-    return (np.concatenate([d_s, rot_s, (roll - ch.st.foot_y[..., 2])[..., None]], axis=-1),
-            hold, slap, strike, flat, landing)
+    # (the move's rows in one compiled pass:
+    # :func:`freewalk.walking.stance_offset_kernel.stance_move_rows`)
+    import freewalk.walking.stance_offset_kernel as stance_kernel  # numba loads on first use
+
+    shape = contact.shape
+    d_r, rot_r, coach = contiguous_rows((*shape, 3), (-1, 3), d_s, rot_s, ch.st.foot_y,
+                                        dtype=np.float64)
+    roll_r, = contiguous_rows(shape, (-1,), roll, dtype=np.float64)
+    move = np.empty((*shape, 7))
+    stance_kernel.stance_move_rows(d_r, rot_r, roll_r, coach, move.reshape(-1, 7))
+    return move, hold, slap, strike, flat, landing
 
 
 def _landing_turn(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray,

@@ -136,3 +136,61 @@ def slap_out_rows(e: FloatArray, contact: BoolArray, filtered: FloatArray, lag: 
     for m in range(filtered.shape[0]):
         carry[m, 0] = filtered[m, 0]
         carry[m, 1] = filtered[m, 1]
+
+
+@_jit
+def stretch_need_rows(rot: FloatArray, rot_s: FloatArray, lateral: FloatArray,
+                      contact: BoolArray, out: FloatArray) -> None:
+    """The stretched leg's roll (R,) (:func:`freewalk.walking.plan._stretch_held`): ``(rot -
+    rot_s) . lateral`` where the foot is in ``contact``, else 0 (the sum as NumPy's
+    reduction adds it: left to right from 0.0)."""
+    for r in range(out.shape[0]):
+        if contact[r]:
+            out[r] = (0.0 + (rot[r, 0] - rot_s[r, 0]) * lateral[r, 0]
+                      + (rot[r, 1] - rot_s[r, 1]) * lateral[r, 1]
+                      + (rot[r, 2] - rot_s[r, 2]) * lateral[r, 2])
+        else:
+            out[r] = 0.0
+
+
+@_jit
+def roll_points_rows(anchors: FloatArray, lateral: FloatArray, span: float,
+                     left: FloatArray, right: FloatArray) -> None:
+    """The two floor points (R, 2) across each foot its roll is read at
+    (:func:`freewalk.walking.plan._roll`): the centre of the heel's and the extremity's
+    anchors (``anchors`` (R, 4, 3)), ``0.5 (a_0 + a_3)``, plus and minus ``span`` times the
+    horizontal lateral axis."""
+    for r in range(left.shape[0]):
+        for i in range(2):
+            centre = 0.5 * (anchors[r, 0, i] + anchors[r, 3, i])
+            step = span * lateral[r, i]
+            left[r, i] = centre + step
+            right[r, i] = centre - step
+
+
+@_jit
+def roll_rows(left: FloatArray, right: FloatArray, roll_from: FloatArray, coach: FloatArray,
+              consts: FloatArray, out: FloatArray) -> None:
+    """The foot's roll (R,) (:func:`freewalk.walking.plan._roll`) from the floor's heights
+    ``left`` and ``right`` at the points :func:`roll_points_rows` gives: the slope across,
+    ``0.5 (left - right) / span``, as a sine, plus ``roll_from``, then ROLL_KEEP of the way to
+    the coach's roll (``coach`` (R, 3): the foot's y axis, its third coordinate). ``consts``:
+    ROLL_SPAN, ROLL_KEEP."""
+    span, keep = consts[0], consts[1]
+    for r in range(out.shape[0]):
+        across = 0.5 * (left[r] - right[r]) / span
+        roll_s = across / math.sqrt(1.0 + across * across) + roll_from[r]
+        out[r] = roll_s + keep * (coach[r, 2] - roll_s)
+
+
+@_jit
+def stance_move_rows(d_s: FloatArray, rot_s: FloatArray, roll: FloatArray, coach: FloatArray,
+                     out: FloatArray) -> None:
+    """The move (R, 7) of each coach foot onto its place (:func:`freewalk.walking.plan.
+    _stance_offset`): its ball's translation ``d_s``, its rotation vector ``rot_s`` and its
+    ``roll`` less the coach's (``coach`` (R, 3), the foot's y axis: its third coordinate)."""
+    for r in range(out.shape[0]):
+        for i in range(3):
+            out[r, i] = d_s[r, i]
+            out[r, 3 + i] = rot_s[r, i]
+        out[r, 6] = roll[r] - coach[r, 2]
