@@ -84,6 +84,19 @@ def numpy_roll(ch: Any) -> FloatArray:
     return np.asarray(roll_s + plan.ROLL_KEEP * (st.foot_y[..., 2] - roll_s))
 
 
+def numpy_softness(ch: Any) -> FloatArray:
+    """``plan._stretch_softness`` before it was compiled."""
+    stance = ch.pred.stance[..., None]
+    fc = (plan._STANCE_AT_REST - stance) / plan._STANCE_PER_FC
+    lo, hi = plan.STRETCH_SLOW_FC
+    u = np.clip((fc - lo) / (hi - lo), 0.0, 1.0)
+    slow = 1.0 - u * u * u * (10.0 + u * (6.0 * u - 15.0))
+    u = np.clip(ch.sup.since / plan.STRETCH_SLOW_RAMP, 0.0, 1.0)
+    narrow = slow * (u * u * u * (10.0 + u * (6.0 * u - 15.0)))
+    return np.asarray(plan.STRETCH_SOFTNESS
+                      - (plan.STRETCH_SOFTNESS - plan.STRETCH_SLOW_SOFTNESS) * narrow)
+
+
 def numpy_need(ch: Any, rot: FloatArray, rot_s: FloatArray) -> FloatArray:
     """The stretched leg's roll in ``plan._stretch_held`` before it was compiled."""
     return np.asarray(np.where(ch.contact, np.add.reduce((rot - rot_s) * ch.lateral, axis=-1),
@@ -347,6 +360,31 @@ def test_stance_offset_of_real_walks_to_the_bit(constraint: int, style: str,
     seen = spied_walk(monkeypatch, "_stance_offset", w, 90)
     assert len(seen) >= 90
     for ch, pv in seen:
+        assert_same_bits(plan._stretch_softness(ch), numpy_softness(ch))
         want = numpy_stance_offset(ch, pv)
         for g, x in zip(plan._stance_offset(ch, pv), want, strict=True):
             assert_same_bits(g, x)
+
+
+@pytest.mark.parametrize("shape", [(6, 7, 2), (40, 2), (1, 1, 2), (3, 2, 4, 2)])
+def test_softness_is_the_numpy_expressions_to_the_bit(shape: tuple[int, ...]) -> None:
+    """The stretch's onset width over cycle frequencies below, within and above the slow
+    blend (its support share from 0.5 to 0.7) and contacts before and after its ramp, NaN
+    among them."""
+    rng = np.random.default_rng(9)
+    at_ends = between = 0
+    for _ in range(10):
+        stance = rng.uniform(0.5, 0.7, size=shape[:-1])
+        since = rng.uniform(-0.001, 0.003, size=shape)
+        if stance.size > 1:  # (a walker of one frame: its NaN would be all of it)
+            stance.reshape(-1)[0] = np.nan
+        since.reshape(-1)[-1] = np.nan
+        ch = SimpleNamespace(pred=SimpleNamespace(stance=stance),
+                             sup=SimpleNamespace(since=since),
+                             contact=np.zeros(shape, dtype=bool))
+        want = numpy_softness(ch)
+        assert_same_bits(plan._stretch_softness(cast(plan.Chunk, ch)), want)
+        ends = (want == plan.STRETCH_SOFTNESS) | (want == plan.STRETCH_SLOW_SOFTNESS)
+        at_ends += int(ends.sum())
+        between += int((~ends & ~np.isnan(want)).sum())
+    assert at_ends > 0 and between > 0

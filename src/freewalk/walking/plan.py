@@ -1141,18 +1141,26 @@ def _stretch_softness(ch: Chunk) -> FloatArray:
     inverted; a table with other laws reads its own share as the paper's fc), a smooth
     function of VR: a VR ramp moves the width without a step. Where fc reaches
     STRETCH_SLOW_FC[1] the width is STRETCH_SOFTNESS exactly."""
-    stance = ch.pred.stance[..., None]
-    fc = (_STANCE_AT_REST - stance) / _STANCE_PER_FC
-    lo, hi = STRETCH_SLOW_FC
-    slow = 1.0 - smootherstep(CLIP_UFUNC((fc - lo) / (hi - lo), 0.0, 1.0))
-    narrow = slow * smootherstep(CLIP_UFUNC(ch.sup.since / STRETCH_SLOW_RAMP, 0.0, 1.0))
-    return np.asarray(STRETCH_SOFTNESS - (STRETCH_SOFTNESS - STRETCH_SLOW_SOFTNESS) * narrow)
+    # (compiled: :func:`freewalk.walking.stance_offset_kernel.stretch_softness_rows`)
+    import freewalk.walking.stance_offset_kernel as stance_kernel  # numba loads on first use
+
+    shape = ch.contact.shape
+    stance, since = contiguous_rows(shape, (-1,), ch.pred.stance[..., None], ch.sup.since,
+                                    dtype=np.float64)
+    out = np.empty(shape)
+    stance_kernel.stretch_softness_rows(stance, since, _SOFTNESS_CONSTS, out.reshape(-1))
+    return out
 
 
 _STANCE_AT_REST = PAPER_LAWS.ds_slope
 _STANCE_PER_FC = -PAPER_LAWS.ds_offset
 """Ds% = a + b fc (3.3, the paper's a and b): the support's share of the cycle at fc = 0,
 and what it loses per Hz."""
+_SOFTNESS_CONSTS = np.array([
+    _STANCE_AT_REST, _STANCE_PER_FC, STRETCH_SLOW_FC[0], STRETCH_SLOW_FC[1] - STRETCH_SLOW_FC[0],
+    STRETCH_SLOW_RAMP, STRETCH_SOFTNESS, STRETCH_SOFTNESS - STRETCH_SLOW_SOFTNESS])
+"""The stretch's onset's constants as
+:func:`freewalk.walking.stance_offset_kernel.stretch_softness_rows` takes them."""
 
 _NO_LEAST = np.zeros(0)
 """No least pitch (:func:`freewalk.walking.plan_kernel.stretch_rows` takes its leg's own)."""

@@ -194,3 +194,21 @@ def stance_move_rows(d_s: FloatArray, rot_s: FloatArray, roll: FloatArray, coach
             out[r, i] = d_s[r, i]
             out[r, 3 + i] = rot_s[r, i]
         out[r, 6] = roll[r] - coach[r, 2]
+
+
+@_jit
+def stretch_softness_rows(stance: FloatArray, since: FloatArray, consts: FloatArray,
+                          out: FloatArray) -> None:
+    """The width (R,) of the stretch roll's onset (:func:`freewalk.walking.plan.
+    _stretch_softness`): the cycle frequency ``fc = (at_rest - stance) / per_fc`` read from
+    the support's share ``stance``, ``slow = 1 - smootherstep(clip((fc - lo) / (hi - lo), 0,
+    1))``, ``narrow = slow * smootherstep(clip(since / ramp, 0, 1))``, ``soft - (soft -
+    slow_soft) narrow``. ``consts``: at_rest, per_fc, lo, hi - lo, ramp, soft, soft -
+    slow_soft."""
+    at_rest, per_fc, lo, band, ramp = consts[0], consts[1], consts[2], consts[3], consts[4]
+    soft, drop = consts[5], consts[6]
+    for r in range(out.shape[0]):
+        fc = (at_rest - stance[r]) / per_fc
+        slow = 1.0 - _smootherstep(_clip_unit((fc - lo) / band))
+        narrow = slow * _smootherstep(_clip_unit(since[r] / ramp))
+        out[r] = soft - drop * narrow
