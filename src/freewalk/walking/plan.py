@@ -1177,18 +1177,26 @@ def _stretch_softness(ch: Chunk) -> FloatArray:
     inverted; a table with other laws reads its own share as the paper's fc), a smooth
     function of VR: a VR ramp moves the width without a step. Where fc reaches
     STRETCH_SLOW_FC[1] the width is STRETCH_SOFTNESS exactly."""
-    stance = ch.pred.stance[..., None]
-    fc = (_STANCE_AT_REST - stance) / _STANCE_PER_FC
-    lo, hi = STRETCH_SLOW_FC
-    slow = 1.0 - smootherstep(CLIP_UFUNC((fc - lo) / (hi - lo), 0.0, 1.0))
-    narrow = slow * smootherstep(CLIP_UFUNC(ch.sup.since / STRETCH_SLOW_RAMP, 0.0, 1.0))
-    return np.asarray(STRETCH_SOFTNESS - (STRETCH_SOFTNESS - STRETCH_SLOW_SOFTNESS) * narrow)
+    # (compiled: :func:`freewalk.walking.stance_offset_kernel.stretch_softness_rows`)
+    import freewalk.walking.stance_offset_kernel as stance_kernel  # numba loads on first use
+
+    shape = ch.contact.shape
+    stance, since = contiguous_rows(shape, (-1,), ch.pred.stance[..., None], ch.sup.since,
+                                    dtype=np.float64)
+    out = np.empty(shape)
+    stance_kernel.stretch_softness_rows(stance, since, _SOFTNESS_CONSTS, out.reshape(-1))
+    return out
 
 
 _STANCE_AT_REST = PAPER_LAWS.ds_slope
 _STANCE_PER_FC = -PAPER_LAWS.ds_offset
 """Ds% = a + b fc (3.3, the paper's a and b): the support's share of the cycle at fc = 0,
 and what it loses per Hz."""
+_SOFTNESS_CONSTS = np.array([
+    _STANCE_AT_REST, _STANCE_PER_FC, STRETCH_SLOW_FC[0], STRETCH_SLOW_FC[1] - STRETCH_SLOW_FC[0],
+    STRETCH_SLOW_RAMP, STRETCH_SOFTNESS, STRETCH_SOFTNESS - STRETCH_SLOW_SOFTNESS])
+"""The stretch's onset's constants as
+:func:`freewalk.walking.stance_offset_kernel.stretch_softness_rows` takes them."""
 
 _NO_LEAST = np.zeros(0)
 """No least pitch (:func:`freewalk.walking.plan_kernel.stretch_rows` takes its leg's own)."""
@@ -1212,7 +1220,16 @@ def _stretch_held(ch: Chunk, pv: Pivot, rot_s: FloatArray
     state, contact = ch.state, ch.contact
     if STRETCH_HOLD_TIME <= 0.0 or ch.variant.flat:
         return d_s, rot, state.stretch_hold
-    need = np.where(contact, np.add.reduce((rot - rot_s) * ch.lateral, axis=-1), 0.0)
+    import freewalk.walking.stance_offset_kernel as stance_kernel  # numba loads on first use
+
+    # (the roll the stretch adds, on the floor: compiled,
+    # :func:`freewalk.walking.stance_offset_kernel.stretch_need_rows`)
+    shape = contact.shape
+    rot_r, rot_s_r, lateral = contiguous_rows((*shape, 3), (-1, 3), rot, rot_s, ch.lateral,
+                                              dtype=np.float64)
+    on, = contiguous_rows(shape, (-1,), contact, dtype=np.bool_)
+    need = np.empty(shape)
+    stance_kernel.stretch_need_rows(rot_r, rot_s_r, lateral, on, need.reshape(-1))
     held, carry = lowpass(-need, ch.pred.time, state.stretch_hold, state.last_time,
                           STRETCH_HOLD_TIME, below=STRETCH_HOLD_SOFTNESS, steps=ch.steps,
                           restart=~contact)
@@ -1251,21 +1268,31 @@ def _slap(ch: Chunk, pv: Pivot) -> tuple[FloatArray, FloatArray]:
     carried = state.slap
     if SLAP_TIME <= 0.0:
         return np.zeros(contact.shape), carried
+    # (the pitch's arcsin NumPy's; the second difference and the filter's input, then the
+    # lag on the floor and the carry, in compiled passes:
+    # :func:`freewalk.walking.stance_offset_kernel.slap_drive_rows` and ``slap_out_rows``)
+    import freewalk.walking.stance_offset_kernel as stance_kernel  # numba loads on first use
+
     pitch = np.arcsin(CLIP_UFUNC(ch.st.foot_x[..., 2], -1.0, 1.0))
-    shape = pitch.shape
-    carried = np.broadcast_to(carried, (*shape[1:], 4))
-    seq = np.concatenate([carried[None, ..., 3], carried[None, ..., 2], pitch], axis=0)
-    d2 = seq[2:] - 2.0 * seq[1:-1] + seq[:-2]
-    dt = ch.steps.reshape(-1, *([1] * (len(shape) - 1)))
-    since = ch.sup.since
-    drive = (contact & (since > 0.0) & (since < SLAP_SPAN) & pv.swung
-             & np.isfinite(d2) & (dt > 0.0))
-    gain = SLAP_SHARE * SLAP_TIME ** 2  # (-k p'' / w^2, p'' = d2 / dt^2)
-    x = np.where(drive, -d2 * gain / np.where(dt > 0.0, dt * dt, 1.0), 0.0)
-    e, carry = lowpass(x, ch.pred.time, carried[..., :2], state.last_time, SLAP_TIME,
-                       steps=ch.steps)
-    last = np.stack([pitch[-1], seq[-2]], axis=-1)
-    return np.where(contact, e, 0.0), np.concatenate([carry, last], axis=-1)
+    shape = contact.shape
+    cols = shape[1:]
+    pitch_r, since = contiguous_rows(shape, (-1,), pitch, ch.sup.since, dtype=np.float64)
+    on, swung = contiguous_rows(shape, (-1,), contact, pv.swung, dtype=np.bool_)
+    carried_r, = contiguous_rows((*cols, 4), (-1, 4), carried, dtype=np.float64)
+    x, carry = np.empty(shape), np.empty((*cols, 4))
+    stance_kernel.slap_drive_rows(pitch_r, carried_r, ch.steps, since, on, swung, _SLAP_CONSTS,
+                                  x.reshape(-1), carry.reshape(-1, 4))
+    e, filtered = lowpass(x, ch.pred.time, carried_r[:, :2].reshape((*cols, 2)),
+                          state.last_time, SLAP_TIME, steps=ch.steps)
+    lag = np.empty(shape)
+    stance_kernel.slap_out_rows(e.reshape(-1), on, filtered.reshape(-1, 2), lag.reshape(-1),
+                                carry.reshape(-1, 4))
+    return lag, carry
+
+
+_SLAP_CONSTS = np.array([SLAP_SPAN, SLAP_SHARE * SLAP_TIME ** 2])
+"""The slap's constants as :func:`freewalk.walking.stance_offset_kernel.slap_drive_rows`
+takes them: SLAP_SPAN and the gain (-k p'' / w^2, p'' = d2 / dt^2)."""
 
 
 _STRETCH_CONSTS = np.array([STRETCH, STRETCH_ROUNDING, STRETCH_MIN_RATE, STRETCH_MAX_PITCH])
@@ -1278,12 +1305,29 @@ def _roll(ch: Chunk) -> FloatArray:
     st, fl = ch.st, ch.pred.floor
     if not ch.variant.tilt:
         return np.asarray(st.foot_y[..., 2])
-    lateral = ch.lateral
-    centre = 0.5 * (ch.anchors[..., 0, :2] + ch.anchors[..., 3, :2])
-    across = 0.5 * (fl.height(centre + ROLL_SPAN * lateral[..., :2])
-                    - fl.height(centre - ROLL_SPAN * lateral[..., :2])) / ROLL_SPAN
-    roll_s = across / np.sqrt(1.0 + across * across) + ch.sup.roll_from
-    return np.asarray(roll_s + ROLL_KEEP * (st.foot_y[..., 2] - roll_s))
+    # (the floor's points and the roll from its heights there in compiled passes:
+    # :func:`freewalk.walking.stance_offset_kernel.roll_points_rows` and ``roll_rows``; the
+    # heights the floor's own)
+    import freewalk.walking.stance_offset_kernel as stance_kernel  # numba loads on first use
+
+    shape = ch.contact.shape
+    anchors, = contiguous_rows((*shape, 4, 3), (-1, 4, 3), ch.anchors, dtype=np.float64)
+    lateral, coach = contiguous_rows((*shape, 3), (-1, 3), ch.lateral, st.foot_y,
+                                     dtype=np.float64)
+    pts = np.empty((2, *shape, 2))
+    stance_kernel.roll_points_rows(anchors, lateral, ROLL_SPAN, pts[0].reshape(-1, 2),
+                                   pts[1].reshape(-1, 2))
+    left, right, roll_from = contiguous_rows(shape, (-1,), fl.height(pts[0]),
+                                             fl.height(pts[1]), ch.sup.roll_from,
+                                             dtype=np.float64)
+    roll = np.empty(shape)
+    stance_kernel.roll_rows(left, right, roll_from, coach, _ROLL_CONSTS, roll.reshape(-1))
+    return roll
+
+
+_ROLL_CONSTS = np.array([ROLL_SPAN, ROLL_KEEP])
+"""The roll's constants as :func:`freewalk.walking.stance_offset_kernel.roll_rows` takes
+them."""
 
 
 def _stance_offset(ch: Chunk, pv: Pivot
@@ -1318,8 +1362,17 @@ def _stance_offset(ch: Chunk, pv: Pivot
     strike, flat = ch.state.strike_pitch, ch.state.flat_filter
     if ch.variant.flat:
         d_s, rot_s, roll, strike, flat = _lay_flat(ch, pv, d_s, rot_s, roll)
-    return (np.concatenate([d_s, rot_s, (roll - ch.st.foot_y[..., 2])[..., None]], axis=-1),
-            hold, slap, strike, flat, landing)
+    # (the move's rows in one compiled pass:
+    # :func:`freewalk.walking.stance_offset_kernel.stance_move_rows`)
+    import freewalk.walking.stance_offset_kernel as stance_kernel  # numba loads on first use
+
+    shape = contact.shape
+    d_r, rot_r, coach = contiguous_rows((*shape, 3), (-1, 3), d_s, rot_s, ch.st.foot_y,
+                                        dtype=np.float64)
+    roll_r, = contiguous_rows(shape, (-1,), roll, dtype=np.float64)
+    move = np.empty((*shape, 7))
+    stance_kernel.stance_move_rows(d_r, rot_r, roll_r, coach, move.reshape(-1, 7))
+    return move, hold, slap, strike, flat, landing
 
 
 def _landing_turn(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray,
@@ -1341,19 +1394,36 @@ def _landing_turn(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray,
     state, v = ch.state, ch.variant
     if LANDING_TURN <= 0.0 or v.uneven or v.flat:
         return d_s, rot_s, state.landing_turn
-    contact, lateral = ch.contact, ch.lateral
-    share = 1.0 - smootherstep(clip(pv.heel / LANDING_TURN_HEEL, 0.0, 1.0))
-    roll = np.add.reduce((rot_s - unstretched) * lateral, axis=-1) * share
-    # (each frame's roll at its foot's last strike from a swing, in the chunk or carried)
-    eased = _at_strike(ch, np.where(contact & pv.swung, roll, 0.0), state.landing_turn)
-    left = np.where(contact & pv.swung,
-                    1.0 - smootherstep(clip(ch.sup.since / LANDING_TURN, 0.0, 1.0)), 0.0)
-    if not bool(np.any(left * eased != 0.0)):
-        return d_s, rot_s, eased[-1]
-    ball = ch.ball
-    pivot = _rotated(rot_s, ball + d_s, pv.at, ball)
-    rot_e = rot_s - (left * eased)[..., None] * lateral
-    return pivot - _rotated(rot_e, ball, pv.at, ball), rot_e, eased[-1]
+    # (compiled: :func:`freewalk.walking.stance_offset_kernel.landing_turn_rows`, the roll's
+    # share, its value at each foot's last strike from a swing (in the chunk or carried) and
+    # its weight left, then ``landing_turn_move`` where any foot is still turned)
+    import freewalk.walking.stance_offset_kernel as stance_kernel  # numba loads on first use
+
+    contact = ch.contact
+    shape = contact.shape
+    cols = shape[1:]
+    rot_r, unstretched_r, lateral_r = contiguous_rows((*shape, 3), (-1, 3), rot_s, unstretched,
+                                                      ch.lateral, dtype=np.float64)
+    heel, since = contiguous_rows(shape, (-1,), pv.heel, ch.sup.since, dtype=np.float64)
+    on, swung = contiguous_rows(shape, (-1,), contact, pv.swung, dtype=np.bool_)
+    contact0, = contiguous_rows(cols, (-1,), state.contact, dtype=np.bool_)
+    carried, = contiguous_rows(cols, (-1,), state.landing_turn, dtype=np.float64)
+    scale, eased = np.empty(shape), np.empty(cols)
+    if not stance_kernel.landing_turn_rows(heel, rot_r, unstretched_r, lateral_r, on, swung,
+                                           since, contact0, carried, _LANDING_TURN_CONSTS,
+                                           scale.reshape(-1), eased.reshape(-1)):
+        return d_s, rot_s, eased
+    d_r, ball, at = contiguous_rows((*shape, 3), (-1, 3), d_s, ch.ball, pv.at,
+                                    dtype=np.float64)
+    d_e, rot_e = np.empty((2, *shape, 3))
+    stance_kernel.landing_turn_move(rot_r, d_r, ball, at, lateral_r, scale.reshape(-1),
+                                    d_e.reshape(-1, 3), rot_e.reshape(-1, 3))
+    return d_e, rot_e, eased
+
+
+_LANDING_TURN_CONSTS = np.array([LANDING_TURN, LANDING_TURN_HEEL])
+"""The landing turn's constants as
+:func:`freewalk.walking.stance_offset_kernel.landing_turn_rows` takes them."""
 
 
 def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: FloatArray
