@@ -1629,31 +1629,36 @@ def _leaving(ch: Chunk, height: FloatArray) -> tuple[FloatArray, FloatArray]:
     Not in a contact younger than LEAVE_AGE (a foot landing late in its support state), nor
     for a foot whose lowest target point is ``height`` (F, ..., 2) above the floor beyond
     LEAVE_HIGH (faded out over LEAVE_HIGH_SPAN)."""
+    import freewalk.walking.targets_kernel as targets_kernel  # numba loads on first use
+
+    # (compiled: :func:`freewalk.walking.targets_kernel.leaving_rows`, the toes' lift over
+    # each leg's t% per second from the frame before; the NumPy expressions' operations, the
+    # same bits)
     phase = ch.pred.cycle.phase
-    before = phase - np.asarray(ch.pred.stance)[..., None]  # (t% less Ds%: < 0 on the floor)
-    low: FloatArray | float = 1.0
-    if LEAVE_HIGH_SPAN > 0.0:
-        low = 1.0 - smootherstep(clip((height - LEAVE_HIGH) / LEAVE_HIGH_SPAN, 0.0, 1.0))
-    share = np.where(ch.contact & (before < 0.0),
-                     smootherstep(clip(ch.sup.since / LEAVE_AGE, 0.0, 1.0)) * low, 0.0)
-    toes = 0.0 if ch.variant.flat else LEAVE_TOES
-    lift = LEAVE_LIFT_FLAT if ch.variant.flat else LEAVE_LIFT
-    up = lift * smootherstep(clip(before / LEAVE_SPAN + 1.0, 0.0, 1.0))
-    if toes <= 0.0:
-        return np.asarray(up * share), np.zeros(share.shape)
-    u = (before / _phase_rate(ch) + LEAVE_TOES_BEFORE) / (LEAVE_TOES_BEFORE + LEAVE_TOES_AFTER)
-    return np.asarray(up * share), np.asarray(toes * smootherstep(clip(u, 0.0, 1.0)) * share)
+    shape = phase.shape
+    rows = (shape[0], math.prod(shape[1:]))
+    stance = np.asarray(ch.pred.stance)
+    phase_r, contact_r, since_r, height_r = contiguous_rows(
+        shape, rows, phase, ch.contact, ch.sup.since, height)
+    stance_r, = contiguous_rows(shape[:-1], (shape[0], -1), stance)
+    last_r, = contiguous_rows(shape[1:], (rows[1],), ch.state.last_phase)
+    steps_r, = contiguous_rows((shape[0],), (shape[0],), ch.steps)
+    up: FloatArray
+    tilt: FloatArray
+    up, tilt = np.empty((2, *shape))  # (two rows of one array: one call)
+    targets_kernel.leaving_rows(phase_r, stance_r, last_r, steps_r, contact_r, since_r,
+                                height_r, _LEAVE_CONSTS_FLAT if ch.variant.flat
+                                else _LEAVE_CONSTS, up.reshape(rows), tilt.reshape(rows))
+    return up, tilt
 
 
-def _phase_rate(ch: Chunk) -> FloatArray:
-    """(F, ..., 2) each leg's t% per second, from the frame before (the state's last frame
-    for a chunk's first; 1 where there is none: a walk's first frame)."""
-    phase = ch.pred.cycle.phase
-    prev = np.concatenate([np.broadcast_to(ch.state.last_phase, phase.shape[1:])[None],
-                           phase[:-1]], 0)
-    dt = ch.steps.reshape((-1,) + (1,) * (phase.ndim - 1))
-    rate = np.mod(phase - prev, 1.0) / np.where(dt > 0.0, dt, 1.0)
-    return np.asarray(np.where((dt > 0.0) & (rate > 0.0), rate, 1.0))
+_LEAVE_CONSTS = np.array([LEAVE_HIGH, LEAVE_HIGH_SPAN, LEAVE_AGE, LEAVE_LIFT, LEAVE_SPAN,
+                          LEAVE_TOES, LEAVE_TOES_BEFORE, LEAVE_TOES_BEFORE + LEAVE_TOES_AFTER])
+"""The constants of :func:`freewalk.walking.targets_kernel.leaving_rows` (a foot laid flat,
+constraint 4: LEAVE_LIFT_FLAT, no toes' lift, :data:`_LEAVE_CONSTS_FLAT`)."""
+_LEAVE_CONSTS_FLAT = np.array([LEAVE_HIGH, LEAVE_HIGH_SPAN, LEAVE_AGE, LEAVE_LIFT_FLAT,
+                               LEAVE_SPAN, 0.0, LEAVE_TOES_BEFORE,
+                               LEAVE_TOES_BEFORE + LEAVE_TOES_AFTER])
 
 
 def _ahead(ch: Chunk, need: FloatArray, swinging: BoolArray

@@ -1,0 +1,155 @@
+"""The targets' terms compiled in :mod:`freewalk.walking.targets_kernel` against the NumPy
+expressions of plan._targets they replaced, to the bit (NaN at the same places, the other
+values' int64 views): a foot about to take off (plan._leaving, with the legs' t% per second
+that plan._phase_rate computed) on random inputs (NaN among them, both sides of every
+branch: in contact or not, before the support state's end or after, frames of no time, t%
+standing still and wrapping round a cycle, the toes' lift and a foot laid flat without it),
+with and without a batch axis, and on the chunks of real walks (constraint 3 and the flat
+feet of constraint 4; a height field, constraint 5, does not lift a leaving foot)."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+from typing import Any, cast
+
+import numpy as np
+import pytest
+
+from freewalk.checks import FloatArray
+from freewalk.walking import plan
+from freewalk.walking.crowd import Crowd, Walker
+
+
+def smootherstep_np(u: FloatArray) -> FloatArray:
+    """6 u^5 - 15 u^4 + 10 u^3 in Horner's order, in NumPy."""
+    return np.asarray(u * u * u * (10.0 + u * (6.0 * u - 15.0)))
+
+
+def numpy_phase_rate(ch: Any) -> FloatArray:
+    """``plan._phase_rate`` before it was compiled, one array operation at a time."""
+    phase = ch.pred.cycle.phase
+    prev = np.concatenate([np.broadcast_to(ch.state.last_phase, phase.shape[1:])[None],
+                           phase[:-1]], 0)
+    dt = ch.steps.reshape((-1,) + (1,) * (phase.ndim - 1))
+    rate = np.mod(phase - prev, 1.0) / np.where(dt > 0.0, dt, 1.0)
+    return np.asarray(np.where((dt > 0.0) & (rate > 0.0), rate, 1.0))
+
+
+def numpy_leaving(ch: Any, height: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """``plan._leaving`` before it was compiled, one array operation at a time."""
+    phase = ch.pred.cycle.phase
+    before = phase - np.asarray(ch.pred.stance)[..., None]
+    low: FloatArray | float = 1.0
+    if plan.LEAVE_HIGH_SPAN > 0.0:
+        low = 1.0 - smootherstep_np(np.clip((height - plan.LEAVE_HIGH)
+                                            / plan.LEAVE_HIGH_SPAN, 0.0, 1.0))
+    share = np.where(ch.contact & (before < 0.0),
+                     smootherstep_np(np.clip(ch.sup.since / plan.LEAVE_AGE, 0.0, 1.0)) * low,
+                     0.0)
+    toes = 0.0 if ch.variant.flat else plan.LEAVE_TOES
+    lift = plan.LEAVE_LIFT_FLAT if ch.variant.flat else plan.LEAVE_LIFT
+    up = lift * smootherstep_np(np.clip(before / plan.LEAVE_SPAN + 1.0, 0.0, 1.0))
+    if toes <= 0.0:
+        return np.asarray(up * share), np.zeros(share.shape)
+    u = ((before / numpy_phase_rate(ch) + plan.LEAVE_TOES_BEFORE)
+         / (plan.LEAVE_TOES_BEFORE + plan.LEAVE_TOES_AFTER))
+    return (np.asarray(up * share),
+            np.asarray(toes * smootherstep_np(np.clip(u, 0.0, 1.0)) * share))
+
+
+def assert_same_bits(got: FloatArray, want: FloatArray) -> None:
+    """The same shape, NaN at the same places, every other value the same float64 (its
+    sign of zero too)."""
+    assert got.shape == want.shape and got.dtype == want.dtype == np.float64
+    nan = np.isnan(want)
+    np.testing.assert_array_equal(np.isnan(got), nan)
+    np.testing.assert_array_equal(got[~nan].view(np.int64), want[~nan].view(np.int64))
+
+
+def random_chunk(rng: np.random.Generator, shape: tuple[int, ...], flat: bool
+                 ) -> tuple[Any, FloatArray]:
+    """A chunk's stand-in of per-foot ``shape`` (F, ..., 2) and the feet's lowest points'
+    heights, NaN in a few values of each input; frames of no time (0 and -0.0 seconds) and
+    t% standing still or going back across a cycle's end among them."""
+    def nan_in(x: FloatArray) -> FloatArray:
+        x.reshape(-1)[rng.integers(0, x.size, 2)] = np.nan
+        return x
+
+    frames = shape[0]
+    phase = rng.uniform(0.3, 0.8, size=shape)
+    last = rng.uniform(0.3, 0.8, size=shape[1:])
+    phase.reshape(frames, -1)[:, 0] = last.reshape(-1)[0]  # (t% standing still)
+    wrap = rng.random(shape) < 0.2
+    phase[wrap] = rng.uniform(0.0, 0.05, size=int(wrap.sum()))  # (past a cycle's end)
+    steps = rng.uniform(0.005, 0.03, size=frames)
+    steps[rng.random(frames) < 0.3] = 0.0
+    if frames > 2:
+        steps[1] = -0.0
+    ch = SimpleNamespace(
+        pred=SimpleNamespace(cycle=SimpleNamespace(phase=nan_in(phase)),
+                             stance=nan_in(rng.uniform(0.55, 0.7, size=shape[:-1]))),
+        contact=rng.random(shape) < 0.7, sup=SimpleNamespace(
+            since=nan_in(rng.uniform(-0.02, 0.2, size=shape))),
+        state=SimpleNamespace(last_phase=nan_in(last)), steps=steps,
+        variant=SimpleNamespace(flat=flat))
+    height = nan_in(rng.uniform(0.0, 0.01, size=shape))
+    return ch, height
+
+
+@pytest.mark.parametrize("shape", [(5, 7, 2), (40, 2), (1, 1, 2), (3, 2, 4, 2)])
+@pytest.mark.parametrize("flat", [False, True])
+def test_leaving_is_the_numpy_expressions_to_the_bit(shape: tuple[int, ...], flat: bool
+                                                     ) -> None:
+    rng = np.random.default_rng(17)
+    for _ in range(30):
+        ch, height = random_chunk(rng, shape, flat)
+        got = plan._leaving(cast(plan.Chunk, ch), height)
+        for g, want in zip(got, numpy_leaving(ch, height), strict=True):
+            assert_same_bits(g, want)
+
+
+def test_the_random_chunks_meet_both_sides_of_every_branch() -> None:
+    """In contact before the support state's end and not, frames of time and of none, t%
+    rising, standing still and wrapping, the band of heights inside and beyond: the branches
+    checked above."""
+    rng = np.random.default_rng(17)
+    ch, height = random_chunk(rng, (5, 7, 2), False)
+    before = ch.pred.cycle.phase - ch.pred.stance[..., None]
+    on = ch.contact & (before < 0.0)
+    assert on.any() and (~on).any()
+    assert (ch.steps == 0.0).any() and (ch.steps > 0.0).any()
+    prev = np.concatenate([ch.state.last_phase[None], ch.pred.cycle.phase[:-1]], 0)
+    rise = ch.pred.cycle.phase - prev
+    assert (rise > 0.0).any() and (rise == 0.0).any() and (rise < 0.0).any()
+    band = (height - plan.LEAVE_HIGH) / plan.LEAVE_HIGH_SPAN
+    assert (band < 0.0).any() and ((band > 0.0) & (band < 1.0)).any() and (band > 1.0).any()
+    u = ((before / numpy_phase_rate(ch) + plan.LEAVE_TOES_BEFORE)
+         / (plan.LEAVE_TOES_BEFORE + plan.LEAVE_TOES_AFTER))
+    assert ((u > 0.0) & (u < 1.0)).any()
+
+
+@pytest.mark.parametrize("constraint, walkers", [(3, 0), (4, 0), (3, 6)])
+def test_leaving_of_real_walks_to_the_bit(constraint: int, walkers: int,
+                                          monkeypatch: pytest.MonkeyPatch) -> None:
+    seen: list[tuple[plan.Chunk, FloatArray]] = []
+    real = plan._leaving
+
+    def spy(ch: plan.Chunk, height: FloatArray) -> Any:
+        seen.append((ch, height))
+        return real(ch, height)
+
+    monkeypatch.setattr(plan, "_leaving", spy)
+    w = (Crowd(walkers, vr=np.linspace(0.6, 2.2, walkers), constraint=constraint)
+         if walkers else Walker(1.3, constraint=constraint, seed=2))
+    for _ in range(90):
+        w.step(1 / 60)
+    monkeypatch.undo()
+    assert len(seen) >= 90 and seen[0][0].variant.flat == (constraint == 4)
+    lifted = False
+    for ch, height in seen:
+        got = plan._leaving(ch, height)
+        want = numpy_leaving(ch, height)
+        for g, x in zip(got, want, strict=True):
+            assert_same_bits(g, x)
+        lifted |= bool((want[0] > 0.0).any())
+    assert lifted
