@@ -1,6 +1,9 @@
 """The targets' terms compiled in :mod:`freewalk.walking.targets_kernel` against the NumPy
 expressions of plan._targets they replaced, to the bit (NaN at the same places, the other
-values' int64 views): a foot about to take off (plan._leaving, with the legs' t% per second
+values' int64 views): the swing's clearance, the feet swinging and the targets' headings
+(plan._swing_clear: released or never, in contact or not, level floors and a height field),
+the toes' turn about the heel (plan._toes_tilt: lifts within, below and beyond the clip, arms
+below the millimetre), a foot about to take off (plan._leaving, with the legs' t% per second
 that plan._phase_rate computed) on random inputs (NaN among them, both sides of every
 branch: in contact or not, before the support state's end or after, frames of no time, t%
 standing still and wrapping round a cycle, the toes' lift and a foot laid flat without it),
@@ -16,6 +19,7 @@ import numpy as np
 import pytest
 
 from freewalk.checks import FloatArray
+from freewalk.model.floor import FlatFloor, LevelFloor, ramp_and_bumps
 from freewalk.walking import plan
 from freewalk.walking.crowd import Crowd, Walker
 
@@ -153,3 +157,123 @@ def test_leaving_of_real_walks_to_the_bit(constraint: int, walkers: int,
             assert_same_bits(g, x)
         lifted |= bool((want[0] > 0.0).any())
     assert lifted
+
+
+def numpy_swing_clear(ch: Any, off: FloatArray, rel: Any
+                      ) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The lines of ``plan._targets`` that ``plan._swing_clear`` replaced, one array
+    operation at a time."""
+    level = isinstance(ch.pred.floor, (FlatFloor, LevelFloor))
+    start, span = (plan.LIFT_START, plan.LIFT_SPAN) if level else (0.0, plan.LIFT_SPAN_FIELD)
+    lam_z = start + (1.0 - start) * smootherstep_np(np.clip(rel.progress / span, 0.0, 1.0))
+    never = ~rel.seen & (ch.state.release_phase[None] < 0.0) & ch.pred.cycle.support
+    heading_c = ch.coach_heading + off[..., 5]
+    clear = np.where(ch.contact | never, 0.0, plan.SWING_LIFT * lam_z)
+    swinging = ~(ch.contact | never)
+    return clear, swinging, heading_c
+
+
+def numpy_toes_tilt(pts: FloatArray, heel: FloatArray, toes_up: FloatArray,
+                    heading: FloatArray) -> FloatArray:
+    """The lines of ``plan._targets`` that ``plan._toes_tilt`` replaced (the horizontal
+    distance and the lateral axis as they were computed, plan._distance and plan._lateral)."""
+    arm_t = np.maximum(plan._distance(pts[..., 3, :], heel, 2), 1e-3)
+    return np.asarray(-np.clip(toes_up / arm_t, 0.0, plan.TOES_UP_MAX)[..., None]
+                      * plan._lateral(heading))
+
+
+def random_release(rng: np.random.Generator, shape: tuple[int, ...], level: bool
+                   ) -> tuple[Any, FloatArray, Any]:
+    """A chunk's, offset's and release's stand-ins of per-foot ``shape`` (F, ..., 2): NaN in
+    a few progresses and headings, progress before, within and past the lift's span."""
+    progress = rng.uniform(-0.1, 1.2, size=shape)
+    progress.reshape(-1)[rng.integers(0, progress.size, 2)] = np.nan
+    heading = rng.uniform(-4.0, 4.0, size=shape)
+    heading.reshape(-1)[rng.integers(0, heading.size)] = np.nan
+    off = rng.normal(scale=0.3, size=(*shape, 7))
+    off.reshape(-1)[rng.integers(0, off.size, 3)] = np.nan
+    ch = SimpleNamespace(
+        pred=SimpleNamespace(floor=FlatFloor() if level else ramp_and_bumps(),
+                             cycle=SimpleNamespace(support=rng.random(shape) < 0.5)),
+        state=SimpleNamespace(release_phase=np.where(rng.random(shape[1:]) < 0.5, -1.0,
+                                                     rng.uniform(0.0, 1.0, size=shape[1:]))),
+        contact=rng.random(shape) < 0.4, coach_heading=heading)
+    rel = SimpleNamespace(progress=progress, seen=rng.random(shape) < 0.5)
+    return ch, off, rel
+
+
+@pytest.mark.parametrize("shape", [(5, 7, 2), (40, 2), (1, 1, 2), (3, 2, 4, 2)])
+@pytest.mark.parametrize("level", [True, False])
+def test_swing_clear_is_the_numpy_expressions_to_the_bit(shape: tuple[int, ...], level: bool
+                                                         ) -> None:
+    rng = np.random.default_rng(18)
+    never_seen = False
+    for _ in range(30):
+        ch, off, rel = random_release(rng, shape, level)
+        clear, swinging, heading = plan._swing_clear(cast(plan.Chunk, ch), off,
+                                                     cast(plan.Release, rel))
+        want = numpy_swing_clear(ch, off, rel)
+        assert_same_bits(clear, want[0])
+        np.testing.assert_array_equal(swinging, want[1])
+        assert swinging.dtype == bool
+        assert_same_bits(heading, want[2])
+        never_seen |= bool((~ch.contact & ~swinging).any() and swinging.any())
+    assert never_seen
+
+
+@pytest.mark.parametrize("shape", [(5, 7, 2), (40, 2), (1, 1, 2), (3, 2, 4, 2)])
+def test_toes_tilt_is_the_numpy_expression_to_the_bit(shape: tuple[int, ...]) -> None:
+    rng = np.random.default_rng(19)
+    for _ in range(30):
+        pts = rng.normal(scale=0.1, size=(*shape, 4, 3))
+        heel = rng.normal(scale=0.1, size=(*shape, 3))
+        near = rng.random(shape) < 0.2  # (arms below the millimetre)
+        heel[near] = pts[near][:, 3] + rng.normal(scale=3e-4, size=(int(near.sum()), 3))
+        toes_up = rng.normal(scale=0.03, size=shape)
+        toes_up.reshape(-1)[0] = -0.0
+        for x in (pts, heel, toes_up):
+            x.reshape(-1)[rng.integers(0, x.size)] = np.nan
+        heading = rng.uniform(-4.0, 4.0, size=shape)
+        got = plan._toes_tilt(pts, heel, toes_up, heading)
+        assert_same_bits(got, numpy_toes_tilt(pts, heel, toes_up, heading))
+    ratio = toes_up / np.maximum(plan._distance(pts[..., 3, :], heel, 2), 1e-3)
+    if ratio.size > 20:
+        assert (ratio < 0.0).any() and (ratio > plan.TOES_UP_MAX).any()
+        assert ((ratio > 0.0) & (ratio < plan.TOES_UP_MAX)).any() and near.any()
+
+
+@pytest.mark.parametrize("constraint, walkers", [(3, 0), (4, 0), (5, 0), (3, 6)])
+def test_swing_clear_and_toes_tilt_of_real_walks_to_the_bit(
+        constraint: int, walkers: int, monkeypatch: pytest.MonkeyPatch) -> None:
+    clears: list[tuple[Any, ...]] = []
+    tilts: list[tuple[Any, ...]] = []
+    real_clear, real_tilt = plan._swing_clear, plan._toes_tilt
+
+    def spy_clear(*args: Any) -> Any:
+        clears.append(args)
+        return real_clear(*args)
+
+    def spy_tilt(*args: Any) -> Any:
+        tilts.append(args)
+        return real_tilt(*args)
+
+    monkeypatch.setattr(plan, "_swing_clear", spy_clear)
+    monkeypatch.setattr(plan, "_toes_tilt", spy_tilt)
+    w = (Crowd(walkers, vr=np.linspace(0.6, 2.2, walkers), constraint=constraint)
+         if walkers else Walker(1.3, constraint=constraint, seed=2,
+                                floor=ramp_and_bumps() if constraint == 5 else None))
+    for _ in range(90):
+        w.step(1 / 60)
+    monkeypatch.undo()
+    assert len(clears) >= 90 and len(tilts) == len(clears)
+    turned = False
+    for (ch, off, rel), (pts, heel, toes_up, heading) in zip(clears, tilts, strict=True):
+        got = plan._swing_clear(ch, off, rel)
+        want = numpy_swing_clear(ch, off, rel)
+        assert_same_bits(got[0], want[0])
+        np.testing.assert_array_equal(got[1], want[1])
+        assert_same_bits(got[2], want[2])
+        tilt = numpy_toes_tilt(pts, heel, toes_up, heading)
+        assert_same_bits(plan._toes_tilt(pts, heel, toes_up, heading), tilt)
+        turned |= bool((tilt != 0.0).any())
+    assert turned

@@ -1580,14 +1580,8 @@ def _targets(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
     foot = _rotated_points(turn, base, foot, ball)
     pts = foot[..., :4, :]
     # (on a height field as before session 12: there the toes may leave over a bump's slope)
-    start, span = (LIFT_START, LIFT_SPAN) if _level(fl) else (0.0, LIFT_SPAN_FIELD)
-    lam_z = start + (1.0 - start) * smootherstep(clip(rel.progress / span, 0.0, 1.0))
-    # (no contact yet: the coach, cleared only while the walk motor swings the leg)
-    never = ~rel.seen & (ch.state.release_phase[None] < 0.0) & ch.pred.cycle.support
-    heading_c = ch.coach_heading + off[..., 5]
+    clear, swinging, heading_c = _swing_clear(ch, off, rel)
     ground = fl.height(pts)
-    clear = np.where(contact | never, 0.0, SWING_LIFT * lam_z)
-    swinging = ~(contact | never)
     need = _swing_clearance(swinging, pts[..., 2:, :], ground[..., 2:], clear)
     if TOES_UP_FIELD_SHARE != 1.0 and not _level(fl):
         u = smootherstep(clip(rel.part / TOES_UP_FIELD_SPAN, 0.0, 1.0))
@@ -1601,9 +1595,7 @@ def _targets(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
     # (about the point under the heel at the toes' height: the toes rise straight up, not
     # forward, when the foot is steep, as it leaves the floor)
     heel_p = _heel_pivot(pts)
-    arm_t = np.maximum(_distance(pts[..., 3, :], heel_p, 2), 1e-3)
-    tilt = -clip(toes_up / arm_t, 0.0, TOES_UP_MAX)[..., None] * _lateral(heading_c)
-    foot = _rotated_points(tilt, heel_p, foot, heel_p)
+    foot = _rotated_points(_toes_tilt(pts, heel_p, toes_up, heading_c), heel_p, foot, heel_p)
     pts, ankle_t = np.ascontiguousarray(foot[..., :4, :]), foot[..., 4, :].copy()
     if not _level(fl):
         ground = fl.height(pts)
@@ -1619,6 +1611,62 @@ def _targets(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
     return Targets(points=pts, ankles=ankle_t, ground=ground, offset=off, heading=heading_c,
                    clear=clear, raised=raise_by, free=swinging, toes_carry=toes_carry,
                    lift_table=lift_table, lift_last=lift_last)
+
+
+def _swing_clear(ch: Chunk, off: FloatArray, rel: Release
+                 ) -> tuple[FloatArray, BoolArray, FloatArray]:
+    """The swing's clearance (F, ..., 2) of each foot (SWING_LIFT, eased in from LIFT_START
+    over LIFT_SPAN of its release; on a height field from 0 over LIFT_SPAN_FIELD) where it
+    swings, the feet swinging (not in contact, nor never released: no contact yet, the
+    coach cleared only while the walk motor swings the leg) and the targets' headings (the
+    coach's and the offset's yaw). (Compiled:
+    :func:`freewalk.walking.targets_kernel.swing_clear_rows`, the NumPy expressions'
+    operations in their order: the same bits.)"""
+    import freewalk.walking.targets_kernel as targets_kernel  # numba loads on first use
+
+    shape = rel.progress.shape
+    rows = (shape[0], math.prod(shape[1:]))
+    progress, seen, support, contact, coach = contiguous_rows(
+        shape, rows, rel.progress, rel.seen, ch.pred.cycle.support, ch.contact,
+        ch.coach_heading)
+    release, = contiguous_rows(shape[1:], (rows[1],), ch.state.release_phase)
+    off_r, = contiguous_rows((*shape, off.shape[-1]), (*rows, off.shape[-1]), off)
+    clear: FloatArray
+    heading: FloatArray
+    clear, heading = np.empty((2, *shape))  # (two rows of one array: one call)
+    swinging = np.empty(shape, dtype=bool)
+    targets_kernel.swing_clear_rows(progress, seen, release, support, contact, coach, off_r,
+                                _SWING_CLEAR_CONSTS if _level(ch.pred.floor)
+                                else _SWING_CLEAR_CONSTS_FIELD, clear.reshape(rows),
+                                swinging.reshape(rows), heading.reshape(rows))
+    return clear, swinging, heading
+
+
+_SWING_CLEAR_CONSTS = np.array([LIFT_START, LIFT_SPAN, SWING_LIFT])
+"""The constants of :func:`freewalk.walking.targets_kernel.swing_clear_rows` (on a height
+field: :data:`_SWING_CLEAR_CONSTS_FIELD`)."""
+_SWING_CLEAR_CONSTS_FIELD = np.array([0.0, LIFT_SPAN_FIELD, SWING_LIFT])
+
+
+def _toes_tilt(pts: FloatArray, heel: FloatArray, toes_up: FloatArray, heading: FloatArray
+               ) -> FloatArray:
+    """The rotation vectors (..., 3) turning each foot's toes up by ``toes_up`` (...) about
+    ``heel`` (..., 3), the point under its heel (:func:`_heel_pivot`; the toes rise straight
+    up, not forward, when the foot is steep, as it leaves the floor): the lift over the arm
+    from the pivot to its extremity (``pts`` (..., 4, 3)), at least 1 mm, clipped to
+    TOES_UP_MAX, about the foot's lateral axis at ``heading`` (...) (compiled:
+    :func:`freewalk.walking.targets_kernel.toes_tilt_rows`, the same bits as the NumPy
+    expression ``-clip(toes_up / max(distance, 1e-3), 0, TOES_UP_MAX) lateral``)."""
+    import freewalk.walking.targets_kernel as targets_kernel  # numba loads on first use
+
+    shape = broadcast_shape(toes_up.shape, heading.shape, heel.shape[:-1], pts.shape[:-2])
+    pts_r, = contiguous_rows((*shape, 4, 3), (-1, 4, 3), pts)
+    heel_r, = contiguous_rows((*shape, 3), (-1, 3), heel)
+    up_r, heading_r = contiguous_rows(shape, (-1,), toes_up, heading)
+    out = np.empty((*shape, 3))
+    targets_kernel.toes_tilt_rows(pts_r, heel_r, up_r, heading_r, TOES_UP_MAX,
+                                  out.reshape(-1, 3))
+    return out
 
 
 def _leaving(ch: Chunk, height: FloatArray) -> tuple[FloatArray, FloatArray]:

@@ -21,7 +21,7 @@ import numpy as np
 
 from freewalk.checks import BoolArray, FloatArray
 from freewalk.compiled import jit as _jit
-from freewalk.walking.plan_kernel import _clip_unit, _smootherstep
+from freewalk.walking.plan_kernel import _clip_unit, _maximum, _smootherstep
 
 
 @_jit
@@ -84,3 +84,58 @@ def leaving_rows(phase: FloatArray, stance: FloatArray, last: FloatArray, steps:
             prev = last[j] if k == 0 else phase[k - 1, j]
             u = (before / _rate(phase[k, j], prev, steps[k]) + toes_before) / toes_span
             tilt[k, j] = toes * _smootherstep(_clip_unit(u)) * share
+
+
+@_jit
+def swing_clear_rows(progress: FloatArray, seen: BoolArray, release_phase: FloatArray,
+                 support: BoolArray, contact: BoolArray, coach_heading: FloatArray,
+                 off: FloatArray, consts: FloatArray, clear: FloatArray, swinging: BoolArray,
+                 heading: FloatArray) -> None:
+    """The swing's clearance of each foot (:func:`freewalk.walking.plan._targets`): per frame
+    k and foot j, ``clear`` (F, N) SWING_LIFT of the lift's share at the release's
+    ``progress`` (F, N), ``start + (1 - start)`` a smootherstep of its clipped ``progress /
+    span``, where the foot ``swinging`` (F, N): not in ``contact`` (F, N) and not
+    ``never`` released yet (no contact ``seen`` (F, N), the state's ``release_phase`` (N,)
+    below 0, in the walk motor's ``support``, F, N), else 0; and each target's ``heading``
+    (F, N), the coach's (F, N) and the turn's yaw, ``off`` (F, N, 7) column 5. ``consts``:
+    the share's start, its span, SWING_LIFT."""
+    start, span, lift = consts[0], consts[1], consts[2]
+    for k in range(progress.shape[0]):
+        for j in range(progress.shape[1]):
+            never = not seen[k, j] and release_phase[j] < 0.0 and support[k, j]
+            free = not (contact[k, j] or never)
+            swinging[k, j] = free
+            lam = start + (1.0 - start) * _smootherstep(_clip_unit(progress[k, j] / span))
+            clear[k, j] = lift * lam if free else 0.0
+            heading[k, j] = coach_heading[k, j] + off[k, j, 5]
+
+
+@_jit
+def _clip(x: float, lo: float, hi: float) -> float:
+    """``np.clip(x, lo, hi)`` of one value, to the bit: NaN kept, the maximum with ``lo``
+    then the minimum with ``hi`` as NumPy's clip takes them (-0.0 to a ``lo`` of 0.0)."""
+    if math.isnan(x):
+        return x
+    m = x if x > lo else lo
+    return m if m < hi else hi
+
+
+@_jit
+def toes_tilt_rows(pts: FloatArray, heel: FloatArray, toes_up: FloatArray,
+                   heading: FloatArray, toes_max: float, tilt: FloatArray) -> None:
+    """The rotation vector ``tilt`` (R, 3) that turns a foot's toes up about its heel's
+    pivot (:func:`freewalk.walking.plan._targets`): per foot, its toes' lift ``toes_up``
+    (R,) over the arm, the horizontal distance of its extremity (``pts`` (R, 4, 3), point 3)
+    from the pivot ``heel`` (R, 3), at least 1 mm, clipped to [0, ``toes_max``]
+    (TOES_UP_MAX) and negated, times the foot's lateral axis at its ``heading`` (R,),
+    (-sin, cos, 0): :func:`freewalk.walking.plan_kernel.lateral_rows`'s."""
+    for r in range(toes_up.shape[0]):
+        d = pts[r, 3, 0] - heel[r, 0]
+        s = d * d
+        d = pts[r, 3, 1] - heel[r, 1]
+        s += d * d
+        arm = _maximum(math.sqrt(s), 1e-3)
+        turn = -_clip(toes_up[r] / arm, 0.0, toes_max)
+        tilt[r, 0] = turn * -math.sin(heading[r])
+        tilt[r, 1] = turn * math.cos(heading[r])
+        tilt[r, 2] = turn * 0.0
