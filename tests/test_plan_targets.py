@@ -18,7 +18,7 @@ from typing import Any, cast
 import numpy as np
 import pytest
 
-from freewalk.checks import FloatArray
+from freewalk.checks import BoolArray, FloatArray
 from freewalk.model.floor import FlatFloor, LevelFloor, ramp_and_bumps
 from freewalk.walking import plan
 from freewalk.walking.crowd import Crowd, Walker
@@ -277,3 +277,84 @@ def test_swing_clear_and_toes_tilt_of_real_walks_to_the_bit(
         assert_same_bits(plan._toes_tilt(pts, heel, toes_up, heading), tilt)
         turned |= bool((tilt != 0.0).any())
     assert turned
+
+
+def numpy_toes_lift(need: FloatArray, held: FloatArray, part: FloatArray,
+                    level: FloatArray, swinging: BoolArray, flat: bool) -> FloatArray:
+    """The lines of ``plan._toes_up`` after its filter that ``toes_lift_rows`` replaced, one
+    array operation at a time."""
+    fade = 1.0 - smootherstep_np(np.clip((part - plan.TOES_UP_FADE)
+                                         / (1.0 - plan.TOES_UP_FADE), 0.0, 1.0))
+    if plan.TOES_UP_NEED_FADE and not flat:
+        lift = np.maximum(need, -held) * fade
+    elif plan.TOES_UP_LEVEL_BAND > 0.0 and flat:
+        share = smootherstep_np(np.clip(level / plan.TOES_UP_LEVEL_BAND, 0.0, 1.0))
+        kept = need - (1.0 - fade) * share * np.maximum(need - np.maximum(level, 0.0), 0.0)
+        lift = np.maximum(kept, -held * fade)
+    else:
+        lift = np.maximum(need, -held * fade)
+    return np.asarray(np.where(swinging, lift, 0.0))
+
+
+@pytest.mark.parametrize("mode", [0, 1, 2])
+def test_toes_lift_rows_is_the_numpy_expressions_to_the_bit(mode: int) -> None:
+    """The kernel on random rows (NaN and -0.0 among them; parts before, within and past
+    the fade; levels below, within and beyond the band) in each of its three modes (the
+    third is the constants' other branch: a need not faded, on a foot not laid flat)."""
+    import freewalk.walking.targets_kernel as targets_kernel
+
+    rng = np.random.default_rng(20)
+    for _ in range(30):
+        need, held = rng.normal(scale=0.01, size=(2, 64))
+        part = rng.uniform(-0.2, 1.2, size=64)
+        level = rng.normal(scale=0.005, size=64)
+        swinging = rng.random(64) < 0.7
+        for x in (need, held, part, level):
+            x[rng.integers(0, 64, 2)] = np.nan
+            x[rng.integers(0, 64)] = -0.0
+        need[:4] = 0.0
+        level[:2] = -0.0
+        got = np.empty(64)
+        targets_kernel.toes_lift_rows(need, held, part, level, swinging, mode,
+                                      plan._TOES_LIFT_CONSTS, got)
+        if mode == 2:
+            fade = 1.0 - smootherstep_np(np.clip((part - plan.TOES_UP_FADE)
+                                                 / (1.0 - plan.TOES_UP_FADE), 0.0, 1.0))
+            want = np.asarray(np.where(swinging, np.maximum(need, -held * fade), 0.0))
+        else:
+            want = numpy_toes_lift(need, held, part, level, swinging, mode == 1)
+        assert_same_bits(got, want)
+
+
+@pytest.mark.parametrize("constraint, walkers", [(3, 0), (4, 0), (3, 6)])
+def test_toes_up_of_real_walks_to_the_bit(constraint: int, walkers: int,
+                                          monkeypatch: pytest.MonkeyPatch) -> None:
+    """plan._toes_up on every chunk of real walks against its lines before: the same
+    filter (``lowpass``), then the NumPy expressions."""
+    from freewalk.walking.smooth import lowpass
+
+    seen: list[tuple[Any, ...]] = []
+    real = plan._toes_up
+
+    def spy(*args: Any) -> Any:
+        seen.append(args)
+        return real(*args)
+
+    monkeypatch.setattr(plan, "_toes_up", spy)
+    w = (Crowd(walkers, vr=np.linspace(0.6, 2.2, walkers), constraint=constraint)
+         if walkers else Walker(1.3, constraint=constraint, seed=2))
+    for _ in range(90):
+        w.step(1 / 60)
+    monkeypatch.undo()
+    assert len(seen) >= 90
+    lifted = False
+    for ch, need, swinging, rel, level in seen:
+        held, carry = lowpass(-need, ch.pred.time, ch.state.toes_up, ch.state.last_time,
+                              plan.TOES_UP_TIME, below=plan.TOES_UP_SOFTNESS, steps=ch.steps,
+                              restart=~swinging if plan.TOES_UP_AT_REST else None)
+        want = numpy_toes_lift(need, held, rel.part, level, swinging, ch.variant.flat)
+        got, got_carry = plan._toes_up(ch, need, swinging, rel, level)
+        assert_same_bits(got, want)
+        assert_same_bits(np.asarray(got_carry), np.asarray(carry))
+        lifted |= bool((want > 0.0).any())
+    assert lifted

@@ -1755,19 +1755,32 @@ def _toes_up(ch: Chunk, need: FloatArray, swinging: BoolArray, rel: Release,
     held, carry = lowpass(-need, ch.pred.time, ch.state.toes_up, ch.state.last_time,
                           TOES_UP_TIME, below=TOES_UP_SOFTNESS, steps=ch.steps,
                           restart=~swinging if TOES_UP_AT_REST else None)
-    fade = 1.0 - smootherstep(clip((rel.part - TOES_UP_FADE)
-                                   / (1.0 - TOES_UP_FADE), 0.0, 1.0))
+    # (the fade and the lift after the filter compiled,
+    # :func:`freewalk.walking.targets_kernel.toes_lift_rows`: the NumPy expressions'
+    # operations in their order, the same bits)
+    import freewalk.walking.targets_kernel as targets_kernel  # numba loads on first use
+
     if TOES_UP_NEED_FADE and not ch.variant.flat:
-        lift = np.maximum(need, -held) * fade
+        mode = 0  # (the need faded)
     elif TOES_UP_LEVEL_BAND > 0.0 and ch.variant.flat:
         # (constraint 4 lays a landed foot flat: a coach foot coming in toes down keeps of
         # the need only what levels it, its heel's height over its toes', by the landing)
-        share = smootherstep(clip(level / TOES_UP_LEVEL_BAND, 0.0, 1.0))
-        kept = need - (1.0 - fade) * share * np.maximum(need - np.maximum(level, 0.0), 0.0)
-        lift = np.maximum(kept, -held * fade)
+        mode = 1
     else:
-        lift = np.maximum(need, -held * fade)
-    return np.where(swinging, lift, 0.0), carry
+        mode = 2  # (the need, or the held value faded)
+    shape = broadcast_shape(need.shape, held.shape, rel.part.shape, level.shape,
+                            swinging.shape)
+    need_r, held_r, part_r, level_r = contiguous_rows(shape, (-1,), need, held, rel.part,
+                                                      level)
+    swinging_r, = contiguous_rows(shape, (-1,), swinging)
+    out = np.empty(shape)
+    targets_kernel.toes_lift_rows(need_r, held_r, part_r, level_r, swinging_r, mode,
+                                  _TOES_LIFT_CONSTS, out.reshape(-1))
+    return out, carry
+
+
+_TOES_LIFT_CONSTS = np.array([TOES_UP_FADE, 1.0 - TOES_UP_FADE, TOES_UP_LEVEL_BAND])
+"""The constants of :func:`freewalk.walking.targets_kernel.toes_lift_rows`."""
 
 
 def _floor_softness(contact: BoolArray) -> FloatArray:
