@@ -1698,14 +1698,8 @@ def _targets(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
     foot = _rotated_points(turn, base, foot, ball)
     pts = foot[..., :4, :]
     # (on a height field as before session 12: there the toes may leave over a bump's slope)
-    start, span = (LIFT_START, LIFT_SPAN) if _level(fl) else (0.0, LIFT_SPAN_FIELD)
-    lam_z = start + (1.0 - start) * smootherstep(clip(rel.progress / span, 0.0, 1.0))
-    # (no contact yet: the coach, cleared only while the walk motor swings the leg)
-    never = ~rel.seen & (ch.state.release_phase[None] < 0.0) & ch.pred.cycle.support
-    heading_c = ch.coach_heading + off[..., 5]
+    clear, swinging, heading_c = _swing_clear(ch, off, rel)
     ground = fl.height(pts)
-    clear = np.where(contact | never, 0.0, SWING_LIFT * lam_z)
-    swinging = ~(contact | never)
     need = _swing_clearance(swinging, pts[..., 2:, :], ground[..., 2:], clear)
     if TOES_UP_FIELD_SHARE != 1.0 and not _level(fl):
         u = smootherstep(clip(rel.part / TOES_UP_FIELD_SPAN, 0.0, 1.0))
@@ -1719,9 +1713,7 @@ def _targets(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
     # (about the point under the heel at the toes' height: the toes rise straight up, not
     # forward, when the foot is steep, as it leaves the floor)
     heel_p = _heel_pivot(pts)
-    arm_t = np.maximum(_distance(pts[..., 3, :], heel_p, 2), 1e-3)
-    tilt = -clip(toes_up / arm_t, 0.0, TOES_UP_MAX)[..., None] * _lateral(heading_c)
-    foot = _rotated_points(tilt, heel_p, foot, heel_p)
+    foot = _rotated_points(_toes_tilt(pts, heel_p, toes_up, heading_c), heel_p, foot, heel_p)
     pts, ankle_t = np.ascontiguousarray(foot[..., :4, :]), foot[..., 4, :].copy()
     if not _level(fl):
         ground = fl.height(pts)
@@ -1739,6 +1731,62 @@ def _targets(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
                    lift_table=lift_table, lift_last=lift_last)
 
 
+def _swing_clear(ch: Chunk, off: FloatArray, rel: Release
+                 ) -> tuple[FloatArray, BoolArray, FloatArray]:
+    """The swing's clearance (F, ..., 2) of each foot (SWING_LIFT, eased in from LIFT_START
+    over LIFT_SPAN of its release; on a height field from 0 over LIFT_SPAN_FIELD) where it
+    swings, the feet swinging (not in contact, nor never released: no contact yet, the
+    coach cleared only while the walk motor swings the leg) and the targets' headings (the
+    coach's and the offset's yaw). (Compiled:
+    :func:`freewalk.walking.targets_kernel.swing_clear_rows`, the NumPy expressions'
+    operations in their order: the same bits.)"""
+    import freewalk.walking.targets_kernel as targets_kernel  # numba loads on first use
+
+    shape = rel.progress.shape
+    rows = (shape[0], math.prod(shape[1:]))
+    progress, seen, support, contact, coach = contiguous_rows(
+        shape, rows, rel.progress, rel.seen, ch.pred.cycle.support, ch.contact,
+        ch.coach_heading)
+    release, = contiguous_rows(shape[1:], (rows[1],), ch.state.release_phase)
+    off_r, = contiguous_rows((*shape, off.shape[-1]), (*rows, off.shape[-1]), off)
+    clear: FloatArray
+    heading: FloatArray
+    clear, heading = np.empty((2, *shape))  # (two rows of one array: one call)
+    swinging = np.empty(shape, dtype=bool)
+    targets_kernel.swing_clear_rows(progress, seen, release, support, contact, coach, off_r,
+                                _SWING_CLEAR_CONSTS if _level(ch.pred.floor)
+                                else _SWING_CLEAR_CONSTS_FIELD, clear.reshape(rows),
+                                swinging.reshape(rows), heading.reshape(rows))
+    return clear, swinging, heading
+
+
+_SWING_CLEAR_CONSTS = np.array([LIFT_START, LIFT_SPAN, SWING_LIFT])
+"""The constants of :func:`freewalk.walking.targets_kernel.swing_clear_rows` (on a height
+field: :data:`_SWING_CLEAR_CONSTS_FIELD`)."""
+_SWING_CLEAR_CONSTS_FIELD = np.array([0.0, LIFT_SPAN_FIELD, SWING_LIFT])
+
+
+def _toes_tilt(pts: FloatArray, heel: FloatArray, toes_up: FloatArray, heading: FloatArray
+               ) -> FloatArray:
+    """The rotation vectors (..., 3) turning each foot's toes up by ``toes_up`` (...) about
+    ``heel`` (..., 3), the point under its heel (:func:`_heel_pivot`; the toes rise straight
+    up, not forward, when the foot is steep, as it leaves the floor): the lift over the arm
+    from the pivot to its extremity (``pts`` (..., 4, 3)), at least 1 mm, clipped to
+    TOES_UP_MAX, about the foot's lateral axis at ``heading`` (...) (compiled:
+    :func:`freewalk.walking.targets_kernel.toes_tilt_rows`, the same bits as the NumPy
+    expression ``-clip(toes_up / max(distance, 1e-3), 0, TOES_UP_MAX) lateral``)."""
+    import freewalk.walking.targets_kernel as targets_kernel  # numba loads on first use
+
+    shape = broadcast_shape(toes_up.shape, heading.shape, heel.shape[:-1], pts.shape[:-2])
+    pts_r, = contiguous_rows((*shape, 4, 3), (-1, 4, 3), pts)
+    heel_r, = contiguous_rows((*shape, 3), (-1, 3), heel)
+    up_r, heading_r = contiguous_rows(shape, (-1,), toes_up, heading)
+    out = np.empty((*shape, 3))
+    targets_kernel.toes_tilt_rows(pts_r, heel_r, up_r, heading_r, TOES_UP_MAX,
+                                  out.reshape(-1, 3))
+    return out
+
+
 def _leaving(ch: Chunk, height: FloatArray) -> tuple[FloatArray, FloatArray]:
     """How far (F, ..., 2) a foot about to take off is lifted straight up in its contact's
     last LEAVE_SPAN of a cycle (a smootherstep to LEAVE_LIFT at its support state's end, Ds%),
@@ -1747,31 +1795,36 @@ def _leaving(ch: Chunk, height: FloatArray) -> tuple[FloatArray, FloatArray]:
     Not in a contact younger than LEAVE_AGE (a foot landing late in its support state), nor
     for a foot whose lowest target point is ``height`` (F, ..., 2) above the floor beyond
     LEAVE_HIGH (faded out over LEAVE_HIGH_SPAN)."""
+    import freewalk.walking.targets_kernel as targets_kernel  # numba loads on first use
+
+    # (compiled: :func:`freewalk.walking.targets_kernel.leaving_rows`, the toes' lift over
+    # each leg's t% per second from the frame before; the NumPy expressions' operations, the
+    # same bits)
     phase = ch.pred.cycle.phase
-    before = phase - np.asarray(ch.pred.stance)[..., None]  # (t% less Ds%: < 0 on the floor)
-    low: FloatArray | float = 1.0
-    if LEAVE_HIGH_SPAN > 0.0:
-        low = 1.0 - smootherstep(clip((height - LEAVE_HIGH) / LEAVE_HIGH_SPAN, 0.0, 1.0))
-    share = np.where(ch.contact & (before < 0.0),
-                     smootherstep(clip(ch.sup.since / LEAVE_AGE, 0.0, 1.0)) * low, 0.0)
-    toes = 0.0 if ch.variant.flat else LEAVE_TOES
-    lift = LEAVE_LIFT_FLAT if ch.variant.flat else LEAVE_LIFT
-    up = lift * smootherstep(clip(before / LEAVE_SPAN + 1.0, 0.0, 1.0))
-    if toes <= 0.0:
-        return np.asarray(up * share), np.zeros(share.shape)
-    u = (before / _phase_rate(ch) + LEAVE_TOES_BEFORE) / (LEAVE_TOES_BEFORE + LEAVE_TOES_AFTER)
-    return np.asarray(up * share), np.asarray(toes * smootherstep(clip(u, 0.0, 1.0)) * share)
+    shape = phase.shape
+    rows = (shape[0], math.prod(shape[1:]))
+    stance = np.asarray(ch.pred.stance)
+    phase_r, contact_r, since_r, height_r = contiguous_rows(
+        shape, rows, phase, ch.contact, ch.sup.since, height)
+    stance_r, = contiguous_rows(shape[:-1], (shape[0], -1), stance)
+    last_r, = contiguous_rows(shape[1:], (rows[1],), ch.state.last_phase)
+    steps_r, = contiguous_rows((shape[0],), (shape[0],), ch.steps)
+    up: FloatArray
+    tilt: FloatArray
+    up, tilt = np.empty((2, *shape))  # (two rows of one array: one call)
+    targets_kernel.leaving_rows(phase_r, stance_r, last_r, steps_r, contact_r, since_r,
+                                height_r, _LEAVE_CONSTS_FLAT if ch.variant.flat
+                                else _LEAVE_CONSTS, up.reshape(rows), tilt.reshape(rows))
+    return up, tilt
 
 
-def _phase_rate(ch: Chunk) -> FloatArray:
-    """(F, ..., 2) each leg's t% per second, from the frame before (the state's last frame
-    for a chunk's first; 1 where there is none: a walk's first frame)."""
-    phase = ch.pred.cycle.phase
-    prev = np.concatenate([np.broadcast_to(ch.state.last_phase, phase.shape[1:])[None],
-                           phase[:-1]], 0)
-    dt = ch.steps.reshape((-1,) + (1,) * (phase.ndim - 1))
-    rate = np.mod(phase - prev, 1.0) / np.where(dt > 0.0, dt, 1.0)
-    return np.asarray(np.where((dt > 0.0) & (rate > 0.0), rate, 1.0))
+_LEAVE_CONSTS = np.array([LEAVE_HIGH, LEAVE_HIGH_SPAN, LEAVE_AGE, LEAVE_LIFT, LEAVE_SPAN,
+                          LEAVE_TOES, LEAVE_TOES_BEFORE, LEAVE_TOES_BEFORE + LEAVE_TOES_AFTER])
+"""The constants of :func:`freewalk.walking.targets_kernel.leaving_rows` (a foot laid flat,
+constraint 4: LEAVE_LIFT_FLAT, no toes' lift, :data:`_LEAVE_CONSTS_FLAT`)."""
+_LEAVE_CONSTS_FLAT = np.array([LEAVE_HIGH, LEAVE_HIGH_SPAN, LEAVE_AGE, LEAVE_LIFT_FLAT,
+                               LEAVE_SPAN, 0.0, LEAVE_TOES_BEFORE,
+                               LEAVE_TOES_BEFORE + LEAVE_TOES_AFTER])
 
 
 def _ahead(ch: Chunk, need: FloatArray, swinging: BoolArray
@@ -1820,19 +1873,32 @@ def _toes_up(ch: Chunk, need: FloatArray, swinging: BoolArray, rel: Release,
     held, carry = lowpass(-need, ch.pred.time, ch.state.toes_up, ch.state.last_time,
                           TOES_UP_TIME, below=TOES_UP_SOFTNESS, steps=ch.steps,
                           restart=~swinging if TOES_UP_AT_REST else None)
-    fade = 1.0 - smootherstep(clip((rel.part - TOES_UP_FADE)
-                                   / (1.0 - TOES_UP_FADE), 0.0, 1.0))
+    # (the fade and the lift after the filter compiled,
+    # :func:`freewalk.walking.targets_kernel.toes_lift_rows`: the NumPy expressions'
+    # operations in their order, the same bits)
+    import freewalk.walking.targets_kernel as targets_kernel  # numba loads on first use
+
     if TOES_UP_NEED_FADE and not ch.variant.flat:
-        lift = np.maximum(need, -held) * fade
+        mode = 0  # (the need faded)
     elif TOES_UP_LEVEL_BAND > 0.0 and ch.variant.flat:
         # (constraint 4 lays a landed foot flat: a coach foot coming in toes down keeps of
         # the need only what levels it, its heel's height over its toes', by the landing)
-        share = smootherstep(clip(level / TOES_UP_LEVEL_BAND, 0.0, 1.0))
-        kept = need - (1.0 - fade) * share * np.maximum(need - np.maximum(level, 0.0), 0.0)
-        lift = np.maximum(kept, -held * fade)
+        mode = 1
     else:
-        lift = np.maximum(need, -held * fade)
-    return np.where(swinging, lift, 0.0), carry
+        mode = 2  # (the need, or the held value faded)
+    shape = broadcast_shape(need.shape, held.shape, rel.part.shape, level.shape,
+                            swinging.shape)
+    need_r, held_r, part_r, level_r = contiguous_rows(shape, (-1,), need, held, rel.part,
+                                                      level)
+    swinging_r, = contiguous_rows(shape, (-1,), swinging)
+    out = np.empty(shape)
+    targets_kernel.toes_lift_rows(need_r, held_r, part_r, level_r, swinging_r, mode,
+                                  _TOES_LIFT_CONSTS, out.reshape(-1))
+    return out, carry
+
+
+_TOES_LIFT_CONSTS = np.array([TOES_UP_FADE, 1.0 - TOES_UP_FADE, TOES_UP_LEVEL_BAND])
+"""The constants of :func:`freewalk.walking.targets_kernel.toes_lift_rows`."""
 
 
 def _floor_softness(contact: BoolArray) -> FloatArray:
