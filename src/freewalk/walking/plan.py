@@ -803,25 +803,48 @@ class Pivot:
         return self.weights[..., 2, 0]
 
 
-def _pivot_weights(ch: Chunk) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray,
-                                           FloatArray]:
-    """The logistic shares of the pivot's heel and extremity (F, ..., 2): the heel while the
-    coach's toes are up, then the ball, then the extremity (the coach's pitch is the
-    target's pitch on the floor: the target is the coach foot tilted by the sole's slope);
-    with the height above which the coach's heel lands on it (:func:`_pivot`), the tilt and
-    the untilted slope."""
-    st, uneven = ch.st, ch.variant.uneven
-    slope = _sole_pitch(ch.anchors)
-    tilt = slope if ch.variant.tilt else np.zeros_like(slope)
-    if uneven and ch.variant.tilt:
+def _pivot_weights(ch: Chunk, foot: tuple[int, int, int], anchor_rows: FloatArray
+                   ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+    """The tilt, the untilted slope (the slope the coach's pitch is read against), the
+    height above which the coach's heel lands on it (:func:`_pivot`) and the coach's heel
+    height, each (F, B, 2) (``foot``), with the logistic shares of the pivot's heel and
+    extremity (2, F, B, 2), their ``tanh`` taken: the heel while the coach's toes are up,
+    then the ball, then the extremity (the coach's pitch is the target's pitch on the floor:
+    the target is the coach foot tilted by the sole's slope). Compiled:
+    :func:`freewalk.walking.pivot_kernel.pivot_front`, then NumPy's ``np.tanh`` (the shares'
+    ``sigmoid``), finished by ``pivot_mid``."""
+    import freewalk.walking.pivot_kernel as pivot_kernel  # numba loads on first use
+
+    st, uneven, tilted = ch.st, ch.variant.uneven, ch.variant.tilt
+    mode, tilt_in = pivot_kernel.TILT_SLOPE if tilted else pivot_kernel.TILT_NONE, _NO_TILT
+    if uneven and tilted:
         # (on a height field, a heel striking a rise keeps its coach's pitch: see
-        # _slope_tilt)
-        tilt = _slope_tilt(slope, _sole_pitch(ch.sites))
-    untilted = slope - tilt
-    w_heel = sigmoid((st.foot_x[..., 2] - untilted) / PIVOT_BAND)
-    w_ext = sigmoid(-(st.toe_x[..., 2] - untilted) / PIVOT_BAND)
-    level = np.zeros_like(untilted) if uneven else untilted
-    return w_heel, w_ext, level, tilt, untilted
+        # _slope_tilt; its rounded clamp NumPy's logaddexp)
+        tilt_in = _rows(_slope_tilt(_sole_pitch(ch.anchors), _sole_pitch(ch.sites)),
+                        ch.contact.shape)
+        mode = pivot_kernel.TILT_GIVEN
+    c = ch.contact.shape
+    foot_x, toe_x = _coach_rows(st.foot_x, c), _coach_rows(st.toe_x, c)
+    tilt, untilted, level, heel_z = np.empty((4, *foot))  # (four of one array: one call)
+    args = np.empty((2, *foot))
+    pivot_kernel.pivot_front(anchor_rows, foot_x, toe_x, mode, tilt_in, uneven, PIVOT_BAND,
+                             tilt, untilted, level, heel_z, args)
+    np.tanh(args, out=args)  # (the shares' sigmoid: NumPy's, as it took it)
+    return tilt, untilted, level, heel_z, args
+
+
+_NO_TILT = np.zeros((1, 1, 2))
+""":func:`_pivot_weights`'s given tilt where the kernel reads none (a level floor)."""
+
+
+def _coach_rows(x: FloatArray, shape: tuple[int, ...]) -> FloatArray:
+    """A coach foot's point ``x`` (F, ..., 2, 3) as (F, B, 2, 3) rows, where it lies (any
+    strides: the coach's points are views of its joints) where its axes are so already."""
+    if shape[2:] and not shape[3:] and x.shape == (*shape, 3):
+        return x
+    if not shape[2:] and x.shape == (*shape, 3):
+        return x[:, None]
+    return _rows(x, shape, (3,))
 
 
 def _rows(x: NDArray[Any], shape: tuple[int, ...], tail: tuple[int, ...] = ()) -> NDArray[Any]:
@@ -863,29 +886,29 @@ def _pivot(ch: Chunk) -> Pivot:
     landed point comes down from the swing's clearance over LAND_EASE, held in place (not
     the first contact of a walk: that one has no swing before it), keeping a share of its
     heel's own lift as the pivot hands over (LAND_HEEL). Compiled:
-    :func:`freewalk.walking.plan_kernel.pivot_rows` and ``held_rows``."""
-    import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
+    :mod:`freewalk.walking.pivot_kernel`'s three passes (about
+    :func:`freewalk.walking.plan_kernel.pivot_rows` and ``held_rows``), around NumPy's
+    ``tanh`` of the shares and the hover's power."""
+    import freewalk.walking.pivot_kernel as pivot_kernel  # numba loads on first use
 
-    w_heel, w_ext, level, tilt, untilted = _pivot_weights(ch)
     fl, anchors, contact, state, geo = ch.pred.floor, ch.anchors, ch.contact, ch.state, ch.geo
     frames = contact.shape[0]
     walkers = contact.shape[1] if contact.shape[2:] and not contact.shape[3:] \
         else math.prod(contact.shape[1:-1])  # (one batch axis: without math.prod's call)
     foot = (frames, walkers, 2)
-    reach_base = geo.heel_ball_reach
+    c = contact.shape
+    anchor_rows, site_rows = _rows_many(c, (4, 3), anchors, ch.sites)
+    tilt, untilted, level, heel_z, sig = _pivot_weights(ch, foot, anchor_rows)
     # (measured from the floor: on a height field an anchor may stand above it, where the
     # rigid sole rests on other points)
     sites = ch.sites
     ground_sites = fl.height(sites)
     ground_anc = ground_sites if _level(fl) else fl.height(anchors)
-    consts = _PIVOT_CONSTS
     weights, at, above = np.empty((3, *foot, 3))  # (three of one array: one call)
+    hover, u = np.empty((2, *foot, 3))
+    held, ease = np.empty((*foot, 3)), np.empty(foot)
     swung = np.empty(foot, dtype=np.bool_)
-    c = contact.shape
-    anchor_rows, site_rows = _rows_many(c, (4, 3), anchors, sites)
-    foot_z, heel_w, ext_w, level_r, since_r, phase_r, contact_r = _rows_many(
-        c, (), ch.st.foot_x[..., 2], w_heel, w_ext, level, ch.sup.since, ch.pred.cycle.phase,
-        contact)
+    since_r, phase_r, contact_r = _rows_many(c, (), ch.sup.since, ch.pred.cycle.phase, contact)
     ground_s, ground_a = _rows_many(c, (4,), ground_sites, ground_anc)
     was_on, was_swung = _rows_many((1, *c[1:]), (), state.contact[None], state.swung[None])
     # (the heights (F, ...) as (F, B) rows, one per walker: the array itself where it is so,
@@ -894,32 +917,25 @@ def _pivot(ch: Chunk) -> Pivot:
     if not (type(heights) is np.ndarray and heights.shape == c[:-1]
             and heights.dtype == np.float64 and heights.flags.c_contiguous):
         heights = np.ascontiguousarray(_rows(np.asarray(heights)[..., None], c)[..., 0])
-    plan_kernel.pivot_rows(
-        anchor_rows, site_rows, foot_z, heel_w, ext_w, level_r, since_r, phase_r,
-        heights.reshape(frames, walkers),
-        reach_base, _rows(ch.st.pivots, c, (7, 3)), ground_s, ground_a, contact_r,
-        was_on[0], was_swung[0], consts, weights, at, above, swung)
-    # (a mandatory support range puts the foot on the floor at once, in every frame)
-    if ch.variant.phases:
-        hover = np.zeros_like(above)
-    else:
-        hover = smooth_ramp(above, PIVOT_HOVER)
-        if not hover.flags.c_contiguous:
-            hover = np.ascontiguousarray(hover)
-    held, ease = np.empty((*foot, 3)), np.empty(foot)
-    # (a landed foot coming down, from LAND_HEEL_TIME after its strike to LAND_EASE: see
-    # LAND_HEEL; a foot laid flat, constraint 4, from the end of its heel's hold; compiled,
-    # ``land_ease_rows``)
-    since, on = contiguous_rows(c, (-1,), ch.sup.since, contact)
-    plan_kernel.land_ease_rows(on, swung.reshape(-1), since,
-                               _EASE_CONSTS_FLAT if ch.variant.flat else _EASE_CONSTS,
-                               ease.reshape(-1))
-    plan_kernel.held_rows(anchor_rows, site_rows, hover, weights, ease,
-                          not ch.variant.phases, _HELD_CONSTS, held)
-    shape = contact.shape
-    return Pivot(weights=weights.reshape(*shape, 3, 1), tilt=tilt, untilted=untilted,
-                 at=at.reshape(*shape, 3), held=held.reshape(*shape, 3),
-                 swung=swung.reshape(shape))
+    # (a mandatory support range puts the foot on the floor at once, in every frame: no
+    # hover, ``ramp`` False)
+    ramp = not ch.variant.phases
+    pivot_kernel.pivot_mid(
+        anchor_rows, site_rows, heel_z, sig, level, since_r, phase_r,
+        heights.reshape(frames, walkers), geo.heel_ball_reach, _rows(ch.st.pivots, c, (7, 3)),
+        ground_s, ground_a, contact_r, was_on[0], was_swung[0], _PIVOT_CONSTS, ramp,
+        PIVOT_HOVER, weights, at, above, swung, u.reshape(-1))
+    # (the hover's smooth_ramp about NumPy's power, as it took it; a landed foot coming
+    # down, from LAND_HEEL_TIME after its strike to LAND_EASE: see LAND_HEEL; a foot laid
+    # flat, constraint 4, from the end of its heel's hold)
+    power = u ** 4 if ramp else u
+    pivot_kernel.pivot_tail(anchor_rows, site_rows, above, u.reshape(-1), power.reshape(-1),
+                            ramp, PIVOT_HOVER, weights, contact_r, swung, since_r,
+                            _EASE_CONSTS_FLAT if ch.variant.flat else _EASE_CONSTS,
+                            _HELD_CONSTS, hover, ease, held)
+    return Pivot(weights=weights.reshape(*c, 3, 1), tilt=tilt.reshape(c),
+                 untilted=untilted.reshape(c), at=at.reshape(*c, 3), held=held.reshape(*c, 3),
+                 swung=swung.reshape(c))
 
 
 _PIVOT_CONSTS = np.array([HEEL_HOLD, LET_GO_PHASE, LET_GO_PHASE_BAND, LET_GO, LET_GO_BAND,
