@@ -1853,21 +1853,31 @@ def _pelvis_smoothed(ch: Chunk, dz: FloatArray, allowed: FloatArray
     times, state = ch.pred.time, ch.state
     lagged, carry = lowpass(dz, times, state.dz_smooth, state.last_time, DZ_SMOOTH_TIME,
                             steps=ch.steps)
-    cap = -ramp_max(-(allowed - DZ_SMOOTH_MARGIN), -(dz + DZ_SMOOTH_LAG), DZ_SMOOTH_ROUNDING)
-    smoothed = -ramp_max(-lagged, -cap, DZ_SMOOTH_ROUNDING)
-    import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
-
     # (a copy of the carried start, its NaN replaced by the chunk's first time in the kernel)
     since = np.array(state.dz_smooth_since, dtype=np.float64)
     if DZ_SMOOTH_EASE <= 0.0:
+        cap = -ramp_max(-(allowed - DZ_SMOOTH_MARGIN), -(dz + DZ_SMOOTH_LAG),
+                        DZ_SMOOTH_ROUNDING)
+        smoothed = -ramp_max(-lagged, -cap, DZ_SMOOTH_ROUNDING)
         return smoothed, carry, np.where(np.isnan(since), np.reshape(times, -1)[0], since)
+    # (the cap and its rounded minimum with the lagged offset, then the ease, compiled about
+    # the two ramps' NumPy powers: :mod:`freewalk.walking.pelvis_kernel`)
+    import freewalk.walking.pelvis_kernel as pelvis_kernel  # numba loads on first use
+
     shape = dz.shape
     frames = shape[0]
-    dz_r, sm_r = contiguous_rows(shape, (frames, -1), dz, smoothed, dtype=np.float64)
+    dz_r, al_r, lag_r = contiguous_rows(shape, (frames, -1), dz, allowed, lagged,
+                                        dtype=np.float64)
     (t,) = contiguous_rows((frames,), (frames,), times, dtype=np.float64)
+    flat = dz_r.size
+    b, x, u, b2, x2, u2, smoothed = np.empty((7, flat))  # (seven rows of one array: one call)
+    r = DZ_SMOOTH_ROUNDING
+    pelvis_kernel.cap_args(al_r.reshape(-1), dz_r.reshape(-1), DZ_SMOOTH_MARGIN,
+                           DZ_SMOOTH_LAG, r, b, x, u)
+    pelvis_kernel.smoothed_args(x, u, u ** 4, b, lag_r.reshape(-1), r, b2, x2, u2)
     out = np.empty(shape)
-    plan_kernel.smooth_ease_rows(dz_r, sm_r, t, since.reshape(-1), DZ_SMOOTH_EASE,
-                                 out.reshape(frames, -1))
+    pelvis_kernel.smoothed_eased(x2, u2, u2 ** 4, b2, r, dz_r, t, since.reshape(-1),
+                                 DZ_SMOOTH_EASE, smoothed, out.reshape(frames, -1))
     return out, carry, since
 
 
