@@ -64,7 +64,8 @@ def _walkers(constraint: int) -> None:
 
 
 def _clips(constraint: int) -> None:
-    """Clips at ``constraint``: on a circle, tired on a VR ramp (and the floor at 5), and one
+    """Clips at ``constraint``: on a circle, tired on a VR ramp (and the floor at 5), limp_left
+    (whose right foot lands on its ball: :func:`freewalk.walking.plan._landing_turn`), and one
     computed chunk by chunk into the whole clip's arrays (chunks of :data:`SHORT_CHUNK`)."""
     from freewalk.model.floor import ramp_and_bumps
     from freewalk.paths.parsing import parse_path
@@ -76,6 +77,7 @@ def _clips(constraint: int) -> None:
     walk_clip(2.0, 60.0, constraint=constraint, path=parse_path("circle:2"), floor=floor)
     walk_clip(2.0, 60.0, constraint=constraint, style="tired",
               vr=parse_schedule("0:0.5,2:2.3"))
+    walk_clip(2.0, 60.0, constraint=constraint, style="limp_left")  # feet landing on their ball
     chunk = clip.CHUNK_FRAMES
     clip.CHUNK_FRAMES = SHORT_CHUNK  # a clip of more chunks than one pass: chunk by chunk
     try:

@@ -176,8 +176,10 @@ def numpy_swing_clear(ch: Any, off: FloatArray, rel: Any
 def numpy_toes_tilt(pts: FloatArray, heel: FloatArray, toes_up: FloatArray,
                     heading: FloatArray) -> FloatArray:
     """The lines of ``plan._targets`` that ``plan._toes_tilt`` replaced (the horizontal
-    distance and the lateral axis as they were computed, plan._distance and plan._lateral)."""
-    arm_t = np.maximum(plan._distance(pts[..., 3, :], heel, 2), 1e-3)
+    distance as plan._distance computed it, the square root of the squares added left to right,
+    and the lateral axis as plan._lateral computes it)."""
+    d = (pts[..., 3, :] - heel)[..., :2]
+    arm_t = np.maximum(np.sqrt(np.add.reduce(d * d, axis=-1)), 1e-3)
     return np.asarray(-np.clip(toes_up / arm_t, 0.0, plan.TOES_UP_MAX)[..., None]
                       * plan._lateral(heading))
 

@@ -531,25 +531,6 @@ def _clearance(pts: FloatArray, ground: FloatArray, clear: FloatArray) -> FloatA
     return out.reshape(shape)
 
 
-def _distance(a: FloatArray, b: FloatArray, axes: int = 3) -> FloatArray:
-    """The distance (...) between the points ``a`` and ``b`` (..., 3), over their first
-    ``axes`` coordinates (2: horizontally): ``length((a - b)[..., :axes])`` to the bit,
-    without its temporaries (compiled: :func:`freewalk.walking.plan_kernel.distance_rows`,
-    reading the points where they lie)."""
-    import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
-
-    # (np.asarray inlined, without the call where it is a float64 array already)
-    a_r = a if type(a) is np.ndarray and a.dtype == np.float64 else np.asarray(a, np.float64)
-    b_r = b if type(b) is np.ndarray and b.dtype == np.float64 else np.asarray(b, np.float64)
-    shape = broadcast_shape(a_r.shape[:-1], b_r.shape[:-1])
-    full = (*shape, 3)
-    a_r = a_r if a_r.shape[:-1] == shape else np.broadcast_to(a_r, full)
-    b_r = b_r if b_r.shape[:-1] == shape else np.broadcast_to(b_r, full)
-    out = np.empty(shape)
-    plan_kernel.distance_rows(a_r.reshape(-1, 3), b_r.reshape(-1, 3), axes, out.reshape(-1))
-    return out
-
-
 def _heel_pivot(pts: FloatArray) -> FloatArray:
     """The point under a foot's heel (its points (..., 4, 3)) at its toes' height where they
     are lower (np.minimum's: NaN wins): what the toes turn up about (compiled:

@@ -731,21 +731,6 @@ def compose_rows(first: FloatArray, then: FloatArray, out: FloatArray) -> None:
 
 
 @_jit
-def distance_rows(a: FloatArray, b: FloatArray, axes: int, out: FloatArray) -> None:
-    """The distance between each row's points ``a`` and ``b`` (R, 3), over their first
-    ``axes`` coordinates (2: horizontally), into ``out`` (R,): the square root of the
-    squared differences added left to right, as ``np.add.reduce`` adds them
-    (:func:`freewalk.walking.smooth.length` of ``a - b``); any strides."""
-    for r in range(a.shape[0]):
-        d = a[r, 0] - b[r, 0]
-        s = d * d
-        for k in range(1, axes):
-            d = a[r, k] - b[r, k]
-            s += d * d
-        out[r] = math.sqrt(s)
-
-
-@_jit
 def _minimum(a: float, b: float) -> float:
     """``np.minimum`` of two values: the first if it is lower or NaN, else the second."""
     return a if (a < b or math.isnan(a)) else b
