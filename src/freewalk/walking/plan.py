@@ -2053,28 +2053,62 @@ def _swing_lift(ch: Chunk, tg: Targets, rel: Release, dz: FloatArray
     bend), not at take-off or landing, and never below the floor; a foot that lands so
     lifted comes down onto its anchor over LAND_EASE (held in place): the lift of its last
     frame in the swing, fading. Moves the targets; returns the swing's lift and the lift
-    carried into the contact."""
-    contact = ch.contact
-    whole = rel.part
-    follow = np.where(contact | (rel.phase < 0.0), 0.0,
-                      smootherstep(clip(whole / FOLLOW_SPAN, 0.0, 1.0)))
-    swing_lift = follow * dz[..., None]
-    if ch.variant.uneven:
-        # (less what the clearance already lifted it by: a foot lifted over a bump does not
-        # rise again with the pelvis, the pelvis rises to spare its leg)
-        swing_lift = swing_lift - tg.raised
-    k_swing = last_index(~contact, -1)
-    landed_lift = np.where(k_swing >= 0,
-                           swing_lift if swing_lift.shape[0] == 1  # (a step: index 0)
-                           else np.take_along_axis(swing_lift, np.maximum(k_swing, 0), axis=0),
-                           ch.state.swing_lift[None])
-    ease = np.zeros(contact.shape) if ch.variant.phases else 1.0 - ch.landed
-    pts, ground = tg.points, tg.ground
-    pts[..., 2] += np.where(contact, np.maximum(landed_lift, 0.0) * ease, swing_lift)[..., None]
-    # (lowered with the pelvis, a swinging foot still clears the floor)
-    pts[..., 2] += _swing_clearance(tg.free, pts, ground, tg.clear)[..., None]
-    pts[..., 2] = ground + softplus(pts[..., 2] - ground, _floor_softness(contact))
-    return swing_lift, landed_lift
+    carried into the contact. (On an uneven floor the swing's lift is less what the
+    clearance already lifted the foot by: a foot lifted over a bump does not rise again with
+    the pelvis, the pelvis rises to spare its leg. Lowered with the pelvis, a swinging foot
+    still clears the floor: :func:`_swing_clearance`.)
+
+    Compiled (session 17): :func:`freewalk.walking.swing_lift_kernel.lift_rows`, then
+    ``floor_arg_rows`` and ``floor_rows``, the NumPy expressions' operations in their order;
+    the clearance's ``np.exp`` and ``np.log`` and the floor's softplus ``np.logaddexp``
+    NumPy's, one call each between the passes."""
+    import freewalk.walking.swing_lift_kernel as swing_lift_kernel  # numba loads on first use
+
+    contact, pts = ch.contact, tg.points
+    shape = contact.shape
+    rows, n = math.prod(shape), pts.shape[-2]
+    full = (*shape, n)
+    own = type(pts) is np.ndarray and pts.dtype == np.float64 and pts.flags.c_contiguous \
+        and pts.flags.writeable
+    p_r = (pts if own else np.ascontiguousarray(pts, dtype=np.float64)).reshape(rows, n, 3)
+    on, free = contiguous_rows(shape, (-1,), contact, tg.free, dtype=np.bool_)
+    phase, part, since, clear = contiguous_rows(shape, (-1,), rel.phase, rel.part,
+                                                ch.sup.since, tg.clear, dtype=np.float64)
+    # (``raised`` read only where ``uneven``)
+    raised, = contiguous_rows(shape, (-1,), tg.raised, dtype=np.float64)
+    carried, = contiguous_rows(shape[1:], (-1,), ch.state.swing_lift, dtype=np.float64)
+    dz_r, = contiguous_rows(shape[:-1], (shape[0], -1), dz, dtype=np.float64)
+    g_r, = contiguous_rows(full, (rows, n), tg.ground, dtype=np.float64)
+    lifts = np.empty((2, *shape))  # (the swing's and the landed lift: one call)
+    scaled = np.empty((rows, n))
+    top: FloatArray
+    log_sum: FloatArray
+    top, log_sum = np.empty((2, rows))
+    cleared = swing_lift_kernel.lift_rows(
+        on, phase, part, dz_r, raised, carried, since, free, g_r, clear, ch.variant.uneven,
+        ch.variant.phases, _SWING_LIFT_CONSTS, p_r, lifts[0].reshape(-1),
+        lifts[1].reshape(-1), scaled, top)
+    if cleared:
+        # (the clearance's exponentials' sums compiled: ``plan_kernel.sum_rows``, as
+        # :func:`_clearance` takes them)
+        import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
+
+        plan_kernel.sum_rows(np.exp(scaled, out=scaled), log_sum)
+        np.log(log_sum, out=log_sum)
+    swing_lift_kernel.floor_arg_rows(p_r, g_r, free, on, top, log_sum, cleared,
+                                     _FLOOR_CONSTS, scaled)
+    swing_lift_kernel.floor_rows(g_r, on, np.logaddexp(0.0, scaled, out=scaled),
+                                 _FLOOR_CONSTS, p_r)
+    if not own:
+        pts[...] = p_r.reshape(pts.shape)
+    return lifts[0], lifts[1]
+
+
+_SWING_LIFT_CONSTS = np.array([FOLLOW_SPAN, LAND_EASE, CLEAR_SOFTNESS])
+"""The constants of :func:`freewalk.walking.swing_lift_kernel.lift_rows`."""
+_FLOOR_CONSTS = np.array([CLEAR_SOFTNESS, HOVER_SOFTNESS, FLOOR_SOFTNESS])
+"""The constants of :func:`freewalk.walking.swing_lift_kernel.floor_arg_rows` and
+``floor_rows``."""
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,124 @@
+"""Compiled (numba) passes of the swing's lift (:func:`freewalk.walking.plan._swing_lift`,
+4.3): a swinging foot following the pelvis offset, the lift a landed foot carries down into
+its contact, the clearance of the swinging feet and the floor's smooth maximum, each pass the
+NumPy expressions' operations in their order, so the same bits (session 17: about forty
+ufunc calls of two feet a step, each about a microsecond).
+
+The exponentials and logarithms stay NumPy's, one call each between the passes: the
+clearance's ``np.exp`` and ``np.log`` (:func:`freewalk.walking.plan._clearance`'s) and the
+floor's softplus, ``np.logaddexp(0.0, x / width)``.
+
+Array layouts (float64 unless said, C-contiguous): ``(F, M)`` one value per frame and column
+(a foot of a walker, the two feet of a walker consecutive), ``(M,)`` a value per column
+carried from the chunk before, ``(F, M // 2)`` one value per frame and walker, ``(F, M, P,
+3)`` a foot's P target points, ``(F, M, P)`` the floor under them.
+"""
+
+from __future__ import annotations
+
+from freewalk.checks import BoolArray, FloatArray
+from freewalk.compiled import jit as _jit
+from freewalk.walking.plan_kernel import _clip_unit, _smootherstep, _softplus, clearance_parts
+from freewalk.walking.targets_kernel import _np_maximum
+
+
+@_jit
+def lift_rows(contact: BoolArray, release_phase: FloatArray, part: FloatArray,
+              dz: FloatArray, raised: FloatArray, carried: FloatArray, since: FloatArray,
+              free: BoolArray, ground: FloatArray, clear: FloatArray, uneven: bool,
+              phases: bool, consts: FloatArray, pts: FloatArray, swing_lift: FloatArray,
+              landed_lift: FloatArray, scaled: FloatArray, top: FloatArray) -> bool:
+    """The swing's lift and the lift carried into the contact, added to the targets' heights,
+    then the first half of the swinging feet's clearance. A row r is column ``r % M`` of
+    frame ``r // M``, M the columns of ``carried`` (M,).
+
+    Per row: the follow, 0 where the foot is in ``contact`` or its ``release_phase`` < 0
+    (never released), else the smootherstep of the swing's ``part`` over FOLLOW_SPAN clipped
+    to [0, 1]; ``swing_lift`` the follow times the walker's pelvis offset ``dz`` (F, M // 2;
+    the two feet of a walker consecutive columns), less the clearance's ``raised`` lift where
+    ``uneven``; ``landed_lift`` the swing's lift at the column's last frame out of contact up
+    to this one, else the ``carried`` one (:func:`freewalk.walking.supports.last_index`'s
+    index, taken). Each of the foot's points ``pts`` (R, P, 3) rises by ``max(landed_lift,
+    0) ease`` in contact (``ease`` 0 where ``phases``, else one less the smootherstep of
+    ``since`` over LAND_EASE clipped: one less ``Chunk.landed``), by the swing's lift out of
+    it. ``np.maximum`` as NumPy's (:func:`freewalk.walking.targets_kernel._np_maximum`).
+
+    Then, where any foot is ``free`` (swings; the result: True), the points' shortfalls
+    under ``clear`` (R,) above the ``ground`` (R, P):
+    :func:`freewalk.walking.plan_kernel.clearance_parts` into ``scaled`` (R, P) and ``top``
+    (R,), whose exponentials the caller takes. ``consts``: FOLLOW_SPAN, LAND_EASE,
+    CLEAR_SOFTNESS."""
+    follow_span, land_ease = consts[0], consts[1]
+    cols, n = carried.shape[0], pts.shape[1]
+    frames = pts.shape[0] // cols
+    for j in range(cols):
+        last = -1
+        for k in range(frames):
+            r = k * cols + j
+            on = contact[r]
+            if on or release_phase[r] < 0.0:
+                follow = 0.0
+            else:
+                follow = _smootherstep(_clip_unit(part[r] / follow_span))
+            s = follow * dz[k, j // 2]
+            if uneven:
+                s = s - raised[r]
+            swing_lift[r] = s
+            if not on:
+                last = r
+            landed = swing_lift[last] if last >= 0 else carried[j]
+            landed_lift[r] = landed
+            if on:
+                ease = 0.0 if phases else 1.0 - _smootherstep(_clip_unit(since[r] / land_ease))
+                lift = _np_maximum(landed, 0.0) * ease
+            else:
+                lift = s
+            for i in range(n):
+                pts[r, i, 2] += lift
+    for r in range(free.shape[0]):
+        if free[r]:
+            clearance_parts(pts, ground, clear, consts[2], scaled, top)
+            return True
+    return False
+
+
+@_jit
+def floor_arg_rows(pts: FloatArray, ground: FloatArray, free: BoolArray, contact: BoolArray,
+                   top: FloatArray, log_sum: FloatArray, cleared: bool, consts: FloatArray,
+                   arg: FloatArray) -> None:
+    """The swinging feet's clearance added to their points' heights, then the floor's
+    softplus argument of every point.
+
+    Per foot r (R,): where ``cleared`` (some foot swings) and the foot is ``free``, the
+    softplus of the smooth maximum of its shortfalls (``top + CLEAR_SOFTNESS log_sum``,
+    :func:`freewalk.walking.plan_kernel.clearance_rows`'s), else 0, added to each of its
+    points' heights ``pts`` (R, P, 3); then ``arg`` (R, P) the height over the ``ground``
+    (R, P) over the width, HOVER_SOFTNESS in ``contact``, FLOOR_SOFTNESS out of it.
+    ``consts``: CLEAR_SOFTNESS, HOVER_SOFTNESS, FLOOR_SOFTNESS."""
+    clear_w, hover, floor = consts[0], consts[1], consts[2]
+    n = pts.shape[1]
+    for r in range(pts.shape[0]):
+        add = 0.0
+        if cleared:
+            c = _softplus(top[r] + clear_w * log_sum[r], clear_w)
+            add = c if free[r] else 0.0
+        width = hover if contact[r] else floor
+        for i in range(n):
+            z = pts[r, i, 2] + add
+            pts[r, i, 2] = z
+            arg[r, i] = (z - ground[r, i]) / width
+
+
+@_jit
+def floor_rows(ground: FloatArray, contact: BoolArray, soft: FloatArray, consts: FloatArray,
+               pts: FloatArray) -> None:
+    """Each point's height ``pts`` (R, P, 3) kept above the floor: its ``ground`` (R, P) plus
+    the width (HOVER_SOFTNESS in ``contact`` (R,), else FLOOR_SOFTNESS) times ``soft`` (R,
+    P), NumPy's ``logaddexp(0, arg)`` of :func:`floor_arg_rows`'s argument. ``consts``:
+    CLEAR_SOFTNESS, HOVER_SOFTNESS, FLOOR_SOFTNESS."""
+    hover, floor = consts[1], consts[2]
+    n = pts.shape[1]
+    for r in range(pts.shape[0]):
+        width = hover if contact[r] else floor
+        for i in range(n):
+            pts[r, i, 2] = ground[r, i] + width * soft[r, i]

@@ -1,0 +1,170 @@
+"""The swing's lift compiled in :mod:`freewalk.walking.swing_lift_kernel` against the NumPy
+expressions of plan._swing_lift it replaced, to the bit (NaN at the same places, the other
+values' int64 views, the sign of zero too): the follow of the pelvis offset, the lift carried
+into a contact (from the chunk's last swing frame or from the chunk before), the targets'
+heights after the landed lift, the clearance and the floor's softplus; on random inputs (NaN
+among them, both sides of every branch: in contact or not, released or never, a swing frame
+in the chunk before a contact or none, the level and uneven variants and the phases' one,
+no foot swinging, lifts of -0.0 and 0.0 tied in the maximum), with and without a batch axis,
+and on the chunks of real walks (Walkers at constraint 3, 4 and 5 on the bumpy ramp, a crowd
+of 6 at constraint 3)."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from types import SimpleNamespace
+from typing import Any, cast
+
+import numpy as np
+import pytest
+
+from freewalk.checks import FloatArray
+from freewalk.model.floor import ramp_and_bumps
+from freewalk.walking import plan
+from freewalk.walking.crowd import Crowd, Walker
+
+
+def smootherstep_np(u: FloatArray) -> FloatArray:
+    """6 u^5 - 15 u^4 + 10 u^3 in Horner's order, in NumPy."""
+    return np.asarray(u * u * u * (10.0 + u * (6.0 * u - 15.0)))
+
+
+def numpy_swing_lift(ch: Any, tg: Any, rel: Any, dz: FloatArray
+                     ) -> tuple[FloatArray, FloatArray]:
+    """``plan._swing_lift`` before it was compiled, one array operation at a time (the
+    clearance by ``plan._swing_clearance``, as it called it; ``Chunk.landed`` and
+    ``supports.last_index`` written out)."""
+    contact = ch.contact
+    follow = np.where(contact | (rel.phase < 0.0), 0.0,
+                      smootherstep_np(np.clip(rel.part / plan.FOLLOW_SPAN, 0.0, 1.0)))
+    swing_lift = follow * dz[..., None]
+    if ch.variant.uneven:
+        swing_lift = swing_lift - tg.raised
+    idx = np.arange(contact.shape[0]).reshape((-1,) + (1,) * (contact.ndim - 1))
+    marks = np.where(~contact, idx, -1)
+    k_swing = marks if contact.shape[0] == 1 else np.maximum.accumulate(marks, axis=0)
+    landed_lift = np.where(k_swing >= 0,
+                           swing_lift if swing_lift.shape[0] == 1
+                           else np.take_along_axis(swing_lift, np.maximum(k_swing, 0), axis=0),
+                           ch.state.swing_lift[None])
+    landed = smootherstep_np(np.clip(ch.sup.since / plan.LAND_EASE, 0.0, 1.0))
+    ease = np.zeros(contact.shape) if ch.variant.phases else 1.0 - landed
+    pts, ground = tg.points, tg.ground
+    pts[..., 2] += np.where(contact, np.maximum(landed_lift, 0.0) * ease, swing_lift)[..., None]
+    pts[..., 2] += plan._swing_clearance(tg.free, pts, ground, tg.clear)[..., None]
+    width = np.where(contact, plan.HOVER_SOFTNESS, plan.FLOOR_SOFTNESS)[..., None]
+    pts[..., 2] = ground + width * np.logaddexp(0.0, (pts[..., 2] - ground) / width)
+    return np.asarray(swing_lift), np.asarray(landed_lift)
+
+
+def assert_same_bits(got: FloatArray, want: FloatArray) -> None:
+    """The same shape, NaN at the same places, every other value the same float64 (its
+    sign of zero too)."""
+    assert got.shape == want.shape and got.dtype == want.dtype == np.float64
+    nan = np.isnan(want)
+    np.testing.assert_array_equal(np.isnan(got), nan)
+    np.testing.assert_array_equal(got[~nan].view(np.int64), want[~nan].view(np.int64))
+
+
+def random_swing(rng: np.random.Generator, shape: tuple[int, ...], uneven: bool,
+                 phases: bool, swinging: bool = True) -> tuple[Any, Any, Any, FloatArray]:
+    """A chunk's, targets', release's stand-ins of per-foot ``shape`` (F, ..., 2) and the
+    pelvis offset (F, ...), NaN in a few values of each input; never released feet, parts of
+    the swing below 0 and beyond its end, lifts carried of 0.0, -0.0 and NaN, heights of
+    -0.0. No foot swings unless ``swinging``."""
+    def nan_in(x: FloatArray, k: int = 2) -> FloatArray:
+        x.reshape(-1)[rng.integers(0, x.size, k)] = np.nan
+        return x
+
+    def signed_zeros(x: FloatArray) -> FloatArray:
+        z = rng.random(x.shape) < 0.2
+        x[z] = np.where(rng.random(int(z.sum())) < 0.5, 0.0, -0.0)
+        return x
+
+    contact = rng.random(shape) < 0.5
+    phase = np.where(rng.random(shape) < 0.3, -1.0, rng.uniform(0.0, 1.0, size=shape))
+    part = nan_in(rng.uniform(-0.2, 1.4, size=shape))
+    dz = nan_in(signed_zeros(rng.uniform(-0.03, 0.01, size=shape[:-1])), 1)
+    carried = nan_in(signed_zeros(rng.uniform(-0.01, 0.02, size=shape[1:])), 1)
+    since = nan_in(rng.uniform(-0.02, 0.3, size=shape))
+    ground = nan_in(rng.uniform(-0.01, 0.01, size=(*shape, 4)), 1)
+    pts = rng.uniform(-0.02, 0.05, size=(*shape, 4, 3))
+    pts[..., 2] = signed_zeros(nan_in(pts[..., 2].copy(), 1))
+    free = ~contact & (rng.random(shape) < 0.8) if swinging else np.zeros(shape, bool)
+    ch = SimpleNamespace(contact=contact, sup=SimpleNamespace(since=since),
+                         variant=SimpleNamespace(uneven=uneven, phases=phases),
+                         state=SimpleNamespace(swing_lift=carried))
+    tg = SimpleNamespace(points=pts, ground=ground, free=free,
+                         clear=nan_in(rng.uniform(0.0, 0.03, size=shape), 1),
+                         raised=signed_zeros(nan_in(rng.uniform(0.0, 0.02, size=shape), 1)))
+    rel = SimpleNamespace(phase=phase, part=part)
+    return ch, tg, rel, dz
+
+
+def check(ch: Any, tg: Any, rel: Any, dz: FloatArray, copy: Any) -> None:
+    """``plan._swing_lift`` and the NumPy expressions on copies of the targets' points: the
+    same lifts and the same points, to the bit."""
+    p0 = tg.points.copy()
+    mine, theirs = copy(tg, p0.copy()), copy(tg, p0.copy())
+    got = plan._swing_lift(cast(plan.Chunk, ch), mine, rel, dz)
+    want = numpy_swing_lift(ch, theirs, rel, dz)
+    for g, x in zip(got, want, strict=True):
+        assert_same_bits(g, x)
+    assert_same_bits(mine.points, theirs.points)
+
+
+def _namespace_copy(tg: Any, points: FloatArray) -> Any:
+    """The stand-in targets with their own points."""
+    return SimpleNamespace(**{**vars(tg), "points": points})
+
+
+@pytest.mark.filterwarnings("ignore:invalid value:RuntimeWarning")
+@pytest.mark.parametrize("shape", [(5, 7, 2), (40, 2), (1, 1, 2), (1, 2), (3, 2, 4, 2)])
+@pytest.mark.parametrize("uneven, phases", [(False, False), (True, False), (False, True)])
+def test_swing_lift_is_the_numpy_expressions_to_the_bit(shape: tuple[int, ...],
+                                                        uneven: bool, phases: bool) -> None:
+    rng = np.random.default_rng(17)
+    for k in range(30):
+        ch, tg, rel, dz = random_swing(rng, shape, uneven, phases, swinging=k % 5 != 0)
+        check(ch, tg, rel, dz, _namespace_copy)
+
+
+def test_the_random_inputs_meet_both_sides_of_every_branch() -> None:
+    """In contact and not, released and never, a swing frame before a contact in the chunk
+    and none (the carried lift), the follow's part below, within and beyond [0, 1], the
+    maximum's tie of -0.0 with 0.0, heights of -0.0: the branches checked above."""
+    rng = np.random.default_rng(17)
+    ch, tg, rel, dz = random_swing(rng, (5, 7, 2), False, False)
+    c = ch.contact
+    assert c.any() and (~c).any() and (rel.phase < 0.0).any() and (rel.phase >= 0.0).any()
+    swung_before = np.maximum.accumulate(np.where(~c, 1, 0), axis=0) > 0
+    assert (c & swung_before).any() and (c & ~swung_before).any()
+    u = rel.part / plan.FOLLOW_SPAN
+    assert (u < 0.0).any() and ((u > 0.0) & (u < 1.0)).any() and (u > 1.0).any()
+    _, landed = numpy_swing_lift(ch, _namespace_copy(tg, tg.points.copy()), rel, dz)
+    neg_zero = (landed == 0.0) & np.signbit(landed)
+    assert (c & neg_zero).any()
+    assert (np.signbit(tg.points[..., 2]) & (tg.points[..., 2] == 0.0)).any()
+
+
+@pytest.mark.parametrize("constraint, walkers, bumpy", [(3, 0, False), (4, 0, False),
+                                                        (5, 0, True), (3, 6, False)])
+def test_swing_lift_of_real_walks_to_the_bit(constraint: int, walkers: int, bumpy: bool,
+                                             monkeypatch: pytest.MonkeyPatch) -> None:
+    seen: list[tuple[Any, ...]] = []
+    real = plan._swing_lift
+
+    def spy(ch: plan.Chunk, tg: plan.Targets, rel: plan.Release, dz: FloatArray) -> Any:
+        seen.append((ch, replace(tg, points=tg.points.copy()), rel, dz))
+        return real(ch, tg, rel, dz)
+
+    monkeypatch.setattr(plan, "_swing_lift", spy)
+    floor = ramp_and_bumps() if bumpy else None
+    w = (Crowd(walkers, vr=np.linspace(0.6, 2.2, walkers), constraint=constraint)
+         if walkers else Walker(1.3, constraint=constraint, seed=2, floor=floor))
+    for _ in range(90):
+        w.step(1 / 60)
+    monkeypatch.undo()
+    assert len(seen) >= 90 and seen[0][0].variant.uneven == bumpy
+    for ch, tg, rel, dz in seen:
+        check(ch, tg, rel, dz, lambda t, p: replace(t, points=p))
