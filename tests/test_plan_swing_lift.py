@@ -168,3 +168,66 @@ def test_swing_lift_of_real_walks_to_the_bit(constraint: int, walkers: int, bump
     assert len(seen) >= 90 and seen[0][0].variant.uneven == bumpy
     for ch, tg, rel, dz in seen:
         check(ch, tg, rel, dz, lambda t, p: replace(t, points=p))
+
+
+def numpy_raised(contact: Any, pts: FloatArray, ankles: FloatArray, ground: FloatArray,
+                 raise_by: FloatArray, leave_up: FloatArray | None) -> FloatArray:
+    """The end of ``plan._targets`` before it was compiled (``plan._raised``), one array
+    operation at a time."""
+    if leave_up is not None:
+        raise_by = raise_by + leave_up
+    pts[..., 2] += raise_by[..., None]
+    width = np.where(contact, plan.HOVER_SOFTNESS, plan.FLOOR_SOFTNESS)[..., None]
+    pts[..., 2] = ground + width * np.logaddexp(0.0, (pts[..., 2] - ground) / width)
+    ankles[..., 2] += raise_by
+    return np.asarray(raise_by)
+
+
+def check_raised(contact: Any, pts: FloatArray, ankles: FloatArray, ground: FloatArray,
+                 raise_by: FloatArray, leave_up: FloatArray | None) -> None:
+    """``plan._raised`` and the NumPy expressions on copies of the points and ankles: the
+    same lift, points and ankles, to the bit."""
+    p1, a1, p2, a2 = pts.copy(), ankles.copy(), pts.copy(), ankles.copy()
+    got = plan._raised(contact, p1, a1, ground, raise_by, leave_up)
+    want = numpy_raised(contact, p2, a2, ground, raise_by, leave_up)
+    for g, x in ((got, want), (p1, p2), (a1, a2)):
+        assert_same_bits(g, x)
+
+
+@pytest.mark.filterwarnings("ignore:invalid value:RuntimeWarning")
+@pytest.mark.parametrize("shape", [(5, 7, 2), (40, 2), (1, 1, 2), (3, 2, 4, 2)])
+@pytest.mark.parametrize("leaving", [False, True])
+def test_raised_is_the_numpy_expressions_to_the_bit(shape: tuple[int, ...], leaving: bool
+                                                    ) -> None:
+    rng = np.random.default_rng(17)
+    for _ in range(30):
+        ch, tg, _, _ = random_swing(rng, shape, False, False)
+        ankles = rng.uniform(0.0, 0.1, size=(*shape, 3))
+        ankles[..., 2] = tg.raised[::-1].copy()  # (-0.0 heights among them)
+        up = -tg.clear if leaving else None  # (NaN, -0.0 and 0.0 among them)
+        check_raised(ch.contact, tg.points, ankles, tg.ground, tg.raised, up)
+
+
+@pytest.mark.parametrize("constraint, walkers, bumpy", [(3, 0, False), (4, 0, False),
+                                                        (5, 0, True), (3, 6, False)])
+def test_raised_of_real_walks_to_the_bit(constraint: int, walkers: int, bumpy: bool,
+                                         monkeypatch: pytest.MonkeyPatch) -> None:
+    seen: list[tuple[Any, ...]] = []
+    real = plan._raised
+
+    def spy(contact: Any, pts: FloatArray, ankles: FloatArray, ground: FloatArray,
+            raise_by: FloatArray, leave_up: FloatArray | None) -> FloatArray:
+        seen.append((contact, pts.copy(), ankles.copy(), ground, raise_by, leave_up))
+        return real(contact, pts, ankles, ground, raise_by, leave_up)
+
+    monkeypatch.setattr(plan, "_raised", spy)
+    floor = ramp_and_bumps() if bumpy else None
+    w = (Crowd(walkers, vr=np.linspace(0.6, 2.2, walkers), constraint=constraint)
+         if walkers else Walker(1.3, constraint=constraint, seed=2, floor=floor))
+    for _ in range(90):
+        w.step(1 / 60)
+    monkeypatch.undo()
+    assert len(seen) >= 90
+    assert any(s[5] is not None for s in seen) == (not bumpy)  # (leaving: level floors)
+    for args in seen:
+        check_raised(*args)

@@ -1719,16 +1719,42 @@ def _targets(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
         ground = fl.height(pts)
     raise_by = _swing_clearance(swinging, pts, ground, clear)
     raise_by, lift_table, lift_last = _ahead(ch, raise_by, swinging)
-    if leaving:
-        # (a foot about to take off rises first; not in a mandatory support range, whose
-        # feet stand on the floor to its last frame)
-        raise_by = raise_by + leave_up
-    pts[..., 2] += raise_by[..., None]
-    pts[..., 2] = ground + softplus(pts[..., 2] - ground, _floor_softness(contact))
-    ankle_t[..., 2] += raise_by
+    # (a foot about to take off rises first; not in a mandatory support range, whose feet
+    # stand on the floor to its last frame)
+    raise_by = _raised(contact, pts, ankle_t, ground, raise_by, leave_up if leaving else None)
     return Targets(points=pts, ankles=ankle_t, ground=ground, offset=off, heading=heading_c,
                    clear=clear, raised=raise_by, free=swinging, toes_carry=toes_carry,
                    lift_table=lift_table, lift_last=lift_last)
+
+
+def _raised(contact: BoolArray, pts: FloatArray, ankles: FloatArray, ground: FloatArray,
+            raise_by: FloatArray, leave_up: FloatArray | None) -> FloatArray:
+    """The targets' last lift (:func:`_targets`), in place: each foot's ``raise_by`` (F, ...,
+    2), its clearance's, plus a leaving foot's ``leave_up`` (where not None), added to its
+    ankle's target's height (``ankles`` (F, ..., 2, 3)) and its points' (``pts`` (F, ..., 2,
+    P, 3), C-contiguous), then the points kept above the ``ground`` (F, ..., 2, P) by the
+    softplus, HOVER_SOFTNESS wide in ``contact`` (a foot on the floor rests on it: a sharper
+    maximum), FLOOR_SOFTNESS out of it. Returns the lift. (Compiled:
+    :func:`freewalk.walking.swing_lift_kernel.raise_arg_rows` and ``floor_rows`` about NumPy's
+    ``logaddexp``, the NumPy expressions' operations in their order.)"""
+    import freewalk.walking.swing_lift_kernel as swing_lift_kernel  # numba loads on first use
+
+    shape = contact.shape
+    rows, n = math.prod(shape), pts.shape[-2]
+    assert pts.flags.c_contiguous and ankles.flags.c_contiguous  # (written in place)
+    p_r, a_r = pts.reshape(rows, n, 3), ankles.reshape(rows, 3)
+    on, = contiguous_rows(shape, (-1,), contact, dtype=np.bool_)
+    rb, = contiguous_rows(shape, (-1,), raise_by, dtype=np.float64)
+    up, = (rb,) if leave_up is None else contiguous_rows(shape, (-1,), leave_up,
+                                                         dtype=np.float64)
+    g_r, = contiguous_rows((*shape, n), (rows, n), ground, dtype=np.float64)
+    raised = np.empty(shape)
+    arg = np.empty((rows, n))
+    swing_lift_kernel.raise_arg_rows(p_r, g_r, rb, up, leave_up is not None, on,
+                                     _FLOOR_CONSTS, raised.reshape(-1), a_r, arg)
+    swing_lift_kernel.floor_rows(g_r, on, np.logaddexp(0.0, arg, out=arg), _FLOOR_CONSTS,
+                                 p_r)
+    return raised
 
 
 def _swing_clear(ch: Chunk, off: FloatArray, rel: Release
@@ -1899,12 +1925,6 @@ def _toes_up(ch: Chunk, need: FloatArray, swinging: BoolArray, rel: Release,
 
 _TOES_LIFT_CONSTS = np.array([TOES_UP_FADE, 1.0 - TOES_UP_FADE, TOES_UP_LEVEL_BAND])
 """The constants of :func:`freewalk.walking.targets_kernel.toes_lift_rows`."""
-
-
-def _floor_softness(contact: BoolArray) -> FloatArray:
-    """How softly a target point is kept above the floor (a foot on the floor rests on it:
-    a sharper maximum)."""
-    return np.where(contact, HOVER_SOFTNESS, FLOOR_SOFTNESS)[..., None]
 
 
 _PELVIS_CONSTS = np.array([REACH, REACH_ROUNDING, MIN_RISE, PREFER_HIGH_SOFTNESS, -PREFER,

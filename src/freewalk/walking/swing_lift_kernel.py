@@ -83,6 +83,18 @@ def lift_rows(contact: BoolArray, release_phase: FloatArray, part: FloatArray,
 
 
 @_jit
+def _raise_point_args(pts: FloatArray, ground: FloatArray, r: int, lift: float, width: float,
+                      arg: FloatArray) -> None:
+    """Row ``r``'s points' heights ``pts`` (R, P, 3) raised by ``lift``, then ``arg`` (R, P)
+    each height over its ``ground`` (R, P) over the floor's ``width``: the softplus's
+    argument."""
+    for i in range(pts.shape[1]):
+        z = pts[r, i, 2] + lift
+        pts[r, i, 2] = z
+        arg[r, i] = (z - ground[r, i]) / width
+
+
+@_jit
 def floor_arg_rows(pts: FloatArray, ground: FloatArray, free: BoolArray, contact: BoolArray,
                    top: FloatArray, log_sum: FloatArray, cleared: bool, consts: FloatArray,
                    arg: FloatArray) -> None:
@@ -96,17 +108,29 @@ def floor_arg_rows(pts: FloatArray, ground: FloatArray, free: BoolArray, contact
     (R, P) over the width, HOVER_SOFTNESS in ``contact``, FLOOR_SOFTNESS out of it.
     ``consts``: CLEAR_SOFTNESS, HOVER_SOFTNESS, FLOOR_SOFTNESS."""
     clear_w, hover, floor = consts[0], consts[1], consts[2]
-    n = pts.shape[1]
     for r in range(pts.shape[0]):
         add = 0.0
         if cleared:
             c = _softplus(top[r] + clear_w * log_sum[r], clear_w)
             add = c if free[r] else 0.0
-        width = hover if contact[r] else floor
-        for i in range(n):
-            z = pts[r, i, 2] + add
-            pts[r, i, 2] = z
-            arg[r, i] = (z - ground[r, i]) / width
+        _raise_point_args(pts, ground, r, add, hover if contact[r] else floor, arg)
+
+
+@_jit
+def raise_arg_rows(pts: FloatArray, ground: FloatArray, raise_by: FloatArray,
+                   leave_up: FloatArray, leaving: bool, contact: BoolArray, consts: FloatArray,
+                   raised: FloatArray, ankle: FloatArray, arg: FloatArray) -> None:
+    """The targets' last lift (:func:`freewalk.walking.plan._targets`): per foot r (R,), the
+    clearance's ``raise_by`` plus, where ``leaving``, a leaving foot's ``leave_up`` is its
+    ``raised`` lift, added to its ankle's height ``ankle`` (R, 3) and its points' ``pts`` (R,
+    P, 3); then ``arg`` (R, P), the floor's softplus argument as :func:`floor_arg_rows`
+    writes it. ``consts``: CLEAR_SOFTNESS, HOVER_SOFTNESS, FLOOR_SOFTNESS."""
+    hover, floor = consts[1], consts[2]
+    for r in range(pts.shape[0]):
+        lift = raise_by[r] + leave_up[r] if leaving else raise_by[r]
+        raised[r] = lift
+        _raise_point_args(pts, ground, r, lift, hover if contact[r] else floor, arg)
+        ankle[r, 2] += lift
 
 
 @_jit
