@@ -231,3 +231,20 @@ def test_raised_of_real_walks_to_the_bit(constraint: int, walkers: int, bumpy: b
     assert any(s[5] is not None for s in seen) == (not bumpy)  # (leaving: level floors)
     for args in seen:
         check_raised(*args)
+
+
+@pytest.mark.filterwarnings("ignore:invalid value:RuntimeWarning")
+def test_swing_lift_writes_back_points_not_contiguous() -> None:
+    """Targets' points in a strided view (not C-contiguous) are moved in place all the
+    same."""
+    rng = np.random.default_rng(5)
+    ch, tg, rel, dz = random_swing(rng, (6, 3, 2), False, False)
+
+    def strided(t: Any, points: FloatArray) -> Any:
+        wide = np.zeros((*points.shape[:-1], 6))
+        wide[..., ::2] = points
+        view = wide[..., ::2]
+        assert not view.flags.c_contiguous
+        return _namespace_copy(t, view)
+
+    check(ch, tg, rel, dz, strided)
