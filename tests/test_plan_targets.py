@@ -173,13 +173,19 @@ def numpy_swing_clear(ch: Any, off: FloatArray, rel: Any
     return clear, swinging, heading_c
 
 
+def horizontal_arm(pts: FloatArray, heel: FloatArray) -> FloatArray:
+    """The toes' horizontal distance from the heel as the plan's distance computed it: the
+    square root of the squared differences added left to right (``np.add.reduce``)."""
+    d = (pts[..., 3, :] - heel)[..., :2]
+    return np.asarray(np.sqrt(np.add.reduce(d * d, axis=-1)))
+
+
 def numpy_toes_tilt(pts: FloatArray, heel: FloatArray, toes_up: FloatArray,
                     heading: FloatArray) -> FloatArray:
     """The lines of ``plan._targets`` that ``plan._toes_tilt`` replaced (the horizontal
     distance as plan._distance computed it, the square root of the squares added left to right,
     and the lateral axis as plan._lateral computes it)."""
-    d = (pts[..., 3, :] - heel)[..., :2]
-    arm_t = np.maximum(np.sqrt(np.add.reduce(d * d, axis=-1)), 1e-3)
+    arm_t = np.maximum(horizontal_arm(pts, heel), 1e-3)
     return np.asarray(-np.clip(toes_up / arm_t, 0.0, plan.TOES_UP_MAX)[..., None]
                       * plan._lateral(heading))
 
@@ -238,7 +244,7 @@ def test_toes_tilt_is_the_numpy_expression_to_the_bit(shape: tuple[int, ...]) ->
         heading = rng.uniform(-4.0, 4.0, size=shape)
         got = plan._toes_tilt(pts, heel, toes_up, heading)
         assert_same_bits(got, numpy_toes_tilt(pts, heel, toes_up, heading))
-    ratio = toes_up / np.maximum(plan._distance(pts[..., 3, :], heel, 2), 1e-3)
+    ratio = toes_up / np.maximum(horizontal_arm(pts, heel), 1e-3)
     if ratio.size > 20:
         assert (ratio < 0.0).any() and (ratio > plan.TOES_UP_MAX).any()
         assert ((ratio > 0.0) & (ratio < plan.TOES_UP_MAX)).any() and near.any()
