@@ -32,7 +32,6 @@ from freewalk.walking.predict import Prediction
 from freewalk.walking.smooth import (
     CLIP_UFUNC,
     clip,
-    hermite_basis,
     length,
     lookahead,
     lowpass,
@@ -78,7 +77,7 @@ difference 14 times its coach's there."""
 TOES_UP_SOFTNESS = 0.002
 """Rounding (metres) of the filtered lift's smooth maximum with the need."""
 TOES_UP_FADE = 0.6
-"""Part of the swing (from take-off to LAND_PHASE, :func:`_swung_part`) from which a lift
+"""Part of the swing (from take-off to LAND_PHASE, :attr:`Release.part`) from which a lift
 still held by the filter fades out (a smootherstep) by the planned landing: a foot comes down
 to land as its coach does, its toes no more turned up than they need. (Read first from the
 cycle's t%, 0.85 to LAND_PHASE: a foot landing late, after the t% wrapped to 0, had its held
@@ -1591,58 +1590,98 @@ class Release:
     seen: BoolArray
     """(F, ..., 2) a contact in this chunk up to the frame."""
     part: FloatArray
-    """(F, ..., 2) how much of the swing is done (:func:`_swung_part`)."""
+    """(F, ..., 2) how much of the swing is done, from its take-off (0) to its planned landing
+    (1, LAND_PHASE; and after it, a foot landing late: the cycle's t% wraps to 0 at 1, this
+    does not): the t% since take-off over LAND_PHASE's, at least MIN_SWING_LEFT."""
 
 
 def _release(ch: Chunk, off_s: FloatArray) -> Release:
     """The take-off of each foot, from its last frame in contact: the move and its rate per
-    cycle then (from the frame before) (compiled:
-    :func:`freewalk.walking.plan_kernel.release_rows`)."""
-    import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
+    cycle then (from the frame before), and how much of the swing is done (compiled:
+    :func:`freewalk.walking.release_kernel.release_rows`, one pass)."""
+    import freewalk.walking.release_kernel as release_kernel  # numba loads on first use
 
     state, shape = ch.state, ch.contact.shape
-    feet = shape[1:]
-    phase = _rows(ch.pred.cycle.phase, shape)
-
-    def carried(x: FloatArray, tail: tuple[int, ...] = ()) -> FloatArray:
-        return contiguous(x, (*feet, *tail), np.float64).reshape(phase.shape[1], 2, *tail)
-
-    r_off, r_rate = np.empty((*shape, 7)), np.empty((*shape, 7))
-    r_phase, progress = np.empty(shape), np.empty(shape)
+    rows, feet = _release_rows(shape), shape[1:]
+    carried = rows[1:]
+    phase, = _as_rows(shape, rows, _F64, ch.pred.cycle.phase)
+    off_r, = _as_rows((*shape, 7), (*rows, 7), _F64, off_s)
+    on, = _as_rows(shape, rows, _BOOL, ch.contact)
+    last_offset, release_offset, release_rate = _as_rows(
+        (*feet, 7), (*carried, 7), _F64, state.last_offset, state.release_offset,
+        state.release_rate)
+    last_phase, release_phase = _as_rows(feet, carried, _F64, state.last_phase,
+                                         state.release_phase)
+    last_on, = _as_rows(feet, carried, _BOOL, state.contact)
+    moves, values = np.empty((2, *shape, 7)), np.empty((3, *shape))
     seen = np.empty(shape, dtype=np.bool_)
-    plan_kernel.release_rows(
-        _rows(off_s, shape, (7,)), phase, _rows(ch.contact, shape),
-        carried(state.last_offset, (7,)), carried(state.last_phase),
-        contiguous(state.contact, feet).reshape(-1, 2),
-        carried(state.release_offset, (7,)), carried(state.release_rate, (7,)),
-        carried(state.release_phase), _RELEASE_CONSTS, r_off.reshape(*phase.shape, 7),
-        r_rate.reshape(*phase.shape, 7), r_phase.reshape(phase.shape),
-        progress.reshape(phase.shape), seen.reshape(phase.shape))
-    return Release(offset=r_off, rate=r_rate, phase=r_phase, progress=progress, seen=seen,
-                   part=_swung_part(ch.pred.cycle.phase, r_phase))
+    if rows == shape:  # (one batch axis: the rows' shape already)
+        release_kernel.release_rows(off_r, phase, on, last_offset, last_phase, last_on,
+                                    release_offset, release_rate, release_phase,
+                                    _RELEASE_CONSTS, moves, values, seen)
+    else:
+        release_kernel.release_rows(off_r, phase, on, last_offset, last_phase, last_on,
+                                    release_offset, release_rate, release_phase,
+                                    _RELEASE_CONSTS, moves.reshape(2, *rows, 7),
+                                    values.reshape(3, *rows), seen.reshape(rows))
+    return Release(offset=moves[0], rate=moves[1], phase=values[0], progress=values[1],
+                   seen=seen, part=values[2])
 
 
-_RELEASE_CONSTS = np.array([MAX_RATE_STEP, RELEASE_SPAN, LAND_PHASE, MIN_RELEASE])
-"""The take-off's constants as :func:`freewalk.walking.plan_kernel.release_rows` takes them."""
+def _release_rows(shape: tuple[int, ...]) -> tuple[int, int, int]:
+    """A chunk's (F, ..., 2) as the release's kernels take it: (F, B, 2), B the walkers."""
+    if shape[2:] and not shape[3:]:
+        return (shape[0], shape[1], shape[2])
+    return (shape[0], math.prod(shape[1:-1]), shape[-1])
+
+
+_F64, _BOOL = np.dtype(np.float64), np.dtype(np.bool_)
+
+
+def _as_rows(full: tuple[int, ...], rows: tuple[int, ...], dtype: np.dtype[Any],
+             *xs: NDArray[Any]) -> list[NDArray[Any]]:
+    """Each of ``xs`` as a C-contiguous array of ``dtype``, broadcast to ``full`` and
+    reshaped to ``rows``: itself where it is one of ``full`` already, and not reshaped where
+    ``rows`` is ``full`` (:func:`~freewalk.model.rows.contiguous_rows`, its tests inlined and
+    the dtype's by identity: the release's kernels take a dozen arrays of a step this way)."""
+    out = [x if type(x) is np.ndarray and x.shape == full and x.dtype is dtype
+           and x.flags.c_contiguous else contiguous(x, full, dtype) for x in xs]
+    return out if rows == full else [x.reshape(rows) for x in out]
+
+
+_RELEASE_CONSTS = np.array([MAX_RATE_STEP, RELEASE_SPAN, LAND_PHASE, MIN_RELEASE,
+                            MIN_SWING_LEFT])
+"""The take-off's constants as :func:`freewalk.walking.release_kernel.release_rows` takes
+them."""
+
 
 def _swing_offset(ch: Chunk, rel: Release) -> FloatArray:
     """The move of a swinging foot (F, ..., 2, 7): the take-off's, fading along a quintic over
     the swing (from its offset and rate to rest), so the foot comes down where and when its
     coach does. It leaves at the rate it had (a short-lived term of the take-off's rate, so
     that a held point does not start at the coach's speed), fading smoothly over RATE_SPAN of
-    a cycle, so that the foot gathers its coach's speed over that time."""
-    u = rel.progress
-    span = np.maximum(RELEASE_SPAN * (LAND_PHASE - rel.phase), MIN_RELEASE)
-    h0, _ = hermite_basis(u)
-    ur = clip(u * span / RATE_SPAN, 0.0, 1.0)
-    gone = RATE_SPAN * (ur - ur ** 4 * (2.5 + ur * (ur - 3.0)))  # the integral of 1 - s(ur)
-    off_w = h0[..., None] * (rel.offset + gone[..., None] * rel.rate)
+    a cycle, so that the foot gathers its coach's speed over that time. (Compiled:
+    :func:`freewalk.walking.release_kernel.swing_rows`; on an uneven floor
+    :func:`_approach`'s tilt added, NumPy's.)"""
+    import freewalk.walking.release_kernel as release_kernel  # numba loads on first use
+
+    shape = rel.progress.shape
+    rows = _release_rows(shape)
+    progress, r_phase = _as_rows(shape, rows, _F64, rel.progress, rel.phase)
+    r_off, r_rate = _as_rows((*shape, 7), (*rows, 7), _F64, rel.offset, rel.rate)
+    off_w = np.empty((*shape, 7))
+    release_kernel.swing_rows(progress, r_phase, r_off, r_rate, _SWING_CONSTS,
+                              off_w if rows == shape else off_w.reshape(*rows, 7))
     if ch.variant.uneven:
         # (coming in to land on a slope, the foot takes on the slope it will land on, turned
         # about its heel, as it does on the floor: the landing does not tilt it in one frame)
         off_w = off_w + _approach(ch.sites, ch.ball, ch.st.foot_x, ch.pred.cycle.phase,
                                   rel.phase, ch.pred.heights, ch.pred.floor)
     return np.asarray(off_w)
+
+
+_SWING_CONSTS = np.array([RELEASE_SPAN, LAND_PHASE, MIN_RELEASE, RATE_SPAN])
+"""The swing's constants as :func:`freewalk.walking.release_kernel.swing_rows` takes them."""
 
 
 @dataclass
@@ -2064,14 +2103,6 @@ def _pelvis_smoothed(ch: Chunk, dz: FloatArray, allowed: FloatArray
     pelvis_kernel.smoothed_eased(x2, u2, u2 ** 4, b2, r, dz_r, t, since.reshape(-1),
                                  DZ_SMOOTH_EASE, smoothed, out.reshape(frames, -1))
     return out, carry, since
-
-
-def _swung_part(phase: FloatArray, r_phase: FloatArray) -> FloatArray:
-    """How much (...) of a swinging foot's swing is done, from its take-off (0) to its
-    planned landing (1, LAND_PHASE; and after it, a foot landing late: the cycle's t% wraps
-    to 0 at 1, this does not)."""
-    return clip(np.mod(phase - r_phase, 1.0) / np.maximum(LAND_PHASE - r_phase,
-                                                          MIN_SWING_LEFT), 0.0, 1.0)
 
 
 def _swing_lift(ch: Chunk, tg: Targets, rel: Release, dz: FloatArray
