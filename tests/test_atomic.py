@@ -9,6 +9,7 @@ import stat
 import subprocess
 from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -169,3 +170,25 @@ def test_pid_alive() -> None:
     assert atomic.pid_alive(os.getpid()) and atomic.pid_alive(1)
     assert not atomic.pid_alive(dead_pid())
     assert not atomic.pid_alive(0) and not atomic.pid_alive(10**30)
+
+
+def test_a_signal_inside_the_import_system_is_kept_for_the_next_check() -> None:
+    """Raised in the import system's module-lock callback, the termination would be printed
+    as an ignored exception with its traceback and lost; there it is only remembered, and
+    the next check raises it. Anywhere else it is raised at once."""
+    import sys
+
+    found: dict[str, Any] = {}
+    exec(compile("found['frame'] = sys._getframe()", "<frozen importlib._bootstrap>", "exec"),
+         {"sys": sys, "found": found})
+    try:
+        atomic.request_termination(15, found["frame"])  # no exception here
+        with pytest.raises(atomic.Terminated) as raised:
+            atomic.check_termination()
+        assert raised.value.signum == 15
+        with pytest.raises(atomic.Terminated):
+            atomic.request_termination(1, sys._getframe())
+        with pytest.raises(atomic.Terminated):
+            atomic.request_termination(1)
+    finally:
+        atomic._TERMINATION.clear()

@@ -324,7 +324,7 @@ def test_toes_lift_rows_is_the_numpy_expressions_to_the_bit(mode: int) -> None:
         level[:2] = -0.0
         got = np.empty(64)
         targets_kernel.toes_lift_rows(need, held, part, level, swinging, mode,
-                                      plan._TOES_LIFT_CONSTS, got)
+                                      plan._TOES_LIFT_CONSTS(), got)
         if mode == 2:
             fade = 1.0 - smootherstep_np(np.clip((part - plan.TOES_UP_FADE)
                                                  / (1.0 - plan.TOES_UP_FADE), 0.0, 1.0))

@@ -727,7 +727,7 @@ def terminate_cleanly() -> Iterator[None]:
     def handler(signum: int, frame: FrameType | None) -> None:
         for s in signums:
             signal.signal(s, signal.SIG_IGN)
-        request_termination(signum)
+        request_termination(signum, frame)
 
     previous = {s: signal.signal(s, handler) for s in signums}
     try:

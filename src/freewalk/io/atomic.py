@@ -20,6 +20,7 @@ import stat
 from collections.abc import Iterator
 from contextlib import contextmanager, suppress
 from pathlib import Path
+from types import FrameType
 
 from freewalk.errors import OutputError
 
@@ -192,12 +193,24 @@ _TERMINATION: list[int] = []
 """The termination signal received, if any (see :func:`request_termination`)."""
 
 
-def request_termination(signum: int) -> None:
+SWALLOWING_CODE = ("<frozen importlib",)
+"""Where an exception raised by a signal handler is lost and printed: the import system's
+own code, whose module locks' weak-reference callbacks (``_ModuleLock``'s ``cb``) run when
+an import ends. An exception raised in one is reported as "Exception ignored in ..." with its
+traceback on ``stderr``, and dropped."""
+
+
+def request_termination(signum: int, frame: FrameType | None = None) -> None:
     """Called by a signal handler: remember the signal and raise :class:`Terminated`. The
     exception may land where Python cannot raise it (a finalizer, a callback that swallows
-    it); the remembered signal is then raised by :func:`check_termination`, which
-    :func:`atomic_output` calls before it puts a file in place."""
+    it); the remembered signal is then raised by :func:`check_termination`, which the
+    command's progress calls after each chunk and :func:`atomic_output` before it puts a
+    file in place. Where the handler interrupted code of :data:`SWALLOWING_CODE`
+    (``frame``, the frame the signal found), the signal is only remembered: raised there it
+    would be lost, with a traceback printed."""
     _TERMINATION.append(signum)
+    if frame is not None and frame.f_code.co_filename.startswith(SWALLOWING_CODE):
+        return
     raise Terminated(signum)
 
 

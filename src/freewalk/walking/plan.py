@@ -52,6 +52,29 @@ from freewalk.walking.supports import (
     last_index,
 )
 
+
+class _Constants:
+    """Plan constants a compiled pass reads, as one float64 array made from the module's
+    *current* values (``values``: a function of no arguments returning them, in the pass's
+    order), so that a constant set after import (as the with/without tests in
+    ``tests/test_smooth_correction.py`` set them) is the pass's too; the array is made again
+    only when a value has changed (each call compares the values, under a microsecond)."""
+
+    __slots__ = ("_values", "_made", "_array")
+
+    def __init__(self, values: Callable[[], tuple[float, ...]]) -> None:
+        self._values = values
+        self._made: tuple[float, ...] | None = None
+        self._array: FloatArray = np.empty(0)
+
+    def __call__(self) -> FloatArray:
+        """The constants' array (the same array while they are unchanged: not to be written)."""
+        now = self._values()
+        if now != self._made:
+            self._made = now
+            self._array = np.array(now, dtype=np.float64)
+        return self._array
+
 ROLL_SPAN = 0.04
 """Half the width over which the roll of a foot on the floor follows its slope, metres."""
 PIVOT_BAND = 0.12
@@ -1049,7 +1072,7 @@ def _turn_and_flatten(ch: Chunk, pv: Pivot) -> tuple[FloatArray, FloatArray]:
     # (saturated at the limit and eased in over LAND_EASE of a contact, as the landed foot
     # comes down)
     plan_kernel.flatten_rows(beta, np.tanh(bend), since_r, contact_r, lat, limits,
-                             _FLATTEN_CONSTS, rot_s)
+                             _FLATTEN_CONSTS(), rot_s)
     ank0, up = ank0.reshape(*shape, 3), up.reshape(shape)
     return rot_s.reshape(*shape, 3) + _shank_follow(ch, ank0, up), up
 
@@ -1057,7 +1080,7 @@ def _turn_and_flatten(ch: Chunk, pv: Pivot) -> tuple[FloatArray, FloatArray]:
 _TURN_CONSTS = np.array([-FLATTEN, FLATTEN_RATE ** 2, FLATTEN_SOFTNESS, FLATTEN_PELVIS,
                          FLATTEN_CLAMP])
 """The flattening's constants as :func:`freewalk.walking.plan_kernel.turn_rows` takes them."""
-_FLATTEN_CONSTS = np.array([LAND_EASE])
+_FLATTEN_CONSTS = _Constants(lambda: (LAND_EASE,))
 """... and :func:`freewalk.walking.plan_kernel.flatten_rows`."""
 
 
@@ -1180,7 +1203,7 @@ def _stretch_softness(ch: Chunk) -> FloatArray:
     stance, since = contiguous_rows(shape, (-1,), ch.pred.stance[..., None], ch.sup.since,
                                     dtype=np.float64)
     out = np.empty(shape)
-    stance_kernel.stretch_softness_rows(stance, since, _SOFTNESS_CONSTS, out.reshape(-1))
+    stance_kernel.stretch_softness_rows(stance, since, _SOFTNESS_CONSTS(), out.reshape(-1))
     return out
 
 
@@ -1188,9 +1211,9 @@ _STANCE_AT_REST = PAPER_LAWS.ds_slope
 _STANCE_PER_FC = -PAPER_LAWS.ds_offset
 """Ds% = a + b fc (3.3, the paper's a and b): the support's share of the cycle at fc = 0,
 and what it loses per Hz."""
-_SOFTNESS_CONSTS = np.array([
+_SOFTNESS_CONSTS = _Constants(lambda: (
     _STANCE_AT_REST, _STANCE_PER_FC, STRETCH_SLOW_FC[0], STRETCH_SLOW_FC[1] - STRETCH_SLOW_FC[0],
-    STRETCH_SLOW_RAMP, STRETCH_SOFTNESS, STRETCH_SOFTNESS - STRETCH_SLOW_SOFTNESS])
+    STRETCH_SLOW_RAMP, STRETCH_SOFTNESS, STRETCH_SOFTNESS - STRETCH_SLOW_SOFTNESS))
 """The stretch's onset's constants as
 :func:`freewalk.walking.stance_offset_kernel.stretch_softness_rows` takes them."""
 
@@ -1276,7 +1299,7 @@ def _slap(ch: Chunk, pv: Pivot) -> tuple[FloatArray, FloatArray]:
     on, swung = contiguous_rows(shape, (-1,), contact, pv.swung, dtype=np.bool_)
     carried_r, = contiguous_rows((*cols, 4), (-1, 4), carried, dtype=np.float64)
     x, carry = np.empty(shape), np.empty((*cols, 4))
-    stance_kernel.slap_drive_rows(pitch_r, carried_r, ch.steps, since, on, swung, _SLAP_CONSTS,
+    stance_kernel.slap_drive_rows(pitch_r, carried_r, ch.steps, since, on, swung, _SLAP_CONSTS(),
                                   x.reshape(-1), carry.reshape(-1, 4))
     e, filtered = lowpass(x, ch.pred.time, carried_r[:, :2].reshape((*cols, 2)),
                           state.last_time, SLAP_TIME, steps=ch.steps)
@@ -1286,7 +1309,7 @@ def _slap(ch: Chunk, pv: Pivot) -> tuple[FloatArray, FloatArray]:
     return lag, carry
 
 
-_SLAP_CONSTS = np.array([SLAP_SPAN, SLAP_SHARE * SLAP_TIME ** 2])
+_SLAP_CONSTS = _Constants(lambda: (SLAP_SPAN, SLAP_SHARE * SLAP_TIME ** 2))
 """The slap's constants as :func:`freewalk.walking.stance_offset_kernel.slap_drive_rows`
 takes them: SLAP_SPAN and the gain (-k p'' / w^2, p'' = d2 / dt^2)."""
 
@@ -1317,11 +1340,11 @@ def _roll(ch: Chunk) -> FloatArray:
                                              fl.height(pts[1]), ch.sup.roll_from,
                                              dtype=np.float64)
     roll = np.empty(shape)
-    stance_kernel.roll_rows(left, right, roll_from, coach, _ROLL_CONSTS, roll.reshape(-1))
+    stance_kernel.roll_rows(left, right, roll_from, coach, _ROLL_CONSTS(), roll.reshape(-1))
     return roll
 
 
-_ROLL_CONSTS = np.array([ROLL_SPAN, ROLL_KEEP])
+_ROLL_CONSTS = _Constants(lambda: (ROLL_SPAN, ROLL_KEEP))
 """The roll's constants as :func:`freewalk.walking.stance_offset_kernel.roll_rows` takes
 them."""
 
@@ -1406,7 +1429,7 @@ def _landing_turn(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray,
     carried, = contiguous_rows(cols, (-1,), state.landing_turn, dtype=np.float64)
     scale, eased = np.empty(shape), np.empty(cols)
     if not stance_kernel.landing_turn_rows(heel, rot_r, unstretched_r, lateral_r, on, swung,
-                                           since, contact0, carried, _LANDING_TURN_CONSTS,
+                                           since, contact0, carried, _LANDING_TURN_CONSTS(),
                                            scale.reshape(-1), eased.reshape(-1)):
         return d_s, rot_s, eased
     d_r, ball, at = contiguous_rows((*shape, 3), (-1, 3), d_s, ch.ball, pv.at,
@@ -1417,7 +1440,7 @@ def _landing_turn(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray,
     return d_e, rot_e, eased
 
 
-_LANDING_TURN_CONSTS = np.array([LANDING_TURN, LANDING_TURN_HEEL])
+_LANDING_TURN_CONSTS = _Constants(lambda: (LANDING_TURN, LANDING_TURN_HEEL))
 """The landing turn's constants as
 :func:`freewalk.walking.stance_offset_kernel.landing_turn_rows` takes them."""
 
@@ -1618,11 +1641,11 @@ def _release(ch: Chunk, off_s: FloatArray) -> Release:
     if rows == shape:  # (one batch axis: the rows' shape already)
         release_kernel.release_rows(off_r, phase, on, last_offset, last_phase, last_on,
                                     release_offset, release_rate, release_phase,
-                                    _RELEASE_CONSTS, moves, values, seen)
+                                    _RELEASE_CONSTS(), moves, values, seen)
     else:
         release_kernel.release_rows(off_r, phase, on, last_offset, last_phase, last_on,
                                     release_offset, release_rate, release_phase,
-                                    _RELEASE_CONSTS, moves.reshape(2, *rows, 7),
+                                    _RELEASE_CONSTS(), moves.reshape(2, *rows, 7),
                                     values.reshape(3, *rows), seen.reshape(rows))
     return Release(offset=moves[0], rate=moves[1], phase=values[0], progress=values[1],
                    seen=seen, part=values[2])
@@ -1649,8 +1672,8 @@ def _as_rows(full: tuple[int, ...], rows: tuple[int, ...], dtype: np.dtype[Any],
     return out if rows == full else [x.reshape(rows) for x in out]
 
 
-_RELEASE_CONSTS = np.array([MAX_RATE_STEP, RELEASE_SPAN, LAND_PHASE, MIN_RELEASE,
-                            MIN_SWING_LEFT])
+_RELEASE_CONSTS = _Constants(lambda: (MAX_RATE_STEP, RELEASE_SPAN, LAND_PHASE, MIN_RELEASE,
+                            MIN_SWING_LEFT))
 """The take-off's constants as :func:`freewalk.walking.release_kernel.release_rows` takes
 them."""
 
@@ -1670,7 +1693,7 @@ def _swing_offset(ch: Chunk, rel: Release) -> FloatArray:
     progress, r_phase = _as_rows(shape, rows, _F64, rel.progress, rel.phase)
     r_off, r_rate = _as_rows((*shape, 7), (*rows, 7), _F64, rel.offset, rel.rate)
     off_w = np.empty((*shape, 7))
-    release_kernel.swing_rows(progress, r_phase, r_off, r_rate, _SWING_CONSTS,
+    release_kernel.swing_rows(progress, r_phase, r_off, r_rate, _SWING_CONSTS(),
                               off_w if rows == shape else off_w.reshape(*rows, 7))
     if ch.variant.uneven:
         # (coming in to land on a slope, the foot takes on the slope it will land on, turned
@@ -1680,7 +1703,7 @@ def _swing_offset(ch: Chunk, rel: Release) -> FloatArray:
     return np.asarray(off_w)
 
 
-_SWING_CONSTS = np.array([RELEASE_SPAN, LAND_PHASE, MIN_RELEASE, RATE_SPAN])
+_SWING_CONSTS = _Constants(lambda: (RELEASE_SPAN, LAND_PHASE, MIN_RELEASE, RATE_SPAN))
 """The swing's constants as :func:`freewalk.walking.release_kernel.swing_rows` takes them."""
 
 
@@ -1787,8 +1810,8 @@ def _raised(contact: BoolArray, pts: FloatArray, ankles: FloatArray, ground: Flo
     raised = np.empty(shape)
     arg = np.empty((rows, n))
     swing_lift_kernel.raise_arg_rows(p_r, g_r, rb, up, leave_up is not None, on,
-                                     _FLOOR_CONSTS, raised.reshape(-1), a_r, arg)
-    swing_lift_kernel.floor_rows(g_r, on, np.logaddexp(0.0, arg, out=arg), _FLOOR_CONSTS,
+                                     _FLOOR_CONSTS(), raised.reshape(-1), a_r, arg)
+    swing_lift_kernel.floor_rows(g_r, on, np.logaddexp(0.0, arg, out=arg), _FLOOR_CONSTS(),
                                  p_r)
     return raised
 
@@ -1816,16 +1839,16 @@ def _swing_clear(ch: Chunk, off: FloatArray, rel: Release
     clear, heading = np.empty((2, *shape))  # (two rows of one array: one call)
     swinging = np.empty(shape, dtype=bool)
     targets_kernel.swing_clear_rows(progress, seen, release, support, contact, coach, off_r,
-                                _SWING_CLEAR_CONSTS if _level(ch.pred.floor)
-                                else _SWING_CLEAR_CONSTS_FIELD, clear.reshape(rows),
+                                _SWING_CLEAR_CONSTS() if _level(ch.pred.floor)
+                                else _SWING_CLEAR_CONSTS_FIELD(), clear.reshape(rows),
                                 swinging.reshape(rows), heading.reshape(rows))
     return clear, swinging, heading
 
 
-_SWING_CLEAR_CONSTS = np.array([LIFT_START, LIFT_SPAN, SWING_LIFT])
+_SWING_CLEAR_CONSTS = _Constants(lambda: (LIFT_START, LIFT_SPAN, SWING_LIFT))
 """The constants of :func:`freewalk.walking.targets_kernel.swing_clear_rows` (on a height
-field: :data:`_SWING_CLEAR_CONSTS_FIELD`)."""
-_SWING_CLEAR_CONSTS_FIELD = np.array([0.0, LIFT_SPAN_FIELD, SWING_LIFT])
+field: :data:`_SWING_CLEAR_CONSTS_FIELD()`)."""
+_SWING_CLEAR_CONSTS_FIELD = _Constants(lambda: (0.0, LIFT_SPAN_FIELD, SWING_LIFT))
 
 
 def _toes_tilt(pts: FloatArray, heel: FloatArray, toes_up: FloatArray, heading: FloatArray
@@ -1875,18 +1898,18 @@ def _leaving(ch: Chunk, height: FloatArray) -> tuple[FloatArray, FloatArray]:
     tilt: FloatArray
     up, tilt = np.empty((2, *shape))  # (two rows of one array: one call)
     targets_kernel.leaving_rows(phase_r, stance_r, last_r, steps_r, contact_r, since_r,
-                                height_r, _LEAVE_CONSTS_FLAT if ch.variant.flat
-                                else _LEAVE_CONSTS, up.reshape(rows), tilt.reshape(rows))
+                                height_r, _LEAVE_CONSTS_FLAT() if ch.variant.flat
+                                else _LEAVE_CONSTS(), up.reshape(rows), tilt.reshape(rows))
     return up, tilt
 
 
-_LEAVE_CONSTS = np.array([LEAVE_HIGH, LEAVE_HIGH_SPAN, LEAVE_AGE, LEAVE_LIFT, LEAVE_SPAN,
-                          LEAVE_TOES, LEAVE_TOES_BEFORE, LEAVE_TOES_BEFORE + LEAVE_TOES_AFTER])
+_LEAVE_CONSTS = _Constants(lambda: (LEAVE_HIGH, LEAVE_HIGH_SPAN, LEAVE_AGE, LEAVE_LIFT, LEAVE_SPAN,
+                          LEAVE_TOES, LEAVE_TOES_BEFORE, LEAVE_TOES_BEFORE + LEAVE_TOES_AFTER))
 """The constants of :func:`freewalk.walking.targets_kernel.leaving_rows` (a foot laid flat,
-constraint 4: LEAVE_LIFT_FLAT, no toes' lift, :data:`_LEAVE_CONSTS_FLAT`)."""
-_LEAVE_CONSTS_FLAT = np.array([LEAVE_HIGH, LEAVE_HIGH_SPAN, LEAVE_AGE, LEAVE_LIFT_FLAT,
+constraint 4: LEAVE_LIFT_FLAT, no toes' lift, :data:`_LEAVE_CONSTS_FLAT()`)."""
+_LEAVE_CONSTS_FLAT = _Constants(lambda: (LEAVE_HIGH, LEAVE_HIGH_SPAN, LEAVE_AGE, LEAVE_LIFT_FLAT,
                                LEAVE_SPAN, 0.0, LEAVE_TOES_BEFORE,
-                               LEAVE_TOES_BEFORE + LEAVE_TOES_AFTER])
+                               LEAVE_TOES_BEFORE + LEAVE_TOES_AFTER))
 
 
 def _ahead(ch: Chunk, need: FloatArray, swinging: BoolArray
@@ -1955,11 +1978,11 @@ def _toes_up(ch: Chunk, need: FloatArray, swinging: BoolArray, rel: Release,
     swinging_r, = contiguous_rows(shape, (-1,), swinging)
     out = np.empty(shape)
     targets_kernel.toes_lift_rows(need_r, held_r, part_r, level_r, swinging_r, mode,
-                                  _TOES_LIFT_CONSTS, out.reshape(-1))
+                                  _TOES_LIFT_CONSTS(), out.reshape(-1))
     return out, carry
 
 
-_TOES_LIFT_CONSTS = np.array([TOES_UP_FADE, 1.0 - TOES_UP_FADE, TOES_UP_LEVEL_BAND])
+_TOES_LIFT_CONSTS = _Constants(lambda: (TOES_UP_FADE, 1.0 - TOES_UP_FADE, TOES_UP_LEVEL_BAND))
 """The constants of :func:`freewalk.walking.targets_kernel.toes_lift_rows`."""
 
 
@@ -2144,7 +2167,7 @@ def _swing_lift(ch: Chunk, tg: Targets, rel: Release, dz: FloatArray
     top, log_sum = np.empty((2, rows))
     cleared = swing_lift_kernel.lift_rows(
         on, phase, part, dz_r, raised, carried, since, free, g_r, clear, ch.variant.uneven,
-        ch.variant.phases, _SWING_LIFT_CONSTS, p_r, lifts[0].reshape(-1),
+        ch.variant.phases, _SWING_LIFT_CONSTS(), p_r, lifts[0].reshape(-1),
         lifts[1].reshape(-1), scaled, top)
     if cleared:
         # (the clearance's exponentials' sums compiled: ``plan_kernel.sum_rows``, as
@@ -2154,17 +2177,17 @@ def _swing_lift(ch: Chunk, tg: Targets, rel: Release, dz: FloatArray
         plan_kernel.sum_rows(np.exp(scaled, out=scaled), log_sum)
         np.log(log_sum, out=log_sum)
     swing_lift_kernel.floor_arg_rows(p_r, g_r, free, on, top, log_sum, cleared,
-                                     _FLOOR_CONSTS, scaled)
+                                     _FLOOR_CONSTS(), scaled)
     swing_lift_kernel.floor_rows(g_r, on, np.logaddexp(0.0, scaled, out=scaled),
-                                 _FLOOR_CONSTS, p_r)
+                                 _FLOOR_CONSTS(), p_r)
     if not own:
         pts[...] = p_r.reshape(pts.shape)
     return lifts[0], lifts[1]
 
 
-_SWING_LIFT_CONSTS = np.array([FOLLOW_SPAN, LAND_EASE, CLEAR_SOFTNESS])
+_SWING_LIFT_CONSTS = _Constants(lambda: (FOLLOW_SPAN, LAND_EASE, CLEAR_SOFTNESS))
 """The constants of :func:`freewalk.walking.swing_lift_kernel.lift_rows`."""
-_FLOOR_CONSTS = np.array([CLEAR_SOFTNESS, HOVER_SOFTNESS, FLOOR_SOFTNESS])
+_FLOOR_CONSTS = _Constants(lambda: (CLEAR_SOFTNESS, HOVER_SOFTNESS, FLOOR_SOFTNESS))
 """The constants of :func:`freewalk.walking.swing_lift_kernel.floor_arg_rows` and
 ``floor_rows``."""
 
