@@ -13,6 +13,7 @@ from typing import Any, cast
 
 import numpy as np
 import pytest
+from same_bits import assert_same_bits
 
 from freewalk.checks import FloatArray
 from freewalk.walking import plan
@@ -46,16 +47,6 @@ def numpy_smoothed(ch: Any, dz: FloatArray, allowed: FloatArray
     d, s = dz.reshape(frames, -1), smoothed.reshape(frames, -1)
     out = d + ease * (s - d)
     return out.reshape(dz.shape), carry, since
-
-
-def assert_same_bits(got: Any, want: Any) -> None:
-    """The same shape, NaN at the same places, every other value the same float64 (its
-    sign of zero too)."""
-    got, want = np.asarray(got), np.asarray(want)
-    assert got.shape == want.shape and got.dtype == want.dtype == np.float64
-    nan = np.isnan(want)
-    np.testing.assert_array_equal(np.isnan(got), nan)
-    np.testing.assert_array_equal(got[~nan].view(np.int64), want[~nan].view(np.int64))
 
 
 def assert_smoothed_is_numpy(ch: Any, dz: FloatArray, allowed: FloatArray) -> None:

@@ -15,6 +15,7 @@ from typing import Any, cast
 
 import numpy as np
 import pytest
+from same_bits import assert_same_bits
 
 from freewalk.checks import FloatArray
 from freewalk.model.floor import LevelFloor, ramp_and_bumps
@@ -80,19 +81,6 @@ def numpy_pivot(ch: Any) -> dict[str, FloatArray]:
     return {"weights": weights.reshape(*c, 3, 1), "tilt": np.asarray(tilt),
             "untilted": untilted, "at": at.reshape(*c, 3), "held": held.reshape(*c, 3),
             "swung": swung.reshape(c), "w_heel": w_heel, "hover": hover}
-
-
-def assert_same_bits(got: Any, want: Any) -> None:
-    """The same shape and dtype; for floats NaN at the same places and every other value the
-    same float64 (its sign of zero too)."""
-    got, want = np.asarray(got), np.asarray(want)
-    assert got.shape == want.shape and got.dtype == want.dtype
-    if want.dtype != np.float64:
-        np.testing.assert_array_equal(got, want)
-        return
-    nan = np.isnan(want)
-    np.testing.assert_array_equal(np.isnan(got), nan)
-    np.testing.assert_array_equal(got[~nan].view(np.int64), want[~nan].view(np.int64))
 
 
 def assert_pivot_is_numpy(ch: Any) -> dict[str, FloatArray]:

@@ -12,6 +12,7 @@ from typing import Any, cast
 
 import numpy as np
 import pytest
+from same_bits import assert_same_bits
 
 from freewalk.checks import FloatArray
 from freewalk.model.floor import ramp_and_bumps
@@ -39,15 +40,6 @@ def numpy_need(ch: Any, tg: Any) -> tuple[FloatArray, FloatArray, FloatArray]:
     moves = (smooth_max(move[..., 0], move[..., 1], plan.PREFER_HIGH_SOFTNESS)
              if ch.variant.uneven else np.add.reduce(move, axis=-1) / 2)
     return need, -plan.PREFER * moves, DZ_LIMIT * LEG_FRACTION * ch.pred.heights
-
-
-def assert_same_bits(got: FloatArray, want: FloatArray) -> None:
-    """The same shape, NaN at the same places, every other value the same float64 (its
-    sign of zero too)."""
-    assert got.shape == want.shape and got.dtype == want.dtype == np.float64
-    nan = np.isnan(want)
-    np.testing.assert_array_equal(np.isnan(got), nan)
-    np.testing.assert_array_equal(got[~nan].view(np.int64), want[~nan].view(np.int64))
 
 
 def random_chunk(rng: np.random.Generator, shape: tuple[int, ...], uneven: bool

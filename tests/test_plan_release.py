@@ -15,6 +15,7 @@ from typing import Any, cast
 
 import numpy as np
 import pytest
+from same_bits import assert_same_bits
 
 from freewalk.checks import FloatArray
 from freewalk.model.floor import ramp_and_bumps
@@ -24,19 +25,6 @@ from freewalk.walking.crowd import Crowd, Walker
 from freewalk.walking.release_kernel import swing_rows
 
 SHAPES = [(5, 7, 2), (40, 2), (1, 1, 2), (3, 2, 4, 2)]
-
-
-def assert_same_bits(got: Any, want: Any) -> None:
-    """The same shape and dtype; floats: NaN at the same places, every other value the same
-    float64 (its sign of zero too); booleans equal."""
-    got, want = np.asarray(got), np.asarray(want)
-    assert got.shape == want.shape and got.dtype == want.dtype
-    if want.dtype == np.bool_:
-        np.testing.assert_array_equal(got, want)
-        return
-    nan = np.isnan(want)
-    np.testing.assert_array_equal(np.isnan(got), nan)
-    np.testing.assert_array_equal(got[~nan].view(np.int64), want[~nan].view(np.int64))
 
 
 def take_off_before(ch: Any, off_s: FloatArray) -> list[Any]:

@@ -17,6 +17,7 @@ from typing import Any, cast
 
 import numpy as np
 import pytest
+from same_bits import assert_same_bits
 
 from freewalk.checks import FloatArray
 from freewalk.model.floor import ramp_and_bumps
@@ -55,15 +56,6 @@ def numpy_swing_lift(ch: Any, tg: Any, rel: Any, dz: FloatArray
     width = np.where(contact, plan.HOVER_SOFTNESS, plan.FLOOR_SOFTNESS)[..., None]
     pts[..., 2] = ground + width * np.logaddexp(0.0, (pts[..., 2] - ground) / width)
     return np.asarray(swing_lift), np.asarray(landed_lift)
-
-
-def assert_same_bits(got: FloatArray, want: FloatArray) -> None:
-    """The same shape, NaN at the same places, every other value the same float64 (its
-    sign of zero too)."""
-    assert got.shape == want.shape and got.dtype == want.dtype == np.float64
-    nan = np.isnan(want)
-    np.testing.assert_array_equal(np.isnan(got), nan)
-    np.testing.assert_array_equal(got[~nan].view(np.int64), want[~nan].view(np.int64))
 
 
 def random_swing(rng: np.random.Generator, shape: tuple[int, ...], uneven: bool,

@@ -17,6 +17,7 @@ from typing import Any, cast
 
 import numpy as np
 import pytest
+from same_bits import assert_same_bits
 
 from freewalk.checks import BoolArray, FloatArray
 from freewalk.model.floor import FlatFloor, LevelFloor, ramp_and_bumps
@@ -59,15 +60,6 @@ def numpy_leaving(ch: Any, height: FloatArray) -> tuple[FloatArray, FloatArray]:
          / (plan.LEAVE_TOES_BEFORE + plan.LEAVE_TOES_AFTER))
     return (np.asarray(up * share),
             np.asarray(toes * smootherstep_np(np.clip(u, 0.0, 1.0)) * share))
-
-
-def assert_same_bits(got: FloatArray, want: FloatArray) -> None:
-    """The same shape, NaN at the same places, every other value the same float64 (its
-    sign of zero too)."""
-    assert got.shape == want.shape and got.dtype == want.dtype == np.float64
-    nan = np.isnan(want)
-    np.testing.assert_array_equal(np.isnan(got), nan)
-    np.testing.assert_array_equal(got[~nan].view(np.int64), want[~nan].view(np.int64))
 
 
 def random_chunk(rng: np.random.Generator, shape: tuple[int, ...], flat: bool

@@ -13,6 +13,7 @@ from typing import Any, cast
 
 import numpy as np
 import pytest
+from same_bits import assert_same_bits
 
 from freewalk.checks import FloatArray
 from freewalk.model.floor import FlatFloor, Floor, FunctionFloor, LevelFloor, ramp_and_bumps
@@ -142,16 +143,6 @@ def numpy_stance_offset(ch: plan.Chunk, pv: plan.Pivot) -> tuple[FloatArray, ...
         d_s, rot_s, roll, strike, flat = plan._lay_flat(ch, pv, d_s, rot_s, roll)
     return (np.concatenate([d_s, rot_s, (roll - ch.st.foot_y[..., 2])[..., None]], axis=-1),
             hold, slap, strike, flat, landing)
-
-
-def assert_same_bits(got: FloatArray, want: FloatArray) -> None:
-    """The same shape, NaN at the same places, every other value the same float64 (its
-    sign of zero too)."""
-    got, want = np.asarray(got), np.asarray(want)
-    assert got.shape == want.shape and got.dtype == want.dtype == np.float64
-    nan = np.isnan(want)
-    np.testing.assert_array_equal(np.isnan(got), nan)
-    np.testing.assert_array_equal(got[~nan].view(np.int64), want[~nan].view(np.int64))
 
 
 def random_landing(rng: np.random.Generator, shape: tuple[int, ...], recent: bool
