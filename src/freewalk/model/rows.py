@@ -91,7 +91,9 @@ def contiguous_rows(shape: tuple[int, ...], rows: tuple[int, ...], *xs: ArrayLik
     """``contiguous(x, shape, dtype).reshape(rows)`` of each of ``xs``, in one call: each
     ``x`` that is already a C-contiguous array of that shape (and dtype) only reshaped (a
     view), without :func:`contiguous`'s call (a corrected step of one walker takes a few
-    dozen arrays into the plan's kernels this way)."""
-    return [x.reshape(rows) if type(x) is np.ndarray and x.shape == shape
-            and x.flags.c_contiguous and (dtype is None or x.dtype == dtype)
-            else contiguous(x, shape, dtype).reshape(rows) for x in xs]
+    dozen arrays into the plan's kernels this way). Where ``rows`` is ``shape`` no reshape
+    is made; a ``dtype`` given as a NumPy dtype is compared by identity first."""
+    out = [x if type(x) is np.ndarray and x.shape == shape and x.flags.c_contiguous
+           and (dtype is None or x.dtype is dtype or x.dtype == dtype)
+           else contiguous(x, shape, dtype) for x in xs]
+    return out if rows == shape else [x.reshape(rows) for x in out]

@@ -1627,15 +1627,15 @@ def _release(ch: Chunk, off_s: FloatArray) -> Release:
     state, shape = ch.state, ch.contact.shape
     rows, feet = _release_rows(shape), shape[1:]
     carried = rows[1:]
-    phase, = _as_rows(shape, rows, _F64, ch.pred.cycle.phase)
-    off_r, = _as_rows((*shape, 7), (*rows, 7), _F64, off_s)
-    on, = _as_rows(shape, rows, _BOOL, ch.contact)
-    last_offset, release_offset, release_rate = _as_rows(
-        (*feet, 7), (*carried, 7), _F64, state.last_offset, state.release_offset,
-        state.release_rate)
-    last_phase, release_phase = _as_rows(feet, carried, _F64, state.last_phase,
-                                         state.release_phase)
-    last_on, = _as_rows(feet, carried, _BOOL, state.contact)
+    phase, = contiguous_rows(shape, rows, ch.pred.cycle.phase, dtype=_F64)
+    off_r, = contiguous_rows((*shape, 7), (*rows, 7), off_s, dtype=_F64)
+    on, = contiguous_rows(shape, rows, ch.contact, dtype=_BOOL)
+    last_offset, release_offset, release_rate = contiguous_rows(
+        (*feet, 7), (*carried, 7), state.last_offset, state.release_offset, state.release_rate,
+        dtype=_F64)
+    last_phase, release_phase = contiguous_rows(feet, carried, state.last_phase,
+                                                state.release_phase, dtype=_F64)
+    last_on, = contiguous_rows(feet, carried, state.contact, dtype=_BOOL)
     moves, values = np.empty((2, *shape, 7)), np.empty((3, *shape))
     seen = np.empty(shape, dtype=np.bool_)
     if rows == shape:  # (one batch axis: the rows' shape already)
@@ -1661,17 +1661,6 @@ def _release_rows(shape: tuple[int, ...]) -> tuple[int, int, int]:
 _F64, _BOOL = np.dtype(np.float64), np.dtype(np.bool_)
 
 
-def _as_rows(full: tuple[int, ...], rows: tuple[int, ...], dtype: np.dtype[Any],
-             *xs: NDArray[Any]) -> list[NDArray[Any]]:
-    """Each of ``xs`` as a C-contiguous array of ``dtype``, broadcast to ``full`` and
-    reshaped to ``rows``: itself where it is one of ``full`` already, and not reshaped where
-    ``rows`` is ``full`` (:func:`~freewalk.model.rows.contiguous_rows`, its tests inlined and
-    the dtype's by identity: the release's kernels take a dozen arrays of a step this way)."""
-    out = [x if type(x) is np.ndarray and x.shape == full and x.dtype is dtype
-           and x.flags.c_contiguous else contiguous(x, full, dtype) for x in xs]
-    return out if rows == full else [x.reshape(rows) for x in out]
-
-
 _RELEASE_CONSTS = _Constants(lambda: (MAX_RATE_STEP, RELEASE_SPAN, LAND_PHASE, MIN_RELEASE,
                             MIN_SWING_LEFT))
 """The take-off's constants as :func:`freewalk.walking.release_kernel.release_rows` takes
@@ -1690,8 +1679,8 @@ def _swing_offset(ch: Chunk, rel: Release) -> FloatArray:
 
     shape = rel.progress.shape
     rows = _release_rows(shape)
-    progress, r_phase = _as_rows(shape, rows, _F64, rel.progress, rel.phase)
-    r_off, r_rate = _as_rows((*shape, 7), (*rows, 7), _F64, rel.offset, rel.rate)
+    progress, r_phase = contiguous_rows(shape, rows, rel.progress, rel.phase, dtype=_F64)
+    r_off, r_rate = contiguous_rows((*shape, 7), (*rows, 7), rel.offset, rel.rate, dtype=_F64)
     off_w = np.empty((*shape, 7))
     release_kernel.swing_rows(progress, r_phase, r_off, r_rate, _SWING_CONSTS(),
                               off_w if rows == shape else off_w.reshape(*rows, 7))
