@@ -22,6 +22,7 @@ from freewalk.model.floor import ramp_and_bumps
 from freewalk.model.motor import PAPER_LAWS
 from freewalk.model.rotations import rotvec_matrices
 from freewalk.walking import plan as planner
+from freewalk.walking import plan_kernel
 from freewalk.walking.clip import walk_clip
 from freewalk.walking.crowd import Crowd
 from freewalk.walking.schedule import parse_schedule
@@ -462,3 +463,13 @@ def test_composed_as_scipy() -> None:
                                                                 [0.0, 0.0, 3.0]]))
     np.testing.assert_allclose(z, [[0.0, 0.0, 0.9], [0.0, 0.0, 3.4 - 2 * np.pi]], rtol=0,
                                atol=1e-14)
+
+
+def test_the_kernels_maximum_is_numpys_to_the_sign_of_zero() -> None:
+    """``plan_kernel._maximum`` (which the compiled plan terms share) against ``np.maximum``:
+    of two equal values the second, NaN from either side."""
+    for a, b in ((0.0, -0.0), (-0.0, 0.0), (1.0, np.nan), (np.nan, 1.0), (2.0, 1.0),
+                 (1.0, 2.0), (-3.0, -3.0)):
+        got, want = plan_kernel._maximum(a, b), float(np.maximum(a, b))
+        assert (np.isnan(got) and np.isnan(want)) or (
+            got == want and np.copysign(1.0, got) == np.copysign(1.0, want)), (a, b)

@@ -749,9 +749,10 @@ def heel_pivot_rows(points: FloatArray, out: FloatArray) -> None:
 
 @_jit
 def _maximum(a: float, b: float) -> float:
-    """``np.maximum`` of two values: the first if it is higher or NaN, else the second (a
-    NaN second too)."""
-    return a if (a >= b or math.isnan(a)) else b
+    """``np.maximum`` of two values, to the bit: the first if it is higher or NaN, else the
+    second (a NaN second too; of two equal values the second, so of 0.0 and -0.0 the
+    second's zero, as NumPy's loops, SIMD and scalar, all take it)."""
+    return a if (a > b or math.isnan(a)) else b
 
 
 @_jit

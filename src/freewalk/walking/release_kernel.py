@@ -7,7 +7,7 @@ of two feet a step, each about a microsecond).
 
 ``np.mod`` as NumPy's floor remainder (numba's float ``%``: ``fmod``, the divisor added where
 the signs differ), ``np.maximum`` as NumPy's (NaN wins, of two equal values the second:
-:func:`freewalk.walking.targets_kernel._np_maximum`), ``np.clip`` to [0, 1] as NumPy clips
+:func:`freewalk.walking.plan_kernel._maximum`), ``np.clip`` to [0, 1] as NumPy clips
 (NaN kept, -0.0 to 0.0: :func:`freewalk.walking.plan_kernel._clip_unit`). The one power,
 ``ur ** 4`` (NumPy's ``np.power`` of a float64 array and 4, libm's ``pow`` on this CPU: no
 AVX-512 loops), is numba's ``** 4.0``, libm's ``pow`` too (a float exponent: not numba's
@@ -22,9 +22,8 @@ from __future__ import annotations
 
 from freewalk.checks import BoolArray, FloatArray
 from freewalk.compiled import jit as _jit
-from freewalk.walking.plan_kernel import _clip_unit
+from freewalk.walking.plan_kernel import _clip_unit, _maximum
 from freewalk.walking.plan_kernel import release_rows as _take_off
-from freewalk.walking.targets_kernel import _np_maximum
 
 
 @_jit
@@ -50,7 +49,7 @@ def release_rows(off_s: FloatArray, phase: FloatArray, contact: BoolArray,
             for s in range(phase.shape[2]):
                 ph = r_phase[k, b, s]
                 part[k, b, s] = _clip_unit(((phase[k, b, s] - ph) % 1.0)
-                                           / _np_maximum(land - ph, least))
+                                           / _maximum(land - ph, least))
 
 
 @_jit
@@ -68,7 +67,7 @@ def swing_rows(progress: FloatArray, r_phase: FloatArray, r_off: FloatArray,
         for b in range(progress.shape[1]):
             for s in range(progress.shape[2]):
                 u = progress[k, b, s]
-                span = _np_maximum(share * (land - r_phase[k, b, s]), least)
+                span = _maximum(share * (land - r_phase[k, b, s]), least)
                 u2 = u * u
                 u3 = u2 * u
                 h0 = 1.0 - 10.0 * u3 + 15.0 * u3 * u - 6.0 * u3 * u2

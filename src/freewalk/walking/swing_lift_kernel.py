@@ -18,8 +18,13 @@ from __future__ import annotations
 
 from freewalk.checks import BoolArray, FloatArray
 from freewalk.compiled import jit as _jit
-from freewalk.walking.plan_kernel import _clip_unit, _smootherstep, _softplus, clearance_parts
-from freewalk.walking.targets_kernel import _np_maximum
+from freewalk.walking.plan_kernel import (
+    _clip_unit,
+    _maximum,
+    _smootherstep,
+    _softplus,
+    clearance_parts,
+)
 
 
 @_jit
@@ -41,7 +46,7 @@ def lift_rows(contact: BoolArray, release_phase: FloatArray, part: FloatArray,
     index, taken). Each of the foot's points ``pts`` (R, P, 3) rises by ``max(landed_lift,
     0) ease`` in contact (``ease`` 0 where ``phases``, else one less the smootherstep of
     ``since`` over LAND_EASE clipped: one less ``Chunk.landed``), by the swing's lift out of
-    it. ``np.maximum`` as NumPy's (:func:`freewalk.walking.targets_kernel._np_maximum`).
+    it. ``np.maximum`` as NumPy's (:func:`freewalk.walking.plan_kernel._maximum`).
 
     Then, where any foot is ``free`` (swings; the result: True), the points' shortfalls
     under ``clear`` (R,) above the ``ground`` (R, P):
@@ -70,7 +75,7 @@ def lift_rows(contact: BoolArray, release_phase: FloatArray, part: FloatArray,
             landed_lift[r] = landed
             if on:
                 ease = 0.0 if phases else 1.0 - _smootherstep(_clip_unit(since[r] / land_ease))
-                lift = _np_maximum(landed, 0.0) * ease
+                lift = _maximum(landed, 0.0) * ease
             else:
                 lift = s
             for i in range(n):

@@ -142,14 +142,6 @@ def toes_tilt_rows(pts: FloatArray, heel: FloatArray, toes_up: FloatArray,
 
 
 @_jit
-def _np_maximum(a: float, b: float) -> float:
-    """``np.maximum`` of two values, to the bit: NaN wins (either), and of two equal values
-    the second (of 0.0 and -0.0: the second's zero; NumPy's loops, its SIMD ones and its
-    scalar ones, all take it; :func:`freewalk.walking.plan_kernel._maximum` takes the first)."""
-    return a if (a > b or math.isnan(a)) else b
-
-
-@_jit
 def toes_lift_rows(need: FloatArray, held: FloatArray, part: FloatArray, level: FloatArray,
                    swinging: BoolArray, mode: int, consts: FloatArray, out: FloatArray
                    ) -> None:
@@ -160,17 +152,18 @@ def toes_lift_rows(need: FloatArray, held: FloatArray, part: FloatArray, level: 
     not level it (its ``level``, the heel's height over the toes', over TOES_UP_LEVEL_BAND),
     by the fade, or the held value faded, the higher; 2 the need or the held value faded, the
     higher; 0 where the foot does not swing (``swinging``). ``consts``: TOES_UP_FADE, 1 -
-    TOES_UP_FADE, TOES_UP_LEVEL_BAND. ``np.maximum`` as NumPy's (:func:`_np_maximum`)."""
+    TOES_UP_FADE, TOES_UP_LEVEL_BAND. ``np.maximum`` as NumPy's
+    (:func:`freewalk.walking.plan_kernel._maximum`)."""
     start, rest, band = consts[0], consts[1], consts[2]
     for r in range(need.shape[0]):
         fade = 1.0 - _smootherstep(_clip_unit((part[r] - start) / rest))
         n = need[r]
         if mode == 0:
-            lift = _np_maximum(n, -held[r]) * fade
+            lift = _maximum(n, -held[r]) * fade
         elif mode == 1:
             share = _smootherstep(_clip_unit(level[r] / band))
-            kept = n - (1.0 - fade) * share * _np_maximum(n - _np_maximum(level[r], 0.0), 0.0)
-            lift = _np_maximum(kept, -held[r] * fade)
+            kept = n - (1.0 - fade) * share * _maximum(n - _maximum(level[r], 0.0), 0.0)
+            lift = _maximum(kept, -held[r] * fade)
         else:
-            lift = _np_maximum(n, -held[r] * fade)
+            lift = _maximum(n, -held[r] * fade)
         out[r] = lift if swinging[r] else 0.0
