@@ -1041,107 +1041,62 @@ def _turn_and_flatten(ch: Chunk, pv: Pivot) -> tuple[FloatArray, FloatArray]:
     both feet, on the floor or not: a foot leaving the floor is still that deep); it bends
     smoothly to flat, and smoothly to nothing where the coach's foot is already past flat (a
     hard stop there would jerk the ankle twice in every support, as the coach's foot pitch
-    crosses flat), and is eased in over LAND_EASE of a contact, as the landed foot comes
-    down. Returns the rotation vectors (F, ..., 2, 3) and the pivot's lift. (Compiled:
-    :func:`freewalk.walking.plan_kernel.turn_rows`; the arc functions here, in NumPy.)"""
-    import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
+    crosses flat), saturates at the largest turn (FLATTEN_MAX up to a cycle frequency fc of
+    FLATTEN_FAST_FC[0], blended by a smootherstep of fc to FLATTEN_FAST_MAX by
+    FLATTEN_FAST_FC[1]: session 17, in the fastest walks the turn's growth in a contact's
+    last frames was the knee's largest change between frames at the take-off; fc read from
+    the support's share of the cycle, a smooth function of VR), and is eased in over
+    LAND_EASE of a contact, as the landed foot comes down.
 
-    st, lateral = ch.st, ch.lateral
-    d = ch.headings - ch.coach_heading
-    turn = np.arctan2(np.sin(d), np.cos(d))  # (the angle of exp(i d): the same bits)
-    # (np.clip's ufunc itself: no call of :func:`~freewalk.walking.smooth.clip`)
-    to_flat = (np.arcsin(CLIP_UFUNC(_sole_pitch(ch.sites), -1.0, 1.0))
-               - np.arcsin(CLIP_UFUNC(pv.untilted, -1.0, 1.0)))
+    Then the foot pitches with SHANK_FOLLOW of its shank's expected turn from the coach's (a
+    two-link leg from the hip, raised as the pelvis is expected to be, to the ankle so
+    turned, its length capped short of straight, where arccos's slope is unbounded), so that
+    its ankle keeps nearer its coach's angle: on bent knees only (from SHANK_KNEE, in full
+    from twice that), eased in as the flattening.
+
+    Returns the rotation vectors (F, ..., 2, 3) and the pivot's lift (F, ..., 2). (Compiled,
+    one call: :func:`freewalk.walking.turn_kernel.turn_flatten`; only where a turn passes
+    0.9 of its limit, NumPy's ``tanh`` and
+    :func:`freewalk.walking.turn_kernel.saturated_finish`.)"""
+    import freewalk.walking.turn_kernel as turn_kernel  # numba loads on first use
+
     contact = ch.contact
     shape = contact.shape
     foot = (shape[0], math.prod(shape[1:-1]), 2)
-    consts = _TURN_CONSTS
-    # (the outputs as rows of two arrays: two calls, not five)
-    rot_s, ank0 = np.empty((2, *foot, 3))
-    up, beta, bend = np.empty((3, *foot))
-    lat, held, at, weights = _rows_many(shape, (3,), lateral, pv.held, pv.at,
-                                        pv.weights[..., 0])
-    turn_r, tilt_r, flat_r, since_r, contact_r = _rows_many(
-        shape, (), turn, np.arcsin(CLIP_UFUNC(pv.tilt, -1.0, 1.0)), to_flat, ch.sup.since,
-        contact)
-    limits = _rows(_flatten_limit(ch), shape)
-    plan_kernel.turn_rows(
-        turn_r, tilt_r, lat, held, _rows(st.pivots, shape, (7, 3)), at, weights,
-        _rows(ch.anchors, shape, (4, 3)), flat_r, limits, consts, rot_s, ank0, up, beta,
-        bend)
-    # (saturated at the limit and eased in over LAND_EASE of a contact, as the landed foot
-    # comes down)
-    plan_kernel.flatten_rows(beta, np.tanh(bend), since_r, contact_r, lat, limits,
-                             _FLATTEN_CONSTS(), rot_s)
-    ank0, up = ank0.reshape(*shape, 3), up.reshape(shape)
-    return rot_s.reshape(*shape, 3) + _shank_follow(ch, ank0, up), up
+    rot, work = np.empty((*foot, 3)), np.empty((*foot, turn_kernel.WORK))
+    up, bend = np.empty((2, *foot))  # (two of one array: one call)
+    headings, coach, untilted, tilt, since, on = _rows_many(
+        shape, (), ch.headings, ch.coach_heading, pv.untilted, pv.tilt, ch.sup.since, contact)
+    lateral, held, at = _rows_many(shape, (3,), ch.lateral, pv.held, pv.at)
+    sites, anchors = _rows_many(shape, (4, 3), ch.sites, ch.anchors)
+    stance, heights = _walker_rows(shape, ch.pred.stance, ch.pred.heights)
+    consts, geo = _TURN_CONSTS(), ch.geo
+    if turn_kernel.turn_flatten(
+            headings, coach, sites, untilted, tilt, lateral, held, at,
+            _rows(pv.weights, shape, (3, 1)), _rows(ch.st.pivots, shape, (7, 3)), anchors,
+            stance, heights, _rows(ch.pred.q_coach, shape, (7,)), since, on, geo.thigh,
+            geo.shank, consts, rot, up, bend, work):
+        turn_kernel.saturated_finish(np.tanh(bend), work, since, on, lateral, consts, rot)
+    if foot == shape:  # (one batch axis: the rows are the chunk's shape)
+        return rot, up
+    return rot.reshape(*shape, 3), up.reshape(shape)
 
 
-_TURN_CONSTS = np.array([-FLATTEN, FLATTEN_RATE ** 2, FLATTEN_SOFTNESS, FLATTEN_PELVIS,
-                         FLATTEN_CLAMP])
-"""The flattening's constants as :func:`freewalk.walking.plan_kernel.turn_rows` takes them."""
-_FLATTEN_CONSTS = _Constants(lambda: (LAND_EASE,))
-"""... and :func:`freewalk.walking.plan_kernel.flatten_rows`."""
+_TURN_CONSTS = _Constants(lambda: (
+    -FLATTEN, FLATTEN_RATE ** 2, FLATTEN_SOFTNESS, FLATTEN_PELVIS, FLATTEN_CLAMP, LAND_EASE,
+    _STANCE_AT_REST, _STANCE_PER_FC, FLATTEN_FAST_FC[0], FLATTEN_FAST_FC[1], FLATTEN_MAX,
+    FLATTEN_FAST_MAX, SHANK_CAP, SHANK_CAP_SOFTNESS, SHANK_KNEE, SHANK_FOLLOW))
+"""The turn's constants as :func:`freewalk.walking.turn_kernel.turn_flatten` takes them."""
 
 
-def _flatten_limit(ch: Chunk) -> FloatArray:
-    """The largest turn towards flat (F, ..., 2, radians) of each foot: FLATTEN_MAX up to a
-    cycle frequency fc of FLATTEN_FAST_FC[0], blended (a smootherstep of fc) to
-    FLATTEN_FAST_MAX by FLATTEN_FAST_FC[1] (session 17: in the fastest walks the turn's
-    growth in a contact's last frames, as the coach's toes sink, was the knee's largest
-    change between frames at the take-off). fc as :func:`_stretch_softness` reads it, from
-    the support's share of the cycle: a smooth function of VR. FLATTEN_MAX exactly up to
-    FLATTEN_FAST_FC[0]."""
-    stance = np.broadcast_to(ch.pred.stance[..., None], ch.contact.shape)
-    fc = (_STANCE_AT_REST - stance) / _STANCE_PER_FC
-    lo, hi = FLATTEN_FAST_FC
-    fast = smootherstep(CLIP_UFUNC((fc - lo) / (hi - lo), 0.0, 1.0))
-    return np.asarray(FLATTEN_MAX - (FLATTEN_MAX - FLATTEN_FAST_MAX) * fast)
-
-
-def _shank_follow(ch: Chunk, ank0: FloatArray, up: FloatArray) -> FloatArray:
-    """A foot on the floor pitches with a share of its shank's expected turn from the
-    coach's (a two-link leg from the hip, raised as the pelvis is expected to be, to the
-    ankle's target ``ank0``, the foot turned to its heading and slope), so that its ankle
-    keeps nearer its coach's angle: the rotation vectors to add (F, ..., 2, 3). On bent knees
-    only (near straight, the two-link estimate is ill-conditioned), eased in over LAND_EASE
-    of a contact, as the flattening."""
-    if SHANK_FOLLOW == 0.0:
-        return np.zeros_like(ank0)
-    import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
-
-    # (compiled: :func:`freewalk.walking.plan_kernel.shank_parts`, ``shank_knees`` and
-    # ``shank_follow_rows``; the arc functions between them, NumPy's. The length of the leg
-    # is capped short of straight, where arccos's slope is unbounded: a nearly straight
-    # leg's estimate is that of a leg bent a little, with and without the move alike, so
-    # their difference stays small)
-    contact = ch.contact
-    geo, shape = ch.geo, contact.shape
-    h = ch.pred.heights[..., None]
-    # (the rows, float64 and C-contiguous, in one call each way)
-    l1, l2, headings, up_r, knee_c, since = contiguous_rows(
-        shape, (-1,), geo.thigh * h, geo.shank * h, ch.headings, up,
-        ch.pred.q_coach[..., 3], ch.sup.since, dtype=np.float64)
-    on, = contiguous_rows(shape, (-1,), contact)
-    hip, ankle, ank0_r = contiguous_rows((*shape, 3), (-1, 3), ch.hip, ch.ankle, ank0,
-                                         dtype=np.float64)
-    n = l1.shape[0]
-    x, z, arg, kx, kz = np.empty((5, 2, n))  # (five of one array: one call)
-    plan_kernel.shank_parts(hip, ankle, ank0_r, up_r, headings, l1, l2, _SHANK_CONSTS, x, z,
-                            arg)
-    alpha = np.arccos(arg)
-    at = np.arctan2(x, -z)  # the thigh's angle forward of down, less alpha
-    plan_kernel.shank_knees(x, z, alpha, at, l1, kx, kz)
-    out = np.empty((*shape, 3))
-    plan_kernel.shank_follow_rows(np.arctan2(kx, kz), knee_c, since, on, headings,
-                                  _SHANK_FOLLOW_CONSTS, out.reshape(-1, 3))
-    return out
-
-
-_SHANK_CONSTS = np.array([FLATTEN_PELVIS, FLATTEN_SOFTNESS, SHANK_CAP, SHANK_CAP_SOFTNESS])
-"""The shank's constants as :func:`freewalk.walking.plan_kernel.shank_parts` takes them."""
-_SHANK_FOLLOW_CONSTS = np.array([SHANK_KNEE, SHANK_FOLLOW, LAND_EASE])
-"""... and :func:`freewalk.walking.plan_kernel.shank_follow_rows`."""
+def _walker_rows(shape: tuple[int, ...], *xs: NDArray[Any]) -> list[NDArray[Any]]:
+    """Each of ``xs`` (F, ...), a value per walker of a chunk of ``shape`` (F, ..., 2),
+    broadcast, C-contiguous, as (F, B) rows."""
+    walkers = shape[:-1]
+    rows = (walkers[0], math.prod(walkers[1:]))
+    out = [x if type(x) is np.ndarray and x.shape == walkers and x.flags.c_contiguous
+           else contiguous(x, walkers) for x in xs]
+    return out if rows == walkers else [x.reshape(rows) for x in out]
 
 
 def _ride_depth(sites: FloatArray, fl: Floor) -> FloatArray:
@@ -1207,8 +1162,8 @@ def _stretch_softness(ch: Chunk) -> FloatArray:
     return out
 
 
-_STANCE_AT_REST = PAPER_LAWS.ds_slope
-_STANCE_PER_FC = -PAPER_LAWS.ds_offset
+_STANCE_AT_REST: float = PAPER_LAWS.ds_slope
+_STANCE_PER_FC: float = -PAPER_LAWS.ds_offset
 """Ds% = a + b fc (3.3, the paper's a and b): the support's share of the cycle at fc = 0,
 and what it loses per Hz."""
 _SOFTNESS_CONSTS = _Constants(lambda: (

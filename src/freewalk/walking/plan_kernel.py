@@ -1,8 +1,8 @@
 """Compiled (numba) kernels of the planned correction (:mod:`freewalk.walking.plan`, 4.3, 5.2):
 the pivot of each foot on the floor (its heel / ball / extremity shares and where it is held,
-:func:`freewalk.walking.plan._pivot`), the turn of a foot on the floor to its anchored heading
-and the sole's slope with its flattening (:func:`freewalk.walking.plan._turn_and_flatten`),
-and a foot's points turned rigidly (:func:`freewalk.walking.plan._rotated`).
+:func:`freewalk.walking.plan._pivot`), the sole's slope, and a foot's points turned rigidly
+(:func:`freewalk.walking.plan._rotated`); the helpers the other kernel modules of the plan
+call (the turn towards flat: :mod:`freewalk.walking.turn_kernel`).
 
 :mod:`freewalk.walking.plan` holds the typed entry points: it reads the floor's heights
 (any :class:`~freewalk.model.floor.Floor`), broadcasts and flattens the arrays, and computes
@@ -289,100 +289,6 @@ def land_ease_rows(contact: BoolArray, swung: BoolArray, since: FloatArray,
 
 
 @_jit
-def turn_rows(turn: FloatArray, asin_tilt: FloatArray, lateral: FloatArray, held: FloatArray,
-              pivots: FloatArray, at: FloatArray, weights: FloatArray, anchors: FloatArray,
-              to_flat: FloatArray, limits: FloatArray, consts: FloatArray, rot_s: FloatArray,
-              ank0: FloatArray, up: FloatArray, beta: FloatArray, bend: FloatArray) -> None:
-    """The foot on the floor turned to its anchored heading and the sole's slope, and the
-    turn towards flat its sunk pivot asks for, before its saturation
-    (:func:`freewalk.walking.plan._turn_and_flatten`).
-
-    Per frame k and walker b, both feet (the pelvis's expected rise is the mean of their
-    lifts): the rotation vector ``rot_s`` (the heading's ``turn`` about the vertical, the
-    tilt ``asin_tilt`` about ``lateral``), the ankle ``ank0`` of the foot so turned about its
-    pivot ``at`` held at ``held``, the pivot's lift ``up`` (its anchors' height less its
-    coach's), the turn ``beta`` towards flat (bounded by ``to_flat``, the way to flat, a
-    rounded clamp), and ``bend``, the argument of the hyperbolic tangent that saturates it at
-    the foot's ``limits`` (F, B, 2; :func:`freewalk.walking.smooth.saturate`; the caller takes
-    it, then :func:`flatten_rows`). ``consts``: -FLATTEN, FLATTEN_RATE ** 2,
-    FLATTEN_SOFTNESS, FLATTEN_PELVIS, FLATTEN_CLAMP. Layouts: (F, B, 2, 3) vectors, (F, B, 2)
-    per foot, ``pivots`` the coach legs' joints (F, B, 2, 7, 3: hip first, ankle fifth),
-    ``weights`` (F, B, 2, 3), ``anchors`` (F, B, 2, 4, 3)."""
-    neg_flatten, rate_sq, soft = consts[0], consts[1], consts[2]
-    pelvis, clamp = consts[3], consts[4]
-    frames, walkers = turn.shape[0], turn.shape[1]
-    for k in range(frames):
-        for b in range(walkers):
-            for s in range(2):
-                a = asin_tilt[k, b, s]
-                t = turn[k, b, s]
-                r0 = t * 0.0 - a * lateral[k, b, s, 0]
-                r1 = t * 0.0 - a * lateral[k, b, s, 1]
-                r2 = t * 1.0 - a * lateral[k, b, s, 2]
-                rot_s[k, b, s, 0] = r0
-                rot_s[k, b, s, 1] = r1
-                rot_s[k, b, s, 2] = r2
-                m = _rotvec_matrix(r0, r1, r2)
-                t0, t1, t2 = _turn(m, pivots[k, b, s, 4, 0] - at[k, b, s, 0],
-                                   pivots[k, b, s, 4, 1] - at[k, b, s, 1],
-                                   pivots[k, b, s, 4, 2] - at[k, b, s, 2])
-                ank0[k, b, s, 0] = held[k, b, s, 0] + t0
-                ank0[k, b, s, 1] = held[k, b, s, 1] + t1
-                ank0[k, b, s, 2] = held[k, b, s, 2] + t2
-                w = weights[k, b, s]
-                up[k, b, s] = (w[0] * anchors[k, b, s, 0, 2] + w[1] * anchors[k, b, s, 2, 2]
-                               + w[2] * anchors[k, b, s, 3, 2]) - at[k, b, s, 2]
-            rise = pelvis * ((_softplus(up[k, b, 0], soft) + _softplus(up[k, b, 1], soft)) / 2.0)
-            for s in range(2):
-                lat0, lat1 = lateral[k, b, s, 0], lateral[k, b, s, 1]
-                rate_z = (lat0 * (ank0[k, b, s, 1] - held[k, b, s, 1])
-                          - lat1 * (ank0[k, b, s, 0] - held[k, b, s, 0]))
-                hp = pivots[k, b, s, 0]
-                short = (_norm(pivots[k, b, s, 4, 0] - hp[0], pivots[k, b, s, 4, 1] - hp[1],
-                               pivots[k, b, s, 4, 2] - hp[2])
-                         - _norm(ank0[k, b, s, 0] - hp[0], ank0[k, b, s, 1] - hp[1],
-                                 ank0[k, b, s, 2] - hp[2]))
-                short = short - rise
-                u = up[k, b, s]
-                lift = _softplus(-_smooth_max(-u, -short, soft), soft)
-                heel = 1.0 - weights[k, b, s, 0]
-                want = neg_flatten * lift * rate_z / (rate_z * rate_z + rate_sq) * (heel * heel)
-                safe = want if abs(want) > 1e-9 else 1e-9
-                x = to_flat[k, b, s] / safe
-                v = want * (_softplus(x, clamp) - _softplus(x - 1.0, clamp))
-                beta[k, b, s] = v
-                limit = limits[k, b, s]
-                knee = 0.9 * limit
-                bend[k, b, s] = max(abs(v) - knee, 0.0) / (limit - knee)
-
-
-@_jit
-def flatten_rows(beta: FloatArray, bent: FloatArray, since: FloatArray, contact: BoolArray,
-                 lateral: FloatArray, limits: FloatArray, consts: FloatArray,
-                 rot_s: FloatArray) -> None:
-    """The turn towards flat saturated at the foot's ``limits`` (``bent``: the hyperbolic
-    tangent of :func:`turn_rows`'s ``bend``), eased in over LAND_EASE of a contact and added
-    to the rotation vectors ``rot_s`` about ``lateral``. ``consts``: LAND_EASE. Layouts:
-    (F, B, 2) per foot, (F, B, 2, 3) vectors."""
-    land_ease = consts[0]
-    frames, walkers = beta.shape[0], beta.shape[1]
-    for k in range(frames):
-        for b in range(walkers):
-            for s in range(2):
-                limit = limits[k, b, s]
-                knee = 0.9 * limit
-                x = beta[k, b, s]
-                over = abs(x) - knee
-                bent_x = knee + (limit - knee) * bent[k, b, s]
-                sat = (bent_x if x > 0.0 else -bent_x) if over > 0.0 else x
-                landed = _smootherstep(_unit(since[k, b, s] / land_ease))
-                v = sat * landed * (1.0 if contact[k, b, s] else 0.0)
-                for c in range(3):
-                    rot_s[k, b, s, c] = rot_s[k, b, s, c] + v * lateral[k, b, s, c]
-
-
-
-@_jit
 def stretch_rows(rot_s: FloatArray, held: FloatArray, at: FloatArray, ankle: FloatArray,
                  ball: FloatArray, tip: FloatArray, hip_up: FloatArray, hip: FloatArray,
                  lateral: FloatArray, full: FloatArray, weights: FloatArray, soft: FloatArray,
@@ -488,75 +394,6 @@ def release_rows(off_s: FloatArray, phase: FloatArray, contact: BoolArray,
                 u = min(max(((phase[k, b, s] - ph) % 1.0) / span, 0.0), 1.0)
                 progress[k, b, s] = 1.0 if ph < 0.0 else u
 
-
-@_jit
-def shank_parts(hip: FloatArray, ankle: FloatArray, ank0: FloatArray, up: FloatArray,
-                headings: FloatArray, l1: FloatArray, l2: FloatArray, consts: FloatArray,
-                x: FloatArray, z: FloatArray, arg: FloatArray) -> None:
-    """The first part of :func:`freewalk.walking.plan._shank_follow`, one foot a row (the
-    two feet of a walker in consecutive rows): each of its two-link legs (0: from the hip
-    raised as the pelvis is expected to be, the mean of the feet's softplus lifts ``up``
-    times FLATTEN_PELVIS, to the turned ankle ``ank0``; 1: the coach's, ``hip`` to
-    ``ankle``) in the sagittal plane of the foot's heading (``x`` forward, ``z`` up, (2,
-    R)), its length capped short of straight, and the cosine of the thigh's angle to the
-    hip-ankle line, clipped to [-1, 1] (``arg``: its arc cosine the caller takes, NumPy's).
-    ``l1``, ``l2`` (R,) the thigh's and the shank's lengths; ``consts``: FLATTEN_PELVIS,
-    FLATTEN_SOFTNESS, SHANK_CAP, SHANK_CAP_SOFTNESS."""
-    pelvis, soft, cap, cap_soft = consts[0], consts[1], consts[2], consts[3]
-    for r in range(hip.shape[0]):
-        m = r - r % 2
-        rise = pelvis * ((_softplus(up[m], soft) + _softplus(up[m + 1], soft)) / 2.0)
-        f0, f1 = math.cos(headings[r]), math.sin(headings[r])
-        a1, a2 = l1[r], l2[r]
-        ll = a1 + a2
-        for j in range(2):
-            if j == 0:
-                v0, v1 = ank0[r, 0] - hip[r, 0], ank0[r, 1] - hip[r, 1]
-                v2 = ank0[r, 2] - (hip[r, 2] + rise)
-            else:
-                v0, v1 = ankle[r, 0] - hip[r, 0], ankle[r, 1] - hip[r, 1]
-                v2 = ankle[r, 2] - hip[r, 2]
-            xv = v0 * f0 + v1 * f1
-            d = max(math.hypot(xv, v2), 1e-6)
-            d = -_smooth_max(-d, -(cap * ll), cap_soft * ll)
-            c = (a1 * a1 + d * d - a2 * a2) / (2.0 * a1 * d)
-            x[j, r] = xv
-            z[j, r] = v2
-            arg[j, r] = min(max(c, -1.0), 1.0)
-
-
-@_jit
-def shank_knees(x: FloatArray, z: FloatArray, alpha: FloatArray, at: FloatArray,
-                l1: FloatArray, kx: FloatArray, kz: FloatArray) -> None:
-    """The second part: each leg's thigh at ``at`` (the arc tangent of the hip-ankle line,
-    forward of down) plus ``alpha`` (the arc cosine), its knee, and the shank's line from
-    the knee to the ankle (``kx`` forward, ``kz`` down: its angle, the caller's arc
-    tangent); (2, R) and (R,) ``l1``."""
-    for j in range(2):
-        for r in range(x.shape[1]):
-            th = at[j, r] + alpha[j, r]
-            kx[j, r] = x[j, r] - l1[r] * math.sin(th)
-            kz[j, r] = -(z[j, r] - -l1[r] * math.cos(th))
-
-
-@_jit
-def shank_follow_rows(shank: FloatArray, knee: FloatArray, since: FloatArray,
-                      contact: BoolArray, headings: FloatArray, consts: FloatArray,
-                      out: FloatArray) -> None:
-    """The last part: the rotation vector (R, 3) a foot on the floor adds, SHANK_FOLLOW of
-    its shank's expected turn (``shank`` (2, R): the moved leg's angle less the coach's),
-    about the axis across the foot, on bent knees (the coach's ``knee`` angle, in full from
-    twice SHANK_KNEE), eased in over LAND_EASE of a contact. ``consts``: SHANK_KNEE,
-    SHANK_FOLLOW, LAND_EASE."""
-    knee_at, follow, land_ease = consts[0], consts[1], consts[2]
-    for r in range(shank.shape[1]):
-        turn = shank[0, r] - shank[1, r]
-        bent = (_smootherstep(_unit((knee[r] - knee_at) / knee_at))
-                * _smootherstep(_unit(since[r] / land_ease))) * (1.0 if contact[r] else 0.0)
-        v = -(follow * bent * turn)
-        out[r, 0] = v * -math.sin(headings[r])
-        out[r, 1] = v * math.cos(headings[r])
-        out[r, 2] = v * 0.0
 
 @_jit
 def sole_pitch_rows(points: FloatArray, out: FloatArray) -> None:
