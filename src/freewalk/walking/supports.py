@@ -417,15 +417,12 @@ def _carry(pred: Prediction, state: SupportState, depth: FloatArray, contact: Bo
     anchors0, heading0, start_time0 = _carried_rows(state, shape[1:])
     anchors, headings, since, roll_from, support, start_time = _empty_carried(
         shape, shape[1:])
-    world = pred.world
     left, right = FEET_JOINTS
     new_anchor, new_heading = (anchors, headings) if laid is None else laid
     wrote = supports_kernel.carry_rows(
         start.reshape(-1), contact.reshape(-1), laid is not None, new_anchor.reshape(-1, 4, 3),
         new_heading.reshape(-1), anchors0, heading0, start_time0,
-        _float_rows(pred.time, shape[:1]),
-        (world if world.flags.c_contiguous else np.ascontiguousarray(world)).reshape(
-            -1, *world.shape[-3:]), left, right, ROLL_EASE,
+        _float_rows(pred.time, shape[:1]), _joint_rows(pred.world), left, right, ROLL_EASE,
         depth.reshape(-1, 4), with_support, phases, LIFT, anchors.reshape(-1, 4, 3),
         headings.reshape(-1), since.reshape(-1), roll_from.reshape(-1), support.reshape(-1),
         start_time.reshape(-1))
@@ -565,31 +562,44 @@ def late_unreachable(geo: LegGeometry, root: FloatArray, root_rot: FloatArray, h
 
     lead = broadcast_shape(root.shape[:-1], root_rot.shape[:-2], shape_of(h),
                            anchors.shape[:-3], contact.shape[:-1], phase.shape[:-1])
-
-    def rows(a: NDArray[Any], tail: tuple[int, ...], dtype: type = np.float64
-             ) -> NDArray[Any]:
-        # (np.asarray inlined: the array itself, without the call, where it is one of the
-        # dtype already; a step of one walker reads seven of these)
-        if type(a) is not np.ndarray or a.dtype != dtype:
-            a = np.asarray(a, dtype=dtype)
-        full = (*lead, *tail)
-        return (a if a.shape == full else np.broadcast_to(a, full)).reshape(-1, *tail)
-
     out = np.empty((*lead, 2, 4), dtype=bool)
     early, late = LATE_SUPPORT
-    hip, reach = geo.hip, geo.site_reach  # (C-contiguous float64 already, as a rule)
-    if not (hip.dtype is _FLOAT64 and hip.flags.c_contiguous):
-        hip = np.ascontiguousarray(hip, dtype=np.float64)
-    if not (reach.dtype is _FLOAT64 and reach.flags.c_contiguous):
-        reach = np.ascontiguousarray(reach, dtype=np.float64)
+    hip, reach = _leg_rows(geo)
     supports_kernel.unreachable_rows(
-        rows(root, (3,)), rows(root_rot, (3, 3)), hip, rows(h, ()),
-        rows(anchors, (2, 4, 3)), rows(contact, (2,), np.bool_), rows(phase, (2,)),
+        _lead_rows(root, lead, (3,)), _lead_rows(root_rot, lead, (3, 3)), hip,
+        _lead_rows(h, lead, ()), _lead_rows(anchors, lead, (2, 4, 3)),
+        _lead_rows(contact, lead, (2,), np.bool_), _lead_rows(phase, lead, (2,)),
         early, late, reach, REACH_MARGIN,
         out.reshape(-1, 2, 4))
     return out
 
 
+def _lead_rows(a: NDArray[Any], lead: tuple[int, ...], tail: tuple[int, ...],
+               dtype: type = np.float64) -> NDArray[Any]:
+    """``a`` broadcast to ``(*lead, *tail)`` as rows ``(-1, *tail)`` of ``dtype`` (a view
+    where it is one already)."""
+    # (np.asarray inlined: the array itself, without the call, where it is one of the
+    # dtype already; a step of one walker reads seven of these)
+    if type(a) is not np.ndarray or a.dtype != dtype:
+        a = np.asarray(a, dtype=dtype)
+    full = (*lead, *tail)
+    return (a if a.shape == full else np.broadcast_to(a, full)).reshape(-1, *tail)
+
+
+def _leg_rows(geo: LegGeometry) -> tuple[FloatArray, FloatArray]:
+    """The hips in the pelvis (2, 3) and each support point's full reach (2, 4) of ``geo``
+    as the kernels take them: C-contiguous float64."""
+    hip, reach = geo.hip, geo.site_reach  # (C-contiguous float64 already, as a rule)
+    if not (hip.dtype is _FLOAT64 and hip.flags.c_contiguous):
+        hip = np.ascontiguousarray(hip, dtype=np.float64)
+    if not (reach.dtype is _FLOAT64 and reach.flags.c_contiguous):
+        reach = np.ascontiguousarray(reach, dtype=np.float64)
+    return hip, reach
+
+
+def _joint_rows(a: FloatArray) -> FloatArray:
+    """Per-joint matrices (..., J, 3, 3) as the kernels' (B, J, 3, 3) C-contiguous rows."""
+    return (a if a.flags.c_contiguous else np.ascontiguousarray(a)).reshape(-1, *a.shape[-3:])
 
 
 @dataclass(frozen=True)
@@ -623,37 +633,95 @@ def analyse(geo: LegGeometry, pred: Prediction, state: SupportState, constraint:
         in_support = np.asarray(in_support, dtype=bool)
     # points out of reach late in the support (constraints 3-5 without phases)
     reach = not phases and constraint >= 3
+    blocked: BoolArray | None = None
     if constraint == 0:
         contact, done = _unlaid(pred, state, sites, in_support, phases,
                                 sites.shape[:-2])
-    else:
+        support = done.support
+    elif not reach:
         depth, contact, start, done = _contacts(pred, state, sites, in_support, constraint,
-                                                phases, with_support=not reach)
-    blocked = np.zeros(contact.shape, dtype=bool)
-    support = done.support
-    if reach:
+                                                phases, with_support=True)
+        support = done.support
+    else:
         # A foot its leg can no longer reach late in the support (a stride longer than the
         # legs) takes off there, and no new contact starts before its next support state.
         # (Constraints 1 and 2 let the foot follow its coach horizontally: always in reach.)
+        # The passes in one compiled call as far as no anchor is laid and no foot cut
+        # (:func:`_reach_passes`); the rest here, as far as it went.
+        depth, contact, start, done, lost, cut, flagged, finished = _reach_passes(
+            geo, pred, state, sites, in_support, phases)
         phase = pred.cycle.phase
         root, root_rot = pred.root, pred.local[..., 0, :, :]
-        lost = late_unreachable(geo, root, root_rot, pred.heights, done.anchors, contact, phase)
-        cut = _cut(depth, lost)
-        if count_nonzero(cut) or count_nonzero(state.blocked):
-            begins = in_support & ~np.concatenate([state.in_support[None], in_support[:-1]])
-            last_cut = last_index(cut, np.where(state.blocked, -1, -3)[None].astype(int)[0])
-            blocked = last_cut > last_index(begins, -2)
-            depth, contact, start, done = _contacts(pred, state, sites, in_support, constraint,
-                                                    phases, False, (blocked, cut))
+        if flagged:  # (a contact starts: its anchors laid, then the passes after)
+            laid = _laid(pred, state, depth, sites, start, constraint == 5)
+            done = _carry(pred, state, depth, contact, start, laid, False, phases)
             lost = late_unreachable(geo, root, root_rot, pred.heights, done.anchors, contact,
                                     phase)
-        support = _active_support(depth, contact, lost, phases)
+            cut = _cut(depth, lost)
+        if finished:
+            support = done.support
+        else:
+            if count_nonzero(cut) or count_nonzero(state.blocked):
+                begins = in_support & ~np.concatenate([state.in_support[None],
+                                                       in_support[:-1]])
+                last_cut = last_index(cut, np.where(state.blocked, -1, -3)[None].astype(int)[0])
+                blocked = last_cut > last_index(begins, -2)
+                depth, contact, start, done = _contacts(pred, state, sites, in_support,
+                                                        constraint, phases, False,
+                                                        (blocked, cut))
+                lost = late_unreachable(geo, root, root_rot, pred.heights, done.anchors,
+                                        contact, phase)
+            support = _active_support(depth, contact, lost, phases)
+    if blocked is None:
+        blocked = np.zeros(contact.shape, dtype=bool)
     carried = evolve(state, contact=contact[-1], anchors=done.anchors[-1],
                      heading=done.headings[-1], blocked=blocked[-1], in_support=in_support[-1],
                      start_time=done.start_time)
     return Supports(contact=contact, anchors=done.anchors, headings=done.headings,
                     support=support, since=done.since, roll_from=done.roll_from,
                     carried=carried)
+
+
+def _reach_passes(geo: LegGeometry, pred: Prediction, state: SupportState, sites: FloatArray,
+                  in_support: BoolArray, phases: bool
+                  ) -> tuple[FloatArray, BoolArray, BoolArray, Carried, BoolArray, BoolArray,
+                             bool, bool]:
+    """:func:`analyse`'s passes at constraints 3-5 without phases in one compiled call
+    (:func:`freewalk.walking.analyse_kernel.reach_rows`), on the rows :func:`_flags`,
+    :func:`_carry` (its anchors laid, none starting), :func:`late_unreachable`, :func:`_cut`
+    and :func:`_active_support` take: the depths, contacts and starts (F, ..., 2), what
+    :func:`_carry` gives, the points lost (F, ..., 2, 4), the feet cut (F, ..., 2), and how
+    far it went: whether only the depths, contacts and starts were written (a contact
+    starts: its anchors are laid in Python), and whether everything was, the active support
+    too (else a foot is cut or blocked: the flags are taken again)."""
+    import freewalk.walking.analyse_kernel as analyse_kernel  # numba loads on first use
+
+    shape = sites.shape[:-2]  # (F, ..., 2)
+    feet, lead = shape[1:], shape[:-1]
+    depth = np.empty((*shape, 4))
+    contact = np.empty(shape, dtype=bool)
+    start = np.empty(shape, dtype=bool)
+    lost = np.empty((*lead, 2, 4), dtype=bool)
+    cut = np.empty(shape, dtype=bool)
+    level, ground = _floor_under(pred.floor, sites)
+    anchors0, heading0, start_time0 = _carried_rows(state, feet)
+    done = _empty_carried(shape, feet)
+    left, right = FEET_JOINTS
+    early, late = LATE_SUPPORT
+    hip, reach = _leg_rows(geo)
+    went: int = analyse_kernel.reach_rows(
+        _site_rows(sites), ground is NO_GROUND, level, ground, _bool_rows(in_support, shape),
+        phases, LIFT, _bool_rows(state.contact, feet), anchors0, heading0, start_time0,
+        _float_rows(pred.time, shape[:1]), _joint_rows(pred.world), left, right, ROLL_EASE,
+        _lead_rows(pred.root, lead, (3,)), _joint_rows(pred.local), hip,
+        _lead_rows(pred.heights, lead, ()), _lead_rows(pred.cycle.phase, lead, (2,)), early,
+        late, reach, REACH_MARGIN, _bool_rows(state.blocked, feet), depth.reshape(-1, 4),
+        contact.reshape(-1), start.reshape(-1), done.anchors.reshape(-1, 4, 3),
+        done.headings.reshape(-1), done.since.reshape(-1), done.roll_from.reshape(-1),
+        lost.reshape(-1, 2, 4), cut.reshape(-1), done.support.reshape(-1),
+        done.start_time.reshape(-1))
+    return (depth, contact, start, done, lost, cut, went == analyse_kernel.FLAGGED,
+            went == analyse_kernel.DONE)
 
 
 def _cut(depth: FloatArray, lost: BoolArray) -> BoolArray:

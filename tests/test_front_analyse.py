@@ -1,0 +1,189 @@
+"""The support analysis at constraints 3-5 in one compiled call
+(:func:`freewalk.walking.analyse_kernel.reach_rows` through
+:func:`freewalk.walking.supports.analyse`) against the passes it replaced, one after the other
+(:func:`~freewalk.walking.supports._contacts`, ``late_unreachable``, ``_cut``, the retry and
+``_active_support``, as ``analyse`` called them before), to the bit: analyses captured from
+real walks (a Walker at C3 and at C5 on a bumpy ramp, a crowd's rows at C3, clips' chunks at
+C3 and C5: frames as the batch axis) and those walks' inputs perturbed at random (NaN sites,
+contacts, blocked feet, anchors far out of reach: every branch of the call)."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from typing import Any
+
+import numpy as np
+import pytest
+from same_bits import assert_same_bits
+
+import freewalk.walking.correct as correct_module
+from freewalk.frozen import evolve
+from freewalk.model.floor import LevelFloor, ramp_and_bumps
+from freewalk.walking import supports as sup
+from freewalk.walking.clip import walk_clip
+from freewalk.walking.crowd import Crowd, Walker
+from freewalk.walking.ik import LegGeometry
+from freewalk.walking.predict import Prediction
+from freewalk.walking.supports import Supports, SupportState
+
+Call = tuple[LegGeometry, Prediction, SupportState, int, bool]
+
+
+def reference(geo: LegGeometry, pred: Prediction, state: SupportState, constraint: int,
+              phases: bool) -> Supports:
+    """``analyse`` at constraints 3-5 without phases as it was: its passes one by one."""
+    sites = pred.sites_per_foot()
+    in_support = np.asarray(pred.cycle.support, dtype=bool)
+    depth, contact, start, done = sup._contacts(pred, state, sites, in_support, constraint,
+                                              phases, with_support=False)
+    blocked = np.zeros(contact.shape, dtype=bool)
+    phase = pred.cycle.phase
+    root, root_rot = pred.root, pred.local[..., 0, :, :]
+    lost = sup.late_unreachable(geo, root, root_rot, pred.heights, done.anchors, contact, phase)
+    cut = sup._cut(depth, lost)
+    if np.count_nonzero(cut) or np.count_nonzero(state.blocked):
+        begins = in_support & ~np.concatenate([state.in_support[None], in_support[:-1]])
+        last_cut = sup.last_index(cut, np.where(state.blocked, -1, -3)[None].astype(int)[0])
+        blocked = last_cut > sup.last_index(begins, -2)
+        depth, contact, start, done = sup._contacts(pred, state, sites, in_support, constraint,
+                                                  phases, False, (blocked, cut))
+        lost = sup.late_unreachable(geo, root, root_rot, pred.heights, done.anchors, contact,
+                                  phase)
+    support = sup._active_support(depth, contact, lost, phases)
+    carried = evolve(state, contact=contact[-1], anchors=done.anchors[-1],
+                     heading=done.headings[-1], blocked=blocked[-1], in_support=in_support[-1],
+                     start_time=done.start_time)
+    return Supports(contact=contact, anchors=done.anchors, headings=done.headings,
+                    support=support, since=done.since, roll_from=done.roll_from,
+                    carried=carried)
+
+
+def assert_same(got: Supports, want: Supports) -> None:
+    for name in ("contact", "anchors", "headings", "support", "since", "roll_from"):
+        assert_same_bits(getattr(got, name), getattr(want, name))
+    for name in ("contact", "anchors", "heading", "blocked", "in_support", "start_time"):
+        assert_same_bits(getattr(got.carried, name), getattr(want.carried, name))
+
+
+def _captured(run: Any) -> list[Call]:
+    """The analyses ``run()`` makes (their arguments)."""
+    calls: list[Call] = []
+    analyse = getattr(correct_module, "analyse")  # noqa: B009 (imported, not exported)
+
+    def spy(*args: Any) -> Supports:
+        calls.append(args)
+        done: Supports = analyse(*args)
+        return done
+
+    setattr(correct_module, "analyse", spy)  # noqa: B010
+    try:
+        run()
+    finally:
+        setattr(correct_module, "analyse", analyse)  # noqa: B010
+    return calls
+
+
+def _walker(constraint: int, **kw: Any) -> None:
+    w = Walker(1.2, constraint=constraint, seed=5, **kw)
+    for k in range(150):
+        if k == 70:
+            w.set_vr(2.2)
+        w.step(1 / 60)
+
+
+def _crowd() -> None:
+    n = 20
+    cr = Crowd(n, vr=np.linspace(0.3, 2.5, n), lane=np.arange(n) * 0.8, constraint=3, seed=3)
+    for _ in range(80):
+        cr.step(1 / 60)
+
+
+WALKS = {
+    "walker3": lambda: _walker(3),
+    "walker4": lambda: _walker(4),
+    "walker5": lambda: _walker(5, floor=ramp_and_bumps()),
+    "crowd3": _crowd,
+    "clip3": lambda: walk_clip(2.0, 60.0, constraint=3),
+    "clip5": lambda: walk_clip(2.0, 60.0, constraint=5, floor=ramp_and_bumps()),
+}
+_CALLS: dict[str, list[Call]] = {}
+
+
+def calls_of(walk: str) -> list[Call]:
+    if walk not in _CALLS:
+        _CALLS[walk] = _captured(WALKS[walk])
+    return _CALLS[walk]
+
+
+@pytest.mark.parametrize("walk", sorted(WALKS))
+def test_real_walks(walk: str) -> None:
+    calls = calls_of(walk)
+    assert calls
+    for geo, pred, state, constraint, phases in calls:
+        assert constraint >= 3 and not phases
+        assert_same(sup.analyse(geo, pred, state, constraint, phases),
+                    reference(geo, pred, state, constraint, phases))
+
+
+def _perturbed(call: Call, rng: np.random.Generator) -> Iterator[Call]:
+    """Variants of a captured call: sites moved up and down (NaN among them), the support
+    state's contacts, blocked flags and in-support flags drawn at random, anchors far off
+    (out of reach) or NaN, the legs' t% drawn (NaN sites on a level floor: a world floor
+    refuses them)."""
+    geo, pred, state, constraint, phases = call
+    for _ in range(6):
+        sites = pred.sites + rng.normal(0.0, 0.02, pred.sites.shape)
+        if isinstance(pred.floor, LevelFloor):  # (a world floor refuses NaN points)
+            sites[rng.random(sites.shape) < 0.05] = np.nan
+        feet = state.contact.shape
+        anchors = state.anchors + rng.normal(0.0, 0.3, state.anchors.shape) * (
+            rng.random((*feet, 1, 1)) < 0.5)
+        anchors[rng.random(anchors.shape) < 0.03] = np.nan
+        cycle = pred.cycle
+        phase = np.where(rng.random(cycle.phase.shape) < 0.5, rng.random(cycle.phase.shape),
+                         cycle.phase)
+        support = np.where(rng.random(cycle.support.shape) < 0.3, ~cycle.support,
+                           cycle.support)
+        new_pred = evolve(pred, sites=sites, cycle=type(cycle)(
+            phase, support, cycle.double_support, cycle.single_support))
+        new_state = evolve(state, contact=rng.random(feet) < 0.5,
+                           blocked=rng.random(feet) < 0.2, in_support=rng.random(feet) < 0.5,
+                           anchors=anchors)
+        yield geo, new_pred, new_state, constraint, phases
+
+
+@pytest.mark.parametrize("walk", sorted(WALKS))
+def test_random_inputs(walk: str) -> None:
+    rng = np.random.default_rng(12)
+    calls = calls_of(walk)
+    for call in calls[:: max(1, len(calls) // 12)]:
+        for geo, pred, state, constraint, phases in _perturbed(call, rng):
+            assert_same(sup.analyse(geo, pred, state, constraint, phases),
+                        reference(geo, pred, state, constraint, phases))
+
+
+def test_every_branch_of_the_call() -> None:
+    """The real walks and their perturbed inputs reach each of the call's ends: a contact
+    starting (the anchors laid in Python), a foot cut or blocked (the flags taken again),
+    and done."""
+    import freewalk.walking.analyse_kernel as analyse_kernel
+
+    seen = set()
+    reach_rows = analyse_kernel.reach_rows
+
+    def spy(*args: Any) -> int:
+        went: int = reach_rows(*args)
+        seen.add(went)
+        return went
+
+    setattr(analyse_kernel, "reach_rows", spy)  # noqa: B010
+    try:
+        rng = np.random.default_rng(3)
+        for walk in ("walker3", "clip3", "crowd3"):
+            for call in calls_of(walk)[::10]:
+                sup.analyse(*call)
+                for perturbed in _perturbed(call, rng):
+                    sup.analyse(*perturbed)
+    finally:
+        setattr(analyse_kernel, "reach_rows", reach_rows)  # noqa: B010
+    assert seen == {analyse_kernel.FLAGGED, analyse_kernel.CUT, analyse_kernel.DONE}
