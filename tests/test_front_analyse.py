@@ -17,6 +17,7 @@ import pytest
 from same_bits import assert_same_bits
 
 import freewalk.walking.correct as correct_module
+import freewalk.walking.pipeline as pipeline_module
 from freewalk.frozen import evolve
 from freewalk.model.floor import LevelFloor, ramp_and_bumps
 from freewalk.walking import supports as sup
@@ -187,3 +188,55 @@ def test_every_branch_of_the_call() -> None:
     finally:
         setattr(analyse_kernel, "reach_rows", reach_rows)  # noqa: B010
     assert seen == {analyse_kernel.FLAGGED, analyse_kernel.CUT, analyse_kernel.DONE}
+
+
+def test_correction_built_with_every_field() -> None:
+    """``correct`` builds its record without the dataclass's ``__init__``: every field."""
+    from dataclasses import fields
+
+    from freewalk.walking.correct import Correction
+
+    got: list[Correction] = []
+    correct = getattr(pipeline_module, "correct")  # noqa: B009 (imported, not exported)
+
+    def spy(*args: Any) -> Correction:
+        done: Correction = correct(*args)
+        got.append(done)
+        return done
+
+    setattr(pipeline_module, "correct", spy)  # noqa: B010
+    try:
+        w = Walker(1.2, constraint=3)
+        for _ in range(3):
+            w.step(1 / 60)
+    finally:
+        setattr(pipeline_module, "correct", correct)  # noqa: B010
+    assert got and all(set(c.__dict__) == {f.name for f in fields(Correction)} for c in got)
+
+
+def test_prediction_built_with_every_field() -> None:
+    """``predict`` builds its record (and the virtual floor) without the dataclasses'
+    ``__init__``: every field, at each constraint and for a clip's chunk."""
+    from dataclasses import fields
+
+    from freewalk.walking.predict import predict
+
+    got: list[Prediction] = []
+
+    def spy(*args: Any, **kw: Any) -> Prediction:
+        done = predict(*args, **kw)
+        got.append(done)
+        return done
+
+    setattr(pipeline_module, "predict", spy)  # noqa: B010
+    try:
+        for c in (0, 3):
+            w = Walker(1.2, constraint=c)
+            for _ in range(3):
+                w.step(1 / 60)
+        walk_clip(0.2, 60.0, constraint=3)
+    finally:
+        setattr(pipeline_module, "predict", predict)  # noqa: B010
+    names = {f.name for f in fields(Prediction)}
+    assert got and all(set(p.__dict__) == names for p in got)
+    assert all(set(p.floor.__dict__) == {"z"} for p in got if isinstance(p.floor, LevelFloor))

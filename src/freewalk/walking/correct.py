@@ -41,7 +41,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from freewalk.checks import BoolArray, FloatArray, IntArray
-from freewalk.frozen import evolve
+from freewalk.frozen import built, evolve
 from freewalk.model.rows import contiguous, contiguous_rows
 from freewalk.walking.ik import LegGeometry, LegState, solve_packed_frames
 from freewalk.walking.plan import PIVOT_WEIGHT, Chunk, Plan, Variant, plan
@@ -105,12 +105,12 @@ def correct(pred: Prediction, state: SupportState, constraint: int, phases: bool
     q, residual, trig = _solve(LEG_GEOMETRY, pred, planned, sup.contact, chunk.st,
                                state.last_q, iterations)
     c = sup.carried
-    return Correction(q=q, dz=planned.dz, contact=sup.contact, support=sup.support,
-                      residual=residual, trig=trig,
-                      state=evolve(planned.state, contact=c.contact, anchors=c.anchors,
-                                    heading=c.heading, blocked=c.blocked,
-                                    in_support=c.in_support, start_time=c.start_time,
-                                    last_q=q[-1]))
+    # (every field given, without the frozen dataclass's __init__)
+    return built(Correction, q=q, dz=planned.dz, contact=sup.contact, support=sup.support,
+                 residual=residual,
+                 state=evolve(planned.state, contact=c.contact, anchors=c.anchors,
+                              heading=c.heading, blocked=c.blocked, in_support=c.in_support,
+                              start_time=c.start_time, last_q=q[-1]), trig=trig)
 
 
 _VARIANTS: dict[tuple[int, bool], Variant] = {}

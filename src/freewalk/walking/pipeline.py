@@ -230,6 +230,16 @@ _LEG_CHAIN_ROWS = np.asarray(LEG_CHAIN, dtype=np.int64)
 """The leg chain's joints as the FK update takes them (converted once)."""
 
 
+def _rows_as(xs: tuple[tuple[FloatArray, tuple[int, ...]], ...], n: int) -> bool:
+    """Whether each array of ``xs`` is a C-contiguous float64 array of shape ``(n, *tail)``
+    (its tail given with it)."""
+    for x, tail in xs:
+        if not (type(x) is np.ndarray and x.dtype is _FLOAT64 and x.shape == (n, *tail)
+                and x.flags.c_contiguous):
+            return False
+    return True
+
+
 def _legs_again(q: FloatArray, trig: FloatArray, local: FloatArray, rel: FloatArray,
                 world: FloatArray, root: FloatArray, heights: FloatArray, sites: FloatArray,
                 positions: FloatArray) -> None:
@@ -250,6 +260,15 @@ def _legs_again(q: FloatArray, trig: FloatArray, local: FloatArray, rel: FloatAr
 
     parents, offsets, site_joint, site_offsets = skeleton_rows(UNIT_SKELETON)
     batch, joints = rel.shape[:-2], rel.shape[-2]
+    if batch[:1] and not batch[1:] and _rows_as(
+            ((q, (2, 7)), (trig, (2, 7, 2)), (local, (joints, 3, 3)), (rel, (joints, 3)),
+             (world, (joints, 3, 3)), (root, (3,)), (heights, ())), batch[0]):
+        # (a batch of one axis whose arrays are the kernel's rows already: a Walker's step,
+        # a crowd's; sites and positions are always so)
+        pose_kernel.corrected_rows(q, trig, local, parents, offsets, _LEG_CHAIN_ROWS,
+                                   site_joint, site_offsets, root, heights, rel, world, sites,
+                                   positions)
+        return
     n = math.prod(batch)
     flat = [rows_view(a, n, a.shape[len(batch):]) for a in (local, rel, world)]
     pose_kernel.corrected_rows(
@@ -268,7 +287,7 @@ def _frames_first(pred: Prediction) -> Prediction:
     (the correction's time axis)."""
     floor = pred.floor
     if isinstance(floor, LevelFloor):
-        floor = LevelFloor(np.asarray(floor.z)[None])
+        floor = built(LevelFloor, z=np.asarray(floor.z)[None])
     c = pred.cycle
     return evolve(
         pred, time=np.asarray(pred.time).reshape(1), heights=pred.heights[None],

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from freewalk.checks import FloatArray, IntArray
+from freewalk.frozen import built
 from freewalk.model.floor import Floor, LevelFloor
 from freewalk.model.motor import LEG_FRACTION, Gait
 from freewalk.model.personify import noise_table
@@ -136,13 +137,14 @@ def predict(model: WalkerModel, options: WalkOptions, moment: Moment,
         floor = options.floor
     else:
         # the virtual floor (3.6, 4.3): under the path (public) or TcP below it (private)
-        floor = LevelFloor(frame.position[..., 2] - (0.0 if options.public_path
-                                                     else adapt.tcp * h))
+        floor = built(LevelFloor, z=frame.position[..., 2] - (0.0 if options.public_path
+                                                              else adapt.tcp * h))
     arc = arc if type(arc) is np.ndarray and arc.dtype is _FLOAT64 \
         else np.asarray(arc, dtype=np.float64)
     stance = gait.stance_fraction
-    return Prediction(
-        time=np.asarray(moment.time, dtype=np.float64),
+    # (every field given, without the frozen dataclass's __init__: 14 fields set one by one)
+    return built(
+        Prediction, time=np.asarray(moment.time, dtype=np.float64),
         heights=h if type(h) is np.ndarray and h.shape == arc.shape else _shaped(h, arc.shape),
         cycle=cycle, stance=stance if type(stance) is np.ndarray and stance.shape == arc.shape
         else _shaped(stance, arc.shape), q_coach=q_coach,
