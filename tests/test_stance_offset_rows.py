@@ -211,13 +211,24 @@ def spied_walk(monkeypatch: pytest.MonkeyPatch, name: str, walker: Walker, steps
     return seen
 
 
+def landing_args(ch: plan.Chunk, pv: plan.Pivot) -> tuple[Any, ...]:
+    """``plan._landing_turn``'s arguments in ``plan._stance_offset`` of ``ch`` and ``pv``."""
+    rot_s, _ = plan._turn_and_flatten(ch, pv)
+    lag, _ = plan._slap(ch, pv)
+    rot_s = rot_s - lag[..., None] * ch.lateral
+    d_s, rot_t, _ = plan._stretch_held(ch, pv, rot_s)
+    return ch, pv, d_s, rot_t, rot_s
+
+
 @pytest.mark.parametrize("constraint, style", [(3, "neutral"), (3, "limp_left"),
                                                (5, "neutral")])
 def test_landing_turn_of_real_walks_to_the_bit(constraint: int, style: str,
                                                monkeypatch: pytest.MonkeyPatch) -> None:
     w = Walker(0.8, constraint=constraint, seed=2, style=style,
                floor=ramp_and_bumps() if constraint == 5 else None)
-    seen = spied_walk(monkeypatch, "_landing_turn", w, 120)
+    # (the landing turn's arguments as the stance offset's stages make them: since session
+    # 18 its one compiled call runs them, plan._landing_turn is their stage-by-stage form)
+    seen = [landing_args(ch, pv) for ch, pv in spied_walk(monkeypatch, "_stance_offset", w, 120)]
     assert len(seen) >= 120
     moved = 0
     for args in seen:
@@ -275,7 +286,7 @@ def test_slap_of_real_walks_to_the_bit(constraint: int, style: str,
                                        monkeypatch: pytest.MonkeyPatch) -> None:
     w = Walker(1.3, constraint=constraint, seed=2, style=style,
                floor=ramp_and_bumps() if constraint == 5 else None)
-    seen = spied_walk(monkeypatch, "_slap", w, 120)
+    seen = spied_walk(monkeypatch, "_stance_offset", w, 120)  # (its (ch, pv): the slap's)
     assert len(seen) >= 120
     driven = 0
     for args in seen:

@@ -1166,14 +1166,8 @@ def _stretch(ch: Chunk, pv: Pivot, rot_s: FloatArray, least: FloatArray | None =
     import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
 
     shape = ch.contact.shape
-    hip_up = ch.hip
-    if ch.variant.uneven:
-        # (from the hip raised as the pelvis is expected to be where the floor stands above
-        # the coach's feet: the trailing foot rolls onto its toes so that the body can ride up)
-        hip_up = ch.hip.copy()
-        hip_up[..., 2] += RIDE * _ride_depth(ch.sites, ch.pred.floor)[..., None]
-    vectors = (rot_s, pv.held, pv.at, ch.ankle, ch.ball, ch.sites[..., 3, :], hip_up, ch.hip,
-               ch.lateral)
+    vectors = (rot_s, pv.held, pv.at, ch.ankle, ch.ball, ch.sites[..., 3, :], _hip_up(ch),
+               ch.hip, ch.lateral)
     rot_r, held, at, ankle, ball, tip, up_r, hip, lateral = contiguous_rows(
         (*shape, 3), (-1, 3), *vectors, dtype=np.float64)
     full = contiguous(ch.full, shape).reshape(-1)
@@ -1185,6 +1179,18 @@ def _stretch(ch: Chunk, pv: Pivot, rot_s: FloatArray, least: FloatArray | None =
                              _NO_LEAST if least is None else contiguous(least, shape).reshape(-1),
                              _STRETCH_CONSTS, d_s.reshape(-1, 3), rot.reshape(-1, 3))
     return d_s, rot
+
+
+def _hip_up(ch: Chunk) -> FloatArray:
+    """(F, ..., 2, 3) the hip the stretch reads its leg's reach from (:func:`_stretch`): the
+    coach's, raised on a height field as the pelvis is expected to be where the floor stands
+    above the coach's feet (RIDE of their depth), so that the trailing foot rolls onto its
+    toes and the body can ride up."""
+    if not ch.variant.uneven:
+        return ch.hip
+    hip_up = ch.hip.copy()
+    hip_up[..., 2] += RIDE * _ride_depth(ch.sites, ch.pred.floor)[..., None]
+    return hip_up
 
 
 def _stretch_softness(ch: Chunk) -> FloatArray:
@@ -1235,37 +1241,34 @@ def _stretch_held(ch: Chunk, pv: Pivot, rot_s: FloatArray
     is not on the floor). Not under constraint 4, whose foot is laid flat as it lands
     (:func:`_lay_flat`): there the held roll came back through the lay-flat's weight as it
     rose, and tired's jitter rose from 1.59 to 1.67 times its coach's."""
-    d_s, rot = _stretch(ch, pv, rot_s)
+    # (compiled, the stretch, its need, the filter and the hold's lift in one call:
+    # :func:`freewalk.walking.stance_parts_kernel.held_stage`)
+    import freewalk.walking.stance_parts_kernel as parts  # numba loads on first use
+
     state, contact = ch.state, ch.contact
-    if STRETCH_HOLD_TIME <= 0.0 or ch.variant.flat:
-        return d_s, rot, state.stretch_hold
-    import freewalk.walking.stance_offset_kernel as stance_kernel  # numba loads on first use
-
-    # (the roll the stretch adds, on the floor: compiled,
-    # :func:`freewalk.walking.stance_offset_kernel.stretch_need_rows`)
+    hold = STRETCH_HOLD_TIME > 0.0 and not ch.variant.flat
     shape = contact.shape
-    rot_r, rot_s_r, lateral = contiguous_rows((*shape, 3), (-1, 3), rot, rot_s, ch.lateral,
-                                              dtype=np.float64)
+    vectors = (rot_s, pv.held, pv.at, ch.ankle, ch.ball, ch.sites[..., 3, :], _hip_up(ch),
+               ch.hip, ch.lateral, pv.weights[..., 0])
+    rot_r, held, at, ankle, ball, tip, up_r, hip, lateral, weights = contiguous_rows(
+        (*shape, 3), (-1, 3), *vectors, dtype=np.float64)
+    full, stance, since = contiguous_rows(shape, (-1,), ch.full, ch.pred.stance[..., None],
+                                          ch.sup.since, dtype=np.float64)
     on, = contiguous_rows(shape, (-1,), contact, dtype=np.bool_)
-    need = np.empty(shape)
-    stance_kernel.stretch_need_rows(rot_r, rot_s_r, lateral, on, need.reshape(-1))
-    held, carry = lowpass(-need, ch.pred.time, state.stretch_hold, state.last_time,
-                          STRETCH_HOLD_TIME, below=STRETCH_HOLD_SOFTNESS, steps=ch.steps,
-                          restart=~contact)
-    # (the hold's share over the support, its lift of the need and the pitch to solve again
-    # at, need + lift, in one compiled pass: ``hold_kernel.stretch_hold_rows``; the constants
-    # read at each call)
-    import freewalk.walking.hold_kernel as hold_kernel  # numba loads on first use
+    carried, = contiguous_rows((*shape[1:], 2), (-1, 2), state.stretch_hold, dtype=np.float64)
+    d_s, rot = np.empty((2, *shape, 3))
+    carry = np.empty((*shape[1:], 2))
+    parts.held_stage(rot_r, held, at, ankle, ball, tip, up_r, hip, lateral, full, weights,
+                     stance, since, on, ch.steps, carried, hold,
+                     1.0 / STRETCH_HOLD_TIME if hold else 0.0, STRETCH_HOLD_SOFTNESS,
+                     _SOFTNESS_CONSTS(), _STRETCH_CONSTS, _HOLD_CONSTS(), d_s.reshape(-1, 3),
+                     rot.reshape(-1, 3), carry.reshape(-1, 2))
+    return d_s, rot, carry if hold else state.stretch_hold
 
-    since, need_rows, held_rows = contiguous_rows(need.shape, (-1,), ch.sup.since, need, held)
-    pitch = np.empty(need.shape)
-    if hold_kernel.stretch_hold_rows(
-            need_rows, held_rows, since,
-            np.array([HEEL_HOLD, STRETCH_HOLD_FROM, STRETCH_HOLD_SPAN]), pitch.reshape(-1)):
-        # (elsewhere -1: the kernel keeps its own pitch exactly, whatever the other rows; a
-        # stepped walker's frame outside the hold is not solved again)
-        d_s, rot = _stretch(ch, pv, rot_s, pitch)
-    return d_s, rot, carry
+
+_HOLD_CONSTS = _Constants(lambda: (HEEL_HOLD, STRETCH_HOLD_FROM, STRETCH_HOLD_SPAN))
+"""The hold's constants as :func:`freewalk.walking.hold_kernel.stretch_hold_rows` takes them
+(read at each call)."""
 
 
 def _slap(ch: Chunk, pv: Pivot) -> tuple[FloatArray, FloatArray]:
@@ -1287,25 +1290,20 @@ def _slap(ch: Chunk, pv: Pivot) -> tuple[FloatArray, FloatArray]:
     carried = state.slap
     if SLAP_TIME <= 0.0:
         return np.zeros(contact.shape), carried
-    # (the pitch's arcsin NumPy's; the second difference and the filter's input, then the
-    # lag on the floor and the carry, in compiled passes:
-    # :func:`freewalk.walking.stance_offset_kernel.slap_drive_rows` and ``slap_out_rows``)
-    import freewalk.walking.stance_offset_kernel as stance_kernel  # numba loads on first use
+    # (the pitch's arcsin, the second difference and the filter's input, the filter, the lag
+    # on the floor and the carry in one compiled call:
+    # :func:`freewalk.walking.stance_parts_kernel.slap_stage`)
+    import freewalk.walking.stance_parts_kernel as parts  # numba loads on first use
 
-    pitch = np.arcsin(CLIP_UFUNC(ch.st.foot_x[..., 2], -1.0, 1.0))
     shape = contact.shape
     cols = shape[1:]
-    pitch_r, since = contiguous_rows(shape, (-1,), pitch, ch.sup.since, dtype=np.float64)
+    foot_x, = contiguous_rows((*shape, 3), (-1, 3), ch.st.foot_x, dtype=np.float64)
+    since, = contiguous_rows(shape, (-1,), ch.sup.since, dtype=np.float64)
     on, swung = contiguous_rows(shape, (-1,), contact, pv.swung, dtype=np.bool_)
     carried_r, = contiguous_rows((*cols, 4), (-1, 4), carried, dtype=np.float64)
-    x, carry = np.empty(shape), np.empty((*cols, 4))
-    stance_kernel.slap_drive_rows(pitch_r, carried_r, ch.steps, since, on, swung, _SLAP_CONSTS(),
-                                  x.reshape(-1), carry.reshape(-1, 4))
-    e, filtered = lowpass(x, ch.pred.time, carried_r[:, :2].reshape((*cols, 2)),
-                          state.last_time, SLAP_TIME, steps=ch.steps)
-    lag = np.empty(shape)
-    stance_kernel.slap_out_rows(e.reshape(-1), on, filtered.reshape(-1, 2), lag.reshape(-1),
-                                carry.reshape(-1, 4))
+    lag, carry = np.empty(shape), np.empty((*cols, 4))
+    parts.slap_stage(foot_x, carried_r, ch.steps, since, on, swung, _SLAP_CONSTS(),
+                     1.0 / SLAP_TIME, lag.reshape(-1), carry.reshape(-1, 4))
     return lag, carry
 
 
@@ -1321,7 +1319,7 @@ them."""
 def _roll(ch: Chunk) -> FloatArray:
     """The foot's roll on the floor (F, ..., 2): the coach's at landing, eased to the floor's
     across the foot (constraint 1: the coach's)."""
-    st, fl = ch.st, ch.pred.floor
+    st = ch.st
     if not ch.variant.tilt:
         return np.asarray(st.foot_y[..., 2])
     # (the floor's points and the roll from its heights there in compiled passes:
@@ -1336,12 +1334,20 @@ def _roll(ch: Chunk) -> FloatArray:
     pts = np.empty((2, *shape, 2))
     stance_kernel.roll_points_rows(anchors, lateral, ROLL_SPAN, pts[0].reshape(-1, 2),
                                    pts[1].reshape(-1, 2))
-    left, right, roll_from = contiguous_rows(shape, (-1,), fl.height(pts[0]),
-                                             fl.height(pts[1]), ch.sup.roll_from,
-                                             dtype=np.float64)
+    left, right, roll_from = _roll_heights(ch, pts)
     roll = np.empty(shape)
     stance_kernel.roll_rows(left, right, roll_from, coach, _ROLL_CONSTS(), roll.reshape(-1))
     return roll
+
+
+def _roll_heights(ch: Chunk, pts: FloatArray) -> list[FloatArray]:
+    """The floor's heights (R,) at the roll's two points ``pts`` (2, F, ..., 2, 2) across
+    each foot (:func:`freewalk.walking.stance_offset_kernel.roll_points_rows`'s), the floor's
+    own, with the roll it starts from (``Supports.roll_from``), as
+    :func:`freewalk.walking.stance_offset_kernel.roll_rows` takes them."""
+    fl = ch.pred.floor
+    return contiguous_rows(ch.contact.shape, (-1,), fl.height(pts[0]), fl.height(pts[1]),
+                           ch.sup.roll_from, dtype=np.float64)
 
 
 _ROLL_CONSTS = _Constants(lambda: (ROLL_SPAN, ROLL_KEEP))
@@ -1359,12 +1365,48 @@ def _stance_offset(ch: Chunk, pv: Pivot
     as it lands, by the lag; :func:`_lay_flat`, the carried ones where the foot is not laid
     flat; :func:`_landing_turn`)."""
     rot_s, _ = _turn_and_flatten(ch, pv)
-    lag, slap = _slap(ch, pv)
-    rot_s = rot_s - lag[..., None] * ch.lateral
-    d_s, rot_t, hold = _stretch_held(ch, pv, rot_s)
-    d_s, rot_s, landing = _landing_turn(ch, pv, d_s, rot_t, rot_s)
-    fl, ball, contact = ch.pred.floor, ch.ball, ch.contact
-    if ch.variant.phases:
+    # (the slap, the stretch and its hold, the landing turn and the roll's floor points in one
+    # compiled call, :func:`freewalk.walking.stance_parts_kernel.stance_parts`; the stages'
+    # own functions above are the same passes, one call each)
+    import freewalk.walking.stance_parts_kernel as parts  # numba loads on first use
+
+    state, v, contact = ch.state, ch.variant, ch.contact
+    shape = contact.shape
+    cols = shape[1:]
+    slap_on = SLAP_TIME > 0.0
+    hold_on = STRETCH_HOLD_TIME > 0.0 and not v.flat
+    landing_on = LANDING_TURN > 0.0 and not v.uneven and not v.flat
+    rot_r, foot_x, lateral, held, at, ankle, ball_r, tip, up_r, hip, weights, coach = \
+        contiguous_rows((*shape, 3), (-1, 3), rot_s, ch.st.foot_x, ch.lateral, pv.held, pv.at,
+                        ch.ankle, ch.ball, ch.sites[..., 3, :], _hip_up(ch), ch.hip,
+                        pv.weights[..., 0], ch.st.foot_y, dtype=np.float64)
+    anchors, = contiguous_rows((*shape, 4, 3), (-1, 4, 3), ch.anchors, dtype=np.float64)
+    full, stance, since = contiguous_rows(shape, (-1,), ch.full, ch.pred.stance[..., None],
+                                          ch.sup.since, dtype=np.float64)
+    on, swung = contiguous_rows(shape, (-1,), contact, pv.swung, dtype=np.bool_)
+    contact0, = contiguous_rows(cols, (-1,), state.contact, dtype=np.bool_)
+    landing0, = contiguous_rows(cols, (-1,), state.landing_turn, dtype=np.float64)
+    slap0, = contiguous_rows((*cols, 4), (-1, 4), state.slap, dtype=np.float64)
+    hold0, = contiguous_rows((*cols, 2), (-1, 2), state.stretch_hold, dtype=np.float64)
+    d_s, rot_s = np.empty((2, *shape, 3))
+    slap, hold, landing = np.empty((*cols, 4)), np.empty((*cols, 2)), np.empty(cols)
+    pts = np.empty((2, *shape, 2))
+    parts.stance_parts(
+        rot_r, foot_x, lateral, held, at, ankle, ball_r, tip, up_r, hip, anchors, full,
+        weights, stance, since, on, swung, contact0, ch.steps, slap0, hold0, landing0,
+        slap_on, hold_on, landing_on, 1.0 / SLAP_TIME if slap_on else 0.0,
+        1.0 / STRETCH_HOLD_TIME if hold_on else 0.0, STRETCH_HOLD_SOFTNESS, _SLAP_CONSTS(),
+        _SOFTNESS_CONSTS(), _STRETCH_CONSTS, _HOLD_CONSTS(), _LANDING_TURN_CONSTS(), ROLL_SPAN,
+        d_s.reshape(-1, 3), rot_s.reshape(-1, 3), slap.reshape(-1, 4), hold.reshape(-1, 2),
+        landing.reshape(-1), pts[0].reshape(-1, 2), pts[1].reshape(-1, 2))
+    if not slap_on:
+        slap = state.slap
+    if not hold_on:
+        hold = state.stretch_hold
+    if not landing_on:
+        landing = state.landing_turn
+    fl, ball = ch.pred.floor, ch.ball
+    if v.phases:
         # (a mandatory support range: the foot in its support state stands on the floor, its
         # lowest point on it, however its coach holds it: a foot its leg rolls or turns
         # about a pivot between its points is set down on them)
@@ -1372,24 +1414,30 @@ def _stance_offset(ch: Chunk, pv: Pivot
         low = np.minimum.reduce(pts_s[..., 2] - fl.height(pts_s), axis=-1)
         d_s = d_s.copy()
         d_s[..., 2] -= np.where(contact, np.maximum(low, 0.0), 0.0)
-    if ch.variant.uneven:
+    if v.uneven:
         # on uneven ground the rigid foot is turned about its pivot (and lifted where
         # turning cannot do it) until no point is under the floor: it rests on the points
         # that carry it
         d_s, rot_s = _rest_rigid(ch.sites, ball, pv.at, d_s, rot_s, ch.headings, fl, contact)
+    move = np.empty((*shape, 7))
+    d_r, rot_r = contiguous_rows((*shape, 3), (-1, 3), d_s, rot_s, dtype=np.float64)
+    if v.tilt and not v.flat:
+        # (the roll from the floor's heights at its points and the move's rows in one
+        # compiled call: :func:`freewalk.walking.stance_parts_kernel.roll_move`)
+        left, right, roll_from = _roll_heights(ch, pts)
+        parts.roll_move(left, right, roll_from, coach, _ROLL_CONSTS(), d_r, rot_r,
+                        move.reshape(-1, 7))
+        return move, hold, slap, state.strike_pitch, state.flat_filter, landing
     roll = _roll(ch)
-    strike, flat = ch.state.strike_pitch, ch.state.flat_filter
-    if ch.variant.flat:
+    strike, flat = state.strike_pitch, state.flat_filter
+    if v.flat:
         d_s, rot_s, roll, strike, flat = _lay_flat(ch, pv, d_s, rot_s, roll)
+        d_r, rot_r = contiguous_rows((*shape, 3), (-1, 3), d_s, rot_s, dtype=np.float64)
     # (the move's rows in one compiled pass:
     # :func:`freewalk.walking.stance_offset_kernel.stance_move_rows`)
     import freewalk.walking.stance_offset_kernel as stance_kernel  # numba loads on first use
 
-    shape = contact.shape
-    d_r, rot_r, coach = contiguous_rows((*shape, 3), (-1, 3), d_s, rot_s, ch.st.foot_y,
-                                        dtype=np.float64)
     roll_r, = contiguous_rows(shape, (-1,), roll, dtype=np.float64)
-    move = np.empty((*shape, 7))
     stance_kernel.stance_move_rows(d_r, rot_r, roll_r, coach, move.reshape(-1, 7))
     return move, hold, slap, strike, flat, landing
 
@@ -1413,30 +1461,27 @@ def _landing_turn(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray,
     state, v = ch.state, ch.variant
     if LANDING_TURN <= 0.0 or v.uneven or v.flat:
         return d_s, rot_s, state.landing_turn
-    # (compiled: :func:`freewalk.walking.stance_offset_kernel.landing_turn_rows`, the roll's
-    # share, its value at each foot's last strike from a swing (in the chunk or carried) and
-    # its weight left, then ``landing_turn_move`` where any foot is still turned)
-    import freewalk.walking.stance_offset_kernel as stance_kernel  # numba loads on first use
+    # (compiled, in one call: :func:`freewalk.walking.stance_parts_kernel.landing_stage`,
+    # the roll's share, its value at each foot's last strike from a swing (in the chunk or
+    # carried) and its weight left, then the turn where any foot is still turned)
+    import freewalk.walking.stance_parts_kernel as parts  # numba loads on first use
 
     contact = ch.contact
     shape = contact.shape
     cols = shape[1:]
-    rot_r, unstretched_r, lateral_r = contiguous_rows((*shape, 3), (-1, 3), rot_s, unstretched,
-                                                      ch.lateral, dtype=np.float64)
+    rot_r, unstretched_r, lateral_r, d_r, ball, at = contiguous_rows(
+        (*shape, 3), (-1, 3), rot_s, unstretched, ch.lateral, d_s, ch.ball, pv.at,
+        dtype=np.float64)
     heel, since = contiguous_rows(shape, (-1,), pv.heel, ch.sup.since, dtype=np.float64)
     on, swung = contiguous_rows(shape, (-1,), contact, pv.swung, dtype=np.bool_)
     contact0, = contiguous_rows(cols, (-1,), state.contact, dtype=np.bool_)
     carried, = contiguous_rows(cols, (-1,), state.landing_turn, dtype=np.float64)
-    scale, eased = np.empty(shape), np.empty(cols)
-    if not stance_kernel.landing_turn_rows(heel, rot_r, unstretched_r, lateral_r, on, swung,
-                                           since, contact0, carried, _LANDING_TURN_CONSTS(),
-                                           scale.reshape(-1), eased.reshape(-1)):
-        return d_s, rot_s, eased
-    d_r, ball, at = contiguous_rows((*shape, 3), (-1, 3), d_s, ch.ball, pv.at,
-                                    dtype=np.float64)
     d_e, rot_e = np.empty((2, *shape, 3))
-    stance_kernel.landing_turn_move(rot_r, d_r, ball, at, lateral_r, scale.reshape(-1),
-                                    d_e.reshape(-1, 3), rot_e.reshape(-1, 3))
+    eased = np.empty(cols)
+    if not parts.landing_stage(heel, rot_r, unstretched_r, lateral_r, on, swung, since,
+                               contact0, carried, _LANDING_TURN_CONSTS(), d_r, ball, at,
+                               d_e.reshape(-1, 3), rot_e.reshape(-1, 3), eased.reshape(-1)):
+        return d_s, rot_s, eased
     return d_e, rot_e, eased
 
 

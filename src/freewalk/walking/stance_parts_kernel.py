@@ -1,0 +1,197 @@
+"""The stance offset's stages after the turn (:func:`freewalk.walking.plan._stance_offset`) in
+one compiled call (session 18): the slap's lag (:func:`freewalk.walking.plan._slap`), the
+stretched leg's roll and its hold (:func:`freewalk.walking.plan._stretch_held`), the landing
+turn (:func:`freewalk.walking.plan._landing_turn`) and the roll's floor points, with the
+filters' recursion (:func:`freewalk.walking.smooth_kernel.lowpass_rows`) and the slap's
+``arcsin`` inside (numba's ``math.asin`` and ``math.exp`` give NumPy's bits on this CPU,
+session 18), so that the stages' NumPy glue between the passes (row conversions,
+temporaries, a dozen dispatches of many arguments) is gone.
+
+Each stage here only *orders* the passes; every formula stays in its own pass, where it was
+written: :mod:`freewalk.walking.stance_offset_kernel` (the slap's drive and output, the
+stretch's need and softness, the landing turn, the roll), :mod:`freewalk.walking.hold_kernel`
+(the hold's lift), :func:`freewalk.walking.plan_kernel.stretch_rows` (the stretch). A change
+of one of those formulas is made there and reaches this call as it is.
+
+Array layouts as :mod:`freewalk.walking.stance_offset_kernel`'s: row ``f * M + m`` is column
+``m`` (a foot of a walker) of frame ``f``; ``(R, 3)`` points and vectors, ``(R,)`` scalars,
+``(M, ...)`` values carried per column, ``(F,)`` the frames' time steps.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from freewalk.checks import BoolArray, FloatArray
+from freewalk.compiled import jit as _jit
+from freewalk.walking.hold_kernel import stretch_hold_rows
+from freewalk.walking.plan_kernel import stretch_rows
+from freewalk.walking.smooth_kernel import lowpass_rows
+from freewalk.walking.stance_offset_kernel import (
+    landing_turn_move,
+    landing_turn_rows,
+    roll_points_rows,
+    roll_rows,
+    slap_drive_rows,
+    slap_out_rows,
+    stance_move_rows,
+    stretch_need_rows,
+    stretch_softness_rows,
+)
+
+
+@_jit
+def _filtered(x: FloatArray, steps: FloatArray, w: float, below: float, soft: bool,
+              restart: BoolArray, carried: FloatArray, out: FloatArray, carry: FloatArray
+              ) -> None:
+    """:func:`freewalk.walking.smooth.lowpass` of the rows ``x`` (R,) (F frames of M columns,
+    ``steps`` (F,) given) into ``out`` (R,), from a copy of ``carried`` (M, 2) into ``carry``
+    (M, 2): each frame's decay ``exp(-w dt)`` as NumPy's ``np.exp(-w * dt)`` takes it, then
+    the recursion. ``restart`` (R,), or (0,) for none."""
+    cols = carried.shape[0]
+    frames = steps.shape[0]
+    decay = np.empty(frames)
+    for k in range(frames):
+        decay[k] = math.exp(-w * steps[k])
+    carry[:, :] = carried
+    again = restart.reshape(frames, cols) if restart.shape[0] > 0 \
+        else np.zeros((0, 0), dtype=np.bool_)
+    lowpass_rows(x.reshape(frames, cols), steps, decay, w, below, soft, again, carry,
+                 out.reshape(frames, cols))
+
+
+@_jit
+def slap_stage(foot_x: FloatArray, carried: FloatArray, steps: FloatArray, since: FloatArray,
+               contact: BoolArray, swung: BoolArray, consts: FloatArray, w: float,
+               lag: FloatArray, carry: FloatArray) -> None:
+    """The slap's lag (R,) and its carry (M, 4) (:func:`freewalk.walking.plan._slap`): the
+    coach's pitch ``arcsin(clip(foot_x[:, 2], -1, 1))``, the filter's input
+    (``slap_drive_rows``), the filter (``w`` = 1 / SLAP_TIME, from ``carried[:, :2]``), the
+    lag on the floor (``slap_out_rows``). ``consts``: :func:`slap_drive_rows`'s."""
+    rows = foot_x.shape[0]
+    pitch = np.empty(rows)
+    for r in range(rows):
+        s = foot_x[r, 2]
+        if s > 1.0:  # (np.clip's: a NaN and -0.0 kept)
+            s = 1.0
+        elif s < -1.0:
+            s = -1.0
+        pitch[r] = math.asin(s)
+    x = np.empty(rows)
+    slap_drive_rows(pitch, carried, steps, since, contact, swung, consts, x, carry)
+    e = np.empty(rows)
+    filtered = np.empty((carried.shape[0], 2))
+    _filtered(x, steps, w, 0.0, False, np.zeros(0, dtype=np.bool_),
+              np.ascontiguousarray(carried[:, :2]), e, filtered)
+    slap_out_rows(e, contact, filtered, lag, carry)
+
+
+@_jit
+def held_stage(rot_s: FloatArray, held: FloatArray, at: FloatArray, ankle: FloatArray,
+               ball: FloatArray, tip: FloatArray, hip_up: FloatArray, hip: FloatArray,
+               lateral: FloatArray, full: FloatArray, weights: FloatArray, stance: FloatArray,
+               since: FloatArray, contact: BoolArray, steps: FloatArray,
+               carried: FloatArray, hold: bool, w: float, below: float,
+               soft_consts: FloatArray, stretch_consts: FloatArray, hold_consts: FloatArray,
+               d_s: FloatArray, rot: FloatArray, carry: FloatArray) -> None:
+    """The stretched leg's roll and its hold (:func:`freewalk.walking.plan._stretch_held`):
+    the onset's width (``stretch_softness_rows``), the stretch (``stretch_rows``: the ball's
+    move ``d_s`` and rotation ``rot``); with ``hold``, the roll it adds on the floor
+    (``stretch_need_rows``), its negation through the filter (``w`` = 1 / STRETCH_HOLD_TIME,
+    a smooth minimum ``below`` wide, at rest off the floor; from ``carried`` (M, 2) into
+    ``carry``), the hold's pitch (``stretch_hold_rows``) and, where it lifts any foot, the
+    stretch again at least at it."""
+    rows = rot_s.shape[0]
+    soft = np.empty(rows)
+    stretch_softness_rows(stance, since, soft_consts, soft)
+    stretch_rows(rot_s, held, at, ankle, ball, tip, hip_up, hip, lateral, full, weights, soft,
+                 np.zeros(0), stretch_consts, d_s, rot)
+    if not hold:
+        return
+    need = np.empty(rows)
+    stretch_need_rows(rot, rot_s, lateral, contact, need)
+    kept = np.empty(rows)
+    _filtered(-need, steps, w, below, True, ~contact, carried, kept, carry)
+    pitch = np.empty(rows)
+    if stretch_hold_rows(need, kept, since, hold_consts, pitch):
+        stretch_rows(rot_s, held, at, ankle, ball, tip, hip_up, hip, lateral, full, weights,
+                     soft, pitch, stretch_consts, d_s, rot)
+
+
+@_jit
+def landing_stage(heel: FloatArray, rot_s: FloatArray, unstretched: FloatArray,
+                  lateral: FloatArray, contact: BoolArray, swung: BoolArray,
+                  since: FloatArray, contact0: BoolArray, carried: FloatArray,
+                  consts: FloatArray, d_s: FloatArray, ball: FloatArray, at: FloatArray,
+                  d_out: FloatArray, rot_out: FloatArray, eased: FloatArray) -> bool:
+    """The landing turn (:func:`freewalk.walking.plan._landing_turn`): its weight
+    (``landing_turn_rows``, the eased roll of the last frame into ``eased`` (M,)) and, where
+    any foot is still turned, the turn (``landing_turn_move``) into ``d_out`` and
+    ``rot_out``; else those are ``d_s`` and ``rot_s``. True where a foot is turned."""
+    scale = np.empty(rot_s.shape[0])
+    moved = landing_turn_rows(heel, rot_s, unstretched, lateral, contact, swung, since,
+                              contact0, carried, consts, scale, eased)
+    if moved:
+        landing_turn_move(rot_s, d_s, ball, at, lateral, scale, d_out, rot_out)
+    else:
+        d_out[:, :] = d_s
+        rot_out[:, :] = rot_s
+    return moved
+
+
+@_jit
+def stance_parts(rot_s: FloatArray, foot_x: FloatArray, lateral: FloatArray,
+                 held: FloatArray, at: FloatArray, ankle: FloatArray, ball: FloatArray,
+                 tip: FloatArray, hip_up: FloatArray, hip: FloatArray, anchors: FloatArray,
+                 full: FloatArray, weights: FloatArray, stance: FloatArray, since: FloatArray,
+                 contact: BoolArray, swung: BoolArray, contact0: BoolArray, steps: FloatArray,
+                 slap_carried: FloatArray, hold_carried: FloatArray,
+                 landing_carried: FloatArray, slap: bool, hold: bool, landing: bool,
+                 w_slap: float, w_hold: float, below: float, slap_consts: FloatArray,
+                 soft_consts: FloatArray, stretch_consts: FloatArray, hold_consts: FloatArray,
+                 landing_consts: FloatArray, span: float, d_out: FloatArray,
+                 rot_out: FloatArray, slap_carry: FloatArray, hold_carry: FloatArray,
+                 eased: FloatArray, left: FloatArray, right: FloatArray) -> None:
+    """The stance offset after the turn (``rot_s``, :func:`freewalk.walking.plan.
+    _turn_and_flatten`), in its order: with ``slap`` the slap's lag (:func:`slap_stage`;
+    else 0) turns the foot back about its lateral axis, ``rot_s - lag lateral``; the stretch
+    and, with ``hold``, its hold (:func:`held_stage`); with ``landing`` the landing turn
+    (:func:`landing_stage`; else the stretch's move as it is) into ``d_out`` and ``rot_out``;
+    the roll's two floor points ``left``, ``right`` (R, 2) (``roll_points_rows``, ``span`` =
+    ROLL_SPAN). ``w_slap`` = 1 / SLAP_TIME, ``w_hold`` = 1 / STRETCH_HOLD_TIME, ``below`` =
+    STRETCH_HOLD_SOFTNESS. The carries out: ``slap_carry`` (M, 4), ``hold_carry`` (M, 2),
+    ``eased`` (M,) (each written only where its stage runs)."""
+    rows = rot_s.shape[0]
+    lag = np.zeros(rows)
+    if slap:
+        slap_stage(foot_x, slap_carried, steps, since, contact, swung, slap_consts, w_slap,
+                   lag, slap_carry)
+    turned = np.empty((rows, 3))
+    for r in range(rows):
+        for i in range(3):
+            turned[r, i] = rot_s[r, i] - lag[r] * lateral[r, i]
+    d_s, rot = np.empty((rows, 3)), np.empty((rows, 3))
+    held_stage(turned, held, at, ankle, ball, tip, hip_up, hip, lateral, full, weights,
+               stance, since, contact, steps, hold_carried, hold, w_hold, below,
+               soft_consts, stretch_consts, hold_consts, d_s, rot, hold_carry)
+    if landing:
+        heel = np.ascontiguousarray(weights[:, 0])
+        landing_stage(heel, rot, turned, lateral, contact, swung, since, contact0,
+                      landing_carried, landing_consts, d_s, ball, at, d_out, rot_out, eased)
+    else:
+        d_out[:, :] = d_s
+        rot_out[:, :] = rot
+    roll_points_rows(anchors, lateral, span, left, right)
+
+
+@_jit
+def roll_move(left: FloatArray, right: FloatArray, roll_from: FloatArray, coach: FloatArray,
+              consts: FloatArray, d_s: FloatArray, rot_s: FloatArray, move: FloatArray
+              ) -> None:
+    """The roll (``roll_rows``, from the floor's heights at the points :func:`stance_parts`
+    gives) and the move's rows (R, 7) (``stance_move_rows``), in one call."""
+    roll = np.empty(left.shape[0])
+    roll_rows(left, right, roll_from, coach, consts, roll)
+    stance_move_rows(d_s, rot_s, roll, coach, move)
