@@ -1376,29 +1376,30 @@ def _stance_offset(ch: Chunk, pv: Pivot
     slap_on = SLAP_TIME > 0.0
     hold_on = STRETCH_HOLD_TIME > 0.0 and not v.flat
     landing_on = LANDING_TURN > 0.0 and not v.uneven and not v.flat
-    rot_r, foot_x, lateral, held, at, ankle, ball_r, tip, up_r, hip, weights, coach = \
-        contiguous_rows((*shape, 3), (-1, 3), rot_s, ch.st.foot_x, ch.lateral, pv.held, pv.at,
-                        ch.ankle, ch.ball, ch.sites[..., 3, :], _hip_up(ch), ch.hip,
-                        pv.weights[..., 0], ch.st.foot_y, dtype=np.float64)
-    anchors, = contiguous_rows((*shape, 4, 3), (-1, 4, 3), ch.anchors, dtype=np.float64)
-    full, stance, since = contiguous_rows(shape, (-1,), ch.full, ch.pred.stance[..., None],
+    # (each array in the chunk's shape, C-contiguous: the kernel makes them rows)
+    vec = (*shape, 3)
+    rot_r, foot_x, lateral, held, at, ankle, ball_r, tip, up_r, hip, weights = \
+        contiguous_rows(vec, vec, rot_s, ch.st.foot_x, ch.lateral, pv.held, pv.at, ch.ankle,
+                        ch.ball, ch.sites[..., 3, :], _hip_up(ch), ch.hip, pv.weights[..., 0],
+                        dtype=np.float64)
+    anchors, = contiguous_rows((*shape, 4, 3), (*shape, 4, 3), ch.anchors, dtype=np.float64)
+    full, stance, since = contiguous_rows(shape, shape, ch.full, ch.pred.stance[..., None],
                                           ch.sup.since, dtype=np.float64)
-    on, swung = contiguous_rows(shape, (-1,), contact, pv.swung, dtype=np.bool_)
-    contact0, = contiguous_rows(cols, (-1,), state.contact, dtype=np.bool_)
-    landing0, = contiguous_rows(cols, (-1,), state.landing_turn, dtype=np.float64)
-    slap0, = contiguous_rows((*cols, 4), (-1, 4), state.slap, dtype=np.float64)
-    hold0, = contiguous_rows((*cols, 2), (-1, 2), state.stretch_hold, dtype=np.float64)
-    d_s, rot_s = np.empty((2, *shape, 3))
+    on, swung = contiguous_rows(shape, shape, contact, pv.swung, dtype=np.bool_)
+    contact0, = contiguous_rows(cols, cols, state.contact, dtype=np.bool_)
+    landing0, = contiguous_rows(cols, cols, state.landing_turn, dtype=np.float64)
+    slap0, = contiguous_rows((*cols, 4), (*cols, 4), state.slap, dtype=np.float64)
+    hold0, = contiguous_rows((*cols, 2), (*cols, 2), state.stretch_hold, dtype=np.float64)
+    d_s, rot_s = np.empty((2, *vec))
     slap, hold, landing = np.empty((*cols, 4)), np.empty((*cols, 2)), np.empty(cols)
     pts = np.empty((2, *shape, 2))
-    parts.stance_parts(
+    parts.stance_parts_of(
         rot_r, foot_x, lateral, held, at, ankle, ball_r, tip, up_r, hip, anchors, full,
         weights, stance, since, on, swung, contact0, ch.steps, slap0, hold0, landing0,
         slap_on, hold_on, landing_on, 1.0 / SLAP_TIME if slap_on else 0.0,
         1.0 / STRETCH_HOLD_TIME if hold_on else 0.0, STRETCH_HOLD_SOFTNESS, _SLAP_CONSTS(),
         _SOFTNESS_CONSTS(), _STRETCH_CONSTS, _HOLD_CONSTS(), _LANDING_TURN_CONSTS(), ROLL_SPAN,
-        d_s.reshape(-1, 3), rot_s.reshape(-1, 3), slap.reshape(-1, 4), hold.reshape(-1, 2),
-        landing.reshape(-1), pts[0].reshape(-1, 2), pts[1].reshape(-1, 2))
+        d_s, rot_s, slap, hold, landing, pts)
     if not slap_on:
         slap = state.slap
     if not hold_on:
@@ -1420,7 +1421,8 @@ def _stance_offset(ch: Chunk, pv: Pivot
         # that carry it
         d_s, rot_s = _rest_rigid(ch.sites, ball, pv.at, d_s, rot_s, ch.headings, fl, contact)
     move = np.empty((*shape, 7))
-    d_r, rot_r = contiguous_rows((*shape, 3), (-1, 3), d_s, rot_s, dtype=np.float64)
+    coach, d_r, rot_r = contiguous_rows(vec, (-1, 3), ch.st.foot_y, d_s, rot_s,
+                                        dtype=np.float64)
     if v.tilt and not v.flat:
         # (the roll from the floor's heights at its points and the move's rows in one
         # compiled call: :func:`freewalk.walking.stance_parts_kernel.roll_move`)

@@ -195,3 +195,36 @@ def roll_move(left: FloatArray, right: FloatArray, roll_from: FloatArray, coach:
     roll = np.empty(left.shape[0])
     roll_rows(left, right, roll_from, coach, consts, roll)
     stance_move_rows(d_s, rot_s, roll, coach, move)
+
+
+@_jit
+def stance_parts_of(rot_s: FloatArray, foot_x: FloatArray, lateral: FloatArray,
+                    held: FloatArray, at: FloatArray, ankle: FloatArray, ball: FloatArray,
+                    tip: FloatArray, hip_up: FloatArray, hip: FloatArray, anchors: FloatArray,
+                    full: FloatArray, weights: FloatArray, stance: FloatArray,
+                    since: FloatArray, contact: BoolArray, swung: BoolArray,
+                    contact0: BoolArray, steps: FloatArray, slap_carried: FloatArray,
+                    hold_carried: FloatArray, landing_carried: FloatArray, slap: bool,
+                    hold: bool, landing: bool, w_slap: float, w_hold: float, below: float,
+                    slap_consts: FloatArray, soft_consts: FloatArray,
+                    stretch_consts: FloatArray, hold_consts: FloatArray,
+                    landing_consts: FloatArray, span: float, d_out: FloatArray,
+                    rot_out: FloatArray, slap_carry: FloatArray, hold_carry: FloatArray,
+                    eased: FloatArray, pts: FloatArray) -> None:
+    """:func:`stance_parts` of C-contiguous arrays in the chunk's shape (F, ..., 2, ...) as
+    they are, made rows here (numba's reshapes of contiguous arrays are views, without
+    NumPy's call each: a step of one walker made about thirty): (F, ..., 2, 3) vectors,
+    (F, ..., 2, 4, 3) ``anchors``, (F, ..., 2) scalars and flags, (..., 2, k) carried columns,
+    ``pts`` (2, F, ..., 2, 2) the roll's floor points."""
+    v = (-1, 3)
+    rows = pts.reshape((2, -1, 2))
+    stance_parts(rot_s.reshape(v), foot_x.reshape(v), lateral.reshape(v), held.reshape(v),
+                 at.reshape(v), ankle.reshape(v), ball.reshape(v), tip.reshape(v),
+                 hip_up.reshape(v), hip.reshape(v), anchors.reshape((-1, 4, 3)),
+                 full.reshape(-1), weights.reshape(v), stance.reshape(-1), since.reshape(-1),
+                 contact.reshape(-1), swung.reshape(-1), contact0.reshape(-1), steps,
+                 slap_carried.reshape((-1, 4)), hold_carried.reshape((-1, 2)),
+                 landing_carried.reshape(-1), slap, hold, landing, w_slap, w_hold, below,
+                 slap_consts, soft_consts, stretch_consts, hold_consts, landing_consts, span,
+                 d_out.reshape(v), rot_out.reshape(v), slap_carry.reshape((-1, 4)),
+                 hold_carry.reshape((-1, 2)), eased.reshape(-1), rows[0], rows[1])
