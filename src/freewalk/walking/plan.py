@@ -30,7 +30,6 @@ from freewalk.model.rows import broadcast_shape, contiguous, contiguous_rows
 from freewalk.walking.ik import DZ_LIMIT, LegGeometry, LegState, leg_fk
 from freewalk.walking.predict import Prediction
 from freewalk.walking.smooth import (
-    CLIP_UFUNC,
     clip,
     length,
     lookahead,
