@@ -1,26 +1,23 @@
-"""The pelvis offset's need and preference (plan._pelvis_need, compiled in
-plan_kernel.pelvis_need_rows) and its two saturations (plan._neg_saturated) against the
-NumPy expressions of plan._pelvis they replaced, to the bit: on random points (NaN among
-them, both branches of the rise's maximum, level and uneven variants, with and without a
-batch axis), random offsets within, beyond and far beyond the saturation's knee, and on the
-chunks of real walks (constraint 3 on the level, constraint 5 on the bumpy ramp)."""
+"""The NumPy expressions of the pelvis offset's need and preference that
+plan_kernel.pelvis_need_rows replaced (random points with NaN among them, both branches of the
+rise's maximum: tests/test_pelvis_rows.py compares the whole offset of session 18's
+pelvis_kernel against them), and the smoothing's ease (plan_kernel.smooth_ease_rows) against
+its NumPy expression."""
 
 from __future__ import annotations
 
 from types import SimpleNamespace
-from typing import Any, cast
+from typing import Any
 
 import numpy as np
 import pytest
 from same_bits import assert_same_bits
 
 from freewalk.checks import FloatArray
-from freewalk.model.floor import ramp_and_bumps
 from freewalk.model.motor import LEG_FRACTION
 from freewalk.walking import plan
-from freewalk.walking.crowd import Walker
 from freewalk.walking.ik import DZ_LIMIT
-from freewalk.walking.smooth import saturate, smooth_max
+from freewalk.walking.smooth import smooth_max
 
 
 def numpy_need(ch: Any, tg: Any) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -63,19 +60,6 @@ def random_chunk(rng: np.random.Generator, shape: tuple[int, ...], uneven: bool
     return ch, tg
 
 
-@pytest.mark.parametrize("shape", [(5, 7, 2), (40, 2), (1, 1, 2), (3, 2, 4, 2)])
-@pytest.mark.parametrize("uneven", [False, True])
-def test_need_is_the_numpy_expressions_to_the_bit(shape: tuple[int, ...], uneven: bool
-                                                  ) -> None:
-    rng = np.random.default_rng(12)
-    for _ in range(20):
-        ch, tg = random_chunk(rng, shape, uneven)
-        want = numpy_need(ch, tg)
-        got = plan._pelvis_need(cast(plan.Chunk, ch), cast(plan.Targets, tg))
-        for g, w in zip(got, want, strict=True):
-            assert_same_bits(g, w)
-
-
 def test_both_branches_of_the_rise_are_met() -> None:
     """The random points reach beyond the leg (the rise at MIN_RISE of the reach) and within
     it: the maximum's two sides are both checked above."""
@@ -87,47 +71,6 @@ def test_both_branches_of_the_rise_are_met() -> None:
     f = (tg.ankles - ch.hip)[..., :2]
     short = reach * reach - np.add.reduce(f * f, axis=-1) < (plan.MIN_RISE * reach) ** 2
     assert short.any() and (~short & ~np.isnan(reach)).any()
-
-
-@pytest.mark.parametrize("constraint", [3, 5])
-def test_need_of_real_walks_to_the_bit(constraint: int, monkeypatch: pytest.MonkeyPatch
-                                       ) -> None:
-    seen: list[tuple[plan.Chunk, plan.Targets]] = []
-    real = plan._pelvis
-
-    def spy(ch: plan.Chunk, tg: plan.Targets) -> Any:
-        seen.append((ch, tg))
-        return real(ch, tg)
-
-    monkeypatch.setattr(plan, "_pelvis", spy)
-    w = Walker(1.3, constraint=constraint, seed=2,
-               floor=ramp_and_bumps() if constraint == 5 else None)
-    for _ in range(90):
-        w.step(1 / 60)
-    monkeypatch.undo()
-    assert len(seen) >= 90 and seen[0][0].variant.uneven == (constraint == 5)
-    for ch, tg in seen:
-        need, moves, limit = numpy_need(ch, tg)
-        for g, want in zip(plan._pelvis_need(ch, tg), (need, moves, limit), strict=True):
-            assert_same_bits(g, np.asarray(want))
-        for g, x in zip(plan._neg_saturated(need[..., 0], need[..., 1], limit),
-                        (need[..., 0], need[..., 1]), strict=True):
-            assert_same_bits(g, -saturate(x, limit))
-
-
-@pytest.mark.parametrize("shape", [(1, 1), (40,), (6, 60), (3, 2, 4)])
-def test_neg_saturated_is_minus_saturate_to_the_bit(shape: tuple[int, ...]) -> None:
-    rng = np.random.default_rng(16)
-    limit = rng.uniform(0.05, 0.2, size=shape)
-    for scale in (0.01, 0.1, 1.0):
-        a, b = rng.normal(scale=scale, size=(2, *shape))
-        a.reshape(-1)[0] = np.nan
-        b.reshape(-1)[-1] = -0.0
-        a.reshape(-1)[-1] = np.inf
-        got = plan._neg_saturated(a, b, limit)
-        for g, x in zip(got, (a, b), strict=True):
-            assert_same_bits(g, -saturate(x, limit))
-            assert (np.abs(g[~np.isnan(g)]) <= limit[~np.isnan(g)]).all()
 
 
 @pytest.mark.parametrize("walkers, starts", [(1, 1), (9, 9), (9, 1)])

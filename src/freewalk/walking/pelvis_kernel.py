@@ -1,58 +1,199 @@
-"""Compiled (numba) passes of the pelvis offset's smoothing bound
-(:func:`freewalk.walking.plan._pelvis_smoothed`): the two tail-less rounded minimums
-``cap = -ramp_max(-(allowed - margin), -(dz + lag), r)`` and ``smoothed = -ramp_max(-lagged,
--cap, r)`` (:func:`freewalk.walking.smooth.ramp_max`, its :func:`~freewalk.walking.smooth.
-smooth_ramp`), then the ease-in (``plan_kernel.smooth_ease_rows``), in three passes about the
-two ramps' fourth powers, which stay NumPy's (``u ** 4``, as ``smooth_ramp`` takes them).
+"""Compiled (numba) passes of the pelvis offset (:func:`freewalk.walking.plan._pelvis`, 4.3),
+in two calls about NumPy's hyperbolic tangent (session 18; before, about twenty calls and
+conversions a step: the need's pass, three low-pass filters, the look-ahead, four rounded
+maximums about NumPy's powers, the saturations' two passes and the smoothing's three).
 
-The operations of the NumPy expressions, in their order (the same bits): a ramp's
-``b + smooth_ramp(a - b, r)``, its clipped argument by :func:`freewalk.walking.ramp_kernel.
-ramp_u`, its value by ``ramp_out``. Array layouts: float64, C-contiguous, (N,) flat rows of
-the offset (F, W), but ``dz`` and ``out`` of the ease (F, W) and ``times`` (F,).
+:func:`need_ahead_rows`: the legs' need and the preference (``plan_kernel.pelvis_need_rows``),
+the preference's filter (``smooth_kernel.lowpass_rows``), the legs' need joined and joined
+with the preference (:func:`freewalk.walking.smooth.ramp_max`), the look-ahead
+(``smooth_kernel.lookahead_rows``) and the saturations' arguments
+(``plan_kernel.saturate_args``). Then the caller takes NumPy's ``tanh`` of them (NumPy's own
+vectorized loop: numba's ``math.tanh`` gives other bits), and :func:`offset_rows` finishes:
+the saturations (``plan_kernel.neg_saturated_rows``), the rise filter, and the smoothing last
+within what the legs allow (its filter, two tail-less rounded minimums and the ease-in,
+``plan_kernel.smooth_ease_rows``).
+
+The same operations in the same order as the NumPy expressions they replaced (the same
+bits): a filter's decays ``exp(-w dt)`` by ``math.exp`` (NumPy's ``np.exp`` gives the same
+bits on this machine, as the session's check found), a ramp's fourth power ``u ** 4.0`` by
+the C library's ``pow`` as NumPy's ``u ** 4`` takes it here (no SVML: the same bits; the test
+compares them). On a machine where NumPy's power or exponential is its own SIMD loop these
+would differ in the last bit, not in meaning.
+
+Array layouts (float64 unless said, C-contiguous): F frames, C = 2 M columns of feet (the two
+feet of a walker consecutive), M walkers; ``(F, C, 3)`` a point per foot, ``(F, C)`` a value
+per foot, ``(F M,)`` a value per walker's frame (frame-major), ``(M 2,)`` a carried (value,
+rate) or (t%, need) per walker, ``(M B,)`` the look-ahead's table of B bins per walker.
+``consts``: :data:`freewalk.walking.plan._PELVIS_ROWS_CONSTS`'s order (below).
 """
 
 from __future__ import annotations
 
+import math
+
+import numpy as np
+
 from freewalk.checks import FloatArray
 from freewalk.compiled import jit
-from freewalk.walking.plan_kernel import smooth_ease_rows
-from freewalk.walking.ramp_kernel import ramp_out, ramp_u
+from freewalk.walking.plan_kernel import (
+    neg_saturated_rows,
+    pelvis_need_rows,
+    saturate_args,
+    smooth_ease_rows,
+)
+from freewalk.walking.smooth_kernel import lookahead_rows, lowpass_rows
+
+# (the constants' places in ``consts``; the first six are pelvis_need_rows's own)
+_NEED = 6
+_DZ_TIME, _DZ_SOFTNESS, _PREFER_SOFTNESS = 6, 7, 8
+_AHEAD_TIME, _AHEAD_SOFTNESS, _AHEAD = 9, 10, 11
+_RISE_TIME, _RISE_SOFTNESS = 12, 13
+_SMOOTH_TIME, _MARGIN, _LAG, _ROUNDING, _EASE = 14, 15, 16, 17, 18
 
 
 @jit
-def cap_args(allowed: FloatArray, dz: FloatArray, margin: float, lag: float, width: float,
-             b: FloatArray, x: FloatArray, u: FloatArray) -> None:
-    """The first ramp's operands: ``b = -(dz + lag)``, ``x = -(allowed - margin) - b`` and
-    ``u``, its clipped argument over ``width``."""
-    for i in range(x.shape[0]):
-        bi = -(dz[i] + lag)
-        b[i] = bi
-        x[i] = -(allowed[i] - margin) - bi
-    ramp_u(x, width, u)
+def _ramp(x: float, width: float) -> float:
+    """:func:`freewalk.walking.smooth.smooth_ramp` of one value, as its compiled path takes
+    it (``ramp_kernel.ramp_u`` then ``ramp_out``): u = clip((x / width + 1) * 0.5, 0, 1) as
+    NumPy's clip (a NaN stays NaN), then x where x >= width, else 2 width u^4 (2.5 + u (u -
+    3)), the power ``u ** 4.0`` (``pow``, as NumPy's ``u ** 4``)."""
+    u = (x / width + 1.0) * 0.5
+    if u == u:
+        u = u if u > 0.0 else 0.0
+        u = u if u < 1.0 else 1.0
+    if x >= width:
+        return x
+    p: float = u ** 4.0
+    return 2.0 * width * p * (2.5 + u * (u - 3.0))
 
 
 @jit
-def smoothed_args(x: FloatArray, u: FloatArray, power: FloatArray, b: FloatArray,
-                  lagged: FloatArray, width: float, b2: FloatArray, x2: FloatArray,
-                  u2: FloatArray) -> None:
-    """The first ramp finished (``cap = -(b + ramp)``, ``power`` its ``u ** 4``), and the
-    second's operands: ``b2 = -cap``, ``x2 = -lagged - b2``, ``u2``."""
-    ramp_out(x, width, u, power, b2)  # (the ramp, into b2 until the cap replaces it)
-    for i in range(x.shape[0]):
-        cap = -(b[i] + b2[i])
-        bi = -cap
-        b2[i] = bi
-        x2[i] = -lagged[i] - bi
-    ramp_u(x2, width, u2)
+def _ramp_max(a: float, b: float, width: float) -> float:
+    """:func:`freewalk.walking.smooth.ramp_max` of one value: ``b + smooth_ramp(a - b)``."""
+    return b + _ramp(a - b, width)
 
 
 @jit
-def smoothed_eased(x2: FloatArray, u2: FloatArray, power: FloatArray, b2: FloatArray,
-                   width: float, dz: FloatArray, times: FloatArray, since: FloatArray,
-                   ease_time: float, smoothed: FloatArray, out: FloatArray) -> None:
-    """The second ramp finished, ``smoothed = -(b2 + ramp)`` (flat), then the ease-in from
-    ``dz`` (F, W) into ``out`` (F, W) (``smooth_ease_rows``: ``since`` in place)."""
-    ramp_out(x2, width, u2, power, smoothed)
-    for i in range(x2.shape[0]):
-        smoothed[i] = -(b2[i] + smoothed[i])
-    smooth_ease_rows(dz, smoothed.reshape(dz.shape), times, since, ease_time, out)
+def _lowpass(x: FloatArray, dt: FloatArray, tau: float, below: float, soft: bool,
+             carry: FloatArray, out: FloatArray) -> None:
+    """:func:`freewalk.walking.smooth.lowpass` of ``x`` (F, M) into ``out`` (F, M), from and
+    back into ``carry`` (M, 2), without restarts: w = 1 / tau, each frame's decay exp(-w dt)
+    (``dt`` (F,)), then ``smooth_kernel.lowpass_rows``."""
+    w = 1.0 / tau
+    decay = np.empty(dt.shape[0])
+    for k in range(dt.shape[0]):
+        decay[k] = math.exp(-w * dt[k])
+    lowpass_rows(x, dt, decay, w, below, soft, np.zeros((0, 0), dtype=np.bool_), carry, out)
+
+
+@jit
+def need_ahead_rows(hip: FloatArray, ankle: FloatArray, ankle_t: FloatArray,
+                    full: FloatArray, raised: FloatArray, heights: FloatArray,
+                    phase: FloatArray, dt: FloatArray, filt: FloatArray, last: FloatArray,
+                    rise: FloatArray, smooth: FloatArray, table_in: FloatArray,
+                    consts: FloatArray, uneven: bool, unclear: bool, ahead: bool,
+                    keep: FloatArray, arg: FloatArray, carry: FloatArray, table: FloatArray
+                    ) -> None:
+    """The pelvis offset's first pass, to the saturations' arguments ``arg`` (2, F M).
+
+    The legs' need (F, C) and the preference's input and the limit (F M,) from the hips,
+    ankles and their targets (``hip``, ``ankle``, ``ankle_t`` (F, C, 3)), the legs' ``full``
+    lengths and clearance lift ``raised`` (F, C), the ``heights`` (F M,)
+    (``pelvis_need_rows``, ``uneven``, ``unclear``); the preference through the filter of
+    DZ_TIME from ``carry[0]``; ``legs``, the rounded maximum of the two feet's needs
+    (DZ_SOFTNESS), and ``now``, of it and the preference (DZ_PREFER_SOFTNESS); where
+    ``ahead``, the look-ahead of ``legs`` (the first foot's t% of ``phase`` (F, C), the
+    ``table_in`` (M B,) read into ``table``, its last frame from ``carry[1]``), negated, else
+    ``now``: the offset before its saturation, ``soft``. ``keep`` (3, F M) holds ``soft``,
+    ``now`` and the limit for :func:`offset_rows`; ``carry`` (4, M 2) starts as the four
+    carried states (M 2,): the preference's filter ``filt``, the look-ahead's ``last`` frame,
+    the ``rise`` filter and the ``smooth``ing's filter, and the first two are brought to the
+    chunk's end.
+    ``dt`` (F,): the frames' time steps."""
+    frames, cols = full.shape
+    walkers = cols // 2
+    rows = frames * cols
+    carry[0] = filt
+    carry[1] = last
+    carry[2] = rise
+    carry[3] = smooth
+    need = np.empty(rows)
+    soft, now, limit = keep[0], keep[1], keep[2]
+    pref = np.empty(frames * walkers)
+    pelvis_need_rows(hip.reshape(rows, 3), ankle.reshape(rows, 3), ankle_t.reshape(rows, 3),
+                     full.reshape(rows), raised.reshape(rows), heights, uneven, unclear,
+                     consts[:_NEED], need, pref, limit)
+    prefer = np.empty((frames, walkers))
+    _lowpass(pref.reshape(frames, walkers), dt, consts[_DZ_TIME], 0.0, False,
+             carry[0].reshape(walkers, 2), prefer)
+    legs = np.empty((frames, walkers))
+    for k in range(frames):
+        for m in range(walkers):
+            i = k * walkers + m
+            joined = _ramp_max(need[2 * i], need[2 * i + 1], consts[_DZ_SOFTNESS])
+            legs[k, m] = joined
+            now[i] = _ramp_max(joined, prefer[k, m], consts[_PREFER_SOFTNESS])
+    if ahead:
+        ph = np.empty((frames, walkers))
+        for k in range(frames):
+            for m in range(walkers):
+                ph[k, m] = phase[k, 2 * m]
+        came = np.empty((frames, walkers))
+        lookahead_rows(legs, prefer, ph, dt, 1.0 / consts[_AHEAD_TIME],
+                       consts[_AHEAD_SOFTNESS], consts[_PREFER_SOFTNESS], consts[_AHEAD],
+                       table_in.reshape(walkers, -1), table.reshape(walkers, -1),
+                       carry[1].reshape(walkers, 2), came)
+        flat = came.reshape(-1)
+        for i in range(soft.shape[0]):
+            soft[i] = -flat[i]
+    else:
+        soft[:] = now
+    saturate_args(soft, now, limit, arg)
+
+
+@jit
+def offset_rows(keep: FloatArray, tangent: FloatArray, times: FloatArray, dt: FloatArray,
+                since: FloatArray, consts: FloatArray, smooth: bool, carry: FloatArray,
+                out: FloatArray) -> None:
+    """The pelvis offset's second pass, from :func:`need_ahead_rows`'s ``keep`` and the
+    tangents of its arguments (``tangent`` (2, F M)), into ``out`` (F M,).
+
+    The saturations, ``dz = -saturate(soft, limit)`` and ``allowed = -saturate(now,
+    limit)``; ``dz`` through the rise filter (DZ_RISE_TIME, its smooth minimum
+    DZ_RISE_SOFTNESS; none where DZ_RISE_TIME <= 0) from ``carry[2]``; then, where ``smooth``,
+    through the smoothing's filter (DZ_SMOOTH_TIME) from ``carry[3]``, ``lagged``, kept below
+    ``cap``, the tail-less rounded minimum (DZ_SMOOTH_ROUNDING) of ``allowed`` less
+    DZ_SMOOTH_MARGIN and dz + DZ_SMOOTH_LAG, by another: ``-ramp_max(-lagged, -cap)``, eased
+    in from dz over DZ_SMOOTH_EASE from ``since`` (W,) or (1,) (``smooth_ease_rows``: a NaN
+    start is the chunk's first time of ``times`` (F,), replaced in place; without the ease,
+    the smoothed offset itself)."""
+    frames, n = dt.shape[0], out.shape[0]
+    walkers = carry.shape[1] // 2
+    both = np.empty((2, n))
+    neg_saturated_rows(keep[0], keep[1], keep[2], tangent, both)
+    dz, allowed = both[0], both[1]
+    if consts[_RISE_TIME] > 0.0:
+        risen = np.empty(n)
+        _lowpass(dz.reshape(frames, walkers), dt, consts[_RISE_TIME], consts[_RISE_SOFTNESS],
+                 True, carry[2].reshape(walkers, 2), risen.reshape(frames, walkers))
+        dz = risen
+    if not smooth:
+        out[:] = dz
+        return
+    lagged = np.empty(n)
+    _lowpass(dz.reshape(frames, walkers), dt, consts[_SMOOTH_TIME], 0.0, False,
+             carry[3].reshape(walkers, 2), lagged.reshape(frames, walkers))
+    margin, lag, r = consts[_MARGIN], consts[_LAG], consts[_ROUNDING]
+    ease = consts[_EASE] > 0.0
+    smoothed = np.empty(n) if ease else out
+    for i in range(n):
+        cap = -_ramp_max(-(allowed[i] - margin), -(dz[i] + lag), r)
+        smoothed[i] = -_ramp_max(-lagged[i], -cap, r)
+    if ease:
+        smooth_ease_rows(dz.reshape(frames, walkers), smoothed.reshape(frames, walkers),
+                         times, since, consts[_EASE], out.reshape(frames, walkers))
+    else:
+        for j in range(since.shape[0]):
+            if math.isnan(since[j]):
+                since[j] = times[0]
+

@@ -31,11 +31,11 @@ from freewalk.walking.ik import DZ_LIMIT, LegGeometry, LegState, leg_fk
 from freewalk.walking.predict import Prediction
 from freewalk.walking.smooth import (
     CLIP_UFUNC,
+    LOOKAHEAD_BINS,
     clip,
     length,
     lookahead,
     lowpass,
-    ramp_max,
     sigmoid,
     smooth_ramp,
     smootherstep,
@@ -1975,146 +1975,95 @@ _TOES_LIFT_CONSTS = _Constants(lambda: (TOES_UP_FADE, 1.0 - TOES_UP_FADE, TOES_U
 """The constants of :func:`freewalk.walking.targets_kernel.toes_lift_rows`."""
 
 
-_PELVIS_CONSTS = np.array([REACH, REACH_ROUNDING, MIN_RISE, PREFER_HIGH_SOFTNESS, -PREFER,
-                           DZ_LIMIT * LEG_FRACTION])
-"""The constants of :func:`freewalk.walking.plan_kernel.pelvis_need_rows`."""
-
-
-def _pelvis_need(ch: Chunk, tg: Targets) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """What the pelvis offset is planned from (:func:`_pelvis`): each leg's need (F, ...,
-    2), how far the pelvis must come down for the leg to reach its ankle's target (at most
-    REACH of its full length, or its coach's hip-ankle distance where longer, rounded over
-    REACH_ROUNDING; its hip at least MIN_RISE of that above the target); the preference's
-    input (F, ...), -PREFER times the mean of the ankles' vertical moves (on a height field
-    the higher of the two, less the clearance's lift: PREFER_UNCLEARED); and the offset's
-    limit (F, ...), DZ_LIMIT of the leg's share of the height. (Compiled:
-    :func:`freewalk.walking.plan_kernel.pelvis_need_rows`, the NumPy expressions'
-    operations in their order.)"""
-    import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
-
-    shape = ch.contact.shape
-    rows = math.prod(shape)
-    hip, ankle, ankle_t = contiguous_rows((*shape, 3), (rows, 3), ch.hip, ch.ankle, tg.ankles,
-                                          dtype=np.float64)
-    full, raised = contiguous_rows(shape, (rows,), ch.full, tg.raised, dtype=np.float64)
-    heights = contiguous(ch.pred.heights, shape[:-1], np.float64).reshape(rows // 2)
-    need = np.empty(shape)
-    pref: FloatArray
-    limit: FloatArray
-    pref, limit = np.empty((2, *shape[:-1]))  # (two rows of one array: one call)
-    uneven = ch.variant.uneven
-    plan_kernel.pelvis_need_rows(hip, ankle, ankle_t, full, raised, heights, uneven,
-                                 PREFER_UNCLEARED and uneven, _PELVIS_CONSTS,
-                                 need.reshape(rows), pref.reshape(-1), limit.reshape(-1))
-    return need, pref, limit
-
-
-def _neg_saturated(a: FloatArray, b: FloatArray, limit: FloatArray
-                   ) -> tuple[FloatArray, FloatArray]:
-    """``-saturate(a, limit)`` and ``-saturate(b, limit)`` (all (F, ...)), to the bit: the
-    pelvis offset's two saturations (:func:`_pelvis`), compiled in two passes
-    (:func:`freewalk.walking.plan_kernel.saturate_args`, ``neg_saturated_rows``) about one
-    call of NumPy's ``tanh`` (NumPy's vectorized loop, as :func:`saturate` takes it)."""
-    import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
-
-    shape = limit.shape
-    a_r, b_r, lim = contiguous_rows(shape, (-1,), a, b, limit, dtype=np.float64)
-    arg = np.empty((2, lim.shape[0]))
-    plan_kernel.saturate_args(a_r, b_r, lim, arg)
-    t = np.tanh(arg, out=arg)
-    out = np.empty((2, *shape))
-    plan_kernel.neg_saturated_rows(a_r, b_r, lim, t, out.reshape(2, -1))
-    return out[0], out[1]
+_PELVIS_ROWS_CONSTS = _Constants(lambda: (
+    REACH, REACH_ROUNDING, MIN_RISE, PREFER_HIGH_SOFTNESS, -PREFER, DZ_LIMIT * LEG_FRACTION,
+    DZ_TIME, DZ_SOFTNESS, DZ_PREFER_SOFTNESS, DZ_AHEAD_TIME, DZ_AHEAD_SOFTNESS, DZ_AHEAD,
+    DZ_RISE_TIME, DZ_RISE_SOFTNESS, DZ_SMOOTH_TIME, DZ_SMOOTH_MARGIN, DZ_SMOOTH_LAG,
+    DZ_SMOOTH_ROUNDING, DZ_SMOOTH_EASE))
+"""The constants of :func:`freewalk.walking.pelvis_kernel.need_ahead_rows` and
+``offset_rows``, in this order."""
 
 
 def _pelvis(ch: Chunk, tg: Targets) -> tuple[FloatArray, FloatArray, FloatArray,
                                                tuple[FloatArray, FloatArray], FloatArray,
                                                FloatArray]:
     """The pelvis offset (F, ...): lowered by what the legs need to reach their ankles'
-    targets (the leg may be as straight as its coach's: a coach walking on nearly straight
-    knees keeps them), and otherwise raised or lowered with the feet (the mean of the ankles'
-    vertical moves; on a height field the higher of the two, see RIDE), so that the legs
-    keep their coach's bend: a preference, followed through a critically damped low-pass
-    filter (it never shakes the upper body); it rises through a filter, never above what the
-    legs allow (released by a leg that takes off, it rises over DZ_RISE_TIME). The walk
-    motor's cycle repeats, so the legs' need of the coming DZ_AHEAD seconds is read from the
-    cycle before (:func:`~freewalk.walking.smooth.lookahead`, carried in the state: causal,
-    the same stepped frame by frame), and the pelvis comes down ahead of it, as a filter run
-    backwards from it would (session 9; not on a height field), and the offset is smoothed
-    last within what the legs allow (:func:`_pelvis_smoothed`). Returns it with the three
-    filters' carried states and the look-ahead's table and last frame."""
-    times, state = ch.pred.time, ch.state
-    need, moves, limit = _pelvis_need(ch, tg)
-    steps = ch.steps  # (the three filters')
-    prefer, dz_filter = lowpass(moves, times, state.dz_filter, state.last_time,
-                                DZ_TIME, steps=steps)
-    legs = ramp_max(need[..., 0], need[..., 1], DZ_SOFTNESS)
-    now = ramp_max(legs, prefer, DZ_PREFER_SOFTNESS)  # (the legs' need joined with the preference)
-    ahead_on = DZ_AHEAD > 0.0 and not ch.variant.uneven
-    if ahead_on:
-        # (the legs' coming need as it was a cycle before: on a height field the next step
-        # meets other ground, so the cycle before does not tell it)
-        ahead, table, last = lookahead(legs, prefer, ch.pred.cycle.phase[..., 0], times,
-                                       state.need_table, state.need_last, state.last_time,
-                                       DZ_AHEAD_TIME, DZ_AHEAD_SOFTNESS, DZ_PREFER_SOFTNESS,
-                                       DZ_AHEAD, steps=steps)
-        soft = -ahead
-    else:
-        soft = now
-        table, last = state.need_table, state.need_last
-    dz, allowed = _neg_saturated(soft, now, limit)
-    dz, dz_rise = lowpass(dz, times, state.dz_rise, state.last_time, DZ_RISE_TIME,
-                          below=DZ_RISE_SOFTNESS, steps=steps)
-    if DZ_SMOOTH_TIME > 0.0 and ahead_on:
-        dz, dz_smooth, since = _pelvis_smoothed(ch, dz, allowed)
-    else:
-        dz_smooth, since = state.dz_smooth, state.dz_smooth_since
-    return dz, dz_filter, dz_rise, (dz_smooth, since), table, last
+    targets, and otherwise raised or lowered with the feet, so that the legs keep their
+    coach's bend: a preference, followed through a critically damped low-pass filter
+    (DZ_TIME: it never shakes the upper body); it rises through a filter (DZ_RISE_TIME),
+    never above what the legs allow (released by a leg that takes off, it rises over
+    DZ_RISE_TIME), saturated within DZ_LIMIT of the leg's share of the height.
 
+    The legs' need (per leg): how far the pelvis must come down for the leg to reach its
+    ankle's target (at most REACH of its full length, or its coach's hip-ankle distance where
+    longer, rounded over REACH_ROUNDING; its hip at least MIN_RISE of that above the target;
+    the leg may be as straight as its coach's: a coach walking on nearly straight knees keeps
+    them), the two legs' joined by a rounded maximum (DZ_SOFTNESS). The preference's input:
+    -PREFER times the mean of the ankles' vertical moves (on a height field the higher of
+    the two, PREFER_HIGH_SOFTNESS, less the clearance's lift: PREFER_UNCLEARED), joined with
+    the legs' need (DZ_PREFER_SOFTNESS). The walk motor's cycle repeats, so the legs' need of
+    the coming DZ_AHEAD seconds is read from the cycle before
+    (:func:`~freewalk.walking.smooth.lookahead`, carried in the state: causal, the same
+    stepped frame by frame), and the pelvis comes down ahead of it, as a filter run
+    backwards from it would (session 9; not on a height field).
 
-def _pelvis_smoothed(ch: Chunk, dz: FloatArray, allowed: FloatArray
-                     ) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """The pelvis offset ``dz`` (F, ...) through a critically damped low-pass both ways
-    (DZ_SMOOTH_TIME), kept below the smaller of dz + DZ_SMOOTH_LAG and what the legs allow at
-    the frame (``allowed``: their need joined with the preference, before the look-ahead)
-    less DZ_SMOOTH_MARGIN, by tail-less rounded minimums (DZ_SMOOTH_ROUNDING). The rise filter
-    and the look-ahead each follow one direction at once (a fall, a coming need), so the
-    offset carries the legs' need's sharp turns; this smooths them where the legs leave room,
-    and a pelvis that must come down still does, within DZ_SMOOTH_LAG. Returns it with the
-    filter's carry (its unbounded value and rate). It comes in over the walk's first
-    DZ_SMOOTH_EASE seconds (a smootherstep from ``dz`` itself, from the time carried in
-    ``SupportState.dz_smooth_since``, returned too): the filter starts at rest. Causal: a
-    stepped walker does the same. Not on a height field (there the look-ahead is off, and the
-    offset as before)."""
-    times, state = ch.pred.time, ch.state
-    lagged, carry = lowpass(dz, times, state.dz_smooth, state.last_time, DZ_SMOOTH_TIME,
-                            steps=ch.steps)
-    # (a copy of the carried start, its NaN replaced by the chunk's first time in the kernel)
-    since = np.array(state.dz_smooth_since, dtype=np.float64)
-    if DZ_SMOOTH_EASE <= 0.0:
-        cap = -ramp_max(-(allowed - DZ_SMOOTH_MARGIN), -(dz + DZ_SMOOTH_LAG),
-                        DZ_SMOOTH_ROUNDING)
-        smoothed = -ramp_max(-lagged, -cap, DZ_SMOOTH_ROUNDING)
-        return smoothed, carry, np.where(np.isnan(since), np.reshape(times, -1)[0], since)
-    # (the cap and its rounded minimum with the lagged offset, then the ease, compiled about
-    # the two ramps' NumPy powers: :mod:`freewalk.walking.pelvis_kernel`)
+    Last (where the look-ahead is on and DZ_SMOOTH_TIME > 0), the offset goes through a
+    critically damped low-pass both ways (DZ_SMOOTH_TIME), kept below the smaller of dz +
+    DZ_SMOOTH_LAG and what the legs allow at the frame (their need joined with the
+    preference, before the look-ahead) less DZ_SMOOTH_MARGIN, by tail-less rounded minimums
+    (DZ_SMOOTH_ROUNDING): the rise filter and the look-ahead each follow one direction at
+    once, so the offset carries the legs' need's sharp turns; this smooths them where the
+    legs leave room, and a pelvis that must come down still does, within DZ_SMOOTH_LAG. It
+    comes in over the walk's first DZ_SMOOTH_EASE seconds (a smootherstep from the offset
+    itself, from the time carried in ``SupportState.dz_smooth_since``): the filter starts at
+    rest.
+
+    Returns the offset with the three filters' carried states (the smoothing's with its
+    start), the look-ahead's table and last frame. Compiled (session 18) in two calls about
+    NumPy's ``tanh`` of the saturations: :func:`freewalk.walking.pelvis_kernel.
+    need_ahead_rows` and ``offset_rows``, the NumPy expressions' operations in their order
+    (the same bits)."""
     import freewalk.walking.pelvis_kernel as pelvis_kernel  # numba loads on first use
 
-    shape = dz.shape
-    frames = shape[0]
-    dz_r, al_r, lag_r = contiguous_rows(shape, (frames, -1), dz, allowed, lagged,
-                                        dtype=np.float64)
-    (t,) = contiguous_rows((frames,), (frames,), times, dtype=np.float64)
-    flat = dz_r.size
-    b, x, u, b2, x2, u2, smoothed = np.empty((7, flat))  # (seven rows of one array: one call)
-    r = DZ_SMOOTH_ROUNDING
-    pelvis_kernel.cap_args(al_r.reshape(-1), dz_r.reshape(-1), DZ_SMOOTH_MARGIN,
-                           DZ_SMOOTH_LAG, r, b, x, u)
-    pelvis_kernel.smoothed_args(x, u, u ** 4, b, lag_r.reshape(-1), r, b2, x2, u2)
-    out = np.empty(shape)
-    pelvis_kernel.smoothed_eased(x2, u2, u2 ** 4, b2, r, dz_r, t, since.reshape(-1),
-                                 DZ_SMOOTH_EASE, smoothed, out.reshape(frames, -1))
-    return out, carry, since
+    state, shape = ch.state, ch.contact.shape
+    frames, batch = shape[0], shape[1:-1]
+    cols = math.prod(shape[1:])
+    f64 = np.float64
+    hip, ankle, ankle_t = contiguous_rows((*shape, 3), (frames, cols, 3), ch.hip, ch.ankle,
+                                          tg.ankles, dtype=f64)
+    full, raised, phase = contiguous_rows(shape, (frames, cols), ch.full, tg.raised,
+                                          ch.pred.cycle.phase, dtype=f64)
+    heights, = contiguous_rows(shape[:-1], (frames * cols // 2,), ch.pred.heights, dtype=f64)
+    filt, last_in, rise_in, smooth_in = contiguous_rows(
+        (*batch, 2), (cols,), state.dz_filter, state.need_last, state.dz_rise, state.dz_smooth,
+        dtype=f64)
+    table_in, = contiguous_rows((*batch, LOOKAHEAD_BINS), (cols // 2 * LOOKAHEAD_BINS,),
+                                state.need_table, dtype=f64)
+    (t,) = contiguous_rows((frames,), (frames,), ch.pred.time, dtype=f64)
+    uneven = ch.variant.uneven
+    ahead = DZ_AHEAD > 0.0 and not uneven
+    smooth = DZ_SMOOTH_TIME > 0.0 and ahead
+    consts = _PELVIS_ROWS_CONSTS()
+    dt = ch.steps
+    arg = np.empty((2, frames * cols // 2))  # (the saturations' arguments, then tangents)
+    keep = np.empty((3, frames * cols // 2))  # (soft, now, limit: from one pass to the next)
+    carry = np.empty((4, *batch, 2))
+    table = np.empty((*batch, LOOKAHEAD_BINS))
+    dz = np.empty(shape[:-1])
+    since = np.array(state.dz_smooth_since, dtype=f64)
+    # (the flat rows: a Walker's arrays are so already, without the reshapes' calls)
+    one = not batch
+    carry_r = carry if one else carry.reshape(4, cols)
+    pelvis_kernel.need_ahead_rows(hip, ankle, ankle_t, full, raised, heights, phase, dt,
+                                  filt, last_in, rise_in, smooth_in, table_in, consts, uneven,
+                                  PREFER_UNCLEARED and uneven, ahead, keep, arg, carry_r,
+                                  table if one else table.reshape(-1))
+    pelvis_kernel.offset_rows(keep, np.tanh(arg, out=arg), t, dt, since.reshape(-1), consts,
+                              smooth, carry_r, dz if one else dz.reshape(-1))
+    looked = (table, carry[1]) if ahead else (state.need_table, state.need_last)
+    rise = carry[2] if DZ_RISE_TIME > 0.0 else state.dz_rise
+    smoothed = (carry[3], since) if smooth else (state.dz_smooth, state.dz_smooth_since)
+    return dz, carry[0], rise, smoothed, looked[0], looked[1]
 
 
 def _swing_lift(ch: Chunk, tg: Targets, rel: Release, dz: FloatArray
