@@ -20,11 +20,11 @@ the C library's ``pow`` as NumPy's ``u ** 4`` takes it here (no SVML: the same b
 compares them). On a machine where NumPy's power or exponential is its own SIMD loop these
 would differ in the last bit, not in meaning.
 
-Array layouts (float64 unless said, C-contiguous): F frames, C = 2 M columns of feet (the two
-feet of a walker consecutive), M walkers; ``(F, C, 3)`` a point per foot, ``(F, C)`` a value
-per foot, ``(F M,)`` a value per walker's frame (frame-major), ``(M 2,)`` a carried (value,
-rate) or (t%, need) per walker, ``(M B,)`` the look-ahead's table of B bins per walker.
-``consts``: :data:`freewalk.walking.plan._PELVIS_ROWS_CONSTS`'s order (below).
+Array layouts (float64, C-contiguous): F frames, B walkers (a Walker's batch of one, a
+Crowd's), the two feet of a walker last: ``(F, B, 2, 3)`` a point per foot, ``(F, B, 2)`` a
+value per foot, ``(F, B)`` a value per walker's frame, ``(F B,)`` its flat rows (frame-major),
+``(B, 2)`` a carried (value, rate) or (t%, need) per walker, ``(B, K)`` the look-ahead's table
+of K bins. ``consts``: :data:`freewalk.walking.plan._PELVIS_ROWS_CONSTS`'s order.
 """
 
 from __future__ import annotations
@@ -94,25 +94,24 @@ def need_ahead_rows(hip: FloatArray, ankle: FloatArray, ankle_t: FloatArray,
                     consts: FloatArray, uneven: bool, unclear: bool, ahead: bool,
                     keep: FloatArray, arg: FloatArray, carry: FloatArray, table: FloatArray
                     ) -> None:
-    """The pelvis offset's first pass, to the saturations' arguments ``arg`` (2, F M).
+    """The pelvis offset's first pass, to the saturations' arguments ``arg`` (2, F B).
 
-    The legs' need (F, C) and the preference's input and the limit (F M,) from the hips,
-    ankles and their targets (``hip``, ``ankle``, ``ankle_t`` (F, C, 3)), the legs' ``full``
-    lengths and clearance lift ``raised`` (F, C), the ``heights`` (F M,)
+    The legs' need (F, B, 2) and the preference's input and the limit (F B,) from the hips,
+    ankles and their targets (``hip``, ``ankle``, ``ankle_t`` (F, B, 2, 3)), the legs' ``full``
+    lengths and clearance lift ``raised`` (F, B, 2), the ``heights`` (F, B)
     (``pelvis_need_rows``, ``uneven``, ``unclear``); the preference through the filter of
     DZ_TIME from ``carry[0]``; ``legs``, the rounded maximum of the two feet's needs
     (DZ_SOFTNESS), and ``now``, of it and the preference (DZ_PREFER_SOFTNESS); where
-    ``ahead``, the look-ahead of ``legs`` (the first foot's t% of ``phase`` (F, C), the
-    ``table_in`` (M B,) read into ``table``, its last frame from ``carry[1]``), negated, else
-    ``now``: the offset before its saturation, ``soft``. ``keep`` (3, F M) holds ``soft``,
-    ``now`` and the limit for :func:`offset_rows`; ``carry`` (4, M 2) starts as the four
-    carried states (M 2,): the preference's filter ``filt``, the look-ahead's ``last`` frame,
+    ``ahead``, the look-ahead of ``legs`` (the first foot's t% of ``phase`` (F, B, 2), the
+    ``table_in`` (B, K) read into ``table``, its last frame from ``carry[1]``), negated, else
+    ``now``: the offset before its saturation, ``soft``. ``keep`` (3, F B) holds ``soft``,
+    ``now`` and the limit for :func:`offset_rows`; ``carry`` (4, B, 2) starts as the four
+    carried states (B, 2): the preference's filter ``filt``, the look-ahead's ``last`` frame,
     the ``rise`` filter and the ``smooth``ing's filter, and the first two are brought to the
     chunk's end.
     ``dt`` (F,): the frames' time steps."""
-    frames, cols = full.shape
-    walkers = cols // 2
-    rows = frames * cols
+    frames, walkers = heights.shape
+    rows = frames * walkers * 2
     carry[0] = filt
     carry[1] = last
     carry[2] = rise
@@ -121,11 +120,11 @@ def need_ahead_rows(hip: FloatArray, ankle: FloatArray, ankle_t: FloatArray,
     soft, now, limit = keep[0], keep[1], keep[2]
     pref = np.empty(frames * walkers)
     pelvis_need_rows(hip.reshape(rows, 3), ankle.reshape(rows, 3), ankle_t.reshape(rows, 3),
-                     full.reshape(rows), raised.reshape(rows), heights, uneven, unclear,
-                     consts[:_NEED], need, pref, limit)
+                     full.reshape(rows), raised.reshape(rows), heights.reshape(-1), uneven,
+                     unclear, consts[:_NEED], need, pref, limit)
     prefer = np.empty((frames, walkers))
     _lowpass(pref.reshape(frames, walkers), dt, consts[_DZ_TIME], 0.0, False,
-             carry[0].reshape(walkers, 2), prefer)
+             carry[0], prefer)
     legs = np.empty((frames, walkers))
     for k in range(frames):
         for m in range(walkers):
@@ -137,12 +136,11 @@ def need_ahead_rows(hip: FloatArray, ankle: FloatArray, ankle_t: FloatArray,
         ph = np.empty((frames, walkers))
         for k in range(frames):
             for m in range(walkers):
-                ph[k, m] = phase[k, 2 * m]
+                ph[k, m] = phase[k, m, 0]
         came = np.empty((frames, walkers))
         lookahead_rows(legs, prefer, ph, dt, 1.0 / consts[_AHEAD_TIME],
                        consts[_AHEAD_SOFTNESS], consts[_PREFER_SOFTNESS], consts[_AHEAD],
-                       table_in.reshape(walkers, -1), table.reshape(walkers, -1),
-                       carry[1].reshape(walkers, 2), came)
+                       table_in, table, carry[1], came)
         flat = came.reshape(-1)
         for i in range(soft.shape[0]):
             soft[i] = -flat[i]
@@ -156,7 +154,7 @@ def offset_rows(keep: FloatArray, tangent: FloatArray, times: FloatArray, dt: Fl
                 since: FloatArray, consts: FloatArray, smooth: bool, carry: FloatArray,
                 out: FloatArray) -> None:
     """The pelvis offset's second pass, from :func:`need_ahead_rows`'s ``keep`` and the
-    tangents of its arguments (``tangent`` (2, F M)), into ``out`` (F M,).
+    tangents of its arguments (``tangent`` (2, F B)), into ``out`` (F, B).
 
     The saturations, ``dz = -saturate(soft, limit)`` and ``allowed = -saturate(now,
     limit)``; ``dz`` through the rise filter (DZ_RISE_TIME, its smooth minimum
@@ -164,34 +162,35 @@ def offset_rows(keep: FloatArray, tangent: FloatArray, times: FloatArray, dt: Fl
     through the smoothing's filter (DZ_SMOOTH_TIME) from ``carry[3]``, ``lagged``, kept below
     ``cap``, the tail-less rounded minimum (DZ_SMOOTH_ROUNDING) of ``allowed`` less
     DZ_SMOOTH_MARGIN and dz + DZ_SMOOTH_LAG, by another: ``-ramp_max(-lagged, -cap)``, eased
-    in from dz over DZ_SMOOTH_EASE from ``since`` (W,) or (1,) (``smooth_ease_rows``: a NaN
+    in from dz over DZ_SMOOTH_EASE from ``since`` (B,) or (1,) (``smooth_ease_rows``: a NaN
     start is the chunk's first time of ``times`` (F,), replaced in place; without the ease,
     the smoothed offset itself)."""
-    frames, n = dt.shape[0], out.shape[0]
-    walkers = carry.shape[1] // 2
+    frames, walkers = out.shape
+    n = frames * walkers
     both = np.empty((2, n))
     neg_saturated_rows(keep[0], keep[1], keep[2], tangent, both)
     dz, allowed = both[0], both[1]
     if consts[_RISE_TIME] > 0.0:
         risen = np.empty(n)
         _lowpass(dz.reshape(frames, walkers), dt, consts[_RISE_TIME], consts[_RISE_SOFTNESS],
-                 True, carry[2].reshape(walkers, 2), risen.reshape(frames, walkers))
+                 True, carry[2], risen.reshape(frames, walkers))
         dz = risen
+    flat = out.reshape(n)
     if not smooth:
-        out[:] = dz
+        flat[:] = dz
         return
     lagged = np.empty(n)
     _lowpass(dz.reshape(frames, walkers), dt, consts[_SMOOTH_TIME], 0.0, False,
-             carry[3].reshape(walkers, 2), lagged.reshape(frames, walkers))
+             carry[3], lagged.reshape(frames, walkers))
     margin, lag, r = consts[_MARGIN], consts[_LAG], consts[_ROUNDING]
     ease = consts[_EASE] > 0.0
-    smoothed = np.empty(n) if ease else out
+    smoothed = np.empty(n) if ease else flat
     for i in range(n):
         cap = -_ramp_max(-(allowed[i] - margin), -(dz[i] + lag), r)
         smoothed[i] = -_ramp_max(-lagged[i], -cap, r)
     if ease:
         smooth_ease_rows(dz.reshape(frames, walkers), smoothed.reshape(frames, walkers),
-                         times, since, consts[_EASE], out.reshape(frames, walkers))
+                         times, since, consts[_EASE], out)
     else:
         for j in range(since.shape[0]):
             if math.isnan(since[j]):

@@ -2027,39 +2027,41 @@ def _pelvis(ch: Chunk, tg: Targets) -> tuple[FloatArray, FloatArray, FloatArray,
 
     state, shape = ch.state, ch.contact.shape
     frames, batch = shape[0], shape[1:-1]
-    cols = math.prod(shape[1:])
-    f64 = np.float64
-    hip, ankle, ankle_t = contiguous_rows((*shape, 3), (frames, cols, 3), ch.hip, ch.ankle,
-                                          tg.ankles, dtype=f64)
-    full, raised, phase = contiguous_rows(shape, (frames, cols), ch.full, tg.raised,
-                                          ch.pred.cycle.phase, dtype=f64)
-    heights, = contiguous_rows(shape[:-1], (frames * cols // 2,), ch.pred.heights, dtype=f64)
+    walkers = math.prod(batch)
+    # (the kernels' rows (F, B, 2): a Walker's and a Crowd's arrays are so already, one batch
+    # axis, without a reshape's call; :data:`_F64` compared by identity)
+    feet = (frames, walkers, 2)
+    hip, ankle, ankle_t = contiguous_rows((*shape, 3), (*feet, 3), ch.hip, ch.ankle,
+                                          tg.ankles, dtype=_F64)
+    full, raised, phase = contiguous_rows(shape, feet, ch.full, tg.raised,
+                                          ch.pred.cycle.phase, dtype=_F64)
+    heights, = contiguous_rows(shape[:-1], feet[:2], ch.pred.heights, dtype=_F64)
     filt, last_in, rise_in, smooth_in = contiguous_rows(
-        (*batch, 2), (cols,), state.dz_filter, state.need_last, state.dz_rise, state.dz_smooth,
-        dtype=f64)
-    table_in, = contiguous_rows((*batch, LOOKAHEAD_BINS), (cols // 2 * LOOKAHEAD_BINS,),
-                                state.need_table, dtype=f64)
-    (t,) = contiguous_rows((frames,), (frames,), ch.pred.time, dtype=f64)
+        (*batch, 2), (walkers, 2), state.dz_filter, state.need_last, state.dz_rise,
+        state.dz_smooth, dtype=_F64)
+    table_in, = contiguous_rows((*batch, LOOKAHEAD_BINS), (walkers, LOOKAHEAD_BINS),
+                                state.need_table, dtype=_F64)
+    (t,) = contiguous_rows((frames,), (frames,), ch.pred.time, dtype=_F64)
     uneven = ch.variant.uneven
     ahead = DZ_AHEAD > 0.0 and not uneven
     smooth = DZ_SMOOTH_TIME > 0.0 and ahead
     consts = _PELVIS_ROWS_CONSTS()
     dt = ch.steps
-    arg = np.empty((2, frames * cols // 2))  # (the saturations' arguments, then tangents)
-    keep = np.empty((3, frames * cols // 2))  # (soft, now, limit: from one pass to the next)
+    arg = np.empty((2, frames * walkers))  # (the saturations' arguments, then tangents)
+    keep = np.empty((3, frames * walkers))  # (soft, now, limit: from one pass to the next)
     carry = np.empty((4, *batch, 2))
     table = np.empty((*batch, LOOKAHEAD_BINS))
     dz = np.empty(shape[:-1])
-    since = np.array(state.dz_smooth_since, dtype=f64)
-    # (the flat rows: a Walker's arrays are so already, without the reshapes' calls)
-    one = not batch
-    carry_r = carry if one else carry.reshape(4, cols)
+    since = np.array(state.dz_smooth_since, dtype=_F64)
+    one = len(batch) == 1
+    carry_r = carry if one else carry.reshape(4, walkers, 2)
     pelvis_kernel.need_ahead_rows(hip, ankle, ankle_t, full, raised, heights, phase, dt,
                                   filt, last_in, rise_in, smooth_in, table_in, consts, uneven,
                                   PREFER_UNCLEARED and uneven, ahead, keep, arg, carry_r,
-                                  table if one else table.reshape(-1))
-    pelvis_kernel.offset_rows(keep, np.tanh(arg, out=arg), t, dt, since.reshape(-1), consts,
-                              smooth, carry_r, dz if one else dz.reshape(-1))
+                                  table if one else table.reshape(walkers, LOOKAHEAD_BINS))
+    pelvis_kernel.offset_rows(keep, np.tanh(arg, out=arg), t, dt,
+                              since if since.ndim == 1 else since.reshape(-1), consts, smooth,
+                              carry_r, dz if one else dz.reshape(frames, walkers))
     looked = (table, carry[1]) if ahead else (state.need_table, state.need_last)
     rise = carry[2] if DZ_RISE_TIME > 0.0 else state.dz_rise
     smoothed = (carry[3], since) if smooth else (state.dz_smooth, state.dz_smooth_since)
