@@ -2089,17 +2089,17 @@ def _swing_lift(ch: Chunk, tg: Targets, rel: Release, dz: FloatArray
     shape = contact.shape
     rows, n = math.prod(shape), pts.shape[-2]
     full = (*shape, n)
-    own = type(pts) is np.ndarray and pts.dtype == np.float64 and pts.flags.c_contiguous \
+    own = type(pts) is np.ndarray and pts.dtype is _F64 and pts.flags.c_contiguous \
         and pts.flags.writeable
-    p_r = (pts if own else np.ascontiguousarray(pts, dtype=np.float64)).reshape(rows, n, 3)
-    on, free = contiguous_rows(shape, (-1,), contact, tg.free, dtype=np.bool_)
+    p_r = (pts if own else np.ascontiguousarray(pts, dtype=_F64)).reshape(rows, n, 3)
+    on, free = contiguous_rows(shape, (-1,), contact, tg.free, dtype=_BOOL)
     phase, part, since, clear = contiguous_rows(shape, (-1,), rel.phase, rel.part,
-                                                ch.sup.since, tg.clear, dtype=np.float64)
+                                                ch.sup.since, tg.clear, dtype=_F64)
     # (``raised`` read only where ``uneven``)
-    raised, = contiguous_rows(shape, (-1,), tg.raised, dtype=np.float64)
-    carried, = contiguous_rows(shape[1:], (-1,), ch.state.swing_lift, dtype=np.float64)
-    dz_r, = contiguous_rows(shape[:-1], (shape[0], -1), dz, dtype=np.float64)
-    g_r, = contiguous_rows(full, (rows, n), tg.ground, dtype=np.float64)
+    raised, = contiguous_rows(shape, (-1,), tg.raised, dtype=_F64)
+    carried, = contiguous_rows(shape[1:], (-1,), ch.state.swing_lift, dtype=_F64)
+    dz_r, = contiguous_rows(shape[:-1], (shape[0], -1), dz, dtype=_F64)
+    g_r, = contiguous_rows(full, (rows, n), tg.ground, dtype=_F64)
     lifts = np.empty((2, *shape))  # (the swing's and the landed lift: one call)
     scaled = np.empty((rows, n))
     top: FloatArray
