@@ -1372,3 +1372,43 @@ def test_the_fastest_walks_turn_less_towards_flat_at_the_take_off(
     assert s.landing_excess_mm <= s0.landing_excess_mm + 0.01, (s, s0)
     assert r.sliding_max_mm <= r0.sliding_max_mm + 0.05, (r, r0)
     assert r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)
+
+
+def test_the_swing_reads_ahead_of_the_landed_heel(monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 18: at VR 2.5 the coach's heel comes down 7-8 mm a frame into the floor while
+    # the landed target holds it near its 6 mm clearance; the read-ahead lift saw one frame of
+    # that (the swing's last: a contact's need was 0), so the landing leg's knee correction
+    # changed by 4-6 deg a frame in the two frames before the strike. With the landed heel's
+    # hold in the read-ahead's table (LAND_AHEAD) the lift rises over the swing's last tenth
+    # of a second: the landing leg's largest change in the six frames before a strike falls
+    # below 3 deg (after the first second: the first swing reads what the walk's first frames
+    # wrote), the walk shakes less and no landing foot moves more than its coach's
+    from freewalk.walking import plan
+
+    kw: dict[str, Any] = {"vr": parse_schedule(2.5)}
+    coach = walk_clip(5.0, 60, constraint=0, **kw)
+
+    def before_strikes(m: Motion) -> float:
+        # (the landing leg's correction, corrected less coach, deg: its largest change between
+        # frames k-1 and k over frames S-6..S-1 of every strike S after the first second)
+        step = np.abs(np.diff(np.degrees(_leg_angles(m) - m.pose.coach), axis=0))
+        con = np.asarray(m.pose.contact, dtype=bool)
+        strikes = [(k + 1, s) for k, s in zip(*np.nonzero(~con[:-1] & con[1:]), strict=True)
+                   if k + 1 >= m.fps]
+        assert len(strikes) >= 6
+        return max(float(step[k - 7:k - 1, s].max()) for k, s in strikes)
+
+    m = walk_clip(5.0, 60, constraint=3, **kw)
+    monkeypatch.setattr(plan, "LAND_AHEAD", 0.0)
+    m0 = walk_clip(5.0, 60, constraint=3, **kw)
+    jump, jump0 = before_strikes(m), before_strikes(m0)
+    assert jump < 3.0 < 4.0 < jump0, (jump, jump0)
+    s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
+    r, r0 = contact_measures(m), contact_measures(m0)
+    assert r.correction_jump_deg < r0.correction_jump_deg - 0.5, (r, r0)
+    assert s.jitter_ratio < s0.jitter_ratio, (s, s0)
+    assert s.pop_ratio <= s0.pop_ratio + 0.01, (s, s0)
+    assert s.landing_excess_mm <= 0.01, (s, s0)
+    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.05, (r, r0)
+    assert r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)
+    assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.1, (r, r0)

@@ -127,6 +127,12 @@ LIFT_AHEAD = 0.15
 from its swing before (:func:`_ahead`; 0: none)."""
 LIFT_AHEAD_TIME = 0.03
 """Time constant (seconds) of the filter run backwards from that coming need."""
+LAND_AHEAD = 0.8
+"""Share of a landed foot's need (:func:`_landing_need`) the read-ahead (:func:`_ahead`) sees
+in its contact (0: none, as before session 18)."""
+LAND_AHEAD_SPAN = 0.05
+"""Seconds of a contact over which that need fades out (a smootherstep from the strike): the
+swing reads ahead of the landing frame's hold, not of the coach's sinking after it."""
 AHEAD_SOFTNESS = 0.0005
 """Rounding (metres) of that filter's minimum with its input (as DZ_AHEAD_SOFTNESS's)."""
 TOES_UP_AT_REST = True
@@ -1901,6 +1907,18 @@ _LEAVE_CONSTS_FLAT = _Constants(lambda: (LEAVE_HIGH, LEAVE_HIGH_SPAN, LEAVE_AGE,
                                LEAVE_TOES_BEFORE + LEAVE_TOES_AFTER))
 
 
+def _landing_need(ch: Chunk) -> FloatArray:
+    """How far (F, ..., 2) a landed foot's target holds its heel above its coach's as it comes
+    down (:func:`_clearance` of the coach's heel to the landing's descent: SWING_LIFT eased out
+    over LAND_EASE of the contact, :attr:`Chunk.landed`, as :func:`_pivot` lands it; on the
+    floor at once in a mandatory support range), LAND_AHEAD of it, in contact; 0 out of it."""
+    heel = ch.sites[..., :1, :]
+    down = np.zeros(ch.contact.shape) if ch.variant.phases else SWING_LIFT * (1.0 - ch.landed)
+    need = _clearance(heel, ch.pred.floor.height(heel), down)
+    fade = 1.0 - smootherstep(clip(ch.sup.since / LAND_AHEAD_SPAN, 0.0, 1.0))
+    return np.where(ch.contact, LAND_AHEAD * fade * need, 0.0)
+
+
 def _ahead(ch: Chunk, need: FloatArray, swinging: BoolArray
            ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """A swinging foot's lift to its clearance (F, ..., 2), read ahead: the walk motor's swing
@@ -1910,7 +1928,10 @@ def _ahead(ch: Chunk, need: FloatArray, swinging: BoolArray
     damped filter (LIFT_AHEAD_TIME): the lift rises ahead of a coming need, never below the
     frame's own, and follows a fall at once (the landing's last frame in the swing is lifted as
     before). Coming in to land, the heel then slows over more frames than the two in which its
-    clearance stopped it (its coach's comes down at 0.4-0.8 m/s; session 12). Returns it with
+    clearance stopped it (its coach's comes down at 0.4-0.8 m/s; session 12). In contact the
+    table holds the landed foot's need (:func:`_landing_need`, LAND_AHEAD of it; session 18):
+    the swing's lift rises ahead of the landing's hold of the heel above its sinking coach's,
+    not only of the swing's last frame. Returns it with
     the new table and last frame. Causal: a stepped walker does the same; its first swing reads
     nothing ahead. Not on a height field (there the need changes with the ground ahead)."""
     state = ch.state
@@ -1920,7 +1941,8 @@ def _ahead(ch: Chunk, need: FloatArray, swinging: BoolArray
     # np.full's array without its Python)
     nothing = np.empty(need.shape)
     nothing.fill(-1.0)
-    ahead, table, last = lookahead(need, nothing, ch.pred.cycle.phase,
+    coming = need if LAND_AHEAD <= 0.0 else np.where(swinging, need, _landing_need(ch))
+    ahead, table, last = lookahead(coming, nothing, ch.pred.cycle.phase,
                                    ch.pred.time, state.lift_table, state.lift_last,
                                    state.last_time, LIFT_AHEAD_TIME, AHEAD_SOFTNESS, 1e-9,
                                    LIFT_AHEAD, steps=ch.steps, bins=LIFT_BINS)
