@@ -8,6 +8,7 @@ and a tired style; constraint 5 on the bumpy ramp)."""
 
 from __future__ import annotations
 
+import dataclasses
 from types import SimpleNamespace
 from typing import Any, cast
 
@@ -64,12 +65,32 @@ def numpy_slap(ch: Any, pv: Any) -> tuple[FloatArray, FloatArray]:
     since = ch.sup.since
     drive = (contact & (since > 0.0) & (since < plan.SLAP_SPAN) & pv.swung
              & np.isfinite(d2) & (dt > 0.0))
-    gain = plan.SLAP_SHARE * plan.SLAP_TIME ** 2
+    # (on a height field its own time and share: session 18)
+    time, share = ((plan.SLAP_FIELD_TIME, plan.SLAP_FIELD_SHARE) if ch.variant.uneven
+                   else (plan.SLAP_TIME, plan.SLAP_SHARE))
+    gain = share * time ** 2
     x = np.where(drive, -d2 * gain / np.where(dt > 0.0, dt * dt, 1.0), 0.0)
-    e, carry = lowpass(x, ch.pred.time, carried[..., :2], state.last_time, plan.SLAP_TIME,
+    e, carry = lowpass(x, ch.pred.time, carried[..., :2], state.last_time, time,
                        steps=ch.steps)
     last = np.stack([pitch[-1], seq[-2]], axis=-1)
     return np.where(contact, e, 0.0), np.concatenate([carry, last], axis=-1)
+
+
+def numpy_slap_about_heel(ch: Any, pv: Any, lag: FloatArray, rot_s: FloatArray,
+                          lagged: FloatArray) -> Any:
+    """``plan._slap_about_heel`` before it was compiled (session 18's h18-strike), one array
+    operation at a time: ``pv`` with its held point moved by SLAP_PIVOT_HEEL of the way from
+    where the foot turned with the lag puts its coach's heel to where the turn alone does,
+    where there is a lag."""
+    if plan.SLAP_PIVOT_HEEL <= 0.0:
+        return pv
+    heel = ch.sites[..., 0, :]
+    moved = plan._rotated(rot_s, pv.held, heel, pv.at) - plan._rotated(lagged, pv.held, heel,
+                                                                       pv.at)
+    held = np.where((lag != 0.0)[..., None], pv.held + plan.SLAP_PIVOT_HEEL * moved, pv.held)
+    if isinstance(pv, plan.Pivot):
+        return dataclasses.replace(pv, held=held)
+    return SimpleNamespace(**{**vars(pv), "held": held})
 
 
 def numpy_roll(ch: Any) -> FloatArray:
@@ -112,8 +133,11 @@ def numpy_stance_offset(ch: plan.Chunk, pv: plan.Pivot) -> tuple[FloatArray, ...
 
     rot_s, _ = plan._turn_and_flatten(ch, pv)
     lag, slap = numpy_slap(ch, pv)
-    rot_s = rot_s - lag[..., None] * ch.lateral
-    d_s, rot_t = plan._stretch(ch, pv, rot_s)
+    lagged = rot_s - lag[..., None] * ch.lateral
+    # (the stretch on the pivot whose held point turns the lag about the heel: session 18)
+    held_pv = numpy_slap_about_heel(ch, pv, lag, rot_s, lagged)
+    rot_s = lagged
+    d_s, rot_t = plan._stretch(ch, held_pv, rot_s)
     hold = ch.state.stretch_hold
     if not ch.variant.flat:
         need = numpy_need(ch, rot_t, rot_s)
@@ -126,7 +150,7 @@ def numpy_stance_offset(ch: plan.Chunk, pv: plan.Pivot) -> tuple[FloatArray, ...
                                          np.array([plan.HEEL_HOLD, plan.STRETCH_HOLD_FROM,
                                                    plan.STRETCH_HOLD_SPAN]),
                                          pitch.reshape(-1)):
-            d_s, rot_t = plan._stretch(ch, pv, rot_s, pitch)
+            d_s, rot_t = plan._stretch(ch, held_pv, rot_s, pitch)
     d_s, rot_s, landing = numpy_landing_turn(ch, pv, d_s, rot_t, rot_s)
     fl, ball, contact = ch.pred.floor, ch.ball, ch.contact
     if ch.variant.phases:
@@ -215,9 +239,10 @@ def landing_args(ch: plan.Chunk, pv: plan.Pivot) -> tuple[Any, ...]:
     """``plan._landing_turn``'s arguments in ``plan._stance_offset`` of ``ch`` and ``pv``."""
     rot_s, _ = plan._turn_and_flatten(ch, pv)
     lag, _ = plan._slap(ch, pv)
-    rot_s = rot_s - lag[..., None] * ch.lateral
-    d_s, rot_t, _ = plan._stretch_held(ch, pv, rot_s)
-    return ch, pv, d_s, rot_t, rot_s
+    lagged = rot_s - lag[..., None] * ch.lateral
+    d_s, rot_t, _ = plan._stretch_held(ch, plan._slap_about_heel(ch, pv, lag, rot_s, lagged),
+                                       lagged)
+    return ch, pv, d_s, rot_t, lagged
 
 
 @pytest.mark.parametrize("constraint, style", [(3, "neutral"), (3, "limp_left"),
@@ -241,12 +266,12 @@ def test_landing_turn_of_real_walks_to_the_bit(constraint: int, style: str,
     assert (moved > 0) == (style == "limp_left")
 
 
-def random_slap(rng: np.random.Generator, shape: tuple[int, ...], batch_carry: bool
-                ) -> tuple[Any, Any]:
+def random_slap(rng: np.random.Generator, shape: tuple[int, ...], batch_carry: bool,
+                field: bool = False) -> tuple[Any, Any]:
     """A chunk's and pivot's stand-ins for the slap of per-foot ``shape`` (F, ..., 2): the
     coach's pitch's sine (a few beyond +-1 and NaN), contacts young and old, steps of 0
     among them; the carry one per foot of the batch or one (2, 4) for all
-    (``batch_carry``)."""
+    (``batch_carry``); on a height field with ``field`` (its own time and share)."""
     frames = shape[0]
     sine = rng.uniform(-0.4, 0.4, size=shape)
     sine.reshape(-1)[rng.integers(0, sine.size, 2)] = (1.5, np.nan)
@@ -261,18 +286,19 @@ def random_slap(rng: np.random.Generator, shape: tuple[int, ...], batch_carry: b
     state = SimpleNamespace(slap=slap, last_time=0.5)
     ch = SimpleNamespace(contact=rng.random(shape) < 0.7, st=SimpleNamespace(foot_x=foot_x),
                          sup=SimpleNamespace(since=since), steps=steps,
-                         pred=SimpleNamespace(time=0.5 + np.cumsum(steps)), state=state)
+                         pred=SimpleNamespace(time=0.5 + np.cumsum(steps)), state=state,
+                         variant=plan.Variant(uneven=field))
     return ch, SimpleNamespace(swung=rng.random(shape) < 0.8)
 
 
 @pytest.mark.parametrize("shape", [(6, 7, 2), (40, 2), (1, 1, 2), (1, 2), (3, 2, 4, 2)])
-@pytest.mark.parametrize("batch_carry", [False, True])
-def test_slap_is_the_numpy_expressions_to_the_bit(shape: tuple[int, ...], batch_carry: bool
-                                                  ) -> None:
+@pytest.mark.parametrize("batch_carry, field", [(False, False), (True, False), (True, True)])
+def test_slap_is_the_numpy_expressions_to_the_bit(shape: tuple[int, ...], batch_carry: bool,
+                                                  field: bool) -> None:
     rng = np.random.default_rng(13)
     driven = 0
     for _ in range(30):
-        ch, pv = random_slap(rng, shape, batch_carry)
+        ch, pv = random_slap(rng, shape, batch_carry, field)
         want = numpy_slap(ch, pv)
         driven += bool((want[0] != 0.0).any())
         for g, w in zip(plan._slap(cast(plan.Chunk, ch), cast(plan.Pivot, pv)), want,

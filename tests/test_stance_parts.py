@@ -1,7 +1,8 @@
 """The stance offset's stages in one compiled call (freewalk.walking.stance_parts_kernel, in
 plan._stance_offset, session 18) against the NumPy expressions they replaced
 (test_stance_offset_rows.numpy_stance_offset: the slap's arcsin and filter NumPy's and
-smooth.lowpass's, the hold's filter lowpass's, the stretch plan._stretch's), to the bit (NaN
+smooth.lowpass's, its turn about the heel plan._rotated's and NumPy's, the hold's filter
+lowpass's, the stretch plan._stretch's), to the bit (NaN
 at the same places, every other value's int64 view): random chunks (NaN among the inputs,
 feet on and off the floor, strikes in the chunk and carried, each stage on and off, with and
 without a batch axis) and every chunk of real walks (constraint 3 neutral and limping,
@@ -15,7 +16,7 @@ from typing import Any, cast
 import numpy as np
 import pytest
 from same_bits import assert_same_bits
-from test_stance_offset_rows import numpy_stance_offset, spied_walk
+from test_stance_offset_rows import numpy_slap_about_heel, numpy_stance_offset, spied_walk
 
 from freewalk.checks import FloatArray
 from freewalk.model.floor import FlatFloor, ramp_and_bumps
@@ -24,7 +25,7 @@ from freewalk.walking.crowd import Crowd, Walker
 
 
 def random_chunk(rng: np.random.Generator, shape: tuple[int, ...]
-                 ) -> tuple[Any, Any, FloatArray]:
+                 ) -> tuple[Any, plan.Pivot, FloatArray]:
     """A chunk's and pivot's stand-ins of per-foot ``shape`` (F, ..., 2) with the turn's
     rotation vectors: legs near and beyond their reach (the stretch and its hold), young and
     old contacts (the slap, the landing turn), NaN in a few values."""
@@ -60,8 +61,8 @@ def random_chunk(rng: np.random.Generator, shape: tuple[int, ...]
         sup=SimpleNamespace(since=since, roll_from=rng.normal(scale=0.01, size=shape)),
         pred=SimpleNamespace(stance=rng.uniform(0.5, 0.7, size=shape[:-1]),
                              time=0.5 + np.cumsum(steps), floor=FlatFloor(0.01)))
-    pv = SimpleNamespace(held=vec(0.1), at=vec(0.1), weights=weights, heel=weights[..., 0, 0],
-                         swung=rng.random(shape) < 0.8)
+    pv = plan.Pivot(weights=weights, tilt=np.zeros(shape), untilted=np.zeros(shape),
+                    at=vec(0.1), held=vec(0.1), swung=rng.random(shape) < 0.8)
     return ch, pv, vec(0.2)
 
 
@@ -70,8 +71,10 @@ def stage_by_stage(ch: Any, pv: Any) -> tuple[FloatArray, ...]:
     (their early returns where a stage's constant is 0), composed in NumPy."""
     rot_s, _ = plan._turn_and_flatten(ch, pv)
     lag, slap = plan._slap(ch, pv)
-    rot_s = rot_s - lag[..., None] * ch.lateral
-    d_s, rot_t, hold = plan._stretch_held(ch, pv, rot_s)
+    lagged = rot_s - lag[..., None] * ch.lateral
+    held_pv = plan._slap_about_heel(ch, pv, lag, rot_s, lagged)
+    rot_s = lagged
+    d_s, rot_t, hold = plan._stretch_held(ch, held_pv, rot_s)
     d_s, rot_s, landing = plan._landing_turn(ch, pv, d_s, rot_t, rot_s)
     roll = plan._roll(ch)
     return (np.concatenate([d_s, rot_s, (roll - ch.st.foot_y[..., 2])[..., None]], axis=-1),
@@ -79,24 +82,47 @@ def stage_by_stage(ch: Any, pv: Any) -> tuple[FloatArray, ...]:
 
 
 @pytest.mark.parametrize("shape", [(6, 7, 2), (40, 2), (1, 1, 2), (3, 2, 4, 2)])
-@pytest.mark.parametrize("stages", ["all", "none"])
+@pytest.mark.parametrize("stages", ["all", "no heel", "stages", "none"])
 def test_stance_parts_of_random_chunks_to_the_bit(shape: tuple[int, ...], stages: str,
                                                   monkeypatch: pytest.MonkeyPatch) -> None:
     """The whole stance offset after the turn (the turn given) against the NumPy
-    composition, every stage on; every stage off (their constants 0: the carried values
-    passed on) against the stages' own functions (:func:`stage_by_stage`)."""
+    composition, every stage on, and without the slap's turn about the heel
+    (SLAP_PIVOT_HEEL 0); every stage on, and every stage off (their constants 0: the
+    carried values passed on), against the stages' own functions (:func:`stage_by_stage`)."""
+    if stages == "no heel":
+        monkeypatch.setattr(plan, "SLAP_PIVOT_HEEL", 0.0)
     if stages == "none":
-        for name in ("SLAP_TIME", "STRETCH_HOLD_TIME", "LANDING_TURN"):
+        for name in ("SLAP_TIME", "STRETCH_HOLD_TIME", "LANDING_TURN", "SLAP_PIVOT_HEEL"):
             monkeypatch.setattr(plan, name, 0.0)
     rng = np.random.default_rng(18)
     for _ in range(20):
         ch, pv, rot_s = random_chunk(rng, shape)
         monkeypatch.setattr(plan, "_turn_and_flatten", lambda ch, pv, r=rot_s: (r, None))
-        want = (numpy_stance_offset if stages == "all" else stage_by_stage)(
-            cast(plan.Chunk, ch), cast(plan.Pivot, pv))
-        got = plan._stance_offset(cast(plan.Chunk, ch), cast(plan.Pivot, pv))
+        want = (stage_by_stage if stages in ("stages", "none") else numpy_stance_offset)(
+            cast(plan.Chunk, ch), pv)
+        got = plan._stance_offset(cast(plan.Chunk, ch), pv)
         for g, w in zip(got, want, strict=True):
             assert_same_bits(g, w)
+
+
+@pytest.mark.parametrize("shape", [(6, 7, 2), (40, 2), (1, 1, 2), (3, 2, 4, 2)])
+def test_slap_about_heel_is_the_numpy_expressions_to_the_bit(shape: tuple[int, ...]) -> None:
+    """The held point moved so that the slap's lag turns the foot about its coach's heel
+    (plan._slap_about_heel, its compiled pass) against its NumPy expressions
+    (test_stance_offset_rows.numpy_slap_about_heel): lags of 0 (the held point as it is),
+    NaN and either sign, NaN among the rotations and points."""
+    rng = np.random.default_rng(10)
+    for _ in range(20):
+        ch, pv, rot_s = random_chunk(rng, shape)
+        lag = np.where(rng.random(shape) < 0.4, 0.0, rng.normal(scale=0.05, size=shape))
+        lag.reshape(-1)[rng.integers(0, lag.size)] = np.nan
+        rot_s.reshape(-1)[rng.integers(0, rot_s.size)] = np.nan
+        lagged = rot_s - lag[..., None] * ch.lateral
+        got = plan._slap_about_heel(cast(plan.Chunk, ch), pv, lag, rot_s, lagged)
+        want = numpy_slap_about_heel(ch, pv, lag, rot_s, lagged)
+        assert_same_bits(got.held, want.held)
+        moved = (got.held != pv.held).any(axis=-1)
+        assert moved.any() and not moved[lag == 0.0].any()
 
 
 @pytest.mark.parametrize("constraint, style", [(3, "neutral"), (3, "limp_left"),

@@ -283,6 +283,12 @@ SLAP_SPAN = 0.15
 """Seconds of a contact over which the coach's pitch acceleration drives it."""
 SLAP_SHARE = 0.7
 """The share of the coach's pitch acceleration that the lag answers."""
+SLAP_FIELD_TIME = 0.015
+SLAP_FIELD_SHARE = 0.7
+"""SLAP_TIME and SLAP_SHARE on a height field (constraint 5)."""
+SLAP_PIVOT_HEEL = 0.0
+"""Share of the way the slap's lag turns the foot about its coach's heel rather than about
+the pivot (:func:`_slap_about_heel`; 0: about the pivot)."""
 STRETCH_HOLD_FROM = 0.1
 STRETCH_HOLD_SPAN = 0.2
 """Seconds of a contact from which the hold fades out (a smootherstep), and over how long:
@@ -1238,11 +1244,14 @@ def _slap(ch: Chunk, pv: Pivot) -> tuple[FloatArray, FloatArray]:
     3 deg (tired at VR 1.4 and 2.5). The acceleration (the second difference of the pitch
     over the frames' steps) drives it from the frame after the strike to SLAP_SPAN of a
     contact (the foot then flat), of a foot that landed from a swing; elsewhere e decays on
-    its own and is not applied. Returns the offset (0 off the floor) and the carry: the
-    filter's (e, e') and the coach's pitch in the last two frames."""
+    its own and is not applied. On a height field the time and the share are
+    SLAP_FIELD_TIME and SLAP_FIELD_SHARE (:func:`_slap_filter`). Returns the offset (0 off
+    the floor) and the carry: the filter's (e, e') and the coach's pitch in the last two
+    frames."""
     state, contact = ch.state, ch.contact
     carried = state.slap
-    if SLAP_TIME <= 0.0:
+    time, consts = _slap_filter(ch.variant)
+    if time <= 0.0:
         return np.zeros(contact.shape), carried
     # (the pitch's arcsin, the second difference and the filter's input, the filter, the lag
     # on the floor and the carry in one compiled call:
@@ -1256,14 +1265,52 @@ def _slap(ch: Chunk, pv: Pivot) -> tuple[FloatArray, FloatArray]:
     on, swung = contiguous_rows(shape, (-1,), contact, pv.swung, dtype=np.bool_)
     carried_r, = contiguous_rows((*cols, 4), (-1, 4), carried, dtype=np.float64)
     lag, carry = np.empty(shape), np.empty((*cols, 4))
-    parts.slap_stage(foot_x, carried_r, ch.steps, since, on, swung, _SLAP_CONSTS(),
-                     1.0 / SLAP_TIME, lag.reshape(-1), carry.reshape(-1, 4))
+    parts.slap_stage(foot_x, carried_r, ch.steps, since, on, swung, consts, 1.0 / time,
+                     lag.reshape(-1), carry.reshape(-1, 4))
     return lag, carry
 
 
 _SLAP_CONSTS = _Constants(lambda: (SLAP_SPAN, SLAP_SHARE * SLAP_TIME ** 2))
 """The slap's constants as :func:`freewalk.walking.stance_offset_kernel.slap_drive_rows`
 takes them: SLAP_SPAN and the gain (-k p'' / w^2, p'' = d2 / dt^2)."""
+_SLAP_CONSTS_FIELD = _Constants(lambda: (SLAP_SPAN, SLAP_FIELD_SHARE * SLAP_FIELD_TIME ** 2))
+"""... and on a height field (SLAP_FIELD_TIME, SLAP_FIELD_SHARE)."""
+
+
+def _slap_filter(v: Variant) -> tuple[float, FloatArray]:
+    """The slap's time constant (SLAP_TIME; on a height field SLAP_FIELD_TIME) and its
+    drive's constants (:data:`_SLAP_CONSTS`, :data:`_SLAP_CONSTS_FIELD`) for the variant
+    ``v``."""
+    if v.uneven:
+        return SLAP_FIELD_TIME, _SLAP_CONSTS_FIELD()
+    return SLAP_TIME, _SLAP_CONSTS()
+
+
+def _slap_about_heel(ch: Chunk, pv: Pivot, lag: FloatArray, rot_s: FloatArray,
+                     lagged: FloatArray) -> Pivot:
+    """The pivot ``pv`` with its held point moved so that the slap's lag (:func:`_slap`)
+    turns the landed foot about its coach's heel, the point the coach's foot slaps down
+    about, instead of about the pivot's blend of heel, ball and extremity (session 18), in
+    the share SLAP_PIVOT_HEEL: the heel goes where the foot turned by ``rot_s`` alone puts
+    it (``lagged``: with the lag), and the lag holds the ankle and the forefoot up. Two
+    frames after the strike the blend lies near the ankle, and a lag about it left the
+    ankle's drop (and the knee's turn) as it was. The held point moves only where there is a
+    lag (compiled: :func:`freewalk.walking.stance_parts_kernel.slap_held_rows`, a pass of
+    :func:`_stance_offset`'s one call)."""
+    if SLAP_PIVOT_HEEL <= 0.0:
+        return pv
+    import freewalk.walking.stance_parts_kernel as parts  # numba loads on first use
+
+    shape = ch.contact.shape
+    vec = (*shape, 3)
+    rot_r, lagged_r, held, heel, at = contiguous_rows(
+        vec, (-1, 3), rot_s, lagged, pv.held, ch.sites[..., 0, :], pv.at, dtype=np.float64)
+    lag_r, = contiguous_rows(shape, (-1,), lag, dtype=np.float64)
+    out = np.empty(vec)
+    parts.slap_held_rows(rot_r, lagged_r, lag_r, held, heel, at, SLAP_PIVOT_HEEL,
+                         out.reshape(-1, 3))
+    return Pivot(weights=pv.weights, tilt=pv.tilt, untilted=pv.untilted, at=pv.at, held=out,
+                 swung=pv.swung)
 
 
 _STRETCH_CONSTS = np.array([STRETCH, STRETCH_ROUNDING, STRETCH_MIN_RATE, STRETCH_MAX_PITCH])
@@ -1316,8 +1363,9 @@ def _stance_offset(ch: Chunk, pv: Pivot
     of its ball, rotation vector, roll; with the stretch roll's hold, the slap's lag,
     constraint 4's strike pitch and its let-go filter and the landing's eased roll to carry
     (:func:`_stretch_held`, :func:`_slap`: the landed foot turned about its pivot, the heel
-    as it lands, by the lag; :func:`_lay_flat`, the carried ones where the foot is not laid
-    flat; :func:`_landing_turn`)."""
+    as it lands, by the lag, and the held point moved so that the lag turns it in part about
+    its coach's heel, :func:`_slap_about_heel`; :func:`_lay_flat`, the carried ones where
+    the foot is not laid flat; :func:`_landing_turn`)."""
     rot_s, _ = _turn_and_flatten(ch, pv)
     # (the slap, the stretch and its hold, the landing turn and the roll's floor points in one
     # compiled call, :func:`freewalk.walking.stance_parts_kernel.stance_parts`; the stages'
@@ -1327,16 +1375,17 @@ def _stance_offset(ch: Chunk, pv: Pivot
     state, v, contact = ch.state, ch.variant, ch.contact
     shape = contact.shape
     cols = shape[1:]
-    slap_on = SLAP_TIME > 0.0
+    slap_time, slap_consts = _slap_filter(v)
+    slap_on = slap_time > 0.0
     hold_on = STRETCH_HOLD_TIME > 0.0 and not v.flat
     landing_on = LANDING_TURN > 0.0 and not v.uneven and not v.flat
     # (each array in the chunk's shape, C-contiguous: the kernel makes them rows)
     vec = (*shape, 3)
-    rot_r, foot_x, lateral, held, at, ankle, ball_r, tip, up_r, hip, weights = \
+    rot_r, foot_x, lateral, held, at, ankle, ball_r, up_r, hip, weights = \
         contiguous_rows(vec, vec, rot_s, ch.st.foot_x, ch.lateral, pv.held, pv.at, ch.ankle,
-                        ch.ball, ch.sites[..., 3, :], _hip_up(ch), ch.hip, pv.weights[..., 0],
-                        dtype=np.float64)
-    anchors, = contiguous_rows((*shape, 4, 3), (*shape, 4, 3), ch.anchors, dtype=np.float64)
+                        ch.ball, _hip_up(ch), ch.hip, pv.weights[..., 0], dtype=np.float64)
+    sites, anchors = contiguous_rows((*shape, 4, 3), (*shape, 4, 3), ch.sites, ch.anchors,
+                                     dtype=np.float64)
     full, stance, since = contiguous_rows(shape, shape, ch.full, ch.pred.stance[..., None],
                                           ch.sup.since, dtype=np.float64)
     on, swung = contiguous_rows(shape, shape, contact, pv.swung, dtype=np.bool_)
@@ -1348,10 +1397,10 @@ def _stance_offset(ch: Chunk, pv: Pivot
     slap, hold, landing = np.empty((*cols, 4)), np.empty((*cols, 2)), np.empty(cols)
     pts = np.empty((2, *shape, 2))
     parts.stance_parts_of(
-        rot_r, foot_x, lateral, held, at, ankle, ball_r, tip, up_r, hip, anchors, full,
+        rot_r, foot_x, lateral, held, at, ankle, ball_r, sites, up_r, hip, anchors, full,
         weights, stance, since, on, swung, contact0, ch.steps, slap0, hold0, landing0,
-        slap_on, hold_on, landing_on, 1.0 / SLAP_TIME if slap_on else 0.0,
-        1.0 / STRETCH_HOLD_TIME if hold_on else 0.0, STRETCH_HOLD_SOFTNESS, _SLAP_CONSTS(),
+        slap_on, hold_on, landing_on, 1.0 / slap_time if slap_on else 0.0, SLAP_PIVOT_HEEL,
+        1.0 / STRETCH_HOLD_TIME if hold_on else 0.0, STRETCH_HOLD_SOFTNESS, slap_consts,
         _SOFTNESS_CONSTS(), _STRETCH_CONSTS, _HOLD_CONSTS(), _LANDING_TURN_CONSTS(), ROLL_SPAN,
         d_s, rot_s, slap, hold, landing, pts)
     if not slap_on:

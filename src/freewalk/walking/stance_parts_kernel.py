@@ -11,7 +11,10 @@ Each stage here only *orders* the passes; every formula stays in its own pass, w
 written: :mod:`freewalk.walking.stance_offset_kernel` (the slap's drive and output, the
 stretch's need and softness, the landing turn, the roll), :mod:`freewalk.walking.hold_kernel`
 (the hold's lift), :func:`freewalk.walking.plan_kernel.stretch_rows` (the stretch). A change
-of one of those formulas is made there and reaches this call as it is.
+of one of those formulas is made there and reaches this call as it is. One formula lives
+here, the newest: the held point moved so that the slap's lag turns the foot about its
+coach's heel (:func:`slap_held_rows`, :func:`freewalk.walking.plan._slap_about_heel`,
+session 18).
 
 Array layouts as :mod:`freewalk.walking.stance_offset_kernel`'s: row ``f * M + m`` is column
 ``m`` (a foot of a walker) of frame ``f``; ``(R, 3)`` points and vectors, ``(R,)`` scalars,
@@ -27,7 +30,7 @@ import numpy as np
 from freewalk.checks import BoolArray, FloatArray
 from freewalk.compiled import jit as _jit
 from freewalk.walking.hold_kernel import stretch_hold_rows
-from freewalk.walking.plan_kernel import stretch_rows
+from freewalk.walking.plan_kernel import _rotvec_matrix, _turn, stretch_rows
 from freewalk.walking.smooth_kernel import lowpass_rows
 from freewalk.walking.stance_offset_kernel import (
     landing_turn_move,
@@ -89,6 +92,32 @@ def slap_stage(foot_x: FloatArray, carried: FloatArray, steps: FloatArray, since
 
 
 @_jit
+def slap_held_rows(rot_s: FloatArray, lagged: FloatArray, lag: FloatArray, held: FloatArray,
+                   heel: FloatArray, at: FloatArray, share: float, out: FloatArray) -> None:
+    """The held point (R, 3) of each foot for the stretch (:func:`freewalk.walking.plan.
+    _slap_about_heel`): where the slap's lag is not 0 (a NaN lag included), ``held`` moved by
+    ``share`` (SLAP_PIVOT_HEEL) of the way from where the foot turned by ``lagged`` (with the
+    lag) puts its coach's ``heel`` to where ``rot_s`` alone puts it, each turned about the
+    pivot ``at``, which goes to ``held`` (:func:`freewalk.walking.plan_kernel.rotated_rows`'s
+    ``held + R(rot) (heel - at)``): out = held + share ((held + R(rot_s) (heel - at)) -
+    (held + R(lagged) (heel - at))); elsewhere ``held``."""
+    for r in range(held.shape[0]):
+        if lag[r] == 0.0:
+            for i in range(3):
+                out[r, i] = held[r, i]
+            continue
+        p0, p1, p2 = heel[r, 0] - at[r, 0], heel[r, 1] - at[r, 1], heel[r, 2] - at[r, 2]
+        m = _rotvec_matrix(rot_s[r, 0], rot_s[r, 1], rot_s[r, 2])
+        a0, a1, a2 = _turn(m, p0, p1, p2)
+        m = _rotvec_matrix(lagged[r, 0], lagged[r, 1], lagged[r, 2])
+        b0, b1, b2 = _turn(m, p0, p1, p2)
+        h0, h1, h2 = held[r, 0], held[r, 1], held[r, 2]
+        out[r, 0] = h0 + share * ((h0 + a0) - (h0 + b0))
+        out[r, 1] = h1 + share * ((h1 + a1) - (h1 + b1))
+        out[r, 2] = h2 + share * ((h2 + a2) - (h2 + b2))
+
+
+@_jit
 def held_stage(rot_s: FloatArray, held: FloatArray, at: FloatArray, ankle: FloatArray,
                ball: FloatArray, tip: FloatArray, hip_up: FloatArray, hip: FloatArray,
                lateral: FloatArray, full: FloatArray, weights: FloatArray, stance: FloatArray,
@@ -144,23 +173,27 @@ def landing_stage(heel: FloatArray, rot_s: FloatArray, unstretched: FloatArray,
 @_jit
 def stance_parts(rot_s: FloatArray, foot_x: FloatArray, lateral: FloatArray,
                  held: FloatArray, at: FloatArray, ankle: FloatArray, ball: FloatArray,
-                 tip: FloatArray, hip_up: FloatArray, hip: FloatArray, anchors: FloatArray,
+                 sites: FloatArray, hip_up: FloatArray, hip: FloatArray, anchors: FloatArray,
                  full: FloatArray, weights: FloatArray, stance: FloatArray, since: FloatArray,
                  contact: BoolArray, swung: BoolArray, contact0: BoolArray, steps: FloatArray,
                  slap_carried: FloatArray, hold_carried: FloatArray,
                  landing_carried: FloatArray, slap: bool, hold: bool, landing: bool,
-                 w_slap: float, w_hold: float, below: float, slap_consts: FloatArray,
-                 soft_consts: FloatArray, stretch_consts: FloatArray, hold_consts: FloatArray,
-                 landing_consts: FloatArray, span: float, d_out: FloatArray,
-                 rot_out: FloatArray, slap_carry: FloatArray, hold_carry: FloatArray,
-                 eased: FloatArray, left: FloatArray, right: FloatArray) -> None:
+                 w_slap: float, pivot_heel: float, w_hold: float, below: float,
+                 slap_consts: FloatArray, soft_consts: FloatArray, stretch_consts: FloatArray,
+                 hold_consts: FloatArray, landing_consts: FloatArray, span: float,
+                 d_out: FloatArray, rot_out: FloatArray, slap_carry: FloatArray,
+                 hold_carry: FloatArray, eased: FloatArray, left: FloatArray,
+                 right: FloatArray) -> None:
     """The stance offset after the turn (``rot_s``, :func:`freewalk.walking.plan.
     _turn_and_flatten`), in its order: with ``slap`` the slap's lag (:func:`slap_stage`;
-    else 0) turns the foot back about its lateral axis, ``rot_s - lag lateral``; the stretch
-    and, with ``hold``, its hold (:func:`held_stage`); with ``landing`` the landing turn
-    (:func:`landing_stage`; else the stretch's move as it is) into ``d_out`` and ``rot_out``;
-    the roll's two floor points ``left``, ``right`` (R, 2) (``roll_points_rows``, ``span`` =
-    ROLL_SPAN). ``w_slap`` = 1 / SLAP_TIME, ``w_hold`` = 1 / STRETCH_HOLD_TIME, ``below`` =
+    else 0) turns the foot back about its lateral axis, ``rot_s - lag lateral``, and, with
+    ``pivot_heel`` (SLAP_PIVOT_HEEL) above 0, moves the held point the stretch turns it about
+    towards its coach's heel, ``sites[:, 0]`` (:func:`slap_held_rows`); the stretch and, with
+    ``hold``, its hold (:func:`held_stage`; the tip ``sites[:, 3]``); with ``landing`` the
+    landing turn (:func:`landing_stage`; else the stretch's move as it is) into ``d_out``
+    and ``rot_out``; the roll's two floor points ``left``, ``right`` (R, 2)
+    (``roll_points_rows``, ``span`` = ROLL_SPAN). ``w_slap`` = 1 / SLAP_TIME (on a height
+    field 1 / SLAP_FIELD_TIME), ``w_hold`` = 1 / STRETCH_HOLD_TIME, ``below`` =
     STRETCH_HOLD_SOFTNESS. The carries out: ``slap_carry`` (M, 4), ``hold_carry`` (M, 2),
     ``eased`` (M,) (each written only where its stage runs)."""
     rows = rot_s.shape[0]
@@ -172,8 +205,14 @@ def stance_parts(rot_s: FloatArray, foot_x: FloatArray, lateral: FloatArray,
     for r in range(rows):
         for i in range(3):
             turned[r, i] = rot_s[r, i] - lag[r] * lateral[r, i]
+    about = held
+    if slap and pivot_heel > 0.0:
+        about = np.empty((rows, 3))
+        slap_held_rows(rot_s, turned, lag, held, np.ascontiguousarray(sites[:, 0]), at,
+                       pivot_heel, about)
+    tip = np.ascontiguousarray(sites[:, 3])
     d_s, rot = np.empty((rows, 3)), np.empty((rows, 3))
-    held_stage(turned, held, at, ankle, ball, tip, hip_up, hip, lateral, full, weights,
+    held_stage(turned, about, at, ankle, ball, tip, hip_up, hip, lateral, full, weights,
                stance, since, contact, steps, hold_carried, hold, w_hold, below,
                soft_consts, stretch_consts, hold_consts, d_s, rot, hold_carry)
     if landing:
@@ -200,12 +239,13 @@ def roll_move(left: FloatArray, right: FloatArray, roll_from: FloatArray, coach:
 @_jit
 def stance_parts_of(rot_s: FloatArray, foot_x: FloatArray, lateral: FloatArray,
                     held: FloatArray, at: FloatArray, ankle: FloatArray, ball: FloatArray,
-                    tip: FloatArray, hip_up: FloatArray, hip: FloatArray, anchors: FloatArray,
-                    full: FloatArray, weights: FloatArray, stance: FloatArray,
-                    since: FloatArray, contact: BoolArray, swung: BoolArray,
-                    contact0: BoolArray, steps: FloatArray, slap_carried: FloatArray,
-                    hold_carried: FloatArray, landing_carried: FloatArray, slap: bool,
-                    hold: bool, landing: bool, w_slap: float, w_hold: float, below: float,
+                    sites: FloatArray, hip_up: FloatArray, hip: FloatArray,
+                    anchors: FloatArray, full: FloatArray, weights: FloatArray,
+                    stance: FloatArray, since: FloatArray, contact: BoolArray,
+                    swung: BoolArray, contact0: BoolArray, steps: FloatArray,
+                    slap_carried: FloatArray, hold_carried: FloatArray,
+                    landing_carried: FloatArray, slap: bool, hold: bool, landing: bool,
+                    w_slap: float, pivot_heel: float, w_hold: float, below: float,
                     slap_consts: FloatArray, soft_consts: FloatArray,
                     stretch_consts: FloatArray, hold_consts: FloatArray,
                     landing_consts: FloatArray, span: float, d_out: FloatArray,
@@ -214,17 +254,19 @@ def stance_parts_of(rot_s: FloatArray, foot_x: FloatArray, lateral: FloatArray,
     """:func:`stance_parts` of C-contiguous arrays in the chunk's shape (F, ..., 2, ...) as
     they are, made rows here (numba's reshapes of contiguous arrays are views, without
     NumPy's call each: a step of one walker made about thirty): (F, ..., 2, 3) vectors,
-    (F, ..., 2, 4, 3) ``anchors``, (F, ..., 2) scalars and flags, (..., 2, k) carried columns,
-    ``pts`` (2, F, ..., 2, 2) the roll's floor points."""
+    (F, ..., 2, 4, 3) ``sites`` and ``anchors``, (F, ..., 2) scalars and flags, (..., 2, k)
+    carried columns, ``pts`` (2, F, ..., 2, 2) the roll's floor points."""
     v = (-1, 3)
     rows = pts.reshape((2, -1, 2))
     stance_parts(rot_s.reshape(v), foot_x.reshape(v), lateral.reshape(v), held.reshape(v),
-                 at.reshape(v), ankle.reshape(v), ball.reshape(v), tip.reshape(v),
-                 hip_up.reshape(v), hip.reshape(v), anchors.reshape((-1, 4, 3)),
+                 at.reshape(v), ankle.reshape(v), ball.reshape(v),
+                 sites.reshape((-1, 4, 3)), hip_up.reshape(v), hip.reshape(v),
+                 anchors.reshape((-1, 4, 3)),
                  full.reshape(-1), weights.reshape(v), stance.reshape(-1), since.reshape(-1),
                  contact.reshape(-1), swung.reshape(-1), contact0.reshape(-1), steps,
                  slap_carried.reshape((-1, 4)), hold_carried.reshape((-1, 2)),
-                 landing_carried.reshape(-1), slap, hold, landing, w_slap, w_hold, below,
-                 slap_consts, soft_consts, stretch_consts, hold_consts, landing_consts, span,
+                 landing_carried.reshape(-1), slap, hold, landing, w_slap, pivot_heel,
+                 w_hold, below, slap_consts, soft_consts, stretch_consts, hold_consts,
+                 landing_consts, span,
                  d_out.reshape(v), rot_out.reshape(v), slap_carry.reshape((-1, 4)),
                  hold_carry.reshape((-1, 2)), eased.reshape(-1), rows[0], rows[1])
