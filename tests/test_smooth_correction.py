@@ -1372,3 +1372,48 @@ def test_the_fastest_walks_turn_less_towards_flat_at_the_take_off(
     assert s.landing_excess_mm <= s0.landing_excess_mm + 0.01, (s, s0)
     assert r.sliding_max_mm <= r0.sliding_max_mm + 0.05, (r, r0)
     assert r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)
+
+
+def test_a_landed_foot_s_slap_lags_about_its_coach_s_heel(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 18: two frames after a strike at VR 1.4 the coach's foot slaps down about its
+    # heel (its pitch turns 5.3 deg in that frame) and the knee's correction changed by 3.19
+    # deg. The lag (SLAP_TIME 0.015 s, SLAP_SHARE 0.7 before) turned the foot about the
+    # pivot's blend, which by then lies near the ankle, so the ankle dropped as before
+    # (4.9 mm in that frame). Turned in half about the coach's heel, with a slower, smaller
+    # lag (0.05 s, 0.4), the correction's largest change between frames within a strike's
+    # frames -1..+5 comes under 3 deg for default and tired; neither part alone does it for
+    # default (the slower lag about the blend: 3.11); the jitter does not rise
+    from freewalk.walking import plan
+
+    def walks(style: str) -> tuple[Motion, Motion]:
+        kw: dict[str, Any] = {"vr": parse_schedule(1.4), "style": style}
+        return walk_clip(5.0, 60, constraint=3, **kw), walk_clip(5.0, 60, constraint=0, **kw)
+
+    def strike_step(m: Motion) -> float:
+        # (the correction of every leg angle, corrected less coach, deg: its largest change
+        # between frames k-1 and k for k from a strike's frame -1 to +5, after 0.5 s)
+        step = np.abs(np.diff(np.degrees(_leg_angles(m) - m.pose.coach), axis=0))
+        con = np.asarray(m.pose.contact, dtype=bool)
+        ons = [(k + 1, s) for k, s in zip(*np.nonzero(~con[:-1] & con[1:]), strict=True)]
+        return max(float(step[k - 2:k + 5, s].max()) for k, s in ons if k >= 0.5 * m.fps)
+
+    now = {style: walks(style) for style in ("neutral", "tired")}
+    monkeypatch.setattr(plan, "SLAP_PIVOT_HEEL", 0.0)
+    blend = walks("neutral")[0]
+    monkeypatch.setattr(plan, "SLAP_TIME", 0.015)
+    monkeypatch.setattr(plan, "SLAP_SHARE", 0.7)
+    before = {style: walks(style)[0] for style in ("neutral", "tired")}
+    assert strike_step(now["neutral"][0]) < 3.0 < 3.05 < strike_step(blend), (
+        strike_step(now["neutral"][0]), strike_step(blend))
+    assert strike_step(before["neutral"]) > 3.1
+    assert strike_step(now["tired"][0]) < strike_step(before["tired"]) - 0.5
+    for style, (m, coach) in now.items():
+        s, s0 = smoothness_measures(m, coach), smoothness_measures(before[style], coach)
+        r, r0 = contact_measures(m), contact_measures(before[style])
+        assert s.jitter_ratio < s0.jitter_ratio, (style, s, s0)
+        assert s.pop_ratio <= s0.pop_ratio + 0.01, (style, s, s0)
+        assert s.landing_excess_mm <= s0.landing_excess_mm + 0.01, (style, s, s0)
+        assert r.penetration_mm <= r0.penetration_mm + 0.01, (style, r, r0)
+        assert r.sliding_max_mm <= r0.sliding_max_mm + 0.05, (style, r, r0)
+        assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.05, (style, r, r0)

@@ -276,19 +276,24 @@ STRETCH_HOLD_SOFTNESS = 0.001
 smooth maximum's tail leaves the roll about this much above the need while the filter rests
 on it: at 0.002, brisk on a line at VR 2.5 slid 0.96 mm, 0.39 without the hold, 0.38 at
 0.001; on the six clips 0.0005-0.002 are within 0.1 %)."""
-SLAP_TIME = 0.015
+SLAP_TIME = 0.05
 """Time constant (s) of the filter whose lag smooths the coach foot's slap about its heel at
-the strike (:func:`_slap`; 0: none)."""
+the strike (:func:`_slap`; 0: none). 0.015 s before session 18, whose lag about the heel
+(SLAP_PIVOT_HEEL) pays with a slower, smaller lag: the correction's largest change two
+frames after a strike at VR 1.4 came under 3 deg."""
 SLAP_SPAN = 0.15
 """Seconds of a contact over which the coach's pitch acceleration drives it."""
-SLAP_SHARE = 0.7
-"""The share of the coach's pitch acceleration that the lag answers."""
+SLAP_SHARE = 0.4
+"""The share of the coach's pitch acceleration that the lag answers (0.7 before session
+18)."""
 SLAP_FIELD_TIME = 0.015
 SLAP_FIELD_SHARE = 0.7
-"""SLAP_TIME and SLAP_SHARE on a height field (constraint 5)."""
-SLAP_PIVOT_HEEL = 0.0
+"""SLAP_TIME and SLAP_SHARE on a height field (constraint 5; session 18): the slower lag
+slid the bumpy ramp's feet (sliding mean at VR 1.4 0.041 -> 0.049 mm a frame, jitter 2.193 ->
+2.202 times the coach's over its six speeds); the lag there is main's of session 17."""
+SLAP_PIVOT_HEEL = 0.5
 """Share of the way the slap's lag turns the foot about its coach's heel rather than about
-the pivot (:func:`_slap_about_heel`; 0: about the pivot)."""
+the pivot (:func:`_slap_about_heel`; 0: about the pivot, as before session 18)."""
 STRETCH_HOLD_FROM = 0.1
 STRETCH_HOLD_SPAN = 0.2
 """Seconds of a contact from which the hold fades out (a smootherstep), and over how long:
