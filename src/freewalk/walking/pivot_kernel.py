@@ -11,6 +11,11 @@ library's functions need not share (the logistic shares' ``np.tanh``, the hover'
 3. :func:`pivot_tail`: the hover rounded (:func:`freewalk.walking.ramp_kernel.ramp_out`),
    the landing's ease (``land_ease_rows``) and where each pivot is held (``held_rows``).
 
+Session 18 (pivotlift): the hover's power is numba's ``math.pow(u, 4.0)``, which gives
+NumPy's ``u ** 4`` bits here (both the C library's ``pow``; numba's own ``u ** 4`` does
+not: it multiplies), so :func:`pivot_rest` takes the second and third passes in one call;
+the ``tanh`` stays NumPy's (its own SIMD loop, not the C library's).
+
 The operations of the NumPy expressions they replace, in their order (the same bits):
 ``sigmoid(x) = 0.5 * (1 + tanh(0.5 x))`` of ``(foot_z - untilted) / PIVOT_BAND`` and
 ``-(toe_z - untilted) / PIVOT_BAND``; ``untilted = slope - tilt``.
@@ -21,6 +26,10 @@ toes (F, B, 2, 3, any strides), ``args`` (2, F, B, 2): heel then extremity.
 """
 
 from __future__ import annotations
+
+import math
+
+import numpy as np
 
 from freewalk.checks import BoolArray, FloatArray
 from freewalk.compiled import jit
@@ -110,3 +119,30 @@ def pivot_tail(anchors: FloatArray, sites: FloatArray, above: FloatArray, u: Flo
     land_ease_rows(contact.reshape(-1), swung.reshape(-1), since.reshape(-1), ease_consts,
                    ease.reshape(-1))
     held_rows(anchors, sites, hover, weights, ease, ramp, held_consts, held)
+
+
+@jit
+def pivot_rest(anchors: FloatArray, sites: FloatArray, heel_z: FloatArray, args: FloatArray,
+               level: FloatArray, since: FloatArray, phase: FloatArray, heights: FloatArray,
+               reach_base: FloatArray, pivots: FloatArray, ground_sites: FloatArray,
+               ground_anc: FloatArray, contact: BoolArray, last_contact: BoolArray,
+               last_swung: BoolArray, consts: FloatArray, ramp: bool, width: float,
+               ease_consts: FloatArray, held_consts: FloatArray, weights: FloatArray,
+               at: FloatArray, swung: BoolArray, held: FloatArray) -> None:
+    """:func:`pivot_mid`, the hover's fourth power of its argument (``math.pow(u, 4.0)``,
+    NumPy's ``u ** 4``) with ``ramp``, then :func:`pivot_tail`: from the ``tanh`` of the
+    logistic shares' arguments (``args``) to where each pivot is ``held`` (F, B, 2, 3), in
+    one call. The pivot's height ``above`` its floor, the hover and its argument, the
+    landing's ease: scratch arrays of the call."""
+    above, hover = np.empty(at.shape), np.empty(at.shape)
+    size = at.size
+    u, power = np.empty(size), np.empty(size)
+    ease = np.empty(swung.shape)
+    pivot_mid(anchors, sites, heel_z, args, level, since, phase, heights, reach_base, pivots,
+              ground_sites, ground_anc, contact, last_contact, last_swung, consts, ramp,
+              width, weights, at, above, swung, u)
+    if ramp:
+        for i in range(size):
+            power[i] = math.pow(u[i], 4.0)
+    pivot_tail(anchors, sites, above, u, power, ramp, width, weights, contact, swung, since,
+               ease_consts, held_consts, hover, ease, held)

@@ -23,7 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from freewalk.checks import BoolArray, FloatArray
-from freewalk.frozen import evolve, once
+from freewalk.frozen import built, evolve, once
 from freewalk.model.floor import FlatFloor, Floor, LevelFloor
 from freewalk.model.motor import LEG_FRACTION, PAPER_LAWS
 from freewalk.model.rows import broadcast_shape, contiguous, contiguous_rows
@@ -913,9 +913,9 @@ def _pivot(ch: Chunk) -> Pivot:
     landed point comes down from the swing's clearance over LAND_EASE, held in place (not
     the first contact of a walk: that one has no swing before it), keeping a share of its
     heel's own lift as the pivot hands over (LAND_HEEL). Compiled:
-    :mod:`freewalk.walking.pivot_kernel`'s three passes (about
-    :func:`freewalk.walking.plan_kernel.pivot_rows` and ``held_rows``), around NumPy's
-    ``tanh`` of the shares and the hover's power."""
+    :mod:`freewalk.walking.pivot_kernel`'s ``pivot_front`` and ``pivot_rest`` (about
+    :func:`freewalk.walking.plan_kernel.pivot_rows` and ``held_rows``, the hover's power
+    inside: session 18), around NumPy's ``tanh`` of the shares."""
     import freewalk.walking.pivot_kernel as pivot_kernel  # numba loads on first use
 
     fl, anchors, contact, state, geo = ch.pred.floor, ch.anchors, ch.contact, ch.state, ch.geo
@@ -931,9 +931,7 @@ def _pivot(ch: Chunk) -> Pivot:
     sites = ch.sites
     ground_sites = fl.height(sites)
     ground_anc = ground_sites if _level(fl) else fl.height(anchors)
-    weights, at, above = np.empty((3, *foot, 3))  # (three of one array: one call)
-    hover, u = np.empty((2, *foot, 3))
-    held, ease = np.empty((*foot, 3)), np.empty(foot)
+    weights, at, held = np.empty((3, *foot, 3))  # (three of one array: one call)
     swung = np.empty(foot, dtype=np.bool_)
     since_r, phase_r, contact_r = _rows_many(c, (), ch.sup.since, ch.pred.cycle.phase, contact)
     ground_s, ground_a = _rows_many(c, (4,), ground_sites, ground_anc)
@@ -947,20 +945,15 @@ def _pivot(ch: Chunk) -> Pivot:
     # (a mandatory support range puts the foot on the floor at once, in every frame: no
     # hover, ``ramp`` False)
     ramp = not ch.variant.phases
-    pivot_kernel.pivot_mid(
+    # (a landed foot coming down, from LAND_HEEL_TIME after its strike to LAND_EASE: see
+    # LAND_HEEL; a foot laid flat, constraint 4, from the end of its heel's hold)
+    pivot_kernel.pivot_rest(
         anchor_rows, site_rows, heel_z, sig, level, since_r, phase_r,
         heights.reshape(frames, walkers), geo.heel_ball_reach, _rows(ch.st.pivots, c, (7, 3)),
         ground_s, ground_a, contact_r, was_on[0], was_swung[0], _PIVOT_CONSTS, ramp,
-        PIVOT_HOVER, weights, at, above, swung, u.reshape(-1))
-    # (the hover's smooth_ramp about NumPy's power, as it took it; a landed foot coming
-    # down, from LAND_HEEL_TIME after its strike to LAND_EASE: see LAND_HEEL; a foot laid
-    # flat, constraint 4, from the end of its heel's hold)
-    power = u ** 4 if ramp else u
-    pivot_kernel.pivot_tail(anchor_rows, site_rows, above, u.reshape(-1), power.reshape(-1),
-                            ramp, PIVOT_HOVER, weights, contact_r, swung, since_r,
-                            _EASE_CONSTS_FLAT if ch.variant.flat else _EASE_CONSTS,
-                            _HELD_CONSTS, hover, ease, held)
-    return Pivot(weights=weights.reshape(*c, 3, 1), tilt=tilt.reshape(c),
+        PIVOT_HOVER, _EASE_CONSTS_FLAT if ch.variant.flat else _EASE_CONSTS, _HELD_CONSTS,
+        weights, at, swung, held)
+    return built(Pivot, weights=weights.reshape(*c, 3, 1), tilt=tilt.reshape(c),
                  untilted=untilted.reshape(c), at=at.reshape(*c, 3), held=held.reshape(*c, 3),
                  swung=swung.reshape(c))
 
@@ -1654,8 +1647,8 @@ def _release(ch: Chunk, off_s: FloatArray) -> Release:
                                     release_offset, release_rate, release_phase,
                                     _RELEASE_CONSTS(), moves.reshape(2, *rows, 7),
                                     values.reshape(3, *rows), seen.reshape(rows))
-    return Release(offset=moves[0], rate=moves[1], phase=values[0], progress=values[1],
-                   seen=seen, part=values[2])
+    return built(Release, offset=moves[0], rate=moves[1], phase=values[0],
+                 progress=values[1], seen=seen, part=values[2])
 
 
 def _release_rows(shape: tuple[int, ...]) -> tuple[int, int, int]:
@@ -2102,10 +2095,10 @@ def _swing_lift(ch: Chunk, tg: Targets, rel: Release, dz: FloatArray
     the pelvis, the pelvis rises to spare its leg. Lowered with the pelvis, a swinging foot
     still clears the floor: :func:`_swing_clearance`.)
 
-    Compiled (session 17): :func:`freewalk.walking.swing_lift_kernel.lift_rows`, then
-    ``floor_arg_rows`` and ``floor_rows``, the NumPy expressions' operations in their order;
-    the clearance's ``np.exp`` and ``np.log`` and the floor's softplus ``np.logaddexp``
-    NumPy's, one call each between the passes."""
+    Compiled: :func:`freewalk.walking.swing_lift_kernel.swing_lift_rows`, one call (session
+    17's passes ``lift_rows``, ``floor_arg_rows`` and ``floor_rows``, with the clearance's
+    exponentials and logarithm and the floor's softplus ``logaddexp`` taken between them, as
+    NumPy took them: the same bits, session 18)."""
     import freewalk.walking.swing_lift_kernel as swing_lift_kernel  # numba loads on first use
 
     contact, pts = ch.contact, tg.points
@@ -2116,33 +2109,17 @@ def _swing_lift(ch: Chunk, tg: Targets, rel: Release, dz: FloatArray
         and pts.flags.writeable
     p_r = (pts if own else np.ascontiguousarray(pts, dtype=_F64)).reshape(rows, n, 3)
     on, free = contiguous_rows(shape, (-1,), contact, tg.free, dtype=_BOOL)
-    phase, part, since, clear = contiguous_rows(shape, (-1,), rel.phase, rel.part,
-                                                ch.sup.since, tg.clear, dtype=_F64)
     # (``raised`` read only where ``uneven``)
-    raised, = contiguous_rows(shape, (-1,), tg.raised, dtype=_F64)
+    phase, part, since, clear, raised = contiguous_rows(
+        shape, (-1,), rel.phase, rel.part, ch.sup.since, tg.clear, tg.raised, dtype=_F64)
     carried, = contiguous_rows(shape[1:], (-1,), ch.state.swing_lift, dtype=_F64)
     dz_r, = contiguous_rows(shape[:-1], (shape[0], -1), dz, dtype=_F64)
     g_r, = contiguous_rows(full, (rows, n), tg.ground, dtype=_F64)
     lifts = np.empty((2, *shape))  # (the swing's and the landed lift: one call)
-    scaled = np.empty((rows, n))
-    top: FloatArray
-    log_sum: FloatArray
-    top, log_sum = np.empty((2, rows))
-    cleared = swing_lift_kernel.lift_rows(
+    swing_lift_kernel.swing_lift_rows(
         on, phase, part, dz_r, raised, carried, since, free, g_r, clear, ch.variant.uneven,
-        ch.variant.phases, _SWING_LIFT_CONSTS(), p_r, lifts[0].reshape(-1),
-        lifts[1].reshape(-1), scaled, top)
-    if cleared:
-        # (the clearance's exponentials' sums compiled: ``plan_kernel.sum_rows``, as
-        # :func:`_clearance` takes them)
-        import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
-
-        plan_kernel.sum_rows(np.exp(scaled, out=scaled), log_sum)
-        np.log(log_sum, out=log_sum)
-    swing_lift_kernel.floor_arg_rows(p_r, g_r, free, on, top, log_sum, cleared,
-                                     _FLOOR_CONSTS(), scaled)
-    swing_lift_kernel.floor_rows(g_r, on, np.logaddexp(0.0, scaled, out=scaled),
-                                 _FLOOR_CONSTS(), p_r)
+        ch.variant.phases, _SWING_LIFT_CONSTS(), _FLOOR_CONSTS(), p_r, lifts[0].reshape(-1),
+        lifts[1].reshape(-1))
     if not own:
         pts[...] = p_r.reshape(pts.shape)
     return lifts[0], lifts[1]

@@ -4,9 +4,12 @@ its contact, the clearance of the swinging feet and the floor's smooth maximum, 
 NumPy expressions' operations in their order, so the same bits (session 17: about forty
 ufunc calls of two feet a step, each about a microsecond).
 
-The exponentials and logarithms stay NumPy's, one call each between the passes: the
+The exponentials and logarithms were NumPy's, one call each between the passes: the
 clearance's ``np.exp`` and ``np.log`` (:func:`freewalk.walking.plan._clearance`'s) and the
-floor's softplus, ``np.logaddexp(0.0, x / width)``.
+floor's softplus, ``np.logaddexp(0.0, x / width)``. Session 18 (pivotlift): numba's
+``math.exp``, ``math.log`` and ``np.logaddexp`` give NumPy's bits on this machine (no
+AVX-512: NumPy's loops call the C library's), so :func:`swing_lift_rows` takes them in one
+call with the passes.
 
 Array layouts (float64 unless said, C-contiguous): ``(F, M)`` one value per frame and column
 (a foot of a walker, the two feet of a walker consecutive), ``(M,)`` a value per column
@@ -16,6 +19,10 @@ carried from the chunk before, ``(F, M // 2)`` one value per frame and walker, `
 
 from __future__ import annotations
 
+import math
+
+import numpy as np
+
 from freewalk.checks import BoolArray, FloatArray
 from freewalk.compiled import jit as _jit
 from freewalk.walking.plan_kernel import (
@@ -24,6 +31,7 @@ from freewalk.walking.plan_kernel import (
     _smootherstep,
     _softplus,
     clearance_parts,
+    sum_rows,
 )
 
 
@@ -151,3 +159,36 @@ def floor_rows(ground: FloatArray, contact: BoolArray, soft: FloatArray, consts:
         width = hover if contact[r] else floor
         for i in range(n):
             pts[r, i, 2] = ground[r, i] + width * soft[r, i]
+
+
+@_jit
+def swing_lift_rows(contact: BoolArray, release_phase: FloatArray, part: FloatArray,
+                    dz: FloatArray, raised: FloatArray, carried: FloatArray, since: FloatArray,
+                    free: BoolArray, ground: FloatArray, clear: FloatArray, uneven: bool,
+                    phases: bool, lift_consts: FloatArray, floor_consts: FloatArray,
+                    pts: FloatArray, swing_lift: FloatArray, landed_lift: FloatArray) -> None:
+    """The whole swing's lift in one call (:func:`freewalk.walking.plan._swing_lift`):
+    :func:`lift_rows` (``lift_consts``), then, where it cleared a foot, each shortfall's
+    exponential, their sum per foot (:func:`freewalk.walking.plan_kernel.sum_rows`) and its
+    logarithm (``np.exp``, ``np.add.reduce`` and ``np.log`` as NumPy took them, the same
+    bits), :func:`floor_arg_rows` and :func:`floor_rows` about the softplus
+    ``np.logaddexp(0, arg)`` of each point (``floor_consts``). Arrays as :func:`lift_rows`
+    takes them; ``swing_lift`` and ``landed_lift`` (R,) written, ``pts`` (R, P, 3) moved."""
+    rows, n = pts.shape[0], pts.shape[1]
+    scaled = np.empty((rows, n))
+    top, log_sum = np.empty(rows), np.empty(rows)
+    cleared = lift_rows(contact, release_phase, part, dz, raised, carried, since, free,
+                        ground, clear, uneven, phases, lift_consts, pts, swing_lift,
+                        landed_lift, scaled, top)
+    if cleared:
+        for r in range(rows):
+            for i in range(n):
+                scaled[r, i] = math.exp(scaled[r, i])
+        sum_rows(scaled, log_sum)
+        for r in range(rows):
+            log_sum[r] = math.log(log_sum[r])
+    floor_arg_rows(pts, ground, free, contact, top, log_sum, cleared, floor_consts, scaled)
+    for r in range(rows):
+        for i in range(n):
+            scaled[r, i] = np.logaddexp(0.0, scaled[r, i])
+    floor_rows(ground, contact, scaled, floor_consts, pts)
