@@ -1122,7 +1122,7 @@ def _stretch(ch: Chunk, pv: Pivot, rot_s: FloatArray, least: FloatArray | None =
     vectors = (rot_s, pv.held, pv.at, ch.ankle, ch.ball, ch.sites[..., 3, :], _hip_up(ch),
                ch.hip, ch.lateral)
     rot_r, held, at, ankle, ball, tip, up_r, hip, lateral = contiguous_rows(
-        (*shape, 3), (-1, 3), *vectors, dtype=np.float64)
+        (*shape, 3), (-1, 3), *vectors, dtype=_F64)
     full = contiguous(ch.full, shape).reshape(-1)
     weights = contiguous(pv.weights[..., 0], (*shape, 3)).reshape(-1, 3)
     soft = contiguous(_stretch_softness(ch), shape).reshape(-1)
@@ -1160,7 +1160,7 @@ def _stretch_softness(ch: Chunk) -> FloatArray:
 
     shape = ch.contact.shape
     stance, since = contiguous_rows(shape, (-1,), ch.pred.stance[..., None], ch.sup.since,
-                                    dtype=np.float64)
+                                    dtype=_F64)
     out = np.empty(shape)
     stance_kernel.stretch_softness_rows(stance, since, _SOFTNESS_CONSTS(), out.reshape(-1))
     return out
@@ -1204,11 +1204,11 @@ def _stretch_held(ch: Chunk, pv: Pivot, rot_s: FloatArray
     vectors = (rot_s, pv.held, pv.at, ch.ankle, ch.ball, ch.sites[..., 3, :], _hip_up(ch),
                ch.hip, ch.lateral, pv.weights[..., 0])
     rot_r, held, at, ankle, ball, tip, up_r, hip, lateral, weights = contiguous_rows(
-        (*shape, 3), (-1, 3), *vectors, dtype=np.float64)
+        (*shape, 3), (-1, 3), *vectors, dtype=_F64)
     full, stance, since = contiguous_rows(shape, (-1,), ch.full, ch.pred.stance[..., None],
-                                          ch.sup.since, dtype=np.float64)
-    on, = contiguous_rows(shape, (-1,), contact, dtype=np.bool_)
-    carried, = contiguous_rows((*shape[1:], 2), (-1, 2), state.stretch_hold, dtype=np.float64)
+                                          ch.sup.since, dtype=_F64)
+    on, = contiguous_rows(shape, (-1,), contact, dtype=_BOOL)
+    carried, = contiguous_rows((*shape[1:], 2), (-1, 2), state.stretch_hold, dtype=_F64)
     d_s, rot = np.empty((2, *shape, 3))
     carry = np.empty((*shape[1:], 2))
     parts.held_stage(rot_r, held, at, ankle, ball, tip, up_r, hip, lateral, full, weights,
@@ -1250,10 +1250,10 @@ def _slap(ch: Chunk, pv: Pivot) -> tuple[FloatArray, FloatArray]:
 
     shape = contact.shape
     cols = shape[1:]
-    foot_x, = contiguous_rows((*shape, 3), (-1, 3), ch.st.foot_x, dtype=np.float64)
-    since, = contiguous_rows(shape, (-1,), ch.sup.since, dtype=np.float64)
-    on, swung = contiguous_rows(shape, (-1,), contact, pv.swung, dtype=np.bool_)
-    carried_r, = contiguous_rows((*cols, 4), (-1, 4), carried, dtype=np.float64)
+    foot_x, = contiguous_rows((*shape, 3), (-1, 3), ch.st.foot_x, dtype=_F64)
+    since, = contiguous_rows(shape, (-1,), ch.sup.since, dtype=_F64)
+    on, swung = contiguous_rows(shape, (-1,), contact, pv.swung, dtype=_BOOL)
+    carried_r, = contiguous_rows((*cols, 4), (-1, 4), carried, dtype=_F64)
     lag, carry = np.empty(shape), np.empty((*cols, 4))
     parts.slap_stage(foot_x, carried_r, ch.steps, since, on, swung, _SLAP_CONSTS(),
                      1.0 / SLAP_TIME, lag.reshape(-1), carry.reshape(-1, 4))
@@ -1281,9 +1281,9 @@ def _roll(ch: Chunk) -> FloatArray:
     import freewalk.walking.stance_offset_kernel as stance_kernel  # numba loads on first use
 
     shape = ch.contact.shape
-    anchors, = contiguous_rows((*shape, 4, 3), (-1, 4, 3), ch.anchors, dtype=np.float64)
+    anchors, = contiguous_rows((*shape, 4, 3), (-1, 4, 3), ch.anchors, dtype=_F64)
     lateral, coach = contiguous_rows((*shape, 3), (-1, 3), ch.lateral, st.foot_y,
-                                     dtype=np.float64)
+                                     dtype=_F64)
     pts = np.empty((2, *shape, 2))
     stance_kernel.roll_points_rows(anchors, lateral, ROLL_SPAN, pts[0].reshape(-1, 2),
                                    pts[1].reshape(-1, 2))
@@ -1300,7 +1300,7 @@ def _roll_heights(ch: Chunk, pts: FloatArray) -> list[FloatArray]:
     :func:`freewalk.walking.stance_offset_kernel.roll_rows` takes them."""
     fl = ch.pred.floor
     return contiguous_rows(ch.contact.shape, (-1,), fl.height(pts[0]), fl.height(pts[1]),
-                           ch.sup.roll_from, dtype=np.float64)
+                           ch.sup.roll_from, dtype=_F64)
 
 
 _ROLL_CONSTS = _Constants(lambda: (ROLL_SPAN, ROLL_KEEP))
@@ -1334,15 +1334,15 @@ def _stance_offset(ch: Chunk, pv: Pivot
     rot_r, foot_x, lateral, held, at, ankle, ball_r, tip, up_r, hip, weights = \
         contiguous_rows(vec, vec, rot_s, ch.st.foot_x, ch.lateral, pv.held, pv.at, ch.ankle,
                         ch.ball, ch.sites[..., 3, :], _hip_up(ch), ch.hip, pv.weights[..., 0],
-                        dtype=np.float64)
-    anchors, = contiguous_rows((*shape, 4, 3), (*shape, 4, 3), ch.anchors, dtype=np.float64)
+                        dtype=_F64)
+    anchors, = contiguous_rows((*shape, 4, 3), (*shape, 4, 3), ch.anchors, dtype=_F64)
     full, stance, since = contiguous_rows(shape, shape, ch.full, ch.pred.stance[..., None],
-                                          ch.sup.since, dtype=np.float64)
-    on, swung = contiguous_rows(shape, shape, contact, pv.swung, dtype=np.bool_)
-    contact0, = contiguous_rows(cols, cols, state.contact, dtype=np.bool_)
-    landing0, = contiguous_rows(cols, cols, state.landing_turn, dtype=np.float64)
-    slap0, = contiguous_rows((*cols, 4), (*cols, 4), state.slap, dtype=np.float64)
-    hold0, = contiguous_rows((*cols, 2), (*cols, 2), state.stretch_hold, dtype=np.float64)
+                                          ch.sup.since, dtype=_F64)
+    on, swung = contiguous_rows(shape, shape, contact, pv.swung, dtype=_BOOL)
+    contact0, = contiguous_rows(cols, cols, state.contact, dtype=_BOOL)
+    landing0, = contiguous_rows(cols, cols, state.landing_turn, dtype=_F64)
+    slap0, = contiguous_rows((*cols, 4), (*cols, 4), state.slap, dtype=_F64)
+    hold0, = contiguous_rows((*cols, 2), (*cols, 2), state.stretch_hold, dtype=_F64)
     d_s, rot_s = np.empty((2, *vec))
     slap, hold, landing = np.empty((*cols, 4)), np.empty((*cols, 2)), np.empty(cols)
     pts = np.empty((2, *shape, 2))
@@ -1375,7 +1375,7 @@ def _stance_offset(ch: Chunk, pv: Pivot
         d_s, rot_s = _rest_rigid(ch.sites, ball, pv.at, d_s, rot_s, ch.headings, fl, contact)
     move = np.empty((*shape, 7))
     coach, d_r, rot_r = contiguous_rows(vec, (-1, 3), ch.st.foot_y, d_s, rot_s,
-                                        dtype=np.float64)
+                                        dtype=_F64)
     if v.tilt and not v.flat:
         # (the roll from the floor's heights at its points and the move's rows in one
         # compiled call: :func:`freewalk.walking.stance_parts_kernel.roll_move`)
@@ -1387,12 +1387,12 @@ def _stance_offset(ch: Chunk, pv: Pivot
     strike, flat = state.strike_pitch, state.flat_filter
     if v.flat:
         d_s, rot_s, roll, strike, flat = _lay_flat(ch, pv, d_s, rot_s, roll)
-        d_r, rot_r = contiguous_rows((*shape, 3), (-1, 3), d_s, rot_s, dtype=np.float64)
+        d_r, rot_r = contiguous_rows((*shape, 3), (-1, 3), d_s, rot_s, dtype=_F64)
     # (the move's rows in one compiled pass:
     # :func:`freewalk.walking.stance_offset_kernel.stance_move_rows`)
     import freewalk.walking.stance_offset_kernel as stance_kernel  # numba loads on first use
 
-    roll_r, = contiguous_rows(shape, (-1,), roll, dtype=np.float64)
+    roll_r, = contiguous_rows(shape, (-1,), roll, dtype=_F64)
     stance_kernel.stance_move_rows(d_r, rot_r, roll_r, coach, move.reshape(-1, 7))
     return move, hold, slap, strike, flat, landing
 
@@ -1426,11 +1426,11 @@ def _landing_turn(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray,
     cols = shape[1:]
     rot_r, unstretched_r, lateral_r, d_r, ball, at = contiguous_rows(
         (*shape, 3), (-1, 3), rot_s, unstretched, ch.lateral, d_s, ch.ball, pv.at,
-        dtype=np.float64)
-    heel, since = contiguous_rows(shape, (-1,), pv.heel, ch.sup.since, dtype=np.float64)
-    on, swung = contiguous_rows(shape, (-1,), contact, pv.swung, dtype=np.bool_)
-    contact0, = contiguous_rows(cols, (-1,), state.contact, dtype=np.bool_)
-    carried, = contiguous_rows(cols, (-1,), state.landing_turn, dtype=np.float64)
+        dtype=_F64)
+    heel, since = contiguous_rows(shape, (-1,), pv.heel, ch.sup.since, dtype=_F64)
+    on, swung = contiguous_rows(shape, (-1,), contact, pv.swung, dtype=_BOOL)
+    contact0, = contiguous_rows(cols, (-1,), state.contact, dtype=_BOOL)
+    carried, = contiguous_rows(cols, (-1,), state.landing_turn, dtype=_F64)
     d_e, rot_e = np.empty((2, *shape, 3))
     eased = np.empty(cols)
     if not parts.landing_stage(heel, rot_r, unstretched_r, lateral_r, on, swung, since,
