@@ -839,7 +839,7 @@ def _pivot_weights(ch: Chunk, foot: tuple[int, int, int], anchor_rows: FloatArra
     then the ball, then the extremity (the coach's pitch is the target's pitch on the floor:
     the target is the coach foot tilted by the sole's slope). Compiled:
     :func:`freewalk.walking.pivot_kernel.pivot_front`, then NumPy's ``np.tanh`` (the shares'
-    ``sigmoid``), finished by ``pivot_mid``."""
+    ``sigmoid``), finished by ``pivot_rest``."""
     import freewalk.walking.pivot_kernel as pivot_kernel  # numba loads on first use
 
     st, uneven, tilted = ch.st, ch.variant.uneven, ch.variant.tilt
