@@ -23,7 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from freewalk.checks import BoolArray, FloatArray
-from freewalk.frozen import evolve, once
+from freewalk.frozen import built, evolve, once
 from freewalk.model.floor import FlatFloor, Floor, LevelFloor
 from freewalk.model.motor import LEG_FRACTION, PAPER_LAWS
 from freewalk.model.rows import broadcast_shape, contiguous, contiguous_rows
@@ -850,7 +850,7 @@ def _pivot_weights(ch: Chunk, foot: tuple[int, int, int], anchor_rows: FloatArra
     then the ball, then the extremity (the coach's pitch is the target's pitch on the floor:
     the target is the coach foot tilted by the sole's slope). Compiled:
     :func:`freewalk.walking.pivot_kernel.pivot_front`, then NumPy's ``np.tanh`` (the shares'
-    ``sigmoid``), finished by ``pivot_mid``."""
+    ``sigmoid``), finished by ``pivot_rest``."""
     import freewalk.walking.pivot_kernel as pivot_kernel  # numba loads on first use
 
     st, uneven, tilted = ch.st, ch.variant.uneven, ch.variant.tilt
@@ -924,9 +924,9 @@ def _pivot(ch: Chunk) -> Pivot:
     landed point comes down from the swing's clearance over LAND_EASE, held in place (not
     the first contact of a walk: that one has no swing before it), keeping a share of its
     heel's own lift as the pivot hands over (LAND_HEEL). Compiled:
-    :mod:`freewalk.walking.pivot_kernel`'s three passes (about
-    :func:`freewalk.walking.plan_kernel.pivot_rows` and ``held_rows``), around NumPy's
-    ``tanh`` of the shares and the hover's power."""
+    :mod:`freewalk.walking.pivot_kernel`'s ``pivot_front`` and ``pivot_rest`` (about
+    :func:`freewalk.walking.plan_kernel.pivot_rows` and ``held_rows``, the hover's power
+    inside: session 18), around NumPy's ``tanh`` of the shares."""
     import freewalk.walking.pivot_kernel as pivot_kernel  # numba loads on first use
 
     fl, anchors, contact, state, geo = ch.pred.floor, ch.anchors, ch.contact, ch.state, ch.geo
@@ -942,9 +942,7 @@ def _pivot(ch: Chunk) -> Pivot:
     sites = ch.sites
     ground_sites = fl.height(sites)
     ground_anc = ground_sites if _level(fl) else fl.height(anchors)
-    weights, at, above = np.empty((3, *foot, 3))  # (three of one array: one call)
-    hover, u = np.empty((2, *foot, 3))
-    held, ease = np.empty((*foot, 3)), np.empty(foot)
+    weights, at, held = np.empty((3, *foot, 3))  # (three of one array: one call)
     swung = np.empty(foot, dtype=np.bool_)
     since_r, phase_r, contact_r = _rows_many(c, (), ch.sup.since, ch.pred.cycle.phase, contact)
     ground_s, ground_a = _rows_many(c, (4,), ground_sites, ground_anc)
@@ -958,20 +956,15 @@ def _pivot(ch: Chunk) -> Pivot:
     # (a mandatory support range puts the foot on the floor at once, in every frame: no
     # hover, ``ramp`` False)
     ramp = not ch.variant.phases
-    pivot_kernel.pivot_mid(
+    # (a landed foot coming down, from LAND_HEEL_TIME after its strike to LAND_EASE: see
+    # LAND_HEEL; a foot laid flat, constraint 4, from the end of its heel's hold)
+    pivot_kernel.pivot_rest(
         anchor_rows, site_rows, heel_z, sig, level, since_r, phase_r,
         heights.reshape(frames, walkers), geo.heel_ball_reach, _rows(ch.st.pivots, c, (7, 3)),
         ground_s, ground_a, contact_r, was_on[0], was_swung[0], _PIVOT_CONSTS, ramp,
-        PIVOT_HOVER, weights, at, above, swung, u.reshape(-1))
-    # (the hover's smooth_ramp about NumPy's power, as it took it; a landed foot coming
-    # down, from LAND_HEEL_TIME after its strike to LAND_EASE: see LAND_HEEL; a foot laid
-    # flat, constraint 4, from the end of its heel's hold)
-    power = u ** 4 if ramp else u
-    pivot_kernel.pivot_tail(anchor_rows, site_rows, above, u.reshape(-1), power.reshape(-1),
-                            ramp, PIVOT_HOVER, weights, contact_r, swung, since_r,
-                            _EASE_CONSTS_FLAT if ch.variant.flat else _EASE_CONSTS,
-                            _HELD_CONSTS, hover, ease, held)
-    return Pivot(weights=weights.reshape(*c, 3, 1), tilt=tilt.reshape(c),
+        PIVOT_HOVER, _EASE_CONSTS_FLAT if ch.variant.flat else _EASE_CONSTS, _HELD_CONSTS,
+        weights, at, swung, held)
+    return built(Pivot, weights=weights.reshape(*c, 3, 1), tilt=tilt.reshape(c),
                  untilted=untilted.reshape(c), at=at.reshape(*c, 3), held=held.reshape(*c, 3),
                  swung=swung.reshape(c))
 
@@ -1140,7 +1133,7 @@ def _stretch(ch: Chunk, pv: Pivot, rot_s: FloatArray, least: FloatArray | None =
     vectors = (rot_s, pv.held, pv.at, ch.ankle, ch.ball, ch.sites[..., 3, :], _hip_up(ch),
                ch.hip, ch.lateral)
     rot_r, held, at, ankle, ball, tip, up_r, hip, lateral = contiguous_rows(
-        (*shape, 3), (-1, 3), *vectors, dtype=np.float64)
+        (*shape, 3), (-1, 3), *vectors, dtype=_F64)
     full = contiguous(ch.full, shape).reshape(-1)
     weights = contiguous(pv.weights[..., 0], (*shape, 3)).reshape(-1, 3)
     soft = contiguous(_stretch_softness(ch), shape).reshape(-1)
@@ -1178,7 +1171,7 @@ def _stretch_softness(ch: Chunk) -> FloatArray:
 
     shape = ch.contact.shape
     stance, since = contiguous_rows(shape, (-1,), ch.pred.stance[..., None], ch.sup.since,
-                                    dtype=np.float64)
+                                    dtype=_F64)
     out = np.empty(shape)
     stance_kernel.stretch_softness_rows(stance, since, _SOFTNESS_CONSTS(), out.reshape(-1))
     return out
@@ -1222,11 +1215,11 @@ def _stretch_held(ch: Chunk, pv: Pivot, rot_s: FloatArray
     vectors = (rot_s, pv.held, pv.at, ch.ankle, ch.ball, ch.sites[..., 3, :], _hip_up(ch),
                ch.hip, ch.lateral, pv.weights[..., 0])
     rot_r, held, at, ankle, ball, tip, up_r, hip, lateral, weights = contiguous_rows(
-        (*shape, 3), (-1, 3), *vectors, dtype=np.float64)
+        (*shape, 3), (-1, 3), *vectors, dtype=_F64)
     full, stance, since = contiguous_rows(shape, (-1,), ch.full, ch.pred.stance[..., None],
-                                          ch.sup.since, dtype=np.float64)
-    on, = contiguous_rows(shape, (-1,), contact, dtype=np.bool_)
-    carried, = contiguous_rows((*shape[1:], 2), (-1, 2), state.stretch_hold, dtype=np.float64)
+                                          ch.sup.since, dtype=_F64)
+    on, = contiguous_rows(shape, (-1,), contact, dtype=_BOOL)
+    carried, = contiguous_rows((*shape[1:], 2), (-1, 2), state.stretch_hold, dtype=_F64)
     d_s, rot = np.empty((2, *shape, 3))
     carry = np.empty((*shape[1:], 2))
     parts.held_stage(rot_r, held, at, ankle, ball, tip, up_r, hip, lateral, full, weights,
@@ -1271,10 +1264,10 @@ def _slap(ch: Chunk, pv: Pivot) -> tuple[FloatArray, FloatArray]:
 
     shape = contact.shape
     cols = shape[1:]
-    foot_x, = contiguous_rows((*shape, 3), (-1, 3), ch.st.foot_x, dtype=np.float64)
-    since, = contiguous_rows(shape, (-1,), ch.sup.since, dtype=np.float64)
-    on, swung = contiguous_rows(shape, (-1,), contact, pv.swung, dtype=np.bool_)
-    carried_r, = contiguous_rows((*cols, 4), (-1, 4), carried, dtype=np.float64)
+    foot_x, = contiguous_rows((*shape, 3), (-1, 3), ch.st.foot_x, dtype=_F64)
+    since, = contiguous_rows(shape, (-1,), ch.sup.since, dtype=_F64)
+    on, swung = contiguous_rows(shape, (-1,), contact, pv.swung, dtype=_BOOL)
+    carried_r, = contiguous_rows((*cols, 4), (-1, 4), carried, dtype=_F64)
     lag, carry = np.empty(shape), np.empty((*cols, 4))
     parts.slap_stage(foot_x, carried_r, ch.steps, since, on, swung, consts, 1.0 / time,
                      lag.reshape(-1), carry.reshape(-1, 4))
@@ -1340,9 +1333,9 @@ def _roll(ch: Chunk) -> FloatArray:
     import freewalk.walking.stance_offset_kernel as stance_kernel  # numba loads on first use
 
     shape = ch.contact.shape
-    anchors, = contiguous_rows((*shape, 4, 3), (-1, 4, 3), ch.anchors, dtype=np.float64)
+    anchors, = contiguous_rows((*shape, 4, 3), (-1, 4, 3), ch.anchors, dtype=_F64)
     lateral, coach = contiguous_rows((*shape, 3), (-1, 3), ch.lateral, st.foot_y,
-                                     dtype=np.float64)
+                                     dtype=_F64)
     pts = np.empty((2, *shape, 2))
     stance_kernel.roll_points_rows(anchors, lateral, ROLL_SPAN, pts[0].reshape(-1, 2),
                                    pts[1].reshape(-1, 2))
@@ -1359,7 +1352,7 @@ def _roll_heights(ch: Chunk, pts: FloatArray) -> list[FloatArray]:
     :func:`freewalk.walking.stance_offset_kernel.roll_rows` takes them."""
     fl = ch.pred.floor
     return contiguous_rows(ch.contact.shape, (-1,), fl.height(pts[0]), fl.height(pts[1]),
-                           ch.sup.roll_from, dtype=np.float64)
+                           ch.sup.roll_from, dtype=_F64)
 
 
 _ROLL_CONSTS = _Constants(lambda: (ROLL_SPAN, ROLL_KEEP))
@@ -1394,16 +1387,16 @@ def _stance_offset(ch: Chunk, pv: Pivot
     vec = (*shape, 3)
     rot_r, foot_x, lateral, held, at, ankle, ball_r, up_r, hip, weights = \
         contiguous_rows(vec, vec, rot_s, ch.st.foot_x, ch.lateral, pv.held, pv.at, ch.ankle,
-                        ch.ball, _hip_up(ch), ch.hip, pv.weights[..., 0], dtype=np.float64)
+                        ch.ball, _hip_up(ch), ch.hip, pv.weights[..., 0], dtype=_F64)
     sites, anchors = contiguous_rows((*shape, 4, 3), (*shape, 4, 3), ch.sites, ch.anchors,
-                                     dtype=np.float64)
+                                     dtype=_F64)
     full, stance, since = contiguous_rows(shape, shape, ch.full, ch.pred.stance[..., None],
-                                          ch.sup.since, dtype=np.float64)
-    on, swung = contiguous_rows(shape, shape, contact, pv.swung, dtype=np.bool_)
-    contact0, = contiguous_rows(cols, cols, state.contact, dtype=np.bool_)
-    landing0, = contiguous_rows(cols, cols, state.landing_turn, dtype=np.float64)
-    slap0, = contiguous_rows((*cols, 4), (*cols, 4), state.slap, dtype=np.float64)
-    hold0, = contiguous_rows((*cols, 2), (*cols, 2), state.stretch_hold, dtype=np.float64)
+                                          ch.sup.since, dtype=_F64)
+    on, swung = contiguous_rows(shape, shape, contact, pv.swung, dtype=_BOOL)
+    contact0, = contiguous_rows(cols, cols, state.contact, dtype=_BOOL)
+    landing0, = contiguous_rows(cols, cols, state.landing_turn, dtype=_F64)
+    slap0, = contiguous_rows((*cols, 4), (*cols, 4), state.slap, dtype=_F64)
+    hold0, = contiguous_rows((*cols, 2), (*cols, 2), state.stretch_hold, dtype=_F64)
     d_s, rot_s = np.empty((2, *vec))
     slap, hold, landing = np.empty((*cols, 4)), np.empty((*cols, 2)), np.empty(cols)
     pts = np.empty((2, *shape, 2))
@@ -1436,7 +1429,7 @@ def _stance_offset(ch: Chunk, pv: Pivot
         d_s, rot_s = _rest_rigid(ch.sites, ball, pv.at, d_s, rot_s, ch.headings, fl, contact)
     move = np.empty((*shape, 7))
     coach, d_r, rot_r = contiguous_rows(vec, (-1, 3), ch.st.foot_y, d_s, rot_s,
-                                        dtype=np.float64)
+                                        dtype=_F64)
     if v.tilt and not v.flat:
         # (the roll from the floor's heights at its points and the move's rows in one
         # compiled call: :func:`freewalk.walking.stance_parts_kernel.roll_move`)
@@ -1448,12 +1441,12 @@ def _stance_offset(ch: Chunk, pv: Pivot
     strike, flat = state.strike_pitch, state.flat_filter
     if v.flat:
         d_s, rot_s, roll, strike, flat = _lay_flat(ch, pv, d_s, rot_s, roll)
-        d_r, rot_r = contiguous_rows((*shape, 3), (-1, 3), d_s, rot_s, dtype=np.float64)
+        d_r, rot_r = contiguous_rows((*shape, 3), (-1, 3), d_s, rot_s, dtype=_F64)
     # (the move's rows in one compiled pass:
     # :func:`freewalk.walking.stance_offset_kernel.stance_move_rows`)
     import freewalk.walking.stance_offset_kernel as stance_kernel  # numba loads on first use
 
-    roll_r, = contiguous_rows(shape, (-1,), roll, dtype=np.float64)
+    roll_r, = contiguous_rows(shape, (-1,), roll, dtype=_F64)
     stance_kernel.stance_move_rows(d_r, rot_r, roll_r, coach, move.reshape(-1, 7))
     return move, hold, slap, strike, flat, landing
 
@@ -1487,11 +1480,11 @@ def _landing_turn(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray,
     cols = shape[1:]
     rot_r, unstretched_r, lateral_r, d_r, ball, at = contiguous_rows(
         (*shape, 3), (-1, 3), rot_s, unstretched, ch.lateral, d_s, ch.ball, pv.at,
-        dtype=np.float64)
-    heel, since = contiguous_rows(shape, (-1,), pv.heel, ch.sup.since, dtype=np.float64)
-    on, swung = contiguous_rows(shape, (-1,), contact, pv.swung, dtype=np.bool_)
-    contact0, = contiguous_rows(cols, (-1,), state.contact, dtype=np.bool_)
-    carried, = contiguous_rows(cols, (-1,), state.landing_turn, dtype=np.float64)
+        dtype=_F64)
+    heel, since = contiguous_rows(shape, (-1,), pv.heel, ch.sup.since, dtype=_F64)
+    on, swung = contiguous_rows(shape, (-1,), contact, pv.swung, dtype=_BOOL)
+    contact0, = contiguous_rows(cols, (-1,), state.contact, dtype=_BOOL)
+    carried, = contiguous_rows(cols, (-1,), state.landing_turn, dtype=_F64)
     d_e, rot_e = np.empty((2, *shape, 3))
     eased = np.empty(cols)
     if not parts.landing_stage(heel, rot_r, unstretched_r, lateral_r, on, swung, since,
@@ -1708,8 +1701,8 @@ def _release(ch: Chunk, off_s: FloatArray) -> Release:
                                     release_offset, release_rate, release_phase,
                                     _RELEASE_CONSTS(), moves.reshape(2, *rows, 7),
                                     values.reshape(3, *rows), seen.reshape(rows))
-    return Release(offset=moves[0], rate=moves[1], phase=values[0], progress=values[1],
-                   seen=seen, part=values[2])
+    return built(Release, offset=moves[0], rate=moves[1], phase=values[0],
+                 progress=values[1], seen=seen, part=values[2])
 
 
 def _release_rows(shape: tuple[int, ...]) -> tuple[int, int, int]:
@@ -2156,10 +2149,10 @@ def _swing_lift(ch: Chunk, tg: Targets, rel: Release, dz: FloatArray
     the pelvis, the pelvis rises to spare its leg. Lowered with the pelvis, a swinging foot
     still clears the floor: :func:`_swing_clearance`.)
 
-    Compiled (session 17): :func:`freewalk.walking.swing_lift_kernel.lift_rows`, then
-    ``floor_arg_rows`` and ``floor_rows``, the NumPy expressions' operations in their order;
-    the clearance's ``np.exp`` and ``np.log`` and the floor's softplus ``np.logaddexp``
-    NumPy's, one call each between the passes."""
+    Compiled: :func:`freewalk.walking.swing_lift_kernel.swing_lift_rows`, one call (session
+    17's passes ``lift_rows``, ``floor_arg_rows`` and ``floor_rows``, with the clearance's
+    exponentials and logarithm and the floor's softplus ``logaddexp`` taken between them, as
+    NumPy took them: the same bits, session 18)."""
     import freewalk.walking.swing_lift_kernel as swing_lift_kernel  # numba loads on first use
 
     contact, pts = ch.contact, tg.points
@@ -2170,33 +2163,17 @@ def _swing_lift(ch: Chunk, tg: Targets, rel: Release, dz: FloatArray
         and pts.flags.writeable
     p_r = (pts if own else np.ascontiguousarray(pts, dtype=_F64)).reshape(rows, n, 3)
     on, free = contiguous_rows(shape, (-1,), contact, tg.free, dtype=_BOOL)
-    phase, part, since, clear = contiguous_rows(shape, (-1,), rel.phase, rel.part,
-                                                ch.sup.since, tg.clear, dtype=_F64)
     # (``raised`` read only where ``uneven``)
-    raised, = contiguous_rows(shape, (-1,), tg.raised, dtype=_F64)
+    phase, part, since, clear, raised = contiguous_rows(
+        shape, (-1,), rel.phase, rel.part, ch.sup.since, tg.clear, tg.raised, dtype=_F64)
     carried, = contiguous_rows(shape[1:], (-1,), ch.state.swing_lift, dtype=_F64)
     dz_r, = contiguous_rows(shape[:-1], (shape[0], -1), dz, dtype=_F64)
     g_r, = contiguous_rows(full, (rows, n), tg.ground, dtype=_F64)
     lifts = np.empty((2, *shape))  # (the swing's and the landed lift: one call)
-    scaled = np.empty((rows, n))
-    top: FloatArray
-    log_sum: FloatArray
-    top, log_sum = np.empty((2, rows))
-    cleared = swing_lift_kernel.lift_rows(
+    swing_lift_kernel.swing_lift_rows(
         on, phase, part, dz_r, raised, carried, since, free, g_r, clear, ch.variant.uneven,
-        ch.variant.phases, _SWING_LIFT_CONSTS(), p_r, lifts[0].reshape(-1),
-        lifts[1].reshape(-1), scaled, top)
-    if cleared:
-        # (the clearance's exponentials' sums compiled: ``plan_kernel.sum_rows``, as
-        # :func:`_clearance` takes them)
-        import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
-
-        plan_kernel.sum_rows(np.exp(scaled, out=scaled), log_sum)
-        np.log(log_sum, out=log_sum)
-    swing_lift_kernel.floor_arg_rows(p_r, g_r, free, on, top, log_sum, cleared,
-                                     _FLOOR_CONSTS(), scaled)
-    swing_lift_kernel.floor_rows(g_r, on, np.logaddexp(0.0, scaled, out=scaled),
-                                 _FLOOR_CONSTS(), p_r)
+        ch.variant.phases, _SWING_LIFT_CONSTS(), _FLOOR_CONSTS(), p_r, lifts[0].reshape(-1),
+        lifts[1].reshape(-1))
     if not own:
         pts[...] = p_r.reshape(pts.shape)
     return lifts[0], lifts[1]
