@@ -43,7 +43,7 @@ import numpy as np
 from freewalk.checks import BoolArray, FloatArray, IntArray
 from freewalk.frozen import built, evolve
 from freewalk.model.rows import contiguous, contiguous_rows
-from freewalk.walking.ik import LegGeometry, LegState, solve_packed_frames
+from freewalk.walking.ik import LegGeometry, LegState, frames_setting, solve_packed_frames
 from freewalk.walking.plan import PIVOT_WEIGHT, Chunk, Plan, Variant, plan
 from freewalk.walking.predict import UNIT_SKELETON, Prediction
 from freewalk.walking.supports import SupportState, analyse
@@ -143,32 +143,71 @@ def _solve(geo: LegGeometry, pred: Prediction, planned: Plan, contact: BoolArray
     (F, ...), metres (a swinging foot's target is a preference: the swing may fall short of
     it without a foot slipping), and the cosines and sines of the legs' angles
     (:attr:`Correction.trig`)."""
-    import freewalk.walking.ik_kernel as ik_kernel  # numba loads on first use
+    import freewalk.walking.planned_solve_kernel as planned_solve_kernel  # numba loads on first use
 
     tg, dz = planned.targets, planned.dz
     feet = contact.shape
-    n = math.prod(feet[:-1])
+    frames, walkers = feet[0], math.prod(feet[1:-1])
+    # (the chunk's arrays as the kernels' (F, B, ...) rows: a Walker's and a Crowd's are so
+    # already, one batch axis, without a reshape's call)
+    rows = (frames, walkers, 2)
+    weights, = contiguous_rows((*feet, 3, 1), (*rows, 3, 1), planned.weights, dtype=_F64)
+    in_floor, = contiguous_rows(feet, rows, contact, dtype=_BOOL)
+    ground, offset = contiguous_rows((*feet, 4), (*rows, 4), tg.ground, dtype=_F64) + \
+        contiguous_rows((*feet, 7), (*rows, 7), tg.offset, dtype=_F64)
+    heading, = contiguous_rows(feet, rows, tg.heading, dtype=_F64)
+    foot_y = coach.foot_y if coach.foot_y.shape == (*rows, 3) else \
+        coach.foot_y.reshape(*rows, 3)
+    warm = WARM_ITERATIONS if iterations > WARM_ITERATIONS else iterations  # (min, max
+    cold = COLD_ITERATIONS if iterations < COLD_ITERATIONS else iterations  # without calls)
+    trig = np.empty((*feet, 7, 2))
+    if frames == 1 and walkers < _serial_rows():
+        # (a step of a Walker or a small crowd: the tasks and the serial solve in one call)
+        root, height, dz_rows = contiguous_rows(
+            (*feet[:-1], 3), (*rows[:-1], 3), pred.root, dtype=_F64) + contiguous_rows(
+            feet[:-1], rows[:-1], pred.heights, dz, dtype=_F64)
+        q_coach, = contiguous_rows((*feet, 7), (*rows, 7), pred.q_coach, dtype=_F64)
+        local = pred.local
+        joints = local.shape[-3]
+        local, = contiguous_rows((*feet[:-1], joints, 3, 3), (*rows[:-1], joints, 3, 3),
+                                 local, dtype=_F64)
+        point, = contiguous_rows((*feet, 4, 3), (*rows, 4, 3), tg.points, dtype=_F64)
+        prev, = contiguous_rows((*feet[1:-1], 2, 7), (walkers, 2, 7), last_q, dtype=_F64)
+        q_sol, miss = np.empty((*feet, 7)), np.empty(feet[:-1])
+        planned_solve_kernel.planned_solve(
+            weights, in_floor, ground, foot_y, offset, heading, PIVOT_WEIGHT, geo.packed,
+            root, local, height, q_coach, prev, dz_rows, point, *frames_setting(
+                warm, cold, RETRY_RESIDUAL, RETRY_ITERATIONS, HOLD_SWING_KNEE),
+            q_sol if q_sol.shape == (*rows, 7) else q_sol.reshape(*rows, 7),
+            miss if miss.shape == rows[:-1] else miss.reshape(rows[:-1]),
+            trig if trig.shape == (*rows, 7, 2) else trig.reshape(*rows, 7, 2))
+        return q_sol, miss, trig
     # (the tasks written in the solve's packing in one compiled pass: the point targets'
     # weights, the floor under them, the roll, the lateral axis of the foot's heading (the
     # coach's turned by the move), the contact; no task for the pitch, the yaw or the toes)
     site_w, foot, lat, in_contact = (np.empty((*feet, 4, 3)), np.empty((*feet, 6)),
                                      np.empty((*feet, 3)), np.empty(feet))
-    roll, sin_h, cos_h = contiguous_rows(feet, (n, 2), coach.foot_y[..., 2] + tg.offset[..., 6],
-                                         np.sin(tg.heading), np.cos(tg.heading))
-    ik_kernel.planned_tasks_rows(
-        contiguous(planned.weights[..., 0], (*feet, 3)).reshape(n, 2, 3),
-        contiguous(contact, feet, np.bool_).reshape(n, 2),
-        contiguous(tg.ground, (*feet, 4)).reshape(n, 2, 4), roll, sin_h, cos_h, PIVOT_WEIGHT,
+    n = frames * walkers
+    planned_solve_kernel.planned_tasks(
+        weights, in_floor, ground, foot_y, offset, heading, PIVOT_WEIGHT,
         site_w.reshape(n, 2, 4, 3), foot.reshape(n, 2, 6), lat.reshape(n, 2, 3),
         in_contact.reshape(n, 2))
-    trig = np.empty((*feet, 7, 2))
     q_sol, miss = solve_packed_frames(
         geo, pred.root, pred.local[..., 0, :, :], pred.heights, pred.q_coach, dz,
         contiguous(tg.points, (*feet, 4, 3)), site_w, lat, foot, in_contact, last_q,
-        iterations=WARM_ITERATIONS if iterations > WARM_ITERATIONS
-        else iterations,  # (min and max without their calls)
-        cold_iterations=COLD_ITERATIONS if iterations < COLD_ITERATIONS else iterations,
-        retry_miss=RETRY_RESIDUAL, retry_iterations=RETRY_ITERATIONS, trig=trig,
-        hold_swing_knee=HOLD_SWING_KNEE)
+        iterations=warm, cold_iterations=cold, retry_miss=RETRY_RESIDUAL,
+        retry_iterations=RETRY_ITERATIONS, trig=trig, hold_swing_knee=HOLD_SWING_KNEE)
     return q_sol, miss, trig
+
+
+_F64 = np.dtype(np.float64)
+_BOOL = np.dtype(np.bool_)
+
+
+def _serial_rows() -> int:
+    """Walkers below which the frames' solve runs serially
+    (:data:`freewalk.walking.ik_kernel.SOLVE_PARALLEL_ROWS`, read at the call: tests set it)."""
+    import freewalk.walking.ik_kernel as ik_kernel
+
+    return ik_kernel.SOLVE_PARALLEL_ROWS
 

@@ -416,13 +416,7 @@ def _frames_solved(geo: LegGeometry, batch: tuple[int, ...], n: int,
     shape = (*batch[1:], 2, N_DOF)
     prev = (q_prev if q_prev.shape == shape and q_prev.flags.c_contiguous
             else contiguous(q_prev, shape)).reshape(walkers, 2, N_DOF)
-    params = _FRAMES_PARAMS.get(key)
-    if params is None:  # (made once per setting: a step of one walker asks for it)
-        (iterations, damping, attraction, cold_iterations, retry_miss, retry_iterations,
-         hold) = key
-        params = _FRAMES_PARAMS[key] = np.concatenate(
-            [_params(iterations, damping, attraction, False),
-             [cold_iterations, retry_miss, retry_iterations, 1.0 if hold else 0.0]])
+    params = _frames_params(key)
     q = np.empty((*batch, 2, N_DOF))
     dz = np.empty(batch)
     miss = np.empty(batch)
@@ -436,6 +430,32 @@ def _frames_solved(geo: LegGeometry, batch: tuple[int, ...], n: int,
 
 _FRAMES_PARAMS: dict[tuple[int, float, float, int, float, int, bool], FloatArray] = {}
 """:func:`solve_frames`' kernel parameters, per setting."""
+
+
+def _frames_params(key: tuple[int, float, float, int, float, int, bool]) -> FloatArray:
+    """:func:`solve_frames`' kernel parameters of the setting ``key`` (iterations, damping,
+    attraction, cold_iterations, retry_miss, retry_iterations, hold_swing_knee), made once
+    per setting (a step of one walker asks for it)."""
+    params = _FRAMES_PARAMS.get(key)
+    if params is None:
+        (iterations, damping, attraction, cold_iterations, retry_miss, retry_iterations,
+         hold) = key
+        params = _FRAMES_PARAMS[key] = np.concatenate(
+            [_params(iterations, damping, attraction, False),
+             [cold_iterations, retry_miss, retry_iterations, 1.0 if hold else 0.0]])
+    return params
+
+
+def frames_setting(iterations: int, cold_iterations: int, retry_miss: float,
+                   retry_iterations: int, hold_swing_knee: bool, damping: float = 0.02,
+                   attraction: float = 0.05) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The joint limits (radians), the DOFs' stiffness and the kernel parameters of
+    :func:`solve_packed_frames`' solve at that setting (its keywords), as
+    :func:`freewalk.walking.ik_kernel.solve_frames_rows` takes them: for a caller that makes
+    the frames' solve in its own kernel (:func:`freewalk.walking.correct._solve`)."""
+    return _LIMITS_RAD, _STIFFNESS, _frames_params(
+        (iterations, damping, attraction, cold_iterations, retry_miss, retry_iterations,
+         hold_swing_knee))
 
 
 def _params(iterations: int, damping: float, attraction: float, allow_pelvis: bool
