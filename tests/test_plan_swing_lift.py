@@ -213,6 +213,9 @@ def test_raised_of_real_walks_to_the_bit(constraint: int, walkers: int, bumpy: b
         return real(contact, pts, ankles, ground, raise_by, leave_up)
 
     monkeypatch.setattr(plan, "_raised", spy)
+    # (the stage-by-stage form, whose stages these spies see: on a level floor the step
+    # takes the one compiled call, checked against it in test_targets_glue.py)
+    monkeypatch.setattr(plan, "_targets_level", plan._targets_staged)
     floor = ramp_and_bumps() if bumpy else None
     w = (Crowd(walkers, vr=np.linspace(0.6, 2.2, walkers), constraint=constraint)
          if walkers else Walker(1.3, constraint=constraint, seed=2, floor=floor))

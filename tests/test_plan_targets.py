@@ -135,6 +135,9 @@ def test_leaving_of_real_walks_to_the_bit(constraint: int, walkers: int,
         return real(ch, height)
 
     monkeypatch.setattr(plan, "_leaving", spy)
+    # (the stage-by-stage form, whose stages these spies see: on a level floor the step
+    # takes the one compiled call, checked against it in test_targets_glue.py)
+    monkeypatch.setattr(plan, "_targets_level", plan._targets_staged)
     w = (Crowd(walkers, vr=np.linspace(0.6, 2.2, walkers), constraint=constraint)
          if walkers else Walker(1.3, constraint=constraint, seed=2))
     for _ in range(90):
@@ -259,6 +262,9 @@ def test_swing_clear_and_toes_tilt_of_real_walks_to_the_bit(
 
     monkeypatch.setattr(plan, "_swing_clear", spy_clear)
     monkeypatch.setattr(plan, "_toes_tilt", spy_tilt)
+    # (the stage-by-stage form, whose stages these spies see: on a level floor the step
+    # takes the one compiled call, checked against it in test_targets_glue.py)
+    monkeypatch.setattr(plan, "_targets_level", plan._targets_staged)
     w = (Crowd(walkers, vr=np.linspace(0.6, 2.2, walkers), constraint=constraint)
          if walkers else Walker(1.3, constraint=constraint, seed=2,
                                 floor=ramp_and_bumps() if constraint == 5 else None))
@@ -341,6 +347,9 @@ def test_toes_up_of_real_walks_to_the_bit(constraint: int, walkers: int,
         return real(*args)
 
     monkeypatch.setattr(plan, "_toes_up", spy)
+    # (the stage-by-stage form, whose stages these spies see: on a level floor the step
+    # takes the one compiled call, checked against it in test_targets_glue.py)
+    monkeypatch.setattr(plan, "_targets_level", plan._targets_staged)
     w = (Crowd(walkers, vr=np.linspace(0.6, 2.2, walkers), constraint=constraint)
          if walkers else Walker(1.3, constraint=constraint, seed=2))
     for _ in range(90):

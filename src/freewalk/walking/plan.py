@@ -1740,6 +1740,15 @@ def _targets(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
     lower than that are lifted first by turning the foot up about its heel, as an ankle
     dorsiflexing, then the whole foot by what its lowest point still needs (a smooth maximum
     over its points, so the foot keeps its shape)."""
+    if _level(ch.pred.floor) and LIFT_AHEAD > 0.0 and TOES_UP_TIME > 0.0 \
+            and off.shape == (*ch.contact.shape, 7):
+        return _targets_level(ch, off, rel)
+    return _targets_staged(ch, off, rel)
+
+
+def _targets_staged(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
+    """:func:`_targets` stage by stage, each its own function (its compiled pass and the NumPy
+    between): on a height field, and the form :func:`_targets_level`'s one call replaced."""
     fl, contact, ball = ch.pred.floor, ch.contact, ch.ball
     # (the foot turned rigidly: compiled, :func:`_rotated_points`, the same bits as the matrices'
     # products by ``np.einsum``)
@@ -1780,6 +1789,70 @@ def _targets(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
     return Targets(points=pts, ankles=ankle_t, ground=ground, offset=off, heading=heading_c,
                    clear=clear, raised=raise_by, free=swinging, toes_carry=toes_carry,
                    lift_table=lift_table, lift_last=lift_last)
+
+
+def _targets_level(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
+    """:func:`_targets` on a level floor (the floor's heights the same whichever points), its
+    lift read ahead and its toes' filter on, in one compiled call:
+    :func:`freewalk.walking.targets_glue_kernel.targets_of`, the stages of :func:`_swing_clear`,
+    :func:`_swing_clearance`, :func:`_toes_up`, :func:`_leaving`, :func:`_toes_tilt`,
+    :func:`_ahead` (with :func:`_landing_need`) and :func:`_raised` in their order, the same
+    passes and NumPy's functions as numba's (the same bits)."""
+    import freewalk.walking.targets_glue_kernel as glue  # numba loads on first use
+
+    state, v, contact = ch.state, ch.variant, ch.contact
+    shape = contact.shape
+    cols = shape[1:]
+    f64, flag = _FLOAT64, _BOOL
+    # (each array in the chunk's shape, C-contiguous: the kernel makes them rows)
+    sites, = contiguous_rows((*shape, 4, 3), (*shape, 4, 3), ch.sites, dtype=f64)
+    ground, = contiguous_rows((*shape, 4), (*shape, 4), ch.pred.floor.height(sites),
+                              dtype=f64)
+    ankle, ball = contiguous_rows((*shape, 3), (*shape, 3), ch.ankle, ch.ball, dtype=f64)
+    off_r, = contiguous_rows((*shape, 7), (*shape, 7), off, dtype=f64)
+    leaving = max(LEAVE_LIFT, LEAVE_LIFT_FLAT, LEAVE_TOES) > 0.0 and not v.phases
+    land = LAND_AHEAD > 0.0
+    since = ch.sup.since
+    landed = ch.landed if land and not v.phases else since
+    progress, coach, part, phase, since_r, landed_r = contiguous_rows(
+        shape, shape, rel.progress, ch.coach_heading, rel.part, ch.pred.cycle.phase, since,
+        landed, dtype=f64)
+    seen, support, on = contiguous_rows(shape, shape, rel.seen, ch.pred.cycle.support,
+                                        contact, dtype=flag)
+    stance, = contiguous_rows(shape[:-1], shape[:-1], np.asarray(ch.pred.stance), dtype=f64)
+    release, last_phase = contiguous_rows(cols, cols, state.release_phase, state.last_phase,
+                                          dtype=f64)
+    toes0, last0 = contiguous_rows((*cols, 2), (*cols, 2), state.toes_up, state.lift_last,
+                                   dtype=f64)
+    table0, = contiguous_rows((*cols, LIFT_BINS), (*cols, LIFT_BINS), state.lift_table,
+                              dtype=f64)
+    steps, = contiguous_rows(shape[:1], shape[:1], ch.steps, dtype=f64)
+    pts, ankle_t = np.empty((*shape, 4, 3)), np.empty((*shape, 3))
+    clear, heading, raised = np.empty((3, *shape))  # (rows of one array: one call)
+    swinging = np.empty(shape, dtype=bool)
+    toes_carry, lift_last = np.empty((2, *cols, 2))
+    lift_table = np.empty((*cols, LIFT_BINS))
+    glue.targets_of(sites, ankle, ball, off_r, ground, progress, seen, release, support, on,
+                    coach, part, phase, stance, last_phase, since_r, landed_r, steps, toes0,
+                    table0, last0, leaving, land, v.phases, TOES_UP_AT_REST,
+                    _toes_mode(ch), _SWING_CLEAR_CONSTS(),
+                    _LEAVE_CONSTS_FLAT() if v.flat else _LEAVE_CONSTS(), _TOES_LIFT_CONSTS(),
+                    _LAND_CONSTS(), _FLOOR_CONSTS(), _TARGETS_FILTER_CONSTS(), pts, ankle_t,
+                    clear, swinging, heading, raised, toes_carry, lift_table, lift_last)
+    return Targets(points=pts, ankles=ankle_t, ground=ground, offset=off, heading=heading,
+                   clear=clear, raised=raised, free=swinging, toes_carry=toes_carry,
+                   lift_table=lift_table, lift_last=lift_last)
+
+
+_FLOAT64 = np.dtype(np.float64)
+_BOOL = np.dtype(np.bool_)
+_LAND_CONSTS = _Constants(lambda: (SWING_LIFT, LAND_AHEAD, LAND_AHEAD_SPAN, CLEAR_SOFTNESS))
+"""The constants of :func:`freewalk.walking.targets_glue_kernel._landing_hold`."""
+_TARGETS_FILTER_CONSTS = _Constants(lambda: (
+    1.0 / TOES_UP_TIME, float(TOES_UP_SOFTNESS), 1.0 / LIFT_AHEAD_TIME, float(AHEAD_SOFTNESS),
+    1e-9, float(LIFT_AHEAD), TOES_UP_MAX, CLEAR_SOFTNESS))
+"""The filters' and the tilt's constants of
+:func:`freewalk.walking.targets_glue_kernel.targets_rows`, in its order."""
 
 
 def _raised(contact: BoolArray, pts: FloatArray, ankles: FloatArray, ground: FloatArray,
@@ -1975,14 +2048,7 @@ def _toes_up(ch: Chunk, need: FloatArray, swinging: BoolArray, rel: Release,
     # operations in their order, the same bits)
     import freewalk.walking.targets_kernel as targets_kernel  # numba loads on first use
 
-    if TOES_UP_NEED_FADE and not ch.variant.flat:
-        mode = 0  # (the need faded)
-    elif TOES_UP_LEVEL_BAND > 0.0 and ch.variant.flat:
-        # (constraint 4 lays a landed foot flat: a coach foot coming in toes down keeps of
-        # the need only what levels it, its heel's height over its toes', by the landing)
-        mode = 1
-    else:
-        mode = 2  # (the need, or the held value faded)
+    mode = _toes_mode(ch)
     shape = broadcast_shape(need.shape, held.shape, rel.part.shape, level.shape,
                             swinging.shape)
     need_r, held_r, part_r, level_r = contiguous_rows(shape, (-1,), need, held, rel.part,
@@ -1992,6 +2058,18 @@ def _toes_up(ch: Chunk, need: FloatArray, swinging: BoolArray, rel: Release,
     targets_kernel.toes_lift_rows(need_r, held_r, part_r, level_r, swinging_r, mode,
                                   _TOES_LIFT_CONSTS(), out.reshape(-1))
     return out, carry
+
+
+def _toes_mode(ch: Chunk) -> int:
+    """The toes' lift's form after its filter
+    (:func:`freewalk.walking.targets_kernel.toes_lift_rows`' ``mode``)."""
+    if TOES_UP_NEED_FADE and not ch.variant.flat:
+        return 0  # (the need faded)
+    if TOES_UP_LEVEL_BAND > 0.0 and ch.variant.flat:
+        # (constraint 4 lays a landed foot flat: a coach foot coming in toes down keeps of
+        # the need only what levels it, its heel's height over its toes', by the landing)
+        return 1
+    return 2  # (the need, or the held value faded)
 
 
 _TOES_LIFT_CONSTS = _Constants(lambda: (TOES_UP_FADE, 1.0 - TOES_UP_FADE, TOES_UP_LEVEL_BAND))

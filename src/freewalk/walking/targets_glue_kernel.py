@@ -1,0 +1,279 @@
+"""The feet's targets on a level floor (:func:`freewalk.walking.plan._targets`, 4.3) in one
+compiled call (session 18): the coach foot moved by its offset, the swing's clearance
+(:func:`freewalk.walking.plan._swing_clear`), the toes' need and lift with its filter
+(:func:`freewalk.walking.plan._toes_up`), a leaving foot's lift
+(:func:`freewalk.walking.plan._leaving`), the toes turned up about the heel, the whole foot's
+clearance read ahead (:func:`freewalk.walking.plan._ahead` with the landed heel's hold,
+:func:`freewalk.walking.plan._landing_need`) and the last lift over the floor
+(:func:`freewalk.walking.plan._raised`), so that the NumPy glue between those passes (row
+conversions, temporaries, ``np.where``, a dozen dispatches) is gone.
+
+Each stage here only *orders* the passes; every formula stays in its own pass, where it was
+written: :mod:`freewalk.walking.targets_kernel` (the clearance's share, the leaving lift, the
+toes' tilt and lift), :mod:`freewalk.walking.plan_kernel` (the turn of the foot's points, the
+clearance's smooth maximum, the heel's pivot), :mod:`freewalk.walking.smooth_kernel` (the
+filters' recursions), :mod:`freewalk.walking.swing_lift_kernel` (the last lift). The NumPy
+functions between them are here as NumPy takes them: ``np.exp``, ``np.log`` and
+``np.logaddexp`` of float64 as numba's ``math.exp``, ``math.log`` and ``np.logaddexp`` (the
+same bits on this CPU: session 18's checks, 200,000 random arguments, and bits.py),
+``np.where``'s choice, ``np.min``'s NaN (:func:`freewalk.walking.plan_kernel._minimum`).
+
+Array layouts: row ``f * M + m`` is column ``m`` (a foot of a walker) of frame ``f``; ``(R,
+P, 3)`` a foot's points, ``(R, 3)`` vectors, ``(R,)`` scalars, ``(F, M)`` the same rows by
+frame, ``(M, ...)`` values carried per column, ``(F,)`` the frames' time steps.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from freewalk.checks import BoolArray, FloatArray
+from freewalk.compiled import jit as _jit
+from freewalk.walking.plan_kernel import (
+    _clip_unit,
+    _minimum,
+    _smootherstep,
+    clearance_parts,
+    clearance_rows,
+    heel_pivot_rows,
+    rotated_points_rows,
+    sum_rows,
+)
+from freewalk.walking.smooth_kernel import lookahead_rows
+from freewalk.walking.stance_parts_kernel import _filtered
+from freewalk.walking.swing_lift_kernel import floor_rows, raise_arg_rows
+from freewalk.walking.targets_kernel import (
+    leaving_rows,
+    swing_clear_rows,
+    toes_lift_rows,
+    toes_tilt_rows,
+)
+
+
+@_jit
+def _cleared(points: FloatArray, ground: FloatArray, clear: FloatArray, width: float,
+             out: FloatArray) -> None:
+    """:func:`freewalk.walking.plan._clearance` of rows: each foot's lift ``out`` (R,) so that
+    the lowest of its points ``points`` (R, P, 3) over ``ground`` (R, P) is ``clear`` (R,)
+    above the floor (``clearance_parts``, the exponentials as ``np.exp``, ``sum_rows``, the
+    logarithm as ``np.log``, ``clearance_rows``; ``width`` CLEAR_SOFTNESS)."""
+    rows, n = points.shape[0], points.shape[1]
+    scaled = np.empty((rows, n))
+    top = np.empty(rows)
+    clearance_parts(points, ground, clear, width, scaled, top)
+    for r in range(rows):
+        for i in range(n):
+            scaled[r, i] = math.exp(scaled[r, i])
+    sum_rows(scaled, out)
+    for r in range(rows):
+        out[r] = math.log(out[r])
+    clearance_rows(top, out, width, out)
+
+
+@_jit
+def _swing_cleared(free: BoolArray, points: FloatArray, ground: FloatArray,
+                   clear: FloatArray, width: float, out: FloatArray) -> None:
+    """:func:`freewalk.walking.plan._swing_clearance`: :func:`_cleared` where a foot swings
+    (``free`` (R,)), 0 elsewhere (``np.where``'s choice)."""
+    _cleared(points, ground, clear, width, out)
+    for r in range(out.shape[0]):
+        if not free[r]:
+            out[r] = 0.0
+
+
+@_jit
+def _landing_hold(heel: FloatArray, ground: FloatArray, landed: FloatArray,
+                  since: FloatArray, contact: BoolArray, phases: bool, consts: FloatArray,
+                  out: FloatArray) -> None:
+    """:func:`freewalk.walking.plan._landing_need` on a level floor: the heel's (``heel`` (R,
+    1, 3), over ``ground`` (R, 1)) :func:`_cleared` to the landing's descent (SWING_LIFT of one
+    less ``landed`` (R,); 0 with ``phases``), LAND_AHEAD of it faded out over LAND_AHEAD_SPAN
+    of the contact's age ``since`` (R,), in ``contact`` (R,), else 0: ``out`` (R,).
+    ``consts``: SWING_LIFT, LAND_AHEAD, LAND_AHEAD_SPAN, CLEAR_SOFTNESS."""
+    lift, ahead, span, width = consts[0], consts[1], consts[2], consts[3]
+    rows = out.shape[0]
+    down = np.empty(rows)
+    for r in range(rows):
+        down[r] = 0.0 if phases else lift * (1.0 - landed[r])
+    _cleared(heel, ground, down, width, out)
+    for r in range(rows):
+        fade = 1.0 - _smootherstep(_clip_unit(since[r] / span))
+        out[r] = ahead * fade * out[r] if contact[r] else 0.0
+
+
+@_jit
+def _moved(sites: FloatArray, ankle: FloatArray, ball: FloatArray, off: FloatArray,
+           foot: FloatArray) -> None:
+    """The coach foot's four points ``sites`` (R, 4, 3) and its ``ankle`` (R, 3) turned
+    rigidly by the offset ``off`` (R, 7): its rotation vector (columns 3-5) about the
+    ``ball`` (R, 3), which moves by columns 0-2: ``foot`` (R, 5, 3), the ankle fifth."""
+    rows = sites.shape[0]
+    start = np.empty((rows, 5, 3))
+    base = np.empty((rows, 3))
+    for r in range(rows):
+        for i in range(4):
+            for c in range(3):
+                start[r, i, c] = sites[r, i, c]
+        for c in range(3):
+            start[r, 4, c] = ankle[r, c]
+            base[r, c] = ball[r, c] + off[r, c]
+    rotated_points_rows(off[:, 3:6], base, start, ball, foot)
+
+
+@_jit
+def _toes_lifted(need: FloatArray, swinging: BoolArray, part: FloatArray, level: FloatArray,
+                 steps: FloatArray, carried: FloatArray, rest: bool, w: float, below: float,
+                 mode: int, consts: FloatArray, out: FloatArray, carry: FloatArray) -> None:
+    """:func:`freewalk.walking.plan._toes_up` on a level floor: the negated ``need`` (R,)
+    through the filter (``w`` 1 / TOES_UP_TIME, ``below`` TOES_UP_SOFTNESS, from ``carried``
+    (M, 2) into ``carry``; resting where the foot does not swing with ``rest``), then
+    ``toes_lift_rows`` (``mode``, ``consts`` its own) into ``out`` (R,)."""
+    rows = need.shape[0]
+    neg = np.empty(rows)
+    again = np.empty(rows if rest else 0, dtype=np.bool_)
+    for r in range(rows):
+        neg[r] = -need[r]
+        if rest:
+            again[r] = not swinging[r]
+    held = np.empty(rows)
+    _filtered(neg, steps, w, below, True, again, carried, held, carry)
+    toes_lift_rows(need, held, part, level, swinging, mode, consts, out)
+
+
+@_jit
+def targets_rows(sites: FloatArray, ankle: FloatArray, ball: FloatArray, off: FloatArray,
+                 ground: FloatArray, progress: FloatArray, seen: BoolArray,
+                 release_phase: FloatArray, support: BoolArray, contact: BoolArray,
+                 coach_heading: FloatArray, part: FloatArray, phase: FloatArray,
+                 stance: FloatArray, last_phase: FloatArray, since: FloatArray,
+                 landed: FloatArray, steps: FloatArray, toes_carried: FloatArray,
+                 table_carried: FloatArray, last_carried: FloatArray, leaving: bool,
+                 land: bool, phases: bool, rest: bool, mode: int, clear_consts: FloatArray,
+                 leave_consts: FloatArray, toes_consts: FloatArray, land_consts: FloatArray,
+                 floor_consts: FloatArray, filter_consts: FloatArray, pts: FloatArray,
+                 ankle_t: FloatArray, clear: FloatArray, swinging: BoolArray,
+                 heading: FloatArray, raised: FloatArray, toes_carry: FloatArray,
+                 table: FloatArray, last: FloatArray) -> None:
+    """:func:`freewalk.walking.plan._targets` on a level floor (``ground`` (R, 4) the floor
+    under the points, whichever points), its stages in its order: the coach foot moved
+    (:func:`_moved`); ``clear``, ``swinging`` and ``heading`` (R,) (``swing_clear_rows``, its
+    ``clear_consts``); the toes' need (:func:`_swing_cleared` of points 2-3) and lift
+    (:func:`_toes_lifted` into ``toes_carry`` (M, 2)); where ``leaving``, the leaving lift and
+    toes' lift (``leaving_rows``, ``leave_consts``) added; the toes turned up about the heel's
+    pivot (``heel_pivot_rows``, ``toes_tilt_rows``, ``rotated_points_rows``) into ``pts`` (R, 4,
+    3) and ``ankle_t`` (R, 3); the whole foot's clearance, joined in contact (with ``land``)
+    with the landed heel's hold (:func:`_landing_hold`, ``land_consts``), read ahead
+    (``lookahead_rows`` into ``table`` (M, B) and ``last`` (M, 2)) and negated where the foot
+    swings, else 0; the last lift ``raised`` (R,) and the points over the floor
+    (``raise_arg_rows``, ``np.logaddexp``, ``floor_rows``, ``floor_consts``).
+
+    ``filter_consts``: 1 / TOES_UP_TIME, TOES_UP_SOFTNESS, 1 / LIFT_AHEAD_TIME,
+    AHEAD_SOFTNESS, the preference's width, LIFT_AHEAD, TOES_UP_MAX, CLEAR_SOFTNESS."""
+    frames, cols = progress.shape[0], progress.shape[1]
+    rows = frames * cols
+    width = filter_consts[7]
+    foot = np.empty((rows, 5, 3))
+    _moved(sites, ankle, ball, off, foot)
+    swing_clear_rows(progress, seen, release_phase, support, contact, coach_heading,
+                     off.reshape((frames, cols, 7)), clear_consts,
+                     clear.reshape((frames, cols)), swinging.reshape((frames, cols)),
+                     heading.reshape((frames, cols)))
+    free, on = swinging.reshape(rows), contact.reshape(rows)
+    need = np.empty(rows)
+    _swing_cleared(free, foot[:, 2:4, :], ground[:, 2:4], clear.reshape(rows), width, need)
+    level = np.empty(rows)
+    lowest = np.empty(rows)
+    for r in range(rows):
+        level[r] = foot[r, 0, 2] - foot[r, 3, 2]
+        h = foot[r, 0, 2] - ground[r, 0]
+        for i in range(1, 4):
+            h = _minimum(h, foot[r, i, 2] - ground[r, i])
+        lowest[r] = h
+    toes_up = np.empty(rows)
+    _toes_lifted(need, free, part, level, steps, toes_carried, rest, filter_consts[0],
+                 filter_consts[1], mode, toes_consts, toes_up, toes_carry)
+    up = np.empty(rows)
+    if leaving:
+        tilt = np.empty(rows)
+        leaving_rows(phase, stance, last_phase, steps, contact, since,
+                     lowest.reshape((frames, cols)), leave_consts, up.reshape((frames, cols)),
+                     tilt.reshape((frames, cols)))
+        for r in range(rows):
+            toes_up[r] = toes_up[r] + tilt[r]
+    heel = np.empty((rows, 3))
+    heel_pivot_rows(foot, heel)
+    turn = np.empty((rows, 3))
+    toes_tilt_rows(foot, heel, toes_up, heading.reshape(rows), filter_consts[6], turn)
+    turned = np.empty((rows, 5, 3))
+    rotated_points_rows(turn, heel, foot, heel, turned)
+    for r in range(rows):
+        for i in range(4):
+            for c in range(3):
+                pts[r, i, c] = turned[r, i, c]
+        for c in range(3):
+            ankle_t[r, c] = turned[r, 4, c]
+    raise_by = np.empty(rows)
+    _swing_cleared(free, pts, ground, clear.reshape(rows), width, raise_by)
+    coming = raise_by
+    if land:
+        coming = np.empty(rows)
+        _landing_hold(sites[:, 0:1, :], ground[:, 0:1], landed, since.reshape(rows), on,
+                      phases, land_consts, coming)
+        for r in range(rows):
+            if free[r]:
+                coming[r] = raise_by[r]
+    nothing = np.empty((frames, cols))
+    nothing.fill(-1.0)
+    ahead = np.empty((frames, cols))
+    last[:, :] = last_carried
+    lookahead_rows(coming.reshape((frames, cols)), nothing, phase, steps, filter_consts[2],
+                   filter_consts[3], filter_consts[4], filter_consts[5], table_carried,
+                   table, last, ahead)
+    lift = ahead.reshape(rows)
+    for r in range(rows):
+        raise_by[r] = -lift[r] if free[r] else 0.0
+    arg = np.empty((rows, 4))
+    raise_arg_rows(pts, ground, raise_by, up if leaving else raise_by, leaving, on,
+                   floor_consts, raised, ankle_t, arg)
+    for r in range(rows):
+        for i in range(4):
+            arg[r, i] = np.logaddexp(0.0, arg[r, i])
+    floor_rows(ground, on, arg, floor_consts, pts)
+
+
+@_jit
+def targets_of(sites: FloatArray, ankle: FloatArray, ball: FloatArray, off: FloatArray,
+               ground: FloatArray, progress: FloatArray, seen: BoolArray,
+               release_phase: FloatArray, support: BoolArray, contact: BoolArray,
+               coach_heading: FloatArray, part: FloatArray, phase: FloatArray,
+               stance: FloatArray, last_phase: FloatArray, since: FloatArray,
+               landed: FloatArray, steps: FloatArray, toes_carried: FloatArray,
+               table_carried: FloatArray, last_carried: FloatArray, leaving: bool,
+               land: bool, phases: bool, rest: bool, mode: int, clear_consts: FloatArray,
+               leave_consts: FloatArray, toes_consts: FloatArray, land_consts: FloatArray,
+               floor_consts: FloatArray, filter_consts: FloatArray, pts: FloatArray,
+               ankle_t: FloatArray, clear: FloatArray, swinging: BoolArray,
+               heading: FloatArray, raised: FloatArray, toes_carry: FloatArray,
+               table: FloatArray, last: FloatArray) -> None:
+    """:func:`targets_rows` of C-contiguous arrays in the chunk's shape as they are, made rows
+    here (numba's reshapes of contiguous arrays are views, without NumPy's call each): (F,
+    ..., 2, 4, 3) ``sites`` and ``pts``, (F, ..., 2, 3) vectors, (F, ..., 2, 7) ``off``, (F,
+    ..., 2, 4) ``ground``, (F, ..., 2) scalars and flags, (F, ...) ``stance``, (..., 2, k)
+    carried columns, (F,) ``steps``."""
+    frames = progress.shape[0]
+    v, fm = (-1, 3), (frames, -1)
+    bins = table.shape[-1]
+    targets_rows(sites.reshape((-1, 4, 3)), ankle.reshape(v), ball.reshape(v),
+                 off.reshape((-1, 7)), ground.reshape((-1, 4)), progress.reshape(fm),
+                 seen.reshape(fm), release_phase.reshape(-1), support.reshape(fm),
+                 contact.reshape(fm), coach_heading.reshape(fm), part.reshape(-1),
+                 phase.reshape(fm), stance.reshape(fm), last_phase.reshape(-1),
+                 since.reshape(fm), landed.reshape(-1), steps, toes_carried.reshape((-1, 2)),
+                 table_carried.reshape((-1, bins)), last_carried.reshape((-1, 2)), leaving,
+                 land, phases, rest, mode, clear_consts, leave_consts, toes_consts,
+                 land_consts, floor_consts, filter_consts, pts.reshape((-1, 4, 3)),
+                 ankle_t.reshape(v), clear.reshape(fm), swinging.reshape(fm),
+                 heading.reshape(fm), raised.reshape(-1), toes_carry.reshape((-1, 2)),
+                 table.reshape((-1, bins)), last.reshape((-1, 2)))
