@@ -96,6 +96,9 @@ def randomised(rng: np.random.Generator, ch: Any, off: Any, rel: Any, phases: bo
     steps = rng.uniform(0.005, 0.03, size=frames)
     steps[rng.random(frames) < 0.3] = 0.0
     state = ch.state
+    since = nan_in(rng.uniform(-0.02, 0.2, size=shape))
+    u = np.clip(since / plan.LAND_EASE, 0.0, 1.0)  # (plan.Chunk.landed, NumPy's expression)
+    landed = u * u * u * (10.0 + u * (6.0 * u - 15.0))
     table = np.asarray(state.lift_table) + rng.uniform(-0.01, 0.01,
                                                        size=np.shape(state.lift_table))
     new_ch = SimpleNamespace(
@@ -107,8 +110,7 @@ def randomised(rng: np.random.Generator, ch: Any, off: Any, rel: Any, phases: bo
         contact=rng.random(shape) < 0.5, sites=moved(ch.sites, 0.02),
         ankle=moved(ch.ankle, 0.02), ball=moved(ch.ball, 0.02),
         coach_heading=nan_in(rng.uniform(-4.0, 4.0, size=shape)),
-        sup=SimpleNamespace(since=nan_in(rng.uniform(-0.02, 0.2, size=shape))),
-        landed=nan_in(rng.uniform(-0.1, 1.1, size=shape)), steps=steps,
+        sup=SimpleNamespace(since=since), landed=landed, steps=steps,
         state=SimpleNamespace(
             release_phase=np.where(rng.random(cols) < 0.5, -1.0,
                                    rng.uniform(0.0, 1.0, size=cols)),

@@ -1812,11 +1812,9 @@ def _targets_level(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
     off_r, = contiguous_rows((*shape, 7), (*shape, 7), off, dtype=f64)
     leaving = max(LEAVE_LIFT, LEAVE_LIFT_FLAT, LEAVE_TOES) > 0.0 and not v.phases
     land = LAND_AHEAD > 0.0
-    since = ch.sup.since
-    landed = ch.landed if land and not v.phases else since
-    progress, coach, part, phase, since_r, landed_r = contiguous_rows(
-        shape, shape, rel.progress, ch.coach_heading, rel.part, ch.pred.cycle.phase, since,
-        landed, dtype=f64)
+    progress, coach, part, phase, since = contiguous_rows(
+        shape, shape, rel.progress, ch.coach_heading, rel.part, ch.pred.cycle.phase,
+        ch.sup.since, dtype=f64)
     seen, support, on = contiguous_rows(shape, shape, rel.seen, ch.pred.cycle.support,
                                         contact, dtype=flag)
     stance, = contiguous_rows(shape[:-1], shape[:-1], np.asarray(ch.pred.stance), dtype=f64)
@@ -1833,11 +1831,9 @@ def _targets_level(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
     toes_carry, lift_last = np.empty((2, *cols, 2))
     lift_table = np.empty((*cols, LIFT_BINS))
     glue.targets_of(sites, ankle, ball, off_r, ground, progress, seen, release, support, on,
-                    coach, part, phase, stance, last_phase, since_r, landed_r, steps, toes0,
-                    table0, last0, leaving, land, v.phases, TOES_UP_AT_REST,
-                    _toes_mode(ch), _SWING_CLEAR_CONSTS(),
-                    _LEAVE_CONSTS_FLAT() if v.flat else _LEAVE_CONSTS(), _TOES_LIFT_CONSTS(),
-                    _LAND_CONSTS(), _FLOOR_CONSTS(), _TARGETS_FILTER_CONSTS(), pts, ankle_t,
+                    coach, part, phase, stance, last_phase, since, steps, toes0, table0,
+                    last0, leaving, land, v.phases, TOES_UP_AT_REST, _toes_mode(ch),
+                    _TARGETS_CONSTS_FLAT() if v.flat else _TARGETS_CONSTS(), pts, ankle_t,
                     clear, swinging, heading, raised, toes_carry, lift_table, lift_last)
     return Targets(points=pts, ankles=ankle_t, ground=ground, offset=off, heading=heading,
                    clear=clear, raised=raised, free=swinging, toes_carry=toes_carry,
@@ -1846,13 +1842,27 @@ def _targets_level(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
 
 _FLOAT64 = np.dtype(np.float64)
 _BOOL = np.dtype(np.bool_)
-_LAND_CONSTS = _Constants(lambda: (SWING_LIFT, LAND_AHEAD, LAND_AHEAD_SPAN, CLEAR_SOFTNESS))
-"""The constants of :func:`freewalk.walking.targets_glue_kernel._landing_hold`."""
-_TARGETS_FILTER_CONSTS = _Constants(lambda: (
-    1.0 / TOES_UP_TIME, float(TOES_UP_SOFTNESS), 1.0 / LIFT_AHEAD_TIME, float(AHEAD_SOFTNESS),
-    1e-9, float(LIFT_AHEAD), TOES_UP_MAX, CLEAR_SOFTNESS))
-"""The filters' and the tilt's constants of
-:func:`freewalk.walking.targets_glue_kernel.targets_rows`, in its order."""
+
+
+def _targets_constants(flat: bool) -> tuple[float, ...]:
+    """The constants of :func:`freewalk.walking.targets_glue_kernel.targets_rows` (a foot
+    laid flat, constraint 4: ``flat``), in its order: those of :data:`_SWING_CLEAR_CONSTS`,
+    :data:`_LEAVE_CONSTS` (:data:`_LEAVE_CONSTS_FLAT`), :data:`_TOES_LIFT_CONSTS`, the landing
+    hold's, :data:`_FLOOR_CONSTS`, then the filters' and the tilt's."""
+    return (LIFT_START, LIFT_SPAN, SWING_LIFT,
+            LEAVE_HIGH, LEAVE_HIGH_SPAN, LEAVE_AGE, LEAVE_LIFT_FLAT if flat else LEAVE_LIFT,
+            LEAVE_SPAN, 0.0 if flat else LEAVE_TOES, LEAVE_TOES_BEFORE,
+            LEAVE_TOES_BEFORE + LEAVE_TOES_AFTER,
+            TOES_UP_FADE, 1.0 - TOES_UP_FADE, TOES_UP_LEVEL_BAND,
+            SWING_LIFT, LAND_AHEAD, LAND_AHEAD_SPAN, CLEAR_SOFTNESS, LAND_EASE,
+            CLEAR_SOFTNESS, HOVER_SOFTNESS, FLOOR_SOFTNESS,
+            1.0 / TOES_UP_TIME, float(TOES_UP_SOFTNESS), 1.0 / LIFT_AHEAD_TIME,
+            float(AHEAD_SOFTNESS), 1e-9, float(LIFT_AHEAD), TOES_UP_MAX, CLEAR_SOFTNESS)
+
+
+_TARGETS_CONSTS = _Constants(lambda: _targets_constants(False))
+""":func:`_targets_constants` as one array (:data:`_TARGETS_CONSTS_FLAT()` laid flat)."""
+_TARGETS_CONSTS_FLAT = _Constants(lambda: _targets_constants(True))
 
 
 def _raised(contact: BoolArray, pts: FloatArray, ankles: FloatArray, ground: FloatArray,

@@ -84,19 +84,21 @@ def _swing_cleared(free: BoolArray, points: FloatArray, ground: FloatArray,
 
 
 @_jit
-def _landing_hold(heel: FloatArray, ground: FloatArray, landed: FloatArray,
-                  since: FloatArray, contact: BoolArray, phases: bool, consts: FloatArray,
-                  out: FloatArray) -> None:
+def _landing_hold(heel: FloatArray, ground: FloatArray, since: FloatArray,
+                  contact: BoolArray, phases: bool, consts: FloatArray, out: FloatArray
+                  ) -> None:
     """:func:`freewalk.walking.plan._landing_need` on a level floor: the heel's (``heel`` (R,
     1, 3), over ``ground`` (R, 1)) :func:`_cleared` to the landing's descent (SWING_LIFT of one
-    less ``landed`` (R,); 0 with ``phases``), LAND_AHEAD of it faded out over LAND_AHEAD_SPAN
-    of the contact's age ``since`` (R,), in ``contact`` (R,), else 0: ``out`` (R,).
-    ``consts``: SWING_LIFT, LAND_AHEAD, LAND_AHEAD_SPAN, CLEAR_SOFTNESS."""
-    lift, ahead, span, width = consts[0], consts[1], consts[2], consts[3]
+    less the landing's ease, ``plan.Chunk.landed``: a smootherstep of the contact's age
+    ``since`` (R,) over LAND_EASE; 0 with ``phases``), LAND_AHEAD of it faded out over
+    LAND_AHEAD_SPAN of ``since``, in ``contact`` (R,), else 0: ``out`` (R,). ``consts``:
+    SWING_LIFT, LAND_AHEAD, LAND_AHEAD_SPAN, CLEAR_SOFTNESS, LAND_EASE."""
+    lift, ahead, span, width, ease = consts[0], consts[1], consts[2], consts[3], consts[4]
     rows = out.shape[0]
     down = np.empty(rows)
     for r in range(rows):
-        down[r] = 0.0 if phases else lift * (1.0 - landed[r])
+        landed = _smootherstep(_clip_unit(since[r] / ease))
+        down[r] = 0.0 if phases else lift * (1.0 - landed)
     _cleared(heel, ground, down, width, out)
     for r in range(rows):
         fade = 1.0 - _smootherstep(_clip_unit(since[r] / span))
@@ -148,29 +150,31 @@ def targets_rows(sites: FloatArray, ankle: FloatArray, ball: FloatArray, off: Fl
                  release_phase: FloatArray, support: BoolArray, contact: BoolArray,
                  coach_heading: FloatArray, part: FloatArray, phase: FloatArray,
                  stance: FloatArray, last_phase: FloatArray, since: FloatArray,
-                 landed: FloatArray, steps: FloatArray, toes_carried: FloatArray,
-                 table_carried: FloatArray, last_carried: FloatArray, leaving: bool,
-                 land: bool, phases: bool, rest: bool, mode: int, clear_consts: FloatArray,
-                 leave_consts: FloatArray, toes_consts: FloatArray, land_consts: FloatArray,
-                 floor_consts: FloatArray, filter_consts: FloatArray, pts: FloatArray,
+                 steps: FloatArray, toes_carried: FloatArray, table_carried: FloatArray,
+                 last_carried: FloatArray, leaving: bool, land: bool, phases: bool,
+                 rest: bool, mode: int, consts: FloatArray, pts: FloatArray,
                  ankle_t: FloatArray, clear: FloatArray, swinging: BoolArray,
                  heading: FloatArray, raised: FloatArray, toes_carry: FloatArray,
                  table: FloatArray, last: FloatArray) -> None:
     """:func:`freewalk.walking.plan._targets` on a level floor (``ground`` (R, 4) the floor
     under the points, whichever points), its stages in its order: the coach foot moved
-    (:func:`_moved`); ``clear``, ``swinging`` and ``heading`` (R,) (``swing_clear_rows``, its
-    ``clear_consts``); the toes' need (:func:`_swing_cleared` of points 2-3) and lift
-    (:func:`_toes_lifted` into ``toes_carry`` (M, 2)); where ``leaving``, the leaving lift and
-    toes' lift (``leaving_rows``, ``leave_consts``) added; the toes turned up about the heel's
-    pivot (``heel_pivot_rows``, ``toes_tilt_rows``, ``rotated_points_rows``) into ``pts`` (R, 4,
-    3) and ``ankle_t`` (R, 3); the whole foot's clearance, joined in contact (with ``land``)
-    with the landed heel's hold (:func:`_landing_hold`, ``land_consts``), read ahead
-    (``lookahead_rows`` into ``table`` (M, B) and ``last`` (M, 2)) and negated where the foot
-    swings, else 0; the last lift ``raised`` (R,) and the points over the floor
-    (``raise_arg_rows``, ``np.logaddexp``, ``floor_rows``, ``floor_consts``).
+    (:func:`_moved`); ``clear``, ``swinging`` and ``heading`` (R,) (``swing_clear_rows``);
+    the toes' need (:func:`_swing_cleared` of points 2-3) and lift (:func:`_toes_lifted` into
+    ``toes_carry`` (M, 2)); where ``leaving``, the leaving lift and toes' lift
+    (``leaving_rows``) added; the toes turned up about the heel's pivot (``heel_pivot_rows``,
+    ``toes_tilt_rows``, ``rotated_points_rows``) into ``pts`` (R, 4, 3) and ``ankle_t`` (R,
+    3); the whole foot's clearance, joined in contact (with ``land``) with the landed heel's
+    hold (:func:`_landing_hold`), read ahead (``lookahead_rows`` into ``table`` (M, B) and
+    ``last`` (M, 2)) and negated where the foot swings, else 0; the last lift ``raised``
+    (R,) and the points over the floor (``raise_arg_rows``, ``np.logaddexp``,
+    ``floor_rows``).
 
-    ``filter_consts``: 1 / TOES_UP_TIME, TOES_UP_SOFTNESS, 1 / LIFT_AHEAD_TIME,
+    ``consts`` (30,), the passes' own in turn: 0-2 ``swing_clear_rows``'s, 3-10
+    ``leaving_rows``'s, 11-13 ``toes_lift_rows``'s, 14-18 :func:`_landing_hold`'s, 19-21
+    ``floor_rows``'s; then 1 / TOES_UP_TIME, TOES_UP_SOFTNESS, 1 / LIFT_AHEAD_TIME,
     AHEAD_SOFTNESS, the preference's width, LIFT_AHEAD, TOES_UP_MAX, CLEAR_SOFTNESS."""
+    clear_consts, leave_consts, toes_consts = consts[0:3], consts[3:11], consts[11:14]
+    floor_consts, filter_consts = consts[19:22], consts[22:30]
     frames, cols = progress.shape[0], progress.shape[1]
     rows = frames * cols
     width = filter_consts[7]
@@ -219,8 +223,8 @@ def targets_rows(sites: FloatArray, ankle: FloatArray, ball: FloatArray, off: Fl
     coming = raise_by
     if land:
         coming = np.empty(rows)
-        _landing_hold(sites[:, 0:1, :], ground[:, 0:1], landed, since.reshape(rows), on,
-                      phases, land_consts, coming)
+        _landing_hold(sites[:, 0:1, :], ground[:, 0:1], since.reshape(rows), on, phases,
+                      consts[14:19], coming)
         for r in range(rows):
             if free[r]:
                 coming[r] = raise_by[r]
@@ -249,11 +253,9 @@ def targets_of(sites: FloatArray, ankle: FloatArray, ball: FloatArray, off: Floa
                release_phase: FloatArray, support: BoolArray, contact: BoolArray,
                coach_heading: FloatArray, part: FloatArray, phase: FloatArray,
                stance: FloatArray, last_phase: FloatArray, since: FloatArray,
-               landed: FloatArray, steps: FloatArray, toes_carried: FloatArray,
-               table_carried: FloatArray, last_carried: FloatArray, leaving: bool,
-               land: bool, phases: bool, rest: bool, mode: int, clear_consts: FloatArray,
-               leave_consts: FloatArray, toes_consts: FloatArray, land_consts: FloatArray,
-               floor_consts: FloatArray, filter_consts: FloatArray, pts: FloatArray,
+               steps: FloatArray, toes_carried: FloatArray, table_carried: FloatArray,
+               last_carried: FloatArray, leaving: bool, land: bool, phases: bool,
+               rest: bool, mode: int, consts: FloatArray, pts: FloatArray,
                ankle_t: FloatArray, clear: FloatArray, swinging: BoolArray,
                heading: FloatArray, raised: FloatArray, toes_carry: FloatArray,
                table: FloatArray, last: FloatArray) -> None:
@@ -270,10 +272,9 @@ def targets_of(sites: FloatArray, ankle: FloatArray, ball: FloatArray, off: Floa
                  seen.reshape(fm), release_phase.reshape(-1), support.reshape(fm),
                  contact.reshape(fm), coach_heading.reshape(fm), part.reshape(-1),
                  phase.reshape(fm), stance.reshape(fm), last_phase.reshape(-1),
-                 since.reshape(fm), landed.reshape(-1), steps, toes_carried.reshape((-1, 2)),
+                 since.reshape(fm), steps, toes_carried.reshape((-1, 2)),
                  table_carried.reshape((-1, bins)), last_carried.reshape((-1, 2)), leaving,
-                 land, phases, rest, mode, clear_consts, leave_consts, toes_consts,
-                 land_consts, floor_consts, filter_consts, pts.reshape((-1, 4, 3)),
+                 land, phases, rest, mode, consts, pts.reshape((-1, 4, 3)),
                  ankle_t.reshape(v), clear.reshape(fm), swinging.reshape(fm),
                  heading.reshape(fm), raised.reshape(-1), toes_carry.reshape((-1, 2)),
                  table.reshape((-1, bins)), last.reshape((-1, 2)))
