@@ -1,7 +1,7 @@
 """The stance offset's compiled passes (freewalk.walking.stance_offset_kernel, in
 plan._stance_offset) against the NumPy expressions they replaced, to the bit (NaN at the
-same places, every other value's int64 view): the landing turn (plan._landing_turn) and the
-slap's lag (plan._slap) on random chunks (NaN among the inputs; strikes in the chunk and
+same places, every other value's int64 view): the landing turn (stance_stages.landing_turn) and the
+slap's lag (stance_stages.slap) on random chunks (NaN among the inputs; strikes in the chunk and
 carried, feet still turned and none; steps of 0, pitches beyond the sine's range; with and
 without a batch axis) and on the chunks of real walks (constraint 3 on the level, a limping
 and a tired style; constraint 5 on the bumpy ramp)."""
@@ -14,6 +14,7 @@ from typing import Any, cast
 
 import numpy as np
 import pytest
+import stance_stages
 from same_bits import assert_same_bits
 
 from freewalk.checks import FloatArray
@@ -210,7 +211,7 @@ def test_landing_turn_is_the_numpy_expressions_to_the_bit(shape: tuple[int, ...]
         ch, pv, d_s, rot_s, unstretched = random_landing(rng, shape, recent)
         want = numpy_landing_turn(ch, pv, d_s, rot_s, unstretched)
         moved += want[1] is not rot_s
-        got = plan._landing_turn(cast(plan.Chunk, ch), cast(plan.Pivot, pv), d_s, rot_s,
+        got = stance_stages.landing_turn(cast(plan.Chunk, ch), cast(plan.Pivot, pv), d_s, rot_s,
                                  unstretched)
         for g, w in zip(got, want, strict=True):
             assert_same_bits(g, w)
@@ -238,10 +239,10 @@ def spied_walk(monkeypatch: pytest.MonkeyPatch, name: str, walker: Walker, steps
 def landing_args(ch: plan.Chunk, pv: plan.Pivot) -> tuple[Any, ...]:
     """``plan._landing_turn``'s arguments in ``plan._stance_offset`` of ``ch`` and ``pv``."""
     rot_s, _ = plan._turn_and_flatten(ch, pv)
-    lag, _ = plan._slap(ch, pv)
+    lag, _ = stance_stages.slap(ch, pv)
     lagged = rot_s - lag[..., None] * ch.lateral
-    d_s, rot_t, _ = plan._stretch_held(ch, plan._slap_about_heel(ch, pv, lag, rot_s, lagged),
-                                       lagged)
+    held_pv = stance_stages.slap_about_heel(ch, pv, lag, rot_s, lagged)
+    d_s, rot_t, _ = stance_stages.stretch_held(ch, held_pv, lagged)
     return ch, pv, d_s, rot_t, lagged
 
 
@@ -259,7 +260,7 @@ def test_landing_turn_of_real_walks_to_the_bit(constraint: int, style: str,
     for args in seen:
         want = numpy_landing_turn(*args)
         moved += want[1] is not args[3]
-        for g, x in zip(plan._landing_turn(*args), want, strict=True):
+        for g, x in zip(stance_stages.landing_turn(*args), want, strict=True):
             assert_same_bits(g, x)
     # (limp_left's right foot lands on its ball: its roll is eased in; a heel strike's is
     # faded out by the heel's share, and a height field has no landing turn)
@@ -301,7 +302,7 @@ def test_slap_is_the_numpy_expressions_to_the_bit(shape: tuple[int, ...], batch_
         ch, pv = random_slap(rng, shape, batch_carry, field)
         want = numpy_slap(ch, pv)
         driven += bool((want[0] != 0.0).any())
-        for g, w in zip(plan._slap(cast(plan.Chunk, ch), cast(plan.Pivot, pv)), want,
+        for g, w in zip(stance_stages.slap(cast(plan.Chunk, ch), cast(plan.Pivot, pv)), want,
                         strict=True):
             assert_same_bits(g, w)
     assert driven > 0
@@ -318,7 +319,7 @@ def test_slap_of_real_walks_to_the_bit(constraint: int, style: str,
     for args in seen:
         want = numpy_slap(*args)
         driven += bool((want[0] != 0.0).any())
-        for g, x in zip(plan._slap(*args), want, strict=True):
+        for g, x in zip(stance_stages.slap(*args), want, strict=True):
             assert_same_bits(g, x)
     assert driven > 0
 

@@ -15,6 +15,7 @@ from typing import Any, cast
 
 import numpy as np
 import pytest
+import stance_stages
 from same_bits import assert_same_bits
 from test_stance_offset_rows import numpy_slap_about_heel, numpy_stance_offset, spied_walk
 
@@ -70,12 +71,12 @@ def stage_by_stage(ch: Any, pv: Any) -> tuple[FloatArray, ...]:
     """``plan._stance_offset`` of a level chunk as its stages' own functions, one call each
     (their early returns where a stage's constant is 0), composed in NumPy."""
     rot_s, _ = plan._turn_and_flatten(ch, pv)
-    lag, slap = plan._slap(ch, pv)
+    lag, slap = stance_stages.slap(ch, pv)
     lagged = rot_s - lag[..., None] * ch.lateral
-    held_pv = plan._slap_about_heel(ch, pv, lag, rot_s, lagged)
+    held_pv = stance_stages.slap_about_heel(ch, pv, lag, rot_s, lagged)
     rot_s = lagged
-    d_s, rot_t, hold = plan._stretch_held(ch, held_pv, rot_s)
-    d_s, rot_s, landing = plan._landing_turn(ch, pv, d_s, rot_t, rot_s)
+    d_s, rot_t, hold = stance_stages.stretch_held(ch, held_pv, rot_s)
+    d_s, rot_s, landing = stance_stages.landing_turn(ch, pv, d_s, rot_t, rot_s)
     roll = plan._roll(ch)
     return (np.concatenate([d_s, rot_s, (roll - ch.st.foot_y[..., 2])[..., None]], axis=-1),
             hold, slap, ch.state.strike_pitch, ch.state.flat_filter, landing)
@@ -108,7 +109,7 @@ def test_stance_parts_of_random_chunks_to_the_bit(shape: tuple[int, ...], stages
 @pytest.mark.parametrize("shape", [(6, 7, 2), (40, 2), (1, 1, 2), (3, 2, 4, 2)])
 def test_slap_about_heel_is_the_numpy_expressions_to_the_bit(shape: tuple[int, ...]) -> None:
     """The held point moved so that the slap's lag turns the foot about its coach's heel
-    (plan._slap_about_heel, its compiled pass) against its NumPy expressions
+    (stance_stages.slap_about_heel, its compiled pass) against its NumPy expressions
     (test_stance_offset_rows.numpy_slap_about_heel): lags of 0 (the held point as it is),
     NaN and either sign, NaN among the rotations and points."""
     rng = np.random.default_rng(10)
@@ -118,7 +119,7 @@ def test_slap_about_heel_is_the_numpy_expressions_to_the_bit(shape: tuple[int, .
         lag.reshape(-1)[rng.integers(0, lag.size)] = np.nan
         rot_s.reshape(-1)[rng.integers(0, rot_s.size)] = np.nan
         lagged = rot_s - lag[..., None] * ch.lateral
-        got = plan._slap_about_heel(cast(plan.Chunk, ch), pv, lag, rot_s, lagged)
+        got = stance_stages.slap_about_heel(cast(plan.Chunk, ch), pv, lag, rot_s, lagged)
         want = numpy_slap_about_heel(ch, pv, lag, rot_s, lagged)
         assert_same_bits(got.held, want.held)
         moved = (got.held != pv.held).any(axis=-1)

@@ -1,6 +1,6 @@
 """The stretch roll's hold in the loading response, compiled
-(:func:`freewalk.walking.plan._stretch_held`): the chain of NumPy lines that weighs the held
-roll into the pitch the stretched leg's foot is rolled to, in one pass (session 13's glue:
+(:func:`freewalk.walking.stance_parts_kernel.held_stage`): the chain of NumPy lines that weighs the
+held roll into the pitch the stretched leg's foot is rolled to, in one pass (session 13's glue:
 about twenty array operations of two feet a step)."""
 
 from __future__ import annotations

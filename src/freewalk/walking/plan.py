@@ -167,7 +167,8 @@ it will land on."""
 """The cycle phase (t%) by which a released foot is back on its coach: its planned landing."""
 LANDING_TURN = 0.12
 """Seconds of a contact over which the stretched leg's roll a foot landing on its ball or
-toes had in its first frame on the floor is eased in (:func:`_landing_turn`; 0: at once)."""
+toes had in its first frame on the floor is eased in
+(:func:`freewalk.walking.stance_parts_kernel.landing_stage`; 0: at once)."""
 LANDING_TURN_HEEL = 0.25
 """The heel's share of the pivot at the strike up to which that roll is eased in, fading
 out to it (a foot landing on its heel holds its pitch on its heel)."""
@@ -275,8 +276,9 @@ pops 1.64)."""
 STRETCH_HOLD_TIME = 0.02
 """Time constant (seconds) of the critically damped filter through which a foot on the floor
 lets go of its stretched leg's roll onto its toes in the loading response
-(:func:`_stretch_held`; 0: at once, as before session 13). 0.015-0.04 were measured: within
-0.3 % of each other on six clips, the longer ones worse for tired at VR 2.5."""
+(:func:`freewalk.walking.stance_parts_kernel.held_stage`; 0: at once, as before session 13).
+0.015-0.04 were measured: within 0.3 % of each other on six clips, the longer ones worse for tired
+at VR 2.5."""
 STRETCH_HOLD_SOFTNESS = 0.001
 """Rounding (radians) of that filter's smooth maximum with the roll the leg needs (the
 smooth maximum's tail leaves the roll about this much above the need while the filter rests
@@ -284,9 +286,9 @@ on it: at 0.002, brisk on a line at VR 2.5 slid 0.96 mm, 0.39 without the hold, 
 0.001; on the six clips 0.0005-0.002 are within 0.1 %)."""
 SLAP_TIME = 0.05
 """Time constant (s) of the filter whose lag smooths the coach foot's slap about its heel at
-the strike (:func:`_slap`; 0: none). 0.015 s before session 18, whose lag about the heel
-(SLAP_PIVOT_HEEL) pays with a slower, smaller lag: the correction's largest change two
-frames after a strike at VR 1.4 came under 3 deg."""
+the strike (:func:`freewalk.walking.stance_parts_kernel.slap_stage`; 0: none). 0.015 s before
+session 18, whose lag about the heel (SLAP_PIVOT_HEEL) pays with a slower, smaller lag: the
+correction's largest change two frames after a strike at VR 1.4 came under 3 deg."""
 SLAP_SPAN = 0.15
 """Seconds of a contact over which the coach's pitch acceleration drives it."""
 SLAP_SHARE = 0.4
@@ -299,7 +301,8 @@ slid the bumpy ramp's feet (sliding mean at VR 1.4 0.041 -> 0.049 mm a frame, ji
 2.202 times the coach's over its six speeds); the lag there is main's of session 17."""
 SLAP_PIVOT_HEEL = 0.5
 """Share of the way the slap's lag turns the foot about its coach's heel rather than about
-the pivot (:func:`_slap_about_heel`; 0: about the pivot, as before session 18)."""
+the pivot (:func:`freewalk.walking.stance_parts_kernel.slap_held_rows`; 0: about the pivot, as
+before session 18)."""
 STRETCH_HOLD_FROM = 0.1
 STRETCH_HOLD_SPAN = 0.2
 """Seconds of a contact from which the hold fades out (a smootherstep), and over how long:
@@ -1125,8 +1128,8 @@ def _stretch(ch: Chunk, pv: Pivot, rot_s: FloatArray, least: FloatArray | None =
     toes: a pitch about the ball (the toes' extremity staying on the floor by the toe joint,
     or about the extremity once the foot has rolled onto it) that brings the ankle back
     within STRETCH of the leg, or ``least`` (F, ..., 2, radians) where that is more
-    (:func:`_stretch_held`). Returns the foot's translation (of its ball) and rotation
-    (compiled: :func:`freewalk.walking.plan_kernel.stretch_rows`)."""
+    (:func:`freewalk.walking.stance_parts_kernel.held_stage`). Returns the foot's translation (of
+    its ball) and rotation (compiled: :func:`freewalk.walking.plan_kernel.stretch_rows`)."""
     import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
 
     shape = ch.contact.shape
@@ -1191,87 +1194,9 @@ _NO_LEAST = np.zeros(0)
 """No least pitch (:func:`freewalk.walking.plan_kernel.stretch_rows` takes its leg's own)."""
 
 
-def _stretch_held(ch: Chunk, pv: Pivot, rot_s: FloatArray
-                  ) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """The stretched leg's roll onto its toes (:func:`_stretch`) let go of smoothly in the
-    loading response (session 13): the pitch it needs is followed at once where it rises (a
-    forefoot slapping through the floor is stopped in the frame it needs it) and let go of
-    through a critically damped filter (STRETCH_HOLD_TIME) where it falls, from the end of
-    the heel's hold (HEEL_HOLD) of a contact to STRETCH_HOLD_FROM, faded out over
-    STRETCH_HOLD_SPAN (later in the support the roll is the take-off's, as before). The
-    need rises over 3-4 frames after the strike as the pivot leaves the heel and falls back
-    by half within two more as the hip comes over the foot. Returns the foot's translation
-    and rotation, as :func:`_stretch`, with the filter's carry (it rests on 0 where the foot
-    is not on the floor). Not under constraint 4, whose foot is laid flat as it lands
-    (:func:`_lay_flat`): there the held roll came back through the lay-flat's weight as it
-    rose, and tired's jitter rose from 1.59 to 1.67 times its coach's."""
-    # (compiled, the stretch, its need, the filter and the hold's lift in one call:
-    # :func:`freewalk.walking.stance_parts_kernel.held_stage`)
-    import freewalk.walking.stance_parts_kernel as parts  # numba loads on first use
-
-    state, contact = ch.state, ch.contact
-    hold = STRETCH_HOLD_TIME > 0.0 and not ch.variant.flat
-    shape = contact.shape
-    vectors = (rot_s, pv.held, pv.at, ch.ankle, ch.ball, ch.sites[..., 3, :], _hip_up(ch),
-               ch.hip, ch.lateral, pv.weights[..., 0])
-    rot_r, held, at, ankle, ball, tip, up_r, hip, lateral, weights = contiguous_rows(
-        (*shape, 3), (-1, 3), *vectors, dtype=_F64)
-    full, stance, since = contiguous_rows(shape, (-1,), ch.full, ch.pred.stance[..., None],
-                                          ch.sup.since, dtype=_F64)
-    on, = contiguous_rows(shape, (-1,), contact, dtype=_BOOL)
-    carried, = contiguous_rows((*shape[1:], 2), (-1, 2), state.stretch_hold, dtype=_F64)
-    d_s, rot = np.empty((2, *shape, 3))
-    carry = np.empty((*shape[1:], 2))
-    parts.held_stage(rot_r, held, at, ankle, ball, tip, up_r, hip, lateral, full, weights,
-                     stance, since, on, ch.steps, carried, hold,
-                     1.0 / STRETCH_HOLD_TIME if hold else 0.0, STRETCH_HOLD_SOFTNESS,
-                     _SOFTNESS_CONSTS(), _STRETCH_CONSTS, _HOLD_CONSTS(), d_s.reshape(-1, 3),
-                     rot.reshape(-1, 3), carry.reshape(-1, 2))
-    return d_s, rot, carry if hold else state.stretch_hold
-
-
 _HOLD_CONSTS = _Constants(lambda: (HEEL_HOLD, STRETCH_HOLD_FROM, STRETCH_HOLD_SPAN))
 """The hold's constants as :func:`freewalk.walking.hold_kernel.stretch_hold_rows` takes them
 (read at each call)."""
-
-
-def _slap(ch: Chunk, pv: Pivot) -> tuple[FloatArray, FloatArray]:
-    """How far (F, ..., 2, radians, toes up) a landed foot's pitch lags its coach's as the
-    coach's foot slaps down about its heel at the strike (session 13): the coach's pitch p
-    followed by a critically damped filter that tracks its value and its rate (p_f'' =
-    w^2 (p - p_f) + 2 w (p' - p_f'), w = 1 / SLAP_TIME), from rest on the coach's pitch and
-    rate at the strike: the offset e = p_f - p answers the coach's pitch acceleration,
-    e'' + 2 w e' + w^2 e = -k p'' (k = SLAP_SHARE), so the pitch's rate turns over
-    SLAP_TIME instead of in a frame, and e comes back to 0 by itself once the coach's rate
-    is steady. The share is below 1 as the lag takes up the coach's change of rate in the
-    frame it comes: whole, it took the correction's largest change between frames past
-    3 deg (tired at VR 1.4 and 2.5). The acceleration (the second difference of the pitch
-    over the frames' steps) drives it from the frame after the strike to SLAP_SPAN of a
-    contact (the foot then flat), of a foot that landed from a swing; elsewhere e decays on
-    its own and is not applied. On a height field the time and the share are
-    SLAP_FIELD_TIME and SLAP_FIELD_SHARE (:func:`_slap_filter`). Returns the offset (0 off
-    the floor) and the carry: the filter's (e, e') and the coach's pitch in the last two
-    frames."""
-    state, contact = ch.state, ch.contact
-    carried = state.slap
-    time, consts = _slap_filter(ch.variant)
-    if time <= 0.0:
-        return np.zeros(contact.shape), carried
-    # (the pitch's arcsin, the second difference and the filter's input, the filter, the lag
-    # on the floor and the carry in one compiled call:
-    # :func:`freewalk.walking.stance_parts_kernel.slap_stage`)
-    import freewalk.walking.stance_parts_kernel as parts  # numba loads on first use
-
-    shape = contact.shape
-    cols = shape[1:]
-    foot_x, = contiguous_rows((*shape, 3), (-1, 3), ch.st.foot_x, dtype=_F64)
-    since, = contiguous_rows(shape, (-1,), ch.sup.since, dtype=_F64)
-    on, swung = contiguous_rows(shape, (-1,), contact, pv.swung, dtype=_BOOL)
-    carried_r, = contiguous_rows((*cols, 4), (-1, 4), carried, dtype=_F64)
-    lag, carry = np.empty(shape), np.empty((*cols, 4))
-    parts.slap_stage(foot_x, carried_r, ch.steps, since, on, swung, consts, 1.0 / time,
-                     lag.reshape(-1), carry.reshape(-1, 4))
-    return lag, carry
 
 
 _SLAP_CONSTS = _Constants(lambda: (SLAP_SPAN, SLAP_SHARE * SLAP_TIME ** 2))
@@ -1288,33 +1213,6 @@ def _slap_filter(v: Variant) -> tuple[float, FloatArray]:
     if v.uneven:
         return SLAP_FIELD_TIME, _SLAP_CONSTS_FIELD()
     return SLAP_TIME, _SLAP_CONSTS()
-
-
-def _slap_about_heel(ch: Chunk, pv: Pivot, lag: FloatArray, rot_s: FloatArray,
-                     lagged: FloatArray) -> Pivot:
-    """The pivot ``pv`` with its held point moved so that the slap's lag (:func:`_slap`)
-    turns the landed foot about its coach's heel, the point the coach's foot slaps down
-    about, instead of about the pivot's blend of heel, ball and extremity (session 18), in
-    the share SLAP_PIVOT_HEEL: the heel goes where the foot turned by ``rot_s`` alone puts
-    it (``lagged``: with the lag), and the lag holds the ankle and the forefoot up. Two
-    frames after the strike the blend lies near the ankle, and a lag about it left the
-    ankle's drop (and the knee's turn) as it was. The held point moves only where there is a
-    lag (compiled: :func:`freewalk.walking.stance_parts_kernel.slap_held_rows`, a pass of
-    :func:`_stance_offset`'s one call)."""
-    if SLAP_PIVOT_HEEL <= 0.0:
-        return pv
-    import freewalk.walking.stance_parts_kernel as parts  # numba loads on first use
-
-    shape = ch.contact.shape
-    vec = (*shape, 3)
-    rot_r, lagged_r, held, heel, at = contiguous_rows(
-        vec, (-1, 3), rot_s, lagged, pv.held, ch.sites[..., 0, :], pv.at, dtype=np.float64)
-    lag_r, = contiguous_rows(shape, (-1,), lag, dtype=np.float64)
-    out = np.empty(vec)
-    parts.slap_held_rows(rot_r, lagged_r, lag_r, held, heel, at, SLAP_PIVOT_HEEL,
-                         out.reshape(-1, 3))
-    return Pivot(weights=pv.weights, tilt=pv.tilt, untilted=pv.untilted, at=pv.at, held=out,
-                 swung=pv.swung)
 
 
 _STRETCH_CONSTS = np.array([STRETCH, STRETCH_ROUNDING, STRETCH_MIN_RATE, STRETCH_MAX_PITCH])
@@ -1366,10 +1264,12 @@ def _stance_offset(ch: Chunk, pv: Pivot
     """The move (F, ..., 2, 7) of each coach foot onto its place on the floor: translation
     of its ball, rotation vector, roll; with the stretch roll's hold, the slap's lag,
     constraint 4's strike pitch and its let-go filter and the landing's eased roll to carry
-    (:func:`_stretch_held`, :func:`_slap`: the landed foot turned about its pivot, the heel
-    as it lands, by the lag, and the held point moved so that the lag turns it in part about
-    its coach's heel, :func:`_slap_about_heel`; :func:`_lay_flat`, the carried ones where
-    the foot is not laid flat; :func:`_landing_turn`)."""
+    (:func:`freewalk.walking.stance_parts_kernel.held_stage`,
+    :func:`freewalk.walking.stance_parts_kernel.slap_stage`: the landed foot turned about its pivot,
+    the heel as it lands, by the lag, and the held point moved so that the lag turns it in part
+    about its coach's heel, :func:`freewalk.walking.stance_parts_kernel.slap_held_rows`;
+    :func:`_lay_flat`, the carried ones where the foot is not laid flat;
+    :func:`freewalk.walking.stance_parts_kernel.landing_stage`)."""
     rot_s, _ = _turn_and_flatten(ch, pv)
     # (the slap, the stretch and its hold, the landing turn and the roll's floor points in one
     # compiled call, :func:`freewalk.walking.stance_parts_kernel.stance_parts`; the stages'
@@ -1449,49 +1349,6 @@ def _stance_offset(ch: Chunk, pv: Pivot
     roll_r, = contiguous_rows(shape, (-1,), roll, dtype=_F64)
     stance_kernel.stance_move_rows(d_r, rot_r, roll_r, coach, move.reshape(-1, 7))
     return move, hold, slap, strike, flat, landing
-
-
-def _landing_turn(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray,
-                  unstretched: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """The move on the floor (the ball's translation ``d_s``, rotation vectors ``rot_s``) of
-    a foot that has just landed from a swing on its ball or toes, with the stretched leg's
-    roll it had in its first frame on the floor (``rot_s`` less ``unstretched``, about its
-    lateral axis: :func:`_stretch_held`) eased in over LANDING_TURN of its contact, from 0
-    at the strike, by a smootherstep, about its pivot held where the whole move puts it (it
-    does not slide); the roll's later changes come as they are. Faded out by the heel's
-    share of the pivot at the strike over LANDING_TURN_HEEL (a foot landing on its heel
-    holds its pitch there). Session 16: limp_left's right foot lands on its ball with its
-    leg near straight (0.997 of its length at VR 0.6, 1.0 at 2.5): the stretch's roll,
-    2.3 deg at VR 0.6, came in its first frame on the floor and the knee bent 7 deg more than
-    its coach's within it. Returns the move and each foot's eased roll at its last strike,
-    to carry (``SupportState.landing_turn``). Not on a height field (the swing's approach
-    has tilted the foot to the slope, :func:`_approach`) nor where the foot is laid flat
-    (:func:`_lay_flat` has its own landing)."""
-    state, v = ch.state, ch.variant
-    if LANDING_TURN <= 0.0 or v.uneven or v.flat:
-        return d_s, rot_s, state.landing_turn
-    # (compiled, in one call: :func:`freewalk.walking.stance_parts_kernel.landing_stage`,
-    # the roll's share, its value at each foot's last strike from a swing (in the chunk or
-    # carried) and its weight left, then the turn where any foot is still turned)
-    import freewalk.walking.stance_parts_kernel as parts  # numba loads on first use
-
-    contact = ch.contact
-    shape = contact.shape
-    cols = shape[1:]
-    rot_r, unstretched_r, lateral_r, d_r, ball, at = contiguous_rows(
-        (*shape, 3), (-1, 3), rot_s, unstretched, ch.lateral, d_s, ch.ball, pv.at,
-        dtype=_F64)
-    heel, since = contiguous_rows(shape, (-1,), pv.heel, ch.sup.since, dtype=_F64)
-    on, swung = contiguous_rows(shape, (-1,), contact, pv.swung, dtype=_BOOL)
-    contact0, = contiguous_rows(cols, (-1,), state.contact, dtype=_BOOL)
-    carried, = contiguous_rows(cols, (-1,), state.landing_turn, dtype=_F64)
-    d_e, rot_e = np.empty((2, *shape, 3))
-    eased = np.empty(cols)
-    if not parts.landing_stage(heel, rot_r, unstretched_r, lateral_r, on, swung, since,
-                               contact0, carried, _LANDING_TURN_CONSTS(), d_r, ball, at,
-                               d_e.reshape(-1, 3), rot_e.reshape(-1, 3), eased.reshape(-1)):
-        return d_s, rot_s, eased
-    return d_e, rot_e, eased
 
 
 _LANDING_TURN_CONSTS = _Constants(lambda: (LANDING_TURN, LANDING_TURN_HEEL))

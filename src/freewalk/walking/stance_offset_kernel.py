@@ -1,7 +1,7 @@
 """Compiled (numba) passes of the stance offset (:func:`freewalk.walking.plan._stance_offset`):
-the landing's eased roll (:func:`freewalk.walking.plan._landing_turn`), each pass the NumPy
-expressions' operations in their order, so the same bits (session 17: a dozen to forty
-ufunc calls of two feet a step, each about a microsecond).
+the landing's eased roll (:func:`freewalk.walking.stance_parts_kernel.landing_stage`), each pass the
+NumPy expressions' operations in their order, so the same bits (session 17: a dozen to forty ufunc
+calls of two feet a step, each about a microsecond).
 
 Array layouts (float64 unless said, C-contiguous): a row is one foot of one frame of one
 walker, the frames first: row ``f * M + m`` is column ``m`` (a foot of a walker) of frame
@@ -23,7 +23,8 @@ def landing_turn_rows(heel: FloatArray, rot_s: FloatArray, unstretched: FloatArr
                       lateral: FloatArray, contact: BoolArray, swung: BoolArray,
                       since: FloatArray, contact0: BoolArray, carried: FloatArray,
                       consts: FloatArray, scale: FloatArray, eased_last: FloatArray) -> bool:
-    """The landing turn's weight (:func:`freewalk.walking.plan._landing_turn`): per row, the
+    """The landing turn's weight (:func:`freewalk.walking.stance_parts_kernel.landing_stage`): per
+    row, the
     stretch's roll ``((rot_s - unstretched) . lateral) * (1 - smootherstep(clip(heel /
     LANDING_TURN_HEEL, 0, 1)))`` of a foot in ``contact`` after a swing (``swung``; else 0),
     taken at its column's last strike (a contact whose frame before was not one; before the
@@ -97,7 +98,8 @@ def landing_turn_move(rot_s: FloatArray, d_s: FloatArray, ball: FloatArray, at: 
 def slap_drive_rows(pitch: FloatArray, carried: FloatArray, steps: FloatArray,
                     since: FloatArray, contact: BoolArray, swung: BoolArray,
                     consts: FloatArray, x: FloatArray, carry: FloatArray) -> None:
-    """The slap's lag's input (:func:`freewalk.walking.plan._slap`): per row, the coach's
+    """The slap's lag's input (:func:`freewalk.walking.stance_parts_kernel.slap_stage`): per row,
+    the coach's
     pitch's second difference over the frames, ``d2 = (p - 2 p_1) + p_2`` (the two frames
     before; before the chunk's first frames, the carried pitches ``carried[:, 2]`` (the last
     frame's) and ``carried[:, 3]``), and ``x = (-d2 gain) / dt^2`` where the foot is in
@@ -141,7 +143,8 @@ def slap_out_rows(e: FloatArray, contact: BoolArray, filtered: FloatArray, lag: 
 @_jit
 def stretch_need_rows(rot: FloatArray, rot_s: FloatArray, lateral: FloatArray,
                       contact: BoolArray, out: FloatArray) -> None:
-    """The stretched leg's roll (R,) (:func:`freewalk.walking.plan._stretch_held`): ``(rot -
+    """The stretched leg's roll (R,) (:func:`freewalk.walking.stance_parts_kernel.held_stage`):
+    ``(rot -
     rot_s) . lateral`` where the foot is in ``contact``, else 0 (the sum as NumPy's
     reduction adds it: left to right from 0.0)."""
     for r in range(out.shape[0]):

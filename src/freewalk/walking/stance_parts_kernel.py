@@ -1,7 +1,7 @@
 """The stance offset's stages after the turn (:func:`freewalk.walking.plan._stance_offset`) in
-one compiled call (session 18): the slap's lag (:func:`freewalk.walking.plan._slap`), the
-stretched leg's roll and its hold (:func:`freewalk.walking.plan._stretch_held`), the landing
-turn (:func:`freewalk.walking.plan._landing_turn`) and the roll's floor points, with the
+one compiled call (session 18): the slap's lag (:func:`slap_stage`), the
+stretched leg's roll and its hold (:func:`held_stage`), the landing
+turn (:func:`landing_stage`) and the roll's floor points, with the
 filters' recursion (:func:`freewalk.walking.smooth_kernel.lowpass_rows`) and the slap's
 ``arcsin`` inside (numba's ``math.asin`` and ``math.exp`` give NumPy's bits on this CPU,
 session 18), so that the stages' NumPy glue between the passes (row conversions,
@@ -13,7 +13,7 @@ stretch's need and softness, the landing turn, the roll), :mod:`freewalk.walking
 (the hold's lift), :func:`freewalk.walking.plan_kernel.stretch_rows` (the stretch). A change
 of one of those formulas is made there and reaches this call as it is. One formula lives
 here, the newest: the held point moved so that the slap's lag turns the foot about its
-coach's heel (:func:`slap_held_rows`, :func:`freewalk.walking.plan._slap_about_heel`,
+coach's heel (:func:`slap_held_rows`, :func:`slap_held_rows`,
 session 18).
 
 Array layouts as :mod:`freewalk.walking.stance_offset_kernel`'s: row ``f * M + m`` is column
@@ -46,7 +46,7 @@ from freewalk.walking.stance_offset_kernel import (
 
 
 @_jit
-def _filtered(x: FloatArray, steps: FloatArray, w: float, below: float, soft: bool,
+def lowpass_steps(x: FloatArray, steps: FloatArray, w: float, below: float, soft: bool,
               restart: BoolArray, carried: FloatArray, out: FloatArray, carry: FloatArray
               ) -> None:
     """:func:`freewalk.walking.smooth.lowpass` of the rows ``x`` (R,) (F frames of M columns,
@@ -69,7 +69,7 @@ def _filtered(x: FloatArray, steps: FloatArray, w: float, below: float, soft: bo
 def slap_stage(foot_x: FloatArray, carried: FloatArray, steps: FloatArray, since: FloatArray,
                contact: BoolArray, swung: BoolArray, consts: FloatArray, w: float,
                lag: FloatArray, carry: FloatArray) -> None:
-    """The slap's lag (R,) and its carry (M, 4) (:func:`freewalk.walking.plan._slap`): the
+    """The slap's lag (R,) and its carry (M, 4) (:func:`slap_stage`): the
     coach's pitch ``arcsin(clip(foot_x[:, 2], -1, 1))``, the filter's input
     (``slap_drive_rows``), the filter (``w`` = 1 / SLAP_TIME, from ``carried[:, :2]``), the
     lag on the floor (``slap_out_rows``). ``consts``: :func:`slap_drive_rows`'s."""
@@ -86,7 +86,7 @@ def slap_stage(foot_x: FloatArray, carried: FloatArray, steps: FloatArray, since
     slap_drive_rows(pitch, carried, steps, since, contact, swung, consts, x, carry)
     e = np.empty(rows)
     filtered = np.empty((carried.shape[0], 2))
-    _filtered(x, steps, w, 0.0, False, np.zeros(0, dtype=np.bool_),
+    lowpass_steps(x, steps, w, 0.0, False, np.zeros(0, dtype=np.bool_),
               np.ascontiguousarray(carried[:, :2]), e, filtered)
     slap_out_rows(e, contact, filtered, lag, carry)
 
@@ -94,8 +94,8 @@ def slap_stage(foot_x: FloatArray, carried: FloatArray, steps: FloatArray, since
 @_jit
 def slap_held_rows(rot_s: FloatArray, lagged: FloatArray, lag: FloatArray, held: FloatArray,
                    heel: FloatArray, at: FloatArray, share: float, out: FloatArray) -> None:
-    """The held point (R, 3) of each foot for the stretch (:func:`freewalk.walking.plan.
-    _slap_about_heel`): where the slap's lag is not 0 (a NaN lag included), ``held`` moved by
+    """The held point (R, 3) of each foot for the stretch (the slap turned about the heel,
+    SLAP_PIVOT_HEEL): where the slap's lag is not 0 (a NaN lag included), ``held`` moved by
     ``share`` (SLAP_PIVOT_HEEL) of the way from where the foot turned by ``lagged`` (with the
     lag) puts its coach's ``heel`` to where ``rot_s`` alone puts it, each turned about the
     pivot ``at``, which goes to ``held`` (:func:`freewalk.walking.plan_kernel.rotated_rows`'s
@@ -125,7 +125,7 @@ def held_stage(rot_s: FloatArray, held: FloatArray, at: FloatArray, ankle: Float
                carried: FloatArray, hold: bool, w: float, below: float,
                soft_consts: FloatArray, stretch_consts: FloatArray, hold_consts: FloatArray,
                d_s: FloatArray, rot: FloatArray, carry: FloatArray) -> None:
-    """The stretched leg's roll and its hold (:func:`freewalk.walking.plan._stretch_held`):
+    """The stretched leg's roll and its hold (:func:`held_stage`):
     the onset's width (``stretch_softness_rows``), the stretch (``stretch_rows``: the ball's
     move ``d_s`` and rotation ``rot``); with ``hold``, the roll it adds on the floor
     (``stretch_need_rows``), its negation through the filter (``w`` = 1 / STRETCH_HOLD_TIME,
@@ -142,7 +142,7 @@ def held_stage(rot_s: FloatArray, held: FloatArray, at: FloatArray, ankle: Float
     need = np.empty(rows)
     stretch_need_rows(rot, rot_s, lateral, contact, need)
     kept = np.empty(rows)
-    _filtered(-need, steps, w, below, True, ~contact, carried, kept, carry)
+    lowpass_steps(-need, steps, w, below, True, ~contact, carried, kept, carry)
     pitch = np.empty(rows)
     if stretch_hold_rows(need, kept, since, hold_consts, pitch):
         stretch_rows(rot_s, held, at, ankle, ball, tip, hip_up, hip, lateral, full, weights,
@@ -155,7 +155,7 @@ def landing_stage(heel: FloatArray, rot_s: FloatArray, unstretched: FloatArray,
                   since: FloatArray, contact0: BoolArray, carried: FloatArray,
                   consts: FloatArray, d_s: FloatArray, ball: FloatArray, at: FloatArray,
                   d_out: FloatArray, rot_out: FloatArray, eased: FloatArray) -> bool:
-    """The landing turn (:func:`freewalk.walking.plan._landing_turn`): its weight
+    """The landing turn (:func:`landing_stage`): its weight
     (``landing_turn_rows``, the eased roll of the last frame into ``eased`` (M,)) and, where
     any foot is still turned, the turn (``landing_turn_move``) into ``d_out`` and
     ``rot_out``; else those are ``d_s`` and ``rot_s``. True where a foot is turned."""

@@ -108,18 +108,18 @@ class SupportState:
     that lets it go (:func:`freewalk.walking.plan._toes_up`; NaN: not yet)."""
     stretch_hold: FloatArray = field(default_factory=lambda: np.full((2, 2), np.nan))
     """(..., 2, 2) each foot's stretch roll (negated) and its rate after the filter that lets
-    it go in the loading response (:func:`freewalk.walking.plan._stretch_held`; NaN: not
+    it go in the loading response (:func:`freewalk.walking.stance_parts_kernel.held_stage`; NaN: not
     yet)."""
     slap: FloatArray = field(default_factory=lambda: np.full((2, 4), np.nan))
     """(..., 2, 4) each foot's pitch offset that lags its coach's slap at the strike and its
     rate (the filter's carry), then its coach's pitch in the last two frames
-    (:func:`freewalk.walking.plan._slap`; NaN: not yet)."""
+    (:func:`freewalk.walking.stance_parts_kernel.slap_stage`; NaN: not yet)."""
     strike_pitch: FloatArray = field(default_factory=lambda: np.zeros(2))
     """(..., 2) constraint 4: each foot's coach's pitch in the first frame of its current (or
     last) contact (:func:`freewalk.walking.plan._strike_pitch`)."""
     landing_turn: FloatArray = field(default_factory=lambda: np.zeros(2))
     """(..., 2) each foot's stretched leg's roll at the strike of its current (or last)
-    contact, as it is eased in (:func:`freewalk.walking.plan._landing_turn`)."""
+    contact, as it is eased in (:func:`freewalk.walking.stance_parts_kernel.landing_stage`)."""
     flat_filter: FloatArray = field(default_factory=lambda: np.full((2, 2), np.nan))
     """(..., 2, 2) constraint 4: each foot's lay-flat share and its rate after its filter
     (:func:`freewalk.walking.plan._flat_let_go`; NaN: not yet)."""

@@ -42,7 +42,7 @@ from freewalk.walking.plan_kernel import (
     sum_rows,
 )
 from freewalk.walking.smooth_kernel import lookahead_rows
-from freewalk.walking.stance_parts_kernel import _filtered
+from freewalk.walking.stance_parts_kernel import lowpass_steps
 from freewalk.walking.swing_lift_kernel import floor_rows, raise_arg_rows
 from freewalk.walking.targets_kernel import (
     leaving_rows,
@@ -140,7 +140,7 @@ def _toes_lifted(need: FloatArray, swinging: BoolArray, part: FloatArray, level:
         if rest:
             again[r] = not swinging[r]
     held = np.empty(rows)
-    _filtered(neg, steps, w, below, True, again, carried, held, carry)
+    lowpass_steps(neg, steps, w, below, True, again, carried, held, carry)
     toes_lift_rows(need, held, part, level, swinging, mode, consts, out)
 
 
