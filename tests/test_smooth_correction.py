@@ -1457,3 +1457,46 @@ def test_a_landed_foot_s_slap_lags_about_its_coach_s_heel(
         assert r.penetration_mm <= r0.penetration_mm + 0.01, (style, r, r0)
         assert r.sliding_max_mm <= r0.sliding_max_mm + 0.05, (style, r, r0)
         assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.05, (style, r, r0)
+
+
+def test_the_slowest_walks_toes_leave_the_floor_without_a_step(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 19: at VR 0.3 the coach's toes are 30-40 mm under the floor as the foot leaves,
+    # and the swing's clearance lifts the toes' extremity 2.9 mm in its first swing frame
+    # after they rose 0.75 mm a frame before it (the take-off's toes' lift, LEAVE_TOES 3 mm):
+    # a second difference of 2.0 mm at every take-off, a quarter of the walk's excess
+    # (the other leg's ankle and ball). Below a cycle frequency of 0.5 Hz the toes are lifted
+    # by 5 mm (LEAVE_TOES_SLOW): they rise 1.1-1.3 mm a frame into the swing (second
+    # differences 0.3 mm) and the jitter is 1.667 times the coach's, 1.734 without (default,
+    # 5 s, line, C3); at VR 1.4 the walk is the same to the bit
+    from freewalk.walking import plan
+
+    def walks(vr: float) -> tuple[Motion, Motion]:
+        kw: dict[str, Any] = {"vr": parse_schedule(vr)}
+        return walk_clip(5.0, 60, constraint=3, **kw), walk_clip(5.0, 60, constraint=0, **kw)
+
+    def toes_step(m: Motion) -> float:
+        # (the largest |second difference| of the toes' extremity's height over the three
+        # frames about each take-off after the first second, mm, the mean over the take-offs)
+        con = np.asarray(m.pose.contact, dtype=bool)
+        ext = m.pose.sites.reshape(m.frames, 2, 4, 3)[..., 3, 2]
+        steps = [float(np.abs(np.diff(ext[k - 2:k + 3, s], 2)).max())
+                 for k, s in zip(*np.nonzero(con[:-1] & ~con[1:]), strict=True)
+                 if m.fps <= k < m.frames - 3]
+        return 1000.0 * float(np.mean(steps))
+
+    m, coach = walks(0.3)
+    fast, _ = walks(1.4)
+    s, step, r = smoothness_measures(m, coach), toes_step(m), contact_measures(m)
+    monkeypatch.setattr(plan, "LEAVE_TOES_SLOW", plan.LEAVE_TOES)
+    m0, _ = walks(0.3)
+    fast0, _ = walks(1.4)
+    s0, step0, r0 = smoothness_measures(m0, coach), toes_step(m0), contact_measures(m0)
+    assert np.array_equal(fast.pose.positions, fast0.pose.positions)
+    assert step < 0.6 < 1.5 < step0, (step, step0)
+    assert s.jitter_ratio < s0.jitter_ratio - 0.04, (s, s0)
+    assert s.pop_ratio <= s0.pop_ratio + 0.01, (s, s0)
+    assert s.landing_excess_mm <= s0.landing_excess_mm + 0.05, (s, s0)
+    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.05, (r, r0)
+    assert r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)
+    assert r.coach_rmse_deg <= 5.0, r

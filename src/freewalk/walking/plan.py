@@ -227,6 +227,17 @@ the swing lifts them first, :func:`_toes_up`) at the top of a smootherstep that 
 LEAVE_TOES_BEFORE seconds before its support state's end to LEAVE_TOES_AFTER after it; the
 foot leaves at the part of it it has reached (0.86 of it, 2.6 mm) and at its rate, so the
 swing's lift takes over from toes already rising (session 15; 0: none)."""
+LEAVE_TOES_SLOW = 0.005
+"""The toes' lift at take-off (LEAVE_TOES) of the slowest walks: below a cycle frequency fc
+of LEAVE_TOES_SLOW_FC[0] Hz, blended by a smootherstep of fc to LEAVE_TOES by
+LEAVE_TOES_SLOW_FC[1] (fc read from the support's share as :func:`_stretch_softness` reads
+it; VR 0.3 walks at 0.407 Hz, VR 0.6 at 0.575, so VR 0.6 and faster keep LEAVE_TOES to the
+bit). At VR 0.3 the coach's toes are 30-40 mm under the floor as the foot leaves and its
+swing's clearance (LIFT_START of SWING_LIFT) is a step up of the toes in the first swing
+frame; toes lifted higher before it leave less of a step (session 19). Constraint 3 only."""
+LEAVE_TOES_SLOW_FC = (0.5, 0.57)
+"""Cycle frequencies (Hz) over which the toes' lift at take-off goes from LEAVE_TOES_SLOW to
+LEAVE_TOES (a smootherstep)."""
 LEAVE_TOES_BEFORE = 0.1
 """Seconds before the support state's end from which the toes' lift rises."""
 LEAVE_TOES_AFTER = 0.04
@@ -1899,7 +1910,7 @@ def _targets_constants(flat: bool) -> tuple[float, ...]:
     return (LIFT_START, LIFT_SPAN, SWING_LIFT,
             LEAVE_HIGH, LEAVE_HIGH_SPAN, LEAVE_AGE, LEAVE_LIFT_FLAT if flat else LEAVE_LIFT,
             LEAVE_SPAN, 0.0 if flat else LEAVE_TOES, LEAVE_TOES_BEFORE,
-            LEAVE_TOES_BEFORE + LEAVE_TOES_AFTER,
+            LEAVE_TOES_BEFORE + LEAVE_TOES_AFTER, *_leave_toes_slow(flat),
             TOES_UP_FADE, 1.0 - TOES_UP_FADE, TOES_UP_LEVEL_BAND,
             SWING_LIFT, LAND_AHEAD, LAND_AHEAD_SPAN, CLEAR_SOFTNESS, LAND_EASE,
             CLEAR_SOFTNESS, HOVER_SOFTNESS, FLOOR_SOFTNESS,
@@ -2029,13 +2040,24 @@ def _leaving(ch: Chunk, height: FloatArray) -> tuple[FloatArray, FloatArray]:
     return up, tilt
 
 
+def _leave_toes_slow(flat: bool) -> tuple[float, float, float, float, float]:
+    """The slowest walks' toes' lift at take-off as
+    :func:`freewalk.walking.targets_kernel.leaving_rows` takes it: the support's share at
+    fc = 0 and its loss per Hz (Ds% = a + b fc, 3.3), LEAVE_TOES_SLOW_FC[0], its band, and
+    LEAVE_TOES_SLOW - LEAVE_TOES (0 for a foot laid flat, constraint 4: no toes' lift)."""
+    lo, hi = LEAVE_TOES_SLOW_FC
+    return (_STANCE_AT_REST, _STANCE_PER_FC, lo, hi - lo,
+            0.0 if flat else LEAVE_TOES_SLOW - LEAVE_TOES)
+
+
 _LEAVE_CONSTS = _Constants(lambda: (LEAVE_HIGH, LEAVE_HIGH_SPAN, LEAVE_AGE, LEAVE_LIFT, LEAVE_SPAN,
-                          LEAVE_TOES, LEAVE_TOES_BEFORE, LEAVE_TOES_BEFORE + LEAVE_TOES_AFTER))
+                          LEAVE_TOES, LEAVE_TOES_BEFORE, LEAVE_TOES_BEFORE + LEAVE_TOES_AFTER,
+                          *_leave_toes_slow(False)))
 """The constants of :func:`freewalk.walking.targets_kernel.leaving_rows` (a foot laid flat,
 constraint 4: LEAVE_LIFT_FLAT, no toes' lift, :data:`_LEAVE_CONSTS_FLAT()`)."""
 _LEAVE_CONSTS_FLAT = _Constants(lambda: (LEAVE_HIGH, LEAVE_HIGH_SPAN, LEAVE_AGE, LEAVE_LIFT_FLAT,
                                LEAVE_SPAN, 0.0, LEAVE_TOES_BEFORE,
-                               LEAVE_TOES_BEFORE + LEAVE_TOES_AFTER))
+                               LEAVE_TOES_BEFORE + LEAVE_TOES_AFTER, *_leave_toes_slow(True)))
 
 
 def _landing_need(ch: Chunk) -> FloatArray:

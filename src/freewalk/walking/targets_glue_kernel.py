@@ -169,12 +169,12 @@ def targets_rows(sites: FloatArray, ankle: FloatArray, ball: FloatArray, off: Fl
     (R,) and the points over the floor (``raise_arg_rows``, ``np.logaddexp``,
     ``floor_rows``).
 
-    ``consts`` (30,), the passes' own in turn: 0-2 ``swing_clear_rows``'s, 3-10
-    ``leaving_rows``'s, 11-13 ``toes_lift_rows``'s, 14-18 :func:`_landing_hold`'s, 19-21
+    ``consts`` (35,), the passes' own in turn: 0-2 ``swing_clear_rows``'s, 3-15
+    ``leaving_rows``'s, 16-18 ``toes_lift_rows``'s, 19-23 :func:`_landing_hold`'s, 24-26
     ``floor_rows``'s; then 1 / TOES_UP_TIME, TOES_UP_SOFTNESS, 1 / LIFT_AHEAD_TIME,
     AHEAD_SOFTNESS, the preference's width, LIFT_AHEAD, TOES_UP_MAX, CLEAR_SOFTNESS."""
-    clear_consts, leave_consts, toes_consts = consts[0:3], consts[3:11], consts[11:14]
-    floor_consts, filter_consts = consts[19:22], consts[22:30]
+    clear_consts, leave_consts, toes_consts = consts[0:3], consts[3:16], consts[16:19]
+    floor_consts, filter_consts = consts[24:27], consts[27:35]
     frames, cols = progress.shape[0], progress.shape[1]
     rows = frames * cols
     width = filter_consts[7]
@@ -224,7 +224,7 @@ def targets_rows(sites: FloatArray, ankle: FloatArray, ball: FloatArray, off: Fl
     if land:
         coming = np.empty(rows)
         _landing_hold(sites[:, 0:1, :], ground[:, 0:1], since.reshape(rows), on, phases,
-                      consts[14:19], coming)
+                      consts[19:24], coming)
         for r in range(rows):
             if free[r]:
                 coming[r] = raise_by[r]

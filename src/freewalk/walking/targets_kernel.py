@@ -62,11 +62,15 @@ def leaving_rows(phase: FloatArray, stance: FloatArray, last: FloatArray, steps:
     ``tilt`` (where the toes' lift > 0, else 0) the share of the toes' lift's smootherstep over
     LEAVE_TOES_BEFORE + LEAVE_TOES_AFTER seconds, ``before`` over the leg's t% per second
     (:func:`_rate`: from the frame before, ``last`` (N,) the state's last t% for frame 0, over
-    ``steps`` (F,), the frames' seconds). ``consts``: LEAVE_HIGH, LEAVE_HIGH_SPAN, LEAVE_AGE,
-    the lift, LEAVE_SPAN, the toes' lift, LEAVE_TOES_BEFORE, LEAVE_TOES_BEFORE +
-    LEAVE_TOES_AFTER."""
+    ``steps`` (F,), the frames' seconds). The toes' lift is the slowest walks' where the cycle
+    frequency ``fc = (at_rest - stance) / per_fc`` is low: the lift plus ``slow_extra`` times
+    ``1 - smootherstep(clip((fc - lo) / band, 0, 1))`` (:func:`freewalk.walking.plan._leaving`,
+    LEAVE_TOES_SLOW). ``consts``: LEAVE_HIGH, LEAVE_HIGH_SPAN, LEAVE_AGE, the lift, LEAVE_SPAN,
+    the toes' lift, LEAVE_TOES_BEFORE, LEAVE_TOES_BEFORE + LEAVE_TOES_AFTER, at_rest, per_fc,
+    lo, band, slow_extra."""
     high, high_span, age, lift, span = consts[0], consts[1], consts[2], consts[3], consts[4]
     toes, toes_before, toes_span = consts[5], consts[6], consts[7]
+    at_rest, per_fc, lo, band, slow_extra = consts[8], consts[9], consts[10], consts[11], consts[12]
     feet = phase.shape[1] // stance.shape[1]
     for k in range(phase.shape[0]):
         for j in range(phase.shape[1]):
@@ -83,7 +87,9 @@ def leaving_rows(phase: FloatArray, stance: FloatArray, last: FloatArray, steps:
                 continue
             prev = last[j] if k == 0 else phase[k - 1, j]
             u = (before / _rate(phase[k, j], prev, steps[k]) + toes_before) / toes_span
-            tilt[k, j] = toes * _smootherstep(_clip_unit(u)) * share
+            fc = (at_rest - stance[k, j // feet]) / per_fc
+            slow = 1.0 - _smootherstep(_clip_unit((fc - lo) / band))
+            tilt[k, j] = (toes + slow_extra * slow) * _smootherstep(_clip_unit(u)) * share
 
 
 @_jit
