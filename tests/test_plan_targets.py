@@ -58,8 +58,13 @@ def numpy_leaving(ch: Any, height: FloatArray) -> tuple[FloatArray, FloatArray]:
         return np.asarray(up * share), np.zeros(share.shape)
     u = ((before / numpy_phase_rate(ch) + plan.LEAVE_TOES_BEFORE)
          / (plan.LEAVE_TOES_BEFORE + plan.LEAVE_TOES_AFTER))
+    # (session 19: the slowest walks' toes' lift, LEAVE_TOES_SLOW below LEAVE_TOES_SLOW_FC)
+    fc = (plan._STANCE_AT_REST - np.asarray(ch.pred.stance)[..., None]) / plan._STANCE_PER_FC
+    lo, hi = plan.LEAVE_TOES_SLOW_FC
+    slow = 1.0 - smootherstep_np(np.clip((fc - lo) / (hi - lo), 0.0, 1.0))
+    toes_rows = toes + (plan.LEAVE_TOES_SLOW - plan.LEAVE_TOES) * slow
     return (np.asarray(up * share),
-            np.asarray(toes * smootherstep_np(np.clip(u, 0.0, 1.0)) * share))
+            np.asarray(toes_rows * smootherstep_np(np.clip(u, 0.0, 1.0)) * share))
 
 
 def random_chunk(rng: np.random.Generator, shape: tuple[int, ...], flat: bool
@@ -122,6 +127,9 @@ def test_the_random_chunks_meet_both_sides_of_every_branch() -> None:
     u = ((before / numpy_phase_rate(ch) + plan.LEAVE_TOES_BEFORE)
          / (plan.LEAVE_TOES_BEFORE + plan.LEAVE_TOES_AFTER))
     assert ((u > 0.0) & (u < 1.0)).any()
+    fc = (plan._STANCE_AT_REST - ch.pred.stance) / plan._STANCE_PER_FC
+    lo, hi = plan.LEAVE_TOES_SLOW_FC
+    assert (fc < lo).any() and ((fc > lo) & (fc < hi)).any() and (fc > hi).any()
 
 
 @pytest.mark.parametrize("constraint, walkers", [(3, 0), (4, 0), (3, 6)])
