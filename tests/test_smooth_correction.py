@@ -1500,3 +1500,46 @@ def test_the_slowest_walks_toes_leave_the_floor_without_a_step(
     assert r.sliding_max_mm <= r0.sliding_max_mm + 0.05, (r, r0)
     assert r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)
     assert r.coach_rmse_deg <= 5.0, r
+
+
+def _toes_lift_step_at_take_off(m: Motion) -> float:
+    """Mean over the take-offs after the first second of the |second difference| of the toes'
+    extremity's height (mm a frame^2) at the first swing frame: how much faster the toes rise
+    in that frame than in the one before."""
+    toes = m.pose.sites.reshape(m.frames, 2, 4, 3)[:, :, 3, 2] * 1e3
+    con = np.asarray(m.pose.contact, dtype=bool)
+    offs = [(k + 1, s) for k, s in zip(*np.nonzero(con[:-1] & ~con[1:]), strict=True)
+            if int(m.fps) <= k and k + 3 < m.frames]
+    return float(np.mean([abs(toes[f, s] - 2.0 * toes[f - 1, s] + toes[f - 2, s])
+                          for f, s in offs]))
+
+
+def test_the_slow_walks_toes_leave_nearer_the_swing_s_first_lift(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 19: at VR 0.6 the other leg's take-off still held 17 % of the jitter's excess
+    # (its ankle and ball at the first swing frame): the toes, turned up by 2.6 mm when the
+    # foot leaves, are lifted to the swing's first clearance (LIFT_START of SWING_LIFT,
+    # 3.6 mm) in that frame. The slow walks' toes' lift (LEAVE_TOES_SLOW, 5 mm below fc
+    # 0.5 Hz, blended to LEAVE_TOES by 0.72: 4.56 mm at VR 0.6) lifts them nearer it first;
+    # measured by its helper with 1 mm more below 0.6 Hz: the step in their rise 1.70 ->
+    # 0.70 mm a frame^2, jitter 1.454 -> 1.440 times the coach's (5 s); at VR 1.4 the walk is
+    # as it was, to the bit
+    from freewalk.walking import plan
+
+    def walks(vr: float) -> tuple[Motion, Motion]:
+        kw: dict[str, Any] = {"vr": parse_schedule(vr)}
+        return walk_clip(5.0, 60, constraint=3, **kw), walk_clip(5.0, 60, constraint=0, **kw)
+
+    (m, coach), fast = walks(0.6), walks(1.4)[0]
+    monkeypatch.setattr(plan, "LEAVE_TOES_SLOW", plan.LEAVE_TOES)
+    m0, fast0 = walks(0.6)[0], walks(1.4)[0]
+    s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
+    assert s.jitter_ratio < s0.jitter_ratio - 0.01, (s, s0)
+    assert _toes_lift_step_at_take_off(m) < 0.6 * _toes_lift_step_at_take_off(m0), (
+        _toes_lift_step_at_take_off(m), _toes_lift_step_at_take_off(m0))
+    assert s.pop_ratio <= s0.pop_ratio + 0.01, (s, s0)
+    r, r0 = contact_measures(m), contact_measures(m0)
+    assert r.sliding_mean_mm <= r0.sliding_mean_mm + 0.002, (r, r0)
+    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.02, (r, r0)
+    assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.02, (r, r0)
+    assert np.array_equal(fast.pose.positions, fast0.pose.positions)
