@@ -234,8 +234,9 @@ of LEAVE_TOES_SLOW_FC[0] Hz, blended by a smootherstep of fc to LEAVE_TOES by
 LEAVE_TOES_SLOW_FC[1] (fc read from the support's share as :func:`_stretch_softness` reads
 it; VR 0.3 walks at about 0.41 Hz: 5 mm; the default gait's VR 0.6 at 0.60: 4.7 mm; VR 1.0
 at 0.74 and faster keep LEAVE_TOES to the bit). At VR 0.3-0.6 the coach's toes are 30-40 mm
-under the floor as the foot leaves and its swing's clearance (LIFT_START of SWING_LIFT, 3.6 mm) is a step up of
-the toes in the first swing frame; toes lifted higher before it leave less of a step
+under the floor as the foot leaves and its swing's clearance (LIFT_START of SWING_LIFT,
+3.6 mm) is a step up of the toes in the first swing frame; toes lifted higher before it
+leave less of a step
 (session 19: two helpers found it at VR 0.3, 5 mm best of 4-10, and at VR 0.6, 4-4.5 mm best
 of 3-5; one gate joins them: at VR 0.6, 5 s, jitter 1.454 with 3 mm, 1.440 / 1.439 / 1.450
 with 4 / 4.5 / 5 mm, 1.438 with this gate). Constraint 3 only."""
