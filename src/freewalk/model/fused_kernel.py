@@ -95,7 +95,7 @@ def _pass_block(lo: int, hi: int, knots: FloatArray, scale: FloatArray, curve_t:
                 vecs: FloatArray) -> None:
     """Rows ``lo`` to ``hi`` of the pass (see the module doc), each with the same scratch
     ``rows`` (2, 19) (its reference and personified trajectories, which no caller reads: not
-    written out), ``mats`` (2, 3, 3) and ``vecs`` (3, 3), allocated by the caller.
+    written out), ``mats`` (1, 3, 3) and ``vecs`` (3, 3), allocated by the caller.
 
     The part of the trajectories that depends on a row's gait alone (its VR shape and support
     fraction: :func:`freewalk.model.trajectories.kernel.gait_row`) is in ``gait_blend`` (M, 6),
@@ -122,7 +122,7 @@ def _pass_block(lo: int, hi: int, knots: FloatArray, scale: FloatArray, curve_t:
     gait_key, gait_blend = borrowed(gait_key), borrowed(gait_blend)
     gait_t, gait_y = borrowed(gait_t), borrowed(gait_y)
     mats, vecs = borrowed(mats), borrowed(vecs)
-    pelvis, thigh = mats[0], mats[1]
+    pelvis = mats[0]
     scratch, origin, offset = vecs[0], vecs[1], vecs[2]
     for a in range(3):
         origin[a] = 0.0
@@ -141,10 +141,10 @@ def _pass_block(lo: int, hi: int, knots: FloatArray, scale: FloatArray, curve_t:
                       beta[r if each_beta else 0], noise[r if each_noise else 0], noisy,
                       traj)
         # the pelvis once, for the coach legs and the local rotations
-        ct, st = pelvis_into(traj, pelvis, scratch)
+        ct, st = pelvis_into(traj, pelvis)
         # the coach legs, their thighs relative to the pelvis kept as the UpLeg joints
         coach_from_pelvis(traj, pelvis, ct, st, adduction[r], opening[r], turn[r], q[r],
-                          thigh, scratch, local[r], True)
+                          local[r], True)
         local_from_pelvis(traj, pelvis, reference, q[r], local[r], pelvis, scratch,
                           False)
         # the pelvis turned to the path's frame: heading @ pelvis in place
@@ -184,7 +184,7 @@ def _pass_serial(knots: FloatArray, scale: FloatArray, curve_t: FloatArray,
                 noise, noisy, adduction, opening, turn,
                 heading, parents, offsets, site_joint, site_offsets, h, tj, tcp, lane,
                 private, position, ride, rise, up, q, local, rel, world,
-                sites, root, positions, np.empty((2, N_COLUMNS)), np.empty((2, 3, 3)),
+                sites, root, positions, np.empty((2, N_COLUMNS)), np.empty((1, 3, 3)),
                 np.empty((3, 3)))
 
 
@@ -217,7 +217,7 @@ def _pass_parallel(blocks: int, knots: FloatArray, scale: FloatArray, curve_t: F
                     opening, turn,
                     heading, parents, offsets, site_joint, site_offsets, h, tj, tcp, lane,
                     private, position, ride, rise, up, q, local, own_rel, world,
-                    sites, root, positions, np.empty((2, N_COLUMNS)), np.empty((2, 3, 3)),
+                    sites, root, positions, np.empty((2, N_COLUMNS)), np.empty((1, 3, 3)),
                 np.empty((3, 3)))
 
 

@@ -62,19 +62,69 @@ def set_axis_cs(axis: int, c: float, s: float, out: FloatArray) -> None:
 
 
 @jit
-def turn_by(m: FloatArray, axis: int, angle: float, scratch: FloatArray) -> None:
-    """``m`` = m @ R_axis(angle) in place: column ``axis`` is kept, the other two turn."""
-    turn_by_cs(m, axis, math.cos(angle), math.sin(angle), scratch)
-
-
-@jit
 def turn_by_cs(m: FloatArray, axis: int, c: float, s: float, scratch: FloatArray) -> None:
-    """:func:`turn_by` given the angle's cosine ``c`` and sine ``s``."""
+    """``m`` = m @ R_axis(angle) in place given the angle's cosine ``c`` and sine ``s``:
+    column ``axis`` is kept, the other two turn."""
     u, v = (axis + 1) % 3, (axis + 2) % 3
     for i in range(3):
         scratch[i] = m[i, u]
         m[i, u] = scratch[i] * c + m[i, v] * s
         m[i, v] = m[i, v] * c - scratch[i] * s
+
+
+Row = tuple[float, float, float]
+Rows = tuple[Row, Row, Row]
+"""A 3 x 3 matrix held as its three rows (values in registers, not an array in memory)."""
+
+
+@jit
+def turned_row(x: float, y: float, z: float, axis: int, c: float, s: float) -> Row:
+    """Row (x, y, z) of m @ R_axis(angle) given the angle's cosine ``c`` and sine ``s``: the
+    entry of column ``axis`` kept, column u = axis + 1 (mod 3) a c + b s and column v =
+    axis + 2 (mod 3) b c - a s, a and b the row's entries u and v (:func:`turn_by_cs`'s
+    products and sums, in its order: the same bits)."""
+    if axis == 0:
+        return x, y * c + z * s, z * c - y * s
+    if axis == 1:
+        return x * c - z * s, y, z * c + x * s
+    return x * c + y * s, y * c - x * s, z
+
+
+@jit
+def turned(m: Rows, axis: int, c: float, s: float) -> Rows:
+    """m @ R_axis(angle) (:func:`turned_row` of each row): :func:`turn_by_cs` on a matrix
+    held in registers, so that a chain of turns goes through no memory (whose stores and
+    loads the compiler must keep in order, as it cannot tell the arrays apart)."""
+    a, b, d = m
+    return (turned_row(a[0], a[1], a[2], axis, c, s), turned_row(b[0], b[1], b[2], axis, c, s),
+            turned_row(d[0], d[1], d[2], axis, c, s))
+
+
+@jit
+def axis_rows(axis: int, c: float, s: float) -> Rows:
+    """R_axis(angle) given its cosine ``c`` and sine ``s`` as three rows (the entries
+    :func:`set_axis_cs` writes: zero off the axis' plane, one on the axis, -s at (u, v) and
+    s at (v, u))."""
+    if axis == 0:
+        return (1.0, 0.0, 0.0), (0.0, c, -s), (0.0, s, c)
+    if axis == 1:
+        return (c, 0.0, s), (0.0, 1.0, 0.0), (-s, 0.0, c)
+    return (c, -s, 0.0), (s, c, 0.0), (0.0, 0.0, 1.0)
+
+
+@jit
+def store_rows(m: Rows, out: FloatArray) -> None:
+    """``out`` (3, 3) = m."""
+    for i in range(3):
+        row = m[i]
+        out[i, 0], out[i, 1], out[i, 2] = row[0], row[1], row[2]
+
+
+@jit
+def dot_column(a: FloatArray, i: int, m: Rows, j: int) -> float:
+    """(a^T m)[i, j]: column i of ``a`` (3, 3) dotted with column j of ``m``, the products
+    summed in the order 0, 1, 2."""
+    return float(a[0, i] * m[0][j] + a[1, i] * m[1][j] + a[2, i] * m[2][j])
 
 
 @jit
@@ -84,15 +134,16 @@ def same_bits(a: float, b: float) -> bool:
 
 
 @jit
-def pelvis_into(row: FloatArray, out: FloatArray, scratch: FloatArray) -> tuple[float, float]:
-    """``out`` = Rz(torsion) Rx(-list) Ry(-tilt) of trajectory row ``row`` (degrees).
-    Returns the cosine and sine of -tilt (radians), which the coach legs' thighs share
-    (:func:`coach_from_pelvis`)."""
-    set_axis(2, math.radians(row[TORSION]), out)
-    turn_by(out, 0, math.radians(-row[LIST]), scratch)
+def pelvis_into(row: FloatArray, out: FloatArray) -> tuple[float, float]:
+    """``out`` = Rz(torsion) Rx(-list) Ry(-tilt) of trajectory row ``row`` (degrees), the
+    turns in registers (:func:`turned`) and stored once. Returns the cosine and sine of -tilt
+    (radians), which the coach legs' thighs share (:func:`coach_from_pelvis`)."""
+    torsion, obliquity = math.radians(row[TORSION]), math.radians(-row[LIST])
+    m = axis_rows(2, math.cos(torsion), math.sin(torsion))
+    m = turned(m, 0, math.cos(obliquity), math.sin(obliquity))
     tilt = math.radians(-row[TILT])
     ct, st = math.cos(tilt), math.sin(tilt)
-    turn_by_cs(out, 1, ct, st, scratch)
+    store_rows(turned(m, 1, ct, st), out)
     return ct, st
 
 
@@ -106,12 +157,6 @@ def same_pelvis(row: FloatArray, other: FloatArray) -> bool:
 
 
 @jit
-def dot_columns(a: FloatArray, i: int, b: FloatArray, j: int) -> float:
-    """(a^T b)[i, j]: column i of ``a`` dotted with column j of ``b``."""
-    return float(a[0, i] * b[0, j] + a[1, i] * b[1, j] + a[2, i] * b[2, j])
-
-
-@jit
 def _block(r: int, blocks: int, n: int) -> tuple[int, int]:
     """Rows [lo, hi) of block ``r`` when ``n`` rows are split into ``blocks`` blocks."""
     return r * n // blocks, (r + 1) * n // blocks
@@ -119,26 +164,24 @@ def _block(r: int, blocks: int, n: int) -> tuple[int, int]:
 
 @jit
 def coach_row(row: FloatArray, adduction: float, opening: float, turn: FloatArray,
-              q: FloatArray, pelvis: FloatArray, thigh: FloatArray, scratch: FloatArray
-              ) -> None:
+              q: FloatArray, pelvis: FloatArray, thigh: FloatArray) -> None:
     """One row's coach legs q (2, 7) radians from its trajectories ``row``: the thigh held in
     the body frame as the tilted pelvis, then adduction ``adduction`` degrees towards the
     midline, hip flexion and the opening yaw s ``opening`` degrees + ``turn`` (2,) radians,
     taken relative to the pelvis and split as Rx(a) Ry(b) Rz(c)
     (:func:`freewalk.model.rotations.xyz_angles`) into adduction -s a, flexion -b and
     rotation s c; knee, ankle and toe flexion as they are; inversion 0. ``pelvis``,
-    ``thigh`` (3, 3) and ``scratch`` (3,) are scratch (``pelvis`` holds the row's pelvis,
-    :func:`pelvis_into`, after it)."""
-    ct, st = pelvis_into(row, pelvis, scratch)
-    coach_from_pelvis(row, pelvis, ct, st, adduction, opening, turn, q, thigh, scratch,
+    ``thigh`` (3, 3) are scratch (``pelvis`` holds the row's pelvis, :func:`pelvis_into`,
+    after it)."""
+    ct, st = pelvis_into(row, pelvis)
+    coach_from_pelvis(row, pelvis, ct, st, adduction, opening, turn, q,
                       thigh.reshape((1, 3, 3)), False)
 
 
 @jit
 def coach_from_pelvis(row: FloatArray, pelvis: FloatArray, ct: float, st: float,
                       adduction: float, opening: float, turn: FloatArray, q: FloatArray,
-                      thigh: FloatArray, scratch: FloatArray, uplegs: FloatArray, keep: bool
-                      ) -> None:
+                      uplegs: FloatArray, keep: bool) -> None:
     """:func:`coach_row` given the row's pelvis ``pelvis`` (3, 3) and the cosine ``ct`` and
     sine ``st`` of its -tilt (:func:`pelvis_into` returns them), so that a pass computing it
     once passes it on (:func:`local_from_pelvis`). The thighs share the tilt's and the
@@ -153,19 +196,20 @@ def coach_from_pelvis(row: FloatArray, pelvis: FloatArray, ct: float, st: float,
     ca, sa = math.cos(add), math.sin(add)
     for k in range(2):
         s = SIGN[k]
-        set_axis_cs(1, ct, st, thigh)
-        turn_by_cs(thigh, 0, ca, s * sa, scratch)
-        turn_by(thigh, 1, math.radians(-row[HIP + k]), scratch)
-        turn_by(thigh, 2, math.radians(s * opening) + turn[k], scratch)
+        thigh = turned(axis_rows(1, ct, st), 0, ca, s * sa)
+        flexion = math.radians(-row[HIP + k])
+        thigh = turned(thigh, 1, math.cos(flexion), math.sin(flexion))
+        yaw = math.radians(s * opening) + turn[k]
+        thigh = turned(thigh, 2, math.cos(yaw), math.sin(yaw))
         # the thigh relative to the pelvis, pelvis^T thigh: only the entries used
-        m00, m01 = dot_columns(pelvis, 0, thigh, 0), dot_columns(pelvis, 0, thigh, 1)
-        m02, m12 = dot_columns(pelvis, 0, thigh, 2), dot_columns(pelvis, 1, thigh, 2)
-        m22 = dot_columns(pelvis, 2, thigh, 2)
+        m00, m01 = dot_column(pelvis, 0, thigh, 0), dot_column(pelvis, 0, thigh, 1)
+        m02, m12 = dot_column(pelvis, 0, thigh, 2), dot_column(pelvis, 1, thigh, 2)
+        m22 = dot_column(pelvis, 2, thigh, 2)
         if keep:
             j = UPLEG[k]
             for u in range(3):
                 for v in range(3):
-                    uplegs[j, u, v] = dot_columns(pelvis, u, thigh, v)
+                    uplegs[j, u, v] = dot_column(pelvis, u, thigh, v)
         a = math.atan2(-m12, m22)
         b = math.asin(min(max(m02, -1.0), 1.0))
         c = math.atan2(-m01, m00)
@@ -182,22 +226,21 @@ def coach_from_pelvis(row: FloatArray, pelvis: FloatArray, ct: float, st: float,
 def _coach_block(lo: int, hi: int, traj: FloatArray, adduction: FloatArray,
                  opening: FloatArray, turn: FloatArray, q: FloatArray) -> None:
     """The coach legs q (N, 2, 7) radians of rows ``lo`` to ``hi`` (:func:`coach_row`)."""
-    mats, scratch = np.empty((2, 3, 3)), np.empty(3)
-    _coach_rows(lo, hi, traj, adduction, opening, turn, q, mats, scratch)
+    _coach_rows(lo, hi, traj, adduction, opening, turn, q, np.empty((2, 3, 3)))
 
 
 @jit
 def _coach_rows(lo: int, hi: int, traj: FloatArray, adduction: FloatArray,
-                opening: FloatArray, turn: FloatArray, q: FloatArray, mats: FloatArray,
-                scratch: FloatArray) -> None:
-    """:func:`_coach_block` with its scratch ``mats`` (2, 3, 3) and ``scratch`` (3,), every
-    array borrowed (:func:`freewalk.model.fk_kernel.borrowed`: no reference counted a row)."""
+                opening: FloatArray, turn: FloatArray, q: FloatArray, mats: FloatArray
+                ) -> None:
+    """:func:`_coach_block` with its scratch ``mats`` (2, 3, 3), every array borrowed
+    (:func:`freewalk.model.fk_kernel.borrowed`: no reference counted a row)."""
     traj, adduction, opening, turn = borrowed(traj), borrowed(adduction), borrowed(
         opening), borrowed(turn)
-    q, mats, scratch = borrowed(q), borrowed(mats), borrowed(scratch)
+    q, mats = borrowed(q), borrowed(mats)
     pelvis, thigh = mats[0], mats[1]
     for r in range(lo, hi):
-        coach_row(traj[r], adduction[r], opening[r], turn[r], q[r], pelvis, thigh, scratch)
+        coach_row(traj[r], adduction[r], opening[r], turn[r], q[r], pelvis, thigh)
 
 
 @jit
@@ -396,7 +439,7 @@ def local_row(row: FloatArray, reference: FloatArray, q: FloatArray, out: FloatA
     at the root, the Spine undoing the pelvis of ``reference`` (transposed), the Chest by the
     thorax torsion and the Neck back, the shoulder and elbow flexions Ry(-a), the legs from
     ``q`` (2, 7), identity elsewhere. ``pelvis`` (3, 3) and ``scratch`` (3,) are scratch."""
-    pelvis_into(row, pelvis, scratch)
+    pelvis_into(row, pelvis)
     local_from_pelvis(row, pelvis, reference, q, out, pelvis, scratch)
 
 
@@ -435,7 +478,7 @@ def local_from_pelvis(row: FloatArray, row_pelvis: FloatArray, reference: FloatA
             for b in range(3):
                 out[SPINE, a, b] = out[HIPS, b, a]
     else:
-        pelvis_into(reference, pelvis, scratch)
+        pelvis_into(reference, pelvis)
         for a in range(3):
             for b in range(3):
                 out[SPINE, a, b] = pelvis[b, a]
@@ -497,16 +540,15 @@ def local_rows(traj: FloatArray, reference: FloatArray, q: FloatArray,
 def _pelvis_block(lo: int, hi: int, traj: FloatArray, out: FloatArray) -> None:
     """``out`` (N, 3, 3): the pelvis Rz(torsion) Rx(-list) Ry(-tilt) of rows ``lo`` to
     ``hi``."""
-    _pelvis_rows(lo, hi, traj, out, np.empty(3))
+    _pelvis_rows(lo, hi, traj, out)
 
 
 @jit
-def _pelvis_rows(lo: int, hi: int, traj: FloatArray, out: FloatArray, scratch: FloatArray
-                 ) -> None:
-    """:func:`_pelvis_block` with its scratch (3,), every array borrowed."""
-    traj, out, scratch = borrowed(traj), borrowed(out), borrowed(scratch)
+def _pelvis_rows(lo: int, hi: int, traj: FloatArray, out: FloatArray) -> None:
+    """:func:`_pelvis_block`, every array borrowed."""
+    traj, out = borrowed(traj), borrowed(out)
     for r in range(lo, hi):
-        pelvis_into(traj[r], out[r], scratch)
+        pelvis_into(traj[r], out[r])
 
 
 @jit

@@ -42,6 +42,17 @@ thousand samples; two threads were slower than one at 1,024 (docs/performance.md
 
 
 @jit
+def cycle_fraction(x: float) -> float:
+    """x modulo 1 as Python's ``x % 1.0`` gives it, as x - floor(x): for a finite x
+    (|x| < 2^52) fmod(x, 1) = x - trunc(x) exactly, and Python's modulo of a negative x adds
+    1 to it, one rounding of the same sum as x - (trunc(x) - 1); an integral x gives +0 both
+    ways. The same bits without the call to libm's ``fmod`` that ``%`` compiles to (twelve
+    of them in a row of the trajectories); ``floor`` is one instruction. An infinite or NaN
+    x gives NaN."""
+    return float(x - np.floor(x))
+
+
+@jit
 def vertical_at(t: float, vr: float) -> float:
     """-Av + Av sin(2 pi (2 t% - 0.35)), Av = 0.015 VR."""
     av = 0.015 * vr
@@ -76,7 +87,7 @@ def pelvis_list_at(t: float, vr: float) -> float:
     [0, 0.15) -A2 + A2 cos(2 pi (t%/0.3)), [0.15, 0.5) -A2 - A2 cos(2 pi (t% - 0.15)/0.7),
     [0.5, 0.65) A2 - A2 cos(2 pi (t% - 0.5)/0.3), [0.65, 1) A2 + A2 cos(2 pi (t% - 0.65)/0.7)."""
     a2 = 1.66 * vr
-    tt = t % 1.0
+    tt = cycle_fraction(t)
     if tt < 0.15:
         start, rate, c0, c1 = 0.0, 10.0 / 3.0, -1.0, 1.0
     elif tt < 0.5:
@@ -111,7 +122,7 @@ def hermite_at(t: float, kt: FloatArray, ky: FloatArray, n: int) -> float:
     so a segment of zero width is never selected; the floor on the width only guards the
     division."""
     t0 = kt[0]
-    tt = t0 + (t - t0) % 1.0  # in [t0, t0 + 1)
+    tt = t0 + cycle_fraction(t - t0)  # in [t0, t0 + 1)
     i = 0
     for j in range(1, n):
         if kt[j] <= tt:
