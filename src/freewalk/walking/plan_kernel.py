@@ -270,6 +270,17 @@ def _clip_unit(x: float) -> float:
 
 
 @_jit
+def slow_share(stance: float, at_rest: float, per_fc: float, lo: float, band: float) -> float:
+    """How slow a walk is for a gate by cycle frequency (3.3): fc read from the support's
+    share ``stance`` (Ds% = at_rest - per_fc fc), then ``1 - smootherstep(clip((fc - lo) /
+    band, 0, 1))``: 1 below ``lo`` Hz, 0 from ``lo + band`` (the stretch onset's width,
+    :func:`freewalk.walking.plan._stretch_softness`, and the toes' lift at take-off,
+    :data:`freewalk.walking.plan.LEAVE_TOES_SLOW`)."""
+    fc = (at_rest - stance) / per_fc
+    return 1.0 - _smootherstep(_clip_unit((fc - lo) / band))
+
+
+@_jit
 def land_ease_rows(contact: BoolArray, swung: BoolArray, since: FloatArray,
                    consts: FloatArray, out: FloatArray) -> None:
     """How far a landed foot is still coming down (R,) (:func:`freewalk.walking.plan._pivot`):

@@ -15,7 +15,13 @@ import math
 
 from freewalk.checks import BoolArray, FloatArray
 from freewalk.compiled import jit as _jit
-from freewalk.walking.plan_kernel import _clip_unit, _rotvec_matrix, _smootherstep, _turn
+from freewalk.walking.plan_kernel import (
+    _clip_unit,
+    _rotvec_matrix,
+    _smootherstep,
+    _turn,
+    slow_share,
+)
 
 
 @_jit
@@ -211,7 +217,6 @@ def stretch_softness_rows(stance: FloatArray, since: FloatArray, consts: FloatAr
     at_rest, per_fc, lo, band, ramp = consts[0], consts[1], consts[2], consts[3], consts[4]
     soft, drop = consts[5], consts[6]
     for r in range(out.shape[0]):
-        fc = (at_rest - stance[r]) / per_fc
-        slow = 1.0 - _smootherstep(_clip_unit((fc - lo) / band))
+        slow = slow_share(stance[r], at_rest, per_fc, lo, band)
         narrow = slow * _smootherstep(_clip_unit(since[r] / ramp))
         out[r] = soft - drop * narrow

@@ -21,7 +21,7 @@ import numpy as np
 
 from freewalk.checks import BoolArray, FloatArray
 from freewalk.compiled import jit as _jit
-from freewalk.walking.plan_kernel import _clip_unit, _maximum, _smootherstep
+from freewalk.walking.plan_kernel import _clip_unit, _maximum, _smootherstep, slow_share
 
 
 @_jit
@@ -87,8 +87,7 @@ def leaving_rows(phase: FloatArray, stance: FloatArray, last: FloatArray, steps:
                 continue
             prev = last[j] if k == 0 else phase[k - 1, j]
             u = (before / _rate(phase[k, j], prev, steps[k]) + toes_before) / toes_span
-            fc = (at_rest - stance[k, j // feet]) / per_fc
-            slow = 1.0 - _smootherstep(_clip_unit((fc - lo) / band))
+            slow = slow_share(stance[k, j // feet], at_rest, per_fc, lo, band)
             tilt[k, j] = (toes + slow_extra * slow) * _smootherstep(_clip_unit(u)) * share
 
 
