@@ -435,7 +435,10 @@ def test_a_foot_taking_off_is_lifted_by_no_more_than_the_floor_band_needs_at_onc
     without = (smoothness_measures(m0, coach0).jitter_ratio,
                _jerk_at_take_off(m0, coach0, "ToeBase"), contact_measures(m0).sliding_max_mm)
     assert with_it[1] < 0.8 * without[1], (with_it, without)
-    assert with_it[0] < 0.96 * without[0], (with_it, without)
+    # (0.96 until session 19, whose slow walks' toes' lift at take-off, LEAVE_TOES_SLOW, takes
+    # part of the same step: at VR 0.6 the walk's gain is 1.493 -> 1.438, 0.963, and the
+    # toes' third differences there 18.1 -> 8.7 for the default gait)
+    assert with_it[0] < 0.97 * without[0], (with_it, without)
     assert with_it[2] <= without[2] + 0.05, (with_it, without)
 
 
