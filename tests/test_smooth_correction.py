@@ -1543,3 +1543,66 @@ def test_the_slow_walks_toes_leave_nearer_the_swing_s_first_lift(
     assert r.sliding_max_mm <= r0.sliding_max_mm + 0.02, (r, r0)
     assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.02, (r, r0)
     assert np.array_equal(fast.pose.positions, fast0.pose.positions)
+
+
+def test_the_slow_walks_flat_foot_lets_its_heel_rise_over_a_wider_reach_band() -> None:
+    # session 19: the band's width by the walk's cycle frequency, read from the support's
+    # share as the paper's law Ds% = 0.752 - 0.143 fc (3.3) gives it: 0.02 of the leg below
+    # 0.6 Hz, 0.01 from 0.72 Hz, half-way (smootherstep(0.5) = 0.5) at 0.66 Hz
+    from types import SimpleNamespace
+    from typing import cast
+
+    from freewalk.walking import plan
+
+    fc = np.array([0.407, 0.575, 0.6, 0.66, 0.72, 0.743, 1.2])
+    ch = SimpleNamespace(pred=SimpleNamespace(stance=0.752 - 0.143 * fc),
+                         contact=np.ones((fc.size, 2), dtype=bool))
+    band = plan._flat_reach_band(cast(plan.Chunk, ch))
+    assert band.shape == (fc.size, 2)
+    np.testing.assert_allclose(band[:, 1], [0.02, 0.02, 0.02, 0.015, 0.01, 0.01, 0.01],
+                               rtol=0.0, atol=1e-12)
+    assert np.all(band[5:] == plan.FLAT_REACH_BAND)  # (exactly, beyond 0.72 Hz)
+
+
+def test_constraint_4_s_slow_walks_landing_knee_follows_its_coach_closer(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 19: at VR 0.6 the landing leg comes to its full length in the loading response;
+    # over 0.01 of the leg (FLAT_REACH_BAND) the reach's share of the lay-flat fell 0.76 ->
+    # 0.21 in four frames while the hand-over's weight rose 0.19 -> 0.96, and the landing knee
+    # followed the weight's pulse. Over 0.02 below 0.6 Hz (FLAT_REACH_BAND_SLOW) the landing
+    # knee's third differences over its coach's in frames +2..+8 of a landing fall 5,666 ->
+    # 4,068 m/s^3 and the jitter 1.620 -> 1.502 times the coach's (default, 5 s, line, C4);
+    # at VR 1.0 the walk is as it was, to the bit
+    from freewalk.model.skeleton import JOINTS
+    from freewalk.walking import plan
+
+    def walks(vr: float) -> tuple[Motion, Motion]:
+        kw: dict[str, Any] = {"vr": parse_schedule(vr)}
+        return walk_clip(5.0, 60, constraint=4, **kw), walk_clip(5.0, 60, constraint=0, **kw)
+
+    def knee_in_loading(m: Motion, coach: Motion) -> float:
+        # (the landing knee's |third difference| less its coach's, m/s^3, summed over the
+        # differences whose third frame is 2-8 frames after a strike, the mean over strikes)
+        def d3(p: FloatArray) -> FloatArray:
+            return np.asarray(np.linalg.norm(np.diff(p, n=3, axis=0), axis=-1) * m.fps ** 3)
+        ex = d3(m.pose.positions) - d3(coach.pose.positions)
+        con = np.asarray(m.pose.contact, dtype=bool)
+        sums = [float(ex[k + 1:k + 8, JOINTS.index(("Left", "Right")[s] + "Leg")].sum())
+                for k, s in zip(*np.nonzero(~con[:-1] & con[1:]), strict=True)
+                if m.fps <= k + 1 and k + 10 < m.frames]
+        return float(np.mean(sums))
+
+    (m, coach), fast = walks(0.6), walks(1.0)[0]
+    monkeypatch.setattr(plan, "FLAT_REACH_BAND_SLOW", plan.FLAT_REACH_BAND)
+    m0, fast0 = walks(0.6)[0], walks(1.0)[0]
+    s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
+    assert knee_in_loading(m, coach) < 0.8 * knee_in_loading(m0, coach), (
+        knee_in_loading(m, coach), knee_in_loading(m0, coach))
+    assert s.jitter_ratio < s0.jitter_ratio - 0.08, (s, s0)
+    assert s.pop_ratio <= s0.pop_ratio + 0.01, (s, s0)
+    assert s.landing_excess_mm <= s0.landing_excess_mm + 0.05, (s, s0)
+    r, r0 = contact_measures(m), contact_measures(m0)
+    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.02, (r, r0)
+    assert r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)
+    assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.02, (r, r0)
+    assert np.array_equal(fast.pose.positions, fast0.pose.positions)

@@ -468,6 +468,19 @@ FLAT_REACH_BAND = 0.01
 flat foot lets its heel rise (in full FLAT_REACH_BAND further): a leg that cannot reach it
 flat rolls it onto its toes, as under constraint 3 (held flat, the pelvis dropped 32 mm at
 VR 2.5 and the heel let go 36 mm in a frame)."""
+FLAT_REACH_BAND_SLOW = 0.02
+"""Share of the leg's length over which the slow walks' flat foot lets its heel rise by its
+leg's reach (FLAT_REACH_BAND's width below FLAT_REACH_SLOW_FC[0] Hz, blended by a
+smootherstep of fc to FLAT_REACH_BAND by FLAT_REACH_SLOW_FC[1]; fc read from the support's
+share as :func:`_stretch_softness` reads it; :func:`_flat_reach_band`). At VR 0.3-0.6 the
+landing leg comes to its full length in the loading response: over 0.01 of it the reach's
+share fell 0.76 -> 0.21 within four frames while the hand-over's weight rose 0.19 -> 0.96
+(default gait at VR 0.6), a pulse of the lay-flat's weight that the landing knee followed
+(session 19)."""
+FLAT_REACH_SLOW_FC = (0.6, 0.72)
+"""Cycle frequencies (Hz) over which the reach's band goes from FLAT_REACH_BAND_SLOW to
+FLAT_REACH_BAND (VR 0.6 walks at 0.575 Hz, VR 1.0 at 0.743: VR 1.0 and faster are as
+before)."""
 FLAT_ROLL_TIME = 0.08
 """Constraint 4: seconds of a contact over which the lay-flat's roll, level across the floor,
 comes in (a smootherstep of the contact's time times the lay-flat's weight,
@@ -1410,7 +1423,7 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
     strike = _strike_pitch(ch, pitch)
     leave, flat = _flat_let_go(ch, (
         (1.0 - smootherstep(clip((-pitch - FLAT_LEAVE) / FLAT_BAND, 0.0, 1.0)))
-        * (1.0 - smootherstep(clip((reach - FLAT_REACH) / FLAT_REACH_BAND, 0.0, 1.0)))))
+        * (1.0 - smootherstep(clip((reach - FLAT_REACH) / _flat_reach_band(ch), 0.0, 1.0)))))
     w = _flat_hand_over(landing, ch.sup.since, strike) * leave * ch.contact
     # constraint 3's pitch from flat (the coach's and its further ones), and what else its
     # move turns the foot by
@@ -1434,6 +1447,19 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
     w_roll = _flat_roll(w, ch.sup.since)
     return (d_4, np.asarray(rot_4), np.asarray(roll + w_roll * (level - roll)), strike[-1],
             flat)
+
+
+def _flat_reach_band(ch: Chunk) -> FloatArray:
+    """Constraint 4: the width (F, ..., 2, a share of the leg's length) of the band beyond
+    FLAT_REACH over which a flat foot lets its heel rise by its leg's reach: FLAT_REACH_BAND_SLOW
+    where the walk's cycle frequency fc (Ds% = a + b fc, 3.3, inverted from the prediction's
+    ``stance``) is below FLAT_REACH_SLOW_FC[0], blended by a smootherstep of fc to
+    FLAT_REACH_BAND by FLAT_REACH_SLOW_FC[1] (exactly FLAT_REACH_BAND from there)."""
+    lo, hi = FLAT_REACH_SLOW_FC
+    fc = (_STANCE_AT_REST - np.asarray(ch.pred.stance)[..., None]) / _STANCE_PER_FC
+    slow = 1.0 - smootherstep(clip((fc - lo) / (hi - lo), 0.0, 1.0))
+    band = FLAT_REACH_BAND + (FLAT_REACH_BAND_SLOW - FLAT_REACH_BAND) * slow
+    return np.asarray(np.broadcast_to(band, ch.contact.shape))
 
 
 def _flat_roll(w: FloatArray, since: FloatArray) -> FloatArray:
