@@ -481,8 +481,8 @@ share fell 0.76 -> 0.21 within four frames while the hand-over's weight rose 0.1
 (session 19)."""
 FLAT_REACH_SLOW_FC = (0.6, 0.72)
 """Cycle frequencies (Hz) over which the reach's band goes from FLAT_REACH_BAND_SLOW to
-FLAT_REACH_BAND (VR 0.6 walks at 0.575 Hz, VR 1.0 at 0.743: VR 1.0 and faster are as
-before)."""
+FLAT_REACH_BAND (the default gait's VR 0.6 walks at 0.60 Hz, VR 1.0 at 0.74: VR 1.0 and
+faster are as before)."""
 FLAT_ROLL_TIME = 0.08
 """Constraint 4: seconds of a contact over which the lay-flat's roll, level across the floor,
 comes in (a smootherstep of the contact's time times the lay-flat's weight,
@@ -1456,7 +1456,8 @@ def _flat_reach_band(ch: Chunk) -> FloatArray:
     FLAT_REACH over which a flat foot lets its heel rise by its leg's reach: FLAT_REACH_BAND_SLOW
     where the walk's cycle frequency fc (Ds% = a + b fc, 3.3, inverted from the prediction's
     ``stance``) is below FLAT_REACH_SLOW_FC[0], blended by a smootherstep of fc to
-    FLAT_REACH_BAND by FLAT_REACH_SLOW_FC[1] (exactly FLAT_REACH_BAND from there)."""
+    FLAT_REACH_BAND by FLAT_REACH_SLOW_FC[1] (exactly FLAT_REACH_BAND from there): the NumPy
+    form of :func:`freewalk.walking.plan_kernel.slow_share`, for this NumPy term."""
     lo, hi = FLAT_REACH_SLOW_FC
     fc = (_STANCE_AT_REST - np.asarray(ch.pred.stance)[..., None]) / _STANCE_PER_FC
     slow = 1.0 - smootherstep(clip((fc - lo) / (hi - lo), 0.0, 1.0))
