@@ -785,7 +785,8 @@ def test_constraint_4_hands_a_heel_strike_over_to_the_flat_foot_smoothly(
     since = np.array([0.0, 0.0, 0.0, plan.FLAT_HAND / 2, plan.FLAT_HAND])
     strike = np.array([0.0, 0.0, 0.3, plan.FLAT_EASE_PITCH, 0.3])
     by_pitch = 1.0 - smootherstep(np.clip(landing / plan.FLAT_LAND_BAND, 0.0, 1.0))
-    np.testing.assert_allclose(plan._flat_hand_over(landing, since, strike),
+    np.testing.assert_allclose(plan._flat_hand_over(landing, since, strike,
+                                                   plan.FLAT_LAND_BAND),
                                [1.0, 0.5, 0.0, 0.5, by_pitch[4]], atol=1e-12)
 
     kw: dict[str, Any] = {"vr": parse_schedule(1.0), "path": Path.circle(2.0)}
@@ -1607,5 +1608,52 @@ def test_constraint_4_s_slow_walks_landing_knee_follows_its_coach_closer(
     r, r0 = contact_measures(m), contact_measures(m0)
     assert r.sliding_max_mm <= r0.sliding_max_mm + 0.02, (r, r0)
     assert r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)
+    assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.02, (r, r0)
+    assert np.array_equal(fast.pose.positions, fast0.pose.positions)
+
+
+def test_the_slow_walks_landing_band_is_gated_by_cycle_frequency() -> None:
+    # session 19: the lay-flat's landing band (radians of the pitch a landing foot keeps) by
+    # the walk's cycle frequency, read from the support's share as the paper's law Ds% =
+    # 0.752 - 0.143 fc (3.3) gives it: 0.2 rad below 0.6 Hz, 0.1 from 0.72 Hz, half-way
+    # (smootherstep(0.5) = 0.5) at 0.66 Hz
+    from types import SimpleNamespace
+    from typing import cast
+
+    from freewalk.walking import plan
+
+    fc = np.array([0.384, 0.6, 0.66, 0.72, 0.862, 1.2])
+    ch = SimpleNamespace(pred=SimpleNamespace(stance=0.752 - 0.143 * fc),
+                         contact=np.ones((fc.size, 2), dtype=bool))
+    band = plan._flat_land_band(cast(plan.Chunk, ch))
+    assert band.shape == (fc.size, 2)
+    np.testing.assert_allclose(band[:, 0], [0.2, 0.2, 0.15, 0.1, 0.1, 0.1], rtol=0.0,
+                               atol=1e-12)
+    assert np.all(band[4:] == plan.FLAT_LAND_BAND)  # (exactly, beyond 0.72 Hz)
+
+
+def test_constraint_4_s_slow_walks_land_over_a_wider_band(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 19: below 0.6 Hz the lay-flat's weight comes in over 0.2 rad of the landing
+    # foot's pitch (FLAT_LAND_BAND_SLOW) instead of 0.1 (FLAT_LAND_BAND): the default gait at
+    # VR 0.3 (5 s, line, C4) 2.079 -> 1.881 times its coach's jitter, its pops, slides and
+    # landing the same; at VR 1.0 (fc 0.86 Hz read back from Ds%) the walk is as it was, to
+    # the bit
+    from freewalk.walking import plan
+
+    def walk(vr: float) -> Motion:
+        return walk_clip(5.0, 60, constraint=4, vr=parse_schedule(vr))
+
+    coach = walk_clip(5.0, 60, constraint=0, vr=parse_schedule(0.3))
+    m, fast = walk(0.3), walk(1.0)
+    monkeypatch.setattr(plan, "FLAT_LAND_BAND_SLOW", plan.FLAT_LAND_BAND)
+    m0, fast0 = walk(0.3), walk(1.0)
+    s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
+    assert s.jitter_ratio < s0.jitter_ratio - 0.1, (s, s0)
+    assert s.pop_ratio <= s0.pop_ratio + 0.01, (s, s0)
+    assert s.landing_excess_mm <= s0.landing_excess_mm + 0.01, (s, s0)
+    r, r0 = contact_measures(m), contact_measures(m0)
+    assert r.sliding_mean_mm <= r0.sliding_mean_mm + 0.002, (r, r0)
+    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.02, (r, r0)
     assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.02, (r, r0)
     assert np.array_equal(fast.pose.positions, fast0.pose.positions)

@@ -516,6 +516,12 @@ FLAT_LAND_BAND = 0.1
 """Radians of a landing foot's pitch, laid flat (:func:`_landing_pitch`), over which
 constraint 3's further pitches and roll come back on the dead zone's landing side (FLAT_BAND
 beyond FLAT_LAND before session 13)."""
+FLAT_LAND_BAND_SLOW = 0.2
+"""Radians: FLAT_LAND_BAND's width in the slow walks (below FLAT_LAND_SLOW_FC[0] Hz, blended
+by a smootherstep of fc to FLAT_LAND_BAND by FLAT_LAND_SLOW_FC[1]; :func:`_flat_land_band`)."""
+FLAT_LAND_SLOW_FC = (0.6, 0.72)
+"""Cycle frequencies (Hz) over which the landing band goes from FLAT_LAND_BAND_SLOW to
+FLAT_LAND_BAND."""
 FLAT_HAND = 0.1
 """Seconds of a contact over which that weight is eased in under a foot whose coach struck
 the floor with its toes up (:func:`_flat_hand_over`; 0: not eased, as in session 13, which
@@ -1426,7 +1432,7 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
     leave, flat = _flat_let_go(ch, (
         (1.0 - smootherstep(clip((-pitch - FLAT_LEAVE) / FLAT_BAND, 0.0, 1.0)))
         * (1.0 - smootherstep(clip((reach - FLAT_REACH) / _flat_reach_band(ch), 0.0, 1.0)))))
-    w = _flat_hand_over(landing, ch.sup.since, strike) * leave * ch.contact
+    w = _flat_hand_over(landing, ch.sup.since, strike, _flat_land_band(ch)) * leave * ch.contact
     # constraint 3's pitch from flat (the coach's and its further ones), and what else its
     # move turns the foot by
     dev = rot_s - rot_f
@@ -1454,14 +1460,30 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
 def _flat_reach_band(ch: Chunk) -> FloatArray:
     """Constraint 4: the width (F, ..., 2, a share of the leg's length) of the band beyond
     FLAT_REACH over which a flat foot lets its heel rise by its leg's reach: FLAT_REACH_BAND_SLOW
-    where the walk's cycle frequency fc (Ds% = a + b fc, 3.3, inverted from the prediction's
-    ``stance``) is below FLAT_REACH_SLOW_FC[0], blended by a smootherstep of fc to
-    FLAT_REACH_BAND by FLAT_REACH_SLOW_FC[1] (exactly FLAT_REACH_BAND from there): the NumPy
-    form of :func:`freewalk.walking.plan_kernel.slow_share`, for this NumPy term."""
-    lo, hi = FLAT_REACH_SLOW_FC
+    where the walk's cycle frequency is below FLAT_REACH_SLOW_FC[0], FLAT_REACH_BAND from
+    FLAT_REACH_SLOW_FC[1] (:func:`_slow_band`)."""
+    return _slow_band(ch, FLAT_REACH_BAND, FLAT_REACH_BAND_SLOW, FLAT_REACH_SLOW_FC)
+
+
+def _flat_land_band(ch: Chunk) -> FloatArray:
+    """Constraint 4: the width (F, ..., 2, radians of a landing foot's pitch) of the band
+    over which the lay-flat's weight comes in on the dead zone's landing side
+    (:func:`_flat_hand_over`): FLAT_LAND_BAND_SLOW where the walk's cycle frequency is below
+    FLAT_LAND_SLOW_FC[0], FLAT_LAND_BAND from FLAT_LAND_SLOW_FC[1] (:func:`_slow_band`)."""
+    return _slow_band(ch, FLAT_LAND_BAND, FLAT_LAND_BAND_SLOW, FLAT_LAND_SLOW_FC)
+
+
+def _slow_band(ch: Chunk, fast: float, slow_width: float, fcs: tuple[float, float]
+               ) -> FloatArray:
+    """A band's width (F, ..., 2) gated by the walk's cycle frequency fc (Ds% = a + b fc,
+    3.3, inverted from the prediction's ``stance``): ``slow_width`` below ``fcs[0]`` Hz,
+    blended by a smootherstep of fc to ``fast`` by ``fcs[1]`` (exactly ``fast`` from there):
+    the NumPy form of :func:`freewalk.walking.plan_kernel.slow_share`, for constraint 4's
+    NumPy lay-flat (:func:`_flat_reach_band`, :func:`_flat_land_band`)."""
+    lo, hi = fcs
     fc = (_STANCE_AT_REST - np.asarray(ch.pred.stance)[..., None]) / _STANCE_PER_FC
     slow = 1.0 - smootherstep(clip((fc - lo) / (hi - lo), 0.0, 1.0))
-    band = FLAT_REACH_BAND + (FLAT_REACH_BAND_SLOW - FLAT_REACH_BAND) * slow
+    band = fast + (slow_width - fast) * slow
     return np.asarray(np.broadcast_to(band, ch.contact.shape))
 
 
@@ -1514,18 +1536,18 @@ def _at_strike(ch: Chunk, values: FloatArray, carried: FloatArray) -> FloatArray
     return np.asarray(np.where(k >= 0, at, np.asarray(carried)[None]))
 
 
-def _flat_hand_over(landing: FloatArray, since: FloatArray, strike: FloatArray
-                    ) -> FloatArray:
-    """Constraint 4: the lay-flat's weight on the dead zone's landing side, ``since``
-    seconds into a contact: by the pitch the foot keeps (``landing``, :func:`_landing_pitch`)
-    over FLAT_LAND_BAND, eased in over FLAT_HAND for a foot whose coach struck the floor
-    with its toes up (``strike``, its pitch then, :func:`_strike_pitch`; in full from
-    FLAT_EASE_PITCH): the weight's rate starts at 0 there. By the pitch alone (session 13,
-    FLAT_HAND = 0) the coach's toes coming down at 0.05 rad a frame crossed the band within
-    two frames (0, 0.47, 0.86 in the frames after a heel strike, default gait on circle:2 at
-    VR 1.0; its knee popped 1.56 times its coach's); a foot landing nearly flat (tired's
-    forefoot, 0.03 rad at VR 0.6) is still laid flat at once."""
-    by_pitch = 1.0 - smootherstep(clip(landing / FLAT_LAND_BAND, 0.0, 1.0))
+def _flat_hand_over(landing: FloatArray, since: FloatArray, strike: FloatArray,
+                    band: FloatArray | float) -> FloatArray:
+    """Constraint 4: the lay-flat's weight on the dead zone's landing side, ``since`` seconds into a
+    contact: by the pitch the foot keeps (``landing``, :func:`_landing_pitch`) over ``band`` radians
+    (:func:`_flat_land_band`), eased in over FLAT_HAND for a foot whose coach struck the floor with
+    its toes up (``strike``, its pitch then, :func:`_strike_pitch`; in full from FLAT_EASE_PITCH):
+    the weight's rate starts at 0 there. By the pitch alone (session 13, FLAT_HAND = 0) the coach's
+    toes coming down at 0.05 rad a frame crossed the band within two frames (0, 0.47, 0.86 in the
+    frames after a heel strike, default gait on circle:2 at VR 1.0; its knee popped 1.56 times its
+    coach's); a foot landing nearly flat (tired's forefoot, 0.03 rad at VR 0.6) is still laid flat
+    at once."""
+    by_pitch = 1.0 - smootherstep(clip(landing / band, 0.0, 1.0))
     if FLAT_HAND <= 0.0:
         return np.asarray(by_pitch)
     late = smootherstep(clip(strike / FLAT_EASE_PITCH, 0.0, 1.0)) * (
