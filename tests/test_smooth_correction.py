@@ -1524,7 +1524,7 @@ def test_the_slow_walks_toes_leave_nearer_the_swing_s_first_lift(
     # (its ankle and ball at the first swing frame): the toes, turned up by 2.6 mm when the
     # foot leaves, are lifted to the swing's first clearance (LIFT_START of SWING_LIFT,
     # 3.6 mm) in that frame. The slow walks' toes' lift (LEAVE_TOES_SLOW, 5 mm below fc
-    # 0.55 Hz, blended to LEAVE_TOES by 0.72: 4.7 mm at VR 0.6) lifts them nearer it first;
+    # 0.55 Hz, blended to LEAVE_TOES by 0.72: 4.2 mm at VR 0.6) lifts them nearer it first;
     # measured by its helper with 1 mm more below 0.6 Hz: the step in their rise 1.70 ->
     # 0.70 mm a frame^2, jitter 1.454 -> 1.440 times the coach's (5 s); at VR 1.4 the walk is
     # as it was, to the bit

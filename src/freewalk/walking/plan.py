@@ -232,8 +232,8 @@ LEAVE_TOES_SLOW = 0.005
 """The toes' lift at take-off (LEAVE_TOES) of the slow walks: below a cycle frequency fc
 of LEAVE_TOES_SLOW_FC[0] Hz, blended by a smootherstep of fc to LEAVE_TOES by
 LEAVE_TOES_SLOW_FC[1] (fc read from the support's share as :func:`_stretch_softness` reads
-it; VR 0.3 walks at about 0.41 Hz: 5 mm; the default gait's VR 0.6 at 0.60: 4.7 mm; VR 1.0
-at 0.74 and faster keep LEAVE_TOES to the bit). At VR 0.3-0.6 the coach's toes are 30-40 mm
+it: the default gait reads 0.38 Hz at VR 0.3: 5 mm; 0.62 at VR 0.6: 4.2 mm; 0.86 at VR 1.0
+and faster: LEAVE_TOES, to the bit). At VR 0.3-0.6 the coach's toes are 30-40 mm
 under the floor as the foot leaves and its swing's clearance (LIFT_START of SWING_LIFT,
 3.6 mm) is a step up of the toes in the first swing frame; toes lifted higher before it
 leave less of a step
@@ -281,7 +281,8 @@ past 5 deg under constraint 4)."""
 STRETCH_SLOW_FC = (0.5, 0.57)
 """Cycle frequencies fc (Hz) below which the slow width holds, and by which it is blended
 (a smootherstep) back to STRETCH_SOFTNESS (VR 0.3 / 0.6 / 1.0 walk at fc 0.407 / 0.575 /
-0.743); read as the support's share of the cycle, Ds% = 0.752 - 0.143 fc (3.3), the
+0.743; read back from the default gait's support share, as the gate reads it, 0.384 / 0.624 /
+0.862); read as the support's share of the cycle, Ds% = 0.752 - 0.143 fc (3.3), the
 prediction's ``stance``."""
 STRETCH_SLOW_RAMP = 0.001
 """Seconds of a contact over which the slow width comes in from the strike (a smootherstep:
@@ -481,7 +482,7 @@ share fell 0.76 -> 0.21 within four frames while the hand-over's weight rose 0.1
 (session 19)."""
 FLAT_REACH_SLOW_FC = (0.6, 0.72)
 """Cycle frequencies (Hz) over which the reach's band goes from FLAT_REACH_BAND_SLOW to
-FLAT_REACH_BAND (the default gait's VR 0.6 walks at 0.60 Hz, VR 1.0 at 0.74: VR 1.0 and
+FLAT_REACH_BAND (the default gait reads 0.62 Hz at VR 0.6, 0.86 at VR 1.0: VR 1.0 and
 faster are as before)."""
 FLAT_ROLL_TIME = 0.08
 """Constraint 4: seconds of a contact over which the lay-flat's roll, level across the floor,
