@@ -435,7 +435,10 @@ def test_a_foot_taking_off_is_lifted_by_no_more_than_the_floor_band_needs_at_onc
     without = (smoothness_measures(m0, coach0).jitter_ratio,
                _jerk_at_take_off(m0, coach0, "ToeBase"), contact_measures(m0).sliding_max_mm)
     assert with_it[1] < 0.8 * without[1], (with_it, without)
-    assert with_it[0] < 0.96 * without[0], (with_it, without)
+    # (0.96 until session 19, whose slow walks' toes' lift at take-off, LEAVE_TOES_SLOW, takes
+    # part of the same step: at VR 0.6 the walk's gain is 1.493 -> 1.438, 0.963, and the
+    # toes' third differences there 18.1 -> 8.7 for the default gait)
+    assert with_it[0] < 0.97 * without[0], (with_it, without)
     assert with_it[2] <= without[2] + 0.05, (with_it, without)
 
 
@@ -782,7 +785,8 @@ def test_constraint_4_hands_a_heel_strike_over_to_the_flat_foot_smoothly(
     since = np.array([0.0, 0.0, 0.0, plan.FLAT_HAND / 2, plan.FLAT_HAND])
     strike = np.array([0.0, 0.0, 0.3, plan.FLAT_EASE_PITCH, 0.3])
     by_pitch = 1.0 - smootherstep(np.clip(landing / plan.FLAT_LAND_BAND, 0.0, 1.0))
-    np.testing.assert_allclose(plan._flat_hand_over(landing, since, strike),
+    np.testing.assert_allclose(plan._flat_hand_over(landing, since, strike,
+                                                   plan.FLAT_LAND_BAND),
                                [1.0, 0.5, 0.0, 0.5, by_pitch[4]], atol=1e-12)
 
     kw: dict[str, Any] = {"vr": parse_schedule(1.0), "path": Path.circle(2.0)}
@@ -1457,3 +1461,199 @@ def test_a_landed_foot_s_slap_lags_about_its_coach_s_heel(
         assert r.penetration_mm <= r0.penetration_mm + 0.01, (style, r, r0)
         assert r.sliding_max_mm <= r0.sliding_max_mm + 0.05, (style, r, r0)
         assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.05, (style, r, r0)
+
+
+def test_the_slowest_walks_toes_leave_the_floor_without_a_step(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 19: at VR 0.3 the coach's toes are 30-40 mm under the floor as the foot leaves,
+    # and the swing's clearance lifts the toes' extremity 2.9 mm in its first swing frame
+    # after they rose 0.75 mm a frame before it (the take-off's toes' lift, LEAVE_TOES 3 mm):
+    # a second difference of 2.0 mm at every take-off, a quarter of the walk's excess
+    # (the other leg's ankle and ball). Below a cycle frequency of 0.5 Hz the toes are lifted
+    # by 5 mm (LEAVE_TOES_SLOW): they rise 1.1-1.3 mm a frame into the swing (second
+    # differences 0.3 mm) and the jitter is 1.667 times the coach's, 1.734 without (default,
+    # 5 s, line, C3); at VR 1.4 the walk is the same to the bit
+    from freewalk.walking import plan
+
+    def walks(vr: float) -> tuple[Motion, Motion]:
+        kw: dict[str, Any] = {"vr": parse_schedule(vr)}
+        return walk_clip(5.0, 60, constraint=3, **kw), walk_clip(5.0, 60, constraint=0, **kw)
+
+    def toes_step(m: Motion) -> float:
+        # (the largest |second difference| of the toes' extremity's height over the three
+        # frames about each take-off after the first second, mm, the mean over the take-offs)
+        con = np.asarray(m.pose.contact, dtype=bool)
+        ext = m.pose.sites.reshape(m.frames, 2, 4, 3)[..., 3, 2]
+        steps = [float(np.abs(np.diff(ext[k - 2:k + 3, s], 2)).max())
+                 for k, s in zip(*np.nonzero(con[:-1] & ~con[1:]), strict=True)
+                 if m.fps <= k < m.frames - 3]
+        return 1000.0 * float(np.mean(steps))
+
+    m, coach = walks(0.3)
+    fast, _ = walks(1.4)
+    s, step, r = smoothness_measures(m, coach), toes_step(m), contact_measures(m)
+    monkeypatch.setattr(plan, "LEAVE_TOES_SLOW", plan.LEAVE_TOES)
+    m0, _ = walks(0.3)
+    fast0, _ = walks(1.4)
+    s0, step0, r0 = smoothness_measures(m0, coach), toes_step(m0), contact_measures(m0)
+    assert np.array_equal(fast.pose.positions, fast0.pose.positions)
+    assert step < 0.6 < 1.5 < step0, (step, step0)
+    assert s.jitter_ratio < s0.jitter_ratio - 0.04, (s, s0)
+    assert s.pop_ratio <= s0.pop_ratio + 0.01, (s, s0)
+    assert s.landing_excess_mm <= s0.landing_excess_mm + 0.05, (s, s0)
+    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.05, (r, r0)
+    assert r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)
+    assert r.coach_rmse_deg <= 5.0, r
+
+
+def _toes_lift_step_at_take_off(m: Motion) -> float:
+    """Mean over the take-offs after the first second of the |second difference| of the toes'
+    extremity's height (mm a frame^2) at the first swing frame: how much faster the toes rise
+    in that frame than in the one before."""
+    toes = m.pose.sites.reshape(m.frames, 2, 4, 3)[:, :, 3, 2] * 1e3
+    con = np.asarray(m.pose.contact, dtype=bool)
+    offs = [(k + 1, s) for k, s in zip(*np.nonzero(con[:-1] & ~con[1:]), strict=True)
+            if int(m.fps) <= k and k + 3 < m.frames]
+    return float(np.mean([abs(toes[f, s] - 2.0 * toes[f - 1, s] + toes[f - 2, s])
+                          for f, s in offs]))
+
+
+def test_the_slow_walks_toes_leave_nearer_the_swing_s_first_lift(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 19: at VR 0.6 the other leg's take-off still held 17 % of the jitter's excess
+    # (its ankle and ball at the first swing frame): the toes, turned up by 2.6 mm when the
+    # foot leaves, are lifted to the swing's first clearance (LIFT_START of SWING_LIFT,
+    # 3.6 mm) in that frame. The slow walks' toes' lift (LEAVE_TOES_SLOW, 5 mm below fc
+    # 0.55 Hz, blended to LEAVE_TOES by 0.72: 4.2 mm at VR 0.6) lifts them nearer it first;
+    # measured by its helper with 1 mm more below 0.6 Hz: the step in their rise 1.70 ->
+    # 0.70 mm a frame^2, jitter 1.454 -> 1.440 times the coach's (5 s); at VR 1.4 the walk is
+    # as it was, to the bit
+    from freewalk.walking import plan
+
+    def walks(vr: float) -> tuple[Motion, Motion]:
+        kw: dict[str, Any] = {"vr": parse_schedule(vr)}
+        return walk_clip(5.0, 60, constraint=3, **kw), walk_clip(5.0, 60, constraint=0, **kw)
+
+    (m, coach), fast = walks(0.6), walks(1.4)[0]
+    monkeypatch.setattr(plan, "LEAVE_TOES_SLOW", plan.LEAVE_TOES)
+    m0, fast0 = walks(0.6)[0], walks(1.4)[0]
+    s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
+    assert s.jitter_ratio < s0.jitter_ratio - 0.01, (s, s0)
+    assert _toes_lift_step_at_take_off(m) < 0.6 * _toes_lift_step_at_take_off(m0), (
+        _toes_lift_step_at_take_off(m), _toes_lift_step_at_take_off(m0))
+    assert s.pop_ratio <= s0.pop_ratio + 0.01, (s, s0)
+    r, r0 = contact_measures(m), contact_measures(m0)
+    assert r.sliding_mean_mm <= r0.sliding_mean_mm + 0.002, (r, r0)
+    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.02, (r, r0)
+    assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.02, (r, r0)
+    assert np.array_equal(fast.pose.positions, fast0.pose.positions)
+
+
+def test_the_slow_walks_flat_foot_lets_its_heel_rise_over_a_wider_reach_band() -> None:
+    # session 19: the band's width by the walk's cycle frequency, read from the support's
+    # share as the paper's law Ds% = 0.752 - 0.143 fc (3.3) gives it: 0.02 of the leg below
+    # 0.6 Hz, 0.01 from 0.72 Hz, half-way (smootherstep(0.5) = 0.5) at 0.66 Hz
+    from types import SimpleNamespace
+    from typing import cast
+
+    from freewalk.walking import plan
+
+    fc = np.array([0.407, 0.575, 0.6, 0.66, 0.72, 0.743, 1.2])
+    ch = SimpleNamespace(pred=SimpleNamespace(stance=0.752 - 0.143 * fc),
+                         contact=np.ones((fc.size, 2), dtype=bool))
+    band = plan._flat_reach_band(cast(plan.Chunk, ch))
+    assert band.shape == (fc.size, 2)
+    np.testing.assert_allclose(band[:, 1], [0.02, 0.02, 0.02, 0.015, 0.01, 0.01, 0.01],
+                               rtol=0.0, atol=1e-12)
+    assert np.all(band[5:] == plan.FLAT_REACH_BAND)  # (exactly, beyond 0.72 Hz)
+
+
+def test_constraint_4_s_slow_walks_landing_knee_follows_its_coach_closer(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 19: at VR 0.6 the landing leg comes to its full length in the loading response;
+    # over 0.01 of the leg (FLAT_REACH_BAND) the reach's share of the lay-flat fell 0.76 ->
+    # 0.21 in four frames while the hand-over's weight rose 0.19 -> 0.96, and the landing knee
+    # followed the weight's pulse. Over 0.02 below 0.6 Hz (FLAT_REACH_BAND_SLOW) the landing
+    # knee's third differences over its coach's in frames +2..+8 of a landing fall 5,666 ->
+    # 4,068 m/s^3 and the jitter 1.620 -> 1.502 times the coach's (default, 5 s, line, C4);
+    # at VR 1.0 the walk is as it was, to the bit
+    from freewalk.model.skeleton import JOINTS
+    from freewalk.walking import plan
+
+    def walks(vr: float) -> tuple[Motion, Motion]:
+        kw: dict[str, Any] = {"vr": parse_schedule(vr)}
+        return walk_clip(5.0, 60, constraint=4, **kw), walk_clip(5.0, 60, constraint=0, **kw)
+
+    def knee_in_loading(m: Motion, coach: Motion) -> float:
+        # (the landing knee's |third difference| less its coach's, m/s^3, summed over the
+        # differences whose third frame is 2-8 frames after a strike, the mean over strikes)
+        def d3(p: FloatArray) -> FloatArray:
+            return np.asarray(np.linalg.norm(np.diff(p, n=3, axis=0), axis=-1) * m.fps ** 3)
+        ex = d3(m.pose.positions) - d3(coach.pose.positions)
+        con = np.asarray(m.pose.contact, dtype=bool)
+        sums = [float(ex[k + 1:k + 8, JOINTS.index(("Left", "Right")[s] + "Leg")].sum())
+                for k, s in zip(*np.nonzero(~con[:-1] & con[1:]), strict=True)
+                if m.fps <= k + 1 and k + 10 < m.frames]
+        return float(np.mean(sums))
+
+    (m, coach), fast = walks(0.6), walks(1.0)[0]
+    monkeypatch.setattr(plan, "FLAT_REACH_BAND_SLOW", plan.FLAT_REACH_BAND)
+    m0, fast0 = walks(0.6)[0], walks(1.0)[0]
+    s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
+    assert knee_in_loading(m, coach) < 0.8 * knee_in_loading(m0, coach), (
+        knee_in_loading(m, coach), knee_in_loading(m0, coach))
+    assert s.jitter_ratio < s0.jitter_ratio - 0.08, (s, s0)
+    assert s.pop_ratio <= s0.pop_ratio + 0.01, (s, s0)
+    assert s.landing_excess_mm <= s0.landing_excess_mm + 0.05, (s, s0)
+    r, r0 = contact_measures(m), contact_measures(m0)
+    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.02, (r, r0)
+    assert r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)
+    assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.02, (r, r0)
+    assert np.array_equal(fast.pose.positions, fast0.pose.positions)
+
+
+def test_the_slow_walks_landing_band_is_gated_by_cycle_frequency() -> None:
+    # session 19: the lay-flat's landing band (radians of the pitch a landing foot keeps) by
+    # the walk's cycle frequency, read from the support's share as the paper's law Ds% =
+    # 0.752 - 0.143 fc (3.3) gives it: 0.2 rad below 0.6 Hz, 0.1 from 0.72 Hz, half-way
+    # (smootherstep(0.5) = 0.5) at 0.66 Hz
+    from types import SimpleNamespace
+    from typing import cast
+
+    from freewalk.walking import plan
+
+    fc = np.array([0.384, 0.6, 0.66, 0.72, 0.862, 1.2])
+    ch = SimpleNamespace(pred=SimpleNamespace(stance=0.752 - 0.143 * fc),
+                         contact=np.ones((fc.size, 2), dtype=bool))
+    band = plan._flat_land_band(cast(plan.Chunk, ch))
+    assert band.shape == (fc.size, 2)
+    np.testing.assert_allclose(band[:, 0], [0.2, 0.2, 0.15, 0.1, 0.1, 0.1], rtol=0.0,
+                               atol=1e-12)
+    assert np.all(band[4:] == plan.FLAT_LAND_BAND)  # (exactly, beyond 0.72 Hz)
+
+
+def test_constraint_4_s_slow_walks_land_over_a_wider_band(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 19: below 0.6 Hz the lay-flat's weight comes in over 0.2 rad of the landing
+    # foot's pitch (FLAT_LAND_BAND_SLOW) instead of 0.1 (FLAT_LAND_BAND): the default gait at
+    # VR 0.3 (5 s, line, C4) 2.079 -> 1.881 times its coach's jitter, its pops, slides and
+    # landing the same; at VR 1.0 (fc 0.86 Hz read back from Ds%) the walk is as it was, to
+    # the bit
+    from freewalk.walking import plan
+
+    def walk(vr: float) -> Motion:
+        return walk_clip(5.0, 60, constraint=4, vr=parse_schedule(vr))
+
+    coach = walk_clip(5.0, 60, constraint=0, vr=parse_schedule(0.3))
+    m, fast = walk(0.3), walk(1.0)
+    monkeypatch.setattr(plan, "FLAT_LAND_BAND_SLOW", plan.FLAT_LAND_BAND)
+    m0, fast0 = walk(0.3), walk(1.0)
+    s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
+    assert s.jitter_ratio < s0.jitter_ratio - 0.1, (s, s0)
+    assert s.pop_ratio <= s0.pop_ratio + 0.01, (s, s0)
+    assert s.landing_excess_mm <= s0.landing_excess_mm + 0.01, (s, s0)
+    r, r0 = contact_measures(m), contact_measures(m0)
+    assert r.sliding_mean_mm <= r0.sliding_mean_mm + 0.002, (r, r0)
+    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.02, (r, r0)
+    assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.02, (r, r0)
+    assert np.array_equal(fast.pose.positions, fast0.pose.positions)

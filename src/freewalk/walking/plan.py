@@ -167,7 +167,8 @@ it will land on."""
 """The cycle phase (t%) by which a released foot is back on its coach: its planned landing."""
 LANDING_TURN = 0.12
 """Seconds of a contact over which the stretched leg's roll a foot landing on its ball or
-toes had in its first frame on the floor is eased in (:func:`_landing_turn`; 0: at once)."""
+toes had in its first frame on the floor is eased in
+(:func:`freewalk.walking.stance_parts_kernel.landing_stage`; 0: at once)."""
 LANDING_TURN_HEEL = 0.25
 """The heel's share of the pivot at the strike up to which that roll is eased in, fading
 out to it (a foot landing on its heel holds its pitch on its heel)."""
@@ -227,6 +228,21 @@ the swing lifts them first, :func:`_toes_up`) at the top of a smootherstep that 
 LEAVE_TOES_BEFORE seconds before its support state's end to LEAVE_TOES_AFTER after it; the
 foot leaves at the part of it it has reached (0.86 of it, 2.6 mm) and at its rate, so the
 swing's lift takes over from toes already rising (session 15; 0: none)."""
+LEAVE_TOES_SLOW = 0.005
+"""The toes' lift at take-off (LEAVE_TOES) of the slow walks: below a cycle frequency fc
+of LEAVE_TOES_SLOW_FC[0] Hz, blended by a smootherstep of fc to LEAVE_TOES by
+LEAVE_TOES_SLOW_FC[1] (fc read from the support's share as :func:`_stretch_softness` reads
+it: the default gait reads 0.38 Hz at VR 0.3: 5 mm; 0.62 at VR 0.6: 4.2 mm; 0.86 at VR 1.0
+and faster: LEAVE_TOES, to the bit). At VR 0.3-0.6 the coach's toes are 30-40 mm
+under the floor as the foot leaves and its swing's clearance (LIFT_START of SWING_LIFT,
+3.6 mm) is a step up of the toes in the first swing frame; toes lifted higher before it
+leave less of a step
+(session 19: two helpers found it at VR 0.3, 5 mm best of 4-10, and at VR 0.6, 4-4.5 mm best
+of 3-5; one gate joins them: at VR 0.6, 5 s, jitter 1.454 with 3 mm, 1.440 / 1.439 / 1.450
+with 4 / 4.5 / 5 mm, 1.438 with this gate). Constraint 3 only."""
+LEAVE_TOES_SLOW_FC = (0.55, 0.72)
+"""Cycle frequencies (Hz) over which the toes' lift at take-off goes from LEAVE_TOES_SLOW to
+LEAVE_TOES (a smootherstep)."""
 LEAVE_TOES_BEFORE = 0.1
 """Seconds before the support state's end from which the toes' lift rises."""
 LEAVE_TOES_AFTER = 0.04
@@ -265,7 +281,8 @@ past 5 deg under constraint 4)."""
 STRETCH_SLOW_FC = (0.5, 0.57)
 """Cycle frequencies fc (Hz) below which the slow width holds, and by which it is blended
 (a smootherstep) back to STRETCH_SOFTNESS (VR 0.3 / 0.6 / 1.0 walk at fc 0.407 / 0.575 /
-0.743); read as the support's share of the cycle, Ds% = 0.752 - 0.143 fc (3.3), the
+0.743; read back from the default gait's support share, as the gate reads it, 0.384 / 0.624 /
+0.862); read as the support's share of the cycle, Ds% = 0.752 - 0.143 fc (3.3), the
 prediction's ``stance``."""
 STRETCH_SLOW_RAMP = 0.001
 """Seconds of a contact over which the slow width comes in from the strike (a smootherstep:
@@ -275,8 +292,9 @@ pops 1.64)."""
 STRETCH_HOLD_TIME = 0.02
 """Time constant (seconds) of the critically damped filter through which a foot on the floor
 lets go of its stretched leg's roll onto its toes in the loading response
-(:func:`_stretch_held`; 0: at once, as before session 13). 0.015-0.04 were measured: within
-0.3 % of each other on six clips, the longer ones worse for tired at VR 2.5."""
+(:func:`freewalk.walking.stance_parts_kernel.held_stage`; 0: at once, as before session 13).
+0.015-0.04 were measured: within 0.3 % of each other on six clips, the longer ones worse for tired
+at VR 2.5."""
 STRETCH_HOLD_SOFTNESS = 0.001
 """Rounding (radians) of that filter's smooth maximum with the roll the leg needs (the
 smooth maximum's tail leaves the roll about this much above the need while the filter rests
@@ -284,9 +302,9 @@ on it: at 0.002, brisk on a line at VR 2.5 slid 0.96 mm, 0.39 without the hold, 
 0.001; on the six clips 0.0005-0.002 are within 0.1 %)."""
 SLAP_TIME = 0.05
 """Time constant (s) of the filter whose lag smooths the coach foot's slap about its heel at
-the strike (:func:`_slap`; 0: none). 0.015 s before session 18, whose lag about the heel
-(SLAP_PIVOT_HEEL) pays with a slower, smaller lag: the correction's largest change two
-frames after a strike at VR 1.4 came under 3 deg."""
+the strike (:func:`freewalk.walking.stance_parts_kernel.slap_stage`; 0: none). 0.015 s before
+session 18, whose lag about the heel (SLAP_PIVOT_HEEL) pays with a slower, smaller lag: the
+correction's largest change two frames after a strike at VR 1.4 came under 3 deg."""
 SLAP_SPAN = 0.15
 """Seconds of a contact over which the coach's pitch acceleration drives it."""
 SLAP_SHARE = 0.4
@@ -299,7 +317,8 @@ slid the bumpy ramp's feet (sliding mean at VR 1.4 0.041 -> 0.049 mm a frame, ji
 2.202 times the coach's over its six speeds); the lag there is main's of session 17."""
 SLAP_PIVOT_HEEL = 0.5
 """Share of the way the slap's lag turns the foot about its coach's heel rather than about
-the pivot (:func:`_slap_about_heel`; 0: about the pivot, as before session 18)."""
+the pivot (:func:`freewalk.walking.stance_parts_kernel.slap_held_rows`; 0: about the pivot, as
+before session 18)."""
 STRETCH_HOLD_FROM = 0.1
 STRETCH_HOLD_SPAN = 0.2
 """Seconds of a contact from which the hold fades out (a smootherstep), and over how long:
@@ -452,6 +471,19 @@ FLAT_REACH_BAND = 0.01
 flat foot lets its heel rise (in full FLAT_REACH_BAND further): a leg that cannot reach it
 flat rolls it onto its toes, as under constraint 3 (held flat, the pelvis dropped 32 mm at
 VR 2.5 and the heel let go 36 mm in a frame)."""
+FLAT_REACH_BAND_SLOW = 0.02
+"""Share of the leg's length over which the slow walks' flat foot lets its heel rise by its
+leg's reach (FLAT_REACH_BAND's width below FLAT_REACH_SLOW_FC[0] Hz, blended by a
+smootherstep of fc to FLAT_REACH_BAND by FLAT_REACH_SLOW_FC[1]; fc read from the support's
+share as :func:`_stretch_softness` reads it; :func:`_flat_reach_band`). At VR 0.3-0.6 the
+landing leg comes to its full length in the loading response: over 0.01 of it the reach's
+share fell 0.76 -> 0.21 within four frames while the hand-over's weight rose 0.19 -> 0.96
+(default gait at VR 0.6), a pulse of the lay-flat's weight that the landing knee followed
+(session 19)."""
+FLAT_REACH_SLOW_FC = (0.6, 0.72)
+"""Cycle frequencies (Hz) over which the reach's band goes from FLAT_REACH_BAND_SLOW to
+FLAT_REACH_BAND (the default gait reads 0.62 Hz at VR 0.6, 0.86 at VR 1.0: VR 1.0 and
+faster are as before)."""
 FLAT_ROLL_TIME = 0.08
 """Constraint 4: seconds of a contact over which the lay-flat's roll, level across the floor,
 comes in (a smootherstep of the contact's time times the lay-flat's weight,
@@ -485,6 +517,12 @@ FLAT_LAND_BAND = 0.1
 """Radians of a landing foot's pitch, laid flat (:func:`_landing_pitch`), over which
 constraint 3's further pitches and roll come back on the dead zone's landing side (FLAT_BAND
 beyond FLAT_LAND before session 13)."""
+FLAT_LAND_BAND_SLOW = 0.2
+"""Radians: FLAT_LAND_BAND's width in the slow walks (below FLAT_LAND_SLOW_FC[0] Hz, blended
+by a smootherstep of fc to FLAT_LAND_BAND by FLAT_LAND_SLOW_FC[1]; :func:`_flat_land_band`)."""
+FLAT_LAND_SLOW_FC = (0.6, 0.72)
+"""Cycle frequencies (Hz) over which the landing band goes from FLAT_LAND_BAND_SLOW to
+FLAT_LAND_BAND."""
 FLAT_HAND = 0.1
 """Seconds of a contact over which that weight is eased in under a foot whose coach struck
 the floor with its toes up (:func:`_flat_hand_over`; 0: not eased, as in session 13, which
@@ -1125,8 +1163,8 @@ def _stretch(ch: Chunk, pv: Pivot, rot_s: FloatArray, least: FloatArray | None =
     toes: a pitch about the ball (the toes' extremity staying on the floor by the toe joint,
     or about the extremity once the foot has rolled onto it) that brings the ankle back
     within STRETCH of the leg, or ``least`` (F, ..., 2, radians) where that is more
-    (:func:`_stretch_held`). Returns the foot's translation (of its ball) and rotation
-    (compiled: :func:`freewalk.walking.plan_kernel.stretch_rows`)."""
+    (:func:`freewalk.walking.stance_parts_kernel.held_stage`). Returns the foot's translation (of
+    its ball) and rotation (compiled: :func:`freewalk.walking.plan_kernel.stretch_rows`)."""
     import freewalk.walking.plan_kernel as plan_kernel  # numba loads on first use
 
     shape = ch.contact.shape
@@ -1191,87 +1229,9 @@ _NO_LEAST = np.zeros(0)
 """No least pitch (:func:`freewalk.walking.plan_kernel.stretch_rows` takes its leg's own)."""
 
 
-def _stretch_held(ch: Chunk, pv: Pivot, rot_s: FloatArray
-                  ) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """The stretched leg's roll onto its toes (:func:`_stretch`) let go of smoothly in the
-    loading response (session 13): the pitch it needs is followed at once where it rises (a
-    forefoot slapping through the floor is stopped in the frame it needs it) and let go of
-    through a critically damped filter (STRETCH_HOLD_TIME) where it falls, from the end of
-    the heel's hold (HEEL_HOLD) of a contact to STRETCH_HOLD_FROM, faded out over
-    STRETCH_HOLD_SPAN (later in the support the roll is the take-off's, as before). The
-    need rises over 3-4 frames after the strike as the pivot leaves the heel and falls back
-    by half within two more as the hip comes over the foot. Returns the foot's translation
-    and rotation, as :func:`_stretch`, with the filter's carry (it rests on 0 where the foot
-    is not on the floor). Not under constraint 4, whose foot is laid flat as it lands
-    (:func:`_lay_flat`): there the held roll came back through the lay-flat's weight as it
-    rose, and tired's jitter rose from 1.59 to 1.67 times its coach's."""
-    # (compiled, the stretch, its need, the filter and the hold's lift in one call:
-    # :func:`freewalk.walking.stance_parts_kernel.held_stage`)
-    import freewalk.walking.stance_parts_kernel as parts  # numba loads on first use
-
-    state, contact = ch.state, ch.contact
-    hold = STRETCH_HOLD_TIME > 0.0 and not ch.variant.flat
-    shape = contact.shape
-    vectors = (rot_s, pv.held, pv.at, ch.ankle, ch.ball, ch.sites[..., 3, :], _hip_up(ch),
-               ch.hip, ch.lateral, pv.weights[..., 0])
-    rot_r, held, at, ankle, ball, tip, up_r, hip, lateral, weights = contiguous_rows(
-        (*shape, 3), (-1, 3), *vectors, dtype=_F64)
-    full, stance, since = contiguous_rows(shape, (-1,), ch.full, ch.pred.stance[..., None],
-                                          ch.sup.since, dtype=_F64)
-    on, = contiguous_rows(shape, (-1,), contact, dtype=_BOOL)
-    carried, = contiguous_rows((*shape[1:], 2), (-1, 2), state.stretch_hold, dtype=_F64)
-    d_s, rot = np.empty((2, *shape, 3))
-    carry = np.empty((*shape[1:], 2))
-    parts.held_stage(rot_r, held, at, ankle, ball, tip, up_r, hip, lateral, full, weights,
-                     stance, since, on, ch.steps, carried, hold,
-                     1.0 / STRETCH_HOLD_TIME if hold else 0.0, STRETCH_HOLD_SOFTNESS,
-                     _SOFTNESS_CONSTS(), _STRETCH_CONSTS, _HOLD_CONSTS(), d_s.reshape(-1, 3),
-                     rot.reshape(-1, 3), carry.reshape(-1, 2))
-    return d_s, rot, carry if hold else state.stretch_hold
-
-
 _HOLD_CONSTS = _Constants(lambda: (HEEL_HOLD, STRETCH_HOLD_FROM, STRETCH_HOLD_SPAN))
 """The hold's constants as :func:`freewalk.walking.hold_kernel.stretch_hold_rows` takes them
 (read at each call)."""
-
-
-def _slap(ch: Chunk, pv: Pivot) -> tuple[FloatArray, FloatArray]:
-    """How far (F, ..., 2, radians, toes up) a landed foot's pitch lags its coach's as the
-    coach's foot slaps down about its heel at the strike (session 13): the coach's pitch p
-    followed by a critically damped filter that tracks its value and its rate (p_f'' =
-    w^2 (p - p_f) + 2 w (p' - p_f'), w = 1 / SLAP_TIME), from rest on the coach's pitch and
-    rate at the strike: the offset e = p_f - p answers the coach's pitch acceleration,
-    e'' + 2 w e' + w^2 e = -k p'' (k = SLAP_SHARE), so the pitch's rate turns over
-    SLAP_TIME instead of in a frame, and e comes back to 0 by itself once the coach's rate
-    is steady. The share is below 1 as the lag takes up the coach's change of rate in the
-    frame it comes: whole, it took the correction's largest change between frames past
-    3 deg (tired at VR 1.4 and 2.5). The acceleration (the second difference of the pitch
-    over the frames' steps) drives it from the frame after the strike to SLAP_SPAN of a
-    contact (the foot then flat), of a foot that landed from a swing; elsewhere e decays on
-    its own and is not applied. On a height field the time and the share are
-    SLAP_FIELD_TIME and SLAP_FIELD_SHARE (:func:`_slap_filter`). Returns the offset (0 off
-    the floor) and the carry: the filter's (e, e') and the coach's pitch in the last two
-    frames."""
-    state, contact = ch.state, ch.contact
-    carried = state.slap
-    time, consts = _slap_filter(ch.variant)
-    if time <= 0.0:
-        return np.zeros(contact.shape), carried
-    # (the pitch's arcsin, the second difference and the filter's input, the filter, the lag
-    # on the floor and the carry in one compiled call:
-    # :func:`freewalk.walking.stance_parts_kernel.slap_stage`)
-    import freewalk.walking.stance_parts_kernel as parts  # numba loads on first use
-
-    shape = contact.shape
-    cols = shape[1:]
-    foot_x, = contiguous_rows((*shape, 3), (-1, 3), ch.st.foot_x, dtype=_F64)
-    since, = contiguous_rows(shape, (-1,), ch.sup.since, dtype=_F64)
-    on, swung = contiguous_rows(shape, (-1,), contact, pv.swung, dtype=_BOOL)
-    carried_r, = contiguous_rows((*cols, 4), (-1, 4), carried, dtype=_F64)
-    lag, carry = np.empty(shape), np.empty((*cols, 4))
-    parts.slap_stage(foot_x, carried_r, ch.steps, since, on, swung, consts, 1.0 / time,
-                     lag.reshape(-1), carry.reshape(-1, 4))
-    return lag, carry
 
 
 _SLAP_CONSTS = _Constants(lambda: (SLAP_SPAN, SLAP_SHARE * SLAP_TIME ** 2))
@@ -1288,33 +1248,6 @@ def _slap_filter(v: Variant) -> tuple[float, FloatArray]:
     if v.uneven:
         return SLAP_FIELD_TIME, _SLAP_CONSTS_FIELD()
     return SLAP_TIME, _SLAP_CONSTS()
-
-
-def _slap_about_heel(ch: Chunk, pv: Pivot, lag: FloatArray, rot_s: FloatArray,
-                     lagged: FloatArray) -> Pivot:
-    """The pivot ``pv`` with its held point moved so that the slap's lag (:func:`_slap`)
-    turns the landed foot about its coach's heel, the point the coach's foot slaps down
-    about, instead of about the pivot's blend of heel, ball and extremity (session 18), in
-    the share SLAP_PIVOT_HEEL: the heel goes where the foot turned by ``rot_s`` alone puts
-    it (``lagged``: with the lag), and the lag holds the ankle and the forefoot up. Two
-    frames after the strike the blend lies near the ankle, and a lag about it left the
-    ankle's drop (and the knee's turn) as it was. The held point moves only where there is a
-    lag (compiled: :func:`freewalk.walking.stance_parts_kernel.slap_held_rows`, a pass of
-    :func:`_stance_offset`'s one call)."""
-    if SLAP_PIVOT_HEEL <= 0.0:
-        return pv
-    import freewalk.walking.stance_parts_kernel as parts  # numba loads on first use
-
-    shape = ch.contact.shape
-    vec = (*shape, 3)
-    rot_r, lagged_r, held, heel, at = contiguous_rows(
-        vec, (-1, 3), rot_s, lagged, pv.held, ch.sites[..., 0, :], pv.at, dtype=np.float64)
-    lag_r, = contiguous_rows(shape, (-1,), lag, dtype=np.float64)
-    out = np.empty(vec)
-    parts.slap_held_rows(rot_r, lagged_r, lag_r, held, heel, at, SLAP_PIVOT_HEEL,
-                         out.reshape(-1, 3))
-    return Pivot(weights=pv.weights, tilt=pv.tilt, untilted=pv.untilted, at=pv.at, held=out,
-                 swung=pv.swung)
 
 
 _STRETCH_CONSTS = np.array([STRETCH, STRETCH_ROUNDING, STRETCH_MIN_RATE, STRETCH_MAX_PITCH])
@@ -1366,10 +1299,12 @@ def _stance_offset(ch: Chunk, pv: Pivot
     """The move (F, ..., 2, 7) of each coach foot onto its place on the floor: translation
     of its ball, rotation vector, roll; with the stretch roll's hold, the slap's lag,
     constraint 4's strike pitch and its let-go filter and the landing's eased roll to carry
-    (:func:`_stretch_held`, :func:`_slap`: the landed foot turned about its pivot, the heel
-    as it lands, by the lag, and the held point moved so that the lag turns it in part about
-    its coach's heel, :func:`_slap_about_heel`; :func:`_lay_flat`, the carried ones where
-    the foot is not laid flat; :func:`_landing_turn`)."""
+    (:func:`freewalk.walking.stance_parts_kernel.held_stage`,
+    :func:`freewalk.walking.stance_parts_kernel.slap_stage`: the landed foot turned about its pivot,
+    the heel as it lands, by the lag, and the held point moved so that the lag turns it in part
+    about its coach's heel, :func:`freewalk.walking.stance_parts_kernel.slap_held_rows`;
+    :func:`_lay_flat`, the carried ones where the foot is not laid flat;
+    :func:`freewalk.walking.stance_parts_kernel.landing_stage`)."""
     rot_s, _ = _turn_and_flatten(ch, pv)
     # (the slap, the stretch and its hold, the landing turn and the roll's floor points in one
     # compiled call, :func:`freewalk.walking.stance_parts_kernel.stance_parts`; the stages'
@@ -1451,49 +1386,6 @@ def _stance_offset(ch: Chunk, pv: Pivot
     return move, hold, slap, strike, flat, landing
 
 
-def _landing_turn(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray,
-                  unstretched: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """The move on the floor (the ball's translation ``d_s``, rotation vectors ``rot_s``) of
-    a foot that has just landed from a swing on its ball or toes, with the stretched leg's
-    roll it had in its first frame on the floor (``rot_s`` less ``unstretched``, about its
-    lateral axis: :func:`_stretch_held`) eased in over LANDING_TURN of its contact, from 0
-    at the strike, by a smootherstep, about its pivot held where the whole move puts it (it
-    does not slide); the roll's later changes come as they are. Faded out by the heel's
-    share of the pivot at the strike over LANDING_TURN_HEEL (a foot landing on its heel
-    holds its pitch there). Session 16: limp_left's right foot lands on its ball with its
-    leg near straight (0.997 of its length at VR 0.6, 1.0 at 2.5): the stretch's roll,
-    2.3 deg at VR 0.6, came in its first frame on the floor and the knee bent 7 deg more than
-    its coach's within it. Returns the move and each foot's eased roll at its last strike,
-    to carry (``SupportState.landing_turn``). Not on a height field (the swing's approach
-    has tilted the foot to the slope, :func:`_approach`) nor where the foot is laid flat
-    (:func:`_lay_flat` has its own landing)."""
-    state, v = ch.state, ch.variant
-    if LANDING_TURN <= 0.0 or v.uneven or v.flat:
-        return d_s, rot_s, state.landing_turn
-    # (compiled, in one call: :func:`freewalk.walking.stance_parts_kernel.landing_stage`,
-    # the roll's share, its value at each foot's last strike from a swing (in the chunk or
-    # carried) and its weight left, then the turn where any foot is still turned)
-    import freewalk.walking.stance_parts_kernel as parts  # numba loads on first use
-
-    contact = ch.contact
-    shape = contact.shape
-    cols = shape[1:]
-    rot_r, unstretched_r, lateral_r, d_r, ball, at = contiguous_rows(
-        (*shape, 3), (-1, 3), rot_s, unstretched, ch.lateral, d_s, ch.ball, pv.at,
-        dtype=_F64)
-    heel, since = contiguous_rows(shape, (-1,), pv.heel, ch.sup.since, dtype=_F64)
-    on, swung = contiguous_rows(shape, (-1,), contact, pv.swung, dtype=_BOOL)
-    contact0, = contiguous_rows(cols, (-1,), state.contact, dtype=_BOOL)
-    carried, = contiguous_rows(cols, (-1,), state.landing_turn, dtype=_F64)
-    d_e, rot_e = np.empty((2, *shape, 3))
-    eased = np.empty(cols)
-    if not parts.landing_stage(heel, rot_r, unstretched_r, lateral_r, on, swung, since,
-                               contact0, carried, _LANDING_TURN_CONSTS(), d_r, ball, at,
-                               d_e.reshape(-1, 3), rot_e.reshape(-1, 3), eased.reshape(-1)):
-        return d_s, rot_s, eased
-    return d_e, rot_e, eased
-
-
 _LANDING_TURN_CONSTS = _Constants(lambda: (LANDING_TURN, LANDING_TURN_HEEL))
 """The landing turn's constants as
 :func:`freewalk.walking.stance_offset_kernel.landing_turn_rows` takes them."""
@@ -1540,8 +1432,8 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
     strike = _strike_pitch(ch, pitch)
     leave, flat = _flat_let_go(ch, (
         (1.0 - smootherstep(clip((-pitch - FLAT_LEAVE) / FLAT_BAND, 0.0, 1.0)))
-        * (1.0 - smootherstep(clip((reach - FLAT_REACH) / FLAT_REACH_BAND, 0.0, 1.0)))))
-    w = _flat_hand_over(landing, ch.sup.since, strike) * leave * ch.contact
+        * (1.0 - smootherstep(clip((reach - FLAT_REACH) / _flat_reach_band(ch), 0.0, 1.0)))))
+    w = _flat_hand_over(landing, ch.sup.since, strike, _flat_land_band(ch)) * leave * ch.contact
     # constraint 3's pitch from flat (the coach's and its further ones), and what else its
     # move turns the foot by
     dev = rot_s - rot_f
@@ -1564,6 +1456,36 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
     w_roll = _flat_roll(w, ch.sup.since)
     return (d_4, np.asarray(rot_4), np.asarray(roll + w_roll * (level - roll)), strike[-1],
             flat)
+
+
+def _flat_reach_band(ch: Chunk) -> FloatArray:
+    """Constraint 4: the width (F, ..., 2, a share of the leg's length) of the band beyond
+    FLAT_REACH over which a flat foot lets its heel rise by its leg's reach: FLAT_REACH_BAND_SLOW
+    where the walk's cycle frequency is below FLAT_REACH_SLOW_FC[0], FLAT_REACH_BAND from
+    FLAT_REACH_SLOW_FC[1] (:func:`_slow_band`)."""
+    return _slow_band(ch, FLAT_REACH_BAND, FLAT_REACH_BAND_SLOW, FLAT_REACH_SLOW_FC)
+
+
+def _flat_land_band(ch: Chunk) -> FloatArray:
+    """Constraint 4: the width (F, ..., 2, radians of a landing foot's pitch) of the band
+    over which the lay-flat's weight comes in on the dead zone's landing side
+    (:func:`_flat_hand_over`): FLAT_LAND_BAND_SLOW where the walk's cycle frequency is below
+    FLAT_LAND_SLOW_FC[0], FLAT_LAND_BAND from FLAT_LAND_SLOW_FC[1] (:func:`_slow_band`)."""
+    return _slow_band(ch, FLAT_LAND_BAND, FLAT_LAND_BAND_SLOW, FLAT_LAND_SLOW_FC)
+
+
+def _slow_band(ch: Chunk, fast: float, slow_width: float, fcs: tuple[float, float]
+               ) -> FloatArray:
+    """A band's width (F, ..., 2) gated by the walk's cycle frequency fc (Ds% = a + b fc,
+    3.3, inverted from the prediction's ``stance``): ``slow_width`` below ``fcs[0]`` Hz,
+    blended by a smootherstep of fc to ``fast`` by ``fcs[1]`` (exactly ``fast`` from there):
+    the NumPy form of :func:`freewalk.walking.plan_kernel.slow_share`, for constraint 4's
+    NumPy lay-flat (:func:`_flat_reach_band`, :func:`_flat_land_band`)."""
+    lo, hi = fcs
+    fc = (_STANCE_AT_REST - np.asarray(ch.pred.stance)[..., None]) / _STANCE_PER_FC
+    slow = 1.0 - smootherstep(clip((fc - lo) / (hi - lo), 0.0, 1.0))
+    band = fast + (slow_width - fast) * slow
+    return np.asarray(np.broadcast_to(band, ch.contact.shape))
 
 
 def _flat_roll(w: FloatArray, since: FloatArray) -> FloatArray:
@@ -1615,18 +1537,18 @@ def _at_strike(ch: Chunk, values: FloatArray, carried: FloatArray) -> FloatArray
     return np.asarray(np.where(k >= 0, at, np.asarray(carried)[None]))
 
 
-def _flat_hand_over(landing: FloatArray, since: FloatArray, strike: FloatArray
-                    ) -> FloatArray:
-    """Constraint 4: the lay-flat's weight on the dead zone's landing side, ``since``
-    seconds into a contact: by the pitch the foot keeps (``landing``, :func:`_landing_pitch`)
-    over FLAT_LAND_BAND, eased in over FLAT_HAND for a foot whose coach struck the floor
-    with its toes up (``strike``, its pitch then, :func:`_strike_pitch`; in full from
-    FLAT_EASE_PITCH): the weight's rate starts at 0 there. By the pitch alone (session 13,
-    FLAT_HAND = 0) the coach's toes coming down at 0.05 rad a frame crossed the band within
-    two frames (0, 0.47, 0.86 in the frames after a heel strike, default gait on circle:2 at
-    VR 1.0; its knee popped 1.56 times its coach's); a foot landing nearly flat (tired's
-    forefoot, 0.03 rad at VR 0.6) is still laid flat at once."""
-    by_pitch = 1.0 - smootherstep(clip(landing / FLAT_LAND_BAND, 0.0, 1.0))
+def _flat_hand_over(landing: FloatArray, since: FloatArray, strike: FloatArray,
+                    band: FloatArray | float) -> FloatArray:
+    """Constraint 4: the lay-flat's weight on the dead zone's landing side, ``since`` seconds into a
+    contact: by the pitch the foot keeps (``landing``, :func:`_landing_pitch`) over ``band`` radians
+    (:func:`_flat_land_band`), eased in over FLAT_HAND for a foot whose coach struck the floor with
+    its toes up (``strike``, its pitch then, :func:`_strike_pitch`; in full from FLAT_EASE_PITCH):
+    the weight's rate starts at 0 there. By the pitch alone (session 13, FLAT_HAND = 0) the coach's
+    toes coming down at 0.05 rad a frame crossed the band within two frames (0, 0.47, 0.86 in the
+    frames after a heel strike, default gait on circle:2 at VR 1.0; its knee popped 1.56 times its
+    coach's); a foot landing nearly flat (tired's forefoot, 0.03 rad at VR 0.6) is still laid flat
+    at once."""
+    by_pitch = 1.0 - smootherstep(clip(landing / band, 0.0, 1.0))
     if FLAT_HAND <= 0.0:
         return np.asarray(by_pitch)
     late = smootherstep(clip(strike / FLAT_EASE_PITCH, 0.0, 1.0)) * (
@@ -1899,7 +1821,7 @@ def _targets_constants(flat: bool) -> tuple[float, ...]:
     return (LIFT_START, LIFT_SPAN, SWING_LIFT,
             LEAVE_HIGH, LEAVE_HIGH_SPAN, LEAVE_AGE, LEAVE_LIFT_FLAT if flat else LEAVE_LIFT,
             LEAVE_SPAN, 0.0 if flat else LEAVE_TOES, LEAVE_TOES_BEFORE,
-            LEAVE_TOES_BEFORE + LEAVE_TOES_AFTER,
+            LEAVE_TOES_BEFORE + LEAVE_TOES_AFTER, *_leave_toes_slow(flat),
             TOES_UP_FADE, 1.0 - TOES_UP_FADE, TOES_UP_LEVEL_BAND,
             SWING_LIFT, LAND_AHEAD, LAND_AHEAD_SPAN, CLEAR_SOFTNESS, LAND_EASE,
             CLEAR_SOFTNESS, HOVER_SOFTNESS, FLOOR_SOFTNESS,
@@ -2029,13 +1951,24 @@ def _leaving(ch: Chunk, height: FloatArray) -> tuple[FloatArray, FloatArray]:
     return up, tilt
 
 
+def _leave_toes_slow(flat: bool) -> tuple[float, float, float, float, float]:
+    """The slowest walks' toes' lift at take-off as
+    :func:`freewalk.walking.targets_kernel.leaving_rows` takes it: the support's share at
+    fc = 0 and its loss per Hz (Ds% = a + b fc, 3.3), LEAVE_TOES_SLOW_FC[0], its band, and
+    LEAVE_TOES_SLOW - LEAVE_TOES (0 for a foot laid flat, constraint 4: no toes' lift)."""
+    lo, hi = LEAVE_TOES_SLOW_FC
+    return (_STANCE_AT_REST, _STANCE_PER_FC, lo, hi - lo,
+            0.0 if flat else LEAVE_TOES_SLOW - LEAVE_TOES)
+
+
 _LEAVE_CONSTS = _Constants(lambda: (LEAVE_HIGH, LEAVE_HIGH_SPAN, LEAVE_AGE, LEAVE_LIFT, LEAVE_SPAN,
-                          LEAVE_TOES, LEAVE_TOES_BEFORE, LEAVE_TOES_BEFORE + LEAVE_TOES_AFTER))
+                          LEAVE_TOES, LEAVE_TOES_BEFORE, LEAVE_TOES_BEFORE + LEAVE_TOES_AFTER,
+                          *_leave_toes_slow(False)))
 """The constants of :func:`freewalk.walking.targets_kernel.leaving_rows` (a foot laid flat,
 constraint 4: LEAVE_LIFT_FLAT, no toes' lift, :data:`_LEAVE_CONSTS_FLAT()`)."""
 _LEAVE_CONSTS_FLAT = _Constants(lambda: (LEAVE_HIGH, LEAVE_HIGH_SPAN, LEAVE_AGE, LEAVE_LIFT_FLAT,
                                LEAVE_SPAN, 0.0, LEAVE_TOES_BEFORE,
-                               LEAVE_TOES_BEFORE + LEAVE_TOES_AFTER))
+                               LEAVE_TOES_BEFORE + LEAVE_TOES_AFTER, *_leave_toes_slow(True)))
 
 
 def _landing_need(ch: Chunk) -> FloatArray:
