@@ -1252,6 +1252,14 @@ def test_a_foot_landing_on_its_ball_takes_its_stretched_legs_roll_over_frames(
     assert r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)
 
 
+def _line_walks(vr: float, constraint: int = 3) -> tuple[Motion, Motion]:
+    """A 5 s clip at 60 fps on a line at VR ``vr``, corrected under ``constraint``, and its
+    coach (constraint 0): the with/without tests' walks."""
+    kw: dict[str, Any] = {"vr": parse_schedule(vr)}
+    return (walk_clip(5.0, 60, constraint=constraint, **kw),
+            walk_clip(5.0, 60, constraint=0, **kw))
+
+
 def test_the_slowest_walks_stretch_roll_has_a_narrow_onset(
         monkeypatch: pytest.MonkeyPatch) -> None:
     # session 16: at VR 0.3 the coach's leg is straight through the support and the landed
@@ -1264,9 +1272,7 @@ def test_the_slowest_walks_stretch_roll_has_a_narrow_onset(
     # 0.88 Hz) the walk is the same to the bit
     from freewalk.walking import plan
 
-    def walks(vr: float) -> tuple[Motion, Motion]:
-        kw: dict[str, Any] = {"vr": parse_schedule(vr)}
-        return walk_clip(5.0, 60, constraint=3, **kw), walk_clip(5.0, 60, constraint=0, **kw)
+    walks = _line_walks
 
     def heel_rise(m: Motion, coach: Motion) -> float:
         # (the landed heel's largest height over its coach's in frames 2-6 after each strike
@@ -1348,9 +1354,7 @@ def test_the_fastest_walks_turn_less_towards_flat_at_the_take_off(
     # at VR 1.4 (fc 1.055) the walk is the same to the bit
     from freewalk.walking import plan
 
-    def walks(vr: float) -> tuple[Motion, Motion]:
-        kw: dict[str, Any] = {"vr": parse_schedule(vr)}
-        return walk_clip(5.0, 60, constraint=3, **kw), walk_clip(5.0, 60, constraint=0, **kw)
+    walks = _line_walks
 
     def take_off_knee(m: Motion) -> float:
         # (the knee's correction, corrected less coach, deg: its largest change between
@@ -1475,9 +1479,7 @@ def test_the_slowest_walks_toes_leave_the_floor_without_a_step(
     # 5 s, line, C3); at VR 1.4 the walk is the same to the bit
     from freewalk.walking import plan
 
-    def walks(vr: float) -> tuple[Motion, Motion]:
-        kw: dict[str, Any] = {"vr": parse_schedule(vr)}
-        return walk_clip(5.0, 60, constraint=3, **kw), walk_clip(5.0, 60, constraint=0, **kw)
+    walks = _line_walks
 
     def toes_step(m: Motion) -> float:
         # (the largest |second difference| of the toes' extremity's height over the three
@@ -1530,9 +1532,7 @@ def test_the_slow_walks_toes_leave_nearer_the_swing_s_first_lift(
     # as it was, to the bit
     from freewalk.walking import plan
 
-    def walks(vr: float) -> tuple[Motion, Motion]:
-        kw: dict[str, Any] = {"vr": parse_schedule(vr)}
-        return walk_clip(5.0, 60, constraint=3, **kw), walk_clip(5.0, 60, constraint=0, **kw)
+    walks = _line_walks
 
     (m, coach), fast = walks(0.6), walks(1.4)[0]
     monkeypatch.setattr(plan, "LEAVE_TOES_SLOW", plan.LEAVE_TOES)
@@ -1581,8 +1581,7 @@ def test_constraint_4_s_slow_walks_landing_knee_follows_its_coach_closer(
     from freewalk.walking import plan
 
     def walks(vr: float) -> tuple[Motion, Motion]:
-        kw: dict[str, Any] = {"vr": parse_schedule(vr)}
-        return walk_clip(5.0, 60, constraint=4, **kw), walk_clip(5.0, 60, constraint=0, **kw)
+        return _line_walks(vr, 4)
 
     def knee_in_loading(m: Motion, coach: Motion) -> float:
         # (the landing knee's |third difference| less its coach's, m/s^3, summed over the
