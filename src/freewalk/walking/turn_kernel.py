@@ -76,28 +76,50 @@ def _flatten_limit(stance: float, c: FloatArray) -> float:
 
 
 @_jit
-def _shank_angle(x: float, z: float, a1: float, a2: float, ll: float, cap: float,
-                 cap_soft: float) -> float:
-    """The angle forward of down of the shank of a two-link leg (thigh ``a1``, shank ``a2``,
-    ``ll`` their sum) whose ankle lies ``x`` forward and ``z`` up of its hip, its length capped
-    short of straight (``cap``, ``cap_soft`` of ``ll``): ``shank_parts``, then
-    ``shank_knees``, with the arc cosine and the arc tangents between them."""
+def _shank_reach(x: float, z: float, ll: float, cap: float, cap_soft: float) -> float:
+    """The length of a two-link leg (``ll`` its links' sum) whose ankle lies ``x`` forward
+    and ``z`` up of its hip, capped short of straight (``cap``, ``cap_soft`` of ``ll``): the
+    first part of ``shank_parts``."""
     d = max(math.hypot(x, z), 1e-6)
-    d = -_smooth_max(-d, -(cap * ll), cap_soft * ll)
+    return -_smooth_max(-d, -(cap * ll), cap_soft * ll)
+
+
+@_jit
+def _shank_angle(x: float, z: float, d: float, a1: float, a2: float) -> float:
+    """The angle forward of down of the shank of that leg (thigh ``a1``, shank ``a2``, its
+    reach ``d`` from :func:`_shank_reach`): the rest of ``shank_parts``, then
+    ``shank_knees``, with the arc cosine and the arc tangents between them."""
     arg = min(max((a1 * a1 + d * d - a2 * a2) / (2.0 * a1 * d), -1.0), 1.0)
     th = math.atan2(x, -z) + math.acos(arg)
     return math.atan2(x - a1 * math.sin(th), -(z - -a1 * math.cos(th)))
 
 
 @_jit
+def _bounded(*xs: float) -> bool:
+    """Whether each of ``xs`` is within 1e100 of 0 (finite, and its square and products
+    with the others finite)."""
+    inside = True
+    for x in xs:  # (numba's loop over a tuple, no generator)
+        inside = inside and abs(x) < 1e100
+    return inside
+
+
+@_jit
 def _shank_follow(hip: FloatArray, ankle: FloatArray, a0: float, a1_: float, a2_: float,
                   rise: float, heading: float, a1: float, a2: float, knee: float,
-                  landed: float, on: bool, c: FloatArray) -> tuple[float, float, float]:
+                  landed: float, on: bool, signless: bool, c: FloatArray
+                  ) -> tuple[float, float, float]:
     """The rotation vector a foot on the floor adds, SHANK_FOLLOW of its shank's expected
     turn (the leg from the hip raised by ``rise`` to the turned ankle (a0, a1_, a2_) less the
     coach's, ``hip`` to ``ankle``) about the axis across it, on bent knees (the coach's
     ``knee`` angle), eased in (``landed``) on the floor (``on``):
-    :func:`freewalk.walking.plan._shank_follow` of one foot; zero where SHANK_FOLLOW is."""
+    :func:`freewalk.walking.plan._shank_follow` of one foot; zero where SHANK_FOLLOW is.
+
+    Off the floor the share is a zero (its sign the turn's) wherever the two angles are
+    finite: with ``signless`` (the sum it joins takes no sign from a zero) such a foot gets
+    +0.0 without its arc cosines and arc tangents, wherever every value they are made of is
+    bounded (:func:`_bounded`) and the thigh and both legs' reaches exceed 1e-100 (the arc
+    cosine's ratio not 0 / 0): the same sum, to the bit."""
     follow = c[15]
     if follow == 0.0:
         return 0.0, 0.0, 0.0
@@ -105,12 +127,26 @@ def _shank_follow(hip: FloatArray, ankle: FloatArray, a0: float, a1_: float, a2_
     ll = a1 + a2
     cap, cap_soft, knee_at = c[12], c[13], c[14]
     v0, v1, v2 = a0 - hip[0], a1_ - hip[1], a2_ - (hip[2] + rise)
-    moved = _shank_angle(v0 * f0 + v1 * f1, v2, a1, a2, ll, cap, cap_soft)
+    x_moved, z_moved = v0 * f0 + v1 * f1, v2
+    d_moved = _shank_reach(x_moved, z_moved, ll, cap, cap_soft)
     v0, v1, v2 = ankle[0] - hip[0], ankle[1] - hip[1], ankle[2] - hip[2]
-    coach = _shank_angle(v0 * f0 + v1 * f1, v2, a1, a2, ll, cap, cap_soft)
+    x_coach, z_coach = v0 * f0 + v1 * f1, v2
+    d_coach = _shank_reach(x_coach, z_coach, ll, cap, cap_soft)
     bent = (_smootherstep(_unit((knee - knee_at) / knee_at)) * landed) * (1.0 if on else 0.0)
+    if (signless and not on and d_moved > 1e-100 and d_coach > 1e-100 and abs(a1) > 1e-100
+            and _bounded(x_moved, z_moved, d_moved, x_coach, z_coach, d_coach, a1, a2,
+                         f0, f1, bent, follow)):
+        return 0.0, 0.0, 0.0
+    moved = _shank_angle(x_moved, z_moved, d_moved, a1, a2)
+    coach = _shank_angle(x_coach, z_coach, d_coach, a1, a2)
     v = -(follow * bent * (moved - coach))
-    return v * -math.sin(heading), v * math.cos(heading), v * 0.0
+    return v * -f1, v * f0, v * 0.0
+
+
+@_jit
+def _negative_zero(x: float) -> bool:
+    """Whether ``x`` is -0.0."""
+    return x == 0.0 and math.copysign(1.0, x) < 0.0
 
 
 @_jit
@@ -191,20 +227,24 @@ def turn_flatten(headings: FloatArray, coach_heading: FloatArray, sites: FloatAr
                 bend[k, b, s] = max(over, 0.0) / (limit - knee)
                 landed = _smootherstep(_unit(since[k, b, s] / land_ease))
                 on = contact[k, b, s]
-                e0, e1, e2 = _shank_follow(hp, ank, a0, a1_, a2_, rise, headings[k, b, s],
-                                           thigh[s] * heights[k, b], shank[s] * heights[k, b],
-                                           q_coach[k, b, s, 3], landed, on, c)
                 wk = work[k, b, s]
                 wk[0], wk[1], wk[2] = rot[k, b, s, 0], rot[k, b, s, 1], rot[k, b, s, 2]
-                wk[3], wk[4], wk[5] = e0, e1, e2
                 wk[6], wk[7] = beta, limit
+                v = beta * landed * (1.0 if on else 0.0)
+                s0, s1, s2 = wk[0] + v * lat[0], wk[1] + v * lat[1], wk[2] + v * lat[2]
+                # (the shank's share is added last: a zero changes the sum only at -0.0)
+                signless = not (over > 0.0 or _negative_zero(s0) or _negative_zero(s1)
+                                or _negative_zero(s2))
+                e0, e1, e2 = _shank_follow(hp, ank, a0, a1_, a2_, rise, headings[k, b, s],
+                                           thigh[s] * heights[k, b], shank[s] * heights[k, b],
+                                           q_coach[k, b, s, 3], landed, on, signless, c)
+                wk[3], wk[4], wk[5] = e0, e1, e2
                 if over > 0.0:
                     saturated = True
                     continue
-                v = beta * landed * (1.0 if on else 0.0)
-                rot[k, b, s, 0] = (wk[0] + v * lat[0]) + e0
-                rot[k, b, s, 1] = (wk[1] + v * lat[1]) + e1
-                rot[k, b, s, 2] = (wk[2] + v * lat[2]) + e2
+                rot[k, b, s, 0] = s0 + e0
+                rot[k, b, s, 1] = s1 + e1
+                rot[k, b, s, 2] = s2 + e2
     return saturated
 
 
