@@ -73,36 +73,58 @@ def _cleared(points: FloatArray, ground: FloatArray, clear: FloatArray, width: f
 
 
 @_jit
-def _swing_cleared(free: BoolArray, points: FloatArray, ground: FloatArray,
+def _cleared_where(where: BoolArray, points: FloatArray, ground: FloatArray,
                    clear: FloatArray, width: float, out: FloatArray) -> None:
-    """:func:`freewalk.walking.plan._swing_clearance`: :func:`_cleared` where a foot swings
-    (``free`` (R,)), 0 elsewhere (``np.where``'s choice)."""
-    _cleared(points, ground, clear, width, out)
-    for r in range(out.shape[0]):
-        if not free[r]:
+    """:func:`_cleared` of the rows ``where`` (R,) is set, 0 elsewhere (``np.where``'s
+    choice): those rows gathered (each row's values and operations as they are, so the same
+    bits), the others' exponentials and logarithm not taken."""
+    rows, n = points.shape[0], points.shape[1]
+    k = 0
+    for r in range(rows):
+        if where[r]:
+            k += 1
+    sub_points, sub_ground = np.empty((k, n, 3)), np.empty((k, n))
+    sub_clear, sub_out = np.empty(k), np.empty(k)
+    j = 0
+    for r in range(rows):
+        if where[r]:
+            for i in range(n):
+                sub_ground[j, i] = ground[r, i]
+                for c in range(3):
+                    sub_points[j, i, c] = points[r, i, c]
+            sub_clear[j] = clear[r]
+            j += 1
+    _cleared(sub_points, sub_ground, sub_clear, width, sub_out)
+    j = 0
+    for r in range(rows):
+        if where[r]:
+            out[r] = sub_out[j]
+            j += 1
+        else:
             out[r] = 0.0
 
 
 @_jit
 def _landing_hold(heel: FloatArray, ground: FloatArray, since: FloatArray,
-                  contact: BoolArray, phases: bool, consts: FloatArray, out: FloatArray
+                  held: BoolArray, phases: bool, consts: FloatArray, out: FloatArray
                   ) -> None:
-    """:func:`freewalk.walking.plan._landing_need` on a level floor: the heel's (``heel`` (R,
-    1, 3), over ``ground`` (R, 1)) :func:`_cleared` to the landing's descent (SWING_LIFT of one
-    less the landing's ease, ``plan.Chunk.landed``: a smootherstep of the contact's age
-    ``since`` (R,) over LAND_EASE; 0 with ``phases``), LAND_AHEAD of it faded out over
-    LAND_AHEAD_SPAN of ``since``, in ``contact`` (R,), else 0: ``out`` (R,). ``consts``:
-    SWING_LIFT, LAND_AHEAD, LAND_AHEAD_SPAN, CLEAR_SOFTNESS, LAND_EASE."""
+    """:func:`freewalk.walking.plan._landing_need` on a level floor where it is read
+    (``held`` (R,): in contact, not swinging), else 0: the heel's (``heel`` (R, 1, 3), over
+    ``ground`` (R, 1)) :func:`_cleared` to the landing's descent (SWING_LIFT of one less the
+    landing's ease, ``plan.Chunk.landed``: a smootherstep of the contact's age ``since`` (R,)
+    over LAND_EASE; 0 with ``phases``), LAND_AHEAD of it faded out over LAND_AHEAD_SPAN of
+    ``since``: ``out`` (R,). ``consts``: SWING_LIFT, LAND_AHEAD, LAND_AHEAD_SPAN,
+    CLEAR_SOFTNESS, LAND_EASE."""
     lift, ahead, span, width, ease = consts[0], consts[1], consts[2], consts[3], consts[4]
     rows = out.shape[0]
     down = np.empty(rows)
     for r in range(rows):
         landed = _smootherstep(_clip_unit(since[r] / ease))
         down[r] = 0.0 if phases else lift * (1.0 - landed)
-    _cleared(heel, ground, down, width, out)
+    _cleared_where(held, heel, ground, down, width, out)
     for r in range(rows):
         fade = 1.0 - _smootherstep(_clip_unit(since[r] / span))
-        out[r] = ahead * fade * out[r] if contact[r] else 0.0
+        out[r] = ahead * fade * out[r] if held[r] else 0.0
 
 
 @_jit
@@ -159,12 +181,13 @@ def targets_rows(sites: FloatArray, ankle: FloatArray, ball: FloatArray, off: Fl
     """:func:`freewalk.walking.plan._targets` on a level floor (``ground`` (R, 4) the floor
     under the points, whichever points), its stages in its order: the coach foot moved
     (:func:`_moved`); ``clear``, ``swinging`` and ``heading`` (R,) (``swing_clear_rows``);
-    the toes' need (:func:`_swing_cleared` of points 2-3) and lift (:func:`_toes_lifted` into
-    ``toes_carry`` (M, 2)); where ``leaving``, the leaving lift and toes' lift
-    (``leaving_rows``) added; the toes turned up about the heel's pivot (``heel_pivot_rows``,
-    ``toes_tilt_rows``, ``rotated_points_rows``) into ``pts`` (R, 4, 3) and ``ankle_t`` (R,
-    3); the whole foot's clearance, joined in contact (with ``land``) with the landed heel's
-    hold (:func:`_landing_hold`), read ahead (``lookahead_rows`` into ``table`` (M, B) and
+    the toes' need (:func:`_cleared_where` the foot swings, of points 2-3) and lift
+    (:func:`_toes_lifted` into ``toes_carry`` (M, 2)); where ``leaving``, the leaving lift and
+    toes' lift (``leaving_rows``) added; the toes turned up about the heel's pivot
+    (``heel_pivot_rows``, ``toes_tilt_rows``, ``rotated_points_rows``) into ``pts`` (R, 4, 3)
+    and ``ankle_t`` (R, 3); the whole foot's clearance where it swings, joined in contact
+    (with ``land``) with the landed heel's hold (:func:`_landing_hold`), read ahead
+    (``lookahead_rows`` into ``table`` (M, B) and
     ``last`` (M, 2)) and negated where the foot swings, else 0; the last lift ``raised``
     (R,) and the points over the floor (``raise_arg_rows``, ``np.logaddexp``,
     ``floor_rows``).
@@ -186,7 +209,7 @@ def targets_rows(sites: FloatArray, ankle: FloatArray, ball: FloatArray, off: Fl
                      heading.reshape((frames, cols)))
     free, on = swinging.reshape(rows), contact.reshape(rows)
     need = np.empty(rows)
-    _swing_cleared(free, foot[:, 2:4, :], ground[:, 2:4], clear.reshape(rows), width, need)
+    _cleared_where(free, foot[:, 2:4, :], ground[:, 2:4], clear.reshape(rows), width, need)
     level = np.empty(rows)
     lowest = np.empty(rows)
     for r in range(rows):
@@ -219,11 +242,14 @@ def targets_rows(sites: FloatArray, ankle: FloatArray, ball: FloatArray, off: Fl
         for c in range(3):
             ankle_t[r, c] = turned[r, 4, c]
     raise_by = np.empty(rows)
-    _swing_cleared(free, pts, ground, clear.reshape(rows), width, raise_by)
+    _cleared_where(free, pts, ground, clear.reshape(rows), width, raise_by)
     coming = raise_by
     if land:
         coming = np.empty(rows)
-        _landing_hold(sites[:, 0:1, :], ground[:, 0:1], since.reshape(rows), on, phases,
+        held = np.empty(rows, dtype=np.bool_)
+        for r in range(rows):
+            held[r] = on[r] and not free[r]
+        _landing_hold(sites[:, 0:1, :], ground[:, 0:1], since.reshape(rows), held, phases,
                       consts[19:24], coming)
         for r in range(rows):
             if free[r]:
