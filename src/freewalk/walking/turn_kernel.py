@@ -45,13 +45,17 @@ limit."""
 
 
 @_jit
-def _clip_sine(x: float) -> float:
-    """``np.clip(x, -1.0, 1.0)`` of one value, to the bit (NaN and -0.0 kept)."""
+def _arcsine(x: float) -> float:
+    """``np.arcsin(np.clip(x, -1.0, 1.0))`` of one value, to the bit (NaN and -0.0 kept): a
+    zero as it is, without the call (the arc sine of +-0 is +-0; a level floor's slopes are
+    0)."""
+    if x == 0.0:
+        return x
     if x < -1.0:
-        return -1.0
+        return math.asin(-1.0)
     if x > 1.0:
-        return 1.0
-    return x
+        return math.asin(1.0)
+    return math.asin(x)
 
 
 @_jit
@@ -184,7 +188,7 @@ def turn_flatten(headings: FloatArray, coach_heading: FloatArray, sites: FloatAr
             for s in range(2):
                 d = headings[k, b, s] - coach_heading[k, b, s]
                 t = math.atan2(math.sin(d), math.cos(d))
-                a = math.asin(_clip_sine(tilt[k, b, s]))
+                a = _arcsine(tilt[k, b, s])
                 lat = lateral[k, b, s]
                 r0 = t * 0.0 - a * lat[0]
                 r1 = t * 0.0 - a * lat[1]
@@ -219,8 +223,7 @@ def turn_flatten(headings: FloatArray, coach_heading: FloatArray, sites: FloatAr
                 heel = 1.0 - weights[k, b, s, 0, 0]
                 want = neg_flatten * lift * rate_z / (rate_z * rate_z + rate_sq) * (heel * heel)
                 safe = want if abs(want) > 1e-9 else 1e-9
-                to_flat = (math.asin(_clip_sine(_sole_pitch(sites[k, b, s])))
-                           - math.asin(_clip_sine(untilted[k, b, s])))
+                to_flat = _arcsine(_sole_pitch(sites[k, b, s])) - _arcsine(untilted[k, b, s])
                 x = to_flat / safe
                 beta = want * (_softplus(x, clamp) - _softplus(x - 1.0, clamp))
                 over = abs(beta) - knee
