@@ -28,7 +28,6 @@ from freewalk.walking.correct import (
     HOLD_SWING_KNEE,
     RETRY_ITERATIONS,
     RETRY_RESIDUAL,
-    WARM_ITERATIONS,
 )
 from freewalk.walking.crowd import Crowd, Walker
 from freewalk.walking.ik import LegState, solve_packed_frames
@@ -39,7 +38,7 @@ Args = tuple[Any, ...]
 
 
 def reference(geo: Any, pred: Any, planned: Any, contact: Any, coach: LegState, last_q: Any,
-              iterations: int) -> tuple[Any, Any, Any]:
+              iterations: int, warm: int) -> tuple[Any, Any, Any]:
     """``_solve`` as it was (session 18's start): NumPy's roll, ``np.sin`` and ``np.cos`` of
     the headings, the tasks' pass, then the frames' solve."""
     tg, dz = planned.targets, planned.dz
@@ -59,7 +58,7 @@ def reference(geo: Any, pred: Any, planned: Any, contact: Any, coach: LegState, 
     q, miss = solve_packed_frames(
         geo, pred.root, pred.local[..., 0, :, :], pred.heights, pred.q_coach, dz,
         contiguous(tg.points, (*feet, 4, 3)), site_w, lat, foot, in_contact, last_q,
-        iterations=min(WARM_ITERATIONS, iterations),
+        iterations=min(warm, iterations),
         cold_iterations=max(COLD_ITERATIONS, iterations), retry_miss=RETRY_RESIDUAL,
         retry_iterations=RETRY_ITERATIONS, trig=trig, hold_swing_knee=HOLD_SWING_KNEE)
     return q, miss, trig
@@ -116,7 +115,7 @@ def test_real_walks(calls: dict[str, list[Args]]) -> None:
 
 def _perturbed(args: Args, rng: np.random.Generator) -> Iterator[Args]:
     """``args`` with NaN and random headings and rolls, and random contacts."""
-    geo, pred, planned, contact, coach, last_q, iterations = args
+    geo, pred, planned, contact, coach, last_q, iterations, warm = args
     tg = planned.targets
     feet = contact.shape
     heading = rng.uniform(-7.0, 7.0, feet)
@@ -129,8 +128,8 @@ def _perturbed(args: Args, rng: np.random.Generator) -> Iterator[Args]:
     coach2 = evolve(coach, foot_y=frames[..., 2, :])
     moved = evolve(planned, targets=evolve(tg, heading=heading, offset=offset))
     for c in (contact, rng.random(feet) < 0.5, np.ones(feet, bool), np.zeros(feet, bool)):
-        yield geo, pred, moved, c, coach2, last_q, iterations
-        yield geo, pred, planned, c, coach2, last_q, iterations
+        yield geo, pred, moved, c, coach2, last_q, iterations, warm
+        yield geo, pred, planned, c, coach2, last_q, iterations, warm
 
 
 def test_perturbed(calls: dict[str, list[Args]]) -> None:

@@ -926,6 +926,14 @@ def test_the_smoothed_pelvis_comes_in_without_sliding_the_first_steps(
             walk_clip(2.0, 60, constraint=3, vr=parse_schedule(2.5), style="sneaking")
         return contact_measures(m).sliding_max_mm
 
+    # (session 20: with two warm iterations a frame the start without the ease slides no
+    # more than with it, 0.35 mm each on the clip; the slide it is for shows with three, the
+    # count before session 20 and still at frame steps above 1/45 s or with the mandatory
+    # support ranges: the ease's with / without is measured there)
+    from freewalk.walking import correct
+
+    assert largest_slide() <= 0.5
+    monkeypatch.setattr(correct, "WARM_ITERATIONS", 3)
     with_it = largest_slide()
     monkeypatch.setattr(plan, "DZ_SMOOTH_EASE", 0.0)
     at_once = largest_slide()

@@ -108,8 +108,11 @@ def test_each_frame_is_the_solve_from_the_frame_before(chunk: dict[str, Any]) ->
 
 
 def test_the_motion_is_the_solve_from_the_coach_at_every_frame(chunk: dict[str, Any]) -> None:
-    # the former solve: every frame from the coach, 6 iterations; a frame that warm-starts
-    # from the legs before ends within 0.1 deg of it, its feet on the floor as close
+    # every frame solved from the coach until it has converged (40 iterations; the former
+    # solve's 6 are within 0.01 deg of it): a frame that warm-starts from the legs before
+    # ends within a quarter of a degree of it (mean 0.02), its feet on the floor as close.
+    # (With 3 warm iterations the largest difference was 0.04 deg; with session 20's 2 it is
+    # 0.22 deg, mean 0.011, in the secondary task's directions: the feet miss as little.)
     c = chunk
     q, miss = solve_frames(c["geo"], c["root"], c["root_rot"], c["height"], c["q_coach"],
                            c["tasks"], c["active"], c["q_prev"], c["contact"],
@@ -117,8 +120,11 @@ def test_the_motion_is_the_solve_from_the_coach_at_every_frame(chunk: dict[str, 
                            retry_miss=RETRY_RESIDUAL, retry_iterations=RETRY_ITERATIONS,
                            dz_start=c["dz_start"])
     cold = solve(c["geo"], c["root"], c["root_rot"], c["height"], c["q_coach"], c["tasks"],
-                 c["active"], None, iterations=6, allow_pelvis=False, dz_start=c["dz_start"]).q
-    assert np.degrees(np.abs(q - cold)).max() < 0.1
+                 c["active"], None, iterations=40, allow_pelvis=False,
+                 dz_start=c["dz_start"]).q
+    off = np.degrees(np.abs(q - cold))
+    assert off.max() < 0.25
+    assert off.mean() < 0.02
     frames = c["root"].shape[0]
     cold_miss = np.array([_miss(c, cold[k:k + 1], k, frames) for k in range(frames)])
     assert np.max(miss) <= max(np.max(cold_miss), RETRY_RESIDUAL) + 1e-5
@@ -148,3 +154,28 @@ def test_a_chunk_split_in_two_is_the_chunk(chunk: dict[str, Any]) -> None:
     first, _ = part(slice(0, 70), c["q_prev"])
     second, _ = part(slice(70, None), first[-1])
     assert np.array_equal(np.concatenate([first, second]), whole)
+
+
+@pytest.mark.parametrize("fps", [60.0, 30.0])
+def test_the_warm_solve_has_the_iterations_its_frame_step_needs(
+        fps: float, monkeypatch: pytest.MonkeyPatch) -> None:
+    # (session 20) a walk whose warm-started frames get the iterations correct.warm_iterations
+    # gives their frame step shakes no more than the same walk solved with 6 (converged:
+    # the former solve's count): 2 at 60 fps, 3 at 30 fps, where 2 leave the knee of a leg
+    # taking off behind (default VR 2.5 at 30 fps: +7 % of jitter)
+    from freewalk.walking.metrics import smoothness_measures
+
+    assert correct_module.warm_iterations(np.full(4, 1.0 / fps)) == (2 if fps > 45 else 3)
+
+    def walk(iterations: int | None) -> float:
+        if iterations is not None:
+            monkeypatch.setattr(correct_module, "WARM_ITERATIONS", iterations)
+            monkeypatch.setattr(correct_module, "WARM_ITERATIONS_COARSE", iterations)
+        kw: dict[str, Any] = dict(vr=Schedule.constant(2.5))
+        coach = walk_clip(4.0, fps, constraint=0, **kw)
+        return smoothness_measures(walk_clip(4.0, fps, **kw), coach).jitter_ratio
+
+    ruled, converged = walk(None), walk(6)
+    assert ruled <= converged * 1.01
+    if fps < 45:
+        assert walk(2) > converged * 1.03  # (what the rule is for)

@@ -59,9 +59,18 @@ HOLD_SWING_KNEE = True
 held at it and the rest of the step solved given it (:func:`freewalk.walking.ik.solve_frames`):
 clipped after the step instead, a straight swinging knee missed its foot's targets by
 10-30 mm in alternate frames."""
-WARM_ITERATIONS = 3
+WARM_ITERATIONS = 2
 """Iterations of a frame's solve from the legs of the frame before (a step's or a clip
-frame's): one with the coach as the secondary task, two polishing the supports."""
+frame's) at frame steps up to :data:`WARM_FINE_STEP`: one with the coach as the secondary
+task, one polishing the supports. (Session 20: three, two of them polishing, gave the same
+walk at 60 fps within 0.005 of jitter x coach on the contact grid, and the solve is about a
+third cheaper; docs/correction.md, "Session 20: two iterations a frame".)"""
+WARM_ITERATIONS_COARSE = 3
+"""The same at longer frame steps: between frames 1/30 s apart a leg taking off turns
+further than two trust-region steps (:data:`freewalk.walking.ik.STEP_LIMIT`) reach, and two
+iterations left the knee behind (default VR 2.5 at 30 fps: jitter x coach 1.05 -> 1.12)."""
+WARM_FINE_STEP = 1.0 / 45.0
+"""Largest frame step (seconds) of a chunk solved with :data:`WARM_ITERATIONS`."""
 COLD_ITERATIONS = 12
 """Iterations of a solve from the coach, where there are no legs before (a walk's first
 frame, a clip's or a stepped walker's alike)."""
@@ -103,7 +112,7 @@ def correct(pred: Prediction, state: SupportState, constraint: int, phases: bool
     chunk = Chunk.of(LEG_GEOMETRY, pred, sup, state, variant)
     planned = plan(chunk)
     q, residual, trig = _solve(LEG_GEOMETRY, pred, planned, sup.contact, chunk.st,
-                               state.last_q, iterations)
+                               state.last_q, iterations, warm_iterations(chunk.steps, phases))
     c = sup.carried
     # (every field given, without the frozen dataclass's __init__)
     return built(Correction, q=q, dz=planned.dz, contact=sup.contact, support=sup.support,
@@ -127,13 +136,24 @@ def _variant(constraint: int, phases: bool) -> Variant:
     return v
 
 
+def warm_iterations(steps: FloatArray, phases: bool = False) -> int:
+    """Iterations of a warm-started frame's solve in a chunk whose frame steps (seconds) are
+    ``steps`` (F,): :data:`WARM_ITERATIONS`, or :data:`WARM_ITERATIONS_COARSE` where a step is
+    longer than :data:`WARM_FINE_STEP` or with the mandatory support ranges (``phases``, 5.1
+    E's option: a foot is put on the floor for its whole support state wherever its coach
+    is, and with two iterations limp_left's first landing at VR 1.0 stayed 1.1 mm above it)."""
+    fine = steps.shape[0] == 0 or float(np.max(steps)) <= WARM_FINE_STEP
+    return WARM_ITERATIONS if fine and not phases else WARM_ITERATIONS_COARSE
+
+
 def _solve(geo: LegGeometry, pred: Prediction, planned: Plan, contact: BoolArray,
-           coach: LegState, last_q: FloatArray, iterations: int
+           coach: LegState, last_q: FloatArray, iterations: int, warm: int
            ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """One solve of both legs per frame towards the planned targets (the IK of 5.2, the coach
     as the secondary task; the pelvis offset planned, not free), frame after frame, each from
     the legs the frame before ended with (``last_q``, the chunk before's last, for the first:
-    WARM_ITERATIONS, at most ``iterations``; from the coach where there is none:
+    ``warm`` (:func:`warm_iterations`), at most ``iterations``; from the coach where there is
+    none:
     COLD_ITERATIONS, at least ``iterations``); a frame its feet on the floor miss by more
     than RETRY_RESIDUAL is solved again from there (the trust region can take more
     iterations than the budget, where a pivot hands over), RETRY_ITERATIONS more; a
@@ -158,7 +178,7 @@ def _solve(geo: LegGeometry, pred: Prediction, planned: Plan, contact: BoolArray
     heading, = contiguous_rows(feet, rows, tg.heading, dtype=_F64)
     foot_y = coach.foot_y if coach.foot_y.shape == (*rows, 3) else \
         coach.foot_y.reshape(*rows, 3)
-    warm = WARM_ITERATIONS if iterations > WARM_ITERATIONS else iterations  # (min, max
+    warm = warm if iterations > warm else iterations  # (min, max
     cold = COLD_ITERATIONS if iterations < COLD_ITERATIONS else iterations  # without calls)
     trig = np.empty((*feet, 7, 2))
     if frames == 1 and walkers < _serial_rows():

@@ -55,8 +55,9 @@ SIDES = np.array([1.0, -1.0])
 """+1 left, -1 right."""
 DOF_STIFFNESS = np.array([2.0, 1.0, 10.0, 1.0, 1.0, 10.0, 4.0])
 """Relative damping of each DOF in the damped pseudo-inverse."""
-POLISH = 2
-"""Last iterations of a solve that refine the main task only (see :func:`solve`)."""
+POLISH = 1
+"""Last iterations of a solve that refine the main task only (see :func:`solve`): the last
+one (two until session 20, when a warm frame's solve went from three iterations to two)."""
 POLISH_DAMPING = 0.1
 """Damping of those iterations, relative to the others."""
 DZ_LIMIT = 0.08
