@@ -17,7 +17,10 @@ import math
 from collections.abc import Callable
 from typing import Any, TypeVar
 
-from freewalk.checks import BoolArray, FloatArray
+import numpy as np
+from numba.extending import register_jitable
+
+from freewalk.checks import BoolArray, FloatArray, IntArray
 from freewalk.compiled import jit as _jit
 
 F = TypeVar("F", bound=Callable[..., Any])
@@ -100,6 +103,141 @@ def _ramp_slope(x: float, width: float) -> float:
 
 
 
+def _inline(f: F) -> F:
+    """numba's ``register_jitable(inline="always")``: a helper of the compiled passes that numba
+    inlines into its caller (its IR, before LLVM sees it), not a kernel of its own (no cache
+    entry: its callers' machine code holds it); called from Python, the plain function. (A
+    jitted helper that takes an array stays a call: LLVM did not inline the read-ahead's
+    bins' reader, and the four chains of :func:`_ahead4` could not overlap across calls.)"""
+    inlined: F = register_jitable(inline="always")(f)
+    return inlined
+
+
+@_inline
+def _passed(table: FloatArray, m: int, ph0: float, n0: float, ph: float, nk: float,
+            step: float) -> float:
+    """Row ``m``'s ``table`` (M, B) written at the bin centres the frame passed, from the
+    frame before (t% ``ph0``, need ``n0``) to this one (``ph``, ``nk``), linearly between
+    them; returns the rate of t% over the ``step`` (0 where no frame came before, the step is
+    not positive or the t% went back: nothing written)."""
+    bins = table.shape[1]
+    rate = 0.0
+    if step > 0.0 and math.isfinite(ph0) and math.isfinite(n0):
+        adv = ph - ph0
+        adv -= math.floor(adv)
+        if adv < 0.5:
+            rate = adv / step
+            start = ph0 * bins - 0.5
+            end = (ph0 + adv) * bins - 0.5
+            j = int(math.floor(start)) + 1
+            while j <= end:
+                frac = (j - start) / (end - start) if end > start else 1.0
+                table[m, j % bins] = n0 + (nk - n0) * frac
+                j += 1
+    return rate
+
+
+@_inline
+def _coming(table: FloatArray, m: int, ph: float, i: int, step: float, rate: float,
+            nk: float, pref: float, width: float) -> float:
+    """The negated join of the need ``i`` steps ahead of t% ``ph`` (at ``rate``) read from row
+    ``m`` of ``table``, linearly between bin centres (:func:`_join`). The two bins' indices
+    are taken modulo B only where they wrap (the same bins)."""
+    bins = table.shape[1]
+    u = (ph + i * step * rate) * bins - 0.5
+    lo = int(math.floor(u))
+    if lo >= 0 and lo < bins - 1:
+        return _join(table[m, lo], table[m, lo + 1], u - lo, nk, pref, width)
+    return _join(table[m, lo % bins], table[m, (lo + 1) % bins], u - lo, nk, pref, width)
+
+
+@_inline
+def _join(a: float, b: float, f: float, nk: float, pref: float, width: float) -> float:
+    """The need ``f`` of the way from bin value ``a`` to ``b`` (one never written, NaN: the
+    frame's own need ``nk``) joined with the preference ``pref``, negated:
+    -ramp_max(need, pref) (``width``)."""
+    ni = a + (b - a) * f
+    if math.isfinite(ni):
+        return -(pref + _ramp(ni - pref, width))
+    return -(pref + _ramp(nk - pref, width))
+
+
+@_inline
+def _toward(y: float, v: float, xi: float, w: float, step: float, decay: float,
+            below: float) -> tuple[float, float]:
+    """One step of the read-ahead's filter from (``y``, ``v``) towards the input ``xi``:
+    :func:`lowpass_rows`'s exact step (``decay`` = exp(-w step)), its value rounded towards
+    the input from 2 ``below`` under it, xi - smooth_ramp(d) with d = xi - free - below, and
+    its rate times the ramp's slope. Where ``below`` > 0 and |d| >= ``below`` the ramp is
+    d with the slope exactly 1 (d / below >= 1: its smootherstep of 1), or +0 with the slope
+    +0 (d / below <= -1: of +0): those two are returned without the ramp's division (the
+    same bits, a NaN d taking the ramp)."""
+    e = y - xi
+    free = xi + (e + (v + w * e) * step) * decay
+    v_free = (v - (v + w * e) * w * step) * decay
+    d = xi - free - below
+    if below > 0.0:
+        if d >= below:
+            return xi - d, v_free
+        if d <= -below:
+            return xi, v_free * 0.0
+    return xi - _ramp(d, below), v_free * _ramp_slope(d, below)
+
+
+@_inline
+def _ahead1(table: FloatArray, m: int, ph: float, nk: float, pref: float, x0: float,
+            step: float, rate: float, count: int, decay: float, w: float, below: float,
+            width: float) -> float:
+    """The read-ahead of one frame of row ``m``: from rest on the join ``count`` steps ahead,
+    through :func:`_toward` back to the frame's own join ``x0``; its value there."""
+    y = _coming(table, m, ph, count, step, rate, nk, pref, width)
+    v = 0.0
+    for i in range(count - 1, 0, -1):
+        y, v = _toward(y, v, _coming(table, m, ph, i, step, rate, nk, pref, width), w, step,
+                       decay, below)
+    return _toward(y, v, x0, w, step, decay, below)[0]
+
+
+@_inline
+def _ahead4(table: FloatArray, rows: IntArray, k: int, phase: FloatArray, need: FloatArray,
+            prefer: FloatArray, rate: FloatArray, step: float, count: int, decay: float,
+            w: float, below: float, width: float, out: FloatArray) -> None:
+    """:func:`_ahead1` of frame ``k`` of the four ``rows`` at once, each from its own join in
+    ``out`` (F, M) and into it: four independent chains in one loop, which the CPU overlaps
+    (one chain waits on each step's divisions and ramps)."""
+    m0, m1, m2, m3 = rows[0], rows[1], rows[2], rows[3]
+    p0, n0, f0, r0 = phase[k, m0], need[k, m0], prefer[k, m0], rate[0]
+    p1, n1, f1, r1 = phase[k, m1], need[k, m1], prefer[k, m1], rate[1]
+    p2, n2, f2, r2 = phase[k, m2], need[k, m2], prefer[k, m2], rate[2]
+    p3, n3, f3, r3 = phase[k, m3], need[k, m3], prefer[k, m3], rate[3]
+    y0 = _coming(table, m0, p0, count, step, r0, n0, f0, width)
+    y1 = _coming(table, m1, p1, count, step, r1, n1, f1, width)
+    y2 = _coming(table, m2, p2, count, step, r2, n2, f2, width)
+    y3 = _coming(table, m3, p3, count, step, r3, n3, f3, width)
+    v0 = v1 = v2 = v3 = 0.0
+    for i in range(count - 1, 0, -1):
+        c0 = _coming(table, m0, p0, i, step, r0, n0, f0, width)
+        c1 = _coming(table, m1, p1, i, step, r1, n1, f1, width)
+        c2 = _coming(table, m2, p2, i, step, r2, n2, f2, width)
+        c3 = _coming(table, m3, p3, i, step, r3, n3, f3, width)
+        y0, v0 = _toward(y0, v0, c0, w, step, decay, below)
+        y1, v1 = _toward(y1, v1, c1, w, step, decay, below)
+        y2, v2 = _toward(y2, v2, c2, w, step, decay, below)
+        y3, v3 = _toward(y3, v3, c3, w, step, decay, below)
+    out[k, m0] = _toward(y0, v0, out[k, m0], w, step, decay, below)[0]
+    out[k, m1] = _toward(y1, v1, out[k, m1], w, step, decay, below)[0]
+    out[k, m2] = _toward(y2, v2, out[k, m2], w, step, decay, below)[0]
+    out[k, m3] = _toward(y3, v3, out[k, m3], w, step, decay, below)[0]
+
+
+AHEAD_BLOCK = 4
+"""Rows of :func:`lookahead_rows` taken together: their tables copied, then frame by frame
+their bins written and, where all of them read ahead, their four chains in one loop
+(:func:`_ahead4`). (Rows one by one, each read-ahead step waited on the one before: about
+22 ns a step. All rows' bins first, then all read-aheads, lost the tables from the cache
+between the two.)"""
+
+
 @_jit
 def lookahead_rows(need: FloatArray, prefer: FloatArray, phase: FloatArray, dt: FloatArray,
                    w: float, below: float, prefer_width: float, horizon: float,
@@ -118,71 +256,49 @@ def lookahead_rows(need: FloatArray, prefer: FloatArray, phase: FloatArray, dt: 
     ``out`` is the filter's value at the frame, never above the frame's own negated join,
     lowered ahead of a coming need by as much as the filter would have fallen to it.
     ``table`` starts as the ``carried`` table (M, B), copied row by row as each row begins
-    (one pass over the table, not a copy then the rows; ``carried`` is never written)."""
+    (one pass over the table, not a copy then the rows; ``carried`` is never written).
+
+    Rows are independent: they go in blocks of :data:`AHEAD_BLOCK` (session 20), the
+    frame's decay exp(-w dt) taken once for the block; each row's operations are those of
+    one row alone, in their order (the same bits)."""
     frames, rows = need.shape
     bins = table.shape[1]
-    for m in range(rows):
-        for j in range(bins):
-            table[m, j] = carried[m, j]
-        ph0 = last[m, 0]
-        n0 = last[m, 1]
+    going = np.empty(AHEAD_BLOCK, dtype=np.int64)
+    rate = np.empty(AHEAD_BLOCK)
+    for b0 in range(0, rows, AHEAD_BLOCK):
+        b1 = min(b0 + AHEAD_BLOCK, rows)
+        for m in range(b0, b1):
+            for j in range(bins):
+                table[m, j] = carried[m, j]
         for k in range(frames):
-            ph = phase[k, m]
-            nk = need[k, m]
             step = dt[k]
-            rate = 0.0
-            if step > 0.0 and math.isfinite(ph0) and math.isfinite(n0):
-                adv = ph - ph0
-                adv -= math.floor(adv)
-                if adv < 0.5:
-                    rate = adv / step
-                    start = ph0 * bins - 0.5
-                    end = (ph0 + adv) * bins - 0.5
-                    j = int(math.floor(start)) + 1
-                    while j <= end:
-                        frac = (j - start) / (end - start) if end > start else 1.0
-                        table[m, j % bins] = n0 + (nk - n0) * frac
-                        j += 1
-            # the frame's own join, and the coming ones backwards in time
-            d = nk - prefer[k, m]
-            x0 = -(prefer[k, m] + _ramp(d, prefer_width))
-            y = x0
-            if rate > 0.0:
-                # (rounded, not ceiled: the same count for a step of the same length
-                # within rounding, in a clip and stepped frame by frame)
-                count = max(min(int(horizon / step + 0.5), 256), 1)
-                y = 0.0
-                v = 0.0
-                decay = math.exp(-w * step)
-                for i in range(count, -1, -1):
-                    if i == 0:
-                        xi = x0
-                    else:
-                        u = (ph + i * step * rate) * bins - 0.5
-                        lo = int(math.floor(u))
-                        f = u - lo
-                        a = table[m, lo % bins]
-                        b = table[m, (lo + 1) % bins]
-                        ni = a + (b - a) * f
-                        if not math.isfinite(ni):
-                            ni = nk
-                        xi = -(prefer[k, m] + _ramp(ni - prefer[k, m], prefer_width))
-                    if i == count:
-                        y = xi
-                        continue
-                    e = y - xi
-                    free = xi + (e + (v + w * e) * step) * decay
-                    v_free = (v - (v + w * e) * w * step) * decay
-                    # (rounded towards the input from 2 below under it; where it holds
-                    # the value at the input, the input's rate over the step, 0)
-                    d = xi - free - below
-                    y = xi - _ramp(d, below)
-                    v = v_free * _ramp_slope(d, below)
-            out[k, m] = y
-            ph0 = ph
-            n0 = nk
-        last[m, 0] = ph0
-        last[m, 1] = n0
+            n = 0
+            for m in range(b0, b1):
+                ph, nk, pref = phase[k, m], need[k, m], prefer[k, m]
+                r = _passed(table, m, last[m, 0], last[m, 1], ph, nk, step)
+                # (the frame's own join, where no read-ahead runs the value itself)
+                out[k, m] = -(pref + _ramp(nk - pref, prefer_width))
+                last[m, 0] = ph
+                last[m, 1] = nk
+                if r > 0.0:
+                    going[n] = m
+                    rate[n] = r
+                    n += 1
+            if n == 0:
+                continue
+            # (rounded, not ceiled: the same count for a step of the same length
+            # within rounding, in a clip and stepped frame by frame)
+            count = max(min(int(horizon / step + 0.5), 256), 1)
+            decay = math.exp(-w * step)
+            if n == AHEAD_BLOCK:
+                _ahead4(table, going, k, phase, need, prefer, rate, step, count, decay, w,
+                        below, prefer_width, out)
+                continue
+            for i in range(n):
+                m = going[i]
+                out[k, m] = _ahead1(table, m, phase[k, m], need[k, m], prefer[k, m],
+                                    out[k, m], step, rate[i], count, decay, w, below,
+                                    prefer_width)
 
 
 @_jit
