@@ -145,8 +145,39 @@ def held_stage(rot_s: FloatArray, held: FloatArray, at: FloatArray, ankle: Float
     lowpass_steps(-need, steps, w, below, True, ~contact, carried, kept, carry)
     pitch = np.empty(rows)
     if stretch_hold_rows(need, kept, since, hold_consts, pitch):
-        stretch_rows(rot_s, held, at, ankle, ball, tip, hip_up, hip, lateral, full, weights,
-                     soft, pitch, stretch_consts, d_s, rot)
+        if stretch_consts[3] >= 0.0:
+            lifted_stretch(rot_s, held, at, ankle, ball, tip, hip_up, hip, lateral, full,
+                           weights, soft, pitch, stretch_consts, d_s, rot)
+        else:
+            stretch_rows(rot_s, held, at, ankle, ball, tip, hip_up, hip, lateral, full,
+                         weights, soft, pitch, stretch_consts, d_s, rot)
+
+
+@_jit
+def lifted_stretch(rot_s: FloatArray, held: FloatArray, at: FloatArray, ankle: FloatArray,
+                   ball: FloatArray, tip: FloatArray, hip_up: FloatArray, hip: FloatArray,
+                   lateral: FloatArray, full: FloatArray, weights: FloatArray,
+                   soft: FloatArray, least: FloatArray, consts: FloatArray, d_s: FloatArray,
+                   rot: FloatArray) -> None:
+    """``stretch_rows`` at least at the hold's pitch ``least`` (R,), run again only on the
+    rows the hold lifts (``least`` not -1, :func:`freewalk.walking.hold_kernel.
+    stretch_hold_rows`), gathered, their ``d_s`` and ``rot`` written back; the other rows keep
+    the first stretch's. The same bits as the whole call with STRETCH_MAX_PITCH >= 0: the
+    stretch's own pitch is then NaN, a zero of either sign or positive (a clip to [0,
+    STRETCH_MAX_PITCH] times the heel's share squared), so its maximum with -1 (``max``'s:
+    the first unless the second is larger) is that pitch itself: an unlifted row's second
+    stretch is its first. (Session 20: about a quarter of a crowd's feet are lifted; the
+    second whole call was 2.7 ms of a crowd of 10,000's step.)"""
+    at_rows = np.flatnonzero(least != -1.0)
+    d_few, rot_few = np.empty((2, at_rows.shape[0], 3))
+    stretch_rows(rot_s[at_rows], held[at_rows], at[at_rows], ankle[at_rows], ball[at_rows],
+                 tip[at_rows], hip_up[at_rows], hip[at_rows], lateral[at_rows], full[at_rows],
+                 weights[at_rows], soft[at_rows], least[at_rows], consts, d_few, rot_few)
+    for i in range(at_rows.shape[0]):
+        r = at_rows[i]
+        for j in range(3):
+            d_s[r, j] = d_few[i, j]
+            rot[r, j] = rot_few[i, j]
 
 
 @_jit

@@ -116,16 +116,16 @@ def floor_arg_rows(pts: FloatArray, ground: FloatArray, free: BoolArray, contact
 
     Per foot r (R,): where ``cleared`` (some foot swings) and the foot is ``free``, the
     softplus of the smooth maximum of its shortfalls (``top + CLEAR_SOFTNESS log_sum``,
-    :func:`freewalk.walking.plan_kernel.clearance_rows`'s), else 0, added to each of its
+    :func:`freewalk.walking.plan_kernel.clearance_rows`'s; ``log_sum`` read only there), else
+    0, added to each of its
     points' heights ``pts`` (R, P, 3); then ``arg`` (R, P) the height over the ``ground``
     (R, P) over the width, HOVER_SOFTNESS in ``contact``, FLOOR_SOFTNESS out of it.
     ``consts``: CLEAR_SOFTNESS, HOVER_SOFTNESS, FLOOR_SOFTNESS."""
     clear_w, hover, floor = consts[0], consts[1], consts[2]
     for r in range(pts.shape[0]):
-        add = 0.0
-        if cleared:
-            c = _softplus(top[r] + clear_w * log_sum[r], clear_w)
-            add = c if free[r] else 0.0
+        # (only a free foot's: ``log_sum`` is only the free feet's)
+        add = _softplus(top[r] + clear_w * log_sum[r], clear_w) if cleared and free[r] \
+            else 0.0
         _raise_point_args(pts, ground, r, add, hover if contact[r] else floor, arg)
 
 
@@ -161,6 +161,26 @@ def floor_rows(ground: FloatArray, contact: BoolArray, soft: FloatArray, consts:
             pts[r, i, 2] = ground[r, i] + width * soft[r, i]
 
 
+SOFTPLUS_LINEAR = 40.0
+"""The argument above which :func:`_softplus_of` is the argument itself. NumPy's (and
+numba's) ``logaddexp(0, a)`` of an ``a`` > 0 is ``a + log1p(exp(-a))``; above 40 the
+added term is at most exp(-40) < 4.3e-18, less than half a unit in the last place of any
+a >= 32 (2^-48 > 3.5e-15), so the sum rounds to ``a``: the same bits (an infinite ``a``
+too: exp(-inf) = 0)."""
+
+
+@_jit
+def _softplus_of(a: float) -> float:
+    """``np.logaddexp(0.0, a)``, without its exponential and logarithm where ``a`` >
+    :data:`SOFTPLUS_LINEAR` (the same bits: there it is ``a``). A third of a crowd's floor
+    arguments (a swinging foot's points, their height over the floor over FLOOR_SOFTNESS)
+    are above it."""
+    if a > SOFTPLUS_LINEAR:
+        return a
+    s: float = np.logaddexp(0.0, a)
+    return s
+
+
 @_jit
 def swing_lift_rows(contact: BoolArray, release_phase: FloatArray, part: FloatArray,
                     dz: FloatArray, raised: FloatArray, carried: FloatArray, since: FloatArray,
@@ -171,8 +191,9 @@ def swing_lift_rows(contact: BoolArray, release_phase: FloatArray, part: FloatAr
     :func:`lift_rows` (``lift_consts``), then, where it cleared a foot, each shortfall's
     exponential, their sum per foot (:func:`freewalk.walking.plan_kernel.sum_rows`) and its
     logarithm (``np.exp``, ``np.add.reduce`` and ``np.log`` as NumPy took them, the same
-    bits), :func:`floor_arg_rows` and :func:`floor_rows` about the softplus
-    ``np.logaddexp(0, arg)`` of each point (``floor_consts``). Arrays as :func:`lift_rows`
+    bits; the free feet's only, session 20), :func:`floor_arg_rows` and :func:`floor_rows`
+    about the softplus ``np.logaddexp(0, arg)`` of each point (:func:`_softplus_of`,
+    ``floor_consts``). Arrays as :func:`lift_rows`
     takes them; ``swing_lift`` and ``landed_lift`` (R,) written, ``pts`` (R, P, 3) moved."""
     rows, n = pts.shape[0], pts.shape[1]
     scaled = np.empty((rows, n))
@@ -181,14 +202,18 @@ def swing_lift_rows(contact: BoolArray, release_phase: FloatArray, part: FloatAr
                         ground, clear, uneven, phases, lift_consts, pts, swing_lift,
                         landed_lift, scaled, top)
     if cleared:
+        # (the free feet's only: :func:`floor_arg_rows` reads no other foot's; the others'
+        # sums are of their shortfalls as they are, never read)
         for r in range(rows):
-            for i in range(n):
-                scaled[r, i] = math.exp(scaled[r, i])
+            if free[r]:
+                for i in range(n):
+                    scaled[r, i] = math.exp(scaled[r, i])
         sum_rows(scaled, log_sum)
         for r in range(rows):
-            log_sum[r] = math.log(log_sum[r])
+            if free[r]:
+                log_sum[r] = math.log(log_sum[r])
     floor_arg_rows(pts, ground, free, contact, top, log_sum, cleared, floor_consts, scaled)
     for r in range(rows):
         for i in range(n):
-            scaled[r, i] = np.logaddexp(0.0, scaled[r, i])
+            scaled[r, i] = _softplus_of(scaled[r, i])
     floor_rows(ground, contact, scaled, floor_consts, pts)
