@@ -69,7 +69,7 @@ DZ_ROWS = (2, 5, 8, 11, 12, 13, 14, 15)
 """The task rows the pelvis offset dz moves: the sites' heights, as points and as heights."""
 Scratch = tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray,
                 FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray,
-                FloatArray, FloatArray]
+                FloatArray]
 """A block's scratch arrays (:func:`_scratch`)."""
 
 
@@ -158,7 +158,7 @@ def _store_column(r: Rot, col: int, sign: float, out: FloatArray) -> None:
 @_jit
 def fk_row(geo: FloatArray, root: FloatArray, rr: FloatArray, q: FloatArray, h: float,
            sites: FloatArray, frames: FloatArray, axes: FloatArray, pivots: FloatArray,
-           trig: FloatArray | None = None) -> None:
+           trig: FloatArray | None = None, sites_only: bool = False) -> None:
     """Forward kinematics of both legs of one row: the pelvis at ``root`` (3) turned by
     ``rr`` (3, 3), joint angles ``q`` (2, 7) radians, body height ``h`` metres. The local
     rotations are Rx(-s add) Ry(-flex) Rz(s rot) at the hip, Ry(knee), Ry(-ankle)
@@ -169,7 +169,9 @@ def fk_row(geo: FloatArray, root: FloatArray, rr: FloatArray, q: FloatArray, h: 
     Where given, also ``trig`` (2, 7, 2): the cosine and sine of each DOF's angle as its
     rotation takes it (-s add, -flex, s rot, knee, -ankle, -toe, -s inversion: those of
     :func:`freewalk.model.pose_kernel.legs_into`), so that the legs' local rotations of the
-    solve's result need no sine or cosine again (:func:`_frames_block`)."""
+    solve's result need no sine or cosine again (:func:`_frames_block`). With ``sites_only``,
+    ``frames``, ``axes`` and ``pivots`` are not written (a solve's last forward kinematics:
+    only its sites and ``trig`` are read, :func:`_solve_row`)."""
     r_root = _rows(rr)
     origin = (root[0], root[1], root[2])
     for s in range(2):
@@ -199,12 +201,14 @@ def fk_row(geo: FloatArray, root: FloatArray, rr: FloatArray, q: FloatArray, h: 
         knee = _place(hip, r_up, geo[1, s], h)
         ankle = _place(knee, r_knee, geo[2, s], h)
         toe = _place(ankle, r_foot, geo[3, s], h)
-        for j, p in enumerate((hip, hip, hip, knee, ankle, toe, ankle)):
-            _store(p, pivots[s, j])
         _store(_place(ankle, r_foot, geo[4, s], h), sites[s, 0])
         _store(_place(ankle, r_foot, geo[5, s], h), sites[s, 1])
         _store(toe, sites[s, 2])
         _store(_place(toe, r_toe, geo[6, s], h), sites[s, 3])
+        if sites_only:
+            continue
+        for j, p in enumerate((hip, hip, hip, knee, ankle, toe, ankle)):
+            _store(p, pivots[s, j])
         # a rotation's columns are its frame's axes
         _store_column(r_foot, 0, 1.0, frames[s, 0])
         _store_column(r_toe, 0, 1.0, frames[s, 1])
@@ -223,15 +227,23 @@ def residuals_row(sites: FloatArray, frames: FloatArray, point: FloatArray, site
                   lateral: FloatArray, foot: FloatArray, active: FloatArray, err: FloatArray,
                   w: FloatArray) -> None:
     """The main task's errors (target - value) ``err`` (2, 19) and weights ``w`` (2, 19) of
-    one row, each leg's weights times its ``active`` flag (2)."""
+    one row, each leg's weights times its ``active`` flag (2): :func:`_errors_row` and
+    :func:`_weights_row`."""
+    _errors_row(sites, frames, point, site_w, lateral, foot, err)
+    _weights_row(site_w, foot, active, w)
+
+
+@_jit
+def _errors_row(sites: FloatArray, frames: FloatArray, point: FloatArray, site_w: FloatArray,
+                lateral: FloatArray, foot: FloatArray, err: FloatArray) -> None:
+    """The main task's errors (target - value) ``err`` (2, 19) of one row: each site's point
+    and height, the foot's pitch, the yaw (the lateral direction's component along the
+    foot's axis blended towards the toe segment's) and the roll."""
     for s in range(2):
-        on = active[s]
         for k in range(4):
             for c in range(3):
                 err[s, 3 * k + c] = point[s, k, c] - sites[s, k, c]
-                w[s, 3 * k + c] = site_w[s, k, 0] * on
             err[s, 12 + k] = site_w[s, k, 1] - sites[s, k, 2]
-            w[s, 12 + k] = site_w[s, k, 2] * on
         blend = foot[s, 3]
         held = 0.0  # the yaw task's axis: the foot's, blended towards the toe segment's
         for c in range(3):
@@ -239,6 +251,20 @@ def residuals_row(sites: FloatArray, frames: FloatArray, point: FloatArray, site
         err[s, 16] = foot[s, 0] - frames[s, 0, 2]
         err[s, 17] = -held
         err[s, 18] = foot[s, 4] - frames[s, 2, 2]
+
+
+@_jit
+def _weights_row(site_w: FloatArray, foot: FloatArray, active: FloatArray, w: FloatArray
+                 ) -> None:
+    """The main task's weights ``w`` (2, 19) of one row, each leg's times its ``active``
+    flag (2); they do not depend on the legs, so a solve writes them once
+    (:func:`_solve_row`)."""
+    for s in range(2):
+        on = active[s]
+        for k in range(4):
+            for c in range(3):
+                w[s, 3 * k + c] = site_w[s, k, 0] * on
+            w[s, 12 + k] = site_w[s, k, 2] * on
         w[s, 16] = foot[s, 1] * on
         w[s, 17] = foot[s, 2] * on
         w[s, 18] = foot[s, 5] * on
@@ -246,14 +272,19 @@ def residuals_row(sites: FloatArray, frames: FloatArray, point: FloatArray, site
 
 @_jit
 def jacobian_row(sites: FloatArray, frames: FloatArray, axes: FloatArray, pivots: FloatArray,
-                 lateral: FloatArray, foot: FloatArray, jac: FloatArray) -> None:
+                 lateral: FloatArray, foot: FloatArray, jac: FloatArray,
+                 w: FloatArray | None = None) -> None:
     """d value / d (q, dz) of each task row, ``jac`` (2, 19, 8), where the value is what the
     row's error subtracts from its target. A DOF turning about the unit axis a through the
     pivot p moves a point x at a x (x - p) and turns a frame axis f at a x f; the toe joint
-    moves only the extremity and turns only the toe segment; dz moves every site up."""
+    moves only the extremity and turns only the toe segment; dz moves every site up.
+    Where the task weights ``w`` (2, 19) are given, a leg whose yaw row weighs 0 has that
+    row's rates left 0, not computed: the normal equations read no row without a weight
+    (:func:`_leg_system`)."""
     for s in range(2):
         blend = foot[s, 3]
         lx, ly, lz = lateral[s, 0], lateral[s, 1], lateral[s, 2]
+        yaw = w is None or w[s, 17] != 0.0
         for j in range(N_Q):
             ax, ay, az = axes[s, j, 0], axes[s, j, 1], axes[s, j, 2]
             px, py, pz = pivots[s, j, 0], pivots[s, j, 1], pivots[s, j, 2]
@@ -272,20 +303,26 @@ def jacobian_row(sites: FloatArray, frames: FloatArray, axes: FloatArray, pivots
                 jac[s, 3 * k + 2, j] = dz
                 jac[s, 12 + k, j] = dz
             # the frame axes' rates: a x f (the toe joint turns neither the foot nor its side)
+            if j == 5:
+                fz = side_z = 0.0
+            else:
+                fz = ax * frames[s, 0, 1] - ay * frames[s, 0, 0]
+                side_z = ax * frames[s, 2, 1] - ay * frames[s, 2, 0]
+            jac[s, 16, j] = fz
+            jac[s, 18, j] = side_z
+            if not yaw:
+                jac[s, 17, j] = 0.0
+                continue
             tx = ay * frames[s, 1, 2] - az * frames[s, 1, 1]
             ty = az * frames[s, 1, 0] - ax * frames[s, 1, 2]
             tz = ax * frames[s, 1, 1] - ay * frames[s, 1, 0]
             if j == 5:
-                fx = fy = fz = side_z = 0.0
+                fx = fy = 0.0
             else:
                 fx = ay * frames[s, 0, 2] - az * frames[s, 0, 1]
                 fy = az * frames[s, 0, 0] - ax * frames[s, 0, 2]
-                fz = ax * frames[s, 0, 1] - ay * frames[s, 0, 0]
-                side_z = ax * frames[s, 2, 1] - ay * frames[s, 2, 0]
-            jac[s, 16, j] = fz
             jac[s, 17, j] = ((fx + blend * (tx - fx)) * lx + (fy + blend * (ty - fy)) * ly
                              + (fz + blend * (tz - fz)) * lz)
-            jac[s, 18, j] = side_z
         for r in range(N_ROWS):
             jac[s, r, N_Q] = 0.0
         for k in range(4):
@@ -351,10 +388,11 @@ def _residual(err: FloatArray, w: FloatArray) -> float:
 
 @_jit
 def _sparse_column(jac: FloatArray, w: FloatArray, err: FloatArray, col: int,
-                   nonzero: tuple[int, ...], m: FloatArray) -> None:
+                   nonzero: tuple[int, ...], m: FloatArray, own_row: bool) -> None:
     """Column ``col`` of one leg's normal equations ``m`` (8, 9) in its dense rows and its
     own row (:func:`_leg_system`), J's column ``col`` nonzero only in the task rows
-    ``nonzero``: the same sums, in the same order, without the zeros."""
+    ``nonzero``: the same sums, in the same order, without the zeros. Without ``own_row``,
+    that row's entries in the joints' columns (0 to 6) are neither summed nor written."""
     d0 = d1 = d2 = d3 = d4 = d6 = 0.0  # the dense rows' entries, m[i, col]
     a0 = a1 = a2 = a3 = a4 = a5 = a6 = a7 = a8 = 0.0  # its own row, m[col, :]
     for r in nonzero:
@@ -371,25 +409,28 @@ def _sparse_column(jac: FloatArray, w: FloatArray, err: FloatArray, col: int,
         d4 += j4 * wr * jc
         d6 += j6 * wr * jc
         wc = jc * wr
-        a0 += wc * j0
-        a1 += wc * j1
-        a2 += wc * j2
-        a3 += wc * j3
-        a4 += wc * j4
-        a5 += wc * j5
-        a6 += wc * j6
+        if own_row:
+            a0 += wc * j0
+            a1 += wc * j1
+            a2 += wc * j2
+            a3 += wc * j3
+            a4 += wc * j4
+            a5 += wc * j5
+            a6 += wc * j6
         a7 += wc * j7
         a8 += wc * err[r]
     m[0, col], m[1, col], m[2, col], m[3, col], m[4, col], m[6, col] = d0, d1, d2, d3, d4, d6
-    m[col, 0], m[col, 1], m[col, 2], m[col, 3], m[col, 4] = a0, a1, a2, a3, a4
-    m[col, 5], m[col, 6], m[col, 7], m[col, 8] = a5, a6, a7, a8
+    if own_row:
+        m[col, 0], m[col, 1], m[col, 2], m[col, 3], m[col, 4] = a0, a1, a2, a3, a4
+        m[col, 5], m[col, 6] = a5, a6
+    m[col, 7], m[col, 8] = a7, a8
 
 
 @_jit
 def _leg_system(jac: FloatArray, w: FloatArray, err: FloatArray, q_coach: FloatArray,
                 q: FloatArray, stiffness: FloatArray, lam2: float, scale: float,
-                attraction: float, m: FloatArray, rows: FloatArray, w_rows: FloatArray
-                ) -> None:
+                attraction: float, m: FloatArray, rows: FloatArray, w_rows: FloatArray,
+                dz_row: bool = True) -> None:
     """One leg's part of the damped normal equations, ``m`` (8, 9) = J^T W [J | e] + the
     damping: its first 7 rows [A_q | c | b_q] with A_q = J_q^T W J_q + L, c = J_q^T W J_dz
     and b_q = J_q^T W e + L z (z = attraction (q_coach - q), L the damping lambda^2 times each
@@ -400,7 +441,11 @@ def _leg_system(jac: FloatArray, w: FloatArray, err: FloatArray, q_coach: FloatA
     Each entry is the sum over the rows with a weight, in row order, of (J_ri w_r) J_rj (or
     e_r). J's zeros are not added (:data:`TOE_ROWS`, :data:`DZ_ROWS`): the products they
     would add are zeros, which leave a sum that starts at +0 unchanged (finite J and W; a
-    NaN or infinite weight or error spoils the whole solve either way)."""
+    NaN or infinite weight or error spoils the whole solve either way).
+
+    Without ``dz_row``, the last row holds only its last two entries: the elimination
+    (:func:`_eliminate`) and the Schur complement (:func:`_schur`) read no other (the
+    coupling c is read from the joints' rows)."""
     live = 0  # the rows with a weight, packed: their dense columns [J_d | e] and W J_d
     for r in range(N_ROWS):
         wr = w[r]
@@ -430,8 +475,8 @@ def _leg_system(jac: FloatArray, w: FloatArray, err: FloatArray, q_coach: FloatA
         m[i, 6], m[i, N_Q + 1] = a5, a6
     # the sparse columns of J, the toe joint's and dz's: the dense rows' entries there, and
     # their own rows of m
-    _sparse_column(jac, w, err, TOE, TOE_ROWS, m)
-    _sparse_column(jac, w, err, N_Q, DZ_ROWS, m)
+    _sparse_column(jac, w, err, TOE, TOE_ROWS, m, True)
+    _sparse_column(jac, w, err, N_Q, DZ_ROWS, m, dz_row)
     for i in range(N_Q):
         reg = stiffness[i] * lam2 * scale
         m[i, i] += reg
@@ -469,15 +514,13 @@ def _scratch() -> Scratch:
     borrows them, which it could not do with arrays it allocated itself): the legs' support
     sites, foot frames, joint axes and pivots, each leg's residuals,
     weights and Jacobian, each leg's J^T W [J | e] + damping, the lifted root, the Schur
-    complement's column, the work rows of the normal equations, a row's start legs (2, 7)
-    and the cosines and sines of its final legs' angles (2, 7, 2): :func:`fk_row`'s
-    ``trig``, which :func:`_solve_row` leaves there."""
+    complement's column, the work rows of the normal equations and a row's start legs
+    (2, 7)."""
     return (np.empty((2, 4, 3)), np.empty((2, 3, 3)), np.empty((2, N_Q, 3)),
             np.empty((2, N_Q, 3)), np.empty((2, N_ROWS)),
             np.empty((2, N_ROWS)), np.empty((2, N_ROWS, N_Q + 1)),
             np.empty((2, N_Q + 1, N_Q + 2)), np.empty(3), np.empty(N_Q),
-            np.empty((N_ROWS, N_Q + 2)), np.empty((N_ROWS, N_Q + 1)), np.empty((2, N_Q)),
-            np.empty((2, N_Q, 2)))
+            np.empty((N_ROWS, N_Q + 2)), np.empty((N_ROWS, N_Q + 1)), np.empty((2, N_Q)))
 
 
 @_jit
@@ -485,11 +528,10 @@ def _borrowed_scratch(scratch: Scratch) -> Scratch:
     """The block's scratch arrays (:func:`_scratch`), each borrowed
     (:func:`freewalk.model.fk_kernel.borrowed`): the rows that pass them on count no
     references."""
-    (sites, frames, axes, pivots, err, w, jac, m, lifted, c, rows, w_rows,
-     start, trig) = scratch
+    sites, frames, axes, pivots, err, w, jac, m, lifted, c, rows, w_rows, start = scratch
     return (borrowed(sites), borrowed(frames), borrowed(axes), borrowed(pivots),
             borrowed(err), borrowed(w), borrowed(jac), borrowed(m), borrowed(lifted),
-            borrowed(c), borrowed(rows), borrowed(w_rows), borrowed(start), borrowed(trig))
+            borrowed(c), borrowed(rows), borrowed(w_rows), borrowed(start))
 
 
 @_jit
@@ -527,7 +569,7 @@ def _solve_block(lo: int, hi: int, geo: FloatArray, root: FloatArray, root_rot: 
     for n in range(lo, hi):
         dz[n] = _solve_row(geo, root[n], root_rot[n], height[n], q_coach[n], q_start[n],
                            dz_start[n], active[n], point[n], site_w[n], lateral[n], foot[n],
-                           limits, stiffness, iterations, params, q[n], work, NO_HELD)
+                           limits, stiffness, iterations, params, q[n], work, NO_HELD, None)
         residual[n] = _residual(err, w)
 
 
@@ -597,7 +639,7 @@ def _hold_knees(jac: FloatArray, w: FloatArray, err: FloatArray, q_coach: FloatA
         return x_z
     for s in range(2):
         _leg_system(jac[s], w[s], err[s], q_coach[s], qn[s], stiffness, lam2, scale,
-                    attraction, m[s], rows, w_rows)
+                    attraction, m[s], rows, w_rows, False)
         b = b0 if s == 0 else b1
         if not math.isnan(b):
             for j in range(N_Q + 2):
@@ -629,15 +671,20 @@ def _solve_row(geo: FloatArray, root: FloatArray, root_rot: FloatArray, h: float
                q_coach: FloatArray, q_start: FloatArray, dz_start: float, active: FloatArray,
                point: FloatArray, site_w: FloatArray, lateral: FloatArray, foot: FloatArray,
                limits: FloatArray, stiffness: FloatArray, iterations: int,
-               params: FloatArray, qn: FloatArray, work: Scratch, held: FloatArray) -> float:
+               params: FloatArray, qn: FloatArray, work: Scratch, held: FloatArray,
+               trig: FloatArray | None) -> float:
     """One row of :func:`solve_rows`, ``iterations`` of it: writes its legs into ``qn``
-    (2, 7), leaves its final residuals in ``work``'s ``err`` and ``w`` and the cosines and
-    sines of its legs' angles in its ``trig`` (:func:`fk_row`; the rest is scratch)
-    and returns its pelvis offset. A leg whose ``held`` (2) is nonzero has its knee held at
-    its limit where a step would take it past (:func:`_hold_knees`). ``params`` as
-    :func:`_solve_block` documents (its first
-    entry, the iterations, is not read here); ``work``: the block's scratch, borrowed
-    (:func:`_borrowed_scratch`)."""
+    (2, 7) and returns its pelvis offset; leaves the final legs' support sites in ``work``'s
+    ``sites`` and, without ``trig``, their residuals in its ``err`` and ``w`` (the rest is
+    scratch). ``trig`` (2, 7, 2), where given (:func:`_frames_block`), receives the cosines
+    and sines of the final legs' angles (:func:`fk_row`), and the residuals are not
+    computed (that caller reads only the sites). A leg whose ``held`` (2) is nonzero has its
+    knee held at its limit where a step would take it past (:func:`_hold_knees`).
+    ``params`` as :func:`_solve_block` documents (its first entry, the iterations, is not
+    read here); ``work``: the block's scratch, borrowed (:func:`_borrowed_scratch`). The
+    weights are written once, before the iterations (:func:`_weights_row`); each
+    iteration's Jacobian leaves out the yaw rows without a weight and each leg's system the
+    part of dz's row that nothing reads (:func:`jacobian_row`, :func:`_leg_system`)."""
     polish = int(params[1])
     polish_damping = params[2]
     lam2 = params[3] * params[3]
@@ -646,7 +693,7 @@ def _solve_row(geo: FloatArray, root: FloatArray, root_rot: FloatArray, h: float
     dz_limit = params[6]
     q_step = params[7]
     dz_step = params[8]
-    sites, frames, axes, pivots, err, w, jac, m, lifted, c, rows, w_rows, _, trig = work
+    sites, frames, axes, pivots, err, w, jac, m, lifted, c, rows, w_rows, _ = work
     for s in range(2):
         for i in range(N_Q):
             qn[s, i] = _clip(q_start[s, i], limits[i, 0], limits[i, 1])
@@ -654,6 +701,7 @@ def _solve_row(geo: FloatArray, root: FloatArray, root_rot: FloatArray, h: float
     attraction = attraction0
     reg_scale = 1.0
     lam2_dz = PELVIS_DAMPING * lam2 if allow_pelvis else PELVIS_LOCKED
+    _weights_row(site_w, foot, active, w)
     for it in range(iterations):
         if it == iterations - polish:
             # the last iterations polish the main task: no pull towards the coach (which
@@ -661,11 +709,11 @@ def _solve_row(geo: FloatArray, root: FloatArray, root_rot: FloatArray, h: float
             attraction, reg_scale, lam2_dz = 0.0, polish_damping, lam2_dz * polish_damping
         lifted[0], lifted[1], lifted[2] = root[0], root[1], root[2] + dzn
         fk_row(geo, lifted, root_rot, qn, h, sites, frames, axes, pivots)
-        residuals_row(sites, frames, point, site_w, lateral, foot, active, err, w)
-        jacobian_row(sites, frames, axes, pivots, lateral, foot, jac)
+        _errors_row(sites, frames, point, site_w, lateral, foot, err)
+        jacobian_row(sites, frames, axes, pivots, lateral, foot, jac, w)
         for s in range(2):
             _leg_system(jac[s], w[s], err[s], q_coach[s], qn[s], stiffness, lam2,
-                        reg_scale, attraction, m[s], rows, w_rows)
+                        reg_scale, attraction, m[s], rows, w_rows, False)
         x_z = _schur(m, lam2_dz, -dzn / h * attraction, c)
         if held[0] != 0.0 or held[1] != 0.0:
             x_z = _hold_knees(jac, w, err, q_coach, qn, stiffness, lam2, reg_scale, attraction,
@@ -680,8 +728,11 @@ def _solve_row(geo: FloatArray, root: FloatArray, root_rot: FloatArray, h: float
             bound = dz_limit * h
             dzn = _clip(dzn + _clip(x_z, -dz_step, dz_step), -bound, bound)
     lifted[0], lifted[1], lifted[2] = root[0], root[1], root[2] + dzn
-    fk_row(geo, lifted, root_rot, qn, h, sites, frames, axes, pivots, trig)
-    residuals_row(sites, frames, point, site_w, lateral, foot, active, err, w)
+    if trig is None:
+        fk_row(geo, lifted, root_rot, qn, h, sites, frames, axes, pivots)
+        _errors_row(sites, frames, point, site_w, lateral, foot, err)
+    else:
+        fk_row(geo, lifted, root_rot, qn, h, sites, frames, axes, pivots, trig, True)
     return dzn
 
 
@@ -778,7 +829,7 @@ def _frames_block(lo: int, hi: int, frames: int, geo: FloatArray, root: FloatArr
         miss), borrowed(trig)
     params = borrowed(params)
     work = _borrowed_scratch(scratch)
-    sites, start, last = work[0], work[12], work[13]
+    sites, start = work[0], work[12]
     walkers = q_prev.shape[0]
     held = np.empty(2)
     for b in range(lo, hi):
@@ -798,7 +849,8 @@ def _frames_block(lo: int, hi: int, frames: int, geo: FloatArray, root: FloatArr
             iterations = warm_iterations if warm else cold_iterations
             dzn = _solve_row(geo, root[n], root_rot[n], height[n], q_coach[n], start,
                              dz_start[n], active[n], point[n], site_w[n], lateral[n], foot[n],
-                             limits, stiffness, iterations, params, q[n], work, held)
+                             limits, stiffness, iterations, params, q[n], work, held,
+                             trig[n])
             worst = _contact_miss(sites, point[n], contact[n])
             if worst > retry_miss:
                 for s in range(2):
@@ -807,13 +859,10 @@ def _frames_block(lo: int, hi: int, frames: int, geo: FloatArray, root: FloatArr
                 dzn = _solve_row(geo, root[n], root_rot[n], height[n], q_coach[n], start,
                                  dzn, active[n], point[n], site_w[n], lateral[n], foot[n],
                                  limits, stiffness, retry_iterations, params, q[n], work,
-                                 held)
+                                 held, trig[n])
                 worst = _contact_miss(sites, point[n], contact[n])
             dz[n] = dzn
             miss[n] = worst
-            for s in range(2):
-                for i in range(N_Q):
-                    trig[n, s, i, 0], trig[n, s, i, 1] = last[s, i, 0], last[s, i, 1]
             for s in range(2):
                 for i in range(N_Q):
                     start[s, i] = q[n, s, i]
