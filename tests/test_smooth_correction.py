@@ -1656,3 +1656,86 @@ def test_constraint_4_s_slow_walks_land_over_a_wider_band(
     assert r.sliding_max_mm <= r0.sliding_max_mm + 0.02, (r, r0)
     assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.02, (r, r0)
     assert np.array_equal(fast.pose.positions, fast0.pose.positions)
+
+
+def test_the_slow_walks_stretch_onset_is_gated_by_cycle_frequency() -> None:
+    # session 20: the stretch roll's onset is STRETCH_SLOW_SOFTNESS (6 mm) below 0.7 Hz
+    # (STRETCH_SLOW_FC, fc read from the support's share as the paper's law Ds% = 0.752 -
+    # 0.143 fc, 3.3, gives it), blended by a smootherstep of fc to STRETCH_SOFTNESS (10 mm)
+    # by 1.0 Hz: half-way (smootherstep(0.5) = 0.5, 8 mm) at 0.85 Hz; VR 0.3 / 0.6 / 1.0 /
+    # 1.4 read 0.384 / 0.624 / 0.862 / 1.055 Hz
+    from types import SimpleNamespace
+    from typing import cast
+
+    from freewalk.walking import plan
+
+    fc = np.array([0.384, 0.624, 0.7, 0.85, 1.0, 1.055])
+    ch = SimpleNamespace(pred=SimpleNamespace(stance=0.752 - 0.143 * fc),
+                         sup=SimpleNamespace(since=np.full((fc.size, 2), 0.5)),
+                         contact=np.ones((fc.size, 2), dtype=bool))
+    width = plan._stretch_softness(cast(plan.Chunk, ch))
+    assert width.shape == (fc.size, 2)
+    np.testing.assert_allclose(width[:, 1], [0.006, 0.006, 0.006, 0.008, 0.01, 0.01],
+                               rtol=0.0, atol=1e-12)
+    assert np.all(width[4:] == plan.STRETCH_SOFTNESS)  # (exactly, from 1.0 Hz)
+
+
+def test_the_slow_walks_landing_knee_follows_a_narrower_stretch_onset(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 20: at VR 0.6 (fc 0.62 Hz) the stretch roll's 10 mm onset lifted the landed
+    # foot 8-10 mm over the loading response (its softplus's tail, the leg within reach),
+    # and the landing knee followed the target ankle's height there (its third differences
+    # those of the target's, frame for frame). With the slow 6 mm onset up to 0.7 Hz
+    # (STRETCH_SLOW_FC, was 0.5-0.57 Hz) the landed ankle's largest height over its coach's
+    # in frames 3-9 after a strike falls 16.9 -> 12.6 mm, the landing knee's third
+    # differences over its coach's in frames +2..+8 1,907 -> 1,426 m/s^3 and the jitter
+    # 1.438 -> 1.339 times the coach's (default, 5 s, line, C3); at VR 1.4 the walk is the
+    # same to the bit
+    from freewalk.model.skeleton import JOINTS
+    from freewalk.walking import plan
+
+    walks = _line_walks
+
+    def d3(m: Motion) -> FloatArray:
+        return np.asarray(np.linalg.norm(np.diff(m.pose.positions, n=3, axis=0), axis=-1)
+                          * m.fps ** 3)
+
+    def strikes(m: Motion) -> list[tuple[int, int]]:
+        # (the last frame in the swing and the side of each strike after the first second
+        # with ten frames after it)
+        con = np.asarray(m.pose.contact, dtype=bool)
+        return [(int(k), int(s)) for k, s in zip(*np.nonzero(~con[:-1] & con[1:]), strict=True)
+                if m.fps <= k + 1 and k + 11 < m.frames]
+
+    def knee_in_loading(m: Motion, coach: Motion) -> float:
+        # (the landing knee's |third difference| less its coach's, m/s^3, summed over the
+        # differences whose third frame is 2-8 frames after a strike, the mean over strikes)
+        ex = d3(m) - d3(coach)
+        return float(np.mean([ex[k + 1:k + 8, JOINTS.index(("Left", "Right")[s] + "Leg")].sum()
+                              for k, s in strikes(m)]))
+
+    def ankle_rise(m: Motion, coach: Motion) -> float:
+        # (the landed ankle's largest height over its coach's in frames 3-9 after a strike,
+        # mm, the mean over strikes)
+        z = [x.pose.positions[:, [JOINTS.index("LeftFoot"), JOINTS.index("RightFoot")], 2]
+             for x in (m, coach)]
+        return 1000.0 * float(np.mean([np.max(z[0][k + 4:k + 11, s] - z[1][k + 4:k + 11, s])
+                                       for k, s in strikes(m)]))
+
+    (m, coach), fast = walks(0.6), walks(1.4)[0]
+    monkeypatch.setattr(plan, "STRETCH_SLOW_FC", (0.5, 0.57))
+    m0, fast0 = walks(0.6)[0], walks(1.4)[0]
+    assert np.array_equal(fast.pose.positions, fast0.pose.positions)
+    assert ankle_rise(m, coach) < ankle_rise(m0, coach) - 3.0, (
+        ankle_rise(m, coach), ankle_rise(m0, coach))
+    assert knee_in_loading(m, coach) < 0.8 * knee_in_loading(m0, coach), (
+        knee_in_loading(m, coach), knee_in_loading(m0, coach))
+    s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
+    assert s.jitter_ratio < s0.jitter_ratio - 0.07, (s, s0)
+    assert s.pop_ratio <= s0.pop_ratio + 0.01, (s, s0)
+    assert s.landing_excess_mm <= s0.landing_excess_mm + 0.01, (s, s0)
+    r, r0 = contact_measures(m), contact_measures(m0)
+    assert r.sliding_mean_mm <= r0.sliding_mean_mm + 0.002, (r, r0)
+    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.02, (r, r0)
+    assert r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)
+    assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.02, (r, r0)

@@ -272,18 +272,23 @@ STRETCH = 0.99
 onto its toes."""
 STRETCH_SOFTNESS = 0.01
 """Width (metres) of the smooth onset of that roll (a softplus of the ankle's excess over
-the limit), from fc 0.57 Hz (VR 0.59; :func:`_stretch_softness`)."""
+the limit), from fc 1.0 Hz as the gate reads it (VR 1.4 walks at 1.055;
+:func:`_stretch_softness`)."""
 STRETCH_SLOW_SOFTNESS = 0.006
 """That width in the slowest walks' support (session 16): at VR 0.3 the 10 mm softplus's
 tail reported 3.7-6.9 mm of excess with the leg within reach, and the roll it asked for
 raised the heel as the pivot handed over from it (0.005 took limp_left's RMSE to its coach
 past 5 deg under constraint 4)."""
-STRETCH_SLOW_FC = (0.5, 0.57)
+STRETCH_SLOW_FC = (0.7, 1.0)
 """Cycle frequencies fc (Hz) below which the slow width holds, and by which it is blended
-(a smootherstep) back to STRETCH_SOFTNESS (VR 0.3 / 0.6 / 1.0 walk at fc 0.407 / 0.575 /
-0.743; read back from the default gait's support share, as the gate reads it, 0.384 / 0.624 /
-0.862); read as the support's share of the cycle, Ds% = 0.752 - 0.143 fc (3.3), the
-prediction's ``stance``."""
+(a smootherstep) back to STRETCH_SOFTNESS (VR 0.3 / 0.6 / 1.0 / 1.4 walk at fc 0.407 /
+0.575 / 0.743 / 0.879; read back from the support share, as the gate reads it, 0.384 /
+0.624 / 0.862 / 1.055 in every style); read as the support's share of the cycle, Ds% =
+0.752 - 0.143 fc (3.3), the prediction's ``stance``. Session 20: was (0.5, 0.57), the slow
+width at VR 0.3 only; from 0.7 Hz the slow width holds at VR 0.6 too, and VR 1.0 walks
+with about 8 mm (the wide onset's tail lifted the landed heel 8-10 mm over the loading
+response there, which the landing knee followed); VR 1.4 and faster keep STRETCH_SOFTNESS
+exactly."""
 STRETCH_SLOW_RAMP = 0.001
 """Seconds of a contact over which the slow width comes in from the strike (a smootherstep:
 the landing frame keeps the wide onset, whose roll holds up a foot that lands flat, as
