@@ -1597,15 +1597,15 @@ def test_constraint_4_s_slow_walks_landing_knee_follows_its_coach_closer(
                 if m.fps <= k + 1 and k + 10 < m.frames]
         return float(np.mean(sums))
 
-    # (since session 20's slow stretch onset at VR 0.6, the knee's 2,372 -> 2,033 m/s^3 and
-    # the jitter 1.440 -> 1.411: the narrower onset takes most of the pulse's price first)
+    # (since session 20's slow stretch onset at VR 0.6, the knee's 2,242 -> 2,069 m/s^3 and
+    # the jitter 1.424 -> 1.400: the narrower onset takes most of the pulse's price first)
     (m, coach), fast = walks(0.6), walks(1.0)[0]
     monkeypatch.setattr(plan, "FLAT_REACH_BAND_SLOW", plan.FLAT_REACH_BAND)
     m0, fast0 = walks(0.6)[0], walks(1.0)[0]
     s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
-    assert knee_in_loading(m, coach) < 0.9 * knee_in_loading(m0, coach), (
+    assert knee_in_loading(m, coach) < 0.95 * knee_in_loading(m0, coach), (
         knee_in_loading(m, coach), knee_in_loading(m0, coach))
-    assert s.jitter_ratio < s0.jitter_ratio - 0.02, (s, s0)
+    assert s.jitter_ratio < s0.jitter_ratio - 0.015, (s, s0)
     assert s.pop_ratio <= s0.pop_ratio + 0.01, (s, s0)
     assert s.landing_excess_mm <= s0.landing_excess_mm + 0.05, (s, s0)
     r, r0 = contact_measures(m), contact_measures(m0)
@@ -1647,12 +1647,14 @@ def test_constraint_4_s_slow_walks_land_over_a_wider_band(
     def walk(vr: float) -> Motion:
         return walk_clip(5.0, 60, constraint=4, vr=parse_schedule(vr))
 
+    # (since session 20's slow onset brought in over 0.03 s under constraint 4,
+    # STRETCH_SLOW_RAMP_FLAT, 1.877 against 1.936: that ramp takes part of the price first)
     coach = walk_clip(5.0, 60, constraint=0, vr=parse_schedule(0.3))
     m, fast = walk(0.3), walk(1.0)
     monkeypatch.setattr(plan, "FLAT_LAND_BAND_SLOW", plan.FLAT_LAND_BAND)
     m0, fast0 = walk(0.3), walk(1.0)
     s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
-    assert s.jitter_ratio < s0.jitter_ratio - 0.1, (s, s0)
+    assert s.jitter_ratio < s0.jitter_ratio - 0.04, (s, s0)
     assert s.pop_ratio <= s0.pop_ratio + 0.01, (s, s0)
     assert s.landing_excess_mm <= s0.landing_excess_mm + 0.01, (s, s0)
     r, r0 = contact_measures(m), contact_measures(m0)
@@ -1676,7 +1678,8 @@ def test_the_slow_walks_stretch_onset_is_gated_by_cycle_frequency() -> None:
     fc = np.array([0.384, 0.624, 0.7, 0.85, 1.0, 1.055])
     ch = SimpleNamespace(pred=SimpleNamespace(stance=0.752 - 0.143 * fc),
                          sup=SimpleNamespace(since=np.full((fc.size, 2), 0.5)),
-                         contact=np.ones((fc.size, 2), dtype=bool))
+                         contact=np.ones((fc.size, 2), dtype=bool),
+                         variant=SimpleNamespace(flat=False))
     width = plan._stretch_softness(cast(plan.Chunk, ch))
     assert width.shape == (fc.size, 2)
     np.testing.assert_allclose(width[:, 1], [0.006, 0.006, 0.006, 0.008, 0.01, 0.01],
@@ -1742,4 +1745,50 @@ def test_the_slow_walks_landing_knee_follows_a_narrower_stretch_onset(
     assert r.sliding_mean_mm <= r0.sliding_mean_mm + 0.002, (r, r0)
     assert r.sliding_max_mm <= r0.sliding_max_mm + 0.02, (r, r0)
     assert r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)
+    assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.02, (r, r0)
+
+
+def test_constraint_4_s_slow_walks_bring_the_narrow_stretch_onset_in_after_the_strike(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 20: with the slow stretch onset up to 0.7 Hz, a foot laid flat that lands flat
+    # (limp_left at VR 0.6) let the wide onset's roll go within the frame after its strike
+    # (STRETCH_SLOW_RAMP, 1 ms) and its landing knee jerked: brought in over 0.03 s
+    # (STRETCH_SLOW_RAMP_FLAT) the landing knee's third differences over its coach's in
+    # frames 0..+2 of a landing fall 6,383 -> 3,418 m/s^3, the jitter 1.853 -> 1.742 times the
+    # coach's and the pops 1.14 -> 0.99 (limp_left, 5 s, line, C4); constraint 3 and VR 1.4
+    # are the same to the bit
+    from freewalk.model.skeleton import JOINTS
+    from freewalk.walking import plan
+
+    def walks(vr: float, constraint: int = 4) -> tuple[Motion, Motion]:
+        kw: dict[str, Any] = {"vr": parse_schedule(vr), "style": "limp_left"}
+        return (walk_clip(5.0, 60, constraint=constraint, **kw),
+                walk_clip(5.0, 60, constraint=0, **kw))
+
+    def knee_at_strike(m: Motion, coach: Motion) -> float:
+        # (the landing knee's |third difference| less its coach's, m/s^3, summed over the
+        # differences whose third frame is 0-2 frames after a strike, the mean over strikes)
+        def d3(x: Motion) -> FloatArray:
+            return np.asarray(np.linalg.norm(np.diff(x.pose.positions, n=3, axis=0), axis=-1)
+                              * x.fps ** 3)
+        ex = d3(m) - d3(coach)
+        con = np.asarray(m.pose.contact, dtype=bool)
+        return float(np.mean([ex[k - 1:k + 2, JOINTS.index(("Left", "Right")[s] + "Leg")].sum()
+                              for k, s in zip(*np.nonzero(~con[:-1] & con[1:]), strict=True)
+                              if m.fps <= k + 1 and k + 10 < m.frames]))
+
+    (m, coach), c3, fast = walks(0.6), walks(0.6, 3)[0], walks(1.4)[0]
+    monkeypatch.setattr(plan, "STRETCH_SLOW_RAMP_FLAT", plan.STRETCH_SLOW_RAMP)
+    m0, c30, fast0 = walks(0.6)[0], walks(0.6, 3)[0], walks(1.4)[0]
+    assert np.array_equal(c3.pose.positions, c30.pose.positions)
+    assert np.array_equal(fast.pose.positions, fast0.pose.positions)
+    assert knee_at_strike(m, coach) < 0.7 * knee_at_strike(m0, coach), (
+        knee_at_strike(m, coach), knee_at_strike(m0, coach))
+    s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
+    assert s.jitter_ratio < s0.jitter_ratio - 0.06, (s, s0)
+    assert s.pop_ratio < s0.pop_ratio - 0.1, (s, s0)
+    assert s.landing_excess_mm <= s0.landing_excess_mm + 0.01, (s, s0)
+    r, r0 = contact_measures(m), contact_measures(m0)
+    assert r.sliding_mean_mm <= r0.sliding_mean_mm + 0.002, (r, r0)
+    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.02, (r, r0)
     assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.02, (r, r0)

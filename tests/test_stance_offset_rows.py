@@ -114,7 +114,8 @@ def numpy_softness(ch: Any) -> FloatArray:
     lo, hi = plan.STRETCH_SLOW_FC
     u = np.clip((fc - lo) / (hi - lo), 0.0, 1.0)
     slow = 1.0 - u * u * u * (10.0 + u * (6.0 * u - 15.0))
-    u = np.clip(ch.sup.since / plan.STRETCH_SLOW_RAMP, 0.0, 1.0)
+    ramp = plan.STRETCH_SLOW_RAMP_FLAT if ch.variant.flat else plan.STRETCH_SLOW_RAMP
+    u = np.clip(ch.sup.since / ramp, 0.0, 1.0)
     narrow = slow * (u * u * u * (10.0 + u * (6.0 * u - 15.0)))
     return np.asarray(plan.STRETCH_SOFTNESS
                       - (plan.STRETCH_SOFTNESS - plan.STRETCH_SLOW_SOFTNESS) * narrow)
@@ -410,7 +411,8 @@ def test_softness_is_the_numpy_expressions_to_the_bit(shape: tuple[int, ...]) ->
         since.reshape(-1)[-1] = np.nan
         ch = SimpleNamespace(pred=SimpleNamespace(stance=stance),
                              sup=SimpleNamespace(since=since),
-                             contact=np.zeros(shape, dtype=bool))
+                             contact=np.zeros(shape, dtype=bool),
+                             variant=SimpleNamespace(flat=False))
         want = numpy_softness(ch)
         assert_same_bits(plan._stretch_softness(cast(plan.Chunk, ch)), want)
         ends = (want == plan.STRETCH_SOFTNESS) | (want == plan.STRETCH_SLOW_SOFTNESS)

@@ -286,7 +286,7 @@ STRETCH_SLOW_FC = (0.7, 1.0)
 0.624 / 0.862 / 1.055 in every style); read as the support's share of the cycle, Ds% =
 0.752 - 0.143 fc (3.3), the prediction's ``stance``. Session 20: was (0.5, 0.57), the slow
 width at VR 0.3 only; from 0.7 Hz the slow width holds at VR 0.6 too, and VR 1.0 walks
-with about 8 mm (the wide onset's tail lifted the landed heel 8-10 mm over the loading
+with 8.3 mm (the wide onset's tail lifted the landed heel 8-10 mm over the loading
 response there, which the landing knee followed); VR 1.4 and faster keep STRETCH_SOFTNESS
 exactly."""
 STRETCH_SLOW_RAMP = 0.001
@@ -294,6 +294,13 @@ STRETCH_SLOW_RAMP = 0.001
 the landing frame keeps the wide onset, whose roll holds up a foot that lands flat, as
 tired's; 5 mm from the strike itself, tired at VR 0.3 had 3.19 times its coach's jitter,
 pops 1.64)."""
+STRETCH_SLOW_RAMP_FLAT = 0.03
+"""STRETCH_SLOW_RAMP for a foot laid flat (constraint 4, session 20): the narrow onset
+brought in at once after the strike let the roll that held up a flat-landing foot go within
+a frame, and with the slow width up to 0.7 Hz limp_left's landing knee jerked there at VR 0.6
+(1.698 -> 1.851 times its coach's jitter, pops 1.16); over 0.03 s, 1.730 and 1.00. Constraint
+3 keeps the 1 ms ramp (0.03 s there, six styles on a line: VR 0.3 / 0.6 1.863 / 1.410 ->
+1.901 / 1.419)."""
 STRETCH_HOLD_TIME = 0.02
 """Time constant (seconds) of the critically damped filter through which a foot on the floor
 lets go of its stretched leg's roll onto its toes in the loading response
@@ -1204,7 +1211,8 @@ def _stretch_softness(ch: Chunk) -> FloatArray:
     """The width (F, ..., 2, metres) of the stretch roll's onset (:func:`_stretch`):
     STRETCH_SLOW_SOFTNESS where the walk's cycle frequency fc is below STRETCH_SLOW_FC[0],
     blended (a smootherstep of fc) to STRETCH_SOFTNESS by STRETCH_SLOW_FC[1], from the
-    frame after the strike (STRETCH_SLOW_RAMP). fc is read from the support's share of the
+    frame after the strike (STRETCH_SLOW_RAMP; a foot laid flat, constraint 4, over
+    STRETCH_SLOW_RAMP_FLAT). fc is read from the support's share of the
     cycle, the prediction's ``stance`` (the paper's temporal law Ds% = a + b fc, 3.3,
     inverted; a table with other laws reads its own share as the paper's fc), a smooth
     function of VR: a VR ramp moves the width without a step. Where fc reaches
@@ -1216,7 +1224,8 @@ def _stretch_softness(ch: Chunk) -> FloatArray:
     stance, since = contiguous_rows(shape, (-1,), ch.pred.stance[..., None], ch.sup.since,
                                     dtype=_F64)
     out = np.empty(shape)
-    stance_kernel.stretch_softness_rows(stance, since, _SOFTNESS_CONSTS(), out.reshape(-1))
+    stance_kernel.stretch_softness_rows(stance, since, _softness_consts(ch.variant),
+                                        out.reshape(-1))
     return out
 
 
@@ -1224,11 +1233,26 @@ _STANCE_AT_REST: float = PAPER_LAWS.ds_slope
 _STANCE_PER_FC: float = -PAPER_LAWS.ds_offset
 """Ds% = a + b fc (3.3, the paper's a and b): the support's share of the cycle at fc = 0,
 and what it loses per Hz."""
-_SOFTNESS_CONSTS = _Constants(lambda: (
-    _STANCE_AT_REST, _STANCE_PER_FC, STRETCH_SLOW_FC[0], STRETCH_SLOW_FC[1] - STRETCH_SLOW_FC[0],
-    STRETCH_SLOW_RAMP, STRETCH_SOFTNESS, STRETCH_SOFTNESS - STRETCH_SLOW_SOFTNESS))
-"""The stretch's onset's constants as
-:func:`freewalk.walking.stance_offset_kernel.stretch_softness_rows` takes them."""
+def _softness_values(ramp: float) -> tuple[float, ...]:
+    """The stretch's onset's constants as
+    :func:`freewalk.walking.stance_offset_kernel.stretch_softness_rows` takes them, the slow
+    width brought in over ``ramp`` seconds from the strike."""
+    return (_STANCE_AT_REST, _STANCE_PER_FC, STRETCH_SLOW_FC[0],
+            STRETCH_SLOW_FC[1] - STRETCH_SLOW_FC[0], ramp, STRETCH_SOFTNESS,
+            STRETCH_SOFTNESS - STRETCH_SLOW_SOFTNESS)
+
+
+_SOFTNESS_CONSTS = _Constants(lambda: _softness_values(STRETCH_SLOW_RAMP))
+"""The stretch's onset's constants (read at each call)."""
+_SOFTNESS_CONSTS_FLAT = _Constants(lambda: _softness_values(STRETCH_SLOW_RAMP_FLAT))
+"""... for a foot laid flat (constraint 4: STRETCH_SLOW_RAMP_FLAT)."""
+
+
+def _softness_consts(v: Variant) -> FloatArray:
+    """The stretch onset's constants of the variant ``v`` (:data:`_SOFTNESS_CONSTS`; a foot
+    laid flat, :data:`_SOFTNESS_CONSTS_FLAT`)."""
+    return _SOFTNESS_CONSTS_FLAT() if v.flat else _SOFTNESS_CONSTS()
+
 
 _NO_LEAST = np.zeros(0)
 """No least pitch (:func:`freewalk.walking.plan_kernel.stretch_rows` takes its leg's own)."""
@@ -1345,7 +1369,7 @@ def _stance_offset(ch: Chunk, pv: Pivot
         weights, stance, since, on, swung, contact0, ch.steps, slap0, hold0, landing0,
         slap_on, hold_on, landing_on, 1.0 / slap_time if slap_on else 0.0, SLAP_PIVOT_HEEL,
         1.0 / STRETCH_HOLD_TIME if hold_on else 0.0, STRETCH_HOLD_SOFTNESS, slap_consts,
-        _SOFTNESS_CONSTS(), _STRETCH_CONSTS, _HOLD_CONSTS(), _LANDING_TURN_CONSTS(), ROLL_SPAN,
+        _softness_consts(v), _STRETCH_CONSTS, _HOLD_CONSTS(), _LANDING_TURN_CONSTS(), ROLL_SPAN,
         d_s, rot_s, slap, hold, landing, pts)
     if not slap_on:
         slap = state.slap
