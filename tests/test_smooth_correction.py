@@ -798,8 +798,10 @@ def test_constraint_4_hands_a_heel_strike_over_to_the_flat_foot_smoothly(
     with_it = pops()
     monkeypatch.setattr(plan, "FLAT_HAND", 0.0)
     without = pops()
-    assert with_it <= 1.5 < without, (with_it, without)
-    assert with_it < without - 0.15, (with_it, without)
+    # (since session 20's slow stretch onset, 8.3 mm at VR 1.0, 1.12 against 1.22 without the
+    # ease: the narrower onset spares that pop in part; before it, 1.22 against over 1.5)
+    assert with_it <= 1.5, (with_it, without)
+    assert with_it < without - 0.05, (with_it, without)
 
 
 def test_a_foot_about_to_take_off_rises_before_it_leaves(monkeypatch: pytest.MonkeyPatch
@@ -1603,13 +1605,15 @@ def test_constraint_4_s_slow_walks_landing_knee_follows_its_coach_closer(
                 if m.fps <= k + 1 and k + 10 < m.frames]
         return float(np.mean(sums))
 
+    # (since session 20's slow stretch onset at VR 0.6, the knee's 2,242 -> 2,069 m/s^3 and
+    # the jitter 1.424 -> 1.400: the narrower onset takes most of the pulse's price first)
     (m, coach), fast = walks(0.6), walks(1.0)[0]
     monkeypatch.setattr(plan, "FLAT_REACH_BAND_SLOW", plan.FLAT_REACH_BAND)
     m0, fast0 = walks(0.6)[0], walks(1.0)[0]
     s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
-    assert knee_in_loading(m, coach) < 0.8 * knee_in_loading(m0, coach), (
+    assert knee_in_loading(m, coach) < 0.95 * knee_in_loading(m0, coach), (
         knee_in_loading(m, coach), knee_in_loading(m0, coach))
-    assert s.jitter_ratio < s0.jitter_ratio - 0.08, (s, s0)
+    assert s.jitter_ratio < s0.jitter_ratio - 0.015, (s, s0)
     assert s.pop_ratio <= s0.pop_ratio + 0.01, (s, s0)
     assert s.landing_excess_mm <= s0.landing_excess_mm + 0.05, (s, s0)
     r, r0 = contact_measures(m), contact_measures(m0)
@@ -1651,12 +1655,14 @@ def test_constraint_4_s_slow_walks_land_over_a_wider_band(
     def walk(vr: float) -> Motion:
         return walk_clip(5.0, 60, constraint=4, vr=parse_schedule(vr))
 
+    # (since session 20's slow onset brought in over 0.03 s under constraint 4,
+    # STRETCH_SLOW_RAMP_FLAT, 1.877 against 1.936: that ramp takes part of the price first)
     coach = walk_clip(5.0, 60, constraint=0, vr=parse_schedule(0.3))
     m, fast = walk(0.3), walk(1.0)
     monkeypatch.setattr(plan, "FLAT_LAND_BAND_SLOW", plan.FLAT_LAND_BAND)
     m0, fast0 = walk(0.3), walk(1.0)
     s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
-    assert s.jitter_ratio < s0.jitter_ratio - 0.1, (s, s0)
+    assert s.jitter_ratio < s0.jitter_ratio - 0.04, (s, s0)
     assert s.pop_ratio <= s0.pop_ratio + 0.01, (s, s0)
     assert s.landing_excess_mm <= s0.landing_excess_mm + 0.01, (s, s0)
     r, r0 = contact_measures(m), contact_measures(m0)
@@ -1664,3 +1670,133 @@ def test_constraint_4_s_slow_walks_land_over_a_wider_band(
     assert r.sliding_max_mm <= r0.sliding_max_mm + 0.02, (r, r0)
     assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.02, (r, r0)
     assert np.array_equal(fast.pose.positions, fast0.pose.positions)
+
+
+def test_the_slow_walks_stretch_onset_is_gated_by_cycle_frequency() -> None:
+    # session 20: the stretch roll's onset is STRETCH_SLOW_SOFTNESS (6 mm) below 0.7 Hz
+    # (STRETCH_SLOW_FC, fc read from the support's share as the paper's law Ds% = 0.752 -
+    # 0.143 fc, 3.3, gives it), blended by a smootherstep of fc to STRETCH_SOFTNESS (10 mm)
+    # by 1.0 Hz: half-way (smootherstep(0.5) = 0.5, 8 mm) at 0.85 Hz; VR 0.3 / 0.6 / 1.0 /
+    # 1.4 read 0.384 / 0.624 / 0.862 / 1.055 Hz
+    from types import SimpleNamespace
+    from typing import cast
+
+    from freewalk.walking import plan
+
+    fc = np.array([0.384, 0.624, 0.7, 0.85, 1.0, 1.055])
+    ch = SimpleNamespace(pred=SimpleNamespace(stance=0.752 - 0.143 * fc),
+                         sup=SimpleNamespace(since=np.full((fc.size, 2), 0.5)),
+                         contact=np.ones((fc.size, 2), dtype=bool),
+                         variant=SimpleNamespace(flat=False))
+    width = plan._stretch_softness(cast(plan.Chunk, ch))
+    assert width.shape == (fc.size, 2)
+    np.testing.assert_allclose(width[:, 1], [0.006, 0.006, 0.006, 0.008, 0.01, 0.01],
+                               rtol=0.0, atol=1e-12)
+    assert np.all(width[4:] == plan.STRETCH_SOFTNESS)  # (exactly, from 1.0 Hz)
+
+
+def test_the_slow_walks_landing_knee_follows_a_narrower_stretch_onset(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 20: at VR 0.6 (fc 0.62 Hz) the stretch roll's 10 mm onset lifted the landed
+    # foot 8-10 mm over the loading response (its softplus's tail, the leg within reach),
+    # and the landing knee followed the target ankle's height there (its third differences
+    # those of the target's, frame for frame). With the slow 6 mm onset up to 0.7 Hz
+    # (STRETCH_SLOW_FC, was 0.5-0.57 Hz) the landed ankle's largest height over its coach's
+    # in frames 3-9 after a strike falls 16.9 -> 12.6 mm, the landing knee's third
+    # differences over its coach's in frames +2..+8 1,907 -> 1,426 m/s^3 and the jitter
+    # 1.438 -> 1.339 times the coach's (default, 5 s, line, C3); at VR 1.4 the walk is the
+    # same to the bit
+    from freewalk.model.skeleton import JOINTS
+    from freewalk.walking import plan
+
+    walks = _line_walks
+
+    def d3(m: Motion) -> FloatArray:
+        return np.asarray(np.linalg.norm(np.diff(m.pose.positions, n=3, axis=0), axis=-1)
+                          * m.fps ** 3)
+
+    def strikes(m: Motion) -> list[tuple[int, int]]:
+        # (the last frame in the swing and the side of each strike after the first second
+        # with ten frames after it)
+        con = np.asarray(m.pose.contact, dtype=bool)
+        return [(int(k), int(s)) for k, s in zip(*np.nonzero(~con[:-1] & con[1:]), strict=True)
+                if m.fps <= k + 1 and k + 11 < m.frames]
+
+    def knee_in_loading(m: Motion, coach: Motion) -> float:
+        # (the landing knee's |third difference| less its coach's, m/s^3, summed over the
+        # differences whose third frame is 2-8 frames after a strike, the mean over strikes)
+        ex = d3(m) - d3(coach)
+        return float(np.mean([ex[k + 1:k + 8, JOINTS.index(("Left", "Right")[s] + "Leg")].sum()
+                              for k, s in strikes(m)]))
+
+    def ankle_rise(m: Motion, coach: Motion) -> float:
+        # (the landed ankle's largest height over its coach's in frames 3-9 after a strike,
+        # mm, the mean over strikes)
+        z = [x.pose.positions[:, [JOINTS.index("LeftFoot"), JOINTS.index("RightFoot")], 2]
+             for x in (m, coach)]
+        return 1000.0 * float(np.mean([np.max(z[0][k + 4:k + 11, s] - z[1][k + 4:k + 11, s])
+                                       for k, s in strikes(m)]))
+
+    (m, coach), fast = walks(0.6), walks(1.4)[0]
+    monkeypatch.setattr(plan, "STRETCH_SLOW_FC", (0.5, 0.57))
+    m0, fast0 = walks(0.6)[0], walks(1.4)[0]
+    assert np.array_equal(fast.pose.positions, fast0.pose.positions)
+    assert ankle_rise(m, coach) < ankle_rise(m0, coach) - 3.0, (
+        ankle_rise(m, coach), ankle_rise(m0, coach))
+    assert knee_in_loading(m, coach) < 0.8 * knee_in_loading(m0, coach), (
+        knee_in_loading(m, coach), knee_in_loading(m0, coach))
+    s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
+    assert s.jitter_ratio < s0.jitter_ratio - 0.07, (s, s0)
+    assert s.pop_ratio <= s0.pop_ratio + 0.01, (s, s0)
+    assert s.landing_excess_mm <= s0.landing_excess_mm + 0.01, (s, s0)
+    r, r0 = contact_measures(m), contact_measures(m0)
+    assert r.sliding_mean_mm <= r0.sliding_mean_mm + 0.002, (r, r0)
+    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.02, (r, r0)
+    assert r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)
+    assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.02, (r, r0)
+
+
+def test_constraint_4_s_slow_walks_bring_the_narrow_stretch_onset_in_after_the_strike(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 20: with the slow stretch onset up to 0.7 Hz, a foot laid flat that lands flat
+    # (limp_left at VR 0.6) let the wide onset's roll go within the frame after its strike
+    # (STRETCH_SLOW_RAMP, 1 ms) and its landing knee jerked: brought in over 0.03 s
+    # (STRETCH_SLOW_RAMP_FLAT) the landing knee's third differences over its coach's in
+    # frames 0..+2 of a landing fall 6,383 -> 3,418 m/s^3, the jitter 1.853 -> 1.742 times the
+    # coach's and the pops 1.14 -> 0.99 (limp_left, 5 s, line, C4); constraint 3 and VR 1.4
+    # are the same to the bit
+    from freewalk.model.skeleton import JOINTS
+    from freewalk.walking import plan
+
+    def walks(vr: float, constraint: int = 4) -> tuple[Motion, Motion]:
+        kw: dict[str, Any] = {"vr": parse_schedule(vr), "style": "limp_left"}
+        return (walk_clip(5.0, 60, constraint=constraint, **kw),
+                walk_clip(5.0, 60, constraint=0, **kw))
+
+    def knee_at_strike(m: Motion, coach: Motion) -> float:
+        # (the landing knee's |third difference| less its coach's, m/s^3, summed over the
+        # differences whose third frame is 0-2 frames after a strike, the mean over strikes)
+        def d3(x: Motion) -> FloatArray:
+            return np.asarray(np.linalg.norm(np.diff(x.pose.positions, n=3, axis=0), axis=-1)
+                              * x.fps ** 3)
+        ex = d3(m) - d3(coach)
+        con = np.asarray(m.pose.contact, dtype=bool)
+        return float(np.mean([ex[k - 1:k + 2, JOINTS.index(("Left", "Right")[s] + "Leg")].sum()
+                              for k, s in zip(*np.nonzero(~con[:-1] & con[1:]), strict=True)
+                              if m.fps <= k + 1 and k + 10 < m.frames]))
+
+    (m, coach), c3, fast = walks(0.6), walks(0.6, 3)[0], walks(1.4)[0]
+    monkeypatch.setattr(plan, "STRETCH_SLOW_RAMP_FLAT", plan.STRETCH_SLOW_RAMP)
+    m0, c30, fast0 = walks(0.6)[0], walks(0.6, 3)[0], walks(1.4)[0]
+    assert np.array_equal(c3.pose.positions, c30.pose.positions)
+    assert np.array_equal(fast.pose.positions, fast0.pose.positions)
+    assert knee_at_strike(m, coach) < 0.7 * knee_at_strike(m0, coach), (
+        knee_at_strike(m, coach), knee_at_strike(m0, coach))
+    s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
+    assert s.jitter_ratio < s0.jitter_ratio - 0.06, (s, s0)
+    assert s.pop_ratio < s0.pop_ratio - 0.1, (s, s0)
+    assert s.landing_excess_mm <= s0.landing_excess_mm + 0.01, (s, s0)
+    r, r0 = contact_measures(m), contact_measures(m0)
+    assert r.sliding_mean_mm <= r0.sliding_mean_mm + 0.002, (r, r0)
+    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.02, (r, r0)
+    assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.02, (r, r0)
