@@ -300,7 +300,9 @@ def _reference_release(ch: planner.Chunk, off_s: FloatArray) -> planner.Release:
     r_rate = np.where(seen[..., None], np.take_along_axis(rate, pick[..., None], axis=0),
                       state.release_rate[None])
     r_phase = np.where(seen, np.take_along_axis(phase, pick, axis=0), state.release_phase[None])
-    span = np.maximum(planner.RELEASE_SPAN * (planner.LAND_PHASE - r_phase), planner.MIN_RELEASE)
+    slow = planner.RELEASE_SPAN if ch.variant.uneven else planner.RELEASE_SPAN_SLOW
+    share = planner.RELEASE_SPAN + (slow - planner.RELEASE_SPAN) * planner._release_gate(ch)
+    span = np.maximum(share * (planner.LAND_PHASE - r_phase), planner.MIN_RELEASE)
     u = np.clip(np.mod(phase - r_phase, 1.0) / span, 0.0, 1.0)
     u = np.where(r_phase < 0.0, 1.0, u)
     part = np.clip(np.mod(phase - r_phase, 1.0)

@@ -43,12 +43,15 @@ def take_off_before(ch: Any, off_s: FloatArray) -> list[Any]:
     r_off, r_rate = np.empty((*shape, 7)), np.empty((*shape, 7))
     r_phase, progress = np.empty(shape), np.empty(shape)
     seen = np.empty(shape, dtype=np.bool_)
+    stance = contiguous(ch.pred.stance, shape[:-1], np.float64).reshape(rows[:2])
     plan_kernel.release_rows(
-        r(off_s, (*shape, 7)), r(ch.pred.cycle.phase, shape), r(ch.contact, shape, np.bool_),
+        r(off_s, (*shape, 7)), r(ch.pred.cycle.phase, shape), stance,
+        r(ch.contact, shape, np.bool_),
         carried(state.last_offset, (7,)), carried(state.last_phase),
         contiguous(state.contact, feet, np.bool_).reshape(-1, 2),
         carried(state.release_offset, (7,)), carried(state.release_rate, (7,)),
-        carried(state.release_phase), plan._RELEASE_CONSTS()[:4],
+        carried(state.release_phase),
+        (plan._RELEASE_CONSTS_FIELD() if ch.variant.uneven else plan._RELEASE_CONSTS())[:9],
         r_off.reshape(*rows, 7), r_rate.reshape(*rows, 7), r_phase.reshape(rows),
         progress.reshape(rows), seen.reshape(rows))
     return [r_off, r_rate, r_phase, progress, seen]
@@ -67,16 +70,29 @@ def numpy_part(phase: FloatArray, r_phase: FloatArray) -> FloatArray:
                               0.0, 1.0))
 
 
-def numpy_swing(rel: Any) -> FloatArray:
+def numpy_spans(ch: Any) -> tuple[FloatArray, FloatArray]:
+    """The release's span (a share of the swing) and its rate's, per frame and foot: the slow
+    walks' longer, by ``plan._release_gate`` of the walk's cycle frequency (not on a height
+    field)."""
+    if ch.variant.uneven:
+        slow = np.zeros(ch.contact.shape)
+        return slow + plan.RELEASE_SPAN, slow + plan.RATE_SPAN
+    gate = plan._release_gate(ch)
+    return (plan.RELEASE_SPAN + (plan.RELEASE_SPAN_SLOW - plan.RELEASE_SPAN) * gate,
+            plan.RATE_SPAN + (plan.RATE_SPAN_SLOW - plan.RATE_SPAN) * gate)
+
+
+def numpy_swing(ch: Any, rel: Any) -> FloatArray:
     """``plan._swing_offset``'s move on the floor before it was compiled, one array operation
-    at a time (``smooth.hermite_basis`` written out)."""
+    at a time (``smooth.hermite_basis`` written out), with the slow walks' spans."""
     u = rel.progress
-    span = np.maximum(plan.RELEASE_SPAN * (plan.LAND_PHASE - rel.phase), plan.MIN_RELEASE)
+    share, rate_span = numpy_spans(ch)
+    span = np.maximum(share * (plan.LAND_PHASE - rel.phase), plan.MIN_RELEASE)
     u2 = u * u
     u3 = u2 * u
     h0 = 1.0 - 10.0 * u3 + 15.0 * u3 * u - 6.0 * u3 * u2
-    ur = np.clip(u * span / plan.RATE_SPAN, 0.0, 1.0)
-    gone = plan.RATE_SPAN * (ur - ur ** 4 * (2.5 + ur * (ur - 3.0)))
+    ur = np.clip(u * span / rate_span, 0.0, 1.0)
+    gone = rate_span * (ur - ur ** 4 * (2.5 + ur * (ur - 3.0)))
     return np.asarray(h0[..., None] * (rel.offset + gone[..., None] * rel.rate))
 
 
@@ -117,8 +133,10 @@ def random_chunk(rng: np.random.Generator, shape: tuple[int, ...]) -> tuple[Any,
         release_offset=zeros_in(rng.normal(scale=0.1, size=(*feet, 7))),
         release_rate=zeros_in(nan_in(rng.normal(size=(*feet, 7)), 1)),
         release_phase=released)
+    # (cycle frequencies 0.3-1.5 Hz: below the slow release's band, in it and above it)
+    stance = plan._STANCE_AT_REST - plan._STANCE_PER_FC * rng.uniform(0.3, 1.5, size=shape[:-1])
     ch = SimpleNamespace(state=state, contact=rng.random(shape) < 0.45,
-                         pred=SimpleNamespace(cycle=SimpleNamespace(phase=phase)),
+                         pred=SimpleNamespace(cycle=SimpleNamespace(phase=phase), stance=stance),
                          variant=SimpleNamespace(uneven=False))
     off_s = zeros_in(nan_in(rng.normal(scale=0.1, size=(*shape, 7)), 3))
     return ch, off_s
@@ -131,7 +149,7 @@ def test_release_and_swing_are_the_numpy_expressions_to_the_bit(shape: tuple[int
     for _ in range(30):
         ch, off_s = random_chunk(rng, shape)
         rel = check_release(ch, off_s)
-        assert_same_bits(plan._swing_offset(cast(plan.Chunk, ch), rel), numpy_swing(rel))
+        assert_same_bits(plan._swing_offset(cast(plan.Chunk, ch), rel), numpy_swing(ch, rel))
 
 
 def test_the_random_inputs_meet_both_sides_of_every_branch() -> None:
@@ -148,10 +166,12 @@ def test_the_random_inputs_meet_both_sides_of_every_branch() -> None:
         met("contact", ch.contact)
         met("never released", rel.phase < 0.0)
         met("part's least span", plan.LAND_PHASE - rel.phase < plan.MIN_SWING_LEFT)
-        met("release's least span",
-            plan.RELEASE_SPAN * (plan.LAND_PHASE - rel.phase) < plan.MIN_RELEASE)
-        u = rel.progress * np.maximum(plan.RELEASE_SPAN * (plan.LAND_PHASE - rel.phase),
-                                      plan.MIN_RELEASE) / plan.RATE_SPAN
+        share, rate_span = numpy_spans(ch)
+        met("release's least span", share * (plan.LAND_PHASE - rel.phase) < plan.MIN_RELEASE)
+        u = rel.progress * np.maximum(share * (plan.LAND_PHASE - rel.phase),
+                                      plan.MIN_RELEASE) / rate_span
+        met("slow release", share > plan.RELEASE_SPAN)
+        met("fast release", share == plan.RELEASE_SPAN)
         met("rate's clip below 1", u < 1.0)
         met("part clipped at 1", rel.part == 1.0)
         met("NaN part", np.isnan(rel.part))
@@ -169,10 +189,15 @@ def test_the_power_is_numpys_to_the_bit() -> None:
     phase = np.full(n, plan.LAND_PHASE - span / plan.RELEASE_SPAN)
     rel = SimpleNamespace(progress=ur, phase=phase, offset=np.zeros((n, 7)),
                           rate=np.ones((n, 7)))
+    # (a walk above the slow release's band: RELEASE_SPAN and RATE_SPAN themselves)
+    stance = plan._STANCE_AT_REST - plan._STANCE_PER_FC * 2.0
+    ch = SimpleNamespace(pred=SimpleNamespace(stance=stance), contact=np.zeros(n, bool),
+                         variant=SimpleNamespace(uneven=False))
     out = np.empty((1, n, 1, 7))
-    swing_rows(ur.reshape(1, n, 1), phase.reshape(1, n, 1), rel.offset.reshape(1, n, 1, 7),
-               rel.rate.reshape(1, n, 1, 7), plan._SWING_CONSTS(), out)
-    assert_same_bits(out.reshape(n, 7), numpy_swing(rel))
+    swing_rows(ur.reshape(1, n, 1), phase.reshape(1, n, 1), np.full((1, n), stance),
+               rel.offset.reshape(1, n, 1, 7), rel.rate.reshape(1, n, 1, 7),
+               plan._SWING_CONSTS(), out)
+    assert_same_bits(out.reshape(n, 7), numpy_swing(ch, rel))
 
 
 @pytest.mark.parametrize("constraint, walkers, bumpy", [(3, 0, False), (5, 0, True),
@@ -198,7 +223,7 @@ def test_release_of_real_walks_to_the_bit(constraint: int, walkers: int, bumpy: 
     swinging = 0
     for ch, off_s, rel, swing in seen:
         check_release(ch, off_s)
-        want = numpy_swing(rel)
+        want = numpy_swing(ch, rel)
         if ch.variant.uneven:
             want = want + plan._approach(ch.sites, ch.ball, ch.st.foot_x, ch.pred.cycle.phase,
                                          rel.phase, ch.pred.heights, ch.pred.floor)

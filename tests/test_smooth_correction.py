@@ -1656,3 +1656,41 @@ def test_constraint_4_s_slow_walks_land_over_a_wider_band(
     assert r.sliding_max_mm <= r0.sliding_max_mm + 0.02, (r, r0)
     assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.02, (r, r0)
     assert np.array_equal(fast.pose.positions, fast0.pose.positions)
+
+
+def test_the_slow_walks_release_returns_over_a_longer_span(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 20: between cycle frequencies of 0.55 and 0.9 Hz (VR 0.6-1.0 of the default
+    # gait) a released foot returns to its coach over RELEASE_SPAN_SLOW of its swing, not
+    # RELEASE_SPAN, its take-off rate fading over RATE_SPAN_SLOW of a cycle, not RATE_SPAN
+    # (blended out by 1.05 Hz above and by 0.4 Hz below): the default gait at VR 1.0 (5 s,
+    # line, C3) JITTER_WITH -> JITTER_WITHOUT times its coach's jitter, its RMSE to the coach
+    # RMSE_WITHOUT -> RMSE_WITH deg; at VR 0.3 and 1.4 the walk is as it was, to the bit
+    from freewalk.walking import plan, plan_kernel
+
+    # (the gate, hand-worked: 0 at and below 0.4 Hz, 1 from 0.55 to 0.8 Hz, 0 from 1.0 Hz,
+    # a half at each band's middle, where a smootherstep is 1/2)
+    consts = np.zeros(12)
+    consts[4:10] = plan._release_spans(False)[:6]
+    gate = [plan_kernel.release_share(plan._STANCE_AT_REST - plan._STANCE_PER_FC * fc, consts)
+            for fc in (0.3, 0.4, 0.475, 0.55, 0.7, 0.8, 0.9, 1.0, 1.3)]
+    np.testing.assert_allclose(gate, [0.0, 0.0, 0.5, 1.0, 1.0, 1.0, 0.5, 0.0, 0.0], atol=1e-9)
+    assert gate[0] == gate[-1] == 0.0
+
+    m, coach = _line_walks(1.0)
+    slow, fast = _line_walks(0.3)[0], _line_walks(1.4)[0]
+    monkeypatch.setattr(plan, "RELEASE_SPAN_SLOW", plan.RELEASE_SPAN)
+    monkeypatch.setattr(plan, "RATE_SPAN_SLOW", plan.RATE_SPAN)
+    m0 = _line_walks(1.0)[0]
+    slow0, fast0 = _line_walks(0.3)[0], _line_walks(1.4)[0]
+    s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
+    r, r0 = contact_measures(m), contact_measures(m0)
+    assert s.jitter_ratio < s0.jitter_ratio - 0.04, (s, s0)
+    assert s.pop_ratio <= s0.pop_ratio + 0.02, (s, s0)
+    assert s.landing_excess_mm <= s0.landing_excess_mm + 0.05, (s, s0)
+    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.05, (r, r0)
+    assert r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)
+    # (the price: the foot is off its coach longer; within a margin under issue 4's 5 deg)
+    assert r0.coach_rmse_deg < r.coach_rmse_deg <= 4.97, (r, r0)
+    assert np.array_equal(slow.pose.positions, slow0.pose.positions)
+    assert np.array_equal(fast.pose.positions, fast0.pose.positions)

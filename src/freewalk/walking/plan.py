@@ -174,7 +174,20 @@ LANDING_TURN_HEEL = 0.25
 out to it (a foot landing on its heel holds its pitch on its heel)."""
 RELEASE_SPAN = 0.6
 """Part of the swing (from take-off to LAND_PHASE) over which a released foot returns to
-its coach."""
+its coach (the slow walks': RELEASE_SPAN_SLOW)."""
+RELEASE_SPAN_SLOW = 0.9
+"""RELEASE_SPAN of the slow walks: between cycle frequencies fc of RELEASE_SLOWEST_FC[1] and
+RELEASE_SLOW_FC[0] Hz, blended by a smootherstep of fc to RELEASE_SPAN by RELEASE_SLOW_FC[1]
+and, below, by RELEASE_SLOWEST_FC[0] (fc read from the support's share, as
+:data:`LEAVE_TOES_SLOW`'s gate reads it; :func:`_release_spans`)."""
+RATE_SPAN_SLOW = 0.16
+"""RATE_SPAN of the slow walks, gated as RELEASE_SPAN_SLOW is."""
+RELEASE_SLOW_FC = (0.8, 1.0)
+"""Cycle frequencies (Hz) over which the release's span and its rate's go from
+RELEASE_SPAN_SLOW and RATE_SPAN_SLOW to RELEASE_SPAN and RATE_SPAN (a smootherstep)."""
+RELEASE_SLOWEST_FC = (0.4, 0.55)
+"""Cycle frequencies (Hz) over which they come in from RELEASE_SPAN and RATE_SPAN (the
+slowest walks')."""
 MIN_RELEASE = 0.1
 """Shortest part of a cycle over which a released foot returns to its coach."""
 REACH = 0.997
@@ -1604,6 +1617,7 @@ def _release(ch: Chunk, off_s: FloatArray) -> Release:
     rows, feet = _release_rows(shape), shape[1:]
     carried = rows[1:]
     phase, = contiguous_rows(shape, rows, ch.pred.cycle.phase, dtype=_F64)
+    stance, = contiguous_rows(shape[:-1], rows[:2], ch.pred.stance, dtype=_F64)
     off_r, = contiguous_rows((*shape, 7), (*rows, 7), off_s, dtype=_F64)
     on, = contiguous_rows(shape, rows, ch.contact, dtype=_BOOL)
     last_offset, release_offset, release_rate = contiguous_rows(
@@ -1612,16 +1626,17 @@ def _release(ch: Chunk, off_s: FloatArray) -> Release:
     last_phase, release_phase = contiguous_rows(feet, carried, state.last_phase,
                                                 state.release_phase, dtype=_F64)
     last_on, = contiguous_rows(feet, carried, state.contact, dtype=_BOOL)
+    consts = _RELEASE_CONSTS_FIELD() if ch.variant.uneven else _RELEASE_CONSTS()
     moves, values = np.empty((2, *shape, 7)), np.empty((3, *shape))
     seen = np.empty(shape, dtype=np.bool_)
     if rows == shape:  # (one batch axis: the rows' shape already)
-        release_kernel.release_rows(off_r, phase, on, last_offset, last_phase, last_on,
+        release_kernel.release_rows(off_r, phase, stance, on, last_offset, last_phase, last_on,
                                     release_offset, release_rate, release_phase,
-                                    _RELEASE_CONSTS(), moves, values, seen)
+                                    consts, moves, values, seen)
     else:
-        release_kernel.release_rows(off_r, phase, on, last_offset, last_phase, last_on,
+        release_kernel.release_rows(off_r, phase, stance, on, last_offset, last_phase, last_on,
                                     release_offset, release_rate, release_phase,
-                                    _RELEASE_CONSTS(), moves.reshape(2, *rows, 7),
+                                    consts, moves.reshape(2, *rows, 7),
                                     values.reshape(3, *rows), seen.reshape(rows))
     return built(Release, offset=moves[0], rate=moves[1], phase=values[0],
                  progress=values[1], seen=seen, part=values[2])
@@ -1637,10 +1652,39 @@ def _release_rows(shape: tuple[int, ...]) -> tuple[int, int, int]:
 _F64, _BOOL = np.dtype(np.float64), np.dtype(np.bool_)
 
 
-_RELEASE_CONSTS = _Constants(lambda: (MAX_RATE_STEP, RELEASE_SPAN, LAND_PHASE, MIN_RELEASE,
-                            MIN_SWING_LEFT))
-"""The take-off's constants as :func:`freewalk.walking.release_kernel.release_rows` takes
-them."""
+def _release_spans(field: bool) -> tuple[float, ...]:
+    """The slow walks' release as the release's kernels take it
+    (:func:`freewalk.walking.plan_kernel.release_share`): the support's share at fc = 0 and
+    its loss per Hz (Ds% = a + b fc, 3.3), RELEASE_SLOW_FC[0], its band, RELEASE_SLOWEST_FC[0],
+    its band, RELEASE_SPAN_SLOW - RELEASE_SPAN and RATE_SPAN_SLOW - RATE_SPAN (both 0 on a height
+    ``field``, constraint 5: its feet slid 0.2 -> 2.3 mm at VR 0.6 with the longer release)."""
+    (lo, hi), (lo_in, hi_in) = RELEASE_SLOW_FC, RELEASE_SLOWEST_FC
+    gate = (_STANCE_AT_REST, _STANCE_PER_FC, lo, hi - lo, lo_in, hi_in - lo_in)
+    if field:
+        return (*gate, 0.0, 0.0)
+    return (*gate, RELEASE_SPAN_SLOW - RELEASE_SPAN, RATE_SPAN_SLOW - RATE_SPAN)
+
+
+def _release_gate(ch: Chunk) -> FloatArray:
+    """How much (F, ..., 2) of the slow walks' longer release each walk takes: the NumPy form
+    of :func:`freewalk.walking.plan_kernel.release_share` (two of :func:`_slow_band`'s gates:
+    1 below RELEASE_SLOW_FC, times 1 above RELEASE_SLOWEST_FC), for the tests' NumPy
+    expressions of the release."""
+    return np.asarray(_slow_band(ch, 0.0, 1.0, RELEASE_SLOW_FC)
+                      * (1.0 - _slow_band(ch, 0.0, 1.0, RELEASE_SLOWEST_FC)))
+
+
+def _take_off_consts(field: bool) -> tuple[float, ...]:
+    """The take-off's constants as :func:`freewalk.walking.release_kernel.release_rows` takes
+    them (on a height ``field`` or not)."""
+    return (MAX_RATE_STEP, RELEASE_SPAN, LAND_PHASE, MIN_RELEASE, *_release_spans(field)[:7],
+            MIN_SWING_LEFT)
+
+
+_RELEASE_CONSTS = _Constants(lambda: _take_off_consts(False))
+"""The take-off's constants (a level floor)."""
+_RELEASE_CONSTS_FIELD = _Constants(lambda: _take_off_consts(True))
+"""The take-off's constants on a height field (today's spans at every speed)."""
 
 
 def _swing_offset(ch: Chunk, rel: Release) -> FloatArray:
@@ -1656,9 +1700,11 @@ def _swing_offset(ch: Chunk, rel: Release) -> FloatArray:
     shape = rel.progress.shape
     rows = _release_rows(shape)
     progress, r_phase = contiguous_rows(shape, rows, rel.progress, rel.phase, dtype=_F64)
+    stance, = contiguous_rows(shape[:-1], rows[:2], ch.pred.stance, dtype=_F64)
     r_off, r_rate = contiguous_rows((*shape, 7), (*rows, 7), rel.offset, rel.rate, dtype=_F64)
     off_w = np.empty((*shape, 7))
-    release_kernel.swing_rows(progress, r_phase, r_off, r_rate, _SWING_CONSTS(),
+    consts = _SWING_CONSTS_FIELD() if ch.variant.uneven else _SWING_CONSTS()
+    release_kernel.swing_rows(progress, r_phase, stance, r_off, r_rate, consts,
                               off_w if rows == shape else off_w.reshape(*rows, 7))
     if ch.variant.uneven:
         # (coming in to land on a slope, the foot takes on the slope it will land on, turned
@@ -1668,8 +1714,12 @@ def _swing_offset(ch: Chunk, rel: Release) -> FloatArray:
     return np.asarray(off_w)
 
 
-_SWING_CONSTS = _Constants(lambda: (RELEASE_SPAN, LAND_PHASE, MIN_RELEASE, RATE_SPAN))
+_SWING_CONSTS = _Constants(lambda: (RELEASE_SPAN, LAND_PHASE, MIN_RELEASE, RATE_SPAN,
+                                     *_release_spans(False)))
 """The swing's constants as :func:`freewalk.walking.release_kernel.swing_rows` takes them."""
+_SWING_CONSTS_FIELD = _Constants(lambda: (RELEASE_SPAN, LAND_PHASE, MIN_RELEASE, RATE_SPAN,
+                                           *_release_spans(True)))
+"""The swing's constants on a height field."""
 
 
 @dataclass

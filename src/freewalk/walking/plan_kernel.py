@@ -281,6 +281,22 @@ def slow_share(stance: float, at_rest: float, per_fc: float, lo: float, band: fl
 
 
 @_jit
+def release_share(stance: float, consts: FloatArray) -> float:
+    """How much of the slow walks' longer release a walk takes
+    (:data:`freewalk.walking.plan.RELEASE_SLOW_FC`): 1 between two bands of cycle frequency,
+    0 above the upper and below the lower, :func:`slow_share` of the support's share
+    ``stance`` over the upper band times 1 - :func:`slow_share` over the lower; the gate's
+    constants at ``consts[4:10]``: Ds% at fc = 0, its loss per Hz, the upper band's start
+    and width, the lower's (``consts[10]`` and on, the slow values less the fast, are the
+    caller's). The span's share of the swing is then ``RELEASE_SPAN + (RELEASE_SPAN_SLOW -
+    RELEASE_SPAN) release_share`` (exactly RELEASE_SPAN outside the bands), as two of
+    :func:`freewalk.walking.plan._slow_band`'s gates give it."""
+    at_rest, per_fc = consts[4], consts[5]
+    return (slow_share(stance, at_rest, per_fc, consts[6], consts[7])
+            * (1.0 - slow_share(stance, at_rest, per_fc, consts[8], consts[9])))
+
+
+@_jit
 def land_ease_rows(contact: BoolArray, swung: BoolArray, since: FloatArray,
                    consts: FloatArray, out: FloatArray) -> None:
     """How far a landed foot is still coming down (R,) (:func:`freewalk.walking.plan._pivot`):
@@ -356,9 +372,9 @@ def stretch_rows(rot_s: FloatArray, held: FloatArray, at: FloatArray, ankle: Flo
 
 
 @_jit
-def release_rows(off_s: FloatArray, phase: FloatArray, contact: BoolArray,
-                 last_offset: FloatArray, last_phase: FloatArray, last_contact: BoolArray,
-                 release_offset: FloatArray, release_rate: FloatArray,
+def release_rows(off_s: FloatArray, phase: FloatArray, stance: FloatArray,
+                 contact: BoolArray, last_offset: FloatArray, last_phase: FloatArray,
+                 last_contact: BoolArray, release_offset: FloatArray, release_rate: FloatArray,
                  release_phase: FloatArray, consts: FloatArray, r_off: FloatArray,
                  r_rate: FloatArray, r_phase: FloatArray, progress: FloatArray,
                  seen: BoolArray) -> None:
@@ -370,10 +386,13 @@ def release_rows(off_s: FloatArray, phase: FloatArray, contact: BoolArray,
     advance by a little under MAX_RATE_STEP), its phase ``r_phase`` (the carried release's
     before a contact in this chunk: ``release_offset``, ``release_rate``,
     ``release_phase``), how far the fading has come (``progress``, 0 at take-off to 1) and
-    whether a contact was ``seen`` in the chunk. ``consts``: MAX_RATE_STEP, RELEASE_SPAN,
-    LAND_PHASE, MIN_RELEASE. Phases as fractions of a cycle, modulo 1 as NumPy's
-    ``np.mod``."""
-    max_step, span_share, land, min_span = consts[0], consts[1], consts[2], consts[3]
+    whether a contact was ``seen`` in the chunk, over the release's span: RELEASE_SPAN of
+    the swing, the slow walks' longer (:func:`release_share`, of the walker's support's share
+    ``stance`` (F, B) in frame k). ``consts``: MAX_RATE_STEP, RELEASE_SPAN, LAND_PHASE,
+    MIN_RELEASE, then the gate's six (:func:`release_share`) and RELEASE_SPAN_SLOW -
+    RELEASE_SPAN. Phases as fractions of a
+    cycle, modulo 1 as NumPy's ``np.mod``."""
+    max_step, land, min_span = consts[0], consts[2], consts[3]
     frames, walkers = contact.shape[0], contact.shape[1]
     for b in range(walkers):
         for s in range(2):
@@ -401,7 +420,8 @@ def release_rows(off_s: FloatArray, phase: FloatArray, contact: BoolArray,
                             r_rate[k, b, s, c] = r_rate[k - 1, b, s, c]
                 r_phase[k, b, s] = ph
                 seen[k, b, s] = on
-                span = max(span_share * (land - ph), min_span)
+                share = consts[1] + consts[10] * release_share(stance[k, b], consts)
+                span = max(share * (land - ph), min_span)
                 u = min(max(((phase[k, b, s] - ph) % 1.0) / span, 0.0), 1.0)
                 progress[k, b, s] = 1.0 if ph < 0.0 else u
 
