@@ -180,7 +180,7 @@ RELEASE_SPAN_SLOW = 0.9
 RELEASE_SLOW_FC[0] Hz, blended by a smootherstep of fc to RELEASE_SPAN by RELEASE_SLOW_FC[1]
 and, below, by RELEASE_SLOWEST_FC[0] (fc read from the support's share, as
 :data:`LEAVE_TOES_SLOW`'s gate reads it; :func:`_release_spans`)."""
-RATE_SPAN_SLOW = 0.16
+RATE_SPAN_SLOW = 0.18
 """RATE_SPAN of the slow walks, gated as RELEASE_SPAN_SLOW is."""
 RELEASE_SLOW_FC = (0.8, 1.0)
 """Cycle frequencies (Hz) over which the release's span and its rate's go from
