@@ -437,8 +437,10 @@ def test_a_foot_taking_off_is_lifted_by_no_more_than_the_floor_band_needs_at_onc
     assert with_it[1] < 0.8 * without[1], (with_it, without)
     # (0.96 until session 19, whose slow walks' toes' lift at take-off, LEAVE_TOES_SLOW, takes
     # part of the same step: at VR 0.6 the walk's gain is 1.493 -> 1.438, 0.963, and the
-    # toes' third differences there 18.1 -> 8.7 for the default gait)
-    assert with_it[0] < 0.97 * without[0], (with_it, without)
+    # toes' third differences there 18.1 -> 8.7 for the default gait; 0.97 until session 20,
+    # whose slow walks' longer release smooths the same take-off: the walk's gain 1.423 ->
+    # 1.400, 0.984, the default gait's toes' 9.6 -> 6.8 as before)
+    assert with_it[0] < 0.99 * without[0], (with_it, without)
     assert with_it[2] <= without[2] + 0.05, (with_it, without)
 
 
@@ -1660,12 +1662,13 @@ def test_constraint_4_s_slow_walks_land_over_a_wider_band(
 
 def test_the_slow_walks_release_returns_over_a_longer_span(
         monkeypatch: pytest.MonkeyPatch) -> None:
-    # session 20: between cycle frequencies of 0.55 and 0.9 Hz (VR 0.6-1.0 of the default
-    # gait) a released foot returns to its coach over RELEASE_SPAN_SLOW of its swing, not
-    # RELEASE_SPAN, its take-off rate fading over RATE_SPAN_SLOW of a cycle, not RATE_SPAN
-    # (blended out by 1.05 Hz above and by 0.4 Hz below): the default gait at VR 1.0 (5 s,
-    # line, C3) JITTER_WITH -> JITTER_WITHOUT times its coach's jitter, its RMSE to the coach
-    # RMSE_WITHOUT -> RMSE_WITH deg; at VR 0.3 and 1.4 the walk is as it was, to the bit
+    # session 20: between cycle frequencies of 0.55 and 0.8 Hz a released foot returns to its
+    # coach over RELEASE_SPAN_SLOW (0.9) of its swing, not RELEASE_SPAN (0.6), its take-off
+    # rate fading over RATE_SPAN_SLOW (0.18) of a cycle, not RATE_SPAN (0.1), blended out by
+    # 1.0 Hz above and by 0.4 Hz below: the default gait at VR 1.0 (fc 0.86 Hz, 5 s, line, C3)
+    # 1.418 -> 1.354 times its coach's jitter, pops 1.046 -> 0.960, its RMSE to the coach
+    # 3.28 -> 3.47 deg (the price: the foot is off its coach longer); at VR 0.3 (0.38 Hz) and
+    # 1.4 (1.06 Hz) the walk is as it was, to the bit
     from freewalk.walking import plan, plan_kernel
 
     # (the gate, hand-worked: 0 at and below 0.4 Hz, 1 from 0.55 to 0.8 Hz, 0 from 1.0 Hz,
