@@ -179,9 +179,16 @@ RELEASE_SPAN_SLOW = 0.9
 """RELEASE_SPAN of the slow walks: between cycle frequencies fc of RELEASE_SLOWEST_FC[1] and
 RELEASE_SLOW_FC[0] Hz, blended by a smootherstep of fc to RELEASE_SPAN by RELEASE_SLOW_FC[1]
 and, below, by RELEASE_SLOWEST_FC[0] (fc read from the support's share, as
-:data:`LEAVE_TOES_SLOW`'s gate reads it; :func:`_release_spans`)."""
+:data:`LEAVE_TOES_SLOW`'s gate reads it; :func:`_release_spans`): the default gait takes all
+of it at VR 0.6-0.8, 0.82 of it at VR 1.0, 0.05 at VR 1.2, none at VR 0.3 and from VR 1.3 (to
+the bit). Not on a height field (constraint 5). A longer return lets the foot gather its
+coach's speed over more of its swing (session 20: the grid's VR 0.6 / 1.0 jitter C3 1.490 /
+1.508 -> 1.455 / 1.438, C4 1.535 / 1.672 -> 1.489 / 1.600); the price is the RMSE to the coach,
+the foot off it longer (up to +0.48 deg; at VR 0.3 no jitter gain for it, at VR 1.1-1.2 the
+RMSE over 5 deg with the gate a band higher)."""
 RATE_SPAN_SLOW = 0.18
-"""RATE_SPAN of the slow walks, gated as RELEASE_SPAN_SLOW is."""
+"""RATE_SPAN of the slow walks, gated as RELEASE_SPAN_SLOW is (0.16: one landing lost, tired
+circle:2 VR 1.0; 0.2: a little less of VR 0.6's gain and more RMSE)."""
 RELEASE_SLOW_FC = (0.8, 1.0)
 """Cycle frequencies (Hz) over which the release's span and its rate's go from
 RELEASE_SPAN_SLOW and RATE_SPAN_SLOW to RELEASE_SPAN and RATE_SPAN (a smootherstep)."""
