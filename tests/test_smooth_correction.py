@@ -437,8 +437,10 @@ def test_a_foot_taking_off_is_lifted_by_no_more_than_the_floor_band_needs_at_onc
     assert with_it[1] < 0.8 * without[1], (with_it, without)
     # (0.96 until session 19, whose slow walks' toes' lift at take-off, LEAVE_TOES_SLOW, takes
     # part of the same step: at VR 0.6 the walk's gain is 1.493 -> 1.438, 0.963, and the
-    # toes' third differences there 18.1 -> 8.7 for the default gait)
-    assert with_it[0] < 0.97 * without[0], (with_it, without)
+    # toes' third differences there 18.1 -> 8.7 for the default gait; 0.97 until session 20,
+    # whose slow walks' longer release smooths the same take-off: the walk's gain 1.423 ->
+    # 1.400, 0.984, the default gait's toes' 9.6 -> 6.8 as before)
+    assert with_it[0] < 0.99 * without[0], (with_it, without)
     assert with_it[2] <= without[2] + 0.05, (with_it, without)
 
 
@@ -1800,3 +1802,42 @@ def test_constraint_4_s_slow_walks_bring_the_narrow_stretch_onset_in_after_the_s
     assert r.sliding_mean_mm <= r0.sliding_mean_mm + 0.002, (r, r0)
     assert r.sliding_max_mm <= r0.sliding_max_mm + 0.02, (r, r0)
     assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.02, (r, r0)
+
+
+def test_the_slow_walks_release_returns_over_a_longer_span(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 20: between cycle frequencies of 0.55 and 0.8 Hz a released foot returns to its
+    # coach over RELEASE_SPAN_SLOW (0.9) of its swing, not RELEASE_SPAN (0.6), its take-off
+    # rate fading over RATE_SPAN_SLOW (0.18) of a cycle, not RATE_SPAN (0.1), blended out by
+    # 1.0 Hz above and by 0.4 Hz below: the default gait at VR 1.0 (fc 0.86 Hz, 5 s, line, C3)
+    # 1.418 -> 1.354 times its coach's jitter, pops 1.046 -> 0.960, its RMSE to the coach
+    # 3.28 -> 3.47 deg (the price: the foot is off its coach longer); at VR 0.3 (0.38 Hz) and
+    # 1.4 (1.06 Hz) the walk is as it was, to the bit
+    from freewalk.walking import plan, plan_kernel
+
+    # (the gate, hand-worked: 0 at and below 0.4 Hz, 1 from 0.55 to 0.8 Hz, 0 from 1.0 Hz,
+    # a half at each band's middle, where a smootherstep is 1/2)
+    consts = np.zeros(12)
+    consts[4:10] = plan._release_spans(False)[:6]
+    gate = [plan_kernel.release_share(plan._STANCE_AT_REST - plan._STANCE_PER_FC * fc, consts)
+            for fc in (0.3, 0.4, 0.475, 0.55, 0.7, 0.8, 0.9, 1.0, 1.3)]
+    np.testing.assert_allclose(gate, [0.0, 0.0, 0.5, 1.0, 1.0, 1.0, 0.5, 0.0, 0.0], atol=1e-9)
+    assert gate[0] == gate[-1] == 0.0
+
+    m, coach = _line_walks(1.0)
+    slow, fast = _line_walks(0.3)[0], _line_walks(1.4)[0]
+    monkeypatch.setattr(plan, "RELEASE_SPAN_SLOW", plan.RELEASE_SPAN)
+    monkeypatch.setattr(plan, "RATE_SPAN_SLOW", plan.RATE_SPAN)
+    m0 = _line_walks(1.0)[0]
+    slow0, fast0 = _line_walks(0.3)[0], _line_walks(1.4)[0]
+    s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
+    r, r0 = contact_measures(m), contact_measures(m0)
+    assert s.jitter_ratio < s0.jitter_ratio - 0.04, (s, s0)
+    assert s.pop_ratio <= s0.pop_ratio + 0.02, (s, s0)
+    assert s.landing_excess_mm <= s0.landing_excess_mm + 0.05, (s, s0)
+    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.05, (r, r0)
+    assert r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)
+    # (the price: the foot is off its coach longer; within a margin under issue 4's 5 deg)
+    assert r0.coach_rmse_deg < r.coach_rmse_deg <= 4.97, (r, r0)
+    assert np.array_equal(slow.pose.positions, slow0.pose.positions)
+    assert np.array_equal(fast.pose.positions, fast0.pose.positions)
