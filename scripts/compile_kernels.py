@@ -150,11 +150,12 @@ def _library() -> None:
 def _tested_only() -> None:
     """The kernels no package code calls, only their tests (the root of each row in its path
     frame, the contacts from their triggers, the Hermite bases of
-    :func:`freewalk.walking.smooth.hermite_basis`: ``plan._swing_offset``'s before session 17),
-    with the tests' argument types."""
+    :func:`freewalk.walking.smooth.hermite_basis`: ``plan._swing_offset``'s before session 17,
+    the solve's task errors and weights of one row: the solve's own passes write them in two
+    parts since session 20), with the tests' argument types."""
     from freewalk.model import fused_kernel
     from freewalk.model.trajectories import N_COLUMNS
-    from freewalk.walking import smooth_kernel, supports_kernel
+    from freewalk.walking import ik_kernel, smooth_kernel, supports_kernel
 
     n = 2
     fused_kernel.root_rows(np.zeros((n, N_COLUMNS)), np.full(n, 1.7), 0.5, np.full(n, 0.4),
@@ -164,6 +165,9 @@ def _tested_only() -> None:
     supports_kernel.contact_rows(frames, frames, np.zeros(1, dtype=bool),
                                  np.empty((3, 1), dtype=bool), np.empty((3, 1), dtype=bool))
     smooth_kernel.hermite_rows(np.zeros(n), np.empty(n), np.empty(n))
+    ik_kernel.residuals_row(np.zeros((2, 4, 3)), np.zeros((2, 3, 3)), np.zeros((2, 4, 3)),
+                            np.zeros((2, 4, 3)), np.zeros((2, 3)), np.zeros((2, 6)),
+                            np.ones(2), np.empty((2, 19)), np.empty((2, 19)))
 
 
 STEPS: list[tuple[str, Callable[[], None]]] = [
