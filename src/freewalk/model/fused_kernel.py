@@ -20,7 +20,7 @@ between the stages goes through memory twice.
 Layouts (float64, C-contiguous; N rows): the packed table as
 :func:`freewalk.model.trajectories.packed` gives it; per row ``tl``, ``vr``, ``ds``; the
 gait's part of the trajectories kept per row or not (``keep``; ``gait_key`` (M, 2),
-``gait_blend`` (M, 6), ``gait_t`` and ``gait_y`` (M, 6, P):
+``gait_blend`` (M, 6), ``gait_t`` and ``gait_y`` (M, 6, P), ``gait_trig`` (M, 6):
 :class:`freewalk.model.trajectories.GaitCurves`, see :func:`_pass_block`);
 ``adduction``, ``opening`` (N,), ``turn`` (N, 2), ``heading`` (N, 3, 3); ``alpha``,
 ``beta``, ``noise`` (N, 19) or (1, 19) (as :mod:`freewalk.model.personify_kernel`);
@@ -71,11 +71,13 @@ def same_key(key: FloatArray, v: float, d: float) -> bool:
 
 
 @jit
-def gait_scratch(curve_t: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-    """One row of the pass's gait part (key, blend, times, values) as a block's scratch, its
-    key NaN (computed at the block's first row)."""
+def gait_scratch(curve_t: FloatArray
+                 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+    """One row of the pass's gait part (key, blend, times, values, the coach legs' kept
+    sines and cosines) as a block's scratch, its keys NaN (computed at the block's first
+    row)."""
     return (np.full((1, 2), np.nan), np.empty((1, 6)), np.empty((1, *curve_t.shape[:2])),
-            np.empty((1, *curve_t.shape[:2])))
+            np.empty((1, *curve_t.shape[:2])), np.full((1, 6), np.nan))
 
 
 @jit
@@ -83,7 +85,8 @@ def _pass_block(lo: int, hi: int, knots: FloatArray, scale: FloatArray, curve_t:
                 curve_y: FloatArray, curve_stance: FloatArray, points: IntArray,
                 shoulder: FloatArray, tl: FloatArray, vr: FloatArray, ds: FloatArray,
                 keep: bool, gait_key: FloatArray, gait_blend: FloatArray,
-                gait_t: FloatArray, gait_y: FloatArray, alpha: FloatArray, beta: FloatArray,
+                gait_t: FloatArray, gait_y: FloatArray, gait_trig: FloatArray,
+                alpha: FloatArray, beta: FloatArray,
                 noise: FloatArray, noisy: IntArray, adduction: FloatArray, opening: FloatArray,
                 turn: FloatArray,
                 heading: FloatArray, parents: IntArray, offsets: FloatArray,
@@ -103,7 +106,10 @@ def _pass_block(lo: int, hi: int, knots: FloatArray, scale: FloatArray, curve_t:
     with ``keep`` each row's own (M = N, a crowd's, kept from step to step), else one row of
     scratch for the block (M = 1); it is computed again only for a row whose VR or Ds% is not
     its key's (the same bits, a NaN key never matches), so a walker whose gait holds, or a
-    clip's frames at one gait, interpolate the Appendix B control points once. Every array is
+    clip's frames at one gait, interpolate the Appendix B control points once. ``gait_trig``
+    (M, 6), kept the same way, holds the cosines and sines of the coach legs' adduction and
+    opening yaw (:func:`freewalk.model.pose_kernel.held_cos_sin`: computed again only for a
+    row whose angles are not those kept). Every array is
     borrowed
     (:func:`freewalk.model.fk_kernel.borrowed`: its views and the row functions it is passed
     to count no references)."""
@@ -120,7 +126,7 @@ def _pass_block(lo: int, hi: int, knots: FloatArray, scale: FloatArray, curve_t:
     position, up = borrowed(position), borrowed(up)
     root, positions = borrowed(root), borrowed(positions)
     gait_key, gait_blend = borrowed(gait_key), borrowed(gait_blend)
-    gait_t, gait_y = borrowed(gait_t), borrowed(gait_y)
+    gait_t, gait_y, gait_trig = borrowed(gait_t), borrowed(gait_y), borrowed(gait_trig)
     mats, vecs = borrowed(mats), borrowed(vecs)
     pelvis = mats[0]
     scratch, origin, offset = vecs[0], vecs[1], vecs[2]
@@ -144,7 +150,7 @@ def _pass_block(lo: int, hi: int, knots: FloatArray, scale: FloatArray, curve_t:
         ct, st = pelvis_into(traj, pelvis)
         # the coach legs, their thighs relative to the pelvis kept as the UpLeg joints
         coach_from_pelvis(traj, pelvis, ct, st, adduction[r], opening[r], turn[r], q[r],
-                          local[r], True)
+                          local[r], True, gait_trig[g])
         local_from_pelvis(traj, pelvis, reference, q[r], local[r], pelvis, scratch,
                           False)
         # the pelvis turned to the path's frame: heading @ pelvis in place
@@ -167,7 +173,8 @@ def _pass_serial(knots: FloatArray, scale: FloatArray, curve_t: FloatArray,
                  curve_y: FloatArray, curve_stance: FloatArray, points: IntArray,
                  shoulder: FloatArray, tl: FloatArray, vr: FloatArray, ds: FloatArray,
                  keep: bool, gait_key: FloatArray, gait_blend: FloatArray,
-                 gait_t: FloatArray, gait_y: FloatArray, alpha: FloatArray, beta: FloatArray,
+                 gait_t: FloatArray, gait_y: FloatArray, gait_trig: FloatArray,
+                alpha: FloatArray, beta: FloatArray,
                  noise: FloatArray, noisy: IntArray, adduction: FloatArray,
                  opening: FloatArray, turn: FloatArray, heading: FloatArray,
                  parents: IntArray, offsets: FloatArray, site_joint: IntArray,
@@ -178,9 +185,10 @@ def _pass_serial(knots: FloatArray, scale: FloatArray, curve_t: FloatArray,
                  world: FloatArray, sites: FloatArray, root: FloatArray, positions: FloatArray
                  ) -> None:
     if not keep:
-        gait_key, gait_blend, gait_t, gait_y = gait_scratch(curve_t)
+        gait_key, gait_blend, gait_t, gait_y, gait_trig = gait_scratch(curve_t)
     _pass_block(0, tl.shape[0], knots, scale, curve_t, curve_y, curve_stance, points,
-                shoulder, tl, vr, ds, keep, gait_key, gait_blend, gait_t, gait_y, alpha, beta,
+                shoulder, tl, vr, ds, keep, gait_key, gait_blend, gait_t, gait_y, gait_trig,
+                alpha, beta,
                 noise, noisy, adduction, opening, turn,
                 heading, parents, offsets, site_joint, site_offsets, h, tj, tcp, lane,
                 private, position, ride, rise, up, q, local, rel, world,
@@ -193,7 +201,8 @@ def _pass_parallel(blocks: int, knots: FloatArray, scale: FloatArray, curve_t: F
                    curve_y: FloatArray, curve_stance: FloatArray, points: IntArray,
                    shoulder: FloatArray, tl: FloatArray, vr: FloatArray, ds: FloatArray,
                    keep: bool, gait_key: FloatArray, gait_blend: FloatArray,
-                   gait_t: FloatArray, gait_y: FloatArray, alpha: FloatArray, beta: FloatArray,
+                   gait_t: FloatArray, gait_y: FloatArray, gait_trig: FloatArray,
+                alpha: FloatArray, beta: FloatArray,
                    noise: FloatArray, noisy: IntArray, adduction: FloatArray,
                    opening: FloatArray, turn: FloatArray, heading: FloatArray,
                    parents: IntArray, offsets: FloatArray, site_joint: IntArray,
@@ -209,12 +218,12 @@ def _pass_parallel(blocks: int, knots: FloatArray, scale: FloatArray, curve_t: F
         # (the relative positions not kept: each block's own row of scratch)
         own_rel = rel if rel.shape[0] == n else np.empty(rel.shape)
         if keep:
-            key, blend, kt, ky = gait_key, gait_blend, gait_t, gait_y
+            key, blend, kt, ky, trig = gait_key, gait_blend, gait_t, gait_y, gait_trig
         else:
-            key, blend, kt, ky = gait_scratch(curve_t)
+            key, blend, kt, ky, trig = gait_scratch(curve_t)
         _pass_block(lo, hi, knots, scale, curve_t, curve_y, curve_stance, points, shoulder,
-                    tl, vr, ds, keep, key, blend, kt, ky, alpha, beta, noise, noisy, adduction,
-                    opening, turn,
+                    tl, vr, ds, keep, key, blend, kt, ky, trig, alpha, beta, noise, noisy,
+                    adduction, opening, turn,
                     heading, parents, offsets, site_joint, site_offsets, h, tj, tcp, lane,
                     private, position, ride, rise, up, q, local, own_rel, world,
                     sites, root, positions, np.empty((2, N_COLUMNS)), np.empty((1, 3, 3)),

@@ -215,7 +215,7 @@ _FLOAT64 = np.dtype(np.float64)
 _NO_RISE, _NO_UP = np.zeros(1), np.zeros((1, 3))
 """The pass's rise and up without a world floor to ride (never read)."""
 NO_CURVES = (False, np.full((1, 2), np.nan), np.zeros((1, 6)), np.zeros((1, 6, 1)),
-             np.zeros((1, 6, 1)))
+             np.zeros((1, 6, 1)), np.full((1, 6), np.nan))
 """The pass's gait part when no rows are kept (never read: the pass takes its own scratch)."""
 
 
@@ -422,7 +422,7 @@ def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
         q, local, world, sites, root, positions = (np.empty((*shape, *t)) for t in tails)
         rel = np.empty(rel_shape)
     gait = NO_CURVES if curves is None or not curves.fits(table, n) else (
-        True, curves.key, curves.blend, curves.t, curves.y)
+        True, curves.key, curves.blend, curves.t, curves.y, curves.trig)
     sh = shape
     (t_rows, vr_rows, stance_rows, add_rows, angle_rows, yaw_rows, heading_rows, height_rows,
      tcp_rows, lane_rows, position_rows, *raised) = rows_many(

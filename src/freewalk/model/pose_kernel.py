@@ -164,7 +164,7 @@ def _block(r: int, blocks: int, n: int) -> tuple[int, int]:
 
 @jit
 def coach_row(row: FloatArray, adduction: float, opening: float, turn: FloatArray,
-              q: FloatArray, pelvis: FloatArray, thigh: FloatArray) -> None:
+              q: FloatArray, pelvis: FloatArray, thigh: FloatArray, held: FloatArray) -> None:
     """One row's coach legs q (2, 7) radians from its trajectories ``row``: the thigh held in
     the body frame as the tilted pelvis, then adduction ``adduction`` degrees towards the
     midline, hip flexion and the opening yaw s ``opening`` degrees + ``turn`` (2,) radians,
@@ -172,16 +172,16 @@ def coach_row(row: FloatArray, adduction: float, opening: float, turn: FloatArra
     (:func:`freewalk.model.rotations.xyz_angles`) into adduction -s a, flexion -b and
     rotation s c; knee, ankle and toe flexion as they are; inversion 0. ``pelvis``,
     ``thigh`` (3, 3) are scratch (``pelvis`` holds the row's pelvis, :func:`pelvis_into`,
-    after it)."""
+    after it); ``held`` (6,) the sines and cosines kept (:func:`held_cos_sin`)."""
     ct, st = pelvis_into(row, pelvis)
     coach_from_pelvis(row, pelvis, ct, st, adduction, opening, turn, q,
-                      thigh.reshape((1, 3, 3)), False)
+                      thigh.reshape((1, 3, 3)), False, held)
 
 
 @jit
 def coach_from_pelvis(row: FloatArray, pelvis: FloatArray, ct: float, st: float,
                       adduction: float, opening: float, turn: FloatArray, q: FloatArray,
-                      uplegs: FloatArray, keep: bool) -> None:
+                      uplegs: FloatArray, keep: bool, held: FloatArray) -> None:
     """:func:`coach_row` given the row's pelvis ``pelvis`` (3, 3) and the cosine ``ct`` and
     sine ``st`` of its -tilt (:func:`pelvis_into` returns them), so that a pass computing it
     once passes it on (:func:`local_from_pelvis`). The thighs share the tilt's and the
@@ -191,16 +191,28 @@ def coach_from_pelvis(row: FloatArray, pelvis: FloatArray, ct: float, st: float,
     the angles q[k, :3] describe), go to ``uplegs`` (J, 3, 3) at the UpLeg joints (a local
     rotations' row, :func:`local_from_pelvis` then keeps them instead of building them
     again from the angles: three rotations of sines and cosines fewer a leg; the same
-    rotation to about 1e-16)."""
-    add = math.radians(-adduction)
-    ca, sa = math.cos(add), math.sin(add)
+    rotation to about 1e-16).
+
+    The adduction's and the left yaw's cosines and sines, angles that hold while a walker's
+    gait and path do, are kept in ``held`` (6,) (:func:`held_cos_sin`: a crowd's row, kept
+    from step to step, computed again only when an angle changes); the right yaw is the
+    left's negated on a straight path (no turn): its cosine and sine then follow from
+    them (even and odd, as the adduction's)."""
+    ca, sa = held_cos_sin(held, 0, math.radians(-adduction))
+    yaw0 = math.radians(opening) + turn[0]
+    cy, sy = held_cos_sin(held, 1, yaw0)
     for k in range(2):
         s = SIGN[k]
         thigh = turned(axis_rows(1, ct, st), 0, ca, s * sa)
         flexion = math.radians(-row[HIP + k])
         thigh = turned(thigh, 1, math.cos(flexion), math.sin(flexion))
-        yaw = math.radians(s * opening) + turn[k]
-        thigh = turned(thigh, 2, math.cos(yaw), math.sin(yaw))
+        if k == 1:
+            yaw = math.radians(s * opening) + turn[k]
+            if same_bits(yaw, -yaw0):
+                sy = -sy
+            else:
+                cy, sy = math.cos(yaw), math.sin(yaw)
+        thigh = turned(thigh, 2, cy, sy)
         # the thigh relative to the pelvis, pelvis^T thigh: only the entries used
         m00, m01 = dot_column(pelvis, 0, thigh, 0), dot_column(pelvis, 0, thigh, 1)
         m02, m12 = dot_column(pelvis, 0, thigh, 2), dot_column(pelvis, 1, thigh, 2)
@@ -223,24 +235,39 @@ def coach_from_pelvis(row: FloatArray, pelvis: FloatArray, ct: float, st: float,
 
 
 @jit
+def held_cos_sin(held: FloatArray, i: int, angle: float) -> tuple[float, float]:
+    """The cosine and sine of ``angle`` (radians), kept in ``held`` (6,): entry ``i`` (0 or
+    1) the angle they were computed at (NaN: none yet), entries 2 + 2 i and 3 + 2 i the
+    cosine and sine; computed (and kept) where the angle is not that one, sign of a zero
+    included, so that they are always those of ``angle``, bit for bit."""
+    if same_bits(held[i], angle):
+        return held[2 + 2 * i], held[3 + 2 * i]
+    c, s = math.cos(angle), math.sin(angle)
+    held[i], held[2 + 2 * i], held[3 + 2 * i] = angle, c, s
+    return c, s
+
+
+@jit
 def _coach_block(lo: int, hi: int, traj: FloatArray, adduction: FloatArray,
                  opening: FloatArray, turn: FloatArray, q: FloatArray) -> None:
     """The coach legs q (N, 2, 7) radians of rows ``lo`` to ``hi`` (:func:`coach_row`)."""
-    _coach_rows(lo, hi, traj, adduction, opening, turn, q, np.empty((2, 3, 3)))
+    _coach_rows(lo, hi, traj, adduction, opening, turn, q, np.empty((2, 3, 3)),
+                np.full(6, np.nan))
 
 
 @jit
 def _coach_rows(lo: int, hi: int, traj: FloatArray, adduction: FloatArray,
-                opening: FloatArray, turn: FloatArray, q: FloatArray, mats: FloatArray
-                ) -> None:
-    """:func:`_coach_block` with its scratch ``mats`` (2, 3, 3), every array borrowed
+                opening: FloatArray, turn: FloatArray, q: FloatArray, mats: FloatArray,
+                held: FloatArray) -> None:
+    """:func:`_coach_block` with its scratch ``mats`` (2, 3, 3) and ``held`` (6,) (the
+    block's kept sines and cosines, :func:`held_cos_sin`), every array borrowed
     (:func:`freewalk.model.fk_kernel.borrowed`: no reference counted a row)."""
     traj, adduction, opening, turn = borrowed(traj), borrowed(adduction), borrowed(
         opening), borrowed(turn)
-    q, mats = borrowed(q), borrowed(mats)
+    q, mats, held = borrowed(q), borrowed(mats), borrowed(held)
     pelvis, thigh = mats[0], mats[1]
     for r in range(lo, hi):
-        coach_row(traj[r], adduction[r], opening[r], turn[r], q[r], pelvis, thigh)
+        coach_row(traj[r], adduction[r], opening[r], turn[r], q[r], pelvis, thigh, held)
 
 
 @jit

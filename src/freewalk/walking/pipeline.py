@@ -198,9 +198,9 @@ def step0(model: WalkerModel, options: WalkOptions, moment: Moment,
 
     table = model.table
     curves = moment.curves
-    kept: tuple[bool, FloatArray, FloatArray, FloatArray, FloatArray] = \
+    kept: tuple[bool, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray] = \
         NO_CURVES if curves is None or not curves.fits(table, n) else (
-            True, curves.key, curves.blend, curves.t, curves.y)
+            True, curves.key, curves.blend, curves.t, curves.y, curves.trig)
     parents, offsets, site_joint, site_offsets = skeleton_rows(UNIT_SKELETON)
     left, right = FEET_JOINTS
     (finite, wrote, phase, in_support, both, arc, q, local, world, sites, positions, contact,

@@ -14,7 +14,8 @@ Layouts (float64 unless said, C-contiguous; N walkers): per walker ``t`` (t%), `
 gait's VR shape), ``ds`` (Ds%), ``d_pers`` (dP), ``start``, ``h``, ``adduction``,
 ``opening``, ``tcp``, ``lane`` (N,); ``turn`` (N, 2); the packed table, kept gait curves,
 personification tables and skeleton rows as :func:`freewalk.model.fused_kernel._pass_block`
-takes them; the support state carried in: ``carried`` (N, 2) bool, ``anchors0``
+takes them (``gait_trig``: the coach legs' kept sines and cosines); the support state
+carried in: ``carried`` (N, 2) bool, ``anchors0``
 (N, 2, 4, 3), ``heading0`` and ``start_time0`` (N, 2).
 """
 
@@ -63,7 +64,8 @@ def step0_rows(t: FloatArray, vr: FloatArray, ds: FloatArray, d_pers: FloatArray
                curve_t: FloatArray, curve_y: FloatArray, curve_stance: FloatArray,
                points: IntArray, shoulder: FloatArray, keep: bool, gait_key: FloatArray,
                gait_blend: FloatArray, gait_t: FloatArray, gait_y: FloatArray,
-               alpha: FloatArray, beta: FloatArray, noise: FloatArray, noisy: IntArray,
+               gait_trig: FloatArray, alpha: FloatArray, beta: FloatArray, noise: FloatArray,
+               noisy: IntArray,
                adduction: FloatArray, opening: FloatArray, turn: FloatArray,
                parents: IntArray, offsets: FloatArray, site_joint: IntArray,
                site_offsets: FloatArray, h: FloatArray, tj: float, tcp: FloatArray,
@@ -104,7 +106,8 @@ def step0_rows(t: FloatArray, vr: FloatArray, ds: FloatArray, d_pers: FloatArray
     position, heading = np.empty((n, 3)), np.empty((n, 3, 3))
     frame_rows(LINE, 1.0, 1.0, arc, position, heading)
     _pass_serial(knots, scale, curve_t, curve_y, curve_stance, points, shoulder, t, vr, ds,
-                 keep, gait_key, gait_blend, gait_t, gait_y, alpha, beta, noise, noisy,
+                 keep, gait_key, gait_blend, gait_t, gait_y, gait_trig, alpha, beta, noise,
+                 noisy,
                  adduction, opening, turn, heading, parents, offsets, site_joint,
                  site_offsets, h, tj, tcp, lane, private, position, False, np.zeros(1),
                  np.zeros((1, 3)), q, local, np.empty((1, joints, 3)), world, sites,

@@ -216,21 +216,27 @@ class GaitCurves:
     """(n, 6, P) the control points' times of the six curves (:data:`PACKED_CURVES`)."""
     y: FloatArray
     """(n, 6, P) their values, degrees."""
+    trig: FloatArray
+    """(n, 6) the coach legs' hip adduction and left opening yaw (radians) each row's
+    cosines and sines were computed at (NaN: not yet), then those cosines and sines
+    (:func:`freewalk.model.pose_kernel.held_cos_sin`): angles that hold while the gait and
+    the path do."""
 
     @staticmethod
     def empty(table: ControlTable, n: int) -> GaitCurves:
         """Curves for ``n`` walkers, none computed yet."""
         points = packed(table)[2].shape[:2]
         return GaitCurves(table, np.full((n, 2), np.nan), np.zeros((n, 6)),
-                          np.zeros((n, *points)), np.zeros((n, *points)))
+                          np.zeros((n, *points)), np.zeros((n, *points)),
+                          np.full((n, 6), np.nan))
 
     def fits(self, table: ControlTable, n: int) -> bool:
         """Whether these are curves of ``table`` for ``n`` rows, in the layout the pass
         writes (C-contiguous float64)."""
-        if self.table is not table or self.key.shape != (n, 2):
+        if self.table is not table or self.key.shape != (n, 2) or self.trig.shape != (n, 6):
             return False
         # (a loop, not all() of a generator: a crowd's and a Walker's step asks each step)
-        for a in (self.key, self.blend, self.t, self.y):
+        for a in (self.key, self.blend, self.t, self.y, self.trig):
             flags = a.flags
             if not (flags.c_contiguous and flags.writeable and a.dtype == np.float64):
                 return False
