@@ -1,6 +1,8 @@
 """A crowd's uncorrected step (constraint 0): the coach legs' sines and cosines kept per
-walker (model/pose_kernel.held_cos_sin, GaitCurves.trig), against their definitions: the
-cosine and sine of each angle, the coach legs of NumPy's rotations."""
+walker (model/pose_kernel.held_cos_sin, GaitCurves.trig) and the support analysis without
+the times since contact and the rolls (walking/supports_kernel.unlaid_rows), against their
+definitions: the cosine and sine of each angle, the coach legs of NumPy's rotations, the
+same support outputs as with those arrays written."""
 
 from __future__ import annotations
 
@@ -13,7 +15,7 @@ from freewalk.checks import FloatArray
 from freewalk.model import pose_kernel
 from freewalk.model.pose import hip_adduction
 from freewalk.model.rotations import axis_rotation
-from freewalk.walking import pipeline
+from freewalk.walking import pipeline, supports_kernel
 from freewalk.walking.crowd import Crowd
 from freewalk.walking.predict import UNIT_SKELETON
 
@@ -97,3 +99,38 @@ def test_a_crowd_keeps_each_walkers_adduction_and_opening_cosines_and_sines(
     yaw = np.radians(np.asarray(gait.foot_angle)) + 0.0
     expected = np.stack([add, yaw, np.cos(add), np.sin(add), np.cos(yaw), np.sin(yaw)], -1)
     np.testing.assert_array_equal(bits(curves.trig), bits(expected))
+
+
+def test_unlaid_rows_without_rolls_gives_the_same_supports() -> None:
+    rng = np.random.default_rng(2)
+    feet = 40
+    sites = rng.uniform(-0.05, 0.08, (feet, 4, 3))
+    level = np.zeros(feet // 2)
+    in_support = rng.random(feet) < 0.6
+    carried = rng.random(feet) < 0.5
+    anchors0 = np.full((feet, 4, 3), np.nan)
+    heading0 = np.full(feet, np.nan)
+    start_time0 = rng.uniform(0.0, 1.0, feet)
+    world = rng.uniform(-1.0, 1.0, (feet // 2, 21, 3, 3))
+    outs = []
+    for rolls in (True, False):
+        contact, support = np.empty(feet, np.bool_), np.empty(feet, np.intp)
+        anchors, headings = np.full((feet, 4, 3), 7.0), np.full(feet, 7.0)
+        start_time = np.empty(feet)
+        since, roll = (np.empty(feet), np.empty(feet)) if rolls else (np.empty(0),
+                                                                        np.empty(0))
+        wrote = supports_kernel.unlaid_rows(
+            sites, True, level, np.zeros((1, 4)), in_support, False, 0.02, carried,
+            anchors0, heading0, start_time0, np.array([1.5]), world, 15, 19, 0.1, contact,
+            anchors, headings, since, roll, support, start_time)
+        outs.append((wrote, contact, support, anchors, headings, start_time))
+    (w0, *a), (w1, *b) = outs
+    assert w0 == w1
+    for x, y in zip(a, b, strict=True):
+        assert np.array_equal(bits(np.asarray(x, np.float64)), bits(np.asarray(y, np.float64)))
+    # the supports' rule itself: in contact where in support and a point within lift (or
+    # carried and still in support); 1.5 s the start time where a contact began
+    began = outs[0][1] & ~carried
+    assert np.array_equal(outs[0][1], in_support & (carried | (
+        (level[np.arange(feet) // 2, None] - sites[:, :, 2]) > -0.02).any(-1)))
+    assert np.array_equal(outs[0][5][began], np.full(int(began.sum()), 1.5))

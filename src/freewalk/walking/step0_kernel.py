@@ -117,11 +117,12 @@ def step0_rows(t: FloatArray, vr: FloatArray, ds: FloatArray, d_pers: FloatArray
     feet = 2 * n
     times = np.empty(1)
     times[0] = time
+    # (no times since contact nor rolls: a step reads neither)
     wrote = unlaid_rows(
         sites.reshape((feet, 4, 3)), True, z, np.zeros((1, 4)), support.reshape(feet),
         phases, lift, carried.reshape(feet), anchors0.reshape((feet, 4, 3)),
         heading0.reshape(feet), start_time0.reshape(feet), times, world, left, right,
         ease, contact.reshape(feet), anchors.reshape((feet, 4, 3)), headings.reshape(feet),
-        np.empty(feet), np.empty(feet), active.reshape(feet), start_time.reshape(feet))
+        np.empty(0), np.empty(0), active.reshape(feet), start_time.reshape(feet))
     return (True, wrote, phase, support, both, arc, q, local, world, sites, positions,
             contact, anchors, headings, active, start_time)

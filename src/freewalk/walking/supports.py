@@ -389,6 +389,10 @@ class Carried(NamedTuple):
     start_time: FloatArray
 
 
+_NO_ROWS = np.empty(0)
+"""The times since contact and the rolls :func:`_unlaid` leaves out (never written)."""
+
+
 def _empty_carried(shape: tuple[int, ...], feet: tuple[int, ...]) -> Carried:
     """The outputs :func:`_carry` and :func:`_unlaid` fill, for a chunk of ``shape``
     (F, ..., 2) (or one frame without its axis) of the ``feet`` (..., 2)."""
@@ -432,14 +436,15 @@ def _carry(pred: Prediction, state: SupportState, depth: FloatArray, contact: Bo
 
 
 def _unlaid(pred: Prediction, state: SupportState, sites: FloatArray, in_support: BoolArray,
-            phases: bool, shape: tuple[int, ...], frames: bool = True
+            phases: bool, shape: tuple[int, ...], frames: bool = True, rolls: bool = True
             ) -> tuple[BoolArray, Carried]:
     """The contacts and what :func:`_carry` gives, without laying anchors (constraint 0)
     and without lost points: :func:`_flags` and :func:`_carry` in one compiled pass
     (:func:`freewalk.walking.supports_kernel.unlaid_rows`). ``shape`` is the outputs':
     (F, ..., 2) for a chunk, or the batch's (..., 2) for one frame of it without its axis
     (not ``frames``: :func:`unlaid_step`; the same rows); the start times are the feet's
-    (..., 2) either way."""
+    (..., 2) either way. Without ``rolls`` the times since contact and the rolls still to
+    be eased out are not computed (:func:`unlaid_step` reads neither): of no rows."""
     import freewalk.walking.supports_kernel as supports_kernel  # numba loads on first use
 
     feet = shape[1:] if frames else shape  # (..., 2)
@@ -447,6 +452,8 @@ def _unlaid(pred: Prediction, state: SupportState, sites: FloatArray, in_support
     anchors0, heading0, start_time0 = _carried_rows(state, feet)
     contact = np.empty(shape, dtype=bool)
     anchors, headings, since, roll_from, support, start_time = _empty_carried(shape, feet)
+    if not rolls:
+        since = roll_from = _NO_ROWS
     world = pred.world
     left, right = FEET_JOINTS
     wrote = supports_kernel.unlaid_rows(
@@ -471,7 +478,7 @@ def unlaid_step(pred: Prediction, state: SupportState, phases: bool
     without that axis's views."""
     in_support = pred.cycle.support
     contact, done = _unlaid(pred, state, pred.sites_per_foot(), in_support, phases,
-                            in_support.shape, frames=False)
+                            in_support.shape, frames=False, rolls=False)
     carried = evolve(state, contact=contact, anchors=done.anchors, heading=done.headings,
                      blocked=np.zeros(contact.shape, dtype=bool), in_support=in_support,
                      start_time=done.start_time, last_q=pred.q_coach)

@@ -253,10 +253,13 @@ def unlaid_rows(sites: FloatArray, is_level: bool, level: FloatArray, ground: Fl
     to be eased out (0 once eased out, where :func:`carry_rows` gives the roll times 0, a
     zero of its sign) and active support, and each foot's last start time. Returns whether
     ``anchors`` and ``headings`` were written (as :func:`carry_rows`: not in a chunk of one
-    frame whose starting feet carry NaN already)."""
+    frame whose starting feet carry NaN already). ``since`` and ``roll_from`` of no rows
+    (a step's, which reads neither: :func:`freewalk.walking.supports.unlaid_step`) leave
+    them out, and with them the joints' orientations they read."""
     feet = carried.shape[0]
     frames = time.shape[0]
     write = frames > 1
+    rolls = since.shape[0] > 0
     depth = np.empty((1, 4))
     for m in range(feet):
         c = carried[m]
@@ -281,11 +284,13 @@ def unlaid_rows(sites: FloatArray, is_level: bool, level: FloatArray, ground: Fl
             if write:
                 put_anchors(r, a, False, anchors0, heading0, anchors0, heading0, anchors,
                             headings)
-            since[r] = time[k] - t0
-            # (eased out: nothing left to take out, 0, and the foot's orientation, out of
-            # cache in a crowd, not read; the roll is unused at constraint 0 but reported)
-            roll_from[r] = 0.0 if since[r] >= ease else \
-                eased_roll(since[r], ease, world, r // 2, left if m % 2 == 0 else right)
+            if rolls:
+                since[r] = time[k] - t0
+                # (eased out: nothing left to take out, 0, and the foot's orientation, out
+                # of cache in a crowd, not read; the roll is unused at constraint 0 but
+                # reported)
+                roll_from[r] = 0.0 if since[r] >= ease else \
+                    eased_roll(since[r], ease, world, r // 2, left if m % 2 == 0 else right)
             support[r] = active_support(depth, 0, NO_LOST, -1, phases, lift) if c else 0
         start_time[m] = t0
     return write
