@@ -65,11 +65,12 @@ def numpy_pivot(ch: Any) -> dict[str, FloatArray]:
     plan_kernel.pivot_rows(
         rows(ch.anchors, (4, 3)), rows(ch.sites, (4, 3)), rows(ch.st.foot_x[..., 2]),
         rows(w_heel), rows(w_ext), rows(level), rows(ch.sup.since),
-        rows(ch.pred.cycle.phase), heights, ch.geo.heel_ball_reach, rows(ch.st.pivots, (7, 3)),
+        rows(ch.pred.cycle.phase), rows(np.asarray(ch.pred.stance)[..., None]), heights,
+        ch.geo.heel_ball_reach, rows(ch.st.pivots, (7, 3)),
         rows(ground_sites, (4,)), rows(ground_anc, (4,)), rows(ch.contact),
         np.ascontiguousarray(np.broadcast_to(ch.state.contact, c[1:])).reshape(walkers, 2),
         np.ascontiguousarray(np.broadcast_to(ch.state.swung, c[1:])).reshape(walkers, 2),
-        plan._PIVOT_CONSTS, weights, at, above, swung)
+        plan._pivot_consts(v), weights, at, above, swung)
     hover = np.zeros_like(above) if v.phases else numpy_smooth_ramp(above, plan.PIVOT_HOVER)
     ease, held = np.empty(foot), np.empty((*foot, 3))
     plan_kernel.land_ease_rows(rows(ch.contact).reshape(-1), swung.reshape(-1),
@@ -121,7 +122,9 @@ def random_chunk(rng: np.random.Generator, shape: tuple[int, ...], variant: Any)
                            pivots=pts(0.5, (7, 3))),
         sup=SimpleNamespace(since=rng.uniform(-0.05, 0.6, size=shape)),
         pred=SimpleNamespace(floor=floor, heights=rng.uniform(1.5, 2.0, size=shape[:-1]),
-                             cycle=SimpleNamespace(phase=rng.random(shape))),
+                             cycle=SimpleNamespace(phase=rng.random(shape)),
+                             stance=plan._STANCE_AT_REST - plan._STANCE_PER_FC * rng.uniform(
+                                 0.3, 0.7, size=shape[:-1])),
         state=SimpleNamespace(contact=rng.random((*batch, 2)) < 0.5,
                               swung=rng.random((*batch, 2)) < 0.5),
         geo=SimpleNamespace(heel_ball_reach=rng.uniform(0.4, 0.6, size=(2, 2))))

@@ -1841,3 +1841,39 @@ def test_the_slow_walks_release_returns_over_a_longer_span(
     assert r0.coach_rmse_deg < r.coach_rmse_deg <= 4.97, (r, r0)
     assert np.array_equal(slow.pose.positions, slow0.pose.positions)
     assert np.array_equal(fast.pose.positions, fast0.pose.positions)
+
+
+def test_the_slowest_walks_landed_pivot_comes_down_over_a_longer_ease(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 20: below a cycle frequency of 0.45 Hz the landed pivot comes down from the
+    # swing's clearance over LAND_EASE_SLOW (0.3 s), not LAND_EASE (0.15 s), blended back by
+    # 0.55 Hz: at VR 0.3 (fc 0.38 Hz) the 0.15 s descent stepped the target ankle's height
+    # through the loading response and the landing knee followed it; default VR 0.3 (5 s,
+    # line, C3) 1.668 -> 1.578 times its coach's jitter, largest jump 1.29 -> 1.08 deg, RMSE
+    # 4.29 -> 4.30 deg; at VR 0.6 (0.62 Hz) and 1.4 the walk is as it was, to the bit
+    from freewalk.walking import plan, plan_kernel
+
+    # (the descent's length, hand-worked from the paper's Ds% law: 0.3 s at and below
+    # 0.45 Hz, 0.15 s from 0.55 Hz, their mean at 0.5 Hz, where a smootherstep is 1/2)
+    c = plan._pivot_values(False)
+    ease = [c[5] + c[12] * plan_kernel.slow_share(
+        plan._STANCE_AT_REST - plan._STANCE_PER_FC * fc, c[8], c[9], c[10], c[11])
+        for fc in (0.3, 0.45, 0.5, 0.55, 0.62, 1.06)]
+    np.testing.assert_allclose(ease, [0.3, 0.3, 0.225, 0.15, 0.15, 0.15], atol=1e-12)
+    assert ease[-2] == ease[-1] == plan.LAND_EASE
+
+    m, coach = _line_walks(0.3)
+    mid, fast = _line_walks(0.6)[0], _line_walks(1.4)[0]
+    monkeypatch.setattr(plan, "LAND_EASE_SLOW", plan.LAND_EASE)
+    m0 = _line_walks(0.3)[0]
+    mid0, fast0 = _line_walks(0.6)[0], _line_walks(1.4)[0]
+    s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
+    r, r0 = contact_measures(m), contact_measures(m0)
+    assert s.jitter_ratio < s0.jitter_ratio - 0.05, (s, s0)
+    assert s.pop_ratio <= s0.pop_ratio + 0.02, (s, s0)
+    assert s.landing_excess_mm <= s0.landing_excess_mm + 0.05, (s, s0)
+    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.05, (r, r0)
+    assert r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)
+    assert r.coach_rmse_deg <= 4.97, (r, r0)
+    assert np.array_equal(mid.pose.positions, mid0.pose.positions)
+    assert np.array_equal(fast.pose.positions, fast0.pose.positions)

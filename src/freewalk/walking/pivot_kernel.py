@@ -81,12 +81,12 @@ def pivot_front(anchors: FloatArray, foot_x: FloatArray, toe_x: FloatArray, tilt
 
 @jit
 def pivot_mid(anchors: FloatArray, sites: FloatArray, heel_z: FloatArray, args: FloatArray,
-              level: FloatArray, since: FloatArray, phase: FloatArray, heights: FloatArray,
-              reach_base: FloatArray, pivots: FloatArray, ground_sites: FloatArray,
-              ground_anc: FloatArray, contact: BoolArray, last_contact: BoolArray,
-              last_swung: BoolArray, consts: FloatArray, ramp: bool, width: float,
-              weights: FloatArray, at: FloatArray, above: FloatArray, swung: BoolArray,
-              u: FloatArray) -> None:
+              level: FloatArray, since: FloatArray, phase: FloatArray, stance: FloatArray,
+              heights: FloatArray, reach_base: FloatArray, pivots: FloatArray,
+              ground_sites: FloatArray, ground_anc: FloatArray, contact: BoolArray,
+              last_contact: BoolArray, last_swung: BoolArray, consts: FloatArray, ramp: bool,
+              width: float, weights: FloatArray, at: FloatArray, above: FloatArray,
+              swung: BoolArray, u: FloatArray) -> None:
     """The logistic shares from their ``tanh`` (``args``, in place: ``0.5 (1 + t)``), then
     :func:`freewalk.walking.plan_kernel.pivot_rows` (its arguments and outputs), then, with
     ``ramp``, the hover's clipped argument ``u`` of ``above`` over ``width``
@@ -94,7 +94,7 @@ def pivot_mid(anchors: FloatArray, sites: FloatArray, heel_z: FloatArray, args: 
     flat = args.reshape(-1)
     for i in range(flat.shape[0]):
         flat[i] = 0.5 * (1.0 + flat[i])
-    pivot_rows(anchors, sites, heel_z, args[0], args[1], level, since, phase, heights,
+    pivot_rows(anchors, sites, heel_z, args[0], args[1], level, since, phase, stance, heights,
                reach_base, pivots, ground_sites, ground_anc, contact, last_contact,
                last_swung, consts, weights, at, above, swung)
     if ramp:
@@ -123,12 +123,12 @@ def pivot_tail(anchors: FloatArray, sites: FloatArray, above: FloatArray, u: Flo
 
 @jit
 def pivot_rest(anchors: FloatArray, sites: FloatArray, heel_z: FloatArray, args: FloatArray,
-               level: FloatArray, since: FloatArray, phase: FloatArray, heights: FloatArray,
-               reach_base: FloatArray, pivots: FloatArray, ground_sites: FloatArray,
-               ground_anc: FloatArray, contact: BoolArray, last_contact: BoolArray,
-               last_swung: BoolArray, consts: FloatArray, ramp: bool, width: float,
-               ease_consts: FloatArray, held_consts: FloatArray, weights: FloatArray,
-               at: FloatArray, swung: BoolArray, held: FloatArray) -> None:
+               level: FloatArray, since: FloatArray, phase: FloatArray, stance: FloatArray,
+               heights: FloatArray, reach_base: FloatArray, pivots: FloatArray,
+               ground_sites: FloatArray, ground_anc: FloatArray, contact: BoolArray,
+               last_contact: BoolArray, last_swung: BoolArray, consts: FloatArray, ramp: bool,
+               width: float, ease_consts: FloatArray, held_consts: FloatArray,
+               weights: FloatArray, at: FloatArray, swung: BoolArray, held: FloatArray) -> None:
     """:func:`pivot_mid`, the hover's fourth power of its argument (``math.pow(u, 4.0)``,
     NumPy's ``u ** 4``) with ``ramp``, then :func:`pivot_tail`: from the ``tanh`` of the
     logistic shares' arguments (``args``) to where each pivot is ``held`` (F, B, 2, 3), in
@@ -138,9 +138,9 @@ def pivot_rest(anchors: FloatArray, sites: FloatArray, heel_z: FloatArray, args:
     size = at.size
     u, power = np.empty(size), np.empty(size)
     ease = np.empty(swung.shape)
-    pivot_mid(anchors, sites, heel_z, args, level, since, phase, heights, reach_base, pivots,
-              ground_sites, ground_anc, contact, last_contact, last_swung, consts, ramp,
-              width, weights, at, above, swung, u)
+    pivot_mid(anchors, sites, heel_z, args, level, since, phase, stance, heights, reach_base,
+              pivots, ground_sites, ground_anc, contact, last_contact, last_swung, consts,
+              ramp, width, weights, at, above, swung, u)
     if ramp:
         for i in range(size):
             power[i] = math.pow(u[i], 4.0)

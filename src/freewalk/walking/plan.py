@@ -421,6 +421,20 @@ from the offset itself): the filter starts at rest, and the offset rises a milli
 in a fast walk's first frames (its lag there slid the planted foot 1 mm; 0: none)."""
 LAND_EASE = 0.15
 """Seconds over which a landed foot comes down from its swing clearance, held in place."""
+LAND_EASE_SLOW = 0.3
+"""LAND_EASE of the pivot's descent (:func:`freewalk.walking.plan_kernel.pivot_rows`) for the
+slowest walks (session 20): below LAND_EASE_SLOW_FC[0] Hz the landed pivot comes down over
+0.3 s, blended by a smootherstep of the cycle frequency to LAND_EASE by LAND_EASE_SLOW_FC[1]
+(exactly LAND_EASE from there). At VR 0.3 (fc 0.38-0.41 Hz) a descent of 0.15 s stepped the
+target ankle's height through the loading response; the landing knee followed it."""
+LAND_EASE_SLOW_FLAT = 0.16
+"""LAND_EASE_SLOW for a foot laid flat (constraint 4): the longer descent raises limp_left's
+RMSE to its coach at VR 0.3 (4.98 deg, issue 4's margin), so constraint 4 keeps nearly
+LAND_EASE."""
+LAND_EASE_SLOW_FC = (0.45, 0.55)
+"""The band of cycle frequency (Hz) over which LAND_EASE_SLOW hands over to LAND_EASE (fc read
+from the support's share as :func:`_stretch_softness` reads it): VR 0.6 (0.58-0.62 Hz) and
+faster keep LAND_EASE."""
 LAND_SOFTNESS = 0.003
 """Width (metres) of the smooth maximum of that descent and the coach's own height."""
 LAND_HEEL = 0.5
@@ -1015,6 +1029,7 @@ def _pivot(ch: Chunk) -> Pivot:
     weights, at, held = np.empty((3, *foot, 3))  # (three of one array: one call)
     swung = np.empty(foot, dtype=np.bool_)
     since_r, phase_r, contact_r = _rows_many(c, (), ch.sup.since, ch.pred.cycle.phase, contact)
+    stance_r = _rows(ch.pred.stance[..., None], c)  # (the support's share, per foot)
     ground_s, ground_a = _rows_many(c, (4,), ground_sites, ground_anc)
     was_on, was_swung = _rows_many((1, *c[1:]), (), state.contact[None], state.swung[None])
     # (the heights (F, ...) as (F, B) rows, one per walker: the array itself where it is so,
@@ -1029,9 +1044,9 @@ def _pivot(ch: Chunk) -> Pivot:
     # (a landed foot coming down, from LAND_HEEL_TIME after its strike to LAND_EASE: see
     # LAND_HEEL; a foot laid flat, constraint 4, from the end of its heel's hold)
     pivot_kernel.pivot_rest(
-        anchor_rows, site_rows, heel_z, sig, level, since_r, phase_r,
+        anchor_rows, site_rows, heel_z, sig, level, since_r, phase_r, stance_r,
         heights.reshape(frames, walkers), geo.heel_ball_reach, _rows(ch.st.pivots, c, (7, 3)),
-        ground_s, ground_a, contact_r, was_on[0], was_swung[0], _PIVOT_CONSTS, ramp,
+        ground_s, ground_a, contact_r, was_on[0], was_swung[0], _pivot_consts(ch.variant), ramp,
         PIVOT_HOVER, _EASE_CONSTS_FLAT if ch.variant.flat else _EASE_CONSTS, _HELD_CONSTS,
         weights, at, swung, held)
     return built(Pivot, weights=weights.reshape(*c, 3, 1), tilt=tilt.reshape(c),
@@ -1039,9 +1054,25 @@ def _pivot(ch: Chunk) -> Pivot:
                  swung=swung.reshape(c))
 
 
-_PIVOT_CONSTS = np.array([HEEL_HOLD, LET_GO_PHASE, LET_GO_PHASE_BAND, LET_GO, LET_GO_BAND,
-                          LAND_EASE, SWING_LIFT, LAND_SOFTNESS])
-"""The pivot's constants as :func:`freewalk.walking.plan_kernel.pivot_rows` takes them."""
+def _pivot_values(flat: bool) -> tuple[float, ...]:
+    """The pivot's constants as :func:`freewalk.walking.plan_kernel.pivot_rows` takes them
+    (a foot laid flat, constraint 4: LAND_EASE_SLOW_FLAT)."""
+    slow = LAND_EASE_SLOW_FLAT if flat else LAND_EASE_SLOW
+    return (HEEL_HOLD, LET_GO_PHASE, LET_GO_PHASE_BAND, LET_GO, LET_GO_BAND, LAND_EASE,
+            SWING_LIFT, LAND_SOFTNESS, _STANCE_AT_REST, _STANCE_PER_FC, LAND_EASE_SLOW_FC[0],
+            LAND_EASE_SLOW_FC[1] - LAND_EASE_SLOW_FC[0], slow - LAND_EASE)
+
+
+_PIVOT_CONSTS = _Constants(lambda: _pivot_values(False))
+"""The pivot's constants (read at each call)."""
+_PIVOT_CONSTS_FLAT = _Constants(lambda: _pivot_values(True))
+"""... for a foot laid flat (constraint 4: LAND_EASE_SLOW_FLAT)."""
+
+
+def _pivot_consts(v: Variant) -> FloatArray:
+    """The pivot's constants of the variant ``v`` (:data:`_PIVOT_CONSTS`; a foot laid flat,
+    :data:`_PIVOT_CONSTS_FLAT`)."""
+    return _PIVOT_CONSTS_FLAT() if v.flat else _PIVOT_CONSTS()
 _HELD_CONSTS = np.array([LAND_HEEL, LAND_HEEL_ROUNDING])
 """... and :func:`freewalk.walking.plan_kernel.held_rows`."""
 _EASE_CONSTS = np.array([LAND_EASE, LAND_HEEL_TIME])

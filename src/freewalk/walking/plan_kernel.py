@@ -150,11 +150,12 @@ PIVOT_SITES = (0, 2, 3)
 @_jit
 def pivot_rows(anchors: FloatArray, sites: FloatArray, heel_z: FloatArray,
                sig_heel: FloatArray, sig_ext: FloatArray, level: FloatArray,
-               since: FloatArray, phase: FloatArray, heights: FloatArray,
-               reach_base: FloatArray, pivots: FloatArray, ground_sites: FloatArray,
-               ground_anc: FloatArray, contact: BoolArray, last_contact: BoolArray,
-               last_swung: BoolArray, consts: FloatArray, weights: FloatArray,
-               at: FloatArray, above: FloatArray, swung: BoolArray) -> None:
+               since: FloatArray, phase: FloatArray, stance: FloatArray,
+               heights: FloatArray, reach_base: FloatArray, pivots: FloatArray,
+               ground_sites: FloatArray, ground_anc: FloatArray, contact: BoolArray,
+               last_contact: BoolArray, last_swung: BoolArray, consts: FloatArray,
+               weights: FloatArray, at: FloatArray, above: FloatArray, swung: BoolArray
+               ) -> None:
     """The pivot's shares and the point on the coach foot (:func:`freewalk.walking.plan._pivot`).
 
     Per frame k, walker b and foot s: the heel's and the extremity's logistic shares
@@ -164,9 +165,13 @@ def pivot_rows(anchors: FloatArray, sites: FloatArray, heel_z: FloatArray,
     (``reach_base`` (2 feet, 2 points): the leg's and the point's lengths, times the
     height); the foot has swung (a contact left since the walk began); how far the pivot
     points stand above the floor or the landing's descent (``above``, a smooth maximum, to be
-    rounded by the caller). Frames in order per walker. ``consts``: heel_hold,
-    let_go_phase, let_go_phase_band, let_go, let_go_band, land_ease, swing_lift,
-    land_softness.
+    rounded by the caller), the descent taking land_ease seconds, and the slowest walks
+    (:func:`slow_share` of the support's share ``stance`` (F, B, 2)) longer ones: land_ease +
+    slow_less_fast times the share (exactly land_ease where the share is 0). Frames in order
+    per walker. ``consts``: heel_hold, let_go_phase, let_go_phase_band, let_go, let_go_band,
+    land_ease, swing_lift, land_softness, then the gate's Ds% at fc = 0, its loss per Hz,
+    its band's start and width, and slow_less_fast
+    (:data:`freewalk.walking.plan.LAND_EASE_SLOW`).
 
     Layouts: ``anchors``, ``sites`` (F, B, 2, 4, 3); ``pivots`` the coach legs' joints (F,
     B, 2, 7, 3), the hip first; ``ground_sites``, ``ground_anc`` the floor under the coach's
@@ -177,6 +182,8 @@ def pivot_rows(anchors: FloatArray, sites: FloatArray, heel_z: FloatArray,
     heel_hold, lg_phase, lg_phase_band, let_go, let_go_band = (
         consts[0], consts[1], consts[2], consts[3], consts[4])
     land_ease, swing_lift, land_softness = consts[5], consts[6], consts[7]
+    at_rest, per_fc, slow_lo, slow_band, slow_less_fast = (
+        consts[8], consts[9], consts[10], consts[11], consts[12])
     frames, walkers = contact.shape[0], contact.shape[1]
     for b in range(walkers):
         for s in range(2):
@@ -212,7 +219,9 @@ def pivot_rows(anchors: FloatArray, sites: FloatArray, heel_z: FloatArray,
                 weights[k, b, s, 0] = w_heel
                 weights[k, b, s, 1] = w_ball
                 weights[k, b, s, 2] = w_ext
-                landed = _smootherstep(_unit(since[k, b, s] / land_ease))
+                ease = land_ease + slow_less_fast * slow_share(
+                    stance[k, b, s], at_rest, per_fc, slow_lo, slow_band)
+                landed = _smootherstep(_unit(since[k, b, s] / ease))
                 down = (swing_lift if sw else 0.0) * (1.0 - landed)
                 width = land_softness * down / swing_lift
                 for j in range(3):
