@@ -118,7 +118,15 @@ def _reference_pivot(ch: planner.Chunk) -> planner.Pivot:
     held = anchors[..., [0, 2, 3], :].copy()
     prev_c = np.concatenate([state.contact[None], contact[:-1]], axis=0)
     swung = state.swung[None] | np.logical_or.accumulate(prev_c & ~contact, axis=0)
-    down = np.where(swung, planner.SWING_LIFT, 0.0) * (1.0 - ch.landed)
+    # (the descent over LAND_EASE; the slowest walks' over LAND_EASE_SLOW, blended by a
+    # smootherstep of fc over LAND_EASE_SLOW_FC, fc read from the support's share, session 20)
+    fc = (PAPER_LAWS.ds_slope - ch.pred.stance) / -PAPER_LAWS.ds_offset
+    lo, hi = planner.LAND_EASE_SLOW_FC
+    slow = planner.LAND_EASE_SLOW_FLAT if ch.variant.flat else planner.LAND_EASE_SLOW
+    share = 1.0 - smootherstep(np.clip((fc - lo) / (hi - lo), 0.0, 1.0))[..., None]
+    land_ease = planner.LAND_EASE + (slow - planner.LAND_EASE) * share
+    landed = smootherstep(np.clip(since / land_ease, 0.0, 1.0))
+    down = np.where(swung, planner.SWING_LIFT, 0.0) * (1.0 - landed)
     raised = anchors[..., [0, 2, 3], 2] - fl.height(anchors[..., [0, 2, 3], :])
     above = smooth_max(gap, down[..., None] - raised,
                        planner.LAND_SOFTNESS * down[..., None] / planner.SWING_LIFT)
