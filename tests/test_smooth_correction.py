@@ -1272,6 +1272,33 @@ def _line_walks(vr: float, constraint: int = 3) -> tuple[Motion, Motion]:
             walk_clip(5.0, 60, constraint=0, **kw))
 
 
+def _gated_change(monkeypatch: pytest.MonkeyPatch, vr: float, others: tuple[float, ...],
+                  off: dict[str, Any]
+                  ) -> tuple[SmoothnessMeasures, SmoothnessMeasures, ContactMeasures,
+                             ContactMeasures]:
+    """A plan change gated by cycle frequency, with and without (its constants ``off``
+    patched in ``plan``), on :func:`_line_walks` at ``vr``: the smoothness and contact
+    measures of both, after checking what every such change keeps: the walks at ``others``
+    (outside the gate) the same to the bit, and pops, the landing, the largest slide and the
+    penetration within their margins of the walk without it."""
+    from freewalk.walking import plan
+
+    m, coach = _line_walks(vr)
+    outside = [_line_walks(v)[0] for v in others]
+    for name, value in off.items():
+        monkeypatch.setattr(plan, name, value)
+    m0 = _line_walks(vr)[0]
+    for v, w in zip(others, outside, strict=True):
+        assert np.array_equal(w.pose.positions, _line_walks(v)[0].pose.positions), v
+    s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
+    r, r0 = contact_measures(m), contact_measures(m0)
+    assert s.pop_ratio <= s0.pop_ratio + 0.02, (s, s0)
+    assert s.landing_excess_mm <= s0.landing_excess_mm + 0.05, (s, s0)
+    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.05, (r, r0)
+    assert r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)
+    return s, s0, r, r0
+
+
 def test_the_slowest_walks_stretch_roll_has_a_narrow_onset(
         monkeypatch: pytest.MonkeyPatch) -> None:
     # session 16: at VR 0.3 the coach's leg is straight through the support and the landed
@@ -1824,23 +1851,11 @@ def test_the_slow_walks_release_returns_over_a_longer_span(
     np.testing.assert_allclose(gate, [0.0, 0.0, 0.5, 1.0, 1.0, 1.0, 0.5, 0.0, 0.0], atol=1e-9)
     assert gate[0] == gate[-1] == 0.0
 
-    m, coach = _line_walks(1.0)
-    slow, fast = _line_walks(0.3)[0], _line_walks(1.4)[0]
-    monkeypatch.setattr(plan, "RELEASE_SPAN_SLOW", plan.RELEASE_SPAN)
-    monkeypatch.setattr(plan, "RATE_SPAN_SLOW", plan.RATE_SPAN)
-    m0 = _line_walks(1.0)[0]
-    slow0, fast0 = _line_walks(0.3)[0], _line_walks(1.4)[0]
-    s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
-    r, r0 = contact_measures(m), contact_measures(m0)
+    s, s0, r, r0 = _gated_change(monkeypatch, 1.0, (0.3, 1.4), {
+        "RELEASE_SPAN_SLOW": plan.RELEASE_SPAN, "RATE_SPAN_SLOW": plan.RATE_SPAN})
     assert s.jitter_ratio < s0.jitter_ratio - 0.04, (s, s0)
-    assert s.pop_ratio <= s0.pop_ratio + 0.02, (s, s0)
-    assert s.landing_excess_mm <= s0.landing_excess_mm + 0.05, (s, s0)
-    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.05, (r, r0)
-    assert r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)
     # (the price: the foot is off its coach longer; within a margin under issue 4's 5 deg)
     assert r0.coach_rmse_deg < r.coach_rmse_deg <= 4.97, (r, r0)
-    assert np.array_equal(slow.pose.positions, slow0.pose.positions)
-    assert np.array_equal(fast.pose.positions, fast0.pose.positions)
 
 
 def test_the_slowest_walks_landed_pivot_comes_down_over_a_longer_ease(
@@ -1862,18 +1877,7 @@ def test_the_slowest_walks_landed_pivot_comes_down_over_a_longer_ease(
     np.testing.assert_allclose(ease, [0.3, 0.3, 0.225, 0.15, 0.15, 0.15], atol=1e-12)
     assert ease[-2] == ease[-1] == plan.LAND_EASE
 
-    m, coach = _line_walks(0.3)
-    mid, fast = _line_walks(0.6)[0], _line_walks(1.4)[0]
-    monkeypatch.setattr(plan, "LAND_EASE_SLOW", plan.LAND_EASE)
-    m0 = _line_walks(0.3)[0]
-    mid0, fast0 = _line_walks(0.6)[0], _line_walks(1.4)[0]
-    s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
-    r, r0 = contact_measures(m), contact_measures(m0)
+    s, s0, r, r0 = _gated_change(monkeypatch, 0.3, (0.6, 1.4),
+                                 {"LAND_EASE_SLOW": plan.LAND_EASE})
     assert s.jitter_ratio < s0.jitter_ratio - 0.05, (s, s0)
-    assert s.pop_ratio <= s0.pop_ratio + 0.02, (s, s0)
-    assert s.landing_excess_mm <= s0.landing_excess_mm + 0.05, (s, s0)
-    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.05, (r, r0)
-    assert r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)
     assert r.coach_rmse_deg <= 4.97, (r, r0)
-    assert np.array_equal(mid.pose.positions, mid0.pose.positions)
-    assert np.array_equal(fast.pose.positions, fast0.pose.positions)
