@@ -50,7 +50,7 @@ def stretch_held(ch: plan.Chunk, pv: plan.Pivot, rot_s: FloatArray
     parts.held_stage(rot_r, held, at, ankle, ball, tip, up_r, hip, lateral, full, weights,
                      stance, since, on, ch.steps, carried, hold,
                      1.0 / plan.STRETCH_HOLD_TIME if hold else 0.0, plan.STRETCH_HOLD_SOFTNESS,
-                     plan._softness_consts(ch.variant), plan._STRETCH_CONSTS, plan._HOLD_CONSTS(),
+                     plan._SOFTNESS_CONSTS(ch.variant), plan._STRETCH_CONSTS, plan._HOLD_CONSTS(),
                      d_s.reshape(-1, 3), rot.reshape(-1, 3), carry.reshape(-1, 2))
     return d_s, rot, carry if hold else state.stretch_hold
 

@@ -70,7 +70,7 @@ def numpy_pivot(ch: Any) -> dict[str, FloatArray]:
         rows(ground_sites, (4,)), rows(ground_anc, (4,)), rows(ch.contact),
         np.ascontiguousarray(np.broadcast_to(ch.state.contact, c[1:])).reshape(walkers, 2),
         np.ascontiguousarray(np.broadcast_to(ch.state.swung, c[1:])).reshape(walkers, 2),
-        plan._pivot_consts(v), weights, at, above, swung)
+        plan._PIVOT_CONSTS(v), weights, at, above, swung)
     hover = np.zeros_like(above) if v.phases else numpy_smooth_ramp(above, plan.PIVOT_HOVER)
     ease, held = np.empty(foot), np.empty((*foot, 3))
     plan_kernel.land_ease_rows(rows(ch.contact).reshape(-1), swung.reshape(-1),

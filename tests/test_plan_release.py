@@ -51,7 +51,7 @@ def take_off_before(ch: Any, off_s: FloatArray) -> list[Any]:
         contiguous(state.contact, feet, np.bool_).reshape(-1, 2),
         carried(state.release_offset, (7,)), carried(state.release_rate, (7,)),
         carried(state.release_phase),
-        (plan._RELEASE_CONSTS_FIELD() if ch.variant.uneven else plan._RELEASE_CONSTS())[:9],
+        plan._RELEASE_CONSTS.at(ch.variant.uneven)[:9],
         r_off.reshape(*rows, 7), r_rate.reshape(*rows, 7), r_phase.reshape(rows),
         progress.reshape(rows), seen.reshape(rows))
     return [r_off, r_rate, r_phase, progress, seen]
@@ -196,7 +196,7 @@ def test_the_power_is_numpys_to_the_bit() -> None:
     out = np.empty((1, n, 1, 7))
     swing_rows(ur.reshape(1, n, 1), phase.reshape(1, n, 1), np.full((1, n), stance),
                rel.offset.reshape(1, n, 1, 7), rel.rate.reshape(1, n, 1, 7),
-               plan._SWING_CONSTS(), out)
+               plan._SWING_CONSTS.at(False), out)
     assert_same_bits(out.reshape(n, 7), numpy_swing(ch, rel))
 
 

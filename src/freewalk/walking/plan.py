@@ -74,6 +74,35 @@ class _Constants:
             self._array = np.array(now, dtype=np.float64)
         return self._array
 
+
+class _ByVariant:
+    """Plan constants that take one of two sets by a flag of the variant (``flag``: a foot
+    laid flat, constraint 4; a height field, constraint 5): a :class:`_Constants` of
+    ``values(False)`` and one of ``values(True)``."""
+
+    __slots__ = ("_flag", "_sets")
+
+    def __init__(self, values: Callable[[bool], tuple[float, ...]],
+                 flag: Callable[[Variant], bool]) -> None:
+        self._flag = flag
+        self._sets = (_Constants(lambda: values(False)), _Constants(lambda: values(True)))
+
+    def __call__(self, v: Variant) -> FloatArray:
+        """The constants' array of the variant ``v`` (as :meth:`_Constants.__call__`)."""
+        return self._sets[self._flag(v)]()
+
+    def at(self, flag: bool) -> FloatArray:
+        """The constants' array of the set ``flag`` names."""
+        return self._sets[flag]()
+
+
+def _flat(v: Variant) -> bool:
+    return v.flat
+
+
+def _uneven(v: Variant) -> bool:
+    return v.uneven
+
 ROLL_SPAN = 0.04
 """Half the width over which the roll of a foot on the floor follows its slope, metres."""
 PIVOT_BAND = 0.12
@@ -1046,7 +1075,7 @@ def _pivot(ch: Chunk) -> Pivot:
     pivot_kernel.pivot_rest(
         anchor_rows, site_rows, heel_z, sig, level, since_r, phase_r, stance_r,
         heights.reshape(frames, walkers), geo.heel_ball_reach, _rows(ch.st.pivots, c, (7, 3)),
-        ground_s, ground_a, contact_r, was_on[0], was_swung[0], _pivot_consts(ch.variant), ramp,
+        ground_s, ground_a, contact_r, was_on[0], was_swung[0], _PIVOT_CONSTS(ch.variant), ramp,
         PIVOT_HOVER, _EASE_CONSTS_FLAT if ch.variant.flat else _EASE_CONSTS, _HELD_CONSTS,
         weights, at, swung, held)
     return built(Pivot, weights=weights.reshape(*c, 3, 1), tilt=tilt.reshape(c),
@@ -1063,16 +1092,8 @@ def _pivot_values(flat: bool) -> tuple[float, ...]:
             LAND_EASE_SLOW_FC[1] - LAND_EASE_SLOW_FC[0], slow - LAND_EASE)
 
 
-_PIVOT_CONSTS = _Constants(lambda: _pivot_values(False))
-"""The pivot's constants (read at each call)."""
-_PIVOT_CONSTS_FLAT = _Constants(lambda: _pivot_values(True))
-"""... for a foot laid flat (constraint 4: LAND_EASE_SLOW_FLAT)."""
-
-
-def _pivot_consts(v: Variant) -> FloatArray:
-    """The pivot's constants of the variant ``v`` (:data:`_PIVOT_CONSTS`; a foot laid flat,
-    :data:`_PIVOT_CONSTS_FLAT`)."""
-    return _PIVOT_CONSTS_FLAT() if v.flat else _PIVOT_CONSTS()
+_PIVOT_CONSTS = _ByVariant(_pivot_values, _flat)
+"""The pivot's constants of a variant (read at each call)."""
 _HELD_CONSTS = np.array([LAND_HEEL, LAND_HEEL_ROUNDING])
 """... and :func:`freewalk.walking.plan_kernel.held_rows`."""
 _EASE_CONSTS = np.array([LAND_EASE, LAND_HEEL_TIME])
@@ -1275,7 +1296,7 @@ def _stretch_softness(ch: Chunk) -> FloatArray:
     stance, since = contiguous_rows(shape, (-1,), ch.pred.stance[..., None], ch.sup.since,
                                     dtype=_F64)
     out = np.empty(shape)
-    stance_kernel.stretch_softness_rows(stance, since, _softness_consts(ch.variant),
+    stance_kernel.stretch_softness_rows(stance, since, _SOFTNESS_CONSTS(ch.variant),
                                         out.reshape(-1))
     return out
 
@@ -1284,25 +1305,19 @@ _STANCE_AT_REST: float = PAPER_LAWS.ds_slope
 _STANCE_PER_FC: float = -PAPER_LAWS.ds_offset
 """Ds% = a + b fc (3.3, the paper's a and b): the support's share of the cycle at fc = 0,
 and what it loses per Hz."""
-def _softness_values(ramp: float) -> tuple[float, ...]:
+def _softness_values(flat: bool) -> tuple[float, ...]:
     """The stretch's onset's constants as
     :func:`freewalk.walking.stance_offset_kernel.stretch_softness_rows` takes them, the slow
-    width brought in over ``ramp`` seconds from the strike."""
+    width brought in over STRETCH_SLOW_RAMP seconds from the strike (a foot laid ``flat``,
+    constraint 4: STRETCH_SLOW_RAMP_FLAT)."""
+    ramp = STRETCH_SLOW_RAMP_FLAT if flat else STRETCH_SLOW_RAMP
     return (_STANCE_AT_REST, _STANCE_PER_FC, STRETCH_SLOW_FC[0],
             STRETCH_SLOW_FC[1] - STRETCH_SLOW_FC[0], ramp, STRETCH_SOFTNESS,
             STRETCH_SOFTNESS - STRETCH_SLOW_SOFTNESS)
 
 
-_SOFTNESS_CONSTS = _Constants(lambda: _softness_values(STRETCH_SLOW_RAMP))
-"""The stretch's onset's constants (read at each call)."""
-_SOFTNESS_CONSTS_FLAT = _Constants(lambda: _softness_values(STRETCH_SLOW_RAMP_FLAT))
-"""... for a foot laid flat (constraint 4: STRETCH_SLOW_RAMP_FLAT)."""
-
-
-def _softness_consts(v: Variant) -> FloatArray:
-    """The stretch onset's constants of the variant ``v`` (:data:`_SOFTNESS_CONSTS`; a foot
-    laid flat, :data:`_SOFTNESS_CONSTS_FLAT`)."""
-    return _SOFTNESS_CONSTS_FLAT() if v.flat else _SOFTNESS_CONSTS()
+_SOFTNESS_CONSTS = _ByVariant(_softness_values, _flat)
+"""The stretch's onset's constants of a variant (read at each call)."""
 
 
 _NO_LEAST = np.zeros(0)
@@ -1420,7 +1435,7 @@ def _stance_offset(ch: Chunk, pv: Pivot
         weights, stance, since, on, swung, contact0, ch.steps, slap0, hold0, landing0,
         slap_on, hold_on, landing_on, 1.0 / slap_time if slap_on else 0.0, SLAP_PIVOT_HEEL,
         1.0 / STRETCH_HOLD_TIME if hold_on else 0.0, STRETCH_HOLD_SOFTNESS, slap_consts,
-        _softness_consts(v), _STRETCH_CONSTS, _HOLD_CONSTS(), _LANDING_TURN_CONSTS(), ROLL_SPAN,
+        _SOFTNESS_CONSTS(v), _STRETCH_CONSTS, _HOLD_CONSTS(), _LANDING_TURN_CONSTS(), ROLL_SPAN,
         d_s, rot_s, slap, hold, landing, pts)
     if not slap_on:
         slap = state.slap
@@ -1693,7 +1708,7 @@ def _release(ch: Chunk, off_s: FloatArray) -> Release:
     last_phase, release_phase = contiguous_rows(feet, carried, state.last_phase,
                                                 state.release_phase, dtype=_F64)
     last_on, = contiguous_rows(feet, carried, state.contact, dtype=_BOOL)
-    consts = _RELEASE_CONSTS_FIELD() if ch.variant.uneven else _RELEASE_CONSTS()
+    consts = _RELEASE_CONSTS(ch.variant)
     moves, values = np.empty((2, *shape, 7)), np.empty((3, *shape))
     seen = np.empty(shape, dtype=np.bool_)
     if rows == shape:  # (one batch axis: the rows' shape already)
@@ -1748,10 +1763,8 @@ def _take_off_consts(field: bool) -> tuple[float, ...]:
             MIN_SWING_LEFT)
 
 
-_RELEASE_CONSTS = _Constants(lambda: _take_off_consts(False))
-"""The take-off's constants (a level floor)."""
-_RELEASE_CONSTS_FIELD = _Constants(lambda: _take_off_consts(True))
-"""The take-off's constants on a height field (today's spans at every speed)."""
+_RELEASE_CONSTS = _ByVariant(_take_off_consts, _uneven)
+"""The take-off's constants of a variant (on a height field, today's spans at every speed)."""
 
 
 def _swing_offset(ch: Chunk, rel: Release) -> FloatArray:
@@ -1770,7 +1783,7 @@ def _swing_offset(ch: Chunk, rel: Release) -> FloatArray:
     stance, = contiguous_rows(shape[:-1], rows[:2], ch.pred.stance, dtype=_F64)
     r_off, r_rate = contiguous_rows((*shape, 7), (*rows, 7), rel.offset, rel.rate, dtype=_F64)
     off_w = np.empty((*shape, 7))
-    consts = _SWING_CONSTS_FIELD() if ch.variant.uneven else _SWING_CONSTS()
+    consts = _SWING_CONSTS(ch.variant)
     release_kernel.swing_rows(progress, r_phase, stance, r_off, r_rate, consts,
                               off_w if rows == shape else off_w.reshape(*rows, 7))
     if ch.variant.uneven:
@@ -1781,12 +1794,10 @@ def _swing_offset(ch: Chunk, rel: Release) -> FloatArray:
     return np.asarray(off_w)
 
 
-_SWING_CONSTS = _Constants(lambda: (RELEASE_SPAN, LAND_PHASE, MIN_RELEASE, RATE_SPAN,
-                                     *_release_spans(False)))
-"""The swing's constants as :func:`freewalk.walking.release_kernel.swing_rows` takes them."""
-_SWING_CONSTS_FIELD = _Constants(lambda: (RELEASE_SPAN, LAND_PHASE, MIN_RELEASE, RATE_SPAN,
-                                           *_release_spans(True)))
-"""The swing's constants on a height field."""
+_SWING_CONSTS = _ByVariant(lambda field: (RELEASE_SPAN, LAND_PHASE, MIN_RELEASE, RATE_SPAN,
+                                          *_release_spans(field)), _uneven)
+"""The swing's constants as :func:`freewalk.walking.release_kernel.swing_rows` takes them,
+of a variant (on a height field, today's spans)."""
 
 
 @dataclass
@@ -1919,7 +1930,7 @@ def _targets_level(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
     glue.targets_of(sites, ankle, ball, off_r, ground, progress, seen, release, support, on,
                     coach, part, phase, stance, last_phase, since, steps, toes0, table0,
                     last0, leaving, land, v.phases, TOES_UP_AT_REST, _toes_mode(ch),
-                    _TARGETS_CONSTS_FLAT() if v.flat else _TARGETS_CONSTS(), pts, ankle_t,
+                    _TARGETS_CONSTS(v), pts, ankle_t,
                     clear, swinging, heading, raised, toes_carry, lift_table, lift_last)
     return Targets(points=pts, ankles=ankle_t, ground=ground, offset=off, heading=heading,
                    clear=clear, raised=raised, free=swinging, toes_carry=toes_carry,
@@ -1933,12 +1944,9 @@ _BOOL = np.dtype(np.bool_)
 def _targets_constants(flat: bool) -> tuple[float, ...]:
     """The constants of :func:`freewalk.walking.targets_glue_kernel.targets_rows` (a foot
     laid flat, constraint 4: ``flat``), in its order: those of :data:`_SWING_CLEAR_CONSTS`,
-    :data:`_LEAVE_CONSTS` (:data:`_LEAVE_CONSTS_FLAT`), :data:`_TOES_LIFT_CONSTS`, the landing
+    :func:`_leave_values`, :data:`_TOES_LIFT_CONSTS`, the landing
     hold's, :data:`_FLOOR_CONSTS`, then the filters' and the tilt's."""
-    return (LIFT_START, LIFT_SPAN, SWING_LIFT,
-            LEAVE_HIGH, LEAVE_HIGH_SPAN, LEAVE_AGE, LEAVE_LIFT_FLAT if flat else LEAVE_LIFT,
-            LEAVE_SPAN, 0.0 if flat else LEAVE_TOES, LEAVE_TOES_BEFORE,
-            LEAVE_TOES_BEFORE + LEAVE_TOES_AFTER, *_leave_toes_slow(flat),
+    return (LIFT_START, LIFT_SPAN, SWING_LIFT, *_leave_values(flat),
             TOES_UP_FADE, 1.0 - TOES_UP_FADE, TOES_UP_LEVEL_BAND,
             SWING_LIFT, LAND_AHEAD, LAND_AHEAD_SPAN, CLEAR_SOFTNESS, LAND_EASE,
             CLEAR_SOFTNESS, HOVER_SOFTNESS, FLOOR_SOFTNESS,
@@ -1946,9 +1954,8 @@ def _targets_constants(flat: bool) -> tuple[float, ...]:
             float(AHEAD_SOFTNESS), 1e-9, float(LIFT_AHEAD), TOES_UP_MAX, CLEAR_SOFTNESS)
 
 
-_TARGETS_CONSTS = _Constants(lambda: _targets_constants(False))
-""":func:`_targets_constants` as one array (:data:`_TARGETS_CONSTS_FLAT()` laid flat)."""
-_TARGETS_CONSTS_FLAT = _Constants(lambda: _targets_constants(True))
+_TARGETS_CONSTS = _ByVariant(_targets_constants, _flat)
+""":func:`_targets_constants` of a variant as one array."""
 
 
 def _raised(contact: BoolArray, pts: FloatArray, ankles: FloatArray, ground: FloatArray,
@@ -2063,8 +2070,8 @@ def _leaving(ch: Chunk, height: FloatArray) -> tuple[FloatArray, FloatArray]:
     tilt: FloatArray
     up, tilt = np.empty((2, *shape))  # (two rows of one array: one call)
     targets_kernel.leaving_rows(phase_r, stance_r, last_r, steps_r, contact_r, since_r,
-                                height_r, _LEAVE_CONSTS_FLAT() if ch.variant.flat
-                                else _LEAVE_CONSTS(), up.reshape(rows), tilt.reshape(rows))
+                                height_r, _LEAVE_CONSTS(ch.variant), up.reshape(rows),
+                                tilt.reshape(rows))
     return up, tilt
 
 
@@ -2078,14 +2085,16 @@ def _leave_toes_slow(flat: bool) -> tuple[float, float, float, float, float]:
             0.0 if flat else LEAVE_TOES_SLOW - LEAVE_TOES)
 
 
-_LEAVE_CONSTS = _Constants(lambda: (LEAVE_HIGH, LEAVE_HIGH_SPAN, LEAVE_AGE, LEAVE_LIFT, LEAVE_SPAN,
-                          LEAVE_TOES, LEAVE_TOES_BEFORE, LEAVE_TOES_BEFORE + LEAVE_TOES_AFTER,
-                          *_leave_toes_slow(False)))
-"""The constants of :func:`freewalk.walking.targets_kernel.leaving_rows` (a foot laid flat,
-constraint 4: LEAVE_LIFT_FLAT, no toes' lift, :data:`_LEAVE_CONSTS_FLAT()`)."""
-_LEAVE_CONSTS_FLAT = _Constants(lambda: (LEAVE_HIGH, LEAVE_HIGH_SPAN, LEAVE_AGE, LEAVE_LIFT_FLAT,
-                               LEAVE_SPAN, 0.0, LEAVE_TOES_BEFORE,
-                               LEAVE_TOES_BEFORE + LEAVE_TOES_AFTER, *_leave_toes_slow(True)))
+def _leave_values(flat: bool) -> tuple[float, ...]:
+    """The constants of :func:`freewalk.walking.targets_kernel.leaving_rows` (a foot laid
+    ``flat``, constraint 4: LEAVE_LIFT_FLAT, no toes' lift)."""
+    return (LEAVE_HIGH, LEAVE_HIGH_SPAN, LEAVE_AGE, LEAVE_LIFT_FLAT if flat else LEAVE_LIFT,
+            LEAVE_SPAN, 0.0 if flat else LEAVE_TOES, LEAVE_TOES_BEFORE,
+            LEAVE_TOES_BEFORE + LEAVE_TOES_AFTER, *_leave_toes_slow(flat))
+
+
+_LEAVE_CONSTS = _ByVariant(_leave_values, _flat)
+""":func:`_leave_values` of a variant as one array."""
 
 
 def _landing_need(ch: Chunk) -> FloatArray:
