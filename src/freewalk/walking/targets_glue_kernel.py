@@ -50,6 +50,26 @@ from freewalk.walking.targets_kernel import (
     toes_lift_rows,
     toes_tilt_rows,
 )
+from freewalk.walking.turn_kernel import softplus_of
+
+
+@_jit
+def _exp(x: float) -> float:
+    """``math.exp(x)`` (NumPy's bits), 1.0 at once for a zero of either sign: the lowest of
+    a foot's points in :func:`_cleared` (its shortfall less the largest, exactly 0), each of
+    a one-point heel's."""
+    if x == 0.0:
+        return 1.0
+    return math.exp(x)
+
+
+@_jit
+def _log(x: float) -> float:
+    """``math.log(x)`` (NumPy's bits), +0.0 at once for 1.0: the sum of one point's
+    exponential (the landed heel's in :func:`_landing_hold`)."""
+    if x == 1.0:
+        return 0.0
+    return math.log(x)
 
 
 @_jit
@@ -65,10 +85,10 @@ def _cleared(points: FloatArray, ground: FloatArray, clear: FloatArray, width: f
     clearance_parts(points, ground, clear, width, scaled, top)
     for r in range(rows):
         for i in range(n):
-            scaled[r, i] = math.exp(scaled[r, i])
+            scaled[r, i] = _exp(scaled[r, i])
     sum_rows(scaled, out)
     for r in range(rows):
-        out[r] = math.log(out[r])
+        out[r] = _log(out[r])
     clearance_rows(top, out, width, out)
 
 
@@ -269,7 +289,7 @@ def targets_rows(sites: FloatArray, ankle: FloatArray, ball: FloatArray, off: Fl
                    floor_consts, raised, ankle_t, arg)
     for r in range(rows):
         for i in range(4):
-            arg[r, i] = np.logaddexp(0.0, arg[r, i])
+            arg[r, i] = softplus_of(arg[r, i])
     floor_rows(ground, on, arg, floor_consts, pts)
 
 

@@ -33,15 +33,42 @@ from freewalk.walking.plan_kernel import (
     _rotvec_matrix,
     _smooth_max,
     _smootherstep,
-    _softplus,
     _turn,
     _unit,
 )
+from freewalk.walking.swing_lift_kernel import _softplus_of
 
 WORK = 8
 """Values a foot keeps for :func:`saturated_finish` (``work``'s last axis): its rotation
 vector before the flattening (3), its shank's share (3), the turn towards flat and its
 limit."""
+
+
+SOFTPLUS_TINY = -40.0
+"""The argument below which :func:`softplus_of` is ``exp(a)``. NumPy's (and numba's)
+``logaddexp(0, a)`` of an ``a`` < 0 is ``0 + log1p(exp(a))``; below -40, exp(a) < 4.3e-18 <
+2^-54, where the C library's ``log1p(u)`` returns ``u`` itself (glibc; checked on this CPU:
+2,000,000 arguments below -40, 0 differ; the first to differ is near -36.4): the same bits,
+a zero of exp(-inf) included."""
+
+
+@_jit
+def softplus_of(a: float) -> float:
+    """``np.logaddexp(0.0, a)`` of one value, to the bit, without its logarithm below
+    :data:`SOFTPLUS_TINY` (there ``exp(a)``) and without either call above
+    :func:`freewalk.walking.swing_lift_kernel._softplus_of`'s ``SOFTPLUS_LINEAR`` (there
+    ``a``). A NaN takes the call. (Session 21: a quarter of a crowd's softplus arguments in
+    :func:`turn_flatten` are beyond +-40, a third of the floor's in the targets.)"""
+    if a < SOFTPLUS_TINY:
+        return math.exp(a)
+    return _softplus_of(a)
+
+
+@_jit
+def _softplus(x: float, width: float) -> float:
+    """:func:`freewalk.walking.plan_kernel._softplus` (``width * logaddexp(0, x / width)``)
+    to the bit, by :func:`softplus_of`."""
+    return width * softplus_of(x / width)
 
 
 @_jit
@@ -119,11 +146,13 @@ def _shank_follow(hip: FloatArray, ankle: FloatArray, a0: float, a1_: float, a2_
     ``knee`` angle), eased in (``landed``) on the floor (``on``):
     :func:`freewalk.walking.plan._shank_follow` of one foot; zero where SHANK_FOLLOW is.
 
-    Off the floor the share is a zero (its sign the turn's) wherever the two angles are
-    finite: with ``signless`` (the sum it joins takes no sign from a zero) such a foot gets
-    +0.0 without its arc cosines and arc tangents, wherever every value they are made of is
-    bounded (:func:`_bounded`) and the thigh and both legs' reaches exceed 1e-100 (the arc
-    cosine's ratio not 0 / 0): the same sum, to the bit."""
+    Where its weight ``bent`` is a zero (off the floor; on the floor, a knee straighter than
+    SHANK_KNEE: 0.6 of a crowd's feet on the floor, session 21) the share is a zero (its
+    sign the turn's) wherever the two angles are finite: with ``signless`` (the sum it joins
+    takes no sign from a zero) such a foot gets +0.0 without its arc cosines and arc
+    tangents, wherever every value they are made of is bounded (:func:`_bounded`) and the
+    thigh and both legs' reaches exceed 1e-100 (the arc cosine's ratio not 0 / 0): the same
+    sum, to the bit."""
     follow = c[15]
     if follow == 0.0:
         return 0.0, 0.0, 0.0
@@ -137,7 +166,7 @@ def _shank_follow(hip: FloatArray, ankle: FloatArray, a0: float, a1_: float, a2_
     x_coach, z_coach = v0 * f0 + v1 * f1, v2
     d_coach = _shank_reach(x_coach, z_coach, ll, cap, cap_soft)
     bent = (_smootherstep(_unit((knee - knee_at) / knee_at)) * landed) * (1.0 if on else 0.0)
-    if (signless and not on and d_moved > 1e-100 and d_coach > 1e-100 and abs(a1) > 1e-100
+    if (signless and bent == 0.0 and d_moved > 1e-100 and d_coach > 1e-100 and abs(a1) > 1e-100
             and _bounded(x_moved, z_moved, d_moved, x_coach, z_coach, d_coach, a1, a2,
                          f0, f1, bent, follow)):
         return 0.0, 0.0, 0.0
