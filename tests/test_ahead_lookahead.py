@@ -1,5 +1,5 @@
 """The read-ahead's rows in blocks (``smooth_kernel.lookahead_rows``, session 20: four rows'
-chains in one loop, the decay once a frame, the filter's ramp skipped where it is exact)
+chains in one loop, the decay once a frame and rate, the filter's ramp skipped where it is exact)
 against the definition taken one row at a time: for each frame the bins the frame passed
 written, the joins of the coming ``horizon`` read from the table, and the critically damped
 filter run backwards through them from rest, its value rounded towards each input from
@@ -36,15 +36,16 @@ def _ramp_slope(x: float, width: float) -> float:
 
 
 @numba.njit(error_model="numpy")
-def _one_row(need: FloatArray, prefer: FloatArray, phase: FloatArray, dt: FloatArray, w: float,
-             below: float, width: float, horizon: float, table: FloatArray, last: FloatArray,
-             out: FloatArray, seen: FloatArray) -> None:
-    """One row's frames (``need``, ``prefer``, ``phase``, (F,)), its ``table`` (B,) and
+def _one_row(need: FloatArray, prefer: FloatArray, phase: FloatArray, dt: FloatArray,
+             rates: FloatArray, below: float, width: float, horizon: float, table: FloatArray,
+             last: FloatArray, out: FloatArray, seen: FloatArray) -> None:
+    """One row's frames (``need``, ``prefer``, ``phase``, the filter's rate ``rates``, (F,)),
+    its ``table`` (B,) and
     ``last`` (2,) in place, as the definition reads; ``seen`` (4,) counts the frames read
     ahead and the filter's steps whose ramp is the difference itself, 0, or between."""
     bins = table.shape[0]
     for k in range(need.shape[0]):
-        ph, nk, p, step = phase[k], need[k], prefer[k], dt[k]
+        ph, nk, p, step, w = phase[k], need[k], prefer[k], dt[k], rates[k]
         rate = 0.0
         if step > 0.0 and math.isfinite(last[0]) and math.isfinite(last[1]):
             adv = (ph - last[0]) - math.floor(ph - last[0])
@@ -108,10 +109,18 @@ def _chunk(rows: int, frames: int, seed: int) -> tuple[FloatArray, ...]:
 
 @pytest.mark.parametrize("rows, frames, seed", [(1, 4, 0), (4, 3, 1), (11, 6, 2), (23, 2, 3)])
 @pytest.mark.parametrize("below, width", [(0.0005, 0.016), (0.0005, 1e-9), (0.0, 0.016)])
+@pytest.mark.parametrize("mixed", [False, True])
 def test_lookahead_rows_are_each_row_alone_to_the_bit(rows: int, frames: int, seed: int,
-                                                      below: float, width: float) -> None:
+                                                      below: float, width: float,
+                                                      mixed: bool) -> None:
     need, prefer, phase, dt, carried, last = _chunk(rows, frames, seed)
-    w, horizon = 1.0 / 0.03, 0.15
+    horizon = 0.15
+    # (``mixed``: each frame and row its own filter, as a crowd of several speeds reads its
+    # lift ahead since session 21, neighbours in a block alike or not)
+    w = np.full(need.shape, 1.0 / 0.03)
+    if mixed:
+        pick = np.random.default_rng(seed + 10).random(need.shape) < 0.5
+        w[pick] = 1.0 / 0.05
     table, got_last, out = np.empty_like(carried), last.copy(), np.empty_like(need)
     lookahead_rows(need, prefer, phase, dt, w, below, width, horizon, carried, table, got_last,
                    out)
@@ -119,8 +128,9 @@ def test_lookahead_rows_are_each_row_alone_to_the_bit(rows: int, frames: int, se
     seen = np.zeros(4)
     for m in range(rows):
         row_out = np.empty(frames)
-        _one_row(need[:, m].copy(), prefer[:, m].copy(), phase[:, m].copy(), dt, w, below,
-                 width, horizon, want_table[m], want_last[m], row_out, seen)
+        _one_row(need[:, m].copy(), prefer[:, m].copy(), phase[:, m].copy(), dt,
+                 w[:, m].copy(), below, width, horizon, want_table[m], want_last[m], row_out,
+                 seen)
         want[:, m] = row_out
     for got, expected in ((out, want), (table, want_table), (got_last, want_last)):
         assert np.array_equal(got.view(np.int64), expected.view(np.int64))

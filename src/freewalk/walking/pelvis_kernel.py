@@ -138,7 +138,10 @@ def need_ahead_rows(hip: FloatArray, ankle: FloatArray, ankle_t: FloatArray,
             for m in range(walkers):
                 ph[k, m] = phase[k, m, 0]
         came = np.empty((frames, walkers))
-        lookahead_rows(legs, prefer, ph, dt, 1.0 / consts[_AHEAD_TIME],
+        # (one time constant for every walker and frame: the pelvis's, DZ_AHEAD_TIME)
+        w = np.empty((frames, walkers))
+        w.fill(1.0 / consts[_AHEAD_TIME])
+        lookahead_rows(legs, prefer, ph, dt, w,
                        consts[_AHEAD_SOFTNESS], consts[_PREFER_SOFTNESS], consts[_AHEAD],
                        table_in, table, carry[1], came)
         flat = came.reshape(-1)

@@ -154,7 +154,21 @@ LIFT_AHEAD = 0.15
 """Seconds of a swinging foot's coming need of a whole lift (to its clearance) read ahead
 from its swing before (:func:`_ahead`; 0: none)."""
 LIFT_AHEAD_TIME = 0.03
-"""Time constant (seconds) of the filter run backwards from that coming need."""
+"""Time constant (seconds) of the filter run backwards from that coming need (outside the
+cycle frequencies of LIFT_AHEAD_TIME_MID)."""
+LIFT_AHEAD_TIME_MID = 0.03
+"""LIFT_AHEAD_TIME of the middle speeds (session 21): between cycle frequencies fc of
+LIFT_AHEAD_SLOW_FC[1] and LIFT_AHEAD_FAST_FC[0] Hz, blended by a smootherstep of fc to
+LIFT_AHEAD_TIME below LIFT_AHEAD_SLOW_FC[0] and above LIFT_AHEAD_FAST_FC[1] (fc read from the
+support's share per frame and walker, as :data:`RELEASE_SPAN_SLOW`'s gate reads it;
+:func:`freewalk.walking.targets_kernel.ahead_rates_rows`). The longer read-ahead fills the
+dip of the lift at the swing's end, as the coach's heel comes down onto its clearance
+(session 20: VR 1.0 and 1.4), but the slowest walks (tired at VR 0.3) lost by it."""
+LIFT_AHEAD_SLOW_FC = (0.8, 1.0)
+"""Cycle frequencies (Hz) over which the read-ahead's time constant comes in from
+LIFT_AHEAD_TIME to LIFT_AHEAD_TIME_MID (a smootherstep)."""
+LIFT_AHEAD_FAST_FC = (1.3, 1.45)
+"""Cycle frequencies (Hz) over which it goes back to LIFT_AHEAD_TIME."""
 LAND_AHEAD = 0.8
 """Share of a landed foot's need (:func:`_landing_need`) the read-ahead (:func:`_ahead`) sees
 in its contact (0: none, as before session 18)."""
@@ -1950,8 +1964,32 @@ def _targets_constants(flat: bool) -> tuple[float, ...]:
             TOES_UP_FADE, 1.0 - TOES_UP_FADE, TOES_UP_LEVEL_BAND,
             SWING_LIFT, LAND_AHEAD, LAND_AHEAD_SPAN, CLEAR_SOFTNESS, LAND_EASE,
             CLEAR_SOFTNESS, HOVER_SOFTNESS, FLOOR_SOFTNESS,
-            1.0 / TOES_UP_TIME, float(TOES_UP_SOFTNESS), 1.0 / LIFT_AHEAD_TIME,
-            float(AHEAD_SOFTNESS), 1e-9, float(LIFT_AHEAD), TOES_UP_MAX, CLEAR_SOFTNESS)
+            1.0 / TOES_UP_TIME, float(TOES_UP_SOFTNESS), LIFT_AHEAD_TIME,
+            float(AHEAD_SOFTNESS), 1e-9, float(LIFT_AHEAD), TOES_UP_MAX, CLEAR_SOFTNESS,
+            *_lift_ahead_gate())
+
+
+def _lift_ahead_gate() -> tuple[float, ...]:
+    """The gate of the lift's read-ahead time constant as
+    :func:`freewalk.walking.targets_kernel.ahead_rates_rows` takes it: Ds% at fc = 0 and its
+    loss per Hz (3.3), LIFT_AHEAD_SLOW_FC[0] and its band, LIFT_AHEAD_FAST_FC[0] and its band,
+    LIFT_AHEAD_TIME_MID - LIFT_AHEAD_TIME."""
+    (lo, lo_end), (hi, hi_end) = LIFT_AHEAD_SLOW_FC, LIFT_AHEAD_FAST_FC
+    return (_STANCE_AT_REST, _STANCE_PER_FC, lo, lo_end - lo, hi, hi_end - hi,
+            LIFT_AHEAD_TIME_MID - LIFT_AHEAD_TIME)
+
+
+def _lift_ahead_time(ch: Chunk) -> FloatArray | float:
+    """The lift's read-ahead time constant (F, ..., 2) by the walk's cycle frequency: the NumPy
+    form of :func:`freewalk.walking.targets_kernel.ahead_rates_rows`'s (two of
+    :func:`_slow_band`'s gates, as :func:`_release_gate`), for :func:`_targets_staged`;
+    LIFT_AHEAD_TIME itself where LIFT_AHEAD_TIME_MID is the same."""
+    more = LIFT_AHEAD_TIME_MID - LIFT_AHEAD_TIME
+    if more == 0.0:
+        return LIFT_AHEAD_TIME
+    share = (_slow_band(ch, 0.0, 1.0, LIFT_AHEAD_FAST_FC)
+             * (1.0 - _slow_band(ch, 0.0, 1.0, LIFT_AHEAD_SLOW_FC)))
+    return np.asarray(LIFT_AHEAD_TIME + more * share)
 
 
 _TARGETS_CONSTS = _ByVariant(_targets_constants, _flat)
@@ -2115,7 +2153,8 @@ def _ahead(ch: Chunk, need: FloatArray, swinging: BoolArray
     repeats, so the ``need`` (:func:`_swing_clearance`) of the coming LIFT_AHEAD seconds is
     read from the foot's swing before, by its own t% (a table carried in the state,
     :func:`~freewalk.walking.smooth.lookahead`), and run backwards in time through a critically
-    damped filter (LIFT_AHEAD_TIME): the lift rises ahead of a coming need, never below the
+    damped filter (LIFT_AHEAD_TIME, LIFT_AHEAD_TIME_MID at the middle speeds:
+    :func:`_lift_ahead_time`): the lift rises ahead of a coming need, never below the
     frame's own, and follows a fall at once (the landing's last frame in the swing is lifted as
     before). Coming in to land, the heel then slows over more frames than the two in which its
     clearance stopped it (its coach's comes down at 0.4-0.8 m/s; session 12). In contact the
@@ -2134,7 +2173,7 @@ def _ahead(ch: Chunk, need: FloatArray, swinging: BoolArray
     coming = need if LAND_AHEAD <= 0.0 else np.where(swinging, need, _landing_need(ch))
     ahead, table, last = lookahead(coming, nothing, ch.pred.cycle.phase,
                                    ch.pred.time, state.lift_table, state.lift_last,
-                                   state.last_time, LIFT_AHEAD_TIME, AHEAD_SOFTNESS, 1e-9,
+                                   state.last_time, _lift_ahead_time(ch), AHEAD_SOFTNESS, 1e-9,
                                    LIFT_AHEAD, steps=ch.steps, bins=LIFT_BINS)
     return np.where(swinging, -ahead, 0.0), table, last
 

@@ -220,7 +220,8 @@ LOOKAHEAD_BINS = 100
 
 
 def lookahead(need: FloatArray, prefer: FloatArray, phase: FloatArray, times: FloatArray,
-              table: FloatArray, last: FloatArray, last_time: FloatArray, tau: float,
+              table: FloatArray, last: FloatArray, last_time: FloatArray,
+              tau: float | FloatArray,
               below: float, prefer_width: float, horizon: float, *,
               steps: FloatArray | None = None, bins: int = LOOKAHEAD_BINS
               ) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -229,7 +230,8 @@ def lookahead(need: FloatArray, prefer: FloatArray, phase: FloatArray, times: Fl
     (F, ...)) of the cycle before (a table (..., LOOKAHEAD_BINS) carried with ``last``
     (..., 2), the t% and need of the last frame), each joined with the frame's ``prefer`` by
     a rounded maximum, then negated and run backwards in time through the filter of
-    :func:`lowpass` with ``below`` (time constant ``tau``): never above the frame's own
+    :func:`lowpass` with ``below`` (time constant ``tau``, one or (F, ...) the frame's and
+    row's): never above the frame's own
     negated join, and lowered ahead of a coming need as a filter that follows falls at once
     would have been, coming back from it. Returns it with the new table and ``last``. (The
     recursion is compiled: :func:`freewalk.walking.smooth_kernel.lookahead_rows`; ``steps``
@@ -258,7 +260,10 @@ def lookahead(need: FloatArray, prefer: FloatArray, phase: FloatArray, times: Fl
         lst = _rows_of(last, (*batch, 2), copy=True).reshape(-1, 2)
     dt = time_steps(times, frames, last_time) if steps is None else steps
     out = np.empty(rows.shape)
-    smooth_kernel.lookahead_rows(rows, pref, ph, dt, 1.0 / tau,
+    w = np.empty(rows.shape)
+    np.divide(1.0, tau if isinstance(tau, float) else _rows_of(tau, ns.shape).reshape(rows.shape),
+              out=w)
+    smooth_kernel.lookahead_rows(rows, pref, ph, dt, w,
                                  float(below), float(prefer_width), float(horizon), carried,
                                  tab, lst, out)
     return (out.reshape(ns.shape), tab.reshape(*batch, bins),

@@ -200,16 +200,19 @@ def _ahead1(table: FloatArray, m: int, ph: float, nk: float, pref: float, x0: fl
 
 @_inline
 def _ahead4(table: FloatArray, rows: IntArray, k: int, phase: FloatArray, need: FloatArray,
-            prefer: FloatArray, rate: FloatArray, step: float, count: int, decay: float,
-            w: float, below: float, width: float, out: FloatArray) -> None:
+            prefer: FloatArray, rate: FloatArray, step: float, count: int, decay: FloatArray,
+            w: FloatArray, below: float, width: float, out: FloatArray) -> None:
     """:func:`_ahead1` of frame ``k`` of the four ``rows`` at once, each from its own join in
-    ``out`` (F, M) and into it: four independent chains in one loop, which the CPU overlaps
-    (one chain waits on each step's divisions and ramps)."""
+    ``out`` (F, M) and into it, each with its own filter (``w`` and ``decay`` (4,)): four
+    independent chains in one loop, which the CPU overlaps (one chain waits on each step's
+    divisions and ramps)."""
     m0, m1, m2, m3 = rows[0], rows[1], rows[2], rows[3]
     p0, n0, f0, r0 = phase[k, m0], need[k, m0], prefer[k, m0], rate[0]
     p1, n1, f1, r1 = phase[k, m1], need[k, m1], prefer[k, m1], rate[1]
     p2, n2, f2, r2 = phase[k, m2], need[k, m2], prefer[k, m2], rate[2]
     p3, n3, f3, r3 = phase[k, m3], need[k, m3], prefer[k, m3], rate[3]
+    w0, w1, w2, w3 = w[0], w[1], w[2], w[3]
+    d0, d1, d2, d3 = decay[0], decay[1], decay[2], decay[3]
     y0 = _coming(table, m0, p0, count, step, r0, n0, f0, width)
     y1 = _coming(table, m1, p1, count, step, r1, n1, f1, width)
     y2 = _coming(table, m2, p2, count, step, r2, n2, f2, width)
@@ -220,14 +223,14 @@ def _ahead4(table: FloatArray, rows: IntArray, k: int, phase: FloatArray, need: 
         c1 = _coming(table, m1, p1, i, step, r1, n1, f1, width)
         c2 = _coming(table, m2, p2, i, step, r2, n2, f2, width)
         c3 = _coming(table, m3, p3, i, step, r3, n3, f3, width)
-        y0, v0 = _toward(y0, v0, c0, w, step, decay, below)
-        y1, v1 = _toward(y1, v1, c1, w, step, decay, below)
-        y2, v2 = _toward(y2, v2, c2, w, step, decay, below)
-        y3, v3 = _toward(y3, v3, c3, w, step, decay, below)
-    out[k, m0] = _toward(y0, v0, out[k, m0], w, step, decay, below)[0]
-    out[k, m1] = _toward(y1, v1, out[k, m1], w, step, decay, below)[0]
-    out[k, m2] = _toward(y2, v2, out[k, m2], w, step, decay, below)[0]
-    out[k, m3] = _toward(y3, v3, out[k, m3], w, step, decay, below)[0]
+        y0, v0 = _toward(y0, v0, c0, w0, step, d0, below)
+        y1, v1 = _toward(y1, v1, c1, w1, step, d1, below)
+        y2, v2 = _toward(y2, v2, c2, w2, step, d2, below)
+        y3, v3 = _toward(y3, v3, c3, w3, step, d3, below)
+    out[k, m0] = _toward(y0, v0, out[k, m0], w0, step, d0, below)[0]
+    out[k, m1] = _toward(y1, v1, out[k, m1], w1, step, d1, below)[0]
+    out[k, m2] = _toward(y2, v2, out[k, m2], w2, step, d2, below)[0]
+    out[k, m3] = _toward(y3, v3, out[k, m3], w3, step, d3, below)[0]
 
 
 AHEAD_BLOCK = 4
@@ -240,7 +243,7 @@ between the two.)"""
 
 @_jit
 def lookahead_rows(need: FloatArray, prefer: FloatArray, phase: FloatArray, dt: FloatArray,
-                   w: float, below: float, prefer_width: float, horizon: float,
+                   w: FloatArray, below: float, prefer_width: float, horizon: float,
                    carried: FloatArray, table: FloatArray, last: FloatArray,
                    out: FloatArray) -> None:
     """The pelvis's coming need, read from the cycle before (the walk motor's cycle repeats):
@@ -252,19 +255,22 @@ def lookahead_rows(need: FloatArray, prefer: FloatArray, phase: FloatArray, dt: 
     between bin centres; a bin never written reads as the frame's own need), each joined
     with the frame's ``prefer`` by a rounded maximum (:func:`freewalk.walking.smooth.ramp_max`,
     ``prefer_width``), and the negated joins are run backwards in time, from the last one at
-    rest, through :func:`lowpass_rows`'s filter with its smooth minimum (``w``, ``below``):
+    rest, through :func:`lowpass_rows`'s filter with its smooth minimum (``below``; its rate
+    1 / time constant ``w`` (F, M), the frame's and row's: a crowd mixes speeds, session 21):
     ``out`` is the filter's value at the frame, never above the frame's own negated join,
     lowered ahead of a coming need by as much as the filter would have fallen to it.
     ``table`` starts as the ``carried`` table (M, B), copied row by row as each row begins
     (one pass over the table, not a copy then the rows; ``carried`` is never written).
 
-    Rows are independent: they go in blocks of :data:`AHEAD_BLOCK` (session 20), the
-    frame's decay exp(-w dt) taken once for the block; each row's operations are those of
-    one row alone, in their order (the same bits)."""
+    Rows are independent: they go in blocks of :data:`AHEAD_BLOCK` (session 20), a row's
+    decay exp(-w dt) taken again only where its ``w`` is not the row's before it in the
+    block; each row's operations are those of one row alone, in their order (the same bits)."""
     frames, rows = need.shape
     bins = table.shape[1]
     going = np.empty(AHEAD_BLOCK, dtype=np.int64)
     rate = np.empty(AHEAD_BLOCK)
+    rw = np.empty(AHEAD_BLOCK)
+    decay = np.empty(AHEAD_BLOCK)
     for b0 in range(0, rows, AHEAD_BLOCK):
         b1 = min(b0 + AHEAD_BLOCK, rows)
         for m in range(b0, b1):
@@ -283,21 +289,25 @@ def lookahead_rows(need: FloatArray, prefer: FloatArray, phase: FloatArray, dt: 
                 if r > 0.0:
                     going[n] = m
                     rate[n] = r
+                    rw[n] = w[k, m]
+                    if n > 0 and rw[n] == rw[n - 1]:
+                        decay[n] = decay[n - 1]
+                    else:
+                        decay[n] = math.exp(-rw[n] * step)
                     n += 1
             if n == 0:
                 continue
             # (rounded, not ceiled: the same count for a step of the same length
             # within rounding, in a clip and stepped frame by frame)
             count = max(min(int(horizon / step + 0.5), 256), 1)
-            decay = math.exp(-w * step)
             if n == AHEAD_BLOCK:
-                _ahead4(table, going, k, phase, need, prefer, rate, step, count, decay, w,
+                _ahead4(table, going, k, phase, need, prefer, rate, step, count, decay, rw,
                         below, prefer_width, out)
                 continue
             for i in range(n):
                 m = going[i]
                 out[k, m] = _ahead1(table, m, phase[k, m], need[k, m], prefer[k, m],
-                                    out[k, m], step, rate[i], count, decay, w, below,
+                                    out[k, m], step, rate[i], count, decay[i], rw[i], below,
                                     prefer_width)
 
 

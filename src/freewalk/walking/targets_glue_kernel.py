@@ -45,6 +45,7 @@ from freewalk.walking.smooth_kernel import lookahead_rows
 from freewalk.walking.stance_parts_kernel import lowpass_steps
 from freewalk.walking.swing_lift_kernel import floor_rows, raise_arg_rows
 from freewalk.walking.targets_kernel import (
+    ahead_rates_rows,
     leaving_rows,
     swing_clear_rows,
     toes_lift_rows,
@@ -192,10 +193,11 @@ def targets_rows(sites: FloatArray, ankle: FloatArray, ball: FloatArray, off: Fl
     (R,) and the points over the floor (``raise_arg_rows``, ``np.logaddexp``,
     ``floor_rows``).
 
-    ``consts`` (35,), the passes' own in turn: 0-2 ``swing_clear_rows``'s, 3-15
+    ``consts`` (42,), the passes' own in turn: 0-2 ``swing_clear_rows``'s, 3-15
     ``leaving_rows``'s, 16-18 ``toes_lift_rows``'s, 19-23 :func:`_landing_hold`'s, 24-26
-    ``floor_rows``'s; then 1 / TOES_UP_TIME, TOES_UP_SOFTNESS, 1 / LIFT_AHEAD_TIME,
-    AHEAD_SOFTNESS, the preference's width, LIFT_AHEAD, TOES_UP_MAX, CLEAR_SOFTNESS."""
+    ``floor_rows``'s; then 1 / TOES_UP_TIME, TOES_UP_SOFTNESS, LIFT_AHEAD_TIME,
+    AHEAD_SOFTNESS, the preference's width, LIFT_AHEAD, TOES_UP_MAX, CLEAR_SOFTNESS; 35-41
+    ``ahead_rates_rows``'s gate (the read-ahead's time constant by cycle frequency)."""
     clear_consts, leave_consts, toes_consts = consts[0:3], consts[3:16], consts[16:19]
     floor_consts, filter_consts = consts[24:27], consts[27:35]
     frames, cols = progress.shape[0], progress.shape[1]
@@ -258,7 +260,9 @@ def targets_rows(sites: FloatArray, ankle: FloatArray, ball: FloatArray, off: Fl
     nothing.fill(-1.0)
     ahead = np.empty((frames, cols))
     last[:, :] = last_carried
-    lookahead_rows(coming.reshape((frames, cols)), nothing, phase, steps, filter_consts[2],
+    rates = np.empty((frames, cols))
+    ahead_rates_rows(stance, filter_consts[2], consts[35:42], rates)
+    lookahead_rows(coming.reshape((frames, cols)), nothing, phase, steps, rates,
                    filter_consts[3], filter_consts[4], filter_consts[5], table_carried,
                    table, last, ahead)
     lift = ahead.reshape(rows)

@@ -172,3 +172,29 @@ def toes_lift_rows(need: FloatArray, held: FloatArray, part: FloatArray, level: 
         else:
             lift = _maximum(n, -held[r] * fade)
         out[r] = lift if swinging[r] else 0.0
+
+
+@_jit
+def ahead_rates_rows(stance: FloatArray, tau: float, gate: FloatArray, out: FloatArray
+                     ) -> None:
+    """The rate ``out`` (F, N) = 1 / time constant of the swing lift's read-ahead filter
+    (:func:`freewalk.walking.plan._ahead`, session 21) per frame and foot, by the walk's cycle
+    frequency fc read from its Ds% ``stance`` (F, N // feet, as :func:`leaving_rows` reads
+    it): ``tau`` (LIFT_AHEAD_TIME) plus ``gate[6]`` (LIFT_AHEAD_TIME_MID - LIFT_AHEAD_TIME)
+    times the band's share, 1 between two bands of fc and 0 below the lower and above the
+    upper: 1 - :func:`slow_share` over the lower band (``gate[2]`` Hz, ``gate[3]`` wide) times
+    :func:`slow_share` over the upper (``gate[4]``, ``gate[5]``); ``gate[0:2]``: Ds% at fc =
+    0 and its loss per Hz. Where ``gate[6]`` is 0 the rate is 1 / ``tau`` at every speed
+    (exactly: the share is not taken)."""
+    at_rest, per_fc, lo, lo_band, hi, hi_band, more = (gate[0], gate[1], gate[2], gate[3],
+                                                       gate[4], gate[5], gate[6])
+    feet = out.shape[1] // stance.shape[1]
+    for k in range(out.shape[0]):
+        for j in range(out.shape[1]):
+            t = tau
+            if more != 0.0:
+                s = stance[k, j // feet]
+                share = (slow_share(s, at_rest, per_fc, hi, hi_band)
+                         * (1.0 - slow_share(s, at_rest, per_fc, lo, lo_band)))
+                t = tau + more * share
+            out[k, j] = 1.0 / t
