@@ -1881,3 +1881,32 @@ def test_the_slowest_walks_landed_pivot_comes_down_over_a_longer_ease(
                                  {"LAND_EASE_SLOW": plan.LAND_EASE})
     assert s.jitter_ratio < s0.jitter_ratio - 0.05, (s, s0)
     assert r.coach_rmse_deg <= 4.97, (r, r0)
+
+
+def test_the_middle_speeds_read_the_swing_s_lift_further_ahead(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 21: between cycle frequencies of 1.0 and 1.3 Hz the swing's clearance lift is
+    # read ahead through a filter of LIFT_AHEAD_TIME_MID (0.05 s), not LIFT_AHEAD_TIME
+    # (0.03 s), blended in from 0.8 Hz and out by 1.45 Hz: the longer read-ahead fills the
+    # lift's dip at the swing's end as the coach's heel comes down onto its clearance; the
+    # default gait at VR 1.4 (fc 1.06 Hz, 5 s, line, C3) 1.335 -> 1.323 times its coach's
+    # jitter, pops 0.878 as before, RMSE 2.99 deg as before; at VR 0.6 (0.62 Hz) and 2.5
+    # (1.48 Hz) the walk is as it was, to the bit
+    from freewalk.walking import plan, targets_kernel
+
+    # (the time constant, hand-worked: 0.03 s at and below 0.8 Hz and from 1.45 Hz, 0.05 s
+    # from 1.0 to 1.3 Hz, their mean at each band's middle, where a smootherstep is 1/2; the
+    # two feet of a walker alike)
+    fcs = np.array([0.6, 0.9, 1.0, 1.15, 1.3, 1.375, 1.6])
+    stance = (plan._STANCE_AT_REST - plan._STANCE_PER_FC * fcs)[None, :]
+    rates = np.empty((1, 2 * fcs.size))
+    targets_kernel.ahead_rates_rows(stance, plan.LIFT_AHEAD_TIME,
+                                    np.array(plan._lift_ahead_gate()), rates)
+    np.testing.assert_allclose(1.0 / rates[0], np.repeat(
+        [0.03, 0.04, 0.05, 0.05, 0.05, 0.04, 0.03], 2), atol=1e-12)
+    assert rates[0, 0] == rates[0, -1] == 1.0 / plan.LIFT_AHEAD_TIME
+
+    s, s0, r, r0 = _gated_change(monkeypatch, 1.4, (0.6, 2.5),
+                                 {"LIFT_AHEAD_TIME_MID": plan.LIFT_AHEAD_TIME})
+    assert s.jitter_ratio < s0.jitter_ratio - 0.008, (s, s0)
+    assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.05, (r, r0)

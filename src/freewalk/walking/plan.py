@@ -156,7 +156,7 @@ from its swing before (:func:`_ahead`; 0: none)."""
 LIFT_AHEAD_TIME = 0.03
 """Time constant (seconds) of the filter run backwards from that coming need (outside the
 cycle frequencies of LIFT_AHEAD_TIME_MID)."""
-LIFT_AHEAD_TIME_MID = 0.03
+LIFT_AHEAD_TIME_MID = 0.05
 """LIFT_AHEAD_TIME of the middle speeds (session 21): between cycle frequencies fc of
 LIFT_AHEAD_SLOW_FC[1] and LIFT_AHEAD_FAST_FC[0] Hz, blended by a smootherstep of fc to
 LIFT_AHEAD_TIME below LIFT_AHEAD_SLOW_FC[0] and above LIFT_AHEAD_FAST_FC[1] (fc read from the
