@@ -1881,3 +1881,70 @@ def test_the_slowest_walks_landed_pivot_comes_down_over_a_longer_ease(
                                  {"LAND_EASE_SLOW": plan.LAND_EASE})
     assert s.jitter_ratio < s0.jitter_ratio - 0.05, (s, s0)
     assert r.coach_rmse_deg <= 4.97, (r, r0)
+
+
+def test_constraint_4_s_lowered_pelvis_is_followed_little_by_the_swing_gated_by_cycle_frequency(
+        ) -> None:
+    # session 21: under constraint 4 a swinging foot follows FLAT_SWING_LOW (0.9) less of a
+    # lowered pelvis offset, in full from 0.8 to 1.1 Hz (fc read from the support's share as
+    # the paper's law Ds% = 0.752 - 0.143 fc, 3.3, gives it), brought in by a smootherstep
+    # from 0.65 Hz and out by 1.3 Hz: half-way (smootherstep(0.5) = 0.5) at 0.725 and 1.2 Hz;
+    # a raised pelvis is followed as before, exactly
+    from types import SimpleNamespace
+    from typing import cast
+
+    from freewalk.walking import plan
+
+    fc = np.array([0.6, 0.64, 0.725, 0.8, 0.95, 1.1, 1.2, 1.31, 1.48])
+    ch = cast(plan.Chunk, SimpleNamespace(pred=SimpleNamespace(stance=0.752 - 0.143 * fc),
+                                          contact=np.ones((fc.size, 2), dtype=bool)))
+    gate = np.array([0.0, 0.0, 0.5, 1.0, 1.0, 1.0, 0.5, 0.0, 0.0])
+    low = plan._flat_swing_follow(ch, np.full(fc.size, -0.004))
+    np.testing.assert_allclose(low, -0.004 * (1.0 - 0.9 * gate), rtol=0.0, atol=1e-12)
+    assert np.all(low[[0, 1, -2, -1]] == -0.004)  # (exactly, outside the gate)
+    high = np.full(fc.size, 0.003)
+    assert np.array_equal(plan._flat_swing_follow(ch, high), high)
+
+
+def test_constraint_4_s_swinging_foot_stays_on_its_target_under_a_lowered_pelvis(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 21: constraint 4's flat trailing foot holds the pelvis 4-6 mm lower than
+    # constraint 3's over the other leg's swing; the swinging foot followed it down, met its
+    # clearance as its heel came down onto the floor and was lifted back within two to three
+    # frames, and the landing knee jerked 6-12 frames before the strike. Default gait, VR 1.4,
+    # 5 s, line, C4: the knees' third differences there 33,000 -> 13,500 m/s^3 (summed over
+    # the strikes after 1.2 s), jitter 1.490 -> 1.391 times its coach's, RMSE 3.44 -> 3.54
+    # deg; constraint 3, and constraint 4 at VR 0.6 and 2.5 (fc 0.62 / 1.48 Hz) to the bit
+    from freewalk.model.skeleton import JOINTS
+    from freewalk.walking import plan
+
+    def knees_before_strikes(m: Motion) -> float:
+        p, contact = m.pose.positions, np.asarray(m.pose.contact, dtype=bool)
+        total = 0.0
+        for side, name in enumerate(("LeftLeg", "RightLeg")):
+            third = np.linalg.norm(np.diff(p[:, JOINTS.index(name)], n=3, axis=0), axis=-1)
+            for k in np.nonzero(contact[1:, side] & ~contact[:-1, side])[0] + 1:
+                if k >= 72:  # (third differences whose third frame is 12..6 before it)
+                    total += float(third[k - 14:k - 7].sum()) * 60.0 ** 3
+        return total
+
+    def walks() -> tuple[Motion, Motion, Motion, Motion]:
+        return (_line_walks(1.4, 4)[0], _line_walks(1.4, 3)[0], _line_walks(0.6, 4)[0],
+                _line_walks(2.5, 4)[0])
+
+    coach = _line_walks(1.4, 0)[1]
+    m, m3, slow, fast = walks()
+    monkeypatch.setattr(plan, "FLAT_SWING_LOW", 0.0)
+    m0, m30, slow0, fast0 = walks()
+    for a, b in ((m3, m30), (slow, slow0), (fast, fast0)):
+        assert np.array_equal(a.pose.positions, b.pose.positions)
+    assert knees_before_strikes(m) < 0.6 * knees_before_strikes(m0)
+    s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
+    assert s.jitter_ratio < s0.jitter_ratio - 0.07, (s, s0)
+    assert s.pop_ratio <= s0.pop_ratio + 0.01, (s, s0)
+    assert s.landing_excess_mm <= s0.landing_excess_mm + 0.01, (s, s0)
+    r, r0 = contact_measures(m), contact_measures(m0)
+    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.01, (r, r0)
+    assert r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)
+    # (the price: the swinging knee bends from its coach's earlier; well within issue 4's 5)
+    assert r0.coach_rmse_deg < r.coach_rmse_deg <= r0.coach_rmse_deg + 0.2, (r, r0)

@@ -602,6 +602,20 @@ FLAT_HAND = 0.1
 """Seconds of a contact over which that weight is eased in under a foot whose coach struck
 the floor with its toes up (:func:`_flat_hand_over`; 0: not eased, as in session 13, which
 handed over within two frames)."""
+FLAT_SWING_LOW = 0.9
+"""Constraint 4: share of a lowered pelvis offset (dz < 0) that a swinging foot does not follow
+(:func:`_flat_swing_follow`; 0: it follows all of it, as before session 21), in the walks whose
+cycle frequency lies within FLAT_SWING_LOW_FC. Its flat trailing foot holds the pelvis 4-6 mm
+lower than constraint 3's over the other leg's swing (the dead zone's FLAT_LEAVE under its
+rising heel); the swinging foot, lowered with it, met its clearance as its heel came down onto
+the floor and was lifted back within two to three frames (default gait at VR 1.0: 0, 3.1, 4.7
+mm at 11, 9 and 8 frames before the strike), and the landing knee followed (session 21)."""
+FLAT_SWING_LOW_FC = (0.65, 0.8, 1.1, 1.3)
+"""Cycle frequencies (Hz): FLAT_SWING_LOW comes in by a smootherstep of fc from the first to the
+second, and goes by one from the third to the fourth (the default gait reads 0.62 / 0.86 /
+1.06 / 1.22 / 1.48 Hz at VR 0.6 / 1.0 / 1.4 / 1.8 / 2.5: VR 1.0 and 1.4 in full, 0.6 and 2.5
+not at all; there the swing's knee bent further from its coach's: RMSE over 5 deg at VR 2.5,
+tired's landings at VR 0.6 lost)."""
 FLAT_SOFTNESS = 0.005
 """Radians over which the dead zone's edges are rounded."""
 FLAT_LEAVE_ROUNDING = 0.05
@@ -2294,7 +2308,8 @@ def _swing_lift(ch: Chunk, tg: Targets, rel: Release, dz: FloatArray
     carried into the contact. (On an uneven floor the swing's lift is less what the
     clearance already lifted the foot by: a foot lifted over a bump does not rise again with
     the pelvis, the pelvis rises to spare its leg. Lowered with the pelvis, a swinging foot
-    still clears the floor: :func:`_swing_clearance`.)
+    still clears the floor: :func:`_swing_clearance`. Under constraint 4, in the walks around VR
+    1.0-1.4, a swinging foot follows little of a lowered pelvis: :func:`_flat_swing_follow`.)
 
     Compiled: :func:`freewalk.walking.swing_lift_kernel.swing_lift_rows`, one call (session
     17's passes ``lift_rows``, ``floor_arg_rows`` and ``floor_rows``, with the clearance's
@@ -2314,7 +2329,8 @@ def _swing_lift(ch: Chunk, tg: Targets, rel: Release, dz: FloatArray
     phase, part, since, clear, raised = contiguous_rows(
         shape, (-1,), rel.phase, rel.part, ch.sup.since, tg.clear, tg.raised, dtype=_F64)
     carried, = contiguous_rows(shape[1:], (-1,), ch.state.swing_lift, dtype=_F64)
-    dz_r, = contiguous_rows(shape[:-1], (shape[0], -1), dz, dtype=_F64)
+    followed = _flat_swing_follow(ch, dz) if ch.variant.flat else dz
+    dz_r, = contiguous_rows(shape[:-1], (shape[0], -1), followed, dtype=_F64)
     g_r, = contiguous_rows(full, (rows, n), tg.ground, dtype=_F64)
     lifts = np.empty((2, *shape))  # (the swing's and the landed lift: one call)
     swing_lift_kernel.swing_lift_rows(
@@ -2324,6 +2340,21 @@ def _swing_lift(ch: Chunk, tg: Targets, rel: Release, dz: FloatArray
     if not own:
         pts[...] = p_r.reshape(pts.shape)
     return lifts[0], lifts[1]
+
+
+def _flat_swing_follow(ch: Chunk, dz: FloatArray) -> FloatArray:
+    """Constraint 4: the pelvis offset (F, ...) a swinging foot follows (:func:`_swing_lift`):
+    ``dz`` less FLAT_SWING_LOW of its negative part, times the walk's gate by cycle frequency
+    (FLAT_SWING_LOW_FC, read from Ds% as :func:`_slow_band` reads it: 0 outside its ends, so
+    there the offset as it is). A raised pelvis is followed as before (a foot that lands so
+    lifted comes down over LAND_EASE); a lowered one mostly not: the foot stays on its own
+    target, whose clearance it would meet at the swing's end."""
+    if FLAT_SWING_LOW <= 0.0:
+        return dz
+    lo_in, hi_in, lo_out, hi_out = FLAT_SWING_LOW_FC
+    gate = (_slow_band(ch, 1.0, 0.0, (lo_in, hi_in))
+            * _slow_band(ch, 0.0, 1.0, (lo_out, hi_out)))[..., 0]
+    return np.asarray(dz - FLAT_SWING_LOW * gate * np.minimum(dz, 0.0))
 
 
 _SWING_LIFT_CONSTS = _Constants(lambda: (FOLLOW_SPAN, LAND_EASE, CLEAR_SOFTNESS))
