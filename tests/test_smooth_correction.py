@@ -721,8 +721,11 @@ def test_constraint_4_lays_a_landing_foot_flat_smoothly(monkeypatch: pytest.Monk
         land = plan.FLAT_LAND * smootherstep(np.clip(since / 0.05, 0.0, 1.0))
         return softplus(pitch - land, plan.FLAT_SOFTNESS)
 
-    # (session 14's eased hand-over off in both: this measures session 13's form alone)
+    # (session 14's eased hand-over off in both: this measures session 13's form alone; so
+    # is session 21's swing under a lowered pelvis, which takes tired's jitter at VR 1.4 down
+    # by 0.08 in both arms and the gap between them from 0.0125 to 0.0175)
     monkeypatch.setattr(plan, "FLAT_HAND", 0.0)
+    monkeypatch.setattr(plan, "FLAT_SWING_LOW", 0.0)
     with_it = measures()
     monkeypatch.setattr(plan, "_landing_pitch", edge)
     monkeypatch.setattr(plan, "FLAT_LAND_BAND", plan.FLAT_BAND)
@@ -1211,7 +1214,12 @@ def test_a_straight_swinging_knee_is_held_at_its_limit(monkeypatch: pytest.Monke
     # the knee held at its limit and the rest of the step solved given it, 2.7 times and the
     # jitter 2.27 -> 1.54 times; the default gait (no straight swinging knee) is the same to
     # the bit.
-    from freewalk.walking import correct
+    from freewalk.walking import correct, plan
+
+    # (session 21's swing under a lowered pelvis, FLAT_SWING_LOW, a third of it at VR 1.8,
+    # keeps this foot off its straight knee: without the hold 1.38 times its coach's pop
+    # instead of over 4; off in both, this measures the hold)
+    monkeypatch.setattr(plan, "FLAT_SWING_LOW", 0.0)
 
     def clips() -> tuple[Motion, Motion]:
         brisk = walk_clip(5.0, 60, constraint=4, vr=parse_schedule(1.8), style="brisk",
