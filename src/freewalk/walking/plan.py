@@ -2308,8 +2308,9 @@ def _swing_lift(ch: Chunk, tg: Targets, rel: Release, dz: FloatArray
     carried into the contact. (On an uneven floor the swing's lift is less what the
     clearance already lifted the foot by: a foot lifted over a bump does not rise again with
     the pelvis, the pelvis rises to spare its leg. Lowered with the pelvis, a swinging foot
-    still clears the floor: :func:`_swing_clearance`. Under constraint 4, in the walks around VR
-    1.0-1.4, a swinging foot follows little of a lowered pelvis: :func:`_flat_swing_follow`.)
+    still clears the floor: :func:`_swing_clearance`. Under constraint 4 :func:`plan` passes
+    the offset :func:`_flat_swing_follow` gives: around VR 1.0-1.4 a swinging foot follows little
+    of a lowered pelvis.)
 
     Compiled: :func:`freewalk.walking.swing_lift_kernel.swing_lift_rows`, one call (session
     17's passes ``lift_rows``, ``floor_arg_rows`` and ``floor_rows``, with the clearance's
@@ -2329,8 +2330,7 @@ def _swing_lift(ch: Chunk, tg: Targets, rel: Release, dz: FloatArray
     phase, part, since, clear, raised = contiguous_rows(
         shape, (-1,), rel.phase, rel.part, ch.sup.since, tg.clear, tg.raised, dtype=_F64)
     carried, = contiguous_rows(shape[1:], (-1,), ch.state.swing_lift, dtype=_F64)
-    followed = _flat_swing_follow(ch, dz) if ch.variant.flat else dz
-    dz_r, = contiguous_rows(shape[:-1], (shape[0], -1), followed, dtype=_F64)
+    dz_r, = contiguous_rows(shape[:-1], (shape[0], -1), dz, dtype=_F64)
     g_r, = contiguous_rows(full, (rows, n), tg.ground, dtype=_F64)
     lifts = np.empty((2, *shape))  # (the swing's and the landed lift: one call)
     swing_lift_kernel.swing_lift_rows(
@@ -2343,12 +2343,12 @@ def _swing_lift(ch: Chunk, tg: Targets, rel: Release, dz: FloatArray
 
 
 def _flat_swing_follow(ch: Chunk, dz: FloatArray) -> FloatArray:
-    """Constraint 4: the pelvis offset (F, ...) a swinging foot follows (:func:`_swing_lift`):
-    ``dz`` less FLAT_SWING_LOW of its negative part, times the walk's gate by cycle frequency
-    (FLAT_SWING_LOW_FC, read from Ds% as :func:`_slow_band` reads it: 0 outside its ends, so
-    there the offset as it is). A raised pelvis is followed as before (a foot that lands so
-    lifted comes down over LAND_EASE); a lowered one mostly not: the foot stays on its own
-    target, whose clearance it would meet at the swing's end."""
+    """Constraint 4: the pelvis offset (F, ...) a swinging foot follows (:func:`plan` gives it
+    to :func:`_swing_lift`): ``dz`` less FLAT_SWING_LOW of its negative part, times the walk's
+    gate by cycle frequency (FLAT_SWING_LOW_FC, read from Ds% as :func:`_slow_band` reads it:
+    0 outside its ends, so there the offset as it is). A raised pelvis is followed as before (a
+    foot that lands so lifted comes down over LAND_EASE); a lowered one mostly not: the foot
+    stays near its own target, whose clearance it would meet at the swing's end."""
     if FLAT_SWING_LOW <= 0.0:
         return dz
     lo_in, hi_in, lo_out, hi_out = FLAT_SWING_LOW_FC
@@ -2393,7 +2393,8 @@ def plan(ch: Chunk) -> Plan:
     off = np.where(ch.contact[..., None], off_s, _swing_offset(ch, rel))
     tg = _targets(ch, off, rel)
     dz, dz_filter, dz_rise, (dz_smooth, since), need_table, need_last = _pelvis(ch, tg)
-    swing_lift, landed_lift = _swing_lift(ch, tg, rel, dz)
+    swing_lift, landed_lift = _swing_lift(ch, tg, rel,
+                                          _flat_swing_follow(ch, dz) if ch.variant.flat else dz)
     c, phase = ch.contact, ch.pred.cycle.phase
     state = evolve(ch.state, swing_lift=np.where(c[-1], landed_lift[-1], swing_lift[-1]),
                     dz_filter=dz_filter, dz_rise=dz_rise, dz_smooth=dz_smooth,
