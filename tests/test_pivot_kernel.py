@@ -62,6 +62,7 @@ def numpy_pivot(ch: Any) -> dict[str, FloatArray]:
     weights, at, above = np.empty((3, *foot, 3))
     swung = np.empty(foot, dtype=np.bool_)
     heights = np.ascontiguousarray(np.broadcast_to(ch.pred.heights, c[:-1])).reshape(foot[:2])
+    low = np.array(np.broadcast_to(ch.state.land_low, c[1:]), dtype=float).reshape(walkers, 2)
     plan_kernel.pivot_rows(
         rows(ch.anchors, (4, 3)), rows(ch.sites, (4, 3)), rows(ch.st.foot_x[..., 2]),
         rows(w_heel), rows(w_ext), rows(level), rows(ch.sup.since),
@@ -70,7 +71,8 @@ def numpy_pivot(ch: Any) -> dict[str, FloatArray]:
         rows(ground_sites, (4,)), rows(ground_anc, (4,)), rows(ch.contact),
         np.ascontiguousarray(np.broadcast_to(ch.state.contact, c[1:])).reshape(walkers, 2),
         np.ascontiguousarray(np.broadcast_to(ch.state.swung, c[1:])).reshape(walkers, 2),
-        plan._PIVOT_CONSTS(v), weights, at, above, swung)
+        plan._PIVOT_CONSTS(v), weights, at, above, swung,
+        plan._land_low(v, fl), low)
     hover = np.zeros_like(above) if v.phases else numpy_smooth_ramp(above, plan.PIVOT_HOVER)
     ease, held = np.empty(foot), np.empty((*foot, 3))
     plan_kernel.land_ease_rows(rows(ch.contact).reshape(-1), swung.reshape(-1),
@@ -81,7 +83,8 @@ def numpy_pivot(ch: Any) -> dict[str, FloatArray]:
                           ease, not v.phases, plan._HELD_CONSTS, held)
     return {"weights": weights.reshape(*c, 3, 1), "tilt": np.asarray(tilt),
             "untilted": untilted, "at": at.reshape(*c, 3), "held": held.reshape(*c, 3),
-            "swung": swung.reshape(c), "w_heel": w_heel, "hover": hover}
+            "swung": swung.reshape(c), "w_heel": w_heel, "hover": hover,
+            "low": low.reshape(np.shape(ch.state.land_low))}
 
 
 def assert_pivot_is_numpy(ch: Any) -> dict[str, FloatArray]:
@@ -89,7 +92,7 @@ def assert_pivot_is_numpy(ch: Any) -> dict[str, FloatArray]:
     returned."""
     want = numpy_pivot(ch)
     got = plan._pivot(cast(plan.Chunk, ch))
-    for name in ("weights", "tilt", "untilted", "at", "held", "swung"):
+    for name in ("weights", "tilt", "untilted", "at", "held", "swung", "low"):
         assert_same_bits(getattr(got, name), want[name])
     return want
 
@@ -126,7 +129,8 @@ def random_chunk(rng: np.random.Generator, shape: tuple[int, ...], variant: Any)
                              stance=plan._STANCE_AT_REST - plan._STANCE_PER_FC * rng.uniform(
                                  0.3, 0.7, size=shape[:-1])),
         state=SimpleNamespace(contact=rng.random((*batch, 2)) < 0.5,
-                              swung=rng.random((*batch, 2)) < 0.5),
+                              swung=rng.random((*batch, 2)) < 0.5,
+                              land_low=rng.uniform(0.0, 0.003, size=(*batch, 2))),
         geo=SimpleNamespace(heel_ball_reach=rng.uniform(0.4, 0.6, size=(2, 2))))
 
 

@@ -1881,3 +1881,48 @@ def test_the_slowest_walks_landed_pivot_comes_down_over_a_longer_ease(
                                  {"LAND_EASE_SLOW": plan.LAND_EASE})
     assert s.jitter_ratio < s0.jitter_ratio - 0.05, (s, s0)
     assert r.coach_rmse_deg <= 4.97, (r, r0)
+
+
+def _tired_walks(vr: float, constraint: int, style: str | None = "tired"
+                 ) -> tuple[Motion, Motion]:
+    """:func:`_line_walks` of ``style`` (5 s, 60 fps, a line)."""
+    kw: dict[str, Any] = {"vr": parse_schedule(vr), "style": style}
+    return (walk_clip(5.0, 60, constraint=constraint, **kw),
+            walk_clip(5.0, 60, constraint=0, **kw))
+
+
+def test_a_foot_landing_toes_down_comes_down_from_its_clearance_by_its_lowest_point(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 21: the swing clears a foot by its lowest point (SWING_LIFT) and the landing's
+    # descent held its pivot there: tired at VR 0.3 lands toes down (its toes 2.4-4.4 mm
+    # below its pivot, the shares' mean of its heel, ball and extremity), and the landing
+    # foot stepped down by that much in the frame it landed, 2.8 mm more than its coach's
+    # own (C3). Held up further by LAND_LOW (C4: LAND_LOW_FLAT) of that depth at the strike,
+    # eased out with the descent, the landing frame moves as its coach's and the walk shakes
+    # less; a foot landing on its heel (the default gait) has none of it, to the bit
+    from freewalk.walking import plan, plan_kernel
+
+    # (the depth, hand-worked: heel / base / ball / extremity at 10 / 8 / 4 / 2 mm over a
+    # floor at 1 mm, the pivot half heel, half ball: its mean 6 mm over the floor, the
+    # extremity 1 mm, 5 mm below it; the heel lowest and the pivot on it: 0)
+    sites = np.zeros((4, 3))
+    sites[:, 2] = [0.010, 0.008, 0.004, 0.002]
+    ground = np.full(4, 0.001)
+    assert plan_kernel._below_pivot(sites, ground, 0.5, 0.5, 0.0) == pytest.approx(0.005)
+    sites[:, 2] = [0.002, 0.004, 0.008, 0.010]
+    assert plan_kernel._below_pivot(sites, ground, 1.0, 0.0, 0.0) == 0.0
+
+    default = _tired_walks(0.3, 3, None)[0]
+    walks = {c: _tired_walks(0.3, c) for c in (3, 4)}
+    monkeypatch.setattr(plan, "LAND_LOW", 0.0)
+    monkeypatch.setattr(plan, "LAND_LOW_FLAT", 0.0)
+    assert np.array_equal(default.pose.positions, _tired_walks(0.3, 3, None)[0].pose.positions)
+    for c, (m, coach) in walks.items():
+        m0 = _tired_walks(0.3, c)[0]
+        s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
+        r, r0 = contact_measures(m), contact_measures(m0)
+        assert s.landing_excess_mm <= min(0.05, s0.landing_excess_mm), (c, s, s0)
+        assert s.jitter_ratio < s0.jitter_ratio - 0.1, (c, s, s0)
+        assert s.pop_ratio <= s0.pop_ratio + 0.02, (c, s, s0)
+        assert r.sliding_max_mm <= r0.sliding_max_mm + 0.02, (c, r, r0)
+        assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.05, (c, r, r0)

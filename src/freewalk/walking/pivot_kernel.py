@@ -86,9 +86,10 @@ def pivot_mid(anchors: FloatArray, sites: FloatArray, heel_z: FloatArray, args: 
               ground_sites: FloatArray, ground_anc: FloatArray, contact: BoolArray,
               last_contact: BoolArray, last_swung: BoolArray, consts: FloatArray, ramp: bool,
               width: float, weights: FloatArray, at: FloatArray, above: FloatArray,
-              swung: BoolArray, u: FloatArray) -> None:
+              swung: BoolArray, u: FloatArray, low_share: float, low: FloatArray) -> None:
     """The logistic shares from their ``tanh`` (``args``, in place: ``0.5 (1 + t)``), then
-    :func:`freewalk.walking.plan_kernel.pivot_rows` (its arguments and outputs), then, with
+    :func:`freewalk.walking.plan_kernel.pivot_rows` (its arguments and outputs, the landing's
+    lift below the pivot ``low_share`` and its carry ``low`` last), then, with
     ``ramp``, the hover's clipped argument ``u`` of ``above`` over ``width``
     (:func:`freewalk.walking.ramp_kernel.ramp_u`; flat rows)."""
     flat = args.reshape(-1)
@@ -96,7 +97,7 @@ def pivot_mid(anchors: FloatArray, sites: FloatArray, heel_z: FloatArray, args: 
         flat[i] = 0.5 * (1.0 + flat[i])
     pivot_rows(anchors, sites, heel_z, args[0], args[1], level, since, phase, stance, heights,
                reach_base, pivots, ground_sites, ground_anc, contact, last_contact,
-               last_swung, consts, weights, at, above, swung)
+               last_swung, consts, weights, at, above, swung, low_share, low)
     if ramp:
         ramp_u(above.reshape(-1), width, u)
 
@@ -128,19 +129,21 @@ def pivot_rest(anchors: FloatArray, sites: FloatArray, heel_z: FloatArray, args:
                ground_sites: FloatArray, ground_anc: FloatArray, contact: BoolArray,
                last_contact: BoolArray, last_swung: BoolArray, consts: FloatArray, ramp: bool,
                width: float, ease_consts: FloatArray, held_consts: FloatArray,
-               weights: FloatArray, at: FloatArray, swung: BoolArray, held: FloatArray) -> None:
+               weights: FloatArray, at: FloatArray, swung: BoolArray, held: FloatArray,
+               low_share: float, low: FloatArray) -> None:
     """:func:`pivot_mid`, the hover's fourth power of its argument (``math.pow(u, 4.0)``,
     NumPy's ``u ** 4``) with ``ramp``, then :func:`pivot_tail`: from the ``tanh`` of the
     logistic shares' arguments (``args``) to where each pivot is ``held`` (F, B, 2, 3), in
     one call. The pivot's height ``above`` its floor, the hover and its argument, the
-    landing's ease: scratch arrays of the call."""
+    landing's ease: scratch arrays of the call. ``low_share``, ``low``: as
+    :func:`pivot_mid`'s (``low`` carried in and out)."""
     above, hover = np.empty(at.shape), np.empty(at.shape)
     size = at.size
     u, power = np.empty(size), np.empty(size)
     ease = np.empty(swung.shape)
     pivot_mid(anchors, sites, heel_z, args, level, since, phase, stance, heights, reach_base,
               pivots, ground_sites, ground_anc, contact, last_contact, last_swung, consts,
-              ramp, width, weights, at, above, swung, u)
+              ramp, width, weights, at, above, swung, u, low_share, low)
     if ramp:
         for i in range(size):
             power[i] = math.pow(u[i], 4.0)

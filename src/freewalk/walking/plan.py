@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -464,6 +464,19 @@ LAND_EASE_SLOW_FC = (0.45, 0.55)
 """The band of cycle frequency (Hz) over which LAND_EASE_SLOW hands over to LAND_EASE (fc read
 from the support's share as :func:`_stretch_softness` reads it): VR 0.6 (0.58-0.62 Hz) and
 faster keep LAND_EASE."""
+LAND_LOW = 0.5
+"""Share of how far a landed foot's lowest point lies below its pivot at its strike (the
+shares' mean of its heel's, ball's and extremity's heights over the floor, its coach's toes
+down) that its pivot's descent is held up by further, eased out with it (session 21;
+:func:`freewalk.walking.plan_kernel.pivot_rows`; 0: none). The swing clears the foot by its
+lowest point, the descent held its pivot at SWING_LIFT: a foot landing toes down (tired at
+VR 0.3: its toes 2.4-4.4 mm below its pivot) stepped down by that much in the frame it landed,
+2.8 mm more than its coach's own (the whole of it, 1: the strike held too high, its
+following frames stepped instead; 0.5 of it: the landing frame as its coach's). A foot
+landing on its heel, its pivot there, has none of it (0, to the bit). Not on a height field
+(constraint 5), nor in a mandatory support range."""
+LAND_LOW_FLAT = 0.4
+"""LAND_LOW for a foot laid flat (constraint 4), whose descent is LAND_EASE_SLOW_FLAT's."""
 LAND_SOFTNESS = 0.003
 """Width (metres) of the smooth maximum of that descent and the coach's own height."""
 LAND_HEEL = 0.5
@@ -940,6 +953,9 @@ class Pivot:
     down)."""
     swung: BoolArray
     """(F, ..., 2) the foot has left the floor before (its landing comes down from a swing)."""
+    low: FloatArray = field(default_factory=lambda: np.zeros(2))
+    """(..., 2) how far each foot's descent is held up further at its last strike, its lowest
+    point below its pivot (LAND_LOW of it; carried)."""
 
     @property
     def heel(self) -> FloatArray:
@@ -1061,6 +1077,8 @@ def _pivot(ch: Chunk) -> Pivot:
     stance_r = _rows(ch.pred.stance[..., None], c)  # (the support's share, per foot)
     ground_s, ground_a = _rows_many(c, (4,), ground_sites, ground_anc)
     was_on, was_swung = _rows_many((1, *c[1:]), (), state.contact[None], state.swung[None])
+    # (the landing's lift below the pivot at each foot's last strike: carried in and out)
+    low = np.array(state.land_low, dtype=np.float64).reshape(walkers, 2)
     # (the heights (F, ...) as (F, B) rows, one per walker: the array itself where it is so,
     # else broadcast over the feet and one foot's taken)
     heights = ch.pred.heights
@@ -1077,10 +1095,18 @@ def _pivot(ch: Chunk) -> Pivot:
         heights.reshape(frames, walkers), geo.heel_ball_reach, _rows(ch.st.pivots, c, (7, 3)),
         ground_s, ground_a, contact_r, was_on[0], was_swung[0], _PIVOT_CONSTS(ch.variant), ramp,
         PIVOT_HOVER, _EASE_CONSTS_FLAT if ch.variant.flat else _EASE_CONSTS, _HELD_CONSTS,
-        weights, at, swung, held)
+        weights, at, swung, held, _land_low(ch.variant, fl), low)
     return built(Pivot, weights=weights.reshape(*c, 3, 1), tilt=tilt.reshape(c),
                  untilted=untilted.reshape(c), at=at.reshape(*c, 3), held=held.reshape(*c, 3),
-                 swung=swung.reshape(c))
+                 swung=swung.reshape(c), low=low.reshape(state.land_low.shape))
+
+
+def _land_low(v: Variant, fl: Floor) -> float:
+    """LAND_LOW (a foot laid flat: LAND_LOW_FLAT) where it holds, on a level floor out of a
+    mandatory support range; else 0."""
+    if v.phases or v.uneven or not _level(fl):
+        return 0.0
+    return LAND_LOW_FLAT if v.flat else LAND_LOW
 
 
 def _pivot_values(flat: bool) -> tuple[float, ...]:
@@ -2371,6 +2397,7 @@ def plan(ch: Chunk) -> Plan:
                     lift_table=tg.lift_table, lift_last=tg.lift_last, need_last=need_last,
                     strike_pitch=strike, flat_filter=flat, landing_turn=landing,
                     last_time=np.asarray(ch.pred.time[-1], dtype=float), swung=pv.swung[-1],
+                    land_low=pv.low,
                     last_offset=off_s[-1], last_phase=phase[-1],
                     release_offset=rel.offset[-1], release_rate=rel.rate[-1],
                     release_phase=rel.phase[-1])

@@ -154,8 +154,8 @@ def pivot_rows(anchors: FloatArray, sites: FloatArray, heel_z: FloatArray,
                heights: FloatArray, reach_base: FloatArray, pivots: FloatArray,
                ground_sites: FloatArray, ground_anc: FloatArray, contact: BoolArray,
                last_contact: BoolArray, last_swung: BoolArray, consts: FloatArray,
-               weights: FloatArray, at: FloatArray, above: FloatArray, swung: BoolArray
-               ) -> None:
+               weights: FloatArray, at: FloatArray, above: FloatArray, swung: BoolArray,
+               low_share: float, low: FloatArray) -> None:
     """The pivot's shares and the point on the coach foot (:func:`freewalk.walking.plan._pivot`).
 
     Per frame k, walker b and foot s: the heel's and the extremity's logistic shares
@@ -171,7 +171,12 @@ def pivot_rows(anchors: FloatArray, sites: FloatArray, heel_z: FloatArray,
     per walker. ``consts``: heel_hold, let_go_phase, let_go_phase_band, let_go, let_go_band,
     land_ease, swing_lift, land_softness, then the gate's Ds% at fc = 0, its loss per Hz,
     its band's start and width, and slow_less_fast
-    (:data:`freewalk.walking.plan.LAND_EASE_SLOW`).
+    (:data:`freewalk.walking.plan.LAND_EASE_SLOW`). A foot landing below its pivot (its
+    lowest point under the pivot's shares' mean of its points, the coach's toes down) is held
+    up further by ``low_share`` (:data:`freewalk.walking.plan.LAND_LOW`) of that depth at its
+    strike, eased out with the descent: the swing held its lowest point at the clearance, the
+    descent holds the pivot there. ``low`` (B, 2): that lift at each foot's last strike,
+    carried in and out (:attr:`freewalk.walking.supports.SupportState.land_low`).
 
     Layouts: ``anchors``, ``sites`` (F, B, 2, 4, 3); ``pivots`` the coach legs' joints (F,
     B, 2, 7, 3), the hip first; ``ground_sites``, ``ground_anc`` the floor under the coach's
@@ -188,6 +193,7 @@ def pivot_rows(anchors: FloatArray, sites: FloatArray, heel_z: FloatArray,
     for b in range(walkers):
         for s in range(2):
             acc = False
+            lift = low[b, s]
             for k in range(frames):
                 before = last_contact[b, s] if k == 0 else contact[k - 1, b, s]
                 acc = acc or (before and not contact[k, b, s])
@@ -219,19 +225,40 @@ def pivot_rows(anchors: FloatArray, sites: FloatArray, heel_z: FloatArray,
                 weights[k, b, s, 0] = w_heel
                 weights[k, b, s, 1] = w_ball
                 weights[k, b, s, 2] = w_ext
+                if contact[k, b, s] and not before:
+                    lift = low_share * _below_pivot(sites[k, b, s], ground_sites[k, b, s],
+                                                    w_heel, w_ball, w_ext) if sw else 0.0
                 ease = land_ease + slow_less_fast * slow_share(
                     stance[k, b, s], at_rest, per_fc, slow_lo, slow_band)
                 landed = _smootherstep(_unit(since[k, b, s] / ease))
                 down = (swing_lift if sw else 0.0) * (1.0 - landed)
                 width = land_softness * down / swing_lift
+                held_up = down + lift * (1.0 - landed) if lift != 0.0 and contact[k, b, s] \
+                    else down
                 for j in range(3):
                     p = PIVOT_SITES[j]
                     gap = sites[k, b, s, p, 2] - ground_sites[k, b, s, p]
                     raised = anchors[k, b, s, p, 2] - ground_anc[k, b, s, p]
-                    above[k, b, s, j] = _smooth_max(gap, down - raised, width)
+                    above[k, b, s, j] = _smooth_max(gap, held_up - raised, width)
                 for c in range(3):
                     at[k, b, s, c] = (w_heel * sites[k, b, s, 0, c] + w_ball * sites[k, b, s, 2, c]
                                       + w_ext * sites[k, b, s, 3, c])
+            low[b, s] = lift
+
+
+@_jit
+def _below_pivot(sites: FloatArray, ground: FloatArray, w_heel: float, w_ball: float,
+                 w_ext: float) -> float:
+    """How far (metres, 0 or more) a foot's lowest support point (``sites`` (4, 3), over
+    the floor's heights ``ground`` (4,)) lies below its pivot: the shares' mean of its heel's,
+    ball's and extremity's heights (:data:`PIVOT_SITES`)."""
+    g0 = sites[0, 2] - ground[0]
+    g1 = sites[1, 2] - ground[1]
+    g2 = sites[2, 2] - ground[2]
+    g3 = sites[3, 2] - ground[3]
+    pivot = w_heel * g0 + w_ball * g2 + w_ext * g3
+    depth = pivot - min(min(g0, g1), min(g2, g3))
+    return depth if depth > 0.0 else 0.0
 
 
 @_jit

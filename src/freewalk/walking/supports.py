@@ -120,6 +120,10 @@ class SupportState:
     landing_turn: FloatArray = field(default_factory=lambda: np.zeros(2))
     """(..., 2) each foot's stretched leg's roll at the strike of its current (or last)
     contact, as it is eased in (:func:`freewalk.walking.stance_parts_kernel.landing_stage`)."""
+    land_low: FloatArray = field(default_factory=lambda: np.zeros(2))
+    """(..., 2) how far each foot's landing descent is held up further for its lowest point
+    below its pivot at the strike of its current (or last) contact
+    (:data:`freewalk.walking.plan.LAND_LOW`)."""
     flat_filter: FloatArray = field(default_factory=lambda: np.full((2, 2), np.nan))
     """(..., 2, 2) constraint 4: each foot's lay-flat share and its rate after its filter
     (:func:`freewalk.walking.plan._flat_let_go`; NaN: not yet)."""
@@ -166,6 +170,7 @@ class SupportState:
             slap=np.full((*batch, 2, 4), np.nan),
             strike_pitch=np.zeros((*batch, 2)),
             landing_turn=np.zeros((*batch, 2)),
+            land_low=np.zeros((*batch, 2)),
             flat_filter=np.full((*batch, 2, 2), np.nan),
             swung=np.zeros((*batch, 2), dtype=bool),
             last_time=np.full((), np.nan),
