@@ -473,7 +473,10 @@ lowest point, the descent held its pivot at SWING_LIFT: a foot landing toes down
 VR 0.3: its toes 2.4-4.4 mm below its pivot) stepped down by that much in the frame it landed,
 2.8 mm more than its coach's own (the whole of it, 1: the strike held too high, its
 following frames stepped instead; 0.5 of it: the landing frame as its coach's). A foot
-landing on its heel, its pivot there, has none of it (0, to the bit). Not on a height field
+landing on its heel, its pivot there, has none of it (0, to the bit). Gated as
+LAND_EASE_SLOW is (below LAND_EASE_SLOW_FC[0] Hz, blended out by LAND_EASE_SLOW_FC[1]: VR
+0.3's walks; limp_left at VR 0.6, whose one foot lands 2-3 mm below its pivot over the 0.15 s
+descent, shook more with it, 1.599 -> 1.652 x its coach's). Not on a height field
 (constraint 5), nor in a mandatory support range."""
 LAND_LOW_FLAT = 0.4
 """LAND_LOW for a foot laid flat (constraint 4), whose descent is LAND_EASE_SLOW_FLAT's."""

@@ -174,7 +174,8 @@ def pivot_rows(anchors: FloatArray, sites: FloatArray, heel_z: FloatArray,
     (:data:`freewalk.walking.plan.LAND_EASE_SLOW`). A foot landing below its pivot (its
     lowest point under the pivot's shares' mean of its points, the coach's toes down) is held
     up further by ``low_share`` (:data:`freewalk.walking.plan.LAND_LOW`) of that depth at its
-    strike, eased out with the descent: the swing held its lowest point at the clearance, the
+    strike, times the slowest walks' share (the longer descent's gate), eased out with the
+    descent: the swing held its lowest point at the clearance, the
     descent holds the pivot there. ``low`` (B, 2): that lift at each foot's last strike,
     carried in and out (:attr:`freewalk.walking.supports.SupportState.land_low`).
 
@@ -225,11 +226,12 @@ def pivot_rows(anchors: FloatArray, sites: FloatArray, heel_z: FloatArray,
                 weights[k, b, s, 0] = w_heel
                 weights[k, b, s, 1] = w_ball
                 weights[k, b, s, 2] = w_ext
+                slow = slow_share(stance[k, b, s], at_rest, per_fc, slow_lo, slow_band)
                 if contact[k, b, s] and not before:
-                    lift = low_share * _below_pivot(sites[k, b, s], ground_sites[k, b, s],
-                                                    w_heel, w_ball, w_ext) if sw else 0.0
-                ease = land_ease + slow_less_fast * slow_share(
-                    stance[k, b, s], at_rest, per_fc, slow_lo, slow_band)
+                    lift = low_share * slow * _below_pivot(
+                        sites[k, b, s], ground_sites[k, b, s], w_heel, w_ball, w_ext) \
+                        if sw else 0.0
+                ease = land_ease + slow_less_fast * slow
                 landed = _smootherstep(_unit(since[k, b, s] / ease))
                 down = (swing_lift if sw else 0.0) * (1.0 - landed)
                 width = land_softness * down / swing_lift
