@@ -198,9 +198,14 @@ LANDING_TURN = 0.12
 """Seconds of a contact over which the stretched leg's roll a foot landing on its ball or
 toes had in its first frame on the floor is eased in
 (:func:`freewalk.walking.stance_parts_kernel.landing_stage`; 0: at once)."""
-LANDING_TURN_HEEL = 0.25
-"""The heel's share of the pivot at the strike up to which that roll is eased in, fading
-out to it (a foot landing on its heel holds its pitch on its heel)."""
+LANDING_TURN_HEEL = 2.0
+"""The heel's share of the pivot at the strike over which that roll's easing fades out (a
+smootherstep of the share over it: a foot landing on its heel, the share 1, eases half of
+it). 0.25 before session 21: tired at VR 0.3 lands toes down with 0.33-0.44 of its pivot on
+its heel, took its stretched leg's roll at once and its toes came down 3.5 mm further than
+its coach's in the frame it landed (with LAND_LOW; 8 s, line, C3: jitter 2.204 -> 2.087 x
+its coach's). A foot landing on its heel has no stretched roll to ease at the strike (every
+other walk of the grid as before)."""
 RELEASE_SPAN = 0.6
 """Part of the swing (from take-off to LAND_PHASE) over which a released foot returns to
 its coach (the slow walks': RELEASE_SPAN_SLOW)."""
