@@ -1896,10 +1896,12 @@ def test_a_foot_landing_toes_down_comes_down_from_its_clearance_by_its_lowest_po
     # session 21: the swing clears a foot by its lowest point (SWING_LIFT) and the landing's
     # descent held its pivot there: tired at VR 0.3 lands toes down (its toes 2.4-4.4 mm
     # below its pivot, the shares' mean of its heel, ball and extremity), and the landing
-    # foot stepped down by that much in the frame it landed, 2.8 mm more than its coach's
-    # own (C3). Held up further by LAND_LOW (C4: LAND_LOW_FLAT) of that depth at the strike,
-    # eased out with the descent, the landing frame moves as its coach's and the walk shakes
-    # less; a foot landing on its heel (the default gait) has none of it, to the bit
+    # foot stepped down by that much in the frame it landed, more than its coach's own. Held
+    # up further by LAND_LOW (C4: LAND_LOW_FLAT) of that depth at the strike, eased out with
+    # the descent, gated to the slowest walks (as LAND_EASE_SLOW): tired VR 0.3 (5 s, line)
+    # C3 2.486 -> 2.098 times its coach's jitter, landing excess 1.33 -> 0.00 mm, pops 1.18
+    # -> 1.02; C4 2.440 -> 2.063, 0.34 -> 0.00 mm. A foot landing on its heel (the default
+    # gait) has none of it, and limp_left at VR 0.6 (outside the gate) is as it was, to the bit
     from freewalk.walking import plan, plan_kernel
 
     # (the depth, hand-worked: heel / base / ball / extremity at 10 / 8 / 4 / 2 mm over a
@@ -1912,17 +1914,43 @@ def test_a_foot_landing_toes_down_comes_down_from_its_clearance_by_its_lowest_po
     sites[:, 2] = [0.002, 0.004, 0.008, 0.010]
     assert plan_kernel._below_pivot(sites, ground, 1.0, 0.0, 0.0) == 0.0
 
-    default = _tired_walks(0.3, 3, None)[0]
+    keep = {(None, 0.3): _tired_walks(0.3, 3, None)[0],
+            ("limp_left", 0.6): _tired_walks(0.6, 3, "limp_left")[0]}
     walks = {c: _tired_walks(0.3, c) for c in (3, 4)}
     monkeypatch.setattr(plan, "LAND_LOW", 0.0)
     monkeypatch.setattr(plan, "LAND_LOW_FLAT", 0.0)
-    assert np.array_equal(default.pose.positions, _tired_walks(0.3, 3, None)[0].pose.positions)
+    for (style, vr), w in keep.items():
+        assert np.array_equal(w.pose.positions, _tired_walks(vr, 3, style)[0].pose.positions)
     for c, (m, coach) in walks.items():
         m0 = _tired_walks(0.3, c)[0]
         s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
         r, r0 = contact_measures(m), contact_measures(m0)
         assert s.landing_excess_mm <= min(0.05, s0.landing_excess_mm), (c, s, s0)
-        assert s.jitter_ratio < s0.jitter_ratio - 0.1, (c, s, s0)
+        assert s.jitter_ratio < s0.jitter_ratio - 0.3, (c, s, s0)
         assert s.pop_ratio <= s0.pop_ratio + 0.02, (c, s, s0)
         assert r.sliding_max_mm <= r0.sliding_max_mm + 0.02, (c, r, r0)
         assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.05, (c, r, r0)
+
+
+def test_a_foot_landing_toes_down_takes_its_stretched_roll_in_after_the_strike(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 21: the landing turn eases a landed foot's stretched-leg roll in over
+    # LANDING_TURN (0.12 s) by a share that fades with the heel's share of the pivot at the
+    # strike, over LANDING_TURN_HEEL: 0.25 before, and tired at VR 0.3, landing toes down
+    # with 0.33-0.44 of its pivot on its heel, took the roll at once (its toes 3.5 mm further
+    # down than its coach's in the frame it landed). Over 2.0: tired VR 0.3 (5 s, line, C3)
+    # 2.225 -> 2.098 times its coach's jitter, landing excess 0.71 -> 0.00 mm; the default
+    # gait, landing on its heel, as it was, to the bit
+    from freewalk.walking import plan
+
+    default = _tired_walks(0.3, 3, None)[0]
+    m, coach = _tired_walks(0.3, 3)
+    monkeypatch.setattr(plan, "LANDING_TURN_HEEL", 0.25)
+    assert np.array_equal(default.pose.positions, _tired_walks(0.3, 3, None)[0].pose.positions)
+    m0 = _tired_walks(0.3, 3)[0]
+    s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
+    r, r0 = contact_measures(m), contact_measures(m0)
+    assert s.jitter_ratio < s0.jitter_ratio - 0.08, (s, s0)
+    assert s.landing_excess_mm <= min(0.05, s0.landing_excess_mm), (s, s0)
+    assert s.pop_ratio <= s0.pop_ratio + 0.02, (s, s0)
+    assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.05, (r, r0)
