@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -212,9 +212,14 @@ LANDING_TURN = 0.12
 """Seconds of a contact over which the stretched leg's roll a foot landing on its ball or
 toes had in its first frame on the floor is eased in
 (:func:`freewalk.walking.stance_parts_kernel.landing_stage`; 0: at once)."""
-LANDING_TURN_HEEL = 0.25
-"""The heel's share of the pivot at the strike up to which that roll is eased in, fading
-out to it (a foot landing on its heel holds its pitch on its heel)."""
+LANDING_TURN_HEEL = 2.0
+"""The heel's share of the pivot at the strike over which that roll's easing fades out (a
+smootherstep of the share over it: a foot landing on its heel, the share 1, eases half of
+it). 0.25 before session 21: tired at VR 0.3 lands toes down with 0.33-0.44 of its pivot on
+its heel, took its stretched leg's roll at once and its toes came down 3.5 mm further than
+its coach's in the frame it landed (with LAND_LOW; 8 s, line, C3: jitter 2.204 -> 2.087 x
+its coach's). A foot landing on its heel has no stretched roll to ease at the strike (every
+other walk of the grid as before)."""
 RELEASE_SPAN = 0.6
 """Part of the swing (from take-off to LAND_PHASE) over which a released foot returns to
 its coach (the slow walks': RELEASE_SPAN_SLOW)."""
@@ -478,6 +483,22 @@ LAND_EASE_SLOW_FC = (0.45, 0.55)
 """The band of cycle frequency (Hz) over which LAND_EASE_SLOW hands over to LAND_EASE (fc read
 from the support's share as :func:`_stretch_softness` reads it): VR 0.6 (0.58-0.62 Hz) and
 faster keep LAND_EASE."""
+LAND_LOW = 0.5
+"""Share of how far a landed foot's lowest point lies below its pivot at its strike (the
+shares' mean of its heel's, ball's and extremity's heights over the floor, its coach's toes
+down) that its pivot's descent is held up by further, eased out with it (session 21;
+:func:`freewalk.walking.plan_kernel.pivot_rows`; 0: none). The swing clears the foot by its
+lowest point, the descent held its pivot at SWING_LIFT: a foot landing toes down (tired at
+VR 0.3: its toes 2.4-4.4 mm below its pivot) stepped down by that much in the frame it landed,
+2.8 mm more than its coach's own (the whole of it, 1: the strike held too high, its
+following frames stepped instead; 0.5 of it: the landing frame as its coach's). A foot
+landing on its heel, its pivot there, has none of it (0, to the bit). Gated as
+LAND_EASE_SLOW is (below LAND_EASE_SLOW_FC[0] Hz, blended out by LAND_EASE_SLOW_FC[1]: VR
+0.3's walks; limp_left at VR 0.6, whose one foot lands 2-3 mm below its pivot over the 0.15 s
+descent, shook more with it, 1.599 -> 1.652 x its coach's). Not on a height field
+(constraint 5), nor in a mandatory support range."""
+LAND_LOW_FLAT = 0.4
+"""LAND_LOW for a foot laid flat (constraint 4), whose descent is LAND_EASE_SLOW_FLAT's."""
 LAND_SOFTNESS = 0.003
 """Width (metres) of the smooth maximum of that descent and the coach's own height."""
 LAND_HEEL = 0.5
@@ -968,6 +989,9 @@ class Pivot:
     down)."""
     swung: BoolArray
     """(F, ..., 2) the foot has left the floor before (its landing comes down from a swing)."""
+    low: FloatArray = field(default_factory=lambda: np.zeros(2))
+    """(..., 2) how far each foot's descent is held up further at its last strike, its lowest
+    point below its pivot (LAND_LOW of it; carried)."""
 
     @property
     def heel(self) -> FloatArray:
@@ -1089,6 +1113,8 @@ def _pivot(ch: Chunk) -> Pivot:
     stance_r = _rows(ch.pred.stance[..., None], c)  # (the support's share, per foot)
     ground_s, ground_a = _rows_many(c, (4,), ground_sites, ground_anc)
     was_on, was_swung = _rows_many((1, *c[1:]), (), state.contact[None], state.swung[None])
+    # (the landing's lift below the pivot at each foot's last strike: carried in and out)
+    low = np.array(state.land_low, dtype=np.float64).reshape(walkers, 2)
     # (the heights (F, ...) as (F, B) rows, one per walker: the array itself where it is so,
     # else broadcast over the feet and one foot's taken)
     heights = ch.pred.heights
@@ -1105,10 +1131,18 @@ def _pivot(ch: Chunk) -> Pivot:
         heights.reshape(frames, walkers), geo.heel_ball_reach, _rows(ch.st.pivots, c, (7, 3)),
         ground_s, ground_a, contact_r, was_on[0], was_swung[0], _PIVOT_CONSTS(ch.variant), ramp,
         PIVOT_HOVER, _EASE_CONSTS_FLAT if ch.variant.flat else _EASE_CONSTS, _HELD_CONSTS,
-        weights, at, swung, held)
+        weights, at, swung, held, _land_low(ch.variant, fl), low)
     return built(Pivot, weights=weights.reshape(*c, 3, 1), tilt=tilt.reshape(c),
                  untilted=untilted.reshape(c), at=at.reshape(*c, 3), held=held.reshape(*c, 3),
-                 swung=swung.reshape(c))
+                 swung=swung.reshape(c), low=low.reshape(state.land_low.shape))
+
+
+def _land_low(v: Variant, fl: Floor) -> float:
+    """LAND_LOW (a foot laid flat: LAND_LOW_FLAT) where it holds, on a level floor out of a
+    mandatory support range; else 0."""
+    if v.phases or v.uneven or not _level(fl):
+        return 0.0
+    return LAND_LOW_FLAT if v.flat else LAND_LOW
 
 
 def _pivot_values(flat: bool) -> tuple[float, ...]:
@@ -2442,6 +2476,7 @@ def plan(ch: Chunk) -> Plan:
                     lift_table=tg.lift_table, lift_last=tg.lift_last, need_last=need_last,
                     strike_pitch=strike, flat_filter=flat, landing_turn=landing,
                     last_time=np.asarray(ch.pred.time[-1], dtype=float), swung=pv.swung[-1],
+                    land_low=pv.low,
                     last_offset=off_s[-1], last_phase=phase[-1],
                     release_offset=rel.offset[-1], release_rate=rel.rate[-1],
                     release_phase=rel.phase[-1])
