@@ -198,6 +198,10 @@ LANDING_TURN = 0.12
 """Seconds of a contact over which the stretched leg's roll a foot landing on its ball or
 toes had in its first frame on the floor is eased in
 (:func:`freewalk.walking.stance_parts_kernel.landing_stage`; 0: at once)."""
+LANDING_GLIDE = 0.05
+"""Seconds over which a landed foot's held pivot comes to rest from the speed its coach's
+pivot drifts from its anchor in the contact's first frame (:func:`_landing_glide`; 0: held
+at once). Not at constraint 4 (the lay-flat's own landing) or 5."""
 LANDING_TURN_HEEL = 0.25
 """The heel's share of the pivot at the strike up to which that roll is eased in, fading
 out to it (a foot landing on its heel holds its pitch on its heel)."""
@@ -1081,6 +1085,43 @@ def _pivot(ch: Chunk) -> Pivot:
     return built(Pivot, weights=weights.reshape(*c, 3, 1), tilt=tilt.reshape(c),
                  untilted=untilted.reshape(c), at=at.reshape(*c, 3), held=held.reshape(*c, 3),
                  swung=swung.reshape(c))
+
+
+def _landing_glide(ch: Chunk, pv: Pivot) -> tuple[Pivot, FloatArray]:
+    """The held pivot of a landed foot glides on at the horizontal velocity its coach's
+    pivot drifted from its anchor over the contact's first frame after the strike, and comes
+    to rest over LANDING_GLIDE: by v T phi(since / T), phi(u) the integral of one less a
+    smootherstep (phi'(0) = 1, phi(1) = 1/2), so the landing foot leaves its swing at its
+    coach's speed instead of stopping in a frame. A coach foot that lands at rest (a heel
+    strike) glides by as much as it drifts: next to nothing. The velocity is kept to float32,
+    as it is carried (``SupportState.glide``; NaN where none is measured: off the floor, in
+    the strike's frame, a contact whose first frames were not planned here). Returns the
+    pivot with its held points moved and that velocity after the chunk. Not at constraint 4
+    (the lay-flat has its own landing) or on a height field (the approach tilts the foot)."""
+    c = ch.contact.shape
+    if not LANDING_GLIDE > 0.0 or ch.variant.flat or ch.variant.uneven:
+        return pv, np.full((*c[1:], 2), np.nan, dtype=np.float32)
+    since = ch.sup.since
+    on = ch.contact & pv.swung & (since > 0.0)
+    step = ch.steps.reshape((-1,) + (1,) * (len(c) - 1))
+    carried = np.broadcast_to(ch.state.glide, (*c[1:], 2)).astype(np.float64)
+    # (measured in the contact's first frame after the strike, the one whose frame before
+    # had none: at most a frame's step after it; then carried to the contact's end)
+    first = np.concatenate((~np.isfinite(carried[None, ..., 0]), ~on[:-1]), axis=0)
+    value = np.where((on & (since <= 1.5 * step))[..., None],
+                     (pv.at[..., :2] - pv.held[..., :2]) / np.where(on, since, 1.0)[..., None],
+                     np.nan).astype(np.float32).astype(np.float64)
+    frame = np.arange(c[0]).reshape(step.shape)
+    last = np.maximum.accumulate(np.where(~on | first, frame, -1), axis=0)
+    velocity = np.where((last >= 0)[..., None],
+                        np.take_along_axis(value, np.maximum(last, 0)[..., None], axis=0),
+                        carried)
+    u = np.clip(since / LANDING_GLIDE, 0.0, 1.0)
+    glide = (LANDING_GLIDE * (u - u ** 4 * (2.5 + u * (u - 3.0))))[..., None] * velocity
+    held = pv.held.copy()
+    held[..., :2] += np.where(on[..., None] & np.isfinite(velocity), glide, 0.0)
+    return built(Pivot, weights=pv.weights, tilt=pv.tilt, untilted=pv.untilted, at=pv.at,
+                 held=held, swung=pv.swung), velocity[-1].astype(np.float32)
 
 
 def _pivot_values(flat: bool) -> tuple[float, ...]:
@@ -2356,7 +2397,7 @@ def plan(ch: Chunk) -> Plan:
     stays above the floor by a smooth maximum (:func:`_targets`). The pelvis offset is
     planned from the targets (:func:`_pelvis`), not left free per frame. The constraints are
     variants of these targets (:class:`Variant`)."""
-    pv = _pivot(ch)
+    pv, glide = _landing_glide(ch, _pivot(ch))
     off_s, stretch_hold, slap, strike, flat, landing = _stance_offset(ch, pv)
     rel = _release(ch, off_s)
     off = np.where(ch.contact[..., None], off_s, _swing_offset(ch, rel))
@@ -2371,7 +2412,7 @@ def plan(ch: Chunk) -> Plan:
                     lift_table=tg.lift_table, lift_last=tg.lift_last, need_last=need_last,
                     strike_pitch=strike, flat_filter=flat, landing_turn=landing,
                     last_time=np.asarray(ch.pred.time[-1], dtype=float), swung=pv.swung[-1],
-                    last_offset=off_s[-1], last_phase=phase[-1],
+                    last_offset=off_s[-1], last_phase=phase[-1], glide=glide,
                     release_offset=rel.offset[-1], release_rate=rel.rate[-1],
                     release_phase=rel.phase[-1])
     return Plan(targets=tg, weights=pv.weights, dz=dz, state=state)

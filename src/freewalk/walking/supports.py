@@ -117,6 +117,10 @@ class SupportState:
     strike_pitch: FloatArray = field(default_factory=lambda: np.zeros(2))
     """(..., 2) constraint 4: each foot's coach's pitch in the first frame of its current (or
     last) contact (:func:`freewalk.walking.plan._strike_pitch`)."""
+    glide: FloatArray = field(default_factory=lambda: np.full((2, 2), np.nan, dtype=np.float32))
+    """(..., 2, 2) each landed foot's glide velocity (horizontal, m/s, float32: the state's
+    size), from its current contact's first frame after the strike
+    (:func:`freewalk.walking.plan._landing_glide`; NaN: not measured yet)."""
     landing_turn: FloatArray = field(default_factory=lambda: np.zeros(2))
     """(..., 2) each foot's stretched leg's roll at the strike of its current (or last)
     contact, as it is eased in (:func:`freewalk.walking.stance_parts_kernel.landing_stage`)."""
@@ -165,6 +169,7 @@ class SupportState:
             stretch_hold=np.full((*batch, 2, 2), np.nan),
             slap=np.full((*batch, 2, 4), np.nan),
             strike_pitch=np.zeros((*batch, 2)),
+            glide=np.full((*batch, 2, 2), np.nan, dtype=np.float32),
             landing_turn=np.zeros((*batch, 2)),
             flat_filter=np.full((*batch, 2, 2), np.nan),
             swung=np.zeros((*batch, 2), dtype=bool),
