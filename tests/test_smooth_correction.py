@@ -1881,3 +1881,48 @@ def test_the_slowest_walks_landed_pivot_comes_down_over_a_longer_ease(
                                  {"LAND_EASE_SLOW": plan.LAND_EASE})
     assert s.jitter_ratio < s0.jitter_ratio - 0.05, (s, s0)
     assert r.coach_rmse_deg <= 4.97, (r, r0)
+
+
+def _landing_speeds(m: Motion, side: int) -> tuple[float, float]:
+    """The mean horizontal speed (m/s) of a foot's lowest support point over the frame
+    before its strikes after the first second and over the frame after them: a foot that
+    lands moving and stops in a frame has the first but not the second."""
+    sites = m.pose.sites.reshape(m.frames, 2, 4, 3)[:, side]
+    con = np.asarray(m.pose.contact, dtype=bool)[:, side]
+    strikes = [f for f in np.nonzero(con[1:] & ~con[:-1])[0] + 1 if 60 <= f < m.frames - 1]
+    low = [int(np.argmin(sites[f, :, 2])) for f in strikes]
+    speed = [[float(np.linalg.norm(sites[f + a, k, :2] - sites[f + a - 1, k, :2])) * 60.0
+              for f, k in zip(strikes, low, strict=True)] for a in (0, 1)]
+    return float(np.mean(speed[0])), float(np.mean(speed[1]))
+
+
+def test_a_foot_landing_on_the_move_glides_to_rest(monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 21: limp_left's right foot (the leg it does not spare) touches down late in its
+    # support, on its ball or toes, its coach foot still drifting back, and the held
+    # pivot stopped it in a frame (the step in its velocity: a third of limp_left's excess at
+    # VR 1.0, frames 0..+1 of those strikes). The pivot now glides on at the drift its coach
+    # had over the first frame and comes to rest over LANDING_GLIDE (0.05 s): limp_left, VR
+    # 1.0, 5 s, line, C3, its jitter and pops against the held pivot's, the foot's speed over
+    # the strike's next frame that of the frame before, slides within their margins; C4 to
+    # the bit (the lay-flat lands on its own)
+    from freewalk.walking import plan
+
+    kw: dict[str, Any] = {"vr": parse_schedule(1.0), "style": "limp_left"}
+    coach = walk_clip(5.0, 60, constraint=0, **kw)
+    m, m4 = (walk_clip(5.0, 60, constraint=c, **kw) for c in (3, 4))
+    monkeypatch.setattr(plan, "LANDING_GLIDE", 0.0)
+    m0, m40 = (walk_clip(5.0, 60, constraint=c, **kw) for c in (3, 4))
+    assert np.array_equal(m4.pose.positions, m40.pose.positions)
+    s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
+    assert s.jitter_ratio < s0.jitter_ratio - 0.12, (s, s0)
+    assert s.pop_ratio < s0.pop_ratio - 0.5, (s, s0)
+    # (the right foot's lowest point moves 0.90 m/s in the strike's frame; held, 0.002 m/s
+    # in the next; gliding, 0.73)
+    before, after = _landing_speeds(m, 1)
+    before0, after0 = _landing_speeds(m0, 1)
+    assert before > 0.5 and before0 > 0.5, (before, before0)
+    assert after0 < 0.2 * before0 and after > 0.6 * before, (before0, after0, before, after)
+    r, r0 = contact_measures(m), contact_measures(m0)
+    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.05, (r, r0)
+    assert r.sliding_mean_mm <= r0.sliding_mean_mm + 0.002, (r, r0)
+    assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.02, (r, r0)

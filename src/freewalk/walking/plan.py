@@ -200,8 +200,15 @@ toes had in its first frame on the floor is eased in
 (:func:`freewalk.walking.stance_parts_kernel.landing_stage`; 0: at once)."""
 LANDING_GLIDE = 0.05
 """Seconds over which a landed foot's held pivot comes to rest from the speed its coach's
-pivot drifts from its anchor in the contact's first frame (:func:`_landing_glide`; 0: held
-at once). Not at constraint 4 (the lay-flat's own landing) or 5."""
+pivot drifts from its anchor in the contact's first frame (:func:`_landing_glide`; 0, or
+LANDING_GLIDE_SLOW 0: held at once). Not at constraint 4 (the lay-flat's own landing) or 5.
+Longer, the glide reaches the frames where the foot is down on the floor at VR 1.0 and
+faster: it slides there."""
+LANDING_GLIDE_SLOW = 0.065
+"""LANDING_GLIDE of the slow walks, below a cycle frequency fc of LANDING_GLIDE_SLOW_FC[0]
+Hz, blended by a smootherstep of fc to LANDING_GLIDE by LANDING_GLIDE_SLOW_FC[1] (their
+landed foot comes down over more frames)."""
+LANDING_GLIDE_SLOW_FC = (0.7, 0.8)
 LANDING_TURN_HEEL = 0.25
 """The heel's share of the pivot at the strike up to which that roll is eased in, fading
 out to it (a foot landing on its heel holds its pitch on its heel)."""
@@ -1088,18 +1095,20 @@ def _pivot(ch: Chunk) -> Pivot:
 
 
 def _landing_glide(ch: Chunk, pv: Pivot) -> tuple[Pivot, FloatArray]:
-    """The held pivot of a landed foot glides on at the horizontal velocity its coach's
+    """The held pivot of a landed foot glides on at the horizontal velocity v its coach's
     pivot drifted from its anchor over the contact's first frame after the strike, and comes
-    to rest over LANDING_GLIDE: by v T phi(since / T), phi(u) the integral of one less a
-    smootherstep (phi'(0) = 1, phi(1) = 1/2), so the landing foot leaves its swing at its
-    coach's speed instead of stopping in a frame. A coach foot that lands at rest (a heel
-    strike) glides by as much as it drifts: next to nothing. The velocity is kept to float32,
-    as it is carried (``SupportState.glide``; NaN where none is measured: off the floor, in
-    the strike's frame, a contact whose first frames were not planned here). Returns the
-    pivot with its held points moved and that velocity after the chunk. Not at constraint 4
-    (the lay-flat has its own landing) or on a height field (the approach tilts the foot)."""
+    to rest over T (LANDING_GLIDE; the slow walks' LANDING_GLIDE_SLOW, :func:`_slow_band`):
+    by v T phi(since / T), phi(u) the integral of one less a smootherstep (phi'(0) = 1,
+    phi(1) = 1/2), so the landing foot leaves its swing at its coach's speed instead of
+    stopping in a frame. A coach foot that lands at rest (a heel strike) glides by as much
+    as it drifts: next to nothing. The velocity is kept to float32, as it is carried
+    (``SupportState.glide``; NaN where none is measured: off the floor, in the strike's
+    frame, a contact whose first frames were not planned here). Returns the pivot with its
+    held points moved and that velocity after the chunk. Not at constraint 4 (the lay-flat
+    has its own landing) or on a height field (the approach tilts the foot)."""
     c = ch.contact.shape
-    if not LANDING_GLIDE > 0.0 or ch.variant.flat or ch.variant.uneven:
+    v = ch.variant
+    if not min(LANDING_GLIDE, LANDING_GLIDE_SLOW) > 0.0 or v.flat or v.uneven:
         return pv, np.full((*c[1:], 2), np.nan, dtype=np.float32)
     since = ch.sup.since
     on = ch.contact & pv.swung & (since > 0.0)
@@ -1116,8 +1125,9 @@ def _landing_glide(ch: Chunk, pv: Pivot) -> tuple[Pivot, FloatArray]:
     velocity = np.where((last >= 0)[..., None],
                         np.take_along_axis(value, np.maximum(last, 0)[..., None], axis=0),
                         carried)
-    u = np.clip(since / LANDING_GLIDE, 0.0, 1.0)
-    glide = (LANDING_GLIDE * (u - u ** 4 * (2.5 + u * (u - 3.0))))[..., None] * velocity
+    span = _slow_band(ch, LANDING_GLIDE, LANDING_GLIDE_SLOW, LANDING_GLIDE_SLOW_FC)
+    u = np.clip(since / span, 0.0, 1.0)
+    glide = (span * (u - u ** 4 * (2.5 + u * (u - 3.0))))[..., None] * velocity
     held = pv.held.copy()
     held[..., :2] += np.where(on[..., None] & np.isfinite(velocity), glide, 0.0)
     return built(Pivot, weights=pv.weights, tilt=pv.tilt, untilted=pv.untilted, at=pv.at,
