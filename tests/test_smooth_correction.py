@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import replace
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import pytest
@@ -617,7 +617,9 @@ def test_the_stretch_roll_lets_go_smoothly_in_the_loading_response(
     # (with the strike's heel share of the same session, merged after: 54.6 / 17.5 / 55.6
     # -> 20.1 / 13.5 / 18.8, the jitter 1.504 / 1.405 / 1.473 -> 1.430 / 1.387 / 1.397)
     assert with_it[1] < 0.8 * without[1], (with_it, without)
-    assert with_it[0] < without[0] - 0.015, (with_it, without)
+    # (session 21: the landing glide takes part of the hold's price first: tired 1.290
+    # against 1.300 without the hold; was 0.015 apart)
+    assert with_it[0] < without[0] - 0.008, (with_it, without)
     r = contact_measures(m)
     assert r.penetration_mm <= 0.05 and r.sliding_max_mm <= 0.5, r
 
@@ -1260,7 +1262,9 @@ def test_a_foot_landing_on_its_ball_takes_its_stretched_legs_roll_over_frames(
     assert s.pop_ratio <= 1.5 < 2.0 < s0.pop_ratio, (s, s0)
     assert s.jitter_ratio < s0.jitter_ratio - 0.2, (s, s0)
     assert r.sliding_mean_mm <= r0.sliding_mean_mm + 0.005, (r, r0)
-    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.01, (r, r0)
+    # (session 21: with the landing glide, which lets the right foot land on the move, its
+    # largest slide is 0.16 mm against 0.13 without the turn; was within 0.01)
+    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.04, (r, r0)
     assert r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)
 
 
@@ -1772,7 +1776,10 @@ def test_the_slow_walks_landing_knee_follows_a_narrower_stretch_onset(
     assert np.array_equal(fast.pose.positions, fast0.pose.positions)
     assert ankle_rise(m, coach) < ankle_rise(m0, coach) - 3.0, (
         ankle_rise(m, coach), ankle_rise(m0, coach))
-    assert knee_in_loading(m, coach) < 0.8 * knee_in_loading(m0, coach), (
+    # (session 21: with the landing glide the heel's first frames glide with the coach's
+    # drift, 0.12-0.18 m/s here, and the knee over frames +2..+8 is 1,538 against 1,787 m/s^3
+    # without the narrow onset; was 1,426 against 1,907)
+    assert knee_in_loading(m, coach) < 0.9 * knee_in_loading(m0, coach), (
         knee_in_loading(m, coach), knee_in_loading(m0, coach))
     s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
     assert s.jitter_ratio < s0.jitter_ratio - 0.07, (s, s0)
@@ -1905,7 +1912,18 @@ def test_a_foot_landing_on_the_move_glides_to_rest(monkeypatch: pytest.MonkeyPat
     # 1.0, 5 s, line, C3, its jitter and pops against the held pivot's, the foot's speed over
     # the strike's next frame that of the frame before, slides within their margins; C4 to
     # the bit (the lay-flat lands on its own)
+    from types import SimpleNamespace
+
     from freewalk.walking import plan
+
+    # (the glide's span, hand-worked: LANDING_GLIDE_SLOW up to 0.7 Hz, LANDING_GLIDE from
+    # 0.8 Hz, their mean at 0.75 Hz, where a smootherstep is 1/2)
+    fcs = np.array([0.38, 0.7, 0.75, 0.8, 0.86])
+    ch = SimpleNamespace(pred=SimpleNamespace(
+        stance=plan._STANCE_AT_REST - plan._STANCE_PER_FC * fcs), contact=np.zeros((5, 2)))
+    span = plan._slow_band(cast(Any, ch), plan.LANDING_GLIDE, plan.LANDING_GLIDE_SLOW,
+                           plan.LANDING_GLIDE_SLOW_FC)
+    np.testing.assert_allclose(span[:, 0], [0.065, 0.065, 0.0575, 0.05, 0.05], atol=1e-12)
 
     kw: dict[str, Any] = {"vr": parse_schedule(1.0), "style": "limp_left"}
     coach = walk_clip(5.0, 60, constraint=0, **kw)

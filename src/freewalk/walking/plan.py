@@ -1105,10 +1105,11 @@ def _landing_glide(ch: Chunk, pv: Pivot) -> tuple[Pivot, FloatArray]:
     (``SupportState.glide``; NaN where none is measured: off the floor, in the strike's
     frame, a contact whose first frames were not planned here). Returns the pivot with its
     held points moved and that velocity after the chunk. Not at constraint 4 (the lay-flat
-    has its own landing) or on a height field (the approach tilts the foot)."""
+    has its own landing), on a height field (the approach tilts the foot) or with the
+    mandatory support ranges (the foot is put on the floor at once: it would slide)."""
     c = ch.contact.shape
     v = ch.variant
-    if not min(LANDING_GLIDE, LANDING_GLIDE_SLOW) > 0.0 or v.flat or v.uneven:
+    if not min(LANDING_GLIDE, LANDING_GLIDE_SLOW) > 0.0 or v.flat or v.uneven or v.phases:
         return pv, np.full((*c[1:], 2), np.nan, dtype=np.float32)
     since = ch.sup.since
     on = ch.contact & pv.swung & (since > 0.0)
