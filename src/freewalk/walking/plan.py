@@ -1109,30 +1109,60 @@ def _landing_glide(ch: Chunk, pv: Pivot) -> tuple[Pivot, FloatArray]:
     mandatory support ranges (the foot is put on the floor at once: it would slide)."""
     c = ch.contact.shape
     v = ch.variant
-    if not min(LANDING_GLIDE, LANDING_GLIDE_SLOW) > 0.0 or v.flat or v.uneven or v.phases:
-        return pv, np.full((*c[1:], 2), np.nan, dtype=np.float32)
     since = ch.sup.since
-    on = ch.contact & pv.swung & (since > 0.0)
+    on = ch.contact & pv.swung
+    on &= since > 0.0
+    if not min(LANDING_GLIDE, LANDING_GLIDE_SLOW) > 0.0 or v.flat or v.uneven or v.phases \
+            or not on.any():
+        return pv, np.full((*c[1:], 2), np.nan, dtype=np.float32)
+    velocity = _glide_velocity(ch, pv, on)
+    lo, hi = LANDING_GLIDE_SLOW_FC
+    fc = (_STANCE_AT_REST - np.asarray(ch.pred.stance, dtype=np.float64)) / _STANCE_PER_FC
+    slow = smootherstep(clip((fc - lo) / (hi - lo), 0.0, 1.0))
+    span = (LANDING_GLIDE_SLOW + (LANDING_GLIDE - LANDING_GLIDE_SLOW) * slow)[..., None]
+    u = clip(since / span, 0.0, 1.0)
+    glide = span * (u - u ** 4 * (2.5 + u * (u - 3.0)))
+    held = pv.held.copy()
+    held[..., :2] += np.where(on[..., None] & (velocity == velocity), glide[..., None] * velocity,
+                              0.0)
+    return built(Pivot, weights=pv.weights, tilt=pv.tilt, untilted=pv.untilted, at=pv.at,
+                 held=held, swung=pv.swung), velocity[-1].astype(np.float32)
+
+
+def _glide_velocity(ch: Chunk, pv: Pivot, on: BoolArray) -> FloatArray:
+    """The landing glide's velocity (F, ..., 2, 2) of :func:`_landing_glide`: measured in the
+    contact's first frame after the strike (``on``: the landed feet, after it), the one whose
+    frame before had none, where that is at most a frame's step after it (else NaN: a contact
+    whose first frames were not planned here); then carried to the contact's end; NaN off
+    the floor."""
+    c = ch.contact.shape
+    since = ch.sup.since
+    carried = np.asarray(ch.state.glide, dtype=np.float64)
     step = ch.steps.reshape((-1,) + (1,) * (len(c) - 1))
-    carried = np.broadcast_to(ch.state.glide, (*c[1:], 2)).astype(np.float64)
-    # (measured in the contact's first frame after the strike, the one whose frame before
-    # had none: at most a frame's step after it; then carried to the contact's end)
-    first = np.concatenate((~np.isfinite(carried[None, ..., 0]), ~on[:-1]), axis=0)
-    value = np.where((on & (since <= 1.5 * step))[..., None],
-                     (pv.at[..., :2] - pv.held[..., :2]) / np.where(on, since, 1.0)[..., None],
-                     np.nan).astype(np.float32).astype(np.float64)
+    if c[0] == 1:  # (one frame, a walker's or a crowd's step)
+        velocity = np.array(np.broadcast_to(carried, (*c, 2)))
+        new = on & (velocity[..., 0] != velocity[..., 0])
+        if new.any():
+            velocity[new] = _drift(pv, since, new & (since <= 1.5 * step))[new]
+        velocity[~on] = np.nan
+        return velocity
+    first = np.concatenate((np.broadcast_to(carried[..., 0] != carried[..., 0], c[1:])[None],
+                            ~on[:-1]), axis=0)
+    value = _drift(pv, since, on & (since <= 1.5 * step))
     frame = np.arange(c[0]).reshape(step.shape)
     last = np.maximum.accumulate(np.where(~on | first, frame, -1), axis=0)
     velocity = np.where((last >= 0)[..., None],
                         np.take_along_axis(value, np.maximum(last, 0)[..., None], axis=0),
-                        carried)
-    span = _slow_band(ch, LANDING_GLIDE, LANDING_GLIDE_SLOW, LANDING_GLIDE_SLOW_FC)
-    u = np.clip(since / span, 0.0, 1.0)
-    glide = (span * (u - u ** 4 * (2.5 + u * (u - 3.0))))[..., None] * velocity
-    held = pv.held.copy()
-    held[..., :2] += np.where(on[..., None] & np.isfinite(velocity), glide, 0.0)
-    return built(Pivot, weights=pv.weights, tilt=pv.tilt, untilted=pv.untilted, at=pv.at,
-                 held=held, swung=pv.swung), velocity[-1].astype(np.float32)
+                        np.broadcast_to(carried, (*c, 2)))
+    velocity[~on] = np.nan
+    return np.asarray(velocity)
+
+
+def _drift(pv: Pivot, since: FloatArray, ok: BoolArray) -> FloatArray:
+    """The horizontal velocity (F, ..., 2, 2) of each coach pivot's drift from its held
+    point since the strike, kept to float32 (as it is carried), where ``ok``, else NaN."""
+    d = (pv.at[..., :2] - pv.held[..., :2]) / np.where(ok, since, 1.0)[..., None]
+    return np.where(ok[..., None], d.astype(np.float32).astype(np.float64), np.nan)
 
 
 def _pivot_values(flat: bool) -> tuple[float, ...]:
