@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import replace
-from typing import Any, cast
+from typing import Any
 
 import numpy as np
 import pytest
@@ -1912,18 +1912,15 @@ def test_a_foot_landing_on_the_move_glides_to_rest(monkeypatch: pytest.MonkeyPat
     # 1.0, 5 s, line, C3, its jitter and pops against the held pivot's, the foot's speed over
     # the strike's next frame that of the frame before, slides within their margins; C4 to
     # the bit (the lay-flat lands on its own)
-    from types import SimpleNamespace
-
     from freewalk.walking import plan
 
     # (the glide's span, hand-worked: LANDING_GLIDE_SLOW up to 0.7 Hz, LANDING_GLIDE from
     # 0.8 Hz, their mean at 0.75 Hz, where a smootherstep is 1/2)
     fcs = np.array([0.38, 0.7, 0.75, 0.8, 0.86])
-    ch = SimpleNamespace(pred=SimpleNamespace(
-        stance=plan._STANCE_AT_REST - plan._STANCE_PER_FC * fcs), contact=np.zeros((5, 2)))
-    span = plan._slow_band(cast(Any, ch), plan.LANDING_GLIDE, plan.LANDING_GLIDE_SLOW,
-                           plan.LANDING_GLIDE_SLOW_FC)
-    np.testing.assert_allclose(span[:, 0], [0.065, 0.065, 0.0575, 0.05, 0.05], atol=1e-12)
+    fast = plan._fast_share(plan._STANCE_AT_REST - plan._STANCE_PER_FC * fcs,
+                            plan.LANDING_GLIDE_SLOW_FC)
+    span = plan.LANDING_GLIDE_SLOW + (plan.LANDING_GLIDE - plan.LANDING_GLIDE_SLOW) * fast
+    np.testing.assert_allclose(span, [0.065, 0.065, 0.0575, 0.05, 0.05], atol=1e-12)
 
     kw: dict[str, Any] = {"vr": parse_schedule(1.0), "style": "limp_left"}
     coach = walk_clip(5.0, 60, constraint=0, **kw)

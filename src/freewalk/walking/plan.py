@@ -1097,7 +1097,7 @@ def _pivot(ch: Chunk) -> Pivot:
 def _landing_glide(ch: Chunk, pv: Pivot) -> tuple[Pivot, FloatArray]:
     """The held pivot of a landed foot glides on at the horizontal velocity v its coach's
     pivot drifted from its anchor over the contact's first frame after the strike, and comes
-    to rest over T (LANDING_GLIDE; the slow walks' LANDING_GLIDE_SLOW, :func:`_slow_band`):
+    to rest over T (LANDING_GLIDE; the slow walks' LANDING_GLIDE_SLOW, :func:`_fast_share`):
     by v T phi(since / T), phi(u) the integral of one less a smootherstep (phi'(0) = 1,
     phi(1) = 1/2), so the landing foot leaves its swing at its coach's speed instead of
     stopping in a frame. A coach foot that lands at rest (a heel strike) glides by as much
@@ -1116,10 +1116,8 @@ def _landing_glide(ch: Chunk, pv: Pivot) -> tuple[Pivot, FloatArray]:
             or not on.any():
         return pv, np.full((*c[1:], 2), np.nan, dtype=np.float32)
     velocity = _glide_velocity(ch, pv, on)
-    lo, hi = LANDING_GLIDE_SLOW_FC
-    fc = (_STANCE_AT_REST - np.asarray(ch.pred.stance, dtype=np.float64)) / _STANCE_PER_FC
-    slow = smootherstep(clip((fc - lo) / (hi - lo), 0.0, 1.0))
-    span = (LANDING_GLIDE_SLOW + (LANDING_GLIDE - LANDING_GLIDE_SLOW) * slow)[..., None]
+    fast = _fast_share(np.asarray(ch.pred.stance, dtype=np.float64), LANDING_GLIDE_SLOW_FC)
+    span = (LANDING_GLIDE_SLOW + (LANDING_GLIDE - LANDING_GLIDE_SLOW) * fast)[..., None]
     u = clip(since / span, 0.0, 1.0)
     glide = span * (u - u ** 4 * (2.5 + u * (u - 3.0)))
     held = pv.held.copy()
@@ -1658,11 +1656,17 @@ def _slow_band(ch: Chunk, fast: float, slow_width: float, fcs: tuple[float, floa
     blended by a smootherstep of fc to ``fast`` by ``fcs[1]`` (exactly ``fast`` from there):
     the NumPy form of :func:`freewalk.walking.plan_kernel.slow_share`, for constraint 4's
     NumPy lay-flat (:func:`_flat_reach_band`, :func:`_flat_land_band`)."""
-    lo, hi = fcs
-    fc = (_STANCE_AT_REST - np.asarray(ch.pred.stance)[..., None]) / _STANCE_PER_FC
-    slow = 1.0 - smootherstep(clip((fc - lo) / (hi - lo), 0.0, 1.0))
+    slow = 1.0 - _fast_share(np.asarray(ch.pred.stance)[..., None], fcs)
     band = fast + (slow_width - fast) * slow
     return np.asarray(np.broadcast_to(band, ch.contact.shape))
+
+
+def _fast_share(stance: FloatArray, fcs: tuple[float, float]) -> FloatArray:
+    """0 below a cycle frequency fc of ``fcs[0]`` Hz, rising by a smootherstep of fc to 1 by
+    ``fcs[1]``, fc read from the support's share ``stance`` (Ds% = a + b fc, 3.3)."""
+    lo, hi = fcs
+    fc = (_STANCE_AT_REST - stance) / _STANCE_PER_FC
+    return smootherstep(clip((fc - lo) / (hi - lo), 0.0, 1.0))
 
 
 def _flat_roll(w: FloatArray, since: FloatArray) -> FloatArray:
