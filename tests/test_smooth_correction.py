@@ -617,7 +617,9 @@ def test_the_stretch_roll_lets_go_smoothly_in_the_loading_response(
     # (with the strike's heel share of the same session, merged after: 54.6 / 17.5 / 55.6
     # -> 20.1 / 13.5 / 18.8, the jitter 1.504 / 1.405 / 1.473 -> 1.430 / 1.387 / 1.397)
     assert with_it[1] < 0.8 * without[1], (with_it, without)
-    assert with_it[0] < without[0] - 0.015, (with_it, without)
+    # (session 21: the landing glide takes part of the hold's price first: tired 1.290
+    # against 1.300 without the hold; was 0.015 apart)
+    assert with_it[0] < without[0] - 0.008, (with_it, without)
     r = contact_measures(m)
     assert r.penetration_mm <= 0.05 and r.sliding_max_mm <= 0.5, r
 
@@ -1268,7 +1270,9 @@ def test_a_foot_landing_on_its_ball_takes_its_stretched_legs_roll_over_frames(
     assert s.pop_ratio <= 1.5 < 2.0 < s0.pop_ratio, (s, s0)
     assert s.jitter_ratio < s0.jitter_ratio - 0.2, (s, s0)
     assert r.sliding_mean_mm <= r0.sliding_mean_mm + 0.005, (r, r0)
-    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.01, (r, r0)
+    # (session 21: with the landing glide, which lets the right foot land on the move, its
+    # largest slide is 0.16 mm against 0.13 without the turn; was within 0.01)
+    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.04, (r, r0)
     assert r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)
 
 
@@ -1780,7 +1784,10 @@ def test_the_slow_walks_landing_knee_follows_a_narrower_stretch_onset(
     assert np.array_equal(fast.pose.positions, fast0.pose.positions)
     assert ankle_rise(m, coach) < ankle_rise(m0, coach) - 3.0, (
         ankle_rise(m, coach), ankle_rise(m0, coach))
-    assert knee_in_loading(m, coach) < 0.8 * knee_in_loading(m0, coach), (
+    # (session 21: with the landing glide the heel's first frames glide with the coach's
+    # drift, 0.12-0.18 m/s here, and the knee over frames +2..+8 is 1,538 against 1,787 m/s^3
+    # without the narrow onset; was 1,426 against 1,907)
+    assert knee_in_loading(m, coach) < 0.9 * knee_in_loading(m0, coach), (
         knee_in_loading(m, coach), knee_in_loading(m0, coach))
     s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
     assert s.jitter_ratio < s0.jitter_ratio - 0.07, (s, s0)
@@ -2058,3 +2065,56 @@ def test_a_foot_landing_toes_down_takes_its_stretched_roll_in_after_the_strike(
     assert s.landing_excess_mm <= min(0.05, s0.landing_excess_mm), (s, s0)
     assert s.pop_ratio <= s0.pop_ratio + 0.02, (s, s0)
     assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.05, (r, r0)
+
+
+def _landing_speeds(m: Motion, side: int) -> tuple[float, float]:
+    """The mean horizontal speed (m/s) of a foot's lowest support point over the frame
+    before its strikes after the first second and over the frame after them: a foot that
+    lands moving and stops in a frame has the first but not the second."""
+    sites = m.pose.sites.reshape(m.frames, 2, 4, 3)[:, side]
+    con = np.asarray(m.pose.contact, dtype=bool)[:, side]
+    strikes = [f for f in np.nonzero(con[1:] & ~con[:-1])[0] + 1 if 60 <= f < m.frames - 1]
+    low = [int(np.argmin(sites[f, :, 2])) for f in strikes]
+    speed = [[float(np.linalg.norm(sites[f + a, k, :2] - sites[f + a - 1, k, :2])) * 60.0
+              for f, k in zip(strikes, low, strict=True)] for a in (0, 1)]
+    return float(np.mean(speed[0])), float(np.mean(speed[1]))
+
+
+def test_a_foot_landing_on_the_move_glides_to_rest(monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 21: limp_left's right foot (the leg it does not spare) touches down late in its
+    # support, on its ball or toes, its coach foot still drifting back, and the held
+    # pivot stopped it in a frame (the step in its velocity: a third of limp_left's excess at
+    # VR 1.0, frames 0..+1 of those strikes). The pivot now glides on at the drift its coach
+    # had over the first frame and comes to rest over LANDING_GLIDE (0.05 s): limp_left, VR
+    # 1.0, 5 s, line, C3, its jitter and pops against the held pivot's, the foot's speed over
+    # the strike's next frame that of the frame before, slides within their margins; C4 to
+    # the bit (the lay-flat lands on its own)
+    from freewalk.walking import plan
+
+    # (the glide's span, hand-worked: LANDING_GLIDE_SLOW up to 0.7 Hz, LANDING_GLIDE from
+    # 0.8 Hz, their mean at 0.75 Hz, where a smootherstep is 1/2)
+    fcs = np.array([0.38, 0.7, 0.75, 0.8, 0.86])
+    fast = plan._fast_share(plan._STANCE_AT_REST - plan._STANCE_PER_FC * fcs,
+                            plan.LANDING_GLIDE_SLOW_FC)
+    span = plan.LANDING_GLIDE_SLOW + (plan.LANDING_GLIDE - plan.LANDING_GLIDE_SLOW) * fast
+    np.testing.assert_allclose(span, [0.065, 0.065, 0.0575, 0.05, 0.05], atol=1e-12)
+
+    kw: dict[str, Any] = {"vr": parse_schedule(1.0), "style": "limp_left"}
+    coach = walk_clip(5.0, 60, constraint=0, **kw)
+    m, m4 = (walk_clip(5.0, 60, constraint=c, **kw) for c in (3, 4))
+    monkeypatch.setattr(plan, "LANDING_GLIDE", 0.0)
+    m0, m40 = (walk_clip(5.0, 60, constraint=c, **kw) for c in (3, 4))
+    assert np.array_equal(m4.pose.positions, m40.pose.positions)
+    s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
+    assert s.jitter_ratio < s0.jitter_ratio - 0.12, (s, s0)
+    assert s.pop_ratio < s0.pop_ratio - 0.5, (s, s0)
+    # (the right foot's lowest point moves 0.90 m/s in the strike's frame; held, 0.002 m/s
+    # in the next; gliding, 0.73)
+    before, after = _landing_speeds(m, 1)
+    before0, after0 = _landing_speeds(m0, 1)
+    assert before > 0.5 and before0 > 0.5, (before, before0)
+    assert after0 < 0.2 * before0 and after > 0.6 * before, (before0, after0, before, after)
+    r, r0 = contact_measures(m), contact_measures(m0)
+    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.05, (r, r0)
+    assert r.sliding_mean_mm <= r0.sliding_mean_mm + 0.002, (r, r0)
+    assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.02, (r, r0)

@@ -212,6 +212,17 @@ LANDING_TURN = 0.12
 """Seconds of a contact over which the stretched leg's roll a foot landing on its ball or
 toes had in its first frame on the floor is eased in
 (:func:`freewalk.walking.stance_parts_kernel.landing_stage`; 0: at once)."""
+LANDING_GLIDE = 0.05
+"""Seconds over which a landed foot's held pivot comes to rest from the speed its coach's
+pivot drifts from its anchor in the contact's first frame (:func:`_landing_glide`; 0, or
+LANDING_GLIDE_SLOW 0: held at once). Not at constraint 4 (the lay-flat's own landing) or 5.
+Longer, the glide reaches the frames where the foot is down on the floor at VR 1.0 and
+faster: it slides there."""
+LANDING_GLIDE_SLOW = 0.065
+"""LANDING_GLIDE of the slow walks, below a cycle frequency fc of LANDING_GLIDE_SLOW_FC[0]
+Hz, blended by a smootherstep of fc to LANDING_GLIDE by LANDING_GLIDE_SLOW_FC[1] (their
+landed foot comes down over more frames)."""
+LANDING_GLIDE_SLOW_FC = (0.7, 0.8)
 LANDING_TURN_HEEL = 2.0
 """The heel's share of the pivot at the strike over which that roll's easing fades out (a
 smootherstep of the share over it: a foot landing on its heel, the share 1, eases half of
@@ -1145,6 +1156,76 @@ def _land_low(v: Variant, fl: Floor) -> float:
     return LAND_LOW_FLAT if v.flat else LAND_LOW
 
 
+def _landing_glide(ch: Chunk, pv: Pivot) -> tuple[Pivot, FloatArray]:
+    """The held pivot of a landed foot glides on at the horizontal velocity v its coach's
+    pivot drifted from its anchor over the contact's first frame after the strike, and comes
+    to rest over T (LANDING_GLIDE; the slow walks' LANDING_GLIDE_SLOW, :func:`_fast_share`):
+    by v T phi(since / T), phi(u) the integral of one less a smootherstep (phi'(0) = 1,
+    phi(1) = 1/2), so the landing foot leaves its swing at its coach's speed instead of
+    stopping in a frame. A coach foot that lands at rest (a heel strike) glides by as much
+    as it drifts: next to nothing. The velocity is kept to float16, as it is carried
+    (``SupportState.glide``; NaN where none is measured: off the floor, in the strike's
+    frame, a contact whose first frames were not planned here). Returns the pivot with its
+    held points moved and that velocity after the chunk. Not at constraint 4 (the lay-flat
+    has its own landing), on a height field (the approach tilts the foot) or with the
+    mandatory support ranges (the foot is put on the floor at once: it would slide)."""
+    c = ch.contact.shape
+    v = ch.variant
+    since = ch.sup.since
+    on = ch.contact & pv.swung
+    on &= since > 0.0
+    if not min(LANDING_GLIDE, LANDING_GLIDE_SLOW) > 0.0 or v.flat or v.uneven or v.phases \
+            or not on.any():
+        return pv, np.full((*c[1:], 2), np.nan, dtype=np.float16)
+    velocity = _glide_velocity(ch, pv, on)
+    fast = _fast_share(np.asarray(ch.pred.stance, dtype=np.float64), LANDING_GLIDE_SLOW_FC)
+    span = (LANDING_GLIDE_SLOW + (LANDING_GLIDE - LANDING_GLIDE_SLOW) * fast)[..., None]
+    u = clip(since / span, 0.0, 1.0)
+    glide = span * (u - u ** 4 * (2.5 + u * (u - 3.0)))
+    held = pv.held.copy()
+    held[..., :2] += np.where(on[..., None] & (velocity == velocity), glide[..., None] * velocity,
+                              0.0)
+    return built(Pivot, weights=pv.weights, tilt=pv.tilt, untilted=pv.untilted, at=pv.at,
+                 held=held, swung=pv.swung), velocity[-1].astype(np.float16)
+
+
+def _glide_velocity(ch: Chunk, pv: Pivot, on: BoolArray) -> FloatArray:
+    """The landing glide's velocity (F, ..., 2, 2) of :func:`_landing_glide`: measured in the
+    contact's first frame after the strike (``on``: the landed feet, after it), the one whose
+    frame before had none, where that is at most a frame's step after it (else NaN: a contact
+    whose first frames were not planned here); then carried to the contact's end; NaN off
+    the floor."""
+    c = ch.contact.shape
+    since = ch.sup.since
+    carried = np.asarray(ch.state.glide, dtype=np.float64)
+    step = ch.steps.reshape((-1,) + (1,) * (len(c) - 1))
+    if c[0] == 1:  # (one frame, a walker's or a crowd's step)
+        velocity = np.array(np.broadcast_to(carried, (*c, 2)))
+        new = on & (velocity[..., 0] != velocity[..., 0])
+        if new.any():
+            velocity[new] = _drift(pv, since, new & (since <= 1.5 * step))[new]
+        velocity[~on] = np.nan
+        return velocity
+    first = np.concatenate((np.broadcast_to(carried[..., 0] != carried[..., 0], c[1:])[None],
+                            ~on[:-1]), axis=0)
+    value = _drift(pv, since, on & (since <= 1.5 * step))
+    frame = np.arange(c[0]).reshape(step.shape)
+    last = np.maximum.accumulate(np.where(~on | first, frame, -1), axis=0)
+    velocity = np.where((last >= 0)[..., None],
+                        np.take_along_axis(value, np.maximum(last, 0)[..., None], axis=0),
+                        np.broadcast_to(carried, (*c, 2)))
+    velocity[~on] = np.nan
+    return np.asarray(velocity)
+
+
+def _drift(pv: Pivot, since: FloatArray, ok: BoolArray) -> FloatArray:
+    """The horizontal velocity (F, ..., 2, 2) of each coach pivot's drift from its held
+    point since the strike, kept to float16 (as it is carried: 2^-11 of it, under 0.5 mm/s
+    for a drift under 1 m/s, 0.03 mm over a glide), where ``ok``, else NaN."""
+    d = (pv.at[..., :2] - pv.held[..., :2]) / np.where(ok, since, 1.0)[..., None]
+    return np.where(ok[..., None], d.astype(np.float16).astype(np.float64), np.nan)
+
+
 def _pivot_values(flat: bool) -> tuple[float, ...]:
     """The pivot's constants as :func:`freewalk.walking.plan_kernel.pivot_rows` takes them
     (a foot laid flat, constraint 4: LAND_EASE_SLOW_FLAT)."""
@@ -1638,11 +1719,17 @@ def _slow_band(ch: Chunk, fast: float, slow_width: float, fcs: tuple[float, floa
     blended by a smootherstep of fc to ``fast`` by ``fcs[1]`` (exactly ``fast`` from there):
     the NumPy form of :func:`freewalk.walking.plan_kernel.slow_share`, for constraint 4's
     NumPy lay-flat (:func:`_flat_reach_band`, :func:`_flat_land_band`)."""
-    lo, hi = fcs
-    fc = (_STANCE_AT_REST - np.asarray(ch.pred.stance)[..., None]) / _STANCE_PER_FC
-    slow = 1.0 - smootherstep(clip((fc - lo) / (hi - lo), 0.0, 1.0))
+    slow = 1.0 - _fast_share(np.asarray(ch.pred.stance)[..., None], fcs)
     band = fast + (slow_width - fast) * slow
     return np.asarray(np.broadcast_to(band, ch.contact.shape))
+
+
+def _fast_share(stance: FloatArray, fcs: tuple[float, float]) -> FloatArray:
+    """0 below a cycle frequency fc of ``fcs[0]`` Hz, rising by a smootherstep of fc to 1 by
+    ``fcs[1]``, fc read from the support's share ``stance`` (Ds% = a + b fc, 3.3)."""
+    lo, hi = fcs
+    fc = (_STANCE_AT_REST - stance) / _STANCE_PER_FC
+    return smootherstep(clip((fc - lo) / (hi - lo), 0.0, 1.0))
 
 
 def _flat_roll(w: FloatArray, since: FloatArray) -> FloatArray:
@@ -2460,7 +2547,7 @@ def plan(ch: Chunk) -> Plan:
     stays above the floor by a smooth maximum (:func:`_targets`). The pelvis offset is
     planned from the targets (:func:`_pelvis`), not left free per frame. The constraints are
     variants of these targets (:class:`Variant`)."""
-    pv = _pivot(ch)
+    pv, glide = _landing_glide(ch, _pivot(ch))
     off_s, stretch_hold, slap, strike, flat, landing = _stance_offset(ch, pv)
     rel = _release(ch, off_s)
     off = np.where(ch.contact[..., None], off_s, _swing_offset(ch, rel))
@@ -2476,7 +2563,7 @@ def plan(ch: Chunk) -> Plan:
                     lift_table=tg.lift_table, lift_last=tg.lift_last, need_last=need_last,
                     strike_pitch=strike, flat_filter=flat, landing_turn=landing,
                     last_time=np.asarray(ch.pred.time[-1], dtype=float), swung=pv.swung[-1],
-                    land_low=pv.low,
+                    land_low=pv.low.astype(np.float32), glide=glide,
                     last_offset=off_s[-1], last_phase=phase[-1],
                     release_offset=rel.offset[-1], release_rate=rel.rate[-1],
                     release_phase=rel.phase[-1])

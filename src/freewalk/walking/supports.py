@@ -117,12 +117,16 @@ class SupportState:
     strike_pitch: FloatArray = field(default_factory=lambda: np.zeros(2))
     """(..., 2) constraint 4: each foot's coach's pitch in the first frame of its current (or
     last) contact (:func:`freewalk.walking.plan._strike_pitch`)."""
+    glide: FloatArray = field(default_factory=lambda: np.full((2, 2), np.nan, dtype=np.float16))
+    """(..., 2, 2) each landed foot's glide velocity (horizontal, m/s; float16, as land_low
+    is float32: the state's 4,096 bytes a walker), from its current contact's first frame after the strike
+    (:func:`freewalk.walking.plan._landing_glide`; NaN: not measured yet)."""
     landing_turn: FloatArray = field(default_factory=lambda: np.zeros(2))
     """(..., 2) each foot's stretched leg's roll at the strike of its current (or last)
     contact, as it is eased in (:func:`freewalk.walking.stance_parts_kernel.landing_stage`)."""
-    land_low: FloatArray = field(default_factory=lambda: np.zeros(2))
+    land_low: FloatArray = field(default_factory=lambda: np.zeros(2, dtype=np.float32))
     """(..., 2) how far each foot's landing descent is held up further for its lowest point
-    below its pivot at the strike of its current (or last) contact
+    below its pivot at the strike of its current (or last) contact, float32
     (:data:`freewalk.walking.plan.LAND_LOW`)."""
     flat_filter: FloatArray = field(default_factory=lambda: np.full((2, 2), np.nan))
     """(..., 2, 2) constraint 4: each foot's lay-flat share and its rate after its filter
@@ -169,8 +173,9 @@ class SupportState:
             stretch_hold=np.full((*batch, 2, 2), np.nan),
             slap=np.full((*batch, 2, 4), np.nan),
             strike_pitch=np.zeros((*batch, 2)),
+            glide=np.full((*batch, 2, 2), np.nan, dtype=np.float16),
             landing_turn=np.zeros((*batch, 2)),
-            land_low=np.zeros((*batch, 2)),
+            land_low=np.zeros((*batch, 2), dtype=np.float32),
             flat_filter=np.full((*batch, 2, 2), np.nan),
             swung=np.zeros((*batch, 2), dtype=bool),
             last_time=np.full((), np.nan),
