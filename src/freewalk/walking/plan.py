@@ -1186,7 +1186,7 @@ def _landing_glide(ch: Chunk, pv: Pivot) -> tuple[Pivot, FloatArray]:
     held[..., :2] += np.where(on[..., None] & (velocity == velocity), glide[..., None] * velocity,
                               0.0)
     return built(Pivot, weights=pv.weights, tilt=pv.tilt, untilted=pv.untilted, at=pv.at,
-                 held=held, swung=pv.swung), velocity[-1].astype(np.float16)
+                 held=held, swung=pv.swung, low=pv.low), velocity[-1].astype(np.float16)
 
 
 def _glide_velocity(ch: Chunk, pv: Pivot, on: BoolArray) -> FloatArray:
