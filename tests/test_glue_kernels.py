@@ -51,7 +51,7 @@ def test_land_ease_rows_is_the_numpy_expression() -> None:
     for consts, onset in ((planner._EASE_CONSTS, planner.LAND_HEEL_TIME),
                           (planner._EASE_CONSTS_FLAT, planner.HEEL_HOLD)):
         out = np.empty(n)
-        plan_kernel.land_ease_rows(contact, swung, since, consts, out)
+        plan_kernel.land_ease_rows(contact, swung, since, consts, 0.0, np.zeros(n), out)
         assert _same_bits(out, _ease_reference(contact, swung, since, onset))
         # (a NaN since in contact after a swing stays NaN, as np.clip keeps it; elsewhere 0)
         assert np.isnan(out[4])
@@ -63,7 +63,7 @@ def test_clip_unit_keeps_numpy_clip_bits() -> None:
     # (land_ease_rows with a unit LAND_EASE and HEEL_HOLD: (1 - s(u)) s(u) of the clipped u)
     out = np.empty(x.shape)
     ones = np.ones(x.shape, dtype=bool)
-    plan_kernel.land_ease_rows(ones, ones, x, np.array([1.0, 1.0]), out)
+    plan_kernel.land_ease_rows(ones, ones, x, np.array([1.0, 1.0]), 0.0, np.zeros(x.shape), out)
     u = np.clip(x, 0.0, 1.0)
     s = u * u * u * (10.0 + u * (6.0 * u - 15.0))
     assert _same_bits(out, (1.0 - s) * s)

@@ -59,8 +59,10 @@ def numpy_pivot(ch: Any) -> dict[str, FloatArray]:
     fl = ch.pred.floor
     ground_sites = fl.height(ch.sites)
     ground_anc = fl.height(ch.anchors)
-    weights, at, above = np.empty((3, *foot, 3))
+    weights, at, above, stretch_w = np.empty((4, *foot, 3))
     swung = np.empty(foot, dtype=np.bool_)
+    slow = np.empty(foot)
+    strike = plan._pivot_strike(cast(plan.Chunk, ch), untilted)
     heights = np.ascontiguousarray(np.broadcast_to(ch.pred.heights, c[:-1])).reshape(foot[:2])
     plan_kernel.pivot_rows(
         rows(ch.anchors, (4, 3)), rows(ch.sites, (4, 3)), rows(ch.st.foot_x[..., 2]),
@@ -70,15 +72,17 @@ def numpy_pivot(ch: Any) -> dict[str, FloatArray]:
         rows(ground_sites, (4,)), rows(ground_anc, (4,)), rows(ch.contact),
         np.ascontiguousarray(np.broadcast_to(ch.state.contact, c[1:])).reshape(walkers, 2),
         np.ascontiguousarray(np.broadcast_to(ch.state.swung, c[1:])).reshape(walkers, 2),
-        plan._PIVOT_CONSTS(v), weights, at, above, swung)
+        plan._PIVOT_CONSTS(v), rows(strike), weights, at, above, swung, slow, stretch_w)
     hover = np.zeros_like(above) if v.phases else numpy_smooth_ramp(above, plan.PIVOT_HOVER)
     ease, held = np.empty(foot), np.empty((*foot, 3))
     plan_kernel.land_ease_rows(rows(ch.contact).reshape(-1), swung.reshape(-1),
                                rows(ch.sup.since).reshape(-1),
                                plan._EASE_CONSTS_FLAT if v.flat else plan._EASE_CONSTS,
+                               plan._SLOW_HEEL_CONSTS(v)[0], slow.reshape(-1),
                                ease.reshape(-1))
     plan_kernel.held_rows(rows(ch.anchors, (4, 3)), rows(ch.sites, (4, 3)), hover, weights,
-                          ease, not v.phases, plan._HELD_CONSTS, held)
+                          ease, not v.phases, plan._HELD_CONSTS, plan._SLOW_HEEL_CONSTS(v),
+                          slow, held)
     return {"weights": weights.reshape(*c, 3, 1), "tilt": np.asarray(tilt),
             "untilted": untilted, "at": at.reshape(*c, 3), "held": held.reshape(*c, 3),
             "swung": swung.reshape(c), "w_heel": w_heel, "hover": hover}

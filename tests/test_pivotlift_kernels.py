@@ -76,17 +76,19 @@ def numpy_pivot_rest(args: tuple[Any, ...]) -> tuple[FloatArray, ...]:
     ``pivot_rest``'s arguments, as ``plan._pivot`` called them in session 17. Returns the
     weights, the pivots, the swung flags and where the pivots are held."""
     (anchors, sites, heel_z, sig, level, since, phase, stance, heights, reach, pivots,
-     ground_s, ground_a, contact, was_on, was_swung, consts, ramp, width, ease_consts,
-     held_consts, weights, at, swung, held) = _copies(args)
+     ground_s, ground_a, contact, was_on, was_swung, consts, strike, ramp, width, ease_consts,
+     held_consts, slow_consts, weights, at, swung, held, stretch_w) = _copies(args)
     above, hover, u = np.empty(at.shape), np.empty(at.shape), np.empty(at.shape)
+    slow = np.empty(swung.shape)
     pivot_kernel.pivot_mid(anchors, sites, heel_z, sig, level, since, phase, stance, heights,
                            reach, pivots, ground_s, ground_a, contact, was_on, was_swung,
-                           consts, ramp, width, weights, at, above, swung, u.reshape(-1))
+                           consts, strike, ramp, width, weights, at, above, swung, slow,
+                           stretch_w, u.reshape(-1))
     power = u ** 4 if ramp else u
     pivot_kernel.pivot_tail(anchors, sites, above, u.reshape(-1), power.reshape(-1), ramp,
-                            width, weights, contact, swung, since, ease_consts, held_consts,
-                            hover, np.empty(swung.shape), held)
-    return weights, at, swung, held
+                            width, weights, contact, swung, since, slow, ease_consts,
+                            held_consts, slow_consts, hover, np.empty(swung.shape), held)
+    return weights, at, swung, held, stretch_w
 
 
 def spy_checks(monkeypatch: pytest.MonkeyPatch) -> list[int]:
@@ -108,7 +110,7 @@ def spy_checks(monkeypatch: pytest.MonkeyPatch) -> list[int]:
     monkeypatch.setattr(swing_lift_kernel, "swing_lift_rows", spy(
         swing_lift_kernel.swing_lift_rows, numpy_swing_lift_rows, (14, 15, 16), 0))
     monkeypatch.setattr(pivot_kernel, "pivot_rest", spy(
-        pivot_kernel.pivot_rest, numpy_pivot_rest, (21, 22, 23, 24), 1))
+        pivot_kernel.pivot_rest, numpy_pivot_rest, (23, 24, 25, 26, 27), 1))
     return counts
 
 

@@ -1881,3 +1881,68 @@ def test_the_slowest_walks_landed_pivot_comes_down_over_a_longer_ease(
                                  {"LAND_EASE_SLOW": plan.LAND_EASE})
     assert s.jitter_ratio < s0.jitter_ratio - 0.05, (s, s0)
     assert r.coach_rmse_deg <= 4.97, (r, r0)
+
+
+def _landed_ankle_jerk(m: Motion, after: int = 60) -> float:
+    """The landing ankle's height: its mean |third difference| (m/s^3, at 60 fps) over
+    frames +1..+5 after each strike past frame ``after``, each third difference labelled by
+    its third frame (the heel's hand-over to the ball)."""
+    from freewalk.model.skeleton import JOINTS
+
+    ankles = [JOINTS.index("LeftFoot"), JOINTS.index("RightFoot")]
+    z = np.asarray(m.pose.positions)[:, ankles, 2]
+    d3 = np.abs(np.diff(z, n=3, axis=0)) * 60.0 ** 3
+    con = np.asarray(m.pose.contact, dtype=bool)
+    k, side = np.nonzero(con[1:] & ~con[:-1])
+    values = [d3[f + o - 2, s] for f, s in zip(k + 1, side, strict=True)
+              if after < f < len(z) - 8 for o in range(1, 6)]
+    return float(np.mean(values))
+
+
+def test_the_slowest_walks_heel_hands_over_to_the_ball_smoothly(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 21: below 0.45 Hz (LAND_EASE_SLOW_FC) a foot that struck the floor toes up
+    # opens the stretch's gate on its heel's share no faster than its pivot comes down
+    # (STRETCH_HEEL_PITCH), and the heel keeps more of its own lift as the pivot hands over
+    # to the ball (LAND_HEEL_SLOW 0.9, LAND_HEEL_ROUNDING_SLOW 2 mm, over LAND_EASE_SLOW):
+    # at VR 0.3 the heel's two-frame hold handed the pivot over to a ball held at its coach's
+    # height while the stretch's softplus-tail roll came in, and the target ankle rose 1.2 mm
+    # and fell back over five frames. Default VR 0.3, 5 s, line, C3: the landing ankle's
+    # third differences over frames +1..+5 after a strike 88 -> 19 m/s^3 (its coach's 2.5),
+    # jitter 1.563 -> 1.449 times its coach's, RMSE 4.30 -> 4.31 deg; VR 0.6 and 1.4 the
+    # same to the bit
+    import math
+
+    from freewalk.walking import plan, plan_kernel
+
+    # (the gate hand-worked: half-way through the descent a smootherstep is 1/2, so the
+    # heel's share the stretch reads is 1 - (1 - heel) sqrt(1/2); a strike at half the pitch
+    # takes smootherstep(1/2) = 1/2 of the hold-back; a flat strike or a fast walk, none)
+    heel, ease = 0.6, 0.3
+    assert plan_kernel._stretch_heel(heel, 1.0, 0.1, 0.05, 0.15, ease) == pytest.approx(
+        1.0 - 0.4 * math.sqrt(0.5), abs=1e-12)
+    assert plan_kernel._stretch_heel(heel, 1.0, 0.025, 0.05, 0.0, ease) == pytest.approx(
+        1.0 - 0.4 * 0.5, abs=1e-12)
+    assert plan_kernel._stretch_heel(heel, 1.0, 0.1, 0.05, ease, ease) == heel
+    assert plan_kernel._stretch_heel(heel, 1.0, -0.01, 0.05, 0.0, ease) == heel
+    assert plan_kernel._stretch_heel(heel, 0.0, 0.1, 0.05, 0.0, ease) == heel
+
+    m, coach = _line_walks(0.3)
+    outside = [_line_walks(v)[0] for v in (0.6, 1.4)]
+    monkeypatch.setattr(plan, "STRETCH_HEEL_PITCH", 0.0)
+    monkeypatch.setattr(plan, "LAND_HEEL_SLOW", plan.LAND_HEEL)
+    monkeypatch.setattr(plan, "LAND_HEEL_ROUNDING_SLOW", plan.LAND_HEEL_ROUNDING)
+    m0 = _line_walks(0.3)[0]
+    for v, w in zip((0.6, 1.4), outside, strict=True):
+        assert np.array_equal(w.pose.positions, _line_walks(v)[0].pose.positions), v
+    s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
+    r, r0 = contact_measures(m), contact_measures(m0)
+    jerk, jerk0, jerk_c = _landed_ankle_jerk(m), _landed_ankle_jerk(m0), _landed_ankle_jerk(coach)
+    assert jerk < 0.4 * jerk0, (jerk, jerk0, jerk_c)
+    assert s.jitter_ratio < s0.jitter_ratio - 0.05, (s, s0)
+    assert s.pop_ratio <= s0.pop_ratio + 0.02, (s, s0)
+    assert s.landing_excess_mm <= s0.landing_excess_mm + 0.05, (s, s0)
+    assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.02, (r, r0)
+    # (the heel's larger share of its lift holds it up a little longer: the largest slide
+    # 0.03 -> 0.14 mm, far within issue 4's 2 mm)
+    assert r.sliding_max_mm <= 0.2 and r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)

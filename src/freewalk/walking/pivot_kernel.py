@@ -84,9 +84,10 @@ def pivot_mid(anchors: FloatArray, sites: FloatArray, heel_z: FloatArray, args: 
               level: FloatArray, since: FloatArray, phase: FloatArray, stance: FloatArray,
               heights: FloatArray, reach_base: FloatArray, pivots: FloatArray,
               ground_sites: FloatArray, ground_anc: FloatArray, contact: BoolArray,
-              last_contact: BoolArray, last_swung: BoolArray, consts: FloatArray, ramp: bool,
-              width: float, weights: FloatArray, at: FloatArray, above: FloatArray,
-              swung: BoolArray, u: FloatArray) -> None:
+              last_contact: BoolArray, last_swung: BoolArray, consts: FloatArray,
+              strike: FloatArray, ramp: bool, width: float, weights: FloatArray,
+              at: FloatArray, above: FloatArray, swung: BoolArray, slow: FloatArray,
+              stretch_w: FloatArray, u: FloatArray) -> None:
     """The logistic shares from their ``tanh`` (``args``, in place: ``0.5 (1 + t)``), then
     :func:`freewalk.walking.plan_kernel.pivot_rows` (its arguments and outputs), then, with
     ``ramp``, the hover's clipped argument ``u`` of ``above`` over ``width``
@@ -96,7 +97,7 @@ def pivot_mid(anchors: FloatArray, sites: FloatArray, heel_z: FloatArray, args: 
         flat[i] = 0.5 * (1.0 + flat[i])
     pivot_rows(anchors, sites, heel_z, args[0], args[1], level, since, phase, stance, heights,
                reach_base, pivots, ground_sites, ground_anc, contact, last_contact,
-               last_swung, consts, weights, at, above, swung)
+               last_swung, consts, strike, weights, at, above, swung, slow, stretch_w)
     if ramp:
         ramp_u(above.reshape(-1), width, u)
 
@@ -104,9 +105,9 @@ def pivot_mid(anchors: FloatArray, sites: FloatArray, heel_z: FloatArray, args: 
 @jit
 def pivot_tail(anchors: FloatArray, sites: FloatArray, above: FloatArray, u: FloatArray,
                power: FloatArray, ramp: bool, width: float, weights: FloatArray,
-               contact: BoolArray, swung: BoolArray, since: FloatArray,
-               ease_consts: FloatArray, held_consts: FloatArray, hover: FloatArray,
-               ease: FloatArray, held: FloatArray) -> None:
+               contact: BoolArray, swung: BoolArray, since: FloatArray, slow: FloatArray,
+               ease_consts: FloatArray, held_consts: FloatArray, slow_consts: FloatArray,
+               hover: FloatArray, ease: FloatArray, held: FloatArray) -> None:
     """The hover (F, B, 2, 3): with ``ramp``, ``smooth_ramp(above, width)`` from ``u`` and
     its fourth ``power`` (:func:`freewalk.walking.ramp_kernel.ramp_out`), else 0 (a mandatory
     support range: the foot on the floor at once); the landing's ease (F, B, 2,
@@ -117,8 +118,8 @@ def pivot_tail(anchors: FloatArray, sites: FloatArray, above: FloatArray, u: Flo
     else:
         hover[...] = 0.0
     land_ease_rows(contact.reshape(-1), swung.reshape(-1), since.reshape(-1), ease_consts,
-                   ease.reshape(-1))
-    held_rows(anchors, sites, hover, weights, ease, ramp, held_consts, held)
+                   slow_consts[0], slow.reshape(-1), ease.reshape(-1))
+    held_rows(anchors, sites, hover, weights, ease, ramp, held_consts, slow_consts, slow, held)
 
 
 @jit
@@ -126,23 +127,26 @@ def pivot_rest(anchors: FloatArray, sites: FloatArray, heel_z: FloatArray, args:
                level: FloatArray, since: FloatArray, phase: FloatArray, stance: FloatArray,
                heights: FloatArray, reach_base: FloatArray, pivots: FloatArray,
                ground_sites: FloatArray, ground_anc: FloatArray, contact: BoolArray,
-               last_contact: BoolArray, last_swung: BoolArray, consts: FloatArray, ramp: bool,
-               width: float, ease_consts: FloatArray, held_consts: FloatArray,
-               weights: FloatArray, at: FloatArray, swung: BoolArray, held: FloatArray) -> None:
+               last_contact: BoolArray, last_swung: BoolArray, consts: FloatArray,
+               strike: FloatArray, ramp: bool, width: float, ease_consts: FloatArray,
+               held_consts: FloatArray, slow_consts: FloatArray, weights: FloatArray,
+               at: FloatArray, swung: BoolArray, held: FloatArray, stretch_w: FloatArray
+               ) -> None:
     """:func:`pivot_mid`, the hover's fourth power of its argument (``math.pow(u, 4.0)``,
     NumPy's ``u ** 4``) with ``ramp``, then :func:`pivot_tail`: from the ``tanh`` of the
     logistic shares' arguments (``args``) to where each pivot is ``held`` (F, B, 2, 3), in
     one call. The pivot's height ``above`` its floor, the hover and its argument, the
-    landing's ease: scratch arrays of the call."""
+    landing's ease, the slow walks' share: scratch arrays of the call; the stretch's shares
+    ``stretch_w`` out (:func:`freewalk.walking.plan_kernel.pivot_rows`)."""
     above, hover = np.empty(at.shape), np.empty(at.shape)
     size = at.size
     u, power = np.empty(size), np.empty(size)
-    ease = np.empty(swung.shape)
+    ease, slow = np.empty(swung.shape), np.empty(swung.shape)
     pivot_mid(anchors, sites, heel_z, args, level, since, phase, stance, heights, reach_base,
               pivots, ground_sites, ground_anc, contact, last_contact, last_swung, consts,
-              ramp, width, weights, at, above, swung, u)
+              strike, ramp, width, weights, at, above, swung, slow, stretch_w, u)
     if ramp:
         for i in range(size):
             power[i] = math.pow(u[i], 4.0)
     pivot_tail(anchors, sites, above, u, power, ramp, width, weights, contact, swung, since,
-               ease_consts, held_consts, hover, ease, held)
+               slow, ease_consts, held_consts, slow_consts, hover, ease, held)

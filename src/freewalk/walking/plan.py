@@ -486,6 +486,28 @@ coach's jitter, the grid's mean 1.825 -> 1.829, one more case with a pop beyond 
 keeps HEEL_HOLD."""
 LAND_HEEL_ROUNDING = 0.01
 """Half-width (metres) of the rounding of that excess of the heel's lift to 0 below."""
+LAND_HEEL_SLOW = 0.9
+"""LAND_HEEL in the slowest walks (session 21; blended by a smootherstep of the cycle
+frequency over LAND_EASE_SLOW_FC, as the pivot's longer descent; not for a foot laid flat,
+constraint 4), whose share comes down with the pivot, over LAND_EASE_SLOW: at VR 0.3 the
+heel's hold hands the pivot over to the ball in two frames after the strike, the ball held
+at its coach's height and the heel 8 mm above its coach's, and LAND_HEEL's half kept the held
+point coming down 1.0 mm in the second frame as the stretch's roll came in (VR 0.3's
+six line clips, C3, 1.703 / 1.698 times the coach's jitter at 0.75 / 0.9, 1.713 at 1)."""
+LAND_HEEL_ROUNDING_SLOW = 0.002
+"""LAND_HEEL_ROUNDING in the slowest walks (the same gate): the wide rounding lifts a heel
+whose excess is 0 by 5/32 of it, set in at the frame after the strike (0.8 mm in a frame at
+LAND_HEEL; with 2 mm at LAND_HEEL_SLOW, 0.3 mm)."""
+STRETCH_HEEL_PITCH = 0.05
+"""The coach's pitch at the strike (radians, toes up) from which, in the slowest walks (the
+same gate), the stretch's gate on the heel's share (:func:`_stretch`'s ``(1 - heel)^2``)
+opens no faster than the pivot comes down (the square root of a smootherstep of the contact's
+age over LAND_EASE_SLOW: the gate a smootherstep), blended from 0 at a flat strike (session
+21; 0: never). At VR 0.3 the heel's hold (HEEL_HOLD, two frames) opened it on the
+softplus tail's roll of 0.08-0.1 rad: the foot turned 3 / 9 / 5 mrad in the three frames
+after the strike, the target ankle rising 1.2 mm over its coach's and back over five frames.
+A foot that lands flat (tired) keeps its roll whole from its landing frame; not for a foot
+laid flat (constraint 4)."""
 FLATTEN = 1.0
 """Share of a sunk pivot's lift that turning the foot towards flat takes off its ankle."""
 FLATTEN_SOFTNESS = 0.01
@@ -940,6 +962,21 @@ class Pivot:
     down)."""
     swung: BoolArray
     """(F, ..., 2) the foot has left the floor before (its landing comes down from a swing)."""
+    strike: FloatArray | None = None
+    """(F, ..., 2) the coach's pitch at the strike of each foot's contact
+    (:func:`_pivot_strike`; None: the state's, a pivot made without it)."""
+    stretch_weights: FloatArray | None = None
+    """(F, ..., 2, 3) the shares the stretch reads (:func:`_stretch`): the pivot's, the heel's
+    held back in a slow walk's loading response (STRETCH_HEEL_PITCH; None: the pivot's)."""
+
+    @property
+    def stretch_shares(self) -> FloatArray:
+        """(F, ..., 2, 3) :attr:`stretch_weights`, else the pivot's own shares."""
+        return self.weights[..., 0] if self.stretch_weights is None else self.stretch_weights
+
+    def strike_or(self, carried: FloatArray) -> FloatArray:
+        """(..., 2) the strike's pitch of the chunk's last frame, else ``carried``."""
+        return carried if self.strike is None else self.strike[-1]
 
     @property
     def heel(self) -> FloatArray:
@@ -1050,6 +1087,9 @@ def _pivot(ch: Chunk) -> Pivot:
     c = contact.shape
     anchor_rows, site_rows = _rows_many(c, (4, 3), anchors, ch.sites)
     tilt, untilted, level, heel_z, sig = _pivot_weights(ch, foot, anchor_rows)
+    strike = _pivot_strike(ch, untilted.reshape(c))
+    strike_r = _rows(strike, c)
+    stretch_w = np.empty((*foot, 3))
     # (measured from the floor: on a height field an anchor may stand above it, where the
     # rigid sole rests on other points)
     sites = ch.sites
@@ -1075,12 +1115,25 @@ def _pivot(ch: Chunk) -> Pivot:
     pivot_kernel.pivot_rest(
         anchor_rows, site_rows, heel_z, sig, level, since_r, phase_r, stance_r,
         heights.reshape(frames, walkers), geo.heel_ball_reach, _rows(ch.st.pivots, c, (7, 3)),
-        ground_s, ground_a, contact_r, was_on[0], was_swung[0], _PIVOT_CONSTS(ch.variant), ramp,
-        PIVOT_HOVER, _EASE_CONSTS_FLAT if ch.variant.flat else _EASE_CONSTS, _HELD_CONSTS,
-        weights, at, swung, held)
+        ground_s, ground_a, contact_r, was_on[0], was_swung[0], _PIVOT_CONSTS(ch.variant),
+        strike_r, ramp, PIVOT_HOVER, _EASE_CONSTS_FLAT if ch.variant.flat else _EASE_CONSTS,
+        _HELD_CONSTS, _SLOW_HEEL_CONSTS(ch.variant), weights, at, swung, held, stretch_w)
     return built(Pivot, weights=weights.reshape(*c, 3, 1), tilt=tilt.reshape(c),
                  untilted=untilted.reshape(c), at=at.reshape(*c, 3), held=held.reshape(*c, 3),
-                 swung=swung.reshape(c))
+                 swung=swung.reshape(c), strike=strike, stretch_weights=stretch_w.reshape(*c, 3))
+
+
+def _pivot_strike(ch: Chunk, untilted: FloatArray) -> FloatArray:
+    """(F, ..., 2) the coach's pitch above the slope it is read against (``untilted``, the
+    pivot's) in the first frame of each foot's current (or last) contact
+    (:func:`_strike_pitch` of :func:`_coach_pitch`'s pitch; carried in
+    ``SupportState.strike_pitch``): the stretch's gate of a slow walk
+    (STRETCH_HEEL_PITCH). Zero for a foot laid flat (constraint 4 finds its own)."""
+    if ch.variant.flat:
+        return np.zeros(ch.contact.shape)
+    pitch = (np.arcsin(clip(ch.st.foot_x[..., 2], -1.0, 1.0))
+             - np.arcsin(clip(untilted, -1.0, 1.0)))
+    return _strike_pitch(ch, pitch)
 
 
 def _pivot_values(flat: bool) -> tuple[float, ...]:
@@ -1089,17 +1142,28 @@ def _pivot_values(flat: bool) -> tuple[float, ...]:
     slow = LAND_EASE_SLOW_FLAT if flat else LAND_EASE_SLOW
     return (HEEL_HOLD, LET_GO_PHASE, LET_GO_PHASE_BAND, LET_GO, LET_GO_BAND, LAND_EASE,
             SWING_LIFT, LAND_SOFTNESS, _STANCE_AT_REST, _STANCE_PER_FC, LAND_EASE_SLOW_FC[0],
-            LAND_EASE_SLOW_FC[1] - LAND_EASE_SLOW_FC[0], slow - LAND_EASE)
+            LAND_EASE_SLOW_FC[1] - LAND_EASE_SLOW_FC[0], slow - LAND_EASE,
+            0.0 if flat else STRETCH_HEEL_PITCH)
 
 
 _PIVOT_CONSTS = _ByVariant(_pivot_values, _flat)
 """The pivot's constants of a variant (read at each call)."""
+
+
 _HELD_CONSTS = np.array([LAND_HEEL, LAND_HEEL_ROUNDING])
 """... and :func:`freewalk.walking.plan_kernel.held_rows`."""
 _EASE_CONSTS = np.array([LAND_EASE, LAND_HEEL_TIME])
 """... and :func:`freewalk.walking.plan_kernel.land_ease_rows` (the onset LAND_HEEL_TIME; a
 foot laid flat, constraint 4: HEEL_HOLD, :data:`_EASE_CONSTS_FLAT`)."""
 _EASE_CONSTS_FLAT = np.array([LAND_EASE, HEEL_HOLD])
+_SLOW_HEEL_CONSTS = _ByVariant(
+    lambda flat: (0.0, 0.0, 0.0) if flat else (
+        LAND_EASE_SLOW - LAND_EASE, LAND_HEEL_SLOW - LAND_HEEL,
+        LAND_HEEL_ROUNDING_SLOW - LAND_HEEL_ROUNDING), _flat)
+"""... and the slowest walks' more, times their share (:func:`freewalk.walking.plan_kernel.
+land_ease_rows`, ``held_rows``; read at each call): LAND_EASE_SLOW less LAND_EASE (the
+heel's share of its lift comes down with the pivot), LAND_HEEL_SLOW less LAND_HEEL,
+LAND_HEEL_ROUNDING_SLOW less LAND_HEEL_ROUNDING; 0 for a foot laid flat (constraint 4)."""
 
 
 def _lateral(headings: FloatArray) -> FloatArray:
@@ -1417,7 +1481,7 @@ def _stance_offset(ch: Chunk, pv: Pivot
     vec = (*shape, 3)
     rot_r, foot_x, lateral, held, at, ankle, ball_r, up_r, hip, weights = \
         contiguous_rows(vec, vec, rot_s, ch.st.foot_x, ch.lateral, pv.held, pv.at, ch.ankle,
-                        ch.ball, _hip_up(ch), ch.hip, pv.weights[..., 0], dtype=_F64)
+                        ch.ball, _hip_up(ch), ch.hip, pv.stretch_shares, dtype=_F64)
     sites, anchors = contiguous_rows((*shape, 4, 3), (*shape, 4, 3), ch.sites, ch.anchors,
                                      dtype=_F64)
     full, stance, since = contiguous_rows(shape, shape, ch.full, ch.pred.stance[..., None],
@@ -1466,9 +1530,9 @@ def _stance_offset(ch: Chunk, pv: Pivot
         left, right, roll_from = _roll_heights(ch, pts)
         parts.roll_move(left, right, roll_from, coach, _ROLL_CONSTS(), d_r, rot_r,
                         move.reshape(-1, 7))
-        return move, hold, slap, state.strike_pitch, state.flat_filter, landing
+        return move, hold, slap, pv.strike_or(state.strike_pitch), state.flat_filter, landing
     roll = _roll(ch)
-    strike, flat = state.strike_pitch, state.flat_filter
+    strike, flat = pv.strike_or(state.strike_pitch), state.flat_filter
     if v.flat:
         d_s, rot_s, roll, strike, flat = _lay_flat(ch, pv, d_s, rot_s, roll)
         d_r, rot_r = contiguous_rows((*shape, 3), (-1, 3), d_s, rot_s, dtype=_F64)

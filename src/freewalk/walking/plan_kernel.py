@@ -154,8 +154,8 @@ def pivot_rows(anchors: FloatArray, sites: FloatArray, heel_z: FloatArray,
                heights: FloatArray, reach_base: FloatArray, pivots: FloatArray,
                ground_sites: FloatArray, ground_anc: FloatArray, contact: BoolArray,
                last_contact: BoolArray, last_swung: BoolArray, consts: FloatArray,
-               weights: FloatArray, at: FloatArray, above: FloatArray, swung: BoolArray
-               ) -> None:
+               strike: FloatArray, weights: FloatArray, at: FloatArray, above: FloatArray,
+               swung: BoolArray, slow: FloatArray, stretch_w: FloatArray) -> None:
     """The pivot's shares and the point on the coach foot (:func:`freewalk.walking.plan._pivot`).
 
     Per frame k, walker b and foot s: the heel's and the extremity's logistic shares
@@ -170,8 +170,16 @@ def pivot_rows(anchors: FloatArray, sites: FloatArray, heel_z: FloatArray,
     slow_less_fast times the share (exactly land_ease where the share is 0). Frames in order
     per walker. ``consts``: heel_hold, let_go_phase, let_go_phase_band, let_go, let_go_band,
     land_ease, swing_lift, land_softness, then the gate's Ds% at fc = 0, its loss per Hz,
-    its band's start and width, and slow_less_fast
-    (:data:`freewalk.walking.plan.LAND_EASE_SLOW`).
+    its band's start and width, slow_less_fast
+    (:data:`freewalk.walking.plan.LAND_EASE_SLOW`) and the strike's pitch from which the
+    stretch's gate is held back in full (:data:`freewalk.walking.plan.STRETCH_HEEL_PITCH`; 0:
+    never). Out also the share ``slow`` (F, B, 2) and the shares the stretch reads,
+    ``stretch_w`` (F, B, 2, 3): the pivot's, but where the coach struck the floor toes up
+    (``strike``, its pitch then, radians) in a slow walk, the heel's hold handed over no
+    faster than the pivot comes down, ``1 - (1 - heel) g`` with ``g = 1 - share c (1 -
+    sqrt(smootherstep(since / ease)))``, ``c = smootherstep(clip(strike / pitch, 0, 1))``
+    (session 21: the stretch's gate ``(1 - heel)^2`` opened in the two frames of
+    HEEL_HOLD).
 
     Layouts: ``anchors``, ``sites`` (F, B, 2, 4, 3); ``pivots`` the coach legs' joints (F,
     B, 2, 7, 3), the hip first; ``ground_sites``, ``ground_anc`` the floor under the coach's
@@ -184,6 +192,7 @@ def pivot_rows(anchors: FloatArray, sites: FloatArray, heel_z: FloatArray,
     land_ease, swing_lift, land_softness = consts[5], consts[6], consts[7]
     at_rest, per_fc, slow_lo, slow_band, slow_less_fast = (
         consts[8], consts[9], consts[10], consts[11], consts[12])
+    strike_pitch = consts[13]
     frames, walkers = contact.shape[0], contact.shape[1]
     for b in range(walkers):
         for s in range(2):
@@ -219,8 +228,13 @@ def pivot_rows(anchors: FloatArray, sites: FloatArray, heel_z: FloatArray,
                 weights[k, b, s, 0] = w_heel
                 weights[k, b, s, 1] = w_ball
                 weights[k, b, s, 2] = w_ext
-                ease = land_ease + slow_less_fast * slow_share(
-                    stance[k, b, s], at_rest, per_fc, slow_lo, slow_band)
+                share = slow_share(stance[k, b, s], at_rest, per_fc, slow_lo, slow_band)
+                ease = land_ease + slow_less_fast * share
+                slow[k, b, s] = share
+                stretch_w[k, b, s, 0] = _stretch_heel(w_heel, share, strike[k, b, s],
+                                                      strike_pitch, since[k, b, s], ease)
+                stretch_w[k, b, s, 1] = w_ball
+                stretch_w[k, b, s, 2] = w_ext
                 landed = _smootherstep(_unit(since[k, b, s] / ease))
                 down = (swing_lift if sw else 0.0) * (1.0 - landed)
                 width = land_softness * down / swing_lift
@@ -235,16 +249,36 @@ def pivot_rows(anchors: FloatArray, sites: FloatArray, heel_z: FloatArray,
 
 
 @_jit
+def _stretch_heel(heel: float, share: float, strike: float, pitch: float, since: float,
+                  ease: float) -> float:
+    """The heel's share the stretch's gate reads (:func:`pivot_rows`): ``heel`` itself where
+    the gate does not hold it back (a fast walk, ``share`` 0; a foot that struck the floor
+    flat or toes down, ``strike`` <= 0; ``pitch`` 0), else ``1 - (1 - heel) g``, ``g`` rising
+    from 0 at the strike to 1 by ``ease`` seconds as the square root of a smootherstep (the
+    gate, a square, then opens as a smootherstep of the time), in part ``share`` and by the
+    strike's pitch."""
+    if share == 0.0 or pitch <= 0.0 or strike <= 0.0:
+        return heel
+    c = _smootherstep(_unit(strike / pitch))
+    g = 1.0 - share * c * (1.0 - math.sqrt(_smootherstep(_unit(since / ease))))
+    return heel if g == 1.0 else 1.0 - (1.0 - heel) * g
+
+
+@_jit
 def held_rows(anchors: FloatArray, sites: FloatArray, hover: FloatArray, weights: FloatArray,
-              ease: FloatArray, lift: bool, consts: FloatArray, held: FloatArray) -> None:
+              ease: FloatArray, lift: bool, consts: FloatArray, slow_consts: FloatArray,
+              slow: FloatArray, held: FloatArray) -> None:
     """Where each pivot is held (F, B, 2, 3): its anchors (heel, ball, extremity), raised by
     ``hover`` (F, B, 2, 3) with ``lift``, weighted by the pivot's shares (F, B, 2, 3). With
     ``lift``, a landed foot coming down (``ease`` (F, B, 2)) is raised further by the heel's
     lift beyond the shares' mean of the points' lifts (a point's lift: its held height less
     its coach's, ``sites`` (F, B, 2, 4, 3)), rounded to 0 below over ``consts[1]``
-    (LAND_HEEL_ROUNDING), in part ``consts[0]`` (LAND_HEEL)
-    (:func:`freewalk.walking.plan._pivot`)."""
-    share, rounding = consts[0], consts[1]
+    (LAND_HEEL_ROUNDING), in part ``consts[0]`` (LAND_HEEL); in a slow walk (the share
+    ``slow`` (F, B, 2), :func:`slow_share`) the part and the rounding move by
+    ``slow_consts[1]`` and ``slow_consts[2]`` times it (LAND_HEEL_SLOW,
+    LAND_HEEL_ROUNDING_SLOW less the fast ones) (:func:`freewalk.walking.plan._pivot`)."""
+    share_fast, rounding_fast = consts[0], consts[1]
+    share_more, rounding_more = slow_consts[1], slow_consts[2]
     frames, walkers = weights.shape[0], weights.shape[1]
     for k in range(frames):
         for b in range(walkers):
@@ -257,6 +291,9 @@ def held_rows(anchors: FloatArray, sites: FloatArray, hover: FloatArray, weights
                             v = v + hover[k, b, s, j]
                         t = weights[k, b, s, j] * v if j == 0 else t + weights[k, b, s, j] * v
                     held[k, b, s, c] = t
+                part = slow[k, b, s]
+                share = share_fast + share_more * part
+                rounding = rounding_fast + rounding_more * part
                 e = share * ease[k, b, s]
                 if lift and e != 0.0:
                     w = weights[k, b, s]
@@ -307,18 +344,21 @@ def release_share(stance: float, consts: FloatArray) -> float:
 
 @_jit
 def land_ease_rows(contact: BoolArray, swung: BoolArray, since: FloatArray,
-                   consts: FloatArray, out: FloatArray) -> None:
+                   consts: FloatArray, longer: float, slow: FloatArray, out: FloatArray
+                   ) -> None:
     """How far a landed foot is still coming down (R,) (:func:`freewalk.walking.plan._pivot`):
     ``(1 - landed) * smootherstep(clip(since / onset, 0, 1))`` where the foot is in
     ``contact`` after a swing (``swung``), else 0; ``landed`` is
     ``smootherstep(clip(since / LAND_EASE, 0, 1))`` (:attr:`freewalk.walking.plan.Chunk.landed`),
     ``since`` the seconds since the contact began. ``consts``: LAND_EASE, the onset
-    (LAND_HEEL_TIME; HEEL_HOLD for a foot laid flat). The
-    NumPy expression's operations, in its order (the same bits)."""
+    (LAND_HEEL_TIME; HEEL_HOLD for a foot laid flat); ``longer``: how much longer LAND_EASE
+    is in the slowest walks, times their share ``slow`` (R,) (:func:`slow_share`;
+    LAND_EASE_SLOW less LAND_EASE, the pivot's own descent, :func:`pivot_rows`; 0 for a foot
+    laid flat). The NumPy expression's operations, in its order (the same bits)."""
     land_ease, hold = consts[0], consts[1]
     for r in range(since.shape[0]):
         if contact[r] and swung[r]:
-            landed = _smootherstep(_clip_unit(since[r] / land_ease))
+            landed = _smootherstep(_clip_unit(since[r] / (land_ease + longer * slow[r])))
             out[r] = (1.0 - landed) * _smootherstep(_clip_unit(since[r] / hold))
         else:
             out[r] = 0.0
