@@ -38,7 +38,7 @@ def stretch_held(ch: plan.Chunk, pv: plan.Pivot, rot_s: FloatArray
     hold = plan.STRETCH_HOLD_TIME > 0.0 and not ch.variant.flat
     shape = contact.shape
     vectors = (rot_s, pv.held, pv.at, ch.ankle, ch.ball, ch.sites[..., 3, :], plan._hip_up(ch),
-               ch.hip, ch.lateral, pv.weights[..., 0])
+               ch.hip, ch.lateral, pv.stretch_shares)
     rot_r, held, at, ankle, ball, tip, up_r, hip, lateral, weights = contiguous_rows(
         (*shape, 3), (-1, 3), *vectors, dtype=plan._F64)
     full, stance, since = contiguous_rows(shape, (-1,), ch.full, ch.pred.stance[..., None],
@@ -118,7 +118,7 @@ def slap_about_heel(ch: plan.Chunk, pv: plan.Pivot, lag: FloatArray, rot_s: Floa
     parts.slap_held_rows(rot_r, lagged_r, lag_r, held, heel, at, plan.SLAP_PIVOT_HEEL,
                          out.reshape(-1, 3))
     return plan.Pivot(weights=pv.weights, tilt=pv.tilt, untilted=pv.untilted, at=pv.at, held=out,
-                 swung=pv.swung)
+                      swung=pv.swung, strike=pv.strike, stretch_weights=pv.stretch_weights)
 
 
 def landing_turn(ch: plan.Chunk, pv: plan.Pivot, d_s: FloatArray, rot_s: FloatArray,

@@ -130,7 +130,8 @@ def random_chunk(rng: np.random.Generator, shape: tuple[int, ...], variant: Any)
                              stance=plan._STANCE_AT_REST - plan._STANCE_PER_FC * rng.uniform(
                                  0.3, 0.7, size=shape[:-1])),
         state=SimpleNamespace(contact=rng.random((*batch, 2)) < 0.5,
-                              swung=rng.random((*batch, 2)) < 0.5),
+                              swung=rng.random((*batch, 2)) < 0.5,
+                              strike_pitch=rng.normal(scale=0.1, size=(*batch, 2))),
         geo=SimpleNamespace(heel_ball_reach=rng.uniform(0.4, 0.6, size=(2, 2))))
 
 

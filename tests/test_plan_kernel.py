@@ -137,12 +137,19 @@ def _reference_pivot(ch: planner.Chunk) -> planner.Pivot:
         # (a landed foot coming down keeps a share of its heel's lift beyond the shares' mean)
         lift = held[..., 2] - piv[..., 2]
         beyond = lift[..., 0] - np.sum(wp[..., 0] * lift, axis=-1)
-        w = planner.LAND_HEEL_ROUNDING
+        # (the slowest walks' larger share, narrower rounding and longer ease, session 21,
+        # by the same gate; not for a foot laid flat)
+        more = 0.0 if ch.variant.flat else 1.0
+        w = planner.LAND_HEEL_ROUNDING + more * (
+            planner.LAND_HEEL_ROUNDING_SLOW - planner.LAND_HEEL_ROUNDING) * share
         u = np.clip((beyond / w + 1.0) * 0.5, 0.0, 1.0)
         ramp = np.where(beyond >= w, beyond, 2.0 * w * ((u * u) * (u * u)) * (2.5 + u * (u - 3.0)))
         onset = planner.HEEL_HOLD if ch.variant.flat else planner.LAND_HEEL_TIME
-        ease = (1.0 - ch.landed) * smootherstep(np.clip(since / onset, 0.0, 1.0))
-        held_p[..., 2] += planner.LAND_HEEL * np.where(contact & swung, ease, 0.0) * ramp
+        heel_ease = planner.LAND_EASE + more * (planner.LAND_EASE_SLOW - planner.LAND_EASE) * share
+        ease = (1.0 - smootherstep(np.clip(since / heel_ease, 0.0, 1.0))) * smootherstep(
+            np.clip(since / onset, 0.0, 1.0))
+        part = planner.LAND_HEEL + more * (planner.LAND_HEEL_SLOW - planner.LAND_HEEL) * share
+        held_p[..., 2] += part * np.where(contact & swung, ease, 0.0) * ramp
     return planner.Pivot(weights=wp, tilt=tilt, untilted=untilted, at=np.sum(wp * piv, axis=-2),
                    held=held_p, swung=swung)
 
@@ -265,7 +272,9 @@ def _reference_stretch(ch: planner.Chunk, pv: planner.Pivot, rot_s: FloatArray
                                         planner.STRETCH_ROUNDING),
                       planner._stretch_softness(ch))
     pitch = np.clip(excess / np.maximum(-rate_b, planner.STRETCH_MIN_RATE * full), 0.0,
-                    planner.STRETCH_MAX_PITCH) * (1.0 - pv.heel) ** 2
+                    planner.STRETCH_MAX_PITCH) * (1.0 - pv.stretch_shares[..., 0]) ** 2
+    # (the heel's share the stretch reads: the pivot's, held back in a slow walk's loading
+    # response, session 21; the gate's values by hand in test_smooth_correction.py)
     ball_t = _reference_rotated(rot_s, pv.held, ch.ball, pv.at)
     tip_t = _reference_rotated(rot_s, pv.held, ch.sites[..., 3, :], pv.at)
     share = (pv.extremity / np.maximum(pv.ball + pv.extremity, 1e-9))[..., None]

@@ -1308,9 +1308,14 @@ def test_the_slowest_walks_stretch_roll_has_a_narrow_onset(
     # blended back to 10 mm by 0.57 Hz, from the frame after the strike): the heel rises
     # 10.0 mm over its coach's in frames 2-6 after a strike, 16.6 without, and the walk's
     # jitter is 1.730 times its coach's, 2.066 without (5 s, line, C3); at VR 1.4 (fc
-    # 0.88 Hz) the walk is the same to the bit
+    # 0.88 Hz) the walk is the same to the bit. (Measured without session 21's slow heel
+    # hand-over, STRETCH_HEEL_PITCH and LAND_HEEL_SLOW: its gate holds the roll back through
+    # the loading response first, and with it the wide onset's heel rises 8.8 mm, not 16.6.)
     from freewalk.walking import plan
 
+    monkeypatch.setattr(plan, "STRETCH_HEEL_PITCH", 0.0)
+    monkeypatch.setattr(plan, "LAND_HEEL_SLOW", plan.LAND_HEEL)
+    monkeypatch.setattr(plan, "LAND_HEEL_ROUNDING_SLOW", plan.LAND_HEEL_ROUNDING)
     walks = _line_walks
 
     def heel_rise(m: Motion, coach: Motion) -> float:

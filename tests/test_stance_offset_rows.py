@@ -164,7 +164,7 @@ def numpy_stance_offset(ch: plan.Chunk, pv: plan.Pivot) -> tuple[FloatArray, ...
         d_s, rot_s = plan._rest_rigid(ch.sites, ball, pv.at, d_s, rot_s, ch.headings, fl,
                                       contact)
     roll = numpy_roll(ch)
-    strike, flat = ch.state.strike_pitch, ch.state.flat_filter
+    strike, flat = pv.strike_or(ch.state.strike_pitch), ch.state.flat_filter
     if ch.variant.flat:
         d_s, rot_s, roll, strike, flat = plan._lay_flat(ch, pv, d_s, rot_s, roll)
     return (np.concatenate([d_s, rot_s, (roll - ch.st.foot_y[..., 2])[..., None]], axis=-1),

@@ -79,7 +79,7 @@ def stage_by_stage(ch: Any, pv: Any) -> tuple[FloatArray, ...]:
     d_s, rot_s, landing = stance_stages.landing_turn(ch, pv, d_s, rot_t, rot_s)
     roll = plan._roll(ch)
     return (np.concatenate([d_s, rot_s, (roll - ch.st.foot_y[..., 2])[..., None]], axis=-1),
-            hold, slap, ch.state.strike_pitch, ch.state.flat_filter, landing)
+            hold, slap, pv.strike_or(ch.state.strike_pitch), ch.state.flat_filter, landing)
 
 
 @pytest.mark.parametrize("shape", [(6, 7, 2), (40, 2), (1, 1, 2), (3, 2, 4, 2)])

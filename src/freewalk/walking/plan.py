@@ -1129,8 +1129,15 @@ def _pivot_strike(ch: Chunk, untilted: FloatArray) -> FloatArray:
     (:func:`_strike_pitch` of :func:`_coach_pitch`'s pitch; carried in
     ``SupportState.strike_pitch``): the stretch's gate of a slow walk
     (STRETCH_HEEL_PITCH). Zero for a foot laid flat (constraint 4 finds its own)."""
+    contact, state = ch.contact, ch.state
     if ch.variant.flat:
-        return np.zeros(ch.contact.shape)
+        return np.zeros(contact.shape)
+    # (a step in which no contact begins, most of a stepped walker's: the carried pitch,
+    # without the pitch's arcsines)
+    carried = state.strike_pitch
+    if contact.shape[0] == 1 and not (contact[0] > state.contact).any():
+        return carried[None] if carried.shape == contact.shape[1:] \
+            else np.broadcast_to(carried, contact.shape)
     pitch = (np.arcsin(clip(ch.st.foot_x[..., 2], -1.0, 1.0))
              - np.arcsin(clip(untilted, -1.0, 1.0)))
     return _strike_pitch(ch, pitch)
@@ -1321,7 +1328,7 @@ def _stretch(ch: Chunk, pv: Pivot, rot_s: FloatArray, least: FloatArray | None =
     rot_r, held, at, ankle, ball, tip, up_r, hip, lateral = contiguous_rows(
         (*shape, 3), (-1, 3), *vectors, dtype=_F64)
     full = contiguous(ch.full, shape).reshape(-1)
-    weights = contiguous(pv.weights[..., 0], (*shape, 3)).reshape(-1, 3)
+    weights = contiguous(pv.stretch_shares, (*shape, 3)).reshape(-1, 3)
     soft = contiguous(_stretch_softness(ch), shape).reshape(-1)
     d_s, rot = np.empty((*shape, 3)), np.empty((*shape, 3))
     plan_kernel.stretch_rows(rot_r, held, at, ankle, ball, tip, up_r, hip, lateral, full,
