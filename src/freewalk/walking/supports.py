@@ -119,8 +119,9 @@ class SupportState:
     last) contact (:func:`freewalk.walking.plan._strike_pitch`)."""
     glide: FloatArray = field(default_factory=lambda: np.full((2, 2), np.nan, dtype=np.float16))
     """(..., 2, 2) each landed foot's glide velocity (horizontal, m/s; float16, as land_low
-    is float32: the state's 4,096 bytes a walker), from its current contact's first frame after the strike
-    (:func:`freewalk.walking.plan._landing_glide`; NaN: not measured yet)."""
+    is float32: the state's 4,096 bytes a walker), from its current contact's first frame
+    after the strike (:func:`freewalk.walking.plan._landing_glide`; NaN: not measured
+    yet)."""
     landing_turn: FloatArray = field(default_factory=lambda: np.zeros(2))
     """(..., 2) each foot's stretched leg's roll at the strike of its current (or last)
     contact, as it is eased in (:func:`freewalk.walking.stance_parts_kernel.landing_stage`)."""
