@@ -63,7 +63,8 @@ def test_pelvis_into_stores_the_three_turns() -> None:
                 @ axis_rotation(1, r(-row[pose_kernel.TILT])))
     np.testing.assert_allclose(out, expected, atol=1e-15)
     tilt = math.radians(-row[pose_kernel.TILT])
-    assert (ct, st) == (math.cos(tilt), math.sin(tilt))
+    # (the lanes' cosine and sine, freewalk.model.lanes: within 4 ulp of libm's)
+    assert abs(ct - math.cos(tilt)) <= 4e-16 and abs(st - math.sin(tilt)) <= 4e-16
 
 
 def test_cycle_fraction_is_pythons_modulo_one() -> None:

@@ -21,6 +21,7 @@ import numpy as np
 from freewalk.checks import FloatArray, IntArray
 from freewalk.compiled import jit, parallel_jit
 from freewalk.model.fk_kernel import borrowed, joint_into, place_row, placed_site_row
+from freewalk.model.lanes import cos_sin4
 from freewalk.threads import run
 
 # trajectory columns (freewalk.model.trajectories.kernel)
@@ -40,16 +41,11 @@ PARALLEL_ROWS = 1024
 
 
 @jit
-def set_axis(axis: int, angle: float, out: FloatArray) -> None:
-    """``out`` (3, 3) = the rotation about coordinate ``axis`` by ``angle`` radians
-    (:func:`freewalk.model.rotations.axis_rotation`)."""
-    set_axis_cs(axis, math.cos(angle), math.sin(angle), out)
-
-
-@jit
 def set_axis_cs(axis: int, c: float, s: float, out: FloatArray) -> None:
-    """:func:`set_axis` given the angle's cosine ``c`` and sine ``s`` (computed once where
-    two rotations share them)."""
+    """``out`` (3, 3) = the rotation about coordinate ``axis`` by the angle whose cosine is
+    ``c`` and sine ``s`` (:func:`freewalk.model.rotations.axis_rotation`; the sines and
+    cosines computed four at a time, :mod:`freewalk.model.lanes`, or once where two
+    rotations share them)."""
     u, v = (axis + 1) % 3, (axis + 2) % 3
     for i in range(3):
         for j in range(3):
@@ -136,13 +132,13 @@ def same_bits(a: float, b: float) -> bool:
 @jit
 def pelvis_into(row: FloatArray, out: FloatArray) -> tuple[float, float]:
     """``out`` = Rz(torsion) Rx(-list) Ry(-tilt) of trajectory row ``row`` (degrees), the
-    turns in registers (:func:`turned`) and stored once. Returns the cosine and sine of -tilt
-    (radians), which the coach legs' thighs share (:func:`coach_from_pelvis`)."""
-    torsion, obliquity = math.radians(row[TORSION]), math.radians(-row[LIST])
-    m = axis_rows(2, math.cos(torsion), math.sin(torsion))
-    m = turned(m, 0, math.cos(obliquity), math.sin(obliquity))
-    tilt = math.radians(-row[TILT])
-    ct, st = math.cos(tilt), math.sin(tilt)
+    turns in registers (:func:`turned`) and stored once, the three angles' cosines and sines
+    in one call of the vector lanes (:func:`freewalk.model.lanes.cos_sin4`). Returns the
+    cosine and sine of -tilt (radians), which the coach legs' thighs share
+    (:func:`coach_from_pelvis`)."""
+    (cz, cx, ct, _), (sz, sx, st, _) = cos_sin4(
+        math.radians(row[TORSION]), math.radians(-row[LIST]), math.radians(-row[TILT]), 0.0)
+    m = turned(axis_rows(2, cz, sz), 0, cx, sx)
     store_rows(turned(m, 1, ct, st), out)
     return ct, st
 
@@ -201,11 +197,12 @@ def coach_from_pelvis(row: FloatArray, pelvis: FloatArray, ct: float, st: float,
     ca, sa = held_cos_sin(held, 0, math.radians(-adduction))
     yaw0 = math.radians(opening) + turn[0]
     cy, sy = held_cos_sin(held, 1, yaw0)
+    # both hip flexions' cosines and sines in one call of the lanes
+    cf, sf = cos_sin4(math.radians(-row[HIP]), math.radians(-row[HIP + 1]), 0.0, 0.0)
     for k in range(2):
         s = SIGN[k]
         thigh = turned(axis_rows(1, ct, st), 0, ca, s * sa)
-        flexion = math.radians(-row[HIP + k])
-        thigh = turned(thigh, 1, math.cos(flexion), math.sin(flexion))
+        thigh = turned(thigh, 1, cf[k], sf[k])
         if k == 1:
             yaw = math.radians(s * opening) + turn[k]
             if same_bits(yaw, -yaw0):
@@ -299,28 +296,68 @@ def legs_into(q: FloatArray, local: FloatArray, scratch: FloatArray, upleg: bool
     (not without ``upleg``: ``local`` holds them), Leg Ry(knee), Foot Ry(-ankle)
     Rx(-s inversion), ToeBase Ry(-toe). ``trig`` (2, 7, 2), where given, holds the cosine
     and sine of each of those angles (the IK solve's, :func:`freewalk.walking.ik_kernel.fk_row`:
-    the same numbers), which are then not computed again."""
+    the same numbers), which are then not computed again; else they are computed four at a
+    time in the vector lanes (:func:`leg_lanes`)."""
+    if trig is None:
+        cs, sn = leg_lanes(q, upleg)
+    else:
+        cs, sn = leg_held(trig)
     for k in range(2):
         s = SIGN[k]
         if upleg:
             up = local[UPLEG[k]]
-            c, sn = _cos_sin(-s * q[k, 0], trig, k, 0)
-            set_axis_cs(0, c, sn, up)
-            c, sn = _cos_sin(-q[k, 1], trig, k, 1)
-            turn_by_cs(up, 1, c, sn, scratch)
-            c, sn = _cos_sin(s * q[k, 2], trig, k, 2)
-            turn_by_cs(up, 2, c, sn, scratch)
-        c, sn = _cos_sin(q[k, 3], trig, k, 3)
-        set_axis_cs(1, c, sn, local[LEG[k]])
+            set_axis_cs(0, cs[LEG_LANE[0] + k], sn[LEG_LANE[0] + k], up)
+            turn_by_cs(up, 1, cs[LEG_LANE[1] + k], sn[LEG_LANE[1] + k], scratch)
+            turn_by_cs(up, 2, cs[LEG_LANE[2] + k], sn[LEG_LANE[2] + k], scratch)
+        set_axis_cs(1, cs[LEG_LANE[3] + k], sn[LEG_LANE[3] + k], local[LEG[k]])
         foot = local[FOOT[k]]
-        c, sn = _cos_sin(-q[k, 4], trig, k, 4)
-        set_axis_cs(1, c, sn, foot)
+        set_axis_cs(1, cs[LEG_LANE[4] + k], sn[LEG_LANE[4] + k], foot)
         if q[k, 6] != 0.0:
             # (no inversion, the coach's: Rx(0) leaves Ry(-ankle) as it is, bit for bit)
-            c, sn = _cos_sin(-s * q[k, 6], trig, k, 6)
-            turn_by_cs(foot, 0, c, sn, scratch)
-        c, sn = _cos_sin(-q[k, 5], trig, k, 5)
-        set_axis_cs(1, c, sn, local[TOEBASE[k]])
+            c, si = _cos_sin(-s * q[k, 6], trig, k, 6)
+            turn_by_cs(foot, 0, c, si, scratch)
+        set_axis_cs(1, cs[LEG_LANE[5] + k], sn[LEG_LANE[5] + k], local[TOEBASE[k]])
+
+
+LEG_LANE = (6, 8, 10, 0, 2, 4)
+"""Where :func:`leg_lanes` puts DOF i's (0 to 5) cosine and sine of the left leg (the right
+leg's is next): the knee, ankle and toe first (the lanes every call computes), then the
+UpLeg's three."""
+
+
+@jit
+def leg_angles(q: FloatArray, k: int) -> tuple[float, float, float, float, float, float]:
+    """The angles of leg ``k``'s rotations (:func:`legs_into`) from its DOFs q[k, :6]:
+    -s adduction, -flexion, s rotation, knee, -ankle, -toe (s = +1 left, -1 right)."""
+    s = SIGN[k]
+    return -s * q[k, 0], -q[k, 1], s * q[k, 2], q[k, 3], -q[k, 4], -q[k, 5]
+
+
+@jit
+def leg_lanes(q: FloatArray, upleg: bool) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """The cosines and sines (two 12-tuples, :data:`LEG_LANE`'s order) of both legs'
+    rotations' angles (:func:`leg_angles`), four at a time
+    (:func:`freewalk.model.lanes.cos_sin4`); the UpLeg's only with ``upleg`` (else 1 and 0
+    in their lanes, unread)."""
+    left, right = leg_angles(q, 0), leg_angles(q, 1)
+    c0, s0 = cos_sin4(left[3], right[3], left[4], right[4])
+    c1, s1 = cos_sin4(left[5], right[5], left[0], right[0])
+    if upleg:
+        c2, s2 = cos_sin4(left[1], right[1], left[2], right[2])
+    else:
+        c2, s2 = (1.0, 1.0, 1.0, 1.0), (0.0, 0.0, 0.0, 0.0)
+    return c0 + c1 + c2, s0 + s1 + s2
+
+
+@jit
+def leg_held(trig: FloatArray) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """:func:`leg_lanes`'s tuples read from ``trig`` (2, 7, 2) (:func:`legs_into`)."""
+    return ((trig[0, 3, 0], trig[1, 3, 0], trig[0, 4, 0], trig[1, 4, 0], trig[0, 5, 0],
+             trig[1, 5, 0], trig[0, 0, 0], trig[1, 0, 0], trig[0, 1, 0], trig[1, 1, 0],
+             trig[0, 2, 0], trig[1, 2, 0]),
+            (trig[0, 3, 1], trig[1, 3, 1], trig[0, 4, 1], trig[1, 4, 1], trig[0, 5, 1],
+             trig[1, 5, 1], trig[0, 0, 1], trig[1, 0, 1], trig[0, 1, 1], trig[1, 1, 1],
+             trig[0, 2, 1], trig[1, 2, 1]))
 
 
 @jit
@@ -509,15 +546,20 @@ def local_from_pelvis(row: FloatArray, row_pelvis: FloatArray, reference: FloatA
         for a in range(3):
             for b in range(3):
                 out[SPINE, a, b] = pelvis[b, a]
-    set_axis(2, math.radians(row[THORAX]), out[CHEST])
+    # the thorax, shoulders and elbows in the lanes, four at a time
+    c, s = cos_sin4(math.radians(row[THORAX]), math.radians(-row[SHOULDER]),
+                    math.radians(-row[SHOULDER + 1]), math.radians(-row[ELBOW]))
+    ce, se = cos_sin4(math.radians(-row[ELBOW + 1]), 0.0, 0.0, 0.0)
+    set_axis_cs(2, c[0], s[0], out[CHEST])
     # the Neck turns back by the thorax torsion: Rz(-a) = Rz(a)^T (cos even, sin odd: the
     # same values as computing it, without two more transcendental calls)
     for a in range(3):
         for b in range(3):
             out[NECK, a, b] = out[CHEST, b, a]
     for k in range(2):
-        set_axis(1, math.radians(-row[SHOULDER + k]), out[ARM[k]])
-        set_axis(1, math.radians(-row[ELBOW + k]), out[FOREARM[k]])
+        set_axis_cs(1, c[1 + k], s[1 + k], out[ARM[k]])
+    set_axis_cs(1, c[3], s[3], out[FOREARM[0]])
+    set_axis_cs(1, ce[0], se[0], out[FOREARM[1]])
     legs_into(q, out, scratch, upleg)
 
 

@@ -26,6 +26,7 @@ import numpy as np
 from freewalk.checks import FloatArray, IntArray
 from freewalk.compiled import jit, parallel_jit
 from freewalk.model.fk_kernel import borrowed
+from freewalk.model.lanes import cos4, sin4
 from freewalk.threads import run
 
 TAU = 2.0 * math.pi
@@ -53,32 +54,113 @@ def cycle_fraction(x: float) -> float:
 
 
 @jit
+def vertical_angle(t: float) -> float:
+    """The angle of the vertical translation's sine, 2 pi (2 t% - 0.35)."""
+    return TAU * (2.0 * t - 0.35)
+
+
+@jit
+def vertical_of(sine: float, vr: float) -> float:
+    """-Av + Av sin, Av = 0.015 VR, given the sine of :func:`vertical_angle`."""
+    av = 0.015 * vr
+    return -av + av * sine
+
+
+@jit
 def vertical_at(t: float, vr: float) -> float:
     """-Av + Av sin(2 pi (2 t% - 0.35)), Av = 0.015 VR."""
-    av = 0.015 * vr
-    return -av + av * math.sin(TAU * (2.0 * t - 0.35))
+    return vertical_of(math.sin(vertical_angle(t)), vr)
+
+
+@jit
+def lateral_angle(t: float) -> float:
+    """The angle of the lateral translation's sine, 2 pi (t% - 0.1)."""
+    return TAU * (t - 0.1)
+
+
+@jit
+def lateral_of(sine: float, vr: float) -> float:
+    """-Al sin, Al = -0.032 (VR >= 0.5), -0.128 (VR - VR^2) below, given the sine of
+    :func:`lateral_angle`."""
+    al = -0.032 if vr >= 0.5 else -0.128 * (vr - vr * vr)
+    return -al * sine
 
 
 @jit
 def lateral_at(t: float, vr: float) -> float:
     """-Al sin(2 pi (t% - 0.1)), Al = -0.032 (VR >= 0.5), -0.128 (VR - VR^2) below."""
-    al = -0.032 if vr >= 0.5 else -0.128 * (vr - vr * vr)
-    return -al * math.sin(TAU * (t - 0.1))
+    return lateral_of(math.sin(lateral_angle(t)), vr)
+
+
+@jit
+def forward_angle(t: float, stance: float) -> float:
+    """The angle of the forward translation's sine, 2 pi (2 t% + 2 a), a = 0.625 - Ds%."""
+    return TAU * (2.0 * t + 2.0 * (0.625 - stance))
+
+
+@jit
+def forward_of(sine: float, vr: float) -> float:
+    """Aa sin, Aa = -0.021 (VR >= 0.5), -0.084 (VR - VR^2) below, given the sine of
+    :func:`forward_angle`."""
+    aa = -0.021 if vr >= 0.5 else -0.084 * (vr - vr * vr)
+    return aa * sine
 
 
 @jit
 def forward_at(t: float, vr: float, stance: float) -> float:
     """Aa sin(2 pi (2 t% + 2 a)), a = 0.625 - Ds%, Aa = -0.021 (VR >= 0.5), -0.084 (VR -
     VR^2) below."""
-    aa = -0.021 if vr >= 0.5 else -0.084 * (vr - vr * vr)
-    return aa * math.sin(TAU * (2.0 * t + 2.0 * (0.625 - stance)))
+    return forward_of(math.sin(forward_angle(t, stance)), vr)
+
+
+@jit
+def pelvis_tilt_angle(t: float) -> float:
+    """The angle of the pelvis tilt's sine, 2 pi (2 t% - 0.1)."""
+    return TAU * (2.0 * t - 0.1)
+
+
+@jit
+def pelvis_tilt_of(sine: float, vr: float) -> float:
+    """-A1 + A1 sin, A1 = 2 (VR >= 0.5), 8 (VR - VR^2) below, given the sine of
+    :func:`pelvis_tilt_angle`."""
+    a1 = 2.0 if vr >= 0.5 else 8.0 * (vr - vr * vr)
+    return -a1 + a1 * sine
 
 
 @jit
 def pelvis_tilt_at(t: float, vr: float) -> float:
     """-A1 + A1 sin(2 pi (2 t% - 0.1)), A1 = 2 (VR >= 0.5), 8 (VR - VR^2) below."""
-    a1 = 2.0 if vr >= 0.5 else 8.0 * (vr - vr * vr)
-    return -a1 + a1 * math.sin(TAU * (2.0 * t - 0.1))
+    return pelvis_tilt_of(math.sin(pelvis_tilt_angle(t)), vr)
+
+
+@jit
+def _list_piece(tt: float) -> tuple[float, float, float, float]:
+    """The pelvis list's piece at t% modulo 1 ``tt`` (:func:`pelvis_list_at`): its start,
+    rate and the two signs c0, c1."""
+    if tt < 0.15:
+        return 0.0, 10.0 / 3.0, -1.0, 1.0
+    if tt < 0.5:
+        return 0.15, 10.0 / 7.0, -1.0, -1.0
+    if tt < 0.65:
+        return 0.5, 10.0 / 3.0, 1.0, -1.0
+    return 0.65, 10.0 / 7.0, 1.0, 1.0
+
+
+@jit
+def pelvis_list_angle(t: float) -> float:
+    """The angle of the pelvis list's cosine in its piece, 2 pi rate (t% - start), t% modulo
+    1 (:func:`pelvis_list_at`)."""
+    tt = cycle_fraction(t)
+    start, rate, _, _ = _list_piece(tt)
+    return TAU * rate * (tt - start)
+
+
+@jit
+def pelvis_list_of(cosine: float, t: float, vr: float) -> float:
+    """c0 A2 + c1 A2 cos, A2 = 1.66 VR, given the cosine of :func:`pelvis_list_angle` (the
+    piece's signs at ``t``)."""
+    _, _, c0, c1 = _list_piece(cycle_fraction(t))
+    return 1.66 * vr * (c0 + c1 * cosine)
 
 
 @jit
@@ -86,30 +168,38 @@ def pelvis_list_at(t: float, vr: float) -> float:
     """Four pieces c0 A2 + c1 A2 cos(2 pi rate (t% - start)), A2 = 1.66 VR, t% modulo 1:
     [0, 0.15) -A2 + A2 cos(2 pi (t%/0.3)), [0.15, 0.5) -A2 - A2 cos(2 pi (t% - 0.15)/0.7),
     [0.5, 0.65) A2 - A2 cos(2 pi (t% - 0.5)/0.3), [0.65, 1) A2 + A2 cos(2 pi (t% - 0.65)/0.7)."""
-    a2 = 1.66 * vr
-    tt = cycle_fraction(t)
-    if tt < 0.15:
-        start, rate, c0, c1 = 0.0, 10.0 / 3.0, -1.0, 1.0
-    elif tt < 0.5:
-        start, rate, c0, c1 = 0.15, 10.0 / 7.0, -1.0, -1.0
-    elif tt < 0.65:
-        start, rate, c0, c1 = 0.5, 10.0 / 3.0, 1.0, -1.0
-    else:
-        start, rate, c0, c1 = 0.65, 10.0 / 7.0, 1.0, 1.0
-    return a2 * (c0 + c1 * math.cos(TAU * rate * (tt - start)))
+    return pelvis_list_of(math.cos(pelvis_list_angle(t)), t, vr)
+
+
+@jit
+def cycle_angle(t: float) -> float:
+    """2 pi t%, the angle of the pelvis torsion's and the shoulders' cosines."""
+    return TAU * t
+
+
+@jit
+def pelvis_torsion_of(cosine: float, vr: float) -> float:
+    """-A3 cos, A3 = 4 VR, given the cosine of :func:`cycle_angle`."""
+    return -4.0 * vr * cosine
 
 
 @jit
 def pelvis_torsion_at(t: float, vr: float) -> float:
     """-A3 cos(2 pi t%), A3 = 4 VR."""
-    return -4.0 * vr * math.cos(TAU * t)
+    return pelvis_torsion_of(math.cos(cycle_angle(t)), vr)
+
+
+@jit
+def shoulder_flexion_of(cosine: float, vr: float, offset: float, per_vr: float) -> float:
+    """offset - as/2 - as cos, as = per_vr VR, given the cosine of :func:`cycle_angle`."""
+    a = per_vr * vr
+    return offset - 0.5 * a - a * cosine
 
 
 @jit
 def shoulder_flexion_at(t: float, vr: float, offset: float, per_vr: float) -> float:
     """offset - as/2 - as cos(2 pi t%), as = per_vr VR."""
-    a = per_vr * vr
-    return offset - 0.5 * a - a * math.cos(TAU * t)
+    return shoulder_flexion_of(math.cos(cycle_angle(t)), vr, offset, per_vr)
 
 
 @jit
@@ -212,12 +302,17 @@ def sample_row(points: IntArray, shoulder: FloatArray, t: float, v: float, d: fl
     the module doc), from its gait's part (:func:`gait_row` at VR ``v`` and support fraction
     ``d``: ``blend``, ``kt``, ``ky``); the right leg is at t% + 0.5 (5.1 B). ``shoulder``
     (2,) is the shoulder's offset and amplitude per VR."""
-    row[0] = vertical_at(t, v)
-    row[1] = lateral_at(t, v)
-    row[2] = forward_at(t, v, d)
-    row[3] = pelvis_tilt_at(t, v)
-    row[4] = pelvis_list_at(t, v)
-    row[5] = pelvis_torsion_at(t, v)
+    # the Appendix A sines and cosines four at a time (freewalk.model.lanes)
+    sv, sl, sf, st = sin4(vertical_angle(t), lateral_angle(t), forward_angle(t, d),
+                          pelvis_tilt_angle(t))
+    # (2 pi t%: the pelvis torsion's and the left shoulder's; the right's at t% + 0.5)
+    cl, ct, cr, _ = cos4(pelvis_list_angle(t), cycle_angle(t), cycle_angle(t + 0.5), 0.0)
+    row[0] = vertical_of(sv, v)
+    row[1] = lateral_of(sl, v)
+    row[2] = forward_of(sf, v)
+    row[3] = pelvis_tilt_of(st, v)
+    row[4] = pelvis_list_of(cl, t, v)
+    row[5] = pelvis_torsion_of(ct, v)
     for b in range(6):
         row[b] *= blend[b]
     for c in range(kt.shape[0]):
@@ -226,8 +321,8 @@ def sample_row(points: IntArray, shoulder: FloatArray, t: float, v: float, d: fl
         row[col] = hermite_at(t, kt[c], ky[c], m)
         if c > 0:
             row[col + 1] = hermite_at(t + 0.5, kt[c], ky[c], m)
-    row[SHOULDER_COLUMN] = shoulder_flexion_at(t, v, shoulder[0], shoulder[1])
-    row[SHOULDER_COLUMN + 1] = shoulder_flexion_at(t + 0.5, v, shoulder[0], shoulder[1])
+    row[SHOULDER_COLUMN] = shoulder_flexion_of(ct, v, shoulder[0], shoulder[1])
+    row[SHOULDER_COLUMN + 1] = shoulder_flexion_of(cr, v, shoulder[0], shoulder[1])
 
 
 @jit

@@ -1,0 +1,138 @@
+"""The sines and cosines four at a time (:mod:`freewalk.model.lanes`, session 21): glibc's
+libmvec within its documented 4 ulp of NumPy's ``np.sin`` / ``np.cos`` on random angles of
+the pass's range and on the edge angles, and libm's scalar calls, NumPy's bits, where the
+library is absent (a finder that finds nothing)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any, TypeVar, cast
+
+import numba
+import numpy as np
+import pytest
+
+from freewalk.checks import FloatArray
+from freewalk.model import lanes
+
+F = TypeVar("F", bound=Callable[..., Any])
+ULP = 4.0
+"""libmvec's documented maximum error of ``sin`` and ``cos``."""
+
+
+def njit(f: F) -> F:
+    """numba's ``njit`` (no cache: the intrinsics chosen in the test) keeping ``f``'s
+    signature for mypy."""
+    return cast(F, numba.njit(error_model="numpy")(f))
+
+
+def _runner(available: bool) -> Callable[[FloatArray, FloatArray, FloatArray, FloatArray,
+                                          FloatArray], None]:
+    """A compiled loop writing the lanes' sines and cosines of ``x`` (its size a multiple of
+    4) three ways: ``sin4``, ``cos4`` and ``cos_sin4`` (libmvec's where ``available``)."""
+    sin4, cos4, cos_sin4 = lanes.chosen(available)
+
+    @njit
+    def run(x: FloatArray, s: FloatArray, c: FloatArray, s2: FloatArray, c2: FloatArray
+            ) -> None:
+        for i in range(0, x.size, 4):
+            s[i], s[i + 1], s[i + 2], s[i + 3] = sin4(x[i], x[i + 1], x[i + 2], x[i + 3])
+            c[i], c[i + 1], c[i + 2], c[i + 3] = cos4(x[i], x[i + 1], x[i + 2], x[i + 3])
+            (c2[i], c2[i + 1], c2[i + 2], c2[i + 3]), (s2[i], s2[i + 1], s2[i + 2],
+                                                       s2[i + 3]) = cos_sin4(
+                x[i], x[i + 1], x[i + 2], x[i + 3])
+    return run
+
+
+def _lanes(x: FloatArray, available: bool) -> tuple[FloatArray, FloatArray]:
+    """The sines and cosines of ``x`` in the lanes (each both ways: the same bits)."""
+    s, c, s2, c2 = (np.empty_like(x) for _ in range(4))
+    _runner(available)(x, s, c, s2, c2)
+    assert np.array_equal(s.view(np.int64), s2.view(np.int64))
+    assert np.array_equal(c.view(np.int64), c2.view(np.int64))
+    return s, c
+
+
+def _ulps(got: FloatArray, want: FloatArray) -> FloatArray:
+    """|got - want| in units in the last place of ``want`` (the smallest subnormal's at 0);
+    equal NaNs, or equal infinities, count 0."""
+    same = (got == want) | (np.isnan(got) & np.isnan(want))
+    with np.errstate(invalid="ignore"):
+        return np.where(same, 0.0, np.abs(got - want) / np.spacing(np.abs(want)))
+
+
+def _angles() -> FloatArray:
+    """Random angles of the pass's ranges: joint angles of -pi to pi (degrees turned to
+    radians), and the Appendix A cycle angles 2 pi (2 t% + a) of walks up to an hour at 2
+    cycles a second (|x| < 1e5)."""
+    rng = np.random.default_rng(21)
+    return np.concatenate([rng.uniform(-math.pi, math.pi, 40_000),
+                           rng.uniform(-1e5, 1e5, 40_000), rng.normal(0.0, 0.3, 40_000)])
+
+
+EDGES = np.array([0.0, -0.0, 1e-300, -1e-300, 5e-324, 1e-8, math.pi / 2, math.pi,
+                  3 * math.pi / 2, 2 * math.pi, -math.pi / 2, -math.pi, 100 * math.pi,
+                  1e6 * math.pi / 2, 1e22, 1e300, -1e300, 2.0 ** 1000, math.inf, -math.inf,
+                  math.nan, 0.0, 0.0, 0.0])
+"""Zeros of both signs, tiny and subnormal angles, multiples of pi/2 (whose sines or cosines
+are tiny, not 0), huge angles (the argument reduction's slow path) and non-finite ones (the
+size a multiple of 4)."""
+
+
+@pytest.mark.skipif(not lanes.MVEC, reason="no libmvec here (the fallback is tested below)")
+@pytest.mark.parametrize("x", [_angles(), EDGES], ids=["random", "edges"])
+def test_the_lanes_are_within_four_ulp_of_numpy(x: FloatArray) -> None:
+    s, c = _lanes(x, True)
+    with np.errstate(invalid="ignore"):
+        want_s, want_c = np.sin(x), np.cos(x)
+    assert _ulps(s, want_s).max() <= ULP
+    assert _ulps(c, want_c).max() <= ULP
+    assert np.abs(s).max(initial=0.0, where=np.isfinite(s)) <= 1.0
+
+
+@pytest.mark.skipif(not lanes.MVEC, reason="no libmvec here")
+def test_the_lanes_keep_a_zeros_sign_and_give_nan_off_the_finite() -> None:
+    s, c = _lanes(EDGES, True)
+    assert math.copysign(1.0, s[1]) == -1.0 and math.copysign(1.0, s[0]) == 1.0
+    assert c[0] == c[1] == 1.0
+    assert s[2] == 1e-300 and c[2] == 1.0
+    assert np.isnan(s[-6:-3]).all() and np.isnan(c[-6:-3]).all()
+
+
+def test_without_the_library_the_lanes_are_libms_calls() -> None:
+    assert not lanes.mvec_available(lambda name: None)
+    assert lanes.chosen(False) != lanes.chosen(True)
+    x = np.concatenate([_angles(), EDGES])
+    s, c = _lanes(x, False)
+    # (numba's math.sin and math.cos, libm's: NumPy's bits on this machine, zeros' signs too)
+    with np.errstate(invalid="ignore"):
+        pairs = ((s, np.sin(x)), (c, np.cos(x)))
+    for got, want in pairs:
+        finite = np.isfinite(want)
+        assert np.array_equal(got[finite].view(np.int64), want[finite].view(np.int64))
+        assert np.isnan(got[~finite]).all()
+
+
+def test_a_library_that_fails_to_load_is_not_used() -> None:
+    assert not lanes.mvec_available(lambda name: "/nonexistent/libmvec.so.1")
+
+
+def test_a_samples_appendix_a_trajectories_are_the_formulas_in_the_lanes() -> None:
+    from freewalk.model.trajectories import kernel as tk
+
+    rng = np.random.default_rng(5)
+    points = np.full(6, 2, np.int64)
+    kt, ky = np.tile([0.1, 0.6], (6, 1)), rng.uniform(-20.0, 20.0, (6, 2))
+    shoulder, row = np.array([3.0, 7.0]), np.empty(19)
+    for t, v, d in zip(rng.uniform(-3.0, 500.0, 300), rng.uniform(0.1, 2.9, 300),
+                       rng.uniform(0.5, 0.7, 300), strict=True):
+        tk.sample_row(points, shoulder, t, v, d, np.ones(6), kt, ky, row)
+        # (the paper's formulas, NumPy's sines and cosines)
+        want = [tk.vertical_at(t, v), tk.lateral_at(t, v), tk.forward_at(t, v, d),
+                tk.pelvis_tilt_at(t, v), tk.pelvis_list_at(t, v), tk.pelvis_torsion_at(t, v)]
+        np.testing.assert_allclose(row[:6], want, rtol=0, atol=1e-14)
+        np.testing.assert_allclose(
+            row[15:17], [3.0 - 3.5 * v - 7.0 * v * math.cos(2 * math.pi * t),
+                         3.0 - 3.5 * v - 7.0 * v * math.cos(2 * math.pi * (t + 0.5))],
+            rtol=0, atol=1e-12)
