@@ -75,6 +75,22 @@ def python_trig(q: FloatArray) -> FloatArray:
     return out
 
 
+def lane_trig(q: FloatArray) -> FloatArray:
+    """The cosines and sines (..., 2, 7, 2) as ``set_legs`` computes them (session 21: in
+    the vector lanes, :func:`freewalk.model.pose_kernel.leg_lanes`; the inversion's in
+    Python's math, as there), which the one pass then takes: the two compared to the bit."""
+    from freewalk.model.pose_kernel import LEG_LANE, leg_lanes
+
+    out = python_trig(q)
+    flat, rows = np.ascontiguousarray(q).reshape(-1, 2, 7), out.reshape(-1, 2, 7, 2)
+    for r in range(flat.shape[0]):
+        cs, sn = leg_lanes(flat[r], True)
+        for k in range(2):
+            for i in range(6):
+                rows[r, k, i] = cs[LEG_LANE[i] + k], sn[LEG_LANE[i] + k]
+    return out
+
+
 def one_pass(q: FloatArray, local: FloatArray, rel: FloatArray, world: FloatArray,
              root: FloatArray, heights: FloatArray, trig: FloatArray | None = None
              ) -> tuple[FloatArray, FloatArray]:
@@ -99,7 +115,7 @@ def copies(c: Case) -> Case:
 def test_one_pass_is_the_passes_bit_for_bit(n: int) -> None:
     c = case(n, n)
     a, b = copies(c), copies(c)
-    out_a, out_b = passes(*a), one_pass(*b)
+    out_a, out_b = passes(*a), one_pass(*b, trig=lane_trig(b[0]))
     for x, y in zip(a + out_a, b + out_b, strict=True):
         assert same_bits(x, y)
     # the legs changed (the test compares something)
@@ -118,7 +134,7 @@ def test_strided_and_broadcast_inputs() -> None:
     a[5] = np.float64(1.75)  # type: ignore[call-overload]
     b4, b5 = np.broadcast_to(c[4][0], (4, 6, 3)).copy(), np.full((4, 6), 1.75)
     assert not a[1].flags.c_contiguous and not a[3].flags.c_contiguous
-    out_a = one_pass(a[0], a[1], a[2], a[3], a[4], a[5])
+    out_a = one_pass(a[0], a[1], a[2], a[3], a[4], a[5], trig=lane_trig(a[0]))
     out_b = passes(b[0], b[1], b[2], b[3], b4, b5)
     # (local, rel and world compared through the caller's own views: written back)
     for x, y in zip(a[:4] + list(out_a), list(b[:4]) + list(out_b), strict=True):
@@ -171,7 +187,7 @@ def test_the_rotations_come_from_the_given_cosines_and_sines() -> None:
     c = copies(case(5, 2))
     other = c[0] * 0.5
     a, b = copies(c), copies(c)
-    one_pass(a[0], *a[1:], trig=python_trig(other))
+    one_pass(a[0], *a[1:], trig=lane_trig(other))
     passes(other, *b[1:])
     assert same_bits(a[1], b[1]) and same_bits(a[3], b[3])
 
