@@ -101,15 +101,19 @@ def test_hermite_basis_and_zero_slopes() -> None:
 
 
 def test_appendix_a_formulas(paper: ControlTable) -> None:
+    # (atol: the lanes sines and cosines, freewalk.model.lanes, within 4 ulp of NumPy's; a
+    # value near 0 by cancellation, -Av + Av sin, differs by ~1e-18 and no relative tolerance)
     t = np.linspace(0, 1, 50, endpoint=False)
     for vr in (0.3, 1.0, 2.2):
         tr = evaluate(paper, t, vr)
         ds = float(free_gait(vr).stance_fraction)
         av = 0.015 * vr
-        np.testing.assert_allclose(tr["vertical"], -av + av * np.sin(TAU * (2 * t - 0.35)))
+        np.testing.assert_allclose(tr["vertical"],
+                                   -av + av * np.sin(TAU * (2 * t - 0.35)), atol=1e-15)
         a1 = 2.0 if vr >= 0.5 else -8 * vr**2 + 8 * vr
-        np.testing.assert_allclose(tr["pelvis_tilt"], -a1 + a1 * np.sin(TAU * (2 * t - 0.1)))
-        np.testing.assert_allclose(tr["pelvis_torsion"], -4 * vr * np.cos(TAU * t))
+        np.testing.assert_allclose(tr["pelvis_tilt"],
+                                   -a1 + a1 * np.sin(TAU * (2 * t - 0.1)), atol=1e-15)
+        np.testing.assert_allclose(tr["pelvis_torsion"], -4 * vr * np.cos(TAU * t), atol=1e-15)
         a2 = 1.66 * vr
         want = np.where(t < 0.15, -a2 + a2 * np.cos(TAU * 10 / 3 * t),
                np.where(t < 0.5, -a2 - a2 * np.cos(TAU * 10 / 7 * (t - 0.15)),
@@ -118,12 +122,13 @@ def test_appendix_a_formulas(paper: ControlTable) -> None:
         np.testing.assert_allclose(tr["pelvis_list"], want, atol=1e-12)
         # lateral and forward: the paper's amplitudes, continuous sign below VR 0.5
         al = 0.032 if vr >= 0.5 else 0.128 * (vr - vr**2)
-        np.testing.assert_allclose(tr["lateral"], al * np.sin(TAU * (t - 0.1)))
+        np.testing.assert_allclose(tr["lateral"], al * np.sin(TAU * (t - 0.1)), atol=1e-15)
         aa = -0.021 if vr >= 0.5 else -0.084 * (vr - vr**2)
-        np.testing.assert_allclose(tr["forward"], aa * np.sin(TAU * (2 * t + 2 * (0.625 - ds))))
+        np.testing.assert_allclose(tr["forward"],
+                                   aa * np.sin(TAU * (2 * t + 2 * (0.625 - ds))), atol=1e-15)
         as_ = 9.88 * vr
         np.testing.assert_allclose(tr["shoulder_flexion"][:, 0],
-                                   3 - as_ / 2 - as_ * np.cos(TAU * t))
+                                   3 - as_ / 2 - as_ * np.cos(TAU * t), atol=1e-15)
 
 
 def test_body_moves_over_the_supporting_leg(paper: ControlTable) -> None:
