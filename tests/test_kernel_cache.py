@@ -89,8 +89,16 @@ def test_kernel_sources_are_the_kernel_modules_outside_the_caches(tmp_path: Path
     from freewalk.compiled import kernel_sources
 
     for name in ("a_kernel.py", "sub/b_kernel.py", "sub/deep/c_kernel.py", "plain.py",
-                 "sub/__pycache__/d_kernel.py", "sub/kernel.txt"):
+                 "sub/__pycache__/d_kernel.py", "sub/kernel.txt", "sub/lanes.py"):
         (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
         (tmp_path / name).write_text("")
+    # (the lanes' intrinsics are compiled into kernels: an edit of them must drop the caches)
     assert kernel_sources(tmp_path) == [tmp_path / "a_kernel.py", tmp_path / "sub/b_kernel.py",
-                                        tmp_path / "sub/deep/c_kernel.py"]
+                                        tmp_path / "sub/deep/c_kernel.py",
+                                        tmp_path / "sub/lanes.py"]
+
+
+def test_the_package_s_lanes_module_counts_as_a_kernel_source() -> None:
+    from freewalk.compiled import PACKAGE, kernel_sources
+
+    assert PACKAGE / "model" / "lanes.py" in kernel_sources(PACKAGE)

@@ -38,9 +38,14 @@ PACKAGE = Path(__file__).resolve().parent
 """The package's folder, where the kernel sources and their ``__pycache__`` folders are."""
 
 
+INLINED = ("lanes.py",)
+"""Modules that hold no kernel but code compiled into kernels (:mod:`freewalk.model.lanes`'
+intrinsics): their sources count as kernel sources, so an edit drops the caches too."""
+
+
 def kernel_sources(root: Path) -> list[Path]:
     """The source files of compiled kernels under ``root``: the modules whose name ends in
-    ``kernel.py``."""
+    ``kernel.py``, and those of :data:`INLINED`."""
     return _tree(root)[0]
 
 
@@ -59,7 +64,7 @@ def _tree(root: Path) -> tuple[list[Path], list[os.DirEntry[str]]]:
                     indices += [e for e in cache if e.name.endswith(".nbi")]
             except OSError:
                 pass
-        sources += [Path(folder, f) for f in files if f.endswith("kernel.py")]
+        sources += [Path(folder, f) for f in files if f.endswith("kernel.py") or f in INLINED]
     return sorted(sources), indices
 
 
