@@ -1039,7 +1039,7 @@ class Pivot:
 
     def strike_or(self, carried: FloatArray) -> FloatArray:
         """(..., 2) the strike's pitch of the chunk's last frame, else ``carried``."""
-        return carried if self.strike is None else self.strike[-1]
+        return np.asarray(carried, dtype=np.float64) if self.strike is None else self.strike[-1]
 
     @property
     def heel(self) -> FloatArray:
@@ -1205,7 +1205,7 @@ def _landing_glide(ch: Chunk, pv: Pivot) -> tuple[Pivot, FloatArray]:
     by v T phi(since / T), phi(u) the integral of one less a smootherstep (phi'(0) = 1,
     phi(1) = 1/2), so the landing foot leaves its swing at its coach's speed instead of
     stopping in a frame. A coach foot that lands at rest (a heel strike) glides by as much
-    as it drifts: next to nothing. The velocity is kept to float16, as it is carried
+    as it drifts: next to nothing. The velocity is kept to float32, as it is carried
     (``SupportState.glide``; NaN where none is measured: off the floor, in the strike's
     frame, a contact whose first frames were not planned here). Returns the pivot with its
     held points moved and that velocity after the chunk. Not at constraint 4 (the lay-flat
@@ -1218,7 +1218,7 @@ def _landing_glide(ch: Chunk, pv: Pivot) -> tuple[Pivot, FloatArray]:
     on &= since > 0.0
     if not min(LANDING_GLIDE, LANDING_GLIDE_SLOW) > 0.0 or v.flat or v.uneven or v.phases \
             or not on.any():
-        return pv, np.full((*c[1:], 2), np.nan, dtype=np.float16)
+        return pv, np.full((*c[1:], 2), np.nan, dtype=np.float32)
     velocity = _glide_velocity(ch, pv, on)
     fast = _fast_share(np.asarray(ch.pred.stance, dtype=np.float64), LANDING_GLIDE_SLOW_FC)
     span = (LANDING_GLIDE_SLOW + (LANDING_GLIDE - LANDING_GLIDE_SLOW) * fast)[..., None]
@@ -1227,7 +1227,7 @@ def _landing_glide(ch: Chunk, pv: Pivot) -> tuple[Pivot, FloatArray]:
     held = pv.held.copy()
     held[..., :2] += np.where(on[..., None] & (velocity == velocity), glide[..., None] * velocity,
                               0.0)
-    return evolve(pv, held=held), velocity[-1].astype(np.float16)
+    return evolve(pv, held=held), velocity[-1].astype(np.float32)
 
 
 def _glide_velocity(ch: Chunk, pv: Pivot, on: BoolArray) -> FloatArray:
@@ -1261,10 +1261,9 @@ def _glide_velocity(ch: Chunk, pv: Pivot, on: BoolArray) -> FloatArray:
 
 def _drift(pv: Pivot, since: FloatArray, ok: BoolArray) -> FloatArray:
     """The horizontal velocity (F, ..., 2, 2) of each coach pivot's drift from its held
-    point since the strike, kept to float16 (as it is carried: 2^-11 of it, under 0.5 mm/s
-    for a drift under 1 m/s, 0.03 mm over a glide), where ``ok``, else NaN."""
+    point since the strike, kept to float32 (as it is carried), where ``ok``, else NaN."""
     d = (pv.at[..., :2] - pv.held[..., :2]) / np.where(ok, since, 1.0)[..., None]
-    return np.where(ok[..., None], d.astype(np.float16).astype(np.float64), np.nan)
+    return np.where(ok[..., None], d.astype(np.float32).astype(np.float64), np.nan)
 
 
 def _pivot_strike(ch: Chunk, untilted: FloatArray) -> FloatArray:
@@ -1278,7 +1277,7 @@ def _pivot_strike(ch: Chunk, untilted: FloatArray) -> FloatArray:
         return np.zeros(contact.shape)
     # (a step in which no contact begins, most of a stepped walker's: the carried pitch,
     # without the pitch's arcsines)
-    carried = state.strike_pitch
+    carried = np.asarray(state.strike_pitch, dtype=np.float64)
     if contact.shape[0] == 1 and not (contact[0] > state.contact).any():
         return carried[None] if carried.shape == contact.shape[1:] \
             else np.broadcast_to(carried, contact.shape)
@@ -1837,8 +1836,9 @@ def _coach_pitch(ch: Chunk, pv: Pivot) -> FloatArray:
 def _strike_pitch(ch: Chunk, pitch: FloatArray) -> FloatArray:
     """(F, ..., 2) the coach's ``pitch`` in the first frame of each foot's current (or last)
     contact: that frame's in the chunk, else the one carried (``SupportState.strike_pitch``).
-    Causal: a stepped walker has the same."""
-    return _at_strike(ch, pitch, ch.state.strike_pitch)
+    Causal: a stepped walker has the same. Kept to float32, as it is carried (the walker's
+    state within 4,096 bytes: session 21), in the frame it is read as in the steps after."""
+    return _at_strike(ch, pitch.astype(np.float32).astype(np.float64), ch.state.strike_pitch)
 
 
 def _at_strike(ch: Chunk, values: FloatArray, carried: FloatArray) -> FloatArray:
@@ -2633,7 +2633,7 @@ def plan(ch: Chunk) -> Plan:
                     dz_smooth_since=since, need_table=need_table,
                     toes_up=tg.toes_carry, stretch_hold=stretch_hold, slap=slap,
                     lift_table=tg.lift_table, lift_last=tg.lift_last, need_last=need_last,
-                    strike_pitch=strike, flat_filter=flat, landing_turn=landing,
+                    strike_pitch=strike.astype(np.float32), flat_filter=flat, landing_turn=landing,
                     last_time=np.asarray(ch.pred.time[-1], dtype=float), swung=pv.swung[-1],
                     land_low=pv.low.astype(np.float32), glide=glide,
                     last_offset=off_s[-1], last_phase=phase[-1],

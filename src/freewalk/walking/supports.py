@@ -114,13 +114,14 @@ class SupportState:
     """(..., 2, 4) each foot's pitch offset that lags its coach's slap at the strike and its
     rate (the filter's carry), then its coach's pitch in the last two frames
     (:func:`freewalk.walking.stance_parts_kernel.slap_stage`; NaN: not yet)."""
-    strike_pitch: FloatArray = field(default_factory=lambda: np.zeros(2))
-    """(..., 2) constraint 4: each foot's coach's pitch in the first frame of its current (or
-    last) contact (:func:`freewalk.walking.plan._strike_pitch`)."""
-    glide: FloatArray = field(default_factory=lambda: np.full((2, 2), np.nan, dtype=np.float16))
-    """(..., 2, 2) each landed foot's glide velocity (horizontal, m/s; float16, as land_low
-    is float32: the state's 4,096 bytes a walker), from its current contact's first frame
-    after the strike (:func:`freewalk.walking.plan._landing_glide`; NaN: not measured
+    strike_pitch: FloatArray = field(default_factory=lambda: np.zeros(2, dtype=np.float32))
+    """(..., 2) each foot's coach's pitch in the first frame of its current (or last) contact,
+    float32 (:func:`freewalk.walking.plan._strike_pitch`: constraint 4's hand-over, the slow
+    walks' stretch gate)."""
+    glide: FloatArray = field(default_factory=lambda: np.full((2, 2), np.nan, dtype=np.float32))
+    """(..., 2, 2) each landed foot's glide velocity (horizontal, m/s; float32, as land_low
+    and strike_pitch: the state's 4,096 bytes a walker), from its current contact's first
+    frame after the strike (:func:`freewalk.walking.plan._landing_glide`; NaN: not measured
     yet)."""
     landing_turn: FloatArray = field(default_factory=lambda: np.zeros(2))
     """(..., 2) each foot's stretched leg's roll at the strike of its current (or last)
@@ -173,8 +174,8 @@ class SupportState:
             toes_up=np.full((*batch, 2, 2), np.nan),
             stretch_hold=np.full((*batch, 2, 2), np.nan),
             slap=np.full((*batch, 2, 4), np.nan),
-            strike_pitch=np.zeros((*batch, 2)),
-            glide=np.full((*batch, 2, 2), np.nan, dtype=np.float16),
+            strike_pitch=np.zeros((*batch, 2), dtype=np.float32),
+            glide=np.full((*batch, 2, 2), np.nan, dtype=np.float32),
             landing_turn=np.zeros((*batch, 2)),
             land_low=np.zeros((*batch, 2), dtype=np.float32),
             flat_filter=np.full((*batch, 2, 2), np.nan),
