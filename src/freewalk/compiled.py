@@ -69,10 +69,11 @@ def _tree(root: Path) -> tuple[list[Path], list[os.DirEntry[str]]]:
 
 
 def kernel_modules(root: Path = PACKAGE) -> list[ModuleType]:
-    """Every kernel module of the package under ``root`` (:func:`kernel_sources`), imported."""
+    """Every kernel module of the package under ``root`` (:func:`kernel_sources` but those of
+    :data:`INLINED`, which define no kernel), imported."""
     top = PACKAGE.parent
     return [import_module(".".join(p.relative_to(top).with_suffix("").parts))
-            for p in kernel_sources(root)]
+            for p in kernel_sources(root) if p.name not in INLINED]
 
 
 def dispatchers(module: ModuleType) -> list[Any]:
