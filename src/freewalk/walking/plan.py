@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, TypeVar, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -50,6 +50,9 @@ from freewalk.walking.supports import (
     heading_of,
     last_index,
 )
+
+_Real = TypeVar("_Real", float, FloatArray)
+"""A float or a float64 array (the landing glide's scalar and array forms share its terms)."""
 
 
 class _Constants:
@@ -1198,7 +1201,7 @@ def _land_low(v: Variant, fl: Floor) -> float:
     return LAND_LOW_FLAT if v.flat else LAND_LOW
 
 
-def _landing_glide(ch: Chunk, pv: Pivot) -> tuple[Pivot, FloatArray]:
+def _landing_glide(ch: Chunk, pv: Pivot) -> tuple[Pivot, NDArray[np.float32]]:
     """The held pivot of a landed foot glides on at the horizontal velocity v its coach's
     pivot drifted from its anchor over the contact's first frame after the strike, and comes
     to rest over T (LANDING_GLIDE; the slow walks' LANDING_GLIDE_SLOW, :func:`_fast_share`):
@@ -1213,21 +1216,70 @@ def _landing_glide(ch: Chunk, pv: Pivot) -> tuple[Pivot, FloatArray]:
     mandatory support ranges (the foot is put on the floor at once: it would slide)."""
     c = ch.contact.shape
     v = ch.variant
+    if not min(LANDING_GLIDE, LANDING_GLIDE_SLOW) > 0.0 or v.flat or v.uneven or v.phases:
+        return pv, np.full((*c[1:], 2), np.nan, dtype=np.float32)
+    if ch.contact.size == 2:  # (one walker's step, one frame: its two feet as Python floats)
+        one = _landing_glide_one(ch, pv)
+        if one is not None:
+            return one
     since = ch.sup.since
     on = ch.contact & pv.swung
     on &= since > 0.0
-    if not min(LANDING_GLIDE, LANDING_GLIDE_SLOW) > 0.0 or v.flat or v.uneven or v.phases \
-            or not on.any():
+    if not on.any():
         return pv, np.full((*c[1:], 2), np.nan, dtype=np.float32)
     velocity = _glide_velocity(ch, pv, on)
     fast = _fast_share(np.asarray(ch.pred.stance, dtype=np.float64), LANDING_GLIDE_SLOW_FC)
-    span = (LANDING_GLIDE_SLOW + (LANDING_GLIDE - LANDING_GLIDE_SLOW) * fast)[..., None]
-    u = clip(since / span, 0.0, 1.0)
-    glide = span * (u - u ** 4 * (2.5 + u * (u - 3.0)))
+    span = _glide_span(fast)[..., None]
+    glide = _glide_distance(span, clip(since / span, 0.0, 1.0))
     held = pv.held.copy()
-    held[..., :2] += np.where(on[..., None] & (velocity == velocity), glide[..., None] * velocity,
-                              0.0)
+    # (``velocity`` is NaN off ``on``: its own test is the landed feet's)
+    held[..., :2] += np.where(velocity == velocity, glide[..., None] * velocity, 0.0)
     return evolve(pv, held=held), velocity[-1].astype(np.float32)
+
+
+def _landing_glide_one(ch: Chunk, pv: Pivot) -> tuple[Pivot, NDArray[np.float32]] | None:
+    """:func:`_landing_glide` of one walker's step (one frame, two feet) in Python floats, the
+    same operations in the same order (the same bits): each landed foot (on the floor, swung
+    to it, after its strike's frame) moved by its carried velocity v times T phi(since / T),
+    the other foot's held point plus 0 (as the array form adds it). None where a landed
+    foot has no carried velocity (the contact's first frame after the strike, where it is
+    measured: the array form)."""
+    since = ch.sup.since.reshape(2).tolist()
+    on = [bool(c and s and t > 0.0) for c, s, t in
+          zip(ch.contact.reshape(2).tolist(), pv.swung.reshape(2).tolist(), since,
+              strict=True)]
+    if not any(on):
+        return pv, np.full((*ch.contact.shape[1:], 2), np.nan, dtype=np.float32)
+    carried = np.asarray(ch.state.glide).reshape(2, 2).tolist()
+    if any(o and vx != vx for o, (vx, _) in zip(on, carried, strict=True)):
+        return None
+    stance = float(np.asarray(ch.pred.stance, dtype=np.float64).reshape(-1)[0])
+    span = _glide_span(_fast_share(stance, LANDING_GLIDE_SLOW_FC))
+    held = pv.held.reshape(2, 3).tolist()
+    for k in range(2):
+        dx = dy = 0.0
+        if on[k]:
+            glide = _glide_distance(span, min(max(since[k] / span, 0.0), 1.0))
+            dx, dy = glide * carried[k][0], glide * carried[k][1]
+        else:
+            carried[k] = [np.nan, np.nan]
+        held[k][0] += dx
+        held[k][1] += dy
+    return (evolve(pv, held=np.array(held).reshape(pv.held.shape)),
+            np.array(carried, dtype=np.float32).reshape(*ch.contact.shape[1:], 2))
+
+
+def _glide_span(fast: _Real) -> _Real:
+    """The landing glide's time T: LANDING_GLIDE_SLOW blended to LANDING_GLIDE by the walk's
+    ``fast`` share (:func:`_fast_share` of LANDING_GLIDE_SLOW_FC)."""
+    return LANDING_GLIDE_SLOW + (LANDING_GLIDE - LANDING_GLIDE_SLOW) * fast
+
+
+def _glide_distance(span: _Real, u: _Real) -> _Real:
+    """T phi(u), u = since / T clipped to [0, 1]: phi(u) = u - u^4 (5/2 - 3 u + u^2), the
+    integral of one less a smootherstep (phi'(0) = 1, phi(1) = 1/2): the glide's distance
+    per unit of its velocity."""
+    return span * (u - u ** 4 * (2.5 + u * (u - 3.0)))
 
 
 def _glide_velocity(ch: Chunk, pv: Pivot, on: BoolArray) -> FloatArray:
@@ -1790,17 +1842,27 @@ def _slow_band(ch: Chunk, fast: float, slow_width: float, fcs: tuple[float, floa
     blended by a smootherstep of fc to ``fast`` by ``fcs[1]`` (exactly ``fast`` from there):
     the NumPy form of :func:`freewalk.walking.plan_kernel.slow_share`, for constraint 4's
     NumPy lay-flat (:func:`_flat_reach_band`, :func:`_flat_land_band`)."""
-    slow = 1.0 - _fast_share(np.asarray(ch.pred.stance)[..., None], fcs)
-    band = fast + (slow_width - fast) * slow
+    band = _band_of(np.asarray(ch.pred.stance)[..., None], fast, slow_width, fcs)
     return np.asarray(np.broadcast_to(band, ch.contact.shape))
 
 
-def _fast_share(stance: FloatArray, fcs: tuple[float, float]) -> FloatArray:
+def _band_of(stance: _Real, fast: float, slow_width: float, fcs: tuple[float, float]
+             ) -> _Real:
+    """:func:`_slow_band`'s width at the support's share ``stance`` (a float for a float)."""
+    return fast + (slow_width - fast) * (1.0 - _fast_share(stance, fcs))
+
+
+def _fast_share(stance: _Real, fcs: tuple[float, float]) -> _Real:
     """0 below a cycle frequency fc of ``fcs[0]`` Hz, rising by a smootherstep of fc to 1 by
-    ``fcs[1]``, fc read from the support's share ``stance`` (Ds% = a + b fc, 3.3)."""
+    ``fcs[1]``, fc read from the support's share ``stance`` (Ds% = a + b fc, 3.3). (A float
+    for a float, the same operations: one walker's step.)"""
     lo, hi = fcs
     fc = (_STANCE_AT_REST - stance) / _STANCE_PER_FC
-    return smootherstep(clip((fc - lo) / (hi - lo), 0.0, 1.0))
+    u = (fc - lo) / (hi - lo)
+    if isinstance(u, float):
+        # (a NumPy scalar takes smootherstep's expression, not its compiled rows' call)
+        return float(smootherstep(cast(FloatArray, np.float64(min(max(u, 0.0), 1.0)))))
+    return smootherstep(clip(u, 0.0, 1.0))
 
 
 def _flat_roll(w: FloatArray, since: FloatArray) -> FloatArray:
@@ -2583,10 +2645,23 @@ def _flat_swing_follow(ch: Chunk, dz: FloatArray) -> FloatArray:
     stays near its own target, whose clearance it would meet at the swing's end."""
     if FLAT_SWING_LOW <= 0.0:
         return dz
-    lo_in, hi_in, lo_out, hi_out = FLAT_SWING_LOW_FC
-    gate = (_slow_band(ch, 1.0, 0.0, (lo_in, hi_in))
-            * _slow_band(ch, 0.0, 1.0, (lo_out, hi_out)))[..., 0]
+    stance = np.asarray(ch.pred.stance, dtype=np.float64)
+    gate: float | FloatArray = (_flat_swing_gate(float(stance.reshape(-1)[0]))
+                                if stance.size == 1 else _flat_swing_gate(stance))
+    if not np.any(gate):
+        # (``dz`` less FLAT_SWING_LOW times +0 times its negative part, np.minimum(dz, 0):
+        # less -0 where dz < 0, less +0 elsewhere (np.minimum(-0, 0) is +0): dz's own bits)
+        return dz
     return np.asarray(dz - FLAT_SWING_LOW * gate * np.minimum(dz, 0.0))
+
+
+def _flat_swing_gate(stance: _Real) -> _Real:
+    """:func:`_flat_swing_follow`'s gate by cycle frequency at the support's share
+    ``stance``: 0 below FLAT_SWING_LOW_FC[0] Hz, rising to 1 by [1], 1 to [2], falling to 0
+    by [3] (never -0: both bands are at least +0)."""
+    lo_in, hi_in, lo_out, hi_out = FLAT_SWING_LOW_FC
+    return (_band_of(stance, 1.0, 0.0, (lo_in, hi_in))
+            * _band_of(stance, 0.0, 1.0, (lo_out, hi_out)))
 
 
 _SWING_LIFT_CONSTS = _Constants(lambda: (FOLLOW_SPAN, LAND_EASE, CLEAR_SOFTNESS))
