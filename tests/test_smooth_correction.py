@@ -2188,3 +2188,37 @@ def test_the_slowest_walks_heel_hands_over_to_the_ball_smoothly(
     # (the heel's larger share of its lift holds it up a little longer: the largest slide
     # 0.03 -> 0.14 mm, far within issue 4's 2 mm)
     assert r.sliding_max_mm <= 0.2 and r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)
+
+
+def _strike_step_mm(m: Motion, after: int = 60) -> float:
+    """The mean |second difference| (mm) of each landing foot's lowest support point's height
+    at its strike frame (the frames -1, 0, +1 about it; strikes after ``after`` frames): how
+    much the foot's vertical speed changes as it lands."""
+    sites = np.asarray(m.pose.sites).reshape(m.frames, 2, 4, 3)
+    z = np.min(sites[..., 2], axis=-1)
+    con = np.asarray(m.pose.contact, dtype=bool)
+    k, side = np.nonzero(con[1:] & ~con[:-1])
+    steps = [abs(z[f + 1, s] - 2.0 * z[f, s] + z[f - 1, s]) * 1e3
+             for f, s in zip(k + 1, side, strict=True) if after < f < m.frames - 2]
+    return float(np.mean(steps))
+
+
+def test_the_slow_walks_landing_starts_where_the_swing_left_the_foot(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 21: the swing's last frames hold the foot's lowest point at the clearance's
+    # softplus of a lowered pelvis's follow, 0.55 mm above SWING_LIFT at VR 0.3, while the
+    # landing's descent started at its own smooth maximum, 0.28 mm above it: the foot stepped
+    # down 0.28 mm in its strike frame after coming in level. LAND_MATCH starts the descent
+    # at the swing's last height (gated below LAND_MATCH_FC, and by the strike's pitch).
+    # Default VR 0.3, 5 s, line, C3: the lowest point's second difference at the strike
+    # 0.22 -> 0.07 mm (the 0.28 mm step less the softplus's own bend); jitter 1.45 -> 1.41
+    # times its coach's; VR 1.8 and 2.5 the same to the bit
+    from freewalk.walking import plan
+
+    m = _line_walks(0.3)[0]
+    s, s0, r, r0 = _gated_change(monkeypatch, 0.3, (1.8, 2.5), {"LAND_MATCH": False})
+    assert not plan.LAND_MATCH
+    step, step0 = _strike_step_mm(m), _strike_step_mm(_line_walks(0.3)[0])
+    assert step0 > 0.15 and step < 0.4 * step0, (step, step0)
+    assert s.jitter_ratio < s0.jitter_ratio - 0.02, (s, s0)
+    assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.01, (r, r0)

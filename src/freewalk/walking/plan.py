@@ -2574,6 +2574,60 @@ def _swing_lift(ch: Chunk, tg: Targets, rel: Release, dz: FloatArray
     return lifts[0], lifts[1]
 
 
+LAND_MATCH = True
+"""A landed foot starts its descent where its swing left it (session 21; :func:`_landing_match`):
+the swing's last frame holds the foot's lowest point at the clearance's softplus of the
+pelvis's follow (a lowered pelvis pushes the foot into its clearance: 0.55 mm above
+SWING_LIFT at VR 0.3), the landing's descent at its own smooth maximum (0.28 mm above it):
+the foot stepped down 0.28 mm in its strike's frame, after rising 0.3-0.4 mm a frame over its
+coach's into it. The contact's lift at the strike is the swing's last lowest height less the
+landed foot's, eased out over LAND_EASE (before: the follow, where positive). Gated by cycle
+frequency (LAND_MATCH_FC: VR 1.8 and 2.5 shook more with it) and by the strike's pitch (a
+flat or toes-first strike keeps the follow). Not on a height field, at constraint 4, or in
+a mandatory support range."""
+LAND_MATCH_FC = (0.9, 1.0)
+"""Hz: :data:`LAND_MATCH` whole below the first, blended out by the second (a smootherstep)."""
+
+
+def _landing_match(ch: Chunk, tg: Targets, lifts: tuple[FloatArray, FloatArray], dz: FloatArray,
+                   strike: tuple[FloatArray, BoolArray]) -> tuple[FloatArray, FloatArray]:
+    """:data:`LAND_MATCH`'s lift of the landed feet's targets (in place), after
+    :func:`_swing_lift`'s ``lifts`` (the swing's follow s and the landed lift; ``strike``: the
+    strike's pitch, :func:`_stance_offset`'s, and the feet that swung, the pivot's), in a share g
+    (F, ..., 2) of the walk by its cycle frequency (1 below LAND_MATCH_FC[0] Hz,
+    :func:`_slow_band`). Returns the lifts carried (F, ..., 2): where the foot swings, the
+    follow's positive part m = max(s, 0) moved by g towards the foot's lowest height over the
+    floor (a contact read only m before: the same where g is 0); in a contact, its lift: at
+    its strike, that carried value less g of the landed foot's lowest height then (before this
+    lift), times p, a smootherstep of the strike's pitch ``strike`` over STRETCH_HEEL_PITCH
+    (a foot struck flat or toes first, tired's, whose lowest point is not its pivot, keeps the
+    follow, read as the pelvis offset ``dz``'s positive part then); eased out over LAND_EASE
+    as before."""
+    swing_lift, landed_lift = lifts
+    pitch, swung = strike
+    c, since, pts = ch.contact, ch.sup.since, tg.points
+    low = np.min(pts[..., 2] - tg.ground, axis=-1)
+    g = _slow_band(ch, 0.0, 1.0, LAND_MATCH_FC)
+    ease = 1.0 - smootherstep(clip(since / LAND_EASE, 0.0, 1.0))
+    old = np.maximum(landed_lift, 0.0) * ease  # (the kernel's lift of a contact)
+    m = np.maximum(swing_lift, 0.0)
+    carry = m + g * (low - m)
+    carried = np.broadcast_to(np.asarray(ch.state.swing_lift, dtype=np.float64), c.shape[1:])
+    before = np.concatenate((carried[None], carry[:-1]), axis=0)
+    was_on = np.concatenate((np.broadcast_to(ch.state.contact, c.shape[1:])[None], c[:-1]))
+    struck = c & ~was_on & swung
+    full = before - g * (low - old)
+    keep = g * (1.0 - smootherstep(clip(pitch / STRETCH_HEEL_PITCH, 0.0, 1.0)))
+    at = np.where(struck, full + keep * (np.maximum(dz, 0.0)[..., None] - full), 0.0)
+    k = last_index(struck, -1)
+    lift = np.where(k >= 0, np.take_along_axis(at, np.maximum(k, 0), axis=0),
+                    np.broadcast_to(carried, c.shape))
+    lift = np.where(c & swung, lift, 0.0)
+    pts[..., 2] += np.where(c, lift * ease - old, 0.0)[..., None]
+    out = np.where(c, lift, carry)
+    return out, out
+
+
 def _flat_swing_follow(ch: Chunk, dz: FloatArray) -> FloatArray:
     """Constraint 4: the pelvis offset (F, ...) a swinging foot follows (:func:`plan` gives it
     to :func:`_swing_lift`): ``dz`` less FLAT_SWING_LOW of its negative part, times the walk's
@@ -2627,6 +2681,10 @@ def plan(ch: Chunk) -> Plan:
     dz, dz_filter, dz_rise, (dz_smooth, since), need_table, need_last = _pelvis(ch, tg)
     swing_lift, landed_lift = _swing_lift(ch, tg, rel,
                                           _flat_swing_follow(ch, dz) if ch.variant.flat else dz)
+    v = ch.variant
+    if LAND_MATCH and not (v.uneven or v.phases or v.flat):
+        swing_lift, landed_lift = _landing_match(ch, tg, (swing_lift, landed_lift), dz,
+                                                 (strike, pv.swung))
     c, phase = ch.contact, ch.pred.cycle.phase
     state = evolve(ch.state, swing_lift=np.where(c[-1], landed_lift[-1], swing_lift[-1]),
                     dz_filter=dz_filter, dz_rise=dz_rise, dz_smooth=dz_smooth,
