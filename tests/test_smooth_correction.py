@@ -2212,11 +2212,11 @@ def test_the_slow_walks_landing_starts_where_the_swing_left_the_foot(
     # at the swing's last height (gated below LAND_MATCH_FC, and by the strike's pitch).
     # Default VR 0.3, 5 s, line, C3: the lowest point's second difference at the strike
     # 0.22 -> 0.07 mm (the 0.28 mm step less the softplus's own bend); jitter 1.45 -> 1.41
-    # times its coach's; VR 1.8 and 2.5 the same to the bit
+    # times its coach's; VR 1.0 and 2.5 the same to the bit
     from freewalk.walking import plan
 
     m = _line_walks(0.3)[0]
-    s, s0, r, r0 = _gated_change(monkeypatch, 0.3, (1.8, 2.5), {"LAND_MATCH": False})
+    s, s0, r, r0 = _gated_change(monkeypatch, 0.3, (1.0, 2.5), {"LAND_MATCH": False})
     assert not plan.LAND_MATCH
     step, step0 = _strike_step_mm(m), _strike_step_mm(_line_walks(0.3)[0])
     assert step0 > 0.15 and step < 0.4 * step0, (step, step0)

@@ -2582,10 +2582,10 @@ SWING_LIFT at VR 0.3), the landing's descent at its own smooth maximum (0.28 mm 
 the foot stepped down 0.28 mm in its strike's frame, after rising 0.3-0.4 mm a frame over its
 coach's into it. The contact's lift at the strike is the swing's last lowest height less the
 landed foot's, eased out over LAND_EASE (before: the follow, where positive). Gated by cycle
-frequency (LAND_MATCH_FC: VR 1.8 and 2.5 shook more with it) and by the strike's pitch (a
+frequency (LAND_MATCH_FC: VR 1.0 and faster shook more with it) and by the strike's pitch (a
 flat or toes-first strike keeps the follow). Not on a height field, at constraint 4, or in
 a mandatory support range."""
-LAND_MATCH_FC = (0.9, 1.0)
+LAND_MATCH_FC = (0.65, 0.75)
 """Hz: :data:`LAND_MATCH` whole below the first, blended out by the second (a smootherstep)."""
 
 
@@ -2606,8 +2606,10 @@ def _landing_match(ch: Chunk, tg: Targets, lifts: tuple[FloatArray, FloatArray],
     swing_lift, landed_lift = lifts
     pitch, swung = strike
     c, since, pts = ch.contact, ch.sup.since, tg.points
-    low = np.min(pts[..., 2] - tg.ground, axis=-1)
     g = _slow_band(ch, 0.0, 1.0, LAND_MATCH_FC)
+    if not g.any():  # (a faster walk: the kernel's lifts, the same motion)
+        return swing_lift, landed_lift
+    low = np.min(pts[..., 2] - tg.ground, axis=-1)
     ease = 1.0 - smootherstep(clip(since / LAND_EASE, 0.0, 1.0))
     old = np.maximum(landed_lift, 0.0) * ease  # (the kernel's lift of a contact)
     m = np.maximum(swing_lift, 0.0)
