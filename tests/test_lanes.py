@@ -31,7 +31,7 @@ def _runner(available: bool) -> Callable[[FloatArray, FloatArray, FloatArray, Fl
                                           FloatArray], None]:
     """A compiled loop writing the lanes' sines and cosines of ``x`` (its size a multiple of
     4) three ways: ``sin4``, ``cos4`` and ``cos_sin4`` (libmvec's where ``available``)."""
-    sin4, cos4, cos_sin4 = lanes.chosen(available)
+    sin4, cos4, cos_sin4 = lanes.chosen(available)[:3]
 
     @njit
     def run(x: FloatArray, s: FloatArray, c: FloatArray, s2: FloatArray, c2: FloatArray
@@ -136,3 +136,102 @@ def test_a_samples_appendix_a_trajectories_are_the_formulas_in_the_lanes() -> No
             row[15:17], [3.0 - 3.5 * v - 7.0 * v * math.cos(2 * math.pi * t),
                          3.0 - 3.5 * v - 7.0 * v * math.cos(2 * math.pi * (t + 0.5))],
             rtol=0, atol=1e-12)
+
+
+def _inverse_runner(available: bool) -> Callable[[FloatArray, FloatArray, FloatArray,
+                                                  FloatArray, FloatArray], None]:
+    """A compiled loop writing the lanes' ``atan2(y, x)`` and ``asin(a)`` (sizes a multiple
+    of 4): :func:`freewalk.model.lanes.atan2_4` and ``asin4`` (libmvec's where
+    ``available``)."""
+    asin4, atan2_4 = lanes.chosen(available)[3:]
+
+    @njit
+    def run(y: FloatArray, x: FloatArray, a: FloatArray, t: FloatArray, s: FloatArray
+            ) -> None:
+        for i in range(0, y.size, 4):
+            t[i], t[i + 1], t[i + 2], t[i + 3] = atan2_4(y[i], y[i + 1], y[i + 2], y[i + 3],
+                                                         x[i], x[i + 1], x[i + 2], x[i + 3])
+            s[i], s[i + 1], s[i + 2], s[i + 3] = asin4(a[i], a[i + 1], a[i + 2], a[i + 3])
+    return run
+
+
+def _inverses(y: FloatArray, x: FloatArray, a: FloatArray, available: bool
+              ) -> tuple[FloatArray, FloatArray]:
+    """The lanes' atan2(y, x) and asin(a)."""
+    t, s = np.empty_like(y), np.empty_like(a)
+    _inverse_runner(available)(y, x, a, t, s)
+    return t, s
+
+
+def _inverse_arguments() -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Random (y, x) of the split's range (entries of a rotation, -1 to 1), of wide ranges of
+    magnitude, and random sines a in [-1, 1] (uniform, and near +-1 and 0)."""
+    rng = np.random.default_rng(12)
+    n = 40_000
+    y = np.concatenate([rng.uniform(-1.0, 1.0, n), rng.normal(0.0, 1.0, n)
+                        * 10.0 ** rng.uniform(-300.0, 300.0, n)])
+    x = np.concatenate([rng.uniform(-1.0, 1.0, n), rng.normal(0.0, 1.0, n)
+                        * 10.0 ** rng.uniform(-300.0, 300.0, n)])
+    a = np.concatenate([rng.uniform(-1.0, 1.0, n), 1.0 - rng.uniform(0.0, 1e-6, n // 2),
+                        -1.0 + rng.uniform(0.0, 1e-6, n // 2)])
+    return y, x, a
+
+
+INF, NAN = math.inf, math.nan
+_PAIRS = [(0.0, 0.0), (-0.0, 0.0), (0.0, -0.0), (-0.0, -0.0), (0.0, 1.0), (-0.0, 1.0),
+          (0.0, -1.0), (-0.0, -1.0), (1.0, 0.0), (-1.0, 0.0), (1.0, -0.0), (5e-324, 1.0),
+          (1e-300, -1.0), (1.0, 1e-300), (1e300, 1e-300), (1e-300, 1e300), (INF, 1.0),
+          (-INF, 1.0), (1.0, INF), (1.0, -INF), (-1.0, INF), (-1.0, -INF), (INF, INF),
+          (INF, -INF), (-INF, INF), (-INF, -INF), (NAN, 1.0), (1.0, NAN), (NAN, NAN),
+          (1.0, 1.0), (-1.0, -1.0), (0.0, 0.0)]
+EDGE_Y, EDGE_X = (np.array(v) for v in zip(*_PAIRS, strict=True))
+"""atan2's edge arguments: zeros of both signs on both sides, tiny, subnormal and huge
+ratios, infinities, NaN (C99's special cases; the size a multiple of 4)."""
+EDGE_A = np.array([0.0, -0.0, 1.0, -1.0, 5e-324, -5e-324, 1e-300, 1e-8, 0.5, -0.5,
+                   np.nextafter(1.0, 0.0), np.nextafter(-1.0, 0.0), np.nextafter(1.0, 2.0),
+                   -2.0, INF, -INF, NAN, 1e-16, 0.0, 0.0] + [0.0] * 12)
+"""asin's edge arguments: signed zeros, tiny and subnormal ones, |a| = 1 and its
+neighbours, beyond 1 (NaN), infinities and NaN (as many as :data:`EDGE_Y`)."""
+
+
+@pytest.mark.skipif(not lanes.MVEC, reason="no libmvec here (the fallback is tested below)")
+@pytest.mark.parametrize("args", [_inverse_arguments(), (EDGE_Y, EDGE_X, EDGE_A)],
+                         ids=["random", "edges"])
+def test_the_inverse_lanes_are_within_four_ulp_of_numpy(
+        args: tuple[FloatArray, FloatArray, FloatArray]) -> None:
+    y, x, a = args
+    t, s = _inverses(y, x, a, True)
+    with np.errstate(invalid="ignore"):
+        want_t, want_s = np.arctan2(y, x), np.arcsin(a)
+    assert _ulps(t, want_t).max() <= ULP
+    assert _ulps(s, want_s).max() <= ULP
+    # NaN exactly where NumPy's is; zeros and infinities' exact results with their signs
+    assert np.array_equal(np.isnan(t), np.isnan(want_t))
+    assert np.array_equal(np.isnan(s), np.isnan(want_s))
+    exact = (want_t == 0.0) | ~np.isfinite(y) | (x == 0.0)
+    assert np.array_equal(np.signbit(t[exact]), np.signbit(want_t[exact]))
+    exact = (want_s == 0.0) | (np.abs(a) == 1.0)
+    assert np.array_equal(s[exact].view(np.int64), want_s[exact].view(np.int64))
+
+
+def test_the_split_of_a_right_angle_is_exact_in_the_lanes() -> None:
+    # (hand-worked: atan2 of (1, 0), (0, -1), (-1, 0); asin of 1 and -1; pi's double)
+    t, s = _inverses(np.array([1.0, 0.0, -1.0, 0.0]), np.array([0.0, -1.0, 0.0, 1.0]),
+                     np.array([1.0, -1.0, 0.0, -0.0]), lanes.MVEC)
+    np.testing.assert_array_equal(t, [math.pi / 2, math.pi, -math.pi / 2, 0.0])
+    np.testing.assert_array_equal(s, [math.pi / 2, -math.pi / 2, 0.0, -0.0])
+    assert np.signbit(s[3])
+
+
+def test_without_the_library_the_inverse_lanes_are_libms_calls() -> None:
+    y, x, a = (np.concatenate(v) for v in zip(_inverse_arguments(), (EDGE_Y, EDGE_X, EDGE_A),
+                                              strict=True))
+    y, x, a = y[:80_000], x[:80_000], a[:80_000]
+    t, s = _inverses(y, x, a, False)
+    # (numba's math.atan2 and math.asin, libm's: NumPy's bits on this machine)
+    with np.errstate(invalid="ignore"):
+        pairs = ((t, np.arctan2(y, x)), (s, np.arcsin(a)))
+    for got, want in pairs:
+        finite = ~np.isnan(want)
+        assert np.array_equal(got[finite].view(np.int64), want[finite].view(np.int64))
+        assert np.isnan(got[~finite]).all()

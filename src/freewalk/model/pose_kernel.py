@@ -21,7 +21,7 @@ import numpy as np
 from freewalk.checks import FloatArray, IntArray
 from freewalk.compiled import jit, parallel_jit
 from freewalk.model.fk_kernel import borrowed, joint_into, place_row, placed_site_row
-from freewalk.model.lanes import cos_sin4
+from freewalk.model.lanes import asin4, atan2_4, cos_sin4
 from freewalk.threads import run
 
 # trajectory columns (freewalk.model.trajectories.kernel)
@@ -197,38 +197,57 @@ def coach_from_pelvis(row: FloatArray, pelvis: FloatArray, ct: float, st: float,
     ca, sa = held_cos_sin(held, 0, math.radians(-adduction))
     yaw0 = math.radians(opening) + turn[0]
     cy, sy = held_cos_sin(held, 1, yaw0)
+    yaw1 = math.radians(SIGN[1] * opening) + turn[1]
+    if same_bits(yaw1, -yaw0):
+        cy1, sy1 = cy, -sy
+    else:
+        cy1, sy1 = math.cos(yaw1), math.sin(yaw1)
     # both hip flexions' cosines and sines in one call of the lanes
     cf, sf = cos_sin4(math.radians(-row[HIP]), math.radians(-row[HIP + 1]), 0.0, 0.0)
-    for k in range(2):
-        s = SIGN[k]
-        thigh = turned(axis_rows(1, ct, st), 0, ca, s * sa)
-        thigh = turned(thigh, 1, cf[k], sf[k])
-        if k == 1:
-            yaw = math.radians(s * opening) + turn[k]
-            if same_bits(yaw, -yaw0):
-                sy = -sy
-            else:
-                cy, sy = math.cos(yaw), math.sin(yaw)
-        thigh = turned(thigh, 2, cy, sy)
-        # the thigh relative to the pelvis, pelvis^T thigh: only the entries used
-        m00, m01 = dot_column(pelvis, 0, thigh, 0), dot_column(pelvis, 0, thigh, 1)
-        m02, m12 = dot_column(pelvis, 0, thigh, 2), dot_column(pelvis, 1, thigh, 2)
-        m22 = dot_column(pelvis, 2, thigh, 2)
-        if keep:
-            j = UPLEG[k]
-            for u in range(3):
-                for v in range(3):
-                    uplegs[j, u, v] = dot_column(pelvis, u, thigh, v)
-        a = math.atan2(-m12, m22)
-        b = math.asin(min(max(m02, -1.0), 1.0))
-        c = math.atan2(-m01, m00)
-        q[k, 0] = -s * a
-        q[k, 1] = -b
-        q[k, 2] = s * c
-        q[k, 3] = math.radians(row[KNEE + k])
-        q[k, 4] = math.radians(row[ANKLE + k])
-        q[k, 5] = math.radians(row[TOE + k])
-        q[k, 6] = 0.0
+    l00, l01, l02, l12, l22 = thigh_entries(pelvis, ct, st, ca, SIGN[0] * sa, cf[0], sf[0],
+                                            cy, sy, keep, uplegs, UPLEG[0])
+    r00, r01, r02, r12, r22 = thigh_entries(pelvis, ct, st, ca, SIGN[1] * sa, cf[1], sf[1],
+                                            cy1, sy1, keep, uplegs, UPLEG[1])
+    # the split Rx(a) Ry(b) Rz(c) of both thighs: the four atan2 and two asin in the lanes
+    a0, c0, a1, c1 = atan2_4(-l12, -l01, -r12, -r01, l22, l00, r22, r00)
+    b0, b1, _, _ = asin4(min(max(l02, -1.0), 1.0), min(max(r02, -1.0), 1.0), 0.0, 0.0)
+    leg_angles_into(q, 0, row, a0, b0, c0)
+    leg_angles_into(q, 1, row, a1, b1, c1)
+
+
+@jit
+def thigh_entries(pelvis: FloatArray, ct: float, st: float, ca: float, sa: float, cf: float,
+                  sf: float, cy: float, sy: float, keep: bool, uplegs: FloatArray, j: int
+                  ) -> tuple[float, float, float, float, float]:
+    """A thigh's rotation Rx(-tilt) Rx(-adduction) Ry(-flexion) Rz(yaw) given the angles'
+    cosines and sines (the adduction's sine signed by the leg), relative to the pelvis,
+    m = pelvis^T thigh: the entries m00, m01, m02, m12 and m22 that its split into angles
+    reads (:func:`coach_from_pelvis`); with ``keep`` all of m to ``uplegs[j]``."""
+    thigh = turned(axis_rows(1, ct, st), 0, ca, sa)
+    thigh = turned(thigh, 1, cf, sf)
+    thigh = turned(thigh, 2, cy, sy)
+    if keep:
+        for u in range(3):
+            for v in range(3):
+                uplegs[j, u, v] = dot_column(pelvis, u, thigh, v)
+    return (dot_column(pelvis, 0, thigh, 0), dot_column(pelvis, 0, thigh, 1),
+            dot_column(pelvis, 0, thigh, 2), dot_column(pelvis, 1, thigh, 2),
+            dot_column(pelvis, 2, thigh, 2))
+
+
+@jit
+def leg_angles_into(q: FloatArray, k: int, row: FloatArray, a: float, b: float, c: float
+                    ) -> None:
+    """Leg ``k``'s angles q[k] (radians): the UpLeg's from its thigh's split (a, b, c), signed
+    by the leg, then the knee, ankle and toe of ``row`` (degrees) and 0 for the toe's end."""
+    s = SIGN[k]
+    q[k, 0] = -s * a
+    q[k, 1] = -b
+    q[k, 2] = s * c
+    q[k, 3] = math.radians(row[KNEE + k])
+    q[k, 4] = math.radians(row[ANKLE + k])
+    q[k, 5] = math.radians(row[TOE + k])
+    q[k, 6] = 0.0
 
 
 @jit
