@@ -2652,12 +2652,13 @@ LAND_MATCH_FC = (0.65, 0.75)
 
 
 def _landing_match(ch: Chunk, tg: Targets, lifts: tuple[FloatArray, FloatArray], dz: FloatArray,
-                   strike: tuple[FloatArray, BoolArray]) -> tuple[FloatArray, FloatArray]:
+                   strike: tuple[FloatArray, BoolArray]) -> FloatArray | None:
     """:data:`LAND_MATCH`'s lift of the landed feet's targets (in place), after
     :func:`_swing_lift`'s ``lifts`` (the swing's follow s and the landed lift; ``strike``: the
     strike's pitch, :func:`_stance_offset`'s, and the feet that swung, the pivot's), in a share g
     (F, ..., 2) of the walk by its cycle frequency (1 below LAND_MATCH_FC[0] Hz,
-    :func:`_slow_band`). Returns the lifts carried (F, ..., 2): where the foot swings, the
+    :func:`_slow_band`; None where g is 0 throughout: the kernel's lifts stand). Returns the
+    lift carried (F, ..., 2), the swing's and the landed one alike: where the foot swings, the
     follow's positive part m = max(s, 0) moved by g towards the foot's lowest height over the
     floor (a contact read only m before: the same where g is 0); in a contact, its lift: at
     its strike, that carried value less g of the landed foot's lowest height then (before this
@@ -2670,7 +2671,7 @@ def _landing_match(ch: Chunk, tg: Targets, lifts: tuple[FloatArray, FloatArray],
     c, since, pts = ch.contact, ch.sup.since, tg.points
     g = _slow_band(ch, 0.0, 1.0, LAND_MATCH_FC)
     if not g.any():  # (a faster walk: the kernel's lifts, the same motion)
-        return swing_lift, landed_lift
+        return None
     low = np.min(pts[..., 2] - tg.ground, axis=-1)
     ease = 1.0 - smootherstep(clip(since / LAND_EASE, 0.0, 1.0))
     old = np.maximum(landed_lift, 0.0) * ease  # (the kernel's lift of a contact)
@@ -2683,13 +2684,11 @@ def _landing_match(ch: Chunk, tg: Targets, lifts: tuple[FloatArray, FloatArray],
     full = before - g * (low - old)
     keep = g * (1.0 - smootherstep(clip(pitch / STRETCH_HEEL_PITCH, 0.0, 1.0)))
     at = np.where(struck, full + keep * (np.maximum(dz, 0.0)[..., None] - full), 0.0)
-    k = last_index(struck, -1)
-    lift = np.where(k >= 0, np.take_along_axis(at, np.maximum(k, 0), axis=0),
-                    np.broadcast_to(carried, c.shape))
-    lift = np.where(c & swung, lift, 0.0)
+    # (the strike's value carried through its contact: a first contact, not swung to, is
+    # masked next)
+    lift = np.where(c & swung, _at_strike(ch, at, carried), 0.0)
     pts[..., 2] += np.where(c, lift * ease - old, 0.0)[..., None]
-    out = np.where(c, lift, carry)
-    return out, out
+    return np.asarray(np.where(c, lift, carry))
 
 
 def _flat_swing_follow(ch: Chunk, dz: FloatArray) -> FloatArray:
@@ -2760,8 +2759,9 @@ def plan(ch: Chunk) -> Plan:
                                           _flat_swing_follow(ch, dz) if ch.variant.flat else dz)
     v = ch.variant
     if LAND_MATCH and not (v.uneven or v.phases or v.flat):
-        swing_lift, landed_lift = _landing_match(ch, tg, (swing_lift, landed_lift), dz,
-                                                 (strike, pv.swung))
+        matched = _landing_match(ch, tg, (swing_lift, landed_lift), dz, (strike, pv.swung))
+        if matched is not None:
+            swing_lift = landed_lift = matched
     c, phase = ch.contact, ch.pred.cycle.phase
     state = evolve(ch.state, swing_lift=np.where(c[-1], landed_lift[-1], swing_lift[-1]),
                     dz_filter=dz_filter, dz_rise=dz_rise, dz_smooth=dz_smooth,
