@@ -1024,7 +1024,8 @@ class Pivot:
     """(F, ..., 2, 3) where it is held: on its anchors (hovering as a landed foot comes
     down)."""
     swung: BoolArray
-    """(F, ..., 2) the foot has left the floor before (its landing comes down from a swing)."""
+    """(F, ..., 2) the foot has been off the floor before, from a contact it left or from the
+    walk's start (its landing comes down from a swing)."""
     low: FloatArray = field(default_factory=lambda: np.zeros(2))
     """(..., 2) how far each foot's descent is held up further at its last strike, its lowest
     point below its pivot (LAND_LOW of it; carried)."""

@@ -164,7 +164,8 @@ def pivot_rows(anchors: FloatArray, sites: FloatArray, heel_z: FloatArray,
     ``heel_hold`` s of a contact while the coach's heel is above ``level``, the hand-over to
     the points ahead late in the support of a heel or ball out of its leg's reach
     (``reach_base`` (2 feet, 2 points): the leg's and the point's lengths, times the
-    height); the foot has swung (a contact left since the walk began); how far the pivot
+    height); the foot has swung (off the floor in some frame since the walk began: a contact
+    left, or a walk that began with the foot in its swing); how far the pivot
     points stand above the floor or the landing's descent (``above``, a smooth maximum, to be
     rounded by the caller), the descent taking land_ease seconds, and the slowest walks
     (:func:`slow_share` of the support's share ``stance`` (F, B, 2)) longer ones: land_ease +
@@ -207,7 +208,7 @@ def pivot_rows(anchors: FloatArray, sites: FloatArray, heel_z: FloatArray,
             lift = low[b, s]
             for k in range(frames):
                 before = last_contact[b, s] if k == 0 else contact[k - 1, b, s]
-                acc = acc or (before and not contact[k, b, s])
+                acc = acc or not contact[k, b, s]
                 sw = last_swung[b, s] or acc
                 swung[k, b, s] = sw
                 w_heel = sig_heel[k, b, s]

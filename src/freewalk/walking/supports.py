@@ -134,8 +134,9 @@ class SupportState:
     """(..., 2, 2) constraint 4: each foot's lay-flat share and its rate after its filter
     (:func:`freewalk.walking.plan._flat_let_go`; NaN: not yet)."""
     swung: BoolArray = field(default_factory=lambda: np.zeros(2, dtype=bool))
-    """(..., 2) the foot has left the floor at least once (its first contact had no swing
-    before it)."""
+    """(..., 2) the foot has been off the floor at least once: it left a contact, or the walk
+    began with it in its swing (a foot standing when the walk began has no swing before its
+    first contact: that contact is no landing)."""
     last_time: FloatArray = field(default_factory=lambda: np.full((), np.nan))
     """Time of the last frame, seconds (NaN: none yet)."""
     need_table: FloatArray = field(
