@@ -2222,3 +2222,38 @@ def test_the_slow_walks_landing_starts_where_the_swing_left_the_foot(
     assert step0 > 0.15 and step < 0.4 * step0, (step, step0)
     assert s.jitter_ratio < s0.jitter_ratio - 0.02, (s, s0)
     assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.01, (r, r0)
+
+
+def _first_landing(m: Motion, side: int) -> int:
+    """The first frame in which foot ``side`` (0 left, 1 right) is in contact after a frame
+    out of it."""
+    c = np.asarray(m.pose.contact, dtype=bool)[:, side]
+    return int(np.nonzero(c[1:] & ~c[:-1])[0][0]) + 1
+
+
+@pytest.mark.parametrize("stepped", [False, True], ids=["clip", "stepped"])
+def test_a_foot_that_begins_the_walk_in_its_swing_lands_from_its_clearance(stepped: bool) -> None:
+    # session 22: brisk at VR 1.0-1.8 (and limp_left at 0.6-1.8) begins its walk with the
+    # right foot in its swing. The pivot's `swung` counted only a contact left, so that foot's
+    # first contact was taken for a standing foot's: the landing's descent did not hold its
+    # pivot at SWING_LIFT and the heel dropped from its clearance (6.8 mm) to 0.7 mm over the
+    # floor in its strike's frame, 6.3 mm against its coach's 2.9 (landing excess 3.4 mm, the
+    # knee's correction 4.7 deg in that frame). Brisk VR 1.0, line, C3, 8 s: landing excess
+    # 3.43 -> 0.00 mm, largest jump 4.74 -> 2.31 deg, jitter 1.371 -> 1.373, RMSE 3.28 ->
+    # 3.29; the later landings, and the walks that begin on both feet, to the bit
+    from freewalk.walking import plan
+
+    m, coach = _stepped("brisk", 1.0, 1.2) if stepped else _clips("brisk", 1.0, 1.2)
+    contact = np.asarray(m.pose.contact, dtype=bool)
+    assert contact[0, 0] and not contact[0, 1]  # the case: the right foot in the air
+    k = _first_landing(m, 1)
+    sites = m.pose.sites.reshape(m.frames, 2, 4, 3)
+    low = sites[:, 1, :, 2].min(axis=-1)
+    # it comes down from the swing's clearance, as every later landing does (6.2 mm)
+    assert low[k] > plan.SWING_LIFT - 0.0005, (k, low[k - 2:k + 3])
+    assert smoothness_measures(m, coach).landing_excess_mm <= 0.05
+    dq = _leg_angles(m) - m.pose.coach
+    assert np.degrees(np.abs(np.diff(dq[k - 2:k + 3], axis=0)).max()) < 3.0
+    # the left foot stood when the walk began: its first contact is no landing, it stays
+    # on the floor (not held up at the clearance)
+    assert sites[0, 0, :, 2].min() < 0.002
