@@ -1271,8 +1271,11 @@ def test_a_foot_landing_on_its_ball_takes_its_stretched_legs_roll_over_frames(
     assert s.jitter_ratio < s0.jitter_ratio - 0.2, (s, s0)
     assert r.sliding_mean_mm <= r0.sliding_mean_mm + 0.005, (r, r0)
     # (session 21: with the landing glide, which lets the right foot land on the move, its
-    # largest slide is 0.16 mm against 0.13 without the turn; was within 0.01)
-    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.04, (r, r0)
+    # largest slide is 0.16 mm against 0.13 without the turn; was within 0.01. Session 22:
+    # the walk begins with the right foot in its swing, and its first landing, at frame 4, is
+    # now a landing as its later ones are, gliding: 0.170 mm there (the later ones' 0.16)
+    # against 0.129 without the turn, so +0.045)
+    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.045, (r, r0)
     assert r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)
 
 
