@@ -46,7 +46,8 @@ CROWD = 24
 
 def _walkers(constraint: int) -> None:
     """A walker (VR changed mid-walk, on the bumpy ramp at constraint 5) and a crowd of
-    :data:`CROWD` (VR changed) at ``constraint``, a few frames each."""
+    :data:`CROWD` (VR changed) at ``constraint``, a few frames each; at constraint 0 a
+    float32 crowd too (``precision``: the pass's float32 outputs)."""
     from freewalk.model.floor import ramp_and_bumps
     from freewalk.walking.crowd import Crowd, Walker
 
@@ -61,6 +62,11 @@ def _walkers(constraint: int) -> None:
         walker.step(1 / 60)
         crowd.step(1 / 60)
     walker.pose()
+    if constraint == 0:
+        narrow = Crowd(CROWD, vr=np.linspace(0.3, 2.5, CROWD), constraint=0, seed=3,
+                       precision="float32")
+        for _ in range(3):
+            narrow.step(1 / 60)
 
 
 def _clips(constraint: int) -> None:

@@ -7,6 +7,8 @@ products (np.matmul) within 1e-12."""
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pytest
 
@@ -248,3 +250,31 @@ def test_a_joint_writes_its_own_entries_only(placing: bool) -> None:
         assert same_bits(rot_buf, want_rot), j
         assert same_bits(pos_buf, want_pos), j
         assert np.all(np.delete(rot_buf, [j, p], axis=0) == sentinel)
+
+
+def test_float32_rows_as_the_python_sums_rounded() -> None:
+    """Session 22 (a float32 crowd's outputs): the lanes' forward kinematics on float32
+    local rotations and world orientations (float64 positions and root) is the same Python
+    sums in doubles, each orientation rounded to float32 as it is stored and read back so by
+    its children: the same bits as Python writing each entry into a float32 array."""
+    rng = np.random.default_rng(22)
+    rows = 30
+    local: Any = random_rotations((rows, J), rng).astype(np.float32)
+    offsets = zero_rich_offsets(22)
+    root = rng.uniform(-9000.0, 9000.0, (rows, 3))
+    pos, rot = np.empty((rows, J, 3)), np.empty((rows, J, 3, 3), dtype=np.float32)
+    rot_: Any = rot
+    fk_kernel.fk_rows(PARENT_ROWS, offsets, local, root, pos, rot_)
+    for r in range(rows):
+        want_pos = np.empty((J, 3))
+        want_rot: Any = np.empty((J, 3, 3), dtype=np.float32)
+        want_pos[0], want_rot[0] = root[r], local[r, 0]
+        python_fk(PARENT_ROWS, offsets, local[r], root[r], None, want_pos, want_rot)
+        assert same_bits(pos[r], want_pos), r
+        assert np.array_equal(rot[r].view(np.int32), want_rot.view(np.int32)), r
+    # (rounded at each joint: not the float64 chain's bits, within float32's rounding)
+    exact_pos, exact_rot = kernel_fk(offsets, local.astype(np.float64), root)
+    assert not np.array_equal(rot, exact_rot.astype(np.float32))
+    np.testing.assert_allclose(rot, exact_rot, rtol=0.0, atol=2e-6)
+    np.testing.assert_allclose(pos - root[:, None], exact_pos - root[:, None], rtol=0.0,
+                               atol=2e-6)

@@ -10,7 +10,9 @@ the same result either way).
 
 Layouts (float64, C-contiguous; N rows of the flattened batch, J joints): ``parents`` (J,)
 int64, ``offsets`` (J, 3), local rotations ``local`` (N, J, 3, 3), root positions ``root``
-(N, 3); results ``pos`` (N, J, 3) and ``rot`` (N, J, 3, 3).
+(N, 3); results ``pos`` (N, J, 3) and ``rot`` (N, J, 3, 3). The lanes' intrinsics also take
+float32 arrays (a float32 crowd's outputs, :func:`freewalk.model.pose.posed`): their entries
+are read widened to float64 and written rounded to float32, the arithmetic in float64.
 """
 
 from __future__ import annotations
@@ -77,20 +79,43 @@ def _block(b: int, blocks: int, n: int) -> tuple[int, int]:
     return b * n // blocks, (b + 1) * n // blocks
 
 
-def _c_doubles(*arrays: Any) -> bool:
-    """Whether every numba type given is a C-contiguous float64 array."""
-    return all(isinstance(t, types.Array) and t.dtype == types.float64 and t.layout == "C"
-               for t in arrays)
+def _c_floats(*arrays: Any) -> bool:
+    """Whether every numba type given is a C-contiguous float64 or float32 array (a float32
+    crowd's outputs: :func:`_load`, :func:`_store`)."""
+    return all(isinstance(t, types.Array) and t.dtype in (types.float64, types.float32)
+               and t.layout == "C" for t in arrays)
 
 
-I64, DOUBLE = ir.IntType(64), ir.DoubleType()
+I64, DOUBLE, SINGLE = ir.IntType(64), ir.DoubleType(), ir.FloatType()
 LANES = ir.VectorType(DOUBLE, 4)
-"""LLVM's types of the lanes' code: an index, a double, four doubles."""
+"""LLVM's types of the lanes' code: an index, a double, a float, four doubles."""
 
 
 def _at(builder: Any, ptr: Any, base: Any, k: int) -> Any:
-    """The address of entry ``base`` + ``k`` of an array's data ``ptr`` (double*)."""
+    """The address of entry ``base`` + ``k`` of an array's data ``ptr`` (double* or
+    float*)."""
     return builder.gep(ptr, [builder.add(base, ir.Constant(I64, k))])
+
+
+def _load(builder: Any, ptr: Any, lanes: bool = False) -> Any:
+    """The double (``lanes``: the four doubles) at ``ptr``; where the array is float32, its
+    floats widened to doubles (exactly). The lanes' code computes in doubles either way."""
+    elem = ptr.type.pointee
+    if lanes:
+        ptr = builder.bitcast(ptr, ir.VectorType(elem, 4).as_pointer())
+    value = builder.load(ptr, align=8 if elem == DOUBLE else 4)
+    return value if elem == DOUBLE else builder.fpext(value, LANES if lanes else DOUBLE)
+
+
+def _store(builder: Any, value: Any, ptr: Any, lanes: bool = False) -> None:
+    """The double (``lanes``: four doubles) ``value`` at ``ptr``; into a float32 array rounded
+    to the nearest float (a float32 crowd's outputs, :func:`freewalk.model.pose.posed`)."""
+    elem = ptr.type.pointee
+    if lanes:
+        ptr = builder.bitcast(ptr, ir.VectorType(elem, 4).as_pointer())
+    if elem != DOUBLE:
+        value = builder.fptrunc(value, ir.VectorType(elem, 4) if lanes else elem)
+    builder.store(value, ptr, align=8 if elem == DOUBLE else 4)
 
 
 def _matrix_rows(builder: Any, ptr: Any, base: Any, last: list[Any]) -> list[Any]:
@@ -100,8 +125,7 @@ def _matrix_rows(builder: Any, ptr: Any, base: Any, last: list[Any]) -> list[Any
     rows = []
     for b in range(3):
         start = 3 * b if b < 2 else 5
-        v = builder.load(builder.bitcast(_at(builder, ptr, base, start), LANES.as_pointer()),
-                         align=8)
+        v = _load(builder, _at(builder, ptr, base, start), lanes=True)
         if b == 2:
             v = builder.shuffle_vector(v, v, ir.Constant(ir.VectorType(ir.IntType(32), 4),
                                                          [1, 2, 3, 0]))
@@ -115,7 +139,7 @@ def _row_times(builder: Any, ptr: Any, base: Any, rows: list[Any]) -> Any:
     p_ = []
     for b in range(3):
         one = builder.insert_element(ir.Constant(LANES, None),
-                                     builder.load(_at(builder, ptr, base, b)),
+                                     _load(builder, _at(builder, ptr, base, b)),
                                      ir.Constant(I64, 0))
         p_.append(builder.shuffle_vector(one, ir.Constant(LANES, None), ir.Constant(
             ir.VectorType(ir.IntType(32), 4), None)))
@@ -127,8 +151,8 @@ def _row_times(builder: Any, ptr: Any, base: Any, rows: list[Any]) -> Any:
 def _store_three(builder: Any, lanes: Any, ptr: Any, base: Any) -> None:
     """Lanes 0, 1, 2 into entries ``base`` to ``base`` + 2 of ``ptr``."""
     for c in range(3):
-        builder.store(builder.extract_element(lanes, ir.Constant(I64, c)),
-                      _at(builder, ptr, base, c))
+        _store(builder, builder.extract_element(lanes, ir.Constant(I64, c)),
+               _at(builder, ptr, base, c))
 
 
 def _store_matrix(builder: Any, rows: list[Any], ptr: Any, base: Any) -> None:
@@ -141,8 +165,7 @@ def _store_matrix(builder: Any, rows: list[Any], ptr: Any, base: Any) -> None:
     last = builder.shuffle_vector(rows[1], rows[2], ir.Constant(
         ir.VectorType(ir.IntType(32), 4), [2, 4, 5, 6]))
     for start, v in ((0, rows[0]), (3, rows[1]), (5, last)):
-        builder.store(v, builder.bitcast(_at(builder, ptr, base, start), LANES.as_pointer()),
-                      align=8)
+        _store(builder, v, _at(builder, ptr, base, start), lanes=True)
 
 
 def _lanes_codegen(placing: bool) -> Any:
@@ -166,19 +189,19 @@ def _lanes_codegen(placing: bool) -> Any:
         j9, j3 = builder.mul(jv, ir.Constant(i64, 9)), builder.mul(jv, ir.Constant(i64, 3))
         p9, p3 = builder.mul(pv, ir.Constant(i64, 9)), builder.mul(pv, ir.Constant(i64, 3))
         rows = _matrix_rows(builder, loc, j9,
-                            [builder.load(_at(builder, off, j3, b)) for b in range(3)])
+                            [_load(builder, _at(builder, off, j3, b)) for b in range(3)])
         products = [_row_times(builder, rot_d, builder.add(p9, ir.Constant(i64, 3 * a)), rows)
                     for a in range(3)]
         _store_matrix(builder, products, rot_d, j9)
         for a, lanes in enumerate(products):
-            x = builder.fadd(builder.load(_at(builder, pos_d, p3, a)),
+            x = builder.fadd(_load(builder, _at(builder, pos_d, p3, a)),
                              builder.extract_element(lanes, ir.Constant(i64, 3)))
-            builder.store(x, _at(builder, pos_d, j3, a))
+            _store(builder, x, _at(builder, pos_d, j3, a))
             if placing:
                 root_d, placed_d = data[4], data[5]
                 y = builder.fadd(builder.fmul(x, args[6]),
-                                 builder.load(_at(builder, root_d, ir.Constant(i64, 0), a)))
-                builder.store(y, _at(builder, placed_d, j3, a))
+                                 _load(builder, _at(builder, root_d, ir.Constant(i64, 0), a)))
+                _store(builder, y, _at(builder, placed_d, j3, a))
         return context.get_dummy_value()
 
     return codegen
@@ -187,9 +210,9 @@ def _lanes_codegen(placing: bool) -> Any:
 @intrinsic
 def _joint_lanes_intrinsic(typingctx: Any, j: Any, p: Any, offsets: Any, local: Any, pos: Any,
                            rot: Any) -> Any:
-    """numba intrinsic of :func:`joint_into` (its arrays float64 and C-contiguous; the code:
-    :func:`_lanes_codegen`)."""
-    if not _c_doubles(offsets, local, pos, rot):
+    """numba intrinsic of :func:`joint_into` (its arrays C-contiguous, float64 or float32;
+    the code: :func:`_lanes_codegen`)."""
+    if not _c_floats(offsets, local, pos, rot):
         return None
     return (types.void(types.int64, types.int64, offsets, local, pos, rot),
             _lanes_codegen(False))
@@ -200,7 +223,7 @@ def _placed_lanes_intrinsic(typingctx: Any, j: Any, p: Any, offsets: Any, local:
                             pos: Any, rot: Any, h: Any, root: Any, placed: Any) -> Any:
     """numba intrinsic of :func:`placed_joint_into` (as :func:`_joint_lanes_intrinsic`,
     ``h`` float64)."""
-    if not (_c_doubles(offsets, local, pos, rot, root, placed) and h == types.float64):
+    if not (_c_floats(offsets, local, pos, rot, root, placed) and h == types.float64):
         return None
     return (types.void(types.int64, types.int64, offsets, local, pos, rot, types.float64,
                        root, placed), _lanes_codegen(True))
@@ -208,10 +231,10 @@ def _placed_lanes_intrinsic(typingctx: Any, j: Any, p: Any, offsets: Any, local:
 
 @intrinsic
 def _product_lanes_intrinsic(typingctx: Any, left: Any, m: Any) -> Any:
-    """numba intrinsic of :func:`product_into` (float64, C-contiguous): every row of ``m``
-    loaded first, then row a of left @ m as :func:`_row_times` gives it (lane 3 unused,
+    """numba intrinsic of :func:`product_into` (C-contiguous, float64 or float32): every row
+    of ``m`` loaded first, then row a of left @ m as :func:`_row_times` gives it (lane 3 unused,
     zero)."""
-    if not _c_doubles(left, m):
+    if not _c_floats(left, m):
         return None
 
     def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:

@@ -26,7 +26,7 @@ import ctypes
 import math
 import threading
 import weakref
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -306,14 +306,20 @@ def _give_back(pool: weakref.ref[Blocks], block: FloatArray) -> None:
         owner.give(block)
 
 
+_NARROW_NONE = Blocks(keep=0, least=1 << 62)
+"""No block: :func:`outputs` of separate arrays (a float32 pass without a crowd's blocks)."""
+
+
 CLIP_BLOCKS = Blocks(keep=1, limit=KEEP_MAX, largest=True)
 """The block kept for the next clip's chunk (at most one, the largest freed, up to
 :data:`KEEP_MAX`: held by the library for the process's life, so capped)."""
 
 
 def outputs(shape: tuple[int, ...], tails: tuple[tuple[int, ...], ...],
-            blocks: Blocks = CLIP_BLOCKS) -> tuple[FloatArray, ...]:
-    """Float64 arrays of ``(*shape, *tail)`` for each of ``tails``, views of one block of
+            blocks: Blocks = CLIP_BLOCKS, dtype: np.dtype[Any] = _FLOAT64
+            ) -> tuple[FloatArray, ...]:
+    """Arrays of ``(*shape, *tail)`` for each of ``tails`` (float64, or ``dtype``: a float32
+    crowd's, :func:`posed`), views of one block of
     ``blocks`` starting at a huge page's boundary (a clip's chunk: :data:`CLIP_BLOCKS`; a
     crowd's step: the crowd's own, :func:`posed`).
 
@@ -341,11 +347,13 @@ def outputs(shape: tuple[int, ...], tails: tuple[tuple[int, ...], ...],
         for d in t:
             size *= d
         total += size
-    if 8 * total < blocks.least:
-        return tuple([np.empty((*shape, *t)) for t in tails])
+    size_of = dtype.itemsize
+    if size_of * total < blocks.least:
+        return tuple([np.empty((*shape, *t), dtype=dtype) for t in tails])
     sizes = [math.prod(shape) * math.prod(t) for t in tails]
-    block = blocks.take(total + 2 * HUGE_PAGE // 8)
-    at = (-block.ctypes.data % HUGE_PAGE) // 8
+    doubles = blocks.take(-(-total * size_of // 8) + 2 * HUGE_PAGE // 8)
+    block = doubles if dtype is _FLOAT64 else doubles.view(dtype)
+    at = (-block.ctypes.data % HUGE_PAGE) // size_of
     out = []
     for size, tail in zip(sizes, tails, strict=True):
         out.append(block[at:at + size].reshape(*shape, *tail))
@@ -360,7 +368,7 @@ def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
           lane: ArrayLike, private: bool, position: FloatArray, up: FloatArray,
           rise: ArrayLike | None = None, curves: GaitCurves | None = None,
           keep_rel: bool = True, adduction: FloatArray | None = None,
-          blocks: Blocks | None = None) -> Posed:
+          blocks: Blocks | None = None, dtype: np.dtype[Any] = _FLOAT64) -> Posed:
     """The prediction's pass (5.1 A-D) in one compiled kernel over the batch
     (:mod:`freewalk.model.fused_kernel`): the trajectories at left-leg time ``t`` (t%), VR
     ``vr`` (the gait's VR shape) and Ds% ``stance`` (:func:`freewalk.model.trajectories.evaluate`),
@@ -392,7 +400,15 @@ def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
     (``Posed.rel`` is None: where only the placed joints are read, as without correction).
 
     ``adduction``: :func:`hip_adduction` of ``lcr_width`` and ``sway`` where the caller
-    holds it already (a crowd's step at an unchanged gait); computed here without it."""
+    holds it already (a crowd's step at an unchanged gait); computed here without it.
+
+    ``dtype`` float32 (a float32 crowd's step, :class:`freewalk.walking.crowd.Crowd`'s
+    ``precision``) stores the coach legs, the local rotations, the world orientations, the
+    sites and the placed joints as float32, half the bytes: the pass computes in float64 as
+    always, each joint's rotation from its parent's as stored (rounded to float32), the
+    root and the relative positions kept in float64 (so a joint's error is its own
+    rounding, not the root's: within 0.5 mm up to 8 km from the origin, see
+    docs/performance.md "Session 22")."""
     import freewalk.model.fused_kernel as fused_kernel  # numba loads on first use
     from freewalk.model.personify import table_rows
 
@@ -414,7 +430,11 @@ def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
              (joints, 3))
     # (without keep_rel, rel is one row of scratch, see freewalk.model.fused_kernel)
     rel_shape = (*shape, joints, 3) if keep_rel else (1, joints, 3)
-    if blocks is not None:
+    if dtype is not _FLOAT64:  # (the root and rel stay float64: the narrow ones alone)
+        q, local, world, sites, positions = outputs(
+            shape, tails[:4] + tails[5:], blocks or _NARROW_NONE, dtype)
+        root, rel = np.empty((*shape, 3)), np.empty(rel_shape)
+    elif blocks is not None:
         q, local, world, sites, root, positions, *kept = outputs(
             shape, tails + (((joints, 3),) if keep_rel else ()), blocks)
         rel = kept[0] if keep_rel else np.empty(rel_shape)

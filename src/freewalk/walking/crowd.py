@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import copy
 from dataclasses import fields, replace
-from typing import Unpack
+from typing import Any, Unpack
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -89,6 +89,9 @@ H 0.5-2.5 m, lanes +-3 m, line and circle), against 40: at every constraint the 
 frames (the start's solution does not carry), a start pose within 0.15 mm, the residual the
 same to 1 um (constraint 5: 0.17 mm instead of 0.03 on the plane; on the 10 % ramp with 3 cm
 bumps, 500 walkers, the same 0.30 mm and a start within 0.18 mm)."""
+PRECISIONS: dict[str, np.dtype[Any]] = {"float64": np.dtype(np.float64),
+                                        "float32": np.dtype(np.float32)}
+"""A crowd's ``precision``: the dtype of its poses' joints, rotations, sites and coach legs."""
 MAX_DT = 10.0
 """Longest step, seconds."""
 MAX_SPEED = 15.0
@@ -113,11 +116,22 @@ class Crowd:
     (the setters set a target; each step moves the motor's entry values towards it by the
     factor 1 - exp(-dt / response)): a slider dragged by an animator never makes the pose
     jump; 0 applies a setting at once.
+
+    ``precision`` "float32" (constraint 0 only) gives poses whose positions, rotations,
+    local rotations, sites and coach legs are float32 arrays, half the memory a step writes
+    (the prediction computes in float64 as always: within 0.5 mm of the float64 crowd for
+    walkers up to 8 km from the origin, docs/performance.md "Session 22"); "float64" (the
+    default) is the crowd as without it, bit for bit. A float32 crowd refuses a constraint
+    other than 0 (the correction reads and writes the legs in float64).
     """
 
     def __init__(self, n: int = 1, vr: ArrayLike | None = None, *,
-                 options: WalkOptions | None = None, **settings: Unpack[WalkSettings]) -> None:
+                 options: WalkOptions | None = None, precision: str = "float64",
+                 **settings: Unpack[WalkSettings]) -> None:
+        self._dtype = _precision(precision)
+        """The dtype of the poses' large arrays (``precision``)."""
         options = given_options(n, options, settings)
+        _check_narrow(self._dtype, options.constraint)
         self.model = WalkerModel.of(options)
         gait = _start_gait(options, vr)
         person = Personification.from_style(options.style, options.n)
@@ -291,8 +305,11 @@ class Crowd:
         self._configure(start=start)
 
     def _configure(self, **changes: Unpack[WalkSettings]) -> None:
-        """Change live settings, each checked by :meth:`WalkOptions.replace`."""
-        self.state.options = self.state.options.replace(**changes)
+        """Change live settings, each checked by :meth:`WalkOptions.replace` (a float32
+        crowd's constraint stays 0)."""
+        options = self.state.options.replace(**changes)
+        _check_narrow(self._dtype, options.constraint)
+        self.state.options = options
 
     # -- time --------------------------------------------------------------------------------
     def step(self, dt: float, gait: Gait | None = None) -> Pose:
@@ -428,8 +445,27 @@ class Crowd:
     def _batch_pose(self, iterations: int = ITERATIONS) -> Pose:
         st = self.state
         pose, st.support = pose_at(self.model, st.options, self._moment(False), st.support,
-                                   iterations=iterations, blocks=self._blocks)
+                                   iterations=iterations, blocks=self._blocks,
+                                   dtype=self._dtype)
         return pose
+
+
+def _precision(precision: object) -> np.dtype[Any]:
+    """The dtype of a crowd's ``precision``: "float64" or "float32"."""
+    if not isinstance(precision, str) or precision not in PRECISIONS:
+        raise ParameterError("precision", precision,
+                             "'float64' (the default) or 'float32' (a crowd at constraint 0)")
+    return PRECISIONS[precision]
+
+
+def _check_narrow(dtype: np.dtype[Any], constraint: int) -> None:
+    """A float32 crowd walks at constraint 0 only: the correction (5.2) reads the
+    prediction's joints and writes the corrected legs in float64."""
+    if dtype is not PRECISIONS["float64"] and constraint != 0:
+        raise ParameterError(
+            "constraint", constraint,
+            "0 for a crowd of precision='float32' (the correction computes and writes the "
+            "legs in float64: use precision='float64' for constraints 1 to 5)")
 
 
 def _start_gait(options: WalkOptions, vr: ArrayLike | None) -> Gait:
@@ -478,6 +514,10 @@ class Walker(Crowd):
 
     def __init__(self, vr: ArrayLike | None = None, *, options: WalkOptions | None = None,
                  **settings: Unpack[WalkSettings]) -> None:
+        if "precision" in settings:  # (a crowd's option: one walker's step would not gain)
+            raise ParameterError("precision", settings["precision"],  # type: ignore[typeddict-item]
+                                 "no precision for a Walker (float64); precision='float32' "
+                                 "is a Crowd's option")
         super().__init__(1, vr, options=options, **settings)
 
     def step(self, dt: float, gait: Gait | None = None) -> Pose:

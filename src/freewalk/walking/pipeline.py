@@ -35,12 +35,14 @@ LEG_CHAIN = tuple(JOINT_INDEX[side + name] for side in ("Left", "Right")
 """The joints whose world placement the correction changes."""
 ITERATIONS = 6
 """Iterations of the correction's IK solve per step (5.2)."""
+_FLOAT64 = np.dtype(np.float64)
 
 
 def pose_at(model: WalkerModel, options: WalkOptions, moment: Moment,
             support: SupportState | None = None, walkers: Walkers | None = None,
             frames: bool = False, iterations: int = ITERATIONS,
-            blocks: Blocks | None = None) -> tuple[Pose, SupportState]:
+            blocks: Blocks | None = None, dtype: np.dtype[Any] = _FLOAT64
+            ) -> tuple[Pose, SupportState]:
     """Prediction then correction (5.1, 5.2) at ``moment``.
 
     The batch is either walkers (one frame: ``frames=False``) or the frames of one walker
@@ -54,12 +56,14 @@ def pose_at(model: WalkerModel, options: WalkOptions, moment: Moment,
     of its step is held, so a pose the caller keeps is never overwritten.
 
     A step of walkers at constraint 0 is one compiled call where :func:`step0` takes it (the
-    same values)."""
-    if options.constraint == 0 and walkers is None and not frames:
+    same values). ``dtype`` float32 (a float32 crowd's step at constraint 0) stores the pose's
+    joints, rotations, sites and coach legs as float32 (:func:`freewalk.model.pose.posed`);
+    :func:`step0` does not take it."""
+    if options.constraint == 0 and walkers is None and not frames and dtype is _FLOAT64:
         done = step0(model, options, moment, support, blocks)
         if done is not None:
             return done
-    pred = predict(model, options, moment, walkers, frames, blocks)
+    pred = predict(model, options, moment, walkers, frames, blocks, dtype)
     prev = support if support is not None else \
         SupportState.empty(() if frames else pred.arc.shape)
     if options.constraint != 0:
@@ -113,7 +117,6 @@ STEP0_ROWS = 1024
 """Walkers below which :func:`step0` takes a step (the prediction's pass is serial there,
 :data:`freewalk.model.fused_kernel.PARALLEL_ROWS`; its outputs separate arrays, below
 :data:`freewalk.walking.crowd.CROWD_BLOCK_MIN`)."""
-_FLOAT64 = np.dtype(np.float64)
 _BOOL = np.dtype(np.bool_)
 _TJ = UNIT_SKELETON.leg_length
 """The unit skeleton's leg length (a property: read once)."""

@@ -10,6 +10,7 @@ floor (5.1 D) -> forward kinematics of the standard skeleton (3.1). The result,
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -94,11 +95,12 @@ _FLOAT64 = np.dtype(np.float64)
 
 def predict(model: WalkerModel, options: WalkOptions, moment: Moment,
             walkers: Walkers | None = None, frames: bool = False,
-            blocks: Blocks | None = None) -> Prediction:
+            blocks: Blocks | None = None, dtype: np.dtype[Any] = _FLOAT64) -> Prediction:
     """The coach's pose at ``moment`` (5.1 A-D) for the walkers ``walkers`` of the model
     (all by default; one walker's index for a clip, whose batch axis is then its frames:
     ``frames``, its pass's outputs in one allocation, :func:`freewalk.model.pose.outputs`;
-    a crowd's step in one of the crowd's ``blocks``, :func:`freewalk.model.pose.posed`)."""
+    a crowd's step in one of the crowd's ``blocks``, :func:`freewalk.model.pose.posed`, its
+    outputs float32 for ``dtype`` float32)."""
     # (the walkers' rows of an array: every walker's, without a view, where walkers is None;
     # inlined, a step of one walker made four calls of a local function for it)
     every = walkers is None
@@ -129,7 +131,8 @@ def predict(model: WalkerModel, options: WalkOptions, moment: Moment,
                  not options.public_path,
                  frame.position, frame.up, rise, moment.curves if walkers is None else None,
                  keep_rel=options.constraint != 0, blocks=CLIP_BLOCKS if frames else blocks,
-                 adduction=None if walkers is not None else step_adduction(gait, adapt))
+                 adduction=None if walkers is not None else step_adduction(gait, adapt),
+                 dtype=dtype)
     q_coach, local, rel, world = done.q, done.local, done.rel, done.world
     root, sites = done.root, done.sites
     floor: Floor

@@ -309,6 +309,7 @@ def _float_rows(a: FloatArray, shape: tuple[int, ...]) -> FloatArray:
 
 
 _FLOAT64 = np.dtype(np.float64)
+_FLOAT32 = np.dtype(np.float32)
 
 
 def _one_time(time: FloatArray) -> FloatArray:
@@ -343,8 +344,9 @@ def _floor_under(floor: Floor, sites: FloatArray) -> tuple[FloatArray, FloatArra
 
 def _site_rows(sites: FloatArray) -> FloatArray:
     """The support points (..., 4, 3) as the kernels' (M, 4, 3) C-contiguous float64 rows
-    (without np.ascontiguousarray's call where they are so already)."""
-    if not (sites.dtype is _FLOAT64 and sites.flags.c_contiguous):
+    (without np.ascontiguousarray's call where they are so already; a float32 crowd's
+    float32 sites as they are: the kernels read them widened, the same values)."""
+    if not ((sites.dtype is _FLOAT64 or sites.dtype is _FLOAT32) and sites.flags.c_contiguous):
         sites = np.ascontiguousarray(sites, dtype=np.float64)
     return sites if sites.ndim == 3 else sites.reshape(-1, 4, 3)
 

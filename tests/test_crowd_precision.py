@@ -1,0 +1,94 @@
+"""A crowd's ``precision`` (issue 12's float32 option, session 22): a float32 crowd's poses
+against the float64 crowd's (the same walks, a second run of the same model in float64),
+walkers far from the origin included; the float64 default as without the option; the bad
+values refused with typed errors naming the parameter."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from freewalk.errors import ParameterError
+from freewalk.walking.crowd import Crowd, Walker
+from freewalk.walking.records import Pose
+
+N = 40
+HALF_MM = 0.5e-3
+FAR = 8000.0
+"""Metres from the origin up to which a float32 crowd holds 0.5 mm (float32's spacing there
+is 0.49 mm: half of it the largest rounding of a joint's coordinate)."""
+
+
+def crowds(precision: str, steps: int = 45) -> list[Pose]:
+    """Poses of a crowd at constraint 0: VR 0.3-2.5, lanes and starts spread to
+    :data:`FAR` metres (each axis of the plane), a VR change and a style mid-walk."""
+    crowd = Crowd(N, vr=np.linspace(0.3, 2.5, N), lane=np.linspace(-FAR, FAR, N) * 0.99,
+                  start=np.linspace(FAR, 0.0, N) * 0.99, constraint=0, seed=4,
+                  precision=precision)
+    poses = []
+    for k in range(steps):
+        if k == 15:
+            crowd.set_vr(np.linspace(2.4, 0.4, N))
+        if k == 30:
+            crowd.set_style("tired")
+        poses.append(crowd.step(1 / 60))
+    return poses
+
+
+def test_float32_within_half_a_millimetre_of_float64() -> None:
+    wide, narrow = crowds("float64"), crowds("float32")
+    far = np.abs(wide[-1].positions[:, 0, :2]).max()
+    assert far > 0.9 * FAR  # (walkers near 8 km from the origin on both axes)
+    worst = 0.0
+    for a, b in zip(wide, narrow, strict=True):
+        for name in ("positions", "sites"):
+            x, y = getattr(a, name), getattr(b, name)
+            assert y.dtype == np.float32 and x.dtype == np.float64
+            worst = max(worst, float(np.abs(y - x).max()))
+        for name in ("rotations", "local", "coach"):
+            x, y = getattr(a, name), getattr(b, name)
+            assert y.dtype == np.float32
+            np.testing.assert_allclose(y, x, rtol=0.0, atol=2e-6)
+        # what the float32 crowd computes from its own outputs: the contacts
+        assert np.array_equal(a.contact, b.contact)
+        assert np.array_equal(a.active_support, b.active_support)
+        assert np.array_equal(a.progress, b.progress)
+    assert worst <= HALF_MM
+    # (float32 rounding is there: not float64's values rounded once at the end)
+    assert worst > 1e-5
+
+
+def test_float64_default_unchanged() -> None:
+    """The default is float64, and "float64" given is the same crowd, bit for bit."""
+    default = Crowd(N, vr=np.linspace(0.3, 2.5, N), constraint=0, seed=4)
+    given = Crowd(N, vr=np.linspace(0.3, 2.5, N), constraint=0, seed=4, precision="float64")
+    for _ in range(10):
+        a, b = default.step(1 / 60), given.step(1 / 60)
+        for name in ("positions", "rotations", "local", "sites", "coach"):
+            assert getattr(a, name).dtype == np.float64
+            assert np.array_equal(getattr(a, name), getattr(b, name))
+
+
+@pytest.mark.parametrize("bad", ["float16", "double", "FLOAT32", 32, np.float32, None])
+def test_bad_precision_refused(bad: object) -> None:
+    with pytest.raises(ParameterError) as err:
+        Crowd(3, precision=bad)  # type: ignore[arg-type]
+    assert err.value.name == "precision"
+    assert "'float64'" in str(err.value) and "'float32'" in str(err.value)
+
+
+def test_float32_refuses_a_correction() -> None:
+    with pytest.raises(ParameterError) as err:
+        Crowd(3, precision="float32")  # (the default constraint is 3)
+    assert err.value.name == "constraint" and "precision='float32'" in str(err.value)
+    crowd = Crowd(3, precision="float32", constraint=0)
+    crowd.step(1 / 60)
+    for constraint in (1, 3, 5):
+        with pytest.raises(ParameterError, match="precision='float32'"):
+            crowd.set_constraint(constraint)
+    assert crowd.options.constraint == 0
+    assert crowd.step(1 / 60).positions.dtype == np.float32
+    # a Walker is float64 (no precision option)
+    with pytest.raises(ParameterError) as walker:
+        Walker(1.2, precision="float32", constraint=0)  # type: ignore[call-arg]
+    assert walker.value.name == "precision" and "Crowd" in str(walker.value)
