@@ -15,8 +15,9 @@ from freewalk.walking.records import Pose
 N = 40
 HALF_MM = 0.5e-3
 FAR = 8000.0
-"""Metres from the origin up to which a float32 crowd holds 0.5 mm (float32's spacing there
-is 0.49 mm: half of it the largest rounding of a joint's coordinate)."""
+"""Metres from the origin of the test's walkers: float32's spacing there is 0.49 mm, half
+of it (0.24 mm) the largest rounding of a joint's coordinate; the bound holds to 16 km
+(0.49 mm at 15.8 km, 0.98 at 31.7: docs/performance.md "Session 22")."""
 
 
 def crowds(precision: str, steps: int = 45) -> list[Pose]:

@@ -407,7 +407,7 @@ def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
     sites and the placed joints as float32, half the bytes: the pass computes in float64 as
     always, each joint's rotation from its parent's as stored (rounded to float32), the
     root and the relative positions kept in float64 (so a joint's error is its own
-    rounding, not the root's: within 0.5 mm up to 8 km from the origin, see
+    rounding, not the root's: within 0.5 mm up to 16 km from the origin, see
     docs/performance.md "Session 22")."""
     import freewalk.model.fused_kernel as fused_kernel  # numba loads on first use
     from freewalk.model.personify import table_rows

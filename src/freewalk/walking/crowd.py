@@ -120,7 +120,8 @@ class Crowd:
     ``precision`` "float32" (constraint 0 only) gives poses whose positions, rotations,
     local rotations, sites and coach legs are float32 arrays, half the memory a step writes
     (the prediction computes in float64 as always: within 0.5 mm of the float64 crowd for
-    walkers up to 8 km from the origin, docs/performance.md "Session 22"); "float64" (the
+    walkers up to 16 km from the origin, 0.25 mm up to 8 km, docs/performance.md "Session
+    22"); "float64" (the
     default) is the crowd as without it, bit for bit. A float32 crowd refuses a constraint
     other than 0 (the correction reads and writes the legs in float64).
     """
