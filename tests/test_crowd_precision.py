@@ -93,3 +93,25 @@ def test_float32_refuses_a_correction() -> None:
     with pytest.raises(ParameterError) as walker:
         Walker(1.2, precision="float32", constraint=0)  # type: ignore[call-arg]
     assert walker.value.name == "precision" and "Crowd" in str(walker.value)
+
+
+def test_float32_two_threads_as_one(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The float32 pass split between two threads (its parallel loop, every row count:
+    the threshold set to 1) gives the serial pass's bits."""
+    from freewalk import threads
+    from freewalk.model import fused_kernel
+
+    before = threads.get_threads()
+    poses = []
+    try:
+        for count in (1, 2):
+            threads.set_threads(count)
+            monkeypatch.setattr(fused_kernel, "PARALLEL_ROWS", 1 if count == 2 else 1 << 30)
+            crowd = Crowd(N, vr=np.linspace(0.3, 2.5, N), lane=np.linspace(0.0, FAR, N),
+                          constraint=0, seed=4, precision="float32")
+            poses.append([crowd.step(1 / 60) for _ in range(5)])
+    finally:
+        threads.set_threads(before)
+    for a, b in zip(*poses, strict=True):
+        for name in ("positions", "rotations", "local", "sites", "coach", "contact"):
+            assert np.array_equal(getattr(a, name), getattr(b, name)), name

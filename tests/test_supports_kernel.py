@@ -229,3 +229,10 @@ def test_site_rows_are_the_contiguous_float_rows_they_replaced() -> None:
             assert got.shape == want.shape and np.array_equal(got, want)
         flat = base.reshape(-1, 4, 3)
         assert supports._site_rows(flat) is flat
+        # (narrow: a float32 crowd's C-contiguous float32 rows as they are, the others as
+        # without it)
+        narrow: Any = flat.astype(np.float32)
+        assert supports._site_rows(narrow, True) is narrow
+        assert supports._site_rows(narrow).dtype == np.float64
+        strided = np.repeat(narrow, 2, axis=-1)[..., ::2]
+        assert supports._site_rows(strided, True).dtype == np.float64

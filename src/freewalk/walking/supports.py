@@ -342,11 +342,14 @@ def _floor_under(floor: Floor, sites: FloatArray) -> tuple[FloatArray, FloatArra
     return NO_LEVEL, as_rows(floor.height(sites), shape, (4,))
 
 
-def _site_rows(sites: FloatArray) -> FloatArray:
+def _site_rows(sites: FloatArray, narrow: bool = False) -> FloatArray:
     """The support points (..., 4, 3) as the kernels' (M, 4, 3) C-contiguous float64 rows
-    (without np.ascontiguousarray's call where they are so already; a float32 crowd's
-    float32 sites as they are: the kernels read them widened, the same values)."""
-    if not ((sites.dtype is _FLOAT64 or sites.dtype is _FLOAT32) and sites.flags.c_contiguous):
+    (without np.ascontiguousarray's call where they are so already); with ``narrow``
+    C-contiguous float32 rows as they are too (a float32 crowd's sites, for
+    :func:`_unlaid`'s kernel, which reads them widened: the same values, no 1.9 MB copy of
+    10,000 walkers' a step)."""
+    if not ((sites.dtype is _FLOAT64 or (narrow and sites.dtype is _FLOAT32))
+            and sites.flags.c_contiguous):
         sites = np.ascontiguousarray(sites, dtype=np.float64)
     return sites if sites.ndim == 3 else sites.reshape(-1, 4, 3)
 
@@ -471,7 +474,8 @@ def _unlaid(pred: Prediction, state: SupportState, sites: FloatArray, in_support
     world = pred.world
     left, right = FEET_JOINTS
     wrote = supports_kernel.unlaid_rows(
-        _site_rows(sites), ground is NO_GROUND, level, ground, _bool_rows(in_support, shape),
+        _site_rows(sites, True), ground is NO_GROUND, level, ground,
+        _bool_rows(in_support, shape),
         phases, LIFT, _bool_rows(state.contact, feet), anchors0, heading0, start_time0,
         _float_rows(pred.time, shape[:1]) if frames else _one_time(pred.time),
         world if world.ndim == 4 and world.flags.c_contiguous else np.ascontiguousarray(
