@@ -55,7 +55,7 @@ def test_float32_within_half_a_millimetre_of_float64() -> None:
         assert np.array_equal(a.active_support, b.active_support)
         assert np.array_equal(a.progress, b.progress)
     assert worst <= HALF_MM
-    # (float32 rounding is there: not float64's values rounded once at the end)
+    # (the outputs are float32: their rounding shows on walkers this far out)
     assert worst > 1e-5
 
 
