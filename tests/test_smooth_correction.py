@@ -2222,3 +2222,53 @@ def test_the_slow_walks_landing_starts_where_the_swing_left_the_foot(
     assert step0 > 0.15 and step < 0.4 * step0, (step, step0)
     assert s.jitter_ratio < s0.jitter_ratio - 0.02, (s, s0)
     assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.01, (r, r0)
+
+
+def _landing_knee_rate(m: Motion, after: int = 30) -> float:
+    """The largest change between two frames (deg) of a leg's knee correction (corrected -
+    coach) within the three frames before each heel strike and the strike frame (after
+    ``after`` frames): how fast the correction comes in as a swinging heel meets its
+    clearance."""
+    q = np.degrees(_leg_angles(m) - np.asarray(m.pose.coach))[..., 3]
+    rate = np.abs(np.diff(q, axis=0))  # rate[k]: frame k -> k + 1
+    con = np.asarray(m.pose.contact, dtype=bool)
+    k, side = np.nonzero(con[1:] & ~con[:-1])
+    return max(float(rate[f - 3:f + 1, s].max()) for f, s in zip(k, side, strict=True)
+               if f > after)
+
+
+@pytest.mark.parametrize("stepped", [False, True], ids=["clip", "stepped"])
+def test_a_landing_heel_reads_ahead_of_the_landings_hold(monkeypatch: pytest.MonkeyPatch,
+                                                         stepped: bool) -> None:
+    # session 22 (issue 10, the correction's jumps): the swing's read-ahead (plan._ahead)
+    # sees the landed foot's hold of its heel above its sinking coach's over the contact's
+    # first LAND_AHEAD_SPAN (0.2 s; 0.05 before), so the swinging heel's lift to its
+    # clearance comes in over four or five frames before the strike, not two. limp_left on a
+    # line at VR 1.4, 5 s, C3, clip and stepped walker alike: the landing knee's correction
+    # changed by up to 5.25 deg in a frame (S-3), 3.71 with it (the walk's largest change of
+    # any leg angle's correction the same), jitter 1.347 -> 1.327 times its coach's, pops
+    # 1.22 -> 1.05, RMSE 2.81 -> 2.80 deg
+    from freewalk.walking import plan
+
+    def walks() -> tuple[Motion, Motion]:
+        if stepped:
+            sty = replace(load_style("limp_left"), motor={})
+            return (record(Walker(vr=1.4, style=sty, constraint=3), 5.0),
+                    record(Walker(vr=1.4, style=sty, constraint=0), 5.0))
+        kw: dict[str, Any] = {"vr": parse_schedule(1.4), "style": "limp_left"}
+        return walk_clip(5.0, 60, constraint=3, **kw), walk_clip(5.0, 60, constraint=0, **kw)
+
+    m, coach = walks()
+    monkeypatch.setattr(plan, "LAND_AHEAD_SPAN", 0.05)
+    m0 = walks()[0]
+    rate, rate0 = _landing_knee_rate(m), _landing_knee_rate(m0)
+    assert rate0 > 4.8 and rate < 4.0, (rate, rate0)
+    r, r0 = contact_measures(m), contact_measures(m0)
+    assert r.correction_jump_deg < r0.correction_jump_deg - 1.0, (r, r0)
+    s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
+    assert s.jitter_ratio <= s0.jitter_ratio, (s, s0)
+    assert s.pop_ratio <= s0.pop_ratio + 0.02, (s, s0)
+    assert s.landing_excess_mm <= s0.landing_excess_mm + 0.05, (s, s0)
+    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.05, (r, r0)
+    assert r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)
+    assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.02, (r, r0)

@@ -175,9 +175,13 @@ LIFT_AHEAD_FAST_FC = (1.3, 1.45)
 LAND_AHEAD = 0.8
 """Share of a landed foot's need (:func:`_landing_need`) the read-ahead (:func:`_ahead`) sees
 in its contact (0: none, as before session 18)."""
-LAND_AHEAD_SPAN = 0.05
+LAND_AHEAD_SPAN = 0.2
 """Seconds of a contact over which that need fades out (a smootherstep from the strike): the
-swing reads ahead of the landing frame's hold, not of the coach's sinking after it."""
+swing reads ahead of the landing's hold of the heel above its sinking coach's. Session 22
+(issue 10, the correction's jumps): 0.05 s before, so that the read-ahead saw about one frame
+of that hold and the swinging heel was caught at its clearance within two frames, its knee's
+correction changing by up to 5.3 deg a frame (limp_left at VR 1.4, 3.6-4.7 deg at VR 1.8-2.5);
+over 0.2 s the lift comes in over four or five frames before the strike."""
 AHEAD_SOFTNESS = 0.0005
 """Rounding (metres) of that filter's minimum with its input (as DZ_AHEAD_SOFTNESS's)."""
 TOES_UP_AT_REST = True
