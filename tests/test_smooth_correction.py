@@ -2242,12 +2242,12 @@ def test_a_landing_heel_reads_ahead_of_the_landings_hold(monkeypatch: pytest.Mon
                                                          stepped: bool) -> None:
     # session 22 (issue 10, the correction's jumps): the swing's read-ahead (plan._ahead)
     # sees the landed foot's hold of its heel above its sinking coach's over the contact's
-    # first LAND_AHEAD_SPAN (0.2 s; 0.05 before), so the swinging heel's lift to its
-    # clearance comes in over four or five frames before the strike, not two. limp_left on a
-    # line at VR 1.4, 5 s, C3, clip and stepped walker alike: the landing knee's correction
-    # changed by up to 5.25 deg in a frame (S-3), 3.71 with it (the walk's largest change of
-    # any leg angle's correction the same), jitter 1.347 -> 1.327 times its coach's, pops
-    # 1.22 -> 1.05, RMSE 2.81 -> 2.80 deg
+    # first LAND_AHEAD_SPAN (0.1 s; 0.05 before), so the swinging heel's lift to its
+    # clearance comes in over more frames before the strike. limp_left on a line at VR 1.4,
+    # 5 s, C3, clip and stepped walker alike: the landing knee's correction changed by 0.85 /
+    # 5.25 / 4.21 / 2.53 deg a frame at S-4..S-1, with it 1.82 / 3.96 / 3.97 / 2.55 (the walk's
+    # largest change of any leg angle's correction 5.25 -> 3.97), jitter 1.347 -> 1.332 times
+    # its coach's, pops 1.22 -> 1.05, RMSE 2.81 -> 2.80 deg
     from freewalk.walking import plan
 
     def walks() -> tuple[Motion, Motion]:
@@ -2262,7 +2262,7 @@ def test_a_landing_heel_reads_ahead_of_the_landings_hold(monkeypatch: pytest.Mon
     monkeypatch.setattr(plan, "LAND_AHEAD_SPAN", 0.05)
     m0 = walks()[0]
     rate, rate0 = _landing_knee_rate(m), _landing_knee_rate(m0)
-    assert rate0 > 4.8 and rate < 4.0, (rate, rate0)
+    assert rate0 > 5.0 and rate < 4.2, (rate, rate0)
     r, r0 = contact_measures(m), contact_measures(m0)
     assert r.correction_jump_deg < r0.correction_jump_deg - 1.0, (r, r0)
     s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)

@@ -175,13 +175,16 @@ LIFT_AHEAD_FAST_FC = (1.3, 1.45)
 LAND_AHEAD = 0.8
 """Share of a landed foot's need (:func:`_landing_need`) the read-ahead (:func:`_ahead`) sees
 in its contact (0: none, as before session 18)."""
-LAND_AHEAD_SPAN = 0.2
+LAND_AHEAD_SPAN = 0.1
 """Seconds of a contact over which that need fades out (a smootherstep from the strike): the
-swing reads ahead of the landing's hold of the heel above its sinking coach's. Session 22
-(issue 10, the correction's jumps): 0.05 s before, so that the read-ahead saw about one frame
-of that hold and the swinging heel was caught at its clearance within two frames, its knee's
-correction changing by up to 5.3 deg a frame (limp_left at VR 1.4, 3.6-4.7 deg at VR 1.8-2.5);
-over 0.2 s the lift comes in over four or five frames before the strike."""
+swing reads ahead of the landing's hold of the heel above its sinking coach's, not of all of
+the coach's sinking after it. Session 22 (issue 10, the correction's jumps): 0.05 s before,
+so that the read-ahead saw about one frame of that hold and the swinging heel was caught at
+its clearance within two frames, its knee's correction changing by up to 5.3 deg a frame
+(limp_left at VR 1.4; brisk at VR 2.5 6.0); over 0.1 s the lift comes in over more frames
+before the strike (4.0; 4.6). 0.2 s took the jumps a little lower but lifted a swing whose
+foot rides a raised pelvis (sneaking on circle:2 at VR 1.8-2.5) by more than its landing
+carries: the foot stepped down 2-3 mm in its landing frame (0.6 mm at 0.1 s)."""
 AHEAD_SOFTNESS = 0.0005
 """Rounding (metres) of that filter's minimum with its input (as DZ_AHEAD_SOFTNESS's)."""
 TOES_UP_AT_REST = True
