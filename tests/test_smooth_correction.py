@@ -1914,16 +1914,19 @@ def test_the_middle_speeds_read_the_swing_s_lift_further_ahead(
     # (1.48 Hz) the walk is as it was, to the bit
     from freewalk.walking import plan, targets_kernel
 
-    # (the time constant, hand-worked: 0.03 s at and below 0.8 Hz and from 1.45 Hz, 0.05 s
-    # from 1.0 to 1.3 Hz, their mean at each band's middle, where a smootherstep is 1/2; the
-    # two feet of a walker alike)
+    # (the time constant, hand-worked: 0.03 s at and below 0.8 Hz and from 1.45 Hz,
+    # LIFT_AHEAD_TIME_MID (0.05 s; 0.07 since session 22) from 1.0 to 1.3 Hz, their mean at
+    # each band's middle, where a smootherstep is 1/2; the two feet of a walker alike)
+    lo, mid = plan.LIFT_AHEAD_TIME, plan.LIFT_AHEAD_TIME_MID
+    assert (lo, mid) == (0.03, 0.07)
     fcs = np.array([0.6, 0.9, 1.0, 1.15, 1.3, 1.375, 1.6])
     stance = (plan._STANCE_AT_REST - plan._STANCE_PER_FC * fcs)[None, :]
     rates = np.empty((1, 2 * fcs.size))
     targets_kernel.ahead_rates_rows(stance, plan.LIFT_AHEAD_TIME,
                                     np.array(plan._lift_ahead_gate()), rates)
+    half = 0.5 * (lo + mid)
     np.testing.assert_allclose(1.0 / rates[0], np.repeat(
-        [0.03, 0.04, 0.05, 0.05, 0.05, 0.04, 0.03], 2), atol=1e-12)
+        [lo, half, mid, mid, mid, half, lo], 2), atol=1e-12)
     assert rates[0, 0] == rates[0, -1] == 1.0 / plan.LIFT_AHEAD_TIME
 
     s, s0, r, r0 = _gated_change(monkeypatch, 1.4, (0.6, 2.5),
@@ -2244,10 +2247,12 @@ def test_a_landing_heel_reads_ahead_of_the_landings_hold(monkeypatch: pytest.Mon
     # sees the landed foot's hold of its heel above its sinking coach's over the contact's
     # first LAND_AHEAD_SPAN (0.1 s; 0.05 before), so the swinging heel's lift to its
     # clearance comes in over more frames before the strike. limp_left on a line at VR 1.4,
-    # 5 s, C3, clip and stepped walker alike: the landing knee's correction changed by 0.85 /
-    # 5.25 / 4.21 / 2.53 deg a frame at S-4..S-1, with it 1.82 / 3.96 / 3.97 / 2.55 (the walk's
-    # largest change of any leg angle's correction 5.25 -> 3.97), jitter 1.347 -> 1.332 times
-    # its coach's, pops 1.22 -> 1.05, RMSE 2.81 -> 2.80 deg
+    # 5 s, C3, clip and stepped walker alike (with LIFT_AHEAD_TIME_MID 0.07, the next test):
+    # the landing knee's correction changed by 0.96 / 5.12 / 4.20 / 2.53 deg a frame at
+    # S-4..S-1, with it 1.61 / 2.93 / 3.71 / 2.60 (the walk's largest change of any leg angle's
+    # correction 5.12 -> 3.71), jitter 1.347 -> 1.330 times its coach's, pops 1.15 -> 1.05,
+    # RMSE 2.81 -> 2.80 deg (with both session 22 constants at their old values: 5.25 deg,
+    # 1.347, 1.22)
     from freewalk.walking import plan
 
     def walks() -> tuple[Motion, Motion]:
@@ -2267,6 +2272,36 @@ def test_a_landing_heel_reads_ahead_of_the_landings_hold(monkeypatch: pytest.Mon
     assert r.correction_jump_deg < r0.correction_jump_deg - 1.0, (r, r0)
     s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
     assert s.jitter_ratio <= s0.jitter_ratio, (s, s0)
+    assert s.pop_ratio <= s0.pop_ratio + 0.02, (s, s0)
+    assert s.landing_excess_mm <= s0.landing_excess_mm + 0.05, (s, s0)
+    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.05, (r, r0)
+    assert r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)
+    assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.02, (r, r0)
+
+
+def test_the_middle_speeds_read_the_landing_further_ahead(monkeypatch: pytest.MonkeyPatch
+                                                          ) -> None:
+    # session 22: the middle speeds' read-ahead filter (LIFT_AHEAD_TIME_MID) 0.07 s, 0.05
+    # before: with the landing's hold read over LAND_AHEAD_SPAN (the test above) the longer
+    # filter spreads the swinging heel's slowing further. limp_left on a line at VR 1.4, 5 s,
+    # C3: the landing knee's correction's largest rate 3.97 -> 3.71 deg a frame, jitter 1.332
+    # -> 1.330 times its coach's, pops, slides and RMSE as before; VR 2.5 (outside the band)
+    # the same to the bit
+    from freewalk.walking import plan
+
+    kw: dict[str, Any] = {"vr": parse_schedule(1.4), "style": "limp_left"}
+    fast: dict[str, Any] = {"vr": parse_schedule(2.5), "style": "limp_left"}
+    m, coach = walk_clip(5.0, 60, constraint=3, **kw), walk_clip(5.0, 60, constraint=0, **kw)
+    outside = walk_clip(3.0, 60, constraint=3, **fast)
+    monkeypatch.setattr(plan, "LIFT_AHEAD_TIME_MID", 0.05)
+    m0 = walk_clip(5.0, 60, constraint=3, **kw)
+    assert np.array_equal(outside.pose.positions,
+                          walk_clip(3.0, 60, constraint=3, **fast).pose.positions)
+    rate, rate0 = _landing_knee_rate(m), _landing_knee_rate(m0)
+    assert rate < rate0 - 0.15, (rate, rate0)
+    s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
+    r, r0 = contact_measures(m), contact_measures(m0)
+    assert s.jitter_ratio <= s0.jitter_ratio + 0.002, (s, s0)
     assert s.pop_ratio <= s0.pop_ratio + 0.02, (s, s0)
     assert s.landing_excess_mm <= s0.landing_excess_mm + 0.05, (s, s0)
     assert r.sliding_max_mm <= r0.sliding_max_mm + 0.05, (r, r0)

@@ -159,8 +159,11 @@ from its swing before (:func:`_ahead`; 0: none)."""
 LIFT_AHEAD_TIME = 0.03
 """Time constant (seconds) of the filter run backwards from that coming need (outside the
 cycle frequencies of LIFT_AHEAD_TIME_MID)."""
-LIFT_AHEAD_TIME_MID = 0.05
-"""LIFT_AHEAD_TIME of the middle speeds (session 21): between cycle frequencies fc of
+LIFT_AHEAD_TIME_MID = 0.07
+"""LIFT_AHEAD_TIME of the middle speeds (session 21; 0.05 s before session 22, whose longer
+read-ahead of the landing's hold, LAND_AHEAD_SPAN, the longer filter spreads further:
+limp_left at VR 1.4 the landing knee's largest change of correction 3.97 -> 3.71 deg a frame,
+the whole grid's jitter means 0.001 lower): between cycle frequencies fc of
 LIFT_AHEAD_SLOW_FC[1] and LIFT_AHEAD_FAST_FC[0] Hz, blended by a smootherstep of fc to
 LIFT_AHEAD_TIME below LIFT_AHEAD_SLOW_FC[0] and above LIFT_AHEAD_FAST_FC[1] (fc read from the
 support's share per frame and walker, as :data:`RELEASE_SPAN_SLOW`'s gate reads it;
