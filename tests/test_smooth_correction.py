@@ -2307,3 +2307,40 @@ def test_the_middle_speeds_read_the_landing_further_ahead(monkeypatch: pytest.Mo
     assert r.sliding_max_mm <= r0.sliding_max_mm + 0.05, (r, r0)
     assert r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)
     assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.02, (r, r0)
+
+
+@pytest.mark.parametrize("stepped", [False, True], ids=["clip", "stepped"])
+def test_a_foot_riding_a_raised_pelvis_lands_where_its_swing_left_it(
+        monkeypatch: pytest.MonkeyPatch, stepped: bool) -> None:
+    # session 22: LAND_MATCH (the landing starts where the swing left the foot) also where the
+    # foot rides a raised pelvis, its follow's lift over LAND_MATCH_RAISED (20-30 mm), at any
+    # speed: sneaking on circle:2 at VR 1.8 lands its foot 30 mm over its coach's, and the
+    # swing's read-ahead of the landing (LAND_AHEAD_SPAN 0.1 s) lifted it more in its last
+    # frames than the follow the landing carries: it stepped down in its landing frame. 4 s,
+    # C3, clip and stepped walker: landing excess 0.74 -> 0.02 mm, jitter 1.400 -> 1.351 times
+    # its coach's (stepped 1.408 -> 1.358), RMSE +0.003 deg; the neutral style at VR 1.4, whose
+    # follow stays under 20 mm, the same to the bit
+    from freewalk.walking import plan
+
+    def walks(style: str, vr: float, path: Path, c: int) -> Motion:
+        if stepped:
+            return record(Walker(vr=vr, path=path, style=replace(load_style(style), motor={}),
+                                 constraint=c), 4.0)
+        return walk_clip(4.0, 60, constraint=c, vr=parse_schedule(vr), style=style, path=path)
+
+    circle = Path.circle(2.0)
+    m, coach = walks("sneaking", 1.8, circle, 3), walks("sneaking", 1.8, circle, 0)
+    outside = walks("neutral", 1.4, Path.line(), 3)
+    monkeypatch.setattr(plan, "LAND_MATCH_RAISED", None)
+    m0 = walks("sneaking", 1.8, circle, 3)
+    assert np.array_equal(outside.pose.positions,
+                          walks("neutral", 1.4, Path.line(), 3).pose.positions)
+    s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
+    r, r0 = contact_measures(m), contact_measures(m0)
+    assert s0.landing_excess_mm > 0.5 and s.landing_excess_mm < 0.1, (s, s0)
+    assert s.jitter_ratio < s0.jitter_ratio - 0.03, (s, s0)
+    assert s.pop_ratio <= s0.pop_ratio + 0.02, (s, s0)
+    assert r.correction_jump_deg <= r0.correction_jump_deg + 0.05, (r, r0)
+    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.05, (r, r0)
+    assert r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)
+    assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.02, (r, r0)

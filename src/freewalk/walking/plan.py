@@ -2659,6 +2659,13 @@ flat or toes-first strike keeps the follow). Not on a height field, at constrain
 a mandatory support range."""
 LAND_MATCH_FC = (0.65, 0.75)
 """Hz: :data:`LAND_MATCH` whole below the first, blended out by the second (a smootherstep)."""
+LAND_MATCH_RAISED: tuple[float, float] | None = (0.02, 0.03)
+"""Metres: :data:`LAND_MATCH` at any speed where the foot swings or lands riding a raised
+pelvis, its follow's lift (the swing's, in a contact the one it landed with) above the first,
+whole from the second (a smootherstep; the larger of this share and the speed's; session 22,
+None: none). Sneaking on circle:2 at VR 1.8-2.5 lands its foot 30 mm over its coach's: the
+swing's read-ahead (LAND_AHEAD_SPAN) lifted it a little more in its last frames than the
+follow the landing carries, and the foot stepped down 0.6-0.8 mm in its landing frame."""
 
 
 def _landing_match(ch: Chunk, tg: Targets, lifts: tuple[FloatArray, FloatArray], dz: FloatArray,
@@ -2679,7 +2686,7 @@ def _landing_match(ch: Chunk, tg: Targets, lifts: tuple[FloatArray, FloatArray],
     swing_lift, landed_lift = lifts
     pitch, swung = strike
     c, since, pts = ch.contact, ch.sup.since, tg.points
-    g = _slow_band(ch, 0.0, 1.0, LAND_MATCH_FC)
+    g = _raised_share(c, swing_lift, landed_lift, _slow_band(ch, 0.0, 1.0, LAND_MATCH_FC))
     if not g.any():  # (a faster walk: the kernel's lifts, the same motion)
         return None
     low = np.min(pts[..., 2] - tg.ground, axis=-1)
@@ -2699,6 +2706,18 @@ def _landing_match(ch: Chunk, tg: Targets, lifts: tuple[FloatArray, FloatArray],
     lift = np.where(c & swung, _at_strike(ch, at, carried), 0.0)
     pts[..., 2] += np.where(c, lift * ease - old, 0.0)[..., None]
     return np.asarray(np.where(c, lift, carry))
+
+
+def _raised_share(contact: BoolArray, swing_lift: FloatArray, landed_lift: FloatArray,
+                  g: FloatArray) -> FloatArray:
+    """:func:`_landing_match`'s share ``g`` (F, ..., 2) joined by the larger with
+    :data:`LAND_MATCH_RAISED`'s: a smootherstep of the follow's lift a foot rides (the swing's
+    out of ``contact``, the landed one in it) over the band; ``g`` itself where None."""
+    if LAND_MATCH_RAISED is None:
+        return g
+    lo, hi = LAND_MATCH_RAISED
+    lifted = np.where(contact, landed_lift, swing_lift)
+    return np.asarray(np.maximum(g, smootherstep(clip((lifted - lo) / (hi - lo), 0.0, 1.0))))
 
 
 def _flat_swing_follow(ch: Chunk, dz: FloatArray) -> FloatArray:
