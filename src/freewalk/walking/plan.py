@@ -2717,6 +2717,8 @@ def _raised_share(contact: BoolArray, swing_lift: FloatArray, landed_lift: Float
         return g
     lo, hi = LAND_MATCH_RAISED
     lifted = np.where(contact, landed_lift, swing_lift)
+    if not (lifted > lo).any():  # (no foot rides that high: ``g``, without the passes)
+        return g
     return np.asarray(np.maximum(g, smootherstep(clip((lifted - lo) / (hi - lo), 0.0, 1.0))))
 
 
