@@ -1917,16 +1917,19 @@ def test_the_middle_speeds_read_the_swing_s_lift_further_ahead(
     # (1.48 Hz) the walk is as it was, to the bit
     from freewalk.walking import plan, targets_kernel
 
-    # (the time constant, hand-worked: 0.03 s at and below 0.8 Hz and from 1.45 Hz, 0.05 s
-    # from 1.0 to 1.3 Hz, their mean at each band's middle, where a smootherstep is 1/2; the
-    # two feet of a walker alike)
+    # (the time constant, hand-worked: 0.03 s at and below 0.8 Hz and from 1.45 Hz,
+    # LIFT_AHEAD_TIME_MID (0.05 s; 0.07 since session 22) from 1.0 to 1.3 Hz, their mean at
+    # each band's middle, where a smootherstep is 1/2; the two feet of a walker alike)
+    lo, mid = plan.LIFT_AHEAD_TIME, plan.LIFT_AHEAD_TIME_MID
+    assert (lo, mid) == (0.03, 0.07)
     fcs = np.array([0.6, 0.9, 1.0, 1.15, 1.3, 1.375, 1.6])
     stance = (plan._STANCE_AT_REST - plan._STANCE_PER_FC * fcs)[None, :]
     rates = np.empty((1, 2 * fcs.size))
     targets_kernel.ahead_rates_rows(stance, plan.LIFT_AHEAD_TIME,
                                     np.array(plan._lift_ahead_gate()), rates)
+    half = 0.5 * (lo + mid)
     np.testing.assert_allclose(1.0 / rates[0], np.repeat(
-        [0.03, 0.04, 0.05, 0.05, 0.05, 0.04, 0.03], 2), atol=1e-12)
+        [lo, half, mid, mid, mid, half, lo], 2), atol=1e-12)
     assert rates[0, 0] == rates[0, -1] == 1.0 / plan.LIFT_AHEAD_TIME
 
     s, s0, r, r0 = _gated_change(monkeypatch, 1.4, (0.6, 2.5),
@@ -2260,3 +2263,122 @@ def test_a_foot_that_begins_the_walk_in_its_swing_lands_from_its_clearance(stepp
     # the left foot stood when the walk began: its first contact is no landing, it stays
     # on the floor (not held up at the clearance)
     assert sites[0, 0, :, 2].min() < 0.002
+
+
+def _landing_knee_rate(m: Motion, after: int = 30) -> float:
+    """The largest change between two frames (deg) of a leg's knee correction (corrected -
+    coach) within the three frames before each heel strike and the strike frame (after
+    ``after`` frames): how fast the correction comes in as a swinging heel meets its
+    clearance."""
+    q = np.degrees(_leg_angles(m) - np.asarray(m.pose.coach))[..., 3]
+    rate = np.abs(np.diff(q, axis=0))  # rate[k]: frame k -> k + 1
+    con = np.asarray(m.pose.contact, dtype=bool)
+    k, side = np.nonzero(con[1:] & ~con[:-1])
+    return max(float(rate[f - 3:f + 1, s].max()) for f, s in zip(k, side, strict=True)
+               if f > after)
+
+
+@pytest.mark.parametrize("stepped", [False, True], ids=["clip", "stepped"])
+def test_a_landing_heel_reads_ahead_of_the_landings_hold(monkeypatch: pytest.MonkeyPatch,
+                                                         stepped: bool) -> None:
+    # session 22 (issue 10, the correction's jumps): the swing's read-ahead (plan._ahead)
+    # sees the landed foot's hold of its heel above its sinking coach's over the contact's
+    # first LAND_AHEAD_SPAN (0.1 s; 0.05 before), so the swinging heel's lift to its
+    # clearance comes in over more frames before the strike. limp_left on a line at VR 1.4,
+    # 5 s, C3, clip and stepped walker alike (with LIFT_AHEAD_TIME_MID 0.07, the next test):
+    # the landing knee's correction changed by 0.96 / 5.12 / 4.20 / 2.53 deg a frame at
+    # S-4..S-1, with it 1.61 / 2.93 / 3.71 / 2.60 (the walk's largest change of any leg angle's
+    # correction 5.12 -> 3.71), jitter 1.347 -> 1.330 times its coach's, pops 1.15 -> 1.05,
+    # RMSE 2.81 -> 2.80 deg (with both session 22 constants at their old values: 5.25 deg,
+    # 1.347, 1.22)
+    from freewalk.walking import plan
+
+    def walks() -> tuple[Motion, Motion]:
+        if stepped:
+            sty = replace(load_style("limp_left"), motor={})
+            return (record(Walker(vr=1.4, style=sty, constraint=3), 5.0),
+                    record(Walker(vr=1.4, style=sty, constraint=0), 5.0))
+        kw: dict[str, Any] = {"vr": parse_schedule(1.4), "style": "limp_left"}
+        return walk_clip(5.0, 60, constraint=3, **kw), walk_clip(5.0, 60, constraint=0, **kw)
+
+    m, coach = walks()
+    monkeypatch.setattr(plan, "LAND_AHEAD_SPAN", 0.05)
+    m0 = walks()[0]
+    rate, rate0 = _landing_knee_rate(m), _landing_knee_rate(m0)
+    assert rate0 > 5.0 and rate < 4.2, (rate, rate0)
+    r, r0 = contact_measures(m), contact_measures(m0)
+    assert r.correction_jump_deg < r0.correction_jump_deg - 1.0, (r, r0)
+    s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
+    assert s.jitter_ratio <= s0.jitter_ratio, (s, s0)
+    assert s.pop_ratio <= s0.pop_ratio + 0.02, (s, s0)
+    assert s.landing_excess_mm <= s0.landing_excess_mm + 0.05, (s, s0)
+    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.05, (r, r0)
+    assert r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)
+    assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.02, (r, r0)
+
+
+def test_the_middle_speeds_read_the_landing_further_ahead(monkeypatch: pytest.MonkeyPatch
+                                                          ) -> None:
+    # session 22: the middle speeds' read-ahead filter (LIFT_AHEAD_TIME_MID) 0.07 s, 0.05
+    # before: with the landing's hold read over LAND_AHEAD_SPAN (the test above) the longer
+    # filter spreads the swinging heel's slowing further. limp_left on a line at VR 1.4, 5 s,
+    # C3: the landing knee's correction's largest rate 3.97 -> 3.71 deg a frame, jitter 1.332
+    # -> 1.330 times its coach's, pops, slides and RMSE as before; VR 2.5 (outside the band)
+    # the same to the bit
+    from freewalk.walking import plan
+
+    kw: dict[str, Any] = {"vr": parse_schedule(1.4), "style": "limp_left"}
+    fast: dict[str, Any] = {"vr": parse_schedule(2.5), "style": "limp_left"}
+    m, coach = walk_clip(5.0, 60, constraint=3, **kw), walk_clip(5.0, 60, constraint=0, **kw)
+    outside = walk_clip(3.0, 60, constraint=3, **fast)
+    monkeypatch.setattr(plan, "LIFT_AHEAD_TIME_MID", 0.05)
+    m0 = walk_clip(5.0, 60, constraint=3, **kw)
+    assert np.array_equal(outside.pose.positions,
+                          walk_clip(3.0, 60, constraint=3, **fast).pose.positions)
+    rate, rate0 = _landing_knee_rate(m), _landing_knee_rate(m0)
+    assert rate < rate0 - 0.15, (rate, rate0)
+    s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
+    r, r0 = contact_measures(m), contact_measures(m0)
+    assert s.jitter_ratio <= s0.jitter_ratio + 0.002, (s, s0)
+    assert s.pop_ratio <= s0.pop_ratio + 0.02, (s, s0)
+    assert s.landing_excess_mm <= s0.landing_excess_mm + 0.05, (s, s0)
+    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.05, (r, r0)
+    assert r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)
+    assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.02, (r, r0)
+
+
+@pytest.mark.parametrize("stepped", [False, True], ids=["clip", "stepped"])
+def test_a_foot_riding_a_raised_pelvis_lands_where_its_swing_left_it(
+        monkeypatch: pytest.MonkeyPatch, stepped: bool) -> None:
+    # session 22: LAND_MATCH (the landing starts where the swing left the foot) also where the
+    # foot rides a raised pelvis, its follow's lift over LAND_MATCH_RAISED (20-30 mm), at any
+    # speed: sneaking on circle:2 at VR 1.8 lands its foot 30 mm over its coach's, and the
+    # swing's read-ahead of the landing (LAND_AHEAD_SPAN 0.1 s) lifted it more in its last
+    # frames than the follow the landing carries: it stepped down in its landing frame. 4 s,
+    # C3, clip and stepped walker: landing excess 0.74 -> 0.02 mm, jitter 1.400 -> 1.351 times
+    # its coach's (stepped 1.408 -> 1.358), RMSE +0.003 deg; the neutral style at VR 1.4, whose
+    # follow stays under 20 mm, the same to the bit
+    from freewalk.walking import plan
+
+    def walks(style: str, vr: float, path: Path, c: int) -> Motion:
+        if stepped:
+            return record(Walker(vr=vr, path=path, style=replace(load_style(style), motor={}),
+                                 constraint=c), 4.0)
+        return walk_clip(4.0, 60, constraint=c, vr=parse_schedule(vr), style=style, path=path)
+
+    circle = Path.circle(2.0)
+    m, coach = walks("sneaking", 1.8, circle, 3), walks("sneaking", 1.8, circle, 0)
+    outside = walks("neutral", 1.4, Path.line(), 3)
+    monkeypatch.setattr(plan, "LAND_MATCH_RAISED", None)
+    m0 = walks("sneaking", 1.8, circle, 3)
+    assert np.array_equal(outside.pose.positions,
+                          walks("neutral", 1.4, Path.line(), 3).pose.positions)
+    s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
+    r, r0 = contact_measures(m), contact_measures(m0)
+    assert s0.landing_excess_mm > 0.5 and s.landing_excess_mm < 0.1, (s, s0)
+    assert s.jitter_ratio < s0.jitter_ratio - 0.03, (s, s0)
+    assert s.pop_ratio <= s0.pop_ratio + 0.02, (s, s0)
+    assert r.correction_jump_deg <= r0.correction_jump_deg + 0.05, (r, r0)
+    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.05, (r, r0)
+    assert r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)
+    assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.02, (r, r0)

@@ -159,8 +159,11 @@ from its swing before (:func:`_ahead`; 0: none)."""
 LIFT_AHEAD_TIME = 0.03
 """Time constant (seconds) of the filter run backwards from that coming need (outside the
 cycle frequencies of LIFT_AHEAD_TIME_MID)."""
-LIFT_AHEAD_TIME_MID = 0.05
-"""LIFT_AHEAD_TIME of the middle speeds (session 21): between cycle frequencies fc of
+LIFT_AHEAD_TIME_MID = 0.07
+"""LIFT_AHEAD_TIME of the middle speeds (session 21; 0.05 s before session 22, whose longer
+read-ahead of the landing's hold, LAND_AHEAD_SPAN, the longer filter spreads further:
+limp_left at VR 1.4 the landing knee's largest change of correction 3.97 -> 3.71 deg a frame,
+the whole grid's jitter means 0.001 lower): between cycle frequencies fc of
 LIFT_AHEAD_SLOW_FC[1] and LIFT_AHEAD_FAST_FC[0] Hz, blended by a smootherstep of fc to
 LIFT_AHEAD_TIME below LIFT_AHEAD_SLOW_FC[0] and above LIFT_AHEAD_FAST_FC[1] (fc read from the
 support's share per frame and walker, as :data:`RELEASE_SPAN_SLOW`'s gate reads it;
@@ -175,9 +178,16 @@ LIFT_AHEAD_FAST_FC = (1.3, 1.45)
 LAND_AHEAD = 0.8
 """Share of a landed foot's need (:func:`_landing_need`) the read-ahead (:func:`_ahead`) sees
 in its contact (0: none, as before session 18)."""
-LAND_AHEAD_SPAN = 0.05
+LAND_AHEAD_SPAN = 0.1
 """Seconds of a contact over which that need fades out (a smootherstep from the strike): the
-swing reads ahead of the landing frame's hold, not of the coach's sinking after it."""
+swing reads ahead of the landing's hold of the heel above its sinking coach's, not of all of
+the coach's sinking after it. Session 22 (issue 10, the correction's jumps): 0.05 s before,
+so that the read-ahead saw about one frame of that hold and the swinging heel was caught at
+its clearance within two frames, its knee's correction changing by up to 5.3 deg a frame
+(limp_left at VR 1.4; brisk at VR 2.5 6.0); over 0.1 s the lift comes in over more frames
+before the strike (4.0; 4.6). 0.2 s took the jumps a little lower but lifted a swing whose
+foot rides a raised pelvis (sneaking on circle:2 at VR 1.8-2.5) by more than its landing
+carries: the foot stepped down 2-3 mm in its landing frame (0.6 mm at 0.1 s)."""
 AHEAD_SOFTNESS = 0.0005
 """Rounding (metres) of that filter's minimum with its input (as DZ_AHEAD_SOFTNESS's)."""
 TOES_UP_AT_REST = True
@@ -2650,6 +2660,13 @@ flat or toes-first strike keeps the follow). Not on a height field, at constrain
 a mandatory support range."""
 LAND_MATCH_FC = (0.65, 0.75)
 """Hz: :data:`LAND_MATCH` whole below the first, blended out by the second (a smootherstep)."""
+LAND_MATCH_RAISED: tuple[float, float] | None = (0.02, 0.03)
+"""Metres: :data:`LAND_MATCH` at any speed where the foot swings or lands riding a raised
+pelvis, its follow's lift (the swing's, in a contact the one it landed with) above the first,
+whole from the second (a smootherstep; the larger of this share and the speed's; session 22,
+None: none). Sneaking on circle:2 at VR 1.8-2.5 lands its foot 30 mm over its coach's: the
+swing's read-ahead (LAND_AHEAD_SPAN) lifted it a little more in its last frames than the
+follow the landing carries, and the foot stepped down 0.6-0.8 mm in its landing frame."""
 
 
 def _landing_match(ch: Chunk, tg: Targets, lifts: tuple[FloatArray, FloatArray], dz: FloatArray,
@@ -2670,7 +2687,7 @@ def _landing_match(ch: Chunk, tg: Targets, lifts: tuple[FloatArray, FloatArray],
     swing_lift, landed_lift = lifts
     pitch, swung = strike
     c, since, pts = ch.contact, ch.sup.since, tg.points
-    g = _slow_band(ch, 0.0, 1.0, LAND_MATCH_FC)
+    g = _raised_share(c, swing_lift, landed_lift, _slow_band(ch, 0.0, 1.0, LAND_MATCH_FC))
     if not g.any():  # (a faster walk: the kernel's lifts, the same motion)
         return None
     low = np.min(pts[..., 2] - tg.ground, axis=-1)
@@ -2690,6 +2707,20 @@ def _landing_match(ch: Chunk, tg: Targets, lifts: tuple[FloatArray, FloatArray],
     lift = np.where(c & swung, _at_strike(ch, at, carried), 0.0)
     pts[..., 2] += np.where(c, lift * ease - old, 0.0)[..., None]
     return np.asarray(np.where(c, lift, carry))
+
+
+def _raised_share(contact: BoolArray, swing_lift: FloatArray, landed_lift: FloatArray,
+                  g: FloatArray) -> FloatArray:
+    """:func:`_landing_match`'s share ``g`` (F, ..., 2) joined by the larger with
+    :data:`LAND_MATCH_RAISED`'s: a smootherstep of the follow's lift a foot rides (the swing's
+    out of ``contact``, the landed one in it) over the band; ``g`` itself where None."""
+    if LAND_MATCH_RAISED is None:
+        return g
+    lo, hi = LAND_MATCH_RAISED
+    lifted = np.where(contact, landed_lift, swing_lift)
+    if not (lifted > lo).any():  # (no foot rides that high: ``g``, without the passes)
+        return g
+    return np.asarray(np.maximum(g, smootherstep(clip((lifted - lo) / (hi - lo), 0.0, 1.0))))
 
 
 def _flat_swing_follow(ch: Chunk, dz: FloatArray) -> FloatArray:
