@@ -62,6 +62,25 @@ def _shank_angle(hip: FloatArray, ankle: FloatArray, fwd: FloatArray, l1: FloatA
     return np.asarray(np.arctan2(x - l1 * np.sin(th), -(z - -l1 * np.cos(th))))
 
 
+def numpy_rise_lift(ch: Any, up: FloatArray) -> FloatArray:
+    """The lift (..., 2) each foot gives the pelvis's expected rise: its pivot's ``up``;
+    in a slow walk (RISE_LOW of the gate over RISE_LOW_FC) blended, in the swing and over the
+    landing's ease, to its lowest point's (the largest anchor height less its point's)."""
+    shape = ch.contact.shape
+    stance = np.broadcast_to(ch.pred.stance[..., None], shape)
+    fc = (PAPER_LAWS.ds_slope - stance) / -PAPER_LAWS.ds_offset
+    lo, hi = plan.RISE_LOW_FC
+    g = plan.RISE_LOW * (1.0 - smootherstep(_unit((fc - lo) / (hi - lo))))
+    if plan.RISE_LOW <= 0.0:
+        return up
+    depth = ch.anchors[..., 2] - ch.sites[..., 2]
+    low = depth[..., 0]
+    for j in range(1, 4):
+        low = np.where(depth[..., j] > low, depth[..., j], low)
+    landed = np.where(ch.contact, _landed(ch.sup.since), 0.0)
+    return np.asarray(np.where(g > 0.0, up + g * (1.0 - landed) * (low - up), up))
+
+
 def numpy_turn(ch: Any, pv: Any) -> tuple[FloatArray, FloatArray]:
     """``plan._turn_and_flatten`` as NumPy expressions, one operation at a time."""
     shape = ch.contact.shape
@@ -81,7 +100,8 @@ def numpy_turn(ch: Any, pv: Any) -> tuple[FloatArray, FloatArray]:
     up = (w[..., 0] * ch.anchors[..., 0, 2] + w[..., 1] * ch.anchors[..., 2, 2]
           + w[..., 2] * ch.anchors[..., 3, 2]) - pv.at[..., 2]
     soft = plan.FLATTEN_SOFTNESS
-    rise = plan.FLATTEN_PELVIS * ((softplus(up[..., 0], soft) + softplus(up[..., 1], soft))
+    read = numpy_rise_lift(ch, up)
+    rise = plan.FLATTEN_PELVIS * ((softplus(read[..., 0], soft) + softplus(read[..., 1], soft))
                                   / 2.0)[..., None]
     rate_z = (lateral[..., 0] * (ank0[..., 1] - pv.held[..., 1])
               - lateral[..., 1] * (ank0[..., 0] - pv.held[..., 0]))
@@ -144,7 +164,7 @@ def random_chunk(rng: np.random.Generator, shape: tuple[int, ...]) -> tuple[Any,
     at[..., 2] = anchors[..., 0, 2] - rng.uniform(-0.01, 0.04, size=shape)  # (sunk, mostly)
     since = rng.uniform(-0.05, 0.3, size=shape)
     since.reshape(-1)[:2] = [0.0, -0.0]
-    fc = rng.uniform(0.9, 1.4, size=walkers)
+    fc = rng.uniform(0.3, 1.4, size=walkers)  # (the slow rise (RISE_LOW_FC) to the fast limit)
     stance = PAPER_LAWS.ds_slope + PAPER_LAWS.ds_offset * fc
     q = rng.uniform(0.0, 0.7, size=(*shape, 7))
     headings = rng.uniform(-4.0, 4.0, size=shape)
@@ -187,7 +207,8 @@ def test_turn_is_the_numpy_expressions_to_the_bit(shape: tuple[int, ...]) -> Non
 @pytest.mark.filterwarnings("ignore:invalid value encountered")
 def test_random_chunks_meet_both_sides_of_each_branch(monkeypatch: pytest.MonkeyPatch) -> None:
     """Turns past and within 0.9 of the limit, limits at both ends of the blend, slopes
-    beyond +-1, straight and bent knees on the floor, and no shank's share at all."""
+    beyond +-1, walks on both sides of the slow rise's gate, straight and bent knees on the
+    floor, and no shank's share or slow rise at all."""
     rng = np.random.default_rng(18)
     ch, pv = random_chunk(rng, (6, 5, 2))
     import freewalk.walking.turn_kernel as turn_kernel
@@ -208,9 +229,13 @@ def test_random_chunks_meet_both_sides_of_each_branch(monkeypatch: pytest.Monkey
     assert np.isclose(limit, plan.FLATTEN_MAX).any() and np.isclose(
         limit, plan.FLATTEN_FAST_MAX).any()
     assert (np.abs(pv.tilt) > 1.0).any()
+    fc = (PAPER_LAWS.ds_slope - ch.pred.stance) / -PAPER_LAWS.ds_offset
+    assert (fc < plan.RISE_LOW_FC[0]).any() and (fc > plan.RISE_LOW_FC[1]).any()
     knee = ch.pred.q_coach[..., 3]
     assert (ch.contact & (knee < plan.SHANK_KNEE)).any() and (ch.contact & (knee > 0.4)).any()
     monkeypatch.setattr(plan, "SHANK_FOLLOW", 0.0)
+    assert_turn_is_numpy(ch, pv)
+    monkeypatch.setattr(plan, "RISE_LOW", 0.0)
     assert_turn_is_numpy(ch, pv)
 
 

@@ -584,6 +584,13 @@ shortening)."""
 ROLL_KEEP = 0.5
 """Share of its coach's roll a foot on the floor keeps (the rest levels it on the floor; its
 support points lie on its long axis, so the roll does not lift them)."""
+RISE_LOW = 1.0
+"""Share of the slow walks' swinging or landing foot's lowest point's lift read by the
+pelvis's expected rise (FLATTEN_PELVIS) instead of its pivot's (0: the pivot's everywhere,
+as before session 22; see :data:`RISE_LOW_FC`)."""
+RISE_LOW_FC = (0.65, 0.75)
+"""Cycle frequencies (Hz) below which the rise reads RISE_LOW of the lowest point's lift in
+the swing and the landing's ease, blended out (a smootherstep of fc) by the second."""
 SHANK_FOLLOW = 0.4
 """Share of its shank's expected turn from the coach's that a foot on the floor pitches by."""
 SHANK_CAP = 0.95
@@ -1482,7 +1489,8 @@ def _turn_and_flatten(ch: Chunk, pv: Pivot) -> tuple[FloatArray, FloatArray]:
 _TURN_CONSTS = _Constants(lambda: (
     -FLATTEN, FLATTEN_RATE ** 2, FLATTEN_SOFTNESS, FLATTEN_PELVIS, FLATTEN_CLAMP, LAND_EASE,
     _STANCE_AT_REST, _STANCE_PER_FC, FLATTEN_FAST_FC[0], FLATTEN_FAST_FC[1], FLATTEN_MAX,
-    FLATTEN_FAST_MAX, SHANK_CAP, SHANK_CAP_SOFTNESS, SHANK_KNEE, SHANK_FOLLOW))
+    FLATTEN_FAST_MAX, SHANK_CAP, SHANK_CAP_SOFTNESS, SHANK_KNEE, SHANK_FOLLOW, RISE_LOW,
+    RISE_LOW_FC[0], RISE_LOW_FC[1] - RISE_LOW_FC[0]))
 """The turn's constants as :func:`freewalk.walking.turn_kernel.turn_flatten` takes them."""
 
 

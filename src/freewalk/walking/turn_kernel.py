@@ -35,6 +35,7 @@ from freewalk.walking.plan_kernel import (
     _smootherstep,
     _turn,
     _unit,
+    slow_share,
 )
 from freewalk.walking.swing_lift_kernel import _softplus_of
 
@@ -183,6 +184,28 @@ def _negative_zero(x: float) -> bool:
 
 
 @_jit
+def _rise_lift(up: float, anchors: FloatArray, sites: FloatArray, since: float, on: bool,
+               stance: float, c: FloatArray) -> float:
+    """The lift of one foot that the pelvis's expected rise reads (:func:`turn_flatten`): the
+    pivot's lift ``up`` of a foot landed on the floor; where the walk is slow (RISE_LOW of
+    :func:`freewalk.walking.plan_kernel.slow_share` over RISE_LOW_FC, ``c[16:19]``), in the
+    swing and over the landing's ease (LAND_EASE, ``c[5]``), its lowest point's lift (the
+    largest of its points' ``anchors`` height less its own, ``sites`` (4, 3)), which goes on
+    through the strike where the pivot's shares change in a frame (session 22). ``up`` itself
+    where the gate is 0."""
+    g = c[16] * slow_share(stance, c[6], c[7], c[17], c[18]) if c[16] > 0.0 else 0.0
+    if not g > 0.0:
+        return up
+    low = anchors[0, 2] - sites[0, 2]
+    for j in range(1, 4):
+        d = anchors[j, 2] - sites[j, 2]
+        if d > low:
+            low = d
+    landed = _smootherstep(_unit(since / c[5])) if on else 0.0
+    return up + g * (1.0 - landed) * (low - up)
+
+
+@_jit
 def turn_flatten(headings: FloatArray, coach_heading: FloatArray, sites: FloatArray,
                  untilted: FloatArray, tilt: FloatArray, lateral: FloatArray,
                  held: FloatArray, at: FloatArray, weights: FloatArray, pivots: FloatArray,
@@ -209,7 +232,8 @@ def turn_flatten(headings: FloatArray, coach_heading: FloatArray, sites: FloatAr
     (2,) times ``heights``, the coach's knee ``q_coach[..., 3]``). ``c``: -FLATTEN,
     FLATTEN_RATE ** 2, FLATTEN_SOFTNESS, FLATTEN_PELVIS, FLATTEN_CLAMP, LAND_EASE, Ds% at
     rest, Ds% per Hz, FLATTEN_FAST_FC (2), FLATTEN_MAX, FLATTEN_FAST_MAX, SHANK_CAP,
-    SHANK_CAP_SOFTNESS, SHANK_KNEE, SHANK_FOLLOW."""
+    SHANK_CAP_SOFTNESS, SHANK_KNEE, SHANK_FOLLOW, RISE_LOW, RISE_LOW_FC[0] and its band (the
+    pelvis's rise read from each foot's :func:`_rise_lift`)."""
     neg_flatten, rate_sq, soft, pelvis, clamp, land_ease = c[0], c[1], c[2], c[3], c[4], c[5]
     saturated = False
     for k in range(headings.shape[0]):
@@ -236,7 +260,12 @@ def turn_flatten(headings: FloatArray, coach_heading: FloatArray, sites: FloatAr
                 w = weights[k, b, s]
                 up[k, b, s] = (w[0, 0] * anchors[k, b, s, 0, 2] + w[1, 0] * anchors[k, b, s, 2, 2]
                                + w[2, 0] * anchors[k, b, s, 3, 2]) - q[2]
-            rise = pelvis * ((_softplus(up[k, b, 0], soft) + _softplus(up[k, b, 1], soft)) / 2.0)
+                # (the lift the pelvis's expected rise reads: ``work``'s slot 6 until the turn
+                # is known, :func:`_rise_lift`)
+                work[k, b, s, 6] = _rise_lift(up[k, b, s], anchors[k, b, s], sites[k, b, s],
+                                              since[k, b, s], contact[k, b, s], stance[k, b], c)
+            rise = pelvis * ((_softplus(work[k, b, 0, 6], soft)
+                              + _softplus(work[k, b, 1, 6], soft)) / 2.0)
             limit = _flatten_limit(stance[k, b], c)
             knee = 0.9 * limit
             for s in range(2):
