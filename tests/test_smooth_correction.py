@@ -2222,3 +2222,37 @@ def test_the_slow_walks_landing_starts_where_the_swing_left_the_foot(
     assert step0 > 0.15 and step < 0.4 * step0, (step, step0)
     assert s.jitter_ratio < s0.jitter_ratio - 0.02, (s, s0)
     assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.01, (r, r0)
+
+
+def _standing_pitch_step_deg(m: Motion, after: int = 60) -> float:
+    """The mean |second difference| (degrees) of the standing foot's sole pitch (heel over
+    toes' extremity) in each frame the other foot strikes the floor (strikes after ``after``
+    frames, while the standing foot is on the floor)."""
+    sites = np.asarray(m.pose.sites).reshape(m.frames, 2, 4, 3)
+    sole = sites[..., 0, :] - sites[..., 3, :]
+    pitch = np.degrees(np.arctan2(sole[..., 2], np.linalg.norm(sole[..., :2], axis=-1)))
+    con = np.asarray(m.pose.contact, dtype=bool)
+    k, side = np.nonzero(con[1:] & ~con[:-1])
+    steps = [abs(pitch[f, 1 - s] - 2.0 * pitch[f - 1, 1 - s] + pitch[f - 2, 1 - s])
+             for f, s in zip(k + 1, side, strict=True)
+             if after < f < m.frames - 2 and con[f, 1 - s]]
+    return float(np.mean(steps))
+
+
+def test_the_slow_walks_standing_foot_keeps_its_turn_as_the_other_foot_lands(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 22: the pelvis's expected rise (FLATTEN_PELVIS of the feet's mean lift, which
+    # bounds the standing foot's turn towards flat and raises the hip of its shank's share)
+    # read each foot's lift at its pivot; a swinging foot's pivot shares are the let-go's
+    # (its toes' extremity), and at its strike they change in one frame (to the heel, or the
+    # landing's blend), so its lift, the rise and the standing foot's pitch stepped in the
+    # frame the other foot landed. RISE_LOW reads the lowest point's lift in the swing and
+    # eases it to the pivot's over the landing (below RISE_LOW_FC). Default VR 0.3, 5 s,
+    # line, C3: that step 0.065 -> 0.012 deg (its coach's 0.019); jitter 1.393 -> 1.347
+    # times its coach's; VR 1.0 and 2.5 the same to the bit
+    m = _line_walks(0.3)[0]
+    s, s0, r, r0 = _gated_change(monkeypatch, 0.3, (1.0, 2.5), {"RISE_LOW": 0.0})
+    step, step0 = _standing_pitch_step_deg(m), _standing_pitch_step_deg(_line_walks(0.3)[0])
+    assert step0 > 0.04 and step < 0.3 * step0, (step, step0)
+    assert s.jitter_ratio < s0.jitter_ratio - 0.03, (s, s0)
+    assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.01, (r, r0)
