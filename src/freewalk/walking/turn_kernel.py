@@ -202,7 +202,7 @@ def _rise_lift(up: float, anchors: FloatArray, sites: FloatArray, since: float, 
         if d > low:
             low = d
     landed = _smootherstep(_unit(since / c[5])) if on else 0.0
-    return up + g * (1.0 - landed) * (low - up)
+    return float(up + g * (1.0 - landed) * (low - up))
 
 
 @_jit
