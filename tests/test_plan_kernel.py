@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
+from test_turn_kernel import numpy_rise_lift
 
 from freewalk.checks import FloatArray
 from freewalk.model.floor import ramp_and_bumps
@@ -164,8 +165,8 @@ def _reference_shank_follow(ch: planner.Chunk, ank0: FloatArray, up: FloatArray)
     """The foot's share of its shank's expected turn, one NumPy operation at a time."""
     geo, h = ch.geo, ch.pred.heights
     hip_t = ch.hip.copy()
-    hip_t[..., 2] += planner.FLATTEN_PELVIS * np.mean(softplus(up, planner.FLATTEN_SOFTNESS),
-                                                      axis=-1)[..., None]
+    hip_t[..., 2] += planner.FLATTEN_PELVIS * np.mean(
+        softplus(numpy_rise_lift(ch, up), planner.FLATTEN_SOFTNESS), axis=-1)[..., None]
     l1 = np.linalg.norm(geo.knee, axis=-1) * h[..., None]
     l2 = np.linalg.norm(geo.ankle, axis=-1) * h[..., None]
     fwd = np.stack([np.cos(ch.headings), np.sin(ch.headings)], axis=-1)
@@ -204,8 +205,8 @@ def _reference_turn(ch: planner.Chunk, pv: planner.Pivot) -> tuple[FloatArray, F
     rate_z = np.cross(lateral, ank0 - pv.held)[..., 2]
     short = np.linalg.norm(ch.ankle - ch.hip, axis=-1) - np.linalg.norm(ank0 - ch.hip, axis=-1)
     up = np.sum(pv.weights[..., 0] * ch.anchors[..., [0, 2, 3], 2], axis=-1) - pv.at[..., 2]
-    short = short - planner.FLATTEN_PELVIS * np.mean(softplus(up, planner.FLATTEN_SOFTNESS),
-                                               axis=-1)[..., None]
+    short = short - planner.FLATTEN_PELVIS * np.mean(
+        softplus(numpy_rise_lift(ch, up), planner.FLATTEN_SOFTNESS), axis=-1)[..., None]
     lift = softplus(-smooth_max(-up, -short, planner.FLATTEN_SOFTNESS), planner.FLATTEN_SOFTNESS)
     want = -planner.FLATTEN * lift * rate_z / (rate_z * rate_z + planner.FLATTEN_RATE ** 2) * (
         1.0 - pv.heel) ** 2
