@@ -673,6 +673,23 @@ FLAT_HAND = 0.1
 """Seconds of a contact over which that weight is eased in under a foot whose coach struck
 the floor with its toes up (:func:`_flat_hand_over`; 0: not eased, as in session 13, which
 handed over within two frames)."""
+FLAT_HAND_TIMED = 1.0
+"""Constraint 4: share of a heel strike's lay-flat weight on the dead zone's landing side that
+is the contact's time alone (the FLAT_HAND ease; the rest as before, by the pitch the foot keeps
+times that ease: :func:`_flat_hand_timed`; 0: none, as before session 22), in the walks below
+FLAT_HAND_TIMED_FC. By the pitch the weight stayed near 0 for two frames after a heel strike and
+then crossed its band in one (0.01 -> 0.39 -> 0.79 at frames +2..+4, default gait at VR 1.4,
+the coach's toes coming down at 0.05 rad a frame): the hand-over from constraint 3's placement
+to the flat one was packed into the ease's last three frames. Its roll keeps the weight by the
+pitch (:func:`_lay_flat`): with the time's weight, sneaking's foot (its toes up 0.1 rad for a
+third of its stance) was levelled 7 deg within 0.1 s (circle:2 at VR 1.0: the correction's
+largest change a frame 2.87 -> 4.28 deg)."""
+FLAT_HAND_TIMED_FC = (1.1, 1.3)
+"""Cycle frequencies (Hz) over which FLAT_HAND_TIMED goes out, by a smootherstep of fc (the
+default gait reads 1.06 / 1.22 / 1.48 Hz at VR 1.4 / 1.8 / 2.5: VR 2.5 as before, to the bit).
+At VR 2.5 the coach's toes never come down to the floor (0.05 rad at the least, then up to 0.10
+again before the heel rises) and a foot laid flat by time left its coach: proud on circle:2
+RMSE 4.93 -> 5.19 deg, over issue 4's 5 (0.4 of it: 5.02)."""
 FLAT_SWING_LOW = 0.9
 """Constraint 4: share of a lowered pelvis offset (dz < 0) that a swinging foot does not follow
 (:func:`_flat_swing_follow`; 0: it follows all of it, as before session 21), in the walks whose
@@ -1794,7 +1811,11 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
     leave, flat = _flat_let_go(ch, (
         (1.0 - smootherstep(clip((-pitch - FLAT_LEAVE) / FLAT_BAND, 0.0, 1.0)))
         * (1.0 - smootherstep(clip((reach - FLAT_REACH) / _flat_reach_band(ch), 0.0, 1.0)))))
-    w = _flat_hand_over(landing, ch.sup.since, strike, _flat_land_band(ch)) * leave * ch.contact
+    by_pitch = _flat_hand_over(landing, ch.sup.since, strike, _flat_land_band(ch))
+    timed = _flat_hand_timed(ch, strike)
+    land = by_pitch if isinstance(timed, float) else (
+        (1.0 - timed) * by_pitch + timed * _flat_ease_in(ch.sup.since))
+    w = land * leave * ch.contact
     # constraint 3's pitch from flat (the coach's and its further ones), and what else its
     # move turns the foot by
     dev = rot_s - rot_f
@@ -1814,7 +1835,7 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
     across = 0.5 * (fl.height(centre + ROLL_SPAN * lateral[..., :2])
                     - fl.height(centre - ROLL_SPAN * lateral[..., :2])) / ROLL_SPAN
     level = across / np.sqrt(1.0 + across * across)
-    w_roll = _flat_roll(w, ch.sup.since)
+    w_roll = _flat_roll(by_pitch * leave * ch.contact, ch.sup.since)
     return (d_4, np.asarray(rot_4), np.asarray(roll + w_roll * (level - roll)), strike[-1],
             flat)
 
@@ -1929,9 +1950,41 @@ def _flat_hand_over(landing: FloatArray, since: FloatArray, strike: FloatArray,
     by_pitch = 1.0 - smootherstep(clip(landing / band, 0.0, 1.0))
     if FLAT_HAND <= 0.0:
         return np.asarray(by_pitch)
-    late = smootherstep(clip(strike / FLAT_EASE_PITCH, 0.0, 1.0)) * (
-        1.0 - smootherstep(clip(since / FLAT_HAND, 0.0, 1.0)))
+    late = _heel_strike(strike) * (1.0 - _flat_ease_in(since))
     return np.asarray(by_pitch * (1.0 - late))
+
+
+def _heel_strike(strike: FloatArray) -> FloatArray:
+    """Constraint 4: how much a contact began as a heel strike (F, ..., 2): a smootherstep of
+    its coach's pitch then (``strike``, :func:`_strike_pitch`) over FLAT_EASE_PITCH (0 for a
+    foot landing flat or toes down)."""
+    return smootherstep(clip(strike / FLAT_EASE_PITCH, 0.0, 1.0))
+
+
+def _flat_ease_in(since: FloatArray) -> FloatArray:
+    """Constraint 4: the hand-over's ease after a heel strike, a smootherstep of the contact's
+    time ``since`` (seconds) over FLAT_HAND (1 where FLAT_HAND is 0)."""
+    if FLAT_HAND <= 0.0:
+        return np.ones_like(since)
+    return smootherstep(clip(since / FLAT_HAND, 0.0, 1.0))
+
+
+def _flat_hand_timed(ch: Chunk, strike: FloatArray) -> FloatArray | float:
+    """Constraint 4: the share (F, ..., 2) of the landing side's weight that is the contact's
+    time alone (:func:`_flat_ease_in`, rising from the strike with a rate starting at 0) rather
+    than the pitch the foot keeps (:func:`_flat_hand_over`): FLAT_HAND_TIMED times how much the
+    contact began as a heel strike (:func:`_heel_strike`), gated out by FLAT_HAND_TIMED_FC (fc
+    read from Ds% as :func:`_slow_band` reads it). A heel strike's toes come down within a tenth
+    of a second at VR 0.3-1.4, and by the pitch alone the weight held at 0 for two frames and then
+    rose within three; by the time alone it rises over all six. 0 (a float) where the share is 0
+    everywhere: the weight's bits as before."""
+    if FLAT_HAND_TIMED <= 0.0 or FLAT_HAND <= 0.0:
+        return 0.0
+    gate = _band_of(np.asarray(ch.pred.stance, dtype=np.float64)[..., None], 0.0, 1.0,
+                    FLAT_HAND_TIMED_FC)
+    if not np.any(gate):
+        return 0.0
+    return np.asarray(FLAT_HAND_TIMED * gate * _heel_strike(strike))
 
 
 def _landing_pitch(pitch: FloatArray, since: FloatArray) -> FloatArray:
