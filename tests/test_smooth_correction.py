@@ -2222,3 +2222,83 @@ def test_the_slow_walks_landing_starts_where_the_swing_left_the_foot(
     assert step0 > 0.15 and step < 0.4 * step0, (step, step0)
     assert s.jitter_ratio < s0.jitter_ratio - 0.02, (s, s0)
     assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.01, (r, r0)
+
+
+def test_constraint_4_s_heel_strike_hand_over_by_time_is_gated_by_cycle_frequency() -> None:
+    # session 22: the share of a heel strike's landing-side weight taken by the contact's time
+    # alone is FLAT_HAND_TIMED (1) times a smootherstep of the coach's pitch at the strike over
+    # FLAT_EASE_PITCH (0.2 rad), in full below 1.1 Hz and out by a smootherstep of fc by 1.3 Hz
+    # (fc read from the support's share as the paper's law Ds% = 0.752 - 0.143 fc, 3.3, gives
+    # it): half-way at 1.2 Hz; a foot landing toes down has none; 0 (a float) where no walk is
+    # under 1.3 Hz
+    from types import SimpleNamespace
+    from typing import cast
+
+    from freewalk.walking import plan
+
+    fc = np.array([0.4, 0.86, 1.1, 1.2, 1.31, 1.48])
+    ch = cast(plan.Chunk, SimpleNamespace(pred=SimpleNamespace(stance=0.752 - 0.143 * fc)))
+    strike = np.array([[0.25, 0.1], [0.3, -0.05], [0.2, 0.0], [0.25, 0.1], [0.25, 0.25],
+                       [0.3, 0.3]])
+    heel = np.array([[1.0, 0.5], [1.0, 0.0], [1.0, 0.0], [1.0, 0.5], [1.0, 1.0], [1.0, 1.0]])
+    gate = np.array([1.0, 1.0, 1.0, 0.5, 0.0, 0.0])[:, None]
+    np.testing.assert_allclose(plan._flat_hand_timed(ch, strike), gate * heel, rtol=0.0,
+                               atol=1e-12)
+    fast = cast(plan.Chunk, SimpleNamespace(pred=SimpleNamespace(stance=0.752 - 0.143 * fc[-2:])))
+    assert plan._flat_hand_timed(fast, strike[-2:]) == 0.0
+
+
+def test_constraint_4_hands_a_heel_strike_to_the_flat_foot_over_the_whole_ease(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 22: after a heel strike constraint 4's landing-side weight stayed near 0 for two
+    # frames (the pitch the foot keeps above its band) and then rose within three (0.01, 0.39,
+    # 0.79 at frames +2..+4, default gait at VR 1.4), so the hand-over from constraint 3's
+    # placement to the flat one was packed into the FLAT_HAND ease's last frames. Taken by the
+    # ease alone (FLAT_HAND_TIMED) it spreads over all six. Proud, VR 1.0, 5 s, line: the
+    # landing leg's third differences over frames 0..+7 after each strike fall, and the jitter;
+    # its roll keeps the weight by the pitch (with the time's weight sneaking on circle:2 at VR
+    # 1.0 was levelled 7 deg within 0.1 s: the correction's largest change a frame 2.87 -> 4.28
+    # deg; with the kept change 2.27). Constraint 3, and constraint 4 at VR 2.5, to the bit
+    from freewalk.model.skeleton import JOINTS
+    from freewalk.walking import plan
+
+    def landing_legs(m: Motion) -> float:
+        p, contact = m.pose.positions, np.asarray(m.pose.contact, dtype=bool)
+        total = 0.0
+        for side, leg in enumerate(("Left", "Right")):
+            joints = [JOINTS.index(leg + n) for n in ("Leg", "Foot", "ToeBase")]
+            third = np.linalg.norm(np.diff(p[:, joints], n=3, axis=0), axis=-1).sum(axis=-1)
+            for k in np.nonzero(contact[1:, side] & ~contact[:-1, side])[0] + 1:
+                if 60 <= k < m.frames - 10:
+                    total += float(third[k - 2:k + 6].sum()) * 60.0 ** 3
+        return total
+
+    def walks() -> tuple[Motion, Motion, Motion, Motion]:
+        kw: dict[str, Any] = {"vr": parse_schedule(1.0), "style": "proud"}
+        sneak: dict[str, Any] = {"vr": parse_schedule(1.0), "style": "sneaking",
+                                 "path": Path.circle(2.0)}
+        return (walk_clip(5.0, 60, constraint=4, **kw), walk_clip(5.0, 60, constraint=3, **kw),
+                walk_clip(5.0, 60, constraint=4, **sneak), _line_walks(2.5, 4)[0])
+
+    kw0: dict[str, Any] = {"vr": parse_schedule(1.0), "style": "proud"}
+    coach = walk_clip(5.0, 60, constraint=0, **kw0)
+    m, m3, sneak, fast = walks()
+    monkeypatch.setattr(plan, "FLAT_HAND_TIMED", 0.0)
+    m0, m30, sneak0, fast0 = walks()
+    for a, b in ((m3, m30), (fast, fast0)):
+        assert np.array_equal(a.pose.positions, b.pose.positions)
+    legs, legs0 = landing_legs(m), landing_legs(m0)
+    s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
+    r, r0 = contact_measures(m), contact_measures(m0)
+    # (85,500 against 100,600 m/s^3; jitter 1.401 against 1.464 times its coach's; the
+    # correction's largest change a frame 3.09 against 3.37 deg)
+    assert legs < 0.9 * legs0, (legs, legs0)
+    assert s.jitter_ratio < s0.jitter_ratio - 0.04, (s, s0)
+    assert r.correction_jump_deg < r0.correction_jump_deg - 0.2, (r, r0)
+    assert s.pop_ratio <= s0.pop_ratio + 0.01, (s, s0)
+    assert s.landing_excess_mm <= s0.landing_excess_mm + 0.01, (s, s0)
+    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.01, (r, r0)
+    assert r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)
+    assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.05, (r, r0)
+    q, q0 = contact_measures(sneak), contact_measures(sneak0)
+    assert q.correction_jump_deg < min(3.0, q0.correction_jump_deg), (q, q0)
