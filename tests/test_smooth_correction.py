@@ -2224,28 +2224,28 @@ def test_the_slow_walks_landing_starts_where_the_swing_left_the_foot(
     assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.01, (r, r0)
 
 
-def test_constraint_4_s_heel_strike_hand_over_by_time_is_gated_by_cycle_frequency() -> None:
+def test_constraint_4_s_heel_strike_hand_over_by_time_comes_to_a_level_by_cycle_frequency(
+        ) -> None:
     # session 22: the share of a heel strike's landing-side weight taken by the contact's time
     # alone is FLAT_HAND_TIMED (1) times a smootherstep of the coach's pitch at the strike over
-    # FLAT_EASE_PITCH (0.2 rad), in full below 1.1 Hz and out by a smootherstep of fc by 1.3 Hz
-    # (fc read from the support's share as the paper's law Ds% = 0.752 - 0.143 fc, 3.3, gives
-    # it): half-way at 1.2 Hz; a foot landing toes down has none; 0 (a float) where no walk is
-    # under 1.3 Hz
+    # FLAT_EASE_PITCH (0.2 rad): half at 0.1 rad, none for a foot landing toes down; that weight
+    # comes to 1 below 1.25 Hz, to FLAT_HAND_FAST_LEVEL (0.5) from 1.45 Hz, by a smootherstep of
+    # fc between (fc read from the support's share as the paper's law Ds% = 0.752 - 0.143 fc,
+    # 3.3, gives it): 0.75 at 1.35 Hz
     from types import SimpleNamespace
     from typing import cast
 
     from freewalk.walking import plan
 
-    fc = np.array([0.4, 0.86, 1.1, 1.2, 1.31, 1.48])
+    strike = np.array([[0.25, 0.1], [0.3, -0.05], [0.2, 0.0], [0.05, 0.15]])
+    u = np.array([[1.0, 0.5], [1.0, 0.0], [1.0, 0.0], [0.25, 0.75]])
+    np.testing.assert_allclose(plan._flat_hand_timed(strike), u * u * u * (10 - 15 * u + 6 * u * u),
+                               rtol=0.0, atol=1e-12)
+    fc = np.array([0.4, 0.86, 1.06, 1.24, 1.35, 1.46, 1.48])
     ch = cast(plan.Chunk, SimpleNamespace(pred=SimpleNamespace(stance=0.752 - 0.143 * fc)))
-    strike = np.array([[0.25, 0.1], [0.3, -0.05], [0.2, 0.0], [0.25, 0.1], [0.25, 0.25],
-                       [0.3, 0.3]])
-    heel = np.array([[1.0, 0.5], [1.0, 0.0], [1.0, 0.0], [1.0, 0.5], [1.0, 1.0], [1.0, 1.0]])
-    gate = np.array([1.0, 1.0, 1.0, 0.5, 0.0, 0.0])[:, None]
-    np.testing.assert_allclose(plan._flat_hand_timed(ch, strike), gate * heel, rtol=0.0,
-                               atol=1e-12)
-    fast = cast(plan.Chunk, SimpleNamespace(pred=SimpleNamespace(stance=0.752 - 0.143 * fc[-2:])))
-    assert plan._flat_hand_timed(fast, strike[-2:]) == 0.0
+    level = plan._flat_hand_level(ch)[:, 0]
+    assert np.all(level[:4] == 1.0)  # (exactly: the weight's bits as by the time alone)
+    np.testing.assert_allclose(level[4:], [0.75, 0.5, 0.5], rtol=0.0, atol=1e-9)
 
 
 def test_constraint_4_hands_a_heel_strike_to_the_flat_foot_over_the_whole_ease(
@@ -2258,7 +2258,9 @@ def test_constraint_4_hands_a_heel_strike_to_the_flat_foot_over_the_whole_ease(
     # landing leg's third differences over frames 0..+7 after each strike fall, and the jitter;
     # its roll keeps the weight by the pitch (with the time's weight sneaking on circle:2 at VR
     # 1.0 was levelled 7 deg within 0.1 s: the correction's largest change a frame 2.87 -> 4.28
-    # deg; with the kept change 2.27). Constraint 3, and constraint 4 at VR 2.5, to the bit
+    # deg; with the kept change 2.27). Constraint 3 to the bit. At VR 2.5 (default, 5 s, line)
+    # the weight by time comes to 0.5 without the dip of the weight by the pitch: jitter 1.54
+    # -> 1.49 times its coach's, RMSE within issue 4's 5 deg
     from freewalk.model.skeleton import JOINTS
     from freewalk.walking import plan
 
@@ -2285,8 +2287,11 @@ def test_constraint_4_hands_a_heel_strike_to_the_flat_foot_over_the_whole_ease(
     m, m3, sneak, fast = walks()
     monkeypatch.setattr(plan, "FLAT_HAND_TIMED", 0.0)
     m0, m30, sneak0, fast0 = walks()
-    for a, b in ((m3, m30), (fast, fast0)):
-        assert np.array_equal(a.pose.positions, b.pose.positions)
+    assert np.array_equal(m3.pose.positions, m30.pose.positions)
+    fast_coach = _line_walks(2.5, 0)[0]
+    f, f0 = smoothness_measures(fast, fast_coach), smoothness_measures(fast0, fast_coach)
+    assert f.jitter_ratio < f0.jitter_ratio - 0.03, (f, f0)
+    assert contact_measures(fast).coach_rmse_deg < 5.0
     legs, legs0 = landing_legs(m), landing_legs(m0)
     s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
     r, r0 = contact_measures(m), contact_measures(m0)

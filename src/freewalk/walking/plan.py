@@ -675,21 +675,28 @@ the floor with its toes up (:func:`_flat_hand_over`; 0: not eased, as in session
 handed over within two frames)."""
 FLAT_HAND_TIMED = 1.0
 """Constraint 4: share of a heel strike's lay-flat weight on the dead zone's landing side that
-is the contact's time alone (the FLAT_HAND ease; the rest as before, by the pitch the foot keeps
-times that ease: :func:`_flat_hand_timed`; 0: none, as before session 22), in the walks below
-FLAT_HAND_TIMED_FC. By the pitch the weight stayed near 0 for two frames after a heel strike and
-then crossed its band in one (0.01 -> 0.39 -> 0.79 at frames +2..+4, default gait at VR 1.4,
-the coach's toes coming down at 0.05 rad a frame): the hand-over from constraint 3's placement
-to the flat one was packed into the ease's last three frames. Its roll keeps the weight by the
-pitch (:func:`_lay_flat`): with the time's weight, sneaking's foot (its toes up 0.1 rad for a
-third of its stance) was levelled 7 deg within 0.1 s (circle:2 at VR 1.0: the correction's
-largest change a frame 2.87 -> 4.28 deg)."""
-FLAT_HAND_TIMED_FC = (1.1, 1.3)
-"""Cycle frequencies (Hz) over which FLAT_HAND_TIMED goes out, by a smootherstep of fc (the
-default gait reads 1.06 / 1.22 / 1.48 Hz at VR 1.4 / 1.8 / 2.5: VR 2.5 as before, to the bit).
-At VR 2.5 the coach's toes never come down to the floor (0.05 rad at the least, then up to 0.10
-again before the heel rises) and a foot laid flat by time left its coach: proud on circle:2
-RMSE 4.93 -> 5.19 deg, over issue 4's 5 (0.4 of it: 5.02)."""
+is the contact's time alone (the FLAT_HAND ease, coming to FLAT_HAND_FAST_LEVEL in the fastest
+walks; the rest by the pitch the foot keeps times that ease, as before: :func:`_flat_hand_timed`;
+0: none, as before session 22). By the pitch the weight stayed near 0 for two frames after a
+heel strike and then crossed its band in one (0.01 -> 0.39 -> 0.79 at frames +2..+4, default
+gait at VR 1.4, the coach's toes coming down at 0.05 rad a frame): the hand-over from constraint
+3's placement to the flat one was packed into the ease's last three frames; by the time it
+spreads over all six. Its roll keeps the weight by the pitch (:func:`_lay_flat`): with the
+time's weight, sneaking's foot (its toes up 0.1 rad for a third of its stance) was levelled 7
+deg within 0.1 s (circle:2 at VR 1.0: the correction's largest change a frame 2.87 -> 4.28
+deg)."""
+FLAT_HAND_TIMED_FC = (1.25, 1.45)
+"""Cycle frequencies (Hz) over which the level that weight by time comes to goes from 1 to
+FLAT_HAND_FAST_LEVEL, by a smootherstep of fc (:func:`_flat_hand_level`; the default gait reads
+1.06 / 1.22 / 1.48 Hz at VR 1.4 / 1.8 / 2.5)."""
+FLAT_HAND_FAST_LEVEL = 0.5
+"""The level a heel strike's weight by time comes to in the fastest walks (from
+FLAT_HAND_TIMED_FC[1] Hz). At VR 2.5 the coach's toes never come down to the floor (0.05 rad at
+the least, then up to 0.10 again before the heel rises), and the weight by the pitch rose, dipped
+and rose (0.82, 0.16, 0.58 at frames +5, +10, +13, default gait); laid flat in full by time the
+foot left its coach (proud on circle:2: RMSE 4.93 -> 5.19 deg, over issue 4's 5). 0.5 keeps the
+weight's mean over the contact about as it was (default on a line 0.211 -> 0.202, proud on
+circle:2 0.120 -> 0.189), without the dip (session 22)."""
 FLAT_SWING_LOW = 0.9
 """Constraint 4: share of a lowered pelvis offset (dz < 0) that a swinging foot does not follow
 (:func:`_flat_swing_follow`; 0: it follows all of it, as before session 21), in the walks whose
@@ -1782,7 +1789,8 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
     take-off's), and constraint 3's further pitches (flattening, shank follow, the stretched
     leg's roll onto the toes) and its roll come back as the foot's pitch rises over
     FLAT_LAND_BAND (landing side; after a heel strike the flat foot's weight is eased in over
-    FLAT_HAND, :func:`_flat_hand_over`) or the coach's falls over FLAT_BAND beyond
+    FLAT_HAND, :func:`_flat_hand_over`, and by FLAT_HAND_TIMED of it taken by that ease alone,
+    :func:`_flat_hand_timed`; the roll keeps the weight by the pitch) or the coach's falls over FLAT_BAND beyond
     FLAT_LEAVE: no switch inside a frame. The foot turns about its heel
     while its toes are up, about its ball as its heel rises; its roll comes level across
     the floor over FLAT_ROLL_TIME of a contact (:func:`_flat_roll`). Returns the move, the
@@ -1812,9 +1820,9 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
         (1.0 - smootherstep(clip((-pitch - FLAT_LEAVE) / FLAT_BAND, 0.0, 1.0)))
         * (1.0 - smootherstep(clip((reach - FLAT_REACH) / _flat_reach_band(ch), 0.0, 1.0)))))
     by_pitch = _flat_hand_over(landing, ch.sup.since, strike, _flat_land_band(ch))
-    timed = _flat_hand_timed(ch, strike)
+    timed = _flat_hand_timed(strike)
     land = by_pitch if isinstance(timed, float) else (
-        (1.0 - timed) * by_pitch + timed * _flat_ease_in(ch.sup.since))
+        (1.0 - timed) * by_pitch + timed * _flat_hand_level(ch) * _flat_ease_in(ch.sup.since))
     w = land * leave * ch.contact
     # constraint 3's pitch from flat (the coach's and its further ones), and what else its
     # move turns the foot by
@@ -1969,22 +1977,25 @@ def _flat_ease_in(since: FloatArray) -> FloatArray:
     return smootherstep(clip(since / FLAT_HAND, 0.0, 1.0))
 
 
-def _flat_hand_timed(ch: Chunk, strike: FloatArray) -> FloatArray | float:
+def _flat_hand_timed(strike: FloatArray) -> FloatArray | float:
     """Constraint 4: the share (F, ..., 2) of the landing side's weight that is the contact's
-    time alone (:func:`_flat_ease_in`, rising from the strike with a rate starting at 0) rather
-    than the pitch the foot keeps (:func:`_flat_hand_over`): FLAT_HAND_TIMED times how much the
-    contact began as a heel strike (:func:`_heel_strike`), gated out by FLAT_HAND_TIMED_FC (fc
-    read from Ds% as :func:`_slow_band` reads it). A heel strike's toes come down within a tenth
-    of a second at VR 0.3-1.4, and by the pitch alone the weight held at 0 for two frames and then
-    rose within three; by the time alone it rises over all six. 0 (a float) where the share is 0
-    everywhere: the weight's bits as before."""
+    time alone (:func:`_flat_ease_in`, rising from the strike with a rate starting at 0, to
+    :func:`_flat_hand_level`) rather than the pitch the foot keeps (:func:`_flat_hand_over`):
+    FLAT_HAND_TIMED times how much the contact began as a heel strike (:func:`_heel_strike`). By
+    the pitch alone the weight held at 0 for two frames after a heel strike and then rose within
+    three; by the time alone it rises over all six. 0 (a float) where FLAT_HAND_TIMED or
+    FLAT_HAND is 0: the weight's bits as before."""
     if FLAT_HAND_TIMED <= 0.0 or FLAT_HAND <= 0.0:
         return 0.0
-    gate = _band_of(np.asarray(ch.pred.stance, dtype=np.float64)[..., None], 0.0, 1.0,
-                    FLAT_HAND_TIMED_FC)
-    if not np.any(gate):
-        return 0.0
-    return np.asarray(FLAT_HAND_TIMED * gate * _heel_strike(strike))
+    return np.asarray(FLAT_HAND_TIMED * _heel_strike(strike))
+
+
+def _flat_hand_level(ch: Chunk) -> FloatArray:
+    """Constraint 4: the level (F, ..., 1) the landing side's weight by time comes to: 1 below
+    FLAT_HAND_TIMED_FC[0] Hz (exactly), FLAT_HAND_FAST_LEVEL from FLAT_HAND_TIMED_FC[1], by a
+    smootherstep of fc between (fc read from Ds% as :func:`_slow_band` reads it)."""
+    return np.asarray(_band_of(np.asarray(ch.pred.stance, dtype=np.float64)[..., None],
+                               FLAT_HAND_FAST_LEVEL, 1.0, FLAT_HAND_TIMED_FC))
 
 
 def _landing_pitch(pitch: FloatArray, since: FloatArray) -> FloatArray:
