@@ -1790,8 +1790,8 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
     leg's roll onto the toes) and its roll come back as the foot's pitch rises over
     FLAT_LAND_BAND (landing side; after a heel strike the flat foot's weight is eased in over
     FLAT_HAND, :func:`_flat_hand_over`, and by FLAT_HAND_TIMED of it taken by that ease alone,
-    :func:`_flat_hand_timed`; the roll keeps the weight by the pitch) or the coach's falls over FLAT_BAND beyond
-    FLAT_LEAVE: no switch inside a frame. The foot turns about its heel
+    :func:`_flat_hand_timed`; the roll keeps the weight by the pitch) or the coach's falls
+    over FLAT_BAND beyond FLAT_LEAVE: no switch inside a frame. The foot turns about its heel
     while its toes are up, about its ball as its heel rises; its roll comes level across
     the floor over FLAT_ROLL_TIME of a contact (:func:`_flat_roll`). Returns the move, the
     coach's pitch at each foot's last strike (:func:`_strike_pitch`, its last frame) and the
