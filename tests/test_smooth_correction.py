@@ -2227,7 +2227,7 @@ def test_the_slow_walks_landing_starts_where_the_swing_left_the_foot(
 def test_constraint_4_s_heel_strike_hand_over_by_time_comes_to_a_level_by_cycle_frequency(
         ) -> None:
     # session 22: the share of a heel strike's landing-side weight taken by the contact's time
-    # alone is FLAT_HAND_TIMED (1) times a smootherstep of the coach's pitch at the strike over
+    # alone is FLAT_HAND_TIMED (0.8) times a smootherstep of the coach's pitch at the strike over
     # FLAT_EASE_PITCH (0.2 rad): half at 0.1 rad, none for a foot landing toes down; that weight
     # comes to 1 below 1.25 Hz, to FLAT_HAND_FAST_LEVEL (0.5) from 1.45 Hz, by a smootherstep of
     # fc between (fc read from the support's share as the paper's law Ds% = 0.752 - 0.143 fc,
@@ -2239,8 +2239,8 @@ def test_constraint_4_s_heel_strike_hand_over_by_time_comes_to_a_level_by_cycle_
 
     strike = np.array([[0.25, 0.1], [0.3, -0.05], [0.2, 0.0], [0.05, 0.15]])
     u = np.array([[1.0, 0.5], [1.0, 0.0], [1.0, 0.0], [0.25, 0.75]])
-    np.testing.assert_allclose(plan._flat_hand_timed(strike), u * u * u * (10 - 15 * u + 6 * u * u),
-                               rtol=0.0, atol=1e-12)
+    np.testing.assert_allclose(plan._flat_hand_timed(strike),
+                               0.8 * u * u * u * (10 - 15 * u + 6 * u * u), rtol=0.0, atol=1e-12)
     fc = np.array([0.4, 0.86, 1.06, 1.24, 1.35, 1.46, 1.48])
     ch = cast(plan.Chunk, SimpleNamespace(pred=SimpleNamespace(stance=0.752 - 0.143 * fc)))
     level = plan._flat_hand_level(ch)[:, 0]
@@ -2259,8 +2259,8 @@ def test_constraint_4_hands_a_heel_strike_to_the_flat_foot_over_the_whole_ease(
     # its roll keeps the weight by the pitch (with the time's weight sneaking on circle:2 at VR
     # 1.0 was levelled 7 deg within 0.1 s: the correction's largest change a frame 2.87 -> 4.28
     # deg; with the kept change 2.27). Constraint 3 to the bit. At VR 2.5 (default, 5 s, line)
-    # the weight by time comes to 0.5 without the dip of the weight by the pitch: jitter 1.54
-    # -> 1.49 times its coach's, RMSE within issue 4's 5 deg
+    # the weight by time comes to 0.5 without the dip of the weight by the pitch: jitter 1.550
+    # -> 1.491 times its coach's, RMSE 4.65 deg, within issue 4's 5
     from freewalk.model.skeleton import JOINTS
     from freewalk.walking import plan
 
@@ -2295,8 +2295,8 @@ def test_constraint_4_hands_a_heel_strike_to_the_flat_foot_over_the_whole_ease(
     legs, legs0 = landing_legs(m), landing_legs(m0)
     s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
     r, r0 = contact_measures(m), contact_measures(m0)
-    # (85,500 against 100,600 m/s^3; jitter 1.401 against 1.464 times its coach's; the
-    # correction's largest change a frame 3.09 against 3.37 deg)
+    # (86,300 against 100,600 m/s^3; jitter 1.404 against 1.464 times its coach's; the
+    # correction's largest change a frame 3.13 against 3.37 deg)
     assert legs < 0.9 * legs0, (legs, legs0)
     assert s.jitter_ratio < s0.jitter_ratio - 0.04, (s, s0)
     assert r.correction_jump_deg < r0.correction_jump_deg - 0.2, (r, r0)

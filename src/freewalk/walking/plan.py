@@ -673,7 +673,7 @@ FLAT_HAND = 0.1
 """Seconds of a contact over which that weight is eased in under a foot whose coach struck
 the floor with its toes up (:func:`_flat_hand_over`; 0: not eased, as in session 13, which
 handed over within two frames)."""
-FLAT_HAND_TIMED = 1.0
+FLAT_HAND_TIMED = 0.8
 """Constraint 4: share of a heel strike's lay-flat weight on the dead zone's landing side that
 is the contact's time alone (the FLAT_HAND ease, coming to FLAT_HAND_FAST_LEVEL in the fastest
 walks; the rest by the pitch the foot keeps times that ease, as before: :func:`_flat_hand_timed`;
@@ -684,7 +684,8 @@ gait at VR 1.4, the coach's toes coming down at 0.05 rad a frame): the hand-over
 spreads over all six. Its roll keeps the weight by the pitch (:func:`_lay_flat`): with the
 time's weight, sneaking's foot (its toes up 0.1 rad for a third of its stance) was levelled 7
 deg within 0.1 s (circle:2 at VR 1.0: the correction's largest change a frame 2.87 -> 4.28
-deg)."""
+deg). 0.7-0.9 measured alike (the grid's C4 clips 1.5173 / 1.5171 / 1.5174, 1.0: 1.5183; 0.8
+and 0.7 take tired on a line at VR 1.4 under 3 deg, 3.07 -> 2.97)."""
 FLAT_HAND_TIMED_FC = (1.25, 1.45)
 """Cycle frequencies (Hz) over which the level that weight by time comes to goes from 1 to
 FLAT_HAND_FAST_LEVEL, by a smootherstep of fc (:func:`_flat_hand_level`; the default gait reads
