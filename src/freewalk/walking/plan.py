@@ -696,8 +696,8 @@ FLAT_HAND_TIMED_FC[1] Hz). At VR 2.5 the coach's toes never come down to the flo
 the least, then up to 0.10 again before the heel rises), and the weight by the pitch rose, dipped
 and rose (0.82, 0.16, 0.58 at frames +5, +10, +13, default gait); laid flat in full by time the
 foot left its coach (proud on circle:2: RMSE 4.93 -> 5.19 deg, over issue 4's 5). 0.5 keeps the
-weight's mean over the contact about as it was (default on a line 0.211 -> 0.202, proud on
-circle:2 0.120 -> 0.189), without the dip (session 22)."""
+weight's mean over the contact about as it was (default on a line 0.211 -> 0.204, proud on
+circle:2 0.120 -> 0.175), its dip shallow (session 22)."""
 FLAT_SWING_LOW = 0.9
 """Constraint 4: share of a lowered pelvis offset (dz < 0) that a swinging foot does not follow
 (:func:`_flat_swing_follow`; 0: it follows all of it, as before session 21), in the walks whose
