@@ -1295,13 +1295,14 @@ def _glide_velocity(ch: Chunk, pv: Pivot, on: BoolArray) -> FloatArray:
     if c[0] == 1:  # (one frame, a walker's or a crowd's step)
         velocity = np.array(np.broadcast_to(carried, (*c, 2)))
         new = on & (velocity[..., 0] != velocity[..., 0])
-        if new.any():
-            velocity[new] = _drift(pv, since, new & (since <= 1.5 * step))[new]
+        if new.any():  # (the drift of the feet measured now only: each value its own)
+            velocity[new] = _drift(pv.at[new], pv.held[new], since[new],
+                                   np.broadcast_to(since <= 1.5 * step, c)[new])
         velocity[~on] = np.nan
         return velocity
     first = np.concatenate((np.broadcast_to(carried[..., 0] != carried[..., 0], c[1:])[None],
                             ~on[:-1]), axis=0)
-    value = _drift(pv, since, on & (since <= 1.5 * step))
+    value = _drift(pv.at, pv.held, since, on & (since <= 1.5 * step))
     frame = np.arange(c[0]).reshape(step.shape)
     last = np.maximum.accumulate(np.where(~on | first, frame, -1), axis=0)
     velocity = np.where((last >= 0)[..., None],
@@ -1311,10 +1312,12 @@ def _glide_velocity(ch: Chunk, pv: Pivot, on: BoolArray) -> FloatArray:
     return np.asarray(velocity)
 
 
-def _drift(pv: Pivot, since: FloatArray, ok: BoolArray) -> FloatArray:
-    """The horizontal velocity (F, ..., 2, 2) of each coach pivot's drift from its held
-    point since the strike, kept to float32 (as it is carried), where ``ok``, else NaN."""
-    d = (pv.at[..., :2] - pv.held[..., :2]) / np.where(ok, since, 1.0)[..., None]
+def _drift(at: FloatArray, held: FloatArray, since: FloatArray, ok: BoolArray) -> FloatArray:
+    """The horizontal velocity (..., 2) of each coach pivot ``at`` (..., 3) drifting from its
+    held point ``held`` (..., 3) ``since`` seconds after the strike (the pivot's
+    (F, ..., 2, 3), or some of its feet gathered), kept to float32 (as it is carried), where
+    ``ok``, else NaN."""
+    d = (at[..., :2] - held[..., :2]) / np.where(ok, since, 1.0)[..., None]
     return np.where(ok[..., None], d.astype(np.float32).astype(np.float64), np.nan)
 
 
@@ -1330,12 +1333,17 @@ def _pivot_strike(ch: Chunk, untilted: FloatArray) -> FloatArray:
     # (a step in which no contact begins, most of a stepped walker's: the carried pitch,
     # without the pitch's arcsines)
     carried = np.asarray(state.strike_pitch, dtype=np.float64)
-    if contact.shape[0] == 1 and not (contact[0] > state.contact).any():
-        return carried[None] if carried.shape == contact.shape[1:] \
-            else np.broadcast_to(carried, contact.shape)
-    pitch = (np.arcsin(clip(ch.st.foot_x[..., 2], -1.0, 1.0))
-             - np.arcsin(clip(untilted, -1.0, 1.0)))
-    return _strike_pitch(ch, pitch)
+    if contact.shape[0] == 1:
+        new = contact[0] > state.contact
+        if not new.any():
+            return carried[None] if carried.shape == contact.shape[1:] \
+                else np.broadcast_to(carried, contact.shape)
+        # (one frame, a crowd's step: the pitch of the feet whose contact begins only, the
+        # others' carried; :func:`_at_strike`'s result, each value its own)
+        out = np.array(np.broadcast_to(carried, contact.shape[1:]))
+        out[new] = _float32_of(_coach_pitch_of(ch.st.foot_x[0][new], untilted[0][new]))
+        return out[None]
+    return _strike_pitch(ch, _coach_pitch_of(ch.st.foot_x, untilted))
 
 
 def _pivot_values(flat: bool) -> tuple[float, ...]:
@@ -1891,8 +1899,19 @@ def _flat_let_go(ch: Chunk, share: FloatArray) -> tuple[FloatArray, FloatArray]:
 
 def _coach_pitch(ch: Chunk, pv: Pivot) -> FloatArray:
     """(F, ..., 2) the coach foot's pitch above the floor's slope, radians (toes up: > 0)."""
-    return np.asarray(np.arcsin(clip(ch.st.foot_x[..., 2], -1.0, 1.0))
-                      - np.arcsin(clip(pv.untilted, -1.0, 1.0)))
+    return _coach_pitch_of(ch.st.foot_x, pv.untilted)
+
+
+def _coach_pitch_of(foot_x: FloatArray, untilted: FloatArray) -> FloatArray:
+    """(...) the pitch of coach feet whose long axes are ``foot_x`` (..., 3) above the slopes
+    whose sines are ``untilted`` (...), radians (toes up: > 0)."""
+    return np.asarray(np.arcsin(clip(foot_x[..., 2], -1.0, 1.0))
+                      - np.arcsin(clip(untilted, -1.0, 1.0)))
+
+
+def _float32_of(values: FloatArray) -> FloatArray:
+    """``values`` kept to float32, as float64 (a value as the state carries it)."""
+    return values.astype(np.float32).astype(np.float64)
 
 
 def _strike_pitch(ch: Chunk, pitch: FloatArray) -> FloatArray:
@@ -1900,7 +1919,7 @@ def _strike_pitch(ch: Chunk, pitch: FloatArray) -> FloatArray:
     contact: that frame's in the chunk, else the one carried (``SupportState.strike_pitch``).
     Causal: a stepped walker has the same. Kept to float32, as it is carried (the walker's
     state within 4,096 bytes: session 21), in the frame it is read as in the steps after."""
-    return _at_strike(ch, pitch.astype(np.float32).astype(np.float64), ch.state.strike_pitch)
+    return _at_strike(ch, _float32_of(pitch), ch.state.strike_pitch)
 
 
 def _at_strike(ch: Chunk, values: FloatArray, carried: FloatArray) -> FloatArray:
