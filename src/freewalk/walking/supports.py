@@ -534,7 +534,10 @@ def _lay(rows: IntArray, shape: tuple[int, ...], state: SupportState, depth: Flo
     of the flattened (F, ..., 2) frames and feet: the four points of a flat foot laid on the
     floor, turned to the foot's heading, through the point that touched first."""
     sites_m = sites.reshape(-1, 4, 3)[rows]
-    foot_x_m = foot_x.reshape(-1, 3)[rows]
+    # (the coach's foot axes are a view into its world rotations: gathered where they are,
+    # not flattened into a copy of every foot's first)
+    at = np.unravel_index(rows, shape)
+    foot_x_m = foot_x[at]
     first = np.argmax(depth.reshape(-1, 4)[rows], axis=-1)  # the deepest point touched first
     if uneven:
         # (on a height field the deepest point of the coach is where the ground rises, not
@@ -542,15 +545,17 @@ def _lay(rows: IntArray, shape: tuple[int, ...], state: SupportState, depth: Flo
         first = np.where(foot_x_m[..., 2] > 0.0, 0, first)
     point = np.take_along_axis(sites_m, first[..., None, None], axis=-2)[..., 0, :]
     heading = heading_of(foot_x_m)
-    h_m = np.broadcast_to(np.asarray(h)[..., None], shape).reshape(-1)[rows]
-    fl_m = _floor_rows(fl, shape, rows)
+    h_m = np.broadcast_to(np.asarray(h)[..., None], shape)[at]
+    fl_m = _floor_rows(fl, shape, at)
     laid = anchor_layout(first, point, heading, h_m, fl_m)
     per_frame = math.prod(shape[1:])
     # the walk's first frame (a walker without a corrected frame yet): its feet did not land,
     # they are where the coach has them (a foot rolling on its toes is not laid flat from its
     # deepest point)
-    starting = np.isnan(np.asarray(state.last_q)).any(axis=-1).reshape(-1)
-    frame0 = (rows < per_frame) & starting[rows % per_frame]
+    # (read at the feet laid only: a few in a hundred of a crowd's)
+    last_q = np.asarray(state.last_q)
+    starting = np.isnan(last_q.reshape(-1, last_q.shape[-1])[rows % per_frame]).any(axis=-1)
+    frame0 = (rows < per_frame) & starting
     if frame0.any():
         # (the points ahead of a deepest ball: a foot rolling on its toes)
         ahead = (np.arange(4) >= first[..., None]) & ((first >= 2) & frame0)[..., None]
@@ -560,13 +565,13 @@ def _lay(rows: IntArray, shape: tuple[int, ...], state: SupportState, depth: Flo
     return laid, heading
 
 
-def _floor_rows(fl: Floor, shape: tuple[int, ...], rows: IntArray) -> Floor:
-    """The floor under the entries ``rows`` of the flattened (F, ..., 2) frames and feet: a
-    level floor's heights taken there (a world floor is the same everywhere)."""
+def _floor_rows(fl: Floor, shape: tuple[int, ...], at: tuple[IntArray, ...]) -> Floor:
+    """The floor under the entries ``at`` (the index arrays of some of the (F, ..., 2) frames
+    and feet): a level floor's heights taken there (a world floor is the same everywhere)."""
     if isinstance(fl, LevelFloor):
         z = np.asarray(fl.z)
         return LevelFloor(np.broadcast_to(z.reshape(z.shape + (1,) * (len(shape) - z.ndim)),
-                                          shape).reshape(-1)[rows])
+                                          shape)[at])
     return fl
 
 
