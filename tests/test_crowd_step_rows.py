@@ -8,22 +8,27 @@ crowd's walk (constraint 3, every foot's contacts met; the chunk's one frame).""
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
+from dataclasses import replace
+from types import SimpleNamespace
+from typing import Any, cast
 
 import numpy as np
 import pytest
 from same_bits import assert_same_bits
 
+from freewalk.model.floor import LevelFloor
 from freewalk.walking import plan, supports
 from freewalk.walking.crowd import Crowd
-from freewalk.walking.supports import last_index
+from freewalk.walking.supports import heading_of, last_index
 
 
 def _walk_checked(module: Any, name: str, check: Callable[..., int], steps: int = 60,
-                  n: int = 300) -> int:
+                  n: int = 300, restart: int | None = None) -> int:
     """``check(*args, result)`` at every call of ``module.name`` in a crowd's first ``steps``
     steps, at the call (a step's arrays are in memory a later step writes again); returns
-    the sum of what the checks return."""
+    the sum of what the checks return. From step ``restart`` on, every third walker has
+    no corrected frame (its last legs NaN, as at a walk's start) until it is corrected
+    again."""
     original: Callable[..., Any] = getattr(module, name)
     met = [0]
 
@@ -35,7 +40,11 @@ def _walk_checked(module: Any, name: str, check: Callable[..., int], steps: int 
     with pytest.MonkeyPatch.context() as m:
         m.setattr(module, name, spy)
         crowd = Crowd(n, vr=np.linspace(0.3, 2.5, n), lane=np.arange(n) * 0.8, constraint=3)
-        for _ in range(steps):
+        for k in range(steps):
+            if k == restart:
+                last_q = np.array(crowd.state.support.last_q)
+                last_q[::3] = np.nan
+                crowd.state.support = replace(crowd.state.support, last_q=last_q)
             crowd.step(1 / 60)
     return met[0]
 
@@ -88,18 +97,75 @@ def test_a_crowds_glide_velocity_is_the_whole_crowds_drift_at_the_new_feet() -> 
     assert _walk_checked(plan, "_glide_velocity", check) > 100
 
 
+def whole_lay(rows: Any, shape: Any, state: Any, depth: Any, sites: Any, foot_x: Any, h: Any,
+              fl: Any, uneven: bool) -> tuple[Any, Any]:
+    """``supports._lay`` as it read the laid feet's values: out of flattened copies of the
+    whole crowd's foot axes, heights, level floor and start flags."""
+    sites_m = sites.reshape(-1, 4, 3)[rows]
+    foot_x_m = foot_x.reshape(-1, 3)[rows]
+    first = np.argmax(depth.reshape(-1, 4)[rows], axis=-1)
+    if uneven:
+        first = np.where(foot_x_m[..., 2] > 0.0, 0, first)
+    point = np.take_along_axis(sites_m, first[..., None, None], axis=-2)[..., 0, :]
+    heading = heading_of(foot_x_m)
+    h_m = np.broadcast_to(np.asarray(h)[..., None], shape).reshape(-1)[rows]
+    fl_m = fl
+    if isinstance(fl, LevelFloor):
+        z = np.asarray(fl.z)
+        fl_m = LevelFloor(np.broadcast_to(z.reshape(z.shape + (1,) * (len(shape) - z.ndim)),
+                                          shape).reshape(-1)[rows])
+    laid = supports.anchor_layout(first, point, heading, h_m, fl_m)
+    per_frame = int(np.prod(shape[1:]))
+    starting = np.isnan(np.asarray(state.last_q)).any(axis=-1).reshape(-1)
+    frame0 = (rows < per_frame) & starting[rows % per_frame]
+    if frame0.any():
+        ahead = (np.arange(4) >= first[..., None]) & ((first >= 2) & frame0)[..., None]
+        laid0 = sites_m.copy()
+        laid0[..., 2] = fl_m.height(sites_m)
+        laid = np.where(ahead[..., None], laid0, laid)
+    return laid, heading
+
+
 def test_the_laid_feet_are_those_of_the_crowds_arrays_copied_whole() -> None:
-    lay = supports._lay  # (the function itself: the walk's calls are spied on)
+    met = {"view": 0, "start": 0}
 
     def check(rows: Any, shape: Any, state: Any, depth: Any, sites: Any, foot_x: Any, h: Any,
               fl: Any, uneven: bool, got: Any) -> int:
-        # the same feet given flat copies of the whole crowd's arrays
-        flat_h = np.ascontiguousarray(np.broadcast_to(np.asarray(h)[..., None], shape))
-        want = lay(rows, shape, state, depth, sites, np.ascontiguousarray(foot_x),
-                             flat_h[..., 0], fl, uneven)
+        want = whole_lay(rows, shape, state, depth, sites, foot_x, h, fl, uneven)
         assert_same_bits(got[0], want[0])
         assert_same_bits(got[1], want[1])
-        # (the feet laid from a view of the coach's rotations, as a step's are)
-        return 0 if foot_x.flags.c_contiguous else int(rows.size)
+        # (the feet laid from a view of the coach's rotations, as a step's are; and at the
+        # walk's start, whose feet are laid where their coach has them)
+        met["view"] += 0 if foot_x.flags.c_contiguous else int(rows.size)
+        met["start"] += int(np.isnan(np.asarray(state.last_q)).any())
+        return int(rows.size)
 
-    assert _walk_checked(supports, "_lay", check) > 100
+    assert _walk_checked(supports, "_lay", check, restart=30) > 100
+    assert met["view"] > 100 and met["start"] > 1
+
+
+@pytest.mark.parametrize("frames", [1, 3])
+def test_random_laid_feet_with_some_walkers_at_their_start_are_the_whole_crowds(
+        frames: int) -> None:
+    # feet of 50 walkers whose deepest point is any of the four, every third walker without
+    # a corrected frame (at its start: laid where its coach has it), the axes a strided view
+    rng = np.random.default_rng(22)
+    w = 50
+    shape = (frames, w, 2)
+    sites = rng.normal(0.0, 0.3, (*shape, 4, 3))
+    depth = rng.uniform(0.0, 0.02, (*shape, 4))
+    axes = rng.normal(0.0, 1.0, (*shape, 3, 3))
+    axes /= np.linalg.norm(axes, axis=-2, keepdims=True)
+    foot_x = axes[..., :, 0]
+    assert not foot_x.flags.c_contiguous
+    h = rng.uniform(1.5, 1.9, (frames, w))
+    fl = LevelFloor(rng.uniform(-0.1, 0.1, (frames, w)))
+    last_q = rng.normal(0.0, 0.5, (w, 2, 7))
+    last_q[::3, :, 2] = np.nan
+    state = cast(supports.SupportState, SimpleNamespace(last_q=last_q))  # (what _lay reads)
+    rows = np.flatnonzero(rng.uniform(size=shape) < 0.4)
+    for uneven in (False, True):
+        got = supports._lay(rows, shape, state, depth, sites, foot_x, h, fl, uneven)
+        want = whole_lay(rows, shape, state, depth, sites, foot_x, h, fl, uneven)
+        assert_same_bits(got[0], want[0])
+        assert_same_bits(got[1], want[1])
