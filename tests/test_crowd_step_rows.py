@@ -169,3 +169,63 @@ def test_random_laid_feet_with_some_walkers_at_their_start_are_the_whole_crowds(
         want = whole_lay(rows, shape, state, depth, sites, foot_x, h, fl, uneven)
         assert_same_bits(got[0], want[0])
         assert_same_bits(got[1], want[1])
+
+
+def whole_landing_match(ch: Any, pts: Any, ground: Any, lifts: Any, dz: Any, strike: Any
+                        ) -> Any:
+    """``plan._landing_match`` as it computed the strike's lift for every foot of the crowd
+    (then kept where a contact begins, ``_at_strike``): the targets' points ``pts`` lifted in
+    place, the lift carried returned (None where the walk's share g is 0 throughout)."""
+    swing_lift, landed_lift = lifts
+    pitch, swung = strike
+    c, since = ch.contact, ch.sup.since
+    g = plan._slow_band(ch, 0.0, 1.0, plan.LAND_MATCH_FC)
+    if not g.any():
+        return None
+    low = np.min(pts[..., 2] - ground, axis=-1)
+    ease = 1.0 - smoothstep5(np.clip(since / plan.LAND_EASE, 0.0, 1.0))
+    old = np.maximum(landed_lift, 0.0) * ease
+    m = np.maximum(swing_lift, 0.0)
+    carry = m + g * (low - m)
+    carried = np.broadcast_to(np.asarray(ch.state.swing_lift, dtype=np.float64), c.shape[1:])
+    before = np.concatenate((carried[None], carry[:-1]), axis=0)
+    was_on = np.concatenate((np.broadcast_to(ch.state.contact, c.shape[1:])[None], c[:-1]))
+    struck = c & ~was_on & swung
+    full = before - g * (low - old)
+    keep = g * (1.0 - smoothstep5(np.clip(pitch / plan.STRETCH_HEEL_PITCH, 0.0, 1.0)))
+    at = np.where(struck, full + keep * (np.maximum(dz, 0.0)[..., None] - full), 0.0)
+    k = last_index(c & ~was_on, -1)
+    kept = np.where(k >= 0, np.take_along_axis(at, np.maximum(k, 0), axis=0), carried[None])
+    lift = np.where(c & swung, kept, 0.0)
+    pts[..., 2] += np.where(c, lift * ease - old, 0.0)[..., None]
+    return np.where(c, lift, carry)
+
+
+def smoothstep5(u: Any) -> Any:
+    """6 u^5 - 15 u^4 + 10 u^3 in Horner's order, NumPy's operations."""
+    return u * u * u * (10.0 + u * (6.0 * u - 15.0))
+
+
+def test_a_crowds_landing_match_is_the_whole_crowds_at_the_feet_that_strike() -> None:
+    original = plan._landing_match
+    met = [0]
+
+    def spy(ch: Any, tg: Any, lifts: Any, dz: Any, strike: Any) -> Any:
+        pts = np.array(tg.points)
+        want = whole_landing_match(ch, pts, tg.ground, lifts, dz, strike)
+        got = original(ch, tg, lifts, dz, strike)
+        assert (got is None) == (want is None)
+        if want is not None:
+            assert_same_bits(got, want)
+            assert_same_bits(tg.points, pts)
+            struck = ch.contact[0] & ~np.broadcast_to(ch.state.contact, ch.contact.shape[1:])
+            met[0] += int((struck & strike[1][0]).sum())
+        return got
+
+    with pytest.MonkeyPatch.context() as m:
+        m.setattr(plan, "_landing_match", spy)
+        n = 300  # (VR 0.3 to 1.2: about half the walkers below LAND_MATCH_FC's end)
+        crowd = Crowd(n, vr=np.linspace(0.3, 1.2, n), lane=np.arange(n) * 0.8, constraint=3)
+        for _ in range(60):
+            crowd.step(1 / 60)
+    assert met[0] > 100  # (feet struck in the walk: the gathered path was taken)

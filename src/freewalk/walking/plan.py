@@ -2697,17 +2697,39 @@ def _landing_match(ch: Chunk, tg: Targets, lifts: tuple[FloatArray, FloatArray],
     m = np.maximum(swing_lift, 0.0)
     carry = m + g * (low - m)
     carried = np.broadcast_to(np.asarray(ch.state.swing_lift, dtype=np.float64), c.shape[1:])
-    before = np.concatenate((carried[None], carry[:-1]), axis=0)
-    was_on = np.concatenate((np.broadcast_to(ch.state.contact, c.shape[1:])[None], c[:-1]))
-    struck = c & ~was_on & swung
-    full = before - g * (low - old)
-    keep = g * (1.0 - smootherstep(clip(pitch / STRETCH_HEEL_PITCH, 0.0, 1.0)))
-    at = np.where(struck, full + keep * (np.maximum(dz, 0.0)[..., None] - full), 0.0)
-    # (the strike's value carried through its contact: a first contact, not swung to, is
-    # masked next)
-    lift = np.where(c & swung, _at_strike(ch, at, carried), 0.0)
+    was_on = np.broadcast_to(ch.state.contact, c.shape[1:])
+    if c.shape[0] == 1:
+        # (one frame, a crowd's step: the strike's value of the feet that strike only, the
+        # carried one elsewhere; :func:`_at_strike`'s result, each value its own)
+        new = c[0] & ~was_on
+        struck = new & swung[0]
+        value = np.where(new, 0.0, carried)
+        if struck.any():
+            value[struck] = _struck_lift(
+                carried[struck], *(np.broadcast_to(a, c.shape)[0][struck] for a in (
+                    g, low, old, pitch, np.maximum(dz, 0.0)[..., None])))
+        lift = np.where(c & swung, value[None], 0.0)
+    else:
+        before = np.concatenate((carried[None], carry[:-1]), axis=0)
+        struck = c & ~np.concatenate((was_on[None], c[:-1])) & swung
+        at = np.where(struck, _struck_lift(before, g, low, old, pitch,
+                                           np.maximum(dz, 0.0)[..., None]), 0.0)
+        # (the strike's value carried through its contact: a first contact, not swung to, is
+        # masked next)
+        lift = np.where(c & swung, _at_strike(ch, at, carried), 0.0)
     pts[..., 2] += np.where(c, lift * ease - old, 0.0)[..., None]
     return np.asarray(np.where(c, lift, carry))
+
+
+def _struck_lift(before: FloatArray, g: FloatArray, low: FloatArray, old: FloatArray,
+                 pitch: FloatArray, raised: FloatArray) -> FloatArray:
+    """:func:`_landing_match`'s lift at a strike: the value carried ``before`` less ``g`` of
+    the landed foot's lowest height ``low`` (before the kernel's lift ``old``), moved by
+    ``g`` times one less a smootherstep of the strike's ``pitch`` over STRETCH_HEEL_PITCH
+    towards the pelvis offset's positive part ``raised`` (the arrays broadcast together)."""
+    full = before - g * (low - old)
+    keep = g * (1.0 - smootherstep(clip(pitch / STRETCH_HEEL_PITCH, 0.0, 1.0)))
+    return np.asarray(full + keep * (raised - full))
 
 
 def _flat_swing_follow(ch: Chunk, dz: FloatArray) -> FloatArray:
