@@ -179,7 +179,8 @@ def whole_landing_match(ch: Any, pts: Any, ground: Any, lifts: Any, dz: Any, str
     swing_lift, landed_lift = lifts
     pitch, swung = strike
     c, since = ch.contact, ch.sup.since
-    g = plan._slow_band(ch, 0.0, 1.0, plan.LAND_MATCH_FC)
+    g = plan._raised_share(c, swing_lift, landed_lift,
+                           plan._slow_band(ch, 0.0, 1.0, plan.LAND_MATCH_FC))
     if not g.any():
         return None
     low = np.min(pts[..., 2] - ground, axis=-1)
