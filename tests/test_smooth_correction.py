@@ -1308,10 +1308,7 @@ def _gated_change(monkeypatch: pytest.MonkeyPatch, vr: float, others: tuple[floa
         assert np.array_equal(w.pose.positions, _line_walks(v)[0].pose.positions), v
     s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
     r, r0 = contact_measures(m), contact_measures(m0)
-    assert s.pop_ratio <= s0.pop_ratio + 0.02, (s, s0)
-    assert s.landing_excess_mm <= s0.landing_excess_mm + 0.05, (s, s0)
-    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.05, (r, r0)
-    assert r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)
+    _others_held(s, s0, r, r0)
     return s, s0, r, r0
 
 
@@ -1971,18 +1968,11 @@ def test_constraint_4_s_swinging_foot_stays_on_its_target_under_a_lowered_pelvis
     # 5 s, line, C4: the knees' third differences there 33,000 -> 13,500 m/s^3 (summed over
     # the strikes after 1.2 s), jitter 1.490 -> 1.391 times its coach's, RMSE 3.44 -> 3.54
     # deg; constraint 3, and constraint 4 at VR 0.6 and 2.5 (fc 0.62 / 1.48 Hz) to the bit
-    from freewalk.model.skeleton import JOINTS
     from freewalk.walking import plan
 
     def knees_before_strikes(m: Motion) -> float:
-        p, contact = m.pose.positions, np.asarray(m.pose.contact, dtype=bool)
-        total = 0.0
-        for side, name in enumerate(("LeftLeg", "RightLeg")):
-            third = np.linalg.norm(np.diff(p[:, JOINTS.index(name)], n=3, axis=0), axis=-1)
-            for k in np.nonzero(contact[1:, side] & ~contact[:-1, side])[0] + 1:
-                if k >= 72:  # (third differences whose third frame is 12..6 before it)
-                    total += float(third[k - 14:k - 7].sum()) * 60.0 ** 3
-        return total
+        # (third differences whose third frame is 12..6 before each strike after 1.2 s)
+        return _strike_thirds(m, ("Leg",), (-14, -7), (72, 0))
 
     def walks() -> tuple[Motion, Motion, Motion, Motion]:
         return (_line_walks(1.4, 4)[0], _line_walks(1.4, 3)[0], _line_walks(0.6, 4)[0],
@@ -2311,10 +2301,7 @@ def test_a_landing_heel_reads_ahead_of_the_landings_hold(monkeypatch: pytest.Mon
     assert r.correction_jump_deg < r0.correction_jump_deg - 1.0, (r, r0)
     s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
     assert s.jitter_ratio <= s0.jitter_ratio, (s, s0)
-    assert s.pop_ratio <= s0.pop_ratio + 0.02, (s, s0)
-    assert s.landing_excess_mm <= s0.landing_excess_mm + 0.05, (s, s0)
-    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.05, (r, r0)
-    assert r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)
+    _others_held(s, s0, r, r0)
     assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.02, (r, r0)
 
 
@@ -2341,10 +2328,7 @@ def test_the_middle_speeds_read_the_landing_further_ahead(monkeypatch: pytest.Mo
     s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
     r, r0 = contact_measures(m), contact_measures(m0)
     assert s.jitter_ratio <= s0.jitter_ratio + 0.002, (s, s0)
-    assert s.pop_ratio <= s0.pop_ratio + 0.02, (s, s0)
-    assert s.landing_excess_mm <= s0.landing_excess_mm + 0.05, (s, s0)
-    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.05, (r, r0)
-    assert r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)
+    _others_held(s, s0, r, r0)
     assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.02, (r, r0)
 
 
@@ -2456,19 +2440,10 @@ def test_constraint_4_hands_a_heel_strike_to_the_flat_foot_over_the_whole_ease(
     # deg; with the kept change 2.27). Constraint 3 to the bit. At VR 2.5 (default, 5 s, line)
     # the weight by time comes to 0.5 without the dip of the weight by the pitch: jitter 1.550
     # -> 1.491 times its coach's, RMSE 4.65 deg, within issue 4's 5
-    from freewalk.model.skeleton import JOINTS
     from freewalk.walking import plan
 
     def landing_legs(m: Motion) -> float:
-        p, contact = m.pose.positions, np.asarray(m.pose.contact, dtype=bool)
-        total = 0.0
-        for side, leg in enumerate(("Left", "Right")):
-            joints = [JOINTS.index(leg + n) for n in ("Leg", "Foot", "ToeBase")]
-            third = np.linalg.norm(np.diff(p[:, joints], n=3, axis=0), axis=-1).sum(axis=-1)
-            for k in np.nonzero(contact[1:, side] & ~contact[:-1, side])[0] + 1:
-                if 60 <= k < m.frames - 10:
-                    total += float(third[k - 2:k + 6].sum()) * 60.0 ** 3
-        return total
+        return _strike_thirds(m, ("Leg", "Foot", "ToeBase"), (-2, 6), (60, 10))
 
     def walks() -> tuple[Motion, Motion, Motion, Motion]:
         kw: dict[str, Any] = {"vr": parse_schedule(1.0), "style": "proud"}
@@ -2502,3 +2477,31 @@ def test_constraint_4_hands_a_heel_strike_to_the_flat_foot_over_the_whole_ease(
     assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.05, (r, r0)
     q, q0 = contact_measures(sneak), contact_measures(sneak0)
     assert q.correction_jump_deg < min(3.0, q0.correction_jump_deg), (q, q0)
+
+
+def _strike_thirds(m: Motion, names: tuple[str, ...], window: tuple[int, int],
+                   within: tuple[int, int]) -> float:
+    """The summed |third difference| (m/s^3 at 60 fps) of each leg's joints ``names`` (e.g.
+    "Leg" for the knee) over the frames ``window`` about each of its strikes k (third
+    differences k + window[0] to k + window[1] - 1), for the strikes from frame within[0] to
+    within[1] frames before the walk's end."""
+    from freewalk.model.skeleton import JOINTS
+
+    p, contact = m.pose.positions, np.asarray(m.pose.contact, dtype=bool)
+    total = 0.0
+    for side, leg in enumerate(("Left", "Right")):
+        joints = [JOINTS.index(leg + n) for n in names]
+        third = np.linalg.norm(np.diff(p[:, joints], n=3, axis=0), axis=-1).sum(axis=-1)
+        for k in np.nonzero(contact[1:, side] & ~contact[:-1, side])[0] + 1:
+            if within[0] <= k < m.frames - within[1]:
+                total += float(third[k + window[0]:k + window[1]].sum()) * 60.0 ** 3
+    return total
+
+
+def _others_held(s: Any, s0: Any, r: Any, r0: Any) -> None:
+    """A change's with (s, r) and without (s0, r0) measures: its pops, landing excess, largest
+    slide and penetration no worse than without it, within what the bench prints."""
+    assert s.pop_ratio <= s0.pop_ratio + 0.02, (s, s0)
+    assert s.landing_excess_mm <= s0.landing_excess_mm + 0.05, (s, s0)
+    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.05, (r, r0)
+    assert r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)
