@@ -1361,7 +1361,7 @@ def _drift(at: FloatArray, held: FloatArray, since: FloatArray, ok: BoolArray) -
     (F, ..., 2, 3), or some of its feet gathered), kept to float32 (as it is carried), where
     ``ok``, else NaN."""
     d = (at[..., :2] - held[..., :2]) / np.where(ok, since, 1.0)[..., None]
-    return np.where(ok[..., None], d.astype(np.float32).astype(np.float64), np.nan)
+    return np.where(ok[..., None], _float32_of(d), np.nan)
 
 
 def _pivot_strike(ch: Chunk, untilted: FloatArray) -> FloatArray:
@@ -2824,6 +2824,7 @@ def _raised_share(contact: BoolArray, swing_lift: FloatArray, landed_lift: Float
     if not (lifted > lo).any():  # (no foot rides that high: ``g``, without the passes)
         return g
     return np.asarray(np.maximum(g, smootherstep(clip((lifted - lo) / (hi - lo), 0.0, 1.0))))
+
 
 def _struck_lift(before: FloatArray, g: FloatArray, low: FloatArray, old: FloatArray,
                  pitch: FloatArray, raised: FloatArray) -> FloatArray:
