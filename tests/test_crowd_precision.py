@@ -115,3 +115,34 @@ def test_float32_two_threads_as_one(monkeypatch: pytest.MonkeyPatch) -> None:
     for a, b in zip(*poses, strict=True):
         for name in ("positions", "rotations", "local", "sites", "coach", "contact"):
             assert np.array_equal(getattr(a, name), getattr(b, name)), name
+
+
+def test_float32_orientations_are_float32_sums_of_the_stored_rotations() -> None:
+    """Session 23 (the float32 crowd's forward kinematics in float32 arithmetic): each joint's
+    world orientation is its parent's stored orientation times its stored local rotation,
+    every product and sum rounded to float32 in the order (r0 l0c + r1 l1c) + r2 l2c (NumPy
+    float32 arrays, one operation at a time); the root's orientation its local rotation.
+    Session 22's pass summed the same entries in float64 and rounded once, which gives other
+    bits for some entries (counted below), so this fails without the float32 lanes."""
+    from freewalk.model.skeleton import PARENTS
+
+    crowd = Crowd(N, vr=np.linspace(0.3, 2.5, N), lane=np.linspace(-FAR, FAR, N),
+                  constraint=0, seed=4, precision="float32")
+    differ = 0
+    for _ in range(3):
+        pose = crowd.step(1 / 60)
+        rot, local = pose.rotations, pose.local
+        assert rot.dtype == local.dtype == np.float32
+        assert np.array_equal(rot[:, 0], local[:, 0])
+        for j in range(1, len(PARENTS)):
+            parent = rot[:, PARENTS[j]]
+            want = np.empty_like(rot[:, j])
+            for c in range(3):
+                want[:, :, c] = ((parent[:, :, 0] * local[:, j, None, 0, c]
+                                  + parent[:, :, 1] * local[:, j, None, 1, c])
+                                 + parent[:, :, 2] * local[:, j, None, 2, c])
+            assert np.array_equal(rot[:, j].view(np.int32), want.view(np.int32)), j
+            wide = np.matmul(parent.astype(np.float64), local[:, j].astype(np.float64))
+            differ += int(np.count_nonzero(wide.astype(np.float32) != want))
+    # (float64 sums rounded once are other bits in a few per cent of the entries)
+    assert differ > 100

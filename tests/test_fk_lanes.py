@@ -252,11 +252,31 @@ def test_a_joint_writes_its_own_entries_only(placing: bool) -> None:
         assert np.all(np.delete(rot_buf, [j, p], axis=0) == sentinel)
 
 
-def test_float32_rows_as_the_python_sums_rounded() -> None:
-    """Session 22 (a float32 crowd's outputs): the lanes' forward kinematics on float32
-    local rotations and world orientations (float64 positions and root) is the same Python
-    sums in doubles, each orientation rounded to float32 as it is stored and read back so by
-    its children: the same bits as Python writing each entry into a float32 array."""
+def python_fk32(parents: IntArray, offsets: FloatArray, local: Any, root: FloatArray
+                ) -> tuple[FloatArray, Any]:
+    """One row's FK as :func:`python_fk` but each rotation product in NumPy float32 scalars
+    (every product and sum rounded to float32, left to right; the offsets rounded to float32
+    first), each position the float64 sum of its parent's and the float32 product widened."""
+    n = len(parents)
+    pos, rot = np.empty((n, 3)), np.empty((n, 3, 3), dtype=np.float32)
+    pos[0], rot[0] = root, local[0]
+    for j in range(1, n):
+        p = int(parents[j])
+        o = [np.float32(v) for v in offsets[j]]
+        for a in range(3):
+            p0, p1, p2 = rot[p, a]
+            pos[j, a] = float(pos[p, a]) + float(p0 * o[0] + p1 * o[1] + p2 * o[2])
+            for c in range(3):
+                rot[j, a, c] = p0 * local[j, 0, c] + p1 * local[j, 1, c] + p2 * local[j, 2, c]
+    return pos, rot
+
+
+def test_float32_rows_as_the_python_float32_sums() -> None:
+    """Session 23 (a float32 crowd's arithmetic): the lanes' forward kinematics on float32
+    local rotations and world orientations (float64 positions and root) computes each
+    rotation product in float32 (four floats a vector) and each position's sum in float64:
+    the same bits as the same sums in NumPy float32 scalars (:func:`python_fk32`), and
+    within 2e-6 of the float64 chain."""
     rng = np.random.default_rng(22)
     rows = 30
     local: Any = random_rotations((rows, J), rng).astype(np.float32)
@@ -266,15 +286,22 @@ def test_float32_rows_as_the_python_sums_rounded() -> None:
     rot_: Any = rot
     fk_kernel.fk_rows(PARENT_ROWS, offsets, local, root, pos, rot_)
     for r in range(rows):
-        want_pos = np.empty((J, 3))
-        want_rot: Any = np.empty((J, 3, 3), dtype=np.float32)
-        want_pos[0], want_rot[0] = root[r], local[r, 0]
-        python_fk(PARENT_ROWS, offsets, local[r], root[r], None, want_pos, want_rot)
+        want_pos, want_rot = python_fk32(PARENT_ROWS, offsets, local[r], root[r])
         assert same_bits(pos[r], want_pos), r
         assert np.array_equal(rot[r].view(np.int32), want_rot.view(np.int32)), r
-    # (rounded at each joint: not the float64 chain's bits, within float32's rounding)
+    # (float32 sums: not the float64 chain's bits rounded, within float32's rounding)
     exact_pos, exact_rot = kernel_fk(offsets, local.astype(np.float64), root)
     assert not np.array_equal(rot, exact_rot.astype(np.float32))
     np.testing.assert_allclose(rot, exact_rot, rtol=0.0, atol=2e-6)
     np.testing.assert_allclose(pos - root[:, None], exact_pos - root[:, None], rtol=0.0,
                                atol=2e-6)
+    # placed as the pass places them: from the origin, pos * h + root in float64, rounded once
+    placed: Any = np.empty((J, 3), dtype=np.float32)
+    for r in range(rows):
+        rel = np.empty((J, 3))
+        rot_r: Any = np.empty((J, 3, 3), dtype=np.float32)
+        fk_kernel.placed_fk_row(PARENT_ROWS, offsets, local[r], np.zeros(3), 1.7, root[r], rel,
+                                rot_r, placed)
+        want_rel, want_rot = python_fk32(PARENT_ROWS, offsets, local[r], np.zeros(3))
+        assert same_bits(rel, want_rel) and np.array_equal(rot_r, want_rot), r
+        assert np.array_equal(placed, (want_rel * 1.7 + root[r]).astype(np.float32)), r

@@ -11,8 +11,12 @@ the same result either way).
 Layouts (float64, C-contiguous; N rows of the flattened batch, J joints): ``parents`` (J,)
 int64, ``offsets`` (J, 3), local rotations ``local`` (N, J, 3, 3), root positions ``root``
 (N, 3); results ``pos`` (N, J, 3) and ``rot`` (N, J, 3, 3). The lanes' intrinsics also take
-float32 arrays (a float32 crowd's outputs, :func:`freewalk.model.pose.posed`): their entries
-are read widened to float64 and written rounded to float32, the arithmetic in float64.
+float32 arrays (a float32 crowd's outputs, :func:`freewalk.model.pose.posed`). Where the
+local rotations and the world orientations are both float32, a joint's rotation product is
+float arithmetic (four floats a vector, the offsets rounded to float32; session 23), its
+position's sum in float64 when the positions are float64 (the sum over the chain, and the
+placed joint = pos * h + root in float64, rounded once); otherwise float32 entries are read
+widened to float64 and written rounded to float32, the arithmetic in float64.
 """
 
 from __future__ import annotations
@@ -87,8 +91,8 @@ def _c_floats(*arrays: Any) -> bool:
 
 
 I64, DOUBLE, SINGLE = ir.IntType(64), ir.DoubleType(), ir.FloatType()
-LANES = ir.VectorType(DOUBLE, 4)
-"""LLVM's types of the lanes' code: an index, a double, a float, four doubles."""
+"""LLVM's types of the lanes' code: an index, a double, a float (four of either a
+vector)."""
 
 
 def _at(builder: Any, ptr: Any, base: Any, k: int) -> Any:
@@ -97,35 +101,52 @@ def _at(builder: Any, ptr: Any, base: Any, k: int) -> Any:
     return builder.gep(ptr, [builder.add(base, ir.Constant(I64, k))])
 
 
-def _load(builder: Any, ptr: Any, lanes: bool = False) -> Any:
-    """The double (``lanes``: the four doubles) at ``ptr``; where the array is float32, its
-    floats widened to doubles (exactly). The lanes' code computes in doubles either way."""
+def _load(builder: Any, ptr: Any, lanes: bool = False, kind: Any = DOUBLE) -> Any:
+    """The number (``lanes``: the four numbers) at ``ptr`` in the arithmetic's type ``kind``
+    (double, or float: :func:`_arithmetic`): a float32 entry widened to a double exactly, a
+    float64 entry rounded to the nearest float where the arithmetic is float."""
     elem = ptr.type.pointee
     if lanes:
         ptr = builder.bitcast(ptr, ir.VectorType(elem, 4).as_pointer())
     value = builder.load(ptr, align=8 if elem == DOUBLE else 4)
-    return value if elem == DOUBLE else builder.fpext(value, LANES if lanes else DOUBLE)
+    if elem == kind:
+        return value
+    convert = builder.fpext if kind == DOUBLE else builder.fptrunc
+    return convert(value, ir.VectorType(kind, 4) if lanes else kind)
 
 
 def _store(builder: Any, value: Any, ptr: Any, lanes: bool = False) -> None:
-    """The double (``lanes``: four doubles) ``value`` at ``ptr``; into a float32 array rounded
-    to the nearest float (a float32 crowd's outputs, :func:`freewalk.model.pose.posed`)."""
+    """The number (``lanes``: four numbers) ``value``, double or float, at ``ptr``: into a
+    float32 array a double rounded to the nearest float (a float32 crowd's outputs,
+    :func:`freewalk.model.pose.posed`), into a float64 array a float widened."""
     elem = ptr.type.pointee
     if lanes:
         ptr = builder.bitcast(ptr, ir.VectorType(elem, 4).as_pointer())
-    if elem != DOUBLE:
-        value = builder.fptrunc(value, ir.VectorType(elem, 4) if lanes else elem)
+    kind = value.type.element if lanes else value.type
+    if kind != elem:
+        convert = builder.fptrunc if elem == SINGLE else builder.fpext
+        value = convert(value, ir.VectorType(elem, 4) if lanes else elem)
     builder.store(value, ptr, align=8 if elem == DOUBLE else 4)
 
 
-def _matrix_rows(builder: Any, ptr: Any, base: Any, last: list[Any]) -> list[Any]:
-    """The three rows of the 3 x 3 matrix at entry ``base`` of ``ptr`` as four lanes each,
-    lane 3 of row b ``last[b]``: rows 0 and 1 loaded from their first entry, row 2 from one
-    entry earlier and shifted (the four doubles read stay inside the matrix)."""
+def _arithmetic(local: Any, rot: Any) -> Any:
+    """The lanes' arithmetic type for a joint's rotation product: float (four floats a
+    vector) where the local rotations and the world orientations (numba array types) are
+    both float32 (a float32 crowd's pass: issue 12, docs/performance.md "Session 23"), else
+    double, the float64 arrays' code as before."""
+    return SINGLE if local.dtype == rot.dtype == types.float32 else DOUBLE
+
+
+def _matrix_rows(builder: Any, ptr: Any, base: Any, last: list[Any], kind: Any = DOUBLE
+                 ) -> list[Any]:
+    """The three rows of the 3 x 3 matrix at entry ``base`` of ``ptr`` as four lanes of
+    ``kind`` each, lane 3 of row b ``last[b]``: rows 0 and 1 loaded from their first entry,
+    row 2 from one entry earlier and shifted (the four numbers read stay inside the
+    matrix)."""
     rows = []
     for b in range(3):
         start = 3 * b if b < 2 else 5
-        v = _load(builder, _at(builder, ptr, base, start), lanes=True)
+        v = _load(builder, _at(builder, ptr, base, start), lanes=True, kind=kind)
         if b == 2:
             v = builder.shuffle_vector(v, v, ir.Constant(ir.VectorType(ir.IntType(32), 4),
                                                          [1, 2, 3, 0]))
@@ -135,13 +156,15 @@ def _matrix_rows(builder: Any, ptr: Any, base: Any, last: list[Any]) -> list[Any
 
 def _row_times(builder: Any, ptr: Any, base: Any, rows: list[Any]) -> Any:
     """Row p = (p0, p1, p2) at entry ``base`` of ``ptr`` times ``rows`` (:func:`_matrix_rows`):
-    lane c = (p0 * m0c + p1 * m1c) + p2 * m2c."""
+    lane c = (p0 * m0c + p1 * m1c) + p2 * m2c, in the rows' type (double or float)."""
+    kind = rows[0].type.element
+    vector = ir.VectorType(kind, 4)
     p_ = []
     for b in range(3):
-        one = builder.insert_element(ir.Constant(LANES, None),
-                                     _load(builder, _at(builder, ptr, base, b)),
+        one = builder.insert_element(ir.Constant(vector, None),
+                                     _load(builder, _at(builder, ptr, base, b), kind=kind),
                                      ir.Constant(I64, 0))
-        p_.append(builder.shuffle_vector(one, ir.Constant(LANES, None), ir.Constant(
+        p_.append(builder.shuffle_vector(one, ir.Constant(vector, None), ir.Constant(
             ir.VectorType(ir.IntType(32), 4), None)))
     return builder.fadd(builder.fadd(builder.fmul(p_[0], rows[0]),
                                      builder.fmul(p_[1], rows[1])),
@@ -176,7 +199,9 @@ def _lanes_codegen(placing: bool) -> Any:
     (3, 4): the same products and sums, in the same order, as the scalar formulas, so the
     same bits (no fused multiply-add: LLVM contracts only with fast-math flags, which these
     instructions do not carry); pos_j[a] = pos_p[a] + lane 3, and placed, placed_j[a] =
-    pos_j[a] * h + root[a] (:func:`place_row`'s sum)."""
+    pos_j[a] * h + root[a] (:func:`place_row`'s sum). The lanes are floats where local and
+    rot are float32 (:func:`_arithmetic`: the same sums in float32), pos_j's sum then in
+    float64 if pos is float64, the placed sum in float64 always."""
 
     def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
         i64 = I64
@@ -185,21 +210,27 @@ def _lanes_codegen(placing: bool) -> Any:
                   if isinstance(t, types.Array)]
         data = [ARRAYOBJ.make_array(t)(context, builder, value=v).data for t, v in arrays]
         off, loc, pos_d, rot_d = data[:4]
+        kind = _arithmetic(signature.args[3], signature.args[5])
+        # the position's sum in the wider of the lanes' and the positions' types
+        wide = DOUBLE if DOUBLE in (kind, pos_d.type.pointee) else SINGLE
 
         j9, j3 = builder.mul(jv, ir.Constant(i64, 9)), builder.mul(jv, ir.Constant(i64, 3))
         p9, p3 = builder.mul(pv, ir.Constant(i64, 9)), builder.mul(pv, ir.Constant(i64, 3))
         rows = _matrix_rows(builder, loc, j9,
-                            [_load(builder, _at(builder, off, j3, b)) for b in range(3)])
+                            [_load(builder, _at(builder, off, j3, b), kind=kind)
+                             for b in range(3)], kind)
         products = [_row_times(builder, rot_d, builder.add(p9, ir.Constant(i64, 3 * a)), rows)
                     for a in range(3)]
         _store_matrix(builder, products, rot_d, j9)
         for a, lanes in enumerate(products):
-            x = builder.fadd(_load(builder, _at(builder, pos_d, p3, a)),
-                             builder.extract_element(lanes, ir.Constant(i64, 3)))
+            moved = builder.extract_element(lanes, ir.Constant(i64, 3))
+            x = builder.fadd(_load(builder, _at(builder, pos_d, p3, a), kind=wide),
+                             moved if wide == kind else builder.fpext(moved, wide))
             _store(builder, x, _at(builder, pos_d, j3, a))
             if placing:
                 root_d, placed_d = data[4], data[5]
-                y = builder.fadd(builder.fmul(x, args[6]),
+                y = builder.fadd(builder.fmul(x if wide == DOUBLE else builder.fpext(x, DOUBLE),
+                                              args[6]),
                                  _load(builder, _at(builder, root_d, ir.Constant(i64, 0), a)))
                 _store(builder, y, _at(builder, placed_d, j3, a))
         return context.get_dummy_value()
