@@ -5,6 +5,8 @@ values refused with typed errors naming the parameter."""
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pytest
 
@@ -146,3 +148,49 @@ def test_float32_orientations_are_float32_sums_of_the_stored_rotations() -> None
             differ += int(np.count_nonzero(wide.astype(np.float32) != want))
     # (float64 sums rounded once are other bits in a few per cent of the entries)
     assert differ > 100
+
+
+def test_float32_sites_are_float32_products_of_the_stored_orientations(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """Session 23: a float32 crowd's site k is (rel_j + R_j o_k) * H + root with R_j o_k
+    summed in float32 ((r0 o0 + r1 o1) + r2 o2, NumPy float32 arrays, the skeleton's site
+    offsets rounded to float32), R_j the stored float32 orientation of the site's joint, the
+    rest in float64 and rounded once (the pass's relative positions kept to read them:
+    ``keep_rel``). Session 22's pass summed R_j o_k in float64, other bits for some
+    entries (counted), so this fails without the float32 offsets."""
+    from freewalk.model.pose import posed
+    from freewalk.model.skeleton import skeleton_rows
+    from freewalk.walking import predict
+
+    held: list[tuple[Any, Any, Any]] = []
+
+    def keeping(skeleton: Any, *args: Any, **kwargs: Any) -> Any:
+        kwargs["keep_rel"] = True
+        done = posed(skeleton, *args, **kwargs)
+        held.append((skeleton, args[13], done))
+        return done
+
+    monkeypatch.setattr(predict, "posed", keeping)
+    crowd = Crowd(N, vr=np.linspace(0.3, 2.5, N), lane=np.linspace(-FAR, FAR, N),
+                  constraint=0, seed=4, precision="float32")
+    differ = 0
+    for _ in range(3):
+        held.clear()
+        pose = crowd.step(1 / 60)  # (held while its arrays are read: the crowd's blocks)
+        assert len(held) == 1 and pose.sites.dtype == np.float32
+        skeleton, height, done = held[0]
+        _, _, site_joint, offsets = skeleton_rows(skeleton)
+        o = offsets.astype(np.float32)
+        sites, rel, world, root = done.sites, done.rel, done.world, done.root
+        h = np.broadcast_to(np.asarray(height, dtype=np.float64), root.shape[:-1])
+        assert sites.dtype == world.dtype == np.float32 and rel.dtype == np.float64
+        for k, j in enumerate(site_joint):
+            r = world[..., j, :, :]
+            turned = (r[..., 0] * o[k, 0] + r[..., 1] * o[k, 1]) + r[..., 2] * o[k, 2]
+            want = ((rel[..., j, :] + turned.astype(np.float64)) * h[..., None] + root)
+            assert np.array_equal(sites[..., k, :], want.astype(np.float32)), k
+            wide = np.einsum("...ab,b->...a", r.astype(np.float64), offsets[k])
+            differ += int(np.count_nonzero(
+                ((rel[..., j, :] + wide) * h[..., None] + root).astype(np.float32)
+                != sites[..., k, :]))
+    assert differ > 0

@@ -404,11 +404,13 @@ def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
 
     ``dtype`` float32 (a float32 crowd's step, :class:`freewalk.walking.crowd.Crowd`'s
     ``precision``) stores the coach legs, the local rotations, the world orientations, the
-    sites and the placed joints as float32, half the bytes: the pass computes in float64 as
-    always, each joint's rotation from its parent's as stored (rounded to float32), the
-    root and the relative positions kept in float64 (so a joint's error is its own
-    rounding, not the root's: within 0.5 mm up to 16 km from the origin, see
-    docs/performance.md "Session 22")."""
+    sites and the placed joints as float32, half the bytes: the trajectories, the coach legs
+    and the local rotations are computed in float64 as always; each joint's rotation is its
+    parent's as stored times its local rotation in float32 arithmetic, and so is each site's
+    offset turned by its joint's orientation (the skeleton's offsets rounded to float32;
+    docs/performance.md "Session 23"); the root and the relative positions are kept in
+    float64 (so a joint's error is its own rounding, not the root's: within 0.5 mm up to 16
+    km from the origin, see docs/performance.md "Session 22")."""
     import freewalk.model.fused_kernel as fused_kernel  # numba loads on first use
     from freewalk.model.personify import table_rows
 
@@ -425,6 +427,8 @@ def posed(skeleton: Skeleton, table: ControlTable, t: ArrayLike, vr: ArrayLike,
     n = math.prod(shape)
 
     parents, offsets, site_joint, site_offsets = skeleton_rows(skeleton)
+    if dtype is not _FLOAT64:  # (the sites' products in float32: fk_kernel.site_at's types)
+        site_offsets = site_offsets.astype(dtype)
     joints = parents.shape[0]
     tails = ((2, 7), (joints, 3, 3), (joints, 3, 3), (site_joint.shape[0], 3), (3,),
              (joints, 3))
