@@ -252,20 +252,23 @@ def test_a_joint_writes_its_own_entries_only(placing: bool) -> None:
         assert np.all(np.delete(rot_buf, [j, p], axis=0) == sentinel)
 
 
-def python_fk32(parents: IntArray, offsets: FloatArray, local: Any, root: FloatArray
-                ) -> tuple[FloatArray, Any]:
+def python_fk32(parents: IntArray, offsets: FloatArray, local: Any, root: Any
+                ) -> tuple[Any, Any]:
     """One row's FK as :func:`python_fk` but each rotation product in NumPy float32 scalars
     (every product and sum rounded to float32, left to right; the offsets rounded to float32
-    first), each position the float64 sum of its parent's and the float32 product widened."""
+    first), each position the sum of its parent's and the product in the root's type: for a
+    float64 root the float32 product widened, for a float32 root a float32 sum."""
     n = len(parents)
-    pos, rot = np.empty((n, 3)), np.empty((n, 3, 3), dtype=np.float32)
+    pos, rot = np.empty((n, 3), dtype=root.dtype), np.empty((n, 3, 3), dtype=np.float32)
     pos[0], rot[0] = root, local[0]
     for j in range(1, n):
         p = int(parents[j])
         o = [np.float32(v) for v in offsets[j]]
         for a in range(3):
             p0, p1, p2 = rot[p, a]
-            pos[j, a] = float(pos[p, a]) + float(p0 * o[0] + p1 * o[1] + p2 * o[2])
+            turned = p0 * o[0] + p1 * o[1] + p2 * o[2]
+            pos[j, a] = (float(pos[p, a]) + float(turned) if root.dtype == np.float64
+                         else pos[p, a] + turned)
             for c in range(3):
                 rot[j, a, c] = p0 * local[j, 0, c] + p1 * local[j, 1, c] + p2 * local[j, 2, c]
     return pos, rot
@@ -295,6 +298,16 @@ def test_float32_rows_as_the_python_float32_sums() -> None:
     np.testing.assert_allclose(rot, exact_rot, rtol=0.0, atol=2e-6)
     np.testing.assert_allclose(pos - root[:, None], exact_pos - root[:, None], rtol=0.0,
                                atol=2e-6)
+    # every array float32 (bench_crowd's float32 case): the positions' sums in float32 too
+    root32: Any = root.astype(np.float32)
+    pos32 = np.empty((rows, J, 3), dtype=np.float32)
+    pos32_: Any = pos32
+    off32: Any = offsets.astype(np.float32)
+    fk_kernel.fk_rows(PARENT_ROWS, off32, local, root32, pos32_, rot_)
+    for r in range(rows):
+        want_pos, want_rot = python_fk32(PARENT_ROWS, offsets, local[r], root32[r])
+        assert np.array_equal(pos32[r].view(np.int32), want_pos.view(np.int32)), r
+        assert np.array_equal(rot[r].view(np.int32), want_rot.view(np.int32)), r
     # placed as the pass places them: from the origin, pos * h + root in float64, rounded once
     placed: Any = np.empty((J, 3), dtype=np.float32)
     for r in range(rows):
