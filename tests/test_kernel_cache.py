@@ -102,3 +102,11 @@ def test_the_package_s_lanes_module_counts_as_a_kernel_source() -> None:
     from freewalk.compiled import PACKAGE, kernel_sources
 
     assert PACKAGE / "model" / "lanes.py" in kernel_sources(PACKAGE)
+
+
+def test_the_package_s_compile_options_count_as_a_kernel_source() -> None:
+    # (numba keys a cached kernel on its own source, not on the options it was compiled with:
+    # an edit of freewalk.compiled's jit, e.g. its nogil, must drop the caches too)
+    from freewalk.compiled import PACKAGE, kernel_sources
+
+    assert PACKAGE / "compiled.py" in kernel_sources(PACKAGE)

@@ -38,9 +38,11 @@ PACKAGE = Path(__file__).resolve().parent
 """The package's folder, where the kernel sources and their ``__pycache__`` folders are."""
 
 
-INLINED = ("lanes.py",)
+INLINED = ("lanes.py", "compiled.py")
 """Modules that hold no kernel but code compiled into kernels (:mod:`freewalk.model.lanes`'
-intrinsics): their sources count as kernel sources, so an edit drops the caches too."""
+intrinsics) or the options they are compiled with (this module's :func:`jit`: numba's cache
+is keyed on a kernel's own source, not on its options): their sources count as kernel
+sources, so an edit drops the caches too."""
 
 
 def kernel_sources(root: Path) -> list[Path]:
@@ -120,15 +122,17 @@ def drop_stale_caches(root: Path = PACKAGE) -> list[Path]:
 
 
 def jit(f: F) -> F:
-    """numba's ``njit`` with the on-disk cache and NumPy's float semantics, keeping ``f``'s
-    signature for the type checker (numba has no type stubs)."""
-    return cast(F, numba.njit(cache=True, error_model="numpy")(f))
+    """numba's ``njit`` with the on-disk cache, NumPy's float semantics and the GIL released
+    while it runs (``nogil``: another Python thread runs meanwhile, e.g. an export's writer,
+    :mod:`freewalk.io.overlap`; the machine code is the same), keeping ``f``'s signature for
+    the type checker (numba has no type stubs)."""
+    return cast(F, numba.njit(cache=True, error_model="numpy", nogil=True)(f))
 
 
 def parallel_jit(f: F) -> F:
     """:func:`jit` with numba's parallel loops: ``numba.prange`` in ``f`` splits its
     iterations between threads."""
-    return cast(F, numba.njit(cache=True, error_model="numpy", parallel=True)(f))
+    return cast(F, numba.njit(cache=True, error_model="numpy", nogil=True, parallel=True)(f))
 
 
 def load_cached_without_registries() -> bool:

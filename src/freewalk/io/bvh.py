@@ -68,6 +68,7 @@ from freewalk.checks import BoolArray, FloatArray, IntArray
 from freewalk.errors import ParameterError
 from freewalk.io.atomic import atomic_output, check_output
 from freewalk.io.fixed_text import format_rows
+from freewalk.io.overlap import each_chunk
 from freewalk.io.rigs import (
     Layout,
     RigOptions,
@@ -80,7 +81,7 @@ from freewalk.model import steady_math
 from freewalk.model.rotations import axis_rotation
 
 if TYPE_CHECKING:
-    from freewalk.walking.clip import ClipStream, Motion
+    from freewalk.walking.clip import Chunk, ClipStream, Motion
     from freewalk.walking.records import Pose
 
 Progress = Callable[[int, int], None]
@@ -432,6 +433,7 @@ def write_bvh(clip: Motion | ClipStream, path: str | Path,
     if isinstance(clip, Motion):
         _check_frames(clip.pose, len(clip.joints))
     layout = make_layout(clip.skeleton, rig)
+    computed = not isinstance(clip, Motion)
     if not rig.is_default:
         clip = rigged(clip, layout)
     stream = as_stream(clip, CHUNK_FRAMES)
@@ -447,7 +449,8 @@ def write_bvh(clip: Motion | ClipStream, path: str | Path,
     angles = AngleStream()
     with atomic_output(out) as tmp, open(tmp, "w", encoding="ascii", newline="\n") as fh:
         fh.write(header)
-        for chunk in stream:
+
+        def write(chunk: Chunk) -> int:
             pose = chunk.pose
             _check_frames(pose, len(stream.joints), f"chunk {chunk.start}:{chunk.stop}")
             rows, (root_pos, *under) = angles.feed(
@@ -459,8 +462,11 @@ def write_bvh(clip: Motion | ClipStream, path: str | Path,
                 sl = slice(k, k + CHUNK_FRAMES)
                 values = np.concatenate([root_pos[sl], rows[sl]], axis=1) + 0.0
                 fh.write(format_rows(values))  # "%.6f" each, by a space, rows by "\n"
-            if progress is not None:
-                progress(chunk.stop, frames)
+            return chunk.stop
+
+        # (a stream's chunks written by a second thread while the next is computed, from
+        # two threads: freewalk.io.overlap)
+        each_chunk(stream, write, progress, frames, computed=computed)
         if angles.emitted != frames:
             raise ParameterError("clip.frames", angles.emitted, f"the {frames} frames announced")
     return out
