@@ -62,10 +62,14 @@ def _overlapped(chunks: Iterable[C], write: Callable[[C], int],
     def writer() -> None:
         while (chunk := todo.get()) is not _STOP:
             try:
-                done.put((write(chunk), None))  # type: ignore[arg-type]
+                frames = write(chunk)  # type: ignore[arg-type]
             except BaseException as exc:  # (raised again in the caller's thread)
                 done.put((0, exc))
                 return
+            # (the chunk let go before the caller hears of it: the next chunk it computes
+            # takes its memory again, freewalk.model.pose.Blocks, not a fresh block)
+            del chunk
+            done.put((frames, None))
 
     thread = threading.Thread(target=writer, name="freewalk-writer", daemon=True)
     thread.start()
