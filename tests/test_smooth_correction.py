@@ -2505,3 +2505,61 @@ def _others_held(s: Any, s0: Any, r: Any, r0: Any) -> None:
     assert s.landing_excess_mm <= s0.landing_excess_mm + 0.05, (s, s0)
     assert r.sliding_max_mm <= r0.sliding_max_mm + 0.05, (r, r0)
     assert r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)
+
+
+def test_constraint_4_s_turn_point_goes_from_heel_to_ball_over_a_band_once_landed() -> None:
+    # session 23: the heel's share of the point a foot on the floor turns about is the logistic
+    # function of its coach's pitch over a softness that comes in from FLAT_SOFTNESS (0.005 rad)
+    # at the strike to FLAT_TURN_SOFTNESS (0.05 rad) from FLAT_TURN_TIME (0.07 s) of the contact
+    # on, by a smootherstep of the contact's time (halfway at 0.035 s: 0.0275 rad)
+    from freewalk.walking import plan
+
+    pitch = np.array([[0.2, 0.02], [0.0, -0.01], [-0.05, 0.1]])
+    since = np.array([[0.0, 0.0], [0.035, 0.035], [0.5, 0.07]])
+    soft = np.array([[0.005, 0.005], [0.0275, 0.0275], [0.05, 0.05]])
+    np.testing.assert_allclose(plan._flat_turn_heel(pitch, since),
+                               1.0 / (1.0 + np.exp(-pitch / soft)), rtol=0.0, atol=1e-12)
+    np.testing.assert_allclose(plan._flat_turn_heel(np.array([0.0, 0.05]), np.array([1.0, 1.0])),
+                               [0.5, 1.0 / (1.0 + np.exp(-1.0))], rtol=0.0, atol=1e-12)
+
+
+def test_constraint_4_s_let_go_turns_the_foot_from_heel_to_ball_over_several_frames(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 23: at the heel's rise the coach's pitch crosses 0 as the lay-flat lets the foot go
+    # to constraint 3's pitches; over FLAT_SOFTNESS the point the foot turns about went from heel
+    # to ball within a frame or two, and the stance knee followed. Default gait, VR 2.5, 5 s,
+    # line, constraint 4, against the sharp switch (FLAT_TURN_SOFTNESS = FLAT_SOFTNESS): the
+    # knee's third differences over frames +8..+23 after each strike (the let-go) 179,800 ->
+    # 130,900 m/s^3, jitter 1.491 -> 1.372 times its coach's, the correction's largest change a
+    # frame 5.52 -> 4.79 deg, RMSE 4.66 -> 4.59 deg. The softness comes in after the strike: tired
+    # at VR 0.6 (its toes land 0.03-0.09 rad up) turned part way about its ball in the air when
+    # soft from the strike (FLAT_TURN_TIME = 0: landing excess 1.06 mm, jitter 1.711), not with it
+    # (0.00 mm, 1.426; 1.484 with the sharp switch). Constraint 3 to the bit
+    from freewalk.walking import plan
+
+    def walks() -> tuple[Motion, Motion, Motion]:
+        kw: dict[str, Any] = {"vr": parse_schedule(0.6), "style": "tired"}
+        return (_line_walks(2.5, 4)[0], walk_clip(5.0, 60, constraint=4, **kw),
+                _line_walks(2.5, 3)[0])
+
+    fast, tired, m3 = walks()
+    coach = _line_walks(2.5, 0)[0]
+    tired_coach = walk_clip(5.0, 60, constraint=0, vr=parse_schedule(0.6), style="tired")
+    with monkeypatch.context() as mp:
+        mp.setattr(plan, "FLAT_TURN_TIME", 0.0)
+        tired_soon = walk_clip(5.0, 60, constraint=4, vr=parse_schedule(0.6), style="tired")
+    monkeypatch.setattr(plan, "FLAT_TURN_SOFTNESS", plan.FLAT_SOFTNESS)
+    fast0, tired0, m30 = walks()
+    assert np.array_equal(m3.pose.positions, m30.pose.positions)
+    knee, knee0 = (_strike_thirds(m, ("Leg",), (8, 24), (60, 30)) for m in (fast, fast0))
+    assert knee < 0.85 * knee0, (knee, knee0)
+    s, s0 = smoothness_measures(fast, coach), smoothness_measures(fast0, coach)
+    r, r0 = contact_measures(fast), contact_measures(fast0)
+    assert s.jitter_ratio < s0.jitter_ratio - 0.08, (s, s0)
+    assert r.correction_jump_deg < r0.correction_jump_deg - 0.4, (r, r0)
+    assert r.coach_rmse_deg < min(5.0, r0.coach_rmse_deg), (r, r0)
+    _others_held(s, s0, r, r0)
+    t, t0, t_soon = (smoothness_measures(m, tired_coach) for m in (tired, tired0, tired_soon))
+    assert t.landing_excess_mm <= t0.landing_excess_mm + 0.01, (t, t0)
+    assert t.landing_excess_mm < t_soon.landing_excess_mm - 0.5, (t, t_soon)
+    assert t.jitter_ratio < min(t0.jitter_ratio, t_soon.jitter_ratio), (t, t0, t_soon)

@@ -744,6 +744,26 @@ the pelvis at fast speeds: rounded over FLAT_SOFTNESS before, the edge was cross
 frames at VR 2.5, where the coach's heel rises by 0.035 rad a frame; the ankle's target
 turned up by 5 mm/frame^2 while the stance leg was at its reach, and its knee, nearly
 straight, popped: 1.6-1.7 times the coach's largest second difference.)"""
+FLAT_TURN_SOFTNESS = 0.05
+"""Constraint 4: radians of its coach's pitch over which the point a foot on the floor turns
+about goes from its heel (toes up) to its ball (heel rising), a sigmoid of the pitch
+(:func:`_flat_turn_heel`), once FLAT_TURN_TIME of the contact has passed (FLAT_SOFTNESS before
+session 23, at every time). The coach's pitch crosses 0 at the heel's rise, where the
+lay-flat lets go of the foot (:func:`_flat_let_go`) and the foot takes constraint 3's pitches
+back: over FLAT_SOFTNESS the point jumped from heel to ball within a frame or two (0.995, 0.35,
+0.001 at frames +14..+16 after a strike, default gait at VR 2.5, the coach's heel rising 0.033
+rad a frame), the foot's move about it with it, and the stance knee followed (the C4 clip's
+third differences over C3's at the let-go, frames -6..+6 about it, 19,400 -> 5,600 m/s^3
+summed over the joints; jitter 1.489 -> 1.369 times its coach's). 0.04-0.06 measured alike
+(session 23)."""
+FLAT_TURN_TIME = 0.07
+"""Seconds of a contact over which that softness comes in from FLAT_SOFTNESS (a smootherstep
+of the contact's time, :func:`_flat_turn_heel`; 0: FLAT_TURN_SOFTNESS from the strike on). A
+foot landing with its toes barely up (tired, brisk and limp_left at VR 0.3-0.6, 0.03-0.09 rad)
+turns about its heel as it comes down: soft from the strike (0.04), the point went part way to
+its ball in the air, and the landing foot moved more than its coach's (tired on a line at VR
+0.6: 0.89 mm, jitter 1.484 -> 1.717). 0.05-0.1 s measured alike (the C4 grid's walks
+1.485-1.486 at 0.04), 0.15 s 1.491."""
 N_OFFSET = 7
 """A foot's offset from its coach: translation (3), rotation vector (3), roll (1)."""
 LET_GO_PHASE = 0.3
@@ -1861,7 +1881,7 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
     rot_4 = rot_f + (1.0 - w)[..., None] * other - pitch_4[..., None] * lateral
     # (the point it turns about: heel or ball, where constraint 3 has it, or, flat, the ball
     # on its anchor at the height the pivot hovers at while a landed foot comes down)
-    heel = sigmoid(pitch / FLAT_SOFTNESS)[..., None]
+    heel = _flat_turn_heel(pitch, ch.sup.since)[..., None]
     about = ch.ball + heel * (ch.sites[..., 0, :] - ch.ball)
     fixed = ((1.0 - w)[..., None] * _rotated(rot_s, ch.ball + d_s, about, ch.ball)
              + w[..., None] * _rotated(rot_f, ball_f, about, ch.ball))
@@ -1874,6 +1894,21 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
     w_roll = _flat_roll(by_pitch * leave * ch.contact, ch.sup.since)
     return (d_4, np.asarray(rot_4), np.asarray(roll + w_roll * (level - roll)), strike[-1],
             flat)
+
+
+def _flat_turn_heel(pitch: FloatArray, since: FloatArray) -> FloatArray:
+    """Constraint 4: the heel's share (F, ..., 2) of the point a foot turns about (its ball's
+    the rest), a sigmoid of its coach's ``pitch`` (toes up: heel) over a softness that comes
+    in from FLAT_SOFTNESS to FLAT_TURN_SOFTNESS over FLAT_TURN_TIME of its contact (``since``,
+    seconds; a smootherstep): sharp where a foot lands, so that a foot coming down turns about
+    its heel on the floor; soft where the heel rises, so that the point moves over the frames
+    in which the lay-flat lets the foot go (FLAT_TURN_SOFTNESS = FLAT_SOFTNESS: the share as
+    before session 23, to the bit)."""
+    soft: FloatArray | float = FLAT_TURN_SOFTNESS
+    if FLAT_TURN_TIME > 0.0:
+        soft = FLAT_SOFTNESS + (FLAT_TURN_SOFTNESS - FLAT_SOFTNESS) * smootherstep(
+            clip(since / FLAT_TURN_TIME, 0.0, 1.0))
+    return sigmoid(pitch / soft)
 
 
 def _flat_reach_band(ch: Chunk) -> FloatArray:
