@@ -1840,7 +1840,9 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
     FLAT_HAND, :func:`_flat_hand_over`, and by FLAT_HAND_TIMED of it taken by that ease alone,
     :func:`_flat_hand_timed`; the roll keeps the weight by the pitch) or the coach's falls
     over FLAT_BAND beyond FLAT_LEAVE: no switch inside a frame. The foot turns about its heel
-    while its toes are up, about its ball as its heel rises; its roll comes level across
+    while its toes are up, about its ball as its heel rises, the point handed from one to the
+    other over a band of its coach's pitch once landed (:func:`_flat_turn_heel`); its roll
+    comes level across
     the floor over FLAT_ROLL_TIME of a contact (:func:`_flat_roll`). Returns the move, the
     coach's pitch at each foot's last strike (:func:`_strike_pitch`, its last frame) and the
     let-go filter's carry (:func:`_flat_let_go`)."""
