@@ -2505,3 +2505,31 @@ def _others_held(s: Any, s0: Any, r: Any, r0: Any) -> None:
     assert s.landing_excess_mm <= s0.landing_excess_mm + 0.05, (s, s0)
     assert r.sliding_max_mm <= r0.sliding_max_mm + 0.05, (r, r0)
     assert r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)
+
+
+def test_the_pelvis_rises_through_a_slower_filter_at_the_middle_speeds(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 23: at VR 0.6-1.4 the knees are 62-89 % of the corrected walk's jitter over its
+    # coach's and the 13 joints on the pelvis 8-25 %; the pelvis offset's third differences
+    # are largest in the loading response and the push-off, where a leg's need for the
+    # pelvis down falls and the offset rises after it through DZ_RISE_TIME's 0.03 s. Between
+    # about 0.55 and 1.1 Hz it rises through 0.05 s (DZ_RISE_TIME_MID). Default gait, 5 s,
+    # line, C3: VR 0.6's jitter falls (1.230 against 1.284 times its coach's), and so do the
+    # pelvis's own third differences; RMSE to the coach rises by 0.3 deg (the pelvis lower a
+    # little longer); VR 0.3 and 2.5 (outside the band) the same to the bit
+    from freewalk.model.skeleton import JOINTS
+    from freewalk.walking import plan
+
+    def pelvis_thirds(m: Motion) -> float:
+        hips = m.pose.positions[60:, JOINTS.index("Hips")]
+        return float(np.linalg.norm(np.diff(hips, n=3, axis=0), axis=-1).mean()) * 60.0 ** 3
+
+    m, coach = _line_walks(0.6)
+    off = {"DZ_RISE_TIME_MID": plan.DZ_RISE_TIME}
+    s, s0, r, r0 = _gated_change(monkeypatch, 0.6, (0.3, 2.5), off)
+    assert s.jitter_ratio < s0.jitter_ratio - 0.03, (s, s0)
+    assert r.coach_rmse_deg < min(5.0, r0.coach_rmse_deg + 0.4), (r, r0)
+    assert r.correction_jump_deg < 3.0, r
+    m0 = _line_walks(0.6)[0]  # (without: _gated_change left the constant patched)
+    excess, excess0 = (pelvis_thirds(x) - pelvis_thirds(coach) for x in (m, m0))
+    assert excess < 0.8 * excess0, (excess, excess0)

@@ -41,7 +41,7 @@ from freewalk.walking.plan_kernel import (
     saturate_args,
     smooth_ease_rows,
 )
-from freewalk.walking.smooth_kernel import lookahead_rows, lowpass_rows
+from freewalk.walking.smooth_kernel import lookahead_rows, lowpass_rows, lowpass_timed_rows
 
 # (the constants' places in ``consts``; the first six are pelvis_need_rows's own)
 _NEED = 6
@@ -154,14 +154,15 @@ def need_ahead_rows(hip: FloatArray, ankle: FloatArray, ankle_t: FloatArray,
 
 @jit
 def offset_rows(keep: FloatArray, tangent: FloatArray, times: FloatArray, dt: FloatArray,
-                since: FloatArray, consts: FloatArray, smooth: bool, carry: FloatArray,
-                out: FloatArray) -> None:
+                since: FloatArray, consts: FloatArray, rise_time: FloatArray, smooth: bool,
+                carry: FloatArray, out: FloatArray) -> None:
     """The pelvis offset's second pass, from :func:`need_ahead_rows`'s ``keep`` and the
     tangents of its arguments (``tangent`` (2, F B)), into ``out`` (F, B).
 
     The saturations, ``dz = -saturate(soft, limit)`` and ``allowed = -saturate(now,
-    limit)``; ``dz`` through the rise filter (DZ_RISE_TIME, its smooth minimum
-    DZ_RISE_SOFTNESS; none where DZ_RISE_TIME <= 0) from ``carry[2]``; then, where ``smooth``,
+    limit)``; ``dz`` through the rise filter (its time constant ``rise_time`` (F, B) seconds,
+    :func:`freewalk.walking.plan._rise_time`, its smooth minimum DZ_RISE_SOFTNESS; none
+    where DZ_RISE_TIME <= 0) from ``carry[2]``; then, where ``smooth``,
     through the smoothing's filter (DZ_SMOOTH_TIME) from ``carry[3]``, ``lagged``, kept below
     ``cap``, the tail-less rounded minimum (DZ_SMOOTH_ROUNDING) of ``allowed`` less
     DZ_SMOOTH_MARGIN and dz + DZ_SMOOTH_LAG, by another: ``-ramp_max(-lagged, -cap)``, eased
@@ -175,8 +176,8 @@ def offset_rows(keep: FloatArray, tangent: FloatArray, times: FloatArray, dt: Fl
     dz, allowed = both[0], both[1]
     if consts[_RISE_TIME] > 0.0:
         risen = np.empty(n)
-        _lowpass(dz.reshape(frames, walkers), dt, consts[_RISE_TIME], consts[_RISE_SOFTNESS],
-                 True, carry[2], risen.reshape(frames, walkers))
+        lowpass_timed_rows(dz.reshape(frames, walkers), dt, rise_time, consts[_RISE_SOFTNESS],
+                           True, carry[2], risen.reshape(frames, walkers))
         dz = risen
     flat = out.reshape(n)
     if not smooth:

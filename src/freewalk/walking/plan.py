@@ -473,6 +473,18 @@ DZ_RISE_SOFTNESS = 0.002
 """Width (metres) of the smooth minimum that keeps it below what the legs allow (0.5 mm
 before session 8: the pelvis falling with a leg's reach turned within a frame or two, and
 the knees, nearly straight, carried the turn many times over)."""
+DZ_RISE_TIME_MID = 0.05
+"""DZ_RISE_TIME at the slow and middle speeds (session 23; :func:`_rise_time`): between
+DZ_RISE_MID_FC[1] and [2] Hz the pelvis offset rises through a filter of 0.05 s, blended by
+smootherstep of the cycle frequency to DZ_RISE_TIME below [0] and above [3] (exactly
+DZ_RISE_TIME there). The offset's third differences are largest in the loading response and
+the push-off, where a leg's need for the pelvis down falls and the offset rises after it:
+at VR 0.6-1.4 the knees are 62-89 % of the jitter's excess over the coach's and the 13
+joints on the pelvis 8-25 %. Not at VR 0.3 (limp_left there is 4.85-4.98 deg from its coach,
+issue 4's bound 5) nor at VR 2.5 (the knee's jumps there rose by 0.9 deg)."""
+DZ_RISE_MID_FC = (0.45, 0.55, 1.1, 1.3)
+"""The cycle frequencies (Hz, read from Ds% as :func:`_slow_band` reads it) of
+DZ_RISE_TIME_MID's band: rising from 0 at [0] to 1 by [1], 1 to [2], falling to 0 by [3]."""
 DZ_SMOOTH_TIME = 0.008
 """Time constant (seconds) of the critically damped low-pass, both ways, the pelvis offset
 goes through last (:func:`_pelvis_smoothed`; 0: none). Session 15: the offset's third
@@ -2618,7 +2630,8 @@ def _pelvis(ch: Chunk, tg: Targets) -> tuple[FloatArray, FloatArray, FloatArray,
     """The pelvis offset (F, ...): lowered by what the legs need to reach their ankles'
     targets, and otherwise raised or lowered with the feet, so that the legs keep their
     coach's bend: a preference, followed through a critically damped low-pass filter
-    (DZ_TIME: it never shakes the upper body); it rises through a filter (DZ_RISE_TIME),
+    (DZ_TIME: it never shakes the upper body); it rises through a filter (DZ_RISE_TIME;
+    DZ_RISE_TIME_MID at the slow and middle speeds, :func:`_rise_time`),
     never above what the legs allow (released by a leg that takes off, it rises over
     DZ_RISE_TIME), saturated within DZ_LIMIT of the leg's share of the height.
 
@@ -2687,13 +2700,24 @@ def _pelvis(ch: Chunk, tg: Targets) -> tuple[FloatArray, FloatArray, FloatArray,
                                   filt, last_in, rise_in, smooth_in, table_in, consts, uneven,
                                   PREFER_UNCLEARED and uneven, ahead, keep, arg, carry_r,
                                   table if one else table.reshape(walkers, LOOKAHEAD_BINS))
+    rise_time, = contiguous_rows(shape[:-1], (frames, walkers), _rise_time(ch), dtype=_F64)
     pelvis_kernel.offset_rows(keep, np.tanh(arg, out=arg), t, dt,
-                              since if since.ndim == 1 else since.reshape(-1), consts, smooth,
-                              carry_r, dz if one else dz.reshape(frames, walkers))
+                              since if since.ndim == 1 else since.reshape(-1), consts,
+                              rise_time, smooth, carry_r,
+                              dz if one else dz.reshape(frames, walkers))
     looked = (table, carry[1]) if ahead else (state.need_table, state.need_last)
     rise = carry[2] if DZ_RISE_TIME > 0.0 else state.dz_rise
     smoothed = (carry[3], since) if smooth else (state.dz_smooth, state.dz_smooth_since)
     return dz, carry[0], rise, smoothed, looked[0], looked[1]
+
+
+def _rise_time(ch: Chunk) -> FloatArray:
+    """The time constant (F, ...) seconds of the pelvis offset's rise filter
+    (:func:`_pelvis`): DZ_RISE_TIME, towards DZ_RISE_TIME_MID by the gate of the walk's cycle
+    frequency over DZ_RISE_MID_FC (:func:`_fc_band`; exactly DZ_RISE_TIME outside it)."""
+    stance = np.asarray(ch.pred.stance, dtype=np.float64)
+    gate = _fc_band(stance, DZ_RISE_MID_FC)
+    return np.asarray(DZ_RISE_TIME + (DZ_RISE_TIME_MID - DZ_RISE_TIME) * gate)
 
 
 def _swing_lift(ch: Chunk, tg: Targets, rel: Release, dz: FloatArray
@@ -2860,7 +2884,14 @@ def _flat_swing_gate(stance: _Real) -> _Real:
     """:func:`_flat_swing_follow`'s gate by cycle frequency at the support's share
     ``stance``: 0 below FLAT_SWING_LOW_FC[0] Hz, rising to 1 by [1], 1 to [2], falling to 0
     by [3] (never -0: both bands are at least +0)."""
-    lo_in, hi_in, lo_out, hi_out = FLAT_SWING_LOW_FC
+    return _fc_band(stance, FLAT_SWING_LOW_FC)
+
+
+def _fc_band(stance: _Real, fcs: tuple[float, float, float, float]) -> _Real:
+    """A band of cycle frequency at the support's share ``stance``: 0 below ``fcs[0]`` Hz,
+    rising by a smootherstep to 1 by [1], 1 to [2], falling to 0 by [3] (never -0: both
+    edges are at least +0)."""
+    lo_in, hi_in, lo_out, hi_out = fcs
     return (_band_of(stance, 1.0, 0.0, (lo_in, hi_in))
             * _band_of(stance, 0.0, 1.0, (lo_out, hi_out)))
 

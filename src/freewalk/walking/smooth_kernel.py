@@ -49,12 +49,7 @@ def lowpass_rows(x: FloatArray, dt: FloatArray, decay: FloatArray, w: float,
     frames, rows = x.shape
     again = restart.shape[0] > 0
     for m in range(rows):
-        y = carry[m, 0]
-        v = carry[m, 1]
-        if not math.isfinite(y):
-            y = x[0, m] if frames else 0.0
-        if not math.isfinite(v):
-            v = 0.0
+        y, v = _lowpass_start(x, carry, m)
         for k in range(frames):
             xk = x[k, m]
             if again:
@@ -67,20 +62,28 @@ def lowpass_rows(x: FloatArray, dt: FloatArray, decay: FloatArray, w: float,
                 if not math.isfinite(y):
                     y = xk
                     v = 0.0
+            y, v = _lowpass_step(y, v, xk, dt[k], decay[k], w, below, soft)
+            out[k, m] = y
+        carry[m, 0] = y
+        carry[m, 1] = v
+
+
+@_jit
+def lowpass_timed_rows(x: FloatArray, dt: FloatArray, tau: FloatArray, below: float,
+                       soft: bool, carry: FloatArray, out: FloatArray) -> None:
+    """:func:`lowpass_rows`'s filter (no restarts) with a time constant of its own at each
+    frame and row, ``tau`` (F, M) seconds: w = 1 / tau and the decay exp(-w dt) taken per
+    frame and row, as a caller of :func:`lowpass_rows` takes them for one constant (the same
+    bits where ``tau`` is that constant). Session 23: the pelvis offset's rise filter, whose
+    time constant follows the walk's cycle frequency
+    (:func:`freewalk.walking.plan._rise_time`)."""
+    frames, rows = x.shape
+    for m in range(rows):
+        y, v = _lowpass_start(x, carry, m)
+        for k in range(frames):
+            w = 1.0 / tau[k, m]
             step = dt[k]
-            e = y - xk
-            free = xk + (e + (v + w * e) * step) * decay[k]
-            v_free = (v - (v + w * e) * w * step) * decay[k]
-            if soft:
-                a = -free
-                b = -xk
-                d = a - b
-                new = -(0.5 * (a + b + math.sqrt(d * d + below * below)))
-                v = v_free + (new - free) / max(step, 1e-9) if step > 0.0 else v_free
-                y = new
-            else:
-                y = free
-                v = v_free
+            y, v = _lowpass_step(y, v, x[k, m], step, math.exp(-w * step), w, below, soft)
             out[k, m] = y
         carry[m, 0] = y
         carry[m, 1] = v
@@ -111,6 +114,37 @@ def _inline(f: F) -> F:
     bins' reader, and the four chains of :func:`_ahead4` could not overlap across calls.)"""
     inlined: F = register_jitable(inline="always")(f)
     return inlined
+
+
+@_inline
+def _lowpass_start(x: FloatArray, carry: FloatArray, m: int) -> tuple[float, float]:
+    """Row ``m``'s carried (value, rate) of the low-pass filter: a value that is not finite
+    (no frame before) at rest on the first frame's input of ``x`` (F, M) (0 with no frame),
+    a rate that is not finite at 0."""
+    y = carry[m, 0]
+    v = carry[m, 1]
+    if not math.isfinite(y):
+        y = x[0, m] if x.shape[0] else 0.0
+    if not math.isfinite(v):
+        v = 0.0
+    return y, v
+
+
+@_inline
+def _lowpass_step(y: float, v: float, xk: float, step: float, decay: float, w: float,
+                  below: float, soft: bool) -> tuple[float, float]:
+    """One frame of :func:`lowpass_rows`'s filter from (``y``, ``v``) with the input held at
+    ``xk`` over ``step`` seconds (``decay`` = exp(-w step)): the new (value, rate)."""
+    e = y - xk
+    free = xk + (e + (v + w * e) * step) * decay
+    v_free = (v - (v + w * e) * w * step) * decay
+    if soft:
+        a = -free
+        b = -xk
+        d = a - b
+        new = -(0.5 * (a + b + math.sqrt(d * d + below * below)))
+        return new, (v_free + (new - free) / max(step, 1e-9) if step > 0.0 else v_free)
+    return free, v_free
 
 
 @_inline
