@@ -2514,9 +2514,10 @@ def test_the_pelvis_rises_through_a_slower_filter_at_the_middle_speeds(
     # are largest in the loading response and the push-off, where a leg's need for the
     # pelvis down falls and the offset rises after it through DZ_RISE_TIME's 0.03 s. Between
     # about 0.55 and 1.1 Hz it rises through 0.05 s (DZ_RISE_TIME_MID). Default gait, 5 s,
-    # line, C3: VR 0.6's jitter falls (1.230 against 1.284 times its coach's), and so do the
-    # pelvis's own third differences; RMSE to the coach rises by 0.3 deg (the pelvis lower a
-    # little longer); VR 0.3 and 2.5 (outside the band) the same to the bit
+    # line, C3: VR 0.6's jitter 1.223 against 1.277 times its coach's, the Hips' third
+    # differences over their coach's 1.60 against 3.19 m/s^3; RMSE to the coach 3.93 against
+    # 3.62 deg (the pelvis lower a little longer); VR 0.3 and 2.5 (outside the band) the same
+    # to the bit
     from freewalk.model.skeleton import JOINTS
     from freewalk.walking import plan
 
