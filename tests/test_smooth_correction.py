@@ -2516,8 +2516,8 @@ def test_the_pelvis_rises_through_a_slower_filter_at_the_middle_speeds(
     # about 0.55 and 1.1 Hz it rises through 0.05 s (DZ_RISE_TIME_MID). Default gait, 5 s,
     # line, C3: VR 0.6's jitter 1.223 against 1.277 times its coach's, the Hips' third
     # differences over their coach's 1.60 against 3.19 m/s^3; RMSE to the coach 3.93 against
-    # 3.62 deg (the pelvis lower a little longer); VR 0.3 and 2.5 (outside the band) the same
-    # to the bit
+    # 3.62 deg (the pelvis lower a little longer); VR 0.3 and 2.5 (outside the band) and the
+    # bumpy ramp (constraint 5: its RMSE at VR 1.8 went 4.94 -> 5.03 deg) the same to the bit
     from freewalk.model.skeleton import JOINTS
     from freewalk.walking import plan
 
@@ -2525,9 +2525,15 @@ def test_the_pelvis_rises_through_a_slower_filter_at_the_middle_speeds(
         hips = m.pose.positions[60:, JOINTS.index("Hips")]
         return float(np.linalg.norm(np.diff(hips, n=3, axis=0), axis=-1).mean()) * 60.0 ** 3
 
+    def bumpy() -> FloatArray:
+        kw: dict[str, Any] = {"vr": parse_schedule(1.4), "floor": ramp_and_bumps()}
+        return walk_clip(2.0, 60, constraint=5, **kw).pose.positions
+
     m, coach = _line_walks(0.6)
+    field = bumpy()
     off = {"DZ_RISE_TIME_MID": plan.DZ_RISE_TIME}
     s, s0, r, r0 = _gated_change(monkeypatch, 0.6, (0.3, 2.5), off)
+    assert np.array_equal(field, bumpy())  # (not on a height field)
     assert s.jitter_ratio < s0.jitter_ratio - 0.03, (s, s0)
     assert r.coach_rmse_deg < min(5.0, r0.coach_rmse_deg + 0.4), (r, r0)
     assert r.correction_jump_deg < 3.0, r

@@ -481,7 +481,8 @@ DZ_RISE_TIME there). The offset's third differences are largest in the loading r
 the push-off, where a leg's need for the pelvis down falls and the offset rises after it:
 at VR 0.6-1.4 the knees are 62-89 % of the jitter's excess over the coach's and the 13
 joints on the pelvis 8-25 %. Not at VR 0.3 (limp_left there is 4.85-4.98 deg from its coach,
-issue 4's bound 5) nor at VR 2.5 (the knee's jumps there rose by 0.9 deg)."""
+issue 4's bound 5), nor at VR 2.5 (the knee's jumps there rose by 0.9 deg), nor on a height
+field (constraint 5)."""
 DZ_RISE_MID_FC = (0.45, 0.55, 1.1, 1.3)
 """The cycle frequencies (Hz, read from Ds% as :func:`_slow_band` reads it) of
 DZ_RISE_TIME_MID's band: rising from 0 at [0] to 1 by [1], 1 to [2], falling to 0 by [3]."""
@@ -2714,8 +2715,12 @@ def _pelvis(ch: Chunk, tg: Targets) -> tuple[FloatArray, FloatArray, FloatArray,
 def _rise_time(ch: Chunk) -> FloatArray:
     """The time constant (F, ...) seconds of the pelvis offset's rise filter
     (:func:`_pelvis`): DZ_RISE_TIME, towards DZ_RISE_TIME_MID by the gate of the walk's cycle
-    frequency over DZ_RISE_MID_FC (:func:`_fc_band`; exactly DZ_RISE_TIME outside it)."""
+    frequency over DZ_RISE_MID_FC (:func:`_fc_band`; exactly DZ_RISE_TIME outside it, and on
+    a height field: there the pelvis lower a little longer took the bumpy ramp at VR 1.8 to
+    5.03 deg from its coach, over issue 4's 5)."""
     stance = np.asarray(ch.pred.stance, dtype=np.float64)
+    if ch.variant.uneven:
+        return np.full(stance.shape, DZ_RISE_TIME)
     gate = _fc_band(stance, DZ_RISE_MID_FC)
     return np.asarray(DZ_RISE_TIME + (DZ_RISE_TIME_MID - DZ_RISE_TIME) * gate)
 
