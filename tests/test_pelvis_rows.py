@@ -10,6 +10,7 @@ crowd at 3)."""
 
 from __future__ import annotations
 
+import math
 from types import SimpleNamespace
 from typing import Any, cast
 
@@ -44,8 +45,7 @@ def numpy_pelvis(ch: Any, tg: Any) -> tuple[Any, ...]:
     else:
         soft, table, last = now, st.need_table, st.need_last
     dz, allowed = -saturate(soft, limit), -saturate(now, limit)
-    dz, dz_rise = lowpass(dz, times, st.dz_rise, st.last_time, plan.DZ_RISE_TIME,
-                          below=plan.DZ_RISE_SOFTNESS, steps=steps)
+    dz, dz_rise = numpy_rise(ch, dz)
     if plan.DZ_SMOOTH_TIME > 0.0 and ahead_on:
         if plan.DZ_SMOOTH_EASE > 0.0:
             dz, dz_smooth, since = numpy_smoothed(ch, dz, allowed)
@@ -61,6 +61,38 @@ def numpy_pelvis(ch: Any, tg: Any) -> tuple[Any, ...]:
     else:
         dz_smooth, since = st.dz_smooth, st.dz_smooth_since
     return dz, dz_filter, dz_rise, (dz_smooth, since), table, last
+
+
+def numpy_rise(ch: Any, dz: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """The rise filter with its time constant per frame and walker (``plan._rise_time``,
+    session 23; none where DZ_RISE_TIME <= 0): the exact step of ``smooth.lowpass``'s
+    docstring, frame after frame in Python floats, its smooth minimum fed back."""
+    st, steps = ch.state, ch.steps
+    if plan.DZ_RISE_TIME <= 0.0:
+        return dz, st.dz_rise
+    frames = dz.shape[0]
+    x = np.asarray(dz, dtype=np.float64).reshape(frames, -1)
+    tau = np.broadcast_to(plan._rise_time(ch), dz.shape).reshape(frames, -1)
+    carry = np.array(np.broadcast_to(st.dz_rise, (*dz.shape[1:], 2)), dtype=np.float64)
+    carry = carry.reshape(-1, 2)
+    below = plan.DZ_RISE_SOFTNESS
+    out = np.empty(x.shape)
+    for m in range(x.shape[1]):
+        y, v = float(carry[m, 0]), float(carry[m, 1])
+        y = y if math.isfinite(y) else (float(x[0, m]) if frames else 0.0)
+        v = v if math.isfinite(v) else 0.0
+        for k in range(frames):
+            xk, step = float(x[k, m]), float(steps[k])
+            w = 1.0 / float(tau[k, m])
+            e = y - xk
+            free = xk + (e + (v + w * e) * step) * math.exp(-w * step)
+            v_free = (v - (v + w * e) * w * step) * math.exp(-w * step)
+            d = -free + xk
+            y = -(0.5 * (-free - xk + math.sqrt(d * d + below * below)))
+            v = v_free + (y - free) / max(step, 1e-9) if step > 0.0 else v_free
+            out[k, m] = y
+        carry[m] = y, v
+    return out.reshape(dz.shape), carry.reshape(*dz.shape[1:], 2)
 
 
 def assert_pelvis_is_numpy(ch: Any, tg: Any) -> None:
@@ -101,6 +133,9 @@ def random_pelvis_chunk(rng: np.random.Generator, shape: tuple[int, ...], uneven
         since.reshape(-1)[0] = np.nan
     ch.pred.time = times
     ch.pred.cycle = SimpleNamespace(phase=phase)
+    # (the support's share Ds% about the rise's band of cycle frequency, plan.DZ_RISE_MID_FC,
+    # fc 0.3-1.5 Hz: outside it, on its edges and inside)
+    ch.pred.stance = rng.uniform(0.54, 0.71, size=shape[:-1])
     ch.steps = time_steps(times, frames, last_time)
     ch.state = SimpleNamespace(dz_filter=carried(2), need_last=last, dz_rise=carried(2),
                                dz_smooth=carried(2), need_table=table, dz_smooth_since=since,

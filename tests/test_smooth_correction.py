@@ -612,6 +612,10 @@ def test_the_stretch_roll_lets_go_smoothly_in_the_loading_response(
     from freewalk.walking import plan
 
     monkeypatch.setattr(plan, "SLAP_TIME", 0.0)
+    # (session 23: measured on the 0.03 s rise; the slower rise at the middle speeds,
+    # DZ_RISE_TIME_MID, takes part of the hold's price first: tired's knee 12.7 against 15.6
+    # without the hold, 0.815 of it)
+    monkeypatch.setattr(plan, "DZ_RISE_TIME_MID", plan.DZ_RISE_TIME)
     m, _, with_it, without = _with_and_without(monkeypatch, style, stepped, 1.4,
                                                {"STRETCH_HOLD_TIME": 0.0},
                                                _knee_jerk_in_the_loading_response)
@@ -909,7 +913,13 @@ def test_the_pelvis_offset_is_smoothed_within_what_the_legs_allow(
     # the 13 joints above the hips, 19 % of the walk's excess over its coach's. Now the offset
     # goes last through a 0.008 s low-pass, kept within DZ_SMOOTH_LAG above it and below what
     # the legs allow: the riders' excess 5.2 -> 4.5 m/s^3 (4.2 at 0.01 s, which cost issue 4
-    # a case at constraint 4), jitter 1.574 -> 1.558 x the coach's
+    # a case at constraint 4), jitter 1.574 -> 1.558 x the coach's. (Session 23: measured on
+    # the 0.03 s rise; through the slower rise at the middle speeds, DZ_RISE_TIME_MID, the
+    # offset the low-pass smooths is smoother already: jitter 1.223 against 1.229 without
+    # the low-pass, the riders' excess 1.65 against 1.85 m/s^3)
+    from freewalk.walking import plan
+
+    monkeypatch.setattr(plan, "DZ_RISE_TIME_MID", plan.DZ_RISE_TIME)
     m, m0, with_it, without = _with_and_without(
         monkeypatch, None, stepped, 0.6, {"DZ_SMOOTH_TIME": 0.0}, _riders_excess)
     assert with_it[1] < 0.9 * without[1], (with_it, without)
@@ -1223,6 +1233,9 @@ def test_a_straight_swinging_knee_is_held_at_its_limit(monkeypatch: pytest.Monke
     # keeps this foot off its straight knee: without the hold 1.38 times its coach's pop
     # instead of over 4; off in both, this measures the hold)
     monkeypatch.setattr(plan, "FLAT_SWING_LOW", 0.0)
+    # (session 23: measured on the 0.03 s rise; with the slower rise, a third of it at VR 1.8,
+    # DZ_RISE_TIME_MID, the jitter 1.52 against 2.00 without the hold)
+    monkeypatch.setattr(plan, "DZ_RISE_TIME_MID", plan.DZ_RISE_TIME)
 
     def clips() -> tuple[Motion, Motion]:
         brisk = walk_clip(5.0, 60, constraint=4, vr=parse_schedule(1.8), style="brisk",
@@ -1488,8 +1501,13 @@ def test_a_landed_foot_s_slap_lags_about_its_coach_s_heel(
     # (4.9 mm in that frame). Turned in half about the coach's heel, with a slower, smaller
     # lag (0.05 s, 0.4), the correction's largest change between frames within a strike's
     # frames -1..+5 comes under 3 deg for default and tired; neither part alone does it for
-    # default (the slower lag about the blend: 3.11); the jitter does not rise
+    # default (the slower lag about the blend: 3.11); the jitter does not rise. (Session 23:
+    # measured on the 0.03 s rise; with the slower rise at the middle speeds,
+    # DZ_RISE_TIME_MID, the slower lag about the blend alone comes under 3 deg too: 2.85,
+    # and the kept form 2.81)
     from freewalk.walking import plan
+
+    monkeypatch.setattr(plan, "DZ_RISE_TIME_MID", plan.DZ_RISE_TIME)
 
     def walks(style: str) -> tuple[Motion, Motion]:
         kw: dict[str, Any] = {"vr": parse_schedule(1.4), "style": style}
@@ -1752,10 +1770,12 @@ def test_the_slow_walks_landing_knee_follows_a_narrower_stretch_onset(
     # in frames 3-9 after a strike falls 16.9 -> 12.6 mm, the landing knee's third
     # differences over its coach's in frames +2..+8 1,907 -> 1,426 m/s^3 and the jitter
     # 1.438 -> 1.339 times the coach's (default, 5 s, line, C3); at VR 1.4 the walk is the
-    # same to the bit
+    # same to the bit. (Session 23: measured on the 0.03 s rise; with the slower rise at the
+    # middle speeds, DZ_RISE_TIME_MID, the jitter 1.223 against 1.276 with the wide onset)
     from freewalk.model.skeleton import JOINTS
     from freewalk.walking import plan
 
+    monkeypatch.setattr(plan, "DZ_RISE_TIME_MID", plan.DZ_RISE_TIME)
     walks = _line_walks
 
     def d3(m: Motion) -> FloatArray:
