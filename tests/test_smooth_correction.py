@@ -612,6 +612,10 @@ def test_the_stretch_roll_lets_go_smoothly_in_the_loading_response(
     from freewalk.walking import plan
 
     monkeypatch.setattr(plan, "SLAP_TIME", 0.0)
+    # (session 23: measured on the 0.03 s rise; the slower rise at the middle speeds,
+    # DZ_RISE_TIME_MID, takes part of the hold's price first: tired's knee 12.7 against 15.6
+    # without the hold, 0.815 of it)
+    monkeypatch.setattr(plan, "DZ_RISE_TIME_MID", plan.DZ_RISE_TIME)
     m, _, with_it, without = _with_and_without(monkeypatch, style, stepped, 1.4,
                                                {"STRETCH_HOLD_TIME": 0.0},
                                                _knee_jerk_in_the_loading_response)
@@ -909,7 +913,13 @@ def test_the_pelvis_offset_is_smoothed_within_what_the_legs_allow(
     # the 13 joints above the hips, 19 % of the walk's excess over its coach's. Now the offset
     # goes last through a 0.008 s low-pass, kept within DZ_SMOOTH_LAG above it and below what
     # the legs allow: the riders' excess 5.2 -> 4.5 m/s^3 (4.2 at 0.01 s, which cost issue 4
-    # a case at constraint 4), jitter 1.574 -> 1.558 x the coach's
+    # a case at constraint 4), jitter 1.574 -> 1.558 x the coach's. (Session 23: measured on
+    # the 0.03 s rise; through the slower rise at the middle speeds, DZ_RISE_TIME_MID, the
+    # offset the low-pass smooths is smoother already: jitter 1.223 against 1.229 without
+    # the low-pass, the riders' excess 1.65 against 1.85 m/s^3)
+    from freewalk.walking import plan
+
+    monkeypatch.setattr(plan, "DZ_RISE_TIME_MID", plan.DZ_RISE_TIME)
     m, m0, with_it, without = _with_and_without(
         monkeypatch, None, stepped, 0.6, {"DZ_SMOOTH_TIME": 0.0}, _riders_excess)
     assert with_it[1] < 0.9 * without[1], (with_it, without)
@@ -1223,6 +1233,9 @@ def test_a_straight_swinging_knee_is_held_at_its_limit(monkeypatch: pytest.Monke
     # keeps this foot off its straight knee: without the hold 1.38 times its coach's pop
     # instead of over 4; off in both, this measures the hold)
     monkeypatch.setattr(plan, "FLAT_SWING_LOW", 0.0)
+    # (session 23: measured on the 0.03 s rise; with the slower rise, a third of it at VR 1.8,
+    # DZ_RISE_TIME_MID, the jitter 1.52 against 2.00 without the hold)
+    monkeypatch.setattr(plan, "DZ_RISE_TIME_MID", plan.DZ_RISE_TIME)
 
     def clips() -> tuple[Motion, Motion]:
         brisk = walk_clip(5.0, 60, constraint=4, vr=parse_schedule(1.8), style="brisk",
@@ -1488,8 +1501,13 @@ def test_a_landed_foot_s_slap_lags_about_its_coach_s_heel(
     # (4.9 mm in that frame). Turned in half about the coach's heel, with a slower, smaller
     # lag (0.05 s, 0.4), the correction's largest change between frames within a strike's
     # frames -1..+5 comes under 3 deg for default and tired; neither part alone does it for
-    # default (the slower lag about the blend: 3.11); the jitter does not rise
+    # default (the slower lag about the blend: 3.11); the jitter does not rise. (Session 23:
+    # measured on the 0.03 s rise; with the slower rise at the middle speeds,
+    # DZ_RISE_TIME_MID, the slower lag about the blend alone comes under 3 deg too: 2.85,
+    # and the kept form 2.81)
     from freewalk.walking import plan
+
+    monkeypatch.setattr(plan, "DZ_RISE_TIME_MID", plan.DZ_RISE_TIME)
 
     def walks(style: str) -> tuple[Motion, Motion]:
         kw: dict[str, Any] = {"vr": parse_schedule(1.4), "style": style}
@@ -1752,10 +1770,12 @@ def test_the_slow_walks_landing_knee_follows_a_narrower_stretch_onset(
     # in frames 3-9 after a strike falls 16.9 -> 12.6 mm, the landing knee's third
     # differences over its coach's in frames +2..+8 1,907 -> 1,426 m/s^3 and the jitter
     # 1.438 -> 1.339 times the coach's (default, 5 s, line, C3); at VR 1.4 the walk is the
-    # same to the bit
+    # same to the bit. (Session 23: measured on the 0.03 s rise; with the slower rise at the
+    # middle speeds, DZ_RISE_TIME_MID, the jitter 1.223 against 1.276 with the wide onset)
     from freewalk.model.skeleton import JOINTS
     from freewalk.walking import plan
 
+    monkeypatch.setattr(plan, "DZ_RISE_TIME_MID", plan.DZ_RISE_TIME)
     walks = _line_walks
 
     def d3(m: Motion) -> FloatArray:
@@ -2565,3 +2585,37 @@ def test_constraint_4_s_let_go_turns_the_foot_from_heel_to_ball_over_several_fra
     assert t.landing_excess_mm <= t0.landing_excess_mm + 0.01, (t, t0)
     assert t.landing_excess_mm < t_soon.landing_excess_mm - 0.5, (t, t_soon)
     assert t.jitter_ratio < min(t0.jitter_ratio, t_soon.jitter_ratio), (t, t0, t_soon)
+
+def test_the_pelvis_rises_through_a_slower_filter_at_the_middle_speeds(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 23: at VR 0.6-1.4 the knees are 62-89 % of the corrected walk's jitter over its
+    # coach's and the 13 joints on the pelvis 8-25 %; the pelvis offset's third differences
+    # are largest in the loading response and the push-off, where a leg's need for the
+    # pelvis down falls and the offset rises after it through DZ_RISE_TIME's 0.03 s. Between
+    # about 0.55 and 1.1 Hz it rises through 0.05 s (DZ_RISE_TIME_MID). Default gait, 5 s,
+    # line, C3: VR 0.6's jitter 1.223 against 1.277 times its coach's, the Hips' third
+    # differences over their coach's 1.60 against 3.19 m/s^3; RMSE to the coach 3.93 against
+    # 3.62 deg (the pelvis lower a little longer); VR 0.3 and 2.5 (outside the band) and the
+    # bumpy ramp (constraint 5: its RMSE at VR 1.8 went 4.94 -> 5.03 deg) the same to the bit
+    from freewalk.model.skeleton import JOINTS
+    from freewalk.walking import plan
+
+    def pelvis_thirds(m: Motion) -> float:
+        hips = m.pose.positions[60:, JOINTS.index("Hips")]
+        return float(np.linalg.norm(np.diff(hips, n=3, axis=0), axis=-1).mean()) * 60.0 ** 3
+
+    def bumpy() -> FloatArray:
+        kw: dict[str, Any] = {"vr": parse_schedule(1.4), "floor": ramp_and_bumps()}
+        return walk_clip(2.0, 60, constraint=5, **kw).pose.positions
+
+    m, coach = _line_walks(0.6)
+    field = bumpy()
+    off = {"DZ_RISE_TIME_MID": plan.DZ_RISE_TIME}
+    s, s0, r, r0 = _gated_change(monkeypatch, 0.6, (0.3, 2.5), off)
+    assert np.array_equal(field, bumpy())  # (not on a height field)
+    assert s.jitter_ratio < s0.jitter_ratio - 0.03, (s, s0)
+    assert r.coach_rmse_deg < min(5.0, r0.coach_rmse_deg + 0.4), (r, r0)
+    assert r.correction_jump_deg < 3.0, r
+    m0 = _line_walks(0.6)[0]  # (without: _gated_change left the constant patched)
+    excess, excess0 = (pelvis_thirds(x) - pelvis_thirds(coach) for x in (m, m0))
+    assert excess < 0.8 * excess0, (excess, excess0)
