@@ -142,7 +142,10 @@ def warm_iterations(steps: FloatArray, phases: bool = False) -> int:
     longer than :data:`WARM_FINE_STEP` or with the mandatory support ranges (``phases``, 5.1
     E's option: a foot is put on the floor for its whole support state wherever its coach
     is, and with two iterations limp_left's first landing at VR 1.0 stayed 1.1 mm above it)."""
-    fine = steps.shape[0] == 0 or float(np.max(steps)) <= WARM_FINE_STEP
+    frames = steps.shape[0]
+    # (one frame, a step's: its own step, without the reduction's Python)
+    fine = frames == 0 or (float(steps[0]) if frames == 1 else float(np.max(steps))) \
+        <= WARM_FINE_STEP
     return WARM_ITERATIONS if fine and not phases else WARM_ITERATIONS_COARSE
 
 

@@ -1268,7 +1268,7 @@ def _landing_glide(ch: Chunk, pv: Pivot) -> tuple[Pivot, NDArray[np.float32]]:
     since = ch.sup.since
     on = ch.contact & pv.swung
     on &= since > 0.0
-    if not on.any():
+    if not _COUNT_NONZERO(on):
         return pv, np.full((*c[1:], 2), np.nan, dtype=np.float32)
     velocity = _glide_velocity(ch, pv, on)
     fast = _fast_share(np.asarray(ch.pred.stance, dtype=np.float64), LANDING_GLIDE_SLOW_FC)
@@ -1338,7 +1338,7 @@ def _glide_velocity(ch: Chunk, pv: Pivot, on: BoolArray) -> FloatArray:
     if c[0] == 1:  # (one frame, a walker's or a crowd's step)
         velocity = np.array(np.broadcast_to(carried, (*c, 2)))
         new = on & (velocity[..., 0] != velocity[..., 0])
-        if new.any():  # (the drift of the feet measured now only: each value its own)
+        if _COUNT_NONZERO(new):  # (the drift of the feet measured now only: each its own)
             velocity[new] = _drift(pv.at[new], pv.held[new], since[new],
                                    np.broadcast_to(since <= 1.5 * step, c)[new])
         velocity[~on] = np.nan
@@ -1378,7 +1378,7 @@ def _pivot_strike(ch: Chunk, untilted: FloatArray) -> FloatArray:
     carried = np.asarray(state.strike_pitch, dtype=np.float64)
     if contact.shape[0] == 1:
         new = contact[0] > state.contact
-        if not new.any():
+        if not _COUNT_NONZERO(new):
             return carried[None] if carried.shape == contact.shape[1:] \
                 else np.broadcast_to(carried, contact.shape)
         # (one frame, a crowd's step: the pitch of the feet whose contact begins only, the
@@ -1898,8 +1898,13 @@ def _slow_band(ch: Chunk, fast: float, slow_width: float, fcs: tuple[float, floa
     3.3, inverted from the prediction's ``stance``): ``slow_width`` below ``fcs[0]`` Hz,
     blended by a smootherstep of fc to ``fast`` by ``fcs[1]`` (exactly ``fast`` from there):
     the NumPy form of :func:`freewalk.walking.plan_kernel.slow_share`, for constraint 4's
-    NumPy lay-flat (:func:`_flat_reach_band`, :func:`_flat_land_band`)."""
-    band = _band_of(np.asarray(ch.pred.stance)[..., None], fast, slow_width, fcs)
+    NumPy lay-flat (:func:`_flat_reach_band`, :func:`_flat_land_band`). One walker's one
+    frame (a single float64 ``stance``) takes the float form, the same operations, filled
+    in (a Walker's corrected step asks for five bands)."""
+    stance = ch.pred.stance
+    if type(stance) is np.ndarray and stance.size == 1 and stance.dtype is _F64:
+        return np.full(ch.contact.shape, _band_of(stance.item(), fast, slow_width, fcs))
+    band = _band_of(np.asarray(stance)[..., None], fast, slow_width, fcs)
     return np.asarray(np.broadcast_to(band, ch.contact.shape))
 
 
@@ -2780,7 +2785,7 @@ def _landing_match(ch: Chunk, tg: Targets, lifts: tuple[FloatArray, FloatArray],
     pitch, swung = strike
     c, since, pts = ch.contact, ch.sup.since, tg.points
     g = _raised_share(c, swing_lift, landed_lift, _slow_band(ch, 0.0, 1.0, LAND_MATCH_FC))
-    if not g.any():  # (a faster walk: the kernel's lifts, the same motion)
+    if not _COUNT_NONZERO(g):  # (a faster walk: the kernel's lifts, the same motion)
         return None
     low = np.min(pts[..., 2] - tg.ground, axis=-1)
     ease = 1.0 - smootherstep(clip(since / LAND_EASE, 0.0, 1.0))
@@ -2795,7 +2800,7 @@ def _landing_match(ch: Chunk, tg: Targets, lifts: tuple[FloatArray, FloatArray],
         new = c[0] & ~was_on
         struck = new & swung[0]
         value = np.where(new, 0.0, carried)
-        if struck.any():
+        if _COUNT_NONZERO(struck):
             value[struck] = _struck_lift(
                 carried[struck], *(np.broadcast_to(a, c.shape)[0][struck] for a in (
                     g, low, old, pitch, np.maximum(dz, 0.0)[..., None])))
@@ -2821,7 +2826,7 @@ def _raised_share(contact: BoolArray, swing_lift: FloatArray, landed_lift: Float
         return g
     lo, hi = LAND_MATCH_RAISED
     lifted = np.where(contact, landed_lift, swing_lift)
-    if not (lifted > lo).any():  # (no foot rides that high: ``g``, without the passes)
+    if not _COUNT_NONZERO(lifted > lo):  # (no foot rides that high: ``g``, no passes)
         return g
     return np.asarray(np.maximum(g, smootherstep(clip((lifted - lo) / (hi - lo), 0.0, 1.0))))
 
