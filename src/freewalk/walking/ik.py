@@ -36,6 +36,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from freewalk.checks import FloatArray
+from freewalk.frozen import built
 from freewalk.model.motor import LEG_FRACTION
 from freewalk.model.rows import contiguous
 from freewalk.model.skeleton import JOINT_INDEX, Skeleton
@@ -250,8 +251,9 @@ def leg_fk(geo: LegGeometry, root: FloatArray, root_rot: FloatArray, q: FloatArr
                       sites.reshape(n, 2, 4, 3),
                       frames.reshape(n, 2, 3, 3), axes.reshape(n, 2, N_DOF, 3),
                       pivots.reshape(n, 2, N_DOF, 3))
-    return LegState(sites=sites, foot_x=frames[..., 0, :], toe_x=frames[..., 1, :],
-                    foot_y=frames[..., 2, :], axes=axes, pivots=pivots)
+    # (every field given, without the frozen dataclass's __init__)
+    return built(LegState, sites=sites, foot_x=frames[..., 0, :], toe_x=frames[..., 1, :],
+                 foot_y=frames[..., 2, :], axes=axes, pivots=pivots)
 
 
 def solve(

@@ -993,7 +993,9 @@ class Chunk:
             anchors = st.sites.copy()
             anchors[..., 2] = pred.floor.height(st.sites)
             headings = heading_of(st.foot_x)
-        return Chunk(geo, pred, sup, state, variant, st, anchors, headings)
+        # (every field given, without the frozen dataclass's __init__)
+        return built(Chunk, geo=geo, pred=pred, sup=sup, state=state, variant=variant, st=st,
+                     anchors=anchors, headings=headings)
 
     @once
     def sites(self) -> FloatArray:
@@ -2925,4 +2927,4 @@ def plan(ch: Chunk) -> Plan:
                     last_offset=off_s[-1], last_phase=phase[-1],
                     release_offset=rel.offset[-1], release_rate=rel.rate[-1],
                     release_phase=rel.phase[-1])
-    return Plan(targets=tg, weights=pv.weights, dz=dz, state=state)
+    return built(Plan, targets=tg, weights=pv.weights, dz=dz, state=state)

@@ -26,7 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from freewalk.checks import BoolArray, FloatArray, IntArray
-from freewalk.frozen import evolve
+from freewalk.frozen import built, evolve
 from freewalk.model import steady_math
 from freewalk.model.floor import Floor, LevelFloor
 from freewalk.model.rows import as_rows, broadcast_shape, count_nonzero, shape_of
@@ -708,9 +708,10 @@ def analyse(geo: LegGeometry, pred: Prediction, state: SupportState, constraint:
     carried = evolve(state, contact=contact[-1], anchors=done.anchors[-1],
                      heading=done.headings[-1], blocked=blocked[-1], in_support=in_support[-1],
                      start_time=done.start_time)
-    return Supports(contact=contact, anchors=done.anchors, headings=done.headings,
-                    support=support, since=done.since, roll_from=done.roll_from,
-                    carried=carried)
+    # (every field given, without the frozen dataclass's __init__)
+    return built(Supports, contact=contact, anchors=done.anchors, headings=done.headings,
+                 support=support, since=done.since, roll_from=done.roll_from,
+                 carried=carried)
 
 
 def _reach_passes(geo: LegGeometry, pred: Prediction, state: SupportState, sites: FloatArray,
