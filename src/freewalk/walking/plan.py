@@ -15,6 +15,8 @@ these targets.
 from __future__ import annotations
 
 import math
+import sys
+import types
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, TypeVar, cast
@@ -55,26 +57,53 @@ _Real = TypeVar("_Real", float, FloatArray)
 """A float or a float64 array (the landing glide's scalar and array forms share its terms)."""
 
 
+_SETS = [0]
+"""How many times an attribute of this module has been set or deleted from outside it
+(:class:`_Watched`: a with/without test's constant, ``monkeypatch.setattr(plan, ...)``)."""
+
+
+class _Watched(types.ModuleType):
+    """This module's type: setting or deleting one of its attributes counts in
+    :data:`_SETS`, so that :class:`_Constants` reads its values again only after one."""
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        super().__setattr__(name, value)
+        _SETS[0] += 1
+
+    def __delattr__(self, name: str) -> None:
+        super().__delattr__(name)
+        _SETS[0] += 1
+
+
+sys.modules[__name__].__class__ = _Watched
+
+
 class _Constants:
     """Plan constants a compiled pass reads, as one float64 array made from the module's
     *current* values (``values``: a function of no arguments returning them, in the pass's
     order), so that a constant set after import (as the with/without tests in
     ``tests/test_smooth_correction.py`` set them) is the pass's too; the array is made again
-    only when a value has changed (each call compares the values, under a microsecond)."""
+    only when a value has changed. The values are read again only after an attribute of the
+    module was set (:data:`_SETS`: a Walker's corrected step reads 20 of these, 1-5 us each
+    when every call built and compared its tuple)."""
 
-    __slots__ = ("_values", "_made", "_array")
+    __slots__ = ("_values", "_made", "_array", "_sets")
 
     def __init__(self, values: Callable[[], tuple[float, ...]]) -> None:
         self._values = values
         self._made: tuple[float, ...] | None = None
         self._array: FloatArray = np.empty(0)
+        self._sets = -1
 
     def __call__(self) -> FloatArray:
         """The constants' array (the same array while they are unchanged: not to be written)."""
-        now = self._values()
-        if now != self._made:
-            self._made = now
-            self._array = np.array(now, dtype=np.float64)
+        sets = _SETS[0]
+        if sets != self._sets:
+            now = self._values()
+            if now != self._made:
+                self._made = now
+                self._array = np.array(now, dtype=np.float64)
+            self._sets = sets
         return self._array
 
 
