@@ -21,6 +21,7 @@ import numpy as np
 import pytest
 from same_bits import assert_same_bits
 
+from freewalk.checks import FloatArray
 from freewalk.walking import correct as correct_module
 from freewalk.walking import plan
 from freewalk.walking.crowd import Walker
@@ -28,7 +29,7 @@ from freewalk.walking.ik import LegState
 from freewalk.walking.supports import Supports
 
 
-def _walk(steps: int = 40) -> np.ndarray:
+def _walk(steps: int = 40) -> FloatArray:
     """The positions of a corrected Walker's steps (constraint 3, VR 1.4)."""
     w = Walker(1.4, constraint=3)
     return np.stack([w.step(1 / 60).positions for _ in range(steps)])

@@ -868,7 +868,7 @@ def _swing_clearance(free: BoolArray, pts: FloatArray, ground: FloatArray, clear
     return out if type(out) is np.ndarray else np.asarray(out)
 
 
-_COUNT_NONZERO: Callable[[BoolArray], int] = (
+_COUNT_NONZERO: Callable[[NDArray[Any]], int] = (
     np.core.multiarray.count_nonzero)  # type: ignore[attr-defined]
 """``np.count_nonzero`` of an array: NumPy's compiled function, without its Python wrapper
 and dispatcher."""
