@@ -8,7 +8,8 @@ against what it stands for:
   ``Chunk``, ``Plan``) hold every field;
 - one walker's band gate (``plan._slow_band``) in floats is the array form's, to the bit,
   across the gates' bands and at their ends;
-- ``correct.warm_iterations`` of one frame is the reduction's.
+- ``correct.warm_iterations`` of one frame is the reduction's, and ``smooth.time_steps`` of
+  one frame the clipped difference of its times.
 """
 
 from __future__ import annotations
@@ -97,3 +98,15 @@ def test_warm_iterations_of_one_frame_are_the_reductions() -> None:
         want = correct_module.WARM_ITERATIONS if float(np.max(one)) <= fine \
             else correct_module.WARM_ITERATIONS_COARSE
         assert correct_module.warm_iterations(one) == want
+
+
+def test_time_steps_of_one_frame_are_the_clipped_differences() -> None:
+    from freewalk.walking.smooth import LOWPASS_MAX_STEP, time_steps
+
+    t = 12.5
+    for step in (1 / 60, 1e-9, 0.0, -0.01, LOWPASS_MAX_STEP, np.nextafter(LOWPASS_MAX_STEP, 0.0),
+                 0.3, np.nan):
+        last = np.asarray(t - step)
+        start = float(last) if np.isfinite(last) else t  # (NaN: the first frame, step 0)
+        want = np.minimum(np.maximum(np.array([t - start]), 0.0), LOWPASS_MAX_STEP)
+        assert_same_bits(time_steps(np.array([[t, t]]), 1, last), want)

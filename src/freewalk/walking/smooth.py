@@ -207,6 +207,12 @@ def time_steps(times: FloatArray, frames: int, last_time: FloatArray) -> FloatAr
     t = np.asarray(times, dtype=np.float64).reshape(frames, -1)[:, 0]
     t_last = float(np.asarray(last_time).reshape(-1)[0])
     start = t_last if math.isfinite(t_last) or not frames else float(t[0])
+    if frames == 1:
+        # (one frame, a step's: its step within the clip's bounds is itself, without the
+        # ufuncs; a step at a bound, or NaN, takes them)
+        one = float(t[0]) - start
+        if 0.0 < one < LOWPASS_MAX_STEP:
+            return np.array([one])
     dt = np.empty(frames)
     if frames:
         dt[0] = t[0] - start
