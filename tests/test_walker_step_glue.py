@@ -110,3 +110,11 @@ def test_time_steps_of_one_frame_are_the_clipped_differences() -> None:
         start = float(last) if np.isfinite(last) else t  # (NaN: the first frame, step 0)
         want = np.minimum(np.maximum(np.array([t - start]), 0.0), LOWPASS_MAX_STEP)
         assert_same_bits(time_steps(np.array([[t, t]]), 1, last), want)
+
+
+def test_smootherstep_of_a_float_is_the_arrays() -> None:
+    from freewalk.walking.smooth import smootherstep, smootherstep_of
+
+    u = np.concatenate([np.random.default_rng(23).uniform(0.0, 1.0, 2000),
+                        [0.0, -0.0, 1.0, 0.5, 5e-324, np.nextafter(1.0, 0.0), np.nan]])
+    assert_same_bits(np.array([smootherstep_of(float(v)) for v in u]), smootherstep(u))

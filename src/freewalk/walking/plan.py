@@ -19,7 +19,7 @@ import sys
 import types
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, TypeVar, cast
+from typing import Any, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -40,6 +40,7 @@ from freewalk.walking.smooth import (
     sigmoid,
     smooth_ramp,
     smootherstep,
+    smootherstep_of,
     soft_clamp,
     softplus,
     time_steps,
@@ -1953,8 +1954,8 @@ def _fast_share(stance: _Real, fcs: tuple[float, float]) -> _Real:
     fc = (_STANCE_AT_REST - stance) / _STANCE_PER_FC
     u = (fc - lo) / (hi - lo)
     if isinstance(u, float):
-        # (a NumPy scalar takes smootherstep's expression, not its compiled rows' call)
-        return float(smootherstep(cast(FloatArray, np.float64(min(max(u, 0.0), 1.0)))))
+        # (smootherstep's expression in Python floats: no NumPy scalar's operations)
+        return smootherstep_of(min(max(u, 0.0), 1.0))
     return smootherstep(clip(u, 0.0, 1.0))
 
 

@@ -111,6 +111,12 @@ def smootherstep(u: FloatArray) -> FloatArray:
     return out if type(out) is np.ndarray else np.asarray(out)
 
 
+def smootherstep_of(u: float) -> float:
+    """:func:`smootherstep` of a float, as a float: its expression's operations in their
+    order (one walker's band gates, :func:`freewalk.walking.plan._fast_share`)."""
+    return u * u * u * (10.0 + u * (6.0 * u - 15.0))
+
+
 def soft_clamp(x: FloatArray, lo: FloatArray, hi: FloatArray, width: float) -> FloatArray:
     """x clamped to [lo, hi], the corners rounded over ``width`` (exactly 0 where lo = hi = 0)."""
     out = x + softplus(lo - x, width) - softplus(x - hi, width)
