@@ -85,7 +85,7 @@ class _Constants:
     order), so that a constant set after import (as the with/without tests in
     ``tests/test_smooth_correction.py`` set them) is the pass's too; the array is made again
     only when a value has changed. The values are read again only after an attribute of the
-    module was set (:data:`_SETS`: a Walker's corrected step reads 20 of these, 1-5 us each
+    module was set (:data:`_SETS`: a Walker's corrected step reads 14 of these, 1-5 us each
     when every call built and compared its tuple)."""
 
     __slots__ = ("_values", "_made", "_array", "_sets")
