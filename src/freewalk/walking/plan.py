@@ -15,9 +15,11 @@ these targets.
 from __future__ import annotations
 
 import math
+import sys
+import types
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, TypeVar, cast
+from typing import Any, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -38,6 +40,7 @@ from freewalk.walking.smooth import (
     sigmoid,
     smooth_ramp,
     smootherstep,
+    smootherstep_of,
     soft_clamp,
     softplus,
     time_steps,
@@ -55,26 +58,53 @@ _Real = TypeVar("_Real", float, FloatArray)
 """A float or a float64 array (the landing glide's scalar and array forms share its terms)."""
 
 
+_SETS = [0]
+"""How many times an attribute of this module has been set or deleted from outside it
+(:class:`_Watched`: a with/without test's constant, ``monkeypatch.setattr(plan, ...)``)."""
+
+
+class _Watched(types.ModuleType):
+    """This module's type: setting or deleting one of its attributes counts in
+    :data:`_SETS`, so that :class:`_Constants` reads its values again only after one."""
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        super().__setattr__(name, value)
+        _SETS[0] += 1
+
+    def __delattr__(self, name: str) -> None:
+        super().__delattr__(name)
+        _SETS[0] += 1
+
+
+sys.modules[__name__].__class__ = _Watched
+
+
 class _Constants:
     """Plan constants a compiled pass reads, as one float64 array made from the module's
     *current* values (``values``: a function of no arguments returning them, in the pass's
     order), so that a constant set after import (as the with/without tests in
     ``tests/test_smooth_correction.py`` set them) is the pass's too; the array is made again
-    only when a value has changed (each call compares the values, under a microsecond)."""
+    only when a value has changed. The values are read again only after an attribute of the
+    module was set (:data:`_SETS`: a Walker's corrected step reads 14 of these, 1-5 us each
+    when every call built and compared its tuple)."""
 
-    __slots__ = ("_values", "_made", "_array")
+    __slots__ = ("_values", "_made", "_array", "_sets")
 
     def __init__(self, values: Callable[[], tuple[float, ...]]) -> None:
         self._values = values
         self._made: tuple[float, ...] | None = None
         self._array: FloatArray = np.empty(0)
+        self._sets = -1
 
     def __call__(self) -> FloatArray:
         """The constants' array (the same array while they are unchanged: not to be written)."""
-        now = self._values()
-        if now != self._made:
-            self._made = now
-            self._array = np.array(now, dtype=np.float64)
+        sets = _SETS[0]
+        if sets != self._sets:
+            now = self._values()
+            if now != self._made:
+                self._made = now
+                self._array = np.array(now, dtype=np.float64)
+            self._sets = sets
         return self._array
 
 
@@ -872,7 +902,7 @@ def _swing_clearance(free: BoolArray, pts: FloatArray, ground: FloatArray, clear
     return out if type(out) is np.ndarray else np.asarray(out)
 
 
-_COUNT_NONZERO: Callable[[BoolArray], int] = (
+_COUNT_NONZERO: Callable[[NDArray[Any]], int] = (
     np.core.multiarray.count_nonzero)  # type: ignore[attr-defined]
 """``np.count_nonzero`` of an array: NumPy's compiled function, without its Python wrapper
 and dispatcher."""
@@ -1026,7 +1056,9 @@ class Chunk:
             anchors = st.sites.copy()
             anchors[..., 2] = pred.floor.height(st.sites)
             headings = heading_of(st.foot_x)
-        return Chunk(geo, pred, sup, state, variant, st, anchors, headings)
+        # (every field given, without the frozen dataclass's __init__)
+        return built(Chunk, geo=geo, pred=pred, sup=sup, state=state, variant=variant, st=st,
+                     anchors=anchors, headings=headings)
 
     @once
     def sites(self) -> FloatArray:
@@ -1301,7 +1333,7 @@ def _landing_glide(ch: Chunk, pv: Pivot) -> tuple[Pivot, NDArray[np.float32]]:
     since = ch.sup.since
     on = ch.contact & pv.swung
     on &= since > 0.0
-    if not on.any():
+    if not _COUNT_NONZERO(on):
         return pv, np.full((*c[1:], 2), np.nan, dtype=np.float32)
     velocity = _glide_velocity(ch, pv, on)
     fast = _fast_share(np.asarray(ch.pred.stance, dtype=np.float64), LANDING_GLIDE_SLOW_FC)
@@ -1371,7 +1403,7 @@ def _glide_velocity(ch: Chunk, pv: Pivot, on: BoolArray) -> FloatArray:
     if c[0] == 1:  # (one frame, a walker's or a crowd's step)
         velocity = np.array(np.broadcast_to(carried, (*c, 2)))
         new = on & (velocity[..., 0] != velocity[..., 0])
-        if new.any():  # (the drift of the feet measured now only: each value its own)
+        if _COUNT_NONZERO(new):  # (the drift of the feet measured now only: each its own)
             velocity[new] = _drift(pv.at[new], pv.held[new], since[new],
                                    np.broadcast_to(since <= 1.5 * step, c)[new])
         velocity[~on] = np.nan
@@ -1411,7 +1443,7 @@ def _pivot_strike(ch: Chunk, untilted: FloatArray) -> FloatArray:
     carried = np.asarray(state.strike_pitch, dtype=np.float64)
     if contact.shape[0] == 1:
         new = contact[0] > state.contact
-        if not new.any():
+        if not _COUNT_NONZERO(new):
             return carried[None] if carried.shape == contact.shape[1:] \
                 else np.broadcast_to(carried, contact.shape)
         # (one frame, a crowd's step: the pitch of the feet whose contact begins only, the
@@ -1948,8 +1980,13 @@ def _slow_band(ch: Chunk, fast: float, slow_width: float, fcs: tuple[float, floa
     3.3, inverted from the prediction's ``stance``): ``slow_width`` below ``fcs[0]`` Hz,
     blended by a smootherstep of fc to ``fast`` by ``fcs[1]`` (exactly ``fast`` from there):
     the NumPy form of :func:`freewalk.walking.plan_kernel.slow_share`, for constraint 4's
-    NumPy lay-flat (:func:`_flat_reach_band`, :func:`_flat_land_band`)."""
-    band = _band_of(np.asarray(ch.pred.stance)[..., None], fast, slow_width, fcs)
+    NumPy lay-flat (:func:`_flat_reach_band`, :func:`_flat_land_band`). One walker's one
+    frame (a single float64 ``stance``) takes the float form, the same operations, filled
+    in (a Walker's corrected step asks for five bands)."""
+    stance = ch.pred.stance
+    if type(stance) is np.ndarray and stance.size == 1 and stance.dtype is _F64:
+        return np.full(ch.contact.shape, _band_of(stance.item(), fast, slow_width, fcs))
+    band = _band_of(np.asarray(stance)[..., None], fast, slow_width, fcs)
     return np.asarray(np.broadcast_to(band, ch.contact.shape))
 
 
@@ -1967,8 +2004,8 @@ def _fast_share(stance: _Real, fcs: tuple[float, float]) -> _Real:
     fc = (_STANCE_AT_REST - stance) / _STANCE_PER_FC
     u = (fc - lo) / (hi - lo)
     if isinstance(u, float):
-        # (a NumPy scalar takes smootherstep's expression, not its compiled rows' call)
-        return float(smootherstep(cast(FloatArray, np.float64(min(max(u, 0.0), 1.0)))))
+        # (smootherstep's expression in Python floats: no NumPy scalar's operations)
+        return smootherstep_of(min(max(u, 0.0), 1.0))
     return smootherstep(clip(u, 0.0, 1.0))
 
 
@@ -2846,7 +2883,7 @@ def _landing_match(ch: Chunk, tg: Targets, lifts: tuple[FloatArray, FloatArray],
     pitch, swung = strike
     c, since, pts = ch.contact, ch.sup.since, tg.points
     g = _raised_share(c, swing_lift, landed_lift, _slow_band(ch, 0.0, 1.0, LAND_MATCH_FC))
-    if not g.any():  # (a faster walk: the kernel's lifts, the same motion)
+    if not _COUNT_NONZERO(g):  # (a faster walk: the kernel's lifts, the same motion)
         return None
     low = np.min(pts[..., 2] - tg.ground, axis=-1)
     ease = 1.0 - smootherstep(clip(since / LAND_EASE, 0.0, 1.0))
@@ -2861,7 +2898,7 @@ def _landing_match(ch: Chunk, tg: Targets, lifts: tuple[FloatArray, FloatArray],
         new = c[0] & ~was_on
         struck = new & swung[0]
         value = np.where(new, 0.0, carried)
-        if struck.any():
+        if _COUNT_NONZERO(struck):
             value[struck] = _struck_lift(
                 carried[struck], *(np.broadcast_to(a, c.shape)[0][struck] for a in (
                     g, low, old, pitch, np.maximum(dz, 0.0)[..., None])))
@@ -2887,7 +2924,7 @@ def _raised_share(contact: BoolArray, swing_lift: FloatArray, landed_lift: Float
         return g
     lo, hi = LAND_MATCH_RAISED
     lifted = np.where(contact, landed_lift, swing_lift)
-    if not (lifted > lo).any():  # (no foot rides that high: ``g``, without the passes)
+    if not _COUNT_NONZERO(lifted > lo):  # (no foot rides that high: ``g``, no passes)
         return g
     return np.asarray(np.maximum(g, smootherstep(clip((lifted - lo) / (hi - lo), 0.0, 1.0))))
 
@@ -2993,4 +3030,4 @@ def plan(ch: Chunk) -> Plan:
                     last_offset=off_s[-1], last_phase=phase[-1],
                     release_offset=rel.offset[-1], release_rate=rel.rate[-1],
                     release_phase=rel.phase[-1])
-    return Plan(targets=tg, weights=pv.weights, dz=dz, state=state)
+    return built(Plan, targets=tg, weights=pv.weights, dz=dz, state=state)

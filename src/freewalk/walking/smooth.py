@@ -111,6 +111,12 @@ def smootherstep(u: FloatArray) -> FloatArray:
     return out if type(out) is np.ndarray else np.asarray(out)
 
 
+def smootherstep_of(u: float) -> float:
+    """:func:`smootherstep` of a float, as a float: its expression's operations in their
+    order (one walker's band gates, :func:`freewalk.walking.plan._fast_share`)."""
+    return u * u * u * (10.0 + u * (6.0 * u - 15.0))
+
+
 def soft_clamp(x: FloatArray, lo: FloatArray, hi: FloatArray, width: float) -> FloatArray:
     """x clamped to [lo, hi], the corners rounded over ``width`` (exactly 0 where lo = hi = 0)."""
     out = x + softplus(lo - x, width) - softplus(x - hi, width)
@@ -207,6 +213,12 @@ def time_steps(times: FloatArray, frames: int, last_time: FloatArray) -> FloatAr
     t = np.asarray(times, dtype=np.float64).reshape(frames, -1)[:, 0]
     t_last = float(np.asarray(last_time).reshape(-1)[0])
     start = t_last if math.isfinite(t_last) or not frames else float(t[0])
+    if frames == 1:
+        # (one frame, a step's: its step within the clip's bounds is itself, without the
+        # ufuncs; a step at a bound, or NaN, takes them)
+        one = float(t[0]) - start
+        if 0.0 < one < LOWPASS_MAX_STEP:
+            return np.array([one])
     dt = np.empty(frames)
     if frames:
         dt[0] = t[0] - start
