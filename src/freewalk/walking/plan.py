@@ -1800,6 +1800,101 @@ def _stance_offset(ch: Chunk, pv: Pivot
 
 
 _LANDING_TURN_CONSTS = _Constants(lambda: (LANDING_TURN, LANDING_TURN_HEEL))
+
+
+TOES_ROLL = 0.15
+"""Radians a held foot is pitched further, heel up about its target's extremity, ahead of
+its take-off (:func:`_toes_roll`), at the top of a smootherstep rising over seconds from
+TOES_ROLL_BEFORE before its support state's end (Ds%, 3.3) to TOES_ROLL_AFTER after it, cut
+at the take-off: the foot leaves with half of it (4.3 deg) and its rate, which the release
+carries into the swing and fades (session 23). In the contact's last frames the coach's
+extremity, 30 mm under the floor, starts forward while the held one stays 7-9 cm behind it
+(the coach's stance foot slides); held, the leg lengthens against its coach's by up to 7.5 mm
+a frame at VR 1.8 and its knee's correction changes by 3.3-4.1 deg in the last contact
+frame. Rolled further over the held toes, the ankle comes forward and up along its arc about
+them (they do not slide) and the leg shortens with its coach's. 0: none."""
+TOES_ROLL_BEFORE = 0.15
+"""Seconds before the support state's end from which that roll rises."""
+TOES_ROLL_AFTER = 0.15
+"""Seconds after the support state's end at which it would reach TOES_ROLL."""
+TOES_ROLL_FC = (0.9, 1.0, 1.3, 1.45)
+"""Cycle frequencies (Hz; read from the support's share, as :func:`_fast_share` reads it)
+between which the roll comes in (a smootherstep from 0 at the first to all of it at the
+second: the default gait reads 0.86 Hz at VR 1.0, 1.06 at 1.4) and goes out again (all of it
+at the third, none at the fourth: 1.22 at VR 1.8, 1.48 at 2.5). Slower, the held foot's
+take-off is not where the knee jumps and the roll cost jitter (VR 0.6-1.0: +0.02 to +0.04 of
+the coach's); at VR 2.5 it raised brisk's inversion in the first swing frames on circle:2
+(4.6 -> 6.0 deg) and proud's pops."""
+
+
+def _toes_roll(ch: Chunk, off_s: FloatArray) -> FloatArray:
+    """The stance move ``off_s`` (F, ..., 2, 7) with each foot about to take off rolled further
+    over its held toes (TOES_ROLL): the moved foot turned, heel up, about the lateral axis of
+    its heading through its target's extremity, by TOES_ROLL times a share that rises over
+    seconds (:func:`freewalk.walking.targets_kernel.leaving_rows`' toes' share over
+    TOES_ROLL_BEFORE and TOES_ROLL_AFTER, not in a contact younger than LEAVE_AGE) and is
+    gated by the cycle frequency (TOES_ROLL_FC). The extremity stays where it is held; the
+    release (:func:`_release`) takes the rolled move and its rate at take-off. Level floors,
+    constraint 3 only (not a foot laid flat, a height field or a mandatory support range).
+    The paper's support (5.2) is kept: only the foot's pitch about its supporting point moves."""
+    v = ch.variant
+    if TOES_ROLL == 0.0 or v.flat or v.uneven or v.phases or not _level(ch.pred.floor):
+        return off_s
+    stance = np.asarray(ch.pred.stance)[..., None]
+    gate = _fast_share(stance, TOES_ROLL_FC[:2]) * (1.0 - _fast_share(stance, TOES_ROLL_FC[2:]))
+    if not np.any(gate > 0.0):
+        return off_s
+    share = _toes_roll_share(ch) * gate
+    on = share > 0.0
+    if not on.any():
+        return off_s
+    shape = ch.contact.shape
+    vec = (*shape, 3)
+    move = off_s[on]
+    ball = np.broadcast_to(ch.ball, vec)[on]
+    turn, base = move[:, 3:6], ball + move[:, :3]
+    tip = _rotated(turn, base, np.broadcast_to(ch.sites[..., 3, :], vec)[on], ball)
+    zero = np.zeros(3)
+    ahead = _rotated(turn, zero, np.broadcast_to(ch.st.foot_x, vec)[on], zero)
+    across = np.stack([-ahead[:, 1], ahead[:, 0], np.zeros(len(ahead))], axis=-1)
+    across /= np.linalg.norm(across, axis=-1, keepdims=True)
+    roll = (TOES_ROLL * share[on])[:, None] * across
+    out = off_s.copy()
+    rolled = out[on]
+    rolled[:, 3:6] = _composed(roll, turn)
+    rolled[:, :3] = _rotated(roll, tip, base, tip) - ball
+    out[on] = rolled
+    return out
+
+
+def _toes_roll_share(ch: Chunk) -> FloatArray:
+    """The share (F, ..., 2) of TOES_ROLL each foot takes: the toes' lift's smootherstep of
+    :func:`freewalk.walking.targets_kernel.leaving_rows` (the same pass, its lifts set to 1 and
+    0) over TOES_ROLL_BEFORE + TOES_ROLL_AFTER seconds, in a contact older than LEAVE_AGE,
+    before its support state's end."""
+    import freewalk.walking.targets_kernel as targets_kernel  # numba loads on first use
+
+    phase = ch.pred.cycle.phase
+    shape = phase.shape
+    rows = (shape[0], math.prod(shape[1:]))
+    phase_r, contact_r, since_r = contiguous_rows(shape, rows, phase, ch.contact, ch.sup.since)
+    stance_r, = contiguous_rows(shape[:-1], (shape[0], -1), np.asarray(ch.pred.stance))
+    last_r, = contiguous_rows(shape[1:], (rows[1],), ch.state.last_phase)
+    steps_r, = contiguous_rows((shape[0],), (shape[0],), ch.steps)
+    up: FloatArray
+    share: FloatArray
+    up, share = np.empty((2, *shape))  # (two rows of one array: one call)
+    targets_kernel.leaving_rows(phase_r, stance_r, last_r, steps_r, contact_r, since_r,
+                                np.zeros(rows), _TOES_ROLL_CONSTS(), up.reshape(rows),
+                                share.reshape(rows))
+    return share
+
+
+_TOES_ROLL_CONSTS = _Constants(lambda: (
+    LEAVE_HIGH, 0.0, LEAVE_AGE, 0.0, LEAVE_SPAN, 1.0, TOES_ROLL_BEFORE,
+    TOES_ROLL_BEFORE + TOES_ROLL_AFTER, _STANCE_AT_REST, _STANCE_PER_FC, 0.0, 1.0, 0.0))
+"""The constants of :func:`freewalk.walking.targets_kernel.leaving_rows` that make its toes'
+lift the roll's share: no high-foot fade, no straight lift, a toes' lift of 1, no slow extra."""
 """The landing turn's constants as
 :func:`freewalk.walking.stance_offset_kernel.landing_turn_rows` takes them."""
 
@@ -2897,6 +2992,7 @@ def plan(ch: Chunk) -> Plan:
     variants of these targets (:class:`Variant`)."""
     pv, glide = _landing_glide(ch, _pivot(ch))
     off_s, stretch_hold, slap, strike, flat, landing = _stance_offset(ch, pv)
+    off_s = _toes_roll(ch, off_s)
     rel = _release(ch, off_s)
     off = np.where(ch.contact[..., None], off_s, _swing_offset(ch, rel))
     tg = _targets(ch, off, rel)
