@@ -2505,3 +2505,73 @@ def _others_held(s: Any, s0: Any, r: Any, r0: Any) -> None:
     assert s.landing_excess_mm <= s0.landing_excess_mm + 0.05, (s, s0)
     assert r.sliding_max_mm <= r0.sliding_max_mm + 0.05, (r, r0)
     assert r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)
+
+
+def _take_off_knee_rate(m: Motion, after: int = 30) -> float:
+    """The largest change between two frames (deg) of a leg's knee correction (corrected -
+    coach) over the last four frames of each contact and into the first swing frame (contacts
+    ending after ``after`` frames): how fast the correction moves as the held toes leave."""
+    q = np.degrees(_leg_angles(m) - np.asarray(m.pose.coach))[..., 3]
+    rate = np.abs(np.diff(q, axis=0))  # rate[k]: frame k -> k + 1
+    con = np.asarray(m.pose.contact, dtype=bool)
+    k, side = np.nonzero(con[:-1] & ~con[1:])  # k: the contact's last frame
+    return max(float(rate[f - 3:f + 1, s].max()) for f, s in zip(k, side, strict=True)
+               if f > after)
+
+
+@pytest.mark.parametrize("stepped", [False, True], ids=["clip", "stepped"])
+def test_a_held_foot_rolls_over_its_toes_ahead_of_the_take_off(monkeypatch: pytest.MonkeyPatch,
+                                                               stepped: bool) -> None:
+    # session 23 (issue 10, the take-off's jump): in the contact's last frames the coach's toes'
+    # extremity, sunk under the floor, starts forward while the held one stays 7-9 cm behind
+    # it; the leg lengthened against its coach's and the knee's correction changed by 4 deg in
+    # the last contact frame. Rolled further over its held toes (plan.TOES_ROLL, 0.15 rad at
+    # the top of a smootherstep over 0.15 s either side of the support state's end, cut at
+    # the take-off) the ankle comes forward and up about them. proud on circle:2 at VR 1.8,
+    # 5 s, C3, clip and stepped walker alike: the knee correction's largest rate about the
+    # take-offs 3.99 -> 3.42 deg a frame (the walk's largest jump the same), jitter 1.181 ->
+    # 1.168 times its coach's, pops 1.079 -> 1.055, RMSE 3.38 -> 3.31 deg, slides as before;
+    # the neutral style on a line, 2.61 -> 1.86, jump 2.99 -> 2.66 deg
+    from freewalk.walking import plan
+
+    def walks(style: str, path: Path, c: int) -> Motion:
+        if stepped:
+            return record(Walker(vr=1.8, path=path, style=replace(load_style(style), motor={}),
+                                 constraint=c), 5.0)
+        return walk_clip(5.0, 60, constraint=c, vr=parse_schedule(1.8), style=style, path=path)
+
+    circle, line = Path.circle(2.0), Path.line()
+    m, coach = walks("proud", circle, 3), walks("proud", circle, 0)
+    neutral = walks("neutral", line, 3)
+    monkeypatch.setattr(plan, "TOES_ROLL", 0.0)
+    m0, neutral0 = walks("proud", circle, 3), walks("neutral", line, 3)
+    rate, rate0 = _take_off_knee_rate(m), _take_off_knee_rate(m0)
+    assert rate0 > 3.8 and rate < rate0 - 0.4, (rate, rate0)
+    assert _take_off_knee_rate(neutral) < _take_off_knee_rate(neutral0) - 0.5
+    r, r0 = contact_measures(m), contact_measures(m0)
+    assert r.correction_jump_deg < r0.correction_jump_deg - 0.4, (r, r0)
+    n, n0 = contact_measures(neutral), contact_measures(neutral0)
+    assert n0.correction_jump_deg > 2.95 and n.correction_jump_deg < 2.8, (n, n0)
+    s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
+    assert s.jitter_ratio < s0.jitter_ratio - 0.008, (s, s0)
+    _others_held(s, s0, r, r0)
+    assert r.sliding_mean_mm <= r0.sliding_mean_mm + 0.002, (r, r0)
+    assert r.coach_rmse_deg < r0.coach_rmse_deg - 0.03, (r, r0)
+
+
+def test_the_roll_over_the_toes_is_gated_by_cycle_frequency(monkeypatch: pytest.MonkeyPatch
+                                                            ) -> None:
+    # session 23: TOES_ROLL_FC keeps the roll to 0.9-1.45 Hz (VR 1.4-1.8 of the default gait):
+    # at VR 0.6-1.0 it cost jitter (+0.02 to +0.04 of the coach's) and at VR 2.5 it raised
+    # brisk's inversion in its first swing frames; there the walks are the same to the bit,
+    # and constraint 4 (a foot laid flat) too
+    from freewalk.walking import plan
+
+    def walks() -> list[Motion]:
+        return [walk_clip(3.0, 60, constraint=c, vr=parse_schedule(vr), style="brisk")
+                for vr, c in ((1.0, 3), (2.5, 3), (1.8, 4))]
+
+    with_roll = walks()
+    monkeypatch.setattr(plan, "TOES_ROLL", 0.0)
+    for a, b in zip(with_roll, walks(), strict=True):
+        assert np.array_equal(a.pose.positions, b.pose.positions)
