@@ -1829,72 +1829,44 @@ the coach's); at VR 2.5 it raised brisk's inversion in the first swing frames on
 
 def _toes_roll(ch: Chunk, off_s: FloatArray) -> FloatArray:
     """The stance move ``off_s`` (F, ..., 2, 7) with each foot about to take off rolled further
-    over its held toes (TOES_ROLL): the moved foot turned, heel up, about the lateral axis of
-    its heading through its target's extremity, by TOES_ROLL times a share that rises over
-    seconds (:func:`freewalk.walking.targets_kernel.leaving_rows`' toes' share over
-    TOES_ROLL_BEFORE and TOES_ROLL_AFTER, not in a contact younger than LEAVE_AGE) and is
-    gated by the cycle frequency (TOES_ROLL_FC). The extremity stays where it is held; the
-    release (:func:`_release`) takes the rolled move and its rate at take-off. Level floors,
-    constraint 3 only (not a foot laid flat, a height field or a mandatory support range).
-    The paper's support (5.2) is kept: only the foot's pitch about its supporting point moves."""
+    over its held toes (TOES_ROLL): the moved foot turned, heel up, about the horizontal axis
+    across its heading through its target's extremity, by TOES_ROLL times a share that rises
+    over seconds (the toes' lift's form, :func:`_leaving`: over TOES_ROLL_BEFORE and
+    TOES_ROLL_AFTER about the support state's end, not in a contact younger than LEAVE_AGE)
+    and is gated by the cycle frequency (TOES_ROLL_FC). The extremity stays where it is held
+    (the paper's support, 5.2: only the foot's pitch about its supporting point moves); the
+    release (:func:`_release`) takes the rolled move and its rate at take-off, so no state is
+    added. Level floors, constraint 3 only (not a foot laid flat, a height field or a
+    mandatory support range). Compiled:
+    :func:`freewalk.walking.toes_roll_kernel.toes_roll_rows`, one pass."""
     v = ch.variant
     if TOES_ROLL == 0.0 or v.flat or v.uneven or v.phases or not _level(ch.pred.floor):
         return off_s
-    stance = np.asarray(ch.pred.stance)[..., None]
-    gate = _fast_share(stance, TOES_ROLL_FC[:2]) * (1.0 - _fast_share(stance, TOES_ROLL_FC[2:]))
-    if not np.any(gate > 0.0):
-        return off_s
-    share = _toes_roll_share(ch) * gate
-    on = share > 0.0
-    if not on.any():
-        return off_s
+    import freewalk.walking.toes_roll_kernel as roll_kernel  # numba loads on first use
+
     shape = ch.contact.shape
-    vec = (*shape, 3)
-    move = off_s[on]
-    ball = np.broadcast_to(ch.ball, vec)[on]
-    turn, base = move[:, 3:6], ball + move[:, :3]
-    tip = _rotated(turn, base, np.broadcast_to(ch.sites[..., 3, :], vec)[on], ball)
-    zero = np.zeros(3)
-    ahead = _rotated(turn, zero, np.broadcast_to(ch.st.foot_x, vec)[on], zero)
-    across = np.stack([-ahead[:, 1], ahead[:, 0], np.zeros(len(ahead))], axis=-1)
-    across /= np.linalg.norm(across, axis=-1, keepdims=True)
-    roll = (TOES_ROLL * share[on])[:, None] * across
-    out = off_s.copy()
-    rolled = out[on]
-    rolled[:, 3:6] = _composed(roll, turn)
-    rolled[:, :3] = _rotated(roll, tip, base, tip) - ball
-    out[on] = rolled
+    rows = (shape[0], math.prod(shape[1:]))
+    vec, vec_r = (*shape, 3), (*rows, 3)
+    phase, since = contiguous_rows(shape, rows, ch.pred.cycle.phase, ch.sup.since,
+                                   dtype=_F64)
+    contact, = contiguous_rows(shape, rows, ch.contact, dtype=_BOOL)
+    stance, = contiguous_rows(shape[:-1], (shape[0], -1), ch.pred.stance, dtype=_F64)
+    last, = contiguous_rows(shape[1:], (rows[1],), ch.state.last_phase, dtype=_F64)
+    steps, = contiguous_rows((shape[0],), (shape[0],), ch.steps, dtype=_F64)
+    sites, = contiguous_rows((*shape, 4, 3), (*rows, 4, 3), ch.sites, dtype=_F64)
+    ahead, = contiguous_rows(vec, vec_r, ch.st.foot_x, dtype=_F64)
+    off, = contiguous_rows((*shape, 7), (*rows, 7), off_s, dtype=_F64)
+    out = np.empty((*shape, 7))
+    roll_kernel.toes_roll_rows(phase, stance, last, steps, contact, since, off, sites, ahead,
+                               _TOES_ROLL_CONSTS(), out.reshape(*rows, 7))
     return out
 
 
-def _toes_roll_share(ch: Chunk) -> FloatArray:
-    """The share (F, ..., 2) of TOES_ROLL each foot takes: the toes' lift's smootherstep of
-    :func:`freewalk.walking.targets_kernel.leaving_rows` (the same pass, its lifts set to 1 and
-    0) over TOES_ROLL_BEFORE + TOES_ROLL_AFTER seconds, in a contact older than LEAVE_AGE,
-    before its support state's end."""
-    import freewalk.walking.targets_kernel as targets_kernel  # numba loads on first use
-
-    phase = ch.pred.cycle.phase
-    shape = phase.shape
-    rows = (shape[0], math.prod(shape[1:]))
-    phase_r, contact_r, since_r = contiguous_rows(shape, rows, phase, ch.contact, ch.sup.since)
-    stance_r, = contiguous_rows(shape[:-1], (shape[0], -1), np.asarray(ch.pred.stance))
-    last_r, = contiguous_rows(shape[1:], (rows[1],), ch.state.last_phase)
-    steps_r, = contiguous_rows((shape[0],), (shape[0],), ch.steps)
-    up: FloatArray
-    share: FloatArray
-    up, share = np.empty((2, *shape))  # (two rows of one array: one call)
-    targets_kernel.leaving_rows(phase_r, stance_r, last_r, steps_r, contact_r, since_r,
-                                np.zeros(rows), _TOES_ROLL_CONSTS(), up.reshape(rows),
-                                share.reshape(rows))
-    return share
-
-
 _TOES_ROLL_CONSTS = _Constants(lambda: (
-    LEAVE_HIGH, 0.0, LEAVE_AGE, 0.0, LEAVE_SPAN, 1.0, TOES_ROLL_BEFORE,
-    TOES_ROLL_BEFORE + TOES_ROLL_AFTER, _STANCE_AT_REST, _STANCE_PER_FC, 0.0, 1.0, 0.0))
-"""The constants of :func:`freewalk.walking.targets_kernel.leaving_rows` that make its toes'
-lift the roll's share: no high-foot fade, no straight lift, a toes' lift of 1, no slow extra."""
+    LEAVE_AGE, TOES_ROLL_BEFORE, TOES_ROLL_BEFORE + TOES_ROLL_AFTER, TOES_ROLL,
+    _STANCE_AT_REST, _STANCE_PER_FC, TOES_ROLL_FC[0], TOES_ROLL_FC[1] - TOES_ROLL_FC[0],
+    TOES_ROLL_FC[2], TOES_ROLL_FC[3] - TOES_ROLL_FC[2]))
+"""The constants of :func:`freewalk.walking.toes_roll_kernel.toes_roll_rows`."""
 """The landing turn's constants as
 :func:`freewalk.walking.stance_offset_kernel.landing_turn_rows` takes them."""
 
