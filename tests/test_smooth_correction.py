@@ -1408,9 +1408,13 @@ def test_the_fastest_walks_turn_less_towards_flat_at_the_take_off(
     # changed by up to 3.9 deg in a frame at the take-off. From fc 1.08 Hz the turn is held
     # to FLATTEN_FAST_MAX (0.1 rad by fc 1.2): the knee's largest change between frames
     # within three frames of a take-off falls below 3 deg, the walk's jitter does not rise;
-    # at VR 1.4 (fc 1.055) the walk is the same to the bit
+    # at VR 1.4 (fc 1.055) the walk is the same to the bit. Session 23's roll over the held
+    # toes (TOES_ROLL) is set aside here, as it changes the same take-off: with it the knee's
+    # largest change there is 1.86 deg, and 3.02 without the hold of the turn (over 3, but
+    # not over 3.5), so this measures session 17's change alone
     from freewalk.walking import plan
 
+    monkeypatch.setattr(plan, "TOES_ROLL", 0.0)
     walks = _line_walks
 
     def take_off_knee(m: Motion) -> float:
@@ -2561,15 +2565,16 @@ def test_a_held_foot_rolls_over_its_toes_ahead_of_the_take_off(monkeypatch: pyte
 
 def test_the_roll_over_the_toes_is_gated_by_cycle_frequency(monkeypatch: pytest.MonkeyPatch
                                                             ) -> None:
-    # session 23: TOES_ROLL_FC keeps the roll to 0.9-1.45 Hz (VR 1.4-1.8 of the default gait):
-    # at VR 0.6-1.0 it cost jitter (+0.02 to +0.04 of the coach's) and at VR 2.5 it raised
+    # session 23: TOES_ROLL_FC keeps the roll to 1.06-1.45 Hz (about VR 1.8 of the default
+    # gait): at VR 0.6-1.0 it cost jitter (+0.02 to +0.04 of the coach's), at VR 1.4 it raised
+    # the other leg's landing knee (the neutral gait's strike 2.90 -> 3.04 deg) and at VR 2.5
     # brisk's inversion in its first swing frames; there the walks are the same to the bit,
-    # and constraint 4 (a foot laid flat) too
+    # and constraint 4 (a foot laid flat) at VR 1.8 too
     from freewalk.walking import plan
 
     def walks() -> list[Motion]:
         return [walk_clip(3.0, 60, constraint=c, vr=parse_schedule(vr), style="brisk")
-                for vr, c in ((1.0, 3), (2.5, 3), (1.8, 4))]
+                for vr, c in ((1.0, 3), (1.4, 3), (2.5, 3), (1.8, 4))]
 
     with_roll = walks()
     monkeypatch.setattr(plan, "TOES_ROLL", 0.0)

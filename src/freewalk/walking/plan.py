@@ -1817,14 +1817,17 @@ TOES_ROLL_BEFORE = 0.15
 """Seconds before the support state's end from which that roll rises."""
 TOES_ROLL_AFTER = 0.15
 """Seconds after the support state's end at which it would reach TOES_ROLL."""
-TOES_ROLL_FC = (0.9, 1.0, 1.3, 1.45)
+TOES_ROLL_FC = (1.06, 1.16, 1.3, 1.45)
 """Cycle frequencies (Hz; read from the support's share, as :func:`_fast_share` reads it)
 between which the roll comes in (a smootherstep from 0 at the first to all of it at the
-second: the default gait reads 0.86 Hz at VR 1.0, 1.06 at 1.4) and goes out again (all of it
-at the third, none at the fourth: 1.22 at VR 1.8, 1.48 at 2.5). Slower, the held foot's
-take-off is not where the knee jumps and the roll cost jitter (VR 0.6-1.0: +0.02 to +0.04 of
-the coach's); at VR 2.5 it raised brisk's inversion in the first swing frames on circle:2
-(4.6 -> 6.0 deg) and proud's pops."""
+second: the default gait reads 0.86 Hz at VR 1.0, 1.055 at 1.4, none of it) and goes out
+again (all of it at the third, none at the fourth: 1.22 at VR 1.8, 1.48 at 2.5). Slower, the
+held foot's take-off is not where the knee jumps and the roll cost jitter (VR 0.6-1.0: +0.02
+to +0.04 of the coach's); from 0.9 Hz (VR 1.4 in it) it also took brisk's and sneaking's
+jumps on circle:2 at VR 1.4 under 3 deg but raised the other leg's landing knee by 0.12-0.14
+deg for the default, proud and brisk gaits there (the rolled foot's rise is carried into the
+pelvis's preference); at VR 2.5 it raised brisk's inversion in the first swing frames on
+circle:2 (4.6 -> 6.0 deg) and proud's pops."""
 
 
 def _toes_roll(ch: Chunk, off_s: FloatArray) -> FloatArray:
@@ -1842,6 +1845,14 @@ def _toes_roll(ch: Chunk, off_s: FloatArray) -> FloatArray:
     v = ch.variant
     if TOES_ROLL == 0.0 or v.flat or v.uneven or v.phases or not _level(ch.pred.floor):
         return off_s
+    stance_all = np.asarray(ch.pred.stance)
+    # (one walker's step: its one value, without a reduction's call)
+    most, least = ((float(stance_all.item()),) * 2 if stance_all.size == 1
+                   else (float(stance_all.max()), float(stance_all.min())))
+    fc_lo = (_STANCE_AT_REST - most) / _STANCE_PER_FC
+    fc_hi = (_STANCE_AT_REST - least) / _STANCE_PER_FC
+    if fc_hi <= TOES_ROLL_FC[0] or fc_lo >= TOES_ROLL_FC[3]:
+        return off_s  # (every walk outside the gate: the kernel's pass would copy the move)
     import freewalk.walking.toes_roll_kernel as roll_kernel  # numba loads on first use
 
     shape = ch.contact.shape
