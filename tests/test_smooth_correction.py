@@ -2580,3 +2580,57 @@ def test_the_roll_over_the_toes_is_gated_by_cycle_frequency(monkeypatch: pytest.
     monkeypatch.setattr(plan, "TOES_ROLL", 0.0)
     for a, b in zip(with_roll, walks(), strict=True):
         assert np.array_equal(a.pose.positions, b.pose.positions)
+
+
+def test_the_roll_over_the_toes_turns_the_foot_about_its_held_extremity() -> None:
+    # session 23: the compiled roll (toes_roll_kernel.toes_roll_rows) against scipy's
+    # rotations: a foot moved by a random stance move, then turned by the roll's angle about
+    # the horizontal axis across its moved heading through its moved extremity, heel up. With
+    # TOES_ROLL_BEFORE + TOES_ROLL_AFTER all before the support's end (the consts' lead equal
+    # to their span) the share in a contact's last instant is 1 to 1e-9; out of contact, or
+    # from the support's end, the move is left as it is
+    from scipy.spatial.transform import Rotation
+
+    from freewalk.walking import plan
+    from freewalk.walking.toes_roll_kernel import toes_roll_rows
+
+    rng = np.random.default_rng(23)
+    n, angle = 6, 0.15
+    sites = np.zeros((1, n, 4, 3))
+    sites[..., 0, :] = [-0.05, 0.0, 0.09]  # heel, base, ball, extremity of a pitched foot
+    sites[..., 1, :] = [0.05, 0.0, 0.04]
+    sites[..., 2, :] = [0.12, 0.0, 0.01]
+    sites[..., 3, :] = [0.17, 0.0, 0.0]
+    sites = sites + rng.normal(0.0, 0.01, (1, n, 1, 3))
+    ahead = np.broadcast_to([0.8, 0.0, -0.6], (1, n, 3)).copy()
+    off = np.zeros((1, n, 7))
+    off[..., :3] = rng.normal(0.0, 0.02, (1, n, 3))
+    off[..., 3:6] = rng.normal(0.0, 0.2, (1, n, 3))
+    off[..., 6] = 0.3
+    stance = np.full((1, n // 2), plan._STANCE_AT_REST - plan._STANCE_PER_FC * 1.2)  # 1.2 Hz
+    phase = np.broadcast_to(stance.repeat(2, axis=1) - 1e-12, (1, n)).copy()
+    phase[0, 4:] += 2e-12  # (the last walker's feet: from the support's end)
+    contact = np.ones((1, n), dtype=bool)
+    contact[0, 3] = False
+    consts = np.array([0.1, 10.0, 10.0, angle, plan._STANCE_AT_REST, plan._STANCE_PER_FC,
+                       1.06, 0.1, 1.3, 0.15])
+    out = np.empty_like(off)
+    toes_roll_rows(phase, stance, phase[0] - 0.01, np.array([1 / 60]), contact,
+                   np.ones((1, n)), off, sites, ahead, consts, out)
+
+    def moved(move: FloatArray, j: int) -> FloatArray:
+        ball = sites[0, j, 2]
+        return Rotation.from_rotvec(move[3:6]).apply(sites[0, j] - ball) + ball + move[:3]
+
+    for j in range(n):
+        if j >= 3:
+            assert np.array_equal(out[0, j], off[0, j])
+            continue
+        before, after = moved(off[0, j], j), moved(out[0, j], j)
+        forward = Rotation.from_rotvec(off[0, j, 3:6]).apply(ahead[0, j])
+        across = np.array([-forward[1], forward[0], 0.0]) / np.hypot(forward[0], forward[1])
+        expected = Rotation.from_rotvec(angle * across).apply(before - before[3]) + before[3]
+        np.testing.assert_allclose(after, expected, atol=1e-9)
+        np.testing.assert_allclose(after[3], before[3], atol=1e-12)  # the extremity held
+        assert after[0, 2] > before[0, 2] + 0.02  # the heel up
+        assert out[0, j, 6] == off[0, j, 6]
