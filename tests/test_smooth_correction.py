@@ -2620,7 +2620,8 @@ def test_the_roll_over_the_toes_turns_the_foot_about_its_held_extremity() -> Non
 
     def moved(move: FloatArray, j: int) -> FloatArray:
         ball = sites[0, j, 2]
-        return Rotation.from_rotvec(move[3:6]).apply(sites[0, j] - ball) + ball + move[:3]
+        turned = np.asarray(Rotation.from_rotvec(move[3:6]).apply(sites[0, j] - ball))
+        return np.asarray(turned + ball + move[:3], dtype=np.float64)
 
     for j in range(n):
         if j >= 3:
