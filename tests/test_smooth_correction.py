@@ -1421,9 +1421,13 @@ def test_the_fastest_walks_turn_less_towards_flat_at_the_take_off(
     # changed by up to 3.9 deg in a frame at the take-off. From fc 1.08 Hz the turn is held
     # to FLATTEN_FAST_MAX (0.1 rad by fc 1.2): the knee's largest change between frames
     # within three frames of a take-off falls below 3 deg, the walk's jitter does not rise;
-    # at VR 1.4 (fc 1.055) the walk is the same to the bit
+    # at VR 1.4 (fc 1.055) the walk is the same to the bit. Session 23's roll over the held
+    # toes (TOES_ROLL) is set aside here, as it changes the same take-off: with it the knee's
+    # largest change there is 1.86 deg, and 3.02 without the hold of the turn (over 3, but
+    # not over 3.5), so this measures session 17's change alone
     from freewalk.walking import plan
 
+    monkeypatch.setattr(plan, "TOES_ROLL", 0.0)
     walks = _line_walks
 
     def take_off_knee(m: Motion) -> float:
@@ -2619,3 +2623,128 @@ def test_the_pelvis_rises_through_a_slower_filter_at_the_middle_speeds(
     m0 = _line_walks(0.6)[0]  # (without: _gated_change left the constant patched)
     excess, excess0 = (pelvis_thirds(x) - pelvis_thirds(coach) for x in (m, m0))
     assert excess < 0.8 * excess0, (excess, excess0)
+
+def _take_off_knee_rate(m: Motion, after: int = 30) -> float:
+    """The largest change between two frames (deg) of a leg's knee correction (corrected -
+    coach) over the last four frames of each contact and into the first swing frame (contacts
+    ending after ``after`` frames): how fast the correction moves as the held toes leave."""
+    q = np.degrees(_leg_angles(m) - np.asarray(m.pose.coach))[..., 3]
+    rate = np.abs(np.diff(q, axis=0))  # rate[k]: frame k -> k + 1
+    con = np.asarray(m.pose.contact, dtype=bool)
+    k, side = np.nonzero(con[:-1] & ~con[1:])  # k: the contact's last frame
+    return max(float(rate[f - 3:f + 1, s].max()) for f, s in zip(k, side, strict=True)
+               if f > after)
+
+
+@pytest.mark.parametrize("stepped", [False, True], ids=["clip", "stepped"])
+def test_a_held_foot_rolls_over_its_toes_ahead_of_the_take_off(monkeypatch: pytest.MonkeyPatch,
+                                                               stepped: bool) -> None:
+    # session 23 (issue 10, the take-off's jump): in the contact's last frames the coach's toes'
+    # extremity, sunk under the floor, starts forward while the held one stays 7-9 cm behind
+    # it; the leg lengthened against its coach's and the knee's correction changed by 4 deg in
+    # the last contact frame. Rolled further over its held toes (plan.TOES_ROLL, 0.15 rad at
+    # the top of a smootherstep over 0.15 s either side of the support state's end, cut at
+    # the take-off) the ankle comes forward and up about them. proud on circle:2 at VR 1.8,
+    # 5 s, C3, clip and stepped walker alike: the knee correction's largest rate about the
+    # take-offs 3.99 -> 3.42 deg a frame (the walk's largest jump the same), jitter 1.181 ->
+    # 1.168 times its coach's, pops 1.079 -> 1.055, RMSE 3.38 -> 3.31 deg, slides as before;
+    # the neutral style on a line, 2.61 -> 1.86, jump 2.99 -> 2.66 deg
+    from freewalk.walking import plan
+
+    def walks(style: str, path: Path, c: int) -> Motion:
+        if stepped:
+            return record(Walker(vr=1.8, path=path, style=replace(load_style(style), motor={}),
+                                 constraint=c), 5.0)
+        return walk_clip(5.0, 60, constraint=c, vr=parse_schedule(1.8), style=style, path=path)
+
+    circle, line = Path.circle(2.0), Path.line()
+    m, coach = walks("proud", circle, 3), walks("proud", circle, 0)
+    neutral = walks("neutral", line, 3)
+    monkeypatch.setattr(plan, "TOES_ROLL", 0.0)
+    m0, neutral0 = walks("proud", circle, 3), walks("neutral", line, 3)
+    rate, rate0 = _take_off_knee_rate(m), _take_off_knee_rate(m0)
+    assert rate0 > 3.8 and rate < rate0 - 0.4, (rate, rate0)
+    assert _take_off_knee_rate(neutral) < _take_off_knee_rate(neutral0) - 0.5
+    r, r0 = contact_measures(m), contact_measures(m0)
+    assert r.correction_jump_deg < r0.correction_jump_deg - 0.4, (r, r0)
+    n, n0 = contact_measures(neutral), contact_measures(neutral0)
+    assert n0.correction_jump_deg > 2.95 and n.correction_jump_deg < 2.8, (n, n0)
+    s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
+    assert s.jitter_ratio < s0.jitter_ratio - 0.008, (s, s0)
+    _others_held(s, s0, r, r0)
+    assert r.sliding_mean_mm <= r0.sliding_mean_mm + 0.002, (r, r0)
+    assert r.coach_rmse_deg < r0.coach_rmse_deg - 0.03, (r, r0)
+
+
+def test_the_roll_over_the_toes_is_gated_by_cycle_frequency(monkeypatch: pytest.MonkeyPatch
+                                                            ) -> None:
+    # session 23: TOES_ROLL_FC keeps the roll to 1.06-1.45 Hz (about VR 1.8 of the default
+    # gait): at VR 0.6-1.0 it cost jitter (+0.02 to +0.04 of the coach's), at VR 1.4 it raised
+    # the other leg's landing knee (the neutral gait's strike 2.90 -> 3.04 deg) and at VR 2.5
+    # brisk's inversion in its first swing frames; there the walks are the same to the bit,
+    # and constraint 4 (a foot laid flat) at VR 1.8 too
+    from freewalk.walking import plan
+
+    def walks() -> list[Motion]:
+        return [walk_clip(3.0, 60, constraint=c, vr=parse_schedule(vr), style="brisk")
+                for vr, c in ((1.0, 3), (1.4, 3), (2.5, 3), (1.8, 4))]
+
+    with_roll = walks()
+    monkeypatch.setattr(plan, "TOES_ROLL", 0.0)
+    for a, b in zip(with_roll, walks(), strict=True):
+        assert np.array_equal(a.pose.positions, b.pose.positions)
+
+
+def test_the_roll_over_the_toes_turns_the_foot_about_its_held_extremity() -> None:
+    # session 23: the compiled roll (toes_roll_kernel.toes_roll_rows) against scipy's
+    # rotations: a foot moved by a random stance move, then turned by the roll's angle about
+    # the horizontal axis across its moved heading through its moved extremity, heel up. With
+    # TOES_ROLL_BEFORE + TOES_ROLL_AFTER all before the support's end (the consts' lead equal
+    # to their span) the share in a contact's last instant is 1 to 1e-9; out of contact, or
+    # from the support's end, the move is left as it is
+    from scipy.spatial.transform import Rotation
+
+    from freewalk.walking import plan
+    from freewalk.walking.toes_roll_kernel import toes_roll_rows
+
+    rng = np.random.default_rng(23)
+    n, angle = 6, 0.15
+    sites = np.zeros((1, n, 4, 3))
+    sites[..., 0, :] = [-0.05, 0.0, 0.09]  # heel, base, ball, extremity of a pitched foot
+    sites[..., 1, :] = [0.05, 0.0, 0.04]
+    sites[..., 2, :] = [0.12, 0.0, 0.01]
+    sites[..., 3, :] = [0.17, 0.0, 0.0]
+    sites = sites + rng.normal(0.0, 0.01, (1, n, 1, 3))
+    ahead = np.broadcast_to([0.8, 0.0, -0.6], (1, n, 3)).copy()
+    off = np.zeros((1, n, 7))
+    off[..., :3] = rng.normal(0.0, 0.02, (1, n, 3))
+    off[..., 3:6] = rng.normal(0.0, 0.2, (1, n, 3))
+    off[..., 6] = 0.3
+    stance = np.full((1, n // 2), plan._STANCE_AT_REST - plan._STANCE_PER_FC * 1.2)  # 1.2 Hz
+    phase = np.broadcast_to(stance.repeat(2, axis=1) - 1e-12, (1, n)).copy()
+    phase[0, 4:] += 2e-12  # (the last walker's feet: from the support's end)
+    contact = np.ones((1, n), dtype=bool)
+    contact[0, 3] = False
+    consts = np.array([0.1, 10.0, 10.0, angle, plan._STANCE_AT_REST, plan._STANCE_PER_FC,
+                       1.06, 0.1, 1.3, 0.15])
+    out = np.empty_like(off)
+    toes_roll_rows(phase, stance, phase[0] - 0.01, np.array([1 / 60]), contact,
+                   np.ones((1, n)), off, sites, ahead, consts, out)
+
+    def moved(move: FloatArray, j: int) -> FloatArray:
+        ball = sites[0, j, 2]
+        turned = np.asarray(Rotation.from_rotvec(move[3:6]).apply(sites[0, j] - ball))
+        return np.asarray(turned + ball + move[:3], dtype=np.float64)
+
+    for j in range(n):
+        if j >= 3:
+            assert np.array_equal(out[0, j], off[0, j])
+            continue
+        before, after = moved(off[0, j], j), moved(out[0, j], j)
+        forward = Rotation.from_rotvec(off[0, j, 3:6]).apply(ahead[0, j])
+        across = np.array([-forward[1], forward[0], 0.0]) / np.hypot(forward[0], forward[1])
+        expected = Rotation.from_rotvec(angle * across).apply(before - before[3]) + before[3]
+        np.testing.assert_allclose(after, expected, atol=1e-9)
+        np.testing.assert_allclose(after[3], before[3], atol=1e-12)  # the extremity held
+        assert after[0, 2] > before[0, 2] + 0.02  # the heel up
+        assert out[0, j, 6] == off[0, j, 6]

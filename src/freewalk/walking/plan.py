@@ -1865,6 +1865,84 @@ def _stance_offset(ch: Chunk, pv: Pivot
 
 
 _LANDING_TURN_CONSTS = _Constants(lambda: (LANDING_TURN, LANDING_TURN_HEEL))
+
+
+TOES_ROLL = 0.15
+"""Radians a held foot is pitched further, heel up about its target's extremity, ahead of
+its take-off (:func:`_toes_roll`), at the top of a smootherstep rising over seconds from
+TOES_ROLL_BEFORE before its support state's end (Ds%, 3.3) to TOES_ROLL_AFTER after it, cut
+at the take-off: the foot leaves with half of it (4.3 deg) and its rate, which the release
+carries into the swing and fades (session 23). In the contact's last frames the coach's
+extremity, 30 mm under the floor, starts forward while the held one stays 7-9 cm behind it
+(the coach's stance foot slides); held, the leg lengthens against its coach's by up to 7.5 mm
+a frame at VR 1.8 and its knee's correction changes by 3.3-4.1 deg in the last contact
+frame. Rolled further over the held toes, the ankle comes forward and up along its arc about
+them (they do not slide) and the leg shortens with its coach's. 0: none."""
+TOES_ROLL_BEFORE = 0.15
+"""Seconds before the support state's end from which that roll rises."""
+TOES_ROLL_AFTER = 0.15
+"""Seconds after the support state's end at which it would reach TOES_ROLL."""
+TOES_ROLL_FC = (1.06, 1.16, 1.3, 1.45)
+"""Cycle frequencies (Hz; read from the support's share, as :func:`_fast_share` reads it)
+between which the roll comes in (a smootherstep from 0 at the first to all of it at the
+second: the default gait reads 0.86 Hz at VR 1.0, 1.055 at 1.4, none of it) and goes out
+again (all of it at the third, none at the fourth: 1.22 at VR 1.8, 1.48 at 2.5). Slower, the
+held foot's take-off is not where the knee jumps and the roll cost jitter (VR 0.6-1.0: +0.02
+to +0.04 of the coach's); from 0.9 Hz (VR 1.4 in it) it also took brisk's and sneaking's
+jumps on circle:2 at VR 1.4 under 3 deg but raised the other leg's landing knee by 0.12-0.14
+deg for the default, proud and brisk gaits there (the rolled foot's rise is carried into the
+pelvis's preference); at VR 2.5 it raised brisk's inversion in the first swing frames on
+circle:2 (4.6 -> 6.0 deg) and proud's pops."""
+
+
+def _toes_roll(ch: Chunk, off_s: FloatArray) -> FloatArray:
+    """The stance move ``off_s`` (F, ..., 2, 7) with each foot about to take off rolled further
+    over its held toes (TOES_ROLL): the moved foot turned, heel up, about the horizontal axis
+    across its heading through its target's extremity, by TOES_ROLL times a share that rises
+    over seconds (the toes' lift's form, :func:`_leaving`: over TOES_ROLL_BEFORE and
+    TOES_ROLL_AFTER about the support state's end, not in a contact younger than LEAVE_AGE)
+    and is gated by the cycle frequency (TOES_ROLL_FC). The extremity stays where it is held
+    (the paper's support, 5.2: only the foot's pitch about its supporting point moves); the
+    release (:func:`_release`) takes the rolled move and its rate at take-off, so no state is
+    added. Level floors, constraint 3 only (not a foot laid flat, a height field or a
+    mandatory support range). Compiled:
+    :func:`freewalk.walking.toes_roll_kernel.toes_roll_rows`, one pass."""
+    v = ch.variant
+    if TOES_ROLL == 0.0 or v.flat or v.uneven or v.phases or not _level(ch.pred.floor):
+        return off_s
+    stance_all = np.asarray(ch.pred.stance)
+    # (one walker's step: its one value, without a reduction's call)
+    most, least = ((float(stance_all.item()),) * 2 if stance_all.size == 1
+                   else (float(stance_all.max()), float(stance_all.min())))
+    fc_lo = (_STANCE_AT_REST - most) / _STANCE_PER_FC
+    fc_hi = (_STANCE_AT_REST - least) / _STANCE_PER_FC
+    if fc_hi <= TOES_ROLL_FC[0] or fc_lo >= TOES_ROLL_FC[3]:
+        return off_s  # (every walk outside the gate: the kernel's pass would copy the move)
+    import freewalk.walking.toes_roll_kernel as roll_kernel  # numba loads on first use
+
+    shape = ch.contact.shape
+    rows = (shape[0], math.prod(shape[1:]))
+    vec, vec_r = (*shape, 3), (*rows, 3)
+    phase, since = contiguous_rows(shape, rows, ch.pred.cycle.phase, ch.sup.since,
+                                   dtype=_F64)
+    contact, = contiguous_rows(shape, rows, ch.contact, dtype=_BOOL)
+    stance, = contiguous_rows(shape[:-1], (shape[0], -1), ch.pred.stance, dtype=_F64)
+    last, = contiguous_rows(shape[1:], (rows[1],), ch.state.last_phase, dtype=_F64)
+    steps, = contiguous_rows((shape[0],), (shape[0],), ch.steps, dtype=_F64)
+    sites, = contiguous_rows((*shape, 4, 3), (*rows, 4, 3), ch.sites, dtype=_F64)
+    ahead, = contiguous_rows(vec, vec_r, ch.st.foot_x, dtype=_F64)
+    off, = contiguous_rows((*shape, 7), (*rows, 7), off_s, dtype=_F64)
+    out = np.empty((*shape, 7))
+    roll_kernel.toes_roll_rows(phase, stance, last, steps, contact, since, off, sites, ahead,
+                               _TOES_ROLL_CONSTS(), out.reshape(*rows, 7))
+    return out
+
+
+_TOES_ROLL_CONSTS = _Constants(lambda: (
+    LEAVE_AGE, TOES_ROLL_BEFORE, TOES_ROLL_BEFORE + TOES_ROLL_AFTER, TOES_ROLL,
+    _STANCE_AT_REST, _STANCE_PER_FC, TOES_ROLL_FC[0], TOES_ROLL_FC[1] - TOES_ROLL_FC[0],
+    TOES_ROLL_FC[2], TOES_ROLL_FC[3] - TOES_ROLL_FC[2]))
+"""The constants of :func:`freewalk.walking.toes_roll_kernel.toes_roll_rows`."""
 """The landing turn's constants as
 :func:`freewalk.walking.stance_offset_kernel.landing_turn_rows` takes them."""
 
@@ -3007,6 +3085,7 @@ def plan(ch: Chunk) -> Plan:
     variants of these targets (:class:`Variant`)."""
     pv, glide = _landing_glide(ch, _pivot(ch))
     off_s, stretch_hold, slap, strike, flat, landing = _stance_offset(ch, pv)
+    off_s = _toes_roll(ch, off_s)
     rel = _release(ch, off_s)
     off = np.where(ch.contact[..., None], off_s, _swing_offset(ch, rel))
     tg = _targets(ch, off, rel)
