@@ -55,18 +55,19 @@ def numpy_swing_lift_rows(args: tuple[Any, ...]) -> tuple[FloatArray, ...]:
     and the two lifts."""
     import freewalk.walking.plan_kernel as plan_kernel
 
-    (contact, phase, part, dz, raised, carried, since, free, ground, clear, uneven, phases,
-     lift_consts, floor_consts, pts, swing, landed) = _copies(args)
+    (contact, phase, part, dz, raised, carried, since, free, ground, clear, pitch, uneven,
+     phases, lift_consts, floor_consts, pts, swing, landed) = _copies(args)
     rows, n = pts.shape[0], pts.shape[1]
     scaled, top, log_sum = np.empty((rows, n)), np.empty(rows), np.empty(rows)
+    wide = np.empty(rows)
     cleared = swing_lift_kernel.lift_rows(
-        contact, phase, part, dz, raised, carried, since, free, ground, clear, uneven, phases,
-        lift_consts, pts, swing, landed, scaled, top)
+        contact, phase, part, dz, raised, carried, since, free, ground, clear, pitch, uneven,
+        phases, lift_consts, pts, swing, landed, scaled, top, wide)
     if cleared:
         plan_kernel.sum_rows(np.exp(scaled), log_sum)
         log_sum = np.log(log_sum)
     swing_lift_kernel.floor_arg_rows(pts, ground, free, contact, top, log_sum, cleared,
-                                     floor_consts, scaled)
+                                     floor_consts, wide, scaled)
     swing_lift_kernel.floor_rows(ground, contact, np.logaddexp(0.0, scaled), floor_consts, pts)
     return pts, swing, landed
 
@@ -109,7 +110,7 @@ def spy_checks(monkeypatch: pytest.MonkeyPatch) -> list[int]:
         return checked
 
     monkeypatch.setattr(swing_lift_kernel, "swing_lift_rows", spy(
-        swing_lift_kernel.swing_lift_rows, numpy_swing_lift_rows, (14, 15, 16), 0))
+        swing_lift_kernel.swing_lift_rows, numpy_swing_lift_rows, (15, 16, 17), 0))
     monkeypatch.setattr(pivot_kernel, "pivot_rest", spy(
         pivot_kernel.pivot_rest, numpy_pivot_rest, (23, 24, 25, 26, 27, 29), 1))
     return counts
@@ -129,7 +130,9 @@ def test_swing_lift_rows_is_the_passes_about_numpy_to_the_bit(
     counts = spy_checks(monkeypatch)
     for _ in range(8):
         ch, tg, rel, dz = random_swing(rng, shape, uneven, phases, swinging)
-        plan._swing_lift(cast(plan.Chunk, ch), _namespace_copy(tg, tg.points.copy()), rel, dz)
+        # (strike pitches either side of CLEAR_PUSH_PITCH: the clearance widened in part)
+        plan._swing_lift(cast(plan.Chunk, ch), _namespace_copy(tg, tg.points.copy()), rel, dz,
+                         rng.uniform(-0.3, 0.3, size=shape))
     assert counts[0] == 8
 
 

@@ -30,15 +30,17 @@ def smootherstep_np(u: FloatArray) -> FloatArray:
     return np.asarray(u * u * u * (10.0 + u * (6.0 * u - 15.0)))
 
 
-def numpy_swing_lift(ch: Any, tg: Any, rel: Any, dz: FloatArray
-                     ) -> tuple[FloatArray, FloatArray]:
+def numpy_swing_lift(ch: Any, tg: Any, rel: Any, dz: FloatArray,
+                     pitch: FloatArray | None = None) -> tuple[FloatArray, FloatArray]:
     """``plan._swing_lift`` before it was compiled, one array operation at a time (the
     clearance by ``plan._swing_clearance``, as it called it; ``Chunk.landed`` and
-    ``supports.last_index`` written out)."""
+    ``supports.last_index`` written out); with a strike ``pitch``, the clearance's softplus
+    widened by session 24's push (:func:`numpy_widened_clearance`)."""
     contact = ch.contact
     follow = np.where(contact | (rel.phase < 0.0), 0.0,
                       smootherstep_np(np.clip(rel.part / plan.FOLLOW_SPAN, 0.0, 1.0)))
     swing_lift = follow * dz[..., None]
+    pushed = np.asarray(swing_lift)
     if ch.variant.uneven:
         swing_lift = swing_lift - tg.raised
     idx = np.arange(contact.shape[0]).reshape((-1,) + (1,) * (contact.ndim - 1))
@@ -52,10 +54,31 @@ def numpy_swing_lift(ch: Any, tg: Any, rel: Any, dz: FloatArray
     ease = np.zeros(contact.shape) if ch.variant.phases else 1.0 - landed
     pts, ground = tg.points, tg.ground
     pts[..., 2] += np.where(contact, np.maximum(landed_lift, 0.0) * ease, swing_lift)[..., None]
-    pts[..., 2] += plan._swing_clearance(tg.free, pts, ground, tg.clear)[..., None]
+    if pitch is None:
+        pts[..., 2] += plan._swing_clearance(tg.free, pts, ground, tg.clear)[..., None]
+    else:
+        pts[..., 2] += numpy_widened_clearance(tg, pts, pushed, pitch)[..., None]
     width = np.where(contact, plan.HOVER_SOFTNESS, plan.FLOOR_SOFTNESS)[..., None]
     pts[..., 2] = ground + width * np.logaddexp(0.0, (pts[..., 2] - ground) / width)
     return np.asarray(swing_lift), np.asarray(landed_lift)
+
+
+def numpy_widened_clearance(tg: Any, pts: FloatArray, pushed: FloatArray, pitch: FloatArray
+                            ) -> FloatArray:
+    """Session 24's clearance of the free feet, 0 for the others: the smooth maximum
+    (CLEAR_SOFTNESS) of the points' shortfalls under ``tg.clear``, through a softplus of
+    CLEAR_SOFTNESS + k d, d the follow's push down (``-pushed`` where positive), k
+    CLEAR_PUSH_SOFTNESS times a smootherstep of the strike's ``pitch`` in size over
+    CLEAR_PUSH_PITCH (written out: NumPy's exp, sum and log of the shortfalls)."""
+    w = plan.CLEAR_SOFTNESS
+    lo, hi = plan.CLEAR_PUSH_PITCH
+    k = plan.CLEAR_PUSH_SOFTNESS * smootherstep_np(np.clip((np.abs(pitch) - lo) / (hi - lo),
+                                                           0.0, 1.0))
+    wide = np.where((k > 0.0) & (pushed < 0.0), w + k * -pushed, w)
+    short = tg.ground + tg.clear[..., None] - pts[..., 2]
+    top = np.max(short, axis=-1)
+    smooth = top + w * np.log(np.add.reduce(np.exp((short - top[..., None]) / w), axis=-1))
+    return np.asarray(np.where(tg.free, wide * np.logaddexp(0.0, smooth / wide), 0.0))
 
 
 def random_swing(rng: np.random.Generator, shape: tuple[int, ...], uneven: bool,
@@ -93,13 +116,14 @@ def random_swing(rng: np.random.Generator, shape: tuple[int, ...], uneven: bool,
     return ch, tg, rel, dz
 
 
-def check(ch: Any, tg: Any, rel: Any, dz: FloatArray, copy: Any) -> None:
+def check(ch: Any, tg: Any, rel: Any, dz: FloatArray, copy: Any,
+          pitch: FloatArray | None = None) -> None:
     """``plan._swing_lift`` and the NumPy expressions on copies of the targets' points: the
     same lifts and the same points, to the bit."""
     p0 = tg.points.copy()
     mine, theirs = copy(tg, p0.copy()), copy(tg, p0.copy())
-    got = plan._swing_lift(cast(plan.Chunk, ch), mine, rel, dz)
-    want = numpy_swing_lift(ch, theirs, rel, dz)
+    got = plan._swing_lift(cast(plan.Chunk, ch), mine, rel, dz, pitch)
+    want = numpy_swing_lift(ch, theirs, rel, dz, pitch)
     for g, x in zip(got, want, strict=True):
         assert_same_bits(g, x)
     assert_same_bits(mine.points, theirs.points)
@@ -119,6 +143,26 @@ def test_swing_lift_is_the_numpy_expressions_to_the_bit(shape: tuple[int, ...],
     for k in range(30):
         ch, tg, rel, dz = random_swing(rng, shape, uneven, phases, swinging=k % 5 != 0)
         check(ch, tg, rel, dz, _namespace_copy)
+
+
+@pytest.mark.filterwarnings("ignore:invalid value:RuntimeWarning")
+@pytest.mark.parametrize("shape", [(5, 7, 2), (40, 2), (1, 1, 2), (3, 2, 4, 2)])
+@pytest.mark.parametrize("uneven, phases", [(False, False), (True, False), (False, True)])
+def test_the_widened_clearance_is_the_numpy_expressions_to_the_bit(
+        shape: tuple[int, ...], uneven: bool, phases: bool) -> None:
+    """Session 24: with strike pitches below, within and beyond CLEAR_PUSH_PITCH, of both
+    signs, and NaN."""
+    rng = np.random.default_rng(24)
+    lo, hi = plan.CLEAR_PUSH_PITCH
+    sizes = []
+    for k in range(30):
+        ch, tg, rel, dz = random_swing(rng, shape, uneven, phases, swinging=k % 5 != 0)
+        pitch = rng.choice([-1.0, 1.0], size=shape) * rng.uniform(0.0, 2.0 * hi, size=shape)
+        pitch.reshape(-1)[rng.integers(0, pitch.size, 1)] = np.nan
+        check(ch, tg, rel, dz, _namespace_copy, pitch)
+        sizes.append(np.abs(pitch).reshape(-1))
+    met = np.concatenate(sizes)
+    assert (met < lo).any() and ((met > lo) & (met < hi)).any() and (met > hi).any()
 
 
 def test_the_random_inputs_meet_both_sides_of_every_branch() -> None:
@@ -146,9 +190,10 @@ def test_swing_lift_of_real_walks_to_the_bit(constraint: int, walkers: int, bump
     seen: list[tuple[Any, ...]] = []
     real = plan._swing_lift
 
-    def spy(ch: plan.Chunk, tg: plan.Targets, rel: plan.Release, dz: FloatArray) -> Any:
-        seen.append((ch, replace(tg, points=tg.points.copy()), rel, dz))
-        return real(ch, tg, rel, dz)
+    def spy(ch: plan.Chunk, tg: plan.Targets, rel: plan.Release, dz: FloatArray,
+            pitch: FloatArray | None = None) -> Any:
+        seen.append((ch, replace(tg, points=tg.points.copy()), rel, dz, pitch))
+        return real(ch, tg, rel, dz, pitch)
 
     monkeypatch.setattr(plan, "_swing_lift", spy)
     floor = ramp_and_bumps() if bumpy else None
@@ -158,8 +203,10 @@ def test_swing_lift_of_real_walks_to_the_bit(constraint: int, walkers: int, bump
         w.step(1 / 60)
     monkeypatch.undo()
     assert len(seen) >= 90 and seen[0][0].variant.uneven == bumpy
-    for ch, tg, rel, dz in seen:
-        check(ch, tg, rel, dz, lambda t, p: replace(t, points=p))
+    assert any(p is not None and (np.abs(p) > plan.CLEAR_PUSH_PITCH[1]).any()
+               for *_, p in seen)  # (the widened clearance met)
+    for ch, tg, rel, dz, pitch in seen:
+        check(ch, tg, rel, dz, lambda t, p: replace(t, points=p), pitch)
 
 
 def numpy_raised(contact: Any, pts: FloatArray, ankles: FloatArray, ground: FloatArray,

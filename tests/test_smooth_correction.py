@@ -2748,3 +2748,53 @@ def test_the_roll_over_the_toes_turns_the_foot_about_its_held_extremity() -> Non
         np.testing.assert_allclose(after[3], before[3], atol=1e-12)  # the extremity held
         assert after[0, 2] > before[0, 2] + 0.02  # the heel up
         assert out[0, j, 6] == off[0, j, 6]
+
+
+def _strike_knee_thirds(m: Motion, before: int = 4, after: int = 2, start: int = 60) -> float:
+    """The mean size (m/s^3) of the third differences of the knee joints' positions over the
+    frames from ``before`` frames before each of its leg's strikes to ``after`` frames after
+    it (strikes after ``start`` frames): how smoothly the leg comes down onto its landing."""
+    from freewalk.model.skeleton import JOINTS
+
+    con = np.asarray(m.pose.contact, dtype=bool)
+    sizes: list[float] = []
+    for side, name in enumerate(("LeftLeg", "RightLeg")):
+        p = m.pose.positions[:, JOINTS.index(name)]
+        third = np.linalg.norm(np.diff(p, n=3, axis=0), axis=-1) * 60.0 ** 3  # [k]: k .. k+3
+        strikes = np.nonzero(~con[:-1, side] & con[1:, side])[0] + 1
+        for f in strikes[strikes > start]:
+            sizes.extend(third[f - before - 2:f + after - 2].tolist())
+    return float(np.mean(sizes))
+
+
+def test_the_swinging_foot_comes_to_its_clearance_through_one_smooth_maximum(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 24 (issue 10): in a swing's last frames the coach's heel comes down through the
+    # clearance at 6-13 mm a frame while the pelvis is lowered by 2-4 mm; the swinging foot
+    # followed the pelvis down and a smooth maximum 1.2 mm wide (CLEAR_SOFTNESS) lifted it back
+    # to its clearance, its height stopping within a frame or two. The maximum is widened by
+    # CLEAR_PUSH_SOFTNESS times the push (a foot last struck on its heel or toes). Default
+    # gait, line, VR 1.4, 5 s, C3, with against without (CLEAR_PUSH_SOFTNESS 0): jitter 1.260
+    # against 1.294 times its coach's, pops 1.027 against 1.066, the knees' third differences
+    # about the strikes 411 against 599 m/s^3 (the coach's 54), RMSE 3.23 against 3.19 deg,
+    # the largest jump 2.81 deg both, slides, penetration and landing as before; tired, which
+    # strikes flat (3-4 deg at VR 1.0), the same
+    from freewalk.walking import plan
+
+    m, coach = _line_walks(1.4)
+    tired = walk_clip(3.0, 60, vr=parse_schedule(1.0), style="tired", constraint=3)
+    monkeypatch.setattr(plan, "CLEAR_PUSH_SOFTNESS", 0.0)
+    m0 = _line_walks(1.4)[0]
+    # (tired's first swing reads the walk's first contact, its foot in the push-off at -15.6
+    # deg, as its strike: 1.4 mm there; from its first landing on, within float noise)
+    tired0 = walk_clip(3.0, 60, vr=parse_schedule(1.0), style="tired", constraint=3)
+    np.testing.assert_allclose(tired.pose.positions[90:], tired0.pose.positions[90:],
+                               rtol=0.0, atol=1e-9)
+    s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
+    r, r0 = contact_measures(m), contact_measures(m0)
+    _others_held(s, s0, r, r0)
+    assert s.jitter_ratio < s0.jitter_ratio - 0.02, (s, s0)
+    assert r.coach_rmse_deg < r0.coach_rmse_deg + 0.1, (r, r0)
+    assert r.correction_jump_deg <= r0.correction_jump_deg + 0.05, (r, r0)
+    own = _strike_knee_thirds(coach)
+    assert _strike_knee_thirds(m) - own < 0.8 * (_strike_knee_thirds(m0) - own)

@@ -461,6 +461,24 @@ jitter rose from 1.45 to 1.52 times the coach's, the other leg's take-off in the
 after a strike)."""
 FOLLOW_SPAN = 0.4
 """Part of the swing over which a swinging foot comes to follow the pelvis offset."""
+CLEAR_PUSH_SOFTNESS = 0.45
+"""Metres of width per metre of push (session 24): where the pelvis follow (:func:`_swing_lift`)
+pushes a swinging foot down by d, the smooth maximum that lifts it back to its clearance is
+CLEAR_SOFTNESS + CLEAR_PUSH_SOFTNESS d wide instead of CLEAR_SOFTNESS, so the foot's lowest
+point comes to its clearance as one smooth function of its height there and of the push,
+W softplus((x - d) / W) (x its height over the clearance before the follow), not the follow
+then a clamp 1.2 mm wide. The coach's heel comes down through the clearance at 6-13 mm a frame
+in the swing's last frames while the pelvis is lowered by 2-4 mm: followed, then clamped, the
+foot's height stopped within a frame or two (its third difference 100-400 m/s^3 against its
+coach's). Wider, the foot stays up to about 1 mm higher at the strike (the landed foot comes
+down from the clearance over LAND_EASE as before). Only where the foot last struck on its heel
+or its toes (:data:`CLEAR_PUSH_PITCH`). 0: the clamp of CLEAR_SOFTNESS (main before it)."""
+CLEAR_PUSH_PITCH = (0.08, 0.14)
+"""Radians: :data:`CLEAR_PUSH_SOFTNESS` none where the coach's pitch at the foot's last strike
+(:func:`_strike_pitch`, the walk motor's strikes repeat) is under the first in size, all of it
+from the second (a smootherstep of its absolute value; a foot's first swing reads the state's
+0, none). Tired strikes flat (3-6 deg): widened, its landing knee shook more (VR 1.0 1.253 ->
+1.306 x its coach's at 0.6); limp_left's one foot strikes on its toes (-36 deg) and gains."""
 PREFER = 1.0
 RIDE = 1.0
 """On a height field (constraint 5): share of the coach feet's mean depth under the floor
@@ -2877,8 +2895,8 @@ def _rise_time(ch: Chunk) -> FloatArray:
     return np.asarray(DZ_RISE_TIME + (DZ_RISE_TIME_MID - DZ_RISE_TIME) * gate)
 
 
-def _swing_lift(ch: Chunk, tg: Targets, rel: Release, dz: FloatArray
-                ) -> tuple[FloatArray, FloatArray]:
+def _swing_lift(ch: Chunk, tg: Targets, rel: Release, dz: FloatArray,
+                pitch: FloatArray | None = None) -> tuple[FloatArray, FloatArray]:
     """A swinging foot follows the pelvis offset in mid-swing (its leg keeps its coach's
     bend), not at take-off or landing, and never below the floor; a foot that lands so
     lifted comes down onto its anchor over LAND_EASE (held in place): the lift of its last
@@ -2886,7 +2904,9 @@ def _swing_lift(ch: Chunk, tg: Targets, rel: Release, dz: FloatArray
     carried into the contact. (On an uneven floor the swing's lift is less what the
     clearance already lifted the foot by: a foot lifted over a bump does not rise again with
     the pelvis, the pelvis rises to spare its leg. Lowered with the pelvis, a swinging foot
-    still clears the floor: :func:`_swing_clearance`. Under constraint 4 :func:`plan` passes
+    still clears the floor: :func:`_swing_clearance`, its smooth maximum widened by the push
+    where the foot last struck steep: ``pitch`` (F, ..., 2), the coach's at each foot's last
+    strike, :data:`CLEAR_PUSH_SOFTNESS`; None: not widened. Under constraint 4 :func:`plan` passes
     the offset :func:`_flat_swing_follow` gives: around VR 1.0-1.4 a swinging foot follows little
     of a lowered pelvis.)
 
@@ -2912,12 +2932,21 @@ def _swing_lift(ch: Chunk, tg: Targets, rel: Release, dz: FloatArray
     g_r, = contiguous_rows(full, (rows, n), tg.ground, dtype=_F64)
     lifts = np.empty((2, *shape))  # (the swing's and the landed lift: one call)
     swing_lift_kernel.swing_lift_rows(
-        on, phase, part, dz_r, raised, carried, since, free, g_r, clear, ch.variant.uneven,
-        ch.variant.phases, _SWING_LIFT_CONSTS(), _FLOOR_CONSTS(), p_r, lifts[0].reshape(-1),
-        lifts[1].reshape(-1))
+        on, phase, part, dz_r, raised, carried, since, free, g_r, clear,
+        _strike_rows(shape, pitch), ch.variant.uneven, ch.variant.phases,
+        _SWING_LIFT_CONSTS(), _FLOOR_CONSTS(), p_r, lifts[0].reshape(-1), lifts[1].reshape(-1))
     if not own:
         pts[...] = p_r.reshape(pts.shape)
     return lifts[0], lifts[1]
+
+
+def _strike_rows(shape: tuple[int, ...], pitch: FloatArray | None) -> FloatArray:
+    """(R,) rows of ``shape`` (F, ..., 2) of the strike's ``pitch`` (F, ..., 2), zeros where
+    None (:func:`_swing_lift`'s clearance not widened)."""
+    if pitch is None:
+        return np.zeros(math.prod(shape))
+    rows, = contiguous_rows(shape, (-1,), pitch, dtype=_F64)
+    return rows
 
 
 LAND_MATCH = True
@@ -3053,7 +3082,8 @@ def _fc_band(stance: _Real, fcs: tuple[float, float, float, float]) -> _Real:
             * _band_of(stance, 0.0, 1.0, (lo_out, hi_out)))
 
 
-_SWING_LIFT_CONSTS = _Constants(lambda: (FOLLOW_SPAN, LAND_EASE, CLEAR_SOFTNESS))
+_SWING_LIFT_CONSTS = _Constants(lambda: (FOLLOW_SPAN, LAND_EASE, CLEAR_SOFTNESS,
+                                          CLEAR_PUSH_SOFTNESS, *CLEAR_PUSH_PITCH))
 """The constants of :func:`freewalk.walking.swing_lift_kernel.lift_rows`."""
 _FLOOR_CONSTS = _Constants(lambda: (CLEAR_SOFTNESS, HOVER_SOFTNESS, FLOOR_SOFTNESS))
 """The constants of :func:`freewalk.walking.swing_lift_kernel.floor_arg_rows` and
@@ -3090,9 +3120,12 @@ def plan(ch: Chunk) -> Plan:
     off = np.where(ch.contact[..., None], off_s, _swing_offset(ch, rel))
     tg = _targets(ch, off, rel)
     dz, dz_filter, dz_rise, (dz_smooth, since), need_table, need_last = _pelvis(ch, tg)
-    swing_lift, landed_lift = _swing_lift(ch, tg, rel,
-                                          _flat_swing_follow(ch, dz) if ch.variant.flat else dz)
     v = ch.variant
+    # (the coach's pitch at each foot's last strike: the pivot's; constraint 4's pivot has
+    # zeros there, read again from its coach)
+    pitch = _strike_pitch(ch, _coach_pitch(ch, pv)) if v.flat else pv.strike
+    swing_lift, landed_lift = _swing_lift(ch, tg, rel,
+                                          _flat_swing_follow(ch, dz) if v.flat else dz, pitch)
     if LAND_MATCH and not (v.uneven or v.phases or v.flat):
         matched = _landing_match(ch, tg, (swing_lift, landed_lift), dz, (strike, pv.swung))
         if matched is not None:

@@ -36,11 +36,21 @@ from freewalk.walking.plan_kernel import (
 
 
 @_jit
+def _push_share(pitch: float, per_push: float, lo: float, hi: float) -> float:
+    """:data:`freewalk.walking.plan.CLEAR_PUSH_SOFTNESS` (``per_push``) times a smootherstep
+    of the strike's ``pitch`` in size over [``lo``, ``hi``] (CLEAR_PUSH_PITCH): the width the
+    clearance's softplus gains per metre the follow pushes a swinging foot down (NumPy's
+    ``per_push * smootherstep(clip((abs(pitch) - lo) / (hi - lo), 0, 1))``; NaN kept)."""
+    return per_push * _smootherstep(_clip_unit((abs(pitch) - lo) / (hi - lo)))
+
+
+@_jit
 def lift_rows(contact: BoolArray, release_phase: FloatArray, part: FloatArray,
               dz: FloatArray, raised: FloatArray, carried: FloatArray, since: FloatArray,
-              free: BoolArray, ground: FloatArray, clear: FloatArray, uneven: bool,
-              phases: bool, consts: FloatArray, pts: FloatArray, swing_lift: FloatArray,
-              landed_lift: FloatArray, scaled: FloatArray, top: FloatArray) -> bool:
+              free: BoolArray, ground: FloatArray, clear: FloatArray, pitch: FloatArray,
+              uneven: bool, phases: bool, consts: FloatArray, pts: FloatArray,
+              swing_lift: FloatArray, landed_lift: FloatArray, scaled: FloatArray,
+              top: FloatArray, wide: FloatArray) -> bool:
     """The swing's lift and the lift carried into the contact, added to the targets' heights,
     then the first half of the swinging feet's clearance. A row r is column ``r % M`` of
     frame ``r // M``, M the columns of ``carried`` (M,).
@@ -59,9 +69,14 @@ def lift_rows(contact: BoolArray, release_phase: FloatArray, part: FloatArray,
     Then, where any foot is ``free`` (swings; the result: True), the points' shortfalls
     under ``clear`` (R,) above the ``ground`` (R, P):
     :func:`freewalk.walking.plan_kernel.clearance_parts` into ``scaled`` (R, P) and ``top``
-    (R,), whose exponentials the caller takes. ``consts``: FOLLOW_SPAN, LAND_EASE,
-    CLEAR_SOFTNESS."""
-    follow_span, land_ease = consts[0], consts[1]
+    (R,), whose exponentials the caller takes; and ``wide`` (R,), the width of the softplus
+    that lifts each foot to its clearance (:func:`floor_arg_rows`): CLEAR_SOFTNESS, plus
+    :func:`_push_share` of the strike's ``pitch`` (R,) times the depth the follow pushes the
+    foot down by (its ``-follow dz`` where positive; session 24,
+    :data:`freewalk.walking.plan.CLEAR_PUSH_SOFTNESS`), exactly CLEAR_SOFTNESS where that
+    share is 0 (or NaN) or the follow lifts. ``consts``: FOLLOW_SPAN, LAND_EASE,
+    CLEAR_SOFTNESS, CLEAR_PUSH_SOFTNESS, CLEAR_PUSH_PITCH's two ends."""
+    follow_span, land_ease, clear_w = consts[0], consts[1], consts[2]
     cols, n = carried.shape[0], pts.shape[1]
     frames = pts.shape[0] // cols
     for j in range(cols):
@@ -74,6 +89,8 @@ def lift_rows(contact: BoolArray, release_phase: FloatArray, part: FloatArray,
             else:
                 follow = _smootherstep(_clip_unit(part[r] / follow_span))
             s = follow * dz[k, j // 2]
+            k_push = _push_share(pitch[r], consts[3], consts[4], consts[5])
+            wide[r] = clear_w + k_push * -s if k_push > 0.0 and s < 0.0 else clear_w
             if uneven:
                 s = s - raised[r]
             swing_lift[r] = s
@@ -90,7 +107,7 @@ def lift_rows(contact: BoolArray, release_phase: FloatArray, part: FloatArray,
                 pts[r, i, 2] += lift
     for r in range(free.shape[0]):
         if free[r]:
-            clearance_parts(pts, ground, clear, consts[2], scaled, top)
+            clearance_parts(pts, ground, clear, clear_w, scaled, top)
             return True
     return False
 
@@ -110,12 +127,13 @@ def _raise_point_args(pts: FloatArray, ground: FloatArray, r: int, lift: float, 
 @_jit
 def floor_arg_rows(pts: FloatArray, ground: FloatArray, free: BoolArray, contact: BoolArray,
                    top: FloatArray, log_sum: FloatArray, cleared: bool, consts: FloatArray,
-                   arg: FloatArray) -> None:
+                   wide: FloatArray, arg: FloatArray) -> None:
     """The swinging feet's clearance added to their points' heights, then the floor's
     softplus argument of every point.
 
     Per foot r (R,): where ``cleared`` (some foot swings) and the foot is ``free``, the
-    softplus of the smooth maximum of its shortfalls (``top + CLEAR_SOFTNESS log_sum``,
+    softplus, ``wide`` (R,) wide (:func:`lift_rows`'s), of the smooth maximum of its
+    shortfalls (``top + CLEAR_SOFTNESS log_sum``,
     :func:`freewalk.walking.plan_kernel.clearance_rows`'s; ``log_sum`` read only there), else
     0, added to each of its
     points' heights ``pts`` (R, P, 3); then ``arg`` (R, P) the height over the ``ground``
@@ -124,7 +142,7 @@ def floor_arg_rows(pts: FloatArray, ground: FloatArray, free: BoolArray, contact
     clear_w, hover, floor = consts[0], consts[1], consts[2]
     for r in range(pts.shape[0]):
         # (only a free foot's: ``log_sum`` is only the free feet's)
-        add = _softplus(top[r] + clear_w * log_sum[r], clear_w) if cleared and free[r] \
+        add = _softplus(top[r] + clear_w * log_sum[r], wide[r]) if cleared and free[r] \
             else 0.0
         _raise_point_args(pts, ground, r, add, hover if contact[r] else floor, arg)
 
@@ -184,9 +202,10 @@ def _softplus_of(a: float) -> float:
 @_jit
 def swing_lift_rows(contact: BoolArray, release_phase: FloatArray, part: FloatArray,
                     dz: FloatArray, raised: FloatArray, carried: FloatArray, since: FloatArray,
-                    free: BoolArray, ground: FloatArray, clear: FloatArray, uneven: bool,
-                    phases: bool, lift_consts: FloatArray, floor_consts: FloatArray,
-                    pts: FloatArray, swing_lift: FloatArray, landed_lift: FloatArray) -> None:
+                    free: BoolArray, ground: FloatArray, clear: FloatArray, pitch: FloatArray,
+                    uneven: bool, phases: bool, lift_consts: FloatArray,
+                    floor_consts: FloatArray, pts: FloatArray, swing_lift: FloatArray,
+                    landed_lift: FloatArray) -> None:
     """The whole swing's lift in one call (:func:`freewalk.walking.plan._swing_lift`):
     :func:`lift_rows` (``lift_consts``), then, where it cleared a foot, each shortfall's
     exponential, their sum per foot (:func:`freewalk.walking.plan_kernel.sum_rows`) and its
@@ -197,10 +216,10 @@ def swing_lift_rows(contact: BoolArray, release_phase: FloatArray, part: FloatAr
     takes them; ``swing_lift`` and ``landed_lift`` (R,) written, ``pts`` (R, P, 3) moved."""
     rows, n = pts.shape[0], pts.shape[1]
     scaled = np.empty((rows, n))
-    top, log_sum = np.empty(rows), np.empty(rows)
+    top, log_sum, wide = np.empty(rows), np.empty(rows), np.empty(rows)
     cleared = lift_rows(contact, release_phase, part, dz, raised, carried, since, free,
-                        ground, clear, uneven, phases, lift_consts, pts, swing_lift,
-                        landed_lift, scaled, top)
+                        ground, clear, pitch, uneven, phases, lift_consts, pts, swing_lift,
+                        landed_lift, scaled, top, wide)
     if cleared:
         # (the free feet's only: :func:`floor_arg_rows` reads no other foot's; the others'
         # sums are of their shortfalls as they are, never read)
@@ -212,7 +231,8 @@ def swing_lift_rows(contact: BoolArray, release_phase: FloatArray, part: FloatAr
         for r in range(rows):
             if free[r]:
                 log_sum[r] = math.log(log_sum[r])
-    floor_arg_rows(pts, ground, free, contact, top, log_sum, cleared, floor_consts, scaled)
+    floor_arg_rows(pts, ground, free, contact, top, log_sum, cleared, floor_consts, wide,
+                   scaled)
     for r in range(rows):
         for i in range(n):
             scaled[r, i] = _softplus_of(scaled[r, i])
