@@ -2778,18 +2778,16 @@ def test_the_swinging_foot_comes_to_its_clearance_through_one_smooth_maximum(
     # against 1.294 times its coach's, pops 1.027 against 1.066, the knees' third differences
     # about the strikes 411 against 599 m/s^3 (the coach's 54), RMSE 3.23 against 3.19 deg,
     # the largest jump 2.81 deg both, slides, penetration and landing as before; tired, which
-    # strikes flat (3-4 deg at VR 1.0), the same
+    # strikes flat (3-4 deg at VR 1.0), the same to the bit (its first swing too: the contact
+    # it stood in as the walk began, its foot in the push-off at -15.6 deg, is no landing)
     from freewalk.walking import plan
 
     m, coach = _line_walks(1.4)
     tired = walk_clip(3.0, 60, vr=parse_schedule(1.0), style="tired", constraint=3)
     monkeypatch.setattr(plan, "CLEAR_PUSH_SOFTNESS", 0.0)
     m0 = _line_walks(1.4)[0]
-    # (tired's first swing reads the walk's first contact, its foot in the push-off at -15.6
-    # deg, as its strike: 1.4 mm there; from its first landing on, within float noise)
-    tired0 = walk_clip(3.0, 60, vr=parse_schedule(1.0), style="tired", constraint=3)
-    np.testing.assert_allclose(tired.pose.positions[90:], tired0.pose.positions[90:],
-                               rtol=0.0, atol=1e-9)
+    assert np.array_equal(tired.pose.positions, walk_clip(
+        3.0, 60, vr=parse_schedule(1.0), style="tired", constraint=3).pose.positions)
     s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
     r, r0 = contact_measures(m), contact_measures(m0)
     _others_held(s, s0, r, r0)

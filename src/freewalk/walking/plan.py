@@ -2940,6 +2940,18 @@ def _swing_lift(ch: Chunk, tg: Targets, rel: Release, dz: FloatArray,
     return lifts[0], lifts[1]
 
 
+def _landed_pitch(ch: Chunk, pv: Pivot) -> FloatArray:
+    """(F, ..., 2) the coach's pitch at each foot's last landing (:func:`_swing_lift`'s
+    :data:`CLEAR_PUSH_PITCH`): the pivot's strike pitch (constraint 4's pivot has zeros there:
+    read again from its coach), 0 where the foot's current (or last) contact is the one it
+    stood in as the walk began (at its time 0: no landing; its pitch there, in the push-off,
+    is not how the walk strikes)."""
+    pitch = _strike_pitch(ch, _coach_pitch(ch, pv)) if ch.variant.flat else pv.strike
+    time = np.asarray(ch.pred.time, dtype=np.float64)
+    began = time.reshape(time.shape + (1,) * (ch.contact.ndim - time.ndim)) - ch.sup.since
+    return np.asarray(np.where(began > 0.0, pitch, 0.0))
+
+
 def _strike_rows(shape: tuple[int, ...], pitch: FloatArray | None) -> FloatArray:
     """(R,) rows of ``shape`` (F, ..., 2) of the strike's ``pitch`` (F, ..., 2), zeros where
     None (:func:`_swing_lift`'s clearance not widened)."""
@@ -3121,11 +3133,9 @@ def plan(ch: Chunk) -> Plan:
     tg = _targets(ch, off, rel)
     dz, dz_filter, dz_rise, (dz_smooth, since), need_table, need_last = _pelvis(ch, tg)
     v = ch.variant
-    # (the coach's pitch at each foot's last strike: the pivot's; constraint 4's pivot has
-    # zeros there, read again from its coach)
-    pitch = _strike_pitch(ch, _coach_pitch(ch, pv)) if v.flat else pv.strike
     swing_lift, landed_lift = _swing_lift(ch, tg, rel,
-                                          _flat_swing_follow(ch, dz) if v.flat else dz, pitch)
+                                          _flat_swing_follow(ch, dz) if v.flat else dz,
+                                          _landed_pitch(ch, pv))
     if LAND_MATCH and not (v.uneven or v.phases or v.flat):
         matched = _landing_match(ch, tg, (swing_lift, landed_lift), dz, (strike, pv.swung))
         if matched is not None:
