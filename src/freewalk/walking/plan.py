@@ -2946,7 +2946,8 @@ def _landed_pitch(ch: Chunk, pv: Pivot) -> FloatArray:
     read again from its coach), 0 where the foot's current (or last) contact is the one it
     stood in as the walk began (at its time 0: no landing; its pitch there, in the push-off,
     is not how the walk strikes)."""
-    pitch = _strike_pitch(ch, _coach_pitch(ch, pv)) if ch.variant.flat else pv.strike
+    pitch = _strike_pitch(ch, _coach_pitch(ch, pv)) if ch.variant.flat or pv.strike is None \
+        else pv.strike
     time = np.asarray(ch.pred.time, dtype=np.float64)
     began = time.reshape(time.shape + (1,) * (ch.contact.ndim - time.ndim)) - ch.sup.since
     return np.asarray(np.where(began > 0.0, pitch, 0.0))
