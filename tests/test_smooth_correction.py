@@ -579,6 +579,10 @@ def test_a_landed_heel_keeps_its_lift_from_the_frame_after_the_strike(
     from freewalk.walking import plan
 
     monkeypatch.setattr(plan, "SLAP_TIME", 0.0)
+    # (session 24: measured on the clearance's 1.2 mm maximum; widened by the pelvis follow's
+    # push, CLEAR_PUSH_SOFTNESS, the default clip's jitter 1.298 against 1.310 without the
+    # share, 0.990 of it, and the knee's 13.4 against 16.2)
+    monkeypatch.setattr(plan, "CLEAR_PUSH_SOFTNESS", 0.0)
     # (the onset as the compiled ease takes it: plan._EASE_CONSTS, made at import)
     m, m0, with_it, without = _with_and_without(
         monkeypatch, style, stepped, 1.4, {"_EASE_CONSTS": plan._EASE_CONSTS_FLAT},
@@ -1236,6 +1240,9 @@ def test_a_straight_swinging_knee_is_held_at_its_limit(monkeypatch: pytest.Monke
     # (session 23: measured on the 0.03 s rise; with the slower rise, a third of it at VR 1.8,
     # DZ_RISE_TIME_MID, the jitter 1.52 against 2.00 without the hold)
     monkeypatch.setattr(plan, "DZ_RISE_TIME_MID", plan.DZ_RISE_TIME)
+    # (session 24: and on the clearance's 1.2 mm maximum; widened by the pelvis follow's push,
+    # CLEAR_PUSH_SOFTNESS, the jitter 1.44 against 1.89 without the hold)
+    monkeypatch.setattr(plan, "CLEAR_PUSH_SOFTNESS", 0.0)
 
     def clips() -> tuple[Motion, Motion]:
         brisk = walk_clip(5.0, 60, constraint=4, vr=parse_schedule(1.8), style="brisk",
@@ -1994,6 +2001,11 @@ def test_constraint_4_s_swinging_foot_stays_on_its_target_under_a_lowered_pelvis
     # deg; constraint 3, and constraint 4 at VR 0.6 and 2.5 (fc 0.62 / 1.48 Hz) to the bit
     from freewalk.walking import plan
 
+    # (session 24: measured on the clearance's 1.2 mm maximum; widened by the pelvis follow's
+    # push, CLEAR_PUSH_SOFTNESS, which takes part of the same clamp, the jitter 1.326 against
+    # 1.381 without the lowered pelvis's share)
+    monkeypatch.setattr(plan, "CLEAR_PUSH_SOFTNESS", 0.0)
+
     def knees_before_strikes(m: Motion) -> float:
         # (third differences whose third frame is 12..6 before each strike after 1.2 s)
         return _strike_thirds(m, ("Leg",), (-14, -7), (72, 0))
@@ -2650,6 +2662,12 @@ def test_a_held_foot_rolls_over_its_toes_ahead_of_the_take_off(monkeypatch: pyte
     # 1.168 times its coach's, pops 1.079 -> 1.055, RMSE 3.38 -> 3.31 deg, slides as before;
     # the neutral style on a line, 2.61 -> 1.86, jump 2.99 -> 2.66 deg
     from freewalk.walking import plan
+
+    # (session 24: the jitter measured on the clearance's 1.2 mm maximum; widened by the pelvis
+    # follow's push, CLEAR_PUSH_SOFTNESS, proud's 1.149 against 1.153 without the roll, 1.151
+    # against 1.153 stepped: the widened clearance takes most of the roll's gain in jitter
+    # first, not its rates)
+    monkeypatch.setattr(plan, "CLEAR_PUSH_SOFTNESS", 0.0)
 
     def walks(style: str, path: Path, c: int) -> Motion:
         if stepped:
