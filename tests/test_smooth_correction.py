@@ -87,7 +87,7 @@ def test_the_planted_walk_shakes_less_than_before(clip: tuple[Motion, Motion]) -
     assert smoothness_measures(m, coach).jitter_ratio < 1.7
 
 
-@pytest.mark.xfail(strict=True, reason="issue 10: the corrected walk has 1.29 x the coach's "
+@pytest.mark.xfail(strict=True, reason="issue 10: the corrected walk has 1.27 x the coach's "
                    "jitter (target 1.25); see docs/correction.md")
 def test_the_planted_walk_shakes_no_more_than_its_coach() -> None:
     m, coach = _case(None, 1.4)
