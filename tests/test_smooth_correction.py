@@ -2792,10 +2792,10 @@ def test_the_swinging_foot_comes_to_its_clearance_through_one_smooth_maximum(
     # followed the pelvis down and a smooth maximum 1.2 mm wide (CLEAR_SOFTNESS) lifted it back
     # to its clearance, its height stopping within a frame or two. The maximum is widened by
     # CLEAR_PUSH_SOFTNESS times the push (a foot last struck on its heel or toes). Default
-    # gait, line, VR 1.4, 5 s, C3, with against without (CLEAR_PUSH_SOFTNESS 0): jitter 1.260
-    # against 1.294 times its coach's, pops 1.027 against 1.066, the knees' third differences
-    # about the strikes 411 against 599 m/s^3 (the coach's 54), RMSE 3.23 against 3.19 deg,
-    # the largest jump 2.81 deg both, slides, penetration and landing as before; tired, which
+    # gait, line, VR 1.4, 5 s, C3, with against without (CLEAR_PUSH_SOFTNESS 0): jitter 1.267
+    # against 1.294 times its coach's, the knees' third differences about the strikes 439
+    # against 599 m/s^3 (the coach's 54), RMSE 3.22 against 3.19 deg, pops 1.066 and the
+    # largest jump 2.81 deg both, slides, penetration and landing as before; tired, which
     # strikes flat (3-4 deg at VR 1.0), the same to the bit (its first swing too: the contact
     # it stood in as the walk began, its foot in the push-off at -15.6 deg, is no landing)
     from freewalk.walking import plan
