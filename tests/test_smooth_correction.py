@@ -2748,3 +2748,65 @@ def test_the_roll_over_the_toes_turns_the_foot_about_its_held_extremity() -> Non
         np.testing.assert_allclose(after[3], before[3], atol=1e-12)  # the extremity held
         assert after[0, 2] > before[0, 2] + 0.02  # the heel up
         assert out[0, j, 6] == off[0, j, 6]
+
+
+def _limp_fast(stepped: bool, seconds: float = 4.0) -> tuple[Motion, Motion]:
+    """limp_left on a line at VR 2.5, constraint 3 and its coach (constraint 0), a clip or a
+    stepped walker (the style without its own VR, as the bench makes it)."""
+    if stepped:
+        style = replace(load_style("limp_left"), motor={})
+        return (record(Walker(vr=2.5, style=style, constraint=3), seconds),
+                record(Walker(vr=2.5, style=style, constraint=0), seconds))
+    kw: dict[str, Any] = {"vr": parse_schedule(2.5), "style": "limp_left"}
+    return (walk_clip(seconds, 60, constraint=3, **kw),
+            walk_clip(seconds, 60, constraint=0, **kw))
+
+
+@pytest.mark.parametrize("stepped", [False, True], ids=["clip", "stepped"])
+def test_a_foot_struck_toes_first_reads_its_landing_ahead_and_lands_where_its_swing_left_it(
+        monkeypatch: pytest.MonkeyPatch, stepped: bool) -> None:
+    # session 24: limp_left's right foot at VR 2.5 strikes on its toes' extremity, 0.57 rad
+    # steep (its coach's heel 0.1 m up), for three frames, while its coach's extremity sinks 13
+    # mm a frame; the read-ahead saw only the heel's hold (0 there), so the knee's correction
+    # rose 9 deg in the strike's frame. LAND_AHEAD_LOWEST reads the lowest point's hold ahead
+    # and LAND_MATCH_STEEP starts that landing where the swing left it (the fast walks only).
+    # 4 s, line, C3, clip: jump 9.26 -> 5.15 deg, pops 1.79 -> 1.16 x coach, landing 0.0 mm;
+    # jitter +0.03, RMSE +0.26 deg (the knee flexes ahead of the strike). Without the match the
+    # lifted swing steps down 2.4 mm beyond its coach in its landing frame (pops 2.5x)
+    from freewalk.walking import plan
+
+    m, coach = _limp_fast(stepped)
+    monkeypatch.setattr(plan, "LAND_AHEAD_LOWEST", False)
+    monkeypatch.setattr(plan, "LAND_MATCH_STEEP", None)
+    m0 = _limp_fast(stepped)[0]
+    monkeypatch.setattr(plan, "LAND_AHEAD_LOWEST", True)
+    lowest_only = _limp_fast(stepped)[0]
+    s, s0, s1 = (smoothness_measures(w, coach) for w in (m, m0, lowest_only))
+    r, r0 = contact_measures(m), contact_measures(m0)
+    assert r0.correction_jump_deg > 8.0 and r.correction_jump_deg < 6.0, (r, r0)
+    assert s0.pop_ratio > 1.5 and s.pop_ratio < 1.3, (s, s0)
+    assert s.landing_excess_mm < 0.1 and s1.landing_excess_mm > 1.0, (s, s1)
+    assert s.jitter_ratio <= s0.jitter_ratio + 0.05, (s, s0)
+    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.05, (r, r0)
+    assert r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)
+    assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.4, (r, r0)
+
+
+def test_the_toes_first_landing_match_is_gated_by_cycle_frequency_and_pitch(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # LAND_MATCH_STEEP moves only a walk faster than LAND_MATCH_STEEP_FC[0] whose foot strikes
+    # steeply toes first: limp_left at VR 1.8 (where the match shook more: jitter 1.196 ->
+    # 1.288 on circle:2) and the neutral gait at VR 2.5 (its heels strike) the same to the bit
+    from freewalk.walking import plan
+
+    kw: dict[str, Any] = {"path": Path.line()}
+    limp = walk_clip(3.0, 60, constraint=3, vr=parse_schedule(1.8), style="limp_left", **kw)
+    neutral = walk_clip(3.0, 60, constraint=3, vr=parse_schedule(2.5), **kw)
+    fast = walk_clip(3.0, 60, constraint=3, vr=parse_schedule(2.5), style="limp_left", **kw)
+    monkeypatch.setattr(plan, "LAND_MATCH_STEEP", None)
+    assert np.array_equal(limp.pose.positions, walk_clip(
+        3.0, 60, constraint=3, vr=parse_schedule(1.8), style="limp_left", **kw).pose.positions)
+    assert np.array_equal(neutral.pose.positions, walk_clip(
+        3.0, 60, constraint=3, vr=parse_schedule(2.5), **kw).pose.positions)
+    fast0 = walk_clip(3.0, 60, constraint=3, vr=parse_schedule(2.5), style="limp_left", **kw)
+    assert not np.array_equal(fast.pose.positions, fast0.pose.positions)

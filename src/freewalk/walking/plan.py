@@ -218,6 +218,16 @@ its clearance within two frames, its knee's correction changing by up to 5.3 deg
 before the strike (4.0; 4.6). 0.2 s took the jumps a little lower but lifted a swing whose
 foot rides a raised pelvis (sneaking on circle:2 at VR 1.8-2.5) by more than its landing
 carries: the foot stepped down 2-3 mm in its landing frame (0.6 mm at 0.1 s)."""
+LAND_AHEAD_LOWEST = True
+"""The landed foot's need read ahead (:func:`_landing_need`) is how far its target holds its
+lowest point above its coach's (the smooth maximum of its four points' clearances), not its
+heel's only (session 24); not at constraint 4 (a foot laid flat). A heel strike's lowest point
+is its heel over that need's 0.1 s: those walks keep their figures to the printed digit. A
+foot struck toes first, limp_left's right foot at VR 1.0-2.5 (its coach's heel 0.1 m up at a
+strike 0.57-0.89 rad steep on its extremity), read nothing ahead: its target held the
+extremity 6 mm up while its coach's sank 13 mm a frame, and its knee's correction rose 9 deg
+in the strike's frame (VR 2.5). With its landing started where the swing left it at the fast
+walks (:data:`LAND_MATCH_STEEP`), 5 deg."""
 AHEAD_SOFTNESS = 0.0005
 """Rounding (metres) of that filter's minimum with its input (as DZ_AHEAD_SOFTNESS's)."""
 TOES_UP_AT_REST = True
@@ -2496,14 +2506,15 @@ def _targets_constants(flat: bool) -> tuple[float, ...]:
     """The constants of :func:`freewalk.walking.targets_glue_kernel.targets_rows` (a foot
     laid flat, constraint 4: ``flat``), in its order: those of :data:`_SWING_CLEAR_CONSTS`,
     :func:`_leave_values`, :data:`_TOES_LIFT_CONSTS`, the landing
-    hold's, :data:`_FLOOR_CONSTS`, then the filters' and the tilt's."""
+    hold's, :data:`_FLOOR_CONSTS`, then the filters' and the tilt's, the read-ahead's gate,
+    and whether the landing's hold is the lowest point's (:data:`LAND_AHEAD_LOWEST`)."""
     return (LIFT_START, LIFT_SPAN, SWING_LIFT, *_leave_values(flat),
             TOES_UP_FADE, 1.0 - TOES_UP_FADE, TOES_UP_LEVEL_BAND,
             SWING_LIFT, LAND_AHEAD, LAND_AHEAD_SPAN, CLEAR_SOFTNESS, LAND_EASE,
             CLEAR_SOFTNESS, HOVER_SOFTNESS, FLOOR_SOFTNESS,
             1.0 / TOES_UP_TIME, float(TOES_UP_SOFTNESS), LIFT_AHEAD_TIME,
             float(AHEAD_SOFTNESS), 1e-9, float(LIFT_AHEAD), TOES_UP_MAX, CLEAR_SOFTNESS,
-            *_lift_ahead_gate())
+            *_lift_ahead_gate(), 1.0 if _land_lowest(flat) else 0.0)
 
 
 def _lift_ahead_gate() -> tuple[float, ...]:
@@ -2673,15 +2684,21 @@ _LEAVE_CONSTS = _ByVariant(_leave_values, _flat)
 
 
 def _landing_need(ch: Chunk) -> FloatArray:
-    """How far (F, ..., 2) a landed foot's target holds its heel above its coach's as it comes
-    down (:func:`_clearance` of the coach's heel to the landing's descent: SWING_LIFT eased out
+    """How far (F, ..., 2) a landed foot's target holds its lowest point (its heel's only with
+    :data:`LAND_AHEAD_LOWEST` off, or at constraint 4) above its coach's as it comes down
+    (:func:`_clearance` of the coach's points to the landing's descent: SWING_LIFT eased out
     over LAND_EASE of the contact, :attr:`Chunk.landed`, as :func:`_pivot` lands it; on the
     floor at once in a mandatory support range), LAND_AHEAD of it, in contact; 0 out of it."""
-    heel = ch.sites[..., :1, :]
+    low = ch.sites if _land_lowest(ch.variant.flat) else ch.sites[..., :1, :]
     down = np.zeros(ch.contact.shape) if ch.variant.phases else SWING_LIFT * (1.0 - ch.landed)
-    need = _clearance(heel, ch.pred.floor.height(heel), down)
+    need = _clearance(low, ch.pred.floor.height(low), down)
     fade = 1.0 - smootherstep(clip(ch.sup.since / LAND_AHEAD_SPAN, 0.0, 1.0))
     return np.where(ch.contact, LAND_AHEAD * fade * need, 0.0)
+
+
+def _land_lowest(flat: bool) -> bool:
+    """:data:`LAND_AHEAD_LOWEST` for a variant (not for a foot laid ``flat``, constraint 4)."""
+    return LAND_AHEAD_LOWEST and not flat
 
 
 def _ahead(ch: Chunk, need: FloatArray, swinging: BoolArray
@@ -2942,6 +2959,36 @@ swing's read-ahead (LAND_AHEAD_SPAN) lifted it a little more in its last frames 
 follow the landing carries, and the foot stepped down 0.6-0.8 mm in its landing frame."""
 
 
+LAND_MATCH_STEEP: tuple[float, float] | None = (0.2, 0.4)
+"""Radians: :data:`LAND_MATCH` whole, the strike's own lift included, for a foot struck toes
+first steeper than the second (a smootherstep of the strike's pitch below minus the first; the
+larger of this share and the others; None: none), at the fast walks
+(:data:`LAND_MATCH_STEEP_FC`); session 24. Only limp_left's right foot strikes so (0.57-0.89
+rad on its extremity; tired's toes-first strikes at VR 0.3 are 0.03 rad). Its swing, read
+ahead of the landed extremity's hold (:data:`LAND_AHEAD_LOWEST`), comes in 10-20 mm over the
+floor; landing at the descent's 6 mm, it stepped down 2.4 mm beyond its coach and popped 2.5x
+its coach (VR 2.5 on a line)."""
+LAND_MATCH_STEEP_FC = (1.3, 1.45)
+"""Hz: :data:`LAND_MATCH_STEEP` from 0 at the first to whole by the second (a smootherstep,
+VR 1.8 to 2.5): at VR 1.8 the read-ahead's lift is small, and the landing matched to the swing
+shook more (limp_left on circle:2, jitter 1.196 -> 1.288 x coach)."""
+
+
+def _steep_share(ch: Chunk, pitch: FloatArray) -> FloatArray | None:
+    """:data:`LAND_MATCH_STEEP`'s share (F, ..., 2) of each foot by the strike's ``pitch``
+    (..., 2) and the walk's cycle frequency (:func:`_slow_band`); None where no foot is struck
+    so steeply or the walk is slower (the other shares stand, the same bits)."""
+    if LAND_MATCH_STEEP is None:
+        return None
+    lo, hi = LAND_MATCH_STEEP
+    if not _COUNT_NONZERO(np.asarray(pitch) < -lo):
+        return None
+    fast = _slow_band(ch, 1.0, 0.0, LAND_MATCH_STEEP_FC)
+    if not _COUNT_NONZERO(fast):
+        return None
+    return np.asarray(fast * smootherstep(clip((-np.asarray(pitch) - lo) / (hi - lo), 0.0, 1.0)))
+
+
 def _landing_match(ch: Chunk, tg: Targets, lifts: tuple[FloatArray, FloatArray], dz: FloatArray,
                    strike: tuple[FloatArray, BoolArray]) -> FloatArray | None:
     """:data:`LAND_MATCH`'s lift of the landed feet's targets (in place), after
@@ -2961,6 +3008,9 @@ def _landing_match(ch: Chunk, tg: Targets, lifts: tuple[FloatArray, FloatArray],
     pitch, swung = strike
     c, since, pts = ch.contact, ch.sup.since, tg.points
     g = _raised_share(c, swing_lift, landed_lift, _slow_band(ch, 0.0, 1.0, LAND_MATCH_FC))
+    steep = _steep_share(ch, pitch)
+    if steep is not None:
+        g = np.asarray(np.maximum(g, steep))
     if not _COUNT_NONZERO(g):  # (a faster walk: the kernel's lifts, the same motion)
         return None
     low = np.min(pts[..., 2] - tg.ground, axis=-1)
@@ -2977,15 +3027,18 @@ def _landing_match(ch: Chunk, tg: Targets, lifts: tuple[FloatArray, FloatArray],
         struck = new & swung[0]
         value = np.where(new, 0.0, carried)
         if _COUNT_NONZERO(struck):
+            g_s, low_s, old_s, pitch_s, raised_s = (
+                np.broadcast_to(a, c.shape)[0][struck] for a in (
+                    g, low, old, pitch, np.maximum(dz, 0.0)[..., None]))
             value[struck] = _struck_lift(
-                carried[struck], *(np.broadcast_to(a, c.shape)[0][struck] for a in (
-                    g, low, old, pitch, np.maximum(dz, 0.0)[..., None])))
+                carried[struck], g_s, low_s, old_s, pitch_s, raised_s,
+                None if steep is None else np.broadcast_to(steep, c.shape)[0][struck])
         lift = np.where(c & swung, value[None], 0.0)
     else:
         before = np.concatenate((carried[None], carry[:-1]), axis=0)
         struck = c & ~np.concatenate((was_on[None], c[:-1])) & swung
         at = np.where(struck, _struck_lift(before, g, low, old, pitch,
-                                           np.maximum(dz, 0.0)[..., None]), 0.0)
+                                           np.maximum(dz, 0.0)[..., None], steep), 0.0)
         # (the strike's value carried through its contact: a first contact, not swung to, is
         # masked next)
         lift = np.where(c & swung, _at_strike(ch, at, carried), 0.0)
@@ -3008,13 +3061,18 @@ def _raised_share(contact: BoolArray, swing_lift: FloatArray, landed_lift: Float
 
 
 def _struck_lift(before: FloatArray, g: FloatArray, low: FloatArray, old: FloatArray,
-                 pitch: FloatArray, raised: FloatArray) -> FloatArray:
+                 pitch: FloatArray, raised: FloatArray, steep: FloatArray | None = None
+                 ) -> FloatArray:
     """:func:`_landing_match`'s lift at a strike: the value carried ``before`` less ``g`` of
     the landed foot's lowest height ``low`` (before the kernel's lift ``old``), moved by
     ``g`` times one less a smootherstep of the strike's ``pitch`` over STRETCH_HEEL_PITCH
-    towards the pelvis offset's positive part ``raised`` (the arrays broadcast together)."""
+    (times one less ``steep``, :func:`_steep_share`, where given: a steep toes-first strike
+    matches whole) towards the pelvis offset's positive part ``raised`` (the arrays broadcast
+    together)."""
     full = before - g * (low - old)
     keep = g * (1.0 - smootherstep(clip(pitch / STRETCH_HEEL_PITCH, 0.0, 1.0)))
+    if steep is not None:
+        keep = keep * (1.0 - steep)
     return np.asarray(full + keep * (raised - full))
 
 

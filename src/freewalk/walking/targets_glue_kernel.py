@@ -131,11 +131,12 @@ def _landing_hold(heel: FloatArray, ground: FloatArray, since: FloatArray,
                   ) -> None:
     """:func:`freewalk.walking.plan._landing_need` on a level floor where it is read
     (``held`` (R,): in contact, not swinging), else 0: the heel's (``heel`` (R, 1, 3), over
-    ``ground`` (R, 1)) :func:`_cleared` to the landing's descent (SWING_LIFT of one less the
-    landing's ease, ``plan.Chunk.landed``: a smootherstep of the contact's age ``since`` (R,)
-    over LAND_EASE; 0 with ``phases``), LAND_AHEAD of it faded out over LAND_AHEAD_SPAN of
-    ``since``: ``out`` (R,). ``consts``: SWING_LIFT, LAND_AHEAD, LAND_AHEAD_SPAN,
-    CLEAR_SOFTNESS, LAND_EASE."""
+    ``ground`` (R, 1); or the foot's P points' (R, P, 3), their smooth maximum, with
+    ``plan.LAND_AHEAD_LOWEST``) :func:`_cleared` to the landing's descent (SWING_LIFT of one
+    less the landing's ease, ``plan.Chunk.landed``: a smootherstep of the contact's age
+    ``since`` (R,) over LAND_EASE; 0 with ``phases``), LAND_AHEAD of it faded out over
+    LAND_AHEAD_SPAN of ``since``: ``out`` (R,). ``consts``: SWING_LIFT, LAND_AHEAD,
+    LAND_AHEAD_SPAN, CLEAR_SOFTNESS, LAND_EASE."""
     lift, ahead, span, width, ease = consts[0], consts[1], consts[2], consts[3], consts[4]
     rows = out.shape[0]
     down = np.empty(rows)
@@ -213,11 +214,13 @@ def targets_rows(sites: FloatArray, ankle: FloatArray, ball: FloatArray, off: Fl
     (R,) and the points over the floor (``raise_arg_rows``, ``np.logaddexp``,
     ``floor_rows``).
 
-    ``consts`` (42,), the passes' own in turn: 0-2 ``swing_clear_rows``'s, 3-15
+    ``consts`` (43,), the passes' own in turn: 0-2 ``swing_clear_rows``'s, 3-15
     ``leaving_rows``'s, 16-18 ``toes_lift_rows``'s, 19-23 :func:`_landing_hold`'s, 24-26
     ``floor_rows``'s; then 1 / TOES_UP_TIME, TOES_UP_SOFTNESS, LIFT_AHEAD_TIME,
     AHEAD_SOFTNESS, the preference's width, LIFT_AHEAD, TOES_UP_MAX, CLEAR_SOFTNESS; 35-41
-    ``ahead_rates_rows``'s gate (the read-ahead's time constant by cycle frequency)."""
+    ``ahead_rates_rows``'s gate (the read-ahead's time constant by cycle frequency); 42 1.0
+    where the landed foot's hold is its lowest point's (``plan.LAND_AHEAD_LOWEST``), 0.0
+    where it is its heel's."""
     clear_consts, leave_consts, toes_consts = consts[0:3], consts[3:16], consts[16:19]
     floor_consts, filter_consts = consts[24:27], consts[27:35]
     frames, cols = progress.shape[0], progress.shape[1]
@@ -271,8 +274,11 @@ def targets_rows(sites: FloatArray, ankle: FloatArray, ball: FloatArray, off: Fl
         held = np.empty(rows, dtype=np.bool_)
         for r in range(rows):
             held[r] = on[r] and not free[r]
-        _landing_hold(sites[:, 0:1, :], ground[:, 0:1], since.reshape(rows), held, phases,
-                      consts[19:24], coming)
+        # (the heel's hold, or with consts[42] the lowest of the four points':
+        # plan.LAND_AHEAD_LOWEST)
+        n_land = 4 if consts[42] > 0.0 else 1
+        _landing_hold(sites[:, 0:n_land, :], ground[:, 0:n_land], since.reshape(rows), held,
+                      phases, consts[19:24], coming)
         for r in range(rows):
             if free[r]:
                 coming[r] = raise_by[r]
