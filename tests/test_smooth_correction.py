@@ -2776,10 +2776,11 @@ def test_a_foot_struck_toes_first_reads_its_landing_ahead_and_lands_where_its_sw
     from freewalk.walking import plan
 
     m, coach = _limp_fast(stepped)
-    monkeypatch.setattr(plan, "LAND_AHEAD_LOWEST", False)
+    lowest = plan.LAND_AHEAD_LOWEST
+    monkeypatch.setattr(plan, "LAND_AHEAD_LOWEST", None)
     monkeypatch.setattr(plan, "LAND_MATCH_STEEP", None)
     m0 = _limp_fast(stepped)[0]
-    monkeypatch.setattr(plan, "LAND_AHEAD_LOWEST", True)
+    monkeypatch.setattr(plan, "LAND_AHEAD_LOWEST", lowest)
     lowest_only = _limp_fast(stepped)[0]
     s, s0, s1 = (smoothness_measures(w, coach) for w in (m, m0, lowest_only))
     r, r0 = contact_measures(m), contact_measures(m0)
@@ -2792,21 +2793,34 @@ def test_a_foot_struck_toes_first_reads_its_landing_ahead_and_lands_where_its_sw
     assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.4, (r, r0)
 
 
-def test_the_toes_first_landing_match_is_gated_by_cycle_frequency_and_pitch(
+def test_the_toes_first_landing_is_gated_by_the_strike_s_pitch_and_cycle_frequency(
         monkeypatch: pytest.MonkeyPatch) -> None:
-    # LAND_MATCH_STEEP moves only a walk faster than LAND_MATCH_STEEP_FC[0] whose foot strikes
-    # steeply toes first: limp_left at VR 1.8 (where the match shook more: jitter 1.196 ->
-    # 1.288 on circle:2) and the neutral gait at VR 2.5 (its heels strike) the same to the bit
+    # LAND_MATCH_STEEP moves only a walk faster than LAND_MATCH_STEEP_FC[0]: limp_left at VR
+    # 1.8 (where the match shook more: jitter 1.196 -> 1.288 on circle:2) the same to the bit
+    # without it; LAND_AHEAD_LOWEST only a foot struck steeply toes first: the neutral and the
+    # tired gaits at VR 2.5 (heel strikes; for every foot, tired's stepped walker stepped down
+    # 1 mm beyond its coach's) the same to the bit without either; tired's stepped walker,
+    # which starts on its toes, the same without LAND_MATCH_STEEP
     from freewalk.walking import plan
 
-    kw: dict[str, Any] = {"path": Path.line()}
-    limp = walk_clip(3.0, 60, constraint=3, vr=parse_schedule(1.8), style="limp_left", **kw)
-    neutral = walk_clip(3.0, 60, constraint=3, vr=parse_schedule(2.5), **kw)
-    fast = walk_clip(3.0, 60, constraint=3, vr=parse_schedule(2.5), style="limp_left", **kw)
+    def walk(vr: float, style: str | None) -> FloatArray:
+        return walk_clip(3.0, 60, constraint=3, vr=parse_schedule(vr), style=style,
+                         path=Path.line()).pose.positions
+
+    def tired_stepped() -> FloatArray:
+        # (it starts on its right toes, 0.61 rad: LAND_MATCH_STEEP_FROM keeps its first swing
+        # out of the match, which stepped its heel strike down 1.0 mm)
+        style = replace(load_style("tired"), motor={})
+        return record(Walker(vr=2.5, style=style, constraint=3), 1.0).pose.positions
+
+    limp, fast = walk(1.8, "limp_left"), walk(2.5, "limp_left")
+    heels = [walk(2.5, None), walk(2.5, "tired")]
+    tired = tired_stepped()
     monkeypatch.setattr(plan, "LAND_MATCH_STEEP", None)
-    assert np.array_equal(limp.pose.positions, walk_clip(
-        3.0, 60, constraint=3, vr=parse_schedule(1.8), style="limp_left", **kw).pose.positions)
-    assert np.array_equal(neutral.pose.positions, walk_clip(
-        3.0, 60, constraint=3, vr=parse_schedule(2.5), **kw).pose.positions)
-    fast0 = walk_clip(3.0, 60, constraint=3, vr=parse_schedule(2.5), style="limp_left", **kw)
-    assert not np.array_equal(fast.pose.positions, fast0.pose.positions)
+    assert np.array_equal(tired, tired_stepped())
+    assert np.array_equal(limp, walk(1.8, "limp_left"))
+    assert not np.array_equal(fast, walk(2.5, "limp_left"))
+    monkeypatch.setattr(plan, "LAND_AHEAD_LOWEST", None)
+    assert not np.array_equal(limp, walk(1.8, "limp_left"))
+    assert np.array_equal(heels[0], walk(2.5, None))
+    assert np.array_equal(heels[1], walk(2.5, "tired"))

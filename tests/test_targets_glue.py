@@ -49,11 +49,11 @@ def captured(constraint: int, walkers: int, frames: int = 90) -> list[tuple[Any,
     return seen
 
 
-def assert_same_targets(ch: Any, off: Any, rel: Any) -> plan.Targets:
+def assert_same_targets(ch: Any, off: Any, rel: Any, lowest: Any) -> plan.Targets:
     """:func:`plan._targets_level` and :func:`plan._targets_staged` of the same arguments,
     every field to the bit; returns the staged one."""
-    want = plan._targets_staged(ch, off, rel)
-    got = plan._targets_level(ch, off, rel)
+    want = plan._targets_staged(ch, off, rel, lowest)
+    got = plan._targets_level(ch, off, rel, lowest)
     for name in FIELDS:
         assert_same_bits(getattr(got, name), getattr(want, name))
     return want
@@ -64,9 +64,9 @@ def test_targets_of_real_walks_to_the_bit(constraint: int, walkers: int) -> None
     seen = captured(constraint, walkers)
     assert len(seen) >= 90 and seen[0][0].variant.flat == (constraint == 4)
     lifted = swung = False
-    for ch, off, rel in seen:
+    for ch, off, rel, lowest in seen:
         assert plan._level(ch.pred.floor)
-        want = assert_same_targets(ch, off, rel)
+        want = assert_same_targets(ch, off, rel, lowest)
         lifted |= bool((want.raised > 0.0).any())
         swung |= bool(want.free.any() and (~want.free).any())
     assert lifted and swung
@@ -77,10 +77,11 @@ FRAMES = 12
 
 
 def randomised(rng: np.random.Generator, ch: Any, off: Any, rel: Any, phases: bool,
-               flat: bool, floor: Any) -> tuple[Any, Any, Any]:
+               flat: bool, floor: Any) -> tuple[Any, Any, Any, Any]:
     """A chunk's, offset's and release's stand-ins of a real chunk's shapes, their inputs
     random about its values (NaN in a few of each float input; frames of no time; contacts,
-    supports, swings and releases on both sides)."""
+    supports, swings and releases on both sides), and the feet whose landed hold is read at
+    their lowest point (``plan.LAND_AHEAD_LOWEST``), at random."""
     def nan_in(x: Any) -> Any:
         x = np.array(x, dtype=np.float64)
         if rng.random() < 0.5:
@@ -123,7 +124,7 @@ def randomised(rng: np.random.Generator, ch: Any, off: Any, rel: Any, phases: bo
     new_rel = SimpleNamespace(progress=nan_in(rng.uniform(-0.1, 1.2, size=shape)),
                               seen=rng.random(shape) < 0.5,
                               part=nan_in(rng.uniform(-0.1, 1.3, size=shape)))
-    return new_ch, new_off, new_rel
+    return new_ch, new_off, new_rel, rng.random(shape) < 0.5
 
 
 @pytest.mark.parametrize("walkers", [0, 6])
@@ -133,7 +134,7 @@ def test_targets_of_random_chunks_to_the_bit(walkers: int, phases: bool, flat: b
     seen = captured(3, walkers, frames=40)
     chunks = [seen[k] for k in range(0, len(seen), 4)]
     lifted = leaving = False
-    for n, (ch, off, rel) in enumerate(chunks):
+    for n, (ch, off, rel, _) in enumerate(chunks):
         cols = ch.contact.shape[1:-1]
         floor = FlatFloor(0.013) if n % 2 else LevelFloor(
             rng.uniform(-0.02, 0.02, size=(FRAMES, *cols)))
@@ -159,12 +160,12 @@ def test_a_height_field_and_the_switches_keep_the_stages(monkeypatch: pytest.Mon
     for _ in range(10):
         w.step(1 / 60)
     assert not calls
-    ch, off, rel = captured(3, 0, frames=3)[-1]
-    plan._targets(ch, off, rel)
+    ch, off, rel, lowest = captured(3, 0, frames=3)[-1]
+    plan._targets(ch, off, rel, lowest)
     assert calls
     for name in ("LIFT_AHEAD", "TOES_UP_TIME"):
         calls.clear()
         with monkeypatch.context() as m:
             m.setattr(plan, name, 0.0)
-            plan._targets(cast(plan.Chunk, ch), off, rel)
+            plan._targets(cast(plan.Chunk, ch), off, rel, lowest)
         assert not calls

@@ -218,16 +218,19 @@ its clearance within two frames, its knee's correction changing by up to 5.3 deg
 before the strike (4.0; 4.6). 0.2 s took the jumps a little lower but lifted a swing whose
 foot rides a raised pelvis (sneaking on circle:2 at VR 1.8-2.5) by more than its landing
 carries: the foot stepped down 2-3 mm in its landing frame (0.6 mm at 0.1 s)."""
-LAND_AHEAD_LOWEST = True
-"""The landed foot's need read ahead (:func:`_landing_need`) is how far its target holds its
-lowest point above its coach's (the smooth maximum of its four points' clearances), not its
-heel's only (session 24); not at constraint 4 (a foot laid flat). A heel strike's lowest point
-is its heel over that need's 0.1 s: those walks keep their figures to the printed digit. A
-foot struck toes first, limp_left's right foot at VR 1.0-2.5 (its coach's heel 0.1 m up at a
-strike 0.57-0.89 rad steep on its extremity), read nothing ahead: its target held the
-extremity 6 mm up while its coach's sank 13 mm a frame, and its knee's correction rose 9 deg
-in the strike's frame (VR 2.5). With its landing started where the swing left it at the fast
-walks (:data:`LAND_MATCH_STEEP`), 5 deg."""
+LAND_AHEAD_LOWEST: float | None = 0.2
+"""Radians: for a foot struck toes first steeper than this (the coach's pitch at the strike,
+:func:`_pivot_strike`), the landed foot's need read ahead (:func:`_landing_need`) is how far
+its target holds its lowest point above its coach's (the smooth maximum of its four points'
+clearances), not its heel's (session 24; None: the heel's for every foot); not at constraint
+4 (a foot laid flat). Only limp_left's right foot strikes so (0.57-0.89 rad on its extremity at
+VR 1.0-2.5, its coach's heel 0.1 m up; tired's toes-first strikes at VR 0.3 are 0.03 rad, the
+others' heel strikes +0.09 to +0.47). Its heel's need was 0: the swing read nothing ahead,
+its target held the extremity 6 mm up while its coach's sank 13 mm a frame, and its knee's
+correction rose 9 deg in the strike's frame (VR 2.5). With its landing started where the swing
+left it at the fast walks (:data:`LAND_MATCH_STEEP`), 5 deg. For every foot, tired's flatter
+heel strikes (0.1-0.15 rad) read their sinking toes ahead and stepped down 0.9-1.0 mm beyond
+their coach's (stepped walkers at VR 2.5)."""
 AHEAD_SOFTNESS = 0.0005
 """Rounding (metres) of that filter's minimum with its input (as DZ_AHEAD_SOFTNESS's)."""
 TOES_UP_AT_REST = True
@@ -2390,7 +2393,7 @@ class Targets:
     """(..., 2, 2) its last frame's t% and need."""
 
 
-def _targets(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
+def _targets(ch: Chunk, off: FloatArray, rel: Release, lowest: BoolArray) -> Targets:
     """The targets: the coach foot moved by the offset (about its ball in the swing, about
     the pivot on the floor: the same move). A foot leaving the floor is lifted to clear it by
     LIFT_START of SWING_LIFT at once (after rising by LEAVE_LIFT in its contact's last
@@ -2400,11 +2403,11 @@ def _targets(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
     over its points, so the foot keeps its shape)."""
     if _level(ch.pred.floor) and LIFT_AHEAD > 0.0 and TOES_UP_TIME > 0.0 \
             and off.shape == (*ch.contact.shape, 7):
-        return _targets_level(ch, off, rel)
-    return _targets_staged(ch, off, rel)
+        return _targets_level(ch, off, rel, lowest)
+    return _targets_staged(ch, off, rel, lowest)
 
 
-def _targets_staged(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
+def _targets_staged(ch: Chunk, off: FloatArray, rel: Release, lowest: BoolArray) -> Targets:
     """:func:`_targets` stage by stage, each its own function (its compiled pass and the NumPy
     between): on a height field, and the form :func:`_targets_level`'s one call replaced."""
     fl, contact, ball = ch.pred.floor, ch.contact, ch.ball
@@ -2440,7 +2443,7 @@ def _targets_staged(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
     if not _level(fl):
         ground = fl.height(pts)
     raise_by = _swing_clearance(swinging, pts, ground, clear)
-    raise_by, lift_table, lift_last = _ahead(ch, raise_by, swinging)
+    raise_by, lift_table, lift_last = _ahead(ch, raise_by, swinging, lowest)
     # (a foot about to take off rises first; not in a mandatory support range, whose feet
     # stand on the floor to its last frame)
     raise_by = _raised(contact, pts, ankle_t, ground, raise_by, leave_up if leaving else None)
@@ -2449,7 +2452,7 @@ def _targets_staged(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
                    lift_table=lift_table, lift_last=lift_last)
 
 
-def _targets_level(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
+def _targets_level(ch: Chunk, off: FloatArray, rel: Release, lowest: BoolArray) -> Targets:
     """:func:`_targets` on a level floor (the floor's heights the same whichever points), its
     lift read ahead and its toes' filter on, in one compiled call:
     :func:`freewalk.walking.targets_glue_kernel.targets_of`, the stages of :func:`_swing_clear`,
@@ -2483,13 +2486,15 @@ def _targets_level(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
     table0, = contiguous_rows((*cols, LIFT_BINS), (*cols, LIFT_BINS), state.lift_table,
                               dtype=f64)
     steps, = contiguous_rows(shape[:1], shape[:1], ch.steps, dtype=f64)
+    by_lowest, = contiguous_rows(shape, shape, lowest, dtype=flag)
     pts, ankle_t = np.empty((*shape, 4, 3)), np.empty((*shape, 3))
     clear, heading, raised = np.empty((3, *shape))  # (rows of one array: one call)
     swinging = np.empty(shape, dtype=bool)
     toes_carry, lift_last = np.empty((2, *cols, 2))
     lift_table = np.empty((*cols, LIFT_BINS))
     glue.targets_of(sites, ankle, ball, off_r, ground, progress, seen, release, support, on,
-                    coach, part, phase, stance, last_phase, since, steps, toes0, table0,
+                    coach, part, phase, stance, last_phase, since, by_lowest, steps, toes0,
+                    table0,
                     last0, leaving, land, v.phases, TOES_UP_AT_REST, _toes_mode(ch),
                     _TARGETS_CONSTS(v), pts, ankle_t,
                     clear, swinging, heading, raised, toes_carry, lift_table, lift_last)
@@ -2506,15 +2511,14 @@ def _targets_constants(flat: bool) -> tuple[float, ...]:
     """The constants of :func:`freewalk.walking.targets_glue_kernel.targets_rows` (a foot
     laid flat, constraint 4: ``flat``), in its order: those of :data:`_SWING_CLEAR_CONSTS`,
     :func:`_leave_values`, :data:`_TOES_LIFT_CONSTS`, the landing
-    hold's, :data:`_FLOOR_CONSTS`, then the filters' and the tilt's, the read-ahead's gate,
-    and whether the landing's hold is the lowest point's (:data:`LAND_AHEAD_LOWEST`)."""
+    hold's, :data:`_FLOOR_CONSTS`, then the filters' and the tilt's."""
     return (LIFT_START, LIFT_SPAN, SWING_LIFT, *_leave_values(flat),
             TOES_UP_FADE, 1.0 - TOES_UP_FADE, TOES_UP_LEVEL_BAND,
             SWING_LIFT, LAND_AHEAD, LAND_AHEAD_SPAN, CLEAR_SOFTNESS, LAND_EASE,
             CLEAR_SOFTNESS, HOVER_SOFTNESS, FLOOR_SOFTNESS,
             1.0 / TOES_UP_TIME, float(TOES_UP_SOFTNESS), LIFT_AHEAD_TIME,
             float(AHEAD_SOFTNESS), 1e-9, float(LIFT_AHEAD), TOES_UP_MAX, CLEAR_SOFTNESS,
-            *_lift_ahead_gate(), 1.0 if _land_lowest(flat) else 0.0)
+            *_lift_ahead_gate())
 
 
 def _lift_ahead_gate() -> tuple[float, ...]:
@@ -2683,25 +2687,32 @@ _LEAVE_CONSTS = _ByVariant(_leave_values, _flat)
 """:func:`_leave_values` of a variant as one array."""
 
 
-def _landing_need(ch: Chunk) -> FloatArray:
-    """How far (F, ..., 2) a landed foot's target holds its lowest point (its heel's only with
-    :data:`LAND_AHEAD_LOWEST` off, or at constraint 4) above its coach's as it comes down
+def _landing_need(ch: Chunk, lowest: BoolArray) -> FloatArray:
+    """How far (F, ..., 2) a landed foot's target holds its heel (its lowest point where
+    ``lowest`` (F, ..., 2), :func:`_land_lowest`) above its coach's as it comes down
     (:func:`_clearance` of the coach's points to the landing's descent: SWING_LIFT eased out
     over LAND_EASE of the contact, :attr:`Chunk.landed`, as :func:`_pivot` lands it; on the
     floor at once in a mandatory support range), LAND_AHEAD of it, in contact; 0 out of it."""
-    low = ch.sites if _land_lowest(ch.variant.flat) else ch.sites[..., :1, :]
+    heel = ch.sites[..., :1, :]
     down = np.zeros(ch.contact.shape) if ch.variant.phases else SWING_LIFT * (1.0 - ch.landed)
-    need = _clearance(low, ch.pred.floor.height(low), down)
+    need = _clearance(heel, ch.pred.floor.height(heel), down)
+    if _COUNT_NONZERO(lowest):
+        need = np.where(lowest, _clearance(ch.sites, ch.pred.floor.height(ch.sites), down),
+                        need)
     fade = 1.0 - smootherstep(clip(ch.sup.since / LAND_AHEAD_SPAN, 0.0, 1.0))
     return np.where(ch.contact, LAND_AHEAD * fade * need, 0.0)
 
 
-def _land_lowest(flat: bool) -> bool:
-    """:data:`LAND_AHEAD_LOWEST` for a variant (not for a foot laid ``flat``, constraint 4)."""
-    return LAND_AHEAD_LOWEST and not flat
+def _land_lowest(ch: Chunk, pv: Pivot) -> BoolArray:
+    """The feet (F, ..., 2) whose landed hold the swing reads at their lowest point
+    (:data:`LAND_AHEAD_LOWEST`: struck toes first more steeply than it, the pivot's strike
+    pitch; none for a foot laid flat, constraint 4, or where it is None)."""
+    if LAND_AHEAD_LOWEST is None or ch.variant.flat or pv.strike is None:
+        return np.zeros(ch.contact.shape, dtype=bool)
+    return np.asarray(np.broadcast_to(pv.strike < -LAND_AHEAD_LOWEST, ch.contact.shape))
 
 
-def _ahead(ch: Chunk, need: FloatArray, swinging: BoolArray
+def _ahead(ch: Chunk, need: FloatArray, swinging: BoolArray, lowest: BoolArray
            ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """A swinging foot's lift to its clearance (F, ..., 2), read ahead: the walk motor's swing
     repeats, so the ``need`` (:func:`_swing_clearance`) of the coming LIFT_AHEAD seconds is
@@ -2724,7 +2735,7 @@ def _ahead(ch: Chunk, need: FloatArray, swinging: BoolArray
     # np.full's array without its Python)
     nothing = np.empty(need.shape)
     nothing.fill(-1.0)
-    coming = need if LAND_AHEAD <= 0.0 else np.where(swinging, need, _landing_need(ch))
+    coming = need if LAND_AHEAD <= 0.0 else np.where(swinging, need, _landing_need(ch, lowest))
     ahead, table, last = lookahead(coming, nothing, ch.pred.cycle.phase,
                                    ch.pred.time, state.lift_table, state.lift_last,
                                    state.last_time, _lift_ahead_time(ch), AHEAD_SOFTNESS, 1e-9,
@@ -2974,19 +2985,33 @@ VR 1.8 to 2.5): at VR 1.8 the read-ahead's lift is small, and the landing matche
 shook more (limp_left on circle:2, jitter 1.196 -> 1.288 x coach)."""
 
 
+LAND_MATCH_STEEP_FROM = 0.5
+"""Seconds of the walk's clock before :data:`LAND_MATCH_STEEP` applies: a walk's first contact
+is laid where it begins, at its start's pitch, and the swing out of it carried that pitch
+(tired's stepped walker at VR 2.5 starts on its right toes, 0.61 rad; its first swing carried
+the match, and its heel strike at 0.43 s then stepped down 1.0 mm beyond its coach's)."""
+
+
 def _steep_share(ch: Chunk, pitch: FloatArray) -> FloatArray | None:
     """:data:`LAND_MATCH_STEEP`'s share (F, ..., 2) of each foot by the strike's ``pitch``
-    (..., 2) and the walk's cycle frequency (:func:`_slow_band`); None where no foot is struck
-    so steeply or the walk is slower (the other shares stand, the same bits)."""
+    (..., 2) and the walk's cycle frequency (:func:`_slow_band`), from LAND_MATCH_STEEP_FROM
+    of the walk's clock; None where no foot is struck so steeply or the walk is slower (the
+    other shares stand, the same bits)."""
     if LAND_MATCH_STEEP is None:
         return None
     lo, hi = LAND_MATCH_STEEP
     if not _COUNT_NONZERO(np.asarray(pitch) < -lo):
         return None
+    time = np.asarray(ch.pred.time)
+    if not _COUNT_NONZERO(time >= LAND_MATCH_STEEP_FROM):
+        return None
     fast = _slow_band(ch, 1.0, 0.0, LAND_MATCH_STEEP_FC)
     if not _COUNT_NONZERO(fast):
         return None
-    return np.asarray(fast * smootherstep(clip((-np.asarray(pitch) - lo) / (hi - lo), 0.0, 1.0)))
+    late = (time >= LAND_MATCH_STEEP_FROM).reshape(
+        time.shape + (1,) * (ch.contact.ndim - time.ndim))
+    return np.asarray(late * fast
+                      * smootherstep(clip((-np.asarray(pitch) - lo) / (hi - lo), 0.0, 1.0)))
 
 
 def _landing_match(ch: Chunk, tg: Targets, lifts: tuple[FloatArray, FloatArray], dz: FloatArray,
@@ -3146,7 +3171,7 @@ def plan(ch: Chunk) -> Plan:
     off_s = _toes_roll(ch, off_s)
     rel = _release(ch, off_s)
     off = np.where(ch.contact[..., None], off_s, _swing_offset(ch, rel))
-    tg = _targets(ch, off, rel)
+    tg = _targets(ch, off, rel, _land_lowest(ch, pv))
     dz, dz_filter, dz_rise, (dz_smooth, since), need_table, need_last = _pelvis(ch, tg)
     swing_lift, landed_lift = _swing_lift(ch, tg, rel,
                                           _flat_swing_follow(ch, dz) if ch.variant.flat else dz)

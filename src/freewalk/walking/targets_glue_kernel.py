@@ -126,12 +126,12 @@ def _cleared_where(where: BoolArray, points: FloatArray, ground: FloatArray,
 
 
 @_jit
-def _landing_hold(heel: FloatArray, ground: FloatArray, since: FloatArray,
-                  held: BoolArray, phases: bool, consts: FloatArray, out: FloatArray
-                  ) -> None:
+def _landing_hold(sites: FloatArray, ground: FloatArray, since: FloatArray,
+                  held: BoolArray, lowest: BoolArray, phases: bool, consts: FloatArray,
+                  out: FloatArray) -> None:
     """:func:`freewalk.walking.plan._landing_need` on a level floor where it is read
-    (``held`` (R,): in contact, not swinging), else 0: the heel's (``heel`` (R, 1, 3), over
-    ``ground`` (R, 1); or the foot's P points' (R, P, 3), their smooth maximum, with
+    (``held`` (R,): in contact, not swinging), else 0: the heel's (``sites`` (R, 4, 3), over
+    ``ground`` (R, 4); where ``lowest`` (R,), its four points', their smooth maximum:
     ``plan.LAND_AHEAD_LOWEST``) :func:`_cleared` to the landing's descent (SWING_LIFT of one
     less the landing's ease, ``plan.Chunk.landed``: a smootherstep of the contact's age
     ``since`` (R,) over LAND_EASE; 0 with ``phases``), LAND_AHEAD of it faded out over
@@ -143,7 +143,20 @@ def _landing_hold(heel: FloatArray, ground: FloatArray, since: FloatArray,
     for r in range(rows):
         landed = _smootherstep(_clip_unit(since[r] / ease))
         down[r] = 0.0 if phases else lift * (1.0 - landed)
-    _cleared_where(held, heel, ground, down, width, out)
+    by_heel = np.empty(rows, dtype=np.bool_)
+    by_all = np.empty(rows, dtype=np.bool_)
+    some = False
+    for r in range(rows):
+        by_heel[r] = held[r] and not lowest[r]
+        by_all[r] = held[r] and lowest[r]
+        some = some or by_all[r]
+    _cleared_where(by_heel, sites[:, 0:1, :], ground[:, 0:1], down, width, out)
+    if some:
+        low = np.empty(rows)
+        _cleared_where(by_all, sites, ground, down, width, low)
+        for r in range(rows):
+            if by_all[r]:
+                out[r] = low[r]
     for r in range(rows):
         fade = 1.0 - _smootherstep(_clip_unit(since[r] / span))
         out[r] = ahead * fade * out[r] if held[r] else 0.0
@@ -194,6 +207,7 @@ def targets_rows(sites: FloatArray, ankle: FloatArray, ball: FloatArray, off: Fl
                  release_phase: FloatArray, support: BoolArray, contact: BoolArray,
                  coach_heading: FloatArray, part: FloatArray, phase: FloatArray,
                  stance: FloatArray, last_phase: FloatArray, since: FloatArray,
+                 by_lowest: BoolArray,
                  steps: FloatArray, toes_carried: FloatArray, table_carried: FloatArray,
                  last_carried: FloatArray, leaving: bool, land: bool, phases: bool,
                  rest: bool, mode: int, consts: FloatArray, pts: FloatArray,
@@ -214,13 +228,13 @@ def targets_rows(sites: FloatArray, ankle: FloatArray, ball: FloatArray, off: Fl
     (R,) and the points over the floor (``raise_arg_rows``, ``np.logaddexp``,
     ``floor_rows``).
 
-    ``consts`` (43,), the passes' own in turn: 0-2 ``swing_clear_rows``'s, 3-15
-    ``leaving_rows``'s, 16-18 ``toes_lift_rows``'s, 19-23 :func:`_landing_hold`'s, 24-26
-    ``floor_rows``'s; then 1 / TOES_UP_TIME, TOES_UP_SOFTNESS, LIFT_AHEAD_TIME,
-    AHEAD_SOFTNESS, the preference's width, LIFT_AHEAD, TOES_UP_MAX, CLEAR_SOFTNESS; 35-41
-    ``ahead_rates_rows``'s gate (the read-ahead's time constant by cycle frequency); 42 1.0
-    where the landed foot's hold is its lowest point's (``plan.LAND_AHEAD_LOWEST``), 0.0
-    where it is its heel's."""
+    ``by_lowest`` (R,): the feet whose landed hold is read at their lowest point, not the heel
+    (``plan.LAND_AHEAD_LOWEST``). ``consts`` (42,), the passes' own in turn: 0-2
+    ``swing_clear_rows``'s, 3-15 ``leaving_rows``'s, 16-18 ``toes_lift_rows``'s, 19-23
+    :func:`_landing_hold`'s, 24-26 ``floor_rows``'s; then 1 / TOES_UP_TIME, TOES_UP_SOFTNESS,
+    LIFT_AHEAD_TIME, AHEAD_SOFTNESS, the preference's width, LIFT_AHEAD, TOES_UP_MAX,
+    CLEAR_SOFTNESS; 35-41 ``ahead_rates_rows``'s gate (the read-ahead's time constant by
+    cycle frequency)."""
     clear_consts, leave_consts, toes_consts = consts[0:3], consts[3:16], consts[16:19]
     floor_consts, filter_consts = consts[24:27], consts[27:35]
     frames, cols = progress.shape[0], progress.shape[1]
@@ -274,11 +288,8 @@ def targets_rows(sites: FloatArray, ankle: FloatArray, ball: FloatArray, off: Fl
         held = np.empty(rows, dtype=np.bool_)
         for r in range(rows):
             held[r] = on[r] and not free[r]
-        # (the heel's hold, or with consts[42] the lowest of the four points':
-        # plan.LAND_AHEAD_LOWEST)
-        n_land = 4 if consts[42] > 0.0 else 1
-        _landing_hold(sites[:, 0:n_land, :], ground[:, 0:n_land], since.reshape(rows), held,
-                      phases, consts[19:24], coming)
+        _landing_hold(sites, ground, since.reshape(rows), held, by_lowest, phases,
+                      consts[19:24], coming)
         for r in range(rows):
             if free[r]:
                 coming[r] = raise_by[r]
@@ -309,6 +320,7 @@ def targets_of(sites: FloatArray, ankle: FloatArray, ball: FloatArray, off: Floa
                release_phase: FloatArray, support: BoolArray, contact: BoolArray,
                coach_heading: FloatArray, part: FloatArray, phase: FloatArray,
                stance: FloatArray, last_phase: FloatArray, since: FloatArray,
+               by_lowest: BoolArray,
                steps: FloatArray, toes_carried: FloatArray, table_carried: FloatArray,
                last_carried: FloatArray, leaving: bool, land: bool, phases: bool,
                rest: bool, mode: int, consts: FloatArray, pts: FloatArray,
@@ -328,7 +340,7 @@ def targets_of(sites: FloatArray, ankle: FloatArray, ball: FloatArray, off: Floa
                  seen.reshape(fm), release_phase.reshape(-1), support.reshape(fm),
                  contact.reshape(fm), coach_heading.reshape(fm), part.reshape(-1),
                  phase.reshape(fm), stance.reshape(fm), last_phase.reshape(-1),
-                 since.reshape(fm), steps, toes_carried.reshape((-1, 2)),
+                 since.reshape(fm), by_lowest.reshape(-1), steps, toes_carried.reshape((-1, 2)),
                  table_carried.reshape((-1, bins)), last_carried.reshape((-1, 2)), leaving,
                  land, phases, rest, mode, consts, pts.reshape((-1, 4, 3)),
                  ankle_t.reshape(v), clear.reshape(fm), swinging.reshape(fm),
