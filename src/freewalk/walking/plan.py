@@ -228,9 +228,9 @@ VR 1.0-2.5, its coach's heel 0.1 m up; tired's toes-first strikes at VR 0.3 are 
 others' heel strikes +0.09 to +0.47). Its heel's need was 0: the swing read nothing ahead,
 its target held the extremity 6 mm up while its coach's sank 13 mm a frame, and its knee's
 correction rose 9 deg in the strike's frame (VR 2.5). With its landing started where the swing
-left it at the fast walks (:data:`LAND_MATCH_STEEP`), 5 deg. For every foot, tired's flatter
-heel strikes (0.1-0.15 rad) read their sinking toes ahead and stepped down 0.9-1.0 mm beyond
-their coach's (stepped walkers at VR 2.5)."""
+left it at the fast walks (:data:`LAND_MATCH_STEEP`), 5 deg. For every foot (-1.0), tired's
+flatter heel strikes (0.1-0.15 rad) read their sinking toes too: small gains (its jumps at VR
+1.4 2.72 -> 2.67 deg), but outside the walks meant; this gate keeps them to the bit."""
 AHEAD_SOFTNESS = 0.0005
 """Rounding (metres) of that filter's minimum with its input (as DZ_AHEAD_SOFTNESS's)."""
 TOES_UP_AT_REST = True
