@@ -218,6 +218,19 @@ its clearance within two frames, its knee's correction changing by up to 5.3 deg
 before the strike (4.0; 4.6). 0.2 s took the jumps a little lower but lifted a swing whose
 foot rides a raised pelvis (sneaking on circle:2 at VR 1.8-2.5) by more than its landing
 carries: the foot stepped down 2-3 mm in its landing frame (0.6 mm at 0.1 s)."""
+LAND_AHEAD_LOWEST: float | None = 0.2
+"""Radians: for a foot struck toes first steeper than this (the coach's pitch at the strike,
+:func:`_pivot_strike`), the landed foot's need read ahead (:func:`_landing_need`) is how far
+its target holds its lowest point above its coach's (the smooth maximum of its four points'
+clearances), not its heel's (session 24; None: the heel's for every foot); not at constraint
+4 (a foot laid flat). Only limp_left's right foot strikes so (0.57-0.89 rad on its extremity at
+VR 1.0-2.5, its coach's heel 0.1 m up; tired's toes-first strikes at VR 0.3 are 0.03 rad, the
+others' heel strikes +0.09 to +0.47). Its heel's need was 0: the swing read nothing ahead,
+its target held the extremity 6 mm up while its coach's sank 13 mm a frame, and its knee's
+correction rose 9 deg in the strike's frame (VR 2.5). With its landing started where the swing
+left it at the fast walks (:data:`LAND_MATCH_STEEP`), 5 deg. For every foot (-1.0), tired's
+flatter heel strikes (0.1-0.15 rad) read their sinking toes too: small gains (its jumps at VR
+1.4 2.72 -> 2.67 deg), but outside the walks meant; this gate keeps them to the bit."""
 AHEAD_SOFTNESS = 0.0005
 """Rounding (metres) of that filter's minimum with its input (as DZ_AHEAD_SOFTNESS's)."""
 TOES_UP_AT_REST = True
@@ -2398,7 +2411,7 @@ class Targets:
     """(..., 2, 2) its last frame's t% and need."""
 
 
-def _targets(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
+def _targets(ch: Chunk, off: FloatArray, rel: Release, lowest: BoolArray) -> Targets:
     """The targets: the coach foot moved by the offset (about its ball in the swing, about
     the pivot on the floor: the same move). A foot leaving the floor is lifted to clear it by
     LIFT_START of SWING_LIFT at once (after rising by LEAVE_LIFT in its contact's last
@@ -2408,11 +2421,11 @@ def _targets(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
     over its points, so the foot keeps its shape)."""
     if _level(ch.pred.floor) and LIFT_AHEAD > 0.0 and TOES_UP_TIME > 0.0 \
             and off.shape == (*ch.contact.shape, 7):
-        return _targets_level(ch, off, rel)
-    return _targets_staged(ch, off, rel)
+        return _targets_level(ch, off, rel, lowest)
+    return _targets_staged(ch, off, rel, lowest)
 
 
-def _targets_staged(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
+def _targets_staged(ch: Chunk, off: FloatArray, rel: Release, lowest: BoolArray) -> Targets:
     """:func:`_targets` stage by stage, each its own function (its compiled pass and the NumPy
     between): on a height field, and the form :func:`_targets_level`'s one call replaced."""
     fl, contact, ball = ch.pred.floor, ch.contact, ch.ball
@@ -2448,7 +2461,7 @@ def _targets_staged(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
     if not _level(fl):
         ground = fl.height(pts)
     raise_by = _swing_clearance(swinging, pts, ground, clear)
-    raise_by, lift_table, lift_last = _ahead(ch, raise_by, swinging)
+    raise_by, lift_table, lift_last = _ahead(ch, raise_by, swinging, lowest)
     # (a foot about to take off rises first; not in a mandatory support range, whose feet
     # stand on the floor to its last frame)
     raise_by = _raised(contact, pts, ankle_t, ground, raise_by, leave_up if leaving else None)
@@ -2457,7 +2470,7 @@ def _targets_staged(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
                    lift_table=lift_table, lift_last=lift_last)
 
 
-def _targets_level(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
+def _targets_level(ch: Chunk, off: FloatArray, rel: Release, lowest: BoolArray) -> Targets:
     """:func:`_targets` on a level floor (the floor's heights the same whichever points), its
     lift read ahead and its toes' filter on, in one compiled call:
     :func:`freewalk.walking.targets_glue_kernel.targets_of`, the stages of :func:`_swing_clear`,
@@ -2491,13 +2504,15 @@ def _targets_level(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
     table0, = contiguous_rows((*cols, LIFT_BINS), (*cols, LIFT_BINS), state.lift_table,
                               dtype=f64)
     steps, = contiguous_rows(shape[:1], shape[:1], ch.steps, dtype=f64)
+    by_lowest, = contiguous_rows(shape, shape, lowest, dtype=flag)
     pts, ankle_t = np.empty((*shape, 4, 3)), np.empty((*shape, 3))
     clear, heading, raised = np.empty((3, *shape))  # (rows of one array: one call)
     swinging = np.empty(shape, dtype=bool)
     toes_carry, lift_last = np.empty((2, *cols, 2))
     lift_table = np.empty((*cols, LIFT_BINS))
     glue.targets_of(sites, ankle, ball, off_r, ground, progress, seen, release, support, on,
-                    coach, part, phase, stance, last_phase, since, steps, toes0, table0,
+                    coach, part, phase, stance, last_phase, since, by_lowest, steps, toes0,
+                    table0,
                     last0, leaving, land, v.phases, TOES_UP_AT_REST, _toes_mode(ch),
                     _TARGETS_CONSTS(v), pts, ankle_t,
                     clear, swinging, heading, raised, toes_carry, lift_table, lift_last)
@@ -2690,19 +2705,32 @@ _LEAVE_CONSTS = _ByVariant(_leave_values, _flat)
 """:func:`_leave_values` of a variant as one array."""
 
 
-def _landing_need(ch: Chunk) -> FloatArray:
-    """How far (F, ..., 2) a landed foot's target holds its heel above its coach's as it comes
-    down (:func:`_clearance` of the coach's heel to the landing's descent: SWING_LIFT eased out
+def _landing_need(ch: Chunk, lowest: BoolArray) -> FloatArray:
+    """How far (F, ..., 2) a landed foot's target holds its heel (its lowest point where
+    ``lowest`` (F, ..., 2), :func:`_land_lowest`) above its coach's as it comes down
+    (:func:`_clearance` of the coach's points to the landing's descent: SWING_LIFT eased out
     over LAND_EASE of the contact, :attr:`Chunk.landed`, as :func:`_pivot` lands it; on the
     floor at once in a mandatory support range), LAND_AHEAD of it, in contact; 0 out of it."""
     heel = ch.sites[..., :1, :]
     down = np.zeros(ch.contact.shape) if ch.variant.phases else SWING_LIFT * (1.0 - ch.landed)
     need = _clearance(heel, ch.pred.floor.height(heel), down)
+    if _COUNT_NONZERO(lowest):
+        need = np.where(lowest, _clearance(ch.sites, ch.pred.floor.height(ch.sites), down),
+                        need)
     fade = 1.0 - smootherstep(clip(ch.sup.since / LAND_AHEAD_SPAN, 0.0, 1.0))
     return np.where(ch.contact, LAND_AHEAD * fade * need, 0.0)
 
 
-def _ahead(ch: Chunk, need: FloatArray, swinging: BoolArray
+def _land_lowest(ch: Chunk, pv: Pivot) -> BoolArray:
+    """The feet (F, ..., 2) whose landed hold the swing reads at their lowest point
+    (:data:`LAND_AHEAD_LOWEST`: struck toes first more steeply than it, the pivot's strike
+    pitch; none for a foot laid flat, constraint 4, or where it is None)."""
+    if LAND_AHEAD_LOWEST is None or ch.variant.flat or pv.strike is None:
+        return np.zeros(ch.contact.shape, dtype=bool)
+    return np.asarray(np.broadcast_to(pv.strike < -LAND_AHEAD_LOWEST, ch.contact.shape))
+
+
+def _ahead(ch: Chunk, need: FloatArray, swinging: BoolArray, lowest: BoolArray
            ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """A swinging foot's lift to its clearance (F, ..., 2), read ahead: the walk motor's swing
     repeats, so the ``need`` (:func:`_swing_clearance`) of the coming LIFT_AHEAD seconds is
@@ -2725,7 +2753,7 @@ def _ahead(ch: Chunk, need: FloatArray, swinging: BoolArray
     # np.full's array without its Python)
     nothing = np.empty(need.shape)
     nothing.fill(-1.0)
-    coming = need if LAND_AHEAD <= 0.0 else np.where(swinging, need, _landing_need(ch))
+    coming = need if LAND_AHEAD <= 0.0 else np.where(swinging, need, _landing_need(ch, lowest))
     ahead, table, last = lookahead(coming, nothing, ch.pred.cycle.phase,
                                    ch.pred.time, state.lift_table, state.lift_last,
                                    state.last_time, _lift_ahead_time(ch), AHEAD_SOFTNESS, 1e-9,
@@ -2984,6 +3012,50 @@ swing's read-ahead (LAND_AHEAD_SPAN) lifted it a little more in its last frames 
 follow the landing carries, and the foot stepped down 0.6-0.8 mm in its landing frame."""
 
 
+LAND_MATCH_STEEP: tuple[float, float] | None = (0.2, 0.4)
+"""Radians: :data:`LAND_MATCH` whole, the strike's own lift included, for a foot struck toes
+first steeper than the second (a smootherstep of the strike's pitch below minus the first; the
+larger of this share and the others; None: none), at the fast walks
+(:data:`LAND_MATCH_STEEP_FC`); session 24. Only limp_left's right foot strikes so (0.57-0.89
+rad on its extremity; tired's toes-first strikes at VR 0.3 are 0.03 rad). Its swing, read
+ahead of the landed extremity's hold (:data:`LAND_AHEAD_LOWEST`), comes in 10-20 mm over the
+floor; landing at the descent's 6 mm, it stepped down 2.4 mm beyond its coach and popped 2.5x
+its coach (VR 2.5 on a line)."""
+LAND_MATCH_STEEP_FC = (1.3, 1.45)
+"""Hz: :data:`LAND_MATCH_STEEP` from 0 at the first to whole by the second (a smootherstep,
+VR 1.8 to 2.5): at VR 1.8 the read-ahead's lift is small, and the landing matched to the swing
+shook more (limp_left on circle:2, jitter 1.196 -> 1.288 x coach)."""
+
+
+LAND_MATCH_STEEP_FROM = 0.5
+"""Seconds of the walk's clock before :data:`LAND_MATCH_STEEP` applies: a walk's first contact
+is laid where it begins, at its start's pitch, and the swing out of it carried that pitch
+(tired's stepped walker at VR 2.5 starts on its right toes, 0.61 rad; its first swing carried
+the match, and its heel strike at 0.43 s then stepped down 1.0 mm beyond its coach's)."""
+
+
+def _steep_share(ch: Chunk, pitch: FloatArray) -> FloatArray | None:
+    """:data:`LAND_MATCH_STEEP`'s share (F, ..., 2) of each foot by the strike's ``pitch``
+    (..., 2) and the walk's cycle frequency (:func:`_slow_band`), from LAND_MATCH_STEEP_FROM
+    of the walk's clock; None where no foot is struck so steeply or the walk is slower (the
+    other shares stand, the same bits)."""
+    if LAND_MATCH_STEEP is None:
+        return None
+    lo, hi = LAND_MATCH_STEEP
+    if not _COUNT_NONZERO(np.asarray(pitch) < -lo):
+        return None
+    time = np.asarray(ch.pred.time)
+    if not _COUNT_NONZERO(time >= LAND_MATCH_STEEP_FROM):
+        return None
+    fast = _slow_band(ch, 1.0, 0.0, LAND_MATCH_STEEP_FC)
+    if not _COUNT_NONZERO(fast):
+        return None
+    late = (time >= LAND_MATCH_STEEP_FROM).reshape(
+        time.shape + (1,) * (ch.contact.ndim - time.ndim))
+    return np.asarray(late * fast
+                      * smootherstep(clip((-np.asarray(pitch) - lo) / (hi - lo), 0.0, 1.0)))
+
+
 def _landing_match(ch: Chunk, tg: Targets, lifts: tuple[FloatArray, FloatArray], dz: FloatArray,
                    strike: tuple[FloatArray, BoolArray]) -> FloatArray | None:
     """:data:`LAND_MATCH`'s lift of the landed feet's targets (in place), after
@@ -3003,6 +3075,9 @@ def _landing_match(ch: Chunk, tg: Targets, lifts: tuple[FloatArray, FloatArray],
     pitch, swung = strike
     c, since, pts = ch.contact, ch.sup.since, tg.points
     g = _raised_share(c, swing_lift, landed_lift, _slow_band(ch, 0.0, 1.0, LAND_MATCH_FC))
+    steep = _steep_share(ch, pitch)
+    if steep is not None:
+        g = np.asarray(np.maximum(g, steep))
     if not _COUNT_NONZERO(g):  # (a faster walk: the kernel's lifts, the same motion)
         return None
     low = np.min(pts[..., 2] - tg.ground, axis=-1)
@@ -3019,15 +3094,18 @@ def _landing_match(ch: Chunk, tg: Targets, lifts: tuple[FloatArray, FloatArray],
         struck = new & swung[0]
         value = np.where(new, 0.0, carried)
         if _COUNT_NONZERO(struck):
+            g_s, low_s, old_s, pitch_s, raised_s = (
+                np.broadcast_to(a, c.shape)[0][struck] for a in (
+                    g, low, old, pitch, np.maximum(dz, 0.0)[..., None]))
             value[struck] = _struck_lift(
-                carried[struck], *(np.broadcast_to(a, c.shape)[0][struck] for a in (
-                    g, low, old, pitch, np.maximum(dz, 0.0)[..., None])))
+                carried[struck], g_s, low_s, old_s, pitch_s, raised_s,
+                None if steep is None else np.broadcast_to(steep, c.shape)[0][struck])
         lift = np.where(c & swung, value[None], 0.0)
     else:
         before = np.concatenate((carried[None], carry[:-1]), axis=0)
         struck = c & ~np.concatenate((was_on[None], c[:-1])) & swung
         at = np.where(struck, _struck_lift(before, g, low, old, pitch,
-                                           np.maximum(dz, 0.0)[..., None]), 0.0)
+                                           np.maximum(dz, 0.0)[..., None], steep), 0.0)
         # (the strike's value carried through its contact: a first contact, not swung to, is
         # masked next)
         lift = np.where(c & swung, _at_strike(ch, at, carried), 0.0)
@@ -3050,13 +3128,18 @@ def _raised_share(contact: BoolArray, swing_lift: FloatArray, landed_lift: Float
 
 
 def _struck_lift(before: FloatArray, g: FloatArray, low: FloatArray, old: FloatArray,
-                 pitch: FloatArray, raised: FloatArray) -> FloatArray:
+                 pitch: FloatArray, raised: FloatArray, steep: FloatArray | None = None
+                 ) -> FloatArray:
     """:func:`_landing_match`'s lift at a strike: the value carried ``before`` less ``g`` of
     the landed foot's lowest height ``low`` (before the kernel's lift ``old``), moved by
     ``g`` times one less a smootherstep of the strike's ``pitch`` over STRETCH_HEEL_PITCH
-    towards the pelvis offset's positive part ``raised`` (the arrays broadcast together)."""
+    (times one less ``steep``, :func:`_steep_share`, where given: a steep toes-first strike
+    matches whole) towards the pelvis offset's positive part ``raised`` (the arrays broadcast
+    together)."""
     full = before - g * (low - old)
     keep = g * (1.0 - smootherstep(clip(pitch / STRETCH_HEEL_PITCH, 0.0, 1.0)))
+    if steep is not None:
+        keep = keep * (1.0 - steep)
     return np.asarray(full + keep * (raised - full))
 
 
@@ -3131,7 +3214,7 @@ def plan(ch: Chunk) -> Plan:
     off_s = _toes_roll(ch, off_s)
     rel = _release(ch, off_s)
     off = np.where(ch.contact[..., None], off_s, _swing_offset(ch, rel))
-    tg = _targets(ch, off, rel)
+    tg = _targets(ch, off, rel, _land_lowest(ch, pv))
     dz, dz_filter, dz_rise, (dz_smooth, since), need_table, need_last = _pelvis(ch, tg)
     v = ch.variant
     swing_lift, landed_lift = _swing_lift(ch, tg, rel,
