@@ -2748,3 +2748,54 @@ def test_the_roll_over_the_toes_turns_the_foot_about_its_held_extremity() -> Non
         np.testing.assert_allclose(after[3], before[3], atol=1e-12)  # the extremity held
         assert after[0, 2] > before[0, 2] + 0.02  # the heel up
         assert out[0, j, 6] == off[0, j, 6]
+
+
+def _landing_knee_jerk(m: Motion, after: int = 60) -> float:
+    """The landing knees' third differences of position (m/s^3, 60 fps) over frames 0..+9
+    after each strike from frame ``after`` on, summed: the loading response's knee."""
+    from freewalk.model.skeleton import JOINTS
+
+    jerk = np.linalg.norm(np.diff(m.pose.positions, n=3, axis=0), axis=-1) * 60.0 ** 3
+    contact = np.asarray(m.pose.contact, dtype=bool)
+    total = 0.0
+    for side, name in enumerate(("LeftLeg", "RightLeg")):
+        j = JOINTS.index(name)
+        for k in np.nonzero(contact[1:, side] & ~contact[:-1, side])[0] + 1:
+            if after <= k <= len(contact) - 12:
+                total += float(jerk[k - 2:k + 8, j].sum())
+    return total
+
+
+def test_constraint_4_s_slowest_walks_landed_pivot_comes_down_as_constraint_3_s(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 24: below a cycle frequency of 0.45 Hz a foot laid flat (constraint 4) comes
+    # down from the swing's clearance over LAND_EASE_SLOW_FLAT 0.3 s, as constraint 3's
+    # LAND_EASE_SLOW, not 0.16 s (session 20's, held short for limp_left's RMSE then): the
+    # short descent held the landing ankle for two frames after the strike and then brought
+    # it down 2.3 mm a frame. Default VR 0.3 (5 s, line, C4): jitter 1.745 -> 1.645 times its
+    # coach's, the landing knee's third differences over frames 0..+9 of the strikes 10,000
+    # -> 7,100 m/s^3, jump 1.59 -> 1.37 deg, RMSE 4.52 -> 4.53 deg; constraint 3 at VR 0.3
+    # and constraint 4 at VR 0.6 (0.62 Hz, outside the gate) to the bit
+    from freewalk.walking import plan, plan_kernel
+
+    # (the flat foot's descent, hand-worked from the paper's Ds% law as constraint 3's:
+    # 0.3 s at and below 0.45 Hz, 0.15 s from 0.55 Hz, their mean at 0.5 Hz)
+    c = plan._pivot_values(True)
+    ease = [c[5] + c[12] * plan_kernel.slow_share(
+        plan._STANCE_AT_REST - plan._STANCE_PER_FC * fc, c[8], c[9], c[10], c[11])
+        for fc in (0.3, 0.45, 0.5, 0.55, 0.62, 1.06)]
+    np.testing.assert_allclose(ease, [0.3, 0.3, 0.225, 0.15, 0.15, 0.15], atol=1e-12)
+
+    m, coach = _line_walks(0.3, 4)
+    outside = [_line_walks(0.3, 3)[0], _line_walks(0.6, 4)[0]]
+    monkeypatch.setattr(plan, "LAND_EASE_SLOW_FLAT", 0.16)
+    m0 = _line_walks(0.3, 4)[0]
+    for w, (vr, con) in zip(outside, ((0.3, 3), (0.6, 4)), strict=True):
+        assert np.array_equal(w.pose.positions, _line_walks(vr, con)[0].pose.positions), vr
+    s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
+    r, r0 = contact_measures(m), contact_measures(m0)
+    assert s.jitter_ratio < s0.jitter_ratio - 0.07, (s, s0)
+    assert _landing_knee_jerk(m) < 0.8 * _landing_knee_jerk(m0)
+    assert r.correction_jump_deg < r0.correction_jump_deg, (r, r0)
+    _others_held(s, s0, r, r0)
+    assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.03, (r, r0)
