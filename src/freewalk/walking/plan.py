@@ -549,8 +549,8 @@ after sessions 21-23 limp_left on a line at VR 0.3 is at 4.91 deg with 0.16 s an
 0.3 s, and the short descent was the largest term of constraint 4's excess over constraint 3
 at VR 0.3: the landing ankle held for two frames after the strike and then came down 2.3 mm a
 frame (default gait; constraint 3's 0.8-1.1), the landing knee's third differences at frames
-+1..+5 391-615 m/s^3 against constraint 3's 12-89 (session 24: the twelve VR 0.3 clips at constraint 4 1.846 -> 1.778 times
-their coach's jitter; 0.25 s 1.779, 0.35 / 0.4 s higher)."""
++1..+5 391-615 m/s^3 against constraint 3's 12-89 (session 24: the twelve VR 0.3 clips at
+constraint 4 1.846 -> 1.778 times their coach's jitter; 0.25 s 1.779, 0.35 / 0.4 s higher)."""
 LAND_EASE_SLOW_FC = (0.45, 0.55)
 """The band of cycle frequency (Hz) over which LAND_EASE_SLOW hands over to LAND_EASE (fc read
 from the support's share as :func:`_stretch_softness` reads it): VR 0.6 (0.58-0.62 Hz) and
