@@ -2799,3 +2799,40 @@ def test_constraint_4_s_slowest_walks_landed_pivot_comes_down_as_constraint_3_s(
     assert r.correction_jump_deg < r0.correction_jump_deg, (r, r0)
     _others_held(s, s0, r, r0)
     assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.03, (r, r0)
+
+
+def test_constraint_4_s_slowest_walks_lay_the_foot_flat_over_their_longer_descent(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 24: below 0.45 Hz the flat foot's hand-over (FLAT_HAND) and its roll's ease
+    # (FLAT_ROLL_TIME) last as many times longer as the landed pivot's descent (0.3 s over
+    # LAND_EASE's 0.15: twice), blended back by a smootherstep of fc to exactly as long by
+    # 0.55 Hz (FLAT_HAND_SLOW). Default VR 0.3 (5 s, line, C4): jitter 1.645 -> 1.567 times its
+    # coach's, the landing knee's third differences over frames 0..+9 of the strikes 7,100 ->
+    # 4,000 m/s^3, RMSE 4.53 as before; constraint 3 at VR 0.3 and constraint 4 at VR 0.6 (0.62
+    # Hz) to the bit
+    from freewalk.walking import plan
+
+    # (the scale, hand-worked from the paper's Ds% law: the descent's 0.3 s over 0.15 s at and
+    # below 0.45 Hz, 1.5 at 0.5 Hz, where a smootherstep is 1/2, 1 from 0.55 Hz exactly)
+    scales = []
+    for fc in (0.3, 0.45, 0.5, 0.55, 0.62, 1.06):
+        stance = np.array([plan._STANCE_AT_REST - plan._STANCE_PER_FC * fc])
+        ch = type("Ch", (), {"pred": type("Pr", (), {"stance": stance})(),
+                             "contact": np.ones((1, 1, 2), dtype=bool)})()
+        scales.append(float(np.asarray(plan._flat_slow_scale(ch)).reshape(-1)[0]))
+    np.testing.assert_allclose(scales, [2.0, 2.0, 1.5, 1.0, 1.0, 1.0], atol=1e-12)
+    assert scales[3] == scales[4] == scales[5] == 1.0
+
+    m, coach = _line_walks(0.3, 4)
+    outside = [_line_walks(0.3, 3)[0], _line_walks(0.6, 4)[0]]
+    monkeypatch.setattr(plan, "FLAT_HAND_SLOW", False)
+    m0 = _line_walks(0.3, 4)[0]
+    for w, (vr, con) in zip(outside, ((0.3, 3), (0.6, 4)), strict=True):
+        assert np.array_equal(w.pose.positions, _line_walks(vr, con)[0].pose.positions), vr
+    s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
+    r, r0 = contact_measures(m), contact_measures(m0)
+    assert s.jitter_ratio < s0.jitter_ratio - 0.05, (s, s0)
+    assert _landing_knee_jerk(m) < 0.7 * _landing_knee_jerk(m0)
+    assert r.correction_jump_deg <= r0.correction_jump_deg + 0.05, (r, r0)
+    _others_held(s, s0, r, r0)
+    assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.03, (r, r0)

@@ -738,6 +738,15 @@ FLAT_HAND = 0.1
 """Seconds of a contact over which that weight is eased in under a foot whose coach struck
 the floor with its toes up (:func:`_flat_hand_over`; 0: not eased, as in session 13, which
 handed over within two frames)."""
+FLAT_HAND_SLOW = True
+"""Constraint 4: in the slowest walks the flat foot's hand-over (FLAT_HAND) and its roll's ease
+(FLAT_ROLL_TIME) last as much longer as the landed pivot's descent does (LAND_EASE_SLOW_FLAT
+over LAND_EASE below LAND_EASE_SLOW_FC[0] Hz, twice as long; blended by a smootherstep of fc
+to exactly as long by LAND_EASE_SLOW_FC[1]: :func:`_flat_slow_scale`; False: as before
+session 24). The foot that comes down over 0.3 s was laid flat over the 0.1 s of the faster
+walks' hand-over: at VR 0.3 the hand-over's weight rose within six frames of a strike while
+the pivot still came down (the twelve VR 0.3 clips at constraint 4 1.778 -> 1.738 times their
+coach's jitter; FLAT_HAND alone 0.15 / 0.2 / 0.3 s 1.750 / 1.749 / 1.748 on six of them)."""
 FLAT_HAND_TIMED = 0.8
 """Constraint 4: share of a heel strike's lay-flat weight on the dead zone's landing side that
 is the contact's time alone (the FLAT_HAND ease, coming to FLAT_HAND_FAST_LEVEL in the fastest
@@ -1997,10 +2006,13 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
     leave, flat = _flat_let_go(ch, (
         (1.0 - smootherstep(clip((-pitch - FLAT_LEAVE) / FLAT_BAND, 0.0, 1.0)))
         * (1.0 - smootherstep(clip((reach - FLAT_REACH) / _flat_reach_band(ch), 0.0, 1.0)))))
-    by_pitch = _flat_hand_over(landing, ch.sup.since, strike, _flat_land_band(ch))
+    scale = _flat_slow_scale(ch)
+    hand = FLAT_HAND if isinstance(scale, float) else FLAT_HAND * scale
+    by_pitch = _flat_hand_over(landing, ch.sup.since, strike, _flat_land_band(ch), hand)
     timed = _flat_hand_timed(strike)
     land = by_pitch if isinstance(timed, float) else (
-        (1.0 - timed) * by_pitch + timed * _flat_hand_level(ch) * _flat_ease_in(ch.sup.since))
+        (1.0 - timed) * by_pitch
+        + timed * _flat_hand_level(ch) * _flat_ease_in(ch.sup.since, hand))
     w = land * leave * ch.contact
     # constraint 3's pitch from flat (the coach's and its further ones), and what else its
     # move turns the foot by
@@ -2021,7 +2033,7 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
     across = 0.5 * (fl.height(centre + ROLL_SPAN * lateral[..., :2])
                     - fl.height(centre - ROLL_SPAN * lateral[..., :2])) / ROLL_SPAN
     level = across / np.sqrt(1.0 + across * across)
-    w_roll = _flat_roll(by_pitch * leave * ch.contact, ch.sup.since)
+    w_roll = _flat_roll(by_pitch * leave * ch.contact, ch.sup.since, scale)
     return (d_4, np.asarray(rot_4), np.asarray(roll + w_roll * (level - roll)), strike[-1],
             flat)
 
@@ -2092,14 +2104,29 @@ def _fast_share(stance: _Real, fcs: tuple[float, float]) -> _Real:
     return smootherstep(clip(u, 0.0, 1.0))
 
 
-def _flat_roll(w: FloatArray, since: FloatArray) -> FloatArray:
+def _flat_roll(w: FloatArray, since: FloatArray, scale: FloatArray | float = 1.0
+               ) -> FloatArray:
     """Constraint 4: the share (F, ..., 2) of the roll that levels a foot across the floor:
     the lay-flat's weight ``w`` times a smootherstep of its contact's time ``since`` (seconds)
-    over FLAT_ROLL_TIME, so that a foot landing flat (its weight 1 at once) turns from its
-    coach's roll to level with a rate starting at 0 (FLAT_ROLL_TIME = 0: ``w`` itself)."""
+    over FLAT_ROLL_TIME (times ``scale``, :func:`_flat_slow_scale`), so that a foot landing
+    flat (its weight 1 at once) turns from its coach's roll to level with a rate starting at 0
+    (FLAT_ROLL_TIME = 0: ``w`` itself)."""
     if FLAT_ROLL_TIME <= 0.0:
         return w
-    return np.asarray(w * smootherstep(clip(since / FLAT_ROLL_TIME, 0.0, 1.0)))
+    time = FLAT_ROLL_TIME if isinstance(scale, float) else FLAT_ROLL_TIME * scale
+    return np.asarray(w * smootherstep(clip(since / time, 0.0, 1.0)))
+
+
+def _flat_slow_scale(ch: Chunk) -> FloatArray | float:
+    """Constraint 4: how many times longer (F, ..., 2) the slowest walks' hand-over and roll
+    ease in (FLAT_HAND_SLOW): the landed pivot's descent over LAND_EASE, LAND_EASE_SLOW_FLAT /
+    LAND_EASE below LAND_EASE_SLOW_FC[0] Hz, blended by a smootherstep of fc (read from Ds% as
+    :func:`_slow_band` reads it) to exactly 1 from LAND_EASE_SLOW_FC[1], as the pivot's own
+    descent is blended (:func:`freewalk.walking.plan_kernel.pivot_rows`). 1.0 (a float) where
+    FLAT_HAND_SLOW is off: the eases' bits as before."""
+    if not FLAT_HAND_SLOW:
+        return 1.0
+    return _slow_band(ch, 1.0, LAND_EASE_SLOW_FLAT / LAND_EASE, LAND_EASE_SLOW_FC)
 
 
 def _flat_let_go(ch: Chunk, share: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -2154,11 +2181,13 @@ def _at_strike(ch: Chunk, values: FloatArray, carried: FloatArray) -> FloatArray
 
 
 def _flat_hand_over(landing: FloatArray, since: FloatArray, strike: FloatArray,
-                    band: FloatArray | float) -> FloatArray:
+                    band: FloatArray | float, hand: FloatArray | float | None = None
+                    ) -> FloatArray:
     """Constraint 4: the lay-flat's weight on the dead zone's landing side, ``since`` seconds into a
     contact: by the pitch the foot keeps (``landing``, :func:`_landing_pitch`) over ``band`` radians
-    (:func:`_flat_land_band`), eased in over FLAT_HAND for a foot whose coach struck the floor with
-    its toes up (``strike``, its pitch then, :func:`_strike_pitch`; in full from FLAT_EASE_PITCH):
+    (:func:`_flat_land_band`), eased in over ``hand`` seconds (FLAT_HAND where None; the slowest
+    walks' longer, :func:`_flat_slow_scale`) for a foot whose coach struck the floor with its
+    toes up (``strike``, its pitch then, :func:`_strike_pitch`; in full from FLAT_EASE_PITCH):
     the weight's rate starts at 0 there. By the pitch alone (session 13, FLAT_HAND = 0) the coach's
     toes coming down at 0.05 rad a frame crossed the band within two frames (0, 0.47, 0.86 in the
     frames after a heel strike, default gait on circle:2 at VR 1.0; its knee popped 1.56 times its
@@ -2167,7 +2196,7 @@ def _flat_hand_over(landing: FloatArray, since: FloatArray, strike: FloatArray,
     by_pitch = 1.0 - smootherstep(clip(landing / band, 0.0, 1.0))
     if FLAT_HAND <= 0.0:
         return np.asarray(by_pitch)
-    late = _heel_strike(strike) * (1.0 - _flat_ease_in(since))
+    late = _heel_strike(strike) * (1.0 - _flat_ease_in(since, hand))
     return np.asarray(by_pitch * (1.0 - late))
 
 
@@ -2178,12 +2207,13 @@ def _heel_strike(strike: FloatArray) -> FloatArray:
     return smootherstep(clip(strike / FLAT_EASE_PITCH, 0.0, 1.0))
 
 
-def _flat_ease_in(since: FloatArray) -> FloatArray:
+def _flat_ease_in(since: FloatArray, hand: FloatArray | float | None = None) -> FloatArray:
     """Constraint 4: the hand-over's ease after a heel strike, a smootherstep of the contact's
-    time ``since`` (seconds) over FLAT_HAND (1 where FLAT_HAND is 0)."""
+    time ``since`` (seconds) over ``hand`` (FLAT_HAND where None; the slowest walks' longer:
+    :func:`_flat_slow_scale`; 1 where FLAT_HAND is 0)."""
     if FLAT_HAND <= 0.0:
         return np.ones_like(since)
-    return smootherstep(clip(since / FLAT_HAND, 0.0, 1.0))
+    return smootherstep(clip(since / (FLAT_HAND if hand is None else hand), 0.0, 1.0))
 
 
 def _flat_hand_timed(strike: FloatArray) -> FloatArray | float:
