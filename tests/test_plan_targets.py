@@ -53,7 +53,8 @@ def numpy_leaving(ch: Any, height: FloatArray) -> tuple[FloatArray, FloatArray]:
                      0.0)
     toes = 0.0 if ch.variant.flat else plan.LEAVE_TOES
     lift = plan.LEAVE_LIFT_FLAT if ch.variant.flat else plan.LEAVE_LIFT
-    up = lift * smootherstep_np(np.clip(before / plan.LEAVE_SPAN + 1.0, 0.0, 1.0))
+    span = plan.LEAVE_SPAN_FLAT if ch.variant.flat else plan.LEAVE_SPAN
+    up = lift * smootherstep_np(np.clip(before / span + 1.0, 0.0, 1.0))
     if toes <= 0.0:
         return np.asarray(up * share), np.zeros(share.shape)
     u = ((before / numpy_phase_rate(ch) + plan.LEAVE_TOES_BEFORE)

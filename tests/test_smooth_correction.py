@@ -2836,3 +2836,44 @@ def test_constraint_4_s_slowest_walks_lay_the_foot_flat_over_their_longer_descen
     assert r.correction_jump_deg <= r0.correction_jump_deg + 0.05, (r, r0)
     _others_held(s, s0, r, r0)
     assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.03, (r, r0)
+
+
+def _jerk_before_take_off(m: Motion, lo: int = -8, hi: int = 4) -> float:
+    """The whole body's third differences of joint positions (m/s^3, 60 fps) over frames
+    ``lo``..``hi`` about each take-off (a foot's first frame in the swing) after the first
+    second, summed over the joints and the take-offs."""
+    jerk = np.linalg.norm(np.diff(m.pose.positions, n=3, axis=0), axis=-1).sum(axis=1)
+    contact = np.asarray(m.pose.contact, dtype=bool)
+    total = 0.0
+    for side in range(2):
+        for k in np.nonzero(~contact[1:, side] & contact[:-1, side])[0] + 1:
+            if k + lo >= 60 and k + hi <= jerk.shape[0]:
+                total += float(jerk[k + lo:k + hi].sum())
+    return total * 60.0 ** 3
+
+
+def test_constraint_4_lifts_a_foot_about_to_take_off_over_a_longer_span(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 24: a foot laid flat (constraint 4, no toes' lift) is lifted by LEAVE_LIFT_FLAT
+    # over the last LEAVE_SPAN_FLAT (0.2) of the cycle before its support state's end, not
+    # LEAVE_SPAN's 0.05: default VR 0.6 (5 s, line, C4) jitter 1.321 -> 1.312 times its
+    # coach's, the body's third differences over frames -8..+3 about the take-offs 23,300 ->
+    # 22,900 m/s^3; VR 2.5 1.372 -> 1.355, 802,900 -> 784,700; constraint 3 to the bit
+    from freewalk.walking import plan
+
+    m, coach = _line_walks(0.6, 4)
+    fast, fast_coach = _line_walks(2.5, 4)
+    c3 = _line_walks(0.6, 3)[0]
+    monkeypatch.setattr(plan, "LEAVE_SPAN_FLAT", plan.LEAVE_SPAN)
+    m0, fast0 = _line_walks(0.6, 4)[0], _line_walks(2.5, 4)[0]
+    assert np.array_equal(c3.pose.positions, _line_walks(0.6, 3)[0].pose.positions)
+    s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
+    r, r0 = contact_measures(m), contact_measures(m0)
+    assert s.jitter_ratio < s0.jitter_ratio - 0.005, (s, s0)
+    assert _jerk_before_take_off(m) < _jerk_before_take_off(m0)
+    _others_held(s, s0, r, r0)
+    assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.03, (r, r0)
+    assert r.correction_jump_deg <= r0.correction_jump_deg + 0.05, (r, r0)
+    f, f0 = smoothness_measures(fast, fast_coach), smoothness_measures(fast0, fast_coach)
+    assert f.jitter_ratio < f0.jitter_ratio - 0.005, (f, f0)
+    assert _jerk_before_take_off(fast) < 0.985 * _jerk_before_take_off(fast0)

@@ -341,6 +341,17 @@ LEAVE_LIFT_FLAT = 0.0015
 session 14's take-off: the toes' lift, LEAVE_TOES, cost it 1.483 -> 1.500 on the six clips)."""
 LEAVE_SPAN = 0.05
 """Share of a cycle before the support state's end over which that lift rises."""
+LEAVE_SPAN_FLAT = 0.2
+"""LEAVE_SPAN under constraint 4 (LEAVE_SPAN before session 24), whose foot has no toes' lift
+(LEAVE_LIFT_FLAT alone): lifted over the last 5 % of the cycle, its toes rose slower than
+constraint 3's in the last contact frames and then faster (default gait at VR 0.3: 1.8, 2.8,
+2.3 mm a frame over the last contact frame and the first two of the swing, constraint 3's 2.6,
+2.6, 2.3). Over 20 % the whole change is in the frames before the take-off (default gait, 8 s:
+frames -8..+3 about the take-offs carry 1,600 of the 2,100 m/s^3 the third differences lose
+at VR 0.6, 33,900 of 36,600 at VR 2.5). Session 24, the constraint 4 clips, six styles on a
+line: VR 0.3 1.735 -> 1.719, VR 0.6 (both paths) 1.408 -> 1.393, VR 1.0-2.5 1.368 -> 1.362
+(0.1 / 0.15 / 0.25: 1.368 / 1.364 / 1.363 there); the grid's 72 C4 walks 1.4507 -> 1.4412
+(0.15: 1.4424, limp_left on a line at VR 0.3 RMSE 4.94 deg against 4.95 with 0.2)."""
 LEAVE_AGE = 0.1
 """Seconds of a contact before which a foot is not lifted so (one landing late in its
 support state)."""
@@ -2656,9 +2667,10 @@ def _toes_tilt(pts: FloatArray, heel: FloatArray, toes_up: FloatArray, heading: 
 
 def _leaving(ch: Chunk, height: FloatArray) -> tuple[FloatArray, FloatArray]:
     """How far (F, ..., 2) a foot about to take off is lifted straight up in its contact's
-    last LEAVE_SPAN of a cycle (a smootherstep to LEAVE_LIFT at its support state's end, Ds%),
-    and how far its toes are lifted (:data:`LEAVE_TOES`, over seconds: the same number of
-    frames at every speed), so that its swing lift starts from a rising foot, not a step.
+    last LEAVE_SPAN of a cycle (LEAVE_SPAN_FLAT under constraint 4; a smootherstep to LEAVE_LIFT
+    at its support state's end, Ds%), and how far its toes are lifted (:data:`LEAVE_TOES`,
+    over seconds: the same number of frames at every speed), so that its swing lift starts
+    from a rising foot, not a step.
     Not in a contact younger than LEAVE_AGE (a foot landing late in its support state), nor
     for a foot whose lowest target point is ``height`` (F, ..., 2) above the floor beyond
     LEAVE_HIGH (faded out over LEAVE_HIGH_SPAN)."""
@@ -2697,9 +2709,9 @@ def _leave_toes_slow(flat: bool) -> tuple[float, float, float, float, float]:
 
 def _leave_values(flat: bool) -> tuple[float, ...]:
     """The constants of :func:`freewalk.walking.targets_kernel.leaving_rows` (a foot laid
-    ``flat``, constraint 4: LEAVE_LIFT_FLAT, no toes' lift)."""
+    ``flat``, constraint 4: LEAVE_LIFT_FLAT over LEAVE_SPAN_FLAT, no toes' lift)."""
     return (LEAVE_HIGH, LEAVE_HIGH_SPAN, LEAVE_AGE, LEAVE_LIFT_FLAT if flat else LEAVE_LIFT,
-            LEAVE_SPAN, 0.0 if flat else LEAVE_TOES, LEAVE_TOES_BEFORE,
+            LEAVE_SPAN_FLAT if flat else LEAVE_SPAN, 0.0 if flat else LEAVE_TOES, LEAVE_TOES_BEFORE,
             LEAVE_TOES_BEFORE + LEAVE_TOES_AFTER, *_leave_toes_slow(flat))
 
 
