@@ -2877,3 +2877,39 @@ def test_constraint_4_lifts_a_foot_about_to_take_off_over_a_longer_span(
     f, f0 = smoothness_measures(fast, fast_coach), smoothness_measures(fast0, fast_coach)
     assert f.jitter_ratio < f0.jitter_ratio - 0.005, (f, f0)
     assert _jerk_before_take_off(fast) < 0.985 * _jerk_before_take_off(fast0)
+
+
+def test_constraint_4_s_fastest_walks_let_the_rising_heel_go_nearer_its_coach(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 24: from 1.25 Hz (blended in from 1.1 Hz by a smootherstep of fc) the dead
+    # zone's heel-rising edge is FLAT_LEAVE_FAST (0.015 rad), not FLAT_LEAVE (0.04): the foot
+    # is let go as its coach's heel rises, not 0.04 rad into it. Default VR 2.5 (5 s, line,
+    # C4): jitter 1.355 -> 1.306 times its coach's, RMSE 4.56 -> 4.40 deg, the largest slide
+    # 0.61 -> 0.38 mm; constraint 4 at VR 1.4 (1.06 Hz) and constraint 3 at VR 2.5 to the bit
+    from freewalk.walking import plan
+
+    # (the edge, hand-worked: FLAT_LEAVE to 1.1 Hz, their mean at 1.175 Hz, where a
+    # smootherstep is 1/2, FLAT_LEAVE_FAST from 1.25 Hz)
+    edges = []
+    for fc in (0.86, 1.1, 1.175, 1.25, 1.48):
+        stance = np.array([plan._STANCE_AT_REST - plan._STANCE_PER_FC * fc])
+        ch = type("Ch", (), {"pred": type("Pr", (), {"stance": stance})(),
+                             "contact": np.ones((1, 1, 2), dtype=bool)})()
+        edges.append(float(np.asarray(plan._flat_leave(ch)).reshape(-1)[0]))
+    np.testing.assert_allclose(edges, [0.04, 0.04, 0.0275, 0.015, 0.015], atol=1e-12)
+    assert edges[0] == edges[1] == plan.FLAT_LEAVE
+
+    m, coach = _line_walks(2.5, 4)
+    outside = [_line_walks(1.4, 4)[0], _line_walks(2.5, 3)[0]]
+    monkeypatch.setattr(plan, "FLAT_LEAVE_FAST", plan.FLAT_LEAVE)
+    m0 = _line_walks(2.5, 4)[0]
+    for w, (vr, con) in zip(outside, ((1.4, 4), (2.5, 3)), strict=True):
+        assert np.array_equal(w.pose.positions, _line_walks(vr, con)[0].pose.positions), vr
+    s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
+    r, r0 = contact_measures(m), contact_measures(m0)
+    assert s.jitter_ratio < s0.jitter_ratio - 0.03, (s, s0)
+    assert r.coach_rmse_deg < r0.coach_rmse_deg - 0.1, (r, r0)
+    assert r.sliding_max_mm < r0.sliding_max_mm - 0.1, (r, r0)
+    _others_held(s, s0, r, r0)
+    # (the price: the largest change of correction a frame, 4.80 -> 4.95 deg)
+    assert r.correction_jump_deg <= r0.correction_jump_deg + 0.2, (r, r0)

@@ -684,6 +684,25 @@ FLAT_LAND = 0.05
 within which a landed foot lies flat on its base."""
 FLAT_LEAVE = 0.04
 """... and below it (the heel rising)."""
+FLAT_LEAVE_FAST = 0.015
+"""FLAT_LEAVE of the fastest walks (from FLAT_LEAVE_FAST_FC[1] Hz, blended in by a smootherstep of
+fc from FLAT_LEAVE_FAST_FC[0]: :func:`_flat_leave`; FLAT_LEAVE: as before session 24). At VR 1.8
+and 2.5 the coach's heel rises at 0.03-0.04 rad a frame and the foot was held flat 0.04 rad
+into it, then let go through the heel-rising band and the let-go's filter at once: a narrower
+edge lets it go earlier, with its coach. Session 24, the grid's 24 C4 walks at VR 1.8 / 2.5
+(8 s): jitter 1.347 / 1.388 -> 1.335 / 1.342 times their coach's (0.04 / 0.03 / 0.02 / 0.01 /
+0: 1.347 / 1.339 / 1.335 / 1.337 / 1.344 at VR 1.8, 1.388 / 1.371 / 1.351 / 1.336 / 1.332 at
+2.5), jumps under 3 deg 0 -> 2 of 12 at VR 1.8, RMSE to the coach lower (brisk on a line at VR
+1.8 3.58 -> 3.25 deg, sneaking on circle:2 5.07 -> 4.98 at VR 1.8 and 6.65 -> 6.54 at 2.5), the
+largest slide 0.61 -> 0.38 mm (default on a line at VR 2.5); but limp_left at VR 2.5, already
+beyond the pop target, pops more (line 1.71 -> 2.30, circle:2 6.51 -> 7.00 times its coach's;
+0.01: 2.41 / 7.09). Wider for the slow walks (0.045 / 0.05 at VR 0.3-0.6: 1.557 -> 1.541 /
+1.535) raised limp_left's RMSE at VR 0.3 to 4.97 / 4.99 deg: not taken."""
+FLAT_LEAVE_FAST_FC = (1.1, 1.25)
+"""Cycle frequencies (Hz; read from Ds% as :func:`_slow_band` reads it) over which the dead
+zone's heel-rising edge narrows from FLAT_LEAVE to FLAT_LEAVE_FAST (the default gait reads 1.06
+/ 1.22 / 1.48 Hz at VR 1.4 / 1.8 / 2.5; VR 1.4 and slower are as before, to the bit; (1.05,
+1.2) measured the same, (1.15, 1.3) 0.004 higher at VR 1.8)."""
 FLAT_BAND = 0.05
 """Radians beyond that dead zone over which constraint 3's further pitches and roll come
 back."""
@@ -2004,7 +2023,8 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
                     / np.maximum(sin_a, 1e-12))[..., None]  # the coach's axis onto the sole's
     pitch = _coach_pitch(ch, pv)
     landing = _landing_pitch(pitch, ch.sup.since)
-    dead = pitch + smooth_ramp(-FLAT_LEAVE - pitch, FLAT_LEAVE_ROUNDING) - landing
+    edge = _flat_leave(ch)
+    dead = pitch + smooth_ramp(-edge - pitch, FLAT_LEAVE_ROUNDING) - landing
     hover = pv.held[..., 2] - np.add.reduce(pv.weights[..., 0] * ch.anchors[..., [0, 2, 3], 2],
                                             axis=-1)
     ball_f = ch.anchors[..., 2, :].copy()
@@ -2015,7 +2035,7 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
     reach = length(_rotated(rot_f, ball_f, ch.ankle, ch.ball) - ch.hip) / ch.full
     strike = _strike_pitch(ch, pitch)
     leave, flat = _flat_let_go(ch, (
-        (1.0 - smootherstep(clip((-pitch - FLAT_LEAVE) / FLAT_BAND, 0.0, 1.0)))
+        (1.0 - smootherstep(clip((-pitch - edge) / FLAT_BAND, 0.0, 1.0)))
         * (1.0 - smootherstep(clip((reach - FLAT_REACH) / _flat_reach_band(ch), 0.0, 1.0)))))
     scale = _flat_slow_scale(ch)
     hand = FLAT_HAND if isinstance(scale, float) else FLAT_HAND * scale
@@ -2047,6 +2067,19 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
     w_roll = _flat_roll(by_pitch * leave * ch.contact, ch.sup.since, scale)
     return (d_4, np.asarray(rot_4), np.asarray(roll + w_roll * (level - roll)), strike[-1],
             flat)
+
+
+def _flat_leave(ch: Chunk) -> FloatArray | float:
+    """Constraint 4: the dead zone's heel-rising edge (F, ..., 2, radians of the coach's pitch
+    below the floor's slope): FLAT_LEAVE below FLAT_LEAVE_FAST_FC[0] Hz (exactly; the float
+    itself where FLAT_LEAVE_FAST is FLAT_LEAVE), FLAT_LEAVE_FAST from FLAT_LEAVE_FAST_FC[1], by a
+    smootherstep of fc between (:func:`_fast_share`)."""
+    if FLAT_LEAVE_FAST == FLAT_LEAVE:
+        return FLAT_LEAVE
+    share = _fast_share(np.asarray(ch.pred.stance, dtype=np.float64)[..., None],
+                        FLAT_LEAVE_FAST_FC)
+    return np.asarray(np.broadcast_to(FLAT_LEAVE + (FLAT_LEAVE_FAST - FLAT_LEAVE) * share,
+                                      ch.contact.shape))
 
 
 def _flat_turn_heel(pitch: FloatArray, since: FloatArray) -> FloatArray:
