@@ -2038,7 +2038,7 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
         (1.0 - smootherstep(clip((-pitch - edge) / FLAT_BAND, 0.0, 1.0)))
         * (1.0 - smootherstep(clip((reach - FLAT_REACH) / _flat_reach_band(ch), 0.0, 1.0)))))
     scale = _flat_slow_scale(ch)
-    hand = FLAT_HAND if isinstance(scale, float) else FLAT_HAND * scale
+    hand = FLAT_HAND * scale
     by_pitch = _flat_hand_over(landing, ch.sup.since, strike, _flat_land_band(ch), hand)
     timed = _flat_hand_timed(strike)
     land = by_pitch if isinstance(timed, float) else (
@@ -2073,11 +2073,18 @@ def _flat_leave(ch: Chunk) -> FloatArray | float:
     """Constraint 4: the dead zone's heel-rising edge (F, ..., 2, radians of the coach's pitch
     below the floor's slope): FLAT_LEAVE below FLAT_LEAVE_FAST_FC[0] Hz (exactly; the float
     itself where FLAT_LEAVE_FAST is FLAT_LEAVE), FLAT_LEAVE_FAST from FLAT_LEAVE_FAST_FC[1], by a
-    smootherstep of fc between (:func:`_fast_share`)."""
+    smootherstep of fc between (:func:`_fast_share`). A float where the walks share one value
+    (one walker's step, or every walk below the band)."""
     if FLAT_LEAVE_FAST == FLAT_LEAVE:
         return FLAT_LEAVE
-    share = _fast_share(np.asarray(ch.pred.stance, dtype=np.float64)[..., None],
-                        FLAT_LEAVE_FAST_FC)
+    stance = ch.pred.stance
+    if type(stance) is np.ndarray and stance.size == 1 and stance.dtype is _F64:
+        # (one walker's step: its one value in Python floats, the same operations)
+        return FLAT_LEAVE + (FLAT_LEAVE_FAST - FLAT_LEAVE) * float(
+            _fast_share(stance.item(), FLAT_LEAVE_FAST_FC))
+    share = _fast_share(np.asarray(stance, dtype=np.float64)[..., None], FLAT_LEAVE_FAST_FC)
+    if not _COUNT_NONZERO(share):
+        return FLAT_LEAVE
     return np.asarray(np.broadcast_to(FLAT_LEAVE + (FLAT_LEAVE_FAST - FLAT_LEAVE) * share,
                                       ch.contact.shape))
 
@@ -2157,7 +2164,7 @@ def _flat_roll(w: FloatArray, since: FloatArray, scale: FloatArray | float = 1.0
     (FLAT_ROLL_TIME = 0: ``w`` itself)."""
     if FLAT_ROLL_TIME <= 0.0:
         return w
-    time = FLAT_ROLL_TIME if isinstance(scale, float) else FLAT_ROLL_TIME * scale
+    time = FLAT_ROLL_TIME * scale
     return np.asarray(w * smootherstep(clip(since / time, 0.0, 1.0)))
 
 
@@ -2167,10 +2174,16 @@ def _flat_slow_scale(ch: Chunk) -> FloatArray | float:
     LAND_EASE below LAND_EASE_SLOW_FC[0] Hz, blended by a smootherstep of fc (read from Ds% as
     :func:`_slow_band` reads it) to exactly 1 from LAND_EASE_SLOW_FC[1], as the pivot's own
     descent is blended (:func:`freewalk.walking.plan_kernel.pivot_rows`). 1.0 (a float) where
-    FLAT_HAND_SLOW is off: the eases' bits as before."""
+    FLAT_HAND_SLOW is off, and where the walks share one value (one walker's step, or every
+    walk above the band: 1.0): the eases' bits as before."""
     if not FLAT_HAND_SLOW:
         return 1.0
-    return _slow_band(ch, 1.0, LAND_EASE_SLOW_FLAT / LAND_EASE, LAND_EASE_SLOW_FC)
+    slow, fcs = LAND_EASE_SLOW_FLAT / LAND_EASE, LAND_EASE_SLOW_FC
+    stance = ch.pred.stance
+    if type(stance) is np.ndarray and stance.size == 1 and stance.dtype is _F64:
+        return float(_band_of(stance.item(), 1.0, slow, fcs))
+    scale = _slow_band(ch, 1.0, slow, fcs)
+    return 1.0 if not _COUNT_NONZERO(scale != 1.0) else scale
 
 
 def _flat_let_go(ch: Chunk, share: FloatArray) -> tuple[FloatArray, FloatArray]:
