@@ -354,6 +354,17 @@ LEAVE_LIFT_FLAT = 0.0015
 session 14's take-off: the toes' lift, LEAVE_TOES, cost it 1.483 -> 1.500 on the six clips)."""
 LEAVE_SPAN = 0.05
 """Share of a cycle before the support state's end over which that lift rises."""
+LEAVE_SPAN_FLAT = 0.2
+"""LEAVE_SPAN under constraint 4 (LEAVE_SPAN before session 24), whose foot has no toes' lift
+(LEAVE_LIFT_FLAT alone): lifted over the last 5 % of the cycle, its toes rose slower than
+constraint 3's in the last contact frames and then faster (default gait at VR 0.3: 1.8, 2.8,
+2.3 mm a frame over the last contact frame and the first two of the swing, constraint 3's 2.6,
+2.6, 2.3). Over 20 % the whole change is in the frames before the take-off (default gait, 8 s:
+frames -8..+3 about the take-offs carry 1,600 of the 2,100 m/s^3 the third differences lose
+at VR 0.6, 33,900 of 36,600 at VR 2.5). Session 24, the constraint 4 clips, six styles on a
+line: VR 0.3 1.735 -> 1.719, VR 0.6 (both paths) 1.408 -> 1.393, VR 1.0-2.5 1.368 -> 1.362
+(0.1 / 0.15 / 0.25: 1.368 / 1.364 / 1.363 there); the grid's 72 C4 walks 1.4507 -> 1.4412
+(0.15: 1.4424, limp_left on a line at VR 0.3 RMSE 4.94 deg against 4.95 with 0.2)."""
 LEAVE_AGE = 0.1
 """Seconds of a contact before which a foot is not lifted so (one landing late in its
 support state)."""
@@ -573,10 +584,15 @@ slowest walks (session 20): below LAND_EASE_SLOW_FC[0] Hz the landed pivot comes
 0.3 s, blended by a smootherstep of the cycle frequency to LAND_EASE by LAND_EASE_SLOW_FC[1]
 (exactly LAND_EASE from there). At VR 0.3 (fc 0.38-0.41 Hz) a descent of 0.15 s stepped the
 target ankle's height through the loading response; the landing knee followed it."""
-LAND_EASE_SLOW_FLAT = 0.16
-"""LAND_EASE_SLOW for a foot laid flat (constraint 4): the longer descent raises limp_left's
-RMSE to its coach at VR 0.3 (4.98 deg, issue 4's margin), so constraint 4 keeps nearly
-LAND_EASE."""
+LAND_EASE_SLOW_FLAT = 0.3
+"""LAND_EASE_SLOW for a foot laid flat (constraint 4). 0.16 s from session 20 to 23, when the
+longer descent raised limp_left's RMSE to its coach at VR 0.3 to 4.99 deg (issue 4's margin);
+after sessions 21-23 limp_left on a line at VR 0.3 is at 4.91 deg with 0.16 s and 4.92 with
+0.3 s, and the short descent was the largest term of constraint 4's excess over constraint 3
+at VR 0.3: the landing ankle held for two frames after the strike and then came down 2.3 mm a
+frame (default gait; constraint 3's 0.8-1.1), the landing knee's third differences at frames
++1..+5 391-615 m/s^3 against constraint 3's 12-89 (session 24: the twelve VR 0.3 clips at
+constraint 4 1.846 -> 1.778 times their coach's jitter; 0.25 s 1.779, 0.35 / 0.4 s higher)."""
 LAND_EASE_SLOW_FC = (0.45, 0.55)
 """The band of cycle frequency (Hz) over which LAND_EASE_SLOW hands over to LAND_EASE (fc read
 from the support's share as :func:`_stretch_softness` reads it): VR 0.6 (0.58-0.62 Hz) and
@@ -699,6 +715,25 @@ FLAT_LAND = 0.05
 within which a landed foot lies flat on its base."""
 FLAT_LEAVE = 0.04
 """... and below it (the heel rising)."""
+FLAT_LEAVE_FAST = 0.015
+"""FLAT_LEAVE of the fastest walks (from FLAT_LEAVE_FAST_FC[1] Hz, blended in by a smootherstep of
+fc from FLAT_LEAVE_FAST_FC[0]: :func:`_flat_leave`; FLAT_LEAVE: as before session 24). At VR 1.8
+and 2.5 the coach's heel rises at 0.03-0.04 rad a frame and the foot was held flat 0.04 rad
+into it, then let go through the heel-rising band and the let-go's filter at once: a narrower
+edge lets it go earlier, with its coach. Session 24, the grid's 24 C4 walks at VR 1.8 / 2.5
+(8 s): jitter 1.347 / 1.388 -> 1.335 / 1.342 times their coach's (0.04 / 0.03 / 0.02 / 0.01 /
+0: 1.347 / 1.339 / 1.335 / 1.337 / 1.344 at VR 1.8, 1.388 / 1.371 / 1.351 / 1.336 / 1.332 at
+2.5), jumps under 3 deg 0 -> 2 of 12 at VR 1.8, RMSE to the coach lower (brisk on a line at VR
+1.8 3.58 -> 3.25 deg, sneaking on circle:2 5.07 -> 4.98 at VR 1.8 and 6.65 -> 6.54 at 2.5), the
+largest slide 0.61 -> 0.38 mm (default on a line at VR 2.5); but limp_left at VR 2.5, already
+beyond the pop target, pops more (line 1.71 -> 2.30, circle:2 6.51 -> 7.00 times its coach's;
+0.01: 2.41 / 7.09). Wider for the slow walks (0.045 / 0.05 at VR 0.3-0.6: 1.557 -> 1.541 /
+1.535) raised limp_left's RMSE at VR 0.3 to 4.97 / 4.99 deg: not taken."""
+FLAT_LEAVE_FAST_FC = (1.1, 1.25)
+"""Cycle frequencies (Hz; read from Ds% as :func:`_slow_band` reads it) over which the dead
+zone's heel-rising edge narrows from FLAT_LEAVE to FLAT_LEAVE_FAST (the default gait reads 1.06
+/ 1.22 / 1.48 Hz at VR 1.4 / 1.8 / 2.5; VR 1.4 and slower are as before, to the bit; (1.05,
+1.2) measured the same, (1.15, 1.3) 0.004 higher at VR 1.8)."""
 FLAT_BAND = 0.05
 """Radians beyond that dead zone over which constraint 3's further pitches and roll come
 back."""
@@ -764,6 +799,15 @@ FLAT_HAND = 0.1
 """Seconds of a contact over which that weight is eased in under a foot whose coach struck
 the floor with its toes up (:func:`_flat_hand_over`; 0: not eased, as in session 13, which
 handed over within two frames)."""
+FLAT_HAND_SLOW = True
+"""Constraint 4: in the slowest walks the flat foot's hand-over (FLAT_HAND) and its roll's ease
+(FLAT_ROLL_TIME) last as much longer as the landed pivot's descent does (LAND_EASE_SLOW_FLAT
+over LAND_EASE below LAND_EASE_SLOW_FC[0] Hz, twice as long; blended by a smootherstep of fc
+to exactly as long by LAND_EASE_SLOW_FC[1]: :func:`_flat_slow_scale`; False: as before
+session 24). The foot that comes down over 0.3 s was laid flat over the 0.1 s of the faster
+walks' hand-over: at VR 0.3 the hand-over's weight rose within six frames of a strike while
+the pivot still came down (the twelve VR 0.3 clips at constraint 4 1.778 -> 1.738 times their
+coach's jitter; FLAT_HAND alone 0.15 / 0.2 / 0.3 s 1.750 / 1.749 / 1.748 on six of them)."""
 FLAT_HAND_TIMED = 0.8
 """Constraint 4: share of a heel strike's lay-flat weight on the dead zone's landing side that
 is the contact's time alone (the FLAT_HAND ease, coming to FLAT_HAND_FAST_LEVEL in the fastest
@@ -2010,7 +2054,8 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
                     / np.maximum(sin_a, 1e-12))[..., None]  # the coach's axis onto the sole's
     pitch = _coach_pitch(ch, pv)
     landing = _landing_pitch(pitch, ch.sup.since)
-    dead = pitch + smooth_ramp(-FLAT_LEAVE - pitch, FLAT_LEAVE_ROUNDING) - landing
+    edge = _flat_leave(ch)
+    dead = pitch + smooth_ramp(-edge - pitch, FLAT_LEAVE_ROUNDING) - landing
     hover = pv.held[..., 2] - np.add.reduce(pv.weights[..., 0] * ch.anchors[..., [0, 2, 3], 2],
                                             axis=-1)
     ball_f = ch.anchors[..., 2, :].copy()
@@ -2021,12 +2066,15 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
     reach = length(_rotated(rot_f, ball_f, ch.ankle, ch.ball) - ch.hip) / ch.full
     strike = _strike_pitch(ch, pitch)
     leave, flat = _flat_let_go(ch, (
-        (1.0 - smootherstep(clip((-pitch - FLAT_LEAVE) / FLAT_BAND, 0.0, 1.0)))
+        (1.0 - smootherstep(clip((-pitch - edge) / FLAT_BAND, 0.0, 1.0)))
         * (1.0 - smootherstep(clip((reach - FLAT_REACH) / _flat_reach_band(ch), 0.0, 1.0)))))
-    by_pitch = _flat_hand_over(landing, ch.sup.since, strike, _flat_land_band(ch))
+    scale = _flat_slow_scale(ch)
+    hand = FLAT_HAND * scale
+    by_pitch = _flat_hand_over(landing, ch.sup.since, strike, _flat_land_band(ch), hand)
     timed = _flat_hand_timed(strike)
     land = by_pitch if isinstance(timed, float) else (
-        (1.0 - timed) * by_pitch + timed * _flat_hand_level(ch) * _flat_ease_in(ch.sup.since))
+        (1.0 - timed) * by_pitch
+        + timed * _flat_hand_level(ch) * _flat_ease_in(ch.sup.since, hand))
     w = land * leave * ch.contact
     # constraint 3's pitch from flat (the coach's and its further ones), and what else its
     # move turns the foot by
@@ -2047,9 +2095,29 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
     across = 0.5 * (fl.height(centre + ROLL_SPAN * lateral[..., :2])
                     - fl.height(centre - ROLL_SPAN * lateral[..., :2])) / ROLL_SPAN
     level = across / np.sqrt(1.0 + across * across)
-    w_roll = _flat_roll(by_pitch * leave * ch.contact, ch.sup.since)
+    w_roll = _flat_roll(by_pitch * leave * ch.contact, ch.sup.since, scale)
     return (d_4, np.asarray(rot_4), np.asarray(roll + w_roll * (level - roll)), strike[-1],
             flat)
+
+
+def _flat_leave(ch: Chunk) -> FloatArray | float:
+    """Constraint 4: the dead zone's heel-rising edge (F, ..., 2, radians of the coach's pitch
+    below the floor's slope): FLAT_LEAVE below FLAT_LEAVE_FAST_FC[0] Hz (exactly; the float
+    itself where FLAT_LEAVE_FAST is FLAT_LEAVE), FLAT_LEAVE_FAST from FLAT_LEAVE_FAST_FC[1], by a
+    smootherstep of fc between (:func:`_fast_share`). A float where the walks share one value
+    (one walker's step, or every walk below the band)."""
+    if FLAT_LEAVE_FAST == FLAT_LEAVE:
+        return FLAT_LEAVE
+    stance = ch.pred.stance
+    if type(stance) is np.ndarray and stance.size == 1 and stance.dtype is _F64:
+        # (one walker's step: its one value in Python floats, the same operations)
+        return FLAT_LEAVE + (FLAT_LEAVE_FAST - FLAT_LEAVE) * float(
+            _fast_share(stance.item(), FLAT_LEAVE_FAST_FC))
+    share = _fast_share(np.asarray(stance, dtype=np.float64)[..., None], FLAT_LEAVE_FAST_FC)
+    if not _COUNT_NONZERO(share):
+        return FLAT_LEAVE
+    return np.asarray(np.broadcast_to(FLAT_LEAVE + (FLAT_LEAVE_FAST - FLAT_LEAVE) * share,
+                                      ch.contact.shape))
 
 
 def _flat_turn_heel(pitch: FloatArray, since: FloatArray) -> FloatArray:
@@ -2118,14 +2186,35 @@ def _fast_share(stance: _Real, fcs: tuple[float, float]) -> _Real:
     return smootherstep(clip(u, 0.0, 1.0))
 
 
-def _flat_roll(w: FloatArray, since: FloatArray) -> FloatArray:
+def _flat_roll(w: FloatArray, since: FloatArray, scale: FloatArray | float = 1.0
+               ) -> FloatArray:
     """Constraint 4: the share (F, ..., 2) of the roll that levels a foot across the floor:
     the lay-flat's weight ``w`` times a smootherstep of its contact's time ``since`` (seconds)
-    over FLAT_ROLL_TIME, so that a foot landing flat (its weight 1 at once) turns from its
-    coach's roll to level with a rate starting at 0 (FLAT_ROLL_TIME = 0: ``w`` itself)."""
+    over FLAT_ROLL_TIME (times ``scale``, :func:`_flat_slow_scale`), so that a foot landing
+    flat (its weight 1 at once) turns from its coach's roll to level with a rate starting at 0
+    (FLAT_ROLL_TIME = 0: ``w`` itself)."""
     if FLAT_ROLL_TIME <= 0.0:
         return w
-    return np.asarray(w * smootherstep(clip(since / FLAT_ROLL_TIME, 0.0, 1.0)))
+    time = FLAT_ROLL_TIME * scale
+    return np.asarray(w * smootherstep(clip(since / time, 0.0, 1.0)))
+
+
+def _flat_slow_scale(ch: Chunk) -> FloatArray | float:
+    """Constraint 4: how many times longer (F, ..., 2) the slowest walks' hand-over and roll
+    ease in (FLAT_HAND_SLOW): the landed pivot's descent over LAND_EASE, LAND_EASE_SLOW_FLAT /
+    LAND_EASE below LAND_EASE_SLOW_FC[0] Hz, blended by a smootherstep of fc (read from Ds% as
+    :func:`_slow_band` reads it) to exactly 1 from LAND_EASE_SLOW_FC[1], as the pivot's own
+    descent is blended (:func:`freewalk.walking.plan_kernel.pivot_rows`). 1.0 (a float) where
+    FLAT_HAND_SLOW is off, and where the walks share one value (one walker's step, or every
+    walk above the band: 1.0): the eases' bits as before."""
+    if not FLAT_HAND_SLOW:
+        return 1.0
+    slow, fcs = LAND_EASE_SLOW_FLAT / LAND_EASE, LAND_EASE_SLOW_FC
+    stance = ch.pred.stance
+    if type(stance) is np.ndarray and stance.size == 1 and stance.dtype is _F64:
+        return float(_band_of(stance.item(), 1.0, slow, fcs))
+    scale = _slow_band(ch, 1.0, slow, fcs)
+    return 1.0 if not _COUNT_NONZERO(scale != 1.0) else scale
 
 
 def _flat_let_go(ch: Chunk, share: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -2180,11 +2269,13 @@ def _at_strike(ch: Chunk, values: FloatArray, carried: FloatArray) -> FloatArray
 
 
 def _flat_hand_over(landing: FloatArray, since: FloatArray, strike: FloatArray,
-                    band: FloatArray | float) -> FloatArray:
+                    band: FloatArray | float, hand: FloatArray | float | None = None
+                    ) -> FloatArray:
     """Constraint 4: the lay-flat's weight on the dead zone's landing side, ``since`` seconds into a
     contact: by the pitch the foot keeps (``landing``, :func:`_landing_pitch`) over ``band`` radians
-    (:func:`_flat_land_band`), eased in over FLAT_HAND for a foot whose coach struck the floor with
-    its toes up (``strike``, its pitch then, :func:`_strike_pitch`; in full from FLAT_EASE_PITCH):
+    (:func:`_flat_land_band`), eased in over ``hand`` seconds (FLAT_HAND where None; the slowest
+    walks' longer, :func:`_flat_slow_scale`) for a foot whose coach struck the floor with its
+    toes up (``strike``, its pitch then, :func:`_strike_pitch`; in full from FLAT_EASE_PITCH):
     the weight's rate starts at 0 there. By the pitch alone (session 13, FLAT_HAND = 0) the coach's
     toes coming down at 0.05 rad a frame crossed the band within two frames (0, 0.47, 0.86 in the
     frames after a heel strike, default gait on circle:2 at VR 1.0; its knee popped 1.56 times its
@@ -2193,7 +2284,7 @@ def _flat_hand_over(landing: FloatArray, since: FloatArray, strike: FloatArray,
     by_pitch = 1.0 - smootherstep(clip(landing / band, 0.0, 1.0))
     if FLAT_HAND <= 0.0:
         return np.asarray(by_pitch)
-    late = _heel_strike(strike) * (1.0 - _flat_ease_in(since))
+    late = _heel_strike(strike) * (1.0 - _flat_ease_in(since, hand))
     return np.asarray(by_pitch * (1.0 - late))
 
 
@@ -2204,12 +2295,13 @@ def _heel_strike(strike: FloatArray) -> FloatArray:
     return smootherstep(clip(strike / FLAT_EASE_PITCH, 0.0, 1.0))
 
 
-def _flat_ease_in(since: FloatArray) -> FloatArray:
+def _flat_ease_in(since: FloatArray, hand: FloatArray | float | None = None) -> FloatArray:
     """Constraint 4: the hand-over's ease after a heel strike, a smootherstep of the contact's
-    time ``since`` (seconds) over FLAT_HAND (1 where FLAT_HAND is 0)."""
+    time ``since`` (seconds) over ``hand`` (FLAT_HAND where None; the slowest walks' longer:
+    :func:`_flat_slow_scale`; 1 where FLAT_HAND is 0)."""
     if FLAT_HAND <= 0.0:
         return np.ones_like(since)
-    return smootherstep(clip(since / FLAT_HAND, 0.0, 1.0))
+    return smootherstep(clip(since / (FLAT_HAND if hand is None else hand), 0.0, 1.0))
 
 
 def _flat_hand_timed(strike: FloatArray) -> FloatArray | float:
@@ -2654,9 +2746,10 @@ def _toes_tilt(pts: FloatArray, heel: FloatArray, toes_up: FloatArray, heading: 
 
 def _leaving(ch: Chunk, height: FloatArray) -> tuple[FloatArray, FloatArray]:
     """How far (F, ..., 2) a foot about to take off is lifted straight up in its contact's
-    last LEAVE_SPAN of a cycle (a smootherstep to LEAVE_LIFT at its support state's end, Ds%),
-    and how far its toes are lifted (:data:`LEAVE_TOES`, over seconds: the same number of
-    frames at every speed), so that its swing lift starts from a rising foot, not a step.
+    last LEAVE_SPAN of a cycle (LEAVE_SPAN_FLAT under constraint 4; a smootherstep to LEAVE_LIFT
+    at its support state's end, Ds%), and how far its toes are lifted (:data:`LEAVE_TOES`,
+    over seconds: the same number of frames at every speed), so that its swing lift starts
+    from a rising foot, not a step.
     Not in a contact younger than LEAVE_AGE (a foot landing late in its support state), nor
     for a foot whose lowest target point is ``height`` (F, ..., 2) above the floor beyond
     LEAVE_HIGH (faded out over LEAVE_HIGH_SPAN)."""
@@ -2695,9 +2788,9 @@ def _leave_toes_slow(flat: bool) -> tuple[float, float, float, float, float]:
 
 def _leave_values(flat: bool) -> tuple[float, ...]:
     """The constants of :func:`freewalk.walking.targets_kernel.leaving_rows` (a foot laid
-    ``flat``, constraint 4: LEAVE_LIFT_FLAT, no toes' lift)."""
+    ``flat``, constraint 4: LEAVE_LIFT_FLAT over LEAVE_SPAN_FLAT, no toes' lift)."""
     return (LEAVE_HIGH, LEAVE_HIGH_SPAN, LEAVE_AGE, LEAVE_LIFT_FLAT if flat else LEAVE_LIFT,
-            LEAVE_SPAN, 0.0 if flat else LEAVE_TOES, LEAVE_TOES_BEFORE,
+            LEAVE_SPAN_FLAT if flat else LEAVE_SPAN, 0.0 if flat else LEAVE_TOES, LEAVE_TOES_BEFORE,
             LEAVE_TOES_BEFORE + LEAVE_TOES_AFTER, *_leave_toes_slow(flat))
 
 
