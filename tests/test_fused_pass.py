@@ -221,3 +221,38 @@ def test_a_clips_block_is_kept_for_the_next_clip_only_once_none_of_its_arrays_is
     assert lo <= again.ctypes.data < hi
     assert np.array_equal(again[:10], held)  # the same frames, the same bits
     del other, again
+
+
+UPLEGS = (13, 17)
+"""The UpLeg joints (:data:`freewalk.model.skeleton.JOINTS`): the pass keeps the coach's
+thighs relative to the pelvis there, the stages build them again from the angles."""
+
+
+def _plain_crowd() -> Crowd:
+    """A crowd of the neutral style, personification untouched: the pelvis angles are the
+    reference's, so the Spine takes the pelvis transposed (no call of its own)."""
+    rng = np.random.default_rng(2)
+    crowd = Crowd(40, vr=rng.uniform(0.0, 3.0, 40), height=rng.uniform(0.6, 2.4, 40),
+                  start=rng.uniform(0.0, 5.0, 40), path=PATHS["spline"], seed=2)
+    for dt in rng.uniform(0.005, 0.05, 6):
+        crowd.step(float(dt))
+    return crowd
+
+
+@pytest.mark.parametrize("which", ["personified", "plain"])
+def test_the_pass_packs_a_rows_cosines_without_changing_a_bit(which: str) -> None:
+    # the pass computes a row's sixteen cosines and sines in four calls of the lanes, every
+    # lane used (pose_kernel.pose_row, session 24); the coach legs' and local rotations'
+    # stages (coach_row, local_row) compute the same angles' in their own six calls of one
+    # to four lanes: each lane is its own angle's, so both give the same bits
+    crowd = _crowd("tired", "circle", seed=7) if which == "personified" else _plain_crowd()
+    moment = crowd.moment()
+    want = _stages(crowd.model, crowd.options, moment)
+    threads.set_threads(1)
+    got = predict(crowd.model, crowd.options, moment)
+    assert np.array_equal(got.q_coach, want["q_coach"])
+    others = [j for j in range(1, got.local.shape[-3]) if j not in UPLEGS]
+    assert np.array_equal(got.local[..., others, :, :], want["local"][..., others, :, :])
+    # the kept thighs: the same rotation to rounding; the pelvis turned to the heading
+    for j in (0, *UPLEGS):
+        assert np.abs(got.local[..., j, :, :] - want["local"][..., j, :, :]).max() <= 1e-15
