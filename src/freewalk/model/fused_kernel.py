@@ -8,9 +8,10 @@ first use.
 The pass composes the row functions of the stage kernels
 (:func:`freewalk.model.trajectories.kernel.gait_row` and ``sample_row``, the two halves of
 ``evaluate_row``, :func:`freewalk.model.personify_kernel.personify_row`,
-:func:`freewalk.model.pose_kernel.pose_row` (the coach legs and the local rotations of
-``coach_row`` and ``local_row``, the pelvis once per row and the row's cosines and sines in
-four calls of the lanes),
+:func:`freewalk.model.pose_kernel.pelvis_into` (the pelvis once per row, passed to
+:func:`freewalk.model.pose_kernel.coach_from_pelvis` and
+:func:`freewalk.model.pose_kernel.local_from_pelvis`, the bodies of ``coach_row`` and
+``local_row``),
 :func:`freewalk.model.fk_kernel.placed_fk_row`,
 :func:`freewalk.model.fk_kernel.placed_site_row`): numba
 compiles them into this loop, so there is one implementation of each formula and no array
@@ -45,7 +46,7 @@ from freewalk.checks import FloatArray, IntArray
 from freewalk.compiled import jit, parallel_jit
 from freewalk.model.fk_kernel import borrowed, placed_fk_row, placed_site_row, product_into
 from freewalk.model.personify_kernel import personify_row
-from freewalk.model.pose_kernel import pose_row
+from freewalk.model.pose_kernel import coach_from_pelvis, local_from_pelvis, pelvis_into
 from freewalk.model.trajectories import COLUMNS, N_COLUMNS
 from freewalk.model.trajectories.kernel import gait_row, sample_row
 from freewalk.paths.frame_kernel import place_in_frame
@@ -145,10 +146,13 @@ def _pass_block(lo: int, hi: int, knots: FloatArray, scale: FloatArray, curve_t:
         personify_row(reference, alpha[r if each_alpha else 0],
                       beta[r if each_beta else 0], noise[r if each_noise else 0], noisy,
                       traj)
-        # the coach legs (their thighs relative to the pelvis kept as the UpLeg joints) and
-        # the local rotations, the pelvis once
-        pose_row(traj, reference, adduction[r], opening[r], turn[r], q[r], local[r], pelvis,
-                 scratch, gait_trig[g])
+        # the pelvis once, for the coach legs and the local rotations
+        ct, st = pelvis_into(traj, pelvis)
+        # the coach legs, their thighs relative to the pelvis kept as the UpLeg joints
+        coach_from_pelvis(traj, pelvis, ct, st, adduction[r], opening[r], turn[r], q[r],
+                          local[r], True, gait_trig[g])
+        local_from_pelvis(traj, pelvis, reference, q[r], local[r], pelvis, scratch,
+                          False)
         # the pelvis turned to the path's frame: heading @ pelvis in place
         product_into(heading[r], local[r, 0])
         # the root on the path (5.1 D), raised by the world floor's ride; the joints (placed

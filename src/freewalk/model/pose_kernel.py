@@ -138,17 +138,9 @@ def pelvis_into(row: FloatArray, out: FloatArray) -> tuple[float, float]:
     (:func:`coach_from_pelvis`)."""
     (cz, cx, ct, _), (sz, sx, st, _) = cos_sin4(
         math.radians(row[TORSION]), math.radians(-row[LIST]), math.radians(-row[TILT]), 0.0)
-    pelvis_cs(cz, sz, cx, sx, ct, st, out)
-    return ct, st
-
-
-@jit
-def pelvis_cs(cz: float, sz: float, cx: float, sx: float, ct: float, st: float,
-              out: FloatArray) -> None:
-    """``out`` = Rz(torsion) Rx(-list) Ry(-tilt) given the three angles' cosines and sines
-    (:func:`pelvis_into`'s turns, from wherever the lanes computed them: :func:`pose_row`)."""
     m = turned(axis_rows(2, cz, sz), 0, cx, sx)
     store_rows(turned(m, 1, ct, st), out)
+    return ct, st
 
 
 @jit
@@ -202,23 +194,6 @@ def coach_from_pelvis(row: FloatArray, pelvis: FloatArray, ct: float, st: float,
     from step to step, computed again only when an angle changes); the right yaw is the
     left's negated on a straight path (no turn): its cosine and sine then follow from
     them (even and odd, as the adduction's)."""
-    # both hip flexions' cosines and sines in one call of the lanes
-    cf, sf = cos_sin4(math.radians(-row[HIP]), math.radians(-row[HIP + 1]), 0.0, 0.0)
-    coach_from_flexion(pelvis, ct, st, cf[0], sf[0], cf[1], sf[1], adduction, opening, turn,
-                       q, uplegs, keep, held)
-    for k in range(2):
-        lower_angles_into(q, k, row)
-
-
-@jit
-def coach_from_flexion(pelvis: FloatArray, ct: float, st: float, cf0: float, sf0: float,
-                       cf1: float, sf1: float, adduction: float, opening: float,
-                       turn: FloatArray, q: FloatArray, uplegs: FloatArray, keep: bool,
-                       held: FloatArray) -> None:
-    """The UpLeg angles q[:, :3] of :func:`coach_from_pelvis` given also the cosines and
-    sines of the left (``cf0``, ``sf0``) and right (``cf1``, ``sf1``) hip flexions' angles
-    -flexion (radians; from wherever the lanes computed them: :func:`pose_row`); the knee,
-    ankle and toe of q are not written here (:func:`lower_angles_into`)."""
     ca, sa = held_cos_sin(held, 0, math.radians(-adduction))
     yaw0 = math.radians(opening) + turn[0]
     cy, sy = held_cos_sin(held, 1, yaw0)
@@ -227,15 +202,17 @@ def coach_from_flexion(pelvis: FloatArray, ct: float, st: float, cf0: float, sf0
         cy1, sy1 = cy, -sy
     else:
         cy1, sy1 = math.cos(yaw1), math.sin(yaw1)
-    l00, l01, l02, l12, l22 = thigh_entries(pelvis, ct, st, ca, SIGN[0] * sa, cf0, sf0,
+    # both hip flexions' cosines and sines in one call of the lanes
+    cf, sf = cos_sin4(math.radians(-row[HIP]), math.radians(-row[HIP + 1]), 0.0, 0.0)
+    l00, l01, l02, l12, l22 = thigh_entries(pelvis, ct, st, ca, SIGN[0] * sa, cf[0], sf[0],
                                             cy, sy, keep, uplegs, UPLEG[0])
-    r00, r01, r02, r12, r22 = thigh_entries(pelvis, ct, st, ca, SIGN[1] * sa, cf1, sf1,
+    r00, r01, r02, r12, r22 = thigh_entries(pelvis, ct, st, ca, SIGN[1] * sa, cf[1], sf[1],
                                             cy1, sy1, keep, uplegs, UPLEG[1])
     # the split Rx(a) Ry(b) Rz(c) of both thighs: the four atan2 and two asin in the lanes
     a0, c0, a1, c1 = atan2_4(-l12, -l01, -r12, -r01, l22, l00, r22, r00)
     b0, b1, _, _ = asin4(min(max(l02, -1.0), 1.0), min(max(r02, -1.0), 1.0), 0.0, 0.0)
-    upleg_angles_into(q, 0, a0, b0, c0)
-    upleg_angles_into(q, 1, a1, b1, c1)
+    leg_angles_into(q, 0, row, a0, b0, c0)
+    leg_angles_into(q, 1, row, a1, b1, c1)
 
 
 @jit
@@ -259,19 +236,14 @@ def thigh_entries(pelvis: FloatArray, ct: float, st: float, ca: float, sa: float
 
 
 @jit
-def upleg_angles_into(q: FloatArray, k: int, a: float, b: float, c: float) -> None:
-    """Leg ``k``'s UpLeg angles q[k, :3] (radians) from its thigh's split (a, b, c), signed
-    by the leg."""
+def leg_angles_into(q: FloatArray, k: int, row: FloatArray, a: float, b: float, c: float
+                    ) -> None:
+    """Leg ``k``'s angles q[k] (radians): the UpLeg's from its thigh's split (a, b, c), signed
+    by the leg, then the knee, ankle and toe of ``row`` (degrees) and 0 for the toe's end."""
     s = SIGN[k]
     q[k, 0] = -s * a
     q[k, 1] = -b
     q[k, 2] = s * c
-
-
-@jit
-def lower_angles_into(q: FloatArray, k: int, row: FloatArray) -> None:
-    """Leg ``k``'s knee, ankle and toe angles q[k, 3:6] (radians) of ``row`` (degrees), and 0
-    for the toe's end q[k, 6]."""
     q[k, 3] = math.radians(row[KNEE + k])
     q[k, 4] = math.radians(row[ANKLE + k])
     q[k, 5] = math.radians(row[TOE + k])
@@ -349,16 +321,6 @@ def legs_into(q: FloatArray, local: FloatArray, scratch: FloatArray, upleg: bool
         cs, sn = leg_lanes(q, upleg)
     else:
         cs, sn = leg_held(trig)
-    legs_from_lanes(q, local, scratch, upleg, trig, cs, sn)
-
-
-@jit
-def legs_from_lanes(q: FloatArray, local: FloatArray, scratch: FloatArray, upleg: bool,
-                    trig: FloatArray | None, cs: tuple[float, ...], sn: tuple[float, ...]
-                    ) -> None:
-    """:func:`legs_into` given the cosines ``cs`` and sines ``sn`` of the legs' angles (two
-    12-tuples in :data:`LEG_LANE`'s order, :func:`leg_lanes`'; the UpLeg's lanes read only
-    with ``upleg``); ``trig`` as :func:`legs_into` takes it (for the foot's inversion)."""
     for k in range(2):
         s = SIGN[k]
         if upleg:
@@ -585,24 +547,6 @@ def local_from_pelvis(row: FloatArray, row_pelvis: FloatArray, reference: FloatA
     first, then used as scratch). Without ``upleg`` the UpLeg joints of ``out`` are kept as
     they are (the coach legs' thighs relative to the pelvis, :func:`coach_from_pelvis`
     with ``keep``)."""
-    # the thorax, shoulders and elbows in the lanes, four at a time
-    c, s = cos_sin4(math.radians(row[THORAX]), math.radians(-row[SHOULDER]),
-                    math.radians(-row[SHOULDER + 1]), math.radians(-row[ELBOW]))
-    ce, se = cos_sin4(math.radians(-row[ELBOW + 1]), 0.0, 0.0, 0.0)
-    cs, sn = leg_lanes(q, upleg)
-    local_from_lanes(row, row_pelvis, reference, q, out, pelvis, scratch, upleg,
-                     (c[0], c[1], c[2], c[3], ce[0]), (s[0], s[1], s[2], s[3], se[0]), cs, sn)
-
-
-@jit
-def local_from_lanes(row: FloatArray, row_pelvis: FloatArray, reference: FloatArray,
-                     q: FloatArray, out: FloatArray, pelvis: FloatArray, scratch: FloatArray,
-                     upleg: bool, ca: tuple[float, ...], sa: tuple[float, ...],
-                     cs: tuple[float, ...], sn: tuple[float, ...]) -> None:
-    """:func:`local_from_pelvis` given the cosines ``ca`` and sines ``sa`` of the thorax
-    torsion and the arms' angles (5-tuples: thorax, -shoulder left and right, -elbow left
-    and right, radians) and those of the legs (``cs``, ``sn``: :func:`legs_from_lanes`),
-    from wherever the lanes computed them (:func:`pose_row`)."""
     for j in range(out.shape[0]):
         if not rotated_here(j):
             for a in range(3):
@@ -621,50 +565,21 @@ def local_from_lanes(row: FloatArray, row_pelvis: FloatArray, reference: FloatAr
         for a in range(3):
             for b in range(3):
                 out[SPINE, a, b] = pelvis[b, a]
-    set_axis_cs(2, ca[0], sa[0], out[CHEST])
+    # the thorax, shoulders and elbows in the lanes, four at a time
+    c, s = cos_sin4(math.radians(row[THORAX]), math.radians(-row[SHOULDER]),
+                    math.radians(-row[SHOULDER + 1]), math.radians(-row[ELBOW]))
+    ce, se = cos_sin4(math.radians(-row[ELBOW + 1]), 0.0, 0.0, 0.0)
+    set_axis_cs(2, c[0], s[0], out[CHEST])
     # the Neck turns back by the thorax torsion: Rz(-a) = Rz(a)^T (cos even, sin odd: the
     # same values as computing it, without two more transcendental calls)
     for a in range(3):
         for b in range(3):
             out[NECK, a, b] = out[CHEST, b, a]
     for k in range(2):
-        set_axis_cs(1, ca[1 + k], sa[1 + k], out[ARM[k]])
-        set_axis_cs(1, ca[3 + k], sa[3 + k], out[FOREARM[k]])
-    legs_from_lanes(q, out, scratch, upleg, None, cs, sn)
-
-
-@jit
-def pose_row(row: FloatArray, reference: FloatArray, adduction: float, opening: float,
-             turn: FloatArray, q: FloatArray, out: FloatArray, pelvis: FloatArray,
-             scratch: FloatArray, held: FloatArray) -> None:
-    """One row's coach legs ``q`` (2, 7) (5.1 C, :func:`coach_from_pelvis` keeping the
-    thighs as the UpLeg joints) and local rotations ``out`` (J, 3, 3) (5.1 D,
-    :func:`local_from_pelvis` without the UpLeg joints) of its trajectories ``row`` and its
-    unpersonified ``reference``, as the fused pass computes them, with the sixteen cosines and
-    sines the row's angles need (the pelvis' three, both hip flexions, the thorax torsion,
-    both shoulders and elbows, both knees, ankles and toes) in four calls of the lanes, every
-    lane used, instead of six calls of two to four lanes: the same angles and arithmetic, so
-    the same bits (each lane of libmvec computes its own angle alone). The knee, ankle and
-    toe angles are written to ``q`` first and read back, as :func:`legs_into` reads them
-    (rounded to a float32 ``q``'s type, as before). ``pelvis`` (3, 3) and ``scratch`` (3,)
-    are scratch, ``held`` (6,) the row's kept cosines and sines (:func:`held_cos_sin`)."""
-    for k in range(2):
-        lower_angles_into(q, k, row)
-    c1, s1 = cos_sin4(math.radians(row[TORSION]), math.radians(-row[LIST]),
-                      math.radians(-row[TILT]), math.radians(-row[HIP]))
-    c2, s2 = cos_sin4(math.radians(-row[HIP + 1]), math.radians(row[THORAX]),
-                      math.radians(-row[SHOULDER]), math.radians(-row[SHOULDER + 1]))
-    c3, s3 = cos_sin4(math.radians(-row[ELBOW]), math.radians(-row[ELBOW + 1]), q[0, 3],
-                      q[1, 3])
-    c4, s4 = cos_sin4(-q[0, 4], -q[1, 4], -q[0, 5], -q[1, 5])
-    pelvis_cs(c1[0], s1[0], c1[1], s1[1], c1[2], s1[2], pelvis)
-    coach_from_flexion(pelvis, c1[2], s1[2], c1[3], s1[3], c2[0], s2[0], adduction, opening,
-                       turn, q, out, True, held)
-    # (the UpLeg lanes unread without upleg: one and zero)
-    local_from_lanes(row, pelvis, reference, q, out, pelvis, scratch, False,
-                     (c2[1], c2[2], c2[3], c3[0], c3[1]), (s2[1], s2[2], s2[3], s3[0], s3[1]),
-                     (c3[2], c3[3], c4[0], c4[1], c4[2], c4[3], 1.0, 1.0, 1.0, 1.0, 1.0, 1.0),
-                     (s3[2], s3[3], s4[0], s4[1], s4[2], s4[3], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0))
+        set_axis_cs(1, c[1 + k], s[1 + k], out[ARM[k]])
+    set_axis_cs(1, c[3], s[3], out[FOREARM[0]])
+    set_axis_cs(1, ce[0], se[0], out[FOREARM[1]])
+    legs_into(q, out, scratch, upleg)
 
 
 @jit
