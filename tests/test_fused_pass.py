@@ -229,22 +229,23 @@ thighs relative to the pelvis there, the stages build them again from the angles
 
 
 def _plain_crowd() -> Crowd:
-    """A crowd of the neutral style, personification untouched: the pelvis angles are the
-    reference's, so the Spine takes the pelvis transposed (no call of its own)."""
+    """A crowd of 41 (ten blocks of four rows and one row alone) of the neutral style,
+    personification untouched: the pelvis angles are the reference's, so a row alone takes
+    the Spine as the pelvis transposed."""
     rng = np.random.default_rng(2)
-    crowd = Crowd(40, vr=rng.uniform(0.0, 3.0, 40), height=rng.uniform(0.6, 2.4, 40),
-                  start=rng.uniform(0.0, 5.0, 40), path=PATHS["spline"], seed=2)
+    crowd = Crowd(41, vr=rng.uniform(0.0, 3.0, 41), height=rng.uniform(0.6, 2.4, 41),
+                  start=rng.uniform(0.0, 5.0, 41), path=PATHS["spline"], seed=2)
     for dt in rng.uniform(0.005, 0.05, 6):
         crowd.step(float(dt))
     return crowd
 
 
 @pytest.mark.parametrize("which", ["personified", "plain"])
-def test_the_pass_packs_a_rows_cosines_without_changing_a_bit(which: str) -> None:
-    # the pass computes a row's sixteen cosines and sines in four calls of the lanes, every
-    # lane used (pose_kernel.pose_row, session 24); the coach legs' and local rotations'
-    # stages (coach_row, local_row) compute the same angles' in their own six calls of one
-    # to four lanes: each lane is its own angle's, so both give the same bits
+def test_the_pass_of_four_walkers_a_vector_changes_no_bit(which: str) -> None:
+    # the pass computes the coach legs and local rotations of four rows at once, each
+    # number a vector of the four walkers (pose_kernel.pose_quad, session 24); the stages
+    # (coach_row, local_row) compute each row alone, their sines and cosines in four-lane
+    # calls of their own: each lane is its own walker's operations, so the same bits
     crowd = _crowd("tired", "circle", seed=7) if which == "personified" else _plain_crowd()
     moment = crowd.moment()
     want = _stages(crowd.model, crowd.options, moment)

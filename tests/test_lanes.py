@@ -235,3 +235,57 @@ def test_without_the_library_the_inverse_lanes_are_libms_calls() -> None:
         finite = ~np.isnan(want)
         assert np.array_equal(got[finite].view(np.int64), want[finite].view(np.int64))
         assert np.isnan(got[~finite]).all()
+
+
+def _quad_runner(available: bool) -> Callable[..., None]:
+    """A compiled loop of four angles at a time: their cosines, sines, arcsines (of their
+    sines) and atan2 (of their sines and cosines) as quads (:func:`lanes.cos_q` ...) into
+    ``q`` (4, N) and by the four-lane calls (:func:`lanes.cos_sin4` ...) into ``w``; and
+    ``x y + z - x``, ``2 - x``, ``-x`` and the clamp to [-1, 1] of ``3 x`` as quads into
+    ``a`` (4, N) and row by row in floats into ``b``."""
+    cos_q, sin_q, asin_q, atan2_q = lanes.chosen_quad(available)
+    cos_sin4, asin4, atan2_4 = (lanes.chosen(available)[k] for k in (2, 3, 4))
+    quad, lane_of, clamp_unit = lanes.quad, lanes.lane_of, lanes.clamp_unit
+
+    @njit
+    def run(x: FloatArray, y: FloatArray, q: FloatArray, w: FloatArray, a: FloatArray,
+            b: FloatArray) -> None:
+        for i in range(0, x.size, 4):
+            v = quad(x[i], x[i + 1], x[i + 2], x[i + 3])
+            u = quad(y[i], y[i + 1], y[i + 2], y[i + 3])
+            c, s = cos_q(v), sin_q(v)
+            outs = (c, s, asin_q(s), atan2_q(s, c))
+            maths = (v * u + v - u, 2.0 - v, -v, clamp_unit(v * 3.0))
+            for k in range(4):
+                for m in range(4):
+                    q[m, i + k] = lane_of(outs[m], k)
+                    a[m, i + k] = lane_of(maths[m], k)
+            (c0, c1, c2, c3), (s0, s1, s2, s3) = cos_sin4(x[i], x[i + 1], x[i + 2], x[i + 3])
+            w[0, i], w[0, i + 1], w[0, i + 2], w[0, i + 3] = c0, c1, c2, c3
+            w[1, i], w[1, i + 1], w[1, i + 2], w[1, i + 3] = s0, s1, s2, s3
+            w[2, i], w[2, i + 1], w[2, i + 2], w[2, i + 3] = asin4(s0, s1, s2, s3)
+            w[3, i], w[3, i + 1], w[3, i + 2], w[3, i + 3] = atan2_4(s0, s1, s2, s3, c0, c1,
+                                                                     c2, c3)
+            for k in range(4):
+                t, z = x[i + k], y[i + k]
+                b[0, i + k] = t * z + t - z
+                b[1, i + k] = 2.0 - t
+                b[2, i + k] = -t
+                b[3, i + k] = min(max(t * 3.0, -1.0), 1.0)
+    return run
+
+
+@pytest.mark.parametrize("available", [True, False])
+def test_four_walkers_a_vector_are_the_lanes_and_floats_bit_for_bit(available: bool) -> None:
+    # (session 24: pose_kernel.pose_quad computes four rows' numbers as one quad each; every
+    # lane must be what the row alone gives)
+    if available and not lanes.MVEC:
+        pytest.skip("no libmvec here")
+    x = np.concatenate([_angles()[::30], EDGES])
+    y = np.random.default_rng(4).normal(0.0, 2.0, x.size)
+    y[:4] = -0.0  # (zeros' signs through the sums)
+    q, w, a, b = (np.empty((4, x.size)) for _ in range(4))
+    _quad_runner(available)(x, y, q, w, a, b)
+    assert np.array_equal(q.view(np.int64), w.view(np.int64))
+    assert np.array_equal(a.view(np.int64), b.view(np.int64))
+    assert np.isnan(q[0, -6:-3]).all()  # (the non-finite angles' lanes, NaN both ways)

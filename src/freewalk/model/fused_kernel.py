@@ -8,10 +8,9 @@ first use.
 The pass composes the row functions of the stage kernels
 (:func:`freewalk.model.trajectories.kernel.gait_row` and ``sample_row``, the two halves of
 ``evaluate_row``, :func:`freewalk.model.personify_kernel.personify_row`,
-:func:`freewalk.model.pose_kernel.pelvis_into` (the pelvis once per row, passed to
-:func:`freewalk.model.pose_kernel.coach_from_pelvis` and
-:func:`freewalk.model.pose_kernel.local_from_pelvis`, the bodies of ``coach_row`` and
-``local_row``),
+:func:`freewalk.model.pose_kernel.pose_quad` (the coach legs and the local rotations of
+``coach_row`` and ``local_row`` for four rows at once, each number a vector of the four;
+:func:`freewalk.model.pose_kernel.pose_row` row by row for the last rows of a block),
 :func:`freewalk.model.fk_kernel.placed_fk_row`,
 :func:`freewalk.model.fk_kernel.placed_site_row`): numba
 compiles them into this loop, so there is one implementation of each formula and no array
@@ -46,7 +45,7 @@ from freewalk.checks import FloatArray, IntArray
 from freewalk.compiled import jit, parallel_jit
 from freewalk.model.fk_kernel import borrowed, placed_fk_row, placed_site_row, product_into
 from freewalk.model.personify_kernel import personify_row
-from freewalk.model.pose_kernel import coach_from_pelvis, local_from_pelvis, pelvis_into
+from freewalk.model.pose_kernel import QUAD_ROWS, pose_quad, pose_row
 from freewalk.model.trajectories import COLUMNS, N_COLUMNS
 from freewalk.model.trajectories.kernel import gait_row, sample_row
 from freewalk.paths.frame_kernel import place_in_frame
@@ -81,6 +80,13 @@ def gait_scratch(curve_t: FloatArray
 
 
 @jit
+def pass_scratch() -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """A block's scratch of :func:`_pass_block`: ``rows``, ``mats``, ``vecs``, ``quads``."""
+    return (np.empty((2, QUAD_ROWS, N_COLUMNS)), np.empty((1, 3, 3)), np.empty((3, 3)),
+            np.empty((QUAD_ROWS, 6)))
+
+
+@jit
 def _pass_block(lo: int, hi: int, knots: FloatArray, scale: FloatArray, curve_t: FloatArray,
                 curve_y: FloatArray, curve_stance: FloatArray, points: IntArray,
                 shoulder: FloatArray, tl: FloatArray, vr: FloatArray, ds: FloatArray,
@@ -95,10 +101,15 @@ def _pass_block(lo: int, hi: int, knots: FloatArray, scale: FloatArray, curve_t:
                 ride: bool, rise: FloatArray, up: FloatArray, q: FloatArray,
                 local: FloatArray, rel: FloatArray, world: FloatArray, sites: FloatArray,
                 root: FloatArray, positions: FloatArray, rows: FloatArray, mats: FloatArray,
-                vecs: FloatArray) -> None:
-    """Rows ``lo`` to ``hi`` of the pass (see the module doc), each with the same scratch
-    ``rows`` (2, 19) (its reference and personified trajectories, which no caller reads: not
-    written out), ``mats`` (1, 3, 3) and ``vecs`` (3, 3), allocated by the caller.
+                vecs: FloatArray, quads: FloatArray) -> None:
+    """Rows ``lo`` to ``hi`` of the pass (see the module doc), four at a time, with the
+    scratch ``rows`` (2, 4, 19) (the four rows' reference and personified trajectories,
+    which no caller reads: not written out), ``mats`` (1, 3, 3), ``vecs`` (3, 3) and
+    ``quads`` (4, 6), allocated by the caller. Of four rows, the trajectories are computed
+    row by row, then the coach legs and local rotations of the four at once
+    (:func:`freewalk.model.pose_kernel.pose_quad`, the same bits as
+    :func:`freewalk.model.pose_kernel.pose_row` row by row, which takes the last rows of a
+    block of fewer than four), then each row's root, forward kinematics and sites.
 
     The part of the trajectories that depends on a row's gait alone (its VR shape and support
     fraction: :func:`freewalk.model.trajectories.kernel.gait_row`) is in ``gait_blend`` (M, 6),
@@ -120,8 +131,8 @@ def _pass_block(lo: int, hi: int, knots: FloatArray, scale: FloatArray, curve_t:
     turn, heading = borrowed(turn), borrowed(heading)
     parents, offsets = borrowed(parents), borrowed(offsets)
     site_joint, site_offsets = borrowed(site_joint), borrowed(site_offsets)
-    q, local, rows = borrowed(q), borrowed(local), borrowed(rows)
-    reference, traj = rows[0], rows[1]
+    q, local, rows, quads = borrowed(q), borrowed(local), borrowed(rows), borrowed(quads)
+    references, trajs = rows[0], rows[1]
     rel, world, sites = borrowed(rel), borrowed(world), borrowed(sites)
     position, up = borrowed(position), borrowed(up)
     root, positions = borrowed(root), borrowed(positions)
@@ -135,37 +146,46 @@ def _pass_block(lo: int, hi: int, knots: FloatArray, scale: FloatArray, curve_t:
     # a table of one row is every row's (r % 1 = 0; else r % N = r): no division a row
     each_alpha, each_beta, each_noise = alpha.shape[0] > 1, beta.shape[0] > 1, noise.shape[0] > 1
     each_rel = rel.shape[0] > 1
-    for r in range(lo, hi):
-        g, v, d = r if keep else 0, vr[r], ds[r]
-        if not same_key(gait_key[g], v, d):
-            gait_row(knots, scale, curve_t, curve_y, curve_stance, points, v, d, gait_blend[g],
-                     gait_t[g], gait_y[g])
-            gait_key[g, 0], gait_key[g, 1] = v, d
-        sample_row(points, shoulder, tl[r], v, d, gait_blend[g], gait_t[g], gait_y[g],
-                   reference)
-        personify_row(reference, alpha[r if each_alpha else 0],
-                      beta[r if each_beta else 0], noise[r if each_noise else 0], noisy,
-                      traj)
-        # the pelvis once, for the coach legs and the local rotations
-        ct, st = pelvis_into(traj, pelvis)
-        # the coach legs, their thighs relative to the pelvis kept as the UpLeg joints
-        coach_from_pelvis(traj, pelvis, ct, st, adduction[r], opening[r], turn[r], q[r],
-                          local[r], True, gait_trig[g])
-        local_from_pelvis(traj, pelvis, reference, q[r], local[r], pelvis, scratch,
-                          False)
-        # the pelvis turned to the path's frame: heading @ pelvis in place
-        product_into(heading[r], local[r, 0])
-        # the root on the path (5.1 D), raised by the world floor's ride; the joints (placed
-        # on a body of the row's height as they are computed) and the sites, placed so
-        root_row(traj, h[r], tj, tcp[r], lane[r], private, position[r], heading[r],
-                 offset, root[r])
-        if ride:
-            for a in range(3):
-                root[r, a] = root[r, a] + rise[r] * up[r, a]
-        kr = r if each_rel else 0
-        placed_fk_row(parents, offsets, local[r], origin, h[r], root[r], rel[kr], world[r],
-                      positions[r])
-        placed_site_row(site_joint, site_offsets, rel[kr], world[r], h[r], root[r], sites[r])
+    for lo4 in range(lo, hi, QUAD_ROWS):
+        n4 = min(QUAD_ROWS, hi - lo4)
+        for w in range(n4):
+            r = lo4 + w
+            g, v, d = r if keep else 0, vr[r], ds[r]
+            if not same_key(gait_key[g], v, d):
+                gait_row(knots, scale, curve_t, curve_y, curve_stance, points, v, d,
+                         gait_blend[g], gait_t[g], gait_y[g])
+                gait_key[g, 0], gait_key[g, 1] = v, d
+            sample_row(points, shoulder, tl[r], v, d, gait_blend[g], gait_t[g], gait_y[g],
+                       references[w])
+            personify_row(references[w], alpha[r if each_alpha else 0],
+                          beta[r if each_beta else 0], noise[r if each_noise else 0], noisy,
+                          trajs[w])
+        # the coach legs (their thighs relative to the pelvis kept as the UpLeg joints) and
+        # the local rotations of the four rows at once
+        if n4 == QUAD_ROWS:
+            pose_quad(trajs, references, adduction, opening, turn, q, local, gait_trig, lo4,
+                      keep, quads)
+        for w in range(n4):
+            r = lo4 + w
+            traj = trajs[w]
+            if n4 < QUAD_ROWS:
+                pose_row(traj, references[w], adduction[r], opening[r], turn[r], q[r],
+                         local[r], pelvis, scratch, gait_trig[r if keep else 0])
+            # the pelvis turned to the path's frame: heading @ pelvis in place
+            product_into(heading[r], local[r, 0])
+            # the root on the path (5.1 D), raised by the world floor's ride; the joints
+            # (placed on a body of the row's height as they are computed) and the sites,
+            # placed so
+            root_row(traj, h[r], tj, tcp[r], lane[r], private, position[r], heading[r],
+                     offset, root[r])
+            if ride:
+                for a in range(3):
+                    root[r, a] = root[r, a] + rise[r] * up[r, a]
+            kr = r if each_rel else 0
+            placed_fk_row(parents, offsets, local[r], origin, h[r], root[r], rel[kr],
+                          world[r], positions[r])
+            placed_site_row(site_joint, site_offsets, rel[kr], world[r], h[r], root[r],
+                            sites[r])
 
 
 @jit
@@ -186,14 +206,14 @@ def _pass_serial(knots: FloatArray, scale: FloatArray, curve_t: FloatArray,
                  ) -> None:
     if not keep:
         gait_key, gait_blend, gait_t, gait_y, gait_trig = gait_scratch(curve_t)
+    rows, mats, vecs, quads = pass_scratch()
     _pass_block(0, tl.shape[0], knots, scale, curve_t, curve_y, curve_stance, points,
                 shoulder, tl, vr, ds, keep, gait_key, gait_blend, gait_t, gait_y, gait_trig,
                 alpha, beta,
                 noise, noisy, adduction, opening, turn,
                 heading, parents, offsets, site_joint, site_offsets, h, tj, tcp, lane,
                 private, position, ride, rise, up, q, local, rel, world,
-                sites, root, positions, np.empty((2, N_COLUMNS)), np.empty((1, 3, 3)),
-                np.empty((3, 3)))
+                sites, root, positions, rows, mats, vecs, quads)
 
 
 @parallel_jit
@@ -221,13 +241,13 @@ def _pass_parallel(blocks: int, knots: FloatArray, scale: FloatArray, curve_t: F
             key, blend, kt, ky, trig = gait_key, gait_blend, gait_t, gait_y, gait_trig
         else:
             key, blend, kt, ky, trig = gait_scratch(curve_t)
+        rows, mats, vecs, quads = pass_scratch()
         _pass_block(lo, hi, knots, scale, curve_t, curve_y, curve_stance, points, shoulder,
                     tl, vr, ds, keep, key, blend, kt, ky, trig, alpha, beta, noise, noisy,
                     adduction, opening, turn,
                     heading, parents, offsets, site_joint, site_offsets, h, tj, tcp, lane,
                     private, position, ride, rise, up, q, local, own_rel, world,
-                    sites, root, positions, np.empty((2, N_COLUMNS)), np.empty((1, 3, 3)),
-                np.empty((3, 3)))
+                    sites, root, positions, rows, mats, vecs, quads)
 
 
 @jit

@@ -30,6 +30,7 @@ Lanes not needed by a caller are padded with 0.0 (the library's fast path).
 from __future__ import annotations
 
 import ctypes.util
+import operator
 from collections.abc import Callable
 from typing import Any
 
@@ -38,7 +39,8 @@ import numba
 from llvmlite import ir
 from numba import types as numba_types
 from numba.core import cgutils as numba_cgutils
-from numba.extending import intrinsic
+from numba.core.datamodel import models as numba_models
+from numba.extending import intrinsic, overload, register_model
 
 LANES = 4
 """Doubles in one AVX2 call."""
@@ -167,3 +169,203 @@ sin4, cos4, cos_sin4, asin4, atan2_4 = chosen(MVEC)
 cosines, ``cos_sin4`` the pair (cosines, sines), the arguments in radians; ``asin4(a, b, c,
 d)`` the four arcsines and ``atan2_4(y0, y1, y2, y3, x0, x1, x2, x3)`` the four atan2(y_k,
 x_k) (radians)."""
+
+
+# --- four walkers a vector (session 24) ---------------------------------------------------
+
+class QuadType(types.Type):  # type: ignore[misc]
+    """numba's type of a :data:`VECTOR` value (four doubles, one ``ymm`` register): one
+    number of four walkers, so that a pass computes the same formula for four rows at once
+    (:func:`freewalk.model.pose_kernel.pose_quad`). Its arithmetic (``+``, ``-``, ``*``, unary
+    ``-``, with a float on either side taken in every lane) is LLVM's vector ``fadd``,
+    ``fsub``, ``fmul`` and ``fneg``: lane k the same IEEE operation as on lane k's floats
+    alone, so the same bits as the rows computed one at a time."""
+
+    def __init__(self) -> None:
+        super().__init__(name="Quad")
+
+
+QUAD_TYPE = QuadType()
+
+
+@register_model(QuadType)
+class _QuadModel(numba_models.PrimitiveModel):
+    """A :class:`QuadType` value is the LLVM vector itself (in a register)."""
+
+    def __init__(self, dmm: Any, fe_type: Any) -> None:
+        super().__init__(dmm, fe_type, VECTOR)  # type: ignore[no-untyped-call]
+
+
+def _packed(builder: Any, values: list[Any]) -> Any:
+    """The ``<4 x double>`` of four doubles."""
+    vec = ir.Constant(VECTOR, ir.Undefined)
+    for k in range(LANES):
+        vec = builder.insert_element(vec, values[k], ir.Constant(ir.IntType(32), k))
+    return vec
+
+
+def _unpacked(builder: Any, vec: Any) -> list[Any]:
+    """The four doubles of a ``<4 x double>``."""
+    return [builder.extract_element(vec, ir.Constant(ir.IntType(32), k)) for k in range(LANES)]
+
+
+@intrinsic
+def _quad(typingctx: Any, a: Any, b: Any, c: Any, d: Any) -> Any:
+    """In compiled code, the :class:`QuadType` of four floats (walkers 0 to 3)."""
+    if not _four((a, b, c, d)):
+        return None
+    return QUAD_TYPE(*(types.float64,) * LANES), (
+        lambda context, builder, sig, args: _packed(builder, list(args)))
+
+
+@intrinsic
+def _spread(typingctx: Any, a: Any) -> Any:
+    """In compiled code, the :class:`QuadType` of one float in every lane."""
+    if not isinstance(a, (types.Float, types.Integer)):
+        return None
+    return QUAD_TYPE(types.float64), (
+        lambda context, builder, sig, args: _packed(builder, [args[0]] * LANES))
+
+
+@intrinsic
+def _lane_of(typingctx: Any, v: Any, k: Any) -> Any:
+    """In compiled code, lane ``k`` (walker ``k``) of a :class:`QuadType`, a float."""
+    if not (isinstance(v, QuadType) and isinstance(k, types.Integer)):
+        return None
+    return types.float64(QUAD_TYPE, types.intp), (
+        lambda context, builder, sig, args: builder.extract_element(args[0], args[1]))
+
+
+def _quad_operation(name: str) -> Any:
+    """The intrinsic of LLVM's vector operation ``name`` on two :class:`QuadType` values."""
+    def typer(typingctx: Any, a: Any, b: Any) -> Any:
+        if not (isinstance(a, QuadType) and isinstance(b, QuadType)):
+            return None
+        return QUAD_TYPE(QUAD_TYPE, QUAD_TYPE), (
+            lambda context, builder, sig, args: getattr(builder, name)(args[0], args[1]))
+    typer.__name__ = f"quad_{name}"
+    return intrinsic(typer)
+
+
+_QUAD_ADD, _QUAD_SUB, _QUAD_MUL = (_quad_operation(n) for n in ("fadd", "fsub", "fmul"))
+quad: Any = _quad
+spread: Any = _spread
+lane_of: Any = _lane_of
+"""(the intrinsics above, untyped for mypy: ``quad(a, b, c, d)``, ``spread(a)``,
+``lane_of(v, k)``)"""
+
+
+def _scalar(t: Any) -> bool:
+    return isinstance(t, (types.Float, types.Integer))
+
+
+def _overload_operator(op: Any, operation: Any) -> None:
+    """``op`` on two :class:`QuadType` values, or one and a float (taken in every lane)."""
+    # (each implementation's parameters as the overload's, annotations included: numba
+    # compares them)
+    def both(a: Any, b: Any) -> Any:
+        return operation(a, b)
+
+    def left(a: Any, b: Any) -> Any:
+        return operation(a, spread(b))
+
+    def right(a: Any, b: Any) -> Any:
+        return operation(spread(a), b)
+
+    @overload(op)
+    def overloaded(a: Any, b: Any) -> Any:
+        if isinstance(a, QuadType) and isinstance(b, QuadType):
+            return both
+        if isinstance(a, QuadType) and _scalar(b):
+            return left
+        if _scalar(a) and isinstance(b, QuadType):
+            return right
+        return None
+
+
+for _op, _operation in ((operator.add, _QUAD_ADD), (operator.sub, _QUAD_SUB),
+                        (operator.mul, _QUAD_MUL)):
+    _overload_operator(_op, _operation)
+
+
+@intrinsic
+def _quad_negated(typingctx: Any, a: Any) -> Any:
+    if not isinstance(a, QuadType):
+        return None
+    return QUAD_TYPE(QUAD_TYPE), lambda context, builder, sig, args: builder.fneg(args[0])
+
+
+def _negated_quad(a: Any) -> Any:
+    return _QUAD_NEGATED(a)
+
+
+_QUAD_NEGATED: Any = _quad_negated
+
+
+@overload(operator.neg)
+def _negated(a: Any) -> Any:
+    if isinstance(a, QuadType):
+        return _negated_quad
+    return None
+
+
+@intrinsic
+def _clamp_unit(typingctx: Any, a: Any) -> Any:
+    """In compiled code, min(max(a, -1), 1) in every lane of a :class:`QuadType` (Python's
+    ``max`` and ``min`` on floats: a kept unless it is beyond the bound)."""
+    if not isinstance(a, QuadType):
+        return None
+
+    def codegen(context: Any, builder: Any, sig: Any, args: Any) -> Any:
+        lo = ir.Constant(VECTOR, [ir.Constant(ir.DoubleType(), -1.0)] * LANES)
+        hi = ir.Constant(VECTOR, [ir.Constant(ir.DoubleType(), 1.0)] * LANES)
+        x = builder.select(builder.fcmp_ordered("<", args[0], lo), lo, args[0])
+        return builder.select(builder.fcmp_ordered(">", x, hi), hi, x)
+    return QUAD_TYPE(QUAD_TYPE), codegen
+
+
+clamp_unit: Any = _clamp_unit
+"""(the intrinsic above, untyped for mypy)"""
+
+
+def _quad_function(name: str, vector: bool) -> Any:
+    """The intrinsic of ``name`` ("cos", "sin", "asin"; "atan2" of ``y`` then ``x``) on
+    :class:`QuadType` values: libmvec's call on the vector itself with ``vector``, else the
+    four lanes' libm calls (:func:`_lanes_call`)."""
+    arity = 2 if name == "atan2" else 1
+
+    def codegen(context: Any, builder: Any, sig: Any, args: Any) -> Any:
+        if vector:
+            fn = builder.module.globals.get(SYMBOLS[name])
+            if fn is None:
+                fn = ir.Function(builder.module, ir.FunctionType(VECTOR, [VECTOR] * arity),
+                                 SYMBOLS[name])
+            return builder.call(fn, list(args))
+        values = [v for vec in args for v in _unpacked(builder, vec)]
+        return _packed(builder, _lanes_call(builder, name, values, False))
+
+    def typer(typingctx: Any, a: Any) -> Any:
+        if not isinstance(a, QuadType):
+            return None
+        return QUAD_TYPE(QUAD_TYPE), codegen
+
+    def typer2(typingctx: Any, y: Any, x: Any) -> Any:
+        if not (isinstance(y, QuadType) and isinstance(x, QuadType)):
+            return None
+        return QUAD_TYPE(QUAD_TYPE, QUAD_TYPE), codegen
+    chosen_typer = typer2 if arity == 2 else typer
+    chosen_typer.__name__ = f"{name}_quad" + ("_mvec" if vector else "_libm")
+    return intrinsic(chosen_typer)
+
+
+def chosen_quad(available: bool) -> tuple[Any, ...]:
+    """:func:`cos_q`, :func:`sin_q`, :func:`asin_q` and :func:`atan2_q` for libmvec where
+    ``available``, else for libm."""
+    return tuple(_quad_function(n, available) for n in ("cos", "sin", "asin", "atan2"))
+
+
+cos_q, sin_q, asin_q, atan2_q = chosen_quad(MVEC)
+"""In compiled code, the cosines, sines, arcsines and atan2(y, x) of the four lanes of
+:class:`QuadType` values: one call of libmvec on the register where it is used (the same
+functions as :func:`cos_sin4`, :func:`asin4` and :func:`atan2_4`, lane by lane the same
+bits), else libm's four."""

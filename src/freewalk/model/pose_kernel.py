@@ -14,6 +14,7 @@ Layouts (float64, C-contiguous; N rows): trajectories ``traj`` (N, 19) in the co
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numba
 import numpy as np
@@ -21,7 +22,19 @@ import numpy as np
 from freewalk.checks import FloatArray, IntArray
 from freewalk.compiled import jit, parallel_jit
 from freewalk.model.fk_kernel import borrowed, joint_into, place_row, placed_site_row
-from freewalk.model.lanes import asin4, atan2_4, cos_sin4
+from freewalk.model.lanes import (
+    asin4,
+    asin_q,
+    atan2_4,
+    atan2_q,
+    clamp_unit,
+    cos_q,
+    cos_sin4,
+    lane_of,
+    quad,
+    sin_q,
+    spread,
+)
 from freewalk.threads import run
 
 # trajectory columns (freewalk.model.trajectories.kernel)
@@ -240,10 +253,24 @@ def leg_angles_into(q: FloatArray, k: int, row: FloatArray, a: float, b: float, 
                     ) -> None:
     """Leg ``k``'s angles q[k] (radians): the UpLeg's from its thigh's split (a, b, c), signed
     by the leg, then the knee, ankle and toe of ``row`` (degrees) and 0 for the toe's end."""
+    upleg_angles_into(q, k, a, b, c)
+    lower_angles_into(q, k, row)
+
+
+@jit
+def upleg_angles_into(q: FloatArray, k: int, a: float, b: float, c: float) -> None:
+    """Leg ``k``'s UpLeg angles q[k, :3] (radians) from its thigh's split (a, b, c), signed
+    by the leg."""
     s = SIGN[k]
     q[k, 0] = -s * a
     q[k, 1] = -b
     q[k, 2] = s * c
+
+
+@jit
+def lower_angles_into(q: FloatArray, k: int, row: FloatArray) -> None:
+    """Leg ``k``'s knee, ankle and toe angles q[k, 3:6] (radians) of ``row`` (degrees), and 0
+    for the toe's end q[k, 6]."""
     q[k, 3] = math.radians(row[KNEE + k])
     q[k, 4] = math.radians(row[ANKLE + k])
     q[k, 5] = math.radians(row[TOE + k])
@@ -655,3 +682,196 @@ def _pelvis_parallel(blocks: int, traj: FloatArray, out: FloatArray) -> None:
 def pelvis_rows(traj: FloatArray, out: FloatArray) -> None:
     """``out`` (N, 3, 3): the pelvis Rz(torsion) Rx(-list) Ry(-tilt) of every row."""
     run(_pelvis_serial, _pelvis_parallel, traj.shape[0], PARALLEL_ROWS, traj, out)
+
+
+@jit
+def pose_row(row: FloatArray, reference: FloatArray, adduction: float, opening: float,
+             turn: FloatArray, q: FloatArray, out: FloatArray, pelvis: FloatArray,
+             scratch: FloatArray, held: FloatArray) -> None:
+    """One row's coach legs ``q`` (2, 7) (5.1 C: :func:`coach_from_pelvis`, the thighs
+    relative to the pelvis kept as the UpLeg joints) and local rotations ``out`` (J, 3, 3)
+    (5.1 D: :func:`local_from_pelvis` without the UpLeg joints) of its trajectories ``row``
+    and its unpersonified ``reference``, the pelvis computed once, as the fused pass takes
+    them (:func:`pose_quad` for four rows at once). ``pelvis`` (3, 3) and ``scratch`` (3,)
+    are scratch, ``held`` (6,) the row's kept cosines and sines (:func:`held_cos_sin`)."""
+    ct, st = pelvis_into(row, pelvis)
+    coach_from_pelvis(row, pelvis, ct, st, adduction, opening, turn, q, out, True, held)
+    local_from_pelvis(row, pelvis, reference, q, out, pelvis, scratch, False)
+
+
+QUAD_ROWS = 4
+"""Rows :func:`pose_quad` computes at once (:data:`freewalk.model.lanes.LANES`)."""
+
+
+@jit
+def quad_column(t: FloatArray, c: int) -> Any:
+    """Column ``c`` of four rows ``t`` (4, C) as one :class:`freewalk.model.lanes.QuadType`."""
+    return quad(t[0, c], t[1, c], t[2, c], t[3, c])
+
+
+@jit
+def quad_entry(q: FloatArray, r: int, k: int, i: int) -> Any:
+    """q[r + w, k, i] of the four rows w = 0 to 3 as one quad."""
+    return quad(q[r, k, i], q[r + 1, k, i], q[r + 2, k, i], q[r + 3, k, i])
+
+
+@jit
+def axis_quads(axis: int, c: Any, s: Any) -> Any:
+    """:func:`axis_rows` of four rows (the cosine ``c`` and sine ``s`` quads; one and zero
+    in every lane)."""
+    one, zero = spread(1.0), spread(0.0)
+    if axis == 0:
+        return (one, zero, zero), (zero, c, -s), (zero, s, c)
+    if axis == 1:
+        return (c, zero, s), (zero, one, zero), (-s, zero, c)
+    return (c, -s, zero), (s, c, zero), (zero, zero, one)
+
+
+@jit
+def radians_quad(t: FloatArray, c: int, sign: float) -> Any:
+    """math.radians(sign * column ``c``) of four rows: the angle of :func:`pose_row`'s
+    calls (``sign`` 1 or -1: the negation, exact, before the product as there)."""
+    v = quad_column(t, c)
+    if sign < 0.0:
+        v = -v
+    return v * (math.pi / 180.0)
+
+
+@jit
+def pelvis_quads(t: FloatArray) -> Any:
+    """:func:`pelvis_into` of four rows ``t`` (4, C): Rz(torsion) Rx(-list) Ry(-tilt), and
+    the quads of the -tilt's cosine and sine (the thighs')."""
+    z, x, y = radians_quad(t, TORSION, 1.0), radians_quad(t, LIST, -1.0), radians_quad(
+        t, TILT, -1.0)
+    ct, st = cos_q(y), sin_q(y)
+    m = turned(turned(axis_quads(2, cos_q(z), sin_q(z)), 0, cos_q(x), sin_q(x)), 1, ct, st)
+    return m, ct, st
+
+
+@jit
+def dot_quads(p: Any, i: int, m: Any, j: int) -> Any:
+    """(p^T m)[i, j] of quads held as rows (:func:`dot_column`'s sum, in its order)."""
+    return p[0][i] * m[0][j] + p[1][i] * m[1][j] + p[2][i] * m[2][j]
+
+
+@jit
+def relative_quads(p: Any, m: Any) -> Any:
+    """p^T m of quads held as rows (:func:`dot_quads` of every entry)."""
+    return ((dot_quads(p, 0, m, 0), dot_quads(p, 0, m, 1), dot_quads(p, 0, m, 2)),
+            (dot_quads(p, 1, m, 0), dot_quads(p, 1, m, 1), dot_quads(p, 1, m, 2)),
+            (dot_quads(p, 2, m, 0), dot_quads(p, 2, m, 1), dot_quads(p, 2, m, 2)))
+
+
+@jit
+def held_quads(adduction: FloatArray, opening: FloatArray, turn: FloatArray,
+               held: FloatArray, r: int, keep: bool, out: FloatArray) -> None:
+    """The kept cosines and sines of :func:`coach_from_flexion` (the adduction's, the left
+    and the right yaw's) of rows r to r + 3, walker by walker (:func:`held_cos_sin`, ``held``
+    row r + w with ``keep``, else row 0 in turn), into ``out`` (4, 6), row w: ca, sa,
+    cy0, sy0, cy1, sy1."""
+    for w in range(QUAD_ROWS):
+        g = r + w if keep else 0
+        out[w, 0], out[w, 1] = held_cos_sin(held[g], 0, math.radians(-adduction[r + w]))
+        yaw0 = math.radians(opening[r + w]) + turn[r + w, 0]
+        out[w, 2], out[w, 3] = held_cos_sin(held[g], 1, yaw0)
+        yaw1 = math.radians(SIGN[1] * opening[r + w]) + turn[r + w, 1]
+        if same_bits(yaw1, -yaw0):
+            out[w, 4], out[w, 5] = out[w, 2], -out[w, 3]
+        else:
+            out[w, 4], out[w, 5] = math.cos(yaw1), math.sin(yaw1)
+
+
+@jit
+def thigh_quads(pelvis: Any, ct: Any, st: Any, t: FloatArray, k: int, cs: FloatArray
+                ) -> Any:
+    """:func:`thigh_entries` of leg ``k`` of four rows: pelvis^T Ry(-tilt) Rx(-s adduction)
+    Ry(-flexion) Rz(yaw), every entry (the UpLeg joint's local rotation)."""
+    f = radians_quad(t, HIP + k, -1.0)
+    thigh = turned(axis_quads(1, ct, st), 0, quad_column(cs, 0),
+                   quad_column(cs, 1) * SIGN[k])
+    thigh = turned(thigh, 1, cos_q(f), sin_q(f))
+    thigh = turned(thigh, 2, quad_column(cs, 2 + 2 * k), quad_column(cs, 3 + 2 * k))
+    return relative_quads(pelvis, thigh)
+
+
+@jit
+def store_quads(m: Any, w: int, out: FloatArray, transposed: bool) -> None:
+    """``out`` (3, 3) = lane ``w`` of ``m`` (quads held as rows), or its transpose."""
+    for i in range(3):
+        row = m[i]
+        for j in range(3):
+            if transposed:
+                out[j, i] = lane_of(row[j], w)
+            else:
+                out[i, j] = lane_of(row[j], w)
+
+
+@jit
+def store_axis(axis: int, c: Any, s: Any, w: int, out: FloatArray) -> None:
+    """``out`` (3, 3) = :func:`set_axis_cs` of lane ``w`` of the quads ``c`` and ``s``."""
+    set_axis_cs(axis, lane_of(c, w), lane_of(s, w), out)
+
+
+@jit
+def pose_quad(t: FloatArray, reference: FloatArray, adduction: FloatArray,
+              opening: FloatArray, turn: FloatArray, q: FloatArray, local: FloatArray,
+              held: FloatArray, r: int, keep: bool, cs: FloatArray) -> None:
+    """:func:`pose_row` of the four rows r to r + 3 at once (personified trajectories ``t``
+    and ``reference`` (4, C), rows w of the four): every number a
+    :class:`freewalk.model.lanes.QuadType` of the four walkers, so each product, sum and
+    libmvec call is one for four rows (for four rows 38 calls of cosines or sines, 4 of
+    atan2 and 2 of asin, against 48 to 56, 4 and 4 of pose_row's four-lane calls, whose
+    lanes are not all used), and each walker's coach legs q[r + w] and local rotations
+    local[r + w] are stored once at the end. Lane w is the same IEEE operations as
+    :func:`pose_row` on row w alone, in the same order, so the same bits (float64, and a
+    float32 ``q`` and ``local`` rounded where pose_row rounds: the knee, ankle and toe
+    angles read back from ``q``, as :func:`legs_into` reads them). The Spine's reference
+    pelvis is computed for every lane: where it is the row's own (:func:`same_pelvis`) the
+    same angles give the same bits as the transpose pose_row takes. ``held`` as
+    :func:`held_quads` takes it; ``cs`` (4, 6) scratch."""
+    pelvis, ct, st = pelvis_quads(t)
+    spine, _, _ = pelvis_quads(reference)
+    held_quads(adduction, opening, turn, held, r, keep, cs)
+    legs = (thigh_quads(pelvis, ct, st, t, 0, cs), thigh_quads(pelvis, ct, st, t, 1, cs))
+    # the split Rx(a) Ry(b) Rz(c) of both thighs (coach_from_flexion's)
+    a0, c0 = atan2_q(-legs[0][1][2], legs[0][2][2]), atan2_q(-legs[0][0][1], legs[0][0][0])
+    a1, c1 = atan2_q(-legs[1][1][2], legs[1][2][2]), atan2_q(-legs[1][0][1], legs[1][0][0])
+    b0, b1 = asin_q(clamp_unit(legs[0][0][2])), asin_q(clamp_unit(legs[1][0][2]))
+    for w in range(QUAD_ROWS):
+        upleg_angles_into(q[r + w], 0, lane_of(a0, w), lane_of(b0, w), lane_of(c0, w))
+        upleg_angles_into(q[r + w], 1, lane_of(a1, w), lane_of(b1, w), lane_of(c1, w))
+        for k in range(2):
+            lower_angles_into(q[r + w], k, t[w])
+    thorax = radians_quad(t, THORAX, 1.0)
+    ch, sh = cos_q(thorax), sin_q(thorax)
+    arms = (radians_quad(t, SHOULDER, -1.0), radians_quad(t, SHOULDER + 1, -1.0),
+            radians_quad(t, ELBOW, -1.0), radians_quad(t, ELBOW + 1, -1.0))
+    ca = (cos_q(arms[0]), cos_q(arms[1]), cos_q(arms[2]), cos_q(arms[3]))
+    sa = (sin_q(arms[0]), sin_q(arms[1]), sin_q(arms[2]), sin_q(arms[3]))
+    # the knee, ankle and toe as legs_into reads them from q: knee, -ankle, -toe
+    lower = (quad_entry(q, r, 0, 3), quad_entry(q, r, 1, 3), -quad_entry(q, r, 0, 4),
+             -quad_entry(q, r, 1, 4), -quad_entry(q, r, 0, 5), -quad_entry(q, r, 1, 5))
+    cl = (cos_q(lower[0]), cos_q(lower[1]), cos_q(lower[2]), cos_q(lower[3]),
+          cos_q(lower[4]), cos_q(lower[5]))
+    sl = (sin_q(lower[0]), sin_q(lower[1]), sin_q(lower[2]), sin_q(lower[3]),
+          sin_q(lower[4]), sin_q(lower[5]))
+    for w in range(QUAD_ROWS):
+        out = local[r + w]
+        for j in range(out.shape[0]):
+            if not rotated_here(j):
+                for a in range(3):
+                    for b in range(3):
+                        out[j, a, b] = 1.0 if a == b else 0.0
+        store_quads(pelvis, w, out[HIPS], False)
+        store_quads(spine, w, out[SPINE], True)
+        store_axis(2, ch, sh, w, out[CHEST])
+        for a in range(3):
+            for b in range(3):
+                out[NECK, a, b] = out[CHEST, b, a]
+        for k in range(2):
+            store_axis(1, ca[k], sa[k], w, out[ARM[k]])
+            store_axis(1, ca[2 + k], sa[2 + k], w, out[FOREARM[k]])
+            store_quads(legs[k], w, out[UPLEG[k]], False)
+            store_axis(1, cl[k], sl[k], w, out[LEG[k]])
+            store_axis(1, cl[2 + k], sl[2 + k], w, out[FOOT[k]])
+            store_axis(1, cl[4 + k], sl[4 + k], w, out[TOEBASE[k]])
