@@ -80,10 +80,11 @@ def gait_scratch(curve_t: FloatArray
 
 
 @jit
-def pass_scratch() -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-    """A block's scratch of :func:`_pass_block`: ``rows``, ``mats``, ``vecs``, ``quads``."""
-    return (np.empty((2, QUAD_ROWS, N_COLUMNS)), np.empty((1, 3, 3)), np.empty((3, 3)),
-            np.empty((QUAD_ROWS, 6)))
+def pass_scratch() -> tuple[FloatArray, FloatArray, FloatArray]:
+    """A block's scratch of :func:`_pass_block`: ``rows``, ``mats``, ``vecs`` (the four rows'
+    kept cosines and sines in ``rows[2]``: a fourth array passed to the block cost 2 us a
+    call, docs/performance.md "Session 24")."""
+    return np.empty((3, QUAD_ROWS, N_COLUMNS)), np.empty((1, 3, 3)), np.empty((3, 3))
 
 
 @jit
@@ -101,13 +102,13 @@ def _pass_block(lo: int, hi: int, knots: FloatArray, scale: FloatArray, curve_t:
                 ride: bool, rise: FloatArray, up: FloatArray, q: FloatArray,
                 local: FloatArray, rel: FloatArray, world: FloatArray, sites: FloatArray,
                 root: FloatArray, positions: FloatArray, rows: FloatArray, mats: FloatArray,
-                vecs: FloatArray, quads: FloatArray) -> None:
+                vecs: FloatArray) -> None:
     """Rows ``lo`` to ``hi`` of the pass (see the module doc), four at a time, with the
-    scratch ``rows`` (2, 4, 19) (the four rows' reference and personified trajectories,
-    which no caller reads: not written out), ``mats`` (1, 3, 3), ``vecs`` (3, 3) and
-    ``quads`` (4, 6), allocated by the caller. Of four rows, the trajectories are computed
-    row by row, then the coach legs and local rotations of the four at once
-    (:func:`freewalk.model.pose_kernel.pose_quad`, the same bits as
+    scratch ``rows`` (3, 4, 19) (the four rows' reference and personified trajectories,
+    which no caller reads: not written out, and in ``rows[2, :, :6]`` their kept cosines and
+    sines), ``mats`` (1, 3, 3) and ``vecs`` (3, 3), allocated by the caller. Of four rows,
+    the trajectories are computed row by row, then the coach legs and local rotations of
+    the four at once (:func:`freewalk.model.pose_kernel.pose_quad`, the same bits as
     :func:`freewalk.model.pose_kernel.pose_row` row by row, which takes the last rows of a
     block of fewer than four), then each row's root, forward kinematics and sites.
 
@@ -131,8 +132,8 @@ def _pass_block(lo: int, hi: int, knots: FloatArray, scale: FloatArray, curve_t:
     turn, heading = borrowed(turn), borrowed(heading)
     parents, offsets = borrowed(parents), borrowed(offsets)
     site_joint, site_offsets = borrowed(site_joint), borrowed(site_offsets)
-    q, local, rows, quads = borrowed(q), borrowed(local), borrowed(rows), borrowed(quads)
-    references, trajs = rows[0], rows[1]
+    q, local, rows = borrowed(q), borrowed(local), borrowed(rows)
+    references, trajs, quads = rows[0], rows[1], rows[2, :, :6]
     rel, world, sites = borrowed(rel), borrowed(world), borrowed(sites)
     position, up = borrowed(position), borrowed(up)
     root, positions = borrowed(root), borrowed(positions)
@@ -206,14 +207,14 @@ def _pass_serial(knots: FloatArray, scale: FloatArray, curve_t: FloatArray,
                  ) -> None:
     if not keep:
         gait_key, gait_blend, gait_t, gait_y, gait_trig = gait_scratch(curve_t)
-    rows, mats, vecs, quads = pass_scratch()
+    rows, mats, vecs = pass_scratch()
     _pass_block(0, tl.shape[0], knots, scale, curve_t, curve_y, curve_stance, points,
                 shoulder, tl, vr, ds, keep, gait_key, gait_blend, gait_t, gait_y, gait_trig,
                 alpha, beta,
                 noise, noisy, adduction, opening, turn,
                 heading, parents, offsets, site_joint, site_offsets, h, tj, tcp, lane,
                 private, position, ride, rise, up, q, local, rel, world,
-                sites, root, positions, rows, mats, vecs, quads)
+                sites, root, positions, rows, mats, vecs)
 
 
 @parallel_jit
@@ -241,13 +242,13 @@ def _pass_parallel(blocks: int, knots: FloatArray, scale: FloatArray, curve_t: F
             key, blend, kt, ky, trig = gait_key, gait_blend, gait_t, gait_y, gait_trig
         else:
             key, blend, kt, ky, trig = gait_scratch(curve_t)
-        rows, mats, vecs, quads = pass_scratch()
+        rows, mats, vecs = pass_scratch()
         _pass_block(lo, hi, knots, scale, curve_t, curve_y, curve_stance, points, shoulder,
                     tl, vr, ds, keep, key, blend, kt, ky, trig, alpha, beta, noise, noisy,
                     adduction, opening, turn,
                     heading, parents, offsets, site_joint, site_offsets, h, tj, tcp, lane,
                     private, position, ride, rise, up, q, local, own_rel, world,
-                    sites, root, positions, rows, mats, vecs, quads)
+                    sites, root, positions, rows, mats, vecs)
 
 
 @jit
