@@ -221,3 +221,39 @@ def test_a_clips_block_is_kept_for_the_next_clip_only_once_none_of_its_arrays_is
     assert lo <= again.ctypes.data < hi
     assert np.array_equal(again[:10], held)  # the same frames, the same bits
     del other, again
+
+
+UPLEGS = (13, 17)
+"""The UpLeg joints (:data:`freewalk.model.skeleton.JOINTS`): the pass keeps the coach's
+thighs relative to the pelvis there, the stages build them again from the angles."""
+
+
+def _plain_crowd() -> Crowd:
+    """A crowd of 41 (ten blocks of four rows and one row alone) of the neutral style,
+    personification untouched: the pelvis angles are the reference's, so a row alone takes
+    the Spine as the pelvis transposed."""
+    rng = np.random.default_rng(2)
+    crowd = Crowd(41, vr=rng.uniform(0.0, 3.0, 41), height=rng.uniform(0.6, 2.4, 41),
+                  start=rng.uniform(0.0, 5.0, 41), path=PATHS["spline"], seed=2)
+    for dt in rng.uniform(0.005, 0.05, 6):
+        crowd.step(float(dt))
+    return crowd
+
+
+@pytest.mark.parametrize("which", ["personified", "plain"])
+def test_the_pass_of_four_walkers_a_vector_changes_no_bit(which: str) -> None:
+    # the pass computes the coach legs and local rotations of four rows at once, each
+    # number a vector of the four walkers (pose_kernel.pose_quad, session 24); the stages
+    # (coach_row, local_row) compute each row alone, their sines and cosines in four-lane
+    # calls of their own: each lane is its own walker's operations, so the same bits
+    crowd = _crowd("tired", "circle", seed=7) if which == "personified" else _plain_crowd()
+    moment = crowd.moment()
+    want = _stages(crowd.model, crowd.options, moment)
+    threads.set_threads(1)
+    got = predict(crowd.model, crowd.options, moment)
+    assert np.array_equal(got.q_coach, want["q_coach"])
+    others = [j for j in range(1, got.local.shape[-3]) if j not in UPLEGS]
+    assert np.array_equal(got.local[..., others, :, :], want["local"][..., others, :, :])
+    # the kept thighs: the same rotation to rounding; the pelvis turned to the heading
+    for j in (0, *UPLEGS):
+        assert np.abs(got.local[..., j, :, :] - want["local"][..., j, :, :]).max() <= 1e-15
