@@ -30,7 +30,7 @@ from freewalk.model.floor import FlatFloor, Floor, LevelFloor
 from freewalk.model.motor import LEG_FRACTION, PAPER_LAWS
 from freewalk.model.rows import broadcast_shape, contiguous, contiguous_rows
 from freewalk.walking.ik import DZ_LIMIT, LegGeometry, LegState, leg_fk
-from freewalk.walking.predict import Prediction
+from freewalk.walking.predict import Prediction, ride_at
 from freewalk.walking.smooth import (
     LOOKAHEAD_BINS,
     clip,
@@ -331,6 +331,16 @@ with the knee and hip, whose lever is longer."""
 TOES_UP_FIELD_SPAN = 0.05
 """Part of the swing from its take-off over which that share falls from 1 (a smootherstep):
 the toes leave the field turning up, as on a level floor."""
+SWING_GROUND = 0.5
+"""On a height field (session 24): share of the mean ground's rise between the body and a
+swinging foot (the floor averaged as the body rides it, :func:`_swing_ground`) by which the
+foot is raised, eased in over its swing: it comes down onto a slope ahead, where its coach's
+foot, which rides with the body, sinks below the floor (4 cm at VR 1.4 on the 10 % ramp)
+and its clearance caught it within a dozen frames, tracing the ground under its points (the
+swing knee's correction changed by 6 deg in a frame). 0: none, as before. Half of it: the
+clearance keeps the rest (all of it lifted the swing above its coach's by more than the
+floor asks: RMSE to the coach +0.15-0.46 deg, VR 1.8 past 5; 0.25 / 0.75 measured, session
+24 in docs/correction.md)."""
 LEAVE_LIFT = 0.00075
 """Metres a foot about to take off is lifted straight up by the end of its support state
 (:func:`_leaving`; 0: none, as before session 14: its toes held on the floor to the last
@@ -2342,7 +2352,28 @@ def _swing_offset(ch: Chunk, rel: Release) -> FloatArray:
         # about its heel, as it does on the floor: the landing does not tilt it in one frame)
         off_w = off_w + _approach(ch.sites, ch.ball, ch.st.foot_x, ch.pred.cycle.phase,
                                   rel.phase, ch.pred.heights, ch.pred.floor)
+        if SWING_GROUND > 0.0:
+            off_w[..., 2] += _swing_ground(ch, rel)
     return np.asarray(off_w)
+
+
+def _swing_ground(ch: Chunk, rel: Release) -> FloatArray:
+    """On a height field (constraint 5): how far (F, ..., 2) a swinging foot is raised to the
+    mean ground ahead of or behind the body: SWING_GROUND of the floor's height averaged
+    around its coach's ball (:func:`~freewalk.walking.predict.ride_at`, the body's own
+    averaging) less the height the body rides on, eased in along a smootherstep of the
+    swing's part (0 at take-off, where the release's move holds the foot on its anchor; all
+    of it at the planned landing). A foot ahead of the body on a rise comes down onto the
+    slope along its swing, not caught by its clearance in the last frames."""
+    fl, fwd = ch.pred.floor, ch.pred.frame.forward
+    body = ride_at(fl, ch.pred.frame.position, fwd)[..., None]
+    mean = ride_at(fl, ch.ball, fwd[..., None, :])
+    heel = fl.height(ch.sites[..., 0, :])
+    part = clip(rel.part, 0.0, 1.0)
+    landing = smootherstep(clip((part - 1.0 + APPROACH) / APPROACH, 0.0, 1.0))
+    ground = mean + landing * (heel - mean)
+    return np.asarray(np.where(rel.phase < 0.0, 0.0,
+                               SWING_GROUND * smootherstep(part) * (ground - body)))
 
 
 _SWING_CONSTS = _ByVariant(lambda field: (RELEASE_SPAN, LAND_PHASE, MIN_RELEASE, RATE_SPAN,

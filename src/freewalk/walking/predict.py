@@ -202,7 +202,14 @@ def _turn(options: WalkOptions, moment: Moment, arc: FloatArray, cycle: CycleSta
 def _ride(floor: Floor, frame: PathFrame) -> FloatArray:
     """(...) the world floor's height under the body for constraint 5: averaged over
     +-RIDE_SPAN of path around it."""
-    around = frame.position[..., None, :] + np.linspace(-RIDE_SPAN, RIDE_SPAN, RIDE_SAMPLES)[
-        :, None] * frame.forward[..., None, :]
+    return ride_at(floor, frame.position, frame.forward)
+
+
+def ride_at(floor: Floor, position: FloatArray, forward: FloatArray) -> FloatArray:
+    """(...) the world floor's height averaged over +-RIDE_SPAN along ``forward`` (..., 3)
+    around ``position`` (..., 3): the ground the body rides on (:func:`_ride`), or the same
+    mean ground anywhere else (a swinging foot's, constraint 5)."""
+    around = position[..., None, :] + np.linspace(-RIDE_SPAN, RIDE_SPAN, RIDE_SAMPLES)[
+        :, None] * forward[..., None, :]
     return np.asarray(np.mean(floor.height(around), axis=-1))
 
