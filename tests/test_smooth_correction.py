@@ -1186,6 +1186,10 @@ def test_the_bumpy_ramp_swings_its_toes_and_keeps_its_pelvis_off_the_clearance(
     # pelvis's preference leaves the clearance's lift out (PREFER_UNCLEARED)
     from freewalk.walking import plan
 
+    # (session 24's swing raised to the mean ground, SWING_GROUND, takes over part of what
+    # these two did: with it the jitter 2.092 against 2.157 without them, 0.099 apart without
+    # it; off in both, this measures them)
+    monkeypatch.setattr(plan, "SWING_GROUND", 0.0)
     floor = ramp_and_bumps()
     kw: dict[str, Any] = {"vr": parse_schedule(1.0), "floor": floor}
     coach = walk_clip(6.0, 60, constraint=0, **kw)
