@@ -346,6 +346,12 @@ LEAVE_LIFT = 0.00075
 (:func:`_leaving`; 0: none, as before session 14: its toes held on the floor to the last
 frame, then stepped through the 5 mm contact band). 1.5 mm before session 15's toes' lift
 (LEAVE_TOES), which does the rest."""
+LEAVE_FIELD = True
+"""A foot about to take off from a height field rises first too (:func:`_leaving`, LEAVE_LIFT
+and LEAVE_TOES over the ground under its targets; session 24; False: straight from the
+field into its swing's clearance, as before). On the bumpy ramp its toes had left the
+field in a step: VR 0.3 / 0.6 2.362 / 1.866 -> 2.081 / 1.771 times the coach's jitter,
+the other four within 0.01, jumps, slides and landings as before."""
 LEAVE_LIFT_FLAT = 0.0015
 """LEAVE_LIFT under constraint 4 (whose flat foot is let go by its own filter, and which keeps
 session 14's take-off: the toes' lift, LEAVE_TOES, cost it 1.483 -> 1.500 on the six clips)."""
@@ -2448,7 +2454,7 @@ def _targets_staged(ch: Chunk, off: FloatArray, rel: Release) -> Targets:
         u = smootherstep(clip(rel.part / TOES_UP_FIELD_SPAN, 0.0, 1.0))
         need = need * (1.0 - (1.0 - TOES_UP_FIELD_SHARE) * u)
     toes_up, toes_carry = _toes_up(ch, need, swinging, rel, pts[..., 0, 2] - pts[..., 3, 2])
-    leaving = (_level(fl) and max(LEAVE_LIFT, LEAVE_LIFT_FLAT, LEAVE_TOES) > 0.0
+    leaving = ((_level(fl) or LEAVE_FIELD) and max(LEAVE_LIFT, LEAVE_LIFT_FLAT, LEAVE_TOES) > 0.0
                and not ch.variant.phases)
     if leaving:
         leave_up, leave_tilt = _leaving(ch, np.min(pts[..., 2] - ground, -1))
