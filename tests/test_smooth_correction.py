@@ -2752,3 +2752,59 @@ def test_the_roll_over_the_toes_turns_the_foot_about_its_held_extremity() -> Non
         np.testing.assert_allclose(after[3], before[3], atol=1e-12)  # the extremity held
         assert after[0, 2] > before[0, 2] + 0.02  # the heel up
         assert out[0, j, 6] == off[0, j, 6]
+
+
+def _bumpy_ramp_case(monkeypatch: pytest.MonkeyPatch, vr: float, **consts: object
+                     ) -> tuple[SmoothnessMeasures, ContactMeasures]:
+    """The bumpy ramp (constraint 5) at ``vr`` for 6 s with the plan's ``consts`` set."""
+    from freewalk.walking import plan
+
+    for name, value in consts.items():
+        monkeypatch.setattr(plan, name, value)
+    floor = ramp_and_bumps()
+    kw: dict[str, Any] = {"vr": parse_schedule(vr), "floor": floor}
+    coach = walk_clip(6.0, 60, constraint=0, **kw)
+    m = walk_clip(6.0, 60, constraint=5, **kw)
+    return smoothness_measures(m, coach), contact_measures(m, floor)
+
+
+def test_the_bumpy_ramp_lays_its_swing_on_the_mean_ground(monkeypatch: pytest.MonkeyPatch
+                                                          ) -> None:
+    # session 24: on the 10 % ramp the coach's swinging foot rides with the body and sinks
+    # 4 cm below the floor ahead of it by its landing; the clearance caught it in its last
+    # dozen frames, tracing the ground under its points (the swing knee's correction 6.2 deg
+    # in a frame at VR 1.4). Raised by half the mean ground's rise between the body and the
+    # foot over its swing (SWING_GROUND), the foot comes down onto the slope: VR 0.6 / 1.4
+    # jumps 3.80 / 6.15 -> 2.84 / 5.01 deg, jitter 1.776 / 1.884 -> 1.738 / 1.853 x, VR 0.6's
+    # pop 1.19 -> 1.01 x; landings, slides, penetration and RMSE as before
+    from freewalk.walking import plan
+
+    share = plan.SWING_GROUND
+    for vr in (0.6, 1.4):
+        s, r = _bumpy_ramp_case(monkeypatch, vr, SWING_GROUND=share)
+        s0, r0 = _bumpy_ramp_case(monkeypatch, vr, SWING_GROUND=0.0)
+        assert r.correction_jump_deg < r0.correction_jump_deg - 0.5, (vr, r, r0)
+        assert s.jitter_ratio < s0.jitter_ratio - 0.02, (vr, s, s0)
+        assert s.pop_ratio <= s0.pop_ratio + 0.02, (vr, s, s0)
+        assert s.landing_excess_mm <= s0.landing_excess_mm + 0.1, (vr, s, s0)
+        assert r.penetration_mm <= 1.0, (vr, r)
+        assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.05, (vr, r, r0)
+        assert r.sliding_mean_mm <= r0.sliding_mean_mm + 0.01, (vr, r, r0)
+        assert r.sliding_max_mm <= r0.sliding_max_mm + 0.01, (vr, r, r0)
+
+
+def test_a_foot_leaving_the_bumpy_ramp_rises_first(monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 24: a foot leaving a height field now rises first, as on a level floor
+    # (LEAVE_FIELD: the leave lift and the toes' lift over the ground under its targets);
+    # before, its toes stepped from the field into the swing's clearance. VR 0.6: jitter
+    # 1.857 -> 1.738 x, the rest as before
+    s, r = _bumpy_ramp_case(monkeypatch, 0.6, LEAVE_FIELD=True)
+    s0, r0 = _bumpy_ramp_case(monkeypatch, 0.6, LEAVE_FIELD=False)
+    assert s.jitter_ratio < s0.jitter_ratio - 0.05, (s, s0)
+    assert s.pop_ratio <= s0.pop_ratio + 0.02, (s, s0)
+    assert r.correction_jump_deg <= r0.correction_jump_deg + 0.1, (r, r0)
+    assert s.landing_excess_mm <= s0.landing_excess_mm + 0.1, (s, s0)
+    assert r.penetration_mm <= 1.0, r
+    assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.05, (r, r0)
+    assert r.sliding_mean_mm <= r0.sliding_mean_mm + 0.01, (r, r0)
+    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.01, (r, r0)
