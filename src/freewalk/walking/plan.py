@@ -30,7 +30,7 @@ from freewalk.model.floor import FlatFloor, Floor, LevelFloor
 from freewalk.model.motor import LEG_FRACTION, PAPER_LAWS
 from freewalk.model.rows import broadcast_shape, contiguous, contiguous_rows
 from freewalk.walking.ik import DZ_LIMIT, LegGeometry, LegState, leg_fk
-from freewalk.walking.predict import Prediction, ride_at
+from freewalk.walking.predict import Prediction, ride_points
 from freewalk.walking.smooth import (
     LOOKAHEAD_BINS,
     clip,
@@ -2371,10 +2371,17 @@ def _swing_ground(ch: Chunk, rel: Release) -> FloatArray:
     swing's part (0 at take-off, where the release's move holds the foot on its anchor; all
     of it at the planned landing). A foot ahead of the body on a rise comes down onto the
     slope along its swing, not caught by its clearance in the last frames."""
-    fl, fwd = ch.pred.floor, ch.pred.frame.forward
-    body = ride_at(fl, ch.pred.frame.position, fwd)[..., None]
-    mean = ride_at(fl, ch.ball, fwd[..., None, :])
-    heel = fl.height(ch.sites[..., 0, :])
+    fwd = ch.pred.frame.forward
+    # (the floor's heights around the body and the coach's balls and under its heels in one
+    # call: :func:`~freewalk.walking.predict.ride_at`'s means of the first two)
+    parts = (ride_points(ch.pred.frame.position, fwd), ride_points(ch.ball, fwd[..., None, :]),
+             ch.sites[..., 0, :])
+    heights = ch.pred.floor.height(np.concatenate([x.reshape(-1, 3) for x in parts]))
+    cut = np.cumsum([x.size // 3 for x in parts])
+    body_h, ball_h, heel_h = np.split(heights, cut[:2])
+    body = np.mean(body_h.reshape(parts[0].shape[:-1]), axis=-1)[..., None]
+    mean = np.mean(ball_h.reshape(parts[1].shape[:-1]), axis=-1)
+    heel = heel_h.reshape(parts[2].shape[:-1])
     part = clip(rel.part, 0.0, 1.0)
     landing = smootherstep(clip((part - 1.0 + APPROACH) / APPROACH, 0.0, 1.0))
     ground = mean + landing * (heel - mean)

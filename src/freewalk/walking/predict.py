@@ -209,7 +209,11 @@ def ride_at(floor: Floor, position: FloatArray, forward: FloatArray) -> FloatArr
     """(...) the world floor's height averaged over +-RIDE_SPAN along ``forward`` (..., 3)
     around ``position`` (..., 3): the ground the body rides on (:func:`_ride`), or the same
     mean ground anywhere else (a swinging foot's, constraint 5)."""
-    around = position[..., None, :] + np.linspace(-RIDE_SPAN, RIDE_SPAN, RIDE_SAMPLES)[
-        :, None] * forward[..., None, :]
-    return np.asarray(np.mean(floor.height(around), axis=-1))
+    return np.asarray(np.mean(floor.height(ride_points(position, forward)), axis=-1))
+
+
+def ride_points(position: FloatArray, forward: FloatArray) -> FloatArray:
+    """(..., RIDE_SAMPLES, 3) the points :func:`ride_at` averages the floor's height over."""
+    return np.asarray(position[..., None, :] + np.linspace(-RIDE_SPAN, RIDE_SPAN, RIDE_SAMPLES)[
+        :, None] * forward[..., None, :])
 
