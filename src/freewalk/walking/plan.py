@@ -341,6 +341,11 @@ swing knee's correction changed by 6 deg in a frame). 0: none, as before. Half o
 clearance keeps the rest (all of it lifted the swing above its coach's by more than the
 floor asks: RMSE to the coach +0.15-0.46 deg, VR 1.8 past 5; 0.25 / 0.75 measured, session
 24 in docs/correction.md)."""
+SWING_GROUND_FAST_FC = (1.3, 1.45)
+"""Cycle frequencies fc (Hz, read from the support's share as :func:`_fast_share` reads it)
+over which SWING_GROUND falls to 0 (a smootherstep): VR 1.8 walks at 1.22 with all of it, VR
+2.5 at 1.48 without it (there it took the bumpy ramp 2.445 -> 2.485 times its coach's jitter
+and 6.00 -> 6.09 deg from its coach, its jumps the same)."""
 LEAVE_LIFT = 0.00075
 """Metres a foot about to take off is lifted straight up by the end of its support state
 (:func:`_leaving`; 0: none, as before session 14: its toes held on the floor to the last
@@ -2365,12 +2370,14 @@ def _swing_offset(ch: Chunk, rel: Release) -> FloatArray:
 
 def _swing_ground(ch: Chunk, rel: Release) -> FloatArray:
     """On a height field (constraint 5): how far (F, ..., 2) a swinging foot is raised to the
-    mean ground ahead of or behind the body: SWING_GROUND of the floor's height averaged
-    around its coach's ball (:func:`~freewalk.walking.predict.ride_at`, the body's own
-    averaging) less the height the body rides on, eased in along a smootherstep of the
-    swing's part (0 at take-off, where the release's move holds the foot on its anchor; all
-    of it at the planned landing). A foot ahead of the body on a rise comes down onto the
-    slope along its swing, not caught by its clearance in the last frames."""
+    ground it comes down on: SWING_GROUND of the floor's height averaged around its coach's
+    ball (as the body's, :func:`~freewalk.walking.predict.ride_at`), blended over the swing's
+    last APPROACH (a smootherstep, as :func:`_approach` tilts it) to the floor under its
+    coach's heel, less the height the body rides on; eased in along a smootherstep of the
+    swing's part (0 at take-off, where the release's move holds the foot on its anchor, all
+    of it at the planned landing); none in the fastest walks (SWING_GROUND_FAST_FC). A foot
+    ahead of the body on a rise comes down onto the slope along its swing, not caught by its
+    clearance in the last frames."""
     fwd = ch.pred.frame.forward
     # (the floor's heights around the body and the coach's balls and under its heels in one
     # call: :func:`~freewalk.walking.predict.ride_at`'s means of the first two)
@@ -2385,8 +2392,9 @@ def _swing_ground(ch: Chunk, rel: Release) -> FloatArray:
     part = clip(rel.part, 0.0, 1.0)
     landing = smootherstep(clip((part - 1.0 + APPROACH) / APPROACH, 0.0, 1.0))
     ground = mean + landing * (heel - mean)
-    return np.asarray(np.where(rel.phase < 0.0, 0.0,
-                               SWING_GROUND * smootherstep(part) * (ground - body)))
+    share = SWING_GROUND * (1.0 - _fast_share(np.asarray(ch.pred.stance)[..., None],
+                                              SWING_GROUND_FAST_FC))
+    return np.asarray(np.where(rel.phase < 0.0, 0.0, share * smootherstep(part) * (ground - body)))
 
 
 _SWING_CONSTS = _ByVariant(lambda field: (RELEASE_SPAN, LAND_PHASE, MIN_RELEASE, RATE_SPAN,
