@@ -2808,3 +2808,22 @@ def test_a_foot_leaving_the_bumpy_ramp_rises_first(monkeypatch: pytest.MonkeyPat
     assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.05, (r, r0)
     assert r.sliding_mean_mm <= r0.sliding_mean_mm + 0.01, (r, r0)
     assert r.sliding_max_mm <= r0.sliding_max_mm + 0.01, (r, r0)
+
+
+def test_a_foot_on_the_bumpy_ramp_rolls_over_its_held_toes_at_vr_1_8(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 24: session 23's roll over the held toes ahead of the take-off (TOES_ROLL, in
+    # its band of cycle frequencies: on the grid's bumpy ramp VR 1.8 only) on a height field
+    # too (TOES_ROLL_FIELD): the leg no longer lengthens against its coach's in the contact's
+    # last frames, and the walk keeps nearer its coach (6 s: RMSE 4.98 -> 4.90 deg, jitter
+    # 1.883 -> 1.878 x; 8 s, the grid's: 4.95 -> 4.84 deg, under issue 4's 5), no rougher
+    s, r = _bumpy_ramp_case(monkeypatch, 1.8, TOES_ROLL_FIELD=True)
+    s0, r0 = _bumpy_ramp_case(monkeypatch, 1.8, TOES_ROLL_FIELD=False)
+    assert r.coach_rmse_deg < r0.coach_rmse_deg - 0.05, (r, r0)
+    assert s.jitter_ratio <= s0.jitter_ratio + 0.005, (s, s0)
+    assert s.pop_ratio <= s0.pop_ratio + 0.02, (s, s0)
+    assert r.correction_jump_deg <= r0.correction_jump_deg + 0.1, (r, r0)
+    assert s.landing_excess_mm <= s0.landing_excess_mm + 0.1, (s, s0)
+    assert r.penetration_mm <= 1.0, r
+    assert r.sliding_mean_mm <= r0.sliding_mean_mm + 0.01, (r, r0)
+    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.01, (r, r0)

@@ -1899,6 +1899,11 @@ extremity, 30 mm under the floor, starts forward while the held one stays 7-9 cm
 a frame at VR 1.8 and its knee's correction changes by 3.3-4.1 deg in the last contact
 frame. Rolled further over the held toes, the ankle comes forward and up along its arc about
 them (they do not slide) and the leg shortens with its coach's. 0: none."""
+TOES_ROLL_FIELD = True
+"""The roll on a height field too (constraint 5; session 24; False: level floors only, as
+before). On the bumpy ramp only VR 1.8 walks in TOES_ROLL_FC: its RMSE to the coach 4.95 ->
+4.84 deg (issue 4's 5), jitter 1.859 -> 1.853 times its coach's, jump 6.01 -> 5.94 deg;
+pops, slides and landings the same."""
 TOES_ROLL_BEFORE = 0.15
 """Seconds before the support state's end from which that roll rises."""
 TOES_ROLL_AFTER = 0.15
@@ -1925,11 +1930,13 @@ def _toes_roll(ch: Chunk, off_s: FloatArray) -> FloatArray:
     and is gated by the cycle frequency (TOES_ROLL_FC). The extremity stays where it is held
     (the paper's support, 5.2: only the foot's pitch about its supporting point moves); the
     release (:func:`_release`) takes the rolled move and its rate at take-off, so no state is
-    added. Level floors, constraint 3 only (not a foot laid flat, a height field or a
-    mandatory support range). Compiled:
+    added. Level floors, constraint 3, and a height field under constraint 5
+    (TOES_ROLL_FIELD); not a foot laid flat or a mandatory support range. Compiled:
     :func:`freewalk.walking.toes_roll_kernel.toes_roll_rows`, one pass."""
     v = ch.variant
-    if TOES_ROLL == 0.0 or v.flat or v.uneven or v.phases or not _level(ch.pred.floor):
+    field = TOES_ROLL_FIELD and v.uneven
+    if TOES_ROLL == 0.0 or v.flat or v.phases or not (field or not v.uneven
+                                                      and _level(ch.pred.floor)):
         return off_s
     stance_all = np.asarray(ch.pred.stance)
     # (one walker's step: its one value, without a reduction's call)
