@@ -227,6 +227,8 @@ def test_release_of_real_walks_to_the_bit(constraint: int, walkers: int, bumpy: 
         if ch.variant.uneven:
             want = want + plan._approach(ch.sites, ch.ball, ch.st.foot_x, ch.pred.cycle.phase,
                                          rel.phase, ch.pred.heights, ch.pred.floor)
+            # (session 24: raised to the mean ground, NumPy's own stage)
+            want[..., 2] += plan._swing_ground(ch, rel)
         assert_same_bits(swing, np.asarray(want))
         swinging += int(np.count_nonzero(~ch.contact & (rel.progress < 1.0)))
     # (the walks' feet swing, fading: not only feet on the floor or at rest)

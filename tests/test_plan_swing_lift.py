@@ -223,7 +223,8 @@ def test_raised_of_real_walks_to_the_bit(constraint: int, walkers: int, bumpy: b
         w.step(1 / 60)
     monkeypatch.undo()
     assert len(seen) >= 90
-    assert any(s[5] is not None for s in seen) == (not bumpy)  # (leaving: level floors)
+    # (leaving: level floors, and a height field with LEAVE_FIELD, session 24)
+    assert any(s[5] is not None for s in seen) == (not bumpy or plan.LEAVE_FIELD)
     for args in seen:
         check_raised(*args)
 

@@ -2370,7 +2370,8 @@ def _swing_offset(ch: Chunk, rel: Release) -> FloatArray:
         # about its heel, as it does on the floor: the landing does not tilt it in one frame)
         off_w = off_w + _approach(ch.sites, ch.ball, ch.st.foot_x, ch.pred.cycle.phase,
                                   rel.phase, ch.pred.heights, ch.pred.floor)
-        if SWING_GROUND > 0.0:
+        if SWING_GROUND > 0.0 and not _level(ch.pred.floor):
+            # (on a level floor, the virtual one too, the mean ground is the same everywhere)
             off_w[..., 2] += _swing_ground(ch, rel)
     return np.asarray(off_w)
 
