@@ -30,7 +30,7 @@ from freewalk.model.floor import FlatFloor, Floor, LevelFloor
 from freewalk.model.motor import LEG_FRACTION, PAPER_LAWS
 from freewalk.model.rows import broadcast_shape, contiguous, contiguous_rows
 from freewalk.walking.ik import DZ_LIMIT, LegGeometry, LegState, leg_fk
-from freewalk.walking.predict import Prediction
+from freewalk.walking.predict import Prediction, ride_points
 from freewalk.walking.smooth import (
     LOOKAHEAD_BINS,
     clip,
@@ -344,11 +344,32 @@ with the knee and hip, whose lever is longer."""
 TOES_UP_FIELD_SPAN = 0.05
 """Part of the swing from its take-off over which that share falls from 1 (a smootherstep):
 the toes leave the field turning up, as on a level floor."""
+SWING_GROUND = 0.5
+"""On a height field (session 24): share of the mean ground's rise between the body and a
+swinging foot (the floor averaged as the body rides it, :func:`_swing_ground`) by which the
+foot is raised, eased in over its swing: it comes down onto a slope ahead, where its coach's
+foot, which rides with the body, sinks below the floor (4 cm at VR 1.4 on the 10 % ramp)
+and its clearance caught it within a dozen frames, tracing the ground under its points (the
+swing knee's correction changed by 6 deg in a frame). 0: none, as before. Half of it: the
+clearance keeps the rest (all of it lifted the swing above its coach's by more than the
+floor asks: RMSE to the coach +0.15-0.46 deg, VR 1.8 past 5; 0.25 / 0.75 measured, session
+24 in docs/correction.md)."""
+SWING_GROUND_FAST_FC = (1.3, 1.45)
+"""Cycle frequencies fc (Hz, read from the support's share as :func:`_fast_share` reads it)
+over which SWING_GROUND falls to 0 (a smootherstep): VR 1.8 walks at 1.22 with all of it, VR
+2.5 at 1.48 without it (there it took the bumpy ramp 2.445 -> 2.485 times its coach's jitter
+and 6.00 -> 6.09 deg from its coach, its jumps the same)."""
 LEAVE_LIFT = 0.00075
 """Metres a foot about to take off is lifted straight up by the end of its support state
 (:func:`_leaving`; 0: none, as before session 14: its toes held on the floor to the last
 frame, then stepped through the 5 mm contact band). 1.5 mm before session 15's toes' lift
 (LEAVE_TOES), which does the rest."""
+LEAVE_FIELD = True
+"""A foot about to take off from a height field rises first too (:func:`_leaving`, LEAVE_LIFT
+and LEAVE_TOES over the ground under its targets; session 24; False: straight from the
+field into its swing's clearance, as before). On the bumpy ramp its toes had left the
+field in a step: VR 0.3 / 0.6 2.362 / 1.866 -> 2.081 / 1.771 times the coach's jitter,
+the other four within 0.01, jumps, slides and landings as before."""
 LEAVE_LIFT_FLAT = 0.0015
 """LEAVE_LIFT under constraint 4 (whose flat foot is let go by its own filter, and which keeps
 session 14's take-off: the toes' lift, LEAVE_TOES, cost it 1.483 -> 1.500 on the six clips)."""
@@ -1953,6 +1974,11 @@ extremity, 30 mm under the floor, starts forward while the held one stays 7-9 cm
 a frame at VR 1.8 and its knee's correction changes by 3.3-4.1 deg in the last contact
 frame. Rolled further over the held toes, the ankle comes forward and up along its arc about
 them (they do not slide) and the leg shortens with its coach's. 0: none."""
+TOES_ROLL_FIELD = True
+"""The roll on a height field too (constraint 5; session 24; False: level floors only, as
+before). On the bumpy ramp only VR 1.8 walks in TOES_ROLL_FC: its RMSE to the coach 4.95 ->
+4.84 deg (issue 4's 5), jitter 1.859 -> 1.853 times its coach's, jump 6.01 -> 5.94 deg;
+pops, slides and landings the same."""
 TOES_ROLL_BEFORE = 0.15
 """Seconds before the support state's end from which that roll rises."""
 TOES_ROLL_AFTER = 0.15
@@ -1979,11 +2005,13 @@ def _toes_roll(ch: Chunk, off_s: FloatArray) -> FloatArray:
     and is gated by the cycle frequency (TOES_ROLL_FC). The extremity stays where it is held
     (the paper's support, 5.2: only the foot's pitch about its supporting point moves); the
     release (:func:`_release`) takes the rolled move and its rate at take-off, so no state is
-    added. Level floors, constraint 3 only (not a foot laid flat, a height field or a
-    mandatory support range). Compiled:
+    added. Level floors, constraint 3, and a height field under constraint 5
+    (TOES_ROLL_FIELD); not a foot laid flat or a mandatory support range. Compiled:
     :func:`freewalk.walking.toes_roll_kernel.toes_roll_rows`, one pass."""
     v = ch.variant
-    if TOES_ROLL == 0.0 or v.flat or v.uneven or v.phases or not _level(ch.pred.floor):
+    field = TOES_ROLL_FIELD and v.uneven
+    if TOES_ROLL == 0.0 or v.flat or v.phases or not (field or not v.uneven
+                                                      and _level(ch.pred.floor)):
         return off_s
     stance_all = np.asarray(ch.pred.stance)
     # (one walker's step: its one value, without a reduction's call)
@@ -2465,7 +2493,39 @@ def _swing_offset(ch: Chunk, rel: Release) -> FloatArray:
         # about its heel, as it does on the floor: the landing does not tilt it in one frame)
         off_w = off_w + _approach(ch.sites, ch.ball, ch.st.foot_x, ch.pred.cycle.phase,
                                   rel.phase, ch.pred.heights, ch.pred.floor)
+        if SWING_GROUND > 0.0 and not _level(ch.pred.floor):
+            # (on a level floor, the virtual one too, the mean ground is the same everywhere)
+            off_w[..., 2] += _swing_ground(ch, rel)
     return np.asarray(off_w)
+
+
+def _swing_ground(ch: Chunk, rel: Release) -> FloatArray:
+    """On a height field (constraint 5): how far (F, ..., 2) a swinging foot is raised to the
+    ground it comes down on: SWING_GROUND of the floor's height averaged around its coach's
+    ball (as the body's, :func:`~freewalk.walking.predict.ride_at`), blended over the swing's
+    last APPROACH (a smootherstep, as :func:`_approach` tilts it) to the floor under its
+    coach's heel, less the height the body rides on; eased in along a smootherstep of the
+    swing's part (0 at take-off, where the release's move holds the foot on its anchor, all
+    of it at the planned landing); none in the fastest walks (SWING_GROUND_FAST_FC). A foot
+    ahead of the body on a rise comes down onto the slope along its swing, not caught by its
+    clearance in the last frames."""
+    fwd = ch.pred.frame.forward
+    # (the floor's heights around the body and the coach's balls and under its heels in one
+    # call: :func:`~freewalk.walking.predict.ride_at`'s means of the first two)
+    parts = (ride_points(ch.pred.frame.position, fwd), ride_points(ch.ball, fwd[..., None, :]),
+             ch.sites[..., 0, :])
+    heights = ch.pred.floor.height(np.concatenate([x.reshape(-1, 3) for x in parts]))
+    cut = np.cumsum([x.size // 3 for x in parts])
+    body_h, ball_h, heel_h = np.split(heights, cut[:2])
+    body = np.mean(body_h.reshape(parts[0].shape[:-1]), axis=-1)[..., None]
+    mean = np.mean(ball_h.reshape(parts[1].shape[:-1]), axis=-1)
+    heel = heel_h.reshape(parts[2].shape[:-1])
+    part = clip(rel.part, 0.0, 1.0)
+    landing = smootherstep(clip((part - 1.0 + APPROACH) / APPROACH, 0.0, 1.0))
+    ground = mean + landing * (heel - mean)
+    share = SWING_GROUND * (1.0 - _fast_share(np.asarray(ch.pred.stance)[..., None],
+                                              SWING_GROUND_FAST_FC))
+    return np.asarray(np.where(rel.phase < 0.0, 0.0, share * smootherstep(part) * (ground - body)))
 
 
 _SWING_CONSTS = _ByVariant(lambda field: (RELEASE_SPAN, LAND_PHASE, MIN_RELEASE, RATE_SPAN,
@@ -2540,7 +2600,7 @@ def _targets_staged(ch: Chunk, off: FloatArray, rel: Release, lowest: BoolArray)
         u = smootherstep(clip(rel.part / TOES_UP_FIELD_SPAN, 0.0, 1.0))
         need = need * (1.0 - (1.0 - TOES_UP_FIELD_SHARE) * u)
     toes_up, toes_carry = _toes_up(ch, need, swinging, rel, pts[..., 0, 2] - pts[..., 3, 2])
-    leaving = (_level(fl) and max(LEAVE_LIFT, LEAVE_LIFT_FLAT, LEAVE_TOES) > 0.0
+    leaving = ((_level(fl) or LEAVE_FIELD) and max(LEAVE_LIFT, LEAVE_LIFT_FLAT, LEAVE_TOES) > 0.0
                and not ch.variant.phases)
     if leaving:
         leave_up, leave_tilt = _leaving(ch, np.min(pts[..., 2] - ground, -1))
