@@ -38,11 +38,11 @@ PACKAGE = Path(__file__).resolve().parent
 """The package's folder, where the kernel sources and their ``__pycache__`` folders are."""
 
 
-INLINED = ("lanes.py", "compiled.py")
+INLINED = ("lanes.py", "vectors.py", "compiled.py")
 """Modules that hold no kernel but code compiled into kernels (:mod:`freewalk.model.lanes`'
-intrinsics) or the options they are compiled with (this module's :func:`jit`: numba's cache
-is keyed on a kernel's own source, not on its options): their sources count as kernel
-sources, so an edit drops the caches too."""
+and :mod:`freewalk.model.vectors`' intrinsics) or the options they are compiled with (this
+module's :func:`jit`: numba's cache is keyed on a kernel's own source, not on its options):
+their sources count as kernel sources, so an edit drops the caches too."""
 
 
 def kernel_sources(root: Path) -> list[Path]:

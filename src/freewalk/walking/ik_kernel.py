@@ -45,6 +45,21 @@ from freewalk.checks import BoolArray, FloatArray
 from freewalk.compiled import jit as _jit
 from freewalk.compiled import parallel_jit as _parallel_jit
 from freewalk.model.fk_kernel import borrowed
+from freewalk.model.vectors import LANES
+from freewalk.model.vectors import add as q_add
+from freewalk.model.vectors import add_weighed as q_add_weighed
+from freewalk.model.vectors import any_weighed as q_any_weighed
+from freewalk.model.vectors import clip as q_clip
+from freewalk.model.vectors import cos as q_cos
+from freewalk.model.vectors import div as q_div
+from freewalk.model.vectors import load as q_load
+from freewalk.model.vectors import mul as q_mul
+from freewalk.model.vectors import neg as q_neg
+from freewalk.model.vectors import sin as q_sin
+from freewalk.model.vectors import splat as q_splat
+from freewalk.model.vectors import store as q_store
+from freewalk.model.vectors import sub as q_sub
+from freewalk.model.vectors import where_weighed as q_where_weighed
 from freewalk.threads import run
 
 F = TypeVar("F", bound=Callable[..., Any])
@@ -794,6 +809,547 @@ def _contact_miss(sites: FloatArray, point: FloatArray, contact: FloatArray) -> 
     return worst
 
 
+# --- Four walkers a register -------------------------------------------------------------
+# The frames solve of four warm walkers at once (:func:`_frames_lanes`): each value one
+# <4 x double> (:mod:`freewalk.model.vectors`), the walkers' rows gathered into a structure of
+# arrays whose last axis holds the lanes (flat indices below: a (2, 19, 8, LANES) array's
+# entry (s, r, j) at lane 0 is element ((s 19 + r) 8 + j) LANES). Each lane computes the row
+# functions' operations in their order (:func:`fk_row`, :func:`_errors_row`,
+# :func:`_weights_row`, :func:`jacobian_row`, :func:`_leg_system`, :func:`_schur`,
+# :func:`_hold_knees`, :func:`_solve_row`), so each walker's result has the row kernel's
+# bits; where the row kernel skips a task row without a weight, a lane adds +0
+# (:func:`freewalk.model.vectors.add_weighed`) and a row without a weight in any lane is
+# skipped.
+
+@_jit
+def _ld(a: FloatArray, i: int) -> Any:
+    """The four lanes of entry ``i`` (flat, lanes excluded) of a lanes-last array."""
+    return q_load(a, i * LANES)
+
+
+@_jit
+def _st(a: FloatArray, i: int, v: Any) -> None:
+    """Write the four lanes ``v`` at entry ``i`` (flat, lanes excluded)."""
+    q_store(a, i * LANES, v)
+
+
+@_jit
+def _turn_x_lanes(r: Any, c: Any, s: Any) -> Any:
+    """:func:`_turn_x` of four lanes (``r`` nine quads)."""
+    r0, r1, r2, r3, r4, r5, r6, r7, r8 = r
+    return (r0, q_add(q_mul(r1, c), q_mul(r2, s)), q_sub(q_mul(r2, c), q_mul(r1, s)),
+            r3, q_add(q_mul(r4, c), q_mul(r5, s)), q_sub(q_mul(r5, c), q_mul(r4, s)),
+            r6, q_add(q_mul(r7, c), q_mul(r8, s)), q_sub(q_mul(r8, c), q_mul(r7, s)))
+
+
+@_jit
+def _turn_y_lanes(r: Any, c: Any, s: Any) -> Any:
+    """:func:`_turn_y` of four lanes."""
+    r0, r1, r2, r3, r4, r5, r6, r7, r8 = r
+    return (q_sub(q_mul(r0, c), q_mul(r2, s)), r1, q_add(q_mul(r2, c), q_mul(r0, s)),
+            q_sub(q_mul(r3, c), q_mul(r5, s)), r4, q_add(q_mul(r5, c), q_mul(r3, s)),
+            q_sub(q_mul(r6, c), q_mul(r8, s)), r7, q_add(q_mul(r8, c), q_mul(r6, s)))
+
+
+@_jit
+def _turn_z_lanes(r: Any, c: Any, s: Any) -> Any:
+    """:func:`_turn_z` of four lanes."""
+    r0, r1, r2, r3, r4, r5, r6, r7, r8 = r
+    return (q_add(q_mul(r0, c), q_mul(r1, s)), q_sub(q_mul(r1, c), q_mul(r0, s)), r2,
+            q_add(q_mul(r3, c), q_mul(r4, s)), q_sub(q_mul(r4, c), q_mul(r3, s)), r5,
+            q_add(q_mul(r6, c), q_mul(r7, s)), q_sub(q_mul(r7, c), q_mul(r6, s)), r8)
+
+
+@_jit
+def _place_lanes(o: Any, r: Any, offset: FloatArray, h: Any) -> Any:
+    """:func:`_place` of four lanes (``o`` three quads, ``offset`` the same for all)."""
+    o0, o1, o2 = q_splat(offset[0]), q_splat(offset[1]), q_splat(offset[2])
+    return (q_add(o[0], q_mul(q_add(q_add(q_mul(r[0], o0), q_mul(r[1], o1)), q_mul(r[2], o2)), h)),
+            q_add(o[1], q_mul(q_add(q_add(q_mul(r[3], o0), q_mul(r[4], o1)), q_mul(r[5], o2)), h)),
+            q_add(o[2], q_mul(q_add(q_add(q_mul(r[6], o0), q_mul(r[7], o1)), q_mul(r[8], o2)), h)))
+
+
+@_jit
+def _st_point(a: FloatArray, i: int, p: Any) -> None:
+    """Write the point ``p`` (three quads) at entries i, i + 1, i + 2."""
+    _st(a, i, p[0])
+    _st(a, i + 1, p[1])
+    _st(a, i + 2, p[2])
+
+
+@_jit
+def _st_column(a: FloatArray, i: int, r: Any, col: int, sign: float) -> None:
+    """:func:`_store_column` of four lanes at entries i to i + 2."""
+    sg = q_splat(sign)
+    _st(a, i, q_mul(sg, r[col]))
+    _st(a, i + 1, q_mul(sg, r[3 + col]))
+    _st(a, i + 2, q_mul(sg, r[6 + col]))
+
+
+@_jit
+def _fk_lanes(geo: FloatArray, root: FloatArray, rr: FloatArray, q: FloatArray, h: FloatArray,
+              sites: FloatArray, frames: FloatArray, axes: FloatArray, pivots: FloatArray,
+              trig: FloatArray | None = None, sites_only: bool = False) -> None:
+    """:func:`fk_row` of four lanes: ``root`` (3, LANES), ``rr`` (9, LANES) the rotation's
+    entries row by row, ``q`` (2, 7, LANES), ``h`` (LANES); writes ``sites`` (2, 4, 3,
+    LANES) and, but with ``sites_only``, ``frames`` (2, 3, 3, LANES), ``axes`` and
+    ``pivots`` (2, 7, 3, LANES); where given, ``trig`` (2, 7, 2, LANES)."""
+    r_root = (_ld(rr, 0), _ld(rr, 1), _ld(rr, 2), _ld(rr, 3), _ld(rr, 4), _ld(rr, 5),
+              _ld(rr, 6), _ld(rr, 7), _ld(rr, 8))
+    origin = (_ld(root, 0), _ld(root, 1), _ld(root, 2))
+    hv = _ld(h, 0)
+    for s in range(2):
+        sg = SIGN[s]
+        a0 = q_mul(q_splat(-sg), _ld(q, 7 * s))
+        a1 = q_neg(_ld(q, 7 * s + 1))
+        a2 = q_mul(q_splat(sg), _ld(q, 7 * s + 2))
+        a3 = _ld(q, 7 * s + 3)
+        a4 = q_neg(_ld(q, 7 * s + 4))
+        a5 = q_neg(_ld(q, 7 * s + 5))
+        a6 = q_mul(q_splat(-sg), _ld(q, 7 * s + 6))
+        c0, s0 = q_cos(a0), q_sin(a0)
+        c1, s1 = q_cos(a1), q_sin(a1)
+        c2, s2 = q_cos(a2), q_sin(a2)
+        c3, s3 = q_cos(a3), q_sin(a3)
+        c4, s4 = q_cos(a4), q_sin(a4)
+        c5, s5 = q_cos(a5), q_sin(a5)
+        c6, s6 = q_cos(a6), q_sin(a6)
+        r_add = _turn_x_lanes(r_root, c0, s0)
+        r_flex = _turn_y_lanes(r_add, c1, s1)
+        r_up = _turn_z_lanes(r_flex, c2, s2)
+        r_knee = _turn_y_lanes(r_up, c3, s3)
+        r_mid = _turn_y_lanes(r_knee, c4, s4)
+        r_foot = _turn_x_lanes(r_mid, c6, s6)
+        r_toe = _turn_y_lanes(r_foot, c5, s5)
+        if trig is not None:
+            t = 14 * s
+            _st(trig, t, c0)
+            _st(trig, t + 1, s0)
+            _st(trig, t + 2, c1)
+            _st(trig, t + 3, s1)
+            _st(trig, t + 4, c2)
+            _st(trig, t + 5, s2)
+            _st(trig, t + 6, c3)
+            _st(trig, t + 7, s3)
+            _st(trig, t + 8, c4)
+            _st(trig, t + 9, s4)
+            _st(trig, t + 10, c5)
+            _st(trig, t + 11, s5)
+            _st(trig, t + 12, c6)
+            _st(trig, t + 13, s6)
+        hip = _place_lanes(origin, r_root, geo[0, s], hv)
+        knee = _place_lanes(hip, r_up, geo[1, s], hv)
+        ankle = _place_lanes(knee, r_knee, geo[2, s], hv)
+        toe = _place_lanes(ankle, r_foot, geo[3, s], hv)
+        b = 12 * s
+        _st_point(sites, b, _place_lanes(ankle, r_foot, geo[4, s], hv))
+        _st_point(sites, b + 3, _place_lanes(ankle, r_foot, geo[5, s], hv))
+        _st_point(sites, b + 6, toe)
+        _st_point(sites, b + 9, _place_lanes(toe, r_toe, geo[6, s], hv))
+        if sites_only:
+            continue
+        p = 21 * s
+        _st_point(pivots, p, hip)
+        _st_point(pivots, p + 3, hip)
+        _st_point(pivots, p + 6, hip)
+        _st_point(pivots, p + 9, knee)
+        _st_point(pivots, p + 12, ankle)
+        _st_point(pivots, p + 15, toe)
+        _st_point(pivots, p + 18, ankle)
+        f = 9 * s
+        _st_column(frames, f, r_foot, 0, 1.0)
+        _st_column(frames, f + 3, r_toe, 0, 1.0)
+        _st_column(frames, f + 6, r_foot, 1, 1.0)
+        _st_column(axes, p, r_root, 0, -sg)
+        _st_column(axes, p + 3, r_add, 1, -1.0)
+        _st_column(axes, p + 6, r_up, 2, sg)
+        _st_column(axes, p + 9, r_up, 1, 1.0)
+        _st_column(axes, p + 12, r_knee, 1, -1.0)
+        _st_column(axes, p + 15, r_foot, 1, -1.0)
+        _st_column(axes, p + 18, r_foot, 0, -sg)
+
+
+@_jit
+def _errors_lanes(sites: FloatArray, frames: FloatArray, point: FloatArray, site_w: FloatArray,
+                  lateral: FloatArray, foot: FloatArray, err: FloatArray) -> None:
+    """:func:`_errors_row` of four lanes: ``point``, ``site_w`` (2, 4, 3, LANES),
+    ``lateral`` (2, 3, LANES), ``foot`` (2, 6, LANES); writes ``err`` (2, 19, LANES)."""
+    for s in range(2):
+        for k in range(4):
+            for c in range(3):
+                i = 12 * s + 3 * k + c
+                _st(err, N_ROWS * s + 3 * k + c, q_sub(_ld(point, i), _ld(sites, i)))
+            _st(err, N_ROWS * s + 12 + k,
+                q_sub(_ld(site_w, 12 * s + 3 * k + 1), _ld(sites, 12 * s + 3 * k + 2)))
+        blend = _ld(foot, 6 * s + 3)
+        held = q_splat(0.0)
+        for c in range(3):
+            f0 = _ld(frames, 9 * s + c)
+            f1 = _ld(frames, 9 * s + 3 + c)
+            held = q_add(held, q_mul(q_add(f0, q_mul(blend, q_sub(f1, f0))),
+                                     _ld(lateral, 3 * s + c)))
+        _st(err, N_ROWS * s + 16, q_sub(_ld(foot, 6 * s), _ld(frames, 9 * s + 2)))
+        _st(err, N_ROWS * s + 17, q_neg(held))
+        _st(err, N_ROWS * s + 18, q_sub(_ld(foot, 6 * s + 4), _ld(frames, 9 * s + 8)))
+
+
+@_jit
+def _weights_lanes(site_w: FloatArray, foot: FloatArray, active: FloatArray, w: FloatArray
+                   ) -> None:
+    """:func:`_weights_row` of four lanes: writes ``w`` (2, 19, LANES)."""
+    for s in range(2):
+        on = _ld(active, s)
+        for k in range(4):
+            point_w = q_mul(_ld(site_w, 12 * s + 3 * k), on)
+            for c in range(3):
+                _st(w, N_ROWS * s + 3 * k + c, point_w)
+            _st(w, N_ROWS * s + 12 + k, q_mul(_ld(site_w, 12 * s + 3 * k + 2), on))
+        _st(w, N_ROWS * s + 16, q_mul(_ld(foot, 6 * s + 1), on))
+        _st(w, N_ROWS * s + 17, q_mul(_ld(foot, 6 * s + 2), on))
+        _st(w, N_ROWS * s + 18, q_mul(_ld(foot, 6 * s + 5), on))
+
+
+@_jit
+def _jacobian_lanes(sites: FloatArray, frames: FloatArray, axes: FloatArray, pivots: FloatArray,
+                    lateral: FloatArray, foot: FloatArray, jac: FloatArray, w: FloatArray
+                    ) -> None:
+    """:func:`jacobian_row` with the weights of four lanes: writes ``jac`` (2, 19, 8, LANES);
+    a lane whose yaw row weighs 0 has that row's rates +0."""
+    zero = q_splat(0.0)
+    one = q_splat(1.0)
+    for s in range(2):
+        blend = _ld(foot, 6 * s + 3)
+        lx, ly, lz = _ld(lateral, 3 * s), _ld(lateral, 3 * s + 1), _ld(lateral, 3 * s + 2)
+        yaw_w = _ld(w, N_ROWS * s + 17)
+        f0 = (_ld(frames, 9 * s), _ld(frames, 9 * s + 1), _ld(frames, 9 * s + 2))
+        f1 = (_ld(frames, 9 * s + 3), _ld(frames, 9 * s + 4), _ld(frames, 9 * s + 5))
+        f2 = (_ld(frames, 9 * s + 6), _ld(frames, 9 * s + 7), _ld(frames, 9 * s + 8))
+        base = N_ROWS * (N_Q + 1) * s
+        for j in range(N_Q):
+            a = 21 * s + 3 * j
+            ax, ay, az = _ld(axes, a), _ld(axes, a + 1), _ld(axes, a + 2)
+            px, py, pz = _ld(pivots, a), _ld(pivots, a + 1), _ld(pivots, a + 2)
+            for k in range(4):
+                if j == TOE and k < 3:
+                    dx = dy = dz = zero
+                else:
+                    i = 12 * s + 3 * k
+                    rx = q_sub(_ld(sites, i), px)
+                    ry = q_sub(_ld(sites, i + 1), py)
+                    rz = q_sub(_ld(sites, i + 2), pz)
+                    dx = q_sub(q_mul(ay, rz), q_mul(az, ry))
+                    dy = q_sub(q_mul(az, rx), q_mul(ax, rz))
+                    dz = q_sub(q_mul(ax, ry), q_mul(ay, rx))
+                _st(jac, base + 3 * k * 8 + j, dx)
+                _st(jac, base + (3 * k + 1) * 8 + j, dy)
+                _st(jac, base + (3 * k + 2) * 8 + j, dz)
+                _st(jac, base + (12 + k) * 8 + j, dz)
+            if j == TOE:
+                fz = side_z = fx = fy = zero
+            else:
+                fz = q_sub(q_mul(ax, f0[1]), q_mul(ay, f0[0]))
+                side_z = q_sub(q_mul(ax, f2[1]), q_mul(ay, f2[0]))
+                fx = q_sub(q_mul(ay, f0[2]), q_mul(az, f0[1]))
+                fy = q_sub(q_mul(az, f0[0]), q_mul(ax, f0[2]))
+            _st(jac, base + 16 * 8 + j, fz)
+            _st(jac, base + 18 * 8 + j, side_z)
+            tx = q_sub(q_mul(ay, f1[2]), q_mul(az, f1[1]))
+            ty = q_sub(q_mul(az, f1[0]), q_mul(ax, f1[2]))
+            tz = q_sub(q_mul(ax, f1[1]), q_mul(ay, f1[0]))
+            yaw = q_add(q_add(q_mul(q_add(fx, q_mul(blend, q_sub(tx, fx))), lx),
+                              q_mul(q_add(fy, q_mul(blend, q_sub(ty, fy))), ly)),
+                        q_mul(q_add(fz, q_mul(blend, q_sub(tz, fz))), lz))
+            _st(jac, base + 17 * 8 + j, q_where_weighed(yaw_w, yaw))
+        for r in range(N_ROWS):
+            _st(jac, base + r * 8 + N_Q, zero)
+        for k in range(4):
+            _st(jac, base + (3 * k + 2) * 8 + N_Q, one)
+            _st(jac, base + (12 + k) * 8 + N_Q, one)
+
+
+@_jit
+def _leg_system_lanes(jac: FloatArray, w: FloatArray, err: FloatArray, q_coach: FloatArray,
+                      q: FloatArray, stiffness: FloatArray, lam2: float, scale: float,
+                      attraction: float, m: FloatArray) -> None:
+    """:func:`_leg_system` (without dz's row) of one leg of four lanes: ``jac`` (19, 8,
+    LANES), ``w`` and ``err`` (19, LANES), ``q_coach`` and ``q`` (7, LANES); writes ``m``
+    (8, 9, LANES)."""
+    for d in range(N_DENSE):
+        col = DENSE[d]
+        a0 = a1 = a2 = a3 = a4 = a5 = a6 = q_splat(0.0)
+        for r in range(N_ROWS):
+            wr = _ld(w, r)
+            if not q_any_weighed(wr):
+                continue
+            wk = q_mul(_ld(jac, r * 8 + col), wr)
+            a0 = q_add_weighed(a0, wk, _ld(jac, r * 8), wr)
+            a1 = q_add_weighed(a1, wk, _ld(jac, r * 8 + 1), wr)
+            a2 = q_add_weighed(a2, wk, _ld(jac, r * 8 + 2), wr)
+            a3 = q_add_weighed(a3, wk, _ld(jac, r * 8 + 3), wr)
+            a4 = q_add_weighed(a4, wk, _ld(jac, r * 8 + 4), wr)
+            a5 = q_add_weighed(a5, wk, _ld(jac, r * 8 + 6), wr)
+            a6 = q_add_weighed(a6, wk, _ld(err, r), wr)
+        i = d if d < TOE else d + 1
+        _st(m, i * 9, a0)
+        _st(m, i * 9 + 1, a1)
+        _st(m, i * 9 + 2, a2)
+        _st(m, i * 9 + 3, a3)
+        _st(m, i * 9 + 4, a4)
+        _st(m, i * 9 + 6, a5)
+        _st(m, i * 9 + N_Q + 1, a6)
+    _sparse_column_lanes(jac, w, err, TOE, TOE_ROWS, m, True)
+    _sparse_column_lanes(jac, w, err, N_Q, DZ_ROWS, m, False)
+    pull = q_splat(attraction)
+    for i in range(N_Q):
+        reg = q_splat(stiffness[i] * lam2 * scale)
+        _st(m, i * 9 + i, q_add(_ld(m, i * 9 + i), reg))
+        _st(m, i * 9 + N_Q + 1, q_add(_ld(m, i * 9 + N_Q + 1),
+                                      q_mul(q_mul(reg, q_sub(_ld(q_coach, i), _ld(q, i))), pull)))
+
+
+@_jit
+def _sparse_column_lanes(jac: FloatArray, w: FloatArray, err: FloatArray, col: int,
+                         nonzero: tuple[int, ...], m: FloatArray, own_row: bool) -> None:
+    """:func:`_sparse_column` of four lanes."""
+    d0 = d1 = d2 = d3 = d4 = d6 = q_splat(0.0)
+    a0 = a1 = a2 = a3 = a4 = a5 = a6 = a7 = a8 = q_splat(0.0)
+    for r in nonzero:
+        wr = _ld(w, r)
+        if not q_any_weighed(wr):
+            continue
+        jc = _ld(jac, r * 8 + col)
+        j0, j1, j2, j3 = _ld(jac, r * 8), _ld(jac, r * 8 + 1), _ld(jac, r * 8 + 2), _ld(
+            jac, r * 8 + 3)
+        j4, j5, j6, j7 = _ld(jac, r * 8 + 4), _ld(jac, r * 8 + 5), _ld(jac, r * 8 + 6), _ld(
+            jac, r * 8 + 7)
+        d0 = q_add_weighed(d0, q_mul(j0, wr), jc, wr)
+        d1 = q_add_weighed(d1, q_mul(j1, wr), jc, wr)
+        d2 = q_add_weighed(d2, q_mul(j2, wr), jc, wr)
+        d3 = q_add_weighed(d3, q_mul(j3, wr), jc, wr)
+        d4 = q_add_weighed(d4, q_mul(j4, wr), jc, wr)
+        d6 = q_add_weighed(d6, q_mul(j6, wr), jc, wr)
+        wc = q_mul(jc, wr)
+        if own_row:
+            a0 = q_add_weighed(a0, wc, j0, wr)
+            a1 = q_add_weighed(a1, wc, j1, wr)
+            a2 = q_add_weighed(a2, wc, j2, wr)
+            a3 = q_add_weighed(a3, wc, j3, wr)
+            a4 = q_add_weighed(a4, wc, j4, wr)
+            a5 = q_add_weighed(a5, wc, j5, wr)
+            a6 = q_add_weighed(a6, wc, j6, wr)
+        a7 = q_add_weighed(a7, wc, j7, wr)
+        a8 = q_add_weighed(a8, wc, _ld(err, r), wr)
+    _st(m, col, d0)
+    _st(m, 9 + col, d1)
+    _st(m, 18 + col, d2)
+    _st(m, 27 + col, d3)
+    _st(m, 36 + col, d4)
+    _st(m, 54 + col, d6)
+    if own_row:
+        _st(m, col * 9, a0)
+        _st(m, col * 9 + 1, a1)
+        _st(m, col * 9 + 2, a2)
+        _st(m, col * 9 + 3, a3)
+        _st(m, col * 9 + 4, a4)
+        _st(m, col * 9 + 5, a5)
+        _st(m, col * 9 + 6, a6)
+    _st(m, col * 9 + N_Q, a7)
+    _st(m, col * 9 + N_Q + 1, a8)
+
+
+@_jit
+def _eliminate_lanes(m: FloatArray) -> None:
+    """:func:`_eliminate` of four lanes (``m`` (8, 9, LANES))."""
+    for k in range(N_Q):
+        inv = _ld(m, k * 9 + k)
+        f0, f1, f2, f3 = _ld(m, k), _ld(m, 9 + k), _ld(m, 18 + k), _ld(m, 27 + k)
+        f4, f5, f6 = _ld(m, 36 + k), _ld(m, 45 + k), _ld(m, 54 + k)
+        for j in range(k + 1, N_Q + 2):
+            pj = q_div(_ld(m, k * 9 + j), inv)
+            _st(m, k * 9 + j, pj)
+            if k != 0:
+                _st(m, j, q_sub(_ld(m, j), q_mul(f0, pj)))
+            if k != 1:
+                _st(m, 9 + j, q_sub(_ld(m, 9 + j), q_mul(f1, pj)))
+            if k != 2:
+                _st(m, 18 + j, q_sub(_ld(m, 18 + j), q_mul(f2, pj)))
+            if k != 3:
+                _st(m, 27 + j, q_sub(_ld(m, 27 + j), q_mul(f3, pj)))
+            if k != 4:
+                _st(m, 36 + j, q_sub(_ld(m, 36 + j), q_mul(f4, pj)))
+            if k != 5:
+                _st(m, 45 + j, q_sub(_ld(m, 45 + j), q_mul(f5, pj)))
+            if k != 6:
+                _st(m, 54 + j, q_sub(_ld(m, 54 + j), q_mul(f6, pj)))
+
+
+@_jit
+def _schur_lanes(m: FloatArray, lam2_dz: float, z_z: Any) -> Any:
+    """:func:`_schur` of four lanes (``m`` (2, 8, 9, LANES), ``z_z`` a quad): returns the
+    pelvis unknowns."""
+    damping = q_splat(lam2_dz)
+    b_z = q_mul(damping, z_z)
+    d = damping
+    for s in range(2):
+        b_z = q_add(b_z, _ld(m[s], N_Q * 9 + N_Q + 1))
+        d = q_add(d, _ld(m[s], N_Q * 9 + N_Q))
+    c_b = q_splat(0.0)
+    c_c = q_splat(0.0)
+    for s in range(2):
+        ms = m[s]
+        c = (_ld(ms, N_Q), _ld(ms, 9 + N_Q), _ld(ms, 18 + N_Q), _ld(ms, 27 + N_Q),
+             _ld(ms, 36 + N_Q), _ld(ms, 45 + N_Q), _ld(ms, 54 + N_Q))
+        _eliminate_lanes(ms)
+        for i in range(N_Q):
+            c_b = q_add(c_b, q_mul(c[i], _ld(ms, i * 9 + N_Q + 1)))
+            c_c = q_add(c_c, q_mul(c[i], _ld(ms, i * 9 + N_Q)))
+    return q_div(q_sub(b_z, c_b), q_sub(d, c_c))
+
+
+@_jit
+def _hold_knees_lanes(m: FloatArray, unsolved: FloatArray, x_z: FloatArray, held: FloatArray,
+                      active: FloatArray, qn: FloatArray, limits: FloatArray, q_step: float,
+                      lam2_dz: float, z_z: Any, bound: FloatArray, x_held: FloatArray) -> None:
+    """:func:`_hold_knees` of four lanes: ``m`` as :func:`_schur_lanes` leaves it,
+    ``unsolved`` its copy before (the legs' systems made again, the same bits), ``x_z``
+    (LANES) the pelvis unknowns, updated; a lane with a knee to hold takes the system
+    solved again. ``bound`` (2, LANES) and ``x_held`` (LANES) are scratch."""
+    some = False
+    for s in range(2):
+        for lane in range(LANES):
+            b = _knee_bound(m[s, :, :, lane], x_z[lane], held[s, lane] * active[s, lane],
+                            qn[s, KNEE, lane], limits, q_step)
+            bound[s, lane] = b
+            if not math.isnan(b):
+                some = True
+                for j in range(N_Q + 2):
+                    unsolved[s, KNEE, j, lane] = 0.0
+                unsolved[s, KNEE, KNEE, lane] = 1.0
+                unsolved[s, KNEE, N_Q + 1, lane] = b - qn[s, KNEE, lane]
+    if not some:
+        return
+    _st(x_held, 0, _schur_lanes(unsolved, lam2_dz, z_z))
+    for lane in range(LANES):
+        if math.isnan(bound[0, lane]) and math.isnan(bound[1, lane]):
+            continue
+        x_z[lane] = x_held[lane]
+        for s in range(2):
+            for i in range(N_Q + 1):
+                for j in range(N_Q + 2):
+                    m[s, i, j, lane] = unsolved[s, i, j, lane]
+
+
+LaneScratch = tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray,
+                    FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray,
+                    FloatArray, FloatArray]
+"""The scratch arrays of the solve of four lanes (:func:`_lane_scratch`)."""
+LaneRows = tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray,
+                 FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray,
+                 FloatArray, FloatArray]
+"""Four walkers' rows of one frame in lanes (:func:`_lane_rows`)."""
+
+
+@_jit
+def _lane_scratch() -> LaneScratch:
+    """The solve of four lanes' scratch (:func:`_solve_lanes`): the sites, frames, axes and
+    pivots, the errors and weights (2, 19, LANES), the Jacobian, the legs' systems and their
+    copy before the solve (2, 8, 9, LANES), the lifted root, the pelvis unknowns and offsets,
+    the knees' bounds and the held solve's unknowns."""
+    return (np.empty((2, 4, 3, LANES)), np.empty((2, 3, 3, LANES)),
+            np.empty((2, N_Q, 3, LANES)), np.empty((2, N_Q, 3, LANES)),
+            np.empty((2, N_ROWS, LANES)), np.empty((2, N_ROWS, LANES)),
+            np.empty((2, N_ROWS, N_Q + 1, LANES)), np.empty((2, N_Q + 1, N_Q + 2, LANES)),
+            np.empty((2, N_Q + 1, N_Q + 2, LANES)), np.empty((3, LANES)), np.empty(LANES),
+            np.empty(LANES), np.empty((2, LANES)), np.empty(LANES))
+
+
+@_jit
+def _lane_rows() -> LaneRows:
+    """Four walkers' rows in lanes: root (3), root_rot (9), height, the coach's legs (2, 7),
+    the start legs (2, 7), dz_start, active (2), point and site_w (2, 4, 3), lateral (2, 3),
+    foot (2, 6), the held knees (2), the solved legs (2, 7) and their trig (2, 7, 2); each
+    with a last axis of LANES."""
+    return (np.empty((3, LANES)), np.empty((9, LANES)), np.empty(LANES),
+            np.empty((2, N_Q, LANES)), np.empty((2, N_Q, LANES)), np.empty(LANES),
+            np.empty((2, LANES)), np.empty((2, 4, 3, LANES)), np.empty((2, 4, 3, LANES)),
+            np.empty((2, 3, LANES)), np.empty((2, 6, LANES)), np.empty((2, LANES)),
+            np.empty((2, N_Q, LANES)), np.empty((2, N_Q, 2, LANES)))
+
+
+@_jit
+def _solve_lanes(geo: FloatArray, rows: LaneRows, limits: FloatArray, stiffness: FloatArray,
+                 iterations: int, params: FloatArray, work: LaneScratch) -> None:
+    """:func:`_solve_row` of four walkers in lanes (``rows``, :func:`_lane_rows`: their
+    solved legs and trig written there, the pelvis offsets left in ``work``'s 12th array and
+    the final sites in its first), ``iterations`` each, with the trig and the knees held
+    where ``rows``' held is nonzero."""
+    root, rr, h, q_coach, q_start, dz_start, active, point, site_w, lateral, foot, held, qn, \
+        trig = rows
+    sites, frames, axes, pivots, err, w, jac, m, unsolved, lifted, x_z, dzn, bound, \
+        x_held = work
+    polish = int(params[1])
+    polish_damping = params[2]
+    lam2 = params[3] * params[3]
+    attraction = params[4]
+    allow_pelvis = params[5] > 0.0
+    q_step = params[7]
+    for s in range(2):
+        for i in range(N_Q):
+            _st(qn, N_Q * s + i, q_clip(_ld(q_start, N_Q * s + i), q_splat(limits[i, 0]),
+                                        q_splat(limits[i, 1])))
+    _st(dzn, 0, _ld(dz_start, 0))
+    reg_scale = 1.0
+    lam2_dz = PELVIS_DAMPING * lam2 if allow_pelvis else PELVIS_LOCKED
+    _weights_lanes(site_w, foot, active, w)
+    hold = False
+    for s in range(2):
+        for lane in range(LANES):
+            hold = hold or held[s, lane] != 0.0
+    step_hi, step_lo = q_splat(q_step), q_splat(-q_step)
+    for it in range(iterations):
+        if it == iterations - polish:
+            attraction, reg_scale, lam2_dz = 0.0, polish_damping, lam2_dz * polish_damping
+        dz = _lifted_lanes(root, dzn, lifted)
+        _fk_lanes(geo, lifted, rr, qn, h, sites, frames, axes, pivots)
+        _errors_lanes(sites, frames, point, site_w, lateral, foot, err)
+        _jacobian_lanes(sites, frames, axes, pivots, lateral, foot, jac, w)
+        for s in range(2):
+            _leg_system_lanes(jac[s], w[s], err[s], q_coach[s], qn[s], stiffness, lam2,
+                              reg_scale, attraction, m[s])
+        z_z = q_mul(q_div(q_neg(dz), _ld(h, 0)), q_splat(attraction))
+        if hold:
+            unsolved[:] = m
+        _st(x_z, 0, _schur_lanes(m, lam2_dz, z_z))
+        if hold:
+            _hold_knees_lanes(m, unsolved, x_z, held, active, qn, limits, q_step, lam2_dz,
+                              z_z, bound, x_held)
+        xz = _ld(x_z, 0)
+        for s in range(2):
+            on = _ld(active, s)
+            ms = m[s]
+            for i in range(N_Q):
+                step = q_clip(q_sub(_ld(ms, i * 9 + N_Q + 1), q_mul(_ld(ms, i * 9 + N_Q), xz)),
+                              step_lo, step_hi)
+                _st(qn, N_Q * s + i, q_clip(q_add(_ld(qn, N_Q * s + i), q_mul(step, on)),
+                                            q_splat(limits[i, 0]), q_splat(limits[i, 1])))
+        if allow_pelvis:
+            bound_dz = q_mul(q_splat(params[6]), _ld(h, 0))
+            _st(dzn, 0, q_clip(q_add(dz, q_clip(xz, q_splat(-params[8]), q_splat(params[8]))),
+                               q_neg(bound_dz), bound_dz))
+    _lifted_lanes(root, dzn, lifted)
+    _fk_lanes(geo, lifted, rr, qn, h, sites, frames, axes, pivots, trig, True)
+
+
+@_jit
+def _lifted_lanes(root: FloatArray, dzn: FloatArray, lifted: FloatArray) -> Any:
+    """``lifted`` (3, LANES) = the root raised by the pelvis offsets ``dzn``; returns them."""
+    dz = _ld(dzn, 0)
+    _st(lifted, 0, _ld(root, 0))
+    _st(lifted, 1, _ld(root, 1))
+    _st(lifted, 2, q_add(_ld(root, 2), dz))
+    return dz
+
+
 @_jit
 def _frames_block(lo: int, hi: int, frames: int, geo: FloatArray, root: FloatArray,
                   root_rot: FloatArray, height: FloatArray, q_coach: FloatArray,
@@ -812,13 +1368,10 @@ def _frames_block(lo: int, hi: int, frames: int, geo: FloatArray, root: FloatArr
     and ``miss`` (N) and
     ``trig`` (N, 2, 7, 2): the cosines and sines of each row's final legs' angles
     (:func:`fk_row`'s).
+    Four walkers in a row whose start legs are all finite are solved together in lanes
+    (:func:`_frames_lanes`, the same bits), the others one by one (:func:`_frames_walker`).
     ``scratch`` (:func:`_scratch`) is allocated by the caller, once per block; every array is
     borrowed, as in :func:`_solve_block`."""
-    warm_iterations = int(params[0])
-    cold_iterations = int(params[9])
-    retry_miss = params[10]
-    retry_iterations = int(params[11])
-    hold_swing = params[12]
     geo, root, root_rot, height = borrowed(geo), borrowed(root), borrowed(root_rot), borrowed(
         height)
     q_coach, dz_start, active = borrowed(q_coach), borrowed(dz_start), borrowed(active)
@@ -829,44 +1382,170 @@ def _frames_block(lo: int, hi: int, frames: int, geo: FloatArray, root: FloatArr
         miss), borrowed(trig)
     params = borrowed(params)
     work = _borrowed_scratch(scratch)
-    sites, start = work[0], work[12]
-    walkers = q_prev.shape[0]
     held = np.empty(2)
-    for b in range(lo, hi):
-        warm = True
+    if hi - lo < LANES:  # (a Walker, a clip: no lanes' scratch to allocate)
+        for b in range(lo, hi):
+            _frames_walker(b, frames, geo, root, root_rot, height, q_coach, q_prev, dz_start,
+                           active, point, site_w, lateral, foot, contact, limits, stiffness,
+                           params, q, dz, miss, trig, work, held)
+        return
+    lanes = _lane_rows()
+    lane_work = _lane_scratch()
+    b = lo
+    while b < hi:
+        if b + LANES <= hi and _warm_lanes(q_prev, b):
+            _frames_lanes(b, frames, geo, root, root_rot, height, q_coach, q_prev, dz_start,
+                          active, point, site_w, lateral, foot, contact, limits, stiffness,
+                          params, q, dz, miss, trig, work, held, lanes, lane_work)
+            b += LANES
+        else:
+            _frames_walker(b, frames, geo, root, root_rot, height, q_coach, q_prev, dz_start,
+                           active, point, site_w, lateral, foot, contact, limits, stiffness,
+                           params, q, dz, miss, trig, work, held)
+            b += 1
+
+
+@_jit
+def _warm_lanes(q_prev: FloatArray, b: int) -> bool:
+    """Whether the walkers ``b`` to ``b + LANES`` all start from finite legs."""
+    for k in range(b, b + LANES):
         for s in range(2):
             for i in range(N_Q):
-                start[s, i] = q_prev[b, s, i]
-                warm = warm and math.isfinite(q_prev[b, s, i])
-        for f in range(frames):
-            n = f * walkers + b
-            held[0] = (1.0 - contact[n, 0]) * hold_swing
-            held[1] = (1.0 - contact[n, 1]) * hold_swing
-            if not warm:
-                for s in range(2):
-                    for i in range(N_Q):
-                        start[s, i] = q_coach[n, s, i]
-            iterations = warm_iterations if warm else cold_iterations
-            dzn = _solve_row(geo, root[n], root_rot[n], height[n], q_coach[n], start,
-                             dz_start[n], active[n], point[n], site_w[n], lateral[n], foot[n],
-                             limits, stiffness, iterations, params, q[n], work, held,
-                             trig[n])
-            worst = _contact_miss(sites, point[n], contact[n])
-            if worst > retry_miss:
-                for s in range(2):
-                    for i in range(N_Q):
-                        start[s, i] = q[n, s, i]
-                dzn = _solve_row(geo, root[n], root_rot[n], height[n], q_coach[n], start,
-                                 dzn, active[n], point[n], site_w[n], lateral[n], foot[n],
-                                 limits, stiffness, retry_iterations, params, q[n], work,
-                                 held, trig[n])
-                worst = _contact_miss(sites, point[n], contact[n])
-            dz[n] = dzn
-            miss[n] = worst
+                if not math.isfinite(q_prev[k, s, i]):
+                    return False
+    return True
+
+
+@_jit
+def _frames_walker(b: int, frames: int, geo: FloatArray, root: FloatArray,
+                   root_rot: FloatArray, height: FloatArray, q_coach: FloatArray,
+                   q_prev: FloatArray, dz_start: FloatArray, active: FloatArray,
+                   point: FloatArray, site_w: FloatArray, lateral: FloatArray,
+                   foot: FloatArray, contact: FloatArray, limits: FloatArray,
+                   stiffness: FloatArray, params: FloatArray, q: FloatArray, dz: FloatArray,
+                   miss: FloatArray, trig: FloatArray, work: Scratch, held: FloatArray
+                   ) -> None:
+    """:func:`_frames_block`'s solves of walker ``b``'s frames, one row at a time."""
+    warm_iterations = int(params[0])
+    cold_iterations = int(params[9])
+    hold_swing = params[12]
+    start = work[12]
+    walkers = q_prev.shape[0]
+    warm = True
+    for s in range(2):
+        for i in range(N_Q):
+            start[s, i] = q_prev[b, s, i]
+            warm = warm and math.isfinite(q_prev[b, s, i])
+    for f in range(frames):
+        n = f * walkers + b
+        held[0] = (1.0 - contact[n, 0]) * hold_swing
+        held[1] = (1.0 - contact[n, 1]) * hold_swing
+        if not warm:
             for s in range(2):
                 for i in range(N_Q):
-                    start[s, i] = q[n, s, i]
-            warm = True
+                    start[s, i] = q_coach[n, s, i]
+        iterations = warm_iterations if warm else cold_iterations
+        dzn = _solve_row(geo, root[n], root_rot[n], height[n], q_coach[n], start,
+                         dz_start[n], active[n], point[n], site_w[n], lateral[n], foot[n],
+                         limits, stiffness, iterations, params, q[n], work, held, trig[n])
+        _retried(n, dzn, _contact_miss(work[0], point[n], contact[n]), geo, root, root_rot,
+                 height, q_coach, active, point, site_w, lateral, foot, contact, limits,
+                 stiffness, params, q, dz, miss, trig, work, held)
+        for s in range(2):
+            for i in range(N_Q):
+                start[s, i] = q[n, s, i]
+        warm = True
+
+
+@_jit
+def _retried(n: int, dzn: float, worst: float, geo: FloatArray, root: FloatArray,
+             root_rot: FloatArray, height: FloatArray, q_coach: FloatArray, active: FloatArray,
+             point: FloatArray, site_w: FloatArray, lateral: FloatArray, foot: FloatArray,
+             contact: FloatArray, limits: FloatArray, stiffness: FloatArray,
+             params: FloatArray, q: FloatArray, dz: FloatArray, miss: FloatArray,
+             trig: FloatArray, work: Scratch, held: FloatArray) -> None:
+    """Row ``n``'s solve ended with its legs in ``q[n]``, its pelvis offset ``dzn`` and its
+    feet in contact ``worst`` from their targets: where that is more than the retry's miss,
+    solved again from there (``held`` the knees held), one row; writes ``dz[n]`` and
+    ``miss[n]``."""
+    if worst > params[10]:
+        start = work[12]
+        for s in range(2):
+            for i in range(N_Q):
+                start[s, i] = q[n, s, i]
+        dzn = _solve_row(geo, root[n], root_rot[n], height[n], q_coach[n], start, dzn,
+                         active[n], point[n], site_w[n], lateral[n], foot[n], limits,
+                         stiffness, int(params[11]), params, q[n], work, held, trig[n])
+        worst = _contact_miss(work[0], point[n], contact[n])
+    dz[n] = dzn
+    miss[n] = worst
+
+
+@_jit
+def _frames_lanes(b: int, frames: int, geo: FloatArray, root: FloatArray, root_rot: FloatArray,
+                  height: FloatArray, q_coach: FloatArray, q_prev: FloatArray,
+                  dz_start: FloatArray, active: FloatArray, point: FloatArray,
+                  site_w: FloatArray, lateral: FloatArray, foot: FloatArray,
+                  contact: FloatArray, limits: FloatArray, stiffness: FloatArray,
+                  params: FloatArray, q: FloatArray, dz: FloatArray, miss: FloatArray,
+                  trig: FloatArray, work: Scratch, held: FloatArray, lanes: LaneRows,
+                  lane_work: LaneScratch) -> None:
+    """:func:`_frames_walker` of the four warm walkers ``b`` to ``b + LANES`` together: each
+    frame their rows gathered into ``lanes`` (:func:`_lane_rows`), solved in lanes
+    (:func:`_solve_lanes`) and written back, a walker whose feet miss their targets solved
+    again alone (:func:`_retried`)."""
+    walkers = q_prev.shape[0]
+    hold_swing = params[12]
+    for f in range(frames):
+        for lane in range(LANES):
+            n = f * walkers + b + lane
+            start = q_prev[b + lane] if f == 0 else q[n - walkers]
+            _gather_lane(lane, n, start, hold_swing, root, root_rot, height, q_coach,
+                         dz_start, active, point, site_w, lateral, foot, contact, lanes)
+        _solve_lanes(geo, lanes, limits, stiffness, int(params[0]), params, lane_work)
+        solved, solved_trig, sites, dzn = lanes[12], lanes[13], lane_work[0], lane_work[11]
+        for lane in range(LANES):
+            n = f * walkers + b + lane
+            for s in range(2):
+                for i in range(N_Q):
+                    q[n, s, i] = solved[s, i, lane]
+                    trig[n, s, i, 0] = solved_trig[s, i, 0, lane]
+                    trig[n, s, i, 1] = solved_trig[s, i, 1, lane]
+                held[s] = lanes[11][s, lane]
+            _retried(n, dzn[lane], _contact_miss(sites[:, :, :, lane], point[n], contact[n]),
+                     geo, root, root_rot, height, q_coach, active, point, site_w, lateral,
+                     foot, contact, limits, stiffness, params, q, dz, miss, trig, work, held)
+
+
+@_jit
+def _gather_lane(lane: int, n: int, start: FloatArray, hold_swing: float, root: FloatArray,
+                 root_rot: FloatArray, height: FloatArray, q_coach: FloatArray,
+                 dz_start: FloatArray, active: FloatArray, point: FloatArray,
+                 site_w: FloatArray, lateral: FloatArray, foot: FloatArray,
+                 contact: FloatArray, lanes: LaneRows) -> None:
+    """Row ``n``'s arrays (its start legs ``start`` (2, 7)) into lane ``lane`` of ``lanes``."""
+    l_root, l_rot, l_h, l_coach, l_start, l_dz, l_on, l_point, l_site_w, l_lateral, l_foot, \
+        l_held = lanes[:12]
+    for i in range(3):
+        l_root[i, lane] = root[n, i]
+        for j in range(3):
+            l_rot[3 * i + j, lane] = root_rot[n, i, j]
+    l_h[lane] = height[n]
+    l_dz[lane] = dz_start[n]
+    for s in range(2):
+        l_on[s, lane] = active[n, s]
+        l_held[s, lane] = (1.0 - contact[n, s]) * hold_swing
+        for i in range(N_Q):
+            l_coach[s, i, lane] = q_coach[n, s, i]
+            l_start[s, i, lane] = start[s, i]
+        for k in range(4):
+            for c in range(3):
+                l_point[s, k, c, lane] = point[n, s, k, c]
+                l_site_w[s, k, c, lane] = site_w[n, s, k, c]
+        for c in range(3):
+            l_lateral[s, c, lane] = lateral[n, s, c]
+        for c in range(6):
+            l_foot[s, c, lane] = foot[n, s, c]
 
 
 @_jit
