@@ -1277,6 +1277,25 @@ def _lane_rows() -> LaneRows:
 
 
 @_jit
+def _borrowed_lane_rows(t: LaneRows) -> LaneRows:
+    """The arrays of ``t`` (:func:`_lane_rows`), each borrowed
+    (:func:`freewalk.model.fk_kernel.borrowed`)."""
+    a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11, a12, a13 = t
+    return (borrowed(a0), borrowed(a1), borrowed(a2), borrowed(a3), borrowed(a4),
+            borrowed(a5), borrowed(a6), borrowed(a7), borrowed(a8), borrowed(a9),
+            borrowed(a10), borrowed(a11), borrowed(a12), borrowed(a13))
+
+
+@_jit
+def _borrowed_lane_scratch(t: LaneScratch) -> LaneScratch:
+    """The arrays of ``t`` (:func:`_lane_scratch`), each borrowed."""
+    a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11, a12, a13 = t
+    return (borrowed(a0), borrowed(a1), borrowed(a2), borrowed(a3), borrowed(a4),
+            borrowed(a5), borrowed(a6), borrowed(a7), borrowed(a8), borrowed(a9),
+            borrowed(a10), borrowed(a11), borrowed(a12), borrowed(a13))
+
+
+@_jit
 def _solve_lanes(geo: FloatArray, rows: LaneRows, limits: FloatArray, stiffness: FloatArray,
                  iterations: int, params: FloatArray, work: LaneScratch) -> None:
     """:func:`_solve_row` of four walkers in lanes (``rows``, :func:`_lane_rows`: their
@@ -1493,9 +1512,11 @@ def _frames_lanes(b: int, frames: int, geo: FloatArray, root: FloatArray, root_r
     """:func:`_frames_walker` of the four warm walkers ``b`` to ``b + LANES`` together: each
     frame their rows gathered into ``lanes`` (:func:`_lane_rows`), solved in lanes
     (:func:`_solve_lanes`) and written back, a walker whose feet miss their targets solved
-    again alone (:func:`_retried`)."""
+    again alone (:func:`_retried`). ``lanes`` and ``lane_work`` are borrowed (the caller's:
+    the calls and views below count no references)."""
     walkers = q_prev.shape[0]
     hold_swing = params[12]
+    lanes, lane_work = _borrowed_lane_rows(lanes), _borrowed_lane_scratch(lane_work)
     for f in range(frames):
         for lane in range(LANES):
             n = f * walkers + b + lane
