@@ -1,5 +1,5 @@
 """The frames solve of four walkers a register (``ik_kernel._frames_lanes``) against the
-same solve one walker at a time (``ik_kernel._frames_walker``, the row kernel): the legs, the
+same solve one walker at a time (``ik_kernel._frames_block``, the row kernel): the legs, the
 pelvis offsets, the misses and the angles' cosines and sines to the bit, on a crowd's own
 solve calls (captured as the crowd walks) and on those calls made harder: a cold walker in a
 block, every frame retried, the knees' range narrowed so that the held knees' solve runs."""
@@ -67,12 +67,10 @@ def _fresh(args: list[Any]) -> list[Any]:
 
 
 def _by_walkers(frames: int, args: list[Any]) -> list[Any]:
-    """The solve's outputs, each walker solved alone (the row kernel)."""
+    """The solve's outputs, each walker solved alone (the row kernel, ``_frames_block``)."""
     out = _fresh(args)
-    work, held = ik_kernel._scratch(), np.empty(2)
-    walker: Any = ik_kernel._frames_walker
-    for b in range(out[5].shape[0]):
-        walker(b, frames, *out, work, held)
+    rows: Any = ik_kernel._frames_block
+    rows(0, out[5].shape[0], frames, *out, ik_kernel._scratch())
     return out[OUT]
 
 

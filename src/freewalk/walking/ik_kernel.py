@@ -1387,8 +1387,85 @@ def _frames_block(lo: int, hi: int, frames: int, geo: FloatArray, root: FloatArr
     and ``miss`` (N) and
     ``trig`` (N, 2, 7, 2): the cosines and sines of each row's final legs' angles
     (:func:`fk_row`'s).
+    ``scratch`` (:func:`_scratch`) is allocated by the caller, once per block; every array is
+    borrowed, as in :func:`_solve_block`."""
+    warm_iterations = int(params[0])
+    cold_iterations = int(params[9])
+    retry_miss = params[10]
+    retry_iterations = int(params[11])
+    hold_swing = params[12]
+    geo, root, root_rot, height = borrowed(geo), borrowed(root), borrowed(root_rot), borrowed(
+        height)
+    q_coach, dz_start, active = borrowed(q_coach), borrowed(dz_start), borrowed(active)
+    point, site_w, lateral, foot = borrowed(point), borrowed(site_w), borrowed(lateral), borrowed(
+        foot)
+    limits, stiffness, q, dz = borrowed(limits), borrowed(stiffness), borrowed(q), borrowed(dz)
+    q_prev, contact, miss, trig = borrowed(q_prev), borrowed(contact), borrowed(
+        miss), borrowed(trig)
+    params = borrowed(params)
+    work = _borrowed_scratch(scratch)
+    sites, start = work[0], work[12]
+    walkers = q_prev.shape[0]
+    held = np.empty(2)
+    for b in range(lo, hi):
+        warm = True
+        for s in range(2):
+            for i in range(N_Q):
+                start[s, i] = q_prev[b, s, i]
+                warm = warm and math.isfinite(q_prev[b, s, i])
+        for f in range(frames):
+            n = f * walkers + b
+            held[0] = (1.0 - contact[n, 0]) * hold_swing
+            held[1] = (1.0 - contact[n, 1]) * hold_swing
+            if not warm:
+                for s in range(2):
+                    for i in range(N_Q):
+                        start[s, i] = q_coach[n, s, i]
+            iterations = warm_iterations if warm else cold_iterations
+            dzn = _solve_row(geo, root[n], root_rot[n], height[n], q_coach[n], start,
+                             dz_start[n], active[n], point[n], site_w[n], lateral[n], foot[n],
+                             limits, stiffness, iterations, params, q[n], work, held,
+                             trig[n])
+            worst = _contact_miss(sites, point[n], contact[n])
+            if worst > retry_miss:
+                for s in range(2):
+                    for i in range(N_Q):
+                        start[s, i] = q[n, s, i]
+                dzn = _solve_row(geo, root[n], root_rot[n], height[n], q_coach[n], start,
+                                 dzn, active[n], point[n], site_w[n], lateral[n], foot[n],
+                                 limits, stiffness, retry_iterations, params, q[n], work,
+                                 held, trig[n])
+                worst = _contact_miss(sites, point[n], contact[n])
+            dz[n] = dzn
+            miss[n] = worst
+            for s in range(2):
+                for i in range(N_Q):
+                    start[s, i] = q[n, s, i]
+            warm = True
+
+
+@_jit
+def _frames_lanes_block(lo: int, hi: int, frames: int, geo: FloatArray, root: FloatArray,
+                  root_rot: FloatArray, height: FloatArray, q_coach: FloatArray,
+                  q_prev: FloatArray, dz_start: FloatArray, active: FloatArray,
+                  point: FloatArray, site_w: FloatArray, lateral: FloatArray, foot: FloatArray,
+                  contact: FloatArray, limits: FloatArray, stiffness: FloatArray,
+                  params: FloatArray, q: FloatArray, dz: FloatArray, miss: FloatArray,
+                  trig: FloatArray, scratch: Scratch) -> None:
+    """The solves of the walkers ``lo`` to ``hi`` of a chunk of ``frames`` frames (row n = f B
+    + b, B walkers), frame after frame, each from the legs the frame before ended with
+    (``q_prev`` (B, 2, 7) before the first frame; not finite: from the coach). ``params`` as
+    :func:`_solve_block`'s, then (iterations from the coach, the largest contact miss left
+    without a retry, the retry's iterations, nonzero: the knees of the legs not in
+    ``contact`` held at their limits, :func:`_hold_knees`). A frame whose feet in
+    ``contact`` miss their targets by more is solved again from there. Writes ``q``, ``dz``
+    and ``miss`` (N) and
+    ``trig`` (N, 2, 7, 2): the cosines and sines of each row's final legs' angles
+    (:func:`fk_row`'s).
     Four walkers in a row whose start legs are all finite are solved together in lanes
-    (:func:`_frames_lanes`, the same bits), the others one by one (:func:`_frames_walker`).
+    (:func:`_frames_lanes`, the same bits), the others one by one (:func:`_frames_block`, the
+    row kernel, which a Walker's and a small crowd's solve call themselves,
+    :func:`freewalk.walking.planned_solve_kernel.planned_solve`).
     ``scratch`` (:func:`_scratch`) is allocated by the caller, once per block; every array is
     borrowed, as in :func:`_solve_block`."""
     geo, root, root_rot, height = borrowed(geo), borrowed(root), borrowed(root_rot), borrowed(
@@ -1402,11 +1479,10 @@ def _frames_block(lo: int, hi: int, frames: int, geo: FloatArray, root: FloatArr
     params = borrowed(params)
     work = _borrowed_scratch(scratch)
     held = np.empty(2)
-    if hi - lo < LANES:  # (a Walker, a clip: no lanes' scratch to allocate)
-        for b in range(lo, hi):
-            _frames_walker(b, frames, geo, root, root_rot, height, q_coach, q_prev, dz_start,
-                           active, point, site_w, lateral, foot, contact, limits, stiffness,
-                           params, q, dz, miss, trig, work, held)
+    if hi - lo < LANES:
+        _frames_block(lo, hi, frames, geo, root, root_rot, height, q_coach, q_prev, dz_start,
+                      active, point, site_w, lateral, foot, contact, limits, stiffness, params,
+                      q, dz, miss, trig, scratch)
         return
     lanes = _lane_rows()
     lane_work = _lane_scratch()
@@ -1418,9 +1494,9 @@ def _frames_block(lo: int, hi: int, frames: int, geo: FloatArray, root: FloatArr
                           params, q, dz, miss, trig, work, held, lanes, lane_work)
             b += LANES
         else:
-            _frames_walker(b, frames, geo, root, root_rot, height, q_coach, q_prev, dz_start,
-                           active, point, site_w, lateral, foot, contact, limits, stiffness,
-                           params, q, dz, miss, trig, work, held)
+            _frames_block(b, b + 1, frames, geo, root, root_rot, height, q_coach, q_prev,
+                          dz_start, active, point, site_w, lateral, foot, contact, limits,
+                          stiffness, params, q, dz, miss, trig, scratch)
             b += 1
 
 
@@ -1433,47 +1509,6 @@ def _warm_lanes(q_prev: FloatArray, b: int) -> bool:
                 if not math.isfinite(q_prev[k, s, i]):
                     return False
     return True
-
-
-@_jit
-def _frames_walker(b: int, frames: int, geo: FloatArray, root: FloatArray,
-                   root_rot: FloatArray, height: FloatArray, q_coach: FloatArray,
-                   q_prev: FloatArray, dz_start: FloatArray, active: FloatArray,
-                   point: FloatArray, site_w: FloatArray, lateral: FloatArray,
-                   foot: FloatArray, contact: FloatArray, limits: FloatArray,
-                   stiffness: FloatArray, params: FloatArray, q: FloatArray, dz: FloatArray,
-                   miss: FloatArray, trig: FloatArray, work: Scratch, held: FloatArray
-                   ) -> None:
-    """:func:`_frames_block`'s solves of walker ``b``'s frames, one row at a time."""
-    warm_iterations = int(params[0])
-    cold_iterations = int(params[9])
-    hold_swing = params[12]
-    start = work[12]
-    walkers = q_prev.shape[0]
-    warm = True
-    for s in range(2):
-        for i in range(N_Q):
-            start[s, i] = q_prev[b, s, i]
-            warm = warm and math.isfinite(q_prev[b, s, i])
-    for f in range(frames):
-        n = f * walkers + b
-        held[0] = (1.0 - contact[n, 0]) * hold_swing
-        held[1] = (1.0 - contact[n, 1]) * hold_swing
-        if not warm:
-            for s in range(2):
-                for i in range(N_Q):
-                    start[s, i] = q_coach[n, s, i]
-        iterations = warm_iterations if warm else cold_iterations
-        dzn = _solve_row(geo, root[n], root_rot[n], height[n], q_coach[n], start,
-                         dz_start[n], active[n], point[n], site_w[n], lateral[n], foot[n],
-                         limits, stiffness, iterations, params, q[n], work, held, trig[n])
-        _retried(n, dzn, _contact_miss(work[0], point[n], contact[n]), geo, root, root_rot,
-                 height, q_coach, active, point, site_w, lateral, foot, contact, limits,
-                 stiffness, params, q, dz, miss, trig, work, held)
-        for s in range(2):
-            for i in range(N_Q):
-                start[s, i] = q[n, s, i]
-        warm = True
 
 
 @_jit
@@ -1509,7 +1544,7 @@ def _frames_lanes(b: int, frames: int, geo: FloatArray, root: FloatArray, root_r
                   params: FloatArray, q: FloatArray, dz: FloatArray, miss: FloatArray,
                   trig: FloatArray, work: Scratch, held: FloatArray, lanes: LaneRows,
                   lane_work: LaneScratch) -> None:
-    """:func:`_frames_walker` of the four warm walkers ``b`` to ``b + LANES`` together: each
+    """The frames of the four warm walkers ``b`` to ``b + LANES`` together: each
     frame their rows gathered into ``lanes`` (:func:`_lane_rows`), solved in lanes
     (:func:`_solve_lanes`) and written back, a walker whose feet miss their targets solved
     again alone (:func:`_retried`). ``lanes`` and ``lane_work`` are borrowed (the caller's:
@@ -1577,9 +1612,9 @@ def _frames_serial(frames: int, geo: FloatArray, root: FloatArray, root_rot: Flo
                    contact: FloatArray, limits: FloatArray, stiffness: FloatArray,
                    params: FloatArray, q: FloatArray, dz: FloatArray, miss: FloatArray,
                    trig: FloatArray) -> None:
-    _frames_block(0, q_prev.shape[0], frames, geo, root, root_rot, height, q_coach, q_prev,
-                  dz_start, active, point, site_w, lateral, foot, contact, limits, stiffness,
-                  params, q, dz, miss, trig, _scratch())
+    _frames_lanes_block(0, q_prev.shape[0], frames, geo, root, root_rot, height, q_coach,
+                        q_prev, dz_start, active, point, site_w, lateral, foot, contact, limits,
+                        stiffness, params, q, dz, miss, trig, _scratch())
 
 
 @_parallel_jit
@@ -1593,9 +1628,9 @@ def _frames_parallel(blocks: int, frames: int, geo: FloatArray, root: FloatArray
     n = q_prev.shape[0]
     for blk in numba.prange(blocks):
         lo, hi = _block(blk, blocks, n)
-        _frames_block(lo, hi, frames, geo, root, root_rot, height, q_coach, q_prev, dz_start,
-                      active, point, site_w, lateral, foot, contact, limits, stiffness,
-                      params, q, dz, miss, trig, _scratch())
+        _frames_lanes_block(lo, hi, frames, geo, root, root_rot, height, q_coach, q_prev,
+                            dz_start, active, point, site_w, lateral, foot, contact, limits,
+                            stiffness, params, q, dz, miss, trig, _scratch())
 
 
 def solve_frames_rows(frames: int, geo: FloatArray, root: FloatArray, root_rot: FloatArray,
