@@ -1925,6 +1925,17 @@ def test_the_slow_walks_release_returns_over_a_longer_span(
     assert r0.coach_rmse_deg < r.coach_rmse_deg <= 4.97, (r, r0)
 
 
+def _descent_eases(flat: bool) -> list[float]:
+    """The landed pivot's descent time (s) at cycle frequencies 0.3, 0.45, 0.5, 0.55, 0.62 and
+    1.06 Hz, from the plan's pivot constants (constraint 4's where ``flat``)."""
+    from freewalk.walking import plan, plan_kernel
+
+    c = plan._pivot_values(flat)
+    return [c[5] + c[12] * plan_kernel.slow_share(
+        plan._STANCE_AT_REST - plan._STANCE_PER_FC * fc, c[8], c[9], c[10], c[11])
+        for fc in (0.3, 0.45, 0.5, 0.55, 0.62, 1.06)]
+
+
 def test_the_slowest_walks_landed_pivot_comes_down_over_a_longer_ease(
         monkeypatch: pytest.MonkeyPatch) -> None:
     # session 20: below a cycle frequency of 0.45 Hz the landed pivot comes down from the
@@ -1933,14 +1944,11 @@ def test_the_slowest_walks_landed_pivot_comes_down_over_a_longer_ease(
     # through the loading response and the landing knee followed it; default VR 0.3 (5 s,
     # line, C3) 1.668 -> 1.578 times its coach's jitter, largest jump 1.29 -> 1.08 deg, RMSE
     # 4.29 -> 4.30 deg; at VR 0.6 (0.62 Hz) and 1.4 the walk is as it was, to the bit
-    from freewalk.walking import plan, plan_kernel
+    from freewalk.walking import plan
 
     # (the descent's length, hand-worked from the paper's Ds% law: 0.3 s at and below
     # 0.45 Hz, 0.15 s from 0.55 Hz, their mean at 0.5 Hz, where a smootherstep is 1/2)
-    c = plan._pivot_values(False)
-    ease = [c[5] + c[12] * plan_kernel.slow_share(
-        plan._STANCE_AT_REST - plan._STANCE_PER_FC * fc, c[8], c[9], c[10], c[11])
-        for fc in (0.3, 0.45, 0.5, 0.55, 0.62, 1.06)]
+    ease = _descent_eases(False)
     np.testing.assert_allclose(ease, [0.3, 0.3, 0.225, 0.15, 0.15, 0.15], atol=1e-12)
     assert ease[-2] == ease[-1] == plan.LAND_EASE
 
@@ -2936,14 +2944,11 @@ def test_constraint_4_s_slowest_walks_landed_pivot_comes_down_as_constraint_3_s(
     # coach's, the landing knee's third differences over frames 0..+9 of the strikes 10,000
     # -> 7,100 m/s^3, jump 1.59 -> 1.37 deg, RMSE 4.52 -> 4.53 deg; constraint 3 at VR 0.3
     # and constraint 4 at VR 0.6 (0.62 Hz, outside the gate) to the bit
-    from freewalk.walking import plan, plan_kernel
+    from freewalk.walking import plan
 
     # (the flat foot's descent, hand-worked from the paper's Ds% law as constraint 3's:
     # 0.3 s at and below 0.45 Hz, 0.15 s from 0.55 Hz, their mean at 0.5 Hz)
-    c = plan._pivot_values(True)
-    ease = [c[5] + c[12] * plan_kernel.slow_share(
-        plan._STANCE_AT_REST - plan._STANCE_PER_FC * fc, c[8], c[9], c[10], c[11])
-        for fc in (0.3, 0.45, 0.5, 0.55, 0.62, 1.06)]
+    ease = _descent_eases(True)
     np.testing.assert_allclose(ease, [0.3, 0.3, 0.225, 0.15, 0.15, 0.15], atol=1e-12)
 
     m, coach = _line_walks(0.3, 4)

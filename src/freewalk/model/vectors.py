@@ -21,32 +21,29 @@ from typing import Any
 
 from llvmlite import ir
 from numba import types as numba_types
-from numba.extending import intrinsic, models, register_model
+from numba.extending import intrinsic
 
-LANES = 4
-"""Doubles in one register."""
-VECTOR = ir.VectorType(ir.DoubleType(), LANES)
+from freewalk.model.lanes import (
+    _QUAD_ADD,
+    _QUAD_MUL,
+    _QUAD_SUB,
+    QUAD_TYPE,
+    VECTOR,
+    _quad_operation,
+    _spread,
+)
+from freewalk.model.lanes import LANES as LANES
+from freewalk.model.lanes import QuadType as QuadType
+
 types: Any = numba_types
 """numba's types (untyped for mypy)."""
 _I32 = ir.IntType(32)
 _ZERO = ir.Constant(VECTOR, [0.0] * LANES)
 
-
-class QuadType(types.Type):  # type: ignore[misc]
-    """numba's type of four doubles held in one ``<4 x double>``."""
-
-    def __init__(self) -> None:
-        super().__init__(name="Quad")
-
-
-quad = QuadType()
-"""The type of :func:`load`'s values."""
-
-
-@register_model(QuadType)
-class _QuadModel(models.PrimitiveModel):
-    def __init__(self, dmm: Any, fe_type: Any) -> None:
-        super().__init__(dmm, fe_type, VECTOR)  # type: ignore[no-untyped-call]
+quad = QUAD_TYPE
+"""The type of :func:`load`'s values: :mod:`freewalk.model.lanes`' one type of four doubles
+in a register (:class:`freewalk.model.lanes.QuadType`), which the pass of four walkers uses
+too."""
 
 
 def _address(context: Any, builder: Any, array_type: Any, array: Any, index: Any) -> Any:
@@ -74,31 +71,12 @@ def _store(typingctx: Any, array: Any, index: Any, value: Any) -> Any:
     return types.none(array, index, value), codegen
 
 
-@intrinsic
-def _splat(typingctx: Any, x: Any) -> Any:
-    """``x`` in every lane."""
-    def codegen(context: Any, builder: Any, sig: Any, args: Any) -> Any:
-        vec = ir.Constant(VECTOR, ir.Undefined)
-        for k in range(LANES):
-            vec = builder.insert_element(vec, args[0], ir.Constant(_I32, k))
-        return vec
-    return quad(types.float64), codegen
-
-
-def _binary(op: str) -> Any:
-    """The intrinsic of LLVM's instruction ``op`` on two quads."""
-    def typer(typingctx: Any, a: Any, b: Any) -> Any:
-        def codegen(context: Any, builder: Any, sig: Any, args: Any) -> Any:
-            return getattr(builder, op)(args[0], args[1])
-        return quad(quad, quad), codegen
-    typer.__name__ = f"quad_{op}"
-    return intrinsic(typer)
-
-
-add: Any = _binary("fadd")
-sub: Any = _binary("fsub")
-mul: Any = _binary("fmul")
-div: Any = _binary("fdiv")
+add: Any = _QUAD_ADD
+sub: Any = _QUAD_SUB
+mul: Any = _QUAD_MUL
+div: Any = _quad_operation("fdiv")
+"""(lane by lane: LLVM's ``fadd``, ``fsub``, ``fmul``, ``fdiv`` on two quads, the lanes'
+own operations)"""
 
 
 @intrinsic
@@ -172,7 +150,7 @@ sin: Any = _libm("sin")
 # (the intrinsics under their names, untyped for mypy: numba calls them without typingctx)
 load: Any = _load
 store: Any = _store
-splat: Any = _splat
+splat: Any = _spread
 neg: Any = _neg
 clip: Any = _clip
 where_weighed: Any = _where_weighed

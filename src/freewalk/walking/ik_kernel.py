@@ -1452,22 +1452,11 @@ def _frames_lanes_block(lo: int, hi: int, frames: int, geo: FloatArray, root: Fl
                   contact: FloatArray, limits: FloatArray, stiffness: FloatArray,
                   params: FloatArray, q: FloatArray, dz: FloatArray, miss: FloatArray,
                   trig: FloatArray, scratch: Scratch) -> None:
-    """The solves of the walkers ``lo`` to ``hi`` of a chunk of ``frames`` frames (row n = f B
-    + b, B walkers), frame after frame, each from the legs the frame before ended with
-    (``q_prev`` (B, 2, 7) before the first frame; not finite: from the coach). ``params`` as
-    :func:`_solve_block`'s, then (iterations from the coach, the largest contact miss left
-    without a retry, the retry's iterations, nonzero: the knees of the legs not in
-    ``contact`` held at their limits, :func:`_hold_knees`). A frame whose feet in
-    ``contact`` miss their targets by more is solved again from there. Writes ``q``, ``dz``
-    and ``miss`` (N) and
-    ``trig`` (N, 2, 7, 2): the cosines and sines of each row's final legs' angles
-    (:func:`fk_row`'s).
-    Four walkers in a row whose start legs are all finite are solved together in lanes
-    (:func:`_frames_lanes`, the same bits), the others one by one (:func:`_frames_block`, the
-    row kernel, which a Walker's and a small crowd's solve call themselves,
-    :func:`freewalk.walking.planned_solve_kernel.planned_solve`).
-    ``scratch`` (:func:`_scratch`) is allocated by the caller, once per block; every array is
-    borrowed, as in :func:`_solve_block`."""
+    """:func:`_frames_block`'s solves (the same arguments, outputs and bits), four walkers in
+    a row whose start legs are all finite solved together in lanes (:func:`_frames_lanes`),
+    the others one by one by :func:`_frames_block` itself, the row kernel, which a Walker's
+    and a small crowd's solve call directly
+    (:func:`freewalk.walking.planned_solve_kernel.planned_solve`)."""
     geo, root, root_rot, height = borrowed(geo), borrowed(root), borrowed(root_rot), borrowed(
         height)
     q_coach, dz_start, active = borrowed(q_coach), borrowed(dz_start), borrowed(active)
