@@ -3099,6 +3099,18 @@ def _bumpy_ramp_case(monkeypatch: pytest.MonkeyPatch, vr: float, **consts: objec
     return smoothness_measures(m, coach), contact_measures(m, floor)
 
 
+def _field_rest_held(s: Any, s0: Any, r: Any, r0: Any) -> None:
+    """A bumpy-ramp change's with (s, r) and without (s0, r0) measures: its pops, landing
+    excess, RMSE and slides no worse than without it, within what the bench prints, and no
+    penetration over issue 4's 1 mm."""
+    assert s.pop_ratio <= s0.pop_ratio + 0.02, (s, s0)
+    assert s.landing_excess_mm <= s0.landing_excess_mm + 0.1, (s, s0)
+    assert r.penetration_mm <= 1.0, r
+    assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.05, (r, r0)
+    assert r.sliding_mean_mm <= r0.sliding_mean_mm + 0.01, (r, r0)
+    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.01, (r, r0)
+
+
 def test_the_bumpy_ramp_lays_its_swing_on_the_mean_ground(monkeypatch: pytest.MonkeyPatch
                                                           ) -> None:
     # session 24: on the 10 % ramp the coach's swinging foot rides with the body and sinks
@@ -3116,12 +3128,7 @@ def test_the_bumpy_ramp_lays_its_swing_on_the_mean_ground(monkeypatch: pytest.Mo
         s0, r0 = _bumpy_ramp_case(monkeypatch, vr, SWING_GROUND=0.0)
         assert r.correction_jump_deg < r0.correction_jump_deg - 0.5, (vr, r, r0)
         assert s.jitter_ratio < s0.jitter_ratio - 0.02, (vr, s, s0)
-        assert s.pop_ratio <= s0.pop_ratio + 0.02, (vr, s, s0)
-        assert s.landing_excess_mm <= s0.landing_excess_mm + 0.1, (vr, s, s0)
-        assert r.penetration_mm <= 1.0, (vr, r)
-        assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.05, (vr, r, r0)
-        assert r.sliding_mean_mm <= r0.sliding_mean_mm + 0.01, (vr, r, r0)
-        assert r.sliding_max_mm <= r0.sliding_max_mm + 0.01, (vr, r, r0)
+        _field_rest_held(s, s0, r, r0)
 
 
 def test_a_foot_leaving_the_bumpy_ramp_rises_first(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -3132,13 +3139,8 @@ def test_a_foot_leaving_the_bumpy_ramp_rises_first(monkeypatch: pytest.MonkeyPat
     s, r = _bumpy_ramp_case(monkeypatch, 0.6, LEAVE_FIELD=True)
     s0, r0 = _bumpy_ramp_case(monkeypatch, 0.6, LEAVE_FIELD=False)
     assert s.jitter_ratio < s0.jitter_ratio - 0.05, (s, s0)
-    assert s.pop_ratio <= s0.pop_ratio + 0.02, (s, s0)
     assert r.correction_jump_deg <= r0.correction_jump_deg + 0.1, (r, r0)
-    assert s.landing_excess_mm <= s0.landing_excess_mm + 0.1, (s, s0)
-    assert r.penetration_mm <= 1.0, r
-    assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.05, (r, r0)
-    assert r.sliding_mean_mm <= r0.sliding_mean_mm + 0.01, (r, r0)
-    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.01, (r, r0)
+    _field_rest_held(s, s0, r, r0)
 
 
 def test_a_foot_on_the_bumpy_ramp_rolls_over_its_held_toes_at_vr_1_8(
@@ -3152,9 +3154,5 @@ def test_a_foot_on_the_bumpy_ramp_rolls_over_its_held_toes_at_vr_1_8(
     s0, r0 = _bumpy_ramp_case(monkeypatch, 1.8, TOES_ROLL_FIELD=False)
     assert r.coach_rmse_deg < r0.coach_rmse_deg - 0.05, (r, r0)
     assert s.jitter_ratio <= s0.jitter_ratio + 0.005, (s, s0)
-    assert s.pop_ratio <= s0.pop_ratio + 0.02, (s, s0)
     assert r.correction_jump_deg <= r0.correction_jump_deg + 0.1, (r, r0)
-    assert s.landing_excess_mm <= s0.landing_excess_mm + 0.1, (s, s0)
-    assert r.penetration_mm <= 1.0, r
-    assert r.sliding_mean_mm <= r0.sliding_mean_mm + 0.01, (r, r0)
-    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.01, (r, r0)
+    _field_rest_held(s, s0, r, r0)
