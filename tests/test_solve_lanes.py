@@ -137,3 +137,71 @@ def test_held_knees_same_bits(calls: list[Call]) -> None:
     free[15] = args[15].copy()
     free[15][12] = 0.0
     assert not np.array_equal(_in_lanes(frames, args)[0], _in_lanes(frames, free)[0])
+
+
+WALKER_AXIS0 = 12
+"""``planned_solve``'s one argument whose walkers are its first axis (``q_prev`` (B, 2, 7));
+the others' are their second (F, B, ...), but for the shared settings below."""
+SETTINGS = (6, 7, 15, 16, 17)
+"""``planned_solve``'s arguments shared by every walker: the pivot's weight, the legs'
+geometry, the limits, the stiffness and the solve's parameters."""
+PLANNED_OUT = slice(18, 21)
+"""``planned_solve``'s outputs: q, miss, trig."""
+
+
+@pytest.fixture(scope="module")
+def small_calls() -> list[list[Any]]:
+    """Copies of the arguments of a crowd of 13's ``planned_solve`` calls (C3, VR 0.3-2.5,
+    below SOLVE_PARALLEL_ROWS walkers: the tasks and the solve in one call), steps 3 to 30."""
+    from freewalk.walking import planned_solve_kernel
+
+    saved: list[list[Any]] = []
+    module: Any = planned_solve_kernel
+    original: Callable[..., None] = module.planned_solve
+
+    def grab(*args: Any) -> None:
+        saved.append([a.copy() if isinstance(a, np.ndarray) else a for a in args])
+        original(*args)
+
+    threads.set_threads(1)
+    crowd = Crowd(13, vr=np.linspace(0.3, 2.5, 13), lane=np.arange(13) * 0.8, constraint=3,
+                  seed=7)
+    for k in range(30):
+        if k == 3:
+            module.planned_solve = grab
+        crowd.step(1 / 60)
+    module.planned_solve = original
+    return saved
+
+
+def _walker_of(args: list[Any], b: int) -> list[Any]:
+    """``planned_solve``'s arguments of walker ``b`` alone (a crowd of one, C-contiguous)."""
+    out = []
+    for i, a in enumerate(args):
+        if i in SETTINGS or not isinstance(a, np.ndarray):
+            out.append(a)
+        elif i == WALKER_AXIS0:
+            out.append(np.ascontiguousarray(a[b:b + 1]))
+        else:
+            out.append(np.ascontiguousarray(a[:, b:b + 1]))
+    return out
+
+
+def test_small_crowd_solve_in_lanes_same_bits(small_calls: list[list[Any]]) -> None:
+    """A crowd below SOLVE_PARALLEL_ROWS solves its walkers four a register (session 25:
+    13 walkers, three blocks of four in lanes and one alone) with the bits of each walker
+    solved alone, as a Walker is (one walker: the row block)."""
+    from freewalk.walking import planned_solve_kernel
+
+    threads.set_threads(1)
+    assert len(small_calls) == 27
+    walkers = small_calls[0][1].shape[1]
+    assert walkers == 13 and walkers < ik_kernel.SOLVE_PARALLEL_ROWS
+    for args in small_calls:
+        crowd = _fresh(args)
+        planned_solve_kernel.planned_solve(*crowd)
+        for b in range(walkers):
+            alone = _walker_of(args, b)
+            planned_solve_kernel.planned_solve(*alone)
+            for got, want in zip(crowd[PLANNED_OUT], alone[PLANNED_OUT], strict=True):
+                assert_same_bits(got[:, b:b + 1], want)

@@ -136,7 +136,8 @@ def pivot_rest(anchors: FloatArray, sites: FloatArray, heel_z: FloatArray, args:
                at: FloatArray, swung: BoolArray, held: FloatArray, stretch_w: FloatArray,
                low_share: float, low: FloatArray) -> None:
     """:func:`pivot_mid`, the hover's fourth power of its argument (``math.pow(u, 4.0)``,
-    NumPy's ``u ** 4``) with ``ramp``, then :func:`pivot_tail`: from the ``tanh`` of the
+    NumPy's ``u ** 4``, where the pivot is under the ramp's ``width``: elsewhere the ramp is
+    its height itself) with ``ramp``, then :func:`pivot_tail`: from the ``tanh`` of the
     logistic shares' arguments (``args``) to where each pivot is ``held`` (F, B, 2, 3), in
     one call. The pivot's height ``above`` its floor, the hover and its argument, the
     landing's ease, the slow walks' share: scratch arrays of the call; the stretch's shares
@@ -151,7 +152,11 @@ def pivot_rest(anchors: FloatArray, sites: FloatArray, heel_z: FloatArray, args:
               strike, ramp, width, weights, at, above, swung, slow, stretch_w, u, low_share,
               low)
     if ramp:
+        flat_above = above.reshape(-1)
         for i in range(size):
-            power[i] = math.pow(u[i], 4.0)
+            # (the power only where :func:`freewalk.walking.ramp_kernel.ramp_out` reads it,
+            # under the ramp's width (a NaN too): 58 % of a crowd's pivots are above it)
+            if not flat_above[i] >= width:
+                power[i] = math.pow(u[i], 4.0)
     pivot_tail(anchors, sites, above, u, power, ramp, width, weights, contact, swung, since,
                slow, ease_consts, held_consts, slow_consts, hover, ease, held)

@@ -1685,10 +1685,22 @@ def _turn_and_flatten(ch: Chunk, pv: Pivot) -> tuple[FloatArray, FloatArray]:
             _rows(pv.weights, shape, (3, 1)), _rows(ch.st.pivots, shape, (7, 3)), anchors,
             stance, heights, _rows(ch.pred.q_coach, shape, (7,)), since, on, geo.thigh,
             geo.shank, consts, rot, up, bend, work):
-        turn_kernel.saturated_finish(np.tanh(bend), work, since, on, lateral, consts, rot)
+        turn_kernel.saturated_finish(_saturation_tanh(bend), work, since, on, lateral, consts,
+                                     rot)
     if foot == shape:  # (one batch axis: the rows are the chunk's shape)
         return rot, up
     return rot.reshape(*shape, 3), up.reshape(shape)
+
+
+def _saturation_tanh(bend: FloatArray) -> FloatArray:
+    """NumPy's ``tanh`` of the turns towards flat that pass 0.9 of their limit (``bend``
+    nonzero, or NaN), ``bend`` itself (a zero) elsewhere: the values
+    :func:`freewalk.walking.turn_kernel.saturated_finish` reads, the same bits as the whole
+    array's ``np.tanh`` (each element's tangent its own; 2-3 % of a crowd's feet saturate)."""
+    some = bend != 0.0
+    out = bend.copy()
+    out[some] = np.tanh(bend[some])
+    return out
 
 
 _TURN_CONSTS = _Constants(lambda: (

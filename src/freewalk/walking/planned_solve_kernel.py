@@ -8,9 +8,10 @@ offset[..., 6]``), and the sine and cosine of its heading (``math.sin``, ``math.
 same bits as NumPy's ``np.sin``, ``np.cos`` on this CPU, session 18's check), then
 :func:`freewalk.walking.ik_kernel.planned_tasks_rows` on them. :func:`planned_solve` adds the
 solve itself, :func:`freewalk.walking.ik_kernel.solve_frames_rows`' serial pass
-(``_frames_block`` over every walker with one scratch): the batches below
-:data:`freewalk.walking.ik_kernel.SOLVE_PARALLEL_ROWS` walkers, which that call runs
-serially too.
+(``_frames_lanes_block`` over every walker with one scratch, four walkers a register; one to
+three walkers, a Walker's, the row block ``_frames_block`` itself, as before session 25): the
+batches below :data:`freewalk.walking.ik_kernel.SOLVE_PARALLEL_ROWS` walkers, which that call
+runs serially too.
 
 Layouts: the chunk's own (F, B, ...) shapes, frames first then the B walkers (C-contiguous
 but for ``foot_y``, a view of the coach's foot frames, and ``local``'s pelvis, read where it
@@ -25,7 +26,13 @@ import numpy as np
 
 from freewalk.checks import BoolArray, FloatArray
 from freewalk.compiled import jit
-from freewalk.walking.ik_kernel import _frames_block, _scratch, planned_tasks_rows
+from freewalk.model.vectors import LANES
+from freewalk.walking.ik_kernel import (
+    _frames_block,
+    _frames_lanes_block,
+    _scratch,
+    planned_tasks_rows,
+)
 
 
 @jit
@@ -86,9 +93,16 @@ def planned_solve(weights: FloatArray, contact: BoolArray, ground: FloatArray,
     active = np.empty((n, 2))
     active.fill(1.0)
     joints = local.shape[2]
-    _frames_block(0, walkers, frames, geo, root.reshape((n, 3)),
-                  local.reshape((n, joints, 3, 3))[:, 0], height.reshape(n),
-                  q_coach.reshape((n, 2, 7)), q_prev, dz_start.reshape(n), active,
-                  point.reshape((n, 2, 4, 3)), site_w, lateral, foot, in_contact, limits,
-                  stiffness, params, q.reshape((n, 2, 7)), np.empty(n), miss.reshape(n),
-                  trig.reshape((n, 2, 7, 2)), _scratch())
+    root_r, root_rot = root.reshape((n, 3)), local.reshape((n, joints, 3, 3))[:, 0]
+    height_r, q_coach_r = height.reshape(n), q_coach.reshape((n, 2, 7))
+    dz_r, point_r, q_r = dz_start.reshape(n), point.reshape((n, 2, 4, 3)), q.reshape((n, 2, 7))
+    miss_r, trig_r = miss.reshape(n), trig.reshape((n, 2, 7, 2))
+    if walkers >= LANES:  # (four walkers a register: the row block's bits)
+        _frames_lanes_block(0, walkers, frames, geo, root_r, root_rot, height_r, q_coach_r,
+                            q_prev, dz_r, active, point_r, site_w, lateral, foot, in_contact,
+                            limits, stiffness, params, q_r, np.empty(n), miss_r, trig_r,
+                            _scratch())
+    else:  # (a Walker: the row block itself, without the lanes' dispatch)
+        _frames_block(0, walkers, frames, geo, root_r, root_rot, height_r, q_coach_r, q_prev,
+                      dz_r, active, point_r, site_w, lateral, foot, in_contact, limits,
+                      stiffness, params, q_r, np.empty(n), miss_r, trig_r, _scratch())
