@@ -10,14 +10,13 @@ crowd at 3)."""
 
 from __future__ import annotations
 
-import math
 from types import SimpleNamespace
 from typing import Any, cast
 
 import numpy as np
 import pytest
 from same_bits import assert_same_bits
-from test_pelvis_kernel import numpy_ramp_max, numpy_smoothed
+from test_pelvis_kernel import numpy_ramp_max, numpy_smoothed, numpy_timed_lowpass
 from test_plan_pelvis_need import numpy_need, random_chunk
 
 from freewalk.checks import FloatArray
@@ -50,11 +49,10 @@ def numpy_pelvis(ch: Any, tg: Any) -> tuple[Any, ...]:
         if plan.DZ_SMOOTH_EASE > 0.0:
             dz, dz_smooth, since = numpy_smoothed(ch, dz, allowed)
         else:
-            lagged, dz_smooth = lowpass(dz, times, st.dz_smooth, st.last_time,
-                                        plan.DZ_SMOOTH_TIME, steps=steps)
+            tau, margin = plan._smooth_rows(ch)
+            lagged, dz_smooth = numpy_timed_lowpass(dz, tau, st.dz_smooth, steps)
             r = plan.DZ_SMOOTH_ROUNDING
-            cap = -numpy_ramp_max(-(allowed - plan.DZ_SMOOTH_MARGIN),
-                                  -(dz + plan.DZ_SMOOTH_LAG), r)
+            cap = -numpy_ramp_max(-(allowed - margin), -(dz + plan.DZ_SMOOTH_LAG), r)
             dz = -numpy_ramp_max(-lagged, -cap, r)
             since = np.asarray(st.dz_smooth_since, dtype=np.float64)
             since = np.where(np.isnan(since), np.reshape(times, -1)[0], since)
@@ -65,34 +63,12 @@ def numpy_pelvis(ch: Any, tg: Any) -> tuple[Any, ...]:
 
 def numpy_rise(ch: Any, dz: FloatArray) -> tuple[FloatArray, FloatArray]:
     """The rise filter with its time constant per frame and walker (``plan._rise_time``,
-    session 23; none where DZ_RISE_TIME <= 0): the exact step of ``smooth.lowpass``'s
-    docstring, frame after frame in Python floats, its smooth minimum fed back."""
-    st, steps = ch.state, ch.steps
+    session 23; none where DZ_RISE_TIME <= 0): :func:`test_pelvis_kernel.numpy_timed_lowpass`,
+    its smooth minimum fed back."""
     if plan.DZ_RISE_TIME <= 0.0:
-        return dz, st.dz_rise
-    frames = dz.shape[0]
-    x = np.asarray(dz, dtype=np.float64).reshape(frames, -1)
-    tau = np.broadcast_to(plan._rise_time(ch), dz.shape).reshape(frames, -1)
-    carry = np.array(np.broadcast_to(st.dz_rise, (*dz.shape[1:], 2)), dtype=np.float64)
-    carry = carry.reshape(-1, 2)
-    below = plan.DZ_RISE_SOFTNESS
-    out = np.empty(x.shape)
-    for m in range(x.shape[1]):
-        y, v = float(carry[m, 0]), float(carry[m, 1])
-        y = y if math.isfinite(y) else (float(x[0, m]) if frames else 0.0)
-        v = v if math.isfinite(v) else 0.0
-        for k in range(frames):
-            xk, step = float(x[k, m]), float(steps[k])
-            w = 1.0 / float(tau[k, m])
-            e = y - xk
-            free = xk + (e + (v + w * e) * step) * math.exp(-w * step)
-            v_free = (v - (v + w * e) * w * step) * math.exp(-w * step)
-            d = -free + xk
-            y = -(0.5 * (-free - xk + math.sqrt(d * d + below * below)))
-            v = v_free + (y - free) / max(step, 1e-9) if step > 0.0 else v_free
-            out[k, m] = y
-        carry[m] = y, v
-    return out.reshape(dz.shape), carry.reshape(*dz.shape[1:], 2)
+        return dz, ch.state.dz_rise
+    return numpy_timed_lowpass(dz, plan._rise_time(ch), ch.state.dz_rise, ch.steps,
+                               plan.DZ_RISE_SOFTNESS)
 
 
 def assert_pelvis_is_numpy(ch: Any, tg: Any) -> None:
@@ -134,7 +110,8 @@ def random_pelvis_chunk(rng: np.random.Generator, shape: tuple[int, ...], uneven
     ch.pred.time = times
     ch.pred.cycle = SimpleNamespace(phase=phase)
     # (the support's share Ds% about the rise's band of cycle frequency, plan.DZ_RISE_MID_FC,
-    # fc 0.3-1.5 Hz: outside it, on its edges and inside)
+    # and the slow smoothing's, plan.DZ_SMOOTH_SLOW_FC, fc 0.3-1.5 Hz: outside them, on their
+    # edges and inside)
     ch.pred.stance = rng.uniform(0.54, 0.71, size=shape[:-1])
     ch.steps = time_steps(times, frames, last_time)
     ch.state = SimpleNamespace(dz_filter=carried(2), need_last=last, dz_rise=carried(2),
@@ -144,6 +121,7 @@ def random_pelvis_chunk(rng: np.random.Generator, shape: tuple[int, ...], uneven
 
 
 SWITCHES = [{}, {"DZ_AHEAD": 0.0}, {"DZ_RISE_TIME": 0.0}, {"DZ_SMOOTH_TIME": 0.0},
+            {"DZ_SMOOTH_MARGIN_SLOW": 0.0},
             {"DZ_SMOOTH_EASE": 0.0}]
 
 

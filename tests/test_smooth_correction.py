@@ -3156,3 +3156,36 @@ def test_a_foot_on_the_bumpy_ramp_rolls_over_its_held_toes_at_vr_1_8(
     assert s.jitter_ratio <= s0.jitter_ratio + 0.005, (s, s0)
     assert r.correction_jump_deg <= r0.correction_jump_deg + 0.1, (r, r0)
     _field_rest_held(s, s0, r, r0)
+
+
+def test_the_slowest_walks_pelvis_offset_is_smoothed_over_a_longer_time(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 25: at VR 0.3 a cycle lasts 2.6 s, but the pelvis offset's rise filter and
+    # look-ahead turn within a few frames as at any speed, and the 0.008 s low-pass after them
+    # (DZ_SMOOTH_TIME) smooths little of that: the 13 joints riding on the pelvis carried a
+    # fifth of the default gait's excess jitter over its coach's. Below 0.45 Hz the low-pass
+    # takes DZ_SMOOTH_TIME_SLOW (0.03 s), blended by a smootherstep of fc to DZ_SMOOTH_TIME by
+    # 0.55 Hz (fc read from the support's share as the paper's law Ds% = 0.752 - 0.143 fc, 3.3,
+    # gives it). Default gait, 5 s, line, C3, with and without: the riders' excess 1.45 -> 0.84
+    # m/s^3, jitter 1.348 -> 1.311 times its coach's, RMSE 4.310 -> 4.318 deg, the largest jump
+    # 1.078 -> 1.080 deg; VR 0.6 and 1.4 (outside the gate) the same to the bit
+    from types import SimpleNamespace
+    from typing import cast
+
+    from freewalk.walking import plan
+
+    fc = np.array([0.3, 0.45, 0.5, 0.55, 0.62, 1.4])
+    ch = cast(plan.Chunk, SimpleNamespace(pred=SimpleNamespace(stance=0.752 - 0.143 * fc)))
+    tau = plan._smooth_rows(ch)[0]
+    slow, fast = plan.DZ_SMOOTH_TIME_SLOW, plan.DZ_SMOOTH_TIME
+    np.testing.assert_allclose(tau[:3], [slow, slow, 0.5 * (slow + fast)], rtol=0.0, atol=1e-9)
+    assert np.all(tau[3:] == fast)  # (exactly: the fast walks' bits)
+    m, coach = _line_walks(0.3)
+    off = {"DZ_SMOOTH_TIME_SLOW": plan.DZ_SMOOTH_TIME}
+    s, s0, r, r0 = _gated_change(monkeypatch, 0.3, (0.6, 1.4), off)
+    m0 = _line_walks(0.3)[0]  # (without: _gated_change left the constant patched)
+    riders, riders0 = _riders_excess(m, coach), _riders_excess(m0, coach)
+    assert riders < 0.75 * riders0, (riders, riders0)
+    assert s.jitter_ratio < s0.jitter_ratio - 0.02, (s, s0)
+    assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.05, (r, r0)
+    assert r.correction_jump_deg <= r0.correction_jump_deg + 0.05, (r, r0)

@@ -49,6 +49,8 @@ _DZ_TIME, _DZ_SOFTNESS, _PREFER_SOFTNESS = 6, 7, 8
 _AHEAD_TIME, _AHEAD_SOFTNESS, _AHEAD = 9, 10, 11
 _RISE_TIME, _RISE_SOFTNESS = 12, 13
 _SMOOTH_TIME, _MARGIN, _LAG, _ROUNDING, _EASE = 14, 15, 16, 17, 18
+# (_SMOOTH_TIME and _MARGIN are the fast walks' values: the pass reads them per frame and walker,
+# ``smooth_time`` and ``margin``, plan._smooth_rows)
 
 
 @jit
@@ -154,7 +156,8 @@ def need_ahead_rows(hip: FloatArray, ankle: FloatArray, ankle_t: FloatArray,
 
 @jit
 def offset_rows(keep: FloatArray, tangent: FloatArray, times: FloatArray, dt: FloatArray,
-                since: FloatArray, consts: FloatArray, rise_time: FloatArray, smooth: bool,
+                since: FloatArray, consts: FloatArray, rise_time: FloatArray,
+                smooth_time: FloatArray, margin: FloatArray, smooth: bool,
                 carry: FloatArray, out: FloatArray) -> None:
     """The pelvis offset's second pass, from :func:`need_ahead_rows`'s ``keep`` and the
     tangents of its arguments (``tangent`` (2, F B)), into ``out`` (F, B).
@@ -163,9 +166,10 @@ def offset_rows(keep: FloatArray, tangent: FloatArray, times: FloatArray, dt: Fl
     limit)``; ``dz`` through the rise filter (its time constant ``rise_time`` (F, B) seconds,
     :func:`freewalk.walking.plan._rise_time`, its smooth minimum DZ_RISE_SOFTNESS; none
     where DZ_RISE_TIME <= 0) from ``carry[2]``; then, where ``smooth``,
-    through the smoothing's filter (DZ_SMOOTH_TIME) from ``carry[3]``, ``lagged``, kept below
+    through the smoothing's filter (its time constant ``smooth_time`` (F, B) seconds,
+    :func:`freewalk.walking.plan._smooth_rows`) from ``carry[3]``, ``lagged``, kept below
     ``cap``, the tail-less rounded minimum (DZ_SMOOTH_ROUNDING) of ``allowed`` less
-    DZ_SMOOTH_MARGIN and dz + DZ_SMOOTH_LAG, by another: ``-ramp_max(-lagged, -cap)``, eased
+    ``margin`` (F, B) and dz + DZ_SMOOTH_LAG, by another: ``-ramp_max(-lagged, -cap)``, eased
     in from dz over DZ_SMOOTH_EASE from ``since`` (B,) or (1,) (``smooth_ease_rows``: a NaN
     start is the chunk's first time of ``times`` (F,), replaced in place; without the ease,
     the smoothed offset itself)."""
@@ -184,13 +188,14 @@ def offset_rows(keep: FloatArray, tangent: FloatArray, times: FloatArray, dt: Fl
         flat[:] = dz
         return
     lagged = np.empty(n)
-    _lowpass(dz.reshape(frames, walkers), dt, consts[_SMOOTH_TIME], 0.0, False,
-             carry[3], lagged.reshape(frames, walkers))
-    margin, lag, r = consts[_MARGIN], consts[_LAG], consts[_ROUNDING]
+    lowpass_timed_rows(dz.reshape(frames, walkers), dt, smooth_time, 0.0, False, carry[3],
+                       lagged.reshape(frames, walkers))
+    margins = margin.reshape(n)
+    lag, r = consts[_LAG], consts[_ROUNDING]
     ease = consts[_EASE] > 0.0
     smoothed = np.empty(n) if ease else flat
     for i in range(n):
-        cap = -_ramp_max(-(allowed[i] - margin), -(dz[i] + lag), r)
+        cap = -_ramp_max(-(allowed[i] - margins[i]), -(dz[i] + lag), r)
         smoothed[i] = -_ramp_max(-lagged[i], -cap, r)
     if ease:
         smooth_ease_rows(dz.reshape(frames, walkers), smoothed.reshape(frames, walkers),

@@ -597,6 +597,23 @@ DZ_SMOOTH_EASE = 0.2
 """Seconds from the walk's first frame over which that smoothing comes in (a smootherstep
 from the offset itself): the filter starts at rest, and the offset rises a millimetre a frame
 in a fast walk's first frames (its lag there slid the planted foot 1 mm; 0: none)."""
+DZ_SMOOTH_TIME_SLOW = 0.03
+"""DZ_SMOOTH_TIME of the slowest walks (session 25; :func:`_smooth_rows`): below a cycle
+frequency fc of DZ_SMOOTH_SLOW_FC[0] Hz, blended by a smootherstep of fc to DZ_SMOOTH_TIME by
+DZ_SMOOTH_SLOW_FC[1] (exactly DZ_SMOOTH_TIME from there: VR 0.6 and faster to the bit). A
+slow walk's cycle lasts 2.6 s (the default gait at VR 0.3, fc 0.38 Hz), and the offset's
+turns, which the rise filter (DZ_RISE_TIME, 0.03 s) and the look-ahead follow in a few frames
+whatever the cycle's length, are as sharp as a fast walk's: the 13 joints that ride on the
+pelvis carried a fifth of the default gait's excess jitter over its coach's at VR 0.3 (their
+third differences 1.5 times their coach's). Smoothed over 0.03 s, they keep 0.6 of that excess
+and the RMSE to the coach moves by 0.04 deg at most (the rise filter slower instead, 0.05 s:
+limp_left 4.90 -> 5.21 deg, over issue 4's 5)."""
+DZ_SMOOTH_SLOW_FC = (0.45, 0.55)
+"""Cycle frequencies (Hz, read from the support's share as :func:`_slow_band` reads them) over
+which the smoothing's time constant and margin go from their slow values to DZ_SMOOTH_TIME and
+DZ_SMOOTH_MARGIN (a smootherstep; LAND_EASE_SLOW_FC's band)."""
+DZ_SMOOTH_MARGIN_SLOW = 0.001
+"""DZ_SMOOTH_MARGIN of the slowest walks, gated as DZ_SMOOTH_TIME_SLOW is."""
 LAND_EASE = 0.15
 """Seconds over which a landed foot comes down from its swing clearance, held in place."""
 LAND_EASE_SLOW = 0.3
@@ -3001,9 +3018,11 @@ def _pelvis(ch: Chunk, tg: Targets) -> tuple[FloatArray, FloatArray, FloatArray,
     backwards from it would (session 9; not on a height field).
 
     Last (where the look-ahead is on and DZ_SMOOTH_TIME > 0), the offset goes through a
-    critically damped low-pass both ways (DZ_SMOOTH_TIME), kept below the smaller of dz +
+    critically damped low-pass both ways (DZ_SMOOTH_TIME; DZ_SMOOTH_TIME_SLOW in the slowest
+    walks, :func:`_smooth_rows`), kept below the smaller of dz +
     DZ_SMOOTH_LAG and what the legs allow at the frame (their need joined with the
-    preference, before the look-ahead) less DZ_SMOOTH_MARGIN, by tail-less rounded minimums
+    preference, before the look-ahead) less DZ_SMOOTH_MARGIN (DZ_SMOOTH_MARGIN_SLOW), by
+    tail-less rounded minimums
     (DZ_SMOOTH_ROUNDING): the rise filter and the look-ahead each follow one direction at
     once, so the offset carries the legs' need's sharp turns; this smooths them where the
     legs leave room, and a pelvis that must come down still does, within DZ_SMOOTH_LAG. It
@@ -3053,9 +3072,11 @@ def _pelvis(ch: Chunk, tg: Targets) -> tuple[FloatArray, FloatArray, FloatArray,
                                   PREFER_UNCLEARED and uneven, ahead, keep, arg, carry_r,
                                   table if one else table.reshape(walkers, LOOKAHEAD_BINS))
     rise_time, = contiguous_rows(shape[:-1], (frames, walkers), _rise_time(ch), dtype=_F64)
+    smooth_time, margin = contiguous_rows(shape[:-1], (frames, walkers), *_smooth_rows(ch),
+                                          dtype=_F64)
     pelvis_kernel.offset_rows(keep, np.tanh(arg, out=arg), t, dt,
                               since if since.ndim == 1 else since.reshape(-1), consts,
-                              rise_time, smooth, carry_r,
+                              rise_time, smooth_time, margin, smooth, carry_r,
                               dz if one else dz.reshape(frames, walkers))
     looked = (table, carry[1]) if ahead else (state.need_table, state.need_last)
     rise = carry[2] if DZ_RISE_TIME > 0.0 else state.dz_rise
@@ -3074,6 +3095,18 @@ def _rise_time(ch: Chunk) -> FloatArray:
         return np.full(stance.shape, DZ_RISE_TIME)
     gate = _fc_band(stance, DZ_RISE_MID_FC)
     return np.asarray(DZ_RISE_TIME + (DZ_RISE_TIME_MID - DZ_RISE_TIME) * gate)
+
+
+def _smooth_rows(ch: Chunk) -> tuple[FloatArray, FloatArray]:
+    """The pelvis offset's smoothing (:func:`_pelvis`) per frame and walker (F, ...): its time
+    constant, DZ_SMOOTH_TIME towards DZ_SMOOTH_TIME_SLOW, and its margin below what the legs
+    allow, DZ_SMOOTH_MARGIN towards DZ_SMOOTH_MARGIN_SLOW, by the gate of the walk's cycle
+    frequency over DZ_SMOOTH_SLOW_FC (:func:`_band_of`; exactly DZ_SMOOTH_TIME and
+    DZ_SMOOTH_MARGIN from its upper edge)."""
+    stance = np.asarray(ch.pred.stance, dtype=np.float64)
+    return (np.asarray(_band_of(stance, DZ_SMOOTH_TIME, DZ_SMOOTH_TIME_SLOW, DZ_SMOOTH_SLOW_FC)),
+            np.asarray(_band_of(stance, DZ_SMOOTH_MARGIN, DZ_SMOOTH_MARGIN_SLOW,
+                                DZ_SMOOTH_SLOW_FC)))
 
 
 def _swing_lift(ch: Chunk, tg: Targets, rel: Release, dz: FloatArray,
