@@ -55,7 +55,7 @@ def random_chunk(rng: np.random.Generator, shape: tuple[int, ...], uneven: bool
     ch = SimpleNamespace(hip=pts(0.6), ankle=pts(0.6), full=full,
                          contact=np.zeros(shape, dtype=bool),
                          pred=SimpleNamespace(heights=heights),
-                         variant=SimpleNamespace(uneven=uneven))
+                         variant=SimpleNamespace(uneven=uneven, flat=False))
     tg = SimpleNamespace(ankles=pts(0.6), raised=raised)
     return ch, tg
 

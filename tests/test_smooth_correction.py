@@ -3164,24 +3164,34 @@ def test_the_slowest_walks_pelvis_offset_is_smoothed_over_a_longer_time(
     # look-ahead turn within a few frames as at any speed, and the 0.008 s low-pass after them
     # (DZ_SMOOTH_TIME) smooths little of that: the 13 joints riding on the pelvis carried a
     # fifth of the default gait's excess jitter over its coach's. Below 0.45 Hz the low-pass
-    # takes DZ_SMOOTH_TIME_SLOW (0.03 s), blended by a smootherstep of fc to DZ_SMOOTH_TIME by
-    # 0.55 Hz (fc read from the support's share as the paper's law Ds% = 0.752 - 0.143 fc, 3.3,
-    # gives it). Default gait, 5 s, line, C3, with and without: the riders' excess 1.45 -> 0.84
-    # m/s^3, jitter 1.348 -> 1.311 times its coach's, RMSE 4.310 -> 4.318 deg, the largest jump
-    # 1.078 -> 1.080 deg; VR 0.6 and 1.4 (outside the gate) the same to the bit
+    # takes DZ_SMOOTH_TIME_SLOW (0.03 s) and, but at constraint 4, no margin under what the
+    # legs allow (DZ_SMOOTH_MARGIN_SLOW 0, against 1 mm), blended by a smootherstep of fc to
+    # DZ_SMOOTH_TIME and DZ_SMOOTH_MARGIN by 0.55 Hz (fc read from the support's share as the
+    # paper's law Ds% = 0.752 - 0.143 fc, 3.3, gives it). Default gait, 5 s, line, C3, with and
+    # without: the riders' excess 1.45 -> 0.76 m/s^3 (0.84 with the margin kept), jitter 1.348
+    # -> 1.310 times its coach's, RMSE 4.310 -> 4.294 deg, the largest jump 1.078 -> 1.082
+    # deg; VR 0.6 and 1.4 (outside the gate) the same to the bit
     from types import SimpleNamespace
     from typing import cast
 
     from freewalk.walking import plan
 
     fc = np.array([0.3, 0.45, 0.5, 0.55, 0.62, 1.4])
-    ch = cast(plan.Chunk, SimpleNamespace(pred=SimpleNamespace(stance=0.752 - 0.143 * fc)))
+    ch = cast(plan.Chunk, SimpleNamespace(pred=SimpleNamespace(stance=0.752 - 0.143 * fc),
+                                          variant=SimpleNamespace(flat=False)))
     tau = plan._smooth_rows(ch)[0]
     slow, fast = plan.DZ_SMOOTH_TIME_SLOW, plan.DZ_SMOOTH_TIME
     np.testing.assert_allclose(tau[:3], [slow, slow, 0.5 * (slow + fast)], rtol=0.0, atol=1e-9)
     assert np.all(tau[3:] == fast)  # (exactly: the fast walks' bits)
+    margin = plan._smooth_rows(ch)[1]
+    low, high = plan.DZ_SMOOTH_MARGIN_SLOW, plan.DZ_SMOOTH_MARGIN
+    np.testing.assert_allclose(margin[:3], [low, low, 0.5 * (low + high)], rtol=0.0, atol=1e-12)
+    assert np.all(margin[3:] == high)
+    flat = cast(plan.Chunk, SimpleNamespace(pred=ch.pred, variant=SimpleNamespace(flat=True)))
+    assert np.all(plan._smooth_rows(flat)[1] == high)  # (constraint 4 keeps the margin)
     m, coach = _line_walks(0.3)
-    off = {"DZ_SMOOTH_TIME_SLOW": plan.DZ_SMOOTH_TIME}
+    off = {"DZ_SMOOTH_TIME_SLOW": plan.DZ_SMOOTH_TIME,
+           "DZ_SMOOTH_MARGIN_SLOW": plan.DZ_SMOOTH_MARGIN}
     s, s0, r, r0 = _gated_change(monkeypatch, 0.3, (0.6, 1.4), off)
     m0 = _line_walks(0.3)[0]  # (without: _gated_change left the constant patched)
     riders, riders0 = _riders_excess(m, coach), _riders_excess(m0, coach)
@@ -3189,3 +3199,31 @@ def test_the_slowest_walks_pelvis_offset_is_smoothed_over_a_longer_time(
     assert s.jitter_ratio < s0.jitter_ratio - 0.02, (s, s0)
     assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.05, (r, r0)
     assert r.correction_jump_deg <= r0.correction_jump_deg + 0.05, (r, r0)
+
+
+def test_the_slowest_walks_smoothed_pelvis_keeps_no_margin_under_the_legs_reach(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 25: smoothed over DZ_SMOOTH_TIME_SLOW, the pelvis offset lags into its bound, what
+    # the legs allow less DZ_SMOOTH_MARGIN (1 mm), in the frames before each strike, and the
+    # bound's rounded minimum turns it there. Below 0.45 Hz, but at constraint 4, the margin is
+    # DZ_SMOOTH_MARGIN_SLOW (0). Tired, VR 0.3, 5 s, line, C3, with and without the margin:
+    # jitter 1.931 -> 1.885 times its coach's, RMSE 4.343 -> 4.332 deg; constraint 4 the same
+    # to the bit
+    from freewalk.walking import plan
+
+    kw: dict[str, Any] = {"vr": parse_schedule(0.3), "style": "tired"}
+
+    def walk(constraint: int) -> Motion:
+        return walk_clip(5.0, 60, constraint=constraint, **kw)
+
+    coach = walk(0)
+    m, flat = walk(3), walk(4)
+    monkeypatch.setattr(plan, "DZ_SMOOTH_MARGIN_SLOW", plan.DZ_SMOOTH_MARGIN)
+    m0 = walk(3)
+    assert np.array_equal(flat.pose.positions, walk(4).pose.positions)
+    s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
+    r, r0 = contact_measures(m), contact_measures(m0)
+    _others_held(s, s0, r, r0)
+    assert s.jitter_ratio < s0.jitter_ratio - 0.03, (s, s0)
+    assert _riders_excess(m, coach) < 0.8 * _riders_excess(m0, coach)
+    assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.01, (r, r0)

@@ -612,8 +612,17 @@ DZ_SMOOTH_SLOW_FC = (0.45, 0.55)
 """Cycle frequencies (Hz, read from the support's share as :func:`_slow_band` reads them) over
 which the smoothing's time constant and margin go from their slow values to DZ_SMOOTH_TIME and
 DZ_SMOOTH_MARGIN (a smootherstep; LAND_EASE_SLOW_FC's band)."""
-DZ_SMOOTH_MARGIN_SLOW = 0.001
-"""DZ_SMOOTH_MARGIN of the slowest walks, gated as DZ_SMOOTH_TIME_SLOW is."""
+DZ_SMOOTH_MARGIN_SLOW = 0.0
+"""DZ_SMOOTH_MARGIN of the slowest walks, gated as DZ_SMOOTH_TIME_SLOW is; not at constraint
+4 (there it took the twelve VR 0.3 clips 1.698 -> 1.701 times their coach's jitter). The
+margin keeps the smoothed offset a millimetre under what the legs allow; smoothed over 0.03 s
+the offset lags into that bound in the frames before each strike (the legs' reach binds as
+the swinging foot comes down), and the rounded minimum turns it there: tired at VR 0.3 (8 s,
+line) the riders' (the 13 joints on the pelvis, and the hips) excess third differences fell
+by 40 % with no margin, all of it in the sixth of the cycle before each strike (session 25:
+the twelve VR 0.3 clips at constraint 3 1.515 -> 1.505, tired 1.947 -> 1.904, the RMSE to the
+coach 0.01-0.03 deg lower; 0.00025 / 0.0005 m: 1.5045 / 1.5064 on the six line walks against
+1.5032)."""
 LAND_EASE = 0.15
 """Seconds over which a landed foot comes down from its swing clearance, held in place."""
 LAND_EASE_SLOW = 0.3
@@ -3102,11 +3111,11 @@ def _smooth_rows(ch: Chunk) -> tuple[FloatArray, FloatArray]:
     constant, DZ_SMOOTH_TIME towards DZ_SMOOTH_TIME_SLOW, and its margin below what the legs
     allow, DZ_SMOOTH_MARGIN towards DZ_SMOOTH_MARGIN_SLOW, by the gate of the walk's cycle
     frequency over DZ_SMOOTH_SLOW_FC (:func:`_band_of`; exactly DZ_SMOOTH_TIME and
-    DZ_SMOOTH_MARGIN from its upper edge)."""
+    DZ_SMOOTH_MARGIN from its upper edge; constraint 4 keeps DZ_SMOOTH_MARGIN)."""
     stance = np.asarray(ch.pred.stance, dtype=np.float64)
+    margin = DZ_SMOOTH_MARGIN if ch.variant.flat else DZ_SMOOTH_MARGIN_SLOW
     return (np.asarray(_band_of(stance, DZ_SMOOTH_TIME, DZ_SMOOTH_TIME_SLOW, DZ_SMOOTH_SLOW_FC)),
-            np.asarray(_band_of(stance, DZ_SMOOTH_MARGIN, DZ_SMOOTH_MARGIN_SLOW,
-                                DZ_SMOOTH_SLOW_FC)))
+            np.asarray(_band_of(stance, DZ_SMOOTH_MARGIN, margin, DZ_SMOOTH_SLOW_FC)))
 
 
 def _swing_lift(ch: Chunk, tg: Targets, rel: Release, dz: FloatArray,
