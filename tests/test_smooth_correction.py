@@ -3227,3 +3227,34 @@ def test_the_slowest_walks_smoothed_pelvis_keeps_no_margin_under_the_legs_reach(
     assert s.jitter_ratio < s0.jitter_ratio - 0.03, (s, s0)
     assert _riders_excess(m, coach) < 0.8 * _riders_excess(m0, coach)
     assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.01, (r, r0)
+
+
+def test_the_slowest_walks_landed_pivot_glides_to_rest_over_a_longer_time(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 25: below 0.45 Hz the landing glide (a landed foot's held pivot going on at its
+    # coach's drift and coming to rest) lasts LANDING_GLIDE_SLOWEST (0.1 s) against the slow
+    # walks' LANDING_GLIDE_SLOW (0.065 s), blended by a smootherstep of fc to it by 0.55 Hz.
+    # limp_left, VR 0.3, 5 s, line, C3, with and without: jitter 1.567 -> 1.542 times its
+    # coach's, RMSE 4.79 -> 4.77 deg, the largest slide 0.05 mm either way; VR 0.6 to the bit
+    from freewalk.walking import plan
+
+    fcs = np.array([0.38, 0.45, 0.5, 0.55, 0.62])
+    stance = plan._STANCE_AT_REST - plan._STANCE_PER_FC * fcs
+    span = plan._glide_span(plan._fast_share(stance, plan.LANDING_GLIDE_SLOW_FC), stance)
+    slowest, slow = plan.LANDING_GLIDE_SLOWEST, plan.LANDING_GLIDE_SLOW
+    np.testing.assert_allclose(span[:3], [slowest, slowest, 0.5 * (slowest + slow)], atol=1e-12)
+    assert np.all(span[3:] == slow)  # (exactly: the slow walks' bits)
+
+    def walk(vr: float, constraint: int = 3) -> Motion:
+        kw: dict[str, Any] = {"vr": parse_schedule(vr), "style": "limp_left"}
+        return walk_clip(5.0, 60, constraint=constraint, **kw)
+
+    coach, m, outside = walk(0.3, 0), walk(0.3), walk(0.6)
+    monkeypatch.setattr(plan, "LANDING_GLIDE_SLOWEST", plan.LANDING_GLIDE_SLOW)
+    m0 = walk(0.3)
+    assert np.array_equal(outside.pose.positions, walk(0.6).pose.positions)
+    s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
+    r, r0 = contact_measures(m), contact_measures(m0)
+    _others_held(s, s0, r, r0)
+    assert s.jitter_ratio < s0.jitter_ratio - 0.015, (s, s0)
+    assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.01, (r, r0)

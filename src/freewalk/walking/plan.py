@@ -279,6 +279,16 @@ LANDING_GLIDE_SLOW = 0.065
 Hz, blended by a smootherstep of fc to LANDING_GLIDE by LANDING_GLIDE_SLOW_FC[1] (their
 landed foot comes down over more frames)."""
 LANDING_GLIDE_SLOW_FC = (0.7, 0.8)
+LANDING_GLIDE_SLOWEST = 0.1
+"""LANDING_GLIDE of the slowest walks (session 25): below a cycle frequency fc of
+LANDING_GLIDE_SLOWEST_FC[0] Hz, blended by a smootherstep of fc to LANDING_GLIDE_SLOW by
+LANDING_GLIDE_SLOWEST_FC[1] (exactly LANDING_GLIDE_SLOW from there: VR 0.6 and faster to the
+bit). At VR 0.3 the landed pivot comes down over LAND_EASE_SLOW (0.3 s) and the foot's
+coach drifts on for longer than 0.065 s. The six styles' VR 0.3 line clips, C3: 0.065 (as
+before) / 0.08 / 0.1 / 0.13 / 0.16 s 1.5032 / 1.4986 / 1.4951 / 1.4910 / 1.4882 times their
+coaches' jitter, the largest slide 0.04 mm (tired) up to 0.1 s, 0.15 at 0.13 s, 0.35 at 0.16
+(0.1 s at VR 0.6 slid limp_left 3.1 mm)."""
+LANDING_GLIDE_SLOWEST_FC = (0.45, 0.55)
 LANDING_TURN_HEEL = 2.0
 """The heel's share of the pivot at the strike over which that roll's easing fades out (a
 smootherstep of the share over it: a foot landing on its heel, the share 1, eases half of
@@ -1434,7 +1444,8 @@ def _land_low(v: Variant, fl: Floor) -> float:
 def _landing_glide(ch: Chunk, pv: Pivot) -> tuple[Pivot, NDArray[np.float32]]:
     """The held pivot of a landed foot glides on at the horizontal velocity v its coach's
     pivot drifted from its anchor over the contact's first frame after the strike, and comes
-    to rest over T (LANDING_GLIDE; the slow walks' LANDING_GLIDE_SLOW, :func:`_fast_share`):
+    to rest over T (LANDING_GLIDE; the slow walks' LANDING_GLIDE_SLOW, the slowest walks'
+    LANDING_GLIDE_SLOWEST, :func:`_glide_span`):
     by v T phi(since / T), phi(u) the integral of one less a smootherstep (phi'(0) = 1,
     phi(1) = 1/2), so the landing foot leaves its swing at its coach's speed instead of
     stopping in a frame. A coach foot that lands at rest (a heel strike) glides by as much
@@ -1458,8 +1469,8 @@ def _landing_glide(ch: Chunk, pv: Pivot) -> tuple[Pivot, NDArray[np.float32]]:
     if not _COUNT_NONZERO(on):
         return pv, np.full((*c[1:], 2), np.nan, dtype=np.float32)
     velocity = _glide_velocity(ch, pv, on)
-    fast = _fast_share(np.asarray(ch.pred.stance, dtype=np.float64), LANDING_GLIDE_SLOW_FC)
-    span = _glide_span(fast)[..., None]
+    stance = np.asarray(ch.pred.stance, dtype=np.float64)
+    span = _glide_span(_fast_share(stance, LANDING_GLIDE_SLOW_FC), stance)[..., None]
     glide = _glide_distance(span, clip(since / span, 0.0, 1.0))
     held = pv.held.copy()
     # (``velocity`` is NaN off ``on``: its own test is the landed feet's)
@@ -1484,7 +1495,7 @@ def _landing_glide_one(ch: Chunk, pv: Pivot) -> tuple[Pivot, NDArray[np.float32]
     if any(o and vx != vx for o, (vx, _) in zip(on, carried, strict=True)):
         return None
     stance = float(np.asarray(ch.pred.stance, dtype=np.float64).reshape(-1)[0])
-    span = _glide_span(_fast_share(stance, LANDING_GLIDE_SLOW_FC))
+    span = _glide_span(_fast_share(stance, LANDING_GLIDE_SLOW_FC), stance)
     held = pv.held.reshape(2, 3).tolist()
     for k in range(2):
         dx = dy = 0.0
@@ -1499,10 +1510,14 @@ def _landing_glide_one(ch: Chunk, pv: Pivot) -> tuple[Pivot, NDArray[np.float32]
             np.array(carried, dtype=np.float32).reshape(*ch.contact.shape[1:], 2))
 
 
-def _glide_span(fast: _Real) -> _Real:
+def _glide_span(fast: _Real, stance: _Real) -> _Real:
     """The landing glide's time T: LANDING_GLIDE_SLOW blended to LANDING_GLIDE by the walk's
-    ``fast`` share (:func:`_fast_share` of LANDING_GLIDE_SLOW_FC)."""
-    return LANDING_GLIDE_SLOW + (LANDING_GLIDE - LANDING_GLIDE_SLOW) * fast
+    ``fast`` share (:func:`_fast_share` of LANDING_GLIDE_SLOW_FC), and to LANDING_GLIDE_SLOWEST
+    below LANDING_GLIDE_SLOWEST_FC (read from the support's share ``stance``; 0 added from
+    its upper edge: the same bits there). A float for a float."""
+    span = LANDING_GLIDE_SLOW + (LANDING_GLIDE - LANDING_GLIDE_SLOW) * fast
+    slowest = 1.0 - _fast_share(stance, LANDING_GLIDE_SLOWEST_FC)
+    return span + (LANDING_GLIDE_SLOWEST - LANDING_GLIDE_SLOW) * slowest
 
 
 def _glide_distance(span: _Real, u: _Real) -> _Real:
