@@ -3129,6 +3129,11 @@ def _smooth_rows(ch: Chunk) -> tuple[FloatArray, FloatArray]:
     DZ_SMOOTH_MARGIN from its upper edge; constraint 4 keeps DZ_SMOOTH_MARGIN)."""
     stance = np.asarray(ch.pred.stance, dtype=np.float64)
     margin = DZ_SMOOTH_MARGIN if ch.variant.flat else DZ_SMOOTH_MARGIN_SLOW
+    if stance.size == 1:  # (one walker's step: the float form, the same operations, filled in)
+        one = stance.item()
+        return (np.full(stance.shape, _band_of(one, DZ_SMOOTH_TIME, DZ_SMOOTH_TIME_SLOW,
+                                               DZ_SMOOTH_SLOW_FC)),
+                np.full(stance.shape, _band_of(one, DZ_SMOOTH_MARGIN, margin, DZ_SMOOTH_SLOW_FC)))
     return (np.asarray(_band_of(stance, DZ_SMOOTH_TIME, DZ_SMOOTH_TIME_SLOW, DZ_SMOOTH_SLOW_FC)),
             np.asarray(_band_of(stance, DZ_SMOOTH_MARGIN, margin, DZ_SMOOTH_SLOW_FC)))
 
