@@ -3168,9 +3168,9 @@ def test_the_slowest_walks_pelvis_offset_is_smoothed_over_a_longer_time(
     # legs allow (DZ_SMOOTH_MARGIN_SLOW 0, against 1 mm), blended by a smootherstep of fc to
     # DZ_SMOOTH_TIME and DZ_SMOOTH_MARGIN by 0.55 Hz (fc read from the support's share as the
     # paper's law Ds% = 0.752 - 0.143 fc, 3.3, gives it). Default gait, 5 s, line, C3, with and
-    # without: the riders' excess 1.45 -> 0.76 m/s^3 (0.84 with the margin kept), jitter 1.348
-    # -> 1.310 times its coach's, RMSE 4.310 -> 4.294 deg, the largest jump 1.078 -> 1.082
-    # deg; VR 0.6 and 1.4 (outside the gate) the same to the bit
+    # without both (the slowest landing glide on in both): the riders' excess 1.45 -> 0.75
+    # m/s^3, jitter 1.340 -> 1.302 times its coach's, RMSE 4.306 -> 4.290 deg, the largest
+    # jump 1.077 -> 1.082 deg; VR 0.6 and 1.4 (outside the gate) the same to the bit
     from types import SimpleNamespace
     from typing import cast
 
@@ -3207,7 +3207,7 @@ def test_the_slowest_walks_smoothed_pelvis_keeps_no_margin_under_the_legs_reach(
     # the legs allow less DZ_SMOOTH_MARGIN (1 mm), in the frames before each strike, and the
     # bound's rounded minimum turns it there. Below 0.45 Hz, but at constraint 4, the margin is
     # DZ_SMOOTH_MARGIN_SLOW (0). Tired, VR 0.3, 5 s, line, C3, with and without the margin:
-    # jitter 1.931 -> 1.885 times its coach's, RMSE 4.343 -> 4.332 deg; constraint 4 the same
+    # jitter 1.926 -> 1.879 times its coach's, RMSE 4.341 -> 4.330 deg; constraint 4 the same
     # to the bit
     from freewalk.walking import plan
 

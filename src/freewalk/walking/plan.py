@@ -611,13 +611,13 @@ DZ_SMOOTH_TIME_SLOW = 0.03
 """DZ_SMOOTH_TIME of the slowest walks (session 25; :func:`_smooth_rows`): below a cycle
 frequency fc of DZ_SMOOTH_SLOW_FC[0] Hz, blended by a smootherstep of fc to DZ_SMOOTH_TIME by
 DZ_SMOOTH_SLOW_FC[1] (exactly DZ_SMOOTH_TIME from there: VR 0.6 and faster to the bit). A
-slow walk's cycle lasts 2.6 s (the default gait at VR 0.3, fc 0.38 Hz), and the offset's
-turns, which the rise filter (DZ_RISE_TIME, 0.03 s) and the look-ahead follow in a few frames
-whatever the cycle's length, are as sharp as a fast walk's: the 13 joints that ride on the
-pelvis carried a fifth of the default gait's excess jitter over its coach's at VR 0.3 (their
-third differences 1.5 times their coach's). Smoothed over 0.03 s, they keep 0.6 of that excess
-and the RMSE to the coach moves by 0.04 deg at most (the rise filter slower instead, 0.05 s:
-limp_left 4.90 -> 5.21 deg, over issue 4's 5)."""
+slow walk's cycle lasts about 2.5 s (the default gait at VR 0.3: 147 frames at 60 fps), and
+the offset's turns, which the rise filter (DZ_RISE_TIME, 0.03 s) and the look-ahead follow in
+a few frames whatever the cycle's length, are as sharp as a fast walk's: the 13 joints that
+ride on the pelvis carried a fifth of the default gait's excess jitter over its coach's at VR
+0.3. Smoothed over 0.03 s, they keep 0.6 of that excess and the RMSE to the coach moves by
+0.04 deg at most (the rise filter slower instead, 0.05 s: limp_left 4.90 -> 5.21 deg, over
+issue 4's 5). Constraint 4 takes it too."""
 DZ_SMOOTH_SLOW_FC = (0.45, 0.55)
 """Cycle frequencies (Hz, read from the support's share as :func:`_slow_band` reads them) over
 which the smoothing's time constant and margin go from their slow values to DZ_SMOOTH_TIME and
