@@ -279,6 +279,16 @@ LANDING_GLIDE_SLOW = 0.065
 Hz, blended by a smootherstep of fc to LANDING_GLIDE by LANDING_GLIDE_SLOW_FC[1] (their
 landed foot comes down over more frames)."""
 LANDING_GLIDE_SLOW_FC = (0.7, 0.8)
+LANDING_GLIDE_SLOWEST = 0.1
+"""LANDING_GLIDE of the slowest walks (session 25): below a cycle frequency fc of
+LANDING_GLIDE_SLOWEST_FC[0] Hz, blended by a smootherstep of fc to LANDING_GLIDE_SLOW by
+LANDING_GLIDE_SLOWEST_FC[1] (exactly LANDING_GLIDE_SLOW from there: VR 0.6 and faster to the
+bit). At VR 0.3 the landed pivot comes down over LAND_EASE_SLOW (0.3 s) and the foot's
+coach drifts on for longer than 0.065 s. The six styles' VR 0.3 line clips, C3: 0.065 (as
+before) / 0.08 / 0.1 / 0.13 / 0.16 s 1.5032 / 1.4986 / 1.4951 / 1.4910 / 1.4882 times their
+coaches' jitter, the largest slide 0.04 mm (tired) up to 0.1 s, 0.15 at 0.13 s, 0.35 at 0.16
+(0.1 s at VR 0.6 slid limp_left 3.1 mm)."""
+LANDING_GLIDE_SLOWEST_FC = (0.45, 0.55)
 LANDING_TURN_HEEL = 2.0
 """The heel's share of the pivot at the strike over which that roll's easing fades out (a
 smootherstep of the share over it: a foot landing on its heel, the share 1, eases half of
@@ -597,6 +607,32 @@ DZ_SMOOTH_EASE = 0.2
 """Seconds from the walk's first frame over which that smoothing comes in (a smootherstep
 from the offset itself): the filter starts at rest, and the offset rises a millimetre a frame
 in a fast walk's first frames (its lag there slid the planted foot 1 mm; 0: none)."""
+DZ_SMOOTH_TIME_SLOW = 0.03
+"""DZ_SMOOTH_TIME of the slowest walks (session 25; :func:`_smooth_rows`): below a cycle
+frequency fc of DZ_SMOOTH_SLOW_FC[0] Hz, blended by a smootherstep of fc to DZ_SMOOTH_TIME by
+DZ_SMOOTH_SLOW_FC[1] (exactly DZ_SMOOTH_TIME from there: VR 0.6 and faster to the bit). A
+slow walk's cycle lasts about 2.5 s (the default gait at VR 0.3: 147 frames at 60 fps), and
+the offset's turns, which the rise filter (DZ_RISE_TIME, 0.03 s) and the look-ahead follow in
+a few frames whatever the cycle's length, are as sharp as a fast walk's: the 13 joints that
+ride on the pelvis carried a fifth of the default gait's excess jitter over its coach's at VR
+0.3. Smoothed over 0.03 s, they keep 0.6 of that excess and the RMSE to the coach moves by
+0.04 deg at most (the rise filter slower instead, 0.05 s: limp_left 4.90 -> 5.21 deg, over
+issue 4's 5). Constraint 4 takes it too."""
+DZ_SMOOTH_SLOW_FC = (0.45, 0.55)
+"""Cycle frequencies (Hz, read from the support's share as :func:`_slow_band` reads them) over
+which the smoothing's time constant and margin go from their slow values to DZ_SMOOTH_TIME and
+DZ_SMOOTH_MARGIN (a smootherstep; LAND_EASE_SLOW_FC's band)."""
+DZ_SMOOTH_MARGIN_SLOW = 0.0
+"""DZ_SMOOTH_MARGIN of the slowest walks, gated as DZ_SMOOTH_TIME_SLOW is; not at constraint
+4 (there it took the twelve VR 0.3 clips 1.698 -> 1.701 times their coach's jitter). The
+margin keeps the smoothed offset a millimetre under what the legs allow; smoothed over 0.03 s
+the offset lags into that bound in the frames before each strike (the legs' reach binds as
+the swinging foot comes down), and the rounded minimum turns it there: tired at VR 0.3 (8 s,
+line) the riders' (the 13 joints on the pelvis, and the hips) excess third differences fell
+by 40 % with no margin, all of it in the sixth of the cycle before each strike (session 25:
+the twelve VR 0.3 clips at constraint 3 1.515 -> 1.505, tired 1.947 -> 1.904, the RMSE to the
+coach 0.01-0.03 deg lower; 0.00025 / 0.0005 m: 1.5045 / 1.5064 on the six line walks against
+1.5032)."""
 LAND_EASE = 0.15
 """Seconds over which a landed foot comes down from its swing clearance, held in place."""
 LAND_EASE_SLOW = 0.3
@@ -1408,7 +1444,8 @@ def _land_low(v: Variant, fl: Floor) -> float:
 def _landing_glide(ch: Chunk, pv: Pivot) -> tuple[Pivot, NDArray[np.float32]]:
     """The held pivot of a landed foot glides on at the horizontal velocity v its coach's
     pivot drifted from its anchor over the contact's first frame after the strike, and comes
-    to rest over T (LANDING_GLIDE; the slow walks' LANDING_GLIDE_SLOW, :func:`_fast_share`):
+    to rest over T (LANDING_GLIDE; the slow walks' LANDING_GLIDE_SLOW, the slowest walks'
+    LANDING_GLIDE_SLOWEST, :func:`_glide_span`):
     by v T phi(since / T), phi(u) the integral of one less a smootherstep (phi'(0) = 1,
     phi(1) = 1/2), so the landing foot leaves its swing at its coach's speed instead of
     stopping in a frame. A coach foot that lands at rest (a heel strike) glides by as much
@@ -1432,8 +1469,8 @@ def _landing_glide(ch: Chunk, pv: Pivot) -> tuple[Pivot, NDArray[np.float32]]:
     if not _COUNT_NONZERO(on):
         return pv, np.full((*c[1:], 2), np.nan, dtype=np.float32)
     velocity = _glide_velocity(ch, pv, on)
-    fast = _fast_share(np.asarray(ch.pred.stance, dtype=np.float64), LANDING_GLIDE_SLOW_FC)
-    span = _glide_span(fast)[..., None]
+    stance = np.asarray(ch.pred.stance, dtype=np.float64)
+    span = _glide_span(_fast_share(stance, LANDING_GLIDE_SLOW_FC), stance)[..., None]
     glide = _glide_distance(span, clip(since / span, 0.0, 1.0))
     held = pv.held.copy()
     # (``velocity`` is NaN off ``on``: its own test is the landed feet's)
@@ -1458,7 +1495,7 @@ def _landing_glide_one(ch: Chunk, pv: Pivot) -> tuple[Pivot, NDArray[np.float32]
     if any(o and vx != vx for o, (vx, _) in zip(on, carried, strict=True)):
         return None
     stance = float(np.asarray(ch.pred.stance, dtype=np.float64).reshape(-1)[0])
-    span = _glide_span(_fast_share(stance, LANDING_GLIDE_SLOW_FC))
+    span = _glide_span(_fast_share(stance, LANDING_GLIDE_SLOW_FC), stance)
     held = pv.held.reshape(2, 3).tolist()
     for k in range(2):
         dx = dy = 0.0
@@ -1473,10 +1510,14 @@ def _landing_glide_one(ch: Chunk, pv: Pivot) -> tuple[Pivot, NDArray[np.float32]
             np.array(carried, dtype=np.float32).reshape(*ch.contact.shape[1:], 2))
 
 
-def _glide_span(fast: _Real) -> _Real:
+def _glide_span(fast: _Real, stance: _Real) -> _Real:
     """The landing glide's time T: LANDING_GLIDE_SLOW blended to LANDING_GLIDE by the walk's
-    ``fast`` share (:func:`_fast_share` of LANDING_GLIDE_SLOW_FC)."""
-    return LANDING_GLIDE_SLOW + (LANDING_GLIDE - LANDING_GLIDE_SLOW) * fast
+    ``fast`` share (:func:`_fast_share` of LANDING_GLIDE_SLOW_FC), and to LANDING_GLIDE_SLOWEST
+    below LANDING_GLIDE_SLOWEST_FC (read from the support's share ``stance``; 0 added from
+    its upper edge: the same bits there). A float for a float."""
+    span = LANDING_GLIDE_SLOW + (LANDING_GLIDE - LANDING_GLIDE_SLOW) * fast
+    slowest = 1.0 - _fast_share(stance, LANDING_GLIDE_SLOWEST_FC)
+    return span + (LANDING_GLIDE_SLOWEST - LANDING_GLIDE_SLOW) * slowest
 
 
 def _glide_distance(span: _Real, u: _Real) -> _Real:
@@ -3013,9 +3054,11 @@ def _pelvis(ch: Chunk, tg: Targets) -> tuple[FloatArray, FloatArray, FloatArray,
     backwards from it would (session 9; not on a height field).
 
     Last (where the look-ahead is on and DZ_SMOOTH_TIME > 0), the offset goes through a
-    critically damped low-pass both ways (DZ_SMOOTH_TIME), kept below the smaller of dz +
+    critically damped low-pass both ways (DZ_SMOOTH_TIME; DZ_SMOOTH_TIME_SLOW in the slowest
+    walks, :func:`_smooth_rows`), kept below the smaller of dz +
     DZ_SMOOTH_LAG and what the legs allow at the frame (their need joined with the
-    preference, before the look-ahead) less DZ_SMOOTH_MARGIN, by tail-less rounded minimums
+    preference, before the look-ahead) less DZ_SMOOTH_MARGIN (DZ_SMOOTH_MARGIN_SLOW), by
+    tail-less rounded minimums
     (DZ_SMOOTH_ROUNDING): the rise filter and the look-ahead each follow one direction at
     once, so the offset carries the legs' need's sharp turns; this smooths them where the
     legs leave room, and a pelvis that must come down still does, within DZ_SMOOTH_LAG. It
@@ -3065,9 +3108,11 @@ def _pelvis(ch: Chunk, tg: Targets) -> tuple[FloatArray, FloatArray, FloatArray,
                                   PREFER_UNCLEARED and uneven, ahead, keep, arg, carry_r,
                                   table if one else table.reshape(walkers, LOOKAHEAD_BINS))
     rise_time, = contiguous_rows(shape[:-1], (frames, walkers), _rise_time(ch), dtype=_F64)
+    smooth_time, margin = contiguous_rows(shape[:-1], (frames, walkers), *_smooth_rows(ch),
+                                          dtype=_F64)
     pelvis_kernel.offset_rows(keep, np.tanh(arg, out=arg), t, dt,
                               since if since.ndim == 1 else since.reshape(-1), consts,
-                              rise_time, smooth, carry_r,
+                              rise_time, smooth_time, margin, smooth, carry_r,
                               dz if one else dz.reshape(frames, walkers))
     looked = (table, carry[1]) if ahead else (state.need_table, state.need_last)
     rise = carry[2] if DZ_RISE_TIME > 0.0 else state.dz_rise
@@ -3086,6 +3131,23 @@ def _rise_time(ch: Chunk) -> FloatArray:
         return np.full(stance.shape, DZ_RISE_TIME)
     gate = _fc_band(stance, DZ_RISE_MID_FC)
     return np.asarray(DZ_RISE_TIME + (DZ_RISE_TIME_MID - DZ_RISE_TIME) * gate)
+
+
+def _smooth_rows(ch: Chunk) -> tuple[FloatArray, FloatArray]:
+    """The pelvis offset's smoothing (:func:`_pelvis`) per frame and walker (F, ...): its time
+    constant, DZ_SMOOTH_TIME towards DZ_SMOOTH_TIME_SLOW, and its margin below what the legs
+    allow, DZ_SMOOTH_MARGIN towards DZ_SMOOTH_MARGIN_SLOW, by the gate of the walk's cycle
+    frequency over DZ_SMOOTH_SLOW_FC (:func:`_band_of`; exactly DZ_SMOOTH_TIME and
+    DZ_SMOOTH_MARGIN from its upper edge; constraint 4 keeps DZ_SMOOTH_MARGIN)."""
+    stance = np.asarray(ch.pred.stance, dtype=np.float64)
+    margin = DZ_SMOOTH_MARGIN if ch.variant.flat else DZ_SMOOTH_MARGIN_SLOW
+    if stance.size == 1:  # (one walker's step: the float form, the same operations, filled in)
+        one = stance.item()
+        return (np.full(stance.shape, _band_of(one, DZ_SMOOTH_TIME, DZ_SMOOTH_TIME_SLOW,
+                                               DZ_SMOOTH_SLOW_FC)),
+                np.full(stance.shape, _band_of(one, DZ_SMOOTH_MARGIN, margin, DZ_SMOOTH_SLOW_FC)))
+    return (np.asarray(_band_of(stance, DZ_SMOOTH_TIME, DZ_SMOOTH_TIME_SLOW, DZ_SMOOTH_SLOW_FC)),
+            np.asarray(_band_of(stance, DZ_SMOOTH_MARGIN, margin, DZ_SMOOTH_SLOW_FC)))
 
 
 def _swing_lift(ch: Chunk, tg: Targets, rel: Release, dz: FloatArray,
