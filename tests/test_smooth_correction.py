@@ -3156,3 +3156,61 @@ def test_a_foot_on_the_bumpy_ramp_rolls_over_its_held_toes_at_vr_1_8(
     assert s.jitter_ratio <= s0.jitter_ratio + 0.005, (s, s0)
     assert r.correction_jump_deg <= r0.correction_jump_deg + 0.1, (r, r0)
     _field_rest_held(s, s0, r, r0)
+
+
+def _knee_change_after(m: Motion, settle: int = 60) -> float:
+    """The largest change between frames of either knee's correction (deg) from frame
+    ``settle`` on (the bench's ``jump``, the knees alone, after the first second)."""
+    change = np.abs(np.diff(np.degrees(_leg_angles(m) - m.pose.coach), axis=0))
+    return float(change[settle:, :, 3].max())
+
+
+def test_a_fast_walk_s_pelvis_rises_faster_in_a_foot_s_push_off(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 25: above 1.3 Hz (whole by 1.45) and while a foot is in its push-off (0.30-0.40
+    # of its own cycle, in and out by smootherstep), the pelvis offset rises through a filter
+    # of DZ_RISE_TIME_FAST (0.0175 s), not DZ_RISE_TIME (0.03): as the pivot hands over to the
+    # ball the stance leg's need for the pelvis down falls 7 -> 0.5 mm in three frames, and the
+    # pelvis that stayed low left the leg short, the knee flexing while its coach's
+    # straightened. Default VR 2.5 (5 s, line, C3): the knees' largest change of the
+    # correction after 1 s 4.30 -> 3.60 deg, the clip's 4.58 -> 4.14, RMSE 4.26 -> 4.19 deg,
+    # jitter 1.252 -> 1.250 times its coach's; the stepped walker (4 s) 4.29 -> 3.60; VR 1.8
+    # (1.22 Hz) to the bit
+    from freewalk.walking import plan
+
+    # (the time constant, hand-worked: at 1.3 Hz 0.03 s at any phase, and at 1.22 Hz
+    # (DZ_RISE_MID_FC's falling edge) the same at any phase; from 1.45 Hz 0.0175
+    # within the band, 0.03 outside it, their mean where a smootherstep is 1/2: the band's
+    # edges' midpoints 0.315 and 0.375, or 1.375 Hz)
+    def rise(fc: float, phase: float) -> float:
+        stance = np.array([[plan._STANCE_AT_REST - plan._STANCE_PER_FC * fc]])
+        ch = type("Ch", (), {
+            "pred": type("Pr", (), {"stance": stance, "cycle": type(
+                "Cy", (), {"phase": np.array([[[phase, (phase + 0.5) % 1.0]]])})()})(),
+            "variant": type("V", (), {"uneven": False})()})()
+        return float(np.asarray(plan._rise_time(ch)).reshape(-1)[0])
+
+    mid = (plan.DZ_RISE_TIME + plan.DZ_RISE_TIME_FAST) / 2.0
+    np.testing.assert_allclose([rise(1.3, p) for p in (0.2, 0.34, 0.84)], 0.03, atol=1e-12)
+    for fc in (1.22, 1.29):  # (the middle band's blend, whatever the phase)
+        assert len({rise(fc, p) for p in (0.2, 0.34, 0.84)}) == 1, fc
+    np.testing.assert_allclose(
+        [rise(1.5, 0.2), rise(1.5, 0.34), rise(1.5, 0.84), rise(1.5, 0.315), rise(1.5, 0.375),
+         rise(1.375, 0.34), rise(1.5, 0.5)],
+        [0.03, 0.0175, 0.0175, mid, mid, mid, 0.03], atol=1e-12)
+
+    m, coach = _line_walks(2.5)
+    walker = record(Walker(vr=2.5, constraint=3), 4.0)
+    outside = _line_walks(1.8)[0]
+    monkeypatch.setattr(plan, "DZ_RISE_TIME_FAST", plan.DZ_RISE_TIME)
+    m0 = _line_walks(2.5)[0]
+    walker0 = record(Walker(vr=2.5, constraint=3), 4.0)
+    assert np.array_equal(outside.pose.positions, _line_walks(1.8)[0].pose.positions)
+    s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
+    r, r0 = contact_measures(m), contact_measures(m0)
+    _others_held(s, s0, r, r0)
+    assert _knee_change_after(m) < _knee_change_after(m0) - 0.5
+    assert _knee_change_after(walker) < _knee_change_after(walker0) - 0.5
+    assert r.correction_jump_deg < r0.correction_jump_deg - 0.3, (r, r0)
+    assert r.coach_rmse_deg < r0.coach_rmse_deg, (r, r0)
+    assert s.jitter_ratio <= s0.jitter_ratio, (s, s0)

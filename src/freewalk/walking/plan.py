@@ -579,6 +579,22 @@ field (constraint 5)."""
 DZ_RISE_MID_FC = (0.45, 0.55, 1.1, 1.3)
 """The cycle frequencies (Hz, read from Ds% as :func:`_slow_band` reads it) of
 DZ_RISE_TIME_MID's band: rising from 0 at [0] to 1 by [1], 1 to [2], falling to 0 by [3]."""
+DZ_RISE_TIME_FAST = 0.0175
+"""DZ_RISE_TIME in a fast walk's push-off (session 25, :func:`_rise_time`): while a foot is
+in DZ_RISE_FAST_PHASE of its own cycle (its pivot handed over from the base to the ball,
+S+17 / S+18 at VR 2.5) the pelvis offset rises through a filter of 0.0175 s, so that it
+follows that stance leg's need down as the need falls (7 -> 0.5 mm in three frames at VR 2.5)
+rather than leaving the leg short under a pelvis held low: the knee then flexed 2-2.5 deg a
+frame while its coach's straightened 2 deg a frame (the correction's 4-6 deg jump, the most
+common one at VR 2.5). Above DZ_RISE_FAST_FC only (exactly DZ_RISE_TIME or DZ_RISE_TIME_MID
+below its first bound, and on a height field)."""
+DZ_RISE_FAST_FC = (1.3, 1.45)
+"""The cycle frequencies (Hz, read from Ds%) over which DZ_RISE_TIME_FAST comes in, by a
+smootherstep of fc (VR 1.8 reads 1.22 Hz, VR 2.5 1.48: the middle speeds keep their bits)."""
+DZ_RISE_FAST_PHASE = (0.30, 0.33, 0.35, 0.40)
+"""A foot's phase of its cycle (t%, 3.3: 0 at its heel strike) over which DZ_RISE_TIME_FAST
+comes in: rising by a smootherstep from [0] to [1], whole to [2], gone by [3] (the push-off
+band of :func:`_push_off_share`)."""
 DZ_SMOOTH_TIME = 0.008
 """Time constant (seconds) of the critically damped low-pass, both ways, the pelvis offset
 goes through last (:func:`_pelvis_smoothed`; 0: none). Session 15: the offset's third
@@ -3068,12 +3084,30 @@ def _rise_time(ch: Chunk) -> FloatArray:
     (:func:`_pelvis`): DZ_RISE_TIME, towards DZ_RISE_TIME_MID by the gate of the walk's cycle
     frequency over DZ_RISE_MID_FC (:func:`_fc_band`; exactly DZ_RISE_TIME outside it, and on
     a height field: there the pelvis lower a little longer took the bumpy ramp at VR 1.8 to
-    5.03 deg from its coach, over issue 4's 5)."""
+    5.03 deg from its coach, over issue 4's 5); above DZ_RISE_FAST_FC, towards
+    DZ_RISE_TIME_FAST by the share of the cycle frequency times a foot's push-off
+    (:func:`_push_off_share`, session 25)."""
     stance = np.asarray(ch.pred.stance, dtype=np.float64)
     if ch.variant.uneven:
         return np.full(stance.shape, DZ_RISE_TIME)
     gate = _fc_band(stance, DZ_RISE_MID_FC)
-    return np.asarray(DZ_RISE_TIME + (DZ_RISE_TIME_MID - DZ_RISE_TIME) * gate)
+    tau = np.asarray(DZ_RISE_TIME + (DZ_RISE_TIME_MID - DZ_RISE_TIME) * gate)
+    fast = _fast_share(stance, DZ_RISE_FAST_FC)
+    if not np.any(fast > 0.0):
+        return tau  # (a walk below DZ_RISE_FAST_FC keeps its bits)
+    return np.asarray(tau + (DZ_RISE_TIME_FAST - tau) * (fast * _push_off_share(ch)))
+
+
+def _push_off_share(ch: Chunk) -> FloatArray:
+    """(F, ...) how far a foot is in its push-off, DZ_RISE_FAST_PHASE of its own cycle's
+    phase (t%, 3.3): the larger of the two feet's bands (they are half a cycle apart, so at
+    most one is in its band; each a smootherstep in and out, so the share is smooth in time
+    with the phase, carried by the walk motor, 3.3; no state of its own)."""
+    lo_in, hi_in, lo_out, hi_out = DZ_RISE_FAST_PHASE
+    phase = np.asarray(ch.pred.cycle.phase, dtype=np.float64)
+    band = (smootherstep(clip((phase - lo_in) / (hi_in - lo_in), 0.0, 1.0))
+            * (1.0 - smootherstep(clip((phase - lo_out) / (hi_out - lo_out), 0.0, 1.0))))
+    return np.asarray(band.max(axis=-1))
 
 
 def _swing_lift(ch: Chunk, tg: Targets, rel: Release, dz: FloatArray,
