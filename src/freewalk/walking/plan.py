@@ -3092,22 +3092,46 @@ def _rise_time(ch: Chunk) -> FloatArray:
         return np.full(stance.shape, DZ_RISE_TIME)
     gate = _fc_band(stance, DZ_RISE_MID_FC)
     tau = np.asarray(DZ_RISE_TIME + (DZ_RISE_TIME_MID - DZ_RISE_TIME) * gate)
-    fast = _fast_share(stance, DZ_RISE_FAST_FC)
-    if not np.any(fast > 0.0):
-        return tau  # (a walk below DZ_RISE_FAST_FC keeps its bits)
-    return np.asarray(tau + (DZ_RISE_TIME_FAST - tau) * (fast * _push_off_share(ch)))
+    if stance.size == 1:  # (one walker's frame: floats, the same operations)
+        fast_one = _fast_share(stance.item(), DZ_RISE_FAST_FC)
+        if fast_one == 0.0:
+            return tau  # (a walk below DZ_RISE_FAST_FC keeps its bits)
+        left, right = np.asarray(ch.pred.cycle.phase, dtype=np.float64).reshape(-1).tolist()
+        share = max(_push_off_of(left), _push_off_of(right))
+        return np.asarray(tau + (DZ_RISE_TIME_FAST - tau) * (fast_one * share))
+    # (a crowd: only its walkers faster than DZ_RISE_FAST_FC[0] are read, the others keep
+    # their bits: fc > lo where Ds% < Ds% at rest less its loss per Hz times lo, 3.3)
+    on = np.flatnonzero(stance.reshape(-1)
+                        < _STANCE_AT_REST - _STANCE_PER_FC * DZ_RISE_FAST_FC[0])
+    if on.size == 0:
+        return tau
+    fast = _fast_share(stance.reshape(-1)[on], DZ_RISE_FAST_FC)
+    phase = np.asarray(ch.pred.cycle.phase, dtype=np.float64).reshape(-1, 2)[on]
+    out = np.array(np.broadcast_to(tau, stance.shape), dtype=np.float64).reshape(-1)
+    t = out[on]
+    out[on] = t + (DZ_RISE_TIME_FAST - t) * (fast * _push_off_share(phase))
+    return out.reshape(stance.shape)
 
 
-def _push_off_share(ch: Chunk) -> FloatArray:
-    """(F, ...) how far a foot is in its push-off, DZ_RISE_FAST_PHASE of its own cycle's
-    phase (t%, 3.3): the larger of the two feet's bands (they are half a cycle apart, so at
-    most one is in its band; each a smootherstep in and out, so the share is smooth in time
-    with the phase, carried by the walk motor, 3.3; no state of its own)."""
+def _push_off_share(phase: FloatArray) -> FloatArray:
+    """(...) how far a foot is in its push-off, DZ_RISE_FAST_PHASE of its own cycle's
+    ``phase`` (..., 2) (t%, 3.3): the larger of the two feet's bands (they are half a cycle
+    apart, so at most one is in its band; each a smootherstep in and out, so the share is
+    smooth in time with the phase, carried by the walk motor, 3.3; no state of its own)."""
     lo_in, hi_in, lo_out, hi_out = DZ_RISE_FAST_PHASE
-    phase = np.asarray(ch.pred.cycle.phase, dtype=np.float64)
     band = (smootherstep(clip((phase - lo_in) / (hi_in - lo_in), 0.0, 1.0))
             * (1.0 - smootherstep(clip((phase - lo_out) / (hi_out - lo_out), 0.0, 1.0))))
     return np.asarray(band.max(axis=-1))
+
+
+def _push_off_of(phase: float) -> float:
+    """:func:`_push_off_share`'s band of one foot's phase, as a float (the same operations)."""
+    lo_in, hi_in, lo_out, hi_out = DZ_RISE_FAST_PHASE
+    if not lo_in < phase < hi_out:
+        return 0.0
+    rise = smootherstep_of(min(max((phase - lo_in) / (hi_in - lo_in), 0.0), 1.0))
+    return rise * (1.0 - smootherstep_of(min(max((phase - lo_out) / (hi_out - lo_out), 0.0),
+                                                1.0)))
 
 
 def _swing_lift(ch: Chunk, tg: Targets, rel: Release, dz: FloatArray,
