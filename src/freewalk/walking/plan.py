@@ -2130,22 +2130,10 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
 
 def _flat_leave(ch: Chunk) -> FloatArray | float:
     """Constraint 4: the dead zone's heel-rising edge (F, ..., 2, radians of the coach's pitch
-    below the floor's slope): FLAT_LEAVE below FLAT_LEAVE_FAST_FC[0] Hz (exactly; the float
-    itself where FLAT_LEAVE_FAST is FLAT_LEAVE), FLAT_LEAVE_FAST from FLAT_LEAVE_FAST_FC[1], by a
-    smootherstep of fc between (:func:`_fast_share`). A float where the walks share one value
-    (one walker's step, or every walk below the band)."""
-    if FLAT_LEAVE_FAST == FLAT_LEAVE:
-        return FLAT_LEAVE
-    stance = ch.pred.stance
-    if type(stance) is np.ndarray and stance.size == 1 and stance.dtype is _F64:
-        # (one walker's step: its one value in Python floats, the same operations)
-        return FLAT_LEAVE + (FLAT_LEAVE_FAST - FLAT_LEAVE) * float(
-            _fast_share(stance.item(), FLAT_LEAVE_FAST_FC))
-    share = _fast_share(np.asarray(stance, dtype=np.float64)[..., None], FLAT_LEAVE_FAST_FC)
-    if not _COUNT_NONZERO(share):
-        return FLAT_LEAVE
-    return np.asarray(np.broadcast_to(FLAT_LEAVE + (FLAT_LEAVE_FAST - FLAT_LEAVE) * share,
-                                      ch.contact.shape))
+    below the floor's slope): FLAT_LEAVE below FLAT_LEAVE_FAST_FC[0] Hz, FLAT_LEAVE_FAST from
+    FLAT_LEAVE_FAST_FC[1], by a smootherstep of fc between (:func:`_shared_band`: a float
+    where the walks share one value, one walker's step or every walk below the band)."""
+    return _shared_band(ch, FLAT_LEAVE_FAST, FLAT_LEAVE, FLAT_LEAVE_FAST_FC)
 
 
 def _flat_turn_heel(pitch: FloatArray, since: FloatArray) -> FloatArray:
@@ -2186,12 +2174,27 @@ def _slow_band(ch: Chunk, fast: float, slow_width: float, fcs: tuple[float, floa
     blended by a smootherstep of fc to ``fast`` by ``fcs[1]`` (exactly ``fast`` from there):
     the NumPy form of :func:`freewalk.walking.plan_kernel.slow_share`, for constraint 4's
     NumPy lay-flat (:func:`_flat_reach_band`, :func:`_flat_land_band`). One walker's one
-    frame (a single float64 ``stance``) takes the float form, the same operations, filled
-    in (a Walker's corrected step asks for five bands)."""
+    frame takes the float form of :func:`_shared_band`, filled in (a Walker's corrected step
+    asks for five bands)."""
+    band = _shared_band(ch, fast, slow_width, fcs, uniform=False)
+    return np.full(ch.contact.shape, band) if isinstance(band, float) else band
+
+
+def _shared_band(ch: Chunk, fast: float, slow_width: float, fcs: tuple[float, float],
+                 uniform: bool = True) -> FloatArray | float:
+    """:func:`_slow_band`'s band (F, ..., 2), or a float where it is the same for every walk:
+    where ``fast`` is ``slow_width``, for one walker's one frame (a single float64 ``stance``:
+    :func:`_band_of`'s float form, the same operations) and, with ``uniform``, where every
+    walk's band has one value (every walk on one side of ``fcs``), so that its users keep
+    their float arithmetic (constraint 4's :func:`_flat_leave`, :func:`_flat_slow_scale`)."""
+    if fast == slow_width:
+        return fast
     stance = ch.pred.stance
     if type(stance) is np.ndarray and stance.size == 1 and stance.dtype is _F64:
-        return np.full(ch.contact.shape, _band_of(stance.item(), fast, slow_width, fcs))
+        return float(_band_of(stance.item(), fast, slow_width, fcs))
     band = _band_of(np.asarray(stance)[..., None], fast, slow_width, fcs)
+    if uniform and band.size and not _COUNT_NONZERO(band != band.flat[0]):
+        return float(band.flat[0])
     return np.asarray(np.broadcast_to(band, ch.contact.shape))
 
 
@@ -2233,16 +2236,11 @@ def _flat_slow_scale(ch: Chunk) -> FloatArray | float:
     LAND_EASE below LAND_EASE_SLOW_FC[0] Hz, blended by a smootherstep of fc (read from Ds% as
     :func:`_slow_band` reads it) to exactly 1 from LAND_EASE_SLOW_FC[1], as the pivot's own
     descent is blended (:func:`freewalk.walking.plan_kernel.pivot_rows`). 1.0 (a float) where
-    FLAT_HAND_SLOW is off, and where the walks share one value (one walker's step, or every
-    walk above the band: 1.0): the eases' bits as before."""
+    FLAT_HAND_SLOW is off; a float where the walks share one value (:func:`_shared_band`: one
+    walker's step, or every walk above the band: 1.0): the eases' bits as before."""
     if not FLAT_HAND_SLOW:
         return 1.0
-    slow, fcs = LAND_EASE_SLOW_FLAT / LAND_EASE, LAND_EASE_SLOW_FC
-    stance = ch.pred.stance
-    if type(stance) is np.ndarray and stance.size == 1 and stance.dtype is _F64:
-        return float(_band_of(stance.item(), 1.0, slow, fcs))
-    scale = _slow_band(ch, 1.0, slow, fcs)
-    return 1.0 if not _COUNT_NONZERO(scale != 1.0) else scale
+    return _shared_band(ch, 1.0, LAND_EASE_SLOW_FLAT / LAND_EASE, LAND_EASE_SLOW_FC)
 
 
 def _flat_let_go(ch: Chunk, share: FloatArray) -> tuple[FloatArray, FloatArray]:
