@@ -271,7 +271,8 @@ toes had in its first frame on the floor is eased in
 LANDING_GLIDE = 0.05
 """Seconds over which a landed foot's held pivot comes to rest from the speed its coach's
 pivot drifts from its anchor in the contact's first frame (:func:`_landing_glide`; 0, or
-LANDING_GLIDE_SLOW 0: held at once). Not at constraint 4 (the lay-flat's own landing) or 5.
+LANDING_GLIDE_SLOW 0: held at once). Not at constraint 4 (the lay-flat's own landing; but
+for a foot landing on its forefoot, FLAT_GLIDE_TOE) or 5.
 Longer, the glide reaches the frames where the foot is down on the floor at VR 1.0 and
 faster: it slides there."""
 LANDING_GLIDE_SLOW = 0.065
@@ -279,6 +280,19 @@ LANDING_GLIDE_SLOW = 0.065
 Hz, blended by a smootherstep of fc to LANDING_GLIDE by LANDING_GLIDE_SLOW_FC[1] (their
 landed foot comes down over more frames)."""
 LANDING_GLIDE_SLOW_FC = (0.7, 0.8)
+FOREFOOT_PITCH = (0.1, 0.2)
+"""Radians of the coach's pitch below the floor's slope at a strike over which constraint 4
+counts a foot as landing on its forefoot (:func:`_forefoot_share`, for FLAT_GLIDE_TOE):
+limp_left's short leg strikes at 0.63-0.71 rad; the heel strikes at
++0.1-0.25, tired at VR 0.3 toes a little down at 0.03 (a flat landing, left as it was)."""
+FLAT_GLIDE_TOE = True
+"""Constraint 4: a foot that struck the floor on its forefoot (its coach's pitch at the strike
+below the floor's slope, :func:`_forefoot_share`) glides to rest as constraint 3's does
+(LANDING_GLIDE, :func:`_landing_glide`), by that share; a heel strike is held at once as
+before, to the bit. Without it limp_left's short leg, which lands on its toes on the move
+and leaves within 4-6 frames, was held where it struck while its coach's foot went on
+8-13 mm a frame: its ankle's third differences 3,700 m/s^3 in the frames after the strike
+against constraint 3's 250-800 (8 s, line, VR 1.0). False: off, as before session 25."""
 LANDING_TURN_HEEL = 2.0
 """The heel's share of the pivot at the strike over which that roll's easing fades out (a
 smootherstep of the share over it: a foot landing on its heel, the share 1, eases half of
@@ -1420,8 +1434,15 @@ def _landing_glide(ch: Chunk, pv: Pivot) -> tuple[Pivot, NDArray[np.float32]]:
     mandatory support ranges (the foot is put on the floor at once: it would slide)."""
     c = ch.contact.shape
     v = ch.variant
-    if not min(LANDING_GLIDE, LANDING_GLIDE_SLOW) > 0.0 or v.flat or v.uneven or v.phases:
+    if not min(LANDING_GLIDE, LANDING_GLIDE_SLOW) > 0.0 or v.uneven or v.phases \
+            or v.flat and not FLAT_GLIDE_TOE:
         return pv, np.full((*c[1:], 2), np.nan, dtype=np.float32)
+    share = None
+    if v.flat:
+        # (constraint 4: the feet that struck on their forefoot only, by their share)
+        share = _forefoot_share(_strike_pitch(ch, _coach_pitch(ch, pv)), pv.swung)
+        if not _COUNT_NONZERO(share):
+            return pv, np.full((*c[1:], 2), np.nan, dtype=np.float32)
     if ch.contact.size == 2:  # (one walker's step, one frame: its two feet as Python floats)
         one = _landing_glide_one(ch, pv)
         if one is not None:
@@ -1431,7 +1452,7 @@ def _landing_glide(ch: Chunk, pv: Pivot) -> tuple[Pivot, NDArray[np.float32]]:
     on &= since > 0.0
     if not _COUNT_NONZERO(on):
         return pv, np.full((*c[1:], 2), np.nan, dtype=np.float32)
-    velocity = _glide_velocity(ch, pv, on)
+    velocity = _glide_velocity(ch, pv, on, share)
     fast = _fast_share(np.asarray(ch.pred.stance, dtype=np.float64), LANDING_GLIDE_SLOW_FC)
     span = _glide_span(fast)[..., None]
     glide = _glide_distance(span, clip(since / span, 0.0, 1.0))
@@ -1486,12 +1507,14 @@ def _glide_distance(span: _Real, u: _Real) -> _Real:
     return span * (u - u ** 4 * (2.5 + u * (u - 3.0)))
 
 
-def _glide_velocity(ch: Chunk, pv: Pivot, on: BoolArray) -> FloatArray:
+def _glide_velocity(ch: Chunk, pv: Pivot, on: BoolArray, share: FloatArray | None = None
+                    ) -> FloatArray:
     """The landing glide's velocity (F, ..., 2, 2) of :func:`_landing_glide`: measured in the
     contact's first frame after the strike (``on``: the landed feet, after it), the one whose
     frame before had none, where that is at most a frame's step after it (else NaN: a contact
-    whose first frames were not planned here); then carried to the contact's end; NaN off
-    the floor."""
+    whose first frames were not planned here), times ``share`` (F, ..., 2) where given
+    (constraint 4's forefoot strikes); then carried to the contact's end; NaN off the
+    floor."""
     c = ch.contact.shape
     since = ch.sup.since
     carried = np.asarray(ch.state.glide, dtype=np.float64)
@@ -1501,12 +1524,13 @@ def _glide_velocity(ch: Chunk, pv: Pivot, on: BoolArray) -> FloatArray:
         new = on & (velocity[..., 0] != velocity[..., 0])
         if _COUNT_NONZERO(new):  # (the drift of the feet measured now only: each its own)
             velocity[new] = _drift(pv.at[new], pv.held[new], since[new],
-                                   np.broadcast_to(since <= 1.5 * step, c)[new])
+                                   np.broadcast_to(since <= 1.5 * step, c)[new],
+                                   None if share is None else share[new])
         velocity[~on] = np.nan
         return velocity
     first = np.concatenate((np.broadcast_to(carried[..., 0] != carried[..., 0], c[1:])[None],
                             ~on[:-1]), axis=0)
-    value = _drift(pv.at, pv.held, since, on & (since <= 1.5 * step))
+    value = _drift(pv.at, pv.held, since, on & (since <= 1.5 * step), share)
     frame = np.arange(c[0]).reshape(step.shape)
     last = np.maximum.accumulate(np.where(~on | first, frame, -1), axis=0)
     velocity = np.where((last >= 0)[..., None],
@@ -1516,12 +1540,15 @@ def _glide_velocity(ch: Chunk, pv: Pivot, on: BoolArray) -> FloatArray:
     return np.asarray(velocity)
 
 
-def _drift(at: FloatArray, held: FloatArray, since: FloatArray, ok: BoolArray) -> FloatArray:
+def _drift(at: FloatArray, held: FloatArray, since: FloatArray, ok: BoolArray,
+           share: FloatArray | None = None) -> FloatArray:
     """The horizontal velocity (..., 2) of each coach pivot ``at`` (..., 3) drifting from its
     held point ``held`` (..., 3) ``since`` seconds after the strike (the pivot's
-    (F, ..., 2, 3), or some of its feet gathered), kept to float32 (as it is carried), where
-    ``ok``, else NaN."""
+    (F, ..., 2, 3), or some of its feet gathered), times ``share`` (...) where given, kept to
+    float32 (as it is carried), where ``ok``, else NaN."""
     d = (at[..., :2] - held[..., :2]) / np.where(ok, since, 1.0)[..., None]
+    if share is not None:
+        d = d * share[..., None]
     return np.where(ok[..., None], _float32_of(d), np.nan)
 
 
@@ -2134,6 +2161,17 @@ def _flat_leave(ch: Chunk) -> FloatArray | float:
     FLAT_LEAVE_FAST_FC[1], by a smootherstep of fc between (:func:`_shared_band`: a float
     where the walks share one value, one walker's step or every walk below the band)."""
     return _shared_band(ch, FLAT_LEAVE_FAST, FLAT_LEAVE, FLAT_LEAVE_FAST_FC)
+
+
+def _forefoot_share(strike: FloatArray, swung: BoolArray) -> FloatArray:
+    """Constraint 4: how far (F, ..., 2; 0 to 1) a foot struck the floor on its forefoot, a
+    smootherstep of its coach's ``strike`` pitch (:func:`_strike_pitch`) between
+    -FOREFOOT_PITCH[0] (0: a heel strike, a foot landing level or its toes a little down) and
+    -FOREFOOT_PITCH[1] radians (1); 0 where the foot did not swing to its contact
+    (``swung``: the walk's first, a foot that begins it on the floor)."""
+    lo, hi = FOREFOOT_PITCH
+    return np.asarray(np.where(swung, smootherstep(clip((-strike - lo) / (hi - lo), 0.0, 1.0)),
+                               0.0))
 
 
 def _flat_turn_heel(pitch: FloatArray, since: FloatArray) -> FloatArray:
