@@ -3156,3 +3156,62 @@ def test_a_foot_on_the_bumpy_ramp_rolls_over_its_held_toes_at_vr_1_8(
     assert s.jitter_ratio <= s0.jitter_ratio + 0.005, (s, s0)
     assert r.correction_jump_deg <= r0.correction_jump_deg + 0.1, (r, r0)
     _field_rest_held(s, s0, r, r0)
+
+
+def _limp_walks(constraint: int, stepped: bool = False) -> tuple[Motion, Motion]:
+    """limp_left at VR 1.0 on a line for 5 s at 60 fps under ``constraint``, and its coach:
+    as a clip, or (``stepped``) as a stepped Walker of the style without its motor
+    schedule."""
+    if stepped:
+        sty = replace(load_style("limp_left"), motor={})
+        return (record(Walker(vr=1.0, style=sty, constraint=constraint), 5.0),
+                record(Walker(vr=1.0, style=sty, constraint=0), 5.0))
+    kw: dict[str, Any] = {"vr": parse_schedule(1.0), "style": "limp_left"}
+    return (walk_clip(5.0, 60, constraint=constraint, **kw),
+            walk_clip(5.0, 60, constraint=0, **kw))
+
+
+def test_constraint_4_s_forefoot_strike_glides_to_rest_as_constraint_3_s(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 25: limp_left's short leg strikes the floor on its toes (its coach's pitch 0.63-
+    # 0.71 rad below the floor) on the move and leaves within 4-6 frames. Constraint 4 held it
+    # where it struck (constraint 3's landing glide is not at constraint 4) while its coach's
+    # foot went on 7-13 mm a frame: its ankle's third differences 3,700 m/s^3 in the frames
+    # after the strike against constraint 3's 250-800, and 2.6 times its coach's largest
+    # second difference (8 s, line). A foot that struck on its forefoot (FOREFOOT_PITCH) now
+    # glides to rest as constraint 3's; heel strikes are held at once as before, to the bit
+    from freewalk.walking import plan
+
+    # (the share, by hand: none for a heel strike, a level one or tired's 0.03 rad toes-down
+    # landing, half at 0.15 rad below (a smootherstep's middle), whole from 0.2; none where the
+    # foot began the walk on the floor)
+    strike = np.array([0.2, 0.0, -0.03, -0.1, -0.15, -0.2, -0.66])
+    np.testing.assert_allclose(plan._forefoot_share(strike, np.ones(7, dtype=bool)),
+                               [0.0, 0.0, 0.0, 0.0, 0.5, 1.0, 1.0], atol=1e-12)
+    assert not np.any(plan._forefoot_share(strike, np.zeros(7, dtype=bool)))
+
+    m, coach = _limp_walks(4)
+    w, w_coach = _limp_walks(4, stepped=True)
+    heel = _line_walks(1.0, 4)[0]
+    limp_3 = _limp_walks(3)[0]
+    monkeypatch.setattr(plan, "FLAT_GLIDE_TOE", False)
+    m0 = _limp_walks(4)[0]
+    w0 = _limp_walks(4, stepped=True)[0]
+    # (a stepped walker's the same: 1.762 -> 1.553 times its coach's jitter, pops 2.60 ->
+    # 1.02; the clip's 1.782 -> 1.573, 2.60 -> 1.04)
+    p, p0 = smoothness_measures(w, w_coach), smoothness_measures(w0, w_coach)
+    assert p0.pop_ratio > 1.5 and p.pop_ratio < p0.pop_ratio - 0.5, (p, p0)
+    assert p.jitter_ratio < p0.jitter_ratio - 0.1, (p, p0)
+    assert np.array_equal(heel.pose.positions, _line_walks(1.0, 4)[0].pose.positions)
+    assert np.array_equal(limp_3.pose.positions, _limp_walks(3)[0].pose.positions)
+    s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
+    r, r0 = contact_measures(m), contact_measures(m0)
+    # (without it 1.5 times its coach's largest second difference or more: a pop)
+    assert s0.pop_ratio > 1.5 and s.pop_ratio < s0.pop_ratio - 0.5, (s, s0)
+    assert s.jitter_ratio < s0.jitter_ratio - 0.1, (s, s0)
+    assert s.landing_excess_mm <= s0.landing_excess_mm + 0.05, (s, s0)
+    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.05, (r, r0)
+    assert r.sliding_mean_mm <= r0.sliding_mean_mm + 0.01, (r, r0)
+    assert r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)
+    assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.02, (r, r0)
+    assert r.correction_jump_deg <= r0.correction_jump_deg + 0.05, (r, r0)
