@@ -87,7 +87,8 @@ def whole_velocity(ch: Any, pv: Any, on: Any) -> Any:
 
 
 def test_a_crowds_glide_velocity_is_the_whole_crowds_drift_at_the_new_feet() -> None:
-    def check(ch: Any, pv: Any, on: Any, got: Any) -> int:
+    def check(ch: Any, pv: Any, on: Any, share: Any, got: Any) -> int:
+        assert share is None  # (constraint 3: no constraint 4 share of the drift)
         want = whole_velocity(ch, pv, on)
         assert_same_bits(got, want)
         return int((on & np.isnan(np.asarray(ch.state.glide)[..., 0])

@@ -2162,6 +2162,11 @@ def test_a_foot_landing_on_the_move_glides_to_rest(monkeypatch: pytest.MonkeyPat
 
     kw: dict[str, Any] = {"vr": parse_schedule(1.0), "style": "limp_left"}
     coach = walk_clip(5.0, 60, constraint=0, **kw)
+    # (constraint 4 without session 25's own glides, FLAT_GLIDE_FC and FLAT_GLIDE_TOE: their
+    # test is test_constraint_4_s_forefoot_strike_glides_to_rest_as_constraint_3_s and the
+    # one after it)
+    monkeypatch.setattr(plan, "FLAT_GLIDE_FC", None)
+    monkeypatch.setattr(plan, "FLAT_GLIDE_TOE", False)
     m, m4 = (walk_clip(5.0, 60, constraint=c, **kw) for c in (3, 4))
     monkeypatch.setattr(plan, "LANDING_GLIDE", 0.0)
     m0, m40 = (walk_clip(5.0, 60, constraint=c, **kw) for c in (3, 4))
@@ -3190,6 +3195,8 @@ def test_constraint_4_s_forefoot_strike_glides_to_rest_as_constraint_3_s(
                                [0.0, 0.0, 0.0, 0.0, 0.5, 1.0, 1.0], atol=1e-12)
     assert not np.any(plan._forefoot_share(strike, np.zeros(7, dtype=bool)))
 
+    # (on its own: below FLAT_GLIDE_FC every constraint 4 foot glides, tested after this)
+    monkeypatch.setattr(plan, "FLAT_GLIDE_FC", None)
     m, coach = _limp_walks(4)
     w, w_coach = _limp_walks(4, stepped=True)
     heel = _line_walks(1.0, 4)[0]

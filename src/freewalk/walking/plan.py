@@ -271,8 +271,8 @@ toes had in its first frame on the floor is eased in
 LANDING_GLIDE = 0.05
 """Seconds over which a landed foot's held pivot comes to rest from the speed its coach's
 pivot drifts from its anchor in the contact's first frame (:func:`_landing_glide`; 0, or
-LANDING_GLIDE_SLOW 0: held at once). Not at constraint 4 (the lay-flat's own landing; but
-for a foot landing on its forefoot, FLAT_GLIDE_TOE) or 5.
+LANDING_GLIDE_SLOW 0: held at once). At constraint 4 below FLAT_GLIDE_FC and for a foot
+landing on its forefoot (FLAT_GLIDE_TOE); not at 5.
 Longer, the glide reaches the frames where the foot is down on the floor at VR 1.0 and
 faster: it slides there."""
 LANDING_GLIDE_SLOW = 0.065
@@ -285,6 +285,14 @@ FOREFOOT_PITCH = (0.1, 0.2)
 counts a foot as landing on its forefoot (:func:`_forefoot_share`, for FLAT_GLIDE_TOE):
 limp_left's short leg strikes at 0.63-0.71 rad; the heel strikes at
 +0.1-0.25, tired at VR 0.3 toes a little down at 0.03 (a flat landing, left as it was)."""
+FLAT_GLIDE_FC = (1.25, 1.45)
+"""Cycle frequencies (Hz; read from Ds% as :func:`_slow_band` reads it) over which constraint
+4's heel strikes stop gliding (:func:`_flat_glide_share`): below FLAT_GLIDE_FC[0] every landed
+foot glides to rest as constraint 3's (LANDING_GLIDE) and is laid flat on its anchors moved
+with its glide; from FLAT_GLIDE_FC[1] only those that struck on their forefoot
+(FLAT_GLIDE_TOE). The default gait reads 1.06 / 1.22 / 1.48 Hz at VR 1.4 / 1.8 / 2.5: at VR
+2.5 the glide slid default / proud / brisk's flat feet 2.0-4.5 mm (issue 4: 2 mm at most).
+None: heel strikes held at once, as before session 25."""
 FLAT_GLIDE_TOE = True
 """Constraint 4: a foot that struck the floor on its forefoot (its coach's pitch at the strike
 below the floor's slope, :func:`_forefoot_share`) glides to rest as constraint 3's does
@@ -1252,6 +1260,10 @@ class Pivot:
     stretch_weights: FloatArray | None = None
     """(F, ..., 2, 3) the shares the stretch reads (:func:`_stretch`): the pivot's, the heel's
     held back in a slow walk's loading response (STRETCH_HEEL_PITCH; None: the pivot's)."""
+    glide: FloatArray | None = None
+    """(F, ..., 2, 3) how far the landing glide (:func:`_landing_glide`) moved ``held`` (None:
+    not moved): constraint 4 lays the foot flat on its anchors moved as far
+    (:func:`_lay_flat`)."""
 
     @property
     def stretch_shares(self) -> FloatArray:
@@ -1408,7 +1420,7 @@ def _pivot(ch: Chunk) -> Pivot:
     return built(Pivot, weights=weights.reshape(*c, 3, 1), tilt=tilt.reshape(c),
                  untilted=untilted.reshape(c), at=at.reshape(*c, 3), held=held.reshape(*c, 3),
                  swung=swung.reshape(c), low=low.reshape(state.land_low.shape), strike=strike,
-                 stretch_weights=stretch_w.reshape(*c, 3))
+                 stretch_weights=stretch_w.reshape(*c, 3), glide=None)
 
 
 def _land_low(v: Variant, fl: Floor) -> float:
@@ -1429,18 +1441,20 @@ def _landing_glide(ch: Chunk, pv: Pivot) -> tuple[Pivot, NDArray[np.float32]]:
     as it drifts: next to nothing. The velocity is kept to float32, as it is carried
     (``SupportState.glide``; NaN where none is measured: off the floor, in the strike's
     frame, a contact whose first frames were not planned here). Returns the pivot with its
-    held points moved and that velocity after the chunk. Not at constraint 4 (the lay-flat
-    has its own landing), on a height field (the approach tilts the foot) or with the
-    mandatory support ranges (the foot is put on the floor at once: it would slide)."""
+    held points moved (and, at constraint 4, how far: the lay-flat's anchors move with them)
+    and that velocity after the chunk. At constraint 4 by :func:`_flat_glide_share` (the
+    slower walks' feet and those that struck on their forefoot); not on a height field (the
+    approach tilts the foot) or with the mandatory support ranges (the foot is put on the
+    floor at once: it would slide)."""
     c = ch.contact.shape
     v = ch.variant
     if not min(LANDING_GLIDE, LANDING_GLIDE_SLOW) > 0.0 or v.uneven or v.phases \
-            or v.flat and not FLAT_GLIDE_TOE:
+            or v.flat and not FLAT_GLIDE_TOE and FLAT_GLIDE_FC is None:
         return pv, np.full((*c[1:], 2), np.nan, dtype=np.float32)
     share = None
     if v.flat:
         # (constraint 4: the feet that struck on their forefoot only, by their share)
-        share = _forefoot_share(_strike_pitch(ch, _coach_pitch(ch, pv)), pv.swung)
+        share = _flat_glide_share(ch, pv)
         if not _COUNT_NONZERO(share):
             return pv, np.full((*c[1:], 2), np.nan, dtype=np.float32)
     if ch.contact.size == 2:  # (one walker's step, one frame: its two feet as Python floats)
@@ -1458,8 +1472,29 @@ def _landing_glide(ch: Chunk, pv: Pivot) -> tuple[Pivot, NDArray[np.float32]]:
     glide = _glide_distance(span, clip(since / span, 0.0, 1.0))
     held = pv.held.copy()
     # (``velocity`` is NaN off ``on``: its own test is the landed feet's)
-    held[..., :2] += np.where(velocity == velocity, glide[..., None] * velocity, 0.0)
-    return evolve(pv, held=held), velocity[-1].astype(np.float32)
+    moved = np.where(velocity == velocity, glide[..., None] * velocity, 0.0)
+    held[..., :2] += moved
+    return (evolve(pv, held=held, glide=_glide_moved(moved) if v.flat else None),
+            velocity[-1].astype(np.float32))
+
+
+def _glide_moved(moved: FloatArray) -> FloatArray:
+    """(..., 3) the glide's horizontal moves ``moved`` (..., 2) of the held points, level."""
+    return np.concatenate((moved, np.zeros((*moved.shape[:-1], 1))), axis=-1)
+
+
+def _flat_glide_share(ch: Chunk, pv: Pivot) -> FloatArray:
+    """Constraint 4: how much (F, ..., 2) of its coach's drift a landed foot glides on at
+    (:func:`_landing_glide`): every foot below FLAT_GLIDE_FC[0] Hz, none from FLAT_GLIDE_FC[1]
+    (a smootherstep of fc between, :func:`_fast_share`), but the whole of it for a foot that
+    struck on its forefoot (:func:`_forefoot_share`, FLAT_GLIDE_TOE)."""
+    contact = ch.contact
+    heel = np.zeros(contact.shape) if FLAT_GLIDE_FC is None else np.broadcast_to(
+        1.0 - _fast_share(np.asarray(ch.pred.stance, dtype=np.float64)[..., None],
+                          FLAT_GLIDE_FC), contact.shape)
+    if not FLAT_GLIDE_TOE:
+        return np.asarray(heel)
+    return np.maximum(heel, _forefoot_share(_strike_pitch(ch, _coach_pitch(ch, pv)), pv.swung))
 
 
 def _landing_glide_one(ch: Chunk, pv: Pivot) -> tuple[Pivot, NDArray[np.float32]] | None:
@@ -1481,6 +1516,7 @@ def _landing_glide_one(ch: Chunk, pv: Pivot) -> tuple[Pivot, NDArray[np.float32]
     stance = float(np.asarray(ch.pred.stance, dtype=np.float64).reshape(-1)[0])
     span = _glide_span(_fast_share(stance, LANDING_GLIDE_SLOW_FC))
     held = pv.held.reshape(2, 3).tolist()
+    moved = [[0.0, 0.0], [0.0, 0.0]]
     for k in range(2):
         dx = dy = 0.0
         if on[k]:
@@ -1490,7 +1526,10 @@ def _landing_glide_one(ch: Chunk, pv: Pivot) -> tuple[Pivot, NDArray[np.float32]
             carried[k] = [np.nan, np.nan]
         held[k][0] += dx
         held[k][1] += dy
-    return (evolve(pv, held=np.array(held).reshape(pv.held.shape)),
+        moved[k] = [dx, dy]
+    glide_moved = _glide_moved(np.array(moved)).reshape(pv.held.shape) if ch.variant.flat \
+        else None
+    return (evolve(pv, held=np.array(held).reshape(pv.held.shape), glide=glide_moved),
             np.array(carried, dtype=np.float32).reshape(*ch.contact.shape[1:], 2))
 
 
@@ -2100,7 +2139,9 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
     coach's pitch at each foot's last strike (:func:`_strike_pitch`, its last frame) and the
     let-go filter's carry (:func:`_flat_let_go`)."""
     st, lateral = ch.st, ch.lateral
-    sole = ch.anchors[..., 3, :] - ch.anchors[..., 0, :]
+    # (the anchors moved as far as the landing glide moved the held pivot)
+    anchors = ch.anchors if pv.glide is None else ch.anchors + pv.glide[..., None, :]
+    sole = anchors[..., 3, :] - anchors[..., 0, :]
     u_t = sole / np.maximum(length(sole), 1e-9)[..., None]
     u_c = st.foot_x / np.maximum(length(st.foot_x), 1e-9)[..., None]
     axis = np.cross(u_c, u_t)
@@ -2111,9 +2152,9 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
     landing = _landing_pitch(pitch, ch.sup.since)
     edge = _flat_leave(ch)
     dead = pitch + smooth_ramp(-edge - pitch, FLAT_LEAVE_ROUNDING) - landing
-    hover = pv.held[..., 2] - np.add.reduce(pv.weights[..., 0] * ch.anchors[..., [0, 2, 3], 2],
+    hover = pv.held[..., 2] - np.add.reduce(pv.weights[..., 0] * anchors[..., [0, 2, 3], 2],
                                             axis=-1)
-    ball_f = ch.anchors[..., 2, :].copy()
+    ball_f = anchors[..., 2, :].copy()
     ball_f[..., 2] += hover
     # (a leg that could not reach its ankle with the foot flat lets its heel rise: the foot
     # leaves its base over FLAT_REACH_BAND of the leg's length beyond FLAT_REACH; that share
@@ -2145,7 +2186,7 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
     fixed = ((1.0 - w)[..., None] * _rotated(rot_s, ch.ball + d_s, about, ch.ball)
              + w[..., None] * _rotated(rot_f, ball_f, about, ch.ball))
     d_4 = _rotated(rot_4, fixed, ch.ball, about) - ch.ball
-    centre = 0.5 * (ch.anchors[..., 0, :2] + ch.anchors[..., 3, :2])
+    centre = 0.5 * (anchors[..., 0, :2] + anchors[..., 3, :2])
     fl = ch.pred.floor
     across = 0.5 * (fl.height(centre + ROLL_SPAN * lateral[..., :2])
                     - fl.height(centre - ROLL_SPAN * lateral[..., :2])) / ROLL_SPAN
