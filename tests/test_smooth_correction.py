@@ -3248,10 +3248,10 @@ def test_constraint_4_s_landed_feet_glide_to_rest_below_the_fastest_walks(
                          "state": type("S", (), {"strike_pitch": pitch[0]})()})()
     pv = type("Pv", (), {"untilted": np.zeros((5, 2)), "swung": np.ones((5, 2), dtype=bool)})()
     monkeypatch.setattr(plan, "_at_strike", lambda ch, values, carried: values)
-    np.testing.assert_allclose(plan._flat_glide_share(ch, pv)[:, 0],  # type: ignore[arg-type]
+    np.testing.assert_allclose(plan._flat_glide_share(ch, pv)[:, 0],
                                [1.0, 1.0, 0.5, 0.0, 0.0], atol=1e-12)
     foot_x[..., 0], foot_x[..., 2] = np.cos(-0.5), np.sin(-0.5)  # (struck on its toes)
-    np.testing.assert_allclose(plan._flat_glide_share(ch, pv), 1.0,  # type: ignore[arg-type]
+    np.testing.assert_allclose(plan._flat_glide_share(ch, pv), 1.0,
                                atol=1e-12)
     monkeypatch.undo()
 
