@@ -1256,6 +1256,9 @@ def test_a_straight_swinging_knee_is_held_at_its_limit(monkeypatch: pytest.Monke
     # VR 1.8, keeps this foot off its straight knee too: without the hold 1.37 times its coach's
     # pop; off in both, as the two above)
     monkeypatch.setattr(plan, "FLAT_LEAVE_FAST", plan.FLAT_LEAVE)
+    # (session 25: and on a foot held where it struck; with constraint 4's landing glide,
+    # FLAT_GLIDE_FC, the jitter 1.46 against 1.85 without the hold)
+    monkeypatch.setattr(plan, "FLAT_GLIDE_FC", None)
 
     def clips() -> tuple[Motion, Motion]:
         brisk = walk_clip(5.0, 60, constraint=4, vr=parse_schedule(1.8), style="brisk",
@@ -2506,6 +2509,11 @@ def test_constraint_4_hands_a_heel_strike_to_the_flat_foot_over_the_whole_ease(
     # -> 1.491 times its coach's, RMSE 4.65 deg, within issue 4's 5
     from freewalk.walking import plan
 
+    # (session 25: measured on a foot held where it struck; with constraint 4's landing glide,
+    # FLAT_GLIDE_FC, the ease by time changes the correction's largest change a frame by
+    # 0.001 deg (3.036 -> 3.034) instead of lowering it)
+    monkeypatch.setattr(plan, "FLAT_GLIDE_FC", None)
+
     def landing_legs(m: Motion) -> float:
         return _strike_thirds(m, ("Leg", "Foot", "ToeBase"), (-2, 6), (60, 10))
 
@@ -3035,6 +3043,9 @@ def test_constraint_4_lifts_a_foot_about_to_take_off_over_a_longer_span(
     # 22,900 m/s^3; VR 2.5 1.372 -> 1.355, 802,900 -> 784,700; constraint 3 to the bit
     from freewalk.walking import plan
 
+    # (session 25: measured on a foot held where it struck; with constraint 4's landing glide,
+    # FLAT_GLIDE_FC, the longer span's largest change a frame 1.68 -> 1.73 deg at VR 0.6)
+    monkeypatch.setattr(plan, "FLAT_GLIDE_FC", None)
     m, coach = _line_walks(0.6, 4)
     fast, fast_coach = _line_walks(2.5, 4)
     c3 = _line_walks(0.6, 3)[0]
