@@ -1453,10 +1453,14 @@ def _landing_glide(ch: Chunk, pv: Pivot) -> tuple[Pivot, NDArray[np.float32]]:
         return pv, np.full((*c[1:], 2), np.nan, dtype=np.float32)
     share = None
     if v.flat:
-        # (constraint 4: the feet that struck on their forefoot only, by their share)
-        share = _flat_glide_share(ch, pv)
-        if not _COUNT_NONZERO(share):
+        # (constraint 4: by :func:`_flat_glide_share`; none where it is 0, every foot's
+        # drift where it is 1)
+        flat_share = _flat_glide_share(ch, pv)
+        if isinstance(flat_share, float) and flat_share == 0.0 \
+                or not _COUNT_NONZERO(np.asarray(flat_share)):
             return pv, np.full((*c[1:], 2), np.nan, dtype=np.float32)
+        if not (isinstance(flat_share, float) and flat_share == 1.0):
+            share = np.asarray(np.broadcast_to(flat_share, c))
     if ch.contact.size == 2:  # (one walker's step, one frame: its two feet as Python floats)
         one = _landing_glide_one(ch, pv)
         if one is not None:
@@ -1483,17 +1487,15 @@ def _glide_moved(moved: FloatArray) -> FloatArray:
     return np.concatenate((moved, np.zeros((*moved.shape[:-1], 1))), axis=-1)
 
 
-def _flat_glide_share(ch: Chunk, pv: Pivot) -> FloatArray:
+def _flat_glide_share(ch: Chunk, pv: Pivot) -> FloatArray | float:
     """Constraint 4: how much (F, ..., 2) of its coach's drift a landed foot glides on at
     (:func:`_landing_glide`): every foot below FLAT_GLIDE_FC[0] Hz, none from FLAT_GLIDE_FC[1]
-    (a smootherstep of fc between, :func:`_fast_share`), but the whole of it for a foot that
-    struck on its forefoot (:func:`_forefoot_share`, FLAT_GLIDE_TOE)."""
-    contact = ch.contact
-    heel = np.zeros(contact.shape) if FLAT_GLIDE_FC is None else np.broadcast_to(
-        1.0 - _fast_share(np.asarray(ch.pred.stance, dtype=np.float64)[..., None],
-                          FLAT_GLIDE_FC), contact.shape)
-    if not FLAT_GLIDE_TOE:
-        return np.asarray(heel)
+    (a smootherstep of fc between, :func:`_shared_band`), but the whole of it for a foot that
+    struck on its forefoot (:func:`_forefoot_share`, FLAT_GLIDE_TOE). A float where every
+    foot shares one value (1.0: every walk below the band, the forefoot not read)."""
+    heel = 0.0 if FLAT_GLIDE_FC is None else _shared_band(ch, 0.0, 1.0, FLAT_GLIDE_FC)
+    if not FLAT_GLIDE_TOE or isinstance(heel, float) and heel == 1.0:
+        return heel
     return np.maximum(heel, _forefoot_share(_strike_pitch(ch, _coach_pitch(ch, pv)), pv.swung))
 
 
@@ -2140,7 +2142,8 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
     let-go filter's carry (:func:`_flat_let_go`)."""
     st, lateral = ch.st, ch.lateral
     # (the anchors moved as far as the landing glide moved the held pivot)
-    anchors = ch.anchors if pv.glide is None else ch.anchors + pv.glide[..., None, :]
+    anchors = ch.anchors if pv.glide is None or not _COUNT_NONZERO(pv.glide) \
+        else ch.anchors + pv.glide[..., None, :]
     sole = anchors[..., 3, :] - anchors[..., 0, :]
     u_t = sole / np.maximum(length(sole), 1e-9)[..., None]
     u_c = st.foot_x / np.maximum(length(st.foot_x), 1e-9)[..., None]
