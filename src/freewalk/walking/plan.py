@@ -296,11 +296,12 @@ None: heel strikes held at once, as before session 25."""
 FLAT_GLIDE_TOE = True
 """Constraint 4: a foot that struck the floor on its forefoot (its coach's pitch at the strike
 below the floor's slope, :func:`_forefoot_share`) glides to rest as constraint 3's does
-(LANDING_GLIDE, :func:`_landing_glide`), by that share; a heel strike is held at once as
-before, to the bit. Without it limp_left's short leg, which lands on its toes on the move
-and leaves within 4-6 frames, was held where it struck while its coach's foot went on
-8-13 mm a frame: its ankle's third differences 3,700 m/s^3 in the frames after the strike
-against constraint 3's 250-800 (8 s, line, VR 1.0). False: off, as before session 25."""
+(LANDING_GLIDE, :func:`_landing_glide`), by that share, at every speed (a heel strike from
+FLAT_GLIDE_FC[1] is held at once as before, to the bit). Without it limp_left's short
+leg, which lands on its toes on the move and leaves within 4-6 frames, was held where it
+struck while its coach's foot went on 8-13 mm a frame: its ankle's third differences
+3,700 m/s^3 in the frames after the strike against constraint 3's 250-800 (8 s, line, VR
+1.0). False: off, as before session 25."""
 LANDING_TURN_HEEL = 2.0
 """The heel's share of the pivot at the strike over which that roll's easing fades out (a
 smootherstep of the share over it: a foot landing on its heel, the share 1, eases half of
