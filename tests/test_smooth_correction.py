@@ -3239,16 +3239,16 @@ def test_constraint_4_s_landed_feet_glide_to_rest_below_the_fastest_walks(
         monkeypatch: pytest.MonkeyPatch) -> None:
     # session 25: constraint 4 held a landed foot where it struck (constraint 3's landing
     # glide was not at constraint 4: with the lay-flat it slid the foot 2-5 mm, session 24) while
-    # its coach's foot drifted on. Below FLAT_GLIDE_FC (1.25 Hz; none from 1.45) every landed
+    # its coach's foot drifted on. Below FLAT_GLIDE_FC (1.3 Hz; none from 1.6) every landed
     # foot glides to rest as constraint 3's and is laid flat on its anchors moved as far as
     # the glide moved its pivot: default VR 1.0 (5 s, line, C4) 1.391 -> 1.346 times its
-    # coach's jitter, the largest slide as before (0.31 mm); the fastest walks (default VR 2.5,
-    # 1.48 Hz) and constraint 3 to the bit
+    # coach's jitter, the largest slide as before (0.31 mm); at VR 2.5 (1.48 Hz, 0.36 of the
+    # drift) the largest slide within issue 4's 2 mm; constraint 3 to the bit
     from freewalk.walking import plan
 
-    # (the share of the drift, hand-worked: whole to 1.25 Hz, half at 1.35 Hz (a
-    # smootherstep's middle), none from 1.45 Hz; a forefoot strike's whole at any speed)
-    fcs = np.array([1.06, 1.25, 1.35, 1.45, 1.48])
+    # (the share of the drift, hand-worked: whole to 1.3 Hz, half at 1.45 Hz (a
+    # smootherstep's middle), none from 1.6 Hz; a forefoot strike's whole at any speed)
+    fcs = np.array([1.06, 1.3, 1.45, 1.6, 1.7])
     stance = plan._STANCE_AT_REST - plan._STANCE_PER_FC * fcs
     pitch = np.full((5, 2), 0.2)  # (heel strikes, the coach's foot level: its pitch 0.2)
     foot_x = np.zeros((5, 2, 3))
@@ -3259,7 +3259,7 @@ def test_constraint_4_s_landed_feet_glide_to_rest_below_the_fastest_walks(
                          "state": type("S", (), {"strike_pitch": pitch[0]})()})()
     pv = type("Pv", (), {"untilted": np.zeros((5, 2)), "swung": np.ones((5, 2), dtype=bool)})()
     monkeypatch.setattr(plan, "_at_strike", lambda ch, values, carried: values)
-    np.testing.assert_allclose(plan._flat_glide_share(ch, pv)[:, 0],
+    np.testing.assert_allclose(np.asarray(plan._flat_glide_share(ch, pv))[:, 0],
                                [1.0, 1.0, 0.5, 0.0, 0.0], atol=1e-12)
     foot_x[..., 0], foot_x[..., 2] = np.cos(-0.5), np.sin(-0.5)  # (struck on its toes)
     np.testing.assert_allclose(plan._flat_glide_share(ch, pv), 1.0,
@@ -3267,11 +3267,11 @@ def test_constraint_4_s_landed_feet_glide_to_rest_below_the_fastest_walks(
     monkeypatch.undo()
 
     m, coach = _line_walks(1.0, 4)
-    outside = [_line_walks(2.5, 4)[0], _line_walks(1.0, 3)[0]]
+    c3 = _line_walks(1.0, 3)[0]
+    assert contact_measures(_line_walks(2.5, 4)[0]).sliding_max_mm <= 2.0
     monkeypatch.setattr(plan, "FLAT_GLIDE_FC", None)
     m0 = _line_walks(1.0, 4)[0]
-    for w, (vr, con) in zip(outside, ((2.5, 4), (1.0, 3)), strict=True):
-        assert np.array_equal(w.pose.positions, _line_walks(vr, con)[0].pose.positions), vr
+    assert np.array_equal(c3.pose.positions, _line_walks(1.0, 3)[0].pose.positions)
     s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
     r, r0 = contact_measures(m), contact_measures(m0)
     assert s.jitter_ratio < s0.jitter_ratio - 0.03, (s, s0)

@@ -285,14 +285,17 @@ FOREFOOT_PITCH = (0.1, 0.2)
 counts a foot as landing on its forefoot (:func:`_forefoot_share`, for FLAT_GLIDE_TOE):
 limp_left's short leg strikes at 0.63-0.71 rad; the heel strikes at
 +0.1-0.25, tired at VR 0.3 toes a little down at 0.03 (a flat landing, left as it was)."""
-FLAT_GLIDE_FC = (1.25, 1.45)
+FLAT_GLIDE_FC = (1.3, 1.6)
 """Cycle frequencies (Hz; read from Ds% as :func:`_slow_band` reads it) over which constraint
 4's heel strikes stop gliding (:func:`_flat_glide_share`): below FLAT_GLIDE_FC[0] every landed
 foot glides to rest as constraint 3's (LANDING_GLIDE) and is laid flat on its anchors moved
 with its glide; from FLAT_GLIDE_FC[1] only those that struck on their forefoot
-(FLAT_GLIDE_TOE). The default gait reads 1.06 / 1.22 / 1.48 Hz at VR 1.4 / 1.8 / 2.5: at VR
-2.5 the glide slid default / proud / brisk's flat feet 2.0-4.5 mm (issue 4: 2 mm at most).
-None: heel strikes held at once, as before session 25."""
+(FLAT_GLIDE_TOE). Every style reads 1.06 / 1.22 / 1.48 Hz at VR 1.4 / 1.8 / 2.5: the whole
+glide at VR 2.5 slid default / proud / brisk's flat feet 2.6-4.5 mm (issue 4: 2 mm at most),
+(1.25, 1.45) held them at once there (the twelve VR 2.5 C4 walks 1.302 times their coaches'
+jitter, the largest slide 0.89 mm), (1.3, 1.6) glides them by 0.36 of their drift (1.276,
+1.50 mm; (1.4, 1.7): 1.253, 4.02 mm). None: heel strikes held at once, as before session
+25."""
 FLAT_GLIDE_TOE = True
 """Constraint 4: a foot that struck the floor on its forefoot (its coach's pitch at the strike
 below the floor's slope, :func:`_forefoot_share`) glides to rest as constraint 3's does
