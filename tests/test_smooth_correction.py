@@ -1256,6 +1256,9 @@ def test_a_straight_swinging_knee_is_held_at_its_limit(monkeypatch: pytest.Monke
     # VR 1.8, keeps this foot off its straight knee too: without the hold 1.37 times its coach's
     # pop; off in both, as the two above)
     monkeypatch.setattr(plan, "FLAT_LEAVE_FAST", plan.FLAT_LEAVE)
+    # (session 25: and on a foot held where it struck; with constraint 4's landing glide,
+    # FLAT_GLIDE_FC, the jitter 1.46 against 1.85 without the hold)
+    monkeypatch.setattr(plan, "FLAT_GLIDE_FC", None)
 
     def clips() -> tuple[Motion, Motion]:
         brisk = walk_clip(5.0, 60, constraint=4, vr=parse_schedule(1.8), style="brisk",
@@ -2162,6 +2165,11 @@ def test_a_foot_landing_on_the_move_glides_to_rest(monkeypatch: pytest.MonkeyPat
 
     kw: dict[str, Any] = {"vr": parse_schedule(1.0), "style": "limp_left"}
     coach = walk_clip(5.0, 60, constraint=0, **kw)
+    # (constraint 4 without session 25's own glides, FLAT_GLIDE_FC and FLAT_GLIDE_TOE: their
+    # test is test_constraint_4_s_forefoot_strike_glides_to_rest_as_constraint_3_s and the
+    # one after it)
+    monkeypatch.setattr(plan, "FLAT_GLIDE_FC", None)
+    monkeypatch.setattr(plan, "FLAT_GLIDE_TOE", False)
     m, m4 = (walk_clip(5.0, 60, constraint=c, **kw) for c in (3, 4))
     monkeypatch.setattr(plan, "LANDING_GLIDE", 0.0)
     m0, m40 = (walk_clip(5.0, 60, constraint=c, **kw) for c in (3, 4))
@@ -2500,6 +2508,11 @@ def test_constraint_4_hands_a_heel_strike_to_the_flat_foot_over_the_whole_ease(
     # the weight by time comes to 0.5 without the dip of the weight by the pitch: jitter 1.550
     # -> 1.491 times its coach's, RMSE 4.65 deg, within issue 4's 5
     from freewalk.walking import plan
+
+    # (session 25: measured on a foot held where it struck; with constraint 4's landing glide,
+    # FLAT_GLIDE_FC, the ease by time changes the correction's largest change a frame by
+    # 0.001 deg (3.036 -> 3.034) instead of lowering it)
+    monkeypatch.setattr(plan, "FLAT_GLIDE_FC", None)
 
     def landing_legs(m: Motion) -> float:
         return _strike_thirds(m, ("Leg", "Foot", "ToeBase"), (-2, 6), (60, 10))
@@ -3030,6 +3043,9 @@ def test_constraint_4_lifts_a_foot_about_to_take_off_over_a_longer_span(
     # 22,900 m/s^3; VR 2.5 1.372 -> 1.355, 802,900 -> 784,700; constraint 3 to the bit
     from freewalk.walking import plan
 
+    # (session 25: measured on a foot held where it struck; with constraint 4's landing glide,
+    # FLAT_GLIDE_FC, the longer span's largest change a frame 1.68 -> 1.73 deg at VR 0.6)
+    monkeypatch.setattr(plan, "FLAT_GLIDE_FC", None)
     m, coach = _line_walks(0.6, 4)
     fast, fast_coach = _line_walks(2.5, 4)
     c3 = _line_walks(0.6, 3)[0]
@@ -3315,3 +3331,110 @@ def test_a_fast_walk_s_pelvis_rises_faster_in_a_foot_s_push_off(
     assert r.correction_jump_deg < r0.correction_jump_deg - 0.3, (r, r0)
     assert r.coach_rmse_deg < r0.coach_rmse_deg, (r, r0)
     assert s.jitter_ratio <= s0.jitter_ratio, (s, s0)
+
+def _limp_walks(constraint: int, stepped: bool = False) -> tuple[Motion, Motion]:
+    """limp_left at VR 1.0 on a line for 5 s at 60 fps under ``constraint``, and its coach:
+    as a clip, or (``stepped``) as a stepped Walker of the style without its motor
+    schedule."""
+    if stepped:
+        sty = replace(load_style("limp_left"), motor={})
+        return (record(Walker(vr=1.0, style=sty, constraint=constraint), 5.0),
+                record(Walker(vr=1.0, style=sty, constraint=0), 5.0))
+    kw: dict[str, Any] = {"vr": parse_schedule(1.0), "style": "limp_left"}
+    return (walk_clip(5.0, 60, constraint=constraint, **kw),
+            walk_clip(5.0, 60, constraint=0, **kw))
+
+
+def test_constraint_4_s_forefoot_strike_glides_to_rest_as_constraint_3_s(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 25: limp_left's short leg strikes the floor on its toes (its coach's pitch 0.63-
+    # 0.71 rad below the floor) on the move and leaves within 4-6 frames. Constraint 4 held it
+    # where it struck (constraint 3's landing glide is not at constraint 4) while its coach's
+    # foot went on 7-13 mm a frame: its ankle's third differences 3,700 m/s^3 in the frames
+    # after the strike against constraint 3's 250-800, and 2.6 times its coach's largest
+    # second difference (8 s, line). A foot that struck on its forefoot (FOREFOOT_PITCH) now
+    # glides to rest as constraint 3's; heel strikes are held at once as before, to the bit
+    from freewalk.walking import plan
+
+    # (the share, by hand: none for a heel strike, a level one or tired's 0.03 rad toes-down
+    # landing, half at 0.15 rad below (a smootherstep's middle), whole from 0.2; none where the
+    # foot began the walk on the floor)
+    strike = np.array([0.2, 0.0, -0.03, -0.1, -0.15, -0.2, -0.66])
+    np.testing.assert_allclose(plan._forefoot_share(strike, np.ones(7, dtype=bool)),
+                               [0.0, 0.0, 0.0, 0.0, 0.5, 1.0, 1.0], atol=1e-12)
+    assert not np.any(plan._forefoot_share(strike, np.zeros(7, dtype=bool)))
+
+    # (on its own: below FLAT_GLIDE_FC every constraint 4 foot glides, tested after this)
+    monkeypatch.setattr(plan, "FLAT_GLIDE_FC", None)
+    m, coach = _limp_walks(4)
+    w, w_coach = _limp_walks(4, stepped=True)
+    heel = _line_walks(1.0, 4)[0]
+    limp_3 = _limp_walks(3)[0]
+    monkeypatch.setattr(plan, "FLAT_GLIDE_TOE", False)
+    m0 = _limp_walks(4)[0]
+    w0 = _limp_walks(4, stepped=True)[0]
+    # (a stepped walker's the same: 1.762 -> 1.553 times its coach's jitter, pops 2.60 ->
+    # 1.02; the clip's 1.782 -> 1.573, 2.60 -> 1.04)
+    p, p0 = smoothness_measures(w, w_coach), smoothness_measures(w0, w_coach)
+    assert p0.pop_ratio > 1.5 and p.pop_ratio < p0.pop_ratio - 0.5, (p, p0)
+    assert p.jitter_ratio < p0.jitter_ratio - 0.1, (p, p0)
+    assert np.array_equal(heel.pose.positions, _line_walks(1.0, 4)[0].pose.positions)
+    assert np.array_equal(limp_3.pose.positions, _limp_walks(3)[0].pose.positions)
+    s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
+    r, r0 = contact_measures(m), contact_measures(m0)
+    # (without it 1.5 times its coach's largest second difference or more: a pop)
+    assert s0.pop_ratio > 1.5 and s.pop_ratio < s0.pop_ratio - 0.5, (s, s0)
+    assert s.jitter_ratio < s0.jitter_ratio - 0.1, (s, s0)
+    assert s.landing_excess_mm <= s0.landing_excess_mm + 0.05, (s, s0)
+    assert r.sliding_max_mm <= r0.sliding_max_mm + 0.05, (r, r0)
+    assert r.sliding_mean_mm <= r0.sliding_mean_mm + 0.01, (r, r0)
+    assert r.penetration_mm <= r0.penetration_mm + 0.01, (r, r0)
+    assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.02, (r, r0)
+    assert r.correction_jump_deg <= r0.correction_jump_deg + 0.05, (r, r0)
+
+
+def test_constraint_4_s_landed_feet_glide_to_rest_below_the_fastest_walks(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 25: constraint 4 held a landed foot where it struck (constraint 3's landing
+    # glide was not at constraint 4: with the lay-flat it slid the foot 2-5 mm, session 24) while
+    # its coach's foot drifted on. Below FLAT_GLIDE_FC (1.3 Hz; none from 1.6) every landed
+    # foot glides to rest as constraint 3's and is laid flat on its anchors moved as far as
+    # the glide moved its pivot: default VR 1.0 (5 s, line, C4) 1.391 -> 1.346 times its
+    # coach's jitter, the largest slide as before (0.31 mm); at VR 2.5 (1.48 Hz, 0.36 of the
+    # drift) the largest slide within issue 4's 2 mm; constraint 3 to the bit
+    from freewalk.walking import plan
+
+    # (the share of the drift, hand-worked: whole to 1.3 Hz, half at 1.45 Hz (a
+    # smootherstep's middle), none from 1.6 Hz; a forefoot strike's whole at any speed)
+    fcs = np.array([1.06, 1.3, 1.45, 1.6, 1.7])
+    stance = plan._STANCE_AT_REST - plan._STANCE_PER_FC * fcs
+    pitch = np.full((5, 2), 0.2)  # (heel strikes, the coach's foot level: its pitch 0.2)
+    foot_x = np.zeros((5, 2, 3))
+    foot_x[..., 0], foot_x[..., 2] = np.cos(0.2), np.sin(0.2)
+    ch = type("Ch", (), {"pred": type("Pr", (), {"stance": stance})(),
+                         "contact": np.ones((5, 2), dtype=bool),
+                         "st": type("St", (), {"foot_x": foot_x})(),
+                         "state": type("S", (), {"strike_pitch": pitch[0]})()})()
+    pv = type("Pv", (), {"untilted": np.zeros((5, 2)), "swung": np.ones((5, 2), dtype=bool)})()
+    monkeypatch.setattr(plan, "_at_strike", lambda ch, values, carried: values)
+    np.testing.assert_allclose(np.asarray(plan._flat_glide_share(ch, pv))[:, 0],
+                               [1.0, 1.0, 0.5, 0.0, 0.0], atol=1e-12)
+    foot_x[..., 0], foot_x[..., 2] = np.cos(-0.5), np.sin(-0.5)  # (struck on its toes)
+    np.testing.assert_allclose(plan._flat_glide_share(ch, pv), 1.0,
+                               atol=1e-12)
+    monkeypatch.undo()
+
+    m, coach = _line_walks(1.0, 4)
+    c3 = _line_walks(1.0, 3)[0]
+    assert contact_measures(_line_walks(2.5, 4)[0]).sliding_max_mm <= 2.0
+    monkeypatch.setattr(plan, "FLAT_GLIDE_FC", None)
+    m0 = _line_walks(1.0, 4)[0]
+    assert np.array_equal(c3.pose.positions, _line_walks(1.0, 3)[0].pose.positions)
+    s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
+    r, r0 = contact_measures(m), contact_measures(m0)
+    assert s.jitter_ratio < s0.jitter_ratio - 0.03, (s, s0)
+    _others_held(s, s0, r, r0)
+    assert r.sliding_mean_mm <= r0.sliding_mean_mm + 0.005, (r, r0)
+    # (its price: RMSE to the coach 4.12 -> 4.19 deg)
+    assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.1, (r, r0)
+    assert r.correction_jump_deg <= r0.correction_jump_deg + 0.05, (r, r0)

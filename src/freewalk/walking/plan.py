@@ -271,7 +271,8 @@ toes had in its first frame on the floor is eased in
 LANDING_GLIDE = 0.05
 """Seconds over which a landed foot's held pivot comes to rest from the speed its coach's
 pivot drifts from its anchor in the contact's first frame (:func:`_landing_glide`; 0, or
-LANDING_GLIDE_SLOW 0: held at once). Not at constraint 4 (the lay-flat's own landing) or 5.
+LANDING_GLIDE_SLOW 0: held at once). At constraint 4 below FLAT_GLIDE_FC and for a foot
+landing on its forefoot (FLAT_GLIDE_TOE); not at 5.
 Longer, the glide reaches the frames where the foot is down on the floor at VR 1.0 and
 faster: it slides there."""
 LANDING_GLIDE_SLOW = 0.065
@@ -289,6 +290,31 @@ before) / 0.08 / 0.1 / 0.13 / 0.16 s 1.5032 / 1.4986 / 1.4951 / 1.4910 / 1.4882 
 coaches' jitter, the largest slide 0.04 mm (tired) up to 0.1 s, 0.15 at 0.13 s, 0.35 at 0.16
 (0.1 s at VR 0.6 slid limp_left 3.1 mm)."""
 LANDING_GLIDE_SLOWEST_FC = (0.45, 0.55)
+FOREFOOT_PITCH = (0.1, 0.2)
+"""Radians of the coach's pitch below the floor's slope at a strike over which constraint 4
+counts a foot as landing on its forefoot (:func:`_forefoot_share`, for FLAT_GLIDE_TOE):
+limp_left's short leg strikes at 0.63-0.71 rad; the heel strikes at
++0.1-0.25, tired at VR 0.3 toes a little down at 0.03 (a flat landing, left as it was)."""
+FLAT_GLIDE_FC = (1.3, 1.6)
+"""Cycle frequencies (Hz; read from Ds% as :func:`_slow_band` reads it) over which constraint
+4's heel strikes stop gliding (:func:`_flat_glide_share`): below FLAT_GLIDE_FC[0] every landed
+foot glides to rest as constraint 3's (LANDING_GLIDE) and is laid flat on its anchors moved
+with its glide; from FLAT_GLIDE_FC[1] only those that struck on their forefoot
+(FLAT_GLIDE_TOE). Every style reads 1.06 / 1.22 / 1.48 Hz at VR 1.4 / 1.8 / 2.5: the whole
+glide at VR 2.5 slid default / proud / brisk's flat feet 2.6-4.5 mm (issue 4: 2 mm at most),
+(1.25, 1.45) held them at once there (the twelve VR 2.5 C4 walks 1.302 times their coaches'
+jitter, the largest slide 0.89 mm), (1.3, 1.6) glides them by 0.36 of their drift (1.276,
+1.50 mm; (1.4, 1.7): 1.253, 4.02 mm). None: heel strikes held at once, as before session
+25."""
+FLAT_GLIDE_TOE = True
+"""Constraint 4: a foot that struck the floor on its forefoot (its coach's pitch at the strike
+below the floor's slope, :func:`_forefoot_share`) glides to rest as constraint 3's does
+(LANDING_GLIDE, :func:`_landing_glide`), by that share, at every speed (a heel strike from
+FLAT_GLIDE_FC[1] is held at once as before, to the bit). Without it limp_left's short
+leg, which lands on its toes on the move and leaves within 4-6 frames, was held where it
+struck while its coach's foot went on 8-13 mm a frame: its ankle's third differences
+3,700 m/s^3 in the frames after the strike against constraint 3's 250-800 (8 s, line, VR
+1.0). False: off, as before session 25."""
 LANDING_TURN_HEEL = 2.0
 """The heel's share of the pivot at the strike over which that roll's easing fades out (a
 smootherstep of the share over it: a foot landing on its heel, the share 1, eases half of
@@ -1290,6 +1316,10 @@ class Pivot:
     stretch_weights: FloatArray | None = None
     """(F, ..., 2, 3) the shares the stretch reads (:func:`_stretch`): the pivot's, the heel's
     held back in a slow walk's loading response (STRETCH_HEEL_PITCH; None: the pivot's)."""
+    glide: FloatArray | None = None
+    """(F, ..., 2, 3) how far the landing glide (:func:`_landing_glide`) moved ``held`` (None:
+    not moved): constraint 4 lays the foot flat on its anchors moved as far
+    (:func:`_lay_flat`)."""
 
     @property
     def stretch_shares(self) -> FloatArray:
@@ -1446,7 +1476,7 @@ def _pivot(ch: Chunk) -> Pivot:
     return built(Pivot, weights=weights.reshape(*c, 3, 1), tilt=tilt.reshape(c),
                  untilted=untilted.reshape(c), at=at.reshape(*c, 3), held=held.reshape(*c, 3),
                  swung=swung.reshape(c), low=low.reshape(state.land_low.shape), strike=strike,
-                 stretch_weights=stretch_w.reshape(*c, 3))
+                 stretch_weights=stretch_w.reshape(*c, 3), glide=None)
 
 
 def _land_low(v: Variant, fl: Floor) -> float:
@@ -1468,13 +1498,26 @@ def _landing_glide(ch: Chunk, pv: Pivot) -> tuple[Pivot, NDArray[np.float32]]:
     as it drifts: next to nothing. The velocity is kept to float32, as it is carried
     (``SupportState.glide``; NaN where none is measured: off the floor, in the strike's
     frame, a contact whose first frames were not planned here). Returns the pivot with its
-    held points moved and that velocity after the chunk. Not at constraint 4 (the lay-flat
-    has its own landing), on a height field (the approach tilts the foot) or with the
-    mandatory support ranges (the foot is put on the floor at once: it would slide)."""
+    held points moved (and, at constraint 4, how far: the lay-flat's anchors move with them)
+    and that velocity after the chunk. At constraint 4 by :func:`_flat_glide_share` (the
+    slower walks' feet and those that struck on their forefoot); not on a height field (the
+    approach tilts the foot) or with the mandatory support ranges (the foot is put on the
+    floor at once: it would slide)."""
     c = ch.contact.shape
     v = ch.variant
-    if not min(LANDING_GLIDE, LANDING_GLIDE_SLOW) > 0.0 or v.flat or v.uneven or v.phases:
+    if not min(LANDING_GLIDE, LANDING_GLIDE_SLOW) > 0.0 or v.uneven or v.phases \
+            or v.flat and not FLAT_GLIDE_TOE and FLAT_GLIDE_FC is None:
         return pv, np.full((*c[1:], 2), np.nan, dtype=np.float32)
+    share = None
+    if v.flat:
+        # (constraint 4: by :func:`_flat_glide_share`; none where it is 0, every foot's
+        # drift where it is 1)
+        flat_share = _flat_glide_share(ch, pv)
+        if isinstance(flat_share, float) and flat_share == 0.0 \
+                or not _COUNT_NONZERO(np.asarray(flat_share)):
+            return pv, np.full((*c[1:], 2), np.nan, dtype=np.float32)
+        if not (isinstance(flat_share, float) and flat_share == 1.0):
+            share = np.asarray(np.broadcast_to(flat_share, c))
     if ch.contact.size == 2:  # (one walker's step, one frame: its two feet as Python floats)
         one = _landing_glide_one(ch, pv)
         if one is not None:
@@ -1484,14 +1527,33 @@ def _landing_glide(ch: Chunk, pv: Pivot) -> tuple[Pivot, NDArray[np.float32]]:
     on &= since > 0.0
     if not _COUNT_NONZERO(on):
         return pv, np.full((*c[1:], 2), np.nan, dtype=np.float32)
-    velocity = _glide_velocity(ch, pv, on)
+    velocity = _glide_velocity(ch, pv, on, share)
     stance = np.asarray(ch.pred.stance, dtype=np.float64)
     span = _glide_span(_fast_share(stance, LANDING_GLIDE_SLOW_FC), stance)[..., None]
     glide = _glide_distance(span, clip(since / span, 0.0, 1.0))
     held = pv.held.copy()
     # (``velocity`` is NaN off ``on``: its own test is the landed feet's)
-    held[..., :2] += np.where(velocity == velocity, glide[..., None] * velocity, 0.0)
-    return evolve(pv, held=held), velocity[-1].astype(np.float32)
+    moved = np.where(velocity == velocity, glide[..., None] * velocity, 0.0)
+    held[..., :2] += moved
+    return (evolve(pv, held=held, glide=_glide_moved(moved) if v.flat else None),
+            velocity[-1].astype(np.float32))
+
+
+def _glide_moved(moved: FloatArray) -> FloatArray:
+    """(..., 3) the glide's horizontal moves ``moved`` (..., 2) of the held points, level."""
+    return np.concatenate((moved, np.zeros((*moved.shape[:-1], 1))), axis=-1)
+
+
+def _flat_glide_share(ch: Chunk, pv: Pivot) -> FloatArray | float:
+    """Constraint 4: how much (F, ..., 2) of its coach's drift a landed foot glides on at
+    (:func:`_landing_glide`): every foot below FLAT_GLIDE_FC[0] Hz, none from FLAT_GLIDE_FC[1]
+    (a smootherstep of fc between, :func:`_shared_band`), but the whole of it for a foot that
+    struck on its forefoot (:func:`_forefoot_share`, FLAT_GLIDE_TOE). A float where every
+    foot shares one value (1.0: every walk below the band, the forefoot not read)."""
+    heel = 0.0 if FLAT_GLIDE_FC is None else _shared_band(ch, 0.0, 1.0, FLAT_GLIDE_FC)
+    if not FLAT_GLIDE_TOE or isinstance(heel, float) and heel == 1.0:
+        return heel
+    return np.maximum(heel, _forefoot_share(_strike_pitch(ch, _coach_pitch(ch, pv)), pv.swung))
 
 
 def _landing_glide_one(ch: Chunk, pv: Pivot) -> tuple[Pivot, NDArray[np.float32]] | None:
@@ -1513,6 +1575,7 @@ def _landing_glide_one(ch: Chunk, pv: Pivot) -> tuple[Pivot, NDArray[np.float32]
     stance = float(np.asarray(ch.pred.stance, dtype=np.float64).reshape(-1)[0])
     span = _glide_span(_fast_share(stance, LANDING_GLIDE_SLOW_FC), stance)
     held = pv.held.reshape(2, 3).tolist()
+    moved = [[0.0, 0.0], [0.0, 0.0]]
     for k in range(2):
         dx = dy = 0.0
         if on[k]:
@@ -1522,7 +1585,10 @@ def _landing_glide_one(ch: Chunk, pv: Pivot) -> tuple[Pivot, NDArray[np.float32]
             carried[k] = [np.nan, np.nan]
         held[k][0] += dx
         held[k][1] += dy
-    return (evolve(pv, held=np.array(held).reshape(pv.held.shape)),
+        moved[k] = [dx, dy]
+    glide_moved = _glide_moved(np.array(moved)).reshape(pv.held.shape) if ch.variant.flat \
+        else None
+    return (evolve(pv, held=np.array(held).reshape(pv.held.shape), glide=glide_moved),
             np.array(carried, dtype=np.float32).reshape(*ch.contact.shape[1:], 2))
 
 
@@ -1543,12 +1609,14 @@ def _glide_distance(span: _Real, u: _Real) -> _Real:
     return span * (u - u ** 4 * (2.5 + u * (u - 3.0)))
 
 
-def _glide_velocity(ch: Chunk, pv: Pivot, on: BoolArray) -> FloatArray:
+def _glide_velocity(ch: Chunk, pv: Pivot, on: BoolArray, share: FloatArray | None = None
+                    ) -> FloatArray:
     """The landing glide's velocity (F, ..., 2, 2) of :func:`_landing_glide`: measured in the
     contact's first frame after the strike (``on``: the landed feet, after it), the one whose
     frame before had none, where that is at most a frame's step after it (else NaN: a contact
-    whose first frames were not planned here); then carried to the contact's end; NaN off
-    the floor."""
+    whose first frames were not planned here), times ``share`` (F, ..., 2) where given
+    (constraint 4's forefoot strikes); then carried to the contact's end; NaN off the
+    floor."""
     c = ch.contact.shape
     since = ch.sup.since
     carried = np.asarray(ch.state.glide, dtype=np.float64)
@@ -1558,12 +1626,13 @@ def _glide_velocity(ch: Chunk, pv: Pivot, on: BoolArray) -> FloatArray:
         new = on & (velocity[..., 0] != velocity[..., 0])
         if _COUNT_NONZERO(new):  # (the drift of the feet measured now only: each its own)
             velocity[new] = _drift(pv.at[new], pv.held[new], since[new],
-                                   np.broadcast_to(since <= 1.5 * step, c)[new])
+                                   np.broadcast_to(since <= 1.5 * step, c)[new],
+                                   None if share is None else share[new])
         velocity[~on] = np.nan
         return velocity
     first = np.concatenate((np.broadcast_to(carried[..., 0] != carried[..., 0], c[1:])[None],
                             ~on[:-1]), axis=0)
-    value = _drift(pv.at, pv.held, since, on & (since <= 1.5 * step))
+    value = _drift(pv.at, pv.held, since, on & (since <= 1.5 * step), share)
     frame = np.arange(c[0]).reshape(step.shape)
     last = np.maximum.accumulate(np.where(~on | first, frame, -1), axis=0)
     velocity = np.where((last >= 0)[..., None],
@@ -1573,12 +1642,15 @@ def _glide_velocity(ch: Chunk, pv: Pivot, on: BoolArray) -> FloatArray:
     return np.asarray(velocity)
 
 
-def _drift(at: FloatArray, held: FloatArray, since: FloatArray, ok: BoolArray) -> FloatArray:
+def _drift(at: FloatArray, held: FloatArray, since: FloatArray, ok: BoolArray,
+           share: FloatArray | None = None) -> FloatArray:
     """The horizontal velocity (..., 2) of each coach pivot ``at`` (..., 3) drifting from its
     held point ``held`` (..., 3) ``since`` seconds after the strike (the pivot's
-    (F, ..., 2, 3), or some of its feet gathered), kept to float32 (as it is carried), where
-    ``ok``, else NaN."""
+    (F, ..., 2, 3), or some of its feet gathered), times ``share`` (...) where given, kept to
+    float32 (as it is carried), where ``ok``, else NaN."""
     d = (at[..., :2] - held[..., :2]) / np.where(ok, since, 1.0)[..., None]
+    if share is not None:
+        d = d * share[..., None]
     return np.where(ok[..., None], _float32_of(d), np.nan)
 
 
@@ -2142,7 +2214,10 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
     coach's pitch at each foot's last strike (:func:`_strike_pitch`, its last frame) and the
     let-go filter's carry (:func:`_flat_let_go`)."""
     st, lateral = ch.st, ch.lateral
-    sole = ch.anchors[..., 3, :] - ch.anchors[..., 0, :]
+    # (the anchors moved as far as the landing glide moved the held pivot)
+    anchors = ch.anchors if pv.glide is None or not _COUNT_NONZERO(pv.glide) \
+        else ch.anchors + pv.glide[..., None, :]
+    sole = anchors[..., 3, :] - anchors[..., 0, :]
     u_t = sole / np.maximum(length(sole), 1e-9)[..., None]
     u_c = st.foot_x / np.maximum(length(st.foot_x), 1e-9)[..., None]
     axis = np.cross(u_c, u_t)
@@ -2153,9 +2228,9 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
     landing = _landing_pitch(pitch, ch.sup.since)
     edge = _flat_leave(ch)
     dead = pitch + smooth_ramp(-edge - pitch, FLAT_LEAVE_ROUNDING) - landing
-    hover = pv.held[..., 2] - np.add.reduce(pv.weights[..., 0] * ch.anchors[..., [0, 2, 3], 2],
+    hover = pv.held[..., 2] - np.add.reduce(pv.weights[..., 0] * anchors[..., [0, 2, 3], 2],
                                             axis=-1)
-    ball_f = ch.anchors[..., 2, :].copy()
+    ball_f = anchors[..., 2, :].copy()
     ball_f[..., 2] += hover
     # (a leg that could not reach its ankle with the foot flat lets its heel rise: the foot
     # leaves its base over FLAT_REACH_BAND of the leg's length beyond FLAT_REACH; that share
@@ -2187,7 +2262,7 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
     fixed = ((1.0 - w)[..., None] * _rotated(rot_s, ch.ball + d_s, about, ch.ball)
              + w[..., None] * _rotated(rot_f, ball_f, about, ch.ball))
     d_4 = _rotated(rot_4, fixed, ch.ball, about) - ch.ball
-    centre = 0.5 * (ch.anchors[..., 0, :2] + ch.anchors[..., 3, :2])
+    centre = 0.5 * (anchors[..., 0, :2] + anchors[..., 3, :2])
     fl = ch.pred.floor
     across = 0.5 * (fl.height(centre + ROLL_SPAN * lateral[..., :2])
                     - fl.height(centre - ROLL_SPAN * lateral[..., :2])) / ROLL_SPAN
@@ -2199,22 +2274,21 @@ def _lay_flat(ch: Chunk, pv: Pivot, d_s: FloatArray, rot_s: FloatArray, roll: Fl
 
 def _flat_leave(ch: Chunk) -> FloatArray | float:
     """Constraint 4: the dead zone's heel-rising edge (F, ..., 2, radians of the coach's pitch
-    below the floor's slope): FLAT_LEAVE below FLAT_LEAVE_FAST_FC[0] Hz (exactly; the float
-    itself where FLAT_LEAVE_FAST is FLAT_LEAVE), FLAT_LEAVE_FAST from FLAT_LEAVE_FAST_FC[1], by a
-    smootherstep of fc between (:func:`_fast_share`). A float where the walks share one value
-    (one walker's step, or every walk below the band)."""
-    if FLAT_LEAVE_FAST == FLAT_LEAVE:
-        return FLAT_LEAVE
-    stance = ch.pred.stance
-    if type(stance) is np.ndarray and stance.size == 1 and stance.dtype is _F64:
-        # (one walker's step: its one value in Python floats, the same operations)
-        return FLAT_LEAVE + (FLAT_LEAVE_FAST - FLAT_LEAVE) * float(
-            _fast_share(stance.item(), FLAT_LEAVE_FAST_FC))
-    share = _fast_share(np.asarray(stance, dtype=np.float64)[..., None], FLAT_LEAVE_FAST_FC)
-    if not _COUNT_NONZERO(share):
-        return FLAT_LEAVE
-    return np.asarray(np.broadcast_to(FLAT_LEAVE + (FLAT_LEAVE_FAST - FLAT_LEAVE) * share,
-                                      ch.contact.shape))
+    below the floor's slope): FLAT_LEAVE below FLAT_LEAVE_FAST_FC[0] Hz, FLAT_LEAVE_FAST from
+    FLAT_LEAVE_FAST_FC[1], by a smootherstep of fc between (:func:`_shared_band`: a float
+    where the walks share one value, one walker's step or every walk below the band)."""
+    return _shared_band(ch, FLAT_LEAVE_FAST, FLAT_LEAVE, FLAT_LEAVE_FAST_FC)
+
+
+def _forefoot_share(strike: FloatArray, swung: BoolArray) -> FloatArray:
+    """Constraint 4: how far (F, ..., 2; 0 to 1) a foot struck the floor on its forefoot, a
+    smootherstep of its coach's ``strike`` pitch (:func:`_strike_pitch`) between
+    -FOREFOOT_PITCH[0] (0: a heel strike, a foot landing level or its toes a little down) and
+    -FOREFOOT_PITCH[1] radians (1); 0 where the foot did not swing to its contact
+    (``swung``: the walk's first, a foot that begins it on the floor)."""
+    lo, hi = FOREFOOT_PITCH
+    return np.asarray(np.where(swung, smootherstep(clip((-strike - lo) / (hi - lo), 0.0, 1.0)),
+                               0.0))
 
 
 def _flat_turn_heel(pitch: FloatArray, since: FloatArray) -> FloatArray:
@@ -2255,12 +2329,27 @@ def _slow_band(ch: Chunk, fast: float, slow_width: float, fcs: tuple[float, floa
     blended by a smootherstep of fc to ``fast`` by ``fcs[1]`` (exactly ``fast`` from there):
     the NumPy form of :func:`freewalk.walking.plan_kernel.slow_share`, for constraint 4's
     NumPy lay-flat (:func:`_flat_reach_band`, :func:`_flat_land_band`). One walker's one
-    frame (a single float64 ``stance``) takes the float form, the same operations, filled
-    in (a Walker's corrected step asks for five bands)."""
+    frame takes the float form of :func:`_shared_band`, filled in (a Walker's corrected step
+    asks for five bands)."""
+    band = _shared_band(ch, fast, slow_width, fcs, uniform=False)
+    return np.full(ch.contact.shape, band) if isinstance(band, float) else band
+
+
+def _shared_band(ch: Chunk, fast: float, slow_width: float, fcs: tuple[float, float],
+                 uniform: bool = True) -> FloatArray | float:
+    """:func:`_slow_band`'s band (F, ..., 2), or a float where it is the same for every walk:
+    where ``fast`` is ``slow_width``, for one walker's one frame (a single float64 ``stance``:
+    :func:`_band_of`'s float form, the same operations) and, with ``uniform``, where every
+    walk's band has one value (every walk on one side of ``fcs``), so that its users keep
+    their float arithmetic (constraint 4's :func:`_flat_leave`, :func:`_flat_slow_scale`)."""
+    if fast == slow_width:
+        return fast
     stance = ch.pred.stance
     if type(stance) is np.ndarray and stance.size == 1 and stance.dtype is _F64:
-        return np.full(ch.contact.shape, _band_of(stance.item(), fast, slow_width, fcs))
+        return float(_band_of(stance.item(), fast, slow_width, fcs))
     band = _band_of(np.asarray(stance)[..., None], fast, slow_width, fcs)
+    if uniform and band.size and not _COUNT_NONZERO(band != band.flat[0]):
+        return float(band.flat[0])
     return np.asarray(np.broadcast_to(band, ch.contact.shape))
 
 
@@ -2302,16 +2391,11 @@ def _flat_slow_scale(ch: Chunk) -> FloatArray | float:
     LAND_EASE below LAND_EASE_SLOW_FC[0] Hz, blended by a smootherstep of fc (read from Ds% as
     :func:`_slow_band` reads it) to exactly 1 from LAND_EASE_SLOW_FC[1], as the pivot's own
     descent is blended (:func:`freewalk.walking.plan_kernel.pivot_rows`). 1.0 (a float) where
-    FLAT_HAND_SLOW is off, and where the walks share one value (one walker's step, or every
-    walk above the band: 1.0): the eases' bits as before."""
+    FLAT_HAND_SLOW is off; a float where the walks share one value (:func:`_shared_band`: one
+    walker's step, or every walk above the band: 1.0): the eases' bits as before."""
     if not FLAT_HAND_SLOW:
         return 1.0
-    slow, fcs = LAND_EASE_SLOW_FLAT / LAND_EASE, LAND_EASE_SLOW_FC
-    stance = ch.pred.stance
-    if type(stance) is np.ndarray and stance.size == 1 and stance.dtype is _F64:
-        return float(_band_of(stance.item(), 1.0, slow, fcs))
-    scale = _slow_band(ch, 1.0, slow, fcs)
-    return 1.0 if not _COUNT_NONZERO(scale != 1.0) else scale
+    return _shared_band(ch, 1.0, LAND_EASE_SLOW_FLAT / LAND_EASE, LAND_EASE_SLOW_FC)
 
 
 def _flat_let_go(ch: Chunk, share: FloatArray) -> tuple[FloatArray, FloatArray]:
