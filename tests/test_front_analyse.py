@@ -235,8 +235,64 @@ def test_prediction_built_with_every_field() -> None:
             for _ in range(3):
                 w.step(1 / 60)
         walk_clip(0.2, 60.0, constraint=3)
+        for public in (True, False):  # (a world floor: the ride kept, on either path)
+            walk_clip(0.2, 60.0, constraint=5, floor=ramp_and_bumps(), public_path=public)
     finally:
         setattr(pipeline_module, "predict", predict)  # noqa: B010
     names = {f.name for f in fields(Prediction)}
     assert got and all(set(p.__dict__) == names for p in got)
     assert all(set(p.floor.__dict__) == {"z"} for p in got if isinstance(p.floor, LevelFloor))
+
+
+def _coach_of(monkeypatch: pytest.MonkeyPatch, **settings: Any) -> Prediction:
+    """The prediction of a 6 s clip at VR 1.0 (its one chunk, caught on its way to the
+    correction)."""
+    from freewalk.walking.predict import predict
+    from freewalk.walking.schedule import parse_schedule
+
+    got: list[Prediction] = []
+
+    def spy(*args: Any, **kw: Any) -> Prediction:
+        got.append(predict(*args, **kw))
+        return got[-1]
+
+    monkeypatch.setattr(pipeline_module, "predict", spy)
+    walk_clip(6.0, 60.0, vr=parse_schedule(1.0), **settings)
+    monkeypatch.undo()
+    assert len(got) == 1
+    return got[0]
+
+
+@pytest.mark.parametrize("public", [True, False])
+def test_the_ride_is_the_ground_the_coach_walks_on(public: bool,
+                                                    monkeypatch: pytest.MonkeyPatch) -> None:
+    """With a world floor the prediction keeps the height of the ground its coach walks on
+    under the body (session 25; read by the plan's swing on a height field instead of
+    averaging the floor again): on a public path the floor's mean the body rides on, on a
+    private path, whose body does not ride the floor (4.3), the level TcP below the path. The
+    same walk on the virtual floor (no world floor: 3.6, 4.3) is the second reading: its
+    coach's feet stand on that floor as the field's coach's stand on the ride."""
+    field = ramp_and_bumps()
+    on_field = _coach_of(monkeypatch, constraint=5, floor=field, public_path=public)
+    virtual = _coach_of(monkeypatch, constraint=3, public_path=public)
+    assert isinstance(virtual.floor, LevelFloor) and virtual.ride is None
+    assert on_field.ride is not None and on_field.floor is field
+    ride = np.broadcast_to(on_field.ride, on_field.arc.shape)
+    level = np.broadcast_to(virtual.floor.z, virtual.arc.shape)
+    # (the clip walks to x = 5.6 m: 3.6 m up the ramp from x = 2 m, and over its bumps)
+    assert on_field.frame.position[-1, 0] > 5.0
+    if public:
+        # the body rides up the ramp (over 0.3 m by the end), the coach's feet with it
+        assert ride[-1] - ride[0] > 0.3
+    else:
+        # the body keeps to the path: its ground is the virtual floor's, TcP below it
+        np.testing.assert_allclose(ride, level, rtol=0.0, atol=1e-12)
+        assert float(np.max(level)) < -0.8
+    # the coach's support sites above the ride are the virtual floor's coach's above its
+    # floor, to the micrometre, frame by frame
+    sole = on_field.sites[..., 2] - ride[:, None]
+    np.testing.assert_allclose(sole, virtual.sites[..., 2] - level[:, None], rtol=0.0,
+                               atol=1e-6)
+    # ... and the coach stands on it: its lowest site 4-16 mm into it (its feet sink)
+    lowest = np.min(sole, axis=-1)
+    assert float(np.percentile(lowest, 5)) > -0.025 and float(np.percentile(lowest, 95)) < 0.0

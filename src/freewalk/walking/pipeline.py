@@ -299,4 +299,5 @@ def _frames_first(pred: Prediction) -> Prediction:
         stance=pred.stance[None], q_coach=pred.q_coach[None], local=pred.local[None],
         root=pred.root[None], rel=None if pred.rel is None else pred.rel[None],
         positions=pred.positions[None],
-        world=pred.world[None], sites=pred.sites[None], arc=pred.arc[None], floor=floor)
+        world=pred.world[None], sites=pred.sites[None], arc=pred.arc[None], floor=floor,
+        ride=None if pred.ride is None else pred.ride[None])

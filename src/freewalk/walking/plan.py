@@ -2504,22 +2504,22 @@ def _swing_ground(ch: Chunk, rel: Release) -> FloatArray:
     ground it comes down on: SWING_GROUND of the floor's height averaged around its coach's
     ball (as the body's, :func:`~freewalk.walking.predict.ride_at`), blended over the swing's
     last APPROACH (a smootherstep, as :func:`_approach` tilts it) to the floor under its
-    coach's heel, less the height the body rides on; eased in along a smootherstep of the
-    swing's part (0 at take-off, where the release's move holds the foot on its anchor, all
-    of it at the planned landing); none in the fastest walks (SWING_GROUND_FAST_FC). A foot
-    ahead of the body on a rise comes down onto the slope along its swing, not caught by its
-    clearance in the last frames."""
-    fwd = ch.pred.frame.forward
-    # (the floor's heights around the body and the coach's balls and under its heels in one
-    # call: :func:`~freewalk.walking.predict.ride_at`'s means of the first two)
-    parts = (ride_points(ch.pred.frame.position, fwd), ride_points(ch.ball, fwd[..., None, :]),
-             ch.sites[..., 0, :])
+    coach's heel, less the height of the ground its coach walks on under the body (the
+    prediction's ``ride``: the floor's mean the body rides on, or on a private path the level
+    below it); eased in along a smootherstep of the swing's part (0 at take-off, where the
+    release's move holds the foot on its anchor, all of it at the planned landing); none in
+    the fastest walks (SWING_GROUND_FAST_FC). A foot ahead of the body on a rise comes down
+    onto the slope along its swing, not caught by its clearance in the last frames."""
+    ride = ch.pred.ride
+    assert ride is not None  # (a height field is a world floor: predict keeps its ride)
+    # (the floor's heights around the coach's balls and under its heels in one call:
+    # :func:`~freewalk.walking.predict.ride_at`'s mean of the first)
+    parts = (ride_points(ch.ball, ch.pred.frame.forward[..., None, :]), ch.sites[..., 0, :])
     heights = ch.pred.floor.height(np.concatenate([x.reshape(-1, 3) for x in parts]))
-    cut = np.cumsum([x.size // 3 for x in parts])
-    body_h, ball_h, heel_h = np.split(heights, cut[:2])
-    body = np.mean(body_h.reshape(parts[0].shape[:-1]), axis=-1)[..., None]
-    mean = np.mean(ball_h.reshape(parts[1].shape[:-1]), axis=-1)
-    heel = heel_h.reshape(parts[2].shape[:-1])
+    ball_h, heel_h = np.split(heights, [parts[0].size // 3])
+    body = np.asarray(ride)[..., None]
+    mean = np.mean(ball_h.reshape(parts[0].shape[:-1]), axis=-1)
+    heel = heel_h.reshape(parts[1].shape[:-1])
     part = clip(rel.part, 0.0, 1.0)
     landing = smootherstep(clip((part - 1.0 + APPROACH) / APPROACH, 0.0, 1.0))
     ground = mean + landing * (heel - mean)

@@ -80,6 +80,11 @@ class Prediction:
     """(...) the body's arc length along the path, metres."""
     floor: Floor
     """The floor the supports stand on: the world floor, or the virtual floor (3.6, 4.3)."""
+    ride: FloatArray | None
+    """(...) with a world floor (constraint 5), the height of the ground the coach's feet
+    walk on under the body: on a public path the floor's mean around the body, which the root
+    is raised by (:func:`_ride`); on a private path, whose body does not ride the floor, the
+    level TcP H below the path (4.3), as the virtual floor's. None without a world floor."""
 
     def sites_per_foot(self) -> FloatArray:
         """(..., 2, 4, 3) the sites of each foot: heel, base, toe, extremity."""
@@ -145,14 +150,16 @@ def predict(model: WalkerModel, options: WalkOptions, moment: Moment,
     arc = arc if type(arc) is np.ndarray and arc.dtype is _FLOAT64 \
         else np.asarray(arc, dtype=np.float64)
     stance = gait.stance_fraction
-    # (every field given, without the frozen dataclass's __init__: 14 fields set one by one)
+    # (every field given, without the frozen dataclass's __init__: 15 fields set one by one)
     return built(
         Prediction, time=np.asarray(moment.time, dtype=np.float64),
         heights=h if type(h) is np.ndarray and h.shape == arc.shape else _shaped(h, arc.shape),
         cycle=cycle, stance=stance if type(stance) is np.ndarray and stance.shape == arc.shape
         else _shaped(stance, arc.shape), q_coach=q_coach,
         local=local, root=root, rel=rel, positions=done.positions, world=world, sites=sites,
-        frame=frame, arc=arc, floor=floor)
+        frame=frame, arc=arc, floor=floor,
+        ride=rise if rise is not None or options.floor is None
+        else frame.position[..., 2] - adapt.tcp * h)
 
 
 _held_adduction: tuple[FloatArray, FloatArray, FloatArray] | None = None
