@@ -3156,3 +3156,27 @@ def test_a_foot_on_the_bumpy_ramp_rolls_over_its_held_toes_at_vr_1_8(
     assert s.jitter_ratio <= s0.jitter_ratio + 0.005, (s, s0)
     assert r.correction_jump_deg <= r0.correction_jump_deg + 0.1, (r, r0)
     _field_rest_held(s, s0, r, r0)
+
+
+def test_the_bumpy_ramp_reads_its_swing_ground_at_the_foreseen_landing(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 25: the ground a swinging foot is raised to (SWING_GROUND's half) is read under
+    # its landing foreseen from the held feet (SWING_GROUND_LANDING: the take-off anchor moved
+    # on by twice the step to the other foot's), over the mean ground the body walks on by
+    # then: both fixed over the swing. Before, it was the floor around the coach's ball
+    # blended into the floor under its heel over the swing's last 0.3, which the heel sweeping
+    # over the bumps moved by up to 4 mm a frame. 6 s: VR 1.0 pops 1.90 -> 1.06 x, jitter
+    # 2.079 -> 1.992 x, jump 3.96 -> 3.73 deg; VR 1.4 jump 5.01 -> 4.56 deg, jitter 1.852 ->
+    # 1.836 x (RMSE 4.55 -> 4.60 deg, under issue 4's 5)
+    s, r = _bumpy_ramp_case(monkeypatch, 1.0, SWING_GROUND_LANDING=True)
+    s0, r0 = _bumpy_ramp_case(monkeypatch, 1.0, SWING_GROUND_LANDING=False)
+    assert s.pop_ratio < s0.pop_ratio - 0.5, (s, s0)
+    assert s.jitter_ratio < s0.jitter_ratio - 0.05, (s, s0)
+    assert r.correction_jump_deg < r0.correction_jump_deg - 0.1, (r, r0)
+    _field_rest_held(s, s0, r, r0)
+    s, r = _bumpy_ramp_case(monkeypatch, 1.4, SWING_GROUND_LANDING=True)
+    s0, r0 = _bumpy_ramp_case(monkeypatch, 1.4, SWING_GROUND_LANDING=False)
+    assert r.correction_jump_deg < r0.correction_jump_deg - 0.3, (r, r0)
+    assert s.jitter_ratio < s0.jitter_ratio - 0.01, (s, s0)
+    assert s.pop_ratio <= s0.pop_ratio + 0.02 and s.landing_excess_mm <= s0.landing_excess_mm + 0.1
+    assert r.penetration_mm <= 1.0 and r.coach_rmse_deg < 5.0, r

@@ -30,7 +30,7 @@ from freewalk.model.floor import FlatFloor, Floor, LevelFloor
 from freewalk.model.motor import LEG_FRACTION, PAPER_LAWS
 from freewalk.model.rows import broadcast_shape, contiguous, contiguous_rows
 from freewalk.walking.ik import DZ_LIMIT, LegGeometry, LegState, leg_fk
-from freewalk.walking.predict import Prediction, ride_points
+from freewalk.walking.predict import Prediction, ride_at, ride_points
 from freewalk.walking.smooth import (
     LOOKAHEAD_BINS,
     clip,
@@ -354,6 +354,16 @@ swing knee's correction changed by 6 deg in a frame). 0: none, as before. Half o
 clearance keeps the rest (all of it lifted the swing above its coach's by more than the
 floor asks: RMSE to the coach +0.15-0.46 deg, VR 1.8 past 5; 0.25 / 0.75 measured, session
 24 in docs/correction.md)."""
+SWING_GROUND_LANDING = True
+"""On a height field (session 25): the ground a swinging foot is raised to (SWING_GROUND) is
+the floor under its landing foreseen from the held feet, over the ground the body walks on
+by then (:func:`_landing_ground`: the foot's take-off anchor moved on by twice the step to
+the other foot's; within 3 mm of where its coach's heel struck on the grid's bumpy ramp at
+VR 1.4), both fixed over a swing, so that the lift is its smootherstep's alone, smooth in
+time. False: session 24's (:func:`_swing_ground_now`), the floor's mean around the coach's
+ball blended over the swing's last APPROACH into the floor under its heel, over the body's
+ground now: the heel sweeping over the bumps then moved the lift by up to 4 mm a frame (VR
+1.0: pops 1.90 times the coach's, 1.06 with it; six-case jitter mean 2.011 -> 1.969)."""
 SWING_GROUND_FAST_FC = (1.3, 1.45)
 """Cycle frequencies fc (Hz, read from the support's share as :func:`_fast_share` reads it)
 over which SWING_GROUND falls to 0 (a smootherstep): VR 1.8 walks at 1.22 with all of it, VR
@@ -2501,15 +2511,50 @@ def _swing_offset(ch: Chunk, rel: Release) -> FloatArray:
 
 def _swing_ground(ch: Chunk, rel: Release) -> FloatArray:
     """On a height field (constraint 5): how far (F, ..., 2) a swinging foot is raised to the
-    ground it comes down on: SWING_GROUND of the floor's height averaged around its coach's
-    ball (as the body's, :func:`~freewalk.walking.predict.ride_at`), blended over the swing's
-    last APPROACH (a smootherstep, as :func:`_approach` tilts it) to the floor under its
-    coach's heel, less the height of the ground its coach walks on under the body (the
-    prediction's ``ride``: the floor's mean the body rides on, or on a private path the level
-    below it); eased in along a smootherstep of the swing's part (0 at take-off, where the
+    ground it comes down on: SWING_GROUND of that ground's height over the ground its coach
+    walks on, eased in along a smootherstep of the swing's part (0 at take-off, where the
     release's move holds the foot on its anchor, all of it at the planned landing); none in
     the fastest walks (SWING_GROUND_FAST_FC). A foot ahead of the body on a rise comes down
-    onto the slope along its swing, not caught by its clearance in the last frames."""
+    onto the slope along its swing, not caught by its clearance in the last frames. The
+    ground: the floor under the landing foreseen from the held feet, over the body's ground
+    there (:func:`_landing_ground`; SWING_GROUND_LANDING), or the floor around the coach's
+    ball now blended into the floor under its heel, over the body's ground now
+    (:func:`_swing_ground_now`)."""
+    ground, body = _landing_ground(ch) if SWING_GROUND_LANDING else _swing_ground_now(ch, rel)
+    part = clip(rel.part, 0.0, 1.0)
+    share = SWING_GROUND * (1.0 - _fast_share(np.asarray(ch.pred.stance)[..., None],
+                                              SWING_GROUND_FAST_FC))
+    return np.asarray(np.where(rel.phase < 0.0, 0.0, share * smootherstep(part) * (ground - body)))
+
+
+def _landing_ground(ch: Chunk) -> tuple[FloatArray, FloatArray]:
+    """(F, ..., 2) twice: the floor under each foot's landing foreseen from the held feet (its
+    heel's anchor, where it took off, moved on along the body's forward by twice the step to
+    the other foot's heel anchor: a stride of a symmetric gait), and the ground the body will
+    walk on when it lands (session 25): on a public path the floor's mean, as the body rides
+    it (:func:`~freewalk.walking.predict.ride_at`), about the midpoint between that landing
+    and the other foot's anchor; on a private path the level below it (the prediction's
+    ``ride``). Both hold over a swing (the anchors do)."""
+    pred = ch.pred
+    held = ch.anchors[..., 0, :]
+    other = held[..., ::-1, :]
+    fwd = pred.frame.forward[..., None, :]
+    land = held + 2.0 * np.sum((other - held) * fwd, axis=-1, keepdims=True) * fwd
+    fl = pred.floor
+    ride = pred.ride
+    assert ride is not None  # (a height field is a world floor: predict keeps its ride)
+    body = ride_at(fl, 0.5 * (land + other), np.broadcast_to(fwd, land.shape)) \
+        if pred.riding else np.asarray(ride)[..., None]
+    return fl.height(land), body
+
+
+def _swing_ground_now(ch: Chunk, rel: Release) -> tuple[FloatArray, FloatArray]:
+    """(F, ..., 2) twice (session 24's, SWING_GROUND_LANDING False): the floor's height
+    averaged around each coach's ball (as the body's,
+    :func:`~freewalk.walking.predict.ride_at`), blended over the swing's last APPROACH (a
+    smootherstep, as :func:`_approach` tilts it) to the floor under its coach's heel; and the
+    height of the ground its coach walks on under the body now (the prediction's ``ride``:
+    the floor's mean the body rides on, or on a private path the level below it)."""
     ride = ch.pred.ride
     assert ride is not None  # (a height field is a world floor: predict keeps its ride)
     # (the floor's heights around the coach's balls and under its heels in one call:
@@ -2517,15 +2562,11 @@ def _swing_ground(ch: Chunk, rel: Release) -> FloatArray:
     parts = (ride_points(ch.ball, ch.pred.frame.forward[..., None, :]), ch.sites[..., 0, :])
     heights = ch.pred.floor.height(np.concatenate([x.reshape(-1, 3) for x in parts]))
     ball_h, heel_h = np.split(heights, [parts[0].size // 3])
-    body = np.asarray(ride)[..., None]
     mean = np.mean(ball_h.reshape(parts[0].shape[:-1]), axis=-1)
     heel = heel_h.reshape(parts[1].shape[:-1])
-    part = clip(rel.part, 0.0, 1.0)
-    landing = smootherstep(clip((part - 1.0 + APPROACH) / APPROACH, 0.0, 1.0))
-    ground = mean + landing * (heel - mean)
-    share = SWING_GROUND * (1.0 - _fast_share(np.asarray(ch.pred.stance)[..., None],
-                                              SWING_GROUND_FAST_FC))
-    return np.asarray(np.where(rel.phase < 0.0, 0.0, share * smootherstep(part) * (ground - body)))
+    landing = smootherstep(clip((clip(rel.part, 0.0, 1.0) - 1.0 + APPROACH) / APPROACH,
+                                0.0, 1.0))
+    return mean + landing * (heel - mean), np.asarray(ride)[..., None]
 
 
 _SWING_CONSTS = _ByVariant(lambda field: (RELEASE_SPAN, LAND_PHASE, MIN_RELEASE, RATE_SPAN,

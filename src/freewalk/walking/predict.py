@@ -85,6 +85,9 @@ class Prediction:
     walk on under the body: on a public path the floor's mean around the body, which the root
     is raised by (:func:`_ride`); on a private path, whose body does not ride the floor, the
     level TcP H below the path (4.3), as the virtual floor's. None without a world floor."""
+    riding: bool
+    """The body rides the world floor (a public path on one): ``ride`` is the floor's mean
+    about it (:func:`ride_at`), which a swinging foot reads again where the body will be."""
 
     def sites_per_foot(self) -> FloatArray:
         """(..., 2, 4, 3) the sites of each foot: heel, base, toe, extremity."""
@@ -150,7 +153,7 @@ def predict(model: WalkerModel, options: WalkOptions, moment: Moment,
     arc = arc if type(arc) is np.ndarray and arc.dtype is _FLOAT64 \
         else np.asarray(arc, dtype=np.float64)
     stance = gait.stance_fraction
-    # (every field given, without the frozen dataclass's __init__: 15 fields set one by one)
+    # (every field given, without the frozen dataclass's __init__: 16 fields set one by one)
     return built(
         Prediction, time=np.asarray(moment.time, dtype=np.float64),
         heights=h if type(h) is np.ndarray and h.shape == arc.shape else _shaped(h, arc.shape),
@@ -159,7 +162,7 @@ def predict(model: WalkerModel, options: WalkOptions, moment: Moment,
         local=local, root=root, rel=rel, positions=done.positions, world=world, sites=sites,
         frame=frame, arc=arc, floor=floor,
         ride=rise if rise is not None or options.floor is None
-        else frame.position[..., 2] - adapt.tcp * h)
+        else frame.position[..., 2] - adapt.tcp * h, riding=rise is not None)
 
 
 _held_adduction: tuple[FloatArray, FloatArray, FloatArray] | None = None
