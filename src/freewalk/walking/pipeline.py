@@ -300,4 +300,5 @@ def _frames_first(pred: Prediction) -> Prediction:
         root=pred.root[None], rel=None if pred.rel is None else pred.rel[None],
         positions=pred.positions[None],
         world=pred.world[None], sites=pred.sites[None], arc=pred.arc[None], floor=floor,
-        ride=None if pred.ride is None else pred.ride[None])
+        ride=None if pred.ride is None else pred.ride[None],
+        stride=None if pred.stride is None else pred.stride[None])

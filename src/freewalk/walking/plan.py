@@ -356,14 +356,14 @@ floor asks: RMSE to the coach +0.15-0.46 deg, VR 1.8 past 5; 0.25 / 0.75 measure
 24 in docs/correction.md)."""
 SWING_GROUND_LANDING = True
 """On a height field (session 25): the ground a swinging foot is raised to (SWING_GROUND) is
-the floor under its landing foreseen from the held feet, over the ground the body walks on
-by then (:func:`_landing_ground`: the foot's take-off anchor moved on by twice the step to
-the other foot's; within 3 mm of where its coach's heel struck on the grid's bumpy ramp at
-VR 1.4), both fixed over a swing, so that the lift is its smootherstep's alone, smooth in
-time. False: session 24's (:func:`_swing_ground_now`), the floor's mean around the coach's
-ball blended over the swing's last APPROACH into the floor under its heel, over the body's
-ground now: the heel sweeping over the bumps then moved the lift by up to 4 mm a frame (VR
-1.0: pops 1.90 times the coach's, 1.06 with it; six-case jitter mean 2.011 -> 1.969)."""
+the floor under its landing foreseen from its held heel and the cycle length, over the
+ground the body walks on by then (:func:`_landing_ground`; within a few mm of where its
+coach's heel struck on the grid's bumpy ramp, the default gait at VR 0.3-2.5), fixed over a
+swing but for the body's ground's blend into the landing, so that the lift is smooth in time.
+False: session 24's (:func:`_swing_ground_now`), the floor's mean around the coach's ball
+blended over the swing's last APPROACH into the floor under its heel, over the body's ground
+now: the heel sweeping over the bumps then moved the lift by up to 4 mm a frame (VR 1.0's
+pops 1.90 times the coach's, 1.26 with it; six-case jitter mean 2.011 -> 1.988)."""
 SWING_GROUND_FAST_FC = (1.3, 1.45)
 """Cycle frequencies fc (Hz, read from the support's share as :func:`_fast_share` reads it)
 over which SWING_GROUND falls to 0 (a smootherstep): VR 1.8 walks at 1.22 with all of it, VR
@@ -2520,32 +2520,45 @@ def _swing_ground(ch: Chunk, rel: Release) -> FloatArray:
     there (:func:`_landing_ground`; SWING_GROUND_LANDING), or the floor around the coach's
     ball now blended into the floor under its heel, over the body's ground now
     (:func:`_swing_ground_now`)."""
-    ground, body = _landing_ground(ch) if SWING_GROUND_LANDING else _swing_ground_now(ch, rel)
+    ground, body = _landing_ground(ch, rel) if SWING_GROUND_LANDING \
+        else _swing_ground_now(ch, rel)
     part = clip(rel.part, 0.0, 1.0)
     share = SWING_GROUND * (1.0 - _fast_share(np.asarray(ch.pred.stance)[..., None],
                                               SWING_GROUND_FAST_FC))
     return np.asarray(np.where(rel.phase < 0.0, 0.0, share * smootherstep(part) * (ground - body)))
 
 
-def _landing_ground(ch: Chunk) -> tuple[FloatArray, FloatArray]:
-    """(F, ..., 2) twice: the floor under each foot's landing foreseen from the held feet (its
-    heel's anchor, where it took off, moved on along the body's forward by twice the step to
-    the other foot's heel anchor: a stride of a symmetric gait), and the ground the body will
-    walk on when it lands (session 25): on a public path the floor's mean, as the body rides
-    it (:func:`~freewalk.walking.predict.ride_at`), about the midpoint between that landing
-    and the other foot's anchor; on a private path the level below it (the prediction's
-    ``ride``). Both hold over a swing (the anchors do)."""
+def _landing_ground(ch: Chunk, rel: Release) -> tuple[FloatArray, FloatArray]:
+    """(F, ..., 2) twice (session 25): the floor under each foot's landing foreseen from its
+    held heel (its anchor, where it took off, moved on along the body's forward by the cycle
+    length LcP H, the prediction's ``stride``), fixed over a swing at a steady speed (the
+    anchors are); and the ground its coach walks on under the body by then: on a public path
+    the floor's mean, as the body rides it (:func:`~freewalk.walking.predict.ride_at`),
+    about the midpoint between that landing and the other foot's anchor, blended over the
+    swing's last APPROACH into the body's ground at the frame (the prediction's ``ride``),
+    so that the lift comes into the landing as before it (a gait whose body is not midway
+    between its feet at the strike, tired, limp_left, came down onto the floor from above
+    it without the blend: pops 2.2 -> 2.7 / 2.0 -> 3.2 times the coach's); on a private path
+    the level below the body (``ride``)."""
     pred = ch.pred
     held = ch.anchors[..., 0, :]
     other = held[..., ::-1, :]
     fwd = pred.frame.forward[..., None, :]
-    land = held + 2.0 * np.sum((other - held) * fwd, axis=-1, keepdims=True) * fwd
+    stride, ride = pred.stride, pred.ride
+    assert stride is not None and ride is not None  # (a height field is a world floor)
+    land = held + np.asarray(stride)[..., None, None] * fwd
+    now = np.asarray(ride)[..., None]
     fl = pred.floor
-    ride = pred.ride
-    assert ride is not None  # (a height field is a world floor: predict keeps its ride)
-    body = ride_at(fl, 0.5 * (land + other), np.broadcast_to(fwd, land.shape)) \
-        if pred.riding else np.asarray(ride)[..., None]
-    return fl.height(land), body
+    if not pred.riding:
+        return fl.height(land), now
+    ahead = ride_at(fl, 0.5 * (land + other), np.broadcast_to(fwd, land.shape))
+    return fl.height(land), ahead + _approach_share(rel) * (now - ahead)
+
+
+def _approach_share(rel: Release) -> FloatArray:
+    """(F, ..., 2) a smootherstep over the swing's last APPROACH of its part: 0 before, 1 at
+    the planned landing (the blends into the landing of :func:`_swing_ground`'s grounds)."""
+    return smootherstep(clip((clip(rel.part, 0.0, 1.0) - 1.0 + APPROACH) / APPROACH, 0.0, 1.0))
 
 
 def _swing_ground_now(ch: Chunk, rel: Release) -> tuple[FloatArray, FloatArray]:
@@ -2564,9 +2577,7 @@ def _swing_ground_now(ch: Chunk, rel: Release) -> tuple[FloatArray, FloatArray]:
     ball_h, heel_h = np.split(heights, [parts[0].size // 3])
     mean = np.mean(ball_h.reshape(parts[0].shape[:-1]), axis=-1)
     heel = heel_h.reshape(parts[1].shape[:-1])
-    landing = smootherstep(clip((clip(rel.part, 0.0, 1.0) - 1.0 + APPROACH) / APPROACH,
-                                0.0, 1.0))
-    return mean + landing * (heel - mean), np.asarray(ride)[..., None]
+    return mean + _approach_share(rel) * (heel - mean), np.asarray(ride)[..., None]
 
 
 _SWING_CONSTS = _ByVariant(lambda field: (RELEASE_SPAN, LAND_PHASE, MIN_RELEASE, RATE_SPAN,

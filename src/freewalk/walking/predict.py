@@ -85,6 +85,10 @@ class Prediction:
     walk on under the body: on a public path the floor's mean around the body, which the root
     is raised by (:func:`_ride`); on a private path, whose body does not ride the floor, the
     level TcP H below the path (4.3), as the virtual floor's. None without a world floor."""
+    stride: FloatArray | None
+    """(...) with a world floor (constraint 5), the length of a cycle along the path, LcP H
+    metres (the paper's cycle length, 3.2: each foot's from take-off to its next landing on a
+    straight path at a steady speed). None without a world floor."""
     riding: bool
     """The body rides the world floor (a public path on one): ``ride`` is the floor's mean
     about it (:func:`ride_at`), which a swinging foot reads again where the body will be."""
@@ -153,7 +157,7 @@ def predict(model: WalkerModel, options: WalkOptions, moment: Moment,
     arc = arc if type(arc) is np.ndarray and arc.dtype is _FLOAT64 \
         else np.asarray(arc, dtype=np.float64)
     stance = gait.stance_fraction
-    # (every field given, without the frozen dataclass's __init__: 16 fields set one by one)
+    # (every field given, without the frozen dataclass's __init__: 17 fields set one by one)
     return built(
         Prediction, time=np.asarray(moment.time, dtype=np.float64),
         heights=h if type(h) is np.ndarray and h.shape == arc.shape else _shaped(h, arc.shape),
@@ -162,7 +166,8 @@ def predict(model: WalkerModel, options: WalkOptions, moment: Moment,
         local=local, root=root, rel=rel, positions=done.positions, world=world, sites=sites,
         frame=frame, arc=arc, floor=floor,
         ride=rise if rise is not None or options.floor is None
-        else frame.position[..., 2] - adapt.tcp * h, riding=rise is not None)
+        else frame.position[..., 2] - adapt.tcp * h, riding=rise is not None,
+        stride=None if options.floor is None else _stride(moment, h))
 
 
 _held_adduction: tuple[FloatArray, FloatArray, FloatArray] | None = None
@@ -197,16 +202,20 @@ def adaptation(table: ControlTable, gait: Gait, person: Personification) -> Adap
     return primary_adaptation(UNIT_SKELETON, table, gait, v["alpha"], v["beta"])
 
 
+def _stride(moment: Moment, h: FloatArray) -> FloatArray:
+    """(...) the cycle length LcP H, metres: LcR (3.2) by the primary adaptation's LcP / LcP_ref
+    (4.3), in leg lengths (LEG_FRACTION H)."""
+    return np.asarray(moment.gait.lcr * moment.adapt.lcp_ratio * LEG_FRACTION * h)
+
+
 def _turn(options: WalkOptions, moment: Moment, arc: FloatArray, cycle: CycleState,
           h: FloatArray) -> FloatArray:
     """(..., 2) how far each foot turns ahead of the body on a curved path: it lands facing
     the heading of its mid-support (:mod:`freewalk.walking.turning`)."""
     if isinstance(options.path, LinePath):
         return np.zeros(cycle.phase.shape)
-    gait = moment.gait
-    stride = (gait.lcr * moment.adapt.lcp_ratio * LEG_FRACTION * h)[..., None]
-    return turn_ahead(options.path, arc,
-                      support_lead(cycle.phase, gait.stance_fraction) * stride)
+    lead = support_lead(cycle.phase, moment.gait.stance_fraction)
+    return turn_ahead(options.path, arc, lead * _stride(moment, h)[..., None])
 
 
 def _ride(floor: Floor, frame: PathFrame) -> FloatArray:
