@@ -178,17 +178,18 @@ def offset_rows(keep: FloatArray, tangent: FloatArray, times: FloatArray, dt: Fl
     both = np.empty((2, n))
     neg_saturated_rows(keep[0], keep[1], keep[2], tangent, both)
     dz, allowed = both[0], both[1]
+    none = np.zeros((0, 0), dtype=np.bool_)  # (no restarts)
     if consts[_RISE_TIME] > 0.0:
         risen = np.empty(n)
         lowpass_timed_rows(dz.reshape(frames, walkers), dt, rise_time, consts[_RISE_SOFTNESS],
-                           True, carry[2], risen.reshape(frames, walkers))
+                           True, none, carry[2], risen.reshape(frames, walkers))
         dz = risen
     flat = out.reshape(n)
     if not smooth:
         flat[:] = dz
         return
     lagged = np.empty(n)
-    lowpass_timed_rows(dz.reshape(frames, walkers), dt, smooth_time, 0.0, False, carry[3],
+    lowpass_timed_rows(dz.reshape(frames, walkers), dt, smooth_time, 0.0, False, none, carry[3],
                        lagged.reshape(frames, walkers))
     margins = margin.reshape(n)
     lag, r = consts[_LAG], consts[_ROUNDING]

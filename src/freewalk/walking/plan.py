@@ -159,6 +159,13 @@ falls to zero within a frame as the coach's toes rise past the clearance (7 mm a
 VR 1.4); let go at once, the turn ended with a jump of the ankle's rate, the knee's third
 difference 14 times its coach's there."""
 TOES_UP_SOFTNESS = 0.002
+TOES_UP_TIME_SLOW = 0.02
+"""TOES_UP_TIME of the slowest walks (session 25): below a cycle frequency fc of
+TOES_UP_SLOW_FC[0] Hz, blended by a smootherstep of fc to TOES_UP_TIME by TOES_UP_SLOW_FC[1]
+(exactly TOES_UP_TIME from there: VR 0.6 and faster to the bit; :func:`_toes_up_time`)."""
+TOES_UP_SLOW_FC = (0.45, 0.55)
+"""Cycle frequencies (Hz, read from the support's share as :func:`_slow_band` reads them) over
+which the toes' lift filter's time constant goes from TOES_UP_TIME_SLOW to TOES_UP_TIME."""
 """Rounding (metres) of the filtered lift's smooth maximum with the need."""
 TOES_UP_FADE = 0.6
 """Part of the swing (from take-off to LAND_PHASE, :attr:`Release.part`) from which a lift
@@ -2893,7 +2900,25 @@ def _targets_constants(flat: bool) -> tuple[float, ...]:
             CLEAR_SOFTNESS, HOVER_SOFTNESS, FLOOR_SOFTNESS,
             1.0 / TOES_UP_TIME, float(TOES_UP_SOFTNESS), LIFT_AHEAD_TIME,
             float(AHEAD_SOFTNESS), 1e-9, float(LIFT_AHEAD), TOES_UP_MAX, CLEAR_SOFTNESS,
-            *_lift_ahead_gate())
+            *_lift_ahead_gate(), *_toes_up_gate())
+
+
+def _toes_up_gate() -> tuple[float, ...]:
+    """The gate of the toes' lift filter's time constant as
+    :func:`freewalk.walking.targets_glue_kernel._toes_lifted` takes it: TOES_UP_TIME,
+    TOES_UP_TIME_SLOW - TOES_UP_TIME, Ds% at fc = 0 and its loss per Hz (3.3),
+    TOES_UP_SLOW_FC[0] and its band."""
+    lo, hi = TOES_UP_SLOW_FC
+    return (TOES_UP_TIME, TOES_UP_TIME_SLOW - TOES_UP_TIME, _STANCE_AT_REST, _STANCE_PER_FC,
+            lo, hi - lo)
+
+
+def _toes_up_time(ch: Chunk) -> FloatArray | float:
+    """The toes' lift filter's time constant (F, ..., 2), or a float where it is the same for
+    every walk: TOES_UP_TIME_SLOW below TOES_UP_SLOW_FC[0] Hz, blended by a smootherstep of fc
+    to TOES_UP_TIME by TOES_UP_SLOW_FC[1] (:func:`_shared_band`; the NumPy form of
+    :func:`freewalk.walking.targets_glue_kernel._toes_up_times`)."""
+    return _shared_band(ch, TOES_UP_TIME, TOES_UP_TIME_SLOW, TOES_UP_SLOW_FC)
 
 
 def _lift_ahead_gate() -> tuple[float, ...]:
@@ -3137,7 +3162,7 @@ def _toes_up(ch: Chunk, need: FloatArray, swinging: BoolArray, rel: Release,
     if not _level(ch.pred.floor):
         return need, ch.state.toes_up
     held, carry = lowpass(-need, ch.pred.time, ch.state.toes_up, ch.state.last_time,
-                          TOES_UP_TIME, below=TOES_UP_SOFTNESS, steps=ch.steps,
+                          _toes_up_time(ch), below=TOES_UP_SOFTNESS, steps=ch.steps,
                           restart=~swinging if TOES_UP_AT_REST else None)
     # (the fade and the lift after the filter compiled,
     # :func:`freewalk.walking.targets_kernel.toes_lift_rows`: the NumPy expressions'

@@ -143,8 +143,9 @@ def hermite_basis(u: FloatArray) -> tuple[FloatArray, FloatArray]:
 
 
 def lowpass(x: FloatArray, times: FloatArray, carried: FloatArray, last_time: FloatArray,
-             tau: float, below: float | None = None, *, steps: FloatArray | None = None,
-             restart: BoolArray | None = None) -> tuple[FloatArray, FloatArray]:
+             tau: float | FloatArray, below: float | None = None, *,
+             steps: FloatArray | None = None, restart: BoolArray | None = None
+             ) -> tuple[FloatArray, FloatArray]:
     """x (F, ...) through a critically damped second-order low-pass filter of time constant
     ``tau`` over the frames, from the carried (value, rate) (..., 2) at ``last_time`` (NaN:
     start at rest on the first value). With ``below`` (a softness) the filter's value never
@@ -155,13 +156,15 @@ def lowpass(x: FloatArray, times: FloatArray, carried: FloatArray, last_time: Fl
     ``restart`` (F, ...): frames at which the filter rests on x (its value x, exactly), the
     frame after each starting from rest on its own x (as after a NaN carry; a chunk that
     ends on one carries NaN on).
+    ``tau`` an array (F, ...): a time constant per frame and row
+    (:func:`freewalk.walking.smooth_kernel.lowpass_timed_rows`; session 25, the toes' lift of
+    the slowest walks, :func:`freewalk.walking.plan._toes_up_time`).
     (The recursion over the frames is compiled:
     :func:`freewalk.walking.smooth_kernel.lowpass_rows`.)"""
-    if below is not None and tau <= 0.0:
+    if below is not None and not isinstance(tau, np.ndarray) and tau <= 0.0:
         return x, carried
     import freewalk.walking.smooth_kernel as smooth_kernel  # numba loads on first use
 
-    w = 1.0 / tau
     # (np.asarray and np.ascontiguousarray inlined, here and below: the array itself where
     # it is one already, without the calls; a step of one walker runs five of these filters)
     xs = x if type(x) is np.ndarray and x.dtype is _FLOAT64 else np.asarray(x, np.float64)
@@ -177,7 +180,6 @@ def lowpass(x: FloatArray, times: FloatArray, carried: FloatArray, last_time: Fl
     else:
         carry = _rows_of(carried, (*batch, 2), copy=True).reshape(-1, 2)
     dt = time_steps(times, frames, last_time) if steps is None else steps
-    decay = np.exp(-w * dt)
     out = np.empty(rows.shape)
     if restart is None:
         again = _NO_RESTART
@@ -186,8 +188,15 @@ def lowpass(x: FloatArray, times: FloatArray, carried: FloatArray, last_time: Fl
         again = restart.reshape(frames, -1)
     else:
         again = np.ascontiguousarray(np.broadcast_to(restart, xs.shape)).reshape(frames, -1)
-    smooth_kernel.lowpass_rows(rows, dt, decay, w, 0.0 if below is None else float(below),
-                               below is not None, again, carry, out)
+    soft = 0.0 if below is None else float(below)
+    if isinstance(tau, np.ndarray):
+        taus = np.ascontiguousarray(np.broadcast_to(tau, xs.shape), np.float64)
+        smooth_kernel.lowpass_timed_rows(rows, dt, taus.reshape(frames, -1), soft,
+                                         below is not None, again, carry, out)
+    else:
+        w = 1.0 / tau
+        smooth_kernel.lowpass_rows(rows, dt, np.exp(-w * dt), w, soft, below is not None,
+                                   again, carry, out)
     return out.reshape(xs.shape), carry.reshape(*batch, 2)
 
 

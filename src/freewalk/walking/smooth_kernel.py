@@ -70,20 +70,33 @@ def lowpass_rows(x: FloatArray, dt: FloatArray, decay: FloatArray, w: float,
 
 @_jit
 def lowpass_timed_rows(x: FloatArray, dt: FloatArray, tau: FloatArray, below: float,
-                       soft: bool, carry: FloatArray, out: FloatArray) -> None:
-    """:func:`lowpass_rows`'s filter (no restarts) with a time constant of its own at each
-    frame and row, ``tau`` (F, M) seconds: w = 1 / tau and the decay exp(-w dt) taken per
-    frame and row, as a caller of :func:`lowpass_rows` takes them for one constant (the same
-    bits where ``tau`` is that constant). Session 23: the pelvis offset's rise filter, whose
-    time constant follows the walk's cycle frequency
-    (:func:`freewalk.walking.plan._rise_time`)."""
+                       soft: bool, restart: BoolArray, carry: FloatArray, out: FloatArray
+                       ) -> None:
+    """:func:`lowpass_rows`'s filter with a time constant of its own at each frame and row,
+    ``tau`` (F, M) seconds: w = 1 / tau and the decay exp(-w dt) taken per frame and row, as a
+    caller of :func:`lowpass_rows` takes them for one constant (the same bits where ``tau`` is
+    that constant). ``restart`` (F, M), or (0, 0) for none, as :func:`lowpass_rows`'s. Session
+    23: the pelvis offset's rise filter, whose time constant follows the walk's cycle
+    frequency (:func:`freewalk.walking.plan._rise_time`); session 25: the toes' lift filter
+    of the slowest walks (:data:`freewalk.walking.plan.TOES_UP_TIME_SLOW`)."""
     frames, rows = x.shape
+    again = restart.shape[0] > 0
     for m in range(rows):
         y, v = _lowpass_start(x, carry, m)
         for k in range(frames):
+            xk = x[k, m]
+            if again:
+                if restart[k, m]:
+                    out[k, m] = xk
+                    y = math.nan
+                    v = math.nan
+                    continue
+                if not math.isfinite(y):
+                    y = xk
+                    v = 0.0
             w = 1.0 / tau[k, m]
             step = dt[k]
-            y, v = _lowpass_step(y, v, x[k, m], step, math.exp(-w * step), w, below, soft)
+            y, v = _lowpass_step(y, v, xk, step, math.exp(-w * step), w, below, soft)
             out[k, m] = y
         carry[m, 0] = y
         carry[m, 1] = v

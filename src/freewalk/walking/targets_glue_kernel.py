@@ -39,9 +39,10 @@ from freewalk.walking.plan_kernel import (
     clearance_rows,
     heel_pivot_rows,
     rotated_points_rows,
+    slow_share,
     sum_rows,
 )
-from freewalk.walking.smooth_kernel import lookahead_rows
+from freewalk.walking.smooth_kernel import lookahead_rows, lowpass_timed_rows
 from freewalk.walking.stance_parts_kernel import lowpass_steps
 from freewalk.walking.swing_lift_kernel import floor_rows, raise_arg_rows
 from freewalk.walking.targets_kernel import (
@@ -183,12 +184,18 @@ def _moved(sites: FloatArray, ankle: FloatArray, ball: FloatArray, off: FloatArr
 
 @_jit
 def _toes_lifted(need: FloatArray, swinging: BoolArray, part: FloatArray, level: FloatArray,
-                 steps: FloatArray, carried: FloatArray, rest: bool, w: float, below: float,
-                 mode: int, consts: FloatArray, out: FloatArray, carry: FloatArray) -> None:
+                 steps: FloatArray, stance: FloatArray, carried: FloatArray, rest: bool,
+                 w: float, below: float, mode: int, consts: FloatArray, gate: FloatArray,
+                 out: FloatArray, carry: FloatArray) -> None:
     """:func:`freewalk.walking.plan._toes_up` on a level floor: the negated ``need`` (R,)
     through the filter (``w`` 1 / TOES_UP_TIME, ``below`` TOES_UP_SOFTNESS, from ``carried``
     (M, 2) into ``carry``; resting where the foot does not swing with ``rest``), then
-    ``toes_lift_rows`` (``mode``, ``consts`` its own) into ``out`` (R,)."""
+    ``toes_lift_rows`` (``mode``, ``consts`` its own) into ``out`` (R,). Where a walk is
+    slow (session 25: ``gate`` TOES_UP_TIME, TOES_UP_TIME_SLOW - TOES_UP_TIME, Ds% at fc = 0
+    and its loss per Hz, TOES_UP_SLOW_FC[0] and its band; :func:`slow_share` of the Ds%
+    ``stance`` (F, M // feet)), the filter's time constant per frame and foot is TOES_UP_TIME
+    plus that difference times the share (``lowpass_timed_rows``; where no foot's share is
+    above 0, or the difference is 0, the one constant: the same bits)."""
     rows = need.shape[0]
     neg = np.empty(rows)
     again = np.empty(rows if rest else 0, dtype=np.bool_)
@@ -197,8 +204,35 @@ def _toes_lifted(need: FloatArray, swinging: BoolArray, part: FloatArray, level:
         if rest:
             again[r] = not swinging[r]
     held = np.empty(rows)
-    lowpass_steps(neg, steps, w, below, True, again, carried, held, carry)
+    tau = _toes_up_times(stance, carried.shape[0], gate)
+    if tau.shape[0] == 0:
+        lowpass_steps(neg, steps, w, below, True, again, carried, held, carry)
+    else:
+        frames, cols = steps.shape[0], carried.shape[0]
+        carry[:, :] = carried
+        restart = again.reshape(frames, cols) if rest else np.zeros((0, 0), dtype=np.bool_)
+        lowpass_timed_rows(neg.reshape(frames, cols), steps, tau, below, True, restart,
+                           carry, held.reshape(frames, cols))
     toes_lift_rows(need, held, part, level, swinging, mode, consts, out)
+
+
+@_jit
+def _toes_up_times(stance: FloatArray, cols: int, gate: FloatArray) -> FloatArray:
+    """The toes' lift filter's time constant (F, ``cols``) by the walk's cycle frequency
+    (:func:`_toes_lifted`'s ``gate``), or (0, 0) where it is TOES_UP_TIME throughout."""
+    tau0, more = gate[0], gate[1]
+    frames = stance.shape[0]
+    if more == 0.0:
+        return np.empty((0, 0))
+    feet = cols // stance.shape[1] if stance.shape[1] else 1
+    tau = np.empty((frames, cols))
+    slow = False
+    for k in range(frames):
+        for j in range(cols):
+            share = slow_share(stance[k, j // feet], gate[2], gate[3], gate[4], gate[5])
+            slow = slow or share != 0.0
+            tau[k, j] = tau0 + more * share
+    return tau if slow else np.empty((0, 0))
 
 
 @_jit
@@ -229,12 +263,12 @@ def targets_rows(sites: FloatArray, ankle: FloatArray, ball: FloatArray, off: Fl
     ``floor_rows``).
 
     ``by_lowest`` (R,): the feet whose landed hold is read at their lowest point, not the heel
-    (``plan.LAND_AHEAD_LOWEST``). ``consts`` (42,), the passes' own in turn: 0-2
+    (``plan.LAND_AHEAD_LOWEST``). ``consts`` (48,), the passes' own in turn: 0-2
     ``swing_clear_rows``'s, 3-15 ``leaving_rows``'s, 16-18 ``toes_lift_rows``'s, 19-23
     :func:`_landing_hold`'s, 24-26 ``floor_rows``'s; then 1 / TOES_UP_TIME, TOES_UP_SOFTNESS,
     LIFT_AHEAD_TIME, AHEAD_SOFTNESS, the preference's width, LIFT_AHEAD, TOES_UP_MAX,
     CLEAR_SOFTNESS; 35-41 ``ahead_rates_rows``'s gate (the read-ahead's time constant by
-    cycle frequency)."""
+    cycle frequency); 42-47 :func:`_toes_lifted`'s gate (the toes' lift filter's)."""
     clear_consts, leave_consts, toes_consts = consts[0:3], consts[3:16], consts[16:19]
     floor_consts, filter_consts = consts[24:27], consts[27:35]
     frames, cols = progress.shape[0], progress.shape[1]
@@ -258,8 +292,8 @@ def targets_rows(sites: FloatArray, ankle: FloatArray, ball: FloatArray, off: Fl
             h = _minimum(h, foot[r, i, 2] - ground[r, i])
         lowest[r] = h
     toes_up = np.empty(rows)
-    _toes_lifted(need, free, part, level, steps, toes_carried, rest, filter_consts[0],
-                 filter_consts[1], mode, toes_consts, toes_up, toes_carry)
+    _toes_lifted(need, free, part, level, steps, stance, toes_carried, rest, filter_consts[0],
+                 filter_consts[1], mode, toes_consts, consts[42:48], toes_up, toes_carry)
     up = np.empty(rows)
     if leaving:
         tilt = np.empty(rows)
