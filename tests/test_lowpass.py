@@ -125,3 +125,31 @@ def test_below_without_a_time_constant_is_the_input() -> None:
     carry = at_rest(0.0)
     y, c = lowpass(x, np.arange(5) / 60.0, carry, np.asarray(0.0), 0.0, below=0.001)
     assert y is x and c is carry
+
+
+def test_a_time_constant_per_frame_and_row_is_each_row_s_own_filter() -> None:
+    # session 25 (the toes' lift of the slowest walks): ``tau`` an array. Each row meets the
+    # closed form of its own time constant; a time constant changed at a frame is the filter of
+    # the first run up to it, carried on into the second's; a restart rests as the one
+    # constant's filter rests (the same bits)
+    fps = 60.0
+    times = np.arange(1, 61) / fps
+    taus = np.array([0.01, 0.04, 0.1])
+    x = np.ones((60, 3))
+    y, _ = lowpass(x, times, at_rest(0.0, (3,)), np.asarray(0.0), np.broadcast_to(taus, (60, 3)))
+    for j, tau in enumerate(taus):
+        np.testing.assert_allclose(y[:, j], step_response(times, 1.0, tau)[0], rtol=0.0,
+                                   atol=1e-12)
+    rng = np.random.default_rng(7)
+    x = rng.normal(size=(60, 3))
+    rest = rng.random((60, 3)) < 0.2
+    tau = np.where(np.arange(60)[:, None] < 25, 0.04, 0.01) * np.ones((60, 3))
+    got, carry = lowpass(x, times, at_rest(0.2, (3,)), np.asarray(0.0), tau, below=0.002,
+                         restart=rest)
+    y1, c1 = lowpass(x[:25], times[:25], at_rest(0.2, (3,)), np.asarray(0.0), 0.04,
+                     below=0.002, restart=rest[:25])
+    y2, c2 = lowpass(x[25:], times[25:], c1, np.asarray(times[24]), 0.01, below=0.002,
+                     restart=rest[25:])
+    assert np.array_equal(got, np.concatenate([y1, y2])) and np.array_equal(carry, c2,
+                                                                            equal_nan=True)
+    assert np.all(got[rest] == x[rest])

@@ -3485,3 +3485,33 @@ def test_a_tired_walk_up_the_bumpy_ramp_lands_from_its_foreseen_ground_smoothly(
     assert s.jitter_ratio <= s0.jitter_ratio, (s, s0)
     assert s.landing_excess_mm <= s0.landing_excess_mm + 0.1, (s, s0)
     assert r.penetration_mm <= 1.0 and r.coach_rmse_deg <= r0.coach_rmse_deg + 0.05, (r, r0)
+
+
+def test_the_slowest_walks_toes_come_down_through_a_shorter_filter(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 25: a swinging foot's toes, turned up about its heel while its coach's toes are
+    # under the clearance, come down again through a filter (TOES_UP_TIME, 0.04 s) once the
+    # need is gone. Below 0.45 Hz the filter takes TOES_UP_TIME_SLOW (0.01 s), blended by a
+    # smootherstep of fc to TOES_UP_TIME by 0.55 Hz (fc read from the support's share as the
+    # paper's law Ds% = 0.752 - 0.143 fc, 3.3, gives it): at VR 0.3 the held lift outlasted its
+    # coach's need by many frames. Default gait, VR 0.3, 5 s, line, C3, with and without:
+    # jitter 1.302 -> 1.283 times its coach's, pops 1.025 -> 0.999, RMSE 4.29 -> 4.25 deg, the
+    # largest jump 1.08 -> 1.36 deg, the largest slide 0.14 mm either way; VR 0.6 and 1.4
+    # (outside the gate) the same to the bit
+    from types import SimpleNamespace
+    from typing import cast
+
+    from freewalk.walking import plan
+
+    fc = np.array([0.3, 0.45, 0.5, 0.55, 0.62, 1.4])
+    ch = cast(plan.Chunk, SimpleNamespace(pred=SimpleNamespace(stance=0.752 - 0.143 * fc),
+                                          contact=np.zeros((6, 2), dtype=bool)))
+    tau = np.asarray(plan._toes_up_time(ch))[:, 0]  # (per foot: both the same)
+    slow, fast = plan.TOES_UP_TIME_SLOW, plan.TOES_UP_TIME
+    np.testing.assert_allclose(tau[:3], [slow, slow, 0.5 * (slow + fast)], rtol=0.0, atol=1e-9)
+    assert np.all(tau[3:] == fast)  # (exactly: the fast walks' bits)
+    s, s0, r, r0 = _gated_change(monkeypatch, 0.3, (0.6, 1.4), {"TOES_UP_TIME_SLOW": fast})
+    assert s.jitter_ratio < s0.jitter_ratio - 0.01, (s, s0)
+    assert r.coach_rmse_deg <= r0.coach_rmse_deg, (r, r0)
+    # (issue 10's target for the correction's largest jump is 3 deg)
+    assert r.correction_jump_deg <= min(r0.correction_jump_deg + 0.35, 2.0), (r, r0)

@@ -159,10 +159,17 @@ falls to zero within a frame as the coach's toes rise past the clearance (7 mm a
 VR 1.4); let go at once, the turn ended with a jump of the ankle's rate, the knee's third
 difference 14 times its coach's there."""
 TOES_UP_SOFTNESS = 0.002
-TOES_UP_TIME_SLOW = 0.02
+TOES_UP_TIME_SLOW = 0.01
 """TOES_UP_TIME of the slowest walks (session 25): below a cycle frequency fc of
 TOES_UP_SLOW_FC[0] Hz, blended by a smootherstep of fc to TOES_UP_TIME by TOES_UP_SLOW_FC[1]
-(exactly TOES_UP_TIME from there: VR 0.6 and faster to the bit; :func:`_toes_up_time`)."""
+(exactly TOES_UP_TIME from there: VR 0.6 and faster to the bit; :func:`_toes_up_time`;
+the compiled form :func:`freewalk.walking.targets_glue_kernel._toes_up_times`). At VR 0.3
+the lift held over 0.04 s outlasts the coach's need by many frames. The twelve VR 0.3 clips
+at constraint 3 (six styles, line and circle:2, 8 s): 0.04 (TOES_UP_TIME, as before) / 0.03 /
+0.02 / 0.015 / 0.01 s 1.4965 / 1.4923 / 1.4868 / 1.4812 / 1.4732 times their coaches'
+jitter; at 0.01 s the stepped walkers 1.4671 -> 1.4352, constraint 4 1.6754 -> 1.6638, the
+RMSE to the coach 0-0.05 deg lower, the largest jump of the correction 1.40 -> 1.47 deg
+(the default gait's 1.08 -> 1.36; issue 10's target is 3), slides as before."""
 TOES_UP_SLOW_FC = (0.45, 0.55)
 """Cycle frequencies (Hz, read from the support's share as :func:`_slow_band` reads them) over
 which the toes' lift filter's time constant goes from TOES_UP_TIME_SLOW to TOES_UP_TIME."""
