@@ -3240,7 +3240,10 @@ def test_the_slowest_walks_smoothed_pelvis_keeps_no_margin_under_the_legs_reach(
     s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
     r, r0 = contact_measures(m), contact_measures(m0)
     _others_held(s, s0, r, r0)
-    assert s.jitter_ratio < s0.jitter_ratio - 0.03, (s, s0)
+    # (0.03 before TOES_UP_TIME_SLOW, session 25's second round: with the slowest walks'
+    # shorter toes' filter the same walk reads 1.843 -> 1.814, part of the margin's excess
+    # taken first by the toes coming down sooner)
+    assert s.jitter_ratio < s0.jitter_ratio - 0.02, (s, s0)
     assert _riders_excess(m, coach) < 0.8 * _riders_excess(m0, coach)
     assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.01, (r, r0)
 
