@@ -169,3 +169,29 @@ def test_a_height_field_and_the_switches_keep_the_stages(monkeypatch: pytest.Mon
             m.setattr(plan, name, 0.0)
             plan._targets(cast(plan.Chunk, ch), off, rel, lowest)
         assert not calls
+
+
+@pytest.mark.parametrize("constraint", [3, 4])
+def test_the_slowest_walks_toes_filter_is_the_staged_one_to_the_bit(constraint: int) -> None:
+    # session 25: below 0.55 Hz the toes' lift filter takes a time constant per frame and foot
+    # (plan.TOES_UP_TIME_SLOW); a Walker at VR 0.3 and a crowd across the band (VR 0.3-0.7)
+    seen: list[tuple[Any, ...]] = []
+    real = plan._targets
+
+    def spy(*args: Any) -> Any:
+        seen.append(args)
+        return real(*args)
+
+    mp = pytest.MonkeyPatch()
+    mp.setattr(plan, "_targets", spy)
+    try:
+        for w in (Walker(0.3, constraint=constraint, seed=2),
+                  Crowd(4, vr=np.linspace(0.3, 0.7, 4), constraint=constraint)):
+            for _ in range(90):
+                w.step(1 / 60)
+    finally:
+        mp.undo()
+    tau = np.asarray(plan._toes_up_time(seen[-1][0]))  # (the crowd's last chunk)
+    assert tau.min() == pytest.approx(plan.TOES_UP_TIME_SLOW) and tau.max() == plan.TOES_UP_TIME
+    for args in seen:
+        assert_same_targets(*args)

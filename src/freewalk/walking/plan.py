@@ -159,6 +159,7 @@ falls to zero within a frame as the coach's toes rise past the clearance (7 mm a
 VR 1.4); let go at once, the turn ended with a jump of the ankle's rate, the knee's third
 difference 14 times its coach's there."""
 TOES_UP_SOFTNESS = 0.002
+"""Rounding (metres) of the filtered lift's smooth maximum with the need."""
 TOES_UP_TIME_SLOW = 0.01
 """TOES_UP_TIME of the slowest walks (session 25): below a cycle frequency fc of
 TOES_UP_SLOW_FC[0] Hz, blended by a smootherstep of fc to TOES_UP_TIME by TOES_UP_SLOW_FC[1]
@@ -173,7 +174,6 @@ RMSE to the coach 0-0.05 deg lower, the largest jump of the correction 1.40 -> 1
 TOES_UP_SLOW_FC = (0.45, 0.55)
 """Cycle frequencies (Hz, read from the support's share as :func:`_slow_band` reads them) over
 which the toes' lift filter's time constant goes from TOES_UP_TIME_SLOW to TOES_UP_TIME."""
-"""Rounding (metres) of the filtered lift's smooth maximum with the need."""
 TOES_UP_FADE = 0.6
 """Part of the swing (from take-off to LAND_PHASE, :attr:`Release.part`) from which a lift
 still held by the filter fades out (a smootherstep) by the planned landing: a foot comes down
