@@ -3485,3 +3485,53 @@ def test_a_tired_walk_up_the_bumpy_ramp_lands_from_its_foreseen_ground_smoothly(
     assert s.jitter_ratio <= s0.jitter_ratio, (s, s0)
     assert s.landing_excess_mm <= s0.landing_excess_mm + 0.1, (s, s0)
     assert r.penetration_mm <= 1.0 and r.coach_rmse_deg <= r0.coach_rmse_deg + 0.05, (r, r0)
+
+
+def test_a_fast_walk_lifts_its_toes_less_at_take_off(monkeypatch: pytest.MonkeyPatch) -> None:
+    # session 25: above 1.1 Hz (whole by 1.22, VR 1.8) the toes' lift at take-off goes by a
+    # smootherstep of the cycle frequency from LEAVE_TOES (3 mm) to LEAVE_TOES_FAST (1 mm).
+    # Default line, 5 s, C3: VR 2.5 jitter 1.250 -> 1.233 times its coach's, largest jump
+    # 4.14 -> 4.01 deg (the take-off's ankle), RMSE 4.191 -> 4.185 deg, pops 0.934 -> 0.950;
+    # VR 1.8 jitter 1.159 -> 1.137; the stepped walker at VR 2.5 (4 s) 1.232 -> 1.216; VR 1.4
+    # (1.06 Hz) to the bit
+    from freewalk.walking import plan
+    from freewalk.walking.targets_kernel import leaving_rows
+
+    # (the lift at a cycle frequency fc, over the lift at 1.0 Hz, below every band: the
+    # kernel's other factors, the same for both, cancel; hand-worked, a smootherstep of the
+    # band's middle (1.16 Hz) is 1/2, of its top and above 1)
+    def lift(fc: float) -> float:
+        stance = np.array([[plan._STANCE_AT_REST - plan._STANCE_PER_FC * fc]])
+        phase = stance - 0.01
+        up, tilt = np.empty((1, 1)), np.empty((1, 1))
+        leaving_rows(phase, stance, phase[0] - 0.01, np.array([1.0 / 60.0]),
+                     np.ones((1, 1), dtype=np.bool_), np.ones((1, 1)), np.zeros((1, 1)),
+                     plan._LEAVE_CONSTS.at(False), up, tilt)
+        return float(tilt[0, 0])
+
+    toes, fast = plan.LEAVE_TOES, plan.LEAVE_TOES_FAST
+    assert lift(1.0) > 0.0
+    assert lift(1.06) == lift(1.0)
+    np.testing.assert_allclose(
+        [lift(1.16) / lift(1.0), lift(1.22) / lift(1.0), lift(1.48) / lift(1.0)],
+        [(toes + fast) / 2.0 / toes, fast / toes, fast / toes], rtol=1e-9)
+
+    m, coach = _line_walks(2.5)
+    fast_18, coach_18 = _line_walks(1.8)
+    walker, walker_coach = (record(Walker(vr=2.5, constraint=k), 4.0) for k in (3, 0))
+    monkeypatch.setattr(plan, "LEAVE_TOES_FAST", plan.LEAVE_TOES)
+    m0 = _line_walks(2.5)[0]
+    walker0 = record(Walker(vr=2.5, constraint=3), 4.0)
+    s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
+    r, r0 = contact_measures(m), contact_measures(m0)
+    _others_held(s, s0, r, r0)
+    assert s.jitter_ratio < s0.jitter_ratio - 0.01, (s, s0)
+    assert r.correction_jump_deg < r0.correction_jump_deg - 0.08, (r, r0)
+    assert r.coach_rmse_deg <= r0.coach_rmse_deg + 0.005, (r, r0)
+    assert (smoothness_measures(fast_18, coach_18).jitter_ratio
+            < smoothness_measures(_line_walks(1.8)[0], coach_18).jitter_ratio - 0.01)
+    assert (smoothness_measures(walker, walker_coach).jitter_ratio
+            < smoothness_measures(walker0, walker_coach).jitter_ratio - 0.01)
+    slow = _line_walks(1.4)[0]
+    monkeypatch.setattr(plan, "LEAVE_TOES_FAST", fast)
+    assert np.array_equal(slow.pose.positions, _line_walks(1.4)[0].pose.positions)

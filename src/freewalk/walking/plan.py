@@ -456,6 +456,20 @@ with 4 / 4.5 / 5 mm, 1.438 with this gate). Constraint 3 only."""
 LEAVE_TOES_SLOW_FC = (0.55, 0.72)
 """Cycle frequencies (Hz) over which the toes' lift at take-off goes from LEAVE_TOES_SLOW to
 LEAVE_TOES (a smootherstep)."""
+LEAVE_TOES_FAST = 0.001
+"""The toes' lift at take-off (LEAVE_TOES) of the fast walks: above a cycle frequency fc of
+LEAVE_TOES_FAST_FC[1] Hz, blended by a smootherstep of fc from LEAVE_TOES at
+LEAVE_TOES_FAST_FC[0] (fc read as LEAVE_TOES_SLOW reads it: every style reads 1.06 / 1.22 /
+1.48 Hz at VR 1.4 / 1.8 / 2.5; VR 1.4 and slower: LEAVE_TOES, to the bit). At VR 1.8-2.5 the
+toes lifted less as the foot leaves take less of a turn into the ankle's last contact frames,
+where the support passes from the ball to the extremity (session 25, constraint 3, five
+styles on a line and circle:2 at VR 1.8 and 2.5, clips and stepped walkers: jitter -0.011 /
+-0.012 on average, at most +0.004; largest jump -0.03; pops +0.014, at most +0.034, brisk
+line VR 2.5 0.966 -> 1.000; 0 mm: -0.005 at VR 1.8 and up to +0.010 on sneaking; 0.5 / 1.5 /
+2 mm: -0.010 / -0.011 / -0.008). Constraint 3 only."""
+LEAVE_TOES_FAST_FC = (1.1, 1.22)
+"""Cycle frequencies (Hz) over which the toes' lift at take-off goes from LEAVE_TOES to
+LEAVE_TOES_FAST (a smootherstep)."""
 LEAVE_TOES_BEFORE = 0.1
 """Seconds before the support state's end from which the toes' lift rises."""
 LEAVE_TOES_AFTER = 0.04
@@ -3051,12 +3065,21 @@ def _leave_toes_slow(flat: bool) -> tuple[float, float, float, float, float]:
             0.0 if flat else LEAVE_TOES_SLOW - LEAVE_TOES)
 
 
+def _leave_toes_fast(flat: bool) -> tuple[float, float, float]:
+    """The fastest walks' toes' lift at take-off as
+    :func:`freewalk.walking.targets_kernel.leaving_rows` takes it: LEAVE_TOES_FAST_FC[0], its
+    band, and LEAVE_TOES_FAST - LEAVE_TOES (0 for a foot laid flat, constraint 4)."""
+    lo, hi = LEAVE_TOES_FAST_FC
+    return (lo, hi - lo, 0.0 if flat else LEAVE_TOES_FAST - LEAVE_TOES)
+
+
 def _leave_values(flat: bool) -> tuple[float, ...]:
     """The constants of :func:`freewalk.walking.targets_kernel.leaving_rows` (a foot laid
     ``flat``, constraint 4: LEAVE_LIFT_FLAT over LEAVE_SPAN_FLAT, no toes' lift)."""
     return (LEAVE_HIGH, LEAVE_HIGH_SPAN, LEAVE_AGE, LEAVE_LIFT_FLAT if flat else LEAVE_LIFT,
             LEAVE_SPAN_FLAT if flat else LEAVE_SPAN, 0.0 if flat else LEAVE_TOES, LEAVE_TOES_BEFORE,
-            LEAVE_TOES_BEFORE + LEAVE_TOES_AFTER, *_leave_toes_slow(flat))
+            LEAVE_TOES_BEFORE + LEAVE_TOES_AFTER, *_leave_toes_slow(flat),
+            *_leave_toes_fast(flat))
 
 
 _LEAVE_CONSTS = _ByVariant(_leave_values, _flat)

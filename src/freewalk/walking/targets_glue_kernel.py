@@ -229,14 +229,14 @@ def targets_rows(sites: FloatArray, ankle: FloatArray, ball: FloatArray, off: Fl
     ``floor_rows``).
 
     ``by_lowest`` (R,): the feet whose landed hold is read at their lowest point, not the heel
-    (``plan.LAND_AHEAD_LOWEST``). ``consts`` (42,), the passes' own in turn: 0-2
-    ``swing_clear_rows``'s, 3-15 ``leaving_rows``'s, 16-18 ``toes_lift_rows``'s, 19-23
-    :func:`_landing_hold`'s, 24-26 ``floor_rows``'s; then 1 / TOES_UP_TIME, TOES_UP_SOFTNESS,
+    (``plan.LAND_AHEAD_LOWEST``). ``consts`` (45,), the passes' own in turn: 0-2
+    ``swing_clear_rows``'s, 3-18 ``leaving_rows``'s, 19-21 ``toes_lift_rows``'s, 22-26
+    :func:`_landing_hold`'s, 27-29 ``floor_rows``'s; then 1 / TOES_UP_TIME, TOES_UP_SOFTNESS,
     LIFT_AHEAD_TIME, AHEAD_SOFTNESS, the preference's width, LIFT_AHEAD, TOES_UP_MAX,
-    CLEAR_SOFTNESS; 35-41 ``ahead_rates_rows``'s gate (the read-ahead's time constant by
+    CLEAR_SOFTNESS; 38-44 ``ahead_rates_rows``'s gate (the read-ahead's time constant by
     cycle frequency)."""
-    clear_consts, leave_consts, toes_consts = consts[0:3], consts[3:16], consts[16:19]
-    floor_consts, filter_consts = consts[24:27], consts[27:35]
+    clear_consts, leave_consts, toes_consts = consts[0:3], consts[3:19], consts[19:22]
+    floor_consts, filter_consts = consts[27:30], consts[30:38]
     frames, cols = progress.shape[0], progress.shape[1]
     rows = frames * cols
     width = filter_consts[7]
@@ -289,7 +289,7 @@ def targets_rows(sites: FloatArray, ankle: FloatArray, ball: FloatArray, off: Fl
         for r in range(rows):
             held[r] = on[r] and not free[r]
         _landing_hold(sites, ground, since.reshape(rows), held, by_lowest, phases,
-                      consts[19:24], coming)
+                      consts[22:27], coming)
         for r in range(rows):
             if free[r]:
                 coming[r] = raise_by[r]
@@ -298,7 +298,7 @@ def targets_rows(sites: FloatArray, ankle: FloatArray, ball: FloatArray, off: Fl
     ahead = np.empty((frames, cols))
     last[:, :] = last_carried
     rates = np.empty((frames, cols))
-    ahead_rates_rows(stance, filter_consts[2], consts[35:42], rates)
+    ahead_rates_rows(stance, filter_consts[2], consts[38:45], rates)
     lookahead_rows(coming.reshape((frames, cols)), nothing, phase, steps, rates,
                    filter_consts[3], filter_consts[4], filter_consts[5], table_carried,
                    table, last, ahead)

@@ -65,12 +65,15 @@ def leaving_rows(phase: FloatArray, stance: FloatArray, last: FloatArray, steps:
     ``steps`` (F,), the frames' seconds). The toes' lift is the slowest walks' where the cycle
     frequency ``fc = (at_rest - stance) / per_fc`` is low: the lift plus ``slow_extra`` times
     ``1 - smootherstep(clip((fc - lo) / band, 0, 1))`` (:func:`freewalk.walking.plan._leaving`,
-    LEAVE_TOES_SLOW). ``consts``: LEAVE_HIGH, LEAVE_HIGH_SPAN, LEAVE_AGE, the lift, LEAVE_SPAN,
-    the toes' lift, LEAVE_TOES_BEFORE, LEAVE_TOES_BEFORE + LEAVE_TOES_AFTER, at_rest, per_fc,
-    lo, band, slow_extra."""
+    LEAVE_TOES_SLOW), and the fastest walks' where it is high: plus ``fast_extra`` times
+    ``smootherstep(clip((fc - fast_lo) / fast_band, 0, 1))`` (LEAVE_TOES_FAST; below
+    ``fast_lo`` a zero added, the same bits). ``consts``: LEAVE_HIGH, LEAVE_HIGH_SPAN,
+    LEAVE_AGE, the lift, LEAVE_SPAN, the toes' lift, LEAVE_TOES_BEFORE, LEAVE_TOES_BEFORE +
+    LEAVE_TOES_AFTER, at_rest, per_fc, lo, band, slow_extra, fast_lo, fast_band, fast_extra."""
     high, high_span, age, lift, span = consts[0], consts[1], consts[2], consts[3], consts[4]
     toes, toes_before, toes_span = consts[5], consts[6], consts[7]
     at_rest, per_fc, lo, band, slow_extra = consts[8], consts[9], consts[10], consts[11], consts[12]
+    fast_lo, fast_band, fast_extra = consts[13], consts[14], consts[15]
     feet = phase.shape[1] // stance.shape[1]
     for k in range(phase.shape[0]):
         for j in range(phase.shape[1]):
@@ -87,8 +90,11 @@ def leaving_rows(phase: FloatArray, stance: FloatArray, last: FloatArray, steps:
                 continue
             prev = last[j] if k == 0 else phase[k - 1, j]
             u = (before / _rate(phase[k, j], prev, steps[k]) + toes_before) / toes_span
-            slow = slow_share(stance[k, j // feet], at_rest, per_fc, lo, band)
-            tilt[k, j] = (toes + slow_extra * slow) * _smootherstep(_clip_unit(u)) * share
+            ds = stance[k, j // feet]
+            slow = slow_share(ds, at_rest, per_fc, lo, band)
+            fast = 1.0 - slow_share(ds, at_rest, per_fc, fast_lo, fast_band)
+            lift_toes = toes + slow_extra * slow + fast_extra * fast
+            tilt[k, j] = lift_toes * _smootherstep(_clip_unit(u)) * share
 
 
 @_jit
