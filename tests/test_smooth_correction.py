@@ -2722,12 +2722,16 @@ def test_a_held_foot_rolls_over_its_toes_ahead_of_the_take_off(monkeypatch: pyte
     monkeypatch.setattr(plan, "TOES_ROLL", 0.0)
     m0, neutral0 = walks("proud", circle, 3), walks("neutral", line, 3)
     rate, rate0 = _take_off_knee_rate(m), _take_off_knee_rate(m0)
-    assert rate0 > 3.8 and rate < rate0 - 0.4, (rate, rate0)
+    # (session 25: 3.8 -> 3.7 and 2.95 -> 2.9 below, the fast walks' lower toes' lift at
+    # take-off, LEAVE_TOES_FAST, takes proud's rate without the roll 3.99 -> 3.74 itself (with
+    # it 3.42 -> 3.23) and the neutral line's jump without the roll 2.99 -> 2.93, clip and
+    # stepped alike)
+    assert rate0 > 3.7 and rate < rate0 - 0.4, (rate, rate0)
     assert _take_off_knee_rate(neutral) < _take_off_knee_rate(neutral0) - 0.5
     r, r0 = contact_measures(m), contact_measures(m0)
     assert r.correction_jump_deg < r0.correction_jump_deg - 0.4, (r, r0)
     n, n0 = contact_measures(neutral), contact_measures(neutral0)
-    assert n0.correction_jump_deg > 2.95 and n.correction_jump_deg < 2.8, (n, n0)
+    assert n0.correction_jump_deg > 2.9 and n.correction_jump_deg < 2.8, (n, n0)
     s, s0 = smoothness_measures(m, coach), smoothness_measures(m0, coach)
     assert s.jitter_ratio < s0.jitter_ratio - 0.008, (s, s0)
     _others_held(s, s0, r, r0)
