@@ -63,7 +63,12 @@ def numpy_leaving(ch: Any, height: FloatArray) -> tuple[FloatArray, FloatArray]:
     fc = (plan._STANCE_AT_REST - np.asarray(ch.pred.stance)[..., None]) / plan._STANCE_PER_FC
     lo, hi = plan.LEAVE_TOES_SLOW_FC
     slow = 1.0 - smootherstep_np(np.clip((fc - lo) / (hi - lo), 0.0, 1.0))
-    toes_rows = toes + (plan.LEAVE_TOES_SLOW - plan.LEAVE_TOES) * slow
+    # (session 25: the fast walks', LEAVE_TOES_FAST above LEAVE_TOES_FAST_FC, their share
+    # taken as one less the slow share over that band, as the kernel takes it)
+    lo, hi = plan.LEAVE_TOES_FAST_FC
+    fast = 1.0 - (1.0 - smootherstep_np(np.clip((fc - lo) / (hi - lo), 0.0, 1.0)))
+    toes_rows = (toes + (plan.LEAVE_TOES_SLOW - plan.LEAVE_TOES) * slow
+                 + (plan.LEAVE_TOES_FAST - plan.LEAVE_TOES) * fast)
     return (np.asarray(up * share),
             np.asarray(toes_rows * smootherstep_np(np.clip(u, 0.0, 1.0)) * share))
 
@@ -129,8 +134,8 @@ def test_the_random_chunks_meet_both_sides_of_every_branch() -> None:
          / (plan.LEAVE_TOES_BEFORE + plan.LEAVE_TOES_AFTER))
     assert ((u > 0.0) & (u < 1.0)).any()
     fc = (plan._STANCE_AT_REST - ch.pred.stance) / plan._STANCE_PER_FC
-    lo, hi = plan.LEAVE_TOES_SLOW_FC
-    assert (fc < lo).any() and ((fc > lo) & (fc < hi)).any() and (fc > hi).any()
+    for lo, hi in (plan.LEAVE_TOES_SLOW_FC, plan.LEAVE_TOES_FAST_FC):
+        assert (fc < lo).any() and ((fc > lo) & (fc < hi)).any() and (fc > hi).any()
 
 
 @pytest.mark.parametrize("constraint, walkers", [(3, 0), (4, 0), (3, 6)])
