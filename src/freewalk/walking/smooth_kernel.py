@@ -53,15 +53,10 @@ def lowpass_rows(x: FloatArray, dt: FloatArray, decay: FloatArray, w: float,
         for k in range(frames):
             xk = x[k, m]
             if again:
-                if restart[k, m]:
-                    # (at rest on the input; the next frame starts from rest on its own)
+                rests, y, v = _lowpass_restart(bool(restart[k, m]), xk, y, v)
+                if rests:
                     out[k, m] = xk
-                    y = math.nan
-                    v = math.nan
                     continue
-                if not math.isfinite(y):
-                    y = xk
-                    v = 0.0
             y, v = _lowpass_step(y, v, xk, dt[k], decay[k], w, below, soft)
             out[k, m] = y
         carry[m, 0] = y
@@ -86,14 +81,10 @@ def lowpass_timed_rows(x: FloatArray, dt: FloatArray, tau: FloatArray, below: fl
         for k in range(frames):
             xk = x[k, m]
             if again:
-                if restart[k, m]:
+                rests, y, v = _lowpass_restart(bool(restart[k, m]), xk, y, v)
+                if rests:
                     out[k, m] = xk
-                    y = math.nan
-                    v = math.nan
                     continue
-                if not math.isfinite(y):
-                    y = xk
-                    v = 0.0
             w = 1.0 / tau[k, m]
             step = dt[k]
             y, v = _lowpass_step(y, v, xk, step, math.exp(-w * step), w, below, soft)
@@ -141,6 +132,20 @@ def _lowpass_start(x: FloatArray, carry: FloatArray, m: int) -> tuple[float, flo
     if not math.isfinite(v):
         v = 0.0
     return y, v
+
+
+@_inline
+def _lowpass_restart(restart: bool, xk: float, y: float, v: float) -> tuple[bool, float, float]:
+    """A frame's restart of the low-pass filter (:func:`lowpass_rows`' ``restart``): where
+    ``restart`` is set, True and a NaN (value, rate), the frame's output being its input
+    ``xk`` and the frame after starting from rest on its own input; else False and the
+    (value, rate) to step from: at rest on ``xk`` after a restart (a value that is not
+    finite), or ``y``, ``v`` as they were."""
+    if restart:
+        return True, math.nan, math.nan
+    if not math.isfinite(y):
+        return False, xk, 0.0
+    return False, y, v
 
 
 @_inline
