@@ -10,6 +10,7 @@ each branch, with and without a batch axis, the variants' flags)."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from types import SimpleNamespace
 from typing import Any, cast
 
@@ -25,9 +26,8 @@ FIELDS = ("points", "ankles", "ground", "offset", "heading", "clear", "raised", 
           "toes_carry", "lift_table", "lift_last")
 
 
-def captured(constraint: int, walkers: int, frames: int = 90) -> list[tuple[Any, ...]]:
-    """The arguments of every :func:`plan._targets` call of a walk (a Walker, or a crowd of
-    ``walkers``), its VR changed halfway."""
+def spied_targets(run: Callable[[], None]) -> list[tuple[Any, ...]]:
+    """The arguments of every :func:`plan._targets` call that ``run`` makes."""
     seen: list[tuple[Any, ...]] = []
     real = plan._targets
 
@@ -38,15 +38,23 @@ def captured(constraint: int, walkers: int, frames: int = 90) -> list[tuple[Any,
     mp = pytest.MonkeyPatch()
     mp.setattr(plan, "_targets", spy)
     try:
+        run()
+    finally:
+        mp.undo()
+    return seen
+
+
+def captured(constraint: int, walkers: int, frames: int = 90) -> list[tuple[Any, ...]]:
+    """The arguments of every :func:`plan._targets` call of a walk (a Walker, or a crowd of
+    ``walkers``), its VR changed halfway."""
+    def walk() -> None:
         w = (Crowd(walkers, vr=np.linspace(0.6, 2.2, walkers), constraint=constraint)
              if walkers else Walker(1.3, constraint=constraint, seed=2))
         for k in range(frames):
             if k == frames // 2:
                 w.set_vr(2.0)
             w.step(1 / 60)
-    finally:
-        mp.undo()
-    return seen
+    return spied_targets(walk)
 
 
 def assert_same_targets(ch: Any, off: Any, rel: Any, lowest: Any) -> plan.Targets:
@@ -175,22 +183,12 @@ def test_a_height_field_and_the_switches_keep_the_stages(monkeypatch: pytest.Mon
 def test_the_slowest_walks_toes_filter_is_the_staged_one_to_the_bit(constraint: int) -> None:
     # session 25: below 0.55 Hz the toes' lift filter takes a time constant per frame and foot
     # (plan.TOES_UP_TIME_SLOW); a Walker at VR 0.3 and a crowd across the band (VR 0.3-0.7)
-    seen: list[tuple[Any, ...]] = []
-    real = plan._targets
-
-    def spy(*args: Any) -> Any:
-        seen.append(args)
-        return real(*args)
-
-    mp = pytest.MonkeyPatch()
-    mp.setattr(plan, "_targets", spy)
-    try:
+    def walk() -> None:
         for w in (Walker(0.3, constraint=constraint, seed=2),
                   Crowd(4, vr=np.linspace(0.3, 0.7, 4), constraint=constraint)):
             for _ in range(90):
                 w.step(1 / 60)
-    finally:
-        mp.undo()
+    seen = spied_targets(walk)
     tau = np.asarray(plan._toes_up_time(seen[-1][0]))  # (the crowd's last chunk)
     assert tau.min() == pytest.approx(plan.TOES_UP_TIME_SLOW) and tau.max() == plan.TOES_UP_TIME
     for args in seen:
